@@ -1,0 +1,66 @@
+//! File formats: what a loader returns, and loading by file extension.
+
+pub mod bvh;
+pub mod gltf;
+
+use std::path::Path;
+
+use crate::anim::Clip;
+use crate::error::{Error, Result};
+use crate::skeleton::Skeleton;
+use crate::skin::{Skin, SkinnedMesh};
+
+/// Everything read from one file: one skeleton (for glTF, the whole node hierarchy, so that
+/// non-joint nodes between joints take part in FK), its skins, meshes and clips.
+#[derive(Clone, Debug)]
+pub struct Asset {
+    /// File name the asset was read from (used in later error messages).
+    pub source: String,
+    pub skeleton: Skeleton,
+    pub skins: Vec<Skin>,
+    pub meshes: Vec<SkinnedMesh>,
+    pub clips: Vec<Clip>,
+    /// Present for BVH files: channel layout and frame time, needed to write the file back.
+    pub bvh: Option<bvh::BvhLayout>,
+}
+
+impl Asset {
+    /// Finds a clip by name, or by index when the text is a number.
+    pub fn clip(&self, name_or_index: &str) -> Result<&Clip> {
+        if let Some(c) = self.clips.iter().find(|c| c.name == name_or_index) {
+            return Ok(c);
+        }
+        match name_or_index.parse::<usize>() {
+            Ok(i) if i < self.clips.len() => Ok(&self.clips[i]),
+            _ => Err(Error::format(
+                &self.source,
+                format!("clip '{name_or_index}'"),
+                format!("no such clip (the file has {})", self.clips.len()),
+            )),
+        }
+    }
+}
+
+/// Options that loaders cannot guess.
+#[derive(Clone, Copy, Debug)]
+pub struct LoadOptions {
+    /// Factor applied to BVH offsets and positions (BVH has no unit). glTF is always metres.
+    pub bvh_scale: f32,
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        LoadOptions { bvh_scale: 1.0 }
+    }
+}
+
+/// Loads `.gltf`, `.glb` or `.bvh` by extension.
+pub fn load(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Asset> {
+    let path = path.as_ref();
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    match ext.as_deref() {
+        Some("gltf" | "glb") => gltf::load(path),
+        Some("bvh") => bvh::load(path, options.bvh_scale),
+        _ => Err(Error::format(path.display().to_string(), "file name", "unknown extension (expected .gltf, .glb or .bvh)")),
+    }
+}

@@ -1,0 +1,18 @@
+//! rigkit: character animation from the skeleton to the crowd.
+//!
+//! The crate is a set of plain functions and small structs over caller-owned slices, in the style
+//! of ozz-animation's jobs: load an [`io::Asset`], sample a [`anim::Clip`] into a local pose,
+//! run [`pose::local_to_model`], build a [`skin::palette`] and deform with [`skin`]'s deformers.
+//! Conventions: f32, right-handed, Y up, metres, seconds (glTF's).
+
+pub mod anim;
+pub mod error;
+pub mod io;
+pub mod math;
+pub mod pose;
+pub mod skeleton;
+pub mod skin;
+
+pub use error::{Error, Result};
+pub use math::{DualQuat, Transform};
+pub use skeleton::{JointDef, Skeleton};

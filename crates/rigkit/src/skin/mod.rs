@@ -1,0 +1,37 @@
+//! Skins (which joints deform a mesh, and their bind matrices), meshes with per-vertex joint
+//! influences, the skinning palette, and the deformers: rigid, linear blend, dual quaternion.
+
+mod influences;
+mod palette;
+
+pub use influences::Influences;
+pub use palette::{palette, Skin};
+
+use glam::Vec3;
+
+/// A mesh primitive as loaded, with its influences if it is skinned.
+#[derive(Clone, Debug)]
+pub struct SkinnedMesh {
+    /// Name of the node that instances the mesh (glTF) or a generated one.
+    pub name: String,
+    /// Skeleton joint (glTF node) that instances this mesh.
+    pub node: usize,
+    /// Index of the mesh and of the primitive inside it, in the file.
+    pub mesh: usize,
+    pub primitive: usize,
+    /// Index into the asset's skins; `None` for a rigid mesh that follows `node`.
+    pub skin: Option<usize>,
+    /// Bind-pose positions and normals (normals may be empty when the file has none).
+    pub positions: Vec<Vec3>,
+    pub normals: Vec<Vec3>,
+    /// Triangle list indices (three per triangle).
+    pub indices: Vec<u32>,
+    /// Palette indices and weights, `width` per vertex; empty for a rigid mesh.
+    pub influences: Influences,
+}
+
+impl SkinnedMesh {
+    pub fn vertex_count(&self) -> usize {
+        self.positions.len()
+    }
+}
