@@ -1,0 +1,12 @@
+//! One module per subcommand.
+
+pub mod info;
+
+/// What every subcommand returns: the library's errors and I/O errors, printed by `main`.
+pub type CmdResult = Result<(), Box<dyn std::error::Error>>;
+
+/// Loads a model file with the options shared by the subcommands.
+pub fn load(path: &std::path::Path, bvh_scale: Option<f32>) -> Result<rigkit::io::Asset, rigkit::Error> {
+    let options = rigkit::io::LoadOptions { bvh_scale: bvh_scale.unwrap_or(1.0) };
+    rigkit::io::load(path, &options)
+}
