@@ -2,6 +2,7 @@
 //! subcommand parses its arguments, calls the library and writes what it returns.
 
 mod cmd;
+mod render;
 
 use std::process::ExitCode;
 
@@ -19,12 +20,15 @@ struct Cli {
 enum Command {
     /// Skins, joints, meshes and clips of a glTF/GLB or BVH file.
     Info(cmd::info::Args),
+    /// Build a procedural character, walk it, skin it with LBS and DQS, write meshes and pictures.
+    Demo(cmd::demo::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Info(args) => cmd::info::run(args),
+        Command::Demo(args) => cmd::demo::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

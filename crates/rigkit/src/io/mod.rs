@@ -2,6 +2,7 @@
 
 pub mod bvh;
 pub mod gltf;
+pub mod obj;
 
 use std::path::Path;
 

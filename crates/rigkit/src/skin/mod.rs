@@ -1,9 +1,11 @@
 //! Skins (which joints deform a mesh, and their bind matrices), meshes with per-vertex joint
 //! influences, the skinning palette, and the deformers: rigid, linear blend, dual quaternion.
 
+mod auto_weights;
 mod influences;
 mod palette;
 
+pub use auto_weights::{distance_weights, BoneSegment};
 pub use influences::Influences;
 pub use palette::{palette, Skin};
 
