@@ -1,0 +1,32 @@
+"""rigkit: character animation from the skeleton to the crowd (Rust core, numpy arrays).
+
+>>> import rigkit
+>>> asset = rigkit.load("CesiumMan.glb")
+>>> pose = asset.clips[0].sample(0.5)
+>>> model = asset.skeleton.fk(pose)            # (J, 4, 4) float32
+>>> positions, normals = asset.meshes[0].skin(model, method="dqs")
+"""
+
+from ._rigkit import (
+    Asset,
+    Clip,
+    FileFormatError,
+    Pose,
+    RigkitError,
+    Skeleton,
+    SkinnedMesh,
+    load,
+)
+from . import skin
+
+__all__ = [
+    "Asset",
+    "Clip",
+    "FileFormatError",
+    "Pose",
+    "RigkitError",
+    "Skeleton",
+    "SkinnedMesh",
+    "load",
+    "skin",
+]

@@ -1,0 +1,41 @@
+"""Skinning on any data: a palette of (J, 4, 4) matrices, per-vertex joints and weights of any width K.
+
+Arrays may be float32 or float64, in any memory order; results are float32. Weights are
+normalised per vertex; a vertex whose weights sum to zero, a joint index outside the palette or a
+non-finite value raise ``ValueError``.
+"""
+
+from typing import Optional, Tuple
+
+import numpy as np
+
+from . import _rigkit
+
+__all__ = ["lbs", "dqs", "rigid"]
+
+_Result = Tuple[np.ndarray, Optional[np.ndarray]]
+
+
+def lbs(palette, joints, weights, positions, normals=None) -> _Result:
+    """Linear blend skinning: each vertex transformed by the weighted sum of its joints' matrices.
+
+    Returns ``(positions (V, 3), normals (V, 3) or None)``.
+    """
+    return _rigkit.skin("lbs", palette, joints, weights, positions, normals)
+
+
+def dqs(palette, joints, weights, positions, normals=None) -> _Result:
+    """Dual quaternion skinning (Kavan et al. 2008): no collapse under twist. Scale and shear in the
+    palette are blended linearly and applied before the rigid part.
+
+    Returns ``(positions (V, 3), normals (V, 3) or None)``.
+    """
+    return _rigkit.skin("dqs", palette, joints, weights, positions, normals)
+
+
+def rigid(palette, joints, weights, positions, normals=None) -> _Result:
+    """Rigid skinning: each vertex follows the joint with its largest weight.
+
+    Returns ``(positions (V, 3), normals (V, 3) or None)``.
+    """
+    return _rigkit.skin("rigid", palette, joints, weights, positions, normals)

@@ -1,0 +1,121 @@
+//! numpy arrays in and out: shape and dtype checks that name the argument, float64 or float32,
+//! any memory order (converted once; zero-copy when already float32 and C-contiguous).
+
+use numpy::ndarray::ArrayViewD;
+use numpy::{PyArray2, PyArray3, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+/// A float array read from Python: the float32 C-contiguous array itself (borrowed, zero-copy) or
+/// a row-major f32 copy of anything else, with its shape.
+pub struct Floats<'py> {
+    data: Data<'py>,
+    pub shape: Vec<usize>,
+}
+
+enum Data<'py> {
+    Borrowed(PyReadonlyArrayDyn<'py, f32>),
+    Owned(Vec<f32>),
+}
+
+impl Floats<'_> {
+    pub fn data(&self) -> &[f32] {
+        match &self.data {
+            Data::Borrowed(a) => a.as_slice().unwrap_or(&[]),
+            Data::Owned(v) => v,
+        }
+    }
+
+    /// The data as glam vectors (the last axis must be 3).
+    pub fn vec3(&self) -> &[glam::Vec3] {
+        bytemuck::cast_slice(self.data())
+    }
+}
+
+fn flat_f32(view: ArrayViewD<'_, f32>) -> Vec<f32> {
+    view.iter().copied().collect()
+}
+
+/// Reads a float32/float64 array of the given shape; `None` in `shape` accepts any length.
+pub fn floats<'py>(obj: &Bound<'py, PyAny>, name: &str, shape: &[Option<usize>]) -> PyResult<Floats<'py>> {
+    let (data, dims) = if let Ok(a) = obj.extract::<PyReadonlyArrayDyn<'py, f32>>() {
+        let dims = a.shape().to_vec();
+        let data = if a.is_c_contiguous() { Data::Borrowed(a) } else { Data::Owned(flat_f32(a.as_array())) };
+        (data, dims)
+    } else if let Ok(a) = obj.extract::<PyReadonlyArrayDyn<'py, f64>>() {
+        (Data::Owned(a.as_array().iter().map(|&v| v as f32).collect()), a.shape().to_vec())
+    } else {
+        return Err(PyValueError::new_err(format!("{name}: expected a float32 or float64 numpy array of shape {}", describe(shape))));
+    };
+    check_shape(name, &dims, shape)?;
+    Ok(Floats { data, shape: dims })
+}
+
+/// Reads an integer array (any integer dtype) of the given shape as i64.
+pub fn ints(obj: &Bound<'_, PyAny>, name: &str, shape: &[Option<usize>]) -> PyResult<(Vec<i64>, Vec<usize>)> {
+    let np = obj.py().import("numpy")?;
+    let is_int = obj
+        .getattr("dtype")
+        .and_then(|d| np.call_method1("issubdtype", (d, np.getattr("integer")?)))
+        .and_then(|b| b.extract::<bool>())
+        .unwrap_or(false);
+    if !is_int {
+        return Err(PyValueError::new_err(format!("{name}: expected an integer numpy array of shape {}", describe(shape))));
+    }
+    let arr = np.call_method1("ascontiguousarray", (obj, "int64"))?;
+    let a = arr.extract::<PyReadonlyArrayDyn<'_, i64>>()?;
+    let dims = a.shape().to_vec();
+    check_shape(name, &dims, shape)?;
+    Ok((a.as_array().iter().copied().collect(), dims))
+}
+
+fn describe(shape: &[Option<usize>]) -> String {
+    let parts: Vec<String> = shape.iter().map(|d| d.map_or("N".to_string(), |n| n.to_string())).collect();
+    format!("({})", parts.join(", "))
+}
+
+fn check_shape(name: &str, dims: &[usize], shape: &[Option<usize>]) -> PyResult<()> {
+    let ok = dims.len() == shape.len() && dims.iter().zip(shape).all(|(d, s)| s.is_none_or(|s| s == *d));
+    if ok {
+        Ok(())
+    } else {
+        Err(PyValueError::new_err(format!("{name}: has shape {dims:?}, expected {}", describe(shape))))
+    }
+}
+
+/// Checks that every value is finite, naming the argument and the first bad element.
+pub fn check_finite(name: &str, data: &[f32]) -> PyResult<()> {
+    match data.iter().position(|v| !v.is_finite()) {
+        Some(i) => Err(PyValueError::new_err(format!("{name}: element {i} is not finite ({})", data[i]))),
+        None => Ok(()),
+    }
+}
+
+/// A new (n, 3) float32 array from glam vectors.
+pub fn vec3_array<'py>(py: Python<'py>, v: &[glam::Vec3]) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    let flat: &[f32] = bytemuck::cast_slice(v);
+    numpy::PyArray1::from_slice(py, flat).reshape([v.len(), 3])
+}
+
+/// A new (n, 4, 4) float32 array of column-major glam matrices, written row-major as numpy expects.
+pub fn mat4_array<'py>(py: Python<'py>, m: &[glam::Affine3A]) -> PyResult<Bound<'py, PyArray3<f32>>> {
+    let flat: Vec<f32> = m.iter().flat_map(|a| glam::Mat4::from(*a).transpose().to_cols_array()).collect();
+    numpy::PyArray1::from_vec(py, flat).reshape([m.len(), 4, 4])
+}
+
+/// Reads (n, 4, 4) matrices (row-major rows, last row 0 0 0 1) into affine transforms.
+pub fn affines(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<glam::Affine3A>> {
+    let f = floats(obj, name, &[None, Some(4), Some(4)])?;
+    check_finite(name, f.data())?;
+    f.data()
+        .chunks_exact(16)
+        .enumerate()
+        .map(|(i, r)| {
+            if r[12].abs() > 1e-6 || r[13].abs() > 1e-6 || r[14].abs() > 1e-6 || (r[15] - 1.0).abs() > 1e-6 {
+                return Err(PyValueError::new_err(format!("{name}[{i}]: last row is not (0, 0, 0, 1): not an affine transform")));
+            }
+            let m = glam::Mat4::from_cols_array(&[r[0], r[4], r[8], r[12], r[1], r[5], r[9], r[13], r[2], r[6], r[10], r[14], r[3], r[7], r[11], r[15]]);
+            Ok(glam::Affine3A::from_mat4(m))
+        })
+        .collect()
+}

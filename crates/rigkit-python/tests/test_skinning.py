@@ -1,0 +1,105 @@
+"""Low-level skinning against numpy references and libigl."""
+
+import numpy as np
+import pytest
+
+import rigkit
+from reference import dqs, lbs, random_rigid_palette, rigid
+from rigkit.bench import twisted_cylinder
+
+WIDTHS = [1, 3, 4, 5, 8, 12]
+
+
+def random_case(rng, vertices=500, joints=20, width=4):
+    palette = random_rigid_palette(rng, joints)
+    idx = rng.integers(0, joints, size=(vertices, width))
+    w = rng.random((vertices, width)).astype(np.float32) + 0.01
+    pos = rng.normal(size=(vertices, 3)).astype(np.float32)
+    nrm = rng.normal(size=(vertices, 3)).astype(np.float32)
+    return palette, idx, w, pos, nrm
+
+
+@pytest.mark.parametrize("width", WIDTHS)
+def test_lbs_equals_numpy(width):
+    palette, idx, w, pos, nrm = random_case(np.random.default_rng(width), width=width)
+    p, n = rigkit.skin.lbs(palette, idx, w, pos, nrm)
+    assert p.dtype == np.float32 and p.shape == pos.shape
+    np.testing.assert_allclose(p, lbs(palette, idx, w, pos), atol=2e-5)
+    assert n.shape == nrm.shape and np.allclose(np.linalg.norm(n, axis=1), 1, atol=1e-5)
+
+
+@pytest.mark.parametrize("width", WIDTHS)
+def test_dqs_equals_numpy(width):
+    palette, idx, w, pos, _ = random_case(np.random.default_rng(100 + width), vertices=200, width=width)
+    p, n = rigkit.skin.dqs(palette, idx, w, pos)
+    assert n is None
+    np.testing.assert_allclose(p, dqs(palette, idx, w, pos), atol=5e-5)
+
+
+@pytest.mark.parametrize("width", WIDTHS)
+def test_rigid_equals_numpy(width):
+    palette, idx, w, pos, _ = random_case(np.random.default_rng(200 + width), width=width)
+    p, _ = rigkit.skin.rigid(palette, idx, w, pos)
+    np.testing.assert_allclose(p, rigid(palette, idx, w, pos), atol=2e-5)
+
+
+def test_float64_and_fortran_order_give_the_same_result():
+    palette, idx, w, pos, nrm = random_case(np.random.default_rng(7))
+    a, _ = rigkit.skin.lbs(palette, idx, w, pos)
+    b, _ = rigkit.skin.lbs(palette.astype(np.float64), np.asfortranarray(idx.astype(np.int32)),
+                           np.asfortranarray(w.astype(np.float64)), np.asfortranarray(pos))
+    np.testing.assert_array_equal(a, b)
+
+
+def test_bad_input_raises_clear_errors():
+    palette, idx, w, pos, nrm = random_case(np.random.default_rng(8))
+    with pytest.raises(ValueError, match="positions.*expected"):
+        rigkit.skin.lbs(palette, idx, w, pos[:, :2])
+    with pytest.raises(ValueError, match="weights.*expected"):
+        rigkit.skin.lbs(palette, idx, w[:10], pos)
+    bad = idx.copy()
+    bad[3, 1] = 99
+    with pytest.raises(ValueError, match=r"joints\[3, 1\] = 99"):
+        rigkit.skin.lbs(palette, bad, w, pos)
+    with pytest.raises(ValueError, match="joints"):
+        rigkit.skin.lbs(palette, idx.astype(np.float32), w, pos)
+    nan = pos.copy()
+    nan[5, 2] = np.nan
+    with pytest.raises(ValueError, match="positions: element 17 is not finite"):
+        rigkit.skin.dqs(palette, idx, w, nan)
+    zero = w.copy()
+    zero[4] = 0
+    with pytest.raises(ValueError, match="vertex 4.*sum to zero"):
+        rigkit.skin.lbs(palette, idx, zero, pos)
+    with pytest.raises(ValueError, match="palette"):
+        rigkit.skin.lbs(palette[:, :3], idx, w, pos)
+    with pytest.raises(ValueError, match="method"):
+        rigkit._rigkit.skin("blend", palette, idx, w, pos)
+    with pytest.raises(ValueError):
+        rigkit.skin.lbs("not an array", idx, w, pos)
+
+
+def test_cylinder_against_libigl():
+    """The 10,050-vertex, 3-bone cylinder bent 90° and twisted ~180°: same positions as libigl."""
+    igl = pytest.importorskip("igl")
+    pos, idx, w, palette = twisted_cylinder()
+    assert len(pos) == 10050
+    # libigl's LBS: M = lbs_matrix(V, W); U = M @ T with T the stacked transposed 3x4 transforms.
+    T = np.concatenate([palette[j, :3, :].T for j in range(3)], 0).astype(np.float64)
+    M = igl.lbs_matrix(pos.astype(np.float64), w.astype(np.float64))
+    ref_lbs = M @ T
+    ours, _ = rigkit.skin.lbs(palette, idx, w, pos)
+    scale = np.abs(ref_lbs).max()
+    assert np.abs(ours - ref_lbs).max() <= 1e-5 * scale
+    # libigl's DQS takes rotations (w, x, y, z order in its Eigen quaternion list) and translations.
+    from reference import matrix_to_quat
+
+    q = matrix_to_quat(palette[:, :3, :3].astype(np.float64))
+    for j in range(1, 3):  # igl.dqs does no hemisphere fix: give it quaternions in one hemisphere.
+        if np.dot(q[j], q[j - 1]) < 0:
+            q[j] = -q[j]
+    vQ = q[:, [3, 0, 1, 2]]
+    vT = palette[:, :3, 3].astype(np.float64)
+    ref_dqs = igl.dqs(pos.astype(np.float64), w.astype(np.float64), vQ, vT)
+    ours_dqs, _ = rigkit.skin.dqs(palette, idx, w, pos)
+    assert np.abs(ours_dqs - ref_dqs).max() <= 1e-5 * np.abs(ref_dqs).max()
