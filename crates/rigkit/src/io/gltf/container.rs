@@ -1,0 +1,236 @@
+//! From bytes to a validated glTF JSON document and its buffers: GLB chunks, JSON, data URIs and
+//! external buffer files.
+
+use std::path::Path;
+
+use gltf::json;
+
+use crate::error::{Error, Result};
+
+const GLB_MAGIC: &[u8; 4] = b"glTF";
+const CHUNK_JSON: u32 = 0x4E4F_534A;
+const CHUNK_BIN: u32 = 0x004E_4942;
+
+/// The parsed document and the bytes of each of its buffers, in file order.
+pub(super) struct Container {
+    pub root: json::Root,
+    pub buffers: Vec<Vec<u8>>,
+}
+
+/// Parses a `.gltf` (JSON) or `.glb` (binary) file. `expect_glb` is set when the file name says
+/// `.glb`, so that a wrong magic is reported as such rather than as bad JSON.
+pub(super) fn parse(
+    bytes: &[u8],
+    file: &str,
+    base_dir: Option<&Path>,
+    expect_glb: bool,
+) -> Result<Container> {
+    let (json_bytes, blob) = if bytes.starts_with(GLB_MAGIC) {
+        let (json, blob) = split_glb(bytes, file)?;
+        (json, blob)
+    } else if expect_glb || bytes.iter().find(|b| !b.is_ascii_whitespace()) != Some(&b'{') {
+        let head: Vec<String> = bytes.iter().take(4).map(|b| format!("{b:02x}")).collect();
+        return Err(Error::format(
+            file,
+            "header",
+            format!("wrong magic: neither GLB (starts with 'glTF') nor glTF JSON (starts with '{{'); first bytes are [{}]", head.join(" ")),
+        ));
+    } else {
+        (bytes, None)
+    };
+    let root: json::Root = json::deserialize::from_slice(json_bytes)
+        .map_err(|e| Error::format(file, "JSON", e.to_string()))?;
+    let document = gltf::Document::from_json(root).map_err(|e| wrap_gltf_error(file, e))?;
+    let root = document.into_json();
+    let buffers = load_buffers(&root, file, base_dir, blob)?;
+    Ok(Container { root, buffers })
+}
+
+/// Names the first offending element of a `gltf` crate error (validation errors carry a JSON path).
+fn wrap_gltf_error(file: &str, e: gltf::Error) -> Error {
+    match e {
+        gltf::Error::Validation(errors) if !errors.is_empty() => {
+            let (path, first) = &errors[0];
+            let more = match errors.len() - 1 {
+                0 => String::new(),
+                n => {
+                    let rest: Vec<String> = errors
+                        .iter()
+                        .skip(1)
+                        .take(4)
+                        .map(|(p, e)| format!("{p}: {e}"))
+                        .collect();
+                    format!(
+                        " (and {n} more: {}{})",
+                        rest.join("; "),
+                        if n > 4 { "; ..." } else { "" }
+                    )
+                }
+            };
+            Error::format(file, path.to_string(), format!("{first}{more}"))
+        }
+        other => Error::format(file, "glTF", other.to_string()),
+    }
+}
+
+fn read_u32(bytes: &[u8], at: usize) -> Option<u32> {
+    let b = bytes.get(at..at.checked_add(4)?)?;
+    Some(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+}
+
+/// Splits a GLB into its JSON chunk and optional BIN chunk, checking every length.
+fn split_glb<'a>(bytes: &'a [u8], file: &str) -> Result<(&'a [u8], Option<&'a [u8]>)> {
+    let err = |element: &str, problem: String| Error::format(file, element, problem);
+    let (Some(version), Some(length)) = (read_u32(bytes, 4), read_u32(bytes, 8)) else {
+        return Err(err(
+            "GLB header",
+            format!(
+                "truncated GLB: {} bytes, shorter than the 12-byte header",
+                bytes.len()
+            ),
+        ));
+    };
+    if version != 2 {
+        return Err(err(
+            "GLB header",
+            format!("version {version} is not supported (expected 2)"),
+        ));
+    }
+    let length = length as usize;
+    if length > bytes.len() {
+        return Err(err(
+            "GLB header",
+            format!(
+                "truncated GLB: header says {length} bytes, the file has {}",
+                bytes.len()
+            ),
+        ));
+    }
+    if length < 12 {
+        return Err(err(
+            "GLB header",
+            format!("total length {length} is shorter than the 12-byte header"),
+        ));
+    }
+    let bytes = &bytes[..length];
+    let mut at = 12;
+    let mut json = None;
+    let mut bin = None;
+    let mut index = 0;
+    while at < bytes.len() {
+        let element = format!("GLB chunk {index}");
+        let (Some(chunk_len), Some(kind)) = (read_u32(bytes, at), read_u32(bytes, at + 4)) else {
+            return Err(err(
+                &element,
+                format!(
+                    "truncated GLB: chunk header at byte {at} runs past the end ({length} bytes)"
+                ),
+            ));
+        };
+        let start = at + 8;
+        let end = start + chunk_len as usize;
+        if end > bytes.len() {
+            return Err(err(
+                &element,
+                format!("truncated GLB: chunk of {chunk_len} bytes at byte {start} runs past the end ({length} bytes)"),
+            ));
+        }
+        let data = &bytes[start..end];
+        match (index, kind) {
+            (0, CHUNK_JSON) => json = Some(data),
+            (0, _) => {
+                return Err(err(
+                    &element,
+                    format!(
+                        "first chunk has type 0x{kind:08x}, expected JSON (0x{CHUNK_JSON:08x})"
+                    ),
+                ))
+            }
+            (_, CHUNK_BIN) if bin.is_none() => bin = Some(data),
+            (_, CHUNK_BIN) => {
+                return Err(err(
+                    &element,
+                    "second BIN chunk (at most one is allowed)".to_string(),
+                ))
+            }
+            _ => {} // Unknown chunk types are skipped, as the specification asks.
+        }
+        at = end.next_multiple_of(4);
+        index += 1;
+    }
+    let json = json.ok_or_else(|| err("GLB", "truncated GLB: no JSON chunk".to_string()))?;
+    Ok((json, bin))
+}
+
+/// The bytes of every buffer: the GLB BIN chunk, a data URI, or a file beside the document.
+fn load_buffers(
+    root: &json::Root,
+    file: &str,
+    base_dir: Option<&Path>,
+    blob: Option<&[u8]>,
+) -> Result<Vec<Vec<u8>>> {
+    let mut out = Vec::with_capacity(root.buffers.len());
+    for (i, buffer) in root.buffers.iter().enumerate() {
+        let element = format!("buffer {i}");
+        let data = match buffer.uri.as_deref() {
+            None => match blob {
+                Some(b) if i == 0 => b.to_vec(),
+                _ => return Err(Error::format(file, element, "has no uri and is not the GLB BIN chunk (only buffer 0 of a GLB with a BIN chunk may omit it)")),
+            },
+            Some(uri) if uri.starts_with("data:") => gltf::buffer::Data::from_source(gltf::buffer::Source::Uri(uri), None)
+                .map_err(|e| Error::format(file, &element, format!("data URI: {e}")))?
+                .0,
+            Some(uri) => read_external(uri, base_dir).map_err(|problem| Error::format(file, &element, problem))?,
+        };
+        let expected = buffer.byte_length.0;
+        if (data.len() as u64) < expected {
+            return Err(Error::format(
+                file,
+                element,
+                format!("has {} bytes, but byteLength is {expected}", data.len()),
+            ));
+        }
+        out.push(data);
+    }
+    Ok(out)
+}
+
+/// Reads a buffer given by a relative URI (percent-encoded) or a `file:` URI.
+fn read_external(uri: &str, base_dir: Option<&Path>) -> Result<Vec<u8>, String> {
+    let Some(base) = base_dir else {
+        return Err(format!(
+            "refers to the external file '{uri}', but no base directory was given to resolve it"
+        ));
+    };
+    let decoded =
+        percent_decode(uri).ok_or_else(|| format!("uri '{uri}' has a bad percent-encoding"))?;
+    let path = match decoded
+        .strip_prefix("file://")
+        .or_else(|| decoded.strip_prefix("file:"))
+    {
+        Some(p) => Path::new(p).to_path_buf(),
+        None if decoded.contains(':') => {
+            return Err(format!("uri '{uri}' has an unsupported scheme"))
+        }
+        None => base.join(&decoded),
+    };
+    std::fs::read(&path).map_err(|e| format!("cannot read '{}': {e}", path.display()))
+}
+
+/// `%XX` escapes to bytes; `None` for a malformed escape or a result that is not UTF-8.
+fn percent_decode(s: &str) -> Option<String> {
+    let b = s.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'%' {
+            let hex = std::str::from_utf8(b.get(i + 1..i + 3)?).ok()?;
+            out.push(u8::from_str_radix(hex, 16).ok()?);
+            i += 3;
+        } else {
+            out.push(b[i]);
+            i += 1;
+        }
+    }
+    String::from_utf8(out).ok()
+}

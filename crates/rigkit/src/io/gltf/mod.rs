@@ -1,0 +1,99 @@
+//! glTF 2.0 import (`.gltf` with external or data-URI buffers, and `.glb`).
+//!
+//! What the [`Asset`] holds:
+//! - **Skeleton**: every node of the file is a joint (also nodes outside any scene), with the
+//!   node's TRS (or its decomposed matrix) as rest pose, so that FK yields world matrices. Unnamed
+//!   nodes are called `node{index}`. glTF allows duplicate names; joint names must be unique, so
+//!   nodes are named in file order and a node whose name is already taken gets `.{index}`
+//!   appended (`Hips`, `Hips.7`), repeatedly if that is taken too. The skeleton keeps the map to
+//!   node indices ([`Skeleton::source_index`](crate::Skeleton::source_index)).
+//! - **Skins**: one per file skin, joints as skeleton joints; identity where the file gives no
+//!   inverse bind matrices.
+//! - **Meshes**: one [`SkinnedMesh`](crate::skin::SkinnedMesh) per triangle primitive per mesh
+//!   node, in depth-first pre-order of the default scene (scene 0 if none is set; children in
+//!   array order, primitives in order), then mesh nodes outside that scene in node order. Strips
+//!   and fans become triangle lists; point and line primitives are skipped. All `JOINTS_n` /
+//!   `WEIGHTS_n` sets of a skinned primitive are concatenated into influences of width `4 * sets`.
+//! - **Clips**: one per animation (named after it, or `animation{index}`), with translation,
+//!   rotation and scale channels; morph-target weight channels are skipped.
+//!
+//! Nothing in a file can make the loader panic: accessors are read by a bounds-checked reader of
+//! our own (see `accessor.rs`), and every error names the file, the element and the problem.
+
+mod accessor;
+mod anims;
+mod container;
+mod meshes;
+mod nodes;
+mod skins;
+
+use std::path::Path;
+
+use gltf::json;
+
+use super::Asset;
+use crate::error::{Error, Result};
+
+/// A parsed document with its buffers and the file name used in errors.
+struct Doc<'a> {
+    file: &'a str,
+    root: &'a json::Root,
+    buffers: &'a [Vec<u8>],
+}
+
+impl Doc<'_> {
+    fn err(&self, element: impl Into<String>, problem: impl Into<String>) -> Error {
+        Error::format(self.file, element, problem)
+    }
+
+    /// Re-labels an error from a validating constructor (`Track::new`, ...) with our element name.
+    fn within(&self, element: impl Into<String>, e: Error) -> Error {
+        match e {
+            Error::Invalid {
+                element: inner,
+                problem,
+            } => self.err(element, format!("{inner}: {problem}")),
+            other => other,
+        }
+    }
+}
+
+/// Loads a `.gltf` or `.glb` file; external buffers are resolved beside it.
+pub fn load(path: &Path) -> Result<Asset> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let expect_glb = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("glb"));
+    let base = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    parse(&bytes, &path.display().to_string(), Some(base), expect_glb)
+}
+
+/// Loads glTF JSON or GLB from memory (fuzzing, WebAssembly). `name` is used in errors; external
+/// buffer files are read from `base_dir`, and are an error without it.
+pub fn load_slice(bytes: &[u8], name: &str, base_dir: Option<&Path>) -> Result<Asset> {
+    parse(bytes, name, base_dir, false)
+}
+
+fn parse(bytes: &[u8], file: &str, base_dir: Option<&Path>, expect_glb: bool) -> Result<Asset> {
+    let container = container::parse(bytes, file, base_dir, expect_glb)?;
+    let doc = Doc {
+        file,
+        root: &container.root,
+        buffers: &container.buffers,
+    };
+    let skeleton = nodes::skeleton(&doc)?;
+    let skins = skins::skins(&doc, &skeleton)?;
+    let meshes = meshes::meshes(&doc, &skeleton, &skins)?;
+    let clips = anims::clips(&doc, &skeleton)?;
+    Ok(Asset {
+        source: file.to_string(),
+        skeleton,
+        skins,
+        meshes,
+        clips,
+        bvh: None,
+    })
+}
