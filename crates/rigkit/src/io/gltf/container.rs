@@ -1,5 +1,10 @@
-//! From bytes to a validated glTF JSON document and its buffers: GLB chunks, JSON, data URIs and
-//! external buffer files.
+//! From bytes to the glTF JSON document and its buffers: GLB chunks, JSON, data URIs and external
+//! buffer files.
+//!
+//! The `gltf` crate parses the JSON into typed structs and decodes data URIs. Its `Document`
+//! validation is not used: it indexes accessors before range-checking them (gltf-json 1.4.1
+//! panics on a POSITION accessor index out of range), so every index is checked by the readers
+//! in this module's siblings instead, with errors in rigkit's terms.
 
 use std::path::Path;
 
@@ -40,36 +45,35 @@ pub(super) fn parse(
     };
     let root: json::Root = json::deserialize::from_slice(json_bytes)
         .map_err(|e| Error::format(file, "JSON", e.to_string()))?;
-    let document = gltf::Document::from_json(root).map_err(|e| wrap_gltf_error(file, e))?;
-    let root = document.into_json();
+    check_required_extensions(&root, file)?;
     let buffers = load_buffers(&root, file, base_dir, blob)?;
     Ok(Container { root, buffers })
 }
 
-/// Names the first offending element of a `gltf` crate error (validation errors carry a JSON path).
-fn wrap_gltf_error(file: &str, e: gltf::Error) -> Error {
-    match e {
-        gltf::Error::Validation(errors) if !errors.is_empty() => {
-            let (path, first) = &errors[0];
-            let more = match errors.len() - 1 {
-                0 => String::new(),
-                n => {
-                    let rest: Vec<String> = errors
-                        .iter()
-                        .skip(1)
-                        .take(4)
-                        .map(|(p, e)| format!("{p}: {e}"))
-                        .collect();
-                    format!(
-                        " (and {n} more: {}{})",
-                        rest.join("; "),
-                        if n > 4 { "; ..." } else { "" }
-                    )
-                }
-            };
-            Error::format(file, path.to_string(), format!("{first}{more}"))
-        }
-        other => Error::format(file, "glTF", other.to_string()),
+/// Extensions that do not change what rigkit reads (materials, textures, lights), or that it
+/// handles (KHR_mesh_quantization: integer attributes are accepted).
+fn extension_is_supported(name: &str) -> bool {
+    name == "KHR_mesh_quantization"
+        || name == "KHR_lights_punctual"
+        || ["KHR_materials_", "KHR_texture_", "EXT_texture_"]
+            .iter()
+            .any(|p| name.starts_with(p))
+}
+
+/// A required extension that rigkit does not understand (Draco, meshopt) is an error, as the
+/// specification asks, rather than silently wrong geometry.
+fn check_required_extensions(root: &json::Root, file: &str) -> Result<()> {
+    match root
+        .extensions_required
+        .iter()
+        .find(|e| !extension_is_supported(e))
+    {
+        Some(e) => Err(Error::format(
+            file,
+            "extensionsRequired",
+            format!("extension {e} is not supported"),
+        )),
+        None => Ok(()),
     }
 }
 

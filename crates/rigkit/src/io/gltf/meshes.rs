@@ -154,11 +154,7 @@ fn triangles(
         |n: usize, f: &dyn Fn(usize) -> [u32; 3]| (0..n.saturating_sub(2)).flat_map(f).collect();
     Ok(match prim.mode {
         Checked::Valid(Mode::TriangleStrip) => tri(idx.len(), &|i| {
-            if i % 2 == 0 {
-                [idx[i], idx[i + 1], idx[i + 2]]
-            } else {
-                [idx[i + 1], idx[i], idx[i + 2]]
-            }
+            [idx[i], idx[i + 1 + i % 2], idx[i + 2 - i % 2]]
         }),
         Checked::Valid(Mode::TriangleFan) => tri(idx.len(), &|i| [idx[i + 1], idx[i + 2], idx[0]]),
         _ => {
