@@ -8,8 +8,11 @@ use gltf::json::validation::Checked;
 use super::Doc;
 use crate::error::Result;
 
-/// Accessors without a buffer view are zero-filled; this caps what a tiny file can make us allocate.
-const MAX_UNBACKED_COMPONENTS: u64 = 1 << 24;
+/// What a file may make the loader decode, in components: at least this many, and otherwise
+/// [`BUDGET_PER_BUFFER_BYTE`] per buffer byte. Accessors without a buffer view (zero-filled) and
+/// accessors shared by many mesh instances could otherwise make a tiny file allocate gigabytes.
+pub(super) const MIN_DECODE_BUDGET: u64 = 1 << 24;
+pub(super) const BUDGET_PER_BUFFER_BYTE: u64 = 16;
 
 /// The bytes one accessor reads: element `i` starts at `data[i * stride..]`.
 struct Layout<'a> {
@@ -198,6 +201,17 @@ impl Doc<'_> {
         let csize = component_size(c);
         let elem_size = csize * comps;
         let count = a.count.0;
+        let total = count.saturating_mul(comps as u64);
+        let left = self.budget.get();
+        if total > left {
+            return Err(self.err(
+                element,
+                format!(
+                    "{total} components exceed what is left of the file's decoding budget ({left})"
+                ),
+            ));
+        }
+        self.budget.set(left - total);
         let mut out = match a.buffer_view {
             Some(view) => {
                 let l = self.layout(
@@ -215,16 +229,7 @@ impl Doc<'_> {
                 }
                 out
             }
-            None => {
-                let n = count.saturating_mul(comps as u64);
-                if n > MAX_UNBACKED_COMPONENTS {
-                    return Err(self.err(
-                        element,
-                        format!("count {count} without a buffer view is more than supported"),
-                    ));
-                }
-                vec![T::default(); n as usize]
-            }
+            None => vec![T::default(); total as usize],
         };
         if let Some(sparse) = &a.sparse {
             let element = format!("accessor {index} ({what}) sparse");

@@ -19,6 +19,9 @@
 //!
 //! Nothing in a file can make the loader panic: accessors are read by a bounds-checked reader of
 //! our own (see `accessor.rs`), and every error names the file, the element and the problem.
+//! The loader decodes at most 16 components per buffer byte (at least 2^24): each mesh instance
+//! gets its own copy of its vertices, so a file that instances a mesh more often than that is
+//! refused rather than allowed to exhaust memory.
 
 mod accessor;
 mod anims;
@@ -39,6 +42,8 @@ struct Doc<'a> {
     file: &'a str,
     root: &'a json::Root,
     buffers: &'a [Vec<u8>],
+    /// Components the readers may still decode (see `accessor::MIN_DECODE_BUDGET`).
+    budget: std::cell::Cell<u64>,
 }
 
 impl Doc<'_> {
@@ -77,12 +82,20 @@ pub fn load_slice(bytes: &[u8], name: &str, base_dir: Option<&Path>) -> Result<A
     parse(bytes, name, base_dir, false)
 }
 
+fn decode_budget(buffers: &[Vec<u8>]) -> u64 {
+    let bytes: u64 = buffers.iter().map(|b| b.len() as u64).sum();
+    bytes
+        .saturating_mul(accessor::BUDGET_PER_BUFFER_BYTE)
+        .max(accessor::MIN_DECODE_BUDGET)
+}
+
 fn parse(bytes: &[u8], file: &str, base_dir: Option<&Path>, expect_glb: bool) -> Result<Asset> {
     let container = container::parse(bytes, file, base_dir, expect_glb)?;
     let doc = Doc {
         file,
         root: &container.root,
         buffers: &container.buffers,
+        budget: std::cell::Cell::new(decode_budget(&container.buffers)),
     };
     let skeleton = nodes::skeleton(&doc)?;
     let skins = skins::skins(&doc, &skeleton)?;

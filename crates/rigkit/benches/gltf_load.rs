@@ -1,0 +1,103 @@
+//! Load time of a real glTF file (KayKit_Knight.glb: 3.6 MB, 15 primitives, 76 clips) with
+//! rigkit's loader, against an anchor measured in the same run: the `gltf` crate parsing the same
+//! bytes and reading the same accessors with its own (unchecked) readers.
+//!
+//! `cargo bench -p rigkit --bench gltf_load` (set RIGKIT_DATA if the data is not in ../shared/data).
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use criterion::{black_box, Criterion};
+
+fn data_file() -> Option<PathBuf> {
+    let dir = std::env::var_os("RIGKIT_DATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"));
+    let path = dir.join("gltf/KayKit_Knight.glb");
+    path.is_file().then_some(path)
+}
+
+/// The anchor: the same data read through the `gltf` crate's readers (no validation of ranges).
+fn gltf_crate_read(bytes: &[u8]) -> usize {
+    let g = gltf::Gltf::from_slice(bytes).expect("anchor parse");
+    let buffers = gltf::import_buffers(&g.document, None, g.blob.clone()).expect("anchor buffers");
+    let get = |b: gltf::Buffer| buffers.get(b.index()).map(|d| &d.0[..]);
+    let mut n = 0;
+    for mesh in g.document.meshes() {
+        for p in mesh.primitives() {
+            let r = p.reader(get);
+            n += r.read_positions().map_or(0, |i| i.count());
+            n += r.read_normals().map_or(0, |i| i.count());
+            n += r.read_indices().map_or(0, |i| i.into_u32().count());
+            n += r.read_joints(0).map_or(0, |i| i.into_u16().count());
+            n += r.read_weights(0).map_or(0, |i| i.into_f32().count());
+        }
+    }
+    for skin in g.document.skins() {
+        n += skin
+            .reader(get)
+            .read_inverse_bind_matrices()
+            .map_or(0, |i| i.count());
+    }
+    for anim in g.document.animations() {
+        for c in anim.channels() {
+            let r = c.reader(get);
+            n += r.read_inputs().map_or(0, |i| i.count());
+            n += r.read_outputs().map_or(0, |o| match o {
+                gltf::animation::util::ReadOutputs::Translations(i) => i.count(),
+                gltf::animation::util::ReadOutputs::Rotations(i) => i.into_f32().count(),
+                gltf::animation::util::ReadOutputs::Scales(i) => i.count(),
+                gltf::animation::util::ReadOutputs::MorphTargetWeights(i) => i.into_f32().count(),
+            });
+        }
+    }
+    n
+}
+
+fn median(f: &mut dyn FnMut(), runs: usize) -> Duration {
+    let mut t: Vec<Duration> = (0..runs)
+        .map(|_| {
+            let s = Instant::now();
+            f();
+            s.elapsed()
+        })
+        .collect();
+    t.sort();
+    t[runs / 2]
+}
+
+fn main() {
+    let Some(path) = data_file() else {
+        eprintln!("skipped: KayKit_Knight.glb not found (set RIGKIT_DATA)");
+        return;
+    };
+    let bytes = std::fs::read(&path).expect("read");
+    let mut ours = || {
+        black_box(rigkit::io::gltf::load_slice(&bytes, "KayKit_Knight.glb", None).expect("load"));
+    };
+    let mut anchor = || {
+        black_box(gltf_crate_read(&bytes));
+    };
+    ours();
+    anchor();
+    let (a, b) = (median(&mut ours, 31), median(&mut anchor, 31));
+    let from_disk = median(
+        &mut || drop(black_box(rigkit::io::gltf::load(&path).expect("load"))),
+        31,
+    );
+    println!(
+        "KayKit_Knight.glb ({} bytes): rigkit load_slice median {:.2} ms, load (from disk) {:.2} ms; \
+         gltf crate parse + read same accessors {:.2} ms; ratio rigkit/gltf-crate {:.2}",
+        bytes.len(),
+        a.as_secs_f64() * 1e3,
+        from_disk.as_secs_f64() * 1e3,
+        b.as_secs_f64() * 1e3,
+        a.as_secs_f64() / b.as_secs_f64()
+    );
+    let mut c = Criterion::default().sample_size(20).configure_from_args();
+    c.bench_function("gltf_load/rigkit KayKit_Knight", |bch| bch.iter(&mut ours));
+    c.bench_function("gltf_load/gltf crate anchor KayKit_Knight", |bch| {
+        bch.iter(&mut anchor)
+    });
+    c.final_summary();
+}
