@@ -19,12 +19,15 @@ struct Cli {
 enum Command {
     /// Skins, joints, meshes and clips of a glTF/GLB or BVH file.
     Info(cmd::info::Args),
+    /// World positions of every joint at one time or frame of a clip, as JSON.
+    Fk(cmd::fk::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Info(args) => cmd::info::run(args),
+        Command::Fk(args) => cmd::fk::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod fk;
 pub mod info;
 
 /// What every subcommand returns: the library's errors and I/O errors, printed by `main`.
