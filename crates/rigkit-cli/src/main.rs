@@ -22,6 +22,8 @@ enum Command {
     Info(cmd::info::Args),
     /// Build a procedural character, walk it, skin it with LBS and DQS, write meshes and pictures.
     Demo(cmd::demo::Args),
+    /// World positions of every joint at one time or frame of a clip, as JSON.
+    Fk(cmd::fk::Args),
 }
 
 fn main() -> ExitCode {
@@ -29,6 +31,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Info(args) => cmd::info::run(args),
         Command::Demo(args) => cmd::demo::run(args),
+        Command::Fk(args) => cmd::fk::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

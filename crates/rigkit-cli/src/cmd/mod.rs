@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod demo;
+pub mod fk;
 pub mod info;
 
 /// What every subcommand returns: the library's errors and I/O errors, printed by `main`.
