@@ -9,6 +9,8 @@ pub struct Influences {
     width: usize,
     joints: Vec<u16>,
     weights: Vec<f32>,
+    /// Cached so that deformers can check their palette without a pass over every vertex.
+    max_joint: usize,
 }
 
 impl Influences {
@@ -49,8 +51,9 @@ impl Influences {
         }
         // Zero-weight slots may carry any index in files; point them at joint 0 so that reading
         // them stays in bounds.
-        let joints = joints.iter().zip(&weights).map(|(&j, &w)| if w > 0.0 { j } else { 0 }).collect();
-        Ok(Influences { width, joints, weights })
+        let joints: Vec<u16> = joints.iter().zip(&weights).map(|(&j, &w)| if w > 0.0 { j } else { 0 }).collect();
+        let max_joint = joints.iter().copied().max().unwrap_or(0) as usize;
+        Ok(Influences { width, joints, weights, max_joint })
     }
 
     pub fn width(&self) -> usize {
@@ -75,6 +78,6 @@ impl Influences {
 
     /// Largest palette index referenced (0 when empty).
     pub fn max_joint(&self) -> usize {
-        self.joints.iter().copied().max().unwrap_or(0) as usize
+        self.max_joint
     }
 }

@@ -1,9 +1,14 @@
 //! Skins (which joints deform a mesh, and their bind matrices), meshes with per-vertex joint
 //! influences, the skinning palette, and the deformers: rigid, linear blend, dual quaternion.
 
+mod deform;
+mod dual_quat;
 mod influences;
+mod linear;
 mod palette;
+mod rigid;
 
+pub use deform::{deform, Method};
 pub use influences::Influences;
 pub use palette::{palette, Skin};
 

@@ -1,0 +1,163 @@
+//! The skinning entry point: checks the buffers once, picks a kernel for the method and the
+//! influence width, and runs it over fixed-size vertex blocks in parallel.
+
+use glam::{Affine3A, Vec3, Vec3A};
+use rayon::prelude::*;
+
+use super::Influences;
+use crate::error::{check_len, Error, Result};
+
+/// How joint transforms are combined at a vertex.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Method {
+    /// The transform of the joint with the largest weight (segmented, no blending).
+    Rigid,
+    /// Linear blend skinning: the weighted sum of the matrices (collapses under twist).
+    Linear,
+    /// Dual quaternion skinning (Kavan et al. 2008), Blender's "Preserve Volume".
+    DualQuat,
+}
+
+impl Method {
+    /// The name used on the command line and in files: `rigid`, `lbs`, `dqs`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Rigid => "rigid",
+            Method::Linear => "lbs",
+            Method::DualQuat => "dqs",
+        }
+    }
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Method {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Method> {
+        match s {
+            "rigid" => Ok(Method::Rigid),
+            "lbs" => Ok(Method::Linear),
+            "dqs" => Ok(Method::DualQuat),
+            _ => Err(Error::invalid("skinning method", format!("'{s}' is not one of lbs, dqs, rigid"))),
+        }
+    }
+}
+
+/// Vertices per parallel task. Fixed, so that the work split never depends on the thread count
+/// (each vertex is computed alone anyway, so results are bit-identical for any split).
+pub(super) const BLOCK: usize = 2048;
+
+/// Deforms bind-pose `positions` (and `normals`, which may be empty) by the skinning `palette`
+/// (joint model matrix × inverse bind matrix, see [`super::palette`]).
+///
+/// `out_positions` must have the length of `positions`; `out_normals` that of `normals` (empty
+/// when there are none). Normals are transformed by the blended 3×3 and renormalised (exact for
+/// rotations and uniform scale). Runs on the current rayon pool; the per-vertex work allocates
+/// nothing (DQS converts the palette into one small `Vec` per call, one entry per joint).
+pub fn deform(
+    method: Method,
+    palette: &[Affine3A],
+    influences: &Influences,
+    positions: &[Vec3],
+    normals: &[Vec3],
+    out_positions: &mut [Vec3],
+    out_normals: &mut [Vec3],
+) -> Result<()> {
+    let n = influences.vertex_count();
+    check_len("positions", positions.len(), n)?;
+    check_len("output positions", out_positions.len(), n)?;
+    if !normals.is_empty() {
+        check_len("normals", normals.len(), n)?;
+    }
+    check_len("output normals", out_normals.len(), normals.len())?;
+    if n == 0 {
+        return Ok(());
+    }
+    if influences.max_joint() >= palette.len() {
+        return Err(Error::invalid(
+            "palette",
+            format!("has {} matrices, the influences use joint {}", palette.len(), influences.max_joint()),
+        ));
+    }
+    if let Some(i) = palette.iter().position(|m| !m.is_finite()) {
+        return Err(Error::invalid(format!("palette matrix {i}"), "is not finite"));
+    }
+    let buffers = Buffers { influences, positions, normals, out_positions, out_normals };
+    match method {
+        Method::Rigid => buffers.run(&super::rigid::Rigid { palette }),
+        Method::Linear => buffers.run(&super::linear::Linear { palette }),
+        Method::DualQuat => {
+            let dq = super::dual_quat::DqPalette::new(palette);
+            if dq.is_rigid() {
+                buffers.run(&dq.rigid())
+            } else {
+                buffers.run(&dq.scaled())
+            }
+        }
+    }
+    Ok(())
+}
+
+/// What a deformer computes per vertex: a blended transform from the vertex's influences, then
+/// its action on a point and on a normal. `joints` and `weights` have the influence width; the
+/// kernels loop over them, which the compiler unrolls when the width is a constant.
+pub(super) trait Kernel: Sync {
+    type Blend;
+    fn blend(&self, joints: &[u16], weights: &[f32]) -> Self::Blend;
+    fn point(blend: &Self::Blend, p: Vec3A) -> Vec3A;
+    fn normal(blend: &Self::Blend, n: Vec3A) -> Vec3A;
+}
+
+struct Buffers<'a> {
+    influences: &'a Influences,
+    positions: &'a [Vec3],
+    normals: &'a [Vec3],
+    out_positions: &'a mut [Vec3],
+    out_normals: &'a mut [Vec3],
+}
+
+impl Buffers<'_> {
+    /// Dispatches on the width: 4 and 8 get their own compiled loop, others the generic one.
+    fn run<K: Kernel>(self, kernel: &K) {
+        match self.influences.width() {
+            4 => self.run_width::<K, 4>(kernel),
+            8 => self.run_width::<K, 8>(kernel),
+            _ => self.run_width::<K, 0>(kernel),
+        }
+    }
+
+    /// `W == 0` means the width is only known at run time.
+    fn run_width<K: Kernel, const W: usize>(self, kernel: &K) {
+        let width = if W == 0 { self.influences.width() } else { W };
+        let joints = self.influences.joints().par_chunks(BLOCK * width);
+        let weights = self.influences.weights().par_chunks(BLOCK * width);
+        let positions = self.positions.par_chunks(BLOCK);
+        let out_positions = self.out_positions.par_chunks_mut(BLOCK);
+        let blocks = joints.zip(weights).zip(positions).zip(out_positions);
+        if self.normals.is_empty() {
+            blocks.for_each(|(((js, ws), ps), out)| {
+                for (((js, ws), p), o) in js.chunks_exact(width).zip(ws.chunks_exact(width)).zip(ps).zip(out) {
+                    let (js, ws) = (&js[..width], &ws[..width]);
+                    let b = kernel.blend(js, ws);
+                    *o = K::point(&b, Vec3A::from(*p)).into();
+                }
+            });
+        } else {
+            let normals = self.normals.par_chunks(BLOCK);
+            let out_normals = self.out_normals.par_chunks_mut(BLOCK);
+            blocks.zip(normals.zip(out_normals)).for_each(|((((js, ws), ps), out), (ns, out_n))| {
+                let verts = ps.iter().zip(out).zip(ns.iter().zip(out_n));
+                for ((js, ws), ((p, o), (n, on))) in js.chunks_exact(width).zip(ws.chunks_exact(width)).zip(verts) {
+                    let (js, ws) = (&js[..width], &ws[..width]);
+                    let b = kernel.blend(js, ws);
+                    *o = K::point(&b, Vec3A::from(*p)).into();
+                    *on = K::normal(&b, Vec3A::from(*n)).into();
+                }
+            });
+        }
+    }
+}

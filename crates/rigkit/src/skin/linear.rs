@@ -1,0 +1,40 @@
+//! Linear blend skinning: the weighted sum of the palette matrices, applied to the vertex.
+
+use glam::{Affine3A, Mat3A, Vec3A};
+
+use super::deform::Kernel;
+
+pub(super) struct Linear<'a> {
+    pub palette: &'a [Affine3A],
+}
+
+impl Kernel for Linear<'_> {
+    type Blend = Affine3A;
+
+    /// Four SIMD multiply-adds per influence (three matrix columns and the translation).
+    #[inline(always)]
+    fn blend(&self, joints: &[u16], weights: &[f32]) -> Affine3A {
+        let m = &self.palette[joints[0] as usize];
+        let w = Vec3A::splat(weights[0]);
+        let (mut x, mut y, mut z, mut t) = (m.matrix3.x_axis * w, m.matrix3.y_axis * w, m.matrix3.z_axis * w, m.translation * w);
+        for (&j, &w) in joints[1..].iter().zip(&weights[1..]) {
+            let m = &self.palette[j as usize];
+            let w = Vec3A::splat(w);
+            x += m.matrix3.x_axis * w;
+            y += m.matrix3.y_axis * w;
+            z += m.matrix3.z_axis * w;
+            t += m.translation * w;
+        }
+        Affine3A { matrix3: Mat3A::from_cols(x, y, z), translation: t }
+    }
+
+    #[inline(always)]
+    fn point(m: &Affine3A, p: Vec3A) -> Vec3A {
+        m.transform_point3a(p)
+    }
+
+    #[inline(always)]
+    fn normal(m: &Affine3A, n: Vec3A) -> Vec3A {
+        (m.matrix3 * n).normalize_or_zero()
+    }
+}
