@@ -10,6 +10,7 @@ pub mod error;
 pub mod io;
 pub mod math;
 pub mod pose;
+pub mod procedural;
 pub mod skeleton;
 pub mod skin;
 

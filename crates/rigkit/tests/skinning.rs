@@ -333,3 +333,89 @@ fn zero_scale_palette_entries_collapse_without_nan() {
     let (op, on) = run(Method::DualQuat, &[zero, Affine3A::IDENTITY], &inf, &[Vec3::X], &[Vec3::Y]);
     assert!(op[0].is_finite() && on[0].is_finite(), "{op:?} {on:?}");
 }
+
+mod cylinder {
+    use super::*;
+    use rigkit::pose::local_to_model;
+    use rigkit::procedural::Cylinder;
+
+    /// Mean distance of a ring's vertices from the line through `center` along `axis`.
+    fn ring_radius(points: &[Vec3], center: Vec3, axis: Vec3) -> f32 {
+        let axis = axis.normalize();
+        points.iter().map(|&p| (p - center).reject_from_normalized(axis).length()).sum::<f32>() / points.len() as f32
+    }
+
+    #[test]
+    fn lbs_collapses_the_twisted_joint_and_dqs_keeps_its_radius() {
+        let c = Cylinder::DEMO;
+        let asset = c.asset().unwrap();
+        let pose = c.demo_pose().unwrap();
+        let mut world = vec![Affine3A::IDENTITY; c.bones];
+        local_to_model(&asset.skeleton, &pose, &mut world).unwrap();
+        let twist_joint = c.bones - 1;
+        let ring = c.ring(c.ring_at_joint(twist_joint).unwrap());
+        // The twist is about the bone's own axis, so the bone above and below share this axis.
+        let center = Vec3::from(world[twist_joint].translation);
+        let axis = world[twist_joint - 1].transform_vector3(Vec3::Y);
+        let radius = |method| {
+            let out = asset.skin_meshes(&pose, method).unwrap();
+            ring_radius(&out[0].positions[ring.clone()], center, axis) / c.radius
+        };
+        let (lbs, dqs) = (radius(Method::Linear), radius(Method::DualQuat));
+        // Closed form: ½(p + R₁₈₀ p) has no radial part; DQS twists the ring rigidly by 90°.
+        assert!(lbs < 0.10, "LBS ring keeps {:.1}% of its radius", lbs * 100.0);
+        assert!(dqs >= 0.99, "DQS ring keeps {:.1}% of its radius", dqs * 100.0);
+        // The bent joint: DQS keeps it round too.
+        let bend_ring = c.ring(c.ring_at_joint(1).unwrap());
+        let out = asset.skin_meshes(&pose, Method::DualQuat).unwrap();
+        let pts = &out[0].positions[bend_ring];
+        let centroid = pts.iter().copied().sum::<Vec3>() / pts.len() as f32;
+        let mean = pts.iter().map(|p| (*p - centroid).length()).sum::<f32>() / pts.len() as f32;
+        assert!((mean / c.radius - 1.0).abs() < 0.01, "bent ring radius {mean}");
+    }
+
+    #[test]
+    fn weights_follow_the_documented_smoothstep_hats() {
+        let c = Cylinder { rings: 31, segments: 4, radius: 1.0, length: 3.0, bones: 3 };
+        let asset = c.asset().unwrap();
+        let inf = &asset.meshes[0].influences;
+        assert_eq!(inf.width(), 2);
+        let s = |x: f64| if x > 0.0 { x * x * (3.0 - 2.0 * x) } else { 0.0 };
+        for k in 0..c.rings {
+            let y = k as f64 * 0.1;
+            let v = k * c.segments;
+            let mut w = [0.0f64; 3];
+            for slot in 0..2 {
+                w[inf.joints()[v * 2 + slot] as usize] += inf.weights()[v * 2 + slot] as f64;
+            }
+            // Hats around bone midpoints 0.5, 1.5, 2.5; the end bones keep weight 1 beyond theirs.
+            let mut expect = [0, 1, 2].map(|i| s(1.0 - (y - (i as f64 + 0.5)).abs()));
+            if y < 0.5 {
+                expect = [1.0, 0.0, 0.0];
+            }
+            if y > 2.5 {
+                expect = [0.0, 0.0, 1.0];
+            }
+            for i in 0..3 {
+                assert!((w[i] - expect[i]).abs() < 1e-5, "ring {k} bone {i}: {} vs {}", w[i], expect[i]);
+            }
+        }
+    }
+
+    #[test]
+    fn the_rest_pose_reproduces_the_bind_shape() {
+        let c = Cylinder { rings: 10, segments: 8, radius: 0.5, length: 2.0, bones: 4 };
+        let asset = c.asset().unwrap();
+        for method in [Method::Rigid, Method::Linear, Method::DualQuat] {
+            let out = asset.skin_meshes(asset.skeleton.rest_pose(), method).unwrap();
+            assert_eq!(out.len(), 1);
+            for (a, b) in out[0].positions.iter().zip(&asset.meshes[0].positions) {
+                assert!(a.abs_diff_eq(*b, 1e-6));
+            }
+        }
+        assert!(Cylinder { bones: 0, ..c }.asset().is_err());
+        assert!(Cylinder { radius: f32::NAN, ..c }.asset().is_err());
+        assert!(Cylinder { bones: 2, ..c }.demo_pose().is_err());
+        assert!(asset.skin_meshes(&asset.skeleton.rest_pose()[..2], Method::Linear).is_err());
+    }
+}

@@ -2,6 +2,9 @@
 
 pub mod bvh;
 pub mod gltf;
+mod skinning;
+
+pub use skinning::SkinnedOutput;
 
 use std::path::Path;
 
