@@ -19,12 +19,15 @@ struct Cli {
 enum Command {
     /// Skins, joints, meshes and clips of a glTF/GLB or BVH file.
     Info(cmd::info::Args),
+    /// Deformed vertices of every skinned mesh at a time of a clip, as JSON or OBJ.
+    Skin(cmd::skin::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Info(args) => cmd::info::run(args),
+        Command::Skin(args) => cmd::skin::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod info;
+pub mod skin;
 
 /// What every subcommand returns: the library's errors and I/O errors, printed by `main`.
 pub type CmdResult = Result<(), Box<dyn std::error::Error>>;

@@ -1,0 +1,112 @@
+//! `rigkit skin MODEL --out FILE`: deformed vertices of every skinned primitive at one time of a
+//! clip (or in the rest pose), as JSON or OBJ.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use rigkit::anim::SamplingCache;
+use rigkit::io::{Asset, SkinnedOutput};
+use rigkit::skin::Method;
+use rigkit::Error;
+
+use super::CmdResult;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// A .gltf, .glb or .bvh file.
+    model: PathBuf,
+    /// Clip name or index; without it, the rest pose.
+    #[arg(long)]
+    clip: Option<String>,
+    /// Time in seconds on the clip's own key axis (default: the clip's first key).
+    #[arg(long)]
+    time: Option<f32>,
+    /// lbs, dqs or rigid.
+    #[arg(long, default_value = "lbs")]
+    method: Method,
+    /// Output file: .json or .obj.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+pub fn run(args: Args) -> CmdResult {
+    let asset = super::load(&args.model, None)?;
+    let mut pose = asset.skeleton.rest_pose().to_vec();
+    let (clip_name, time) = match &args.clip {
+        Some(name) => {
+            let clip = asset.clip(name)?;
+            let time = args.time.unwrap_or(clip.start());
+            clip.sample(time, &mut SamplingCache::new(clip), &mut pose)?;
+            (Some(clip.name.clone()), time)
+        }
+        None => (None, args.time.unwrap_or(0.0)),
+    };
+    let ext = args.out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let json = match ext.as_deref() {
+        Some("json") => true,
+        Some("obj") => false,
+        _ => return Err(Error::invalid(format!("--out {}", args.out.display()), "expected a .json or .obj file name").into()),
+    };
+    let skinned = asset.skin_meshes(&pose, args.method)?;
+    let file = std::fs::File::create(&args.out).map_err(|e| Error::io(&args.out, e))?;
+    let mut w = std::io::BufWriter::new(file);
+    if json {
+        write_json(&mut w, &asset, &skinned, clip_name, time, args.method)?;
+    } else {
+        write_obj(&mut w, &asset, &skinned)?;
+    }
+    w.flush().map_err(|e| Error::io(&args.out, e))?;
+    Ok(())
+}
+
+fn write_json(
+    w: &mut impl Write,
+    asset: &Asset,
+    skinned: &[SkinnedOutput],
+    clip: Option<String>,
+    time: f32,
+    method: Method,
+) -> CmdResult {
+    let xyz = |v: &[glam::Vec3]| v.iter().map(|p| p.to_array()).collect::<Vec<_>>();
+    let meshes: Vec<_> = skinned
+        .iter()
+        .map(|s| {
+            let m = &asset.meshes[s.mesh];
+            serde_json::json!({
+                "node": m.name, "mesh": m.mesh, "primitive": m.primitive,
+                "positions": xyz(&s.positions), "normals": xyz(&s.normals),
+            })
+        })
+        .collect();
+    let doc = serde_json::json!({ "clip": clip, "time": time, "method": method.name(), "meshes": meshes });
+    serde_json::to_writer(&mut *w, &doc)?;
+    writeln!(w)?;
+    Ok(())
+}
+
+/// One OBJ object per primitive; OBJ indices are 1-based and global across objects.
+fn write_obj(w: &mut impl Write, asset: &Asset, skinned: &[SkinnedOutput]) -> CmdResult {
+    writeln!(w, "# rigkit skin: {}", asset.source)?;
+    let mut base = 1usize;
+    for s in skinned {
+        let m = &asset.meshes[s.mesh];
+        writeln!(w, "o {}_mesh{}_primitive{}", m.name.replace(char::is_whitespace, "_"), m.mesh, m.primitive)?;
+        for p in &s.positions {
+            writeln!(w, "v {} {} {}", p.x, p.y, p.z)?;
+        }
+        for n in &s.normals {
+            writeln!(w, "vn {} {} {}", n.x, n.y, n.z)?;
+        }
+        let with_normals = !s.normals.is_empty();
+        for t in m.indices.chunks_exact(3) {
+            let [a, b, c] = [t[0], t[1], t[2]].map(|i| base + i as usize);
+            if with_normals {
+                writeln!(w, "f {a}//{a} {b}//{b} {c}//{c}")?;
+            } else {
+                writeln!(w, "f {a} {b} {c}")?;
+            }
+        }
+        base += s.positions.len();
+    }
+    Ok(())
+}
