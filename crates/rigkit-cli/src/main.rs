@@ -24,6 +24,8 @@ enum Command {
     Demo(cmd::demo::Args),
     /// World positions of every joint at one time or frame of a clip, as JSON.
     Fk(cmd::fk::Args),
+    /// Deformed vertices of every skinned mesh at a time of a clip, as JSON or OBJ.
+    Skin(cmd::skin::Args),
 }
 
 fn main() -> ExitCode {
@@ -32,6 +34,7 @@ fn main() -> ExitCode {
         Command::Info(args) => cmd::info::run(args),
         Command::Demo(args) => cmd::demo::run(args),
         Command::Fk(args) => cmd::fk::run(args),
+        Command::Skin(args) => cmd::skin::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -3,6 +3,7 @@
 pub mod demo;
 pub mod fk;
 pub mod info;
+pub mod skin;
 
 /// What every subcommand returns: the library's errors and I/O errors, printed by `main`.
 pub type CmdResult = Result<(), Box<dyn std::error::Error>>;

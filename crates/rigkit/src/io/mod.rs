@@ -3,6 +3,9 @@
 pub mod bvh;
 pub mod gltf;
 pub mod obj;
+mod skinning;
+
+pub use skinning::SkinnedOutput;
 
 use std::path::Path;
 
