@@ -14,13 +14,15 @@ pub struct Canvas {
 }
 
 /// Where a panel of the canvas looks: world points are rotated by `rotation` about `center`, then
-/// x goes right and y up, `pixels_per_metre`, with `center` at pixel `origin`.
+/// x goes right and y up, `pixels_per_metre`, with `center` at pixel `origin`; nothing is drawn
+/// outside the panel `(x, y, width, height)`.
 #[derive(Clone, Copy)]
 pub struct View {
     pub rotation: Quat,
     pub center: Vec3,
     pub pixels_per_metre: f32,
     pub origin: (f32, f32),
+    pub panel: (f32, f32, f32, f32),
 }
 
 impl View {
@@ -43,7 +45,7 @@ impl View {
         });
         let extent = corners.fold(Vec3::ZERO, |m, c| m.max(c.abs()));
         let ppm = 0.45 * (w / extent.x.max(1e-6)).min(h / extent.y.max(1e-6));
-        View { rotation, center, pixels_per_metre: ppm, origin: (x + w / 2.0, y + h / 2.0) }
+        View { rotation, center, pixels_per_metre: ppm, origin: (x + w / 2.0, y + h / 2.0), panel }
     }
 }
 
@@ -67,20 +69,23 @@ impl Canvas {
             if a.max(b).max(c) >= projected.len() {
                 continue;
             }
-            self.triangle([projected[a], projected[b], projected[c]], [shade[a], shade[b], shade[c]]);
+            self.triangle([projected[a], projected[b], projected[c]], [shade[a], shade[b], shade[c]], view.panel);
         }
     }
 
-    fn triangle(&mut self, p: [Vec3; 3], c: [Vec3; 3]) {
+    fn triangle(&mut self, p: [Vec3; 3], c: [Vec3; 3], panel: (f32, f32, f32, f32)) {
         let area = (p[1].x - p[0].x) * (p[2].y - p[0].y) - (p[2].x - p[0].x) * (p[1].y - p[0].y);
         if area.abs() < 1e-12 {
             return;
         }
-        let x0 = p.iter().map(|v| v.x).fold(f32::INFINITY, f32::min).floor().max(0.0) as usize;
-        let x1 = p.iter().map(|v| v.x).fold(f32::NEG_INFINITY, f32::max).ceil().min(self.width as f32 - 1.0);
-        let y0 = p.iter().map(|v| v.y).fold(f32::INFINITY, f32::min).floor().max(0.0) as usize;
-        let y1 = p.iter().map(|v| v.y).fold(f32::NEG_INFINITY, f32::max).ceil().min(self.height as f32 - 1.0);
-        if x1 < 0.0 || y1 < 0.0 {
+        let (px0, py0) = (panel.0.max(0.0), panel.1.max(0.0));
+        let px1 = (panel.0 + panel.2).min(self.width as f32) - 1.0;
+        let py1 = (panel.1 + panel.3).min(self.height as f32) - 1.0;
+        let x0 = p.iter().map(|v| v.x).fold(f32::INFINITY, f32::min).floor().max(px0) as usize;
+        let x1 = p.iter().map(|v| v.x).fold(f32::NEG_INFINITY, f32::max).ceil().min(px1);
+        let y0 = p.iter().map(|v| v.y).fold(f32::INFINITY, f32::min).floor().max(py0) as usize;
+        let y1 = p.iter().map(|v| v.y).fold(f32::NEG_INFINITY, f32::max).ceil().min(py1);
+        if x1 < px0 || y1 < py0 {
             return;
         }
         for y in y0..=y1 as usize {

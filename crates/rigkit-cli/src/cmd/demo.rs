@@ -106,7 +106,7 @@ pub fn run(args: Args) -> CmdResult {
         let (p, n, model) = skin(&c, &twisted, method)?;
         let ratio = elbow_ring_ratio(&c, &p, &model);
         println!("twisted forearm (180°), {label}: elbow ring keeps {:.1}% of its radius", 100.0 * ratio);
-        let lo = Vec3::new(0.15, 1.30, -0.15);
+        let lo = Vec3::new(0.28, 1.30, -0.15);
         let hi = Vec3::new(0.95, 1.60, 0.15);
         let view = View::fit(Quat::from_rotation_x(0.35), lo, hi, ((i * w / 2) as f32, 0.0, (w / 2) as f32, h as f32));
         canvas.draw_mesh(&view, &p, &n, &colors, &c.mesh.indices);

@@ -75,14 +75,15 @@ pub struct HumanoidDetail {
 }
 
 impl Default for HumanoidDetail {
-    /// About 9,000 vertices.
+    /// About 17,000 vertices.
     fn default() -> Self {
         HumanoidDetail { segments: 32, ring_spacing: 0.015, cap_rings: 6 }
     }
 }
 
-/// Builds the humanoid. Weights: 4 influences, [`distance_weights`] with falloff 8, a
-/// compromise between smooth joints and limbs that stay rigid away from them.
+/// Builds the humanoid. Weights: 4 influences, [`distance_weights`] with falloff 8 (a compromise
+/// between smooth joints and limbs that stay rigid away from them), each capsule's vertices homed
+/// on its bone so that an arm does not capture the chest it hangs beside.
 pub fn humanoid(detail: HumanoidDetail) -> Result<Character> {
     let joints = BONES
         .iter()
@@ -94,13 +95,15 @@ pub fn humanoid(detail: HumanoidDetail) -> Result<Character> {
     let mut normals = Vec::new();
     let mut indices = Vec::new();
     let mut segments = Vec::with_capacity(BONES.len());
+    let mut home = Vec::new();
     for (j, b) in BONES.iter().enumerate() {
         let head = Vec3::from(model[j].translation);
         let tail = head + b.tip;
-        segments.push(BoneSegment { palette_index: j as u16, head, tail });
+        segments.push(BoneSegment { palette_index: j as u16, head, tail, parent: b.parent });
         capsule(head, tail, b.radius, detail, &mut positions, &mut normals, &mut indices);
+        home.resize(positions.len(), j);
     }
-    let influences = distance_weights(&positions, &segments, 4, 8.0)?;
+    let influences = distance_weights(&positions, Some(&home), &segments, 4, 8.0)?;
     let inverse_binds: Vec<Affine3A> = model.iter().map(Affine3A::inverse).collect();
     let skin = Skin::new("humanoid", (0..BONES.len() as u32).collect(), inverse_binds, skeleton.len())?;
     let mesh = SkinnedMesh {

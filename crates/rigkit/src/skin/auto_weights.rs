@@ -5,12 +5,14 @@ use glam::Vec3;
 use crate::error::{Error, Result};
 use crate::skin::Influences;
 
-/// A bone as a segment from its joint to its child (or tip), with its palette index.
+/// A bone as a segment from its joint to its child (or tip), with its palette index and the index
+/// of its parent bone in the same list.
 #[derive(Clone, Copy, Debug)]
 pub struct BoneSegment {
     pub palette_index: u16,
     pub head: Vec3,
     pub tail: Vec3,
+    pub parent: Option<usize>,
 }
 
 /// Distance from `p` to the segment `[a, b]`.
@@ -27,7 +29,18 @@ fn segment_distance(p: Vec3, a: Vec3, b: Vec3) -> f32 {
 /// two bones depends on how much farther the second one is, not on the limb's thickness: a vertex
 /// equidistant from two bones (at a joint) gets half of each, and one twice as far from its second
 /// bone gets `2^-falloff` of it. Higher `falloff` gives tighter, more rigid joints.
-pub fn distance_weights(positions: &[Vec3], bones: &[BoneSegment], width: usize, falloff: f32) -> Result<Influences> {
+///
+/// Pure distance lets a bone capture surface it merely passes near (an arm hanging beside the
+/// chest). `home`, when given, names for each vertex the bone it belongs to (a segmentation, e.g.
+/// the limb a mesh part was modelled for); the vertex is then weighted only among that bone, its
+/// parent and its children.
+pub fn distance_weights(
+    positions: &[Vec3],
+    home: Option<&[usize]>,
+    bones: &[BoneSegment],
+    width: usize,
+    falloff: f32,
+) -> Result<Influences> {
     if bones.is_empty() {
         return Err(Error::invalid("bones", "no bone segments given"));
     }
@@ -36,6 +49,17 @@ pub fn distance_weights(positions: &[Vec3], bones: &[BoneSegment], width: usize,
     }
     if let Some(i) = bones.iter().position(|b| !(b.head.is_finite() && b.tail.is_finite())) {
         return Err(Error::invalid(format!("bone {i}"), "segment is not finite"));
+    }
+    if let Some(i) = bones.iter().position(|b| b.parent.is_some_and(|p| p >= bones.len())) {
+        return Err(Error::invalid(format!("bone {i}"), "parent index is out of range"));
+    }
+    if let Some(home) = home {
+        if home.len() != positions.len() {
+            return Err(Error::invalid("home", format!("has {} entries for {} vertices", home.len(), positions.len())));
+        }
+        if let Some(v) = home.iter().position(|&b| b >= bones.len()) {
+            return Err(Error::invalid(format!("vertex {v}"), format!("home bone {} is out of range", home[v])));
+        }
     }
     let width = width.clamp(1, bones.len());
     let palette_len = bones.iter().map(|b| b.palette_index as usize + 1).max().unwrap_or(0);
@@ -47,11 +71,20 @@ pub fn distance_weights(positions: &[Vec3], bones: &[BoneSegment], width: usize,
             return Err(Error::invalid(format!("vertex {v}"), "position is not finite"));
         }
         nearest.clear();
-        nearest.extend(bones.iter().map(|b| (segment_distance(p, b.head, b.tail), b.palette_index)));
+        let candidates = bones.iter().enumerate().filter(|&(i, b)| match home {
+            None => true,
+            Some(home) => {
+                let h = home[v];
+                i == h || bones[h].parent == Some(i) || b.parent == Some(h)
+            }
+        });
+        nearest.extend(candidates.map(|(_, b)| (segment_distance(p, b.head, b.tail), b.palette_index)));
         // Ties broken by palette index so that the result does not depend on sort stability.
         nearest.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         let d_min = nearest[0].0.max(1e-6);
-        for &(d, j) in &nearest[..width] {
+        for k in 0..width {
+            // Fewer candidates than `width`: pad with zero weights.
+            let (d, j) = nearest.get(k).copied().unwrap_or((f32::INFINITY, nearest[0].1));
             joints.push(j);
             weights.push((d_min / d.max(1e-6)).powf(falloff));
         }
@@ -66,18 +99,24 @@ mod tests {
     #[test]
     fn joint_vertices_split_evenly_and_mid_bone_vertices_stay_rigid() {
         let bones = [
-            BoneSegment { palette_index: 0, head: Vec3::ZERO, tail: Vec3::X },
-            BoneSegment { palette_index: 1, head: Vec3::X, tail: Vec3::X * 2.0 },
+            BoneSegment { palette_index: 0, head: Vec3::ZERO, tail: Vec3::X, parent: None },
+            BoneSegment { palette_index: 1, head: Vec3::X, tail: Vec3::X * 2.0, parent: Some(0) },
+            BoneSegment { palette_index: 2, head: Vec3::X * 2.0, tail: Vec3::X * 3.0, parent: Some(1) },
         ];
         // At the joint (x = 1, off-axis by 0.1): both segments are at distance 0.1.
         let at_joint = Vec3::new(1.0, 0.1, 0.0);
         // Mid first bone: distance 0.1 to bone 0 and sqrt(0.5² + 0.1²) to bone 1.
         let mid = Vec3::new(0.5, 0.1, 0.0);
-        let inf = distance_weights(&[at_joint, mid], &bones, 2, 4.0).unwrap();
+        let inf = distance_weights(&[at_joint, mid], None, &bones, 2, 4.0).unwrap();
         let w = inf.weights();
         assert!((w[0] - 0.5).abs() < 1e-6 && (w[1] - 0.5).abs() < 1e-6);
         let ratio = (0.1f32 / (0.25f32 + 0.01).sqrt()).powi(4);
         assert!((w[3] - ratio / (1.0 + ratio)).abs() < 1e-6, "{w:?}");
-        assert!(distance_weights(&[Vec3::NAN], &bones, 2, 4.0).is_err());
+        assert!(distance_weights(&[Vec3::NAN], None, &bones, 2, 4.0).is_err());
+        // At x = 2.9, homed on bone 0: bone 2 is not a neighbour of bone 0, so only 0 and 1 count.
+        let far = Vec3::new(2.9, 0.1, 0.0);
+        let homed = distance_weights(&[far], Some(&[0]), &bones, 3, 4.0).unwrap();
+        assert_eq!(&homed.joints()[..2], &[1, 0]);
+        assert_eq!(homed.weights()[2], 0.0);
     }
 }
