@@ -1,7 +1,7 @@
 # The two commands a new user needs: `make demo` and `make test`.
 CARGO ?= cargo
 
-.PHONY: demo test build
+.PHONY: demo test build test-threejs
 
 build:
 	$(CARGO) build --release --bin rigkit
@@ -11,3 +11,9 @@ demo: build
 
 test:
 	$(CARGO) test --workspace --release
+	$(MAKE) test-threejs
+
+# rigkit's LBS against three.js on every glTF model of the data folder (reference/README.md).
+test-threejs: build
+	npm ci --prefix reference/threejs --no-audit --no-fund
+	node reference/threejs/compare.mjs
