@@ -220,6 +220,18 @@ export async function forEachCase(file, onCase) {
   return diagonal;
 }
 
+/** Results (rigkit layout) of clip `clipIndex` at each of `times`, for one-off cross-checks. */
+export async function skinAt(file, clipIndex, times) {
+  const { original, gltf } = await loadModel(file);
+  const rest = saveRest(gltf.scene);
+  const prims = skinnedPrimitives(gltf, original);
+  const clip = gltf.animations[clipIndex];
+  return times.map((time) => {
+    pose(gltf, rest, clip, time);
+    return { clip: original.animations[clipIndex].name ?? null, time, method: 'lbs', meshes: skinnedPositions(prims) };
+  });
+}
+
 async function main() {
   const [file, outDir] = process.argv.slice(2);
   if (!file || !outDir) {
