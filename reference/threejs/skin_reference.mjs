@@ -52,7 +52,30 @@ export async function loadModel(file) {
   const buffer = glb.buffer.slice(glb.byteOffset, glb.byteOffset + glb.byteLength);
   const gltf = await new Promise((resolve, reject) => new GLTFLoader().parse(buffer, '', resolve, reject));
   checkSameStructure(file, original, gltf.parser.json);
+  normalizeRotations(gltf);
   return { original, gltf };
+}
+
+/**
+ * glTF rotations are unit quaternions, but some files round them (SimpleSkin's keys have
+ * |q| = 1 +- 1.5e-4). three.js uses such keys as they are: its slerp does not renormalise and a
+ * non-unit quaternion makes a scaled, sheared matrix. The reference normalises rotation keys and
+ * node rotations first, so that it shows the rotation the file means (as rigkit's loader does).
+ */
+function normalizeRotations(gltf) {
+  gltf.scene.traverse((o) => o.quaternion.normalize());
+  for (const clip of gltf.animations) {
+    for (const track of clip.tracks) {
+      if (!(track instanceof THREE.QuaternionKeyframeTrack)) continue;
+      const cubic = track.values.length === 12 * track.times.length;
+      const v = track.values;
+      for (let k = 0; k < track.times.length; k++) {
+        const b = cubic ? 12 * k + 4 : 4 * k;
+        const n = Math.hypot(v[b], v[b + 1], v[b + 2], v[b + 3]);
+        for (let c = 0; c < 4; c++) v[b + c] /= n;
+      }
+    }
+  }
 }
 
 function checkSameStructure(file, a, b) {
