@@ -72,7 +72,7 @@ async function compareModel(model, tmp) {
   const failures = [];
   const diagonal = await forEachCase(model, async ({ clipIndex, result }, diag) => {
     cases++;
-    const label = clipIndex === null ? 'rest pose' : `clip ${clipIndex} '${result.clip}' t=${result.time}`;
+    const label = clipIndex === null ? 'rest pose' : `clip ${clipIndex} '${result.clip ?? "(unnamed)"}' t=${result.time}`;
     const args = ['skin', model, '--method', 'lbs', '--out', out];
     if (clipIndex !== null) args.push('--clip', String(clipIndex), '--time', String(result.time));
     try {

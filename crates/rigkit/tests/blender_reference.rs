@@ -29,25 +29,47 @@ fn positions(mesh: &Value) -> Vec<[f64; 3]> {
     let rows = mesh["positions"].as_array().expect("positions array");
     rows.iter()
         .map(|p| {
-            let c: Vec<f64> = p.as_array().expect("vertex").iter().map(|x| x.as_f64().expect("number")).collect();
+            let c: Vec<f64> = p
+                .as_array()
+                .expect("vertex")
+                .iter()
+                .map(|x| x.as_f64().expect("number"))
+                .collect();
             [c[0], c[1], c[2]]
         })
         .collect()
 }
 
 /// Per vertex of `mesh`: does it blend two palette rotations that are ~180 degrees apart?
-fn hemisphere_ties(asset: &io::Asset, mesh: &rigkit::skin::SkinnedMesh, local: &[rigkit::math::Transform]) -> Vec<bool> {
+fn hemisphere_ties(
+    asset: &io::Asset,
+    mesh: &rigkit::skin::SkinnedMesh,
+    local: &[rigkit::math::Transform],
+) -> Vec<bool> {
     let mut model = vec![Affine3A::IDENTITY; local.len()];
     rigkit::pose::local_to_model(&asset.skeleton, local, &mut model).expect("FK");
     let skin = &asset.skins[mesh.skin.expect("skinned")];
     let mut palette = vec![Affine3A::IDENTITY; skin.len()];
     rigkit::skin::palette(skin, &model, &mut palette).expect("palette");
-    let rotations: Vec<_> = palette.iter().map(|m| m.to_scale_rotation_translation().1).collect();
-    let (joints, weights, width) = (mesh.influences.joints(), mesh.influences.weights(), mesh.influences.width());
+    let rotations: Vec<_> = palette
+        .iter()
+        .map(|m| m.to_scale_rotation_translation().1)
+        .collect();
+    let (joints, weights, width) = (
+        mesh.influences.joints(),
+        mesh.influences.weights(),
+        mesh.influences.width(),
+    );
     (0..mesh.vertex_count())
         .map(|v| {
-            let used: Vec<usize> = (v * width..(v + 1) * width).filter(|&k| weights[k] > 0.0).map(|k| joints[k] as usize).collect();
-            used.iter().any(|&a| used.iter().any(|&b| rotations[a].dot(rotations[b]).abs() < HEMISPHERE_TIE))
+            let used: Vec<usize> = (v * width..(v + 1) * width)
+                .filter(|&k| weights[k] > 0.0)
+                .map(|k| joints[k] as usize)
+                .collect();
+            used.iter().any(|&a| {
+                used.iter()
+                    .any(|&b| rotations[a].dot(rotations[b]).abs() < HEMISPHERE_TIE)
+            })
         })
         .collect()
 }
@@ -80,27 +102,58 @@ fn check(model: &Path, reference: &str, method: Method) -> (f64, usize) {
             assert_eq!(name, clip.name, "{reference}: clip");
         }
         let mut local = asset.skeleton.rest_pose().to_vec();
-        clip.sample(time, &mut SamplingCache::new(clip), &mut local).expect("sample");
+        clip.sample(time, &mut SamplingCache::new(clip), &mut local)
+            .expect("sample");
         let skinned = asset.skin_meshes(&local, method).expect("skin");
         let expected = case["meshes"].as_array().expect("meshes");
-        assert_eq!(skinned.len(), expected.len(), "{reference} t={time}: skinned primitive count");
+        assert_eq!(
+            skinned.len(),
+            expected.len(),
+            "{reference} t={time}: skinned primitive count"
+        );
         let all: Vec<[f64; 3]> = expected.iter().flat_map(positions).collect();
         let diagonal = bbox_diagonal(&all);
         for (ours, theirs) in skinned.iter().zip(expected) {
             let mesh = &asset.meshes[ours.mesh];
-            assert_eq!(mesh.name, theirs["node"].as_str().expect("node"), "{reference} t={time}: node");
-            assert_eq!(mesh.mesh as u64, theirs["mesh"].as_u64().expect("mesh"), "{reference}: mesh index");
-            assert_eq!(mesh.primitive as u64, theirs["primitive"].as_u64().expect("primitive"), "{reference}: primitive");
+            assert_eq!(
+                mesh.name,
+                theirs["node"].as_str().expect("node"),
+                "{reference} t={time}: node"
+            );
+            assert_eq!(
+                mesh.mesh as u64,
+                theirs["mesh"].as_u64().expect("mesh"),
+                "{reference}: mesh index"
+            );
+            assert_eq!(
+                mesh.primitive as u64,
+                theirs["primitive"].as_u64().expect("primitive"),
+                "{reference}: primitive"
+            );
             let theirs = positions(theirs);
-            assert_eq!(ours.positions.len(), theirs.len(), "{reference} t={time}: vertex count of '{}'", mesh.name);
+            assert_eq!(
+                ours.positions.len(),
+                theirs.len(),
+                "{reference} t={time}: vertex count of '{}'",
+                mesh.name
+            );
             let ties = match method {
                 Method::DualQuat => hemisphere_ties(&asset, mesh, &local),
                 _ => vec![false; theirs.len()],
             };
             skipped += ties.iter().filter(|&&t| t).count();
             let (mut max, mut at) = (0.0f64, 0);
-            for (i, (p, q)) in ours.positions.iter().zip(&theirs).enumerate().filter(|&(i, _)| !ties[i]) {
-                let d = ((p.x as f64 - q[0]).powi(2) + (p.y as f64 - q[1]).powi(2) + (p.z as f64 - q[2]).powi(2)).sqrt();
+            for (i, (p, q)) in ours
+                .positions
+                .iter()
+                .zip(&theirs)
+                .enumerate()
+                .filter(|&(i, _)| !ties[i])
+            {
+                let d = ((p.x as f64 - q[0]).powi(2)
+                    + (p.y as f64 - q[1]).powi(2)
+                    + (p.z as f64 - q[2]).powi(2))
+                .sqrt();
                 if d > max {
                     (max, at) = (d, i);
                 }
@@ -122,12 +175,20 @@ fn check(model: &Path, reference: &str, method: Method) -> (f64, usize) {
 
 #[test]
 fn cylinder_bend_twist_lbs_matches_blender() {
-    check(&blender_dir().join("cylinder_twist.glb"), "cylinder_lbs.json", Method::Linear);
+    check(
+        &blender_dir().join("cylinder_twist.glb"),
+        "cylinder_lbs.json",
+        Method::Linear,
+    );
 }
 
 #[test]
 fn cylinder_bend_twist_dqs_matches_blender() {
-    let (_, skipped) = check(&blender_dir().join("cylinder_twist.glb"), "cylinder_dqs.json", Method::DualQuat);
+    let (_, skipped) = check(
+        &blender_dir().join("cylinder_twist.glb"),
+        "cylinder_dqs.json",
+        Method::DualQuat,
+    );
     // At t = 1 s the mid/end blend region (0.5 < y < 0.9: 40 of the 100 rings) is a tie; at 0.5 s nothing is.
     assert_eq!(skipped, 4000, "hemisphere-tie vertices");
 }
@@ -142,6 +203,10 @@ fn cesium_man_lbs_matches_blender() {
 #[test]
 fn cesium_man_dqs_matches_blender() {
     if let Some(model) = common::data_file("gltf/CesiumMan.glb") {
-        assert_eq!(check(&model, "CesiumMan_dqs.json", Method::DualQuat).1, 0, "no hemisphere ties expected");
+        assert_eq!(
+            check(&model, "CesiumMan_dqs.json", Method::DualQuat).1,
+            0,
+            "no hemisphere ties expected"
+        );
     }
 }
