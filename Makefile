@@ -1,7 +1,7 @@
 # The two commands a new user needs: `make demo` and `make test`.
 CARGO ?= cargo
 
-.PHONY: demo test build test-threejs
+.PHONY: demo test build test-threejs test-python
 
 build:
 	$(CARGO) build --release --bin rigkit
@@ -12,6 +12,16 @@ demo: build
 test:
 	$(CARGO) test --workspace --release
 	$(MAKE) test-threejs
+	$(MAKE) test-python
+
+# The Python package, built by maturin into a project-local virtual environment, tested with
+# pytest against numpy references, libigl and the CLI.
+VENV ?= .venv
+test-python: build
+	test -x $(VENV)/bin/python || python3 -m venv $(VENV)
+	$(VENV)/bin/pip install -q -r crates/rigkit-python/requirements-test.txt
+	$(VENV)/bin/pip install -q ./crates/rigkit-python
+	cd crates/rigkit-python/tests && ../../../$(VENV)/bin/python -m pytest -q
 
 # rigkit's LBS against three.js on every glTF model of the data folder (reference/README.md).
 test-threejs: build

@@ -91,14 +91,14 @@ def test_cylinder_against_libigl():
     ours, _ = rigkit.skin.lbs(palette, idx, w, pos)
     scale = np.abs(ref_lbs).max()
     assert np.abs(ours - ref_lbs).max() <= 1e-5 * scale
-    # libigl's DQS takes rotations (w, x, y, z order in its Eigen quaternion list) and translations.
+    # libigl's DQS takes rotations as (B,4) x, y, z, w quaternions (Eigen's coefficient order) and translations.
     from reference import matrix_to_quat
 
     q = matrix_to_quat(palette[:, :3, :3].astype(np.float64))
     for j in range(1, 3):  # igl.dqs does no hemisphere fix: give it quaternions in one hemisphere.
         if np.dot(q[j], q[j - 1]) < 0:
             q[j] = -q[j]
-    vQ = q[:, [3, 0, 1, 2]]
+    vQ = np.ascontiguousarray(q)
     vT = palette[:, :3, 3].astype(np.float64)
     ref_dqs = igl.dqs(pos.astype(np.float64), w.astype(np.float64), vQ, vT)
     ours_dqs, _ = rigkit.skin.dqs(palette, idx, w, pos)

@@ -120,22 +120,22 @@ def run(repeat=15):
             t = np.concatenate([pal[j, :3, :].T for j in range(len(pal))], 0).astype(np.float64)
             rows[(case, "libigl lbs_matrix product")] = _median_rate(lambda: m @ t, n, repeat)
             if hasattr(igl, "dqs") and w.shape[1] == len(pal):
-                vq = _quaternions_wxyz(pal)
+                vq = np.ascontiguousarray(_quaternions_xyzw(pal))
                 vt = pal[:, :3, 3].astype(np.float64)
                 rows[(case, "libigl 2.5 dqs")] = _median_rate(lambda: igl.dqs(v64, dense, vq, vt), n, max(3, repeat // 3))
     return rows
 
 
-def _quaternions_wxyz(palette):
-    """Rotation parts of a palette as w, x, y, z quaternions in one hemisphere (igl.dqs does no
-    hemisphere fix of its own)."""
+def _quaternions_xyzw(palette):
+    """Rotation parts of a palette as x, y, z, w quaternions (Eigen's coefficient order, which
+    igl.dqs takes) in one hemisphere (igl.dqs does no hemisphere fix of its own)."""
     q = []
     for m in palette[:, :3, :3].astype(np.float64):
         w = np.sqrt(max(0.0, 1 + np.trace(m))) / 2
         x = np.copysign(np.sqrt(max(0.0, 1 + m[0, 0] - m[1, 1] - m[2, 2])) / 2, m[2, 1] - m[1, 2])
         y = np.copysign(np.sqrt(max(0.0, 1 - m[0, 0] + m[1, 1] - m[2, 2])) / 2, m[0, 2] - m[2, 0])
         z = np.copysign(np.sqrt(max(0.0, 1 - m[0, 0] - m[1, 1] + m[2, 2])) / 2, m[1, 0] - m[0, 1])
-        v = np.array([w, x, y, z])
+        v = np.array([x, y, z, w])
         if q and np.dot(q[-1], v) < 0:
             v = -v
         q.append(v)
