@@ -51,24 +51,6 @@ pub fn floats<'py>(obj: &Bound<'py, PyAny>, name: &str, shape: &[Option<usize>])
     Ok(Floats { data, shape: dims })
 }
 
-/// Reads an integer array (any integer dtype) of the given shape as i64.
-pub fn ints(obj: &Bound<'_, PyAny>, name: &str, shape: &[Option<usize>]) -> PyResult<(Vec<i64>, Vec<usize>)> {
-    let np = obj.py().import("numpy")?;
-    let is_int = obj
-        .getattr("dtype")
-        .and_then(|d| np.call_method1("issubdtype", (d, np.getattr("integer")?)))
-        .and_then(|b| b.extract::<bool>())
-        .unwrap_or(false);
-    if !is_int {
-        return Err(PyValueError::new_err(format!("{name}: expected an integer numpy array of shape {}", describe(shape))));
-    }
-    let arr = np.call_method1("ascontiguousarray", (obj, "int64"))?;
-    let a = arr.extract::<PyReadonlyArrayDyn<'_, i64>>()?;
-    let dims = a.shape().to_vec();
-    check_shape(name, &dims, shape)?;
-    Ok((a.as_array().iter().copied().collect(), dims))
-}
-
 fn describe(shape: &[Option<usize>]) -> String {
     let parts: Vec<String> = shape.iter().map(|d| d.map_or("N".to_string(), |n| n.to_string())).collect();
     format!("({})", parts.join(", "))

@@ -1,35 +1,119 @@
 //! Low-level skinning on any data: palette, per-vertex joints and weights of any width.
 
 use glam::{Affine3A, Vec3};
-use numpy::PyArray2;
+use numpy::{PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use rigkit::skin::{deform, Influences, Method};
 
-use crate::arrays::{affines, check_finite, floats, ints, vec3_array};
+use crate::arrays::{affines, check_finite, floats, Floats};
 use crate::to_py;
 
 type Skinned<'py> = (Bound<'py, PyArray2<f32>>, Option<Bound<'py, PyArray2<f32>>>);
 
-/// Builds influences from (V, K) joints and weights, checking indices against the palette.
-pub fn influences(joints: &Bound<'_, PyAny>, weights: &Bound<'_, PyAny>, vertices: usize, palette_len: usize) -> PyResult<Influences> {
-    let (j, jshape) = ints(joints, "joints", &[Some(vertices), None])?;
-    let w = floats(weights, "weights", &[Some(vertices), Some(jshape[1])])?;
-    check_finite("weights", w.data())?;
-    let mut idx = Vec::with_capacity(j.len());
-    for (i, &v) in j.iter().enumerate() {
-        if v < 0 || v as usize >= palette_len || v > u16::MAX as i64 {
-            let (row, col) = (i / jshape[1].max(1), i % jshape[1].max(1));
-            return Err(PyValueError::new_err(format!(
-                "joints[{row}, {col}] = {v} is out of range for a palette of {palette_len} matrices"
-            )));
-        }
-        idx.push(v as u16);
-    }
-    Influences::new(jshape[1], idx, w.data().to_vec(), palette_len).map_err(to_py)
+/// Per-vertex joint indices and weights, validated and normalised once: build it when the same
+/// mesh is skinned many times (every frame), so that only the palette changes between calls.
+#[pyclass(module = "rigkit.skin", name = "Influences")]
+pub struct PyInfluences {
+    pub inner: Influences,
 }
 
-/// Shared body of lbs / dqs / rigid.
+#[pymethods]
+impl PyInfluences {
+    /// `joints` (V,K) integers, `weights` (V,K) floats, K any width; weights are normalised per
+    /// vertex, and a vertex whose weights sum to zero raises ValueError.
+    #[new]
+    fn new(joints: &Bound<'_, PyAny>, weights: &Bound<'_, PyAny>) -> PyResult<Self> {
+        Ok(PyInfluences { inner: influences(joints, weights, None, None)? })
+    }
+
+    /// Influences per vertex (K).
+    #[getter]
+    fn width(&self) -> usize {
+        self.inner.width()
+    }
+
+    #[getter]
+    fn vertex_count(&self) -> usize {
+        self.inner.vertex_count()
+    }
+
+    /// Skins `positions` (V,3) and optional `normals` with a (J,4,4) palette; `method` is
+    /// "lbs", "dqs" or "rigid". Returns `(positions, normals or None)`, float32.
+    #[pyo3(signature = (palette, positions, normals=None, method="lbs"))]
+    fn skin<'py>(
+        &self,
+        py: Python<'py>,
+        palette: &Bound<'py, PyAny>,
+        positions: &Bound<'py, PyAny>,
+        normals: Option<&Bound<'py, PyAny>>,
+        method: &str,
+    ) -> PyResult<Skinned<'py>> {
+        let method = self::method(method)?;
+        let pal = affines(palette, "palette")?;
+        let (pos, nrm) = vertices(positions, normals, Some(self.inner.vertex_count()))?;
+        run(py, method, &pal, &self.inner, pos.vec3(), nrm.as_ref().map(|n| n.vec3()))
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Influences({} vertices × {})", self.inner.vertex_count(), self.inner.width())
+    }
+}
+
+/// Reads (V, K) joint indices of any integer dtype.
+fn joint_indices(obj: &Bound<'_, PyAny>, vertices: Option<usize>) -> PyResult<(Vec<i64>, usize)> {
+    macro_rules! try_dtype {
+        ($($t:ty),*) => {$(
+            if let Ok(a) = obj.extract::<PyReadonlyArray2<'_, $t>>() {
+                let (v, k) = (a.shape()[0], a.shape()[1]);
+                if vertices.is_some_and(|n| n != v) {
+                    return Err(PyValueError::new_err(format!("joints: has {v} rows, expected {}", vertices.unwrap_or(0))));
+                }
+                return Ok((a.as_array().iter().map(|&x| x as i64).collect(), k));
+            }
+        )*};
+    }
+    try_dtype!(u16, i32, i64, u8, u32, i16, u64);
+    Err(PyValueError::new_err("joints: expected a 2-D integer numpy array of shape (V, K)"))
+}
+
+/// Builds influences from (V, K) joints and weights; indices are checked against `palette_len`
+/// when given (else the palette must cover the largest index when skinning).
+pub fn influences(joints: &Bound<'_, PyAny>, weights: &Bound<'_, PyAny>, vertices: Option<usize>, palette_len: Option<usize>) -> PyResult<Influences> {
+    let (j, width) = joint_indices(joints, vertices)?;
+    let v = j.len() / width.max(1);
+    let w = floats(weights, "weights", &[Some(v), Some(width)])?;
+    check_finite("weights", w.data())?;
+    let limit = palette_len.unwrap_or(u16::MAX as usize + 1);
+    let mut idx = Vec::with_capacity(j.len());
+    for (i, &x) in j.iter().enumerate() {
+        if x < 0 || x as usize >= limit {
+            let (row, col) = (i / width.max(1), i % width.max(1));
+            return Err(PyValueError::new_err(format!("joints[{row}, {col}] = {x} is out of range for a palette of {limit} matrices")));
+        }
+        idx.push(x as u16);
+    }
+    let len = palette_len.unwrap_or_else(|| idx.iter().map(|&x| x as usize + 1).max().unwrap_or(1));
+    Influences::new(width, idx, w.data().to_vec(), len).map_err(to_py)
+}
+
+/// Reads (V,3) positions and optional normals, finite, with `vertices` rows when given.
+fn vertices<'py>(
+    positions: &Bound<'py, PyAny>,
+    normals: Option<&Bound<'py, PyAny>>,
+    vertices: Option<usize>,
+) -> PyResult<(Floats<'py>, Option<Floats<'py>>)> {
+    let pos = floats(positions, "positions", &[vertices, Some(3)])?;
+    check_finite("positions", pos.data())?;
+    let v = pos.shape[0];
+    let nrm = normals.map(|n| floats(n, "normals", &[Some(v), Some(3)])).transpose()?;
+    if let Some(n) = &nrm {
+        check_finite("normals", n.data())?;
+    }
+    Ok((pos, nrm))
+}
+
+/// Deforms into new numpy arrays, with the GIL released while the core works.
 pub fn run<'py>(
     py: Python<'py>,
     method: Method,
@@ -39,12 +123,20 @@ pub fn run<'py>(
     normals: Option<&[Vec3]>,
 ) -> PyResult<Skinned<'py>> {
     let n = positions.len();
-    let mut out_p = vec![Vec3::ZERO; n];
-    let mut out_n = vec![Vec3::ZERO; if normals.is_some() { n } else { 0 }];
-    let nrm = normals.unwrap_or(&[]);
-    py.detach(|| deform(method, palette, influences, positions, nrm, &mut out_p, &mut out_n)).map_err(to_py)?;
-    let normals = if normals.is_some() { Some(vec3_array(py, &out_n)?) } else { None };
-    Ok((vec3_array(py, &out_p)?, normals))
+    let out_p = PyArray2::<f32>::zeros(py, [n, 3], false);
+    let out_n = normals.map(|_| PyArray2::<f32>::zeros(py, [n, 3], false));
+    {
+        let mut wp = out_p.readwrite();
+        let mut wn = out_n.as_ref().map(|a| a.readwrite());
+        let p: &mut [Vec3] = bytemuck::cast_slice_mut(wp.as_slice_mut()?);
+        let nm: &mut [Vec3] = match wn.as_mut() {
+            Some(w) => bytemuck::cast_slice_mut(w.as_slice_mut()?),
+            None => &mut [],
+        };
+        let nrm = normals.unwrap_or(&[]);
+        py.detach(|| deform(method, palette, influences, positions, nrm, p, nm)).map_err(to_py)?;
+    }
+    Ok((out_p, out_n))
 }
 
 /// Parses a method name as the Python API spells it.
@@ -73,18 +165,13 @@ fn skin<'py>(
 ) -> PyResult<Skinned<'py>> {
     let method = self::method(method)?;
     let pal = affines(palette, "palette")?;
-    let pos = floats(positions, "positions", &[None, Some(3)])?;
-    check_finite("positions", pos.data())?;
-    let v = pos.shape[0];
-    let nrm = normals.map(|n| floats(n, "normals", &[Some(v), Some(3)])).transpose()?;
-    if let Some(n) = &nrm {
-        check_finite("normals", n.data())?;
-    }
-    let inf = influences(joints, weights, v, pal.len())?;
+    let (pos, nrm) = vertices(positions, normals, None)?;
+    let inf = influences(joints, weights, Some(pos.shape[0]), Some(pal.len()))?;
     run(py, method, &pal, &inf, pos.vec3(), nrm.as_ref().map(|n| n.vec3()))
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(skin, m)?)?;
+    m.add_class::<PyInfluences>()?;
     Ok(())
 }

@@ -103,3 +103,18 @@ def test_cylinder_against_libigl():
     ref_dqs = igl.dqs(pos.astype(np.float64), w.astype(np.float64), vQ, vT)
     ours_dqs, _ = rigkit.skin.dqs(palette, idx, w, pos)
     assert np.abs(ours_dqs - ref_dqs).max() <= 1e-5 * np.abs(ref_dqs).max()
+
+
+def test_bound_influences_equal_the_one_shot_functions():
+    palette, idx, w, pos, nrm = random_case(np.random.default_rng(9), width=8)
+    bound = rigkit.skin.Influences(idx.astype(np.uint16), w)
+    assert (bound.width, bound.vertex_count) == (8, len(pos))
+    for method, fn in [("lbs", rigkit.skin.lbs), ("dqs", rigkit.skin.dqs), ("rigid", rigkit.skin.rigid)]:
+        a = bound.skin(palette, pos, nrm, method=method)
+        b = fn(palette, idx, w, pos, nrm)
+        np.testing.assert_array_equal(a[0], b[0])
+        np.testing.assert_array_equal(a[1], b[1])
+    with pytest.raises(ValueError):
+        bound.skin(palette[:3], pos)
+    with pytest.raises(ValueError, match="positions"):
+        bound.skin(palette, pos[:7])

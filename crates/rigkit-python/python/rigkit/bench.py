@@ -1,5 +1,9 @@
 """Skinning throughput of rigkit against numpy (einsum LBS) and libigl, measured in one run.
 
+Like libigl's ``lbs_matrix`` (built once, then one matrix product a frame), rigkit's main rows bind
+the influences once (``skin.Influences``) and time the per-frame skinning; "unbound" rows include
+validating the joints and weights on every call.
+
     python -m rigkit.bench [--repeat N]
 
 Prints vertices per second (median of N runs) and the ratios. libigl is optional (PyPI
@@ -109,8 +113,10 @@ def run(repeat=15):
     for case, (pos, idx, w, pal) in {"cylinder 10,050 v / 3 bones": twisted_cylinder(),
                                      "mesh 65,536 v / 64 joints / 4 infl.": large_mesh()}.items():
         n = len(pos)
-        rows[(case, "rigkit lbs")] = _median_rate(lambda: skin.lbs(pal, idx, w, pos), n, repeat)
-        rows[(case, "rigkit dqs")] = _median_rate(lambda: skin.dqs(pal, idx, w, pos), n, repeat)
+        bound = skin.Influences(idx, w)
+        rows[(case, "rigkit lbs")] = _median_rate(lambda: bound.skin(pal, pos, method="lbs"), n, repeat)
+        rows[(case, "rigkit dqs")] = _median_rate(lambda: bound.skin(pal, pos, method="dqs"), n, repeat)
+        rows[(case, "rigkit lbs, unbound")] = _median_rate(lambda: skin.lbs(pal, idx, w, pos), n, repeat)
         rows[(case, "numpy einsum lbs")] = _median_rate(lambda: einsum_lbs(pal, idx, w, pos), n, max(3, repeat // 3))
         if igl is not None:
             dense = np.zeros((n, len(pal)))

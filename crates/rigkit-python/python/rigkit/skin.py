@@ -3,6 +3,11 @@
 Arrays may be float32 or float64, in any memory order; results are float32. Weights are
 normalised per vertex; a vertex whose weights sum to zero, a joint index outside the palette or a
 non-finite value raise ``ValueError``.
+
+To skin the same mesh every frame, bind its influences once and pass only the new palette::
+
+    influences = rigkit.skin.Influences(joints, weights)
+    positions, normals = influences.skin(palette, rest_positions, rest_normals, method="dqs")
 """
 
 from typing import Optional, Tuple
@@ -11,7 +16,9 @@ import numpy as np
 
 from . import _rigkit
 
-__all__ = ["lbs", "dqs", "rigid"]
+Influences = _rigkit.Influences
+
+__all__ = ["Influences", "lbs", "dqs", "rigid"]
 
 _Result = Tuple[np.ndarray, Optional[np.ndarray]]
 
