@@ -132,7 +132,7 @@ fn split_glb<'a>(bytes: &'a [u8], file: &str) -> Result<(&'a [u8], Option<&'a [u
             ));
         };
         let start = at + 8;
-        let end = start + chunk_len as usize;
+        let end = start.saturating_add(chunk_len as usize);
         if end > bytes.len() {
             return Err(err(
                 &element,

@@ -46,9 +46,9 @@ pub(super) fn meshes(doc: &Doc, skeleton: &Skeleton, skins: &[Skin]) -> Result<V
         };
         for (p, prim) in mesh.primitives.iter().enumerate() {
             let element = format!("mesh {m} primitive {p}");
-            let Some(indices) = primitive(doc, &element, prim)? else {
+            if !is_triangles(doc, &element, prim)? {
                 continue;
-            };
+            }
             let positions = read_vec3(doc, prim, &Semantic::Positions, &element)?
                 .ok_or_else(|| doc.err(&element, "has no POSITION attribute"))?;
             let normals = read_vec3(doc, prim, &Semantic::Normals, &element)?.unwrap_or_default();
@@ -62,7 +62,7 @@ pub(super) fn meshes(doc: &Doc, skeleton: &Skeleton, skins: &[Skin]) -> Result<V
                     ),
                 ));
             }
-            let indices = indices.unwrap_or_else(|| (0..positions.len() as u32).collect());
+            let indices = read_indices(doc, &element, prim, positions.len())?;
             let indices = triangles(doc, &element, prim, indices, positions.len())?;
             let influences = match skin {
                 Some(s) => influences(doc, &element, prim, positions.len(), s, skins[s].len())?,
@@ -84,24 +84,27 @@ pub(super) fn meshes(doc: &Doc, skeleton: &Skeleton, skins: &[Skin]) -> Result<V
     Ok(out)
 }
 
-/// The primitive's index list (`Some(None)` when it has none), or `None` for point and line modes.
-fn primitive(doc: &Doc, element: &str, prim: &Primitive) -> Result<Option<Option<Vec<u32>>>> {
+/// Whether the primitive is made of triangles (lists, strips, fans); points and lines are skipped.
+fn is_triangles(doc: &Doc, element: &str, prim: &Primitive) -> Result<bool> {
     match prim.mode {
-        Checked::Valid(Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) => {}
-        Checked::Valid(_) => return Ok(None),
-        Checked::Invalid => return Err(doc.err(element, "invalid mode")),
+        Checked::Valid(Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) => Ok(true),
+        Checked::Valid(_) => Ok(false),
+        Checked::Invalid => Err(doc.err(element, "invalid mode")),
     }
+}
+
+/// The index list, or `0..vertices` for a primitive without indices.
+fn read_indices(doc: &Doc, element: &str, prim: &Primitive, vertices: usize) -> Result<Vec<u32>> {
     let Some(a) = prim.indices else {
-        return Ok(Some(None));
+        return Ok((0..vertices as u32).collect());
     };
-    let what = format!("{element} indices");
     let allowed = [ComponentType::U8, ComponentType::U16, ComponentType::U32];
-    Ok(Some(Some(doc.read_u32(
+    doc.read_u32(
         a.value(),
-        &what,
+        &format!("{element} indices"),
         Type::Scalar,
         &allowed,
-    )?)))
+    )
 }
 
 fn read_vec3(
