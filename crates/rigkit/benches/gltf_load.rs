@@ -17,8 +17,13 @@ fn data_file() -> Option<PathBuf> {
     path.is_file().then_some(path)
 }
 
-/// The anchor: the same data read through the `gltf` crate's readers (no validation of ranges).
+/// The anchor: the same data decoded into vectors through the `gltf` crate's readers (which
+/// check no ranges and build no skeleton, skins or tracks).
 fn gltf_crate_read(bytes: &[u8]) -> usize {
+    use gltf::animation::util::ReadOutputs;
+    fn len<T>(i: impl Iterator<Item = T>) -> usize {
+        i.collect::<Vec<T>>().len()
+    }
     let g = gltf::Gltf::from_slice(bytes).expect("anchor parse");
     let buffers = gltf::import_buffers(&g.document, None, g.blob.clone()).expect("anchor buffers");
     let get = |b: gltf::Buffer| buffers.get(b.index()).map(|d| &d.0[..]);
@@ -26,28 +31,25 @@ fn gltf_crate_read(bytes: &[u8]) -> usize {
     for mesh in g.document.meshes() {
         for p in mesh.primitives() {
             let r = p.reader(get);
-            n += r.read_positions().map_or(0, |i| i.count());
-            n += r.read_normals().map_or(0, |i| i.count());
-            n += r.read_indices().map_or(0, |i| i.into_u32().count());
-            n += r.read_joints(0).map_or(0, |i| i.into_u16().count());
-            n += r.read_weights(0).map_or(0, |i| i.into_f32().count());
+            n += r.read_positions().map_or(0, len);
+            n += r.read_normals().map_or(0, len);
+            n += r.read_indices().map_or(0, |i| len(i.into_u32()));
+            n += r.read_joints(0).map_or(0, |i| len(i.into_u16()));
+            n += r.read_weights(0).map_or(0, |i| len(i.into_f32()));
         }
     }
     for skin in g.document.skins() {
-        n += skin
-            .reader(get)
-            .read_inverse_bind_matrices()
-            .map_or(0, |i| i.count());
+        n += skin.reader(get).read_inverse_bind_matrices().map_or(0, len);
     }
     for anim in g.document.animations() {
         for c in anim.channels() {
             let r = c.reader(get);
-            n += r.read_inputs().map_or(0, |i| i.count());
+            n += r.read_inputs().map_or(0, len);
             n += r.read_outputs().map_or(0, |o| match o {
-                gltf::animation::util::ReadOutputs::Translations(i) => i.count(),
-                gltf::animation::util::ReadOutputs::Rotations(i) => i.into_f32().count(),
-                gltf::animation::util::ReadOutputs::Scales(i) => i.count(),
-                gltf::animation::util::ReadOutputs::MorphTargetWeights(i) => i.into_f32().count(),
+                ReadOutputs::Translations(i) => len(i),
+                ReadOutputs::Rotations(i) => len(i.into_f32()),
+                ReadOutputs::Scales(i) => len(i),
+                ReadOutputs::MorphTargetWeights(i) => len(i.into_f32()),
             });
         }
     }

@@ -2,6 +2,8 @@
 //! them against the buffer (and panic on bad ones), so rigkit reads accessors itself: every byte
 //! range, stride and sparse index is checked first, and errors name the accessor and its use.
 
+use std::fmt::{self, Display};
+
 use gltf::json::accessor::{ComponentType, Type};
 use gltf::json::validation::Checked;
 
@@ -13,6 +15,23 @@ use crate::error::Result;
 /// accessors shared by many mesh instances could otherwise make a tiny file allocate gigabytes.
 pub(super) const MIN_DECODE_BUDGET: u64 = 1 << 24;
 pub(super) const BUDGET_PER_BUFFER_BYTE: u64 = 16;
+
+/// "accessor 3 (mesh 0 primitive 0 POSITION)", formatted only when an error needs it.
+struct Named<'a> {
+    index: usize,
+    what: &'a dyn Display,
+    sparse: bool,
+}
+
+impl Display for Named<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        write!(f, "accessor {} ({})", self.index, self.what)?;
+        if self.sparse {
+            f.write_str(" sparse")?;
+        }
+        Ok(())
+    }
+}
 
 /// The bytes one accessor reads: element `i` starts at `data[i * stride..]`.
 struct Layout<'a> {
@@ -80,7 +99,7 @@ pub(super) enum Floats {
 }
 
 impl Doc<'_> {
-    fn accessor_json(&self, index: usize, what: &str) -> Result<&gltf::json::Accessor> {
+    fn accessor_json(&self, index: usize, what: &dyn Display) -> Result<&gltf::json::Accessor> {
         self.root.accessors.get(index).ok_or_else(|| {
             self.err(
                 what,
@@ -93,7 +112,12 @@ impl Doc<'_> {
     }
 
     /// The component type and element type of an accessor, checked against what the use expects.
-    fn kinds(&self, index: usize, what: &str, expected: Type) -> Result<(ComponentType, usize)> {
+    fn kinds(
+        &self,
+        index: usize,
+        what: &dyn Display,
+        expected: Type,
+    ) -> Result<(ComponentType, usize)> {
         let a = self.accessor_json(index, what)?;
         let element = || format!("accessor {index} ({what})");
         let (Checked::Valid(ty), Checked::Valid(c)) = (a.type_, a.component_type) else {
@@ -116,7 +140,7 @@ impl Doc<'_> {
     /// view `view` at `offset` with `stride` (None: tightly packed, or the view's own stride).
     fn layout(
         &self,
-        element: &str,
+        element: &dyn Display,
         view: usize,
         offset: u64,
         count: u64,
@@ -191,13 +215,17 @@ impl Doc<'_> {
     fn read_with<T: Copy + Default>(
         &self,
         index: usize,
-        what: &str,
+        what: &dyn Display,
         expected: Type,
         convert: impl Fn(&[u8]) -> T,
     ) -> Result<Vec<T>> {
         let (c, comps) = self.kinds(index, what, expected)?;
         let a = self.accessor_json(index, what)?;
-        let element = format!("accessor {index} ({what})");
+        let element = &Named {
+            index,
+            what,
+            sparse: false,
+        };
         let csize = component_size(c);
         let elem_size = csize * comps;
         let count = a.count.0;
@@ -215,7 +243,7 @@ impl Doc<'_> {
         let mut out = match a.buffer_view {
             Some(view) => {
                 let l = self.layout(
-                    &element,
+                    element,
                     view.value(),
                     a.byte_offset.map_or(0, |o| o.0),
                     count,
@@ -223,16 +251,25 @@ impl Doc<'_> {
                     true,
                 )?;
                 let mut out = Vec::with_capacity(l.count * comps);
-                for i in 0..l.count {
-                    let e = &l.data[i * l.stride..i * l.stride + elem_size];
-                    out.extend(e.chunks_exact(csize).map(&convert));
+                if l.stride == elem_size {
+                    let packed = &l.data[..l.count * elem_size];
+                    out.extend(packed.chunks_exact(csize).map(&convert));
+                } else {
+                    for i in 0..l.count {
+                        let e = &l.data[i * l.stride..i * l.stride + elem_size];
+                        out.extend(e.chunks_exact(csize).map(&convert));
+                    }
                 }
                 out
             }
             None => vec![T::default(); total as usize],
         };
         if let Some(sparse) = &a.sparse {
-            let element = format!("accessor {index} ({what}) sparse");
+            let element = &Named {
+                index,
+                what,
+                sparse: true,
+            };
             let n = sparse.count.0;
             if n > count {
                 return Err(self.err(
@@ -252,7 +289,7 @@ impl Doc<'_> {
             }
             let isize = component_size(ic);
             let il = self.layout(
-                &element,
+                element,
                 sparse.indices.buffer_view.value(),
                 sparse.indices.byte_offset.0,
                 n,
@@ -260,7 +297,7 @@ impl Doc<'_> {
                 false,
             )?;
             let vl = self.layout(
-                &element,
+                element,
                 sparse.values.buffer_view.value(),
                 sparse.values.byte_offset.0,
                 n,
@@ -288,7 +325,7 @@ impl Doc<'_> {
     }
 
     /// Number of elements of an accessor (checked to exist).
-    pub(super) fn count(&self, index: usize, what: &str) -> Result<usize> {
+    pub(super) fn count(&self, index: usize, what: &dyn Display) -> Result<usize> {
         Ok(self.accessor_json(index, what)?.count.0 as usize)
     }
 
@@ -296,7 +333,7 @@ impl Doc<'_> {
     pub(super) fn read_f32(
         &self,
         index: usize,
-        what: &str,
+        what: &dyn Display,
         expected: Type,
         accept: Floats,
     ) -> Result<Vec<f32>> {
@@ -323,6 +360,12 @@ impl Doc<'_> {
                 ),
             ));
         }
+        if c == ComponentType::F32 {
+            // The common case, without a per-component match.
+            return self.read_with(index, what, expected, |b| {
+                f32::from_le_bytes([b[0], b[1], b[2], b[3]])
+            });
+        }
         self.read_with(index, what, expected, |b| to_f32(c, normalized, b))
     }
 
@@ -330,7 +373,7 @@ impl Doc<'_> {
     pub(super) fn read_u32(
         &self,
         index: usize,
-        what: &str,
+        what: &dyn Display,
         expected: Type,
         allowed: &[ComponentType],
     ) -> Result<Vec<u32>> {

@@ -2,6 +2,7 @@
 //! CUBICSPLINE samplers (values for CUBICSPLINE are kept as `[in, value, out]` per key).
 
 use std::collections::HashSet;
+use std::fmt::{self, Display};
 
 use glam::{Quat, Vec3};
 use gltf::json::accessor::Type;
@@ -14,13 +15,27 @@ use crate::anim::{Clip, Interpolation, Track};
 use crate::error::Result;
 use crate::skeleton::Skeleton;
 
+/// "animation 2 channel 5 output", formatted only when an error needs it.
+#[derive(Clone, Copy)]
+struct ChannelName {
+    a: usize,
+    c: usize,
+    part: &'static str,
+}
+
+impl Display for ChannelName {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        write!(f, "animation {} channel {}{}", self.a, self.c, self.part)
+    }
+}
+
 pub(super) fn clips(doc: &Doc, skeleton: &Skeleton) -> Result<Vec<Clip>> {
     let mut clips = Vec::with_capacity(doc.root.animations.len());
     for (a, anim) in doc.root.animations.iter().enumerate() {
         let (mut translations, mut rotations, mut scales) = (Vec::new(), Vec::new(), Vec::new());
         let mut targets = HashSet::new();
         for (c, channel) in anim.channels.iter().enumerate() {
-            let element = format!("animation {a} channel {c}");
+            let element = ChannelName { a, c, part: "" };
             let node = channel.target.node.value();
             if node >= skeleton.len() {
                 return Err(doc.err(
@@ -65,7 +80,10 @@ pub(super) fn clips(doc: &Doc, skeleton: &Skeleton) -> Result<Vec<Clip>> {
             };
             let times = doc.read_f32(
                 sampler.input.value(),
-                &format!("{element} input"),
+                &ChannelName {
+                    part: " input",
+                    ..element
+                },
                 Type::Scalar,
                 Floats::F32,
             )?;
@@ -74,7 +92,10 @@ pub(super) fn clips(doc: &Doc, skeleton: &Skeleton) -> Result<Vec<Clip>> {
             } else {
                 1
             };
-            let out_what = format!("{element} output");
+            let out_what = ChannelName {
+                part: " output",
+                ..element
+            };
             let (ty, accept) = match path {
                 Property::Rotation => (Type::Vec4, Floats::Normalized),
                 _ => (Type::Vec3, Floats::Any),
@@ -119,7 +140,7 @@ fn vec3s(flat: &[f32]) -> Vec<Vec3> {
 }
 
 /// Rotation keys normalised (cubic-spline tangents are left as they are: they are not rotations).
-fn quats(doc: &Doc, element: &str, flat: &[f32], per_key: usize) -> Result<Vec<Quat>> {
+fn quats(doc: &Doc, element: &dyn Display, flat: &[f32], per_key: usize) -> Result<Vec<Quat>> {
     let mut out: Vec<Quat> = flat
         .chunks_exact(4)
         .map(|c| Quat::from_xyzw(c[0], c[1], c[2], c[3]))

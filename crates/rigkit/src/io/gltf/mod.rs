@@ -47,12 +47,12 @@ struct Doc<'a> {
 }
 
 impl Doc<'_> {
-    fn err(&self, element: impl Into<String>, problem: impl Into<String>) -> Error {
-        Error::format(self.file, element, problem)
+    fn err(&self, element: impl std::fmt::Display, problem: impl Into<String>) -> Error {
+        Error::format(self.file, element.to_string(), problem)
     }
 
     /// Re-labels an error from a validating constructor (`Track::new`, ...) with our element name.
-    fn within(&self, element: impl Into<String>, e: Error) -> Error {
+    fn within(&self, element: impl std::fmt::Display, e: Error) -> Error {
         match e {
             Error::Invalid {
                 element: inner,
