@@ -1,5 +1,5 @@
-//! BVH import and export against bvhio (reference/bvhio/positions.json), round trips through the
-//! exporter, and the importer's errors.
+//! BVH import and export against bvhio and Blender (reference/{bvhio,blender}/positions.json),
+//! round trips through the exporter, and the importer's errors.
 
 mod common;
 
@@ -23,8 +23,9 @@ const FILES: [&str; 8] = [
     "cmu_35_01_walk.bvh",
 ];
 
-fn reference() -> serde_json::Value {
-    let path = common::project_root().join("reference/bvhio/positions.json");
+/// Joint positions written by `reference/<tool>/make_reference.py`.
+fn reference(tool: &str) -> serde_json::Value {
+    let path = common::project_root().join(format!("reference/{tool}/positions.json"));
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
@@ -65,7 +66,7 @@ fn max_difference(a: &Asset, b: &Asset, frames: impl Iterator<Item = usize> + Cl
     worst
 }
 
-fn check_against_bvhio(asset: &Asset, expected: &serde_json::Value, label: &str) -> f32 {
+fn check_against_reference(asset: &Asset, expected: &serde_json::Value, label: &str) -> f32 {
     let names = expected["joints"].as_array().unwrap();
     let tolerance = 1e-4 * height(asset);
     let mut worst = 0f32;
@@ -83,20 +84,21 @@ fn check_against_bvhio(asset: &Asset, expected: &serde_json::Value, label: &str)
     worst
 }
 
+/// bvhio and Blender's importer are two independent readers; both must agree with rigkit.
 #[test]
-fn fk_positions_match_bvhio_on_every_shared_file() {
-    let reference = reference();
-    for file in FILES {
-        let Some(path) = common::data_file(&format!("bvh/{file}")) else {
-            return;
-        };
-        let asset = bvh::load(&path, 1.0).unwrap();
-        let expected = &reference["files"][file];
-        assert_eq!(layout(&asset).frame_count as u64, expected["frame_count"].as_u64().unwrap());
-        let non_end = layout(&asset).end_sites.iter().filter(|e| !**e).count();
-        assert_eq!(non_end, expected["joints"].as_array().unwrap().len(), "{file}");
-        let worst = check_against_bvhio(&asset, expected, file);
-        eprintln!("{file}: {} joints, max |rigkit - bvhio| = {worst:.2e} of height", asset.skeleton.len());
+fn fk_positions_match_bvhio_and_blender_on_every_shared_file() {
+    for tool in ["bvhio", "blender"] {
+        let reference = reference(tool);
+        for file in FILES {
+            let Some(path) = common::data_file(&format!("bvh/{file}")) else { return };
+            let asset = bvh::load(&path, 1.0).unwrap();
+            let expected = &reference["files"][file];
+            assert_eq!(layout(&asset).frame_count as u64, expected["frame_count"].as_u64().unwrap());
+            let non_end = layout(&asset).end_sites.iter().filter(|e| !**e).count();
+            assert_eq!(non_end, expected["joints"].as_array().unwrap().len(), "{file}");
+            let worst = check_against_reference(&asset, expected, &format!("{tool}: {file}"));
+            eprintln!("{file}: {} joints, max |rigkit - {tool}| = {worst:.2e} of height", asset.skeleton.len());
+        }
     }
 }
 
@@ -106,7 +108,7 @@ fn synthetic_file_matches_bvhio_offsets_positions_and_orders() {
     // rotation channels, CHANNELS 0, angles beyond ±90° and 180°.
     let path = common::project_root().join("reference/bvhio/synthetic.bvh");
     let asset = bvh::load(&path, 1.0).unwrap();
-    let worst = check_against_bvhio(&asset, &reference()["files"]["synthetic.bvh"], "synthetic");
+    let worst = check_against_reference(&asset, &reference("bvhio")["files"]["synthetic.bvh"], "synthetic");
     eprintln!("synthetic.bvh: max |rigkit - bvhio| = {worst:.2e} of height");
     assert_eq!(asset.skeleton.names(), ["Base", "Slider", "Fixed", "Wrist", "Wrist_End", "Other", "Other_End"]);
 }

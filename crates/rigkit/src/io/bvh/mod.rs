@@ -1,13 +1,15 @@
 //! BVH motion capture: import and export.
 //!
-//! Conventions (the same as bvhio's and Blender's importers):
+//! Conventions (the same as bvhio's and Blender's importers; `tests/bvh_import.rs` checks FK
+//! positions against both on the shared CMU files):
 //! - Axes are kept as the file has them (BVH files are Y-up in practice); units are multiplied by
 //!   the caller's `scale` and never guessed (CMU files are in inches/0.45, roughly 1/0.056 m).
 //! - A joint's rest transform is its OFFSET with identity rotation.
 //! - A joint's rotation is the product of its rotation channels in the order they are listed
 //!   (`Zrotation Xrotation Yrotation` is `Rz * Rx * Ry`, intrinsic), angles in degrees.
 //! - Position channels replace the matching OFFSET component for that frame (they are the joint's
-//!   local translation, not added to the OFFSET). For roots this is what bvhio and Blender do.
+//!   local translation, not added to the OFFSET). bvhio does this for every joint; Blender's
+//!   importer sets the pose location to the channel values minus the OFFSET, the same thing.
 //! - End Sites become joints without channels named `<parent>_End` (made unique if needed); the
 //!   layout remembers them so that [`write`] writes them back as `End Site`.
 //! - Frame `f` is keyed at [`BvhLayout::time_of_frame`]`(f)` = `f * frame_time`, linear interpolation.
