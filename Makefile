@@ -11,3 +11,10 @@ demo: build
 
 test:
 	$(CARGO) test --workspace --release
+
+# Regenerates reference/bvhio/positions.json (bvhio from PyPI, pinned in requirements.txt).
+.PHONY: reference-bvh
+reference-bvh:
+	python3 -m venv out/venv-bvhio
+	out/venv-bvhio/bin/pip install -q -r reference/bvhio/requirements.txt
+	out/venv-bvhio/bin/python reference/bvhio/make_reference.py

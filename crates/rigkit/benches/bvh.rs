@@ -48,8 +48,10 @@ fn main() {
     c.final_summary();
 
     let mb = text.len() as f64 / 1e6;
-    let parse = median_seconds(15, || drop(black_box(bvh::parse(&text, "x.bvh", 1.0))));
-    let base = median_seconds(15, || drop(black_box(baseline(&text))));
+    let parse = median_seconds(15, || assert!(black_box(bvh::parse(black_box(&text), "x.bvh", 1.0)).is_ok()));
+    let base = median_seconds(15, || {
+        black_box(baseline(black_box(&text)));
+    });
     let written = median_seconds(15, || drop(black_box(write())));
     println!(
         "bvh parse: {:.1} ms ({:.0} MB/s), baseline split+f32 {:.1} ms ({:.0} MB/s): parse/baseline = {:.2}",
