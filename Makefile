@@ -27,3 +27,10 @@ test-python: build
 test-threejs: build
 	npm ci --prefix reference/threejs --no-audit --no-fund
 	node reference/threejs/compare.mjs
+
+# Regenerates reference/bvhio/positions.json (bvhio from PyPI, pinned in requirements.txt).
+.PHONY: reference-bvh
+reference-bvh:
+	python3 -m venv out/venv-bvhio
+	out/venv-bvhio/bin/pip install -q -r reference/bvhio/requirements.txt
+	out/venv-bvhio/bin/python reference/bvhio/make_reference.py
