@@ -21,6 +21,8 @@ enum Command {
     Info(cmd::info::Args),
     /// Deformed vertices of every skinned mesh at a time of a clip, as JSON or OBJ.
     Skin(cmd::skin::Args),
+    /// Times skinning, FK and sampling against issue 2's targets and prints a table.
+    Bench(cmd::bench::Args),
 }
 
 fn main() -> ExitCode {
@@ -28,6 +30,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Info(args) => cmd::info::run(args),
         Command::Skin(args) => cmd::skin::run(args),
+        Command::Bench(args) => cmd::bench::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

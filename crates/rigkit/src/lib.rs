@@ -9,6 +9,7 @@ pub mod anim;
 pub mod error;
 pub mod io;
 pub mod math;
+pub mod perf;
 pub mod pose;
 pub mod procedural;
 pub mod skeleton;

@@ -94,7 +94,15 @@ fn blend_rigid(dq: &[DualQuat], joints: &[u16], weights: &[f32]) -> Affine3A {
         dual: Quat::from_vec4(Vec4::from(first.dual) * weights[0]),
     };
     for (&j, &w) in joints[1..].iter().zip(&weights[1..]) {
-        sum.add_weighted(&dq[j as usize], w);
+        // DualQuat::add_weighted's rule (flip when the dot with the running sum is negative),
+        // with the flip as a sign-bit xor: random hemispheres would defeat a branch predictor.
+        // (A dot of -0.0 flips too; the sum then changes sign as a whole, the same transform.)
+        let q = &dq[j as usize];
+        let r = Vec4::from(q.real);
+        let sign = Vec4::from(sum.real).dot(r).to_bits() & 0x8000_0000;
+        let w = f32::from_bits(w.to_bits() ^ sign);
+        sum.real = Quat::from_vec4(Vec4::from(sum.real) + r * w);
+        sum.dual = Quat::from_vec4(Vec4::from(sum.dual) + Vec4::from(q.dual) * w);
     }
     rigid_motion(&sum)
 }

@@ -1,0 +1,32 @@
+//! Forward kinematics, issue 2: `local_to_model` over a 67-joint tree, ns per joint, against the
+//! plain scalar loop of `rigkit::perf` and ozz-animation's LocalToModelJob figure.
+//!
+//! `cargo bench -p rigkit --bench fk`
+
+use std::time::Duration;
+
+use criterion::{Criterion, Throughput};
+use rigkit::perf::{median_time, targets, FkWorkload};
+
+fn main() {
+    let mut c = Criterion::default().configure_from_args().measurement_time(Duration::from_secs(3));
+    let joints = 67;
+    let mut w = FkWorkload::new(joints).expect("workload");
+    let mut scalar_out = vec![[[0.0f32; 4]; 3]; joints];
+    let mut g = c.benchmark_group("fk");
+    g.throughput(Throughput::Elements(joints as u64));
+    g.bench_function("local_to_model", |b| b.iter(|| w.run().expect("fk")));
+    g.bench_function("scalar", |b| b.iter(|| w.run_scalar(&mut scalar_out)));
+    g.finish();
+
+    let fast = median_time(15, Duration::from_millis(50), || w.run().expect("fk")).as_secs_f64();
+    let scalar = median_time(15, Duration::from_millis(50), || w.run_scalar(&mut scalar_out)).as_secs_f64();
+    let ns = fast * 1e9 / joints as f64;
+    println!(
+        "FK: {ns:.2} ns/joint, {:.2}x scalar, {:.2}x ozz time ({} ns), target <= {} ns",
+        scalar / fast,
+        ns / targets::OZZ_FK_NS,
+        targets::OZZ_FK_NS,
+        targets::FK_NS
+    );
+}

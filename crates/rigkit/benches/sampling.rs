@@ -1,0 +1,32 @@
+//! Clip sampling, issue 2: a 67-joint clip with linear T, R and S tracks keyed at 120 Hz,
+//! played forward by 1/60 s per call; ns per joint, against the plain scalar loop of
+//! `rigkit::perf` (binary search and slerp per track) and ozz-animation's SamplingJob figure.
+//!
+//! `cargo bench -p rigkit --bench sampling`
+
+use std::time::Duration;
+
+use criterion::{Criterion, Throughput};
+use rigkit::perf::{median_time, targets, SamplingWorkload};
+
+fn main() {
+    let mut c = Criterion::default().configure_from_args().measurement_time(Duration::from_secs(3));
+    let joints = 67;
+    let mut w = SamplingWorkload::new(joints, 120.0, 10.0, 1.0 / 60.0).expect("workload");
+    let mut g = c.benchmark_group("sampling");
+    g.throughput(Throughput::Elements(joints as u64));
+    g.bench_function("forward", |b| b.iter(|| w.run().expect("sample")));
+    g.bench_function("scalar", |b| b.iter(|| w.run_scalar()));
+    g.finish();
+
+    let fast = median_time(15, Duration::from_millis(50), || w.run().expect("sample")).as_secs_f64();
+    let scalar = median_time(15, Duration::from_millis(50), || w.run_scalar()).as_secs_f64();
+    let ns = fast * 1e9 / joints as f64;
+    println!(
+        "Sampling: {ns:.2} ns/joint, {:.2}x scalar, {:.2}x ozz time ({} ns, range 9-21), target <= {} ns",
+        scalar / fast,
+        ns / targets::OZZ_SAMPLING_NS,
+        targets::OZZ_SAMPLING_NS,
+        targets::SAMPLING_NS
+    );
+}

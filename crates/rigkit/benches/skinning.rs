@@ -1,0 +1,42 @@
+//! Skinning throughput, issue 2: 65,536 vertices, 4 influences over 64 joints, positions and
+//! normals; LBS and DQS on one thread, LBS on two, and the plain scalar loops of
+//! `rigkit::perf` in the same run.
+//!
+//! `cargo bench -p rigkit --bench skinning`
+
+use std::time::Duration;
+
+use criterion::{Criterion, Throughput};
+use rigkit::perf::{median_time, targets, SkinningWorkload};
+use rigkit::skin::Method;
+
+fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool")
+}
+
+fn main() {
+    let mut c = Criterion::default().configure_from_args().measurement_time(Duration::from_secs(3));
+    let mut w = SkinningWorkload::new(65_536, 4, 64).expect("workload");
+    let n = w.vertex_count() as f64;
+    let (one, two) = (pool(1), pool(2));
+    let mut g = c.benchmark_group("skinning");
+    g.throughput(Throughput::Elements(n as u64));
+    g.bench_function("lbs_1thread", |b| b.iter(|| one.install(|| w.run(Method::Linear)).expect("deform")));
+    g.bench_function("dqs_1thread", |b| b.iter(|| one.install(|| w.run(Method::DualQuat)).expect("deform")));
+    g.bench_function("lbs_2threads", |b| b.iter(|| two.install(|| w.run(Method::Linear)).expect("deform")));
+    g.bench_function("scalar_lbs", |b| b.iter(|| w.run_scalar_lbs()));
+    g.bench_function("scalar_dqs", |b| b.iter(|| w.run_scalar_dqs()));
+    g.finish();
+
+    // Ratios from medians taken back to back in this run.
+    let t = |f: &mut dyn FnMut()| median_time(15, Duration::from_millis(50), f).as_secs_f64();
+    let lbs = t(&mut || one.install(|| w.run(Method::Linear)).expect("deform"));
+    let dqs = t(&mut || one.install(|| w.run(Method::DualQuat)).expect("deform"));
+    let lbs2 = t(&mut || two.install(|| w.run(Method::Linear)).expect("deform"));
+    let slbs = t(&mut || w.run_scalar_lbs());
+    let sdqs = t(&mut || w.run_scalar_dqs());
+    let mvps = |s: f64| n / s / 1e6;
+    println!("LBS 1 thread : {:7.1} M vertices/s, {:.2}x scalar, {:.2}x ozz ({} M/s), target >= {}", mvps(lbs), slbs / lbs, mvps(lbs) / targets::OZZ_SKINNING_MVPS, targets::OZZ_SKINNING_MVPS, targets::LBS_MVPS);
+    println!("DQS 1 thread : {:7.1} M vertices/s, {:.2}x scalar, {:.2}x LBS time, target <= {}", mvps(dqs), sdqs / dqs, dqs / lbs, targets::DQS_OVER_LBS);
+    println!("LBS 2 threads: {:7.1} M vertices/s, {:.2}x one thread, target >= {}", mvps(lbs2), lbs / lbs2, targets::TWO_THREAD_SPEEDUP);
+}

@@ -1,0 +1,357 @@
+//! The workloads of the performance targets (issue 2), their plain scalar baselines, and a
+//! median timer: shared by the criterion benches and `rigkit bench`, so both measure the same.
+//!
+//! The scalar baselines are the textbook loops (plain `f32` arithmetic, no SIMD types, no
+//! unrolling, a fresh binary search per key lookup): the ratio to them shows what the fast paths
+//! buy on this machine, measured in the same run.
+
+use std::time::{Duration, Instant};
+
+use glam::{Affine3A, Quat, Vec3};
+
+use crate::anim::{Clip, Interpolation, SamplingCache, Track};
+use crate::error::Result;
+use crate::math::Transform;
+use crate::pose::local_to_model;
+use crate::skeleton::{JointDef, Skeleton};
+use crate::skin::{deform, Influences, Method};
+
+/// xorshift64*: reproducible workloads without a dependency.
+struct Rng(u64);
+
+impl Rng {
+    fn unit(&mut self) -> f32 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 40) as f32 / (1u32 << 24) as f32
+    }
+    fn signed(&mut self) -> f32 {
+        2.0 * self.unit() - 1.0
+    }
+    fn vec3(&mut self) -> Vec3 {
+        Vec3::new(self.signed(), self.signed(), self.signed())
+    }
+    fn quat(&mut self) -> Quat {
+        Quat::from_xyzw(self.signed(), self.signed(), self.signed(), self.signed() + 1.5).normalize()
+    }
+}
+
+/// A skinning job: random rigid palette, `width` random weights per vertex, unit normals.
+pub struct SkinningWorkload {
+    pub palette: Vec<Affine3A>,
+    pub influences: Influences,
+    pub positions: Vec<Vec3>,
+    pub normals: Vec<Vec3>,
+    pub out_positions: Vec<Vec3>,
+    pub out_normals: Vec<Vec3>,
+}
+
+impl SkinningWorkload {
+    /// Issue 2's case is `new(65_536, 4, 64)`.
+    pub fn new(vertices: usize, width: usize, joints: usize) -> Result<Self> {
+        let mut rng = Rng(0x5eed_0001);
+        let palette = (0..joints).map(|_| Affine3A::from_rotation_translation(rng.quat(), rng.vec3())).collect();
+        let js = (0..vertices * width).map(|_| (rng.unit() * joints as f32) as u16 % joints as u16).collect();
+        let ws = (0..vertices * width).map(|_| rng.unit() + 0.01).collect();
+        let influences = Influences::new(width, js, ws, joints)?;
+        let positions = (0..vertices).map(|_| rng.vec3()).collect();
+        let normals = (0..vertices).map(|_| rng.vec3().normalize_or(Vec3::Y)).collect();
+        let zero = vec![Vec3::ZERO; vertices];
+        Ok(SkinningWorkload { palette, influences, positions, normals, out_positions: zero.clone(), out_normals: zero })
+    }
+
+    pub fn vertex_count(&self) -> usize {
+        self.positions.len()
+    }
+
+    /// [`deform`] on the current rayon pool.
+    pub fn run(&mut self, method: Method) -> Result<()> {
+        let s = self;
+        deform(method, &s.palette, &s.influences, &s.positions, &s.normals, &mut s.out_positions, &mut s.out_normals)
+    }
+
+    /// The scalar baseline of [`Method::Linear`]: per vertex, sum the weighted 3×4 matrices, then
+    /// transform the point and the normal and renormalise the normal.
+    pub fn run_scalar_lbs(&mut self) {
+        let w = self.influences.width();
+        let rows: Vec<[[f32; 4]; 3]> = self.palette.iter().map(rows_of).collect();
+        let (js, ws) = (self.influences.joints(), self.influences.weights());
+        for v in 0..self.positions.len() {
+            let mut m = [[0.0f32; 4]; 3];
+            for k in 0..w {
+                let (j, wk) = (js[v * w + k] as usize, ws[v * w + k]);
+                for r in 0..3 {
+                    for c in 0..4 {
+                        m[r][c] += wk * rows[j][r][c];
+                    }
+                }
+            }
+            let (p, n) = (self.positions[v].to_array(), self.normals[v].to_array());
+            let mut op = [0.0f32; 3];
+            let mut on = [0.0f32; 3];
+            for r in 0..3 {
+                op[r] = m[r][0] * p[0] + m[r][1] * p[1] + m[r][2] * p[2] + m[r][3];
+                on[r] = m[r][0] * n[0] + m[r][1] * n[1] + m[r][2] * n[2];
+            }
+            let len = (on[0] * on[0] + on[1] * on[1] + on[2] * on[2]).sqrt();
+            self.out_positions[v] = Vec3::from_array(op);
+            self.out_normals[v] = Vec3::from_array(on.map(|x| x / len));
+        }
+    }
+
+    /// The scalar baseline of [`Method::DualQuat`] (rigid palette): convert the palette to dual
+    /// quaternions, blend them with the running-sum sign rule, normalise, rotate and translate.
+    pub fn run_scalar_dqs(&mut self) {
+        let w = self.influences.width();
+        let dqs: Vec<([f32; 4], [f32; 4])> = self
+            .palette
+            .iter()
+            .map(|m| {
+                let q = Quat::from_mat3a(&m.matrix3).normalize().to_array();
+                let t = [m.translation.x, m.translation.y, m.translation.z, 0.0];
+                (q, qmul(t, q).map(|x| 0.5 * x))
+            })
+            .collect();
+        let (js, ws) = (self.influences.joints(), self.influences.weights());
+        for v in 0..self.positions.len() {
+            let mut real = [0.0f32; 4];
+            let mut dual = [0.0f32; 4];
+            for k in 0..w {
+                let (q, d) = &dqs[js[v * w + k] as usize];
+                let dot = real[0] * q[0] + real[1] * q[1] + real[2] * q[2] + real[3] * q[3];
+                let wk = if dot < 0.0 { -ws[v * w + k] } else { ws[v * w + k] };
+                for i in 0..4 {
+                    real[i] += wk * q[i];
+                    dual[i] += wk * d[i];
+                }
+            }
+            let len = (real[0] * real[0] + real[1] * real[1] + real[2] * real[2] + real[3] * real[3]).sqrt();
+            let rn = real.map(|x| x / len);
+            let dn = dual.map(|x| x / len);
+            let t = qmul(dn, [-rn[0], -rn[1], -rn[2], rn[3]]);
+            let p = qrotate(rn, self.positions[v].to_array());
+            self.out_positions[v] = Vec3::new(p[0] + 2.0 * t[0], p[1] + 2.0 * t[1], p[2] + 2.0 * t[2]);
+            self.out_normals[v] = Vec3::from_array(qrotate(rn, self.normals[v].to_array()));
+        }
+    }
+}
+
+fn rows_of(m: &Affine3A) -> [[f32; 4]; 3] {
+    let c = m.matrix3.to_cols_array_2d();
+    let t = m.translation;
+    [[c[0][0], c[1][0], c[2][0], t.x], [c[0][1], c[1][1], c[2][1], t.y], [c[0][2], c[1][2], c[2][2], t.z]]
+}
+
+/// Quaternion product `a b`, components `[x, y, z, w]`.
+fn qmul(a: [f32; 4], b: [f32; 4]) -> [f32; 4] {
+    let [ax, ay, az, aw] = a;
+    let [bx, by, bz, bw] = b;
+    [
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+        aw * bw - ax * bx - ay * by - az * bz,
+    ]
+}
+
+fn qrotate(q: [f32; 4], v: [f32; 3]) -> [f32; 3] {
+    let r = qmul(qmul(q, [v[0], v[1], v[2], 0.0]), [-q[0], -q[1], -q[2], q[3]]);
+    [r[0], r[1], r[2]]
+}
+
+/// A random tree of `joints` joints (each parented to one of the previous eight) and a random
+/// local pose with scale, for forward kinematics.
+pub struct FkWorkload {
+    pub skeleton: Skeleton,
+    pub local: Vec<Transform>,
+    pub model: Vec<Affine3A>,
+}
+
+impl FkWorkload {
+    pub fn new(joints: usize) -> Result<Self> {
+        let mut rng = Rng(0x5eed_0002);
+        let defs = (0..joints)
+            .map(|i| JointDef {
+                name: format!("j{i}"),
+                parent: (i > 0).then(|| i - 1 - ((rng.unit() * 8.0) as usize).min(i - 1)),
+                rest: Transform::IDENTITY,
+            })
+            .collect();
+        let skeleton = Skeleton::new(defs)?;
+        let local = (0..joints)
+            .map(|_| Transform { translation: rng.vec3(), rotation: rng.quat(), scale: Vec3::splat(0.9 + 0.2 * rng.unit()) })
+            .collect();
+        Ok(FkWorkload { skeleton, local, model: vec![Affine3A::IDENTITY; joints] })
+    }
+
+    pub fn run(&mut self) -> Result<()> {
+        local_to_model(&self.skeleton, &self.local, &mut self.model)
+    }
+
+    /// Scalar baseline: TRS to a 3×4 matrix and a 3×4 product per joint, in plain `f32`.
+    pub fn run_scalar(&mut self, out: &mut [[[f32; 4]; 3]]) {
+        for (i, l) in self.local.iter().enumerate() {
+            let [x, y, z, w] = l.rotation.to_array();
+            let s = l.scale.to_array();
+            let r = [
+                [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)],
+                [2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x)],
+                [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)],
+            ];
+            let t = l.translation.to_array();
+            let mut m = [[0.0f32; 4]; 3];
+            for row in 0..3 {
+                for c in 0..3 {
+                    m[row][c] = r[row][c] * s[c];
+                }
+                m[row][3] = t[row];
+            }
+            let parent = self.skeleton.parents()[i];
+            out[i] = if parent == Skeleton::NO_PARENT {
+                m
+            } else {
+                let p = out[parent as usize];
+                let mut o = [[0.0f32; 4]; 3];
+                for row in 0..3 {
+                    for c in 0..4 {
+                        o[row][c] = p[row][0] * m[0][c] + p[row][1] * m[1][c] + p[row][2] * m[2][c];
+                    }
+                    o[row][3] += p[row][3];
+                }
+                o
+            };
+        }
+    }
+}
+
+/// A clip of `joints` joints with linear translation, rotation and scale tracks keyed at
+/// `rate` Hz for `seconds`, played forward in steps of `step` seconds.
+pub struct SamplingWorkload {
+    pub clip: Clip,
+    pub cache: SamplingCache,
+    pub pose: Vec<Transform>,
+    pub time: f32,
+    pub step: f32,
+}
+
+impl SamplingWorkload {
+    /// Issue 2's case is `new(67, 120.0, 10.0, 1.0 / 60.0)`.
+    pub fn new(joints: usize, rate: f32, seconds: f32, step: f32) -> Result<Self> {
+        let mut rng = Rng(0x5eed_0003);
+        let keys = (rate * seconds) as usize + 1;
+        let times: Vec<f32> = (0..keys).map(|k| k as f32 / rate).collect();
+        let mut translations = Vec::new();
+        let mut rotations = Vec::new();
+        let mut scales = Vec::new();
+        for j in 0..joints as u32 {
+            // Smooth random walks, as captured motion is.
+            let (mut t, mut q, mut s) = (rng.vec3(), rng.quat(), Vec3::ONE);
+            let (mut tv, mut qv, mut sv) = (Vec::with_capacity(keys), Vec::with_capacity(keys), Vec::with_capacity(keys));
+            for _ in 0..keys {
+                t += rng.vec3() * 0.01;
+                q = (Quat::from_scaled_axis(rng.vec3() * 0.05) * q).normalize();
+                s = (s + rng.vec3() * 0.001).clamp(Vec3::splat(0.5), Vec3::splat(2.0));
+                tv.push(t);
+                qv.push(q);
+                sv.push(s);
+            }
+            translations.push(Track::new(j, Interpolation::Linear, times.clone(), tv)?);
+            rotations.push(Track::new(j, Interpolation::Linear, times.clone(), qv)?);
+            scales.push(Track::new(j, Interpolation::Linear, times.clone(), sv)?);
+        }
+        let clip = Clip::new("bench", joints, translations, rotations, scales)?;
+        let cache = SamplingCache::new(&clip);
+        Ok(SamplingWorkload { clip, cache, pose: vec![Transform::IDENTITY; joints], time: 0.0, step })
+    }
+
+    fn advance(&mut self) -> f32 {
+        self.time = self.clip.wrap_time(self.time + self.step);
+        self.time
+    }
+
+    pub fn run(&mut self) -> Result<()> {
+        let t = self.advance();
+        self.clip.sample(t, &mut self.cache, &mut self.pose)
+    }
+
+    /// Scalar baseline: per track, a binary search for the key and a plain lerp / slerp.
+    pub fn run_scalar(&mut self) {
+        let t = self.advance();
+        let find = |times: &[f32]| {
+            let k = times.partition_point(|&x| x <= t).clamp(1, times.len() - 1) - 1;
+            (k, ((t - times[k]) / (times[k + 1] - times[k])).clamp(0.0, 1.0))
+        };
+        let lerp = |a: Vec3, b: Vec3, u: f32| Vec3::new(a.x + (b.x - a.x) * u, a.y + (b.y - a.y) * u, a.z + (b.z - a.z) * u);
+        for tr in self.clip.translations() {
+            let (k, u) = find(&tr.times);
+            self.pose[tr.joint as usize].translation = lerp(tr.values[k], tr.values[k + 1], u);
+        }
+        for tr in self.clip.scales() {
+            let (k, u) = find(&tr.times);
+            self.pose[tr.joint as usize].scale = lerp(tr.values[k], tr.values[k + 1], u);
+        }
+        for tr in self.clip.rotations() {
+            let (k, u) = find(&tr.times);
+            let (a, mut b) = (tr.values[k].to_array(), tr.values[k + 1].to_array());
+            let mut d = a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3];
+            if d < 0.0 {
+                b = b.map(|x| -x);
+                d = -d;
+            }
+            let (wa, wb) = if d > 0.9995 {
+                (1.0 - u, u)
+            } else {
+                let theta = d.acos();
+                let s = theta.sin();
+                (((1.0 - u) * theta).sin() / s, (u * theta).sin() / s)
+            };
+            let q = [0, 1, 2, 3].map(|i| wa * a[i] + wb * b[i]);
+            let len = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
+            self.pose[tr.joint as usize].rotation = Quat::from_array(q.map(|x| x / len));
+        }
+    }
+}
+
+/// Median time of one call of `f`, over `samples` samples of about `sample_time` each.
+pub fn median_time(samples: usize, sample_time: Duration, mut f: impl FnMut()) -> Duration {
+    // Calibrate the number of calls per sample.
+    let start = Instant::now();
+    let mut calls = 0u32;
+    while start.elapsed() < sample_time / 4 || calls == 0 {
+        f();
+        calls += 1;
+    }
+    let per_sample = (calls * 4).max(1);
+    let mut times: Vec<Duration> = (0..samples.max(1))
+        .map(|_| {
+            let start = Instant::now();
+            for _ in 0..per_sample {
+                f();
+            }
+            start.elapsed() / per_sample
+        })
+        .collect();
+    times.sort();
+    times[times.len() / 2]
+}
+
+/// Issue 2's figures: the anchors (ozz-animation 0.16 measured on this machine) and the targets.
+pub mod targets {
+    /// ozz SkinningJob, SSE2 build, million vertices per second (AVX2 build: 69).
+    pub const OZZ_SKINNING_MVPS: f64 = 67.0;
+    /// Linear blend skinning, one thread, million vertices per second, at least.
+    pub const LBS_MVPS: f64 = 100.0;
+    /// DQS time over LBS time, at most.
+    pub const DQS_OVER_LBS: f64 = 1.3;
+    /// Two threads over one, speed-up at least.
+    pub const TWO_THREAD_SPEEDUP: f64 = 1.7;
+    /// ozz LocalToModelJob, ns per joint.
+    pub const OZZ_FK_NS: f64 = 22.0;
+    /// Forward kinematics, ns per joint, at most.
+    pub const FK_NS: f64 = 20.0;
+    /// ozz SamplingJob, ns per joint (range 9–21; the middle).
+    pub const OZZ_SAMPLING_NS: f64 = 15.0;
+    /// Forward sampling of T+R+S, ns per joint, at most.
+    pub const SAMPLING_NS: f64 = 15.0;
+}
