@@ -15,7 +15,7 @@ use super::CmdResult;
 pub struct Args {
     /// A .gltf, .glb or .bvh file.
     model: PathBuf,
-    /// Clip name or index; without it, the rest pose.
+    /// Clip name or index; without it, the rest pose (and `"time": null`).
     #[arg(long)]
     clip: Option<String>,
     /// Time in seconds on the clip's own key axis (default: the clip's first key).
@@ -37,9 +37,9 @@ pub fn run(args: Args) -> CmdResult {
             let clip = asset.clip(name)?;
             let time = args.time.unwrap_or(clip.start());
             clip.sample(time, &mut SamplingCache::new(clip), &mut pose)?;
-            (Some(clip.name.clone()), time)
+            (Some(clip.name.clone()), Some(time))
         }
-        None => (None, args.time.unwrap_or(0.0)),
+        None => (None, None),
     };
     let ext = args.out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     let json = match ext.as_deref() {
@@ -59,27 +59,41 @@ pub fn run(args: Args) -> CmdResult {
     Ok(())
 }
 
+/// The JSON document, fields in the order they are written.
+#[derive(serde::Serialize)]
+struct JsonDoc<'a> {
+    clip: Option<String>,
+    time: Option<f32>,
+    method: &'static str,
+    meshes: Vec<JsonMesh<'a>>,
+}
+
+#[derive(serde::Serialize)]
+struct JsonMesh<'a> {
+    node: &'a str,
+    mesh: usize,
+    primitive: usize,
+    positions: Vec<[f32; 3]>,
+    normals: Vec<[f32; 3]>,
+}
+
 fn write_json(
     w: &mut impl Write,
     asset: &Asset,
     skinned: &[SkinnedOutput],
     clip: Option<String>,
-    time: f32,
+    time: Option<f32>,
     method: Method,
 ) -> CmdResult {
     let xyz = |v: &[glam::Vec3]| v.iter().map(|p| p.to_array()).collect::<Vec<_>>();
-    let meshes: Vec<_> = skinned
+    let meshes = skinned
         .iter()
         .map(|s| {
             let m = &asset.meshes[s.mesh];
-            serde_json::json!({
-                "node": m.name, "mesh": m.mesh, "primitive": m.primitive,
-                "positions": xyz(&s.positions), "normals": xyz(&s.normals),
-            })
+            JsonMesh { node: &m.name, mesh: m.mesh, primitive: m.primitive, positions: xyz(&s.positions), normals: xyz(&s.normals) }
         })
         .collect();
-    let doc = serde_json::json!({ "clip": clip, "time": time, "method": method.name(), "meshes": meshes });
-    serde_json::to_writer(&mut *w, &doc)?;
+    serde_json::to_writer(&mut *w, &JsonDoc { clip, time, method: method.name(), meshes })?;
     writeln!(w)?;
     Ok(())
 }

@@ -88,22 +88,27 @@ fn rotation_of(m: &Mat3A) -> Quat {
 /// Blends the dual quaternions of a vertex's influences into a rotation matrix and a translation.
 #[inline(always)]
 fn blend_rigid(dq: &[DualQuat], joints: &[u16], weights: &[f32]) -> Affine3A {
+    // DualQuat::add_weighted's rule: negate a weight when the dot of its quaternion with the
+    // running sum is negative. Written so the sign decisions form a short dependency chain:
+    // with `A` the sum before the last accepted term `w' r`, `dot(A + w' r, q) = dot(A, q) +
+    // w' dot(r, q)`, and both dots are computed while the previous decision is pending. The sign
+    // is copied from a splatted dot product, so random hemispheres cost no branch mispredictions.
+    // (A sum that comes out negated as a whole is the same transform.)
     let first = &dq[joints[0] as usize];
-    let mut sum = DualQuat {
-        real: Quat::from_vec4(Vec4::from(first.real) * weights[0]),
-        dual: Quat::from_vec4(Vec4::from(first.dual) * weights[0]),
-    };
+    let mut last_r = Vec4::from(first.real);
+    let mut last_w = Vec4::splat(weights[0]);
+    let mut before = Vec4::ZERO;
+    let mut dual = Vec4::from(first.dual) * last_w;
     for (&j, &w) in joints[1..].iter().zip(&weights[1..]) {
-        // DualQuat::add_weighted's rule (flip when the dot with the running sum is negative),
-        // with the flip as a sign-bit xor: random hemispheres would defeat a branch predictor.
-        // (A dot of -0.0 flips too; the sum then changes sign as a whole, the same transform.)
         let q = &dq[j as usize];
         let r = Vec4::from(q.real);
-        let sign = Vec4::from(sum.real).dot(r).to_bits() & 0x8000_0000;
-        let w = f32::from_bits(w.to_bits() ^ sign);
-        sum.real = Quat::from_vec4(Vec4::from(sum.real) + r * w);
-        sum.dual = Quat::from_vec4(Vec4::from(sum.dual) + Vec4::from(q.dual) * w);
+        let d = before.dot_into_vec(r) + last_w * last_r.dot_into_vec(r);
+        let w = Vec4::splat(w).copysign(d);
+        before += last_r * last_w;
+        dual += Vec4::from(q.dual) * w;
+        (last_r, last_w) = (r, w);
     }
+    let sum = DualQuat { real: Quat::from_vec4(before + last_r * last_w), dual: Quat::from_vec4(dual) };
     rigid_motion(&sum)
 }
 
@@ -181,5 +186,28 @@ impl Kernel for ScaledDq<'_> {
     #[inline(always)]
     fn normal(m: &Affine3A, n: Vec3A) -> Vec3A {
         (m.matrix3 * n).normalize_or_zero()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    #[test]
+    fn rigid_palettes_take_the_fast_path_and_scaled_ones_split_exactly() {
+        let rigid: Vec<Affine3A> = (0..64)
+            .map(|i| Affine3A::from_rotation_translation(Quat::from_euler(glam::EulerRot::XYZ, i as f32, 0.3 * i as f32, -0.7 * i as f32), Vec3::X * i as f32))
+            .collect();
+        assert!(DqPalette::new(&rigid).is_rigid());
+        let shear = Mat3A::from_cols(Vec3A::new(2.0, 0.0, 0.0), Vec3A::new(0.4, 0.5, 0.0), Vec3A::new(0.0, 0.1, 1.5));
+        let scaled: Vec<Affine3A> = rigid.iter().map(|m| Affine3A { matrix3: m.matrix3 * shear, translation: m.translation }).collect();
+        let p = DqPalette::new(&scaled);
+        assert!(!p.is_rigid());
+        for (i, m) in scaled.iter().enumerate() {
+            let (r, t) = p.dq[i].blended_rotation_translation();
+            let back = Mat3A::from_quat(r) * p.scale[i];
+            assert!(back.abs_diff_eq(m.matrix3, 1e-5) && t.abs_diff_eq(m.translation, 1e-5), "entry {i}");
+        }
     }
 }

@@ -13,13 +13,14 @@ impl Kernel for Rigid<'_> {
 
     #[inline(always)]
     fn blend(&self, joints: &[u16], weights: &[f32]) -> Affine3A {
-        let mut best = 0;
-        for k in 1..weights.len() {
-            if weights[k] > weights[best] {
-                best = k;
-            }
+        // Selects rather than branches: random weights would defeat a branch predictor.
+        let (mut joint, mut best) = (joints[0], weights[0]);
+        for (&j, &w) in joints[1..].iter().zip(&weights[1..]) {
+            let more = w > best;
+            joint = if more { j } else { joint };
+            best = if more { w } else { best };
         }
-        self.palette[joints[best] as usize]
+        self.palette[joint as usize]
     }
 
     #[inline(always)]
