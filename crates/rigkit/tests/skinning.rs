@@ -222,8 +222,8 @@ fn max_error(a: &[Vec3], b: &[V3]) -> f64 {
 #[test]
 fn every_method_and_width_matches_the_f64_reference() {
     let mut rng = Rng(0x1234_5678_9abc_def1);
-    // 4,500 vertices: two full parallel blocks and a partial one.
-    let vertices = 4500;
+    // Two full parallel blocks and a partial one, ending in a group of fewer than four vertices.
+    let vertices = 4503;
     for scaled in [false, true] {
         let palette = random_palette(&mut rng, 64, scaled);
         for width in [1, 3, 4, 5, 8, 12] {

@@ -110,6 +110,13 @@ pub(super) trait Kernel: Sync {
     fn blend(&self, joints: &[u16], weights: &[f32]) -> Self::Blend;
     fn point(blend: &Self::Blend, p: Vec3A) -> Vec3A;
     fn normal(blend: &Self::Blend, n: Vec3A) -> Vec3A;
+
+    /// Blends four consecutive vertices (`joints` and `weights` hold `4 * width` entries); one at
+    /// a time unless a kernel does better with the vertices in SIMD lanes.
+    #[inline(always)]
+    fn blend4(&self, joints: &[u16], weights: &[f32], width: usize) -> [Self::Blend; 4] {
+        std::array::from_fn(|i| self.blend(&joints[i * width..(i + 1) * width], &weights[i * width..(i + 1) * width]))
+    }
 }
 
 struct Buffers<'a> {
@@ -139,25 +146,37 @@ impl Buffers<'_> {
         let out_positions = self.out_positions.par_chunks_mut(BLOCK);
         let blocks = joints.zip(weights).zip(positions).zip(out_positions);
         if self.normals.is_empty() {
-            blocks.for_each(|(((js, ws), ps), out)| {
-                for (((js, ws), p), o) in js.chunks_exact(width).zip(ws.chunks_exact(width)).zip(ps).zip(out) {
-                    let (js, ws) = (&js[..width], &ws[..width]);
-                    let b = kernel.blend(js, ws);
-                    *o = K::point(&b, Vec3A::from(*p)).into();
-                }
-            });
+            blocks.for_each(|(((js, ws), ps), out)| block(kernel, width, js, ws, ps, out, &[], &mut []));
         } else {
-            let normals = self.normals.par_chunks(BLOCK);
-            let out_normals = self.out_normals.par_chunks_mut(BLOCK);
-            blocks.zip(normals.zip(out_normals)).for_each(|((((js, ws), ps), out), (ns, out_n))| {
-                let verts = ps.iter().zip(out).zip(ns.iter().zip(out_n));
-                for ((js, ws), ((p, o), (n, on))) in js.chunks_exact(width).zip(ws.chunks_exact(width)).zip(verts) {
-                    let (js, ws) = (&js[..width], &ws[..width]);
-                    let b = kernel.blend(js, ws);
-                    *o = K::point(&b, Vec3A::from(*p)).into();
-                    *on = K::normal(&b, Vec3A::from(*n)).into();
-                }
-            });
+            let normals = self.normals.par_chunks(BLOCK).zip(self.out_normals.par_chunks_mut(BLOCK));
+            blocks.zip(normals).for_each(|((((js, ws), ps), out), (ns, out_n))| block(kernel, width, js, ws, ps, out, ns, out_n));
+        }
+    }
+}
+
+/// One block: groups of four vertices through [`Kernel::blend4`], then the rest one by one.
+/// `ns` and `out_n` are empty when there are no normals.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn block<K: Kernel>(kernel: &K, width: usize, js: &[u16], ws: &[f32], ps: &[Vec3], out: &mut [Vec3], ns: &[Vec3], out_n: &mut [Vec3]) {
+    let groups = ps.len() / 4;
+    for g in 0..groups {
+        let (v, e) = (4 * g, 4 * g * width);
+        let b = kernel.blend4(&js[e..e + 4 * width], &ws[e..e + 4 * width], width);
+        for (i, b) in b.iter().enumerate() {
+            out[v + i] = K::point(b, Vec3A::from(ps[v + i])).into();
+        }
+        if !ns.is_empty() {
+            for (i, b) in b.iter().enumerate() {
+                out_n[v + i] = K::normal(b, Vec3A::from(ns[v + i])).into();
+            }
+        }
+    }
+    for v in 4 * groups..ps.len() {
+        let b = kernel.blend(&js[v * width..(v + 1) * width], &ws[v * width..(v + 1) * width]);
+        out[v] = K::point(&b, Vec3A::from(ps[v])).into();
+        if !ns.is_empty() {
+            out_n[v] = K::normal(&b, Vec3A::from(ns[v])).into();
         }
     }
 }

@@ -10,7 +10,7 @@
 //! carry); the two agree whenever the palette is rigid. When every `S` is the identity (the
 //! usual case) the per-vertex work skips them.
 
-use glam::{Affine3A, Mat3A, Quat, Vec3A, Vec4};
+use glam::{Affine3A, Mat3A, Mat4, Quat, Vec3A, Vec4};
 
 use super::deform::Kernel;
 use crate::math::DualQuat;
@@ -135,6 +135,50 @@ fn rigid_motion(sum: &DualQuat) -> Affine3A {
     Affine3A { matrix3, translation }
 }
 
+/// [`blend_rigid`] for four vertices at once, one vertex per SIMD lane: the blend's serial chain
+/// of sign decisions and the conversion to a matrix then cost a quarter per vertex. The sign rule
+/// is the running sum's, exactly as [`DualQuat::add_weighted`] has it.
+#[inline(always)]
+fn blend_rigid4(dq: &[DualQuat], joints: &[u16], weights: &[f32], width: usize) -> [Affine3A; 4] {
+    // Influence `k` of the four vertices: quaternion components in lanes, and the weights.
+    let gather = |k: usize| {
+        let q = |i: usize| &dq[joints[i * width + k] as usize];
+        let real = Mat4::from_cols(q(0).real.into(), q(1).real.into(), q(2).real.into(), q(3).real.into()).transpose();
+        let dual = Mat4::from_cols(q(0).dual.into(), q(1).dual.into(), q(2).dual.into(), q(3).dual.into()).transpose();
+        let w = Vec4::new(weights[k], weights[width + k], weights[2 * width + k], weights[3 * width + k]);
+        (real, dual, w)
+    };
+    let (r, d, w) = gather(0);
+    let [mut rx, mut ry, mut rz, mut rw] = [r.x_axis * w, r.y_axis * w, r.z_axis * w, r.w_axis * w];
+    let [mut dx, mut dy, mut dz, mut dw] = [d.x_axis * w, d.y_axis * w, d.z_axis * w, d.w_axis * w];
+    for k in 1..width {
+        let (r, d, w) = gather(k);
+        let dot = (rx * r.x_axis + ry * r.y_axis) + (rz * r.z_axis + rw * r.w_axis);
+        let w = w.copysign(dot);
+        (rx, ry, rz, rw) = (rx + r.x_axis * w, ry + r.y_axis * w, rz + r.z_axis * w, rw + r.w_axis * w);
+        (dx, dy, dz, dw) = (dx + d.x_axis * w, dy + d.y_axis * w, dz + d.z_axis * w, dw + d.w_axis * w);
+    }
+    // rigid_motion, lane-wise.
+    let s = Vec4::splat(2.0) / ((rx * rx + ry * ry) + (rz * rz + rw * rw));
+    let (xs, ys, zs) = (rx * s, ry * s, rz * s);
+    let (xx, xy, xz) = (rx * xs, rx * ys, rx * zs);
+    let (yy, yz, zz) = (ry * ys, ry * zs, rz * zs);
+    let (wx, wy, wz) = (rw * xs, rw * ys, rw * zs);
+    let one = Vec4::ONE;
+    let tx = (dx * rw - rx * dw + (ry * dz - rz * dy)) * s;
+    let ty = (dy * rw - ry * dw + (rz * dx - rx * dz)) * s;
+    let tz = (dz * rw - rz * dw + (rx * dy - ry * dx)) * s;
+    // Back to one matrix per vertex: transposing puts each lane's column in a vector.
+    let col_x = Mat4::from_cols(one - (yy + zz), xy + wz, xz - wy, Vec4::ZERO).transpose();
+    let col_y = Mat4::from_cols(xy - wz, one - (xx + zz), yz + wx, Vec4::ZERO).transpose();
+    let col_z = Mat4::from_cols(xz + wy, yz - wx, one - (xx + yy), Vec4::ZERO).transpose();
+    let t = Mat4::from_cols(tx, ty, tz, Vec4::ZERO).transpose();
+    std::array::from_fn(|i| Affine3A {
+        matrix3: Mat3A::from_cols(Vec3A::from_vec4(col_x.col(i)), Vec3A::from_vec4(col_y.col(i)), Vec3A::from_vec4(col_z.col(i))),
+        translation: Vec3A::from_vec4(t.col(i)),
+    })
+}
+
 /// Every palette entry rigid: normals need no renormalisation.
 pub(super) struct RigidDq<'a> {
     dq: &'a [DualQuat],
@@ -146,6 +190,11 @@ impl Kernel for RigidDq<'_> {
     #[inline(always)]
     fn blend(&self, joints: &[u16], weights: &[f32]) -> Affine3A {
         blend_rigid(self.dq, joints, weights)
+    }
+
+    #[inline(always)]
+    fn blend4(&self, joints: &[u16], weights: &[f32], width: usize) -> [Affine3A; 4] {
+        blend_rigid4(self.dq, joints, weights, width)
     }
 
     #[inline(always)]
