@@ -6,7 +6,7 @@
 use std::time::Duration;
 
 use criterion::{Criterion, Throughput};
-use rigkit::perf::{median_time, targets, FkWorkload};
+use rigkit::perf::{time_calls, targets, FkWorkload};
 
 fn main() {
     let mut c = Criterion::default().configure_from_args().measurement_time(Duration::from_secs(3));
@@ -19,8 +19,10 @@ fn main() {
     g.bench_function("scalar", |b| b.iter(|| w.run_scalar(&mut scalar_out)));
     g.finish();
 
-    let fast = median_time(15, Duration::from_millis(50), || w.run().expect("fk")).as_secs_f64();
-    let scalar = median_time(15, Duration::from_millis(50), || w.run_scalar(&mut scalar_out)).as_secs_f64();
+    // The timed functions take turns, so they share the workload through a RefCell.
+    let w = std::cell::RefCell::new(w);
+    let t = time_calls(31, Duration::from_millis(4), &mut [&mut || w.borrow_mut().run().expect("fk"), &mut || w.borrow_mut().run_scalar(&mut scalar_out)]);
+    let (fast, scalar) = (t[0].median.as_secs_f64(), t[1].median.as_secs_f64());
     let ns = fast * 1e9 / joints as f64;
     println!(
         "FK: {ns:.2} ns/joint, {:.2}x scalar, {:.2}x ozz time ({} ns), target <= {} ns",

@@ -7,7 +7,7 @@
 use std::time::Duration;
 
 use criterion::{Criterion, Throughput};
-use rigkit::perf::{median_time, targets, SamplingWorkload};
+use rigkit::perf::{time_calls, targets, SamplingWorkload};
 
 fn main() {
     let mut c = Criterion::default().configure_from_args().measurement_time(Duration::from_secs(3));
@@ -19,8 +19,10 @@ fn main() {
     g.bench_function("scalar", |b| b.iter(|| w.run_scalar()));
     g.finish();
 
-    let fast = median_time(15, Duration::from_millis(50), || w.run().expect("sample")).as_secs_f64();
-    let scalar = median_time(15, Duration::from_millis(50), || w.run_scalar()).as_secs_f64();
+    // The timed functions take turns, so they share the workload through a RefCell.
+    let w = std::cell::RefCell::new(w);
+    let t = time_calls(31, Duration::from_millis(4), &mut [&mut || w.borrow_mut().run().expect("sample"), &mut || w.borrow_mut().run_scalar()]);
+    let (fast, scalar) = (t[0].median.as_secs_f64(), t[1].median.as_secs_f64());
     let ns = fast * 1e9 / joints as f64;
     println!(
         "Sampling: {ns:.2} ns/joint, {:.2}x scalar, {:.2}x ozz time ({} ns, range 9-21), target <= {} ns",

@@ -7,7 +7,7 @@
 use std::time::Duration;
 
 use criterion::{Criterion, Throughput};
-use rigkit::perf::{median_time, targets, SkinningWorkload};
+use rigkit::perf::{time_calls, targets, SkinningWorkload};
 use rigkit::skin::Method;
 
 fn pool(threads: usize) -> rayon::ThreadPool {
@@ -29,12 +29,32 @@ fn main() {
     g.finish();
 
     // Ratios from medians taken back to back in this run.
-    let t = |f: &mut dyn FnMut()| median_time(15, Duration::from_millis(50), f).as_secs_f64();
-    let lbs = t(&mut || one.install(|| w.run(Method::Linear)).expect("deform"));
-    let dqs = t(&mut || one.install(|| w.run(Method::DualQuat)).expect("deform"));
-    let lbs2 = t(&mut || two.install(|| w.run(Method::Linear)).expect("deform"));
-    let slbs = t(&mut || w.run_scalar_lbs());
-    let sdqs = t(&mut || w.run_scalar_dqs());
+    // The timed functions take turns, so they share the workload through a RefCell.
+    let w = std::cell::RefCell::new(w);
+    let t = time_calls(
+        31,
+        Duration::from_millis(4),
+        &mut [
+            &mut || {
+                let mut guard = w.borrow_mut();
+                let w: &mut SkinningWorkload = &mut guard;
+                one.install(|| w.run(Method::Linear)).expect(\"deform\")
+            },
+            &mut || {
+                let mut guard = w.borrow_mut();
+                let w: &mut SkinningWorkload = &mut guard;
+                one.install(|| w.run(Method::DualQuat)).expect(\"deform\")
+            },
+            &mut || {
+                let mut guard = w.borrow_mut();
+                let w: &mut SkinningWorkload = &mut guard;
+                two.install(|| w.run(Method::Linear)).expect(\"deform\")
+            },
+            &mut || w.borrow_mut().run_scalar_lbs(),
+            &mut || w.borrow_mut().run_scalar_dqs(),
+        ],
+    );
+    let [lbs, dqs, lbs2, slbs, sdqs] = [0, 1, 2, 3, 4].map(|i| t[i].median.as_secs_f64());
     let mvps = |s: f64| n / s / 1e6;
     println!("LBS 1 thread : {:7.1} M vertices/s, {:.2}x scalar, {:.2}x ozz ({} M/s), target >= {}", mvps(lbs), slbs / lbs, mvps(lbs) / targets::OZZ_SKINNING_MVPS, targets::OZZ_SKINNING_MVPS, targets::LBS_MVPS);
     println!("DQS 1 thread : {:7.1} M vertices/s, {:.2}x scalar, {:.2}x LBS time, target <= {}", mvps(dqs), sdqs / dqs, dqs / lbs, targets::DQS_OVER_LBS);

@@ -180,7 +180,11 @@ impl FkWorkload {
             .collect();
         let skeleton = Skeleton::new(defs)?;
         let local = (0..joints)
-            .map(|_| Transform { translation: rng.vec3(), rotation: rng.quat(), scale: Vec3::splat(0.9 + 0.2 * rng.unit()) })
+            .map(|_| Transform {
+                translation: rng.vec3(),
+                rotation: rng.quat(),
+                scale: Vec3::splat(0.9 + 0.2 * rng.unit()),
+            })
             .collect();
         Ok(FkWorkload { skeleton, local, model: vec![Affine3A::IDENTITY; joints] })
     }
@@ -247,7 +251,8 @@ impl SamplingWorkload {
         for j in 0..joints as u32 {
             // Smooth random walks, as captured motion is.
             let (mut t, mut q, mut s) = (rng.vec3(), rng.quat(), Vec3::ONE);
-            let (mut tv, mut qv, mut sv) = (Vec::with_capacity(keys), Vec::with_capacity(keys), Vec::with_capacity(keys));
+            let (mut tv, mut qv, mut sv) =
+                (Vec::with_capacity(keys), Vec::with_capacity(keys), Vec::with_capacity(keys));
             for _ in 0..keys {
                 t += rng.vec3() * 0.01;
                 q = (Quat::from_scaled_axis(rng.vec3() * 0.05) * q).normalize();
@@ -282,7 +287,8 @@ impl SamplingWorkload {
             let k = times.partition_point(|&x| x <= t).clamp(1, times.len() - 1) - 1;
             (k, ((t - times[k]) / (times[k + 1] - times[k])).clamp(0.0, 1.0))
         };
-        let lerp = |a: Vec3, b: Vec3, u: f32| Vec3::new(a.x + (b.x - a.x) * u, a.y + (b.y - a.y) * u, a.z + (b.z - a.z) * u);
+        let lerp =
+            |a: Vec3, b: Vec3, u: f32| Vec3::new(a.x + (b.x - a.x) * u, a.y + (b.y - a.y) * u, a.z + (b.z - a.z) * u);
         for tr in self.clip.translations() {
             let (k, u) = find(&tr.times);
             self.pose[tr.joint as usize].translation = lerp(tr.values[k], tr.values[k + 1], u);
@@ -313,27 +319,49 @@ impl SamplingWorkload {
     }
 }
 
-/// Median time of one call of `f`, over `samples` samples of about `sample_time` each.
-pub fn median_time(samples: usize, sample_time: Duration, mut f: impl FnMut()) -> Duration {
-    // Calibrate the number of calls per sample.
-    let start = Instant::now();
-    let mut calls = 0u32;
-    while start.elapsed() < sample_time / 4 || calls == 0 {
-        f();
-        calls += 1;
-    }
-    let per_sample = (calls * 4).max(1);
-    let mut times: Vec<Duration> = (0..samples.max(1))
-        .map(|_| {
+/// Time of one call: the median over samples, and the fastest sample (on a shared machine the
+/// least disturbed one, closest to the uncontended speed).
+#[derive(Clone, Copy, Debug)]
+pub struct Timing {
+    pub median: Duration,
+    pub min: Duration,
+}
+
+/// Times one call of each function in `fs` over `samples` samples of about `sample_time` each.
+///
+/// The functions take turns sample by sample, so that on a shared machine they see the same
+/// load and their ratios stay meaningful when the absolute figures drift.
+pub fn time_calls(samples: usize, sample_time: Duration, fs: &mut [&mut dyn FnMut()]) -> Vec<Timing> {
+    // Calibrate the number of calls per sample for each function.
+    let per_sample: Vec<u32> = fs
+        .iter_mut()
+        .map(|f| {
             let start = Instant::now();
-            for _ in 0..per_sample {
+            let mut calls = 0u32;
+            while start.elapsed() < sample_time / 4 || calls == 0 {
                 f();
+                calls += 1;
             }
-            start.elapsed() / per_sample
+            calls * 4
         })
         .collect();
-    times.sort();
-    times[times.len() / 2]
+    let mut times = vec![Vec::with_capacity(samples.max(1)); fs.len()];
+    for _ in 0..samples.max(1) {
+        for ((f, &calls), t) in fs.iter_mut().zip(&per_sample).zip(&mut times) {
+            let start = Instant::now();
+            for _ in 0..calls {
+                f();
+            }
+            t.push(start.elapsed() / calls);
+        }
+    }
+    times
+        .into_iter()
+        .map(|mut t| {
+            t.sort();
+            Timing { median: t[t.len() / 2], min: t[0] }
+        })
+        .collect()
 }
 
 /// Issue 2's figures: the anchors (ozz-animation 0.16 measured on this machine) and the targets.

@@ -22,8 +22,13 @@ impl Rng {
         Vec3::new(self.range(-r, r) as f32, self.range(-r, r) as f32, self.range(-r, r) as f32)
     }
     fn quat(&mut self) -> Quat {
-        Quat::from_xyzw(self.range(-1., 1.) as f32, self.range(-1., 1.) as f32, self.range(-1., 1.) as f32, self.range(-1., 1.) as f32)
-            .normalize()
+        Quat::from_xyzw(
+            self.range(-1., 1.) as f32,
+            self.range(-1., 1.) as f32,
+            self.range(-1., 1.) as f32,
+            self.range(-1., 1.) as f32,
+        )
+        .normalize()
     }
 }
 
@@ -204,7 +209,9 @@ fn random_palette(rng: &mut Rng, joints: usize, scaled: bool) -> Vec<Affine3A> {
 fn random_influences(rng: &mut Rng, vertices: usize, width: usize, joints: usize) -> Influences {
     let js = (0..vertices * width).map(|_| (rng.next() * joints as f64) as u16).collect();
     // Some zero weights, as files have.
-    let ws = (0..vertices * width).map(|i| if i % width != 0 && rng.next() < 0.2 { 0.0 } else { rng.next() as f32 + 0.01 }).collect();
+    let ws = (0..vertices * width)
+        .map(|i| if i % width != 0 && rng.next() < 0.2 { 0.0 } else { rng.next() as f32 + 0.01 })
+        .collect();
     Influences::new(width, js, ws, joints).unwrap()
 }
 
@@ -235,7 +242,10 @@ fn every_method_and_width_matches_the_f64_reference() {
                 let (rp, rn) = reference(method, &palette, &inf, &p, &n);
                 let (ep, en) = (max_error(&op, &rp), max_error(&on, &rn));
                 // Positions are O(5) here; f32 carries ~6e-8 relative per operation.
-                assert!(ep < 2e-5 && en < 2e-5, "{method} width {width} scaled {scaled}: position error {ep:e}, normal error {en:e}");
+                assert!(
+                    ep < 2e-5 && en < 2e-5,
+                    "{method} width {width} scaled {scaled}: position error {ep:e}, normal error {en:e}"
+                );
                 // Without normals, the positions are the same bits.
                 let (op2, _) = run(method, &palette, &inf, &p, &[]);
                 assert_eq!(op, op2);
@@ -328,7 +338,8 @@ fn bad_input_is_an_error() {
 #[test]
 fn zero_scale_palette_entries_collapse_without_nan() {
     // glTF files hide parts by scaling a joint to zero; DQS must not divide by that scale.
-    let zero = Affine3A::from_scale_rotation_translation(Vec3::ZERO, Quat::from_rotation_y(1.0), Vec3::new(1.0, 2.0, 3.0));
+    let zero =
+        Affine3A::from_scale_rotation_translation(Vec3::ZERO, Quat::from_rotation_y(1.0), Vec3::new(1.0, 2.0, 3.0));
     let inf = Influences::new(2, vec![0, 1], vec![0.5, 0.5], 2).unwrap();
     let (op, on) = run(Method::DualQuat, &[zero, Affine3A::IDENTITY], &inf, &[Vec3::X], &[Vec3::Y]);
     assert!(op[0].is_finite() && on[0].is_finite(), "{op:?} {on:?}");

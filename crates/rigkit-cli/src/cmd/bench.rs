@@ -1,129 +1,172 @@
 //! `rigkit bench`: issue 2's performance targets on this machine, one table. The workloads and
 //! scalar baselines are `rigkit::perf`'s, the same as the criterion benches'.
 
+use std::cell::RefCell;
 use std::time::Duration;
 
-use rigkit::perf::{median_time, targets, FkWorkload, SamplingWorkload, SkinningWorkload};
+use rigkit::perf::{targets, time_calls, FkWorkload, SamplingWorkload, SkinningWorkload, Timing};
 use rigkit::skin::Method;
 
 use super::CmdResult;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Timed samples per measurement (the table shows their median).
-    #[arg(long, default_value_t = 21)]
+    /// Timed samples per measurement (the table shows their median and their best).
+    #[arg(long, default_value_t = 101)]
     samples: usize,
     /// Length of one sample, milliseconds.
-    #[arg(long, default_value_t = 40)]
+    #[arg(long, default_value_t = 4)]
     sample_ms: u64,
 }
 
+/// One line of the table. `figure` turns a call time into the figure the target is about;
+/// `pass` judges that figure.
 struct Row {
     name: &'static str,
-    median: Duration,
-    throughput: String,
-    vs_scalar: Option<f64>,
-    vs_ozz: Option<f64>,
+    time: Timing,
+    scalar: Option<Timing>,
+    unit: &'static str,
+    figure: Box<dyn Fn(Duration) -> f64>,
+    /// ozz's figure in the same unit, and whether larger is better for the unit.
+    ozz: Option<f64>,
+    larger_is_better: bool,
     target: String,
-    pass: bool,
+    pass: Box<dyn Fn(Duration) -> bool>,
 }
 
 pub fn run(args: Args) -> CmdResult {
-    let time = |f: &mut dyn FnMut()| median_time(args.samples, Duration::from_millis(args.sample_ms), f);
+    let sample = Duration::from_millis(args.sample_ms);
     let pool = |n| rayon::ThreadPoolBuilder::new().num_threads(n).build();
     let (one, two) = (pool(1)?, pool(2)?);
-    let mut rows = Vec::new();
-
-    let mut w = SkinningWorkload::new(65_536, 4, 64)?;
-    let n = w.vertex_count() as f64;
-    let mut result = Ok(());
-    let mut keep = |r: rigkit::Result<()>| {
-        if r.is_err() {
-            result = r;
-        }
-    };
-    let lbs = time(&mut || keep(one.install(|| w.run(Method::Linear))));
-    let dqs = time(&mut || keep(one.install(|| w.run(Method::DualQuat))));
-    let lbs2 = time(&mut || keep(two.install(|| w.run(Method::Linear))));
-    let scalar_lbs = time(&mut || w.run_scalar_lbs());
-    let scalar_dqs = time(&mut || w.run_scalar_dqs());
-    let mvps = |d: Duration| n / d.as_secs_f64() / 1e6;
-    let ratio = |slow: Duration, fast: Duration| slow.as_secs_f64() / fast.as_secs_f64();
-    rows.push(Row {
-        name: "skin LBS, 1 thread",
-        median: lbs,
-        throughput: format!("{:.1} M vert/s", mvps(lbs)),
-        vs_scalar: Some(ratio(scalar_lbs, lbs)),
-        vs_ozz: Some(mvps(lbs) / targets::OZZ_SKINNING_MVPS),
-        target: format!(">= {} M vert/s", targets::LBS_MVPS),
-        pass: mvps(lbs) >= targets::LBS_MVPS,
-    });
-    rows.push(Row {
-        name: "skin DQS, 1 thread",
-        median: dqs,
-        throughput: format!("{:.1} M vert/s", mvps(dqs)),
-        vs_scalar: Some(ratio(scalar_dqs, dqs)),
-        vs_ozz: None,
-        target: format!("<= {}x LBS time ({:.2}x)", targets::DQS_OVER_LBS, ratio(dqs, lbs)),
-        pass: ratio(dqs, lbs) <= targets::DQS_OVER_LBS,
-    });
-    rows.push(Row {
-        name: "skin LBS, 2 threads",
-        median: lbs2,
-        throughput: format!("{:.1} M vert/s", mvps(lbs2)),
-        vs_scalar: Some(ratio(scalar_lbs, lbs2)),
-        vs_ozz: Some(mvps(lbs2) / targets::OZZ_SKINNING_MVPS),
-        target: format!(">= {}x 1 thread ({:.2}x)", targets::TWO_THREAD_SPEEDUP, ratio(lbs, lbs2)),
-        pass: ratio(lbs, lbs2) >= targets::TWO_THREAD_SPEEDUP,
-    });
+    // The timed functions of each group take turns, so they share workloads through RefCells.
+    let w = RefCell::new(SkinningWorkload::new(65_536, 4, 64)?);
+    let n = w.borrow().vertex_count() as f64;
+    // Errors are reported by a first, untimed call; the timed calls then cannot fail.
+    for method in [Method::Linear, Method::DualQuat] {
+        w.borrow_mut().run(method)?;
+    }
+    let t = time_calls(
+        args.samples,
+        sample,
+        &mut [
+            &mut || {
+                let mut guard = w.borrow_mut();
+                let w: &mut SkinningWorkload = &mut guard;
+                let _ = one.install(|| w.run(Method::Linear));
+            },
+            &mut || {
+                let mut guard = w.borrow_mut();
+                let w: &mut SkinningWorkload = &mut guard;
+                let _ = one.install(|| w.run(Method::DualQuat));
+            },
+            &mut || {
+                let mut guard = w.borrow_mut();
+                let w: &mut SkinningWorkload = &mut guard;
+                let _ = two.install(|| w.run(Method::Linear));
+            },
+            &mut || w.borrow_mut().run_scalar_lbs(),
+            &mut || w.borrow_mut().run_scalar_dqs(),
+        ],
+    );
+    let [lbs, dqs, lbs2, scalar_lbs, scalar_dqs] = [t[0], t[1], t[2], t[3], t[4]];
 
     let joints = 67;
-    let mut fk = FkWorkload::new(joints)?;
+    let fk = RefCell::new(FkWorkload::new(joints)?);
+    fk.borrow_mut().run()?;
     let mut scalar_out = vec![[[0.0f32; 4]; 3]; joints];
-    let fast = time(&mut || keep(fk.run()));
-    let scalar = time(&mut || fk.run_scalar(&mut scalar_out));
-    let ns = fast.as_secs_f64() * 1e9 / joints as f64;
-    rows.push(Row {
-        name: "FK, 67 joints",
-        median: fast,
-        throughput: format!("{ns:.2} ns/joint"),
-        vs_scalar: Some(ratio(scalar, fast)),
-        vs_ozz: Some(targets::OZZ_FK_NS / ns),
-        target: format!("<= {} ns/joint", targets::FK_NS),
-        pass: ns <= targets::FK_NS,
-    });
+    let t = time_calls(args.samples, sample, &mut [&mut || drop(fk.borrow_mut().run()), &mut || fk.borrow_mut().run_scalar(&mut scalar_out)]);
+    let (fk_time, fk_scalar) = (t[0], t[1]);
+    let s = RefCell::new(SamplingWorkload::new(joints, 120.0, 10.0, 1.0 / 60.0)?);
+    s.borrow_mut().run()?;
+    let t = time_calls(args.samples, sample, &mut [&mut || drop(s.borrow_mut().run()), &mut || s.borrow_mut().run_scalar()]);
+    let (sampling, sampling_scalar) = (t[0], t[1]);
 
-    let mut s = SamplingWorkload::new(joints, 120.0, 10.0, 1.0 / 60.0)?;
-    let fast = time(&mut || keep(s.run()));
-    let scalar = time(&mut || s.run_scalar());
-    let ns = fast.as_secs_f64() * 1e9 / joints as f64;
-    rows.push(Row {
-        name: "sampling T+R+S, 67 joints",
-        median: fast,
-        throughput: format!("{ns:.2} ns/joint"),
-        vs_scalar: Some(ratio(scalar, fast)),
-        vs_ozz: Some(targets::OZZ_SAMPLING_NS / ns),
-        target: format!("<= {} ns/joint", targets::SAMPLING_NS),
-        pass: ns <= targets::SAMPLING_NS,
-    });
-    result?;
+    let mvps = move |d: Duration| n / d.as_secs_f64() / 1e6;
+    let per_joint = move |d: Duration| d.as_secs_f64() * 1e9 / joints as f64;
+    let rows = [
+        Row {
+            name: "skin LBS, 1 thread",
+            time: lbs,
+            scalar: Some(scalar_lbs),
+            unit: "M vert/s",
+            figure: Box::new(mvps),
+            ozz: Some(targets::OZZ_SKINNING_MVPS),
+            larger_is_better: true,
+            target: format!(">= {} M vert/s", targets::LBS_MVPS),
+            pass: Box::new(move |d| mvps(d) >= targets::LBS_MVPS),
+        },
+        Row {
+            name: "skin DQS, 1 thread",
+            time: dqs,
+            scalar: Some(scalar_dqs),
+            unit: "M vert/s",
+            figure: Box::new(mvps),
+            ozz: None,
+            larger_is_better: true,
+            target: format!("<= {}x LBS time ({:.2}x; best {:.2}x)", targets::DQS_OVER_LBS, ratio(dqs.median, lbs.median), ratio(dqs.min, lbs.min)),
+            pass: Box::new(move |d| ratio(d, if d == dqs.min { lbs.min } else { lbs.median }) <= targets::DQS_OVER_LBS),
+        },
+        Row {
+            name: "skin LBS, 2 threads",
+            time: lbs2,
+            scalar: Some(scalar_lbs),
+            unit: "M vert/s",
+            figure: Box::new(mvps),
+            ozz: Some(targets::OZZ_SKINNING_MVPS),
+            larger_is_better: true,
+            target: format!(">= {}x 1 thread ({:.2}x; best {:.2}x)", targets::TWO_THREAD_SPEEDUP, ratio(lbs.median, lbs2.median), ratio(lbs.min, lbs2.min)),
+            pass: Box::new(move |d| ratio(if d == lbs2.min { lbs.min } else { lbs.median }, d) >= targets::TWO_THREAD_SPEEDUP),
+        },
+        Row {
+            name: "FK, 67 joints",
+            time: fk_time,
+            scalar: Some(fk_scalar),
+            unit: "ns/joint",
+            figure: Box::new(per_joint),
+            ozz: Some(targets::OZZ_FK_NS),
+            larger_is_better: false,
+            target: format!("<= {} ns/joint", targets::FK_NS),
+            pass: Box::new(move |d| per_joint(d) <= targets::FK_NS),
+        },
+        Row {
+            name: "sampling T+R+S, 67 joints",
+            time: sampling,
+            scalar: Some(sampling_scalar),
+            unit: "ns/joint",
+            figure: Box::new(per_joint),
+            ozz: Some(targets::OZZ_SAMPLING_NS),
+            larger_is_better: false,
+            target: format!("<= {} ns/joint", targets::SAMPLING_NS),
+            pass: Box::new(move |d| per_joint(d) <= targets::SAMPLING_NS),
+        },
+    ];
 
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
-    println!("rigkit bench: medians of {} samples; load average {}", args.samples, load.split_whitespace().take(3).collect::<Vec<_>>().join(" "));
-    println!("speed-ups are >1 when rigkit is faster; ozz = ozz-animation 0.16 figure measured on this machine");
-    println!("{:<27} {:>11} {:>16} {:>10} {:>8}  {:<30} {}", "name", "median", "throughput", "vs scalar", "vs ozz", "target", "result");
-    let x = |r: Option<f64>| r.map_or("-".to_string(), |r| format!("{r:.2}x"));
+    let load: Vec<&str> = load.split_whitespace().take(3).collect();
+    println!("rigkit bench: {} samples of ~{} ms per figure; load average {}", args.samples, args.sample_ms, load.join(" "));
+    println!("figures at the median sample (best sample in brackets); ratios are speed-ups, >1 = rigkit faster");
+    println!("{:<26} {:>10} {:>24} {:>10} {:>8}  {:<38} result (median/best)", "name", "median", "figure", "vs scalar", "vs ozz", "target");
     for r in &rows {
+        let (f, best) = ((r.figure)(r.time.median), (r.figure)(r.time.min));
+        let speedup = |theirs: f64| if r.larger_is_better { f / theirs } else { theirs / f };
+        let vs_scalar = r.scalar.map_or("-".into(), |s| format!("{:.2}x", ratio(s.median, r.time.median)));
+        let vs_ozz = r.ozz.map_or("-".into(), |o| format!("{:.2}x", speedup(o)));
+        let verdict = |d| if (r.pass)(d) { "pass" } else { "FAIL" };
         println!(
-            "{:<27} {:>8.1} µs {:>16} {:>10} {:>8}  {:<30} {}",
+            "{:<26} {:>7.1} µs {:>24} {:>10} {:>8}  {:<38} {}/{}",
             r.name,
-            r.median.as_secs_f64() * 1e6,
-            r.throughput,
-            x(r.vs_scalar),
-            x(r.vs_ozz),
+            r.time.median.as_secs_f64() * 1e6,
+            format!("{f:.1} ({best:.1}) {}", r.unit),
+            vs_scalar,
+            vs_ozz,
             r.target,
-            if r.pass { "pass" } else { "FAIL" }
+            verdict(r.time.median),
+            verdict(r.time.min)
         );
     }
     Ok(())
+}
+
+fn ratio(slow: Duration, fast: Duration) -> f64 {
+    slow.as_secs_f64() / fast.as_secs_f64()
 }

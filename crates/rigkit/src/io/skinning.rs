@@ -32,10 +32,9 @@ impl Asset {
         for (index, mesh) in self.meshes.iter().enumerate() {
             let Some(s) = mesh.skin else { continue };
             let element = || format!("mesh {} primitive {} ('{}')", mesh.mesh, mesh.primitive, mesh.name);
-            let skin = self
-                .skins
-                .get(s)
-                .ok_or_else(|| Error::format(&self.source, element(), format!("uses skin {s} of {}", self.skins.len())))?;
+            let skin = self.skins.get(s).ok_or_else(|| {
+                Error::format(&self.source, element(), format!("uses skin {s} of {}", self.skins.len()))
+            })?;
             let pal = match &mut palettes[s] {
                 Some(p) => p,
                 slot => {

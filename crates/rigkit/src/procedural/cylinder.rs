@@ -52,7 +52,10 @@ impl Cylinder {
         if ok {
             Ok(())
         } else {
-            Err(Error::invalid("cylinder", format!("{self:?} needs rings ≥ 2, segments ≥ 3, 1 ≤ bones < 65535, positive finite radius and length")))
+            Err(Error::invalid(
+                "cylinder",
+                format!("{self:?} needs rings ≥ 2, segments ≥ 3, 1 ≤ bones < 65535, positive finite radius and length"),
+            ))
         }
     }
 
@@ -85,12 +88,15 @@ impl Cylinder {
     pub fn asset(&self) -> Result<Asset> {
         self.check()?;
         let h = self.bone_length();
-        let joints = (0..self.bones).map(|i| JointDef { name: format!("bone{i}"), parent: i.checked_sub(1), rest: self.rest(i) }).collect();
+        let joints = (0..self.bones)
+            .map(|i| JointDef { name: format!("bone{i}"), parent: i.checked_sub(1), rest: self.rest(i) })
+            .collect();
         let skeleton = Skeleton::new(joints)?;
         let inverse_binds = (0..self.bones).map(|i| Affine3A::from_translation(-Vec3::Y * (i as f32 * h))).collect();
         let skin = Skin::new("cylinder", (0..self.bones as u32).collect(), inverse_binds, self.bones)?;
 
-        let (mut positions, mut normals) = (Vec::with_capacity(self.vertex_count()), Vec::with_capacity(self.vertex_count()));
+        let (mut positions, mut normals) =
+            (Vec::with_capacity(self.vertex_count()), Vec::with_capacity(self.vertex_count()));
         let width = self.bones.min(2);
         let (mut joint_ids, mut weights) = (Vec::new(), Vec::new());
         for k in 0..self.rings {
@@ -126,7 +132,14 @@ impl Cylinder {
             indices,
             influences,
         };
-        Ok(Asset { source: "procedural cylinder".into(), skeleton, skins: vec![skin], meshes: vec![mesh], clips: Vec::new(), bvh: None })
+        Ok(Asset {
+            source: "procedural cylinder".into(),
+            skeleton,
+            skins: vec![skin],
+            meshes: vec![mesh],
+            clips: Vec::new(),
+            bvh: None,
+        })
     }
 
     /// The two bones whose hats cover height `y` and their weights (see the type's docs).
@@ -152,7 +165,10 @@ impl Cylinder {
     pub fn bend_twist_pose(&self, bend: f32, twist: f32) -> Result<Vec<Transform>> {
         self.check()?;
         if self.bones < 3 {
-            return Err(Error::invalid("cylinder pose", format!("bending and twisting needs 3 bones, the cylinder has {}", self.bones)));
+            return Err(Error::invalid(
+                "cylinder pose",
+                format!("bending and twisting needs 3 bones, the cylinder has {}", self.bones),
+            ));
         }
         let mut pose: Vec<Transform> = (0..self.bones).map(|i| self.rest(i)).collect();
         pose[1].rotation = Quat::from_rotation_z(bend);

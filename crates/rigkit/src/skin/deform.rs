@@ -149,7 +149,9 @@ impl Buffers<'_> {
             blocks.for_each(|(((js, ws), ps), out)| block(kernel, width, js, ws, ps, out, &[], &mut []));
         } else {
             let normals = self.normals.par_chunks(BLOCK).zip(self.out_normals.par_chunks_mut(BLOCK));
-            blocks.zip(normals).for_each(|((((js, ws), ps), out), (ns, out_n))| block(kernel, width, js, ws, ps, out, ns, out_n));
+            blocks
+                .zip(normals)
+                .for_each(|((((js, ws), ps), out), (ns, out_n))| block(kernel, width, js, ws, ps, out, ns, out_n));
         }
     }
 }
@@ -158,7 +160,16 @@ impl Buffers<'_> {
 /// `ns` and `out_n` are empty when there are no normals.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn block<K: Kernel>(kernel: &K, width: usize, js: &[u16], ws: &[f32], ps: &[Vec3], out: &mut [Vec3], ns: &[Vec3], out_n: &mut [Vec3]) {
+fn block<K: Kernel>(
+    kernel: &K,
+    width: usize,
+    js: &[u16],
+    ws: &[f32],
+    ps: &[Vec3],
+    out: &mut [Vec3],
+    ns: &[Vec3],
+    out_n: &mut [Vec3],
+) {
     let groups = ps.len() / 4;
     for g in 0..groups {
         let (v, e) = (4 * g, 4 * g * width);

@@ -68,7 +68,8 @@ fn is_rotation(m: &Mat3A) -> bool {
 /// still give a rotation; for them `S` carries the collapse.
 fn rotation_of(m: &Mat3A) -> Quat {
     // Start from the columns' directions: exact for scale without shear.
-    let cols = Mat3A::from_cols(m.x_axis.normalize_or_zero(), m.y_axis.normalize_or_zero(), m.z_axis.normalize_or_zero());
+    let cols =
+        Mat3A::from_cols(m.x_axis.normalize_or_zero(), m.y_axis.normalize_or_zero(), m.z_axis.normalize_or_zero());
     let mut q = Quat::from_mat3a(&cols);
     q = if q.is_finite() && q.length_squared() > 0.0 { q.normalize() } else { Quat::IDENTITY };
     for _ in 0..64 {
@@ -174,7 +175,11 @@ fn blend_rigid4(dq: &[DualQuat], joints: &[u16], weights: &[f32], width: usize) 
     let col_z = Mat4::from_cols(xz + wy, yz - wx, one - (xx + yy), Vec4::ZERO).transpose();
     let t = Mat4::from_cols(tx, ty, tz, Vec4::ZERO).transpose();
     std::array::from_fn(|i| Affine3A {
-        matrix3: Mat3A::from_cols(Vec3A::from_vec4(col_x.col(i)), Vec3A::from_vec4(col_y.col(i)), Vec3A::from_vec4(col_z.col(i))),
+        matrix3: Mat3A::from_cols(
+            Vec3A::from_vec4(col_x.col(i)),
+            Vec3A::from_vec4(col_y.col(i)),
+            Vec3A::from_vec4(col_z.col(i)),
+        ),
         translation: Vec3A::from_vec4(t.col(i)),
     })
 }
@@ -246,11 +251,17 @@ mod tests {
     #[test]
     fn rigid_palettes_take_the_fast_path_and_scaled_ones_split_exactly() {
         let rigid: Vec<Affine3A> = (0..64)
-            .map(|i| Affine3A::from_rotation_translation(Quat::from_euler(glam::EulerRot::XYZ, i as f32, 0.3 * i as f32, -0.7 * i as f32), Vec3::X * i as f32))
+            .map(|i| {
+                Affine3A::from_rotation_translation(
+                    Quat::from_euler(glam::EulerRot::XYZ, i as f32, 0.3 * i as f32, -0.7 * i as f32),
+                    Vec3::X * i as f32,
+                )
+            })
             .collect();
         assert!(DqPalette::new(&rigid).is_rigid());
         let shear = Mat3A::from_cols(Vec3A::new(2.0, 0.0, 0.0), Vec3A::new(0.4, 0.5, 0.0), Vec3A::new(0.0, 0.1, 1.5));
-        let scaled: Vec<Affine3A> = rigid.iter().map(|m| Affine3A { matrix3: m.matrix3 * shear, translation: m.translation }).collect();
+        let scaled: Vec<Affine3A> =
+            rigid.iter().map(|m| Affine3A { matrix3: m.matrix3 * shear, translation: m.translation }).collect();
         let p = DqPalette::new(&scaled);
         assert!(!p.is_rigid());
         for (i, m) in scaled.iter().enumerate() {

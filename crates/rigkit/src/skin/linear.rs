@@ -16,7 +16,8 @@ impl Kernel for Linear<'_> {
     fn blend(&self, joints: &[u16], weights: &[f32]) -> Affine3A {
         let m = &self.palette[joints[0] as usize];
         let w = Vec3A::splat(weights[0]);
-        let (mut x, mut y, mut z, mut t) = (m.matrix3.x_axis * w, m.matrix3.y_axis * w, m.matrix3.z_axis * w, m.translation * w);
+        let (mut x, mut y, mut z, mut t) =
+            (m.matrix3.x_axis * w, m.matrix3.y_axis * w, m.matrix3.z_axis * w, m.translation * w);
         for (&j, &w) in joints[1..].iter().zip(&weights[1..]) {
             let m = &self.palette[j as usize];
             let w = Vec3A::splat(w);
