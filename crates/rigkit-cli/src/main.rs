@@ -26,6 +26,8 @@ enum Command {
     Fk(cmd::fk::Args),
     /// Deformed vertices of every skinned mesh at a time of a clip, as JSON or OBJ.
     Skin(cmd::skin::Args),
+    /// Times skinning, FK and sampling against issue 2's targets and prints a table.
+    Bench(cmd::bench::Args),
 }
 
 fn main() -> ExitCode {
@@ -36,6 +38,7 @@ fn main() -> ExitCode {
         Command::Demo(args) => cmd::demo::run(args),
         Command::Fk(args) => cmd::fk::run(args),
         Command::Skin(args) => cmd::skin::run(args),
+        Command::Bench(args) => cmd::bench::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

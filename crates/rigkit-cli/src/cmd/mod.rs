@@ -2,6 +2,7 @@
 
 pub mod demo;
 pub mod fk;
+pub mod bench;
 pub mod info;
 pub mod skin;
 

@@ -10,7 +10,7 @@
 //! carry); the two agree whenever the palette is rigid. When every `S` is the identity (the
 //! usual case) the per-vertex work skips them.
 
-use glam::{Affine3A, Mat3A, Quat, Vec3A, Vec4};
+use glam::{Affine3A, Mat3A, Mat4, Quat, Vec3A, Vec4};
 
 use super::deform::Kernel;
 use crate::math::DualQuat;
@@ -68,7 +68,8 @@ fn is_rotation(m: &Mat3A) -> bool {
 /// still give a rotation; for them `S` carries the collapse.
 fn rotation_of(m: &Mat3A) -> Quat {
     // Start from the columns' directions: exact for scale without shear.
-    let cols = Mat3A::from_cols(m.x_axis.normalize_or_zero(), m.y_axis.normalize_or_zero(), m.z_axis.normalize_or_zero());
+    let cols =
+        Mat3A::from_cols(m.x_axis.normalize_or_zero(), m.y_axis.normalize_or_zero(), m.z_axis.normalize_or_zero());
     let mut q = Quat::from_mat3a(&cols);
     q = if q.is_finite() && q.length_squared() > 0.0 { q.normalize() } else { Quat::IDENTITY };
     for _ in 0..64 {
@@ -88,14 +89,27 @@ fn rotation_of(m: &Mat3A) -> Quat {
 /// Blends the dual quaternions of a vertex's influences into a rotation matrix and a translation.
 #[inline(always)]
 fn blend_rigid(dq: &[DualQuat], joints: &[u16], weights: &[f32]) -> Affine3A {
+    // DualQuat::add_weighted's rule: negate a weight when the dot of its quaternion with the
+    // running sum is negative. Written so the sign decisions form a short dependency chain:
+    // with `A` the sum before the last accepted term `w' r`, `dot(A + w' r, q) = dot(A, q) +
+    // w' dot(r, q)`, and both dots are computed while the previous decision is pending. The sign
+    // is copied from a splatted dot product, so random hemispheres cost no branch mispredictions.
+    // (A sum that comes out negated as a whole is the same transform.)
     let first = &dq[joints[0] as usize];
-    let mut sum = DualQuat {
-        real: Quat::from_vec4(Vec4::from(first.real) * weights[0]),
-        dual: Quat::from_vec4(Vec4::from(first.dual) * weights[0]),
-    };
+    let mut last_r = Vec4::from(first.real);
+    let mut last_w = Vec4::splat(weights[0]);
+    let mut before = Vec4::ZERO;
+    let mut dual = Vec4::from(first.dual) * last_w;
     for (&j, &w) in joints[1..].iter().zip(&weights[1..]) {
-        sum.add_weighted(&dq[j as usize], w);
+        let q = &dq[j as usize];
+        let r = Vec4::from(q.real);
+        let d = before.dot_into_vec(r) + last_w * last_r.dot_into_vec(r);
+        let w = Vec4::splat(w).copysign(d);
+        before += last_r * last_w;
+        dual += Vec4::from(q.dual) * w;
+        (last_r, last_w) = (r, w);
     }
+    let sum = DualQuat { real: Quat::from_vec4(before + last_r * last_w), dual: Quat::from_vec4(dual) };
     rigid_motion(&sum)
 }
 
@@ -122,6 +136,54 @@ fn rigid_motion(sum: &DualQuat) -> Affine3A {
     Affine3A { matrix3, translation }
 }
 
+/// [`blend_rigid`] for four vertices at once, one vertex per SIMD lane: the blend's serial chain
+/// of sign decisions and the conversion to a matrix then cost a quarter per vertex. The sign rule
+/// is the running sum's, exactly as [`DualQuat::add_weighted`] has it.
+#[inline(always)]
+fn blend_rigid4(dq: &[DualQuat], joints: &[u16], weights: &[f32], width: usize) -> [Affine3A; 4] {
+    // Influence `k` of the four vertices: quaternion components in lanes, and the weights.
+    let gather = |k: usize| {
+        let q = |i: usize| &dq[joints[i * width + k] as usize];
+        let real = Mat4::from_cols(q(0).real.into(), q(1).real.into(), q(2).real.into(), q(3).real.into()).transpose();
+        let dual = Mat4::from_cols(q(0).dual.into(), q(1).dual.into(), q(2).dual.into(), q(3).dual.into()).transpose();
+        let w = Vec4::new(weights[k], weights[width + k], weights[2 * width + k], weights[3 * width + k]);
+        (real, dual, w)
+    };
+    let (r, d, w) = gather(0);
+    let [mut rx, mut ry, mut rz, mut rw] = [r.x_axis * w, r.y_axis * w, r.z_axis * w, r.w_axis * w];
+    let [mut dx, mut dy, mut dz, mut dw] = [d.x_axis * w, d.y_axis * w, d.z_axis * w, d.w_axis * w];
+    for k in 1..width {
+        let (r, d, w) = gather(k);
+        let dot = (rx * r.x_axis + ry * r.y_axis) + (rz * r.z_axis + rw * r.w_axis);
+        let w = w.copysign(dot);
+        (rx, ry, rz, rw) = (rx + r.x_axis * w, ry + r.y_axis * w, rz + r.z_axis * w, rw + r.w_axis * w);
+        (dx, dy, dz, dw) = (dx + d.x_axis * w, dy + d.y_axis * w, dz + d.z_axis * w, dw + d.w_axis * w);
+    }
+    // rigid_motion, lane-wise.
+    let s = Vec4::splat(2.0) / ((rx * rx + ry * ry) + (rz * rz + rw * rw));
+    let (xs, ys, zs) = (rx * s, ry * s, rz * s);
+    let (xx, xy, xz) = (rx * xs, rx * ys, rx * zs);
+    let (yy, yz, zz) = (ry * ys, ry * zs, rz * zs);
+    let (wx, wy, wz) = (rw * xs, rw * ys, rw * zs);
+    let one = Vec4::ONE;
+    let tx = (dx * rw - rx * dw + (ry * dz - rz * dy)) * s;
+    let ty = (dy * rw - ry * dw + (rz * dx - rx * dz)) * s;
+    let tz = (dz * rw - rz * dw + (rx * dy - ry * dx)) * s;
+    // Back to one matrix per vertex: transposing puts each lane's column in a vector.
+    let col_x = Mat4::from_cols(one - (yy + zz), xy + wz, xz - wy, Vec4::ZERO).transpose();
+    let col_y = Mat4::from_cols(xy - wz, one - (xx + zz), yz + wx, Vec4::ZERO).transpose();
+    let col_z = Mat4::from_cols(xz + wy, yz - wx, one - (xx + yy), Vec4::ZERO).transpose();
+    let t = Mat4::from_cols(tx, ty, tz, Vec4::ZERO).transpose();
+    std::array::from_fn(|i| Affine3A {
+        matrix3: Mat3A::from_cols(
+            Vec3A::from_vec4(col_x.col(i)),
+            Vec3A::from_vec4(col_y.col(i)),
+            Vec3A::from_vec4(col_z.col(i)),
+        ),
+        translation: Vec3A::from_vec4(t.col(i)),
+    })
+}
+
 /// Every palette entry rigid: normals need no renormalisation.
 pub(super) struct RigidDq<'a> {
     dq: &'a [DualQuat],
@@ -133,6 +195,11 @@ impl Kernel for RigidDq<'_> {
     #[inline(always)]
     fn blend(&self, joints: &[u16], weights: &[f32]) -> Affine3A {
         blend_rigid(self.dq, joints, weights)
+    }
+
+    #[inline(always)]
+    fn blend4(&self, joints: &[u16], weights: &[f32], width: usize) -> [Affine3A; 4] {
+        blend_rigid4(self.dq, joints, weights, width)
     }
 
     #[inline(always)]
@@ -173,5 +240,34 @@ impl Kernel for ScaledDq<'_> {
     #[inline(always)]
     fn normal(m: &Affine3A, n: Vec3A) -> Vec3A {
         (m.matrix3 * n).normalize_or_zero()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    #[test]
+    fn rigid_palettes_take_the_fast_path_and_scaled_ones_split_exactly() {
+        let rigid: Vec<Affine3A> = (0..64)
+            .map(|i| {
+                Affine3A::from_rotation_translation(
+                    Quat::from_euler(glam::EulerRot::XYZ, i as f32, 0.3 * i as f32, -0.7 * i as f32),
+                    Vec3::X * i as f32,
+                )
+            })
+            .collect();
+        assert!(DqPalette::new(&rigid).is_rigid());
+        let shear = Mat3A::from_cols(Vec3A::new(2.0, 0.0, 0.0), Vec3A::new(0.4, 0.5, 0.0), Vec3A::new(0.0, 0.1, 1.5));
+        let scaled: Vec<Affine3A> =
+            rigid.iter().map(|m| Affine3A { matrix3: m.matrix3 * shear, translation: m.translation }).collect();
+        let p = DqPalette::new(&scaled);
+        assert!(!p.is_rigid());
+        for (i, m) in scaled.iter().enumerate() {
+            let (r, t) = p.dq[i].blended_rotation_translation();
+            let back = Mat3A::from_quat(r) * p.scale[i];
+            assert!(back.abs_diff_eq(m.matrix3, 1e-5) && t.abs_diff_eq(m.translation, 1e-5), "entry {i}");
+        }
     }
 }
