@@ -1,6 +1,7 @@
 //! File formats: what a loader returns, and loading by file extension.
 
 pub mod bvh;
+pub mod collada;
 pub mod gltf;
 
 use std::path::Path;
@@ -54,13 +55,14 @@ impl Default for LoadOptions {
     }
 }
 
-/// Loads `.gltf`, `.glb` or `.bvh` by extension.
+/// Loads `.gltf`, `.glb`, `.bvh` or `.dae` (Collada) by extension.
 pub fn load(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Asset> {
     let path = path.as_ref();
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     match ext.as_deref() {
         Some("gltf" | "glb") => gltf::load(path),
         Some("bvh") => bvh::load(path, options.bvh_scale),
-        _ => Err(Error::format(path.display().to_string(), "file name", "unknown extension (expected .gltf, .glb or .bvh)")),
+        Some("dae") => collada::load(path),
+        _ => Err(Error::format(path.display().to_string(), "file name", "unknown extension (expected .gltf, .glb, .bvh or .dae)")),
     }
 }
