@@ -417,3 +417,190 @@ fn damaged_files_never_panic() {
     }
     assert!(errors > 100, "most damage is detected ({errors} of 400)");
 }
+
+const HEAD: &str = r#"<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">"#;
+
+fn translation_of(
+    asset: &rigkit::io::Asset,
+    clip: usize,
+    time: f32,
+    joint: &str,
+) -> (Vec3, glam::Quat) {
+    let s = &asset.skeleton;
+    let pose = asset.clips[clip].sample_pose(s.rest_pose(), time).unwrap();
+    let mut model = vec![Affine3A::IDENTITY; s.len()];
+    local_to_model(s, &pose, &mut model).unwrap();
+    let (_, r, t) = model[s.find(joint).unwrap()].to_scale_rotation_translation();
+    (t, r)
+}
+
+/// translate, rotate, scale and matrix elements compose in document order; Z_UP and centimetres
+/// become Y-up metres. Expected values worked out by hand.
+#[test]
+fn transform_elements_up_axis_and_unit() {
+    let text = format!(
+        r##"{HEAD}
+  <asset><unit name="centimeter" meter="0.01"/><up_axis>Z_UP</up_axis></asset>
+  <library_visual_scenes><visual_scene id="S">
+    <node id="root" name="root" type="NODE">
+      <translate sid="t">100 200 300</translate>
+      <rotate sid="rz">0 0 1 90</rotate>
+      <scale sid="s">2 2 2</scale>
+      <node id="child" name="child" sid="c" type="JOINT">
+        <matrix sid="m">1 0 0 10  0 1 0 0  0 0 1 0  0 0 0 1</matrix>
+      </node>
+    </node>
+  </visual_scene></library_visual_scenes>
+  <scene><instance_visual_scene url="#S"/></scene>
+</COLLADA>"##
+    );
+    let asset = collada::parse("t.dae", &text, "x").unwrap().asset;
+    let model = rigkit::pose::rest_model_pose(&asset.skeleton);
+    let child = model[asset.skeleton.find("child").unwrap()];
+    // File space: (100, 200, 300) + Rz(90°)·(2·10, 0, 0) = (100, 220, 300) cm = (1, 2.2, 3) m;
+    // Z-up to Y-up maps (x, y, z) to (x, z, -y).
+    assert!(
+        Vec3::from(child.translation).abs_diff_eq(Vec3::new(1.0, 3.0, -2.2), 1e-5),
+        "{child:?}"
+    );
+    // Rigkit's x is file x, which Rz(90°) turns to file y = rigkit -z; rigkit's y is file z (kept
+    // by Rz); rigkit's z is file -y, turned to file x. Scale 2 is kept.
+    let axes = [
+        child.matrix3.x_axis,
+        child.matrix3.y_axis,
+        child.matrix3.z_axis,
+    ]
+    .map(Vec3::from);
+    let expect = [
+        Vec3::new(0.0, 0.0, -2.0),
+        Vec3::new(0.0, 2.0, 0.0),
+        Vec3::new(2.0, 0.0, 0.0),
+    ];
+    for (a, e) in axes.iter().zip(expect) {
+        assert!(a.abs_diff_eq(e, 1e-5), "{child:?}");
+    }
+}
+
+/// Per-number channels (STEP angle, LINEAR x, BEZIER y) on TRS elements, nested animations and
+/// clips with a time range, `<instance_node>`, polygons and polylists, five influences per vertex.
+#[test]
+fn channels_clips_polygons_and_wide_influences() {
+    let text = format!(
+        r##"{HEAD}
+  <library_geometries><geometry id="g"><mesh>
+    <source id="pos"><float_array id="pos-a" count="18">0 0 0  1 0 0  1 1 0  0 1 0  -1 0.5 0  2 2 2</float_array>
+      <technique_common><accessor source="#pos-a" count="6" stride="3"><param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/></accessor></technique_common></source>
+    <vertices id="v"><input semantic="POSITION" source="#pos"/></vertices>
+    <polygons count="1"><input semantic="VERTEX" source="#v" offset="0"/><p>0 1 2 3 4</p></polygons>
+    <polylist count="1"><input semantic="VERTEX" source="#v" offset="0"/><vcount>3</vcount><p>0 1 5</p></polylist>
+  </mesh></geometry></library_geometries>
+  <library_controllers><controller id="ctrl" name="rig"><skin source="#g">
+    <bind_shape_matrix>1 0 0 0  0 1 0 0  0 0 1 0.5  0 0 0 1</bind_shape_matrix>
+    <source id="jn"><Name_array id="jn-a" count="2">arm hand</Name_array>
+      <technique_common><accessor source="#jn-a" count="2"><param name="JOINT" type="name"/></accessor></technique_common></source>
+    <source id="ib"><float_array id="ib-a" count="32">1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1  1 0 0 -1 0 1 0 0 0 0 1 0 0 0 0 1</float_array>
+      <technique_common><accessor source="#ib-a" count="2" stride="16"><param name="TRANSFORM" type="float4x4"/></accessor></technique_common></source>
+    <source id="w"><float_array id="w-a" count="3">1 0.25 0.75</float_array>
+      <technique_common><accessor source="#w-a" count="3"><param name="WEIGHT" type="float"/></accessor></technique_common></source>
+    <joints><input semantic="JOINT" source="#jn"/><input semantic="INV_BIND_MATRIX" source="#ib"/></joints>
+    <vertex_weights count="6"><input semantic="JOINT" source="#jn" offset="0"/><input semantic="WEIGHT" source="#w" offset="1"/>
+      <vcount>1 2 5 1 1 1</vcount>
+      <v>0 0  0 1 1 2  0 1 1 1 0 1 1 1 0 1  1 0  1 0  1 0</v>
+    </vertex_weights>
+  </skin></controller></library_controllers>
+  <library_animations><animation id="all">
+    <animation id="turn">
+      <source id="t1"><float_array id="t1-a" count="2">0 1</float_array><technique_common><accessor source="#t1-a" count="2"><param name="TIME" type="float"/></accessor></technique_common></source>
+      <source id="a1"><float_array id="a1-a" count="2">0 90</float_array><technique_common><accessor source="#a1-a" count="2"><param name="ANGLE" type="float"/></accessor></technique_common></source>
+      <source id="i1"><Name_array id="i1-a" count="2">STEP STEP</Name_array><technique_common><accessor source="#i1-a" count="2"><param name="INTERPOLATION" type="name"/></accessor></technique_common></source>
+      <sampler id="s1"><input semantic="INPUT" source="#t1"/><input semantic="OUTPUT" source="#a1"/><input semantic="INTERPOLATION" source="#i1"/></sampler>
+      <channel source="#s1" target="arm_id/rotZ.ANGLE"/>
+    </animation>
+    <animation id="slide">
+      <source id="t2"><float_array id="t2-a" count="2">0 1</float_array><technique_common><accessor source="#t2-a" count="2"><param name="TIME" type="float"/></accessor></technique_common></source>
+      <source id="a2"><float_array id="a2-a" count="2">0 2</float_array><technique_common><accessor source="#a2-a" count="2"><param name="X" type="float"/></accessor></technique_common></source>
+      <sampler id="s2"><input semantic="INPUT" source="#t2"/><input semantic="OUTPUT" source="#a2"/></sampler>
+      <channel source="#s2" target="arm_id/location.X"/>
+    </animation>
+    <animation id="lift">
+      <source id="t3"><float_array id="t3-a" count="2">0 1</float_array><technique_common><accessor source="#t3-a" count="2"><param name="TIME" type="float"/></accessor></technique_common></source>
+      <source id="a3"><float_array id="a3-a" count="2">0 1</float_array><technique_common><accessor source="#a3-a" count="2"><param name="Y" type="float"/></accessor></technique_common></source>
+      <source id="i3"><Name_array id="i3-a" count="2">BEZIER BEZIER</Name_array><technique_common><accessor source="#i3-a" count="2"><param name="INTERPOLATION" type="name"/></accessor></technique_common></source>
+      <source id="in3"><float_array id="in3-a" count="4">-0.333333 0  0.666667 1</float_array><technique_common><accessor source="#in3-a" count="2" stride="2"><param name="X" type="float"/><param name="Y" type="float"/></accessor></technique_common></source>
+      <source id="out3"><float_array id="out3-a" count="4">0.333333 0  1.333333 1</float_array><technique_common><accessor source="#out3-a" count="2" stride="2"><param name="X" type="float"/><param name="Y" type="float"/></accessor></technique_common></source>
+      <sampler id="s3"><input semantic="INPUT" source="#t3"/><input semantic="OUTPUT" source="#a3"/><input semantic="INTERPOLATION" source="#i3"/><input semantic="IN_TANGENT" source="#in3"/><input semantic="OUT_TANGENT" source="#out3"/></sampler>
+      <channel source="#s3" target="hand_lib/loc.Y"/>
+    </animation>
+  </animation></library_animations>
+  <library_animation_clips>
+    <animation_clip id="whole" name="whole" start="0"><instance_animation url="#all"/></animation_clip>
+    <animation_clip id="half" start="0" end="0.5"><instance_animation url="#slide"/></animation_clip>
+  </library_animation_clips>
+  <library_nodes><node id="hand_lib" name="hand" sid="hand" type="JOINT"><translate sid="loc">1 0 0</translate></node></library_nodes>
+  <library_visual_scenes><visual_scene id="S">
+    <node id="arm_id" name="arm" sid="arm" type="JOINT">
+      <translate sid="location">0 0 0</translate><rotate sid="rotZ">0 0 1 0</rotate>
+      <instance_node url="#hand_lib"/>
+    </node>
+    <node id="body" name="body" type="NODE"><instance_controller url="#ctrl"><skeleton>#arm_id</skeleton></instance_controller></node>
+  </visual_scene></library_visual_scenes>
+  <scene><instance_visual_scene url="#S"/></scene>
+</COLLADA>"##
+    );
+    let import = collada::parse("c.dae", &text, "x").unwrap();
+    let asset = &import.asset;
+    assert_eq!(asset.skeleton.names(), ["arm", "hand", "body"]);
+    assert_eq!(asset.skins[0].joints, [0, 1]);
+    // A pentagon is a fan of three triangles from its first corner; the polylist triangle follows.
+    let fan = &asset.meshes[0];
+    let corners: Vec<u32> = fan
+        .indices
+        .iter()
+        .map(|&v| import.source_positions[0][v as usize])
+        .collect();
+    assert_eq!(corners, [0, 1, 2, 0, 2, 3, 0, 3, 4]);
+    assert_eq!(asset.meshes[1].indices.len(), 3);
+    // Position 2 has five influences: width 5, weights 3×arm + 2×hand of 0.25 each, normalised.
+    assert_eq!(fan.influences.width(), 5);
+    // Bind shape folded into the vertices: z + 0.5.
+    assert!(fan.positions[1].abs_diff_eq(Vec3::new(1.0, 0.0, 0.5), 1e-6));
+
+    assert_eq!(asset.clips.len(), 2);
+    let half = &asset.clips[1];
+    assert_eq!(
+        (half.name.as_str(), half.start(), half.end()),
+        ("half", 0.0, 0.5)
+    );
+    assert_eq!(
+        half.track_count(),
+        3,
+        "only the arm's slide is in the half clip"
+    );
+    // STEP holds 0° until t = 1; x slides linearly 0 → 2; the hand's y follows the Bézier with
+    // controls at thirds and values 0, 0, 1, 1: y = 3s² − 2s³ with s = t.
+    let smooth = |s: f32| 3.0 * s * s - 2.0 * s * s * s;
+    for t in [0.25f32, 0.5, 0.9] {
+        let (arm, arm_rot) = translation_of(asset, 0, t, "arm");
+        assert!(
+            arm.abs_diff_eq(Vec3::new(2.0 * t, 0.0, 0.0), 1e-5),
+            "t={t}: {arm}"
+        );
+        assert!(
+            arm_rot.angle_between(glam::Quat::IDENTITY) < 1e-5,
+            "t={t}: still unturned"
+        );
+        let (hand, _) = translation_of(asset, 0, t, "hand");
+        assert!(
+            hand.abs_diff_eq(Vec3::new(2.0 * t + 1.0, smooth(t), 0.0), 3e-4),
+            "t={t}: {hand} vs {}",
+            smooth(t)
+        );
+    }
+    let (hand, _) = translation_of(asset, 0, 1.0, "hand");
+    // At t = 1 the arm stands at x = 2 turned 90° about z: the hand's (1, 1, 0) becomes (-1, 1, 0).
+    assert!(hand.abs_diff_eq(Vec3::new(1.0, 1.0, 0.0), 1e-5), "{hand}");
+    // The half clip only slides: at its end the arm is at x = 1.
+    let (arm, _) = translation_of(asset, 1, 0.5, "arm");
+    assert!(arm.abs_diff_eq(Vec3::new(1.0, 0.0, 0.0), 1e-6), "{arm}");
+}
