@@ -6,6 +6,7 @@ mod common;
 use glam::{Affine3A, Mat4, Vec3};
 use rigkit::io::collada;
 use rigkit::pose::local_to_model;
+use rigkit::skin::{deform, Method};
 use serde_json::Value;
 
 fn reference(name: &str) -> Value {
@@ -29,19 +30,6 @@ fn model_pose(asset: &rigkit::io::Asset, time: f32) -> Vec<Affine3A> {
     let mut model = vec![Affine3A::IDENTITY; s.len()];
     local_to_model(s, &pose, &mut model).unwrap();
     model
-}
-
-/// A plain linear blend skinning of one vertex, written here so that the test does not depend
-/// on the library's deformer.
-fn lbs(palette: &[Affine3A], mesh: &rigkit::skin::SkinnedMesh, v: usize) -> Vec3 {
-    let inf = &mesh.influences;
-    let w = inf.width();
-    let mut p = Vec3::ZERO;
-    for k in 0..w {
-        let (j, wt) = (inf.joints()[v * w + k], inf.weights()[v * w + k]);
-        p += palette[j as usize].transform_point3(mesh.positions[v]) * wt;
-    }
-    p
 }
 
 /// Compares joint world matrices and skinned positions with the reference at its key times.
@@ -87,21 +75,29 @@ fn compare_with_reference(data: &str, reference_json: &str) {
                 worst_joint = worst_joint.max(err);
             }
         }
-        let palette: Vec<Affine3A> = skin
-            .joints
-            .iter()
-            .zip(&skin.inverse_binds)
-            .map(|(&j, ib)| model[j as usize] * *ib)
-            .collect();
+        let mut palette = vec![Affine3A::IDENTITY; skin.len()];
+        rigkit::skin::palette(skin, &model, &mut palette).unwrap();
         let by_index = r["positions_by_collada_index"].as_object().unwrap();
         for (mesh, sources) in asset.meshes.iter().zip(&import.source_positions) {
             assert_eq!(mesh.skin, Some(0));
+            let mut skinned = vec![Vec3::ZERO; mesh.positions.len()];
+            let inf = &mesh.influences;
+            deform(
+                Method::Linear,
+                &palette,
+                inf,
+                &mesh.positions,
+                &[],
+                &mut skinned,
+                &mut [],
+            )
+            .unwrap();
             for (v, &p) in sources.iter().enumerate() {
                 let Some(expect) = by_index.get(&p.to_string()) else {
                     continue;
                 };
                 let e = floats(&expect[t]);
-                let err = lbs(&palette, mesh, v).distance(Vec3::new(e[0], e[1], e[2]));
+                let err = skinned[v].distance(Vec3::new(e[0], e[1], e[2]));
                 if key_time[t] {
                     worst_vertex = worst_vertex.max(err);
                     compared += 1;
