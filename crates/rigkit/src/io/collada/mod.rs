@@ -67,12 +67,9 @@ pub fn import(path: &Path) -> Result<ColladaImport> {
 /// Imports Collada text; `file` names it in errors, `clip_name` names the clip made when the
 /// file has animations but no `<animation_clip>`.
 pub fn parse(file: &str, text: &str, clip_name: &str) -> Result<ColladaImport> {
-    let options = roxmltree::ParsingOptions {
-        allow_dtd: true,
-        ..Default::default()
-    };
-    let xml = roxmltree::Document::parse_with_options(text, options)
-        .map_err(|e| Error::format(file, "XML", e.to_string()))?;
+    // DTDs stay disallowed (roxmltree's default): Collada files have none, and entity expansion
+    // is a way to make small files huge.
+    let xml = roxmltree::Document::parse(text).map_err(|e| Error::format(file, "XML", e.to_string()))?;
     let doc = Doc::new(file, &xml)?;
     let root = xml.root_element();
     let frame = Frame::read(&doc, root)?;
