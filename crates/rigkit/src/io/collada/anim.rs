@@ -31,8 +31,10 @@ use crate::error::Result;
 use crate::math::Transform;
 use crate::skeleton::Skeleton;
 
-/// Most keys one node's tracks may get after BEZIER sampling.
+/// Most keys one node's tracks may get after BEZIER sampling, and most channel evaluations for
+/// one node (key times × channels): bounds on the work a small malicious file can ask for.
 const MAX_KEYS: usize = 1 << 20;
+const MAX_EVALUATIONS: usize = 1 << 26;
 /// BEZIER sampling: at most this many seconds between keys, at most this many keys per segment.
 const BEZIER_STEP: f32 = 1.0 / 60.0;
 const BEZIER_MAX_SUBDIVISIONS: usize = 256;
@@ -297,9 +299,13 @@ impl Sampler {
     }
 
     /// Times at which the node must be evaluated for this sampler's shape to survive TRS keys.
+    /// Stops early once `out` holds more than [`MAX_KEYS`] times.
     fn sample_times(&self, all_step: bool, out: &mut Vec<f32>) {
         out.extend_from_slice(&self.times);
         for (k, w) in self.times.windows(2).enumerate() {
+            if out.len() > MAX_KEYS {
+                return;
+            }
             let (t0, t1) = (w[0], w[1]);
             match self.interp[k] {
                 Interp::Step if !all_step => {
@@ -436,9 +442,18 @@ fn build_clip(
         let all_step = chans
             .iter()
             .all(|c| c.sampler.interp.iter().all(|&i| i == Interp::Step));
+        let too_many = |what: String| {
+            doc.err(
+                chans[0].xml,
+                format!("node '{}' {what}", scene.nodes[node].name),
+            )
+        };
         let mut times = Vec::new();
         for c in &chans {
             c.sampler.sample_times(all_step, &mut times);
+            if times.len() > MAX_KEYS {
+                return Err(too_many(format!("would get more than {MAX_KEYS} keys")));
+            }
         }
         if let Some((start, end)) = range {
             times.retain(|&t| t >= start && t <= end);
@@ -446,14 +461,12 @@ fn build_clip(
         }
         times.sort_by(f32::total_cmp);
         times.dedup();
-        if times.len() > MAX_KEYS {
-            return Err(doc.err(
-                chans[0].xml,
-                format!(
-                    "node '{}' would get more than {MAX_KEYS} keys",
-                    scene.nodes[node].name
-                ),
-            ));
+        if times.len().saturating_mul(chans.len()) > MAX_EVALUATIONS {
+            return Err(too_many(format!(
+                "has {} channels over {} key times, more than supported",
+                chans.len(),
+                times.len()
+            )));
         }
         let mut ops = scene.nodes[node].ops.clone();
         let (mut t_keys, mut r_keys, mut s_keys) = (Vec::new(), Vec::<Quat>::new(), Vec::new());

@@ -69,7 +69,8 @@ pub fn import(path: &Path) -> Result<ColladaImport> {
 pub fn parse(file: &str, text: &str, clip_name: &str) -> Result<ColladaImport> {
     // DTDs stay disallowed (roxmltree's default): Collada files have none, and entity expansion
     // is a way to make small files huge.
-    let xml = roxmltree::Document::parse(text).map_err(|e| Error::format(file, "XML", e.to_string()))?;
+    let xml =
+        roxmltree::Document::parse(text).map_err(|e| Error::format(file, "XML", e.to_string()))?;
     let doc = Doc::new(file, &xml)?;
     let root = xml.root_element();
     let frame = Frame::read(&doc, root)?;

@@ -57,6 +57,9 @@ pub(super) struct Scene<'a, 'i> {
     pub nodes: Vec<SceneNode<'a, 'i>>,
     /// First scene node built from each `<node>` element.
     by_xml: HashMap<NodeId, usize>,
+    /// Scene nodes by `sid`, and by `name` or `id`, in pre-order (for joint look-up).
+    by_sid: HashMap<&'a str, Vec<usize>>,
+    by_name: HashMap<&'a str, Vec<usize>>,
 }
 
 impl<'a, 'i> Scene<'a, 'i> {
@@ -70,6 +73,8 @@ impl<'a, 'i> Scene<'a, 'i> {
         let mut scene = Scene {
             nodes: Vec::new(),
             by_xml: HashMap::new(),
+            by_sid: HashMap::new(),
+            by_name: HashMap::new(),
         };
         let Some(visual) = visual else {
             return Ok(scene);
@@ -99,6 +104,16 @@ impl<'a, 'i> Scene<'a, 'i> {
                 name = format!("{base}#{}", names.len());
             }
             scene.by_xml.entry(xml.id()).or_insert(index);
+            if let Some(sid) = xml.attribute("sid") {
+                scene.by_sid.entry(sid).or_default().push(index);
+            }
+            let (name_attr, id_attr) = (xml.attribute("name"), xml.attribute("id"));
+            for key in [name_attr, id_attr.filter(|&id| Some(id) != name_attr)]
+                .into_iter()
+                .flatten()
+            {
+                scene.by_name.entry(key).or_default().push(index);
+            }
             scene.nodes.push(SceneNode {
                 xml,
                 parent,
@@ -145,18 +160,19 @@ impl<'a, 'i> Scene<'a, 'i> {
     /// The joint a skin names: by sid under the skeleton roots (Collada's rule), then by name or id
     /// under them, then by id anywhere (files without `<skeleton>` or with loose references).
     pub fn find_joint(&self, roots: &[usize], name: &str) -> Option<usize> {
-        let under = |i: &usize| roots.is_empty() || roots.iter().any(|&r| self.is_under(*i, r));
-        let attr = |i: usize, a: &str| self.nodes[i].xml.attribute(a) == Some(name);
-        let all = 0..self.nodes.len();
-        all.clone()
-            .filter(under)
-            .find(|&i| attr(i, "sid"))
+        let under = |i: &&usize| roots.is_empty() || roots.iter().any(|&r| self.is_under(**i, r));
+        let first_under = |map: &HashMap<&str, Vec<usize>>| {
+            map.get(name).and_then(|v| v.iter().find(under)).copied()
+        };
+        first_under(&self.by_sid)
+            .or_else(|| first_under(&self.by_name))
             .or_else(|| {
-                all.clone()
-                    .filter(under)
-                    .find(|&i| attr(i, "name") || attr(i, "id"))
+                let by_id = |i: &&usize| self.nodes[**i].xml.attribute("id") == Some(name);
+                self.by_name
+                    .get(name)
+                    .and_then(|v| v.iter().find(by_id))
+                    .copied()
             })
-            .or_else(|| all.clone().find(|&i| attr(i, "id")))
     }
 }
 
