@@ -275,7 +275,7 @@ impl Sampler {
                 let Some((inn, outt)) = &self.tangents else {
                     return;
                 };
-                for c in 0..w {
+                for (c, o) in out.iter_mut().enumerate() {
                     let (v0, v1) = (key(k)[c], key(k + 1)[c]);
                     let control = |s: &Source<f32>, k: usize, third: f32| -> (f32, f32) {
                         if s.stride == 2 * w {
@@ -284,7 +284,7 @@ impl Sampler {
                             (t0 + (t1 - t0) * third, s.values[k * w + c])
                         }
                     };
-                    out[c] = bezier(
+                    *o = bezier(
                         t0,
                         v0,
                         control(outt, k, 1.0 / 3.0),
