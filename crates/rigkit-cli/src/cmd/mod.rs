@@ -1,6 +1,8 @@
 //! One module per subcommand.
 
+pub mod bench;
 pub mod info;
+pub mod skin;
 
 /// What every subcommand returns: the library's errors and I/O errors, printed by `main`.
 pub type CmdResult = Result<(), Box<dyn std::error::Error>>;

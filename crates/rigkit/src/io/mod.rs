@@ -3,6 +3,9 @@
 pub mod bvh;
 pub mod collada;
 pub mod gltf;
+mod skinning;
+
+pub use skinning::SkinnedOutput;
 
 use std::path::Path;
 
