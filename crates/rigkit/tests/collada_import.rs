@@ -6,7 +6,7 @@ mod common;
 use glam::{Affine3A, Mat4, Vec3};
 use rigkit::io::collada;
 use rigkit::pose::local_to_model;
-use rigkit::skin::{deform, Method};
+use rigkit::skin::Method;
 use serde_json::Value;
 
 fn reference(name: &str) -> Value {
@@ -75,29 +75,24 @@ fn compare_with_reference(data: &str, reference_json: &str) {
                 worst_joint = worst_joint.max(err);
             }
         }
-        let mut palette = vec![Affine3A::IDENTITY; skin.len()];
-        rigkit::skin::palette(skin, &model, &mut palette).unwrap();
-        let by_index = r["positions_by_collada_index"].as_object().unwrap();
-        for (mesh, sources) in asset.meshes.iter().zip(&import.source_positions) {
-            assert_eq!(mesh.skin, Some(0));
-            let mut skinned = vec![Vec3::ZERO; mesh.positions.len()];
-            let inf = &mesh.influences;
-            deform(
-                Method::Linear,
-                &palette,
-                inf,
-                &mesh.positions,
-                &[],
-                &mut skinned,
-                &mut [],
-            )
+        let pose = asset.clips[0]
+            .sample_pose(asset.skeleton.rest_pose(), time)
             .unwrap();
+        let skinned = asset.skin_meshes(&pose, Method::Linear).unwrap();
+        assert_eq!(
+            skinned.len(),
+            asset.meshes.len(),
+            "every primitive is skinned"
+        );
+        let by_index = r["positions_by_collada_index"].as_object().unwrap();
+        for out in &skinned {
+            let sources = &import.source_positions[out.mesh];
             for (v, &p) in sources.iter().enumerate() {
                 let Some(expect) = by_index.get(&p.to_string()) else {
                     continue;
                 };
                 let e = floats(&expect[t]);
-                let err = skinned[v].distance(Vec3::new(e[0], e[1], e[2]));
+                let err = out.positions[v].distance(Vec3::new(e[0], e[1], e[2]));
                 if key_time[t] {
                     worst_vertex = worst_vertex.max(err);
                     compared += 1;
