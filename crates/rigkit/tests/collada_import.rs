@@ -361,6 +361,36 @@ fn corrupted_files_give_errors_naming_element_and_problem() {
     }
 }
 
+/// Corrupted copies of the walk file (a dangling skeleton root, a cut-off file, a skin weight
+/// index past its source).
+#[test]
+fn corrupted_walk_gives_errors() {
+    let Some(path) = common::data_file("collada/gz_walk_human.dae") else {
+        return;
+    };
+    let good = std::fs::read_to_string(&path).unwrap();
+    let cases = [
+        (
+            good.replacen("<skeleton>#Hips</skeleton>", "<skeleton>#Hip</skeleton>", 1),
+            "instance_controller/skeleton: reference '#Hip' names no element",
+        ),
+        (good[..good.len() / 2].to_string(), "gz_walk.dae: XML: "),
+        (
+            good.replacen("<v>17 0 24 1", "<v>17 9000 24 1", 1),
+            "vertex_weights/v: position 0: weight index 9000 is out of range (8577 weights)",
+        ),
+    ];
+    for (bad, expect) in cases {
+        let err = collada::parse("gz_walk.dae", &bad, "walk")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.starts_with("gz_walk.dae: ") && err.contains(expect),
+            "{err}"
+        );
+    }
+}
+
 /// Truncations and byte-level damage anywhere in the box file: errors, never panics.
 #[test]
 fn damaged_files_never_panic() {
