@@ -1,7 +1,7 @@
 # The two commands a new user needs: `make demo` and `make test`.
 CARGO ?= cargo
 
-.PHONY: demo test build test-threejs
+.PHONY: demo test build test-threejs reference-collada
 
 build:
 	$(CARGO) build --release --bin rigkit
@@ -17,3 +17,9 @@ test:
 test-threejs: build
 	npm ci --prefix reference/threejs --no-audit --no-fund
 	node reference/threejs/compare.mjs
+
+# Regenerates reference/collada/*.json with pycollada + numpy (reference/collada/README.md).
+reference-collada:
+	python3 -m venv /tmp/rigkit-collada-ref
+	/tmp/rigkit-collada-ref/bin/pip install -q -r reference/collada/requirements.txt
+	/tmp/rigkit-collada-ref/bin/python reference/collada/make_reference.py $${RIGKIT_DATA:-../shared/data} reference/collada
