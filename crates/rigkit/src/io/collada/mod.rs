@@ -6,13 +6,19 @@
 //!   depth-first document order (as for glTF: non-joint nodes take part in FK). Names are the
 //!   nodes' `name`, else `id`, else `sid`, made unique with a `#k` suffix.
 //! - Y up and metres: every matrix is conjugated by the `<up_axis>` rotation and `<unit>` scale
-//!   ([`frame`]), vertices are rotated and scaled.
+//!   (`frame.rs`), vertices are rotated and scaled.
 //! - The skin's bind shape matrix is folded into the vertices (positions, and normals by its
 //!   inverse transpose), as glTF has none; inverse bind matrices are kept as the file gives them.
 //! - Each `<triangles>`/`<polylist>`/`<polygons>`/... element is one [`SkinnedMesh`]; vertices
 //!   are de-indexed glTF-style and [`ColladaImport::source_positions`] maps them back.
 //! - A skin (one per `<instance_controller>`) finds its joints by sid under the `<skeleton>`
-//!   roots (several are allowed), then by name or id.
+//!   roots (several are allowed), then by name or id. Influences on joint -1 (the bind shape)
+//!   are dropped and the rest renormalised; a vertex left without influences is an error.
+//! - Animations become TRS tracks sampled from the node's whole transform stack (`anim.rs`:
+//!   BEZIER sampled into LINEAR keys, channels with unresolved targets skipped).
+//! - Not read: `<skew>` (an error), shear (dropped by the TRS decomposition), morph targets
+//!   (a morph controller contributes its base mesh), external `file.dae#id` references (an
+//!   error), animation of other than the first instance of an `<instance_node>`d node.
 
 mod anim;
 mod doc;
