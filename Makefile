@@ -1,7 +1,7 @@
 # The two commands a new user needs: `make demo` and `make test`.
 CARGO ?= cargo
 
-.PHONY: demo test build test-threejs test-python
+.PHONY: demo test build test-threejs test-python reference-collada
 
 build:
 	$(CARGO) build --release --bin rigkit
@@ -34,3 +34,8 @@ reference-bvh:
 	python3 -m venv out/venv-bvhio
 	out/venv-bvhio/bin/pip install -q -r reference/bvhio/requirements.txt
 	out/venv-bvhio/bin/python reference/bvhio/make_reference.py
+# Regenerates reference/collada/*.json with pycollada + numpy (reference/collada/README.md).
+reference-collada:
+	python3 -m venv /tmp/rigkit-collada-ref
+	/tmp/rigkit-collada-ref/bin/pip install -q -r reference/collada/requirements.txt
+	/tmp/rigkit-collada-ref/bin/python reference/collada/make_reference.py $${RIGKIT_DATA:-../shared/data} reference/collada
