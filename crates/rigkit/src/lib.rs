@@ -7,6 +7,7 @@
 
 pub mod anim;
 pub mod error;
+pub mod ik;
 pub mod io;
 pub mod math;
 pub mod pose;

@@ -1,0 +1,276 @@
+//! A joint chain pulled out of a skeleton's local pose: the working state every solver shares.
+//!
+//! Solvers work in the space of the root's parent ("base space"), on the chain's local rotations,
+//! with forward kinematics over the chain only. [`Chain::load`] reads a pose, [`Chain::store`]
+//! writes the solved local rotations back; translations and scales are never changed. Buffers are
+//! sized once in [`Chain::new`], so solving allocates nothing.
+
+use glam::{Affine3A, Quat, Vec3};
+
+use crate::error::{check_len, Error, Result};
+use crate::ik::jacobian;
+use crate::ik::limits::Limit;
+use crate::ik::Target;
+use crate::math::Transform;
+use crate::skeleton::Skeleton;
+
+/// The joints from a root down to an end joint, their limits and the solver scratch.
+#[derive(Clone, Debug)]
+pub struct Chain {
+    /// Skeleton joints, root first, end last.
+    pub(crate) joints: Vec<usize>,
+    /// The root's ancestors, top first (for the base transform).
+    ancestors: Vec<usize>,
+    pub(crate) limits: Vec<Option<Limit>>,
+    /// Rest local rotations: limits are relative to these.
+    pub(crate) rest: Vec<Quat>,
+    /// Position of joint `i` in the frame of joint `i - 1` (base frame for the root), scaled.
+    pub(crate) offset: Vec<Vec3>,
+    /// Local rotations being solved.
+    pub(crate) local: Vec<Quat>,
+    /// Base-space rotations and positions, valid after [`Chain::fk`].
+    pub(crate) rot: Vec<Quat>,
+    pub(crate) pos: Vec<Vec3>,
+    /// Base space relative to model space: `model = base_rot · (base_scale · p) + base_pos`.
+    base_rot: Quat,
+    base_pos: Vec3,
+    pub(crate) base_scale: f32,
+    /// Solver scratch: FABRIK's backward positions and frames, a saved copy of `local`, Jacobians.
+    pub(crate) points: Vec<Vec3>,
+    pub(crate) saved: Vec<Quat>,
+    pub(crate) jacobian: jacobian::Scratch,
+}
+
+impl Chain {
+    /// The chain from `root` down to `end` (skeleton joint indices), without limits.
+    pub fn new(skeleton: &Skeleton, root: usize, end: usize) -> Result<Chain> {
+        let n = skeleton.len();
+        if root >= n || end >= n {
+            return Err(Error::invalid("ik chain", format!("joint {root} or {end} is out of range ({n} joints)")));
+        }
+        let joints = skeleton.chain(root, end).ok_or_else(|| {
+            Error::invalid(
+                "ik chain",
+                format!("end joint '{}' is not below root joint '{}'", skeleton.name(end), skeleton.name(root)),
+            )
+        })?;
+        if joints.len() < 2 {
+            return Err(Error::invalid("ik chain", "needs at least two joints (root and end differ)"));
+        }
+        let mut ancestors = Vec::new();
+        let mut j = root;
+        while let Some(p) = skeleton.parent(j) {
+            ancestors.push(p);
+            j = p;
+        }
+        ancestors.reverse();
+        let len = joints.len();
+        let rest = joints.iter().map(|&j| skeleton.rest_pose()[j].rotation).collect();
+        Ok(Chain {
+            joints,
+            ancestors,
+            limits: vec![None; len],
+            rest,
+            offset: vec![Vec3::ZERO; len],
+            local: vec![Quat::IDENTITY; len],
+            rot: vec![Quat::IDENTITY; len],
+            pos: vec![Vec3::ZERO; len],
+            base_rot: Quat::IDENTITY,
+            base_pos: Vec3::ZERO,
+            base_scale: 1.0,
+            points: vec![Vec3::ZERO; len],
+            saved: vec![Quat::IDENTITY; len],
+            jacobian: jacobian::Scratch::new(len),
+        })
+    }
+
+    /// The chain between two joints given by name or index.
+    pub fn between(skeleton: &Skeleton, root: &str, end: &str) -> Result<Chain> {
+        Chain::new(skeleton, skeleton.resolve(root)?, skeleton.resolve(end)?)
+    }
+
+    /// Skeleton joints of the chain, root first.
+    pub fn joints(&self) -> &[usize] {
+        &self.joints
+    }
+
+    pub fn len(&self) -> usize {
+        self.joints.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.joints.is_empty()
+    }
+
+    /// Sets the limit of the `i`-th chain joint (0 = root). The end joint's limit matters only
+    /// for orientation targets.
+    pub fn set_limit(&mut self, i: usize, limit: Option<Limit>) -> Result<()> {
+        let len = self.len();
+        let slot = self.limits.get_mut(i).ok_or_else(|| Error::invalid("ik limit", format!("chain joint {i} is out of range ({len} joints)")))?;
+        *slot = limit;
+        Ok(())
+    }
+
+    pub fn limits(&self) -> &[Option<Limit>] {
+        &self.limits
+    }
+
+    /// Reads the chain's local rotations and bone offsets from `pose`, and the base transform
+    /// from the root's ancestors.
+    pub fn load(&mut self, skeleton: &Skeleton, pose: &[Transform]) -> Result<()> {
+        check_len("ik pose", pose.len(), skeleton.len())?;
+        let mut base = Affine3A::IDENTITY;
+        for &a in &self.ancestors {
+            base *= pose[a].to_affine();
+        }
+        let (scale, rot, pos) = base.to_scale_rotation_translation();
+        self.base_scale = (scale.x.abs() * scale.y.abs() * scale.z.abs()).cbrt();
+        if !(self.base_scale > 0.0 && self.base_scale.is_finite()) {
+            return Err(Error::invalid("ik chain", "the root's parent has zero or non-finite scale"));
+        }
+        self.base_rot = rot.normalize();
+        self.base_pos = pos;
+        let mut scale = Vec3::ONE;
+        for (i, &j) in self.joints.iter().enumerate() {
+            let t = &pose[j];
+            if !t.is_finite() {
+                return Err(Error::invalid(format!("ik pose joint '{}'", skeleton.name(j)), "transform is not finite"));
+            }
+            self.offset[i] = scale * t.translation;
+            scale *= t.scale;
+            self.local[i] = t.rotation.normalize();
+        }
+        self.fk();
+        Ok(())
+    }
+
+    /// Writes the local rotations back into `pose`.
+    pub fn store(&self, pose: &mut [Transform]) {
+        for (&j, &q) in self.joints.iter().zip(&self.local) {
+            pose[j].rotation = q;
+        }
+    }
+
+    /// Forward kinematics over the whole chain.
+    pub(crate) fn fk(&mut self) {
+        self.fk_from(0);
+    }
+
+    /// Forward kinematics from chain joint `i` down (joints above are up to date).
+    pub(crate) fn fk_from(&mut self, i: usize) {
+        for k in i..self.len() {
+            if k == 0 {
+                self.rot[0] = self.local[0];
+                self.pos[0] = self.offset[0];
+            } else {
+                self.rot[k] = (self.rot[k - 1] * self.local[k]).normalize();
+                self.pos[k] = self.pos[k - 1] + self.rot[k - 1] * self.offset[k];
+            }
+        }
+    }
+
+    /// Base-space rotation of the parent of chain joint `i`.
+    pub(crate) fn parent_rot(&self, i: usize) -> Quat {
+        if i == 0 {
+            Quat::IDENTITY
+        } else {
+            self.rot[i - 1]
+        }
+    }
+
+    /// Sum of bone lengths: the chain's reach in base space.
+    pub(crate) fn reach(&self) -> f32 {
+        self.offset[1..].iter().map(|o| o.length()).sum()
+    }
+
+    pub(crate) fn end(&self) -> Vec3 {
+        self.pos[self.len() - 1]
+    }
+
+    /// A model-space target in base space.
+    pub(crate) fn to_base(&self, target: &Target) -> (Vec3, Option<Quat>) {
+        let p = self.point_to_base(target.position);
+        (p, target.orientation.map(|q| (self.base_rot.conjugate() * q).normalize()))
+    }
+
+    /// A model-space point in base space.
+    pub(crate) fn point_to_base(&self, p: Vec3) -> Vec3 {
+        self.base_rot.conjugate() * (p - self.base_pos) / self.base_scale
+    }
+
+    /// Model-space position of chain joint `i` (after [`Chain::fk`]).
+    pub fn model_position(&self, i: usize) -> Vec3 {
+        self.base_rot * (self.pos[i] * self.base_scale) + self.base_pos
+    }
+
+    /// Rotates chain joint `i` by the base-space rotation `delta` (pre-multiplied on its base-space
+    /// rotation), then applies its limit; returns whether the limit stopped it. Descendants
+    /// need [`Chain::fk_from`] afterwards.
+    pub(crate) fn rotate_world(&mut self, i: usize, delta: Quat) -> bool {
+        let p = self.parent_rot(i);
+        self.local[i] = (p.conjugate() * delta * p * self.local[i]).normalize();
+        self.apply_limit(i)
+    }
+
+    /// Sets chain joint `i`'s base-space rotation (subject to its limit).
+    pub(crate) fn set_world_rotation(&mut self, i: usize, world: Quat) {
+        self.local[i] = (self.parent_rot(i).conjugate() * world).normalize();
+        self.apply_limit(i);
+    }
+
+    /// Projects chain joint `i`'s local rotation onto its limit; returns whether it moved.
+    pub(crate) fn apply_limit(&mut self, i: usize) -> bool {
+        let clamped = self.limited(i, self.local[i]);
+        let moved = clamped.dot(self.local[i]).abs() < 1.0 - 1e-9;
+        self.local[i] = clamped;
+        moved
+    }
+
+    /// `local` projected onto chain joint `i`'s limit.
+    pub(crate) fn limited(&self, i: usize, local: Quat) -> Quat {
+        match &self.limits[i] {
+            Some(limit) => (self.rest[i] * limit.clamp(self.rest[i].conjugate() * local)).normalize(),
+            None => local,
+        }
+    }
+
+    /// Base-space hinge axis of chain joint `i`, if its limit is a hinge.
+    pub(crate) fn hinge_axis(&self, i: usize) -> Option<Vec3> {
+        match self.limits[i] {
+            Some(Limit::Hinge { axis, .. }) => Some(self.parent_rot(i) * self.rest[i] * axis),
+            _ => None,
+        }
+    }
+
+    /// Rotates chain joint `i` so that the point `from` (base space, moving with the joint)
+    /// turns toward `to`, about the joint's hinge axis when it has one.
+    pub(crate) fn turn_toward(&mut self, i: usize, from: Vec3, to: Vec3) {
+        let p = self.pos[i];
+        let (a, b) = (from - p, to - p);
+        let delta = match self.hinge_axis(i) {
+            Some(axis) => {
+                let (a, b) = (a - axis * a.dot(axis), b - axis * b.dot(axis));
+                if a.length_squared() < 1e-14 || b.length_squared() < 1e-14 {
+                    return;
+                }
+                Quat::from_axis_angle(axis, a.cross(b).dot(axis).atan2(a.dot(b)))
+            }
+            None => {
+                let (Some(a), Some(b)) = (a.try_normalize(), b.try_normalize()) else { return };
+                Quat::from_rotation_arc(a, b)
+            }
+        };
+        self.rotate_world(i, delta);
+    }
+
+    /// Largest limit violation over the chain's joints, in radians (0 when every joint is inside).
+    pub fn max_violation(&self, pose: &[Transform]) -> f32 {
+        let mut worst = 0.0f32;
+        for (i, l) in self.limits.iter().enumerate() {
+            if let Some(l) = l {
+                worst = worst.max(l.violation(self.rest[i].conjugate() * pose[self.joints[i]].rotation));
+            }
+        }
+        worst
+    }
+}

@@ -1,0 +1,90 @@
+//! Two-bone analytic IK (hip–knee–ankle, shoulder–elbow–wrist): the law of cosines gives the middle
+//! joint's angle, the root then turns the end onto the target, and a pole vector chooses the bend
+//! plane. Soft reach eases the last stretch to full extension so the knee does not snap straight.
+
+use glam::{DVec3, Quat, Vec3};
+
+use crate::error::{Error, Result};
+use crate::ik::{align_end, Chain};
+
+/// Two-bone settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TwoBoneSettings {
+    /// Model-space point the middle joint bends toward (knee forward, elbow back); `None` keeps
+    /// the current bend plane.
+    pub pole: Option<Vec3>,
+    /// Fraction of full extension where soft reach begins; 1 turns it off. Beyond it the reached
+    /// distance follows `s + (L - s)(1 - exp(-(d - s)/(L - s)))`, approaching the length `L`.
+    pub soft_start: f32,
+    /// 0 keeps the input rotations, 1 applies the solution (blended by slerp).
+    pub weight: f32,
+}
+
+impl Default for TwoBoneSettings {
+    fn default() -> Self {
+        TwoBoneSettings { pole: None, soft_start: 1.0, weight: 1.0 }
+    }
+}
+
+/// The distance the end reaches for a target at `d`, with bones `a`, `b` and soft start `soft`.
+pub fn reached_distance(d: f64, a: f64, b: f64, soft: f64) -> f64 {
+    let l = a + b;
+    let s = soft.clamp(0.0, 1.0) * l;
+    let d = if soft < 1.0 && d > s { s + (l - s) * (1.0 - (-(d - s) / (l - s)).exp()) } else { d };
+    d.clamp((a - b).abs(), l)
+}
+
+/// Solves a three-joint chain for the base-space target `t` (and end orientation `q`).
+pub(crate) fn solve(chain: &mut Chain, t: Vec3, q: Option<Quat>, s: &TwoBoneSettings) -> Result<()> {
+    if chain.len() != 3 {
+        return Err(Error::invalid("two-bone ik", format!("needs a chain of 3 joints, this one has {}", chain.len())));
+    }
+    if !(s.weight.is_finite() && s.soft_start.is_finite() && s.pole.is_none_or(|p| p.is_finite())) {
+        return Err(Error::invalid("two-bone ik", "weight, soft start or pole is not finite"));
+    }
+    let pole = s.pole.map(|p| chain.point_to_base(p));
+    chain.saved.copy_from_slice(&chain.local);
+    let [p0, p1, p2] = [0, 1, 2].map(|i| chain.pos[i].as_dvec3());
+    let (v1, v2) = (p0 - p1, p2 - p1);
+    let (a, b) = (v1.length(), v2.length());
+    if a < 1e-9 || b < 1e-9 {
+        return Err(Error::invalid("two-bone ik", "a bone has zero length"));
+    }
+    let to_t = t.as_dvec3() - p0;
+    let dir = to_t.try_normalize().or((p2 - p0).try_normalize()).unwrap_or(DVec3::Y);
+    let d = reached_distance(to_t.length(), a, b, s.soft_start as f64);
+
+    // Middle joint: interior angle from the law of cosines, about the current bend axis.
+    let want = ((a * a + b * b - d * d) / (2.0 * a * b)).clamp(-1.0, 1.0).acos();
+    let cur = v1.cross(v2).length().atan2(v1.dot(v2));
+    let axis = v1.cross(v2).try_normalize().unwrap_or_else(|| {
+        let hint = pole.map(|p| p.as_dvec3() - p1).and_then(|h| v1.cross(h).try_normalize());
+        hint.unwrap_or_else(|| v1.any_orthonormal_vector())
+    });
+    chain.rotate_world(1, Quat::from_axis_angle(axis.as_vec3(), (want - cur) as f32));
+    chain.fk_from(1);
+
+    // Root: turn the end onto the target direction, then about that direction toward the pole.
+    let end = (chain.pos[2].as_dvec3() - p0).normalize_or(dir);
+    chain.rotate_world(0, Quat::from_rotation_arc(end.as_vec3(), dir.as_vec3()));
+    chain.fk();
+    if let Some(pole) = pole {
+        let flat = |v: DVec3| v - dir * v.dot(dir);
+        let (m, p) = (flat(chain.pos[1].as_dvec3() - p0), flat(pole.as_dvec3() - p0));
+        if m.length_squared() > 1e-18 && p.length_squared() > 1e-18 {
+            let angle = dir.dot(m.cross(p)).atan2(m.dot(p));
+            chain.rotate_world(0, Quat::from_axis_angle(dir.as_vec3(), angle as f32));
+            chain.fk();
+        }
+    }
+    align_end(chain, q);
+    let w = s.weight.clamp(0.0, 1.0);
+    if w < 1.0 {
+        for i in 0..3 {
+            chain.local[i] = chain.saved[i].slerp(chain.local[i], w);
+            chain.apply_limit(i);
+        }
+        chain.fk();
+    }
+    Ok(())
+}
