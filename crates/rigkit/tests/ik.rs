@@ -24,10 +24,22 @@ impl Rng {
 
 /// A straight chain along +Y: `joints` moving joints then a tip, bones of `bone` metres.
 fn straight_chain(joints: usize, bone: f32) -> Skeleton {
-    let mut defs = vec![JointDef { name: "j0".into(), parent: None, rest: Transform::IDENTITY }];
+    let mut defs = vec![JointDef {
+        name: "j0".into(),
+        parent: None,
+        rest: Transform::IDENTITY,
+    }];
     for i in 1..=joints {
-        let name = if i == joints { "tip".to_string() } else { format!("j{i}") };
-        defs.push(JointDef { name, parent: Some(i - 1), rest: Transform::from_translation(Vec3::Y * bone) });
+        let name = if i == joints {
+            "tip".to_string()
+        } else {
+            format!("j{i}")
+        };
+        defs.push(JointDef {
+            name,
+            parent: Some(i - 1),
+            rest: Transform::from_translation(Vec3::Y * bone),
+        });
     }
     Skeleton::new(defs).unwrap()
 }
@@ -43,7 +55,9 @@ fn hinge_rig() -> Rig {
     let mut chain = Chain::between(&skeleton, "j0", "tip").unwrap();
     for i in 0..8 {
         let axis = if i % 2 == 0 { Vec3::Z } else { Vec3::X };
-        chain.set_limit(i, Some(Limit::hinge(axis, -1.745, 1.745).unwrap())).unwrap();
+        chain
+            .set_limit(i, Some(Limit::hinge(axis, -1.745, 1.745).unwrap()))
+            .unwrap();
     }
     Rig { skeleton, chain }
 }
@@ -54,7 +68,12 @@ fn ball_rig(limited: bool) -> Rig {
     let mut chain = Chain::between(&skeleton, "j0", "tip").unwrap();
     if limited {
         for i in 0..10 {
-            chain.set_limit(i, Some(Limit::swing_twist(Vec3::Y, 1.22, -1.05, 1.05).unwrap())).unwrap();
+            chain
+                .set_limit(
+                    i,
+                    Some(Limit::swing_twist(Vec3::Y, 1.22, -1.05, 1.05).unwrap()),
+                )
+                .unwrap();
         }
     }
     Rig { skeleton, chain }
@@ -65,14 +84,27 @@ fn random_pose(rig: &Rig, rng: &mut Rng) -> Vec<Transform> {
     let mut pose = rig.skeleton.rest_pose().to_vec();
     for (i, l) in rig.chain.limits().iter().enumerate() {
         let q = match l {
-            Some(Limit::Hinge { axis, min, max }) => Quat::from_axis_angle(*axis, rng.range(*min, *max)),
-            Some(Limit::SwingTwist { twist_axis, swing, twist_min, twist_max }) => {
+            Some(Limit::Hinge { axis, min, max }) => {
+                Quat::from_axis_angle(*axis, rng.range(*min, *max))
+            }
+            Some(Limit::SwingTwist {
+                twist_axis,
+                swing,
+                twist_min,
+                twist_max,
+            }) => {
                 let a = rng.range(0.0, std::f32::consts::TAU);
-                let axis = Quat::from_axis_angle(*twist_axis, a) * twist_axis.any_orthonormal_vector();
+                let axis =
+                    Quat::from_axis_angle(*twist_axis, a) * twist_axis.any_orthonormal_vector();
                 Quat::from_axis_angle(axis, rng.range(0.0, *swing))
                     * Quat::from_axis_angle(*twist_axis, rng.range(*twist_min, *twist_max))
             }
-            _ => Quat::from_euler(EulerRot::XYZ, rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)),
+            _ => Quat::from_euler(
+                EulerRot::XYZ,
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0),
+            ),
         };
         pose[rig.chain.joints()[i]].rotation = q;
     }
@@ -88,25 +120,45 @@ fn model_positions(s: &Skeleton, pose: &[Transform]) -> Vec<Vec3> {
 fn targets(rig: &Rig, seed: u64) -> Vec<Vec3> {
     let mut rng = Rng(seed);
     let tip = rig.skeleton.find("tip").unwrap();
-    (0..100).map(|_| model_positions(&rig.skeleton, &random_pose(rig, &mut rng))[tip]).collect()
+    (0..100)
+        .map(|_| model_positions(&rig.skeleton, &random_pose(rig, &mut rng))[tip])
+        .collect()
 }
 
 /// Solves every target from the rest pose; returns how many reached 1 mm, checking each result.
 fn reached(rig: &mut Rig, solver: Solver, targets: &[Vec3], max_iterations: u32) -> usize {
-    let settings = Settings { max_iterations, ..Settings::default() };
+    let settings = Settings {
+        max_iterations,
+        ..Settings::default()
+    };
     let tip = rig.skeleton.find("tip").unwrap();
     let mut ok = 0;
     for &t in targets {
         let mut pose = rig.skeleton.rest_pose().to_vec();
-        let r = ik::solve(&mut rig.chain, &rig.skeleton, &mut pose, &Target::position(t), solver, &settings).unwrap();
+        let r = ik::solve(
+            &mut rig.chain,
+            &rig.skeleton,
+            &mut pose,
+            &Target::position(t),
+            solver,
+            &settings,
+        )
+        .unwrap();
         let end = model_positions(&rig.skeleton, &pose)[tip];
         let error = (end - t).length();
-        assert!(error.is_finite() && (error - r.error).abs() < 1e-4, "{solver:?}: reported {} measured {error}", r.error);
+        assert!(
+            error.is_finite() && (error - r.error).abs() < 1e-4,
+            "{solver:?}: reported {} measured {error}",
+            r.error
+        );
         assert!(!r.unreachable);
         for (i, l) in rig.chain.limits().iter().enumerate() {
             if let Some(l) = l {
                 let v = l.violation(pose[rig.chain.joints()[i]].rotation);
-                assert!(v < 1e-4, "{solver:?}: joint {i} violates its limit by {v} rad");
+                assert!(
+                    v < 1e-4,
+                    "{solver:?}: joint {i} violates its limit by {v} rad"
+                );
             }
         }
         if error <= 1e-3 {
@@ -128,8 +180,15 @@ fn check_rates(rig: &mut Rig, seed: u64, label: &str) {
         (Solver::JacobianTranspose, 200, 95),
     ] {
         let n = reached(rig, solver, &t, iterations);
-        println!("{label}: {} reached 1 mm on {n}/100 targets within {iterations} iterations", solver.name());
-        if std::env::var("IK_SOFT").is_err() { assert!(n >= need, "{label}: {} reached {n}/100, needs {need}", solver.name()); }
+        println!(
+            "{label}: {} reached 1 mm on {n}/100 targets within {iterations} iterations",
+            solver.name()
+        );
+        assert!(
+            n >= need,
+            "{label}: {} reached {n}/100, needs {need}",
+            solver.name()
+        );
     }
 }
 
@@ -143,3 +202,375 @@ fn ball_chain_reaches_random_reachable_targets() {
     check_rates(&mut ball_rig(true), 2, "10-joint ball chain");
 }
 
+/// A leg under a rotated, translated parent: base → hip → knee → ankle.
+fn leg() -> (Skeleton, Chain) {
+    let j = |name: &str, parent: Option<usize>, t: Vec3, r: Quat| JointDef {
+        name: name.into(),
+        parent,
+        rest: Transform::from_translation_rotation(t, r),
+    };
+    let s = Skeleton::new(vec![
+        j(
+            "base",
+            None,
+            Vec3::new(0.3, 1.0, -0.2),
+            Quat::from_euler(EulerRot::XYZ, 0.3, -0.7, 0.2),
+        ),
+        j(
+            "hip",
+            Some(0),
+            Vec3::new(0.1, 0.0, 0.0),
+            Quat::from_rotation_z(0.1),
+        ),
+        j(
+            "knee",
+            Some(1),
+            Vec3::new(0.0, -0.45, 0.02),
+            Quat::from_rotation_x(0.2),
+        ),
+        j("ankle", Some(2), Vec3::new(0.0, -0.4, 0.0), Quat::IDENTITY),
+    ])
+    .unwrap();
+    let chain = Chain::between(&s, "hip", "ankle").unwrap();
+    (s, chain)
+}
+
+#[test]
+fn two_bone_matches_the_law_of_cosines() {
+    let (s, mut chain) = leg();
+    let rest = model_positions(&s, s.rest_pose());
+    let (p0, a, b) = (
+        rest[1].as_dvec3(),
+        (rest[2] - rest[1]).length() as f64,
+        (rest[3] - rest[2]).length() as f64,
+    );
+    let mut rng = Rng(3);
+    let mut worst: f64 = 0.0;
+    for _ in 0..200 {
+        let dir = Vec3::new(
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+        )
+        .normalize();
+        let d = rng.range(((a - b).abs() + 0.02) as f32, (a + b - 0.02) as f32);
+        let t = rest[1] + dir * d;
+        let pole = rest[1]
+            + Vec3::new(
+                rng.range(-2.0, 2.0),
+                rng.range(-2.0, 2.0),
+                rng.range(-2.0, 2.0),
+            );
+        let settings = Settings {
+            two_bone: ik::TwoBoneSettings {
+                pole: Some(pole),
+                ..Default::default()
+            },
+            ..Settings::default()
+        };
+        let mut pose = s.rest_pose().to_vec();
+        ik::solve(
+            &mut chain,
+            &s,
+            &mut pose,
+            &Target::position(t),
+            Solver::TwoBone,
+            &settings,
+        )
+        .unwrap();
+        let m = model_positions(&s, &pose);
+        // Closed form: the knee at angle α from the hip-target line, in the half-plane of the pole.
+        let (t, pole) = (t.as_dvec3(), pole.as_dvec3());
+        let dd = (t - p0).length();
+        let u = (t - p0) / dd;
+        let v = ((pole - p0) - u * (pole - p0).dot(u)).normalize();
+        let alpha = ((a * a + dd * dd - b * b) / (2.0 * a * dd)).acos();
+        let knee = p0 + a * (alpha.cos() * u + alpha.sin() * v);
+        worst = worst
+            .max((m[2].as_dvec3() - knee).length())
+            .max((m[3].as_dvec3() - t).length());
+    }
+    println!("two-bone: worst distance to the closed form over 200 targets: {worst:.2e} m");
+    assert!(worst < 1e-6, "{worst}");
+}
+
+#[test]
+fn two_bone_soft_reach_and_weight() {
+    let (s, mut chain) = leg();
+    let rest = model_positions(&s, s.rest_pose());
+    let (a, b) = ((rest[2] - rest[1]).length(), (rest[3] - rest[2]).length());
+    let far = rest[1] + Vec3::new(0.2, -1.0, 0.1).normalize() * (a + b);
+    let soft = Settings {
+        two_bone: ik::TwoBoneSettings {
+            soft_start: 0.9,
+            ..Default::default()
+        },
+        ..Settings::default()
+    };
+    let mut pose = s.rest_pose().to_vec();
+    ik::solve(
+        &mut chain,
+        &s,
+        &mut pose,
+        &Target::position(far),
+        Solver::TwoBone,
+        &soft,
+    )
+    .unwrap();
+    let reached = (model_positions(&s, &pose)[3] - rest[1]).length();
+    // Soft IK (Nicholas): with soft start s = 0.9 L, a target at L is reached at s + 0.1 L (1 - e⁻¹).
+    let l = a + b;
+    let expect = 0.9 * l + 0.1 * l * (1.0 - (-1.0f32).exp());
+    assert!((reached - expect).abs() < 1e-5, "{reached} vs {expect}");
+
+    let t = rest[1] + Vec3::new(0.3, -0.5, 0.2);
+    let full = {
+        let mut p = s.rest_pose().to_vec();
+        ik::solve(
+            &mut chain,
+            &s,
+            &mut p,
+            &Target::position(t),
+            Solver::TwoBone,
+            &Settings::default(),
+        )
+        .unwrap();
+        p
+    };
+    for w in [0.0, 0.5] {
+        let mut p = s.rest_pose().to_vec();
+        let set = Settings {
+            two_bone: ik::TwoBoneSettings {
+                weight: w,
+                ..Default::default()
+            },
+            ..Settings::default()
+        };
+        ik::solve(
+            &mut chain,
+            &s,
+            &mut p,
+            &Target::position(t),
+            Solver::TwoBone,
+            &set,
+        )
+        .unwrap();
+        for j in 1..3 {
+            let expect = s.rest_pose()[j].rotation.slerp(full[j].rotation, w);
+            assert!(
+                p[j].rotation.dot(expect).abs() > 1.0 - 1e-6,
+                "weight {w} joint {j}"
+            );
+        }
+    }
+}
+
+/// Every bone's direction against the root-to-target direction.
+fn worst_alignment(s: &Skeleton, chain: &Chain, pose: &[Transform], t: Vec3) -> f32 {
+    let m = model_positions(s, pose);
+    let j = chain.joints();
+    let dir = (t - m[j[0]]).normalize();
+    j.windows(2)
+        .map(|w| {
+            // atan2 rather than acos: acos of a dot product cannot resolve angles below 5e-4 in f32.
+            let b = (m[w[1]] - m[w[0]]).normalize();
+            b.cross(dir).length().atan2(b.dot(dir))
+        })
+        .fold(0.0, f32::max)
+}
+
+#[test]
+fn unreachable_targets_stretch_the_chain_straight_and_stop() {
+    let mut rng = Rng(4);
+    let mut ball = ball_rig(false);
+    let mut hinge = hinge_rig();
+    for solver in Solver::ALL.into_iter().filter(|&s| s != Solver::TwoBone) {
+        for _ in 0..10 {
+            let d3 = Vec3::new(
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0),
+            )
+            .normalize();
+            let phi = rng.range(-1.5, 1.5);
+            let d2 = Quat::from_rotation_z(phi) * Vec3::Y;
+            for (rig, t) in [(&mut ball, d3 * 6.0), (&mut hinge, d2 * 6.0)] {
+                let mut pose = rig.skeleton.rest_pose().to_vec();
+                let target = Target::position(t);
+                let r = ik::solve(
+                    &mut rig.chain,
+                    &rig.skeleton,
+                    &mut pose,
+                    &target,
+                    solver,
+                    &Settings::default(),
+                )
+                .unwrap();
+                assert!(
+                    r.unreachable && r.error.is_finite() && (r.error - 4.0).abs() < 1e-4,
+                    "{solver:?} {r:?}"
+                );
+                let a = worst_alignment(&rig.skeleton, &rig.chain, &pose, t);
+                assert!(
+                    a < 1e-4,
+                    "{solver:?}: a bone is {a} rad off the target direction"
+                );
+                // Solving again from the result changes nothing: the chain has stopped.
+                let again = pose.clone();
+                let mut p2 = pose.clone();
+                ik::solve(
+                    &mut rig.chain,
+                    &rig.skeleton,
+                    &mut p2,
+                    &target,
+                    solver,
+                    &Settings::default(),
+                )
+                .unwrap();
+                let moved = p2
+                    .iter()
+                    .zip(&again)
+                    .map(|(x, y)| x.rotation.angle_between(y.rotation))
+                    .fold(0.0, f32::max);
+                assert!(
+                    moved < 1e-4,
+                    "{solver:?}: a second solve moved a joint by {moved} rad"
+                );
+            }
+        }
+    }
+    let (s, mut chain) = leg();
+    let mut pose = s.rest_pose().to_vec();
+    let t = Vec3::new(3.0, -2.0, 1.0);
+    ik::solve(
+        &mut chain,
+        &s,
+        &mut pose,
+        &Target::position(t),
+        Solver::TwoBone,
+        &Settings::default(),
+    )
+    .unwrap();
+    let a = worst_alignment(&s, &chain, &pose, t);
+    assert!(
+        a < 1e-4,
+        "two-bone: a bone is {a} rad off the target direction"
+    );
+}
+
+#[test]
+fn position_and_orientation_targets_are_reached() {
+    let mut rig = ball_rig(false);
+    let mut rng = Rng(5);
+    let tip = rig.skeleton.find("tip").unwrap();
+    for solver in [
+        Solver::Ccd,
+        Solver::Fabrik,
+        Solver::PseudoInverse,
+        Solver::Dls,
+        Solver::Sdls,
+        Solver::JacobianTranspose,
+    ] {
+        let mut ok = 0;
+        for _ in 0..20 {
+            let goal = random_pose(&rig, &mut rng);
+            let mut m = vec![Affine3A::IDENTITY; rig.skeleton.len()];
+            local_to_model(&rig.skeleton, &goal, &mut m).unwrap();
+            let (_, q, p) = m[tip].to_scale_rotation_translation();
+            let mut pose = rig.skeleton.rest_pose().to_vec();
+            let settings = Settings {
+                max_iterations: 200,
+                ..Settings::default()
+            };
+            let r = ik::solve(
+                &mut rig.chain,
+                &rig.skeleton,
+                &mut pose,
+                &Target::pose(p, q),
+                solver,
+                &settings,
+            )
+            .unwrap();
+            local_to_model(&rig.skeleton, &pose, &mut m).unwrap();
+            let (_, q2, p2) = m[tip].to_scale_rotation_translation();
+            if (p2 - p).length() <= 1e-3 && q2.angle_between(q) <= 2e-3 {
+                ok += 1;
+            } else {
+                assert!(!r.reached, "{solver:?} reported reached but is off");
+            }
+        }
+        println!("position + orientation, {}: {ok}/20", solver.name());
+        assert!(ok >= 19, "{solver:?} reached {ok}/20 pose targets");
+    }
+}
+
+#[test]
+fn aim_points_the_axis_with_up_and_twist() {
+    let (s, _) = leg();
+    let knee = 2;
+    let mut rng = Rng(6);
+    for _ in 0..50 {
+        let t = Vec3::new(
+            rng.range(-3.0, 3.0),
+            rng.range(-3.0, 3.0),
+            rng.range(-3.0, 3.0),
+        );
+        let twist = rng.range(-1.0, 1.0);
+        let set = ik::aim::AimSettings {
+            forward: Vec3::new(0.0, -1.0, 0.0),
+            local_up: Vec3::Z,
+            twist,
+            ..Default::default()
+        };
+        let mut pose = s.rest_pose().to_vec();
+        let err = ik::aim::aim(&s, &mut pose, knee, t, &set, None).unwrap();
+        let mut m = vec![Affine3A::IDENTITY; s.len()];
+        local_to_model(&s, &pose, &mut m).unwrap();
+        let d = (t - Vec3::from(m[knee].translation)).normalize();
+        let fwd = Vec3::from(m[knee].matrix3 * glam::Vec3A::NEG_Y).normalize();
+        assert!(fwd.angle_between(d) < 1e-3 && err < 1e-3, "{fwd} vs {d}");
+        // Up axis: in the plane of d and model up, rotated by `twist` about d.
+        let up = Vec3::from(m[knee].matrix3 * glam::Vec3A::Z).normalize();
+        let up0 = (Vec3::Y - d * Vec3::Y.dot(d)).normalize();
+        let angle = d.dot(up0.cross(up)).atan2(up0.dot(up));
+        assert!((angle - twist).abs() < 1e-3, "twist {angle} vs {twist}");
+    }
+}
+
+#[test]
+fn bad_input_is_an_error_not_a_panic() {
+    let (s, mut chain) = leg();
+    let mut pose = s.rest_pose().to_vec();
+    let nan = Target::position(Vec3::NAN);
+    assert!(ik::solve(
+        &mut chain,
+        &s,
+        &mut pose,
+        &nan,
+        Solver::Ccd,
+        &Settings::default()
+    )
+    .is_err());
+    assert!(ik::solve(
+        &mut chain,
+        &s,
+        &mut pose[..2],
+        &Target::position(Vec3::ONE),
+        Solver::Ccd,
+        &Settings::default()
+    )
+    .is_err());
+    let mut long = Chain::between(&s, "base", "ankle").unwrap();
+    let two = ik::solve(
+        &mut long,
+        &s,
+        &mut pose,
+        &Target::position(Vec3::ONE),
+        Solver::TwoBone,
+        &Settings::default(),
+    );
+    assert!(two.unwrap_err().to_string().contains("3 joints"));
+    assert!(Chain::between(&s, "ankle", "hip").is_err());
+    assert!(Chain::between(&s, "hip", "nope").is_err());
+    assert!("simplex".parse::<Solver>().is_err());
+}

@@ -5,6 +5,7 @@
 use glam::{Affine3A, Mat3, Quat, Vec3};
 
 use crate::error::{check_len, Error, Result};
+use crate::ik::chain::arc;
 use crate::ik::limits::Limit;
 use crate::math::Transform;
 use crate::skeleton::Skeleton;
@@ -26,7 +27,13 @@ pub struct AimSettings {
 
 impl Default for AimSettings {
     fn default() -> Self {
-        AimSettings { forward: Vec3::Z, local_up: Vec3::Y, up: Vec3::Y, twist: 0.0, weight: 1.0 }
+        AimSettings {
+            forward: Vec3::Z,
+            local_up: Vec3::Y,
+            up: Vec3::Y,
+            twist: 0.0,
+            weight: 1.0,
+        }
     }
 }
 
@@ -43,14 +50,27 @@ pub fn aim(
 ) -> Result<f32> {
     check_len("aim pose", pose.len(), skeleton.len())?;
     if joint >= skeleton.len() {
-        return Err(Error::invalid("aim", format!("joint {joint} is out of range")));
+        return Err(Error::invalid(
+            "aim",
+            format!("joint {joint} is out of range"),
+        ));
     }
     let s = settings;
-    let (Some(f), Some(lu), Some(up)) = (s.forward.try_normalize(), s.local_up.try_normalize(), s.up.try_normalize()) else {
-        return Err(Error::invalid("aim", "forward, local up and up axes need non-zero length"));
+    let (Some(f), Some(lu), Some(up)) = (
+        s.forward.try_normalize(),
+        s.local_up.try_normalize(),
+        s.up.try_normalize(),
+    ) else {
+        return Err(Error::invalid(
+            "aim",
+            "forward, local up and up axes need non-zero length",
+        ));
     };
     if !(target.is_finite() && s.twist.is_finite() && s.weight.is_finite()) {
-        return Err(Error::invalid("aim", "target, twist or weight is not finite"));
+        return Err(Error::invalid(
+            "aim",
+            "target, twist or weight is not finite",
+        ));
     }
     // Parent model rotation and the joint's model position.
     let mut parent = Affine3A::IDENTITY;
@@ -65,7 +85,9 @@ pub fn aim(
     }
     let (_, parent_rot, _) = parent.to_scale_rotation_translation();
     let origin = parent.transform_point3(pose[joint].translation);
-    let Some(d) = (target - origin).try_normalize() else { return Ok(0.0) };
+    let Some(d) = (target - origin).try_normalize() else {
+        return Ok(0.0);
+    };
     let world = parent_rot * pose[joint].rotation;
 
     // Frames (forward, up', side) in the joint and in the model; the rotation maps one onto the other.
@@ -76,7 +98,7 @@ pub fn aim(
     let aimed = match (frame(f, lu), frame(d, up)) {
         (Some(local), Some(model)) => Quat::from_mat3(&(model * local.transpose())),
         // Up parallel to the aim line or to forward: turn by the shortest arc instead.
-        _ => Quat::from_rotation_arc((world * f).normalize(), d) * world,
+        _ => arc((world * f).normalize(), d) * world,
     };
     let aimed = (Quat::from_axis_angle(d, s.twist) * aimed).normalize();
     let mut local = (parent_rot.conjugate() * aimed).normalize();

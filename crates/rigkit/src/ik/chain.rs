@@ -46,16 +46,26 @@ impl Chain {
     pub fn new(skeleton: &Skeleton, root: usize, end: usize) -> Result<Chain> {
         let n = skeleton.len();
         if root >= n || end >= n {
-            return Err(Error::invalid("ik chain", format!("joint {root} or {end} is out of range ({n} joints)")));
+            return Err(Error::invalid(
+                "ik chain",
+                format!("joint {root} or {end} is out of range ({n} joints)"),
+            ));
         }
         let joints = skeleton.chain(root, end).ok_or_else(|| {
             Error::invalid(
                 "ik chain",
-                format!("end joint '{}' is not below root joint '{}'", skeleton.name(end), skeleton.name(root)),
+                format!(
+                    "end joint '{}' is not below root joint '{}'",
+                    skeleton.name(end),
+                    skeleton.name(root)
+                ),
             )
         })?;
         if joints.len() < 2 {
-            return Err(Error::invalid("ik chain", "needs at least two joints (root and end differ)"));
+            return Err(Error::invalid(
+                "ik chain",
+                "needs at least two joints (root and end differ)",
+            ));
         }
         let mut ancestors = Vec::new();
         let mut j = root;
@@ -65,7 +75,10 @@ impl Chain {
         }
         ancestors.reverse();
         let len = joints.len();
-        let rest = joints.iter().map(|&j| skeleton.rest_pose()[j].rotation).collect();
+        let rest = joints
+            .iter()
+            .map(|&j| skeleton.rest_pose()[j].rotation)
+            .collect();
         Ok(Chain {
             joints,
             ancestors,
@@ -106,7 +119,12 @@ impl Chain {
     /// for orientation targets.
     pub fn set_limit(&mut self, i: usize, limit: Option<Limit>) -> Result<()> {
         let len = self.len();
-        let slot = self.limits.get_mut(i).ok_or_else(|| Error::invalid("ik limit", format!("chain joint {i} is out of range ({len} joints)")))?;
+        let slot = self.limits.get_mut(i).ok_or_else(|| {
+            Error::invalid(
+                "ik limit",
+                format!("chain joint {i} is out of range ({len} joints)"),
+            )
+        })?;
         *slot = limit;
         Ok(())
     }
@@ -126,7 +144,10 @@ impl Chain {
         let (scale, rot, pos) = base.to_scale_rotation_translation();
         self.base_scale = (scale.x.abs() * scale.y.abs() * scale.z.abs()).cbrt();
         if !(self.base_scale > 0.0 && self.base_scale.is_finite()) {
-            return Err(Error::invalid("ik chain", "the root's parent has zero or non-finite scale"));
+            return Err(Error::invalid(
+                "ik chain",
+                "the root's parent has zero or non-finite scale",
+            ));
         }
         self.base_rot = rot.normalize();
         self.base_pos = pos;
@@ -134,7 +155,10 @@ impl Chain {
         for (i, &j) in self.joints.iter().enumerate() {
             let t = &pose[j];
             if !t.is_finite() {
-                return Err(Error::invalid(format!("ik pose joint '{}'", skeleton.name(j)), "transform is not finite"));
+                return Err(Error::invalid(
+                    format!("ik pose joint '{}'", skeleton.name(j)),
+                    "transform is not finite",
+                ));
             }
             self.offset[i] = scale * t.translation;
             scale *= t.scale;
@@ -190,7 +214,12 @@ impl Chain {
     /// A model-space target in base space.
     pub(crate) fn to_base(&self, target: &Target) -> (Vec3, Option<Quat>) {
         let p = self.point_to_base(target.position);
-        (p, target.orientation.map(|q| (self.base_rot.conjugate() * q).normalize()))
+        (
+            p,
+            target
+                .orientation
+                .map(|q| (self.base_rot.conjugate() * q).normalize()),
+        )
     }
 
     /// A model-space point in base space.
@@ -229,7 +258,9 @@ impl Chain {
     /// `local` projected onto chain joint `i`'s limit.
     pub(crate) fn limited(&self, i: usize, local: Quat) -> Quat {
         match &self.limits[i] {
-            Some(limit) => (self.rest[i] * limit.clamp(self.rest[i].conjugate() * local)).normalize(),
+            Some(limit) => {
+                (self.rest[i] * limit.clamp(self.rest[i].conjugate() * local)).normalize()
+            }
             None => local,
         }
     }
@@ -256,8 +287,10 @@ impl Chain {
                 Quat::from_axis_angle(axis, a.cross(b).dot(axis).atan2(a.dot(b)))
             }
             None => {
-                let (Some(a), Some(b)) = (a.try_normalize(), b.try_normalize()) else { return };
-                Quat::from_rotation_arc(a, b)
+                let (Some(a), Some(b)) = (a.try_normalize(), b.try_normalize()) else {
+                    return;
+                };
+                arc(a, b)
             }
         };
         self.rotate_world(i, delta);
@@ -268,9 +301,26 @@ impl Chain {
         let mut worst = 0.0f32;
         for (i, l) in self.limits.iter().enumerate() {
             if let Some(l) = l {
-                worst = worst.max(l.violation(self.rest[i].conjugate() * pose[self.joints[i]].rotation));
+                worst = worst
+                    .max(l.violation(self.rest[i].conjugate() * pose[self.joints[i]].rotation));
             }
         }
         worst
+    }
+}
+
+/// The shortest rotation taking unit `a` to unit `b`, accurate at every angle (glam's
+/// `from_rotation_arc` loses half the digits near 180°, which would leave a stretched chain
+/// 3e-4 rad off its target).
+pub(crate) fn arc(a: Vec3, b: Vec3) -> Quat {
+    let c = a.cross(b);
+    let s = c.length();
+    let d = a.dot(b);
+    if s < 1e-6 && d < 0.0 {
+        Quat::from_rotation_arc(a, b)
+    } else if s < 1e-12 {
+        Quat::IDENTITY
+    } else {
+        Quat::from_axis_angle(c / s, s.atan2(d))
     }
 }

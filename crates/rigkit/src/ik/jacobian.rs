@@ -43,7 +43,13 @@ impl Scratch {
 }
 
 /// One Jacobian step of `solver`, with the saturated-DOF second pass when a limit stops a joint.
-pub(crate) fn iterate(chain: &mut Chain, target: Vec3, orientation: Option<Quat>, solver: Solver, s: &Settings) {
+pub(crate) fn iterate(
+    chain: &mut Chain,
+    target: Vec3,
+    orientation: Option<Quat>,
+    solver: Solver,
+    s: &Settings,
+) {
     let mut sc = std::mem::take(&mut chain.jacobian);
     let n = chain.len();
     let moving = if orientation.is_some() { n } else { n - 1 };
@@ -53,7 +59,15 @@ pub(crate) fn iterate(chain: &mut Chain, target: Vec3, orientation: Option<Quat>
         let cols = build(chain, &mut sc, moving, orientation.is_some(), s);
         let rows = if orientation.is_some() { 6 } else { 3 };
         let e = error(chain, target, orientation, s);
-        step(&sc.j[..6 * cols], rows, &e, solver, chain.reach() as f64, s, &mut sc.dtheta[..cols]);
+        step(
+            &sc.j[..6 * cols],
+            rows,
+            &e,
+            solver,
+            chain.reach() as f64,
+            s,
+            &mut sc.dtheta[..cols],
+        );
         let mut saturated = false;
         let mut c = 0;
         while c < cols {
@@ -93,7 +107,11 @@ fn build(chain: &Chain, sc: &mut Scratch, moving: usize, orient: bool, s: &Setti
             let d = axis.cross(r);
             let col = &mut sc.j[6 * c..6 * c + 6];
             col[..3].copy_from_slice(&[d.x as f64, d.y as f64, d.z as f64]);
-            let o = if orient { [axis.x as f64 * w, axis.y as f64 * w, axis.z as f64 * w] } else { [0.0; 3] };
+            let o = if orient {
+                [axis.x as f64 * w, axis.y as f64 * w, axis.z as f64 * w]
+            } else {
+                [0.0; 3]
+            };
             col[3..].copy_from_slice(&o);
             sc.axis[c] = axis;
             sc.joint[c] = k;
@@ -117,16 +135,31 @@ fn error(chain: &Chain, target: Vec3, orientation: Option<Quat>, s: &Settings) -
         if r.w < 0.0 {
             r = -r;
         }
-        let v = r.to_scaled_axis().clamp_length_max(s.max_angle_step) * s.orientation_weight * reach;
+        let v =
+            r.to_scaled_axis().clamp_length_max(s.max_angle_step) * s.orientation_weight * reach;
         e[3..].copy_from_slice(&[v.x as f64, v.y as f64, v.z as f64]);
     }
     e
 }
 
 /// Joint steps `dtheta` for the error `e`, from the column-major `rows`×cols Jacobian `j`.
-fn step(j: &[f64], rows: usize, e: &[f64; 6], solver: Solver, reach: f64, s: &Settings, dtheta: &mut [f64]) {
+fn step(
+    j: &[f64],
+    rows: usize,
+    e: &[f64; 6],
+    solver: Solver,
+    reach: f64,
+    s: &Settings,
+    dtheta: &mut [f64],
+) {
     let col = |c: usize| &j[6 * c..6 * c + 6];
-    let dot = |a: &[f64], b: &[f64]| a[..rows].iter().zip(&b[..rows]).map(|(x, y)| x * y).sum::<f64>();
+    let dot = |a: &[f64], b: &[f64]| {
+        a[..rows]
+            .iter()
+            .zip(&b[..rows])
+            .map(|(x, y)| x * y)
+            .sum::<f64>()
+    };
     let max_angle = s.max_angle_step as f64;
     dtheta.iter_mut().for_each(|d| *d = 0.0);
     if solver == Solver::JacobianTranspose {
@@ -137,7 +170,11 @@ fn step(j: &[f64], rows: usize, e: &[f64; 6], solver: Solver, reach: f64, s: &Se
             jjte.iter_mut().zip(col(c)).for_each(|(v, x)| *v += x * *d);
         }
         let den = dot(&jjte, &jjte);
-        let alpha = if den > 1e-30 { dot(e, &jjte) / den } else { 0.0 };
+        let alpha = if den > 1e-30 {
+            dot(e, &jjte) / den
+        } else {
+            0.0
+        };
         dtheta.iter_mut().for_each(|d| *d *= alpha);
         clamp_max_abs(dtheta, max_angle);
         return;
@@ -160,7 +197,11 @@ fn step(j: &[f64], rows: usize, e: &[f64; 6], solver: Solver, reach: f64, s: &Se
     let rho = |c: usize| {
         let v = col(c);
         let p = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-        let o = if rows == 6 { (v[3] * v[3] + v[4] * v[4] + v[5] * v[5]).sqrt() } else { 0.0 };
+        let o = if rows == 6 {
+            (v[3] * v[3] + v[4] * v[4] + v[5] * v[5]).sqrt()
+        } else {
+            0.0
+        };
         p + o
     };
     for i in 0..rows {
@@ -186,7 +227,8 @@ fn step(j: &[f64], rows: usize, e: &[f64; 6], solver: Solver, reach: f64, s: &Se
                 }
                 let sigma = s2.sqrt();
                 let n_i = if rows == 6 {
-                    ui[..3].iter().map(|x| x * x).sum::<f64>().sqrt() + ui[3..].iter().map(|x| x * x).sum::<f64>().sqrt()
+                    ui[..3].iter().map(|x| x * x).sum::<f64>().sqrt()
+                        + ui[3..].iter().map(|x| x * x).sum::<f64>().sqrt()
                 } else {
                     1.0
                 };
@@ -200,7 +242,11 @@ fn step(j: &[f64], rows: usize, e: &[f64; 6], solver: Solver, reach: f64, s: &Se
                 }
                 m_i /= sigma;
                 let gamma = (n_i / m_i).min(1.0) * max_angle;
-                let scale = if phi_max > gamma { gamma / phi_max } else { 1.0 };
+                let scale = if phi_max > gamma {
+                    gamma / phi_max
+                } else {
+                    1.0
+                };
                 for (c, d) in dtheta.iter_mut().enumerate() {
                     *d += scale * alpha / s2 * dot(col(c), &ui);
                 }

@@ -16,21 +16,40 @@ pub enum Limit {
     Hinge { axis: Vec3, min: f32, max: f32 },
     /// Ball joint: the swing (rotation moving `twist_axis`) stays within a cone of half-angle `swing`,
     /// the twist about `twist_axis` within `[twist_min, twist_max]`; `delta = swing · twist`.
-    SwingTwist { twist_axis: Vec3, swing: f32, twist_min: f32, twist_max: f32 },
+    SwingTwist {
+        twist_axis: Vec3,
+        swing: f32,
+        twist_min: f32,
+        twist_max: f32,
+    },
     /// Per-axis ranges of Tait–Bryan angles in `order` (glam's convention); the middle angle's
     /// range lies within `[-π/2, π/2]`, where the decomposition is unique.
-    Euler { order: EulerRot, min: Vec3, max: Vec3 },
+    Euler {
+        order: EulerRot,
+        min: Vec3,
+        max: Vec3,
+    },
 }
 
 fn check_range(element: &str, min: f32, max: f32, bound: f32) -> Result<()> {
-    if !(min.is_finite() && max.is_finite() && min <= max && min >= -bound - 1e-6 && max <= bound + 1e-6) {
-        return Err(Error::invalid(element, format!("range [{min}, {max}] is not an interval within ±{bound}")));
+    if !(min.is_finite()
+        && max.is_finite()
+        && min <= max
+        && min >= -bound - 1e-6
+        && max <= bound + 1e-6)
+    {
+        return Err(Error::invalid(
+            element,
+            format!("range [{min}, {max}] is not an interval within ±{bound}"),
+        ));
     }
     Ok(())
 }
 
 fn unit_axis(element: &str, axis: Vec3) -> Result<Vec3> {
-    axis.try_normalize().filter(|a| a.is_finite()).ok_or_else(|| Error::invalid(element, "axis has zero length"))
+    axis.try_normalize()
+        .filter(|a| a.is_finite())
+        .ok_or_else(|| Error::invalid(element, "axis has zero length"))
 }
 
 /// Signed angle in `(-π, π]` of the twist of `q` about the unit `axis` (swing–twist decomposition).
@@ -65,18 +84,39 @@ impl Limit {
     }
 
     /// A swing cone of half-angle `swing` (within `[0, π]`) around `twist_axis`, and a twist range.
-    pub fn swing_twist(twist_axis: Vec3, swing: f32, twist_min: f32, twist_max: f32) -> Result<Limit> {
+    pub fn swing_twist(
+        twist_axis: Vec3,
+        swing: f32,
+        twist_min: f32,
+        twist_max: f32,
+    ) -> Result<Limit> {
         let twist_axis = unit_axis("swing-twist limit", twist_axis)?;
         check_range("swing-twist limit swing", 0.0, swing, std::f32::consts::PI)?;
-        check_range("swing-twist limit twist", twist_min, twist_max, std::f32::consts::PI)?;
-        Ok(Limit::SwingTwist { twist_axis, swing, twist_min, twist_max })
+        check_range(
+            "swing-twist limit twist",
+            twist_min,
+            twist_max,
+            std::f32::consts::PI,
+        )?;
+        Ok(Limit::SwingTwist {
+            twist_axis,
+            swing,
+            twist_min,
+            twist_max,
+        })
     }
 
     /// Per-axis Euler ranges for a Tait–Bryan `order` (`XYZ`, `ZYX`, ... intrinsic or extrinsic).
     pub fn euler(order: EulerRot, min: Vec3, max: Vec3) -> Result<Limit> {
         use EulerRot::*;
-        if matches!(order, ZYZ | ZXZ | YXY | YZY | XYX | XZX | ZYZEx | ZXZEx | YXYEx | YZYEx | XYXEx | XZXEx) {
-            return Err(Error::invalid("euler limit", "proper Euler orders (e.g. ZYZ) are not supported, use Tait-Bryan"));
+        if matches!(
+            order,
+            ZYZ | ZXZ | YXY | YZY | XYX | XZX | ZYZEx | ZXZEx | YXYEx | YZYEx | XYXEx | XZXEx
+        ) {
+            return Err(Error::invalid(
+                "euler limit",
+                "proper Euler orders (e.g. ZYZ) are not supported, use Tait-Bryan",
+            ));
         }
         let pi = std::f32::consts::PI;
         check_range("euler limit first axis", min.x, max.x, pi)?;
@@ -97,10 +137,20 @@ impl Limit {
     /// is shortened along its own great circle; Euler angles are clamped one by one).
     pub fn clamp(&self, delta: Quat) -> Quat {
         match *self {
-            Limit::Hinge { axis, min, max } => Quat::from_axis_angle(axis, twist_angle(delta, axis).clamp(min, max)),
-            Limit::SwingTwist { twist_axis, swing, twist_min, twist_max } => {
+            Limit::Hinge { axis, min, max } => {
+                Quat::from_axis_angle(axis, twist_angle(delta, axis).clamp(min, max))
+            }
+            Limit::SwingTwist {
+                twist_axis,
+                swing,
+                twist_min,
+                twist_max,
+            } => {
                 let (sw, tw) = swing_twist(delta, twist_axis);
-                let twist = Quat::from_axis_angle(twist_axis, twist_angle(tw, twist_axis).clamp(twist_min, twist_max));
+                let twist = Quat::from_axis_angle(
+                    twist_axis,
+                    twist_angle(tw, twist_axis).clamp(twist_min, twist_max),
+                );
                 let angle = rotation_angle(sw);
                 let sw = if angle > swing {
                     let (axis, _) = sw.to_axis_angle();
@@ -126,9 +176,15 @@ impl Limit {
                 let (sw, tw) = swing_twist(delta, axis);
                 rotation_angle(sw) + outside(twist_angle(tw, axis), min, max)
             }
-            Limit::SwingTwist { twist_axis, swing, twist_min, twist_max } => {
+            Limit::SwingTwist {
+                twist_axis,
+                swing,
+                twist_min,
+                twist_max,
+            } => {
                 let (sw, tw) = swing_twist(delta, twist_axis);
-                (rotation_angle(sw) - swing).max(0.0) + outside(twist_angle(tw, twist_axis), twist_min, twist_max)
+                (rotation_angle(sw) - swing).max(0.0)
+                    + outside(twist_angle(tw, twist_axis), twist_min, twist_max)
             }
             Limit::Euler { order, min, max } => {
                 let (a, b, c) = delta.to_euler(order);
@@ -143,7 +199,11 @@ pub fn swing_twist(q: Quat, axis: Vec3) -> (Quat, Quat) {
     let v = Vec3::new(q.x, q.y, q.z);
     let p = axis * v.dot(axis);
     let twist = Quat::from_xyzw(p.x, p.y, p.z, q.w);
-    let twist = if twist.length_squared() < 1e-12 { Quat::IDENTITY } else { twist.normalize() };
+    let twist = if twist.length_squared() < 1e-12 {
+        Quat::IDENTITY
+    } else {
+        twist.normalize()
+    };
     ((q * twist.conjugate()).normalize(), twist)
 }
 
@@ -152,7 +212,9 @@ mod tests {
     use super::*;
 
     fn rng(seed: &mut u64) -> f32 {
-        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((*seed >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
     }
 
@@ -161,22 +223,43 @@ mod tests {
         let limits = [
             Limit::hinge(Vec3::Z, -0.5, 1.2).unwrap(),
             Limit::swing_twist(Vec3::Y, 0.7, -0.3, 0.4).unwrap(),
-            Limit::euler(EulerRot::XYZ, Vec3::new(-0.4, -0.6, -1.0), Vec3::new(0.9, 0.2, 0.5)).unwrap(),
+            Limit::euler(
+                EulerRot::XYZ,
+                Vec3::new(-0.4, -0.6, -1.0),
+                Vec3::new(0.9, 0.2, 0.5),
+            )
+            .unwrap(),
         ];
         let mut seed = 7;
         for _ in 0..2000 {
-            let q = Quat::from_euler(EulerRot::ZXY, rng(&mut seed) * 3.0, rng(&mut seed) * 1.5, rng(&mut seed) * 3.0);
+            let q = Quat::from_euler(
+                EulerRot::ZXY,
+                rng(&mut seed) * 3.0,
+                rng(&mut seed) * 1.5,
+                rng(&mut seed) * 3.0,
+            );
             for l in &limits {
                 let c = l.clamp(q);
-                assert!(l.violation(c) < 1e-4, "{l:?} {q:?} -> {c:?}: {}", l.violation(c));
+                assert!(
+                    l.violation(c) < 1e-4,
+                    "{l:?} {q:?} -> {c:?}: {}",
+                    l.violation(c)
+                );
                 let cc = l.clamp(c);
-                assert!(cc.dot(c).abs() > 1.0 - 1e-6, "clamp is not idempotent for {l:?}");
+                assert!(
+                    cc.dot(c).abs() > 1.0 - 1e-6,
+                    "clamp is not idempotent for {l:?}"
+                );
             }
         }
         // A hinge angle in range is kept; out of range it stops at the bound.
         let h = limits[0];
-        assert!(h.clamp(Quat::from_rotation_z(0.3)).abs_diff_eq(Quat::from_rotation_z(0.3), 1e-6));
-        assert!(h.clamp(Quat::from_rotation_z(2.0)).abs_diff_eq(Quat::from_rotation_z(1.2), 1e-6));
+        assert!(h
+            .clamp(Quat::from_rotation_z(0.3))
+            .abs_diff_eq(Quat::from_rotation_z(0.3), 1e-6));
+        assert!(h
+            .clamp(Quat::from_rotation_z(2.0))
+            .abs_diff_eq(Quat::from_rotation_z(1.2), 1e-6));
         assert!((h.violation(Quat::from_rotation_z(2.0)) - 0.8).abs() < 1e-5);
         assert!(Limit::hinge(Vec3::ZERO, 0.0, 1.0).is_err());
         assert!(Limit::hinge(Vec3::X, 1.0, 0.0).is_err());

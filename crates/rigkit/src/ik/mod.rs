@@ -36,11 +36,17 @@ pub struct Target {
 
 impl Target {
     pub fn position(position: Vec3) -> Target {
-        Target { position, orientation: None }
+        Target {
+            position,
+            orientation: None,
+        }
     }
 
     pub fn pose(position: Vec3, orientation: Quat) -> Target {
-        Target { position, orientation: Some(orientation) }
+        Target {
+            position,
+            orientation: Some(orientation),
+        }
     }
 }
 
@@ -91,9 +97,15 @@ impl Solver {
 impl std::str::FromStr for Solver {
     type Err = Error;
     fn from_str(s: &str) -> Result<Solver> {
-        Solver::ALL.into_iter().find(|v| v.name() == s).ok_or_else(|| {
-            Error::invalid(format!("solver '{s}'"), "unknown (expected two-bone, ccd, fabrik, jt, pinv, dls or sdls)")
-        })
+        Solver::ALL
+            .into_iter()
+            .find(|v| v.name() == s)
+            .ok_or_else(|| {
+                Error::invalid(
+                    format!("solver '{s}'"),
+                    "unknown (expected two-bone, ccd, fabrik, jt, pinv, dls or sdls)",
+                )
+            })
     }
 }
 
@@ -182,16 +194,28 @@ fn solve_inner(
     settings: &Settings,
     mut trace: Option<&mut Vec<f32>>,
 ) -> Result<Report> {
-    if !target.position.is_finite() || target.orientation.is_some_and(|q| !q.is_finite() || q.length() < 1e-6) {
-        return Err(Error::invalid("ik target", "position or orientation is not finite"));
+    if !target.position.is_finite()
+        || target
+            .orientation
+            .is_some_and(|q| !q.is_finite() || q.length() < 1e-6)
+    {
+        return Err(Error::invalid(
+            "ik target",
+            "position or orientation is not finite",
+        ));
     }
-    let target = Target { orientation: target.orientation.map(Quat::normalize), ..*target };
+    let target = Target {
+        orientation: target.orientation.map(Quat::normalize),
+        ..*target
+    };
     chain.load(skeleton, pose)?;
     let (t, q) = chain.to_base(&target);
     let scale = chain.base_scale;
     let errors = |c: &Chain| {
         let e = (t - c.end()).length() * scale;
-        let a = q.map_or(0.0, |q| limits::rotation_angle(q * c.rot[c.len() - 1].conjugate()));
+        let a = q.map_or(0.0, |q| {
+            limits::rotation_angle(q * c.rot[c.len() - 1].conjugate())
+        });
         (e, a)
     };
     let done = |(e, a): (f32, f32)| e <= settings.tolerance && a <= settings.angular_tolerance;
@@ -232,7 +256,13 @@ fn solve_inner(
     }
     chain.store(pose);
     let (error, orientation_error) = errors(chain);
-    Ok(Report { iterations, error, orientation_error, reached: done((error, orientation_error)), unreachable })
+    Ok(Report {
+        iterations,
+        error,
+        orientation_error,
+        reached: done((error, orientation_error)),
+        unreachable,
+    })
 }
 
 /// Points every bone at `t`, root first (each joint within its limit), then turns the end joint

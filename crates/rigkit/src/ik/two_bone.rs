@@ -2,7 +2,7 @@
 //! joint's angle, the root then turns the end onto the target, and a pole vector chooses the bend
 //! plane. Soft reach eases the last stretch to full extension so the knee does not snap straight.
 
-use glam::{DVec3, Quat, Vec3};
+use glam::{DQuat, DVec3, Quat, Vec3};
 
 use crate::error::{Error, Result};
 use crate::ik::{align_end, Chain};
@@ -22,7 +22,11 @@ pub struct TwoBoneSettings {
 
 impl Default for TwoBoneSettings {
     fn default() -> Self {
-        TwoBoneSettings { pole: None, soft_start: 1.0, weight: 1.0 }
+        TwoBoneSettings {
+            pole: None,
+            soft_start: 1.0,
+            weight: 1.0,
+        }
     }
 }
 
@@ -30,20 +34,36 @@ impl Default for TwoBoneSettings {
 pub fn reached_distance(d: f64, a: f64, b: f64, soft: f64) -> f64 {
     let l = a + b;
     let s = soft.clamp(0.0, 1.0) * l;
-    let d = if soft < 1.0 && d > s { s + (l - s) * (1.0 - (-(d - s) / (l - s)).exp()) } else { d };
+    let d = if soft < 1.0 && d > s {
+        s + (l - s) * (1.0 - (-(d - s) / (l - s)).exp())
+    } else {
+        d
+    };
     d.clamp((a - b).abs(), l)
 }
 
 /// Solves a three-joint chain for the base-space target `t` (and end orientation `q`).
-pub(crate) fn solve(chain: &mut Chain, t: Vec3, q: Option<Quat>, s: &TwoBoneSettings) -> Result<()> {
+pub(crate) fn solve(
+    chain: &mut Chain,
+    t: Vec3,
+    q: Option<Quat>,
+    s: &TwoBoneSettings,
+) -> Result<()> {
     if chain.len() != 3 {
-        return Err(Error::invalid("two-bone ik", format!("needs a chain of 3 joints, this one has {}", chain.len())));
+        return Err(Error::invalid(
+            "two-bone ik",
+            format!("needs a chain of 3 joints, this one has {}", chain.len()),
+        ));
     }
     if !(s.weight.is_finite() && s.soft_start.is_finite() && s.pole.is_none_or(|p| p.is_finite())) {
-        return Err(Error::invalid("two-bone ik", "weight, soft start or pole is not finite"));
+        return Err(Error::invalid(
+            "two-bone ik",
+            "weight, soft start or pole is not finite",
+        ));
     }
-    let pole = s.pole.map(|p| chain.point_to_base(p));
+    let pole = s.pole.map(|p| chain.point_to_base(p).as_dvec3());
     chain.saved.copy_from_slice(&chain.local);
+    // In f64 throughout, so that the result matches the closed form to float precision.
     let [p0, p1, p2] = [0, 1, 2].map(|i| chain.pos[i].as_dvec3());
     let (v1, v2) = (p0 - p1, p2 - p1);
     let (a, b) = (v1.length(), v2.length());
@@ -51,32 +71,44 @@ pub(crate) fn solve(chain: &mut Chain, t: Vec3, q: Option<Quat>, s: &TwoBoneSett
         return Err(Error::invalid("two-bone ik", "a bone has zero length"));
     }
     let to_t = t.as_dvec3() - p0;
-    let dir = to_t.try_normalize().or((p2 - p0).try_normalize()).unwrap_or(DVec3::Y);
+    let dir = to_t
+        .try_normalize()
+        .or((p2 - p0).try_normalize())
+        .unwrap_or(DVec3::Y);
     let d = reached_distance(to_t.length(), a, b, s.soft_start as f64);
 
     // Middle joint: interior angle from the law of cosines, about the current bend axis.
-    let want = ((a * a + b * b - d * d) / (2.0 * a * b)).clamp(-1.0, 1.0).acos();
+    let want = ((a * a + b * b - d * d) / (2.0 * a * b))
+        .clamp(-1.0, 1.0)
+        .acos();
     let cur = v1.cross(v2).length().atan2(v1.dot(v2));
     let axis = v1.cross(v2).try_normalize().unwrap_or_else(|| {
-        let hint = pole.map(|p| p.as_dvec3() - p1).and_then(|h| v1.cross(h).try_normalize());
+        let hint = pole
+            .map(|p| p - p1)
+            .and_then(|h| v1.cross(h).try_normalize());
         hint.unwrap_or_else(|| v1.any_orthonormal_vector())
     });
-    chain.rotate_world(1, Quat::from_axis_angle(axis.as_vec3(), (want - cur) as f32));
-    chain.fk_from(1);
+    let rot0 = chain.rot[0].as_dquat();
+    let bend = DQuat::from_axis_angle(axis, want - cur);
+    let local1 = (rot0.conjugate() * bend * rot0 * chain.local[1].as_dquat()).normalize();
+    chain.local[1] = local1.as_quat();
+    chain.apply_limit(1);
+    let p2 = p1 + (rot0 * chain.local[1].as_dquat()) * chain.offset[2].as_dvec3();
 
     // Root: turn the end onto the target direction, then about that direction toward the pole.
-    let end = (chain.pos[2].as_dvec3() - p0).normalize_or(dir);
-    chain.rotate_world(0, Quat::from_rotation_arc(end.as_vec3(), dir.as_vec3()));
-    chain.fk();
+    let mut turn = arc64((p2 - p0).normalize_or(dir), dir);
     if let Some(pole) = pole {
         let flat = |v: DVec3| v - dir * v.dot(dir);
-        let (m, p) = (flat(chain.pos[1].as_dvec3() - p0), flat(pole.as_dvec3() - p0));
+        let (m, p) = (flat(turn * (p1 - p0)), flat(pole - p0));
         if m.length_squared() > 1e-18 && p.length_squared() > 1e-18 {
-            let angle = dir.dot(m.cross(p)).atan2(m.dot(p));
-            chain.rotate_world(0, Quat::from_axis_angle(dir.as_vec3(), angle as f32));
-            chain.fk();
+            turn = DQuat::from_axis_angle(dir, dir.dot(m.cross(p)).atan2(m.dot(p))) * turn;
         }
     }
+    let parent = chain.parent_rot(0).as_dquat();
+    let local0 = parent.conjugate() * turn * parent * chain.local[0].as_dquat();
+    chain.local[0] = local0.normalize().as_quat();
+    chain.apply_limit(0);
+    chain.fk();
     align_end(chain, q);
     let w = s.weight.clamp(0.0, 1.0);
     if w < 1.0 {
@@ -87,4 +119,18 @@ pub(crate) fn solve(chain: &mut Chain, t: Vec3, q: Option<Quat>, s: &TwoBoneSett
         chain.fk();
     }
     Ok(())
+}
+
+/// The shortest rotation taking unit `a` to unit `b`, in f64.
+fn arc64(a: DVec3, b: DVec3) -> DQuat {
+    let c = a.cross(b);
+    let s = c.length();
+    if s < 1e-12 {
+        return if a.dot(b) > 0.0 {
+            DQuat::IDENTITY
+        } else {
+            DQuat::from_axis_angle(a.any_orthonormal_vector(), std::f64::consts::PI)
+        };
+    }
+    DQuat::from_axis_angle(c / s, s.atan2(a.dot(b)))
 }
