@@ -21,6 +21,10 @@ enum Command {
     Info(cmd::info::Args),
     /// World positions of every joint at one time or frame of a clip, as JSON.
     Fk(cmd::fk::Args),
+    /// Inverse kinematics on one chain of a model's pose; writes the solved pose and error as JSON.
+    Ik(cmd::ik::Args),
+    /// PNG comparing the IK solvers' error per iteration on a reference chain.
+    IkPlot(cmd::ik_plot::Args),
 }
 
 fn main() -> ExitCode {
@@ -28,6 +32,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Info(args) => cmd::info::run(args),
         Command::Fk(args) => cmd::fk::run(args),
+        Command::Ik(args) => cmd::ik::run(args),
+        Command::IkPlot(args) => cmd::ik_plot::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

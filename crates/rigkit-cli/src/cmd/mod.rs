@@ -1,6 +1,8 @@
 //! One module per subcommand.
 
 pub mod fk;
+pub mod ik;
+pub mod ik_plot;
 pub mod info;
 
 /// What every subcommand returns: the library's errors and I/O errors, printed by `main`.

@@ -14,6 +14,7 @@ pub mod fabrik;
 
 pub mod jacobian;
 pub mod limits;
+pub mod reference;
 pub mod two_bone;
 
 use glam::{Quat, Vec3};

@@ -1,0 +1,104 @@
+//! `rigkit ik-plot --out ik.png`: the solvers' error per iteration on the 8-hinge reference chain
+//! (median over seeded random reachable targets), on a log scale.
+
+use std::path::PathBuf;
+
+use plotters::prelude::*;
+use rigkit::ik::{self, reference, Settings, Solver, Target};
+
+use super::CmdResult;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Number of random reachable targets.
+    #[arg(long, default_value_t = 100)]
+    targets: usize,
+    #[arg(long, default_value_t = 100)]
+    iterations: u32,
+    /// Output PNG.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// A TrueType font for the labels: `RIGKIT_FONT`, or DejaVu Sans where distributions put it.
+fn register_font() -> Result<(), String> {
+    let candidates = [
+        std::env::var("RIGKIT_FONT").unwrap_or_default(),
+        "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf".into(),
+        "/usr/share/fonts/TTF/DejaVuSans.ttf".into(),
+        "/usr/share/fonts/dejavu/DejaVuSans.ttf".into(),
+        "/System/Library/Fonts/Supplemental/Arial.ttf".into(),
+        "C:\\Windows\\Fonts\\arial.ttf".into(),
+    ];
+    let bytes = candidates.iter().filter(|p| !p.is_empty()).find_map(|p| std::fs::read(p).ok()).ok_or(
+        "no TrueType font found for the plot labels (install fonts-dejavu-core or set RIGKIT_FONT)",
+    )?;
+    plotters::style::register_font("sans-serif", FontStyle::Normal, Box::leak(bytes.into_boxed_slice()))
+        .map_err(|_| "the font file could not be read".to_string())
+}
+
+pub fn run(args: Args) -> CmdResult {
+    if args.targets == 0 || args.iterations == 0 {
+        return Err("--targets and --iterations must be at least 1".into());
+    }
+    let (skeleton, mut chain) = reference::hinge_chain()?;
+    let (_, targets) = reference::hinge_targets(args.targets, 1)?;
+    let settings = Settings { max_iterations: args.iterations, tolerance: 1e-7, ..Settings::default() };
+    let solvers = [Solver::Ccd, Solver::Fabrik, Solver::JacobianTranspose, Solver::PseudoInverse, Solver::Dls, Solver::Sdls];
+    let mut curves = Vec::new();
+    for solver in solvers {
+        // errors[k][t]: error of target t after k iterations (the last value held once converged).
+        let n = args.iterations as usize + 1;
+        let mut errors = vec![Vec::with_capacity(targets.len()); n];
+        for &t in &targets {
+            let mut pose = skeleton.rest_pose().to_vec();
+            let mut trace = Vec::with_capacity(n);
+            ik::solve_traced(&mut chain, &skeleton, &mut pose, &Target::position(t), solver, &settings, &mut trace)?;
+            for (k, e) in errors.iter_mut().enumerate() {
+                e.push(*trace.get(k).or(trace.last()).unwrap_or(&0.0));
+            }
+        }
+        let median: Vec<(u32, f32)> = errors
+            .iter_mut()
+            .enumerate()
+            .map(|(k, e)| {
+                e.sort_by(f32::total_cmp);
+                (k as u32, e[e.len() / 2].max(1e-7))
+            })
+            .collect();
+        println!("{:>5}: median error after {} iterations {:.2e} m", solver.name(), args.iterations, median[n - 1].1);
+        curves.push((solver, median));
+    }
+    register_font()?;
+    let root = BitMapBackend::new(&args.out, (1000, 650)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let caption = format!("IK error per iteration, 8-hinge chain (2 m), median of {} targets", targets.len());
+    let mut chart = ChartBuilder::on(&root)
+        .caption(caption, ("sans-serif", 22))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0u32..args.iterations, (1e-7f32..3.0f32).log_scale())?;
+    chart
+        .configure_mesh()
+        .x_desc("iteration")
+        .y_desc("distance to target (m)")
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .draw()?;
+    for (i, (solver, median)) in curves.iter().enumerate() {
+        let color = Palette99::pick(i).to_rgba().stroke_width(2);
+        chart
+            .draw_series(LineSeries::new(median.iter().copied(), color))?
+            .label(solver.name())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+    }
+    let mm = BLACK.stroke_width(1);
+    chart
+        .draw_series(LineSeries::new((0..=args.iterations).map(|k| (k, 1e-3)), mm))?
+        .label("1 mm")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], mm));
+    chart.configure_series_labels().background_style(WHITE.mix(0.9)).border_style(BLACK).draw()?;
+    root.present()?;
+    println!("wrote {}", args.out.display());
+    Ok(())
+}
