@@ -46,7 +46,11 @@ pub struct Args {
 }
 
 fn parse_vec3(s: &str) -> Result<Vec3, String> {
-    let v: Vec<f32> = s.split(',').map(|x| x.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|e| format!("'{s}': {e}"))?;
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| format!("'{s}': {e}"))?;
     match v[..] {
         [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok(Vec3::new(x, y, z)),
         _ => Err(format!("'{s}': expected three finite numbers x,y,z")),
@@ -65,10 +69,20 @@ pub fn run(args: Args) -> CmdResult {
     let settings = Settings {
         tolerance: args.tolerance,
         max_iterations: args.max_iterations,
-        two_bone: TwoBoneSettings { pole: args.pole, ..TwoBoneSettings::default() },
+        two_bone: TwoBoneSettings {
+            pole: args.pole,
+            ..TwoBoneSettings::default()
+        },
         ..Settings::default()
     };
-    let report = ik::solve(&mut chain, skeleton, &mut pose, &Target::position(args.target), args.solver, &settings)?;
+    let report = ik::solve(
+        &mut chain,
+        skeleton,
+        &mut pose,
+        &Target::position(args.target),
+        args.solver,
+        &settings,
+    )?;
     let mut model = vec![Affine3A::IDENTITY; skeleton.len()];
     local_to_model(skeleton, &pose, &mut model)?;
     let end = model[*chain.joints().last().unwrap_or(&0)].translation;
@@ -107,7 +121,11 @@ pub fn run(args: Args) -> CmdResult {
         args.solver.name(),
         report.error,
         report.iterations,
-        if report.unreachable { " (target out of reach: chain stretched toward it)" } else { "" }
+        if report.unreachable {
+            " (target out of reach: chain stretched toward it)"
+        } else {
+            ""
+        }
     );
     Ok(())
 }

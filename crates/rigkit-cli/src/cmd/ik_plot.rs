@@ -33,8 +33,12 @@ fn register_font() -> Result<(), String> {
     let bytes = candidates.iter().filter(|p| !p.is_empty()).find_map(|p| std::fs::read(p).ok()).ok_or(
         "no TrueType font found for the plot labels (install fonts-dejavu-core or set RIGKIT_FONT)",
     )?;
-    plotters::style::register_font("sans-serif", FontStyle::Normal, Box::leak(bytes.into_boxed_slice()))
-        .map_err(|_| "the font file could not be read".to_string())
+    plotters::style::register_font(
+        "sans-serif",
+        FontStyle::Normal,
+        Box::leak(bytes.into_boxed_slice()),
+    )
+    .map_err(|_| "the font file could not be read".to_string())
 }
 
 pub fn run(args: Args) -> CmdResult {
@@ -43,8 +47,19 @@ pub fn run(args: Args) -> CmdResult {
     }
     let (skeleton, mut chain) = reference::hinge_chain()?;
     let (_, targets) = reference::hinge_targets(args.targets, 1)?;
-    let settings = Settings { max_iterations: args.iterations, tolerance: 1e-7, ..Settings::default() };
-    let solvers = [Solver::Ccd, Solver::Fabrik, Solver::JacobianTranspose, Solver::PseudoInverse, Solver::Dls, Solver::Sdls];
+    let settings = Settings {
+        max_iterations: args.iterations,
+        tolerance: 1e-7,
+        ..Settings::default()
+    };
+    let solvers = [
+        Solver::Ccd,
+        Solver::Fabrik,
+        Solver::JacobianTranspose,
+        Solver::PseudoInverse,
+        Solver::Dls,
+        Solver::Sdls,
+    ];
     let mut curves = Vec::new();
     for solver in solvers {
         // errors[k][t]: error of target t after k iterations (the last value held once converged).
@@ -53,7 +68,15 @@ pub fn run(args: Args) -> CmdResult {
         for &t in &targets {
             let mut pose = skeleton.rest_pose().to_vec();
             let mut trace = Vec::with_capacity(n);
-            ik::solve_traced(&mut chain, &skeleton, &mut pose, &Target::position(t), solver, &settings, &mut trace)?;
+            ik::solve_traced(
+                &mut chain,
+                &skeleton,
+                &mut pose,
+                &Target::position(t),
+                solver,
+                &settings,
+                &mut trace,
+            )?;
             for (k, e) in errors.iter_mut().enumerate() {
                 e.push(*trace.get(k).or(trace.last()).unwrap_or(&0.0));
             }
@@ -66,13 +89,21 @@ pub fn run(args: Args) -> CmdResult {
                 (k as u32, e[e.len() / 2].max(1e-7))
             })
             .collect();
-        println!("{:>5}: median error after {} iterations {:.2e} m", solver.name(), args.iterations, median[n - 1].1);
+        println!(
+            "{:>5}: median error after {} iterations {:.2e} m",
+            solver.name(),
+            args.iterations,
+            median[n - 1].1
+        );
         curves.push((solver, median));
     }
     register_font()?;
     let root = BitMapBackend::new(&args.out, (1000, 650)).into_drawing_area();
     root.fill(&WHITE)?;
-    let caption = format!("IK error per iteration, 8-hinge chain (2 m), median of {} targets", targets.len());
+    let caption = format!(
+        "IK error per iteration, 8-hinge chain (2 m), median of {} targets",
+        targets.len()
+    );
     let mut chart = ChartBuilder::on(&root)
         .caption(caption, ("sans-serif", 22))
         .margin(15)
@@ -94,10 +125,17 @@ pub fn run(args: Args) -> CmdResult {
     }
     let mm = BLACK.stroke_width(1);
     chart
-        .draw_series(LineSeries::new((0..=args.iterations).map(|k| (k, 1e-3)), mm))?
+        .draw_series(LineSeries::new(
+            (0..=args.iterations).map(|k| (k, 1e-3)),
+            mm,
+        ))?
         .label("1 mm")
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], mm));
-    chart.configure_series_labels().background_style(WHITE.mix(0.9)).border_style(BLACK).draw()?;
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .draw()?;
     root.present()?;
     println!("wrote {}", args.out.display());
     Ok(())

@@ -11,6 +11,7 @@ pub mod aim;
 pub mod ccd;
 pub mod chain;
 pub mod fabrik;
+pub mod foot_planting;
 
 pub mod jacobian;
 pub mod limits;

@@ -15,10 +15,22 @@ use crate::skeleton::{JointDef, Skeleton};
 
 /// A skeleton `j0 … j{n-1}, tip`, bones of `bone` metres along +Y, and its chain `j0 → tip`.
 pub fn straight_chain(joints: usize, bone: f32) -> Result<(Skeleton, Chain)> {
-    let mut defs = vec![JointDef { name: "j0".into(), parent: None, rest: Transform::IDENTITY }];
+    let mut defs = vec![JointDef {
+        name: "j0".into(),
+        parent: None,
+        rest: Transform::IDENTITY,
+    }];
     for i in 1..=joints {
-        let name = if i == joints { "tip".to_string() } else { format!("j{i}") };
-        defs.push(JointDef { name, parent: Some(i - 1), rest: Transform::from_translation(Vec3::Y * bone) });
+        let name = if i == joints {
+            "tip".to_string()
+        } else {
+            format!("j{i}")
+        };
+        defs.push(JointDef {
+            name,
+            parent: Some(i - 1),
+            rest: Transform::from_translation(Vec3::Y * bone),
+        });
     }
     let skeleton = Skeleton::new(defs)?;
     let chain = Chain::new(&skeleton, 0, joints)?;
@@ -41,7 +53,10 @@ pub const HINGE_RANGE: f32 = 1.745;
 pub fn hinge_chain() -> Result<(Skeleton, Chain)> {
     let (s, mut c) = straight_chain(8, 0.25)?;
     for i in 0..8 {
-        c.set_limit(i, Some(Limit::hinge(hinge_axis(i), -HINGE_RANGE, HINGE_RANGE)?))?;
+        c.set_limit(
+            i,
+            Some(Limit::hinge(hinge_axis(i), -HINGE_RANGE, HINGE_RANGE)?),
+        )?;
     }
     Ok((s, c))
 }
@@ -103,7 +118,11 @@ pub fn two_bone_targets(count: usize, seed: u64) -> Vec<Vec3> {
     let mut rng = Rng(seed);
     (0..count)
         .map(|_| {
-            let d = Vec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
+            let d = Vec3::new(
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0),
+            );
             d.normalize_or(Vec3::X) * rng.range(0.2, 1.95)
         })
         .collect()
@@ -128,7 +147,9 @@ pub fn median_solve_ns(
         let start = Instant::now();
         for _ in 0..repeats {
             pose.copy_from_slice(rest);
-            std::hint::black_box(solve(chain, skeleton, &mut pose, &target, solver, settings)?);
+            std::hint::black_box(solve(
+                chain, skeleton, &mut pose, &target, solver, settings,
+            )?);
         }
         times.push(start.elapsed().as_nanos() as f64 / repeats as f64);
         pose.copy_from_slice(rest);
@@ -136,4 +157,65 @@ pub fn median_solve_ns(
     }
     times.sort_by(f64::total_cmp);
     Ok((times[times.len() / 2], reached))
+}
+
+/// ozz-animation's `IKTwoBoneJob`, one solve, measured on the development machine (ns).
+pub const OZZ_TWO_BONE_NS: f64 = 341.0;
+
+/// One line of the IK benchmark table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BenchRow {
+    pub name: String,
+    /// Median over the targets of one solve's wall time.
+    pub median_ns: f64,
+    /// Targets reached within tolerance, out of `targets`.
+    pub reached: usize,
+    pub targets: usize,
+}
+
+/// The IK benchmark: every solver on [`hinge_chain`] to 1 mm over 100 [`hinge_targets`] (seed 1;
+/// 100 iterations, 200 for CCD and Jacobian transpose), and two-bone on a 2 m two-bone chain.
+pub fn bench_rows(repeats: u32) -> Result<Vec<BenchRow>> {
+    let (skeleton, mut chain) = hinge_chain()?;
+    let (_, targets) = hinge_targets(100, 1)?;
+    let mut rows = Vec::new();
+    for solver in Solver::ALL.into_iter().filter(|&s| s != Solver::TwoBone) {
+        let slow = matches!(solver, Solver::Ccd | Solver::JacobianTranspose);
+        let settings = Settings {
+            max_iterations: if slow { 200 } else { 100 },
+            ..Settings::default()
+        };
+        let (ns, reached) =
+            median_solve_ns(&skeleton, &mut chain, &targets, solver, &settings, repeats)?;
+        rows.push(BenchRow {
+            name: format!("ik {} 8-hinge chain", solver.name()),
+            median_ns: ns,
+            reached,
+            targets: 100,
+        });
+    }
+    let (skeleton, mut chain) = straight_chain(2, 1.0)?;
+    let targets = two_bone_targets(100, 2);
+    let settings = Settings {
+        two_bone: crate::ik::TwoBoneSettings {
+            pole: Some(Vec3::Z),
+            ..Default::default()
+        },
+        ..Settings::default()
+    };
+    let (ns, reached) = median_solve_ns(
+        &skeleton,
+        &mut chain,
+        &targets,
+        Solver::TwoBone,
+        &settings,
+        repeats * 20,
+    )?;
+    rows.push(BenchRow {
+        name: "ik two-bone".into(),
+        median_ns: ns,
+        reached,
+        targets: 100,
+    });
+    Ok(rows)
 }

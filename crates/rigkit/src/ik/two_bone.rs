@@ -77,19 +77,24 @@ pub(crate) fn solve(
         .unwrap_or(DVec3::Y);
     let d = reached_distance(to_t.length(), a, b, s.soft_start as f64);
 
-    // Middle joint: interior angle from the law of cosines, about the current bend axis.
-    let want = ((a * a + b * b - d * d) / (2.0 * a * b))
-        .clamp(-1.0, 1.0)
-        .acos();
-    let cur = v1.cross(v2).length().atan2(v1.dot(v2));
-    let axis = v1.cross(v2).try_normalize().unwrap_or_else(|| {
-        let hint = pole
-            .map(|p| p - p1)
-            .and_then(|h| v1.cross(h).try_normalize());
-        hint.unwrap_or_else(|| v1.any_orthonormal_vector())
-    });
     let rot0 = chain.rot[0].as_dquat();
-    let bend = DQuat::from_axis_angle(axis, want - cur);
+    let k = (a * a + b * b - d * d) / 2.0;
+    let bend = match chain.hinge_axis(1) {
+        // A hinged knee bends about its own axis: solve |p1 + R(n, θ) v2 - p0| = d for θ.
+        Some(n) => hinge_bend(chain, n.as_dvec3(), v1, v2, k),
+        // Otherwise the law of cosines about the current bend axis.
+        None => {
+            let want = (k / (a * b)).clamp(-1.0, 1.0).acos();
+            let cur = v1.cross(v2).length().atan2(v1.dot(v2));
+            let axis = v1.cross(v2).try_normalize().unwrap_or_else(|| {
+                let hint = pole
+                    .map(|p| p - p1)
+                    .and_then(|h| v1.cross(h).try_normalize());
+                hint.unwrap_or_else(|| v1.any_orthonormal_vector())
+            });
+            DQuat::from_axis_angle(axis, want - cur)
+        }
+    };
     let local1 = (rot0.conjugate() * bend * rot0 * chain.local[1].as_dquat()).normalize();
     chain.local[1] = local1.as_quat();
     chain.apply_limit(1);
@@ -133,4 +138,35 @@ fn arc64(a: DVec3, b: DVec3) -> DQuat {
         };
     }
     DQuat::from_axis_angle(c / s, s.atan2(a.dot(b)))
+}
+
+/// The rotation about the base-space hinge axis `n` that puts the end at distance √(a² + b² − 2k)
+/// from the root (`v1` = root − mid, `v2` = end − mid): `u·R(θ)v2 = k` has the form
+/// `A + B cos θ + C sin θ = k`. Of its two roots, the one inside the hinge's limit (else the
+/// smaller turn) wins; out of reach, the nearest extreme.
+fn hinge_bend(chain: &Chain, n: DVec3, v1: DVec3, v2: DVec3, k: f64) -> DQuat {
+    let along = n * n.dot(v2);
+    let perp = v2 - along;
+    let (a, b, c) = (v1.dot(along), v1.dot(perp), v1.dot(n.cross(perp)));
+    let r = (b * b + c * c).sqrt();
+    if r < 1e-12 {
+        return DQuat::IDENTITY;
+    }
+    let phi = c.atan2(b);
+    let spread = ((k - a) / r).clamp(-1.0, 1.0).acos();
+    let violation = |theta: f64| {
+        let turned = (DQuat::from_axis_angle(n, theta) * chain.rot[1].as_dquat()).as_quat();
+        let local = (chain.parent_rot(1).conjugate() * turned).normalize();
+        match &chain.limits[1] {
+            Some(l) => l.violation(chain.rest[1].conjugate() * local),
+            None => 0.0,
+        }
+    };
+    let wrap = |t: f64| {
+        (t + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+    };
+    let (t1, t2) = (wrap(phi + spread), wrap(phi - spread));
+    let key = |t: f64| (violation(t) > 1e-6, t.abs());
+    let theta = if key(t1) <= key(t2) { t1 } else { t2 };
+    DQuat::from_axis_angle(n, theta)
 }
