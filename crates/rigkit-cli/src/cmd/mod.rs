@@ -1,5 +1,7 @@
 //! One module per subcommand.
 
+#[allow(dead_code)] // called by `rigkit bench` once cmd/bench.rs lands
+pub mod bench_ik;
 pub mod fk;
 pub mod ik;
 pub mod ik_plot;
