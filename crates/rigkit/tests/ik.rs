@@ -574,3 +574,73 @@ fn bad_input_is_an_error_not_a_panic() {
     assert!(Chain::between(&s, "hip", "nope").is_err());
     assert!("simplex".parse::<Solver>().is_err());
 }
+
+#[test]
+fn fabrik_sub_bases_reach_two_end_effectors() {
+    // A spine of 3 bones splitting into two arms of 4 bones; targets from FK of random poses.
+    let mut defs = vec![JointDef {
+        name: "root".into(),
+        parent: None,
+        rest: Transform::IDENTITY,
+    }];
+    for i in 1..=3 {
+        defs.push(JointDef {
+            name: format!("spine{i}"),
+            parent: Some(i - 1),
+            rest: Transform::from_translation(Vec3::Y * 0.2),
+        });
+    }
+    for (side, x) in [("l", 1.0f32), ("r", -1.0)] {
+        let mut parent = 3;
+        for i in 1..=4 {
+            let offset = if i == 1 {
+                Vec3::new(0.15 * x, 0.05, 0.0)
+            } else {
+                Vec3::X * (0.2 * x)
+            };
+            defs.push(JointDef {
+                name: format!("{side}{i}"),
+                parent: Some(parent),
+                rest: Transform::from_translation(offset),
+            });
+            parent = defs.len() - 1;
+        }
+    }
+    let s = Skeleton::new(defs).unwrap();
+    let ends = [s.find("l4").unwrap(), s.find("r4").unwrap()];
+    let mut tree = ik::fabrik::Tree::new(&s, 0, &ends).unwrap();
+    assert_eq!(tree.joints().len(), s.len());
+    let mut rng = Rng(7);
+    let mut ok = 0;
+    for _ in 0..50 {
+        let mut goal = s.rest_pose().to_vec();
+        for t in goal.iter_mut().skip(1) {
+            t.rotation = Quat::from_euler(
+                EulerRot::XYZ,
+                rng.range(-0.6, 0.6),
+                rng.range(-0.6, 0.6),
+                rng.range(-0.6, 0.6),
+            );
+        }
+        let m = model_positions(&s, &goal);
+        let targets = [m[ends[0]], m[ends[1]]];
+        let mut pose = s.rest_pose().to_vec();
+        let r = tree
+            .solve(&s, &mut pose, &targets, &Settings::default())
+            .unwrap();
+        let got = model_positions(&s, &pose);
+        let err = ends
+            .iter()
+            .zip(&targets)
+            .map(|(&e, t)| (got[e] - *t).length())
+            .fold(0.0, f32::max);
+        assert!(
+            (err - r.max_error).abs() < 1e-4,
+            "reported {} measured {err}",
+            r.max_error
+        );
+        ok += (err <= 1e-3) as usize;
+    }
+    println!("FABRIK with sub-bases, two arms: both ends within 1 mm on {ok}/50 targets");
+    assert!(ok >= 48, "{ok}/50");
+}

@@ -5,7 +5,7 @@
 //! writes the solved local rotations back; translations and scales are never changed. Buffers are
 //! sized once in [`Chain::new`], so solving allocates nothing.
 
-use glam::{Affine3A, Quat, Vec3};
+use glam::{Quat, Vec3};
 
 use crate::error::{check_len, Error, Result};
 use crate::ik::jacobian;
@@ -137,11 +137,16 @@ impl Chain {
     /// from the root's ancestors.
     pub fn load(&mut self, skeleton: &Skeleton, pose: &[Transform]) -> Result<()> {
         check_len("ik pose", pose.len(), skeleton.len())?;
-        let mut base = Affine3A::IDENTITY;
-        for &a in &self.ancestors {
-            base *= pose[a].to_affine();
-        }
-        let (scale, rot, pos) = base.to_scale_rotation_translation();
+        let (scale, rot, pos) = match self.ancestors.split_first() {
+            None => (Vec3::ONE, Quat::IDENTITY, Vec3::ZERO),
+            Some((&first, rest)) => {
+                let mut base = pose[first].to_affine();
+                for &a in rest {
+                    base *= pose[a].to_affine();
+                }
+                base.to_scale_rotation_translation()
+            }
+        };
         self.base_scale = (scale.x.abs() * scale.y.abs() * scale.z.abs()).cbrt();
         if !(self.base_scale > 0.0 && self.base_scale.is_finite()) {
             return Err(Error::invalid(
@@ -182,7 +187,12 @@ impl Chain {
 
     /// Forward kinematics from chain joint `i` down (joints above are up to date).
     pub(crate) fn fk_from(&mut self, i: usize) {
-        for k in i..self.len() {
+        self.fk_range(i, self.len());
+    }
+
+    /// Forward kinematics of chain joints `i..end` (joints above `i` are up to date).
+    pub(crate) fn fk_range(&mut self, i: usize, end: usize) {
+        for k in i..end {
             if k == 0 {
                 self.rot[0] = self.local[0];
                 self.pos[0] = self.offset[0];

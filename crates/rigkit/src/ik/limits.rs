@@ -138,7 +138,21 @@ impl Limit {
     pub fn clamp(&self, delta: Quat) -> Quat {
         match *self {
             Limit::Hinge { axis, min, max } => {
-                Quat::from_axis_angle(axis, twist_angle(delta, axis).clamp(min, max))
+                // The twist part is the answer when its angle is in range (no sin/cos then).
+                let s = Vec3::new(delta.x, delta.y, delta.z).dot(axis);
+                let (s, w) = if delta.w < 0.0 {
+                    (-s, -delta.w)
+                } else {
+                    (s, delta.w)
+                };
+                let len = (s * s + w * w).sqrt();
+                let angle = 2.0 * s.atan2(w);
+                if len > 1e-9 && angle >= min && angle <= max {
+                    let v = axis * (s / len);
+                    Quat::from_xyzw(v.x, v.y, v.z, w / len)
+                } else {
+                    Quat::from_axis_angle(axis, angle.clamp(min, max))
+                }
             }
             Limit::SwingTwist {
                 twist_axis,
