@@ -11,8 +11,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (angles, targets) = reference::hinge_targets(100, 1)?;
     for r in &rows {
         println!(
-            "{:<28} {:>12.0} ns  reached {}/{}",
-            r.name, r.median_ns, r.reached, r.targets
+            "{:<28} {:>12.0} ns  reached {}/{}, median {} iterations",
+            r.name, r.median_ns, r.reached, r.targets, r.median_iterations
         );
     }
     if let Some(out) = out {

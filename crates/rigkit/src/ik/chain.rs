@@ -288,22 +288,30 @@ impl Chain {
     pub(crate) fn turn_toward(&mut self, i: usize, from: Vec3, to: Vec3) {
         let p = self.pos[i];
         let (a, b) = (from - p, to - p);
-        let delta = match self.hinge_axis(i) {
+        match self.hinge_axis(i) {
             Some(axis) => {
                 let (a, b) = (a - axis * a.dot(axis), b - axis * b.dot(axis));
                 if a.length_squared() < 1e-14 || b.length_squared() < 1e-14 {
                     return;
                 }
-                Quat::from_axis_angle(axis, a.cross(b).dot(axis).atan2(a.dot(b)))
+                self.turn_hinge(i, a.cross(b).dot(axis).atan2(a.dot(b)));
             }
             None => {
                 let (Some(a), Some(b)) = (a.try_normalize(), b.try_normalize()) else {
                     return;
                 };
-                arc(a, b)
+                self.rotate_world(i, arc(a, b));
             }
-        };
-        self.rotate_world(i, delta);
+        }
+    }
+
+    /// Turns hinge joint `i` by `angle` about its axis, within its range; returns whether the
+    /// range stopped it. (`local = rest · R(axis, θ)`, so turning is `local · R(axis, angle)`.)
+    pub(crate) fn turn_hinge(&mut self, i: usize, angle: f32) -> bool {
+        if let Some(Limit::Hinge { axis, .. }) = self.limits[i] {
+            self.local[i] = (self.local[i] * Quat::from_axis_angle(axis, angle)).normalize();
+        }
+        self.apply_limit(i)
     }
 
     /// Largest limit violation over the chain's joints, in radians (0 when every joint is inside).

@@ -4,8 +4,8 @@
 //!
 //! Columns: one per hinge (its axis), three per other joint (base-space x, y, z rotations);
 //! rows: the end joint's position, and its orientation (weighted) for orientation targets.
-//! The SVD `J = U Σ Vᵀ` comes from nalgebra's SVD of the small Gram matrix `J Jᵀ` (3×3 or 6×6,
-//! on the stack): `U` and `Σ²` are its, and `vᵢ = Jᵀuᵢ / σᵢ`. Directions with σᵢ below 1e-6 of the
+//! The SVD `J = U Σ Vᵀ` comes from nalgebra's symmetric eigendecomposition of the small Gram
+//! matrix `J Jᵀ` (3×3 or 6×6, on the stack): `U` and `Σ²` are its, and `vᵢ = Jᵀuᵢ / σᵢ`. Directions with σᵢ below 1e-6 of the
 //! reach carry no motion and are dropped.
 //!
 //! Limits: after a step every joint is clamped; joints the clamp stopped are frozen at their
@@ -72,12 +72,18 @@ pub(crate) fn iterate(
         let mut c = 0;
         while c < cols {
             let k = sc.joint[c];
-            let mut w = Vec3::ZERO;
-            while c < cols && sc.joint[c] == k {
-                w += sc.axis[c] * sc.dtheta[c] as f32;
+            let stopped = if chain.hinge_axis(k).is_some() {
                 c += 1;
-            }
-            if chain.rotate_world(k, Quat::from_scaled_axis(w)) {
+                chain.turn_hinge(k, sc.dtheta[c - 1] as f32)
+            } else {
+                let mut w = Vec3::ZERO;
+                while c < cols && sc.joint[c] == k {
+                    w += sc.axis[c] * sc.dtheta[c] as f32;
+                    c += 1;
+                }
+                chain.rotate_world(k, Quat::from_scaled_axis(w))
+            };
+            if stopped {
                 sc.frozen[k] = true;
                 saturated = true;
             }
@@ -265,28 +271,26 @@ fn clamp_max_abs(v: &mut [f64], max: f64) {
     }
 }
 
-/// SVD of the symmetric positive semi-definite `rows`×`rows` block of `g` (row-major, stride 6):
-/// left singular vectors into `u` (column i = uᵢ) and singular values (= σᵢ² of J) into `s`.
+/// SVD of `J` from its Gram matrix, the symmetric positive semi-definite `rows`×`rows` block of
+/// `g = J Jᵀ` (row-major, stride 6): nalgebra's symmetric eigendecomposition gives the left
+/// singular vectors (into `u`, column i = uᵢ) and σᵢ² (into `s`). This is the route nalgebra's own
+/// 3×3 SVD takes (eigenvectors of AᵀA); taking it on `J Jᵀ` directly squares σ once, not twice.
 fn gram_svd(g: &[f64; 36], rows: usize, u: &mut [f64; 36], s: &mut [f64; 6]) {
     if rows == 3 {
-        let svd = Matrix3::from_fn(|r, c| g[r * 6 + c]).svd(true, false);
-        if let Some(m) = svd.u {
-            for r in 0..3 {
-                for c in 0..3 {
-                    u[r * 6 + c] = m[(r, c)];
-                }
-                s[r] = svd.singular_values[r];
+        let e = Matrix3::from_fn(|r, c| g[r * 6 + c]).symmetric_eigen();
+        for r in 0..3 {
+            for c in 0..3 {
+                u[r * 6 + c] = e.eigenvectors[(r, c)];
             }
+            s[r] = e.eigenvalues[r].max(0.0);
         }
     } else {
-        let svd = Matrix6::from_fn(|r, c| g[r * 6 + c]).svd(true, false);
-        if let Some(m) = svd.u {
-            for r in 0..6 {
-                for c in 0..6 {
-                    u[r * 6 + c] = m[(r, c)];
-                }
-                s[r] = svd.singular_values[r];
+        let e = Matrix6::from_fn(|r, c| g[r * 6 + c]).symmetric_eigen();
+        for r in 0..6 {
+            for c in 0..6 {
+                u[r * 6 + c] = e.eigenvectors[(r, c)];
             }
+            s[r] = e.eigenvalues[r].max(0.0);
         }
     }
 }

@@ -129,7 +129,7 @@ pub fn two_bone_targets(count: usize, seed: u64) -> Vec<Vec3> {
 }
 
 /// Median wall time of one solve (nanoseconds) over `targets`, each solved from the rest pose
-/// `repeats` times; also how many targets were reached.
+/// `repeats` times; also how many targets were reached and the median iteration count.
 pub fn median_solve_ns(
     skeleton: &Skeleton,
     chain: &mut Chain,
@@ -137,8 +137,9 @@ pub fn median_solve_ns(
     solver: Solver,
     settings: &Settings,
     repeats: u32,
-) -> Result<(f64, usize)> {
+) -> Result<(f64, usize, u32)> {
     let rest = skeleton.rest_pose();
+    let mut iterations = Vec::with_capacity(targets.len());
     let mut pose = rest.to_vec();
     let mut times = Vec::with_capacity(targets.len());
     let mut reached = 0;
@@ -153,10 +154,17 @@ pub fn median_solve_ns(
         }
         times.push(start.elapsed().as_nanos() as f64 / repeats as f64);
         pose.copy_from_slice(rest);
-        reached += solve(chain, skeleton, &mut pose, &target, solver, settings)?.reached as usize;
+        let report = solve(chain, skeleton, &mut pose, &target, solver, settings)?;
+        reached += report.reached as usize;
+        iterations.push(report.iterations);
     }
     times.sort_by(f64::total_cmp);
-    Ok((times[times.len() / 2], reached))
+    iterations.sort_unstable();
+    Ok((
+        times[times.len() / 2],
+        reached,
+        iterations[iterations.len() / 2],
+    ))
 }
 
 /// ozz-animation's `IKTwoBoneJob`, one solve, measured on the development machine (ns).
@@ -171,6 +179,7 @@ pub struct BenchRow {
     /// Targets reached within tolerance, out of `targets`.
     pub reached: usize,
     pub targets: usize,
+    pub median_iterations: u32,
 }
 
 /// The IK benchmark: every solver on [`hinge_chain`] to 1 mm over 100 [`hinge_targets`] (seed 1;
@@ -185,13 +194,14 @@ pub fn bench_rows(repeats: u32) -> Result<Vec<BenchRow>> {
             max_iterations: if slow { 200 } else { 100 },
             ..Settings::default()
         };
-        let (ns, reached) =
+        let (ns, reached, its) =
             median_solve_ns(&skeleton, &mut chain, &targets, solver, &settings, repeats)?;
         rows.push(BenchRow {
             name: format!("ik {} 8-hinge chain", solver.name()),
             median_ns: ns,
             reached,
             targets: 100,
+            median_iterations: its,
         });
     }
     let (skeleton, mut chain) = straight_chain(2, 1.0)?;
@@ -203,7 +213,7 @@ pub fn bench_rows(repeats: u32) -> Result<Vec<BenchRow>> {
         },
         ..Settings::default()
     };
-    let (ns, reached) = median_solve_ns(
+    let (ns, reached, its) = median_solve_ns(
         &skeleton,
         &mut chain,
         &targets,
@@ -216,6 +226,7 @@ pub fn bench_rows(repeats: u32) -> Result<Vec<BenchRow>> {
         median_ns: ns,
         reached,
         targets: 100,
+        median_iterations: its,
     });
     Ok(rows)
 }
