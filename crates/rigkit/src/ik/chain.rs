@@ -147,7 +147,11 @@ impl Chain {
                 base.to_scale_rotation_translation()
             }
         };
-        self.base_scale = (scale.x.abs() * scale.y.abs() * scale.z.abs()).cbrt();
+        self.base_scale = if scale == Vec3::ONE {
+            1.0
+        } else {
+            (scale.x.abs() * scale.y.abs() * scale.z.abs()).cbrt()
+        };
         if !(self.base_scale > 0.0 && self.base_scale.is_finite()) {
             return Err(Error::invalid(
                 "ik chain",

@@ -84,15 +84,20 @@ pub(crate) fn solve(
         Some(n) => hinge_bend(chain, n.as_dvec3(), v1, v2, k),
         // Otherwise the law of cosines about the current bend axis.
         None => {
-            let want = (k / (a * b)).clamp(-1.0, 1.0).acos();
-            let cur = v1.cross(v2).length().atan2(v1.dot(v2));
+            // Turn by want − cur, from their cosines and sines (no trigonometric calls).
+            let (cw, cc, sc) = (
+                (k / (a * b)).clamp(-1.0, 1.0),
+                v1.dot(v2) / (a * b),
+                v1.cross(v2).length() / (a * b),
+            );
+            let sw = (1.0 - cw * cw).max(0.0).sqrt();
             let axis = v1.cross(v2).try_normalize().unwrap_or_else(|| {
                 let hint = pole
                     .map(|p| p - p1)
                     .and_then(|h| v1.cross(h).try_normalize());
                 hint.unwrap_or_else(|| v1.any_orthonormal_vector())
             });
-            DQuat::from_axis_angle(axis, want - cur)
+            turn_by(axis, cw * cc + sw * sc, sw * cc - cw * sc)
         }
     };
     let local1 = (rot0.conjugate() * bend * rot0 * chain.local[1].as_dquat()).normalize();
@@ -106,7 +111,7 @@ pub(crate) fn solve(
         let flat = |v: DVec3| v - dir * v.dot(dir);
         let (m, p) = (flat(turn * (p1 - p0)), flat(pole - p0));
         if m.length_squared() > 1e-18 && p.length_squared() > 1e-18 {
-            turn = DQuat::from_axis_angle(dir, dir.dot(m.cross(p)).atan2(m.dot(p))) * turn;
+            turn = turn_by(dir, m.dot(p), dir.dot(m.cross(p))) * turn;
         }
     }
     let parent = chain.parent_rot(0).as_dquat();
@@ -126,18 +131,32 @@ pub(crate) fn solve(
     Ok(())
 }
 
-/// The shortest rotation taking unit `a` to unit `b`, in f64.
+/// The shortest rotation taking unit `a` to unit `b`, in f64: `(a × b, 1 + a·b)` normalised.
 fn arc64(a: DVec3, b: DVec3) -> DQuat {
-    let c = a.cross(b);
-    let s = c.length();
-    if s < 1e-12 {
-        return if a.dot(b) > 0.0 {
-            DQuat::IDENTITY
-        } else {
-            DQuat::from_axis_angle(a.any_orthonormal_vector(), std::f64::consts::PI)
-        };
+    let w = 1.0 + a.dot(b);
+    if w < 1e-12 {
+        return DQuat::from_axis_angle(a.any_orthonormal_vector(), std::f64::consts::PI);
     }
-    DQuat::from_axis_angle(c / s, s.atan2(a.dot(b)))
+    let c = a.cross(b);
+    DQuat::from_xyzw(c.x, c.y, c.z, w).normalize()
+}
+
+/// The rotation about unit `axis` by the angle whose cosine and sine are proportional to `cos`
+/// and `sin`, by half-angle formulas (each chosen where it is accurate).
+fn turn_by(axis: DVec3, cos: f64, sin: f64) -> DQuat {
+    let r = cos.hypot(sin);
+    if r < 1e-300 {
+        return DQuat::IDENTITY;
+    }
+    let (c, s) = (cos / r, sin / r);
+    let ch = ((1.0 + c) / 2.0).max(0.0).sqrt();
+    let sh = if ch > 0.5 {
+        s / (2.0 * ch)
+    } else {
+        ((1.0 - c) / 2.0).max(0.0).sqrt().copysign(s)
+    };
+    let v = axis * sh;
+    DQuat::from_xyzw(v.x, v.y, v.z, ch)
 }
 
 /// The rotation about the base-space hinge axis `n` that puts the end at distance √(a² + b² − 2k)
