@@ -137,7 +137,7 @@ impl Default for Settings {
             angular_tolerance: 1e-3,
             max_iterations: 100,
             damping: 0.05,
-            max_step: 0.2,
+            max_step: 1.0,
             max_angle_step: std::f32::consts::FRAC_PI_4,
             orientation_weight: 0.25,
             two_bone: TwoBoneSettings::default(),
