@@ -11,3 +11,10 @@ demo: build
 
 test:
 	$(CARGO) test --workspace --release
+
+# IK benchmark against ikpy (installs ikpy==4.2.1; runs rigkit's side in the same run).
+.PHONY: bench-ik
+bench-ik:
+	python3 -m pip install -q -r reference/ikpy/requirements.txt
+	python3 reference/ikpy/bench_ikpy.py
+	$(CARGO) bench -p rigkit --bench ik
