@@ -246,7 +246,14 @@ fn two_bone_matches_the_law_of_cosines() {
     );
     let mut rng = Rng(3);
     let mut worst: f64 = 0.0;
-    for _ in 0..200 {
+    for n in 0..400 {
+        // The second half with the knee as a hinge about x, perpendicular to both bones: the
+        // hinge path must give the same answer.
+        if n == 200 {
+            chain
+                .set_limit(1, Some(Limit::hinge(Vec3::X, -3.14, 3.14).unwrap()))
+                .unwrap();
+        }
         let dir = Vec3::new(
             rng.range(-1.0, 1.0),
             rng.range(-1.0, 1.0),
@@ -290,7 +297,7 @@ fn two_bone_matches_the_law_of_cosines() {
             .max((m[2].as_dvec3() - knee).length())
             .max((m[3].as_dvec3() - t).length());
     }
-    println!("two-bone: worst distance to the closed form over 200 targets: {worst:.2e} m");
+    println!("two-bone: worst distance to the closed form over 400 targets: {worst:.2e} m");
     assert!(worst < 1e-6, "{worst}");
 }
 
@@ -571,6 +578,23 @@ fn bad_input_is_an_error_not_a_panic() {
     );
     assert!(two.unwrap_err().to_string().contains("3 joints"));
     assert!(Chain::between(&s, "ankle", "hip").is_err());
+    // A chain used with a smaller skeleton than the one it was built for.
+    let small = Skeleton::new(vec![JointDef {
+        name: "a".into(),
+        parent: None,
+        rest: Transform::IDENTITY,
+    }])
+    .unwrap();
+    let mut p1 = small.rest_pose().to_vec();
+    assert!(ik::solve(
+        &mut chain,
+        &small,
+        &mut p1,
+        &Target::position(Vec3::ONE),
+        Solver::Ccd,
+        &Settings::default()
+    )
+    .is_err());
     assert!(Chain::between(&s, "hip", "nope").is_err());
     assert!("simplex".parse::<Solver>().is_err());
 }

@@ -137,6 +137,17 @@ impl Chain {
     /// from the root's ancestors.
     pub fn load(&mut self, skeleton: &Skeleton, pose: &[Transform]) -> Result<()> {
         check_len("ik pose", pose.len(), skeleton.len())?;
+        if self
+            .joints
+            .iter()
+            .chain(&self.ancestors)
+            .any(|&j| j >= skeleton.len())
+        {
+            return Err(Error::invalid(
+                "ik chain",
+                "was built for a larger skeleton than this one",
+            ));
+        }
         let (scale, rot, pos) = match self.ancestors.split_first() {
             None => (Vec3::ONE, Quat::IDENTITY, Vec3::ZERO),
             Some((&first, rest)) => {

@@ -195,6 +195,12 @@ impl Tree {
     ) -> Result<TreeReport> {
         check_len("ik tree pose", pose.len(), skeleton.len())?;
         check_len("ik tree targets", targets.len(), self.ends.len())?;
+        if self.joints.iter().any(|&j| j >= skeleton.len()) {
+            return Err(Error::invalid(
+                "ik tree",
+                "was built for a larger skeleton than this one",
+            ));
+        }
         if targets.iter().any(|t| !t.is_finite()) {
             return Err(Error::invalid("ik tree targets", "a target is not finite"));
         }

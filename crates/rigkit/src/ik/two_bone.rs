@@ -144,7 +144,7 @@ fn arc64(a: DVec3, b: DVec3) -> DQuat {
 /// The rotation about unit `axis` by the angle whose cosine and sine are proportional to `cos`
 /// and `sin`, by half-angle formulas (each chosen where it is accurate).
 fn turn_by(axis: DVec3, cos: f64, sin: f64) -> DQuat {
-    let r = cos.hypot(sin);
+    let r = (cos * cos + sin * sin).sqrt();
     if r < 1e-300 {
         return DQuat::IDENTITY;
     }
