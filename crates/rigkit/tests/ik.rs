@@ -372,6 +372,11 @@ fn two_bone_soft_reach_and_weight() {
     }
 }
 
+/// Angle of a rotation, by atan2 (acos of a quaternion's w cannot resolve below 1e-3 rad in f32).
+fn rotation_angle(q: Quat) -> f32 {
+    2.0 * glam::Vec3::new(q.x, q.y, q.z).length().atan2(q.w.abs())
+}
+
 /// Every bone's direction against the root-to-target direction.
 fn worst_alignment(s: &Skeleton, chain: &Chain, pose: &[Transform], t: Vec3) -> f32 {
     let m = model_positions(s, pose);
@@ -437,7 +442,7 @@ fn unreachable_targets_stretch_the_chain_straight_and_stop() {
                 let moved = p2
                     .iter()
                     .zip(&again)
-                    .map(|(x, y)| x.rotation.angle_between(y.rotation))
+                    .map(|(x, y)| rotation_angle(x.rotation.conjugate() * y.rotation))
                     .fold(0.0, f32::max);
                 assert!(
                     moved < 1e-4,
@@ -500,7 +505,7 @@ fn position_and_orientation_targets_are_reached() {
             .unwrap();
             local_to_model(&rig.skeleton, &pose, &mut m).unwrap();
             let (_, q2, p2) = m[tip].to_scale_rotation_translation();
-            if (p2 - p).length() <= 1e-3 && q2.angle_between(q) <= 2e-3 {
+            if (p2 - p).length() <= 1e-3 && rotation_angle(q2.conjugate() * q) <= 1.01e-3 {
                 ok += 1;
             } else {
                 assert!(!r.reached, "{solver:?} reported reached but is off");

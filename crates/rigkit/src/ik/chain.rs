@@ -309,7 +309,17 @@ impl Chain {
                 if a.length_squared() < 1e-14 || b.length_squared() < 1e-14 {
                     return;
                 }
-                self.turn_hinge(i, a.cross(b).dot(axis).atan2(a.dot(b)));
+                // Half-way quaternion (1 + â·b̂, â × b̂): the turn about the axis without trigonometry.
+                let (a, b) = (a.normalize(), b.normalize());
+                let (c, s) = (1.0 + a.dot(b), a.cross(b).dot(axis));
+                if c < 1e-6 {
+                    self.turn_hinge(i, std::f32::consts::PI.copysign(s));
+                } else if let Some(Limit::Hinge { axis, .. }) = self.limits[i] {
+                    let v = axis * s;
+                    let turn = Quat::from_xyzw(v.x, v.y, v.z, c).normalize();
+                    self.local[i] = (self.local[i] * turn).normalize();
+                    self.apply_limit(i);
+                }
             }
             None => {
                 let (Some(a), Some(b)) = (a.try_normalize(), b.try_normalize()) else {
@@ -342,18 +352,14 @@ impl Chain {
     }
 }
 
-/// The shortest rotation taking unit `a` to unit `b`, accurate at every angle (glam's
-/// `from_rotation_arc` loses half the digits near 180°, which would leave a stretched chain
-/// 3e-4 rad off its target).
+/// The shortest rotation taking unit `a` to unit `b`: the half-way quaternion `(a × b, 1 + a·b)`
+/// normalised. Not glam's `from_rotation_arc`, which returns the identity below 1.4e-3 rad and so
+/// stalls CCD and leaves stretched chains that far off their target.
 pub(crate) fn arc(a: Vec3, b: Vec3) -> Quat {
-    let c = a.cross(b);
-    let s = c.length();
-    let d = a.dot(b);
-    if s < 1e-6 && d < 0.0 {
-        Quat::from_rotation_arc(a, b)
-    } else if s < 1e-12 {
-        Quat::IDENTITY
-    } else {
-        Quat::from_axis_angle(c / s, s.atan2(d))
+    let w = 1.0 + a.dot(b);
+    if w < 1e-6 {
+        return Quat::from_rotation_arc(a, b);
     }
+    let c = a.cross(b);
+    Quat::from_xyzw(c.x, c.y, c.z, w).normalize()
 }
