@@ -39,3 +39,10 @@ reference-collada:
 	python3 -m venv /tmp/rigkit-collada-ref
 	/tmp/rigkit-collada-ref/bin/pip install -q -r reference/collada/requirements.txt
 	/tmp/rigkit-collada-ref/bin/python reference/collada/make_reference.py $${RIGKIT_DATA:-../shared/data} reference/collada
+
+# IK benchmark against ikpy (installs ikpy==4.2.1; runs rigkit's side in the same run).
+.PHONY: bench-ik
+bench-ik:
+	python3 -m pip install -q -r reference/ikpy/requirements.txt
+	python3 reference/ikpy/bench_ikpy.py
+	$(CARGO) bench -p rigkit --bench ik

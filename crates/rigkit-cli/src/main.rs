@@ -28,6 +28,10 @@ enum Command {
     Skin(cmd::skin::Args),
     /// Times skinning, FK and sampling against issue 2's targets and prints a table.
     Bench(cmd::bench::Args),
+    /// Inverse kinematics on one chain of a model's pose; writes the solved pose and error as JSON.
+    Ik(cmd::ik::Args),
+    /// PNG comparing the IK solvers' error per iteration on a reference chain.
+    IkPlot(cmd::ik_plot::Args),
 }
 
 fn main() -> ExitCode {
@@ -39,6 +43,8 @@ fn main() -> ExitCode {
         Command::Fk(args) => cmd::fk::run(args),
         Command::Skin(args) => cmd::skin::run(args),
         Command::Bench(args) => cmd::bench::run(args),
+        Command::Ik(args) => cmd::ik::run(args),
+        Command::IkPlot(args) => cmd::ik_plot::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

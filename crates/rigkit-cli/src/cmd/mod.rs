@@ -1,8 +1,11 @@
 //! One module per subcommand.
 
+pub mod bench;
+pub mod bench_ik;
 pub mod demo;
 pub mod fk;
-pub mod bench;
+pub mod ik;
+pub mod ik_plot;
 pub mod info;
 pub mod skin;
 
