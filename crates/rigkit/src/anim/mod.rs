@@ -1,7 +1,14 @@
-//! Keyframe animation: tracks, clips and their sampling.
+//! Keyframe animation: tracks, clips and their sampling; layers over them (blending, additive
+//! layers, masks, crossfades, root motion).
 
+mod additive;
+mod blend;
 mod clip;
+mod mask;
 mod track;
 
+pub use additive::{apply_additive, delta, make_additive};
+pub use blend::{blend, Layer, DEFAULT_THRESHOLD};
 pub use clip::{Clip, SamplingCache};
+pub use mask::JointMask;
 pub use track::{slerp, Interpolation, Keyable, Track};
