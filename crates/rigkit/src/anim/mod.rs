@@ -5,10 +5,12 @@ mod additive;
 mod blend;
 mod clip;
 mod mask;
+mod root_motion;
 mod track;
 
 pub use additive::{apply_additive, delta, make_additive};
 pub use blend::{blend, Layer, DEFAULT_THRESHOLD};
 pub use clip::{Clip, SamplingCache};
 pub use mask::JointMask;
+pub use root_motion::{Planar, RootMotion};
 pub use track::{slerp, Interpolation, Keyable, Track};
