@@ -4,13 +4,19 @@
 mod additive;
 mod blend;
 mod clip;
+mod crossfade;
+mod easing;
 mod mask;
 mod root_motion;
+mod sync;
 mod track;
 
 pub use additive::{apply_additive, delta, make_additive};
 pub use blend::{blend, Layer, DEFAULT_THRESHOLD};
 pub use clip::{Clip, SamplingCache};
+pub use crossfade::{Crossfade, CrossfadeOptions};
+pub use easing::Easing;
 pub use mask::JointMask;
 pub use root_motion::{Planar, RootMotion};
+pub use sync::{touch_downs, PhaseMap};
 pub use track::{slerp, Interpolation, Keyable, Track};

@@ -24,6 +24,22 @@ pub trait Keyable: Copy + Sized {
     fn is_finite_key(&self) -> bool;
 }
 
+/// Scalar channels (blend parameters, weights, curves of any one value).
+impl Keyable for f32 {
+    const NAME: &'static str = "scalar";
+    #[inline]
+    fn lerp_key(a: Self, b: Self, t: f32) -> Self {
+        a + (b - a) * t
+    }
+    #[inline]
+    fn hermite(p0: Self, m0: Self, p1: Self, m1: Self, h: [f32; 4]) -> Self {
+        p0 * h[0] + m0 * h[1] + p1 * h[2] + m1 * h[3]
+    }
+    fn is_finite_key(&self) -> bool {
+        self.is_finite()
+    }
+}
+
 impl Keyable for Vec3 {
     const NAME: &'static str = "vec3";
     #[inline]
