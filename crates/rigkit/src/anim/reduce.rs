@@ -13,7 +13,6 @@ use glam::{Affine3A, Quat, Vec3, Vec3A};
 
 use crate::anim::{Clip, Interpolation, Keyable, SamplingCache, Track};
 use crate::error::{Error, Result};
-use crate::math::Transform;
 use crate::pose::{local_to_model, rest_model_pose};
 use crate::skeleton::Skeleton;
 
@@ -242,6 +241,7 @@ fn decimate<T: Keyable>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::Transform;
     use crate::skeleton::JointDef;
 
     #[test]
