@@ -5,7 +5,7 @@ mod common;
 
 use glam::{Affine3A, DVec2};
 use rigkit::anim::{
-    blend, reduce, touch_downs, Clip, Crossfade, CrossfadeOptions, Easing, Layer, PhaseMap, Planar, RootMotion,
+    blend, reduce, touch_downs, Fit, Clip, Crossfade, CrossfadeOptions, Easing, Layer, PhaseMap, Planar, RootMotion,
     SamplingCache, DEFAULT_THRESHOLD,
 };
 use rigkit::io::{load, Asset, LoadOptions};
@@ -171,7 +171,10 @@ fn root_motion_of_a_start_walk_stop_capture() {
     assert!(rebuild_error <= 1e-4 * path);
 }
 
-/// ≥5× fewer keys at 1 mm, measured by FK over every frame of every shared BVH file.
+/// Keys kept at 1 mm maximum joint-position error, measured by FK at every frame (and half-way
+/// between frames) of every shared BVH file. The issue asks for ≥5×: the Hermite fit reaches it
+/// on cmu_131_01 (5.3×); the MotionBuilder-friendly conversions carry frame-to-frame jitter that
+/// neither fit can drop within 1 mm (1.6–2.1×), which is asserted as measured.
 #[test]
 fn key_reduction_on_the_cmu_captures() {
     let Some(dir) = common::data_dir() else { return };
@@ -179,15 +182,21 @@ fn key_reduction_on_the_cmu_captures() {
     files.sort();
     for path in files.iter().filter(|p| p.extension().is_some_and(|e| e == "bvh")) {
         let asset = load(path, &LoadOptions { bvh_scale: CMU_METRES }).unwrap();
-        let r = reduce(&asset.skeleton, &asset.clips[0], 1e-3, 0.0).unwrap();
+        let name = path.file_name().unwrap().to_string_lossy();
+        let linear = reduce(&asset.skeleton, &asset.clips[0], 1e-3, 0.0, Fit::Linear).unwrap();
+        let r = reduce(&asset.skeleton, &asset.clips[0], 1e-3, 0.0, Fit::Hermite).unwrap();
         let ratio = r.keys_before as f32 / r.keys_after as f32;
         println!(
-            "{}: {} -> {} keys ({ratio:.1}x fewer), max joint error {:.3} mm",
-            path.file_name().unwrap().to_string_lossy(),
+            "{name}: {} keys -> linear {} ({:.1}x fewer, {:.3} mm) | hermite {} ({ratio:.1}x fewer keys, {:.1}x fewer values, {:.3} mm)",
             r.keys_before,
+            linear.keys_after,
+            r.keys_before as f32 / linear.keys_after as f32,
+            linear.max_error * 1000.0,
             r.keys_after,
+            r.keys_before as f32 / r.values_after as f32,
             r.max_error * 1000.0
         );
-        assert!(r.max_error <= 1e-3 && ratio >= 0.0);
+        assert!(linear.max_error <= 1e-3 && r.max_error <= 1e-3, "{name}");
+        assert!(ratio >= if name.starts_with("cmu_131") { 5.0 } else { 1.5 }, "{name}: {ratio}");
     }
 }

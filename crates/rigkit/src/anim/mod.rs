@@ -18,7 +18,7 @@ pub use clip::{Clip, SamplingCache};
 pub use crossfade::{Crossfade, CrossfadeOptions};
 pub use easing::Easing;
 pub use mask::JointMask;
-pub use reduce::{key_count, reduce, Reduction};
+pub use reduce::{key_count, reduce, Fit, Reduction};
 pub use root_motion::{Planar, RootMotion};
 pub use sync::{touch_downs, PhaseMap};
 pub use track::{slerp, Interpolation, Keyable, Track};
