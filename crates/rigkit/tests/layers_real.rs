@@ -5,8 +5,8 @@ mod common;
 
 use glam::{Affine3A, DVec2};
 use rigkit::anim::{
-    blend, reduce, touch_downs, Fit, Clip, Crossfade, CrossfadeOptions, Easing, Layer, PhaseMap, Planar, RootMotion,
-    SamplingCache, DEFAULT_THRESHOLD,
+    blend, reduce, touch_downs, Clip, Crossfade, CrossfadeOptions, Easing, Fit, Layer, PhaseMap,
+    Planar, RootMotion, SamplingCache, DEFAULT_THRESHOLD,
 };
 use rigkit::io::{load, Asset, LoadOptions};
 use rigkit::pose::local_to_model;
@@ -21,7 +21,12 @@ fn asset(relative: &str, bvh_scale: f32) -> Option<Asset> {
 }
 
 /// Model-space heights of `feet` for a local pose.
-fn heights(asset: &Asset, pose: &[Transform], feet: [usize; 2], model: &mut [Affine3A]) -> [f32; 2] {
+fn heights(
+    asset: &Asset,
+    pose: &[Transform],
+    feet: [usize; 2],
+    model: &mut [Affine3A],
+) -> [f32; 2] {
     local_to_model(&asset.skeleton, pose, model).unwrap();
     feet.map(|f| model[f].translation.y)
 }
@@ -33,19 +38,30 @@ struct Character<'a> {
 
 impl Character<'_> {
     fn pose(&self, clip: &Clip, t: f32) -> Vec<Transform> {
-        clip.sample_pose(self.asset.skeleton.rest_pose(), t).unwrap()
+        clip.sample_pose(self.asset.skeleton.rest_pose(), t)
+            .unwrap()
     }
 
     /// One loop's foot heights sampled at 240 Hz, and the touch-down markers (left then right).
     fn markers(&self, clip: &Clip) -> Option<[f32; 2]> {
         let n = (clip.duration() * 240.0).round() as usize;
-        let times: Vec<f32> = (0..n).map(|k| clip.start() + k as f32 * clip.duration() / n as f32).collect();
+        let times: Vec<f32> = (0..n)
+            .map(|k| clip.start() + k as f32 * clip.duration() / n as f32)
+            .collect();
         let mut model = vec![Affine3A::IDENTITY; self.asset.skeleton.len()];
-        let h: Vec<[f32; 2]> = times.iter().map(|&t| heights(self.asset, &self.pose(clip, t), self.feet, &mut model)).collect();
+        let h: Vec<[f32; 2]> = times
+            .iter()
+            .map(|&t| heights(self.asset, &self.pose(clip, t), self.feet, &mut model))
+            .collect();
         let left = touch_downs(&times, &h.iter().map(|h| h[0]).collect::<Vec<_>>());
         let right = touch_downs(&times, &h.iter().map(|h| h[1]).collect::<Vec<_>>());
         if left.len() != 1 || right.len() != 1 {
-            eprintln!("  {}: {} left and {} right touch-downs; no markers", clip.name, left.len(), right.len());
+            eprintln!(
+                "  {}: {} left and {} right touch-downs; no markers",
+                clip.name,
+                left.len(),
+                right.len()
+            );
             return None;
         }
         Some([left[0], right[0]])
@@ -54,7 +70,14 @@ impl Character<'_> {
     /// Largest per-frame (60 Hz) jump in either foot's height during a crossfade that the two
     /// clips' own motion does not explain: |Δh_blend| − max(|Δh_from|, |Δh_to|), each source
     /// sampled at the times the crossfade plays it.
-    fn crossfade_jump(&self, from: &Clip, to: &Clip, maps: (PhaseMap, PhaseMap), start: f64, options: CrossfadeOptions) -> f32 {
+    fn crossfade_jump(
+        &self,
+        from: &Clip,
+        to: &Clip,
+        maps: (PhaseMap, PhaseMap),
+        start: f64,
+        options: CrossfadeOptions,
+    ) -> f32 {
         let rest = self.asset.skeleton.rest_pose();
         let n = rest.len();
         let mut x = Crossfade::new(maps.0, start, maps.1, options).unwrap();
@@ -70,8 +93,18 @@ impl Character<'_> {
             from.sample(ta, &mut ca, &mut pa).unwrap();
             to.sample(tb, &mut cb, &mut pb).unwrap();
             let w = x.weight();
-            blend(rest, &[Layer::new(&pa, 1.0 - w), Layer::new(&pb, w)], DEFAULT_THRESHOLD, &mut out).unwrap();
-            let now = [heights(self.asset, &out, self.feet, &mut model), heights(self.asset, &pa, self.feet, &mut model), heights(self.asset, &pb, self.feet, &mut model)];
+            blend(
+                rest,
+                &[Layer::new(&pa, 1.0 - w), Layer::new(&pb, w)],
+                DEFAULT_THRESHOLD,
+                &mut out,
+            )
+            .unwrap();
+            let now = [
+                heights(self.asset, &out, self.feet, &mut model),
+                heights(self.asset, &pa, self.feet, &mut model),
+                heights(self.asset, &pb, self.feet, &mut model),
+            ];
             if let Some(p) = prev {
                 for f in 0..2 {
                     let own = (now[1][f] - p[1][f]).abs().max((now[2][f] - p[2][f]).abs());
@@ -89,21 +122,58 @@ impl Character<'_> {
 
 /// Worst unexplained foot jump (metres) over 16 start phases for: no sync, normalised-time sync,
 /// left+right touch-down markers, left touch-down only (warped while blending).
-fn crossfade_case(asset: &Asset, feet: [&str; 2], from: &str, to: &str, units_per_metre: f32, duration: f32) -> [f32; 4] {
+fn crossfade_case(
+    asset: &Asset,
+    feet: [&str; 2],
+    from: &str,
+    to: &str,
+    units_per_metre: f32,
+    duration: f32,
+) -> [f32; 4] {
     let feet = feet.map(|f| asset.skeleton.find(f).unwrap());
     let c = Character { asset, feet };
     let (a, b) = (asset.clip(from).unwrap(), asset.clip(to).unwrap());
     let (ma, mb) = (c.markers(a).unwrap(), c.markers(b).unwrap());
-    let options = CrossfadeOptions { duration, sync: false, warp: false, easing: Easing::Linear };
-    let synced = CrossfadeOptions { sync: true, warp: true, ..options };
-    let starts: Vec<f64> = (0..16).map(|k| a.start() as f64 + a.duration() as f64 * k as f64 / 16.0).collect();
+    let options = CrossfadeOptions {
+        duration,
+        sync: false,
+        warp: false,
+        easing: Easing::Linear,
+    };
+    let synced = CrossfadeOptions {
+        sync: true,
+        warp: true,
+        ..options
+    };
+    let starts: Vec<f64> = (0..16)
+        .map(|k| a.start() as f64 + a.duration() as f64 * k as f64 / 16.0)
+        .collect();
     let worst = |maps: &dyn Fn() -> (PhaseMap, PhaseMap), o: CrossfadeOptions| {
-        starts.iter().map(|&s| c.crossfade_jump(a, b, maps(), s, o)).fold(0.0f32, f32::max) / units_per_metre
+        starts
+            .iter()
+            .map(|&s| c.crossfade_jump(a, b, maps(), s, o))
+            .fold(0.0f32, f32::max)
+            / units_per_metre
     };
     let normal = || (PhaseMap::normalized(a), PhaseMap::normalized(b));
-    let both = || (PhaseMap::markers(a, &ma).unwrap(), PhaseMap::markers(b, &mb).unwrap());
-    let left = || (PhaseMap::markers(a, &ma[..1]).unwrap(), PhaseMap::markers(b, &mb[..1]).unwrap());
-    let r = [worst(&normal, options), worst(&normal, synced), worst(&both, synced), worst(&left, synced)];
+    let both = || {
+        (
+            PhaseMap::markers(a, &ma).unwrap(),
+            PhaseMap::markers(b, &mb).unwrap(),
+        )
+    };
+    let left = || {
+        (
+            PhaseMap::markers(a, &ma[..1]).unwrap(),
+            PhaseMap::markers(b, &mb[..1]).unwrap(),
+        )
+    };
+    let r = [
+        worst(&normal, options),
+        worst(&normal, synced),
+        worst(&both, synced),
+        worst(&left, synced),
+    ];
     println!(
         "{} {from} -> {to}, {duration} s linear crossfade, worst unexplained foot-height jump per 60 Hz frame: \
          unsynced {:.2} cm | normalised-time sync {:.2} cm | L+R touch-down markers {:.2} cm | L touch-down {:.2} cm \
@@ -123,15 +193,32 @@ fn synced_crossfades_keep_feet_continuous() {
         for (from, to) in [("Walking_A", "Running_A"), ("Running_A", "Walking_A")] {
             let r = crossfade_case(&knight, ["foot.l", "foot.r"], from, to, 1.0, 0.8);
             assert!(r[0] > CM, "unsynced {from} -> {to} should jump: {r:?}");
-            assert!(r[2] <= CM, "touch-down sync {from} -> {to} should not jump: {r:?}");
+            assert!(
+                r[2] <= CM,
+                "touch-down sync {from} -> {to} should not jump: {r:?}"
+            );
         }
     }
     // The fox's glTF units are centimetres; its gallop and walk differ in hind-leg timing, so
     // touch-downs are a poorer match than normalised time (all four measured and printed).
     if let Some(fox) = asset("gltf/Fox.glb", 1.0) {
-        let r = crossfade_case(&fox, ["b_LeftFoot01_017", "b_RightFoot01_021"], "Walk", "Run", 100.0, 0.8);
+        let r = crossfade_case(
+            &fox,
+            ["b_LeftFoot01_017", "b_RightFoot01_021"],
+            "Walk",
+            "Run",
+            100.0,
+            0.8,
+        );
         assert!(r[0] > CM && r[1] <= CM, "fox walk -> run: {r:?}");
-        crossfade_case(&fox, ["b_LeftFoot01_017", "b_RightFoot01_021"], "Run", "Walk", 100.0, 0.8);
+        crossfade_case(
+            &fox,
+            ["b_LeftFoot01_017", "b_RightFoot01_021"],
+            "Run",
+            "Walk",
+            100.0,
+            0.8,
+        );
     }
 }
 
@@ -139,7 +226,9 @@ fn synced_crossfades_keep_feet_continuous() {
 /// accumulated, rebuild the hips' path.
 #[test]
 fn root_motion_of_a_start_walk_stop_capture() {
-    let Some(asset) = asset("bvh/cmu_131_01_start_walk_stop.bvh", CMU_METRES) else { return };
+    let Some(asset) = asset("bvh/cmu_131_01_start_walk_stop.bvh", CMU_METRES) else {
+        return;
+    };
     let clip = &asset.clips[0];
     let rest = asset.skeleton.rest_pose();
     let hips = asset.skeleton.find("Hips").unwrap();
@@ -152,9 +241,13 @@ fn root_motion_of_a_start_walk_stop_capture() {
     let mut drift = 0.0f64;
     let (mut mover, mut path, mut rebuild_error) = (motion.origin(), 0.0f64, 0.0f64);
     let mut previous = planar(&clip.sample_pose(rest, clip.start()).unwrap()[hips]);
-    for (k, delta) in std::iter::once(Planar::IDENTITY).chain(motion.frame_deltas()).enumerate() {
+    for (k, delta) in std::iter::once(Planar::IDENTITY)
+        .chain(motion.frame_deltas())
+        .enumerate()
+    {
         mover = mover.then(&delta);
-        drift = drift.max((planar(&in_place.sample_pose(rest, time(k)).unwrap()[hips]) - start).length());
+        drift = drift
+            .max((planar(&in_place.sample_pose(rest, time(k)).unwrap()[hips]) - start).length());
         let original = planar(&clip.sample_pose(rest, time(k)).unwrap()[hips]);
         path += (original - previous).length();
         previous = original;
@@ -177,11 +270,25 @@ fn root_motion_of_a_start_walk_stop_capture() {
 /// neither fit can drop within 1 mm (1.6–2.1×), which is asserted as measured.
 #[test]
 fn key_reduction_on_the_cmu_captures() {
-    let Some(dir) = common::data_dir() else { return };
-    let mut files: Vec<_> = std::fs::read_dir(dir.join("bvh")).unwrap().map(|e| e.unwrap().path()).collect();
+    let Some(dir) = common::data_dir() else {
+        return;
+    };
+    let mut files: Vec<_> = std::fs::read_dir(dir.join("bvh"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
     files.sort();
-    for path in files.iter().filter(|p| p.extension().is_some_and(|e| e == "bvh")) {
-        let asset = load(path, &LoadOptions { bvh_scale: CMU_METRES }).unwrap();
+    for path in files
+        .iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "bvh"))
+    {
+        let asset = load(
+            path,
+            &LoadOptions {
+                bvh_scale: CMU_METRES,
+            },
+        )
+        .unwrap();
         let name = path.file_name().unwrap().to_string_lossy();
         let linear = reduce(&asset.skeleton, &asset.clips[0], 1e-3, 0.0, Fit::Linear).unwrap();
         let r = reduce(&asset.skeleton, &asset.clips[0], 1e-3, 0.0, Fit::Hermite).unwrap();
@@ -197,6 +304,14 @@ fn key_reduction_on_the_cmu_captures() {
             r.max_error * 1000.0
         );
         assert!(linear.max_error <= 1e-3 && r.max_error <= 1e-3, "{name}");
-        assert!(ratio >= if name.starts_with("cmu_131") { 5.0 } else { 1.5 }, "{name}: {ratio}");
+        assert!(
+            ratio
+                >= if name.starts_with("cmu_131") {
+                    5.0
+                } else {
+                    1.5
+                },
+            "{name}: {ratio}"
+        );
     }
 }

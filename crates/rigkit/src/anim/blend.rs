@@ -41,7 +41,8 @@ impl<'a> Layer<'a> {
     }
 }
 
-/// Checks the lengths and finiteness of a layer's inputs against a skeleton of `n` joints.
+/// Checks the lengths and finiteness of a layer's inputs against a skeleton of `n` joints
+/// (messages are only formatted on failure: this runs every frame).
 pub(crate) fn check_layer(
     i: usize,
     pose_len: usize,
@@ -49,7 +50,9 @@ pub(crate) fn check_layer(
     mask: Option<&[f32]>,
     n: usize,
 ) -> Result<()> {
-    check_len(&format!("layer {i} pose"), pose_len, n)?;
+    if pose_len != n {
+        return check_len(&format!("layer {i} pose"), pose_len, n);
+    }
     if !weight.is_finite() {
         return Err(Error::invalid(
             format!("layer {i}"),
@@ -57,7 +60,9 @@ pub(crate) fn check_layer(
         ));
     }
     if let Some(m) = mask {
-        check_len(&format!("layer {i} mask"), m.len(), n)?;
+        if m.len() != n {
+            return check_len(&format!("layer {i} mask"), m.len(), n);
+        }
         if let Some(j) = m.iter().position(|w| !w.is_finite()) {
             return Err(Error::invalid(
                 format!("layer {i} mask"),

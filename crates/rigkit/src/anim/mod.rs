@@ -3,22 +3,26 @@
 
 mod additive;
 mod blend;
+mod blend_space;
 mod clip;
 mod crossfade;
 mod easing;
 mod mask;
 mod reduce;
 mod root_motion;
+mod state_machine;
 mod sync;
 mod track;
 
 pub use additive::{apply_additive, delta, make_additive};
 pub use blend::{blend, Layer, DEFAULT_THRESHOLD};
+pub use blend_space::{BlendSpace1D, BlendSpace2D, Sample1D, Sample2D};
 pub use clip::{Clip, SamplingCache};
 pub use crossfade::{Crossfade, CrossfadeOptions};
 pub use easing::Easing;
 pub use mask::JointMask;
 pub use reduce::{key_count, reduce, Fit, Reduction};
 pub use root_motion::{Planar, RootMotion};
+pub use state_machine::{Condition, Contribution, Motion, StateDef, StateMachine, StateMachineDef, SyncMode, TransitionDef};
 pub use sync::{touch_downs, PhaseMap};
 pub use track::{slerp, Interpolation, Keyable, Track};
