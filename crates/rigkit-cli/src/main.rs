@@ -21,6 +21,10 @@ enum Command {
     Info(cmd::info::Args),
     /// World positions of every joint at one time or frame of a clip, as JSON.
     Fk(cmd::fk::Args),
+    /// Blend or crossfade clips of one file into a new clip, written as BVH or JSON.
+    Blend(cmd::blend::Args),
+    /// PNG of a joint's curves before and after key reduction or root-motion extraction.
+    Curves(cmd::curves::Args),
 }
 
 fn main() -> ExitCode {
@@ -28,6 +32,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Info(args) => cmd::info::run(args),
         Command::Fk(args) => cmd::fk::run(args),
+        Command::Blend(args) => cmd::blend::run(args),
+        Command::Curves(args) => cmd::curves::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

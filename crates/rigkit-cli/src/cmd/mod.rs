@@ -1,5 +1,7 @@
 //! One module per subcommand.
 
+pub mod blend;
+pub mod curves;
 pub mod fk;
 pub mod info;
 

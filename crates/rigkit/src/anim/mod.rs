@@ -2,6 +2,7 @@
 //! layers, masks, crossfades, root motion).
 
 mod additive;
+mod bake;
 mod blend;
 mod blend_space;
 mod clip;
@@ -15,6 +16,7 @@ mod sync;
 mod track;
 
 pub use additive::{apply_additive, delta, make_additive};
+pub use bake::bake;
 pub use blend::{blend, Layer, DEFAULT_THRESHOLD};
 pub use blend_space::{BlendSpace1D, BlendSpace2D, Sample1D, Sample2D};
 pub use clip::{Clip, SamplingCache};

@@ -1,0 +1,173 @@
+//! `rigkit curves FILE --clip C --joint J --op reduce|root-motion --out plot.png`: a joint's local
+//! translation and rotation curves before (wide, pale) and after (thin, dark) an operation.
+
+use std::path::PathBuf;
+
+use plotters::prelude::*;
+use rigkit::anim::{reduce, Clip, Fit, RootMotion};
+use rigkit::Transform;
+
+use super::CmdResult;
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Op {
+    /// Key reduction at --tolerance metres (cubic Hermite fit).
+    Reduce,
+    /// Root-motion extraction: the joint becomes the in-place root.
+    RootMotion,
+}
+
+#[derive(clap::Args)]
+pub struct Args {
+    file: PathBuf,
+    #[arg(long)]
+    clip: String,
+    /// Joint name or index.
+    #[arg(long)]
+    joint: String,
+    #[arg(long, value_enum)]
+    op: Op,
+    /// Key reduction tolerance, metres of joint position.
+    #[arg(long, default_value_t = 0.001)]
+    tolerance: f32,
+    /// Factor for BVH offsets and positions (CMU files: 0.056444 for metres).
+    #[arg(long)]
+    scale: Option<f32>,
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// A TrueType font for the labels: `RIGKIT_FONT`, or DejaVu Sans where distributions put it.
+fn register_font() -> Result<(), String> {
+    let candidates = [
+        std::env::var("RIGKIT_FONT").unwrap_or_default(),
+        "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf".into(),
+    ];
+    let bytes = candidates
+        .iter()
+        .filter(|p| !p.is_empty())
+        .find_map(|p| std::fs::read(p).ok())
+        .ok_or("no TrueType font found for the plot labels (install fonts-dejavu-core or set RIGKIT_FONT)")?;
+    plotters::style::register_font(
+        "sans-serif",
+        FontStyle::Normal,
+        Box::leak(bytes.into_boxed_slice()),
+    )
+    .map_err(|_| "the font file could not be read".to_string())
+}
+
+fn samples(clip: &Clip, rest: &[Transform], joint: usize) -> rigkit::Result<Vec<(f32, Transform)>> {
+    let n = ((clip.duration() * 240.0).round() as usize).max(1);
+    (0..=n)
+        .map(|k| {
+            let t = clip.start() + clip.duration() * k as f32 / n as f32;
+            Ok((t, clip.sample_pose(rest, t)?[joint]))
+        })
+        .collect()
+}
+
+pub fn run(args: Args) -> CmdResult {
+    let asset = super::load(&args.file, args.scale)?;
+    let clip = asset.clip(&args.clip)?;
+    let joint = asset.skeleton.resolve(&args.joint)?;
+    let rest = asset.skeleton.rest_pose();
+    let (after, title) = match args.op {
+        Op::Reduce => {
+            let r = reduce(&asset.skeleton, clip, args.tolerance, 0.0, Fit::Hermite)?;
+            let title = format!(
+                "{} '{}': key reduction at {} mm: {} -> {} keys ({:.1}x), max error {:.3} mm",
+                clip.name,
+                args.joint,
+                args.tolerance * 1000.0,
+                r.keys_before,
+                r.keys_after,
+                r.keys_before as f32 / r.keys_after as f32,
+                r.max_error * 1000.0
+            );
+            (r.clip, title)
+        }
+        Op::RootMotion => {
+            let (in_place, motion) = RootMotion::extract(clip, rest, joint, 120.0)?;
+            let d = motion.loop_delta();
+            let title = format!(
+                "{} '{}': root motion out, {:.2} m and {:.0} deg per loop",
+                clip.name,
+                args.joint,
+                d.position.length(),
+                d.yaw.to_degrees()
+            );
+            (in_place, title)
+        }
+    };
+    let before = samples(clip, rest, joint)?;
+    let after = samples(&after, rest, joint)?;
+    register_font()?;
+    let root = BitMapBackend::new(&args.out, (1200, 800)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let root = root.titled(&title, ("sans-serif", 20))?;
+    let panels = root.split_evenly((2, 1));
+    let (t0, t1) = (clip.start(), clip.end().max(clip.start() + 1e-3));
+    let colours = [RED, GREEN, BLUE, BLACK];
+    let translation = |s: &(f32, Transform), c: usize| s.1.translation[c];
+    let rotation = |s: &(f32, Transform), c: usize| {
+        let q = s.1.rotation;
+        let q = if q.w < 0.0 { -q } else { q };
+        [q.x, q.y, q.z, q.w][c]
+    };
+    type Get<'a> = &'a dyn Fn(&(f32, Transform), usize) -> f32;
+    let series: [(&str, usize, Get, [&str; 4]); 2] = [
+        ("local translation", 3, &translation, ["x", "y", "z", ""]),
+        (
+            "local rotation (quaternion, w >= 0)",
+            4,
+            &rotation,
+            ["x", "y", "z", "w"],
+        ),
+    ];
+    for (area, (label, components, get, names)) in panels.iter().zip(series) {
+        let all = before
+            .iter()
+            .chain(&after)
+            .flat_map(|s| (0..components).map(|c| get(s, c)));
+        let (lo, hi) = all.fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+        let pad = ((hi - lo) * 0.05).max(1e-3);
+        let mut chart = ChartBuilder::on(area)
+            .caption(label, ("sans-serif", 16))
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(60)
+            .build_cartesian_2d(t0..t1, (lo - pad)..(hi + pad))?;
+        chart.configure_mesh().x_desc("time (s)").draw()?;
+        for c in 0..components {
+            let colour = colours[c];
+            chart
+                .draw_series(LineSeries::new(
+                    before.iter().map(|s| (s.0, get(s, c))),
+                    colour.mix(0.3).stroke_width(6),
+                ))?
+                .label(format!("{} before", names[c]))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], colour.mix(0.3).stroke_width(6))
+                });
+            chart
+                .draw_series(LineSeries::new(
+                    after.iter().map(|s| (s.0, get(s, c))),
+                    colour.stroke_width(1),
+                ))?
+                .label(format!("{} after", names[c]))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(1))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+    }
+    root.present()?;
+    println!("wrote {}: {title}", args.out.display());
+    Ok(())
+}
