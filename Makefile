@@ -11,3 +11,8 @@ demo: build
 
 test:
 	$(CARGO) test --workspace --release
+
+# Animation layers: blend / full-character-frame timings (docs/bench/layers.md).
+.PHONY: bench-layers
+bench-layers:
+	$(CARGO) bench -p rigkit --bench layers

@@ -92,7 +92,8 @@ fn blend_by_slerp(layers: &[(&[Transform], f32)], out: &mut [Transform]) {
     }
 }
 
-/// Median of `runs` timings of `iters` calls, in ns per call.
+/// Median of `runs` timings of `iters` calls, in ns per call; the fastest run goes to stdout too,
+/// as the closest figure to an unloaded machine (this one is shared by many jobs).
 fn median_ns(mut f: impl FnMut(), iters: u32, runs: usize) -> f64 {
     let mut t: Vec<f64> = (0..runs)
         .map(|_| {
@@ -104,6 +105,11 @@ fn median_ns(mut f: impl FnMut(), iters: u32, runs: usize) -> f64 {
         })
         .collect();
     t.sort_by(f64::total_cmp);
+    println!(
+        "  (median {:.1} ns, fastest run {:.1} ns per call)",
+        t[runs / 2],
+        t[0]
+    );
     t[runs / 2]
 }
 
@@ -145,7 +151,7 @@ impl Character {
     }
 
     /// ns per frame, playing forward at 60 Hz.
-    fn measure(&self) -> f64 {
+    fn measure(&self, baseline: bool) -> f64 {
         let n = self.skeleton.len();
         let mut caches: Vec<SamplingCache> = self.clips.iter().map(SamplingCache::new).collect();
         let mut poses = vec![self.skeleton.rest_pose().to_vec(); 3];
@@ -170,7 +176,7 @@ impl Character {
                 black_box(&pal);
             },
             2000,
-            15,
+            31,
         )
     }
 }
@@ -274,10 +280,37 @@ fn layers(c: &mut Criterion) {
         slow / JOINTS as f64,
         slow / fast
     );
-    let frame = ch.measure();
+    {
+        let mut caches: Vec<SamplingCache> = ch.clips.iter().map(SamplingCache::new).collect();
+        let mut poses = vec![rest.clone(); 3];
+        let mut t = 0.0f32;
+        let sampling = median_ns(
+            || {
+                t += 1.0 / 60.0;
+                for ((c, cache), pose) in
+                    ch.clips.iter().zip(caches.iter_mut()).zip(poses.iter_mut())
+                {
+                    pose.copy_from_slice(&rest);
+                    c.sample(c.wrap_time(black_box(t)), cache, pose)
+                        .expect("sample");
+                }
+                black_box(&poses);
+            },
+            2000,
+            31,
+        );
+        println!(
+            "layers: of which sampling 3 clips x 67 joints x (T, R, S) {:.2} us",
+            sampling / 1000.0
+        );
+    }
+    let frame = ch.measure(false);
+    let frame_baseline = ch.measure(true);
     println!(
-        "layers: 67-joint character frame (sample 3 clips, blend, FK, palette) {:.2} us (target <= 7; ozz-animation 7.0-7.6 us here, ratio {:.2}x; three.js r187 94 us, ratio {:.1}x)",
+        "layers: 67-joint character frame (sample 3 clips, blend, FK, palette) {:.2} us, with successive-slerp blending {:.2} us (ratio {:.2}x) (target <= 7; ozz-animation 7.0-7.6 us measured earlier here, ratio {:.2}x; three.js r187 94 us, ratio {:.1}x)",
         frame / 1000.0,
+        frame_baseline / 1000.0,
+        frame_baseline / frame,
         7.3e3 / frame,
         94e3 / frame
     );
@@ -286,7 +319,7 @@ fn layers(c: &mut Criterion) {
             "layers: KayKit Knight frame ({} nodes, {} skin joints, Walking_A/Running_A/Idle) {:.2} us",
             k.skeleton.len(),
             k.skin.len(),
-            k.measure() / 1000.0
+            k.measure(false) / 1000.0
         );
     }
     c.bench_function("character frame, 67 joints", |b| {

@@ -6,7 +6,7 @@
 //! fills the missing weight, so that fading every layer out ends smoothly in the rest pose
 //! (ozz-animation's `BlendingJob` does the same).
 
-use glam::{Vec3, Vec4};
+use glam::{Vec3A, Vec4};
 
 use crate::error::{check_len, Error, Result};
 use crate::math::Transform;
@@ -95,8 +95,9 @@ pub fn blend(
         check_layer(i, l.pose.len(), l.weight, l.mask, n)?;
     }
     for (j, (o, r)) in out.iter_mut().zip(rest).enumerate() {
-        let mut t = Vec3::ZERO;
-        let mut s = Vec3::ZERO;
+        // Sums in SIMD registers (Vec3A, Vec4): the loop is arithmetic-bound.
+        let mut t = Vec3A::ZERO;
+        let mut s = Vec3A::ZERO;
         let mut q = Vec4::ZERO;
         let mut total = 0.0f32;
         for l in layers {
@@ -124,15 +125,15 @@ pub fn blend(
 }
 
 #[inline(always)]
-fn accumulate(p: &Transform, w: f32, t: &mut Vec3, s: &mut Vec3, q: &mut Vec4) {
-    *t += p.translation * w;
-    *s += p.scale * w;
+fn accumulate(p: &Transform, w: f32, t: &mut Vec3A, s: &mut Vec3A, q: &mut Vec4) {
+    *t += Vec3A::from(p.translation) * w;
+    *s += Vec3A::from(p.scale) * w;
     let r = Vec4::from(p.rotation);
     *q += if q.dot(r) < 0.0 { r * -w } else { r * w };
 }
 
 #[inline(always)]
-fn normalise(t: Vec3, s: Vec3, q: Vec4, total: f32, fallback: &Transform) -> Transform {
+fn normalise(t: Vec3A, s: Vec3A, q: Vec4, total: f32, fallback: &Transform) -> Transform {
     let inv = total.recip();
     let len2 = q.length_squared();
     // Opposite rotations of equal weight cancel; the rest rotation is the only neutral answer.
@@ -142,16 +143,16 @@ fn normalise(t: Vec3, s: Vec3, q: Vec4, total: f32, fallback: &Transform) -> Tra
         fallback.rotation
     };
     Transform {
-        translation: t * inv,
+        translation: (t * inv).into(),
         rotation,
-        scale: s * inv,
+        scale: (s * inv).into(),
     }
 }
 
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use glam::Quat;
+    use glam::{Quat, Vec3};
     use proptest::prelude::*;
 
     pub fn arb_transform() -> impl Strategy<Value = Transform> {
