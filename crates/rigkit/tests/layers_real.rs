@@ -6,7 +6,7 @@ mod common;
 use glam::{Affine3A, DVec2};
 use rigkit::anim::{
     blend, reduce, touch_downs, Clip, Crossfade, CrossfadeOptions, Easing, Fit, Layer, PhaseMap,
-    Planar, RootMotion, SamplingCache, DEFAULT_THRESHOLD,
+    Planar, RootMotion, SamplingCache, StateMachine, DEFAULT_THRESHOLD,
 };
 use rigkit::io::{load, Asset, LoadOptions};
 use rigkit::pose::local_to_model;
@@ -314,4 +314,75 @@ fn key_reduction_on_the_cmu_captures() {
             "{name}: {ratio}"
         );
     }
+}
+
+/// The example state machine (examples/layers/knight_locomotion.json) on the Knight's clips:
+/// speed ramps from 0 to 4.5 m/s and back; weights always sum to 1 and follow the blend space.
+#[test]
+fn knight_locomotion_state_machine() {
+    let Some(knight) = asset("gltf/KayKit_Knight.glb", 1.0) else {
+        return;
+    };
+    let path = common::project_root().join("examples/layers/knight_locomotion.json");
+    let mut m = StateMachine::load(&path, &knight.clips).unwrap();
+    let clip = |name: &str| knight.clips.iter().position(|c| c.name == name).unwrap();
+    let (idle, walk, run) = (clip("Idle"), clip("Walking_A"), clip("Running_A"));
+    let mut out = Vec::new();
+    let rest = knight.skeleton.rest_pose();
+    let mut poses = vec![rest.to_vec(); 4];
+    let mut blended = rest.to_vec();
+    for frame in 0..600 {
+        let t = frame as f32 / 60.0;
+        let speed = if t < 5.0 {
+            0.9 * t
+        } else {
+            (4.5 - 1.5 * (t - 5.0)).max(0.0)
+        };
+        m.set("speed", speed).unwrap();
+        m.update(1.0 / 60.0);
+        m.contributions(&mut out);
+        let total: f32 = out.iter().map(|c| c.weight).sum();
+        assert!((total - 1.0).abs() < 1e-5, "frame {frame}: {out:?}");
+        let weight = |c: usize| {
+            out.iter()
+                .filter(|x| x.clip == c)
+                .map(|x| x.weight)
+                .sum::<f32>()
+        };
+        if (1.0..5.0).contains(&t) {
+            // Past the first transition: the 1D blend space's closed form.
+            let expect_walk = if speed <= 1.5 {
+                speed / 1.5
+            } else {
+                1.0 - (speed - 1.5) / 3.0
+            };
+            assert!(
+                (weight(walk) - expect_walk).abs() < 0.02,
+                "t {t} speed {speed}: {out:?}"
+            );
+            assert!(speed < 1.5 || (weight(run) - (speed - 1.5) / 3.0).abs() < 0.02);
+        }
+        for (c, p) in out.iter().zip(poses.iter_mut()) {
+            p.copy_from_slice(rest);
+            let clip = &knight.clips[c.clip];
+            clip.sample(c.time, &mut SamplingCache::new(clip), p)
+                .unwrap();
+        }
+        let layers: Vec<Layer> = out
+            .iter()
+            .zip(&poses)
+            .map(|(c, p)| Layer::new(p, c.weight))
+            .collect();
+        blend(rest, &layers, DEFAULT_THRESHOLD, &mut blended).unwrap();
+        assert!(blended.iter().all(|t| t.is_finite()));
+    }
+    assert_eq!(m.state(), "idle");
+    assert!(weight_of(&out, idle) > 0.99);
+}
+
+fn weight_of(out: &[rigkit::anim::Contribution], clip: usize) -> f32 {
+    out.iter()
+        .filter(|x| x.clip == clip)
+        .map(|x| x.weight)
+        .sum()
 }
