@@ -5,8 +5,8 @@ mod common;
 
 use glam::{Affine3A, DVec2};
 use rigkit::anim::{
-    blend, reduce, touch_downs, Clip, Crossfade, CrossfadeOptions, Easing, Fit, Layer, PhaseMap,
-    Planar, RootMotion, SamplingCache, StateMachine, DEFAULT_THRESHOLD,
+    blend, reduce, touch_downs, Clip, Crossfade, CrossfadeOptions, Easing, Fit, JointMask, Layer,
+    PhaseMap, Planar, RootMotion, SamplingCache, StateMachine, DEFAULT_THRESHOLD,
 };
 use rigkit::io::{load, Asset, LoadOptions};
 use rigkit::pose::local_to_model;
@@ -385,4 +385,117 @@ fn weight_of(out: &[rigkit::anim::Contribution], clip: usize) -> f32 {
         .filter(|x| x.clip == clip)
         .map(|x| x.weight)
         .sum()
+}
+
+/// An upper-body layer over a walk: Cheer masked to the spine and below it, over Walking_A.
+/// Outside the mask the result is the walk, inside it the cheer, in model space too (the legs'
+/// world positions are the walk's, because the hips are outside the mask).
+#[test]
+fn masked_upper_body_layer_over_a_walk() {
+    let Some(knight) = asset("gltf/KayKit_Knight.glb", 1.0) else {
+        return;
+    };
+    let s = &knight.skeleton;
+    let mask = JointMask::subtree(s, "spine").unwrap();
+    let (walk, cheer) = (
+        knight.clip("Walking_A").unwrap(),
+        knight.clip("Cheer").unwrap(),
+    );
+    let rest = s.rest_pose();
+    let (foot, hand) = (s.find("foot.l").unwrap(), s.find("hand.r").unwrap());
+    let (mut m_walk, mut m_cheer, mut m_out) = (
+        vec![Affine3A::IDENTITY; s.len()],
+        vec![Affine3A::IDENTITY; s.len()],
+        vec![Affine3A::IDENTITY; s.len()],
+    );
+    for k in 0..20 {
+        let t = k as f32 * 0.05;
+        let (w, c) = (
+            walk.sample_pose(rest, t).unwrap(),
+            cheer.sample_pose(rest, t).unwrap(),
+        );
+        // The walk where the mask is 0, the cheer where it is 1.
+        let mut layered = rest.to_vec();
+        blend(
+            rest,
+            &[
+                Layer::masked(&w, 1.0, mask.inverted().weights()),
+                Layer::masked(&c, 1.0, mask.weights()),
+            ],
+            DEFAULT_THRESHOLD,
+            &mut layered,
+        )
+        .unwrap();
+        for j in 0..s.len() {
+            let expect = if mask.weights()[j] > 0.0 { c[j] } else { w[j] };
+            assert!(
+                layered[j].translation.abs_diff_eq(expect.translation, 1e-6)
+                    && layered[j].rotation.dot(expect.rotation).abs() > 1.0 - 1e-6,
+                "joint {}",
+                s.name(j)
+            );
+        }
+        local_to_model(s, &w, &mut m_walk).unwrap();
+        local_to_model(s, &c, &mut m_cheer).unwrap();
+        local_to_model(s, &layered, &mut m_out).unwrap();
+        assert!(m_out[foot]
+            .translation
+            .abs_diff_eq(m_walk[foot].translation, 1e-5));
+        // The hand follows the cheer's arm from the walking hips: same position relative to the hips.
+        let hips = s.find("hips").unwrap();
+        let rel = |m: &[Affine3A]| m[hips].inverse().transform_point3a(m[hand].translation);
+        assert!(rel(&m_out).abs_diff_eq(rel(&m_cheer), 1e-4));
+    }
+}
+
+/// Root motion blends with the clips: crossfading from a 1 m/s walk to a 3 m/s run over 1 s
+/// (linear weight, no sync), blending each frame's deltas by the crossfade weight, covers
+/// ∫₀¹ (1 + 2t) dt = 2 m.
+#[test]
+fn root_motion_blends_with_the_crossfade() {
+    let straight = |speed: f32, duration: f32| {
+        let times: Vec<f32> = (0..=30).map(|k| k as f32 * duration / 30.0).collect();
+        let values = times
+            .iter()
+            .map(|&t| glam::Vec3::new(0.0, 1.0, speed * t))
+            .collect();
+        let track = rigkit::anim::Track::new(0, rigkit::anim::Interpolation::Linear, times, values)
+            .unwrap();
+        Clip::new("straight", 1, vec![track], vec![], vec![]).unwrap()
+    };
+    let (walk, run) = (straight(1.0, 1.1), straight(3.0, 0.7));
+    let rest = [Transform::IDENTITY];
+    let (_, walk_motion) = RootMotion::extract(&walk, &rest, 0, 30.0).unwrap();
+    let (_, run_motion) = RootMotion::extract(&run, &rest, 0, 30.0).unwrap();
+    let options = CrossfadeOptions {
+        duration: 1.0,
+        sync: false,
+        warp: false,
+        easing: Easing::Linear,
+    };
+    let mut x = Crossfade::new(
+        PhaseMap::normalized(&walk),
+        0.3,
+        PhaseMap::normalized(&run),
+        options,
+    )
+    .unwrap();
+    let mut mover = Planar::IDENTITY;
+    let steps = 600;
+    for _ in 0..steps {
+        let (a0, b0) = x.clocks();
+        let w = x.weight();
+        x.advance(1.0 / steps as f32);
+        let (a1, b1) = x.clocks();
+        let w = 0.5 * (w + x.weight());
+        let delta = Planar::blend(&[
+            (walk_motion.delta(a0, a1), 1.0 - w),
+            (run_motion.delta(b0, b1), w),
+        ]);
+        mover = mover.then(&delta);
+    }
+    assert!(
+        (mover.position.y - 2.0).abs() < 1e-3 && mover.position.x.abs() < 1e-6,
+        "{mover:?}"
+    );
 }
