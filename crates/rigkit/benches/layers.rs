@@ -20,14 +20,14 @@ use rigkit::{JointDef, Skeleton, Transform};
 
 const JOINTS: usize = 67;
 
-/// A branching 67-joint skeleton (spine, limbs, fingers) with bones of 10 cm.
+/// A 67-joint binary tree (depth 7) with bones of 10 cm.
 fn skeleton() -> Skeleton {
     let joints = (0..JOINTS).map(|i| JointDef {
         name: format!("j{i}"),
         parent: if i == 0 {
             None
         } else {
-            Some((i - 1) / 2 + (i % 3 == 0) as usize * 0)
+            Some((i - 1) / 2)
         },
         rest: Transform::from_translation_rotation(
             Vec3::new(0.0, 0.1, 0.0),
@@ -120,10 +120,12 @@ struct Character {
 }
 
 impl Character {
+    #[allow(clippy::too_many_arguments)]
     fn frame(
         &self,
         t: f32,
         w: [f32; 3],
+        baseline: bool,
         caches: &mut [SamplingCache],
         poses: &mut [Vec<Transform>],
         out: &mut [Transform],
@@ -140,12 +142,16 @@ impl Character {
             pose.copy_from_slice(rest);
             c.sample(c.wrap_time(t), cache, pose).expect("sample");
         }
-        let layers = [
-            Layer::new(&poses[0], w[0]),
-            Layer::new(&poses[1], w[1]),
-            Layer::new(&poses[2], w[2]),
-        ];
-        blend(rest, &layers, DEFAULT_THRESHOLD, out).expect("blend");
+        if baseline {
+            blend_by_slerp(&[(&poses[0], w[0]), (&poses[1], w[1]), (&poses[2], w[2])], out);
+        } else {
+            let layers = [
+                Layer::new(&poses[0], w[0]),
+                Layer::new(&poses[1], w[1]),
+                Layer::new(&poses[2], w[2]),
+            ];
+            blend(rest, &layers, DEFAULT_THRESHOLD, out).expect("blend");
+        }
         local_to_model(&self.skeleton, out, model).expect("fk");
         palette(&self.skin, model, pal).expect("palette");
     }
@@ -167,6 +173,7 @@ impl Character {
                 self.frame(
                     black_box(t),
                     [0.5, 0.3, 0.2],
+                    baseline,
                     &mut caches,
                     &mut poses,
                     &mut out,
@@ -208,7 +215,7 @@ fn knight() -> Option<Character> {
     let asset = rigkit::io::load(dir.join("gltf/KayKit_Knight.glb"), &Default::default()).ok()?;
     let clips = ["Walking_A", "Running_A", "Idle"]
         .iter()
-        .map(|n| asset.clip(n).map(Clip::clone))
+        .map(|n| asset.clip(n).cloned())
         .collect::<Result<Vec<_>, _>>()
         .ok()?;
     Some(Character {
@@ -337,6 +344,7 @@ fn layers(c: &mut Criterion) {
             ch.frame(
                 t,
                 [0.5, 0.3, 0.2],
+                false,
                 &mut caches,
                 &mut poses,
                 &mut out,

@@ -47,7 +47,7 @@ impl Crossfade {
         to: PhaseMap,
         options: CrossfadeOptions,
     ) -> Result<Crossfade> {
-        if !(options.duration.is_finite() && options.duration >= 0.0) || !from_clock.is_finite() {
+        if !options.duration.is_finite() || options.duration < 0.0 || !from_clock.is_finite() {
             return Err(Error::invalid(
                 "crossfade",
                 format!(
