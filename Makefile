@@ -46,3 +46,8 @@ bench-ik:
 	python3 -m pip install -q -r reference/ikpy/requirements.txt
 	python3 reference/ikpy/bench_ikpy.py
 	$(CARGO) bench -p rigkit --bench ik
+
+# Animation layers: blend / full-character-frame timings (docs/bench/layers.md).
+.PHONY: bench-layers
+bench-layers:
+	$(CARGO) bench -p rigkit --bench layers

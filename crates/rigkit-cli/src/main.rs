@@ -32,6 +32,10 @@ enum Command {
     Ik(cmd::ik::Args),
     /// PNG comparing the IK solvers' error per iteration on a reference chain.
     IkPlot(cmd::ik_plot::Args),
+    /// Blend or crossfade clips of one file into a new clip, written as BVH or JSON.
+    Blend(cmd::blend::Args),
+    /// PNG of a joint's curves before and after key reduction or root-motion extraction.
+    Curves(cmd::curves::Args),
 }
 
 fn main() -> ExitCode {
@@ -45,6 +49,8 @@ fn main() -> ExitCode {
         Command::Bench(args) => cmd::bench::run(args),
         Command::Ik(args) => cmd::ik::run(args),
         Command::IkPlot(args) => cmd::ik_plot::run(args),
+        Command::Blend(args) => cmd::blend::run(args),
+        Command::Curves(args) => cmd::curves::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -2,6 +2,8 @@
 
 pub mod bench;
 pub mod bench_ik;
+pub mod blend;
+pub mod curves;
 pub mod demo;
 pub mod fk;
 pub mod ik;
