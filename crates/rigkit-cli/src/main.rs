@@ -19,12 +19,15 @@ struct Cli {
 enum Command {
     /// Skins, joints, meshes and clips of a glTF/GLB or BVH file.
     Info(cmd::info::Args),
+    /// Runs a crowd scenario: trajectories (CSV), metrics (JSON), a picture (PNG).
+    Crowd(cmd::crowd::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Info(args) => cmd::info::run(args),
+        Command::Crowd(args) => cmd::crowd::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

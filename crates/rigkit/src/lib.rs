@@ -6,6 +6,7 @@
 //! Conventions: f32, right-handed, Y up, metres, seconds (glTF's).
 
 pub mod anim;
+pub mod crowd;
 pub mod error;
 pub mod io;
 pub mod math;

@@ -1,5 +1,7 @@
 //! One module per subcommand.
 
+pub mod bench_crowd;
+pub mod crowd;
 pub mod info;
 
 /// What every subcommand returns: the library's errors and I/O errors, printed by `main`.

@@ -1,0 +1,211 @@
+//! `rigkit crowd`: runs a built-in crowd scenario and writes its trajectories (CSV), its
+//! metrics (JSON) and a picture of the trajectories (PNG).
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use glam::Vec2;
+use indicatif::{ProgressBar, ProgressStyle};
+use plotters::prelude::*;
+use rigkit::crowd::metrics::Metrics;
+use rigkit::crowd::scenarios::{self, ModelKind, Options};
+use rigkit::crowd::Report;
+
+use super::CmdResult;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// circle, blocks, corridor, bottleneck or flock.
+    #[arg(long)]
+    scenario: String,
+    #[arg(long, default_value_t = 250)]
+    agents: usize,
+    /// orca, boids or forces (default: the scenario's own).
+    #[arg(long)]
+    model: Option<String>,
+    /// Stop after this many steps (default: when all arrive, or the scenario's limit).
+    #[arg(long)]
+    steps: Option<u64>,
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
+    /// Jitters the start positions (0: exactly the textbook layout).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Output directory (created).
+    #[arg(long)]
+    out: PathBuf,
+    /// Instead of a run, time ORCA steps on the circle (agent-steps per second).
+    #[arg(long)]
+    bench: bool,
+}
+
+pub fn run(args: Args) -> CmdResult {
+    if args.bench {
+        return super::bench_crowd::run(&[args.agents], args.threads);
+    }
+    let model = args.model.as_deref().map(str::parse::<ModelKind>).transpose()?;
+    let options = Options { agents: args.agents, model, seed: args.seed, threads: args.threads };
+    let mut scenario = scenarios::build(&args.scenario, &options)?;
+    let sim = &mut scenario.sim;
+    let limit = args.steps.unwrap_or(scenario.max_steps);
+    std::fs::create_dir_all(&args.out).map_err(|e| rigkit::Error::io(&args.out, e))?;
+
+    // Keep at most ~2,000 samples per agent in the CSV and the plot.
+    let every = (limit / 2000).max(1);
+    let n = sim.agents.len();
+    let mut paths: Vec<Vec<Vec2>> = sim.agents.position.iter().map(|&p| vec![p]).collect();
+    let csv_path = args.out.join("trajectories.csv");
+    let file = std::fs::File::create(&csv_path).map_err(|e| rigkit::Error::io(&csv_path, e))?;
+    let mut csv = std::io::BufWriter::new(file);
+    let io = |e| rigkit::Error::io(&csv_path, e);
+    writeln!(csv, "step,time,agent,x,y,vx,vy").map_err(io)?;
+    let write_rows = |csv: &mut std::io::BufWriter<std::fs::File>, sim: &rigkit::crowd::Sim| -> std::io::Result<()> {
+        let a = &sim.agents;
+        for i in 0..a.len() {
+            let (p, v) = (a.position[i], a.velocity[i]);
+            writeln!(csv, "{},{},{},{},{},{},{}", sim.step_count(), sim.time(), a.id[i], p.x, p.y, v.x, v.y)?;
+        }
+        Ok(())
+    };
+    write_rows(&mut csv, sim).map_err(io)?;
+
+    let mut metrics = Metrics::new(sim, scenario.metrics);
+    let bar = ProgressBar::new(limit);
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} steps {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let started = std::time::Instant::now();
+    let flock = args.scenario == "flock";
+    while sim.step_count() < limit {
+        sim.step()?;
+        metrics.observe(sim);
+        let s = sim.step_count();
+        if s % every == 0 || s == limit {
+            write_rows(&mut csv, sim).map_err(io)?;
+            for (path, &p) in paths.iter_mut().zip(&sim.agents.position) {
+                path.push(p);
+            }
+        }
+        if s % 64 == 0 {
+            bar.set_position(s);
+        }
+        if !flock && args.steps.is_none() && metrics.all_arrived() {
+            break;
+        }
+    }
+    bar.finish_and_clear();
+    let seconds = started.elapsed().as_secs_f64();
+    csv.flush().map_err(io)?;
+    for (path, &p) in paths.iter_mut().zip(&sim.agents.position) {
+        path.push(p);
+    }
+    let report = metrics.report(sim);
+    let polarisation = rigkit::crowd::metrics::polarisation(&sim.agents.velocity);
+    let json = report_json(&args, &report, polarisation, seconds);
+    let json_path = args.out.join("metrics.json");
+    std::fs::write(&json_path, serde_json::to_string_pretty(&json)? + "\n").map_err(|e| rigkit::Error::io(&json_path, e))?;
+    let png_path = args.out.join("trajectories.png");
+    draw(&png_path, &paths, sim, &format!("{} — {} agents, {} steps", args.scenario, n, sim.step_count()))?;
+    println!("{}", serde_json::to_string_pretty(&json)?);
+    println!("wrote {}, {}, {}", csv_path.display(), json_path.display(), png_path.display());
+    Ok(())
+}
+
+fn report_json(args: &Args, r: &Report, polarisation: f32, seconds: f64) -> serde_json::Value {
+    serde_json::json!({
+        "scenario": args.scenario,
+        "model": args.model.clone().unwrap_or_else(|| "default".into()),
+        "seed": args.seed,
+        "threads": args.threads,
+        "agents": r.agents,
+        "steps": r.steps,
+        "all_arrived_step": r.all_arrived,
+        "arrived_50_step": r.arrived_50,
+        "arrived_90_step": r.arrived_90,
+        "arrived_99_step": r.arrived_99,
+        "arrived": r.arrived,
+        "mean_path_efficiency": r.mean_path_efficiency,
+        "min_path_efficiency": r.min_path_efficiency,
+        "mean_time_ratio": r.mean_time_ratio,
+        "max_time_ratio": r.max_time_ratio,
+        "overlap_pair_steps": {"above_0": r.overlap_pair_steps[0], "above_5pct": r.overlap_pair_steps[1], "above_10pct": r.overlap_pair_steps[2]},
+        "max_penetration": r.max_penetration,
+        "stalled_agents": r.stalled,
+        "final_polarisation": polarisation,
+        "wall_seconds": seconds,
+        "agent_steps_per_second": (r.agents as f64 * r.steps as f64) / seconds.max(1e-9),
+    })
+}
+
+/// Registers DejaVu Sans for the captions when the system has it; without it the plot has none.
+fn font() -> bool {
+    static FONT: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *FONT.get_or_init(|| {
+        let path = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
+        match std::fs::read(path) {
+            Ok(bytes) => plotters::style::register_font("sans-serif", FontStyle::Normal, Box::leak(bytes.into_boxed_slice())).is_ok(),
+            Err(_) => false,
+        }
+    })
+}
+
+/// Trajectories coloured by starting angle around the scene's centre (start: light, end: dot),
+/// obstacles in grey.
+fn draw(path: &std::path::Path, paths: &[Vec<Vec2>], sim: &rigkit::crowd::Sim, title: &str) -> CmdResult {
+    let mut lo = Vec2::splat(f32::INFINITY);
+    let mut hi = Vec2::splat(f32::NEG_INFINITY);
+    for p in paths.iter().flatten() {
+        lo = lo.min(*p);
+        hi = hi.max(*p);
+    }
+    for (shape, _) in &sim.obstacles.shapes {
+        for p in shape {
+            lo = lo.min(*p);
+            hi = hi.max(*p);
+        }
+    }
+    if !lo.is_finite() || !hi.is_finite() {
+        lo = Vec2::splat(-1.0);
+        hi = Vec2::splat(1.0);
+    }
+    let pad = (hi - lo).max_element() * 0.03 + 1.0;
+    let (lo, hi) = (lo - pad, hi + pad);
+    let aspect = ((hi.y - lo.y) / (hi.x - lo.x)).clamp(0.1, 10.0);
+    let (w, h) = if aspect >= 1.0 { ((1200.0 / aspect) as u32, 1200) } else { (1600, (1600.0 * aspect).max(300.0) as u32) };
+    let root = BitMapBackend::new(path, (w.max(300), h)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let has_font = font();
+    let mut builder = ChartBuilder::on(&root);
+    builder.margin(10);
+    if has_font {
+        builder.caption(title, ("sans-serif", 22)).x_label_area_size(30).y_label_area_size(40);
+    }
+    let mut chart = builder.build_cartesian_2d(lo.x..hi.x, lo.y..hi.y)?;
+    if has_font {
+        chart.configure_mesh().disable_mesh().draw()?;
+    }
+    for (shape, closed) in &sim.obstacles.shapes {
+        let pts: Vec<(f32, f32)> = shape.iter().map(|p| (p.x, p.y)).collect();
+        if *closed {
+            chart.draw_series(std::iter::once(Polygon::new(pts, RGBColor(150, 150, 150).filled())))?;
+        } else {
+            chart.draw_series(std::iter::once(PathElement::new(pts, RGBColor(90, 90, 90).stroke_width(4))))?;
+        }
+    }
+    let centre = (lo + hi) * 0.5;
+    let stride = (paths.len() / 600).max(1);
+    for path in paths.iter().step_by(stride) {
+        let Some(&start) = path.first() else { continue };
+        let angle = (start - centre).to_angle();
+        let hue = (angle as f64 / std::f64::consts::TAU).rem_euclid(1.0);
+        let color = HSLColor(hue, 0.8, 0.45);
+        let pts: Vec<(f32, f32)> = path.iter().map(|p| (p.x, p.y)).collect();
+        chart.draw_series(std::iter::once(PathElement::new(pts, color.mix(0.6).stroke_width(1))))?;
+        if let Some(end) = path.last() {
+            chart.draw_series(std::iter::once(Circle::new((end.x, end.y), 2, color.filled())))?;
+        }
+    }
+    root.present()?;
+    Ok(())
+}

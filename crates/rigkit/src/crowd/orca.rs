@@ -1,0 +1,283 @@
+//! ORCA, optimal reciprocal collision avoidance (van den Berg, Guy, Lin, Manocha 2011): each
+//! neighbour and each nearby obstacle edge forbids a half-plane of velocities; the new velocity
+//! is the one nearest the preferred velocity that all half-planes permit.
+
+use glam::Vec2;
+
+use super::agents::Agents;
+use super::fov::Fov;
+use super::grid::{Grid, Neighbour};
+use super::linear_program::{solve_2d, solve_3d, violation, Line};
+use super::obstacles::Obstacles;
+
+/// RVO2's agent parameters; the defaults are its circle example's.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OrcaParams {
+    /// Other agents farther than this are ignored (m).
+    pub neighbour_dist: f32,
+    /// At most this many nearest agents are considered, plus every agent close enough to touch
+    /// within one step (a cap must never hide an imminent collision).
+    pub max_neighbours: usize,
+    /// Velocities are collision-free with other agents for this long (s).
+    pub time_horizon: f32,
+    /// ... and with obstacles for this long (s).
+    pub time_horizon_obst: f32,
+}
+
+impl Default for OrcaParams {
+    fn default() -> Self {
+        OrcaParams { neighbour_dist: 15.0, max_neighbours: 10, time_horizon: 10.0, time_horizon_obst: 10.0 }
+    }
+}
+
+/// Per-thread buffers, reused from agent to agent.
+#[derive(Default)]
+pub struct Scratch {
+    lines: Vec<Line>,
+    projected: Vec<Line>,
+    neighbours: Vec<Neighbour>,
+    edges: Vec<(f32, u32)>,
+}
+
+impl Scratch {
+    /// The neighbour buffer, for the models that need only that.
+    pub fn neighbours(&mut self) -> &mut Vec<Neighbour> {
+        &mut self.neighbours
+    }
+}
+
+/// What one ORCA evaluation reads besides the agent index.
+pub struct Context<'a> {
+    pub agents: &'a Agents,
+    pub grid: &'a Grid,
+    pub obstacles: &'a Obstacles,
+    pub params: &'a OrcaParams,
+    pub fov: Option<&'a Fov>,
+    pub dt: f32,
+    /// Agents nearer than this are always neighbours (squared, m²).
+    pub contact_sq: f32,
+}
+
+/// The new velocity of agent `i`.
+pub fn velocity(ctx: &Context, i: usize, scratch: &mut Scratch) -> Vec2 {
+    let a = ctx.agents;
+    let (p, v, r, max_speed) = (a.position[i], a.velocity[i], a.radius[i], a.max_speed[i]);
+    let pref = a.pref_velocity[i];
+    if a.responsibility[i] <= 0.0 {
+        return pref.clamp_length_max(max_speed);
+    }
+    let Scratch { lines, projected, neighbours, edges } = scratch;
+    lines.clear();
+    obstacle_lines(ctx.obstacles, p, v, r, max_speed, ctx.params.time_horizon_obst, edges, lines);
+    let obstacle_count = lines.len();
+
+    let heading = ctx.fov.map(|_| super::fov::heading(v, pref));
+    ctx.grid.k_nearest(
+        p,
+        ctx.params.neighbour_dist,
+        ctx.params.max_neighbours,
+        ctx.contact_sq,
+        |j, q, d2| j as usize != i && ctx.fov.is_none_or(|f| f.sees(p, heading.unwrap_or(Vec2::X), q, d2)),
+        neighbours,
+    );
+    let inv_horizon = 1.0 / ctx.params.time_horizon;
+    for &(_, j) in neighbours.iter() {
+        let j = j as usize;
+        let rel_pos = a.position[j] - p;
+        let rel_vel = v - a.velocity[j];
+        let combined = r + a.radius[j];
+        let (ri, rj) = (a.responsibility[i], a.responsibility[j]);
+        let share = if ri + rj > 0.0 { ri / (ri + rj) } else { 0.5 };
+        lines.push(agent_line(rel_pos, rel_vel, combined, inv_horizon, 1.0 / ctx.dt, v, share));
+    }
+
+    let mut result = Vec2::ZERO;
+    let failed = solve_2d(lines, max_speed, pref, false, &mut result);
+    if failed < lines.len() {
+        solve_3d(lines, obstacle_count, failed, max_speed, &mut result, projected);
+    }
+    result
+}
+
+/// The half-plane of velocities that avoid one neighbour for the time horizon, taking `share`
+/// of the needed change (section 4 of the paper). When the two already overlap, the horizon is
+/// the time step: the half-plane then pushes them apart within one step.
+#[inline]
+pub fn agent_line(rel_pos: Vec2, rel_vel: Vec2, combined: f32, inv_horizon: f32, inv_dt: f32, v: Vec2, share: f32) -> Line {
+    let dist_sq = rel_pos.length_squared();
+    let combined_sq = combined * combined;
+    let (direction, u);
+    if dist_sq > combined_sq {
+        let w = rel_vel - inv_horizon * rel_pos;
+        let w_len_sq = w.length_squared();
+        let dot1 = w.dot(rel_pos);
+        if dot1 < 0.0 && dot1 * dot1 > combined_sq * w_len_sq {
+            // Nearest boundary point is on the cut-off disc.
+            let w_len = w_len_sq.sqrt();
+            let unit_w = w / w_len;
+            direction = Vec2::new(unit_w.y, -unit_w.x);
+            u = (combined * inv_horizon - w_len) * unit_w;
+        } else {
+            // ... on one of the legs of the cone.
+            let leg = (dist_sq - combined_sq).sqrt();
+            direction = if rel_pos.perp_dot(w) > 0.0 {
+                Vec2::new(rel_pos.x * leg - rel_pos.y * combined, rel_pos.x * combined + rel_pos.y * leg) / dist_sq
+            } else {
+                -Vec2::new(rel_pos.x * leg + rel_pos.y * combined, -rel_pos.x * combined + rel_pos.y * leg) / dist_sq
+            };
+            u = rel_vel.dot(direction) * direction - rel_vel;
+        }
+    } else {
+        let w = rel_vel - inv_dt * rel_pos;
+        let w_len = w.length();
+        let unit_w = if w_len > 0.0 { w / w_len } else { -rel_pos.normalize_or(Vec2::X) };
+        direction = Vec2::new(unit_w.y, -unit_w.x);
+        u = (combined * inv_dt - w_len) * unit_w;
+    }
+    Line { point: v + share * u, direction }
+}
+
+/// Half-planes for the obstacle edges near `p`, nearest first; an edge whose velocity
+/// obstacle is already excluded by earlier half-planes adds none (section 5.1 of the paper).
+#[allow(clippy::too_many_arguments)]
+pub fn obstacle_lines(
+    obs: &Obstacles,
+    p: Vec2,
+    v: Vec2,
+    r: f32,
+    max_speed: f32,
+    horizon: f32,
+    edges: &mut Vec<(f32, u32)>,
+    lines: &mut Vec<Line>,
+) {
+    if obs.is_empty() {
+        return;
+    }
+    let range = horizon * max_speed + r;
+    edges.clear();
+    for e in 0..obs.point.len() {
+        let (a, b) = (obs.point[e], obs.point[obs.next[e] as usize]);
+        // Only edges facing the agent (the agent on their right side).
+        if (b - a).perp_dot(p - a) < 0.0 {
+            let d2 = super::obstacles::segment_distance_sq(p, a, b);
+            if d2 < range * range {
+                edges.push((d2, e as u32));
+            }
+        }
+    }
+    edges.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+
+    let inv = 1.0 / horizon;
+    let r_sq = r * r;
+    for &(_, e) in edges.iter() {
+        let mut o1 = e as usize;
+        let mut o2 = obs.next[o1] as usize;
+        let rel1 = obs.point[o1] - p;
+        let rel2 = obs.point[o2] - p;
+        // Skip the edge when its whole velocity obstacle is already forbidden by a half-plane:
+        // both cut-off centres at least r / horizon deep on a forbidden side.
+        let covered = lines.iter().any(|l| {
+            violation(l, inv * rel1) >= inv * r - 1e-5 && violation(l, inv * rel2) >= inv * r - 1e-5
+        });
+        if covered {
+            continue;
+        }
+        let (d1, d2) = (rel1.length_squared(), rel2.length_squared());
+        let edge = obs.point[o2] - obs.point[o1];
+        let s = (-rel1).dot(edge) / edge.length_squared();
+        let dist_line = (-rel1 - s * edge).length_squared();
+
+        // Already touching: push straight out.
+        if s < 0.0 && d1 <= r_sq {
+            if obs.convex[o1] {
+                lines.push(Line { point: Vec2::ZERO, direction: Vec2::new(-rel1.y, rel1.x).normalize_or_zero() });
+            }
+            continue;
+        }
+        if s > 1.0 && d2 <= r_sq {
+            if obs.convex[o2] && rel2.perp_dot(obs.direction[o2]) >= 0.0 {
+                lines.push(Line { point: Vec2::ZERO, direction: Vec2::new(-rel2.y, rel2.x).normalize_or_zero() });
+            }
+            continue;
+        }
+        if (0.0..=1.0).contains(&s) && dist_line <= r_sq {
+            lines.push(Line { point: Vec2::ZERO, direction: -obs.direction[o1] });
+            continue;
+        }
+
+        // The legs of the truncated cone of the edge (or of one vertex seen end-on).
+        let left_of = |rel: Vec2, d: f32| {
+            let leg = (d - r_sq).max(0.0).sqrt();
+            Vec2::new(rel.x * leg - rel.y * r, rel.x * r + rel.y * leg) / d
+        };
+        let right_of = |rel: Vec2, d: f32| {
+            let leg = (d - r_sq).max(0.0).sqrt();
+            Vec2::new(rel.x * leg + rel.y * r, -rel.x * r + rel.y * leg) / d
+        };
+        let (mut left_leg, mut right_leg);
+        if s < 0.0 && dist_line <= r_sq {
+            if !obs.convex[o1] {
+                continue;
+            }
+            o2 = o1;
+            left_leg = left_of(rel1, d1);
+            right_leg = right_of(rel1, d1);
+        } else if s > 1.0 && dist_line <= r_sq {
+            if !obs.convex[o2] {
+                continue;
+            }
+            o1 = o2;
+            left_leg = left_of(rel2, d2);
+            right_leg = right_of(rel2, d2);
+        } else {
+            left_leg = if obs.convex[o1] { left_of(rel1, d1) } else { -obs.direction[o1] };
+            right_leg = if obs.convex[o2] { right_of(rel2, d2) } else { obs.direction[o1] };
+        }
+        // A leg pointing into the neighbouring edge is replaced by that edge (and is "foreign").
+        let left_neighbour = obs.prev[o1] as usize;
+        let mut left_foreign = false;
+        let mut right_foreign = false;
+        if obs.convex[o1] && left_leg.perp_dot(-obs.direction[left_neighbour]) >= 0.0 {
+            left_leg = -obs.direction[left_neighbour];
+            left_foreign = true;
+        }
+        if obs.convex[o2] && right_leg.perp_dot(obs.direction[o2]) <= 0.0 {
+            right_leg = obs.direction[o2];
+            right_foreign = true;
+        }
+
+        let left_cut = inv * (obs.point[o1] - p);
+        let right_cut = inv * (obs.point[o2] - p);
+        let cut = right_cut - left_cut;
+        let same = o1 == o2;
+        let t = if same { 0.5 } else { (v - left_cut).dot(cut) / cut.length_squared() };
+        let t_left = (v - left_cut).dot(left_leg);
+        let t_right = (v - right_cut).dot(right_leg);
+
+        if (t < 0.0 && t_left < 0.0) || (same && t_left < 0.0 && t_right < 0.0) {
+            let w = (v - left_cut).normalize_or_zero();
+            lines.push(Line { point: left_cut + r * inv * w, direction: Vec2::new(w.y, -w.x) });
+            continue;
+        }
+        if t > 1.0 && t_right < 0.0 {
+            let w = (v - right_cut).normalize_or_zero();
+            lines.push(Line { point: right_cut + r * inv * w, direction: Vec2::new(w.y, -w.x) });
+            continue;
+        }
+        let d_cut = if t < 0.0 || t > 1.0 || same { f32::INFINITY } else { (v - (left_cut + t * cut)).length_squared() };
+        let d_left = if t_left < 0.0 { f32::INFINITY } else { (v - (left_cut + t_left * left_leg)).length_squared() };
+        let d_right = if t_right < 0.0 { f32::INFINITY } else { (v - (right_cut + t_right * right_leg)).length_squared() };
+        if d_cut <= d_left && d_cut <= d_right {
+            let direction = -obs.direction[o1];
+            lines.push(Line { point: left_cut + r * inv * Vec2::new(-direction.y, direction.x), direction });
+        } else if d_left <= d_right {
+            if !left_foreign {
+                let direction = left_leg;
+                lines.push(Line { point: left_cut + r * inv * Vec2::new(-direction.y, direction.x), direction });
+            }
+        } else if !right_foreign {
+            let direction = -right_leg;
+            lines.push(Line { point: right_cut + r * inv * Vec2::new(-direction.y, direction.x), direction });
+        }
+    }
+}

@@ -1,0 +1,264 @@
+//! The simulation loop: grid, preferred velocities, model, fixed-step integration.
+//!
+//! Each pass reads the previous state and writes only the agent's own slot, so a step is
+//! bit-identical whatever the number of threads. Parallel passes hand rayon a few large chunks
+//! per thread: workers find work at once or go to sleep, they do not spin on tiny tasks (an
+//! oversubscribed machine then loses no time to busy-waiting).
+
+use glam::Vec2;
+use rayon::prelude::*;
+
+use super::agents::Agents;
+use super::boids::{self, BoidsParams};
+use super::fov::{self, Fov};
+use super::forces::{self, ForceParams};
+use super::grid::{Grid, Neighbour};
+use super::obstacles::Obstacles;
+use super::orca::{self, OrcaParams};
+use super::steering::{Steering, World};
+use crate::{Error, Result};
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Model {
+    Orca(OrcaParams),
+    Boids(BoidsParams),
+    Forces(ForceParams),
+}
+
+impl Model {
+    fn range(&self) -> f32 {
+        match self {
+            Model::Orca(p) => p.neighbour_dist,
+            Model::Boids(p) => p.range(),
+            Model::Forces(p) => p.range,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimParams {
+    /// Fixed time step (s).
+    pub dt: f32,
+    pub model: Model,
+    pub fov: Option<Fov>,
+    /// Worker threads; 1 runs on the calling thread.
+    pub threads: usize,
+    /// Deterministic perturbation of the preferred velocities (m/s) that breaks the perfect
+    /// symmetries where ORCA would otherwise deadlock (head-on pairs, crossing groups). Every
+    /// agent turns the same small angle to its right and gets a tiny jitter from its id and
+    /// the step number.
+    pub keep_right: f32,
+    pub jitter: f32,
+}
+
+impl Default for SimParams {
+    fn default() -> Self {
+        SimParams { dt: 0.25, model: Model::Orca(OrcaParams::default()), fov: None, threads: 1, keep_right: 0.0, jitter: 0.0 }
+    }
+}
+
+/// What the boids and force models read: the agents, the grid over them, the field of view.
+pub struct Neighbourhood<'a> {
+    pub agents: &'a Agents,
+    pub grid: &'a Grid,
+    pub fov: Option<&'a Fov>,
+}
+
+impl Neighbourhood<'_> {
+    /// The nearest `k` visible neighbours of agent `i` within `range`.
+    pub fn neighbours(&self, i: usize, range: f32, k: usize, out: &mut Vec<Neighbour>) {
+        let a = self.agents;
+        let p = a.position[i];
+        let h = fov::heading(a.velocity[i], a.pref_velocity[i]);
+        self.grid.k_nearest(
+            p,
+            range,
+            k,
+            0.0,
+            |j, q, d2| j as usize != i && self.fov.is_none_or(|f| f.sees(p, h, q, d2)),
+            out,
+        );
+    }
+}
+
+pub struct Sim {
+    pub agents: Agents,
+    pub obstacles: Obstacles,
+    /// Steering programs; `agents.steering[i]` indexes this table.
+    pub steering: Vec<Steering>,
+    params: SimParams,
+    grid: Grid,
+    new_velocity: Vec<Vec2>,
+    scratch: orca::Scratch,
+    pool: Option<rayon::ThreadPool>,
+    step: u64,
+}
+
+/// Agents per parallel task: big enough that scheduling is negligible.
+const CHUNK: usize = 256;
+
+impl Sim {
+    pub fn new(params: SimParams) -> Result<Sim> {
+        if !(params.dt > 0.0 && params.dt.is_finite()) {
+            return Err(Error::invalid("dt", format!("must be positive, got {}", params.dt)));
+        }
+        if params.threads == 0 {
+            return Err(Error::invalid("threads", "must be at least 1"));
+        }
+        let range = params.model.range();
+        if !(range > 0.0 && range.is_finite()) {
+            return Err(Error::invalid("model range", format!("must be positive, got {range}")));
+        }
+        let pool = if params.threads > 1 {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(params.threads)
+                .build()
+                .map_err(|e| Error::invalid("threads", e.to_string()))?;
+            Some(pool)
+        } else {
+            None
+        };
+        Ok(Sim {
+            agents: Agents::default(),
+            obstacles: Obstacles::default(),
+            steering: vec![Steering::default()],
+            params,
+            grid: Grid::default(),
+            new_velocity: Vec::new(),
+            scratch: orca::Scratch::default(),
+            pool,
+            step: 0,
+        })
+    }
+
+    pub fn params(&self) -> &SimParams {
+        &self.params
+    }
+
+    pub fn step_count(&self) -> u64 {
+        self.step
+    }
+
+    pub fn time(&self) -> f32 {
+        self.step as f32 * self.params.dt
+    }
+
+    /// The grid as built at the start of the last step.
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+
+    /// Advances one time step.
+    pub fn step(&mut self) -> Result<()> {
+        let n = self.agents.len();
+        if let Some(&bad) = self.agents.steering.iter().find(|&&s| s as usize >= self.steering.len()) {
+            return Err(Error::invalid("agent.steering", format!("program {bad} does not exist")));
+        }
+        let range = self.params.model.range();
+        // Cells of half the search range: the ring search then visits few empty cells when
+        // sparse and few far points when dense.
+        self.grid.build(&self.agents.position, range * 0.5);
+        self.preferred_velocities();
+
+        self.new_velocity.resize(n, Vec2::ZERO);
+        let dt = self.params.dt;
+        let mut out = std::mem::take(&mut self.new_velocity);
+        {
+            let agents = &self.agents;
+            let grid = &self.grid;
+            let obstacles = &self.obstacles;
+            let fov = self.params.fov.as_ref();
+            match &self.params.model {
+                Model::Orca(p) => {
+                    let max_r = agents.max_radius();
+                    let max_v = agents.max_speed.iter().fold(0.0f32, |m, &s| m.max(s));
+                    let contact = 2.0 * max_r + 2.0 * max_v * dt;
+                    let ctx = orca::Context {
+                        agents,
+                        grid,
+                        obstacles,
+                        params: p,
+                        fov,
+                        dt,
+                        contact_sq: contact * contact,
+                    };
+                    run(&self.pool, &mut out, &mut self.scratch, |i, s| orca::velocity(&ctx, i, s));
+                }
+                Model::Boids(p) => {
+                    let nb = Neighbourhood { agents, grid, fov };
+                    run(&self.pool, &mut out, &mut self.scratch, |i, s| {
+                        let acc = boids::acceleration(&nb, i, p, s.neighbours());
+                        (agents.velocity[i] + acc * dt).clamp_length_max(agents.max_speed[i])
+                    });
+                }
+                Model::Forces(p) => {
+                    let nb = Neighbourhood { agents, grid, fov };
+                    run(&self.pool, &mut out, &mut self.scratch, |i, s| {
+                        let acc = forces::acceleration(&nb, i, p, s.neighbours());
+                        (agents.velocity[i] + acc * dt).clamp_length_max(agents.max_speed[i])
+                    });
+                }
+            }
+        }
+        for i in 0..n {
+            let v = out[i];
+            self.agents.velocity[i] = v;
+            self.agents.position[i] += v * dt;
+        }
+        self.new_velocity = out;
+        self.step += 1;
+        Ok(())
+    }
+
+    fn preferred_velocities(&mut self) {
+        let world = World { agents: &self.agents, obstacles: &self.obstacles, time: self.time() };
+        let (keep_right, jitter, step) = (self.params.keep_right, self.params.jitter, self.step);
+        let steering = &self.steering;
+        let mut out = std::mem::take(&mut self.new_velocity);
+        out.resize(self.agents.len(), Vec2::ZERO);
+        run(&self.pool, &mut out, &mut self.scratch, |i, _| {
+            let mut v = steering[world.agents.steering[i] as usize].preferred_velocity(&world, i);
+            if keep_right != 0.0 {
+                v += v.normalize_or_zero().perp() * -keep_right;
+            }
+            if jitter != 0.0 {
+                let h = hash(world.agents.id[i] as u64, step);
+                let angle = (h & 0xFFFF) as f32 * (std::f32::consts::TAU / 65536.0);
+                let mag = ((h >> 16) & 0xFFFF) as f32 / 65536.0 * jitter;
+                v += Vec2::from_angle(angle) * mag;
+            }
+            v
+        });
+        self.agents.pref_velocity.copy_from_slice(&out);
+        self.new_velocity = out;
+    }
+}
+
+/// SplitMix64 of the pair: a reproducible pseudo-random number per agent and step.
+fn hash(a: u64, b: u64) -> u64 {
+    let mut z = a.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ b.wrapping_add(0xD1B5_4A32_D192_ED03);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// `out[i] = f(i, scratch)` for every agent, in parallel chunks when a pool exists.
+fn run<F>(pool: &Option<rayon::ThreadPool>, out: &mut [Vec2], scratch: &mut orca::Scratch, f: F)
+where
+    F: Fn(usize, &mut orca::Scratch) -> Vec2 + Sync,
+{
+    match pool {
+        None => {
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = f(i, scratch);
+            }
+        }
+        Some(pool) => pool.install(|| {
+            out.par_chunks_mut(CHUNK).enumerate().for_each_init(orca::Scratch::default, |s, (c, chunk)| {
+                for (k, o) in chunk.iter_mut().enumerate() {
+                    *o = f(c * CHUNK + k, s);
+                }
+            })
+        }),
+    }
+}
