@@ -44,7 +44,12 @@ pub fn run(args: Args) -> CmdResult {
         return super::bench_crowd::run(&[args.agents], args.threads);
     }
     let model = args.model.as_deref().map(str::parse::<ModelKind>).transpose()?;
-    let options = Options { agents: args.agents, model, seed: args.seed, threads: args.threads };
+    let options = Options {
+        agents: args.agents,
+        model,
+        seed: args.seed,
+        threads: args.threads,
+    };
     let mut scenario = scenarios::build(&args.scenario, &options)?;
     let sim = &mut scenario.sim;
     let limit = args.steps.unwrap_or(scenario.max_steps);
@@ -63,7 +68,17 @@ pub fn run(args: Args) -> CmdResult {
         let a = &sim.agents;
         for i in 0..a.len() {
             let (p, v) = (a.position[i], a.velocity[i]);
-            writeln!(csv, "{},{},{},{},{},{},{}", sim.step_count(), sim.time(), a.id[i], p.x, p.y, v.x, v.y)?;
+            writeln!(
+                csv,
+                "{},{},{},{},{},{},{}",
+                sim.step_count(),
+                sim.time(),
+                a.id[i],
+                p.x,
+                p.y,
+                v.x,
+                v.y
+            )?;
         }
         Ok(())
     };
@@ -104,11 +119,22 @@ pub fn run(args: Args) -> CmdResult {
     let polarisation = rigkit::crowd::metrics::polarisation(&sim.agents.velocity);
     let json = report_json(&args, &report, polarisation, seconds);
     let json_path = args.out.join("metrics.json");
-    std::fs::write(&json_path, serde_json::to_string_pretty(&json)? + "\n").map_err(|e| rigkit::Error::io(&json_path, e))?;
+    std::fs::write(&json_path, serde_json::to_string_pretty(&json)? + "\n")
+        .map_err(|e| rigkit::Error::io(&json_path, e))?;
     let png_path = args.out.join("trajectories.png");
-    draw(&png_path, &paths, sim, &format!("{} — {} agents, {} steps", args.scenario, n, sim.step_count()))?;
+    draw(
+        &png_path,
+        &paths,
+        sim,
+        &format!("{} — {} agents, {} steps", args.scenario, n, sim.step_count()),
+    )?;
     println!("{}", serde_json::to_string_pretty(&json)?);
-    println!("wrote {}, {}, {}", csv_path.display(), json_path.display(), png_path.display());
+    println!(
+        "wrote {}, {}, {}",
+        csv_path.display(),
+        json_path.display(),
+        png_path.display()
+    );
     Ok(())
 }
 
@@ -144,7 +170,10 @@ fn font() -> bool {
     *FONT.get_or_init(|| {
         let path = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
         match std::fs::read(path) {
-            Ok(bytes) => plotters::style::register_font("sans-serif", FontStyle::Normal, Box::leak(bytes.into_boxed_slice())).is_ok(),
+            Ok(bytes) => {
+                plotters::style::register_font("sans-serif", FontStyle::Normal, Box::leak(bytes.into_boxed_slice()))
+                    .is_ok()
+            }
             Err(_) => false,
         }
     })
@@ -172,14 +201,21 @@ fn draw(path: &std::path::Path, paths: &[Vec<Vec2>], sim: &rigkit::crowd::Sim, t
     let pad = (hi - lo).max_element() * 0.03 + 1.0;
     let (lo, hi) = (lo - pad, hi + pad);
     let aspect = ((hi.y - lo.y) / (hi.x - lo.x)).clamp(0.1, 10.0);
-    let (w, h) = if aspect >= 1.0 { ((1200.0 / aspect) as u32, 1200) } else { (1600, (1600.0 * aspect).max(300.0) as u32) };
+    let (w, h) = if aspect >= 1.0 {
+        ((1200.0 / aspect) as u32, 1200)
+    } else {
+        (1600, (1600.0 * aspect).max(300.0) as u32)
+    };
     let root = BitMapBackend::new(path, (w.max(300), h)).into_drawing_area();
     root.fill(&WHITE)?;
     let has_font = font();
     let mut builder = ChartBuilder::on(&root);
     builder.margin(10);
     if has_font {
-        builder.caption(title, ("sans-serif", 22)).x_label_area_size(30).y_label_area_size(40);
+        builder
+            .caption(title, ("sans-serif", 22))
+            .x_label_area_size(30)
+            .y_label_area_size(40);
     }
     let mut chart = builder.build_cartesian_2d(lo.x..hi.x, lo.y..hi.y)?;
     if has_font {
@@ -190,7 +226,10 @@ fn draw(path: &std::path::Path, paths: &[Vec<Vec2>], sim: &rigkit::crowd::Sim, t
         if *closed {
             chart.draw_series(std::iter::once(Polygon::new(pts, RGBColor(150, 150, 150).filled())))?;
         } else {
-            chart.draw_series(std::iter::once(PathElement::new(pts, RGBColor(90, 90, 90).stroke_width(4))))?;
+            chart.draw_series(std::iter::once(PathElement::new(
+                pts,
+                RGBColor(90, 90, 90).stroke_width(4),
+            )))?;
         }
     }
     let centre = (lo + hi) * 0.5;

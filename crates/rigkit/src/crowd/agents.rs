@@ -72,13 +72,22 @@ impl Agents {
             return Err(Error::invalid("agent", "position, velocity and goal must be finite"));
         }
         if !(def.radius > 0.0 && def.radius.is_finite()) {
-            return Err(Error::invalid("agent.radius", format!("must be positive, got {}", def.radius)));
+            return Err(Error::invalid(
+                "agent.radius",
+                format!("must be positive, got {}", def.radius),
+            ));
         }
         if !(def.max_speed >= 0.0 && def.max_speed.is_finite() && def.pref_speed >= 0.0 && def.pref_speed.is_finite()) {
-            return Err(Error::invalid("agent.max_speed", "speeds must be finite and non-negative"));
+            return Err(Error::invalid(
+                "agent.max_speed",
+                "speeds must be finite and non-negative",
+            ));
         }
         if !(0.0..=1.0).contains(&def.responsibility) {
-            return Err(Error::invalid("agent.responsibility", format!("must be in [0, 1], got {}", def.responsibility)));
+            return Err(Error::invalid(
+                "agent.responsibility",
+                format!("must be in [0, 1], got {}", def.responsibility),
+            ));
         }
         let id = self.slot.len() as u32;
         self.slot.push(self.len() as u32);
@@ -98,7 +107,10 @@ impl Agents {
     /// Removes the agent at `index`; the last agent takes its place.
     pub fn remove(&mut self, index: usize) -> Result<()> {
         if index >= self.len() {
-            return Err(Error::invalid("agent index", format!("{index} out of range (have {})", self.len())));
+            return Err(Error::invalid(
+                "agent index",
+                format!("{index} out of range (have {})", self.len()),
+            ));
         }
         self.slot[self.id[index] as usize] = u32::MAX;
         self.id.swap_remove(index);
@@ -119,7 +131,10 @@ impl Agents {
 
     /// Index of the agent with stable id `id`.
     pub fn index_of(&self, id: u32) -> Option<usize> {
-        self.slot.get(id as usize).filter(|&&s| s != u32::MAX).map(|&s| s as usize)
+        self.slot
+            .get(id as usize)
+            .filter(|&&s| s != u32::MAX)
+            .map(|&s| s as usize)
     }
 
     pub fn max_radius(&self) -> f32 {
@@ -135,7 +150,11 @@ mod tests {
     fn add_remove_keeps_ids() {
         let mut a = Agents::default();
         for k in 0..4 {
-            a.add(&AgentDef { position: Vec2::splat(k as f32), ..Default::default() }).unwrap();
+            a.add(&AgentDef {
+                position: Vec2::splat(k as f32),
+                ..Default::default()
+            })
+            .unwrap();
         }
         a.remove(1).unwrap();
         assert_eq!(a.len(), 3);
@@ -143,7 +162,17 @@ mod tests {
         let i = a.index_of(3).unwrap();
         assert_eq!(a.position[i], Vec2::splat(3.0));
         assert!(a.remove(7).is_err());
-        assert!(a.add(&AgentDef { radius: -1.0, ..Default::default() }).is_err());
-        assert!(a.add(&AgentDef { position: Vec2::NAN, ..Default::default() }).is_err());
+        assert!(a
+            .add(&AgentDef {
+                radius: -1.0,
+                ..Default::default()
+            })
+            .is_err());
+        assert!(a
+            .add(&AgentDef {
+                position: Vec2::NAN,
+                ..Default::default()
+            })
+            .is_err());
     }
 }

@@ -29,9 +29,18 @@ pub struct BoidsParams {
 impl Default for BoidsParams {
     fn default() -> Self {
         BoidsParams {
-            separation: Rule { weight: 3.0, radius: 2.0 },
-            alignment: Rule { weight: 1.0, radius: 6.0 },
-            cohesion: Rule { weight: 0.6, radius: 6.0 },
+            separation: Rule {
+                weight: 3.0,
+                radius: 2.0,
+            },
+            alignment: Rule {
+                weight: 1.0,
+                radius: 6.0,
+            },
+            cohesion: Rule {
+                weight: 0.6,
+                radius: 6.0,
+            },
             preferred: 0.5,
             max_force: 4.0,
             max_neighbours: 12,
@@ -41,7 +50,10 @@ impl Default for BoidsParams {
 
 impl BoidsParams {
     pub fn range(&self) -> f32 {
-        self.separation.radius.max(self.alignment.radius).max(self.cohesion.radius)
+        self.separation
+            .radius
+            .max(self.alignment.radius)
+            .max(self.cohesion.radius)
     }
 }
 

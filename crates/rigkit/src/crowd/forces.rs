@@ -49,7 +49,13 @@ pub struct ForceParams {
 impl Default for ForceParams {
     fn default() -> Self {
         ForceParams {
-            profiles: vec![(Profile::InverseDistance { strength: 0.6, power: 1.0 }, 1.0)],
+            profiles: vec![(
+                Profile::InverseDistance {
+                    strength: 0.6,
+                    power: 1.0,
+                },
+                1.0,
+            )],
             range: 4.0,
             max_neighbours: 16,
             relaxation: 0.5,
@@ -69,7 +75,11 @@ pub fn acceleration(n: &Neighbourhood, i: usize, params: &ForceParams, neighbour
         let d = d2.sqrt();
         let dir = if d > 0.0 { (p - a.position[j]) / d } else { Vec2::X };
         let combined = a.radius[i] + a.radius[j];
-        let m: f32 = params.profiles.iter().map(|(prof, w)| w * prof.magnitude(d, combined)).sum();
+        let m: f32 = params
+            .profiles
+            .iter()
+            .map(|(prof, w)| w * prof.magnitude(d, combined))
+            .sum();
         acc += m * dir;
     }
     acc.clamp_length_max(params.max_force)
@@ -90,9 +100,15 @@ mod tests {
         let d_min = (26.0f32 / 7.0).powf(1.0 / 6.0) * sigma;
         let f = |d: f32| lj.magnitude(d, 1.0);
         assert!(f(d_min) < f(d_min - 0.01) && f(d_min) < f(d_min + 0.01));
-        let g = Profile::Gaussian { amplitude: 2.0, sigma: 0.5 };
+        let g = Profile::Gaussian {
+            amplitude: 2.0,
+            sigma: 0.5,
+        };
         assert!((g.magnitude(0.5 * (2.0 * 2f32.ln()).sqrt(), 0.0) - 1.0).abs() < 1e-5);
-        let inv = Profile::InverseDistance { strength: 1.0, power: 2.0 };
+        let inv = Profile::InverseDistance {
+            strength: 1.0,
+            power: 2.0,
+        };
         assert!((inv.magnitude(1.5, 1.0) - 4.0).abs() < 1e-5);
     }
 }

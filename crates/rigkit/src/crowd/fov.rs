@@ -20,7 +20,10 @@ impl Fov {
         if !(range > 0.0) {
             return Err(Error::invalid("fov.range", format!("must be positive, got {range}")));
         }
-        Ok(Fov { cos_half_angle: (angle * 0.5).cos(), range_sq: range * range })
+        Ok(Fov {
+            cos_half_angle: (angle * 0.5).cos(),
+            range_sq: range * range,
+        })
     }
 
     /// Whether an agent at `p` heading along unit `heading` sees a neighbour at `q`
@@ -44,7 +47,10 @@ impl Fov {
 /// Where an agent looks: along its velocity, or its preferred velocity when standing still.
 #[inline]
 pub fn heading(velocity: Vec2, pref_velocity: Vec2) -> Vec2 {
-    velocity.try_normalize().or_else(|| pref_velocity.try_normalize()).unwrap_or(Vec2::X)
+    velocity
+        .try_normalize()
+        .or_else(|| pref_velocity.try_normalize())
+        .unwrap_or(Vec2::X)
 }
 
 #[cfg(test)]

@@ -138,7 +138,10 @@ mod tests {
     use super::*;
 
     fn line(px: f32, py: f32, dx: f32, dy: f32) -> Line {
-        Line { point: Vec2::new(px, py), direction: Vec2::new(dx, dy).normalize() }
+        Line {
+            point: Vec2::new(px, py),
+            direction: Vec2::new(dx, dy).normalize(),
+        }
     }
 
     /// Closed forms: no lines gives the clamped target; one line gives the projection of the
@@ -170,7 +173,10 @@ mod tests {
             let lines: Vec<Line> = (0..4)
                 .map(|_| {
                     let p = Vec2::new(rnd(), rnd()) * 0.8;
-                    Line { point: p, direction: Vec2::new(rnd(), rnd()).normalize_or(Vec2::X) }
+                    Line {
+                        point: p,
+                        direction: Vec2::new(rnd(), rnd()).normalize_or(Vec2::X),
+                    }
                 })
                 .collect();
             let target = Vec2::new(rnd(), rnd()) * 1.5;
@@ -201,7 +207,14 @@ mod tests {
                 // The 3D program returns the least-violating velocity: no lattice point is better.
                 let mut scratch = Vec::new();
                 let mut w = v;
-                solve_3d(&lines, 0, solve_2d(&lines, 1.0, target, false, &mut w), 1.0, &mut w, &mut scratch);
+                solve_3d(
+                    &lines,
+                    0,
+                    solve_2d(&lines, 1.0, target, false, &mut w),
+                    1.0,
+                    &mut w,
+                    &mut scratch,
+                );
                 let worst = |c: Vec2| lines.iter().map(|l| violation(l, c)).fold(f32::MIN, f32::max);
                 let mut lattice_best = f32::MAX;
                 for a in 0..=n {
@@ -212,7 +225,12 @@ mod tests {
                         }
                     }
                 }
-                assert!(worst(w) <= lattice_best + 1e-3, "3D: {} vs lattice {}", worst(w), lattice_best);
+                assert!(
+                    worst(w) <= lattice_best + 1e-3,
+                    "3D: {} vs lattice {}",
+                    worst(w),
+                    lattice_best
+                );
             }
         }
     }

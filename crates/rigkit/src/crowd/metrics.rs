@@ -20,7 +20,11 @@ pub struct MetricParams {
 
 impl Default for MetricParams {
     fn default() -> Self {
-        MetricParams { goal_tolerance: None, stall_speed: 0.05, stall_time: 10.0 }
+        MetricParams {
+            goal_tolerance: None,
+            stall_speed: 0.05,
+            stall_time: 10.0,
+        }
     }
 }
 
@@ -175,7 +179,10 @@ impl Metrics {
         let first = self.steps + 1 - self.arrivals_by_step.len() as u64;
         let reach = |frac: f64| {
             let need = (frac * n as f64).ceil() as u64;
-            self.arrivals_by_step.iter().position(|&c| c >= need).map(|k| first + k as u64)
+            self.arrivals_by_step
+                .iter()
+                .position(|&c| c >= need)
+                .map(|k| first + k as u64)
         };
         let mut pref_speed = vec![0.0f32; n];
         let mut goal = vec![Vec2::ZERO; n];
@@ -198,7 +205,13 @@ impl Metrics {
                 }
             }
         }
-        let mean = |v: &[f32]| if v.is_empty() { 0.0 } else { v.iter().map(|&x| x as f64).sum::<f64>() as f32 / v.len() as f32 };
+        let mean = |v: &[f32]| {
+            if v.is_empty() {
+                0.0
+            } else {
+                v.iter().map(|&x| x as f64).sum::<f64>() as f32 / v.len() as f32
+            }
+        };
         Report {
             agents: n,
             steps: self.steps,

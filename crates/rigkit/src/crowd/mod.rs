@@ -8,6 +8,7 @@
 
 pub mod agents;
 pub mod boids;
+pub mod contacts;
 pub mod forces;
 pub mod fov;
 pub mod grid;

@@ -94,14 +94,20 @@ impl Obstacles {
 
 fn check(vertices: &[Vec2], min: usize, what: &str) -> Result<()> {
     if vertices.len() < min {
-        return Err(Error::invalid(what, format!("needs at least {min} vertices, got {}", vertices.len())));
+        return Err(Error::invalid(
+            what,
+            format!("needs at least {min} vertices, got {}", vertices.len()),
+        ));
     }
     if let Some(i) = vertices.iter().position(|v| !v.is_finite()) {
         return Err(Error::invalid(format!("{what} vertex {i}"), "is not finite"));
     }
     for i in 0..vertices.len() - 1 {
         if vertices[i] == vertices[i + 1] {
-            return Err(Error::invalid(format!("{what} vertex {}", i + 1), "repeats the previous vertex"));
+            return Err(Error::invalid(
+                format!("{what} vertex {}", i + 1),
+                "repeats the previous vertex",
+            ));
         }
     }
     Ok(())
@@ -112,7 +118,11 @@ fn check(vertices: &[Vec2], min: usize, what: &str) -> Result<()> {
 pub fn segment_distance_sq(p: Vec2, a: Vec2, b: Vec2) -> f32 {
     let ab = b - a;
     let len_sq = ab.length_squared();
-    let t = if len_sq > 0.0 { ((p - a).dot(ab) / len_sq).clamp(0.0, 1.0) } else { 0.0 };
+    let t = if len_sq > 0.0 {
+        ((p - a).dot(ab) / len_sq).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     (p - (a + t * ab)).length_squared()
 }
 
@@ -124,13 +134,19 @@ mod tests {
     fn winding_convexity_and_containment() {
         let mut o = Obstacles::default();
         // Clockwise square: stored counter-clockwise, all corners convex.
-        let sq = [Vec2::new(0.0, 0.0), Vec2::new(0.0, 1.0), Vec2::new(1.0, 1.0), Vec2::new(1.0, 0.0)];
+        let sq = [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(0.0, 1.0),
+            Vec2::new(1.0, 1.0),
+            Vec2::new(1.0, 0.0),
+        ];
         o.add_polygon(&sq).unwrap();
         assert!(o.convex.iter().all(|&c| c));
         assert!(signed_area(&o.point) > 0.0);
         assert!(o.contains(Vec2::new(0.5, 0.5)) && !o.contains(Vec2::new(1.5, 0.5)));
         // An L-shaped wall: the bend is convex on one side, concave on the other.
-        o.add_polyline(&[Vec2::new(5.0, 0.0), Vec2::new(6.0, 0.0), Vec2::new(6.0, 1.0)]).unwrap();
+        o.add_polyline(&[Vec2::new(5.0, 0.0), Vec2::new(6.0, 0.0), Vec2::new(6.0, 1.0)])
+            .unwrap();
         assert_eq!(o.point.len(), 8);
         assert_eq!(o.convex[4..].iter().filter(|&&c| !c).count(), 1);
         assert!((o.distance(Vec2::new(6.5, 0.5)) - 0.5).abs() < 1e-6);

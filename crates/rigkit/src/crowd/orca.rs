@@ -26,7 +26,12 @@ pub struct OrcaParams {
 
 impl Default for OrcaParams {
     fn default() -> Self {
-        OrcaParams { neighbour_dist: 15.0, max_neighbours: 10, time_horizon: 10.0, time_horizon_obst: 10.0 }
+        OrcaParams {
+            neighbour_dist: 15.0,
+            max_neighbours: 10,
+            time_horizon: 10.0,
+            time_horizon_obst: 10.0,
+        }
     }
 }
 
@@ -66,9 +71,23 @@ pub fn velocity(ctx: &Context, i: usize, scratch: &mut Scratch) -> Vec2 {
     if a.responsibility[i] <= 0.0 {
         return pref.clamp_length_max(max_speed);
     }
-    let Scratch { lines, projected, neighbours, edges } = scratch;
+    let Scratch {
+        lines,
+        projected,
+        neighbours,
+        edges,
+    } = scratch;
     lines.clear();
-    obstacle_lines(ctx.obstacles, p, v, r, max_speed, ctx.params.time_horizon_obst, edges, lines);
+    obstacle_lines(
+        ctx.obstacles,
+        p,
+        v,
+        r,
+        max_speed,
+        ctx.params.time_horizon_obst,
+        edges,
+        lines,
+    );
     let obstacle_count = lines.len();
 
     let heading = ctx.fov.map(|_| super::fov::heading(v, pref));
@@ -81,29 +100,87 @@ pub fn velocity(ctx: &Context, i: usize, scratch: &mut Scratch) -> Vec2 {
         neighbours,
     );
     let inv_horizon = 1.0 / ctx.params.time_horizon;
+    let inv_dt = 1.0 / ctx.dt;
+    // Safety half-planes first: neighbours that could touch within this step get a half-plane
+    // with the time step as horizon, kept hard when the full program is infeasible. The 3D
+    // fallback then trades off far neighbours, never the contact ones (plain ORCA relaxes both
+    // alike, which is where its overlaps in dense crowds come from).
+    for &(d2, j) in neighbours.iter() {
+        let j = j as usize;
+        let combined = r + a.radius[j];
+        let reach = combined + (max_speed + a.max_speed[j]) * ctx.dt;
+        if d2 < reach * reach {
+            let (rel_pos, rel_vel) = (a.position[j] - p, v - a.velocity[j]);
+            lines.push(agent_line(
+                rel_pos,
+                rel_vel,
+                combined,
+                inv_dt,
+                inv_dt,
+                v,
+                share(a, i, j),
+            ));
+        }
+    }
+    let hard = lines.len();
     for &(_, j) in neighbours.iter() {
         let j = j as usize;
-        let rel_pos = a.position[j] - p;
-        let rel_vel = v - a.velocity[j];
-        let combined = r + a.radius[j];
-        let (ri, rj) = (a.responsibility[i], a.responsibility[j]);
-        let share = if ri + rj > 0.0 { ri / (ri + rj) } else { 0.5 };
-        lines.push(agent_line(rel_pos, rel_vel, combined, inv_horizon, 1.0 / ctx.dt, v, share));
+        let (rel_pos, rel_vel) = (a.position[j] - p, v - a.velocity[j]);
+        lines.push(agent_line(
+            rel_pos,
+            rel_vel,
+            r + a.radius[j],
+            inv_horizon,
+            inv_dt,
+            v,
+            share(a, i, j),
+        ));
     }
 
     let mut result = Vec2::ZERO;
     let failed = solve_2d(lines, max_speed, pref, false, &mut result);
-    if failed < lines.len() {
-        solve_3d(lines, obstacle_count, failed, max_speed, &mut result, projected);
+    if failed < hard {
+        // Even the contact half-planes conflict: violate them least, obstacles hard.
+        solve_3d(
+            &lines[..hard],
+            obstacle_count,
+            failed,
+            max_speed,
+            &mut result,
+            projected,
+        );
+    } else if failed < lines.len() {
+        solve_3d(lines, hard, failed, max_speed, &mut result, projected);
     }
     result
+}
+
+const SEPARATE_IN_ONE_STEP: bool = false;
+
+/// Agent `i`'s share of the avoidance between `i` and `j`.
+#[inline]
+fn share(a: &Agents, i: usize, j: usize) -> f32 {
+    let (ri, rj) = (a.responsibility[i], a.responsibility[j]);
+    if ri + rj > 0.0 {
+        ri / (ri + rj)
+    } else {
+        0.5
+    }
 }
 
 /// The half-plane of velocities that avoid one neighbour for the time horizon, taking `share`
 /// of the needed change (section 4 of the paper). When the two already overlap, the horizon is
 /// the time step: the half-plane then pushes them apart within one step.
 #[inline]
-pub fn agent_line(rel_pos: Vec2, rel_vel: Vec2, combined: f32, inv_horizon: f32, inv_dt: f32, v: Vec2, share: f32) -> Line {
+pub fn agent_line(
+    rel_pos: Vec2,
+    rel_vel: Vec2,
+    combined: f32,
+    inv_horizon: f32,
+    inv_dt: f32,
+    v: Vec2,
+    share: f32,
+) -> Line {
     let dist_sq = rel_pos.length_squared();
     let combined_sq = combined * combined;
     let (direction, u);
@@ -121,20 +198,39 @@ pub fn agent_line(rel_pos: Vec2, rel_vel: Vec2, combined: f32, inv_horizon: f32,
             // ... on one of the legs of the cone.
             let leg = (dist_sq - combined_sq).sqrt();
             direction = if rel_pos.perp_dot(w) > 0.0 {
-                Vec2::new(rel_pos.x * leg - rel_pos.y * combined, rel_pos.x * combined + rel_pos.y * leg) / dist_sq
+                Vec2::new(
+                    rel_pos.x * leg - rel_pos.y * combined,
+                    rel_pos.x * combined + rel_pos.y * leg,
+                ) / dist_sq
             } else {
-                -Vec2::new(rel_pos.x * leg + rel_pos.y * combined, -rel_pos.x * combined + rel_pos.y * leg) / dist_sq
+                -Vec2::new(
+                    rel_pos.x * leg + rel_pos.y * combined,
+                    -rel_pos.x * combined + rel_pos.y * leg,
+                ) / dist_sq
             };
             u = rel_vel.dot(direction) * direction - rel_vel;
         }
-    } else {
+    } else if SEPARATE_IN_ONE_STEP {
         let w = rel_vel - inv_dt * rel_pos;
         let w_len = w.length();
-        let unit_w = if w_len > 0.0 { w / w_len } else { -rel_pos.normalize_or(Vec2::X) };
+        let unit_w = if w_len > 0.0 {
+            w / w_len
+        } else {
+            -rel_pos.normalize_or(Vec2::X)
+        };
         direction = Vec2::new(unit_w.y, -unit_w.x);
         u = (combined * inv_dt - w_len) * unit_w;
+    } else {
+        // Overlapping: stop approaching (always feasible for all agents at once, unlike
+        // separating within one step); the contact projection separates them.
+        let n = rel_pos.normalize_or(Vec2::X);
+        direction = Vec2::new(n.y, -n.x);
+        u = -rel_vel.dot(n).max(0.0) * n;
     }
-    Line { point: v + share * u, direction }
+    Line {
+        point: v + share * u,
+        direction,
+    }
 }
 
 /// Half-planes for the obstacle edges near `p`, nearest first; an edge whose velocity
@@ -176,9 +272,9 @@ pub fn obstacle_lines(
         let rel2 = obs.point[o2] - p;
         // Skip the edge when its whole velocity obstacle is already forbidden by a half-plane:
         // both cut-off centres at least r / horizon deep on a forbidden side.
-        let covered = lines.iter().any(|l| {
-            violation(l, inv * rel1) >= inv * r - 1e-5 && violation(l, inv * rel2) >= inv * r - 1e-5
-        });
+        let covered = lines
+            .iter()
+            .any(|l| violation(l, inv * rel1) >= inv * r - 1e-5 && violation(l, inv * rel2) >= inv * r - 1e-5);
         if covered {
             continue;
         }
@@ -190,18 +286,27 @@ pub fn obstacle_lines(
         // Already touching: push straight out.
         if s < 0.0 && d1 <= r_sq {
             if obs.convex[o1] {
-                lines.push(Line { point: Vec2::ZERO, direction: Vec2::new(-rel1.y, rel1.x).normalize_or_zero() });
+                lines.push(Line {
+                    point: Vec2::ZERO,
+                    direction: Vec2::new(-rel1.y, rel1.x).normalize_or_zero(),
+                });
             }
             continue;
         }
         if s > 1.0 && d2 <= r_sq {
             if obs.convex[o2] && rel2.perp_dot(obs.direction[o2]) >= 0.0 {
-                lines.push(Line { point: Vec2::ZERO, direction: Vec2::new(-rel2.y, rel2.x).normalize_or_zero() });
+                lines.push(Line {
+                    point: Vec2::ZERO,
+                    direction: Vec2::new(-rel2.y, rel2.x).normalize_or_zero(),
+                });
             }
             continue;
         }
         if (0.0..=1.0).contains(&s) && dist_line <= r_sq {
-            lines.push(Line { point: Vec2::ZERO, direction: -obs.direction[o1] });
+            lines.push(Line {
+                point: Vec2::ZERO,
+                direction: -obs.direction[o1],
+            });
             continue;
         }
 
@@ -230,8 +335,16 @@ pub fn obstacle_lines(
             left_leg = left_of(rel2, d2);
             right_leg = right_of(rel2, d2);
         } else {
-            left_leg = if obs.convex[o1] { left_of(rel1, d1) } else { -obs.direction[o1] };
-            right_leg = if obs.convex[o2] { right_of(rel2, d2) } else { obs.direction[o1] };
+            left_leg = if obs.convex[o1] {
+                left_of(rel1, d1)
+            } else {
+                -obs.direction[o1]
+            };
+            right_leg = if obs.convex[o2] {
+                right_of(rel2, d2)
+            } else {
+                obs.direction[o1]
+            };
         }
         // A leg pointing into the neighbouring edge is replaced by that edge (and is "foreign").
         let left_neighbour = obs.prev[o1] as usize;
@@ -250,34 +363,65 @@ pub fn obstacle_lines(
         let right_cut = inv * (obs.point[o2] - p);
         let cut = right_cut - left_cut;
         let same = o1 == o2;
-        let t = if same { 0.5 } else { (v - left_cut).dot(cut) / cut.length_squared() };
+        let t = if same {
+            0.5
+        } else {
+            (v - left_cut).dot(cut) / cut.length_squared()
+        };
         let t_left = (v - left_cut).dot(left_leg);
         let t_right = (v - right_cut).dot(right_leg);
 
         if (t < 0.0 && t_left < 0.0) || (same && t_left < 0.0 && t_right < 0.0) {
             let w = (v - left_cut).normalize_or_zero();
-            lines.push(Line { point: left_cut + r * inv * w, direction: Vec2::new(w.y, -w.x) });
+            lines.push(Line {
+                point: left_cut + r * inv * w,
+                direction: Vec2::new(w.y, -w.x),
+            });
             continue;
         }
         if t > 1.0 && t_right < 0.0 {
             let w = (v - right_cut).normalize_or_zero();
-            lines.push(Line { point: right_cut + r * inv * w, direction: Vec2::new(w.y, -w.x) });
+            lines.push(Line {
+                point: right_cut + r * inv * w,
+                direction: Vec2::new(w.y, -w.x),
+            });
             continue;
         }
-        let d_cut = if t < 0.0 || t > 1.0 || same { f32::INFINITY } else { (v - (left_cut + t * cut)).length_squared() };
-        let d_left = if t_left < 0.0 { f32::INFINITY } else { (v - (left_cut + t_left * left_leg)).length_squared() };
-        let d_right = if t_right < 0.0 { f32::INFINITY } else { (v - (right_cut + t_right * right_leg)).length_squared() };
+        let d_cut = if t < 0.0 || t > 1.0 || same {
+            f32::INFINITY
+        } else {
+            (v - (left_cut + t * cut)).length_squared()
+        };
+        let d_left = if t_left < 0.0 {
+            f32::INFINITY
+        } else {
+            (v - (left_cut + t_left * left_leg)).length_squared()
+        };
+        let d_right = if t_right < 0.0 {
+            f32::INFINITY
+        } else {
+            (v - (right_cut + t_right * right_leg)).length_squared()
+        };
         if d_cut <= d_left && d_cut <= d_right {
             let direction = -obs.direction[o1];
-            lines.push(Line { point: left_cut + r * inv * Vec2::new(-direction.y, direction.x), direction });
+            lines.push(Line {
+                point: left_cut + r * inv * Vec2::new(-direction.y, direction.x),
+                direction,
+            });
         } else if d_left <= d_right {
             if !left_foreign {
                 let direction = left_leg;
-                lines.push(Line { point: left_cut + r * inv * Vec2::new(-direction.y, direction.x), direction });
+                lines.push(Line {
+                    point: left_cut + r * inv * Vec2::new(-direction.y, direction.x),
+                    direction,
+                });
             }
         } else if !right_foreign {
             let direction = -right_leg;
-            lines.push(Line { point: right_cut + r * inv * Vec2::new(-direction.y, direction.x), direction });
+            lines.push(Line {
+                point: right_cut + r * inv * Vec2::new(-direction.y, direction.x),
+                direction,
+            });
         }
     }
 }

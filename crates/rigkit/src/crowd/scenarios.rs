@@ -31,7 +31,10 @@ impl std::str::FromStr for ModelKind {
             "orca" => Ok(ModelKind::Orca),
             "boids" => Ok(ModelKind::Boids),
             "forces" => Ok(ModelKind::Forces),
-            _ => Err(Error::invalid("model", format!("unknown model {s:?} (orca, boids, forces)"))),
+            _ => Err(Error::invalid(
+                "model",
+                format!("unknown model {s:?} (orca, boids, forces)"),
+            )),
         }
     }
 }
@@ -57,7 +60,10 @@ struct Rng(u64);
 
 impl Rng {
     fn next(&mut self) -> f32 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (self.0 >> 40) as f32 / (1u64 << 24) as f32
     }
     fn symmetric(&mut self) -> f32 {
@@ -76,7 +82,10 @@ pub fn build(name: &str, o: &Options) -> Result<Scenario> {
         "bottleneck" => bottleneck(o),
         "flock" => flock(o),
         "jam" => jam(o),
-        _ => Err(Error::invalid("scenario", format!("unknown scenario {name:?} (one of {})", NAMES.join(", ")))),
+        _ => Err(Error::invalid(
+            "scenario",
+            format!("unknown scenario {name:?} (one of {})", NAMES.join(", ")),
+        )),
     }
 }
 
@@ -105,30 +114,63 @@ fn model(o: &Options, orca: OrcaParams, radius: f32, default: ModelKind) -> Mode
 
 /// The symmetric deadlock breaker used by the ORCA scenarios (see [`SimParams::keep_right`]).
 fn sim_params(o: &Options, dt: f32, model: Model) -> SimParams {
-    SimParams { dt, model, fov: None, threads: o.threads, keep_right: 0.02, jitter: 1e-4 }
+    SimParams {
+        dt,
+        model,
+        fov: None,
+        threads: o.threads,
+        keep_right: 0.02,
+        jitter: 1e-4,
+        contact_sweeps: 16,
+    }
 }
 
 /// RVO2's circle: agents on a ring, each to the antipode; the ring's spacing is its
 /// 250-agent example's (radius 200 m), so the radius grows with the count.
 fn circle(o: &Options) -> Result<Scenario> {
-    let orca = OrcaParams { neighbour_dist: 15.0, max_neighbours: 10, time_horizon: 10.0, time_horizon_obst: 10.0 };
+    let orca = OrcaParams {
+        neighbour_dist: 15.0,
+        max_neighbours: 10,
+        time_horizon: 10.0,
+        time_horizon_obst: 10.0,
+    };
     let mut sim = Sim::new(sim_params(o, 0.25, model(o, orca, 1.5, ModelKind::Orca)))?;
     let ring = (200.0 * o.agents as f32 / 250.0).max(5.0);
     let mut rng = Rng(o.seed.wrapping_mul(0x9E37_79B9).wrapping_add(17));
     for i in 0..o.agents {
         let a = i as f32 * TAU / o.agents as f32;
-        let jitter = if o.seed == 0 { Vec2::ZERO } else { Vec2::new(rng.symmetric(), rng.symmetric()) * 1e-3 };
+        let jitter = if o.seed == 0 {
+            Vec2::ZERO
+        } else {
+            Vec2::new(rng.symmetric(), rng.symmetric()) * 1e-3
+        };
         let p = ring * Vec2::new(a.cos(), a.sin()) + jitter;
-        sim.agents.add(&AgentDef { position: p, goal: -p, radius: 1.5, pref_speed: 1.0, max_speed: 2.0, ..Default::default() })?;
+        sim.agents.add(&AgentDef {
+            position: p,
+            goal: -p,
+            radius: 1.5,
+            pref_speed: 1.0,
+            max_speed: 2.0,
+            ..Default::default()
+        })?;
     }
     let ideal = 2.0 * ring;
-    Ok(Scenario { sim, metrics: MetricParams::default(), max_steps: (ideal / 0.25 * 3.0) as u64 + 400 })
+    Ok(Scenario {
+        sim,
+        metrics: MetricParams::default(),
+        max_steps: (ideal / 0.25 * 3.0) as u64 + 400,
+    })
 }
 
 /// A dense jam for timing: the circle's agents packed on a lattice 3.2 m apart (just over two
 /// radii) in a disc, each heading for its antipode through the crowd.
 fn jam(o: &Options) -> Result<Scenario> {
-    let orca = OrcaParams { neighbour_dist: 15.0, max_neighbours: 10, time_horizon: 10.0, time_horizon_obst: 10.0 };
+    let orca = OrcaParams {
+        neighbour_dist: 15.0,
+        max_neighbours: 10,
+        time_horizon: 10.0,
+        time_horizon_obst: 10.0,
+    };
     let mut sim = Sim::new(sim_params(o, 0.25, model(o, orca, 1.5, ModelKind::Orca)))?;
     let spacing = 3.2;
     let disc = (o.agents as f32 / std::f32::consts::PI).sqrt() * spacing;
@@ -136,16 +178,37 @@ fn jam(o: &Options) -> Result<Scenario> {
     let mut cells: Vec<Vec2> = (-side..=side)
         .flat_map(|i| (-side..=side).map(move |j| Vec2::new(i as f32, j as f32) * spacing))
         .collect();
-    cells.sort_by(|a, b| a.length_squared().total_cmp(&b.length_squared()).then(a.x.total_cmp(&b.x)).then(a.y.total_cmp(&b.y)));
+    cells.sort_by(|a, b| {
+        a.length_squared()
+            .total_cmp(&b.length_squared())
+            .then(a.x.total_cmp(&b.x))
+            .then(a.y.total_cmp(&b.y))
+    });
     for &p in cells.iter().take(o.agents) {
-        sim.agents.add(&AgentDef { position: p, goal: -p, radius: 1.5, pref_speed: 1.0, max_speed: 2.0, ..Default::default() })?;
+        sim.agents.add(&AgentDef {
+            position: p,
+            goal: -p,
+            radius: 1.5,
+            pref_speed: 1.0,
+            max_speed: 2.0,
+            ..Default::default()
+        })?;
     }
-    Ok(Scenario { sim, metrics: MetricParams::default(), max_steps: 20000 })
+    Ok(Scenario {
+        sim,
+        metrics: MetricParams::default(),
+        max_steps: 20000,
+    })
 }
 
 /// RVO2's blocks: four groups in the corners cross diagonally between four square obstacles.
 fn blocks(o: &Options) -> Result<Scenario> {
-    let orca = OrcaParams { neighbour_dist: 15.0, max_neighbours: 10, time_horizon: 5.0, time_horizon_obst: 5.0 };
+    let orca = OrcaParams {
+        neighbour_dist: 15.0,
+        max_neighbours: 10,
+        time_horizon: 5.0,
+        time_horizon_obst: 5.0,
+    };
     let mut sim = Sim::new(sim_params(o, 0.25, model(o, orca, 2.0, ModelKind::Orca)))?;
     let per = o.agents.div_ceil(4);
     let side = (per as f32).sqrt().ceil() as usize;
@@ -159,30 +222,60 @@ fn blocks(o: &Options) -> Result<Scenario> {
                 }
                 let p = Vec2::new(sx * off.x, sy * off.y);
                 let goal = Vec2::new(-sx * 75.0, -sy * 75.0);
-                sim.agents.add(&AgentDef { position: p, goal, radius: 2.0, pref_speed: 1.0, max_speed: 2.0, ..Default::default() })?;
+                sim.agents.add(&AgentDef {
+                    position: p,
+                    goal,
+                    radius: 2.0,
+                    pref_speed: 1.0,
+                    max_speed: 2.0,
+                    ..Default::default()
+                })?;
                 added += 1;
             }
         }
     }
     for (sx, sy) in [(-1.0f32, 1.0f32), (1.0, 1.0), (1.0, -1.0), (-1.0, -1.0)] {
         let (x0, x1, y0, y1) = (10.0 * sx, 40.0 * sx, 10.0 * sy, 40.0 * sy);
-        sim.obstacles.add_polygon(&[Vec2::new(x0, y0), Vec2::new(x1, y0), Vec2::new(x1, y1), Vec2::new(x0, y1)])?;
+        sim.obstacles.add_polygon(&[
+            Vec2::new(x0, y0),
+            Vec2::new(x1, y0),
+            Vec2::new(x1, y1),
+            Vec2::new(x0, y1),
+        ])?;
     }
-    let metrics = MetricParams { goal_tolerance: Some(20.0), ..Default::default() };
-    Ok(Scenario { sim, metrics, max_steps: 4000 })
+    let metrics = MetricParams {
+        goal_tolerance: Some(20.0),
+        ..Default::default()
+    };
+    Ok(Scenario {
+        sim,
+        metrics,
+        max_steps: 4000,
+    })
 }
 
 /// Human-scale ORCA settings for the corridor and the door.
 fn pedestrians() -> OrcaParams {
-    OrcaParams { neighbour_dist: 5.0, max_neighbours: 10, time_horizon: 2.0, time_horizon_obst: 1.0 }
+    OrcaParams {
+        neighbour_dist: 5.0,
+        max_neighbours: 10,
+        time_horizon: 2.0,
+        time_horizon_obst: 1.0,
+    }
 }
 
 /// Two groups walk a 60 m corridor, 6 m wide, in opposite directions.
 fn corridor(o: &Options) -> Result<Scenario> {
     let mut sim = Sim::new(sim_params(o, 0.1, model(o, pedestrians(), 0.3, ModelKind::Orca)))?;
     let (length, width) = (60.0f32, 6.0f32);
-    sim.obstacles.add_polyline(&[Vec2::new(-length / 2.0, width / 2.0), Vec2::new(length / 2.0, width / 2.0)])?;
-    sim.obstacles.add_polyline(&[Vec2::new(-length / 2.0, -width / 2.0), Vec2::new(length / 2.0, -width / 2.0)])?;
+    sim.obstacles.add_polyline(&[
+        Vec2::new(-length / 2.0, width / 2.0),
+        Vec2::new(length / 2.0, width / 2.0),
+    ])?;
+    sim.obstacles.add_polyline(&[
+        Vec2::new(-length / 2.0, -width / 2.0),
+        Vec2::new(length / 2.0, -width / 2.0),
+    ])?;
     let rows = 6;
     let spacing = (width - 1.0) / (rows - 1) as f32;
     let mut rng = Rng(o.seed + 1);
@@ -194,10 +287,24 @@ fn corridor(o: &Options) -> Result<Scenario> {
         let x = group * (length / 2.0 - 2.0 - col * 0.9);
         let p = Vec2::new(x, y);
         let goal = Vec2::new(-group * (length / 2.0 - 1.0), y);
-        sim.agents.add(&AgentDef { position: p, goal, radius: 0.3, pref_speed: 1.3, max_speed: 1.8, ..Default::default() })?;
+        sim.agents.add(&AgentDef {
+            position: p,
+            goal,
+            radius: 0.3,
+            pref_speed: 1.3,
+            max_speed: 1.8,
+            ..Default::default()
+        })?;
     }
-    let metrics = MetricParams { goal_tolerance: Some(0.5), ..Default::default() };
-    Ok(Scenario { sim, metrics, max_steps: 6000 })
+    let metrics = MetricParams {
+        goal_tolerance: Some(0.5),
+        ..Default::default()
+    };
+    Ok(Scenario {
+        sim,
+        metrics,
+        max_steps: 6000,
+    })
 }
 
 /// A room 20 m deep emptying through a 1.2 m door in a wall at x = 0; goals 5 m past the door.
@@ -205,8 +312,10 @@ fn bottleneck(o: &Options) -> Result<Scenario> {
     let mut sim = Sim::new(sim_params(o, 0.1, model(o, pedestrians(), 0.3, ModelKind::Orca)))?;
     let half_door = 0.6;
     let height = (o.agents as f32 * 0.8 / 20.0).max(10.0);
-    sim.obstacles.add_polyline(&[Vec2::new(0.0, half_door), Vec2::new(0.0, height / 2.0 + 2.0)])?;
-    sim.obstacles.add_polyline(&[Vec2::new(0.0, -height / 2.0 - 2.0), Vec2::new(0.0, -half_door)])?;
+    sim.obstacles
+        .add_polyline(&[Vec2::new(0.0, half_door), Vec2::new(0.0, height / 2.0 + 2.0)])?;
+    sim.obstacles
+        .add_polyline(&[Vec2::new(0.0, -height / 2.0 - 2.0), Vec2::new(0.0, -half_door)])?;
     // Past the door each agent heads for a spot of its own on a line (no pile-up at one point).
     let cols = ((o.agents as f32 / (height / 0.8)).ceil() as usize).max(1);
     let rows = o.agents.div_ceil(cols);
@@ -215,17 +324,40 @@ fn bottleneck(o: &Options) -> Result<Scenario> {
     let mut rng = Rng(o.seed + 3);
     for k in 0..o.agents {
         let (c, r) = ((k / rows) as f32, (k % rows) as f32);
-        let p = Vec2::new(-1.5 - c * 0.8, -height / 2.0 + 0.4 + r * (height - 0.8) / rows.max(2) as f32)
-            + Vec2::new(rng.symmetric(), rng.symmetric()) * 0.05;
+        let p = Vec2::new(
+            -1.5 - c * 0.8,
+            -height / 2.0 + 0.4 + r * (height - 0.8) / rows.max(2) as f32,
+        ) + Vec2::new(rng.symmetric(), rng.symmetric()) * 0.05;
         let goal = Vec2::new(6.0 + (k % 8) as f32 * 0.8, (k / 8 % 16) as f32 * 0.8 - 6.0);
         sim.steering.push(Steering {
-            terms: vec![(Behaviour::FollowPath { path: vec![p, Vec2::new(-0.6, 0.0), waypoint, goal], carrot: 1.0 }, 1.0)],
+            terms: vec![(
+                Behaviour::FollowPath {
+                    path: vec![p, Vec2::new(-0.6, 0.0), waypoint, goal],
+                    carrot: 1.0,
+                },
+                1.0,
+            )],
         });
         let steering = k as u32;
-        sim.agents.add(&AgentDef { position: p, goal, radius: 0.3, pref_speed: 1.3, max_speed: 1.8, steering, ..Default::default() })?;
+        sim.agents.add(&AgentDef {
+            position: p,
+            goal,
+            radius: 0.3,
+            pref_speed: 1.3,
+            max_speed: 1.8,
+            steering,
+            ..Default::default()
+        })?;
     }
-    let metrics = MetricParams { goal_tolerance: Some(0.5), ..Default::default() };
-    Ok(Scenario { sim, metrics, max_steps: 20000 })
+    let metrics = MetricParams {
+        goal_tolerance: Some(0.5),
+        ..Default::default()
+    };
+    Ok(Scenario {
+        sim,
+        metrics,
+        max_steps: 20000,
+    })
 }
 
 /// Boids in a disc with random headings; they form one flock and cruise.
@@ -235,8 +367,27 @@ fn flock(o: &Options) -> Result<Scenario> {
         None | Some(ModelKind::Boids) => Model::Boids(BoidsParams::default()),
         Some(other) => model(o, OrcaParams::default(), radius, other),
     };
-    let mut sim = Sim::new(SimParams { dt: 0.05, model: m, fov: None, threads: o.threads, keep_right: 0.0, jitter: 0.0 })?;
-    sim.steering = vec![Steering { terms: vec![(Behaviour::Cruise, 1.0), (Behaviour::Wander { strength: 0.3, rate: 0.5 }, 0.3)] }];
+    let mut sim = Sim::new(SimParams {
+        dt: 0.05,
+        model: m,
+        fov: None,
+        threads: o.threads,
+        keep_right: 0.0,
+        jitter: 0.0,
+        contact_sweeps: 2,
+    })?;
+    sim.steering = vec![Steering {
+        terms: vec![
+            (Behaviour::Cruise, 1.0),
+            (
+                Behaviour::Wander {
+                    strength: 0.3,
+                    rate: 0.5,
+                },
+                0.3,
+            ),
+        ],
+    }];
     let mut rng = Rng(o.seed + 5);
     // Packed at about 2.5 radii apart: one connected flock from the start.
     let disc = (o.agents as f32).sqrt() * 1.4;
@@ -245,7 +396,19 @@ fn flock(o: &Options) -> Result<Scenario> {
         let h = rng.next() * TAU;
         let p = Vec2::new(a.cos(), a.sin()) * d;
         let v = Vec2::new(h.cos(), h.sin()) * 1.0;
-        sim.agents.add(&AgentDef { position: p, velocity: v, goal: p, radius, pref_speed: 2.0, max_speed: 2.5, ..Default::default() })?;
+        sim.agents.add(&AgentDef {
+            position: p,
+            velocity: v,
+            goal: p,
+            radius,
+            pref_speed: 2.0,
+            max_speed: 2.5,
+            ..Default::default()
+        })?;
     }
-    Ok(Scenario { sim, metrics: MetricParams::default(), max_steps: 2000 })
+    Ok(Scenario {
+        sim,
+        metrics: MetricParams::default(),
+        max_steps: 2000,
+    })
 }

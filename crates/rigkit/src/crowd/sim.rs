@@ -10,8 +10,9 @@ use rayon::prelude::*;
 
 use super::agents::Agents;
 use super::boids::{self, BoidsParams};
-use super::fov::{self, Fov};
+use super::contacts::Contacts;
 use super::forces::{self, ForceParams};
+use super::fov::{self, Fov};
 use super::grid::{Grid, Neighbour};
 use super::obstacles::Obstacles;
 use super::orca::{self, OrcaParams};
@@ -49,11 +50,21 @@ pub struct SimParams {
     /// the step number.
     pub keep_right: f32,
     pub jitter: f32,
+    /// Jacobi sweeps projecting overlapping agents apart after each step (0: the model alone).
+    pub contact_sweeps: usize,
 }
 
 impl Default for SimParams {
     fn default() -> Self {
-        SimParams { dt: 0.25, model: Model::Orca(OrcaParams::default()), fov: None, threads: 1, keep_right: 0.0, jitter: 0.0 }
+        SimParams {
+            dt: 0.25,
+            model: Model::Orca(OrcaParams::default()),
+            fov: None,
+            threads: 1,
+            keep_right: 0.0,
+            jitter: 0.0,
+            contact_sweeps: 0,
+        }
     }
 }
 
@@ -90,12 +101,14 @@ pub struct Sim {
     grid: Grid,
     new_velocity: Vec<Vec2>,
     scratch: orca::Scratch,
+    contacts: Contacts,
+    start: Vec<Vec2>,
     pool: Option<rayon::ThreadPool>,
     step: u64,
 }
 
 /// Agents per parallel task: big enough that scheduling is negligible.
-const CHUNK: usize = 256;
+pub(crate) const CHUNK: usize = 256;
 
 impl Sim {
     pub fn new(params: SimParams) -> Result<Sim> {
@@ -126,6 +139,8 @@ impl Sim {
             grid: Grid::default(),
             new_velocity: Vec::new(),
             scratch: orca::Scratch::default(),
+            contacts: Contacts::default(),
+            start: Vec::new(),
             pool,
             step: 0,
         })
@@ -151,8 +166,16 @@ impl Sim {
     /// Advances one time step.
     pub fn step(&mut self) -> Result<()> {
         let n = self.agents.len();
-        if let Some(&bad) = self.agents.steering.iter().find(|&&s| s as usize >= self.steering.len()) {
-            return Err(Error::invalid("agent.steering", format!("program {bad} does not exist")));
+        if let Some(&bad) = self
+            .agents
+            .steering
+            .iter()
+            .find(|&&s| s as usize >= self.steering.len())
+        {
+            return Err(Error::invalid(
+                "agent.steering",
+                format!("program {bad} does not exist"),
+            ));
         }
         let range = self.params.model.range();
         // Cells of half the search range: the ring search then visits few empty cells when
@@ -182,7 +205,9 @@ impl Sim {
                         dt,
                         contact_sq: contact * contact,
                     };
-                    run(&self.pool, &mut out, &mut self.scratch, |i, s| orca::velocity(&ctx, i, s));
+                    run(&self.pool, &mut out, &mut self.scratch, |i, s| {
+                        orca::velocity(&ctx, i, s)
+                    });
                 }
                 Model::Boids(p) => {
                     let nb = Neighbourhood { agents, grid, fov };
@@ -200,10 +225,31 @@ impl Sim {
                 }
             }
         }
+        self.start.clear();
+        self.start.extend_from_slice(&self.agents.position);
         for i in 0..n {
             let v = out[i];
             self.agents.velocity[i] = v;
             self.agents.position[i] += v * dt;
+        }
+        if self.params.contact_sweeps > 0 {
+            let max_r = self.agents.max_radius();
+            let max_v = self.agents.max_speed.iter().fold(0.0f32, |m, &s| m.max(s));
+            let reach = 2.5 * max_r + 2.0 * max_v * dt;
+            let sweeps = self.params.contact_sweeps;
+            self.contacts.resolve(
+                &mut self.agents,
+                &self.grid,
+                &self.start,
+                reach,
+                &self.obstacles,
+                sweeps,
+                self.pool.as_ref(),
+            );
+            // The velocity is what the agent actually did: ORCA's next half-planes must see it.
+            for i in 0..n {
+                self.agents.velocity[i] = (self.agents.position[i] - self.start[i]) / dt;
+            }
         }
         self.new_velocity = out;
         self.step += 1;
@@ -211,7 +257,11 @@ impl Sim {
     }
 
     fn preferred_velocities(&mut self) {
-        let world = World { agents: &self.agents, obstacles: &self.obstacles, time: self.time() };
+        let world = World {
+            agents: &self.agents,
+            obstacles: &self.obstacles,
+            time: self.time(),
+        };
         let (keep_right, jitter, step) = (self.params.keep_right, self.params.jitter, self.step);
         let steering = &self.steering;
         let mut out = std::mem::take(&mut self.new_velocity);
@@ -254,11 +304,13 @@ where
             }
         }
         Some(pool) => pool.install(|| {
-            out.par_chunks_mut(CHUNK).enumerate().for_each_init(orca::Scratch::default, |s, (c, chunk)| {
-                for (k, o) in chunk.iter_mut().enumerate() {
-                    *o = f(c * CHUNK + k, s);
-                }
-            })
+            out.par_chunks_mut(CHUNK)
+                .enumerate()
+                .for_each_init(orca::Scratch::default, |s, (c, chunk)| {
+                    for (k, o) in chunk.iter_mut().enumerate() {
+                        *o = f(c * CHUNK + k, s);
+                    }
+                })
         }),
     }
 }

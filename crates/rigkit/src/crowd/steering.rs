@@ -10,23 +10,50 @@ use super::obstacles::Obstacles;
 #[derive(Clone, Debug, PartialEq)]
 pub enum Behaviour {
     /// Arrive at the agent's own goal, slowing down within `slowing` metres.
-    Goal { slowing: f32 },
+    Goal {
+        slowing: f32,
+    },
     Seek(Vec2),
-    Arrive { target: Vec2, slowing: f32 },
+    Arrive {
+        target: Vec2,
+        slowing: f32,
+    },
     /// Run from `from` while nearer than `panic` metres.
-    Flee { from: Vec2, panic: f32 },
+    Flee {
+        from: Vec2,
+        panic: f32,
+    },
     /// Seek where the agent with id `target` will be, predicting at most `max_prediction` s ahead.
-    Pursue { target: u32, max_prediction: f32 },
-    Evade { target: u32, max_prediction: f32, panic: f32 },
+    Pursue {
+        target: u32,
+        max_prediction: f32,
+    },
+    Evade {
+        target: u32,
+        max_prediction: f32,
+        panic: f32,
+    },
     /// Meander: the heading turns by a smooth deterministic noise of amplitude `strength` (rad).
-    Wander { strength: f32, rate: f32 },
+    Wander {
+        strength: f32,
+        rate: f32,
+    },
     /// Arrive at the point `behind` metres behind the leader (by id).
-    FollowLeader { leader: u32, behind: f32, slowing: f32 },
+    FollowLeader {
+        leader: u32,
+        behind: f32,
+        slowing: f32,
+    },
     /// Seek the point `carrot` metres further along the polyline than the agent's projection.
-    FollowPath { path: Vec<Vec2>, carrot: f32 },
+    FollowPath {
+        path: Vec<Vec2>,
+        carrot: f32,
+    },
     /// Turn away from obstacle edges ahead within `lookahead` seconds of travel, braking as
     /// they get close.
-    AvoidObstacles { lookahead: f32 },
+    AvoidObstacles {
+        lookahead: f32,
+    },
     /// Keep the current heading at the preferred speed (flocks).
     Cruise,
 }
@@ -41,7 +68,9 @@ pub struct Steering {
 impl Default for Steering {
     /// RVO2's examples: straight to the goal, slowing within one metre.
     fn default() -> Self {
-        Steering { terms: vec![(Behaviour::Goal { slowing: 1.0 }, 1.0)] }
+        Steering {
+            terms: vec![(Behaviour::Goal { slowing: 1.0 }, 1.0)],
+        }
     }
 }
 
@@ -104,7 +133,11 @@ pub fn force(b: &Behaviour, world: &World, i: usize) -> Vec2 {
             Some(q) => seek(p, v, q, speed),
             None => Vec2::ZERO,
         },
-        Behaviour::Evade { target, max_prediction, panic } => match predict(a, i, *target, *max_prediction) {
+        Behaviour::Evade {
+            target,
+            max_prediction,
+            panic,
+        } => match predict(a, i, *target, *max_prediction) {
             Some(q) if (q - p).length_squared() < panic * panic => (p - q).normalize_or_zero() * speed - v,
             _ => Vec2::ZERO,
         },
@@ -115,7 +148,11 @@ pub fn force(b: &Behaviour, world: &World, i: usize) -> Vec2 {
             let h = super::fov::heading(v, a.pref_velocity[i]);
             Vec2::from_angle(turn).rotate(h) * speed - v
         }
-        Behaviour::FollowLeader { leader, behind, slowing } => match a.index_of(*leader) {
+        Behaviour::FollowLeader {
+            leader,
+            behind,
+            slowing,
+        } => match a.index_of(*leader) {
             Some(j) if j != i => {
                 let h = super::fov::heading(a.velocity[j], a.pref_velocity[j]);
                 arrive(p, v, a.position[j] - h * *behind, speed, *slowing)
@@ -126,7 +163,9 @@ pub fn force(b: &Behaviour, world: &World, i: usize) -> Vec2 {
             Some(t) => arrive(p, v, t, speed, 1.0),
             None => Vec2::ZERO,
         },
-        Behaviour::AvoidObstacles { lookahead } => avoid_obstacles(world.obstacles, p, v, a.radius[i], speed, *lookahead),
+        Behaviour::AvoidObstacles { lookahead } => {
+            avoid_obstacles(world.obstacles, p, v, a.radius[i], speed, *lookahead)
+        }
         Behaviour::Cruise => super::fov::heading(v, a.pref_velocity[i]) * speed - v,
     }
 }
@@ -140,7 +179,11 @@ pub fn path_carrot(path: &[Vec2], p: Vec2, carrot: f32) -> Option<Vec2> {
     for k in 0..path.len() - 1 {
         let (a, b) = (path[k], path[k + 1]);
         let ab = b - a;
-        let t = if ab.length_squared() > 0.0 { ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0) } else { 0.0 };
+        let t = if ab.length_squared() > 0.0 {
+            ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         let d = (p - (a + t * ab)).length_squared();
         if d < best {
             (best, at_seg, at_t) = (d, k, t);

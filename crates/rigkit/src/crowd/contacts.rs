@@ -1,0 +1,162 @@
+//! Conservative integration: after the agents move, overlaps left by the model (ORCA's 3D
+//! fallback in a jam, a force model's finite stiffness) are projected apart, a few Jacobi
+//! sweeps over the pairs in contact, and agents are pushed out of obstacle edges.
+//!
+//! Every sweep reads the previous positions and writes each agent's own, so the result does
+//! not depend on the thread count. The share of each push follows the avoidance
+//! responsibilities: a moving obstacle (responsibility 0) is never pushed.
+
+use glam::Vec2;
+use rayon::prelude::*;
+
+use super::agents::Agents;
+use super::grid::Grid;
+use super::obstacles::{segment_distance_sq, Obstacles};
+
+/// Candidates per agent: more bodies than this cannot touch a disc without overlapping each
+/// other heavily.
+const MAX_CONTACTS: usize = 24;
+
+/// Overlapping pairs are pushed to this multiple of the sum of radii: overshooting a little
+/// leaves room for the neighbours' pushes of the same sweep.
+const SEPARATION: f32 = 1.02;
+
+#[derive(Default)]
+pub struct Contacts {
+    candidates: Vec<u32>,
+    count: Vec<u8>,
+    buffer: Vec<Vec2>,
+}
+
+impl Contacts {
+    /// Projects `agents.position` apart; `grid` was built at the start of the step, when every
+    /// agent was within `reach` of anything it can touch now.
+    pub fn resolve(
+        &mut self,
+        agents: &mut Agents,
+        grid: &Grid,
+        start: &[Vec2],
+        reach: f32,
+        obstacles: &Obstacles,
+        sweeps: usize,
+        pool: Option<&rayon::ThreadPool>,
+    ) {
+        let n = agents.len();
+        if sweeps == 0 || n == 0 {
+            return;
+        }
+        self.candidates.resize(n * MAX_CONTACTS, 0);
+        self.count.resize(n, 0);
+        self.buffer.resize(n, Vec2::ZERO);
+        let gather = |i: usize, slots: &mut [u32]| -> u8 {
+            let mut k = 0;
+            grid.for_each_within(start[i], reach, |j, _, _| {
+                if j as usize != i && k < MAX_CONTACTS {
+                    slots[k] = j;
+                    k += 1;
+                }
+            });
+            k as u8
+        };
+        par_each(pool, &mut self.candidates, &mut self.count, MAX_CONTACTS, gather);
+
+        for _ in 0..sweeps {
+            let (pos, radius, resp) = (&agents.position, &agents.radius, &agents.responsibility);
+            let (cand, count) = (&self.candidates, &self.count);
+            let push = |i: usize| -> Vec2 {
+                let p = pos[i];
+                let mut correction = Vec2::ZERO;
+                for &j in &cand[i * MAX_CONTACTS..i * MAX_CONTACTS + count[i] as usize] {
+                    let j = j as usize;
+                    let d = p - pos[j];
+                    let sum = radius[i] + radius[j];
+                    let dist_sq = d.length_squared();
+                    if dist_sq < sum * sum {
+                        let dist = dist_sq.sqrt();
+                        // Coincident agents separate along a direction fixed by their order.
+                        let normal = if dist > 1e-6 {
+                            d / dist
+                        } else if i < j {
+                            Vec2::X
+                        } else {
+                            -Vec2::X
+                        };
+                        let (ri, rj) = (resp[i], resp[j]);
+                        let share = if ri + rj > 0.0 { ri / (ri + rj) } else { 0.5 };
+                        correction += normal * (SEPARATION * sum - dist) * share;
+                    }
+                }
+                p + correction
+            };
+            par_map(pool, &mut self.buffer, push);
+            std::mem::swap(&mut agents.position, &mut self.buffer);
+        }
+        if !obstacles.is_empty() {
+            for i in 0..n {
+                if agents.responsibility[i] > 0.0 {
+                    agents.position[i] = push_out(obstacles, agents.position[i], agents.radius[i]);
+                }
+            }
+        }
+    }
+}
+
+/// Moves a disc of radius `r` at `p` out of the obstacle edges it overlaps.
+pub fn push_out(obstacles: &Obstacles, mut p: Vec2, r: f32) -> Vec2 {
+    for e in 0..obstacles.point.len() {
+        let (a, b) = (obstacles.point[e], obstacles.point[obstacles.next[e] as usize]);
+        let d2 = segment_distance_sq(p, a, b);
+        // Edges face right: only the side the agent is on (or on the edge itself) pushes.
+        if d2 < r * r && (b - a).perp_dot(p - a) <= 0.0 {
+            let ab = b - a;
+            let t = ((p - a).dot(ab) / ab.length_squared().max(1e-12)).clamp(0.0, 1.0);
+            let c = a + t * ab;
+            let away = (p - c).try_normalize().unwrap_or(-ab.perp().normalize_or_zero());
+            p = c + away * r;
+        }
+    }
+    p
+}
+
+fn par_map(pool: Option<&rayon::ThreadPool>, out: &mut [Vec2], f: impl Fn(usize) -> Vec2 + Sync) {
+    match pool {
+        None => out.iter_mut().enumerate().for_each(|(i, o)| *o = f(i)),
+        Some(pool) => pool.install(|| {
+            out.par_chunks_mut(super::sim::CHUNK)
+                .enumerate()
+                .for_each(|(c, chunk)| {
+                    for (k, o) in chunk.iter_mut().enumerate() {
+                        *o = f(c * super::sim::CHUNK + k);
+                    }
+                })
+        }),
+    }
+}
+
+fn par_each(
+    pool: Option<&rayon::ThreadPool>,
+    slots: &mut [u32],
+    count: &mut [u8],
+    width: usize,
+    f: impl Fn(usize, &mut [u32]) -> u8 + Sync,
+) {
+    let chunk = super::sim::CHUNK;
+    match pool {
+        None => slots
+            .chunks_mut(width)
+            .zip(count.iter_mut())
+            .enumerate()
+            .for_each(|(i, (s, c))| *c = f(i, s)),
+        Some(pool) => pool.install(|| {
+            slots
+                .par_chunks_mut(width * chunk)
+                .zip(count.par_chunks_mut(chunk))
+                .enumerate()
+                .for_each(|(b, (s, c))| {
+                    for (k, (s, c)) in s.chunks_mut(width).zip(c.iter_mut()).enumerate() {
+                        *c = f(b * chunk + k, s);
+                    }
+                })
+        }),
+    }
+}
