@@ -31,11 +31,11 @@ impl Default for BoidsParams {
         BoidsParams {
             separation: Rule {
                 weight: 3.0,
-                radius: 2.0,
+                radius: 1.0,
             },
             alignment: Rule {
-                weight: 1.0,
-                radius: 6.0,
+                weight: 2.0,
+                radius: 8.0,
             },
             cohesion: Rule {
                 weight: 0.6,
@@ -43,7 +43,7 @@ impl Default for BoidsParams {
             },
             preferred: 0.5,
             max_force: 4.0,
-            max_neighbours: 12,
+            max_neighbours: 16,
         }
     }
 }

@@ -62,6 +62,7 @@ impl Contacts {
 
         for _ in 0..sweeps {
             let (pos, radius, resp) = (&agents.position, &agents.radius, &agents.responsibility);
+            let walls = if obstacles.is_empty() { None } else { Some(obstacles) };
             let (cand, count) = (&self.candidates, &self.count);
             let push = |i: usize| -> Vec2 {
                 let p = pos[i];
@@ -86,17 +87,13 @@ impl Contacts {
                         correction += normal * (SEPARATION * sum - dist) * share;
                     }
                 }
-                p + correction
+                match walls {
+                    Some(o) if resp[i] > 0.0 => push_out(o, p + correction, radius[i]),
+                    _ => p + correction,
+                }
             };
             par_map(pool, &mut self.buffer, push);
             std::mem::swap(&mut agents.position, &mut self.buffer);
-        }
-        if !obstacles.is_empty() {
-            for i in 0..n {
-                if agents.responsibility[i] > 0.0 {
-                    agents.position[i] = push_out(obstacles, agents.position[i], agents.radius[i]);
-                }
-            }
         }
     }
 }

@@ -121,7 +121,7 @@ fn sim_params(o: &Options, dt: f32, model: Model) -> SimParams {
         threads: o.threads,
         keep_right: 0.02,
         jitter: 1e-4,
-        contact_sweeps: 16,
+        contact_sweeps: 24,
     }
 }
 
@@ -384,17 +384,27 @@ fn flock(o: &Options) -> Result<Scenario> {
                     strength: 0.3,
                     rate: 0.5,
                 },
-                0.3,
+                0.1,
             ),
         ],
     }];
     let mut rng = Rng(o.seed + 5);
-    // Packed at about 2.5 radii apart: one connected flock from the start.
-    let disc = (o.agents as f32).sqrt() * 1.4;
-    for _ in 0..o.agents {
-        let (a, d) = (rng.next() * TAU, rng.next().sqrt() * disc);
-        let h = rng.next() * TAU;
-        let p = Vec2::new(a.cos(), a.sin()) * d;
+    // A jittered lattice 2.2 m apart (no two boids touching) filling a disc: one connected
+    // flock from the start, headings spread over a half-turn (polarisation 2/π ≈ 0.64).
+    let spacing = 2.2;
+    let side = ((o.agents as f32 / std::f32::consts::PI).sqrt() * 1.2).ceil() as i32 + 1;
+    let mut cells: Vec<Vec2> = (-side..=side)
+        .flat_map(|i| (-side..=side).map(move |j| Vec2::new(i as f32, j as f32) * spacing))
+        .collect();
+    cells.sort_by(|a, b| {
+        a.length_squared()
+            .total_cmp(&b.length_squared())
+            .then(a.x.total_cmp(&b.x))
+            .then(a.y.total_cmp(&b.y))
+    });
+    for &cell in cells.iter().take(o.agents) {
+        let p = cell + Vec2::new(rng.symmetric(), rng.symmetric()) * 0.3;
+        let h = rng.symmetric() * std::f32::consts::FRAC_PI_2;
         let v = Vec2::new(h.cos(), h.sin()) * 1.0;
         sim.agents.add(&AgentDef {
             position: p,

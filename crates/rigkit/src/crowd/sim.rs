@@ -261,6 +261,7 @@ impl Sim {
             agents: &self.agents,
             obstacles: &self.obstacles,
             time: self.time(),
+            dt: self.params.dt,
         };
         let (keep_right, jitter, step) = (self.params.keep_right, self.params.jitter, self.step);
         let steering = &self.steering;
@@ -268,6 +269,9 @@ impl Sim {
         out.resize(self.agents.len(), Vec2::ZERO);
         run(&self.pool, &mut out, &mut self.scratch, |i, _| {
             let mut v = steering[world.agents.steering[i] as usize].preferred_velocity(&world, i);
+            if world.agents.responsibility[i] <= 0.0 {
+                return v; // a moving obstacle keeps its course exactly
+            }
             if keep_right != 0.0 {
                 v += v.normalize_or_zero().perp() * -keep_right;
             }

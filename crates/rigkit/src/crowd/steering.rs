@@ -13,6 +13,11 @@ pub enum Behaviour {
     Goal {
         slowing: f32,
     },
+    /// The same, heading for the corner of the obstacle in the way while the goal is out of
+    /// sight (see [`detour`]).
+    GoalAround {
+        slowing: f32,
+    },
     Seek(Vec2),
     Arrive {
         target: Vec2,
@@ -33,7 +38,8 @@ pub enum Behaviour {
         max_prediction: f32,
         panic: f32,
     },
-    /// Meander: the heading turns by a smooth deterministic noise of amplitude `strength` (rad).
+    /// Meander: the heading turns at a smooth deterministic noisy rate of at most `strength`
+    /// rad/s, varying with frequency `rate`.
     Wander {
         strength: f32,
         rate: f32,
@@ -79,6 +85,7 @@ pub struct World<'a> {
     pub agents: &'a Agents,
     pub obstacles: &'a Obstacles,
     pub time: f32,
+    pub dt: f32,
 }
 
 impl Steering {
@@ -120,11 +127,15 @@ pub fn force(b: &Behaviour, world: &World, i: usize) -> Vec2 {
     let (p, v, speed) = (a.position[i], a.velocity[i], a.pref_speed[i]);
     match b {
         Behaviour::Goal { slowing } => arrive(p, v, a.goal[i], speed, *slowing),
+        Behaviour::GoalAround { slowing } => {
+            let target = detour(world.obstacles, p, a.goal[i], a.radius[i]);
+            arrive(p, v, target, speed, if target == a.goal[i] { *slowing } else { 1e-3 })
+        }
         Behaviour::Seek(t) => seek(p, v, *t, speed),
         Behaviour::Arrive { target, slowing } => arrive(p, v, *target, speed, *slowing),
         Behaviour::Flee { from, panic } => {
             if (p - *from).length_squared() < panic * panic {
-                -seek(p, -v, *from, speed) - 2.0 * v
+                (p - *from).normalize_or_zero() * speed - v
             } else {
                 Vec2::ZERO
             }
@@ -144,7 +155,8 @@ pub fn force(b: &Behaviour, world: &World, i: usize) -> Vec2 {
         Behaviour::Wander { strength, rate } => {
             let phase = a.id[i] as f32 * 2.399_963; // golden angle: agents out of step
             let t = world.time * rate;
-            let turn = strength * ((t + phase).sin() * 0.6 + (2.3 * t + 1.7 * phase).sin() * 0.4);
+            let rate_now = strength * ((t + phase).sin() * 0.6 + (2.3 * t + 1.7 * phase).sin() * 0.4);
+            let turn = rate_now * world.dt;
             let h = super::fov::heading(v, a.pref_velocity[i]);
             Vec2::from_angle(turn).rotate(h) * speed - v
         }
@@ -154,8 +166,10 @@ pub fn force(b: &Behaviour, world: &World, i: usize) -> Vec2 {
             slowing,
         } => match a.index_of(*leader) {
             Some(j) if j != i => {
-                let h = super::fov::heading(a.velocity[j], a.pref_velocity[j]);
-                arrive(p, v, a.position[j] - h * *behind, speed, *slowing)
+                // Arrive in the leader's frame: match its velocity, close the gap to the slot.
+                let u = a.velocity[j];
+                let h = super::fov::heading(u, a.pref_velocity[j]);
+                arrive(p, v - u, a.position[j] - h * *behind, speed, *slowing)
             }
             _ => Vec2::ZERO,
         },
@@ -168,6 +182,43 @@ pub fn force(b: &Behaviour, world: &World, i: usize) -> Vec2 {
         }
         Behaviour::Cruise => super::fov::heading(v, a.pref_velocity[i]) * speed - v,
     }
+}
+
+/// Where to head for `goal`: the goal itself when in sight, else the obstacle corner (pushed
+/// out by the agent's radius and a margin) in sight of the agent that makes the shortest
+/// two-leg route; a visibility graph one hop deep, enough to go round convex obstacles.
+pub fn detour(obs: &Obstacles, p: Vec2, goal: Vec2, r: f32) -> Vec2 {
+    if obs.is_empty() || visible(obs, p, goal) {
+        return goal;
+    }
+    let mut best: Option<(f32, Vec2)> = None;
+    for k in 0..obs.point.len() {
+        if !obs.convex[k] {
+            continue;
+        }
+        let (prev, next) = (obs.direction[obs.prev[k] as usize], obs.direction[k]);
+        // Outward bisector of the corner (edges run counter-clockwise, outside on the right).
+        let out = (-prev.perp() - next.perp()).normalize_or(-next.perp());
+        let c = obs.point[k] + out * (r * 1.5 + 0.1);
+        if visible(obs, p, c) {
+            let cost = (c - p).length() + (goal - c).length();
+            if best.is_none_or(|(b, _)| cost < b - 1e-4) {
+                best = Some((cost, c));
+            }
+        }
+    }
+    best.map_or(goal, |(_, c)| c)
+}
+
+/// Whether the segment `a`–`b` crosses no obstacle edge.
+fn visible(obs: &Obstacles, a: Vec2, b: Vec2) -> bool {
+    let d = b - a;
+    (0..obs.point.len()).all(|e| {
+        let (p, q) = (obs.point[e], obs.point[obs.next[e] as usize]);
+        let (e1, e2) = (d.perp_dot(p - a), d.perp_dot(q - a));
+        let (e3, e4) = ((q - p).perp_dot(a - p), (q - p).perp_dot(b - p));
+        !(e1 * e2 < 0.0 && e3 * e4 < 0.0)
+    })
 }
 
 /// The point `carrot` metres along `path` beyond the projection of `p` (the end when past it).

@@ -1,0 +1,619 @@
+//! Crowd simulation: what each model and behaviour must do, checked against geometry and
+//! closed forms (intercept times, conservation of the straight-line distance), and the circle
+//! quality bar measured against RVO2 2.0.3's figures on this machine.
+
+use glam::Vec2;
+use rigkit::crowd::metrics::{polarisation, MetricParams, Metrics};
+use rigkit::crowd::obstacles::Obstacles;
+use rigkit::crowd::orca::OrcaParams;
+use rigkit::crowd::scenarios::{self, Options};
+use rigkit::crowd::steering::{Behaviour, Steering};
+use rigkit::crowd::{AgentDef, Model, Report, Sim, SimParams};
+
+fn orca_sim(params: OrcaParams, dt: f32) -> Sim {
+    Sim::new(SimParams {
+        dt,
+        model: Model::Orca(params),
+        fov: None,
+        threads: 1,
+        keep_right: 0.02,
+        jitter: 1e-4,
+        contact_sweeps: 16,
+    })
+    .unwrap()
+}
+
+/// Runs until all arrive or `max_steps`; the report.
+fn run(sim: &mut Sim, metrics: MetricParams, max_steps: u64) -> Report {
+    let mut m = Metrics::new(sim, metrics);
+    while sim.step_count() < max_steps && !m.all_arrived() {
+        sim.step().unwrap();
+        m.observe(sim);
+    }
+    m.report(sim)
+}
+
+/// RVO2 2.0.3 on this machine (circle, 1,000 agents): 10,690 steps, efficiency 0.930,
+/// 11,148 pair-steps above 10% penetration, 22% at most. The bar: no pair-step above 5%,
+/// all home within 10,120 steps, efficiency at least 0.945, over five jittered starts.
+#[test]
+#[cfg_attr(debug_assertions, ignore = "release only: 5 × 10⁷ agent-steps")]
+fn circle_1000_beats_rvo2() {
+    let reports: Vec<Report> = std::thread::scope(|s| {
+        let handles: Vec<_> = (1..=5u64)
+            .map(|seed| {
+                s.spawn(move || {
+                    let mut sc = scenarios::build(
+                        "circle",
+                        &Options {
+                            agents: 1000,
+                            model: None,
+                            seed,
+                            threads: 1,
+                        },
+                    )
+                    .unwrap();
+                    run(&mut sc.sim, sc.metrics, 10_120)
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for (seed, r) in reports.iter().enumerate() {
+        eprintln!("seed {}: {r:?}", seed + 1);
+        assert_eq!(
+            r.overlap_pair_steps[1],
+            0,
+            "seed {}: pair-steps above 5% penetration",
+            seed + 1
+        );
+        assert!(
+            r.all_arrived.is_some_and(|s| s <= 10_120),
+            "seed {}: not all arrived",
+            seed + 1
+        );
+        assert!(
+            r.mean_path_efficiency >= 0.945,
+            "seed {}: efficiency {}",
+            seed + 1,
+            r.mean_path_efficiency
+        );
+    }
+}
+
+/// A smaller circle in debug builds: same properties.
+#[test]
+fn circle_100_arrives_without_overlap() {
+    let mut sc = scenarios::build(
+        "circle",
+        &Options {
+            agents: 100,
+            model: None,
+            seed: 3,
+            threads: 1,
+        },
+    )
+    .unwrap();
+    let r = run(&mut sc.sim, sc.metrics, 3000);
+    assert_eq!(r.arrived, 100);
+    assert_eq!(r.overlap_pair_steps[1], 0, "{r:?}");
+    assert!(r.mean_path_efficiency > 0.94, "{r:?}");
+}
+
+fn add(sim: &mut Sim, p: Vec2, goal: Vec2) {
+    sim.agents
+        .add(&AgentDef {
+            position: p,
+            goal,
+            radius: 0.5,
+            pref_speed: 1.0,
+            max_speed: 1.5,
+            ..Default::default()
+        })
+        .unwrap();
+}
+
+/// Perfectly symmetric set-ups where plain velocity obstacles can freeze: all must arrive,
+/// within twice the ideal time, and never overlap by more than 5%.
+#[test]
+fn symmetric_encounters_never_deadlock() {
+    let params = OrcaParams {
+        neighbour_dist: 10.0,
+        max_neighbours: 10,
+        time_horizon: 3.0,
+        time_horizon_obst: 2.0,
+    };
+    let tol = MetricParams {
+        goal_tolerance: Some(0.2),
+        ..Default::default()
+    };
+    // Head-on pair.
+    let mut sim = orca_sim(params, 0.1);
+    add(&mut sim, Vec2::new(-5.0, 0.0), Vec2::new(5.0, 0.0));
+    add(&mut sim, Vec2::new(5.0, 0.0), Vec2::new(-5.0, 0.0));
+    let r = run(&mut sim, tol, 400);
+    assert_eq!(r.arrived, 2, "head-on: {r:?}");
+    assert!(r.max_time_ratio < 2.0 && r.overlap_pair_steps[1] == 0, "head-on: {r:?}");
+
+    // Four-way crossing: three agents from each side, all through the centre.
+    let mut sim = orca_sim(params, 0.1);
+    for k in 0..4 {
+        let d = Vec2::from_angle(k as f32 * std::f32::consts::FRAC_PI_2);
+        for lane in -1..=1 {
+            let off = d.perp() * lane as f32 * 1.2;
+            add(&mut sim, -d * 8.0 + off, d * 8.0 + off);
+        }
+    }
+    let r = run(&mut sim, tol, 800);
+    assert_eq!(r.arrived, 12, "crossing: {r:?}");
+    assert!(
+        r.max_time_ratio < 2.0 && r.overlap_pair_steps[1] == 0,
+        "crossing: {r:?}"
+    );
+
+    // A convex obstacle exactly in the way, and a pair meeting behind it.
+    let mut sim = orca_sim(params, 0.1);
+    sim.obstacles
+        .add_polygon(&[
+            Vec2::new(-1.0, -1.0),
+            Vec2::new(1.0, -1.0),
+            Vec2::new(1.0, 1.0),
+            Vec2::new(-1.0, 1.0),
+        ])
+        .unwrap();
+    sim.steering = vec![Steering {
+        terms: vec![(Behaviour::GoalAround { slowing: 1.0 }, 1.0)],
+    }];
+    add(&mut sim, Vec2::new(-6.0, 0.0), Vec2::new(6.0, 0.0));
+    add(&mut sim, Vec2::new(6.0, 0.0), Vec2::new(-6.0, 0.0));
+    let mut m = Metrics::new(&sim, tol);
+    while sim.step_count() < 600 && !m.all_arrived() {
+        sim.step().unwrap();
+        m.observe(&sim);
+        for &p in &sim.agents.position {
+            assert!(
+                sim.obstacles.distance(p) >= 0.5 - 1e-3 && !sim.obstacles.contains(p),
+                "entered the obstacle at {p}"
+            );
+        }
+    }
+    let r = m.report(&sim);
+    assert_eq!(r.arrived, 2, "obstacle: {r:?}");
+}
+
+/// RVO2's blocks example and the pedestrian scenarios: everyone gets through.
+#[test]
+fn scenarios_complete() {
+    for (name, agents) in [("blocks", 100), ("corridor", 60), ("bottleneck", 40)] {
+        let mut sc = scenarios::build(
+            name,
+            &Options {
+                agents,
+                model: None,
+                seed: 1,
+                threads: 1,
+            },
+        )
+        .unwrap();
+        let r = run(&mut sc.sim, sc.metrics, sc.max_steps);
+        assert_eq!(r.arrived, agents, "{name}: {r:?}");
+        assert_eq!(r.overlap_pair_steps[2], 0, "{name}: {r:?}");
+        let sim = &sc.sim;
+        for i in 0..sim.agents.len() {
+            assert!(
+                sim.obstacles.distance(sim.agents.position[i]) > 0.9 * sim.agents.radius[i],
+                "{name}: agent in a wall"
+            );
+        }
+    }
+}
+
+/// Same input, same bits, whatever the thread count, for each model.
+#[test]
+fn deterministic_across_threads() {
+    for (name, model) in [
+        ("circle", None),
+        ("flock", None),
+        ("corridor", Some(scenarios::ModelKind::Forces)),
+    ] {
+        let state = |threads| {
+            let mut sc = scenarios::build(
+                name,
+                &Options {
+                    agents: 600,
+                    model,
+                    seed: 2,
+                    threads,
+                },
+            )
+            .unwrap();
+            for _ in 0..60 {
+                sc.sim.step().unwrap();
+            }
+            (sc.sim.agents.position.clone(), sc.sim.agents.velocity.clone())
+        };
+        let (a, b) = (state(1), state(2));
+        assert!(
+            a.0.iter()
+                .zip(&b.0)
+                .all(|(x, y)| x.x.to_bits() == y.x.to_bits() && x.y.to_bits() == y.y.to_bits()),
+            "{name}"
+        );
+        assert!(
+            a.1.iter()
+                .zip(&b.1)
+                .all(|(x, y)| x.x.to_bits() == y.x.to_bits() && x.y.to_bits() == y.y.to_bits()),
+            "{name}"
+        );
+    }
+}
+
+/// A flock of 1,000 boids with headings spread over a half-turn aligns (polarisation > 0.9) and stays aligned,
+/// and no two boids ever overlap.
+#[test]
+#[cfg_attr(debug_assertions, ignore = "release only")]
+fn flock_aligns_without_overlap() {
+    let mut sc = scenarios::build(
+        "flock",
+        &Options {
+            agents: 1000,
+            model: None,
+            seed: 4,
+            threads: 1,
+        },
+    )
+    .unwrap();
+    let start = polarisation(&sc.sim.agents.velocity);
+    assert!(start < 0.7, "starts loose: {start}");
+    let mut m = Metrics::new(&sc.sim, sc.metrics);
+    for step in 1..=1200 {
+        sc.sim.step().unwrap();
+        m.observe(&sc.sim);
+        if step >= 300 && step % 50 == 0 {
+            let p = polarisation(&sc.sim.agents.velocity);
+            assert!(p > 0.9, "step {step}: polarisation {p}");
+        }
+    }
+    let r = m.report(&sc.sim);
+    assert_eq!(r.overlap_pair_steps[0], 0, "{r:?}");
+}
+
+fn lone(behaviour: Behaviour, p: Vec2, v: Vec2) -> Sim {
+    let mut sim = Sim::new(SimParams {
+        dt: 0.05,
+        model: Model::Orca(OrcaParams::default()),
+        fov: None,
+        threads: 1,
+        keep_right: 0.0,
+        jitter: 0.0,
+        contact_sweeps: 0,
+    })
+    .unwrap();
+    sim.steering = vec![Steering {
+        terms: vec![(behaviour, 1.0)],
+    }];
+    sim.agents
+        .add(&AgentDef {
+            position: p,
+            velocity: v,
+            goal: p,
+            radius: 0.3,
+            pref_speed: 1.5,
+            max_speed: 1.5,
+            ..Default::default()
+        })
+        .unwrap();
+    sim
+}
+
+/// Pursuit intercepts a target walking a straight line, no later than 10% after the optimal
+/// interception time t* (|q0 + u t* − p0| = s t*, closed form), and sooner than plain seek.
+#[test]
+fn pursuit_intercepts() {
+    let (p0, q0, u, s) = (Vec2::ZERO, Vec2::new(10.0, 0.0), Vec2::new(0.0, 1.0), 1.5f32);
+    // (u·u − s²) t² + 2 (d·u) t + d·d = 0 with d = q0 − p0.
+    let d = q0 - p0;
+    let (a, b, c) = (u.dot(u) - s * s, 2.0 * d.dot(u), d.dot(d));
+    let t_star = (-b - (b * b - 4.0 * a * c).sqrt()) / (2.0 * a);
+    let chase = |behaviour: Behaviour| {
+        let mut sim = lone(behaviour, p0, Vec2::ZERO);
+        sim.steering.push(Steering { terms: vec![] });
+        // The target: a moving obstacle (responsibility 0) walking at `u`.
+        let id = sim
+            .agents
+            .add(&AgentDef {
+                position: q0,
+                velocity: u,
+                goal: q0,
+                radius: 0.3,
+                pref_speed: 1.0,
+                max_speed: 1.0,
+                responsibility: 0.0,
+                steering: 1,
+            })
+            .unwrap();
+        sim.steering[1] = Steering {
+            terms: vec![(Behaviour::Seek(q0 + u * 1e4), 1.0)],
+        };
+        let target = sim.agents.index_of(id).unwrap();
+        while sim.step_count() < 2000 {
+            sim.step().unwrap();
+            // Contact (ORCA keeps the two discs, 0.6 m together, from overlapping).
+            if (sim.agents.position[0] - sim.agents.position[target]).length() < 0.7 {
+                return sim.time();
+            }
+        }
+        f32::INFINITY
+    };
+    let pursue = chase(Behaviour::Pursue {
+        target: 1,
+        max_prediction: 20.0,
+    });
+    let seek_time = {
+        // Seek the target's current position each step: a pursuit without prediction.
+        let mut sim = lone(Behaviour::Seek(q0), p0, Vec2::ZERO);
+        let mut q = q0;
+        while sim.step_count() < 4000 && (sim.agents.position[0] - q).length() >= 0.7 {
+            sim.steering[0] = Steering {
+                terms: vec![(Behaviour::Seek(q), 1.0)],
+            };
+            sim.step().unwrap();
+            q += u * sim.params().dt;
+        }
+        sim.time()
+    };
+    assert!(pursue <= t_star * 1.1, "pursuit {pursue} s vs optimal {t_star} s");
+    assert!(pursue < seek_time, "pursuit {pursue} s, seek {seek_time} s");
+}
+
+#[test]
+fn arrive_stops_at_target() {
+    let target = Vec2::new(6.0, -3.0);
+    let mut sim = lone(Behaviour::Arrive { target, slowing: 2.0 }, Vec2::ZERO, Vec2::ZERO);
+    for _ in 0..400 {
+        sim.step().unwrap();
+    }
+    assert!((sim.agents.position[0] - target).length() < 0.02);
+    assert!(sim.agents.velocity[0].length() < 0.02);
+}
+
+#[test]
+fn flee_and_evade_increase_distance() {
+    let from = Vec2::new(1.0, 0.5);
+    let mut sim = lone(Behaviour::Flee { from, panic: 20.0 }, Vec2::ZERO, Vec2::ZERO);
+    let mut last = (sim.agents.position[0] - from).length();
+    for _ in 0..100 {
+        sim.step().unwrap();
+        let d = (sim.agents.position[0] - from).length();
+        assert!(d > last, "flee got closer");
+        last = d;
+    }
+    assert!(last > 7.0);
+}
+
+/// Reynolds' feeler alone (no ORCA obstacle half-planes, no contact projection, a force model
+/// that ignores obstacles) keeps the agent out of a box lying across its way.
+#[test]
+fn obstacle_avoidance_never_enters() {
+    for offset in [0.0f32, 0.3, -0.7] {
+        let mut sim = Sim::new(SimParams {
+            dt: 0.05,
+            model: Model::Forces(Default::default()),
+            fov: None,
+            threads: 1,
+            keep_right: 0.0,
+            jitter: 0.0,
+            contact_sweeps: 0,
+        })
+        .unwrap();
+        let mut obstacles = Obstacles::default();
+        obstacles
+            .add_polygon(&[
+                Vec2::new(4.0, -1.5),
+                Vec2::new(6.0, -1.5),
+                Vec2::new(6.0, 1.5),
+                Vec2::new(4.0, 1.5),
+            ])
+            .unwrap();
+        sim.obstacles = obstacles;
+        let goal = Vec2::new(12.0, offset);
+        sim.steering = vec![Steering {
+            terms: vec![
+                (Behaviour::Goal { slowing: 1.0 }, 0.5),
+                (Behaviour::AvoidObstacles { lookahead: 2.0 }, 1.0),
+            ],
+        }];
+        sim.agents
+            .add(&AgentDef {
+                position: Vec2::new(0.0, offset),
+                goal,
+                radius: 0.3,
+                pref_speed: 1.3,
+                max_speed: 1.8,
+                ..Default::default()
+            })
+            .unwrap();
+        for _ in 0..600 {
+            sim.step().unwrap();
+            let p = sim.agents.position[0];
+            assert!(
+                sim.obstacles.distance(p) > 0.3 && !sim.obstacles.contains(p),
+                "entered at {p} (offset {offset})"
+            );
+        }
+        assert!(
+            (sim.agents.position[0] - goal).length() < 0.5,
+            "offset {offset}: stuck at {}",
+            sim.agents.position[0]
+        );
+    }
+}
+
+#[test]
+fn path_following_stays_on_path_and_reaches_its_end() {
+    let path = vec![
+        Vec2::ZERO,
+        Vec2::new(10.0, 0.0),
+        Vec2::new(10.0, 8.0),
+        Vec2::new(0.0, 8.0),
+    ];
+    let mut sim = lone(
+        Behaviour::FollowPath {
+            path: path.clone(),
+            carrot: 1.0,
+        },
+        Vec2::ZERO,
+        Vec2::ZERO,
+    );
+    for _ in 0..800 {
+        sim.step().unwrap();
+        let p = sim.agents.position[0];
+        let off = (0..3)
+            .map(|k| rigkit::crowd::obstacles::segment_distance_sq(p, path[k], path[k + 1]))
+            .fold(f32::MAX, f32::min);
+        assert!(off.sqrt() < 0.8, "left the path at {p}");
+    }
+    assert!((sim.agents.position[0] - path[3]).length() < 0.05);
+}
+
+#[test]
+fn leader_following_and_wander() {
+    let mut sim = lone(
+        Behaviour::FollowLeader {
+            leader: 1,
+            behind: 2.0,
+            slowing: 1.0,
+        },
+        Vec2::new(-5.0, 3.0),
+        Vec2::ZERO,
+    );
+    sim.steering.push(Steering {
+        terms: vec![(Behaviour::Seek(Vec2::new(1e4, 0.0)), 1.0)],
+    });
+    sim.agents
+        .add(&AgentDef {
+            position: Vec2::ZERO,
+            goal: Vec2::ZERO,
+            radius: 0.3,
+            pref_speed: 1.0,
+            max_speed: 1.0,
+            responsibility: 0.0,
+            steering: 1,
+            ..Default::default()
+        })
+        .unwrap();
+    for _ in 0..600 {
+        sim.step().unwrap();
+    }
+    let behind = sim.agents.position[1] - Vec2::new(2.0, 0.0);
+    assert!(
+        (sim.agents.position[0] - behind).length() < 0.3,
+        "follower at {}, slot {behind}",
+        sim.agents.position[0]
+    );
+
+    // Wander: keeps the preferred speed and turns, by bounded amounts.
+    let mut sim = lone(
+        Behaviour::Wander {
+            strength: 0.5,
+            rate: 1.0,
+        },
+        Vec2::ZERO,
+        Vec2::new(1.5, 0.0),
+    );
+    let mut headings = Vec::new();
+    for _ in 0..400 {
+        sim.step().unwrap();
+        headings.push(sim.agents.velocity[0].to_angle());
+    }
+    let turns: Vec<f32> = headings
+        .windows(2)
+        .map(|w| (w[1] - w[0] + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU) - std::f32::consts::PI)
+        .collect();
+    assert!(turns.iter().any(|t| t.abs() > 1e-3) && turns.iter().all(|t| t.abs() < 0.2));
+    assert!((sim.agents.velocity[0].length() - 1.5).abs() < 0.05);
+}
+
+/// A moving obstacle (responsibility 0) walks straight through a line of agents, who yield.
+#[test]
+fn agents_yield_to_moving_obstacles_and_can_be_removed() {
+    let params = OrcaParams {
+        neighbour_dist: 10.0,
+        max_neighbours: 10,
+        time_horizon: 3.0,
+        time_horizon_obst: 2.0,
+    };
+    let mut sim = orca_sim(params, 0.1);
+    sim.steering.push(Steering {
+        terms: vec![(Behaviour::Seek(Vec2::new(0.0, 100.0)), 1.0)],
+    });
+    let bulldozer = sim
+        .agents
+        .add(&AgentDef {
+            position: Vec2::new(0.0, -8.0),
+            goal: Vec2::ZERO,
+            radius: 1.0,
+            pref_speed: 1.0,
+            max_speed: 1.0,
+            responsibility: 0.0,
+            steering: 1,
+            ..Default::default()
+        })
+        .unwrap();
+    for k in -3..=3 {
+        add(&mut sim, Vec2::new(k as f32 * 1.2, 0.0), Vec2::new(k as f32 * 1.2, 0.0));
+    }
+    for step in 0..200 {
+        if step == 100 {
+            let i = sim.agents.index_of(3).unwrap();
+            sim.agents.remove(i).unwrap();
+        }
+        sim.step().unwrap();
+        let b = sim.agents.index_of(bulldozer).unwrap();
+        assert!(
+            (sim.agents.velocity[b] - Vec2::new(0.0, 1.0)).length() < 1e-4,
+            "the obstacle kept its course"
+        );
+        for i in 0..sim.agents.len() {
+            if i != b {
+                let d = (sim.agents.position[i] - sim.agents.position[b]).length();
+                assert!(
+                    d > (1.5) * 0.95,
+                    "step {step}: agent {i} overlapped the moving obstacle ({d})"
+                );
+            }
+        }
+    }
+    assert_eq!(sim.agents.len(), 7);
+}
+
+#[test]
+fn bad_input_is_an_error() {
+    let o = Options {
+        agents: 10,
+        model: None,
+        seed: 0,
+        threads: 1,
+    };
+    assert!(scenarios::build("nowhere", &o).is_err());
+    assert!(scenarios::build("circle", &Options { agents: 0, ..o }).is_err());
+    assert!(Sim::new(SimParams {
+        dt: 0.0,
+        ..Default::default()
+    })
+    .is_err());
+    assert!(Sim::new(SimParams {
+        threads: 0,
+        ..Default::default()
+    })
+    .is_err());
+    let mut sim = Sim::new(SimParams::default()).unwrap();
+    sim.agents
+        .add(&AgentDef {
+            steering: 9,
+            ..Default::default()
+        })
+        .unwrap();
+    assert!(sim.step().is_err());
+    assert!("boids".parse::<scenarios::ModelKind>().is_ok() && "rvo".parse::<scenarios::ModelKind>().is_err());
+}
