@@ -36,6 +36,8 @@ enum Command {
     Blend(cmd::blend::Args),
     /// PNG of a joint's curves before and after key reduction or root-motion extraction.
     Curves(cmd::curves::Args),
+    /// Runs a crowd scenario: trajectories (CSV), metrics (JSON), a picture (PNG).
+    Crowd(cmd::crowd::Args),
 }
 
 fn main() -> ExitCode {
@@ -51,6 +53,7 @@ fn main() -> ExitCode {
         Command::IkPlot(args) => cmd::ik_plot::run(args),
         Command::Blend(args) => cmd::blend::run(args),
         Command::Curves(args) => cmd::curves::run(args),
+        Command::Crowd(args) => cmd::crowd::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

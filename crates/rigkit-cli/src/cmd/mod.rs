@@ -1,8 +1,10 @@
 //! One module per subcommand.
 
 pub mod bench;
+pub mod bench_crowd;
 pub mod bench_ik;
 pub mod blend;
+pub mod crowd;
 pub mod curves;
 pub mod demo;
 pub mod fk;
