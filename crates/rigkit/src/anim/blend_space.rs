@@ -65,6 +65,12 @@ impl BlendSpace1D {
     /// Weight of each sample at `value`, into `out` (one per sample). Allocation-free.
     pub fn weights(&self, value: f32, out: &mut [f32]) -> Result<()> {
         check_len("blend space weights", out.len(), self.samples.len())?;
+        if self.samples.is_empty() {
+            return Err(Error::invalid(
+                format!("blend space on '{}'", self.parameter),
+                "has no samples",
+            ));
+        }
         out.fill(0.0);
         let s = &self.samples;
         let k = s.partition_point(|x| x.value <= value);
@@ -113,6 +119,15 @@ impl BlendSpace2D {
     /// Weight of each sample at `p`, into `out`. Allocation-free; O(n²) in the samples.
     pub fn weights(&self, p: [f32; 2], out: &mut [f32]) -> Result<()> {
         check_len("blend space weights", out.len(), self.samples.len())?;
+        if self.samples.is_empty() {
+            return Err(Error::invalid(
+                format!(
+                    "blend space on '{}' x '{}'",
+                    self.parameters[0], self.parameters[1]
+                ),
+                "has no samples",
+            ));
+        }
         let at = |i: usize| glam::Vec2::from(self.samples[i].position);
         let p = glam::Vec2::from(p);
         let mut total = 0.0;
