@@ -53,8 +53,8 @@ pub fn run(args: Args) -> CmdResult {
     if clips.len() < 2 {
         return Err("give at least two --clip".into());
     }
-    if !(args.fps.is_finite() && args.fps > 0.0) {
-        return Err(format!("--fps {} is not a positive number", args.fps).into());
+    if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= 1000.0) {
+        return Err(format!("--fps {} is not in (0, 1000]", args.fps).into());
     }
     let rest = asset.skeleton.rest_pose();
     let n = rest.len();
@@ -69,6 +69,17 @@ pub fn run(args: Args) -> CmdResult {
     };
     let name;
     if let Some(duration) = args.crossfade {
+        if !(duration.is_finite()
+            && (0.0..=3600.0).contains(&duration)
+            && args.at.is_finite()
+            && args.at <= 3600.0)
+        {
+            return Err(format!(
+                "--crossfade {duration} / --at {} must be finite and at most an hour",
+                args.at
+            )
+            .into());
+        }
         if clips.len() != 2 {
             return Err("--crossfade takes exactly two --clip".into());
         }

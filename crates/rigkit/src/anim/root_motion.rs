@@ -125,7 +125,14 @@ impl RootMotion {
                 format!("{fps} is not a positive number"),
             ));
         }
-        let frames = ((clip.duration() * fps).round() as usize).max(1);
+        let frames = (clip.duration() as f64 * fps as f64).round().max(1.0);
+        if frames > 1e8 {
+            return Err(Error::invalid(
+                "root motion fps",
+                format!("{fps} gives {frames} frames for clip '{}'", clip.name),
+            ));
+        }
+        let frames = frames as usize;
         let frame_time = if clip.duration() > 0.0 {
             clip.duration() / frames as f32
         } else {
