@@ -251,7 +251,12 @@ fn two_bone_matches_the_law_of_cosines() {
         // hinge path must give the same answer.
         if n == 200 {
             chain
-                .set_limit(1, Some(Limit::hinge(Vec3::X, -3.14, 3.14).unwrap()))
+                .set_limit(
+                    1,
+                    Some(
+                        Limit::hinge(Vec3::X, -std::f32::consts::PI, std::f32::consts::PI).unwrap(),
+                    ),
+                )
                 .unwrap();
         }
         let dir = Vec3::new(

@@ -39,7 +39,7 @@ pub fn straight_chain(joints: usize, bone: f32) -> Result<(Skeleton, Chain)> {
 
 /// Hinge axis of joint `i` of [`hinge_chain`]: z, x, z, x, …
 pub fn hinge_axis(i: usize) -> Vec3 {
-    if i % 2 == 0 {
+    if i.is_multiple_of(2) {
         Vec3::Z
     } else {
         Vec3::X
