@@ -338,18 +338,6 @@ impl Chain {
         }
         self.apply_limit(i)
     }
-
-    /// Largest limit violation over the chain's joints, in radians (0 when every joint is inside).
-    pub fn max_violation(&self, pose: &[Transform]) -> f32 {
-        let mut worst = 0.0f32;
-        for (i, l) in self.limits.iter().enumerate() {
-            if let Some(l) = l {
-                worst = worst
-                    .max(l.violation(self.rest[i].conjugate() * pose[self.joints[i]].rotation));
-            }
-        }
-        worst
-    }
 }
 
 /// The shortest rotation taking unit `a` to unit `b`: the half-way quaternion `(a × b, 1 + a·b)`
