@@ -96,8 +96,7 @@ pub(super) fn read_geometry(doc: &Doc, geometry: Node) -> Result<Vec<Primitive>>
 
 fn read_primitive(doc: &Doc, prim: Node, layout: &Layout) -> Result<Primitive> {
     let stride = layout.stride;
-    // Polygons as lists of corners (each `stride` indices), then fans.
-    let mut polygons: Vec<(Vec<u32>, Node)> = Vec::new();
+    // Triangles as corners of `stride` indices each.
     let mut triangle_corners: Vec<u32> = Vec::new();
     let whole = |p: &Vec<u32>, n: Node| {
         if p.len() % stride == 0 {
@@ -140,7 +139,7 @@ fn read_primitive(doc: &Doc, prim: Node, layout: &Layout) -> Result<Primitive> {
                     .and_then(|len| len.checked_add(at));
                 match end {
                     Some(end) if end <= p.len() => {
-                        polygons.push((p[at..end].to_vec(), p_node));
+                        fan(&p[at..end], stride, &mut triangle_corners);
                         at = end;
                     }
                     _ => {
@@ -158,7 +157,7 @@ fn read_primitive(doc: &Doc, prim: Node, layout: &Layout) -> Result<Primitive> {
             {
                 let p = doc.indices(p_node)?;
                 whole(&p, p_node)?;
-                polygons.push((p, p_node));
+                fan(&p, stride, &mut triangle_corners);
             }
         }
         // trifans, tristrips: each <p> is one fan or strip.
@@ -182,15 +181,17 @@ fn read_primitive(doc: &Doc, prim: Node, layout: &Layout) -> Result<Primitive> {
             }
         }
     }
-    for (p, _) in &polygons {
-        let corners = p.len() / stride;
-        for k in 2..corners {
-            for v in [0, k - 1, k] {
-                triangle_corners.extend_from_slice(&p[v * stride..(v + 1) * stride]);
-            }
+    deindex(doc, prim, layout, &triangle_corners)
+}
+
+/// A polygon's corners as a fan of triangles from its first corner.
+fn fan(polygon: &[u32], stride: usize, out: &mut Vec<u32>) {
+    let corner = |k: usize| &polygon[k * stride..(k + 1) * stride];
+    for k in 2..polygon.len() / stride {
+        for v in [0, k - 1, k] {
+            out.extend_from_slice(corner(v));
         }
     }
-    deindex(doc, prim, layout, &triangle_corners)
 }
 
 /// One vertex per distinct (position, normal) index pair, in order of first use.
