@@ -39,7 +39,7 @@ pub(super) fn clips(doc: &Doc, skeleton: &Skeleton) -> Result<Vec<Clip>> {
             let node = channel.target.node.value();
             if node >= skeleton.len() {
                 return Err(doc.err(
-                    &element,
+                    element,
                     format!(
                         "target node {node} is out of range (the file has {})",
                         skeleton.len()
@@ -49,18 +49,18 @@ pub(super) fn clips(doc: &Doc, skeleton: &Skeleton) -> Result<Vec<Clip>> {
             let path = match channel.target.path {
                 Checked::Valid(Property::MorphTargetWeights) => continue, // Morph targets are not supported.
                 Checked::Valid(p) => p,
-                Checked::Invalid => return Err(doc.err(&element, "invalid target path")),
+                Checked::Invalid => return Err(doc.err(element, "invalid target path")),
             };
             if !targets.insert((node, path as u8)) {
                 return Err(doc.err(
-                    &element,
+                    element,
                     format!("targets node {node} {path:?} a second time in the same animation"),
                 ));
             }
             let s = channel.sampler.value();
             let sampler = anim.samplers.get(s).ok_or_else(|| {
                 doc.err(
-                    &element,
+                    element,
                     format!(
                         "sampler {s} is out of range (the animation has {})",
                         anim.samplers.len()
@@ -103,7 +103,7 @@ pub(super) fn clips(doc: &Doc, skeleton: &Skeleton) -> Result<Vec<Clip>> {
             let output_count = doc.count(sampler.output.value(), &out_what)?;
             if output_count != times.len() * per_key {
                 return Err(doc.err(
-                    &element,
+                    element,
                     format!(
                         "sampler {s} has {output_count} output values for {} keys (expected {} for {interpolation:?})",
                         times.len(),
@@ -113,7 +113,7 @@ pub(super) fn clips(doc: &Doc, skeleton: &Skeleton) -> Result<Vec<Clip>> {
             }
             let values = doc.read_f32(sampler.output.value(), &out_what, ty, accept)?;
             let joint = skeleton.joint_of_source(node) as u32;
-            let within = |e| doc.within(&element, e);
+            let within = |e| doc.within(element, e);
             match path {
                 Property::Translation => translations
                     .push(Track::new(joint, interpolation, times, vec3s(&values)).map_err(within)?),

@@ -161,7 +161,7 @@ fn triangles(
         }),
         Checked::Valid(Mode::TriangleFan) => tri(idx.len(), &|i| [idx[i + 1], idx[i + 2], idx[0]]),
         _ => {
-            if idx.len() % 3 != 0 {
+            if !idx.len().is_multiple_of(3) {
                 return Err(doc.err(
                     format!("{element} indices"),
                     format!("{} indices do not make whole triangles", idx.len()),
