@@ -906,3 +906,38 @@ fn sparse_accessors_substitute_values_and_budgets_bound_allocation() {
         ],
     );
 }
+
+#[test]
+fn nodes_outside_the_scene_duplicate_names_and_morph_channels() {
+    let Some((mut j, _)) = simple_skin() else {
+        return;
+    };
+    // Node 3 is in no scene but instances the skinned mesh; nodes 1 and 3 share a name.
+    j["nodes"][1]["name"] = json!("bone");
+    j["nodes"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"name": "bone", "mesh": 0, "skin": 0}));
+    j["animations"][0]["channels"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"sampler": 0, "target": {"node": 0, "path": "weights"}}));
+    let asset = load_json(&j).unwrap();
+    let s = &asset.skeleton;
+    assert_eq!(s.len(), 4);
+    assert_eq!(s.name(s.joint_of_source(1)), "bone");
+    assert_eq!(s.name(s.joint_of_source(3)), "bone.3");
+    assert_eq!(s.name(s.joint_of_source(0)), "node0");
+    let nodes: Vec<usize> = asset
+        .meshes
+        .iter()
+        .map(|m| s.source_index(m.node))
+        .collect();
+    assert_eq!(nodes, [0, 3], "scene meshes first, then the rest");
+    assert_eq!(asset.meshes[1].skin, Some(0));
+    assert_eq!(
+        asset.clips[0].track_count(),
+        1,
+        "the weights channel is skipped"
+    );
+}
