@@ -1,7 +1,7 @@
 # The two commands a new user needs: `make demo` and `make test`.
 CARGO ?= cargo
 
-.PHONY: demo test build
+.PHONY: demo test build test-threejs test-python reference-collada
 
 build:
 	$(CARGO) build --release --bin rigkit
@@ -11,6 +11,22 @@ demo: build
 
 test:
 	$(CARGO) test --workspace --release
+	$(MAKE) test-threejs
+	$(MAKE) test-python
+
+# The Python package, built by maturin into a project-local virtual environment, tested with
+# pytest against numpy references, libigl and the CLI.
+VENV ?= .venv
+test-python: build
+	test -x $(VENV)/bin/python || python3 -m venv $(VENV)
+	$(VENV)/bin/pip install -q -r crates/rigkit-python/requirements-test.txt
+	$(VENV)/bin/pip install -q ./crates/rigkit-python
+	cd crates/rigkit-python/tests && ../../../$(VENV)/bin/python -m pytest -q
+
+# rigkit's LBS against three.js on every glTF model of the data folder (reference/README.md).
+test-threejs: build
+	npm ci --prefix reference/threejs --no-audit --no-fund
+	node reference/threejs/compare.mjs
 
 # Regenerates reference/bvhio/positions.json (bvhio from PyPI, pinned in requirements.txt).
 .PHONY: reference-bvh
@@ -18,3 +34,20 @@ reference-bvh:
 	python3 -m venv out/venv-bvhio
 	out/venv-bvhio/bin/pip install -q -r reference/bvhio/requirements.txt
 	out/venv-bvhio/bin/python reference/bvhio/make_reference.py
+# Regenerates reference/collada/*.json with pycollada + numpy (reference/collada/README.md).
+reference-collada:
+	python3 -m venv /tmp/rigkit-collada-ref
+	/tmp/rigkit-collada-ref/bin/pip install -q -r reference/collada/requirements.txt
+	/tmp/rigkit-collada-ref/bin/python reference/collada/make_reference.py $${RIGKIT_DATA:-../shared/data} reference/collada
+
+# IK benchmark against ikpy (installs ikpy==4.2.1; runs rigkit's side in the same run).
+.PHONY: bench-ik
+bench-ik:
+	python3 -m pip install -q -r reference/ikpy/requirements.txt
+	python3 reference/ikpy/bench_ikpy.py
+	$(CARGO) bench -p rigkit --bench ik
+
+# Animation layers: blend / full-character-frame timings (docs/bench/layers.md).
+.PHONY: bench-layers
+bench-layers:
+	$(CARGO) bench -p rigkit --bench layers

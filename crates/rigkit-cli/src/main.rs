@@ -2,6 +2,7 @@
 //! subcommand parses its arguments, calls the library and writes what it returns.
 
 mod cmd;
+mod render;
 
 use std::process::ExitCode;
 
@@ -19,15 +20,40 @@ struct Cli {
 enum Command {
     /// Skins, joints, meshes and clips of a glTF/GLB or BVH file.
     Info(cmd::info::Args),
+    /// Build a procedural character, walk it, skin it with LBS and DQS, write meshes and pictures.
+    Demo(cmd::demo::Args),
     /// World positions of every joint at one time or frame of a clip, as JSON.
     Fk(cmd::fk::Args),
+    /// Deformed vertices of every skinned mesh at a time of a clip, as JSON or OBJ.
+    Skin(cmd::skin::Args),
+    /// Times skinning, FK and sampling against issue 2's targets and prints a table.
+    Bench(cmd::bench::Args),
+    /// Inverse kinematics on one chain of a model's pose; writes the solved pose and error as JSON.
+    Ik(cmd::ik::Args),
+    /// PNG comparing the IK solvers' error per iteration on a reference chain.
+    IkPlot(cmd::ik_plot::Args),
+    /// Blend or crossfade clips of one file into a new clip, written as BVH or JSON.
+    Blend(cmd::blend::Args),
+    /// PNG of a joint's curves before and after key reduction or root-motion extraction.
+    Curves(cmd::curves::Args),
+    /// Runs a crowd scenario: trajectories (CSV), metrics (JSON), a picture (PNG).
+    Crowd(cmd::crowd::Args),
 }
 
 fn main() -> ExitCode {
+    restore_sigpipe();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Info(args) => cmd::info::run(args),
+        Command::Demo(args) => cmd::demo::run(args),
         Command::Fk(args) => cmd::fk::run(args),
+        Command::Skin(args) => cmd::skin::run(args),
+        Command::Bench(args) => cmd::bench::run(args),
+        Command::Ik(args) => cmd::ik::run(args),
+        Command::IkPlot(args) => cmd::ik_plot::run(args),
+        Command::Blend(args) => cmd::blend::run(args),
+        Command::Curves(args) => cmd::curves::run(args),
+        Command::Crowd(args) => cmd::crowd::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -35,5 +61,15 @@ fn main() -> ExitCode {
             eprintln!("rigkit: error: {e}");
             ExitCode::FAILURE
         }
+    }
+}
+
+/// Rust ignores SIGPIPE, so printing into a closed pipe (`rigkit info x.glb | head`) would panic;
+/// restore the default so the process ends quietly, as command-line tools do.
+fn restore_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: called first thing in main, before any other thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }

@@ -6,10 +6,14 @@
 //! Conventions: f32, right-handed, Y up, metres, seconds (glTF's).
 
 pub mod anim;
+pub mod crowd;
 pub mod error;
+pub mod ik;
 pub mod io;
 pub mod math;
+pub mod perf;
 pub mod pose;
+pub mod procedural;
 pub mod skeleton;
 pub mod skin;
 

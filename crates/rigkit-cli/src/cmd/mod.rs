@@ -1,7 +1,17 @@
 //! One module per subcommand.
 
+pub mod bench;
+pub mod bench_crowd;
+pub mod bench_ik;
+pub mod blend;
+pub mod crowd;
+pub mod curves;
+pub mod demo;
 pub mod fk;
+pub mod ik;
+pub mod ik_plot;
 pub mod info;
+pub mod skin;
 
 /// What every subcommand returns: the library's errors and I/O errors, printed by `main`.
 pub type CmdResult = Result<(), Box<dyn std::error::Error>>;
