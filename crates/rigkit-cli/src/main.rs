@@ -2,6 +2,7 @@
 //! subcommand parses its arguments, calls the library and writes what it returns.
 
 mod cmd;
+mod plot;
 mod render;
 
 use std::process::ExitCode;

@@ -37,25 +37,6 @@ pub struct Args {
     out: PathBuf,
 }
 
-/// A TrueType font for the labels: `RIGKIT_FONT`, or DejaVu Sans where distributions put it.
-fn register_font() -> Result<(), String> {
-    let candidates = [
-        std::env::var("RIGKIT_FONT").unwrap_or_default(),
-        "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf".into(),
-    ];
-    let bytes = candidates
-        .iter()
-        .filter(|p| !p.is_empty())
-        .find_map(|p| std::fs::read(p).ok())
-        .ok_or("no TrueType font found for the plot labels (install fonts-dejavu-core or set RIGKIT_FONT)")?;
-    plotters::style::register_font(
-        "sans-serif",
-        FontStyle::Normal,
-        Box::leak(bytes.into_boxed_slice()),
-    )
-    .map_err(|_| "the font file could not be read".to_string())
-}
-
 fn samples(clip: &Clip, rest: &[Transform], joint: usize) -> rigkit::Result<Vec<(f32, Transform)>> {
     let n = ((clip.duration() * 240.0).round() as usize).max(1);
     (0..=n)
@@ -101,7 +82,7 @@ pub fn run(args: Args) -> CmdResult {
     };
     let before = samples(clip, rest, joint)?;
     let after = samples(&after, rest, joint)?;
-    register_font()?;
+    crate::plot::register_font()?;
     let root = BitMapBackend::new(&args.out, (1200, 800)).into_drawing_area();
     root.fill(&WHITE)?;
     let root = root.titled(&title, ("sans-serif", 20))?;

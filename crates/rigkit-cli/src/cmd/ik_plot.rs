@@ -20,27 +20,6 @@ pub struct Args {
     out: PathBuf,
 }
 
-/// A TrueType font for the labels: `RIGKIT_FONT`, or DejaVu Sans where distributions put it.
-fn register_font() -> Result<(), String> {
-    let candidates = [
-        std::env::var("RIGKIT_FONT").unwrap_or_default(),
-        "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf".into(),
-        "/usr/share/fonts/TTF/DejaVuSans.ttf".into(),
-        "/usr/share/fonts/dejavu/DejaVuSans.ttf".into(),
-        "/System/Library/Fonts/Supplemental/Arial.ttf".into(),
-        "C:\\Windows\\Fonts\\arial.ttf".into(),
-    ];
-    let bytes = candidates.iter().filter(|p| !p.is_empty()).find_map(|p| std::fs::read(p).ok()).ok_or(
-        "no TrueType font found for the plot labels (install fonts-dejavu-core or set RIGKIT_FONT)",
-    )?;
-    plotters::style::register_font(
-        "sans-serif",
-        FontStyle::Normal,
-        Box::leak(bytes.into_boxed_slice()),
-    )
-    .map_err(|_| "the font file could not be read".to_string())
-}
-
 pub fn run(args: Args) -> CmdResult {
     if args.targets == 0 || args.iterations == 0 {
         return Err("--targets and --iterations must be at least 1".into());
@@ -97,7 +76,7 @@ pub fn run(args: Args) -> CmdResult {
         );
         curves.push((solver, median));
     }
-    register_font()?;
+    crate::plot::register_font()?;
     let root = BitMapBackend::new(&args.out, (1000, 650)).into_drawing_area();
     root.fill(&WHITE)?;
     let caption = format!(
