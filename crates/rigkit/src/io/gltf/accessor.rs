@@ -137,7 +137,8 @@ impl Doc<'_> {
     }
 
     /// Finds and checks the byte range of `count` elements of `elem_size` bytes read from buffer
-    /// view `view` at `offset` with `stride` (None: tightly packed, or the view's own stride).
+    /// view `view` from `offset`: with the view's byteStride if `use_view_stride` (attributes),
+    /// else tightly packed (sparse index and value arrays).
     fn layout(
         &self,
         element: &dyn Display,

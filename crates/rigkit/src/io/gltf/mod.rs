@@ -6,7 +6,8 @@
 //!   nodes are called `node{index}`. glTF allows duplicate names; joint names must be unique, so
 //!   nodes are named in file order and a node whose name is already taken gets `.{index}`
 //!   appended (`Hips`, `Hips.7`), repeatedly if that is taken too. The skeleton keeps the map to
-//!   node indices ([`Skeleton::source_index`](crate::Skeleton::source_index)).
+//!   node indices ([`Skeleton::source_index`](crate::Skeleton::source_index)). A node matrix
+//!   must be affine; shear, which TRS cannot hold, is dropped by the decomposition.
 //! - **Skins**: one per file skin, joints as skeleton joints; identity where the file gives no
 //!   inverse bind matrices.
 //! - **Meshes**: one [`SkinnedMesh`](crate::skin::SkinnedMesh) per triangle primitive per mesh
@@ -15,7 +16,10 @@
 //!   and fans become triangle lists; point and line primitives are skipped. All `JOINTS_n` /
 //!   `WEIGHTS_n` sets of a skinned primitive are concatenated into influences of width `4 * sets`.
 //! - **Clips**: one per animation (named after it, or `animation{index}`), with translation,
-//!   rotation and scale channels; morph-target weight channels are skipped.
+//!   rotation and scale channels; morph-target weight channels are skipped. Rotation keys are
+//!   normalised (normalised-integer outputs converted first); cubic-spline tangents are kept.
+//!
+//! Files that require an extension changing geometry (Draco, meshopt) are refused.
 //!
 //! Nothing in a file can make the loader panic: accessors are read by a bounds-checked reader of
 //! our own (see `accessor.rs`), and every error names the file, the element and the problem.
