@@ -3,6 +3,8 @@
 
 mod arrays;
 mod asset;
+mod ik;
+mod layers;
 mod skinning;
 
 use pyo3::create_exception;
@@ -31,5 +33,7 @@ fn _rigkit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("FileFormatError", py.get_type::<FileFormatError>())?;
     asset::register(m)?;
     skinning::register(m)?;
+    ik::register(m)?;
+    layers::register(m)?;
     Ok(())
 }

@@ -15,7 +15,10 @@ from ._rigkit import (
     RigkitError,
     Skeleton,
     SkinnedMesh,
+    add_layer,
+    blend,
     load,
+    solve_ik,
 )
 from . import skin
 
@@ -26,7 +29,10 @@ __all__ = [
     "Pose",
     "RigkitError",
     "Skeleton",
+    "add_layer",
+    "blend",
     "SkinnedMesh",
     "load",
     "skin",
+    "solve_ik",
 ]

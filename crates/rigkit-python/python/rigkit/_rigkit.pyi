@@ -1,7 +1,7 @@
 """Type stubs of rigkit's native module."""
 
 from os import PathLike
-from typing import List, Optional, Tuple, Union
+from typing import Dict, List, Optional, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -98,3 +98,18 @@ def skin(
     positions: _Floats,
     normals: Optional[_Floats] = None,
 ) -> Tuple[npt.NDArray[np.float32], Optional[npt.NDArray[np.float32]]]: ...
+def solve_ik(
+    skeleton: Skeleton,
+    root: Union[str, int],
+    end: Union[str, int],
+    target: _Floats,
+    pose: Optional[Pose] = None,
+    solver: str = "fabrik",
+    orientation: Optional[_Floats] = None,
+    tolerance: float = 1e-3,
+    max_iterations: int = 100,
+) -> Tuple[Pose, Dict[str, Union[int, float, bool]]]: ...
+def blend(
+    rest: Pose, poses: List[Pose], weights: List[float], masks: Optional[List[_Floats]] = None, threshold: float = 0.1
+) -> Pose: ...
+def add_layer(pose: Pose, delta: Pose, weight: float = 1.0, mask: Optional[_Floats] = None) -> Pose: ...
