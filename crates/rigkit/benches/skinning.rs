@@ -7,7 +7,7 @@
 use std::time::Duration;
 
 use criterion::{Criterion, Throughput};
-use rigkit::perf::{time_calls, targets, SkinningWorkload};
+use rigkit::perf::{targets, time_calls, SkinningWorkload};
 use rigkit::skin::Method;
 
 fn pool(threads: usize) -> rayon::ThreadPool {
@@ -28,8 +28,8 @@ fn main() {
     g.bench_function("scalar_dqs", |b| b.iter(|| w.run_scalar_dqs()));
     g.finish();
 
-    // Ratios from medians taken back to back in this run.
-    // The timed functions take turns, so they share the workload through a RefCell.
+    // Ratios from medians of interleaved samples in this run; the timed functions take turns,
+    // so they share the workload through a RefCell.
     let w = std::cell::RefCell::new(w);
     let t = time_calls(
         31,
@@ -38,17 +38,17 @@ fn main() {
             &mut || {
                 let mut guard = w.borrow_mut();
                 let w: &mut SkinningWorkload = &mut guard;
-                one.install(|| w.run(Method::Linear)).expect(\"deform\")
+                one.install(|| w.run(Method::Linear)).expect("deform")
             },
             &mut || {
                 let mut guard = w.borrow_mut();
                 let w: &mut SkinningWorkload = &mut guard;
-                one.install(|| w.run(Method::DualQuat)).expect(\"deform\")
+                one.install(|| w.run(Method::DualQuat)).expect("deform")
             },
             &mut || {
                 let mut guard = w.borrow_mut();
                 let w: &mut SkinningWorkload = &mut guard;
-                two.install(|| w.run(Method::Linear)).expect(\"deform\")
+                two.install(|| w.run(Method::Linear)).expect("deform")
             },
             &mut || w.borrow_mut().run_scalar_lbs(),
             &mut || w.borrow_mut().run_scalar_dqs(),
@@ -56,7 +56,25 @@ fn main() {
     );
     let [lbs, dqs, lbs2, slbs, sdqs] = [0, 1, 2, 3, 4].map(|i| t[i].median.as_secs_f64());
     let mvps = |s: f64| n / s / 1e6;
-    println!("LBS 1 thread : {:7.1} M vertices/s, {:.2}x scalar, {:.2}x ozz ({} M/s), target >= {}", mvps(lbs), slbs / lbs, mvps(lbs) / targets::OZZ_SKINNING_MVPS, targets::OZZ_SKINNING_MVPS, targets::LBS_MVPS);
-    println!("DQS 1 thread : {:7.1} M vertices/s, {:.2}x scalar, {:.2}x LBS time, target <= {}", mvps(dqs), sdqs / dqs, dqs / lbs, targets::DQS_OVER_LBS);
-    println!("LBS 2 threads: {:7.1} M vertices/s, {:.2}x one thread, target >= {}", mvps(lbs2), lbs / lbs2, targets::TWO_THREAD_SPEEDUP);
+    println!(
+        "LBS 1 thread : {:7.1} M vertices/s, {:.2}x scalar, {:.2}x ozz ({} M/s), target >= {}",
+        mvps(lbs),
+        slbs / lbs,
+        mvps(lbs) / targets::OZZ_SKINNING_MVPS,
+        targets::OZZ_SKINNING_MVPS,
+        targets::LBS_MVPS
+    );
+    println!(
+        "DQS 1 thread : {:7.1} M vertices/s, {:.2}x scalar, {:.2}x LBS time, target <= {}",
+        mvps(dqs),
+        sdqs / dqs,
+        dqs / lbs,
+        targets::DQS_OVER_LBS
+    );
+    println!(
+        "LBS 2 threads: {:7.1} M vertices/s, {:.2}x one thread, target >= {}",
+        mvps(lbs2),
+        lbs / lbs2,
+        targets::TWO_THREAD_SPEEDUP
+    );
 }
