@@ -231,6 +231,7 @@ fn every_method_and_width_matches_the_f64_reference() {
     let mut rng = Rng(0x1234_5678_9abc_def1);
     // Two full parallel blocks and a partial one, ending in a group of fewer than four vertices.
     let vertices = 4503;
+    let mut worst = 0.0f64;
     for scaled in [false, true] {
         let palette = random_palette(&mut rng, 64, scaled);
         for width in [1, 3, 4, 5, 8, 12] {
@@ -246,12 +247,14 @@ fn every_method_and_width_matches_the_f64_reference() {
                     ep < 2e-5 && en < 2e-5,
                     "{method} width {width} scaled {scaled}: position error {ep:e}, normal error {en:e}"
                 );
+                worst = worst.max(ep).max(en);
                 // Without normals, the positions are the same bits.
                 let (op2, _) = run(method, &palette, &inf, &p, &[]);
                 assert_eq!(op, op2);
             }
         }
     }
+    eprintln!("largest difference from the f64 reference: {worst:e}");
 }
 
 #[test]
@@ -373,6 +376,7 @@ mod cylinder {
             ring_radius(&out[0].positions[ring.clone()], center, axis) / c.radius
         };
         let (lbs, dqs) = (radius(Method::Linear), radius(Method::DualQuat));
+        eprintln!("twisted ring keeps {:.4}% of its radius under LBS, {:.4}% under DQS", lbs * 100.0, dqs * 100.0);
         // Closed form: ½(p + R₁₈₀ p) has no radial part; DQS twists the ring rigidly by 90°.
         assert!(lbs < 0.10, "LBS ring keeps {:.1}% of its radius", lbs * 100.0);
         assert!(dqs >= 0.99, "DQS ring keeps {:.1}% of its radius", dqs * 100.0);
