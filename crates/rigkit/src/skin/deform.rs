@@ -146,7 +146,7 @@ impl Buffers<'_> {
         let out_positions = self.out_positions.par_chunks_mut(BLOCK);
         let blocks = joints.zip(weights).zip(positions).zip(out_positions);
         if self.normals.is_empty() {
-            blocks.for_each(|(((js, ws), ps), out)| block(kernel, width, js, ws, ps, out, &[], &mut []));
+            blocks.for_each(|(((js, ws), ps), out)| dispatch(kernel, width, js, ws, ps, out, &[], &mut []));
         } else {
             let normals = self.normals.par_chunks(BLOCK).zip(self.out_normals.par_chunks_mut(BLOCK));
             blocks
@@ -154,6 +154,45 @@ impl Buffers<'_> {
                 .for_each(|((((js, ws), ps), out), (ns, out_n))| block(kernel, width, js, ws, ps, out, ns, out_n));
         }
     }
+}
+
+/// Runs [`block`] compiled for AVX2 + FMA when the CPU has them (the default build targets
+/// plain x86-64, SSE2), else as built.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn dispatch<K: Kernel>(
+    kernel: &K,
+    width: usize,
+    js: &[u16],
+    ws: &[f32],
+    ps: &[Vec3],
+    out: &mut [Vec3],
+    ns: &[Vec3],
+    out_n: &mut [Vec3],
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+        // SAFETY: the features were just detected.
+        unsafe { block_avx2(kernel, width, js, ws, ps, out, ns, out_n) };
+        return;
+    }
+    block(kernel, width, js, ws, ps, out, ns, out_n)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[allow(clippy::too_many_arguments)]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn block_avx2<K: Kernel>(
+    kernel: &K,
+    width: usize,
+    js: &[u16],
+    ws: &[f32],
+    ps: &[Vec3],
+    out: &mut [Vec3],
+    ns: &[Vec3],
+    out_n: &mut [Vec3],
+) {
+    block(kernel, width, js, ws, ps, out, ns, out_n)
 }
 
 /// One block: groups of four vertices through [`Kernel::blend4`], then the rest one by one.
@@ -188,6 +227,45 @@ fn block<K: Kernel>(
         out[v] = K::point(&b, Vec3A::from(ps[v])).into();
         if !ns.is_empty() {
             out_n[v] = K::normal(&b, Vec3A::from(ns[v])).into();
+        }
+    }
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::*;
+    use crate::perf::SkinningWorkload;
+    use crate::skin::{dual_quat::DqPalette, linear::Linear, rigid::Rigid};
+
+    /// Rust does not fuse multiplies and adds on its own, so the AVX2 build must give the bits of
+    /// the baseline build (which CPUs without AVX2 run, and this test otherwise never would).
+    #[test]
+    fn avx2_build_gives_the_bits_of_the_baseline_build() {
+        if !(std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")) {
+            return;
+        }
+        fn compare<K: Kernel>(k: &K, w: &SkinningWorkload) {
+            let (n, width) = (w.vertex_count(), w.influences.width());
+            let (js, ws) = (w.influences.joints(), w.influences.weights());
+            let run = |avx2: bool| {
+                let (mut p, mut q) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]);
+                if avx2 {
+                    // SAFETY: detected above.
+                    unsafe { block_avx2(k, width, js, ws, &w.positions, &mut p, &w.normals, &mut q) }
+                } else {
+                    block(k, width, js, ws, &w.positions, &mut p, &w.normals, &mut q)
+                }
+                [p, q].map(|v| v.iter().flat_map(|x| x.to_array().map(f32::to_bits)).collect::<Vec<_>>())
+            };
+            assert!(run(true) == run(false));
+        }
+        for width in [3, 4] {
+            let mut w = SkinningWorkload::new(1003, width, 64).unwrap();
+            compare(&Linear { palette: &w.palette }, &w);
+            compare(&Rigid { palette: &w.palette }, &w);
+            compare(&DqPalette::new(&w.palette).rigid(), &w);
+            w.palette.iter_mut().for_each(|m| m.matrix3 *= glam::Mat3A::from_diagonal(glam::Vec3::new(1.5, 0.7, 1.0)));
+            compare(&DqPalette::new(&w.palette).scaled(), &w);
         }
     }
 }
