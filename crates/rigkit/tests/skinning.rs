@@ -82,7 +82,7 @@ fn polar_rotation(m: &M3) -> M3 {
 /// Quaternion `[x, y, z, w]` of a rotation matrix (Shepperd's method).
 fn quat_of(m: &M3) -> [f64; 4] {
     let tr = m[0][0] + m[1][1] + m[2][2];
-    let q = if tr > 0.0 {
+    if tr > 0.0 {
         let s = (tr + 1.0).sqrt() * 2.0;
         [(m[2][1] - m[1][2]) / s, (m[0][2] - m[2][0]) / s, (m[1][0] - m[0][1]) / s, 0.25 * s]
     } else if m[0][0] > m[1][1] && m[0][0] > m[2][2] {
@@ -94,8 +94,7 @@ fn quat_of(m: &M3) -> [f64; 4] {
     } else {
         let s = (1.0 + m[2][2] - m[0][0] - m[1][1]).sqrt() * 2.0;
         [(m[0][2] + m[2][0]) / s, (m[1][2] + m[2][1]) / s, 0.25 * s, (m[1][0] - m[0][1]) / s]
-    };
-    q
+    }
 }
 
 fn qmul(a: [f64; 4], b: [f64; 4]) -> [f64; 4] {

@@ -78,7 +78,7 @@ fn rotation_of(m: &Mat3A) -> Quat {
         let align = r.x_axis.dot(m.x_axis) + r.y_axis.dot(m.y_axis) + r.z_axis.dot(m.z_axis);
         let omega = torque / (align.abs() + 1e-9);
         let angle = omega.length();
-        if !(angle > 1e-9) {
+        if angle.is_nan() || angle <= 1e-9 {
             break;
         }
         q = (Quat::from_axis_angle((omega / angle).into(), angle) * q).normalize();
