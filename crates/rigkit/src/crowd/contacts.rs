@@ -45,6 +45,7 @@ impl Contacts {
         if sweeps == 0 || n == 0 {
             return;
         }
+        let max_r = agents.max_radius();
         self.candidates.resize(n * MAX_CONTACTS, 0);
         self.count.resize(n, 0);
         self.buffer.resize(n, Vec2::ZERO);
@@ -93,7 +94,17 @@ impl Contacts {
                 }
             };
             par_map(pool, &mut self.buffer, push);
+            // Stop once no agent moves by more than 0.5% of the largest radius.
+            let tol_sq = (0.005 * max_r).powi(2);
+            let moved = self
+                .buffer
+                .iter()
+                .zip(&agents.position)
+                .any(|(a, b)| (*a - *b).length_squared() > tol_sq);
             std::mem::swap(&mut agents.position, &mut self.buffer);
+            if !moved {
+                break; // nothing overlaps (much) any more; the sparse case takes one sweep
+            }
         }
     }
 }

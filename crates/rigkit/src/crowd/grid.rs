@@ -161,7 +161,7 @@ impl Grid {
         let max_ring = (range * self.inv_cell).ceil().min(1e6) as i32 + 1;
         for d in 0..=max_ring {
             let lower = (d - 1).max(0) as f32 * self.cell;
-            if lower * lower > bound.get() {
+            if lower * lower >= bound.get() {
                 break;
             }
             if d == 0 {

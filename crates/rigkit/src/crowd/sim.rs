@@ -178,9 +178,9 @@ impl Sim {
             ));
         }
         let range = self.params.model.range();
-        // Cells of half the search range: the ring search then visits few empty cells when
-        // sparse and few far points when dense.
-        self.grid.build(&self.agents.position, range * 0.5);
+        // Cells as wide as the search range: a query touches the 3 × 3 block around the agent
+        // at most, fewer once the k nearest shrink the radius (empty cells cost a hash each).
+        self.grid.build(&self.agents.position, range);
         self.preferred_velocities();
 
         self.new_velocity.resize(n, Vec2::ZERO);
@@ -277,9 +277,9 @@ impl Sim {
             }
             if jitter != 0.0 {
                 let h = hash(world.agents.id[i] as u64, step);
-                let angle = (h & 0xFFFF) as f32 * (std::f32::consts::TAU / 65536.0);
-                let mag = ((h >> 16) & 0xFFFF) as f32 / 65536.0 * jitter;
-                v += Vec2::from_angle(angle) * mag;
+                // Uniform in the square [-jitter, jitter]²: cheaper than an angle, as good.
+                let unit = |bits: u64| (bits & 0xFFFF) as f32 / 32768.0 - 1.0;
+                v += Vec2::new(unit(h), unit(h >> 16)) * jitter;
             }
             v
         });
