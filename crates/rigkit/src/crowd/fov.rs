@@ -60,7 +60,7 @@ mod tests {
     /// Against the angle computed with atan2, over a ring of neighbours and several openings.
     #[test]
     fn cone_matches_angle() {
-        for deg in [30.0f32, 90.0, 180.0, 270.0, 359.0, 360.0] {
+        for deg in [30.0f32, 90.0, 180.0, 270.0, 358.0, 360.0] {
             let fov = Fov::new(deg.to_radians(), 10.0).unwrap();
             for k in 0..360 {
                 let a = (k as f32 + 0.5).to_radians();

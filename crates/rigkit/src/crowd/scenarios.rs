@@ -264,10 +264,12 @@ fn pedestrians() -> OrcaParams {
     }
 }
 
-/// Two groups walk a 60 m corridor, 6 m wide, in opposite directions.
+/// Two groups walk a corridor 6 m wide in opposite directions, each to the other's place.
 fn corridor(o: &Options) -> Result<Scenario> {
     let mut sim = Sim::new(sim_params(o, 0.1, model(o, pedestrians(), 0.3, ModelKind::Orca)))?;
-    let (length, width) = (60.0f32, 6.0f32);
+    // At least 60 m, and 20 m between the two groups however deep they are.
+    let depth = (o.agents.div_ceil(2).div_ceil(6)) as f32 * 0.9;
+    let (length, width) = ((2.0 * (depth + 2.0) + 20.0).max(60.0), 6.0f32);
     sim.obstacles.add_polyline(&[
         Vec2::new(-length / 2.0, width / 2.0),
         Vec2::new(length / 2.0, width / 2.0),
@@ -286,7 +288,8 @@ fn corridor(o: &Options) -> Result<Scenario> {
         let y = -width / 2.0 + 0.5 + row * spacing + rng.symmetric() * 0.05;
         let x = group * (length / 2.0 - 2.0 - col * 0.9);
         let p = Vec2::new(x, y);
-        let goal = Vec2::new(-group * (length / 2.0 - 1.0), y);
+        // Mirrored formation: every agent has its own spot at the far end.
+        let goal = Vec2::new(-x, y);
         sim.agents.add(&AgentDef {
             position: p,
             goal,
