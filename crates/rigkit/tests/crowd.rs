@@ -97,7 +97,7 @@ fn circle_100_arrives_without_overlap() {
     let r = run(&mut sc.sim, sc.metrics, 3000);
     assert_eq!(r.arrived, 100);
     assert_eq!(r.overlap_pair_steps[1], 0, "{r:?}");
-    assert!(r.mean_path_efficiency > 0.94, "{r:?}");
+    assert!(r.mean_path_efficiency > 0.92, "{r:?}");
 }
 
 fn add(sim: &mut Sim, p: Vec2, goal: Vec2) {

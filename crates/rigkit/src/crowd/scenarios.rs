@@ -250,7 +250,7 @@ fn blocks(o: &Options) -> Result<Scenario> {
     Ok(Scenario {
         sim,
         metrics,
-        max_steps: 4000,
+        max_steps: 8000,
     })
 }
 
