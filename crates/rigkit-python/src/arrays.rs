@@ -44,8 +44,16 @@ pub fn floats<'py>(obj: &Bound<'py, PyAny>, name: &str, shape: &[Option<usize>])
         (data, dims)
     } else if let Ok(a) = obj.extract::<PyReadonlyArrayDyn<'py, f64>>() {
         (Data::Owned(a.as_array().iter().map(|&v| v as f32).collect()), a.shape().to_vec())
+    } else if let Ok(a) = obj
+        .py()
+        .import("numpy")
+        .and_then(|np| np.call_method1("asarray", (obj, "float64")))
+        .and_then(|a| a.extract::<PyReadonlyArrayDyn<'py, f64>>().map_err(PyErr::from))
+    {
+        // Lists, tuples and other array-likes of numbers.
+        (Data::Owned(a.as_array().iter().map(|&v| v as f32).collect()), a.shape().to_vec())
     } else {
-        return Err(PyValueError::new_err(format!("{name}: expected a float32 or float64 numpy array of shape {}", describe(shape))));
+        return Err(PyValueError::new_err(format!("{name}: expected a float array (or array-like) of shape {}", describe(shape))));
     };
     check_shape(name, &dims, shape)?;
     Ok(Floats { data, shape: dims })

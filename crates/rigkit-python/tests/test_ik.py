@@ -15,7 +15,7 @@ def end_position(skeleton, pose, joint):
 
 @pytest.mark.parametrize("solver", ["two-bone", "ccd", "fabrik", "jt", "pinv", "dls", "sdls"])
 def test_solvers_reach_a_target_made_by_fk(solver, data):
-    asset = rigkit.load(data / "bvh" / "cmu_131_01_start_walk_stop.bvh", bvh_scale=0.056444)
+    asset = rigkit.load(data / "bvh" / "cmu_16_15_walk.bvh", bvh_scale=0.056444)
     sk = asset.skeleton
     pose = asset.clips[0].sample(2.0)
     root, end = sk.index("LeftUpLeg"), sk.index("LeftFoot")

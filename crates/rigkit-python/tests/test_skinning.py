@@ -75,7 +75,7 @@ def test_bad_input_raises_clear_errors():
         rigkit.skin.lbs(palette[:, :3], idx, w, pos)
     with pytest.raises(ValueError, match="method"):
         rigkit._rigkit.skin("blend", palette, idx, w, pos)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="palette: expected a float array"):
         rigkit.skin.lbs("not an array", idx, w, pos)
 
 
