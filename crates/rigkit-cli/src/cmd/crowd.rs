@@ -122,12 +122,22 @@ pub fn run(args: Args) -> CmdResult {
     std::fs::write(&json_path, serde_json::to_string_pretty(&json)? + "\n")
         .map_err(|e| rigkit::Error::io(&json_path, e))?;
     let png_path = args.out.join("trajectories.png");
-    draw(
-        &png_path,
-        &paths,
-        sim,
-        &format!("{} — {} agents, {} steps", args.scenario, n, sim.step_count()),
-    )?;
+    let title = format!("{} — {} agents, {} steps", args.scenario, n, sim.step_count());
+    let (lo, hi) = draw(&png_path, &paths, sim, &title, None)?;
+    // A wide scene hides its crowded middle: draw the central eighth as well.
+    let extent = (hi - lo).max_element();
+    if extent > 150.0 {
+        let centre = (lo + hi) * 0.5;
+        let half = Vec2::splat(extent / 16.0);
+        let zoom_path = args.out.join("trajectories_centre.png");
+        draw(
+            &zoom_path,
+            &paths,
+            sim,
+            &format!("{title} (centre)"),
+            Some((centre - half, centre + half)),
+        )?;
+    }
     println!("{}", serde_json::to_string_pretty(&json)?);
     println!(
         "wrote {}, {}, {}",
@@ -181,7 +191,14 @@ fn font() -> bool {
 
 /// Trajectories coloured by starting angle around the scene's centre (start: light, end: dot),
 /// obstacles in grey.
-fn draw(path: &std::path::Path, paths: &[Vec<Vec2>], sim: &rigkit::crowd::Sim, title: &str) -> CmdResult {
+/// Returns the bounds drawn (`bounds`, or the whole scene).
+fn draw(
+    path: &std::path::Path,
+    paths: &[Vec<Vec2>],
+    sim: &rigkit::crowd::Sim,
+    title: &str,
+    bounds: Option<(Vec2, Vec2)>,
+) -> Result<(Vec2, Vec2), Box<dyn std::error::Error>> {
     let mut lo = Vec2::splat(f32::INFINITY);
     let mut hi = Vec2::splat(f32::NEG_INFINITY);
     for p in paths.iter().flatten() {
@@ -199,7 +216,7 @@ fn draw(path: &std::path::Path, paths: &[Vec<Vec2>], sim: &rigkit::crowd::Sim, t
         hi = Vec2::splat(1.0);
     }
     let pad = (hi - lo).max_element() * 0.03 + 1.0;
-    let (lo, hi) = (lo - pad, hi + pad);
+    let (lo, hi) = bounds.unwrap_or((lo - pad, hi + pad));
     let aspect = ((hi.y - lo.y) / (hi.x - lo.x)).clamp(0.1, 10.0);
     let (w, h) = if aspect >= 1.0 {
         ((1200.0 / aspect) as u32, 1200)
@@ -241,10 +258,10 @@ fn draw(path: &std::path::Path, paths: &[Vec<Vec2>], sim: &rigkit::crowd::Sim, t
         let color = HSLColor(hue, 0.8, 0.45);
         let pts: Vec<(f32, f32)> = path.iter().map(|p| (p.x, p.y)).collect();
         chart.draw_series(std::iter::once(PathElement::new(pts, color.mix(0.6).stroke_width(1))))?;
-        if let Some(end) = path.last() {
+        if let Some(end) = path.last().filter(|e| e.cmpge(lo).all() && e.cmple(hi).all()) {
             chart.draw_series(std::iter::once(Circle::new((end.x, end.y), 2, color.filled())))?;
         }
     }
     root.present()?;
-    Ok(())
+    Ok((lo, hi))
 }

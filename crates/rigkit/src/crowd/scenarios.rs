@@ -331,7 +331,8 @@ fn bottleneck(o: &Options) -> Result<Scenario> {
             -1.5 - c * 0.8,
             -height / 2.0 + 0.4 + r * (height - 0.8) / rows.max(2) as f32,
         ) + Vec2::new(rng.symmetric(), rng.symmetric()) * 0.05;
-        let goal = Vec2::new(6.0 + (k % 8) as f32 * 0.8, (k / 8 % 16) as f32 * 0.8 - 6.0);
+        // A spot of its own on a lattice of 16 rows past the door.
+        let goal = Vec2::new(6.0 + (k / 16) as f32 * 0.8, (k % 16) as f32 * 0.8 - 6.0);
         sim.steering.push(Steering {
             terms: vec![(
                 Behaviour::FollowPath {
