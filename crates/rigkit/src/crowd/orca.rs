@@ -111,15 +111,7 @@ pub fn velocity(ctx: &Context, i: usize, scratch: &mut Scratch) -> Vec2 {
         let reach = combined + (max_speed + a.max_speed[j]) * ctx.dt;
         if d2 < reach * reach {
             let (rel_pos, rel_vel) = (a.position[j] - p, v - a.velocity[j]);
-            lines.push(agent_line(
-                rel_pos,
-                rel_vel,
-                combined,
-                inv_dt,
-                inv_dt,
-                v,
-                share(a, i, j),
-            ));
+            lines.push(agent_line(rel_pos, rel_vel, combined, inv_dt, v, share(a, i, j)));
         }
     }
     let hard = lines.len();
@@ -131,7 +123,6 @@ pub fn velocity(ctx: &Context, i: usize, scratch: &mut Scratch) -> Vec2 {
             rel_vel,
             r + a.radius[j],
             inv_horizon,
-            inv_dt,
             v,
             share(a, i, j),
         ));
@@ -155,8 +146,6 @@ pub fn velocity(ctx: &Context, i: usize, scratch: &mut Scratch) -> Vec2 {
     result
 }
 
-const SEPARATE_IN_ONE_STEP: bool = false;
-
 /// Agent `i`'s share of the avoidance between `i` and `j`.
 #[inline]
 fn share(a: &Agents, i: usize, j: usize) -> f32 {
@@ -169,18 +158,11 @@ fn share(a: &Agents, i: usize, j: usize) -> f32 {
 }
 
 /// The half-plane of velocities that avoid one neighbour for the time horizon, taking `share`
-/// of the needed change (section 4 of the paper). When the two already overlap, the horizon is
-/// the time step: the half-plane then pushes them apart within one step.
+/// of the needed change (section 4 of the paper). When the two already overlap, the paper asks
+/// for separation within one time step; that is infeasible for everyone at once in a jam, so
+/// the half-plane here only forbids approaching further and the contact projection separates.
 #[inline]
-pub fn agent_line(
-    rel_pos: Vec2,
-    rel_vel: Vec2,
-    combined: f32,
-    inv_horizon: f32,
-    inv_dt: f32,
-    v: Vec2,
-    share: f32,
-) -> Line {
+pub fn agent_line(rel_pos: Vec2, rel_vel: Vec2, combined: f32, inv_horizon: f32, v: Vec2, share: f32) -> Line {
     let dist_sq = rel_pos.length_squared();
     let combined_sq = combined * combined;
     let (direction, u);
@@ -210,16 +192,6 @@ pub fn agent_line(
             };
             u = rel_vel.dot(direction) * direction - rel_vel;
         }
-    } else if SEPARATE_IN_ONE_STEP {
-        let w = rel_vel - inv_dt * rel_pos;
-        let w_len = w.length();
-        let unit_w = if w_len > 0.0 {
-            w / w_len
-        } else {
-            -rel_pos.normalize_or(Vec2::X)
-        };
-        direction = Vec2::new(unit_w.y, -unit_w.x);
-        u = (combined * inv_dt - w_len) * unit_w;
     } else {
         // Overlapping: stop approaching (always feasible for all agents at once, unlike
         // separating within one step); the contact projection separates them.
