@@ -9,8 +9,28 @@ use rigkit::skin::Method;
 
 use super::CmdResult;
 
+/// Which table to print.
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum Topic {
+    /// Skinning, FK and sampling (issue 2's targets).
+    Core,
+    /// IK solvers on the 8-hinge reference chain.
+    Ik,
+    /// ORCA steps on the circle at 10,000 and 100,000 agents.
+    Crowd,
+}
+
 #[derive(clap::Args)]
 pub struct Args {
+    /// The table: core (default), ik or crowd.
+    #[arg(value_enum, default_value = "core")]
+    topic: Topic,
+    /// Crowd sizes for `bench crowd` (default 10,000 and 100,000).
+    #[arg(long, value_delimiter = ',')]
+    agents: Vec<usize>,
+    /// Threads for the multi-threaded crowd row.
+    #[arg(long, default_value_t = 2)]
+    threads: usize,
     /// Timed samples per measurement (the table shows their median and their best).
     #[arg(long, default_value_t = 101)]
     samples: usize,
@@ -35,6 +55,19 @@ struct Row {
 }
 
 pub fn run(args: Args) -> CmdResult {
+    match args.topic {
+        Topic::Core => core(args),
+        Topic::Ik => {
+            for row in super::bench_ik::rows(args.samples.max(1) as u32)? {
+                println!("{row}");
+            }
+            Ok(())
+        }
+        Topic::Crowd => super::bench_crowd::run(&args.agents, args.threads),
+    }
+}
+
+fn core(args: Args) -> CmdResult {
     let sample = Duration::from_millis(args.sample_ms);
     let pool = |n| rayon::ThreadPoolBuilder::new().num_threads(n).build();
     let (one, two) = (pool(1)?, pool(2)?);

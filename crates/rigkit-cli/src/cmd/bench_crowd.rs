@@ -65,7 +65,7 @@ pub fn measure(
 
 /// Prints the table for the given agent counts (default 10,000 and 100,000).
 pub fn run(agents: &[usize], threads: usize) -> CmdResult {
-    let sizes: Vec<usize> = if agents.is_empty() || agents == [250] {
+    let sizes: Vec<usize> = if agents.is_empty() {
         vec![10_000, 100_000]
     } else {
         agents.to_vec()

@@ -34,15 +34,9 @@ pub struct Args {
     /// Output directory (created).
     #[arg(long)]
     out: PathBuf,
-    /// Instead of a run, time ORCA steps on the circle (agent-steps per second).
-    #[arg(long)]
-    bench: bool,
 }
 
 pub fn run(args: Args) -> CmdResult {
-    if args.bench {
-        return super::bench_crowd::run(&[args.agents], args.threads);
-    }
     let model = args.model.as_deref().map(str::parse::<ModelKind>).transpose()?;
     let options = Options {
         agents: args.agents,
