@@ -4,6 +4,7 @@
 use std::io::Write;
 use std::path::PathBuf;
 
+use rigkit::io::obj::ObjMesh;
 use rigkit::anim::SamplingCache;
 use rigkit::io::{Asset, SkinnedOutput};
 use rigkit::skin::Method;
@@ -98,29 +99,21 @@ fn write_json(
     Ok(())
 }
 
-/// One OBJ object per primitive; OBJ indices are 1-based and global across objects.
+/// One OBJ object per primitive.
 fn write_obj(w: &mut impl Write, asset: &Asset, skinned: &[SkinnedOutput]) -> CmdResult {
     writeln!(w, "# rigkit skin: {}", asset.source)?;
-    let mut base = 1usize;
-    for s in skinned {
-        let m = &asset.meshes[s.mesh];
-        writeln!(w, "o {}_mesh{}_primitive{}", m.name.replace(char::is_whitespace, "_"), m.mesh, m.primitive)?;
-        for p in &s.positions {
-            writeln!(w, "v {} {} {}", p.x, p.y, p.z)?;
-        }
-        for n in &s.normals {
-            writeln!(w, "vn {} {} {}", n.x, n.y, n.z)?;
-        }
-        let with_normals = !s.normals.is_empty();
-        for t in m.indices.chunks_exact(3) {
-            let [a, b, c] = [t[0], t[1], t[2]].map(|i| base + i as usize);
-            if with_normals {
-                writeln!(w, "f {a}//{a} {b}//{b} {c}//{c}")?;
-            } else {
-                writeln!(w, "f {a} {b} {c}")?;
-            }
-        }
-        base += s.positions.len();
-    }
+    let names: Vec<String> = skinned
+        .iter()
+        .map(|s| {
+            let m = &asset.meshes[s.mesh];
+            format!("{}_mesh{}_primitive{}", m.name.replace(char::is_whitespace, "_"), m.mesh, m.primitive)
+        })
+        .collect();
+    let meshes: Vec<ObjMesh> = skinned
+        .iter()
+        .zip(&names)
+        .map(|(s, name)| (name.as_str(), s.positions.as_slice(), s.normals.as_slice(), asset.meshes[s.mesh].indices.as_slice()))
+        .collect();
+    rigkit::io::obj::write_to(w, &meshes)?;
     Ok(())
 }
