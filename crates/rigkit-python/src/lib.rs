@@ -3,6 +3,7 @@
 
 mod arrays;
 mod asset;
+mod crowd;
 mod ik;
 mod layers;
 mod skinning;
@@ -35,5 +36,6 @@ fn _rigkit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     skinning::register(m)?;
     ik::register(m)?;
     layers::register(m)?;
+    crowd::register(m)?;
     Ok(())
 }

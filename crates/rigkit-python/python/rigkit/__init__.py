@@ -10,6 +10,7 @@
 from ._rigkit import (
     Asset,
     Clip,
+    Crowd,
     FileFormatError,
     Pose,
     RigkitError,
@@ -25,6 +26,7 @@ from . import skin
 __all__ = [
     "Asset",
     "Clip",
+    "Crowd",
     "FileFormatError",
     "Pose",
     "RigkitError",
