@@ -2,19 +2,12 @@
 
 #[path = "../../rigkit/tests/common/mod.rs"]
 mod common;
+mod support;
 
-use std::path::PathBuf;
-use std::process::Command;
+use support::{rigkit, temp};
 
-fn rigkit(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_rigkit")).args(args).output().unwrap()
-}
 
-fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rigkit-fk-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
+
 
 /// Runs `rigkit fk` with `extra` arguments and returns the "joints" object.
 fn fk(file: &str, extra: &[&str]) -> serde_json::Map<String, serde_json::Value> {

@@ -3,23 +3,14 @@
 
 #[path = "../../rigkit/tests/common/mod.rs"]
 mod common;
+mod support;
 
-use std::process::Command;
+use support::{rigkit, temp};
+
 
 use glam::{Affine3A, Quat, Vec3};
 
-fn rigkit(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_rigkit"))
-        .args(args)
-        .output()
-        .unwrap()
-}
 
-fn temp(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("rigkit-ik-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
 
 #[test]
 fn ik_writes_a_pose_that_puts_the_ankle_on_the_target() {

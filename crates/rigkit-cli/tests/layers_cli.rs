@@ -2,26 +2,16 @@
 
 #[path = "../../rigkit/tests/common/mod.rs"]
 mod common;
+mod support;
 
-use std::path::PathBuf;
-use std::process::Command;
+use support::{rigkit, temp};
+
 
 use glam::Affine3A;
 use rigkit::io::{load, LoadOptions};
 use rigkit::pose::local_to_model;
 
-fn rigkit(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_rigkit"))
-        .args(args)
-        .output()
-        .unwrap()
-}
 
-fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rigkit-layers-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
 
 /// A clip crossfaded with itself (same time on both sides) is the clip: the BVH written by
 /// `rigkit blend --crossfade` reloads to the source's joint positions at every output frame.

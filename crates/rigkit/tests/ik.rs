@@ -24,24 +24,7 @@ impl Rng {
 
 /// A straight chain along +Y: `joints` moving joints then a tip, bones of `bone` metres.
 fn straight_chain(joints: usize, bone: f32) -> Skeleton {
-    let mut defs = vec![JointDef {
-        name: "j0".into(),
-        parent: None,
-        rest: Transform::IDENTITY,
-    }];
-    for i in 1..=joints {
-        let name = if i == joints {
-            "tip".to_string()
-        } else {
-            format!("j{i}")
-        };
-        defs.push(JointDef {
-            name,
-            parent: Some(i - 1),
-            rest: Transform::from_translation(Vec3::Y * bone),
-        });
-    }
-    Skeleton::new(defs).unwrap()
+    rigkit::ik::reference::straight_chain(joints, bone).unwrap().0
 }
 
 struct Rig {
