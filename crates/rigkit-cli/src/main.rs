@@ -26,6 +26,8 @@ enum Command {
     Fk(cmd::fk::Args),
     /// Deformed vertices of every skinned mesh at a time of a clip, as JSON or OBJ.
     Skin(cmd::skin::Args),
+    /// Convert any readable file to glTF (.glb/.gltf) or BVH.
+    Convert(cmd::convert::Args),
 }
 
 fn main() -> ExitCode {
@@ -36,6 +38,7 @@ fn main() -> ExitCode {
         Command::Demo(args) => cmd::demo::run(args),
         Command::Fk(args) => cmd::fk::run(args),
         Command::Skin(args) => cmd::skin::run(args),
+        Command::Convert(args) => cmd::convert::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

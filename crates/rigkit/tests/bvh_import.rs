@@ -227,6 +227,7 @@ fn default_export_through_exact_gimbal_lock_is_exact_and_continuous() {
         meshes: Vec::new(),
         clips: vec![clip],
         bvh: Some(layout),
+        extras: None,
     };
     let worst = max_difference(&original, &back, 0..frames);
     assert!(worst < 2e-6, "{worst}");

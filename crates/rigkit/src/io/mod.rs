@@ -26,6 +26,8 @@ pub struct Asset {
     pub clips: Vec<Clip>,
     /// Present for BVH files: channel layout and frame time, needed to write the file back.
     pub bvh: Option<bvh::BvhLayout>,
+    /// Present for glTF files: materials, textures, UVs and scenes, kept for export.
+    pub extras: Option<Box<gltf::Extras>>,
 }
 
 impl Asset {

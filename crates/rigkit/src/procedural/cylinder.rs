@@ -126,7 +126,7 @@ impl Cylinder {
             indices,
             influences,
         };
-        Ok(Asset { source: "procedural cylinder".into(), skeleton, skins: vec![skin], meshes: vec![mesh], clips: Vec::new(), bvh: None })
+        Ok(Asset { source: "procedural cylinder".into(), skeleton, skins: vec![skin], meshes: vec![mesh], clips: Vec::new(), bvh: None, extras: None })
     }
 
     /// The two bones whose hats cover height `y` and their weights (see the type's docs).

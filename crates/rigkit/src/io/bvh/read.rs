@@ -376,5 +376,6 @@ fn build(name: &str, joints: Vec<RawJoint>, frames: Frames, scale: f32) -> Resul
         meshes: Vec::new(),
         clips: vec![clip],
         bvh: Some(layout),
+        extras: None,
     })
 }

@@ -20,6 +20,8 @@ const CHUNK_BIN: u32 = 0x004E_4942;
 pub(super) struct Container {
     pub root: json::Root,
     pub buffers: Vec<Vec<u8>>,
+    /// The same JSON untyped, for the arrays kept raw in [`super::Extras`].
+    pub raw: serde_json::Value,
 }
 
 /// Parses a `.gltf` (JSON) or `.glb` (binary) file. `expect_glb` is set when the file name says
@@ -46,8 +48,9 @@ pub(super) fn parse(
     let root: json::Root = json::deserialize::from_slice(json_bytes)
         .map_err(|e| Error::format(file, "JSON", e.to_string()))?;
     check_required_extensions(&root, file)?;
+    let raw = serde_json::from_slice(json_bytes).map_err(|e| Error::format(file, "JSON", e.to_string()))?;
     let buffers = load_buffers(&root, file, base_dir, blob)?;
-    Ok(Container { root, buffers })
+    Ok(Container { root, buffers, raw })
 }
 
 /// Extensions that do not change what rigkit reads (materials, textures, lights), or that it
@@ -200,7 +203,7 @@ fn load_buffers(
 }
 
 /// Reads a buffer given by a relative URI (percent-encoded) or a `file:` URI.
-fn read_external(uri: &str, base_dir: Option<&Path>) -> Result<Vec<u8>, String> {
+pub(super) fn read_external(uri: &str, base_dir: Option<&Path>) -> Result<Vec<u8>, String> {
     let Some(base) = base_dir else {
         return Err(format!(
             "refers to the external file '{uri}', but no base directory was given to resolve it"

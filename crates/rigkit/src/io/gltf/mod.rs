@@ -26,6 +26,8 @@
 mod accessor;
 mod anims;
 mod container;
+mod export;
+mod extras;
 mod meshes;
 mod nodes;
 mod skins;
@@ -33,6 +35,9 @@ mod skins;
 use std::path::Path;
 
 use gltf::json;
+
+pub use export::{save, to_glb, to_gltf_json};
+pub use extras::{Attribute, Extras, Image, PrimitiveExtras};
 
 use super::Asset;
 use crate::error::{Error, Result};
@@ -101,6 +106,7 @@ fn parse(bytes: &[u8], file: &str, base_dir: Option<&Path>, expect_glb: bool) ->
     let skins = skins::skins(&doc, &skeleton)?;
     let meshes = meshes::meshes(&doc, &skeleton, &skins)?;
     let clips = anims::clips(&doc, &skeleton)?;
+    let extras = extras::extras(&doc, &container.raw, &meshes, base_dir);
     Ok(Asset {
         source: file.to_string(),
         skeleton,
@@ -108,5 +114,6 @@ fn parse(bytes: &[u8], file: &str, base_dir: Option<&Path>, expect_glb: bool) ->
         meshes,
         clips,
         bvh: None,
+        extras: Some(Box::new(extras)),
     })
 }
