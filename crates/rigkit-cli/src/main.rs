@@ -28,6 +28,8 @@ enum Command {
     Skin(cmd::skin::Args),
     /// Convert any readable file to glTF (.glb/.gltf) or BVH.
     Convert(cmd::convert::Args),
+    /// Move a clip onto another character (joint mapping, rest-pose alignment, scaled root).
+    Retarget(cmd::retarget::Args),
 }
 
 fn main() -> ExitCode {
@@ -39,6 +41,7 @@ fn main() -> ExitCode {
         Command::Fk(args) => cmd::fk::run(args),
         Command::Skin(args) => cmd::skin::run(args),
         Command::Convert(args) => cmd::convert::run(args),
+        Command::Retarget(args) => cmd::retarget::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

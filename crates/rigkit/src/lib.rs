@@ -13,6 +13,7 @@ pub mod pose;
 pub mod procedural;
 pub mod skeleton;
 pub mod skin;
+pub mod synth;
 
 pub use error::{Error, Result};
 pub use math::{DualQuat, Transform};

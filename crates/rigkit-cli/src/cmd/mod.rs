@@ -4,6 +4,7 @@ pub mod convert;
 pub mod demo;
 pub mod fk;
 pub mod info;
+pub mod retarget;
 pub mod skin;
 
 /// What every subcommand returns: the library's errors and I/O errors, printed by `main`.

@@ -1,0 +1,3 @@
+//! Making new motion from existing motion: retargeting between skeletons.
+
+pub mod retarget;
