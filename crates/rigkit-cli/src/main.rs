@@ -2,6 +2,7 @@
 //! subcommand parses its arguments, calls the library and writes what it returns.
 
 mod cmd;
+mod plot;
 mod render;
 
 use std::process::ExitCode;
@@ -30,6 +31,18 @@ enum Command {
     Convert(cmd::convert::Args),
     /// Move a clip onto another character (joint mapping, rest-pose alignment, scaled root).
     Retarget(cmd::retarget::Args),
+    /// Times skinning, FK and sampling against issue 2's targets and prints a table.
+    Bench(cmd::bench::Args),
+    /// Inverse kinematics on one chain of a model's pose; writes the solved pose and error as JSON.
+    Ik(cmd::ik::Args),
+    /// PNG comparing the IK solvers' error per iteration on a reference chain.
+    IkPlot(cmd::ik_plot::Args),
+    /// Blend or crossfade clips of one file into a new clip, written as BVH or JSON.
+    Blend(cmd::blend::Args),
+    /// PNG of a joint's curves before and after key reduction or root-motion extraction.
+    Curves(cmd::curves::Args),
+    /// Runs a crowd scenario: trajectories (CSV), metrics (JSON), a picture (PNG).
+    Crowd(cmd::crowd::Args),
 }
 
 fn main() -> ExitCode {
@@ -42,6 +55,12 @@ fn main() -> ExitCode {
         Command::Skin(args) => cmd::skin::run(args),
         Command::Convert(args) => cmd::convert::run(args),
         Command::Retarget(args) => cmd::retarget::run(args),
+        Command::Bench(args) => cmd::bench::run(args),
+        Command::Ik(args) => cmd::ik::run(args),
+        Command::IkPlot(args) => cmd::ik_plot::run(args),
+        Command::Blend(args) => cmd::blend::run(args),
+        Command::Curves(args) => cmd::curves::run(args),
+        Command::Crowd(args) => cmd::crowd::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -6,9 +6,12 @@
 //! Conventions: f32, right-handed, Y up, metres, seconds (glTF's).
 
 pub mod anim;
+pub mod crowd;
 pub mod error;
+pub mod ik;
 pub mod io;
 pub mod math;
+pub mod perf;
 pub mod pose;
 pub mod procedural;
 pub mod skeleton;

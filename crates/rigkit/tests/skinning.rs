@@ -22,8 +22,13 @@ impl Rng {
         Vec3::new(self.range(-r, r) as f32, self.range(-r, r) as f32, self.range(-r, r) as f32)
     }
     fn quat(&mut self) -> Quat {
-        Quat::from_xyzw(self.range(-1., 1.) as f32, self.range(-1., 1.) as f32, self.range(-1., 1.) as f32, self.range(-1., 1.) as f32)
-            .normalize()
+        Quat::from_xyzw(
+            self.range(-1., 1.) as f32,
+            self.range(-1., 1.) as f32,
+            self.range(-1., 1.) as f32,
+            self.range(-1., 1.) as f32,
+        )
+        .normalize()
     }
 }
 
@@ -77,7 +82,7 @@ fn polar_rotation(m: &M3) -> M3 {
 /// Quaternion `[x, y, z, w]` of a rotation matrix (Shepperd's method).
 fn quat_of(m: &M3) -> [f64; 4] {
     let tr = m[0][0] + m[1][1] + m[2][2];
-    let q = if tr > 0.0 {
+    if tr > 0.0 {
         let s = (tr + 1.0).sqrt() * 2.0;
         [(m[2][1] - m[1][2]) / s, (m[0][2] - m[2][0]) / s, (m[1][0] - m[0][1]) / s, 0.25 * s]
     } else if m[0][0] > m[1][1] && m[0][0] > m[2][2] {
@@ -89,8 +94,7 @@ fn quat_of(m: &M3) -> [f64; 4] {
     } else {
         let s = (1.0 + m[2][2] - m[0][0] - m[1][1]).sqrt() * 2.0;
         [(m[0][2] + m[2][0]) / s, (m[1][2] + m[2][1]) / s, 0.25 * s, (m[1][0] - m[0][1]) / s]
-    };
-    q
+    }
 }
 
 fn qmul(a: [f64; 4], b: [f64; 4]) -> [f64; 4] {
@@ -204,7 +208,9 @@ fn random_palette(rng: &mut Rng, joints: usize, scaled: bool) -> Vec<Affine3A> {
 fn random_influences(rng: &mut Rng, vertices: usize, width: usize, joints: usize) -> Influences {
     let js = (0..vertices * width).map(|_| (rng.next() * joints as f64) as u16).collect();
     // Some zero weights, as files have.
-    let ws = (0..vertices * width).map(|i| if i % width != 0 && rng.next() < 0.2 { 0.0 } else { rng.next() as f32 + 0.01 }).collect();
+    let ws = (0..vertices * width)
+        .map(|i| if i % width != 0 && rng.next() < 0.2 { 0.0 } else { rng.next() as f32 + 0.01 })
+        .collect();
     Influences::new(width, js, ws, joints).unwrap()
 }
 
@@ -222,8 +228,9 @@ fn max_error(a: &[Vec3], b: &[V3]) -> f64 {
 #[test]
 fn every_method_and_width_matches_the_f64_reference() {
     let mut rng = Rng(0x1234_5678_9abc_def1);
-    // 4,500 vertices: two full parallel blocks and a partial one.
-    let vertices = 4500;
+    // Two full parallel blocks and a partial one, ending in a group of fewer than four vertices.
+    let vertices = 4503;
+    let mut worst = 0.0f64;
     for scaled in [false, true] {
         let palette = random_palette(&mut rng, 64, scaled);
         for width in [1, 3, 4, 5, 8, 12] {
@@ -235,13 +242,18 @@ fn every_method_and_width_matches_the_f64_reference() {
                 let (rp, rn) = reference(method, &palette, &inf, &p, &n);
                 let (ep, en) = (max_error(&op, &rp), max_error(&on, &rn));
                 // Positions are O(5) here; f32 carries ~6e-8 relative per operation.
-                assert!(ep < 2e-5 && en < 2e-5, "{method} width {width} scaled {scaled}: position error {ep:e}, normal error {en:e}");
+                assert!(
+                    ep < 2e-5 && en < 2e-5,
+                    "{method} width {width} scaled {scaled}: position error {ep:e}, normal error {en:e}"
+                );
+                worst = worst.max(ep).max(en);
                 // Without normals, the positions are the same bits.
                 let (op2, _) = run(method, &palette, &inf, &p, &[]);
                 assert_eq!(op, op2);
             }
         }
     }
+    eprintln!("largest difference from the f64 reference: {worst:e}");
 }
 
 #[test]
@@ -328,7 +340,8 @@ fn bad_input_is_an_error() {
 #[test]
 fn zero_scale_palette_entries_collapse_without_nan() {
     // glTF files hide parts by scaling a joint to zero; DQS must not divide by that scale.
-    let zero = Affine3A::from_scale_rotation_translation(Vec3::ZERO, Quat::from_rotation_y(1.0), Vec3::new(1.0, 2.0, 3.0));
+    let zero =
+        Affine3A::from_scale_rotation_translation(Vec3::ZERO, Quat::from_rotation_y(1.0), Vec3::new(1.0, 2.0, 3.0));
     let inf = Influences::new(2, vec![0, 1], vec![0.5, 0.5], 2).unwrap();
     let (op, on) = run(Method::DualQuat, &[zero, Affine3A::IDENTITY], &inf, &[Vec3::X], &[Vec3::Y]);
     assert!(op[0].is_finite() && on[0].is_finite(), "{op:?} {on:?}");
@@ -362,6 +375,7 @@ mod cylinder {
             ring_radius(&out[0].positions[ring.clone()], center, axis) / c.radius
         };
         let (lbs, dqs) = (radius(Method::Linear), radius(Method::DualQuat));
+        eprintln!("twisted ring keeps {:.4}% of its radius under LBS, {:.4}% under DQS", lbs * 100.0, dqs * 100.0);
         // Closed form: ½(p + R₁₈₀ p) has no radial part; DQS twists the ring rigidly by 90°.
         assert!(lbs < 0.10, "LBS ring keeps {:.1}% of its radius", lbs * 100.0);
         assert!(dqs >= 0.99, "DQS ring keeps {:.1}% of its radius", dqs * 100.0);

@@ -1,8 +1,16 @@
 //! One module per subcommand.
 
 pub mod convert;
+pub mod bench;
+pub mod bench_crowd;
+pub mod bench_ik;
+pub mod blend;
+pub mod crowd;
+pub mod curves;
 pub mod demo;
 pub mod fk;
+pub mod ik;
+pub mod ik_plot;
 pub mod info;
 pub mod retarget;
 pub mod skin;

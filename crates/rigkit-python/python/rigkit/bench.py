@@ -1,5 +1,9 @@
 """Skinning throughput of rigkit against numpy (einsum LBS) and libigl, measured in one run.
 
+Like libigl's ``lbs_matrix`` (built once, then one matrix product a frame), rigkit's main rows bind
+the influences once (``skin.Influences``) and time the per-frame skinning; "unbound" rows include
+validating the joints and weights on every call.
+
     python -m rigkit.bench [--repeat N]
 
 Prints vertices per second (median of N runs) and the ratios. libigl is optional (PyPI
@@ -109,8 +113,10 @@ def run(repeat=15):
     for case, (pos, idx, w, pal) in {"cylinder 10,050 v / 3 bones": twisted_cylinder(),
                                      "mesh 65,536 v / 64 joints / 4 infl.": large_mesh()}.items():
         n = len(pos)
-        rows[(case, "rigkit lbs")] = _median_rate(lambda: skin.lbs(pal, idx, w, pos), n, repeat)
-        rows[(case, "rigkit dqs")] = _median_rate(lambda: skin.dqs(pal, idx, w, pos), n, repeat)
+        bound = skin.Influences(idx, w)
+        rows[(case, "rigkit lbs")] = _median_rate(lambda: bound.skin(pal, pos, method="lbs"), n, repeat)
+        rows[(case, "rigkit dqs")] = _median_rate(lambda: bound.skin(pal, pos, method="dqs"), n, repeat)
+        rows[(case, "rigkit lbs, unbound")] = _median_rate(lambda: skin.lbs(pal, idx, w, pos), n, repeat)
         rows[(case, "numpy einsum lbs")] = _median_rate(lambda: einsum_lbs(pal, idx, w, pos), n, max(3, repeat // 3))
         if igl is not None:
             dense = np.zeros((n, len(pal)))
@@ -120,22 +126,22 @@ def run(repeat=15):
             t = np.concatenate([pal[j, :3, :].T for j in range(len(pal))], 0).astype(np.float64)
             rows[(case, "libigl lbs_matrix product")] = _median_rate(lambda: m @ t, n, repeat)
             if hasattr(igl, "dqs") and w.shape[1] == len(pal):
-                vq = _quaternions_wxyz(pal)
+                vq = np.ascontiguousarray(_quaternions_xyzw(pal))
                 vt = pal[:, :3, 3].astype(np.float64)
                 rows[(case, "libigl 2.5 dqs")] = _median_rate(lambda: igl.dqs(v64, dense, vq, vt), n, max(3, repeat // 3))
     return rows
 
 
-def _quaternions_wxyz(palette):
-    """Rotation parts of a palette as w, x, y, z quaternions in one hemisphere (igl.dqs does no
-    hemisphere fix of its own)."""
+def _quaternions_xyzw(palette):
+    """Rotation parts of a palette as x, y, z, w quaternions (Eigen's coefficient order, which
+    igl.dqs takes) in one hemisphere (igl.dqs does no hemisphere fix of its own)."""
     q = []
     for m in palette[:, :3, :3].astype(np.float64):
         w = np.sqrt(max(0.0, 1 + np.trace(m))) / 2
         x = np.copysign(np.sqrt(max(0.0, 1 + m[0, 0] - m[1, 1] - m[2, 2])) / 2, m[2, 1] - m[1, 2])
         y = np.copysign(np.sqrt(max(0.0, 1 - m[0, 0] + m[1, 1] - m[2, 2])) / 2, m[0, 2] - m[2, 0])
         z = np.copysign(np.sqrt(max(0.0, 1 - m[0, 0] - m[1, 1] + m[2, 2])) / 2, m[1, 0] - m[0, 1])
-        v = np.array([w, x, y, z])
+        v = np.array([x, y, z, w])
         if q and np.dot(q[-1], v) < 0:
             v = -v
         q.append(v)

@@ -392,7 +392,7 @@ pub struct Retargeted {
     pub pairs: Vec<Pair>,
     /// Source → target units factor applied to the root path.
     pub scale: f32,
-    /// Added to the scaled root height so that flat-foot ankle heights match.
+    /// Added to the scaled root height so that standing on flat feet maps onto the target's rest.
     pub lift: f32,
     /// Target joint names that kept their rest pose.
     pub unmapped: Vec<String>,
@@ -511,15 +511,18 @@ pub fn retarget(source: &Skeleton, clip: &Clip, target: &Skeleton, map: &JointMa
             lowest_ankle = lowest_ankle.min(world_s[a].translation.y);
         }
     }
-    // Lift: the target's rest ankle height minus the source's flat-foot ankle height, scaled.
+    // Lift: the source's standing hips height (flat-foot ankle height plus the rest hips-to-ankle
+    // drop) maps onto the target's rest hips height; displacements from it scale by `scale`.
     let ankles_t: Vec<usize> = [Side::Left, Side::Right].iter().filter_map(|&s| rt.get(&Role::Foot(s)).copied()).collect();
-    let lift = if ankles_t.is_empty() || !lowest_ankle.is_finite() {
-        0.0
-    } else {
-        let rest_ankle = ankles_t.iter().map(|&a| rest_t[a].translation.y).sum::<f32>() / ankles_t.len() as f32;
-        rest_ankle - scale * lowest_ankle
+    let drop = |rest: &[Affine3A], hips: usize, ankles: &[usize]| {
+        rest[hips].translation.y - ankles.iter().map(|&a| rest[a].translation.y).sum::<f32>() / ankles.len() as f32
     };
-
+    let lift = match (hips_t, hips_s) {
+        (Some(ht), Some(hs)) if !ankles_t.is_empty() && !ankles_s.is_empty() && lowest_ankle.is_finite() => {
+            rest_t[ht].translation.y - scale * (lowest_ankle + drop(&rest_s, hs, &ankles_s))
+        }
+        _ => 0.0,
+    };
     let mut target_index = vec![usize::MAX; target.len()];
     for (k, &(_, t, _)) in aligned.iter().enumerate() {
         target_index[t] = k;

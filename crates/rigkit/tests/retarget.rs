@@ -1,0 +1,156 @@
+//! Retargeting two CMU clips onto KayKit_Knight and CesiumMan, checked against the source motion:
+//! mapped bones point where the source's point (the defining property of world-delta transfer
+//! with rest alignment), feet keep the source's height above the floor (scaled, within 2 cm),
+//! the root path is the source's scaled by the leg-length ratio (1%), no rotation jumps by more
+//! than 30° between frames unless the source's does, and the exported GLB reads back.
+
+mod common;
+
+use glam::{Affine3A, Quat, Vec3};
+use rigkit::io::{self, gltf, LoadOptions};
+use rigkit::pose::{local_to_model, rest_model_pose};
+use rigkit::synth::retarget::{retarget, roles, JointMap, Options, Role, RootMotion, Side};
+
+const MOTIONS: [&str; 2] = ["cmu_131_01_start_walk_stop.bvh", "cmu_01_01_jumps_turn_around.bvh"];
+const CHARACTERS: [&str; 2] = ["KayKit_Knight.glb", "CesiumMan.glb"];
+
+fn pos(m: &Affine3A) -> Vec3 {
+    m.translation.into()
+}
+
+fn rot(m: &Affine3A) -> Quat {
+    let c = glam::Mat3::from(m.matrix3);
+    Quat::from_mat3(&glam::Mat3::from_cols(c.x_axis.normalize(), c.y_axis.normalize(), c.z_axis.normalize()))
+}
+
+fn angle(a: Quat, b: Quat) -> f32 {
+    2.0 * a.dot(b).abs().min(1.0).acos()
+}
+
+#[test]
+fn cmu_clips_onto_knight_and_cesium_man() {
+    for motion in MOTIONS {
+        let Some(mpath) = common::data_file(&format!("bvh/{motion}")) else { return };
+        let source = io::load(&mpath, &LoadOptions::default()).unwrap();
+        for character in CHARACTERS {
+            let cpath = common::data_file(&format!("gltf/{character}")).unwrap();
+            let target = io::load(&cpath, &LoadOptions::default()).unwrap();
+            check(&source, &target, &format!("{motion} onto {character}"));
+        }
+    }
+}
+
+fn check(source: &io::Asset, target: &io::Asset, name: &str) {
+    let (ss, ts) = (&source.skeleton, &target.skeleton);
+    let r = retarget(ss, &source.clips[0], ts, &JointMap::default(), &Options::default()).unwrap();
+    // The clip is checked as a GLB reader sees it.
+    let mut out = target.clone();
+    out.clips = vec![r.clip.clone()];
+    let back = gltf::load_slice(&gltf::to_glb(&out).unwrap(), name, None).unwrap();
+    let clip = &back.clips[0];
+    let (rs, rt) = (roles(ss), roles(ts));
+    for role in [Role::Hips, Role::UpperLeg(Side::Left), Role::Foot(Side::Right), Role::LowerArm(Side::Left), Role::Head] {
+        assert!(r.pairs.iter().any(|p| Some(&p.target) == rt.get(&role) && Some(&p.source) == rs.get(&role)), "{name}: {role:?} not mapped");
+    }
+    let k = r.scale;
+    let rest_t = rest_model_pose(ts);
+    let ankles: Vec<(usize, usize)> = [Side::Left, Side::Right].iter().map(|&s| (rs[&Role::Foot(s)], rt[&Role::Foot(s)])).collect();
+    let bones: Vec<((usize, usize), (usize, usize))> = [Role::UpperLeg, Role::LowerLeg, Role::UpperArm, Role::LowerArm]
+        .iter()
+        .flat_map(|f| [f(Side::Left), f(Side::Right)])
+        .chain([Role::Spine])
+        .filter_map(|role| {
+            let child = match role {
+                Role::UpperLeg(s) => Role::LowerLeg(s),
+                Role::LowerLeg(s) => Role::Foot(s),
+                Role::UpperArm(s) => Role::LowerArm(s),
+                Role::LowerArm(s) => Role::Hand(s),
+                _ => Role::Chest,
+            };
+            Some(((*rs.get(&role)?, *rs.get(&child)?), (*rt.get(&role)?, *rt.get(&child)?)))
+        })
+        .collect();
+    let times = source.clips[0].rotations()[0].times.clone();
+    let (mut ws, mut wt) = (vec![Affine3A::IDENTITY; ss.len()], vec![Affine3A::IDENTITY; ts.len()]);
+    let (hs, ht) = (rs[&Role::Hips], rt[&Role::Hips]);
+    let mut frames = Vec::with_capacity(times.len());
+    for &t in &times {
+        local_to_model(ss, &source.clips[0].sample_pose(ss.rest_pose(), t).unwrap(), &mut ws).unwrap();
+        local_to_model(ts, &clip.sample_pose(ts.rest_pose(), t).unwrap(), &mut wt).unwrap();
+        frames.push((ws.clone(), wt.clone()));
+    }
+    // Bone directions.
+    let (mut worst_dir, mut worst_bone) = (0.0f32, String::new());
+    for (s, t) in &frames {
+        for &((a, b), (c, d)) in &bones {
+            let ds = (pos(&s[b]) - pos(&s[a])).normalize();
+            let dt = (pos(&t[d]) - pos(&t[c])).normalize();
+            let e = ds.angle_between(dt).to_degrees();
+            if e > worst_dir {
+                worst_dir = e;
+                worst_bone = ts.name(c).to_string();
+            }
+        }
+    }
+    // Feet: height above the floor (flat-foot ankle height subtracted), source scaled by k.
+    let floor_s = frames.iter().flat_map(|(s, _)| ankles.iter().map(move |&(a, _)| s[a].translation.y)).fold(f32::INFINITY, f32::min);
+    let (mut worst_foot, mut lowest) = (0.0f32, f32::INFINITY);
+    for (s, t) in &frames {
+        for &(a, b) in &ankles {
+            let expected = k * (s[a].translation.y - floor_s);
+            let got = t[b].translation.y - rest_t[b].translation.y;
+            worst_foot = worst_foot.max((got - expected).abs());
+            lowest = lowest.min(got);
+        }
+    }
+    // Root path, relative to the first frame.
+    let (s0, t0) = (pos(&frames[0].0[hs]), pos(&frames[0].1[ht]));
+    let extent = frames.iter().map(|(s, _)| (k * (pos(&s[hs]) - s0)).length()).fold(0.0f32, f32::max);
+    let path_err = frames.iter().map(|(s, t)| ((pos(&t[ht]) - t0) - k * (pos(&s[hs]) - s0)).length()).fold(0.0f32, f32::max);
+    // Rotation jumps between frames, target joint against its source joint.
+    let mut bad_jumps = 0;
+    let mut worst_jump = 0.0f32;
+    for w in frames.windows(2) {
+        for p in &r.pairs {
+            let jt = angle(rot(&w[0].1[p.target]), rot(&w[1].1[p.target])).to_degrees();
+            let js = angle(rot(&w[0].0[p.source]), rot(&w[1].0[p.source])).to_degrees();
+            worst_jump = worst_jump.max(jt);
+            if jt > 30.0 && js <= 30.0 {
+                bad_jumps += 1;
+            }
+        }
+    }
+    eprintln!(
+        "{name}: scale {k:.5}, {} frames; bone direction error max {worst_dir:.3}° ({worst_bone}); foot height error max {:.2} cm (lowest {:.2} cm); root path error {:.3}% of {extent:.2} m; largest frame-to-frame rotation {worst_jump:.1}°",
+        frames.len(),
+        worst_foot * 100.0,
+        lowest * 100.0,
+        100.0 * path_err / extent.max(1e-6)
+    );
+    assert!(worst_dir < 1.0, "{name}: bone direction off by {worst_dir}°");
+    assert!(worst_foot < 0.02, "{name}: foot height off by {worst_foot} m");
+    assert!(lowest > -0.02, "{name}: a foot goes {lowest} m below the floor");
+    assert!(path_err <= 0.01 * extent, "{name}: root path off by {path_err} m of {extent} m");
+    assert_eq!(bad_jumps, 0, "{name}: rotation jumps > 30° where the source has none");
+}
+
+#[test]
+fn rotation_only_keeps_the_hips_in_place_and_a_map_overrides() {
+    let Some(mpath) = common::data_file("bvh/cmu_09_01_run.bvh") else { return };
+    let source = io::load(&mpath, &LoadOptions::default()).unwrap();
+    let target = io::load(common::data_file("gltf/CesiumMan.glb").unwrap(), &LoadOptions::default()).unwrap();
+    let options = Options { root: RootMotion::RotationOnly, scale: None };
+    let map = JointMap::from_json(r#"{"Skeleton_neck_joint_2": null, "Skeleton_neck_joint_1": "Head"}"#, "map.json").unwrap();
+    let r = retarget(&source.skeleton, &source.clips[0], &target.skeleton, &map, &options).unwrap();
+    let head = target.skeleton.find("Skeleton_neck_joint_2").unwrap();
+    let neck = target.skeleton.find("Skeleton_neck_joint_1").unwrap();
+    assert!(r.unmapped.iter().any(|n| n == "Skeleton_neck_joint_2"));
+    assert!(r.pairs.iter().any(|p| p.target == neck && source.skeleton.name(p.source) == "Head"));
+    assert!(r.clip.rotations().iter().all(|t| t.joint as usize != head));
+    let hips = target.skeleton.find("Skeleton_torso_joint_1").unwrap();
+    let rest = target.skeleton.rest_pose()[hips].translation;
+    assert!(r.clip.translations()[0].values.iter().all(|v| *v == rest));
+    let bad = JointMap::from_json(r#"{"nope": "Hips"}"#, "map.json").unwrap();
+    let e = retarget(&source.skeleton, &source.clips[0], &target.skeleton, &bad, &options).unwrap_err();
+    assert!(e.to_string().contains("nope"), "{e}");
+}
