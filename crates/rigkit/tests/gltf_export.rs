@@ -20,8 +20,13 @@ const MODELS: [&str; 7] = [
 ];
 
 fn diagonal(a: &Asset) -> f32 {
-    let rest = a.skin_meshes(a.skeleton.rest_pose(), Method::Linear).unwrap();
-    let (mut lo, mut hi) = (glam::Vec3::splat(f32::INFINITY), glam::Vec3::splat(f32::NEG_INFINITY));
+    let rest = a
+        .skin_meshes(a.skeleton.rest_pose(), Method::Linear)
+        .unwrap();
+    let (mut lo, mut hi) = (
+        glam::Vec3::splat(f32::INFINITY),
+        glam::Vec3::splat(f32::NEG_INFINITY),
+    );
     for p in rest.iter().flat_map(|s| &s.positions) {
         lo = lo.min(*p);
         hi = hi.max(*p);
@@ -58,25 +63,46 @@ fn worst_difference(a: &Asset, b: &Asset) -> f32 {
 fn round_trip(original: &Asset, bytes: &[u8], name: &str) {
     let back = gltf::load_slice(bytes, name, None).unwrap();
     assert_eq!(back.skeleton.names(), original.skeleton.names(), "{name}");
-    assert_eq!(back.skeleton.parents(), original.skeleton.parents(), "{name}");
+    assert_eq!(
+        back.skeleton.parents(),
+        original.skeleton.parents(),
+        "{name}"
+    );
     assert_eq!(back.clips.len(), original.clips.len(), "{name}");
     for (a, b) in original.clips.iter().zip(&back.clips) {
         assert_eq!(a.name, b.name);
         assert_eq!(a.track_count(), b.track_count(), "{name} clip {}", a.name);
-        let kinds = |c: &rigkit::anim::Clip| c.rotations().iter().map(|t| (t.joint, t.interpolation, t.times.len())).collect::<Vec<_>>();
+        let kinds = |c: &rigkit::anim::Clip| {
+            c.rotations()
+                .iter()
+                .map(|t| (t.joint, t.interpolation, t.times.len()))
+                .collect::<Vec<_>>()
+        };
         assert_eq!(kinds(a), kinds(b), "{name} clip {}", a.name);
     }
     assert_eq!(back.meshes.len(), original.meshes.len(), "{name}");
     for (a, b) in original.meshes.iter().zip(&back.meshes) {
         assert_eq!(a.indices, b.indices, "{name}");
         // Weights are normalised again on import, which may move their last bit.
-        assert!(a.influences.joints() == b.influences.joints(), "{name}: joints differ");
-        let dw = a.influences.weights().iter().zip(b.influences.weights()).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max);
+        assert!(
+            a.influences.joints() == b.influences.joints(),
+            "{name}: joints differ"
+        );
+        let dw = a
+            .influences
+            .weights()
+            .iter()
+            .zip(b.influences.weights())
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f32::max);
         assert!(dw < 1e-6, "{name}: weights differ by {dw}");
         assert!(a.normals == b.normals, "{name}: normals differ");
     }
     // Materials, textures, images (bytes included) and UVs pass through.
-    let (ea, eb) = (original.extras.as_deref().unwrap(), back.extras.as_deref().unwrap());
+    let (ea, eb) = (
+        original.extras.as_deref().unwrap(),
+        back.extras.as_deref().unwrap(),
+    );
     assert_eq!(ea.materials, eb.materials, "{name}");
     assert_eq!(ea.textures, eb.textures, "{name}");
     assert_eq!(ea.samplers, eb.samplers, "{name}");
@@ -90,16 +116,28 @@ fn round_trip(original: &Asset, bytes: &[u8], name: &str) {
 #[test]
 fn every_shared_model_round_trips_through_glb_and_gltf() {
     for model in MODELS {
-        let Some(path) = common::data_file(&format!("gltf/{model}")) else { return };
+        let Some(path) = common::data_file(&format!("gltf/{model}")) else {
+            return;
+        };
         let original = io::load(&path, &LoadOptions::default()).unwrap();
-        round_trip(&original, &gltf::to_glb(&original).unwrap(), &format!("{model} as glb"));
-        round_trip(&original, &gltf::to_gltf_json(&original).unwrap(), &format!("{model} as gltf"));
+        round_trip(
+            &original,
+            &gltf::to_glb(&original).unwrap(),
+            &format!("{model} as glb"),
+        );
+        round_trip(
+            &original,
+            &gltf::to_gltf_json(&original).unwrap(),
+            &format!("{model} as gltf"),
+        );
     }
 }
 
 #[test]
 fn bvh_to_glb_keeps_the_motion() {
-    let Some(path) = common::data_file("bvh/cmu_09_01_run.bvh") else { return };
+    let Some(path) = common::data_file("bvh/cmu_09_01_run.bvh") else {
+        return;
+    };
     let original = io::load(&path, &LoadOptions { bvh_scale: 0.056 }).unwrap();
     let back = gltf::load_slice(&gltf::to_glb(&original).unwrap(), "run.glb", None).unwrap();
     assert_eq!(back.skeleton.names(), original.skeleton.names());
@@ -124,7 +162,9 @@ fn bvh_to_glb_keeps_the_motion() {
 fn exported_material_json_is_the_files_own() {
     // An independent look at the output: the raw JSON of the written GLB has the file's material
     // array verbatim and an image whose bytes start with the PNG signature.
-    let Some(path) = common::data_file("gltf/KayKit_Knight.glb") else { return };
+    let Some(path) = common::data_file("gltf/KayKit_Knight.glb") else {
+        return;
+    };
     let original = std::fs::read(&path).unwrap();
     let json_of = |glb: &[u8]| -> serde_json::Value {
         let len = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;

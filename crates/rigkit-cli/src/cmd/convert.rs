@@ -24,7 +24,11 @@ pub struct Args {
 
 pub fn run(args: Args) -> CmdResult {
     let asset = super::load(&args.input, args.scale)?;
-    let ext = args.output.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let ext = args
+        .output
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
     match ext.as_deref() {
         Some("glb" | "gltf") => rigkit::io::gltf::save(&args.output, &asset)?,
         Some("bvh") => {
@@ -37,7 +41,13 @@ pub fn run(args: Args) -> CmdResult {
             };
             rigkit::io::bvh::save_asset(&args.output, &asset, clip, args.frame_time)?
         }
-        _ => return Err(format!("{}: expected a .glb, .gltf or .bvh extension", args.output.display()).into()),
+        _ => {
+            return Err(format!(
+                "{}: expected a .glb, .gltf or .bvh extension",
+                args.output.display()
+            )
+            .into())
+        }
     }
     println!("wrote {}", args.output.display());
     Ok(())

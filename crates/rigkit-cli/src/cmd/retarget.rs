@@ -42,6 +42,9 @@ pub struct Args {
     /// Clip of the motion file (name or index; default the first).
     #[arg(long)]
     clip: Option<String>,
+    /// Skip the two-bone IK foot clean-up.
+    #[arg(long)]
+    no_foot_ik: bool,
     /// Output .glb or .gltf.
     #[arg(long)]
     out: PathBuf,
@@ -55,10 +58,16 @@ pub fn run(args: Args) -> CmdResult {
     let character = super::load(&args.onto, None)?;
     let clip = match &args.clip {
         Some(c) => motion.clip(c)?,
-        None => motion.clips.first().ok_or_else(|| format!("{}: has no clip", args.motion.display()))?,
+        None => motion
+            .clips
+            .first()
+            .ok_or_else(|| format!("{}: has no clip", args.motion.display()))?,
     };
     let map = match &args.map {
-        Some(p) => JointMap::from_json(&std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?, &p.display().to_string())?,
+        Some(p) => JointMap::from_json(
+            &std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?,
+            &p.display().to_string(),
+        )?,
         None => JointMap::default(),
     };
     let root = match args.root {
@@ -67,7 +76,17 @@ pub fn run(args: Args) -> CmdResult {
         Root::RotationOnly => RootMotion::RotationOnly,
     };
     let started = std::time::Instant::now();
-    let result = retarget(&motion.skeleton, clip, &character.skeleton, &map, &Options { root, scale: args.scale })?;
+    let result = retarget(
+        &motion.skeleton,
+        clip,
+        &character.skeleton,
+        &map,
+        &Options {
+            root,
+            scale: args.scale,
+            foot_ik: !args.no_foot_ik,
+        },
+    )?;
     let elapsed = started.elapsed();
     let frames = result.clip.rotations().first().map_or(0, |t| t.times.len());
     let mut report = result.report(&motion.skeleton, &character.skeleton);
@@ -77,7 +96,11 @@ pub fn run(args: Args) -> CmdResult {
     let mut out = character.clone();
     out.clips = vec![result.clip];
     rigkit::io::gltf::save(&args.out, &out)?;
-    eprintln!("wrote {} ({frames} frames, {:.1} µs per frame)", args.out.display(), elapsed.as_secs_f64() * 1e6 / frames.max(1) as f64);
+    eprintln!(
+        "wrote {} ({frames} frames, {:.1} µs per frame)",
+        args.out.display(),
+        elapsed.as_secs_f64() * 1e6 / frames.max(1) as f64
+    );
     if let Some(path) = &args.strip {
         strip(&motion, clip, &out, result.scale, path)?;
         eprintln!("wrote {}", path.display());
@@ -86,11 +109,21 @@ pub fn run(args: Args) -> CmdResult {
 }
 
 /// A thin box along each bone of `skeleton` posed at `world`, scaled by `scale`, for drawing.
-fn bones(skeleton: &rigkit::Skeleton, world: &[Affine3A], scale: f32, width: f32) -> (Vec<Vec3>, Vec<Vec3>, Vec<u32>) {
+fn bones(
+    skeleton: &rigkit::Skeleton,
+    world: &[Affine3A],
+    scale: f32,
+    width: f32,
+) -> (Vec<Vec3>, Vec<Vec3>, Vec<u32>) {
     let (mut p, mut n, mut idx) = (Vec::new(), Vec::new(), Vec::new());
     for j in 0..skeleton.len() {
-        let Some(parent) = skeleton.parent(j) else { continue };
-        let (a, b) = (Vec3::from(world[parent].translation) * scale, Vec3::from(world[j].translation) * scale);
+        let Some(parent) = skeleton.parent(j) else {
+            continue;
+        };
+        let (a, b) = (
+            Vec3::from(world[parent].translation) * scale,
+            Vec3::from(world[j].translation) * scale,
+        );
         let d = b - a;
         if d.length() < 1e-6 {
             continue;
@@ -108,7 +141,13 @@ fn bones(skeleton: &rigkit::Skeleton, world: &[Affine3A], scale: f32, width: f32
     (p, n, idx)
 }
 
-fn strip(motion: &Asset, clip: &rigkit::anim::Clip, target: &Asset, scale: f32, path: &std::path::Path) -> CmdResult {
+fn strip(
+    motion: &Asset,
+    clip: &rigkit::anim::Clip,
+    target: &Asset,
+    scale: f32,
+    path: &std::path::Path,
+) -> CmdResult {
     let frames = 6;
     let (cw, ch) = (220usize, 300usize);
     let mut canvas = Canvas::new(cw * frames, 2 * ch, [245, 245, 240]);
@@ -119,12 +158,26 @@ fn strip(motion: &Asset, clip: &rigkit::anim::Clip, target: &Asset, scale: f32, 
     // Each row is framed on its own figure (heights from the rest poses), centred on the hips.
     let height = |lo: f32, hi: f32| (hi - lo).max(1e-3);
     let rest_s = rigkit::pose::rest_model_pose(&motion.skeleton);
-    let (slo, shi) = rest_s.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), m| (a.min(m.translation.y), b.max(m.translation.y)));
+    let (slo, shi) = rest_s
+        .iter()
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), m| {
+            (a.min(m.translation.y), b.max(m.translation.y))
+        });
     let source_height = height(slo, shi) * scale;
     let rest_mesh = target.skin_meshes(target.skeleton.rest_pose(), Method::Linear)?;
-    let (tlo, thi) = rest_mesh.iter().flat_map(|s| &s.positions).fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), p| (a.min(p.y), b.max(p.y)));
+    let (tlo, thi) = rest_mesh
+        .iter()
+        .flat_map(|s| &s.positions)
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.y), b.max(p.y))
+        });
     let target_height = height(tlo, thi);
-    let hips_s = motion.skeleton.names().iter().position(|n| n.eq_ignore_ascii_case("hips")).unwrap_or(0);
+    let hips_s = motion
+        .skeleton
+        .names()
+        .iter()
+        .position(|n| n.eq_ignore_ascii_case("hips"))
+        .unwrap_or(0);
     let view_rot = Quat::from_rotation_x(0.25) * Quat::from_rotation_y(-0.8);
     for k in 0..frames {
         let t = clip.start() + clip.duration() * k as f32 / (frames - 1) as f32;
@@ -137,22 +190,63 @@ fn strip(motion: &Asset, clip: &rigkit::anim::Clip, target: &Asset, scale: f32, 
         let panel = |row: usize| ((k * cw) as f32, (row * ch) as f32, cw as f32, ch as f32);
         let frame = |c: Vec3, h: f32, row: usize| {
             let half = Vec3::new(0.35 * h, 0.0, 0.35 * h);
-            View::fit(view_rot, Vec3::new(c.x, 0.0, c.z) - half, Vec3::new(c.x, h, c.z) + half, panel(row))
+            View::fit(
+                view_rot,
+                Vec3::new(c.x, 0.0, c.z) - half,
+                Vec3::new(c.x, h, c.z) + half,
+                panel(row),
+            )
         };
         let centre_s = Vec3::from(world[hips_s].translation) * scale;
-        let centre_t = skinned.iter().flat_map(|s| &s.positions).fold(Vec3::ZERO, |a, p| a + *p)
-            / skinned.iter().map(|s| s.positions.len()).sum::<usize>().max(1) as f32;
-        let (top, bottom) = (frame(centre_s, source_height, 0), frame(centre_t, target_height, 1));
+        let centre_t = skinned
+            .iter()
+            .flat_map(|s| &s.positions)
+            .fold(Vec3::ZERO, |a, p| a + *p)
+            / skinned
+                .iter()
+                .map(|s| s.positions.len())
+                .sum::<usize>()
+                .max(1) as f32;
+        let (top, bottom) = (
+            frame(centre_s, source_height, 0),
+            frame(centre_t, target_height, 1),
+        );
         // A ground square at y = 0 under each figure.
-        for (view, c, h) in [(&top, centre_s, source_height), (&bottom, centre_t, target_height)] {
+        for (view, c, h) in [
+            (&top, centre_s, source_height),
+            (&bottom, centre_t, target_height),
+        ] {
             let r = 0.4 * h;
-            let g = [Vec3::new(c.x - r, 0.0, c.z - r), Vec3::new(c.x + r, 0.0, c.z - r), Vec3::new(c.x + r, 0.0, c.z + r), Vec3::new(c.x - r, 0.0, c.z + r)];
-            canvas.draw_mesh(view, &g, &[Vec3::Y; 4], &[Vec3::splat(0.8); 4], &[0, 2, 1, 0, 3, 2, 0, 1, 2, 0, 2, 3]);
+            let g = [
+                Vec3::new(c.x - r, 0.0, c.z - r),
+                Vec3::new(c.x + r, 0.0, c.z - r),
+                Vec3::new(c.x + r, 0.0, c.z + r),
+                Vec3::new(c.x - r, 0.0, c.z + r),
+            ];
+            canvas.draw_mesh(
+                view,
+                &g,
+                &[Vec3::Y; 4],
+                &[Vec3::splat(0.8); 4],
+                &[0, 2, 1, 0, 3, 2, 0, 1, 2, 0, 2, 3],
+            );
         }
-        canvas.draw_mesh(&top, &bp, &bn, &vec![Vec3::new(0.3, 0.45, 0.8); bp.len()], &bi);
+        canvas.draw_mesh(
+            &top,
+            &bp,
+            &bn,
+            &vec![Vec3::new(0.3, 0.45, 0.8); bp.len()],
+            &bi,
+        );
         for s in &skinned {
             let m = &target.meshes[s.mesh];
-            canvas.draw_mesh(&bottom, &s.positions, &s.normals, &vec![Vec3::new(0.85, 0.6, 0.4); s.positions.len()], &m.indices);
+            canvas.draw_mesh(
+                &bottom,
+                &s.positions,
+                &s.normals,
+                &vec![Vec3::new(0.85, 0.6, 0.4); s.positions.len()],
+                &m.indices,
+            );
         }
     }
     canvas.save_png(path)?;

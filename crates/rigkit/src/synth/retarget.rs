@@ -104,7 +104,16 @@ impl Role {
 }
 
 /// Words that carry no meaning for the role (rig prefixes, "joint", "skeleton").
-const NOISE: [&str; 8] = ["bip", "def", "org", "mixamorig", "skeleton", "joint", "b", "jnt"];
+const NOISE: [&str; 8] = [
+    "bip",
+    "def",
+    "org",
+    "mixamorig",
+    "skeleton",
+    "joint",
+    "b",
+    "jnt",
+];
 
 /// Lower-case words of a name: camelCase, digits and punctuation split; namespace (`a:b`) dropped.
 fn words(name: &str) -> (Option<Side>, Vec<String>, bool) {
@@ -144,7 +153,9 @@ fn words(name: &str) -> (Option<Side>, Vec<String>, bool) {
             _ if NOISE.contains(&w.as_str()) => {}
             _ => {
                 // "lhand", "rfingers": a side letter glued to a part word.
-                let glued = ["hand", "fingers", "thumb", "hipjoint", "foot", "toe", "arm", "leg"];
+                let glued = [
+                    "hand", "fingers", "thumb", "hipjoint", "foot", "toe", "arm", "leg",
+                ];
                 match w.split_at(1) {
                     ("l", rest) if glued.contains(&rest) => {
                         side = Some(Side::Left);
@@ -178,7 +189,11 @@ enum Guess {
 
 fn guess(name: &str, has_collar: &dyn Fn(Side) -> bool) -> Option<Guess> {
     let lower = name.to_ascii_lowercase();
-    if lower.contains("hipjoint") || lower.contains("ik") || lower.contains("control") || lower.contains("slot") {
+    if lower.contains("hipjoint")
+        || lower.contains("ik")
+        || lower.contains("control")
+        || lower.contains("slot")
+    {
         return None;
     }
     let (side, w, numbered) = words(name);
@@ -196,7 +211,10 @@ fn guess(name: &str, has_collar: &dyn Fn(Side) -> bool) -> Option<Guess> {
     let role = match key.as_str() {
         "upleg" | "upperleg" | "thigh" | "hip" => UpperLeg(s),
         "leg" | "arm" if numbered => {
-            return Some(Guess::Chain(if key == "leg" { Limb::Leg } else { Limb::Arm }, s))
+            return Some(Guess::Chain(
+                if key == "leg" { Limb::Leg } else { Limb::Arm },
+                s,
+            ))
         }
         "leg" | "knee" | "lowerleg" | "calf" | "shin" => LowerLeg(s),
         "foot" | "ankle" => Foot(s),
@@ -215,11 +233,13 @@ fn guess(name: &str, has_collar: &dyn Fn(Side) -> bool) -> Option<Guess> {
 /// Roles found on one skeleton, role → joint.
 pub fn roles(skeleton: &Skeleton) -> HashMap<Role, usize> {
     let n = skeleton.len();
-    let depth: Vec<usize> = (0..n).scan(Vec::new(), |d: &mut Vec<usize>, j| {
-        let v = skeleton.parent(j).map_or(0, |p| d[p] + 1);
-        d.push(v);
-        Some(v)
-    }).collect();
+    let depth: Vec<usize> = (0..n)
+        .scan(Vec::new(), |d: &mut Vec<usize>, j| {
+            let v = skeleton.parent(j).map_or(0, |p| d[p] + 1);
+            d.push(v);
+            Some(v)
+        })
+        .collect();
     let collar = |s: Side| {
         skeleton.names().iter().any(|nm| {
             let (side, w, _) = words(nm);
@@ -236,7 +256,12 @@ pub fn roles(skeleton: &Skeleton) -> HashMap<Role, usize> {
     for j in order {
         match guess(skeleton.name(j), &collar) {
             Some(Guess::Role(r)) => {
-                let r = if out.contains_key(&r) { r.child().filter(|c| c.child().is_none() && !out.contains_key(c)) } else { Some(r) };
+                let r = if out.contains_key(&r) {
+                    r.child()
+                        .filter(|c| c.child().is_none() && !out.contains_key(c))
+                } else {
+                    Some(r)
+                };
                 if let Some(r) = r {
                     out.insert(r, j);
                 }
@@ -255,7 +280,11 @@ pub fn roles(skeleton: &Skeleton) -> HashMap<Role, usize> {
         } else {
             &[UpperArm(s), LowerArm(s), Hand(s)]
         };
-        let free: Vec<Role> = seq.iter().filter(|r| !out.contains_key(r)).copied().collect();
+        let free: Vec<Role> = seq
+            .iter()
+            .filter(|r| !out.contains_key(r))
+            .copied()
+            .collect();
         let mut free = free.into_iter();
         for j in joints {
             if let Some(r) = free.next() {
@@ -271,7 +300,9 @@ pub fn roles(skeleton: &Skeleton) -> HashMap<Role, usize> {
         }
         Some(x)
     };
-    let pair = |out: &HashMap<Role, usize>, f: fn(Side) -> Role| Some((*out.get(&f(Side::Left))?, *out.get(&f(Side::Right))?));
+    let pair = |out: &HashMap<Role, usize>, f: fn(Side) -> Role| {
+        Some((*out.get(&f(Side::Left))?, *out.get(&f(Side::Right))?))
+    };
     if !out.contains_key(&Role::Hips) {
         if let Some(h) = pair(&out, Role::UpperLeg).and_then(|(a, b)| lca(a, b)) {
             out.insert(Role::Hips, h);
@@ -282,7 +313,11 @@ pub fn roles(skeleton: &Skeleton) -> HashMap<Role, usize> {
         out.insert(Role::Chest, c);
     }
     if !out.contains_key(&Role::Head) {
-        if let Some(&h) = spine.iter().filter(|&&j| out.get(&Role::Chest).is_some_and(|&c| depth[j] > depth[c])).max_by_key(|&&j| depth[j]) {
+        if let Some(&h) = spine
+            .iter()
+            .filter(|&&j| out.get(&Role::Chest).is_some_and(|&c| depth[j] > depth[c]))
+            .max_by_key(|&&j| depth[j])
+        {
             out.insert(Role::Head, h);
         }
     }
@@ -313,17 +348,33 @@ pub struct JointMap {
 impl JointMap {
     /// Reads `{"TARGET": "SOURCE", "OTHER_TARGET": null, ...}`.
     pub fn from_json(text: &str, file: &str) -> Result<JointMap> {
-        let v: serde_json::Value = serde_json::from_str(text).map_err(|e| Error::format(file, "JSON", e.to_string()))?;
-        let obj = v.as_object().ok_or_else(|| Error::format(file, "map", "must be an object of target joint → source joint"))?;
+        let v: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| Error::format(file, "JSON", e.to_string()))?;
+        let obj = v.as_object().ok_or_else(|| {
+            Error::format(
+                file,
+                "map",
+                "must be an object of target joint → source joint",
+            )
+        })?;
         let mut overrides = Vec::new();
         for (k, v) in obj {
             match v {
                 serde_json::Value::String(s) => overrides.push((k.clone(), Some(s.clone()))),
                 serde_json::Value::Null => overrides.push((k.clone(), None)),
-                _ => return Err(Error::format(file, format!("entry '{k}'"), "must be a source joint name or null")),
+                _ => {
+                    return Err(Error::format(
+                        file,
+                        format!("entry '{k}'"),
+                        "must be a source joint name or null",
+                    ))
+                }
             }
         }
-        Ok(JointMap { overrides, manual_only: false })
+        Ok(JointMap {
+            overrides,
+            manual_only: false,
+        })
     }
 }
 
@@ -344,16 +395,34 @@ pub fn auto_map(source: &Skeleton, target: &Skeleton, map: &JointMap) -> Result<
         keys.sort();
         for r in keys {
             if let Some(&s) = rs.get(r) {
-                pairs.push(Pair { role: Some(*r), source: s, target: rt[r] });
+                pairs.push(Pair {
+                    role: Some(*r),
+                    source: s,
+                    target: rt[r],
+                });
             }
         }
     }
     for (t, s) in &map.overrides {
-        let tj = target.find(t).ok_or_else(|| Error::invalid(format!("joint map entry '{t}'"), "no target joint has this name"))?;
+        let tj = target.find(t).ok_or_else(|| {
+            Error::invalid(
+                format!("joint map entry '{t}'"),
+                "no target joint has this name",
+            )
+        })?;
         pairs.retain(|p| p.target != tj);
         if let Some(s) = s {
-            let sj = source.find(s).ok_or_else(|| Error::invalid(format!("joint map entry '{t}'"), format!("no source joint is called '{s}'")))?;
-            pairs.push(Pair { role: None, source: sj, target: tj });
+            let sj = source.find(s).ok_or_else(|| {
+                Error::invalid(
+                    format!("joint map entry '{t}'"),
+                    format!("no source joint is called '{s}'"),
+                )
+            })?;
+            pairs.push(Pair {
+                role: None,
+                source: sj,
+                target: tj,
+            });
         }
     }
     pairs.sort_by_key(|p| p.target);
@@ -376,11 +445,19 @@ pub struct Options {
     pub root: RootMotion,
     /// Factor from source units to target units; `None`: target leg length / source leg length.
     pub scale: Option<f32>,
+    /// Foot clean-up: two-bone IK on each leg puts the ankle at the source's height above the
+    /// floor (scaled), keeping the foot's orientation; legs of different proportions otherwise
+    /// float or sink when the knees bend.
+    pub foot_ik: bool,
 }
 
 impl Default for Options {
     fn default() -> Self {
-        Options { root: RootMotion::Scaled, scale: None }
+        Options {
+            root: RootMotion::Scaled,
+            scale: None,
+            foot_ik: true,
+        }
     }
 }
 
@@ -412,7 +489,11 @@ impl Retargeted {
 
 fn rotation_of(m: &Affine3A) -> Quat {
     let m3 = Mat3::from(m.matrix3);
-    let (x, y, z) = (m3.x_axis.normalize_or_zero(), m3.y_axis.normalize_or_zero(), m3.z_axis.normalize_or_zero());
+    let (x, y, z) = (
+        m3.x_axis.normalize_or_zero(),
+        m3.y_axis.normalize_or_zero(),
+        m3.z_axis.normalize_or_zero(),
+    );
     Quat::from_mat3(&Mat3::from_cols(x, y, z)).normalize()
 }
 
@@ -425,7 +506,11 @@ fn leg_length(roles: &HashMap<Role, usize>, rest: &[Affine3A]) -> Option<f32> {
     let mut sum = 0.0;
     let mut sides = 0;
     for s in [Side::Left, Side::Right] {
-        if let (Some(&a), Some(&b), Some(&c)) = (roles.get(&Role::UpperLeg(s)), roles.get(&Role::LowerLeg(s)), roles.get(&Role::Foot(s))) {
+        if let (Some(&a), Some(&b), Some(&c)) = (
+            roles.get(&Role::UpperLeg(s)),
+            roles.get(&Role::LowerLeg(s)),
+            roles.get(&Role::Foot(s)),
+        ) {
             sum += pos(&rest[a]).distance(pos(&rest[b])) + pos(&rest[b]).distance(pos(&rest[c]));
             sides += 1;
         }
@@ -449,7 +534,11 @@ fn key_times(clip: &Clip) -> Vec<f32> {
         .translations()
         .iter()
         .flat_map(|k| k.times.iter().copied())
-        .chain(clip.rotations().iter().flat_map(|k| k.times.iter().copied()))
+        .chain(
+            clip.rotations()
+                .iter()
+                .flat_map(|k| k.times.iter().copied()),
+        )
         .chain(clip.scales().iter().flat_map(|k| k.times.iter().copied()))
         .collect();
     t.sort_by(f32::total_cmp);
@@ -458,21 +547,40 @@ fn key_times(clip: &Clip) -> Vec<f32> {
 }
 
 /// Retargets `clip` (over `source`) onto `target`.
-pub fn retarget(source: &Skeleton, clip: &Clip, target: &Skeleton, map: &JointMap, options: &Options) -> Result<Retargeted> {
+pub fn retarget(
+    source: &Skeleton,
+    clip: &Clip,
+    target: &Skeleton,
+    map: &JointMap,
+    options: &Options,
+) -> Result<Retargeted> {
     clip.check_joint_count(source.len())?;
     let pairs = auto_map(source, target, map)?;
     if pairs.is_empty() {
-        return Err(Error::invalid("retarget", "no joint of the target maps to the source (give a joint map)"));
+        return Err(Error::invalid(
+            "retarget",
+            "no joint of the target maps to the source (give a joint map)",
+        ));
     }
     let (rs, rt) = (roles(source), roles(target));
     let (rest_s, rest_t) = (rest_model_pose(source), rest_model_pose(target));
     let scale = match (options.root, options.scale) {
         (_, Some(s)) if s.is_finite() && s > 0.0 => s,
-        (_, Some(s)) => return Err(Error::invalid("retarget scale", format!("{s} is not a positive number"))),
+        (_, Some(s)) => {
+            return Err(Error::invalid(
+                "retarget scale",
+                format!("{s} is not a positive number"),
+            ))
+        }
         (RootMotion::Full, None) => 1.0,
         (_, None) => match (leg_length(&rt, &rest_t), leg_length(&rs, &rest_s)) {
             (Some(a), Some(b)) => a / b,
-            _ => return Err(Error::invalid("retarget", "legs not found on both skeletons: give a scale")),
+            _ => {
+                return Err(Error::invalid(
+                    "retarget",
+                    "legs not found on both skeletons: give a scale",
+                ))
+            }
         },
     };
     // Facing: the rotation taking the target's hip frame onto the source's.
@@ -486,11 +594,18 @@ pub fn retarget(source: &Skeleton, clip: &Clip, target: &Skeleton, map: &JointMa
     let mut aligned = Vec::with_capacity(pairs.len());
     for p in &pairs {
         let role = p.role.or_else(|| role_of_target.get(&p.target).copied());
-        let a = role.map_or(facing, |r| alignment(r, &rs, &rt, &rest_s, &rest_t, facing, &mut align));
+        let a = role.map_or(facing, |r| {
+            alignment(r, &rs, &rt, &rest_s, &rest_t, facing, &mut align)
+        });
         aligned.push((p.source, p.target, a));
     }
-    let hips_t = rt.get(&Role::Hips).copied().filter(|h| pairs.iter().any(|p| p.target == *h));
-    let hips_s = hips_t.and_then(|h| pairs.iter().find(|p| p.target == h)).map(|p| p.source);
+    let hips_t = rt
+        .get(&Role::Hips)
+        .copied()
+        .filter(|h| pairs.iter().any(|p| p.target == *h));
+    let hips_s = hips_t
+        .and_then(|h| pairs.iter().find(|p| p.target == h))
+        .map(|p| p.source);
 
     let times = key_times(clip);
     let mut pose_s = source.rest_pose().to_vec();
@@ -501,11 +616,19 @@ pub fn retarget(source: &Skeleton, clip: &Clip, target: &Skeleton, map: &JointMa
     let mut src_world: Vec<Vec<Quat>> = Vec::with_capacity(times.len());
     let mut hips_path = Vec::with_capacity(times.len());
     let mut lowest_ankle = f32::INFINITY;
-    let ankles_s: Vec<usize> = [Side::Left, Side::Right].iter().filter_map(|&s| rs.get(&Role::Foot(s)).copied()).collect();
+    let ankles_s: Vec<usize> = [Side::Left, Side::Right]
+        .iter()
+        .filter_map(|&s| rs.get(&Role::Foot(s)).copied())
+        .collect();
     for &t in &times {
         clip.sample(t, &mut cache, &mut pose_s)?;
         local_to_model(source, &pose_s, &mut world_s)?;
-        src_world.push(aligned.iter().map(|&(s, _, _)| rotation_of(&world_s[s])).collect());
+        src_world.push(
+            aligned
+                .iter()
+                .map(|&(s, _, _)| rotation_of(&world_s[s]))
+                .collect(),
+        );
         hips_path.push(hips_s.map_or(Vec3::ZERO, |h| pos(&world_s[h])));
         for &a in &ankles_s {
             lowest_ankle = lowest_ankle.min(world_s[a].translation.y);
@@ -513,16 +636,59 @@ pub fn retarget(source: &Skeleton, clip: &Clip, target: &Skeleton, map: &JointMa
     }
     // Lift: the source's standing hips height (flat-foot ankle height plus the rest hips-to-ankle
     // drop) maps onto the target's rest hips height; displacements from it scale by `scale`.
-    let ankles_t: Vec<usize> = [Side::Left, Side::Right].iter().filter_map(|&s| rt.get(&Role::Foot(s)).copied()).collect();
+    let ankles_t: Vec<usize> = [Side::Left, Side::Right]
+        .iter()
+        .filter_map(|&s| rt.get(&Role::Foot(s)).copied())
+        .collect();
     let drop = |rest: &[Affine3A], hips: usize, ankles: &[usize]| {
-        rest[hips].translation.y - ankles.iter().map(|&a| rest[a].translation.y).sum::<f32>() / ankles.len() as f32
+        rest[hips].translation.y
+            - ankles.iter().map(|&a| rest[a].translation.y).sum::<f32>() / ankles.len() as f32
     };
     let lift = match (hips_t, hips_s) {
-        (Some(ht), Some(hs)) if !ankles_t.is_empty() && !ankles_s.is_empty() && lowest_ankle.is_finite() => {
+        (Some(ht), Some(hs))
+            if !ankles_t.is_empty() && !ankles_s.is_empty() && lowest_ankle.is_finite() =>
+        {
             rest_t[ht].translation.y - scale * (lowest_ankle + drop(&rest_s, hs, &ankles_s))
         }
         _ => 0.0,
     };
+    // Legs for the foot clean-up: (upper leg, foot) of the target, source ankle, target rest height.
+    let mut legs = Vec::new();
+    if options.foot_ik && options.root != RootMotion::RotationOnly && lowest_ankle.is_finite() {
+        for side in [Side::Left, Side::Right] {
+            let (Some(&up), Some(&foot), Some(&src)) = (
+                rt.get(&Role::UpperLeg(side)),
+                rt.get(&Role::Foot(side)),
+                rs.get(&Role::Foot(side)),
+            ) else {
+                continue;
+            };
+            if let Ok(chain) = crate::ik::Chain::new(target, up, foot) {
+                if chain.len() == 3 {
+                    legs.push((chain, foot, src, rest_t[foot].translation.y));
+                }
+            }
+        }
+    }
+    // Upper-leg joint and straight-leg reach (slightly short of full, so the knee keeps a bend).
+    let leg_reach: Vec<(usize, f32)> = legs
+        .iter()
+        .map(|(chain, foot, _, _)| {
+            let j = chain.joints();
+            let reach = pos(&rest_t[j[0]]).distance(pos(&rest_t[j[1]]))
+                + pos(&rest_t[j[1]]).distance(pos(&rest_t[*foot]));
+            (j[0], 0.995 * reach)
+        })
+        .collect();
+    let mut src_ankles: Vec<Vec<f32>> = Vec::new();
+    if !legs.is_empty() {
+        cache = SamplingCache::new(clip);
+        for &t in &times {
+            clip.sample(t, &mut cache, &mut pose_s)?;
+            local_to_model(source, &pose_s, &mut world_s)?;
+            src_ankles.push(legs.iter().map(|l| world_s[l.2].translation.y).collect());
+        }
+    }
     let mut target_index = vec![usize::MAX; target.len()];
     for (k, &(_, t, _)) in aligned.iter().enumerate() {
         target_index[t] = k;
@@ -568,6 +734,67 @@ pub fn retarget(source: &Skeleton, clip: &Clip, target: &Skeleton, map: &JointMa
                 }
             };
             hips_keys.push(translation);
+            local[h].translation = translation;
+        }
+        if !legs.is_empty() {
+            local_to_model(target, &local, &mut world_t)?;
+            let goals: Vec<Vec3> = legs
+                .iter()
+                .enumerate()
+                .map(|(l, (_, foot, _, rest_y))| {
+                    let p = pos(&world_t[*foot]);
+                    Vec3::new(
+                        p.x,
+                        *rest_y + scale * (src_ankles[f][l] - lowest_ankle),
+                        p.z,
+                    )
+                })
+                .collect();
+            // A goal beyond the straight leg's reach lowers the hips until it is within reach.
+            let mut drop = 0.0f32;
+            for ((_, _, _, _), (&(up, reach), goal)) in
+                legs.iter().zip(leg_reach.iter().zip(&goals))
+            {
+                let u = pos(&world_t[up]);
+                let h = Vec3::new(goal.x - u.x, 0.0, goal.z - u.z).length();
+                if u.distance(*goal) > reach && h < reach {
+                    drop = drop.min(goal.y + (reach * reach - h * h).sqrt() - u.y);
+                }
+            }
+            if let (Some(h), true) = (hips_t, drop < 0.0) {
+                let lowered = pos(&world_t[h]) + Vec3::Y * drop;
+                local[h].translation = match target.parent(h) {
+                    Some(p) => world_t[p].inverse().transform_point3(lowered),
+                    None => lowered,
+                };
+                if let Some(last) = hips_keys.last_mut() {
+                    *last = local[h].translation;
+                }
+            }
+            // Soft reach: near full extension the knee angle changes fast with the distance.
+            let mut settings = crate::ik::Settings::default();
+            settings.two_bone.soft_start = 0.97;
+            for ((chain, foot, _, _), goal) in legs.iter_mut().zip(goals) {
+                let aim = crate::ik::Target::pose(goal, rotation_of(&world_t[*foot]));
+                crate::ik::solve(
+                    chain,
+                    target,
+                    &mut local,
+                    &aim,
+                    crate::ik::Solver::TwoBone,
+                    &settings,
+                )?;
+                for &j in chain.joints() {
+                    let k = target_index[j];
+                    if let Some(last) = rot_keys.get_mut(k).and_then(|keys| keys.last_mut()) {
+                        *last = if last.dot(local[j].rotation) < 0.0 {
+                            -local[j].rotation
+                        } else {
+                            local[j].rotation
+                        };
+                    }
+                }
+            }
         }
     }
     let rotations = aligned
@@ -576,13 +803,35 @@ pub fn retarget(source: &Skeleton, clip: &Clip, target: &Skeleton, map: &JointMa
         .map(|(&(_, t, _), keys)| Track::new(t as u32, Interpolation::Linear, times.clone(), keys))
         .collect::<Result<Vec<_>>>()?;
     let translations = match hips_t {
-        Some(h) => vec![Track::new(h as u32, Interpolation::Linear, times.clone(), hips_keys)?],
+        Some(h) => vec![Track::new(
+            h as u32,
+            Interpolation::Linear,
+            times.clone(),
+            hips_keys,
+        )?],
         None => Vec::new(),
     };
-    let clip = Clip::new(clip.name.clone(), target.len(), translations, rotations, Vec::new())?;
-    let mapped: Vec<bool> = (0..target.len()).map(|j| target_index[j] != usize::MAX).collect();
-    let unmapped = (0..target.len()).filter(|&j| !mapped[j]).map(|j| target.name(j).to_string()).collect();
-    Ok(Retargeted { clip, pairs, scale, lift, unmapped })
+    let clip = Clip::new(
+        clip.name.clone(),
+        target.len(),
+        translations,
+        rotations,
+        Vec::new(),
+    )?;
+    let mapped: Vec<bool> = (0..target.len())
+        .map(|j| target_index[j] != usize::MAX)
+        .collect();
+    let unmapped = (0..target.len())
+        .filter(|&j| !mapped[j])
+        .map(|j| target.name(j).to_string())
+        .collect();
+    Ok(Retargeted {
+        clip,
+        pairs,
+        scale,
+        lift,
+        unmapped,
+    })
 }
 
 /// `A` for a target joint of role `r`: facing, then the shortest arc from the target's rest bone
@@ -603,7 +852,9 @@ fn alignment(
         let d = pos(&rest[*roles.get(&c)?]) - pos(&rest[*roles.get(&r)?]);
         (d.length() > 1e-6).then(|| d.normalize())
     };
-    let from_child = r.child().and_then(|c| Some((dir(rt, rest_t, c)?, dir(rs, rest_s, c)?)));
+    let from_child = r
+        .child()
+        .and_then(|c| Some((dir(rt, rest_t, c)?, dir(rs, rest_s, c)?)));
     let a = match (r, from_child) {
         (Role::Hips, _) => facing,
         (_, Some((dt, ds))) => Quat::from_rotation_arc(facing * dt, ds) * facing,
@@ -639,8 +890,14 @@ mod tests {
         assert_eq!(role("LHipJoint"), None);
         assert_eq!(role("kneeIK.l"), None);
         assert_eq!(role("lhand"), Some(Hand(Left)));
-        assert!(matches!(guess("leg_joint_L_2", &collar), Some(Guess::Chain(Limb::Leg, Left))));
+        assert!(matches!(
+            guess("leg_joint_L_2", &collar),
+            Some(Guess::Chain(Limb::Leg, Left))
+        ));
         let with_collar = |_: Side| true;
-        assert!(matches!(guess("LeftShoulder", &with_collar), Some(Guess::Role(UpperArm(Left)))));
+        assert!(matches!(
+            guess("LeftShoulder", &with_collar),
+            Some(Guess::Role(UpperArm(Left)))
+        ));
     }
 }

@@ -22,11 +22,20 @@ use crate::io::Asset;
 
 /// Writes `asset` as `.glb` or `.gltf`, chosen by the file's extension.
 pub fn save(path: &Path, asset: &Asset) -> Result<()> {
-    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
     let bytes = match ext.as_deref() {
         Some("glb") => to_glb(asset)?,
         Some("gltf") => to_gltf_json(asset)?,
-        _ => return Err(Error::format(path.display().to_string(), "file name", "expected a .glb or .gltf extension")),
+        _ => {
+            return Err(Error::format(
+                path.display().to_string(),
+                "file name",
+                "expected a .glb or .gltf extension",
+            ))
+        }
     };
     std::fs::write(path, bytes).map_err(|e| Error::io(path, e))
 }
@@ -37,10 +46,12 @@ pub fn to_glb(asset: &Asset) -> Result<Vec<u8>> {
     if !bin.is_empty() {
         doc["buffers"][0] = serde_json::json!({ "byteLength": bin.len() });
     }
-    let mut json = serde_json::to_vec(&doc).map_err(|e| Error::invalid("glTF export", e.to_string()))?;
+    let mut json =
+        serde_json::to_vec(&doc).map_err(|e| Error::invalid("glTF export", e.to_string()))?;
     json.resize(json.len().next_multiple_of(4), b' ');
     let chunks = 8 + json.len() + if bin.is_empty() { 0 } else { 8 + bin.len() };
-    let total = u32::try_from(12 + chunks).map_err(|_| Error::invalid("glTF export", "GLB is larger than 4 GiB"))?;
+    let total = u32::try_from(12 + chunks)
+        .map_err(|_| Error::invalid("glTF export", "GLB is larger than 4 GiB"))?;
     let mut out = Vec::with_capacity(total as usize);
     out.extend_from_slice(b"glTF");
     out.extend(2u32.to_le_bytes());
@@ -60,7 +71,10 @@ pub fn to_glb(asset: &Asset) -> Result<Vec<u8>> {
 pub fn to_gltf_json(asset: &Asset) -> Result<Vec<u8>> {
     let (mut doc, bin) = document(asset)?;
     if !bin.is_empty() {
-        let uri = format!("data:application/octet-stream;base64,{}", base64::encode(&bin));
+        let uri = format!(
+            "data:application/octet-stream;base64,{}",
+            base64::encode(&bin)
+        );
         doc["buffers"][0] = serde_json::json!({ "byteLength": bin.len(), "uri": uri });
     }
     serde_json::to_vec_pretty(&doc).map_err(|e| Error::invalid("glTF export", e.to_string()))
@@ -69,7 +83,10 @@ pub fn to_gltf_json(asset: &Asset) -> Result<Vec<u8>> {
 /// The JSON document (buffer 0 still without its uri) and the binary buffer, padded to 4 bytes.
 fn document(asset: &Asset) -> Result<(Value, Vec<u8>)> {
     let mut b = Builder::default();
-    b.root.asset = json::Asset { generator: Some("rigkit".into()), ..Default::default() };
+    b.root.asset = json::Asset {
+        generator: Some("rigkit".into()),
+        ..Default::default()
+    };
     let extras = asset.extras.as_deref();
     nodes(&mut b, asset, extras)?;
     meshes(&mut b, asset, extras)?;
@@ -91,9 +108,15 @@ fn document(asset: &Asset) -> Result<(Value, Vec<u8>)> {
         b.root.extensions_used = e.extensions_used.clone();
         b.root.extensions_required = e.extensions_required.clone();
     }
-    let mut doc = serde_json::to_value(&b.root).map_err(|e| Error::invalid("glTF export", e.to_string()))?;
+    let mut doc =
+        serde_json::to_value(&b.root).map_err(|e| Error::invalid("glTF export", e.to_string()))?;
     if let (Some(e), Some(map)) = (extras, doc.as_object_mut()) {
-        for (key, values) in [("materials", &e.materials), ("textures", &e.textures), ("samplers", &e.samplers), ("images", &images)] {
+        for (key, values) in [
+            ("materials", &e.materials),
+            ("textures", &e.textures),
+            ("samplers", &e.samplers),
+            ("images", &images),
+        ] {
             if !values.is_empty() {
                 map.insert(key.into(), Value::Array(values.clone()));
             }
@@ -181,7 +204,15 @@ impl Builder {
             (lo, hi)
         });
         let bytes: Vec<u8> = values.iter().flat_map(|x| x.to_le_bytes()).collect();
-        self.accessor(&bytes, values.len() / n, accessor::ComponentType::F32, ty, false, target, bounds)
+        self.accessor(
+            &bytes,
+            values.len() / n,
+            accessor::ComponentType::F32,
+            ty,
+            false,
+            target,
+            bounds,
+        )
     }
 }
 
@@ -195,7 +226,8 @@ fn nodes(b: &mut Builder, asset: &Asset, extras: Option<&Extras>) -> Result<()> 
         b.root.nodes.push(json::Node {
             name: Some(sk.name(j).to_string()),
             translation: (rest.translation != Vec3::ZERO).then(|| rest.translation.into()),
-            rotation: (rest.rotation != Quat::IDENTITY).then(|| scene::UnitQuaternion(rest.rotation.to_array())),
+            rotation: (rest.rotation != Quat::IDENTITY)
+                .then(|| scene::UnitQuaternion(rest.rotation.to_array())),
             scale: (rest.scale != Vec3::ONE).then(|| rest.scale.into()),
             ..Default::default()
         });
@@ -223,9 +255,13 @@ fn nodes(b: &mut Builder, asset: &Asset, extras: Option<&Extras>) -> Result<()> 
             node.children = Some(c.into_iter().map(|c| Index::new(c as u32)).collect());
         }
     }
-    let roots: Vec<usize> = (0..n).filter(|&j| sk.parent(j).is_none()).map(|j| sk.source_index(j)).collect();
+    let roots: Vec<usize> = (0..n)
+        .filter(|&j| sk.parent(j).is_none())
+        .map(|j| sk.source_index(j))
+        .collect();
     let is_root = |k: usize| k < n && sk.parent(sk.joint_of_source(k)).is_none();
-    let kept = extras.filter(|e| !e.scenes.is_empty() && e.scenes.iter().flatten().all(|&k| is_root(k)));
+    let kept =
+        extras.filter(|e| !e.scenes.is_empty() && e.scenes.iter().flatten().all(|&k| is_root(k)));
     let (scenes, default) = match kept {
         Some(e) => (e.scenes.clone(), e.scene.filter(|&s| s < e.scenes.len())),
         None => (vec![roots], Some(0)),
@@ -244,7 +280,9 @@ fn nodes(b: &mut Builder, asset: &Asset, extras: Option<&Extras>) -> Result<()> 
 
 /// One glTF mesh per instancing node (and skin), primitives in the asset's order.
 fn meshes(b: &mut Builder, asset: &Asset, extras: Option<&Extras>) -> Result<()> {
-    let prim_extras = extras.map(|e| &e.primitives).filter(|p| p.len() == asset.meshes.len());
+    let prim_extras = extras
+        .map(|e| &e.primitives)
+        .filter(|p| p.len() == asset.meshes.len());
     let materials = extras.map_or(0, |e| e.materials.len());
     let mut groups: Vec<((usize, Option<usize>), Vec<usize>)> = Vec::new();
     for (i, m) in asset.meshes.iter().enumerate() {
@@ -262,35 +300,71 @@ fn meshes(b: &mut Builder, asset: &Asset, extras: Option<&Extras>) -> Result<()>
             let mut attributes = std::collections::BTreeMap::new();
             let flat: Vec<f32> = m.positions.iter().flat_map(|p| p.to_array()).collect();
             let target = Some(buffer::Target::ArrayBuffer);
-            attributes.insert(Checked::Valid(mesh::Semantic::Positions), b.floats(&flat, accessor::Type::Vec3, target, true));
+            attributes.insert(
+                Checked::Valid(mesh::Semantic::Positions),
+                b.floats(&flat, accessor::Type::Vec3, target, true),
+            );
             if !m.normals.is_empty() {
                 if m.normals.len() != m.positions.len() {
-                    return Err(Error::invalid(element(), "has a different number of normals and positions"));
+                    return Err(Error::invalid(
+                        element(),
+                        "has a different number of normals and positions",
+                    ));
                 }
                 let flat: Vec<f32> = m.normals.iter().flat_map(|p| p.to_array()).collect();
-                attributes.insert(Checked::Valid(mesh::Semantic::Normals), b.floats(&flat, accessor::Type::Vec3, target, false));
+                attributes.insert(
+                    Checked::Valid(mesh::Semantic::Normals),
+                    b.floats(&flat, accessor::Type::Vec3, target, false),
+                );
             }
             let mut material = None;
             if let Some(pe) = prim_extras.map(|p| &p[i]) {
-                material = pe.material.filter(|&k| k < materials).map(|k| Index::new(k as u32));
-                for a in pe.attributes.iter().filter(|a| a.values.len() == a.components * m.vertex_count()) {
-                    let Ok(semantic) = serde_json::from_value::<Checked<mesh::Semantic>>(Value::from(a.semantic.as_str())) else {
+                material = pe
+                    .material
+                    .filter(|&k| k < materials)
+                    .map(|k| Index::new(k as u32));
+                for a in pe
+                    .attributes
+                    .iter()
+                    .filter(|a| a.values.len() == a.components * m.vertex_count())
+                {
+                    let Ok(semantic) = serde_json::from_value::<Checked<mesh::Semantic>>(
+                        Value::from(a.semantic.as_str()),
+                    ) else {
                         continue;
                     };
-                    let ty = [accessor::Type::Vec2, accessor::Type::Vec3, accessor::Type::Vec4][a.components.clamp(2, 4) - 2];
+                    let ty = [
+                        accessor::Type::Vec2,
+                        accessor::Type::Vec3,
+                        accessor::Type::Vec4,
+                    ][a.components.clamp(2, 4) - 2];
                     attributes.insert(semantic, b.floats(&a.values, ty, target, false));
                 }
             }
             if skin.is_some() {
-                influences(b, m, &mut attributes).map_err(|e| Error::invalid(element(), e.to_string()))?;
+                influences(b, m, &mut attributes)
+                    .map_err(|e| Error::invalid(element(), e.to_string()))?;
             }
-            if m.indices.len() % 3 != 0 || m.indices.iter().any(|&x| x as usize >= m.vertex_count()) {
-                return Err(Error::invalid(element(), "indices are not whole triangles within the vertices"));
+            if m.indices.len() % 3 != 0 || m.indices.iter().any(|&x| x as usize >= m.vertex_count())
+            {
+                return Err(Error::invalid(
+                    element(),
+                    "indices are not whole triangles within the vertices",
+                ));
             }
             let (bytes, component) = if m.vertex_count() <= u16::MAX as usize {
-                (m.indices.iter().flat_map(|&x| (x as u16).to_le_bytes()).collect::<Vec<u8>>(), accessor::ComponentType::U16)
+                (
+                    m.indices
+                        .iter()
+                        .flat_map(|&x| (x as u16).to_le_bytes())
+                        .collect::<Vec<u8>>(),
+                    accessor::ComponentType::U16,
+                )
             } else {
-                (m.indices.iter().flat_map(|&x| x.to_le_bytes()).collect(), accessor::ComponentType::U32)
+                (
+                    m.indices.iter().flat_map(|&x| x.to_le_bytes()).collect(),
+                    accessor::ComponentType::U32,
+                )
             };
             let indices = b.accessor(
                 &bytes,
@@ -312,7 +386,13 @@ fn meshes(b: &mut Builder, asset: &Asset, extras: Option<&Extras>) -> Result<()>
             });
         }
         let name = asset.meshes[list[0]].name.clone();
-        let mesh = b.root.push(json::Mesh { extensions: None, extras: Default::default(), name: Some(name), primitives, weights: None });
+        let mesh = b.root.push(json::Mesh {
+            extensions: None,
+            extras: Default::default(),
+            name: Some(name),
+            primitives,
+            weights: None,
+        });
         let skin = skin.map(|s| skins[s]);
         // A node holds one mesh; a second mesh of the same node goes to a new node (a child, so
         // that a rigid mesh follows it; skinned meshes ignore their node's transform).
@@ -320,8 +400,18 @@ fn meshes(b: &mut Builder, asset: &Asset, extras: Option<&Extras>) -> Result<()>
         let node = if b.root.nodes[k].mesh.is_none() {
             k
         } else {
-            let extra = b.root.push(json::Node { name: Some(format!("{}.mesh{}", asset.skeleton.name(joint), mesh.value())), ..Default::default() });
-            b.root.nodes[k].children.get_or_insert_with(Vec::new).push(extra);
+            let extra = b.root.push(json::Node {
+                name: Some(format!(
+                    "{}.mesh{}",
+                    asset.skeleton.name(joint),
+                    mesh.value()
+                )),
+                ..Default::default()
+            });
+            b.root.nodes[k]
+                .children
+                .get_or_insert_with(Vec::new)
+                .push(extra);
             extra.value()
         };
         b.root.nodes[node].mesh = Some(mesh);
@@ -337,11 +427,18 @@ fn skins(b: &mut Builder, asset: &Asset) -> Result<Vec<Index<json::Skin>>> {
         let mut joints = Vec::with_capacity(skin.joints.len());
         for &j in &skin.joints {
             if j as usize >= asset.skeleton.len() {
-                return Err(Error::invalid(format!("skin '{}'", skin.name), format!("joint {j} is beyond the skeleton")));
+                return Err(Error::invalid(
+                    format!("skin '{}'", skin.name),
+                    format!("joint {j} is beyond the skeleton"),
+                ));
             }
             joints.push(Index::new(asset.skeleton.source_index(j as usize) as u32));
         }
-        let flat: Vec<f32> = skin.inverse_binds.iter().flat_map(|m| glam::Mat4::from(*m).to_cols_array()).collect();
+        let flat: Vec<f32> = skin
+            .inverse_binds
+            .iter()
+            .flat_map(|m| glam::Mat4::from(*m).to_cols_array())
+            .collect();
         let ibm = (!flat.is_empty()).then(|| b.floats(&flat, accessor::Type::Mat4, None, false));
         out.push(b.root.push(json::Skin {
             extensions: None,
@@ -365,7 +462,10 @@ fn influences(
     let inf = &m.influences;
     let (w, n) = (inf.width(), inf.vertex_count());
     if w == 0 || n != m.vertex_count() {
-        return Err(Error::invalid("influences", format!("{n} influenced vertices for {} positions", m.vertex_count())));
+        return Err(Error::invalid(
+            "influences",
+            format!("{n} influenced vertices for {} positions", m.vertex_count()),
+        ));
     }
     let small = inf.max_joint() < 256;
     for set in 0..w.div_ceil(4) {
@@ -373,7 +473,11 @@ fn influences(
         let mut weights = Vec::with_capacity(n * 16);
         for v in 0..n {
             for c in 4 * set..4 * set + 4 {
-                let (j, wt) = if c < w { (inf.joints()[v * w + c], inf.weights()[v * w + c]) } else { (0, 0.0) };
+                let (j, wt) = if c < w {
+                    (inf.joints()[v * w + c], inf.weights()[v * w + c])
+                } else {
+                    (0, 0.0)
+                };
                 if small {
                     joints.push(j as u8);
                 } else {
@@ -382,10 +486,30 @@ fn influences(
                 weights.extend(wt.to_le_bytes());
             }
         }
-        let component = if small { accessor::ComponentType::U8 } else { accessor::ComponentType::U16 };
+        let component = if small {
+            accessor::ComponentType::U8
+        } else {
+            accessor::ComponentType::U16
+        };
         let target = Some(buffer::Target::ArrayBuffer);
-        let ja = b.accessor(&joints, n, component, accessor::Type::Vec4, false, target, None);
-        let wa = b.accessor(&weights, n, accessor::ComponentType::F32, accessor::Type::Vec4, false, target, None);
+        let ja = b.accessor(
+            &joints,
+            n,
+            component,
+            accessor::Type::Vec4,
+            false,
+            target,
+            None,
+        );
+        let wa = b.accessor(
+            &weights,
+            n,
+            accessor::ComponentType::F32,
+            accessor::Type::Vec4,
+            false,
+            target,
+            None,
+        );
         attributes.insert(Checked::Valid(mesh::Semantic::Joints(set as u32)), ja);
         attributes.insert(Checked::Valid(mesh::Semantic::Weights(set as u32)), wa);
     }
@@ -394,19 +518,49 @@ fn influences(
 
 /// One animation per clip with at least one track.
 fn animation(b: &mut Builder, asset: &Asset, clip: &crate::anim::Clip) {
-    let mut anim = json::Animation { extensions: None, extras: Default::default(), channels: Vec::new(), name: Some(clip.name.clone()), samplers: Vec::new() };
+    let mut anim = json::Animation {
+        extensions: None,
+        extras: Default::default(),
+        channels: Vec::new(),
+        name: Some(clip.name.clone()),
+        samplers: Vec::new(),
+    };
     let node = |joint: u32| Index::new(asset.skeleton.source_index(joint as usize) as u32);
     for t in clip.translations() {
         let values: Vec<f32> = t.values.iter().flat_map(|v| v.to_array()).collect();
-        channel(b, &mut anim, t, &values, accessor::Type::Vec3, node(t.joint), animation::Property::Translation);
+        channel(
+            b,
+            &mut anim,
+            t,
+            &values,
+            accessor::Type::Vec3,
+            node(t.joint),
+            animation::Property::Translation,
+        );
     }
     for t in clip.rotations() {
         let values: Vec<f32> = t.values.iter().flat_map(|v| v.to_array()).collect();
-        channel(b, &mut anim, t, &values, accessor::Type::Vec4, node(t.joint), animation::Property::Rotation);
+        channel(
+            b,
+            &mut anim,
+            t,
+            &values,
+            accessor::Type::Vec4,
+            node(t.joint),
+            animation::Property::Rotation,
+        );
     }
     for t in clip.scales() {
         let values: Vec<f32> = t.values.iter().flat_map(|v| v.to_array()).collect();
-        channel(b, &mut anim, t, &values, accessor::Type::Vec3, node(t.joint), animation::Property::Scale);
+        channel(
+            b,
+            &mut anim,
+            t,
+            &values,
+            accessor::Type::Vec3,
+            node(t.joint),
+            animation::Property::Scale,
+        );
     }
     if !anim.channels.is_empty() {
         b.root.animations.push(anim);
@@ -438,10 +592,21 @@ fn channel<T: Keyable>(
         Interpolation::CubicSpline => animation::Interpolation::CubicSpline,
     };
     let sampler = Index::new(anim.samplers.len() as u32);
-    anim.samplers.push(animation::Sampler { extensions: None, extras: Default::default(), input, interpolation: Checked::Valid(interpolation), output });
+    anim.samplers.push(animation::Sampler {
+        extensions: None,
+        extras: Default::default(),
+        input,
+        interpolation: Checked::Valid(interpolation),
+        output,
+    });
     anim.channels.push(animation::Channel {
         sampler,
-        target: animation::Target { extensions: None, extras: Default::default(), node, path: Checked::Valid(path) },
+        target: animation::Target {
+            extensions: None,
+            extras: Default::default(),
+            node,
+            path: Checked::Valid(path),
+        },
         extensions: None,
         extras: Default::default(),
     });
@@ -456,7 +621,10 @@ fn images(b: &mut Builder, e: &Extras) -> Vec<Value> {
             if let (Some(bytes), Some(map)) = (&img.bytes, json.as_object_mut()) {
                 let view = b.view(bytes, None);
                 map.insert("bufferView".into(), Value::from(view.value()));
-                let mime = img.mime_type.clone().or_else(|| sniff_mime(bytes).map(str::to_string));
+                let mime = img
+                    .mime_type
+                    .clone()
+                    .or_else(|| sniff_mime(bytes).map(str::to_string));
                 if let Some(mime) = mime {
                     map.insert("mimeType".into(), Value::from(mime));
                 }

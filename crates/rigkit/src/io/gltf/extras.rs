@@ -55,15 +55,40 @@ pub struct Attribute {
 
 /// Collects the pass-through data. Unreadable extra attributes are dropped rather than failing the
 /// import: they are not needed for animation.
-pub(super) fn extras(doc: &Doc, raw: &Value, meshes: &[SkinnedMesh], base_dir: Option<&std::path::Path>) -> Extras {
-    let array = |key: &str| raw.get(key).and_then(Value::as_array).cloned().unwrap_or_default();
-    let (materials, textures, samplers) = (array("materials"), array("textures"), array("samplers"));
-    let images = array("images").into_iter().map(|j| image(doc, j, base_dir)).collect();
+pub(super) fn extras(
+    doc: &Doc,
+    raw: &Value,
+    meshes: &[SkinnedMesh],
+    base_dir: Option<&std::path::Path>,
+) -> Extras {
+    let array = |key: &str| {
+        raw.get(key)
+            .and_then(Value::as_array)
+            .cloned()
+            .unwrap_or_default()
+    };
+    let (materials, textures, samplers) =
+        (array("materials"), array("textures"), array("samplers"));
+    let images = array("images")
+        .into_iter()
+        .map(|j| image(doc, j, base_dir))
+        .collect();
     // Extensions the kept arrays mention (the others, e.g. on nodes or meshes, are not exported).
     let kept = serde_json::to_string(&[&materials, &textures, &samplers]).unwrap_or_default();
-    let mentioned = |names: &[String]| names.iter().filter(|e| kept.contains(&format!("\"{e}\""))).cloned().collect();
+    let mentioned = |names: &[String]| {
+        names
+            .iter()
+            .filter(|e| kept.contains(&format!("\"{e}\"")))
+            .cloned()
+            .collect()
+    };
     let primitives = meshes.iter().map(|m| primitive(doc, m)).collect();
-    let scenes = doc.root.scenes.iter().map(|s| s.nodes.iter().map(|n| n.value()).collect()).collect();
+    let scenes = doc
+        .root
+        .scenes
+        .iter()
+        .map(|s| s.nodes.iter().map(|n| n.value()).collect())
+        .collect();
     Extras {
         materials,
         textures,
@@ -74,17 +99,27 @@ pub(super) fn extras(doc: &Doc, raw: &Value, meshes: &[SkinnedMesh], base_dir: O
         primitives,
         scenes,
         scene: doc.root.scene.map(|s| s.value()),
-        children: doc.root.nodes.iter().map(|n| n.children.iter().flatten().map(|c| c.value()).collect()).collect(),
+        children: doc
+            .root
+            .nodes
+            .iter()
+            .map(|n| n.children.iter().flatten().map(|c| c.value()).collect())
+            .collect(),
     }
 }
 
 fn image(doc: &Doc, mut json: Value, base_dir: Option<&std::path::Path>) -> Image {
-    let mime_type = json.get("mimeType").and_then(Value::as_str).map(str::to_string);
+    let mime_type = json
+        .get("mimeType")
+        .and_then(Value::as_str)
+        .map(str::to_string);
     let bytes = if let Some(v) = json.get("bufferView").and_then(Value::as_u64) {
         view_bytes(doc, v as usize)
     } else if let Some(uri) = json.get("uri").and_then(Value::as_str) {
         if uri.starts_with("data:") {
-            gltf::buffer::Data::from_source(gltf::buffer::Source::Uri(uri), None).ok().map(|d| d.0)
+            gltf::buffer::Data::from_source(gltf::buffer::Source::Uri(uri), None)
+                .ok()
+                .map(|d| d.0)
         } else {
             base_dir.and_then(|b| super::container::read_external(uri, Some(b)).ok())
         }
@@ -95,43 +130,71 @@ fn image(doc: &Doc, mut json: Value, base_dir: Option<&std::path::Path>) -> Imag
         map.remove("uri");
         map.remove("bufferView");
     }
-    Image { json, bytes, mime_type }
+    Image {
+        json,
+        bytes,
+        mime_type,
+    }
 }
 
 fn view_bytes(doc: &Doc, view: usize) -> Option<Vec<u8>> {
     let v = doc.root.buffer_views.get(view)?;
     let start = v.byte_offset.map_or(0, |o| o.0) as usize;
     let end = start.checked_add(v.byte_length.0 as usize)?;
-    doc.buffers.get(v.buffer.value())?.get(start..end).map(<[u8]>::to_vec)
+    doc.buffers
+        .get(v.buffer.value())?
+        .get(start..end)
+        .map(<[u8]>::to_vec)
 }
 
 fn primitive(doc: &Doc, m: &SkinnedMesh) -> PrimitiveExtras {
     use gltf::json::accessor::Type;
     use gltf::json::mesh::Semantic;
     use gltf::json::validation::Checked;
-    let Some(prim) = doc.root.meshes.get(m.mesh).and_then(|mesh| mesh.primitives.get(m.primitive)) else {
+    let Some(prim) = doc
+        .root
+        .meshes
+        .get(m.mesh)
+        .and_then(|mesh| mesh.primitives.get(m.primitive))
+    else {
         return PrimitiveExtras::default();
     };
     let mut attributes = Vec::new();
     for (semantic, accessor) in &prim.attributes {
         let (name, types): (String, &[(Type, usize)]) = match semantic {
             Checked::Valid(Semantic::TexCoords(n)) => (format!("TEXCOORD_{n}"), &[(Type::Vec2, 2)]),
-            Checked::Valid(Semantic::Colors(n)) => (format!("COLOR_{n}"), &[(Type::Vec3, 3), (Type::Vec4, 4)]),
+            Checked::Valid(Semantic::Colors(n)) => {
+                (format!("COLOR_{n}"), &[(Type::Vec3, 3), (Type::Vec4, 4)])
+            }
             Checked::Valid(Semantic::Tangents) => ("TANGENT".into(), &[(Type::Vec4, 4)]),
             _ => continue,
         };
-        let ty = doc.root.accessors.get(accessor.value()).and_then(|a| match a.type_ {
-            Checked::Valid(t) => types.iter().find(|(ty, _)| *ty == t).copied(),
-            Checked::Invalid => None,
-        });
+        let ty = doc
+            .root
+            .accessors
+            .get(accessor.value())
+            .and_then(|a| match a.type_ {
+                Checked::Valid(t) => types.iter().find(|(ty, _)| *ty == t).copied(),
+                Checked::Invalid => None,
+            });
         let Some((ty, components)) = ty else { continue };
         let what = format!("mesh {} primitive {} {name}", m.mesh, m.primitive);
         match doc.read_f32(accessor.value(), &what, ty, super::accessor::Floats::Any) {
-            Ok(values) if values.len() == components * m.vertex_count() && values.iter().all(|x| x.is_finite()) => {
-                attributes.push(Attribute { semantic: name, components, values })
+            Ok(values)
+                if values.len() == components * m.vertex_count()
+                    && values.iter().all(|x| x.is_finite()) =>
+            {
+                attributes.push(Attribute {
+                    semantic: name,
+                    components,
+                    values,
+                })
             }
             _ => {}
         }
     }
-    PrimitiveExtras { material: prim.material.map(|i| i.value()), attributes }
+    PrimitiveExtras {
+        material: prim.material.map(|i| i.value()),
+        attributes,
+    }
 }
