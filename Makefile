@@ -42,6 +42,7 @@ test-gltf-validator: build
 		./target/release/rigkit convert $$f $(VALIDATE_OUT)/$$n.gltf || exit 1; \
 	done
 	./target/release/rigkit convert $(DATA)/bvh/cmu_09_01_run.bvh $(VALIDATE_OUT)/cmu_09_01_run.glb --scale 0.056
+	for f in $(DATA)/collada/*.dae; do ./target/release/rigkit convert $$f $(VALIDATE_OUT)/$$(basename $$f .dae).glb || exit 1; done
 	for m in cmu_131_01_start_walk_stop cmu_01_01_jumps_turn_around; do for c in KayKit_Knight CesiumMan; do \
 		./target/release/rigkit retarget --motion $(DATA)/bvh/$$m.bvh --onto $(DATA)/gltf/$$c.glb \
 			--out $(VALIDATE_OUT)/retarget_$${m}_$$c.glb --strip $(VALIDATE_OUT)/retarget_$${m}_$$c.png > /dev/null || exit 1; \

@@ -32,14 +32,21 @@ fn median(f: &mut dyn FnMut(), runs: usize) -> Duration {
 }
 
 fn main() {
-    let (Some(knight), Some(walk)) = (data("gltf/KayKit_Knight.glb"), data("bvh/cmu_131_01_start_walk_stop.bvh")) else {
+    let (Some(knight), Some(walk)) = (
+        data("gltf/KayKit_Knight.glb"),
+        data("bvh/cmu_131_01_start_walk_stop.bvh"),
+    ) else {
         eprintln!("skipped: data not found (set RIGKIT_DATA)");
         return;
     };
     let bytes = std::fs::read(&knight).expect("read");
     let asset = rigkit::io::gltf::load_slice(&bytes, "KayKit_Knight.glb", None).expect("load");
     let mut export = || drop(black_box(rigkit::io::gltf::to_glb(&asset).expect("export")));
-    let mut import = || drop(black_box(rigkit::io::gltf::load_slice(&bytes, "k", None).expect("load")));
+    let mut import = || {
+        drop(black_box(
+            rigkit::io::gltf::load_slice(&bytes, "k", None).expect("load"),
+        ))
+    };
     export();
     let (e, i) = (median(&mut export, 21), median(&mut import, 21));
     println!(
@@ -53,11 +60,32 @@ fn main() {
     let clip = &source.clips[0];
     let frames = clip.rotations()[0].times.len();
     let mut rt = || {
-        drop(black_box(retarget(&source.skeleton, clip, &asset.skeleton, &JointMap::default(), &Options::default()).expect("retarget")))
+        drop(black_box(
+            retarget(
+                &source.skeleton,
+                clip,
+                &asset.skeleton,
+                &JointMap::default(),
+                &Options::default(),
+            )
+            .expect("retarget"),
+        ))
     };
     let mut rt_no_ik = || {
-        let o = Options { foot_ik: false, ..Options::default() };
-        drop(black_box(retarget(&source.skeleton, clip, &asset.skeleton, &JointMap::default(), &o).expect("retarget")))
+        let o = Options {
+            foot_ik: false,
+            ..Options::default()
+        };
+        drop(black_box(
+            retarget(
+                &source.skeleton,
+                clip,
+                &asset.skeleton,
+                &JointMap::default(),
+                &o,
+            )
+            .expect("retarget"),
+        ))
     };
     let mut fk = || {
         let mut pose = source.skeleton.rest_pose().to_vec();
@@ -69,7 +97,11 @@ fn main() {
         }
         black_box(&world);
     };
-    let (r, rn, f) = (median(&mut rt, 21), median(&mut rt_no_ik, 21), median(&mut fk, 21));
+    let (r, rn, f) = (
+        median(&mut rt, 21),
+        median(&mut rt_no_ik, 21),
+        median(&mut fk, 21),
+    );
     let per = |d: Duration| d.as_secs_f64() * 1e6 / frames as f64;
     println!(
         "retarget cmu_131_01 ({frames} frames) onto KayKit_Knight: {:.2} µs/frame with foot IK, {:.2} µs/frame without; \
