@@ -284,7 +284,9 @@ fn meshes(b: &mut Builder, asset: &Asset, extras: Option<&Extras>) -> Result<()>
         .map(|e| &e.primitives)
         .filter(|p| p.len() == asset.meshes.len());
     let materials = extras.map_or(0, |e| e.materials.len());
-    let mut groups: Vec<((usize, Option<usize>), Vec<usize>)> = Vec::new();
+    // (instancing joint, skin) → indices into `asset.meshes`.
+    type Group = ((usize, Option<usize>), Vec<usize>);
+    let mut groups: Vec<Group> = Vec::new();
     for (i, m) in asset.meshes.iter().enumerate() {
         match groups.iter_mut().find(|(key, _)| *key == (m.node, m.skin)) {
             Some((_, list)) => list.push(i),
@@ -345,7 +347,8 @@ fn meshes(b: &mut Builder, asset: &Asset, extras: Option<&Extras>) -> Result<()>
                 influences(b, m, &mut attributes)
                     .map_err(|e| Error::invalid(element(), e.to_string()))?;
             }
-            if m.indices.len() % 3 != 0 || m.indices.iter().any(|&x| x as usize >= m.vertex_count())
+            if !m.indices.len().is_multiple_of(3)
+                || m.indices.iter().any(|&x| x as usize >= m.vertex_count())
             {
                 return Err(Error::invalid(
                     element(),
