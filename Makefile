@@ -1,7 +1,7 @@
 # The two commands a new user needs: `make demo` and `make test`.
 CARGO ?= cargo
 
-.PHONY: demo test build test-threejs test-python reference-collada fuzz-gltf
+.PHONY: demo test build test-threejs test-python reference-collada fuzz-gltf test-gltf-validator
 
 build:
 	$(CARGO) build --release --bin rigkit
@@ -13,6 +13,7 @@ test:
 	$(CARGO) test --workspace --release
 	$(MAKE) test-threejs
 	$(MAKE) test-python
+	$(MAKE) test-gltf-validator
 
 # The Python package, built by maturin into a project-local virtual environment, tested with
 # pytest against numpy references, libigl and the CLI.
@@ -27,6 +28,26 @@ test-python: build
 test-threejs: build
 	npm ci --prefix reference/threejs --no-audit --no-fund
 	node reference/threejs/compare.mjs
+
+# Every glTF rigkit writes (each shared model exported as .glb and .gltf, and the retargeted
+# characters) through the Khronos glTF-Validator (reference/gltf-validator); fails on any error.
+VALIDATE_OUT ?= out/gltf-validator
+DATA ?= ../shared/data
+test-gltf-validator: build
+	npm ci --prefix reference/gltf-validator --no-audit --no-fund
+	rm -rf $(VALIDATE_OUT) && mkdir -p $(VALIDATE_OUT)
+	for f in $(DATA)/gltf/*.glb $(DATA)/gltf/*.gltf; do \
+		n=$$(basename $$f); n=$${n%.*}; \
+		./target/release/rigkit convert $$f $(VALIDATE_OUT)/$$n.glb && \
+		./target/release/rigkit convert $$f $(VALIDATE_OUT)/$$n.gltf || exit 1; \
+	done
+	./target/release/rigkit convert $(DATA)/bvh/cmu_09_01_run.bvh $(VALIDATE_OUT)/cmu_09_01_run.glb --scale 0.056
+	for f in $(DATA)/collada/*.dae; do ./target/release/rigkit convert $$f $(VALIDATE_OUT)/$$(basename $$f .dae).glb || exit 1; done
+	for m in cmu_131_01_start_walk_stop cmu_01_01_jumps_turn_around; do for c in KayKit_Knight CesiumMan; do \
+		./target/release/rigkit retarget --motion $(DATA)/bvh/$$m.bvh --onto $(DATA)/gltf/$$c.glb \
+			--out $(VALIDATE_OUT)/retarget_$${m}_$$c.glb --strip $(VALIDATE_OUT)/retarget_$${m}_$$c.png > /dev/null || exit 1; \
+	done; done
+	node reference/gltf-validator/validate.mjs $(VALIDATE_OUT)
 
 # Regenerates reference/bvhio/positions.json (bvhio from PyPI, pinned in requirements.txt).
 .PHONY: reference-bvh

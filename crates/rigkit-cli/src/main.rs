@@ -27,6 +27,10 @@ enum Command {
     Fk(cmd::fk::Args),
     /// Deformed vertices of every skinned mesh at a time of a clip, as JSON or OBJ.
     Skin(cmd::skin::Args),
+    /// Convert any readable file to glTF (.glb/.gltf) or BVH.
+    Convert(cmd::convert::Args),
+    /// Move a clip onto another character (joint mapping, rest-pose alignment, scaled root).
+    Retarget(cmd::retarget::Args),
     /// Times skinning, FK and sampling against issue 2's targets and prints a table.
     Bench(cmd::bench::Args),
     /// Inverse kinematics on one chain of a model's pose; writes the solved pose and error as JSON.
@@ -49,6 +53,8 @@ fn main() -> ExitCode {
         Command::Demo(args) => cmd::demo::run(args),
         Command::Fk(args) => cmd::fk::run(args),
         Command::Skin(args) => cmd::skin::run(args),
+        Command::Convert(args) => cmd::convert::run(args),
+        Command::Retarget(args) => cmd::retarget::run(args),
         Command::Bench(args) => cmd::bench::run(args),
         Command::Ik(args) => cmd::ik::run(args),
         Command::IkPlot(args) => cmd::ik_plot::run(args),

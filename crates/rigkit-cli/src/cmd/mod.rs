@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod convert;
 pub mod bench;
 pub mod bench_crowd;
 pub mod bench_ik;
@@ -11,6 +12,7 @@ pub mod fk;
 pub mod ik;
 pub mod ik_plot;
 pub mod info;
+pub mod retarget;
 pub mod skin;
 
 /// What every subcommand returns: the library's errors and I/O errors, printed by `main`.

@@ -139,6 +139,7 @@ impl Cylinder {
             meshes: vec![mesh],
             clips: Vec::new(),
             bvh: None,
+            extras: None,
         })
     }
 

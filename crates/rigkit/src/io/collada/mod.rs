@@ -109,6 +109,7 @@ pub fn parse(file: &str, text: &str, clip_name: &str) -> Result<ColladaImport> {
             meshes: Vec::new(),
             clips: Vec::new(),
             bvh: None,
+            extras: None,
         },
         source_positions: Vec::new(),
     };
