@@ -3,6 +3,7 @@
 
 mod arrays;
 mod asset;
+mod convert;
 mod crowd;
 mod ik;
 mod layers;
@@ -37,5 +38,6 @@ fn _rigkit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     ik::register(m)?;
     layers::register(m)?;
     crowd::register(m)?;
+    convert::register(m)?;
     Ok(())
 }

@@ -24,31 +24,14 @@ pub struct Args {
 
 pub fn run(args: Args) -> CmdResult {
     let asset = super::load(&args.input, args.scale)?;
-    let ext = args
-        .output
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
-    match ext.as_deref() {
-        Some("glb" | "gltf") => rigkit::io::gltf::save(&args.output, &asset)?,
-        Some("bvh") => {
-            let clip = match &args.clip {
-                Some(name) => {
-                    let c = asset.clip(name)?;
-                    asset.clips.iter().position(|k| std::ptr::eq(k, c))
-                }
-                None => (!asset.clips.is_empty()).then_some(0),
-            };
-            rigkit::io::bvh::save_asset(&args.output, &asset, clip, args.frame_time)?
+    let clip = match &args.clip {
+        Some(name) => {
+            let c = asset.clip(name)?;
+            asset.clips.iter().position(|k| std::ptr::eq(k, c))
         }
-        _ => {
-            return Err(format!(
-                "{}: expected a .glb, .gltf or .bvh extension",
-                args.output.display()
-            )
-            .into())
-        }
-    }
+        None => None,
+    };
+    rigkit::io::save(&args.output, &asset, clip, args.frame_time)?;
     println!("wrote {}", args.output.display());
     Ok(())
 }

@@ -8,7 +8,7 @@ use glam::{Affine3A, Quat, Vec3};
 use rigkit::io::Asset;
 use rigkit::pose::local_to_model;
 use rigkit::skin::Method;
-use rigkit::synth::retarget::{retarget, JointMap, Options, RootMotion};
+use rigkit::synth::retarget::{retarget_onto, JointMap, Options, RootMotion};
 
 use super::CmdResult;
 use crate::render::{Canvas, View};
@@ -76,25 +76,14 @@ pub fn run(args: Args) -> CmdResult {
         Root::RotationOnly => RootMotion::RotationOnly,
     };
     let started = std::time::Instant::now();
-    let result = retarget(
-        &motion.skeleton,
-        clip,
-        &character.skeleton,
-        &map,
-        &Options {
-            root,
-            scale: args.scale,
-            foot_ik: !args.no_foot_ik,
-        },
-    )?;
+    let options = Options { root, scale: args.scale, foot_ik: !args.no_foot_ik };
+    let (out, result) = retarget_onto(&motion, clip, &character, &map, &options)?;
     let elapsed = started.elapsed();
     let frames = result.clip.rotations().first().map_or(0, |t| t.times.len());
     let mut report = result.report(&motion.skeleton, &character.skeleton);
     report["frames"] = frames.into();
     report["seconds"] = elapsed.as_secs_f64().into();
     println!("{}", serde_json::to_string_pretty(&report)?);
-    let mut out = character.clone();
-    out.clips = vec![result.clip];
     rigkit::io::gltf::save(&args.out, &out)?;
     eprintln!(
         "wrote {} ({frames} frames, {:.1} µs per frame)",

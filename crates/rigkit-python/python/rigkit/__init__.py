@@ -18,7 +18,9 @@ from ._rigkit import (
     SkinnedMesh,
     add_layer,
     blend,
+    convert,
     load,
+    retarget,
     solve_ik,
 )
 from . import skin
@@ -33,8 +35,10 @@ __all__ = [
     "Skeleton",
     "add_layer",
     "blend",
+    "convert",
     "SkinnedMesh",
     "load",
+    "retarget",
     "skin",
     "solve_ik",
 ]

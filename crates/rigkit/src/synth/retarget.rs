@@ -901,3 +901,18 @@ mod tests {
         ));
     }
 }
+
+/// Retargets `clip` of `motion` onto `character`: the character's asset (meshes, skins,
+/// materials) with the retargeted clip as its only animation, and how it was made.
+pub fn retarget_onto(
+    motion: &crate::io::Asset,
+    clip: &Clip,
+    character: &crate::io::Asset,
+    map: &JointMap,
+    options: &Options,
+) -> Result<(crate::io::Asset, Retargeted)> {
+    let result = retarget(&motion.skeleton, clip, &character.skeleton, map, options)?;
+    let mut out = character.clone();
+    out.clips = vec![result.clip.clone()];
+    Ok((out, result))
+}
