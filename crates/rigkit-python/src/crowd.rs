@@ -11,7 +11,7 @@ use crate::to_py;
 /// A running crowd simulation built from one of rigkit's scenarios ("circle", "blocks",
 /// "corridor", "bottleneck", "flock"), with `model` "orca", "boids" or "forces" (default: the
 /// scenario's own).
-#[pyclass(module = "rigkit", unsendable)]
+#[pyclass(module = "rigkit")]
 pub struct Crowd {
     sim: Sim,
 }
