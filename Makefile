@@ -51,3 +51,30 @@ bench-ik:
 .PHONY: bench-layers
 bench-layers:
 	$(CARGO) bench -p rigkit --bench layers
+
+# Web viewer (viewer/README.md). The wasm-bindgen CLI must match the crate's `=0.2.130` pin; it is
+# installed without --locked because its lock file pins a webpki-roots release the registry lacks.
+WASM_BINDGEN_VERSION := 0.2.130
+.PHONY: wasm-tools viewer-wasm viewer chromium test-viewer
+wasm-tools:
+	rustup target add wasm32-unknown-unknown
+	wasm-bindgen --version 2>/dev/null | grep -qx "wasm-bindgen $(WASM_BINDGEN_VERSION)" \
+		|| $(CARGO) install wasm-bindgen-cli --version $(WASM_BINDGEN_VERSION)
+
+viewer-wasm: wasm-tools
+	$(CARGO) build -p rigkit-wasm --target wasm32-unknown-unknown --release
+	wasm-bindgen --target web --out-dir viewer/src/wasm target/wasm32-unknown-unknown/release/rigkit_wasm.wasm
+
+# Builds viewer/dist, which the next `cargo build` of rigkit-cli embeds for `rigkit view`.
+viewer: viewer-wasm
+	npm ci --prefix viewer --no-audit --no-fund
+	npm run --prefix viewer build
+
+chromium:
+	test -x /usr/bin/chromium || (apt-get update && apt-get install -y chromium)
+
+# Browser tests (Playwright driving Debian's headless Chromium) against `rigkit view`; screenshots
+# and WebAssembly timings land in viewer/test-artifacts/.
+test-viewer: viewer chromium
+	$(CARGO) build --release --bin rigkit
+	node viewer/tests/viewer.test.mjs

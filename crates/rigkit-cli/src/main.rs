@@ -38,6 +38,8 @@ enum Command {
     Curves(cmd::curves::Args),
     /// Runs a crowd scenario: trajectories (CSV), metrics (JSON), a picture (PNG).
     Crowd(cmd::crowd::Args),
+    /// Serves the web viewer (and FILE, if given) on 127.0.0.1 and prints its URL.
+    View(cmd::view::Args),
 }
 
 fn main() -> ExitCode {
@@ -54,6 +56,7 @@ fn main() -> ExitCode {
         Command::Blend(args) => cmd::blend::run(args),
         Command::Curves(args) => cmd::curves::run(args),
         Command::Crowd(args) => cmd::crowd::run(args),
+        Command::View(args) => cmd::view::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -12,6 +12,7 @@ pub mod ik;
 pub mod ik_plot;
 pub mod info;
 pub mod skin;
+pub mod view;
 
 /// What every subcommand returns: the library's errors and I/O errors, printed by `main`.
 pub type CmdResult = Result<(), Box<dyn std::error::Error>>;

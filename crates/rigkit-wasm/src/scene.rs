@@ -1,0 +1,428 @@
+//! One character for the viewer: the asset, its playback state (clip, clock, crossfade), the
+//! IK chain being dragged and the buffers FK and skinning write every frame.
+//!
+//! A frame from JavaScript: `advance(dt)`, `evaluate()` (sample and blend into the local pose),
+//! optionally `solve_ik(...)`, then `skin(method)` (FK, palettes, deformation), then read
+//! `positions(m)`, `normals(m)` and `joint_positions()`.
+
+use glam::{Affine3A, Vec3};
+use rigkit::anim::{blend, Crossfade, CrossfadeOptions, Easing, Layer, PhaseMap, SamplingCache};
+use rigkit::ik::{self, Chain, Settings, Solver, Target};
+use rigkit::io::{bvh, gltf, Asset};
+use rigkit::pose::local_to_model;
+use rigkit::procedural::{humanoid, twisted_arm_pose, Cylinder, HumanoidDetail};
+use rigkit::skin::{deform, palette, Influences, Method};
+use rigkit::{Error, Transform};
+use wasm_bindgen::prelude::*;
+
+use crate::js;
+
+#[wasm_bindgen]
+pub struct Scene {
+    asset: Asset,
+    caches: Vec<SamplingCache>,
+    /// The pose used where no clip animates: the rest pose, or the twisted-arm pose.
+    base: Vec<Transform>,
+    local: Vec<Transform>,
+    /// The incoming clip's pose during a crossfade, and the blend of the two.
+    incoming: Vec<Transform>,
+    blended: Vec<Transform>,
+    model: Vec<Affine3A>,
+    palettes: Vec<Vec<Affine3A>>,
+    out_positions: Vec<Vec<Vec3>>,
+    out_normals: Vec<Vec<Vec3>>,
+    clip: Option<usize>,
+    clock: f64,
+    looping: bool,
+    fade: Option<(usize, Crossfade)>,
+    /// The last IK chain, kept while the same root and end are dragged.
+    chain: Option<(usize, usize, Chain)>,
+}
+
+impl Scene {
+    fn new(asset: Asset) -> Scene {
+        let rest = asset.skeleton.rest_pose().to_vec();
+        let n = rest.len();
+        Scene {
+            caches: asset.clips.iter().map(SamplingCache::new).collect(),
+            local: rest.clone(),
+            incoming: rest.clone(),
+            blended: rest.clone(),
+            base: rest,
+            model: vec![Affine3A::IDENTITY; n],
+            palettes: asset.skins.iter().map(|s| vec![Affine3A::IDENTITY; s.len()]).collect(),
+            out_positions: asset.meshes.iter().map(|m| m.positions.clone()).collect(),
+            out_normals: asset.meshes.iter().map(|m| m.normals.clone()).collect(),
+            clip: if asset.clips.is_empty() { None } else { Some(0) },
+            clock: asset.clips.first().map_or(0.0, |c| c.start() as f64),
+            looping: true,
+            fade: None,
+            chain: None,
+            asset,
+        }
+    }
+
+    fn check_clip(&self, clip: usize) -> Result<(), JsError> {
+        if clip < self.asset.clips.len() {
+            Ok(())
+        } else {
+            Err(js(Error::invalid(
+                format!("clip {clip}"),
+                format!("the asset has {} clips", self.asset.clips.len()),
+            )))
+        }
+    }
+
+    fn check_mesh(&self, mesh: usize) -> Result<(), JsError> {
+        if mesh < self.asset.meshes.len() {
+            Ok(())
+        } else {
+            Err(js(Error::invalid(
+                format!("mesh {mesh}"),
+                format!("the asset has {} meshes", self.asset.meshes.len()),
+            )))
+        }
+    }
+}
+
+fn flatten(v: &[Vec3]) -> Vec<f32> {
+    v.iter().flat_map(|p| p.to_array()).collect()
+}
+
+#[wasm_bindgen]
+impl Scene {
+    /// Loads glTF/GLB or BVH bytes, chosen by the file name's extension (glTF files must embed
+    /// their buffers). `bvh_scale` multiplies BVH offsets (e.g. 0.01 for centimetres).
+    pub fn load(bytes: &[u8], name: &str, bvh_scale: f32) -> Result<Scene, JsError> {
+        let lower = name.to_ascii_lowercase();
+        let asset = if lower.ends_with(".bvh") {
+            let text = std::str::from_utf8(bytes).map_err(|e| js(Error::format(name, "file", format!("not UTF-8 text: {e}"))))?;
+            bvh::parse(text, name, bvh_scale)
+        } else if lower.ends_with(".glb") || lower.ends_with(".gltf") {
+            gltf::load_slice(bytes, name, None)
+        } else {
+            Err(Error::format(
+                name,
+                "file name",
+                "unknown extension (expected .gltf, .glb or .bvh)",
+            ))
+        };
+        Ok(Scene::new(asset.map_err(js)?))
+    }
+
+    /// The procedural humanoid with its left arm raised and the forearm twisted by `twist`
+    /// radians: where LBS collapses and DQS keeps the volume.
+    pub fn twisted_arm(twist: f32) -> Result<Scene, JsError> {
+        let c = humanoid(HumanoidDetail::default()).map_err(js)?;
+        let asset = Asset {
+            source: "twisted arm".into(),
+            skeleton: c.skeleton,
+            skins: vec![c.skin],
+            meshes: vec![c.mesh],
+            clips: Vec::new(),
+            bvh: None,
+        };
+        let mut scene = Scene::new(asset);
+        scene.set_twist(twist);
+        Ok(scene)
+    }
+
+    /// A tube of `rings × 256` vertices along `bones` bones with four influences per vertex
+    /// (each vertex weighs the four bones nearest its height): the skinning benchmark mesh.
+    pub fn tube(rings: usize, bones: usize) -> Result<Scene, JsError> {
+        let shape = Cylinder {
+            rings,
+            segments: 256,
+            radius: 0.25,
+            length: bones as f32 * 0.5,
+            bones,
+        };
+        let mut asset = shape.asset().map_err(js)?;
+        let mesh = &mut asset.meshes[0];
+        let (mut joints, mut weights) = (Vec::new(), Vec::new());
+        let top = bones.saturating_sub(1) as i64;
+        for p in &mesh.positions {
+            let t = p.y / shape.length * bones as f32 - 0.5;
+            let first = t.floor() as i64 - 1;
+            for b in first..first + 4 {
+                joints.push(b.clamp(0, top) as u16);
+                weights.push((2.0 - (t - b as f32).abs()).max(0.01));
+            }
+        }
+        mesh.influences = Influences::new(4, joints, weights, bones).map_err(js)?;
+        let mut scene = Scene::new(asset);
+        if let Ok(pose) = shape.bend_twist_pose(0.6, 1.2) {
+            scene.base = pose;
+        }
+        Ok(scene)
+    }
+
+    /// For the twisted-arm scene: the forearm twist (radians). A no-op on other skeletons.
+    pub fn set_twist(&mut self, twist: f32) {
+        self.base = twisted_arm_pose(&self.asset.skeleton, twist);
+    }
+
+    pub fn source(&self) -> String {
+        self.asset.source.clone()
+    }
+
+    pub fn joint_count(&self) -> usize {
+        self.asset.skeleton.len()
+    }
+
+    pub fn joint_names(&self) -> Vec<String> {
+        self.asset.skeleton.names().to_vec()
+    }
+
+    /// Parent of each joint, -1 for roots (parents come first).
+    pub fn parents(&self) -> Vec<i32> {
+        self.asset
+            .skeleton
+            .parents()
+            .iter()
+            .map(|&p| if p == u32::MAX { -1 } else { p as i32 })
+            .collect()
+    }
+
+    /// Whether joint `j` is used by a skin (glTF skeletons hold every node; BVH's are all joints).
+    pub fn joint_is_bone(&self, j: usize) -> bool {
+        self.asset.skins.is_empty() || self.asset.skins.iter().any(|s| s.joints.contains(&(j as u32)))
+    }
+
+    pub fn clip_names(&self) -> Vec<String> {
+        self.asset.clips.iter().map(|c| c.name.clone()).collect()
+    }
+
+    pub fn clip_start(&self, clip: usize) -> f32 {
+        self.asset.clips.get(clip).map_or(0.0, |c| c.start())
+    }
+
+    pub fn clip_duration(&self, clip: usize) -> f32 {
+        self.asset.clips.get(clip).map_or(0.0, |c| c.duration())
+    }
+
+    pub fn mesh_count(&self) -> usize {
+        self.asset.meshes.len()
+    }
+
+    pub fn mesh_name(&self, mesh: usize) -> String {
+        self.asset.meshes.get(mesh).map_or(String::new(), |m| m.name.clone())
+    }
+
+    pub fn mesh_indices(&self, mesh: usize) -> Result<Vec<u32>, JsError> {
+        self.check_mesh(mesh)?;
+        Ok(self.asset.meshes[mesh].indices.clone())
+    }
+
+    pub fn mesh_is_skinned(&self, mesh: usize) -> bool {
+        self.asset.meshes.get(mesh).is_some_and(|m| m.skin.is_some())
+    }
+
+    /// Vertices over all meshes.
+    pub fn vertex_count(&self) -> usize {
+        self.asset.meshes.iter().map(|m| m.vertex_count()).sum()
+    }
+
+    /// Plays `clip` from its start, or the base pose for a negative index.
+    pub fn play(&mut self, clip: i32) -> Result<(), JsError> {
+        self.fade = None;
+        if clip < 0 {
+            self.clip = None;
+            return Ok(());
+        }
+        self.check_clip(clip as usize)?;
+        self.clip = Some(clip as usize);
+        self.clock = self.asset.clips[clip as usize].start() as f64;
+        Ok(())
+    }
+
+    /// The playing clip, -1 for none.
+    pub fn clip(&self) -> i32 {
+        self.clip.map_or(-1, |c| c as i32)
+    }
+
+    pub fn set_loop(&mut self, looping: bool) {
+        self.looping = looping;
+    }
+
+    /// Scrubs the playing clip to `time` (seconds on the clip's axis); ends any crossfade.
+    pub fn set_time(&mut self, time: f32) {
+        self.finish_fade();
+        self.clock = time as f64;
+    }
+
+    /// Sample time of the playing clip (wrapped when looping, clamped otherwise).
+    pub fn time(&self) -> f32 {
+        let Some(c) = self.clip else { return 0.0 };
+        let clip = &self.asset.clips[c];
+        match &self.fade {
+            Some((_, f)) => f.times().0,
+            None if self.looping => clip.wrap_time(self.clock as f32),
+            None => (self.clock as f32).clamp(clip.start(), clip.end()),
+        }
+    }
+
+    /// Starts blending from the playing clip to `clip` over `duration` seconds (linear weight;
+    /// the incoming clip starts at its beginning). Without a playing clip, just plays it.
+    pub fn crossfade_to(&mut self, clip: usize, duration: f32) -> Result<(), JsError> {
+        self.check_clip(clip)?;
+        self.finish_fade();
+        let Some(from) = self.clip else {
+            return self.play(clip as i32);
+        };
+        let options = CrossfadeOptions {
+            duration,
+            sync: false,
+            warp: false,
+            easing: Easing::Linear,
+        };
+        let clips = &self.asset.clips;
+        let fade = Crossfade::new(
+            PhaseMap::normalized(&clips[from]),
+            self.clock,
+            PhaseMap::normalized(&clips[clip]),
+            options,
+        )
+        .map_err(js)?;
+        self.fade = Some((clip, fade));
+        Ok(())
+    }
+
+    /// The incoming clip's weight, 0 when no crossfade runs.
+    pub fn fade_weight(&self) -> f32 {
+        self.fade.as_ref().map_or(0.0, |(_, f)| f.weight())
+    }
+
+    /// The clip being faded in, -1 for none.
+    pub fn fade_target(&self) -> i32 {
+        self.fade.as_ref().map_or(-1, |(c, _)| *c as i32)
+    }
+
+    /// Advances playback by `dt` seconds (the caller multiplies by the speed).
+    pub fn advance(&mut self, dt: f32) {
+        if let Some((_, fade)) = &mut self.fade {
+            fade.advance(dt);
+            if fade.finished() {
+                self.finish_fade();
+            }
+            return;
+        }
+        self.clock += dt as f64;
+        if let (Some(c), false) = (self.clip, self.looping) {
+            let clip = &self.asset.clips[c];
+            self.clock = self.clock.clamp(clip.start() as f64, clip.end() as f64);
+        }
+    }
+
+    fn finish_fade(&mut self) {
+        if let Some((to, fade)) = self.fade.take() {
+            self.clip = Some(to);
+            self.clock = fade.clocks().1;
+        }
+    }
+
+    /// Samples the playing clip (and the incoming one, blended) into the local pose.
+    pub fn evaluate(&mut self) -> Result<(), JsError> {
+        self.local.copy_from_slice(&self.base);
+        let Some(c) = self.clip else { return Ok(()) };
+        let time = self.time();
+        let clips = &self.asset.clips;
+        clips[c].sample(time, &mut self.caches[c], &mut self.local).map_err(js)?;
+        if let Some((to, fade)) = &self.fade {
+            self.incoming.copy_from_slice(&self.base);
+            clips[*to]
+                .sample(fade.times().1, &mut self.caches[*to], &mut self.incoming)
+                .map_err(js)?;
+            let w = fade.weight();
+            let layers = [Layer::new(&self.local, 1.0 - w), Layer::new(&self.incoming, w)];
+            blend(self.asset.skeleton.rest_pose(), &layers, 0.0, &mut self.blended).map_err(js)?;
+            std::mem::swap(&mut self.local, &mut self.blended);
+        }
+        Ok(())
+    }
+
+    /// Solves the chain from joint `root` down to joint `end` toward the model-space `target`
+    /// (`[x, y, z]`) on the current local pose with `solver` (`two-bone`, `ccd`, `fabrik`, `jt`,
+    /// `pinv`, `dls`, `sdls`). Returns `[iterations, error, reached (0/1)]`.
+    pub fn solve_ik(&mut self, root: usize, end: usize, solver: &str, target: &[f32]) -> Result<Vec<f32>, JsError> {
+        let solver: Solver = solver.parse().map_err(js)?;
+        let &[x, y, z] = target else {
+            return Err(js(Error::invalid(
+                "IK target",
+                format!("needs 3 numbers, got {}", target.len()),
+            )));
+        };
+        let chain = match self.chain.take() {
+            Some((r, e, chain)) if r == root && e == end => chain,
+            _ => Chain::new(&self.asset.skeleton, root, end).map_err(js)?,
+        };
+        let chain = &mut self.chain.insert((root, end, chain)).2;
+        let target = Target::position(Vec3::new(x, y, z));
+        let report = ik::solve(
+            chain,
+            &self.asset.skeleton,
+            &mut self.local,
+            &target,
+            solver,
+            &Settings::default(),
+        )
+        .map_err(js)?;
+        Ok(vec![
+            report.iterations as f32,
+            report.error,
+            if report.reached { 1.0 } else { 0.0 },
+        ])
+    }
+
+    /// FK, then every mesh deformed by `method` (`lbs`, `dqs`, `rigid`); meshes without a skin
+    /// follow their node.
+    pub fn skin(&mut self, method: &str) -> Result<(), JsError> {
+        let method: Method = method.parse().map_err(js)?;
+        let asset = &self.asset;
+        local_to_model(&asset.skeleton, &self.local, &mut self.model).map_err(js)?;
+        for (skin, out) in asset.skins.iter().zip(&mut self.palettes) {
+            palette(skin, &self.model, out).map_err(js)?;
+        }
+        for ((mesh, pos), nrm) in asset.meshes.iter().zip(&mut self.out_positions).zip(&mut self.out_normals) {
+            match mesh.skin {
+                Some(s) => deform(
+                    method,
+                    &self.palettes[s],
+                    &mesh.influences,
+                    &mesh.positions,
+                    &mesh.normals,
+                    pos,
+                    nrm,
+                )
+                .map_err(js)?,
+                None => {
+                    let m = self.model[mesh.node];
+                    for (o, &p) in pos.iter_mut().zip(&mesh.positions) {
+                        *o = m.transform_point3(p);
+                    }
+                    for (o, &n) in nrm.iter_mut().zip(&mesh.normals) {
+                        *o = m.transform_vector3(n).normalize_or_zero();
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Deformed positions of `mesh` from the last `skin`, `x, y, z` per vertex.
+    pub fn positions(&self, mesh: usize) -> Result<Vec<f32>, JsError> {
+        self.check_mesh(mesh)?;
+        Ok(flatten(&self.out_positions[mesh]))
+    }
+
+    /// Deformed normals of `mesh` (empty when the file has none).
+    pub fn normals(&self, mesh: usize) -> Result<Vec<f32>, JsError> {
+        self.check_mesh(mesh)?;
+        Ok(flatten(&self.out_normals[mesh]))
+    }
+
+    /// Model-space joint positions from the last `skin`, `x, y, z` per joint.
+    pub fn joint_positions(&self) -> Vec<f32> {
+        self.model.iter().flat_map(|m| m.translation.to_array()).collect()
+    }
+}

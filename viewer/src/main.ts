@@ -1,0 +1,340 @@
+// The viewer: three.js draws, rigkit (WebAssembly) computes every pose, skin, IK solve and crowd
+// step. UI wiring, the frame loop and the hooks the browser tests read (`window.viewer`).
+import * as THREE from 'three';
+import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
+import init, { Crowd, Scene } from './wasm/rigkit_wasm.js';
+import { CharacterView } from './character';
+import { CrowdView } from './crowd';
+import { runBench } from './bench';
+
+const $ = <T extends HTMLElement>(id: string) => document.getElementById(id) as T;
+
+const canvas = $<HTMLCanvasElement>('view');
+const renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
+renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
+const world = new THREE.Scene();
+world.background = new THREE.Color(0x20242a);
+const camera = new THREE.PerspectiveCamera(45, 1, 0.01, 5000);
+camera.position.set(0, 1.5, 4);
+const orbit = new OrbitControls(camera, canvas);
+world.add(new THREE.HemisphereLight(0xffffff, 0x404050, 1.6));
+const sun = new THREE.DirectionalLight(0xffffff, 2);
+sun.position.set(3, 6, 4);
+world.add(sun);
+const grid = new THREE.GridHelper(10, 20, 0x556070, 0x3a4048);
+world.add(grid);
+const handle = new THREE.Mesh(new THREE.SphereGeometry(1, 16, 12), new THREE.MeshBasicMaterial({ color: 0xff3355, depthTest: false }));
+handle.renderOrder = 2;
+handle.visible = false;
+world.add(handle);
+
+type Mode = 'none' | 'character' | 'crowd';
+const state = {
+  mode: 'none' as Mode,
+  character: null as CharacterView | null,
+  crowd: null as CrowdView | null,
+  playing: true,
+  twisted: false,
+  ik: null as null | { root: number; end: number; iterations: number; error: number; reached: boolean },
+  simMs: 0,
+  frameMs: 0,
+  steps: 0,
+};
+
+function resize(): void {
+  const w = canvas.clientWidth, h = canvas.clientHeight;
+  renderer.setSize(w, h, false);
+  camera.aspect = w / Math.max(h, 1);
+  camera.updateProjectionMatrix();
+}
+window.addEventListener('resize', resize);
+
+function frame(box: THREE.Box3): void {
+  if (box.isEmpty()) return;
+  const center = box.getCenter(new THREE.Vector3());
+  const size = Math.max(...box.getSize(new THREE.Vector3()).toArray(), 1e-3);
+  orbit.target.copy(center);
+  camera.position.copy(center).add(new THREE.Vector3(0.35, 0.3, 1).normalize().multiplyScalar(size * 1.6));
+  camera.near = size / 200;
+  camera.far = size * 50;
+  camera.updateProjectionMatrix();
+  grid.scale.setScalar(size / 4);
+  grid.position.y = box.min.y;
+  handle.scale.setScalar(size / 60);
+}
+
+function clear(): void {
+  for (const v of [state.character, state.crowd]) {
+    if (v) {
+      world.remove(v.group);
+      v.dispose();
+    }
+  }
+  state.character = null;
+  state.crowd = null;
+  state.ik = null;
+  handle.visible = false;
+  $<HTMLInputElement>('ik-on').checked = false;
+}
+
+function fillSelect(select: HTMLSelectElement, items: string[], values?: (string | number)[]): void {
+  select.replaceChildren(...items.map((t, i) => new Option(t, String(values ? values[i] : i))));
+}
+
+function method(): string {
+  return $<HTMLSelectElement>('method').value;
+}
+
+function showScene(scene: Scene, twisted: boolean): void {
+  clear();
+  state.mode = 'character';
+  state.twisted = twisted;
+  const clips = scene.clip_names();
+  fillSelect($('clip'), clips);
+  fillSelect($('fade-clip'), clips);
+  if (clips.length > 1) $<HTMLSelectElement>('fade-clip').value = '1';
+  const names = scene.joint_names();
+  const bones = names.map((_, j) => j).filter((j) => scene.joint_is_bone(j));
+  fillSelect($('ik-end'), bones.map((j) => names[j]), bones);
+  const preferred = bones.find((j) => /hand.?l|lefthand|l_?hand|hand/i.test(names[j])) ?? bones[bones.length - 1];
+  if (preferred !== undefined) $<HTMLSelectElement>('ik-end').value = String(preferred);
+  $('twist-label').style.display = twisted ? '' : 'none';
+  const view = new CharacterView(scene);
+  state.character = view;
+  world.add(view.group);
+  step(0);
+  frame(view.bounds());
+  $('source').textContent = `${scene.source()}: ${names.length} joints, ${scene.mesh_count()} meshes, ${clips.length} clips`;
+}
+
+async function openBytes(bytes: Uint8Array, name: string): Promise<void> {
+  try {
+    showScene(Scene.load(bytes, name, 1.0), false);
+  } catch (e) {
+    $('source').textContent = `${name}: ${e}`;
+    throw e;
+  }
+}
+
+async function openUrl(url: string): Promise<void> {
+  const response = await fetch(url);
+  if (!response.ok) throw new Error(`${url}: HTTP ${response.status}`);
+  const name = decodeURIComponent(url.split('/').pop() ?? url);
+  await openBytes(new Uint8Array(await response.arrayBuffer()), name);
+}
+
+function openTwisted(): void {
+  showScene(Scene.twisted_arm(Number($<HTMLInputElement>('twist').value)), true);
+}
+
+function openCrowd(): void {
+  clear();
+  const scenario = $<HTMLSelectElement>('scenario').value;
+  const agents = Math.max(1, Math.floor(Number($<HTMLInputElement>('agents').value)));
+  const crowd = new Crowd(scenario, agents, $<HTMLSelectElement>('model').value, 1n);
+  state.mode = 'crowd';
+  state.crowd = new CrowdView(crowd);
+  state.steps = 0;
+  world.add(state.crowd.group);
+  frame(state.crowd.bounds());
+  $('source').textContent = `crowd: ${scenario}, ${agents} agents`;
+}
+
+/// The IK chain's root: `length - 1` joints above the end.
+function chainRoot(scene: Scene, end: number, length: number): number {
+  const parents = scene.parents();
+  let root = end;
+  for (let k = 1; k < length && parents[root] >= 0; k++) root = parents[root];
+  return root;
+}
+
+function jointPosition(scene: Scene, j: number): THREE.Vector3 {
+  const p = scene.joint_positions();
+  return new THREE.Vector3(p[3 * j], p[3 * j + 1], p[3 * j + 2]);
+}
+
+/// One animation frame of rigkit work: playback, pose, IK, skinning.
+function step(dt: number): void {
+  const t0 = performance.now();
+  if (state.mode === 'character' && state.character) {
+    const scene = state.character.scene;
+    if (state.playing) scene.advance(dt * Number($<HTMLInputElement>('speed').value));
+    scene.evaluate();
+    if ($<HTMLInputElement>('ik-on').checked) {
+      const end = Number($<HTMLSelectElement>('ik-end').value);
+      const root = chainRoot(scene, end, Number($<HTMLInputElement>('ik-length').value));
+      if (!handle.visible) {
+        scene.skin(method());
+        handle.position.copy(jointPosition(scene, end));
+        handle.visible = true;
+      }
+      const [iterations, error, reached] = scene.solve_ik(root, end, $<HTMLSelectElement>('solver').value, new Float32Array(handle.position.toArray()));
+      state.ik = { root, end, iterations, error, reached: reached > 0 };
+    } else {
+      handle.visible = false;
+      state.ik = null;
+    }
+    scene.skin(method());
+    state.character.update();
+  } else if (state.mode === 'crowd' && state.crowd && state.playing && dt > 0) {
+    state.crowd.crowd.step();
+    state.crowd.update();
+    state.steps++;
+  }
+  state.simMs = performance.now() - t0;
+}
+
+let last = performance.now();
+function loop(now: number): void {
+  const dt = Math.min((now - last) / 1000, 0.1);
+  state.frameMs = 0.9 * state.frameMs + 0.1 * (now - last);
+  last = now;
+  step(dt);
+  orbit.update();
+  renderer.render(world, camera);
+  showStats();
+  requestAnimationFrame(loop);
+}
+
+function showStats(): void {
+  const lines = [`frame ${state.frameMs.toFixed(1)} ms`, `sim   ${state.simMs.toFixed(2)} ms`];
+  if (state.character) {
+    lines.push(`vertices ${state.character.vertexCount}`);
+    const s = state.character.scene;
+    const clip = s.clip();
+    if (clip >= 0) {
+      const start = s.clip_start(clip), d = s.clip_duration(clip);
+      const t = s.time();
+      $('time').textContent = `${t.toFixed(2)} / ${(start + d).toFixed(2)} s` + (s.fade_target() >= 0 ? `, fade ${(100 * s.fade_weight()).toFixed(0)}%` : '');
+      if (document.activeElement !== $('scrub')) $<HTMLInputElement>('scrub').value = String(d > 0 ? (t - start) / d : 0);
+      if ($<HTMLSelectElement>('clip').value !== String(clip)) $<HTMLSelectElement>('clip').value = String(clip);
+    }
+  }
+  if (state.crowd) lines.push(`agents ${state.crowd.crowd.len()}, step ${state.steps}, t ${state.crowd.crowd.time().toFixed(1)} s`);
+  if (state.ik) {
+    $('ik-report').textContent = `${state.ik.iterations} iterations, error ${state.ik.error.toExponential(2)}${state.ik.reached ? '' : ' (not reached)'}`;
+  }
+  $('stats').textContent = lines.join('\n');
+}
+
+// Dragging the IK handle in the plane facing the camera.
+const ray = new THREE.Raycaster();
+const plane = new THREE.Plane();
+let dragging = false;
+function pointer(e: PointerEvent): THREE.Vector2 {
+  const r = canvas.getBoundingClientRect();
+  return new THREE.Vector2(((e.clientX - r.left) / r.width) * 2 - 1, -((e.clientY - r.top) / r.height) * 2 + 1);
+}
+canvas.addEventListener('pointerdown', (e) => {
+  if (!handle.visible) return;
+  ray.setFromCamera(pointer(e), camera);
+  const hit = ray.ray.distanceToPoint(handle.position) < handle.scale.x * 2.5;
+  if (!hit) return;
+  dragging = true;
+  orbit.enabled = false;
+  plane.setFromNormalAndCoplanarPoint(camera.getWorldDirection(new THREE.Vector3()), handle.position);
+  canvas.setPointerCapture(e.pointerId);
+});
+canvas.addEventListener('pointermove', (e) => {
+  if (!dragging) return;
+  ray.setFromCamera(pointer(e), camera);
+  const p = ray.ray.intersectPlane(plane, new THREE.Vector3());
+  if (p) handle.position.copy(p);
+});
+canvas.addEventListener('pointerup', () => {
+  dragging = false;
+  orbit.enabled = true;
+});
+
+// Files: picker, drag-and-drop, or ?file=URL (what `rigkit view FILE` prints).
+async function openFile(file: File): Promise<void> {
+  await openBytes(new Uint8Array(await file.arrayBuffer()), file.name);
+}
+$<HTMLInputElement>('file').addEventListener('change', (e) => {
+  const f = (e.target as HTMLInputElement).files?.[0];
+  if (f) void openFile(f);
+});
+window.addEventListener('dragover', (e) => {
+  e.preventDefault();
+  document.body.classList.add('dragging');
+});
+window.addEventListener('dragleave', () => document.body.classList.remove('dragging'));
+window.addEventListener('drop', (e) => {
+  e.preventDefault();
+  document.body.classList.remove('dragging');
+  const f = e.dataTransfer?.files[0];
+  if (f) void openFile(f);
+});
+
+$('twisted').addEventListener('click', openTwisted);
+$('twist').addEventListener('input', () => state.character?.scene.set_twist(Number($<HTMLInputElement>('twist').value)));
+$('crowd-mode').addEventListener('click', openCrowd);
+$('crowd-run').addEventListener('click', openCrowd);
+$('clip').addEventListener('change', () => state.character?.scene.play(Number($<HTMLSelectElement>('clip').value)));
+$('play').addEventListener('click', () => {
+  state.playing = !state.playing;
+  $('play').textContent = state.playing ? 'Pause' : 'Play';
+});
+$('loop').addEventListener('change', () => state.character?.scene.set_loop($<HTMLInputElement>('loop').checked));
+$('scrub').addEventListener('input', () => {
+  const s = state.character?.scene;
+  if (!s || s.clip() < 0) return;
+  const c = s.clip();
+  s.set_time(s.clip_start(c) + Number($<HTMLInputElement>('scrub').value) * s.clip_duration(c));
+});
+$('fade').addEventListener('click', () => {
+  state.character?.scene.crossfade_to(Number($<HTMLSelectElement>('fade-clip').value), Number($<HTMLInputElement>('fade-duration').value));
+});
+$('skeleton').addEventListener('change', () => {
+  if (state.character) state.character.skeletonVisible = $<HTMLInputElement>('skeleton').checked;
+});
+$('ik-on').addEventListener('change', () => (handle.visible = false));
+$('ik-end').addEventListener('change', () => (handle.visible = false));
+$('ik-length').addEventListener('change', () => (handle.visible = false));
+
+/// What the browser tests read and drive.
+const hooks = {
+  ready: false,
+  openUrl,
+  openTwisted,
+  info: () => ({
+    mode: state.mode,
+    source: state.character?.scene.source() ?? null,
+    clips: state.character?.scene.clip_names() ?? [],
+    clip: state.character?.scene.clip() ?? -1,
+    time: state.character?.scene.time() ?? 0,
+    fadeWeight: state.character?.scene.fade_weight() ?? 0,
+    vertexCount: state.character?.vertexCount ?? 0,
+    ik: state.ik,
+    steps: state.steps,
+    agents: state.crowd?.crowd.len() ?? 0,
+  }),
+  /// Page coordinates of a model-space point.
+  toScreen: (p: number[]) => {
+    const v = new THREE.Vector3(p[0], p[1], p[2]).project(camera);
+    const r = canvas.getBoundingClientRect();
+    return { x: r.left + ((v.x + 1) / 2) * r.width, y: r.top + ((1 - v.y) / 2) * r.height };
+  },
+  handle: () => (handle.visible ? handle.position.toArray() : null),
+  joint: (j: number) => (state.character ? jointPosition(state.character.scene, j).toArray() : null),
+  crowdPositions: () => Array.from(state.crowd?.crowd.positions() ?? []),
+  /// Screen-space box of the named joints (for comparing screenshots where the arm is).
+  jointBox: (names: string[]) => {
+    const s = state.character?.scene;
+    if (!s) return null;
+    const all = s.joint_names();
+    const pts = names.map((n) => all.indexOf(n)).filter((j) => j >= 0).map((j) => hooks.toScreen(jointPosition(s, j).toArray()));
+    return { x0: Math.min(...pts.map((p) => p.x)), x1: Math.max(...pts.map((p) => p.x)), y0: Math.min(...pts.map((p) => p.y)), y1: Math.max(...pts.map((p) => p.y)) };
+  },
+  bench: runBench,
+};
+(window as unknown as { viewer: typeof hooks }).viewer = hooks;
+
+await init();
+fillSelect($('scenario'), Crowd.scenario_names(), Crowd.scenario_names());
+resize();
+const file = new URLSearchParams(location.search).get('file');
+if (file) await openUrl(file);
+else openTwisted();
+hooks.ready = true;
+requestAnimationFrame(loop);
