@@ -62,8 +62,8 @@ wasm-tools:
 		|| $(CARGO) install wasm-bindgen-cli --version $(WASM_BINDGEN_VERSION)
 
 viewer-wasm: wasm-tools
-	$(CARGO) build -p rigkit-wasm --target wasm32-unknown-unknown --release
-	wasm-bindgen --target web --out-dir viewer/src/wasm target/wasm32-unknown-unknown/release/rigkit_wasm.wasm
+	$(CARGO) build -p rigkit-wasm --target wasm32-unknown-unknown --profile wasm-release
+	wasm-bindgen --target web --out-dir viewer/src/wasm target/wasm32-unknown-unknown/wasm-release/rigkit_wasm.wasm
 
 # Builds viewer/dist, which the next `cargo build` of rigkit-cli embeds for `rigkit view`.
 viewer: viewer-wasm

@@ -75,6 +75,14 @@ function clear(): void {
   state.ik = null;
   handle.visible = false;
   $<HTMLInputElement>('ik-on').checked = false;
+  for (const id of ['time', 'ik-report', 'source']) $(id).textContent = '';
+}
+
+/// Shows the panel sections that apply to what is open.
+function sections(character: boolean, clips: boolean): void {
+  $('anim').style.display = clips ? '' : 'none';
+  $('skinning').style.display = character ? '' : 'none';
+  $('ik').style.display = character ? '' : 'none';
 }
 
 function fillSelect(select: HTMLSelectElement, items: string[], values?: (string | number)[]): void {
@@ -99,6 +107,7 @@ function showScene(scene: Scene, twisted: boolean): void {
   const preferred = bones.find((j) => /hand.?l|lefthand|l_?hand|hand/i.test(names[j])) ?? bones[bones.length - 1];
   if (preferred !== undefined) $<HTMLSelectElement>('ik-end').value = String(preferred);
   $('twist-label').style.display = twisted ? '' : 'none';
+  sections(true, clips.length > 0);
   const view = new CharacterView(scene);
   state.character = view;
   world.add(view.group);
@@ -133,6 +142,7 @@ function openCrowd(): void {
   const agents = Math.max(1, Math.floor(Number($<HTMLInputElement>('agents').value)));
   const crowd = new Crowd(scenario, agents, $<HTMLSelectElement>('model').value, 1n);
   state.mode = 'crowd';
+  sections(false, false);
   state.crowd = new CrowdView(crowd);
   state.steps = 0;
   world.add(state.crowd.group);
