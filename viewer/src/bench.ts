@@ -1,5 +1,6 @@
-// WebAssembly timings in the page (single thread): LBS of a 65,536-vertex, 4-influence mesh and
-// one ORCA step of 10,000 agents. Medians of repeated runs, in milliseconds.
+// WebAssembly timings in the page (single thread): LBS and DQS of a 65,536-vertex, 4-influence
+// mesh, and one ORCA step of 10,000 agents on the circle (sparse, after 2 steps) and in the jam
+// (after 40 steps), the cases and warm-ups of `rigkit crowd --bench`. Medians, in milliseconds.
 import { Crowd, Scene } from './wasm/rigkit_wasm.js';
 
 function median(xs: number[]): number {
@@ -7,13 +8,17 @@ function median(xs: number[]): number {
   return s[Math.floor(s.length / 2)];
 }
 
-function time(runs: number, f: () => void): number {
+/// Median time of one call of `f`; each sample repeats it enough to last about 10 ms, since
+/// browsers coarsen `performance.now()` to 0.1 ms.
+function time(samples: number, f: () => void): number {
+  const t0 = performance.now();
   f();
+  const reps = Math.max(1, Math.ceil(10 / Math.max(performance.now() - t0, 0.05)));
   const ms: number[] = [];
-  for (let i = 0; i < runs; i++) {
+  for (let i = 0; i < samples; i++) {
     const t = performance.now();
-    f();
-    ms.push(performance.now() - t);
+    for (let k = 0; k < reps; k++) f();
+    ms.push((performance.now() - t) / reps);
   }
   return median(ms);
 }
@@ -21,15 +26,21 @@ function time(runs: number, f: () => void): number {
 export function runBench(): Record<string, number> {
   const tube = Scene.tube(256, 32);
   tube.evaluate();
-  const vertices = tube.vertex_count();
-  const lbs = time(40, () => tube.skin('lbs'));
-  const dqs = time(20, () => tube.skin('dqs'));
+  const out: Record<string, number> = { vertices: tube.vertex_count() };
+  out.lbs_ms = time(21, () => tube.skin('lbs'));
+  out.dqs_ms = time(21, () => tube.skin('dqs'));
+  out.rigid_ms = time(21, () => tube.skin('rigid'));
   tube.free();
-  const out: Record<string, number> = { vertices, lbs_ms: lbs, dqs_ms: dqs };
-  for (const scenario of ['circle', 'jam']) {
-    const crowd = new Crowd(scenario, 10000, 'orca', 1n);
-    for (let i = 0; i < 3; i++) crowd.step();
-    out[`orca_${scenario}_10k_ms`] = time(7, () => crowd.step());
+  for (const [scenario, warm] of [['circle', 2], ['jam', 40]] as const) {
+    const crowd = new Crowd(scenario, 10000, 'orca', 0n);
+    for (let i = 0; i < warm; i++) crowd.step();
+    const ms: number[] = [];
+    for (let i = 0; i < 7; i++) {
+      const t = performance.now();
+      crowd.step();
+      ms.push(performance.now() - t);
+    }
+    out[`orca_${scenario}_10k_ms`] = median(ms);
     crowd.free();
   }
   return out;

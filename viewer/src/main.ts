@@ -73,6 +73,7 @@ function clear(): void {
   state.character = null;
   state.crowd = null;
   state.ik = null;
+  followed = null;
   handle.visible = false;
   $<HTMLInputElement>('ik-on').checked = false;
   for (const id of ['time', 'ik-report', 'source']) $(id).textContent = '';
@@ -163,6 +164,19 @@ function jointPosition(scene: Scene, j: number): THREE.Vector3 {
   return new THREE.Vector3(p[3 * j], p[3 * j + 1], p[3 * j + 2]);
 }
 
+/// Moves the camera and its target with the root joint, so that root motion stays in view.
+let followed: THREE.Vector3 | null = null;
+function follow(root: THREE.Vector3): void {
+  if (followed && !dragging) {
+    const delta = root.clone().sub(followed);
+    delta.y = 0;
+    camera.position.add(delta);
+    orbit.target.add(delta);
+    if (handle.visible) handle.position.add(delta);
+  }
+  followed = root;
+}
+
 /// One animation frame of rigkit work: playback, pose, IK, skinning.
 function step(dt: number): void {
   const t0 = performance.now();
@@ -186,6 +200,7 @@ function step(dt: number): void {
     }
     scene.skin(method());
     state.character.update();
+    follow(jointPosition(scene, 0));
   } else if (state.mode === 'crowd' && state.crowd && state.playing && dt > 0) {
     state.crowd.crowd.step();
     state.crowd.update();

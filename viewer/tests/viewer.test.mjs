@@ -223,7 +223,18 @@ try {
 
     // WebAssembly timings, single thread.
     const bench = await page.evaluate(() => window.viewer.bench());
+    // The same ORCA cases natively, single thread, right after (the ratio is wasm / native).
+    const native = await new Promise((resolve) => {
+      const p = spawn(rigkit, ['crowd', '--scenario', 'circle', '--out', path.join(artifacts, 'native-crowd'), '--bench', '--agents', '10000', '--threads', '2']);
+      let text = '';
+      p.stdout.on('data', (c) => (text += c));
+      p.on('exit', () => resolve(text));
+    });
+    const rate = (label) => Number(native.match(new RegExp(`${label}\\s+(\\S+)`))?.[1]);
+    bench.native_orca_circle_10k_ms = 1000 * 10000 / rate('circle sparse 10000');
+    bench.native_orca_jam_10k_ms = 1000 * 10000 / rate('dense jam 10000');
     console.log(`wasm timings (median ms): ${JSON.stringify(bench)}`);
+    console.log(`ORCA 10,000 agents, wasm / native (1 thread): circle ${(bench.orca_circle_10k_ms / bench.native_orca_circle_10k_ms).toFixed(2)}x, jam ${(bench.orca_jam_10k_ms / bench.native_orca_jam_10k_ms).toFixed(2)}x`);
     fs.writeFileSync(path.join(artifacts, 'wasm-timings.json'), JSON.stringify(bench, null, 2));
     check(bench.vertices === 65536 && bench.lbs_ms <= 4, `wasm LBS of ${bench.vertices} vertices: ${bench.lbs_ms.toFixed(2)} ms (≤ 4)`);
     check(bench.orca_circle_10k_ms <= 16, `wasm ORCA step of 10,000 agents (circle): ${bench.orca_circle_10k_ms.toFixed(2)} ms (≤ 16)`);
