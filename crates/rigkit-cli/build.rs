@@ -6,8 +6,12 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 fn main() {
-    let dist = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../viewer/dist");
-    println!("cargo:rerun-if-changed={}", dist.display());
+    let viewer = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../viewer");
+    let dist = viewer.join("dist");
+    // A missing path would count as changed on every build: without a dist, watch the viewer
+    // folder instead, whose modification time changes when the dist appears.
+    let watched = if dist.is_dir() { &dist } else { &viewer };
+    println!("cargo:rerun-if-changed={}", watched.display());
     let mut files = Vec::new();
     collect(&dist, &dist, &mut files);
     files.sort();
