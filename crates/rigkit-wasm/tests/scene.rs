@@ -1,0 +1,125 @@
+//! The viewer's `Scene`, run natively: what it hands to JavaScript must be what the library
+//! computes (`Asset::skin_meshes`, itself checked against three.js), its crossfade must be the
+//! textbook weighted blend of the two clips' samples, and its IK must put the hand on the target.
+
+#[path = "../../rigkit/tests/common/mod.rs"]
+mod common;
+
+use glam::{Affine3A, Quat, Vec3};
+use rigkit::pose::local_to_model;
+use rigkit::skin::Method;
+use rigkit::Transform;
+use rigkit_wasm::Scene;
+
+fn vec3s(flat: &[f32]) -> Vec<Vec3> {
+    flat.chunks(3).map(Vec3::from_slice).collect()
+}
+
+fn max_gap(a: &[Vec3], b: &[Vec3]) -> f32 {
+    assert_eq!(a.len(), b.len());
+    a.iter().zip(b).map(|(p, q)| p.distance(*q)).fold(0.0, f32::max)
+}
+
+fn fox() -> Option<(Vec<u8>, rigkit::io::Asset)> {
+    let path = common::data_file("gltf/Fox.glb")?;
+    Some((std::fs::read(&path).unwrap(), rigkit::io::gltf::load(&path).unwrap()))
+}
+
+fn model_positions(asset: &rigkit::io::Asset, pose: &[Transform]) -> Vec<Vec3> {
+    let mut model = vec![Affine3A::IDENTITY; asset.skeleton.len()];
+    local_to_model(&asset.skeleton, pose, &mut model).unwrap();
+    model.iter().map(|m| Vec3::from(m.translation)).collect()
+}
+
+#[test]
+fn skinned_vertices_are_the_librarys() {
+    let Some((bytes, asset)) = fox() else { return };
+    let mut scene = Scene::load(&bytes, "Fox.glb", 1.0).ok().unwrap();
+    for (c, clip) in asset.clips.iter().enumerate() {
+        let t = clip.start() + 0.37 * clip.duration();
+        scene.play(c as i32).ok().unwrap();
+        scene.set_time(t);
+        scene.evaluate().ok().unwrap();
+        let pose = clip.sample_pose(asset.skeleton.rest_pose(), t).unwrap();
+        for (name, method) in [("lbs", Method::Linear), ("dqs", Method::DualQuat), ("rigid", Method::Rigid)] {
+            scene.skin(name).ok().unwrap();
+            for out in asset.skin_meshes(&pose, method).unwrap() {
+                let got = vec3s(&scene.positions(out.mesh).ok().unwrap());
+                assert!(max_gap(&got, &out.positions) < 1e-5, "clip {c} {name}: positions differ");
+                let got = vec3s(&scene.normals(out.mesh).ok().unwrap());
+                assert!(max_gap(&got, &out.normals) < 1e-5, "clip {c} {name}: normals differ");
+            }
+        }
+        let joints = vec3s(&scene.joint_positions());
+        assert!(max_gap(&joints, &model_positions(&asset, &pose)) < 1e-5);
+    }
+}
+
+/// Weighted blend by formula: translations and scales lerp, rotations normalised-lerp in one
+/// hemisphere.
+fn mix(a: &Transform, b: &Transform, w: f32) -> Transform {
+    let qb = if a.rotation.dot(b.rotation) < 0.0 {
+        -b.rotation
+    } else {
+        b.rotation
+    };
+    let q = Quat::from_vec4(glam::Vec4::from(a.rotation) * (1.0 - w) + glam::Vec4::from(qb) * w).normalize();
+    Transform {
+        translation: a.translation.lerp(b.translation, w),
+        rotation: q,
+        scale: a.scale.lerp(b.scale, w),
+    }
+}
+
+#[test]
+fn crossfade_is_the_weighted_blend_of_both_clips_then_the_new_clip() {
+    let Some((bytes, asset)) = fox() else { return };
+    let (a, b) = (&asset.clips[0], &asset.clips[1]);
+    let rest = asset.skeleton.rest_pose();
+    let mut scene = Scene::load(&bytes, "Fox.glb", 1.0).ok().unwrap();
+    scene.play(0).ok().unwrap();
+    scene.set_time(a.start() + 0.2);
+    scene.crossfade_to(1, 1.0).ok().unwrap();
+    scene.advance(0.4);
+    assert!((scene.fade_weight() - 0.4).abs() < 1e-6);
+    scene.evaluate().ok().unwrap();
+    scene.skin("lbs").ok().unwrap();
+    let pa = a.sample_pose(rest, a.wrap_time(a.start() + 0.6)).unwrap();
+    let pb = b.sample_pose(rest, b.wrap_time(b.start() + 0.4)).unwrap();
+    let blended: Vec<Transform> = pa.iter().zip(&pb).map(|(x, y)| mix(x, y, 0.4)).collect();
+    let want = model_positions(&asset, &blended);
+    let scale = want.iter().map(|p| p.length()).fold(0.0, f32::max);
+    assert!(max_gap(&vec3s(&scene.joint_positions()), &want) < 1e-5 * scale.max(1.0));
+
+    scene.advance(0.7);
+    assert_eq!((scene.clip(), scene.fade_target()), (1, -1));
+    assert!((scene.time() - b.wrap_time(b.start() + 1.1)).abs() < 1e-5);
+}
+
+#[test]
+fn ik_puts_the_hand_on_a_reachable_target() {
+    let mut scene = Scene::twisted_arm(2.6).ok().unwrap();
+    let names = scene.joint_names();
+    let find = |n: &str| names.iter().position(|x| x == n).unwrap();
+    let (upper, hand) = (find("upper_arm.l"), find("hand.l"));
+    scene.evaluate().ok().unwrap();
+    scene.skin("dqs").ok().unwrap();
+    let start = vec3s(&scene.joint_positions())[hand];
+    let target = start + Vec3::new(-0.1, -0.15, 0.1);
+    for solver in ["fabrik", "ccd", "dls", "two-bone"] {
+        scene.evaluate().ok().unwrap();
+        let report = scene.solve_ik(upper, hand, solver, &target.to_array()).ok().unwrap();
+        scene.skin("dqs").ok().unwrap();
+        let reached = vec3s(&scene.joint_positions())[hand];
+        assert!(report[2] == 1.0, "{solver}: not reached ({report:?})");
+        assert!(
+            (reached.distance(target) - report[1]).abs() < 1e-4,
+            "{solver}: reported error is not the real one"
+        );
+        assert!(
+            reached.distance(target) < 2e-3,
+            "{solver}: hand {} m from the target",
+            reached.distance(target)
+        );
+    }
+}
