@@ -63,6 +63,21 @@ function frame(box: THREE.Box3): void {
   handle.scale.setScalar(size / 60);
 }
 
+/// Brings the camera close to the twisted forearm, where LBS and DQS differ.
+function lookAtArm(scene: Scene): void {
+  const names = scene.joint_names();
+  const box = new THREE.Box3();
+  for (const n of ['upper_arm.l', 'forearm.l', 'hand.l']) {
+    const j = names.indexOf(n);
+    if (j >= 0) box.expandByPoint(jointPosition(scene, j));
+  }
+  if (box.isEmpty()) return;
+  const center = box.getCenter(new THREE.Vector3());
+  const size = Math.max(...box.getSize(new THREE.Vector3()).toArray());
+  orbit.target.copy(center);
+  camera.position.copy(center).add(new THREE.Vector3(0.2, 0.45, 1).normalize().multiplyScalar(size * 2.2));
+}
+
 function clear(): void {
   for (const v of [state.character, state.crowd]) {
     if (v) {
@@ -114,6 +129,7 @@ function showScene(scene: Scene, twisted: boolean): void {
   world.add(view.group);
   step(0);
   frame(view.bounds());
+  if (twisted) lookAtArm(scene);
   $('source').textContent = `${scene.source()}: ${names.length} joints, ${scene.mesh_count()} meshes, ${clips.length} clips`;
 }
 
