@@ -137,7 +137,7 @@ async function openBytes(bytes: Uint8Array, name: string): Promise<void> {
   try {
     showScene(Scene.load(bytes, name, 1.0), false);
   } catch (e) {
-    $('source').textContent = `${name}: ${e}`;
+    $('source').textContent = e instanceof Error ? e.message : `${name}: ${e}`;
     throw e;
   }
 }
@@ -288,8 +288,13 @@ canvas.addEventListener('pointerup', () => {
 });
 
 // Files: picker, drag-and-drop, or ?file=URL (what `rigkit view FILE` prints).
+/// Opens a picked or dropped file; a file rigkit rejects leaves its message in the panel.
 async function openFile(file: File): Promise<void> {
-  await openBytes(new Uint8Array(await file.arrayBuffer()), file.name);
+  try {
+    await openBytes(new Uint8Array(await file.arrayBuffer()), file.name);
+  } catch {
+    // openBytes has shown the error.
+  }
 }
 $<HTMLInputElement>('file').addEventListener('change', (e) => {
   const f = (e.target as HTMLInputElement).files?.[0];

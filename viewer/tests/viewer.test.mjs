@@ -166,6 +166,23 @@ try {
       check(mid.fadeWeight > 0 && mid.fadeWeight < 1 && end.clip === 2, `Fox: crossfade to clip 2 (weight ${mid.fadeWeight.toFixed(2)} midway, then clip ${end.clip})`);
     }
 
+    // Drag-and-drop: a dropped GLB opens; a dropped file rigkit rejects shows its error.
+    const drop = async (name, bytes) => page.evaluate(([name, b64]) => {
+      const dt = new DataTransfer();
+      dt.items.add(new File([Uint8Array.from(atob(b64), (c) => c.charCodeAt(0))], name));
+      window.dispatchEvent(new DragEvent('drop', { dataTransfer: dt, bubbles: true, cancelable: true }));
+    }, [name, Buffer.from(bytes).toString('base64')]);
+    const simple = path.join(gltfDir, 'RiggedSimple.glb');
+    if (fs.existsSync(simple)) {
+      await drop('RiggedSimple.glb', fs.readFileSync(simple));
+      await page.waitForFunction(() => window.viewer.info().source === 'RiggedSimple.glb');
+      check(true, 'drag-and-drop: RiggedSimple.glb opened');
+    }
+    await drop('broken.glb', Buffer.from('glTF not really'));
+    await page.waitForFunction(() => document.getElementById('source').textContent.startsWith('broken.glb'));
+    const message = await page.$eval('#source', (e) => e.textContent);
+    check(/broken\.glb/.test(message), `a broken drop shows rigkit's error: "${message.slice(0, 90)}"`);
+
     // The twisted arm with LBS and DQS: the pictures differ where the arm is.
     await page.click('#twisted');
     await frames(page, 3);
