@@ -7,9 +7,11 @@ use std::net::TcpStream;
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 
-/// The server process, ended when the test ends.
+/// The server process, ended when the test ends. Its stdout stays open: a closed pipe would
+/// end the server with SIGPIPE at its next print.
 struct Served {
     child: Child,
+    _stdout: BufReader<std::process::ChildStdout>,
     addr: String,
 }
 
@@ -29,15 +31,23 @@ fn serve(args: &[&str]) -> Served {
         .spawn()
         .unwrap();
     let mut line = String::new();
-    BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).unwrap();
+    let mut stdout = BufReader::new(child.stdout.take().unwrap());
+    stdout.read_line(&mut line).unwrap();
     let addr = line.split("http://").nth(1).unwrap().split('/').next().unwrap().to_string();
-    Served { child, addr }
+    Served {
+        child,
+        _stdout: stdout,
+        addr,
+    }
 }
 
 /// Status code and body of `GET target` sent verbatim.
 fn get(addr: &str, target: &str) -> (u16, Vec<u8>) {
     let mut s = TcpStream::connect(addr.replace("0.0.0.0", "127.0.0.1")).unwrap();
-    write!(s, "GET {target} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n\r\n").unwrap();
+    // One write: a request split over several packets could be answered (and the socket closed)
+    // before its last piece arrives, which resets the connection.
+    let request = format!("GET {target} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n\r\n");
+    s.write_all(request.as_bytes()).unwrap();
     let mut raw = Vec::new();
     s.read_to_end(&mut raw).unwrap();
     let split = raw.windows(4).position(|w| w == b"\r\n\r\n").unwrap();

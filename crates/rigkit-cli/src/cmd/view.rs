@@ -52,8 +52,7 @@ pub fn run(args: Args) -> CmdResult {
         .map(|(url, _)| format!("?file={}", &url[1..]))
         .unwrap_or_default();
     let mut out = std::io::stdout();
-    writeln!(out, "rigkit view: serving http://{addr}/{query}")?;
-    writeln!(out, "(Ctrl-C stops the server)")?;
+    writeln!(out, "rigkit view: serving http://{addr}/{query} (Ctrl-C stops)")?;
     out.flush()?;
     for request in server.incoming_requests() {
         let _ = answer(request, model.as_ref());
