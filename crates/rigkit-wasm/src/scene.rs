@@ -114,15 +114,7 @@ impl Scene {
     /// radians: where LBS collapses and DQS keeps the volume.
     pub fn twisted_arm(twist: f32) -> Result<Scene, JsError> {
         let c = humanoid(HumanoidDetail::default()).map_err(js)?;
-        let asset = Asset {
-            source: "twisted arm".into(),
-            skeleton: c.skeleton,
-            skins: vec![c.skin],
-            meshes: vec![c.mesh],
-            clips: Vec::new(),
-            bvh: None,
-        };
-        let mut scene = Scene::new(asset);
+        let mut scene = Scene::new(c.into_asset("twisted arm"));
         scene.set_twist(twist);
         Ok(scene)
     }

@@ -20,6 +20,21 @@ pub struct Character {
     pub mesh: SkinnedMesh,
 }
 
+impl Character {
+    /// The character as an [`crate::io::Asset`] without clips, for code that takes loaded files.
+    pub fn into_asset(self, source: &str) -> crate::io::Asset {
+        crate::io::Asset {
+            source: source.into(),
+            skeleton: self.skeleton,
+            skins: vec![self.skin],
+            meshes: vec![self.mesh],
+            clips: Vec::new(),
+            bvh: None,
+            extras: None,
+        }
+    }
+}
+
 /// One bone of the humanoid: joint name, parent, offset from the parent (metres, Y up, facing +Z),
 /// the vector from the joint to the end of its capsule, and the capsule radius.
 struct BoneSpec {
