@@ -14,6 +14,7 @@ test:
 	$(MAKE) test-threejs
 	$(MAKE) test-python
 	$(MAKE) test-gltf-validator
+	$(MAKE) test-viewer
 
 # The Python package, built by maturin into a project-local virtual environment, tested with
 # pytest against numpy references, libigl and the CLI.
