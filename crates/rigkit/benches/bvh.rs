@@ -8,7 +8,6 @@
 mod common;
 
 use std::hint::black_box;
-use std::time::Instant;
 
 use criterion::Criterion;
 use rigkit::io::bvh;
@@ -18,16 +17,10 @@ fn baseline(text: &str) -> f32 {
     text.split_ascii_whitespace().filter_map(|t| t.parse::<f32>().ok()).sum()
 }
 
-fn median_seconds(runs: usize, mut f: impl FnMut()) -> f64 {
-    let mut t: Vec<f64> = (0..runs)
-        .map(|_| {
-            let start = Instant::now();
-            f();
-            start.elapsed().as_secs_f64()
-        })
-        .collect();
-    t.sort_by(f64::total_cmp);
-    t[runs / 2]
+
+/// Median seconds of `runs` calls of `f`.
+fn seconds(runs: usize, mut f: impl FnMut()) -> f64 {
+    common::median(&mut f, runs).as_secs_f64()
 }
 
 fn main() {
@@ -48,11 +41,11 @@ fn main() {
     c.final_summary();
 
     let mb = text.len() as f64 / 1e6;
-    let parse = median_seconds(15, || assert!(black_box(bvh::parse(black_box(&text), "x.bvh", 1.0)).is_ok()));
-    let base = median_seconds(15, || {
+    let parse = seconds(15, || assert!(black_box(bvh::parse(black_box(&text), "x.bvh", 1.0)).is_ok()));
+    let base = seconds(15, || {
         black_box(baseline(black_box(&text)));
     });
-    let written = median_seconds(15, || drop(black_box(write())));
+    let written = seconds(15, || drop(black_box(write())));
     println!(
         "bvh parse: {:.1} ms ({:.0} MB/s), baseline split+f32 {:.1} ms ({:.0} MB/s): parse/baseline = {:.2}",
         parse * 1e3,

@@ -5,18 +5,13 @@
 //!
 //! `cargo bench -p rigkit --bench collada_load` (set RIGKIT_DATA if the data is not in ../shared/data).
 
-use std::path::PathBuf;
-use std::time::{Duration, Instant};
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use common::median;
 
 use criterion::{black_box, Criterion};
 
-fn data_file() -> Option<PathBuf> {
-    let dir = std::env::var_os("RIGKIT_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"));
-    let path = dir.join("collada/gz_walk_human.dae");
-    path.is_file().then_some(path)
-}
 
 /// The anchor: parse the XML and every number in it.
 fn parse_numbers(text: &str) -> usize {
@@ -45,20 +40,9 @@ fn parse_numbers(text: &str) -> usize {
     n
 }
 
-fn median(f: &mut dyn FnMut(), runs: usize) -> Duration {
-    let mut t: Vec<Duration> = (0..runs)
-        .map(|_| {
-            let s = Instant::now();
-            f();
-            s.elapsed()
-        })
-        .collect();
-    t.sort();
-    t[runs / 2]
-}
 
 fn main() {
-    let Some(path) = data_file() else {
+    let Some(path) = common::data_file("collada/gz_walk_human.dae") else {
         eprintln!("skipped: gz_walk_human.dae not found (set RIGKIT_DATA)");
         return;
     };

@@ -4,37 +4,22 @@
 //!
 //! `cargo bench -p rigkit --bench export` (set RIGKIT_DATA if the data is not in ../shared/data).
 
-use std::path::PathBuf;
-use std::time::{Duration, Instant};
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use common::median;
+use std::time::Duration;
 
 use criterion::black_box;
 use glam::Affine3A;
 use rigkit::synth::retarget::{retarget, JointMap, Options};
 
-fn data(relative: &str) -> Option<PathBuf> {
-    let dir = std::env::var_os("RIGKIT_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"));
-    let path = dir.join(relative);
-    path.is_file().then_some(path)
-}
 
-fn median(f: &mut dyn FnMut(), runs: usize) -> Duration {
-    let mut t: Vec<Duration> = (0..runs)
-        .map(|_| {
-            let s = Instant::now();
-            f();
-            s.elapsed()
-        })
-        .collect();
-    t.sort();
-    t[runs / 2]
-}
 
 fn main() {
     let (Some(knight), Some(walk)) = (
-        data("gltf/KayKit_Knight.glb"),
-        data("bvh/cmu_131_01_start_walk_stop.bvh"),
+        common::data_file("gltf/KayKit_Knight.glb"),
+        common::data_file("bvh/cmu_131_01_start_walk_stop.bvh"),
     ) else {
         eprintln!("skipped: data not found (set RIGKIT_DATA)");
         return;

@@ -4,18 +4,13 @@
 //!
 //! `cargo bench -p rigkit --bench gltf_load` (set RIGKIT_DATA if the data is not in ../shared/data).
 
-use std::path::PathBuf;
-use std::time::{Duration, Instant};
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use common::median;
 
 use criterion::{black_box, Criterion};
 
-fn data_file() -> Option<PathBuf> {
-    let dir = std::env::var_os("RIGKIT_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"));
-    let path = dir.join("gltf/KayKit_Knight.glb");
-    path.is_file().then_some(path)
-}
 
 /// The anchor: the same data decoded into vectors through the `gltf` crate's readers (which
 /// check no ranges and build no skeleton, skins or tracks).
@@ -56,20 +51,9 @@ fn gltf_crate_read(bytes: &[u8]) -> usize {
     n
 }
 
-fn median(f: &mut dyn FnMut(), runs: usize) -> Duration {
-    let mut t: Vec<Duration> = (0..runs)
-        .map(|_| {
-            let s = Instant::now();
-            f();
-            s.elapsed()
-        })
-        .collect();
-    t.sort();
-    t[runs / 2]
-}
 
 fn main() {
-    let Some(path) = data_file() else {
+    let Some(path) = common::data_file("gltf/KayKit_Knight.glb") else {
         eprintln!("skipped: KayKit_Knight.glb not found (set RIGKIT_DATA)");
         return;
     };
