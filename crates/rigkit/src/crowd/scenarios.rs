@@ -290,24 +290,35 @@ fn corridor(o: &Options) -> Result<Scenario> {
         let p = Vec2::new(x, y);
         // Mirrored formation: every agent has its own spot at the far end.
         let goal = Vec2::new(-x, y);
-        sim.agents.add(&AgentDef {
-            position: p,
-            goal,
-            radius: 0.3,
-            pref_speed: 1.3,
-            max_speed: 1.8,
-            ..Default::default()
-        })?;
+        sim.agents.add(&pedestrian(p, goal, 0))?;
     }
+    Ok(pedestrian_scenario(sim, 6000))
+}
+
+/// A walking person of the corridor and bottleneck scenes: 0.3 m radius, 1.3 m/s preferred, 1.8 m/s at most.
+fn pedestrian(position: Vec2, goal: Vec2, steering: u32) -> AgentDef {
+    AgentDef {
+        position,
+        goal,
+        radius: 0.3,
+        pref_speed: 1.3,
+        max_speed: 1.8,
+        steering,
+        ..Default::default()
+    }
+}
+
+/// A pedestrian scene counts an agent home within 0.5 m of its goal.
+fn pedestrian_scenario(sim: Sim, max_steps: u64) -> Scenario {
     let metrics = MetricParams {
         goal_tolerance: Some(0.5),
         ..Default::default()
     };
-    Ok(Scenario {
+    Scenario {
         sim,
         metrics,
-        max_steps: 6000,
-    })
+        max_steps,
+    }
 }
 
 /// A room 20 m deep emptying through a 1.2 m door in a wall at x = 0; goals 5 m past the door.
@@ -342,26 +353,9 @@ fn bottleneck(o: &Options) -> Result<Scenario> {
                 1.0,
             )],
         });
-        let steering = k as u32;
-        sim.agents.add(&AgentDef {
-            position: p,
-            goal,
-            radius: 0.3,
-            pref_speed: 1.3,
-            max_speed: 1.8,
-            steering,
-            ..Default::default()
-        })?;
+        sim.agents.add(&pedestrian(p, goal, k as u32))?;
     }
-    let metrics = MetricParams {
-        goal_tolerance: Some(0.5),
-        ..Default::default()
-    };
-    Ok(Scenario {
-        sim,
-        metrics,
-        max_steps: 20000,
-    })
+    Ok(pedestrian_scenario(sim, 20000))
 }
 
 /// Boids in a disc with random headings; they form one flock and cruise.
