@@ -10,7 +10,7 @@ use crate::error::Result;
 use crate::math::Transform;
 use crate::pose::rest_model_pose;
 use crate::skeleton::{JointDef, Skeleton};
-use crate::skin::{distance_weights, BoneSegment, Skin, SkinnedMesh};
+use crate::skin::{distance_weights, segment_distance, BoneSegment, Skin, SkinnedMesh};
 
 /// A character built by code: skeleton, one skin over every joint, one mesh.
 #[derive(Clone, Debug)]
@@ -98,7 +98,8 @@ impl Default for HumanoidDetail {
 
 /// Builds the humanoid. Weights: 4 influences, [`distance_weights`] with falloff 8 (a compromise
 /// between smooth joints and limbs that stay rigid away from them), each capsule's vertices homed
-/// on its bone so that an arm does not capture the chest it hangs beside.
+/// on its bone so that an arm does not capture the chest it hangs beside, and blended with a
+/// parent or child bone only across a joint that lies inside the parent's capsule.
 pub fn humanoid(detail: HumanoidDetail) -> Result<Character> {
     let joints = BONES
         .iter()
@@ -114,7 +115,14 @@ pub fn humanoid(detail: HumanoidDetail) -> Result<Character> {
     for (j, b) in BONES.iter().enumerate() {
         let head = Vec3::from(model[j].translation);
         let tail = head + b.tip;
-        segments.push(BoneSegment { palette_index: j as u16, head, tail, parent: b.parent });
+        // A bone blends with its parent only where their joint lies inside the parent's capsule
+        // (spine, neck, hips to thighs). The shoulders stand outside the chest, so the arms turn
+        // rigidly there instead of dragging the side of the chest with them.
+        let parent = b.parent.filter(|&p| {
+            let s: &BoneSegment = &segments[p];
+            segment_distance(head, s.head, s.tail) <= BONES[p].radius
+        });
+        segments.push(BoneSegment { palette_index: j as u16, head, tail, parent });
         capsule(head, tail, b.radius, detail, &mut positions, &mut normals, &mut indices);
         home.resize(positions.len(), j);
     }

@@ -16,7 +16,7 @@ pub struct BoneSegment {
 }
 
 /// Distance from `p` to the segment `[a, b]`.
-fn segment_distance(p: Vec3, a: Vec3, b: Vec3) -> f32 {
+pub(crate) fn segment_distance(p: Vec3, a: Vec3, b: Vec3) -> f32 {
     let ab = b - a;
     let len2 = ab.length_squared();
     let t = if len2 > 0.0 { ((p - a).dot(ab) / len2).clamp(0.0, 1.0) } else { 0.0 };

@@ -10,6 +10,7 @@ mod palette;
 mod rigid;
 
 pub use auto_weights::{distance_weights, BoneSegment};
+pub(crate) use auto_weights::segment_distance;
 pub use deform::{deform, Method};
 pub use influences::Influences;
 pub use palette::{palette, Skin};
