@@ -2,7 +2,7 @@
 // step. UI wiring, the frame loop and the hooks the browser tests read (`window.viewer`).
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
-import init, { Crowd, Scene } from './wasm/rigkit_wasm.js';
+import init, { Crowd, Files, Scene } from './wasm/rigkit_wasm.js';
 import { CharacterView } from './character';
 import { CrowdView } from './crowd';
 import { runBench } from './bench';
@@ -105,8 +105,11 @@ function fillSelect(select: HTMLSelectElement, items: string[], values?: (string
   select.replaceChildren(...items.map((t, i) => new Option(t, String(values ? values[i] : i))));
 }
 
-function method(): string {
-  return $<HTMLSelectElement>('method').value;
+/// The skinning choice: rigkit's method, and whether three.js skins on the GPU with rigkit's
+/// palette (LBS only) instead of drawing rigkit's CPU-skinned vertices.
+function skinning(): { method: string; gpu: boolean } {
+  const v = $<HTMLSelectElement>('method').value;
+  return v === 'lbs-gpu' ? { method: 'lbs', gpu: true } : { method: v, gpu: false };
 }
 
 function showScene(scene: Scene, twisted: boolean): void {
@@ -128,18 +131,40 @@ function showScene(scene: Scene, twisted: boolean): void {
   state.character = view;
   world.add(view.group);
   step(0);
+  scene.skin('lbs');
   frame(view.bounds());
   if (twisted) lookAtArm(scene);
   $('source').textContent = `${scene.source()}: ${names.length} joints, ${scene.mesh_count()} meshes, ${clips.length} clips`;
 }
 
-async function openBytes(bytes: Uint8Array, name: string): Promise<void> {
+/// What was opened last, kept so that a new BVH scale can reload it.
+type Opened = { name: string; bytes: Uint8Array; others: { name: string; bytes: Uint8Array }[] };
+let opened: Opened | null = null;
+
+/// BVH offsets times this give metres (the loader never guesses units).
+function bvhScale(): number {
+  const s = Number($<HTMLInputElement>('bvh-scale').value);
+  return s > 0 ? s : 1;
+}
+
+/// Loads a file with the files opened beside it (the buffers a .gltf names); rigkit's error,
+/// which names the file, is shown in the panel.
+function load(o: Opened): void {
+  const others = new Files();
   try {
-    showScene(Scene.load(bytes, name, 1.0), false);
+    for (const f of o.others) others.add(f.name, f.bytes);
+    showScene(Scene.load(o.bytes, o.name, bvhScale(), others), false);
+    opened = o;
   } catch (e) {
-    $('source').textContent = e instanceof Error ? e.message : `${name}: ${e}`;
+    $('source').textContent = e instanceof Error ? e.message : `${o.name}: ${e}`;
     throw e;
+  } finally {
+    others.free();
   }
+}
+
+async function openBytes(bytes: Uint8Array, name: string): Promise<void> {
+  load({ name, bytes, others: [] });
 }
 
 async function openUrl(url: string): Promise<void> {
@@ -150,10 +175,12 @@ async function openUrl(url: string): Promise<void> {
 }
 
 function openTwisted(): void {
+  opened = null;
   showScene(Scene.twisted_arm(Number($<HTMLInputElement>('twist').value)), true);
 }
 
 function openCrowd(): void {
+  opened = null;
   clear();
   const scenario = $<HTMLSelectElement>('scenario').value;
   const agents = Math.max(1, Math.floor(Number($<HTMLInputElement>('agents').value)));
@@ -204,7 +231,7 @@ function step(dt: number): void {
       const end = Number($<HTMLSelectElement>('ik-end').value);
       const root = chainRoot(scene, end, Number($<HTMLInputElement>('ik-length').value));
       if (!handle.visible) {
-        scene.skin(method());
+        scene.pose();
         handle.position.copy(jointPosition(scene, end));
         handle.visible = true;
       }
@@ -214,7 +241,10 @@ function step(dt: number): void {
       handle.visible = false;
       state.ik = null;
     }
-    scene.skin(method());
+    const { method, gpu } = skinning();
+    if (gpu && !state.character.gpuNeedsCpu) scene.pose();
+    else scene.skin(method);
+    state.character.gpu = gpu;
     state.character.update();
     follow(jointPosition(scene, 0));
   } else if (state.mode === 'crowd' && state.crowd && state.playing && dt > 0) {
@@ -241,6 +271,7 @@ function showStats(): void {
   const lines = [`frame ${state.frameMs.toFixed(1)} ms`, `sim   ${state.simMs.toFixed(2)} ms`];
   if (state.character) {
     lines.push(`vertices ${state.character.vertexCount}`);
+    if (state.character.gpu) lines.push('skinned on the GPU (rigkit palette)');
     const s = state.character.scene;
     const clip = s.clip();
     if (clip >= 0) {
@@ -288,17 +319,22 @@ canvas.addEventListener('pointerup', () => {
 });
 
 // Files: picker, drag-and-drop, or ?file=URL (what `rigkit view FILE` prints).
-/// Opens a picked or dropped file; a file rigkit rejects leaves its message in the panel.
-async function openFile(file: File): Promise<void> {
+/// Opens picked or dropped files: the first .gltf, .glb or .bvh among them, with the others as
+/// the files it may name (a .gltf's external buffers). A file rigkit rejects leaves its message
+/// in the panel.
+async function openFiles(list: FileList | File[]): Promise<void> {
+  const files = await Promise.all(Array.from(list, async (f) => ({ name: f.name, bytes: new Uint8Array(await f.arrayBuffer()) })));
+  const main = files.find((f) => /\.(gltf|glb|bvh)$/i.test(f.name)) ?? files[0];
+  if (!main) return;
   try {
-    await openBytes(new Uint8Array(await file.arrayBuffer()), file.name);
+    load({ ...main, others: files.filter((f) => f !== main) });
   } catch {
-    // openBytes has shown the error.
+    // load has shown the error.
   }
 }
 $<HTMLInputElement>('file').addEventListener('change', (e) => {
-  const f = (e.target as HTMLInputElement).files?.[0];
-  if (f) void openFile(f);
+  const files = (e.target as HTMLInputElement).files;
+  if (files && files.length > 0) void openFiles(files);
 });
 window.addEventListener('dragover', (e) => {
   e.preventDefault();
@@ -308,8 +344,17 @@ window.addEventListener('dragleave', () => document.body.classList.remove('dragg
 window.addEventListener('drop', (e) => {
   e.preventDefault();
   document.body.classList.remove('dragging');
-  const f = e.dataTransfer?.files[0];
-  if (f) void openFile(f);
+  const files = e.dataTransfer?.files;
+  if (files && files.length > 0) void openFiles(files);
+});
+$('bvh-scale').addEventListener('change', () => {
+  if (opened && /\.bvh$/i.test(opened.name)) {
+    try {
+      load(opened);
+    } catch {
+      // load has shown the error.
+    }
+  }
 });
 
 $('twisted').addEventListener('click', openTwisted);
@@ -338,6 +383,37 @@ $('ik-on').addEventListener('change', () => (handle.visible = false));
 $('ik-end').addEventListener('change', () => (handle.visible = false));
 $('ik-length').addEventListener('change', () => (handle.visible = false));
 
+/// The GPU path against the CPU path on the current pose: for every mesh three.js skins, the
+/// vertices three.js's own SkinnedMesh.getVertexPosition computes from rigkit's palette and
+/// influences, against rigkit's LBS output; the largest distance, also relative to the diagonal
+/// of the mesh's box.
+function gpuCheck(): { meshes: number; vertices: number; maxDiff: number; maxRelative: number; diagonal: number } | null {
+  const view = state.character;
+  if (!view) return null;
+  view.scene.skin('lbs');
+  view.updatePalettes();
+  const out = { meshes: 0, vertices: 0, maxDiff: 0, maxRelative: 0, diagonal: 0 };
+  const v = new THREE.Vector3(), w = new THREE.Vector3();
+  for (let m = 0; m < view.scene.mesh_count(); m++) {
+    const mesh = view.skinnedMesh(m);
+    if (!mesh) continue;
+    const cpu = view.scene.positions(m);
+    const box = new THREE.Box3().setFromArray(cpu);
+    const diagonal = box.min.distanceTo(box.max);
+    let diff = 0;
+    for (let i = 0; i < cpu.length / 3; i++) {
+      mesh.getVertexPosition(i, v);
+      diff = Math.max(diff, v.distanceTo(w.fromArray(cpu, 3 * i)));
+    }
+    out.meshes++;
+    out.vertices += cpu.length / 3;
+    out.maxDiff = Math.max(out.maxDiff, diff);
+    out.maxRelative = Math.max(out.maxRelative, diff / Math.max(diagonal, 1e-12));
+    out.diagonal = Math.max(out.diagonal, diagonal);
+  }
+  return out;
+}
+
 /// What the browser tests read and drive.
 const hooks = {
   ready: false,
@@ -351,6 +427,9 @@ const hooks = {
     time: state.character?.scene.time() ?? 0,
     fadeWeight: state.character?.scene.fade_weight() ?? 0,
     vertexCount: state.character?.vertexCount ?? 0,
+    gpu: state.character?.gpu ?? false,
+    gpuMeshes: state.character?.gpuCounts ?? null,
+    bvhScale: bvhScale(),
     ik: state.ik,
     steps: state.steps,
     agents: state.crowd?.crowd.len() ?? 0,
@@ -365,6 +444,16 @@ const hooks = {
   joint: (j: number) => (state.character ? jointPosition(state.character.scene, j).toArray() : null),
   crowdPositions: () => Array.from(state.crowd?.crowd.positions() ?? []),
   /// Screen-space box of the named joints (for comparing screenshots where the arm is).
+  /// Screen-space box of every joint, and the canvas size (for checking the framing).
+  skeletonBox: () => {
+    const s = state.character?.scene;
+    if (!s) return null;
+    const pts = s.joint_names().map((_, j) => hooks.toScreen(jointPosition(s, j).toArray()));
+    const r = canvas.getBoundingClientRect();
+    return { x0: Math.min(...pts.map((p) => p.x)) - r.left, x1: Math.max(...pts.map((p) => p.x)) - r.left, y0: Math.min(...pts.map((p) => p.y)) - r.top, y1: Math.max(...pts.map((p) => p.y)) - r.top, width: r.width, height: r.height };
+  },
+  jointPositions: () => Array.from(state.character?.scene.joint_positions() ?? []),
+  gpuCheck,
   jointBox: (names: string[]) => {
     const s = state.character?.scene;
     if (!s) return null;

@@ -1,5 +1,10 @@
 // Browser tests of the web viewer: `rigkit view MODEL` serves it, Playwright drives Debian's
-// headless Chromium. Every glTF model of the data folder is opened and played; the twisted arm is
+// headless Chromium. Every glTF model of the data folder is opened and played, then drawn both from
+// rigkit's CPU skinning and by three.js's skinning shader fed with rigkit's palette: three.js's
+// SkinnedMesh.getVertexPosition must match rigkit's LBS within 1e-5 of the box diagonal and the two
+// screenshots must agree. A .gltf with an external .bin (made here from Fox.glb) is opened from
+// several files at once, and without its .bin gives rigkit's error; a BVH is opened at two scales
+// (joints scale exactly, the camera frames the skeleton both times). The twisted arm is
 // shown with LBS and DQS (the screenshots must differ where the arm is); the IK handle is dragged
 // (the effector must follow); 1,000 agents are run with ORCA and boids (they must move); the
 // WebAssembly timings are measured and printed. Screenshots go to viewer/test-artifacts/.
@@ -84,7 +89,7 @@ async function pixels(page, png, other = null, box = null) {
     const A = await load(a);
     const B = b ? await load(b) : null;
     const [x0, y0, x1, y1] = box ? [box.x0, box.y0, box.x1, box.y1].map(Math.round) : [0, 0, A.width, A.height];
-    let unlike = 0, n = 0, sum = 0, sum2 = 0, diff = 0;
+    let unlike = 0, n = 0, sum = 0, sum2 = 0, diff = 0, differing = 0;
     for (let y = Math.max(0, y0); y < Math.min(A.height, y1); y++) {
       for (let x = Math.max(0, x0); x < Math.min(A.width, x1); x++) {
         const i = 4 * (y * A.width + x);
@@ -94,11 +99,15 @@ async function pixels(page, png, other = null, box = null) {
         sum += lum;
         sum2 += lum * lum;
         if (Math.abs(r - 0x20) + Math.abs(g - 0x24) + Math.abs(bl - 0x2a) > 24) unlike++;
-        if (B) diff += Math.abs(r - B.data[i]) + Math.abs(g - B.data[i + 1]) + Math.abs(bl - B.data[i + 2]);
+        if (B) {
+          const d = Math.abs(r - B.data[i]) + Math.abs(g - B.data[i + 1]) + Math.abs(bl - B.data[i + 2]);
+          diff += d;
+          if (d > 48) differing++;
+        }
       }
     }
     const mean = sum / n;
-    return { covered: unlike / n, std: Math.sqrt(Math.max(0, sum2 / n - mean * mean)), diff: B ? diff / (3 * n) : null };
+    return { covered: unlike / n, std: Math.sqrt(Math.max(0, sum2 / n - mean * mean)), diff: B ? diff / (3 * n) : null, differing: B ? differing / n : null };
   }, [png.toString('base64'), other?.toString('base64') ?? null, box]);
 }
 
@@ -115,6 +124,22 @@ if (models.length === 0) {
   console.log(`viewer test: no data in ${gltfDir}; model tests skipped`);
 }
 
+/// The GLB split into a .gltf and the external .bin its buffer names (a fixture made at test
+/// time from the JSON and BIN chunks; see the GLB layout in the glTF specification).
+function splitGlb(glb, dir, stem) {
+  const jsonLength = glb.readUInt32LE(12);
+  const json = JSON.parse(glb.subarray(20, 20 + jsonLength).toString('utf8'));
+  const binAt = 20 + jsonLength;
+  const bin = glb.subarray(binAt + 8, binAt + 8 + glb.readUInt32LE(binAt));
+  json.buffers[0].uri = `${stem}.bin`;
+  const gltf = path.join(dir, `${stem}.gltf`), binFile = path.join(dir, `${stem}.bin`);
+  fs.writeFileSync(gltf, JSON.stringify(json));
+  fs.writeFileSync(binFile, bin);
+  return { gltf, bin: binFile };
+}
+
+const modelInfo = {};
+const gpuRows = [];
 try {
   // Each shared glTF model, opened from the command line: loads, plays, draws.
   for (const model of models) {
@@ -129,9 +154,24 @@ try {
         const t1 = (await page.evaluate(() => window.viewer.info())).time;
         check(t1 !== t0, `${model}: clip '${info.clips[0]}' plays (time ${t0.toFixed(3)} -> ${t1.toFixed(3)})`);
       }
+      modelInfo[model] = info;
+      // Paused, the same pose drawn from rigkit's CPU skinning and by three.js's shader.
+      await page.click('#play');
       await frames(page, 2);
-      const stats = await pixels(page, await shot(page, `model-${model}`));
+      const cpuPng = await shot(page, `model-${model}`);
+      const stats = await pixels(page, cpuPng);
       check(stats.covered > 0.01 && stats.std > 3, `${model}: canvas not blank (${(100 * stats.covered).toFixed(1)}% drawn, luminance std ${stats.std.toFixed(1)})`);
+      await page.selectOption('#method', 'lbs-gpu');
+      await frames(page, 3);
+      const gpuPng = await shot(page, `model-${model}-gpu`);
+      const gpuInfo = await page.evaluate(() => window.viewer.info());
+      const cmp = await pixels(page, gpuPng, cpuPng);
+      const g = await page.evaluate(() => window.viewer.gpuCheck());
+      gpuRows.push({ model, ...gpuInfo.gpuMeshes, vertices: g.vertices, maxDiff: g.maxDiff, maxRelative: g.maxRelative, covered: cmp.covered, meanDiff: cmp.diff, differing: cmp.differing });
+      check(gpuInfo.gpu && g.meshes === gpuInfo.gpuMeshes.skinned && g.meshes > 0 && g.maxRelative <= 1e-5,
+        `${model}: three.js skinning with rigkit's palette matches rigkit's LBS on ${g.meshes} meshes, ${g.vertices} vertices: max ${g.maxDiff.toExponential(2)} = ${g.maxRelative.toExponential(2)} of the diagonal (≤ 1e-5)`);
+      check(cmp.covered > 0.01 && cmp.diff < 1 && cmp.differing < 0.002,
+        `${model}: GPU and CPU screenshots agree (mean |diff| ${cmp.diff.toFixed(3)} levels, ${(100 * cmp.differing).toFixed(3)}% pixels differ by > 48)`);
       check(errors.length === 0, `${model}: no console error ${errors.join(' | ')}`);
       await page.close();
     } finally {
@@ -146,11 +186,38 @@ try {
     // A BVH and a glTF through the file picker, a crossfade between two clips.
     const bvh = path.join(data, 'bvh/cmu_09_01_run.bvh');
     if (fs.existsSync(bvh)) {
+      // Paused at the clip's start, so that both scales show the same frame.
+      await page.click('#play');
+      const cmu = 0.0254 / 0.45;
+      const defaultScale = await page.evaluate(() => window.viewer.info().bvhScale);
+      check(Math.abs(defaultScale - cmu) < 1e-5, `BVH scale defaults to CMU's unit, 0.0254/0.45 m (${defaultScale})`);
       await page.setInputFiles('#file', bvh);
       await page.waitForFunction(() => window.viewer.info().source === 'cmu_09_01_run.bvh');
       const info = await page.evaluate(() => window.viewer.info());
       check(info.clips.length === 1, `BVH through the file picker: ${info.clips.length} clip`);
+      await frames(page, 2);
+      const atCmu = await page.evaluate(() => ({ joints: window.viewer.jointPositions(), box: window.viewer.skeletonBox() }));
       await shot(page, 'bvh-cmu_09_01_run');
+      await page.fill('#bvh-scale', '1');
+      await page.locator('#bvh-scale').dispatchEvent('change');
+      await page.waitForFunction(() => window.viewer.info().bvhScale === 1);
+      await frames(page, 2);
+      const atOne = await page.evaluate(() => ({ joints: window.viewer.jointPositions(), box: window.viewer.skeletonBox(), info: window.viewer.info() }));
+      await shot(page, 'bvh-cmu_09_01_run-scale1');
+      const ys = atCmu.joints.filter((_, i) => i % 3 === 1);
+      const height = Math.max(...ys) - Math.min(...ys);
+      check(height > 1.2 && height < 2.2, `BVH at CMU scale: a person's height, ${height.toFixed(2)} m from lowest to highest joint`);
+      let worst = 0;
+      atOne.joints.forEach((v, i) => (worst = Math.max(worst, Math.abs(v * cmu - atCmu.joints[i]))));
+      check(atOne.joints.length === atCmu.joints.length && worst < 1e-4 * height, `BVH at scale 1: every joint is the CMU-scaled one / ${cmu.toFixed(6)} (worst ${worst.toExponential(2)} m)`);
+      for (const [label, { box }] of [['CMU scale', atCmu], ['scale 1', atOne]]) {
+        const inside = box.x0 >= 0 && box.y0 >= 0 && box.x1 <= box.width && box.y1 <= box.height;
+        const share = (box.y1 - box.y0) / box.height;
+        check(inside && share > 0.2, `BVH at ${label}: the camera frames the skeleton (${(100 * share).toFixed(0)}% of the canvas height, inside it: ${inside})`);
+      }
+      await page.fill('#bvh-scale', String(cmu));
+      await page.locator('#bvh-scale').dispatchEvent('change');
+      await page.click('#play');
     }
     const fox = path.join(gltfDir, 'Fox.glb');
     if (fs.existsSync(fox)) {
@@ -177,6 +244,31 @@ try {
       await drop('RiggedSimple.glb', fs.readFileSync(simple));
       await page.waitForFunction(() => window.viewer.info().source === 'RiggedSimple.glb');
       check(true, 'drag-and-drop: RiggedSimple.glb opened');
+    }
+    // A .gltf with its buffer in an external .bin: picked together, dropped together, and dropped
+    // alone (rigkit's error names the file, the buffer and the missing URI).
+    if (fs.existsSync(fox)) {
+      const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'rigkit-split-'));
+      const split = splitGlb(fs.readFileSync(fox), dir, 'FoxSplit');
+      await page.setInputFiles('#file', [split.gltf, split.bin]);
+      await page.waitForFunction(() => window.viewer.info().source === 'FoxSplit.gltf');
+      const picked = await page.evaluate(() => window.viewer.info());
+      const glb = modelInfo['Fox.glb'];
+      check(picked.vertexCount === glb?.vertexCount && picked.clips.join() === glb?.clips.join(),
+        `.gltf + external .bin through the file picker: ${picked.vertexCount} vertices, ${picked.clips.length} clips, as Fox.glb`);
+      await page.click('#twisted');
+      await page.evaluate(([a, b]) => {
+        const dt = new DataTransfer();
+        for (const [name, b64] of [a, b]) dt.items.add(new File([Uint8Array.from(atob(b64), (c) => c.charCodeAt(0))], name));
+        window.dispatchEvent(new DragEvent('drop', { dataTransfer: dt, bubbles: true, cancelable: true }));
+      }, [['FoxSplit.bin', fs.readFileSync(split.bin).toString('base64')], ['FoxSplit.gltf', fs.readFileSync(split.gltf).toString('base64')]]);
+      await page.waitForFunction(() => window.viewer.info().source === 'FoxSplit.gltf');
+      check(true, 'drag-and-drop of a .gltf and its .bin together: opened');
+      await drop('FoxSplit.gltf', fs.readFileSync(split.gltf));
+      await page.waitForFunction(() => /FoxSplit\.bin/.test(document.getElementById('source').textContent));
+      const missing = await page.$eval('#source', (e) => e.textContent);
+      check(/^FoxSplit\.gltf/.test(missing) && /buffer 0/.test(missing) && /FoxSplit\.bin/.test(missing), `a .gltf dropped without its .bin shows rigkit's error: "${missing}"`);
+      fs.rmSync(dir, { recursive: true, force: true });
     }
     await drop('broken.glb', Buffer.from('glTF not really'));
     await page.waitForFunction(() => document.getElementById('source').textContent.startsWith('broken.glb'));
@@ -241,17 +333,24 @@ try {
     // WebAssembly timings, single thread.
     const bench = await page.evaluate(() => window.viewer.bench());
     // The same ORCA cases natively, single thread, right after (the ratio is wasm / native).
+    // Read on 'close', not 'exit': a child's stdout may still hold its table when it exits (the
+    // cause of the empty native timing and NaN ratio of an earlier run).
     const native = await new Promise((resolve) => {
       const p = spawn(rigkit, ['crowd', '--scenario', 'circle', '--out', path.join(artifacts, 'native-crowd'), '--bench', '--agents', '10000', '--threads', '2']);
       let text = '';
       p.stdout.on('data', (c) => (text += c));
-      p.on('exit', () => resolve(text));
+      p.stderr.on('data', (c) => (text += c));
+      p.on('close', (code) => resolve({ code, text }));
     });
-    const rate = (label) => Number(native.match(new RegExp(`${label}\\s+(\\S+)`))?.[1]);
+    // The 1-thread column of `circle sparse 10000  <1 thread> <2 threads> ...` (agent-steps/s).
+    const rate = (label) => Number(native.text.match(new RegExp(`${label}\\s+([0-9.eE+-]+)`))?.[1]);
     bench.native_orca_circle_10k_ms = 1000 * 10000 / rate('circle sparse 10000');
     bench.native_orca_jam_10k_ms = 1000 * 10000 / rate('dense jam 10000');
     console.log(`wasm timings (median ms): ${JSON.stringify(bench)}`);
-    console.log(`ORCA 10,000 agents, wasm / native (1 thread): circle ${(bench.orca_circle_10k_ms / bench.native_orca_circle_10k_ms).toFixed(2)}x, jam ${(bench.orca_jam_10k_ms / bench.native_orca_jam_10k_ms).toFixed(2)}x`);
+    const ratios = { circle: bench.orca_circle_10k_ms / bench.native_orca_circle_10k_ms, jam: bench.orca_jam_10k_ms / bench.native_orca_jam_10k_ms };
+    console.log(`ORCA 10,000 agents, wasm / native (1 thread): circle ${ratios.circle.toFixed(2)}x, jam ${ratios.jam.toFixed(2)}x`);
+    check(native.code === 0 && Number.isFinite(ratios.circle) && Number.isFinite(ratios.jam),
+      `native ORCA timing read from \`rigkit crowd --bench\` (exit ${native.code})${Number.isFinite(ratios.circle) ? '' : `: ${native.text.slice(0, 300)}`}`);
     fs.writeFileSync(path.join(artifacts, 'wasm-timings.json'), JSON.stringify(bench, null, 2));
     check(bench.vertices === 65536 && bench.lbs_ms <= 4, `wasm LBS of ${bench.vertices} vertices: ${bench.lbs_ms.toFixed(2)} ms (≤ 4)`);
     check(bench.orca_circle_10k_ms <= 16, `wasm ORCA step of 10,000 agents (circle): ${bench.orca_circle_10k_ms.toFixed(2)} ms (≤ 16)`);
@@ -262,6 +361,16 @@ try {
 } finally {
   await browser.close();
   fs.rmSync(profile, { recursive: true, force: true });
+}
+
+if (gpuRows.length > 0) {
+  console.log('GPU skinning (three.js SkinnedMesh, rigkit palette) vs rigkit CPU LBS, same pose:');
+  console.table(gpuRows.map((r) => ({
+    model: r.model, 'GPU-skinned meshes': r.skinned, 'node meshes': r.node, vertices: r.vertices,
+    'max |Δ| (m)': r.maxDiff.toExponential(2), 'max |Δ| / diagonal': r.maxRelative.toExponential(2),
+    'pixels drawn %': (100 * r.covered).toFixed(1), 'mean |Δ| px levels': r.meanDiff.toFixed(3), 'pixels Δ>48 %': (100 * r.differing).toFixed(3),
+  })));
+  fs.writeFileSync(path.join(artifacts, 'gpu-vs-cpu.json'), JSON.stringify(gpuRows, null, 2));
 }
 
 if (failures.length > 0) {

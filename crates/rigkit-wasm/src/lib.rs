@@ -1,13 +1,15 @@
 //! rigkit for the browser: a [`Scene`] (a loaded or built asset with its playback, IK and
-//! skinning buffers) and a [`Crowd`], exchanging flat `f32`/`u32` typed arrays with JavaScript.
+//! skinning buffers, loaded with the [`Files`] opened beside it) and a [`Crowd`], exchanging flat `f32`/`u32` typed arrays with JavaScript.
 //!
 //! The core's rayon calls run on the calling thread here: rayon falls back to the current thread
 //! on targets without threads, so the core needs no wasm-specific code.
 
 mod crowd;
+mod files;
 mod scene;
 
 pub use crowd::Crowd;
+pub use files::Files;
 pub use scene::Scene;
 
 use wasm_bindgen::JsError;

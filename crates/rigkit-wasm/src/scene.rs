@@ -5,7 +5,7 @@
 //! optionally `solve_ik(...)`, then `skin(method)` (FK, palettes, deformation), then read
 //! `positions(m)`, `normals(m)` and `joint_positions()`.
 
-use glam::{Affine3A, Vec3};
+use glam::{Affine3A, Mat4, Vec3};
 use rigkit::anim::{blend, Crossfade, CrossfadeOptions, Easing, Layer, PhaseMap, SamplingCache};
 use rigkit::ik::{self, Chain, Settings, Solver, Target};
 use rigkit::io::{bvh, gltf, Asset};
@@ -15,7 +15,7 @@ use rigkit::skin::{deform, palette, Influences, Method};
 use rigkit::{Error, Transform};
 use wasm_bindgen::prelude::*;
 
-use crate::js;
+use crate::{js, Files};
 
 #[wasm_bindgen]
 pub struct Scene {
@@ -91,15 +91,16 @@ fn flatten(v: &[Vec3]) -> Vec<f32> {
 
 #[wasm_bindgen]
 impl Scene {
-    /// Loads glTF/GLB or BVH bytes, chosen by the file name's extension (glTF files must embed
-    /// their buffers). `bvh_scale` multiplies BVH offsets (e.g. 0.01 for centimetres).
-    pub fn load(bytes: &[u8], name: &str, bvh_scale: f32) -> Result<Scene, JsError> {
+    /// Loads glTF/GLB or BVH bytes, chosen by the file name's extension; the buffers a `.gltf`
+    /// names by URI are looked up by name in `others` (the files opened with it). `bvh_scale`
+    /// multiplies BVH offsets (e.g. 0.01 for centimetres, 0.0254/0.45 for CMU's units).
+    pub fn load(bytes: &[u8], name: &str, bvh_scale: f32, others: &Files) -> Result<Scene, JsError> {
         let lower = name.to_ascii_lowercase();
         let asset = if lower.ends_with(".bvh") {
             let text = std::str::from_utf8(bytes).map_err(|e| js(Error::format(name, "file", format!("not UTF-8 text: {e}"))))?;
             bvh::parse(text, name, bvh_scale)
         } else if lower.ends_with(".glb") || lower.ends_with(".gltf") {
-            gltf::load_slice(bytes, name, None)
+            gltf::load_slice_with_files(bytes, name, others.as_slice())
         } else {
             Err(Error::format(
                 name,
@@ -366,15 +367,23 @@ impl Scene {
         ])
     }
 
-    /// FK, then every mesh deformed by `method` (`lbs`, `dqs`, `rigid`); meshes without a skin
-    /// follow their node.
-    pub fn skin(&mut self, method: &str) -> Result<(), JsError> {
-        let method: Method = method.parse().map_err(js)?;
+    /// FK and the skinning palettes of the current local pose, without deforming: what drawing
+    /// with skinning on the GPU needs (see [`Scene::palette`]).
+    pub fn pose(&mut self) -> Result<(), JsError> {
         let asset = &self.asset;
         local_to_model(&asset.skeleton, &self.local, &mut self.model).map_err(js)?;
         for (skin, out) in asset.skins.iter().zip(&mut self.palettes) {
             palette(skin, &self.model, out).map_err(js)?;
         }
+        Ok(())
+    }
+
+    /// [`Scene::pose`], then every mesh deformed by `method` (`lbs`, `dqs`, `rigid`); meshes
+    /// without a skin follow their node.
+    pub fn skin(&mut self, method: &str) -> Result<(), JsError> {
+        let method: Method = method.parse().map_err(js)?;
+        self.pose()?;
+        let asset = &self.asset;
         for ((mesh, pos), nrm) in asset.meshes.iter().zip(&mut self.out_positions).zip(&mut self.out_normals) {
             match mesh.skin {
                 Some(s) => deform(
@@ -411,6 +420,67 @@ impl Scene {
     pub fn normals(&self, mesh: usize) -> Result<Vec<f32>, JsError> {
         self.check_mesh(mesh)?;
         Ok(flatten(&self.out_normals[mesh]))
+    }
+
+    /// The skin a mesh is bound to, -1 for a mesh that follows its node.
+    pub fn mesh_skin(&self, mesh: usize) -> i32 {
+        self.asset.meshes.get(mesh).and_then(|m| m.skin).map_or(-1, |s| s as i32)
+    }
+
+    /// Model matrix (column-major 4x4) of the node a mesh without skin follows, from the last
+    /// `pose` or `skin`.
+    pub fn mesh_node_matrix(&self, mesh: usize) -> Result<Vec<f32>, JsError> {
+        self.check_mesh(mesh)?;
+        let node = self.asset.meshes[mesh].node;
+        let m = self.model.get(node).copied().unwrap_or(Affine3A::IDENTITY);
+        Ok(Mat4::from(m).to_cols_array().to_vec())
+    }
+
+    /// Bind-pose positions of `mesh`, `x, y, z` per vertex (the input of skinning).
+    pub fn rest_positions(&self, mesh: usize) -> Result<Vec<f32>, JsError> {
+        self.check_mesh(mesh)?;
+        Ok(flatten(&self.asset.meshes[mesh].positions))
+    }
+
+    /// Bind-pose normals of `mesh` (empty when the file has none).
+    pub fn rest_normals(&self, mesh: usize) -> Result<Vec<f32>, JsError> {
+        self.check_mesh(mesh)?;
+        Ok(flatten(&self.asset.meshes[mesh].normals))
+    }
+
+    /// Influences per vertex of `mesh` (a multiple of 4 for glTF).
+    pub fn influence_width(&self, mesh: usize) -> Result<usize, JsError> {
+        self.check_mesh(mesh)?;
+        Ok(self.asset.meshes[mesh].influences.width())
+    }
+
+    /// Palette slot of each influence, `influence_width` per vertex.
+    pub fn influence_joints(&self, mesh: usize) -> Result<Vec<u16>, JsError> {
+        self.check_mesh(mesh)?;
+        Ok(self.asset.meshes[mesh].influences.joints().to_vec())
+    }
+
+    /// Weight of each influence as rigkit skins with it (normalised at load).
+    pub fn influence_weights(&self, mesh: usize) -> Result<Vec<f32>, JsError> {
+        self.check_mesh(mesh)?;
+        Ok(self.asset.meshes[mesh].influences.weights().to_vec())
+    }
+
+    pub fn skin_count(&self) -> usize {
+        self.asset.skins.len()
+    }
+
+    /// The skinning palette of `skin` from the last `pose` or `skin` (joint model matrix times
+    /// inverse bind matrix), a column-major 4x4 matrix per skin joint: what a skinning shader
+    /// (three.js `SkinnedMesh`) multiplies the bind-pose vertices by.
+    pub fn palette(&self, skin: usize) -> Result<Vec<f32>, JsError> {
+        let Some(p) = self.palettes.get(skin) else {
+            return Err(js(Error::invalid(
+                format!("skin {skin}"),
+                format!("the asset has {} skins", self.palettes.len()),
+            )));
+        };
+        Ok(p.iter().flat_map(|m| Mat4::from(*m).to_cols_array()).collect())
     }
 
     /// Model-space joint positions from the last `skin`, `x, y, z` per joint.

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 use glam::{Quat, Vec3};
 use rigkit::anim::SamplingCache;
-use rigkit::io::gltf::{load, load_slice};
+use rigkit::io::gltf::{load, load_slice, load_slice_with_files};
 use rigkit::io::Asset;
 use rigkit::Transform;
 use serde_json::{json, Value};
@@ -371,6 +371,25 @@ fn external_buffers_load_beside_the_file() {
         .to_string();
     assert!(
         e.contains("split.gltf: buffer 0") && e.contains("base directory"),
+        "{e}"
+    );
+    // From memory with the files handed over by name (the browser's case), under a directory
+    // prefix in the URI that the names lack; without buffer 1, the error names it.
+    j["buffers"][0]["uri"] = json!("bin/buffer%200.bin");
+    let text = serde_json::to_vec(&j).unwrap();
+    let named: Vec<(String, Vec<u8>)> = buffers
+        .iter()
+        .enumerate()
+        .map(|(i, b)| (format!("buffer {i}.bin"), b.clone()))
+        .collect();
+    let from_named = load_slice_with_files(&text, "split.gltf", &named).unwrap();
+    assert_eq!(from_named.meshes[0].positions, from_files.meshes[0].positions);
+    assert_eq!(from_named.meshes[0].influences, from_files.meshes[0].influences);
+    let e = load_slice_with_files(&text, "split.gltf", &named[..1])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("split.gltf: buffer 1") && e.contains("'buffer%201.bin'") && e.contains("not among"),
         "{e}"
     );
     std::fs::remove_dir_all(dir).unwrap();

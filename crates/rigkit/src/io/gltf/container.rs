@@ -29,7 +29,7 @@ pub(super) struct Container {
 pub(super) fn parse(
     bytes: &[u8],
     file: &str,
-    base_dir: Option<&Path>,
+    external: &External,
     expect_glb: bool,
 ) -> Result<Container> {
     let (json_bytes, blob) = if bytes.starts_with(GLB_MAGIC) {
@@ -49,7 +49,7 @@ pub(super) fn parse(
         .map_err(|e| Error::format(file, "JSON", e.to_string()))?;
     check_required_extensions(&root, file)?;
     let raw = serde_json::from_slice(json_bytes).map_err(|e| Error::format(file, "JSON", e.to_string()))?;
-    let buffers = load_buffers(&root, file, base_dir, blob)?;
+    let buffers = load_buffers(&root, file, external, blob)?;
     Ok(Container { root, buffers, raw })
 }
 
@@ -173,7 +173,7 @@ fn split_glb<'a>(bytes: &'a [u8], file: &str) -> Result<(&'a [u8], Option<&'a [u
 fn load_buffers(
     root: &json::Root,
     file: &str,
-    base_dir: Option<&Path>,
+    external: &External,
     blob: Option<&[u8]>,
 ) -> Result<Vec<Vec<u8>>> {
     let mut out = Vec::with_capacity(root.buffers.len());
@@ -187,7 +187,7 @@ fn load_buffers(
             Some(uri) if uri.starts_with("data:") => gltf::buffer::Data::from_source(gltf::buffer::Source::Uri(uri), None)
                 .map_err(|e| Error::format(file, &element, format!("data URI: {e}")))?
                 .0,
-            Some(uri) => read_external(uri, base_dir).map_err(|problem| Error::format(file, &element, problem))?,
+            Some(uri) => external.read(uri).map_err(|problem| Error::format(file, &element, problem))?,
         };
         let expected = buffer.byte_length.0;
         if (data.len() as u64) < expected {
@@ -202,26 +202,56 @@ fn load_buffers(
     Ok(out)
 }
 
-/// Reads a buffer given by a relative URI (percent-encoded) or a `file:` URI.
-pub(super) fn read_external(uri: &str, base_dir: Option<&Path>) -> Result<Vec<u8>, String> {
-    let Some(base) = base_dir else {
-        return Err(format!(
-            "refers to the external file '{uri}', but no base directory was given to resolve it"
-        ));
-    };
-    let decoded =
-        percent_decode(uri).ok_or_else(|| format!("uri '{uri}' has a bad percent-encoding"))?;
-    let path = match decoded
-        .strip_prefix("file://")
-        .or_else(|| decoded.strip_prefix("file:"))
-    {
-        Some(p) => Path::new(p).to_path_buf(),
-        None if decoded.contains(':') => {
-            return Err(format!("uri '{uri}' has an unsupported scheme"))
+/// Where the files a document names by URI (buffers, images) come from.
+pub(super) enum External<'a> {
+    /// Nowhere: a document read from memory without its files.
+    None,
+    /// The directory of the document (relative URIs; `file:` URIs are absolute).
+    Dir(&'a Path),
+    /// Files handed over by name with the document, as a browser gives picked or dropped files
+    /// (names only, no directories): a URI matches the file named like its last path segment.
+    Named(&'a [(String, Vec<u8>)]),
+}
+
+impl External<'_> {
+    /// Reads the file a relative URI (percent-encoded) or a `file:` URI names.
+    pub(super) fn read(&self, uri: &str) -> Result<Vec<u8>, String> {
+        let decoded =
+            || percent_decode(uri).ok_or_else(|| format!("uri '{uri}' has a bad percent-encoding"));
+        match self {
+            External::None => Err(format!(
+                "refers to the external file '{uri}', but no base directory was given to resolve it"
+            )),
+            External::Dir(base) => {
+                let decoded = decoded()?;
+                let path = match decoded
+                    .strip_prefix("file://")
+                    .or_else(|| decoded.strip_prefix("file:"))
+                {
+                    Some(p) => Path::new(p).to_path_buf(),
+                    None if decoded.contains(':') => {
+                        return Err(format!("uri '{uri}' has an unsupported scheme"))
+                    }
+                    None => base.join(&decoded),
+                };
+                std::fs::read(&path).map_err(|e| format!("cannot read '{}': {e}", path.display()))
+            }
+            External::Named(files) => {
+                let decoded = decoded()?;
+                let name = decoded.rsplit(['/', '\\']).next().unwrap_or(&decoded);
+                match files.iter().find(|(n, _)| n == name) {
+                    Some((_, bytes)) => Ok(bytes.clone()),
+                    None => {
+                        let given: Vec<&str> = files.iter().map(|(n, _)| n.as_str()).collect();
+                        Err(format!(
+                            "refers to the external file '{uri}', which is not among the files opened with it ([{}])",
+                            given.join(", ")
+                        ))
+                    }
+                }
+            }
         }
-        None => base.join(&decoded),
-    };
-    std::fs::read(&path).map_err(|e| format!("cannot read '{}': {e}", path.display()))
+    }
 }
 
 /// `%XX` escapes to bytes; `None` for a malformed escape or a result that is not UTF-8.

@@ -59,7 +59,7 @@ pub(super) fn extras(
     doc: &Doc,
     raw: &Value,
     meshes: &[SkinnedMesh],
-    base_dir: Option<&std::path::Path>,
+    external: &super::container::External,
 ) -> Extras {
     let array = |key: &str| {
         raw.get(key)
@@ -71,7 +71,7 @@ pub(super) fn extras(
         (array("materials"), array("textures"), array("samplers"));
     let images = array("images")
         .into_iter()
-        .map(|j| image(doc, j, base_dir))
+        .map(|j| image(doc, j, external))
         .collect();
     // Extensions the kept arrays mention (the others, e.g. on nodes or meshes, are not exported).
     let kept = serde_json::to_string(&[&materials, &textures, &samplers]).unwrap_or_default();
@@ -108,7 +108,7 @@ pub(super) fn extras(
     }
 }
 
-fn image(doc: &Doc, mut json: Value, base_dir: Option<&std::path::Path>) -> Image {
+fn image(doc: &Doc, mut json: Value, external: &super::container::External) -> Image {
     let mime_type = json
         .get("mimeType")
         .and_then(Value::as_str)
@@ -121,7 +121,7 @@ fn image(doc: &Doc, mut json: Value, base_dir: Option<&std::path::Path>) -> Imag
                 .ok()
                 .map(|d| d.0)
         } else {
-            base_dir.and_then(|b| super::container::read_external(uri, Some(b)).ok())
+            external.read(uri).ok()
         }
     } else {
         None

@@ -44,6 +44,7 @@ pub use export::{save, to_glb, to_gltf_json};
 pub use extras::{Attribute, Extras, Image, PrimitiveExtras};
 
 use super::Asset;
+use container::External;
 use crate::error::{Error, Result};
 
 /// A parsed document with its buffers and the file name used in errors.
@@ -82,13 +83,22 @@ pub fn load(path: &Path) -> Result<Asset> {
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    parse(&bytes, &path.display().to_string(), Some(base), expect_glb)
+    parse(&bytes, &path.display().to_string(), &External::Dir(base), expect_glb)
 }
 
 /// Loads glTF JSON or GLB from memory (fuzzing, WebAssembly). `name` is used in errors; external
 /// buffer files are read from `base_dir`, and are an error without it.
 pub fn load_slice(bytes: &[u8], name: &str, base_dir: Option<&Path>) -> Result<Asset> {
-    parse(bytes, name, base_dir, false)
+    let external = base_dir.map_or(External::None, External::Dir);
+    parse(bytes, name, &external, false)
+}
+
+/// Loads glTF JSON or GLB from memory with the files it refers to given by name (what a browser
+/// hands over when several files are picked or dropped together): a buffer or image URI is
+/// matched to the file named like its last path segment. A buffer not among `files` is an error
+/// naming `name`, the buffer and the URI.
+pub fn load_slice_with_files(bytes: &[u8], name: &str, files: &[(String, Vec<u8>)]) -> Result<Asset> {
+    parse(bytes, name, &External::Named(files), false)
 }
 
 fn decode_budget(buffers: &[Vec<u8>]) -> u64 {
@@ -98,8 +108,8 @@ fn decode_budget(buffers: &[Vec<u8>]) -> u64 {
         .max(accessor::MIN_DECODE_BUDGET)
 }
 
-fn parse(bytes: &[u8], file: &str, base_dir: Option<&Path>, expect_glb: bool) -> Result<Asset> {
-    let container = container::parse(bytes, file, base_dir, expect_glb)?;
+fn parse(bytes: &[u8], file: &str, external: &External, expect_glb: bool) -> Result<Asset> {
+    let container = container::parse(bytes, file, external, expect_glb)?;
     let doc = Doc {
         file,
         root: &container.root,
@@ -110,7 +120,7 @@ fn parse(bytes: &[u8], file: &str, base_dir: Option<&Path>, expect_glb: bool) ->
     let skins = skins::skins(&doc, &skeleton)?;
     let meshes = meshes::meshes(&doc, &skeleton, &skins)?;
     let clips = anims::clips(&doc, &skeleton)?;
-    let extras = extras::extras(&doc, &container.raw, &meshes, base_dir);
+    let extras = extras::extras(&doc, &container.raw, &meshes, external);
     Ok(Asset {
         source: file.to_string(),
         skeleton,
