@@ -1,5 +1,5 @@
-// WebAssembly timings in the page (single thread): LBS and DQS of a 65,536-vertex, 4-influence
-// mesh, and one ORCA step of 10,000 agents on the circle (sparse, after 2 steps) and in the jam
+// WebAssembly timings in the page (single thread): LBS, DQS and rigid skinning of a 65,536-vertex,
+// 4-influence mesh, FK + palette alone (the CPU part of GPU skinning), and one ORCA step of 10,000 agents on the circle (sparse, after 2 steps) and in the jam
 // (after 40 steps), the cases and warm-ups of `rigkit crowd --bench`. Medians, in milliseconds.
 import { Crowd, Scene } from './wasm/rigkit_wasm.js';
 
@@ -30,6 +30,8 @@ export function runBench(): Record<string, number> {
   out.lbs_ms = time(21, () => tube.skin('lbs'));
   out.dqs_ms = time(21, () => tube.skin('dqs'));
   out.rigid_ms = time(21, () => tube.skin('rigid'));
+  // What the GPU path leaves to rigkit: FK and the palette, no deformation.
+  out.pose_ms = time(21, () => tube.pose());
   tube.free();
   for (const [scenario, warm] of [['circle', 2], ['jam', 40]] as const) {
     const crowd = new Crowd(scenario, 10000, 'orca', 0n);
