@@ -1,6 +1,7 @@
 // WebAssembly timings in the page (single thread): LBS, DQS and rigid skinning of a 65,536-vertex,
-// 4-influence mesh, FK + palette alone (the CPU part of GPU skinning), and one ORCA step of 10,000 agents on the circle (sparse, after 2 steps) and in the jam
-// (after 40 steps), the cases and warm-ups of `rigkit crowd --bench`. Medians, in milliseconds.
+// 4-influence mesh, FK + palette alone (the CPU part of GPU skinning), and one ORCA step of 10,000
+// agents on the circle (sparse, after 2 steps) and in the jam (after 40 steps), the cases and
+// warm-ups of `rigkit bench crowd`. Medians, in milliseconds.
 import { Crowd, Scene } from './wasm/rigkit_wasm.js';
 
 function median(xs: number[]): number {
