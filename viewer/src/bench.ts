@@ -9,12 +9,16 @@ function median(xs: number[]): number {
   return s[Math.floor(s.length / 2)];
 }
 
-/// Median time of one call of `f`; each sample repeats it enough to last about 10 ms, since
-/// browsers coarsen `performance.now()` to 0.1 ms.
+/// Median time of one call of `f`; each sample repeats it enough to last about 10 ms (doubling
+/// the repeats until it does), since browsers coarsen `performance.now()` to 0.1 ms.
 function time(samples: number, f: () => void): number {
-  const t0 = performance.now();
-  f();
-  const reps = Math.max(1, Math.ceil(10 / Math.max(performance.now() - t0, 0.05)));
+  let reps = 1;
+  for (;;) {
+    const t0 = performance.now();
+    for (let k = 0; k < reps; k++) f();
+    if (performance.now() - t0 >= 10 || reps >= 1 << 20) break;
+    reps *= 2;
+  }
   const ms: number[] = [];
   for (let i = 0; i < samples; i++) {
     const t = performance.now();

@@ -45,9 +45,16 @@ function resize(): void {
   const w = canvas.clientWidth, h = canvas.clientHeight;
   renderer.setSize(w, h, false);
   camera.aspect = w / Math.max(h, 1);
-  camera.updateProjectionMatrix();
+  // Centres the view in the part of the canvas the panel leaves free.
+  camera.setViewOffset(w, Math.max(h, 1), freeWidth() < w ? (w - freeWidth()) / 2 : 0, 0, w, Math.max(h, 1));
 }
 window.addEventListener('resize', resize);
+
+/// Width of the canvas left of the panel.
+function freeWidth(): number {
+  const c = canvas.getBoundingClientRect(), p = $('panel').getBoundingClientRect();
+  return p.width < c.width / 2 ? p.left - c.left : c.width;
+}
 
 function frame(box: THREE.Box3): void {
   if (box.isEmpty()) return;
@@ -444,13 +451,14 @@ const hooks = {
   joint: (j: number) => (state.character ? jointPosition(state.character.scene, j).toArray() : null),
   crowdPositions: () => Array.from(state.crowd?.crowd.positions() ?? []),
   /// Screen-space box of the named joints (for comparing screenshots where the arm is).
-  /// Screen-space box of every joint, and the canvas size (for checking the framing).
+  /// Screen-space box of every joint, and the size of the canvas left of the panel (for
+  /// checking the framing).
   skeletonBox: () => {
     const s = state.character?.scene;
     if (!s) return null;
     const pts = s.joint_names().map((_, j) => hooks.toScreen(jointPosition(s, j).toArray()));
     const r = canvas.getBoundingClientRect();
-    return { x0: Math.min(...pts.map((p) => p.x)) - r.left, x1: Math.max(...pts.map((p) => p.x)) - r.left, y0: Math.min(...pts.map((p) => p.y)) - r.top, y1: Math.max(...pts.map((p) => p.y)) - r.top, width: r.width, height: r.height };
+    return { x0: Math.min(...pts.map((p) => p.x)) - r.left, x1: Math.max(...pts.map((p) => p.x)) - r.left, y0: Math.min(...pts.map((p) => p.y)) - r.top, y1: Math.max(...pts.map((p) => p.y)) - r.top, width: freeWidth(), height: r.height };
   },
   jointPositions: () => Array.from(state.character?.scene.joint_positions() ?? []),
   gpuCheck,

@@ -219,7 +219,7 @@ try {
       for (const [label, { box }] of [['CMU scale', atCmu], ['scale 1', atOne]]) {
         const inside = box.x0 >= 0 && box.y0 >= 0 && box.x1 <= box.width && box.y1 <= box.height;
         const share = (box.y1 - box.y0) / box.height;
-        check(inside && share > 0.2, `BVH at ${label}: the camera frames the skeleton (${(100 * share).toFixed(0)}% of the canvas height, inside it: ${inside})`);
+        check(inside && share > 0.2, `BVH at ${label}: the camera frames the skeleton (${(100 * share).toFixed(0)}% of the canvas height, inside the part the panel leaves free: ${inside})`);
       }
       await page.fill('#bvh-scale', String(cmu));
       await page.locator('#bvh-scale').dispatchEvent('change');
