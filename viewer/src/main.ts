@@ -436,6 +436,15 @@ const hooks = {
     vertexCount: state.character?.vertexCount ?? 0,
     gpu: state.character?.gpu ?? false,
     gpuMeshes: state.character?.gpuCounts ?? null,
+    /// Visible three.js meshes of the character, by kind: what the last frame drew.
+    drawn: (() => {
+      const n = { skinned: 0, plain: 0 };
+      state.character?.group.traverseVisible((o) => {
+        if (o instanceof THREE.SkinnedMesh) n.skinned++;
+        else if (o instanceof THREE.Mesh) n.plain++;
+      });
+      return n;
+    })(),
     bvhScale: bvhScale(),
     ik: state.ik,
     steps: state.steps,

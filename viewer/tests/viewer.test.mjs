@@ -140,6 +140,32 @@ function splitGlb(glb, dir, stem) {
 
 const modelInfo = {};
 const gpuRows = [];
+
+/// Switches the page (showing rigkit's CPU LBS, screenshot `cpuPng`, paused) to three.js's GPU
+/// skinning with rigkit's palette and checks both ways: vertices read back through three.js's
+/// SkinnedMesh against rigkit's LBS, and the two screenshots.
+async function compareGpu(page, model, cpuPng) {
+  await page.selectOption('#method', 'lbs-gpu');
+  await frames(page, 3);
+  const gpuPng = await shot(page, `model-${model.replace(/ /g, '-')}-gpu`);
+  const gpuInfo = await page.evaluate(() => window.viewer.info());
+  // Where the canvas shows only the scene: below the stats and left of the panel (their
+  // text differs between the paths).
+  const sceneBox = await page.evaluate(() => {
+    const [c, p, s] = ['view', 'panel', 'stats'].map((id) => document.getElementById(id).getBoundingClientRect());
+    return { x0: 0, y0: s.bottom - c.top + 2, x1: p.left - c.left - 1, y1: c.height };
+  });
+  const cmp = await pixels(page, gpuPng, cpuPng, sceneBox);
+  const g = await page.evaluate(() => window.viewer.gpuCheck());
+  gpuRows.push({ model, ...gpuInfo.gpuMeshes, vertices: g.vertices, maxDiff: g.maxDiff, maxRelative: g.maxRelative, covered: cmp.covered, meanDiff: cmp.diff, differing: cmp.differing });
+  const { skinned, node, cpu } = gpuInfo.gpuMeshes;
+  check(gpuInfo.drawn.skinned === skinned && gpuInfo.drawn.plain === node + cpu && skinned > 0,
+    `${model}: the GPU path draws ${gpuInfo.drawn.skinned} SkinnedMeshes and ${gpuInfo.drawn.plain} plain meshes (${node} following their node, ${cpu} from rigkit's CPU output)`);
+  check(gpuInfo.gpu && g.meshes === skinned && g.maxRelative <= 1e-5,
+    `${model}: three.js skinning with rigkit's palette matches rigkit's LBS on ${g.meshes} meshes, ${g.vertices} vertices: max ${g.maxDiff.toExponential(2)} = ${g.maxRelative.toExponential(2)} of the diagonal (≤ 1e-5)`);
+  check(cmp.covered > 0.01 && cmp.diff < 1 && cmp.differing < 0.005,
+    `${model}: GPU and CPU screenshots agree (mean |diff| ${cmp.diff.toFixed(3)} levels, ${(100 * cmp.differing).toFixed(3)}% pixels differ by > 48)`);
+}
 try {
   // Each shared glTF model, opened from the command line: loads, plays, draws.
   for (const model of models) {
@@ -161,23 +187,7 @@ try {
       const cpuPng = await shot(page, `model-${model}`);
       const stats = await pixels(page, cpuPng);
       check(stats.covered > 0.01 && stats.std > 3, `${model}: canvas not blank (${(100 * stats.covered).toFixed(1)}% drawn, luminance std ${stats.std.toFixed(1)})`);
-      await page.selectOption('#method', 'lbs-gpu');
-      await frames(page, 3);
-      const gpuPng = await shot(page, `model-${model}-gpu`);
-      const gpuInfo = await page.evaluate(() => window.viewer.info());
-      // Where the canvas shows only the scene: below the stats and left of the panel (their
-      // text differs between the paths).
-      const sceneBox = await page.evaluate(() => {
-        const [c, p, s] = ['view', 'panel', 'stats'].map((id) => document.getElementById(id).getBoundingClientRect());
-        return { x0: 0, y0: s.bottom - c.top + 2, x1: p.left - c.left - 1, y1: c.height };
-      });
-      const cmp = await pixels(page, gpuPng, cpuPng, sceneBox);
-      const g = await page.evaluate(() => window.viewer.gpuCheck());
-      gpuRows.push({ model, ...gpuInfo.gpuMeshes, vertices: g.vertices, maxDiff: g.maxDiff, maxRelative: g.maxRelative, covered: cmp.covered, meanDiff: cmp.diff, differing: cmp.differing });
-      check(gpuInfo.gpu && g.meshes === gpuInfo.gpuMeshes.skinned && g.meshes > 0 && g.maxRelative <= 1e-5,
-        `${model}: three.js skinning with rigkit's palette matches rigkit's LBS on ${g.meshes} meshes, ${g.vertices} vertices: max ${g.maxDiff.toExponential(2)} = ${g.maxRelative.toExponential(2)} of the diagonal (≤ 1e-5)`);
-      check(cmp.covered > 0.01 && cmp.diff < 1 && cmp.differing < 0.005,
-        `${model}: GPU and CPU screenshots agree (mean |diff| ${cmp.diff.toFixed(3)} levels, ${(100 * cmp.differing).toFixed(3)}% pixels differ by > 48)`);
+      await compareGpu(page, model, cpuPng);
       check(errors.length === 0, `${model}: no console error ${errors.join(' | ')}`);
       await page.close();
     } finally {
@@ -290,6 +300,7 @@ try {
     await page.selectOption('#method', 'lbs');
     await frames(page, 3);
     const lbs = await shot(page, 'twisted-arm-lbs');
+    await compareGpu(page, 'twisted arm', lbs); // no clip: the pose stays put
     await page.selectOption('#method', 'dqs');
     await frames(page, 3);
     const dqs = await shot(page, 'twisted-arm-dqs');
