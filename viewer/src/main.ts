@@ -138,7 +138,7 @@ function showScene(scene: Scene, twisted: boolean): void {
   state.character = view;
   world.add(view.group);
   step(0);
-  scene.skin('lbs');
+  scene.skin('lbs'); // the box is taken around skinned vertices, which the GPU path leaves out
   frame(view.bounds());
   if (twisted) lookAtArm(scene);
   $('source').textContent = `${scene.source()}: ${names.length} joints, ${scene.mesh_count()} meshes, ${clips.length} clips`;
@@ -170,15 +170,11 @@ function load(o: Opened): void {
   }
 }
 
-async function openBytes(bytes: Uint8Array, name: string): Promise<void> {
-  load({ name, bytes, others: [] });
-}
-
 async function openUrl(url: string): Promise<void> {
   const response = await fetch(url);
   if (!response.ok) throw new Error(`${url}: HTTP ${response.status}`);
   const name = decodeURIComponent(url.split('/').pop() ?? url);
-  await openBytes(new Uint8Array(await response.arrayBuffer()), name);
+  load({ name, bytes: new Uint8Array(await response.arrayBuffer()), others: [] });
 }
 
 function openTwisted(): void {

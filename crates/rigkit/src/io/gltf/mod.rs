@@ -44,8 +44,8 @@ pub use export::{save, to_glb, to_gltf_json};
 pub use extras::{Attribute, Extras, Image, PrimitiveExtras};
 
 use super::Asset;
-use container::External;
 use crate::error::{Error, Result};
+use container::External;
 
 /// A parsed document with its buffers and the file name used in errors.
 struct Doc<'a> {
