@@ -389,13 +389,15 @@ $('ik-length').addEventListener('change', () => (handle.visible = false));
 /// The GPU path against the CPU path on the current pose: for every mesh three.js skins, the
 /// vertices three.js's own SkinnedMesh.getVertexPosition computes from rigkit's palette and
 /// influences, against rigkit's LBS output; the largest distance, also relative to the diagonal
-/// of the mesh's box.
-function gpuCheck(): { meshes: number; vertices: number; maxDiff: number; maxRelative: number; diagonal: number } | null {
+/// of the mesh's box. `withoutNormals` counts the meshes whose file has no normals (their normals
+/// are computed by three.js: from the skinned vertices on the CPU path, from the bind pose and then
+/// skinned on the GPU path, so that their shading differs slightly).
+function gpuCheck(): { meshes: number; vertices: number; maxDiff: number; maxRelative: number; diagonal: number; withoutNormals: number } | null {
   const view = state.character;
   if (!view) return null;
   view.scene.skin('lbs');
   view.updatePalettes();
-  const out = { meshes: 0, vertices: 0, maxDiff: 0, maxRelative: 0, diagonal: 0 };
+  const out = { meshes: 0, vertices: 0, maxDiff: 0, maxRelative: 0, diagonal: 0, withoutNormals: 0 };
   const v = new THREE.Vector3(), w = new THREE.Vector3();
   for (let m = 0; m < view.scene.mesh_count(); m++) {
     const mesh = view.skinnedMesh(m);
@@ -409,6 +411,7 @@ function gpuCheck(): { meshes: number; vertices: number; maxDiff: number; maxRel
       diff = Math.max(diff, v.distanceTo(w.fromArray(cpu, 3 * i)));
     }
     out.meshes++;
+    if (view.scene.rest_normals(m).length === 0) out.withoutNormals++;
     out.vertices += cpu.length / 3;
     out.maxDiff = Math.max(out.maxDiff, diff);
     out.maxRelative = Math.max(out.maxRelative, diff / Math.max(diagonal, 1e-12));

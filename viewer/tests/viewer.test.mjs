@@ -157,14 +157,17 @@ async function compareGpu(page, model, cpuPng) {
   });
   const cmp = await pixels(page, gpuPng, cpuPng, sceneBox);
   const g = await page.evaluate(() => window.viewer.gpuCheck());
-  gpuRows.push({ model, ...gpuInfo.gpuMeshes, vertices: g.vertices, maxDiff: g.maxDiff, maxRelative: g.maxRelative, covered: cmp.covered, meanDiff: cmp.diff, differing: cmp.differing });
+  gpuRows.push({ model, ...gpuInfo.gpuMeshes, normals: g.withoutNormals === 0, vertices: g.vertices, maxDiff: g.maxDiff, maxRelative: g.maxRelative, covered: cmp.covered, meanDiff: cmp.diff, differing: cmp.differing });
   const { skinned, node, cpu } = gpuInfo.gpuMeshes;
   check(gpuInfo.drawn.skinned === skinned && gpuInfo.drawn.plain === node + cpu && skinned > 0,
     `${model}: the GPU path draws ${gpuInfo.drawn.skinned} SkinnedMeshes and ${gpuInfo.drawn.plain} plain meshes (${node} following their node, ${cpu} from rigkit's CPU output)`);
   check(gpuInfo.gpu && g.meshes === skinned && g.maxRelative <= 1e-5,
     `${model}: three.js skinning with rigkit's palette matches rigkit's LBS on ${g.meshes} meshes, ${g.vertices} vertices: max ${g.maxDiff.toExponential(2)} = ${g.maxRelative.toExponential(2)} of the diagonal (≤ 1e-5)`);
-  check(cmp.covered > 0.01 && cmp.diff < 1 && cmp.differing < 0.005,
-    `${model}: GPU and CPU screenshots agree (mean |diff| ${cmp.diff.toFixed(3)} levels, ${(100 * cmp.differing).toFixed(3)}% pixels differ by > 48)`);
+  // Meshes without normals in the file are shaded from normals three.js computes, differently on
+  // the two paths (skinned vertices vs skinned bind-pose normals): a looser bound for them.
+  const bound = g.withoutNormals > 0 ? 0.01 : 0.001;
+  check(cmp.covered > 0.01 && cmp.diff < 1 && cmp.differing < bound,
+    `${model}: GPU and CPU screenshots agree (mean |diff| ${cmp.diff.toFixed(3)} levels, ${(100 * cmp.differing).toFixed(3)}% pixels differ by > 48, bound ${100 * bound}%${g.withoutNormals > 0 ? ': no normals in the file' : ''})`);
 }
 try {
   // Each shared glTF model, opened from the command line: loads, plays, draws.
@@ -388,7 +391,7 @@ try {
 if (gpuRows.length > 0) {
   console.log('GPU skinning (three.js SkinnedMesh, rigkit palette) vs rigkit CPU LBS, same pose:');
   console.table(gpuRows.map((r) => ({
-    model: r.model, 'GPU-skinned meshes': r.skinned, 'node meshes': r.node, vertices: r.vertices,
+    model: r.model, 'GPU-skinned meshes': r.skinned, 'node meshes': r.node, normals: r.normals ? 'file' : 'computed', vertices: r.vertices,
     'max |Δ| (m)': r.maxDiff.toExponential(2), 'max |Δ| / diagonal': r.maxRelative.toExponential(2),
     'pixels drawn %': (100 * r.covered).toFixed(1), 'mean |Δ| px levels': r.meanDiff.toFixed(3), 'pixels Δ>48 %': (100 * r.differing).toFixed(3),
   })));
