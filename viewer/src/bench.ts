@@ -1,6 +1,7 @@
-// WebAssembly timings in the page (single thread): LBS and DQS of a 65,536-vertex, 4-influence
-// mesh, and one ORCA step of 10,000 agents on the circle (sparse, after 2 steps) and in the jam
-// (after 40 steps), the cases and warm-ups of `rigkit crowd --bench`. Medians, in milliseconds.
+// WebAssembly timings in the page (single thread): LBS, DQS and rigid skinning of a 65,536-vertex,
+// 4-influence mesh, FK + palette alone (the CPU part of GPU skinning), and one ORCA step of 10,000
+// agents on the circle (sparse, after 2 steps) and in the jam (after 40 steps), the cases and
+// warm-ups of `rigkit bench crowd`. Medians, in milliseconds.
 import { Crowd, Scene } from './wasm/rigkit_wasm.js';
 
 function median(xs: number[]): number {
@@ -8,12 +9,16 @@ function median(xs: number[]): number {
   return s[Math.floor(s.length / 2)];
 }
 
-/// Median time of one call of `f`; each sample repeats it enough to last about 10 ms, since
-/// browsers coarsen `performance.now()` to 0.1 ms.
+/// Median time of one call of `f`; each sample repeats it enough to last about 10 ms (doubling
+/// the repeats until it does), since browsers coarsen `performance.now()` to 0.1 ms.
 function time(samples: number, f: () => void): number {
-  const t0 = performance.now();
-  f();
-  const reps = Math.max(1, Math.ceil(10 / Math.max(performance.now() - t0, 0.05)));
+  let reps = 1;
+  for (;;) {
+    const t0 = performance.now();
+    for (let k = 0; k < reps; k++) f();
+    if (performance.now() - t0 >= 10 || reps >= 1 << 20) break;
+    reps *= 2;
+  }
   const ms: number[] = [];
   for (let i = 0; i < samples; i++) {
     const t = performance.now();
@@ -30,6 +35,8 @@ export function runBench(): Record<string, number> {
   out.lbs_ms = time(21, () => tube.skin('lbs'));
   out.dqs_ms = time(21, () => tube.skin('dqs'));
   out.rigid_ms = time(21, () => tube.skin('rigid'));
+  // What the GPU path leaves to rigkit: FK and the palette, no deformation.
+  out.pose_ms = time(21, () => tube.pose());
   tube.free();
   for (const [scenario, warm] of [['circle', 2], ['jam', 40]] as const) {
     const crowd = new Crowd(scenario, 10000, 'orca', 0n);
