@@ -1,11 +1,11 @@
 //! Animation layers on real loops and mocap: crossfades with and without phase sync (foot height
-//! continuity), root motion on a start-walk-stop capture, key reduction on the CMU files.
+//! continuity), root motion on a start-walk-stop capture (key reduction: tests/key_reduction.rs).
 
 mod common;
 
 use glam::{Affine3A, DVec2};
 use rigkit::anim::{
-    blend, reduce, touch_downs, Clip, Crossfade, CrossfadeOptions, Easing, Fit, JointMask, Layer,
+    blend, touch_downs, Clip, Crossfade, CrossfadeOptions, Easing, JointMask, Layer,
     PhaseMap, Planar, RootMotion, SamplingCache, StateMachine, DEFAULT_THRESHOLD,
 };
 use rigkit::io::{load, Asset, LoadOptions};
@@ -262,58 +262,6 @@ fn root_motion_of_a_start_walk_stop_capture() {
     assert!(path > 3.0, "the capture walks metres, got {path}");
     assert!(drift <= 0.01);
     assert!(rebuild_error <= 1e-4 * path);
-}
-
-/// Keys kept at 1 mm maximum joint-position error, measured by FK at every frame (and half-way
-/// between frames) of every shared BVH file. The issue asks for ≥5×: the Hermite fit reaches it
-/// on cmu_131_01 (5.3×); the MotionBuilder-friendly conversions carry frame-to-frame jitter that
-/// neither fit can drop within 1 mm (1.6–2.1×), which is asserted as measured.
-#[test]
-fn key_reduction_on_the_cmu_captures() {
-    let Some(dir) = common::data_dir() else {
-        return;
-    };
-    let mut files: Vec<_> = std::fs::read_dir(dir.join("bvh"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .collect();
-    files.sort();
-    for path in files
-        .iter()
-        .filter(|p| p.extension().is_some_and(|e| e == "bvh"))
-    {
-        let asset = load(
-            path,
-            &LoadOptions {
-                bvh_scale: CMU_METRES,
-            },
-        )
-        .unwrap();
-        let name = path.file_name().unwrap().to_string_lossy();
-        let linear = reduce(&asset.skeleton, &asset.clips[0], 1e-3, 0.0, Fit::Linear).unwrap();
-        let r = reduce(&asset.skeleton, &asset.clips[0], 1e-3, 0.0, Fit::Hermite).unwrap();
-        let ratio = r.keys_before as f32 / r.keys_after as f32;
-        println!(
-            "{name}: {} keys -> linear {} ({:.1}x fewer, {:.3} mm) | hermite {} ({ratio:.1}x fewer keys, {:.1}x fewer values, {:.3} mm)",
-            r.keys_before,
-            linear.keys_after,
-            r.keys_before as f32 / linear.keys_after as f32,
-            linear.max_error * 1000.0,
-            r.keys_after,
-            r.keys_before as f32 / r.values_after as f32,
-            r.max_error * 1000.0
-        );
-        assert!(linear.max_error <= 1e-3 && r.max_error <= 1e-3, "{name}");
-        assert!(
-            ratio
-                >= if name.starts_with("cmu_131") {
-                    5.0
-                } else {
-                    1.5
-                },
-            "{name}: {ratio}"
-        );
-    }
 }
 
 /// The example state machine (examples/layers/knight_locomotion.json) on the Knight's clips:

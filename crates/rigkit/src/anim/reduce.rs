@@ -1,17 +1,26 @@
-//! Key reduction: drop keys whose removal moves no joint by more than a tolerance, measured as a
-//! position error in model space (as ozz-animation's optimiser measures it), not as raw value
-//! differences, so that a hip rotation counts for the whole leg below it.
+//! Key reduction: drop keys while no joint moves by more than a tolerance from where the original
+//! clip puts it, measured in model space at every original key time (as ozz-animation's optimiser
+//! and engine compressors measure it), so that a hip rotation counts for the whole leg below it.
 //!
-//! Each linear track is decimated by Ramer–Douglas–Peucker over its keys with its own error
-//! metric: translation error in metres; rotation and scale errors times the joint's reach (the
-//! farthest rest-pose descendant, plus `distance` for the skin around it). The kept keys are
-//! joined either linearly or by cubic Hermite segments whose tangents are the original curve's
-//! central differences (glTF CUBICSPLINE tracks, three values per key): on smooth motion the
-//! error of a linear segment grows with the square of its length, a Hermite's with the fourth
-//! power, so far fewer keys hold the tolerance. Errors add up along a chain, so the per-track
-//! tolerance is tightened until the measured error of the whole skeleton, by FK at every original
-//! key time and half-way between, is within the tolerance. Step tracks lose only repeated keys;
-//! cubic-spline tracks are kept as they are.
+//! Two stages:
+//! 1. Each linear track is decimated greedily: a segment grows from its first key for as long as
+//!    the fitted curve stays within a per-track tolerance at every original key it replaces.
+//!    Errors are in metres: translation directly, rotation and scale times the joint's reach (the
+//!    farthest rest-pose descendant, plus `distance` for the skin around it). With
+//!    [`Fit::Hermite`] each segment is a cubic through its two end keys whose two tangents are
+//!    fitted by least squares to the keys in between: glTF CUBICSPLINE keys carry separate in and
+//!    out tangents, so every segment is fitted on its own, and on noisy capture the fit averages the
+//!    noise that tangents taken from the samples (central differences) would amplify.
+//! 2. Errors add up along a chain, so the whole skeleton is then measured by FK of the reduced
+//!    clip through the ordinary sampler; wherever a joint is beyond the tolerance, the track that
+//!    contributes most there (its own error times its lever to that joint) gets back the original
+//!    key nearest that time, and the segments beside it are refitted, until no joint is beyond.
+//!    Stage 1 runs at a few per-track tolerances (fractions of the tolerance); the result with the
+//!    fewest keys wins.
+//!
+//! Step tracks lose only repeated keys; cubic-spline tracks are kept as they are.
+
+use std::collections::BTreeMap;
 
 use glam::{Affine3A, Quat, Vec3, Vec3A, Vec4};
 
@@ -24,7 +33,7 @@ use crate::skeleton::Skeleton;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Fit {
     Linear,
-    /// Cubic Hermite with the original curve's tangents (CUBICSPLINE output).
+    /// Cubic Hermite segments with least-squares tangents (CUBICSPLINE output).
     Hermite,
 }
 
@@ -40,9 +49,12 @@ pub struct Reduction {
     pub max_error: f32,
 }
 
+/// Per-track tolerances of stage 1, as fractions of the tolerance.
+const FIRST_PASS: [f32; 3] = [1.0, 0.6, 0.35];
+
 /// Removes keys from `clip` (over `skeleton`) while every joint stays within `tolerance` metres of
-/// its original model-space position; with `distance > 0`, points at that distance along each
-/// joint's axes (the skin) are held to the tolerance too.
+/// its original model-space position at every original key time; with `distance > 0`, points at
+/// that distance along each joint's axes (the skin) are held to the tolerance too.
 pub fn reduce(
     skeleton: &Skeleton,
     clip: &Clip,
@@ -57,84 +69,21 @@ pub fn reduce(
             format!("tolerance {tolerance} and distance {distance} must be positive"),
         ));
     }
-    let reach = reach(skeleton, distance);
+    let rest = rest_model_pose(skeleton);
+    let reach = reach(skeleton, &rest, distance);
     let times = key_times(clip);
-    let original = model_poses(skeleton, clip, &times, distance)?;
-    let keys_before = key_count(clip);
-    let attempt = |scale: f32| -> Result<Reduction> {
-        let t = tolerance * scale;
-        let translations = clip
-            .translations()
-            .iter()
-            .map(|tr| decimate(tr, t, fit, |a, b| a.distance(b)))
-            .collect::<Result<_>>()?;
-        let rotations = clip
-            .rotations()
-            .iter()
-            .map(|tr| {
-                decimate(tr, t, fit, |a: Quat, b| {
-                    a.angle_between(b) * reach[tr.joint as usize]
-                })
-            })
-            .collect::<Result<_>>()?;
-        let scales = clip
-            .scales()
-            .iter()
-            .map(|tr| {
-                decimate(tr, t, fit, |a: Vec3, b| {
-                    (a - b).abs().max_element() * reach[tr.joint as usize]
-                })
-            })
-            .collect::<Result<_>>()?;
-        let reduced = Clip::new(
-            clip.name.clone(),
-            skeleton.len(),
-            translations,
-            rotations,
-            scales,
-        )?;
-        let poses = model_poses(skeleton, &reduced, &times, distance)?;
-        let max_error = original
-            .iter()
-            .zip(&poses)
-            .map(|(a, b)| a.distance(*b))
-            .fold(0.0, f32::max);
-        Ok(Reduction {
-            keys_after: key_count(&reduced),
-            values_after: value_count(&reduced),
-            clip: reduced,
-            keys_before,
-            max_error,
-        })
-    };
-    // Tighten until within tolerance, then bisect the per-track scale between the last failure
-    // and the first success. Scale 0 keeps every key that differs at all (error 0): the fallback.
-    let (mut fail, mut best) = (None, None);
-    let mut scale = 1.0f32;
-    for _ in 0..12 {
-        let r = attempt(scale)?;
-        if r.max_error <= tolerance {
-            best = Some((scale, r));
-            break;
-        }
-        fail = Some(scale);
-        scale *= (0.9 * tolerance / r.max_error).clamp(0.3, 0.9);
-    }
-    let Some((mut good, mut best)) = best else {
-        return attempt(0.0);
-    };
-    if let Some(mut bad) = fail {
-        for _ in 0..4 {
-            let mid = 0.5 * (good + bad);
-            let r = attempt(mid)?;
-            if r.max_error <= tolerance {
-                (good, best) = (mid, r);
-            } else {
-                bad = mid;
-            }
+    let original = model_points(skeleton, clip, &times, distance)?;
+    let mut best: Option<Reduction> = None;
+    for fraction in FIRST_PASS {
+        let mut r = Reducer::new(clip, fit, &reach, tolerance * fraction);
+        let reduction = r.repair(skeleton, &rest, &times, &original, tolerance, distance)?;
+        if best.as_ref().is_none_or(|b| {
+            (reduction.keys_after, reduction.values_after) < (b.keys_after, b.values_after)
+        }) {
+            best = Some(reduction);
         }
     }
-    Ok(best)
+    best.ok_or_else(|| Error::invalid("key reduction", "no pass ran"))
 }
 
 /// Keys of all tracks of a clip.
@@ -151,13 +100,12 @@ fn value_count(clip: &Clip) -> usize {
 }
 
 /// Per joint: `distance` plus the longest rest-pose distance to any descendant.
-fn reach(skeleton: &Skeleton, distance: f32) -> Vec<f32> {
-    let model = rest_model_pose(skeleton);
+fn reach(skeleton: &Skeleton, rest: &[Affine3A], distance: f32) -> Vec<f32> {
     let mut reach = vec![distance; skeleton.len()];
     for j in (0..skeleton.len()).rev() {
         let mut a = skeleton.parent(j);
         while let Some(p) = a {
-            let d = (model[j].translation - model[p].translation).length() + distance;
+            let d = (rest[j].translation - rest[p].translation).length() + distance;
             reach[p] = reach[p].max(d);
             a = skeleton.parent(p);
         }
@@ -165,7 +113,7 @@ fn reach(skeleton: &Skeleton, distance: f32) -> Vec<f32> {
     reach
 }
 
-/// Every key time of every track and the midpoints between them, sorted.
+/// Every key time of every track, sorted, once each.
 fn key_times(clip: &Clip) -> Vec<f32> {
     let mut t: Vec<f32> = clip
         .translations()
@@ -180,14 +128,20 @@ fn key_times(clip: &Clip) -> Vec<f32> {
     t.extend(clip.scales().iter().flat_map(|t| t.times.iter().copied()));
     t.sort_by(f32::total_cmp);
     t.dedup();
-    let mids: Vec<f32> = t.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
-    t.extend(mids);
-    t.sort_by(f32::total_cmp);
     t
 }
 
+/// Points per joint in [`model_points`]: the joint, and with a skin distance three axis points.
+fn points_per_joint(distance: f32) -> usize {
+    if distance > 0.0 {
+        4
+    } else {
+        1
+    }
+}
+
 /// Model-space points (joints, and skin points at `distance`) at each time, concatenated.
-fn model_poses(
+fn model_points(
     skeleton: &Skeleton,
     clip: &Clip,
     times: &[f32],
@@ -196,8 +150,7 @@ fn model_poses(
     let mut cache = SamplingCache::new(clip);
     let mut local = skeleton.rest_pose().to_vec();
     let mut model = vec![Affine3A::IDENTITY; skeleton.len()];
-    let mut points =
-        Vec::with_capacity(times.len() * skeleton.len() * if distance > 0.0 { 4 } else { 1 });
+    let mut points = Vec::with_capacity(times.len() * skeleton.len() * points_per_joint(distance));
     for &t in times {
         local.copy_from_slice(skeleton.rest_pose());
         clip.sample(t, &mut cache, &mut local)?;
@@ -212,26 +165,42 @@ fn model_poses(
     Ok(points)
 }
 
-/// Key values as the tangent arithmetic of [`Fit::Hermite`] needs them.
-trait Curve: Keyable {
-    /// `a * wa + b * wb`, unnormalised.
-    fn combine(a: Self, wa: f32, b: Self, wb: f32) -> Self;
+/// Key values as the fit needs them: four-component arithmetic and a distance.
+trait Value: Keyable + PartialEq {
+    fn to_vec4(self) -> Vec4;
+    fn from_vec4(v: Vec4) -> Self;
+    /// How far a point at unit distance moves between `a` and `b`: metres for vectors,
+    /// `2 sin(θ/2)` for rotations (computed from the vector part, which keeps the precision that
+    /// `acos` of a dot product near 1 loses in f32).
+    fn deviation(a: Self, b: Self) -> f32;
     /// `value`, or its equivalent nearest `previous` (quaternion hemisphere).
     fn align(previous: Self, value: Self) -> Self;
 }
 
-impl Curve for Vec3 {
-    fn combine(a: Self, wa: f32, b: Self, wb: f32) -> Self {
-        a * wa + b * wb
+impl Value for Vec3 {
+    fn to_vec4(self) -> Vec4 {
+        self.extend(0.0)
+    }
+    fn from_vec4(v: Vec4) -> Self {
+        v.truncate()
+    }
+    fn deviation(a: Self, b: Self) -> f32 {
+        a.distance(b)
     }
     fn align(_: Self, value: Self) -> Self {
         value
     }
 }
 
-impl Curve for Quat {
-    fn combine(a: Self, wa: f32, b: Self, wb: f32) -> Self {
-        Quat::from_vec4(Vec4::from(a) * wa + Vec4::from(b) * wb)
+impl Value for Quat {
+    fn to_vec4(self) -> Vec4 {
+        Vec4::from(self)
+    }
+    fn from_vec4(v: Vec4) -> Self {
+        Quat::from_vec4(v)
+    }
+    fn deviation(a: Self, b: Self) -> f32 {
+        2.0 * (a.conjugate() * b).xyz().length()
     }
     fn align(previous: Self, value: Self) -> Self {
         if previous.dot(value) < 0.0 {
@@ -242,133 +211,430 @@ impl Curve for Quat {
     }
 }
 
-/// Ramer–Douglas–Peucker over the keys of a linear track (first and last keys always kept),
-/// checking each candidate segment at the original keys it spans and half-way between them.
-/// Values are kept on one quaternion hemisphere so that Hermite tangents are differences of
-/// nearby quaternions.
-fn decimate<T: Curve>(
-    track: &Track<T>,
-    tolerance: f32,
+/// One track being reduced: the original keys (quaternions on one hemisphere), the kept ones and
+/// each kept segment's (out, in) tangents per second. `fixed` tracks are output as they are.
+struct Curve<'a, T: Value> {
+    source: &'a Track<T>,
+    values: Vec<T>,
     fit: Fit,
-    error: impl Fn(T, T) -> f32,
-) -> Result<Track<T>> {
-    let n = track.times.len();
-    let times = &track.times;
-    if track.interpolation == Interpolation::CubicSpline {
-        return Ok(track.clone());
-    }
-    if track.interpolation == Interpolation::Step {
-        let keep: Vec<usize> = (0..n)
-            .filter(|&k| k == 0 || k == n - 1 || error(track.values[k], track.values[k - 1]) > 0.0)
-            .collect();
-        return Track::new(
-            track.joint,
-            track.interpolation,
-            keep.iter().map(|&k| times[k]).collect(),
-            keep.iter().map(|&k| track.values[k]).collect(),
-        );
-    }
-    let mut values = track.values.clone();
-    for k in 1..n {
-        values[k] = T::align(values[k - 1], values[k]);
-    }
-    // Central differences (one-sided at the ends), per second.
-    let slope = |a: usize, b: usize| {
-        T::combine(
-            values[b],
-            1.0 / (times[b] - times[a]),
-            values[a],
-            -1.0 / (times[b] - times[a]),
-        )
-    };
-    let tangents: Vec<T> = (0..n)
-        .map(|k| {
-            if n == 1 {
-                values[0]
-            } else {
-                slope(k.saturating_sub(1), (k + 1).min(n - 1))
+    /// Error multiplier of stage 1 (1 for translations, the joint's reach otherwise).
+    lever: f32,
+    kept: Vec<usize>,
+    tangents: Vec<(T, T)>,
+    fixed: Option<Track<T>>,
+}
+
+impl<'a, T: Value> Curve<'a, T> {
+    fn new(source: &'a Track<T>, fit: Fit, lever: f32, tolerance: f32) -> Self {
+        let n = source.times.len();
+        let mut values = source.values.clone();
+        let mut curve = Curve {
+            source,
+            values: Vec::new(),
+            fit,
+            lever,
+            kept: Vec::new(),
+            tangents: Vec::new(),
+            fixed: None,
+        };
+        let constant = source.values.iter().all(|&v| v == source.values[0]);
+        curve.fixed = match source.interpolation {
+            Interpolation::CubicSpline => Some(source.clone()),
+            _ if constant => Track::new(
+                source.joint,
+                Interpolation::Linear,
+                vec![source.times[0]],
+                vec![source.values[0]],
+            )
+            .ok(),
+            // Only repeated keys go: the kept ones hold exactly as before.
+            Interpolation::Step => {
+                let keep: Vec<usize> = (0..n)
+                    .filter(|&k| k == 0 || k == n - 1 || values[k] != values[k - 1])
+                    .collect();
+                Track::new(
+                    source.joint,
+                    Interpolation::Step,
+                    keep.iter().map(|&k| source.times[k]).collect(),
+                    keep.iter().map(|&k| values[k]).collect(),
+                )
+                .ok()
             }
-        })
-        .collect();
-    let segment = |a: usize, b: usize, t: f32| -> T {
-        let (ta, tb) = (times[a], times[b]);
-        let u = (t - ta) / (tb - ta);
-        match fit {
-            Fit::Linear => T::lerp_key(values[a], values[b], u),
+            Interpolation::Linear if n <= 2 => Some(source.clone()),
+            Interpolation::Linear => None,
+        };
+        if curve.fixed.is_some() {
+            return curve;
+        }
+        for k in 1..n {
+            values[k] = T::align(values[k - 1], values[k]);
+        }
+        curve.values = values;
+        curve.decimate(tolerance);
+        curve
+    }
+
+    /// Greedy segments from the first key: each grows (by doubling, then bisection) while the
+    /// fitted curve stays within `tolerance` of the keys it spans.
+    fn decimate(&mut self, tolerance: f32) {
+        let n = self.values.len();
+        let within = |a: usize, b: usize| {
+            let t = self.fitted(a, b);
+            self.segment_error(a, b, t) <= tolerance
+        };
+        let (mut kept, mut a) = (vec![0], 0);
+        while a + 1 < n {
+            let (mut good, mut probe) = (a + 1, a + 2);
+            while probe < n && within(a, probe) {
+                good = probe;
+                probe = a + 2 * (probe - a);
+            }
+            let mut bad = probe;
+            if probe >= n {
+                if good < n - 1 && within(a, n - 1) {
+                    good = n - 1;
+                }
+                bad = n.max(good + 1);
+            }
+            while bad - good > 1 {
+                let mid = (good + bad) / 2;
+                if mid < n && within(a, mid) {
+                    good = mid;
+                } else {
+                    bad = mid;
+                }
+            }
+            kept.push(good);
+            a = good;
+        }
+        self.tangents = kept.windows(2).map(|w| self.fitted(w[0], w[1])).collect();
+        self.kept = kept;
+    }
+
+    /// The (out, in) tangents per second of the segment from key `a` to key `b`: least squares
+    /// over the keys between them with both end values fixed, pulled slightly (ridge) towards the
+    /// chord, so that a segment with fewer than two keys inside stays a well-posed straight line.
+    fn fitted(&self, a: usize, b: usize) -> (T, T) {
+        let (times, values) = (&self.source.times, &self.values);
+        let (pa, pb) = (values[a].to_vec4(), values[b].to_vec4());
+        let dt = times[b] - times[a];
+        let chord = pb - pa;
+        if self.fit == Fit::Linear {
+            return (T::from_vec4(chord / dt), T::from_vec4(chord / dt));
+        }
+        const RIDGE: f64 = 1e-4;
+        let (mut s11, mut s12, mut s22) = (RIDGE, 0.0f64, RIDGE);
+        let (mut r1, mut r2) = (chord * RIDGE as f32, chord * RIDGE as f32);
+        for k in a + 1..b {
+            let u = (times[k] - times[a]) / dt;
+            let [h00, h10, h01, h11] = basis(u);
+            let r = values[k].to_vec4() - pa * h00 - pb * h01;
+            s11 += (h10 * h10) as f64;
+            s12 += (h10 * h11) as f64;
+            s22 += (h11 * h11) as f64;
+            r1 += r * h10;
+            r2 += r * h11;
+        }
+        let det = s11 * s22 - s12 * s12;
+        let (m11, m12, m22) = ((s22 / det) as f32, (-s12 / det) as f32, (s11 / det) as f32);
+        let out = (r1 * m11 + r2 * m12) / dt;
+        let into = (r1 * m12 + r2 * m22) / dt;
+        (T::from_vec4(out), T::from_vec4(into))
+    }
+
+    /// The segment from key `a` to key `b` at `time`, computed as [`Track::sample`] does.
+    fn value(&self, a: usize, b: usize, tangents: (T, T), time: f32) -> T {
+        let (ta, tb) = (self.source.times[a], self.source.times[b]);
+        let dt = tb - ta;
+        let u = (time - ta) / dt;
+        match self.fit {
+            Fit::Linear => T::lerp_key(self.values[a], self.values[b], u),
             Fit::Hermite => {
-                let (u2, u3, dt) = (u * u, u * u * u, tb - ta);
+                let (u2, u3) = (u * u, u * u * u);
                 let h = [
                     2.0 * u3 - 3.0 * u2 + 1.0,
                     (u3 - 2.0 * u2 + u) * dt,
                     -2.0 * u3 + 3.0 * u2,
                     (u3 - u2) * dt,
                 ];
-                T::hermite(values[a], tangents[a], values[b], tangents[b], h)
+                T::hermite(self.values[a], tangents.0, self.values[b], tangents.1, h)
             }
-        }
-    };
-    let mut keep = vec![false; n];
-    keep[0] = true;
-    keep[n - 1] = true;
-    let mut stack = vec![(0, n - 1)];
-    while let Some((a, b)) = stack.pop() {
-        if b <= a + 1 {
-            continue;
-        }
-        let mut worst = (a + 1, 0.0f32);
-        for k in a..b {
-            let mid = 0.5 * (times[k] + times[k + 1]);
-            let e_mid = error(
-                segment(a, b, mid),
-                T::lerp_key(values[k], values[k + 1], 0.5),
-            );
-            let e_key = if k > a {
-                error(segment(a, b, times[k]), values[k])
-            } else {
-                0.0
-            };
-            let (e, at) = if e_key >= e_mid {
-                (e_key, k)
-            } else {
-                (e_mid, if k > a { k } else { k + 1 })
-            };
-            if e > worst.1 {
-                worst = (at.clamp(a + 1, b - 1), e);
-            }
-        }
-        if worst.1 > tolerance {
-            keep[worst.0] = true;
-            stack.push((a, worst.0));
-            stack.push((worst.0, b));
         }
     }
-    let kept: Vec<usize> = (0..n).filter(|&k| keep[k]).collect();
-    let key_times = kept.iter().map(|&k| times[k]).collect();
-    match fit {
-        Fit::Linear => Track::new(
-            track.joint,
-            Interpolation::Linear,
-            key_times,
-            kept.iter().map(|&k| values[k]).collect(),
-        ),
-        Fit::Hermite => {
-            // Between keys that were neighbours in the original, both tangents are the chord: the
-            // segment stays the original's straight line (and a jump stays a jump).
-            let mut v = Vec::with_capacity(3 * kept.len());
-            for (i, &k) in kept.iter().enumerate() {
-                let before = if i > 0 && kept[i - 1] + 1 == k {
-                    slope(k - 1, k)
-                } else {
-                    tangents[k]
-                };
-                let after = if i + 1 < kept.len() && kept[i + 1] == k + 1 {
-                    slope(k, k + 1)
-                } else {
-                    tangents[k]
-                };
-                v.extend([before, values[k], after]);
+
+    /// Largest error (times `lever`) of the segment at the original keys it spans.
+    fn segment_error(&self, a: usize, b: usize, tangents: (T, T)) -> f32 {
+        (a + 1..b)
+            .map(|k| {
+                T::deviation(
+                    self.value(a, b, tangents, self.source.times[k]),
+                    self.values[k],
+                )
+            })
+            .fold(0.0, f32::max)
+            * self.lever
+    }
+
+    /// The kept segment containing `time`.
+    fn segment(&self, time: f32) -> usize {
+        let times = &self.source.times;
+        let s = self.kept.partition_point(|&k| times[k] <= time);
+        s.saturating_sub(1).min(self.kept.len().saturating_sub(2))
+    }
+
+    /// Unscaled error of the reduced curve at `time` (against the original track there).
+    fn error_at(&self, time: f32) -> f32 {
+        if self.fixed.is_some() {
+            return 0.0;
+        }
+        let s = self.segment(time);
+        let (a, b) = (self.kept[s], self.kept[s + 1]);
+        let mut cursor = 0;
+        let reduced = self.value(
+            a,
+            b,
+            self.tangents[s],
+            time.clamp(self.source.times[a], self.source.times[b]),
+        );
+        T::deviation(reduced, self.source.sample(time, &mut cursor))
+    }
+
+    /// Puts back the original key nearest `time` inside its segment and refits both halves;
+    /// `false` when the segment has no key inside.
+    fn restore(&mut self, time: f32) -> bool {
+        if self.fixed.is_some() {
+            return false;
+        }
+        let s = self.segment(time);
+        let (a, b) = (self.kept[s], self.kept[s + 1]);
+        if b <= a + 1 {
+            return false;
+        }
+        let times = &self.source.times;
+        let k = (a + 1..b)
+            .min_by(|&x, &y| (times[x] - time).abs().total_cmp(&(times[y] - time).abs()))
+            .unwrap_or(a + 1);
+        self.kept.insert(s + 1, k);
+        let (left, right) = (self.fitted(a, k), self.fitted(k, b));
+        self.tangents[s] = left;
+        self.tangents.insert(s + 1, right);
+        true
+    }
+
+    fn track(&self) -> Result<Track<T>> {
+        if let Some(fixed) = &self.fixed {
+            return Ok(fixed.clone());
+        }
+        let times = self.kept.iter().map(|&k| self.source.times[k]).collect();
+        match self.fit {
+            Fit::Linear => Track::new(
+                self.source.joint,
+                Interpolation::Linear,
+                times,
+                self.kept.iter().map(|&k| self.values[k]).collect(),
+            ),
+            Fit::Hermite => {
+                let last = self.tangents.len() - 1;
+                let mut v = Vec::with_capacity(3 * self.kept.len());
+                for (i, &k) in self.kept.iter().enumerate() {
+                    let into = self.tangents[i.saturating_sub(1)].1;
+                    let out = self.tangents[i.min(last)].0;
+                    v.extend([into, self.values[k], out]);
+                }
+                Track::new(self.source.joint, Interpolation::CubicSpline, times, v)
             }
-            Track::new(track.joint, Interpolation::CubicSpline, key_times, v)
+        }
+    }
+}
+
+/// Hermite basis `[h00, h10, h01, h11]` at `u` (tangent terms without the segment duration).
+fn basis(u: f32) -> [f32; 4] {
+    let (u2, u3) = (u * u, u * u * u);
+    [
+        2.0 * u3 - 3.0 * u2 + 1.0,
+        u3 - 2.0 * u2 + u,
+        -2.0 * u3 + 3.0 * u2,
+        u3 - u2,
+    ]
+}
+
+/// Which curve a repair goes to: translation, rotation or scale, and its index.
+#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Which {
+    Translation(usize),
+    Rotation(usize),
+    Scale(usize),
+}
+
+/// All curves of a clip being reduced.
+struct Reducer<'a> {
+    clip: &'a Clip,
+    translations: Vec<Curve<'a, Vec3>>,
+    rotations: Vec<Curve<'a, Quat>>,
+    scales: Vec<Curve<'a, Vec3>>,
+    /// Per joint, its curves.
+    by_joint: Vec<Vec<Which>>,
+}
+
+impl<'a> Reducer<'a> {
+    fn new(clip: &'a Clip, fit: Fit, reach: &[f32], tolerance: f32) -> Self {
+        let lever = |j: u32| reach.get(j as usize).copied().unwrap_or(0.0);
+        let translations: Vec<_> = clip
+            .translations()
+            .iter()
+            .map(|t| Curve::new(t, fit, 1.0, tolerance))
+            .collect();
+        let rotations: Vec<_> = clip
+            .rotations()
+            .iter()
+            .map(|t| Curve::new(t, fit, lever(t.joint), tolerance))
+            .collect();
+        let scales: Vec<_> = clip
+            .scales()
+            .iter()
+            .map(|t| Curve::new(t, fit, lever(t.joint), tolerance))
+            .collect();
+        let mut by_joint = vec![Vec::new(); reach.len()];
+        let joints = translations
+            .iter()
+            .map(|c| c.source.joint)
+            .enumerate()
+            .map(|(i, j)| (j, Which::Translation(i)));
+        let joints = joints.chain(
+            rotations
+                .iter()
+                .enumerate()
+                .map(|(i, c)| (c.source.joint, Which::Rotation(i))),
+        );
+        for (j, which) in joints.chain(
+            scales
+                .iter()
+                .enumerate()
+                .map(|(i, c)| (c.source.joint, Which::Scale(i))),
+        ) {
+            by_joint[j as usize].push(which);
+        }
+        Reducer {
+            clip,
+            translations,
+            rotations,
+            scales,
+            by_joint,
+        }
+    }
+
+    fn reduced(&self) -> Result<Clip> {
+        Clip::new(
+            self.clip.name.clone(),
+            self.by_joint.len(),
+            self.translations
+                .iter()
+                .map(Curve::track)
+                .collect::<Result<_>>()?,
+            self.rotations
+                .iter()
+                .map(Curve::track)
+                .collect::<Result<_>>()?,
+            self.scales
+                .iter()
+                .map(Curve::track)
+                .collect::<Result<_>>()?,
+        )
+    }
+
+    fn error_at(&self, which: Which, time: f32) -> f32 {
+        match which {
+            Which::Translation(i) => self.translations[i].error_at(time),
+            Which::Rotation(i) => self.rotations[i].error_at(time),
+            Which::Scale(i) => self.scales[i].error_at(time),
+        }
+    }
+
+    fn restore(&mut self, which: Which, time: f32) -> bool {
+        match which {
+            Which::Translation(i) => self.translations[i].restore(time),
+            Which::Rotation(i) => self.rotations[i].restore(time),
+            Which::Scale(i) => self.scales[i].restore(time),
+        }
+    }
+
+    fn segment(&self, which: Which, time: f32) -> usize {
+        match which {
+            Which::Translation(i) => self.translations[i].segment(time),
+            Which::Rotation(i) => self.rotations[i].segment(time),
+            Which::Scale(i) => self.scales[i].segment(time),
+        }
+    }
+
+    /// Stage 2: measures the reduced clip by FK at `times` and puts keys back where a joint is
+    /// beyond `tolerance`, until none is. Each round restores, per segment of each curve, the key
+    /// nearest its worst violation.
+    fn repair(
+        &mut self,
+        skeleton: &Skeleton,
+        rest: &[Affine3A],
+        times: &[f32],
+        original: &[Vec3A],
+        tolerance: f32,
+        distance: f32,
+    ) -> Result<Reduction> {
+        let per = points_per_joint(distance);
+        let joints = skeleton.len();
+        loop {
+            let clip = self.reduced()?;
+            let points = model_points(skeleton, &clip, times, distance)?;
+            let mut max_error = 0.0f32;
+            let mut requests: BTreeMap<(Which, usize), (f32, f32)> = BTreeMap::new();
+            for (i, &time) in times.iter().enumerate() {
+                for j in 0..joints {
+                    let at = (i * joints + j) * per;
+                    let e = (at..at + per)
+                        .map(|p| original[p].distance(points[p]))
+                        .fold(0.0, f32::max);
+                    max_error = max_error.max(e);
+                    if e <= tolerance {
+                        continue;
+                    }
+                    // The curve on the chain from the root to `j` that moves it most here.
+                    let mut worst: Option<(f32, Which)> = None;
+                    let mut k = Some(j);
+                    while let Some(a) = k {
+                        let arm = (rest[j].translation - rest[a].translation).length() + distance;
+                        for &which in &self.by_joint[a] {
+                            let lever = match which {
+                                Which::Translation(_) => 1.0,
+                                _ => arm,
+                            };
+                            let c = self.error_at(which, time) * lever;
+                            if c > 0.0 && worst.is_none_or(|(w, _)| c > w) {
+                                worst = Some((c, which));
+                            }
+                        }
+                        k = skeleton.parent(a);
+                    }
+                    if let Some((_, which)) = worst {
+                        let key = (which, self.segment(which, time));
+                        let entry = requests.entry(key).or_insert((e, time));
+                        if e > entry.0 {
+                            *entry = (e, time);
+                        }
+                    }
+                }
+            }
+            let mut restored = false;
+            for (&(which, _), &(_, time)) in requests.iter().rev() {
+                restored |= self.restore(which, time);
+            }
+            if max_error <= tolerance || !restored {
+                let keys_after = key_count(&clip);
+                return Ok(Reduction {
+                    keys_before: key_count(self.clip),
+                    keys_after,
+                    values_after: value_count(&clip),
+                    clip,
+                    max_error,
+                });
+            }
         }
     }
 }
@@ -408,25 +674,36 @@ mod tests {
         )
         .unwrap();
         let clip = Clip::new("swing", 5, vec![], (0..5).map(rot).collect(), vec![still]).unwrap();
-        let r = reduce(&s, &clip, 1e-3, 0.0, Fit::Hermite).unwrap();
-        assert_eq!(r.keys_before, 6 * 241);
-        assert!(
-            r.max_error <= 1e-3 && r.keys_after * 4 < r.keys_before,
-            "{} -> {} keys, {} m",
-            r.keys_before,
-            r.keys_after,
-            r.max_error
-        );
-        // Checked independently of `max_error`: FK of both clips at off-key times.
-        let (mut a, mut b) = (vec![Affine3A::IDENTITY; 5], vec![Affine3A::IDENTITY; 5]);
-        for k in 0..97 {
-            let t = k as f32 / 48.3;
-            local_to_model(&s, &clip.sample_pose(s.rest_pose(), t).unwrap(), &mut a).unwrap();
-            local_to_model(&s, &r.clip.sample_pose(s.rest_pose(), t).unwrap(), &mut b).unwrap();
-            for (x, y) in a.iter().zip(&b) {
-                assert!(x.translation.distance(y.translation) < 1.2e-3);
+        for fit in [Fit::Linear, Fit::Hermite] {
+            let r = reduce(&s, &clip, 1e-3, 0.0, fit).unwrap();
+            assert_eq!(r.keys_before, 6 * 241);
+            assert!(
+                r.max_error <= 1e-3 && r.keys_after * 4 < r.keys_before,
+                "{fit:?}: {} -> {} keys, {} m",
+                r.keys_before,
+                r.keys_after,
+                r.max_error
+            );
+            // Checked independently of `max_error`: FK of both clips at every key time, and
+            // half-way between them with a little more room (the original is linear there).
+            let (mut a, mut b) = (vec![Affine3A::IDENTITY; 5], vec![Affine3A::IDENTITY; 5]);
+            for k in 0..=480 {
+                let t = k as f32 / 240.0;
+                local_to_model(&s, &clip.sample_pose(s.rest_pose(), t).unwrap(), &mut a).unwrap();
+                local_to_model(&s, &r.clip.sample_pose(s.rest_pose(), t).unwrap(), &mut b).unwrap();
+                let limit = if k % 2 == 0 { 1e-3 } else { 1.2e-3 };
+                for (x, y) in a.iter().zip(&b) {
+                    assert!(
+                        x.translation.distance(y.translation) <= limit,
+                        "{fit:?} at {t}"
+                    );
+                }
             }
         }
+        // The smooth swing needs far fewer cubic keys than linear ones.
+        let linear = reduce(&s, &clip, 1e-3, 0.0, Fit::Linear).unwrap();
+        let cubic = reduce(&s, &clip, 1e-3, 0.0, Fit::Hermite).unwrap();
+        assert!(cubic.keys_after * 2 < linear.keys_after);
         assert!(reduce(&s, &clip, 0.0, 0.0, Fit::Linear).is_err());
     }
 }

@@ -1,0 +1,101 @@
+//! Key reduction on every shared BVH capture (issue 5: ≥5× fewer keys at 1 mm maximum
+//! joint-position error). The error is measured here independently of the reducer: both clips
+//! sampled by the ordinary sampler at every original frame, FK, the largest distance between the
+//! two positions of any joint (End Sites included), in metres.
+
+mod common;
+
+use std::time::Instant;
+
+use glam::Affine3A;
+use rigkit::anim::{key_count, reduce, Clip, Fit};
+use rigkit::io::{load, LoadOptions};
+use rigkit::pose::local_to_model;
+use rigkit::Skeleton;
+
+/// CMU's length unit, 1/0.45 inch (0.056444 m), as docs/bench/layers.md states.
+const CMU_METRES: f32 = 0.0254 / 0.45;
+
+/// Largest joint-position distance between the two clips over `times`, by FK.
+fn max_distance(skeleton: &Skeleton, a: &Clip, b: &Clip, times: &[f32]) -> f32 {
+    let mut ma = vec![Affine3A::IDENTITY; skeleton.len()];
+    let mut mb = ma.clone();
+    let mut worst = 0.0f32;
+    for &t in times {
+        local_to_model(
+            skeleton,
+            &a.sample_pose(skeleton.rest_pose(), t).unwrap(),
+            &mut ma,
+        )
+        .unwrap();
+        local_to_model(
+            skeleton,
+            &b.sample_pose(skeleton.rest_pose(), t).unwrap(),
+            &mut mb,
+        )
+        .unwrap();
+        for (x, y) in ma.iter().zip(&mb) {
+            worst = worst.max(x.translation.distance(y.translation));
+        }
+    }
+    worst
+}
+
+#[test]
+fn five_times_fewer_keys_at_one_millimetre_on_every_shared_bvh() {
+    let Some(dir) = common::data_dir() else {
+        return;
+    };
+    let mut files: Vec<_> = std::fs::read_dir(dir.join("bvh"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "bvh"))
+        .collect();
+    files.sort();
+    assert_eq!(files.len(), 8, "the shared data has eight BVH files");
+    println!("file: keys before -> after (ratio), values after (ratio), max error at frames, between frames; linear fit; time");
+    for path in &files {
+        let name = path.file_stem().unwrap().to_string_lossy();
+        let asset = load(
+            path,
+            &LoadOptions {
+                bvh_scale: CMU_METRES,
+            },
+        )
+        .unwrap();
+        let (skeleton, clip) = (&asset.skeleton, &asset.clips[0]);
+        // Every original frame: the BVH keys every channel at every frame.
+        let frames = clip.rotations()[0].times.clone();
+        let between: Vec<f32> = frames.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
+        let start = Instant::now();
+        let r = reduce(skeleton, clip, 1e-3, 0.0, Fit::Hermite).unwrap();
+        let seconds = start.elapsed().as_secs_f32();
+        let linear = reduce(skeleton, clip, 1e-3, 0.0, Fit::Linear).unwrap();
+        let before = key_count(clip);
+        assert_eq!(before, frames.len() * clip.track_count());
+        assert_eq!(r.keys_after, key_count(&r.clip));
+        let at_frames = max_distance(skeleton, clip, &r.clip, &frames);
+        let off_frames = max_distance(skeleton, clip, &r.clip, &between);
+        let linear_error = max_distance(skeleton, clip, &linear.clip, &frames);
+        let ratio = before as f32 / r.keys_after as f32;
+        println!(
+            "{name}: {before} -> {} keys ({ratio:.2}x), {} values ({:.2}x), {:.3} mm at frames, {:.3} mm between; linear {} keys ({:.2}x, {:.3} mm); {:.2} s",
+            r.keys_after,
+            r.values_after,
+            before as f32 / r.values_after as f32,
+            at_frames * 1e3,
+            off_frames * 1e3,
+            linear.keys_after,
+            before as f32 / linear.keys_after as f32,
+            linear_error * 1e3,
+            seconds
+        );
+        assert!(
+            at_frames <= 1e-3 && linear_error <= 1e-3,
+            "{name}: {at_frames} m, linear {linear_error} m"
+        );
+        assert!(ratio >= 5.0, "{name}: only {ratio:.2}x fewer keys");
+        // Three values per cubic key: the stored values shrink too, not only the key count.
+        assert!(r.values_after < before, "{name}");
+    }
+}
