@@ -26,6 +26,7 @@ use glam::{Affine3A, Quat, Vec3, Vec3A, Vec4};
 
 use crate::anim::{Clip, Interpolation, Keyable, SamplingCache, Track};
 use crate::error::{Error, Result};
+use crate::math::Transform;
 use crate::pose::{local_to_model, rest_model_pose};
 use crate::skeleton::Skeleton;
 
@@ -50,7 +51,12 @@ pub struct Reduction {
 }
 
 /// Per-track tolerances of stage 1, as fractions of the tolerance.
-const FIRST_PASS: [f32; 3] = [1.0, 0.6, 0.35];
+/// How much looser than at the original keys the fit is held half-way between them (against the
+/// original's interpolation there, which on jittery capture is itself one guess among many): it
+/// keeps a least-squares cubic from swinging between the keys it fits.
+const BETWEEN: f32 = 3.0;
+
+const FIRST_PASS: [f32; 7] = [1.5, 1.0, 0.8, 0.6, 0.45, 0.35, 0.25];
 
 /// Removes keys from `clip` (over `skeleton`) while every joint stays within `tolerance` metres of
 /// its original model-space position at every original key time; with `distance > 0`, points at
@@ -73,17 +79,21 @@ pub fn reduce(
     let reach = reach(skeleton, &rest, distance);
     let times = key_times(clip);
     let original = model_points(skeleton, clip, &times, distance)?;
-    let mut best: Option<Reduction> = None;
+    let mut best: Option<(Reducer, Reduction)> = None;
     for fraction in FIRST_PASS {
         let mut r = Reducer::new(clip, fit, &reach, tolerance * fraction);
         let reduction = r.repair(skeleton, &rest, &times, &original, tolerance, distance)?;
-        if best.as_ref().is_none_or(|b| {
-            (reduction.keys_after, reduction.values_after) < (b.keys_after, b.values_after)
-        }) {
-            best = Some(reduction);
+        let size = |r: &Reduction| (r.keys_after, r.values_after);
+        if best
+            .as_ref()
+            .is_none_or(|(_, b)| size(&reduction) < size(b))
+        {
+            best = Some((r, reduction));
         }
     }
-    best.ok_or_else(|| Error::invalid("key reduction", "no pass ran"))
+    let (mut r, _) = best.ok_or_else(|| Error::invalid("key reduction", "no pass ran"))?;
+    r.prune(skeleton, &times, &original, tolerance, distance)?;
+    r.repair(skeleton, &rest, &times, &original, tolerance, distance)
 }
 
 /// Keys of all tracks of a clip.
@@ -364,15 +374,27 @@ impl<'a, T: Value> Curve<'a, T> {
 
     /// Largest error (times `lever`) of the segment at the original keys it spans.
     fn segment_error(&self, a: usize, b: usize, tangents: (T, T)) -> f32 {
-        (a + 1..b)
+        let times = &self.source.times;
+        let keys = (a + 1..b)
+            .map(|k| T::deviation(self.value(a, b, tangents, times[k]), self.values[k]))
+            .fold(0.0, f32::max);
+        keys.max(self.between_error(a, b, tangents)) * self.lever
+    }
+
+    /// Largest error half-way between the original keys of the segment, against the original's
+    /// own interpolation there, divided by [`BETWEEN`].
+    fn between_error(&self, a: usize, b: usize, tangents: (T, T)) -> f32 {
+        let times = &self.source.times;
+        (a..b)
             .map(|k| {
+                let t = 0.5 * (times[k] + times[k + 1]);
                 T::deviation(
-                    self.value(a, b, tangents, self.source.times[k]),
-                    self.values[k],
+                    self.value(a, b, tangents, t),
+                    T::lerp_key(self.values[k], self.values[k + 1], 0.5),
                 )
             })
             .fold(0.0, f32::max)
-            * self.lever
+            / BETWEEN
     }
 
     /// The kept segment containing `time`.
@@ -387,16 +409,40 @@ impl<'a, T: Value> Curve<'a, T> {
         if self.fixed.is_some() {
             return 0.0;
         }
+        T::deviation(self.at(time), self.source.sample(time, &mut 0))
+    }
+
+    /// The reduced curve at `time`, as the sampler will give it.
+    fn at(&self, time: f32) -> T {
+        if let Some(fixed) = &self.fixed {
+            return fixed.sample(time, &mut 0);
+        }
         let s = self.segment(time);
         let (a, b) = (self.kept[s], self.kept[s + 1]);
-        let mut cursor = 0;
-        let reduced = self.value(
-            a,
-            b,
-            self.tangents[s],
-            time.clamp(self.source.times[a], self.source.times[b]),
-        );
-        T::deviation(reduced, self.source.sample(time, &mut cursor))
+        let t = time.clamp(self.source.times[a], self.source.times[b]);
+        self.value(a, b, self.tangents[s], t)
+    }
+
+    /// Removes kept key `i` (neither end), joining its two segments into one refitted segment;
+    /// returns what [`Curve::put_back`] needs, or `None` when the joined segment swings too far
+    /// between the original keys.
+    fn remove(&mut self, i: usize, tolerance: f32) -> Option<(usize, (T, T), (T, T))> {
+        let (a, k, b) = (self.kept[i - 1], self.kept[i], self.kept[i + 1]);
+        let joined = self.fitted(a, b);
+        if self.between_error(a, b, joined) * self.lever > tolerance {
+            return None;
+        }
+        let undo = (k, self.tangents[i - 1], self.tangents[i]);
+        self.kept.remove(i);
+        self.tangents.remove(i);
+        self.tangents[i - 1] = joined;
+        Some(undo)
+    }
+
+    fn put_back(&mut self, i: usize, (k, left, right): (usize, (T, T), (T, T))) {
+        self.kept.insert(i, k);
+        self.tangents[i - 1] = left;
+        self.tangents.insert(i, right);
     }
 
     /// Puts back the original key nearest `time` inside its segment and refits both halves;
@@ -566,6 +612,75 @@ impl<'a> Reducer<'a> {
         }
     }
 
+    /// The reduced local pose at `time` (components without a track left as they are).
+    fn pose(&self, time: f32, local: &mut [Transform]) {
+        for c in &self.translations {
+            local[c.source.joint as usize].translation = c.at(time);
+        }
+        for c in &self.rotations {
+            local[c.source.joint as usize].rotation = c.at(time);
+        }
+        for c in &self.scales {
+            local[c.source.joint as usize].scale = c.at(time);
+        }
+    }
+
+    /// Stage 3: tries once more to remove each kept key, joining its two segments, and keeps the
+    /// removal when FK at the original key times of the joined segment stays within `tolerance`.
+    /// Repair left many keys where a first-pass key on another track did the harm; this takes
+    /// back those no longer needed.
+    fn prune(
+        &mut self,
+        skeleton: &Skeleton,
+        times: &[f32],
+        original: &[Vec3A],
+        tolerance: f32,
+        distance: f32,
+    ) -> Result<()> {
+        let per = points_per_joint(distance);
+        let mut local = skeleton.rest_pose().to_vec();
+        let mut model = vec![Affine3A::IDENTITY; skeleton.len()];
+        let mut check = |r: &Reducer, ta: f32, tb: f32| -> Result<bool> {
+            let (lo, hi) = (
+                times.partition_point(|&t| t < ta),
+                times.partition_point(|&t| t <= tb),
+            );
+            for (i, &time) in times.iter().enumerate().take(hi).skip(lo) {
+                local.copy_from_slice(skeleton.rest_pose());
+                r.pose(time, &mut local);
+                local_to_model(skeleton, &local, &mut model)?;
+                let at = i * model.len() * per;
+                for (j, m) in model.iter().enumerate() {
+                    let p = &original[at + j * per..at + (j + 1) * per];
+                    if p[0].distance(m.translation) > tolerance {
+                        return Ok(false);
+                    }
+                    if per > 1 {
+                        let axes = [m.x_axis, m.y_axis, m.z_axis];
+                        for (q, axis) in p[1..].iter().zip(axes) {
+                            if q.distance(m.translation + axis * distance) > tolerance {
+                                return Ok(false);
+                            }
+                        }
+                    }
+                }
+            }
+            Ok(true)
+        };
+        let n = self.translations.len();
+        prune_curves(
+            self,
+            n,
+            |r, c| &mut r.translations[c],
+            &mut check,
+            tolerance,
+        )?;
+        let n = self.rotations.len();
+        prune_curves(self, n, |r, c| &mut r.rotations[c], &mut check, tolerance)?;
+        let n = self.scales.len();
+        prune_curves(self, n, |r, c| &mut r.scales[c], &mut check, tolerance)
+    }
+
     /// Stage 2: measures the reduced clip by FK at `times` and puts keys back where a joint is
     /// beyond `tolerance`, until none is. Each round restores, per segment of each curve, the key
     /// nearest its worst violation.
@@ -639,10 +754,36 @@ impl<'a> Reducer<'a> {
     }
 }
 
+/// [`Reducer::prune`] over one kind of curve, reached through `curve`.
+fn prune_curves<'a, T: Value>(
+    r: &mut Reducer<'a>,
+    count: usize,
+    curve: for<'r> fn(&'r mut Reducer<'a>, usize) -> &'r mut Curve<'a, T>,
+    check: &mut dyn FnMut(&Reducer<'a>, f32, f32) -> Result<bool>,
+    tolerance: f32,
+) -> Result<()> {
+    for c in 0..count {
+        let mut i = 1;
+        while i + 1 < curve(r, c).kept.len() {
+            let cv = curve(r, c);
+            let times = &cv.source.times;
+            let (ta, tb) = (times[cv.kept[i - 1]], times[cv.kept[i + 1]]);
+            let Some(undo) = cv.remove(i, tolerance) else {
+                i += 1;
+                continue;
+            };
+            if !check(r, ta, tb)? {
+                curve(r, c).put_back(i, undo);
+                i += 1;
+            }
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::math::Transform;
     use crate::skeleton::JointDef;
 
     #[test]
