@@ -99,3 +99,41 @@ fn five_times_fewer_keys_at_one_millimetre_on_every_shared_bvh() {
         assert!(r.values_after < before, "{name}");
     }
 }
+
+/// The reduced clip is an ordinary clip: cubic-spline tracks that glTF stores as CUBICSPLINE
+/// samplers. Written to .glb and read back, it plays the same joint positions (and stays within
+/// the tolerance of the capture).
+#[test]
+fn reduced_clip_round_trips_through_gltf() {
+    let Some(path) = common::data_file("bvh/cmu_131_01_start_walk_stop.bvh") else {
+        return;
+    };
+    let mut asset = load(
+        &path,
+        &LoadOptions {
+            bvh_scale: CMU_METRES,
+        },
+    )
+    .unwrap();
+    let original = asset.clips[0].clone();
+    let r = reduce(&asset.skeleton, &original, 1e-3, 0.0, Fit::Hermite).unwrap();
+    assert!(r
+        .clip
+        .rotations()
+        .iter()
+        .any(|t| t.interpolation == rigkit::anim::Interpolation::CubicSpline));
+    asset.clips = vec![r.clip.clone()];
+    let dir = std::env::temp_dir().join(format!("rigkit-reduce-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("reduced.glb");
+    rigkit::io::save(&out, &asset, None, 1.0 / 120.0).unwrap();
+    let back = load(&out, &LoadOptions::default()).unwrap();
+    let clip = &back.clips[0];
+    assert_eq!(key_count(clip), r.keys_after);
+    let frames = original.rotations()[0].times.clone();
+    // Same joint order after the round trip (glTF keeps the skeleton's nodes).
+    assert_eq!(back.skeleton.names(), asset.skeleton.names());
+    assert!(max_distance(&asset.skeleton, &r.clip, clip, &frames) < 1e-5);
+    assert!(max_distance(&asset.skeleton, &original, clip, &frames) <= 1e-3 + 1e-5);
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -30,7 +30,8 @@ pub struct Args {
     /// Key reduction tolerance, metres of joint position.
     #[arg(long, default_value_t = 0.001)]
     tolerance: f32,
-    /// Factor for BVH offsets and positions (CMU files: 0.056444 for metres).
+    /// Metres per BVH file unit (CMU captures: 0.056444, i.e. 1/0.45 inch). BVH files carry no
+    /// unit, so `--op reduce` on a BVH file requires it.
     #[arg(long)]
     scale: Option<f32>,
     #[arg(long)]
@@ -48,6 +49,18 @@ fn samples(clip: &Clip, rest: &[Transform], joint: usize) -> rigkit::Result<Vec<
 }
 
 pub fn run(args: Args) -> CmdResult {
+    let bvh = args
+        .file
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("bvh"));
+    if bvh && args.scale.is_none() && matches!(args.op, Op::Reduce) {
+        return Err(rigkit::Error::invalid(
+            format!("{}", args.file.display()),
+            "--op reduce measures its tolerance in metres and a BVH file has no unit: pass \
+             --scale (metres per file unit; the CMU captures use 0.056444)",
+        )
+        .into());
+    }
     let asset = super::load(&args.file, args.scale)?;
     let clip = asset.clip(&args.clip)?;
     let joint = asset.skeleton.resolve(&args.joint)?;
@@ -55,8 +68,12 @@ pub fn run(args: Args) -> CmdResult {
     let (after, title) = match args.op {
         Op::Reduce => {
             let r = reduce(&asset.skeleton, clip, args.tolerance, 0.0, Fit::Hermite)?;
+            let unit = args
+                .scale
+                .filter(|_| bvh)
+                .map_or(String::new(), |s| format!(" (file unit = {s} m)"));
             let title = format!(
-                "{} '{}': key reduction at {} mm: {} -> {} keys ({:.1}x), max error {:.3} mm",
+                "{} '{}': key reduction at {} mm{unit}: {} -> {} keys ({:.1}x), max joint error {:.3} mm",
                 clip.name,
                 args.joint,
                 args.tolerance * 1000.0,
