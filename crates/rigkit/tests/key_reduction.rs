@@ -7,8 +7,8 @@ mod common;
 
 use std::time::Instant;
 
-use glam::Affine3A;
-use rigkit::anim::{key_count, reduce, Clip, Fit};
+use glam::{Affine3A, Quat, Vec3, Vec4};
+use rigkit::anim::{key_count, reduce, Clip, Fit, Interpolation, Keyable, Track};
 use rigkit::io::{load, LoadOptions};
 use rigkit::pose::local_to_model;
 use rigkit::Skeleton;
@@ -39,6 +39,50 @@ fn max_distance(skeleton: &Skeleton, a: &Clip, b: &Clip, times: &[f32]) -> f32 {
         }
     }
     worst
+}
+
+/// The unreduced clip with every key kept, joined by Catmull-Rom cubics (central-difference
+/// tangents) instead of linearly: how far two reasonable readings of the same keys disagree
+/// between frames, the scale for the reduced clip's error there.
+fn catmull_rom(clip: &Clip, joints: usize) -> Clip {
+    fn cubic<T: Keyable>(
+        t: &Track<T>,
+        sub: impl Fn(T, T, f32) -> T,
+        align: impl Fn(T, T) -> T,
+    ) -> Track<T> {
+        let n = t.times.len();
+        let mut v = t.values.clone();
+        for k in 1..n {
+            v[k] = align(v[k - 1], v[k]);
+        }
+        let mut out = Vec::with_capacity(3 * n);
+        for k in 0..n {
+            let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
+            let m = sub(
+                v[b],
+                v[a],
+                1.0 / (t.times[b] - t.times[a]).max(f32::MIN_POSITIVE),
+            );
+            out.extend([m, v[k], m]);
+        }
+        Track::new(t.joint, Interpolation::CubicSpline, t.times.clone(), out).unwrap()
+    }
+    let vec = |t: &Track<Vec3>| cubic(t, |b, a, s| (b - a) * s, |_, v| v);
+    let quat = |t: &Track<Quat>| {
+        cubic(
+            t,
+            |b, a, s| Quat::from_vec4((Vec4::from(b) - Vec4::from(a)) * s),
+            |p, v| if p.dot(v) < 0.0 { -v } else { v },
+        )
+    };
+    Clip::new(
+        "catmull-rom",
+        joints,
+        clip.translations().iter().map(vec).collect(),
+        clip.rotations().iter().map(quat).collect(),
+        clip.scales().iter().map(vec).collect(),
+    )
+    .unwrap()
 }
 
 #[test]
@@ -77,14 +121,16 @@ fn five_times_fewer_keys_at_one_millimetre_on_every_shared_bvh() {
         let at_frames = max_distance(skeleton, clip, &r.clip, &frames);
         let off_frames = max_distance(skeleton, clip, &r.clip, &between);
         let linear_error = max_distance(skeleton, clip, &linear.clip, &frames);
+        let ambiguity = max_distance(skeleton, clip, &catmull_rom(clip, skeleton.len()), &between);
         let ratio = before as f32 / r.keys_after as f32;
         println!(
-            "{name}: {before} -> {} keys ({ratio:.2}x), {} values ({:.2}x), {:.3} mm at frames, {:.3} mm between; linear {} keys ({:.2}x, {:.3} mm); {:.2} s",
+            "{name}: {before} -> {} keys ({ratio:.2}x), {} values ({:.2}x), {:.3} mm at frames, {:.3} mm between (all keys as Catmull-Rom: {:.3} mm); linear {} keys ({:.2}x, {:.3} mm); {:.2} s",
             r.keys_after,
             r.values_after,
             before as f32 / r.values_after as f32,
             at_frames * 1e3,
             off_frames * 1e3,
+            ambiguity * 1e3,
             linear.keys_after,
             before as f32 / linear.keys_after as f32,
             linear_error * 1e3,
@@ -121,7 +167,7 @@ fn reduced_clip_round_trips_through_gltf() {
         .clip
         .rotations()
         .iter()
-        .any(|t| t.interpolation == rigkit::anim::Interpolation::CubicSpline));
+        .any(|t| t.interpolation == Interpolation::CubicSpline));
     asset.clips = vec![r.clip.clone()];
     let dir = std::env::temp_dir().join(format!("rigkit-reduce-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
