@@ -2,23 +2,26 @@
 //! clip puts it, measured in model space at every original key time (as ozz-animation's optimiser
 //! and engine compressors measure it), so that a hip rotation counts for the whole leg below it.
 //!
-//! Two stages:
+//! Three stages:
 //! 1. Each linear track is decimated greedily: a segment grows from its first key for as long as
-//!    the fitted curve stays within a per-track tolerance at every original key it replaces.
-//!    Errors are in metres: translation directly, rotation and scale times the joint's reach (the
-//!    farthest rest-pose descendant, plus `distance` for the skin around it). With
-//!    [`Fit::Hermite`] each segment is a cubic through its two end keys whose two tangents are
-//!    fitted by least squares to the keys in between: glTF CUBICSPLINE keys carry separate in and
-//!    out tangents, so every segment is fitted on its own, and on noisy capture the fit averages the
-//!    noise that tangents taken from the samples (central differences) would amplify.
+//!    the fitted curve stays within a per-track tolerance at every original key it replaces (and
+//!    within [`BETWEEN`] times that half-way between them). Errors are in metres: translation
+//!    directly, rotation and scale times the joint's reach (the farthest rest-pose descendant,
+//!    plus `distance` for the skin around it). With [`Fit::Hermite`] each segment is a cubic
+//!    through its two end keys whose two tangents are fitted by least squares to the keys in
+//!    between: glTF CUBICSPLINE keys carry separate in and out tangents, so every segment is
+//!    fitted on its own, and on noisy capture the fit averages the jitter that tangents taken
+//!    from the samples (central differences) would amplify.
 //! 2. Errors add up along a chain, so the whole skeleton is then measured by FK of the reduced
 //!    clip through the ordinary sampler; wherever a joint is beyond the tolerance, the track that
 //!    contributes most there (its own error times its lever to that joint) gets back the original
 //!    key nearest that time, and the segments beside it are refitted, until no joint is beyond.
-//!    Stage 1 runs at a few per-track tolerances (fractions of the tolerance); the result with the
-//!    fewest keys wins.
+//!    Stage 1 runs at several per-track tolerances ([`FIRST_PASS`]); the fewest keys win.
+//! 3. Every kept key is tried once more (its two segments joined and refitted) and stays out when
+//!    FK over the joined span holds; stage 2 then measures again through the sampler.
 //!
-//! Step tracks lose only repeated keys; cubic-spline tracks are kept as they are.
+//! Step tracks lose only repeated keys, constant tracks keep one key, cubic-spline tracks are
+//! kept as they are.
 
 use std::collections::BTreeMap;
 
@@ -50,12 +53,12 @@ pub struct Reduction {
     pub max_error: f32,
 }
 
-/// Per-track tolerances of stage 1, as fractions of the tolerance.
 /// How much looser than at the original keys the fit is held half-way between them (against the
 /// original's interpolation there, which on jittery capture is itself one guess among many): it
 /// keeps a least-squares cubic from swinging between the keys it fits.
 const BETWEEN: f32 = 3.0;
 
+/// Per-track tolerances of stage 1, as fractions of the tolerance.
 const FIRST_PASS: [f32; 7] = [1.5, 1.0, 0.8, 0.6, 0.45, 0.35, 0.25];
 
 /// Removes keys from `clip` (over `skeleton`) while every joint stays within `tolerance` metres of
@@ -220,6 +223,9 @@ impl Value for Quat {
         }
     }
 }
+
+/// What [`Curve::put_back`] needs to undo [`Curve::remove`]: the key and the two segments' tangents.
+type Undo<T> = (usize, (T, T), (T, T));
 
 /// One track being reduced: the original keys (quaternions on one hemisphere), the kept ones and
 /// each kept segment's (out, in) tangents per second. `fixed` tracks are output as they are.
@@ -426,7 +432,7 @@ impl<'a, T: Value> Curve<'a, T> {
     /// Removes kept key `i` (neither end), joining its two segments into one refitted segment;
     /// returns what [`Curve::put_back`] needs, or `None` when the joined segment swings too far
     /// between the original keys.
-    fn remove(&mut self, i: usize, tolerance: f32) -> Option<(usize, (T, T), (T, T))> {
+    fn remove(&mut self, i: usize, tolerance: f32) -> Option<Undo<T>> {
         let (a, k, b) = (self.kept[i - 1], self.kept[i], self.kept[i + 1]);
         let joined = self.fitted(a, b);
         if self.between_error(a, b, joined) * self.lever > tolerance {
@@ -439,7 +445,7 @@ impl<'a, T: Value> Curve<'a, T> {
         Some(undo)
     }
 
-    fn put_back(&mut self, i: usize, (k, left, right): (usize, (T, T), (T, T))) {
+    fn put_back(&mut self, i: usize, (k, left, right): Undo<T>) {
         self.kept.insert(i, k);
         self.tangents[i - 1] = left;
         self.tangents.insert(i, right);
@@ -845,6 +851,25 @@ mod tests {
         let linear = reduce(&s, &clip, 1e-3, 0.0, Fit::Linear).unwrap();
         let cubic = reduce(&s, &clip, 1e-3, 0.0, Fit::Hermite).unwrap();
         assert!(cubic.keys_after * 2 < linear.keys_after);
+        // Skin points 0.2 m along each joint's axes are held too: the leaf's own rotation counts.
+        let skin = reduce(&s, &clip, 1e-3, 0.2, Fit::Hermite).unwrap();
+        assert!(skin.keys_after > cubic.keys_after && skin.keys_after * 3 < skin.keys_before);
+        let (mut a, mut b) = (vec![Affine3A::IDENTITY; 5], vec![Affine3A::IDENTITY; 5]);
+        for &t in &times {
+            local_to_model(&s, &clip.sample_pose(s.rest_pose(), t).unwrap(), &mut a).unwrap();
+            local_to_model(
+                &s,
+                &skin.clip.sample_pose(s.rest_pose(), t).unwrap(),
+                &mut b,
+            )
+            .unwrap();
+            for (x, y) in a.iter().zip(&b) {
+                for axis in [Vec3A::X, Vec3A::Y, Vec3A::Z] {
+                    let d = x.transform_point3a(axis * 0.2) - y.transform_point3a(axis * 0.2);
+                    assert!(d.length() <= 1e-3, "skin point at {t}");
+                }
+            }
+        }
         assert!(reduce(&s, &clip, 0.0, 0.0, Fit::Linear).is_err());
     }
 }
