@@ -410,9 +410,14 @@ impl<'a, T: Value> Curve<'a, T> {
         s.saturating_sub(1).min(self.kept.len().saturating_sub(2))
     }
 
-    /// Unscaled error of the reduced curve at `time` (against the original track there).
+    /// Unscaled error of the reduced curve at `time` (against the original track there); 0 where
+    /// no original key could be put back (fixed tracks, segments between neighbouring keys).
     fn error_at(&self, time: f32) -> f32 {
         if self.fixed.is_some() {
+            return 0.0;
+        }
+        let s = self.segment(time);
+        if self.kept[s + 1] == self.kept[s] + 1 {
             return 0.0;
         }
         T::deviation(self.at(time), self.source.sample(time, &mut 0))
