@@ -117,6 +117,32 @@ pub(super) trait Kernel: Sync {
     fn blend4(&self, joints: &[u16], weights: &[f32], width: usize) -> [Self::Blend; 4] {
         std::array::from_fn(|i| self.blend(&joints[i * width..(i + 1) * width], &weights[i * width..(i + 1) * width]))
     }
+
+    /// Skins a block with AVX2: [`block`] compiled for AVX2 + FMA unless a kernel has a wider
+    /// version. `W` is the influence width, 0 when only known at run time.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn block_avx2<const W: usize>(&self, b: Block<'_>)
+    where
+        Self: Sized,
+    {
+        block_avx2::<Self, W>(self, b)
+    }
+}
+
+/// The slices of one block of vertices: `width` influences per vertex; `normals` and
+/// `out_normals` are empty when there are no normals.
+pub(super) struct Block<'a> {
+    pub width: usize,
+    pub joints: &'a [u16],
+    pub weights: &'a [f32],
+    pub positions: &'a [Vec3],
+    pub out_positions: &'a mut [Vec3],
+    pub normals: &'a [Vec3],
+    pub out_normals: &'a mut [Vec3],
 }
 
 struct Buffers<'a> {
@@ -128,9 +154,10 @@ struct Buffers<'a> {
 }
 
 impl Buffers<'_> {
-    /// Dispatches on the width: 4 and 8 get their own compiled loop, others the generic one.
+    /// Dispatches on the width: 3, 4 and 8 get their own compiled loop, others the generic one.
     fn run<K: Kernel>(self, kernel: &K) {
         match self.influences.width() {
+            3 => self.run_width::<K, 3>(kernel),
             4 => self.run_width::<K, 4>(kernel),
             8 => self.run_width::<K, 8>(kernel),
             _ => self.run_width::<K, 0>(kernel),
@@ -139,94 +166,79 @@ impl Buffers<'_> {
 
     /// `W == 0` means the width is only known at run time.
     fn run_width<K: Kernel, const W: usize>(self, kernel: &K) {
-        let width = if W == 0 { self.influences.width() } else { W };
+        let width = self.influences.width();
         let joints = self.influences.joints().par_chunks(BLOCK * width);
         let weights = self.influences.weights().par_chunks(BLOCK * width);
         let positions = self.positions.par_chunks(BLOCK);
         let out_positions = self.out_positions.par_chunks_mut(BLOCK);
         let blocks = joints.zip(weights).zip(positions).zip(out_positions);
+        let run = |b: Block<'_>| dispatch::<K, W>(kernel, b);
         if self.normals.is_empty() {
-            blocks.for_each(|(((js, ws), ps), out)| dispatch(kernel, width, js, ws, ps, out, &[], &mut []));
+            blocks.for_each(|(((joints, weights), positions), out_positions)| {
+                run(Block { width, joints, weights, positions, out_positions, normals: &[], out_normals: &mut [] })
+            });
         } else {
             let normals = self.normals.par_chunks(BLOCK).zip(self.out_normals.par_chunks_mut(BLOCK));
-            blocks
-                .zip(normals)
-                .for_each(|((((js, ws), ps), out), (ns, out_n))| block(kernel, width, js, ws, ps, out, ns, out_n));
+            blocks.zip(normals).for_each(|((((joints, weights), positions), out_positions), (normals, out_normals))| {
+                run(Block { width, joints, weights, positions, out_positions, normals, out_normals })
+            });
         }
     }
 }
 
-/// Runs [`block`] compiled for AVX2 + FMA when the CPU has them (the default build targets
-/// plain x86-64, SSE2), else as built.
-#[allow(clippy::too_many_arguments)]
+/// Runs the kernel's AVX2 block when the CPU has AVX2 and FMA (the default build targets plain
+/// x86-64, SSE2), else [`block`] as built.
 #[inline(always)]
-fn dispatch<K: Kernel>(
-    kernel: &K,
-    width: usize,
-    js: &[u16],
-    ws: &[f32],
-    ps: &[Vec3],
-    out: &mut [Vec3],
-    ns: &[Vec3],
-    out_n: &mut [Vec3],
-) {
+fn dispatch<K: Kernel, const W: usize>(kernel: &K, b: Block<'_>) {
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
         // SAFETY: the features were just detected.
-        unsafe { block_avx2(kernel, width, js, ws, ps, out, ns, out_n) };
+        unsafe { kernel.block_avx2::<W>(b) };
         return;
     }
-    block(kernel, width, js, ws, ps, out, ns, out_n)
+    block::<K, W>(kernel, b)
 }
 
+/// [`block`] compiled for AVX2 + FMA.
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA.
 #[cfg(target_arch = "x86_64")]
-#[allow(clippy::too_many_arguments)]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn block_avx2<K: Kernel>(
-    kernel: &K,
-    width: usize,
-    js: &[u16],
-    ws: &[f32],
-    ps: &[Vec3],
-    out: &mut [Vec3],
-    ns: &[Vec3],
-    out_n: &mut [Vec3],
-) {
-    block(kernel, width, js, ws, ps, out, ns, out_n)
+pub(super) unsafe fn block_avx2<K: Kernel, const W: usize>(kernel: &K, b: Block<'_>) {
+    block::<K, W>(kernel, b)
 }
 
-/// One block: groups of four vertices through [`Kernel::blend4`], then the rest one by one.
-/// `ns` and `out_n` are empty when there are no normals.
-#[allow(clippy::too_many_arguments)]
+/// One block: groups of four vertices through [`Kernel::blend4`]; when the count is not a
+/// multiple of four, the last group is the block's last four vertices (recomputing up to three,
+/// with the same result), so that every vertex of a block of four or more takes the same
+/// arithmetic. Blocks of fewer than four vertices go one by one.
 #[inline(always)]
-fn block<K: Kernel>(
-    kernel: &K,
-    width: usize,
-    js: &[u16],
-    ws: &[f32],
-    ps: &[Vec3],
-    out: &mut [Vec3],
-    ns: &[Vec3],
-    out_n: &mut [Vec3],
-) {
-    let groups = ps.len() / 4;
-    for g in 0..groups {
-        let (v, e) = (4 * g, 4 * g * width);
-        let b = kernel.blend4(&js[e..e + 4 * width], &ws[e..e + 4 * width], width);
-        for (i, b) in b.iter().enumerate() {
-            out[v + i] = K::point(b, Vec3A::from(ps[v + i])).into();
-        }
-        if !ns.is_empty() {
-            for (i, b) in b.iter().enumerate() {
-                out_n[v + i] = K::normal(b, Vec3A::from(ns[v + i])).into();
+pub(super) fn block<K: Kernel, const W: usize>(kernel: &K, b: Block<'_>) {
+    let width = if W == 0 { b.width } else { W };
+    let (js, ws, ps, out, ns, out_n) = (b.joints, b.weights, b.positions, b.out_positions, b.normals, b.out_normals);
+    let n = ps.len();
+    if n < 4 {
+        for v in 0..n {
+            let blend = kernel.blend(&js[v * width..(v + 1) * width], &ws[v * width..(v + 1) * width]);
+            out[v] = K::point(&blend, Vec3A::from(ps[v])).into();
+            if !ns.is_empty() {
+                out_n[v] = K::normal(&blend, Vec3A::from(ns[v])).into();
             }
         }
+        return;
     }
-    for v in 4 * groups..ps.len() {
-        let b = kernel.blend(&js[v * width..(v + 1) * width], &ws[v * width..(v + 1) * width]);
-        out[v] = K::point(&b, Vec3A::from(ps[v])).into();
+    let last = (n % 4 != 0).then_some(n - 4);
+    for v in (0..n / 4).map(|g| 4 * g).chain(last) {
+        let e = v * width;
+        let blend = kernel.blend4(&js[e..e + 4 * width], &ws[e..e + 4 * width], width);
+        for (i, m) in blend.iter().enumerate() {
+            out[v + i] = K::point(m, Vec3A::from(ps[v + i])).into();
+        }
         if !ns.is_empty() {
-            out_n[v] = K::normal(&b, Vec3A::from(ns[v])).into();
+            for (i, m) in blend.iter().enumerate() {
+                out_n[v + i] = K::normal(m, Vec3A::from(ns[v + i])).into();
+            }
         }
     }
 }
@@ -237,29 +249,51 @@ mod tests {
     use crate::perf::SkinningWorkload;
     use crate::skin::{dual_quat::DqPalette, linear::Linear, rigid::Rigid};
 
-    /// Rust does not fuse multiplies and adds on its own, so the AVX2 build must give the bits of
-    /// the baseline build (which CPUs without AVX2 run, and this test otherwise never would).
+    /// Rust does not fuse multiplies and adds on its own, and the 8-lane DQS does the 4-lane
+    /// blend's operations in its order, so the AVX2 build must give the bits of the baseline build
+    /// (which CPUs without AVX2 run, and this test otherwise never would), for every block length.
     #[test]
     fn avx2_build_gives_the_bits_of_the_baseline_build() {
         if !(std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")) {
             return;
         }
-        fn compare<K: Kernel>(k: &K, w: &SkinningWorkload) {
-            let (n, width) = (w.vertex_count(), w.influences.width());
-            let (js, ws) = (w.influences.joints(), w.influences.weights());
-            let run = |avx2: bool| {
-                let (mut p, mut q) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]);
-                if avx2 {
-                    // SAFETY: detected above.
-                    unsafe { block_avx2(k, width, js, ws, &w.positions, &mut p, &w.normals, &mut q) }
-                } else {
-                    block(k, width, js, ws, &w.positions, &mut p, &w.normals, &mut q)
-                }
-                [p, q].map(|v| v.iter().flat_map(|x| x.to_array().map(f32::to_bits)).collect::<Vec<_>>())
+        /// Output bits of one block of the first `len` vertices, with width `W` (0: run time).
+        fn bits<K: Kernel, const W: usize>(k: &K, w: &SkinningWorkload, len: usize, avx2: bool) -> [Vec<u32>; 2] {
+            let width = w.influences.width();
+            let (mut p, mut q) = (vec![Vec3::ZERO; len], vec![Vec3::ZERO; len]);
+            let b = Block {
+                width,
+                joints: &w.influences.joints()[..len * width],
+                weights: &w.influences.weights()[..len * width],
+                positions: &w.positions[..len],
+                out_positions: &mut p,
+                normals: &w.normals[..len],
+                out_normals: &mut q,
             };
-            assert!(run(true) == run(false));
+            if avx2 {
+                // SAFETY: detected by the caller.
+                unsafe { k.block_avx2::<W>(b) }
+            } else {
+                block::<K, W>(k, b)
+            }
+            [p, q].map(|v| v.iter().flat_map(|x| x.to_array().map(f32::to_bits)).collect())
         }
-        for width in [3, 4] {
+        fn compare<K: Kernel>(k: &K, w: &SkinningWorkload) {
+            let width = w.influences.width();
+            // Every way a block can end: lengths around the 4- and 8-vertex groups.
+            for len in [w.vertex_count(), 1, 3, 4, 5, 7, 8, 9, 12, 15, 16, 17] {
+                let base = bits::<K, 0>(k, w, len, false);
+                let fixed = match width {
+                    3 => [bits::<K, 3>(k, w, len, false), bits::<K, 3>(k, w, len, true)],
+                    4 => [bits::<K, 4>(k, w, len, false), bits::<K, 4>(k, w, len, true)],
+                    8 => [bits::<K, 8>(k, w, len, false), bits::<K, 8>(k, w, len, true)],
+                    _ => [bits::<K, 0>(k, w, len, true), bits::<K, 0>(k, w, len, true)],
+                };
+                assert!(bits::<K, 0>(k, w, len, true) == base, "{len} vertices of width {width}, run-time width");
+                assert!(fixed[0] == base && fixed[1] == base, "{len} vertices of width {width}");
+            }
+        }
+        for width in [3, 4, 5, 8] {
             let mut w = SkinningWorkload::new(1003, width, 64).unwrap();
             compare(&Linear { palette: &w.palette }, &w);
             compare(&Rigid { palette: &w.palette }, &w);

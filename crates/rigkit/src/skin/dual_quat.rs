@@ -13,6 +13,8 @@
 use glam::{Affine3A, Mat3A, Mat4, Quat, Vec3A, Vec4};
 
 use super::deform::Kernel;
+#[cfg(target_arch = "x86_64")]
+use super::deform::Block;
 use crate::math::DualQuat;
 
 /// Largest deviation of `Mᵀ M` from the identity for which `M` counts as a rotation.
@@ -200,6 +202,13 @@ impl Kernel for RigidDq<'_> {
     #[inline(always)]
     fn blend4(&self, joints: &[u16], weights: &[f32], width: usize) -> [Affine3A; 4] {
         blend_rigid4(self.dq, joints, weights, width)
+    }
+
+    /// Eight vertices per register (`dual_quat_avx2`), with the bits of the 4-lane blend.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn block_avx2<const W: usize>(&self, b: Block<'_>) {
+        super::dual_quat_avx2::rigid_block::<W>(self, self.dq, b)
     }
 
     #[inline(always)]

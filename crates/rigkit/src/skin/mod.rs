@@ -4,6 +4,8 @@
 mod auto_weights;
 mod deform;
 mod dual_quat;
+#[cfg(target_arch = "x86_64")]
+mod dual_quat_avx2;
 mod influences;
 mod linear;
 mod palette;

@@ -1,0 +1,198 @@
+//! Dual quaternion skinning of a rigid palette, eight vertices per AVX2 register.
+//!
+//! Each lane does exactly the operations of the 4-lane blend in `dual_quat.rs` and of
+//! `RigidDq::point` / `RigidDq::normal`, in the same order and without fused multiply-adds, so the
+//! output has the bits of the baseline (SSE2) build. What changes is the data movement: the
+//! quaternions of eight vertices go into lanes with one 4×4 transpose per register half, and
+//! positions and normals are read and written in lanes (three blends and a permute per
+//! coordinate), so no per-vertex matrix is ever assembled.
+
+use std::arch::x86_64::*;
+
+use super::deform::{block, Block};
+use super::dual_quat::RigidDq;
+use crate::math::DualQuat;
+
+/// Skins one block with a rigid dual quaternion palette; `W` is the influence width (0: only
+/// known at run time). Blocks of fewer than eight vertices take the 4-lane path, which gives the
+/// same bits.
+///
+/// # Safety
+/// The CPU must have AVX2. Joint indices must be below `dq.len()` (they are bounds-checked
+/// anyway).
+#[target_feature(enable = "avx2")]
+pub(super) unsafe fn rigid_block<const W: usize>(kernel: &RigidDq<'_>, dq: &[DualQuat], b: Block<'_>) {
+    let width = if W == 0 { b.width } else { W };
+    let n = b.positions.len();
+    if n < 8 {
+        return block::<RigidDq<'_>, W>(kernel, b);
+    }
+    let (js, ws) = (b.joints, b.weights);
+    let (ps, out) = (b.positions.as_ptr() as *const f32, b.out_positions.as_mut_ptr() as *mut f32);
+    let (ns, out_n) = (b.normals.as_ptr() as *const f32, b.out_normals.as_mut_ptr() as *mut f32);
+    let normals = !b.normals.is_empty();
+    // As in `block`: a count that is not a multiple of eight ends with the last eight vertices.
+    let last = (n % 8 != 0).then_some(n - 8);
+    for v in (0..n / 8).map(|g| 8 * g).chain(last) {
+        let m = blend8::<W>(dq, &js[v * width..(v + 8) * width], &ws[v * width..(v + 8) * width], width);
+        // SAFETY: `v + 8 <= n`, and every buffer holds `n` vertices of three floats.
+        let [px, py, pz] = load_xyz(ps.add(3 * v));
+        store_xyz(out.add(3 * v), m.point(px, py, pz));
+        if normals {
+            let [nx, ny, nz] = load_xyz(ns.add(3 * v));
+            store_xyz(out_n.add(3 * v), m.vector(nx, ny, nz));
+        }
+    }
+}
+
+/// Eight blended rigid motions, one per lane: rotation matrix `r[row][col]` and translation.
+struct Motion8 {
+    r: [[__m256; 3]; 3],
+    t: [__m256; 3],
+}
+
+impl Motion8 {
+    /// `R p + t`, each row summed as glam's `Mat3A * Vec3A` does: `((r0 x + r1 y) + r2 z) + t`.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn point(&self, x: __m256, y: __m256, z: __m256) -> [__m256; 3] {
+        let v = self.vector(x, y, z);
+        [0, 1, 2].map(|i| _mm256_add_ps(v[i], self.t[i]))
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn vector(&self, x: __m256, y: __m256, z: __m256) -> [__m256; 3] {
+        self.r.map(|row| {
+            _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(row[0], x), _mm256_mul_ps(row[1], y)), _mm256_mul_ps(row[2], z))
+        })
+    }
+}
+
+/// The running-sum blend of `blend_rigid4` and its conversion to a matrix, for eight vertices.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn blend8<const W: usize>(dq: &[DualQuat], joints: &[u16], weights: &[f32], width: usize) -> Motion8 {
+    // Influence `k` of the eight vertices: real and dual parts with components in lanes.
+    let quats = |k: usize| {
+        let q = |i: usize| &dq[joints[i * width + k] as usize];
+        let real = |i: usize| {
+            let (lo, hi) = (q(i), q(i + 4));
+            _mm256_insertf128_ps::<1>(
+                _mm256_castps128_ps256(_mm_loadu_ps(&lo.real as *const _ as *const f32)),
+                _mm_loadu_ps(&hi.real as *const _ as *const f32),
+            )
+        };
+        let dual = |i: usize| {
+            let (lo, hi) = (q(i), q(i + 4));
+            _mm256_insertf128_ps::<1>(
+                _mm256_castps128_ps256(_mm_loadu_ps(&lo.dual as *const _ as *const f32)),
+                _mm_loadu_ps(&hi.dual as *const _ as *const f32),
+            )
+        };
+        (transpose4(real(0), real(1), real(2), real(3)), transpose4(dual(0), dual(1), dual(2), dual(3)))
+    };
+    // Weights of influence `k` in lanes: by transposes when the width is a multiple of four
+    // (eight rows of four consecutive weights), else one by one.
+    let mut by_transpose = [_mm256_setzero_ps(); 8];
+    if W == 4 || W == 8 {
+        for c in 0..W / 4 {
+            let row = |i: usize| {
+                let (lo, hi) = (&weights[i * W + 4 * c..][..4], &weights[(i + 4) * W + 4 * c..][..4]);
+                _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(_mm_loadu_ps(lo.as_ptr())), _mm_loadu_ps(hi.as_ptr()))
+            };
+            let t = transpose4(row(0), row(1), row(2), row(3));
+            by_transpose[4 * c..4 * c + 4].copy_from_slice(&t);
+        }
+    }
+    let weight = |k: usize| {
+        if W == 4 || W == 8 {
+            by_transpose[k]
+        } else {
+            let w = |i: usize| weights[i * width + k];
+            _mm256_setr_ps(w(0), w(1), w(2), w(3), w(4), w(5), w(6), w(7))
+        }
+    };
+    let (mul, add, sub) = (|a, b| _mm256_mul_ps(a, b), |a, b| _mm256_add_ps(a, b), |a, b| _mm256_sub_ps(a, b));
+
+    let ([qx, qy, qz, qw], [ex, ey, ez, ew]) = quats(0);
+    let w = weight(0);
+    let [mut rx, mut ry, mut rz, mut rw] = [mul(qx, w), mul(qy, w), mul(qz, w), mul(qw, w)];
+    let [mut dx, mut dy, mut dz, mut dw] = [mul(ex, w), mul(ey, w), mul(ez, w), mul(ew, w)];
+    let sign = _mm256_set1_ps(-0.0);
+    for k in 1..width {
+        let ([qx, qy, qz, qw], [ex, ey, ez, ew]) = quats(k);
+        let dot = add(add(mul(rx, qx), mul(ry, qy)), add(mul(rz, qz), mul(rw, qw)));
+        // copysign(weight, dot), as glam's Vec4::copysign.
+        let w = _mm256_or_ps(_mm256_and_ps(dot, sign), _mm256_andnot_ps(sign, weight(k)));
+        (rx, ry, rz, rw) = (add(rx, mul(qx, w)), add(ry, mul(qy, w)), add(rz, mul(qz, w)), add(rw, mul(qw, w)));
+        (dx, dy, dz, dw) = (add(dx, mul(ex, w)), add(dy, mul(ey, w)), add(dz, mul(ez, w)), add(dw, mul(ew, w)));
+    }
+    // rigid_motion, lane-wise.
+    let s = _mm256_div_ps(_mm256_set1_ps(2.0), add(add(mul(rx, rx), mul(ry, ry)), add(mul(rz, rz), mul(rw, rw))));
+    let (xs, ys, zs) = (mul(rx, s), mul(ry, s), mul(rz, s));
+    let (xx, xy, xz) = (mul(rx, xs), mul(rx, ys), mul(rx, zs));
+    let (yy, yz, zz) = (mul(ry, ys), mul(ry, zs), mul(rz, zs));
+    let (wx, wy, wz) = (mul(rw, xs), mul(rw, ys), mul(rw, zs));
+    let one = _mm256_set1_ps(1.0);
+    let t = [
+        mul(add(sub(mul(dx, rw), mul(rx, dw)), sub(mul(ry, dz), mul(rz, dy))), s),
+        mul(add(sub(mul(dy, rw), mul(ry, dw)), sub(mul(rz, dx), mul(rx, dz))), s),
+        mul(add(sub(mul(dz, rw), mul(rz, dw)), sub(mul(rx, dy), mul(ry, dx))), s),
+    ];
+    let r = [
+        [sub(one, add(yy, zz)), sub(xy, wz), add(xz, wy)],
+        [add(xy, wz), sub(one, add(xx, zz)), sub(yz, wx)],
+        [sub(xz, wy), add(yz, wx), sub(one, add(xx, yy))],
+    ];
+    Motion8 { r, t }
+}
+
+/// Transposes four rows of `[a | b]` 4-vectors into the components: lane `i` of result `c` is
+/// row `i`'s component `c` (lanes 0–3 from the `a` halves, 4–7 from the `b` halves).
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn transpose4(r0: __m256, r1: __m256, r2: __m256, r3: __m256) -> [__m256; 4] {
+    let (t0, t1) = (_mm256_unpacklo_ps(r0, r1), _mm256_unpackhi_ps(r0, r1));
+    let (t2, t3) = (_mm256_unpacklo_ps(r2, r3), _mm256_unpackhi_ps(r2, r3));
+    [
+        _mm256_shuffle_ps::<0x44>(t0, t2),
+        _mm256_shuffle_ps::<0xEE>(t0, t2),
+        _mm256_shuffle_ps::<0x44>(t1, t3),
+        _mm256_shuffle_ps::<0xEE>(t1, t3),
+    ]
+}
+
+// Eight packed `[x, y, z]` are three registers a, b, c. Coordinate x of vertex l is float 3l: it
+// sits at positions 0, 3, 6 of a, 1, 4, 7 of b and 2, 5 of c, so one blend of the three gathers
+// every x, and one permute puts them in vertex order; likewise y and z with shifted masks.
+const AT_147: i32 = 0b1001_0010;
+const AT_25: i32 = 0b0010_0100;
+const AT_036: i32 = 0b0100_1001;
+
+/// Loads eight packed points as x, y, z in lanes.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn load_xyz(p: *const f32) -> [__m256; 3] {
+    let (a, b, c) = (_mm256_loadu_ps(p), _mm256_loadu_ps(p.add(8)), _mm256_loadu_ps(p.add(16)));
+    let x = _mm256_blend_ps::<AT_25>(_mm256_blend_ps::<AT_147>(a, b), c);
+    let y = _mm256_blend_ps::<AT_036>(_mm256_blend_ps::<AT_25>(a, b), c);
+    let z = _mm256_blend_ps::<AT_147>(_mm256_blend_ps::<AT_036>(a, b), c);
+    [
+        _mm256_permutevar8x32_ps(x, _mm256_setr_epi32(0, 3, 6, 1, 4, 7, 2, 5)),
+        _mm256_permutevar8x32_ps(y, _mm256_setr_epi32(1, 4, 7, 2, 5, 0, 3, 6)),
+        _mm256_permutevar8x32_ps(z, _mm256_setr_epi32(2, 5, 0, 3, 6, 1, 4, 7)),
+    ]
+}
+
+/// Stores x, y, z in lanes as eight packed points (the inverse of [`load_xyz`]).
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn store_xyz(p: *mut f32, [x, y, z]: [__m256; 3]) {
+    let x = _mm256_permutevar8x32_ps(x, _mm256_setr_epi32(0, 3, 6, 1, 4, 7, 2, 5));
+    let y = _mm256_permutevar8x32_ps(y, _mm256_setr_epi32(5, 0, 3, 6, 1, 4, 7, 2));
+    let z = _mm256_permutevar8x32_ps(z, _mm256_setr_epi32(2, 5, 0, 3, 6, 1, 4, 7));
+    _mm256_storeu_ps(p, _mm256_blend_ps::<AT_25>(_mm256_blend_ps::<AT_147>(x, y), z));
+    _mm256_storeu_ps(p.add(8), _mm256_blend_ps::<AT_25>(_mm256_blend_ps::<AT_147>(z, x), y));
+    _mm256_storeu_ps(p.add(16), _mm256_blend_ps::<AT_25>(_mm256_blend_ps::<AT_147>(y, z), x));
+}
