@@ -3,6 +3,8 @@
 use glam::{Affine3A, Mat3A, Vec3A};
 
 use super::deform::Kernel;
+#[cfg(target_arch = "x86_64")]
+use super::deform::Block;
 
 pub(super) struct Linear<'a> {
     pub palette: &'a [Affine3A],
@@ -27,6 +29,13 @@ impl Kernel for Linear<'_> {
             t += m.translation * w;
         }
         Affine3A { matrix3: Mat3A::from_cols(x, y, z), translation: t }
+    }
+
+    /// Two 256-bit multiply-adds per influence (`linear_avx2`), with the bits of this blend.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn block_avx2<const W: usize>(&self, b: Block<'_>) {
+        super::linear_avx2::block::<W>(self.palette, b)
     }
 
     #[inline(always)]

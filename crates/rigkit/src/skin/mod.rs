@@ -8,6 +8,8 @@ mod dual_quat;
 mod dual_quat_avx2;
 mod influences;
 mod linear;
+#[cfg(target_arch = "x86_64")]
+mod linear_avx2;
 mod palette;
 mod rigid;
 
