@@ -75,6 +75,12 @@ fn check_shape(name: &str, dims: &[usize], shape: &[Option<usize>]) -> PyResult<
 
 /// Checks that every value is finite, naming the argument and the first bad element.
 pub fn check_finite(name: &str, data: &[f32]) -> PyResult<()> {
+    // A branch-free pass over the exponent bits (all ones for inf and NaN) vectorises; the
+    // search for the culprit only runs when there is one.
+    let exponent = 0x7f80_0000;
+    if data.iter().fold(0u32, |bad, v| bad | ((v.to_bits() & exponent == exponent) as u32)) == 0 {
+        return Ok(());
+    }
     match data.iter().position(|v| !v.is_finite()) {
         Some(i) => Err(PyValueError::new_err(format!("{name}: element {i} is not finite ({})", data[i]))),
         None => Ok(()),

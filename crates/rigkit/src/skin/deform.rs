@@ -2,7 +2,7 @@
 //! influence width, and runs it over fixed-size vertex blocks in parallel.
 
 use glam::{Affine3A, Vec3, Vec3A};
-use rayon::prelude::*;
+use std::sync::Mutex;
 
 use super::Influences;
 use crate::error::{check_len, Error, Result};
@@ -165,24 +165,48 @@ impl Buffers<'_> {
     }
 
     /// `W == 0` means the width is only known at run time.
+    ///
+    /// The calling thread skins blocks itself and `threads - 1` tasks spawned on the current rayon
+    /// pool join it, each taking the next block until none is left. So a caller outside the pool
+    /// (Python, a game loop) starts at once instead of handing the job over and sleeping until it
+    /// is done, and a busy core only delays the blocks it has already taken.
     fn run_width<K: Kernel, const W: usize>(self, kernel: &K) {
         let width = self.influences.width();
-        let joints = self.influences.joints().par_chunks(BLOCK * width);
-        let weights = self.influences.weights().par_chunks(BLOCK * width);
-        let positions = self.positions.par_chunks(BLOCK);
-        let out_positions = self.out_positions.par_chunks_mut(BLOCK);
-        let blocks = joints.zip(weights).zip(positions).zip(out_positions);
-        let run = |b: Block<'_>| dispatch::<K, W>(kernel, b);
-        if self.normals.is_empty() {
-            blocks.for_each(|(((joints, weights), positions), out_positions)| {
-                run(Block { width, joints, weights, positions, out_positions, normals: &[], out_normals: &mut [] })
+        let normals = self.normals.chunks(BLOCK).map(Some).chain(std::iter::repeat_with(|| None));
+        let out_normals = self.out_normals.chunks_mut(BLOCK).map(Some).chain(std::iter::repeat_with(|| None));
+        let blocks = self
+            .influences
+            .joints()
+            .chunks(BLOCK * width)
+            .zip(self.influences.weights().chunks(BLOCK * width))
+            .zip(self.positions.chunks(BLOCK).zip(self.out_positions.chunks_mut(BLOCK)))
+            .zip(normals.zip(out_normals))
+            .map(|(((joints, weights), (positions, out_positions)), (normals, out_normals))| Block {
+                width,
+                joints,
+                weights,
+                positions,
+                out_positions,
+                normals: normals.unwrap_or(&[]),
+                out_normals: out_normals.unwrap_or(&mut []),
             });
-        } else {
-            let normals = self.normals.par_chunks(BLOCK).zip(self.out_normals.par_chunks_mut(BLOCK));
-            blocks.zip(normals).for_each(|((((joints, weights), positions), out_positions), (normals, out_normals))| {
-                run(Block { width, joints, weights, positions, out_positions, normals, out_normals })
-            });
-        }
+        let count = self.positions.len().div_ceil(BLOCK);
+        let next = Mutex::new(blocks);
+        let work = || loop {
+            // A kernel cannot panic on checked buffers; if one did, the others still finish.
+            let block = next.lock().unwrap_or_else(|e| e.into_inner()).next();
+            match block {
+                Some(b) => dispatch::<K, W>(kernel, b),
+                None => break,
+            }
+        };
+        let helpers = (rayon::current_num_threads() - 1).min(count - 1);
+        rayon::in_place_scope(|s| {
+            for _ in 0..helpers {
+                s.spawn(|_| work());
+            }
+            work();
+        });
     }
 }
 

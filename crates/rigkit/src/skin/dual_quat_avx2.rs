@@ -92,9 +92,12 @@ unsafe fn blend8<const W: usize>(dq: &[DualQuat], joints: &[u16], weights: &[f32
         };
         (transpose4(real(0), real(1), real(2), real(3)), transpose4(dual(0), dual(1), dual(2), dual(3)))
     };
-    // Weights of influence `k` in lanes: by transposes when the width is a multiple of four
-    // (eight rows of four consecutive weights), else one by one.
+    // Weights of influence `k` in lanes: for widths 4 and 8 by transposes (eight rows of four
+    // consecutive weights), for width 3 as packed points are read, else one by one.
     let mut by_transpose = [_mm256_setzero_ps(); 8];
+    if W == 3 {
+        by_transpose[..3].copy_from_slice(&load_xyz(weights.as_ptr()));
+    }
     if W == 4 || W == 8 {
         for c in 0..W / 4 {
             let row = |i: usize| {
@@ -106,7 +109,7 @@ unsafe fn blend8<const W: usize>(dq: &[DualQuat], joints: &[u16], weights: &[f32
         }
     }
     let weight = |k: usize| {
-        if W == 4 || W == 8 {
+        if W == 3 || W == 4 || W == 8 {
             by_transpose[k]
         } else {
             let w = |i: usize| weights[i * width + k];
