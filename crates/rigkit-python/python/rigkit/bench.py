@@ -6,7 +6,9 @@ validating the joints and weights on every call.
 
     python -m rigkit.bench [--repeat N]
 
-Prints vertices per second (median of N runs) and the ratios. libigl is optional (PyPI
+Every row computes positions only from the same weights. The rows of a case take turns sample
+by sample (so on a shared machine they see the same load); prints vertices per second at the
+median and the best sample, and the same-run ratios to the issue's targets. libigl is optional (PyPI
 ``libigl==2.5.1`` has both ``igl.lbs_matrix`` and ``igl.dqs``); without it its rows are skipped.
 """
 
@@ -93,18 +95,30 @@ def einsum_lbs(palette, joints, weights, positions):
     return np.einsum("vij,vj->vi", blended[:, :3, :3], positions) + blended[:, :3, 3]
 
 
-def _median_rate(fn, vertices, repeat):
-    fn()
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
+def _interleaved(fns, repeat, sample_seconds=0.002):
+    """Times every function of ``fns`` ({name: fn}) in turns, ``repeat`` samples each of about
+    ``sample_seconds``, so that on a shared machine all see the same load. Returns
+    ``{name: (median seconds per call, best seconds per call)}``."""
+    calls = {}
+    for name, fn in fns.items():
         fn()
-        times.append(time.perf_counter() - t0)
-    return vertices / statistics.median(times)
+        t0, n = time.perf_counter(), 0
+        while time.perf_counter() - t0 < sample_seconds / 4 or n == 0:
+            fn()
+            n += 1
+        calls[name] = 4 * n
+    times = {name: [] for name in fns}
+    for _ in range(repeat):
+        for name, fn in fns.items():
+            t0 = time.perf_counter()
+            for _ in range(calls[name]):
+                fn()
+            times[name].append((time.perf_counter() - t0) / calls[name])
+    return {name: (statistics.median(t), min(t)) for name, t in times.items()}
 
 
 def run(repeat=15):
-    """Measures every row; returns ``{(case, name): vertices_per_second}``."""
+    """Measures every row; returns ``{(case, name): (median, best) vertices per second}``."""
     try:
         import igl
     except ImportError:
@@ -114,22 +128,34 @@ def run(repeat=15):
                                      "mesh 65,536 v / 64 joints / 4 infl.": large_mesh()}.items():
         n = len(pos)
         bound = skin.Influences(idx, w)
-        rows[(case, "rigkit lbs")] = _median_rate(lambda: bound.skin(pal, pos, method="lbs"), n, repeat)
-        rows[(case, "rigkit dqs")] = _median_rate(lambda: bound.skin(pal, pos, method="dqs"), n, repeat)
-        rows[(case, "rigkit lbs, unbound")] = _median_rate(lambda: skin.lbs(pal, idx, w, pos), n, repeat)
-        rows[(case, "numpy einsum lbs")] = _median_rate(lambda: einsum_lbs(pal, idx, w, pos), n, max(3, repeat // 3))
+        # Positions only everywhere, the same weights: the computation libigl's product does.
+        fns = {
+            "rigkit lbs": lambda: bound.skin(pal, pos, method="lbs"),
+            "rigkit dqs": lambda: bound.skin(pal, pos, method="dqs"),
+            "rigkit lbs, unbound": lambda: skin.lbs(pal, idx, w, pos),
+            "numpy einsum lbs": lambda: einsum_lbs(pal, idx, w, pos),
+        }
         if igl is not None:
             dense = np.zeros((n, len(pal)))
             np.put_along_axis(dense, idx, w, axis=1)
             v64 = pos.astype(np.float64)
             m = igl.lbs_matrix(v64, dense)
             t = np.concatenate([pal[j, :3, :].T for j in range(len(pal))], 0).astype(np.float64)
-            rows[(case, "libigl lbs_matrix product")] = _median_rate(lambda: m @ t, n, repeat)
+            fns["libigl lbs_matrix product"] = lambda: m @ t
             if hasattr(igl, "dqs") and w.shape[1] == len(pal):
                 vq = np.ascontiguousarray(_quaternions_xyzw(pal))
                 vt = pal[:, :3, 3].astype(np.float64)
-                rows[(case, "libigl 2.5 dqs")] = _median_rate(lambda: igl.dqs(v64, dense, vq, vt), n, max(3, repeat // 3))
+                fns["libigl 2.5 dqs"] = lambda: igl.dqs(v64, dense, vq, vt)
+        for name, (median, best) in _interleaved(fns, repeat).items():
+            rows[(case, name)] = (n / median, n / best)
     return rows
+
+
+# Issue 3's targets: rigkit LBS at least libigl's product and 10x numpy einsum, DQS 5x igl.dqs;
+# igl.dqs ran at 20 M vertices/s on the cylinder when the issue was written (its anchor).
+IGL_DQS_ANCHOR = 20e6
+TARGETS = [("rigkit lbs", "libigl lbs_matrix product", 1.0), ("rigkit lbs", "numpy einsum lbs", 10.0),
+           ("rigkit dqs", "libigl 2.5 dqs", 5.0)]
 
 
 def _quaternions_xyzw(palette):
@@ -150,17 +176,30 @@ def _quaternions_xyzw(palette):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--repeat", type=int, default=15, help="timed runs per row (median reported)")
+    parser.add_argument("--repeat", type=int, default=15, help="timed samples per row (median and best reported)")
     args = parser.parse_args(argv)
+    try:
+        with open("/proc/loadavg") as f:
+            load = " ".join(f.read().split()[:3])
+    except OSError:
+        load = "unknown"
+    print(f"rigkit.bench: {args.repeat} interleaved samples per row, positions only; load average {load}")
     rows = run(args.repeat)
-    cases = sorted({c for c, _ in rows})
-    for case in cases:
-        base = rows.get((case, "rigkit lbs"))
+    for case in sorted({c for c, _ in rows}):
+        base = rows[(case, "rigkit lbs")][0]
         print(f"\n{case}")
-        print(f"  {'implementation':<28} {'M vertices/s':>13} {'rigkit lbs is':>15}")
-        for (c, name), rate in rows.items():
+        print(f"  {'implementation':<28} {'M vertices/s median (best)':>27} {'rigkit lbs is':>14}")
+        for (c, name), (median, best) in rows.items():
             if c == case:
-                print(f"  {name:<28} {rate / 1e6:13.1f} {base / rate:14.2f}x")
+                print(f"  {name:<28} {median / 1e6:15.1f} ({best / 1e6:6.1f}) {base / median:13.2f}x")
+        for ours, theirs, target in TARGETS:
+            if (case, theirs) in rows:
+                (m, b), (tm, tb) = rows[(case, ours)], rows[(case, theirs)]
+                verdict = "pass" if m / tm >= target else "FAIL"
+                print(f"  {ours} / {theirs}: {m / tm:.2f}x median, {b / tb:.2f}x best (target >= {target:g}x): {verdict}")
+        if (case, "libigl 2.5 dqs") in rows:
+            m, b = rows[(case, "rigkit dqs")]
+            print(f"  rigkit dqs / the issue's igl.dqs anchor ({IGL_DQS_ANCHOR / 1e6:g} M/s): {m / IGL_DQS_ANCHOR:.2f}x median")
 
 
 if __name__ == "__main__":
