@@ -4,8 +4,12 @@
 mod auto_weights;
 mod deform;
 mod dual_quat;
+#[cfg(target_arch = "x86_64")]
+mod dual_quat_avx2;
 mod influences;
 mod linear;
+#[cfg(target_arch = "x86_64")]
+mod linear_avx2;
 mod palette;
 mod rigid;
 
