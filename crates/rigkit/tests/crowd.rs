@@ -3,7 +3,9 @@
 //! quality bar measured against RVO2 2.0.3's figures on this machine.
 
 use glam::Vec2;
-use rigkit::crowd::metrics::{polarisation, MetricParams, Metrics};
+use rigkit::crowd::metrics::{
+    connected_groups, group_polarisation, polarisation, MetricParams, Metrics,
+};
 use rigkit::crowd::obstacles::Obstacles;
 use rigkit::crowd::orca::OrcaParams;
 use rigkit::crowd::scenarios::{self, Options};
@@ -133,7 +135,10 @@ fn symmetric_encounters_never_deadlock() {
     add(&mut sim, Vec2::new(5.0, 0.0), Vec2::new(-5.0, 0.0));
     let r = run(&mut sim, tol, 400);
     assert_eq!(r.arrived, 2, "head-on: {r:?}");
-    assert!(r.max_time_ratio < 2.0 && r.overlap_pair_steps[1] == 0, "head-on: {r:?}");
+    assert!(
+        r.max_time_ratio < 2.0 && r.overlap_pair_steps[1] == 0,
+        "head-on: {r:?}"
+    );
 
     // Four-way crossing: three agents from each side, all through the centre.
     let mut sim = orca_sim(params, 0.1);
@@ -230,7 +235,10 @@ fn deterministic_across_threads() {
             for _ in 0..60 {
                 sc.sim.step().unwrap();
             }
-            (sc.sim.agents.position.clone(), sc.sim.agents.velocity.clone())
+            (
+                sc.sim.agents.position.clone(),
+                sc.sim.agents.velocity.clone(),
+            )
         };
         let (a, b) = (state(1), state(2));
         assert!(
@@ -278,6 +286,92 @@ fn flock_aligns_without_overlap() {
     assert_eq!(r.overlap_pair_steps[0], 0, "{r:?}");
 }
 
+/// Brute-force groups for the check of `connected_groups`: every pair within `radius` merged,
+/// groups as sorted index sets, in any order.
+fn brute_groups(p: &[Vec2], radius: f32) -> Vec<Vec<usize>> {
+    let mut label: Vec<usize> = (0..p.len()).collect();
+    let mut changed = true;
+    while changed {
+        changed = false;
+        for i in 0..p.len() {
+            for j in 0..p.len() {
+                if (p[i] - p[j]).length() <= radius && label[j] < label[i] {
+                    label[i] = label[j];
+                    changed = true;
+                }
+            }
+        }
+    }
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for l in 0..p.len() {
+        let g: Vec<usize> = (0..p.len()).filter(|&i| label[i] == l).collect();
+        if !g.is_empty() {
+            groups.push(g);
+        }
+    }
+    groups.sort();
+    groups
+}
+
+/// 1,000 boids from random positions in a square and headings uniform over the circle
+/// (polarisation ~0): they split into two to seven flocks heading different ways (the plain
+/// polarisation of the whole swarm then means little), so alignment is measured per connected
+/// flock (boids linked by chains within the alignment radius), weighted by flock size. From
+/// 20 s to 75 s it stays above 0.9 (0.95–0.99 once formed) for five seeds, and no two boids
+/// ever overlap. Not every start is this quick: seed 6 keeps two patches joined, at ~0.7, until
+/// ~50 s.
+#[test]
+#[cfg_attr(debug_assertions, ignore = "release only")]
+fn swarm_from_random_start_forms_aligned_flocks() {
+    for seed in 1..=5 {
+        let mut sc = scenarios::build(
+            "swarm",
+            &Options {
+                agents: 1000,
+                model: None,
+                seed,
+                threads: 1,
+            },
+        )
+        .unwrap();
+        let link = match sc.sim.params().model {
+            Model::Boids(b) => b.alignment.radius,
+            _ => unreachable!("the swarm is boids"),
+        };
+        let start = polarisation(&sc.sim.agents.velocity);
+        assert!(start < 0.15, "seed {seed}: starts disordered: {start}");
+        let mut m = Metrics::new(&sc.sim, sc.metrics);
+        m.observe(&sc.sim);
+        let mut flocks = 0;
+        for step in 1..=1500 {
+            sc.sim.step().unwrap();
+            m.observe(&sc.sim);
+            if step >= 400 && step % 50 == 0 {
+                let groups = connected_groups(&sc.sim.agents.position, link);
+                let p = group_polarisation(&sc.sim.agents.velocity, &groups);
+                assert!(
+                    p > 0.9,
+                    "seed {seed} step {step}: polarisation within flocks {p}"
+                );
+                flocks = groups.len();
+                if step % 500 == 0 {
+                    let mut sorted = groups.clone();
+                    sorted.sort();
+                    assert_eq!(
+                        sorted,
+                        brute_groups(&sc.sim.agents.position, link),
+                        "seed {seed}"
+                    );
+                }
+            }
+        }
+        assert!(flocks <= 8, "seed {seed}: {flocks} flocks");
+        let r = m.report(&sc.sim);
+        assert_eq!(r.overlap_pair_steps[0], 0, "seed {seed}: {r:?}");
+        println!("seed {seed}: {flocks} flocks at 75 s, start polarisation {start:.3}");
+    }
+}
+
 fn lone(behaviour: Behaviour, p: Vec2, v: Vec2) -> Sim {
     let mut sim = Sim::new(SimParams {
         dt: 0.05,
@@ -310,7 +404,12 @@ fn lone(behaviour: Behaviour, p: Vec2, v: Vec2) -> Sim {
 /// interception time t* (|q0 + u t* − p0| = s t*, closed form), and sooner than plain seek.
 #[test]
 fn pursuit_intercepts() {
-    let (p0, q0, u, s) = (Vec2::ZERO, Vec2::new(10.0, 0.0), Vec2::new(0.0, 1.0), 1.5f32);
+    let (p0, q0, u, s) = (
+        Vec2::ZERO,
+        Vec2::new(10.0, 0.0),
+        Vec2::new(0.0, 1.0),
+        1.5f32,
+    );
     // (u·u − s²) t² + 2 (d·u) t + d·d = 0 with d = q0 − p0.
     let d = q0 - p0;
     let (a, b, c) = (u.dot(u) - s * s, 2.0 * d.dot(u), d.dot(d));
@@ -362,14 +461,24 @@ fn pursuit_intercepts() {
         }
         sim.time()
     };
-    assert!(pursue <= t_star * 1.1, "pursuit {pursue} s vs optimal {t_star} s");
+    assert!(
+        pursue <= t_star * 1.1,
+        "pursuit {pursue} s vs optimal {t_star} s"
+    );
     assert!(pursue < seek_time, "pursuit {pursue} s, seek {seek_time} s");
 }
 
 #[test]
 fn arrive_stops_at_target() {
     let target = Vec2::new(6.0, -3.0);
-    let mut sim = lone(Behaviour::Arrive { target, slowing: 2.0 }, Vec2::ZERO, Vec2::ZERO);
+    let mut sim = lone(
+        Behaviour::Arrive {
+            target,
+            slowing: 2.0,
+        },
+        Vec2::ZERO,
+        Vec2::ZERO,
+    );
     for _ in 0..400 {
         sim.step().unwrap();
     }
@@ -380,7 +489,11 @@ fn arrive_stops_at_target() {
 #[test]
 fn flee_and_evade_increase_distance() {
     let from = Vec2::new(1.0, 0.5);
-    let mut sim = lone(Behaviour::Flee { from, panic: 20.0 }, Vec2::ZERO, Vec2::ZERO);
+    let mut sim = lone(
+        Behaviour::Flee { from, panic: 20.0 },
+        Vec2::ZERO,
+        Vec2::ZERO,
+    );
     let mut last = (sim.agents.position[0] - from).length();
     for _ in 0..100 {
         sim.step().unwrap();
@@ -528,7 +641,10 @@ fn leader_following_and_wander() {
     }
     let turns: Vec<f32> = headings
         .windows(2)
-        .map(|w| (w[1] - w[0] + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU) - std::f32::consts::PI)
+        .map(|w| {
+            (w[1] - w[0] + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU)
+                - std::f32::consts::PI
+        })
         .collect();
     assert!(turns.iter().any(|t| t.abs() > 1e-3) && turns.iter().all(|t| t.abs() < 0.2));
     assert!((sim.agents.velocity[0].length() - 1.5).abs() < 0.05);
@@ -561,7 +677,11 @@ fn agents_yield_to_moving_obstacles_and_can_be_removed() {
         })
         .unwrap();
     for k in -3..=3 {
-        add(&mut sim, Vec2::new(k as f32 * 1.2, 0.0), Vec2::new(k as f32 * 1.2, 0.0));
+        add(
+            &mut sim,
+            Vec2::new(k as f32 * 1.2, 0.0),
+            Vec2::new(k as f32 * 1.2, 0.0),
+        );
     }
     for step in 0..200 {
         if step == 100 {
@@ -615,5 +735,8 @@ fn bad_input_is_an_error() {
         })
         .unwrap();
     assert!(sim.step().is_err());
-    assert!("boids".parse::<scenarios::ModelKind>().is_ok() && "rvo".parse::<scenarios::ModelKind>().is_err());
+    assert!(
+        "boids".parse::<scenarios::ModelKind>().is_ok()
+            && "rvo".parse::<scenarios::ModelKind>().is_err()
+    );
 }

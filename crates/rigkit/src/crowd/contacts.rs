@@ -57,13 +57,25 @@ impl Contacts {
                     k += 1;
                 }
             });
+            // By index: the pushes then add up in an order independent of the grid's cells.
+            slots[..k].sort_unstable();
             k as u8
         };
-        par_each(pool, &mut self.candidates, &mut self.count, MAX_CONTACTS, gather);
+        par_each(
+            pool,
+            &mut self.candidates,
+            &mut self.count,
+            MAX_CONTACTS,
+            gather,
+        );
 
         for _ in 0..sweeps {
             let (pos, radius, resp) = (&agents.position, &agents.radius, &agents.responsibility);
-            let walls = if obstacles.is_empty() { None } else { Some(obstacles) };
+            let walls = if obstacles.is_empty() {
+                None
+            } else {
+                Some(obstacles)
+            };
             let (cand, count) = (&self.candidates, &self.count);
             let push = |i: usize| -> Vec2 {
                 let p = pos[i];
@@ -112,14 +124,19 @@ impl Contacts {
 /// Moves a disc of radius `r` at `p` out of the obstacle edges it overlaps.
 pub fn push_out(obstacles: &Obstacles, mut p: Vec2, r: f32) -> Vec2 {
     for e in 0..obstacles.point.len() {
-        let (a, b) = (obstacles.point[e], obstacles.point[obstacles.next[e] as usize]);
+        let (a, b) = (
+            obstacles.point[e],
+            obstacles.point[obstacles.next[e] as usize],
+        );
         let d2 = segment_distance_sq(p, a, b);
         // Edges face right: only the side the agent is on (or on the edge itself) pushes.
         if d2 < r * r && (b - a).perp_dot(p - a) <= 0.0 {
             let ab = b - a;
             let t = ((p - a).dot(ab) / ab.length_squared().max(1e-12)).clamp(0.0, 1.0);
             let c = a + t * ab;
-            let away = (p - c).try_normalize().unwrap_or(-ab.perp().normalize_or_zero());
+            let away = (p - c)
+                .try_normalize()
+                .unwrap_or(-ab.perp().normalize_or_zero());
             p = c + away * r;
         }
     }

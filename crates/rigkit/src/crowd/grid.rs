@@ -23,12 +23,29 @@ pub struct Grid {
     points: Vec<Vec2>,
     index: Vec<u32>,
     bucket_of: Vec<u32>,
+    cursor: Vec<u32>,
 }
 
 #[inline]
 fn cell_coords(p: Vec2, inv_cell: f32) -> (i32, i32) {
     // `as` saturates, so far-away or non-finite points land in an edge cell instead of panicking.
-    ((p.x * inv_cell).floor() as i32, (p.y * inv_cell).floor() as i32)
+    // Floor by hand: without SSE4.1 `f32::floor` is a library call.
+    let floor = |x: f32| {
+        let t = x as i32;
+        t - ((t as f32) > x) as i32
+    };
+    (floor(p.x * inv_cell), floor(p.y * inv_cell))
+}
+
+/// The larger of two numbers, one instruction (`f32::max` spends three on NaN, which cannot
+/// occur here or only makes a cell be scanned).
+#[inline]
+fn max(a: f32, b: f32) -> f32 {
+    if a > b {
+        a
+    } else {
+        b
+    }
 }
 
 #[inline]
@@ -38,46 +55,66 @@ fn cell_key(cx: i32, cy: i32) -> u64 {
 
 impl Grid {
     /// Rebuilds the grid over `points` with square cells of side `cell` (clamped to be positive).
+    ///
+    /// Cells as wide as the query range beat finer ones even in a dense jam (~20 agents in a
+    /// 15 m cell): with the k-th distance known from the previous step a query scans one to
+    /// four cells, and each cell costs a hash and a bucket lookup.
     pub fn build(&mut self, points: &[Vec2], cell: f32) {
-        let cell = if cell.is_finite() && cell > 1e-6 { cell } else { 1.0 };
+        let cell = if cell.is_finite() && cell > 1e-6 {
+            cell
+        } else {
+            1.0
+        };
         let n = points.len();
         let buckets = (2 * n).next_power_of_two().max(16);
-        self.cell = cell;
-        self.inv_cell = 1.0 / cell;
         self.shift = 64 - buckets.trailing_zeros();
-        self.start.clear();
-        self.start.resize(buckets + 1, 0);
-        self.bucket_of.clear();
+        self.count_cells(points, cell, buckets);
+        for b in 0..buckets {
+            self.start[b + 1] += self.start[b];
+        }
+        // Scatter in agent order: stable, hence deterministic.
         self.keys.resize(n, 0);
         self.points.resize(n, Vec2::ZERO);
         self.index.resize(n, 0);
+        self.cursor.clear();
+        self.cursor.extend_from_slice(&self.start[..buckets]);
+        for (i, (&p, &b)) in points.iter().zip(&self.bucket_of).enumerate() {
+            let slot = self.cursor[b as usize] as usize;
+            self.cursor[b as usize] += 1;
+            let (cx, cy) = cell_coords(p, self.inv_cell);
+            self.keys[slot] = cell_key(cx, cy);
+            self.points[slot] = p;
+            self.index[slot] = i as u32;
+        }
+    }
+
+    /// Sets the cell size and counts the points of each bucket into `start[b + 1]`.
+    fn count_cells(&mut self, points: &[Vec2], cell: f32, buckets: usize) {
+        self.cell = cell;
+        self.inv_cell = 1.0 / cell;
+        self.start.clear();
+        self.start.resize(buckets + 1, 0);
+        self.bucket_of.clear();
         for &p in points {
             let (cx, cy) = cell_coords(p, self.inv_cell);
             let b = self.bucket(cell_key(cx, cy));
             self.bucket_of.push(b);
             self.start[b as usize + 1] += 1;
         }
-        for b in 0..buckets {
-            self.start[b + 1] += self.start[b];
-        }
-        // Scatter in agent order: stable, hence deterministic.
-        let mut fill: Vec<u32> = std::mem::take(&mut self.bucket_of);
-        let mut cursor = self.start[..buckets].to_vec();
-        for (i, (&p, b)) in points.iter().zip(fill.iter_mut()).enumerate() {
-            let slot = cursor[*b as usize] as usize;
-            cursor[*b as usize] += 1;
-            let (cx, cy) = cell_coords(p, self.inv_cell);
-            self.keys[slot] = cell_key(cx, cy);
-            self.points[slot] = p;
-            self.index[slot] = i as u32;
-            *b = slot as u32;
-        }
-        self.bucket_of = fill;
     }
 
     #[inline]
     fn bucket(&self, key: u64) -> u32 {
         (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> self.shift) as u32
+    }
+
+    /// Number of points in the grid.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
     }
 
     pub fn cell_size(&self) -> f32 {
@@ -87,11 +124,18 @@ impl Grid {
     /// Calls `visit(index, position, squared distance)` for every point of cell (cx, cy) that is
     /// within `sq` of `p`, skipping the cell when its box is farther.
     #[inline]
-    fn scan_cell(&self, p: Vec2, cx: i32, cy: i32, sq: f32, visit: &mut impl FnMut(u32, Vec2, f32)) {
+    fn scan_cell(
+        &self,
+        p: Vec2,
+        cx: i32,
+        cy: i32,
+        sq: f32,
+        visit: &mut impl FnMut(u32, Vec2, f32),
+    ) {
         let x0 = cx as f32 * self.cell;
         let y0 = cy as f32 * self.cell;
-        let dx = (x0 - p.x).max(p.x - x0 - self.cell).max(0.0);
-        let dy = (y0 - p.y).max(p.y - y0 - self.cell).max(0.0);
+        let dx = max(max(x0 - p.x, p.x - x0 - self.cell), 0.0);
+        let dy = max(max(y0 - p.y, p.y - y0 - self.cell), 0.0);
         if dx * dx + dy * dy > sq {
             return;
         }
@@ -119,13 +163,19 @@ impl Grid {
         let reach = (range * self.inv_cell).ceil().min(1e6) as i32;
         for dy in -reach..=reach {
             for dx in -reach..=reach {
-                self.scan_cell(p, cx.saturating_add(dx), cy.saturating_add(dy), sq, &mut visit);
+                self.scan_cell(
+                    p,
+                    cx.saturating_add(dx),
+                    cy.saturating_add(dy),
+                    sq,
+                    &mut visit,
+                );
             }
         }
     }
 
     /// The `k` nearest points within `range` of `p` accepted by `accept(index, position, d2)`,
-    /// nearest first, into `out`; points closer than `sqrt(keep_sq)` are all kept even beyond `k`.
+    /// nearest first (ties by index), into `out`; points closer than `sqrt(keep_sq)` are all kept even beyond `k`.
     pub fn k_nearest(
         &self,
         p: Vec2,
@@ -147,8 +197,15 @@ impl Grid {
             if d2 > bound.get() || !accept(i, q, d2) {
                 return;
             }
-            let at = out.partition_point(|&(e, _)| e <= d2);
-            out.insert(at, (d2, i));
+            // Insertion into the short sorted list, ordered by (distance, index) so that the
+            // result does not depend on the order the cells are visited in.
+            out.push((d2, i));
+            let mut at = out.len() - 1;
+            while at > 0 && (out[at - 1].0 > d2 || out[at - 1].0 == d2 && out[at - 1].1 > i) {
+                out[at] = out[at - 1];
+                at -= 1;
+            }
+            out[at] = (d2, i);
             while out.len() > k && out.last().is_some_and(|&(e, _)| e > keep_sq) {
                 out.pop();
             }
@@ -169,12 +226,36 @@ impl Grid {
                 continue;
             }
             for dx in -d..=d {
-                self.scan_cell(p, cx.saturating_add(dx), cy.saturating_sub(d), bound.get(), &mut visit);
-                self.scan_cell(p, cx.saturating_add(dx), cy.saturating_add(d), bound.get(), &mut visit);
+                self.scan_cell(
+                    p,
+                    cx.saturating_add(dx),
+                    cy.saturating_sub(d),
+                    bound.get(),
+                    &mut visit,
+                );
+                self.scan_cell(
+                    p,
+                    cx.saturating_add(dx),
+                    cy.saturating_add(d),
+                    bound.get(),
+                    &mut visit,
+                );
             }
             for dy in (1 - d)..d {
-                self.scan_cell(p, cx.saturating_sub(d), cy.saturating_add(dy), bound.get(), &mut visit);
-                self.scan_cell(p, cx.saturating_add(d), cy.saturating_add(dy), bound.get(), &mut visit);
+                self.scan_cell(
+                    p,
+                    cx.saturating_sub(d),
+                    cy.saturating_add(dy),
+                    bound.get(),
+                    &mut visit,
+                );
+                self.scan_cell(
+                    p,
+                    cx.saturating_add(d),
+                    cy.saturating_add(dy),
+                    bound.get(),
+                    &mut visit,
+                );
             }
         }
     }
@@ -188,9 +269,13 @@ mod tests {
         let mut s = seed;
         (0..n)
             .map(|_| {
-                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
                 let x = (s >> 40) as f32 / (1u64 << 24) as f32;
-                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
                 let y = (s >> 40) as f32 / (1u64 << 24) as f32;
                 Vec2::new(x * 100.0 - 50.0, y * 60.0 - 30.0)
             })
@@ -224,12 +309,14 @@ mod tests {
                 within.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
                 assert_eq!(within, brute);
                 grid.k_nearest(q, range, 10, 0.0, |i, _, _| i as usize != qi, &mut out);
-                let d_out: Vec<f32> = out.iter().map(|e| e.0).collect();
-                let d_brute: Vec<f32> = brute.iter().take(10).map(|e| e.0).collect();
-                assert_eq!(d_out, d_brute, "cell {cell} query {qi}");
+                assert_eq!(out, brute[..brute.len().min(10)], "cell {cell} query {qi}");
                 // keep_sq keeps everything nearer than 2 m beyond k = 1.
                 grid.k_nearest(q, range, 1, 4.0, |i, _, _| i as usize != qi, &mut out);
-                let near = brute.iter().filter(|e| e.0 <= 4.0).count().max(brute.len().min(1));
+                let near = brute
+                    .iter()
+                    .filter(|e| e.0 <= 4.0)
+                    .count()
+                    .max(brute.len().min(1));
                 assert_eq!(out.len(), near);
             }
         }

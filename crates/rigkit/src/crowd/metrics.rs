@@ -240,3 +240,58 @@ pub fn polarisation(velocity: &[Vec2]) -> f32 {
     let sum: Vec2 = velocity.iter().map(|v| v.normalize_or_zero()).sum();
     sum.length() / velocity.len() as f32
 }
+
+/// The connected groups of agents (flocks): two agents are in the same group when a chain of
+/// agents each within `radius` of the next links them. Largest group first, ties by smallest
+/// index; each group lists its agents by index.
+pub fn connected_groups(position: &[Vec2], radius: f32) -> Vec<Vec<usize>> {
+    let n = position.len();
+    let mut grid = Grid::default();
+    grid.build(position, radius);
+    // Union-find; the root is always the smaller index, so the labels are deterministic.
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn root(parent: &mut [usize], mut x: usize) -> usize {
+        while parent[x] != x {
+            parent[x] = parent[parent[x]];
+            x = parent[x];
+        }
+        x
+    }
+    for (i, &p) in position.iter().enumerate() {
+        grid.for_each_within(p, radius, |j, _, _| {
+            let (a, b) = (root(&mut parent, i), root(&mut parent, j as usize));
+            parent[a.max(b)] = a.min(b);
+        });
+    }
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    let mut slot = vec![usize::MAX; n];
+    for i in 0..n {
+        let r = root(&mut parent, i);
+        if slot[r] == usize::MAX {
+            slot[r] = groups.len();
+            groups.push(Vec::new());
+        }
+        groups[slot[r]].push(i);
+    }
+    groups.sort_by(|a, b| b.len().cmp(&a.len()).then(a[0].cmp(&b[0])));
+    groups
+}
+
+/// Polarisation of a population that has split into `groups` (see [`connected_groups`]): each
+/// group's polarisation, weighted by its size. Flocks heading different ways cancel in the
+/// plain [`polarisation`] however well each is aligned; this measures the alignment within
+/// flocks.
+pub fn group_polarisation(velocity: &[Vec2], groups: &[Vec<usize>]) -> f32 {
+    let total: usize = groups.iter().map(Vec::len).sum();
+    if total == 0 {
+        return 0.0;
+    }
+    let weighted: f32 = groups
+        .iter()
+        .map(|g| {
+            let sum: Vec2 = g.iter().map(|&i| velocity[i].normalize_or_zero()).sum();
+            sum.length()
+        })
+        .sum();
+    weighted / total as f32
+}

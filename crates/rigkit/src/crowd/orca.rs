@@ -61,15 +61,25 @@ pub struct Context<'a> {
     pub dt: f32,
     /// Agents nearer than this are always neighbours (squared, m²).
     pub contact_sq: f32,
+    /// Each agent's search radius from the previous step (see [`velocity`]); missing or stale
+    /// entries only cost time.
+    pub hint: &'a [f32],
+    /// How much nearer the k-th neighbour may come in one step (m).
+    pub slack: f32,
 }
 
-/// The new velocity of agent `i`.
-pub fn velocity(ctx: &Context, i: usize, scratch: &mut Scratch) -> Vec2 {
+/// The new velocity of agent `i`, and the radius worth searching first at the next step.
+///
+/// The neighbour query first tries the previous step's k-th distance plus what one step can
+/// close; when that radius holds k neighbours they are exactly the k nearest within the full
+/// range, otherwise the full range is searched. A jam's query then scans a few cells instead of
+/// everything within the neighbour distance.
+pub fn velocity(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
     let a = ctx.agents;
     let (p, v, r, max_speed) = (a.position[i], a.velocity[i], a.radius[i], a.max_speed[i]);
     let pref = a.pref_velocity[i];
     if a.responsibility[i] <= 0.0 {
-        return pref.clamp_length_max(max_speed);
+        return (pref.clamp_length_max(max_speed), f32::INFINITY);
     }
     let Scratch {
         lines,
@@ -91,14 +101,32 @@ pub fn velocity(ctx: &Context, i: usize, scratch: &mut Scratch) -> Vec2 {
     let obstacle_count = lines.len();
 
     let heading = ctx.fov.map(|_| super::fov::heading(v, pref));
-    ctx.grid.k_nearest(
-        p,
-        ctx.params.neighbour_dist,
-        ctx.params.max_neighbours,
-        ctx.contact_sq,
-        |j, q, d2| j as usize != i && ctx.fov.is_none_or(|f| f.sees(p, heading.unwrap_or(Vec2::X), q, d2)),
-        neighbours,
-    );
+    let accept = |j: u32, q: Vec2, d2: f32| {
+        j as usize != i
+            && ctx
+                .fov
+                .is_none_or(|f| f.sees(p, heading.unwrap_or(Vec2::X), q, d2))
+    };
+    let (range, k) = (ctx.params.neighbour_dist, ctx.params.max_neighbours);
+    // The first radius must hold every contact neighbour, which are kept beyond k.
+    let guess = ctx
+        .hint
+        .get(i)
+        .copied()
+        .unwrap_or(f32::INFINITY)
+        .max(ctx.contact_sq.sqrt());
+    if guess < range {
+        ctx.grid
+            .k_nearest(p, guess, k, ctx.contact_sq, &accept, neighbours);
+    }
+    if !(guess < range) || neighbours.len() < k {
+        ctx.grid
+            .k_nearest(p, range, k, ctx.contact_sq, &accept, neighbours);
+    }
+    let hint = match k.checked_sub(1).and_then(|last| neighbours.get(last)) {
+        Some(&(d2, _)) => d2.sqrt() + ctx.slack,
+        None => f32::INFINITY,
+    };
     let inv_horizon = 1.0 / ctx.params.time_horizon;
     let inv_dt = 1.0 / ctx.dt;
     // Safety half-planes first: neighbours that could touch within this step get a half-plane
@@ -111,7 +139,14 @@ pub fn velocity(ctx: &Context, i: usize, scratch: &mut Scratch) -> Vec2 {
         let reach = combined + (max_speed + a.max_speed[j]) * ctx.dt;
         if d2 < reach * reach {
             let (rel_pos, rel_vel) = (a.position[j] - p, v - a.velocity[j]);
-            lines.push(agent_line(rel_pos, rel_vel, combined, inv_dt, v, share(a, i, j)));
+            lines.push(agent_line(
+                rel_pos,
+                rel_vel,
+                combined,
+                inv_dt,
+                v,
+                share(a, i, j),
+            ));
         }
     }
     let hard = lines.len();
@@ -143,7 +178,7 @@ pub fn velocity(ctx: &Context, i: usize, scratch: &mut Scratch) -> Vec2 {
     } else if failed < lines.len() {
         solve_3d(lines, hard, failed, max_speed, &mut result, projected);
     }
-    result
+    (result, hint)
 }
 
 /// Agent `i`'s share of the avoidance between `i` and `j`.
@@ -162,7 +197,14 @@ fn share(a: &Agents, i: usize, j: usize) -> f32 {
 /// for separation within one time step; that is infeasible for everyone at once in a jam, so
 /// the half-plane here only forbids approaching further and the contact projection separates.
 #[inline]
-pub fn agent_line(rel_pos: Vec2, rel_vel: Vec2, combined: f32, inv_horizon: f32, v: Vec2, share: f32) -> Line {
+pub fn agent_line(
+    rel_pos: Vec2,
+    rel_vel: Vec2,
+    combined: f32,
+    inv_horizon: f32,
+    v: Vec2,
+    share: f32,
+) -> Line {
     let dist_sq = rel_pos.length_squared();
     let combined_sq = combined * combined;
     let (direction, u);
@@ -244,9 +286,9 @@ pub fn obstacle_lines(
         let rel2 = obs.point[o2] - p;
         // Skip the edge when its whole velocity obstacle is already forbidden by a half-plane:
         // both cut-off centres at least r / horizon deep on a forbidden side.
-        let covered = lines
-            .iter()
-            .any(|l| violation(l, inv * rel1) >= inv * r - 1e-5 && violation(l, inv * rel2) >= inv * r - 1e-5);
+        let covered = lines.iter().any(|l| {
+            violation(l, inv * rel1) >= inv * r - 1e-5 && violation(l, inv * rel2) >= inv * r - 1e-5
+        });
         if covered {
             continue;
         }

@@ -1,12 +1,12 @@
 //! Built-in scenarios: RVO2's circle and blocks examples, a corridor crossed by two groups, a
-//! bottleneck (a door), a flock of boids.
+//! bottleneck (a door), a flock of boids, and a swarm of boids from a random start.
 
 use std::f32::consts::TAU;
 
 use glam::Vec2;
 
 use super::agents::AgentDef;
-use super::boids::BoidsParams;
+use super::boids::{BoidsParams, Rule};
 use super::forces::ForceParams;
 use super::metrics::MetricParams;
 use super::orca::OrcaParams;
@@ -14,7 +14,15 @@ use super::sim::{Model, Sim, SimParams};
 use super::steering::{Behaviour, Steering};
 use crate::{Error, Result};
 
-pub const NAMES: [&str; 6] = ["circle", "blocks", "corridor", "bottleneck", "flock", "jam"];
+pub const NAMES: [&str; 7] = [
+    "circle",
+    "blocks",
+    "corridor",
+    "bottleneck",
+    "flock",
+    "swarm",
+    "jam",
+];
 
 /// Which model the caller wants instead of the scenario's own.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -80,7 +88,8 @@ pub fn build(name: &str, o: &Options) -> Result<Scenario> {
         "blocks" => blocks(o),
         "corridor" => corridor(o),
         "bottleneck" => bottleneck(o),
-        "flock" => flock(o),
+        "flock" => flock(o, false),
+        "swarm" => flock(o, true),
         "jam" => jam(o),
         _ => Err(Error::invalid(
             "scenario",
@@ -266,7 +275,11 @@ fn pedestrians() -> OrcaParams {
 
 /// Two groups walk a corridor 6 m wide in opposite directions, each to the other's place.
 fn corridor(o: &Options) -> Result<Scenario> {
-    let mut sim = Sim::new(sim_params(o, 0.1, model(o, pedestrians(), 0.3, ModelKind::Orca)))?;
+    let mut sim = Sim::new(sim_params(
+        o,
+        0.1,
+        model(o, pedestrians(), 0.3, ModelKind::Orca),
+    ))?;
     // At least 60 m, and 20 m between the two groups however deep they are.
     let depth = (o.agents.div_ceil(2).div_ceil(6)) as f32 * 0.9;
     let (length, width) = ((2.0 * (depth + 2.0) + 20.0).max(60.0), 6.0f32);
@@ -323,13 +336,21 @@ fn pedestrian_scenario(sim: Sim, max_steps: u64) -> Scenario {
 
 /// A room 20 m deep emptying through a 1.2 m door in a wall at x = 0; goals 5 m past the door.
 fn bottleneck(o: &Options) -> Result<Scenario> {
-    let mut sim = Sim::new(sim_params(o, 0.1, model(o, pedestrians(), 0.3, ModelKind::Orca)))?;
+    let mut sim = Sim::new(sim_params(
+        o,
+        0.1,
+        model(o, pedestrians(), 0.3, ModelKind::Orca),
+    ))?;
     let half_door = 0.6;
     let height = (o.agents as f32 * 0.8 / 20.0).max(10.0);
-    sim.obstacles
-        .add_polyline(&[Vec2::new(0.0, half_door), Vec2::new(0.0, height / 2.0 + 2.0)])?;
-    sim.obstacles
-        .add_polyline(&[Vec2::new(0.0, -height / 2.0 - 2.0), Vec2::new(0.0, -half_door)])?;
+    sim.obstacles.add_polyline(&[
+        Vec2::new(0.0, half_door),
+        Vec2::new(0.0, height / 2.0 + 2.0),
+    ])?;
+    sim.obstacles.add_polyline(&[
+        Vec2::new(0.0, -height / 2.0 - 2.0),
+        Vec2::new(0.0, -half_door),
+    ])?;
     // Past the door each agent heads for a spot of its own on a line (no pile-up at one point).
     let cols = ((o.agents as f32 / (height / 0.8)).ceil() as usize).max(1);
     let rows = o.agents.div_ceil(cols);
@@ -358,10 +379,23 @@ fn bottleneck(o: &Options) -> Result<Scenario> {
     Ok(pedestrian_scenario(sim, 20000))
 }
 
-/// Boids in a disc with random headings; they form one flock and cruise.
-fn flock(o: &Options) -> Result<Scenario> {
+/// Boids that flock and cruise. `flock`: a disc, headings over a half-turn; they form one
+/// flock. `swarm`: random positions in a square (no two touching) and headings uniform over
+/// the circle, the start a demanding user would pick: within ~10 s neighbours align into
+/// patches heading different ways, which then part as a few separate flocks (two to seven for
+/// 1,000 boids), each well aligned; see [`super::metrics::connected_groups`].
+fn flock(o: &Options, random: bool) -> Result<Scenario> {
     let radius = 0.5;
     let m = match o.model {
+        // The swarm's cohesion is half the flock's: patches heading different ways then part
+        // cleanly instead of holding together in a slowly turning mill.
+        None | Some(ModelKind::Boids) if random => Model::Boids(BoidsParams {
+            cohesion: Rule {
+                weight: 0.3,
+                radius: 6.0,
+            },
+            ..BoidsParams::default()
+        }),
         None | Some(ModelKind::Boids) => Model::Boids(BoidsParams::default()),
         Some(other) => model(o, OrcaParams::default(), radius, other),
     };
@@ -387,6 +421,36 @@ fn flock(o: &Options) -> Result<Scenario> {
         ],
     }];
     let mut rng = Rng(o.seed + 5);
+    if random {
+        // As dense as the lattice below (one boid per 2.2 m square); a boid is placed where it
+        // touches no other (random sequential addition, far below its jamming density).
+        let side = (o.agents as f32).sqrt() * 2.2;
+        let mut grid = super::grid::Grid::default();
+        let mut placed: Vec<Vec2> = Vec::with_capacity(o.agents);
+        let clearance = 2.0 * radius * 1.1;
+        while placed.len() < o.agents {
+            if placed.len() >= grid.len() + 64 {
+                grid.build(&placed, clearance); // rebuilt now and then; the tail is scanned
+            }
+            let p = Vec2::new(rng.symmetric(), rng.symmetric()) * side * 0.5;
+            let mut free = placed[grid.len()..]
+                .iter()
+                .all(|q| (*q - p).length_squared() > clearance * clearance);
+            grid.for_each_within(p, clearance, |_, _, _| free = false);
+            if free {
+                placed.push(p);
+            }
+        }
+        for p in placed {
+            let v = Vec2::from_angle(rng.next() * TAU);
+            sim.agents.add(&boid(p, v, radius))?;
+        }
+        return Ok(Scenario {
+            sim,
+            metrics: MetricParams::default(),
+            max_steps: 2000,
+        });
+    }
     // A jittered lattice 2.2 m apart (no two boids touching) filling a disc: one connected
     // flock from the start, headings spread over a half-turn (polarisation 2/π ≈ 0.64).
     let spacing = 2.2;
@@ -404,19 +468,24 @@ fn flock(o: &Options) -> Result<Scenario> {
         let p = cell + Vec2::new(rng.symmetric(), rng.symmetric()) * 0.3;
         let h = rng.symmetric() * std::f32::consts::FRAC_PI_2;
         let v = Vec2::new(h.cos(), h.sin()) * 1.0;
-        sim.agents.add(&AgentDef {
-            position: p,
-            velocity: v,
-            goal: p,
-            radius,
-            pref_speed: 2.0,
-            max_speed: 2.5,
-            ..Default::default()
-        })?;
+        sim.agents.add(&boid(p, v, radius))?;
     }
     Ok(Scenario {
         sim,
         metrics: MetricParams::default(),
         max_steps: 2000,
     })
+}
+
+/// A boid of the flock scenes: cruising at 2 m/s, 2.5 m/s at most.
+fn boid(position: Vec2, velocity: Vec2, radius: f32) -> AgentDef {
+    AgentDef {
+        position,
+        velocity,
+        goal: position,
+        radius,
+        pref_speed: 2.0,
+        max_speed: 2.5,
+        ..Default::default()
+    }
 }

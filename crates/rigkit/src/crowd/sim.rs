@@ -100,6 +100,10 @@ pub struct Sim {
     params: SimParams,
     grid: Grid,
     new_velocity: Vec<Vec2>,
+    /// ORCA's velocities with each agent's next search radius ([`orca::velocity`]), by index:
+    /// after a removal the hints are stale for a step, which costs time, not exactness.
+    orca_out: Vec<(Vec2, f32)>,
+    hint: Vec<f32>,
     scratch: orca::Scratch,
     contacts: Contacts,
     start: Vec<Vec2>,
@@ -113,14 +117,20 @@ pub(crate) const CHUNK: usize = 256;
 impl Sim {
     pub fn new(params: SimParams) -> Result<Sim> {
         if !(params.dt > 0.0 && params.dt.is_finite()) {
-            return Err(Error::invalid("dt", format!("must be positive, got {}", params.dt)));
+            return Err(Error::invalid(
+                "dt",
+                format!("must be positive, got {}", params.dt),
+            ));
         }
         if params.threads == 0 {
             return Err(Error::invalid("threads", "must be at least 1"));
         }
         let range = params.model.range();
         if !(range > 0.0 && range.is_finite()) {
-            return Err(Error::invalid("model range", format!("must be positive, got {range}")));
+            return Err(Error::invalid(
+                "model range",
+                format!("must be positive, got {range}"),
+            ));
         }
         let pool = if params.threads > 1 {
             let pool = rayon::ThreadPoolBuilder::new()
@@ -138,6 +148,8 @@ impl Sim {
             params,
             grid: Grid::default(),
             new_velocity: Vec::new(),
+            orca_out: Vec::new(),
+            hint: Vec::new(),
             scratch: orca::Scratch::default(),
             contacts: Contacts::default(),
             start: Vec::new(),
@@ -204,10 +216,18 @@ impl Sim {
                         fov,
                         dt,
                         contact_sq: contact * contact,
+                        hint: &self.hint,
+                        slack: 2.0 * max_v * dt,
                     };
-                    run(&self.pool, &mut out, &mut self.scratch, |i, s| {
+                    self.orca_out.resize(n, (Vec2::ZERO, 0.0));
+                    run(&self.pool, &mut self.orca_out, &mut self.scratch, |i, s| {
                         orca::velocity(&ctx, i, s)
                     });
+                    self.hint.resize(n, 0.0);
+                    for ((o, h), &(v, r)) in out.iter_mut().zip(&mut self.hint).zip(&self.orca_out)
+                    {
+                        (*o, *h) = (v, r);
+                    }
                 }
                 Model::Boids(p) => {
                     let nb = Neighbourhood { agents, grid, fov };
@@ -297,9 +317,13 @@ fn hash(a: u64, b: u64) -> u64 {
 }
 
 /// `out[i] = f(i, scratch)` for every agent, in parallel chunks when a pool exists.
-fn run<F>(pool: &Option<rayon::ThreadPool>, out: &mut [Vec2], scratch: &mut orca::Scratch, f: F)
-where
-    F: Fn(usize, &mut orca::Scratch) -> Vec2 + Sync,
+fn run<T: Send, F>(
+    pool: &Option<rayon::ThreadPool>,
+    out: &mut [T],
+    scratch: &mut orca::Scratch,
+    f: F,
+) where
+    F: Fn(usize, &mut orca::Scratch) -> T + Sync,
 {
     match pool {
         None => {
@@ -308,13 +332,14 @@ where
             }
         }
         Some(pool) => pool.install(|| {
-            out.par_chunks_mut(CHUNK)
-                .enumerate()
-                .for_each_init(orca::Scratch::default, |s, (c, chunk)| {
+            out.par_chunks_mut(CHUNK).enumerate().for_each_init(
+                orca::Scratch::default,
+                |s, (c, chunk)| {
                     for (k, o) in chunk.iter_mut().enumerate() {
                         *o = f(c * CHUNK + k, s);
                     }
-                })
+                },
+            )
         }),
     }
 }
