@@ -15,7 +15,7 @@ use super::CmdResult;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// circle, blocks, corridor, bottleneck or flock.
+    /// circle, blocks, corridor, bottleneck, flock, swarm or jam.
     #[arg(long)]
     scenario: String,
     #[arg(long, default_value_t = 250)]
@@ -37,7 +37,11 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> CmdResult {
-    let model = args.model.as_deref().map(str::parse::<ModelKind>).transpose()?;
+    let model = args
+        .model
+        .as_deref()
+        .map(str::parse::<ModelKind>)
+        .transpose()?;
     let options = Options {
         agents: args.agents,
         model,
@@ -58,7 +62,9 @@ pub fn run(args: Args) -> CmdResult {
     let mut csv = std::io::BufWriter::new(file);
     let io = |e| rigkit::Error::io(&csv_path, e);
     writeln!(csv, "step,time,agent,x,y,vx,vy").map_err(io)?;
-    let write_rows = |csv: &mut std::io::BufWriter<std::fs::File>, sim: &rigkit::crowd::Sim| -> std::io::Result<()> {
+    let write_rows = |csv: &mut std::io::BufWriter<std::fs::File>,
+                      sim: &rigkit::crowd::Sim|
+     -> std::io::Result<()> {
         let a = &sim.agents;
         for i in 0..a.len() {
             let (p, v) = (a.position[i], a.velocity[i]);
@@ -81,11 +87,13 @@ pub fn run(args: Args) -> CmdResult {
     let mut metrics = Metrics::new(sim, scenario.metrics);
     let bar = ProgressBar::new(limit);
     bar.set_style(
-        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} steps {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} steps {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let started = std::time::Instant::now();
-    let flock = args.scenario == "flock";
+    let flock = matches!(args.scenario.as_str(), "flock" | "swarm");
     while sim.step_count() < limit {
         sim.step()?;
         metrics.observe(sim);
@@ -116,8 +124,14 @@ pub fn run(args: Args) -> CmdResult {
     std::fs::write(&json_path, serde_json::to_string_pretty(&json)? + "\n")
         .map_err(|e| rigkit::Error::io(&json_path, e))?;
     let png_path = args.out.join("trajectories.png");
-    let title = format!("{} — {} agents, {} steps", args.scenario, n, sim.step_count());
-    let (lo, hi) = draw(&png_path, &paths, sim, &title, None)?;
+    let title = format!(
+        "{} — {} agents, {} steps",
+        args.scenario,
+        n,
+        sim.step_count()
+    );
+    let outcome = outcome(&report, polarisation, flock);
+    let (lo, hi) = draw(&png_path, &paths, sim, &title, &outcome, None)?;
     // A wide scene hides its crowded middle: draw the central eighth as well.
     let extent = (hi - lo).max_element();
     if extent > 150.0 {
@@ -129,6 +143,7 @@ pub fn run(args: Args) -> CmdResult {
             &paths,
             sim,
             &format!("{title} (centre)"),
+            &outcome,
             Some((centre - half, centre + half)),
         )?;
     }
@@ -140,6 +155,27 @@ pub fn run(args: Args) -> CmdResult {
         png_path.display()
     );
     Ok(())
+}
+
+/// The run's outcome in one line, printed under the title: who got home and when, how straight
+/// they walked, how deep they overlapped (a flock: how aligned it ended).
+fn outcome(r: &Report, polarisation: f32, flock: bool) -> String {
+    let overlap = format!(
+        "max overlap {:.1}% of 2r, {} pair-steps above 5%",
+        100.0 * r.max_penetration,
+        r.overlap_pair_steps[1]
+    );
+    if flock {
+        return format!("polarisation at the end {polarisation:.2}; {overlap}");
+    }
+    let home = match r.all_arrived {
+        Some(step) => format!("all home at step {step}"),
+        None => format!("{} of {} home", r.arrived, r.agents),
+    };
+    format!(
+        "{home}; path efficiency {:.3}; {overlap}; {} stalled",
+        r.mean_path_efficiency, r.stalled
+    )
 }
 
 fn report_json(args: &Args, r: &Report, polarisation: f32, seconds: f64) -> serde_json::Value {
@@ -174,23 +210,26 @@ fn font() -> bool {
     *FONT.get_or_init(|| {
         let path = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
         match std::fs::read(path) {
-            Ok(bytes) => {
-                plotters::style::register_font("sans-serif", FontStyle::Normal, Box::leak(bytes.into_boxed_slice()))
-                    .is_ok()
-            }
+            Ok(bytes) => plotters::style::register_font(
+                "sans-serif",
+                FontStyle::Normal,
+                Box::leak(bytes.into_boxed_slice()),
+            )
+            .is_ok(),
             Err(_) => false,
         }
     })
 }
 
-/// Trajectories coloured by starting angle around the scene's centre (start: light, end: dot),
-/// obstacles in grey.
+/// Trajectories coloured by starting angle around the scene's centre (a ring at the start, a dot
+/// at the end), obstacles in grey, the legend and `outcome` under the title.
 /// Returns the bounds drawn (`bounds`, or the whole scene).
 fn draw(
     path: &std::path::Path,
     paths: &[Vec<Vec2>],
     sim: &rigkit::crowd::Sim,
     title: &str,
+    outcome: &str,
     bounds: Option<(Vec2, Vec2)>,
 ) -> Result<(Vec2, Vec2), Box<dyn std::error::Error>> {
     let mut lo = Vec2::splat(f32::INFINITY);
@@ -217,16 +256,20 @@ fn draw(
     } else {
         (1600, (1600.0 * aspect).max(300.0) as u32)
     };
-    let root = BitMapBackend::new(path, (w.max(300), h)).into_drawing_area();
-    root.fill(&WHITE)?;
     let has_font = font();
-    let mut builder = ChartBuilder::on(&root);
+    let legend = if has_font { 24 } else { 0 };
+    let root = BitMapBackend::new(path, (w.max(300), h + legend)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (top, plot) = root.split_vertically(legend + if has_font { 34 } else { 0 });
+    if has_font {
+        top.draw(&Text::new(title, (12, 6), ("sans-serif", 22)))?;
+        let key = format!("colour: where an agent started (angle about the centre), ring: start, dot: end.   {outcome}");
+        top.draw(&Text::new(key, (12, 36), ("sans-serif", 15)))?;
+    }
+    let mut builder = ChartBuilder::on(&plot);
     builder.margin(10);
     if has_font {
-        builder
-            .caption(title, ("sans-serif", 22))
-            .x_label_area_size(30)
-            .y_label_area_size(40);
+        builder.x_label_area_size(30).y_label_area_size(40);
     }
     let mut chart = builder.build_cartesian_2d(lo.x..hi.x, lo.y..hi.y)?;
     if has_font {
@@ -235,7 +278,10 @@ fn draw(
     for (shape, closed) in &sim.obstacles.shapes {
         let pts: Vec<(f32, f32)> = shape.iter().map(|p| (p.x, p.y)).collect();
         if *closed {
-            chart.draw_series(std::iter::once(Polygon::new(pts, RGBColor(150, 150, 150).filled())))?;
+            chart.draw_series(std::iter::once(Polygon::new(
+                pts,
+                RGBColor(150, 150, 150).filled(),
+            )))?;
         } else {
             chart.draw_series(std::iter::once(PathElement::new(
                 pts,
@@ -251,9 +297,26 @@ fn draw(
         let hue = (angle as f64 / std::f64::consts::TAU).rem_euclid(1.0);
         let color = HSLColor(hue, 0.8, 0.45);
         let pts: Vec<(f32, f32)> = path.iter().map(|p| (p.x, p.y)).collect();
-        chart.draw_series(std::iter::once(PathElement::new(pts, color.mix(0.6).stroke_width(1))))?;
-        if let Some(end) = path.last().filter(|e| e.cmpge(lo).all() && e.cmple(hi).all()) {
-            chart.draw_series(std::iter::once(Circle::new((end.x, end.y), 2, color.filled())))?;
+        chart.draw_series(std::iter::once(PathElement::new(
+            pts,
+            color.mix(0.6).stroke_width(1),
+        )))?;
+        if start.cmpge(lo).all() && start.cmple(hi).all() {
+            chart.draw_series(std::iter::once(Circle::new(
+                (start.x, start.y),
+                3,
+                color.stroke_width(1),
+            )))?;
+        }
+        if let Some(end) = path
+            .last()
+            .filter(|e| e.cmpge(lo).all() && e.cmple(hi).all())
+        {
+            chart.draw_series(std::iter::once(Circle::new(
+                (end.x, end.y),
+                2,
+                color.filled(),
+            )))?;
         }
     }
     root.present()?;
