@@ -105,14 +105,12 @@ impl Contacts {
                     _ => p + correction,
                 }
             };
-            par_map(pool, &mut self.buffer, push);
             // Stop once no agent moves by more than 0.5% of the largest radius.
             let tol_sq = (0.005 * max_r).powi(2);
-            let moved = self
-                .buffer
-                .iter()
-                .zip(&agents.position)
-                .any(|(a, b)| (*a - *b).length_squared() > tol_sq);
+            let moved = par_map(pool, &mut self.buffer, |i| {
+                let q = push(i);
+                (q, (q - pos[i]).length_squared() > tol_sq)
+            });
             std::mem::swap(&mut agents.position, &mut self.buffer);
             if !moved {
                 break; // nothing overlaps (much) any more; the sparse case takes one sweep
@@ -143,17 +141,30 @@ pub fn push_out(obstacles: &Obstacles, mut p: Vec2, r: f32) -> Vec2 {
     p
 }
 
-fn par_map(pool: Option<&rayon::ThreadPool>, out: &mut [Vec2], f: impl Fn(usize) -> Vec2 + Sync) {
+/// `out[i] = f(i).0` for every agent; whether any `f(i).1` holds (the check is part of the
+/// parallel pass: a sequential scan between sweeps would cap the speed-up).
+fn par_map(
+    pool: Option<&rayon::ThreadPool>,
+    out: &mut [Vec2],
+    f: impl Fn(usize) -> (Vec2, bool) + Sync,
+) -> bool {
+    let chunk = super::sim::CHUNK;
+    let fill = |c: usize, part: &mut [Vec2]| {
+        let mut any = false;
+        for (k, o) in part.iter_mut().enumerate() {
+            let (v, flag) = f(c * chunk + k);
+            *o = v;
+            any |= flag;
+        }
+        any
+    };
     match pool {
-        None => out.iter_mut().enumerate().for_each(|(i, o)| *o = f(i)),
+        None => fill(0, out),
         Some(pool) => pool.install(|| {
-            out.par_chunks_mut(super::sim::CHUNK)
+            out.par_chunks_mut(chunk)
                 .enumerate()
-                .for_each(|(c, chunk)| {
-                    for (k, o) in chunk.iter_mut().enumerate() {
-                        *o = f(c * super::sim::CHUNK + k);
-                    }
-                })
+                .map(|(c, part)| fill(c, part))
+                .reduce(|| false, |a, b| a || b)
         }),
     }
 }
