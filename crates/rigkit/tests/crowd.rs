@@ -318,8 +318,8 @@ fn brute_groups(p: &[Vec2], radius: f32) -> Vec<Vec<usize>> {
 /// polarisation of the whole swarm then means little), so alignment is measured per connected
 /// flock (boids linked by chains within the alignment radius), weighted by flock size. From
 /// 20 s to 75 s it stays above 0.9 (0.95–0.99 once formed) for five seeds, and no two boids
-/// ever overlap. Not every start is this quick: seed 6 keeps two patches joined, at ~0.7, until
-/// ~50 s.
+/// ever overlap. Not every start is this quick: with seed 6 the largest group stays at 0.4–0.7
+/// until ~40 s and passes 0.9 at ~50 s.
 #[test]
 #[cfg_attr(debug_assertions, ignore = "release only")]
 fn swarm_from_random_start_forms_aligned_flocks() {

@@ -388,7 +388,7 @@ fn flock(o: &Options, random: bool) -> Result<Scenario> {
     let radius = 0.5;
     let m = match o.model {
         // The swarm's cohesion is half the flock's: patches heading different ways then part
-        // cleanly instead of holding together in a slowly turning mill.
+        // cleanly; at the flock's 0.6 large groups stayed poorly aligned for tens of seconds.
         None | Some(ModelKind::Boids) if random => Model::Boids(BoidsParams {
             cohesion: Rule {
                 weight: 0.3,
