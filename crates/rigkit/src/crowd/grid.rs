@@ -142,13 +142,14 @@ impl Grid {
         let key = cell_key(cx, cy);
         let b = self.bucket(key) as usize;
         let (s, e) = (self.start[b] as usize, self.start[b + 1] as usize);
-        for slot in s..e {
-            if self.keys[slot] == key {
-                let q = self.points[slot];
-                let d2 = (q - p).length_squared();
-                if d2 <= sq {
-                    visit(self.index[slot], q, d2);
-                }
+        let entries = self.keys[s..e]
+            .iter()
+            .zip(&self.points[s..e])
+            .zip(&self.index[s..e]);
+        for ((&k, &q), &i) in entries {
+            let d2 = (q - p).length_squared();
+            if k == key && d2 <= sq {
+                visit(i, q, d2);
             }
         }
     }
