@@ -115,11 +115,12 @@ pub fn velocity(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
         .copied()
         .unwrap_or(f32::INFINITY)
         .max(ctx.contact_sq.sqrt());
-    if guess < range {
+    let near_first = guess < range;
+    if near_first {
         ctx.grid
             .k_nearest(p, guess, k, ctx.contact_sq, &accept, neighbours);
     }
-    if !(guess < range) || neighbours.len() < k {
+    if !near_first || neighbours.len() < k {
         ctx.grid
             .k_nearest(p, range, k, ctx.contact_sq, &accept, neighbours);
     }
