@@ -57,13 +57,25 @@ impl Contacts {
                     k += 1;
                 }
             });
+            // By index: the pushes then add up in an order independent of the grid's cells.
+            slots[..k].sort_unstable();
             k as u8
         };
-        par_each(pool, &mut self.candidates, &mut self.count, MAX_CONTACTS, gather);
+        par_each(
+            pool,
+            &mut self.candidates,
+            &mut self.count,
+            MAX_CONTACTS,
+            gather,
+        );
 
         for _ in 0..sweeps {
             let (pos, radius, resp) = (&agents.position, &agents.radius, &agents.responsibility);
-            let walls = if obstacles.is_empty() { None } else { Some(obstacles) };
+            let walls = if obstacles.is_empty() {
+                None
+            } else {
+                Some(obstacles)
+            };
             let (cand, count) = (&self.candidates, &self.count);
             let push = |i: usize| -> Vec2 {
                 let p = pos[i];
@@ -93,14 +105,12 @@ impl Contacts {
                     _ => p + correction,
                 }
             };
-            par_map(pool, &mut self.buffer, push);
             // Stop once no agent moves by more than 0.5% of the largest radius.
             let tol_sq = (0.005 * max_r).powi(2);
-            let moved = self
-                .buffer
-                .iter()
-                .zip(&agents.position)
-                .any(|(a, b)| (*a - *b).length_squared() > tol_sq);
+            let moved = par_map(pool, &mut self.buffer, |i| {
+                let q = push(i);
+                (q, (q - pos[i]).length_squared() > tol_sq)
+            });
             std::mem::swap(&mut agents.position, &mut self.buffer);
             if !moved {
                 break; // nothing overlaps (much) any more; the sparse case takes one sweep
@@ -112,31 +122,49 @@ impl Contacts {
 /// Moves a disc of radius `r` at `p` out of the obstacle edges it overlaps.
 pub fn push_out(obstacles: &Obstacles, mut p: Vec2, r: f32) -> Vec2 {
     for e in 0..obstacles.point.len() {
-        let (a, b) = (obstacles.point[e], obstacles.point[obstacles.next[e] as usize]);
+        let (a, b) = (
+            obstacles.point[e],
+            obstacles.point[obstacles.next[e] as usize],
+        );
         let d2 = segment_distance_sq(p, a, b);
         // Edges face right: only the side the agent is on (or on the edge itself) pushes.
         if d2 < r * r && (b - a).perp_dot(p - a) <= 0.0 {
             let ab = b - a;
             let t = ((p - a).dot(ab) / ab.length_squared().max(1e-12)).clamp(0.0, 1.0);
             let c = a + t * ab;
-            let away = (p - c).try_normalize().unwrap_or(-ab.perp().normalize_or_zero());
+            let away = (p - c)
+                .try_normalize()
+                .unwrap_or(-ab.perp().normalize_or_zero());
             p = c + away * r;
         }
     }
     p
 }
 
-fn par_map(pool: Option<&rayon::ThreadPool>, out: &mut [Vec2], f: impl Fn(usize) -> Vec2 + Sync) {
+/// `out[i] = f(i).0` for every agent; whether any `f(i).1` holds (the check is part of the
+/// parallel pass: a sequential scan between sweeps would cap the speed-up).
+fn par_map(
+    pool: Option<&rayon::ThreadPool>,
+    out: &mut [Vec2],
+    f: impl Fn(usize) -> (Vec2, bool) + Sync,
+) -> bool {
+    let chunk = super::sim::CHUNK;
+    let fill = |c: usize, part: &mut [Vec2]| {
+        let mut any = false;
+        for (k, o) in part.iter_mut().enumerate() {
+            let (v, flag) = f(c * chunk + k);
+            *o = v;
+            any |= flag;
+        }
+        any
+    };
     match pool {
-        None => out.iter_mut().enumerate().for_each(|(i, o)| *o = f(i)),
+        None => fill(0, out),
         Some(pool) => pool.install(|| {
-            out.par_chunks_mut(super::sim::CHUNK)
+            out.par_chunks_mut(chunk)
                 .enumerate()
-                .for_each(|(c, chunk)| {
-                    for (k, o) in chunk.iter_mut().enumerate() {
-                        *o = f(c * super::sim::CHUNK + k);
-                    }
-                })
+                .map(|(c, part)| fill(c, part))
+                .reduce(|| false, |a, b| a || b)
         }),
     }
 }
