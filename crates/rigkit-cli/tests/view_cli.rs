@@ -1,5 +1,5 @@
-//! `rigkit view`: the server answers only its own files and the one named on the command line,
-//! and listens on 127.0.0.1 unless `--host` says otherwise. Requests go over raw TCP so that the
+//! `rigkit view`: the server answers only its own files, the one named on the command line and
+//! the files a `.gltf` names by relative URI inside its directory, and listens on 127.0.0.1 unless `--host` says otherwise. Requests go over raw TCP so that the
 //! paths reach the server exactly as written (no client-side normalisation).
 
 use std::io::{BufRead, BufReader, Read, Write};
@@ -106,6 +106,88 @@ fn serves_the_viewer_and_the_named_file_and_nothing_else() {
         assert!(!body.windows(6).any(|w| w == b"secret"), "{target} leaked the secret");
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A `.gltf` whose buffers and images name files by URI: some inside its directory, some that
+/// try to get out (`..`, absolute, a symbolic link out), a `data:` URI; plus files beside it
+/// that it does not name.
+fn split_fixture() -> std::path::PathBuf {
+    let root = std::env::temp_dir().join(format!("rigkit-view-split-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    let dir = root.join("model");
+    std::fs::create_dir_all(dir.join("sub")).unwrap();
+    std::fs::write(root.join("secret.bin"), b"secret outside").unwrap();
+    std::fs::write(dir.join("mesh.bin"), b"mesh bytes").unwrap();
+    std::fs::write(dir.join("two words.bin"), b"two words").unwrap();
+    std::fs::write(dir.join("sub/deep.bin"), b"deep bytes").unwrap();
+    std::fs::write(dir.join("tex.png"), b"png bytes").unwrap();
+    std::fs::write(dir.join("unnamed.bin"), b"secret unnamed").unwrap();
+    #[cfg(unix)]
+    {
+        std::os::unix::fs::symlink(root.join("secret.bin"), dir.join("out.bin")).unwrap();
+        std::os::unix::fs::symlink(&root, dir.join("up")).unwrap();
+        std::os::unix::fs::symlink(dir.join("mesh.bin"), dir.join("alias.bin")).unwrap();
+    }
+    let abs = root.join("secret.bin");
+    let gltf = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "buffers": [
+            {"uri": "mesh.bin", "byteLength": 10},
+            {"uri": "sub/../two%20words.bin", "byteLength": 9},
+            {"uri": "./sub/deep.bin", "byteLength": 10},
+            {"uri": "../secret.bin", "byteLength": 14},
+            {"uri": "sub/../../secret.bin", "byteLength": 14},
+            {"uri": "%2E%2E/secret.bin", "byteLength": 14},
+            {"uri": abs.display().to_string(), "byteLength": 14},
+            {"uri": format!("file://{}", abs.display()), "byteLength": 14},
+            {"uri": "out.bin", "byteLength": 14},
+            {"uri": "up/secret.bin", "byteLength": 14},
+            {"uri": "alias.bin", "byteLength": 10},
+            {"uri": "data:application/octet-stream;base64,AAAA", "byteLength": 3}
+        ],
+        "images": [{"uri": "tex.png"}]
+    });
+    std::fs::write(dir.join("scene.gltf"), serde_json::to_vec(&gltf).unwrap()).unwrap();
+    root
+}
+
+#[test]
+fn serves_the_files_a_gltf_names_inside_its_directory_only() {
+    let root = split_fixture();
+    let server = serve(&[root.join("model/scene.gltf").to_str().unwrap()]);
+    let a = &server.addr;
+    assert_eq!(get(a, "/model/scene.gltf").0, 200);
+    // What a browser requests for each URI, resolved against /model/scene.gltf.
+    assert_eq!(get(a, "/model/mesh.bin"), (200, b"mesh bytes".to_vec()));
+    assert_eq!(get(a, "/model/two%20words.bin"), (200, b"two words".to_vec()));
+    assert_eq!(get(a, "/model/sub/deep.bin"), (200, b"deep bytes".to_vec()));
+    assert_eq!(get(a, "/model/tex.png"), (200, b"png bytes".to_vec()));
+    #[cfg(unix)]
+    assert_eq!(get(a, "/model/alias.bin"), (200, b"mesh bytes".to_vec()), "a link that stays inside");
+
+    let abs = root.join("secret.bin");
+    let refused = [
+        "/secret.bin".to_string(),
+        "/model/../secret.bin".into(),
+        "/model/%2e%2e/secret.bin".into(),
+        "/model/..%2fsecret.bin".into(),
+        "/model/sub/../../secret.bin".into(),
+        "/model/out.bin".into(),
+        "/model/up/secret.bin".into(),
+        "/model/unnamed.bin".into(),
+        "/model/sub/".into(),
+        "/model/".into(),
+        format!("/model{}", abs.display()),
+        format!("/model/{}", abs.display()),
+        format!("/model/file://{}", abs.display()),
+        abs.display().to_string(),
+    ];
+    for target in &refused {
+        let (status, body) = get(a, target);
+        assert_eq!(status, 404, "{target} must be refused");
+        assert!(!body.windows(6).any(|w| w == b"secret"), "{target} leaked a file");
+    }
+    let _ = std::fs::remove_dir_all(&root);
 }
 
 /// Local address of the listening TCP socket on `port`, from the kernel's table (hex, as there).

@@ -1,9 +1,12 @@
-//! `rigkit view [FILE]`: serves the embedded web viewer and the one file named on the command
-//! line over HTTP, on 127.0.0.1 unless `--host` says otherwise.
+//! `rigkit view [FILE]`: serves the embedded web viewer, the file named on the command line and,
+//! for a `.gltf`, the files its buffers and images name by relative URI, over HTTP, on 127.0.0.1
+//! unless `--host` says otherwise.
 //!
-//! Requests are answered from a fixed table (the viewer's embedded files and `/model/<name>`);
-//! no URL is ever mapped onto the file system, so `..`, encoded separators, absolute paths and
-//! symbolic links cannot reach anything else: whatever is not in the table is a 404.
+//! Requests are answered from a fixed table made at start-up (the viewer's embedded files,
+//! `/model/<name>` and `/model/<URI>` for each relative URI of the `.gltf`); no other URL is
+//! ever mapped onto the file system. A URI is served only if, with dot segments removed, it
+//! stays inside the `.gltf`'s directory, and its file, with symbolic links resolved, does too;
+//! whatever is not in the table is a 404.
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -32,6 +35,16 @@ const FALLBACK: &str = "<!doctype html><title>rigkit viewer</title><h1>The viewe
 <p>This rigkit binary was built without <code>viewer/dist</code>. Run <code>make viewer</code> \
 (needs npm and wasm-bindgen-cli), then rebuild rigkit.</p>";
 
+/// The file named on the command line, its URL, and the files a `.gltf` refers to.
+struct Model {
+    url: String,
+    file: PathBuf,
+    /// The `.gltf`'s directory, in which `references` are resolved.
+    dir: PathBuf,
+    /// Relative URIs of the `.gltf`'s buffers and images, percent-decoded, dot segments removed.
+    references: Vec<String>,
+}
+
 pub fn run(args: Args) -> CmdResult {
     let model = match &args.file {
         Some(path) => {
@@ -40,7 +53,16 @@ pub fn run(args: Args) -> CmdResult {
                 return Err(rigkit::Error::invalid(path.display().to_string(), "is not a regular file").into());
             }
             let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-            Some((format!("/model/{}", encode(&name)), path.clone()))
+            let dir = match path.parent() {
+                Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+                _ => PathBuf::from("."),
+            };
+            Some(Model {
+                url: format!("/model/{}", encode(&name)),
+                file: path.clone(),
+                dir,
+                references: references(path),
+            })
         }
         None => None,
     };
@@ -49,7 +71,7 @@ pub fn run(args: Args) -> CmdResult {
     let addr = server.server_addr().to_ip().ok_or("the server has no IP address")?;
     let query = model
         .as_ref()
-        .map(|(url, _)| format!("?file={}", &url[1..]))
+        .map(|m| format!("?file={}", &m.url[1..]))
         .unwrap_or_default();
     let mut out = std::io::stdout();
     writeln!(out, "rigkit view: serving http://{addr}/{query} (Ctrl-C stops)")?;
@@ -60,7 +82,7 @@ pub fn run(args: Args) -> CmdResult {
     Ok(())
 }
 
-fn answer(request: Request, model: Option<&(String, PathBuf)>) -> std::io::Result<()> {
+fn answer(request: Request, model: Option<&Model>) -> std::io::Result<()> {
     if !matches!(request.method(), Method::Get | Method::Head) {
         return request.respond(Response::from_string("method not allowed").with_status_code(405));
     }
@@ -85,10 +107,16 @@ fn answer(request: Request, model: Option<&(String, PathBuf)>) -> std::io::Resul
 
 /// The bytes and media type for a request path, from the fixed table only (a model file that
 /// can no longer be read is a 404 too).
-fn lookup(path: &str, model: Option<&(String, PathBuf)>) -> Option<(Vec<u8>, &'static str)> {
-    if let Some((url, file)) = model {
-        if path == url {
-            return std::fs::read(file).ok().map(|b| (b, media_type(file)));
+fn lookup(path: &str, model: Option<&Model>) -> Option<(Vec<u8>, &'static str)> {
+    if let Some(m) = model {
+        if path == m.url {
+            return std::fs::read(&m.file).ok().map(|b| (b, media_type(&m.file)));
+        }
+        if let Some(uri) = path.strip_prefix("/model/").and_then(rigkit::io::gltf::percent_decode) {
+            if m.references.contains(&uri) {
+                let file = inside(&m.dir, &uri)?;
+                return std::fs::read(&file).ok().map(|b| (b, media_type(&file)));
+            }
         }
     }
     let key = if path == "/" { "index.html" } else { path.strip_prefix('/')? };
@@ -97,6 +125,57 @@ fn lookup(path: &str, model: Option<&(String, PathBuf)>) -> Option<(Vec<u8>, &'s
     }
     let (name, bytes) = embedded::FILES.iter().find(|(name, _)| *name == key)?;
     Some((bytes.to_vec(), media_type(Path::new(name))))
+}
+
+/// The relative URIs a `.gltf`'s buffers and images name (not `data:` URIs), percent-decoded
+/// and with dot segments removed, as a browser resolves them against the `.gltf`'s URL. URIs
+/// with a scheme, absolute ones and ones that climb out of the directory are left out. Anything
+/// but a readable `.gltf` names none: the viewer then shows rigkit's error.
+fn references(gltf: &Path) -> Vec<String> {
+    let is_gltf = gltf.extension().is_some_and(|e| e.eq_ignore_ascii_case("gltf"));
+    let doc = is_gltf
+        .then(|| std::fs::read(gltf).ok())
+        .flatten()
+        .and_then(|bytes| serde_json::from_slice::<serde_json::Value>(&bytes).ok());
+    let Some(doc) = doc else { return Vec::new() };
+    let mut out: Vec<String> = ["buffers", "images"]
+        .iter()
+        .filter_map(|list| doc.get(list)?.as_array())
+        .flatten()
+        .filter_map(|item| item.get("uri")?.as_str())
+        .filter(|uri| !uri.get(..5).is_some_and(|s| s.eq_ignore_ascii_case("data:")))
+        .filter_map(|uri| relative(&rigkit::io::gltf::percent_decode(uri)?))
+        .collect();
+    out.sort();
+    out.dedup();
+    out
+}
+
+/// `uri` with `.` and `..` segments removed as in URL resolution, or `None` if it has a scheme or a backslash, is
+/// absolute, or climbs above its directory.
+fn relative(uri: &str) -> Option<String> {
+    if uri.starts_with('/') || uri.contains(['\\', ':', '\0']) {
+        return None;
+    }
+    let mut parts: Vec<&str> = Vec::new();
+    for segment in uri.split('/') {
+        match segment {
+            "." => {}
+            ".." => {
+                parts.pop()?;
+            }
+            s => parts.push(s),
+        }
+    }
+    Some(parts.join("/"))
+}
+
+/// The regular file `dir/uri` with symbolic links resolved, if it is inside `dir` (resolved
+/// the same way), checked at each request so that a link changed since start-up cannot lead out.
+fn inside(dir: &Path, uri: &str) -> Option<PathBuf> {
+    let dir = dir.canonicalize().ok()?;
+    let file = dir.join(uri).canonicalize().ok()?;
+    (file.starts_with(&dir) && file.is_file()).then_some(file)
 }
 
 fn media_type(path: &Path) -> &'static str {
@@ -109,6 +188,7 @@ fn media_type(path: &Path) -> &'static str {
         Some("json") => "application/json",
         Some("svg") => "image/svg+xml",
         Some("png") => "image/png",
+        Some("jpg" | "jpeg") => "image/jpeg",
         Some("glb") => "model/gltf-binary",
         Some("gltf") => "model/gltf+json",
         _ => "application/octet-stream",
