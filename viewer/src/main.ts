@@ -170,11 +170,50 @@ function load(o: Opened): void {
   }
 }
 
+/// Opens a file by URL; for a `.gltf`, the files its buffers and images name by relative URI
+/// are fetched beside it and handed to rigkit by name, as if picked together. One that cannot
+/// be fetched is left out, so that a missing buffer gives rigkit's error naming it. Errors are
+/// shown in the panel, then thrown.
 async function openUrl(url: string): Promise<void> {
   const response = await fetch(url);
-  if (!response.ok) throw new Error(`${url}: HTTP ${response.status}`);
+  if (!response.ok) {
+    const message = `${url}: HTTP ${response.status}`;
+    $('source').textContent = message;
+    throw new Error(message);
+  }
   const name = decodeURIComponent(url.split('/').pop() ?? url);
-  load({ name, bytes: new Uint8Array(await response.arrayBuffer()), others: [] });
+  const bytes = new Uint8Array(await response.arrayBuffer());
+  const base = new URL(url, location.href);
+  const others = /\.gltf$/i.test(name) ? await Promise.all(externalUris(bytes).map((uri) => fetchBeside(uri, base))) : [];
+  load({ name, bytes, others: others.filter((f) => f !== null) });
+}
+
+/// The non-`data:` URIs of a glTF JSON document's buffers and images (none if it is not JSON:
+/// rigkit then reports the problem).
+function externalUris(bytes: Uint8Array): string[] {
+  let doc: { buffers?: { uri?: unknown }[]; images?: { uri?: unknown }[] };
+  try {
+    doc = JSON.parse(new TextDecoder().decode(bytes));
+  } catch {
+    return [];
+  }
+  const uris = [...(Array.isArray(doc?.buffers) ? doc.buffers : []), ...(Array.isArray(doc?.images) ? doc.images : [])]
+    .map((item) => item?.uri)
+    .filter((uri): uri is string => typeof uri === 'string' && !/^data:/i.test(uri));
+  return [...new Set(uris)];
+}
+
+/// The file `uri` names relative to `base`, under the name rigkit matches it by (the decoded
+/// URI's last path segment), or null if it cannot be fetched.
+async function fetchBeside(uri: string, base: URL): Promise<{ name: string; bytes: Uint8Array } | null> {
+  try {
+    const response = await fetch(new URL(uri, base));
+    if (!response.ok) return null;
+    const name = decodeURIComponent(uri).split(/[/\\]/).pop() ?? uri;
+    return { name, bytes: new Uint8Array(await response.arrayBuffer()) };
+  } catch {
+    return null;
+  }
 }
 
 function openTwisted(): void {
@@ -485,7 +524,8 @@ await init();
 fillSelect($('scenario'), Crowd.scenario_names(), Crowd.scenario_names());
 resize();
 const file = new URLSearchParams(location.search).get('file');
-if (file) await openUrl(file);
+// A file that cannot be opened leaves its error in the panel and the page working.
+if (file) await openUrl(file).catch(() => undefined);
 else openTwisted();
 hooks.ready = true;
 requestAnimationFrame(loop);

@@ -3,7 +3,8 @@
 // rigkit's CPU skinning and by three.js's skinning shader fed with rigkit's palette: three.js's
 // SkinnedMesh.getVertexPosition must match rigkit's LBS within 1e-5 of the box diagonal and the two
 // screenshots must agree. A .gltf with an external .bin (made here from Fox.glb) is opened from
-// several files at once, and without its .bin gives rigkit's error; a BVH is opened at two scales
+// several files at once and from the command line, and without its .bin (or naming one outside
+// its directory, from the command line) gives rigkit's error; a BVH is opened at two scales
 // (joints scale exactly, the camera frames the skeleton both times). The twisted arm is
 // shown with LBS and DQS (the screenshots must differ where the arm is); the IK handle is dragged
 // (the effector must follow); 1,000 agents are run with ORCA and boids (they must move); the
@@ -287,6 +288,34 @@ try {
       await page.waitForFunction(() => /FoxSplit\.bin/.test(document.getElementById('source').textContent));
       const missing = await page.$eval('#source', (e) => e.textContent);
       check(/^FoxSplit\.gltf/.test(missing) && /buffer 0/.test(missing) && /FoxSplit\.bin/.test(missing), `a .gltf dropped without its .bin shows rigkit's error: "${missing}"`);
+      // From the command line: `rigkit view` serves the .bin the .gltf names and the page fetches
+      // it; a .gltf naming a file outside its directory (../FoxSplit.bin) gets a 404 and rigkit's error.
+      const served = await serve(split.gltf);
+      try {
+        const { page: fromCli } = await open(served.url);
+        const info = await fromCli.evaluate(() => window.viewer.info());
+        check(info.source === 'FoxSplit.gltf' && info.vertexCount === glb?.vertexCount && info.clips.join() === glb?.clips.join(),
+          `rigkit view FoxSplit.gltf (external .bin): ${info.vertexCount} vertices, ${info.clips.length} clips, as Fox.glb`);
+        await fromCli.close();
+      } finally {
+        served.child.kill();
+      }
+      fs.mkdirSync(path.join(dir, 'inner'));
+      const escaping = path.join(dir, 'inner', 'Escape.gltf');
+      const json = JSON.parse(fs.readFileSync(split.gltf, 'utf8'));
+      json.buffers[0].uri = '../FoxSplit.bin';
+      fs.writeFileSync(escaping, JSON.stringify(json));
+      const refused = await serve(escaping);
+      try {
+        const { page: fromCli } = await open(refused.url);
+        const text = await fromCli.$eval('#source', (e) => e.textContent);
+        const info = await fromCli.evaluate(() => window.viewer.info());
+        check(info.vertexCount === 0 && /^Escape\.gltf/.test(text) && /\.\.\/FoxSplit\.bin/.test(text),
+          `rigkit view of a .gltf naming ../FoxSplit.bin: not served, rigkit's error "${text}"`);
+        await fromCli.close();
+      } finally {
+        refused.child.kill();
+      }
       fs.rmSync(dir, { recursive: true, force: true });
     }
     await drop('broken.glb', Buffer.from('glTF not really'));
