@@ -151,8 +151,8 @@ fn references(gltf: &Path) -> Vec<String> {
     out
 }
 
-/// `uri` with `.` and `..` segments removed as in URL resolution, or `None` if it has a scheme or a backslash, is
-/// absolute, or climbs above its directory.
+/// `uri` with `.` and `..` segments removed as in URL resolution, or `None` if it has a scheme
+/// or a backslash, is absolute, or climbs above its directory.
 fn relative(uri: &str) -> Option<String> {
     if uri.starts_with('/') || uri.contains(['\\', ':', '\0']) {
         return None;
