@@ -24,7 +24,9 @@ impl Rng {
 
 /// A straight chain along +Y: `joints` moving joints then a tip, bones of `bone` metres.
 fn straight_chain(joints: usize, bone: f32) -> Skeleton {
-    rigkit::ik::reference::straight_chain(joints, bone).unwrap().0
+    rigkit::ik::reference::straight_chain(joints, bone)
+        .unwrap()
+        .0
 }
 
 struct Rig {
@@ -98,6 +100,21 @@ fn model_positions(s: &Skeleton, pose: &[Transform]) -> Vec<Vec3> {
     let mut m = vec![Affine3A::IDENTITY; s.len()];
     local_to_model(s, pose, &mut m).unwrap();
     m.iter().map(|a| Vec3::from(a.translation)).collect()
+}
+
+/// Model-space joint positions in f64 from a (f32) local pose: measures a solved pose without
+/// adding f32 forward-kinematics rounding to what is being measured.
+fn model_positions64(s: &Skeleton, pose: &[Transform]) -> Vec<glam::DVec3> {
+    let mut m: Vec<glam::DAffine3> = Vec::with_capacity(s.len());
+    for (j, t) in pose.iter().enumerate() {
+        let local = glam::DAffine3::from_scale_rotation_translation(
+            t.scale.as_dvec3(),
+            t.rotation.as_dquat().normalize(),
+            t.translation.as_dvec3(),
+        );
+        m.push(s.parent(j).map_or(local, |p| m[p] * local));
+    }
+    m.iter().map(|a| a.translation).collect()
 }
 
 fn targets(rig: &Rig, seed: u64) -> Vec<Vec3> {
@@ -222,10 +239,11 @@ fn leg() -> (Skeleton, Chain) {
 fn two_bone_matches_the_law_of_cosines() {
     let (s, mut chain) = leg();
     let rest = model_positions(&s, s.rest_pose());
+    let rest64 = model_positions64(&s, s.rest_pose());
     let (p0, a, b) = (
-        rest[1].as_dvec3(),
-        (rest[2] - rest[1]).length() as f64,
-        (rest[3] - rest[2]).length() as f64,
+        rest64[1],
+        (rest64[2] - rest64[1]).length(),
+        (rest64[3] - rest64[2]).length(),
     );
     let mut rng = Rng(3);
     let mut worst: f64 = 0.0;
@@ -233,6 +251,7 @@ fn two_bone_matches_the_law_of_cosines() {
         // The second half with the knee as a hinge about x, perpendicular to both bones: the
         // hinge path must give the same answer.
         if n == 200 {
+            println!("two-bone: worst over the first 200 (no hinge): {worst:.2e} m");
             chain
                 .set_limit(
                     1,
@@ -273,7 +292,7 @@ fn two_bone_matches_the_law_of_cosines() {
             &settings,
         )
         .unwrap();
-        let m = model_positions(&s, &pose);
+        let m = model_positions64(&s, &pose);
         // Closed form: the knee at angle α from the hip-target line, in the half-plane of the pole.
         let (t, pole) = (t.as_dvec3(), pole.as_dvec3());
         let dd = (t - p0).length();
@@ -281,9 +300,7 @@ fn two_bone_matches_the_law_of_cosines() {
         let v = ((pole - p0) - u * (pole - p0).dot(u)).normalize();
         let alpha = ((a * a + dd * dd - b * b) / (2.0 * a * dd)).acos();
         let knee = p0 + a * (alpha.cos() * u + alpha.sin() * v);
-        worst = worst
-            .max((m[2].as_dvec3() - knee).length())
-            .max((m[3].as_dvec3() - t).length());
+        worst = worst.max((m[2] - knee).length()).max((m[3] - t).length());
     }
     println!("two-bone: worst distance to the closed form over 400 targets: {worst:.2e} m");
     assert!(worst < 1e-6, "{worst}");

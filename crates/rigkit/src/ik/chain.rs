@@ -9,7 +9,7 @@ use glam::{Quat, Vec3};
 
 use crate::error::{check_len, Error, Result};
 use crate::ik::jacobian;
-use crate::ik::limits::Limit;
+use crate::ik::limits::{twist_angle, wrap_angle, Limit};
 use crate::ik::Target;
 use crate::math::Transform;
 use crate::skeleton::Skeleton;
@@ -35,6 +35,8 @@ pub struct Chain {
     base_rot: Quat,
     base_pos: Vec3,
     pub(crate) base_scale: f32,
+    /// Sum of bone lengths (base space), set by [`Chain::load`].
+    reach: f32,
     /// Solver scratch: FABRIK's backward positions and frames, a saved copy of `local`, Jacobians.
     pub(crate) points: Vec<Vec3>,
     pub(crate) saved: Vec<Quat>,
@@ -91,6 +93,7 @@ impl Chain {
             base_rot: Quat::IDENTITY,
             base_pos: Vec3::ZERO,
             base_scale: 1.0,
+            reach: 0.0,
             points: vec![Vec3::ZERO; len],
             saved: vec![Quat::IDENTITY; len],
             jacobian: jacobian::Scratch::new(len),
@@ -184,6 +187,7 @@ impl Chain {
             scale *= t.scale;
             self.local[i] = t.rotation.normalize();
         }
+        self.reach = self.offset[1..].iter().map(|o| o.length()).sum();
         self.fk();
         Ok(())
     }
@@ -229,7 +233,7 @@ impl Chain {
 
     /// Sum of bone lengths: the chain's reach in base space.
     pub(crate) fn reach(&self) -> f32 {
-        self.offset[1..].iter().map(|o| o.length()).sum()
+        self.reach
     }
 
     pub(crate) fn end(&self) -> Vec3 {
@@ -333,10 +337,21 @@ impl Chain {
     /// Turns hinge joint `i` by `angle` about its axis, within its range; returns whether the
     /// range stopped it. (`local = rest · R(axis, θ)`, so turning is `local · R(axis, angle)`.)
     pub(crate) fn turn_hinge(&mut self, i: usize, angle: f32) -> bool {
-        if let Some(Limit::Hinge { axis, .. }) = self.limits[i] {
-            self.local[i] = (self.local[i] * Quat::from_axis_angle(axis, angle)).normalize();
-        }
-        self.apply_limit(i)
+        let Some(Limit::Hinge { axis, min, max }) = self.limits[i] else {
+            return self.apply_limit(i);
+        };
+        // Turning adds to the twist angle about the axis (the swing off it is what the limit
+        // drops), so clamp the sum and build the rotation once: one atan2 and one sin/cos.
+        let rest = self.rest[i];
+        let want = wrap_angle(twist_angle(rest.conjugate() * self.local[i], axis) + angle);
+        let got = want.clamp(min, max);
+        self.local[i] = (rest * Quat::from_axis_angle(axis, got)).normalize();
+        got != want
+    }
+
+    /// Whether chain joint `i` is a hinge.
+    pub(crate) fn is_hinge(&self, i: usize) -> bool {
+        matches!(self.limits[i], Some(Limit::Hinge { .. }))
     }
 }
 

@@ -12,7 +12,7 @@
 //! clamped rotation and the step is solved again without their degrees of freedom.
 
 use glam::{Quat, Vec3};
-use nalgebra::{Matrix3, Matrix6};
+use nalgebra::{Matrix3, Matrix6, SymmetricEigen};
 
 use crate::ik::{Chain, Settings, Solver};
 
@@ -72,7 +72,7 @@ pub(crate) fn iterate(
         let mut c = 0;
         while c < cols {
             let k = sc.joint[c];
-            let stopped = if chain.hinge_axis(k).is_some() {
+            let stopped = if chain.is_hinge(k) {
                 c += 1;
                 chain.turn_hinge(k, sc.dtheta[c - 1] as f32)
             } else {
@@ -276,8 +276,14 @@ fn clamp_max_abs(v: &mut [f64], max: f64) {
 /// singular vectors (into `u`, column i = uᵢ) and σᵢ² (into `s`). This is the route nalgebra's own
 /// 3×3 SVD takes (eigenvectors of AᵀA); taking it on `J Jᵀ` directly squares σ once, not twice.
 fn gram_svd(g: &[f64; 36], rows: usize, u: &mut [f64; 36], s: &mut [f64; 6]) {
+    // Converged to 1e-12 of the largest entry: J comes from f32 vectors, so tighter buys nothing
+    // but QR sweeps. (It always converges; should it not, no singular value means no step.)
+    const EPS: f64 = 1e-12;
     if rows == 3 {
-        let e = Matrix3::from_fn(|r, c| g[r * 6 + c]).symmetric_eigen();
+        let Some(e) = SymmetricEigen::try_new(Matrix3::from_fn(|r, c| g[r * 6 + c]), EPS, 0) else {
+            s.fill(0.0);
+            return;
+        };
         for r in 0..3 {
             for c in 0..3 {
                 u[r * 6 + c] = e.eigenvectors[(r, c)];
@@ -285,7 +291,10 @@ fn gram_svd(g: &[f64; 36], rows: usize, u: &mut [f64; 36], s: &mut [f64; 6]) {
             s[r] = e.eigenvalues[r].max(0.0);
         }
     } else {
-        let e = Matrix6::from_fn(|r, c| g[r * 6 + c]).symmetric_eigen();
+        let Some(e) = SymmetricEigen::try_new(Matrix6::from_fn(|r, c| g[r * 6 + c]), EPS, 0) else {
+            s.fill(0.0);
+            return;
+        };
         for r in 0..6 {
             for c in 0..6 {
                 u[r * 6 + c] = e.eigenvectors[(r, c)];

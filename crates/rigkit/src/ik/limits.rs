@@ -59,7 +59,8 @@ pub fn twist_angle(q: Quat, axis: Vec3) -> f32 {
     wrap_angle(angle)
 }
 
-fn wrap_angle(a: f32) -> f32 {
+/// `a` wrapped into `(-π, π]` (for `a` within `±3π`).
+pub(crate) fn wrap_angle(a: f32) -> f32 {
     let pi = std::f32::consts::PI;
     if a > pi {
         a - 2.0 * pi

@@ -22,7 +22,7 @@ use glam::{Quat, Vec3};
 
 pub use chain::Chain;
 pub use limits::Limit;
-pub use two_bone::TwoBoneSettings;
+pub use two_bone::{two_bone, TwoBoneCorrection, TwoBoneJob, TwoBoneSettings};
 
 use crate::error::{Error, Result};
 use crate::math::Transform;
@@ -221,24 +221,23 @@ fn solve_inner(
         (e, a)
     };
     let done = |(e, a): (f32, f32)| e <= settings.tolerance && a <= settings.angular_tolerance;
-    let mut record = |e: f32| {
+    let mut record = |c: &Chain| {
         if let Some(tr) = trace.as_deref_mut() {
-            tr.push(e);
+            tr.push(errors(c).0);
         }
     };
-    let start = errors(chain);
-    record(start.0);
+    record(chain);
     let unreachable = (t - chain.pos[0]).length() > chain.reach();
     let mut iterations = 0;
     if solver == Solver::TwoBone {
         two_bone::solve(chain, t, q, &settings.two_bone)?;
         iterations = 1;
-        record(errors(chain).0);
+        record(chain);
     } else if unreachable {
         stretch(chain, t, q);
         iterations = 1;
-        record(errors(chain).0);
-    } else if !done(start) {
+        record(chain);
+    } else if !done(errors(chain)) {
         while iterations < settings.max_iterations {
             match solver {
                 Solver::Ccd => ccd::iterate(chain, t, q),
@@ -249,9 +248,8 @@ fn solve_inner(
                 Solver::TwoBone => unreachable!("handled above"),
             }
             iterations += 1;
-            let e = errors(chain);
-            record(e.0);
-            if done(e) {
+            record(chain);
+            if done(errors(chain)) {
                 break;
             }
         }

@@ -8,7 +8,9 @@ use std::time::Instant;
 use glam::{Affine3A, Quat, Vec3};
 
 use crate::error::Result;
-use crate::ik::{solve, Chain, Limit, Settings, Solver, Target};
+use crate::ik::{
+    solve, two_bone, Chain, Limit, Settings, Solver, Target, TwoBoneJob, TwoBoneSettings,
+};
 use crate::math::Transform;
 use crate::pose::local_to_model;
 use crate::skeleton::{JointDef, Skeleton};
@@ -167,6 +169,50 @@ pub fn median_solve_ns(
     ))
 }
 
+/// [`two_bone`] on the rest model matrices of `skeleton` (a two-bone chain `j0, j1, tip`): the
+/// median over `targets` of one solve, what compares with ozz's `IKTwoBoneJob`, which takes the
+/// same inputs. Reached counts end points within 1 mm once the corrections are applied.
+fn two_bone_job_row(
+    skeleton: &Skeleton,
+    targets: &[Vec3],
+    settings: &TwoBoneSettings,
+    repeats: u32,
+) -> Result<BenchRow> {
+    let model = crate::pose::rest_model_pose(skeleton);
+    let mut times = Vec::with_capacity(targets.len());
+    let mut reached = 0;
+    for &t in targets {
+        let job = TwoBoneJob {
+            start: model[0],
+            mid: model[1],
+            end: model[2],
+            target: t.into(),
+            settings: *settings,
+            mid_axis: None,
+        };
+        let start = Instant::now();
+        for _ in 0..repeats {
+            std::hint::black_box(two_bone(std::hint::black_box(&job))?);
+        }
+        times.push(start.elapsed().as_nanos() as f64 / repeats as f64);
+        let c = two_bone(&job)?;
+        let mut pose = skeleton.rest_pose().to_vec();
+        pose[0].rotation *= c.start;
+        pose[1].rotation *= c.mid;
+        let mut m = vec![Affine3A::IDENTITY; skeleton.len()];
+        local_to_model(skeleton, &pose, &mut m)?;
+        reached += ((Vec3::from(m[2].translation) - t).length() <= 1e-3) as usize;
+    }
+    times.sort_by(f64::total_cmp);
+    Ok(BenchRow {
+        name: "ik two-bone job (matrices)".into(),
+        median_ns: times[times.len() / 2],
+        reached,
+        targets: targets.len(),
+        median_iterations: 1,
+    })
+}
+
 /// ozz-animation's `IKTwoBoneJob`, one solve, measured on the development machine (ns).
 pub const OZZ_TWO_BONE_NS: f64 = 341.0;
 
@@ -228,5 +274,11 @@ pub fn bench_rows(repeats: u32) -> Result<Vec<BenchRow>> {
         targets: 100,
         median_iterations: its,
     });
+    rows.push(two_bone_job_row(
+        &skeleton,
+        &targets,
+        &settings.two_bone,
+        repeats * 20,
+    )?);
     Ok(rows)
 }

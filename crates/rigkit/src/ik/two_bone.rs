@@ -1,11 +1,17 @@
 //! Two-bone analytic IK (hip–knee–ankle, shoulder–elbow–wrist): the law of cosines gives the middle
-//! joint's angle, the root then turns the end onto the target, and a pole vector chooses the bend
-//! plane. Soft reach eases the last stretch to full extension so the knee does not snap straight.
+//! joint's angle, the start joint then turns the end onto the target, and a pole vector chooses the
+//! bend plane. Soft reach eases the last stretch to full extension so the knee does not snap straight.
+//!
+//! One implementation in f32 SIMD types, two doors: [`two_bone`] takes the three model-space
+//! matrices a caller already has and returns the two local corrections (what ozz-animation's
+//! `IKTwoBoneJob` does), and [`crate::ik::solve`] with [`crate::ik::Solver::TwoBone`] runs the same
+//! [`bend`] and [`aim_end`] on a pose, clamping each joint to its limit between the two steps.
 
-use glam::{DQuat, DVec3, Quat, Vec3};
+use glam::{Affine3A, Mat3A, Quat, Vec3, Vec3A};
 
 use crate::error::{Error, Result};
-use crate::ik::{align_end, Chain};
+use crate::ik::limits::{twist_angle, wrap_angle};
+use crate::ik::{align_end, Chain, Limit};
 
 /// Two-bone settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -30,8 +36,99 @@ impl Default for TwoBoneSettings {
     }
 }
 
+/// The two-bone problem on model-space matrices.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TwoBoneJob {
+    /// Model-space transforms of the start (hip), mid (knee) and end (ankle) joints.
+    pub start: Affine3A,
+    pub mid: Affine3A,
+    pub end: Affine3A,
+    /// Where the end joint should go, model space.
+    pub target: Vec3A,
+    /// Pole, soft reach and weight, as for the pose-level solve.
+    pub settings: TwoBoneSettings,
+    /// The mid joint's bend axis in its own frame (a knee's hinge); `None` bends about the
+    /// current bend plane's normal.
+    pub mid_axis: Option<Vec3A>,
+}
+
+/// The result of [`two_bone`]: rotations to post-multiply onto the start and mid joints' local
+/// rotations (`local = local * correction`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TwoBoneCorrection {
+    pub start: Quat,
+    pub mid: Quat,
+    /// Whether the (soft-reach adjusted) target distance was within the chain's reach.
+    pub reached: bool,
+}
+
+/// Solves `job`: the local corrections that put the end joint on the target. Allocation-free and
+/// limit-free (limits live on a [`Chain`]); errors on non-finite input or a zero-length bone.
+pub fn two_bone(job: &TwoBoneJob) -> Result<TwoBoneCorrection> {
+    let s = &job.settings;
+    check_settings(s)?;
+    if !(job.target.is_finite()
+        && job.start.is_finite()
+        && job.mid.is_finite()
+        && job.end.is_finite())
+    {
+        return Err(Error::invalid(
+            "two-bone ik",
+            "a joint matrix or the target is not finite",
+        ));
+    }
+    let [p0, p1, p2] = [job.start, job.mid, job.end].map(|m| m.translation);
+    let pole = s.pole.map(Vec3A::from);
+    let hinge = job
+        .mid_axis
+        .and_then(|a| (job.mid.matrix3 * a).try_normalize())
+        .map(|axis| Hinge {
+            axis,
+            ..Hinge::FREE
+        });
+    let (bend, reached) = bend(p0, p1, p2, job.target, pole, hinge, s.soft_start)?;
+    let p2 = p1 + bend * (p2 - p1);
+    let turn = aim_end(p0, p1, p2, job.target, pole);
+    let w = s.weight.clamp(0.0, 1.0);
+    let local = |m: &Affine3A, world: Quat| {
+        let q = rotation(&m.matrix3);
+        let c = in_frame(q, world);
+        if w < 1.0 {
+            Quat::IDENTITY.slerp(c, w)
+        } else {
+            c
+        }
+    };
+    Ok(TwoBoneCorrection {
+        start: local(&job.start, turn),
+        mid: local(&job.mid, bend),
+        reached,
+    })
+}
+
+fn check_settings(s: &TwoBoneSettings) -> Result<()> {
+    if s.weight.is_finite() && s.soft_start.is_finite() && s.pole.is_none_or(|p| p.is_finite()) {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            "two-bone ik",
+            "weight, soft start or pole is not finite",
+        ))
+    }
+}
+
+/// The rotation of a matrix whose columns may carry scale.
+fn rotation(m: &Mat3A) -> Quat {
+    let n = Mat3A::from_cols(
+        m.x_axis.normalize_or_zero(),
+        m.y_axis.normalize_or_zero(),
+        m.z_axis.normalize_or_zero(),
+    );
+    Quat::from_mat3a(&n).normalize()
+}
+
 /// The distance the end reaches for a target at `d`, with bones `a`, `b` and soft start `soft`.
-pub fn reached_distance(d: f64, a: f64, b: f64, soft: f64) -> f64 {
+pub fn reached_distance(d: f32, a: f32, b: f32, soft: f32) -> f32 {
     let l = a + b;
     let s = soft.clamp(0.0, 1.0) * l;
     let d = if soft < 1.0 && d > s {
@@ -42,7 +139,176 @@ pub fn reached_distance(d: f64, a: f64, b: f64, soft: f64) -> f64 {
     d.clamp((a - b).abs(), l)
 }
 
-/// Solves a three-joint chain for the base-space target `t` (and end orientation `q`).
+/// A mid-joint hinge for [`bend`]: its axis (same frame as the points), its current angle and
+/// allowed range. Of the two bends that reach, the one inside the range (else the smaller) wins.
+#[derive(Clone, Copy, Debug)]
+struct Hinge {
+    axis: Vec3A,
+    angle: f32,
+    min: f32,
+    max: f32,
+}
+
+impl Hinge {
+    const FREE: Hinge = Hinge {
+        axis: Vec3A::Z,
+        angle: 0.0,
+        min: -std::f32::consts::PI,
+        max: std::f32::consts::PI,
+    };
+}
+
+/// The rotation of the mid joint (about `p1`, same frame as the points) that puts the end at the
+/// distance from `p0` the target `t` asks for (after soft reach); also whether that distance was
+/// within reach.
+fn bend(
+    p0: Vec3A,
+    p1: Vec3A,
+    p2: Vec3A,
+    t: Vec3A,
+    pole: Option<Vec3A>,
+    hinge: Option<Hinge>,
+    soft: f32,
+) -> Result<(Quat, bool)> {
+    let (v1, v2) = (p0 - p1, p2 - p1);
+    let (a, b) = (v1.length(), v2.length());
+    if a < 1e-9 || b < 1e-9 {
+        return Err(Error::invalid("two-bone ik", "a bone has zero length"));
+    }
+    let want = (t - p0).length();
+    let d = reached_distance(want, a, b, soft);
+    let reached = want <= a + b && want >= (a - b).abs();
+    let k = (a * a + b * b - d * d) * 0.5;
+    let q = match hinge {
+        // A hinged knee bends about its own axis: solve |p1 + R(n, θ) v2 - p0| = d for θ.
+        Some(h) => hinge_bend(h, v1, v2, k),
+        // Otherwise the law of cosines about the current bend axis, turning by want − current
+        // from their cosines and sines (no trigonometric calls).
+        None => {
+            let ab = a * b;
+            let c = v1.cross(v2);
+            let (cw, cc, sc) = ((k / ab).clamp(-1.0, 1.0), v1.dot(v2) / ab, c.length() / ab);
+            let sw = (1.0 - cw * cw).max(0.0).sqrt();
+            let axis = c.try_normalize().unwrap_or_else(|| {
+                let hint = pole.and_then(|p| v1.cross(p - p1).try_normalize());
+                hint.unwrap_or_else(|| v1.any_orthonormal_vector())
+            });
+            turn_by(axis, cw * cc + sw * sc, sw * cc - cw * sc)
+        }
+    };
+    Ok((q, reached))
+}
+
+/// The rotation of the start joint (about `p0`) that turns the end `p2` onto the direction of
+/// `t`, then about that direction so that the mid joint `p1` leans toward the pole.
+fn aim_end(p0: Vec3A, p1: Vec3A, p2: Vec3A, t: Vec3A, pole: Option<Vec3A>) -> Quat {
+    let end = p2 - p0;
+    let dir = (t - p0)
+        .try_normalize()
+        .or(end.try_normalize())
+        .unwrap_or(Vec3A::Y);
+    let mut turn = arc(end.normalize_or(dir), dir);
+    if let Some(pole) = pole {
+        let flat = |v: Vec3A| v - dir * v.dot(dir);
+        let (m, p) = (flat(turn * (p1 - p0)), flat(pole - p0));
+        if m.length_squared() > 1e-12 && p.length_squared() > 1e-12 {
+            turn = turn_by(dir, m.dot(p), dir.dot(m.cross(p))) * turn;
+        }
+    }
+    turn
+}
+
+/// The shortest rotation taking unit `a` to unit `b`. Near-opposite directions go through a
+/// direction perpendicular to `a` (two well-conditioned turns): a single half-way quaternion
+/// `(a × b, 1 + a·b)` loses f32 digits to the cancellation in `1 + a·b` there.
+fn arc(a: Vec3A, b: Vec3A) -> Quat {
+    let half_way = |a: Vec3A, b: Vec3A| {
+        let c = a.cross(b);
+        Quat::from_xyzw(c.x, c.y, c.z, 1.0 + a.dot(b)).normalize()
+    };
+    let d = a.dot(b);
+    if d >= 0.0 {
+        return half_way(a, b);
+    }
+    let c = (b - a * d)
+        .try_normalize()
+        .unwrap_or_else(|| a.any_orthonormal_vector());
+    half_way(c, b) * half_way(a, c)
+}
+
+/// The rotation about unit `axis` by the angle whose cosine and sine are proportional to `cos`
+/// and `sin`, by half-angle formulas: cos θ/2 from `1 + cos θ` or sin θ/2 from `1 - cos θ`,
+/// whichever has no cancellation, the other from `sin θ = 2 sin θ/2 cos θ/2`.
+fn turn_by(axis: Vec3A, cos: f32, sin: f32) -> Quat {
+    let r = (cos * cos + sin * sin).sqrt();
+    if r < 1e-30 {
+        return Quat::IDENTITY;
+    }
+    let (c, s) = (cos / r, sin / r);
+    let (ch, sh) = if c >= 0.0 {
+        let ch = ((1.0 + c) * 0.5).sqrt();
+        (ch, s / (2.0 * ch))
+    } else {
+        let sh = ((1.0 - c) * 0.5).sqrt().copysign(s);
+        (s / (2.0 * sh), sh)
+    };
+    let v = axis * sh;
+    Quat::from_xyzw(v.x, v.y, v.z, ch)
+}
+
+/// The rotation `q` (given in the frame where `frame` is a joint's rotation) seen from the
+/// joint's own frame, `frame⁻¹ · q · frame`: the axis turned back, the angle kept.
+fn in_frame(frame: Quat, q: Quat) -> Quat {
+    let v = frame.conjugate() * Vec3A::new(q.x, q.y, q.z);
+    Quat::from_xyzw(v.x, v.y, v.z, q.w)
+}
+
+/// The rotation about the hinge axis `n` that puts the end at distance √(a² + b² − 2k) from the
+/// root (`v1` = root − mid, `v2` = end − mid): `v1·R(θ)v2 = k` has the form
+/// `A + B cos θ + C sin θ = k`. Of its two roots, the one inside the hinge's range (else the
+/// smaller turn) wins; out of reach, the nearest extreme. In f64: in f32 these differences of
+/// products put the knee up to 1.7e-6 m off the closed form (measured by the two-bone test),
+/// in f64 under 7e-7 m; the lean path (no hinge) stays f32.
+fn hinge_bend(h: Hinge, v1: Vec3A, v2: Vec3A, k: f32) -> Quat {
+    let (n, v1, v2, k) = (h.axis.as_dvec3(), v1.as_dvec3(), v2.as_dvec3(), k as f64);
+    let along = n * n.dot(v2);
+    let perp = v2 - along;
+    let (a, b, c) = (v1.dot(along), v1.dot(perp), v1.dot(n.cross(perp)));
+    let r = (b * b + c * c).sqrt();
+    if r < 1e-12 {
+        return Quat::IDENTITY;
+    }
+    let (cp, sp) = (b / r, c / r);
+    let cs = ((k - a) / r).clamp(-1.0, 1.0);
+    let ss = (1.0 - cs * cs).max(0.0).sqrt();
+    let roots = [
+        (cp * cs - sp * ss, sp * cs + cp * ss),
+        (cp * cs + sp * ss, sp * cs - cp * ss),
+    ];
+    let key = |(cos, sin): (f64, f64)| {
+        let angle = wrap_angle(h.angle + sin.atan2(cos) as f32);
+        (angle < h.min - 1e-6 || angle > h.max + 1e-6, -cos)
+    };
+    let (cos, sin) = if key(roots[0]) <= key(roots[1]) {
+        roots[0]
+    } else {
+        roots[1]
+    };
+    // (cos, sin) is a unit pair: the half-angle formulas of `turn_by`, in f64.
+    let (ch, sh) = if cos >= 0.0 {
+        let ch = ((1.0 + cos) * 0.5).sqrt();
+        (ch, sin / (2.0 * ch))
+    } else {
+        let sh = ((1.0 - cos) * 0.5).sqrt().copysign(sin);
+        (sin / (2.0 * sh), sh)
+    };
+    let v = n * sh;
+    Quat::from_xyzw(v.x as f32, v.y as f32, v.z as f32, ch as f32)
+}
+
+/// Solves a three-joint chain for the base-space target `t` (and end orientation `q`): [`bend`],
+/// the knee's limit, [`aim_end`] from where the knee really went, the start's limit, then the end
+/// orientation and the weight.
 pub(crate) fn solve(
     chain: &mut Chain,
     t: Vec3,
@@ -55,72 +321,34 @@ pub(crate) fn solve(
             format!("needs a chain of 3 joints, this one has {}", chain.len()),
         ));
     }
-    if !(s.weight.is_finite() && s.soft_start.is_finite() && s.pole.is_none_or(|p| p.is_finite())) {
-        return Err(Error::invalid(
-            "two-bone ik",
-            "weight, soft start or pole is not finite",
-        ));
+    check_settings(s)?;
+    let w = s.weight.clamp(0.0, 1.0);
+    if w < 1.0 {
+        chain.saved.copy_from_slice(&chain.local);
     }
-    let pole = s.pole.map(|p| chain.point_to_base(p).as_dvec3());
-    chain.saved.copy_from_slice(&chain.local);
-    // In f64 throughout, so that the result matches the closed form to float precision.
-    let [p0, p1, p2] = [0, 1, 2].map(|i| chain.pos[i].as_dvec3());
-    let (v1, v2) = (p0 - p1, p2 - p1);
-    let (a, b) = (v1.length(), v2.length());
-    if a < 1e-9 || b < 1e-9 {
-        return Err(Error::invalid("two-bone ik", "a bone has zero length"));
-    }
-    let to_t = t.as_dvec3() - p0;
-    let dir = to_t
-        .try_normalize()
-        .or((p2 - p0).try_normalize())
-        .unwrap_or(DVec3::Y);
-    let d = reached_distance(to_t.length(), a, b, s.soft_start as f64);
-
-    let rot0 = chain.rot[0].as_dquat();
-    let k = (a * a + b * b - d * d) / 2.0;
-    let bend = match chain.hinge_axis(1) {
-        // A hinged knee bends about its own axis: solve |p1 + R(n, θ) v2 - p0| = d for θ.
-        Some(n) => hinge_bend(chain, n.as_dvec3(), v1, v2, k),
-        // Otherwise the law of cosines about the current bend axis.
-        None => {
-            // Turn by want − cur, from their cosines and sines (no trigonometric calls).
-            let (cw, cc, sc) = (
-                (k / (a * b)).clamp(-1.0, 1.0),
-                v1.dot(v2) / (a * b),
-                v1.cross(v2).length() / (a * b),
-            );
-            let sw = (1.0 - cw * cw).max(0.0).sqrt();
-            let axis = v1.cross(v2).try_normalize().unwrap_or_else(|| {
-                let hint = pole
-                    .map(|p| p - p1)
-                    .and_then(|h| v1.cross(h).try_normalize());
-                hint.unwrap_or_else(|| v1.any_orthonormal_vector())
-            });
-            turn_by(axis, cw * cc + sw * sc, sw * cc - cw * sc)
-        }
+    let pole = s.pole.map(|p| Vec3A::from(chain.point_to_base(p)));
+    let t = Vec3A::from(t);
+    let [p0, p1, p2] = [0, 1, 2].map(|i| Vec3A::from(chain.pos[i]));
+    let hinge = match chain.limits[1] {
+        Some(Limit::Hinge { axis, min, max }) => Some(Hinge {
+            axis: (chain.rot[0] * chain.rest[1]) * Vec3A::from(axis),
+            angle: twist_angle(chain.rest[1].conjugate() * chain.local[1], axis),
+            min,
+            max,
+        }),
+        _ => None,
     };
-    let local1 = (rot0.conjugate() * bend * rot0 * chain.local[1].as_dquat()).normalize();
-    chain.local[1] = local1.as_quat();
+    let (bend, _) = bend(p0, p1, p2, t, pole, hinge, s.soft_start)?;
+    let rot0 = chain.rot[0];
+    chain.local[1] = (in_frame(rot0, bend) * chain.local[1]).normalize();
     chain.apply_limit(1);
-    let p2 = p1 + (rot0 * chain.local[1].as_dquat()) * chain.offset[2].as_dvec3();
-
-    // Root: turn the end onto the target direction, then about that direction toward the pole.
-    let mut turn = arc64((p2 - p0).normalize_or(dir), dir);
-    if let Some(pole) = pole {
-        let flat = |v: DVec3| v - dir * v.dot(dir);
-        let (m, p) = (flat(turn * (p1 - p0)), flat(pole - p0));
-        if m.length_squared() > 1e-18 && p.length_squared() > 1e-18 {
-            turn = turn_by(dir, m.dot(p), dir.dot(m.cross(p))) * turn;
-        }
-    }
-    let parent = chain.parent_rot(0).as_dquat();
-    let local0 = parent.conjugate() * turn * parent * chain.local[0].as_dquat();
-    chain.local[0] = local0.normalize().as_quat();
+    let p2 = p1 + (rot0 * chain.local[1]) * Vec3A::from(chain.offset[2]);
+    let turn = aim_end(p0, p1, p2, t, pole);
+    // The root's parent is the base frame, so its base-space turn pre-multiplies its local rotation.
+    chain.local[0] = (turn * chain.local[0]).normalize();
     chain.apply_limit(0);
     chain.fk();
     align_end(chain, q);
-    let w = s.weight.clamp(0.0, 1.0);
     if w < 1.0 {
         for i in 0..3 {
             chain.local[i] = chain.saved[i].slerp(chain.local[i], w);
@@ -129,63 +357,4 @@ pub(crate) fn solve(
         chain.fk();
     }
     Ok(())
-}
-
-/// The shortest rotation taking unit `a` to unit `b`, in f64: `(a × b, 1 + a·b)` normalised.
-fn arc64(a: DVec3, b: DVec3) -> DQuat {
-    let w = 1.0 + a.dot(b);
-    if w < 1e-12 {
-        return DQuat::from_axis_angle(a.any_orthonormal_vector(), std::f64::consts::PI);
-    }
-    let c = a.cross(b);
-    DQuat::from_xyzw(c.x, c.y, c.z, w).normalize()
-}
-
-/// The rotation about unit `axis` by the angle whose cosine and sine are proportional to `cos`
-/// and `sin`, by half-angle formulas (each chosen where it is accurate).
-fn turn_by(axis: DVec3, cos: f64, sin: f64) -> DQuat {
-    let r = (cos * cos + sin * sin).sqrt();
-    if r < 1e-300 {
-        return DQuat::IDENTITY;
-    }
-    let (c, s) = (cos / r, sin / r);
-    let ch = ((1.0 + c) / 2.0).max(0.0).sqrt();
-    let sh = if ch > 0.5 {
-        s / (2.0 * ch)
-    } else {
-        ((1.0 - c) / 2.0).max(0.0).sqrt().copysign(s)
-    };
-    let v = axis * sh;
-    DQuat::from_xyzw(v.x, v.y, v.z, ch)
-}
-
-/// The rotation about the base-space hinge axis `n` that puts the end at distance √(a² + b² − 2k)
-/// from the root (`v1` = root − mid, `v2` = end − mid): `u·R(θ)v2 = k` has the form
-/// `A + B cos θ + C sin θ = k`. Of its two roots, the one inside the hinge's limit (else the
-/// smaller turn) wins; out of reach, the nearest extreme.
-fn hinge_bend(chain: &Chain, n: DVec3, v1: DVec3, v2: DVec3, k: f64) -> DQuat {
-    let along = n * n.dot(v2);
-    let perp = v2 - along;
-    let (a, b, c) = (v1.dot(along), v1.dot(perp), v1.dot(n.cross(perp)));
-    let r = (b * b + c * c).sqrt();
-    if r < 1e-12 {
-        return DQuat::IDENTITY;
-    }
-    let phi = c.atan2(b);
-    let spread = ((k - a) / r).clamp(-1.0, 1.0).acos();
-    let violation = |theta: f64| {
-        let turned = (DQuat::from_axis_angle(n, theta) * chain.rot[1].as_dquat()).as_quat();
-        let local = (chain.parent_rot(1).conjugate() * turned).normalize();
-        match &chain.limits[1] {
-            Some(l) => l.violation(chain.rest[1].conjugate() * local),
-            None => 0.0,
-        }
-    };
-    let wrap = |t: f64| {
-        (t + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
-    };
-    let (t1, t2) = (wrap(phi + spread), wrap(phi - spread));
-    let key = |t: f64| (violation(t) > 1e-6, t.abs());
-    let theta = if key(t1) <= key(t2) { t1 } else { t2 };
-    DQuat::from_axis_angle(n, theta)
 }
