@@ -1,12 +1,14 @@
 //! IK solvers on the 8-hinge reference chain (100 seeded reachable targets, to 1 mm) and two-bone
-//! on a 2 m leg; prints the median per-target solve time and the ratio of two-bone to
-//! ozz-animation's IKTwoBoneJob (341 ns on the development machine).
+//! on a 2 m leg (pose-level solve and the model-matrix job); prints the median per-target solve
+//! time and the ratio of two-bone to ozz-animation's IKTwoBoneJob (341 ns on this machine).
 //!
 //! `cargo bench -p rigkit --bench ik`
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use glam::Vec3;
-use rigkit::ik::{reference, solve, Settings, Solver, Target, TwoBoneSettings};
+use rigkit::ik::{
+    reference, solve, two_bone, Settings, Solver, Target, TwoBoneJob, TwoBoneSettings,
+};
 
 fn solvers(c: &mut Criterion) {
     let (skeleton, mut chain) = reference::hinge_chain().unwrap();
@@ -64,6 +66,22 @@ fn solvers(c: &mut Criterion) {
                     &settings,
                 )
                 .unwrap();
+            }
+        })
+    });
+    let model = rigkit::pose::rest_model_pose(&skeleton);
+    group.bench_function("two-bone job (matrices)", |b| {
+        b.iter(|| {
+            for &t in &targets {
+                let job = TwoBoneJob {
+                    start: model[0],
+                    mid: model[1],
+                    end: model[2],
+                    target: t.into(),
+                    settings: settings.two_bone,
+                    mid_axis: None,
+                };
+                std::hint::black_box(two_bone(std::hint::black_box(&job)).unwrap());
             }
         })
     });

@@ -306,6 +306,83 @@ fn two_bone_matches_the_law_of_cosines() {
     assert!(worst < 1e-6, "{worst}");
 }
 
+/// The model-matrix job (what ozz's IKTwoBoneJob takes) against the same closed form: its two
+/// corrections, post-multiplied onto the hip's and knee's local rotations, put the knee and the
+/// end where the law of cosines does; the second half bends about the knee's own x axis.
+#[test]
+fn two_bone_job_matches_the_law_of_cosines() {
+    let (s, _) = leg();
+    let rest = model_positions(&s, s.rest_pose());
+    let rest64 = model_positions64(&s, s.rest_pose());
+    let (p0, a, b) = (
+        rest64[1],
+        (rest64[2] - rest64[1]).length(),
+        (rest64[3] - rest64[2]).length(),
+    );
+    let mut model = vec![Affine3A::IDENTITY; s.len()];
+    local_to_model(&s, s.rest_pose(), &mut model).unwrap();
+    let mut rng = Rng(4);
+    let mut worst: f64 = 0.0;
+    for n in 0..400 {
+        let dir = Vec3::new(
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+        )
+        .normalize();
+        let d = rng.range(((a - b).abs() + 0.02) as f32, (a + b - 0.02) as f32);
+        let t = rest[1] + dir * d;
+        let pole = rest[1]
+            + Vec3::new(
+                rng.range(-2.0, 2.0),
+                rng.range(-2.0, 2.0),
+                rng.range(-2.0, 2.0),
+            );
+        let job = ik::TwoBoneJob {
+            start: model[1],
+            mid: model[2],
+            end: model[3],
+            target: t.into(),
+            settings: ik::TwoBoneSettings {
+                pole: Some(pole),
+                ..Default::default()
+            },
+            mid_axis: (n >= 200).then_some(glam::Vec3A::X),
+        };
+        let c = ik::two_bone(&job).unwrap();
+        assert!(c.reached);
+        let mut pose = s.rest_pose().to_vec();
+        pose[1].rotation *= c.start;
+        pose[2].rotation *= c.mid;
+        let m = model_positions64(&s, &pose);
+        let (t, pole) = (t.as_dvec3(), pole.as_dvec3());
+        let dd = (t - p0).length();
+        let u = (t - p0) / dd;
+        let v = ((pole - p0) - u * (pole - p0).dot(u)).normalize();
+        let alpha = ((a * a + dd * dd - b * b) / (2.0 * a * dd)).acos();
+        let knee = p0 + a * (alpha.cos() * u + alpha.sin() * v);
+        worst = worst.max((m[2] - knee).length()).max((m[3] - t).length());
+    }
+    println!("two-bone job: worst distance to the closed form over 400 targets: {worst:.2e} m");
+    assert!(worst < 1e-6, "{worst}");
+    // Bad input is an error, not a NaN.
+    let bad = ik::TwoBoneJob {
+        start: model[1],
+        mid: model[1],
+        end: model[3],
+        target: glam::Vec3A::ONE,
+        settings: ik::TwoBoneSettings::default(),
+        mid_axis: None,
+    };
+    assert!(ik::two_bone(&bad).is_err());
+    let nan = ik::TwoBoneJob {
+        target: glam::Vec3A::NAN,
+        mid: model[2],
+        ..bad
+    };
+    assert!(ik::two_bone(&nan).is_err());
+}
+
 #[test]
 fn two_bone_soft_reach_and_weight() {
     let (s, mut chain) = leg();

@@ -185,7 +185,13 @@ impl Chain {
             }
             self.offset[i] = scale * t.translation;
             scale *= t.scale;
-            self.local[i] = t.rotation.normalize();
+            // Most poses hold unit quaternions already: normalise only those that are not.
+            let q = t.rotation;
+            self.local[i] = if (q.length_squared() - 1.0).abs() < 1e-6 {
+                q
+            } else {
+                q.normalize()
+            };
         }
         self.reach = self.offset[1..].iter().map(|o| o.length()).sum();
         self.fk();
@@ -216,7 +222,8 @@ impl Chain {
                 self.rot[0] = self.local[0];
                 self.pos[0] = self.offset[0];
             } else {
-                self.rot[k] = (self.rot[k - 1] * self.local[k]).normalize();
+                // Unit quaternions (`local` is kept normalised): no renormalising on the way down.
+                self.rot[k] = self.rot[k - 1] * self.local[k];
                 self.pos[k] = self.pos[k - 1] + self.rot[k - 1] * self.offset[k];
             }
         }

@@ -147,12 +147,19 @@ impl Limit {
                     (s, delta.w)
                 };
                 let len = (s * s + w * w).sqrt();
-                let angle = 2.0 * s.atan2(w);
-                if len > 1e-9 && angle >= min && angle <= max {
+                // |angle| = 2 atan(|s|/w) ≤ 2|s|/w: when that bound is already in range (most
+                // moves of a solver), the atan2 is not needed.
+                let bound = 2.0 * s.abs() / w;
+                let inside = len > 1e-9
+                    && ((-bound >= min && bound <= max) || {
+                        let angle = 2.0 * s.atan2(w);
+                        angle >= min && angle <= max
+                    });
+                if inside {
                     let v = axis * (s / len);
                     Quat::from_xyzw(v.x, v.y, v.z, w / len)
                 } else {
-                    Quat::from_axis_angle(axis, angle.clamp(min, max))
+                    Quat::from_axis_angle(axis, (2.0 * s.atan2(w)).clamp(min, max))
                 }
             }
             Limit::SwingTwist {

@@ -67,14 +67,24 @@ pub struct TwoBoneCorrection {
 pub fn two_bone(job: &TwoBoneJob) -> Result<TwoBoneCorrection> {
     let s = &job.settings;
     check_settings(s)?;
+    let scaled = |m: &Mat3A| {
+        let l = Vec3A::new(
+            m.x_axis.length_squared(),
+            m.y_axis.length_squared(),
+            m.z_axis.length_squared(),
+        );
+        l.min_element() > 1e-20
+    };
     if !(job.target.is_finite()
         && job.start.is_finite()
         && job.mid.is_finite()
-        && job.end.is_finite())
+        && job.end.is_finite()
+        && scaled(&job.start.matrix3)
+        && scaled(&job.mid.matrix3))
     {
         return Err(Error::invalid(
             "two-bone ik",
-            "a joint matrix or the target is not finite",
+            "a joint matrix or the target is not finite, or a matrix has a zero column",
         ));
     }
     let [p0, p1, p2] = [job.start, job.mid, job.end].map(|m| m.translation);
@@ -91,8 +101,7 @@ pub fn two_bone(job: &TwoBoneJob) -> Result<TwoBoneCorrection> {
     let turn = aim_end(p0, p1, p2, job.target, pole);
     let w = s.weight.clamp(0.0, 1.0);
     let local = |m: &Affine3A, world: Quat| {
-        let q = rotation(&m.matrix3);
-        let c = in_frame(q, world);
+        let c = to_local(&m.matrix3, world);
         if w < 1.0 {
             Quat::IDENTITY.slerp(c, w)
         } else {
@@ -117,14 +126,18 @@ fn check_settings(s: &TwoBoneSettings) -> Result<()> {
     }
 }
 
-/// The rotation of a matrix whose columns may carry scale.
-fn rotation(m: &Mat3A) -> Quat {
-    let n = Mat3A::from_cols(
-        m.x_axis.normalize_or_zero(),
-        m.y_axis.normalize_or_zero(),
-        m.z_axis.normalize_or_zero(),
+/// A model-space rotation seen from the frame of a joint whose model matrix is `m` (columns
+/// possibly scaled, not sheared): the axis in the joint's frame is `Rᵀv`, and `rᵢ·v` is
+/// `(colᵢ·v)/|colᵢ|`, so no quaternion need be extracted from the matrix.
+fn to_local(m: &Mat3A, q: Quat) -> Quat {
+    let v = Vec3A::new(q.x, q.y, q.z);
+    let (x, y, z) = (m.x_axis, m.y_axis, m.z_axis);
+    let l = Vec3A::new(
+        x.dot(v) / x.length(),
+        y.dot(v) / y.length(),
+        z.dot(v) / z.length(),
     );
-    Quat::from_mat3a(&n).normalize()
+    Quat::from_xyzw(l.x, l.y, l.z, q.w)
 }
 
 /// The distance the end reaches for a target at `d`, with bones `a`, `b` and soft start `soft`.
@@ -185,14 +198,21 @@ fn bend(
         // Otherwise the law of cosines about the current bend axis, turning by want − current
         // from their cosines and sines (no trigonometric calls).
         None => {
-            let ab = a * b;
+            let inv_ab = 1.0 / (a * b);
             let c = v1.cross(v2);
-            let (cw, cc, sc) = ((k / ab).clamp(-1.0, 1.0), v1.dot(v2) / ab, c.length() / ab);
+            let len_c = c.length();
+            let (cw, cc, sc) = (
+                (k * inv_ab).clamp(-1.0, 1.0),
+                v1.dot(v2) * inv_ab,
+                len_c * inv_ab,
+            );
             let sw = (1.0 - cw * cw).max(0.0).sqrt();
-            let axis = c.try_normalize().unwrap_or_else(|| {
+            let axis = if len_c > 0.0 && len_c.is_finite() {
+                c / len_c
+            } else {
                 let hint = pole.and_then(|p| v1.cross(p - p1).try_normalize());
                 hint.unwrap_or_else(|| v1.any_orthonormal_vector())
-            });
+            };
             turn_by(axis, cw * cc + sw * sc, sw * cc - cw * sc)
         }
     };
@@ -202,12 +222,9 @@ fn bend(
 /// The rotation of the start joint (about `p0`) that turns the end `p2` onto the direction of
 /// `t`, then about that direction so that the mid joint `p1` leans toward the pole.
 fn aim_end(p0: Vec3A, p1: Vec3A, p2: Vec3A, t: Vec3A, pole: Option<Vec3A>) -> Quat {
-    let end = p2 - p0;
-    let dir = (t - p0)
-        .try_normalize()
-        .or(end.try_normalize())
-        .unwrap_or(Vec3A::Y);
-    let mut turn = arc(end.normalize_or(dir), dir);
+    let end = (p2 - p0).try_normalize();
+    let dir = (t - p0).try_normalize().or(end).unwrap_or(Vec3A::Y);
+    let mut turn = end.map_or(Quat::IDENTITY, |e| arc(e, dir));
     if let Some(pole) = pole {
         let flat = |v: Vec3A| v - dir * v.dot(dir);
         let (m, p) = (flat(turn * (p1 - p0)), flat(pole - p0));
@@ -240,17 +257,18 @@ fn arc(a: Vec3A, b: Vec3A) -> Quat {
 /// and `sin`, by half-angle formulas: cos θ/2 from `1 + cos θ` or sin θ/2 from `1 - cos θ`,
 /// whichever has no cancellation, the other from `sin θ = 2 sin θ/2 cos θ/2`.
 fn turn_by(axis: Vec3A, cos: f32, sin: f32) -> Quat {
-    let r = (cos * cos + sin * sin).sqrt();
-    if r < 1e-30 {
+    let r2 = cos * cos + sin * sin;
+    if !(r2 >= f32::MIN_POSITIVE) {
         return Quat::IDENTITY;
     }
-    let (c, s) = (cos / r, sin / r);
+    let inv = r2.sqrt().recip();
+    let (c, s) = (cos * inv, sin * inv);
     let (ch, sh) = if c >= 0.0 {
         let ch = ((1.0 + c) * 0.5).sqrt();
-        (ch, s / (2.0 * ch))
+        (ch, s * 0.5 / ch)
     } else {
         let sh = ((1.0 - c) * 0.5).sqrt().copysign(s);
-        (s / (2.0 * sh), sh)
+        (s * 0.5 / sh, sh)
     };
     let v = axis * sh;
     Quat::from_xyzw(v.x, v.y, v.z, ch)
@@ -340,12 +358,13 @@ pub(crate) fn solve(
     };
     let (bend, _) = bend(p0, p1, p2, t, pole, hinge, s.soft_start)?;
     let rot0 = chain.rot[0];
-    chain.local[1] = (in_frame(rot0, bend) * chain.local[1]).normalize();
+    // Products of unit quaternions: normalising again would only cost time.
+    chain.local[1] = in_frame(rot0, bend) * chain.local[1];
     chain.apply_limit(1);
     let p2 = p1 + (rot0 * chain.local[1]) * Vec3A::from(chain.offset[2]);
     let turn = aim_end(p0, p1, p2, t, pole);
     // The root's parent is the base frame, so its base-space turn pre-multiplies its local rotation.
-    chain.local[0] = (turn * chain.local[0]).normalize();
+    chain.local[0] = turn * chain.local[0];
     chain.apply_limit(0);
     chain.fk();
     align_end(chain, q);
