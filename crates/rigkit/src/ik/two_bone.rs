@@ -196,7 +196,7 @@ fn bend(
         // A hinged knee bends about its own axis: solve |p1 + R(n, θ) v2 - p0| = d for θ.
         Some(h) => hinge_bend(h, v1, v2, k),
         // Otherwise the law of cosines about the current bend axis, turning by want − current
-        // from their cosines and sines (no trigonometric calls).
+        // from their cosines and sines (no trigonometric calls; both pairs are unit).
         None => {
             let inv_ab = 1.0 / (a * b);
             let c = v1.cross(v2);
@@ -220,19 +220,26 @@ fn bend(
 }
 
 /// The rotation of the start joint (about `p0`) that turns the end `p2` onto the direction of
-/// `t`, then about that direction so that the mid joint `p1` leans toward the pole.
+/// `t` and, with a pole, the mid joint `p1` toward the pole about that direction: in one step,
+/// the rotation taking the frame (end direction, knee off the end line) onto (target direction,
+/// pole off the target line). No half-way quaternion near opposite directions, few square roots.
 fn aim_end(p0: Vec3A, p1: Vec3A, p2: Vec3A, t: Vec3A, pole: Option<Vec3A>) -> Quat {
     let end = (p2 - p0).try_normalize();
     let dir = (t - p0).try_normalize().or(end).unwrap_or(Vec3A::Y);
-    let mut turn = end.map_or(Quat::IDENTITY, |e| arc(e, dir));
+    let Some(e) = end else {
+        return Quat::IDENTITY;
+    };
     if let Some(pole) = pole {
-        let flat = |v: Vec3A| v - dir * v.dot(dir);
-        let (m, p) = (flat(turn * (p1 - p0)), flat(pole - p0));
+        let off = |v: Vec3A, axis: Vec3A| v - axis * v.dot(axis);
+        let (m, p) = (off(p1 - p0, e), off(pole - p0, dir));
         if m.length_squared() > 1e-12 && p.length_squared() > 1e-12 {
-            turn = turn_by(dir, m.dot(p), dir.dot(m.cross(p))) * turn;
+            let (m, p) = (m.normalize(), p.normalize());
+            let from = Mat3A::from_cols(e, m, e.cross(m));
+            let to = Mat3A::from_cols(dir, p, dir.cross(p));
+            return Quat::from_mat3a(&(to * from.transpose())).normalize();
         }
     }
-    turn
+    arc(e, dir)
 }
 
 /// The shortest rotation taking unit `a` to unit `b`. Near-opposite directions go through a
@@ -253,22 +260,16 @@ fn arc(a: Vec3A, b: Vec3A) -> Quat {
     half_way(c, b) * half_way(a, c)
 }
 
-/// The rotation about unit `axis` by the angle whose cosine and sine are proportional to `cos`
-/// and `sin`, by half-angle formulas: cos θ/2 from `1 + cos θ` or sin θ/2 from `1 - cos θ`,
-/// whichever has no cancellation, the other from `sin θ = 2 sin θ/2 cos θ/2`.
+/// The rotation about unit `axis` by the angle whose cosine and sine are `cos` and `sin` (a unit
+/// pair), by half-angle formulas: cos θ/2 from `1 + cos θ` or sin θ/2 from `1 - cos θ`, whichever
+/// has no cancellation, the other from `sin θ = 2 sin θ/2 cos θ/2`.
 fn turn_by(axis: Vec3A, cos: f32, sin: f32) -> Quat {
-    let r2 = cos * cos + sin * sin;
-    if !(r2 >= f32::MIN_POSITIVE) {
-        return Quat::IDENTITY;
-    }
-    let inv = r2.sqrt().recip();
-    let (c, s) = (cos * inv, sin * inv);
-    let (ch, sh) = if c >= 0.0 {
-        let ch = ((1.0 + c) * 0.5).sqrt();
-        (ch, s * 0.5 / ch)
+    let (ch, sh) = if cos >= 0.0 {
+        let ch = ((1.0 + cos) * 0.5).sqrt();
+        (ch, sin * 0.5 / ch)
     } else {
-        let sh = ((1.0 - c) * 0.5).sqrt().copysign(s);
-        (s * 0.5 / sh, sh)
+        let sh = ((1.0 - cos) * 0.5).sqrt().copysign(sin);
+        (sin * 0.5 / sh, sh)
     };
     let v = axis * sh;
     Quat::from_xyzw(v.x, v.y, v.z, ch)
