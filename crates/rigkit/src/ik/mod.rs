@@ -227,7 +227,7 @@ fn solve_inner(
         }
     };
     record(chain);
-    let unreachable = (t - chain.pos[0]).length() > chain.reach();
+    let unreachable = (t - chain.pos[0]).length_squared() > chain.reach() * chain.reach();
     let mut iterations = 0;
     if solver == Solver::TwoBone {
         two_bone::solve(chain, t, q, &settings.two_bone)?;
