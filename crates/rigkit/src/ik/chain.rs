@@ -35,7 +35,7 @@ pub struct Chain {
     base_rot: Quat,
     base_pos: Vec3,
     pub(crate) base_scale: f32,
-    /// Sum of bone lengths (base space), set by [`Chain::load`].
+    /// Sum of bone lengths (base space), kept by [`Chain::load`] (NaN before the first load).
     reach: f32,
     /// Solver scratch: FABRIK's backward positions and frames, a saved copy of `local`, Jacobians.
     pub(crate) points: Vec<Vec3>,
@@ -93,7 +93,7 @@ impl Chain {
             base_rot: Quat::IDENTITY,
             base_pos: Vec3::ZERO,
             base_scale: 1.0,
-            reach: 0.0,
+            reach: f32::NAN,
             points: vec![Vec3::ZERO; len],
             saved: vec![Quat::IDENTITY; len],
             jacobian: jacobian::Scratch::new(len),
@@ -175,15 +175,19 @@ impl Chain {
         self.base_rot = rot.normalize();
         self.base_pos = pos;
         let mut scale = Vec3::ONE;
+        let mut moved = false;
         for (i, &j) in self.joints.iter().enumerate() {
             let t = &pose[j];
             if !t.is_finite() {
+                self.reach = f32::NAN;
                 return Err(Error::invalid(
                     format!("ik pose joint '{}'", skeleton.name(j)),
                     "transform is not finite",
                 ));
             }
-            self.offset[i] = scale * t.translation;
+            let offset = scale * t.translation;
+            moved |= offset != self.offset[i];
+            self.offset[i] = offset;
             scale *= t.scale;
             // Most poses hold unit quaternions already: normalise only those that are not.
             let q = t.rotation;
@@ -193,7 +197,10 @@ impl Chain {
                 q.normalize()
             };
         }
-        self.reach = self.offset[1..].iter().map(|o| o.length()).sum();
+        // Bone lengths change only with the pose's translations (rarely animated).
+        if moved || self.reach.is_nan() {
+            self.reach = self.offset[1..].iter().map(|o| o.length()).sum();
+        }
         self.fk();
         Ok(())
     }
