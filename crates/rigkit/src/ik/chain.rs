@@ -158,7 +158,8 @@ impl Chain {
                 for &a in rest {
                     base *= pose[a].to_affine();
                 }
-                base.to_scale_rotation_translation()
+                let (s, r, t) = base.to_scale_rotation_translation();
+                (s, r.normalize(), t)
             }
         };
         self.base_scale = if scale == Vec3::ONE {
@@ -172,7 +173,7 @@ impl Chain {
                 "the root's parent has zero or non-finite scale",
             ));
         }
-        self.base_rot = rot.normalize();
+        self.base_rot = rot;
         self.base_pos = pos;
         let mut scale = Vec3::ONE;
         let mut moved = false;
