@@ -102,14 +102,15 @@ fn model_positions(s: &Skeleton, pose: &[Transform]) -> Vec<Vec3> {
     m.iter().map(|a| Vec3::from(a.translation)).collect()
 }
 
-/// Model-space joint positions in f64 from a (f32) local pose: measures a solved pose without
-/// adding f32 forward-kinematics rounding to what is being measured.
+/// Model-space joint positions in f64 from a (f32) local pose, quaternions taken as they are
+/// (one off unit length scales its bones): measures a solved pose without adding f32
+/// forward-kinematics rounding to what is being measured.
 fn model_positions64(s: &Skeleton, pose: &[Transform]) -> Vec<glam::DVec3> {
     let mut m: Vec<glam::DAffine3> = Vec::with_capacity(s.len());
     for (j, t) in pose.iter().enumerate() {
         let local = glam::DAffine3::from_scale_rotation_translation(
             t.scale.as_dvec3(),
-            t.rotation.as_dquat().normalize(),
+            t.rotation.as_dquat(),
             t.translation.as_dvec3(),
         );
         m.push(s.parent(j).map_or(local, |p| m[p] * local));

@@ -230,8 +230,9 @@ impl Chain {
                 self.rot[0] = self.local[0];
                 self.pos[0] = self.offset[0];
             } else {
-                // Unit quaternions (`local` is kept normalised): no renormalising on the way down.
-                self.rot[k] = self.rot[k - 1] * self.local[k];
+                // Renormalised: a quaternion off unit length by δ scales the bones it rotates
+                // by 2δ, which left CCD and FABRIK a 1e-6 m floor without it.
+                self.rot[k] = (self.rot[k - 1] * self.local[k]).normalize();
                 self.pos[k] = self.pos[k - 1] + self.rot[k - 1] * self.offset[k];
             }
         }

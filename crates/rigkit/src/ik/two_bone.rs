@@ -359,13 +359,13 @@ pub(crate) fn solve(
     };
     let (bend, _) = bend(p0, p1, p2, t, pole, hinge, s.soft_start)?;
     let rot0 = chain.rot[0];
-    // Products of unit quaternions: normalising again would only cost time.
-    chain.local[1] = in_frame(rot0, bend) * chain.local[1];
+    // Renormalised: these are written to the pose, where f32 drift off unit length would scale bones.
+    chain.local[1] = (in_frame(rot0, bend) * chain.local[1]).normalize();
     chain.apply_limit(1);
     let p2 = p1 + (rot0 * chain.local[1]) * Vec3A::from(chain.offset[2]);
     let turn = aim_end(p0, p1, p2, t, pole);
     // The root's parent is the base frame, so its base-space turn pre-multiplies its local rotation.
-    chain.local[0] = turn * chain.local[0];
+    chain.local[0] = (turn * chain.local[0]).normalize();
     chain.apply_limit(0);
     chain.fk();
     align_end(chain, q);
