@@ -9,7 +9,7 @@ use glam::{Quat, Vec3};
 
 use crate::error::{check_len, Error, Result};
 use crate::ik::jacobian;
-use crate::ik::limits::Limit;
+use crate::ik::limits::{twist_angle, wrap_angle, Limit};
 use crate::ik::Target;
 use crate::math::Transform;
 use crate::skeleton::Skeleton;
@@ -35,6 +35,8 @@ pub struct Chain {
     base_rot: Quat,
     base_pos: Vec3,
     pub(crate) base_scale: f32,
+    /// Sum of bone lengths (base space), kept by [`Chain::load`] (NaN before the first load).
+    reach: f32,
     /// Solver scratch: FABRIK's backward positions and frames, a saved copy of `local`, Jacobians.
     pub(crate) points: Vec<Vec3>,
     pub(crate) saved: Vec<Quat>,
@@ -91,6 +93,7 @@ impl Chain {
             base_rot: Quat::IDENTITY,
             base_pos: Vec3::ZERO,
             base_scale: 1.0,
+            reach: f32::NAN,
             points: vec![Vec3::ZERO; len],
             saved: vec![Quat::IDENTITY; len],
             jacobian: jacobian::Scratch::new(len),
@@ -155,7 +158,8 @@ impl Chain {
                 for &a in rest {
                     base *= pose[a].to_affine();
                 }
-                base.to_scale_rotation_translation()
+                let (s, r, t) = base.to_scale_rotation_translation();
+                (s, r.normalize(), t)
             }
         };
         self.base_scale = if scale == Vec3::ONE {
@@ -169,20 +173,34 @@ impl Chain {
                 "the root's parent has zero or non-finite scale",
             ));
         }
-        self.base_rot = rot.normalize();
+        self.base_rot = rot;
         self.base_pos = pos;
         let mut scale = Vec3::ONE;
+        let mut moved = false;
         for (i, &j) in self.joints.iter().enumerate() {
             let t = &pose[j];
             if !t.is_finite() {
+                self.reach = f32::NAN;
                 return Err(Error::invalid(
                     format!("ik pose joint '{}'", skeleton.name(j)),
                     "transform is not finite",
                 ));
             }
-            self.offset[i] = scale * t.translation;
+            let offset = scale * t.translation;
+            moved |= offset != self.offset[i];
+            self.offset[i] = offset;
             scale *= t.scale;
-            self.local[i] = t.rotation.normalize();
+            // Most poses hold unit quaternions already: normalise only those that are not.
+            let q = t.rotation;
+            self.local[i] = if (q.length_squared() - 1.0).abs() < 1e-6 {
+                q
+            } else {
+                q.normalize()
+            };
+        }
+        // Bone lengths change only with the pose's translations (rarely animated).
+        if moved || self.reach.is_nan() {
+            self.reach = self.offset[1..].iter().map(|o| o.length()).sum();
         }
         self.fk();
         Ok(())
@@ -212,6 +230,8 @@ impl Chain {
                 self.rot[0] = self.local[0];
                 self.pos[0] = self.offset[0];
             } else {
+                // Renormalised: a quaternion off unit length by δ scales the bones it rotates
+                // by 2δ, which left CCD and FABRIK a 1e-6 m floor without it.
                 self.rot[k] = (self.rot[k - 1] * self.local[k]).normalize();
                 self.pos[k] = self.pos[k - 1] + self.rot[k - 1] * self.offset[k];
             }
@@ -229,7 +249,7 @@ impl Chain {
 
     /// Sum of bone lengths: the chain's reach in base space.
     pub(crate) fn reach(&self) -> f32 {
-        self.offset[1..].iter().map(|o| o.length()).sum()
+        self.reach
     }
 
     pub(crate) fn end(&self) -> Vec3 {
@@ -333,10 +353,21 @@ impl Chain {
     /// Turns hinge joint `i` by `angle` about its axis, within its range; returns whether the
     /// range stopped it. (`local = rest · R(axis, θ)`, so turning is `local · R(axis, angle)`.)
     pub(crate) fn turn_hinge(&mut self, i: usize, angle: f32) -> bool {
-        if let Some(Limit::Hinge { axis, .. }) = self.limits[i] {
-            self.local[i] = (self.local[i] * Quat::from_axis_angle(axis, angle)).normalize();
-        }
-        self.apply_limit(i)
+        let Some(Limit::Hinge { axis, min, max }) = self.limits[i] else {
+            return self.apply_limit(i);
+        };
+        // Turning adds to the twist angle about the axis (the swing off it is what the limit
+        // drops), so clamp the sum and build the rotation once: one atan2 and one sin/cos.
+        let rest = self.rest[i];
+        let want = wrap_angle(twist_angle(rest.conjugate() * self.local[i], axis) + angle);
+        let got = want.clamp(min, max);
+        self.local[i] = (rest * Quat::from_axis_angle(axis, got)).normalize();
+        got != want
+    }
+
+    /// Whether chain joint `i` is a hinge.
+    pub(crate) fn is_hinge(&self, i: usize) -> bool {
+        matches!(self.limits[i], Some(Limit::Hinge { .. }))
     }
 }
 
