@@ -2,12 +2,16 @@
 
 use glam::{Quat, Vec3};
 
+use crate::anim::packed::{Packed, Span};
 use crate::anim::track::Track;
 use crate::error::{Error, Result};
 use crate::math::Transform;
 
 /// A named set of tracks over one skeleton. Joints or components without a track are not
 /// animated: sampling leaves them as they are in the output buffer (pass the rest pose there).
+///
+/// The tracks stay as given (for editing, export, key reduction); sampling reads a copy of their
+/// keys in playback layout, built once by [`Clip::new`] (see `anim/packed.rs`).
 #[derive(Clone, Debug)]
 pub struct Clip {
     pub name: String,
@@ -18,17 +22,22 @@ pub struct Clip {
     end: f32,
     /// One more than the highest animated joint (0 without tracks).
     joint_span: usize,
+    packed: Packed,
 }
 
-/// Per-track key cursors for [`Clip::sample`]; one per clip being played.
+/// Key cursors for [`Clip::sample`] (one per set of shared key times), and room for what a
+/// sample finds on them; one per clip being played. Cursors are hints: a cache made for another
+/// clip gives the same results, only slower.
 #[derive(Clone, Debug, Default)]
 pub struct SamplingCache {
     cursors: Vec<u32>,
+    spans: Vec<Span>,
 }
 
 impl SamplingCache {
     pub fn new(clip: &Clip) -> Self {
-        SamplingCache { cursors: vec![0; clip.track_count()] }
+        let n = clip.packed.timeline_count();
+        SamplingCache { cursors: vec![0; n], spans: vec![Span::default(); n] }
     }
 }
 
@@ -57,7 +66,8 @@ impl Clip {
         let (start, end) = if start.is_finite() { (start, end) } else { (0.0, 0.0) };
         let span = translations.iter().map(|t| t.joint).chain(rotations.iter().map(|t| t.joint));
         let joint_span = span.chain(scales.iter().map(|t| t.joint)).max().map_or(0, |j| j as usize + 1);
-        Ok(Clip { name, translations, rotations, scales, start, end, joint_span })
+        let packed = Packed::new(&translations, &rotations, &scales);
+        Ok(Clip { name, translations, rotations, scales, start, end, joint_span, packed })
     }
 
     /// Time of the first key (glTF clips need not start at 0).
@@ -100,23 +110,15 @@ impl Clip {
     }
 
     /// Writes the clip's value at `time` (on the clip's own key axis, clamped to its range) into
-    /// the animated components of `out`; others keep their value.
+    /// the animated components of `out`; others keep their value. Each track's value is what
+    /// [`Track::sample`] gives, to float precision (rotations are slerped; see [`crate::anim::slerp`]).
+    /// Any time order works; forward playback with one cache per clip is the fast case.
     pub fn sample(&self, time: f32, cache: &mut SamplingCache, out: &mut [Transform]) -> Result<()> {
-        if cache.cursors.len() != self.track_count() {
+        if cache.cursors.len() != self.packed.timeline_count() {
             *cache = SamplingCache::new(self);
         }
         self.check_joint_count(out.len())?;
-        let (ct, rest) = cache.cursors.split_at_mut(self.translations.len());
-        let (cr, cs) = rest.split_at_mut(self.rotations.len());
-        for (track, c) in self.translations.iter().zip(ct) {
-            out[track.joint as usize].translation = track.sample(time, c);
-        }
-        for (track, c) in self.rotations.iter().zip(cr) {
-            out[track.joint as usize].rotation = track.sample(time, c);
-        }
-        for (track, c) in self.scales.iter().zip(cs) {
-            out[track.joint as usize].scale = track.sample(time, c);
-        }
+        self.packed.sample(time, &mut cache.cursors, &mut cache.spans, out);
         Ok(())
     }
 

@@ -9,6 +9,7 @@ mod clip;
 mod crossfade;
 mod easing;
 mod mask;
+mod packed;
 mod reduce;
 mod root_motion;
 mod state_machine;

@@ -1,0 +1,308 @@
+//! A clip's playback layout: what [`crate::anim::Clip::sample`] reads.
+//!
+//! Sampling track by track loads two keys from each of ~200 separate buffers per frame and finds
+//! the key of every track again, though captured and exported clips key all their tracks at the
+//! same times. Here tracks are grouped by key times (a *timeline*), kind and interpolation; a
+//! timeline's key is found once per sample (by index arithmetic when its keys are uniformly
+//! spaced, from the previous call's key otherwise), and a group's values are stored key by key
+//! in SoA blocks of four tracks (`x x x x | y y y y | ...`), so that one sample reads two
+//! contiguous rows and interpolates four tracks per SIMD operation (ozz-animation's
+//! `SoaTransform` idea, without its time-sorted key stream: tracks that share a timeline need
+//! none). Tracks with their own key times form groups of one and cost what a track used to.
+
+use std::collections::HashMap;
+
+use glam::{Mat4, Quat, Vec3, Vec4};
+
+use crate::anim::track::{slerp, Interpolation, SlerpWeights, Track, SERIES_MIN_DOT};
+use crate::math::Transform;
+
+/// Key times shared by one or more groups.
+#[derive(Clone, Debug)]
+struct Timeline {
+    times: Vec<f32>,
+    /// `1 / step` when key `k` lies within a quarter step of `times[0] + k * step`; 0 otherwise.
+    inv_step: f32,
+}
+
+/// Where a sample falls on a timeline: keys `k0`, `k1` (equal outside the keys' range), the
+/// fraction `u` between them and their time distance `dt`.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Span {
+    k0: u32,
+    k1: u32,
+    u: f32,
+    dt: f32,
+}
+
+impl Timeline {
+    fn new(times: Vec<f32>) -> Self {
+        let last = times.len() - 1;
+        let step = if last > 0 { (times[last] - times[0]) / last as f32 } else { 0.0 };
+        let uniform = step > 0.0
+            && times.iter().enumerate().all(|(k, &t)| (t - (times[0] + k as f32 * step)).abs() <= 0.25 * step);
+        Timeline { times, inv_step: if uniform { step.recip() } else { 0.0 } }
+    }
+
+    /// Finds the keys around `time` (the first and last keys hold outside the range; NaN holds
+    /// the first). `cursor` is only a hint: the previous call's key, so that forward playback
+    /// on irregular keys costs a comparison or two instead of a search.
+    #[inline]
+    fn locate(&self, time: f32, cursor: &mut u32) -> Span {
+        let times = &self.times;
+        let last = times.len() - 1;
+        if !(time > times[0]) || last == 0 {
+            *cursor = 0;
+            return Span::default();
+        }
+        if time >= times[last] {
+            *cursor = last as u32;
+            return Span { k0: last as u32, k1: last as u32, u: 0.0, dt: 0.0 };
+        }
+        let guess = if self.inv_step > 0.0 { ((time - times[0]) * self.inv_step) as usize } else { *cursor as usize };
+        // From here `times[0] < time < times[last]`, so the key found is in `0..last`.
+        let mut k = guess.min(last - 1);
+        if times[k] > time {
+            k = if k > 0 && times[k - 1] <= time { k - 1 } else { times.partition_point(|&t| t <= time) - 1 };
+        } else {
+            let mut steps = 0;
+            while times[k + 1] <= time {
+                k += 1;
+                steps += 1;
+                if steps == 8 {
+                    k = times.partition_point(|&t| t <= time) - 1;
+                    break;
+                }
+            }
+        }
+        *cursor = k as u32;
+        let dt = times[k + 1] - times[k];
+        Span { k0: k as u32, k1: k as u32 + 1, u: (time - times[k]) / dt, dt }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum Kind {
+    Translation,
+    Rotation,
+    Scale,
+}
+
+/// Tracks of one kind and interpolation on one timeline.
+#[derive(Clone, Debug)]
+struct Group {
+    kind: Kind,
+    interpolation: Interpolation,
+    timeline: usize,
+    /// The joint of each track; blocks hold tracks `4b..4b+4`.
+    joints: Vec<u32>,
+    /// Vec4s per key: `blocks × components`, three times that for cubic splines (in-tangents,
+    /// values, out-tangents).
+    row: usize,
+    /// Key rows; lanes past the last track repeat it.
+    data: Vec<Vec4>,
+}
+
+impl Group {
+    fn blocks(&self) -> usize {
+        self.joints.len().div_ceil(4)
+    }
+}
+
+/// A clip's tracks in playback layout.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Packed {
+    timelines: Vec<Timeline>,
+    groups: Vec<Group>,
+}
+
+/// A key value as SIMD lane components.
+trait Lanes: Copy {
+    const COMPONENTS: usize;
+    fn lane(self, c: usize) -> f32;
+}
+
+impl Lanes for Vec3 {
+    const COMPONENTS: usize = 3;
+    fn lane(self, c: usize) -> f32 {
+        self[c]
+    }
+}
+
+impl Lanes for Quat {
+    const COMPONENTS: usize = 4;
+    fn lane(self, c: usize) -> f32 {
+        Vec4::from(self)[c]
+    }
+}
+
+impl Packed {
+    /// Groups the tracks; when several tracks animate the same component of one joint, the
+    /// last one wins, as when they are applied in order.
+    pub(crate) fn new(translations: &[Track<Vec3>], rotations: &[Track<Quat>], scales: &[Track<Vec3>]) -> Packed {
+        let mut packed = Packed::default();
+        let mut timelines: HashMap<Vec<u32>, usize> = HashMap::new();
+        let mut groups: HashMap<(Kind, usize, u8), usize> = HashMap::new();
+        let mut members: Vec<Vec<usize>> = Vec::new();
+        let mut add = |kind: Kind, i: usize, joint: u32, interpolation: Interpolation, times: &[f32], all: &[u32]| {
+            if all[i + 1..].contains(&joint) {
+                return;
+            }
+            let bits: Vec<u32> = times.iter().map(|t| t.to_bits()).collect();
+            let timeline = *timelines.entry(bits).or_insert_with(|| {
+                packed.timelines.push(Timeline::new(times.to_vec()));
+                packed.timelines.len() - 1
+            });
+            let g = *groups.entry((kind, timeline, interpolation as u8)).or_insert_with(|| {
+                packed.groups.push(Group { kind, interpolation, timeline, joints: Vec::new(), row: 0, data: Vec::new() });
+                members.push(Vec::new());
+                packed.groups.len() - 1
+            });
+            packed.groups[g].joints.push(joint);
+            members[g].push(i);
+        };
+        let joints = |tracks: &[Track<Vec3>]| tracks.iter().map(|t| t.joint).collect::<Vec<_>>();
+        let (jt, js) = (joints(translations), joints(scales));
+        let jr: Vec<u32> = rotations.iter().map(|t| t.joint).collect();
+        for (i, t) in translations.iter().enumerate() {
+            add(Kind::Translation, i, t.joint, t.interpolation, &t.times, &jt);
+        }
+        for (i, t) in rotations.iter().enumerate() {
+            add(Kind::Rotation, i, t.joint, t.interpolation, &t.times, &jr);
+        }
+        for (i, t) in scales.iter().enumerate() {
+            add(Kind::Scale, i, t.joint, t.interpolation, &t.times, &js);
+        }
+        for (g, m) in packed.groups.iter_mut().zip(&members) {
+            let keys = packed.timelines[g.timeline].times.len();
+            match g.kind {
+                Kind::Translation => fill(g, keys, &m.iter().map(|&i| &translations[i]).collect::<Vec<_>>()),
+                Kind::Rotation => fill(g, keys, &m.iter().map(|&i| &rotations[i]).collect::<Vec<_>>()),
+                Kind::Scale => fill(g, keys, &m.iter().map(|&i| &scales[i]).collect::<Vec<_>>()),
+            }
+        }
+        packed
+    }
+
+    pub(crate) fn timeline_count(&self) -> usize {
+        self.timelines.len()
+    }
+
+    /// Writes every group's value at `time` into `out` (long enough for every joint: the caller
+    /// checks). `cursors` and `spans` hold one entry per timeline.
+    pub(crate) fn sample(&self, time: f32, cursors: &mut [u32], spans: &mut [Span], out: &mut [Transform]) {
+        for ((tl, c), s) in self.timelines.iter().zip(cursors.iter_mut()).zip(spans.iter_mut()) {
+            *s = tl.locate(time, c);
+        }
+        for g in &self.groups {
+            let span = spans[g.timeline];
+            match g.kind {
+                Kind::Rotation => sample_rotations(g, span, out),
+                Kind::Translation => sample_vectors(g, span, out, |t, v| t.translation = v),
+                Kind::Scale => sample_vectors(g, span, out, |t, v| t.scale = v),
+            }
+        }
+    }
+}
+
+/// Lays out `tracks` (the group's, in order) key row by key row.
+fn fill<T: Lanes>(g: &mut Group, keys: usize, tracks: &[&Track<T>]) {
+    let slots = if g.interpolation == Interpolation::CubicSpline { 3 } else { 1 };
+    let comps = T::COMPONENTS;
+    let blocks = g.blocks();
+    g.row = slots * blocks * comps;
+    g.data = Vec::with_capacity(keys * g.row);
+    for k in 0..keys {
+        for slot in 0..slots {
+            for b in 0..blocks {
+                for c in 0..comps {
+                    g.data.push(Vec4::from_array(std::array::from_fn(|lane| {
+                        let tr = tracks[(4 * b + lane).min(tracks.len() - 1)];
+                        tr.values[k * slots + slot].lane(c)
+                    })));
+                }
+            }
+        }
+    }
+}
+
+/// Hermite basis at `u` over a key interval of `dt` (glTF's CUBICSPLINE): weights of the first
+/// value, its out-tangent, the second value and its in-tangent.
+#[inline]
+fn hermite(u: f32, dt: f32) -> [f32; 4] {
+    let (u2, u3) = (u * u, u * u * u);
+    [2.0 * u3 - 3.0 * u2 + 1.0, (u3 - 2.0 * u2 + u) * dt, -2.0 * u3 + 3.0 * u2, (u3 - u2) * dt]
+}
+
+/// The value lanes of block `b`, component `c` at keys `k0` and `k1`, and for cubic splines
+/// the out-tangent of `k0` and in-tangent of `k1`.
+#[inline(always)]
+fn keys(g: &Group, span: Span, b: usize, c: usize, comps: usize) -> [Vec4; 4] {
+    let (r0, r1) = (span.k0 as usize * g.row, span.k1 as usize * g.row);
+    let i = b * comps + c;
+    if g.interpolation == Interpolation::CubicSpline {
+        let slot = g.blocks() * comps;
+        [g.data[r0 + slot + i], g.data[r0 + 2 * slot + i], g.data[r1 + slot + i], g.data[r1 + i]]
+    } else {
+        [g.data[r0 + i], Vec4::ZERO, g.data[r1 + i], Vec4::ZERO]
+    }
+}
+
+/// Interpolates component lanes: step, linear (`a(1-u) + bu`, exact at both keys) or Hermite.
+#[inline(always)]
+fn interpolate(g: &Group, span: Span, h: [f32; 4], [p0, m0, p1, m1]: [Vec4; 4]) -> Vec4 {
+    match g.interpolation {
+        Interpolation::Step => p0,
+        Interpolation::Linear => p0 * (1.0 - span.u) + p1 * span.u,
+        Interpolation::CubicSpline => p0 * h[0] + m0 * h[1] + p1 * h[2] + m1 * h[3],
+    }
+}
+
+fn sample_vectors(g: &Group, span: Span, out: &mut [Transform], set: impl Fn(&mut Transform, Vec3)) {
+    let h = hermite(span.u, span.dt);
+    for (b, joints) in g.joints.chunks(4).enumerate() {
+        let [x, y, z] = std::array::from_fn(|c| interpolate(g, span, h, keys(g, span, b, c, 3)));
+        let m = Mat4::from_cols(x, y, z, Vec4::ZERO).transpose();
+        for (lane, &j) in joints.iter().enumerate() {
+            set(&mut out[j as usize], m.col(lane).truncate());
+        }
+    }
+}
+
+fn sample_rotations(g: &Group, span: Span, out: &mut [Transform]) {
+    let h = hermite(span.u, span.dt);
+    let weights = SlerpWeights::new(span.u);
+    for (b, joints) in g.joints.chunks(4).enumerate() {
+        let k: [[Vec4; 4]; 4] = std::array::from_fn(|c| keys(g, span, b, c, 4));
+        let mut wide = Vec4::ZERO;
+        let q: [Vec4; 4] = match g.interpolation {
+            Interpolation::Step => std::array::from_fn(|c| k[c][0]),
+            Interpolation::Linear => {
+                // Slerp on the shortest arc: flip the second key where the dot is negative.
+                let d = k[0][0] * k[0][2] + k[1][0] * k[1][2] + k[2][0] * k[2][2] + k[3][0] * k[3][2];
+                let (wa, wb) = weights.at4(d.abs());
+                let wb = wb.copysign(d);
+                let q: [Vec4; 4] = std::array::from_fn(|c| k[c][0] * wa + k[c][2] * wb);
+                wide = Vec4::select(d.abs().cmplt(Vec4::splat(SERIES_MIN_DOT)), Vec4::ONE, Vec4::ZERO);
+                normalised(q)
+            }
+            Interpolation::CubicSpline => normalised(std::array::from_fn(|c| interpolate(g, span, h, k[c]))),
+        };
+        let m = Mat4::from_cols(q[0], q[1], q[2], q[3]).transpose();
+        for (lane, &j) in joints.iter().enumerate() {
+            out[j as usize].rotation = if wide[lane] != 0.0 {
+                // Keys more than 120° apart: beyond the series, take the exact formula.
+                let key = |s: usize| Quat::from_xyzw(k[0][s][lane], k[1][s][lane], k[2][s][lane], k[3][s][lane]);
+                slerp(key(0), key(2), span.u)
+            } else {
+                Quat::from_vec4(m.col(lane))
+            };
+        }
+    }
+}
+
+#[inline(always)]
+fn normalised(q: [Vec4; 4]) -> [Vec4; 4] {
+    let inv = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).map(f32::sqrt).recip();
+    q.map(|c| c * inv)
+}
