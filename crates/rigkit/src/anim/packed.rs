@@ -234,18 +234,31 @@ fn hermite(u: f32, dt: f32) -> [f32; 4] {
     [2.0 * u3 - 3.0 * u2 + 1.0, (u3 - 2.0 * u2 + u) * dt, -2.0 * u3 + 3.0 * u2, (u3 - u2) * dt]
 }
 
-/// The value lanes of block `b`, component `c` at keys `k0` and `k1`, and for cubic splines
-/// the out-tangent of `k0` and in-tangent of `k1`.
+/// Per block of four tracks, the lanes of each component: values at keys `k0` and `k1`, and
+/// for cubic splines the out-tangent of `k0` and the in-tangent of `k1` (zero otherwise).
 #[inline(always)]
-fn keys(g: &Group, span: Span, b: usize, c: usize, comps: usize) -> [Vec4; 4] {
-    let (r0, r1) = (span.k0 as usize * g.row, span.k1 as usize * g.row);
-    let i = b * comps + c;
-    if g.interpolation == Interpolation::CubicSpline {
-        let slot = g.blocks() * comps;
-        [g.data[r0 + slot + i], g.data[r0 + 2 * slot + i], g.data[r1 + slot + i], g.data[r1 + i]]
-    } else {
-        [g.data[r0 + i], Vec4::ZERO, g.data[r1 + i], Vec4::ZERO]
-    }
+fn blocks<'a, const C: usize>(g: &'a Group, span: Span) -> impl Iterator<Item = ([[Vec4; 4]; C], &'a [u32])> + 'a {
+    let row = |k: u32| &g.data[k as usize * g.row..(k as usize + 1) * g.row];
+    let (r0, r1) = (row(span.k0), row(span.k1));
+    let cubic = g.interpolation == Interpolation::CubicSpline;
+    let slot = if cubic { g.blocks() * C } else { 0 };
+    let (v0, v1) = (&r0[slot..slot + g.blocks() * C], &r1[slot..slot + g.blocks() * C]);
+    let out0 = if cubic { &r0[2 * slot..] } else { v0 };
+    let in1 = if cubic { &r1[..slot] } else { v1 };
+    v0.chunks_exact(C)
+        .zip(v1.chunks_exact(C))
+        .zip(out0.chunks_exact(C).zip(in1.chunks_exact(C)))
+        .zip(g.joints.chunks(4))
+        .map(move |(((a, b), (m0, m1)), joints)| {
+            let k = std::array::from_fn(|c| {
+                if cubic {
+                    [a[c], m0[c], b[c], m1[c]]
+                } else {
+                    [a[c], Vec4::ZERO, b[c], Vec4::ZERO]
+                }
+            });
+            (k, joints)
+        })
 }
 
 /// Interpolates component lanes: step, linear (`a(1-u) + bu`, exact at both keys) or Hermite.
@@ -260,8 +273,8 @@ fn interpolate(g: &Group, span: Span, h: [f32; 4], [p0, m0, p1, m1]: [Vec4; 4]) 
 
 fn sample_vectors(g: &Group, span: Span, out: &mut [Transform], set: impl Fn(&mut Transform, Vec3)) {
     let h = hermite(span.u, span.dt);
-    for (b, joints) in g.joints.chunks(4).enumerate() {
-        let [x, y, z] = std::array::from_fn(|c| interpolate(g, span, h, keys(g, span, b, c, 3)));
+    for (k, joints) in blocks::<3>(g, span) {
+        let [x, y, z] = k.map(|k| interpolate(g, span, h, k));
         let m = Mat4::from_cols(x, y, z, Vec4::ZERO).transpose();
         for (lane, &j) in joints.iter().enumerate() {
             set(&mut out[j as usize], m.col(lane).truncate());
@@ -272,21 +285,22 @@ fn sample_vectors(g: &Group, span: Span, out: &mut [Transform], set: impl Fn(&mu
 fn sample_rotations(g: &Group, span: Span, out: &mut [Transform]) {
     let h = hermite(span.u, span.dt);
     let weights = SlerpWeights::new(span.u);
-    for (b, joints) in g.joints.chunks(4).enumerate() {
-        let k: [[Vec4; 4]; 4] = std::array::from_fn(|c| keys(g, span, b, c, 4));
+    for (k, joints) in blocks::<4>(g, span) {
         let mut wide = Vec4::ZERO;
         let q: [Vec4; 4] = match g.interpolation {
-            Interpolation::Step => std::array::from_fn(|c| k[c][0]),
+            Interpolation::Step => k.map(|k| k[0]),
             Interpolation::Linear => {
                 // Slerp on the shortest arc: flip the second key where the dot is negative.
                 let d = k[0][0] * k[0][2] + k[1][0] * k[1][2] + k[2][0] * k[2][2] + k[3][0] * k[3][2];
-                let (wa, wb) = weights.at4(d.abs());
+                let ad = d.abs();
+                if ad.cmplt(Vec4::splat(SERIES_MIN_DOT)).any() {
+                    wide = Vec4::select(ad.cmplt(Vec4::splat(SERIES_MIN_DOT)), Vec4::ONE, Vec4::ZERO);
+                }
+                let (wa, wb) = weights.at4(ad.max(Vec4::splat(SERIES_MIN_DOT)));
                 let wb = wb.copysign(d);
-                let q: [Vec4; 4] = std::array::from_fn(|c| k[c][0] * wa + k[c][2] * wb);
-                wide = Vec4::select(d.abs().cmplt(Vec4::splat(SERIES_MIN_DOT)), Vec4::ONE, Vec4::ZERO);
-                normalised(q)
+                normalised(k.map(|k| k[0] * wa + k[2] * wb))
             }
-            Interpolation::CubicSpline => normalised(std::array::from_fn(|c| interpolate(g, span, h, k[c]))),
+            Interpolation::CubicSpline => normalised(k.map(|k| interpolate(g, span, h, k))),
         };
         let m = Mat4::from_cols(q[0], q[1], q[2], q[3]).transpose();
         for (lane, &j) in joints.iter().enumerate() {

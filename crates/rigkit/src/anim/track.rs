@@ -103,11 +103,13 @@ pub(crate) const SERIES_MIN_DOT: f32 = 0.5;
 /// `sin(tθ)/sin θ = t Σ_i Π_{j≤i} (t² − j²)/(j(2j+1)) (cos θ − 1)^i` (Taylor expansion in
 /// `cos θ` about 1, as in Eberly's "A fast and accurate algorithm for computing SLERP").
 /// The per-`t` factors are computed once; each pair then costs two Horner chains, which run
-/// four pairs at a time in SIMD lanes for clip sampling.
+/// four pairs at a time in SIMD lanes for clip sampling. Keys close together need few terms:
+/// 2 for `cos θ ≥ 0.99` (keys up to 16° apart, nearly every animation), 4 for `≥ 0.9`, 10 for
+/// `≥ 0.5`, each within 4e-8 of the exact weights.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct SlerpWeights {
     t: f32,
-    /// `(t² − j²)/(j(2j+1))` for j = 1..=SERIES_TERMS, and the same for `1 − t`.
+    /// `(s² − j²)/(j(2j+1))` for j = 1..=SERIES_TERMS, with `s = 1 − t` and `s = t`.
     f0: [f32; SERIES_TERMS],
     f1: [f32; SERIES_TERMS],
 }
@@ -130,21 +132,28 @@ impl SlerpWeights {
     /// `(w_a, w_b)` for keys with `a·b = d ≥ SERIES_MIN_DOT`.
     #[inline]
     pub(crate) fn at(&self, d: f32) -> (f32, f32) {
-        let y = d - 1.0;
-        let (mut r0, mut r1) = (1.0f32, 1.0f32);
-        for j in (0..SERIES_TERMS).rev() {
-            r0 = 1.0 + self.f0[j] * y * r0;
-            r1 = 1.0 + self.f1[j] * y * r1;
-        }
-        ((1.0 - self.t) * r0, self.t * r1)
+        let (a, b) = self.at4(glam::Vec4::splat(d));
+        (a.x, b.x)
     }
 
-    /// [`SlerpWeights::at`] for four pairs.
+    /// [`SlerpWeights::at`] for four pairs, with as many terms as the widest pair needs.
     #[inline(always)]
     pub(crate) fn at4(&self, d: glam::Vec4) -> (glam::Vec4, glam::Vec4) {
+        let closest = d.min_element();
+        if closest >= 0.99 {
+            self.terms::<2>(d)
+        } else if closest >= 0.9 {
+            self.terms::<4>(d)
+        } else {
+            self.terms::<SERIES_TERMS>(d)
+        }
+    }
+
+    #[inline(always)]
+    fn terms<const N: usize>(&self, d: glam::Vec4) -> (glam::Vec4, glam::Vec4) {
         let y = d - glam::Vec4::ONE;
         let (mut r0, mut r1) = (glam::Vec4::ONE, glam::Vec4::ONE);
-        for j in (0..SERIES_TERMS).rev() {
+        for j in (0..N).rev() {
             r0 = glam::Vec4::ONE + y * r0 * self.f0[j];
             r1 = glam::Vec4::ONE + y * r1 * self.f1[j];
         }
