@@ -1,4 +1,4 @@
-//! The workloads of the performance targets (issue 2), their plain scalar baselines, and a
+//! The workloads of the performance targets (issues 2 and 5), their plain scalar baselines, and a
 //! median timer: shared by the criterion benches and `rigkit bench`, so both measure the same.
 //!
 //! The scalar baselines are the textbook loops (plain `f32` arithmetic, no SIMD types, no
@@ -9,12 +9,12 @@ use std::time::{Duration, Instant};
 
 use glam::{Affine3A, Quat, Vec3};
 
-use crate::anim::{Clip, Interpolation, SamplingCache, Track};
+use crate::anim::{blend, Clip, Interpolation, Layer, SamplingCache, Track, DEFAULT_THRESHOLD};
 use crate::error::Result;
 use crate::math::Transform;
 use crate::pose::local_to_model;
 use crate::skeleton::{JointDef, Skeleton};
-use crate::skin::{deform, Influences, Method};
+use crate::skin::{deform, palette, Influences, Method, Skin};
 
 /// xorshift64*: reproducible workloads without a dependency.
 struct Rng(u64);
@@ -283,40 +283,174 @@ impl SamplingWorkload {
     /// Scalar baseline: per track, a binary search for the key and a plain lerp / slerp.
     pub fn run_scalar(&mut self) {
         let t = self.advance();
-        let find = |times: &[f32]| {
-            let k = times.partition_point(|&x| x <= t).clamp(1, times.len() - 1) - 1;
-            (k, ((t - times[k]) / (times[k + 1] - times[k])).clamp(0.0, 1.0))
-        };
-        let lerp =
-            |a: Vec3, b: Vec3, u: f32| Vec3::new(a.x + (b.x - a.x) * u, a.y + (b.y - a.y) * u, a.z + (b.z - a.z) * u);
-        for tr in self.clip.translations() {
-            let (k, u) = find(&tr.times);
-            self.pose[tr.joint as usize].translation = lerp(tr.values[k], tr.values[k + 1], u);
+        sample_scalar(&self.clip, t, &mut self.pose);
+    }
+}
+
+/// The plain sampler: per track, a binary search for the key, then a textbook lerp or slerp
+/// (`acos`, `sin`) in `f32` (linear tracks only, as the workloads have).
+fn sample_scalar(clip: &Clip, t: f32, pose: &mut [Transform]) {
+    let find = |times: &[f32]| {
+        let k = times.partition_point(|&x| x <= t).clamp(1, times.len() - 1) - 1;
+        (k, ((t - times[k]) / (times[k + 1] - times[k])).clamp(0.0, 1.0))
+    };
+    let lerp = |a: Vec3, b: Vec3, u: f32| Vec3::new(a.x + (b.x - a.x) * u, a.y + (b.y - a.y) * u, a.z + (b.z - a.z) * u);
+    for tr in clip.translations() {
+        let (k, u) = find(&tr.times);
+        pose[tr.joint as usize].translation = lerp(tr.values[k], tr.values[k + 1], u);
+    }
+    for tr in clip.scales() {
+        let (k, u) = find(&tr.times);
+        pose[tr.joint as usize].scale = lerp(tr.values[k], tr.values[k + 1], u);
+    }
+    for tr in clip.rotations() {
+        let (k, u) = find(&tr.times);
+        pose[tr.joint as usize].rotation = slerp_scalar(tr.values[k], tr.values[k + 1], u);
+    }
+}
+
+/// Textbook slerp in plain `f32`: shortest arc, `acos` and `sin`, lerp for nearly equal keys.
+fn slerp_scalar(a: Quat, b: Quat, u: f32) -> Quat {
+    let (a, mut b) = (a.to_array(), b.to_array());
+    let mut d = a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3];
+    if d < 0.0 {
+        b = b.map(|x| -x);
+        d = -d;
+    }
+    let (wa, wb) = if d > 0.9995 {
+        (1.0 - u, u)
+    } else {
+        let theta = d.acos();
+        let s = theta.sin();
+        (((1.0 - u) * theta).sin() / s, (u * theta).sin() / s)
+    };
+    let q = [0, 1, 2, 3].map(|i| wa * a[i] + wb * b[i]);
+    let len = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
+    Quat::from_array(q.map(|x| x / len))
+}
+
+/// Issue 5's character: a 67-joint binary tree (ozz-animation's sample character size) with
+/// three 1 s clips keyed at 30 Hz on every joint (T, R, S), blended 0.5 / 0.3 / 0.2, then FK and
+/// a skinning palette over every joint. Played forward at 60 Hz.
+pub struct LayersWorkload {
+    pub skeleton: Skeleton,
+    pub clips: Vec<Clip>,
+    pub skin: Skin,
+    pub weights: [f32; 3],
+    caches: Vec<SamplingCache>,
+    poses: Vec<Vec<Transform>>,
+    blended: Vec<Transform>,
+    model: Vec<Affine3A>,
+    palette: Vec<Affine3A>,
+    time: f32,
+}
+
+impl LayersWorkload {
+    pub const JOINTS: usize = 67;
+
+    pub fn new() -> Result<Self> {
+        let n = Self::JOINTS;
+        let joints = (0..n).map(|i| JointDef {
+            name: format!("j{i}"),
+            parent: (i > 0).then(|| (i - 1) / 2),
+            rest: Transform::from_translation_rotation(Vec3::new(0.0, 0.1, 0.0), Quat::from_rotation_z(0.05 * i as f32)),
+        });
+        let skeleton = Skeleton::new(joints.collect())?;
+        let clips = [0.0, 1.0, 2.0].iter().map(|&seed| layer_clip(seed, n)).collect::<Result<Vec<_>>>()?;
+        let model = crate::pose::rest_model_pose(&skeleton);
+        let skin = Skin::new("all", (0..n as u32).collect(), model.iter().map(|m| m.inverse()).collect(), n)?;
+        Self::with(skeleton, clips, skin)
+    }
+
+    /// The same frame on another character: three clips of `skeleton`, and its skin.
+    pub fn with(skeleton: Skeleton, clips: Vec<Clip>, skin: Skin) -> Result<Self> {
+        if clips.len() != 3 {
+            return Err(crate::Error::invalid("layers workload", format!("{} clips, expected 3", clips.len())));
         }
-        for tr in self.clip.scales() {
-            let (k, u) = find(&tr.times);
-            self.pose[tr.joint as usize].scale = lerp(tr.values[k], tr.values[k + 1], u);
-        }
-        for tr in self.clip.rotations() {
-            let (k, u) = find(&tr.times);
-            let (a, mut b) = (tr.values[k].to_array(), tr.values[k + 1].to_array());
-            let mut d = a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3];
-            if d < 0.0 {
-                b = b.map(|x| -x);
-                d = -d;
+        let rest = skeleton.rest_pose().to_vec();
+        let poses = clips.iter().map(|c| c.sample_pose(&rest, c.start() + 0.37 * c.duration())).collect::<Result<Vec<_>>>()?;
+        Ok(LayersWorkload {
+            caches: clips.iter().map(SamplingCache::new).collect(),
+            clips,
+            weights: [0.5, 0.3, 0.2],
+            poses,
+            blended: rest,
+            model: vec![Affine3A::IDENTITY; skeleton.len()],
+            palette: vec![Affine3A::IDENTITY; skin.len()],
+            skin,
+            skeleton,
+            time: 0.0,
+        })
+    }
+
+    /// The blend alone, of the three clips' poses as last sampled.
+    pub fn run_blend(&mut self) -> Result<()> {
+        let w = self.weights;
+        let layers = [Layer::new(&self.poses[0], w[0]), Layer::new(&self.poses[1], w[1]), Layer::new(&self.poses[2], w[2])];
+        blend(self.skeleton.rest_pose(), &layers, DEFAULT_THRESHOLD, &mut self.blended)
+    }
+
+    /// Scalar baseline of the blend: successive slerps and lerps, one layer after another
+    /// (`out = slerp(out, layer, w / Σw)`), as simple engines blend.
+    pub fn run_blend_scalar(&mut self) {
+        let mut total = 0.0;
+        for (pose, &w) in self.poses.iter().zip(&self.weights) {
+            total += w;
+            let u = w / total;
+            for (o, p) in self.blended.iter_mut().zip(pose) {
+                o.translation = o.translation.lerp(p.translation, u);
+                o.rotation = slerp_scalar(o.rotation, p.rotation, u);
+                o.scale = o.scale.lerp(p.scale, u);
             }
-            let (wa, wb) = if d > 0.9995 {
-                (1.0 - u, u)
-            } else {
-                let theta = d.acos();
-                let s = theta.sin();
-                (((1.0 - u) * theta).sin() / s, (u * theta).sin() / s)
-            };
-            let q = [0, 1, 2, 3].map(|i| wa * a[i] + wb * b[i]);
-            let len = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
-            self.pose[tr.joint as usize].rotation = Quat::from_array(q.map(|x| x / len));
         }
     }
+
+    fn advance(&mut self) -> f32 {
+        self.time += 1.0 / 60.0;
+        self.time
+    }
+
+    /// One frame: sample the three clips (looping) into the rest pose, blend, FK, palette.
+    pub fn run_frame(&mut self) -> Result<()> {
+        let t = self.advance();
+        let rest = self.skeleton.rest_pose();
+        for ((c, cache), pose) in self.clips.iter().zip(&mut self.caches).zip(&mut self.poses) {
+            pose.copy_from_slice(rest);
+            c.sample(c.wrap_time(t), cache, pose)?;
+        }
+        self.run_blend()?;
+        local_to_model(&self.skeleton, &self.blended, &mut self.model)?;
+        palette(&self.skin, &self.model, &mut self.palette)
+    }
+
+    /// Scalar baseline of the frame: the plain sampler and successive-slerp blending, then the
+    /// same FK and palette.
+    pub fn run_frame_scalar(&mut self) -> Result<()> {
+        let t = self.advance();
+        let rest = self.skeleton.rest_pose();
+        for (c, pose) in self.clips.iter().zip(&mut self.poses) {
+            pose.copy_from_slice(rest);
+            sample_scalar(c, c.wrap_time(t), pose);
+        }
+        self.run_blend_scalar();
+        local_to_model(&self.skeleton, &self.blended, &mut self.model)?;
+        palette(&self.skin, &self.model, &mut self.palette)
+    }
+}
+
+/// A 1 s clip keyed at 30 Hz on every joint: translation, rotation and scale.
+fn layer_clip(seed: f32, joints: usize) -> Result<Clip> {
+    let times: Vec<f32> = (0..=30).map(|k| k as f32 / 30.0).collect();
+    let track = |j: usize, f: &dyn Fn(f32) -> Vec3| {
+        Track::new(j as u32, Interpolation::Linear, times.clone(), times.iter().map(|&t| f(t)).collect())
+    };
+    let tr = (0..joints).map(|j| track(j, &|t| Vec3::new(0.0, 0.1 + 0.01 * (t * 5.0 + seed * j as f32).sin(), 0.0)));
+    let sc = (0..joints).map(|j| track(j, &|t| Vec3::splat(1.0 + 0.01 * (t + seed).cos())));
+    let rot = (0..joints).map(|j| {
+        let v = times.iter().map(|&t| Quat::from_euler(glam::EulerRot::XYZ, (t * 6.0 + seed + j as f32).sin(), 0.3 * t, seed));
+        Track::new(j as u32, Interpolation::Linear, times.clone(), v.collect())
+    });
+    Clip::new(format!("clip{seed}"), joints, tr.collect::<Result<_>>()?, rot.collect::<Result<_>>()?, sc.collect::<Result<_>>()?)
 }
 
 /// Time of one call: the median over samples, and the fastest sample (on a shared machine the
@@ -382,4 +516,10 @@ pub mod targets {
     pub const OZZ_SAMPLING_NS: f64 = 15.0;
     /// Forward sampling of T+R+S, ns per joint, at most.
     pub const SAMPLING_NS: f64 = 15.0;
+    /// Issue 5: 3-layer blend, ns per joint, at most.
+    pub const BLEND_NS: f64 = 10.0;
+    /// Issue 5: the whole 67-joint character frame, µs, at most.
+    pub const FRAME_US: f64 = 7.0;
+    /// ozz-animation's frame of that character on this machine, µs (measured 7.0–7.6).
+    pub const OZZ_FRAME_US: f64 = 7.3;
 }

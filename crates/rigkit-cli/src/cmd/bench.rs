@@ -4,7 +4,7 @@
 use std::cell::RefCell;
 use std::time::Duration;
 
-use rigkit::perf::{targets, time_calls, FkWorkload, SamplingWorkload, SkinningWorkload, Timing};
+use rigkit::perf::{targets, time_calls, FkWorkload, LayersWorkload, SamplingWorkload, SkinningWorkload, Timing};
 use rigkit::skin::Method;
 
 use super::CmdResult;
@@ -12,7 +12,7 @@ use super::CmdResult;
 /// Which table to print.
 #[derive(Clone, Copy, clap::ValueEnum)]
 pub enum Topic {
-    /// Skinning, FK and sampling (issue 2's targets).
+    /// Skinning, FK and sampling (issue 2's targets), blending and a character frame (issue 5's).
     Core,
     /// IK solvers on the 8-hinge reference chain.
     Ik,
@@ -113,9 +113,23 @@ fn core(args: Args) -> CmdResult {
     s.borrow_mut().run()?;
     let t = time_calls(args.samples, sample, &mut [&mut || drop(s.borrow_mut().run()), &mut || s.borrow_mut().run_scalar()]);
     let (sampling, sampling_scalar) = (t[0], t[1]);
+    let l = RefCell::new(LayersWorkload::new()?);
+    l.borrow_mut().run_frame()?;
+    let t = time_calls(
+        args.samples,
+        sample,
+        &mut [
+            &mut || drop(l.borrow_mut().run_blend()),
+            &mut || l.borrow_mut().run_blend_scalar(),
+            &mut || drop(l.borrow_mut().run_frame()),
+            &mut || drop(l.borrow_mut().run_frame_scalar()),
+        ],
+    );
+    let [blend, blend_scalar, frame, frame_scalar] = [t[0], t[1], t[2], t[3]];
 
     let mvps = move |d: Duration| n / d.as_secs_f64() / 1e6;
     let per_joint = move |d: Duration| d.as_secs_f64() * 1e9 / joints as f64;
+    let micros = |d: Duration| d.as_secs_f64() * 1e6;
     let rows = [
         Row {
             name: "skin LBS, 1 thread",
@@ -171,6 +185,28 @@ fn core(args: Args) -> CmdResult {
             larger_is_better: false,
             target: format!("<= {} ns/joint", targets::SAMPLING_NS),
             pass: Box::new(move |d| per_joint(d) <= targets::SAMPLING_NS),
+        },
+        Row {
+            name: "blend 3 layers, 67 joints",
+            time: blend,
+            scalar: Some(blend_scalar),
+            unit: "ns/joint",
+            figure: Box::new(per_joint),
+            ozz: None,
+            larger_is_better: false,
+            target: format!("<= {} ns/joint", targets::BLEND_NS),
+            pass: Box::new(move |d| per_joint(d) <= targets::BLEND_NS),
+        },
+        Row {
+            name: "frame: 3 clips, 67 joints",
+            time: frame,
+            scalar: Some(frame_scalar),
+            unit: "µs",
+            figure: Box::new(micros),
+            ozz: Some(targets::OZZ_FRAME_US),
+            larger_is_better: false,
+            target: format!("<= {} µs (sample, blend, FK, palette)", targets::FRAME_US),
+            pass: Box::new(move |d| micros(d) <= targets::FRAME_US),
         },
     ];
 

@@ -95,31 +95,21 @@ pub fn blend(
         check_layer(i, l.pose.len(), l.weight, l.mask, n)?;
     }
     for (j, (o, r)) in out.iter_mut().zip(rest).enumerate() {
-        // Sums in SIMD registers (Vec3A, Vec4): the loop is arithmetic-bound.
+        // Sums in SIMD registers (Vec3A, Vec4), without branches on the data: a zero weight
+        // adds nothing, and the hemisphere flip is a select.
         let mut t = Vec3A::ZERO;
         let mut s = Vec3A::ZERO;
         let mut q = Vec4::ZERO;
         let mut total = 0.0f32;
         for l in layers {
-            let w = match l.mask {
-                Some(m) => l.weight * m[j],
-                None => l.weight,
-            };
-            if w > 0.0 {
-                accumulate(&l.pose[j], w, &mut t, &mut s, &mut q);
-                total += w;
-            }
+            let w = (l.weight * l.mask.map_or(1.0, |m| m[j])).max(0.0);
+            accumulate(&l.pose[j], w, &mut t, &mut s, &mut q);
+            total += w;
         }
-        let fill = threshold - total;
-        if fill > 0.0 {
-            accumulate(r, fill, &mut t, &mut s, &mut q);
-            total = threshold;
-        }
-        *o = if total > 0.0 {
-            normalise(t, s, q, total, r)
-        } else {
-            *r
-        };
+        let fill = (threshold - total).max(0.0);
+        accumulate(r, fill, &mut t, &mut s, &mut q);
+        total += fill;
+        *o = if total > 0.0 { normalise(t, s, q, total, r) } else { *r };
     }
     Ok(())
 }
@@ -129,7 +119,7 @@ fn accumulate(p: &Transform, w: f32, t: &mut Vec3A, s: &mut Vec3A, q: &mut Vec4)
     *t += Vec3A::from(p.translation) * w;
     *s += Vec3A::from(p.scale) * w;
     let r = Vec4::from(p.rotation);
-    *q += if q.dot(r) < 0.0 { r * -w } else { r * w };
+    *q += r * if q.dot(r) < 0.0 { -w } else { w };
 }
 
 #[inline(always)]
@@ -137,16 +127,8 @@ fn normalise(t: Vec3A, s: Vec3A, q: Vec4, total: f32, fallback: &Transform) -> T
     let inv = total.recip();
     let len2 = q.length_squared();
     // Opposite rotations of equal weight cancel; the rest rotation is the only neutral answer.
-    let rotation = if len2 > 1e-12 {
-        glam::Quat::from_vec4(q * len2.sqrt().recip())
-    } else {
-        fallback.rotation
-    };
-    Transform {
-        translation: (t * inv).into(),
-        rotation,
-        scale: (s * inv).into(),
-    }
+    let rotation = if len2 > 1e-12 { glam::Quat::from_vec4(q * len2.sqrt().recip()) } else { fallback.rotation };
+    Transform { translation: (t * inv).into(), rotation, scale: (s * inv).into() }
 }
 
 #[cfg(test)]
