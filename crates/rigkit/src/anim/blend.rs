@@ -6,7 +6,7 @@
 //! fills the missing weight, so that fading every layer out ends smoothly in the rest pose
 //! (ozz-animation's `BlendingJob` does the same).
 
-use glam::{Vec3A, Vec4};
+use glam::{Mat4, Quat, Vec4};
 
 use crate::error::{check_len, Error, Result};
 use crate::math::Transform;
@@ -94,41 +94,100 @@ pub fn blend(
     for (i, l) in layers.iter().enumerate() {
         check_layer(i, l.pose.len(), l.weight, l.mask, n)?;
     }
-    for (j, (o, r)) in out.iter_mut().zip(rest).enumerate() {
-        // Sums in SIMD registers (Vec3A, Vec4), without branches on the data: a zero weight
-        // adds nothing, and the hemisphere flip is a select.
-        let mut t = Vec3A::ZERO;
-        let mut s = Vec3A::ZERO;
-        let mut q = Vec4::ZERO;
-        let mut total = 0.0f32;
+    // Four joints at a time in SIMD lanes (transposed on load and store): per-joint sums,
+    // hemisphere flips and normalisations become lane operations, with no branch on the data
+    // (a zero weight adds nothing; the flip is a select).
+    for (b, (o, r)) in out.chunks_mut(4).zip(rest.chunks(4)).enumerate() {
+        let lanes = o.len();
+        let mut sum = Soa::default();
+        let mut total = Vec4::ZERO;
         for l in layers {
-            let w = (l.weight * l.mask.map_or(1.0, |m| m[j])).max(0.0);
-            accumulate(&l.pose[j], w, &mut t, &mut s, &mut q);
+            // Lanes past the last joint are computed but never stored.
+            let w = match l.mask {
+                Some(m) => Vec4::from_array(std::array::from_fn(|i| m[4 * b + i.min(lanes - 1)])) * l.weight,
+                None => Vec4::splat(l.weight),
+            }
+            .max(Vec4::ZERO);
+            sum.add(&Soa::load(&l.pose[4 * b..4 * b + lanes]), w);
             total += w;
         }
-        let fill = (threshold - total).max(0.0);
-        accumulate(r, fill, &mut t, &mut s, &mut q);
+        let rest4 = Soa::load(r);
+        let fill = (Vec4::splat(threshold) - total).max(Vec4::ZERO);
+        sum.add(&rest4, fill);
         total += fill;
-        *o = if total > 0.0 { normalise(t, s, q, total, r) } else { *r };
+        sum.normalise(total, &rest4).store(o);
     }
     Ok(())
 }
 
-#[inline(always)]
-fn accumulate(p: &Transform, w: f32, t: &mut Vec3A, s: &mut Vec3A, q: &mut Vec4) {
-    *t += Vec3A::from(p.translation) * w;
-    *s += Vec3A::from(p.scale) * w;
-    let r = Vec4::from(p.rotation);
-    *q += r * if q.dot(r) < 0.0 { -w } else { w };
+/// Four transforms, component by component (`t[0]` holds the four x translations, ...).
+#[derive(Clone, Copy, Default)]
+struct Soa {
+    t: [Vec4; 3],
+    q: [Vec4; 4],
+    s: [Vec4; 3],
 }
 
-#[inline(always)]
-fn normalise(t: Vec3A, s: Vec3A, q: Vec4, total: f32, fallback: &Transform) -> Transform {
-    let inv = total.recip();
-    let len2 = q.length_squared();
-    // Opposite rotations of equal weight cancel; the rest rotation is the only neutral answer.
-    let rotation = if len2 > 1e-12 { glam::Quat::from_vec4(q * len2.sqrt().recip()) } else { fallback.rotation };
-    Transform { translation: (t * inv).into(), rotation, scale: (s * inv).into() }
+impl Soa {
+    /// Up to four transforms; missing lanes repeat the last.
+    #[inline(always)]
+    fn load(p: &[Transform]) -> Soa {
+        let at = |i: usize| &p[i.min(p.len() - 1)];
+        let cols = |f: &dyn Fn(&Transform) -> Vec4| {
+            let m = Mat4::from_cols(f(at(0)), f(at(1)), f(at(2)), f(at(3))).transpose();
+            [m.x_axis, m.y_axis, m.z_axis, m.w_axis]
+        };
+        let [tx, ty, tz, _] = cols(&|p| p.translation.extend(0.0));
+        let [sx, sy, sz, _] = cols(&|p| p.scale.extend(0.0));
+        Soa { t: [tx, ty, tz], q: cols(&|p| Vec4::from(p.rotation)), s: [sx, sy, sz] }
+    }
+
+    #[inline(always)]
+    fn store(&self, out: &mut [Transform]) {
+        let t = Mat4::from_cols(self.t[0], self.t[1], self.t[2], Vec4::ZERO).transpose();
+        let q = Mat4::from_cols(self.q[0], self.q[1], self.q[2], self.q[3]).transpose();
+        let s = Mat4::from_cols(self.s[0], self.s[1], self.s[2], Vec4::ZERO).transpose();
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = Transform {
+                translation: t.col(i).truncate(),
+                rotation: Quat::from_vec4(q.col(i)),
+                scale: s.col(i).truncate(),
+            };
+        }
+    }
+
+    /// Adds `p` with per-lane weights `w`, each rotation flipped onto the sum's hemisphere.
+    #[inline(always)]
+    fn add(&mut self, p: &Soa, w: Vec4) {
+        for c in 0..3 {
+            self.t[c] += p.t[c] * w;
+            self.s[c] += p.s[c] * w;
+        }
+        let q = &self.q;
+        let d = q[0] * p.q[0] + q[1] * p.q[1] + q[2] * p.q[2] + q[3] * p.q[3];
+        let w = Vec4::select(d.cmplt(Vec4::ZERO), -w, w);
+        for c in 0..4 {
+            self.q[c] += p.q[c] * w;
+        }
+    }
+
+    /// Divides by the total weight and normalises the rotations. Lanes of zero total weight
+    /// keep `rest`, and so do rotations that cancelled out (opposite rotations of equal weight:
+    /// the rest rotation is the only neutral answer).
+    #[inline(always)]
+    fn normalise(&self, total: Vec4, rest: &Soa) -> Soa {
+        let some = total.cmpgt(Vec4::ZERO);
+        let inv = Vec4::ONE / Vec4::select(some, total, Vec4::ONE);
+        let q = &self.q;
+        let len2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+        let turned = len2.cmpgt(Vec4::splat(1e-12)) & some;
+        let qinv = Vec4::ONE / Vec4::select(turned, len2, Vec4::ONE).map(f32::sqrt);
+        Soa {
+            t: std::array::from_fn(|c| Vec4::select(some, self.t[c] * inv, rest.t[c])),
+            q: std::array::from_fn(|c| Vec4::select(turned, self.q[c] * qinv, rest.q[c])),
+            s: std::array::from_fn(|c| Vec4::select(some, self.s[c] * inv, rest.s[c])),
+        }
+    }
 }
 
 #[cfg(test)]
