@@ -20,7 +20,11 @@ use rigkit::perf::{targets, time_calls, LayersWorkload};
 
 fn knight() -> Option<LayersWorkload> {
     let asset = rigkit::io::load(common::data_file("gltf/KayKit_Knight.glb")?, &Default::default()).ok()?;
-    let clips = ["Walking_A", "Running_A", "Idle"].iter().map(|n| asset.clip(n).cloned()).collect::<Result<Vec<_>, _>>().ok()?;
+    let clips = ["Walking_A", "Running_A", "Idle"]
+        .iter()
+        .map(|n| asset.clip(n).cloned())
+        .collect::<Result<Vec<_>, _>>()
+        .ok()?;
     LayersWorkload::with(asset.skeleton.clone(), clips, asset.skins.first()?.clone()).ok()
 }
 
@@ -32,15 +36,24 @@ fn main() {
         .sample_size(30);
     let w = RefCell::new(LayersWorkload::new().expect("workload"));
     w.borrow_mut().run_frame().expect("frame");
-    c.bench_function("blend 3 layers x 67 joints", |b| b.iter(|| w.borrow_mut().run_blend().expect("blend")));
-    c.bench_function("baseline: successive slerps, 3 layers x 67 joints", |b| b.iter(|| w.borrow_mut().run_blend_scalar()));
-    c.bench_function("character frame, 67 joints", |b| b.iter(|| w.borrow_mut().run_frame().expect("frame")));
+    c.bench_function("blend 3 layers x 67 joints", |b| {
+        b.iter(|| w.borrow_mut().run_blend().expect("blend"))
+    });
+    c.bench_function("baseline: successive slerps, 3 layers x 67 joints", |b| {
+        b.iter(|| w.borrow_mut().run_blend_scalar())
+    });
+    c.bench_function("character frame, 67 joints", |b| {
+        b.iter(|| w.borrow_mut().run_frame().expect("frame"))
+    });
     c.bench_function("baseline: character frame, plain sampling and blending", |b| {
         b.iter(|| w.borrow_mut().run_frame_scalar().expect("frame"))
     });
 
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
-    println!("layers: load average {}", load.split_whitespace().take(3).collect::<Vec<_>>().join(" "));
+    println!(
+        "layers: load average {}",
+        load.split_whitespace().take(3).collect::<Vec<_>>().join(" ")
+    );
     let t = time_calls(
         101,
         Duration::from_millis(4),
@@ -75,7 +88,11 @@ fn main() {
     if let Some(k) = knight() {
         let (nodes, joints) = (k.skeleton.len(), k.skin.len());
         let k = RefCell::new(k);
-        let t = time_calls(101, Duration::from_millis(4), &mut [&mut || k.borrow_mut().run_frame().expect("frame")]);
+        let t = time_calls(
+            101,
+            Duration::from_millis(4),
+            &mut [&mut || k.borrow_mut().run_frame().expect("frame")],
+        );
         println!(
             "layers: KayKit Knight frame ({nodes} nodes, {joints}-joint palette, Walking_A/Running_A/Idle) {:.2} us (best {:.2})",
             ns(t[0].median) / 1e3,

@@ -28,7 +28,12 @@ fn find(times: &[f32], t: f32) -> (usize, usize, f64, f64) {
 
 fn hermite(u: f64, dt: f64) -> [f64; 4] {
     let (u2, u3) = (u * u, u * u * u);
-    [2.0 * u3 - 3.0 * u2 + 1.0, (u3 - 2.0 * u2 + u) * dt, -2.0 * u3 + 3.0 * u2, (u3 - u2) * dt]
+    [
+        2.0 * u3 - 3.0 * u2 + 1.0,
+        (u3 - 2.0 * u2 + u) * dt,
+        -2.0 * u3 + 3.0 * u2,
+        (u3 - u2) * dt,
+    ]
 }
 
 fn ref_vec3(tr: &Track<Vec3>, t: f32) -> DVec3 {
@@ -99,7 +104,9 @@ fn error(got: &[Transform], want: &[(DVec3, DQuat, DVec3)]) -> f64 {
             let gq = DVec4::from(g.rotation.as_dquat());
             let wq = DVec4::from(*q);
             let dq = (gq - wq).abs().max_element().min((gq + wq).abs().max_element());
-            rel(g.translation.as_dvec3(), *t).max(rel(g.scale.as_dvec3(), *s)).max(dq)
+            rel(g.translation.as_dvec3(), *t)
+                .max(rel(g.scale.as_dvec3(), *s))
+                .max(dq)
         })
         .fold(0.0, f64::max)
 }
@@ -132,7 +139,11 @@ fn test_times(clip: &Clip) -> Vec<f32> {
         x ^= x << 5;
         times.push(s - 0.1 * d + 1.2 * d * (x as f32 / u32::MAX as f32));
     }
-    let keys = clip.translations().iter().map(|t| &t.times).chain(clip.rotations().iter().map(|t| &t.times));
+    let keys = clip
+        .translations()
+        .iter()
+        .map(|t| &t.times)
+        .chain(clip.rotations().iter().map(|t| &t.times));
     for k in keys.take(3) {
         times.extend(k.iter().step_by((k.len() / 50).max(1)));
     }
@@ -148,15 +159,28 @@ fn every_real_clip_samples_as_the_reference() {
     let Some(dir) = common::data_dir() else { return };
     let mut checked = 0;
     for sub in ["gltf", "bvh"] {
-        let mut files: Vec<_> = std::fs::read_dir(dir.join(sub)).unwrap().map(|e| e.unwrap().path()).collect();
+        let mut files: Vec<_> = std::fs::read_dir(dir.join(sub))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
         files.sort();
         for path in files {
             let asset = load(&path, &LoadOptions::default()).unwrap();
             let rest = asset.skeleton.rest_pose();
             for clip in &asset.clips {
                 let e = worst(clip, rest, &test_times(clip));
-                println!("{}: '{}' ({} tracks) max error {e:.2e}", path.display(), clip.name, clip.track_count());
-                assert!(e <= FLOAT_PRECISION, "{}: clip '{}' differs by {e}", path.display(), clip.name);
+                println!(
+                    "{}: '{}' ({} tracks) max error {e:.2e}",
+                    path.display(),
+                    clip.name,
+                    clip.track_count()
+                );
+                assert!(
+                    e <= FLOAT_PRECISION,
+                    "{}: clip '{}' differs by {e}",
+                    path.display(),
+                    clip.name
+                );
                 checked += 1;
             }
         }
@@ -183,23 +207,39 @@ fn every_interpolation_with_far_keys_irregular_and_shared_times() {
             .collect()
     };
     let vecs = |n: usize, j: usize| -> Vec<Vec3> {
-        (0..n).map(|k| Vec3::new((k * k) as f32 * 0.3, j as f32 - k as f32, 100.0 * (k as f32).sin())).collect()
+        (0..n)
+            .map(|k| Vec3::new((k * k) as f32 * 0.3, j as f32 - k as f32, 100.0 * (k as f32).sin()))
+            .collect()
     };
     let cubic = |v: Vec<Vec3>| v.iter().flat_map(|&x| [x * 0.5, x, -x]).collect::<Vec<_>>();
     let cubic_q = |v: Vec<Quat>| -> Vec<Quat> {
-        v.iter().flat_map(|&q| [Quat::from_xyzw(0.1, -0.2, 0.3, 0.0), q, Quat::from_xyzw(-0.3, 0.1, 0.0, 0.2)]).collect()
+        v.iter()
+            .flat_map(|&q| {
+                [
+                    Quat::from_xyzw(0.1, -0.2, 0.3, 0.0),
+                    q,
+                    Quat::from_xyzw(-0.3, 0.1, 0.0, 0.2),
+                ]
+            })
+            .collect()
     };
     let mut translations = Vec::new();
     let mut rotations = Vec::new();
     let mut scales = Vec::new();
     for j in 0..11u32 {
-        let (times, n) = if j % 4 == 3 { (irregular.clone(), 6) } else { (regular.clone(), 9) };
+        let (times, n) = if j % 4 == 3 {
+            (irregular.clone(), 6)
+        } else {
+            (regular.clone(), 9)
+        };
         let step = [40.0, 110.0, 170.0, 300.0][j as usize % 4];
         let interp = [Interpolation::Linear, Interpolation::Step, Interpolation::CubicSpline][j as usize % 3];
         let (tv, rv, sv) = match interp {
-            Interpolation::CubicSpline => {
-                (cubic(vecs(n, j as usize)), cubic_q(quats(n, step, j as usize)), cubic(vecs(n, 1)))
-            }
+            Interpolation::CubicSpline => (
+                cubic(vecs(n, j as usize)),
+                cubic_q(quats(n, step, j as usize)),
+                cubic(vecs(n, 1)),
+            ),
             _ => (vecs(n, j as usize), quats(n, step, j as usize), vecs(n, 1)),
         };
         translations.push(Track::new(j, interp, times.clone(), tv).unwrap());
@@ -218,4 +258,16 @@ fn every_interpolation_with_far_keys_irregular_and_shared_times() {
     times.extend(regular.iter().chain(&irregular));
     let e = worst(&clip, &rest, &times);
     assert!(e <= FLOAT_PRECISION, "max error {e}");
+}
+
+/// Key reduction leaves every track its own key times and mixes cubic and linear tracks.
+#[test]
+fn reduced_clips_sample_as_the_reference() {
+    let Some(path) = common::data_file("bvh/cmu_01_01_jumps_turn_around.bvh") else { return };
+    let asset = load(&path, &LoadOptions { bvh_scale: 0.0254 / 0.45 }).unwrap();
+    for fit in [rigkit::anim::Fit::Linear, rigkit::anim::Fit::Hermite] {
+        let r = rigkit::anim::reduce(&asset.skeleton, &asset.clips[0], 1e-3, 0.0, fit).unwrap();
+        let e = worst(&r.clip, asset.skeleton.rest_pose(), &test_times(&r.clip));
+        assert!(e <= FLOAT_PRECISION, "{fit:?}: max error {e}");
+    }
 }

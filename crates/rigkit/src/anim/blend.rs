@@ -104,7 +104,10 @@ pub fn blend(
         for l in layers {
             // Lanes past the last joint are computed but never stored.
             let w = match l.mask {
-                Some(m) => Vec4::from_array(std::array::from_fn(|i| m[4 * b + i.min(lanes - 1)])) * l.weight,
+                Some(m) => {
+                    Vec4::from_array(std::array::from_fn(|i| m[4 * b + i.min(lanes - 1)]))
+                        * l.weight
+                }
                 None => Vec4::splat(l.weight),
             }
             .max(Vec4::ZERO);
@@ -139,7 +142,11 @@ impl Soa {
         };
         let [tx, ty, tz, _] = cols(&|p| p.translation.extend(0.0));
         let [sx, sy, sz, _] = cols(&|p| p.scale.extend(0.0));
-        Soa { t: [tx, ty, tz], q: cols(&|p| Vec4::from(p.rotation)), s: [sx, sy, sz] }
+        Soa {
+            t: [tx, ty, tz],
+            q: cols(&|p| Vec4::from(p.rotation)),
+            s: [sx, sy, sz],
+        }
     }
 
     #[inline(always)]

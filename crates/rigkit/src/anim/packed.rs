@@ -38,10 +38,20 @@ pub(crate) struct Span {
 impl Timeline {
     fn new(times: Vec<f32>) -> Self {
         let last = times.len() - 1;
-        let step = if last > 0 { (times[last] - times[0]) / last as f32 } else { 0.0 };
+        let step = if last > 0 {
+            (times[last] - times[0]) / last as f32
+        } else {
+            0.0
+        };
         let uniform = step > 0.0
-            && times.iter().enumerate().all(|(k, &t)| (t - (times[0] + k as f32 * step)).abs() <= 0.25 * step);
-        Timeline { times, inv_step: if uniform { step.recip() } else { 0.0 } }
+            && times
+                .iter()
+                .enumerate()
+                .all(|(k, &t)| (t - (times[0] + k as f32 * step)).abs() <= 0.25 * step);
+        Timeline {
+            times,
+            inv_step: if uniform { step.recip() } else { 0.0 },
+        }
     }
 
     /// Finds the keys around `time` (the first and last keys hold outside the range; NaN holds
@@ -57,13 +67,26 @@ impl Timeline {
         }
         if time >= times[last] {
             *cursor = last as u32;
-            return Span { k0: last as u32, k1: last as u32, u: 0.0, dt: 0.0 };
+            return Span {
+                k0: last as u32,
+                k1: last as u32,
+                u: 0.0,
+                dt: 0.0,
+            };
         }
-        let guess = if self.inv_step > 0.0 { ((time - times[0]) * self.inv_step) as usize } else { *cursor as usize };
+        let guess = if self.inv_step > 0.0 {
+            ((time - times[0]) * self.inv_step) as usize
+        } else {
+            *cursor as usize
+        };
         // From here `times[0] < time < times[last]`, so the key found is in `0..last`.
         let mut k = guess.min(last - 1);
         if times[k] > time {
-            k = if k > 0 && times[k - 1] <= time { k - 1 } else { times.partition_point(|&t| t <= time) - 1 };
+            k = if k > 0 && times[k - 1] <= time {
+                k - 1
+            } else {
+                times.partition_point(|&t| t <= time) - 1
+            };
         } else {
             let mut steps = 0;
             while times[k + 1] <= time {
@@ -77,7 +100,12 @@ impl Timeline {
         }
         *cursor = k as u32;
         let dt = times[k + 1] - times[k];
-        Span { k0: k as u32, k1: k as u32 + 1, u: (time - times[k]) / dt, dt }
+        Span {
+            k0: k as u32,
+            k1: k as u32 + 1,
+            u: (time - times[k]) / dt,
+            dt,
+        }
     }
 }
 
@@ -154,7 +182,14 @@ impl Packed {
                 packed.timelines.len() - 1
             });
             let g = *groups.entry((kind, timeline, interpolation as u8)).or_insert_with(|| {
-                packed.groups.push(Group { kind, interpolation, timeline, joints: Vec::new(), row: 0, data: Vec::new() });
+                packed.groups.push(Group {
+                    kind,
+                    interpolation,
+                    timeline,
+                    joints: Vec::new(),
+                    row: 0,
+                    data: Vec::new(),
+                });
                 members.push(Vec::new());
                 packed.groups.len() - 1
             });
@@ -207,7 +242,11 @@ impl Packed {
 
 /// Lays out `tracks` (the group's, in order) key row by key row.
 fn fill<T: Lanes>(g: &mut Group, keys: usize, tracks: &[&Track<T>]) {
-    let slots = if g.interpolation == Interpolation::CubicSpline { 3 } else { 1 };
+    let slots = if g.interpolation == Interpolation::CubicSpline {
+        3
+    } else {
+        1
+    };
     let comps = T::COMPONENTS;
     let blocks = g.blocks();
     g.row = slots * blocks * comps;
@@ -231,7 +270,12 @@ fn fill<T: Lanes>(g: &mut Group, keys: usize, tracks: &[&Track<T>]) {
 #[inline]
 fn hermite(u: f32, dt: f32) -> [f32; 4] {
     let (u2, u3) = (u * u, u * u * u);
-    [2.0 * u3 - 3.0 * u2 + 1.0, (u3 - 2.0 * u2 + u) * dt, -2.0 * u3 + 3.0 * u2, (u3 - u2) * dt]
+    [
+        2.0 * u3 - 3.0 * u2 + 1.0,
+        (u3 - 2.0 * u2 + u) * dt,
+        -2.0 * u3 + 3.0 * u2,
+        (u3 - u2) * dt,
+    ]
 }
 
 /// Per block of four tracks, the lanes of each component: values at keys `k0` and `k1`, and
@@ -317,6 +361,8 @@ fn sample_rotations(g: &Group, span: Span, out: &mut [Transform]) {
 
 #[inline(always)]
 fn normalised(q: [Vec4; 4]) -> [Vec4; 4] {
-    let inv = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).map(f32::sqrt).recip();
+    let inv = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+        .map(f32::sqrt)
+        .recip();
     q.map(|c| c * inv)
 }

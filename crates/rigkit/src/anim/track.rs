@@ -72,10 +72,10 @@ impl Keyable for Quat {
     }
 }
 
-/// Shortest-arc spherical interpolation. For keys up to 120° apart (`|a·b| ≥` [`SERIES_MIN_DOT`]),
-/// the weights `sin((1-t)θ)/sin θ` and `sin(tθ)/sin θ` come from a polynomial in `cos θ` exact to
-/// 3e-8 ([`SlerpWeights`]); wider pairs take `acos` and `sin`. Same result as textbook slerp to
-/// float precision, without transcendental calls in the common case.
+/// Shortest-arc spherical interpolation, falling back to normalized lerp when the keys are so close
+/// that `sin θ` loses precision (the glTF specification's reference implementation does the same).
+/// This is the plain scalar form, for single tracks; [`crate::anim::Clip::sample`] computes the
+/// same weights four tracks at a time by the series of [`SlerpWeights`] (equal to float precision).
 #[inline]
 pub fn slerp(a: Quat, mut b: Quat, t: f32) -> Quat {
     let mut d = a.dot(b);
@@ -83,8 +83,8 @@ pub fn slerp(a: Quat, mut b: Quat, t: f32) -> Quat {
         b = -b;
         d = -d;
     }
-    let (wa, wb) = if d >= SERIES_MIN_DOT {
-        SlerpWeights::new(t).at(d)
+    let (wa, wb) = if d > 0.9995 {
+        (1.0 - t, t)
     } else {
         let theta = d.acos();
         let s = theta.sin().recip();
@@ -103,7 +103,7 @@ pub(crate) const SERIES_MIN_DOT: f32 = 0.5;
 /// `sin(tθ)/sin θ = t Σ_i Π_{j≤i} (t² − j²)/(j(2j+1)) (cos θ − 1)^i` (Taylor expansion in
 /// `cos θ` about 1, as in Eberly's "A fast and accurate algorithm for computing SLERP").
 /// The per-`t` factors are computed once; each pair then costs two Horner chains, which run
-/// four pairs at a time in SIMD lanes for clip sampling. Keys close together need few terms:
+/// four pairs at a time in SIMD lanes. Keys close together need few terms:
 /// 2 for `cos θ ≥ 0.99` (keys up to 16° apart, nearly every animation), 4 for `≥ 0.9`, 10 for
 /// `≥ 0.5`, each within 4e-8 of the exact weights.
 #[derive(Clone, Copy, Debug)]
@@ -129,14 +129,8 @@ impl SlerpWeights {
         SlerpWeights { t, f0, f1 }
     }
 
-    /// `(w_a, w_b)` for keys with `a·b = d ≥ SERIES_MIN_DOT`.
-    #[inline]
-    pub(crate) fn at(&self, d: f32) -> (f32, f32) {
-        let (a, b) = self.at4(glam::Vec4::splat(d));
-        (a.x, b.x)
-    }
-
-    /// [`SlerpWeights::at`] for four pairs, with as many terms as the widest pair needs.
+    /// `(w_a, w_b)` for four key pairs with `a·b = d ≥ SERIES_MIN_DOT`, with as many terms as
+    /// the widest pair needs.
     #[inline(always)]
     pub(crate) fn at4(&self, d: glam::Vec4) -> (glam::Vec4, glam::Vec4) {
         let closest = d.min_element();
