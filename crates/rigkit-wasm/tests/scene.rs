@@ -9,7 +9,7 @@ use glam::{Affine3A, Quat, Vec3};
 use rigkit::pose::local_to_model;
 use rigkit::skin::Method;
 use rigkit::Transform;
-use rigkit_wasm::Scene;
+use rigkit_wasm::{Files, Scene};
 
 fn vec3s(flat: &[f32]) -> Vec<Vec3> {
     flat.chunks(3).map(Vec3::from_slice).collect()
@@ -34,7 +34,7 @@ fn model_positions(asset: &rigkit::io::Asset, pose: &[Transform]) -> Vec<Vec3> {
 #[test]
 fn skinned_vertices_are_the_librarys() {
     let Some((bytes, asset)) = fox() else { return };
-    let mut scene = Scene::load(&bytes, "Fox.glb", 1.0).ok().unwrap();
+    let mut scene = Scene::load(&bytes, "Fox.glb", 1.0, &Files::new()).ok().unwrap();
     for (c, clip) in asset.clips.iter().enumerate() {
         let t = clip.start() + 0.37 * clip.duration();
         scene.play(c as i32).ok().unwrap();
@@ -76,7 +76,7 @@ fn crossfade_is_the_weighted_blend_of_both_clips_then_the_new_clip() {
     let Some((bytes, asset)) = fox() else { return };
     let (a, b) = (&asset.clips[0], &asset.clips[1]);
     let rest = asset.skeleton.rest_pose();
-    let mut scene = Scene::load(&bytes, "Fox.glb", 1.0).ok().unwrap();
+    let mut scene = Scene::load(&bytes, "Fox.glb", 1.0, &Files::new()).ok().unwrap();
     scene.play(0).ok().unwrap();
     scene.set_time(a.start() + 0.2);
     scene.crossfade_to(1, 1.0).ok().unwrap();
