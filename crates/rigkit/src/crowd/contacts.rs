@@ -15,7 +15,7 @@ use super::obstacles::{segment_distance_sq, Obstacles};
 
 /// Candidates per agent: more bodies than this cannot touch a disc without overlapping each
 /// other heavily.
-const MAX_CONTACTS: usize = 24;
+pub const MAX_CONTACTS: usize = 24;
 
 /// Overlapping pairs are pushed to this multiple of the sum of radii: overshooting a little
 /// leaves room for the neighbours' pushes of the same sweep.
@@ -29,14 +29,26 @@ pub struct Contacts {
 }
 
 impl Contacts {
+    /// Per-agent candidate slots (`MAX_CONTACTS` each) and counts for `n` agents, for a pass
+    /// that finds the candidates itself (ORCA's neighbour query, [`Contacts::resolve`] with
+    /// `gathered`).
+    pub fn slots(&mut self, n: usize) -> (&mut [u32], &mut [u8]) {
+        self.candidates.resize(n * MAX_CONTACTS, 0);
+        self.count.resize(n, 0);
+        (&mut self.candidates, &mut self.count)
+    }
+
     /// Projects `agents.position` apart; `grid` was built at the start of the step, when every
-    /// agent was within `reach` of anything it can touch now.
+    /// agent was within `reach` of anything it can touch now. With `gathered`, the candidates
+    /// are already in [`Contacts::slots`] (every agent within `reach` of each start).
+    #[allow(clippy::too_many_arguments)]
     pub fn resolve(
         &mut self,
         agents: &mut Agents,
         grid: &Grid,
         start: &[Vec2],
         reach: f32,
+        gathered: bool,
         obstacles: &Obstacles,
         sweeps: usize,
         pool: Option<&rayon::ThreadPool>,
@@ -46,28 +58,17 @@ impl Contacts {
             return;
         }
         let max_r = agents.max_radius();
-        self.candidates.resize(n * MAX_CONTACTS, 0);
-        self.count.resize(n, 0);
+        self.slots(n);
         self.buffer.resize(n, Vec2::ZERO);
-        let gather = |i: usize, slots: &mut [u32]| -> u8 {
-            let mut k = 0;
-            grid.for_each_within(start[i], reach, |j, _, _| {
-                if j as usize != i && k < MAX_CONTACTS {
-                    slots[k] = j;
-                    k += 1;
-                }
-            });
-            // By index: the pushes then add up in an order independent of the grid's cells.
-            slots[..k].sort_unstable();
-            k as u8
-        };
-        par_each(
-            pool,
-            &mut self.candidates,
-            &mut self.count,
-            MAX_CONTACTS,
-            gather,
-        );
+        if !gathered {
+            par_each(
+                pool,
+                &mut self.candidates,
+                &mut self.count,
+                MAX_CONTACTS,
+                |i, slots| gather(grid, start[i], i, reach, slots),
+            );
+        }
 
         for _ in 0..sweeps {
             let (pos, radius, resp) = (&agents.position, &agents.radius, &agents.responsibility);
@@ -117,6 +118,34 @@ impl Contacts {
             }
         }
     }
+}
+
+/// Agent `i`'s contact candidates: every other agent within `reach` of `p`, by index.
+pub fn gather(grid: &Grid, p: Vec2, i: usize, reach: f32, slots: &mut [u32]) -> u8 {
+    let mut k = 0;
+    grid.for_each_within(p, reach, |j, _, _| {
+        if j as usize != i && k < MAX_CONTACTS {
+            slots[k] = j;
+            k += 1;
+        }
+    });
+    // By index: the pushes then add up in an order independent of the grid's cells.
+    slots[..k].sort_unstable();
+    k as u8
+}
+
+/// The same candidates taken from a neighbour list (squared distance, index) that holds every
+/// agent within `reach` (squared: `reach_sq`) of the agent.
+pub fn gather_from(neighbours: &[(f32, u32)], reach_sq: f32, slots: &mut [u32]) -> u8 {
+    let mut k = 0;
+    for &(d2, j) in neighbours {
+        if d2 <= reach_sq && k < MAX_CONTACTS {
+            slots[k] = j;
+            k += 1;
+        }
+    }
+    slots[..k].sort_unstable();
+    k as u8
 }
 
 /// Moves a disc of radius `r` at `p` out of the obstacle edges it overlaps.

@@ -42,12 +42,19 @@ pub struct Scratch {
     projected: Vec<Line>,
     neighbours: Vec<Neighbour>,
     edges: Vec<(f32, u32)>,
+    covered_sq: f32,
 }
 
 impl Scratch {
     /// The neighbour buffer, for the models that need only that.
     pub fn neighbours(&mut self) -> &mut Vec<Neighbour> {
         &mut self.neighbours
+    }
+
+    /// After [`velocity`]: its neighbour list holds every other agent nearer than the square
+    /// root of this (0 when it proves nothing), so the contact pass can reuse the query.
+    pub fn covered_sq(&self) -> f32 {
+        self.covered_sq
     }
 }
 
@@ -78,6 +85,7 @@ pub fn velocity(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
     let a = ctx.agents;
     let (p, v, r, max_speed) = (a.position[i], a.velocity[i], a.radius[i], a.max_speed[i]);
     let pref = a.pref_velocity[i];
+    scratch.covered_sq = 0.0;
     if a.responsibility[i] <= 0.0 {
         return (pref.clamp_length_max(max_speed), f32::INFINITY);
     }
@@ -86,6 +94,7 @@ pub fn velocity(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
         projected,
         neighbours,
         edges,
+        covered_sq,
     } = scratch;
     lines.clear();
     obstacle_lines(
@@ -124,10 +133,21 @@ pub fn velocity(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
         ctx.grid
             .k_nearest(p, range, k, ctx.contact_sq, &accept, neighbours);
     }
-    let hint = match k.checked_sub(1).and_then(|last| neighbours.get(last)) {
+    let kth = k.checked_sub(1).and_then(|last| neighbours.get(last));
+    let hint = match kth {
         Some(&(d2, _)) => d2.sqrt() + ctx.slack,
         None => f32::INFINITY,
     };
+    // Everything nearer than the k-th is in the list, everything within the range when fewer
+    // than k were found, everything within the keep radius always; a field of view hides some.
+    if ctx.fov.is_none() {
+        let found = match kth {
+            Some(&(d2, _)) => d2,
+            None if neighbours.len() < k => range * range,
+            None => 0.0,
+        };
+        *covered_sq = found.max(ctx.contact_sq.min(range * range));
+    }
     let inv_horizon = 1.0 / ctx.params.time_horizon;
     let inv_dt = 1.0 / ctx.dt;
     // Safety half-planes first: neighbours that could touch within this step get a half-plane

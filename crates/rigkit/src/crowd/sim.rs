@@ -10,7 +10,7 @@ use rayon::prelude::*;
 
 use super::agents::Agents;
 use super::boids::{self, BoidsParams};
-use super::contacts::Contacts;
+use super::contacts::{self, Contacts};
 use super::forces::{self, ForceParams};
 use super::fov::{self, Fov};
 use super::grid::{Grid, Neighbour};
@@ -198,6 +198,12 @@ impl Sim {
         self.new_velocity.resize(n, Vec2::ZERO);
         let dt = self.params.dt;
         let mut out = std::mem::take(&mut self.new_velocity);
+        // Contact candidates: agents within this of each start can touch it by the step's end.
+        let contact_reach = (self.params.contact_sweeps > 0).then(|| {
+            let max_v = self.agents.max_speed.iter().fold(0.0f32, |m, &s| m.max(s));
+            2.5 * self.agents.max_radius() + 2.0 * max_v * dt
+        });
+        let mut gathered = false;
         {
             let agents = &self.agents;
             let grid = &self.grid;
@@ -220,9 +226,33 @@ impl Sim {
                         slack: 2.0 * max_v * dt,
                     };
                     self.orca_out.resize(n, (Vec2::ZERO, 0.0));
-                    run(&self.pool, &mut self.orca_out, &mut self.scratch, |i, s| {
-                        orca::velocity(&ctx, i, s)
-                    });
+                    if let Some(reach) = contact_reach {
+                        // One neighbour query for both: the contact candidates come from ORCA's
+                        // list when it provably holds everyone within reach, else from the grid.
+                        let reach_sq = reach * reach;
+                        let (slots, count) = self.contacts.slots(n);
+                        run_with_slots(
+                            &self.pool,
+                            &mut self.orca_out,
+                            slots,
+                            count,
+                            &mut self.scratch,
+                            |i, s, slots| {
+                                let out = orca::velocity(&ctx, i, s);
+                                let found = if reach_sq < s.covered_sq() {
+                                    contacts::gather_from(s.neighbours(), reach_sq, slots)
+                                } else {
+                                    contacts::gather(grid, agents.position[i], i, reach, slots)
+                                };
+                                (out, found)
+                            },
+                        );
+                        gathered = true;
+                    } else {
+                        run(&self.pool, &mut self.orca_out, &mut self.scratch, |i, s| {
+                            orca::velocity(&ctx, i, s)
+                        });
+                    }
                     self.hint.resize(n, 0.0);
                     for ((o, h), &(v, r)) in out.iter_mut().zip(&mut self.hint).zip(&self.orca_out)
                     {
@@ -252,16 +282,14 @@ impl Sim {
             self.agents.velocity[i] = v;
             self.agents.position[i] += v * dt;
         }
-        if self.params.contact_sweeps > 0 {
-            let max_r = self.agents.max_radius();
-            let max_v = self.agents.max_speed.iter().fold(0.0f32, |m, &s| m.max(s));
-            let reach = 2.5 * max_r + 2.0 * max_v * dt;
+        if let Some(reach) = contact_reach {
             let sweeps = self.params.contact_sweeps;
             self.contacts.resolve(
                 &mut self.agents,
                 &self.grid,
                 &self.start,
                 reach,
+                gathered,
                 &self.obstacles,
                 sweeps,
                 self.pool.as_ref(),
@@ -314,6 +342,40 @@ fn hash(a: u64, b: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)
+}
+
+/// `(out[i], count[i]) = f(i, scratch, slots of i)` for every agent, the slots `slots.len() /
+/// out.len()` wide, in parallel chunks when a pool exists.
+fn run_with_slots<T: Send, F>(
+    pool: &Option<rayon::ThreadPool>,
+    out: &mut [T],
+    slots: &mut [u32],
+    count: &mut [u8],
+    scratch: &mut orca::Scratch,
+    f: F,
+) where
+    F: Fn(usize, &mut orca::Scratch, &mut [u32]) -> (T, u8) + Sync,
+{
+    let width = slots.len() / out.len().max(1);
+    let fill =
+        |c: usize, out: &mut [T], slots: &mut [u32], count: &mut [u8], s: &mut orca::Scratch| {
+            let rows = out.iter_mut().zip(slots.chunks_mut(width)).zip(count);
+            for (k, ((o, slot), n)) in rows.enumerate() {
+                (*o, *n) = f(c * CHUNK + k, s, slot);
+            }
+        };
+    match pool {
+        None => fill(0, out, slots, count, scratch),
+        Some(pool) => pool.install(|| {
+            out.par_chunks_mut(CHUNK)
+                .zip(slots.par_chunks_mut(CHUNK * width))
+                .zip(count.par_chunks_mut(CHUNK))
+                .enumerate()
+                .for_each_init(orca::Scratch::default, |s, (c, ((o, sl), n))| {
+                    fill(c, o, sl, n, s)
+                })
+        }),
+    }
 }
 
 /// `out[i] = f(i, scratch)` for every agent, in parallel chunks when a pool exists.
