@@ -22,7 +22,8 @@ fn thread_cpu_seconds() -> Option<f64> {
 }
 
 /// Median agent-steps per second over `repeats` timings of `steps` steps, after `warm` steps:
-/// by wall clock, and by the thread's CPU time when single-threaded.
+/// by wall clock, and by the thread's CPU time when single-threaded; and the mean number of
+/// contact sweeps per timed step.
 pub fn measure(
     scenario: &str,
     agents: usize,
@@ -30,7 +31,7 @@ pub fn measure(
     warm: u64,
     steps: u64,
     repeats: usize,
-) -> rigkit::Result<(f64, Option<f64>)> {
+) -> rigkit::Result<(f64, Option<f64>, f64)> {
     let mut sc = scenarios::build(
         scenario,
         &Options {
@@ -44,10 +45,12 @@ pub fn measure(
         sc.sim.step()?;
     }
     let (mut wall, mut cpu) = (Vec::with_capacity(repeats), Vec::with_capacity(repeats));
+    let mut sweeps = 0;
     for _ in 0..repeats {
         let (t, c) = (Instant::now(), thread_cpu_seconds());
         for _ in 0..steps {
             sc.sim.step()?;
+            sweeps += sc.sim.contact_sweeps_done();
         }
         let work = agents as f64 * steps as f64;
         wall.push(work / t.elapsed().as_secs_f64());
@@ -60,7 +63,8 @@ pub fn measure(
         v.get(v.len() / 2).copied()
     };
     let cpu = if threads == 1 { median(&mut cpu) } else { None };
-    Ok((median(&mut wall).unwrap_or(0.0), cpu))
+    let mean_sweeps = sweeps as f64 / (steps as usize * repeats).max(1) as f64;
+    Ok((median(&mut wall).unwrap_or(0.0), cpu, mean_sweeps))
 }
 
 /// Prints the table for the given agent counts (default 10,000 and 100,000).
@@ -85,14 +89,15 @@ pub fn run(agents: &[usize], threads: usize) -> CmdResult {
     for &n in &sizes {
         // Sparse phase: the agents are still on the ring.
         let steps = (2_000_000 / n as u64).clamp(2, 200);
-        let (one, cpu) = measure("circle", n, 1, 2, steps, 5)?;
-        let (many, _) = measure("circle", n, threads, 2, steps, 5)?;
+        let (one, cpu, _) = measure("circle", n, 1, 2, steps, 5)?;
+        let (many, _, _) = measure("circle", n, threads, 2, steps, 5)?;
         row(&format!("circle sparse {n}"), one, cpu, many, RVO2_SPARSE);
     }
     let n = 10_000;
-    let (one, cpu) = measure("jam", n, 1, 40, 20, 5)?;
-    let (many, _) = measure("jam", n, threads, 40, 20, 5)?;
+    let (one, cpu, sweeps) = measure("jam", n, 1, 40, 20, 5)?;
+    let (many, _, _) = measure("jam", n, threads, 40, 20, 5)?;
     row(&format!("dense jam {n}"), one, cpu, many, RVO2_JAM);
+    println!("dense jam: {sweeps:.1} contact sweeps per step on average");
     println!("RVO2 2.0.3, same cases, thread CPU time on this machine: sparse {RVO2_SPARSE:.2e}, jam {RVO2_JAM:.2e}");
     Ok(())
 }

@@ -26,6 +26,7 @@ pub struct Contacts {
     candidates: Vec<u32>,
     count: Vec<u8>,
     buffer: Vec<Vec2>,
+    sweeps_done: usize,
 }
 
 impl Contacts {
@@ -36,6 +37,11 @@ impl Contacts {
         self.candidates.resize(n * MAX_CONTACTS, 0);
         self.count.resize(n, 0);
         (&mut self.candidates, &mut self.count)
+    }
+
+    /// Sweeps the last [`Contacts::resolve`] took before nothing moved (or the limit).
+    pub fn sweeps_done(&self) -> usize {
+        self.sweeps_done
     }
 
     /// Projects `agents.position` apart; `grid` was built at the start of the step, when every
@@ -54,6 +60,7 @@ impl Contacts {
         pool: Option<&rayon::ThreadPool>,
     ) {
         let n = agents.len();
+        self.sweeps_done = 0;
         if sweeps == 0 || n == 0 {
             return;
         }
@@ -71,6 +78,7 @@ impl Contacts {
         }
 
         for _ in 0..sweeps {
+            self.sweeps_done += 1;
             let (pos, radius, resp) = (&agents.position, &agents.radius, &agents.responsibility);
             let walls = if obstacles.is_empty() {
                 None

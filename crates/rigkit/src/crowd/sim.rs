@@ -170,6 +170,11 @@ impl Sim {
         self.step as f32 * self.params.dt
     }
 
+    /// Contact sweeps the last step took (0 without the contact pass).
+    pub fn contact_sweeps_done(&self) -> usize {
+        self.contacts.sweeps_done()
+    }
+
     /// The grid as built at the start of the last step.
     pub fn grid(&self) -> &Grid {
         &self.grid
