@@ -219,6 +219,7 @@ fn deterministic_across_threads() {
     for (name, model) in [
         ("circle", None),
         ("flock", None),
+        ("jam", None),
         ("corridor", Some(scenarios::ModelKind::Forces)),
     ] {
         let state = |threads| {

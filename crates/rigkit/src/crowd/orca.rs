@@ -71,15 +71,17 @@ pub struct Context<'a> {
     /// Each agent's search radius from the previous step (see [`velocity`]); missing or stale
     /// entries only cost time.
     pub hint: &'a [f32],
-    /// How much nearer the k-th neighbour may come in one step (m).
+    /// Margin on the previous k-th distance for the first search (m). The k-th neighbour can
+    /// recede by 2 v_max dt in a step but in a crowd rarely does; a miss costs the full-range
+    /// search, never exactness.
     pub slack: f32,
 }
 
 /// The new velocity of agent `i`, and the radius worth searching first at the next step.
 ///
-/// The neighbour query first tries the previous step's k-th distance plus what one step can
-/// close; when that radius holds k neighbours they are exactly the k nearest within the full
-/// range, otherwise the full range is searched. A jam's query then scans a few cells instead of
+/// The neighbour query first tries the previous step's k-th distance plus a margin; when that
+/// radius holds k neighbours they are exactly the k nearest within the full range, otherwise
+/// the full range is searched. A jam's query then scans a few cells instead of
 /// everything within the neighbour distance.
 pub fn velocity(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
     let a = ctx.agents;
