@@ -228,7 +228,7 @@ impl Sim {
                         dt,
                         contact_sq: contact * contact,
                         hint: &self.hint,
-                        slack: 0.5 * max_v * dt,
+                        slack: 0.2 * max_v * dt,
                     };
                     self.orca_out.resize(n, (Vec2::ZERO, 0.0));
                     if let Some(reach) = contact_reach {
