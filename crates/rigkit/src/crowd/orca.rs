@@ -42,12 +42,19 @@ pub struct Scratch {
     projected: Vec<Line>,
     neighbours: Vec<Neighbour>,
     edges: Vec<(f32, u32)>,
+    covered_sq: f32,
 }
 
 impl Scratch {
     /// The neighbour buffer, for the models that need only that.
     pub fn neighbours(&mut self) -> &mut Vec<Neighbour> {
         &mut self.neighbours
+    }
+
+    /// After [`velocity`]: its neighbour list holds every other agent nearer than the square
+    /// root of this (0 when it proves nothing), so the contact pass can reuse the query.
+    pub fn covered_sq(&self) -> f32 {
+        self.covered_sq
     }
 }
 
@@ -64,20 +71,23 @@ pub struct Context<'a> {
     /// Each agent's search radius from the previous step (see [`velocity`]); missing or stale
     /// entries only cost time.
     pub hint: &'a [f32],
-    /// How much nearer the k-th neighbour may come in one step (m).
+    /// Margin on the previous k-th distance for the first search (m). The k-th neighbour can
+    /// recede by 2 v_max dt in a step but in a crowd rarely does; a miss costs the full-range
+    /// search, never exactness.
     pub slack: f32,
 }
 
 /// The new velocity of agent `i`, and the radius worth searching first at the next step.
 ///
-/// The neighbour query first tries the previous step's k-th distance plus what one step can
-/// close; when that radius holds k neighbours they are exactly the k nearest within the full
-/// range, otherwise the full range is searched. A jam's query then scans a few cells instead of
+/// The neighbour query first tries the previous step's k-th distance plus a margin; when that
+/// radius holds k neighbours they are exactly the k nearest within the full range, otherwise
+/// the full range is searched. A jam's query then scans a few cells instead of
 /// everything within the neighbour distance.
 pub fn velocity(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
     let a = ctx.agents;
     let (p, v, r, max_speed) = (a.position[i], a.velocity[i], a.radius[i], a.max_speed[i]);
     let pref = a.pref_velocity[i];
+    scratch.covered_sq = 0.0;
     if a.responsibility[i] <= 0.0 {
         return (pref.clamp_length_max(max_speed), f32::INFINITY);
     }
@@ -86,6 +96,7 @@ pub fn velocity(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
         projected,
         neighbours,
         edges,
+        covered_sq,
     } = scratch;
     lines.clear();
     obstacle_lines(
@@ -124,10 +135,21 @@ pub fn velocity(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
         ctx.grid
             .k_nearest(p, range, k, ctx.contact_sq, &accept, neighbours);
     }
-    let hint = match k.checked_sub(1).and_then(|last| neighbours.get(last)) {
+    let kth = k.checked_sub(1).and_then(|last| neighbours.get(last));
+    let hint = match kth {
         Some(&(d2, _)) => d2.sqrt() + ctx.slack,
         None => f32::INFINITY,
     };
+    // Everything nearer than the k-th is in the list, everything within the range when fewer
+    // than k were found, everything within the keep radius always; a field of view hides some.
+    if ctx.fov.is_none() {
+        let found = match kth {
+            Some(&(d2, _)) => d2,
+            None if neighbours.len() < k => range * range,
+            None => 0.0,
+        };
+        *covered_sq = found.max(ctx.contact_sq.min(range * range));
+    }
     let inv_horizon = 1.0 / ctx.params.time_horizon;
     let inv_dt = 1.0 / ctx.dt;
     // Safety half-planes first: neighbours that could touch within this step get a half-plane
