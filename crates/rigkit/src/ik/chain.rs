@@ -139,6 +139,32 @@ impl Chain {
     /// Reads the chain's local rotations and bone offsets from `pose`, and the base transform
     /// from the root's ancestors.
     pub fn load(&mut self, skeleton: &Skeleton, pose: &[Transform]) -> Result<()> {
+        self.load_base(skeleton, pose)?;
+        let mut scale = Vec3::ONE;
+        let mut moved = false;
+        for (i, &j) in self.joints.iter().enumerate() {
+            let t = &pose[j];
+            if !t.is_finite() {
+                self.reach = f32::NAN;
+                return Err(not_finite(skeleton, j));
+            }
+            let offset = scale * t.translation;
+            moved |= offset != self.offset[i];
+            self.offset[i] = offset;
+            scale *= t.scale;
+            self.local[i] = unit(t.rotation);
+        }
+        // Bone lengths change only with the pose's translations (rarely animated).
+        if moved || self.reach.is_nan() {
+            self.reach = self.offset[1..].iter().map(|o| o.length()).sum();
+        }
+        self.fk();
+        Ok(())
+    }
+
+    /// Checks `pose` against the chain and reads the base transform from the root's ancestors
+    /// (their forward kinematics, once).
+    pub(crate) fn load_base(&mut self, skeleton: &Skeleton, pose: &[Transform]) -> Result<()> {
         check_len("ik pose", pose.len(), skeleton.len())?;
         if self
             .joints
@@ -175,34 +201,6 @@ impl Chain {
         }
         self.base_rot = rot;
         self.base_pos = pos;
-        let mut scale = Vec3::ONE;
-        let mut moved = false;
-        for (i, &j) in self.joints.iter().enumerate() {
-            let t = &pose[j];
-            if !t.is_finite() {
-                self.reach = f32::NAN;
-                return Err(Error::invalid(
-                    format!("ik pose joint '{}'", skeleton.name(j)),
-                    "transform is not finite",
-                ));
-            }
-            let offset = scale * t.translation;
-            moved |= offset != self.offset[i];
-            self.offset[i] = offset;
-            scale *= t.scale;
-            // Most poses hold unit quaternions already: normalise only those that are not.
-            let q = t.rotation;
-            self.local[i] = if (q.length_squared() - 1.0).abs() < 1e-6 {
-                q
-            } else {
-                q.normalize()
-            };
-        }
-        // Bone lengths change only with the pose's translations (rarely animated).
-        if moved || self.reach.is_nan() {
-            self.reach = self.offset[1..].iter().map(|o| o.length()).sum();
-        }
-        self.fk();
         Ok(())
     }
 
@@ -369,6 +367,24 @@ impl Chain {
     pub(crate) fn is_hinge(&self, i: usize) -> bool {
         matches!(self.limits[i], Some(Limit::Hinge { .. }))
     }
+}
+
+/// A pose rotation as a unit quaternion: most poses hold unit quaternions already, so only
+/// those that are not are normalised.
+pub(crate) fn unit(q: Quat) -> Quat {
+    if (q.length_squared() - 1.0).abs() < 1e-6 {
+        q
+    } else {
+        q.normalize()
+    }
+}
+
+/// The error for a pose joint whose transform is not finite.
+pub(crate) fn not_finite(skeleton: &Skeleton, joint: usize) -> Error {
+    Error::invalid(
+        format!("ik pose joint '{}'", skeleton.name(joint)),
+        "transform is not finite",
+    )
 }
 
 /// The shortest rotation taking unit `a` to unit `b`: the half-way quaternion `(a × b, 1 + a·b)`

@@ -210,6 +210,9 @@ fn solve_inner(
         orientation: target.orientation.map(Quat::normalize),
         ..*target
     };
+    if solver == Solver::TwoBone {
+        return two_bone::solve_pose(chain, skeleton, pose, &target, settings, trace);
+    }
     chain.load(skeleton, pose)?;
     let (t, q) = chain.to_base(&target);
     let scale = chain.base_scale;
@@ -229,11 +232,7 @@ fn solve_inner(
     record(chain);
     let unreachable = (t - chain.pos[0]).length_squared() > chain.reach() * chain.reach();
     let mut iterations = 0;
-    if solver == Solver::TwoBone {
-        two_bone::solve(chain, t, q, &settings.two_bone)?;
-        iterations = 1;
-        record(chain);
-    } else if unreachable {
+    if unreachable {
         stretch(chain, t, q);
         iterations = 1;
         record(chain);
@@ -245,7 +244,7 @@ fn solve_inner(
                 Solver::JacobianTranspose | Solver::PseudoInverse | Solver::Dls | Solver::Sdls => {
                     jacobian::iterate(chain, t, q, solver, settings)
                 }
-                Solver::TwoBone => unreachable!("handled above"),
+                Solver::TwoBone => unreachable!("solved by two_bone::solve_pose"),
             }
             iterations += 1;
             record(chain);

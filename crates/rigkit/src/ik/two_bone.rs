@@ -10,8 +10,11 @@
 use glam::{Affine3A, Mat3A, Quat, Vec3, Vec3A};
 
 use crate::error::{Error, Result};
-use crate::ik::limits::{twist_angle, wrap_angle};
-use crate::ik::{align_end, Chain, Limit};
+use crate::ik::chain::{not_finite, unit};
+use crate::ik::limits::{rotation_angle, twist_angle, wrap_angle};
+use crate::ik::{Chain, Limit, Report, Settings, Target};
+use crate::math::Transform;
+use crate::skeleton::Skeleton;
 
 /// Two-bone settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -96,7 +99,7 @@ pub fn two_bone(job: &TwoBoneJob) -> Result<TwoBoneCorrection> {
             axis,
             ..Hinge::FREE
         });
-    let (bend, reached) = bend(p0, p1, p2, job.target, pole, hinge, s.soft_start)?;
+    let (bend, reach) = bend(p0, p1, p2, job.target, pole, hinge, s.soft_start)?;
     let p2 = p1 + bend * (p2 - p1);
     let turn = aim_end(p0, p1, p2, job.target, pole);
     let w = s.weight.clamp(0.0, 1.0);
@@ -111,7 +114,7 @@ pub fn two_bone(job: &TwoBoneJob) -> Result<TwoBoneCorrection> {
     Ok(TwoBoneCorrection {
         start: local(&job.start, turn),
         mid: local(&job.mid, bend),
-        reached,
+        reached: reach == Reach::Within,
     })
 }
 
@@ -172,8 +175,8 @@ impl Hinge {
 }
 
 /// The rotation of the mid joint (about `p1`, same frame as the points) that puts the end at the
-/// distance from `p0` the target `t` asks for (after soft reach); also whether that distance was
-/// within reach.
+/// distance from `p0` the target `t` asks for (after soft reach); also where the target lies
+/// against the chain's reach.
 fn bend(
     p0: Vec3A,
     p1: Vec3A,
@@ -182,7 +185,7 @@ fn bend(
     pole: Option<Vec3A>,
     hinge: Option<Hinge>,
     soft: f32,
-) -> Result<(Quat, bool)> {
+) -> Result<(Quat, Reach)> {
     let (v1, v2) = (p0 - p1, p2 - p1);
     let (a, b) = (v1.length(), v2.length());
     if a < 1e-9 || b < 1e-9 {
@@ -190,7 +193,13 @@ fn bend(
     }
     let want = (t - p0).length();
     let d = reached_distance(want, a, b, soft);
-    let reached = want <= a + b && want >= (a - b).abs();
+    let reach = if want > a + b {
+        Reach::TooFar
+    } else if want < (a - b).abs() {
+        Reach::TooClose
+    } else {
+        Reach::Within
+    };
     let k = (a * a + b * b - d * d) * 0.5;
     let q = match hinge {
         // A hinged knee bends about its own axis: solve |p1 + R(n, θ) v2 - p0| = d for θ.
@@ -216,7 +225,15 @@ fn bend(
             turn_by(axis, cw * cc + sw * sc, sw * cc - cw * sc)
         }
     };
-    Ok((q, reached))
+    Ok((q, reach))
+}
+
+/// Where a target lies against a two-bone chain's reach.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Reach {
+    Within,
+    TooFar,
+    TooClose,
 }
 
 /// The rotation of the start joint (about `p0`) that turns the end `p2` onto the direction of
@@ -325,56 +342,98 @@ fn hinge_bend(h: Hinge, v1: Vec3A, v2: Vec3A, k: f32) -> Quat {
     Quat::from_xyzw(v.x as f32, v.y as f32, v.z as f32, ch as f32)
 }
 
-/// Solves a three-joint chain for the base-space target `t` (and end orientation `q`): [`bend`],
-/// the knee's limit, [`aim_end`] from where the knee really went, the start's limit, then the end
-/// orientation and the weight.
-pub(crate) fn solve(
+/// The pose-level solve behind [`crate::ik::solve`] with [`crate::ik::Solver::TwoBone`]: only
+/// the three joints' base-space frames (the root's ancestors once, then two local products), the
+/// same [`bend`] and [`aim_end`] as the job with the knee clamped to its limit before the start
+/// joint aims, then the end orientation and the weight. Writes back the two solved rotations
+/// (and the end joint's, for an orientation target), each normalised once.
+pub(crate) fn solve_pose(
     chain: &mut Chain,
-    t: Vec3,
-    q: Option<Quat>,
-    s: &TwoBoneSettings,
-) -> Result<()> {
+    skeleton: &Skeleton,
+    pose: &mut [Transform],
+    target: &Target,
+    settings: &Settings,
+    mut trace: Option<&mut Vec<f32>>,
+) -> Result<Report> {
     if chain.len() != 3 {
         return Err(Error::invalid(
             "two-bone ik",
             format!("needs a chain of 3 joints, this one has {}", chain.len()),
         ));
     }
+    let s = &settings.two_bone;
     check_settings(s)?;
-    let w = s.weight.clamp(0.0, 1.0);
-    if w < 1.0 {
-        chain.saved.copy_from_slice(&chain.local);
+    chain.load_base(skeleton, pose)?;
+    let j = [chain.joints[0], chain.joints[1], chain.joints[2]];
+    let x = j.map(|j| pose[j]);
+    if let Some(k) = (0..3).find(|&k| !x[k].is_finite()) {
+        return Err(not_finite(skeleton, j[k]));
     }
-    let pole = s.pole.map(|p| Vec3A::from(chain.point_to_base(p)));
+    let (t, q) = chain.to_base(target);
     let t = Vec3A::from(t);
-    let [p0, p1, p2] = [0, 1, 2].map(|i| Vec3A::from(chain.pos[i]));
+    let pole = s.pole.map(|p| Vec3A::from(chain.point_to_base(p)));
+    let o1 = Vec3A::from(x[0].scale * x[1].translation);
+    let o2 = Vec3A::from(x[0].scale * x[1].scale * x[2].translation);
+    let input = x.map(|x| unit(x.rotation));
+    let r0 = input[0];
+    let p0 = Vec3A::from(x[0].translation);
+    let p1 = p0 + r0 * o1;
+    let p2 = p1 + (r0 * input[1]) * o2;
+    let scale = chain.base_scale;
+    if let Some(tr) = trace.as_deref_mut() {
+        tr.push((t - p2).length() * scale);
+    }
+    let rest = [chain.rest[0], chain.rest[1], chain.rest[2]];
     let hinge = match chain.limits[1] {
         Some(Limit::Hinge { axis, min, max }) => Some(Hinge {
-            axis: (chain.rot[0] * chain.rest[1]) * Vec3A::from(axis),
-            angle: twist_angle(chain.rest[1].conjugate() * chain.local[1], axis),
+            axis: (r0 * rest[1]) * Vec3A::from(axis),
+            angle: twist_angle(rest[1].conjugate() * input[1], axis),
             min,
             max,
         }),
         _ => None,
     };
-    let (bend, _) = bend(p0, p1, p2, t, pole, hinge, s.soft_start)?;
-    let rot0 = chain.rot[0];
-    // Renormalised: these are written to the pose, where f32 drift off unit length would scale bones.
-    chain.local[1] = (in_frame(rot0, bend) * chain.local[1]).normalize();
-    chain.apply_limit(1);
-    let p2 = p1 + (rot0 * chain.local[1]) * Vec3A::from(chain.offset[2]);
+    let (bend, reach) = bend(p0, p1, p2, t, pole, hinge, s.soft_start)?;
+    let mut local = input;
+    local[1] = chain.limited(1, (in_frame(r0, bend) * input[1]).normalize());
+    // Where the end went: turned by the bend about the knee, unless the limit moved the knee.
+    let p2 = match chain.limits[1] {
+        None => p1 + bend * (p2 - p1),
+        Some(_) => p1 + (r0 * local[1]) * o2,
+    };
     let turn = aim_end(p0, p1, p2, t, pole);
     // The root's parent is the base frame, so its base-space turn pre-multiplies its local rotation.
-    chain.local[0] = (turn * chain.local[0]).normalize();
-    chain.apply_limit(0);
-    chain.fk();
-    align_end(chain, q);
-    if w < 1.0 {
-        for i in 0..3 {
-            chain.local[i] = chain.saved[i].slerp(chain.local[i], w);
-            chain.apply_limit(i);
-        }
-        chain.fk();
+    local[0] = chain.limited(0, (turn * input[0]).normalize());
+    let written = if q.is_some() { 3 } else { 2 };
+    if let Some(q) = q {
+        local[2] = chain.limited(2, ((local[0] * local[1]).conjugate() * q).normalize());
     }
-    Ok(())
+    let w = s.weight.clamp(0.0, 1.0);
+    if w < 1.0 {
+        for i in 0..written {
+            local[i] = chain.limited(i, input[i].slerp(local[i], w));
+        }
+    }
+    for i in 0..written {
+        pose[j[i]].rotation = local[i];
+    }
+    // The solved joints, for the report and for `Chain::model_position`.
+    let rot1 = local[0] * local[1];
+    let pos = [p0, p0 + local[0] * o1, p0 + local[0] * o1 + rot1 * o2];
+    for i in 0..3 {
+        chain.local[i] = local[i];
+        chain.pos[i] = pos[i].into();
+    }
+    let error = (t - pos[2]).length() * scale;
+    if let Some(tr) = trace {
+        tr.push(error);
+    }
+    let orientation_error = q.map_or(0.0, |q| rotation_angle(q * (rot1 * local[2]).conjugate()));
+    Ok(Report {
+        iterations: 1,
+        error,
+        orientation_error,
+        reached: error <= settings.tolerance && orientation_error <= settings.angular_tolerance,
+        unreachable: reach == Reach::TooFar,
+    })
 }
