@@ -417,9 +417,14 @@ pub(crate) fn solve_pose(
     for i in 0..written {
         pose[j[i]].rotation = local[i];
     }
-    // The solved joints, for the report and for `Chain::model_position`.
-    let rot1 = local[0] * local[1];
-    let pos = [p0, p0 + local[0] * o1, p0 + local[0] * o1 + rot1 * o2];
+    // The solved joints, for the report and for `Chain::model_position`: when the start joint
+    // turned by exactly `turn`, the knee and end turned with it about `p0`.
+    let pos = if w == 1.0 && chain.limits[0].is_none() {
+        [p0, p0 + turn * (p1 - p0), p0 + turn * (p2 - p0)]
+    } else {
+        let p1 = p0 + local[0] * o1;
+        [p0, p1, p1 + (local[0] * local[1]) * o2]
+    };
     for i in 0..3 {
         chain.local[i] = local[i];
         chain.pos[i] = pos[i].into();
@@ -428,7 +433,9 @@ pub(crate) fn solve_pose(
     if let Some(tr) = trace {
         tr.push(error);
     }
-    let orientation_error = q.map_or(0.0, |q| rotation_angle(q * (rot1 * local[2]).conjugate()));
+    let orientation_error = q.map_or(0.0, |q| {
+        rotation_angle(q * (local[0] * local[1] * local[2]).conjugate())
+    });
     Ok(Report {
         iterations: 1,
         error,
