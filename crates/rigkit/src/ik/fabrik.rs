@@ -59,10 +59,10 @@ pub(crate) fn iterate(chain: &mut Chain, target: Vec3, orientation: Option<Quat>
             i + 1
         };
         chain.turn_toward(i, chain.pos[k], chain.points[k]);
-        // The next joints look at most two ahead: update those, the rest once at the end.
+        // The next joints look at most two ahead: update those. Joint k last moves at step
+        // min(k, n - 2), whose update reaches k, so after the loop every joint is up to date.
         chain.fk_range(i, (i + 4).min(n));
     }
-    chain.fk();
     align_end(chain, orientation);
 }
 
