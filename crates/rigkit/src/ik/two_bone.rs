@@ -383,11 +383,10 @@ pub(crate) fn solve_pose(
     if let Some(tr) = trace.as_deref_mut() {
         tr.push((t - p2).length() * scale);
     }
-    let rest = [chain.rest[0], chain.rest[1], chain.rest[2]];
     let hinge = match chain.limits[1] {
         Some(Limit::Hinge { axis, min, max }) => Some(Hinge {
-            axis: (r0 * rest[1]) * Vec3A::from(axis),
-            angle: twist_angle(rest[1].conjugate() * input[1], axis),
+            axis: (r0 * chain.rest[1]) * Vec3A::from(axis),
+            angle: twist_angle(chain.rest[1].conjugate() * input[1], axis),
             min,
             max,
         }),
