@@ -53,7 +53,7 @@ pub(crate) fn iterate(chain: &mut Chain, target: Vec3, orientation: Option<Quat>
     }
     // Forward: root back in place, each joint turned toward the next backward position.
     for i in 0..n - 1 {
-        let k = if chain.hinge_axis(i).is_some() {
+        let k = if chain.is_hinge(i) {
             (i + 2).min(n - 1)
         } else {
             i + 1
