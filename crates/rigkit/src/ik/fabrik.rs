@@ -53,16 +53,16 @@ pub(crate) fn iterate(chain: &mut Chain, target: Vec3, orientation: Option<Quat>
     }
     // Forward: root back in place, each joint turned toward the next backward position.
     for i in 0..n - 1 {
-        let k = if chain.hinge_axis(i).is_some() {
+        let k = if chain.is_hinge(i) {
             (i + 2).min(n - 1)
         } else {
             i + 1
         };
         chain.turn_toward(i, chain.pos[k], chain.points[k]);
-        // The next joints look at most two ahead: update those, the rest once at the end.
+        // The next joints look at most two ahead: update those. Joint k last moves at step
+        // min(k, n - 2), whose update reaches k, so after the loop every joint is up to date.
         chain.fk_range(i, (i + 4).min(n));
     }
-    chain.fk();
     align_end(chain, orientation);
 }
 
