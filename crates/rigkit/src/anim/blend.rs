@@ -6,7 +6,7 @@
 //! fills the missing weight, so that fading every layer out ends smoothly in the rest pose
 //! (ozz-animation's `BlendingJob` does the same).
 
-use glam::{Mat4, Quat, Vec4};
+use glam::{BVec4A, Quat, Vec4, Vec4Swizzles};
 
 use crate::error::{check_len, Error, Result};
 use crate::math::Transform;
@@ -94,106 +94,129 @@ pub fn blend(
     for (i, l) in layers.iter().enumerate() {
         check_layer(i, l.pose.len(), l.weight, l.mask, n)?;
     }
-    // Four joints at a time in SIMD lanes (transposed on load and store): per-joint sums,
-    // hemisphere flips and normalisations become lane operations, with no branch on the data
-    // (a zero weight adds nothing; the flip is a select).
-    for (b, (o, r)) in out.chunks_mut(4).zip(rest.chunks(4)).enumerate() {
-        let lanes = o.len();
-        let mut sum = Soa::default();
-        let mut total = Vec4::ZERO;
+    // One joint per SIMD register set (glam's `Vec4` and `Quat` are one SSE / simd128 vector
+    // each), with no branch on the data: a zero weight adds nothing, the hemisphere flip and the
+    // rest-pose fallbacks are selects. Layers are the outer loop over a stack block of joints:
+    // the joints of a block are independent, so the out-of-order core overlaps their
+    // dot-product → flip → sum chains, which one joint's layers in turn could not.
+    const BLOCK: usize = 16;
+    let threshold = Vec4::splat(threshold);
+    for (b, (out, rest)) in out.chunks_mut(BLOCK).zip(rest.chunks(BLOCK)).enumerate() {
+        let joints = b * BLOCK..b * BLOCK + out.len();
+        let mut sums = [Sum::default(); BLOCK];
+        let sums = &mut sums[..out.len()];
         for l in layers {
-            // Lanes past the last joint are computed but never stored.
-            let w = match l.mask {
-                Some(m) => {
-                    Vec4::from_array(std::array::from_fn(|i| m[4 * b + i.min(lanes - 1)]))
-                        * l.weight
+            let pose = &l.pose[joints.clone()];
+            match l.mask {
+                None => {
+                    let w = Vec4::splat(l.weight).max(Vec4::ZERO);
+                    for (s, p) in sums.iter_mut().zip(pose) {
+                        s.add(p, w);
+                    }
                 }
-                None => Vec4::splat(l.weight),
+                Some(m) => {
+                    for ((s, p), &m) in sums.iter_mut().zip(pose).zip(&m[joints.clone()]) {
+                        s.add(p, Vec4::splat(l.weight * m).max(Vec4::ZERO));
+                    }
+                }
             }
-            .max(Vec4::ZERO);
-            sum.add(&Soa::load(&l.pose[4 * b..4 * b + lanes]), w);
-            total += w;
         }
-        let rest4 = Soa::load(r);
-        let fill = (Vec4::splat(threshold) - total).max(Vec4::ZERO);
-        sum.add(&rest4, fill);
-        total += fill;
-        sum.normalise(total, &rest4).store(o);
+        for ((s, o), r) in sums.iter_mut().zip(out).zip(rest) {
+            s.add(r, (threshold - s.total).max(Vec4::ZERO));
+            s.normalise(r, o);
+        }
     }
     Ok(())
 }
 
-/// Four transforms, component by component (`t[0]` holds the four x translations, ...).
+/// Running weighted sums of one joint's transforms; every weight is splat across four lanes.
+/// Translation and scale are summed as two overlapping vectors, `ts = [tx ty tz sx]` and
+/// `zs = [tz sx sy sz]` (see [`load_ts`]).
 #[derive(Clone, Copy, Default)]
-struct Soa {
-    t: [Vec4; 3],
-    q: [Vec4; 4],
-    s: [Vec4; 3],
+struct Sum {
+    q: Vec4,
+    ts: Vec4,
+    zs: Vec4,
+    total: Vec4,
 }
 
-impl Soa {
-    /// Up to four transforms; missing lanes repeat the last.
+impl Sum {
+    /// Adds `p` with weight `w`, its rotation flipped onto the sum's hemisphere.
     #[inline(always)]
-    fn load(p: &[Transform]) -> Soa {
-        let at = |i: usize| &p[i.min(p.len() - 1)];
-        let cols = |f: &dyn Fn(&Transform) -> Vec4| {
-            let m = Mat4::from_cols(f(at(0)), f(at(1)), f(at(2)), f(at(3))).transpose();
-            [m.x_axis, m.y_axis, m.z_axis, m.w_axis]
-        };
-        let [tx, ty, tz, _] = cols(&|p| p.translation.extend(0.0));
-        let [sx, sy, sz, _] = cols(&|p| p.scale.extend(0.0));
-        Soa {
-            t: [tx, ty, tz],
-            q: cols(&|p| Vec4::from(p.rotation)),
-            s: [sx, sy, sz],
-        }
+    fn add(&mut self, p: &Transform, w: Vec4) {
+        let q = Vec4::from(p.rotation);
+        let flip = dot(self.q, q).cmplt(Vec4::ZERO);
+        self.q += q * Vec4::select(flip, -w, w);
+        let (ts, zs) = load_ts(p);
+        self.ts += ts * w;
+        self.zs += zs * w;
+        self.total += w;
     }
 
+    /// Divides by the total weight and normalises the rotation (one `sqrt` and one divide for
+    /// both). A zero total keeps `rest`, and so does a rotation that cancelled out (opposite
+    /// rotations of equal weight: the rest rotation is the only neutral answer).
     #[inline(always)]
-    fn store(&self, out: &mut [Transform]) {
-        let t = Mat4::from_cols(self.t[0], self.t[1], self.t[2], Vec4::ZERO).transpose();
-        let q = Mat4::from_cols(self.q[0], self.q[1], self.q[2], self.q[3]).transpose();
-        let s = Mat4::from_cols(self.s[0], self.s[1], self.s[2], Vec4::ZERO).transpose();
-        for (i, o) in out.iter_mut().enumerate() {
-            *o = Transform {
-                translation: t.col(i).truncate(),
-                rotation: Quat::from_vec4(q.col(i)),
-                scale: s.col(i).truncate(),
-            };
-        }
-    }
-
-    /// Adds `p` with per-lane weights `w`, each rotation flipped onto the sum's hemisphere.
-    #[inline(always)]
-    fn add(&mut self, p: &Soa, w: Vec4) {
-        for c in 0..3 {
-            self.t[c] += p.t[c] * w;
-            self.s[c] += p.s[c] * w;
-        }
-        let q = &self.q;
-        let d = q[0] * p.q[0] + q[1] * p.q[1] + q[2] * p.q[2] + q[3] * p.q[3];
-        let w = Vec4::select(d.cmplt(Vec4::ZERO), -w, w);
-        for c in 0..4 {
-            self.q[c] += p.q[c] * w;
-        }
-    }
-
-    /// Divides by the total weight and normalises the rotations. Lanes of zero total weight
-    /// keep `rest`, and so do rotations that cancelled out (opposite rotations of equal weight:
-    /// the rest rotation is the only neutral answer).
-    #[inline(always)]
-    fn normalise(&self, total: Vec4, rest: &Soa) -> Soa {
-        let some = total.cmpgt(Vec4::ZERO);
-        let inv = Vec4::ONE / Vec4::select(some, total, Vec4::ONE);
-        let q = &self.q;
-        let len2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+    fn normalise(&self, rest: &Transform, out: &mut Transform) {
+        let len2 = dot(self.q, self.q);
+        let some = self.total.cmpgt(Vec4::ZERO);
         let turned = len2.cmpgt(Vec4::splat(1e-12)) & some;
-        let qinv = Vec4::ONE / Vec4::select(turned, len2, Vec4::ONE).map(f32::sqrt);
-        Soa {
-            t: std::array::from_fn(|c| Vec4::select(some, self.t[c] * inv, rest.t[c])),
-            q: std::array::from_fn(|c| Vec4::select(turned, self.q[c] * qinv, rest.q[c])),
-            s: std::array::from_fn(|c| Vec4::select(some, self.s[c] * inv, rest.s[c])),
-        }
+        // Lane x: |q|, lane y: the total (1 where the fallback applies, to keep it finite).
+        let len = Vec4::splat(Vec4::select(turned, len2, Vec4::ONE).x.sqrt());
+        let total = Vec4::select(some, self.total, Vec4::ONE);
+        let inv = Vec4::ONE / Vec4::select(BVec4A::new(true, false, false, false), len, total);
+        let (qinv, tinv) = (inv.xxxx(), inv.yyyy());
+        let (ts, zs) = load_ts(rest);
+        out.rotation = Quat::from_vec4(Vec4::select(turned, self.q * qinv, rest.rotation.into()));
+        store_ts(
+            out,
+            Vec4::select(some, self.ts * tinv, ts),
+            Vec4::select(some, self.zs * tinv, zs),
+        );
+    }
+}
+
+/// `a · b` in every lane, with two shuffles (glam's `dot_into_vec` takes three on SSE2).
+#[inline(always)]
+fn dot(a: Vec4, b: Vec4) -> Vec4 {
+    let m = a * b;
+    let m = m + m.zwxy();
+    m + m.yxwz()
+}
+
+// `Transform` is `repr(C)`: rotation, then translation and scale as six consecutive f32s.
+const TS: usize = std::mem::offset_of!(Transform, translation);
+const _: () = assert!(TS == 16 && std::mem::offset_of!(Transform, scale) == TS + 12);
+
+/// `p`'s translation and scale as `[tx ty tz sx]` and `[tz sx sy sz]`: two plain loads, where
+/// widening each `Vec3` to a vector takes a load and two shuffles.
+#[inline(always)]
+fn load_ts(p: &Transform) -> (Vec4, Vec4) {
+    let base = (p as *const Transform).cast::<f32>();
+    // SAFETY: by the layout assertion, f32s 4..10 of `*p` are translation then scale, so both
+    // reads (f32s 4..8 and 6..10) are of initialised f32s inside `*p`; `read_unaligned` needs
+    // no alignment.
+    unsafe {
+        (
+            Vec4::from_array(base.add(TS / 4).cast::<[f32; 4]>().read_unaligned()),
+            Vec4::from_array(base.add(TS / 4 + 2).cast::<[f32; 4]>().read_unaligned()),
+        )
+    }
+}
+
+/// Writes the two vectors of [`load_ts`] back as `p`'s translation and scale. `ts.z == zs.x`
+/// and `ts.w == zs.y` (same sums, same order), so the overlapping writes agree.
+#[inline(always)]
+fn store_ts(p: &mut Transform, ts: Vec4, zs: Vec4) {
+    let base = (p as *mut Transform).cast::<f32>();
+    // SAFETY: as in `load_ts`, both writes cover f32s of `*p`'s translation and scale only.
+    unsafe {
+        base.add(TS / 4)
+            .cast::<[f32; 4]>()
+            .write_unaligned(ts.to_array());
+        base.add(TS / 4 + 2)
+            .cast::<[f32; 4]>()
+            .write_unaligned(zs.to_array());
     }
 }
 

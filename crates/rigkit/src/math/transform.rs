@@ -5,11 +5,13 @@ use glam::{Affine3A, Mat3A, Mat4, Quat, Vec3, Vec3A};
 /// A local joint transform as glTF stores it: `T * R * S` (scale applied first).
 ///
 /// Kept as TRS rather than a matrix so that poses blend and interpolate per component; converted to
-/// [`Affine3A`] once, in forward kinematics.
+/// [`Affine3A`] once, in forward kinematics. The layout is fixed (rotation at 0, translation at
+/// 16, scale at 28) so that [`crate::anim::blend`] can load translation and scale as two vectors.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
 pub struct Transform {
-    pub translation: Vec3,
     pub rotation: Quat,
+    pub translation: Vec3,
     pub scale: Vec3,
 }
 
