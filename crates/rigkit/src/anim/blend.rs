@@ -6,7 +6,7 @@
 //! fills the missing weight, so that fading every layer out ends smoothly in the rest pose
 //! (ozz-animation's `BlendingJob` does the same).
 
-use glam::{BVec4A, Quat, Vec4, Vec4Swizzles};
+use glam::{Quat, Vec4, Vec4Swizzles};
 
 use crate::error::{check_len, Error, Result};
 use crate::math::Transform;
@@ -105,28 +105,38 @@ pub fn blend(
         let joints = b * BLOCK..b * BLOCK + out.len();
         let mut sums = [Sum::default(); BLOCK];
         let sums = &mut sums[..out.len()];
-        for l in layers {
-            let pose = &l.pose[joints.clone()];
-            match l.mask {
-                None => {
-                    let w = Vec4::splat(l.weight).max(Vec4::ZERO);
-                    for (s, p) in sums.iter_mut().zip(pose) {
-                        s.add(p, w);
-                    }
-                }
-                Some(m) => {
-                    for ((s, p), &m) in sums.iter_mut().zip(pose).zip(&m[joints.clone()]) {
-                        s.add(p, Vec4::splat(l.weight * m).max(Vec4::ZERO));
-                    }
-                }
+        for (i, l) in layers.iter().enumerate() {
+            if i == 0 {
+                add_layer::<true>(sums, l, joints.clone());
+            } else {
+                add_layer::<false>(sums, l, joints.clone());
             }
         }
         for ((s, o), r) in sums.iter_mut().zip(out).zip(rest) {
-            s.add(r, (threshold - s.total).max(Vec4::ZERO));
+            s.add::<false>(r, (threshold - s.total).max(Vec4::ZERO));
             s.normalise(r, o);
         }
     }
     Ok(())
+}
+
+/// Adds layer `l`'s `joints` to their `sums` (which it sets, if `FIRST`).
+#[inline(always)]
+fn add_layer<const FIRST: bool>(sums: &mut [Sum], l: &Layer, joints: std::ops::Range<usize>) {
+    let pose = &l.pose[joints.clone()];
+    match l.mask {
+        None => {
+            let w = Vec4::splat(l.weight).max(Vec4::ZERO);
+            for (s, p) in sums.iter_mut().zip(pose) {
+                s.add::<FIRST>(p, w);
+            }
+        }
+        Some(m) => {
+            for ((s, p), &m) in sums.iter_mut().zip(pose).zip(&m[joints]) {
+                s.add::<FIRST>(p, Vec4::splat(l.weight * m).max(Vec4::ZERO));
+            }
+        }
+    }
 }
 
 /// Running weighted sums of one joint's transforms; every weight is splat across four lanes.
@@ -141,31 +151,39 @@ struct Sum {
 }
 
 impl Sum {
-    /// Adds `p` with weight `w`, its rotation flipped onto the sum's hemisphere.
+    /// Adds `p` with weight `w`, its rotation flipped onto the sum's hemisphere; or, if
+    /// `FIRST`, sets the sums to `p`'s (as adding it to zero sums would, with no flip).
     #[inline(always)]
-    fn add(&mut self, p: &Transform, w: Vec4) {
+    fn add<const FIRST: bool>(&mut self, p: &Transform, w: Vec4) {
         let q = Vec4::from(p.rotation);
-        let flip = dot(self.q, q).cmplt(Vec4::ZERO);
-        self.q += q * Vec4::select(flip, -w, w);
         let (ts, zs) = load_ts(p);
-        self.ts += ts * w;
-        self.zs += zs * w;
-        self.total += w;
+        if FIRST {
+            *self = Sum {
+                q: q * w,
+                ts: ts * w,
+                zs: zs * w,
+                total: w,
+            };
+        } else {
+            let flip = dot(self.q, q).cmplt(Vec4::ZERO);
+            self.q += q * Vec4::select(flip, -w, w);
+            self.ts += ts * w;
+            self.zs += zs * w;
+            self.total += w;
+        }
     }
 
-    /// Divides by the total weight and normalises the rotation (one `sqrt` and one divide for
-    /// both). A zero total keeps `rest`, and so does a rotation that cancelled out (opposite
-    /// rotations of equal weight: the rest rotation is the only neutral answer).
+    /// Divides by the total weight and normalises the rotation (IEEE `sqrt` and divides, so the
+    /// result is the same on every CPU, unlike an `rsqrt` estimate). A zero total keeps `rest`,
+    /// and so does a rotation that cancelled out (opposite rotations of equal weight: the rest
+    /// rotation is the only neutral answer); their infinite quotients are discarded by selects.
     #[inline(always)]
     fn normalise(&self, rest: &Transform, out: &mut Transform) {
         let len2 = dot(self.q, self.q);
         let some = self.total.cmpgt(Vec4::ZERO);
         let turned = len2.cmpgt(Vec4::splat(1e-12)) & some;
-        // Lane x: |q|, lane y: the total (1 where the fallback applies, to keep it finite).
-        let len = Vec4::splat(Vec4::select(turned, len2, Vec4::ONE).x.sqrt());
-        let total = Vec4::select(some, self.total, Vec4::ONE);
-        let inv = Vec4::ONE / Vec4::select(BVec4A::new(true, false, false, false), len, total);
-        let (qinv, tinv) = (inv.xxxx(), inv.yyyy());
+        let qinv = Vec4::ONE / Vec4::splat(len2.x.sqrt());
+        let tinv = Vec4::ONE / self.total;
         let (ts, zs) = load_ts(rest);
         out.rotation = Quat::from_vec4(Vec4::select(turned, self.q * qinv, rest.rotation.into()));
         store_ts(
