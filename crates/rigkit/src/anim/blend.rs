@@ -101,10 +101,13 @@ pub fn blend(
     // dot-product → flip → sum chains, which one joint's layers in turn could not.
     const BLOCK: usize = 16;
     let threshold = Vec4::splat(threshold);
+    let mut block = [Sum::default(); BLOCK];
     for (b, (out, rest)) in out.chunks_mut(BLOCK).zip(rest.chunks(BLOCK)).enumerate() {
         let joints = b * BLOCK..b * BLOCK + out.len();
-        let mut sums = [Sum::default(); BLOCK];
-        let sums = &mut sums[..out.len()];
+        let sums = &mut block[..out.len()];
+        if layers.is_empty() {
+            sums.fill(Sum::default()); // else the first layer sets them
+        }
         for (i, l) in layers.iter().enumerate() {
             if i == 0 {
                 add_layer::<true>(sums, l, joints.clone());
@@ -303,6 +306,13 @@ pub(crate) mod tests {
         assert!(out[0]
             .translation
             .abs_diff_eq(Vec3::new(0.5, 0.0, 0.0), 1e-6));
+        // No layers at all: the rest pose, in every block of joints.
+        let rest40: Vec<Transform> = (0..40)
+            .map(|i| Transform::from_translation(Vec3::splat(i as f32)))
+            .collect();
+        let mut out40 = vec![Transform::IDENTITY; 40];
+        blend(&rest40, &[], 0.1, &mut out40).unwrap();
+        assert_eq!(out40, rest40);
         assert!(blend(&rest, &[Layer::new(&a, f32::NAN)], 0.1, &mut out).is_err());
         assert!(blend(&rest, &[Layer::new(&[], 1.0)], 0.1, &mut out).is_err());
     }
