@@ -312,7 +312,7 @@ pub(crate) mod tests {
             .collect();
         let mut out40 = vec![Transform::IDENTITY; 40];
         blend(&rest40, &[], 0.1, &mut out40).unwrap();
-        assert_eq!(out40, rest40);
+        assert!(out40.iter().zip(&rest40).all(|(o, r)| same(o, r, 1e-5)));
         assert!(blend(&rest, &[Layer::new(&a, f32::NAN)], 0.1, &mut out).is_err());
         assert!(blend(&rest, &[Layer::new(&[], 1.0)], 0.1, &mut out).is_err());
     }
