@@ -181,7 +181,22 @@ impl Sim {
     }
 
     /// Advances one time step.
+    ///
+    /// With a pool, the whole step runs inside it: each parallel pass's `install` then runs on
+    /// the worker already there instead of handing the pass over from the calling thread and
+    /// sleeping until it is done. A step has ~40 passes in a jam, and on a VM each hand-over
+    /// costs the wake-ups of the caller and of the workers (100–250 µs each).
     pub fn step(&mut self) -> Result<()> {
+        let pool = self.pool.take();
+        let r = match &pool {
+            Some(p) => p.install(|| self.step_in(Some(p))),
+            None => self.step_in(None),
+        };
+        self.pool = pool;
+        r
+    }
+
+    fn step_in(&mut self, pool: Option<&rayon::ThreadPool>) -> Result<()> {
         let n = self.agents.len();
         if let Some(&bad) = self
             .agents
@@ -198,7 +213,7 @@ impl Sim {
         // Cells as wide as the search range: a query touches the 3 × 3 block around the agent
         // at most, fewer once the k nearest shrink the radius (empty cells cost a hash each).
         self.grid.build(&self.agents.position, range);
-        self.preferred_velocities();
+        self.preferred_velocities(pool);
 
         self.new_velocity.resize(n, Vec2::ZERO);
         let dt = self.params.dt;
@@ -237,7 +252,7 @@ impl Sim {
                         let reach_sq = reach * reach;
                         let (slots, count) = self.contacts.slots(n);
                         run_with_slots(
-                            &self.pool,
+                            pool,
                             &mut self.orca_out,
                             slots,
                             count,
@@ -254,7 +269,7 @@ impl Sim {
                         );
                         gathered = true;
                     } else {
-                        run(&self.pool, &mut self.orca_out, &mut self.scratch, |i, s| {
+                        run(pool, &mut self.orca_out, &mut self.scratch, |i, s| {
                             orca::velocity(&ctx, i, s)
                         });
                     }
@@ -266,14 +281,14 @@ impl Sim {
                 }
                 Model::Boids(p) => {
                     let nb = Neighbourhood { agents, grid, fov };
-                    run(&self.pool, &mut out, &mut self.scratch, |i, s| {
+                    run(pool, &mut out, &mut self.scratch, |i, s| {
                         let acc = boids::acceleration(&nb, i, p, s.neighbours());
                         (agents.velocity[i] + acc * dt).clamp_length_max(agents.max_speed[i])
                     });
                 }
                 Model::Forces(p) => {
                     let nb = Neighbourhood { agents, grid, fov };
-                    run(&self.pool, &mut out, &mut self.scratch, |i, s| {
+                    run(pool, &mut out, &mut self.scratch, |i, s| {
                         let acc = forces::acceleration(&nb, i, p, s.neighbours());
                         (agents.velocity[i] + acc * dt).clamp_length_max(agents.max_speed[i])
                     });
@@ -297,7 +312,7 @@ impl Sim {
                 gathered,
                 &self.obstacles,
                 sweeps,
-                self.pool.as_ref(),
+                pool,
             );
             // The velocity is what the agent actually did: ORCA's next half-planes must see it.
             for i in 0..n {
@@ -309,7 +324,7 @@ impl Sim {
         Ok(())
     }
 
-    fn preferred_velocities(&mut self) {
+    fn preferred_velocities(&mut self, pool: Option<&rayon::ThreadPool>) {
         let world = World {
             agents: &self.agents,
             obstacles: &self.obstacles,
@@ -320,7 +335,7 @@ impl Sim {
         let steering = &self.steering;
         let mut out = std::mem::take(&mut self.new_velocity);
         out.resize(self.agents.len(), Vec2::ZERO);
-        run(&self.pool, &mut out, &mut self.scratch, |i, _| {
+        run(pool, &mut out, &mut self.scratch, |i, _| {
             let mut v = steering[world.agents.steering[i] as usize].preferred_velocity(&world, i);
             if world.agents.responsibility[i] <= 0.0 {
                 return v; // a moving obstacle keeps its course exactly
@@ -352,7 +367,7 @@ fn hash(a: u64, b: u64) -> u64 {
 /// `(out[i], count[i]) = f(i, scratch, slots of i)` for every agent, the slots `slots.len() /
 /// out.len()` wide, in parallel chunks when a pool exists.
 fn run_with_slots<T: Send, F>(
-    pool: &Option<rayon::ThreadPool>,
+    pool: Option<&rayon::ThreadPool>,
     out: &mut [T],
     slots: &mut [u32],
     count: &mut [u8],
@@ -385,7 +400,7 @@ fn run_with_slots<T: Send, F>(
 
 /// `out[i] = f(i, scratch)` for every agent, in parallel chunks when a pool exists.
 fn run<T: Send, F>(
-    pool: &Option<rayon::ThreadPool>,
+    pool: Option<&rayon::ThreadPool>,
     out: &mut [T],
     scratch: &mut orca::Scratch,
     f: F,
