@@ -466,17 +466,6 @@ pub struct Timing {
 /// The functions take turns sample by sample, so that on a shared machine they see the same
 /// load and their ratios stay meaningful when the absolute figures drift.
 pub fn time_calls(samples: usize, sample_time: Duration, fs: &mut [&mut dyn FnMut()]) -> Vec<Timing> {
-    let mut batches: Vec<_> = fs.iter_mut().map(|f| move |calls: u32| (0..calls).for_each(|_| f())).collect();
-    let mut batches: Vec<&mut dyn FnMut(u32)> = batches.iter_mut().map(|f| f as &mut dyn FnMut(u32)).collect();
-    time_batches(samples, sample_time, &mut batches)
-}
-
-/// [`time_calls`] for functions that make the given number of calls themselves, `f(calls)`:
-/// a call into a thread pool can then enter the pool once per sample. Entering it per call
-/// (`pool.install`) puts the calling thread to sleep and wakes a worker, then the other way
-/// round, every call; on a VM each of those wake-ups costs 100–250 µs, so the calls of a
-/// sample would not be back to back for the pool (docs/bench/skinning.md).
-pub fn time_batches(samples: usize, sample_time: Duration, fs: &mut [&mut dyn FnMut(u32)]) -> Vec<Timing> {
     // Calibrate the number of calls per sample for each function.
     let per_sample: Vec<u32> = fs
         .iter_mut()
@@ -484,7 +473,7 @@ pub fn time_batches(samples: usize, sample_time: Duration, fs: &mut [&mut dyn Fn
             let start = Instant::now();
             let mut calls = 0u32;
             while start.elapsed() < sample_time / 4 || calls == 0 {
-                f(1);
+                f();
                 calls += 1;
             }
             calls * 4
@@ -494,7 +483,9 @@ pub fn time_batches(samples: usize, sample_time: Duration, fs: &mut [&mut dyn Fn
     for _ in 0..samples.max(1) {
         for ((f, &calls), t) in fs.iter_mut().zip(&per_sample).zip(&mut times) {
             let start = Instant::now();
-            f(calls);
+            for _ in 0..calls {
+                f();
+            }
             t.push(start.elapsed() / calls);
         }
     }

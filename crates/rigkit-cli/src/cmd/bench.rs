@@ -4,7 +4,7 @@
 use std::cell::RefCell;
 use std::time::Duration;
 
-use rigkit::perf::{targets, time_batches, time_calls, FkWorkload, LayersWorkload, SamplingWorkload, SkinningWorkload, Timing};
+use rigkit::perf::{targets, time_calls, FkWorkload, LayersWorkload, SamplingWorkload, SkinningWorkload, Timing};
 use rigkit::skin::Method;
 
 use super::CmdResult;
@@ -78,22 +78,27 @@ fn core(args: Args) -> CmdResult {
     for method in [Method::Linear, Method::DualQuat] {
         w.borrow_mut().run(method)?;
     }
-    // Each sample enters its pool once (`time_batches`): entering it per call would add two
-    // thread wake-ups to every call (docs/bench/skinning.md).
-    let batch = |pool: &rayon::ThreadPool, method: Method, calls: u32| {
-        let mut guard = w.borrow_mut();
-        let w: &mut SkinningWorkload = &mut guard;
-        pool.install(|| (0..calls).for_each(|_| drop(w.run(method))));
-    };
-    let t = time_batches(
+    let t = time_calls(
         args.samples,
         sample,
         &mut [
-            &mut |c| batch(&one, Method::Linear, c),
-            &mut |c| batch(&one, Method::DualQuat, c),
-            &mut |c| batch(&two, Method::Linear, c),
-            &mut |c| (0..c).for_each(|_| w.borrow_mut().run_scalar_lbs()),
-            &mut |c| (0..c).for_each(|_| w.borrow_mut().run_scalar_dqs()),
+            &mut || {
+                let mut guard = w.borrow_mut();
+                let w: &mut SkinningWorkload = &mut guard;
+                let _ = one.install(|| w.run(Method::Linear));
+            },
+            &mut || {
+                let mut guard = w.borrow_mut();
+                let w: &mut SkinningWorkload = &mut guard;
+                let _ = one.install(|| w.run(Method::DualQuat));
+            },
+            &mut || {
+                let mut guard = w.borrow_mut();
+                let w: &mut SkinningWorkload = &mut guard;
+                let _ = two.install(|| w.run(Method::Linear));
+            },
+            &mut || w.borrow_mut().run_scalar_lbs(),
+            &mut || w.borrow_mut().run_scalar_dqs(),
         ],
     );
     let [lbs, dqs, lbs2, scalar_lbs, scalar_dqs] = [t[0], t[1], t[2], t[3], t[4]];
