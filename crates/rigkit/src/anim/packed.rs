@@ -14,7 +14,7 @@ use std::collections::HashMap;
 
 use glam::{Mat4, Quat, Vec3, Vec4};
 
-use crate::anim::track::{slerp, Interpolation, SlerpWeights, Track, SERIES_MIN_DOT};
+use crate::anim::track::{slerp, Interpolation, Track};
 use crate::math::Transform;
 
 /// Key times shared by one or more groups.
@@ -337,8 +337,9 @@ fn sample_rotations(g: &Group, span: Span, out: &mut [Transform]) {
                 // Slerp on the shortest arc: flip the second key where the dot is negative.
                 let d = k[0][0] * k[0][2] + k[1][0] * k[1][2] + k[2][0] * k[2][2] + k[3][0] * k[3][2];
                 let ad = d.abs();
-                if ad.cmplt(Vec4::splat(SERIES_MIN_DOT)).any() {
-                    wide = Vec4::select(ad.cmplt(Vec4::splat(SERIES_MIN_DOT)), Vec4::ONE, Vec4::ZERO);
+                let beyond = ad.cmplt(Vec4::splat(SERIES_MIN_DOT));
+                if beyond.any() {
+                    wide = Vec4::select(beyond, Vec4::ONE, Vec4::ZERO);
                 }
                 let (wa, wb) = weights.at4(ad.max(Vec4::splat(SERIES_MIN_DOT)));
                 let wb = wb.copysign(d);
@@ -365,4 +366,66 @@ fn normalised(q: [Vec4; 4]) -> [Vec4; 4] {
         .map(f32::sqrt)
         .recip();
     q.map(|c| c * inv)
+}
+
+/// Terms of the slerp series: 10 keep its error below 3e-8 for `cos θ ≥ 0.5`.
+const SERIES_TERMS: usize = 10;
+
+/// Smallest `|a·b|` (keys 120° apart) for which [`SlerpWeights`] is exact to float precision.
+const SERIES_MIN_DOT: f32 = 0.5;
+
+/// Slerp weights at one `t` for any number of key pairs, by the series
+/// `sin(tθ)/sin θ = t Σ_i Π_{j≤i} (t² − j²)/(j(2j+1)) (cos θ − 1)^i` (Taylor expansion in
+/// `cos θ` about 1, as in Eberly's "A fast and accurate algorithm for computing SLERP").
+/// The per-`t` factors are computed once; each pair then costs two Horner chains, which run
+/// four pairs at a time in SIMD lanes. Keys close together need few terms:
+/// 2 for `cos θ ≥ 0.99` (keys up to 16° apart, nearly every animation), 4 for `≥ 0.9`, 10 for
+/// `≥ 0.5`, each within 4e-8 of the exact weights.
+#[derive(Clone, Copy, Debug)]
+struct SlerpWeights {
+    t: f32,
+    /// `(s² − j²)/(j(2j+1))` for j = 1..=SERIES_TERMS, with `s = 1 − t` and `s = t`.
+    f0: [f32; SERIES_TERMS],
+    f1: [f32; SERIES_TERMS],
+}
+
+impl SlerpWeights {
+    #[inline]
+    fn new(t: f32) -> Self {
+        let s = 1.0 - t;
+        let mut f0 = [0.0; SERIES_TERMS];
+        let mut f1 = [0.0; SERIES_TERMS];
+        for j in 0..SERIES_TERMS {
+            let jf = (j + 1) as f32;
+            let inv = (jf * (2.0 * jf + 1.0)).recip();
+            f0[j] = (s * s - jf * jf) * inv;
+            f1[j] = (t * t - jf * jf) * inv;
+        }
+        SlerpWeights { t, f0, f1 }
+    }
+
+    /// `(w_a, w_b)` for four key pairs with `a·b = d ≥ SERIES_MIN_DOT`, with as many terms as
+    /// the widest pair needs.
+    #[inline(always)]
+    fn at4(&self, d: glam::Vec4) -> (glam::Vec4, glam::Vec4) {
+        let closest = d.min_element();
+        if closest >= 0.99 {
+            self.terms::<2>(d)
+        } else if closest >= 0.9 {
+            self.terms::<4>(d)
+        } else {
+            self.terms::<SERIES_TERMS>(d)
+        }
+    }
+
+    #[inline(always)]
+    fn terms<const N: usize>(&self, d: glam::Vec4) -> (glam::Vec4, glam::Vec4) {
+        let y = d - glam::Vec4::ONE;
+        let (mut r0, mut r1) = (glam::Vec4::ONE, glam::Vec4::ONE);
+        for j in (0..N).rev() {
+            r0 = glam::Vec4::ONE + y * r0 * self.f0[j];
+            r1 = glam::Vec4::ONE + y * r1 * self.f1[j];
+        }
+        (r0 * (1.0 - self.t), r1 * self.t)
+    }
 }

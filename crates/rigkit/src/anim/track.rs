@@ -75,7 +75,7 @@ impl Keyable for Quat {
 /// Shortest-arc spherical interpolation, falling back to normalized lerp when the keys are so close
 /// that `sin θ` loses precision (the glTF specification's reference implementation does the same).
 /// This is the plain scalar form, for single tracks; [`crate::anim::Clip::sample`] computes the
-/// same weights four tracks at a time by the series of [`SlerpWeights`] (equal to float precision).
+/// same weights four tracks at a time by a series (`anim::packed`; equal to float precision).
 #[inline]
 pub fn slerp(a: Quat, mut b: Quat, t: f32) -> Quat {
     let mut d = a.dot(b);
@@ -91,68 +91,6 @@ pub fn slerp(a: Quat, mut b: Quat, t: f32) -> Quat {
         (((1.0 - t) * theta).sin() * s, (t * theta).sin() * s)
     };
     Quat::from_vec4(glam::Vec4::from(a) * wa + glam::Vec4::from(b) * wb).normalize()
-}
-
-/// Terms of the slerp series: 10 keep its error below 3e-8 for `cos θ ≥ 0.5`.
-const SERIES_TERMS: usize = 10;
-
-/// Smallest `|a·b|` (keys 120° apart) for which [`SlerpWeights`] is exact to float precision.
-pub(crate) const SERIES_MIN_DOT: f32 = 0.5;
-
-/// Slerp weights at one `t` for any number of key pairs, by the series
-/// `sin(tθ)/sin θ = t Σ_i Π_{j≤i} (t² − j²)/(j(2j+1)) (cos θ − 1)^i` (Taylor expansion in
-/// `cos θ` about 1, as in Eberly's "A fast and accurate algorithm for computing SLERP").
-/// The per-`t` factors are computed once; each pair then costs two Horner chains, which run
-/// four pairs at a time in SIMD lanes. Keys close together need few terms:
-/// 2 for `cos θ ≥ 0.99` (keys up to 16° apart, nearly every animation), 4 for `≥ 0.9`, 10 for
-/// `≥ 0.5`, each within 4e-8 of the exact weights.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct SlerpWeights {
-    t: f32,
-    /// `(s² − j²)/(j(2j+1))` for j = 1..=SERIES_TERMS, with `s = 1 − t` and `s = t`.
-    f0: [f32; SERIES_TERMS],
-    f1: [f32; SERIES_TERMS],
-}
-
-impl SlerpWeights {
-    #[inline]
-    pub(crate) fn new(t: f32) -> Self {
-        let s = 1.0 - t;
-        let mut f0 = [0.0; SERIES_TERMS];
-        let mut f1 = [0.0; SERIES_TERMS];
-        for j in 0..SERIES_TERMS {
-            let jf = (j + 1) as f32;
-            let inv = (jf * (2.0 * jf + 1.0)).recip();
-            f0[j] = (s * s - jf * jf) * inv;
-            f1[j] = (t * t - jf * jf) * inv;
-        }
-        SlerpWeights { t, f0, f1 }
-    }
-
-    /// `(w_a, w_b)` for four key pairs with `a·b = d ≥ SERIES_MIN_DOT`, with as many terms as
-    /// the widest pair needs.
-    #[inline(always)]
-    pub(crate) fn at4(&self, d: glam::Vec4) -> (glam::Vec4, glam::Vec4) {
-        let closest = d.min_element();
-        if closest >= 0.99 {
-            self.terms::<2>(d)
-        } else if closest >= 0.9 {
-            self.terms::<4>(d)
-        } else {
-            self.terms::<SERIES_TERMS>(d)
-        }
-    }
-
-    #[inline(always)]
-    fn terms<const N: usize>(&self, d: glam::Vec4) -> (glam::Vec4, glam::Vec4) {
-        let y = d - glam::Vec4::ONE;
-        let (mut r0, mut r1) = (glam::Vec4::ONE, glam::Vec4::ONE);
-        for j in (0..N).rev() {
-            r0 = glam::Vec4::ONE + y * r0 * self.f0[j];
-            r1 = glam::Vec4::ONE + y * r1 * self.f1[j];
-        }
-        (r0 * (1.0 - self.t), r1 * self.t)
-    }
 }
 
 /// Keys of one animated property of one joint.
