@@ -74,14 +74,17 @@ bench-ik:
 bench-layers:
 	$(CARGO) bench -p rigkit --bench layers
 
-# Fuzz the glTF loader for FUZZ_TIME seconds (stable toolchain via RUSTC_BOOTSTRAP), seeded from the
-# shared models. Installs cargo-fuzz from crates.io when missing.
+# Fuzz a parser for FUZZ_TIME seconds (stable toolchain via RUSTC_BOOTSTRAP), seeded from the
+# shared files of its format: `make fuzz-gltf`, `make fuzz-bvh`, `make fuzz-collada`. Installs
+# cargo-fuzz from crates.io when missing.
 RIGKIT_DATA ?= ../shared/data
 FUZZ_TIME ?= 600
-fuzz-gltf:
+.PHONY: fuzz-gltf fuzz-bvh fuzz-collada
+fuzz-gltf fuzz-bvh fuzz-collada: fuzz-%:
 	command -v cargo-fuzz >/dev/null || $(CARGO) install cargo-fuzz
-	mkdir -p fuzz/corpus/gltf && cp -f $(RIGKIT_DATA)/gltf/* fuzz/corpus/gltf/
-	cd fuzz && RUSTC_BOOTSTRAP=1 $(CARGO) fuzz run gltf corpus/gltf -- -max_total_time=$(FUZZ_TIME)
+	mkdir -p fuzz/corpus/$*
+	cp -f $(RIGKIT_DATA)/$*/*.* fuzz/corpus/$*/
+	cd fuzz && RUSTC_BOOTSTRAP=1 $(CARGO) fuzz run $* corpus/$* -- -max_total_time=$(FUZZ_TIME)
 # Web viewer (viewer/README.md). The wasm-bindgen CLI must match the crate's `=0.2.130` pin; it is
 # installed without --locked because its lock file pins a webpki-roots release the registry lacks.
 WASM_BINDGEN_VERSION := 0.2.130

@@ -433,3 +433,14 @@ mod cylinder {
         assert!(asset.skin_meshes(&asset.skeleton.rest_pose()[..2], Method::Linear).is_err());
     }
 }
+
+/// Weights whose sum is subnormal (reciprocal overflows) or overflows f32 (reciprocal is zero)
+/// still normalise to weights that sum to one (found by the glTF fuzzer's export round trip).
+#[test]
+fn extreme_weight_sums_normalise() {
+    for (w, expected) in [([1e-40f32, 1e-40], [0.5f32, 0.5]), ([3e38, 1e38], [0.75, 0.25]), ([1e-45, 0.0], [1.0, 0.0])] {
+        let inf = Influences::new(2, vec![0, 1], w.to_vec(), 2).unwrap();
+        let got = inf.weights();
+        assert!(got.iter().zip(&expected).all(|(g, e)| (g - e).abs() <= 1e-6), "{w:?} -> {got:?}");
+    }
+}

@@ -46,8 +46,15 @@ impl Influences {
             if sum <= 0.0 {
                 return Err(Error::invalid(format!("vertex {v}"), "weights sum to zero"));
             }
-            let inv = sum.recip();
-            ws.iter_mut().for_each(|w| *w *= inv);
+            if sum.is_normal() && sum.is_finite() {
+                let inv = sum.recip();
+                ws.iter_mut().for_each(|w| *w *= inv);
+            } else {
+                // A subnormal sum has an infinite reciprocal and an overflowing one a zero one; in
+                // f64 neither happens for f32 weights.
+                let sum: f64 = ws.iter().map(|&w| w as f64).sum();
+                ws.iter_mut().for_each(|w| *w = (*w as f64 / sum) as f32);
+            }
         }
         // Zero-weight slots may carry any index in files; point them at joint 0 so that reading
         // them stays in bounds.
