@@ -76,7 +76,8 @@ pub(crate) fn check_layer(
 /// Blends `layers` into `out` (all of `rest`'s length). Negative weights count as zero.
 ///
 /// Per joint, with `w` the sum of the layers' effective weights: if `w < threshold`, the rest pose
-/// is added with weight `threshold - w`; the sums are then normalised. Allocation-free.
+/// is added with weight `threshold - w`; the sums are then normalised. Allocation-free. On
+/// x86-64 CPUs with AVX2, two joints per 256-bit register, with the bits of the 4-lane blend.
 pub fn blend(
     rest: &[Transform],
     layers: &[Layer],
@@ -94,9 +95,22 @@ pub fn blend(
     for (i, l) in layers.iter().enumerate() {
         check_layer(i, l.pose.len(), l.weight, l.mask, n)?;
     }
+    #[cfg(target_arch = "x86_64")]
+    if n >= 4 && std::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 was just detected, and every length checked.
+        unsafe { super::blend_avx2::blend(rest, layers, threshold, out) };
+        return Ok(());
+    }
+    blend4(rest, layers, threshold, out);
+    Ok(())
+}
+
+/// The blend in 4-lane vectors (SSE2 on x86-64, simd128 on wasm), for checked inputs.
+fn blend4(rest: &[Transform], layers: &[Layer], threshold: f32, out: &mut [Transform]) {
     // One joint per SIMD register set (glam's `Vec4` and `Quat` are one SSE / simd128 vector
-    // each), with no branch on the data: a zero weight adds nothing, the hemisphere flip and the
-    // rest-pose fallbacks are selects. Layers are the outer loop over a stack block of joints:
+    // each), with one branch on the data (the rest fill, skipped where the total reaches the
+    // threshold): a zero weight adds nothing, the hemisphere flip and the rest-pose fallbacks
+    // are selects. Layers are the outer loop over a stack block of joints:
     // the joints of a block are independent, so the out-of-order core overlaps their
     // dot-product → flip → sum chains, which one joint's layers in turn could not.
     const BLOCK: usize = 16;
@@ -116,11 +130,13 @@ pub fn blend(
             }
         }
         for ((s, o), r) in sums.iter_mut().zip(out).zip(rest) {
-            s.add::<false>(r, (threshold - s.total).max(Vec4::ZERO));
+            let fill = (threshold - s.total).max(Vec4::ZERO);
+            if fill.x > 0.0 {
+                s.add::<false>(r, fill);
+            }
             s.normalise(r, o);
         }
     }
-    Ok(())
 }
 
 /// Adds layer `l`'s `joints` to their `sums` (which it sets, if `FIRST`).
@@ -206,7 +222,7 @@ fn dot(a: Vec4, b: Vec4) -> Vec4 {
 }
 
 // `Transform` is `repr(C)`: rotation, then translation and scale as six consecutive f32s.
-const TS: usize = std::mem::offset_of!(Transform, translation);
+pub(super) const TS: usize = std::mem::offset_of!(Transform, translation);
 const _: () = assert!(TS == 16 && std::mem::offset_of!(Transform, scale) == TS + 12);
 
 /// `p`'s translation and scale as `[tx ty tz sx]` and `[tz sx sy sz]`: two plain loads, where
@@ -317,7 +333,41 @@ pub(crate) mod tests {
         assert!(blend(&rest, &[Layer::new(&[], 1.0)], 0.1, &mut out).is_err());
     }
 
+    /// Layer weights that reach every path: zero, negative, tiny enough to leave the rotation
+    /// sum below `1e-12`, below the threshold, and ordinary.
+    fn arb_weight() -> impl Strategy<Value = f32> {
+        prop_oneof![Just(0.0f32), Just(-0.5), 1e-8f32..1e-6, 0.0f32..0.1, 0.0f32..2.0]
+    }
+
     proptest! {
+        /// Rust does not fuse multiplies and adds, and the AVX2 blend does the 4-lane blend's
+        /// operations in its order per lane, so it must give the 4-lane blend's bits (which CPUs
+        /// without AVX2 run, and which this test otherwise never would), for every joint count
+        /// (groups of four, and the last group overlapping the one before).
+        #[test]
+        fn avx2_blend_gives_the_bits_of_the_4_lane_blend(
+            n in 1usize..24,
+            layers in proptest::collection::vec((arb_pose(24), arb_weight(), proptest::option::of(proptest::collection::vec(arb_weight(), 24))), 0..5),
+            rest in arb_pose(24),
+            threshold in prop_oneof![Just(0.0f32), 0.0f32..1.0],
+        ) {
+            let layers: Vec<Layer> = layers
+                .iter()
+                .map(|(p, w, m)| Layer { pose: &p[..n], weight: *w, mask: m.as_ref().map(|m| &m[..n]) })
+                .collect();
+            let mut fast = vec![Transform::IDENTITY; n];
+            let mut four = vec![Transform::IDENTITY; n];
+            blend(&rest[..n], &layers, threshold, &mut fast).unwrap();
+            blend4(&rest[..n], &layers, threshold, &mut four);
+            let bits = |p: &[Transform]| -> Vec<u32> {
+                p.iter()
+                    .flat_map(|t| t.rotation.to_array().into_iter().chain(t.translation.to_array()).chain(t.scale.to_array()))
+                    .map(f32::to_bits)
+                    .collect()
+            };
+            prop_assert_eq!(bits(&fast), bits(&four));
+        }
+
         #[test]
         fn blending_a_pose_with_itself_returns_it(
             pose in arb_pose(5), rest in arb_pose(5), weights in proptest::collection::vec(0.0f32..3.0, 1..5),

@@ -4,6 +4,8 @@
 mod additive;
 mod bake;
 mod blend;
+#[cfg(target_arch = "x86_64")]
+mod blend_avx2;
 mod blend_space;
 mod clip;
 mod crossfade;
