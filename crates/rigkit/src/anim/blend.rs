@@ -336,7 +336,13 @@ pub(crate) mod tests {
     /// Layer weights that reach every path: zero, negative, tiny enough to leave the rotation
     /// sum below `1e-12`, below the threshold, and ordinary.
     fn arb_weight() -> impl Strategy<Value = f32> {
-        prop_oneof![Just(0.0f32), Just(-0.5), 1e-8f32..1e-6, 0.0f32..0.1, 0.0f32..2.0]
+        prop_oneof![
+            Just(0.0f32),
+            Just(-0.5),
+            1e-8f32..1e-6,
+            0.0f32..0.1,
+            0.0f32..2.0
+        ]
     }
 
     proptest! {

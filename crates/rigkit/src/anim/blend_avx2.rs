@@ -22,7 +22,12 @@ const _: () = assert!(STRIDE == 12);
 /// # Safety
 /// The CPU must have AVX2; `out`, every layer's pose and mask have `rest.len() >= 4` elements.
 #[target_feature(enable = "avx2")]
-pub(super) unsafe fn blend(rest: &[Transform], layers: &[Layer], threshold: f32, out: &mut [Transform]) {
+pub(super) unsafe fn blend(
+    rest: &[Transform],
+    layers: &[Layer],
+    threshold: f32,
+    out: &mut [Transform],
+) {
     let n = rest.len();
     debug_assert!(n >= 4 && out.len() == n);
     let threshold = _mm256_set1_ps(threshold);
@@ -47,16 +52,30 @@ struct Pair {
 /// Joints `j..j + 4` of every layer into `out`.
 #[inline]
 #[target_feature(enable = "avx2")]
-unsafe fn group(rest: &[Transform], layers: &[Layer], threshold: __m256, out: *mut Transform, j: usize) {
+unsafe fn group(
+    rest: &[Transform],
+    layers: &[Layer],
+    threshold: __m256,
+    out: *mut Transform,
+    j: usize,
+) {
     let zero = _mm256_setzero_ps();
     let (mut a, mut b) = match layers.first() {
         None => {
-            let z = Pair { q: zero, ts: zero, zs: zero, total: zero };
+            let z = Pair {
+                q: zero,
+                ts: zero,
+                zs: zero,
+                total: zero,
+            };
             (z, z)
         }
         Some(l) => {
             let p = l.pose.as_ptr().add(j);
-            (Pair::first(p, weights(l, j)), Pair::first(p.add(2), weights(l, j + 2)))
+            (
+                Pair::first(p, weights(l, j)),
+                Pair::first(p.add(2), weights(l, j + 2)),
+            )
         }
     };
     for l in layers.iter().skip(1) {
@@ -90,7 +109,10 @@ unsafe fn weights(l: &Layer, j: usize) -> __m256 {
 #[inline]
 #[target_feature(enable = "avx2")]
 unsafe fn load2(a: *const f32) -> __m256 {
-    _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(_mm_loadu_ps(a)), _mm_loadu_ps(a.add(STRIDE)))
+    _mm256_insertf128_ps::<1>(
+        _mm256_castps128_ps256(_mm_loadu_ps(a)),
+        _mm_loadu_ps(a.add(STRIDE)),
+    )
 }
 
 /// Rotation, `[tx ty tz sx]` and `[tz sx sy sz]` of joints `p` and `p + 1` (see `load_ts` of the
@@ -121,16 +143,21 @@ unsafe fn select(mask: __m256, t: __m256, f: __m256) -> __m256 {
 impl Pair {
     /// The sums of `p`'s two joints alone, with weights `w`.
     #[inline]
-#[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2")]
     unsafe fn first(p: *const Transform, w: __m256) -> Pair {
         let [q, ts, zs] = load(p);
-        Pair { q: _mm256_mul_ps(q, w), ts: _mm256_mul_ps(ts, w), zs: _mm256_mul_ps(zs, w), total: w }
+        Pair {
+            q: _mm256_mul_ps(q, w),
+            ts: _mm256_mul_ps(ts, w),
+            zs: _mm256_mul_ps(zs, w),
+            total: w,
+        }
     }
 
     /// Adds `p`'s two joints with weights `w`, each rotation flipped onto its sum's hemisphere
     /// (`-w` is `w` with its sign bit flipped, as glam negates).
     #[inline]
-#[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2")]
     unsafe fn add(&mut self, p: *const Transform, w: __m256) {
         let [q, ts, zs] = load(p);
         let flip = _mm256_cmp_ps::<_CMP_LT_OQ>(dot(self.q, q), _mm256_setzero_ps());
@@ -144,7 +171,7 @@ impl Pair {
     /// Adds the rest pose `r` with weight `threshold - total` where that is positive; one
     /// well-predicted branch for the common case of both totals at or above the threshold.
     #[inline]
-#[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2")]
     unsafe fn fill_rest(&mut self, r: *const Transform, threshold: __m256) {
         let w = _mm256_max_ps(_mm256_sub_ps(threshold, self.total), _mm256_setzero_ps());
         let some = _mm256_cmp_ps::<_CMP_GT_OQ>(w, _mm256_setzero_ps());
@@ -162,7 +189,11 @@ impl Pair {
     #[inline]
     #[target_feature(enable = "avx2")]
     unsafe fn scaled(&self, qinv: __m256, tinv: __m256) -> [__m256; 3] {
-        [_mm256_mul_ps(self.q, qinv), _mm256_mul_ps(self.ts, tinv), _mm256_mul_ps(self.zs, tinv)]
+        [
+            _mm256_mul_ps(self.q, qinv),
+            _mm256_mul_ps(self.ts, tinv),
+            _mm256_mul_ps(self.zs, tinv),
+        ]
     }
 }
 
@@ -176,18 +207,37 @@ unsafe fn normalise(a: &Pair, b: &Pair, rest: *const Transform, out: *mut Transf
     // [√l0 t0 √l2 t2 | √l1 t1 √l3 t3], one divide, then each reciprocal back across four lanes.
     let roots = _mm256_sqrt_ps(_mm256_shuffle_ps::<0>(len_a, len_b));
     let totals = _mm256_shuffle_ps::<0>(a.total, b.total);
-    let inv = _mm256_div_ps(_mm256_set1_ps(1.0), _mm256_blend_ps::<0b1010_1010>(roots, totals));
-    let mut sa = a.scaled(_mm256_permute_ps::<0x00>(inv), _mm256_permute_ps::<0x55>(inv));
-    let mut sb = b.scaled(_mm256_permute_ps::<0xAA>(inv), _mm256_permute_ps::<0xFF>(inv));
+    let inv = _mm256_div_ps(
+        _mm256_set1_ps(1.0),
+        _mm256_blend_ps::<0b1010_1010>(roots, totals),
+    );
+    let mut sa = a.scaled(
+        _mm256_permute_ps::<0x00>(inv),
+        _mm256_permute_ps::<0x55>(inv),
+    );
+    let mut sb = b.scaled(
+        _mm256_permute_ps::<0xAA>(inv),
+        _mm256_permute_ps::<0xFF>(inv),
+    );
     let (zero, tiny) = (_mm256_setzero_ps(), _mm256_set1_ps(1e-12));
-    let (some_a, some_b) = (_mm256_cmp_ps::<_CMP_GT_OQ>(a.total, zero), _mm256_cmp_ps::<_CMP_GT_OQ>(b.total, zero));
+    let (some_a, some_b) = (
+        _mm256_cmp_ps::<_CMP_GT_OQ>(a.total, zero),
+        _mm256_cmp_ps::<_CMP_GT_OQ>(b.total, zero),
+    );
     let turned_a = _mm256_and_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(len_a, tiny), some_a);
     let turned_b = _mm256_and_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(len_b, tiny), some_b);
     // `turned` implies `some`: when all eight lanes are turned, nothing falls back.
     if _mm256_movemask_ps(_mm256_and_ps(turned_a, turned_b)) != 0xff {
-        for (s, turned, some, r) in [(&mut sa, turned_a, some_a, rest), (&mut sb, turned_b, some_b, rest.add(2))] {
+        for (s, turned, some, r) in [
+            (&mut sa, turned_a, some_a, rest),
+            (&mut sb, turned_b, some_b, rest.add(2)),
+        ] {
             let [q, ts, zs] = load(r);
-            *s = [select(turned, s[0], q), select(some, s[1], ts), select(some, s[2], zs)];
+            *s = [
+                select(turned, s[0], q),
+                select(some, s[1], ts),
+                select(some, s[2], zs),
+            ];
         }
     }
     for (s, o) in [(sa, out), (sb, out.add(2))] {
