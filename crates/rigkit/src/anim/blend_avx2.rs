@@ -1,9 +1,9 @@
 //! [`super::blend::blend`] with AVX2: two joints per 256-bit register (joint j in the low 128
-//! bits, j + 1 in the high), four joints per step with every layer's sums kept in registers and
-//! one store per joint. Per lane, the operations and their order are those of the 4-lane blend
-//! (no fused multiply-adds; the four joints' square roots and divides are gathered into one
-//! `sqrt` and one divide, which are exact per lane), so the output has the bits of the baseline
-//! build.
+//! bits, j + 1 in the high), four joints per step with every layer's sums kept in registers (two
+//! independent pairs, so that the out-of-order core overlaps their dot → flip → sum chains).
+//! Per lane, the operations and their order are those of the 4-lane blend (no fused
+//! multiply-adds; the four joints' square roots and divides are gathered into one `sqrt` and one
+//! divide, which are exact per lane), so the output has the bits of the baseline build.
 
 use std::arch::x86_64::*;
 
@@ -20,7 +20,8 @@ const _: () = assert!(STRIDE == 12);
 /// length and weight.
 ///
 /// # Safety
-/// The CPU must have AVX2; `out`, every layer's pose and mask have `rest.len() >= 4` elements.
+/// The CPU must have AVX2; `out` and every layer's pose and mask have `rest.len()` elements, at
+/// least four.
 #[target_feature(enable = "avx2")]
 pub(super) unsafe fn blend(
     rest: &[Transform],
@@ -120,6 +121,8 @@ unsafe fn load2(a: *const f32) -> __m256 {
 #[inline]
 #[target_feature(enable = "avx2")]
 unsafe fn load(p: *const Transform) -> [__m256; 3] {
+    // f32s 0..4, 4..8 and 6..10 of two `repr(C)` transforms: rotation, translation and scale,
+    // never the padding (f32s 10 and 11), as `load_ts` of the 4-lane blend reads them.
     let f = p.cast::<f32>();
     [load2(f), load2(f.add(TS4)), load2(f.add(ZS4))]
 }
