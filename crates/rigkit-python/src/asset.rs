@@ -35,13 +35,12 @@ impl Pose {
         }
         let mut joints = Vec::with_capacity(n);
         for i in 0..n {
-            let q = Quat::from_slice(&r.data()[4 * i..4 * i + 4]);
-            if q.length_squared() < 1e-12 {
+            let Some(rotation) = rigkit::math::unit_quat(Quat::from_slice(&r.data()[4 * i..4 * i + 4])) else {
                 return Err(PyValueError::new_err(format!("rotations[{i}]: zero quaternion")));
-            }
+            };
             joints.push(Transform {
                 translation: Vec3::from_slice(&t.data()[3 * i..]),
-                rotation: q.normalize(),
+                rotation,
                 scale: Vec3::from_slice(&s.data()[3 * i..]),
             });
         }

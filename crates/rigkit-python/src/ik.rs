@@ -47,11 +47,10 @@ fn solve_ik<'py>(
         Some(o) => {
             let q = floats(o, "orientation", &[Some(4)])?;
             check_finite("orientation", q.data())?;
-            let q = Quat::from_slice(q.data());
-            if q.length_squared() < 1e-12 {
+            let Some(q) = rigkit::math::unit_quat(Quat::from_slice(q.data())) else {
                 return Err(PyValueError::new_err("orientation: zero quaternion"));
-            }
-            Target::pose(position, q.normalize())
+            };
+            Target::pose(position, q)
         }
     };
     if !(tolerance.is_finite() && tolerance > 0.0) {

@@ -147,13 +147,12 @@ fn quats(doc: &Doc, element: &dyn Display, flat: &[f32], per_key: usize) -> Resu
         .collect();
     let value_slot = per_key / 2; // 0 for step/linear, 1 (the middle of in/value/out) for cubic.
     for (k, q) in out.iter_mut().skip(value_slot).step_by(per_key).enumerate() {
-        if !q.is_finite() || q.length() < 1e-6 {
-            return Err(doc.err(
+        *q = crate::math::unit_quat(*q).ok_or_else(|| {
+            doc.err(
                 format!("{element} key {k}"),
                 format!("rotation {q:?} is not a finite non-zero quaternion"),
-            ));
-        }
-        *q = q.normalize();
+            )
+        })?;
     }
     Ok(out)
 }

@@ -85,12 +85,12 @@ fn rest(doc: &Doc, i: usize, node: &gltf::json::Node) -> Result<Transform> {
             "translation, rotation or scale has a non-finite entry",
         ));
     }
-    if r.length() < 1e-6 {
+    let Some(rotation) = crate::math::unit_quat(r) else {
         return Err(doc.err(element(), "rotation is a zero quaternion"));
-    }
+    };
     Ok(Transform {
         translation,
-        rotation: r.normalize(),
+        rotation,
         scale,
     })
 }
