@@ -181,3 +181,35 @@ fn exported_material_json_is_the_files_own() {
     let start = view["byteOffset"].as_u64().unwrap_or(0) as usize;
     assert!(bin[start..].starts_with(b"\x89PNG"));
 }
+
+/// Files the fuzzer's export round trip found: a file without nodes, and a rotation key whose
+/// squared length overflows f32; each exports to a GLB that loads again.
+#[test]
+fn odd_files_export_to_glb_that_loads() {
+    let empty = br#"{"asset": {"version": "2.0"}}"#;
+    let a = gltf::load_slice(empty, "empty.gltf", None).unwrap();
+    let back = gltf::load_slice(&gltf::to_glb(&a).unwrap(), "empty.glb", None).unwrap();
+    assert_eq!(back.skeleton.len(), 0);
+
+    let mut bin = Vec::new();
+    for t in [0.0f32, 1.0] {
+        bin.extend(t.to_le_bytes());
+    }
+    for q in [[0.0f32, 0.0, 0.0, 1.0], [0.08, 0.0, 6.7e25, 3e-22]] {
+        q.iter().for_each(|c| bin.extend(c.to_le_bytes()));
+    }
+    let json = format!(
+        r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0]}}], "nodes": [{{"name": "a"}}],
+        "buffers": [{{"byteLength": {}, "uri": "0.bin"}}],
+        "bufferViews": [{{"buffer": 0, "byteLength": 8}}, {{"buffer": 0, "byteOffset": 8, "byteLength": 32}}],
+        "accessors": [{{"bufferView": 0, "componentType": 5126, "count": 2, "type": "SCALAR", "min": [0], "max": [1]}},
+                      {{"bufferView": 1, "componentType": 5126, "count": 2, "type": "VEC4"}}],
+        "animations": [{{"channels": [{{"sampler": 0, "target": {{"node": 0, "path": "rotation"}}}}],
+                         "samplers": [{{"input": 0, "output": 1}}]}}]}}"#,
+        bin.len()
+    );
+    let a = gltf::load_slice_with_files(json.as_bytes(), "big.gltf", &[("0.bin".into(), bin)]).unwrap();
+    let back = gltf::load_slice(&gltf::to_glb(&a).unwrap(), "big.glb", None).unwrap();
+    let q = back.clips[0].sample_pose(back.skeleton.rest_pose(), 1.0).unwrap()[0].rotation;
+    assert!((q - glam::Quat::from_xyzw(0.0, 0.0, 1.0, 0.0)).length() < 1e-6, "{q:?}");
+}

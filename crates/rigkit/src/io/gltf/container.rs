@@ -37,10 +37,15 @@ pub(super) fn parse(
         (json, blob)
     } else if expect_glb || bytes.iter().find(|b| !b.is_ascii_whitespace()) != Some(&b'{') {
         let head: Vec<String> = bytes.iter().take(4).map(|b| format!("{b:02x}")).collect();
+        let expected = if expect_glb {
+            "a .glb file starts with 'glTF' (glTF JSON belongs in a .gltf file)"
+        } else {
+            "neither GLB (starts with 'glTF') nor glTF JSON (starts with '{')"
+        };
         return Err(Error::format(
             file,
             "header",
-            format!("wrong magic: neither GLB (starts with 'glTF') nor glTF JSON (starts with '{{'); first bytes are [{}]", head.join(" ")),
+            format!("wrong magic: {expected}; first bytes are [{}]", head.join(" ")),
         ));
     } else {
         (bytes, None)

@@ -264,6 +264,8 @@ fn nodes(b: &mut Builder, asset: &Asset, extras: Option<&Extras>) -> Result<()> 
         extras.filter(|e| !e.scenes.is_empty() && e.scenes.iter().flatten().all(|&k| is_root(k)));
     let (scenes, default) = match kept {
         Some(e) => (e.scenes.clone(), e.scene.filter(|&s| s < e.scenes.len())),
+        // No nodes, no scene: glTF readers (gltf-json among them) require a scene's `nodes`.
+        None if roots.is_empty() => (Vec::new(), None),
         None => (vec![roots], Some(0)),
     };
     for s in scenes {
