@@ -26,8 +26,18 @@ pub struct Contacts {
     candidates: Vec<u32>,
     count: Vec<u8>,
     buffer: Vec<Vec2>,
+    /// Agents the next sweep evaluates, their new positions, the agents the last sweep moved.
+    active: Vec<u32>,
+    next: Vec<Vec2>,
+    changed: Vec<u32>,
+    /// `mark[i] == stamp`: agent `i` is already in `active`.
+    mark: Vec<u32>,
+    stamp: u32,
     sweeps_done: usize,
 }
+
+/// Below this many active agents a sweep runs on one thread: waking a second costs more.
+const PARALLEL_SWEEP: usize = 4 * super::sim::CHUNK;
 
 impl Contacts {
     /// Per-agent candidate slots (`MAX_CONTACTS` each) and counts for `n` agents, for a pass
@@ -47,6 +57,12 @@ impl Contacts {
     /// Projects `agents.position` apart; `grid` was built at the start of the step, when every
     /// agent was within `reach` of anything it can touch now. With `gathered`, the candidates
     /// are already in [`Contacts::slots`] (every agent within `reach` of each start).
+    ///
+    /// The first sweep visits every agent; later ones only the agents whose own or whose
+    /// candidates' positions changed in the sweep before. The others would compute exactly the
+    /// position they already have (a sweep is a function of those positions alone), so the
+    /// result is the full Jacobi iteration's, bit for bit; in a jam a few hundred of 10,000
+    /// agents are still moving after the first sweeps.
     #[allow(clippy::too_many_arguments)]
     pub fn resolve(
         &mut self,
@@ -76,55 +92,132 @@ impl Contacts {
                 |i, slots| gather(grid, start[i], i, reach, slots),
             );
         }
+        // Stop once no agent moves by more than 0.5% of the largest radius.
+        let tol_sq = (0.005 * max_r).powi(2);
+        let walls = (!obstacles.is_empty()).then_some(obstacles);
 
-        for _ in 0..sweeps {
+        // First sweep: everyone.
+        self.sweeps_done = 1;
+        let (cand, count, pos) = (&self.candidates, &self.count, &agents.position);
+        let moved = par_map(pool, &mut self.buffer, |i| {
+            let q = push(i, pos, agents, cand, count, walls);
+            (q, (q - pos[i]).length_squared() > tol_sq)
+        });
+        self.changed.clear();
+        self.changed.extend(
+            (0..n as u32).filter(|&i| self.buffer[i as usize] != agents.position[i as usize]),
+        );
+        std::mem::swap(&mut agents.position, &mut self.buffer);
+        if !moved {
+            return; // nothing overlaps (much) any more; the sparse case takes one sweep
+        }
+
+        self.mark.resize(n, 0);
+        for _ in 1..sweeps {
+            if !self.collect_active(n) {
+                break;
+            }
             self.sweeps_done += 1;
-            let (pos, radius, resp) = (&agents.position, &agents.radius, &agents.responsibility);
-            let walls = if obstacles.is_empty() {
-                None
-            } else {
-                Some(obstacles)
-            };
-            let (cand, count) = (&self.candidates, &self.count);
-            let push = |i: usize| -> Vec2 {
-                let p = pos[i];
-                let mut correction = Vec2::ZERO;
-                for &j in &cand[i * MAX_CONTACTS..i * MAX_CONTACTS + count[i] as usize] {
-                    let j = j as usize;
-                    let d = p - pos[j];
-                    let sum = radius[i] + radius[j];
-                    let dist_sq = d.length_squared();
-                    if dist_sq < sum * sum {
-                        let dist = dist_sq.sqrt();
-                        // Coincident agents separate along a direction fixed by their order.
-                        let normal = if dist > 1e-6 {
-                            d / dist
-                        } else if i < j {
-                            Vec2::X
-                        } else {
-                            -Vec2::X
-                        };
-                        let (ri, rj) = (resp[i], resp[j]);
-                        let share = if ri + rj > 0.0 { ri / (ri + rj) } else { 0.5 };
-                        correction += normal * (SEPARATION * sum - dist) * share;
-                    }
-                }
-                match walls {
-                    Some(o) if resp[i] > 0.0 => push_out(o, p + correction, radius[i]),
-                    _ => p + correction,
-                }
-            };
-            // Stop once no agent moves by more than 0.5% of the largest radius.
-            let tol_sq = (0.005 * max_r).powi(2);
-            let moved = par_map(pool, &mut self.buffer, |i| {
-                let q = push(i);
+            let (cand, count, pos) = (&self.candidates, &self.count, &agents.position);
+            let (active, next) = (&self.active, &mut self.next);
+            next.resize(active.len(), Vec2::ZERO);
+            let eval = |k: usize| {
+                let i = active[k] as usize;
+                let q = push(i, pos, agents, cand, count, walls);
                 (q, (q - pos[i]).length_squared() > tol_sq)
-            });
-            std::mem::swap(&mut agents.position, &mut self.buffer);
+            };
+            let moved = match pool {
+                Some(_) if active.len() >= PARALLEL_SWEEP => par_map(pool, next, eval),
+                _ => par_map(None, next, eval),
+            };
+            self.changed.clear();
+            for (&i, &q) in self.active.iter().zip(&self.next) {
+                let p = &mut agents.position[i as usize];
+                if *p != q {
+                    *p = q;
+                    self.changed.push(i);
+                }
+            }
             if !moved {
-                break; // nothing overlaps (much) any more; the sparse case takes one sweep
+                break;
             }
         }
+    }
+
+    /// Fills `active` with the agents the next sweep must evaluate: those that changed and
+    /// their candidates; `false` when there are none. An agent's candidates are the agents
+    /// within `reach`, a symmetric relation, except for a list cut at `MAX_CONTACTS`: when a
+    /// changed agent's list is full, everyone is evaluated.
+    fn collect_active(&mut self, n: usize) -> bool {
+        self.active.clear();
+        if self.changed.is_empty() {
+            return false;
+        }
+        if self
+            .changed
+            .iter()
+            .any(|&i| self.count[i as usize] as usize >= MAX_CONTACTS)
+        {
+            self.active.extend(0..n as u32);
+            return true;
+        }
+        self.stamp = self.stamp.wrapping_add(1);
+        if self.stamp == 0 {
+            self.mark.fill(0);
+            self.stamp = 1;
+        }
+        for &i in &self.changed {
+            let i = i as usize;
+            let list =
+                &self.candidates[i * MAX_CONTACTS..i * MAX_CONTACTS + self.count[i] as usize];
+            for &j in std::iter::once(&(i as u32)).chain(list) {
+                if self.mark[j as usize] != self.stamp {
+                    self.mark[j as usize] = self.stamp;
+                    self.active.push(j);
+                }
+            }
+        }
+        true
+    }
+}
+
+/// Agent `i`'s position after one sweep: pushed out of every candidate it overlaps (by its
+/// share of the overlap) and out of the obstacle edges.
+#[inline]
+fn push(
+    i: usize,
+    pos: &[Vec2],
+    agents: &Agents,
+    cand: &[u32],
+    count: &[u8],
+    walls: Option<&Obstacles>,
+) -> Vec2 {
+    let (radius, resp) = (&agents.radius, &agents.responsibility);
+    let p = pos[i];
+    let mut correction = Vec2::ZERO;
+    for &j in &cand[i * MAX_CONTACTS..i * MAX_CONTACTS + count[i] as usize] {
+        let j = j as usize;
+        let d = p - pos[j];
+        let sum = radius[i] + radius[j];
+        let dist_sq = d.length_squared();
+        if dist_sq < sum * sum {
+            let dist = dist_sq.sqrt();
+            // Coincident agents separate along a direction fixed by their order.
+            let normal = if dist > 1e-6 {
+                d / dist
+            } else if i < j {
+                Vec2::X
+            } else {
+                -Vec2::X
+            };
+            let (ri, rj) = (resp[i], resp[j]);
+            let share = if ri + rj > 0.0 { ri / (ri + rj) } else { 0.5 };
+            correction += normal * (SEPARATION * sum - dist) * share;
+        }
+    }
+    match walls {
+        Some(o) if resp[i] > 0.0 => push_out(o, p + correction, radius[i]),
+        _ => p + correction,
     }
 }
 
