@@ -48,6 +48,29 @@ fn max(a: f32, b: f32) -> f32 {
     }
 }
 
+/// Sorts by (distance, index). The bits of a non-negative f32 order as integers, so each
+/// neighbour is one u64; a short list is placed by rank (m² compares, none mispredicted:
+/// a query's list is ~10–15 long), a long one sorted.
+fn sort_neighbours(out: &mut [Neighbour]) {
+    const SHORT: usize = 24;
+    let key = |&(d2, i): &Neighbour| ((d2.to_bits() as u64) << 32) | i as u64;
+    if out.len() > SHORT {
+        out.sort_unstable_by_key(key);
+        return;
+    }
+    let mut keys = [0u64; SHORT];
+    for (k, n) in keys.iter_mut().zip(out.iter()) {
+        *k = key(n);
+    }
+    let keys = &keys[..out.len()];
+    let mut sorted = [(0.0f32, 0u32); SHORT];
+    for (&ka, &n) in keys.iter().zip(out.iter()) {
+        let rank: usize = keys.iter().map(|&kb| (kb < ka) as usize).sum();
+        sorted[rank] = n;
+    }
+    out.copy_from_slice(&sorted[..out.len()]);
+}
+
 #[inline]
 fn cell_key(cx: i32, cy: i32) -> u64 {
     ((cx as u32 as u64) << 32) | cy as u32 as u64
@@ -142,14 +165,20 @@ impl Grid {
         let key = cell_key(cx, cy);
         let b = self.bucket(key) as usize;
         let (s, e) = (self.start[b] as usize, self.start[b + 1] as usize);
-        let entries = self.keys[s..e]
-            .iter()
-            .zip(&self.points[s..e])
-            .zip(&self.index[s..e]);
-        for ((&k, &q), &i) in entries {
-            let d2 = (q - p).length_squared();
-            if k == key && d2 <= sq {
-                visit(i, q, d2);
+        // Two phases, so that the scan has no branch to mispredict: the slots of the points
+        // within `sq` are gathered branch-free, then visited.
+        let mut hits = [0u32; 32];
+        for base in (s..e).step_by(hits.len()) {
+            let end = e.min(base + hits.len());
+            let mut m = 0;
+            for k in base..end {
+                let d2 = (self.points[k] - p).length_squared();
+                hits[m] = k as u32;
+                m += (self.keys[k] == key && d2 <= sq) as usize;
+            }
+            for &k in &hits[..m] {
+                let q = self.points[k as usize];
+                visit(self.index[k as usize], q, (q - p).length_squared());
             }
         }
     }
@@ -192,28 +221,30 @@ impl Grid {
         }
         let range_sq = range * range;
         // The search radius, shrinking as neighbours are found (read by the ring loop too).
+        // Hits are appended unsorted and sorted in batches: a small sort is branch-free, an
+        // insertion per hit mispredicts where it stops.
         let bound = std::cell::Cell::new(range_sq);
+        let batch = 2 * k.max(8);
+        let trim = |out: &mut Vec<Neighbour>| {
+            // By (distance, index): the bits of a non-negative f32 order as integers, and the
+            // result does not depend on the order the cells are visited in.
+            sort_neighbours(out);
+            if out.len() >= k {
+                let keep = out[k..].partition_point(|&(d2, _)| d2 <= keep_sq);
+                out.truncate(k + keep);
+                if let Some(&(last, _)) = out.get(k.wrapping_sub(1)) {
+                    bound.set(max(last, keep_sq).min(range_sq));
+                }
+            }
+        };
         let (cx, cy) = cell_coords(p, self.inv_cell);
         let mut visit = |i: u32, q: Vec2, d2: f32| {
             if d2 > bound.get() || !accept(i, q, d2) {
                 return;
             }
-            // Insertion into the short sorted list, ordered by (distance, index) so that the
-            // result does not depend on the order the cells are visited in.
             out.push((d2, i));
-            let mut at = out.len() - 1;
-            while at > 0 && (out[at - 1].0 > d2 || out[at - 1].0 == d2 && out[at - 1].1 > i) {
-                out[at] = out[at - 1];
-                at -= 1;
-            }
-            out[at] = (d2, i);
-            while out.len() > k && out.last().is_some_and(|&(e, _)| e > keep_sq) {
-                out.pop();
-            }
-            if out.len() >= k {
-                if let Some(&(last, _)) = out.last() {
-                    bound.set(last.max(keep_sq).min(range_sq));
-                }
+            if out.len() >= batch + k {
+                trim(out);
             }
         };
         let max_ring = (range * self.inv_cell).ceil().min(1e6) as i32 + 1;
@@ -259,6 +290,7 @@ impl Grid {
                 );
             }
         }
+        trim(out);
     }
 }
 
