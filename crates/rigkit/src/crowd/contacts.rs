@@ -103,9 +103,9 @@ impl Contacts {
             let q = push(i, pos, agents, cand, count, walls);
             (q, (q - pos[i]).length_squared() > tol_sq)
         });
-        self.changed.clear();
-        self.changed.extend(
-            (0..n as u32).filter(|&i| self.buffer[i as usize] != agents.position[i as usize]),
+        collect_changed(
+            &mut self.changed,
+            (0..n as u32).zip(self.buffer.iter().zip(&agents.position)),
         );
         std::mem::swap(&mut agents.position, &mut self.buffer);
         if !moved {
@@ -130,13 +130,16 @@ impl Contacts {
                 Some(_) if active.len() >= PARALLEL_SWEEP => par_map(pool, next, eval),
                 _ => par_map(None, next, eval),
             };
-            self.changed.clear();
+            let pos = &agents.position;
+            collect_changed(
+                &mut self.changed,
+                self.active
+                    .iter()
+                    .zip(&self.next)
+                    .map(|(&i, q)| (i, (q, &pos[i as usize]))),
+            );
             for (&i, &q) in self.active.iter().zip(&self.next) {
-                let p = &mut agents.position[i as usize];
-                if *p != q {
-                    *p = q;
-                    self.changed.push(i);
-                }
+                agents.position[i as usize] = q;
             }
             if !moved {
                 break;
@@ -219,6 +222,22 @@ fn push(
         Some(o) if resp[i] > 0.0 => push_out(o, p + correction, radius[i]),
         _ => p + correction,
     }
+}
+
+/// `changed` = the agents whose new position differs from the old one, bit for bit (the
+/// exactness argument of [`Contacts::resolve`] is about bits; a branch per agent would be
+/// mispredicted as often as not).
+fn collect_changed<'a>(
+    changed: &mut Vec<u32>,
+    moves: impl ExactSizeIterator<Item = (u32, (&'a Vec2, &'a Vec2))>,
+) {
+    changed.resize(moves.len(), 0);
+    let mut m = 0;
+    for (i, (q, p)) in moves {
+        changed[m] = i;
+        m += (q.x.to_bits() != p.x.to_bits() || q.y.to_bits() != p.y.to_bits()) as usize;
+    }
+    changed.truncate(m);
 }
 
 /// Agent `i`'s contact candidates: every other agent within `reach` of `p`, by index.
