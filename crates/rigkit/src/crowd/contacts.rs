@@ -96,73 +96,78 @@ impl Contacts {
         let tol_sq = (0.005 * max_r).powi(2);
         let walls = (!obstacles.is_empty()).then_some(obstacles);
 
-        // First sweep: everyone.
-        self.sweeps_done = 1;
-        let (cand, count, pos) = (&self.candidates, &self.count, &agents.position);
-        let moved = par_map(pool, &mut self.buffer, |i| {
-            let q = push(i, pos, agents, cand, count, walls);
-            (q, (q - pos[i]).length_squared() > tol_sq)
-        });
-        collect_changed(
-            &mut self.changed,
-            (0..n as u32).zip(self.buffer.iter().zip(&agents.position)),
-        );
-        std::mem::swap(&mut agents.position, &mut self.buffer);
-        if !moved {
-            return; // nothing overlaps (much) any more; the sparse case takes one sweep
-        }
-
-        self.mark.resize(n, 0);
-        for _ in 1..sweeps {
-            if !self.collect_active(n) {
-                break;
-            }
+        // A full sweep (everyone, in parallel) while many agents move, active-set sweeps once
+        // few do: the active set's bookkeeping runs on one thread, so with a pool it pays
+        // only for smaller sets. Both give the same bits.
+        let full_above = if pool.is_some() { n / 16 } else { n / 4 };
+        // After an active-set sweep, and after a full one below the threshold, `self.changed`
+        // lists the agents the sweep changed.
+        let mut changed = n;
+        for _ in 0..sweeps {
             self.sweeps_done += 1;
-            let (cand, count, pos) = (&self.candidates, &self.count, &agents.position);
-            let (active, next) = (&self.active, &mut self.next);
-            next.resize(active.len(), Vec2::ZERO);
-            let eval = |k: usize| {
-                let i = active[k] as usize;
-                let q = push(i, pos, agents, cand, count, walls);
-                (q, (q - pos[i]).length_squared() > tol_sq)
-            };
-            let moved = match pool {
-                Some(_) if active.len() >= PARALLEL_SWEEP => par_map(pool, next, eval),
-                _ => par_map(None, next, eval),
-            };
-            let pos = &agents.position;
-            collect_changed(
-                &mut self.changed,
-                self.active
-                    .iter()
-                    .zip(&self.next)
-                    .map(|(&i, q)| (i, (q, &pos[i as usize]))),
-            );
-            for (&i, &q) in self.active.iter().zip(&self.next) {
-                agents.position[i as usize] = q;
+            let full = changed > full_above;
+            if !full {
+                self.collect_active(n);
             }
-            if !moved {
-                break;
+            let (cand, count, pos) = (&self.candidates, &self.count, &agents.position);
+            let moved;
+            if full {
+                (moved, changed) = par_map(pool, &mut self.buffer, |i| {
+                    let q = push(i, pos, agents, cand, count, walls);
+                    (
+                        q,
+                        (q - pos[i]).length_squared() > tol_sq,
+                        differs(q, pos[i]),
+                    )
+                });
+                std::mem::swap(&mut agents.position, &mut self.buffer);
+                if changed <= full_above {
+                    let moves = (0..n as u32).zip(agents.position.iter().zip(&self.buffer));
+                    collect_changed(&mut self.changed, moves);
+                }
+            } else {
+                let (active, next) = (&self.active, &mut self.next);
+                next.resize(active.len(), Vec2::ZERO);
+                let eval = |k: usize| {
+                    let i = active[k] as usize;
+                    let q = push(i, pos, agents, cand, count, walls);
+                    (q, (q - pos[i]).length_squared() > tol_sq, false)
+                };
+                (moved, _) = match pool {
+                    Some(_) if active.len() >= PARALLEL_SWEEP => par_map(pool, next, eval),
+                    _ => par_map(None, next, eval),
+                };
+                let pos = &agents.position;
+                let moves = active
+                    .iter()
+                    .zip(next.iter())
+                    .map(|(&i, q)| (i, (q, &pos[i as usize])));
+                collect_changed(&mut self.changed, moves);
+                for (&i, &q) in self.active.iter().zip(&self.next) {
+                    agents.position[i as usize] = q;
+                }
+                changed = self.changed.len();
+            }
+            if !moved || changed == 0 {
+                break; // nothing overlaps (much) any more; the sparse case takes one sweep
             }
         }
     }
 
     /// Fills `active` with the agents the next sweep must evaluate: those that changed and
-    /// their candidates; `false` when there are none. An agent's candidates are the agents
-    /// within `reach`, a symmetric relation, except for a list cut at `MAX_CONTACTS`: when a
+    /// their candidates. An agent's candidates are the agents within `reach`, a symmetric
+    /// relation, except for a list cut at `MAX_CONTACTS`: when a
     /// changed agent's list is full, everyone is evaluated.
-    fn collect_active(&mut self, n: usize) -> bool {
+    fn collect_active(&mut self, n: usize) {
         self.active.clear();
-        if self.changed.is_empty() {
-            return false;
-        }
+        self.mark.resize(n, 0);
         if self
             .changed
             .iter()
             .any(|&i| self.count[i as usize] as usize >= MAX_CONTACTS)
         {
             self.active.extend(0..n as u32);
-            return true;
+            return;
         }
         self.stamp = self.stamp.wrapping_add(1);
         if self.stamp == 0 {
@@ -180,7 +185,6 @@ impl Contacts {
                 }
             }
         }
-        true
     }
 }
 
@@ -224,9 +228,15 @@ fn push(
     }
 }
 
-/// `changed` = the agents whose new position differs from the old one, bit for bit (the
-/// exactness argument of [`Contacts::resolve`] is about bits; a branch per agent would be
-/// mispredicted as often as not).
+/// Whether two positions differ bit for bit (the exactness argument of [`Contacts::resolve`]
+/// is about bits).
+#[inline]
+fn differs(q: Vec2, p: Vec2) -> bool {
+    q.x.to_bits() != p.x.to_bits() || q.y.to_bits() != p.y.to_bits()
+}
+
+/// `changed` = the agents whose new position differs from the old one, collected branch-free
+/// (a branch per agent would be mispredicted as often as not).
 fn collect_changed<'a>(
     changed: &mut Vec<u32>,
     moves: impl ExactSizeIterator<Item = (u32, (&'a Vec2, &'a Vec2))>,
@@ -235,7 +245,7 @@ fn collect_changed<'a>(
     let mut m = 0;
     for (i, (q, p)) in moves {
         changed[m] = i;
-        m += (q.x.to_bits() != p.x.to_bits() || q.y.to_bits() != p.y.to_bits()) as usize;
+        m += differs(*q, *p) as usize;
     }
     changed.truncate(m);
 }
@@ -290,22 +300,24 @@ pub fn push_out(obstacles: &Obstacles, mut p: Vec2, r: f32) -> Vec2 {
     p
 }
 
-/// `out[i] = f(i).0` for every agent; whether any `f(i).1` holds (the check is part of the
-/// parallel pass: a sequential scan between sweeps would cap the speed-up).
+/// `out[i] = f(i).0` for every agent; whether any `f(i).1` holds and how many `f(i).2` do
+/// (the checks are part of the parallel pass: a sequential scan between sweeps would cap the
+/// speed-up).
 fn par_map(
     pool: Option<&rayon::ThreadPool>,
     out: &mut [Vec2],
-    f: impl Fn(usize) -> (Vec2, bool) + Sync,
-) -> bool {
+    f: impl Fn(usize) -> (Vec2, bool, bool) + Sync,
+) -> (bool, usize) {
     let chunk = super::sim::CHUNK;
     let fill = |c: usize, part: &mut [Vec2]| {
-        let mut any = false;
+        let (mut any, mut count) = (false, 0);
         for (k, o) in part.iter_mut().enumerate() {
-            let (v, flag) = f(c * chunk + k);
+            let (v, flag, counted) = f(c * chunk + k);
             *o = v;
             any |= flag;
+            count += counted as usize;
         }
-        any
+        (any, count)
     };
     match pool {
         None => fill(0, out),
@@ -313,7 +325,7 @@ fn par_map(
             out.par_chunks_mut(chunk)
                 .enumerate()
                 .map(|(c, part)| fill(c, part))
-                .reduce(|| false, |a, b| a || b)
+                .reduce(|| (false, 0), |a, b| (a.0 || b.0, a.1 + b.1))
         }),
     }
 }
