@@ -58,11 +58,11 @@ impl Contacts {
     /// agent was within `reach` of anything it can touch now. With `gathered`, the candidates
     /// are already in [`Contacts::slots`] (every agent within `reach` of each start).
     ///
-    /// The first sweep visits every agent; later ones only the agents whose own or whose
-    /// candidates' positions changed in the sweep before. The others would compute exactly the
-    /// position they already have (a sweep is a function of those positions alone), so the
-    /// result is the full Jacobi iteration's, bit for bit; in a jam a few hundred of 10,000
-    /// agents are still moving after the first sweeps.
+    /// Once few agents move, a sweep visits only the agents whose own or whose candidates'
+    /// positions changed in the sweep before. The others would compute exactly the position
+    /// they already have (a sweep is a function of those positions alone), so the result is
+    /// the full Jacobi iteration's, bit for bit; in a jam ~3,000 of 10,000 agents are still
+    /// moving after the first sweep, a few dozen early in the jam.
     #[allow(clippy::too_many_arguments)]
     pub fn resolve(
         &mut self,
@@ -121,7 +121,7 @@ impl Contacts {
                     )
                 });
                 std::mem::swap(&mut agents.position, &mut self.buffer);
-                if changed <= full_above {
+                if moved && 0 < changed && changed <= full_above {
                     let moves = (0..n as u32).zip(agents.position.iter().zip(&self.buffer));
                     collect_changed(&mut self.changed, moves);
                 }
