@@ -26,8 +26,18 @@ pub struct Contacts {
     candidates: Vec<u32>,
     count: Vec<u8>,
     buffer: Vec<Vec2>,
+    /// Agents the next sweep evaluates, their new positions, the agents the last sweep moved.
+    active: Vec<u32>,
+    next: Vec<Vec2>,
+    changed: Vec<u32>,
+    /// `mark[i] == stamp`: agent `i` is already in `active`.
+    mark: Vec<u32>,
+    stamp: u32,
     sweeps_done: usize,
 }
+
+/// Below this many active agents a sweep runs on one thread: waking a second costs more.
+const PARALLEL_SWEEP: usize = 4 * super::sim::CHUNK;
 
 impl Contacts {
     /// Per-agent candidate slots (`MAX_CONTACTS` each) and counts for `n` agents, for a pass
@@ -47,6 +57,12 @@ impl Contacts {
     /// Projects `agents.position` apart; `grid` was built at the start of the step, when every
     /// agent was within `reach` of anything it can touch now. With `gathered`, the candidates
     /// are already in [`Contacts::slots`] (every agent within `reach` of each start).
+    ///
+    /// Once few agents move, a sweep visits only the agents whose own or whose candidates'
+    /// positions changed in the sweep before. The others would compute exactly the position
+    /// they already have (a sweep is a function of those positions alone), so the result is
+    /// the full Jacobi iteration's, bit for bit; in a jam ~3,000 of 10,000 agents are still
+    /// moving after the first sweep, a few dozen early in the jam.
     #[allow(clippy::too_many_arguments)]
     pub fn resolve(
         &mut self,
@@ -76,56 +92,162 @@ impl Contacts {
                 |i, slots| gather(grid, start[i], i, reach, slots),
             );
         }
+        // Stop once no agent moves by more than 0.5% of the largest radius.
+        let tol_sq = (0.005 * max_r).powi(2);
+        let walls = (!obstacles.is_empty()).then_some(obstacles);
 
+        // A full sweep (everyone, in parallel) while many agents move, active-set sweeps once
+        // few do: the active set's bookkeeping runs on one thread, so with a pool it pays
+        // only for smaller sets. Both give the same bits.
+        let full_above = if pool.is_some() { n / 16 } else { n / 4 };
+        // After an active-set sweep, and after a full one below the threshold, `self.changed`
+        // lists the agents the sweep changed.
+        let mut changed = n;
         for _ in 0..sweeps {
             self.sweeps_done += 1;
-            let (pos, radius, resp) = (&agents.position, &agents.radius, &agents.responsibility);
-            let walls = if obstacles.is_empty() {
-                None
+            let full = changed > full_above;
+            if !full {
+                self.collect_active(n);
+            }
+            let (cand, count, pos) = (&self.candidates, &self.count, &agents.position);
+            let moved;
+            if full {
+                (moved, changed) = par_map(pool, &mut self.buffer, |i| {
+                    let q = push(i, pos, agents, cand, count, walls);
+                    (
+                        q,
+                        (q - pos[i]).length_squared() > tol_sq,
+                        differs(q, pos[i]),
+                    )
+                });
+                std::mem::swap(&mut agents.position, &mut self.buffer);
+                if moved && 0 < changed && changed <= full_above {
+                    let moves = (0..n as u32).zip(agents.position.iter().zip(&self.buffer));
+                    collect_changed(&mut self.changed, moves);
+                }
             } else {
-                Some(obstacles)
-            };
-            let (cand, count) = (&self.candidates, &self.count);
-            let push = |i: usize| -> Vec2 {
-                let p = pos[i];
-                let mut correction = Vec2::ZERO;
-                for &j in &cand[i * MAX_CONTACTS..i * MAX_CONTACTS + count[i] as usize] {
-                    let j = j as usize;
-                    let d = p - pos[j];
-                    let sum = radius[i] + radius[j];
-                    let dist_sq = d.length_squared();
-                    if dist_sq < sum * sum {
-                        let dist = dist_sq.sqrt();
-                        // Coincident agents separate along a direction fixed by their order.
-                        let normal = if dist > 1e-6 {
-                            d / dist
-                        } else if i < j {
-                            Vec2::X
-                        } else {
-                            -Vec2::X
-                        };
-                        let (ri, rj) = (resp[i], resp[j]);
-                        let share = if ri + rj > 0.0 { ri / (ri + rj) } else { 0.5 };
-                        correction += normal * (SEPARATION * sum - dist) * share;
-                    }
+                let (active, next) = (&self.active, &mut self.next);
+                next.resize(active.len(), Vec2::ZERO);
+                let eval = |k: usize| {
+                    let i = active[k] as usize;
+                    let q = push(i, pos, agents, cand, count, walls);
+                    (q, (q - pos[i]).length_squared() > tol_sq, false)
+                };
+                (moved, _) = match pool {
+                    Some(_) if active.len() >= PARALLEL_SWEEP => par_map(pool, next, eval),
+                    _ => par_map(None, next, eval),
+                };
+                let pos = &agents.position;
+                let moves = active
+                    .iter()
+                    .zip(next.iter())
+                    .map(|(&i, q)| (i, (q, &pos[i as usize])));
+                collect_changed(&mut self.changed, moves);
+                for (&i, &q) in self.active.iter().zip(&self.next) {
+                    agents.position[i as usize] = q;
                 }
-                match walls {
-                    Some(o) if resp[i] > 0.0 => push_out(o, p + correction, radius[i]),
-                    _ => p + correction,
-                }
-            };
-            // Stop once no agent moves by more than 0.5% of the largest radius.
-            let tol_sq = (0.005 * max_r).powi(2);
-            let moved = par_map(pool, &mut self.buffer, |i| {
-                let q = push(i);
-                (q, (q - pos[i]).length_squared() > tol_sq)
-            });
-            std::mem::swap(&mut agents.position, &mut self.buffer);
-            if !moved {
+                changed = self.changed.len();
+            }
+            if !moved || changed == 0 {
                 break; // nothing overlaps (much) any more; the sparse case takes one sweep
             }
         }
     }
+
+    /// Fills `active` with the agents the next sweep must evaluate: those that changed and
+    /// their candidates. An agent's candidates are the agents within `reach`, a symmetric
+    /// relation, except for a list cut at `MAX_CONTACTS`: when a
+    /// changed agent's list is full, everyone is evaluated.
+    fn collect_active(&mut self, n: usize) {
+        self.active.clear();
+        self.mark.resize(n, 0);
+        if self
+            .changed
+            .iter()
+            .any(|&i| self.count[i as usize] as usize >= MAX_CONTACTS)
+        {
+            self.active.extend(0..n as u32);
+            return;
+        }
+        self.stamp = self.stamp.wrapping_add(1);
+        if self.stamp == 0 {
+            self.mark.fill(0);
+            self.stamp = 1;
+        }
+        for &i in &self.changed {
+            let i = i as usize;
+            let list =
+                &self.candidates[i * MAX_CONTACTS..i * MAX_CONTACTS + self.count[i] as usize];
+            for &j in std::iter::once(&(i as u32)).chain(list) {
+                if self.mark[j as usize] != self.stamp {
+                    self.mark[j as usize] = self.stamp;
+                    self.active.push(j);
+                }
+            }
+        }
+    }
+}
+
+/// Agent `i`'s position after one sweep: pushed out of every candidate it overlaps (by its
+/// share of the overlap) and out of the obstacle edges.
+#[inline]
+fn push(
+    i: usize,
+    pos: &[Vec2],
+    agents: &Agents,
+    cand: &[u32],
+    count: &[u8],
+    walls: Option<&Obstacles>,
+) -> Vec2 {
+    let (radius, resp) = (&agents.radius, &agents.responsibility);
+    let p = pos[i];
+    let mut correction = Vec2::ZERO;
+    for &j in &cand[i * MAX_CONTACTS..i * MAX_CONTACTS + count[i] as usize] {
+        let j = j as usize;
+        let d = p - pos[j];
+        let sum = radius[i] + radius[j];
+        let dist_sq = d.length_squared();
+        if dist_sq < sum * sum {
+            let dist = dist_sq.sqrt();
+            // Coincident agents separate along a direction fixed by their order.
+            let normal = if dist > 1e-6 {
+                d / dist
+            } else if i < j {
+                Vec2::X
+            } else {
+                -Vec2::X
+            };
+            let (ri, rj) = (resp[i], resp[j]);
+            let share = if ri + rj > 0.0 { ri / (ri + rj) } else { 0.5 };
+            correction += normal * (SEPARATION * sum - dist) * share;
+        }
+    }
+    match walls {
+        Some(o) if resp[i] > 0.0 => push_out(o, p + correction, radius[i]),
+        _ => p + correction,
+    }
+}
+
+/// Whether two positions differ bit for bit (the exactness argument of [`Contacts::resolve`]
+/// is about bits).
+#[inline]
+fn differs(q: Vec2, p: Vec2) -> bool {
+    q.x.to_bits() != p.x.to_bits() || q.y.to_bits() != p.y.to_bits()
+}
+
+/// `changed` = the agents whose new position differs from the old one, collected branch-free
+/// (a branch per agent would be mispredicted as often as not).
+fn collect_changed<'a>(
+    changed: &mut Vec<u32>,
+    moves: impl ExactSizeIterator<Item = (u32, (&'a Vec2, &'a Vec2))>,
+) {
+    changed.resize(moves.len(), 0);
+    let mut m = 0;
+    for (i, (q, p)) in moves {
+        changed[m] = i;
+        m += differs(*q, *p) as usize;
+    }
+    changed.truncate(m);
 }
 
 /// Agent `i`'s contact candidates: every other agent within `reach` of `p`, by index.
@@ -178,22 +300,24 @@ pub fn push_out(obstacles: &Obstacles, mut p: Vec2, r: f32) -> Vec2 {
     p
 }
 
-/// `out[i] = f(i).0` for every agent; whether any `f(i).1` holds (the check is part of the
-/// parallel pass: a sequential scan between sweeps would cap the speed-up).
+/// `out[i] = f(i).0` for every agent; whether any `f(i).1` holds and how many `f(i).2` do
+/// (the checks are part of the parallel pass: a sequential scan between sweeps would cap the
+/// speed-up).
 fn par_map(
     pool: Option<&rayon::ThreadPool>,
     out: &mut [Vec2],
-    f: impl Fn(usize) -> (Vec2, bool) + Sync,
-) -> bool {
+    f: impl Fn(usize) -> (Vec2, bool, bool) + Sync,
+) -> (bool, usize) {
     let chunk = super::sim::CHUNK;
     let fill = |c: usize, part: &mut [Vec2]| {
-        let mut any = false;
+        let (mut any, mut count) = (false, 0);
         for (k, o) in part.iter_mut().enumerate() {
-            let (v, flag) = f(c * chunk + k);
+            let (v, flag, counted) = f(c * chunk + k);
             *o = v;
             any |= flag;
+            count += counted as usize;
         }
-        any
+        (any, count)
     };
     match pool {
         None => fill(0, out),
@@ -201,7 +325,7 @@ fn par_map(
             out.par_chunks_mut(chunk)
                 .enumerate()
                 .map(|(c, part)| fill(c, part))
-                .reduce(|| false, |a, b| a || b)
+                .reduce(|| (false, 0), |a, b| (a.0 || b.0, a.1 + b.1))
         }),
     }
 }
