@@ -26,6 +26,14 @@ impl Floats<'_> {
         }
     }
 
+    /// The data as an owned vector (a copy only when it was borrowed).
+    pub fn into_vec(self) -> Vec<f32> {
+        match self.data {
+            Data::Borrowed(a) => a.as_slice().map(<[f32]>::to_vec).unwrap_or_default(),
+            Data::Owned(v) => v,
+        }
+    }
+
     /// The data as glam vectors (the last axis must be 3).
     pub fn vec3(&self) -> &[glam::Vec3] {
         bytemuck::cast_slice(self.data())
@@ -75,16 +83,35 @@ fn check_shape(name: &str, dims: &[usize], shape: &[Option<usize>]) -> PyResult<
 
 /// Checks that every value is finite, naming the argument and the first bad element.
 pub fn check_finite(name: &str, data: &[f32]) -> PyResult<()> {
-    // A branch-free pass over the exponent bits (all ones for inf and NaN) vectorises; the
-    // search for the culprit only runs when there is one.
-    let exponent = 0x7f80_0000;
-    if data.iter().fold(0u32, |bad, v| bad | ((v.to_bits() & exponent == exponent) as u32)) == 0 {
+    if all_finite(data) {
         return Ok(());
     }
     match data.iter().position(|v| !v.is_finite()) {
         Some(i) => Err(PyValueError::new_err(format!("{name}: element {i} is not finite ({})", data[i]))),
         None => Ok(()),
     }
+}
+
+/// Whether no value is infinite or NaN, by the AVX2 build of [`all_finite_in`] when the CPU has it
+/// (8 lanes instead of the baseline's 4: this pass runs on every skinning call).
+fn all_finite(data: &[f32]) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        #[target_feature(enable = "avx2")]
+        unsafe fn avx2(data: &[f32]) -> bool {
+            all_finite_in(data)
+        }
+        // SAFETY: the feature was just detected.
+        return unsafe { avx2(data) };
+    }
+    all_finite_in(data)
+}
+
+/// A branch-free pass that vectorises: the largest magnitude's bits are below infinity's
+/// (NaNs have larger bits still).
+#[inline(always)]
+fn all_finite_in(data: &[f32]) -> bool {
+    data.iter().fold(0u32, |m, v| m.max(v.to_bits() & 0x7fff_ffff)) < 0x7f80_0000
 }
 
 /// A new (n, 3) float32 array from glam vectors.

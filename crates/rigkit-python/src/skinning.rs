@@ -60,8 +60,9 @@ impl PyInfluences {
     }
 }
 
-/// Reads (V, K) joint indices of any integer dtype.
-fn joint_indices(obj: &Bound<'_, PyAny>, vertices: Option<usize>) -> PyResult<(Vec<i64>, usize)> {
+/// Reads (V, K) joint indices of any integer dtype as palette indices below `limit` (returned with
+/// V and K), converting and range-checking in one pass (the culprit is looked for only when there is one).
+fn joint_indices(obj: &Bound<'_, PyAny>, vertices: Option<usize>, limit: usize) -> PyResult<(Vec<u16>, usize, usize)> {
     macro_rules! try_dtype {
         ($($t:ty),*) => {$(
             if let Ok(a) = obj.extract::<PyReadonlyArray2<'_, $t>>() {
@@ -69,7 +70,24 @@ fn joint_indices(obj: &Bound<'_, PyAny>, vertices: Option<usize>) -> PyResult<(V
                 if vertices.is_some_and(|n| n != v) {
                     return Err(PyValueError::new_err(format!("joints: has {v} rows, expected {}", vertices.unwrap_or(0))));
                 }
-                return Ok((a.as_array().iter().map(|&x| x as i64).collect(), k));
+                // A negative index wraps to a huge one, so one unsigned comparison checks both ends.
+                let out_of_range = |x: $t| (x as i64 as u64) >= limit as u64;
+                // Row-major (`as_slice` would also take a Fortran-ordered array, in memory order).
+                let (idx, bad) = match a.as_slice() {
+                    Ok(s) if a.is_c_contiguous() => {
+                        (s.iter().map(|&x| x as u16).collect::<Vec<_>>(), s.iter().fold(false, |b, &x| b | out_of_range(x)))
+                    }
+                    _ => {
+                        let view = a.as_array();
+                        (view.iter().map(|&x| x as u16).collect(), view.iter().any(|&x| out_of_range(x)))
+                    }
+                };
+                if bad {
+                    if let Some(((row, col), x)) = a.as_array().indexed_iter().find(|(_, &x)| out_of_range(x)) {
+                        return Err(PyValueError::new_err(format!("joints[{row}, {col}] = {x} is out of range for a palette of {limit} matrices")));
+                    }
+                }
+                return Ok((idx, v, k));
             }
         )*};
     }
@@ -80,21 +98,12 @@ fn joint_indices(obj: &Bound<'_, PyAny>, vertices: Option<usize>) -> PyResult<(V
 /// Builds influences from (V, K) joints and weights; indices are checked against `palette_len`
 /// when given (else the palette must cover the largest index when skinning).
 pub fn influences(joints: &Bound<'_, PyAny>, weights: &Bound<'_, PyAny>, vertices: Option<usize>, palette_len: Option<usize>) -> PyResult<Influences> {
-    let (j, width) = joint_indices(joints, vertices)?;
-    let v = j.len() / width.max(1);
+    let limit = palette_len.unwrap_or(u16::MAX as usize + 1);
+    let (idx, v, width) = joint_indices(joints, vertices, limit)?;
     let w = floats(weights, "weights", &[Some(v), Some(width)])?;
     check_finite("weights", w.data())?;
-    let limit = palette_len.unwrap_or(u16::MAX as usize + 1);
-    let mut idx = Vec::with_capacity(j.len());
-    for (i, &x) in j.iter().enumerate() {
-        if x < 0 || x as usize >= limit {
-            let (row, col) = (i / width.max(1), i % width.max(1));
-            return Err(PyValueError::new_err(format!("joints[{row}, {col}] = {x} is out of range for a palette of {limit} matrices")));
-        }
-        idx.push(x as u16);
-    }
     let len = palette_len.unwrap_or_else(|| idx.iter().map(|&x| x as usize + 1).max().unwrap_or(1));
-    Influences::new(width, idx, w.data().to_vec(), len).map_err(to_py)
+    Influences::new(width, idx, w.into_vec(), len).map_err(to_py)
 }
 
 /// Reads (V,3) positions and optional normals, finite, with `vertices` rows when given.
@@ -123,8 +132,11 @@ pub fn run<'py>(
     normals: Option<&[Vec3]>,
 ) -> PyResult<Skinned<'py>> {
     let n = positions.len();
-    let out_p = PyArray2::<f32>::zeros(py, [n, 3], false);
-    let out_n = normals.map(|_| PyArray2::<f32>::zeros(py, [n, 3], false));
+    // SAFETY: uninitialised arrays, never seen by Python unless `deform` succeeds, and a
+    // successful `deform` writes every element of both (every vertex of the outputs).
+    let (out_p, out_n) = unsafe {
+        (PyArray2::<f32>::new(py, [n, 3], false), normals.map(|_| PyArray2::<f32>::new(py, [n, 3], false)))
+    };
     {
         let mut wp = out_p.readwrite();
         let mut wn = out_n.as_ref().map(|a| a.readwrite());

@@ -17,19 +17,27 @@ use super::linear::Linear;
 #[target_feature(enable = "avx2")]
 pub(super) unsafe fn block<const W: usize>(palette: &[Affine3A], b: Block<'_>) {
     let width = if W == 0 { b.width } else { W };
-    let normals = !b.normals.is_empty();
-    for v in 0..b.positions.len() {
-        let m = blend(palette, &b.joints[v * width..][..width], &b.weights[v * width..][..width]);
-        b.out_positions[v] = Linear::point(&m, Vec3A::from(b.positions[v])).into();
-        if normals {
-            b.out_normals[v] = Linear::normal(&m, Vec3A::from(b.normals[v])).into();
+    // Zipped iterators rather than indices: no per-vertex range checks in the loop.
+    let vertices = b.joints.chunks_exact(width).zip(b.weights.chunks_exact(width)).zip(b.positions);
+    if b.normals.is_empty() {
+        for (((js, ws), p), out) in vertices.zip(b.out_positions.iter_mut()) {
+            *out = Linear::point(&blend::<W>(palette, js, ws), Vec3A::from(*p)).into();
+        }
+    } else {
+        let outs = b.out_positions.iter_mut().zip(b.normals).zip(b.out_normals.iter_mut());
+        for (((js, ws), p), ((out, n), out_n)) in vertices.zip(outs) {
+            let m = blend::<W>(palette, js, ws);
+            *out = Linear::point(&m, Vec3A::from(*p)).into();
+            *out_n = Linear::normal(&m, Vec3A::from(*n)).into();
         }
     }
 }
 
 #[inline]
 #[target_feature(enable = "avx2")]
-unsafe fn blend(palette: &[Affine3A], joints: &[u16], weights: &[f32]) -> Affine3A {
+unsafe fn blend<const W: usize>(palette: &[Affine3A], joints: &[u16], weights: &[f32]) -> Affine3A {
+    // A constant width lets the influence loop unroll.
+    let (joints, weights) = if W == 0 { (joints, weights) } else { (&joints[..W], &weights[..W]) };
     // SAFETY (of the loads): `Affine3A` is `repr(C)`, four 16-byte columns x, y, z, translation.
     let halves = |j: u16| {
         let m = &palette[j as usize] as *const Affine3A as *const f32;
