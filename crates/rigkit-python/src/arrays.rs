@@ -107,11 +107,10 @@ fn all_finite(data: &[f32]) -> bool {
     all_finite_in(data)
 }
 
-/// A branch-free pass that vectorises: the largest magnitude's bits are below infinity's
-/// (NaNs have larger bits still).
+/// A branch-free pass that vectorises (NaN fails the comparison too).
 #[inline(always)]
 fn all_finite_in(data: &[f32]) -> bool {
-    data.iter().fold(0u32, |m, v| m.max(v.to_bits() & 0x7fff_ffff)) < 0x7f80_0000
+    data.iter().fold(true, |ok, v| ok & (v.abs() < f32::INFINITY))
 }
 
 /// A new (n, 3) float32 array from glam vectors.

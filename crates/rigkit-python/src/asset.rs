@@ -266,7 +266,7 @@ impl SkinnedMesh {
         let mut pal = vec![Affine3A::IDENTITY; skin.len()];
         palette(skin, &model, &mut pal).map_err(to_py)?;
         let normals = (!self.inner.normals.is_empty()).then_some(self.inner.normals.as_slice());
-        let (p, n) = skinning::run(py, method, &pal, &self.inner.influences, &self.inner.positions, normals)?;
+        let (p, n) = skinning::run(py, method, &pal, &self.inner.influences, &self.inner.positions, normals, None)?;
         let n = match n {
             Some(n) => n,
             None => vec3_array(py, &[])?,

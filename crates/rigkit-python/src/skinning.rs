@@ -4,7 +4,7 @@ use glam::{Affine3A, Vec3};
 use numpy::{PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use rigkit::skin::{deform, Influences, Method};
+use rigkit::skin::{deform_on, Influences, Method};
 
 use crate::arrays::{affines, check_finite, floats, Floats};
 use crate::to_py;
@@ -39,8 +39,9 @@ impl PyInfluences {
     }
 
     /// Skins `positions` (V,3) and optional `normals` with a (J,4,4) palette; `method` is
-    /// "lbs", "dqs" or "rigid". Returns `(positions, normals or None)`, float32.
-    #[pyo3(signature = (palette, positions, normals=None, method="lbs"))]
+    /// "lbs", "dqs" or "rigid"; `threads` as for `rigkit.skin.lbs`. Returns `(positions, normals
+    /// or None)`, float32. Joints and weights are not checked again.
+    #[pyo3(signature = (palette, positions, normals=None, method="lbs", threads=None))]
     fn skin<'py>(
         &self,
         py: Python<'py>,
@@ -48,11 +49,12 @@ impl PyInfluences {
         positions: &Bound<'py, PyAny>,
         normals: Option<&Bound<'py, PyAny>>,
         method: &str,
+        threads: Option<usize>,
     ) -> PyResult<Skinned<'py>> {
         let method = self::method(method)?;
         let pal = affines(palette, "palette")?;
         let (pos, nrm) = vertices(positions, normals, Some(self.inner.vertex_count()))?;
-        run(py, method, &pal, &self.inner, pos.vec3(), nrm.as_ref().map(|n| n.vec3()))
+        run(py, method, &pal, &self.inner, pos.vec3(), nrm.as_ref().map(|n| n.vec3()), threads)
     }
 
     fn __repr__(&self) -> String {
@@ -122,7 +124,13 @@ fn vertices<'py>(
     Ok((pos, nrm))
 }
 
-/// Deforms into new numpy arrays, with the GIL released while the core works.
+/// Below this many vertices a call runs on the calling thread alone (`threads=None`): on the
+/// 2-vCPU VM of BENCHMARKS.md, waking a second thread for the 10,050-vertex cylinder (~35 µs of
+/// LBS) made the median call slower, not faster (docs/bench/skinning.md).
+pub const SERIAL_BELOW: usize = 16_384;
+
+/// Deforms into new numpy arrays, with the GIL released while the core works, on `threads`
+/// threads (`None`: one below [`SERIAL_BELOW`] vertices, else the rayon pool's).
 pub fn run<'py>(
     py: Python<'py>,
     method: Method,
@@ -130,7 +138,14 @@ pub fn run<'py>(
     influences: &Influences,
     positions: &[Vec3],
     normals: Option<&[Vec3]>,
+    threads: Option<usize>,
 ) -> PyResult<Skinned<'py>> {
+    let threads = match threads {
+        Some(0) => return Err(PyValueError::new_err("threads: must be at least 1")),
+        Some(t) => t,
+        None if positions.len() < SERIAL_BELOW => 1,
+        None => usize::MAX, // the whole pool: `deform_on` caps the count at its size
+    };
     let n = positions.len();
     // SAFETY: uninitialised arrays, never seen by Python unless `deform` succeeds, and a
     // successful `deform` writes every element of both (every vertex of the outputs).
@@ -146,7 +161,7 @@ pub fn run<'py>(
             None => &mut [],
         };
         let nrm = normals.unwrap_or(&[]);
-        py.detach(|| deform(method, palette, influences, positions, nrm, p, nm)).map_err(to_py)?;
+        py.detach(|| deform_on(threads, method, palette, influences, positions, nrm, p, nm)).map_err(to_py)?;
     }
     Ok((out_p, out_n))
 }
@@ -163,9 +178,10 @@ pub fn method(name: &str) -> PyResult<Method> {
 
 /// Skins `positions` (V,3) and optional `normals` (V,3) with `palette` (J,4,4) and per-vertex
 /// `joints` (V,K) / `weights` (V,K), K any width; weights are normalised per vertex.
-/// `method` is "lbs", "dqs" or "rigid". Returns `(positions, normals or None)`, float32.
+/// `method` is "lbs", "dqs" or "rigid"; `threads` caps the threads (None: the caller alone
+/// below 16,384 vertices, else rayon's pool). Returns `(positions, normals or None)`, float32.
 #[pyfunction]
-#[pyo3(signature = (method, palette, joints, weights, positions, normals=None))]
+#[pyo3(signature = (method, palette, joints, weights, positions, normals=None, threads=None))]
 fn skin<'py>(
     py: Python<'py>,
     method: &str,
@@ -174,12 +190,13 @@ fn skin<'py>(
     weights: &Bound<'py, PyAny>,
     positions: &Bound<'py, PyAny>,
     normals: Option<&Bound<'py, PyAny>>,
+    threads: Option<usize>,
 ) -> PyResult<Skinned<'py>> {
     let method = self::method(method)?;
     let pal = affines(palette, "palette")?;
     let (pos, nrm) = vertices(positions, normals, None)?;
     let inf = influences(joints, weights, Some(pos.shape[0]), Some(pal.len()))?;
-    run(py, method, &pal, &inf, pos.vec3(), nrm.as_ref().map(|n| n.vec3()))
+    run(py, method, &pal, &inf, pos.vec3(), nrm.as_ref().map(|n| n.vec3()), threads)
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

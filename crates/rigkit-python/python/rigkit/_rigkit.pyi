@@ -86,7 +86,12 @@ class Influences:
     @property
     def vertex_count(self) -> int: ...
     def skin(
-        self, palette: _Floats, positions: _Floats, normals: Optional[_Floats] = None, method: str = "lbs"
+        self,
+        palette: _Floats,
+        positions: _Floats,
+        normals: Optional[_Floats] = None,
+        method: str = "lbs",
+        threads: Optional[int] = None,
     ) -> Tuple[npt.NDArray[np.float32], Optional[npt.NDArray[np.float32]]]: ...
 
 def load(path: Union[str, PathLike], bvh_scale: float = 1.0) -> Asset: ...
@@ -97,6 +102,7 @@ def skin(
     weights: _Floats,
     positions: _Floats,
     normals: Optional[_Floats] = None,
+    threads: Optional[int] = None,
 ) -> Tuple[npt.NDArray[np.float32], Optional[npt.NDArray[np.float32]]]: ...
 def solve_ik(
     skeleton: Skeleton,

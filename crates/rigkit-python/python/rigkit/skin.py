@@ -4,6 +4,10 @@ Arrays may be float32 or float64, in any memory order; results are float32. Weig
 normalised per vertex; a vertex whose weights sum to zero, a joint index outside the palette or a
 non-finite value raise ``ValueError``.
 
+``threads`` caps the threads a call uses. By default a mesh of fewer than 16,384 vertices is
+skinned on the calling thread alone (handing tens of microseconds of work to a second thread
+costs more than it saves), a larger one on rayon's pool (``RAYON_NUM_THREADS``).
+
 To skin the same mesh every frame, bind its influences once and pass only the new palette::
 
     influences = rigkit.skin.Influences(joints, weights)
@@ -23,26 +27,26 @@ __all__ = ["Influences", "lbs", "dqs", "rigid"]
 _Result = Tuple[np.ndarray, Optional[np.ndarray]]
 
 
-def lbs(palette, joints, weights, positions, normals=None) -> _Result:
+def lbs(palette, joints, weights, positions, normals=None, threads=None) -> _Result:
     """Linear blend skinning: each vertex transformed by the weighted sum of its joints' matrices.
 
     Returns ``(positions (V, 3), normals (V, 3) or None)``.
     """
-    return _rigkit.skin("lbs", palette, joints, weights, positions, normals)
+    return _rigkit.skin("lbs", palette, joints, weights, positions, normals, threads)
 
 
-def dqs(palette, joints, weights, positions, normals=None) -> _Result:
+def dqs(palette, joints, weights, positions, normals=None, threads=None) -> _Result:
     """Dual quaternion skinning (Kavan et al. 2008): no collapse under twist. Scale and shear in the
     palette are blended linearly and applied before the rigid part.
 
     Returns ``(positions (V, 3), normals (V, 3) or None)``.
     """
-    return _rigkit.skin("dqs", palette, joints, weights, positions, normals)
+    return _rigkit.skin("dqs", palette, joints, weights, positions, normals, threads)
 
 
-def rigid(palette, joints, weights, positions, normals=None) -> _Result:
+def rigid(palette, joints, weights, positions, normals=None, threads=None) -> _Result:
     """Rigid skinning: each vertex follows the joint with its largest weight.
 
     Returns ``(positions (V, 3), normals (V, 3) or None)``.
     """
-    return _rigkit.skin("rigid", palette, joints, weights, positions, normals)
+    return _rigkit.skin("rigid", palette, joints, weights, positions, normals, threads)

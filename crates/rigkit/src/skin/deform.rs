@@ -67,6 +67,23 @@ pub fn deform(
     out_positions: &mut [Vec3],
     out_normals: &mut [Vec3],
 ) -> Result<()> {
+    deform_on(rayon::current_num_threads(), method, palette, influences, positions, normals, out_positions, out_normals)
+}
+
+/// [`deform`] on at most `threads` threads of the current pool (0 counts as 1). With 1 the
+/// calling thread does all the work: for a job of a few tens of microseconds that is faster
+/// than waking a second thread. Same output whatever the count.
+#[allow(clippy::too_many_arguments)]
+pub fn deform_on(
+    threads: usize,
+    method: Method,
+    palette: &[Affine3A],
+    influences: &Influences,
+    positions: &[Vec3],
+    normals: &[Vec3],
+    out_positions: &mut [Vec3],
+    out_normals: &mut [Vec3],
+) -> Result<()> {
     let n = influences.vertex_count();
     check_len("positions", positions.len(), n)?;
     check_len("output positions", out_positions.len(), n)?;
@@ -86,7 +103,8 @@ pub fn deform(
     if let Some(i) = palette.iter().position(|m| !m.is_finite()) {
         return Err(Error::invalid(format!("palette matrix {i}"), "is not finite"));
     }
-    let buffers = Buffers { influences, positions, normals, out_positions, out_normals };
+    let threads = threads.clamp(1, rayon::current_num_threads());
+    let buffers = Buffers { threads, influences, positions, normals, out_positions, out_normals };
     match method {
         Method::Rigid => buffers.run(&super::rigid::Rigid { palette }),
         Method::Linear => buffers.run(&super::linear::Linear { palette }),
@@ -146,6 +164,8 @@ pub(super) struct Block<'a> {
 }
 
 struct Buffers<'a> {
+    /// At most the current pool's.
+    threads: usize,
     influences: &'a Influences,
     positions: &'a [Vec3],
     normals: &'a [Vec3],
@@ -200,7 +220,7 @@ impl Buffers<'_> {
                 None => break,
             }
         };
-        let helpers = (rayon::current_num_threads() - 1).min(count - 1);
+        let helpers = (self.threads - 1).min(count - 1);
         rayon::in_place_scope(|s| {
             for _ in 0..helpers {
                 s.spawn(|_| work());
@@ -317,8 +337,9 @@ mod tests {
                 assert!(fixed[0] == base && fixed[1] == base, "{len} vertices of width {width}");
             }
         }
-        for width in [3, 4, 5, 8] {
-            let mut w = SkinningWorkload::new(1003, width, 64).unwrap();
+        // 64 joints, and palettes small enough for the 8-lane DQS's register table.
+        for (width, joints) in [(3, 64), (4, 64), (5, 64), (8, 64), (3, 3), (4, 8), (5, 8), (8, 5)] {
+            let mut w = SkinningWorkload::new(1003, width, joints).unwrap();
             compare(&Linear { palette: &w.palette }, &w);
             compare(&Rigid { palette: &w.palette }, &w);
             compare(&DqPalette::new(&w.palette).rigid(), &w);

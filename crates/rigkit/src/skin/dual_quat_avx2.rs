@@ -22,11 +22,41 @@ use crate::math::DualQuat;
 /// anyway).
 #[target_feature(enable = "avx2")]
 pub(super) unsafe fn rigid_block<const W: usize>(kernel: &RigidDq<'_>, dq: &[DualQuat], b: Block<'_>) {
-    let width = if W == 0 { b.width } else { W };
-    let n = b.positions.len();
-    if n < 8 {
+    if b.positions.len() < 8 {
         return block::<RigidDq<'_>, W>(kernel, b);
     }
+    match small_palette(dq) {
+        Some(table) => rigid_lanes::<W, true>(dq, &table, b),
+        None => rigid_lanes::<W, false>(dq, &[_mm256_setzero_ps(); 8], b),
+    }
+}
+
+/// A palette of at most eight joints as eight registers, one per component (real x, y, z, w,
+/// dual x, y, z, w), lane `j` holding joint `j`'s: then one permute per component puts the
+/// quaternions of eight vertices' influences in lanes, instead of two loads per vertex and a
+/// transpose per part.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn small_palette(dq: &[DualQuat]) -> Option<[__m256; 8]> {
+    if dq.len() > 8 {
+        return None;
+    }
+    let mut table = [[0.0f32; 8]; 8];
+    for (j, q) in dq.iter().enumerate() {
+        for (c, v) in q.real.to_array().into_iter().chain(q.dual.to_array()).enumerate() {
+            table[c][j] = v;
+        }
+    }
+    Some(table.map(|c| _mm256_loadu_ps(c.as_ptr())))
+}
+
+/// [`rigid_block`] for a block of at least eight vertices; `TABLE`: the quaternions come from
+/// [`small_palette`]'s registers.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn rigid_lanes<const W: usize, const TABLE: bool>(dq: &[DualQuat], table: &[__m256; 8], b: Block<'_>) {
+    let width = if W == 0 { b.width } else { W };
+    let n = b.positions.len();
     let (js, ws) = (b.joints, b.weights);
     let (ps, out) = (b.positions.as_ptr() as *const f32, b.out_positions.as_mut_ptr() as *mut f32);
     let (ns, out_n) = (b.normals.as_ptr() as *const f32, b.out_normals.as_mut_ptr() as *mut f32);
@@ -34,7 +64,8 @@ pub(super) unsafe fn rigid_block<const W: usize>(kernel: &RigidDq<'_>, dq: &[Dua
     // As in `block`: a count that is not a multiple of eight ends with the last eight vertices.
     let last = (n % 8 != 0).then_some(n - 8);
     for v in (0..n / 8).map(|g| 8 * g).chain(last) {
-        let m = blend8::<W>(dq, &js[v * width..(v + 8) * width], &ws[v * width..(v + 8) * width], width);
+        let (js, ws) = (&js[v * width..(v + 8) * width], &ws[v * width..(v + 8) * width]);
+        let m = if TABLE { blend8::<W, true>(dq, table, js, ws, width) } else { blend8::<W, false>(dq, table, js, ws, width) };
         // SAFETY: `v + 8 <= n`, and every buffer holds `n` vertices of three floats.
         let [px, py, pz] = load_xyz(ps.add(3 * v));
         store_xyz(out.add(3 * v), m.point(px, py, pz));
@@ -72,9 +103,34 @@ impl Motion8 {
 /// The running-sum blend of `blend_rigid4` and its conversion to a matrix, for eight vertices.
 #[inline]
 #[target_feature(enable = "avx2")]
-unsafe fn blend8<const W: usize>(dq: &[DualQuat], joints: &[u16], weights: &[f32], width: usize) -> Motion8 {
+unsafe fn blend8<const W: usize, const TABLE: bool>(
+    dq: &[DualQuat],
+    table: &[__m256; 8],
+    joints: &[u16],
+    weights: &[f32],
+    width: usize,
+) -> Motion8 {
     // Influence `k` of the eight vertices: real and dual parts with components in lanes.
+    // With a table, the joint indices of influence `k` in lanes: for width 3 read as packed
+    // points are (the weights below likewise), else one by one.
+    let packed = if TABLE && W == 3 {
+        let wide = |i: usize| _mm256_castsi256_ps(_mm256_cvtepu16_epi32(_mm_loadu_si128(joints[8 * i..][..8].as_ptr() as *const __m128i)));
+        let [a, b, c] = deinterleave_xyz(wide(0), wide(1), wide(2));
+        [a, b, c].map(|v| _mm256_castps_si256(v))
+    } else {
+        [_mm256_setzero_si256(); 3]
+    };
     let quats = |k: usize| {
+        if TABLE {
+            let idx = if W == 3 {
+                packed[k]
+            } else {
+                let j = |i: usize| joints[i * width + k] as i32;
+                _mm256_setr_epi32(j(0), j(1), j(2), j(3), j(4), j(5), j(6), j(7))
+            };
+            let c = |c: usize| _mm256_permutevar8x32_ps(table[c], idx);
+            return ([c(0), c(1), c(2), c(3)], [c(4), c(5), c(6), c(7)]);
+        }
         let q = |i: usize| &dq[joints[i * width + k] as usize];
         let real = |i: usize| {
             let (lo, hi) = (q(i), q(i + 4));
@@ -177,7 +233,13 @@ const AT_036: i32 = 0b0100_1001;
 #[inline]
 #[target_feature(enable = "avx2")]
 unsafe fn load_xyz(p: *const f32) -> [__m256; 3] {
-    let (a, b, c) = (_mm256_loadu_ps(p), _mm256_loadu_ps(p.add(8)), _mm256_loadu_ps(p.add(16)));
+    deinterleave_xyz(_mm256_loadu_ps(p), _mm256_loadu_ps(p.add(8)), _mm256_loadu_ps(p.add(16)))
+}
+
+/// Eight packed `[x, y, z]` in three registers as x, y, z in lanes.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn deinterleave_xyz(a: __m256, b: __m256, c: __m256) -> [__m256; 3] {
     let x = _mm256_blend_ps::<AT_25>(_mm256_blend_ps::<AT_147>(a, b), c);
     let y = _mm256_blend_ps::<AT_036>(_mm256_blend_ps::<AT_25>(a, b), c);
     let z = _mm256_blend_ps::<AT_147>(_mm256_blend_ps::<AT_036>(a, b), c);

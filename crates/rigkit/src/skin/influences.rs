@@ -19,7 +19,7 @@ impl Influences {
     /// Checks what would make a deformer read out of bounds or divide by zero: every joint index
     /// below `palette_len`, finite non-negative weights, and a positive weight sum per vertex.
     /// Weights are normalised to sum to 1 (as three.js and Blender do for malformed assets).
-    pub fn new(width: usize, joints: Vec<u16>, mut weights: Vec<f32>, palette_len: usize) -> Result<Self> {
+    pub fn new(width: usize, mut joints: Vec<u16>, mut weights: Vec<f32>, palette_len: usize) -> Result<Self> {
         if width == 0 {
             return Err(Error::invalid("influences", "width is 0"));
         }
@@ -29,30 +29,15 @@ impl Influences {
                 format!("{} joint indices and {} weights do not make whole vertices of width {width}", joints.len(), weights.len()),
             ));
         }
-        for (v, (js, ws)) in joints.chunks_exact(width).zip(weights.chunks_exact_mut(width)).enumerate() {
-            let mut sum = 0.0f32;
-            for (&j, &w) in js.iter().zip(ws.iter()) {
-                if !(w.is_finite() && w >= 0.0) {
-                    return Err(Error::invalid(format!("vertex {v}"), format!("weight {w} is not a finite non-negative number")));
-                }
-                if w > 0.0 && j as usize >= palette_len {
-                    return Err(Error::invalid(
-                        format!("vertex {v}"),
-                        format!("joint index {j} is beyond the skin's {palette_len} joints"),
-                    ));
-                }
-                sum += w;
-            }
-            if sum <= 0.0 {
-                return Err(Error::invalid(format!("vertex {v}"), "weights sum to zero"));
-            }
-            let inv = sum.recip();
-            ws.iter_mut().for_each(|w| *w *= inv);
+        if !all_valid(&joints, &weights, palette_len) {
+            return Err(first_error(width, &joints, &weights, palette_len));
         }
-        // Zero-weight slots may carry any index in files; point them at joint 0 so that reading
-        // them stays in bounds.
-        let joints: Vec<u16> = joints.iter().zip(&weights).map(|(&j, &w)| if w > 0.0 { j } else { 0 }).collect();
-        let max_joint = joints.iter().copied().max().unwrap_or(0) as usize;
+        let max_joint = match width {
+            3 => normalise::<3>(width, &mut joints, &mut weights),
+            4 => normalise::<4>(width, &mut joints, &mut weights),
+            8 => normalise::<8>(width, &mut joints, &mut weights),
+            _ => normalise::<0>(width, &mut joints, &mut weights),
+        }?;
         Ok(Influences { width, joints, weights, max_joint })
     }
 
@@ -80,4 +65,63 @@ impl Influences {
     pub fn max_joint(&self) -> usize {
         self.max_joint
     }
+}
+
+/// Whether every weight is finite and non-negative and every weighted joint below `palette_len`:
+/// flat branch-free passes that vectorise (they run whenever Python skins unbound influences).
+fn all_valid(joints: &[u16], weights: &[f32], palette_len: usize) -> bool {
+    // NaN fails both comparisons; written as a fold of flags (not `all`) so that it vectorises.
+    let weights_bad = weights.iter().fold(false, |bad, &w| bad | !((w >= 0.0) & (w < f32::INFINITY)));
+    let limit = palette_len.min(u16::MAX as usize + 1) as u32;
+    let joints_bad = joints.iter().zip(weights).fold(false, |bad, (&j, &w)| bad | ((w > 0.0) & (j as u32 >= limit)));
+    !(weights_bad | joints_bad)
+}
+
+/// The first vertex with a problem, checked one by one (only when there is one).
+fn first_error(width: usize, joints: &[u16], weights: &[f32], palette_len: usize) -> Error {
+    for (v, (js, ws)) in joints.chunks_exact(width).zip(weights.chunks_exact(width)).enumerate() {
+        for (&j, &w) in js.iter().zip(ws) {
+            if !(w.is_finite() && w >= 0.0) {
+                return Error::invalid(format!("vertex {v}"), format!("weight {w} is not a finite non-negative number"));
+            }
+            if w > 0.0 && j as usize >= palette_len {
+                return Error::invalid(format!("vertex {v}"), format!("joint index {j} is beyond the skin's {palette_len} joints"));
+            }
+        }
+        if ws.iter().sum::<f32>() <= 0.0 {
+            return zero_sum(v);
+        }
+    }
+    Error::invalid("influences", "invalid weights")
+}
+
+fn zero_sum(vertex: usize) -> Error {
+    Error::invalid(format!("vertex {vertex}"), "weights sum to zero")
+}
+
+/// Scales each vertex's (valid) weights to sum to 1 and points zero-weight slots at joint 0
+/// (files may put any index there; reading them must stay in bounds); returns the largest joint
+/// index. Eight vertices at a time, so that their reciprocals vectorise. `W` is the width when
+/// it is a constant, else 0.
+fn normalise<const W: usize>(width: usize, joints: &mut [u16], weights: &mut [f32]) -> Result<usize> {
+    let width = if W == 0 { width } else { W };
+    let mut max = 0u16;
+    for (g, (js, ws)) in joints.chunks_mut(8 * width).zip(weights.chunks_mut(8 * width)).enumerate() {
+        let mut sums = [1.0f32; 8];
+        for (i, (sum, w)) in sums.iter_mut().zip(ws.chunks_exact(width)).enumerate() {
+            *sum = w.iter().fold(0.0, |s, &w| s + w);
+            if *sum <= 0.0 {
+                return Err(zero_sum(8 * g + i));
+            }
+        }
+        let inv = sums.map(f32::recip);
+        for ((js, ws), inv) in js.chunks_exact_mut(width).zip(ws.chunks_exact_mut(width)).zip(inv) {
+            for (j, w) in js.iter_mut().zip(ws) {
+                *w *= inv;
+                *j = if *w > 0.0 { *j } else { 0 };
+                max = max.max(*j);
+            }
+        }
+    }
+    Ok(max as usize)
 }

@@ -15,7 +15,7 @@ mod rigid;
 
 pub use auto_weights::{distance_weights, BoneSegment};
 pub(crate) use auto_weights::segment_distance;
-pub use deform::{deform, Method};
+pub use deform::{deform, deform_on, Method};
 pub use influences::Influences;
 pub use palette::{palette, Skin};
 
