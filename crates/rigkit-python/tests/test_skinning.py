@@ -118,3 +118,66 @@ def test_bound_influences_equal_the_one_shot_functions():
         bound.skin(palette[:3], pos)
     with pytest.raises(ValueError, match="positions"):
         bound.skin(palette, pos[:7])
+
+
+# Outputs are allocated uninitialised and filled by the kernel: every size a block can end on, no
+# vertex at all, sizes on both sides of the one-thread thresholds (8,192 and 16,384), Fortran-
+# ordered inputs, with and without normals, one thread and two; palettes small enough for DQS's
+# register table (<= 8 joints) and larger ones.
+@pytest.mark.parametrize("vertices, joints", [(v, j) for v in [0, 1, 3, 7, 9, 17, 2047, 2049] for j in [3, 8, 9]]
+                         + [(4099, 9), (8199, 3), (16391, 8)])
+def test_every_output_element_is_written(vertices, joints):
+    rng = np.random.default_rng(vertices * 31 + joints)
+    palette, idx, w, pos, nrm = random_case(rng, vertices=vertices, joints=joints, width=3)
+    nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+    for method, ref, tol in [("lbs", lbs, 2e-5), ("dqs", dqs, 5e-5), ("rigid", rigid, 2e-5)]:
+        expected = ref(palette, idx, w, pos)
+        results = []
+        for threads in [1, 2, None]:
+            for args in [(pos, nrm), (np.asfortranarray(pos), np.asfortranarray(nrm))]:
+                p, n = rigkit._rigkit.skin(method, palette, np.asfortranarray(idx), w, *args, threads)
+                assert p.shape == (vertices, 3) and n.shape == (vertices, 3)
+                np.testing.assert_allclose(p, expected, atol=tol)
+                assert np.all(np.isfinite(n)) and np.allclose(np.linalg.norm(n, axis=1), 1, atol=1e-5)
+                results.append((p, n))
+            p, none = rigkit.skin.Influences(idx, w).skin(palette, pos, method=method, threads=threads)
+            assert none is None
+            np.testing.assert_array_equal(p, results[-1][0])
+        for p, n in results[1:]:  # bit-identical whatever the thread count and memory order
+            np.testing.assert_array_equal(p, results[0][0])
+            np.testing.assert_array_equal(n, results[0][1])
+
+
+def test_unbound_influences_are_checked_on_every_call():
+    palette, idx, w, pos, _ = random_case(np.random.default_rng(10), joints=20, width=3)
+    for dtype in [np.int64, np.int32, np.int16, np.uint16, np.uint32, np.uint64, np.uint8]:
+        bad = idx.astype(dtype)
+        bad[7, 2] = 20
+        with pytest.raises(ValueError, match=r"joints\[7, 2\] = 20 is out of range for a palette of 20"):
+            rigkit.skin.lbs(palette, bad, w, pos)
+        with pytest.raises(ValueError, match=r"joints\[7, 2\] = 20"):
+            rigkit.skin.lbs(palette, np.asfortranarray(bad), w, pos)
+    negative = idx.copy()
+    negative[2, 0] = -1
+    with pytest.raises(ValueError, match=r"joints\[2, 0\] = -1"):
+        rigkit.skin.dqs(palette, negative, w, pos)
+    huge = idx.astype(np.uint64)
+    huge[1, 1] = 2**63 + 5
+    with pytest.raises(ValueError, match=r"joints\[1, 1\] = 9223372036854775813"):
+        rigkit.skin.lbs(palette, huge, w, pos)
+    for value, message in [(np.nan, "weights: element 14 is not finite"), (np.inf, "weights: element 14 is not finite"),
+                           (-0.5, "vertex 4: weight -0.5 is not a finite non-negative number")]:
+        bad = w.copy()
+        bad[4, 2] = value
+        with pytest.raises(ValueError, match=message):
+            rigkit.skin.lbs(palette, idx, bad, pos)
+        with pytest.raises(ValueError, match=message):
+            rigkit.skin.Influences(idx, bad)
+    # A zero weight may name any joint (files pad with junk): it is not an error, and is not read.
+    padded = idx.copy()
+    padded[0, 1] = 19
+    zeroed = w.copy()
+    zeroed[0, 1] = 0
+    np.testing.assert_allclose(rigkit.skin.lbs(palette, padded, zeroed, pos)[0], lbs(palette, padded, zeroed, pos), atol=2e-5)
+    with pytest.raises(ValueError, match="threads: must be at least 1"):
+        rigkit.skin.lbs(palette, idx, w, pos, threads=0)
