@@ -29,15 +29,13 @@ impl Influences {
                 format!("{} joint indices and {} weights do not make whole vertices of width {width}", joints.len(), weights.len()),
             ));
         }
-        if !all_valid(&joints, &weights, palette_len) {
+        // Zero-weight slots may carry any index in files; point them at joint 0 so that reading
+        // them stays in bounds.
+        let max_joint = point_unused_at_zero(&mut joints, &weights) as usize;
+        if (max_joint >= palette_len && !joints.is_empty()) || !weights_valid(&weights) {
             return Err(first_error(width, &joints, &weights, palette_len));
         }
-        let max_joint = match width {
-            3 => normalise::<3>(width, &mut joints, &mut weights),
-            4 => normalise::<4>(width, &mut joints, &mut weights),
-            8 => normalise::<8>(width, &mut joints, &mut weights),
-            _ => normalise::<0>(width, &mut joints, &mut weights),
-        }?;
+        normalise(width, &mut weights)?;
         Ok(Influences { width, joints, weights, max_joint })
     }
 
@@ -67,14 +65,29 @@ impl Influences {
     }
 }
 
-/// Whether every weight is finite and non-negative and every weighted joint below `palette_len`:
-/// flat branch-free passes that vectorise (they run whenever Python skins unbound influences).
-fn all_valid(joints: &[u16], weights: &[f32], palette_len: usize) -> bool {
-    // NaN fails both comparisons; written as a fold of flags (not `all`) so that it vectorises.
-    let weights_bad = weights.iter().fold(false, |bad, &w| bad | !((w >= 0.0) & (w < f32::INFINITY)));
-    let limit = palette_len.min(u16::MAX as usize + 1) as u32;
-    let joints_bad = joints.iter().zip(weights).fold(false, |bad, (&j, &w)| bad | ((w > 0.0) & (j as u32 >= limit)));
-    !(weights_bad | joints_bad)
+/// Sets the joint of every slot without a positive weight to 0; returns the largest joint left.
+/// 16 slots at a time, so that it vectorises (this and the next run whenever Python skins
+/// unbound influences).
+fn point_unused_at_zero(joints: &mut [u16], weights: &[f32]) -> u16 {
+    let mut max = [0u16; 16];
+    let mut slots = |js: &mut [u16], ws: &[f32]| {
+        for ((j, &w), m) in js.iter_mut().zip(ws).zip(max.iter_mut()) {
+            *j = if w > 0.0 { *j } else { 0 };
+            *m = (*m).max(*j);
+        }
+    };
+    let (mut js, mut ws) = (joints.chunks_exact_mut(16), weights.chunks_exact(16));
+    for (j, w) in (&mut js).zip(&mut ws) {
+        slots(j, w);
+    }
+    slots(js.into_remainder(), ws.remainder());
+    max.into_iter().max().unwrap_or(0)
+}
+
+/// Whether every weight is finite and non-negative: a fold of flags (not `all`) so that it
+/// vectorises; NaN fails both comparisons.
+fn weights_valid(weights: &[f32]) -> bool {
+    !weights.iter().fold(false, |bad, &w| bad | !((w >= 0.0) & (w < f32::INFINITY)))
 }
 
 /// The first vertex with a problem, checked one by one (only when there is one).
@@ -99,14 +112,21 @@ fn zero_sum(vertex: usize) -> Error {
     Error::invalid(format!("vertex {vertex}"), "weights sum to zero")
 }
 
-/// Scales each vertex's (valid) weights to sum to 1 and points zero-weight slots at joint 0
-/// (files may put any index there; reading them must stay in bounds); returns the largest joint
-/// index. Eight vertices at a time, so that their reciprocals vectorise. `W` is the width when
-/// it is a constant, else 0.
-fn normalise<const W: usize>(width: usize, joints: &mut [u16], weights: &mut [f32]) -> Result<usize> {
+/// Scales each vertex's (valid) weights to sum to 1, eight vertices at a time so that their
+/// reciprocals vectorise, the widths 3, 4 and 8 compiled as constants.
+fn normalise(width: usize, weights: &mut [f32]) -> Result<()> {
+    match width {
+        3 => normalise_width::<3>(width, weights),
+        4 => normalise_width::<4>(width, weights),
+        8 => normalise_width::<8>(width, weights),
+        _ => normalise_width::<0>(width, weights),
+    }
+}
+
+/// [`normalise`]; `W` is the width when it is a constant, else 0.
+fn normalise_width<const W: usize>(width: usize, weights: &mut [f32]) -> Result<()> {
     let width = if W == 0 { width } else { W };
-    let mut max = 0u16;
-    for (g, (js, ws)) in joints.chunks_mut(8 * width).zip(weights.chunks_mut(8 * width)).enumerate() {
+    for (g, ws) in weights.chunks_mut(8 * width).enumerate() {
         let mut sums = [1.0f32; 8];
         for (i, (sum, w)) in sums.iter_mut().zip(ws.chunks_exact(width)).enumerate() {
             *sum = w.iter().fold(0.0, |s, &w| s + w);
@@ -115,13 +135,9 @@ fn normalise<const W: usize>(width: usize, joints: &mut [u16], weights: &mut [f3
             }
         }
         let inv = sums.map(f32::recip);
-        for ((js, ws), inv) in js.chunks_exact_mut(width).zip(ws.chunks_exact_mut(width)).zip(inv) {
-            for (j, w) in js.iter_mut().zip(ws) {
-                *w *= inv;
-                *j = if *w > 0.0 { *j } else { 0 };
-                max = max.max(*j);
-            }
+        for (ws, inv) in ws.chunks_exact_mut(width).zip(inv) {
+            ws.iter_mut().for_each(|w| *w *= inv);
         }
     }
-    Ok(max as usize)
+    Ok(())
 }
