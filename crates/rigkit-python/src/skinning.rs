@@ -127,17 +127,12 @@ fn vertices<'py>(
 /// Below this many vertices a call with `threads=None` runs on the calling thread alone: waking
 /// a second thread costs about as much as it saves on a few tens of microseconds of work.
 /// Measured on the 2-vCPU VM of BENCHMARKS.md with the 10,050-vertex cylinder
-/// (docs/bench/skinning.md): LBS's median call was faster on one thread (34 µs against 42–47 µs
-/// on two), DQS's, with ~1.3× the work per vertex, mostly on two (31–33 µs against 43 µs).
-pub fn serial_below(method: Method) -> usize {
-    match method {
-        Method::DualQuat => 8_192,
-        Method::Linear | Method::Rigid => 16_384,
-    }
-}
+/// (docs/bench/skinning.md): in `rigkit.bench` the median call was faster on one thread for LBS
+/// (34 µs against 42–47 µs on two) and for DQS (42–44 µs against 56–58 µs).
+pub const SERIAL_BELOW: usize = 16_384;
 
 /// Deforms into new numpy arrays, with the GIL released while the core works, on `threads`
-/// threads (`None`: one below [`serial_below`] vertices, else the rayon pool's).
+/// threads (`None`: one below [`SERIAL_BELOW`] vertices, else the rayon pool's).
 pub fn run<'py>(
     py: Python<'py>,
     method: Method,
@@ -150,7 +145,7 @@ pub fn run<'py>(
     let threads = match threads {
         Some(0) => return Err(PyValueError::new_err("threads: must be at least 1")),
         Some(t) => t,
-        None if positions.len() < serial_below(method) => 1,
+        None if positions.len() < SERIAL_BELOW => 1,
         None => usize::MAX, // the whole pool: `deform_on` caps the count at its size
     };
     let n = positions.len();
@@ -186,7 +181,7 @@ pub fn method(name: &str) -> PyResult<Method> {
 /// Skins `positions` (V,3) and optional `normals` (V,3) with `palette` (J,4,4) and per-vertex
 /// `joints` (V,K) / `weights` (V,K), K any width; weights are normalised per vertex.
 /// `method` is "lbs", "dqs" or "rigid"; `threads` caps the threads (None: the caller alone
-/// below 16,384 vertices, 8,192 for DQS, else rayon's pool). Returns `(positions, normals or None)`, float32.
+/// below 16,384 vertices, else rayon's pool). Returns `(positions, normals or None)`, float32.
 #[pyfunction]
 #[pyo3(signature = (method, palette, joints, weights, positions, normals=None, threads=None))]
 fn skin<'py>(

@@ -121,7 +121,7 @@ def test_bound_influences_equal_the_one_shot_functions():
 
 
 # Outputs are allocated uninitialised and filled by the kernel: every size a block can end on, no
-# vertex at all, sizes on both sides of the one-thread thresholds (8,192 and 16,384), Fortran-
+# vertex at all, sizes on both sides of the one-thread threshold (16,384), Fortran-
 # ordered inputs, with and without normals, one thread and two; palettes small enough for DQS's
 # register table (<= 8 joints) and larger ones.
 @pytest.mark.parametrize("vertices, joints", [(v, j) for v in [0, 1, 3, 7, 9, 17, 2047, 2049] for j in [3, 8, 9]]

@@ -186,7 +186,7 @@ def main(argv=None):
         load = "unknown"
     print(f"rigkit.bench: {args.repeat} interleaved samples per row, positions only; load average {load}")
     blas = os.environ.get("OPENBLAS_NUM_THREADS", "default (one per core)")
-    print(f"rigkit threads: the default (the caller alone below 16,384 vertices, 8,192 for DQS); OpenBLAS threads: {blas}")
+    print(f"rigkit threads: the default (the caller alone below 16,384 vertices); OpenBLAS threads: {blas}")
     rows = run(args.repeat)
     for case in sorted({c for c, _ in rows}):
         base = rows[(case, "rigkit lbs")][0]

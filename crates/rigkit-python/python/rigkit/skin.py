@@ -4,10 +4,9 @@ Arrays may be float32 or float64, in any memory order; results are float32. Weig
 normalised per vertex; a vertex whose weights sum to zero, a joint index outside the palette or a
 non-finite value raise ``ValueError``.
 
-``threads`` caps the threads a call uses. By default a mesh of fewer than 16,384 vertices (8,192
-for DQS) is skinned on the calling thread alone, since waking a second thread for a few tens of
-microseconds of work costs about as much as it saves; a larger one on rayon's pool
-(``RAYON_NUM_THREADS``).
+``threads`` caps the threads a call uses. By default a mesh of fewer than 16,384 vertices is
+skinned on the calling thread alone, since waking a second thread for a few tens of microseconds
+of work costs about as much as it saves; a larger one on rayon's pool (``RAYON_NUM_THREADS``).
 
 To skin the same mesh every frame, bind its influences once and pass only the new palette::
 
