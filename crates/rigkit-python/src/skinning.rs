@@ -4,7 +4,7 @@ use glam::{Affine3A, Vec3};
 use numpy::{PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use rigkit::skin::{deform, Influences, Method};
+use rigkit::skin::{deform_on, Influences, Method};
 
 use crate::arrays::{affines, check_finite, floats, Floats};
 use crate::to_py;
@@ -39,8 +39,9 @@ impl PyInfluences {
     }
 
     /// Skins `positions` (V,3) and optional `normals` with a (J,4,4) palette; `method` is
-    /// "lbs", "dqs" or "rigid". Returns `(positions, normals or None)`, float32.
-    #[pyo3(signature = (palette, positions, normals=None, method="lbs"))]
+    /// "lbs", "dqs" or "rigid"; `threads` as for `rigkit.skin.lbs`. Returns `(positions, normals
+    /// or None)`, float32. Joints and weights are not checked again.
+    #[pyo3(signature = (palette, positions, normals=None, method="lbs", threads=None))]
     fn skin<'py>(
         &self,
         py: Python<'py>,
@@ -48,11 +49,12 @@ impl PyInfluences {
         positions: &Bound<'py, PyAny>,
         normals: Option<&Bound<'py, PyAny>>,
         method: &str,
+        threads: Option<usize>,
     ) -> PyResult<Skinned<'py>> {
         let method = self::method(method)?;
         let pal = affines(palette, "palette")?;
         let (pos, nrm) = vertices(positions, normals, Some(self.inner.vertex_count()))?;
-        run(py, method, &pal, &self.inner, pos.vec3(), nrm.as_ref().map(|n| n.vec3()))
+        run(py, method, &pal, &self.inner, pos.vec3(), nrm.as_ref().map(|n| n.vec3()), threads)
     }
 
     fn __repr__(&self) -> String {
@@ -60,8 +62,9 @@ impl PyInfluences {
     }
 }
 
-/// Reads (V, K) joint indices of any integer dtype.
-fn joint_indices(obj: &Bound<'_, PyAny>, vertices: Option<usize>) -> PyResult<(Vec<i64>, usize)> {
+/// Reads (V, K) joint indices of any integer dtype as palette indices below `limit` (returned with
+/// V and K), converting and range-checking in one pass (the culprit is looked for only when there is one).
+fn joint_indices(obj: &Bound<'_, PyAny>, vertices: Option<usize>, limit: usize) -> PyResult<(Vec<u16>, usize, usize)> {
     macro_rules! try_dtype {
         ($($t:ty),*) => {$(
             if let Ok(a) = obj.extract::<PyReadonlyArray2<'_, $t>>() {
@@ -69,7 +72,24 @@ fn joint_indices(obj: &Bound<'_, PyAny>, vertices: Option<usize>) -> PyResult<(V
                 if vertices.is_some_and(|n| n != v) {
                     return Err(PyValueError::new_err(format!("joints: has {v} rows, expected {}", vertices.unwrap_or(0))));
                 }
-                return Ok((a.as_array().iter().map(|&x| x as i64).collect(), k));
+                // A negative index wraps to a huge one, so one unsigned comparison checks both ends.
+                let out_of_range = |x: $t| (x as i64 as u64) >= limit as u64;
+                // Row-major (`as_slice` would also take a Fortran-ordered array, in memory order).
+                let (idx, bad) = match a.as_slice() {
+                    Ok(s) if a.is_c_contiguous() => {
+                        (s.iter().map(|&x| x as u16).collect::<Vec<_>>(), s.iter().fold(false, |b, &x| b | out_of_range(x)))
+                    }
+                    _ => {
+                        let view = a.as_array();
+                        (view.iter().map(|&x| x as u16).collect(), view.iter().any(|&x| out_of_range(x)))
+                    }
+                };
+                if bad {
+                    if let Some(((row, col), x)) = a.as_array().indexed_iter().find(|(_, &x)| out_of_range(x)) {
+                        return Err(PyValueError::new_err(format!("joints[{row}, {col}] = {x} is out of range for a palette of {limit} matrices")));
+                    }
+                }
+                return Ok((idx, v, k));
             }
         )*};
     }
@@ -80,21 +100,12 @@ fn joint_indices(obj: &Bound<'_, PyAny>, vertices: Option<usize>) -> PyResult<(V
 /// Builds influences from (V, K) joints and weights; indices are checked against `palette_len`
 /// when given (else the palette must cover the largest index when skinning).
 pub fn influences(joints: &Bound<'_, PyAny>, weights: &Bound<'_, PyAny>, vertices: Option<usize>, palette_len: Option<usize>) -> PyResult<Influences> {
-    let (j, width) = joint_indices(joints, vertices)?;
-    let v = j.len() / width.max(1);
+    let limit = palette_len.unwrap_or(u16::MAX as usize + 1);
+    let (idx, v, width) = joint_indices(joints, vertices, limit)?;
     let w = floats(weights, "weights", &[Some(v), Some(width)])?;
     check_finite("weights", w.data())?;
-    let limit = palette_len.unwrap_or(u16::MAX as usize + 1);
-    let mut idx = Vec::with_capacity(j.len());
-    for (i, &x) in j.iter().enumerate() {
-        if x < 0 || x as usize >= limit {
-            let (row, col) = (i / width.max(1), i % width.max(1));
-            return Err(PyValueError::new_err(format!("joints[{row}, {col}] = {x} is out of range for a palette of {limit} matrices")));
-        }
-        idx.push(x as u16);
-    }
     let len = palette_len.unwrap_or_else(|| idx.iter().map(|&x| x as usize + 1).max().unwrap_or(1));
-    Influences::new(width, idx, w.data().to_vec(), len).map_err(to_py)
+    Influences::new(width, idx, w.into_vec(), len).map_err(to_py)
 }
 
 /// Reads (V,3) positions and optional normals, finite, with `vertices` rows when given.
@@ -113,7 +124,15 @@ fn vertices<'py>(
     Ok((pos, nrm))
 }
 
-/// Deforms into new numpy arrays, with the GIL released while the core works.
+/// Below this many vertices a call with `threads=None` runs on the calling thread alone: waking
+/// a second thread costs about as much as it saves on a few tens of microseconds of work.
+/// Measured on the 2-vCPU VM of BENCHMARKS.md with the 10,050-vertex cylinder
+/// (docs/bench/skinning.md): in `rigkit.bench` the median call was faster on one thread for LBS
+/// (34 µs against 42–47 µs on two) and for DQS (42–44 µs against 56–58 µs).
+pub const SERIAL_BELOW: usize = 16_384;
+
+/// Deforms into new numpy arrays, with the GIL released while the core works, on `threads`
+/// threads (`None`: one below [`SERIAL_BELOW`] vertices, else the rayon pool's).
 pub fn run<'py>(
     py: Python<'py>,
     method: Method,
@@ -121,10 +140,20 @@ pub fn run<'py>(
     influences: &Influences,
     positions: &[Vec3],
     normals: Option<&[Vec3]>,
+    threads: Option<usize>,
 ) -> PyResult<Skinned<'py>> {
+    let threads = match threads {
+        Some(0) => return Err(PyValueError::new_err("threads: must be at least 1")),
+        Some(t) => t,
+        None if positions.len() < SERIAL_BELOW => 1,
+        None => usize::MAX, // the whole pool: `deform_on` caps the count at its size
+    };
     let n = positions.len();
-    let out_p = PyArray2::<f32>::zeros(py, [n, 3], false);
-    let out_n = normals.map(|_| PyArray2::<f32>::zeros(py, [n, 3], false));
+    // SAFETY: uninitialised arrays, never seen by Python unless `deform` succeeds, and a
+    // successful `deform` writes every element of both (every vertex of the outputs).
+    let (out_p, out_n) = unsafe {
+        (PyArray2::<f32>::new(py, [n, 3], false), normals.map(|_| PyArray2::<f32>::new(py, [n, 3], false)))
+    };
     {
         let mut wp = out_p.readwrite();
         let mut wn = out_n.as_ref().map(|a| a.readwrite());
@@ -134,7 +163,7 @@ pub fn run<'py>(
             None => &mut [],
         };
         let nrm = normals.unwrap_or(&[]);
-        py.detach(|| deform(method, palette, influences, positions, nrm, p, nm)).map_err(to_py)?;
+        py.detach(|| deform_on(threads, method, palette, influences, positions, nrm, p, nm)).map_err(to_py)?;
     }
     Ok((out_p, out_n))
 }
@@ -151,9 +180,10 @@ pub fn method(name: &str) -> PyResult<Method> {
 
 /// Skins `positions` (V,3) and optional `normals` (V,3) with `palette` (J,4,4) and per-vertex
 /// `joints` (V,K) / `weights` (V,K), K any width; weights are normalised per vertex.
-/// `method` is "lbs", "dqs" or "rigid". Returns `(positions, normals or None)`, float32.
+/// `method` is "lbs", "dqs" or "rigid"; `threads` caps the threads (None: the caller alone
+/// below 16,384 vertices, else rayon's pool). Returns `(positions, normals or None)`, float32.
 #[pyfunction]
-#[pyo3(signature = (method, palette, joints, weights, positions, normals=None))]
+#[pyo3(signature = (method, palette, joints, weights, positions, normals=None, threads=None))]
 fn skin<'py>(
     py: Python<'py>,
     method: &str,
@@ -162,12 +192,13 @@ fn skin<'py>(
     weights: &Bound<'py, PyAny>,
     positions: &Bound<'py, PyAny>,
     normals: Option<&Bound<'py, PyAny>>,
+    threads: Option<usize>,
 ) -> PyResult<Skinned<'py>> {
     let method = self::method(method)?;
     let pal = affines(palette, "palette")?;
     let (pos, nrm) = vertices(positions, normals, None)?;
     let inf = influences(joints, weights, Some(pos.shape[0]), Some(pal.len()))?;
-    run(py, method, &pal, &inf, pos.vec3(), nrm.as_ref().map(|n| n.vec3()))
+    run(py, method, &pal, &inf, pos.vec3(), nrm.as_ref().map(|n| n.vec3()), threads)
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
