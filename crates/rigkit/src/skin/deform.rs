@@ -166,9 +166,10 @@ impl Buffers<'_> {
 
     /// `W == 0` means the width is only known at run time.
     ///
-    /// The calling thread and `threads - 1` tasks of the current rayon pool take the next block
-    /// until none is left ([`crate::par::region`]): a caller outside the pool starts at once, a
-    /// busy core only delays the blocks it has taken, and the workers stay awake for the next call.
+    /// The calling thread skins blocks itself and `threads - 1` tasks spawned on the current rayon
+    /// pool join it, each taking the next block until none is left. So a caller outside the pool
+    /// (Python, a game loop) starts at once instead of handing the job over and sleeping until it
+    /// is done, and a busy core only delays the blocks it has already taken.
     fn run_width<K: Kernel, const W: usize>(self, kernel: &K) {
         let width = self.influences.width();
         let normals = self.normals.chunks(BLOCK).map(Some).chain(std::iter::repeat_with(|| None));
@@ -199,7 +200,13 @@ impl Buffers<'_> {
                 None => break,
             }
         };
-        crate::par::region((rayon::current_num_threads() - 1).min(count - 1), work);
+        let helpers = (rayon::current_num_threads() - 1).min(count - 1);
+        rayon::in_place_scope(|s| {
+            for _ in 0..helpers {
+                s.spawn(|_| work());
+            }
+            work();
+        });
     }
 }
 
