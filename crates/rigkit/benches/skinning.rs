@@ -10,8 +10,13 @@ use criterion::{Criterion, Throughput};
 use rigkit::perf::{targets, time_calls, SkinningWorkload};
 use rigkit::skin::Method;
 
+/// A pool of `threads` threads; the 2-thread one counts the calling thread as one of them, as
+/// `rigkit bench` does (a third, sleeping thread per call makes the helper share the caller's vCPU:
+/// docs/bench/skinning.md, session 3).
 fn pool(threads: usize) -> rayon::ThreadPool {
-    rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool")
+    let b = rayon::ThreadPoolBuilder::new().num_threads(threads);
+    let b = if threads > 1 { b.use_current_thread() } else { b };
+    b.build().expect("thread pool")
 }
 
 fn main() {

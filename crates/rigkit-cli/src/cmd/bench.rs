@@ -69,8 +69,12 @@ pub fn run(args: Args) -> CmdResult {
 
 fn core(args: Args) -> CmdResult {
     let sample = Duration::from_millis(args.sample_ms);
-    let pool = |n| rayon::ThreadPoolBuilder::new().num_threads(n).build();
-    let (one, two) = (pool(1)?, pool(2)?);
+    // The 2-thread pool counts the calling thread as one of its two (`use_current_thread`), as a
+    // game loop that owns its pool would: with both workers spawned, each call hands the job to a
+    // worker and puts this thread to sleep, and its sleep and wake-up on the second vCPU make the
+    // scheduler queue the helper behind the caller (docs/bench/skinning.md, session 3).
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
+    let two = rayon::ThreadPoolBuilder::new().num_threads(2).use_current_thread().build()?;
     // The timed functions of each group take turns, so they share workloads through RefCells.
     let w = RefCell::new(SkinningWorkload::new(65_536, 4, 64)?);
     let n = w.borrow().vertex_count() as f64;

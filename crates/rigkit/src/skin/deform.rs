@@ -58,6 +58,12 @@ pub(super) const BLOCK: usize = 2048;
 /// when there are none). Normals are transformed by the blended 3×3 and renormalised (exact for
 /// rotations and uniform scale). Runs on the current rayon pool; the per-vertex work allocates
 /// nothing (DQS converts the palette into one small `Vec` per call, one entry per joint).
+///
+/// Call it from outside any pool, or from a thread that is one of the pool's workers
+/// (`ThreadPoolBuilder::use_current_thread`). `pool.install(|| deform(..))` from another thread
+/// hands every call to a worker and puts the caller to sleep; on a 2-core VM the helper was then
+/// queued behind the caller on one core (1.16× instead of 2.31× on 2 threads,
+/// `docs/bench/skinning.md`).
 pub fn deform(
     method: Method,
     palette: &[Affine3A],
