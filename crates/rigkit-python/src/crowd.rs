@@ -38,7 +38,7 @@ impl Crowd {
     #[pyo3(signature = (steps=1))]
     fn step(&mut self, py: Python<'_>, steps: u32) -> PyResult<()> {
         let sim = &mut self.sim;
-        py.detach(|| (0..steps).try_for_each(|_| sim.step())).map_err(to_py)
+        py.detach(|| sim.run(steps.into(), |_| std::ops::ControlFlow::Continue(()))).map_err(to_py)
     }
 
     /// (N,2) float32 positions on the ground plane.

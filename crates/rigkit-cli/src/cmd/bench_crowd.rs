@@ -2,6 +2,7 @@
 //! (sparse phase, grid rebuild and neighbour search included) and in a dense jam, on 1 and
 //! `threads` threads, with the ratio to RVO2 2.0.3 measured on the project's machine.
 
+use std::ops::ControlFlow;
 use std::time::Instant;
 
 use rigkit::crowd::scenarios::{self, Options};
@@ -21,50 +22,57 @@ fn thread_cpu_seconds() -> Option<f64> {
     Some(text.split_whitespace().next()?.parse::<f64>().ok()? * 1e-9)
 }
 
-/// Median agent-steps per second over `repeats` timings of `steps` steps, after `warm` steps:
-/// by wall clock, and by the thread's CPU time when single-threaded; and the mean number of
-/// contact sweeps per timed step.
-pub fn measure(
-    scenario: &str,
-    agents: usize,
-    threads: usize,
-    warm: u64,
-    steps: u64,
-    repeats: usize,
-) -> rigkit::Result<(f64, Option<f64>, f64)> {
-    let mut sc = scenarios::build(
-        scenario,
-        &Options {
-            agents,
-            model: None,
-            seed: 0,
-            threads,
-        },
-    )?;
-    for _ in 0..warm {
-        sc.sim.step()?;
-    }
-    let (mut wall, mut cpu) = (Vec::with_capacity(repeats), Vec::with_capacity(repeats));
+/// One case timed on 1 and on `threads` threads in turns (two simulations of the same scenario,
+/// advanced `steps` steps per sample after `warm` steps, `repeats` samples each), so that both
+/// see the same machine.
+struct Case {
+    /// Median agent-steps/s, 1 thread: wall clock, and the thread's CPU time where available.
+    one: f64,
+    one_cpu: Option<f64>,
+    /// Median agent-steps/s on `threads` threads, wall clock.
+    many: f64,
+    /// Median over samples of (many ÷ one) from the same turn.
+    speed_up: f64,
+    /// Mean contact sweeps per step.
+    sweeps: f64,
+}
+
+fn measure(scenario: &str, agents: usize, threads: usize, warm: u64, steps: u64, repeats: usize) -> rigkit::Result<Case> {
+    let build = |threads| scenarios::build(scenario, &Options { agents, model: None, seed: 0, threads });
+    let (mut one, mut many) = (build(1)?, build(threads)?);
+    one.sim.run(warm, |_| ControlFlow::Continue(()))?;
+    many.sim.run(warm, |_| ControlFlow::Continue(()))?;
+    let work = agents as f64 * steps as f64;
     let mut sweeps = 0;
+    let (mut rates, mut cpu, mut rates_many, mut ratios) = (vec![], vec![], vec![], vec![]);
     for _ in 0..repeats {
         let (t, c) = (Instant::now(), thread_cpu_seconds());
-        for _ in 0..steps {
-            sc.sim.step()?;
-            sweeps += sc.sim.contact_sweeps_done();
-        }
-        let work = agents as f64 * steps as f64;
-        wall.push(work / t.elapsed().as_secs_f64());
+        one.sim.run(steps, |sim| {
+            sweeps += sim.contact_sweeps_done();
+            ControlFlow::Continue(())
+        })?;
+        let rate = work / t.elapsed().as_secs_f64();
         if let (Some(c0), Some(c1)) = (c, thread_cpu_seconds()) {
             cpu.push(work / (c1 - c0).max(1e-9));
         }
+        let t = Instant::now();
+        many.sim.run(steps, |_| ControlFlow::Continue(()))?;
+        let rate_many = work / t.elapsed().as_secs_f64();
+        rates.push(rate);
+        rates_many.push(rate_many);
+        ratios.push(rate_many / rate);
     }
     let median = |v: &mut Vec<f64>| {
         v.sort_by(f64::total_cmp);
         v.get(v.len() / 2).copied()
     };
-    let cpu = if threads == 1 { median(&mut cpu) } else { None };
-    let mean_sweeps = sweeps as f64 / (steps as usize * repeats).max(1) as f64;
-    Ok((median(&mut wall).unwrap_or(0.0), cpu, mean_sweeps))
+    Ok(Case {
+        one: median(&mut rates).unwrap_or(0.0),
+        one_cpu: median(&mut cpu),
+        many: median(&mut rates_many).unwrap_or(0.0),
+        speed_up: median(&mut ratios).unwrap_or(0.0),
+        sweeps: sweeps as f64 / (steps as usize * repeats).max(1) as f64,
+    })
 }
 
 /// Prints the table for the given agent counts (default 10,000 and 100,000).
@@ -75,7 +83,8 @@ pub fn run(agents: &[usize], threads: usize) -> CmdResult {
         agents.to_vec()
     };
     let threads = threads.max(2);
-    println!("ORCA, RVO2 circle parameters; agent-steps/s (median of 5), grid + neighbours included");
+    println!("ORCA, RVO2 circle parameters; agent-steps/s (median of 7), grid + neighbours included");
+    println!("1 and {threads} threads timed in turns; speed-up = median of the turns' ratios");
     println!("1 thread: wall clock and the thread's CPU time (robust when other jobs share the cores)");
     println!(
         "{:<22} {:>12} {:>12} {:>12} {:>9} {:>11}",
@@ -89,24 +98,21 @@ pub fn run(agents: &[usize], threads: usize) -> CmdResult {
     for &n in &sizes {
         // Sparse phase: the agents are still on the ring.
         let steps = (2_000_000 / n as u64).clamp(2, 200);
-        let (one, cpu, _) = measure("circle", n, 1, 2, steps, 5)?;
-        let (many, _, _) = measure("circle", n, threads, 2, steps, 5)?;
-        row(&format!("circle sparse {n}"), one, cpu, many, RVO2_SPARSE);
+        row(&format!("circle sparse {n}"), &measure("circle", n, threads, 2, steps, 7)?, RVO2_SPARSE);
     }
     let n = 10_000;
-    let (one, cpu, sweeps) = measure("jam", n, 1, 40, 20, 5)?;
-    let (many, _, _) = measure("jam", n, threads, 40, 20, 5)?;
-    row(&format!("dense jam {n}"), one, cpu, many, RVO2_JAM);
-    println!("dense jam: {sweeps:.1} contact sweeps per step on average");
+    let jam = measure("jam", n, threads, 40, 20, 7)?;
+    row(&format!("dense jam {n}"), &jam, RVO2_JAM);
+    println!("dense jam: {:.1} contact sweeps per step on average", jam.sweeps);
     println!("RVO2 2.0.3, same cases, thread CPU time on this machine: sparse {RVO2_SPARSE:.2e}, jam {RVO2_JAM:.2e}");
     Ok(())
 }
 
-fn row(case: &str, wall: f64, cpu: Option<f64>, many: f64, anchor: f64) {
-    let cpu_text = cpu.map_or("-".to_string(), |c| format!("{c:.3e}"));
-    let ratio = cpu.unwrap_or(wall) / anchor;
+fn row(case: &str, c: &Case, anchor: f64) {
+    let cpu_text = c.one_cpu.map_or("-".to_string(), |v| format!("{v:.3e}"));
+    let ratio = c.one_cpu.unwrap_or(c.one) / anchor;
     println!(
-        "{case:<22} {wall:>12.3e} {cpu_text:>12} {many:>12.3e} {:>8.2}x {ratio:>10.2}x",
-        many / wall
+        "{case:<22} {:>12.3e} {cpu_text:>12} {:>12.3e} {:>8.2}x {ratio:>10.2}x",
+        c.one, c.many, c.speed_up
     );
 }

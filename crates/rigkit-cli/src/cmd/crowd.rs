@@ -2,6 +2,7 @@
 //! metrics (JSON) and a picture of the trajectories (PNG).
 
 use std::io::Write;
+use std::ops::ControlFlow;
 use std::path::PathBuf;
 
 use glam::Vec2;
@@ -94,12 +95,12 @@ pub fn run(args: Args) -> CmdResult {
     );
     let started = std::time::Instant::now();
     let flock = matches!(args.scenario.as_str(), "flock" | "swarm");
-    while sim.step_count() < limit {
-        sim.step()?;
+    let mut written = Ok(());
+    sim.run(limit.saturating_sub(sim.step_count()), |sim| {
         metrics.observe(sim);
         let s = sim.step_count();
         if s % every == 0 || s == limit {
-            write_rows(&mut csv, sim).map_err(io)?;
+            written = write_rows(&mut csv, sim);
             for (path, &p) in paths.iter_mut().zip(&sim.agents.position) {
                 path.push(p);
             }
@@ -107,10 +108,10 @@ pub fn run(args: Args) -> CmdResult {
         if s % 64 == 0 {
             bar.set_position(s);
         }
-        if !flock && args.steps.is_none() && metrics.all_arrived() {
-            break;
-        }
-    }
+        let done = !flock && args.steps.is_none() && metrics.all_arrived();
+        if done || written.is_err() { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
+    })?;
+    written.map_err(io)?;
     bar.finish_and_clear();
     let seconds = started.elapsed().as_secs_f64();
     csv.flush().map_err(io)?;

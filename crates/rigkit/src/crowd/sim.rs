@@ -7,6 +7,7 @@
 
 use glam::Vec2;
 use rayon::prelude::*;
+use std::ops::ControlFlow;
 
 use super::agents::Agents;
 use super::boids::{self, BoidsParams};
@@ -180,17 +181,32 @@ impl Sim {
         &self.grid
     }
 
-    /// Advances one time step.
-    ///
-    /// With a pool, the whole step runs inside it: each parallel pass's `install` then runs on
-    /// the worker already there instead of handing the pass over from the calling thread and
-    /// sleeping until it is done. A step has ~40 passes in a jam, and on a VM each hand-over
-    /// costs the wake-ups of the caller and of the workers (100–250 µs each).
+    /// Advances one time step ([`Sim::run`] for many).
     pub fn step(&mut self) -> Result<()> {
+        self.run(1, |_| ControlFlow::Continue(()))
+    }
+
+    /// Advances up to `steps` time steps, calling `each` after every one (to record or report);
+    /// `each` returning `Break` ends the run after that step.
+    ///
+    /// With a pool, all the steps run inside it: each parallel pass then starts on the worker
+    /// already there instead of being handed over from the calling thread. A hand-over per step
+    /// costs a wake-up, and while the caller still runs Linux tends to queue the woken helper on
+    /// the busy vCPU (docs/bench/skinning.md), so the first passes of a step ran on one core.
+    pub fn run(&mut self, steps: u64, mut each: impl FnMut(&Sim) -> ControlFlow<()> + Send) -> Result<()> {
         let pool = self.pool.take();
+        let mut all = |sim: &mut Sim, p: Option<&rayon::ThreadPool>| {
+            for _ in 0..steps {
+                sim.step_in(p)?;
+                if each(sim).is_break() {
+                    break;
+                }
+            }
+            Ok(())
+        };
         let r = match &pool {
-            Some(p) => p.install(|| self.step_in(Some(p))),
-            None => self.step_in(None),
+            Some(p) => p.install(|| all(self, Some(p))),
+            None => all(self, None),
         };
         self.pool = pool;
         r
