@@ -189,10 +189,9 @@ impl Sim {
     /// Advances up to `steps` time steps, calling `each` after every one (to record or report);
     /// `each` returning `Break` ends the run after that step.
     ///
-    /// With a pool, all the steps run inside it: each parallel pass then starts on the worker
-    /// already there instead of being handed over from the calling thread. A hand-over per step
-    /// costs a wake-up, and while the caller still runs Linux tends to queue the woken helper on
-    /// the busy vCPU (docs/bench/skinning.md), so the first passes of a step ran on one core.
+    /// With a pool, all the steps run inside it: one hand-over from the calling thread per run
+    /// instead of one per step (on the 2-vCPU development VM the two measured the same,
+    /// docs/bench/crowd.md).
     pub fn run(&mut self, steps: u64, mut each: impl FnMut(&Sim) -> ControlFlow<()> + Send) -> Result<()> {
         let pool = self.pool.take();
         let mut all = |sim: &mut Sim, p: Option<&rayon::ThreadPool>| {
