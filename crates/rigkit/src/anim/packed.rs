@@ -14,7 +14,7 @@ use std::collections::HashMap;
 
 use glam::{Mat4, Quat, Vec3, Vec4};
 
-use crate::anim::track::{slerp, Interpolation, Track};
+use crate::anim::track::{hermite, key_before, slerp, Interpolation, Track};
 use crate::math::Transform;
 
 /// Key times shared by one or more groups.
@@ -79,25 +79,8 @@ impl Timeline {
         } else {
             *cursor as usize
         };
-        // From here `times[0] < time < times[last]`, so the key found is in `0..last`.
-        let mut k = guess.min(last - 1);
-        if times[k] > time {
-            k = if k > 0 && times[k - 1] <= time {
-                k - 1
-            } else {
-                times.partition_point(|&t| t <= time) - 1
-            };
-        } else {
-            let mut steps = 0;
-            while times[k + 1] <= time {
-                k += 1;
-                steps += 1;
-                if steps == 8 {
-                    k = times.partition_point(|&t| t <= time) - 1;
-                    break;
-                }
-            }
-        }
+        // From here `times[0] < time < times[last]`.
+        let k = key_before(times, time, guess);
         *cursor = k as u32;
         let dt = times[k + 1] - times[k];
         Span {
@@ -263,19 +246,6 @@ fn fill<T: Lanes>(g: &mut Group, keys: usize, tracks: &[&Track<T>]) {
             }
         }
     }
-}
-
-/// Hermite basis at `u` over a key interval of `dt` (glTF's CUBICSPLINE): weights of the first
-/// value, its out-tangent, the second value and its in-tangent.
-#[inline]
-fn hermite(u: f32, dt: f32) -> [f32; 4] {
-    let (u2, u3) = (u * u, u * u * u);
-    [
-        2.0 * u3 - 3.0 * u2 + 1.0,
-        (u3 - 2.0 * u2 + u) * dt,
-        -2.0 * u3 + 3.0 * u2,
-        (u3 - u2) * dt,
-    ]
 }
 
 /// Per block of four tracks, the lanes of each component: values at keys `k0` and `k1`, and

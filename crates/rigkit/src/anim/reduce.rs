@@ -27,6 +27,7 @@ use std::collections::BTreeMap;
 
 use glam::{Affine3A, Quat, Vec3, Vec3A, Vec4};
 
+use crate::anim::track::hermite;
 use crate::anim::{Clip, Interpolation, Keyable, SamplingCache, Track};
 use crate::error::{Error, Result};
 use crate::math::Transform;
@@ -343,7 +344,8 @@ impl<'a, T: Value> Curve<'a, T> {
         let (mut r1, mut r2) = (chord * RIDGE as f32, chord * RIDGE as f32);
         for k in a + 1..b {
             let u = (times[k] - times[a]) / dt;
-            let [h00, h10, h01, h11] = basis(u);
+            // Tangent terms without the segment duration.
+            let [h00, h10, h01, h11] = hermite(u, 1.0);
             let r = values[k].to_vec4() - pa * h00 - pb * h01;
             s11 += (h10 * h10) as f64;
             s12 += (h10 * h11) as f64;
@@ -366,14 +368,7 @@ impl<'a, T: Value> Curve<'a, T> {
         match self.fit {
             Fit::Linear => T::lerp_key(self.values[a], self.values[b], u),
             Fit::Hermite => {
-                let (u2, u3) = (u * u, u * u * u);
-                let h = [
-                    2.0 * u3 - 3.0 * u2 + 1.0,
-                    (u3 - 2.0 * u2 + u) * dt,
-                    -2.0 * u3 + 3.0 * u2,
-                    (u3 - u2) * dt,
-                ];
-                T::hermite(self.values[a], tangents.0, self.values[b], tangents.1, h)
+                T::hermite(self.values[a], tangents.0, self.values[b], tangents.1, hermite(u, dt))
             }
         }
     }
@@ -502,17 +497,6 @@ impl<'a, T: Value> Curve<'a, T> {
             }
         }
     }
-}
-
-/// Hermite basis `[h00, h10, h01, h11]` at `u` (tangent terms without the segment duration).
-fn basis(u: f32) -> [f32; 4] {
-    let (u2, u3) = (u * u, u * u * u);
-    [
-        2.0 * u3 - 3.0 * u2 + 1.0,
-        u3 - 2.0 * u2 + u,
-        -2.0 * u3 + 3.0 * u2,
-        u3 - u2,
-    ]
 }
 
 /// Which curve a repair goes to: translation, rotation or scale, and its index.

@@ -166,22 +166,7 @@ impl<T: Keyable> Track<T> {
             *cursor = last as u32;
             return self.key_value(last);
         }
-        let mut k = (*cursor as usize).min(last - 1);
-        if times[k] > time {
-            // Went backwards (seek or loop wrap): binary search.
-            k = times.partition_point(|&t| t <= time) - 1;
-        } else {
-            // Forward: usually the same or the next key. `time < times[last]` keeps `k + 1 <= last`.
-            let mut steps = 0;
-            while times[k + 1] <= time {
-                k += 1;
-                steps += 1;
-                if steps == 8 {
-                    k = times.partition_point(|&t| t <= time) - 1;
-                    break;
-                }
-            }
-        }
+        let k = key_before(times, time, *cursor as usize);
         *cursor = k as u32;
         let (t0, t1) = (times[k], times[k + 1]);
         let dt = t1 - t0;
@@ -190,11 +175,52 @@ impl<T: Keyable> Track<T> {
             Interpolation::Step => self.values[k],
             Interpolation::Linear => T::lerp_key(self.values[k], self.values[k + 1], u),
             Interpolation::CubicSpline => {
-                let (u2, u3) = (u * u, u * u * u);
-                let h = [2.0 * u3 - 3.0 * u2 + 1.0, (u3 - 2.0 * u2 + u) * dt, -2.0 * u3 + 3.0 * u2, (u3 - u2) * dt];
+                let h = hermite(u, dt);
                 let v = &self.values;
                 T::hermite(v[3 * k + 1], v[3 * k + 2], v[3 * k + 4], v[3 * k + 3], h)
             }
         }
     }
+}
+
+/// The key `k < times.len() - 1` with `times[k] <= time < times[k + 1]`, for a `time` strictly
+/// inside the keys, searched from `guess` (the previous key, or an estimate): playback forward
+/// usually finds the same or the next key, one back is checked too (a small step back), else a
+/// binary search (a seek or a loop wrap). The key found does not depend on the guess.
+#[inline]
+pub(crate) fn key_before(times: &[f32], time: f32, guess: usize) -> usize {
+    let last = times.len() - 1;
+    let mut k = guess.min(last - 1);
+    if times[k] > time {
+        if k > 0 && times[k - 1] <= time {
+            k - 1
+        } else {
+            times.partition_point(|&t| t <= time) - 1
+        }
+    } else {
+        // `time < times[last]` keeps `k + 1 <= last`.
+        let mut steps = 0;
+        while times[k + 1] <= time {
+            k += 1;
+            steps += 1;
+            if steps == 8 {
+                return times.partition_point(|&t| t <= time) - 1;
+            }
+        }
+        k
+    }
+}
+
+/// Hermite basis at `u` over a key interval of `dt` (glTF's CUBICSPLINE): weights of the first
+/// value, its out-tangent, the second value and its in-tangent (`dt = 1` leaves the tangent
+/// terms without the duration, exactly).
+#[inline]
+pub(crate) fn hermite(u: f32, dt: f32) -> [f32; 4] {
+    let (u2, u3) = (u * u, u * u * u);
+    [
+        2.0 * u3 - 3.0 * u2 + 1.0,
+        (u3 - 2.0 * u2 + u) * dt,
+        -2.0 * u3 + 3.0 * u2,
+        (u3 - u2) * dt,
+    ]
 }
