@@ -25,6 +25,20 @@ fn orca_sim(params: OrcaParams, dt: f32) -> Sim {
     .unwrap()
 }
 
+/// A built-in scenario with the default model.
+fn scenario(name: &str, agents: usize, seed: u64, threads: usize) -> scenarios::Scenario {
+    scenarios::build(
+        name,
+        &Options {
+            agents,
+            model: None,
+            seed,
+            threads,
+        },
+    )
+    .unwrap()
+}
+
 /// Runs until all arrive or `max_steps`; the report.
 fn run(sim: &mut Sim, metrics: MetricParams, max_steps: u64) -> Report {
     let mut m = Metrics::new(sim, metrics);
@@ -45,16 +59,7 @@ fn circle_1000_beats_rvo2() {
         let handles: Vec<_> = (1..=5u64)
             .map(|seed| {
                 s.spawn(move || {
-                    let mut sc = scenarios::build(
-                        "circle",
-                        &Options {
-                            agents: 1000,
-                            model: None,
-                            seed,
-                            threads: 1,
-                        },
-                    )
-                    .unwrap();
+                    let mut sc = scenario("circle", 1000, seed, 1);
                     run(&mut sc.sim, sc.metrics, 10_120)
                 })
             })
@@ -86,16 +91,7 @@ fn circle_1000_beats_rvo2() {
 /// A smaller circle in debug builds: same properties.
 #[test]
 fn circle_100_arrives_without_overlap() {
-    let mut sc = scenarios::build(
-        "circle",
-        &Options {
-            agents: 100,
-            model: None,
-            seed: 3,
-            threads: 1,
-        },
-    )
-    .unwrap();
+    let mut sc = scenario("circle", 100, 3, 1);
     let r = run(&mut sc.sim, sc.metrics, 3000);
     assert_eq!(r.arrived, 100);
     assert_eq!(r.overlap_pair_steps[1], 0, "{r:?}");
@@ -190,16 +186,7 @@ fn symmetric_encounters_never_deadlock() {
 #[test]
 fn scenarios_complete() {
     for (name, agents) in [("blocks", 100), ("corridor", 60), ("bottleneck", 40)] {
-        let mut sc = scenarios::build(
-            name,
-            &Options {
-                agents,
-                model: None,
-                seed: 1,
-                threads: 1,
-            },
-        )
-        .unwrap();
+        let mut sc = scenario(name, agents, 1, 1);
         let r = run(&mut sc.sim, sc.metrics, sc.max_steps);
         assert_eq!(r.arrived, agents, "{name}: {r:?}");
         assert_eq!(r.overlap_pair_steps[2], 0, "{name}: {r:?}");
@@ -262,16 +249,7 @@ fn deterministic_across_threads() {
 #[test]
 #[cfg_attr(debug_assertions, ignore = "release only")]
 fn flock_aligns_without_overlap() {
-    let mut sc = scenarios::build(
-        "flock",
-        &Options {
-            agents: 1000,
-            model: None,
-            seed: 4,
-            threads: 1,
-        },
-    )
-    .unwrap();
+    let mut sc = scenario("flock", 1000, 4, 1);
     let start = polarisation(&sc.sim.agents.velocity);
     assert!(start < 0.7, "starts loose: {start}");
     let mut m = Metrics::new(&sc.sim, sc.metrics);
@@ -325,16 +303,7 @@ fn brute_groups(p: &[Vec2], radius: f32) -> Vec<Vec<usize>> {
 #[cfg_attr(debug_assertions, ignore = "release only")]
 fn swarm_from_random_start_forms_aligned_flocks() {
     for seed in 1..=5 {
-        let mut sc = scenarios::build(
-            "swarm",
-            &Options {
-                agents: 1000,
-                model: None,
-                seed,
-                threads: 1,
-            },
-        )
-        .unwrap();
+        let mut sc = scenario("swarm", 1000, seed, 1);
         let link = match sc.sim.params().model {
             Model::Boids(b) => b.alignment.radius,
             _ => unreachable!("the swarm is boids"),
