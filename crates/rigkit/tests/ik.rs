@@ -236,6 +236,44 @@ fn leg() -> (Skeleton, Chain) {
     (s, chain)
 }
 
+/// A random reachable target for a two-bone chain from `hip` with bones `a` and `b` (2 cm inside
+/// both limits), and a random pole near the hip.
+fn target_and_pole(rng: &mut Rng, hip: Vec3, a: f64, b: f64) -> (Vec3, Vec3) {
+    let dir = Vec3::new(
+        rng.range(-1.0, 1.0),
+        rng.range(-1.0, 1.0),
+        rng.range(-1.0, 1.0),
+    )
+    .normalize();
+    let d = rng.range(((a - b).abs() + 0.02) as f32, (a + b - 0.02) as f32);
+    let pole = hip
+        + Vec3::new(
+            rng.range(-2.0, 2.0),
+            rng.range(-2.0, 2.0),
+            rng.range(-2.0, 2.0),
+        );
+    (hip + dir * d, pole)
+}
+
+/// Largest distance of the solved knee `m[2]` and end `m[3]` from the closed form: the knee at
+/// angle α (law of cosines) from the hip-target line, in the half-plane of the pole.
+fn closed_form_error(
+    m: &[glam::DVec3],
+    p0: glam::DVec3,
+    a: f64,
+    b: f64,
+    t: Vec3,
+    pole: Vec3,
+) -> f64 {
+    let (t, pole) = (t.as_dvec3(), pole.as_dvec3());
+    let dd = (t - p0).length();
+    let u = (t - p0) / dd;
+    let v = ((pole - p0) - u * (pole - p0).dot(u)).normalize();
+    let alpha = ((a * a + dd * dd - b * b) / (2.0 * a * dd)).acos();
+    let knee = p0 + a * (alpha.cos() * u + alpha.sin() * v);
+    (m[2] - knee).length().max((m[3] - t).length())
+}
+
 #[test]
 fn two_bone_matches_the_law_of_cosines() {
     let (s, mut chain) = leg();
@@ -262,20 +300,7 @@ fn two_bone_matches_the_law_of_cosines() {
                 )
                 .unwrap();
         }
-        let dir = Vec3::new(
-            rng.range(-1.0, 1.0),
-            rng.range(-1.0, 1.0),
-            rng.range(-1.0, 1.0),
-        )
-        .normalize();
-        let d = rng.range(((a - b).abs() + 0.02) as f32, (a + b - 0.02) as f32);
-        let t = rest[1] + dir * d;
-        let pole = rest[1]
-            + Vec3::new(
-                rng.range(-2.0, 2.0),
-                rng.range(-2.0, 2.0),
-                rng.range(-2.0, 2.0),
-            );
+        let (t, pole) = target_and_pole(&mut rng, rest[1], a, b);
         let settings = Settings {
             two_bone: ik::TwoBoneSettings {
                 pole: Some(pole),
@@ -294,14 +319,7 @@ fn two_bone_matches_the_law_of_cosines() {
         )
         .unwrap();
         let m = model_positions64(&s, &pose);
-        // Closed form: the knee at angle α from the hip-target line, in the half-plane of the pole.
-        let (t, pole) = (t.as_dvec3(), pole.as_dvec3());
-        let dd = (t - p0).length();
-        let u = (t - p0) / dd;
-        let v = ((pole - p0) - u * (pole - p0).dot(u)).normalize();
-        let alpha = ((a * a + dd * dd - b * b) / (2.0 * a * dd)).acos();
-        let knee = p0 + a * (alpha.cos() * u + alpha.sin() * v);
-        worst = worst.max((m[2] - knee).length()).max((m[3] - t).length());
+        worst = worst.max(closed_form_error(&m, p0, a, b, t, pole));
     }
     println!("two-bone: worst distance to the closed form over 400 targets: {worst:.2e} m");
     assert!(worst < 1e-6, "{worst}");
@@ -325,20 +343,7 @@ fn two_bone_job_matches_the_law_of_cosines() {
     let mut rng = Rng(4);
     let mut worst: f64 = 0.0;
     for n in 0..400 {
-        let dir = Vec3::new(
-            rng.range(-1.0, 1.0),
-            rng.range(-1.0, 1.0),
-            rng.range(-1.0, 1.0),
-        )
-        .normalize();
-        let d = rng.range(((a - b).abs() + 0.02) as f32, (a + b - 0.02) as f32);
-        let t = rest[1] + dir * d;
-        let pole = rest[1]
-            + Vec3::new(
-                rng.range(-2.0, 2.0),
-                rng.range(-2.0, 2.0),
-                rng.range(-2.0, 2.0),
-            );
+        let (t, pole) = target_and_pole(&mut rng, rest[1], a, b);
         let job = ik::TwoBoneJob {
             start: model[1],
             mid: model[2],
@@ -356,13 +361,7 @@ fn two_bone_job_matches_the_law_of_cosines() {
         pose[1].rotation *= c.start;
         pose[2].rotation *= c.mid;
         let m = model_positions64(&s, &pose);
-        let (t, pole) = (t.as_dvec3(), pole.as_dvec3());
-        let dd = (t - p0).length();
-        let u = (t - p0) / dd;
-        let v = ((pole - p0) - u * (pole - p0).dot(u)).normalize();
-        let alpha = ((a * a + dd * dd - b * b) / (2.0 * a * dd)).acos();
-        let knee = p0 + a * (alpha.cos() * u + alpha.sin() * v);
-        worst = worst.max((m[2] - knee).length()).max((m[3] - t).length());
+        worst = worst.max(closed_form_error(&m, p0, a, b, t, pole));
     }
     println!("two-bone job: worst distance to the closed form over 400 targets: {worst:.2e} m");
     assert!(worst < 1e-6, "{worst}");
