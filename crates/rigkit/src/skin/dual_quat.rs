@@ -204,10 +204,15 @@ impl Kernel for RigidDq<'_> {
         blend_rigid4(self.dq, joints, weights, width)
     }
 
-    /// Eight vertices per register (`dual_quat_avx2`), with the bits of the 4-lane blend.
+    /// Sixteen vertices per register (`dual_quat_avx512`) when the CPU has AVX-512F and the
+    /// block fits it, else eight (`dual_quat_avx2`); both with the bits of the 4-lane blend.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     unsafe fn block_avx2<const W: usize>(&self, b: Block<'_>) {
+        if super::dual_quat_avx512::fits(self.dq, &b) {
+            // SAFETY: `fits` checked the CPU and the block.
+            return super::dual_quat_avx512::rigid_block(self.dq, b);
+        }
         super::dual_quat_avx2::rigid_block::<W>(self, self.dq, b)
     }
 

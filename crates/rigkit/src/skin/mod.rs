@@ -6,6 +6,8 @@ mod deform;
 mod dual_quat;
 #[cfg(target_arch = "x86_64")]
 mod dual_quat_avx2;
+#[cfg(target_arch = "x86_64")]
+mod dual_quat_avx512;
 mod influences;
 mod linear;
 #[cfg(target_arch = "x86_64")]

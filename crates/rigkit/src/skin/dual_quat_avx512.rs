@@ -1,0 +1,230 @@
+//! Dual quaternion skinning of a rigid palette of at most 16 joints, sixteen vertices per
+//! AVX-512 register, for influence widths 3 and 4.
+//!
+//! Each lane does the operations of `dual_quat_avx2`'s eight-lane blend (itself those of the
+//! 4-lane blend in `dual_quat.rs`), in the same order and without fused multiply-adds, so the
+//! output has the bits of the baseline build. Twice the lanes per instruction is most of the
+//! gain; the rest is data movement: the palette is eight registers, one per quaternion component
+//! (lane `j` = joint `j`), so one `vpermps` puts a component of sixteen vertices' influences in
+//! lanes, and packed rows (triples of positions, joints and weights; quadruples of joints and
+//! weights) are split into lanes by two-source permutes (`vpermt2ps`), two or three per lane
+//! vector.
+
+use std::arch::x86_64::*;
+
+use super::deform::Block;
+use crate::math::DualQuat;
+
+/// Palettes up to this many joints fit the lane table.
+const MAX_JOINTS: usize = 16;
+
+/// Whether [`rigid_block`] takes this block: the CPU has AVX-512F, the width is 3 or 4, the
+/// palette fits the table and the block has sixteen vertices or more.
+#[inline(always)]
+pub(super) fn fits(dq: &[DualQuat], b: &Block<'_>) -> bool {
+    (b.width == 3 || b.width == 4)
+        && dq.len() <= MAX_JOINTS
+        && b.positions.len() >= 16
+        && std::is_x86_feature_detected!("avx512f")
+}
+
+/// Skins one block with a rigid dual quaternion palette.
+///
+/// # Safety
+/// [`fits`] must hold for the block. Joint indices below `dq.len()` (checked by `deform`; a
+/// larger one would read another joint's lane, never memory).
+#[target_feature(enable = "avx512f")]
+pub(super) unsafe fn rigid_block(dq: &[DualQuat], b: Block<'_>) {
+    let table = palette_table(dq);
+    if b.width == 3 {
+        rigid_lanes::<3>(&table, b)
+    } else {
+        rigid_lanes::<4>(&table, b)
+    }
+}
+
+/// [`rigid_block`] for influence width `W`.
+#[inline]
+#[target_feature(enable = "avx512f")]
+unsafe fn rigid_lanes<const W: usize>(table: &[__m512; 8], b: Block<'_>) {
+    let n = b.positions.len();
+    let (ps, out) = (b.positions.as_ptr() as *const f32, b.out_positions.as_mut_ptr() as *mut f32);
+    let (ns, out_n) = (b.normals.as_ptr() as *const f32, b.out_normals.as_mut_ptr() as *mut f32);
+    let normals = !b.normals.is_empty();
+    // As in `block`: a count that is not a multiple of sixteen ends with the last sixteen vertices.
+    let last = (n % 16 != 0).then_some(n - 16);
+    for v in (0..n / 16).map(|g| 16 * g).chain(last) {
+        let m = blend16::<W>(table, &b.joints[v * W..(v + 16) * W], &b.weights[v * W..(v + 16) * W]);
+        // SAFETY: `v + 16 <= n`, and every buffer holds `n` vertices of three floats.
+        let [px, py, pz] = load_xyz(ps.add(3 * v));
+        store_xyz(out.add(3 * v), m.point(px, py, pz));
+        if normals {
+            let [nx, ny, nz] = load_xyz(ns.add(3 * v));
+            store_xyz(out_n.add(3 * v), m.vector(nx, ny, nz));
+        }
+    }
+}
+
+/// The palette as eight registers, one per component (real x, y, z, w, dual x, y, z, w).
+#[inline]
+#[target_feature(enable = "avx512f")]
+unsafe fn palette_table(dq: &[DualQuat]) -> [__m512; 8] {
+    let mut table = [[0.0f32; MAX_JOINTS]; 8];
+    for (j, q) in dq.iter().take(MAX_JOINTS).enumerate() {
+        for (c, v) in q.real.to_array().into_iter().chain(q.dual.to_array()).enumerate() {
+            table[c][j] = v;
+        }
+    }
+    table.map(|c| _mm512_loadu_ps(c.as_ptr()))
+}
+
+/// Sixteen blended rigid motions, one per lane: rotation matrix `r[row][col]` and translation.
+struct Motion16 {
+    r: [[__m512; 3]; 3],
+    t: [__m512; 3],
+}
+
+impl Motion16 {
+    /// `R p + t`, each row summed as glam's `Mat3A * Vec3A` does: `((r0 x + r1 y) + r2 z) + t`.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn point(&self, x: __m512, y: __m512, z: __m512) -> [__m512; 3] {
+        let v = self.vector(x, y, z);
+        [0, 1, 2].map(|i| _mm512_add_ps(v[i], self.t[i]))
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn vector(&self, x: __m512, y: __m512, z: __m512) -> [__m512; 3] {
+        self.r.map(|row| {
+            _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(row[0], x), _mm512_mul_ps(row[1], y)), _mm512_mul_ps(row[2], z))
+        })
+    }
+}
+
+/// The running-sum blend and its conversion to a matrix (`dual_quat_avx2::blend8`), for sixteen
+/// vertices; `joints` and `weights` hold `16 * W` entries.
+#[inline]
+#[target_feature(enable = "avx512f")]
+unsafe fn blend16<const W: usize>(table: &[__m512; 8], joints: &[u16], weights: &[f32]) -> Motion16 {
+    // Packed rows in `W` registers (joints widened to 32 bits), then influence `k` in lanes.
+    let joint_rows: [__m512; W] = std::array::from_fn(|i| {
+        let j = _mm256_loadu_si256(joints[16 * i..][..16].as_ptr() as *const __m256i);
+        _mm512_castsi512_ps(_mm512_cvtepu16_epi32(j))
+    });
+    let weight_rows: [__m512; W] = std::array::from_fn(|i| _mm512_loadu_ps(weights[16 * i..][..16].as_ptr()));
+    let quats = |k: usize| {
+        let idx = _mm512_castps_si512(column::<W>(&joint_rows, k));
+        let c = |c: usize| _mm512_permutexvar_ps(idx, table[c]);
+        ([c(0), c(1), c(2), c(3)], [c(4), c(5), c(6), c(7)])
+    };
+    let (mul, add, sub) = (|a, b| _mm512_mul_ps(a, b), |a, b| _mm512_add_ps(a, b), |a, b| _mm512_sub_ps(a, b));
+
+    let ([qx, qy, qz, qw], [ex, ey, ez, ew]) = quats(0);
+    let w = column::<W>(&weight_rows, 0);
+    let [mut rx, mut ry, mut rz, mut rw] = [mul(qx, w), mul(qy, w), mul(qz, w), mul(qw, w)];
+    let [mut dx, mut dy, mut dz, mut dw] = [mul(ex, w), mul(ey, w), mul(ez, w), mul(ew, w)];
+    let sign = _mm512_set1_epi32(i32::MIN);
+    for k in 1..W {
+        let ([qx, qy, qz, qw], [ex, ey, ez, ew]) = quats(k);
+        let dot = add(add(mul(rx, qx), mul(ry, qy)), add(mul(rz, qz), mul(rw, qw)));
+        // copysign(weight, dot), as glam's Vec4::copysign: the sign bit of `dot`, the rest of the
+        // weight (0xCA: bitwise `sign ? dot : weight`).
+        let wk = _mm512_castps_si512(column::<W>(&weight_rows, k));
+        let w = _mm512_castsi512_ps(_mm512_ternarylogic_epi32::<0xCA>(sign, _mm512_castps_si512(dot), wk));
+        (rx, ry, rz, rw) = (add(rx, mul(qx, w)), add(ry, mul(qy, w)), add(rz, mul(qz, w)), add(rw, mul(qw, w)));
+        (dx, dy, dz, dw) = (add(dx, mul(ex, w)), add(dy, mul(ey, w)), add(dz, mul(ez, w)), add(dw, mul(ew, w)));
+    }
+    // rigid_motion, lane-wise.
+    let s = _mm512_div_ps(_mm512_set1_ps(2.0), add(add(mul(rx, rx), mul(ry, ry)), add(mul(rz, rz), mul(rw, rw))));
+    let (xs, ys, zs) = (mul(rx, s), mul(ry, s), mul(rz, s));
+    let (xx, xy, xz) = (mul(rx, xs), mul(rx, ys), mul(rx, zs));
+    let (yy, yz, zz) = (mul(ry, ys), mul(ry, zs), mul(rz, zs));
+    let (wx, wy, wz) = (mul(rw, xs), mul(rw, ys), mul(rw, zs));
+    let one = _mm512_set1_ps(1.0);
+    let t = [
+        mul(add(sub(mul(dx, rw), mul(rx, dw)), sub(mul(ry, dz), mul(rz, dy))), s),
+        mul(add(sub(mul(dy, rw), mul(ry, dw)), sub(mul(rz, dx), mul(rx, dz))), s),
+        mul(add(sub(mul(dz, rw), mul(rz, dw)), sub(mul(rx, dy), mul(ry, dx))), s),
+    ];
+    let r = [
+        [sub(one, add(yy, zz)), sub(xy, wz), add(xz, wy)],
+        [add(xy, wz), sub(one, add(xx, zz)), sub(yz, wx)],
+        [sub(xz, wy), add(yz, wx), sub(one, add(xx, yy))],
+    ];
+    Motion16 { r, t }
+}
+
+/// Lane indices of the two-source permutes that split rows of `W` (3 or 4) packed entries.
+/// Entry `k` of vertex `l` is slot `W l + k` of the `16 W` slots in `W` registers.
+/// Width 3: the first permute takes slots 0–31 from registers 0 and 1 (index `slot`), the second
+/// keeps those (index `l`) and takes slots 32–47 from register 2 (index `16 + slot - 32`).
+/// Width 4: lanes 0–7 come from registers 0 and 1, lanes 8–15 from 2 and 3, both with index
+/// `slot mod 32`; a blend joins them.
+const fn split_indices(w: usize, k: usize) -> [[i32; 16]; 2] {
+    let mut idx = [[0; 16]; 2];
+    let mut l = 0;
+    while l < 16 {
+        let slot = w * l + k;
+        idx[0][l] = (slot % 32) as i32;
+        idx[1][l] = if slot < 32 { l as i32 } else { (slot - 16) as i32 };
+        l += 1;
+    }
+    idx
+}
+
+const SPLIT3: [[[i32; 16]; 2]; 3] = [split_indices(3, 0), split_indices(3, 1), split_indices(3, 2)];
+const SPLIT4: [[[i32; 16]; 2]; 4] =
+    [split_indices(4, 0), split_indices(4, 1), split_indices(4, 2), split_indices(4, 3)];
+
+/// Entry `k` of sixteen packed rows of `W` entries held in `W` registers, in lanes.
+#[inline(always)]
+unsafe fn column<const W: usize>(rows: &[__m512; W], k: usize) -> __m512 {
+    let load = |i: &[i32; 16]| _mm512_loadu_epi32(i.as_ptr());
+    if W == 3 {
+        let [first, second] = &SPLIT3[k];
+        let t = _mm512_permutex2var_ps(rows[0], load(first), rows[1]);
+        _mm512_permutex2var_ps(t, load(second), rows[2])
+    } else {
+        let idx = load(&SPLIT4[k][0]);
+        let lo = _mm512_permutex2var_ps(rows[0], idx, rows[1]);
+        let hi = _mm512_permutex2var_ps(rows[2], idx, rows[3]);
+        _mm512_mask_blend_ps(0xFF00, lo, hi)
+    }
+}
+
+/// Lane indices that pack x, y, z in lanes into three registers of packed points: float `s` of
+/// the output is coordinate `s mod 3` of vertex `s / 3`. The first permute takes x (index `l`) or
+/// y (`16 + l`), the second keeps that (index `i`) or takes z (`16 + l`).
+const fn pack_indices(m: usize) -> [[i32; 16]; 2] {
+    let mut idx = [[0; 16]; 2];
+    let mut i = 0;
+    while i < 16 {
+        let s = 16 * m + i;
+        let (l, c) = ((s / 3) as i32, s % 3);
+        idx[0][i] = if c == 1 { 16 + l } else { l };
+        idx[1][i] = if c == 2 { 16 + l } else { i as i32 };
+        i += 1;
+    }
+    idx
+}
+
+const PACK3: [[[i32; 16]; 2]; 3] = [pack_indices(0), pack_indices(1), pack_indices(2)];
+
+/// Loads sixteen packed points as x, y, z in lanes.
+#[inline]
+#[target_feature(enable = "avx512f")]
+unsafe fn load_xyz(p: *const f32) -> [__m512; 3] {
+    let rows = [_mm512_loadu_ps(p), _mm512_loadu_ps(p.add(16)), _mm512_loadu_ps(p.add(32))];
+    [0, 1, 2].map(|k| column::<3>(&rows, k))
+}
+
+/// Stores x, y, z in lanes as sixteen packed points (the inverse of [`load_xyz`]).
+#[inline]
+#[target_feature(enable = "avx512f")]
+unsafe fn store_xyz(p: *mut f32, [x, y, z]: [__m512; 3]) {
+    for (m, [first, second]) in PACK3.iter().enumerate() {
+        let t = _mm512_permutex2var_ps(x, _mm512_loadu_epi32(first.as_ptr()), y);
+        _mm512_storeu_ps(p.add(16 * m), _mm512_permutex2var_ps(t, _mm512_loadu_epi32(second.as_ptr()), z));
+    }
+}
