@@ -231,10 +231,11 @@ fn every_method_and_width_matches_the_f64_reference() {
     // Two full parallel blocks and a partial one, ending in a group of fewer than four vertices.
     let vertices = 4503;
     let mut worst = 0.0f64;
-    for scaled in [false, true] {
-        let palette = random_palette(&mut rng, 64, scaled);
+    // 12 joints: the palettes that the AVX2 and AVX-512 DQS keep in registers.
+    for (scaled, joints) in [(false, 64), (true, 64), (false, 12)] {
+        let palette = random_palette(&mut rng, joints, scaled);
         for width in [1, 3, 4, 5, 8, 12] {
-            let inf = random_influences(&mut rng, vertices, width, 64);
+            let inf = random_influences(&mut rng, vertices, width, joints);
             let p: Vec<Vec3> = (0..vertices).map(|_| rng.vec3(1.0)).collect();
             let n: Vec<Vec3> = (0..vertices).map(|_| rng.vec3(1.0).normalize()).collect();
             for method in [Method::Rigid, Method::Linear, Method::DualQuat] {
