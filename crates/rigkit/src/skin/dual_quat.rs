@@ -88,9 +88,9 @@ fn rotation_of(m: &Mat3A) -> Quat {
     q
 }
 
-/// Blends the dual quaternions of a vertex's influences into a rotation matrix and a translation.
+/// Blends the dual quaternions of a vertex's influences (unnormalised).
 #[inline(always)]
-fn blend_rigid(dq: &[DualQuat], joints: &[u16], weights: &[f32]) -> Affine3A {
+fn blend_sum(dq: &[DualQuat], joints: &[u16], weights: &[f32]) -> DualQuat {
     // DualQuat::add_weighted's rule: negate a weight when the dot of its quaternion with the
     // running sum is negative. Written so the sign decisions form a short dependency chain:
     // with `A` the sum before the last accepted term `w' r`, `dot(A + w' r, q) = dot(A, q) +
@@ -111,12 +111,12 @@ fn blend_rigid(dq: &[DualQuat], joints: &[u16], weights: &[f32]) -> Affine3A {
         dual += Vec4::from(q.dual) * w;
         (last_r, last_w) = (r, w);
     }
-    let sum = DualQuat { real: Quat::from_vec4(before + last_r * last_w), dual: Quat::from_vec4(dual) };
-    rigid_motion(&sum)
+    DualQuat { real: Quat::from_vec4(before + last_r * last_w), dual: Quat::from_vec4(dual) }
 }
 
 /// The rotation matrix and translation of an unnormalised blend `r + ε d`, without a square root:
-/// the matrix of the unit quaternion `r/|r|` written with `2/|r|²`, and `t = 2 (d r*) / |r|²`.
+/// the matrix of the unit quaternion `r/|r|` written with `2/|r|²`, and `t = 2 (d r*) / |r|²`
+/// (for [`ScaledDq`], which multiplies the matrix by the blended scale).
 #[inline(always)]
 fn rigid_motion(sum: &DualQuat) -> Affine3A {
     let r = Vec4::from(sum.real);
@@ -138,11 +138,48 @@ fn rigid_motion(sum: &DualQuat) -> Affine3A {
     Affine3A { matrix3, translation }
 }
 
-/// [`blend_rigid`] for four vertices at once, one vertex per SIMD lane: the blend's serial chain
-/// of sign decisions and the conversion to a matrix then cost a quarter per vertex. The sign rule
-/// is the running sum's, exactly as [`DualQuat::add_weighted`] has it.
+/// A blended rigid motion as the unnormalised dual quaternion `r + ε d` (`r = (u, w)`,
+/// `d = (d, dw)`) and `s = 2 / |r|²`. Applied to a point directly: `r p r* / |r|² + 2 (d r*) / |r|²`
+/// is `p + s (w c + u × c - dw u)` with `c = u × p + d`: 39 multiplies and adds, where building
+/// the matrix and transforming the point takes 66; the lane kernels (`dual_quat_avx2`,
+/// `dual_quat_avx512`) do these operations in this order, so all builds give the same bits.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Blended {
+    u: Vec3A,
+    w: f32,
+    d: Vec3A,
+    dw: f32,
+    s: f32,
+}
+
+impl Blended {
+    /// `s` summed as the lanes sum `|r|²`: `(x² + y²) + (z² + w²)`.
+    #[inline(always)]
+    fn new(sum: &DualQuat) -> Blended {
+        let (r, d) = (Vec4::from(sum.real), Vec4::from(sum.dual));
+        let s = 2.0 / ((r.x * r.x + r.y * r.y) + (r.z * r.z + r.w * r.w));
+        Blended { u: Vec3A::new(r.x, r.y, r.z), w: r.w, d: Vec3A::new(d.x, d.y, d.z), dw: d.w, s }
+    }
+
+    #[inline(always)]
+    fn point(&self, p: Vec3A) -> Vec3A {
+        let c = self.u.cross(p) + self.d;
+        p + ((c * self.w + self.u.cross(c)) - self.u * self.dw) * self.s
+    }
+
+    /// The rotation alone: `v + s (w c + u × c)` with `c = u × v`.
+    #[inline(always)]
+    fn vector(&self, v: Vec3A) -> Vec3A {
+        let c = self.u.cross(v);
+        v + (c * self.w + self.u.cross(c)) * self.s
+    }
+}
+
+/// [`blend_sum`] for four vertices at once, one vertex per SIMD lane: the blend's serial chain
+/// of sign decisions and `s` then cost a quarter per vertex. The sign rule is the running sum's,
+/// exactly as [`DualQuat::add_weighted`] has it.
 #[inline(always)]
-fn blend_rigid4(dq: &[DualQuat], joints: &[u16], weights: &[f32], width: usize) -> [Affine3A; 4] {
+fn blend4(dq: &[DualQuat], joints: &[u16], weights: &[f32], width: usize) -> [Blended; 4] {
     // Influence `k` of the four vertices: quaternion components in lanes, and the weights.
     let gather = |k: usize| {
         let q = |i: usize| &dq[joints[i * width + k] as usize];
@@ -161,28 +198,13 @@ fn blend_rigid4(dq: &[DualQuat], joints: &[u16], weights: &[f32], width: usize) 
         (rx, ry, rz, rw) = (rx + r.x_axis * w, ry + r.y_axis * w, rz + r.z_axis * w, rw + r.w_axis * w);
         (dx, dy, dz, dw) = (dx + d.x_axis * w, dy + d.y_axis * w, dz + d.z_axis * w, dw + d.w_axis * w);
     }
-    // rigid_motion, lane-wise.
     let s = Vec4::splat(2.0) / ((rx * rx + ry * ry) + (rz * rz + rw * rw));
-    let (xs, ys, zs) = (rx * s, ry * s, rz * s);
-    let (xx, xy, xz) = (rx * xs, rx * ys, rx * zs);
-    let (yy, yz, zz) = (ry * ys, ry * zs, rz * zs);
-    let (wx, wy, wz) = (rw * xs, rw * ys, rw * zs);
-    let one = Vec4::ONE;
-    let tx = (dx * rw - rx * dw + (ry * dz - rz * dy)) * s;
-    let ty = (dy * rw - ry * dw + (rz * dx - rx * dz)) * s;
-    let tz = (dz * rw - rz * dw + (rx * dy - ry * dx)) * s;
-    // Back to one matrix per vertex: transposing puts each lane's column in a vector.
-    let col_x = Mat4::from_cols(one - (yy + zz), xy + wz, xz - wy, Vec4::ZERO).transpose();
-    let col_y = Mat4::from_cols(xy - wz, one - (xx + zz), yz + wx, Vec4::ZERO).transpose();
-    let col_z = Mat4::from_cols(xz + wy, yz - wx, one - (xx + yy), Vec4::ZERO).transpose();
-    let t = Mat4::from_cols(tx, ty, tz, Vec4::ZERO).transpose();
-    std::array::from_fn(|i| Affine3A {
-        matrix3: Mat3A::from_cols(
-            Vec3A::from_vec4(col_x.col(i)),
-            Vec3A::from_vec4(col_y.col(i)),
-            Vec3A::from_vec4(col_z.col(i)),
-        ),
-        translation: Vec3A::from_vec4(t.col(i)),
+    // Back to one dual quaternion per vertex: transposing puts each lane's components in a vector.
+    let real = Mat4::from_cols(rx, ry, rz, rw).transpose();
+    let dual = Mat4::from_cols(dx, dy, dz, dw).transpose();
+    std::array::from_fn(|i| {
+        let (r, d) = (real.col(i), dual.col(i));
+        Blended { u: Vec3A::from_vec4(r), w: r.w, d: Vec3A::from_vec4(d), dw: d.w, s: s[i] }
     })
 }
 
@@ -192,16 +214,16 @@ pub(super) struct RigidDq<'a> {
 }
 
 impl Kernel for RigidDq<'_> {
-    type Blend = Affine3A;
+    type Blend = Blended;
 
     #[inline(always)]
-    fn blend(&self, joints: &[u16], weights: &[f32]) -> Affine3A {
-        blend_rigid(self.dq, joints, weights)
+    fn blend(&self, joints: &[u16], weights: &[f32]) -> Blended {
+        Blended::new(&blend_sum(self.dq, joints, weights))
     }
 
     #[inline(always)]
-    fn blend4(&self, joints: &[u16], weights: &[f32], width: usize) -> [Affine3A; 4] {
-        blend_rigid4(self.dq, joints, weights, width)
+    fn blend4(&self, joints: &[u16], weights: &[f32], width: usize) -> [Blended; 4] {
+        blend4(self.dq, joints, weights, width)
     }
 
     /// Sixteen vertices per register (`dual_quat_avx512`) when the CPU has AVX-512F and the
@@ -217,13 +239,13 @@ impl Kernel for RigidDq<'_> {
     }
 
     #[inline(always)]
-    fn point(m: &Affine3A, p: Vec3A) -> Vec3A {
-        m.transform_point3a(p)
+    fn point(m: &Blended, p: Vec3A) -> Vec3A {
+        m.point(p)
     }
 
     #[inline(always)]
-    fn normal(m: &Affine3A, n: Vec3A) -> Vec3A {
-        m.matrix3 * n
+    fn normal(m: &Blended, n: Vec3A) -> Vec3A {
+        m.vector(n)
     }
 }
 
@@ -238,7 +260,7 @@ impl Kernel for ScaledDq<'_> {
 
     #[inline(always)]
     fn blend(&self, joints: &[u16], weights: &[f32]) -> Affine3A {
-        let rigid = blend_rigid(self.dq, joints, weights);
+        let rigid = rigid_motion(&blend_sum(self.dq, joints, weights));
         let mut s = Mat3A::ZERO;
         for (&j, &w) in joints.iter().zip(weights) {
             s += self.scale[j as usize] * w;

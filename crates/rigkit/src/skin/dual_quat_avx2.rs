@@ -76,31 +76,49 @@ unsafe fn rigid_lanes<const W: usize, const TABLE: bool>(dq: &[DualQuat], table:
     }
 }
 
-/// Eight blended rigid motions, one per lane: rotation matrix `r[row][col]` and translation.
+/// Eight blended dual quaternions `r + ε d` (`r = (u, w)`, `d = (d, dw)`), one per lane, and
+/// `s = 2 / |r|²`: `dual_quat::Blended` in lanes, with its operations in its order.
 struct Motion8 {
-    r: [[__m256; 3]; 3],
-    t: [__m256; 3],
+    u: [__m256; 3],
+    w: __m256,
+    d: [__m256; 3],
+    dw: __m256,
+    s: __m256,
+}
+
+/// `a × b` as glam's `Vec3A::cross` computes each component: `a.y b.z - a.z b.y`, ...
+#[inline(always)]
+unsafe fn cross(a: &[__m256; 3], b: &[__m256; 3]) -> [__m256; 3] {
+    let (mul, sub) = (|a, b| _mm256_mul_ps(a, b), |a, b| _mm256_sub_ps(a, b));
+    [sub(mul(a[1], b[2]), mul(a[2], b[1])), sub(mul(a[2], b[0]), mul(a[0], b[2])), sub(mul(a[0], b[1]), mul(a[1], b[0]))]
 }
 
 impl Motion8 {
-    /// `R p + t`, each row summed as glam's `Mat3A * Vec3A` does: `((r0 x + r1 y) + r2 z) + t`.
+    /// `p + s (w c + u × c - dw u)` with `c = u × p + d`.
     #[inline]
     #[target_feature(enable = "avx2")]
     unsafe fn point(&self, x: __m256, y: __m256, z: __m256) -> [__m256; 3] {
-        let v = self.vector(x, y, z);
-        [0, 1, 2].map(|i| _mm256_add_ps(v[i], self.t[i]))
+        let (mul, add, sub) = (|a, b| _mm256_mul_ps(a, b), |a, b| _mm256_add_ps(a, b), |a, b| _mm256_sub_ps(a, b));
+        let p = [x, y, z];
+        let up = cross(&self.u, &p);
+        let c = [0, 1, 2].map(|i| add(up[i], self.d[i]));
+        let uc = cross(&self.u, &c);
+        [0, 1, 2].map(|i| add(p[i], mul(sub(add(mul(c[i], self.w), uc[i]), mul(self.u[i], self.dw)), self.s)))
     }
 
+    /// `v + s (w c + u × c)` with `c = u × v`.
     #[inline]
     #[target_feature(enable = "avx2")]
     unsafe fn vector(&self, x: __m256, y: __m256, z: __m256) -> [__m256; 3] {
-        self.r.map(|row| {
-            _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(row[0], x), _mm256_mul_ps(row[1], y)), _mm256_mul_ps(row[2], z))
-        })
+        let (mul, add) = (|a, b| _mm256_mul_ps(a, b), |a, b| _mm256_add_ps(a, b));
+        let v = [x, y, z];
+        let c = cross(&self.u, &v);
+        let uc = cross(&self.u, &c);
+        [0, 1, 2].map(|i| add(v[i], mul(add(mul(c[i], self.w), uc[i]), self.s)))
     }
 }
 
-/// The running-sum blend of `blend_rigid4` and its conversion to a matrix, for eight vertices.
+/// The running-sum blend of `dual_quat::blend4` and its `s`, for eight vertices.
 #[inline]
 #[target_feature(enable = "avx2")]
 unsafe fn blend8<const W: usize, const TABLE: bool>(
@@ -172,7 +190,7 @@ unsafe fn blend8<const W: usize, const TABLE: bool>(
             _mm256_setr_ps(w(0), w(1), w(2), w(3), w(4), w(5), w(6), w(7))
         }
     };
-    let (mul, add, sub) = (|a, b| _mm256_mul_ps(a, b), |a, b| _mm256_add_ps(a, b), |a, b| _mm256_sub_ps(a, b));
+    let (mul, add) = (|a, b| _mm256_mul_ps(a, b), |a, b| _mm256_add_ps(a, b));
 
     let ([qx, qy, qz, qw], [ex, ey, ez, ew]) = quats(0);
     let w = weight(0);
@@ -187,24 +205,8 @@ unsafe fn blend8<const W: usize, const TABLE: bool>(
         (rx, ry, rz, rw) = (add(rx, mul(qx, w)), add(ry, mul(qy, w)), add(rz, mul(qz, w)), add(rw, mul(qw, w)));
         (dx, dy, dz, dw) = (add(dx, mul(ex, w)), add(dy, mul(ey, w)), add(dz, mul(ez, w)), add(dw, mul(ew, w)));
     }
-    // rigid_motion, lane-wise.
     let s = _mm256_div_ps(_mm256_set1_ps(2.0), add(add(mul(rx, rx), mul(ry, ry)), add(mul(rz, rz), mul(rw, rw))));
-    let (xs, ys, zs) = (mul(rx, s), mul(ry, s), mul(rz, s));
-    let (xx, xy, xz) = (mul(rx, xs), mul(rx, ys), mul(rx, zs));
-    let (yy, yz, zz) = (mul(ry, ys), mul(ry, zs), mul(rz, zs));
-    let (wx, wy, wz) = (mul(rw, xs), mul(rw, ys), mul(rw, zs));
-    let one = _mm256_set1_ps(1.0);
-    let t = [
-        mul(add(sub(mul(dx, rw), mul(rx, dw)), sub(mul(ry, dz), mul(rz, dy))), s),
-        mul(add(sub(mul(dy, rw), mul(ry, dw)), sub(mul(rz, dx), mul(rx, dz))), s),
-        mul(add(sub(mul(dz, rw), mul(rz, dw)), sub(mul(rx, dy), mul(ry, dx))), s),
-    ];
-    let r = [
-        [sub(one, add(yy, zz)), sub(xy, wz), add(xz, wy)],
-        [add(xy, wz), sub(one, add(xx, zz)), sub(yz, wx)],
-        [sub(xz, wy), add(yz, wx), sub(one, add(xx, yy))],
-    ];
-    Motion8 { r, t }
+    Motion8 { u: [rx, ry, rz], w: rw, d: [dx, dy, dz], dw, s }
 }
 
 /// Transposes four rows of `[a | b]` 4-vectors into the components: lane `i` of result `c` is

@@ -78,32 +78,53 @@ unsafe fn palette_table(dq: &[DualQuat]) -> [__m512; 8] {
     table.map(|c| _mm512_loadu_ps(c.as_ptr()))
 }
 
-/// Sixteen blended rigid motions, one per lane: rotation matrix `r[row][col]` and translation.
+/// Sixteen blended dual quaternions `r + ε d` (`r = (u, w)`, `d = (d, dw)`), one per lane, and
+/// `s = 2 / |r|²`: `dual_quat::Blended` in lanes, with its operations in its order.
 struct Motion16 {
-    r: [[__m512; 3]; 3],
-    t: [__m512; 3],
+    u: [__m512; 3],
+    w: __m512,
+    d: [__m512; 3],
+    dw: __m512,
+    s: __m512,
+}
+
+/// `a × b` as glam's `Vec3A::cross` computes each component: `a.y b.z - a.z b.y`, ...
+#[inline(always)]
+unsafe fn cross(a: &[__m512; 3], b: &[__m512; 3]) -> [__m512; 3] {
+    let (mul, sub) = (|a, b| _mm512_mul_ps(a, b), |a, b| _mm512_sub_ps(a, b));
+    [
+        sub(mul(a[1], b[2]), mul(a[2], b[1])),
+        sub(mul(a[2], b[0]), mul(a[0], b[2])),
+        sub(mul(a[0], b[1]), mul(a[1], b[0])),
+    ]
 }
 
 impl Motion16 {
-    /// `R p + t`, each row summed as glam's `Mat3A * Vec3A` does: `((r0 x + r1 y) + r2 z) + t`.
+    /// `p + s (w c + u × c - dw u)` with `c = u × p + d`.
     #[inline]
     #[target_feature(enable = "avx512f")]
     unsafe fn point(&self, x: __m512, y: __m512, z: __m512) -> [__m512; 3] {
-        let v = self.vector(x, y, z);
-        [0, 1, 2].map(|i| _mm512_add_ps(v[i], self.t[i]))
+        let (mul, add, sub) = (|a, b| _mm512_mul_ps(a, b), |a, b| _mm512_add_ps(a, b), |a, b| _mm512_sub_ps(a, b));
+        let p = [x, y, z];
+        let up = cross(&self.u, &p);
+        let c = [0, 1, 2].map(|i| add(up[i], self.d[i]));
+        let uc = cross(&self.u, &c);
+        [0, 1, 2].map(|i| add(p[i], mul(sub(add(mul(c[i], self.w), uc[i]), mul(self.u[i], self.dw)), self.s)))
     }
 
+    /// `v + s (w c + u × c)` with `c = u × v`.
     #[inline]
     #[target_feature(enable = "avx512f")]
     unsafe fn vector(&self, x: __m512, y: __m512, z: __m512) -> [__m512; 3] {
-        self.r.map(|row| {
-            _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(row[0], x), _mm512_mul_ps(row[1], y)), _mm512_mul_ps(row[2], z))
-        })
+        let (mul, add) = (|a, b| _mm512_mul_ps(a, b), |a, b| _mm512_add_ps(a, b));
+        let v = [x, y, z];
+        let c = cross(&self.u, &v);
+        let uc = cross(&self.u, &c);
+        [0, 1, 2].map(|i| add(v[i], mul(add(mul(c[i], self.w), uc[i]), self.s)))
     }
 }
 
-/// The running-sum blend and its conversion to a matrix (`dual_quat_avx2::blend8`), for sixteen
-/// vertices; `joints` and `weights` hold `16 * W` entries.
+/// The running-sum blend and its `s` (`dual_quat_avx2::blend8`), for sixteen vertices; `joints` and `weights` hold `16 * W` entries.
 #[inline]
 #[target_feature(enable = "avx512f")]
 unsafe fn blend16<const W: usize>(table: &[__m512; 8], joints: &[u16], weights: &[f32]) -> Motion16 {
@@ -118,7 +139,7 @@ unsafe fn blend16<const W: usize>(table: &[__m512; 8], joints: &[u16], weights: 
         let c = |c: usize| _mm512_permutexvar_ps(idx, table[c]);
         ([c(0), c(1), c(2), c(3)], [c(4), c(5), c(6), c(7)])
     };
-    let (mul, add, sub) = (|a, b| _mm512_mul_ps(a, b), |a, b| _mm512_add_ps(a, b), |a, b| _mm512_sub_ps(a, b));
+    let (mul, add) = (|a, b| _mm512_mul_ps(a, b), |a, b| _mm512_add_ps(a, b));
 
     let ([qx, qy, qz, qw], [ex, ey, ez, ew]) = quats(0);
     let w = column::<W>(&weight_rows, 0);
@@ -135,24 +156,8 @@ unsafe fn blend16<const W: usize>(table: &[__m512; 8], joints: &[u16], weights: 
         (rx, ry, rz, rw) = (add(rx, mul(qx, w)), add(ry, mul(qy, w)), add(rz, mul(qz, w)), add(rw, mul(qw, w)));
         (dx, dy, dz, dw) = (add(dx, mul(ex, w)), add(dy, mul(ey, w)), add(dz, mul(ez, w)), add(dw, mul(ew, w)));
     }
-    // rigid_motion, lane-wise.
     let s = _mm512_div_ps(_mm512_set1_ps(2.0), add(add(mul(rx, rx), mul(ry, ry)), add(mul(rz, rz), mul(rw, rw))));
-    let (xs, ys, zs) = (mul(rx, s), mul(ry, s), mul(rz, s));
-    let (xx, xy, xz) = (mul(rx, xs), mul(rx, ys), mul(rx, zs));
-    let (yy, yz, zz) = (mul(ry, ys), mul(ry, zs), mul(rz, zs));
-    let (wx, wy, wz) = (mul(rw, xs), mul(rw, ys), mul(rw, zs));
-    let one = _mm512_set1_ps(1.0);
-    let t = [
-        mul(add(sub(mul(dx, rw), mul(rx, dw)), sub(mul(ry, dz), mul(rz, dy))), s),
-        mul(add(sub(mul(dy, rw), mul(ry, dw)), sub(mul(rz, dx), mul(rx, dz))), s),
-        mul(add(sub(mul(dz, rw), mul(rz, dw)), sub(mul(rx, dy), mul(ry, dx))), s),
-    ];
-    let r = [
-        [sub(one, add(yy, zz)), sub(xy, wz), add(xz, wy)],
-        [add(xy, wz), sub(one, add(xx, zz)), sub(yz, wx)],
-        [sub(xz, wy), add(yz, wx), sub(one, add(xx, yy))],
-    ];
-    Motion16 { r, t }
+    Motion16 { u: [rx, ry, rz], w: rw, d: [dx, dy, dz], dw, s }
 }
 
 /// Lane indices of the two-source permutes that split rows of `W` (3 or 4) packed entries.
