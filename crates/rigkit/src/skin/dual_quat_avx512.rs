@@ -1,14 +1,15 @@
-//! Dual quaternion skinning of a rigid palette of at most 16 joints, sixteen vertices per
+//! Dual quaternion skinning of a rigid palette of at most 64 joints, sixteen vertices per
 //! AVX-512 register, for influence widths 3 and 4.
 //!
 //! Each lane does the operations of `dual_quat_avx2`'s eight-lane blend (itself those of the
 //! 4-lane blend in `dual_quat.rs`), in the same order and without fused multiply-adds, so the
 //! output has the bits of the baseline build. Twice the lanes per instruction is most of the
-//! gain; the rest is data movement: the palette is eight registers, one per quaternion component
-//! (lane `j` = joint `j`), so one `vpermps` puts a component of sixteen vertices' influences in
-//! lanes, and packed rows (triples of positions, joints and weights; quadruples of joints and
-//! weights) are split into lanes by two-source permutes (`vpermt2ps`), two or three per lane
-//! vector.
+//! gain; the rest is data movement: the palette is a table of registers per quaternion component
+//! (lane `j` of register `q` = joint `16 q + j`), so one `vpermps` (≤ 16 joints), one two-source
+//! `vpermt2ps` (≤ 32) or two and a blend (≤ 64) put a component of sixteen vertices' influences in
+//! lanes, with no per-vertex loads or transposes; and packed rows (triples of positions, joints
+//! and weights; quadruples of joints and weights) are split into lanes by two or three
+//! two-source permutes per lane vector.
 
 use std::arch::x86_64::*;
 
@@ -16,7 +17,10 @@ use super::deform::Block;
 use crate::math::DualQuat;
 
 /// Palettes up to this many joints fit the lane table.
-const MAX_JOINTS: usize = 16;
+const MAX_JOINTS: usize = 64;
+
+/// The palette by component (real x, y, z, w, dual x, y, z, w), sixteen joints per register.
+type Table = [[__m512; 4]; 8];
 
 /// Whether [`rigid_block`] takes this block: the CPU has AVX-512F, the width is 3 or 4, the
 /// palette fits the table and the block has sixteen vertices or more.
@@ -32,21 +36,24 @@ pub(super) fn fits(dq: &[DualQuat], b: &Block<'_>) -> bool {
 ///
 /// # Safety
 /// [`fits`] must hold for the block. Joint indices below `dq.len()` (checked by `deform`; a
-/// larger one would read another joint's lane, never memory).
+/// larger one would read another joint's lane or a zero, never memory).
 #[target_feature(enable = "avx512f")]
 pub(super) unsafe fn rigid_block(dq: &[DualQuat], b: Block<'_>) {
     let table = palette_table(dq);
-    if b.width == 3 {
-        rigid_lanes::<3>(&table, b)
-    } else {
-        rigid_lanes::<4>(&table, b)
+    match (b.width == 3, dq.len().div_ceil(16)) {
+        (true, 1) => rigid_lanes::<3, 1>(&table, b),
+        (true, 2) => rigid_lanes::<3, 2>(&table, b),
+        (true, _) => rigid_lanes::<3, 4>(&table, b),
+        (false, 1) => rigid_lanes::<4, 1>(&table, b),
+        (false, 2) => rigid_lanes::<4, 2>(&table, b),
+        (false, _) => rigid_lanes::<4, 4>(&table, b),
     }
 }
 
-/// [`rigid_block`] for influence width `W`.
+/// [`rigid_block`] for influence width `W`, with the first `Q` registers of each component's table.
 #[inline]
 #[target_feature(enable = "avx512f")]
-unsafe fn rigid_lanes<const W: usize>(table: &[__m512; 8], b: Block<'_>) {
+unsafe fn rigid_lanes<const W: usize, const Q: usize>(table: &Table, b: Block<'_>) {
     let n = b.positions.len();
     let (ps, out) = (b.positions.as_ptr() as *const f32, b.out_positions.as_mut_ptr() as *mut f32);
     let (ns, out_n) = (b.normals.as_ptr() as *const f32, b.out_normals.as_mut_ptr() as *mut f32);
@@ -54,7 +61,7 @@ unsafe fn rigid_lanes<const W: usize>(table: &[__m512; 8], b: Block<'_>) {
     // As in `block`: a count that is not a multiple of sixteen ends with the last sixteen vertices.
     let last = (n % 16 != 0).then_some(n - 16);
     for v in (0..n / 16).map(|g| 16 * g).chain(last) {
-        let m = blend16::<W>(table, &b.joints[v * W..(v + 16) * W], &b.weights[v * W..(v + 16) * W]);
+        let m = blend16::<W, Q>(table, &b.joints[v * W..(v + 16) * W], &b.weights[v * W..(v + 16) * W]);
         // SAFETY: `v + 16 <= n`, and every buffer holds `n` vertices of three floats.
         let [px, py, pz] = load_xyz(ps.add(3 * v));
         store_xyz(out.add(3 * v), m.point(px, py, pz));
@@ -65,17 +72,30 @@ unsafe fn rigid_lanes<const W: usize>(table: &[__m512; 8], b: Block<'_>) {
     }
 }
 
-/// The palette as eight registers, one per component (real x, y, z, w, dual x, y, z, w).
+/// The palette's [`Table`] (joints beyond it are zeros).
 #[inline]
 #[target_feature(enable = "avx512f")]
-unsafe fn palette_table(dq: &[DualQuat]) -> [__m512; 8] {
+unsafe fn palette_table(dq: &[DualQuat]) -> Table {
     let mut table = [[0.0f32; MAX_JOINTS]; 8];
     for (j, q) in dq.iter().take(MAX_JOINTS).enumerate() {
         for (c, v) in q.real.to_array().into_iter().chain(q.dual.to_array()).enumerate() {
             table[c][j] = v;
         }
     }
-    table.map(|c| _mm512_loadu_ps(c.as_ptr()))
+    table.map(|c| std::array::from_fn(|q| _mm512_loadu_ps(c[16 * q..].as_ptr())))
+}
+
+/// One component of the joints `idx` (in lanes) from its table registers; `high`: the lanes
+/// whose joint is 32 or more (used when `Q` is 4).
+#[inline(always)]
+unsafe fn lookup<const Q: usize>(t: &[__m512; 4], idx: __m512i, high: __mmask16) -> __m512 {
+    match Q {
+        1 => _mm512_permutexvar_ps(idx, t[0]),
+        2 => _mm512_permutex2var_ps(t[0], idx, t[1]),
+        _ => {
+            _mm512_mask_blend_ps(high, _mm512_permutex2var_ps(t[0], idx, t[1]), _mm512_permutex2var_ps(t[2], idx, t[3]))
+        }
+    }
 }
 
 /// Sixteen blended dual quaternions `r + ε d` (`r = (u, w)`, `d = (d, dw)`), one per lane, and
@@ -127,7 +147,7 @@ impl Motion16 {
 /// The running-sum blend and its `s` (`dual_quat_avx2::blend8`), for sixteen vertices; `joints` and `weights` hold `16 * W` entries.
 #[inline]
 #[target_feature(enable = "avx512f")]
-unsafe fn blend16<const W: usize>(table: &[__m512; 8], joints: &[u16], weights: &[f32]) -> Motion16 {
+unsafe fn blend16<const W: usize, const Q: usize>(table: &Table, joints: &[u16], weights: &[f32]) -> Motion16 {
     // Packed rows in `W` registers (joints widened to 32 bits), then influence `k` in lanes.
     let joint_rows: [__m512; W] = std::array::from_fn(|i| {
         let j = _mm256_loadu_si256(joints[16 * i..][..16].as_ptr() as *const __m256i);
@@ -136,7 +156,8 @@ unsafe fn blend16<const W: usize>(table: &[__m512; 8], joints: &[u16], weights: 
     let weight_rows: [__m512; W] = std::array::from_fn(|i| _mm512_loadu_ps(weights[16 * i..][..16].as_ptr()));
     let quats = |k: usize| {
         let idx = _mm512_castps_si512(column::<W>(&joint_rows, k));
-        let c = |c: usize| _mm512_permutexvar_ps(idx, table[c]);
+        let high = if Q == 4 { _mm512_test_epi32_mask(idx, _mm512_set1_epi32(32)) } else { 0 };
+        let c = |c: usize| lookup::<Q>(&table[c], idx, high);
         ([c(0), c(1), c(2), c(3)], [c(4), c(5), c(6), c(7)])
     };
     let (mul, add) = (|a, b| _mm512_mul_ps(a, b), |a, b| _mm512_add_ps(a, b));
@@ -271,14 +292,15 @@ mod tests {
     }
 
     proptest! {
-        /// Whatever the palette size (the 8- and 16-joint tables and beyond), width, block length
+        /// Whatever the palette size (the AVX2 8-joint table, the 16-, 32- and 64-joint tables here,
+        /// and beyond), width, block length
         /// (sixteen-vertex groups and the overlapping last one) and weights (zero, negative: a
         /// block is skinned as given), and with pairs of rotations near ±180° about one axis
         /// (antipodal quaternions, so the hemisphere rule flips signs), the wide paths give the
         /// baseline build's bits.
         #[test]
         fn wide_blocks_give_the_bits_of_the_baseline_build(
-            joints in 1usize..=20, width in 1usize..=8, n in 1usize..=70, seed in any::<u64>(),
+            joints in prop_oneof![1usize..=20, 21usize..=70], width in 1usize..=8, n in 1usize..=70, seed in any::<u64>(),
         ) {
             if !(std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")) {
                 return Ok(());
