@@ -1,35 +1,21 @@
 //! Dual quaternion skinning of a rigid palette of at most 64 joints, sixteen vertices per
-//! AVX-512 register, for influence widths 3 and 4.
+//! AVX-512 register, for influence widths 3 and 4 (the lane machinery: `lanes_avx512`).
 //!
 //! Each lane does the operations of `dual_quat_avx2`'s eight-lane blend (itself those of the
 //! 4-lane blend in `dual_quat.rs`), in the same order and without fused multiply-adds, so the
 //! output has the bits of the baseline build. Twice the lanes per instruction is most of the
-//! gain; the rest is data movement: the palette is a table of registers per quaternion component
-//! (lane `j` of register `q` = joint `16 q + j`), so one `vpermps` (≤ 16 joints), one two-source
-//! `vpermt2ps` (≤ 32) or two and a blend (≤ 64) put a component of sixteen vertices' influences in
-//! lanes, with no per-vertex loads or transposes; and packed rows (triples of positions, joints
-//! and weights; quadruples of joints and weights) are split into lanes by two or three
-//! two-source permutes per lane vector.
+//! gain over AVX2, the rest is the register table instead of per-vertex loads and transposes.
 
 use std::arch::x86_64::*;
 
 use super::deform::Block;
+use super::lanes_avx512::{fits as lanes_fit, load_xyz, lookup, quarters, store_xyz, table, Influences16, Table};
 use crate::math::DualQuat;
 
-/// Palettes up to this many joints fit the lane table.
-const MAX_JOINTS: usize = 64;
-
-/// The palette by component (real x, y, z, w, dual x, y, z, w), sixteen joints per register.
-type Table = [[__m512; 4]; 8];
-
-/// Whether [`rigid_block`] takes this block: the CPU has AVX-512F, the width is 3 or 4, the
-/// palette fits the table and the block has sixteen vertices or more.
+/// Whether [`rigid_block`] takes this block (`lanes_avx512::fits`).
 #[inline(always)]
 pub(super) fn fits(dq: &[DualQuat], b: &Block<'_>) -> bool {
-    (b.width == 3 || b.width == 4)
-        && dq.len() <= MAX_JOINTS
-        && b.positions.len() >= 16
-        && std::is_x86_feature_detected!("avx512f")
+    lanes_fit(dq.len(), b)
 }
 
 /// Skins one block with a rigid dual quaternion palette.
@@ -39,21 +25,25 @@ pub(super) fn fits(dq: &[DualQuat], b: &Block<'_>) -> bool {
 /// larger one would read another joint's lane or a zero, never memory).
 #[target_feature(enable = "avx512f")]
 pub(super) unsafe fn rigid_block(dq: &[DualQuat], b: Block<'_>) {
-    let table = palette_table(dq);
-    match (b.width == 3, dq.len().div_ceil(16)) {
-        (true, 1) => rigid_lanes::<3, 1>(&table, b),
-        (true, 2) => rigid_lanes::<3, 2>(&table, b),
-        (true, _) => rigid_lanes::<3, 4>(&table, b),
-        (false, 1) => rigid_lanes::<4, 1>(&table, b),
-        (false, 2) => rigid_lanes::<4, 2>(&table, b),
-        (false, _) => rigid_lanes::<4, 4>(&table, b),
+    // Components real x, y, z, w, dual x, y, z, w.
+    let t = table::<8>(dq.len(), |j| {
+        let (r, d) = (dq[j].real, dq[j].dual);
+        [r.x, r.y, r.z, r.w, d.x, d.y, d.z, d.w]
+    });
+    match (b.width == 3, quarters(dq.len())) {
+        (true, 1) => rigid_lanes::<3, 1>(&t, b),
+        (true, 2) => rigid_lanes::<3, 2>(&t, b),
+        (true, _) => rigid_lanes::<3, 4>(&t, b),
+        (false, 1) => rigid_lanes::<4, 1>(&t, b),
+        (false, 2) => rigid_lanes::<4, 2>(&t, b),
+        (false, _) => rigid_lanes::<4, 4>(&t, b),
     }
 }
 
 /// [`rigid_block`] for influence width `W`, with the first `Q` registers of each component's table.
 #[inline]
 #[target_feature(enable = "avx512f")]
-unsafe fn rigid_lanes<const W: usize, const Q: usize>(table: &Table, b: Block<'_>) {
+unsafe fn rigid_lanes<const W: usize, const Q: usize>(table: &Table<8>, b: Block<'_>) {
     let n = b.positions.len();
     let (ps, out) = (b.positions.as_ptr() as *const f32, b.out_positions.as_mut_ptr() as *mut f32);
     let (ns, out_n) = (b.normals.as_ptr() as *const f32, b.out_normals.as_mut_ptr() as *mut f32);
@@ -68,32 +58,6 @@ unsafe fn rigid_lanes<const W: usize, const Q: usize>(table: &Table, b: Block<'_
         if normals {
             let [nx, ny, nz] = load_xyz(ns.add(3 * v));
             store_xyz(out_n.add(3 * v), m.vector(nx, ny, nz));
-        }
-    }
-}
-
-/// The palette's [`Table`] (joints beyond it are zeros).
-#[inline]
-#[target_feature(enable = "avx512f")]
-unsafe fn palette_table(dq: &[DualQuat]) -> Table {
-    let mut table = [[0.0f32; MAX_JOINTS]; 8];
-    for (j, q) in dq.iter().take(MAX_JOINTS).enumerate() {
-        for (c, v) in q.real.to_array().into_iter().chain(q.dual.to_array()).enumerate() {
-            table[c][j] = v;
-        }
-    }
-    table.map(|c| std::array::from_fn(|q| _mm512_loadu_ps(c[16 * q..].as_ptr())))
-}
-
-/// One component of the joints `idx` (in lanes) from its table registers; `high`: the lanes
-/// whose joint is 32 or more (used when `Q` is 4).
-#[inline(always)]
-unsafe fn lookup<const Q: usize>(t: &[__m512; 4], idx: __m512i, high: __mmask16) -> __m512 {
-    match Q {
-        1 => _mm512_permutexvar_ps(idx, t[0]),
-        2 => _mm512_permutex2var_ps(t[0], idx, t[1]),
-        _ => {
-            _mm512_mask_blend_ps(high, _mm512_permutex2var_ps(t[0], idx, t[1]), _mm512_permutex2var_ps(t[2], idx, t[3]))
         }
     }
 }
@@ -144,115 +108,35 @@ impl Motion16 {
     }
 }
 
-/// The running-sum blend and its `s` (`dual_quat_avx2::blend8`), for sixteen vertices; `joints` and `weights` hold `16 * W` entries.
+/// The running-sum blend and its `s` (`dual_quat_avx2::blend8`), for sixteen vertices; `joints`
+/// and `weights` hold `16 * W` entries.
 #[inline]
 #[target_feature(enable = "avx512f")]
-unsafe fn blend16<const W: usize, const Q: usize>(table: &Table, joints: &[u16], weights: &[f32]) -> Motion16 {
-    // Packed rows in `W` registers (joints widened to 32 bits), then influence `k` in lanes.
-    let joint_rows: [__m512; W] = std::array::from_fn(|i| {
-        let j = _mm256_loadu_si256(joints[16 * i..][..16].as_ptr() as *const __m256i);
-        _mm512_castsi512_ps(_mm512_cvtepu16_epi32(j))
-    });
-    let weight_rows: [__m512; W] = std::array::from_fn(|i| _mm512_loadu_ps(weights[16 * i..][..16].as_ptr()));
+unsafe fn blend16<const W: usize, const Q: usize>(table: &Table<8>, joints: &[u16], weights: &[f32]) -> Motion16 {
+    let inf = Influences16::<W>::load(joints, weights);
     let quats = |k: usize| {
-        let idx = _mm512_castps_si512(column::<W>(&joint_rows, k));
-        let high = if Q == 4 { _mm512_test_epi32_mask(idx, _mm512_set1_epi32(32)) } else { 0 };
+        let (idx, high, w) = inf.get::<Q>(k);
         let c = |c: usize| lookup::<Q>(&table[c], idx, high);
-        ([c(0), c(1), c(2), c(3)], [c(4), c(5), c(6), c(7)])
+        ([c(0), c(1), c(2), c(3)], [c(4), c(5), c(6), c(7)], w)
     };
     let (mul, add) = (|a, b| _mm512_mul_ps(a, b), |a, b| _mm512_add_ps(a, b));
 
-    let ([qx, qy, qz, qw], [ex, ey, ez, ew]) = quats(0);
-    let w = column::<W>(&weight_rows, 0);
+    let ([qx, qy, qz, qw], [ex, ey, ez, ew], w) = quats(0);
     let [mut rx, mut ry, mut rz, mut rw] = [mul(qx, w), mul(qy, w), mul(qz, w), mul(qw, w)];
     let [mut dx, mut dy, mut dz, mut dw] = [mul(ex, w), mul(ey, w), mul(ez, w), mul(ew, w)];
     let sign = _mm512_set1_epi32(i32::MIN);
     for k in 1..W {
-        let ([qx, qy, qz, qw], [ex, ey, ez, ew]) = quats(k);
+        let ([qx, qy, qz, qw], [ex, ey, ez, ew], wk) = quats(k);
         let dot = add(add(mul(rx, qx), mul(ry, qy)), add(mul(rz, qz), mul(rw, qw)));
         // copysign(weight, dot), as glam's Vec4::copysign: the sign bit of `dot`, the rest of the
         // weight (0xCA: bitwise `sign ? dot : weight`).
-        let wk = _mm512_castps_si512(column::<W>(&weight_rows, k));
-        let w = _mm512_castsi512_ps(_mm512_ternarylogic_epi32::<0xCA>(sign, _mm512_castps_si512(dot), wk));
+        let (dot, wk) = (_mm512_castps_si512(dot), _mm512_castps_si512(wk));
+        let w = _mm512_castsi512_ps(_mm512_ternarylogic_epi32::<0xCA>(sign, dot, wk));
         (rx, ry, rz, rw) = (add(rx, mul(qx, w)), add(ry, mul(qy, w)), add(rz, mul(qz, w)), add(rw, mul(qw, w)));
         (dx, dy, dz, dw) = (add(dx, mul(ex, w)), add(dy, mul(ey, w)), add(dz, mul(ez, w)), add(dw, mul(ew, w)));
     }
     let s = _mm512_div_ps(_mm512_set1_ps(2.0), add(add(mul(rx, rx), mul(ry, ry)), add(mul(rz, rz), mul(rw, rw))));
     Motion16 { u: [rx, ry, rz], w: rw, d: [dx, dy, dz], dw, s }
-}
-
-/// Lane indices of the two-source permutes that split rows of `W` (3 or 4) packed entries.
-/// Entry `k` of vertex `l` is slot `W l + k` of the `16 W` slots in `W` registers.
-/// Width 3: the first permute takes slots 0–31 from registers 0 and 1 (index `slot`), the second
-/// keeps those (index `l`) and takes slots 32–47 from register 2 (index `16 + slot - 32`).
-/// Width 4: lanes 0–7 come from registers 0 and 1, lanes 8–15 from 2 and 3, both with index
-/// `slot mod 32`; a blend joins them.
-const fn split_indices(w: usize, k: usize) -> [[i32; 16]; 2] {
-    let mut idx = [[0; 16]; 2];
-    let mut l = 0;
-    while l < 16 {
-        let slot = w * l + k;
-        idx[0][l] = (slot % 32) as i32;
-        idx[1][l] = if slot < 32 { l as i32 } else { (slot - 16) as i32 };
-        l += 1;
-    }
-    idx
-}
-
-const SPLIT3: [[[i32; 16]; 2]; 3] = [split_indices(3, 0), split_indices(3, 1), split_indices(3, 2)];
-const SPLIT4: [[[i32; 16]; 2]; 4] =
-    [split_indices(4, 0), split_indices(4, 1), split_indices(4, 2), split_indices(4, 3)];
-
-/// Entry `k` of sixteen packed rows of `W` entries held in `W` registers, in lanes.
-#[inline(always)]
-unsafe fn column<const W: usize>(rows: &[__m512; W], k: usize) -> __m512 {
-    let load = |i: &[i32; 16]| _mm512_loadu_epi32(i.as_ptr());
-    if W == 3 {
-        let [first, second] = &SPLIT3[k];
-        let t = _mm512_permutex2var_ps(rows[0], load(first), rows[1]);
-        _mm512_permutex2var_ps(t, load(second), rows[2])
-    } else {
-        let idx = load(&SPLIT4[k][0]);
-        let lo = _mm512_permutex2var_ps(rows[0], idx, rows[1]);
-        let hi = _mm512_permutex2var_ps(rows[2], idx, rows[3]);
-        _mm512_mask_blend_ps(0xFF00, lo, hi)
-    }
-}
-
-/// Lane indices that pack x, y, z in lanes into three registers of packed points: float `s` of
-/// the output is coordinate `s mod 3` of vertex `s / 3`. The first permute takes x (index `l`) or
-/// y (`16 + l`), the second keeps that (index `i`) or takes z (`16 + l`).
-const fn pack_indices(m: usize) -> [[i32; 16]; 2] {
-    let mut idx = [[0; 16]; 2];
-    let mut i = 0;
-    while i < 16 {
-        let s = 16 * m + i;
-        let (l, c) = ((s / 3) as i32, s % 3);
-        idx[0][i] = if c == 1 { 16 + l } else { l };
-        idx[1][i] = if c == 2 { 16 + l } else { i as i32 };
-        i += 1;
-    }
-    idx
-}
-
-const PACK3: [[[i32; 16]; 2]; 3] = [pack_indices(0), pack_indices(1), pack_indices(2)];
-
-/// Loads sixteen packed points as x, y, z in lanes.
-#[inline]
-#[target_feature(enable = "avx512f")]
-unsafe fn load_xyz(p: *const f32) -> [__m512; 3] {
-    let rows = [_mm512_loadu_ps(p), _mm512_loadu_ps(p.add(16)), _mm512_loadu_ps(p.add(32))];
-    [0, 1, 2].map(|k| column::<3>(&rows, k))
-}
-
-/// Stores x, y, z in lanes as sixteen packed points (the inverse of [`load_xyz`]).
-#[inline]
-#[target_feature(enable = "avx512f")]
-unsafe fn store_xyz(p: *mut f32, [x, y, z]: [__m512; 3]) {
-    for (m, [first, second]) in PACK3.iter().enumerate() {
-        let t = _mm512_permutex2var_ps(x, _mm512_loadu_epi32(first.as_ptr()), y);
-        _mm512_storeu_ps(p.add(16 * m), _mm512_permutex2var_ps(t, _mm512_loadu_epi32(second.as_ptr()), z));
-    }
 }
 
 #[cfg(test)]

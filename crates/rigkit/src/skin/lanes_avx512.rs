@@ -1,0 +1,167 @@
+//! What the AVX-512 skinning kernels (`dual_quat_avx512`, `linear_avx512`) share: sixteen
+//! vertices per register, a palette held as a register table per component, packed rows split
+//! into lanes and packed back.
+//!
+//! The table has sixteen joints per register (lane `j` of register `q` = joint `16 q + j`), so one
+//! `vpermps` (≤ 16 joints), one two-source `vpermt2ps` (≤ 32) or two and a blend (≤ 64) put a
+//! component of sixteen vertices' influences in lanes, with no per-vertex loads or transposes.
+//! Packed triples (positions, joints, weights of width 3) and quadruples (joints and weights of
+//! width 4) are split by two or three two-source permutes per lane vector.
+
+use std::arch::x86_64::*;
+
+use super::deform::Block;
+
+/// Palettes up to this many joints fit a table.
+pub(super) const MAX_JOINTS: usize = 64;
+
+/// A palette by component (`C` of them), sixteen joints per register.
+pub(super) type Table<const C: usize> = [[__m512; 4]; C];
+
+/// Whether the AVX-512 kernels take this block: the CPU has AVX-512F, the width is 3 or 4, the
+/// palette fits a table and the block has sixteen vertices or more.
+#[inline(always)]
+pub(super) fn fits(palette_len: usize, b: &Block<'_>) -> bool {
+    (b.width == 3 || b.width == 4)
+        && palette_len <= MAX_JOINTS
+        && b.positions.len() >= 16
+        && std::is_x86_feature_detected!("avx512f")
+}
+
+/// The table of `len` joints whose `C` components `entry(j)` gives (joints beyond are zeros).
+#[inline]
+#[target_feature(enable = "avx512f")]
+pub(super) unsafe fn table<const C: usize>(len: usize, entry: impl Fn(usize) -> [f32; C]) -> Table<C> {
+    let mut table = [[0.0f32; MAX_JOINTS]; C];
+    for j in 0..len.min(MAX_JOINTS) {
+        for (c, v) in entry(j).into_iter().enumerate() {
+            table[c][j] = v;
+        }
+    }
+    table.map(|c| std::array::from_fn(|q| _mm512_loadu_ps(c[16 * q..].as_ptr())))
+}
+
+/// How many table registers per component a palette of `len` joints needs: 1, 2 or 4.
+pub(super) fn quarters(len: usize) -> usize {
+    match len.div_ceil(16) {
+        0 | 1 => 1,
+        2 => 2,
+        _ => 4,
+    }
+}
+
+/// Sixteen vertices' influences: `W` packed rows of joints (widened to 32 bits) and of weights.
+pub(super) struct Influences16<const W: usize> {
+    joints: [__m512; W],
+    weights: [__m512; W],
+}
+
+impl<const W: usize> Influences16<W> {
+    /// `joints` and `weights` hold `16 * W` entries.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn load(joints: &[u16], weights: &[f32]) -> Self {
+        let joints = std::array::from_fn(|i| {
+            let j = _mm256_loadu_si256(joints[16 * i..][..16].as_ptr() as *const __m256i);
+            _mm512_castsi512_ps(_mm512_cvtepu16_epi32(j))
+        });
+        let weights = std::array::from_fn(|i| _mm512_loadu_ps(weights[16 * i..][..16].as_ptr()));
+        Influences16 { joints, weights }
+    }
+
+    /// Influence `k`: the joint indices in lanes, the lanes whose joint is 32 or more, the weights.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn get<const Q: usize>(&self, k: usize) -> (__m512i, __mmask16, __m512) {
+        let idx = _mm512_castps_si512(column::<W>(&self.joints, k));
+        let high = if Q == 4 { _mm512_test_epi32_mask(idx, _mm512_set1_epi32(32)) } else { 0 };
+        (idx, high, column::<W>(&self.weights, k))
+    }
+}
+
+/// One component of the joints `idx` (in lanes) from its table registers; `high`: the lanes
+/// whose joint is 32 or more (used when `Q` is 4).
+#[inline(always)]
+pub(super) unsafe fn lookup<const Q: usize>(t: &[__m512; 4], idx: __m512i, high: __mmask16) -> __m512 {
+    match Q {
+        1 => _mm512_permutexvar_ps(idx, t[0]),
+        2 => _mm512_permutex2var_ps(t[0], idx, t[1]),
+        _ => {
+            _mm512_mask_blend_ps(high, _mm512_permutex2var_ps(t[0], idx, t[1]), _mm512_permutex2var_ps(t[2], idx, t[3]))
+        }
+    }
+}
+
+/// Lane indices of the two-source permutes that split rows of `W` (3 or 4) packed entries.
+/// Entry `k` of vertex `l` is slot `W l + k` of the `16 W` slots in `W` registers.
+/// Width 3: the first permute takes slots 0–31 from registers 0 and 1 (index `slot`), the second
+/// keeps those (index `l`) and takes slots 32–47 from register 2 (index `16 + slot - 32`).
+/// Width 4: lanes 0–7 come from registers 0 and 1, lanes 8–15 from 2 and 3, both with index
+/// `slot mod 32`; a blend joins them.
+const fn split_indices(w: usize, k: usize) -> [[i32; 16]; 2] {
+    let mut idx = [[0; 16]; 2];
+    let mut l = 0;
+    while l < 16 {
+        let slot = w * l + k;
+        idx[0][l] = (slot % 32) as i32;
+        idx[1][l] = if slot < 32 { l as i32 } else { (slot - 16) as i32 };
+        l += 1;
+    }
+    idx
+}
+
+const SPLIT3: [[[i32; 16]; 2]; 3] = [split_indices(3, 0), split_indices(3, 1), split_indices(3, 2)];
+const SPLIT4: [[[i32; 16]; 2]; 4] =
+    [split_indices(4, 0), split_indices(4, 1), split_indices(4, 2), split_indices(4, 3)];
+
+/// Entry `k` of sixteen packed rows of `W` entries held in `W` registers, in lanes.
+#[inline(always)]
+unsafe fn column<const W: usize>(rows: &[__m512; W], k: usize) -> __m512 {
+    let load = |i: &[i32; 16]| _mm512_loadu_epi32(i.as_ptr());
+    if W == 3 {
+        let [first, second] = &SPLIT3[k];
+        let t = _mm512_permutex2var_ps(rows[0], load(first), rows[1]);
+        _mm512_permutex2var_ps(t, load(second), rows[2])
+    } else {
+        let idx = load(&SPLIT4[k][0]);
+        let lo = _mm512_permutex2var_ps(rows[0], idx, rows[1]);
+        let hi = _mm512_permutex2var_ps(rows[2], idx, rows[3]);
+        _mm512_mask_blend_ps(0xFF00, lo, hi)
+    }
+}
+
+/// Lane indices that pack x, y, z in lanes into three registers of packed points: float `s` of
+/// the output is coordinate `s mod 3` of vertex `s / 3`. The first permute takes x (index `l`) or
+/// y (`16 + l`), the second keeps that (index `i`) or takes z (`16 + l`).
+const fn pack_indices(m: usize) -> [[i32; 16]; 2] {
+    let mut idx = [[0; 16]; 2];
+    let mut i = 0;
+    while i < 16 {
+        let s = 16 * m + i;
+        let (l, c) = ((s / 3) as i32, s % 3);
+        idx[0][i] = if c == 1 { 16 + l } else { l };
+        idx[1][i] = if c == 2 { 16 + l } else { i as i32 };
+        i += 1;
+    }
+    idx
+}
+
+const PACK3: [[[i32; 16]; 2]; 3] = [pack_indices(0), pack_indices(1), pack_indices(2)];
+
+/// Loads sixteen packed points as x, y, z in lanes.
+#[inline]
+#[target_feature(enable = "avx512f")]
+pub(super) unsafe fn load_xyz(p: *const f32) -> [__m512; 3] {
+    let rows = [_mm512_loadu_ps(p), _mm512_loadu_ps(p.add(16)), _mm512_loadu_ps(p.add(32))];
+    [0, 1, 2].map(|k| column::<3>(&rows, k))
+}
+
+/// Stores x, y, z in lanes as sixteen packed points (the inverse of [`load_xyz`]).
+#[inline]
+#[target_feature(enable = "avx512f")]
+pub(super) unsafe fn store_xyz(p: *mut f32, [x, y, z]: [__m512; 3]) {
+    for (m, [first, second]) in PACK3.iter().enumerate() {
+        let t = _mm512_permutex2var_ps(x, _mm512_loadu_epi32(first.as_ptr()), y);
+        _mm512_storeu_ps(p.add(16 * m), _mm512_permutex2var_ps(t, _mm512_loadu_epi32(second.as_ptr()), z));
+    }
+}
