@@ -165,3 +165,95 @@ pub(super) unsafe fn store_xyz(p: *mut f32, [x, y, z]: [__m512; 3]) {
         _mm512_storeu_ps(p.add(16 * m), _mm512_permutex2var_ps(t, _mm512_loadu_epi32(second.as_ptr()), z));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use glam::{Affine3A, Quat, Vec3};
+    use proptest::prelude::*;
+
+    use super::super::deform::{block, Block, Kernel};
+    use super::super::dual_quat::DqPalette;
+    use super::super::linear::Linear;
+
+    /// Output bits of a block, by the dispatched AVX-512/AVX2 path or the baseline `block`.
+    fn bits<K: Kernel>(k: &K, width: usize, js: &[u16], ws: &[f32], ps: &[Vec3], ns: &[Vec3], fast: bool) -> Vec<u32> {
+        let (mut p, mut q) = (vec![Vec3::ZERO; ps.len()], vec![Vec3::ZERO; ns.len()]);
+        let b = Block {
+            width,
+            joints: js,
+            weights: ws,
+            positions: ps,
+            out_positions: &mut p,
+            normals: ns,
+            out_normals: &mut q,
+        };
+        if fast {
+            // SAFETY: the caller checked AVX2 and FMA; `deform` dispatches these widths so.
+            unsafe {
+                match width {
+                    3 => k.block_avx2::<3>(b),
+                    4 => k.block_avx2::<4>(b),
+                    8 => k.block_avx2::<8>(b),
+                    _ => k.block_avx2::<0>(b),
+                }
+            }
+        } else {
+            block::<K, 0>(k, b)
+        }
+        p.iter().chain(&q).flat_map(|v| v.to_array().map(f32::to_bits)).collect()
+    }
+
+    proptest! {
+        /// Whatever the palette size (the AVX2 8-joint table, the 16-, 32- and 64-joint tables
+        /// here, and beyond), width, block length (sixteen-vertex groups and the overlapping last
+        /// one) and weights (zero, negative: a block is skinned as given), and with pairs of
+        /// rotations near ±180° about one axis (antipodal quaternions, so DQS's hemisphere rule
+        /// flips signs), DQS and LBS by the dispatched AVX-512/AVX2 paths give the baseline
+        /// build's bits.
+        #[test]
+        fn avx512_blocks_give_the_bits_of_the_baseline_build(
+            joints in prop_oneof![1usize..=20, 21usize..=70], width in 1usize..=8, n in 1usize..=70, seed in any::<u64>(),
+        ) {
+            if !(std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")) {
+                return Ok(());
+            }
+            let mut state = seed | 1;
+            let mut unit = move || {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                (state >> 40) as f32 / (1u64 << 24) as f32
+            };
+            let vec3 = |u: &mut dyn FnMut() -> f32| Vec3::new(u() * 2.0 - 1.0, u() * 2.0 - 1.0, u() * 2.0 - 1.0);
+            let palette: Vec<Affine3A> = (0..joints)
+                .map(|_| {
+                    let axis = vec3(&mut unit).normalize_or(Vec3::Z);
+                    let angle = std::f32::consts::PI - 0.3 * unit();
+                    let sign = if unit() < 0.5 { 1.0 } else { -1.0 };
+                    let rotation = if unit() < 0.5 { Quat::from_axis_angle(axis, sign * angle) } else { Quat::from_axis_angle(axis, 6.0 * unit()) };
+                    Affine3A::from_rotation_translation(rotation, vec3(&mut unit))
+                })
+                .collect();
+            let js: Vec<u16> = (0..n * width).map(|_| ((unit() * joints as f32) as usize).min(joints - 1) as u16).collect();
+            let mut ws: Vec<f32> = (0..n * width)
+                .map(|_| match (unit() * 4.0) as u32 { 0 => 0.0, 1 => -unit(), _ => unit() + 0.01 })
+                .collect();
+            for w in ws.chunks_exact_mut(width) {
+                if w.iter().all(|&x| x == 0.0) {
+                    w[width - 1] = 0.5;
+                }
+            }
+            let ps: Vec<Vec3> = (0..n).map(|_| vec3(&mut unit) * 3.0).collect();
+            let ns: Vec<Vec3> = (0..n).map(|_| vec3(&mut unit).normalize_or(Vec3::Y)).collect();
+            let dq = DqPalette::new(&palette);
+            prop_assert!(dq.is_rigid());
+            let (dqs, lbs) = (dq.rigid(), Linear { palette: &palette });
+            for normals in [&ns[..], &[]] {
+                let base = bits(&dqs, width, &js, &ws, &ps, normals, false);
+                prop_assert!(bits(&dqs, width, &js, &ws, &ps, normals, true) == base, "dqs");
+                let base = bits(&lbs, width, &js, &ws, &ps, normals, false);
+                prop_assert!(bits(&lbs, width, &js, &ws, &ps, normals, true) == base, "lbs");
+            }
+        }
+    }
+}

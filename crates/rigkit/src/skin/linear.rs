@@ -31,10 +31,16 @@ impl Kernel for Linear<'_> {
         Affine3A { matrix3: Mat3A::from_cols(x, y, z), translation: t }
     }
 
-    /// Two 256-bit multiply-adds per influence (`linear_avx2`), with the bits of this blend.
+    /// Sixteen vertices per register (`linear_avx512`) when the CPU has AVX-512F and the block
+    /// fits it, else two 256-bit multiply-adds per influence (`linear_avx2`); both with the bits
+    /// of this blend.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     unsafe fn block_avx2<const W: usize>(&self, b: Block<'_>) {
+        if super::lanes_avx512::fits(self.palette.len(), &b) {
+            // SAFETY: `fits` checked the CPU and the block.
+            return super::linear_avx512::block(self.palette, b);
+        }
         super::linear_avx2::block::<W>(self.palette, b)
     }
 

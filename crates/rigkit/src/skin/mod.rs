@@ -14,6 +14,8 @@ mod lanes_avx512;
 mod linear;
 #[cfg(target_arch = "x86_64")]
 mod linear_avx2;
+#[cfg(target_arch = "x86_64")]
+mod linear_avx512;
 mod palette;
 mod rigid;
 
