@@ -9,13 +9,16 @@
 use std::arch::x86_64::*;
 
 use super::deform::Block;
-use super::lanes_avx512::{fits as lanes_fit, load_xyz, lookup, quarters, store_xyz, table, Influences16, Table};
+use super::lanes_avx512::{
+    fits as lanes_fit, load_xyz, lookup, quarters, store_xyz, table, Influences16, Table, MAX_JOINTS,
+};
 use crate::math::DualQuat;
 
-/// Whether [`rigid_block`] takes this block (`lanes_avx512::fits`).
+/// Whether [`rigid_block`] takes this block (`lanes_avx512::fits`; up to 64 joints, where the
+/// two-permute lookups still beat the AVX2 kernel's per-vertex loads and transposes).
 #[inline(always)]
 pub(super) fn fits(dq: &[DualQuat], b: &Block<'_>) -> bool {
-    lanes_fit(dq.len(), b)
+    lanes_fit(dq.len(), MAX_JOINTS, b)
 }
 
 /// Skins one block with a rigid dual quaternion palette.

@@ -18,12 +18,13 @@ pub(super) const MAX_JOINTS: usize = 64;
 /// A palette by component (`C` of them), sixteen joints per register.
 pub(super) type Table<const C: usize> = [[__m512; 4]; C];
 
-/// Whether the AVX-512 kernels take this block: the CPU has AVX-512F, the width is 3 or 4, the
-/// palette fits a table and the block has sixteen vertices or more.
+/// Whether an AVX-512 kernel whose table pays off up to `max_joints` (at most [`MAX_JOINTS`])
+/// takes this block: the CPU has AVX-512F, the width is 3 or 4, the palette has at most
+/// `max_joints` joints and the block sixteen vertices or more.
 #[inline(always)]
-pub(super) fn fits(palette_len: usize, b: &Block<'_>) -> bool {
+pub(super) fn fits(palette_len: usize, max_joints: usize, b: &Block<'_>) -> bool {
     (b.width == 3 || b.width == 4)
-        && palette_len <= MAX_JOINTS
+        && palette_len <= max_joints.min(MAX_JOINTS)
         && b.positions.len() >= 16
         && std::is_x86_feature_detected!("avx512f")
 }

@@ -37,7 +37,7 @@ impl Kernel for Linear<'_> {
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     unsafe fn block_avx2<const W: usize>(&self, b: Block<'_>) {
-        if super::lanes_avx512::fits(self.palette.len(), &b) {
+        if super::linear_avx512::fits(self.palette, &b) {
             // SAFETY: `fits` checked the CPU and the block.
             return super::linear_avx512::block(self.palette, b);
         }

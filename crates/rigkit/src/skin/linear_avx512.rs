@@ -1,4 +1,4 @@
-//! Linear blend skinning of palettes of at most 64 joints, sixteen vertices per AVX-512 register,
+//! Linear blend skinning of palettes of at most 32 joints, sixteen vertices per AVX-512 register,
 //! for influence widths 3 and 4 (the lane machinery: `lanes_avx512`).
 //!
 //! Each lane does the operations of `Linear::blend`, `Linear::point` and `Linear::normal` (glam's
@@ -11,12 +11,21 @@ use std::arch::x86_64::*;
 use glam::Affine3A;
 
 use super::deform::Block;
-use super::lanes_avx512::{load_xyz, lookup, quarters, store_xyz, table, Influences16, Table};
+use super::lanes_avx512::{fits as lanes_fit, load_xyz, lookup, quarters, store_xyz, table, Influences16, Table};
+
+/// Whether [`block`] takes this block (`lanes_avx512::fits`). Up to 32 joints: a matrix is twelve
+/// lookups, and the 64-joint lookups (two permutes and a blend each) made the 65,536-vertex /
+/// 64-joint LBS slower than the AVX2 kernel's two loads per influence (Python, one thread:
+/// 312–435 µs against 243–315).
+#[inline(always)]
+pub(super) fn fits(palette: &[Affine3A], b: &Block<'_>) -> bool {
+    lanes_fit(palette.len(), 32, b)
+}
 
 /// Skins one block.
 ///
 /// # Safety
-/// `lanes_avx512::fits` must hold for the block. Joint indices below `palette.len()` (checked by
+/// [`fits`] must hold for the block. Joint indices below `palette.len()` (checked by
 /// `deform`; a larger one would read another joint's lane or a zero, never memory).
 #[target_feature(enable = "avx512f")]
 pub(super) unsafe fn block(palette: &[Affine3A], b: Block<'_>) {
@@ -26,13 +35,12 @@ pub(super) unsafe fn block(palette: &[Affine3A], b: Block<'_>) {
         let (x, y, z, t) = (m.matrix3.x_axis, m.matrix3.y_axis, m.matrix3.z_axis, m.translation);
         [x.x, x.y, x.z, y.x, y.y, y.z, z.x, z.y, z.z, t.x, t.y, t.z]
     });
-    match (b.width == 3, quarters(palette.len())) {
-        (true, 1) => lanes::<3, 1>(&t, b),
-        (true, 2) => lanes::<3, 2>(&t, b),
-        (true, _) => lanes::<3, 4>(&t, b),
-        (false, 1) => lanes::<4, 1>(&t, b),
-        (false, 2) => lanes::<4, 2>(&t, b),
-        (false, _) => lanes::<4, 4>(&t, b),
+    // At most 32 joints ([`fits`]): one or two registers per component.
+    match (b.width == 3, quarters(palette.len()) == 1) {
+        (true, true) => lanes::<3, 1>(&t, b),
+        (true, false) => lanes::<3, 2>(&t, b),
+        (false, true) => lanes::<4, 1>(&t, b),
+        (false, false) => lanes::<4, 2>(&t, b),
     }
 }
 
