@@ -210,7 +210,7 @@ fn blend4(dq: &[DualQuat], joints: &[u16], weights: &[f32], width: usize) -> [Bl
 
 /// Every palette entry rigid: normals need no renormalisation.
 pub(super) struct RigidDq<'a> {
-    dq: &'a [DualQuat],
+    pub(super) dq: &'a [DualQuat],
 }
 
 impl Kernel for RigidDq<'_> {

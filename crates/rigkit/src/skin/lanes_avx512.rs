@@ -173,13 +173,15 @@ mod tests {
     use proptest::prelude::*;
 
     use super::super::deform::{block, Block, Kernel};
-    use super::super::dual_quat::DqPalette;
+    use super::super::dual_quat::{DqPalette, RigidDq};
+    use super::super::dual_quat_avx2::rigid_block;
+    use super::super::linear_avx2::block as linear_block;
     use super::super::linear::Linear;
 
-    /// Output bits of a block, by the dispatched AVX-512/AVX2 path or the baseline `block`.
-    fn bits<K: Kernel>(k: &K, width: usize, js: &[u16], ws: &[f32], ps: &[Vec3], ns: &[Vec3], fast: bool) -> Vec<u32> {
+    /// Output bits of a block skinned by `skin`.
+    fn bits(width: usize, js: &[u16], ws: &[f32], ps: &[Vec3], ns: &[Vec3], skin: &dyn Fn(Block<'_>)) -> Vec<u32> {
         let (mut p, mut q) = (vec![Vec3::ZERO; ps.len()], vec![Vec3::ZERO; ns.len()]);
-        let b = Block {
+        skin(Block {
             width,
             joints: js,
             weights: ws,
@@ -187,21 +189,47 @@ mod tests {
             out_positions: &mut p,
             normals: ns,
             out_normals: &mut q,
-        };
-        if fast {
-            // SAFETY: the caller checked AVX2 and FMA; `deform` dispatches these widths so.
-            unsafe {
-                match width {
-                    3 => k.block_avx2::<3>(b),
-                    4 => k.block_avx2::<4>(b),
-                    8 => k.block_avx2::<8>(b),
-                    _ => k.block_avx2::<0>(b),
-                }
-            }
-        } else {
-            block::<K, 0>(k, b)
-        }
+        });
         p.iter().chain(&q).flat_map(|v| v.to_array().map(f32::to_bits)).collect()
+    }
+
+    /// The dispatched path (AVX-512 where the block fits, else AVX2), as `deform` calls it.
+    ///
+    /// # Safety
+    /// The CPU has AVX2 and FMA.
+    unsafe fn dispatched<K: Kernel>(k: &K, b: Block<'_>) {
+        match b.width {
+            3 => k.block_avx2::<3>(b),
+            4 => k.block_avx2::<4>(b),
+            8 => k.block_avx2::<8>(b),
+            _ => k.block_avx2::<0>(b),
+        }
+    }
+
+    /// The AVX2 DQS kernel alone, with `deform`'s width specialisations.
+    ///
+    /// # Safety
+    /// The CPU has AVX2 and FMA.
+    unsafe fn avx2_dqs(k: &RigidDq<'_>, b: Block<'_>) {
+        match b.width {
+            3 => rigid_block::<3>(k, k.dq, b),
+            4 => rigid_block::<4>(k, k.dq, b),
+            8 => rigid_block::<8>(k, k.dq, b),
+            _ => rigid_block::<0>(k, k.dq, b),
+        }
+    }
+
+    /// The AVX2 LBS kernel alone, with `deform`'s width specialisations.
+    ///
+    /// # Safety
+    /// The CPU has AVX2 and FMA.
+    unsafe fn avx2_lbs(palette: &[Affine3A], b: Block<'_>) {
+        match b.width {
+            3 => linear_block::<3>(palette, b),
+            4 => linear_block::<4>(palette, b),
+            8 => linear_block::<8>(palette, b),
+            _ => linear_block::<0>(palette, b),
+        }
     }
 
     proptest! {
@@ -209,8 +237,8 @@ mod tests {
         /// here, and beyond), width, block length (sixteen-vertex groups and the overlapping last
         /// one) and weights (zero, negative: a block is skinned as given), and with pairs of
         /// rotations near ±180° about one axis (antipodal quaternions, so DQS's hemisphere rule
-        /// flips signs), DQS and LBS by the dispatched AVX-512/AVX2 paths give the baseline
-        /// build's bits.
+        /// flips signs), DQS and LBS by the dispatched AVX-512/AVX2 paths and by AVX2 alone give
+        /// the baseline build's bits.
         #[test]
         fn avx512_blocks_give_the_bits_of_the_baseline_build(
             joints in prop_oneof![1usize..=20, 21usize..=70], width in 1usize..=8, n in 1usize..=70, seed in any::<u64>(),
@@ -249,11 +277,17 @@ mod tests {
             let dq = DqPalette::new(&palette);
             prop_assert!(dq.is_rigid());
             let (dqs, lbs) = (dq.rigid(), Linear { palette: &palette });
+            // The AVX2 kernels are called directly too: on an AVX-512 machine the dispatch
+            // hides them for the blocks the 16-lane kernels take.
             for normals in [&ns[..], &[]] {
-                let base = bits(&dqs, width, &js, &ws, &ps, normals, false);
-                prop_assert!(bits(&dqs, width, &js, &ws, &ps, normals, true) == base, "dqs");
-                let base = bits(&lbs, width, &js, &ws, &ps, normals, false);
-                prop_assert!(bits(&lbs, width, &js, &ws, &ps, normals, true) == base, "lbs");
+                let bits = |skin: &dyn Fn(Block<'_>)| bits(width, &js, &ws, &ps, normals, skin);
+                // SAFETY (the unsafe calls below): AVX2 and FMA were checked above.
+                let base = bits(&|b| block::<_, 0>(&dqs, b));
+                prop_assert!(bits(&|b| unsafe { dispatched(&dqs, b) }) == base, "dqs, dispatched");
+                prop_assert!(bits(&|b| unsafe { avx2_dqs(&dqs, b) }) == base, "dqs, avx2");
+                let base = bits(&|b| block::<_, 0>(&lbs, b));
+                prop_assert!(bits(&|b| unsafe { dispatched(&lbs, b) }) == base, "lbs, dispatched");
+                prop_assert!(bits(&|b| unsafe { avx2_lbs(&palette, b) }) == base, "lbs, avx2");
             }
         }
     }
