@@ -6,12 +6,14 @@
 //! not depend on the thread count. The share of each push follows the avoidance
 //! responsibilities: a moving obstacle (responsibility 0) is never pushed.
 
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicUsize, Ordering::Relaxed};
+
 use glam::Vec2;
-use rayon::prelude::*;
 
 use super::agents::Agents;
 use super::grid::Grid;
 use super::obstacles::{segment_distance_sq, Obstacles};
+use super::team::{Rows, Team, CHUNK};
 
 /// Candidates per agent: more bodies than this cannot touch a disc without overlapping each
 /// other heavily.
@@ -25,19 +27,17 @@ const SEPARATION: f32 = 1.02;
 pub struct Contacts {
     candidates: Vec<u32>,
     count: Vec<u8>,
-    buffer: Vec<Vec2>,
-    /// Agents the next sweep evaluates, their new positions, the agents the last sweep moved.
-    active: Vec<u32>,
+    /// Positions after the sweep under way.
     next: Vec<Vec2>,
-    changed: Vec<u32>,
-    /// `mark[i] == stamp`: agent `i` is already in `active`.
-    mark: Vec<u32>,
+    /// `mark[s % 2][i] == s`: sweep `s` evaluates agent `i`; `live[s % 2][c] == s`: it
+    /// evaluates some agent of chunk `c`. Written by whichever thread finds the reason, hence
+    /// atomic (relaxed: the passes are ordered by the team).
+    mark: [Vec<AtomicU32>; 2],
+    live: [Vec<AtomicU32>; 2],
+    /// The last sweep's number, counted across steps so the marks need no clearing.
     stamp: u32,
     sweeps_done: usize,
 }
-
-/// Below this many active agents a sweep runs on one thread: waking a second costs more.
-const PARALLEL_SWEEP: usize = 4 * super::sim::CHUNK;
 
 impl Contacts {
     /// Per-agent candidate slots (`MAX_CONTACTS` each) and counts for `n` agents, for a pass
@@ -73,7 +73,7 @@ impl Contacts {
         gathered: bool,
         obstacles: &Obstacles,
         sweeps: usize,
-        pool: Option<&rayon::ThreadPool>,
+        team: &Team,
     ) {
         let n = agents.len();
         self.sweeps_done = 0;
@@ -82,108 +82,102 @@ impl Contacts {
         }
         let max_r = agents.max_radius();
         self.slots(n);
-        self.buffer.resize(n, Vec2::ZERO);
         if !gathered {
-            par_each(
-                pool,
-                &mut self.candidates,
-                &mut self.count,
-                MAX_CONTACTS,
-                |i, slots| gather(grid, start[i], i, reach, slots),
-            );
+            let (slots, count) = (Rows::new(&mut self.candidates, MAX_CONTACTS), Rows::new(&mut self.count, 1));
+            team.run(n, |_, r| {
+                // SAFETY: the rows of the task's own chunk.
+                let (slots, count) = unsafe { (slots.get(r.clone()), count.get(r.clone())) };
+                for (i, (s, c)) in r.zip(slots.chunks_mut(MAX_CONTACTS).zip(count)) {
+                    *c = gather(grid, start[i], i, reach, s);
+                }
+            });
         }
         // Stop once no agent moves by more than 0.5% of the largest radius.
         let tol_sq = (0.005 * max_r).powi(2);
         let walls = (!obstacles.is_empty()).then_some(obstacles);
+        self.next.resize(n, Vec2::ZERO);
+        for (mark, live) in self.mark.iter_mut().zip(&mut self.live) {
+            mark.resize_with(n, AtomicU32::default);
+            live.resize_with(n.div_ceil(CHUNK), AtomicU32::default);
+        }
 
-        // A full sweep (everyone, in parallel) while many agents move, active-set sweeps once
-        // few do: the active set's bookkeeping runs on one thread, so with a pool it pays
-        // only for smaller sets. Both give the same bits.
-        let full_above = if pool.is_some() { n / 16 } else { n / 4 };
-        // After an active-set sweep, and after a full one below the threshold, `self.changed`
-        // lists the agents the sweep changed.
-        let mut changed = n;
+        // The first sweep visits everyone, and so does a sweep after one that changed more
+        // than a quarter of the agents (marking them would cost more than it saves) or an
+        // agent whose candidate list is full (the candidate relation, "within reach", is
+        // symmetric except for a list cut at `MAX_CONTACTS`).
+        let (mut all, mut changed) = (true, n);
         for _ in 0..sweeps {
             self.sweeps_done += 1;
-            let full = changed > full_above;
-            if !full {
-                self.collect_active(n);
+            if self.stamp >= u32::MAX - 1 {
+                self.mark.iter_mut().chain(&mut self.live).flatten().for_each(|m| *m.get_mut() = 0);
+                self.stamp = 0;
             }
-            let (cand, count, pos) = (&self.candidates, &self.count, &agents.position);
-            let moved;
-            if full {
-                (moved, changed) = par_map(pool, &mut self.buffer, |i| {
-                    let q = push(i, pos, agents, cand, count, walls);
-                    (
-                        q,
-                        (q - pos[i]).length_squared() > tol_sq,
-                        differs(q, pos[i]),
-                    )
-                });
-                std::mem::swap(&mut agents.position, &mut self.buffer);
-                if moved && 0 < changed && changed <= full_above {
-                    let moves = (0..n as u32).zip(agents.position.iter().zip(&self.buffer));
-                    collect_changed(&mut self.changed, moves);
+            self.stamp += 1;
+            let (s, cur, nxt) = (self.stamp, self.stamp as usize % 2, (self.stamp as usize + 1) % 2);
+            let marking = changed <= n / 4;
+            let (moved, count_changed, full) = (AtomicBool::new(false), AtomicUsize::new(0), AtomicBool::new(false));
+            let (pos, cand, count) = (&agents.position, &self.candidates, &self.count);
+            let (mark, live) = (&self.mark, &self.live);
+            let visits = |i: usize| all || mark[cur][i].load(Relaxed) == s;
+            let next = Rows::new(&mut self.next, 1);
+            team.run(n, |_, r| {
+                if !all && live[cur][r.start / CHUNK].load(Relaxed) != s {
+                    return;
                 }
+                // SAFETY: the rows of the task's own chunk.
+                let next = unsafe { next.get(r.clone()) };
+                let (mut any, mut m, mut full_list) = (false, 0, false);
+                for (i, q) in r.zip(next) {
+                    if !visits(i) {
+                        continue;
+                    }
+                    *q = push(i, pos, agents, cand, count, walls);
+                    any |= (*q - pos[i]).length_squared() > tol_sq;
+                    if differs(*q, pos[i]) {
+                        m += 1;
+                        let list = &cand[i * MAX_CONTACTS..i * MAX_CONTACTS + count[i] as usize];
+                        full_list |= list.len() >= MAX_CONTACTS;
+                        for &j in std::iter::once(&(i as u32)).chain(list).filter(|_| marking) {
+                            let j = j as usize;
+                            for flag in [&mark[nxt][j], &live[nxt][j / CHUNK]] {
+                                // Read first: the chunks' flags share cache lines.
+                                if flag.load(Relaxed) != s + 1 {
+                                    flag.store(s + 1, Relaxed);
+                                }
+                            }
+                        }
+                    }
+                }
+                if any {
+                    moved.store(true, Relaxed);
+                }
+                if full_list {
+                    full.store(true, Relaxed);
+                }
+                count_changed.fetch_add(m, Relaxed);
+            });
+            if all {
+                std::mem::swap(&mut agents.position, &mut self.next);
             } else {
-                let (active, next) = (&self.active, &mut self.next);
-                next.resize(active.len(), Vec2::ZERO);
-                let eval = |k: usize| {
-                    let i = active[k] as usize;
-                    let q = push(i, pos, agents, cand, count, walls);
-                    (q, (q - pos[i]).length_squared() > tol_sq, false)
-                };
-                (moved, _) = match pool {
-                    Some(_) if active.len() >= PARALLEL_SWEEP => par_map(pool, next, eval),
-                    _ => par_map(None, next, eval),
-                };
-                let pos = &agents.position;
-                let moves = active
-                    .iter()
-                    .zip(next.iter())
-                    .map(|(&i, q)| (i, (q, &pos[i as usize])));
-                collect_changed(&mut self.changed, moves);
-                for (&i, &q) in self.active.iter().zip(&self.next) {
-                    agents.position[i as usize] = q;
-                }
-                changed = self.changed.len();
+                let (next, pos) = (&self.next, Rows::new(&mut agents.position, 1));
+                team.run(n, |_, r| {
+                    if live[cur][r.start / CHUNK].load(Relaxed) != s {
+                        return;
+                    }
+                    // SAFETY: the rows of the task's own chunk.
+                    let pos = unsafe { pos.get(r.clone()) };
+                    for (i, p) in r.zip(pos) {
+                        if mark[cur][i].load(Relaxed) == s {
+                            *p = next[i];
+                        }
+                    }
+                });
             }
-            if !moved || changed == 0 {
+            changed = count_changed.into_inner();
+            if !moved.into_inner() || changed == 0 {
                 break; // nothing overlaps (much) any more; the sparse case takes one sweep
             }
-        }
-    }
-
-    /// Fills `active` with the agents the next sweep must evaluate: those that changed and
-    /// their candidates. An agent's candidates are the agents within `reach`, a symmetric
-    /// relation, except for a list cut at `MAX_CONTACTS`: when a
-    /// changed agent's list is full, everyone is evaluated.
-    fn collect_active(&mut self, n: usize) {
-        self.active.clear();
-        self.mark.resize(n, 0);
-        if self
-            .changed
-            .iter()
-            .any(|&i| self.count[i as usize] as usize >= MAX_CONTACTS)
-        {
-            self.active.extend(0..n as u32);
-            return;
-        }
-        self.stamp = self.stamp.wrapping_add(1);
-        if self.stamp == 0 {
-            self.mark.fill(0);
-            self.stamp = 1;
-        }
-        for &i in &self.changed {
-            let i = i as usize;
-            let list =
-                &self.candidates[i * MAX_CONTACTS..i * MAX_CONTACTS + self.count[i] as usize];
-            for &j in std::iter::once(&(i as u32)).chain(list) {
-                if self.mark[j as usize] != self.stamp {
-                    self.mark[j as usize] = self.stamp;
-                    self.active.push(j);
-                }
-            }
+            all = !marking || full.into_inner();
         }
     }
 }
@@ -235,21 +229,6 @@ fn differs(q: Vec2, p: Vec2) -> bool {
     q.x.to_bits() != p.x.to_bits() || q.y.to_bits() != p.y.to_bits()
 }
 
-/// `changed` = the agents whose new position differs from the old one, collected branch-free
-/// (a branch per agent would be mispredicted as often as not).
-fn collect_changed<'a>(
-    changed: &mut Vec<u32>,
-    moves: impl ExactSizeIterator<Item = (u32, (&'a Vec2, &'a Vec2))>,
-) {
-    changed.resize(moves.len(), 0);
-    let mut m = 0;
-    for (i, (q, p)) in moves {
-        changed[m] = i;
-        m += differs(*q, *p) as usize;
-    }
-    changed.truncate(m);
-}
-
 /// Agent `i`'s contact candidates: every other agent within `reach` of `p`, by index.
 pub fn gather(grid: &Grid, p: Vec2, i: usize, reach: f32, slots: &mut [u32]) -> u8 {
     let mut k = 0;
@@ -298,62 +277,4 @@ pub fn push_out(obstacles: &Obstacles, mut p: Vec2, r: f32) -> Vec2 {
         }
     }
     p
-}
-
-/// `out[i] = f(i).0` for every agent; whether any `f(i).1` holds and how many `f(i).2` do
-/// (the checks are part of the parallel pass: a sequential scan between sweeps would cap the
-/// speed-up).
-fn par_map(
-    pool: Option<&rayon::ThreadPool>,
-    out: &mut [Vec2],
-    f: impl Fn(usize) -> (Vec2, bool, bool) + Sync,
-) -> (bool, usize) {
-    let chunk = super::sim::CHUNK;
-    let fill = |c: usize, part: &mut [Vec2]| {
-        let (mut any, mut count) = (false, 0);
-        for (k, o) in part.iter_mut().enumerate() {
-            let (v, flag, counted) = f(c * chunk + k);
-            *o = v;
-            any |= flag;
-            count += counted as usize;
-        }
-        (any, count)
-    };
-    match pool {
-        None => fill(0, out),
-        Some(pool) => pool.install(|| {
-            out.par_chunks_mut(chunk)
-                .enumerate()
-                .map(|(c, part)| fill(c, part))
-                .reduce(|| (false, 0), |a, b| (a.0 || b.0, a.1 + b.1))
-        }),
-    }
-}
-
-fn par_each(
-    pool: Option<&rayon::ThreadPool>,
-    slots: &mut [u32],
-    count: &mut [u8],
-    width: usize,
-    f: impl Fn(usize, &mut [u32]) -> u8 + Sync,
-) {
-    let chunk = super::sim::CHUNK;
-    match pool {
-        None => slots
-            .chunks_mut(width)
-            .zip(count.iter_mut())
-            .enumerate()
-            .for_each(|(i, (s, c))| *c = f(i, s)),
-        Some(pool) => pool.install(|| {
-            slots
-                .par_chunks_mut(width * chunk)
-                .zip(count.par_chunks_mut(chunk))
-                .enumerate()
-                .for_each(|(b, (s, c))| {
-                    for (k, (s, c)) in s.chunks_mut(width).zip(c.iter_mut()).enumerate() {
-                        *c = f(b * chunk + k, s);
-                    }
-                })
-        }),
-    }
 }

@@ -19,6 +19,7 @@ pub mod orca;
 pub mod scenarios;
 pub mod sim;
 pub mod steering;
+pub mod team;
 
 pub use agents::{AgentDef, Agents};
 pub use metrics::{Metrics, Report};

@@ -1,23 +1,22 @@
 //! The simulation loop: grid, preferred velocities, model, fixed-step integration.
 //!
 //! Each pass reads the previous state and writes only the agent's own slot, so a step is
-//! bit-identical whatever the number of threads. Parallel passes hand rayon a few large chunks
-//! per thread: workers find work at once or go to sleep, they do not spin on tiny tasks (an
-//! oversubscribed machine then loses no time to busy-waiting).
+//! bit-identical whatever the number of threads. The passes are shared by a [`Team`] that
+//! lives for the whole [`Sim::run`].
 
 use glam::Vec2;
-use rayon::prelude::*;
 use std::ops::ControlFlow;
 
 use super::agents::Agents;
 use super::boids::{self, BoidsParams};
-use super::contacts::{self, Contacts};
+use super::contacts::{self, Contacts, MAX_CONTACTS};
 use super::forces::{self, ForceParams};
 use super::fov::{self, Fov};
 use super::grid::{Grid, Neighbour};
 use super::obstacles::Obstacles;
 use super::orca::{self, OrcaParams};
 use super::steering::{Steering, World};
+use super::team::{Rows, Team};
 use crate::{Error, Result};
 
 #[derive(Clone, Debug, PartialEq)]
@@ -105,15 +104,14 @@ pub struct Sim {
     /// after a removal the hints are stale for a step, which costs time, not exactness.
     orca_out: Vec<(Vec2, f32)>,
     hint: Vec<f32>,
-    scratch: orca::Scratch,
+    /// One per member of the team.
+    scratch: Vec<orca::Scratch>,
     contacts: Contacts,
     start: Vec<Vec2>,
+    /// The team's helpers (`threads - 1`); none for one thread.
     pool: Option<rayon::ThreadPool>,
     step: u64,
 }
-
-/// Agents per parallel task: big enough that scheduling is negligible.
-pub(crate) const CHUNK: usize = 256;
 
 impl Sim {
     pub fn new(params: SimParams) -> Result<Sim> {
@@ -133,9 +131,10 @@ impl Sim {
                 format!("must be positive, got {range}"),
             ));
         }
+        // The calling thread is one of the team: the pool holds the others.
         let pool = if params.threads > 1 {
             let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(params.threads)
+                .num_threads(params.threads - 1)
                 .build()
                 .map_err(|e| Error::invalid("threads", e.to_string()))?;
             Some(pool)
@@ -151,7 +150,7 @@ impl Sim {
             new_velocity: Vec::new(),
             orca_out: Vec::new(),
             hint: Vec::new(),
-            scratch: orca::Scratch::default(),
+            scratch: Vec::new(),
             contacts: Contacts::default(),
             start: Vec::new(),
             pool,
@@ -189,29 +188,24 @@ impl Sim {
     /// Advances up to `steps` time steps, calling `each` after every one (to record or report);
     /// `each` returning `Break` ends the run after that step.
     ///
-    /// With a pool, all the steps run inside it: one hand-over from the calling thread per run
-    /// instead of one per step (on the 2-vCPU development VM the two measured the same,
-    /// docs/bench/crowd.md).
+    /// With more than one thread, the calling thread and the pool's form a [`Team`] for the
+    /// whole run: every pass of every step is shared without a hand-over to rayon.
     pub fn run(&mut self, steps: u64, mut each: impl FnMut(&Sim) -> ControlFlow<()> + Send) -> Result<()> {
         let pool = self.pool.take();
-        let mut all = |sim: &mut Sim, p: Option<&rayon::ThreadPool>| {
+        let r = Team::with(pool.as_ref(), |team| {
             for _ in 0..steps {
-                sim.step_in(p)?;
-                if each(sim).is_break() {
+                self.step_in(team)?;
+                if each(self).is_break() {
                     break;
                 }
             }
             Ok(())
-        };
-        let r = match &pool {
-            Some(p) => p.install(|| all(self, Some(p))),
-            None => all(self, None),
-        };
+        });
         self.pool = pool;
         r
     }
 
-    fn step_in(&mut self, pool: Option<&rayon::ThreadPool>) -> Result<()> {
+    fn step_in(&mut self, team: &Team) -> Result<()> {
         let n = self.agents.len();
         if let Some(&bad) = self
             .agents
@@ -228,95 +222,118 @@ impl Sim {
         // Cells as wide as the search range: a query touches the 3 × 3 block around the agent
         // at most, fewer once the k nearest shrink the radius (empty cells cost a hash each).
         self.grid.build(&self.agents.position, range);
-        self.preferred_velocities(pool);
+        self.scratch.resize_with(team.members(), orca::Scratch::default);
+        self.preferred_velocities(team);
 
         self.new_velocity.resize(n, Vec2::ZERO);
         let dt = self.params.dt;
-        let mut out = std::mem::take(&mut self.new_velocity);
+        let max_r = self.agents.max_radius();
+        let max_v = self.agents.max_speed.iter().fold(0.0f32, |m, &s| m.max(s));
         // Contact candidates: agents within this of each start can touch it by the step's end.
-        let contact_reach = (self.params.contact_sweeps > 0).then(|| {
-            let max_v = self.agents.max_speed.iter().fold(0.0f32, |m, &s| m.max(s));
-            2.5 * self.agents.max_radius() + 2.0 * max_v * dt
-        });
+        let contact_reach =
+            (self.params.contact_sweeps > 0).then_some(2.5 * max_r + 2.0 * max_v * dt);
         let mut gathered = false;
-        {
-            let agents = &self.agents;
-            let grid = &self.grid;
-            let obstacles = &self.obstacles;
-            let fov = self.params.fov.as_ref();
-            match &self.params.model {
-                Model::Orca(p) => {
-                    let max_r = agents.max_radius();
-                    let max_v = agents.max_speed.iter().fold(0.0f32, |m, &s| m.max(s));
-                    let contact = 2.0 * max_r + 2.0 * max_v * dt;
-                    let ctx = orca::Context {
-                        agents,
-                        grid,
-                        obstacles,
-                        params: p,
-                        fov,
-                        dt,
-                        contact_sq: contact * contact,
-                        hint: &self.hint,
-                        slack: 0.2 * max_v * dt,
-                    };
-                    self.orca_out.resize(n, (Vec2::ZERO, 0.0));
-                    if let Some(reach) = contact_reach {
-                        // One neighbour query for both: the contact candidates come from ORCA's
-                        // list when it provably holds everyone within reach, else from the grid.
-                        let reach_sq = reach * reach;
-                        let (slots, count) = self.contacts.slots(n);
-                        run_with_slots(
-                            pool,
-                            &mut self.orca_out,
-                            slots,
-                            count,
-                            &mut self.scratch,
-                            |i, s, slots| {
-                                let out = orca::velocity(&ctx, i, s);
-                                let found = if reach_sq < s.covered_sq() {
-                                    contacts::gather_from(s.neighbours(), reach_sq, slots)
-                                } else {
-                                    contacts::gather(grid, agents.position[i], i, reach, slots)
-                                };
-                                (out, found)
-                            },
-                        );
-                        gathered = true;
-                    } else {
-                        run(pool, &mut self.orca_out, &mut self.scratch, |i, s| {
-                            orca::velocity(&ctx, i, s)
-                        });
-                    }
-                    self.hint.resize(n, 0.0);
-                    for ((o, h), &(v, r)) in out.iter_mut().zip(&mut self.hint).zip(&self.orca_out)
-                    {
-                        (*o, *h) = (v, r);
-                    }
-                }
-                Model::Boids(p) => {
-                    let nb = Neighbourhood { agents, grid, fov };
-                    run(pool, &mut out, &mut self.scratch, |i, s| {
-                        let acc = boids::acceleration(&nb, i, p, s.neighbours());
-                        (agents.velocity[i] + acc * dt).clamp_length_max(agents.max_speed[i])
+        let agents = &self.agents;
+        let grid = &self.grid;
+        let obstacles = &self.obstacles;
+        let fov = self.params.fov.as_ref();
+        let scratch = Rows::new(&mut self.scratch, 1);
+        // SAFETY (every `get` below): the rows of the task's own chunk, or its member's scratch.
+        let scratch = |m: usize| unsafe { &mut scratch.get(m..m + 1)[0] };
+        match &self.params.model {
+            Model::Orca(p) => {
+                let contact = 2.0 * max_r + 2.0 * max_v * dt;
+                let ctx = orca::Context {
+                    agents,
+                    grid,
+                    obstacles,
+                    params: p,
+                    fov,
+                    dt,
+                    contact_sq: contact * contact,
+                    hint: &self.hint,
+                    slack: 0.2 * max_v * dt,
+                };
+                self.orca_out.resize(n, (Vec2::ZERO, 0.0));
+                let out = Rows::new(&mut self.orca_out, 1);
+                if let Some(reach) = contact_reach {
+                    // One neighbour query for both: the contact candidates come from ORCA's
+                    // list when it provably holds everyone within reach, else from the grid.
+                    let reach_sq = reach * reach;
+                    let (slots, count) = self.contacts.slots(n);
+                    let (slots, count) = (Rows::new(slots, MAX_CONTACTS), Rows::new(count, 1));
+                    team.run(n, |m, r| {
+                        let s = scratch(m);
+                        let (out, slots, count) =
+                            unsafe { (out.get(r.clone()), slots.get(r.clone()), count.get(r.clone())) };
+                        let rows = out.iter_mut().zip(slots.chunks_mut(MAX_CONTACTS)).zip(count);
+                        for (i, ((o, slots), c)) in r.zip(rows) {
+                            *o = orca::velocity(&ctx, i, s);
+                            *c = if reach_sq < s.covered_sq() {
+                                contacts::gather_from(s.neighbours(), reach_sq, slots)
+                            } else {
+                                contacts::gather(grid, agents.position[i], i, reach, slots)
+                            };
+                        }
                     });
-                }
-                Model::Forces(p) => {
-                    let nb = Neighbourhood { agents, grid, fov };
-                    run(pool, &mut out, &mut self.scratch, |i, s| {
-                        let acc = forces::acceleration(&nb, i, p, s.neighbours());
-                        (agents.velocity[i] + acc * dt).clamp_length_max(agents.max_speed[i])
+                    gathered = true;
+                } else {
+                    team.run(n, |m, r| {
+                        let s = scratch(m);
+                        let out = unsafe { out.get(r.clone()) };
+                        for (i, o) in r.zip(out) {
+                            *o = orca::velocity(&ctx, i, s);
+                        }
                     });
                 }
             }
+            Model::Boids(p) => {
+                let nb = Neighbourhood { agents, grid, fov };
+                let out = Rows::new(&mut self.new_velocity, 1);
+                team.run(n, |m, r| {
+                    let s = scratch(m);
+                    for (i, o) in r.clone().zip(unsafe { out.get(r) }) {
+                        let acc = boids::acceleration(&nb, i, p, s.neighbours());
+                        *o = (agents.velocity[i] + acc * dt).clamp_length_max(agents.max_speed[i]);
+                    }
+                });
+            }
+            Model::Forces(p) => {
+                let nb = Neighbourhood { agents, grid, fov };
+                let out = Rows::new(&mut self.new_velocity, 1);
+                team.run(n, |m, r| {
+                    let s = scratch(m);
+                    for (i, o) in r.clone().zip(unsafe { out.get(r) }) {
+                        let acc = forces::acceleration(&nb, i, p, s.neighbours());
+                        *o = (agents.velocity[i] + acc * dt).clamp_length_max(agents.max_speed[i]);
+                    }
+                });
+            }
         }
-        self.start.clear();
-        self.start.extend_from_slice(&self.agents.position);
-        for i in 0..n {
-            let v = out[i];
-            self.agents.velocity[i] = v;
-            self.agents.position[i] += v * dt;
-        }
+        // Integrate: remember the starts, move, keep ORCA's search radii for the next step.
+        self.start.resize(n, Vec2::ZERO);
+        self.hint.resize(n, 0.0);
+        let orca = matches!(self.params.model, Model::Orca(_));
+        let (orca_out, new_velocity) = (&self.orca_out, &self.new_velocity);
+        let start = Rows::new(&mut self.start, 1);
+        let hint = Rows::new(&mut self.hint, 1);
+        let position = Rows::new(&mut self.agents.position, 1);
+        let velocity = Rows::new(&mut self.agents.velocity, 1);
+        team.run(n, |_, r| {
+            let (s, h, p, v) =
+                unsafe { (start.get(r.clone()), hint.get(r.clone()), position.get(r.clone()), velocity.get(r.clone())) };
+            for (k, i) in r.enumerate() {
+                v[k] = if orca {
+                    let (vel, radius) = orca_out[i];
+                    h[k] = radius;
+                    vel
+                } else {
+                    new_velocity[i]
+                };
+                s[k] = p[k];
+                p[k] += v[k] * dt;
+            }
+        });
         if let Some(reach) = contact_reach {
             let sweeps = self.params.contact_sweeps;
             self.contacts.resolve(
@@ -327,19 +344,22 @@ impl Sim {
                 gathered,
                 &self.obstacles,
                 sweeps,
-                pool,
+                team,
             );
             // The velocity is what the agent actually did: ORCA's next half-planes must see it.
-            for i in 0..n {
-                self.agents.velocity[i] = (self.agents.position[i] - self.start[i]) / dt;
-            }
+            let (position, start) = (&self.agents.position, &self.start);
+            let velocity = Rows::new(&mut self.agents.velocity, 1);
+            team.run(n, |_, r| {
+                for (i, v) in r.clone().zip(unsafe { velocity.get(r) }) {
+                    *v = (position[i] - start[i]) / dt;
+                }
+            });
         }
-        self.new_velocity = out;
         self.step += 1;
         Ok(())
     }
 
-    fn preferred_velocities(&mut self, pool: Option<&rayon::ThreadPool>) {
+    fn preferred_velocities(&mut self, team: &Team) {
         let world = World {
             agents: &self.agents,
             obstacles: &self.obstacles,
@@ -348,26 +368,29 @@ impl Sim {
         };
         let (keep_right, jitter, step) = (self.params.keep_right, self.params.jitter, self.step);
         let steering = &self.steering;
-        let mut out = std::mem::take(&mut self.new_velocity);
-        out.resize(self.agents.len(), Vec2::ZERO);
-        run(pool, &mut out, &mut self.scratch, |i, _| {
-            let mut v = steering[world.agents.steering[i] as usize].preferred_velocity(&world, i);
-            if world.agents.responsibility[i] <= 0.0 {
-                return v; // a moving obstacle keeps its course exactly
+        self.new_velocity.resize(self.agents.len(), Vec2::ZERO);
+        let out = Rows::new(&mut self.new_velocity, 1);
+        team.run(self.agents.len(), |_, r| {
+            for (i, o) in r.clone().zip(unsafe { out.get(r) }) {
+                let mut v =
+                    steering[world.agents.steering[i] as usize].preferred_velocity(&world, i);
+                if world.agents.responsibility[i] > 0.0 {
+                    // (a moving obstacle keeps its course exactly)
+                    if keep_right != 0.0 {
+                        v += v.normalize_or_zero().perp() * -keep_right;
+                    }
+                    if jitter != 0.0 {
+                        let h = hash(world.agents.id[i] as u64, step);
+                        // Uniform in the square [-jitter, jitter]²: cheaper than an angle, as good.
+                        let unit = |bits: u64| (bits & 0xFFFF) as f32 / 32768.0 - 1.0;
+                        v += Vec2::new(unit(h), unit(h >> 16)) * jitter;
+                    }
+                }
+                *o = v;
             }
-            if keep_right != 0.0 {
-                v += v.normalize_or_zero().perp() * -keep_right;
-            }
-            if jitter != 0.0 {
-                let h = hash(world.agents.id[i] as u64, step);
-                // Uniform in the square [-jitter, jitter]²: cheaper than an angle, as good.
-                let unit = |bits: u64| (bits & 0xFFFF) as f32 / 32768.0 - 1.0;
-                v += Vec2::new(unit(h), unit(h >> 16)) * jitter;
-            }
-            v
         });
-        self.agents.pref_velocity.copy_from_slice(&out);
-        self.new_velocity = out;
+        // Every slot was written: the old preferred velocities become the buffer.
+        std::mem::swap(&mut self.agents.pref_velocity, &mut self.new_velocity);
     }
 }
 
@@ -377,66 +400,4 @@ fn hash(a: u64, b: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)
-}
-
-/// `(out[i], count[i]) = f(i, scratch, slots of i)` for every agent, the slots `slots.len() /
-/// out.len()` wide, in parallel chunks when a pool exists.
-fn run_with_slots<T: Send, F>(
-    pool: Option<&rayon::ThreadPool>,
-    out: &mut [T],
-    slots: &mut [u32],
-    count: &mut [u8],
-    scratch: &mut orca::Scratch,
-    f: F,
-) where
-    F: Fn(usize, &mut orca::Scratch, &mut [u32]) -> (T, u8) + Sync,
-{
-    let width = slots.len() / out.len().max(1);
-    let fill =
-        |c: usize, out: &mut [T], slots: &mut [u32], count: &mut [u8], s: &mut orca::Scratch| {
-            let rows = out.iter_mut().zip(slots.chunks_mut(width)).zip(count);
-            for (k, ((o, slot), n)) in rows.enumerate() {
-                (*o, *n) = f(c * CHUNK + k, s, slot);
-            }
-        };
-    match pool {
-        None => fill(0, out, slots, count, scratch),
-        Some(pool) => pool.install(|| {
-            out.par_chunks_mut(CHUNK)
-                .zip(slots.par_chunks_mut(CHUNK * width))
-                .zip(count.par_chunks_mut(CHUNK))
-                .enumerate()
-                .for_each_init(orca::Scratch::default, |s, (c, ((o, sl), n))| {
-                    fill(c, o, sl, n, s)
-                })
-        }),
-    }
-}
-
-/// `out[i] = f(i, scratch)` for every agent, in parallel chunks when a pool exists.
-fn run<T: Send, F>(
-    pool: Option<&rayon::ThreadPool>,
-    out: &mut [T],
-    scratch: &mut orca::Scratch,
-    f: F,
-) where
-    F: Fn(usize, &mut orca::Scratch) -> T + Sync,
-{
-    match pool {
-        None => {
-            for (i, o) in out.iter_mut().enumerate() {
-                *o = f(i, scratch);
-            }
-        }
-        Some(pool) => pool.install(|| {
-            out.par_chunks_mut(CHUNK).enumerate().for_each_init(
-                orca::Scratch::default,
-                |s, (c, chunk)| {
-                    for (k, o) in chunk.iter_mut().enumerate() {
-                        *o = f(c * CHUNK + k, s);
-                    }
-                },
-            )
-        }),
-    }
 }

@@ -1,0 +1,288 @@
+//! A team: the calling thread and the pool's threads held together for a whole
+//! [`Sim::run`](super::sim::Sim::run), sharing every pass of every step.
+//!
+//! A step is a handful of short passes over the agents (a jam step ~50: preferred velocities,
+//! ORCA, integration, two per contact sweep). Handed to rayon one by one, each pass found the
+//! second worker asleep: rayon's idle worker spins a few µs and then sleeps, and on a VM whose
+//! idle vCPUs halt without polling the wake-up goes through the host (1 µs to > 500 µs,
+//! docs/bench/crowd.md). Here a helper waits for the next pass spinning for a bounded
+//! [`SPIN`] (yielding, so that an oversubscribed machine gets the core back) and then parks.
+//! The leader (the caller) starts each pass at once and waits only for chunks already taken,
+//! never for a helper that has not arrived.
+//!
+//! Chunks of [`CHUNK`] agents are claimed from one counter, in any order, by any member; each
+//! agent's result depends only on the previous pass's data, so the output is bit-identical for
+//! any number of threads.
+
+use std::hint::spin_loop;
+use std::marker::PhantomData;
+use std::ops::Range;
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering::SeqCst};
+use std::sync::{Mutex, OnceLock};
+use std::thread::{self, Thread};
+use std::time::{Duration, Instant};
+
+/// Agents per chunk: big enough that claiming one is negligible, small enough that the last
+/// chunk of a pass is short.
+pub const CHUNK: usize = 256;
+
+/// How long a waiting member spins (yielding after the first µs) before it parks: longer than
+/// the gaps between the passes of a run, far shorter than a time slice.
+const SPIN: Duration = Duration::from_micros(100);
+
+type Task<'a> = &'a (dyn Fn(usize, Range<usize>) + Sync);
+
+#[derive(Clone, Copy)]
+struct Pass {
+    id: u32,
+    task: Task<'static>,
+    n: usize,
+    chunks: usize,
+}
+
+struct Helper {
+    thread: OnceLock<Thread>,
+    parked: AtomicBool,
+}
+
+pub struct Team {
+    members: usize,
+    pass: Mutex<Option<Pass>>,
+    /// `(pass id << 32) | next chunk`: a claim names its pass, so a helper that arrives late
+    /// never takes a chunk of a pass that is over.
+    claim: AtomicU64,
+    /// Chunks of the current pass finished.
+    done: AtomicUsize,
+    stop: AtomicBool,
+    leader: Thread,
+    leader_parked: AtomicBool,
+    helpers: Vec<Helper>,
+}
+
+impl Team {
+    /// Runs `body` with a team of the calling thread and `pool`'s threads (the calling thread
+    /// alone without a pool). `body` runs on the calling thread.
+    pub fn with<R>(pool: Option<&rayon::ThreadPool>, body: impl FnOnce(&Team) -> R) -> R {
+        let helpers = pool.map_or(0, |p| p.current_num_threads());
+        let team = Team {
+            members: 1 + helpers,
+            pass: Mutex::new(None),
+            claim: AtomicU64::new(0),
+            done: AtomicUsize::new(0),
+            stop: AtomicBool::new(false),
+            leader: thread::current(),
+            leader_parked: AtomicBool::new(false),
+            helpers: (0..helpers)
+                .map(|_| Helper {
+                    thread: OnceLock::new(),
+                    parked: AtomicBool::new(false),
+                })
+                .collect(),
+        };
+        let Some(pool) = pool else {
+            return body(&team);
+        };
+        /// Releases the helpers when the body ends, also by a panic.
+        struct Release<'a>(&'a Team);
+        impl Drop for Release<'_> {
+            fn drop(&mut self) {
+                self.0.stop.store(true, SeqCst);
+                self.0.wake_helpers();
+            }
+        }
+        pool.in_place_scope(|s| {
+            let team = &team;
+            for m in 1..team.members {
+                s.spawn(move |_| team.serve(m));
+            }
+            let _release = Release(team);
+            body(team)
+        })
+    }
+
+    /// Threads in the team.
+    pub fn members(&self) -> usize {
+        self.members
+    }
+
+    /// Calls `task(member, agents)` for the chunks of `0..n` across the team and returns when
+    /// all are done. `member` (below [`Team::members`]) runs one chunk at a time, so per-member
+    /// buffers indexed by it are never shared.
+    pub fn run(&self, n: usize, task: impl Fn(usize, Range<usize>) + Sync) {
+        let chunks = n.div_ceil(CHUNK);
+        if self.members == 1 || chunks <= 1 {
+            for c in 0..chunks {
+                task(0, c * CHUNK..((c + 1) * CHUNK).min(n));
+            }
+            return;
+        }
+        let task: Task<'_> = &task;
+        // SAFETY: helpers call `task` only for a chunk they claimed from this pass, and this
+        // function returns only after every chunk of the pass is done.
+        let task: Task<'static> = unsafe { std::mem::transmute(task) };
+        let pass = {
+            let mut slot = self.pass.lock().unwrap_or_else(|e| e.into_inner());
+            let id = slot.map_or(1, |p| p.id.wrapping_add(1));
+            let pass = Pass {
+                id,
+                task,
+                n,
+                chunks,
+            };
+            *slot = Some(pass);
+            pass
+        };
+        self.done.store(0, SeqCst);
+        self.claim.store((pass.id as u64) << 32, SeqCst);
+        self.wake_helpers();
+        self.work(0, pass);
+        self.wait(&self.leader_parked, || self.done.load(SeqCst) == chunks);
+    }
+
+    /// A helper's life: take chunks of each new pass until the team is released.
+    fn serve(&self, member: usize) {
+        let me = &self.helpers[member - 1];
+        let _ = me.thread.set(thread::current());
+        let mut seen = 0;
+        loop {
+            let news = || self.stop.load(SeqCst) || (self.claim.load(SeqCst) >> 32) as u32 != seen;
+            self.wait(&me.parked, news);
+            if self.stop.load(SeqCst) {
+                return;
+            }
+            let pass = *self.pass.lock().unwrap_or_else(|e| e.into_inner());
+            if let Some(pass) = pass {
+                seen = pass.id;
+                self.work(member, pass);
+            }
+        }
+    }
+
+    /// Claims and runs chunks of `pass` until none is left.
+    fn work(&self, member: usize, pass: Pass) {
+        loop {
+            let v = self.claim.load(SeqCst);
+            let c = v as u32 as usize;
+            if (v >> 32) as u32 != pass.id || c >= pass.chunks {
+                return;
+            }
+            if self.claim.compare_exchange_weak(v, v + 1, SeqCst, SeqCst).is_err() {
+                continue;
+            }
+            /// Counts the chunk done even if the task panics, so the leader is not left waiting.
+            struct Done<'a>(&'a Team, usize);
+            impl Drop for Done<'_> {
+                fn drop(&mut self) {
+                    let team = self.0;
+                    let last = team.done.fetch_add(1, SeqCst) + 1 == self.1;
+                    if last && team.leader_parked.swap(false, SeqCst) {
+                        team.leader.unpark();
+                    }
+                }
+            }
+            let _done = Done(self, pass.chunks);
+            (pass.task)(member, c * CHUNK..((c + 1) * CHUNK).min(pass.n));
+        }
+    }
+
+    fn wake_helpers(&self) {
+        for h in &self.helpers {
+            if h.parked.swap(false, SeqCst) {
+                if let Some(t) = h.thread.get() {
+                    t.unpark();
+                }
+            }
+        }
+    }
+
+    /// Returns once `ready()`: spins, then yields until [`SPIN`] has passed, then parks with
+    /// `parked` set (whoever makes `ready()` true clears it and unparks).
+    fn wait(&self, parked: &AtomicBool, ready: impl Fn() -> bool) {
+        let start = Instant::now();
+        let mut spins = 0;
+        while !ready() {
+            if spins < 64 {
+                spins += 1;
+                spin_loop();
+            } else if start.elapsed() < SPIN {
+                thread::yield_now();
+            } else {
+                parked.store(true, SeqCst);
+                if !ready() {
+                    thread::park();
+                }
+                parked.store(false, SeqCst);
+            }
+        }
+    }
+}
+
+/// A slice whose rows the team's members write, each the rows of the chunk it claimed.
+pub struct Rows<'a, T> {
+    ptr: *mut T,
+    len: usize,
+    width: usize,
+    _slice: PhantomData<&'a mut [T]>,
+}
+
+// SAFETY: `Rows` hands out disjoint parts of a slice it borrows mutably (see `Rows::get`).
+unsafe impl<T: Send> Sync for Rows<'_, T> {}
+
+impl<'a, T> Rows<'a, T> {
+    /// Rows of `width` items each.
+    pub fn new(slice: &'a mut [T], width: usize) -> Self {
+        Rows {
+            ptr: slice.as_mut_ptr(),
+            len: slice.len(),
+            width,
+            _slice: PhantomData,
+        }
+    }
+
+    /// Rows `r` (panics beyond the slice).
+    ///
+    /// # Safety
+    /// Nothing else may access these rows while the result lives: true of the rows of the
+    /// chunk a [`Team::run`] task was given, each chunk being given once.
+    #[allow(clippy::mut_from_ref)]
+    pub unsafe fn get(&self, r: Range<usize>) -> &mut [T] {
+        let (a, b) = (r.start * self.width, r.end * self.width);
+        assert!(a <= b && b <= self.len, "rows out of range");
+        // SAFETY: in bounds (checked), unaliased (the caller's promise).
+        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(a), b - a) }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::AtomicU32;
+
+    /// Every index of every pass is visited exactly once, with and without helpers, and a
+    /// pass sees the writes of the pass before.
+    #[test]
+    fn each_chunk_once_and_passes_in_order() {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        for pool in [None, Some(&pool)] {
+            Team::with(pool, |team| {
+                let n = 10 * CHUNK + 7;
+                let mut a = vec![0u32; n];
+                let visits: Vec<AtomicU32> = (0..n).map(|_| AtomicU32::new(0)).collect();
+                for pass in 1..=50u32 {
+                    let (rows, prev) = (Rows::new(&mut a, 1), pass - 1);
+                    team.run(n, |m, r| {
+                        assert!(m < team.members());
+                        // SAFETY: the task's own chunk.
+                        let part = unsafe { rows.get(r.clone()) };
+                        for (x, i) in part.iter_mut().zip(r) {
+                            assert_eq!(*x, prev);
+                            *x = pass;
+                            visits[i].fetch_add(1, SeqCst);
+                        }
+                    });
+                }
+                assert!(visits.iter().all(|v| v.load(SeqCst) == 50));
+            });
+        }
+    }
+}
