@@ -16,7 +16,7 @@ use super::grid::{Grid, Neighbour};
 use super::obstacles::Obstacles;
 use super::orca::{self, OrcaParams};
 use super::steering::{Steering, World};
-use super::team::{Rows, Team};
+use super::team::{Rows, Team, CHUNK};
 use crate::{Error, Result};
 
 #[derive(Clone, Debug, PartialEq)]
@@ -218,12 +218,8 @@ impl Sim {
                 format!("program {bad} does not exist"),
             ));
         }
-        let range = self.params.model.range();
-        // Cells as wide as the search range: a query touches the 3 × 3 block around the agent
-        // at most, fewer once the k nearest shrink the radius (empty cells cost a hash each).
-        self.grid.build(&self.agents.position, range);
         self.scratch.resize_with(team.members(), orca::Scratch::default);
-        self.preferred_velocities(team);
+        self.grid_and_preferred_velocities(team);
 
         self.new_velocity.resize(n, Vec2::ZERO);
         let dt = self.params.dt;
@@ -359,7 +355,11 @@ impl Sim {
         Ok(())
     }
 
-    fn preferred_velocities(&mut self, team: &Team) {
+    /// Rebuilds the grid and computes the preferred velocities in one pass: the build is the
+    /// pass's first chunk, one thread's sequential counting sort while the others steer
+    /// (steering does not read the grid).
+    fn grid_and_preferred_velocities(&mut self, team: &Team) {
+        let n = self.agents.len();
         let world = World {
             agents: &self.agents,
             obstacles: &self.obstacles,
@@ -368,9 +368,20 @@ impl Sim {
         };
         let (keep_right, jitter, step) = (self.params.keep_right, self.params.jitter, self.step);
         let steering = &self.steering;
-        self.new_velocity.resize(self.agents.len(), Vec2::ZERO);
+        let range = self.params.model.range();
+        let grid = Rows::new(std::slice::from_mut(&mut self.grid), 1);
+        self.new_velocity.resize(n, Vec2::ZERO);
         let out = Rows::new(&mut self.new_velocity, 1);
-        team.run(self.agents.len(), |_, r| {
+        team.run(CHUNK + n, |_, r| {
+            if r.start == 0 {
+                // Cells as wide as the search range: a query touches the 3 × 3 block around
+                // the agent at most, fewer once the k nearest shrink the radius (empty cells
+                // cost a hash each).
+                // SAFETY: only chunk 0 touches the grid.
+                unsafe { &mut grid.get(0..1)[0] }.build(&world.agents.position, range);
+                return;
+            }
+            let r = r.start - CHUNK..r.end - CHUNK;
             for (i, o) in r.clone().zip(unsafe { out.get(r) }) {
                 let mut v =
                     steering[world.agents.steering[i] as usize].preferred_velocity(&world, i);
