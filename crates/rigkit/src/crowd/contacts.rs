@@ -6,6 +6,7 @@
 //! not depend on the thread count. The share of each push follows the avoidance
 //! responsibilities: a moving obstacle (responsibility 0) is never pushed.
 
+use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicU32, AtomicUsize, Ordering::Relaxed};
 
 use glam::Vec2;
@@ -127,10 +128,9 @@ impl Contacts {
                 // SAFETY: the rows of the task's own chunk.
                 let next = unsafe { next.get(r.clone()) };
                 let (mut any, mut m, mut full_list) = (false, 0, false);
-                for (i, q) in r.zip(next) {
-                    if !visits(i) {
-                        continue;
-                    }
+                let (list, k) = visited(r.clone(), visits);
+                for &i in &list[..k] {
+                    let (i, q) = (i as usize, &mut next[i as usize - r.start]);
                     *q = push(i, pos, agents, cand, count, walls);
                     any |= (*q - pos[i]).length_squared() > tol_sq;
                     if differs(*q, pos[i]) {
@@ -166,10 +166,9 @@ impl Contacts {
                     }
                     // SAFETY: the rows of the task's own chunk.
                     let pos = unsafe { pos.get(r.clone()) };
-                    for (i, p) in r.zip(pos) {
-                        if mark[cur][i].load(Relaxed) == s {
-                            *p = next[i];
-                        }
+                    let (list, k) = visited(r.clone(), visits);
+                    for &i in &list[..k] {
+                        pos[i as usize - r.start] = next[i as usize];
                     }
                 });
             }
@@ -180,6 +179,18 @@ impl Contacts {
             all = !marking || full.into_inner();
         }
     }
+}
+
+/// The agents of chunk `r` that `visits`, gathered branch-free (a branch per agent would be
+/// mispredicted as often as not).
+#[inline]
+fn visited(r: Range<usize>, visits: impl Fn(usize) -> bool) -> ([u32; CHUNK], usize) {
+    let (mut list, mut k) = ([0; CHUNK], 0);
+    for i in r {
+        list[k] = i as u32;
+        k += visits(i) as usize;
+    }
+    (list, k)
 }
 
 /// Agent `i`'s position after one sweep: pushed out of every candidate it overlaps (by its

@@ -16,7 +16,7 @@ use super::grid::{Grid, Neighbour};
 use super::obstacles::Obstacles;
 use super::orca::{self, OrcaParams};
 use super::steering::{Steering, World};
-use super::team::{Rows, Team, CHUNK};
+use super::team::{Padded, Rows, Team, CHUNK};
 use crate::{Error, Result};
 
 #[derive(Clone, Debug, PartialEq)]
@@ -105,7 +105,7 @@ pub struct Sim {
     orca_out: Vec<(Vec2, f32)>,
     hint: Vec<f32>,
     /// One per member of the team.
-    scratch: Vec<orca::Scratch>,
+    scratch: Vec<Padded<orca::Scratch>>,
     contacts: Contacts,
     start: Vec<Vec2>,
     /// The team's helpers (`threads - 1`); none for one thread.
@@ -218,7 +218,7 @@ impl Sim {
                 format!("program {bad} does not exist"),
             ));
         }
-        self.scratch.resize_with(team.members(), orca::Scratch::default);
+        self.scratch.resize_with(team.members(), Padded::default);
         self.grid_and_preferred_velocities(team);
 
         self.new_velocity.resize(n, Vec2::ZERO);
@@ -235,7 +235,7 @@ impl Sim {
         let fov = self.params.fov.as_ref();
         let scratch = Rows::new(&mut self.scratch, 1);
         // SAFETY (every `get` below): the rows of the task's own chunk, or its member's scratch.
-        let scratch = |m: usize| unsafe { &mut scratch.get(m..m + 1)[0] };
+        let scratch = |m: usize| unsafe { &mut scratch.get(m..m + 1)[0].0 };
         match &self.params.model {
             Model::Orca(p) => {
                 let contact = 2.0 * max_r + 2.0 * max_v * dt;

@@ -217,6 +217,12 @@ impl Team {
     }
 }
 
+/// A member's own `T` on cache lines of its own: two members' buffers side by side would
+/// bounce a line between the cores at every write (the circle ran no faster on 2 threads).
+#[derive(Default)]
+#[repr(align(128))]
+pub struct Padded<T>(pub T);
+
 /// A slice whose rows the team's members write, each the rows of the chunk it claimed.
 pub struct Rows<'a, T> {
     ptr: *mut T,
