@@ -10,9 +10,11 @@
 //! The leader (the caller) starts each pass at once and waits only for chunks already taken,
 //! never for a helper that has not arrived.
 //!
-//! Chunks of [`CHUNK`] agents are claimed from one counter, in any order, by any member; each
-//! agent's result depends only on the previous pass's data, so the output is bit-identical for
-//! any number of threads.
+//! Each member owns a contiguous share of a pass's chunks of [`CHUNK`] agents and claims them
+//! in order, so that the same agents stay in the same core's cache from pass to pass; when its
+//! share is done it takes the others' remaining chunks. Each agent's result depends only on
+//! the previous pass's data, never on who computed it, so the output is bit-identical for any
+//! number of threads.
 
 use std::hint::spin_loop;
 use std::marker::PhantomData;
@@ -48,9 +50,9 @@ struct Helper {
 pub struct Team {
     members: usize,
     pass: Mutex<Option<Pass>>,
-    /// `(pass id << 32) | next chunk`: a claim names its pass, so a helper that arrives late
-    /// never takes a chunk of a pass that is over.
-    claim: AtomicU64,
+    /// Per share, `(pass id << 32) | next chunk`: a claim names its pass, so a helper that
+    /// arrives late never takes a chunk of a pass that is over.
+    claims: Vec<Padded<AtomicU64>>,
     /// Chunks of the current pass finished.
     done: AtomicUsize,
     stop: AtomicBool,
@@ -67,7 +69,7 @@ impl Team {
         let team = Team {
             members: 1 + helpers,
             pass: Mutex::new(None),
-            claim: AtomicU64::new(0),
+            claims: (0..=helpers).map(|_| Padded(AtomicU64::new(0))).collect(),
             done: AtomicUsize::new(0),
             stop: AtomicBool::new(false),
             leader: thread::current(),
@@ -133,7 +135,9 @@ impl Team {
             pass
         };
         self.done.store(0, SeqCst);
-        self.claim.store((pass.id as u64) << 32, SeqCst);
+        for (m, claim) in self.claims.iter().enumerate() {
+            claim.0.store((pass.id as u64) << 32 | self.share(m, chunks).start as u64, SeqCst);
+        }
         self.wake_helpers();
         self.work(0, pass);
         self.wait(&self.leader_parked, || self.done.load(SeqCst) == chunks);
@@ -145,7 +149,9 @@ impl Team {
         let _ = me.thread.set(thread::current());
         let mut seen = 0;
         loop {
-            let news = || self.stop.load(SeqCst) || (self.claim.load(SeqCst) >> 32) as u32 != seen;
+            // The last share's claim is published last.
+            let id = || (self.claims[self.members - 1].0.load(SeqCst) >> 32) as u32;
+            let news = || self.stop.load(SeqCst) || id() != seen;
             self.wait(&me.parked, news);
             if self.stop.load(SeqCst) {
                 return;
@@ -158,15 +164,28 @@ impl Team {
         }
     }
 
-    /// Claims and runs chunks of `pass` until none is left.
+    /// Member `m`'s chunks of a pass of `chunks`.
+    fn share(&self, m: usize, chunks: usize) -> Range<usize> {
+        m * chunks / self.members..(m + 1) * chunks / self.members
+    }
+
+    /// Claims and runs chunks of `pass`, its own share first, until none is left.
     fn work(&self, member: usize, pass: Pass) {
+        for k in 0..self.members {
+            let share = (member + k) % self.members;
+            self.work_on(share, member, pass);
+        }
+    }
+
+    fn work_on(&self, share: usize, member: usize, pass: Pass) {
+        let (claim, end) = (&self.claims[share].0, self.share(share, pass.chunks).end);
         loop {
-            let v = self.claim.load(SeqCst);
+            let v = claim.load(SeqCst);
             let c = v as u32 as usize;
-            if (v >> 32) as u32 != pass.id || c >= pass.chunks {
+            if (v >> 32) as u32 != pass.id || c >= end {
                 return;
             }
-            if self.claim.compare_exchange_weak(v, v + 1, SeqCst, SeqCst).is_err() {
+            if claim.compare_exchange_weak(v, v + 1, SeqCst, SeqCst).is_err() {
                 continue;
             }
             /// Counts the chunk done even if the task panics, so the leader is not left waiting.
