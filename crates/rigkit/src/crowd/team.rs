@@ -120,7 +120,7 @@ impl Team {
         }
         let task: Task<'_> = &task;
         // SAFETY: helpers call `task` only for a chunk they claimed from this pass, and this
-        // function returns only after every chunk of the pass is done.
+        // function returns (or unwinds) only after every chunk of the pass is done.
         let task: Task<'static> = unsafe { std::mem::transmute(task) };
         let pass = {
             let mut slot = self.pass.lock().unwrap_or_else(|e| e.into_inner());
@@ -139,8 +139,17 @@ impl Team {
             claim.0.store((pass.id as u64) << 32 | self.share(m, chunks).start as u64, SeqCst);
         }
         self.wake_helpers();
+        /// Waits for the chunks in flight, also when the leader's task panics: `task` must
+        /// outlive the helpers' calls.
+        struct Finish<'a>(&'a Team, usize);
+        impl Drop for Finish<'_> {
+            fn drop(&mut self) {
+                let (team, chunks) = (self.0, self.1);
+                team.wait(&team.leader_parked, || team.done.load(SeqCst) == chunks);
+            }
+        }
+        let _finish = Finish(self, chunks);
         self.work(0, pass);
-        self.wait(&self.leader_parked, || self.done.load(SeqCst) == chunks);
     }
 
     /// A helper's life: take chunks of each new pass until the team is released.
@@ -171,36 +180,33 @@ impl Team {
 
     /// Claims and runs chunks of `pass`, its own share first, until none is left.
     fn work(&self, member: usize, pass: Pass) {
-        for k in 0..self.members {
-            let share = (member + k) % self.members;
-            self.work_on(share, member, pass);
-        }
-    }
-
-    fn work_on(&self, share: usize, member: usize, pass: Pass) {
-        let (claim, end) = (&self.claims[share].0, self.share(share, pass.chunks).end);
-        loop {
-            let v = claim.load(SeqCst);
-            let c = v as u32 as usize;
-            if (v >> 32) as u32 != pass.id || c >= end {
-                return;
-            }
-            if claim.compare_exchange_weak(v, v + 1, SeqCst, SeqCst).is_err() {
-                continue;
-            }
-            /// Counts the chunk done even if the task panics, so the leader is not left waiting.
-            struct Done<'a>(&'a Team, usize);
-            impl Drop for Done<'_> {
-                fn drop(&mut self) {
-                    let team = self.0;
-                    let last = team.done.fetch_add(1, SeqCst) + 1 == self.1;
-                    if last && team.leader_parked.swap(false, SeqCst) {
-                        team.leader.unpark();
-                    }
+        /// Counts the member's chunks done once it has finished (also if a task panics, so
+        /// that the leader is not left waiting).
+        struct Done<'a>(&'a Team, Pass, usize);
+        impl Drop for Done<'_> {
+            fn drop(&mut self) {
+                let (team, chunks, mine) = (self.0, self.1.chunks, self.2);
+                let last = mine > 0 && team.done.fetch_add(mine, SeqCst) + mine == chunks;
+                if last && team.leader_parked.swap(false, SeqCst) {
+                    team.leader.unpark();
                 }
             }
-            let _done = Done(self, pass.chunks);
-            (pass.task)(member, c * CHUNK..((c + 1) * CHUNK).min(pass.n));
+        }
+        let mut done = Done(self, pass, 0);
+        for k in 0..self.members {
+            let share = (member + k) % self.members;
+            let (claim, end) = (&self.claims[share].0, self.share(share, pass.chunks).end);
+            loop {
+                let v = claim.load(SeqCst);
+                let c = v as u32 as usize;
+                if (v >> 32) as u32 != pass.id || c >= end {
+                    break;
+                }
+                if claim.compare_exchange_weak(v, v + 1, SeqCst, SeqCst).is_ok() {
+                    done.2 += 1; // counted first: a panicking task's chunk is over too
+                    (pass.task)(member, c * CHUNK..((c + 1) * CHUNK).min(pass.n));
+                }
+            }
         }
     }
 
@@ -308,6 +314,20 @@ mod tests {
                 }
                 assert!(visits.iter().all(|v| v.load(SeqCst) == 50));
             });
+        }
+    }
+
+    /// A panicking task reaches the caller, whichever member ran it, and nothing hangs.
+    #[test]
+    fn a_panic_propagates() {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        for bad in [0, 9] {
+            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                Team::with(Some(&pool), |team| {
+                    team.run(10 * CHUNK, |_, r| assert_ne!(r.start, bad * CHUNK));
+                })
+            }));
+            assert!(r.is_err());
         }
     }
 }
