@@ -28,7 +28,7 @@ const SEPARATION: f32 = 1.02;
 pub struct Contacts {
     candidates: Vec<u32>,
     count: Vec<u8>,
-    /// Positions after the sweep under way.
+    /// Positions after the sweep under way (before it: those before the last sweep).
     next: Vec<Vec2>,
     /// `mark[s % 2][i] == s`: sweep `s` evaluates agent `i`; `live[s % 2][c] == s`: it
     /// evaluates some agent of chunk `c`. Written by whichever thread finds the reason, hence
@@ -84,7 +84,10 @@ impl Contacts {
         let max_r = agents.max_radius();
         self.slots(n);
         if !gathered {
-            let (slots, count) = (Rows::new(&mut self.candidates, MAX_CONTACTS), Rows::new(&mut self.count, 1));
+            let (slots, count) = (
+                Rows::new(&mut self.candidates, MAX_CONTACTS),
+                Rows::new(&mut self.count, 1),
+            );
             team.run(n, |_, r| {
                 // SAFETY: the rows of the task's own chunk.
                 let (slots, count) = unsafe { (slots.get(r.clone()), count.get(r.clone())) };
@@ -110,13 +113,25 @@ impl Contacts {
         for _ in 0..sweeps {
             self.sweeps_done += 1;
             if self.stamp >= u32::MAX - 1 {
-                self.mark.iter_mut().chain(&mut self.live).flatten().for_each(|m| *m.get_mut() = 0);
+                self.mark
+                    .iter_mut()
+                    .chain(&mut self.live)
+                    .flatten()
+                    .for_each(|m| *m.get_mut() = 0);
                 self.stamp = 0;
             }
             self.stamp += 1;
-            let (s, cur, nxt) = (self.stamp, self.stamp as usize % 2, (self.stamp as usize + 1) % 2);
+            let (s, cur, nxt) = (
+                self.stamp,
+                self.stamp as usize % 2,
+                (self.stamp as usize + 1) % 2,
+            );
             let marking = changed <= n / 4;
-            let (moved, count_changed, full) = (AtomicBool::new(false), AtomicUsize::new(0), AtomicBool::new(false));
+            let (moved, count_changed, full) = (
+                AtomicBool::new(false),
+                AtomicUsize::new(0),
+                AtomicBool::new(false),
+            );
             let (pos, cand, count) = (&agents.position, &self.candidates, &self.count);
             let (mark, live) = (&self.mark, &self.live);
             let visits = |i: usize| all || mark[cur][i].load(Relaxed) == s;
@@ -156,22 +171,10 @@ impl Contacts {
                 }
                 count_changed.fetch_add(m, Relaxed);
             });
-            if all {
-                std::mem::swap(&mut agents.position, &mut self.next);
-            } else {
-                let (next, pos) = (&self.next, Rows::new(&mut agents.position, 1));
-                team.run(n, |_, r| {
-                    if live[cur][r.start / CHUNK].load(Relaxed) != s {
-                        return;
-                    }
-                    // SAFETY: the rows of the task's own chunk.
-                    let pos = unsafe { pos.get(r.clone()) };
-                    let (list, k) = visited(r.clone(), visits);
-                    for &i in &list[..k] {
-                        pos[i as usize - r.start] = next[i as usize];
-                    }
-                });
-            }
+            // `next` now holds every agent's new position: the visited ones were written, and
+            // `next` held the positions from before the last sweep, in which the others did not
+            // change (an agent that changed is visited). So the buffers swap, with no copy.
+            std::mem::swap(&mut agents.position, &mut self.next);
             changed = count_changed.into_inner();
             if !moved.into_inner() || changed == 0 {
                 break; // nothing overlaps (much) any more; the sparse case takes one sweep

@@ -190,7 +190,11 @@ impl Sim {
     ///
     /// With more than one thread, the calling thread and the pool's form a [`Team`] for the
     /// whole run: every pass of every step is shared without a hand-over to rayon.
-    pub fn run(&mut self, steps: u64, mut each: impl FnMut(&Sim) -> ControlFlow<()> + Send) -> Result<()> {
+    pub fn run(
+        &mut self,
+        steps: u64,
+        mut each: impl FnMut(&Sim) -> ControlFlow<()> + Send,
+    ) -> Result<()> {
         let pool = self.pool.take();
         let r = Team::with(pool.as_ref(), |team| {
             for _ in 0..steps {
@@ -260,9 +264,17 @@ impl Sim {
                     let (slots, count) = (Rows::new(slots, MAX_CONTACTS), Rows::new(count, 1));
                     team.run(n, |m, r| {
                         let s = scratch(m);
-                        let (out, slots, count) =
-                            unsafe { (out.get(r.clone()), slots.get(r.clone()), count.get(r.clone())) };
-                        let rows = out.iter_mut().zip(slots.chunks_mut(MAX_CONTACTS)).zip(count);
+                        let (out, slots, count) = unsafe {
+                            (
+                                out.get(r.clone()),
+                                slots.get(r.clone()),
+                                count.get(r.clone()),
+                            )
+                        };
+                        let rows = out
+                            .iter_mut()
+                            .zip(slots.chunks_mut(MAX_CONTACTS))
+                            .zip(count);
                         for (i, ((o, slots), c)) in r.zip(rows) {
                             *o = orca::velocity(&ctx, i, s);
                             *c = if reach_sq < s.covered_sq() {
@@ -316,8 +328,14 @@ impl Sim {
         let position = Rows::new(&mut self.agents.position, 1);
         let velocity = Rows::new(&mut self.agents.velocity, 1);
         team.run(n, |_, r| {
-            let (s, h, p, v) =
-                unsafe { (start.get(r.clone()), hint.get(r.clone()), position.get(r.clone()), velocity.get(r.clone())) };
+            let (s, h, p, v) = unsafe {
+                (
+                    start.get(r.clone()),
+                    hint.get(r.clone()),
+                    position.get(r.clone()),
+                    velocity.get(r.clone()),
+                )
+            };
             for (k, i) in r.enumerate() {
                 v[k] = if orca {
                     let (vel, radius) = orca_out[i];

@@ -136,7 +136,10 @@ impl Team {
         };
         self.done.store(0, SeqCst);
         for (m, claim) in self.claims.iter().enumerate() {
-            claim.0.store((pass.id as u64) << 32 | self.share(m, chunks).start as u64, SeqCst);
+            claim.0.store(
+                (pass.id as u64) << 32 | self.share(m, chunks).start as u64,
+                SeqCst,
+            );
         }
         self.wake_helpers();
         /// Waits for the chunks in flight, also when the leader's task panics: `task` must
@@ -202,7 +205,10 @@ impl Team {
                 if (v >> 32) as u32 != pass.id || c >= end {
                     break;
                 }
-                if claim.compare_exchange_weak(v, v + 1, SeqCst, SeqCst).is_ok() {
+                if claim
+                    .compare_exchange_weak(v, v + 1, SeqCst, SeqCst)
+                    .is_ok()
+                {
                     done.2 += 1; // counted first: a panicking task's chunk is over too
                     (pass.task)(member, c * CHUNK..((c + 1) * CHUNK).min(pass.n));
                 }
@@ -293,7 +299,10 @@ mod tests {
     /// pass sees the writes of the pass before.
     #[test]
     fn each_chunk_once_and_passes_in_order() {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
         for pool in [None, Some(&pool)] {
             Team::with(pool, |team| {
                 let n = 10 * CHUNK + 7;
@@ -320,7 +329,10 @@ mod tests {
     /// A panicking task reaches the caller, whichever member ran it, and nothing hangs.
     #[test]
     fn a_panic_propagates() {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
         for bad in [0, 9] {
             let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
                 Team::with(Some(&pool), |team| {
