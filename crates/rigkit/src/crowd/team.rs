@@ -56,7 +56,9 @@ pub struct Team {
     /// Chunks of the current pass finished.
     done: AtomicUsize,
     stop: AtomicBool,
-    leader: Thread,
+    /// The calling thread, with helpers only (a lone leader never parks, which keeps wasm,
+    /// where threads and clocks are missing, off those paths).
+    leader: Option<Thread>,
     leader_parked: AtomicBool,
     helpers: Vec<Helper>,
 }
@@ -72,7 +74,7 @@ impl Team {
             claims: (0..=helpers).map(|_| Padded(AtomicU64::new(0))).collect(),
             done: AtomicUsize::new(0),
             stop: AtomicBool::new(false),
-            leader: thread::current(),
+            leader: pool.map(|_| thread::current()),
             leader_parked: AtomicBool::new(false),
             helpers: (0..helpers)
                 .map(|_| Helper {
@@ -191,7 +193,9 @@ impl Team {
                 let (team, chunks, mine) = (self.0, self.1.chunks, self.2);
                 let last = mine > 0 && team.done.fetch_add(mine, SeqCst) + mine == chunks;
                 if last && team.leader_parked.swap(false, SeqCst) {
-                    team.leader.unpark();
+                    if let Some(t) = &team.leader {
+                        t.unpark();
+                    }
                 }
             }
         }
