@@ -20,11 +20,22 @@ pub struct Grid {
     /// `start[b]..start[b + 1]` are the entries of bucket `b`.
     start: Vec<u32>,
     keys: Vec<u64>,
-    points: Vec<Vec2>,
+    /// The points' coordinates by slot, apart so that eight load into one register; `LANES`
+    /// entries of padding at the end let the last group load past the last point.
+    xs: Vec<f32>,
+    ys: Vec<f32>,
     index: Vec<u32>,
+    /// `mixed[b]`: bucket `b` holds more than one cell (rare with twice as many buckets as
+    /// points); a pure bucket's points need no key test, only its first entry's.
+    mixed: Vec<bool>,
     bucket_of: Vec<u32>,
     cursor: Vec<u32>,
+    /// The CPU has AVX2 (checked once per build).
+    avx2: bool,
 }
+
+/// Points per group of the AVX2 scan.
+const LANES: usize = 8;
 
 #[inline]
 fn cell_coords(p: Vec2, inv_cell: f32) -> (i32, i32) {
@@ -71,6 +82,18 @@ fn sort_neighbours(out: &mut [Neighbour]) {
     out.copy_from_slice(&sorted[..out.len()]);
 }
 
+/// Whether the AVX2 scan can run (always false off x86-64).
+fn avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 #[inline]
 fn cell_key(cx: i32, cy: i32) -> u64 {
     ((cx as u32 as u64) << 32) | cy as u32 as u64
@@ -97,7 +120,10 @@ impl Grid {
         }
         // Scatter in agent order: stable, hence deterministic.
         self.keys.resize(n, 0);
-        self.points.resize(n, Vec2::ZERO);
+        self.xs.clear();
+        self.xs.resize(n + LANES, f32::INFINITY);
+        self.ys.clear();
+        self.ys.resize(n + LANES, f32::INFINITY);
         self.index.resize(n, 0);
         self.cursor.clear();
         self.cursor.extend_from_slice(&self.start[..buckets]);
@@ -106,9 +132,16 @@ impl Grid {
             self.cursor[b as usize] += 1;
             let (cx, cy) = cell_coords(p, self.inv_cell);
             self.keys[slot] = cell_key(cx, cy);
-            self.points[slot] = p;
+            self.xs[slot] = p.x;
+            self.ys[slot] = p.y;
             self.index[slot] = i as u32;
         }
+        self.mixed.clear();
+        self.mixed.extend(self.start.windows(2).map(|w| {
+            let keys = &self.keys[w[0] as usize..w[1] as usize];
+            keys.iter().any(|&k| k != keys[0])
+        }));
+        self.avx2 = avx2();
     }
 
     /// Sets the cell size and counts the points of each bucket into `start[b + 1]`.
@@ -133,11 +166,11 @@ impl Grid {
 
     /// Number of points in the grid.
     pub fn len(&self) -> usize {
-        self.points.len()
+        self.index.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.points.is_empty()
+        self.index.is_empty()
     }
 
     pub fn cell_size(&self) -> f32 {
@@ -165,27 +198,90 @@ impl Grid {
         let key = cell_key(cx, cy);
         let b = self.bucket(key) as usize;
         let (s, e) = (self.start[b] as usize, self.start[b + 1] as usize);
+        if s == e {
+            return;
+        }
+        let mixed = self.mixed[b];
+        if !mixed && self.keys[s] != key {
+            return; // the bucket holds another cell only
+        }
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 && !mixed {
+            // SAFETY: the CPU has AVX2, and `xs`/`ys` have `LANES` entries past every slot.
+            unsafe { self.scan_avx2(p, s, e, sq, visit) };
+            return;
+        }
         // Two phases, so that the scan has no branch to mispredict: the slots of the points
         // within `sq` are gathered branch-free, then visited.
-        let mut hits = [0u32; 32];
+        let mut hits = [(0u32, 0.0f32); 32];
         for base in (s..e).step_by(hits.len()) {
             let end = e.min(base + hits.len());
             let mut m = 0;
             for k in base..end {
-                let d2 = (self.points[k] - p).length_squared();
-                hits[m] = k as u32;
-                m += (self.keys[k] == key && d2 <= sq) as usize;
+                let d2 = self.point(k).distance_squared(p);
+                hits[m] = (k as u32, d2);
+                m += ((!mixed || self.keys[k] == key) && d2 <= sq) as usize;
             }
-            for &k in &hits[..m] {
-                let q = self.points[k as usize];
-                visit(self.index[k as usize], q, (q - p).length_squared());
+            for &(k, d2) in &hits[..m] {
+                visit(self.index[k as usize], self.point(k as usize), d2);
+            }
+        }
+    }
+
+    #[inline]
+    fn point(&self, slot: usize) -> Vec2 {
+        Vec2::new(self.xs[slot], self.ys[slot])
+    }
+
+    /// The scan of a pure bucket's slots `s..e`, eight points at a time. Each lane computes
+    /// `(q - p).length_squared()` as the scalar path does (no fused multiply-add), so the
+    /// hits and their distances are the same bits.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn scan_avx2(
+        &self,
+        p: Vec2,
+        s: usize,
+        e: usize,
+        sq: f32,
+        visit: &mut impl FnMut(u32, Vec2, f32),
+    ) {
+        use std::arch::x86_64::*;
+        debug_assert!(e + LANES <= self.xs.len() && self.xs.len() == self.ys.len());
+        let (px, py, bound) = (_mm256_set1_ps(p.x), _mm256_set1_ps(p.y), _mm256_set1_ps(sq));
+        let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        let mut d2s = [0.0f32; LANES];
+        for base in (s..e).step_by(LANES) {
+            // SAFETY: base < e <= n and the arrays have n + LANES entries.
+            let (x, y) = unsafe {
+                (
+                    _mm256_loadu_ps(self.xs.as_ptr().add(base)),
+                    _mm256_loadu_ps(self.ys.as_ptr().add(base)),
+                )
+            };
+            let (dx, dy) = (_mm256_sub_ps(x, px), _mm256_sub_ps(y, py));
+            let d2 = _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy));
+            let inside = _mm256_cmp_ps::<_CMP_LE_OQ>(d2, bound);
+            let valid = _mm256_cmpgt_epi32(_mm256_set1_epi32((e - base) as i32), lane);
+            let mut bits =
+                _mm256_movemask_ps(_mm256_and_ps(inside, _mm256_castsi256_ps(valid))) as u32;
+            if bits == 0 {
+                continue;
+            }
+            // SAFETY: `d2s` holds LANES floats.
+            unsafe { _mm256_storeu_ps(d2s.as_mut_ptr(), d2) };
+            while bits != 0 {
+                let l = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                let k = base + l;
+                visit(self.index[k], self.point(k), d2s[l]);
             }
         }
     }
 
     /// Calls `visit(index, position, squared distance)` for every point within `range` of `p`.
     pub fn for_each_within(&self, p: Vec2, range: f32, mut visit: impl FnMut(u32, Vec2, f32)) {
-        if self.points.is_empty() {
+        if self.index.is_empty() {
             return;
         }
         let sq = range * range;
@@ -216,7 +312,7 @@ impl Grid {
         out: &mut Vec<Neighbour>,
     ) {
         out.clear();
-        if self.points.is_empty() || k == 0 && keep_sq <= 0.0 {
+        if self.index.is_empty() || k == 0 && keep_sq <= 0.0 {
             return;
         }
         let range_sq = range * range;
