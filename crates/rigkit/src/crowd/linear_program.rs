@@ -35,25 +35,24 @@ fn on_line(lines: &[Line], i: usize, radius: f32, target: Vec2, direction_opt: b
     }
     let sq = disc.sqrt();
     let (mut t_left, mut t_right) = (-dot - sq, -dot + sq);
+    // Without branches: which side each line bounds is a coin toss, a branch on it mispredicts
+    // half the time. The bounds only tighten, so testing them once at the end fails exactly
+    // where the sequential test would, and min/max are exact, so the bits are the same.
+    let mut blocked = false;
     for other in &lines[..i] {
         let denominator = det(line.direction, other.direction);
         let numerator = det(other.direction, line.point - other.point);
-        if denominator.abs() <= EPS {
-            // Parallel: either `other` permits all of `line` or none of it.
-            if numerator < 0.0 {
-                return false;
-            }
-            continue;
-        }
         let t = numerator / denominator;
-        if denominator >= 0.0 {
-            t_right = t_right.min(t);
-        } else {
-            t_left = t_left.max(t);
-        }
-        if t_left > t_right {
-            return false;
-        }
+        // Parallel: either `other` permits all of `line` or none of it.
+        let parallel = denominator.abs() <= EPS;
+        blocked |= parallel & (numerator < 0.0);
+        let right = !parallel & (denominator >= 0.0);
+        let left = !parallel & (denominator < 0.0);
+        t_right = if right & (t < t_right) { t } else { t_right };
+        t_left = if left & (t > t_left) { t } else { t_left };
+    }
+    if blocked || t_left > t_right {
+        return false;
     }
     let t = if direction_opt {
         if target.dot(line.direction) > 0.0 {
