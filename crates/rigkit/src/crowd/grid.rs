@@ -61,25 +61,60 @@ fn max(a: f32, b: f32) -> f32 {
 
 /// Sorts by (distance, index). The bits of a non-negative f32 order as integers, so each
 /// neighbour is one u64; a short list is placed by rank (m² compares, none mispredicted:
-/// a query's list is ~10–15 long), a long one sorted.
-fn sort_neighbours(out: &mut [Neighbour]) {
-    const SHORT: usize = 24;
+/// a query's list is ~10–15 long; four at a time with AVX2), a long one sorted.
+fn sort_neighbours(out: &mut [Neighbour], avx2: bool) {
     let key = |&(d2, i): &Neighbour| ((d2.to_bits() as u64) << 32) | i as u64;
     if out.len() > SHORT {
         out.sort_unstable_by_key(key);
         return;
     }
-    let mut keys = [0u64; SHORT];
+    // Past the list: above every key (a distance's bits stay below 2^31), so never counted.
+    let mut keys = [i64::MAX as u64; SHORT];
     for (k, n) in keys.iter_mut().zip(out.iter()) {
         *k = key(n);
     }
-    let keys = &keys[..out.len()];
     let mut sorted = [(0.0f32, 0u32); SHORT];
-    for (&ka, &n) in keys.iter().zip(out.iter()) {
-        let rank: usize = keys.iter().map(|&kb| (kb < ka) as usize).sum();
+    for (a, &n) in out.iter().enumerate() {
+        #[cfg(target_arch = "x86_64")]
+        let rank = if avx2 {
+            // SAFETY: the CPU has AVX2.
+            unsafe { rank_avx2(&keys, keys[a], out.len()) }
+        } else {
+            rank(&keys[..out.len()], keys[a])
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let rank = rank(&keys[..out.len()], keys[a]);
         sorted[rank] = n;
     }
     out.copy_from_slice(&sorted[..out.len()]);
+}
+
+/// Lists up to this long are sorted by rank.
+const SHORT: usize = 24;
+
+/// How many of `keys` are below `key`.
+fn rank(keys: &[u64], key: u64) -> usize {
+    keys.iter().map(|&k| (k < key) as usize).sum()
+}
+
+/// [`rank`] over the first `len` keys, four at a time (the keys and `key` are below 2^63, so
+/// the signed compare orders them as unsigned; `keys` past `len` are never below).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn rank_avx2(keys: &[u64; SHORT], key: u64, len: usize) -> usize {
+    use std::arch::x86_64::*;
+    let k = _mm256_set1_epi64x(key as i64);
+    let mut count = _mm256_setzero_si256();
+    for group in keys[..len.div_ceil(4) * 4].chunks_exact(4) {
+        // SAFETY: a chunk is four u64s.
+        let g = unsafe { _mm256_loadu_si256(group.as_ptr() as *const __m256i) };
+        // Lanes below `key` are -1.
+        count = _mm256_sub_epi64(count, _mm256_cmpgt_epi64(k, g));
+    }
+    let mut lanes = [0u64; 4];
+    // SAFETY: four u64s.
+    unsafe { _mm256_storeu_si256(lanes.as_mut_ptr() as *mut __m256i, count) };
+    lanes.iter().sum::<u64>() as usize
 }
 
 /// Whether the AVX2 scan can run (always false off x86-64).
@@ -324,7 +359,7 @@ impl Grid {
         let trim = |out: &mut Vec<Neighbour>| {
             // By (distance, index): the bits of a non-negative f32 order as integers, and the
             // result does not depend on the order the cells are visited in.
-            sort_neighbours(out);
+            sort_neighbours(out, self.avx2);
             if out.len() >= k {
                 let keep = out[k..].partition_point(|&(d2, _)| d2 <= keep_sq);
                 out.truncate(k + keep);
