@@ -73,18 +73,17 @@ fn sort_neighbours(out: &mut [Neighbour], avx2: bool) {
     for (k, n) in keys.iter_mut().zip(out.iter()) {
         *k = key(n);
     }
+    #[cfg(target_arch = "x86_64")]
+    if avx2 {
+        // SAFETY: the CPU has AVX2.
+        unsafe { place_by_rank_avx2(out, &keys) };
+        return;
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = avx2;
     let mut sorted = [(0.0f32, 0u32); SHORT];
-    for (a, &n) in out.iter().enumerate() {
-        #[cfg(target_arch = "x86_64")]
-        let rank = if avx2 {
-            // SAFETY: the CPU has AVX2.
-            unsafe { rank_avx2(&keys, keys[a], out.len()) }
-        } else {
-            rank(&keys[..out.len()], keys[a])
-        };
-        #[cfg(not(target_arch = "x86_64"))]
-        let rank = rank(&keys[..out.len()], keys[a]);
-        sorted[rank] = n;
+    for (&key, &n) in keys.iter().zip(out.iter()) {
+        sorted[keys[..out.len()].iter().filter(|&&k| k < key).count()] = n;
     }
     out.copy_from_slice(&sorted[..out.len()]);
 }
@@ -92,29 +91,30 @@ fn sort_neighbours(out: &mut [Neighbour], avx2: bool) {
 /// Lists up to this long are sorted by rank.
 const SHORT: usize = 24;
 
-/// How many of `keys` are below `key`.
-fn rank(keys: &[u64], key: u64) -> usize {
-    keys.iter().map(|&k| (k < key) as usize).sum()
-}
-
-/// [`rank`] over the first `len` keys, four at a time (the keys and `key` are below 2^63, so
-/// the signed compare orders them as unsigned; `keys` past `len` are never below).
+/// The rank placement of [`sort_neighbours`], the ranks counted four keys at a time (the keys
+/// are below 2^63, so the signed compare orders them as unsigned; those past the list are
+/// never below).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn rank_avx2(keys: &[u64; SHORT], key: u64, len: usize) -> usize {
+unsafe fn place_by_rank_avx2(out: &mut [Neighbour], keys: &[u64; SHORT]) {
     use std::arch::x86_64::*;
-    let k = _mm256_set1_epi64x(key as i64);
-    let mut count = _mm256_setzero_si256();
-    for group in keys[..len.div_ceil(4) * 4].chunks_exact(4) {
-        // SAFETY: a chunk is four u64s.
-        let g = unsafe { _mm256_loadu_si256(group.as_ptr() as *const __m256i) };
-        // Lanes below `key` are -1.
-        count = _mm256_sub_epi64(count, _mm256_cmpgt_epi64(k, g));
-    }
+    let groups = out.len().div_ceil(4);
+    let mut sorted = [(0.0f32, 0u32); SHORT];
     let mut lanes = [0u64; 4];
-    // SAFETY: four u64s.
-    unsafe { _mm256_storeu_si256(lanes.as_mut_ptr() as *mut __m256i, count) };
-    lanes.iter().sum::<u64>() as usize
+    for (&key, &n) in keys.iter().zip(out.iter()) {
+        let k = _mm256_set1_epi64x(key as i64);
+        let mut count = _mm256_setzero_si256();
+        for group in keys.chunks_exact(4).take(groups) {
+            // SAFETY: a chunk is four u64s.
+            let g = unsafe { _mm256_loadu_si256(group.as_ptr() as *const __m256i) };
+            // Lanes below `key` are -1.
+            count = _mm256_sub_epi64(count, _mm256_cmpgt_epi64(k, g));
+        }
+        // SAFETY: four u64s.
+        unsafe { _mm256_storeu_si256(lanes.as_mut_ptr() as *mut __m256i, count) };
+        sorted[lanes.iter().sum::<u64>() as usize] = n;
+    }
+    out.copy_from_slice(&sorted[..out.len()]);
 }
 
 /// Whether the AVX2 scan can run (always false off x86-64).
@@ -450,9 +450,11 @@ mod tests {
     #[test]
     fn queries_match_brute_force() {
         let pts = points(2000, 7);
-        for cell in [0.7f32, 3.0, 15.0] {
+        // The scalar scan too, where the CPU would take the AVX2 one.
+        for (cell, scalar) in [(0.7f32, false), (3.0, false), (15.0, false), (3.0, true)] {
             let mut grid = Grid::default();
             grid.build(&pts, cell);
+            grid.avx2 &= !scalar;
             let mut out = Vec::new();
             for (qi, &q) in pts.iter().enumerate().step_by(37) {
                 let range = 6.0;
@@ -482,6 +484,25 @@ mod tests {
                     .count()
                     .max(brute.len().min(1));
                 assert_eq!(out.len(), near);
+            }
+        }
+    }
+
+    /// Both rank placements (and the long-list sort) order as a plain sort by (distance, index).
+    #[test]
+    fn batch_sort_orders_by_distance_then_index() {
+        let pts = points(30, 3);
+        for len in [0, 1, 5, 13, 24, 25, 30] {
+            // Repeated distances, so that the index decides ties.
+            let list: Vec<Neighbour> = (0..len)
+                .map(|i| ((pts[i].x.abs() * 0.1).round(), (len - i) as u32 * 7 % 31))
+                .collect();
+            let mut expected = list.clone();
+            expected.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            for simd in [false, avx2()] {
+                let mut out = list.clone();
+                sort_neighbours(&mut out, simd);
+                assert_eq!(out, expected, "len {len}, simd {simd}");
             }
         }
     }
