@@ -26,6 +26,8 @@ pub fn violation(line: &Line, v: Vec2) -> f32 {
 }
 
 /// Optimises on line `i` subject to lines `0..i` and the disc; `false` when infeasible.
+/// (Inlined into [`super::orca::velocity`], so that its AVX2 build covers the programs.)
+#[inline(always)]
 fn on_line(lines: &[Line], i: usize, radius: f32, target: Vec2, direction_opt: bool, result: &mut Vec2) -> bool {
     let line = lines[i];
     let dot = line.point.dot(line.direction);
@@ -70,6 +72,8 @@ fn on_line(lines: &[Line], i: usize, radius: f32, target: Vec2, direction_opt: b
 /// Randomless incremental 2D program (Seidel's without the shuffle: the lines are few).
 /// Returns the number of lines satisfied before failing (`lines.len()` on success).
 /// With `direction_opt`, `target` is a unit direction to go furthest along.
+/// (Inlined into [`super::orca::velocity`], so that its AVX2 build covers the programs.)
+#[inline(always)]
 pub fn solve_2d(lines: &[Line], radius: f32, target: Vec2, direction_opt: bool, result: &mut Vec2) -> usize {
     *result = if direction_opt {
         target * radius
@@ -93,6 +97,8 @@ pub fn solve_2d(lines: &[Line], radius: f32, target: Vec2, direction_opt: bool, 
 /// When the 2D program fails at line `begin`: minimises the largest violation of lines
 /// `obstacle_lines..` (the agent ones), keeping the first `obstacle_lines` hard. `scratch` is
 /// reused between calls.
+/// (Inlined into [`super::orca::velocity`], so that its AVX2 build covers the programs.)
+#[inline(always)]
 pub fn solve_3d(
     lines: &[Line],
     obstacle_lines: usize,

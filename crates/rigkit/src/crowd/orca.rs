@@ -84,6 +84,25 @@ pub struct Context<'a> {
 /// the full range is searched. A jam's query then scans a few cells instead of
 /// everything within the neighbour distance.
 pub fn velocity(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2.
+        return unsafe { velocity_avx2(ctx, i, scratch) };
+    }
+    velocity_in(ctx, i, scratch)
+}
+
+/// [`velocity`] with the half-planes and the linear programs compiled for AVX2 (three-operand
+/// instructions, blends for the selects). The same operations: no fused multiply-add (Rust
+/// never contracts), so the same bits as the baseline build.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn velocity_avx2(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
+    velocity_in(ctx, i, scratch)
+}
+
+#[inline(always)]
+fn velocity_in(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
     let a = ctx.agents;
     let (p, v, r, max_speed) = (a.position[i], a.velocity[i], a.radius[i], a.max_speed[i]);
     let pref = a.pref_velocity[i];
@@ -219,7 +238,7 @@ fn share(a: &Agents, i: usize, j: usize) -> f32 {
 /// of the needed change (section 4 of the paper). When the two already overlap, the paper asks
 /// for separation within one time step; that is infeasible for everyone at once in a jam, so
 /// the half-plane here only forbids approaching further and the contact projection separates.
-#[inline]
+#[inline(always)]
 pub fn agent_line(
     rel_pos: Vec2,
     rel_vel: Vec2,
