@@ -1,0 +1,57 @@
+//! The dense jam of `rigkit bench crowd` alone, one thread, by the thread's CPU time: 10,000
+//! agents, 40 steps of warm-up, then `SAMPLES` samples of `STEPS` steps. Copies of this binary
+//! from two commits, run in turns, give a same-window A/B free of the bench's two-thread turns.
+//!
+//! `cargo run --release -p rigkit --example crowd_jam -- [SAMPLES] [STEPS]` (default 7 × 20);
+//! prints the overall rate, the median and best samples, then every sample (M agent-steps/s).
+
+use rigkit::crowd::scenarios::{self, Options};
+
+/// CPU time of the calling thread (Linux `schedstat`, seconds).
+fn thread_cpu() -> Result<f64, Box<dyn std::error::Error>> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat")?;
+    let ns: f64 = text
+        .split_whitespace()
+        .next()
+        .ok_or("empty schedstat")?
+        .parse()?;
+    Ok(ns * 1e-9)
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args = std::env::args().skip(1).map(|a| a.parse::<usize>());
+    let samples = args.next().transpose()?.unwrap_or(7).max(1);
+    let steps = args.next().transpose()?.unwrap_or(20).max(1);
+    let agents = 10_000;
+    let options = Options {
+        agents,
+        model: None,
+        seed: 0,
+        threads: 1,
+    };
+    let mut scenario = scenarios::build("jam", &options)?;
+    for _ in 0..40 {
+        scenario.sim.step()?;
+    }
+    let work = (agents * steps) as f64;
+    let mut seconds = Vec::new();
+    for _ in 0..samples {
+        let t = thread_cpu()?;
+        for _ in 0..steps {
+            scenario.sim.step()?;
+        }
+        seconds.push(thread_cpu()? - t);
+    }
+    let rates: Vec<f64> = seconds.iter().map(|s| work / s.max(1e-9) / 1e6).collect();
+    let mut sorted = rates.clone();
+    sorted.sort_by(f64::total_cmp);
+    let total = work * samples as f64 / seconds.iter().sum::<f64>().max(1e-9) / 1e6;
+    let all: Vec<String> = rates.iter().map(|r| format!("{r:.3}")).collect();
+    println!(
+        "jam 10000, 1 thread, CPU time: total {total:.3} M  median {:.3} M best {:.3} M  [{}]",
+        sorted[samples / 2],
+        sorted[samples - 1],
+        all.join(" ")
+    );
+    Ok(())
+}
