@@ -20,11 +20,22 @@ pub struct Grid {
     /// `start[b]..start[b + 1]` are the entries of bucket `b`.
     start: Vec<u32>,
     keys: Vec<u64>,
-    points: Vec<Vec2>,
+    /// The points' coordinates by slot, apart so that eight load into one register; `LANES`
+    /// entries of padding at the end let the last group load past the last point.
+    xs: Vec<f32>,
+    ys: Vec<f32>,
     index: Vec<u32>,
+    /// `mixed[b]`: bucket `b` holds more than one cell (rare with twice as many buckets as
+    /// points); a pure bucket's points need no key test, only its first entry's.
+    mixed: Vec<bool>,
     bucket_of: Vec<u32>,
     cursor: Vec<u32>,
+    /// The CPU has AVX2 (checked once per build).
+    avx2: bool,
 }
+
+/// Points per group of the AVX2 scan.
+const LANES: usize = 8;
 
 #[inline]
 fn cell_coords(p: Vec2, inv_cell: f32) -> (i32, i32) {
@@ -50,25 +61,72 @@ fn max(a: f32, b: f32) -> f32 {
 
 /// Sorts by (distance, index). The bits of a non-negative f32 order as integers, so each
 /// neighbour is one u64; a short list is placed by rank (m² compares, none mispredicted:
-/// a query's list is ~10–15 long), a long one sorted.
-fn sort_neighbours(out: &mut [Neighbour]) {
-    const SHORT: usize = 24;
+/// a query's list is ~10–15 long; four at a time with AVX2), a long one sorted.
+fn sort_neighbours(out: &mut [Neighbour], avx2: bool) {
     let key = |&(d2, i): &Neighbour| ((d2.to_bits() as u64) << 32) | i as u64;
     if out.len() > SHORT {
         out.sort_unstable_by_key(key);
         return;
     }
-    let mut keys = [0u64; SHORT];
+    // Past the list: above every key (a distance's bits stay below 2^31), so never counted.
+    let mut keys = [i64::MAX as u64; SHORT];
     for (k, n) in keys.iter_mut().zip(out.iter()) {
         *k = key(n);
     }
-    let keys = &keys[..out.len()];
+    #[cfg(target_arch = "x86_64")]
+    if avx2 {
+        // SAFETY: the CPU has AVX2.
+        unsafe { place_by_rank_avx2(out, &keys) };
+        return;
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = avx2;
     let mut sorted = [(0.0f32, 0u32); SHORT];
-    for (&ka, &n) in keys.iter().zip(out.iter()) {
-        let rank: usize = keys.iter().map(|&kb| (kb < ka) as usize).sum();
-        sorted[rank] = n;
+    for (&key, &n) in keys.iter().zip(out.iter()) {
+        sorted[keys[..out.len()].iter().filter(|&&k| k < key).count()] = n;
     }
     out.copy_from_slice(&sorted[..out.len()]);
+}
+
+/// Lists up to this long are sorted by rank.
+const SHORT: usize = 24;
+
+/// The rank placement of [`sort_neighbours`], the ranks counted four keys at a time (the keys
+/// are below 2^63, so the signed compare orders them as unsigned; those past the list are
+/// never below).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn place_by_rank_avx2(out: &mut [Neighbour], keys: &[u64; SHORT]) {
+    use std::arch::x86_64::*;
+    let groups = out.len().div_ceil(4);
+    let mut sorted = [(0.0f32, 0u32); SHORT];
+    let mut lanes = [0u64; 4];
+    for (&key, &n) in keys.iter().zip(out.iter()) {
+        let k = _mm256_set1_epi64x(key as i64);
+        let mut count = _mm256_setzero_si256();
+        for group in keys.chunks_exact(4).take(groups) {
+            // SAFETY: a chunk is four u64s.
+            let g = unsafe { _mm256_loadu_si256(group.as_ptr() as *const __m256i) };
+            // Lanes below `key` are -1.
+            count = _mm256_sub_epi64(count, _mm256_cmpgt_epi64(k, g));
+        }
+        // SAFETY: four u64s.
+        unsafe { _mm256_storeu_si256(lanes.as_mut_ptr() as *mut __m256i, count) };
+        sorted[lanes.iter().sum::<u64>() as usize] = n;
+    }
+    out.copy_from_slice(&sorted[..out.len()]);
+}
+
+/// Whether the AVX2 scan can run (always false off x86-64).
+fn avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
 }
 
 #[inline]
@@ -97,7 +155,10 @@ impl Grid {
         }
         // Scatter in agent order: stable, hence deterministic.
         self.keys.resize(n, 0);
-        self.points.resize(n, Vec2::ZERO);
+        self.xs.clear();
+        self.xs.resize(n + LANES, f32::INFINITY);
+        self.ys.clear();
+        self.ys.resize(n + LANES, f32::INFINITY);
         self.index.resize(n, 0);
         self.cursor.clear();
         self.cursor.extend_from_slice(&self.start[..buckets]);
@@ -106,9 +167,16 @@ impl Grid {
             self.cursor[b as usize] += 1;
             let (cx, cy) = cell_coords(p, self.inv_cell);
             self.keys[slot] = cell_key(cx, cy);
-            self.points[slot] = p;
+            self.xs[slot] = p.x;
+            self.ys[slot] = p.y;
             self.index[slot] = i as u32;
         }
+        self.mixed.clear();
+        self.mixed.extend(self.start.windows(2).map(|w| {
+            let keys = &self.keys[w[0] as usize..w[1] as usize];
+            keys.iter().any(|&k| k != keys[0])
+        }));
+        self.avx2 = avx2();
     }
 
     /// Sets the cell size and counts the points of each bucket into `start[b + 1]`.
@@ -133,11 +201,11 @@ impl Grid {
 
     /// Number of points in the grid.
     pub fn len(&self) -> usize {
-        self.points.len()
+        self.index.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.points.is_empty()
+        self.index.is_empty()
     }
 
     pub fn cell_size(&self) -> f32 {
@@ -165,27 +233,90 @@ impl Grid {
         let key = cell_key(cx, cy);
         let b = self.bucket(key) as usize;
         let (s, e) = (self.start[b] as usize, self.start[b + 1] as usize);
+        if s == e {
+            return;
+        }
+        let mixed = self.mixed[b];
+        if !mixed && self.keys[s] != key {
+            return; // the bucket holds another cell only
+        }
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 && !mixed {
+            // SAFETY: the CPU has AVX2, and `xs`/`ys` have `LANES` entries past every slot.
+            unsafe { self.scan_avx2(p, s, e, sq, visit) };
+            return;
+        }
         // Two phases, so that the scan has no branch to mispredict: the slots of the points
         // within `sq` are gathered branch-free, then visited.
-        let mut hits = [0u32; 32];
+        let mut hits = [(0u32, 0.0f32); 32];
         for base in (s..e).step_by(hits.len()) {
             let end = e.min(base + hits.len());
             let mut m = 0;
             for k in base..end {
-                let d2 = (self.points[k] - p).length_squared();
-                hits[m] = k as u32;
-                m += (self.keys[k] == key && d2 <= sq) as usize;
+                let d2 = self.point(k).distance_squared(p);
+                hits[m] = (k as u32, d2);
+                m += ((!mixed || self.keys[k] == key) && d2 <= sq) as usize;
             }
-            for &k in &hits[..m] {
-                let q = self.points[k as usize];
-                visit(self.index[k as usize], q, (q - p).length_squared());
+            for &(k, d2) in &hits[..m] {
+                visit(self.index[k as usize], self.point(k as usize), d2);
+            }
+        }
+    }
+
+    #[inline]
+    fn point(&self, slot: usize) -> Vec2 {
+        Vec2::new(self.xs[slot], self.ys[slot])
+    }
+
+    /// The scan of a pure bucket's slots `s..e`, eight points at a time. Each lane computes
+    /// `(q - p).length_squared()` as the scalar path does (no fused multiply-add), so the
+    /// hits and their distances are the same bits.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn scan_avx2(
+        &self,
+        p: Vec2,
+        s: usize,
+        e: usize,
+        sq: f32,
+        visit: &mut impl FnMut(u32, Vec2, f32),
+    ) {
+        use std::arch::x86_64::*;
+        debug_assert!(e + LANES <= self.xs.len() && self.xs.len() == self.ys.len());
+        let (px, py, bound) = (_mm256_set1_ps(p.x), _mm256_set1_ps(p.y), _mm256_set1_ps(sq));
+        let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        let mut d2s = [0.0f32; LANES];
+        for base in (s..e).step_by(LANES) {
+            // SAFETY: base < e <= n and the arrays have n + LANES entries.
+            let (x, y) = unsafe {
+                (
+                    _mm256_loadu_ps(self.xs.as_ptr().add(base)),
+                    _mm256_loadu_ps(self.ys.as_ptr().add(base)),
+                )
+            };
+            let (dx, dy) = (_mm256_sub_ps(x, px), _mm256_sub_ps(y, py));
+            let d2 = _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy));
+            let inside = _mm256_cmp_ps::<_CMP_LE_OQ>(d2, bound);
+            let valid = _mm256_cmpgt_epi32(_mm256_set1_epi32((e - base) as i32), lane);
+            let mut bits =
+                _mm256_movemask_ps(_mm256_and_ps(inside, _mm256_castsi256_ps(valid))) as u32;
+            if bits == 0 {
+                continue;
+            }
+            // SAFETY: `d2s` holds LANES floats.
+            unsafe { _mm256_storeu_ps(d2s.as_mut_ptr(), d2) };
+            while bits != 0 {
+                let l = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                let k = base + l;
+                visit(self.index[k], self.point(k), d2s[l]);
             }
         }
     }
 
     /// Calls `visit(index, position, squared distance)` for every point within `range` of `p`.
     pub fn for_each_within(&self, p: Vec2, range: f32, mut visit: impl FnMut(u32, Vec2, f32)) {
-        if self.points.is_empty() {
+        if self.index.is_empty() {
             return;
         }
         let sq = range * range;
@@ -216,7 +347,7 @@ impl Grid {
         out: &mut Vec<Neighbour>,
     ) {
         out.clear();
-        if self.points.is_empty() || k == 0 && keep_sq <= 0.0 {
+        if self.index.is_empty() || k == 0 && keep_sq <= 0.0 {
             return;
         }
         let range_sq = range * range;
@@ -228,7 +359,7 @@ impl Grid {
         let trim = |out: &mut Vec<Neighbour>| {
             // By (distance, index): the bits of a non-negative f32 order as integers, and the
             // result does not depend on the order the cells are visited in.
-            sort_neighbours(out);
+            sort_neighbours(out, self.avx2);
             if out.len() >= k {
                 let keep = out[k..].partition_point(|&(d2, _)| d2 <= keep_sq);
                 out.truncate(k + keep);
@@ -319,9 +450,11 @@ mod tests {
     #[test]
     fn queries_match_brute_force() {
         let pts = points(2000, 7);
-        for cell in [0.7f32, 3.0, 15.0] {
+        // The scalar scan too, where the CPU would take the AVX2 one.
+        for (cell, scalar) in [(0.7f32, false), (3.0, false), (15.0, false), (3.0, true)] {
             let mut grid = Grid::default();
             grid.build(&pts, cell);
+            grid.avx2 &= !scalar;
             let mut out = Vec::new();
             for (qi, &q) in pts.iter().enumerate().step_by(37) {
                 let range = 6.0;
@@ -351,6 +484,25 @@ mod tests {
                     .count()
                     .max(brute.len().min(1));
                 assert_eq!(out.len(), near);
+            }
+        }
+    }
+
+    /// Both rank placements (and the long-list sort) order as a plain sort by (distance, index).
+    #[test]
+    fn batch_sort_orders_by_distance_then_index() {
+        let pts = points(30, 3);
+        for len in [0, 1, 5, 13, 24, 25, 30] {
+            // Repeated distances, so that the index decides ties.
+            let list: Vec<Neighbour> = (0..len)
+                .map(|i| ((pts[i].x.abs() * 0.1).round(), (len - i) as u32 * 7 % 31))
+                .collect();
+            let mut expected = list.clone();
+            expected.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            for simd in [false, avx2()] {
+                let mut out = list.clone();
+                sort_neighbours(&mut out, simd);
+                assert_eq!(out, expected, "len {len}, simd {simd}");
             }
         }
     }
