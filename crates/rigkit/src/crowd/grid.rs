@@ -9,6 +9,8 @@
 
 use glam::Vec2;
 
+use super::team::{Rows, Team, CHUNK};
+
 /// A neighbour found by a query: squared distance and agent index.
 pub type Neighbour = (f32, u32);
 
@@ -29,6 +31,7 @@ pub struct Grid {
     /// points); a pure bucket's points need no key test, only its first entry's.
     mixed: Vec<bool>,
     bucket_of: Vec<u32>,
+    /// Per block of the build, a row of `start.len() - 1` counts, then next slots.
     cursor: Vec<u32>,
     /// The CPU has AVX2 (checked once per build).
     avx2: bool,
@@ -130,6 +133,39 @@ fn avx2() -> bool {
 }
 
 #[inline]
+fn bucket(key: u64, shift: u32) -> u32 {
+    (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> shift) as u32
+}
+
+/// The sorted arrays, written slot by slot by the scatter's blocks.
+struct Slots {
+    keys: *mut u64,
+    xs: *mut f32,
+    ys: *mut f32,
+    index: *mut u32,
+    len: usize,
+}
+
+// SAFETY: the blocks write disjoint slots (see `Grid::build_in`).
+unsafe impl Sync for Slots {}
+
+impl Slots {
+    /// # Safety
+    /// No other thread writes or reads `slot` meanwhile.
+    #[inline]
+    unsafe fn write(&self, slot: usize, key: u64, p: Vec2, i: u32) {
+        assert!(slot < self.len, "slot out of range");
+        // SAFETY: in bounds (checked), unaliased (the caller's promise).
+        unsafe {
+            *self.keys.add(slot) = key;
+            *self.xs.add(slot) = p.x;
+            *self.ys.add(slot) = p.y;
+            *self.index.add(slot) = i;
+        }
+    }
+}
+
+#[inline]
 fn cell_key(cx: i32, cy: i32) -> u64 {
     ((cx as u32 as u64) << 32) | cy as u32 as u64
 }
@@ -141,6 +177,15 @@ impl Grid {
     /// 15 m cell): with the k-th distance known from the previous step a query scans one to
     /// four cells, and each cell costs a hash and a bucket lookup.
     pub fn build(&mut self, points: &[Vec2], cell: f32) {
+        Team::with(None, |team| self.build_in(points, cell, team));
+    }
+
+    /// [`Grid::build`] shared by `team`. The points are cut into one fixed block per member;
+    /// each block counts its points per bucket, one prefix sum in (bucket, block) order gives
+    /// every block its first slot in each bucket, and each block scatters its points in agent
+    /// order. A bucket therefore lists its points in agent order, exactly as a sequential
+    /// counting sort does, whatever the number of blocks.
+    pub fn build_in(&mut self, points: &[Vec2], cell: f32, team: &Team) {
         let cell = if cell.is_finite() && cell > 1e-6 {
             cell
         } else {
@@ -149,54 +194,88 @@ impl Grid {
         let n = points.len();
         let buckets = (2 * n).next_power_of_two().max(16);
         self.shift = 64 - buckets.trailing_zeros();
-        self.count_cells(points, cell, buckets);
-        for b in 0..buckets {
-            self.start[b + 1] += self.start[b];
-        }
-        // Scatter in agent order: stable, hence deterministic.
-        self.keys.resize(n, 0);
-        self.xs.clear();
-        self.xs.resize(n + LANES, f32::INFINITY);
-        self.ys.clear();
-        self.ys.resize(n + LANES, f32::INFINITY);
-        self.index.resize(n, 0);
-        self.cursor.clear();
-        self.cursor.extend_from_slice(&self.start[..buckets]);
-        for (i, (&p, &b)) in points.iter().zip(&self.bucket_of).enumerate() {
-            let slot = self.cursor[b as usize] as usize;
-            self.cursor[b as usize] += 1;
-            let (cx, cy) = cell_coords(p, self.inv_cell);
-            self.keys[slot] = cell_key(cx, cy);
-            self.xs[slot] = p.x;
-            self.ys[slot] = p.y;
-            self.index[slot] = i as u32;
-        }
-        self.mixed.clear();
-        self.mixed.extend(self.start.windows(2).map(|w| {
-            let keys = &self.keys[w[0] as usize..w[1] as usize];
-            keys.iter().any(|&k| k != keys[0])
-        }));
-        self.avx2 = avx2();
-    }
-
-    /// Sets the cell size and counts the points of each bucket into `start[b + 1]`.
-    fn count_cells(&mut self, points: &[Vec2], cell: f32, buckets: usize) {
         self.cell = cell;
         self.inv_cell = 1.0 / cell;
-        self.start.clear();
-        self.start.resize(buckets + 1, 0);
-        self.bucket_of.clear();
-        for &p in points {
-            let (cx, cy) = cell_coords(p, self.inv_cell);
-            let b = self.bucket(cell_key(cx, cy));
-            self.bucket_of.push(b);
-            self.start[b as usize + 1] += 1;
+        let (shift, inv_cell) = (self.shift, self.inv_cell);
+        let blocks = team.members();
+        let per_block = n.div_ceil(blocks);
+        let block = |b: usize| (b * per_block).min(n)..((b + 1) * per_block).min(n);
+        self.bucket_of.resize(n, 0);
+        // Block b's row: its count per bucket, then its next slot per bucket.
+        self.cursor.resize(blocks * buckets, 0);
+        {
+            let cursor = Rows::new(&mut self.cursor, buckets);
+            let bucket_of = Rows::new(&mut self.bucket_of, 1);
+            team.run(blocks * CHUNK, |_, r| {
+                let b = r.start / CHUNK;
+                // SAFETY: block b's rows, given to this task only.
+                let (row, out) =
+                    unsafe { (&mut cursor.get(b..b + 1)[..], bucket_of.get(block(b))) };
+                row.fill(0);
+                for (&p, o) in points[block(b)].iter().zip(out) {
+                    let (cx, cy) = cell_coords(p, inv_cell);
+                    *o = bucket(cell_key(cx, cy), shift);
+                    row[*o as usize] += 1;
+                }
+            });
         }
+        self.start.resize(buckets + 1, 0);
+        let mut total = 0;
+        for b in 0..buckets {
+            self.start[b] = total;
+            for k in (b..self.cursor.len()).step_by(buckets) {
+                let count = self.cursor[k];
+                self.cursor[k] = total;
+                total += count;
+            }
+        }
+        self.start[buckets] = total;
+        self.keys.resize(n, 0);
+        self.xs.resize(n + LANES, 0.0);
+        self.xs[n..].fill(f32::INFINITY);
+        self.ys.resize(n + LANES, 0.0);
+        self.ys[n..].fill(f32::INFINITY);
+        self.index.resize(n, 0);
+        {
+            let cursor = Rows::new(&mut self.cursor, buckets);
+            let slots = Slots {
+                keys: self.keys.as_mut_ptr(),
+                xs: self.xs.as_mut_ptr(),
+                ys: self.ys.as_mut_ptr(),
+                index: self.index.as_mut_ptr(),
+                len: n,
+            };
+            let bucket_of = &self.bucket_of;
+            team.run(blocks * CHUNK, |_, r| {
+                let b = r.start / CHUNK;
+                // SAFETY: block b's row, given to this task only.
+                let row = unsafe { &mut cursor.get(b..b + 1)[..] };
+                let r = block(b);
+                for ((i, &p), &k) in r.clone().zip(&points[r.clone()]).zip(&bucket_of[r]) {
+                    let slot = row[k as usize] as usize;
+                    row[k as usize] += 1;
+                    let (cx, cy) = cell_coords(p, inv_cell);
+                    // SAFETY: the prefix sum gave each (bucket, block) its own slots.
+                    unsafe { slots.write(slot, cell_key(cx, cy), p, i as u32) };
+                }
+            });
+        }
+        self.mixed.resize(buckets, false);
+        let (start, keys) = (&self.start, &self.keys);
+        let mixed = Rows::new(&mut self.mixed, 1);
+        team.run(buckets, |_, r| {
+            // SAFETY: the task's own chunk.
+            for (b, m) in r.clone().zip(unsafe { mixed.get(r) }) {
+                let keys = &keys[start[b] as usize..start[b + 1] as usize];
+                *m = keys.iter().any(|&k| k != keys[0]);
+            }
+        });
+        self.avx2 = avx2();
     }
 
     #[inline]
     fn bucket(&self, key: u64) -> u32 {
-        (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> self.shift) as u32
+        bucket(key, self.shift)
     }
 
     /// Number of points in the grid.
@@ -444,6 +523,49 @@ mod tests {
                 Vec2::new(x * 100.0 - 50.0, y * 60.0 - 30.0)
             })
             .collect()
+    }
+
+    /// A team's build lists each bucket's points in agent order, as a stable sort by bucket
+    /// does, for any number of blocks (the queries downstream depend on that order).
+    #[test]
+    fn team_build_is_a_stable_sort_by_bucket() {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        for n in [0, 1, 5, 300, 2000, 5001] {
+            let mut pts = points(n, 11);
+            // Coincident points and far-away ones too.
+            pts.iter_mut()
+                .step_by(7)
+                .for_each(|p| *p = Vec2::new(1.0, 2.0));
+            pts.iter_mut()
+                .step_by(13)
+                .for_each(|p| *p = Vec2::splat(1e30));
+            for pool in [None, Some(&pool)] {
+                let mut grid = Grid::default();
+                Team::with(pool, |team| grid.build_in(&pts, 3.0, team));
+                let key = |i: usize| {
+                    let (cx, cy) = cell_coords(pts[i], grid.inv_cell);
+                    cell_key(cx, cy)
+                };
+                let mut order: Vec<usize> = (0..n).collect();
+                order.sort_by_key(|&i| grid.bucket(key(i)));
+                let index: Vec<usize> = grid.index.iter().map(|&i| i as usize).collect();
+                assert_eq!(index, order, "{n} points");
+                for (slot, &i) in order.iter().enumerate() {
+                    assert_eq!(grid.keys[slot], key(i));
+                    assert_eq!(grid.point(slot), pts[i]);
+                    let b = grid.bucket(key(i)) as usize;
+                    assert!((grid.start[b]..grid.start[b + 1]).contains(&(slot as u32)));
+                }
+                assert_eq!(grid.start.last(), Some(&(n as u32)));
+                for (b, &m) in grid.mixed.iter().enumerate() {
+                    let keys = &grid.keys[grid.start[b] as usize..grid.start[b + 1] as usize];
+                    assert_eq!(m, keys.iter().any(|&k| k != keys[0]));
+                }
+            }
+        }
     }
 
     /// Brute force is the reference: same sets, same order (ties broken the same way).

@@ -16,7 +16,7 @@ use super::grid::{Grid, Neighbour};
 use super::obstacles::Obstacles;
 use super::orca::{self, OrcaParams};
 use super::steering::{Steering, World};
-use super::team::{Padded, Rows, Team, CHUNK};
+use super::team::{Padded, Rows, Team};
 use crate::{Error, Result};
 
 #[derive(Clone, Debug, PartialEq)]
@@ -373,9 +373,8 @@ impl Sim {
         Ok(())
     }
 
-    /// Rebuilds the grid and computes the preferred velocities in one pass: the build is the
-    /// pass's first chunk, one thread's sequential counting sort while the others steer
-    /// (steering does not read the grid).
+    /// Rebuilds the grid (shared by the team, see [`Grid::build_in`]) and computes the
+    /// preferred velocities.
     fn grid_and_preferred_velocities(&mut self, team: &Team) {
         let n = self.agents.len();
         let world = World {
@@ -387,19 +386,12 @@ impl Sim {
         let (keep_right, jitter, step) = (self.params.keep_right, self.params.jitter, self.step);
         let steering = &self.steering;
         let range = self.params.model.range();
-        let grid = Rows::new(std::slice::from_mut(&mut self.grid), 1);
+        // Cells as wide as the search range: a query touches the 3 × 3 block around the agent
+        // at most, fewer once the k nearest shrink the radius (empty cells cost a hash each).
+        self.grid.build_in(&world.agents.position, range, team);
         self.new_velocity.resize(n, Vec2::ZERO);
         let out = Rows::new(&mut self.new_velocity, 1);
-        team.run(CHUNK + n, |_, r| {
-            if r.start == 0 {
-                // Cells as wide as the search range: a query touches the 3 × 3 block around
-                // the agent at most, fewer once the k nearest shrink the radius (empty cells
-                // cost a hash each).
-                // SAFETY: only chunk 0 touches the grid.
-                unsafe { &mut grid.get(0..1)[0] }.build(&world.agents.position, range);
-                return;
-            }
-            let r = r.start - CHUNK..r.end - CHUNK;
+        team.run(n, |_, r| {
             for (i, o) in r.clone().zip(unsafe { out.get(r) }) {
                 let mut v =
                     steering[world.agents.steering[i] as usize].preferred_velocity(&world, i);
