@@ -7,6 +7,8 @@
 //! of growing distance, shrinking the search radius once k neighbours are found (as a k-d tree
 //! would, without the tree).
 
+use std::ops::Range;
+
 use glam::Vec2;
 
 use super::team::{Rows, Team, CHUNK};
@@ -177,7 +179,7 @@ impl Grid {
     /// 15 m cell): with the k-th distance known from the previous step a query scans one to
     /// four cells, and each cell costs a hash and a bucket lookup.
     pub fn build(&mut self, points: &[Vec2], cell: f32) {
-        Team::with(None, |team| self.build_in(points, cell, team));
+        Team::with(None, |team| self.build_in(points, cell, team, (0, &|_| {})));
     }
 
     /// [`Grid::build`] shared by `team`. The points are cut into one fixed block per member;
@@ -185,7 +187,16 @@ impl Grid {
     /// every block its first slot in each bucket, and each block scatters its points in agent
     /// order. A bucket therefore lists its points in agent order, exactly as a sequential
     /// counting sort does, whatever the number of blocks.
-    pub fn build_in(&mut self, points: &[Vec2], cell: f32, team: &Team) {
+    ///
+    /// `beside = (len, task)`: `task` runs over the chunks of `0..len` in the build's last
+    /// pass, which saves a pass's hand-over to work that does not read the grid.
+    pub fn build_in(
+        &mut self,
+        points: &[Vec2],
+        cell: f32,
+        team: &Team,
+        beside: (usize, &(dyn Fn(Range<usize>) + Sync)),
+    ) {
         let cell = if cell.is_finite() && cell > 1e-6 {
             cell
         } else {
@@ -223,9 +234,10 @@ impl Grid {
         let mut total = 0;
         for b in 0..buckets {
             self.start[b] = total;
-            for k in (b..self.cursor.len()).step_by(buckets) {
-                let count = self.cursor[k];
-                self.cursor[k] = total;
+            for block in 0..blocks {
+                let next = &mut self.cursor[block * buckets + b];
+                let count = *next;
+                *next = total;
                 total += count;
             }
         }
@@ -263,7 +275,12 @@ impl Grid {
         self.mixed.resize(buckets, false);
         let (start, keys) = (&self.start, &self.keys);
         let mixed = Rows::new(&mut self.mixed, 1);
-        team.run(buckets, |_, r| {
+        let head = buckets.div_ceil(CHUNK) * CHUNK;
+        team.run(head + beside.0, |_, r| {
+            if r.start >= head {
+                return beside.1(r.start - head..r.end - head);
+            }
+            let r = r.start..r.end.min(buckets);
             // SAFETY: the task's own chunk.
             for (b, m) in r.clone().zip(unsafe { mixed.get(r) }) {
                 let keys = &keys[start[b] as usize..start[b + 1] as usize];
@@ -544,7 +561,7 @@ mod tests {
                 .for_each(|p| *p = Vec2::splat(1e30));
             for pool in [None, Some(&pool)] {
                 let mut grid = Grid::default();
-                Team::with(pool, |team| grid.build_in(&pts, 3.0, team));
+                Team::with(pool, |team| grid.build_in(&pts, 3.0, team, (0, &|_| {})));
                 let key = |i: usize| {
                     let (cx, cy) = cell_coords(pts[i], grid.inv_cell);
                     cell_key(cx, cy)

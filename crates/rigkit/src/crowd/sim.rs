@@ -5,7 +5,7 @@
 //! lives for the whole [`Sim::run`].
 
 use glam::Vec2;
-use std::ops::ControlFlow;
+use std::ops::{ControlFlow, Range};
 
 use super::agents::Agents;
 use super::boids::{self, BoidsParams};
@@ -374,7 +374,7 @@ impl Sim {
     }
 
     /// Rebuilds the grid (shared by the team, see [`Grid::build_in`]) and computes the
-    /// preferred velocities.
+    /// preferred velocities in the build's last pass.
     fn grid_and_preferred_velocities(&mut self, team: &Team) {
         let n = self.agents.len();
         let world = World {
@@ -386,12 +386,9 @@ impl Sim {
         let (keep_right, jitter, step) = (self.params.keep_right, self.params.jitter, self.step);
         let steering = &self.steering;
         let range = self.params.model.range();
-        // Cells as wide as the search range: a query touches the 3 × 3 block around the agent
-        // at most, fewer once the k nearest shrink the radius (empty cells cost a hash each).
-        self.grid.build_in(&world.agents.position, range, team);
         self.new_velocity.resize(n, Vec2::ZERO);
         let out = Rows::new(&mut self.new_velocity, 1);
-        team.run(n, |_, r| {
+        let steer = |r: Range<usize>| {
             for (i, o) in r.clone().zip(unsafe { out.get(r) }) {
                 let mut v =
                     steering[world.agents.steering[i] as usize].preferred_velocity(&world, i);
@@ -409,7 +406,12 @@ impl Sim {
                 }
                 *o = v;
             }
-        });
+        };
+        // Cells as wide as the search range: a query touches the 3 × 3 block around the agent
+        // at most, fewer once the k nearest shrink the radius (empty cells cost a hash each).
+        // Steering does not read the grid: it shares the build's last pass.
+        self.grid
+            .build_in(&world.agents.position, range, team, (n, &steer));
         // Every slot was written: the old preferred velocities become the buffer.
         std::mem::swap(&mut self.agents.pref_velocity, &mut self.new_velocity);
     }
