@@ -33,7 +33,7 @@ pub struct Grid {
     /// points); a pure bucket's points need no key test, only its first entry's.
     mixed: Vec<bool>,
     bucket_of: Vec<u32>,
-    /// Per block of the build, a row of `start.len() - 1` counts, then next slots.
+    /// The build's counts and next slots (see [`Grid::build_in`]).
     cursor: Vec<u32>,
     /// The CPU has AVX2 (checked once per build).
     avx2: bool,
@@ -148,7 +148,7 @@ struct Slots {
     len: usize,
 }
 
-// SAFETY: the blocks write disjoint slots (see `Grid::build_in`).
+// SAFETY: the build's tasks write disjoint slots (see `Grid::build_in`).
 unsafe impl Sync for Slots {}
 
 impl Slots {
@@ -182,11 +182,8 @@ impl Grid {
         Team::with(None, |team| self.build_in(points, cell, team, (0, &|_| {})));
     }
 
-    /// [`Grid::build`] shared by `team`. The points are cut into one fixed block per member;
-    /// each block counts its points per bucket, one prefix sum in (bucket, block) order gives
-    /// every block its first slot in each bucket, and each block scatters its points in agent
-    /// order. A bucket therefore lists its points in agent order, exactly as a sequential
-    /// counting sort does, whatever the number of blocks.
+    /// [`Grid::build`] shared by `team`. Every bucket lists its points in agent order, exactly
+    /// as a sequential counting sort does, however the work is split.
     ///
     /// `beside = (len, task)`: `task` runs over the chunks of `0..len` in the build's last
     /// pass, which saves a pass's hand-over to work that does not read the grid.
@@ -208,40 +205,52 @@ impl Grid {
         self.cell = cell;
         self.inv_cell = 1.0 / cell;
         let (shift, inv_cell) = (self.shift, self.inv_cell);
-        let blocks = team.members();
-        let per_block = n.div_ceil(blocks);
-        let block = |b: usize| (b * per_block).min(n)..((b + 1) * per_block).min(n);
+        // The buckets are cut into one range per member: a range's points are counted, and
+        // then scattered, by one task, which reads every point's bucket in agent order and
+        // keeps those of its range. Its slots are contiguous, so the tasks never write the
+        // same cache lines.
+        let ranges = team.members();
+        let range = |q: usize| q * buckets / ranges..(q + 1) * buckets / ranges;
         self.bucket_of.resize(n, 0);
-        // Block b's row: its count per bucket, then its next slot per bucket.
-        self.cursor.resize(blocks * buckets, 0);
+        let bucket_of = Rows::new(&mut self.bucket_of, 1);
+        team.run(n, |_, r| {
+            // SAFETY: the task's own chunk.
+            for (&p, o) in points[r.clone()].iter().zip(unsafe { bucket_of.get(r) }) {
+                let (cx, cy) = cell_coords(p, inv_cell);
+                *o = bucket(cell_key(cx, cy), shift);
+            }
+        });
+        // Per bucket its count, then its first slot within its range, then its next slot;
+        // past the buckets, per range its total, then its first slot.
+        self.cursor.resize(buckets + ranges, 0);
         {
-            let cursor = Rows::new(&mut self.cursor, buckets);
-            let bucket_of = Rows::new(&mut self.bucket_of, 1);
-            team.run(blocks * CHUNK, |_, r| {
-                let b = r.start / CHUNK;
-                // SAFETY: block b's rows, given to this task only.
-                let (row, out) =
-                    unsafe { (&mut cursor.get(b..b + 1)[..], bucket_of.get(block(b))) };
-                row.fill(0);
-                for (&p, o) in points[block(b)].iter().zip(out) {
-                    let (cx, cy) = cell_coords(p, inv_cell);
-                    *o = bucket(cell_key(cx, cy), shift);
-                    row[*o as usize] += 1;
+            let bucket_of = &self.bucket_of;
+            let cursor = Rows::new(&mut self.cursor, 1);
+            team.run(ranges * CHUNK, |_, r| {
+                let q = r.start / CHUNK;
+                let (lo, hi) = (range(q).start, range(q).end);
+                // SAFETY: range q's rows, given to this task only.
+                let (count, total) =
+                    unsafe { (cursor.get(lo..hi), cursor.get(buckets + q..buckets + q + 1)) };
+                count.fill(0);
+                for &k in bucket_of {
+                    if let Some(c) = count.get_mut((k as usize).wrapping_sub(lo)) {
+                        *c += 1;
+                    }
                 }
+                let mut sum = 0;
+                for c in count {
+                    (*c, sum) = (sum, sum + *c);
+                }
+                total[0] = sum;
             });
         }
-        self.start.resize(buckets + 1, 0);
-        let mut total = 0;
-        for b in 0..buckets {
-            self.start[b] = total;
-            for block in 0..blocks {
-                let next = &mut self.cursor[block * buckets + b];
-                let count = *next;
-                *next = total;
-                total += count;
-            }
+        let mut sum = 0;
+        for t in &mut self.cursor[buckets..] {
+            (*t, sum) = (sum, sum + *t);
         }
-        self.start[buckets] = total;
+        self.start.resize(buckets + 1, 0);
+        self.start[buckets] = sum;
         self.keys.resize(n, 0);
         self.xs.resize(n + LANES, 0.0);
         self.xs[n..].fill(f32::INFINITY);
@@ -249,7 +258,6 @@ impl Grid {
         self.ys[n..].fill(f32::INFINITY);
         self.index.resize(n, 0);
         {
-            let cursor = Rows::new(&mut self.cursor, buckets);
             let slots = Slots {
                 keys: self.keys.as_mut_ptr(),
                 xs: self.xs.as_mut_ptr(),
@@ -258,17 +266,31 @@ impl Grid {
                 len: n,
             };
             let bucket_of = &self.bucket_of;
-            team.run(blocks * CHUNK, |_, r| {
-                let b = r.start / CHUNK;
-                // SAFETY: block b's row, given to this task only.
-                let row = unsafe { &mut cursor.get(b..b + 1)[..] };
-                let r = block(b);
-                for ((i, &p), &k) in r.clone().zip(&points[r.clone()]).zip(&bucket_of[r]) {
-                    let slot = row[k as usize] as usize;
-                    row[k as usize] += 1;
-                    let (cx, cy) = cell_coords(p, inv_cell);
-                    // SAFETY: the prefix sum gave each (bucket, block) its own slots.
-                    unsafe { slots.write(slot, cell_key(cx, cy), p, i as u32) };
+            let cursor = Rows::new(&mut self.cursor, 1);
+            let start = Rows::new(&mut self.start, 1);
+            team.run(ranges * CHUNK, |_, r| {
+                let q = r.start / CHUNK;
+                let lo = range(q).start;
+                // SAFETY: range q's rows, given to this task only.
+                let (next, first, start) = unsafe {
+                    (
+                        cursor.get(range(q)),
+                        cursor.get(buckets + q..buckets + q + 1)[0],
+                        start.get(range(q)),
+                    )
+                };
+                for (s, c) in start.iter_mut().zip(&mut *next) {
+                    *c += first;
+                    *s = *c;
+                }
+                for ((i, &p), &k) in points.iter().enumerate().zip(bucket_of) {
+                    if let Some(c) = next.get_mut((k as usize).wrapping_sub(lo)) {
+                        let slot = *c as usize;
+                        *c += 1;
+                        let (cx, cy) = cell_coords(p, inv_cell);
+                        // SAFETY: range q's slots, written by this task only.
+                        unsafe { slots.write(slot, cell_key(cx, cy), p, i as u32) };
+                    }
                 }
             });
         }
