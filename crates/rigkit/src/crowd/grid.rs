@@ -7,11 +7,9 @@
 //! of growing distance, shrinking the search radius once k neighbours are found (as a k-d tree
 //! would, without the tree).
 
-use std::ops::Range;
-
 use glam::Vec2;
 
-use super::team::{Rows, Team, CHUNK};
+use super::team::{Rows, Team};
 
 /// A neighbour found by a query: squared distance and agent index.
 pub type Neighbour = (f32, u32);
@@ -33,7 +31,6 @@ pub struct Grid {
     /// points); a pure bucket's points need no key test, only its first entry's.
     mixed: Vec<bool>,
     bucket_of: Vec<u32>,
-    /// The build's counts and next slots (see [`Grid::build_in`]).
     cursor: Vec<u32>,
     /// The CPU has AVX2 (checked once per build).
     avx2: bool,
@@ -139,34 +136,6 @@ fn bucket(key: u64, shift: u32) -> u32 {
     (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> shift) as u32
 }
 
-/// The sorted arrays, written slot by slot by the scatter's blocks.
-struct Slots {
-    keys: *mut u64,
-    xs: *mut f32,
-    ys: *mut f32,
-    index: *mut u32,
-    len: usize,
-}
-
-// SAFETY: the build's tasks write disjoint slots (see `Grid::build_in`).
-unsafe impl Sync for Slots {}
-
-impl Slots {
-    /// # Safety
-    /// No other thread writes or reads `slot` meanwhile.
-    #[inline]
-    unsafe fn write(&self, slot: usize, key: u64, p: Vec2, i: u32) {
-        assert!(slot < self.len, "slot out of range");
-        // SAFETY: in bounds (checked), unaliased (the caller's promise).
-        unsafe {
-            *self.keys.add(slot) = key;
-            *self.xs.add(slot) = p.x;
-            *self.ys.add(slot) = p.y;
-            *self.index.add(slot) = i;
-        }
-    }
-}
-
 #[inline]
 fn cell_key(cx: i32, cy: i32) -> u64 {
     ((cx as u32 as u64) << 32) | cy as u32 as u64
@@ -179,136 +148,70 @@ impl Grid {
     /// 15 m cell): with the k-th distance known from the previous step a query scans one to
     /// four cells, and each cell costs a hash and a bucket lookup.
     pub fn build(&mut self, points: &[Vec2], cell: f32) {
-        Team::with(None, |team| self.build_in(points, cell, team, (0, &|_| {})));
+        Team::with(None, |team| self.bucket_points(points, cell, team));
+        self.sort(points);
     }
 
-    /// [`Grid::build`] shared by `team`. Every bucket lists its points in agent order, exactly
-    /// as a sequential counting sort does, however the work is split.
-    ///
-    /// `beside = (len, task)`: `task` runs over the chunks of `0..len` in the build's last
-    /// pass, which saves a pass's hand-over to work that does not read the grid.
-    pub fn build_in(
-        &mut self,
-        points: &[Vec2],
-        cell: f32,
-        team: &Team,
-        beside: (usize, &(dyn Fn(Range<usize>) + Sync)),
-    ) {
-        let cell = if cell.is_finite() && cell > 1e-6 {
+    /// The first half of [`Grid::build`], shared by `team`: sets the cell size and hashes each
+    /// point's cell to its bucket (the rest of the build, [`Grid::sort`], is a sequential
+    /// pass over these buckets, which can run beside other work).
+    pub fn bucket_points(&mut self, points: &[Vec2], cell: f32, team: &Team) {
+        self.cell = if cell.is_finite() && cell > 1e-6 {
             cell
         } else {
             1.0
         };
-        let n = points.len();
-        let buckets = (2 * n).next_power_of_two().max(16);
+        self.inv_cell = 1.0 / self.cell;
+        let buckets = (2 * points.len()).next_power_of_two().max(16);
         self.shift = 64 - buckets.trailing_zeros();
-        self.cell = cell;
-        self.inv_cell = 1.0 / cell;
         let (shift, inv_cell) = (self.shift, self.inv_cell);
-        // The buckets are cut into one range per member: a range's points are counted, and
-        // then scattered, by one task, which reads every point's bucket in agent order and
-        // keeps those of its range. Its slots are contiguous, so the tasks never write the
-        // same cache lines.
-        let ranges = team.members();
-        let range = |q: usize| q * buckets / ranges..(q + 1) * buckets / ranges;
-        self.bucket_of.resize(n, 0);
-        let bucket_of = Rows::new(&mut self.bucket_of, 1);
-        team.run(n, |_, r| {
+        self.bucket_of.resize(points.len(), 0);
+        let out = Rows::new(&mut self.bucket_of, 1);
+        team.run(points.len(), |_, r| {
             // SAFETY: the task's own chunk.
-            for (&p, o) in points[r.clone()].iter().zip(unsafe { bucket_of.get(r) }) {
+            for (&p, o) in points[r.clone()].iter().zip(unsafe { out.get(r) }) {
                 let (cx, cy) = cell_coords(p, inv_cell);
                 *o = bucket(cell_key(cx, cy), shift);
             }
         });
-        // Per bucket its count, then its first slot within its range, then its next slot;
-        // past the buckets, per range its total, then its first slot.
-        self.cursor.resize(buckets + ranges, 0);
-        {
-            let bucket_of = &self.bucket_of;
-            let cursor = Rows::new(&mut self.cursor, 1);
-            team.run(ranges * CHUNK, |_, r| {
-                let q = r.start / CHUNK;
-                let (lo, hi) = (range(q).start, range(q).end);
-                // SAFETY: range q's rows, given to this task only.
-                let (count, total) =
-                    unsafe { (cursor.get(lo..hi), cursor.get(buckets + q..buckets + q + 1)) };
-                count.fill(0);
-                for &k in bucket_of {
-                    if let Some(c) = count.get_mut((k as usize).wrapping_sub(lo)) {
-                        *c += 1;
-                    }
-                }
-                let mut sum = 0;
-                for c in count {
-                    (*c, sum) = (sum, sum + *c);
-                }
-                total[0] = sum;
-            });
-        }
-        let mut sum = 0;
-        for t in &mut self.cursor[buckets..] {
-            (*t, sum) = (sum, sum + *t);
-        }
+    }
+
+    /// The second half of [`Grid::build`]: a counting sort of `points` (those given to
+    /// [`Grid::bucket_points`]) by bucket.
+    pub fn sort(&mut self, points: &[Vec2]) {
+        let n = points.len();
+        let buckets = 1usize << (64 - self.shift);
+        self.start.clear();
         self.start.resize(buckets + 1, 0);
-        self.start[buckets] = sum;
-        self.keys.resize(n, 0);
-        self.xs.resize(n + LANES, 0.0);
-        self.xs[n..].fill(f32::INFINITY);
-        self.ys.resize(n + LANES, 0.0);
-        self.ys[n..].fill(f32::INFINITY);
-        self.index.resize(n, 0);
-        {
-            let slots = Slots {
-                keys: self.keys.as_mut_ptr(),
-                xs: self.xs.as_mut_ptr(),
-                ys: self.ys.as_mut_ptr(),
-                index: self.index.as_mut_ptr(),
-                len: n,
-            };
-            let bucket_of = &self.bucket_of;
-            let cursor = Rows::new(&mut self.cursor, 1);
-            let start = Rows::new(&mut self.start, 1);
-            team.run(ranges * CHUNK, |_, r| {
-                let q = r.start / CHUNK;
-                let lo = range(q).start;
-                // SAFETY: range q's rows, given to this task only.
-                let (next, first, start) = unsafe {
-                    (
-                        cursor.get(range(q)),
-                        cursor.get(buckets + q..buckets + q + 1)[0],
-                        start.get(range(q)),
-                    )
-                };
-                for (s, c) in start.iter_mut().zip(&mut *next) {
-                    *c += first;
-                    *s = *c;
-                }
-                for ((i, &p), &k) in points.iter().enumerate().zip(bucket_of) {
-                    if let Some(c) = next.get_mut((k as usize).wrapping_sub(lo)) {
-                        let slot = *c as usize;
-                        *c += 1;
-                        let (cx, cy) = cell_coords(p, inv_cell);
-                        // SAFETY: range q's slots, written by this task only.
-                        unsafe { slots.write(slot, cell_key(cx, cy), p, i as u32) };
-                    }
-                }
-            });
+        for &b in &self.bucket_of {
+            self.start[b as usize + 1] += 1;
         }
-        self.mixed.resize(buckets, false);
-        let (start, keys) = (&self.start, &self.keys);
-        let mixed = Rows::new(&mut self.mixed, 1);
-        let head = buckets.div_ceil(CHUNK) * CHUNK;
-        team.run(head + beside.0, |_, r| {
-            if r.start >= head {
-                return beside.1(r.start - head..r.end - head);
-            }
-            let r = r.start..r.end.min(buckets);
-            // SAFETY: the task's own chunk.
-            for (b, m) in r.clone().zip(unsafe { mixed.get(r) }) {
-                let keys = &keys[start[b] as usize..start[b + 1] as usize];
-                *m = keys.iter().any(|&k| k != keys[0]);
-            }
-        });
+        for b in 0..buckets {
+            self.start[b + 1] += self.start[b];
+        }
+        // Scatter in agent order: stable, hence deterministic.
+        self.keys.resize(n, 0);
+        self.xs.clear();
+        self.xs.resize(n + LANES, f32::INFINITY);
+        self.ys.clear();
+        self.ys.resize(n + LANES, f32::INFINITY);
+        self.index.resize(n, 0);
+        self.cursor.clear();
+        self.cursor.extend_from_slice(&self.start[..buckets]);
+        for (i, (&p, &b)) in points.iter().zip(&self.bucket_of).enumerate() {
+            let slot = self.cursor[b as usize] as usize;
+            self.cursor[b as usize] += 1;
+            let (cx, cy) = cell_coords(p, self.inv_cell);
+            self.keys[slot] = cell_key(cx, cy);
+            self.xs[slot] = p.x;
+            self.ys[slot] = p.y;
+            self.index[slot] = i as u32;
+        }
+        self.mixed.clear();
+        self.mixed.extend(self.start.windows(2).map(|w| {
+            let keys = &self.keys[w[0] as usize..w[1] as usize];
+            keys.iter().any(|&k| k != keys[0])
+        }));
         self.avx2 = avx2();
     }
 
@@ -562,49 +465,6 @@ mod tests {
                 Vec2::new(x * 100.0 - 50.0, y * 60.0 - 30.0)
             })
             .collect()
-    }
-
-    /// A team's build lists each bucket's points in agent order, as a stable sort by bucket
-    /// does, for any number of blocks (the queries downstream depend on that order).
-    #[test]
-    fn team_build_is_a_stable_sort_by_bucket() {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(2)
-            .build()
-            .unwrap();
-        for n in [0, 1, 5, 300, 2000, 5001] {
-            let mut pts = points(n, 11);
-            // Coincident points and far-away ones too.
-            pts.iter_mut()
-                .step_by(7)
-                .for_each(|p| *p = Vec2::new(1.0, 2.0));
-            pts.iter_mut()
-                .step_by(13)
-                .for_each(|p| *p = Vec2::splat(1e30));
-            for pool in [None, Some(&pool)] {
-                let mut grid = Grid::default();
-                Team::with(pool, |team| grid.build_in(&pts, 3.0, team, (0, &|_| {})));
-                let key = |i: usize| {
-                    let (cx, cy) = cell_coords(pts[i], grid.inv_cell);
-                    cell_key(cx, cy)
-                };
-                let mut order: Vec<usize> = (0..n).collect();
-                order.sort_by_key(|&i| grid.bucket(key(i)));
-                let index: Vec<usize> = grid.index.iter().map(|&i| i as usize).collect();
-                assert_eq!(index, order, "{n} points");
-                for (slot, &i) in order.iter().enumerate() {
-                    assert_eq!(grid.keys[slot], key(i));
-                    assert_eq!(grid.point(slot), pts[i]);
-                    let b = grid.bucket(key(i)) as usize;
-                    assert!((grid.start[b]..grid.start[b + 1]).contains(&(slot as u32)));
-                }
-                assert_eq!(grid.start.last(), Some(&(n as u32)));
-                for (b, &m) in grid.mixed.iter().enumerate() {
-                    let keys = &grid.keys[grid.start[b] as usize..grid.start[b + 1] as usize];
-                    assert_eq!(m, keys.iter().any(|&k| k != keys[0]));
-                }
-            }
-        }
     }
 
     /// Brute force is the reference: same sets, same order (ties broken the same way).

@@ -5,7 +5,7 @@
 //! lives for the whole [`Sim::run`].
 
 use glam::Vec2;
-use std::ops::{ControlFlow, Range};
+use std::ops::ControlFlow;
 
 use super::agents::Agents;
 use super::boids::{self, BoidsParams};
@@ -16,7 +16,7 @@ use super::grid::{Grid, Neighbour};
 use super::obstacles::Obstacles;
 use super::orca::{self, OrcaParams};
 use super::steering::{Steering, World};
-use super::team::{Padded, Rows, Team};
+use super::team::{Padded, Rows, Team, CHUNK};
 use crate::{Error, Result};
 
 #[derive(Clone, Debug, PartialEq)]
@@ -373,8 +373,9 @@ impl Sim {
         Ok(())
     }
 
-    /// Rebuilds the grid (shared by the team, see [`Grid::build_in`]) and computes the
-    /// preferred velocities in the build's last pass.
+    /// Rebuilds the grid and computes the preferred velocities: the team hashes the agents to
+    /// their buckets, then the counting sort is the next pass's first chunk, one thread's
+    /// while the others steer (steering does not read the grid).
     fn grid_and_preferred_velocities(&mut self, team: &Team) {
         let n = self.agents.len();
         let world = World {
@@ -385,10 +386,20 @@ impl Sim {
         };
         let (keep_right, jitter, step) = (self.params.keep_right, self.params.jitter, self.step);
         let steering = &self.steering;
+        // Cells as wide as the search range: a query touches the 3 × 3 block around the agent
+        // at most, fewer once the k nearest shrink the radius (empty cells cost a hash each).
         let range = self.params.model.range();
+        self.grid.bucket_points(&world.agents.position, range, team);
+        let grid = Rows::new(std::slice::from_mut(&mut self.grid), 1);
         self.new_velocity.resize(n, Vec2::ZERO);
         let out = Rows::new(&mut self.new_velocity, 1);
-        let steer = |r: Range<usize>| {
+        team.run(CHUNK + n, |_, r| {
+            if r.start == 0 {
+                // SAFETY: only chunk 0 touches the grid.
+                unsafe { &mut grid.get(0..1)[0] }.sort(&world.agents.position);
+                return;
+            }
+            let r = r.start - CHUNK..r.end - CHUNK;
             for (i, o) in r.clone().zip(unsafe { out.get(r) }) {
                 let mut v =
                     steering[world.agents.steering[i] as usize].preferred_velocity(&world, i);
@@ -406,12 +417,7 @@ impl Sim {
                 }
                 *o = v;
             }
-        };
-        // Cells as wide as the search range: a query touches the 3 × 3 block around the agent
-        // at most, fewer once the k nearest shrink the radius (empty cells cost a hash each).
-        // Steering does not read the grid: it shares the build's last pass.
-        self.grid
-            .build_in(&world.agents.position, range, team, (n, &steer));
+        });
         // Every slot was written: the old preferred velocities become the buffer.
         std::mem::swap(&mut self.agents.pref_velocity, &mut self.new_velocity);
     }
