@@ -9,8 +9,6 @@
 
 use glam::Vec2;
 
-use super::team::{Rows, Team};
-
 /// A neighbour found by a query: squared distance and agent index.
 pub type Neighbour = (f32, u32);
 
@@ -132,11 +130,6 @@ fn avx2() -> bool {
 }
 
 #[inline]
-fn bucket(key: u64, shift: u32) -> u32 {
-    (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> shift) as u32
-}
-
-#[inline]
 fn cell_key(cx: i32, cy: i32) -> u64 {
     ((cx as u32 as u64) << 32) | cy as u32 as u64
 }
@@ -148,44 +141,15 @@ impl Grid {
     /// 15 m cell): with the k-th distance known from the previous step a query scans one to
     /// four cells, and each cell costs a hash and a bucket lookup.
     pub fn build(&mut self, points: &[Vec2], cell: f32) {
-        Team::with(None, |team| self.bucket_points(points, cell, team));
-        self.sort(points);
-    }
-
-    /// The first half of [`Grid::build`], shared by `team`: sets the cell size and hashes each
-    /// point's cell to its bucket (the rest of the build, [`Grid::sort`], is a sequential
-    /// pass over these buckets, which can run beside other work).
-    pub fn bucket_points(&mut self, points: &[Vec2], cell: f32, team: &Team) {
-        self.cell = if cell.is_finite() && cell > 1e-6 {
+        let cell = if cell.is_finite() && cell > 1e-6 {
             cell
         } else {
             1.0
         };
-        self.inv_cell = 1.0 / self.cell;
-        let buckets = (2 * points.len()).next_power_of_two().max(16);
-        self.shift = 64 - buckets.trailing_zeros();
-        let (shift, inv_cell) = (self.shift, self.inv_cell);
-        self.bucket_of.resize(points.len(), 0);
-        let out = Rows::new(&mut self.bucket_of, 1);
-        team.run(points.len(), |_, r| {
-            // SAFETY: the task's own chunk.
-            for (&p, o) in points[r.clone()].iter().zip(unsafe { out.get(r) }) {
-                let (cx, cy) = cell_coords(p, inv_cell);
-                *o = bucket(cell_key(cx, cy), shift);
-            }
-        });
-    }
-
-    /// The second half of [`Grid::build`]: a counting sort of `points` (those given to
-    /// [`Grid::bucket_points`]) by bucket.
-    pub fn sort(&mut self, points: &[Vec2]) {
         let n = points.len();
-        let buckets = 1usize << (64 - self.shift);
-        self.start.clear();
-        self.start.resize(buckets + 1, 0);
-        for &b in &self.bucket_of {
-            self.start[b as usize + 1] += 1;
-        }
+        let buckets = (2 * n).next_power_of_two().max(16);
+        self.shift = 64 - buckets.trailing_zeros();
+        self.count_cells(points, cell, buckets);
         for b in 0..buckets {
             self.start[b + 1] += self.start[b];
         }
@@ -215,9 +179,24 @@ impl Grid {
         self.avx2 = avx2();
     }
 
+    /// Sets the cell size and counts the points of each bucket into `start[b + 1]`.
+    fn count_cells(&mut self, points: &[Vec2], cell: f32, buckets: usize) {
+        self.cell = cell;
+        self.inv_cell = 1.0 / cell;
+        self.start.clear();
+        self.start.resize(buckets + 1, 0);
+        self.bucket_of.clear();
+        for &p in points {
+            let (cx, cy) = cell_coords(p, self.inv_cell);
+            let b = self.bucket(cell_key(cx, cy));
+            self.bucket_of.push(b);
+            self.start[b as usize + 1] += 1;
+        }
+    }
+
     #[inline]
     fn bucket(&self, key: u64) -> u32 {
-        bucket(key, self.shift)
+        (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> self.shift) as u32
     }
 
     /// Number of points in the grid.
@@ -465,6 +444,43 @@ mod tests {
                 Vec2::new(x * 100.0 - 50.0, y * 60.0 - 30.0)
             })
             .collect()
+    }
+
+    /// Each bucket lists its points in agent order, as a stable sort by bucket does (the
+    /// queries downstream, hence the trajectories, depend on that order).
+    #[test]
+    fn build_is_a_stable_sort_by_bucket() {
+        for n in [0, 1, 5, 300, 2000, 5001] {
+            let mut pts = points(n, 11);
+            // Coincident points and far-away ones too.
+            pts.iter_mut()
+                .step_by(7)
+                .for_each(|p| *p = Vec2::new(1.0, 2.0));
+            pts.iter_mut()
+                .step_by(13)
+                .for_each(|p| *p = Vec2::splat(1e30));
+            let mut grid = Grid::default();
+            grid.build(&pts, 3.0);
+            let key = |i: usize| {
+                let (cx, cy) = cell_coords(pts[i], grid.inv_cell);
+                cell_key(cx, cy)
+            };
+            let mut order: Vec<usize> = (0..n).collect();
+            order.sort_by_key(|&i| grid.bucket(key(i)));
+            let index: Vec<usize> = grid.index.iter().map(|&i| i as usize).collect();
+            assert_eq!(index, order, "{n} points");
+            for (slot, &i) in order.iter().enumerate() {
+                assert_eq!(grid.keys[slot], key(i));
+                assert_eq!(grid.point(slot), pts[i]);
+                let b = grid.bucket(key(i)) as usize;
+                assert!((grid.start[b]..grid.start[b + 1]).contains(&(slot as u32)));
+            }
+            assert_eq!(grid.start.last(), Some(&(n as u32)));
+            for (b, &m) in grid.mixed.iter().enumerate() {
+                let keys = &grid.keys[grid.start[b] as usize..grid.start[b + 1] as usize];
+                assert_eq!(m, keys.iter().any(|&k| k != keys[0]));
+            }
+        }
     }
 
     /// Brute force is the reference: same sets, same order (ties broken the same way).

@@ -373,9 +373,9 @@ impl Sim {
         Ok(())
     }
 
-    /// Rebuilds the grid and computes the preferred velocities: the team hashes the agents to
-    /// their buckets, then the counting sort is the next pass's first chunk, one thread's
-    /// while the others steer (steering does not read the grid).
+    /// Rebuilds the grid and computes the preferred velocities in one pass: the build is the
+    /// pass's first chunk, one thread's sequential counting sort while the others steer
+    /// (steering does not read the grid).
     fn grid_and_preferred_velocities(&mut self, team: &Team) {
         let n = self.agents.len();
         let world = World {
@@ -386,17 +386,17 @@ impl Sim {
         };
         let (keep_right, jitter, step) = (self.params.keep_right, self.params.jitter, self.step);
         let steering = &self.steering;
-        // Cells as wide as the search range: a query touches the 3 × 3 block around the agent
-        // at most, fewer once the k nearest shrink the radius (empty cells cost a hash each).
         let range = self.params.model.range();
-        self.grid.bucket_points(&world.agents.position, range, team);
         let grid = Rows::new(std::slice::from_mut(&mut self.grid), 1);
         self.new_velocity.resize(n, Vec2::ZERO);
         let out = Rows::new(&mut self.new_velocity, 1);
         team.run(CHUNK + n, |_, r| {
             if r.start == 0 {
+                // Cells as wide as the search range: a query touches the 3 × 3 block around
+                // the agent at most, fewer once the k nearest shrink the radius (empty cells
+                // cost a hash each).
                 // SAFETY: only chunk 0 touches the grid.
-                unsafe { &mut grid.get(0..1)[0] }.sort(&world.agents.position);
+                unsafe { &mut grid.get(0..1)[0] }.build(&world.agents.position, range);
                 return;
             }
             let r = r.start - CHUNK..r.end - CHUNK;
