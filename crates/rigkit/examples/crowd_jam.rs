@@ -30,15 +30,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         threads: 1,
     };
     let mut scenario = scenarios::build("jam", &options)?;
-    for _ in 0..40 {
+    for _ in 0..std::env::var("RK_WARM").ok().and_then(|s| s.parse().ok()).unwrap_or(40) {
         scenario.sim.step()?;
     }
     let work = (agents * steps) as f64;
     let mut seconds = Vec::new();
+    let mut sweeps = 0;
     for _ in 0..samples {
         let t = thread_cpu()?;
         for _ in 0..steps {
             scenario.sim.step()?;
+            sweeps += scenario.sim.contact_sweeps_done();
         }
         seconds.push(thread_cpu()? - t);
     }
@@ -48,10 +50,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let total = work * samples as f64 / seconds.iter().sum::<f64>().max(1e-9) / 1e6;
     let all: Vec<String> = rates.iter().map(|r| format!("{r:.3}")).collect();
     println!(
-        "jam 10000, 1 thread, CPU time: total {total:.3} M  median {:.3} M best {:.3} M  [{}]",
+        "jam 10000, 1 thread, CPU time: total {total:.3} M  median {:.3} M best {:.3} M  [{}]  sweeps/step {:.1}",
         sorted[samples / 2],
         sorted[samples - 1],
-        all.join(" ")
+        all.join(" "),
+        sweeps as f64 / (samples * steps) as f64
     );
     Ok(())
 }
