@@ -130,7 +130,7 @@ fn sim_params(o: &Options, dt: f32, model: Model) -> SimParams {
         threads: o.threads,
         keep_right: 0.02,
         jitter: 1e-4,
-        contact_sweeps: 16,
+        contact_sweeps: 24,
     }
 }
 
