@@ -30,7 +30,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         threads: 1,
     };
     let mut scenario = scenarios::build("jam", &options)?;
-    for _ in 0..std::env::var("RK_WARM").ok().and_then(|s| s.parse().ok()).unwrap_or(40) {
+    for _ in 0..40 {
         scenario.sim.step()?;
     }
     let work = (agents * steps) as f64;
