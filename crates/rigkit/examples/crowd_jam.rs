@@ -3,7 +3,8 @@
 //! from two commits, run in turns, give a same-window A/B free of the bench's two-thread turns.
 //!
 //! `cargo run --release -p rigkit --example crowd_jam -- [SAMPLES] [STEPS]` (default 7 × 20);
-//! prints the overall rate, the median and best samples, then every sample (M agent-steps/s).
+//! prints the overall rate, the median and best samples, every sample (M agent-steps/s) and the
+//! mean contact sweeps per step.
 
 use rigkit::crowd::scenarios::{self, Options};
 
