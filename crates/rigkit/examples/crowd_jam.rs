@@ -3,7 +3,8 @@
 //! from two commits, run in turns, give a same-window A/B free of the bench's two-thread turns.
 //!
 //! `cargo run --release -p rigkit --example crowd_jam -- [SAMPLES] [STEPS]` (default 7 × 20);
-//! prints the overall rate, the median and best samples, then every sample (M agent-steps/s).
+//! prints the overall rate, the median and best samples, every sample (M agent-steps/s) and the
+//! mean contact sweeps per step.
 
 use rigkit::crowd::scenarios::{self, Options};
 
@@ -35,10 +36,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let work = (agents * steps) as f64;
     let mut seconds = Vec::new();
+    let mut sweeps = 0;
     for _ in 0..samples {
         let t = thread_cpu()?;
         for _ in 0..steps {
             scenario.sim.step()?;
+            sweeps += scenario.sim.contact_sweeps_done();
         }
         seconds.push(thread_cpu()? - t);
     }
@@ -48,10 +51,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let total = work * samples as f64 / seconds.iter().sum::<f64>().max(1e-9) / 1e6;
     let all: Vec<String> = rates.iter().map(|r| format!("{r:.3}")).collect();
     println!(
-        "jam 10000, 1 thread, CPU time: total {total:.3} M  median {:.3} M best {:.3} M  [{}]",
+        "jam 10000, 1 thread, CPU time: total {total:.3} M  median {:.3} M best {:.3} M  [{}]  sweeps/step {:.1}",
         sorted[samples / 2],
         sorted[samples - 1],
-        all.join(" ")
+        all.join(" "),
+        sweeps as f64 / (samples * steps) as f64
     );
     Ok(())
 }
