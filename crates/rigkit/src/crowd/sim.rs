@@ -255,12 +255,12 @@ impl Sim {
                     slack: 0.2 * max_v * dt,
                 };
                 self.orca_out.resize(n, (Vec2::ZERO, 0.0));
-                let out = Rows::new(&mut self.orca_out, 1);
                 if let Some(reach) = contact_reach {
                     // One neighbour query for both: the contact candidates come from ORCA's
                     // list when it provably holds everyone within reach, else from the grid.
                     let reach_sq = reach * reach;
                     let (slots, count) = self.contacts.slots(n);
+                    let out = Rows::new(&mut self.orca_out, 1);
                     let (slots, count) = (Rows::new(slots, MAX_CONTACTS), Rows::new(count, 1));
                     team.run(n, |m, r| {
                         let s = scratch(m);
@@ -286,35 +286,23 @@ impl Sim {
                     });
                     gathered = true;
                 } else {
-                    team.run(n, |m, r| {
-                        let s = scratch(m);
-                        let out = unsafe { out.get(r.clone()) };
-                        for (i, o) in r.zip(out) {
-                            *o = orca::velocity(&ctx, i, s);
-                        }
+                    team.map(&mut self.orca_out, |m, i| {
+                        orca::velocity(&ctx, i, scratch(m))
                     });
                 }
             }
             Model::Boids(p) => {
                 let nb = Neighbourhood { agents, grid, fov };
-                let out = Rows::new(&mut self.new_velocity, 1);
-                team.run(n, |m, r| {
-                    let s = scratch(m);
-                    for (i, o) in r.clone().zip(unsafe { out.get(r) }) {
-                        let acc = boids::acceleration(&nb, i, p, s.neighbours());
-                        *o = (agents.velocity[i] + acc * dt).clamp_length_max(agents.max_speed[i]);
-                    }
+                team.map(&mut self.new_velocity, |m, i| {
+                    let acc = boids::acceleration(&nb, i, p, scratch(m).neighbours());
+                    (agents.velocity[i] + acc * dt).clamp_length_max(agents.max_speed[i])
                 });
             }
             Model::Forces(p) => {
                 let nb = Neighbourhood { agents, grid, fov };
-                let out = Rows::new(&mut self.new_velocity, 1);
-                team.run(n, |m, r| {
-                    let s = scratch(m);
-                    for (i, o) in r.clone().zip(unsafe { out.get(r) }) {
-                        let acc = forces::acceleration(&nb, i, p, s.neighbours());
-                        *o = (agents.velocity[i] + acc * dt).clamp_length_max(agents.max_speed[i]);
-                    }
+                team.map(&mut self.new_velocity, |m, i| {
+                    let acc = forces::acceleration(&nb, i, p, scratch(m).neighbours());
+                    (agents.velocity[i] + acc * dt).clamp_length_max(agents.max_speed[i])
                 });
             }
         }
@@ -362,11 +350,8 @@ impl Sim {
             );
             // The velocity is what the agent actually did: ORCA's next half-planes must see it.
             let (position, start) = (&self.agents.position, &self.start);
-            let velocity = Rows::new(&mut self.agents.velocity, 1);
-            team.run(n, |_, r| {
-                for (i, v) in r.clone().zip(unsafe { velocity.get(r) }) {
-                    *v = (position[i] - start[i]) / dt;
-                }
+            team.map(&mut self.agents.velocity, |_, i| {
+                (position[i] - start[i]) / dt
             });
         }
         self.step += 1;

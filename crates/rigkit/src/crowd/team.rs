@@ -109,6 +109,18 @@ impl Team {
         self.members
     }
 
+    /// `out[i] = f(member, i)` for every `i`, across the team (`member` as in [`Team::run`]).
+    pub fn map<T: Send>(&self, out: &mut [T], f: impl Fn(usize, usize) -> T + Sync) {
+        let n = out.len();
+        let rows = Rows::new(out, 1);
+        self.run(n, |m, r| {
+            // SAFETY: the rows of the task's own chunk.
+            for (i, o) in r.clone().zip(unsafe { rows.get(r) }) {
+                *o = f(m, i);
+            }
+        });
+    }
+
     /// Calls `task(member, agents)` for the chunks of `0..n` across the team and returns when
     /// all are done. `member` (below [`Team::members`]) runs one chunk at a time, so per-member
     /// buffers indexed by it are never shared.
