@@ -259,6 +259,15 @@ pub(super) unsafe fn block_avx2<K: Kernel, const W: usize>(kernel: &K, b: Block<
     block::<K, W>(kernel, b)
 }
 
+/// Starts of the `lanes`-vertex groups covering `0..n` (`n >= lanes`): when `n` is not a
+/// multiple of `lanes` the last group is the last `lanes` vertices, overlapping the one before
+/// (those vertices are computed again, to the same bits).
+#[inline(always)]
+pub(super) fn group_starts(n: usize, lanes: usize) -> impl Iterator<Item = usize> {
+    let last = (n % lanes != 0).then_some(n - lanes);
+    (0..n / lanes).map(move |g| lanes * g).chain(last)
+}
+
 /// One block: groups of four vertices through [`Kernel::blend4`]; when the count is not a
 /// multiple of four, the last group is the block's last four vertices (recomputing up to three,
 /// with the same result), so that every vertex of a block of four or more takes the same
@@ -278,8 +287,7 @@ pub(super) fn block<K: Kernel, const W: usize>(kernel: &K, b: Block<'_>) {
         }
         return;
     }
-    let last = (n % 4 != 0).then_some(n - 4);
-    for v in (0..n / 4).map(|g| 4 * g).chain(last) {
+    for v in group_starts(n, 4) {
         let e = v * width;
         let blend = kernel.blend4(&js[e..e + 4 * width], &ws[e..e + 4 * width], width);
         for (i, m) in blend.iter().enumerate() {

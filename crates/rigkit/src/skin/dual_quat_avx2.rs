@@ -9,7 +9,7 @@
 
 use std::arch::x86_64::*;
 
-use super::deform::{block, Block};
+use super::deform::{block, group_starts, Block};
 use super::dual_quat::RigidDq;
 use crate::math::DualQuat;
 
@@ -61,9 +61,7 @@ unsafe fn rigid_lanes<const W: usize, const TABLE: bool>(dq: &[DualQuat], table:
     let (ps, out) = (b.positions.as_ptr() as *const f32, b.out_positions.as_mut_ptr() as *mut f32);
     let (ns, out_n) = (b.normals.as_ptr() as *const f32, b.out_normals.as_mut_ptr() as *mut f32);
     let normals = !b.normals.is_empty();
-    // As in `block`: a count that is not a multiple of eight ends with the last eight vertices.
-    let last = (n % 8 != 0).then_some(n - 8);
-    for v in (0..n / 8).map(|g| 8 * g).chain(last) {
+    for v in group_starts(n, 8) {
         let (js, ws) = (&js[v * width..(v + 8) * width], &ws[v * width..(v + 8) * width]);
         let m = if TABLE { blend8::<W, true>(dq, table, js, ws, width) } else { blend8::<W, false>(dq, table, js, ws, width) };
         // SAFETY: `v + 8 <= n`, and every buffer holds `n` vertices of three floats.

@@ -8,7 +8,7 @@
 
 use std::arch::x86_64::*;
 
-use super::deform::Block;
+use super::deform::{group_starts, Block};
 use super::lanes_avx512::{
     fits as lanes_fit, load_xyz, lookup, quarters, store_xyz, table, Influences16, Table, MAX_JOINTS,
 };
@@ -51,9 +51,7 @@ unsafe fn rigid_lanes<const W: usize, const Q: usize>(table: &Table<8>, b: Block
     let (ps, out) = (b.positions.as_ptr() as *const f32, b.out_positions.as_mut_ptr() as *mut f32);
     let (ns, out_n) = (b.normals.as_ptr() as *const f32, b.out_normals.as_mut_ptr() as *mut f32);
     let normals = !b.normals.is_empty();
-    // As in `block`: a count that is not a multiple of sixteen ends with the last sixteen vertices.
-    let last = (n % 16 != 0).then_some(n - 16);
-    for v in (0..n / 16).map(|g| 16 * g).chain(last) {
+    for v in group_starts(n, 16) {
         let m = blend16::<W, Q>(table, &b.joints[v * W..(v + 16) * W], &b.weights[v * W..(v + 16) * W]);
         // SAFETY: `v + 16 <= n`, and every buffer holds `n` vertices of three floats.
         let [px, py, pz] = load_xyz(ps.add(3 * v));

@@ -10,7 +10,7 @@ use std::arch::x86_64::*;
 
 use glam::Affine3A;
 
-use super::deform::Block;
+use super::deform::{group_starts, Block};
 use super::lanes_avx512::{fits as lanes_fit, load_xyz, lookup, quarters, store_xyz, table, Influences16, Table};
 
 /// Whether [`block`] takes this block (`lanes_avx512::fits`). Up to 32 joints: a matrix is twelve
@@ -53,9 +53,7 @@ unsafe fn lanes<const W: usize, const Q: usize>(table: &Table<12>, b: Block<'_>)
     let (ps, out) = (b.positions.as_ptr() as *const f32, b.out_positions.as_mut_ptr() as *mut f32);
     let (ns, out_n) = (b.normals.as_ptr() as *const f32, b.out_normals.as_mut_ptr() as *mut f32);
     let normals = !b.normals.is_empty();
-    // As in `block`: a count that is not a multiple of sixteen ends with the last sixteen vertices.
-    let last = (n % 16 != 0).then_some(n - 16);
-    for v in (0..n / 16).map(|g| 16 * g).chain(last) {
+    for v in group_starts(n, 16) {
         let inf = Influences16::<W>::load(&b.joints[v * W..(v + 16) * W], &b.weights[v * W..(v + 16) * W]);
         let (idx, high, w) = inf.get::<Q>(0);
         let mut m: [__m512; 12] = std::array::from_fn(|c| mul(lookup::<Q>(&table[c], idx, high), w));
