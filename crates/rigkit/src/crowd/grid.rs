@@ -16,7 +16,10 @@ pub type Neighbour = (f32, u32);
 pub struct Grid {
     cell: f32,
     inv_cell: f32,
-    shift: u32,
+    /// Buckets − 1 (their count is a power of two).
+    mask: u64,
+    /// Bucket of cell (cx, cy): `cx + stride · cy` (mod the count).
+    stride: u64,
     /// `start[b]..start[b + 1]` are the entries of bucket `b`.
     start: Vec<u32>,
     keys: Vec<u64>,
@@ -147,8 +150,10 @@ impl Grid {
             1.0
         };
         let n = points.len();
-        let buckets = (2 * n).next_power_of_two().max(16);
-        self.shift = 64 - buckets.trailing_zeros();
+        let buckets = (2 * n).next_power_of_two().max(64);
+        self.mask = buckets as u64 - 1;
+        // About the golden section of the table: rows of cells a few apart land far apart.
+        self.stride = (buckets as f64 * 0.618_034) as u64 | 1;
         self.count_cells(points, cell, buckets);
         for b in 0..buckets {
             self.start[b + 1] += self.start[b];
@@ -196,7 +201,9 @@ impl Grid {
 
     #[inline]
     fn bucket(&self, key: u64) -> u32 {
-        (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> self.shift) as u32
+        let (cx, cy) = ((key >> 32) as u32 as i32, key as u32 as i32);
+        ((cx as i64 as u64).wrapping_add((cy as i64 as u64).wrapping_mul(self.stride)) & self.mask)
+            as u32
     }
 
     /// Number of points in the grid.
@@ -212,6 +219,16 @@ impl Grid {
         self.cell
     }
 
+    /// Squared distance from `p` to the box of cell (cx, cy).
+    #[inline]
+    fn box_sq(&self, p: Vec2, cx: i32, cy: i32) -> f32 {
+        let x0 = cx as f32 * self.cell;
+        let y0 = cy as f32 * self.cell;
+        let dx = max(max(x0 - p.x, p.x - x0 - self.cell), 0.0);
+        let dy = max(max(y0 - p.y, p.y - y0 - self.cell), 0.0);
+        dx * dx + dy * dy
+    }
+
     /// Calls `visit(index, position, squared distance)` for every point of cell (cx, cy) that is
     /// within `sq` of `p`, skipping the cell when its box is farther.
     #[inline]
@@ -223,11 +240,7 @@ impl Grid {
         sq: f32,
         visit: &mut impl FnMut(u32, Vec2, f32),
     ) {
-        let x0 = cx as f32 * self.cell;
-        let y0 = cy as f32 * self.cell;
-        let dx = max(max(x0 - p.x, p.x - x0 - self.cell), 0.0);
-        let dy = max(max(y0 - p.y, p.y - y0 - self.cell), 0.0);
-        if dx * dx + dy * dy > sq {
+        if self.box_sq(p, cx, cy) > sq {
             return;
         }
         let key = cell_key(cx, cy);
@@ -240,8 +253,30 @@ impl Grid {
         if !mixed && self.keys[s] != key {
             return; // the bucket holds another cell only
         }
+        if !mixed {
+            self.scan_slots(p, s, e, sq, visit);
+            return;
+        }
+        for k in s..e {
+            let d2 = self.point(k).distance_squared(p);
+            if self.keys[k] == key && d2 <= sq {
+                visit(self.index[k], self.point(k), d2);
+            }
+        }
+    }
+
+    /// Calls `visit` for every point of slots `s..e` within `sq` of `p`, whatever its cell.
+    #[inline]
+    fn scan_slots(
+        &self,
+        p: Vec2,
+        s: usize,
+        e: usize,
+        sq: f32,
+        visit: &mut impl FnMut(u32, Vec2, f32),
+    ) {
         #[cfg(target_arch = "x86_64")]
-        if self.avx2 && !mixed {
+        if self.avx2 {
             // SAFETY: the CPU has AVX2, and `xs`/`ys` have `LANES` entries past every slot.
             unsafe { self.scan_avx2(p, s, e, sq, visit) };
             return;
@@ -255,11 +290,49 @@ impl Grid {
             for k in base..end {
                 let d2 = self.point(k).distance_squared(p);
                 hits[m] = (k as u32, d2);
-                m += ((!mixed || self.keys[k] == key) && d2 <= sq) as usize;
+                m += (d2 <= sq) as usize;
             }
             for &(k, d2) in &hits[..m] {
                 visit(self.index[k as usize], self.point(k as usize), d2);
             }
+        }
+    }
+
+    /// Calls `visit` for every point within `sq` of `p` in the cells (cx - 1..=cx + 1, cy) whose
+    /// boxes are within `sq`: with the linear hash those cells' buckets are adjacent, so their
+    /// points are one run of slots, scanned without a cell test. Needs `sq` at most one cell
+    /// squared, so that a point of another cell sharing those buckets (at least a cell away) is
+    /// never within it, and the row's neighbours within two rows to be in other buckets
+    /// (the stride's choice).
+    #[inline]
+    fn scan_row(&self, p: Vec2, cx: i32, cy: i32, sq: f32, visit: &mut impl FnMut(u32, Vec2, f32)) {
+        if self.box_sq(p, cx, cy) > sq {
+            return;
+        }
+        let lo = (self.box_sq(p, cx.saturating_sub(1), cy) <= sq) as u64;
+        let hi = (self.box_sq(p, cx.saturating_add(1), cy) <= sq) as u64;
+        let first = self.bucket(cell_key(cx, cy)) as u64;
+        let a = (first.wrapping_sub(lo) & self.mask) as usize;
+        let b = (first.wrapping_add(hi) & self.mask) as usize;
+        if a <= b {
+            self.scan_slots(
+                p,
+                self.start[a] as usize,
+                self.start[b + 1] as usize,
+                sq,
+                visit,
+            );
+        } else {
+            // The row wraps around the end of the table.
+            let end = self.start.len() - 1;
+            self.scan_slots(
+                p,
+                self.start[a] as usize,
+                self.start[end] as usize,
+                sq,
+                visit,
+            );
+            self.scan_slots(p, 0, self.start[b + 1] as usize, sq, visit);
         }
     }
 
@@ -321,6 +394,12 @@ impl Grid {
         }
         let sq = range * range;
         let (cx, cy) = cell_coords(p, self.inv_cell);
+        if range <= self.cell {
+            for dy in -1..=1 {
+                self.scan_row(p, cx, cy.saturating_add(dy), sq, &mut visit);
+            }
+            return;
+        }
         let reach = (range * self.inv_cell).ceil().min(1e6) as i32;
         for dy in -reach..=reach {
             for dx in -reach..=reach {
@@ -378,6 +457,14 @@ impl Grid {
                 trim(out);
             }
         };
+        if range <= self.cell {
+            // Own row first: its hits shrink the bound for the other two.
+            for dy in [0, -1, 1] {
+                self.scan_row(p, cx, cy.saturating_add(dy), bound.get(), &mut visit);
+            }
+            trim(out);
+            return;
+        }
         let max_ring = (range * self.inv_cell).ceil().min(1e6) as i32 + 1;
         for d in 0..=max_ring {
             let lower = (d - 1).max(0) as f32 * self.cell;
@@ -542,6 +629,84 @@ mod tests {
                 assert_eq!(out, expected, "len {len}, simd {simd}");
             }
         }
+    }
+
+    /// Clusters scattered over 100 km: far more cells than buckets, so buckets are shared by
+    /// distant cells, rows of cells run past the end of the table, and the row scans (range up
+    /// to one cell) must still find exactly the brute-force sets, each point once.
+    #[test]
+    fn shared_buckets_match_brute_force() {
+        let centres = points(60, 5);
+        let pts: Vec<Vec2> = centres
+            .iter()
+            .flat_map(|&c| {
+                points(6, c.x.to_bits() as u64)
+                    .into_iter()
+                    .map(move |d| c * 2000.0 + d * 0.2)
+            })
+            .collect();
+        let mut grid = Grid::default();
+        grid.build(&pts, 15.0);
+        assert!(
+            grid.mixed.iter().any(|&m| m),
+            "no bucket is shared: the test proves nothing"
+        );
+        for scalar in [false, true] {
+            grid.avx2 = avx2() && !scalar;
+            let mut out = Vec::new();
+            for (qi, &q) in pts.iter().enumerate() {
+                for range in [4.0f32, 15.0] {
+                    let mut brute: Vec<(f32, u32)> = pts
+                        .iter()
+                        .enumerate()
+                        .filter(|&(i, _)| i != qi)
+                        .map(|(i, &p)| ((p - q).length_squared(), i as u32))
+                        .filter(|&(d2, _)| d2 <= range * range)
+                        .collect();
+                    brute.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                    let mut within = Vec::new();
+                    grid.for_each_within(q, range, |i, _, d2| {
+                        if i as usize != qi {
+                            within.push((d2, i))
+                        }
+                    });
+                    within.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                    assert_eq!(within, brute, "query {qi}, range {range}");
+                    grid.k_nearest(q, range, 4, 0.0, |i, _, _| i as usize != qi, &mut out);
+                    assert_eq!(
+                        out,
+                        brute[..brute.len().min(4)],
+                        "query {qi}, range {range}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// Cell (0, 0) has bucket 0 and its left neighbour the last bucket: that row's run of
+    /// slots wraps around the table.
+    #[test]
+    fn row_across_the_table_end() {
+        let pts = [
+            (1.0, 1.0),
+            (-1.0, 1.0),
+            (-13.0, 3.0),
+            (-16.0, 3.0),
+            (14.0, -2.0),
+            (3.0, 15.0),
+        ]
+        .map(|(x, y)| Vec2::new(x, y));
+        let mut grid = Grid::default();
+        grid.build(&pts, 15.0);
+        assert_eq!(grid.bucket(cell_key(0, 0)), 0);
+        assert_eq!(grid.bucket(cell_key(-1, 0)) as u64, grid.mask);
+        let mut found = Vec::new();
+        grid.for_each_within(pts[0], 15.0, |i, _, _| found.push(i));
+        found.sort();
+        assert_eq!(found, [0, 1, 2, 4, 5]);
+        let mut out = Vec::new();
+        grid.k_nearest(pts[0], 15.0, 3, 0.0, |i, _, _| i != 0, &mut out);
+        assert_eq!(out.iter().map(|n| n.1).collect::<Vec<_>>(), [1, 4, 2]); // 2 and 5 tie: by index
     }
 
     #[test]
