@@ -2,10 +2,14 @@
 //!
 //! Hashing the cell coordinates into a table of about twice as many buckets as points keeps the
 //! memory proportional to the agents whatever the extent of the scene (a 100,000-agent circle
-//! is 160 km wide). Each sorted entry keeps its cell key, so that two cells sharing a bucket are
-//! never confused. Rebuilding costs two passes over the agents, and queries visit cells in rings
-//! of growing distance, shrinking the search radius once k neighbours are found (as a k-d tree
-//! would, without the tree).
+//! is 160 km wide). The hash is linear, `cx + stride · cy`, so the cells of a row are adjacent
+//! buckets and a query's block of cells is a few runs of slots: memory is read in order instead
+//! of one cache miss per cell, and a run needs no test of which cell a point is in (a distant
+//! cell sharing a bucket is too far to pass the distance test). Queries reaching farther than
+//! three cells visit cells in rings of growing distance instead, each sorted entry keeping
+//! its cell key so that cells sharing a bucket are never confused. Either way the search radius
+//! shrinks once k neighbours are found (as a k-d tree would, without the tree). Rebuilding
+//! costs two passes over the agents.
 
 use glam::Vec2;
 
@@ -36,6 +40,10 @@ pub struct Grid {
     /// The CPU has AVX2 (checked once per build).
     avx2: bool,
 }
+
+/// Queries reaching at most this many cells from their own are served by rows of cells
+/// ([`Grid::scan_row`]); the stride keeps any two rows of such a block in distinct buckets.
+const ROWS: i32 = 3;
 
 /// Points per group of the AVX2 scan.
 const LANES: usize = 8;
@@ -140,9 +148,9 @@ fn cell_key(cx: i32, cy: i32) -> u64 {
 impl Grid {
     /// Rebuilds the grid over `points` with square cells of side `cell` (clamped to be positive).
     ///
-    /// Cells as wide as the query range beat finer ones even in a dense jam (~20 agents in a
-    /// 15 m cell): with the k-th distance known from the previous step a query scans one to
-    /// four cells, and each cell costs a hash and a bucket lookup.
+    /// Cells as wide as the query range beat finer ones on RVO2's circle at 100,000 agents
+    /// (rows of a few points each cost more than the points) and lose ~5% in a dense jam
+    /// (~20 agents in a 15 m cell, queries of ~6.5 m).
     pub fn build(&mut self, points: &[Vec2], cell: f32) {
         let cell = if cell.is_finite() && cell > 1e-6 {
             cell
@@ -150,9 +158,10 @@ impl Grid {
             1.0
         };
         let n = points.len();
-        let buckets = (2 * n).next_power_of_two().max(64);
+        let buckets = (2 * n).next_power_of_two().max(128);
         self.mask = buckets as u64 - 1;
-        // About the golden section of the table: rows of cells a few apart land far apart.
+        // About the golden section of the table: rows of cells a few apart land far apart
+        // (test `stride_keeps_block_rows_apart`).
         self.stride = (buckets as f64 * 0.618_034) as u64 | 1;
         self.count_cells(points, cell, buckets);
         for b in 0..buckets {
@@ -298,19 +307,33 @@ impl Grid {
         }
     }
 
-    /// Calls `visit` for every point within `sq` of `p` in the cells (cx - 1..=cx + 1, cy) whose
+    /// Calls `visit` for every point within `sq` of `p` in the cells (cx - m..=cx + m, cy) whose
     /// boxes are within `sq`: with the linear hash those cells' buckets are adjacent, so their
-    /// points are one run of slots, scanned without a cell test. Needs `sq` at most one cell
-    /// squared, so that a point of another cell sharing those buckets (at least a cell away) is
-    /// never within it, and the row's neighbours within two rows to be in other buckets
-    /// (the stride's choice).
-    #[inline]
-    fn scan_row(&self, p: Vec2, cx: i32, cy: i32, sq: f32, visit: &mut impl FnMut(u32, Vec2, f32)) {
+    /// points are one run of slots, scanned without a cell test. Sound when `sq` is at most
+    /// (m cells)², so that a point of another cell sharing those buckets (outside the query's
+    /// block of cells) is never within it, and when the block's rows are in distinct buckets
+    /// (the stride's choice, for m up to [`ROWS`]).
+    #[inline(always)]
+    fn scan_row(
+        &self,
+        p: Vec2,
+        cx: i32,
+        cy: i32,
+        m: i32,
+        sq: f32,
+        visit: &mut impl FnMut(u32, Vec2, f32),
+    ) -> bool {
         if self.box_sq(p, cx, cy) > sq {
-            return;
+            return false;
         }
-        let lo = (self.box_sq(p, cx.saturating_sub(1), cy) <= sq) as u64;
-        let hi = (self.box_sq(p, cx.saturating_add(1), cy) <= sq) as u64;
+        // The columns within `sq` on each side (box distances grow away from the own column).
+        let (mut lo, mut hi) = (0, 0);
+        while lo < m as u64 && self.box_sq(p, cx.saturating_sub(lo as i32 + 1), cy) <= sq {
+            lo += 1;
+        }
+        while hi < m as u64 && self.box_sq(p, cx.saturating_add(hi as i32 + 1), cy) <= sq {
+            hi += 1;
+        }
         let first = self.bucket(cell_key(cx, cy)) as u64;
         let a = (first.wrapping_sub(lo) & self.mask) as usize;
         let b = (first.wrapping_add(hi) & self.mask) as usize;
@@ -334,6 +357,37 @@ impl Grid {
             );
             self.scan_slots(p, 0, self.start[b + 1] as usize, sq, visit);
         }
+        true
+    }
+
+    /// [`Grid::scan_row`] over the rows of the block around cell (cx, cy), own row first, then
+    /// outwards while a row is within `bound` (read anew for each row: a query shrinks it).
+    #[inline(always)]
+    fn scan_rows(
+        &self,
+        p: Vec2,
+        cx: i32,
+        cy: i32,
+        m: i32,
+        bound: impl Fn() -> f32,
+        visit: &mut impl FnMut(u32, Vec2, f32),
+    ) {
+        self.scan_row(p, cx, cy, m, bound(), visit);
+        for d in 1..=m {
+            let below = self.scan_row(p, cx, cy.saturating_sub(d), m, bound(), visit);
+            let above = self.scan_row(p, cx, cy.saturating_add(d), m, bound(), visit);
+            if !below && !above {
+                break; // the rows farther out are farther still
+            }
+        }
+    }
+
+    /// The block half-width in cells that a query of `range` needs when the row scan can
+    /// serve it.
+    #[inline]
+    fn rows_for(&self, range: f32) -> Option<i32> {
+        let m = (range * self.inv_cell).ceil();
+        (m <= ROWS as f32).then_some(m.max(1.0) as i32)
     }
 
     #[inline]
@@ -394,10 +448,8 @@ impl Grid {
         }
         let sq = range * range;
         let (cx, cy) = cell_coords(p, self.inv_cell);
-        if range <= self.cell {
-            for dy in -1..=1 {
-                self.scan_row(p, cx, cy.saturating_add(dy), sq, &mut visit);
-            }
+        if let Some(m) = self.rows_for(range) {
+            self.scan_rows(p, cx, cy, m, || sq, &mut visit);
             return;
         }
         let reach = (range * self.inv_cell).ceil().min(1e6) as i32;
@@ -457,11 +509,8 @@ impl Grid {
                 trim(out);
             }
         };
-        if range <= self.cell {
-            // Own row first: its hits shrink the bound for the other two.
-            for dy in [0, -1, 1] {
-                self.scan_row(p, cx, cy.saturating_add(dy), bound.get(), &mut visit);
-            }
+        if let Some(m) = self.rows_for(range) {
+            self.scan_rows(p, cx, cy, m, || bound.get(), &mut visit);
             trim(out);
             return;
         }
@@ -575,7 +624,14 @@ mod tests {
     fn queries_match_brute_force() {
         let pts = points(2000, 7);
         // The scalar scan too, where the CPU would take the AVX2 one.
-        for (cell, scalar) in [(0.7f32, false), (3.0, false), (15.0, false), (3.0, true)] {
+        // Cells of 0.7 take the ring scan; of 2, 3 and 15 the row scan (3, 2 and 1 cells out).
+        for (cell, scalar) in [
+            (0.7f32, false),
+            (2.0, false),
+            (3.0, false),
+            (15.0, false),
+            (3.0, true),
+        ] {
             let mut grid = Grid::default();
             grid.build(&pts, cell);
             grid.avx2 &= !scalar;
@@ -679,6 +735,26 @@ mod tests {
                         "query {qi}, range {range}"
                     );
                 }
+            }
+        }
+    }
+
+    /// The row scan's soundness: for every table size, the rows of a block of up to `ROWS`
+    /// cells each way land in buckets at least a row's width apart.
+    #[test]
+    fn stride_keeps_block_rows_apart() {
+        for bits in 7..=32 {
+            let buckets = 1u64 << bits;
+            let mut grid = Grid::default();
+            grid.mask = buckets - 1;
+            grid.stride = (buckets as f64 * 0.618_034) as u64 | 1;
+            let row = 2 * ROWS as u64 + 1;
+            for d in 1..row as i32 {
+                let b = grid.bucket(cell_key(0, d)) as u64;
+                assert!(
+                    b.min(buckets - b) >= row,
+                    "{buckets} buckets, rows {d} apart"
+                );
             }
         }
     }
