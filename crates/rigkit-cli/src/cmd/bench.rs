@@ -37,6 +37,10 @@ pub struct Args {
     /// Length of one sample, milliseconds.
     #[arg(long, default_value_t = 4)]
     sample_ms: u64,
+    /// For `bench crowd`: RVO2's harness (`sh reference/rvo2/build.sh` prints its path), run
+    /// after each case so that the ratio to RVO2 is measured in the same run.
+    #[arg(long)]
+    rvo2: Option<std::path::PathBuf>,
 }
 
 /// One line of the table. `figure` turns a call time into the figure the target is about;
@@ -63,7 +67,7 @@ pub fn run(args: Args) -> CmdResult {
             }
             Ok(())
         }
-        Topic::Crowd => super::bench_crowd::run(&args.agents, args.threads),
+        Topic::Crowd => super::bench_crowd::run(&args.agents, args.threads, args.rvo2.as_deref()),
     }
 }
 

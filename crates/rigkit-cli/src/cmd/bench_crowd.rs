@@ -1,17 +1,21 @@
-//! `rigkit bench crowd` / `rigkit crowd --bench`: ORCA agent-steps per second on RVO2's circle
+//! `rigkit bench crowd`: ORCA agent-steps per second on RVO2's circle
 //! (sparse phase, grid rebuild and neighbour search included) and in a dense jam, on 1 and
-//! `threads` threads, with the ratio to RVO2 2.0.3 measured on the project's machine.
+//! `threads` threads, with the ratio to RVO2 2.0.3: measured in the same run by its harness
+//! (`reference/rvo2`) when given, else the figures stored below.
 
 use std::ops::ControlFlow;
+use std::path::Path;
+use std::process::Command;
 use std::time::Instant;
 
 use rigkit::crowd::scenarios::{self, Options};
 
 use super::CmdResult;
 
-/// RVO2 2.0.3 on the same two cases, single thread, by thread CPU time (agent-steps/s),
-/// measured with a C++ harness on the project's machine (docs/bench/crowd.md). The issue's
-/// wall-clock anchors were 1.0–1.2 M (sparse) and 0.27 M (jam).
+/// RVO2 2.0.3 on the same two cases, single thread, by thread CPU time (agent-steps/s), as
+/// `reference/rvo2/harness.cc` measured them on the project's Intel Xeon (2.6 GHz) host in
+/// session 3 (docs/bench/crowd.md); other hosts differ, hence `--rvo2`. The wall-clock
+/// anchors were 1.0–1.2 M (sparse) and 0.27 M (jam).
 const RVO2_SPARSE: f64 = 3.1e6;
 const RVO2_JAM: f64 = 0.85e6;
 
@@ -75,36 +79,72 @@ fn measure(scenario: &str, agents: usize, threads: usize, warm: u64, steps: u64,
     })
 }
 
+/// RVO2's rate on a case, from its harness (`harness circle|jam N`, one line ending in
+/// "agent-steps/s ...").
+fn rvo2_rate(harness: &Path, case: &str, agents: usize) -> Result<f64, String> {
+    let shown = harness.display();
+    let out = Command::new(harness)
+        .args([case, &agents.to_string()])
+        .output()
+        .map_err(|e| format!("RVO2 harness {shown}: cannot run it: {e}"))?;
+    let text = String::from_utf8_lossy(&out.stdout);
+    if !out.status.success() {
+        let err = String::from_utf8_lossy(&out.stderr);
+        return Err(format!("RVO2 harness {shown} {case} {agents}: {} {}", out.status, err.trim()));
+    }
+    let words: Vec<&str> = text.split_whitespace().collect();
+    words
+        .iter()
+        .position(|w| *w == "agent-steps/s")
+        .and_then(|k| words.get(k.checked_sub(1)?)?.parse::<f64>().ok())
+        .filter(|r| r.is_finite() && *r > 0.0)
+        .ok_or_else(|| format!("RVO2 harness {shown} {case} {agents}: no rate in its output {:?}", text.trim()))
+}
+
 /// Prints the table for the given agent counts (default 10,000 and 100,000).
-pub fn run(agents: &[usize], threads: usize) -> CmdResult {
+pub fn run(agents: &[usize], threads: usize, rvo2: Option<&Path>) -> CmdResult {
     let sizes: Vec<usize> = if agents.is_empty() {
         vec![10_000, 100_000]
     } else {
         agents.to_vec()
     };
     let threads = threads.max(2);
+    if let Some(h) = rvo2.filter(|h| !h.is_file()) {
+        return Err(format!("RVO2 harness {}: no such file (sh reference/rvo2/build.sh builds it)", h.display()).into());
+    }
     println!("ORCA, RVO2 circle parameters; agent-steps/s (median of 7), grid + neighbours included");
     println!("1 and {threads} threads timed in turns; speed-up = median of the turns' ratios");
     println!("1 thread: wall clock and the thread's CPU time (robust when other jobs share the cores)");
+    match rvo2 {
+        Some(h) => println!("RVO2: its harness {} run after each case (thread CPU time)", h.display()),
+        None => println!(
+            "RVO2: stored figures from another host (sparse {RVO2_SPARSE:.2e}, jam {RVO2_JAM:.2e}); --rvo2 PATH measures it in this run"
+        ),
+    }
+    // The anchor of a case: measured now, or stored.
+    let anchor = |case: &str, n: usize, stored: f64| -> Result<f64, String> {
+        rvo2.map_or(Ok(stored), |h| rvo2_rate(h, case, n))
+    };
     println!(
-        "{:<22} {:>12} {:>12} {:>12} {:>9} {:>11}",
+        "{:<22} {:>12} {:>12} {:>12} {:>9} {:>12} {:>11}",
         "case",
         "1 thr wall",
         "1 thr cpu",
         format!("{threads} thr wall"),
         "speed-up",
+        "RVO2 cpu",
         "cpu/RVO2"
     );
     for &n in &sizes {
         // Sparse phase: the agents are still on the ring.
         let steps = (2_000_000 / n as u64).clamp(2, 200);
-        row(&format!("circle sparse {n}"), &measure("circle", n, threads, 2, steps, 7)?, RVO2_SPARSE);
+        let case = measure("circle", n, threads, 2, steps, 7)?;
+        row(&format!("circle sparse {n}"), &case, anchor("circle", n, RVO2_SPARSE)?);
     }
     let n = 10_000;
     let jam = measure("jam", n, threads, 40, 20, 7)?;
-    row(&format!("dense jam {n}"), &jam, RVO2_JAM);
+    row(&format!("dense jam {n}"), &jam, anchor("jam", n, RVO2_JAM)?);
     println!("dense jam: {:.1} contact sweeps per step on average", jam.sweeps);
-    println!("RVO2 2.0.3, same cases, thread CPU time on this machine: sparse {RVO2_SPARSE:.2e}, jam {RVO2_JAM:.2e}");
     Ok(())
 }
 
@@ -112,7 +152,7 @@ fn row(case: &str, c: &Case, anchor: f64) {
     let cpu_text = c.one_cpu.map_or("-".to_string(), |v| format!("{v:.3e}"));
     let ratio = c.one_cpu.unwrap_or(c.one) / anchor;
     println!(
-        "{case:<22} {:>12.3e} {cpu_text:>12} {:>12.3e} {:>8.2}x {ratio:>10.2}x",
+        "{case:<22} {:>12.3e} {cpu_text:>12} {:>12.3e} {:>8.2}x {anchor:>12.3e} {ratio:>10.2}x",
         c.one, c.many, c.speed_up
     );
 }
