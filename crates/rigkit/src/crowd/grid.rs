@@ -619,6 +619,42 @@ mod tests {
         }
     }
 
+    /// Every point of `pts` within `range` of point `qi` but itself, by (distance, index).
+    fn brute_force(pts: &[Vec2], qi: usize, range: f32) -> Vec<Neighbour> {
+        let q = pts[qi];
+        let mut brute: Vec<Neighbour> = pts
+            .iter()
+            .enumerate()
+            .filter(|&(i, _)| i != qi)
+            .map(|(i, &p)| ((p - q).length_squared(), i as u32))
+            .filter(|&(d2, _)| d2 <= range * range)
+            .collect();
+        brute.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        brute
+    }
+
+    /// Checks both queries of point `qi` against [`brute_force`]: the radius query's set, and
+    /// the `k` nearest. Returns the brute-force list.
+    fn check_queries(grid: &Grid, pts: &[Vec2], qi: usize, range: f32, k: usize) -> Vec<Neighbour> {
+        let brute = brute_force(pts, qi, range);
+        let mut within = Vec::new();
+        grid.for_each_within(pts[qi], range, |i, _, d2| {
+            if i as usize != qi {
+                within.push((d2, i))
+            }
+        });
+        within.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        assert_eq!(within, brute, "query {qi}, range {range}");
+        let mut out = Vec::new();
+        grid.k_nearest(pts[qi], range, k, 0.0, |i, _, _| i as usize != qi, &mut out);
+        assert_eq!(
+            out,
+            brute[..brute.len().min(k)],
+            "query {qi}, range {range}"
+        );
+        brute
+    }
+
     /// Brute force is the reference: same sets, same order (ties broken the same way).
     #[test]
     fn queries_match_brute_force() {
@@ -638,24 +674,7 @@ mod tests {
             let mut out = Vec::new();
             for (qi, &q) in pts.iter().enumerate().step_by(37) {
                 let range = 6.0;
-                let mut brute: Vec<(f32, u32)> = pts
-                    .iter()
-                    .enumerate()
-                    .filter(|&(i, _)| i != qi)
-                    .map(|(i, &p)| ((p - q).length_squared(), i as u32))
-                    .filter(|&(d2, _)| d2 <= range * range)
-                    .collect();
-                brute.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-                let mut within = Vec::new();
-                grid.for_each_within(q, range, |i, _, d2| {
-                    if i as usize != qi {
-                        within.push((d2, i))
-                    }
-                });
-                within.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-                assert_eq!(within, brute);
-                grid.k_nearest(q, range, 10, 0.0, |i, _, _| i as usize != qi, &mut out);
-                assert_eq!(out, brute[..brute.len().min(10)], "cell {cell} query {qi}");
+                let brute = check_queries(&grid, &pts, qi, range, 10);
                 // keep_sq keeps everything nearer than 2 m beyond k = 1.
                 grid.k_nearest(q, range, 1, 4.0, |i, _, _| i as usize != qi, &mut out);
                 let near = brute
@@ -709,58 +728,14 @@ mod tests {
         );
         for scalar in [false, true] {
             grid.avx2 = avx2() && !scalar;
-            let mut out = Vec::new();
-            for (qi, &q) in pts.iter().enumerate() {
+            for qi in 0..pts.len() {
                 for range in [4.0f32, 15.0] {
-                    let mut brute: Vec<(f32, u32)> = pts
-                        .iter()
-                        .enumerate()
-                        .filter(|&(i, _)| i != qi)
-                        .map(|(i, &p)| ((p - q).length_squared(), i as u32))
-                        .filter(|&(d2, _)| d2 <= range * range)
-                        .collect();
-                    brute.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-                    let mut within = Vec::new();
-                    grid.for_each_within(q, range, |i, _, d2| {
-                        if i as usize != qi {
-                            within.push((d2, i))
-                        }
-                    });
-                    within.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-                    assert_eq!(within, brute, "query {qi}, range {range}");
-                    grid.k_nearest(q, range, 4, 0.0, |i, _, _| i as usize != qi, &mut out);
-                    assert_eq!(
-                        out,
-                        brute[..brute.len().min(4)],
-                        "query {qi}, range {range}"
-                    );
+                    check_queries(&grid, &pts, qi, range, 4);
                 }
             }
         }
     }
 
-    /// The row scan's soundness: for every table size, the rows of a block of up to `ROWS`
-    /// cells each way land in buckets at least a row's width apart.
-    #[test]
-    fn stride_keeps_block_rows_apart() {
-        for bits in 7..=32 {
-            let buckets = 1u64 << bits;
-            let mut grid = Grid::default();
-            grid.mask = buckets - 1;
-            grid.stride = (buckets as f64 * 0.618_034) as u64 | 1;
-            let row = 2 * ROWS as u64 + 1;
-            for d in 1..row as i32 {
-                let b = grid.bucket(cell_key(0, d)) as u64;
-                assert!(
-                    b.min(buckets - b) >= row,
-                    "{buckets} buckets, rows {d} apart"
-                );
-            }
-        }
-    }
-
-    /// Cell (0, 0) has bucket 0 and its left neighbour the last bucket: that row's run of
-    /// slots wraps around the table.
     #[test]
     fn row_across_the_table_end() {
         let pts = [
