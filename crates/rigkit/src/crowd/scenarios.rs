@@ -134,15 +134,23 @@ fn sim_params(o: &Options, dt: f32, model: Model) -> SimParams {
     }
 }
 
+/// An agent of RVO2's circle example at `p`, heading for `-p`.
+fn to_antipode(p: Vec2) -> AgentDef {
+    AgentDef {
+        position: p,
+        goal: -p,
+        radius: 1.5,
+        pref_speed: 1.0,
+        max_speed: 2.0,
+        ..Default::default()
+    }
+}
+
 /// RVO2's circle: agents on a ring, each to the antipode; the ring's spacing is its
 /// 250-agent example's (radius 200 m), so the radius grows with the count.
 fn circle(o: &Options) -> Result<Scenario> {
-    let orca = OrcaParams {
-        neighbour_dist: 15.0,
-        max_neighbours: 10,
-        time_horizon: 10.0,
-        time_horizon_obst: 10.0,
-    };
+    // RVO2's circle example's parameters.
+    let orca = OrcaParams::default();
     let mut sim = Sim::new(sim_params(o, 0.25, model(o, orca, 1.5, ModelKind::Orca)))?;
     let ring = (200.0 * o.agents as f32 / 250.0).max(5.0);
     let mut rng = Rng(o.seed.wrapping_mul(0x9E37_79B9).wrapping_add(17));
@@ -154,14 +162,7 @@ fn circle(o: &Options) -> Result<Scenario> {
             Vec2::new(rng.symmetric(), rng.symmetric()) * 1e-3
         };
         let p = ring * Vec2::new(a.cos(), a.sin()) + jitter;
-        sim.agents.add(&AgentDef {
-            position: p,
-            goal: -p,
-            radius: 1.5,
-            pref_speed: 1.0,
-            max_speed: 2.0,
-            ..Default::default()
-        })?;
+        sim.agents.add(&to_antipode(p))?;
     }
     let ideal = 2.0 * ring;
     Ok(Scenario {
@@ -174,12 +175,8 @@ fn circle(o: &Options) -> Result<Scenario> {
 /// A dense jam for timing: the circle's agents packed on a lattice 3.2 m apart (just over two
 /// radii) in a disc, each heading for its antipode through the crowd.
 fn jam(o: &Options) -> Result<Scenario> {
-    let orca = OrcaParams {
-        neighbour_dist: 15.0,
-        max_neighbours: 10,
-        time_horizon: 10.0,
-        time_horizon_obst: 10.0,
-    };
+    // RVO2's circle example's parameters.
+    let orca = OrcaParams::default();
     let mut sim = Sim::new(sim_params(o, 0.25, model(o, orca, 1.5, ModelKind::Orca)))?;
     let spacing = 3.2;
     let disc = (o.agents as f32 / std::f32::consts::PI).sqrt() * spacing;
@@ -194,14 +191,7 @@ fn jam(o: &Options) -> Result<Scenario> {
             .then(a.y.total_cmp(&b.y))
     });
     for &p in cells.iter().take(o.agents) {
-        sim.agents.add(&AgentDef {
-            position: p,
-            goal: -p,
-            radius: 1.5,
-            pref_speed: 1.0,
-            max_speed: 2.0,
-            ..Default::default()
-        })?;
+        sim.agents.add(&to_antipode(p))?;
     }
     Ok(Scenario {
         sim,
@@ -213,10 +203,9 @@ fn jam(o: &Options) -> Result<Scenario> {
 /// RVO2's blocks: four groups in the corners cross diagonally between four square obstacles.
 fn blocks(o: &Options) -> Result<Scenario> {
     let orca = OrcaParams {
-        neighbour_dist: 15.0,
-        max_neighbours: 10,
         time_horizon: 5.0,
         time_horizon_obst: 5.0,
+        ..Default::default()
     };
     let mut sim = Sim::new(sim_params(o, 0.25, model(o, orca, 2.0, ModelKind::Orca)))?;
     let per = o.agents.div_ceil(4);
