@@ -14,6 +14,7 @@ pub mod math;
 pub mod perf;
 pub mod pose;
 pub mod procedural;
+pub mod rng;
 pub mod skeleton;
 pub mod skin;
 pub mod synth;

@@ -13,28 +13,18 @@ use crate::anim::{blend, Clip, Interpolation, Layer, SamplingCache, Track, DEFAU
 use crate::error::Result;
 use crate::math::Transform;
 use crate::pose::local_to_model;
+use crate::rng::Rng;
 use crate::skeleton::{JointDef, Skeleton};
 use crate::skin::{deform, palette, Influences, Method, Skin};
 
-/// xorshift64*: reproducible workloads without a dependency.
-struct Rng(u64);
+/// A point of the cube [-1, 1)³.
+fn vec3(rng: &mut Rng) -> Vec3 {
+    Vec3::new(rng.symmetric(), rng.symmetric(), rng.symmetric())
+}
 
-impl Rng {
-    fn unit(&mut self) -> f32 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 40) as f32 / (1u32 << 24) as f32
-    }
-    fn signed(&mut self) -> f32 {
-        2.0 * self.unit() - 1.0
-    }
-    fn vec3(&mut self) -> Vec3 {
-        Vec3::new(self.signed(), self.signed(), self.signed())
-    }
-    fn quat(&mut self) -> Quat {
-        Quat::from_xyzw(self.signed(), self.signed(), self.signed(), self.signed() + 1.5).normalize()
-    }
+/// A rotation, not uniform but spread (the workloads need variety, not a distribution).
+fn quat(rng: &mut Rng) -> Quat {
+    Quat::from_xyzw(rng.symmetric(), rng.symmetric(), rng.symmetric(), rng.symmetric() + 1.5).normalize()
 }
 
 /// A skinning job: random rigid palette, `width` random weights per vertex, unit normals.
@@ -51,12 +41,12 @@ impl SkinningWorkload {
     /// Issue 2's case is `new(65_536, 4, 64)`.
     pub fn new(vertices: usize, width: usize, joints: usize) -> Result<Self> {
         let mut rng = Rng(0x5eed_0001);
-        let palette = (0..joints).map(|_| Affine3A::from_rotation_translation(rng.quat(), rng.vec3())).collect();
-        let js = (0..vertices * width).map(|_| (rng.unit() * joints as f32) as u16 % joints as u16).collect();
-        let ws = (0..vertices * width).map(|_| rng.unit() + 0.01).collect();
+        let palette = (0..joints).map(|_| Affine3A::from_rotation_translation(quat(&mut rng), vec3(&mut rng))).collect();
+        let js = (0..vertices * width).map(|_| (rng.next_f32() * joints as f32) as u16 % joints as u16).collect();
+        let ws = (0..vertices * width).map(|_| rng.next_f32() + 0.01).collect();
         let influences = Influences::new(width, js, ws, joints)?;
-        let positions = (0..vertices).map(|_| rng.vec3()).collect();
-        let normals = (0..vertices).map(|_| rng.vec3().normalize_or(Vec3::Y)).collect();
+        let positions = (0..vertices).map(|_| vec3(&mut rng)).collect();
+        let normals = (0..vertices).map(|_| vec3(&mut rng).normalize_or(Vec3::Y)).collect();
         let zero = vec![Vec3::ZERO; vertices];
         Ok(SkinningWorkload { palette, influences, positions, normals, out_positions: zero.clone(), out_normals: zero })
     }
@@ -174,16 +164,16 @@ impl FkWorkload {
         let defs = (0..joints)
             .map(|i| JointDef {
                 name: format!("j{i}"),
-                parent: (i > 0).then(|| i - 1 - ((rng.unit() * 8.0) as usize).min(i - 1)),
+                parent: (i > 0).then(|| i - 1 - ((rng.next_f32() * 8.0) as usize).min(i - 1)),
                 rest: Transform::IDENTITY,
             })
             .collect();
         let skeleton = Skeleton::new(defs)?;
         let local = (0..joints)
             .map(|_| Transform {
-                translation: rng.vec3(),
-                rotation: rng.quat(),
-                scale: Vec3::splat(0.9 + 0.2 * rng.unit()),
+                translation: vec3(&mut rng),
+                rotation: quat(&mut rng),
+                scale: Vec3::splat(0.9 + 0.2 * rng.next_f32()),
             })
             .collect();
         Ok(FkWorkload { skeleton, local, model: vec![Affine3A::IDENTITY; joints] })
@@ -250,13 +240,13 @@ impl SamplingWorkload {
         let mut scales = Vec::new();
         for j in 0..joints as u32 {
             // Smooth random walks, as captured motion is.
-            let (mut t, mut q, mut s) = (rng.vec3(), rng.quat(), Vec3::ONE);
+            let (mut t, mut q, mut s) = (vec3(&mut rng), quat(&mut rng), Vec3::ONE);
             let (mut tv, mut qv, mut sv) =
                 (Vec::with_capacity(keys), Vec::with_capacity(keys), Vec::with_capacity(keys));
             for _ in 0..keys {
-                t += rng.vec3() * 0.01;
-                q = (Quat::from_scaled_axis(rng.vec3() * 0.05) * q).normalize();
-                s = (s + rng.vec3() * 0.001).clamp(Vec3::splat(0.5), Vec3::splat(2.0));
+                t += vec3(&mut rng) * 0.01;
+                q = (Quat::from_scaled_axis(vec3(&mut rng) * 0.05) * q).normalize();
+                s = (s + vec3(&mut rng) * 0.001).clamp(Vec3::splat(0.5), Vec3::splat(2.0));
                 tv.push(t);
                 qv.push(q);
                 sv.push(s);

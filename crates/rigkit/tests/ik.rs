@@ -5,22 +5,8 @@
 use glam::{Affine3A, EulerRot, Quat, Vec3};
 use rigkit::ik::{self, Chain, Limit, Settings, Solver, Target};
 use rigkit::pose::local_to_model;
+use rigkit::rng::Rng;
 use rigkit::{JointDef, Skeleton, Transform};
-
-/// SplitMix64, so the test is reproducible on any machine.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f32 {
-        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
-        ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
-    }
-    fn range(&mut self, lo: f32, hi: f32) -> f32 {
-        lo + (hi - lo) * self.next()
-    }
-}
 
 /// A straight chain along +Y: `joints` moving joints then a tip, bones of `bone` metres.
 fn straight_chain(joints: usize, bone: f32) -> Skeleton {

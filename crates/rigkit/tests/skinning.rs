@@ -3,33 +3,17 @@
 //! polar decomposition; rigid: the largest weight), plus closed-form cases and bad input.
 
 use glam::{Affine3A, Mat3A, Quat, Vec3, Vec3A};
+use rigkit::rng::Rng;
 use rigkit::skin::{deform, Influences, Method};
 
-/// xorshift64*: reproducible random data without a dependency.
-struct Rng(u64);
+/// A point of the cube [-r, r)³.
+fn vec3(rng: &mut Rng, r: f32) -> Vec3 {
+    Vec3::new(rng.range(-r, r), rng.range(-r, r), rng.range(-r, r))
+}
 
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
-    }
-    fn vec3(&mut self, r: f64) -> Vec3 {
-        Vec3::new(self.range(-r, r) as f32, self.range(-r, r) as f32, self.range(-r, r) as f32)
-    }
-    fn quat(&mut self) -> Quat {
-        Quat::from_xyzw(
-            self.range(-1., 1.) as f32,
-            self.range(-1., 1.) as f32,
-            self.range(-1., 1.) as f32,
-            self.range(-1., 1.) as f32,
-        )
-        .normalize()
-    }
+/// A rotation from a random quaternion of the cube [-1, 1)⁴, normalised.
+fn quat(rng: &mut Rng) -> Quat {
+    Quat::from_xyzw(rng.symmetric(), rng.symmetric(), rng.symmetric(), rng.symmetric()).normalize()
 }
 
 type M3 = [[f64; 3]; 3]; // rows
@@ -192,24 +176,24 @@ fn reference(method: Method, palette: &[Affine3A], inf: &Influences, p: &[Vec3],
 fn random_palette(rng: &mut Rng, joints: usize, scaled: bool) -> Vec<Affine3A> {
     (0..joints)
         .map(|_| {
-            let r = Mat3A::from_quat(rng.quat());
+            let r = Mat3A::from_quat(quat(rng));
             let s = if scaled {
-                let d = Vec3::new(rng.range(0.5, 2.0) as f32, rng.range(0.5, 2.0) as f32, rng.range(0.5, 2.0) as f32);
-                let shear = Mat3A::from_cols(Vec3A::X, Vec3A::new(rng.range(-0.3, 0.3) as f32, 1.0, 0.0), Vec3A::Z);
+                let d = Vec3::new(rng.range(0.5, 2.0), rng.range(0.5, 2.0), rng.range(0.5, 2.0));
+                let shear = Mat3A::from_cols(Vec3A::X, Vec3A::new(rng.range(-0.3, 0.3), 1.0, 0.0), Vec3A::Z);
                 Mat3A::from_diagonal(d) * shear
             } else {
                 Mat3A::IDENTITY
             };
-            Affine3A { matrix3: r * s, translation: rng.vec3(2.0).into() }
+            Affine3A { matrix3: r * s, translation: vec3(rng, 2.0).into() }
         })
         .collect()
 }
 
 fn random_influences(rng: &mut Rng, vertices: usize, width: usize, joints: usize) -> Influences {
-    let js = (0..vertices * width).map(|_| (rng.next() * joints as f64) as u16).collect();
+    let js = (0..vertices * width).map(|_| (rng.next_f64() * joints as f64) as u16).collect();
     // Some zero weights, as files have.
     let ws = (0..vertices * width)
-        .map(|i| if i % width != 0 && rng.next() < 0.2 { 0.0 } else { rng.next() as f32 + 0.01 })
+        .map(|i| if i % width != 0 && rng.next_f64() < 0.2 { 0.0 } else { rng.next_f32() + 0.01 })
         .collect();
     Influences::new(width, js, ws, joints).unwrap()
 }
@@ -236,8 +220,8 @@ fn every_method_and_width_matches_the_f64_reference() {
         let palette = random_palette(&mut rng, joints, scaled);
         for width in [1, 3, 4, 5, 8, 12] {
             let inf = random_influences(&mut rng, vertices, width, joints);
-            let p: Vec<Vec3> = (0..vertices).map(|_| rng.vec3(1.0)).collect();
-            let n: Vec<Vec3> = (0..vertices).map(|_| rng.vec3(1.0).normalize()).collect();
+            let p: Vec<Vec3> = (0..vertices).map(|_| vec3(&mut rng, 1.0)).collect();
+            let n: Vec<Vec3> = (0..vertices).map(|_| vec3(&mut rng, 1.0).normalize()).collect();
             for method in [Method::Rigid, Method::Linear, Method::DualQuat] {
                 let (op, on) = run(method, &palette, &inf, &p, &n);
                 let (rp, rn) = reference(method, &palette, &inf, &p, &n);
@@ -263,11 +247,11 @@ fn dqs_of_a_single_influence_is_the_rigid_transform() {
     let palette = random_palette(&mut rng, 16, false);
     let vertices = 300;
     // Width 4 with one non-zero weight per vertex.
-    let js = (0..vertices * 4).map(|_| (rng.next() * 16.0) as u16).collect();
+    let js = (0..vertices * 4).map(|_| (rng.next_f64() * 16.0) as u16).collect();
     let ws = (0..vertices * 4).map(|i| if i % 4 == 1 { 1.0 } else { 0.0 }).collect();
     let inf = Influences::new(4, js, ws, 16).unwrap();
-    let p: Vec<Vec3> = (0..vertices).map(|_| rng.vec3(3.0)).collect();
-    let n: Vec<Vec3> = (0..vertices).map(|_| rng.vec3(1.0).normalize()).collect();
+    let p: Vec<Vec3> = (0..vertices).map(|_| vec3(&mut rng, 3.0)).collect();
+    let n: Vec<Vec3> = (0..vertices).map(|_| vec3(&mut rng, 1.0).normalize()).collect();
     let (op, on) = run(Method::DualQuat, &palette, &inf, &p, &n);
     for v in 0..vertices {
         let m = &palette[inf.joints()[v * 4 + 1] as usize];
@@ -297,8 +281,8 @@ fn bit_identical_for_one_and_two_threads() {
     let mut rng = Rng(99);
     let palette = random_palette(&mut rng, 64, false);
     let inf = random_influences(&mut rng, 10_000, 4, 64);
-    let p: Vec<Vec3> = (0..10_000).map(|_| rng.vec3(1.0)).collect();
-    let n: Vec<Vec3> = (0..10_000).map(|_| rng.vec3(1.0).normalize()).collect();
+    let p: Vec<Vec3> = (0..10_000).map(|_| vec3(&mut rng, 1.0)).collect();
+    let n: Vec<Vec3> = (0..10_000).map(|_| vec3(&mut rng, 1.0).normalize()).collect();
     for method in [Method::Rigid, Method::Linear, Method::DualQuat] {
         let on = |threads| {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();

@@ -63,7 +63,10 @@ pub struct Options {
     pub threads: usize,
 }
 
-/// Small reproducible random numbers in [0, 1) (PCG-style LCG, high bits).
+/// Small reproducible random numbers in [0, 1) (PCG-style LCG, high bits). Not
+/// [`crate::rng::Rng`]: the scenarios' published figures and tests are of these starts (with
+/// SplitMix64 starts, seed 5 of the swarm test reaches only 0.76 polarisation within flocks by
+/// step 400, below its bar).
 struct Rng(u64);
 
 impl Rng {

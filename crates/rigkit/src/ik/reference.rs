@@ -13,6 +13,7 @@ use crate::ik::{
 };
 use crate::math::Transform;
 use crate::pose::local_to_model;
+use crate::rng::Rng;
 use crate::skeleton::{JointDef, Skeleton};
 
 /// A skeleton `j0 … j{n-1}, tip`, bones of `bone` metres along +Y, and its chain `j0 → tip`.
@@ -72,25 +73,6 @@ pub fn ball_chain(limited: bool) -> Result<(Skeleton, Chain)> {
         }
     }
     Ok((s, c))
-}
-
-/// SplitMix64: seeded, identical on every platform.
-#[derive(Clone, Debug)]
-pub struct Rng(pub u64);
-
-impl Rng {
-    /// Uniform in `[0, 1)`.
-    pub fn next_f32(&mut self) -> f32 {
-        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
-        ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
-    }
-
-    pub fn range(&mut self, lo: f32, hi: f32) -> f32 {
-        lo + (hi - lo) * self.next_f32()
-    }
 }
 
 /// Joint angles and end positions of `count` random poses of [`hinge_chain`] (angles uniform in
