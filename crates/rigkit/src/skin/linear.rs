@@ -32,8 +32,8 @@ impl Kernel for Linear<'_> {
     }
 
     /// Sixteen vertices per register (`linear_avx512`) when the CPU has AVX-512F and the block
-    /// fits it, else two 256-bit multiply-adds per influence (`linear_avx2`); both with the bits
-    /// of this blend.
+    /// fits it, else two 256-bit multiply-adds per influence and eight vertices' transforms in
+    /// lanes (`linear_avx2`); both with the bits of this blend.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     unsafe fn block_avx2<const W: usize>(&self, b: Block<'_>) {

@@ -10,6 +10,8 @@ mod dual_quat_avx2;
 mod dual_quat_avx512;
 mod influences;
 #[cfg(target_arch = "x86_64")]
+mod lanes_avx2;
+#[cfg(target_arch = "x86_64")]
 mod lanes_avx512;
 mod linear;
 #[cfg(target_arch = "x86_64")]
