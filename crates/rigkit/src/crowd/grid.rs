@@ -395,7 +395,7 @@ impl Grid {
         Vec2::new(self.xs[slot], self.ys[slot])
     }
 
-    /// The scan of a pure bucket's slots `s..e`, eight points at a time. Each lane computes
+    /// [`Grid::scan_slots`] eight points at a time. Each lane computes
     /// `(q - p).length_squared()` as the scalar path does (no fused multiply-add), so the
     /// hits and their distances are the same bits.
     #[cfg(target_arch = "x86_64")]
