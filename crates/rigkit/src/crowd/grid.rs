@@ -45,6 +45,13 @@ pub struct Grid {
 /// ([`Grid::scan_row`]); the stride keeps any two rows of such a block in distinct buckets.
 const ROWS: i32 = 3;
 
+/// The hash's row stride for a table of `buckets` (a power of two): odd, about the golden
+/// section of the table, so that rows of cells a few apart land far apart (test
+/// `stride_keeps_block_rows_apart`).
+fn stride(buckets: u64) -> u64 {
+    (buckets as f64 * 0.618_034) as u64 | 1
+}
+
 /// Points per group of the AVX2 scan.
 const LANES: usize = 8;
 
@@ -160,9 +167,7 @@ impl Grid {
         let n = points.len();
         let buckets = (2 * n).next_power_of_two().max(128);
         self.mask = buckets as u64 - 1;
-        // About the golden section of the table: rows of cells a few apart land far apart
-        // (test `stride_keeps_block_rows_apart`).
-        self.stride = (buckets as f64 * 0.618_034) as u64 | 1;
+        self.stride = stride(buckets as u64);
         self.count_cells(points, cell, buckets);
         for b in 0..buckets {
             self.start[b + 1] += self.start[b];
@@ -328,15 +333,15 @@ impl Grid {
         }
         // The columns within `sq` on each side (box distances grow away from the own column).
         let (mut lo, mut hi) = (0, 0);
-        while lo < m as u64 && self.box_sq(p, cx.saturating_sub(lo as i32 + 1), cy) <= sq {
+        while lo < m && self.box_sq(p, cx.saturating_sub(lo + 1), cy) <= sq {
             lo += 1;
         }
-        while hi < m as u64 && self.box_sq(p, cx.saturating_add(hi as i32 + 1), cy) <= sq {
+        while hi < m && self.box_sq(p, cx.saturating_add(hi + 1), cy) <= sq {
             hi += 1;
         }
         let first = self.bucket(cell_key(cx, cy)) as u64;
-        let a = (first.wrapping_sub(lo) & self.mask) as usize;
-        let b = (first.wrapping_add(hi) & self.mask) as usize;
+        let a = (first.wrapping_sub(lo as u64) & self.mask) as usize;
+        let b = (first.wrapping_add(hi as u64) & self.mask) as usize;
         if a <= b {
             self.scan_slots(
                 p,
@@ -706,7 +711,7 @@ mod tests {
         }
     }
 
-    /// Clusters scattered over 100 km: far more cells than buckets, so buckets are shared by
+    /// Clusters scattered over 200 km: far more cells than buckets, so buckets are shared by
     /// distant cells, rows of cells run past the end of the table, and the row scans (range up
     /// to one cell) must still find exactly the brute-force sets, each point once.
     #[test]
@@ -736,6 +741,28 @@ mod tests {
         }
     }
 
+    /// The row scan's soundness: for every table size, the rows of a block of up to `ROWS`
+    /// cells each way land in buckets at least a row's width apart.
+    #[test]
+    fn stride_keeps_block_rows_apart() {
+        for bits in 7..=32 {
+            let buckets = 1u64 << bits;
+            let mut grid = Grid::default();
+            grid.mask = buckets - 1;
+            grid.stride = stride(buckets);
+            let row = 2 * ROWS as u64 + 1;
+            for d in 1..row as i32 {
+                let b = grid.bucket(cell_key(0, d)) as u64;
+                assert!(
+                    b.min(buckets - b) >= row,
+                    "{buckets} buckets, rows {d} apart"
+                );
+            }
+        }
+    }
+
+    /// Cell (0, 0) has bucket 0 and its left neighbour the last bucket: that row's run of
+    /// slots wraps around the table.
     #[test]
     fn row_across_the_table_end() {
         let pts = [
