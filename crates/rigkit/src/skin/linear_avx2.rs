@@ -2,20 +2,22 @@
 //! z|translation, as `Affine3A` lays them out), so the blend takes two multiplies and two adds
 //! per influence instead of four of each; the blended matrices of eight vertices are then
 //! transposed into lanes for the transform and the normal (on a Zen 3 core, +25% on the
-//! 65,536-vertex / 64-joint bench over one vertex at a time: 97 → 123 M vertices/s). The per-lane operations and their order are those of
-//! `Linear::blend` (no fused multiply-adds), so the output has the bits of the baseline build.
+//! 65,536-vertex / 64-joint bench over one vertex at a time: 97 → 123 M vertices/s). The
+//! per-lane operations and their order are those of `Linear::blend`, `Linear::point` and
+//! `Linear::normal` (no fused multiply-adds), so the output has the bits of the baseline build.
 
 use std::arch::x86_64::*;
 
-use glam::{Affine3A, Mat3A, Vec3A};
+use glam::Affine3A;
 
-use super::deform::{group_starts, Block, Kernel};
+use super::deform::{group_starts, Block};
 use super::lanes_avx2::{load_xyz, store_xyz, transpose4};
 use super::linear::Linear;
 
 /// Skins one block; `W` is the influence width (0: only known at run time). Eight vertices at a
 /// time: their blended matrices are transposed into lanes, so that the transform and the
-/// normal's square root and division run eight-wide; blocks of fewer than eight go one by one.
+/// normal's square root and division run eight-wide. Blocks of fewer than eight vertices take
+/// the 4-lane path, which gives the same bits.
 ///
 /// # Safety
 /// The CPU must have AVX2.
@@ -24,7 +26,7 @@ pub(super) unsafe fn block<const W: usize>(palette: &[Affine3A], b: Block<'_>) {
     let width = if W == 0 { b.width } else { W };
     let n = b.positions.len();
     if n < 8 {
-        return one_by_one::<W>(palette, b);
+        return super::deform::block::<Linear<'_>, W>(&Linear { palette }, b);
     }
     let (ps, out) = (b.positions.as_ptr() as *const f32, b.out_positions.as_mut_ptr() as *mut f32);
     let (ns, out_n) = (b.normals.as_ptr() as *const f32, b.out_normals.as_mut_ptr() as *mut f32);
@@ -56,38 +58,6 @@ pub(super) unsafe fn block<const W: usize>(palette: &[Affine3A], b: Block<'_>) {
         store_xyz(out.add(3 * v), [0, 1, 2].map(|i| add(r[i], t[i])));
         if normals {
             store_xyz(out_n.add(3 * v), normalize_or_zero(rotate(load_xyz(ns.add(3 * v)))));
-        }
-    }
-}
-
-/// The vertices of a small block one at a time, through the same blend.
-#[inline]
-#[target_feature(enable = "avx2")]
-unsafe fn one_by_one<const W: usize>(palette: &[Affine3A], b: Block<'_>) {
-    let width = if W == 0 { b.width } else { W };
-    // Zipped iterators rather than indices: no per-vertex range checks in the loop.
-    let vertices = b.joints.chunks_exact(width).zip(b.weights.chunks_exact(width)).zip(b.positions);
-    let matrix = |(xy, zt): (__m256, __m256)| {
-        let col = Vec3A::from;
-        Affine3A {
-            matrix3: Mat3A::from_cols(
-                col(_mm256_castps256_ps128(xy)),
-                col(_mm256_extractf128_ps::<1>(xy)),
-                col(_mm256_castps256_ps128(zt)),
-            ),
-            translation: col(_mm256_extractf128_ps::<1>(zt)),
-        }
-    };
-    if b.normals.is_empty() {
-        for (((js, ws), p), out) in vertices.zip(b.out_positions.iter_mut()) {
-            *out = Linear::point(&matrix(blend::<W>(palette, js, ws)), Vec3A::from(*p)).into();
-        }
-    } else {
-        let outs = b.out_positions.iter_mut().zip(b.normals).zip(b.out_normals.iter_mut());
-        for (((js, ws), p), ((out, n), out_n)) in vertices.zip(outs) {
-            let m = matrix(blend::<W>(palette, js, ws));
-            *out = Linear::point(&m, Vec3A::from(*p)).into();
-            *out_n = Linear::normal(&m, Vec3A::from(*n)).into();
         }
     }
 }
