@@ -16,6 +16,42 @@ use glam::Vec2;
 /// A neighbour found by a query: squared distance and agent index.
 pub type Neighbour = (f32, u32);
 
+// The AVX2 query stores (distance, index) pairs as pairs of 32-bit lanes.
+const _: () = assert!(
+    std::mem::size_of::<Neighbour>() == 8
+        && std::mem::offset_of!(Neighbour, 0) == 0
+        && std::mem::offset_of!(Neighbour, 1) == 4
+);
+
+/// Which of the points within its radius a [`Grid::k_nearest`] query keeps: those a closure
+/// `(index, position, squared distance) -> bool` accepts (a field of view), or [`AllBut`].
+pub trait Accept {
+    /// The one index left out, when that is all the filter does: the AVX2 scan then keeps
+    /// points eight at a time instead of calling the filter for each.
+    fn all_but(&self) -> Option<u32> {
+        None
+    }
+    fn accept(&mut self, index: u32, position: Vec2, d2: f32) -> bool;
+}
+
+impl<F: FnMut(u32, Vec2, f32) -> bool> Accept for F {
+    fn accept(&mut self, index: u32, position: Vec2, d2: f32) -> bool {
+        self(index, position, d2)
+    }
+}
+
+/// Every point but the one of this index: the querying agent's own.
+pub struct AllBut(pub u32);
+
+impl Accept for AllBut {
+    fn all_but(&self) -> Option<u32> {
+        Some(self.0)
+    }
+    fn accept(&mut self, index: u32, _: Vec2, _: f32) -> bool {
+        index != self.0
+    }
+}
+
 #[derive(Clone, Debug, Default)]
 pub struct Grid {
     cell: f32,
@@ -54,6 +90,25 @@ fn stride(buckets: u64) -> u64 {
 
 /// Points per group of the AVX2 scan.
 const LANES: usize = 8;
+
+/// For each 8-bit mask, the positions of its set bits in order, one per byte: the lane
+/// permutation that packs the kept lanes of a group to its front ([`Grid::keep_avx2`]).
+const PACK: [u64; 256] = {
+    let mut table = [0u64; 256];
+    let mut mask = 0;
+    while mask < 256 {
+        let (mut bit, mut kept) = (0, 0);
+        while bit < 8 {
+            if mask >> bit & 1 == 1 {
+                table[mask] |= (bit as u64) << (8 * kept);
+                kept += 1;
+            }
+            bit += 1;
+        }
+        mask += 1;
+    }
+    table
+};
 
 #[inline]
 fn cell_coords(p: Vec2, inv_cell: f32) -> (i32, i32) {
@@ -312,9 +367,10 @@ impl Grid {
         }
     }
 
-    /// Calls `visit` for every point within `sq` of `p` in the cells (cx - m..=cx + m, cy) whose
-    /// boxes are within `sq`: with the linear hash those cells' buckets are adjacent, so their
-    /// points are one run of slots, scanned without a cell test. Sound when `sq` is at most
+    /// Calls `run(first slot, end slot, sq)` for the slots of the cells (cx - m..=cx + m, cy)
+    /// whose boxes are within `sq` of `p`: with the linear hash those cells' buckets are
+    /// adjacent, so their points are one run of slots (two where the row wraps around the end
+    /// of the table), to be scanned for the points within `sq` without a cell test. Sound when `sq` is at most
     /// (m cells)², so that a point of another cell sharing those buckets (outside the query's
     /// block of cells) is never within it, and when the block's rows are in distinct buckets
     /// (the stride's choice, for m up to [`ROWS`]).
@@ -326,7 +382,7 @@ impl Grid {
         cy: i32,
         m: i32,
         sq: f32,
-        visit: &mut impl FnMut(u32, Vec2, f32),
+        run: &mut impl FnMut(usize, usize, f32),
     ) -> bool {
         if self.box_sq(p, cx, cy) > sq {
             return false;
@@ -343,24 +399,12 @@ impl Grid {
         let a = (first.wrapping_sub(lo as u64) & self.mask) as usize;
         let b = (first.wrapping_add(hi as u64) & self.mask) as usize;
         if a <= b {
-            self.scan_slots(
-                p,
-                self.start[a] as usize,
-                self.start[b + 1] as usize,
-                sq,
-                visit,
-            );
+            run(self.start[a] as usize, self.start[b + 1] as usize, sq);
         } else {
             // The row wraps around the end of the table.
             let end = self.start.len() - 1;
-            self.scan_slots(
-                p,
-                self.start[a] as usize,
-                self.start[end] as usize,
-                sq,
-                visit,
-            );
-            self.scan_slots(p, 0, self.start[b + 1] as usize, sq, visit);
+            run(self.start[a] as usize, self.start[end] as usize, sq);
+            run(0, self.start[b + 1] as usize, sq);
         }
         true
     }
@@ -375,12 +419,12 @@ impl Grid {
         cy: i32,
         m: i32,
         bound: impl Fn() -> f32,
-        visit: &mut impl FnMut(u32, Vec2, f32),
+        run: &mut impl FnMut(usize, usize, f32),
     ) {
-        self.scan_row(p, cx, cy, m, bound(), visit);
+        self.scan_row(p, cx, cy, m, bound(), run);
         for d in 1..=m {
-            let below = self.scan_row(p, cx, cy.saturating_sub(d), m, bound(), visit);
-            let above = self.scan_row(p, cx, cy.saturating_add(d), m, bound(), visit);
+            let below = self.scan_row(p, cx, cy.saturating_sub(d), m, bound(), run);
+            let above = self.scan_row(p, cx, cy.saturating_add(d), m, bound(), run);
             if !below && !above {
                 break; // the rows farther out are farther still
             }
@@ -446,6 +490,76 @@ impl Grid {
         }
     }
 
+    /// The row scan of a [`Grid::k_nearest`] query that leaves out index `me` only: appends
+    /// (squared distance, index) of every point of slots `s..e` within `bound` to `out`, eight
+    /// at a time, packed by a permutation (no branch per point), and trims `out` when it
+    /// reaches `limit`. The distances are [`Grid::scan_avx2`]'s, the same bits as the scalar
+    /// path's.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn keep_avx2(
+        &self,
+        p: Vec2,
+        s: usize,
+        e: usize,
+        me: u32,
+        bound: &std::cell::Cell<f32>,
+        limit: usize,
+        out: &mut Vec<Neighbour>,
+        trim: &impl Fn(&mut Vec<Neighbour>),
+    ) {
+        use std::arch::x86_64::*;
+        debug_assert!(e + LANES <= self.xs.len() && e <= self.index.len());
+        let (px, py) = (_mm256_set1_ps(p.x), _mm256_set1_ps(p.y));
+        let (me, lane) = (
+            _mm256_set1_epi32(me as i32),
+            _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
+        );
+        let mut sq = _mm256_set1_ps(bound.get());
+        for base in (s..e).step_by(LANES) {
+            let valid = _mm256_cmpgt_epi32(_mm256_set1_epi32((e - base) as i32), lane);
+            // SAFETY: base < e, `xs`/`ys` have LANES entries past the last slot, and the masked
+            // load reads only the `index` entries below e.
+            let (x, y, index) = unsafe {
+                (
+                    _mm256_loadu_ps(self.xs.as_ptr().add(base)),
+                    _mm256_loadu_ps(self.ys.as_ptr().add(base)),
+                    _mm256_maskload_epi32(self.index.as_ptr().add(base) as *const i32, valid),
+                )
+            };
+            let (dx, dy) = (_mm256_sub_ps(x, px), _mm256_sub_ps(y, py));
+            let d2 = _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy));
+            let keep = _mm256_andnot_si256(
+                _mm256_cmpeq_epi32(index, me),
+                _mm256_and_si256(
+                    valid,
+                    _mm256_castps_si256(_mm256_cmp_ps::<_CMP_LE_OQ>(d2, sq)),
+                ),
+            );
+            let bits = _mm256_movemask_ps(_mm256_castsi256_ps(keep)) as usize;
+            // The kept lanes to the front, as (distance, index) pairs.
+            let order = _mm256_cvtepu8_epi32(_mm_cvtsi64_si128(PACK[bits] as i64));
+            let d2 = _mm256_permutevar8x32_ps(d2, order);
+            let index = _mm256_castsi256_ps(_mm256_permutevar8x32_epi32(index, order));
+            let (lo, hi) = (_mm256_unpacklo_ps(d2, index), _mm256_unpackhi_ps(d2, index));
+            out.reserve(LANES);
+            let len = out.len();
+            // SAFETY: capacity for LANES more pairs (64 bytes); the pairs are two f32-sized
+            // fields (checked at compile time), the first `count_ones` of them written whole.
+            unsafe {
+                let dst = out.as_mut_ptr().add(len) as *mut f32;
+                _mm256_storeu_ps(dst, _mm256_permute2f128_ps::<0x20>(lo, hi));
+                _mm256_storeu_ps(dst.add(LANES), _mm256_permute2f128_ps::<0x31>(lo, hi));
+                out.set_len(len + bits.count_ones() as usize);
+            }
+            if out.len() >= limit {
+                trim(out);
+                sq = _mm256_set1_ps(bound.get());
+            }
+        }
+    }
+
     /// Calls `visit(index, position, squared distance)` for every point within `range` of `p`.
     pub fn for_each_within(&self, p: Vec2, range: f32, mut visit: impl FnMut(u32, Vec2, f32)) {
         if self.index.is_empty() {
@@ -454,7 +568,8 @@ impl Grid {
         let sq = range * range;
         let (cx, cy) = cell_coords(p, self.inv_cell);
         if let Some(m) = self.rows_for(range) {
-            self.scan_rows(p, cx, cy, m, || sq, &mut visit);
+            let mut run = |s, e, sq| self.scan_slots(p, s, e, sq, &mut visit);
+            self.scan_rows(p, cx, cy, m, || sq, &mut run);
             return;
         }
         let reach = (range * self.inv_cell).ceil().min(1e6) as i32;
@@ -471,15 +586,15 @@ impl Grid {
         }
     }
 
-    /// The `k` nearest points within `range` of `p` accepted by `accept(index, position, d2)`,
-    /// nearest first (ties by index), into `out`; points closer than `sqrt(keep_sq)` are all kept even beyond `k`.
+    /// The `k` nearest points within `range` of `p` that `accept` keeps, nearest first (ties by
+    /// index), into `out`; points closer than `sqrt(keep_sq)` are all kept even beyond `k`.
     pub fn k_nearest(
         &self,
         p: Vec2,
         range: f32,
         k: usize,
         keep_sq: f32,
-        mut accept: impl FnMut(u32, Vec2, f32) -> bool,
+        mut accept: impl Accept,
         out: &mut Vec<Neighbour>,
     ) {
         out.clear();
@@ -505,8 +620,18 @@ impl Grid {
             }
         };
         let (cx, cy) = cell_coords(p, self.inv_cell);
+        #[cfg(target_arch = "x86_64")]
+        if let (Some(m), Some(me), true) = (self.rows_for(range), accept.all_but(), self.avx2) {
+            let mut run = |s, e, _| {
+                // SAFETY: the CPU has AVX2, and `xs`/`ys` have `LANES` entries past every slot.
+                unsafe { self.keep_avx2(p, s, e, me, &bound, batch + k, out, &trim) }
+            };
+            self.scan_rows(p, cx, cy, m, || bound.get(), &mut run);
+            trim(out);
+            return;
+        }
         let mut visit = |i: u32, q: Vec2, d2: f32| {
-            if d2 > bound.get() || !accept(i, q, d2) {
+            if d2 > bound.get() || !accept.accept(i, q, d2) {
                 return;
             }
             out.push((d2, i));
@@ -515,7 +640,8 @@ impl Grid {
             }
         };
         if let Some(m) = self.rows_for(range) {
-            self.scan_rows(p, cx, cy, m, || bound.get(), &mut visit);
+            let mut run = |s, e, sq| self.scan_slots(p, s, e, sq, &mut visit);
+            self.scan_rows(p, cx, cy, m, || bound.get(), &mut run);
             trim(out);
             return;
         }
@@ -650,13 +776,12 @@ mod tests {
         });
         within.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         assert_eq!(within, brute, "query {qi}, range {range}");
+        // The filter as a closure, and as `AllBut` (the AVX2 scan's packed path where it runs).
         let mut out = Vec::new();
         grid.k_nearest(pts[qi], range, k, 0.0, |i, _, _| i as usize != qi, &mut out);
-        assert_eq!(
-            out,
-            brute[..brute.len().min(k)],
-            "query {qi}, range {range}"
-        );
+        assert_eq!(out, brute[..brute.len().min(k)], "query {qi}, range {range}");
+        grid.k_nearest(pts[qi], range, k, 0.0, AllBut(qi as u32), &mut out);
+        assert_eq!(out, brute[..brute.len().min(k)], "query {qi}, range {range}, AllBut");
         brute
     }
 
@@ -681,13 +806,15 @@ mod tests {
                 let range = 6.0;
                 let brute = check_queries(&grid, &pts, qi, range, 10);
                 // keep_sq keeps everything nearer than 2 m beyond k = 1.
-                grid.k_nearest(q, range, 1, 4.0, |i, _, _| i as usize != qi, &mut out);
                 let near = brute
                     .iter()
                     .filter(|e| e.0 <= 4.0)
                     .count()
                     .max(brute.len().min(1));
-                assert_eq!(out.len(), near);
+                grid.k_nearest(q, range, 1, 4.0, |i, _, _| i as usize != qi, &mut out);
+                assert_eq!(out, brute[..near]);
+                grid.k_nearest(q, range, 1, 4.0, AllBut(qi as u32), &mut out);
+                assert_eq!(out, brute[..near]);
             }
         }
     }

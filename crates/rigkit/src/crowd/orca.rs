@@ -6,7 +6,7 @@ use glam::Vec2;
 
 use super::agents::Agents;
 use super::fov::Fov;
-use super::grid::{Grid, Neighbour};
+use super::grid::{AllBut, Grid, Neighbour};
 use super::linear_program::{solve_2d, solve_3d, violation, Line};
 use super::obstacles::Obstacles;
 
@@ -130,14 +130,17 @@ fn velocity_in(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
     );
     let obstacle_count = lines.len();
 
-    let heading = ctx.fov.map(|_| super::fov::heading(v, pref));
-    let accept = |j: u32, q: Vec2, d2: f32| {
-        j as usize != i
-            && ctx
-                .fov
-                .is_none_or(|f| f.sees(p, heading.unwrap_or(Vec2::X), q, d2))
-    };
     let (range, k) = (ctx.params.neighbour_dist, ctx.params.max_neighbours);
+    let query = |radius: f32, out: &mut Vec<Neighbour>| match ctx.fov {
+        None => ctx
+            .grid
+            .k_nearest(p, radius, k, ctx.contact_sq, AllBut(i as u32), out),
+        Some(f) => {
+            let heading = super::fov::heading(v, pref);
+            let sees = |j: u32, q: Vec2, d2: f32| j as usize != i && f.sees(p, heading, q, d2);
+            ctx.grid.k_nearest(p, radius, k, ctx.contact_sq, sees, out)
+        }
+    };
     // The first radius must hold every contact neighbour, which are kept beyond k.
     let guess = ctx
         .hint
@@ -147,12 +150,10 @@ fn velocity_in(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
         .max(ctx.contact_sq.sqrt());
     let near_first = guess < range;
     if near_first {
-        ctx.grid
-            .k_nearest(p, guess, k, ctx.contact_sq, &accept, neighbours);
+        query(guess, neighbours);
     }
     if !near_first || neighbours.len() < k {
-        ctx.grid
-            .k_nearest(p, range, k, ctx.contact_sq, &accept, neighbours);
+        query(range, neighbours);
     }
     let kth = k.checked_sub(1).and_then(|last| neighbours.get(last));
     let hint = match kth {

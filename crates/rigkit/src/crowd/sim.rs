@@ -12,7 +12,7 @@ use super::boids::{self, BoidsParams};
 use super::contacts::{self, Contacts, MAX_CONTACTS};
 use super::forces::{self, ForceParams};
 use super::fov::{self, Fov};
-use super::grid::{Grid, Neighbour};
+use super::grid::{AllBut, Grid, Neighbour};
 use super::obstacles::Obstacles;
 use super::orca::{self, OrcaParams};
 use super::steering::{Steering, World};
@@ -80,15 +80,14 @@ impl Neighbourhood<'_> {
     pub fn neighbours(&self, i: usize, range: f32, k: usize, out: &mut Vec<Neighbour>) {
         let a = self.agents;
         let p = a.position[i];
-        let h = fov::heading(a.velocity[i], a.pref_velocity[i]);
-        self.grid.k_nearest(
-            p,
-            range,
-            k,
-            0.0,
-            |j, q, d2| j as usize != i && self.fov.is_none_or(|f| f.sees(p, h, q, d2)),
-            out,
-        );
+        match self.fov {
+            None => self.grid.k_nearest(p, range, k, 0.0, AllBut(i as u32), out),
+            Some(f) => {
+                let h = fov::heading(a.velocity[i], a.pref_velocity[i]);
+                let sees = |j: u32, q: Vec2, d2: f32| j as usize != i && f.sees(p, h, q, d2);
+                self.grid.k_nearest(p, range, k, 0.0, sees, out)
+            }
+        }
     }
 }
 
