@@ -137,6 +137,20 @@ impl Agents {
             .map(|&s| s as usize)
     }
 
+    /// Agent `i`'s share of avoiding (or undoing) a collision with `j`: its part of their
+    /// responsibilities, half when neither yields. Equal responsibilities, the common case,
+    /// give the half without a division (the divider is the bottleneck of ORCA's half-planes
+    /// and of the contact pushes; the quotient would be exactly 0.5 too).
+    #[inline]
+    pub fn share(&self, i: usize, j: usize) -> f32 {
+        let (ri, rj) = (self.responsibility[i], self.responsibility[j]);
+        if ri == rj || ri + rj <= 0.0 {
+            0.5
+        } else {
+            ri / (ri + rj)
+        }
+    }
+
     pub fn max_radius(&self) -> f32 {
         self.radius.iter().fold(0.0, |m, &r| m.max(r))
     }

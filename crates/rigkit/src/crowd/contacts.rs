@@ -225,9 +225,7 @@ fn push(
             } else {
                 -Vec2::X
             };
-            let (ri, rj) = (resp[i], resp[j]);
-            let share = if ri + rj > 0.0 { ri / (ri + rj) } else { 0.5 };
-            correction += normal * (SEPARATION * sum - dist) * share;
+            correction += normal * (SEPARATION * sum - dist) * agents.share(i, j);
         }
     }
     match walls {

@@ -227,12 +227,7 @@ fn velocity_in(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
 /// Agent `i`'s share of the avoidance between `i` and `j`.
 #[inline]
 fn share(a: &Agents, i: usize, j: usize) -> f32 {
-    let (ri, rj) = (a.responsibility[i], a.responsibility[j]);
-    if ri + rj > 0.0 {
-        ri / (ri + rj)
-    } else {
-        0.5
-    }
+    a.share(i, j)
 }
 
 /// The half-plane of velocities that avoid one neighbour for the time horizon, taking `share`
