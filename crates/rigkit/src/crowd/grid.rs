@@ -73,7 +73,7 @@ pub struct Grid {
     mixed: Vec<bool>,
     bucket_of: Vec<u32>,
     cursor: Vec<u32>,
-    /// The CPU has AVX2 (checked once per build).
+    /// The CPU has AVX2 and POPCNT, as every AVX2 CPU does (checked once per build).
     avx2: bool,
 }
 
@@ -190,11 +190,11 @@ unsafe fn place_by_rank_avx2(out: &mut [Neighbour], keys: &[u64; SHORT]) {
     out.copy_from_slice(&sorted[..out.len()]);
 }
 
-/// Whether the AVX2 scan can run (always false off x86-64).
+/// Whether the AVX2 scans can run (always false off x86-64).
 fn avx2() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
-        std::arch::is_x86_feature_detected!("avx2")
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("popcnt")
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
@@ -496,7 +496,7 @@ impl Grid {
     /// reaches `limit`. The distances are [`Grid::scan_avx2`]'s, the same bits as the scalar
     /// path's.
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,popcnt")]
     #[allow(clippy::too_many_arguments)]
     unsafe fn keep_avx2(
         &self,
@@ -517,6 +517,10 @@ impl Grid {
             _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
         );
         let mut sq = _mm256_set1_ps(bound.get());
+        // At most one pair per slot, and a group stores a whole register: no reallocation
+        // below, and the length stays in a register.
+        out.reserve(e - s + LANES);
+        let (mut dst, mut len) = (out.as_mut_ptr() as *mut f32, out.len());
         for base in (s..e).step_by(LANES) {
             let valid = _mm256_cmpgt_epi32(_mm256_set1_epi32((e - base) as i32), lane);
             // SAFETY: base < e, `xs`/`ys` have LANES entries past the last slot, and the masked
@@ -543,21 +547,24 @@ impl Grid {
             let d2 = _mm256_permutevar8x32_ps(d2, order);
             let index = _mm256_castsi256_ps(_mm256_permutevar8x32_epi32(index, order));
             let (lo, hi) = (_mm256_unpacklo_ps(d2, index), _mm256_unpackhi_ps(d2, index));
-            out.reserve(LANES);
-            let len = out.len();
-            // SAFETY: capacity for LANES more pairs (64 bytes); the pairs are two f32-sized
-            // fields (checked at compile time), the first `count_ones` of them written whole.
+            // SAFETY: capacity for LANES more pairs (64 bytes) past `len`, reserved above; the
+            // pairs are two f32-sized fields (checked at compile time).
             unsafe {
-                let dst = out.as_mut_ptr().add(len) as *mut f32;
-                _mm256_storeu_ps(dst, _mm256_permute2f128_ps::<0x20>(lo, hi));
-                _mm256_storeu_ps(dst.add(LANES), _mm256_permute2f128_ps::<0x31>(lo, hi));
-                out.set_len(len + bits.count_ones() as usize);
+                let at = dst.add(2 * len);
+                _mm256_storeu_ps(at, _mm256_permute2f128_ps::<0x20>(lo, hi));
+                _mm256_storeu_ps(at.add(LANES), _mm256_permute2f128_ps::<0x31>(lo, hi));
             }
-            if out.len() >= limit {
+            len += bits.count_ones() as usize;
+            if len >= limit {
+                // SAFETY: the first `len` pairs are written.
+                unsafe { out.set_len(len) };
                 trim(out);
+                (dst, len) = (out.as_mut_ptr() as *mut f32, out.len());
                 sq = _mm256_set1_ps(bound.get());
             }
         }
+        // SAFETY: as above.
+        unsafe { out.set_len(len) };
     }
 
     /// Calls `visit(index, position, squared distance)` for every point within `range` of `p`.
