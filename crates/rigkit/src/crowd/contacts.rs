@@ -143,7 +143,8 @@ impl Contacts {
                 // SAFETY: the rows of the task's own chunk.
                 let next = unsafe { next.get(r.clone()) };
                 let (mut any, mut m, mut full_list) = (false, 0, false);
-                let (list, k) = visited(r.clone(), visits);
+                let mut list = [0; CHUNK];
+                let k = visited(r.clone(), visits, &mut list);
                 for &i in &list[..k] {
                     let (i, q) = (i as usize, &mut next[i as usize - r.start]);
                     *q = push(i, pos, agents, cand, count, walls);
@@ -187,13 +188,13 @@ impl Contacts {
 /// The agents of chunk `r` that `visits`, gathered branch-free (a branch per agent would be
 /// mispredicted as often as not).
 #[inline]
-fn visited(r: Range<usize>, visits: impl Fn(usize) -> bool) -> ([u32; CHUNK], usize) {
-    let (mut list, mut k) = ([0; CHUNK], 0);
+fn visited(r: Range<usize>, visits: impl Fn(usize) -> bool, list: &mut [u32; CHUNK]) -> usize {
+    let mut k = 0;
     for i in r {
         list[k] = i as u32;
         k += visits(i) as usize;
     }
-    (list, k)
+    k
 }
 
 /// Agent `i`'s position after one sweep: pushed out of every candidate it overlaps (by its

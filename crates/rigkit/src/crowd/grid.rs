@@ -154,11 +154,16 @@ fn sort_neighbours(out: &mut [Neighbour], avx2: bool) {
     }
     #[cfg(not(target_arch = "x86_64"))]
     let _ = avx2;
-    let mut sorted = [(0.0f32, 0u32); SHORT];
-    for (&key, &n) in keys.iter().zip(out.iter()) {
-        sorted[keys[..out.len()].iter().filter(|&&k| k < key).count()] = n;
+    for &key in &keys[..out.len()] {
+        out[keys[..out.len()].iter().filter(|&&k| k < key).count()] = unkey(key);
     }
-    out.copy_from_slice(&sorted[..out.len()]);
+}
+
+/// The neighbour a [`sort_neighbours`] key encodes (the ranks are placed from the keys, so
+/// the list needs no copy).
+#[inline]
+fn unkey(key: u64) -> Neighbour {
+    (f32::from_bits((key >> 32) as u32), key as u32)
 }
 
 /// Lists up to this long are sorted by rank.
@@ -172,9 +177,8 @@ const SHORT: usize = 24;
 unsafe fn place_by_rank_avx2(out: &mut [Neighbour], keys: &[u64; SHORT]) {
     use std::arch::x86_64::*;
     let groups = out.len().div_ceil(4);
-    let mut sorted = [(0.0f32, 0u32); SHORT];
     let mut lanes = [0u64; 4];
-    for (&key, &n) in keys.iter().zip(out.iter()) {
+    for &key in &keys[..out.len()] {
         let k = _mm256_set1_epi64x(key as i64);
         let mut count = _mm256_setzero_si256();
         for group in keys.chunks_exact(4).take(groups) {
@@ -185,9 +189,8 @@ unsafe fn place_by_rank_avx2(out: &mut [Neighbour], keys: &[u64; SHORT]) {
         }
         // SAFETY: four u64s.
         unsafe { _mm256_storeu_si256(lanes.as_mut_ptr() as *mut __m256i, count) };
-        sorted[lanes.iter().sum::<u64>() as usize] = n;
+        out[lanes.iter().sum::<u64>() as usize] = unkey(key);
     }
-    out.copy_from_slice(&sorted[..out.len()]);
 }
 
 /// Whether the AVX2 scans can run (always false off x86-64).

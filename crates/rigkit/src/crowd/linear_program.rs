@@ -108,12 +108,14 @@ pub fn solve_3d(
     scratch: &mut Vec<Line>,
 ) {
     let mut distance = 0.0f32;
+    // The hard lines open every projected program: copied once, kept by each truncation.
+    scratch.clear();
+    scratch.extend_from_slice(&lines[..obstacle_lines]);
     for i in begin..lines.len() {
         if violation(&lines[i], *result) <= distance {
             continue;
         }
-        scratch.clear();
-        scratch.extend_from_slice(&lines[..obstacle_lines]);
+        scratch.truncate(obstacle_lines);
         for j in obstacle_lines..i {
             let determinant = det(lines[i].direction, lines[j].direction);
             let point = if determinant.abs() <= EPS {
