@@ -256,17 +256,17 @@ pub fn gather(grid: &Grid, p: Vec2, i: usize, reach: f32, slots: &mut [u32]) -> 
     k as u8
 }
 
-/// The same candidates taken from a neighbour list (squared distance, index) that holds every
-/// agent within `reach` (squared: `reach_sq`) of the agent.
+/// The same candidates taken from a neighbour list sorted by (squared distance, index) that
+/// holds every agent within `reach` (squared: `reach_sq`) of the agent. They stay in the
+/// list's order: like the index order of [`gather`], it does not depend on the grid's cells,
+/// and a list cut at `MAX_CONTACTS` keeps the nearest.
 pub fn gather_from(neighbours: &[(f32, u32)], reach_sq: f32, slots: &mut [u32]) -> u8 {
-    let mut k = 0;
-    for &(d2, j) in neighbours {
-        if d2 <= reach_sq && k < MAX_CONTACTS {
-            slots[k] = j;
-            k += 1;
-        }
+    let k = neighbours
+        .partition_point(|&(d2, _)| d2 <= reach_sq)
+        .min(MAX_CONTACTS);
+    for (slot, &(_, j)) in slots.iter_mut().zip(&neighbours[..k]) {
+        *slot = j;
     }
-    slots[..k].sort_unstable();
     k as u8
 }
 
