@@ -41,8 +41,6 @@ pub struct Scratch {
     lines: Vec<Line>,
     projected: Vec<Line>,
     neighbours: Vec<Neighbour>,
-    /// The neighbours that can touch within the step.
-    touching: Vec<u32>,
     edges: Vec<(f32, u32)>,
     covered_sq: f32,
 }
@@ -116,7 +114,6 @@ fn velocity_in(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
         lines,
         projected,
         neighbours,
-        touching,
         edges,
         covered_sq,
     } = scratch;
@@ -179,25 +176,21 @@ fn velocity_in(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
     // with the time step as horizon, kept hard when the full program is infeasible. The 3D
     // fallback then trades off far neighbours, never the contact ones (plain ORCA relaxes both
     // alike, which is where its overlaps in dense crowds come from).
-    // Which neighbours those are is a coin toss in a crowd: listed without a branch first.
-    touching.resize(neighbours.len(), 0);
-    let mut count = 0;
     for &(d2, j) in neighbours.iter() {
-        let reach = r + a.radius[j as usize] + (max_speed + a.max_speed[j as usize]) * ctx.dt;
-        touching[count] = j;
-        count += (d2 < reach * reach) as usize;
-    }
-    for &j in &touching[..count] {
         let j = j as usize;
-        let (rel_pos, rel_vel) = (a.position[j] - p, v - a.velocity[j]);
-        lines.push(agent_line(
-            rel_pos,
-            rel_vel,
-            r + a.radius[j],
-            inv_dt,
-            v,
-            share(a, i, j),
-        ));
+        let combined = r + a.radius[j];
+        let reach = combined + (max_speed + a.max_speed[j]) * ctx.dt;
+        if d2 < reach * reach {
+            let (rel_pos, rel_vel) = (a.position[j] - p, v - a.velocity[j]);
+            lines.push(agent_line(
+                rel_pos,
+                rel_vel,
+                combined,
+                inv_dt,
+                v,
+                share(a, i, j),
+            ));
+        }
     }
     let hard = lines.len();
     for &(_, j) in neighbours.iter() {
