@@ -294,16 +294,11 @@ impl Grid {
     /// Squared distance from `p` to the box of cell (cx, cy).
     #[inline]
     fn box_sq(&self, p: Vec2, cx: i32, cy: i32) -> f32 {
-        self.gap_sq(cx, p.x) + self.gap_sq(cy, p.y)
-    }
-
-    /// Squared distance from coordinate `x` to the cells' interval of index `c` (one axis of
-    /// [`Grid::box_sq`]).
-    #[inline]
-    fn gap_sq(&self, c: i32, x: f32) -> f32 {
-        let x0 = c as f32 * self.cell;
-        let d = max(max(x0 - x, x - x0 - self.cell), 0.0);
-        d * d
+        let x0 = cx as f32 * self.cell;
+        let y0 = cy as f32 * self.cell;
+        let dx = max(max(x0 - p.x, p.x - x0 - self.cell), 0.0);
+        let dy = max(max(y0 - p.y, p.y - y0 - self.cell), 0.0);
+        dx * dx + dy * dy
     }
 
     /// Calls `visit(index, position, squared distance)` for every point of cell (cx, cy) that is
@@ -382,31 +377,27 @@ impl Grid {
     /// (m cells)², so that a point of another cell sharing those buckets (outside the query's
     /// block of cells) is never within it, and when the block's rows are in distinct buckets
     /// (the stride's choice, for m up to [`ROWS`]).
-    ///
-    /// `cols[ROWS + k]` is the squared gap from `p` to column `cx + k`, `row_sq` the one to row
-    /// `cy`: a cell's box distance is their sum.
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
     fn scan_row(
         &self,
+        p: Vec2,
         cx: i32,
         cy: i32,
         m: i32,
-        cols: &[f32; 2 * ROWS as usize + 1],
-        row_sq: f32,
         sq: f32,
         run: &mut impl FnMut(usize, usize, f32),
     ) -> bool {
-        let own = ROWS as usize;
-        if cols[own] + row_sq > sq {
+        if self.box_sq(p, cx, cy) > sq {
             return false;
         }
-        // The columns within `sq` on each side, counted without a branch: box distances grow
-        // away from the own column, so those within are the nearest ones.
-        let within = |k: usize| (cols[k] + row_sq <= sq) as i32;
-        let m = m as usize;
-        let lo: i32 = (1..=m).map(|k| within(own - k)).sum();
-        let hi: i32 = (1..=m).map(|k| within(own + k)).sum();
+        // The columns within `sq` on each side (box distances grow away from the own column).
+        let (mut lo, mut hi) = (0, 0);
+        while lo < m && self.box_sq(p, cx.saturating_sub(lo + 1), cy) <= sq {
+            lo += 1;
+        }
+        while hi < m && self.box_sq(p, cx.saturating_add(hi + 1), cy) <= sq {
+            hi += 1;
+        }
         let first = self.bucket(cell_key(cx, cy)) as u64;
         let a = (first.wrapping_sub(lo as u64) & self.mask) as usize;
         let b = (first.wrapping_add(hi as u64) & self.mask) as usize;
@@ -433,16 +424,10 @@ impl Grid {
         bound: impl Fn() -> f32,
         run: &mut impl FnMut(usize, usize, f32),
     ) {
-        let mut cols = [0.0; 2 * ROWS as usize + 1];
-        for k in -m..=m {
-            cols[(ROWS + k) as usize] = self.gap_sq(cx.saturating_add(k), p.x);
-        }
-        let row_sq = |d: i32| self.gap_sq(cy.saturating_add(d), p.y);
-        self.scan_row(cx, cy, m, &cols, row_sq(0), bound(), run);
+        self.scan_row(p, cx, cy, m, bound(), run);
         for d in 1..=m {
-            let (b, a) = (cy.saturating_sub(d), cy.saturating_add(d));
-            let below = self.scan_row(cx, b, m, &cols, row_sq(-d), bound(), run);
-            let above = self.scan_row(cx, a, m, &cols, row_sq(d), bound(), run);
+            let below = self.scan_row(p, cx, cy.saturating_sub(d), m, bound(), run);
+            let above = self.scan_row(p, cx, cy.saturating_add(d), m, bound(), run);
             if !below && !above {
                 break; // the rows farther out are farther still
             }
