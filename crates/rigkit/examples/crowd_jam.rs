@@ -1,10 +1,12 @@
 //! The dense jam of `rigkit bench crowd` alone, one thread, by the thread's CPU time: 10,000
 //! agents, 40 steps of warm-up, then `SAMPLES` samples of `STEPS` steps. Copies of this binary
-//! from two commits, run in turns, give a same-window A/B free of the bench's two-thread turns.
+//! from two commits, run in turns or side by side (`docs/bench/side_by_side.sh`), give an A/B
+//! free of the bench's two-thread turns.
 //!
-//! `cargo run --release -p rigkit --example crowd_jam -- [SAMPLES] [STEPS]` (default 7 × 20);
-//! prints the overall rate, the median and best samples, every sample (M agent-steps/s) and the
-//! mean contact sweeps per step.
+//! `cargo run --release -p rigkit --example crowd_jam -- [SAMPLES] [STEPS] [SCENARIO AGENTS]`
+//! (default 7 × 20 of `jam 10000`; another scenario, such as `circle 10000`, warms up 2 steps
+//! as the bench's sparse case does); prints the overall rate, the median and best samples,
+//! every sample (M agent-steps/s) and the mean contact sweeps per step.
 
 use rigkit::crowd::scenarios::{self, Options};
 
@@ -23,15 +25,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1).map(|a| a.parse::<usize>());
     let samples = args.next().transpose()?.unwrap_or(7).max(1);
     let steps = args.next().transpose()?.unwrap_or(20).max(1);
-    let agents = 10_000;
+    let name = std::env::args().nth(3).unwrap_or_else(|| "jam".into());
+    let agents = std::env::args().nth(4).map(|a| a.parse()).transpose()?.unwrap_or(10_000);
+    let warm = if name == "jam" { 40 } else { 2 };
     let options = Options {
         agents,
         model: None,
         seed: 0,
         threads: 1,
     };
-    let mut scenario = scenarios::build("jam", &options)?;
-    for _ in 0..40 {
+    let mut scenario = scenarios::build(&name, &options)?;
+    for _ in 0..warm {
         scenario.sim.step()?;
     }
     let work = (agents * steps) as f64;
@@ -51,7 +55,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let total = work * samples as f64 / seconds.iter().sum::<f64>().max(1e-9) / 1e6;
     let all: Vec<String> = rates.iter().map(|r| format!("{r:.3}")).collect();
     println!(
-        "jam 10000, 1 thread, CPU time: total {total:.3} M  median {:.3} M best {:.3} M  [{}]  sweeps/step {:.1}",
+        "{name} {agents}, 1 thread, CPU time: total {total:.3} M  median {:.3} M best {:.3} M  [{}]  sweeps/step {:.1}",
         sorted[samples / 2],
         sorted[samples - 1],
         all.join(" "),
