@@ -200,6 +200,35 @@ fn scenarios_complete() {
     }
 }
 
+/// A corridor crowd larger than the docs' (120): pushed back past their starts, agents stay
+/// between the walls and the closed ends, and everyone still gets home. With open ends, 5 of
+/// 200 ended up behind a wall and never arrived.
+#[test]
+#[cfg_attr(debug_assertions, ignore = "release only: 200 agents, ~2,100 steps")]
+fn corridor_keeps_a_large_crowd_inside() {
+    let mut sc = scenario("corridor", 200, 0, 1);
+    let (lo, hi) = sc.sim.obstacles.point.iter().fold(
+        (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)),
+        |(lo, hi), &p| (lo.min(p), hi.max(p)),
+    );
+    let mut m = Metrics::new(&sc.sim, sc.metrics);
+    while sc.sim.step_count() < sc.max_steps && !m.all_arrived() {
+        sc.sim.step().unwrap();
+        m.observe(&sc.sim);
+        for (i, &p) in sc.sim.agents.position.iter().enumerate() {
+            let r = sc.sim.agents.radius[i];
+            assert!(
+                p.cmpge(lo + 0.9 * r).all() && p.cmple(hi - 0.9 * r).all(),
+                "step {}: agent {i} at {p} is outside the corridor",
+                sc.sim.step_count()
+            );
+        }
+    }
+    let r = m.report(&sc.sim);
+    assert_eq!(r.arrived, 200, "{r:?}");
+    assert_eq!(r.overlap_pair_steps[2], 0, "{r:?}");
+}
+
 /// Same input, same bits, whatever the thread count, for each model.
 #[test]
 fn deterministic_across_threads() {

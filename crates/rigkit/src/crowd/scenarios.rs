@@ -265,7 +265,8 @@ fn pedestrians() -> OrcaParams {
     }
 }
 
-/// Two groups walk a corridor 6 m wide in opposite directions, each to the other's place.
+/// Two groups walk a corridor 6 m wide, closed at both ends, in opposite directions, each to
+/// the other's place.
 fn corridor(o: &Options) -> Result<Scenario> {
     let mut sim = Sim::new(sim_params(
         o,
@@ -283,6 +284,11 @@ fn corridor(o: &Options) -> Result<Scenario> {
         Vec2::new(-length / 2.0, -width / 2.0),
         Vec2::new(length / 2.0, -width / 2.0),
     ])?;
+    // Closed ends: a crowd pushed back past its start would otherwise spill round the walls.
+    for x in [-length / 2.0, length / 2.0] {
+        sim.obstacles
+            .add_polyline(&[Vec2::new(x, -width / 2.0), Vec2::new(x, width / 2.0)])?;
+    }
     let rows = 6;
     let spacing = (width - 1.0) / (rows - 1) as f32;
     let mut rng = Rng(o.seed + 1);
