@@ -373,10 +373,10 @@ impl Grid {
     /// Calls `run(first slot, end slot, sq)` for the slots of the cells (cx - m..=cx + m, cy)
     /// whose boxes are within `sq` of `p`: with the linear hash those cells' buckets are
     /// adjacent, so their points are one run of slots (two where the row wraps around the end
-    /// of the table), to be scanned for the points within `sq` without a cell test. Sound when `sq` is at most
-    /// (m cells)², so that a point of another cell sharing those buckets (outside the query's
-    /// block of cells) is never within it, and when the block's rows are in distinct buckets
-    /// (the stride's choice, for m up to [`ROWS`]).
+    /// of the table), to be scanned for the points within `sq` without a cell test. Sound when
+    /// `sq` is at most (m cells)², so that a point of another cell sharing those buckets
+    /// (outside the query's block of cells) is never within it, and when the block's rows are
+    /// in distinct buckets (the stride's choice, for m up to [`ROWS`]).
     #[inline(always)]
     fn scan_row(
         &self,

@@ -188,7 +188,7 @@ fn velocity_in(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
                 combined,
                 inv_dt,
                 v,
-                share(a, i, j),
+                a.share(i, j),
             ));
         }
     }
@@ -202,7 +202,7 @@ fn velocity_in(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
             r + a.radius[j],
             inv_horizon,
             v,
-            share(a, i, j),
+            a.share(i, j),
         ));
     }
 
@@ -222,12 +222,6 @@ fn velocity_in(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
         solve_3d(lines, hard, failed, max_speed, &mut result, projected);
     }
     (result, hint)
-}
-
-/// Agent `i`'s share of the avoidance between `i` and `j`.
-#[inline]
-fn share(a: &Agents, i: usize, j: usize) -> f32 {
-    a.share(i, j)
 }
 
 /// The half-plane of velocities that avoid one neighbour for the time horizon, taking `share`
