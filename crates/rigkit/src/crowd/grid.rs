@@ -447,9 +447,40 @@ impl Grid {
         Vec2::new(self.xs[slot], self.ys[slot])
     }
 
-    /// [`Grid::scan_slots`] eight points at a time. Each lane computes
-    /// `(q - p).length_squared()` as the scalar path does (no fused multiply-add), so the
-    /// hits and their distances are the same bits.
+    /// The squared distances from (`px`, `py`) to the eight points of the slots from `base`,
+    /// and which of those slots are below `e`: the one distance computation of the AVX2 scans.
+    /// Each lane computes `(q - p).length_squared()` as the scalar path does (no fused
+    /// multiply-add), so the distances are the same bits.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2, and `base < e <= self.len()` (`xs`/`ys` hold `LANES` entries
+    /// past the last slot).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn group_avx2(
+        &self,
+        px: std::arch::x86_64::__m256,
+        py: std::arch::x86_64::__m256,
+        base: usize,
+        e: usize,
+    ) -> (std::arch::x86_64::__m256, std::arch::x86_64::__m256i) {
+        use std::arch::x86_64::*;
+        let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        let valid = _mm256_cmpgt_epi32(_mm256_set1_epi32((e - base) as i32), lane);
+        // SAFETY: the caller's bounds.
+        let (x, y) = unsafe {
+            (
+                _mm256_loadu_ps(self.xs.as_ptr().add(base)),
+                _mm256_loadu_ps(self.ys.as_ptr().add(base)),
+            )
+        };
+        let (dx, dy) = (_mm256_sub_ps(x, px), _mm256_sub_ps(y, py));
+        (_mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)), valid)
+    }
+
+    /// [`Grid::scan_slots`] eight points at a time, with [`Grid::group_avx2`]'s distances: the
+    /// same hits and the same bits as the scalar path.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn scan_avx2(
@@ -463,20 +494,11 @@ impl Grid {
         use std::arch::x86_64::*;
         debug_assert!(e + LANES <= self.xs.len() && self.xs.len() == self.ys.len());
         let (px, py, bound) = (_mm256_set1_ps(p.x), _mm256_set1_ps(p.y), _mm256_set1_ps(sq));
-        let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
         let mut d2s = [0.0f32; LANES];
         for base in (s..e).step_by(LANES) {
-            // SAFETY: base < e <= n and the arrays have n + LANES entries.
-            let (x, y) = unsafe {
-                (
-                    _mm256_loadu_ps(self.xs.as_ptr().add(base)),
-                    _mm256_loadu_ps(self.ys.as_ptr().add(base)),
-                )
-            };
-            let (dx, dy) = (_mm256_sub_ps(x, px), _mm256_sub_ps(y, py));
-            let d2 = _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy));
+            // SAFETY: base < e.
+            let (d2, valid) = unsafe { self.group_avx2(px, py, base, e) };
             let inside = _mm256_cmp_ps::<_CMP_LE_OQ>(d2, bound);
-            let valid = _mm256_cmpgt_epi32(_mm256_set1_epi32((e - base) as i32), lane);
             let mut bits =
                 _mm256_movemask_ps(_mm256_and_ps(inside, _mm256_castsi256_ps(valid))) as u32;
             if bits == 0 {
@@ -496,7 +518,7 @@ impl Grid {
     /// The row scan of a [`Grid::k_nearest`] query that leaves out index `me` only: appends
     /// (squared distance, index) of every point of slots `s..e` within `bound` to `out`, eight
     /// at a time, packed by a permutation (no branch per point), and trims `out` when it
-    /// reaches `limit`. The distances are [`Grid::scan_avx2`]'s, the same bits as the scalar
+    /// reaches `limit`. The distances are [`Grid::group_avx2`]'s, the same bits as the scalar
     /// path's.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,popcnt")]
@@ -515,28 +537,18 @@ impl Grid {
         use std::arch::x86_64::*;
         debug_assert!(e + LANES <= self.xs.len() && e <= self.index.len());
         let (px, py) = (_mm256_set1_ps(p.x), _mm256_set1_ps(p.y));
-        let (me, lane) = (
-            _mm256_set1_epi32(me as i32),
-            _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
-        );
+        let me = _mm256_set1_epi32(me as i32);
         let mut sq = _mm256_set1_ps(bound.get());
         // At most one pair per slot, and a group stores a whole register: no reallocation
         // below, and the length stays in a register.
         out.reserve(e - s + LANES);
         let (mut dst, mut len) = (out.as_mut_ptr() as *mut f32, out.len());
         for base in (s..e).step_by(LANES) {
-            let valid = _mm256_cmpgt_epi32(_mm256_set1_epi32((e - base) as i32), lane);
-            // SAFETY: base < e, `xs`/`ys` have LANES entries past the last slot, and the masked
-            // load reads only the `index` entries below e.
-            let (x, y, index) = unsafe {
-                (
-                    _mm256_loadu_ps(self.xs.as_ptr().add(base)),
-                    _mm256_loadu_ps(self.ys.as_ptr().add(base)),
-                    _mm256_maskload_epi32(self.index.as_ptr().add(base) as *const i32, valid),
-                )
+            // SAFETY: base < e, and the masked load reads only the `index` entries below e.
+            let (d2, valid) = unsafe { self.group_avx2(px, py, base, e) };
+            let index = unsafe {
+                _mm256_maskload_epi32(self.index.as_ptr().add(base) as *const i32, valid)
             };
-            let (dx, dy) = (_mm256_sub_ps(x, px), _mm256_sub_ps(y, py));
-            let d2 = _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy));
             let keep = _mm256_andnot_si256(
                 _mm256_cmpeq_epi32(index, me),
                 _mm256_and_si256(
