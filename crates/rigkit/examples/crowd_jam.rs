@@ -22,11 +22,11 @@ fn thread_cpu() -> Result<f64, Box<dyn std::error::Error>> {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let mut args = std::env::args().skip(1).map(|a| a.parse::<usize>());
-    let samples = args.next().transpose()?.unwrap_or(7).max(1);
-    let steps = args.next().transpose()?.unwrap_or(20).max(1);
-    let name = std::env::args().nth(3).unwrap_or_else(|| "jam".into());
-    let agents = std::env::args().nth(4).map(|a| a.parse()).transpose()?.unwrap_or(10_000);
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let number = |k: usize, default: usize| args.get(k).map_or(Ok(default), |a| a.parse());
+    let (samples, steps) = (number(0, 7)?.max(1), number(1, 20)?.max(1));
+    let name = args.get(2).map_or("jam", String::as_str);
+    let agents = number(3, 10_000)?;
     let warm = if name == "jam" { 40 } else { 2 };
     let options = Options {
         agents,
@@ -34,7 +34,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         seed: 0,
         threads: 1,
     };
-    let mut scenario = scenarios::build(&name, &options)?;
+    let mut scenario = scenarios::build(name, &options)?;
     for _ in 0..warm {
         scenario.sim.step()?;
     }

@@ -139,8 +139,8 @@ impl Agents {
 
     /// Agent `i`'s share of avoiding (or undoing) a collision with `j`: its part of their
     /// responsibilities, half when neither yields. Equal responsibilities, the common case,
-    /// give the half without a division (the divider is the bottleneck of ORCA's half-planes
-    /// and of the contact pushes; the quotient would be exactly 0.5 too).
+    /// give the half without a division (one per neighbour in ORCA's half-planes and in the
+    /// contact pushes; the quotient would be exactly 0.5 too).
     #[inline]
     pub fn share(&self, i: usize, j: usize) -> f32 {
         let (ri, rj) = (self.responsibility[i], self.responsibility[j]);

@@ -276,18 +276,16 @@ fn corridor(o: &Options) -> Result<Scenario> {
     // At least 60 m, and 20 m between the two groups however deep they are.
     let depth = (o.agents.div_ceil(2).div_ceil(6)) as f32 * 0.9;
     let (length, width) = ((2.0 * (depth + 2.0) + 20.0).max(60.0), 6.0f32);
-    sim.obstacles.add_polyline(&[
-        Vec2::new(-length / 2.0, width / 2.0),
-        Vec2::new(length / 2.0, width / 2.0),
-    ])?;
-    sim.obstacles.add_polyline(&[
-        Vec2::new(-length / 2.0, -width / 2.0),
-        Vec2::new(length / 2.0, -width / 2.0),
-    ])?;
-    // Closed ends: a crowd pushed back past its start would otherwise spill round the walls.
-    for x in [-length / 2.0, length / 2.0] {
-        sim.obstacles
-            .add_polyline(&[Vec2::new(x, -width / 2.0), Vec2::new(x, width / 2.0)])?;
+    // The two long walls, then the closed ends: a crowd pushed back past its start would
+    // otherwise spill round the walls.
+    let (l, w) = (length / 2.0, width / 2.0);
+    for [a, b] in [
+        [Vec2::new(-l, w), Vec2::new(l, w)],
+        [Vec2::new(-l, -w), Vec2::new(l, -w)],
+        [Vec2::new(-l, -w), Vec2::new(-l, w)],
+        [Vec2::new(l, -w), Vec2::new(l, w)],
+    ] {
+        sim.obstacles.add_polyline(&[a, b])?;
     }
     let rows = 6;
     let spacing = (width - 1.0) / (rows - 1) as f32;
