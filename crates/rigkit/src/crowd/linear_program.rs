@@ -7,6 +7,7 @@ use glam::Vec2;
 
 /// A directed line; the permitted half-plane is on its left.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
 pub struct Line {
     pub point: Vec2,
     pub direction: Vec2,

@@ -16,6 +16,8 @@ pub mod linear_program;
 pub mod metrics;
 pub mod obstacles;
 pub mod orca;
+#[cfg(target_arch = "x86_64")]
+mod orca_avx2;
 pub mod scenarios;
 pub mod sim;
 pub mod steering;

@@ -39,6 +39,8 @@ impl Default for OrcaParams {
 #[derive(Default)]
 pub struct Scratch {
     lines: Vec<Line>,
+    /// The soft agent half-planes, built beside the hard ones and appended after them.
+    soft: Vec<Line>,
     projected: Vec<Line>,
     neighbours: Vec<Neighbour>,
     edges: Vec<(f32, u32)>,
@@ -85,24 +87,25 @@ pub struct Context<'a> {
 /// everything within the neighbour distance.
 pub fn velocity(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("popcnt") {
         // SAFETY: the CPU has AVX2.
         return unsafe { velocity_avx2(ctx, i, scratch) };
     }
-    velocity_in(ctx, i, scratch)
+    velocity_in::<false>(ctx, i, scratch)
 }
 
-/// [`velocity`] with the half-planes and the linear programs compiled for AVX2 (three-operand
-/// instructions, blends for the selects). The same operations: no fused multiply-add (Rust
-/// never contracts), so the same bits as the baseline build.
+/// [`velocity`] with the agent half-planes built eight at a time ([`super::orca_avx2`]) and
+/// the linear programs compiled for AVX2 (three-operand instructions, blends for the selects).
+/// The same operations: no fused multiply-add (Rust never contracts), so the same bits as the
+/// baseline build.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,popcnt")]
 unsafe fn velocity_avx2(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
-    velocity_in(ctx, i, scratch)
+    velocity_in::<true>(ctx, i, scratch)
 }
 
 #[inline(always)]
-fn velocity_in(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
+fn velocity_in<const AVX2: bool>(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
     let a = ctx.agents;
     let (p, v, r, max_speed) = (a.position[i], a.velocity[i], a.radius[i], a.max_speed[i]);
     let pref = a.pref_velocity[i];
@@ -112,6 +115,7 @@ fn velocity_in(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
     }
     let Scratch {
         lines,
+        soft,
         projected,
         neighbours,
         edges,
@@ -176,35 +180,20 @@ fn velocity_in(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
     // with the time step as horizon, kept hard when the full program is infeasible. The 3D
     // fallback then trades off far neighbours, never the contact ones (plain ORCA relaxes both
     // alike, which is where its overlaps in dense crowds come from).
-    for &(d2, j) in neighbours.iter() {
-        let j = j as usize;
-        let combined = r + a.radius[j];
-        let reach = combined + (max_speed + a.max_speed[j]) * ctx.dt;
-        if d2 < reach * reach {
-            let (rel_pos, rel_vel) = (a.position[j] - p, v - a.velocity[j]);
-            lines.push(agent_line(
-                rel_pos,
-                rel_vel,
-                combined,
-                inv_dt,
-                v,
-                a.share(i, j),
-            ));
-        }
+    let me = Agent {
+        index: i,
+        inv_horizon,
+        inv_dt,
+        dt: ctx.dt,
+    };
+    match () {
+        // SAFETY: the caller checked AVX2 and POPCNT; the neighbours are agents.
+        #[cfg(target_arch = "x86_64")]
+        _ if AVX2 => unsafe { super::orca_avx2::agent_lines(a, &me, neighbours, lines, soft) },
+        _ => agent_lines(a, &me, neighbours, lines, soft),
     }
     let hard = lines.len();
-    for &(_, j) in neighbours.iter() {
-        let j = j as usize;
-        let (rel_pos, rel_vel) = (a.position[j] - p, v - a.velocity[j]);
-        lines.push(agent_line(
-            rel_pos,
-            rel_vel,
-            r + a.radius[j],
-            inv_horizon,
-            v,
-            a.share(i, j),
-        ));
-    }
+    lines.extend_from_slice(soft);
 
     let mut result = Vec2::ZERO;
     let failed = solve_2d(lines, max_speed, pref, false, &mut result);
@@ -222,6 +211,46 @@ fn velocity_in(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
         solve_3d(lines, hard, failed, max_speed, &mut result, projected);
     }
     (result, hint)
+}
+
+/// The agent whose half-planes [`agent_lines`] builds, with the time step that makes a line
+/// hard.
+pub struct Agent {
+    pub index: usize,
+    pub inv_horizon: f32,
+    pub inv_dt: f32,
+    pub dt: f32,
+}
+
+/// Appends to `lines` the hard half-planes (horizon `dt`) of the `neighbours` that could touch
+/// agent `me` within one step, in list order; the soft ones (horizon `1 / inv_horizon`) of
+/// every neighbour go to `soft`, in list order.
+pub fn agent_lines(
+    a: &Agents,
+    me: &Agent,
+    neighbours: &[Neighbour],
+    lines: &mut Vec<Line>,
+    soft: &mut Vec<Line>,
+) {
+    let i = me.index;
+    let (p, v, r, max_speed) = (a.position[i], a.velocity[i], a.radius[i], a.max_speed[i]);
+    for &(d2, j) in neighbours {
+        let j = j as usize;
+        let combined = r + a.radius[j];
+        let reach = combined + (max_speed + a.max_speed[j]) * me.dt;
+        if d2 < reach * reach {
+            let (rel_pos, rel_vel) = (a.position[j] - p, v - a.velocity[j]);
+            let share = a.share(i, j);
+            lines.push(agent_line(rel_pos, rel_vel, combined, me.inv_dt, v, share));
+        }
+    }
+    soft.clear();
+    soft.extend(neighbours.iter().map(|&(_, j)| {
+        let j = j as usize;
+        let (rel_pos, rel_vel) = (a.position[j] - p, v - a.velocity[j]);
+        let combined = r + a.radius[j];
+        agent_line(rel_pos, rel_vel, combined, me.inv_horizon, v, a.share(i, j))
+    }));
 }
 
 /// The half-plane of velocities that avoid one neighbour for the time horizon, taking `share`
