@@ -50,32 +50,16 @@ pub unsafe fn agent_lines(
     soft.reserve(neighbours.len() + LANES);
     lines.reserve(neighbours.len() + LANES);
     let mut hard = lines.len();
-    let (position, velocity) = (
-        a.position.as_ptr() as *const f32,
-        a.velocity.as_ptr() as *const f32,
-    );
+    let (position, velocity) = (a.position.as_ptr(), a.velocity.as_ptr());
     for (g, group) in neighbours.chunks(LANES).enumerate() {
-        // Lanes past the list repeat agent `me` (a valid index) and are never stored.
-        let (mut js, mut d2s) = ([i as i32; LANES], [0.0f32; LANES]);
-        for (k, &(d2, j)) in group.iter().enumerate() {
-            (js[k], d2s[k]) = (j as i32, d2);
-        }
-        // SAFETY: eight i32s / f32s.
-        let (j, d2) = unsafe {
-            (
-                _mm256_loadu_si256(js.as_ptr() as *const __m256i),
-                _mm256_loadu_ps(d2s.as_ptr()),
-            )
-        };
-        let jx = _mm256_add_epi32(j, j);
-        let jy = _mm256_add_epi32(jx, _mm256_set1_epi32(1));
+        // The group's (distance, index) pairs; lanes past the list read index 0 (an agent)
+        // and are never stored.
+        let (d2, j) = unsafe { load_pairs(group) };
         // SAFETY: every index is an agent of `a` (the caller's contract).
-        let (qx, qy, wx, wy, rj, sj, resp_j) = unsafe {
+        let ((qx, qy), (wx, wy), rj, sj, resp_j) = unsafe {
             (
-                _mm256_i32gather_ps::<4>(position, jx),
-                _mm256_i32gather_ps::<4>(position, jy),
-                _mm256_i32gather_ps::<4>(velocity, jx),
-                _mm256_i32gather_ps::<4>(velocity, jy),
+                gather_xy(position, j),
+                gather_xy(velocity, j),
                 _mm256_i32gather_ps::<4>(a.radius.as_ptr(), j),
                 _mm256_i32gather_ps::<4>(a.max_speed.as_ptr(), j),
                 _mm256_i32gather_ps::<4>(a.responsibility.as_ptr(), j),
@@ -106,6 +90,64 @@ pub unsafe fn agent_lines(
         lines.set_len(hard);
         soft.set_len(neighbours.len());
     }
+}
+
+/// Up to eight (distance, index) pairs as distances and indices in lanes (zero past the list).
+///
+/// # Safety
+/// `group` holds at most eight pairs.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn load_pairs(group: &[Neighbour]) -> (__m256, __m256i) {
+    let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    let words = 2 * group.len() as i32;
+    let (lo_mask, hi_mask) = (
+        _mm256_cmpgt_epi32(_mm256_set1_epi32(words), lane),
+        _mm256_cmpgt_epi32(_mm256_set1_epi32(words - 8), lane),
+    );
+    let at = group.as_ptr() as *const i32;
+    // SAFETY: the masks read only the group's 2 · len words.
+    let (lo, hi) = unsafe {
+        (
+            _mm256_castsi256_ps(_mm256_maskload_epi32(at, lo_mask)),
+            _mm256_castsi256_ps(_mm256_maskload_epi32(at.add(8), hi_mask)),
+        )
+    };
+    (
+        deinterleave::<0b10_00_10_00>(lo, hi),
+        _mm256_castps_si256(deinterleave::<0b11_01_11_01>(lo, hi)),
+    )
+}
+
+/// The even (`0b10_00_10_00`) or odd (`0b11_01_11_01`) floats of `lo` then `hi`, in order.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn deinterleave<const PICK: i32>(lo: __m256, hi: __m256) -> __m256 {
+    // Per half: lo's two picks, then hi's; the quarters then go back in order.
+    let mixed = _mm256_castps_pd(_mm256_shuffle_ps::<PICK>(lo, hi));
+    _mm256_castpd_ps(_mm256_permute4x64_pd::<0b11_01_10_00>(mixed))
+}
+
+/// The x and y of eight points of `points` in lanes.
+///
+/// # Safety
+/// Every index must be a point of `points`.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn gather_xy(points: *const glam::Vec2, j: __m256i) -> (__m256, __m256) {
+    let at = points as *const f64;
+    // SAFETY: a point is eight bytes (glam's Vec2 is two f32s, repr(C)).
+    let (lo, hi) = unsafe {
+        (
+            _mm256_i32gather_pd::<8>(at, _mm256_castsi256_si128(j)),
+            _mm256_i32gather_pd::<8>(at, _mm256_extracti128_si256::<1>(j)),
+        )
+    };
+    let (lo, hi) = (_mm256_castpd_ps(lo), _mm256_castpd_ps(hi));
+    (
+        deinterleave::<0b10_00_10_00>(lo, hi),
+        deinterleave::<0b11_01_11_01>(lo, hi),
+    )
 }
 
 /// Eight lines as (point.x, point.y, direction.x, direction.y).
