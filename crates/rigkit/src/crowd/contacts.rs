@@ -19,6 +19,7 @@ use super::team::{Rows, Team, CHUNK};
 /// Candidates per agent: more bodies than this cannot touch a disc without overlapping each
 /// other heavily.
 pub const MAX_CONTACTS: usize = 24;
+const _: () = assert!(MAX_CONTACTS <= 32, "push's overlap mask is a u32");
 
 /// Overlapping pairs are pushed to this multiple of the sum of radii: overshooting a little
 /// leaves room for the neighbours' pushes of the same sweep.
@@ -59,11 +60,13 @@ impl Contacts {
     /// agent was within `reach` of anything it can touch now. With `gathered`, the candidates
     /// are already in [`Contacts::slots`] (every agent within `reach` of each start).
     ///
-    /// Once few agents move, a sweep visits only the agents whose own or whose candidates'
-    /// positions changed in the sweep before. The others would compute exactly the position
-    /// they already have (a sweep is a function of those positions alone), so the result is
-    /// the full Jacobi iteration's, bit for bit; in a jam ~3,000 of 10,000 agents are still
-    /// moving after the first sweep, a few dozen early in the jam.
+    /// Once few agents move, a sweep visits only the agents that moved in the sweep before and
+    /// the candidates of a mover that overlapped it before or overlap it after its move. Any
+    /// other agent would compute exactly the position it already has: its position is
+    /// unchanged, and so is each push it receives (a candidate that moved without touching it
+    /// pushed it neither time), so the result is the full Jacobi iteration's, bit for bit. In
+    /// the jam of 10,000 agents a sweep after the first visits ~2,500 (~3,200 when every
+    /// candidate of a mover was visited), a few dozen early in the jam.
     #[allow(clippy::too_many_arguments)]
     pub fn resolve(
         &mut self,
@@ -133,6 +136,7 @@ impl Contacts {
                 AtomicBool::new(false),
             );
             let (pos, cand, count) = (&agents.position, &self.candidates, &self.count);
+            let radius = &agents.radius;
             let (mark, live) = (&self.mark, &self.live);
             let visits = |i: usize| all || mark[cur][i].load(Relaxed) == s;
             let next = Rows::new(&mut self.next, 1);
@@ -147,19 +151,32 @@ impl Contacts {
                 let k = visited(r.clone(), visits, &mut list);
                 for &i in &list[..k] {
                     let (i, q) = (i as usize, &mut next[i as usize - r.start]);
-                    *q = push(i, pos, agents, cand, count, walls);
+                    let list = &cand[i * MAX_CONTACTS..i * MAX_CONTACTS + count[i] as usize];
+                    let over;
+                    (*q, over) = push(i, pos, agents, list, walls);
                     any |= (*q - pos[i]).length_squared() > tol_sq;
-                    if differs(*q, pos[i]) {
-                        m += 1;
-                        let list = &cand[i * MAX_CONTACTS..i * MAX_CONTACTS + count[i] as usize];
-                        full_list |= list.len() >= MAX_CONTACTS;
-                        for &j in std::iter::once(&(i as u32)).chain(list).filter(|_| marking) {
-                            let j = j as usize;
-                            for flag in [&mark[nxt][j], &live[nxt][j / CHUNK]] {
-                                // Read first: the chunks' flags share cache lines.
-                                if flag.load(Relaxed) != s + 1 {
-                                    flag.store(s + 1, Relaxed);
-                                }
+                    if !differs(*q, pos[i]) {
+                        continue;
+                    }
+                    m += 1;
+                    full_list |= list.len() >= MAX_CONTACTS;
+                    if !marking {
+                        continue;
+                    }
+                    // The agent itself, and the candidates whose push from it may change:
+                    // those it overlapped before and those it overlaps now. (A candidate
+                    // that moved in this sweep too marks itself.)
+                    let touches = |(k, &j): (usize, &u32)| {
+                        let (j, sum) = (j as usize, radius[i] + radius[j as usize]);
+                        over >> k & 1 == 1 || (*q - pos[j]).length_squared() < sum * sum
+                    };
+                    let near = list.iter().enumerate().filter(|&c| touches(c));
+                    for (_, &j) in std::iter::once((0, &(i as u32))).chain(near) {
+                        let j = j as usize;
+                        for flag in [&mark[nxt][j], &live[nxt][j / CHUNK]] {
+                            // Read first: the chunks' flags share cache lines.
+                            if flag.load(Relaxed) != s + 1 {
+                                flag.store(s + 1, Relaxed);
                             }
                         }
                     }
@@ -197,26 +214,28 @@ fn visited(r: Range<usize>, visits: impl Fn(usize) -> bool, list: &mut [u32; CHU
     k
 }
 
-/// Agent `i`'s position after one sweep: pushed out of every candidate it overlaps (by its
-/// share of the overlap) and out of the obstacle edges.
+/// Agent `i`'s position after one sweep: pushed out of every candidate in `cand` it overlaps
+/// (by its share of the overlap) and out of the obstacle edges; with the candidates it
+/// overlapped, bit `k` for `cand[k]`.
 #[inline]
 fn push(
     i: usize,
     pos: &[Vec2],
     agents: &Agents,
     cand: &[u32],
-    count: &[u8],
     walls: Option<&Obstacles>,
-) -> Vec2 {
+) -> (Vec2, u32) {
     let (radius, resp) = (&agents.radius, &agents.responsibility);
     let p = pos[i];
     let mut correction = Vec2::ZERO;
-    for &j in &cand[i * MAX_CONTACTS..i * MAX_CONTACTS + count[i] as usize] {
+    let mut over = 0;
+    for (k, &j) in cand.iter().enumerate() {
         let j = j as usize;
         let d = p - pos[j];
         let sum = radius[i] + radius[j];
         let dist_sq = d.length_squared();
         if dist_sq < sum * sum {
+            over |= 1 << k;
             let dist = dist_sq.sqrt();
             // Coincident agents separate along a direction fixed by their order.
             let normal = if dist > 1e-6 {
@@ -229,10 +248,11 @@ fn push(
             correction += normal * (SEPARATION * sum - dist) * agents.share(i, j);
         }
     }
-    match walls {
+    let q = match walls {
         Some(o) if resp[i] > 0.0 => push_out(o, p + correction, radius[i]),
         _ => p + correction,
-    }
+    };
+    (q, over)
 }
 
 /// Whether two positions differ bit for bit (the exactness argument of [`Contacts::resolve`]
