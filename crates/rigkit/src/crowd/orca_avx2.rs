@@ -349,8 +349,9 @@ mod tests {
             return;
         }
         let mut rng = Rng(7);
-        // Overlapping and apart pairs.
-        let mut cases = [0usize; 2];
+        // The cases of `agent_line` met by the soft lines: overlapping, cut-off disc, left leg,
+        // right leg (the conditions of its branches).
+        let mut cases = [0usize; 4];
         for trial in 0..400 {
             let mut a = Agents::default();
             let n = 1 + trial % 20;
@@ -376,16 +377,25 @@ mod tests {
             let neighbours: Vec<Neighbour> = (1..n)
                 .map(|j| (a.position[j].distance_squared(a.position[i]), j as u32))
                 .collect();
-            for (d2, j) in &neighbours {
-                let combined = a.radius[i] + a.radius[*j as usize];
-                cases[(*d2 > combined * combined) as usize] += 1;
-            }
             let me = Agent {
                 index: i,
                 inv_horizon: [0.1, 1.0, 4.0][trial % 3],
                 inv_dt: 4.0,
                 dt: 0.25,
             };
+            for &(_, j) in &neighbours {
+                let j = j as usize;
+                let (rel, combined) = (a.position[j] - a.position[i], a.radius[i] + a.radius[j]);
+                let w = a.velocity[i] - a.velocity[j] - me.inv_horizon * rel;
+                let dot1 = w.dot(rel);
+                cases[if rel.length_squared() <= combined * combined {
+                    0
+                } else if dot1 < 0.0 && dot1 * dot1 > combined * combined * w.length_squared() {
+                    1
+                } else {
+                    2 + (rel.perp_dot(w) <= 0.0) as usize
+                }] += 1;
+            }
             let start = Line {
                 point: Vec2::ONE,
                 direction: Vec2::X,
@@ -403,7 +413,7 @@ mod tests {
             );
         }
         assert!(
-            cases.iter().all(|&c| c > 100),
+            cases.iter().all(|&c| c > 50),
             "every case covered: {cases:?}"
         );
     }
