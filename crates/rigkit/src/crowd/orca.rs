@@ -39,8 +39,6 @@ impl Default for OrcaParams {
 #[derive(Default)]
 pub struct Scratch {
     lines: Vec<Line>,
-    /// The soft agent half-planes, built beside the hard ones and appended after them.
-    soft: Vec<Line>,
     projected: Vec<Line>,
     neighbours: Vec<Neighbour>,
     edges: Vec<(f32, u32)>,
@@ -115,7 +113,6 @@ fn velocity_in<const AVX2: bool>(ctx: &Context, i: usize, scratch: &mut Scratch)
     }
     let Scratch {
         lines,
-        soft,
         projected,
         neighbours,
         edges,
@@ -189,11 +186,10 @@ fn velocity_in<const AVX2: bool>(ctx: &Context, i: usize, scratch: &mut Scratch)
     match () {
         // SAFETY: the caller checked AVX2 and POPCNT; the neighbours are agents.
         #[cfg(target_arch = "x86_64")]
-        _ if AVX2 => unsafe { super::orca_avx2::agent_lines(a, &me, neighbours, lines, soft) },
-        _ => agent_lines(a, &me, neighbours, lines, soft),
+        _ if AVX2 => unsafe { super::orca_avx2::agent_lines(a, &me, neighbours, lines) },
+        _ => agent_lines(a, &me, neighbours, lines),
     }
-    let hard = lines.len();
-    lines.extend_from_slice(soft);
+    let hard = lines.len() - neighbours.len();
 
     let mut result = Vec2::ZERO;
     let failed = solve_2d(lines, max_speed, pref, false, &mut result);
@@ -223,15 +219,9 @@ pub struct Agent {
 }
 
 /// Appends to `lines` the hard half-planes (horizon `dt`) of the `neighbours` that could touch
-/// agent `me` within one step, in list order; the soft ones (horizon `1 / inv_horizon`) of
-/// every neighbour go to `soft`, in list order.
-pub fn agent_lines(
-    a: &Agents,
-    me: &Agent,
-    neighbours: &[Neighbour],
-    lines: &mut Vec<Line>,
-    soft: &mut Vec<Line>,
-) {
+/// agent `me` within one step, then the soft ones (horizon `1 / inv_horizon`) of every
+/// neighbour, each in list order.
+pub fn agent_lines(a: &Agents, me: &Agent, neighbours: &[Neighbour], lines: &mut Vec<Line>) {
     let i = me.index;
     let (p, v, r, max_speed) = (a.position[i], a.velocity[i], a.radius[i], a.max_speed[i]);
     for &(d2, j) in neighbours {
@@ -244,8 +234,7 @@ pub fn agent_lines(
             lines.push(agent_line(rel_pos, rel_vel, combined, me.inv_dt, v, share));
         }
     }
-    soft.clear();
-    soft.extend(neighbours.iter().map(|&(_, j)| {
+    lines.extend(neighbours.iter().map(|&(_, j)| {
         let j = j as usize;
         let (rel_pos, rel_vel) = (a.position[j] - p, v - a.velocity[j]);
         let combined = r + a.radius[j];

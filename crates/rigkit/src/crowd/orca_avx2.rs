@@ -25,13 +25,7 @@ const _: () = assert!(
 /// # Safety
 /// The CPU must have AVX2 and POPCNT, and every neighbour index must be an agent of `a`.
 #[target_feature(enable = "avx2,popcnt")]
-pub unsafe fn agent_lines(
-    a: &Agents,
-    me: &Agent,
-    neighbours: &[Neighbour],
-    lines: &mut Vec<Line>,
-    soft: &mut Vec<Line>,
-) {
+pub unsafe fn agent_lines(a: &Agents, me: &Agent, neighbours: &[Neighbour], lines: &mut Vec<Line>) {
     let i = me.index;
     let (p, v) = (a.position[i], a.velocity[i]);
     let (px, py) = (_mm256_set1_ps(p.x), _mm256_set1_ps(p.y));
@@ -46,10 +40,13 @@ pub unsafe fn agent_lines(
         _mm256_set1_ps(me.inv_dt),
         _mm256_set1_ps(me.dt),
     );
-    soft.clear();
-    soft.reserve(neighbours.len() + LANES);
-    lines.reserve(neighbours.len() + LANES);
+    // The hard lines go from the end of `lines`, packed, each group's store writing up to
+    // LANES lines past them; the soft ones, whole groups, from `soft` beyond that, to be
+    // moved down after the hard ones at the end.
+    let n = neighbours.len();
+    lines.reserve(2 * n + 2 * LANES);
     let mut hard = lines.len();
+    let soft = hard + n + LANES;
     let (position, velocity) = (a.position.as_ptr(), a.velocity.as_ptr());
     for (g, group) in neighbours.chunks(LANES).enumerate() {
         // The group's (distance, index) pairs; lanes past the list read index 0 (an agent)
@@ -83,13 +80,21 @@ pub unsafe fn agent_lines(
         }
         let line = line(all, rel, rel_vel, combined, inv_horizon, (vx, vy), share);
         // SAFETY: capacity for LANES lines past the group's start, reserved above.
-        unsafe { store(line, 0xFF, soft.as_mut_ptr().add(g * LANES)) };
+        unsafe { store(line, 0xFF, lines.as_mut_ptr().add(soft + g * LANES)) };
     }
-    // SAFETY: the first `hard` lines and `neighbours.len()` soft lines are written.
-    unsafe {
-        lines.set_len(hard);
-        soft.set_len(neighbours.len());
+    // The soft lines down after the hard ones, two at a time (the regions are apart, and no
+    // library call for a few lines). The last pair may carry one line past the list, from a
+    // stored group.
+    let at = lines.as_mut_ptr() as *mut f32;
+    for k in (0..n).step_by(2) {
+        // SAFETY: within the stored groups and the reserved capacity.
+        unsafe {
+            let pair = _mm256_loadu_ps(at.add(4 * (soft + k)));
+            _mm256_storeu_ps(at.add(4 * (hard + k)), pair);
+        }
     }
+    // SAFETY: the first `hard + n` lines are written.
+    unsafe { lines.set_len(hard + n) };
 }
 
 /// Up to eight (distance, index) pairs as distances and indices in lanes (zero past the list).
@@ -400,17 +405,12 @@ mod tests {
                 point: Vec2::ONE,
                 direction: Vec2::X,
             };
-            let (mut scalar, mut scalar_soft) = (vec![start], Vec::new());
-            orca::agent_lines(&a, &me, &neighbours, &mut scalar, &mut scalar_soft);
-            let (mut lanes, mut lanes_soft) = (vec![start], vec![start; 3]);
+            let mut scalar = vec![start];
+            orca::agent_lines(&a, &me, &neighbours, &mut scalar);
+            let mut lanes = vec![start];
             // SAFETY: AVX2 and POPCNT checked above; the neighbours are agents.
-            unsafe { agent_lines(&a, &me, &neighbours, &mut lanes, &mut lanes_soft) };
-            assert_eq!(bits(&scalar), bits(&lanes), "hard lines, trial {trial}");
-            assert_eq!(
-                bits(&scalar_soft),
-                bits(&lanes_soft),
-                "soft lines, trial {trial}"
-            );
+            unsafe { agent_lines(&a, &me, &neighbours, &mut lanes) };
+            assert_eq!(bits(&scalar), bits(&lanes), "trial {trial}");
         }
         assert!(
             cases.iter().all(|&c| c > 50),
