@@ -16,11 +16,10 @@ fn orca_sim(params: OrcaParams, dt: f32) -> Sim {
     Sim::new(SimParams {
         dt,
         model: Model::Orca(params),
-        fov: None,
-        threads: 1,
         keep_right: 0.02,
         jitter: 1e-4,
         contact_sweeps: 16,
+        ..Default::default()
     })
     .unwrap()
 }
@@ -374,12 +373,7 @@ fn swarm_from_random_start_forms_aligned_flocks() {
 fn lone(behaviour: Behaviour, p: Vec2, v: Vec2) -> Sim {
     let mut sim = Sim::new(SimParams {
         dt: 0.05,
-        model: Model::Orca(OrcaParams::default()),
-        fov: None,
-        threads: 1,
-        keep_right: 0.0,
-        jitter: 0.0,
-        contact_sweeps: 0,
+        ..Default::default()
     })
     .unwrap();
     sim.steering = vec![Steering {
@@ -511,11 +505,7 @@ fn obstacle_avoidance_never_enters() {
         let mut sim = Sim::new(SimParams {
             dt: 0.05,
             model: Model::Forces(Default::default()),
-            fov: None,
-            threads: 1,
-            keep_right: 0.0,
-            jitter: 0.0,
-            contact_sweeps: 0,
+            ..Default::default()
         })
         .unwrap();
         let mut obstacles = Obstacles::default();

@@ -129,12 +129,27 @@ fn sim_params(o: &Options, dt: f32, model: Model) -> SimParams {
     SimParams {
         dt,
         model,
-        fov: None,
         threads: o.threads,
         keep_right: 0.02,
         jitter: 1e-4,
         contact_sweeps: 24,
+        ..Default::default()
     }
+}
+
+/// The points of a square lattice `spacing` apart, `side` cells each way from the origin,
+/// nearest the origin first (ties by x, then y): the first N fill a disc.
+fn lattice(side: i32, spacing: f32) -> Vec<Vec2> {
+    let mut cells: Vec<Vec2> = (-side..=side)
+        .flat_map(|i| (-side..=side).map(move |j| Vec2::new(i as f32, j as f32) * spacing))
+        .collect();
+    cells.sort_by(|a, b| {
+        a.length_squared()
+            .total_cmp(&b.length_squared())
+            .then(a.x.total_cmp(&b.x))
+            .then(a.y.total_cmp(&b.y))
+    });
+    cells
 }
 
 /// An agent of RVO2's circle example at `p`, heading for `-p`.
@@ -184,16 +199,7 @@ fn jam(o: &Options) -> Result<Scenario> {
     let spacing = 3.2;
     let disc = (o.agents as f32 / std::f32::consts::PI).sqrt() * spacing;
     let side = (2.0 * disc / spacing).ceil() as i32 + 2;
-    let mut cells: Vec<Vec2> = (-side..=side)
-        .flat_map(|i| (-side..=side).map(move |j| Vec2::new(i as f32, j as f32) * spacing))
-        .collect();
-    cells.sort_by(|a, b| {
-        a.length_squared()
-            .total_cmp(&b.length_squared())
-            .then(a.x.total_cmp(&b.x))
-            .then(a.y.total_cmp(&b.y))
-    });
-    for &p in cells.iter().take(o.agents) {
+    for &p in lattice(side, spacing).iter().take(o.agents) {
         sim.agents.add(&to_antipode(p))?;
     }
     Ok(Scenario {
@@ -398,11 +404,9 @@ fn flock(o: &Options, random: bool) -> Result<Scenario> {
     let mut sim = Sim::new(SimParams {
         dt: 0.05,
         model: m,
-        fov: None,
         threads: o.threads,
-        keep_right: 0.0,
-        jitter: 0.0,
         contact_sweeps: 2,
+        ..Default::default()
     })?;
     sim.steering = vec![Steering {
         terms: vec![
@@ -451,16 +455,7 @@ fn flock(o: &Options, random: bool) -> Result<Scenario> {
     // flock from the start, headings spread over a half-turn (polarisation 2/π ≈ 0.64).
     let spacing = 2.2;
     let side = ((o.agents as f32 / std::f32::consts::PI).sqrt() * 1.2).ceil() as i32 + 1;
-    let mut cells: Vec<Vec2> = (-side..=side)
-        .flat_map(|i| (-side..=side).map(move |j| Vec2::new(i as f32, j as f32) * spacing))
-        .collect();
-    cells.sort_by(|a, b| {
-        a.length_squared()
-            .total_cmp(&b.length_squared())
-            .then(a.x.total_cmp(&b.x))
-            .then(a.y.total_cmp(&b.y))
-    });
-    for &cell in cells.iter().take(o.agents) {
+    for &cell in lattice(side, spacing).iter().take(o.agents) {
         let p = cell + Vec2::new(rng.symmetric(), rng.symmetric()) * 0.3;
         let h = rng.symmetric() * std::f32::consts::FRAC_PI_2;
         let v = Vec2::new(h.cos(), h.sin()) * 1.0;
