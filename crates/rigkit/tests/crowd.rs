@@ -199,21 +199,27 @@ fn scenarios_complete() {
     }
 }
 
-/// A corridor crowd larger than the docs' (120): pushed back past their starts, agents stay
-/// between the walls and the closed ends, and everyone still gets home. With open ends, 5 of
-/// 200 ended up behind a wall and never arrived.
+/// Two streams of 200 in the corridor keep to their right and pass in lanes: in the crossing
+/// (the middle 10 m, while 40 agents or more are in it) over 85% of them walk on their own
+/// right-hand half. With the tie-breaking bias alone the fronts locked (0 of 300 home at
+/// 600 s). Pushed back past their starts, agents stay between the walls and the closed ends
+/// (with open ends, 5 of 200 ended up behind a wall), and everyone gets home.
 #[test]
-#[cfg_attr(debug_assertions, ignore = "release only: 200 agents, ~2,100 steps")]
-fn corridor_keeps_a_large_crowd_inside() {
-    let mut sc = scenario("corridor", 200, 0, 1);
+#[cfg_attr(debug_assertions, ignore = "release only: 400 agents, ~1,700 steps")]
+fn corridor_streams_form_lanes_and_stay_inside() {
+    let mut sc = scenario("corridor", 400, 0, 1);
     let (lo, hi) = sc.sim.obstacles.point.iter().fold(
         (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)),
         |(lo, hi), &p| (lo.min(p), hi.max(p)),
     );
+    // Walking towards +x (started at x < 0), an agent's right is -y.
+    let rightward: Vec<bool> = sc.sim.agents.position.iter().map(|p| p.x < 0.0).collect();
     let mut m = Metrics::new(&sc.sim, sc.metrics);
+    let (mut lane_share, mut crossing_steps) = (0.0, 0);
     while sc.sim.step_count() < sc.max_steps && !m.all_arrived() {
         sc.sim.step().unwrap();
         m.observe(&sc.sim);
+        let (mut centre, mut on_right) = (0, 0);
         for (i, &p) in sc.sim.agents.position.iter().enumerate() {
             let r = sc.sim.agents.radius[i];
             assert!(
@@ -221,11 +227,23 @@ fn corridor_keeps_a_large_crowd_inside() {
                 "step {}: agent {i} at {p} is outside the corridor",
                 sc.sim.step_count()
             );
+            if p.x.abs() < 5.0 {
+                centre += 1;
+                on_right += usize::from((p.y < 0.0) == rightward[i]);
+            }
+        }
+        if centre >= 40 {
+            lane_share += on_right as f64 / centre as f64;
+            crossing_steps += 1;
         }
     }
     let r = m.report(&sc.sim);
-    assert_eq!(r.arrived, 200, "{r:?}");
+    assert_eq!(r.arrived, 400, "{r:?}");
     assert_eq!(r.overlap_pair_steps[2], 0, "{r:?}");
+    assert!(crossing_steps > 20, "the streams never met: {crossing_steps} steps");
+    let lanes = lane_share / crossing_steps as f64;
+    assert!(lanes > 0.85, "{lanes:.3} of the crossing on its right");
+    println!("corridor 400: home at step {}, {lanes:.3} on their right over {crossing_steps} steps", r.steps);
 }
 
 /// Same input, same bits, whatever the thread count, for each model.

@@ -261,6 +261,11 @@ fn blocks(o: &Options) -> Result<Scenario> {
     })
 }
 
+/// The corridor's keep-right bias (m/s sideways at the preferred 1.3 m/s, a 13° turn). With
+/// it the streams pass in two lanes: all home from 60 to 400 agents, 798 of 800 in the 600 s.
+/// With the tie-breaker's 0.02 the fronts lock: 77 of 400 home.
+const KEEP_RIGHT_LANES: f32 = 0.3;
+
 /// Human-scale ORCA settings for the corridor and the door.
 fn pedestrians() -> OrcaParams {
     OrcaParams {
@@ -272,13 +277,12 @@ fn pedestrians() -> OrcaParams {
 }
 
 /// Two groups walk a corridor 6 m wide, closed at both ends, in opposite directions, each to
-/// the other's place.
+/// the other's place, keeping to their right.
 fn corridor(o: &Options) -> Result<Scenario> {
-    let mut sim = Sim::new(sim_params(
-        o,
-        0.1,
-        model(o, pedestrians(), 0.3, ModelKind::Orca),
-    ))?;
+    let mut sim = Sim::new(SimParams {
+        keep_right: KEEP_RIGHT_LANES,
+        ..sim_params(o, 0.1, model(o, pedestrians(), 0.3, ModelKind::Orca))
+    })?;
     // At least 60 m, and 20 m between the two groups however deep they are.
     let depth = (o.agents.div_ceil(2).div_ceil(6)) as f32 * 0.9;
     let (length, width) = ((2.0 * (depth + 2.0) + 20.0).max(60.0), 6.0f32);
@@ -303,8 +307,10 @@ fn corridor(o: &Options) -> Result<Scenario> {
         let y = -width / 2.0 + 0.5 + row * spacing + rng.symmetric() * 0.05;
         let x = group * (length / 2.0 - 2.0 - col * 0.9);
         let p = Vec2::new(x, y);
-        // Mirrored formation: every agent has its own spot at the far end.
-        let goal = Vec2::new(-x, y);
+        // The formation moves to the far end as it stands, each agent to a spot of its own:
+        // the front takes the farthest spots, so nobody has to get through those already home
+        // (mirrored, the last of 800 were still pushing through them at 600 s).
+        let goal = Vec2::new(x - group * (length - 4.0 - (depth - 0.9)), y);
         sim.agents.add(&pedestrian(p, goal, 0))?;
     }
     Ok(pedestrian_scenario(sim, 6000))

@@ -44,10 +44,13 @@ pub struct SimParams {
     pub fov: Option<Fov>,
     /// Worker threads; 1 runs on the calling thread.
     pub threads: usize,
-    /// Deterministic perturbation of the preferred velocities (m/s) that breaks the perfect
+    /// Deterministic perturbation of the preferred velocities that breaks the perfect
     /// symmetries where ORCA would otherwise deadlock (head-on pairs, crossing groups). Every
-    /// agent turns the same small angle to its right and gets a tiny jitter from its id and
-    /// the step number.
+    /// agent turns to its right by the angle whose tangent is `keep_right` ÷ its preferred
+    /// speed (so `keep_right` is the sideways m/s at that speed, less when it slows), and
+    /// gets a jitter of up to `jitter` m/s from its id and the step number. A small
+    /// `keep_right` (0.02) only breaks ties; a larger one (0.3 at 1.3 m/s) makes two
+    /// opposite streams keep to their right and form lanes.
     pub keep_right: f32,
     pub jitter: f32,
     /// Jacobi sweeps projecting overlapping agents apart after each step (0: the model alone).
@@ -389,8 +392,11 @@ impl Sim {
                     steering[world.agents.steering[i] as usize].preferred_velocity(&world, i);
                 if world.agents.responsibility[i] > 0.0 {
                     // (a moving obstacle keeps its course exactly)
-                    if keep_right != 0.0 {
-                        v += v.normalize_or_zero().perp() * -keep_right;
+                    let speed = world.agents.pref_speed[i];
+                    if keep_right != 0.0 && speed > 0.0 {
+                        // A fixed angle, not a fixed offset: the bias fades as the agent slows
+                        // to its goal, where an offset would keep it circling.
+                        v += v.perp() * (-keep_right / speed);
                     }
                     if jitter != 0.0 {
                         let h = hash(world.agents.id[i] as u64, step);
