@@ -24,9 +24,14 @@ fn ratio_is_measured_rate_over_the_harness_rate() {
     let is_row = |l: &&str| (l.starts_with("circle sparse") || l.starts_with("dense jam")) && !l.contains(':');
     for line in text.lines().filter(is_row) {
         let cols: Vec<&str> = line.split_whitespace().collect();
-        // case (2 or 3 words), 1 thr wall, 1 thr cpu, n thr wall, speed-up, RVO2 cpu, cpu/RVO2
+        // case (2 or 3 words), 1 thr wall, 1 thr cpu, n thr wall, speed-up, ceiling, RVO2 cpu,
+        // cpu/RVO2
         let n = cols.len();
-        let cpu: f64 = cols[n - 5].parse().unwrap();
+        let cpu: f64 = cols[n - 6].parse().unwrap();
+        // Two rates of the same turns: in a sane range (a busy host lowers it, nothing makes
+        // two runs more than ~2x one).
+        let ceiling: f64 = cols[n - 3].trim_end_matches('x').parse().unwrap();
+        assert!((0.5..2.5).contains(&ceiling), "{line}");
         let anchor: f64 = cols[n - 2].parse().unwrap();
         let ratio: f64 = cols[n - 1].trim_end_matches('x').parse().unwrap();
         assert_eq!(anchor, 1e5, "{line}");

@@ -8,7 +8,7 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
-use rigkit::crowd::scenarios::{self, Options};
+use rigkit::crowd::scenarios::{self, Options, Scenario};
 
 use super::CmdResult;
 
@@ -37,18 +37,26 @@ struct Case {
     many: f64,
     /// Median over samples of (many ÷ one) from the same turn.
     speed_up: f64,
+    /// Median over samples of (`threads` independent 1-thread runs at once ÷ one alone) from
+    /// the same turn: what the machine gives `threads` threads that never wait for each
+    /// other, the ceiling of `speed_up` (below `threads` when the host shares the cores).
+    ceiling: f64,
     /// Mean contact sweeps per step.
     sweeps: f64,
 }
 
 fn measure(scenario: &str, agents: usize, threads: usize, warm: u64, steps: u64, repeats: usize) -> rigkit::Result<Case> {
-    let build = |threads| scenarios::build(scenario, &Options { agents, model: None, seed: 0, threads });
+    let build = |threads| -> rigkit::Result<Scenario> {
+        let mut sc = scenarios::build(scenario, &Options { agents, model: None, seed: 0, threads })?;
+        sc.sim.run(warm, |_| ControlFlow::Continue(()))?;
+        Ok(sc)
+    };
     let (mut one, mut many) = (build(1)?, build(threads)?);
-    one.sim.run(warm, |_| ControlFlow::Continue(()))?;
-    many.sim.run(warm, |_| ControlFlow::Continue(()))?;
+    let mut apart = (0..threads).map(|_| build(1)).collect::<rigkit::Result<Vec<_>>>()?;
     let work = agents as f64 * steps as f64;
     let mut sweeps = 0;
     let (mut rates, mut cpu, mut rates_many, mut ratios) = (vec![], vec![], vec![], vec![]);
+    let mut ceilings = vec![];
     for _ in 0..repeats {
         let (t, c) = (Instant::now(), thread_cpu_seconds());
         one.sim.run(steps, |sim| {
@@ -62,9 +70,11 @@ fn measure(scenario: &str, agents: usize, threads: usize, warm: u64, steps: u64,
         let t = Instant::now();
         many.sim.run(steps, |_| ControlFlow::Continue(()))?;
         let rate_many = work / t.elapsed().as_secs_f64();
+        let rate_apart = side_by_side(&mut apart, steps)? * work;
         rates.push(rate);
         rates_many.push(rate_many);
         ratios.push(rate_many / rate);
+        ceilings.push(rate_apart / rate);
     }
     let median = |v: &mut Vec<f64>| {
         v.sort_by(f64::total_cmp);
@@ -75,8 +85,25 @@ fn measure(scenario: &str, agents: usize, threads: usize, warm: u64, steps: u64,
         one_cpu: median(&mut cpu),
         many: median(&mut rates_many).unwrap_or(0.0),
         speed_up: median(&mut ratios).unwrap_or(0.0),
+        ceiling: median(&mut ceilings).unwrap_or(0.0),
         sweeps: sweeps as f64 / (steps as usize * repeats).max(1) as f64,
     })
+}
+
+/// Advances every scenario `steps` steps at the same time, each alone on a thread of its own;
+/// returns how many of those runs were done per second together.
+fn side_by_side(runs: &mut [Scenario], steps: u64) -> rigkit::Result<f64> {
+    let t = Instant::now();
+    std::thread::scope(|s| {
+        let handles: Vec<_> = runs
+            .iter_mut()
+            .map(|sc| s.spawn(move || sc.sim.run(steps, |_| ControlFlow::Continue(()))))
+            .collect();
+        handles
+            .into_iter()
+            .try_for_each(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+    })?;
+    Ok(runs.len() as f64 / t.elapsed().as_secs_f64())
 }
 
 /// RVO2's rate on a case, from its harness (`harness circle|jam N`, one line ending in
@@ -114,6 +141,9 @@ pub fn run(agents: &[usize], threads: usize, rvo2: Option<&Path>) -> CmdResult {
     }
     println!("ORCA, RVO2 circle parameters; agent-steps/s (median of 7), grid + neighbours included");
     println!("1 and {threads} threads timed in turns; speed-up = median of the turns' ratios");
+    println!(
+        "ceiling: {threads} independent 1-thread runs at once ÷ 1 alone, in the same turns (what the machine gives; a shared host gives less than {threads})"
+    );
     println!("1 thread: wall clock and the thread's CPU time (robust when other jobs share the cores)");
     match rvo2 {
         Some(h) => println!("RVO2: its harness {} run after each case (thread CPU time)", h.display()),
@@ -126,12 +156,13 @@ pub fn run(agents: &[usize], threads: usize, rvo2: Option<&Path>) -> CmdResult {
         rvo2.map_or(Ok(stored), |h| rvo2_rate(h, case, n))
     };
     println!(
-        "{:<22} {:>12} {:>12} {:>12} {:>9} {:>12} {:>11}",
+        "{:<22} {:>12} {:>12} {:>12} {:>9} {:>8} {:>12} {:>11}",
         "case",
         "1 thr wall",
         "1 thr cpu",
         format!("{threads} thr wall"),
         "speed-up",
+        "ceiling",
         "RVO2 cpu",
         "cpu/RVO2"
     );
@@ -152,7 +183,7 @@ fn row(case: &str, c: &Case, anchor: f64) {
     let cpu_text = c.one_cpu.map_or("-".to_string(), |v| format!("{v:.3e}"));
     let ratio = c.one_cpu.unwrap_or(c.one) / anchor;
     println!(
-        "{case:<22} {:>12.3e} {cpu_text:>12} {:>12.3e} {:>8.2}x {anchor:>12.3e} {ratio:>10.2}x",
-        c.one, c.many, c.speed_up
+        "{case:<22} {:>12.3e} {cpu_text:>12} {:>12.3e} {:>8.2}x {:>7.2}x {anchor:>12.3e} {ratio:>10.2}x",
+        c.one, c.many, c.speed_up, c.ceiling
     );
 }
