@@ -93,6 +93,7 @@ const LANES: usize = 8;
 
 /// For each 8-bit mask, the positions of its set bits in order, one per byte: the lane
 /// permutation that packs the kept lanes of a group to its front ([`Grid::keep_avx2`]).
+#[cfg(target_arch = "x86_64")]
 pub(super) const PACK: [u64; 256] = {
     let mut table = [0u64; 256];
     let mut mask = 0;
