@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use glam::Vec2;
 use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::*;
-use rigkit::crowd::metrics::Metrics;
+use rigkit::crowd::metrics::{MetricParams, Metrics};
 use rigkit::crowd::scenarios::{self, ModelKind, Options};
 use rigkit::crowd::Report;
 
@@ -99,8 +99,12 @@ pub fn run(args: Args) -> CmdResult {
     sim.run(limit.saturating_sub(sim.step_count()), |sim| {
         metrics.observe(sim);
         let s = sim.step_count();
-        if s % every == 0 || s == limit {
+        let done = !flock && args.steps.is_none() && metrics.all_arrived();
+        // Every `every` steps, and the last step whatever it is: the CSV ends where the run did.
+        if s % every == 0 || s == limit || done {
             written = write_rows(&mut csv, sim);
+        }
+        if s % every == 0 {
             for (path, &p) in paths.iter_mut().zip(&sim.agents.position) {
                 path.push(p);
             }
@@ -108,7 +112,6 @@ pub fn run(args: Args) -> CmdResult {
         if s % 64 == 0 {
             bar.set_position(s);
         }
-        let done = !flock && args.steps.is_none() && metrics.all_arrived();
         if done || written.is_err() { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
     })?;
     written.map_err(io)?;
@@ -131,7 +134,7 @@ pub fn run(args: Args) -> CmdResult {
         n,
         sim.step_count()
     );
-    let outcome = outcome(&report, polarisation, flock);
+    let outcome = outcome(&report, &scenario.metrics, polarisation, flock);
     let (lo, hi) = draw(&png_path, &paths, sim, &title, &outcome, None)?;
     // A wide scene hides its crowded middle: draw the central eighth as well.
     let extent = (hi - lo).max_element();
@@ -159,8 +162,9 @@ pub fn run(args: Args) -> CmdResult {
 }
 
 /// The run's outcome in one line, printed under the title: who got home and when, how straight
-/// they walked, how deep they overlapped (a flock: how aligned it ended).
-fn outcome(r: &Report, polarisation: f32, flock: bool) -> String {
+/// they walked, how deep they overlapped, how many were held up on the way (a flock: how
+/// aligned it ended).
+fn outcome(r: &Report, m: &MetricParams, polarisation: f32, flock: bool) -> String {
     let overlap = format!(
         "max overlap {:.1}% of 2r, {} pair-steps above 5%",
         100.0 * r.max_penetration,
@@ -174,8 +178,8 @@ fn outcome(r: &Report, polarisation: f32, flock: bool) -> String {
         None => format!("{} of {} home", r.arrived, r.agents),
     };
     format!(
-        "{home}; path efficiency {:.3}; {overlap}; {} stalled",
-        r.mean_path_efficiency, r.stalled
+        "{home}; path efficiency {:.3}; {overlap}; {} stalled (< {} m/s to goal over {} s)",
+        r.mean_path_efficiency, r.stalled, m.stall_speed, m.stall_time
     )
 }
 
