@@ -211,7 +211,7 @@ fn velocity_in<const AVX2: bool>(ctx: &Context, i: usize, scratch: &mut Scratch)
 
 /// The agent whose half-planes [`agent_lines`] builds, with the time step that makes a line
 /// hard.
-pub struct Agent {
+pub(crate) struct Agent {
     pub index: usize,
     pub inv_horizon: f32,
     pub inv_dt: f32,
@@ -221,7 +221,7 @@ pub struct Agent {
 /// Appends to `lines` the hard half-planes (horizon `dt`) of the `neighbours` that could touch
 /// agent `me` within one step, then the soft ones (horizon `1 / inv_horizon`) of every
 /// neighbour, each in list order.
-pub fn agent_lines(a: &Agents, me: &Agent, neighbours: &[Neighbour], lines: &mut Vec<Line>) {
+pub(crate) fn agent_lines(a: &Agents, me: &Agent, neighbours: &[Neighbour], lines: &mut Vec<Line>) {
     let i = me.index;
     let (p, v, r, max_speed) = (a.position[i], a.velocity[i], a.radius[i], a.max_speed[i]);
     for &(d2, j) in neighbours {

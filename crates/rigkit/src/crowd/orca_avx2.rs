@@ -1,6 +1,7 @@
 //! ORCA's agent half-planes eight neighbours at a time (AVX2). [`super::orca::agent_line`]
 //! branches twice per neighbour (cut-off disc or leg, left or right leg) on conditions that
-//! are coin tosses in a crowd; here every lane computes all three cases and keeps its own.
+//! are coin tosses in a crowd; here the lanes compute each case that some lane of the group
+//! takes, and each keeps its own.
 //! Each lane performs the scalar function's operations in its order (no fused multiply-add),
 //! so the lines are the same bits (test `lines_match_the_scalar_function`).
 
@@ -25,7 +26,7 @@ const _: () = assert!(
 /// # Safety
 /// The CPU must have AVX2 and POPCNT, and every neighbour index must be an agent of `a`.
 #[target_feature(enable = "avx2,popcnt")]
-pub unsafe fn agent_lines(a: &Agents, me: &Agent, neighbours: &[Neighbour], lines: &mut Vec<Line>) {
+pub(crate) unsafe fn agent_lines(a: &Agents, me: &Agent, neighbours: &[Neighbour], lines: &mut Vec<Line>) {
     let i = me.index;
     let (p, v) = (a.position[i], a.velocity[i]);
     let (px, py) = (_mm256_set1_ps(p.x), _mm256_set1_ps(p.y));
