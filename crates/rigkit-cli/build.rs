@@ -22,24 +22,35 @@ fn main() {
         "/// The viewer's files: URL path (without the leading `/`) and contents.\npub static FILES: &[(&str, &[u8])] = &[\n",
     );
     for (url, path) in &files {
-        let _ = writeln!(code, "    ({url:?}, include_bytes!({:?})),", path.display().to_string());
+        let _ = writeln!(
+            code,
+            "    ({url:?}, include_bytes!({:?})),",
+            path.display().to_string()
+        );
     }
     code.push_str("];\n");
-    let out = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR")).join("viewer_files.rs");
+    let out = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR"))
+        .join("viewer_files.rs");
     std::fs::write(out, code).expect("OUT_DIR is writable");
 }
 
 /// Regular files under `dir` only: symbolic links are skipped, so nothing outside the dist can be
 /// embedded through one.
 fn collect(root: &Path, dir: &Path, out: &mut Vec<(String, PathBuf)>) {
-    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
     for entry in entries.flatten() {
-        let Ok(kind) = entry.file_type() else { continue };
+        let Ok(kind) = entry.file_type() else {
+            continue;
+        };
         let path = entry.path();
         if kind.is_dir() {
             collect(root, &path, out);
         } else if kind.is_file() {
-            let Ok(rel) = path.strip_prefix(root) else { continue };
+            let Ok(rel) = path.strip_prefix(root) else {
+                continue;
+            };
             let url = rel
                 .components()
                 .map(|c| c.as_os_str().to_string_lossy())

@@ -28,7 +28,11 @@ pub struct View {
 impl View {
     fn project(&self, p: Vec3) -> Vec3 {
         let q = self.rotation * (p - self.center);
-        Vec3::new(self.origin.0 + q.x * self.pixels_per_metre, self.origin.1 - q.y * self.pixels_per_metre, q.z)
+        Vec3::new(
+            self.origin.0 + q.x * self.pixels_per_metre,
+            self.origin.1 - q.y * self.pixels_per_metre,
+            q.z,
+        )
     }
 
     /// A view that fits the box `[lo, hi]` (seen through `rotation`) into a panel of the given size.
@@ -45,23 +49,42 @@ impl View {
         });
         let extent = corners.fold(Vec3::ZERO, |m, c| m.max(c.abs()));
         let ppm = 0.45 * (w / extent.x.max(1e-6)).min(h / extent.y.max(1e-6));
-        View { rotation, center, pixels_per_metre: ppm, origin: (x + w / 2.0, y + h / 2.0), panel }
+        View {
+            rotation,
+            center,
+            pixels_per_metre: ppm,
+            origin: (x + w / 2.0, y + h / 2.0),
+            panel,
+        }
     }
 }
 
 impl Canvas {
     pub fn new(width: usize, height: usize, background: [u8; 3]) -> Canvas {
-        Canvas { width, height, rgb: vec![background; width * height], depth: vec![f32::NEG_INFINITY; width * height] }
+        Canvas {
+            width,
+            height,
+            rgb: vec![background; width * height],
+            depth: vec![f32::NEG_INFINITY; width * height],
+        }
     }
 
     /// Draws a triangle mesh with per-vertex colours, lit from the viewer's upper left.
-    pub fn draw_mesh(&mut self, view: &View, positions: &[Vec3], normals: &[Vec3], colors: &[Vec3], indices: &[u32]) {
+    pub fn draw_mesh(
+        &mut self,
+        view: &View,
+        positions: &[Vec3],
+        normals: &[Vec3],
+        colors: &[Vec3],
+        indices: &[u32],
+    ) {
         let light = Vec3::new(-0.4, 0.6, 1.0).normalize();
         let projected: Vec<Vec3> = positions.iter().map(|&p| view.project(p)).collect();
         let shade: Vec<Vec3> = (0..positions.len())
             .map(|i| {
                 let n = normals.get(i).map_or(Vec3::Z, |&n| view.rotation * n);
-                colors.get(i).copied().unwrap_or(Vec3::splat(0.8)) * (0.25 + 0.75 * n.dot(light).max(0.0))
+                colors.get(i).copied().unwrap_or(Vec3::splat(0.8))
+                    * (0.25 + 0.75 * n.dot(light).max(0.0))
             })
             .collect();
         for t in indices.chunks_exact(3) {
@@ -69,7 +92,11 @@ impl Canvas {
             if a.max(b).max(c) >= projected.len() {
                 continue;
             }
-            self.triangle([projected[a], projected[b], projected[c]], [shade[a], shade[b], shade[c]], view.panel);
+            self.triangle(
+                [projected[a], projected[b], projected[c]],
+                [shade[a], shade[b], shade[c]],
+                view.panel,
+            );
         }
     }
 
@@ -81,10 +108,30 @@ impl Canvas {
         let (px0, py0) = (panel.0.max(0.0), panel.1.max(0.0));
         let px1 = (panel.0 + panel.2).min(self.width as f32) - 1.0;
         let py1 = (panel.1 + panel.3).min(self.height as f32) - 1.0;
-        let x0 = p.iter().map(|v| v.x).fold(f32::INFINITY, f32::min).floor().max(px0) as usize;
-        let x1 = p.iter().map(|v| v.x).fold(f32::NEG_INFINITY, f32::max).ceil().min(px1);
-        let y0 = p.iter().map(|v| v.y).fold(f32::INFINITY, f32::min).floor().max(py0) as usize;
-        let y1 = p.iter().map(|v| v.y).fold(f32::NEG_INFINITY, f32::max).ceil().min(py1);
+        let x0 = p
+            .iter()
+            .map(|v| v.x)
+            .fold(f32::INFINITY, f32::min)
+            .floor()
+            .max(px0) as usize;
+        let x1 = p
+            .iter()
+            .map(|v| v.x)
+            .fold(f32::NEG_INFINITY, f32::max)
+            .ceil()
+            .min(px1);
+        let y0 = p
+            .iter()
+            .map(|v| v.y)
+            .fold(f32::INFINITY, f32::min)
+            .floor()
+            .max(py0) as usize;
+        let y1 = p
+            .iter()
+            .map(|v| v.y)
+            .fold(f32::NEG_INFINITY, f32::max)
+            .ceil()
+            .min(py1);
         if x1 < px0 || y1 < py0 {
             return;
         }
@@ -101,7 +148,8 @@ impl Canvas {
                 let i = y * self.width + x;
                 if z > self.depth[i] {
                     self.depth[i] = z;
-                    let col = (c[0] * w0 + c[1] * w1 + c[2] * w2).clamp(Vec3::ZERO, Vec3::ONE) * 255.0;
+                    let col =
+                        (c[0] * w0 + c[1] * w1 + c[2] * w2).clamp(Vec3::ZERO, Vec3::ONE) * 255.0;
                     self.rgb[i] = [col.x as u8, col.y as u8, col.z as u8];
                 }
             }
@@ -123,7 +171,9 @@ impl Canvas {
         encoder.set_color(png::ColorType::Rgb);
         encoder.set_depth(png::BitDepth::Eight);
         let mut writer = encoder.write_header().map_err(std::io::Error::other)?;
-        writer.write_image_data(self.rgb.as_flattened()).map_err(std::io::Error::other)?;
+        writer
+            .write_image_data(self.rgb.as_flattened())
+            .map_err(std::io::Error::other)?;
         Ok(())
     }
 }
@@ -138,6 +188,10 @@ pub fn weight_colors(joints: &[u16], weights: &[f32], width: usize) -> Vec<Vec3>
     joints
         .chunks_exact(width)
         .zip(weights.chunks_exact(width))
-        .map(|(js, ws)| js.iter().zip(ws).fold(Vec3::ZERO, |acc, (&j, &w)| acc + palette(j) * w))
+        .map(|(js, ws)| {
+            js.iter()
+                .zip(ws)
+                .fold(Vec3::ZERO, |acc, (&j, &w)| acc + palette(j) * w)
+        })
         .collect()
 }

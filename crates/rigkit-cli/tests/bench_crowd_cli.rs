@@ -16,12 +16,28 @@ fn fake_harness(name: &str, body: &str) -> std::path::PathBuf {
 
 #[test]
 fn ratio_is_measured_rate_over_the_harness_rate() {
-    let harness = fake_harness("rvo2-fake", r#"echo "rvo2 $1 $2: 1.000000e+05 agent-steps/s (thread CPU, median of 5 samples)""#);
-    let out = rigkit(&["bench", "crowd", "--agents", "500", "--rvo2", harness.to_str().unwrap()]);
+    let harness = fake_harness(
+        "rvo2-fake",
+        r#"echo "rvo2 $1 $2: 1.000000e+05 agent-steps/s (thread CPU, median of 5 samples)""#,
+    );
+    let out = rigkit(&[
+        "bench",
+        "crowd",
+        "--agents",
+        "500",
+        "--rvo2",
+        harness.to_str().unwrap(),
+    ]);
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let mut rows = 0;
-    let is_row = |l: &&str| (l.starts_with("circle sparse") || l.starts_with("dense jam")) && !l.contains(':');
+    let is_row = |l: &&str| {
+        (l.starts_with("circle sparse") || l.starts_with("dense jam")) && !l.contains(':')
+    };
     for line in text.lines().filter(is_row) {
         let cols: Vec<&str> = line.split_whitespace().collect();
         // case (2 or 3 words), 1 thr wall, 1 thr cpu, n thr wall, speed-up, ceiling, RVO2 cpu,
@@ -35,7 +51,10 @@ fn ratio_is_measured_rate_over_the_harness_rate() {
         let anchor: f64 = cols[n - 2].parse().unwrap();
         let ratio: f64 = cols[n - 1].trim_end_matches('x').parse().unwrap();
         assert_eq!(anchor, 1e5, "{line}");
-        assert!((ratio - cpu / 1e5).abs() <= 0.006 * ratio.max(1.0), "{line}");
+        assert!(
+            (ratio - cpu / 1e5).abs() <= 0.006 * ratio.max(1.0),
+            "{line}"
+        );
         rows += 1;
     }
     assert_eq!(rows, 2, "{text}");
@@ -43,14 +62,34 @@ fn ratio_is_measured_rate_over_the_harness_rate() {
 
 #[test]
 fn a_missing_or_silent_harness_is_an_error_naming_it() {
-    let out = rigkit(&["bench", "crowd", "--agents", "500", "--rvo2", "/nonexistent/harness"]);
+    let out = rigkit(&[
+        "bench",
+        "crowd",
+        "--agents",
+        "500",
+        "--rvo2",
+        "/nonexistent/harness",
+    ]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(err.contains("RVO2 harness /nonexistent/harness: no such file"), "{err}");
+    assert!(
+        err.contains("RVO2 harness /nonexistent/harness: no such file"),
+        "{err}"
+    );
 
     let harness = fake_harness("rvo2-silent", "echo nothing useful");
-    let out = rigkit(&["bench", "crowd", "--agents", "500", "--rvo2", harness.to_str().unwrap()]);
+    let out = rigkit(&[
+        "bench",
+        "crowd",
+        "--agents",
+        "500",
+        "--rvo2",
+        harness.to_str().unwrap(),
+    ]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(err.contains("rvo2-silent circle 500: no rate in its output"), "{err}");
+    assert!(
+        err.contains("rvo2-silent circle 500: no rate in its output"),
+        "{err}"
+    );
 }

@@ -26,10 +26,21 @@ fn trajectories(dir: &Path) -> BTreeMap<(u64, u32), (f32, f32)> {
 
 fn run(dir: &Path, threads: &str) {
     let out = rigkit(&[
-        "crowd", "--scenario", "circle", "--agents", "200", "--threads", threads, "--out",
+        "crowd",
+        "--scenario",
+        "circle",
+        "--agents",
+        "200",
+        "--threads",
+        threads,
+        "--out",
         dir.to_str().unwrap(),
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 #[test]
@@ -38,7 +49,11 @@ fn circle_files_agree_with_each_other_and_the_antipodes() {
     run(&one, "1");
     run(&two, "2");
     let csv = std::fs::read(one.join("trajectories.csv")).unwrap();
-    assert_eq!(csv, std::fs::read(two.join("trajectories.csv")).unwrap(), "1 and 2 threads differ");
+    assert_eq!(
+        csv,
+        std::fs::read(two.join("trajectories.csv")).unwrap(),
+        "1 and 2 threads differ"
+    );
 
     let m: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(one.join("metrics.json")).unwrap()).unwrap();

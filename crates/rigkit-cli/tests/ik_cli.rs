@@ -7,10 +7,7 @@ mod support;
 
 use support::{rigkit, temp};
 
-
 use glam::{Affine3A, Quat, Vec3};
-
-
 
 #[test]
 fn ik_writes_a_pose_that_puts_the_ankle_on_the_target() {

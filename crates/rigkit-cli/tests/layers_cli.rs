@@ -6,12 +6,9 @@ mod support;
 
 use support::{rigkit, temp};
 
-
 use glam::Affine3A;
 use rigkit::io::{load, LoadOptions};
 use rigkit::pose::local_to_model;
-
-
 
 /// A clip crossfaded with itself (same time on both sides) is the clip: the BVH written by
 /// `rigkit blend --crossfade` reloads to the source's joint positions at every output frame.

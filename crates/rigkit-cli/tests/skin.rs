@@ -26,7 +26,11 @@ fn json_and_obj_outputs_have_the_documented_layout() {
     std::fs::create_dir_all(&dir).unwrap();
     let json = dir.join("out.json");
     let out = skin(&["--clip", "0", "--time", "0.5", "--method", "dqs"], &json);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = std::fs::read_to_string(&json).unwrap();
     assert!(
         text.starts_with(r#"{"clip":"bend_twist","time":0.5,"method":"dqs","meshes":[{"node":"#),
@@ -37,19 +41,28 @@ fn json_and_obj_outputs_have_the_documented_layout() {
     let mesh = &doc["meshes"][0];
     assert_eq!(mesh["positions"].as_array().unwrap().len(), 10_000);
     assert_eq!(mesh["normals"].as_array().unwrap().len(), 10_000);
-    assert_eq!((mesh["mesh"].as_u64(), mesh["primitive"].as_u64()), (Some(0), Some(0)));
+    assert_eq!(
+        (mesh["mesh"].as_u64(), mesh["primitive"].as_u64()),
+        (Some(0), Some(0))
+    );
 
     // Rest pose: no clip, no time.
     let out = skin(&[], &json);
     assert!(out.status.success());
-    let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert!(doc["clip"].is_null() && doc["time"].is_null() && doc["method"] == "lbs");
 
     let obj = dir.join("out.obj");
-    assert!(skin(&["--clip", "bend_twist", "--method", "rigid"], &obj).status.success());
+    assert!(skin(&["--clip", "bend_twist", "--method", "rigid"], &obj)
+        .status
+        .success());
     let text = std::fs::read_to_string(&obj).unwrap();
     let count = |p: &str| text.lines().filter(|l| l.starts_with(p)).count();
-    assert_eq!((count("o "), count("v "), count("vn ")), (1, 10_000, 10_000));
+    assert_eq!(
+        (count("o "), count("v "), count("vn ")),
+        (1, 10_000, 10_000)
+    );
     assert!(count("f ") > 0);
     let max_index = text
         .lines()
@@ -67,7 +80,15 @@ fn json_and_obj_outputs_have_the_documented_layout() {
     ] {
         let out = skin(args, &dir.join(file));
         let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(if args.first() == Some(&"--method") { 2 } else { 1 }), "{stderr}");
+        assert_eq!(
+            out.status.code(),
+            Some(if args.first() == Some(&"--method") {
+                2
+            } else {
+                1
+            }),
+            "{stderr}"
+        );
         assert!(stderr.contains(message), "{stderr}");
     }
     std::fs::remove_dir_all(&dir).unwrap();

@@ -33,7 +33,14 @@ fn serve(args: &[&str]) -> Served {
     let mut line = String::new();
     let mut stdout = BufReader::new(child.stdout.take().unwrap());
     stdout.read_line(&mut line).unwrap();
-    let addr = line.split("http://").nth(1).unwrap().split('/').next().unwrap().to_string();
+    let addr = line
+        .split("http://")
+        .nth(1)
+        .unwrap()
+        .split('/')
+        .next()
+        .unwrap()
+        .to_string();
     Served {
         child,
         _stdout: stdout,
@@ -75,7 +82,10 @@ fn serves_the_viewer_and_the_named_file_and_nothing_else() {
     let a = &server.addr;
     let (status, body) = get(a, "/");
     assert_eq!(status, 200);
-    assert!(String::from_utf8_lossy(&body).contains("<"), "index is HTML");
+    assert!(
+        String::from_utf8_lossy(&body).contains("<"),
+        "index is HTML"
+    );
     assert_eq!(get(a, "/model/model.bvh"), (200, b"HIERARCHY\n".to_vec()));
     assert_eq!(get(a, "/model/model.bvh?x=1").0, 200);
 
@@ -103,7 +113,10 @@ fn serves_the_viewer_and_the_named_file_and_nothing_else() {
     for target in &refused {
         let (status, body) = get(a, target);
         assert_eq!(status, 404, "{target} must be refused");
-        assert!(!body.windows(6).any(|w| w == b"secret"), "{target} leaked the secret");
+        assert!(
+            !body.windows(6).any(|w| w == b"secret"),
+            "{target} leaked the secret"
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -159,11 +172,18 @@ fn serves_the_files_a_gltf_names_inside_its_directory_only() {
     assert_eq!(get(a, "/model/scene.gltf").0, 200);
     // What a browser requests for each URI, resolved against /model/scene.gltf.
     assert_eq!(get(a, "/model/mesh.bin"), (200, b"mesh bytes".to_vec()));
-    assert_eq!(get(a, "/model/two%20words.bin"), (200, b"two words".to_vec()));
+    assert_eq!(
+        get(a, "/model/two%20words.bin"),
+        (200, b"two words".to_vec())
+    );
     assert_eq!(get(a, "/model/sub/deep.bin"), (200, b"deep bytes".to_vec()));
     assert_eq!(get(a, "/model/tex.png"), (200, b"png bytes".to_vec()));
     #[cfg(unix)]
-    assert_eq!(get(a, "/model/alias.bin"), (200, b"mesh bytes".to_vec()), "a link that stays inside");
+    assert_eq!(
+        get(a, "/model/alias.bin"),
+        (200, b"mesh bytes".to_vec()),
+        "a link that stays inside"
+    );
 
     let abs = root.join("secret.bin");
     let refused = [
@@ -185,7 +205,10 @@ fn serves_the_files_a_gltf_names_inside_its_directory_only() {
     for target in &refused {
         let (status, body) = get(a, target);
         assert_eq!(status, 404, "{target} must be refused");
-        assert!(!body.windows(6).any(|w| w == b"secret"), "{target} leaked a file");
+        assert!(
+            !body.windows(6).any(|w| w == b"secret"),
+            "{target} leaked a file"
+        );
     }
     let _ = std::fs::remove_dir_all(&root);
 }
@@ -209,7 +232,10 @@ fn listens_on_loopback_by_default_and_where_host_says() {
     let server = serve(&[]);
     assert!(server.addr.starts_with("127.0.0.1:"), "{}", server.addr);
     if Path::new("/proc/net/tcp").exists() {
-        assert_eq!(listening_address(port(&server.addr)).as_deref(), Some("0100007F"));
+        assert_eq!(
+            listening_address(port(&server.addr)).as_deref(),
+            Some("0100007F")
+        );
     }
     // Without a file the index is still served, and /model/ names nothing.
     assert_eq!(get(&server.addr, "/").0, 200);
@@ -218,7 +244,10 @@ fn listens_on_loopback_by_default_and_where_host_says() {
     let any = serve(&["--host", "0.0.0.0"]);
     assert!(any.addr.starts_with("0.0.0.0:"), "{}", any.addr);
     if Path::new("/proc/net/tcp").exists() {
-        assert_eq!(listening_address(port(&any.addr)).as_deref(), Some("00000000"));
+        assert_eq!(
+            listening_address(port(&any.addr)).as_deref(),
+            Some("00000000")
+        );
     }
 }
 

@@ -45,39 +45,69 @@ fn flat_f32(view: ArrayViewD<'_, f32>) -> Vec<f32> {
 }
 
 /// Reads a float32/float64 array of the given shape; `None` in `shape` accepts any length.
-pub fn floats<'py>(obj: &Bound<'py, PyAny>, name: &str, shape: &[Option<usize>]) -> PyResult<Floats<'py>> {
+pub fn floats<'py>(
+    obj: &Bound<'py, PyAny>,
+    name: &str,
+    shape: &[Option<usize>],
+) -> PyResult<Floats<'py>> {
     let (data, dims) = if let Ok(a) = obj.extract::<PyReadonlyArrayDyn<'py, f32>>() {
         let dims = a.shape().to_vec();
-        let data = if a.is_c_contiguous() { Data::Borrowed(a) } else { Data::Owned(flat_f32(a.as_array())) };
+        let data = if a.is_c_contiguous() {
+            Data::Borrowed(a)
+        } else {
+            Data::Owned(flat_f32(a.as_array()))
+        };
         (data, dims)
     } else if let Ok(a) = obj.extract::<PyReadonlyArrayDyn<'py, f64>>() {
-        (Data::Owned(a.as_array().iter().map(|&v| v as f32).collect()), a.shape().to_vec())
+        (
+            Data::Owned(a.as_array().iter().map(|&v| v as f32).collect()),
+            a.shape().to_vec(),
+        )
     } else if let Ok(a) = obj
         .py()
         .import("numpy")
         .and_then(|np| np.call_method1("asarray", (obj, "float64")))
-        .and_then(|a| a.extract::<PyReadonlyArrayDyn<'py, f64>>().map_err(PyErr::from))
+        .and_then(|a| {
+            a.extract::<PyReadonlyArrayDyn<'py, f64>>()
+                .map_err(PyErr::from)
+        })
     {
         // Lists, tuples and other array-likes of numbers.
-        (Data::Owned(a.as_array().iter().map(|&v| v as f32).collect()), a.shape().to_vec())
+        (
+            Data::Owned(a.as_array().iter().map(|&v| v as f32).collect()),
+            a.shape().to_vec(),
+        )
     } else {
-        return Err(PyValueError::new_err(format!("{name}: expected a float array (or array-like) of shape {}", describe(shape))));
+        return Err(PyValueError::new_err(format!(
+            "{name}: expected a float array (or array-like) of shape {}",
+            describe(shape)
+        )));
     };
     check_shape(name, &dims, shape)?;
     Ok(Floats { data, shape: dims })
 }
 
 fn describe(shape: &[Option<usize>]) -> String {
-    let parts: Vec<String> = shape.iter().map(|d| d.map_or("N".to_string(), |n| n.to_string())).collect();
+    let parts: Vec<String> = shape
+        .iter()
+        .map(|d| d.map_or("N".to_string(), |n| n.to_string()))
+        .collect();
     format!("({})", parts.join(", "))
 }
 
 fn check_shape(name: &str, dims: &[usize], shape: &[Option<usize>]) -> PyResult<()> {
-    let ok = dims.len() == shape.len() && dims.iter().zip(shape).all(|(d, s)| s.is_none_or(|s| s == *d));
+    let ok = dims.len() == shape.len()
+        && dims
+            .iter()
+            .zip(shape)
+            .all(|(d, s)| s.is_none_or(|s| s == *d));
     if ok {
         Ok(())
     } else {
-        Err(PyValueError::new_err(format!("{name}: has shape {dims:?}, expected {}", describe(shape))))
+        Err(PyValueError::new_err(format!(
+            "{name}: has shape {dims:?}, expected {}",
+            describe(shape)
+        )))
     }
 }
 
@@ -87,7 +117,10 @@ pub fn check_finite(name: &str, data: &[f32]) -> PyResult<()> {
         return Ok(());
     }
     match data.iter().position(|v| !v.is_finite()) {
-        Some(i) => Err(PyValueError::new_err(format!("{name}: element {i} is not finite ({})", data[i]))),
+        Some(i) => Err(PyValueError::new_err(format!(
+            "{name}: element {i} is not finite ({})",
+            data[i]
+        ))),
         None => Ok(()),
     }
 }
@@ -110,7 +143,8 @@ fn all_finite(data: &[f32]) -> bool {
 /// A branch-free pass that vectorises (NaN fails the comparison too).
 #[inline(always)]
 fn all_finite_in(data: &[f32]) -> bool {
-    data.iter().fold(true, |ok, v| ok & (v.abs() < f32::INFINITY))
+    data.iter()
+        .fold(true, |ok, v| ok & (v.abs() < f32::INFINITY))
 }
 
 /// A new (n, 3) float32 array from glam vectors.
@@ -120,8 +154,14 @@ pub fn vec3_array<'py>(py: Python<'py>, v: &[glam::Vec3]) -> PyResult<Bound<'py,
 }
 
 /// A new (n, 4, 4) float32 array of column-major glam matrices, written row-major as numpy expects.
-pub fn mat4_array<'py>(py: Python<'py>, m: &[glam::Affine3A]) -> PyResult<Bound<'py, PyArray3<f32>>> {
-    let flat: Vec<f32> = m.iter().flat_map(|a| glam::Mat4::from(*a).transpose().to_cols_array()).collect();
+pub fn mat4_array<'py>(
+    py: Python<'py>,
+    m: &[glam::Affine3A],
+) -> PyResult<Bound<'py, PyArray3<f32>>> {
+    let flat: Vec<f32> = m
+        .iter()
+        .flat_map(|a| glam::Mat4::from(*a).transpose().to_cols_array())
+        .collect();
     numpy::PyArray1::from_vec(py, flat).reshape([m.len(), 4, 4])
 }
 
@@ -133,10 +173,19 @@ pub fn affines(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<glam::Affine3
         .chunks_exact(16)
         .enumerate()
         .map(|(i, r)| {
-            if r[12].abs() > 1e-6 || r[13].abs() > 1e-6 || r[14].abs() > 1e-6 || (r[15] - 1.0).abs() > 1e-6 {
-                return Err(PyValueError::new_err(format!("{name}[{i}]: last row is not (0, 0, 0, 1): not an affine transform")));
+            if r[12].abs() > 1e-6
+                || r[13].abs() > 1e-6
+                || r[14].abs() > 1e-6
+                || (r[15] - 1.0).abs() > 1e-6
+            {
+                return Err(PyValueError::new_err(format!(
+                    "{name}[{i}]: last row is not (0, 0, 0, 1): not an affine transform"
+                )));
             }
-            let m = glam::Mat4::from_cols_array(&[r[0], r[4], r[8], r[12], r[1], r[5], r[9], r[13], r[2], r[6], r[10], r[14], r[3], r[7], r[11], r[15]]);
+            let m = glam::Mat4::from_cols_array(&[
+                r[0], r[4], r[8], r[12], r[1], r[5], r[9], r[13], r[2], r[6], r[10], r[14], r[3],
+                r[7], r[11], r[15],
+            ]);
             Ok(glam::Affine3A::from_mat4(m))
         })
         .collect()

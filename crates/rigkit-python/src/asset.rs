@@ -25,7 +25,11 @@ pub struct Pose {
 impl Pose {
     /// Builds a pose from (J,3) translations, (J,4) xyzw rotations (normalised here) and (J,3) scales.
     #[new]
-    fn new(translations: &Bound<'_, PyAny>, rotations: &Bound<'_, PyAny>, scales: &Bound<'_, PyAny>) -> PyResult<Pose> {
+    fn new(
+        translations: &Bound<'_, PyAny>,
+        rotations: &Bound<'_, PyAny>,
+        scales: &Bound<'_, PyAny>,
+    ) -> PyResult<Pose> {
         let t = floats(translations, "translations", &[None, Some(3)])?;
         let n = t.shape[0];
         let r = floats(rotations, "rotations", &[Some(n), Some(4)])?;
@@ -35,8 +39,12 @@ impl Pose {
         }
         let mut joints = Vec::with_capacity(n);
         for i in 0..n {
-            let Some(rotation) = rigkit::math::unit_quat(Quat::from_slice(&r.data()[4 * i..4 * i + 4])) else {
-                return Err(PyValueError::new_err(format!("rotations[{i}]: zero quaternion")));
+            let Some(rotation) =
+                rigkit::math::unit_quat(Quat::from_slice(&r.data()[4 * i..4 * i + 4]))
+            else {
+                return Err(PyValueError::new_err(format!(
+                    "rotations[{i}]: zero quaternion"
+                )));
             };
             joints.push(Transform {
                 translation: Vec3::from_slice(&t.data()[3 * i..]),
@@ -50,13 +58,24 @@ impl Pose {
     /// (J,3) float32 translations.
     #[getter]
     fn translations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        vec3_array(py, &self.joints.iter().map(|j| j.translation).collect::<Vec<_>>())
+        vec3_array(
+            py,
+            &self
+                .joints
+                .iter()
+                .map(|j| j.translation)
+                .collect::<Vec<_>>(),
+        )
     }
 
     /// (J,4) float32 rotations as quaternions x, y, z, w.
     #[getter]
     fn rotations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let flat: Vec<f32> = self.joints.iter().flat_map(|j| j.rotation.to_array()).collect();
+        let flat: Vec<f32> = self
+            .joints
+            .iter()
+            .flat_map(|j| j.rotation.to_array())
+            .collect();
         PyArray1::from_vec(py, flat).reshape([self.joints.len(), 4])
     }
 
@@ -92,24 +111,34 @@ impl Skeleton {
     /// (J,) int32 parent indices, -1 for roots; always `parents[i] < i` otherwise.
     #[getter]
     fn parents<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i32>> {
-        let p: Vec<i32> = (0..self.inner.len()).map(|i| self.inner.parent(i).map_or(-1, |p| p as i32)).collect();
+        let p: Vec<i32> = (0..self.inner.len())
+            .map(|i| self.inner.parent(i).map_or(-1, |p| p as i32))
+            .collect();
         PyArray1::from_vec(py, p)
     }
 
     /// The rest pose as a `Pose`.
     #[getter]
     fn rest_pose(&self) -> Pose {
-        Pose { joints: self.inner.rest_pose().to_vec() }
+        Pose {
+            joints: self.inner.rest_pose().to_vec(),
+        }
     }
 
     /// Index of the joint with this name (KeyError if there is none).
     fn index(&self, name: &str) -> PyResult<usize> {
-        self.inner.find(name).ok_or_else(|| pyo3::exceptions::PyKeyError::new_err(format!("no joint named '{name}'")))
+        self.inner.find(name).ok_or_else(|| {
+            pyo3::exceptions::PyKeyError::new_err(format!("no joint named '{name}'"))
+        })
     }
 
     /// Forward kinematics: model-space (J,4,4) float32 matrices of a local pose (default: rest).
     #[pyo3(signature = (local_pose=None))]
-    fn fk<'py>(&self, py: Python<'py>, local_pose: Option<&Pose>) -> PyResult<Bound<'py, PyArray3<f32>>> {
+    fn fk<'py>(
+        &self,
+        py: Python<'py>,
+        local_pose: Option<&Pose>,
+    ) -> PyResult<Bound<'py, PyArray3<f32>>> {
         let local = local_pose.map_or(self.inner.rest_pose(), |p| &p.joints);
         let mut model = vec![Affine3A::IDENTITY; self.inner.len()];
         rigkit::pose::local_to_model(&self.inner, local, &mut model).map_err(to_py)?;
@@ -177,12 +206,19 @@ impl Clip {
         }
         let t = if r#loop { self.inner.wrap_time(t) } else { t };
         let mut joints = self.skeleton.rest_pose().to_vec();
-        self.inner.sample(t, &mut SamplingCache::new(&self.inner), &mut joints).map_err(to_py)?;
+        self.inner
+            .sample(t, &mut SamplingCache::new(&self.inner), &mut joints)
+            .map_err(to_py)?;
         Ok(Pose { joints })
     }
 
     fn __repr__(&self) -> String {
-        format!("Clip('{}', {:.3} s, {} channels)", self.inner.name, self.inner.duration(), self.inner.track_count())
+        format!(
+            "Clip('{}', {:.3} s, {} channels)",
+            self.inner.name,
+            self.inner.duration(),
+            self.inner.track_count()
+        )
     }
 }
 
@@ -260,12 +296,22 @@ impl SkinnedMesh {
         method: &str,
     ) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<f32>>)> {
         let method = skinning::method(method)?;
-        let skin = self.skin.as_ref().ok_or_else(|| PyValueError::new_err(format!("mesh '{}' has no skin", self.inner.name)))?;
+        let skin = self.skin.as_ref().ok_or_else(|| {
+            PyValueError::new_err(format!("mesh '{}' has no skin", self.inner.name))
+        })?;
         let model = affines(model_matrices, "model_matrices")?;
         let mut pal = vec![Affine3A::IDENTITY; skin.len()];
         palette(skin, &model, &mut pal).map_err(to_py)?;
         let normals = (!self.inner.normals.is_empty()).then_some(self.inner.normals.as_slice());
-        let (p, n) = skinning::run(py, method, &pal, &self.inner.influences, &self.inner.positions, normals, None)?;
+        let (p, n) = skinning::run(
+            py,
+            method,
+            &pal,
+            &self.inner.influences,
+            &self.inner.positions,
+            normals,
+            None,
+        )?;
         let n = match n {
             Some(n) => n,
             None => vec3_array(py, &[])?,
@@ -274,7 +320,11 @@ impl SkinnedMesh {
     }
 
     fn __repr__(&self) -> String {
-        format!("SkinnedMesh('{}', {} vertices)", self.inner.name, self.inner.vertex_count())
+        format!(
+            "SkinnedMesh('{}', {} vertices)",
+            self.inner.name,
+            self.inner.vertex_count()
+        )
     }
 }
 
@@ -293,26 +343,48 @@ impl Asset {
     /// The file's skeletons (one: for glTF the whole node hierarchy).
     #[getter]
     fn skeletons(&self) -> Vec<Skeleton> {
-        vec![Skeleton { inner: self.skeleton.clone() }]
+        vec![Skeleton {
+            inner: self.skeleton.clone(),
+        }]
     }
 
     #[getter]
     fn skeleton(&self) -> Skeleton {
-        Skeleton { inner: self.skeleton.clone() }
+        Skeleton {
+            inner: self.skeleton.clone(),
+        }
     }
 
     #[getter]
     fn clips(&self) -> Vec<Clip> {
-        self.clips.iter().map(|c| Clip { inner: c.clone(), skeleton: self.skeleton.clone() }).collect()
+        self.clips
+            .iter()
+            .map(|c| Clip {
+                inner: c.clone(),
+                skeleton: self.skeleton.clone(),
+            })
+            .collect()
     }
 
     #[getter]
     fn meshes(&self) -> Vec<SkinnedMesh> {
-        self.meshes.iter().map(|(m, s)| SkinnedMesh { inner: m.clone(), skin: s.clone() }).collect()
+        self.meshes
+            .iter()
+            .map(|(m, s)| SkinnedMesh {
+                inner: m.clone(),
+                skin: s.clone(),
+            })
+            .collect()
     }
 
     fn __repr__(&self) -> String {
-        format!("Asset('{}': {} joints, {} meshes, {} clips)", self.source, self.skeleton.len(), self.meshes.len(), self.clips.len())
+        format!(
+            "Asset('{}': {} joints, {} meshes, {} clips)",
+            self.source,
+            self.skeleton.len(),
+            self.meshes.len(),
+            self.clips.len()
+        )
     }
 }
 
@@ -338,7 +410,9 @@ impl Asset {
 #[pyo3(signature = (path, bvh_scale=1.0))]
 fn load(py: Python<'_>, path: std::path::PathBuf, bvh_scale: f32) -> PyResult<Asset> {
     let options = LoadOptions { bvh_scale };
-    let asset = py.detach(|| rigkit::io::load(&path, &options)).map_err(to_py)?;
+    let asset = py
+        .detach(|| rigkit::io::load(&path, &options))
+        .map_err(to_py)?;
     Ok(Asset::from_core(asset))
 }
 

@@ -23,7 +23,14 @@ fn clip_index(asset: &rigkit::io::Asset, clip: Option<&str>) -> rigkit::Result<O
 /// `clip` picks the clip written to BVH; `frame_time` is the BVH frame time when the source has none.
 #[pyfunction]
 #[pyo3(signature = (input, output, clip=None, bvh_scale=1.0, frame_time=1.0/30.0))]
-fn convert(py: Python<'_>, input: PathBuf, output: PathBuf, clip: Option<&str>, bvh_scale: f32, frame_time: f32) -> PyResult<()> {
+fn convert(
+    py: Python<'_>,
+    input: PathBuf,
+    output: PathBuf,
+    clip: Option<&str>,
+    bvh_scale: f32,
+    frame_time: f32,
+) -> PyResult<()> {
     py.detach(|| {
         let asset = rigkit::io::load(&input, &LoadOptions { bvh_scale })?;
         let clip = clip_index(&asset, clip)?;
@@ -54,19 +61,44 @@ fn retarget(
         "scaled" => RootMotion::Scaled,
         "full" => RootMotion::Full,
         "rotation-only" => RootMotion::RotationOnly,
-        other => return Err(pyo3::exceptions::PyValueError::new_err(format!("root: '{other}' is not scaled, full or rotation-only"))),
+        other => {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "root: '{other}' is not scaled, full or rotation-only"
+            )))
+        }
     };
     py.detach(|| -> rigkit::Result<String> {
         let options = LoadOptions::default();
-        let (source, character) = (rigkit::io::load(&motion, &options)?, rigkit::io::load(&onto, &options)?);
-        let map = joint_map.map_or(Ok(JointMap::default()), |text| JointMap::from_json(text, "joint_map"))?;
+        let (source, character) = (
+            rigkit::io::load(&motion, &options)?,
+            rigkit::io::load(&onto, &options)?,
+        );
+        let map = joint_map.map_or(Ok(JointMap::default()), |text| {
+            JointMap::from_json(text, "joint_map")
+        })?;
         let index = clip_index(&source, clip)?.unwrap_or(0);
         let clip = source.clips.get(index).ok_or_else(|| {
-            rigkit::Error::format(motion.display().to_string(), "clips", "the file has no clip to retarget")
+            rigkit::Error::format(
+                motion.display().to_string(),
+                "clips",
+                "the file has no clip to retarget",
+            )
         })?;
-        let (out, result) = retarget_onto(&source, clip, &character, &map, &Options { root, scale, foot_ik })?;
+        let (out, result) = retarget_onto(
+            &source,
+            clip,
+            &character,
+            &map,
+            &Options {
+                root,
+                scale,
+                foot_ik,
+            },
+        )?;
         rigkit::io::save(&output, &out, None, 1.0 / 30.0)?;
-        Ok(result.report(&source.skeleton, &character.skeleton).to_string())
+        Ok(result
+            .report(&source.skeleton, &character.skeleton)
+            .to_string())
     })
     .map_err(to_py)
 }

@@ -25,12 +25,30 @@ fn vec2_array<'py>(py: Python<'py>, v: &[glam::Vec2]) -> PyResult<Bound<'py, PyA
 impl Crowd {
     #[new]
     #[pyo3(signature = (scenario, agents, model=None, seed=0, threads=1))]
-    fn new(scenario: &str, agents: usize, model: Option<&str>, seed: u64, threads: usize) -> PyResult<Crowd> {
-        let model = model.map(str::parse::<ModelKind>).transpose().map_err(to_py)?;
+    fn new(
+        scenario: &str,
+        agents: usize,
+        model: Option<&str>,
+        seed: u64,
+        threads: usize,
+    ) -> PyResult<Crowd> {
+        let model = model
+            .map(str::parse::<ModelKind>)
+            .transpose()
+            .map_err(to_py)?;
         if threads == 0 {
             return Err(PyValueError::new_err("threads: must be at least 1"));
         }
-        let s = build(scenario, &Options { agents, model, seed, threads }).map_err(to_py)?;
+        let s = build(
+            scenario,
+            &Options {
+                agents,
+                model,
+                seed,
+                threads,
+            },
+        )
+        .map_err(to_py)?;
         Ok(Crowd { sim: s.sim })
     }
 
@@ -38,7 +56,8 @@ impl Crowd {
     #[pyo3(signature = (steps=1))]
     fn step(&mut self, py: Python<'_>, steps: u32) -> PyResult<()> {
         let sim = &mut self.sim;
-        py.detach(|| sim.run(steps.into(), |_| std::ops::ControlFlow::Continue(()))).map_err(to_py)
+        py.detach(|| sim.run(steps.into(), |_| std::ops::ControlFlow::Continue(())))
+            .map_err(to_py)
     }
 
     /// (N,2) float32 positions on the ground plane.

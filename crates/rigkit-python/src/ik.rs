@@ -33,7 +33,9 @@ fn solve_ik<'py>(
     let joint = |o: &Bound<'py, PyAny>, name: &str| -> PyResult<usize> {
         let text = match o.extract::<usize>() {
             Ok(i) => i.to_string(),
-            Err(_) => o.extract::<String>().map_err(|_| PyValueError::new_err(format!("{name}: expected a joint name or index")))?,
+            Err(_) => o.extract::<String>().map_err(|_| {
+                PyValueError::new_err(format!("{name}: expected a joint name or index"))
+            })?,
         };
         sk.resolve(&text).map_err(to_py)
     };
@@ -54,9 +56,15 @@ fn solve_ik<'py>(
         }
     };
     if !(tolerance.is_finite() && tolerance > 0.0) {
-        return Err(PyValueError::new_err(format!("tolerance: {tolerance} is not a positive number")));
+        return Err(PyValueError::new_err(format!(
+            "tolerance: {tolerance} is not a positive number"
+        )));
     }
-    let settings = Settings { tolerance, max_iterations, ..Settings::default() };
+    let settings = Settings {
+        tolerance,
+        max_iterations,
+        ..Settings::default()
+    };
     let mut joints = pose.map_or_else(|| sk.rest_pose().to_vec(), |p| p.joints.clone());
     let report = py.detach(|| -> rigkit::Result<_> {
         let mut chain = Chain::new(sk, root, end)?;

@@ -21,13 +21,21 @@ fn blend(
     threshold: f32,
 ) -> PyResult<Pose> {
     if poses.len() != weights.len() {
-        return Err(PyValueError::new_err(format!("weights: {} weights for {} poses", weights.len(), poses.len())));
+        return Err(PyValueError::new_err(format!(
+            "weights: {} weights for {} poses",
+            weights.len(),
+            poses.len()
+        )));
     }
     let n = rest.joints.len();
     let masks: Vec<Vec<f32>> = match &masks {
         None => Vec::new(),
         Some(ms) if ms.len() != poses.len() => {
-            return Err(PyValueError::new_err(format!("masks: {} masks for {} poses", ms.len(), poses.len())))
+            return Err(PyValueError::new_err(format!(
+                "masks: {} masks for {} poses",
+                ms.len(),
+                poses.len()
+            )))
         }
         Some(ms) => ms
             .iter()
@@ -53,8 +61,15 @@ fn blend(
 /// `weight` and an optional (J,) `mask`. Returns the new Pose.
 #[pyfunction]
 #[pyo3(signature = (pose, delta, weight=1.0, mask=None))]
-fn add_layer(pose: &Pose, delta: &Pose, weight: f32, mask: Option<&Bound<'_, PyAny>>) -> PyResult<Pose> {
-    let mask = mask.map(|m| floats(m, "mask", &[Some(pose.joints.len())]).map(|f| f.data().to_vec())).transpose()?;
+fn add_layer(
+    pose: &Pose,
+    delta: &Pose,
+    weight: f32,
+    mask: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Pose> {
+    let mask = mask
+        .map(|m| floats(m, "mask", &[Some(pose.joints.len())]).map(|f| f.data().to_vec()))
+        .transpose()?;
     let mut out = pose.joints.clone();
     apply_additive(&mut out, &delta.joints, weight, mask.as_deref()).map_err(to_py)?;
     Ok(Pose { joints: out })

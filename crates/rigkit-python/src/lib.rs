@@ -13,14 +13,26 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyValueError};
 use pyo3::prelude::*;
 
-create_exception!(_rigkit, RigkitError, PyException, "Base class of every error rigkit raises.");
-create_exception!(_rigkit, FileFormatError, RigkitError, "A file could not be read: the message names the file, the element and the problem.");
+create_exception!(
+    _rigkit,
+    RigkitError,
+    PyException,
+    "Base class of every error rigkit raises."
+);
+create_exception!(
+    _rigkit,
+    FileFormatError,
+    RigkitError,
+    "A file could not be read: the message names the file, the element and the problem."
+);
 
 /// Maps a core error to the matching Python exception, keeping the core's message.
 pub(crate) fn to_py(e: rigkit::Error) -> PyErr {
     match &e {
         rigkit::Error::Io { source, .. } => match source.kind() {
-            std::io::ErrorKind::NotFound => pyo3::exceptions::PyFileNotFoundError::new_err(e.to_string()),
+            std::io::ErrorKind::NotFound => {
+                pyo3::exceptions::PyFileNotFoundError::new_err(e.to_string())
+            }
             _ => pyo3::exceptions::PyOSError::new_err(e.to_string()),
         },
         rigkit::Error::Format { .. } => FileFormatError::new_err(e.to_string()),

@@ -24,7 +24,9 @@ impl PyInfluences {
     /// vertex, and a vertex whose weights sum to zero raises ValueError.
     #[new]
     fn new(joints: &Bound<'_, PyAny>, weights: &Bound<'_, PyAny>) -> PyResult<Self> {
-        Ok(PyInfluences { inner: influences(joints, weights, None, None)? })
+        Ok(PyInfluences {
+            inner: influences(joints, weights, None, None)?,
+        })
     }
 
     /// Influences per vertex (K).
@@ -54,17 +56,33 @@ impl PyInfluences {
         let method = self::method(method)?;
         let pal = affines(palette, "palette")?;
         let (pos, nrm) = vertices(positions, normals, Some(self.inner.vertex_count()))?;
-        run(py, method, &pal, &self.inner, pos.vec3(), nrm.as_ref().map(|n| n.vec3()), threads)
+        run(
+            py,
+            method,
+            &pal,
+            &self.inner,
+            pos.vec3(),
+            nrm.as_ref().map(|n| n.vec3()),
+            threads,
+        )
     }
 
     fn __repr__(&self) -> String {
-        format!("Influences({} vertices × {})", self.inner.vertex_count(), self.inner.width())
+        format!(
+            "Influences({} vertices × {})",
+            self.inner.vertex_count(),
+            self.inner.width()
+        )
     }
 }
 
 /// Reads (V, K) joint indices of any integer dtype as palette indices below `limit` (returned with
 /// V and K), converting and range-checking in one pass (the culprit is looked for only when there is one).
-fn joint_indices(obj: &Bound<'_, PyAny>, vertices: Option<usize>, limit: usize) -> PyResult<(Vec<u16>, usize, usize)> {
+fn joint_indices(
+    obj: &Bound<'_, PyAny>,
+    vertices: Option<usize>,
+    limit: usize,
+) -> PyResult<(Vec<u16>, usize, usize)> {
     macro_rules! try_dtype {
         ($($t:ty),*) => {$(
             if let Ok(a) = obj.extract::<PyReadonlyArray2<'_, $t>>() {
@@ -94,12 +112,19 @@ fn joint_indices(obj: &Bound<'_, PyAny>, vertices: Option<usize>, limit: usize) 
         )*};
     }
     try_dtype!(u16, i32, i64, u8, u32, i16, u64);
-    Err(PyValueError::new_err("joints: expected a 2-D integer numpy array of shape (V, K)"))
+    Err(PyValueError::new_err(
+        "joints: expected a 2-D integer numpy array of shape (V, K)",
+    ))
 }
 
 /// Builds influences from (V, K) joints and weights; indices are checked against `palette_len`
 /// when given (else the palette must cover the largest index when skinning).
-pub fn influences(joints: &Bound<'_, PyAny>, weights: &Bound<'_, PyAny>, vertices: Option<usize>, palette_len: Option<usize>) -> PyResult<Influences> {
+pub fn influences(
+    joints: &Bound<'_, PyAny>,
+    weights: &Bound<'_, PyAny>,
+    vertices: Option<usize>,
+    palette_len: Option<usize>,
+) -> PyResult<Influences> {
     let limit = palette_len.unwrap_or(u16::MAX as usize + 1);
     let (idx, v, width) = joint_indices(joints, vertices, limit)?;
     let w = floats(weights, "weights", &[Some(v), Some(width)])?;
@@ -117,7 +142,9 @@ fn vertices<'py>(
     let pos = floats(positions, "positions", &[vertices, Some(3)])?;
     check_finite("positions", pos.data())?;
     let v = pos.shape[0];
-    let nrm = normals.map(|n| floats(n, "normals", &[Some(v), Some(3)])).transpose()?;
+    let nrm = normals
+        .map(|n| floats(n, "normals", &[Some(v), Some(3)]))
+        .transpose()?;
     if let Some(n) = &nrm {
         check_finite("normals", n.data())?;
     }
@@ -152,7 +179,10 @@ pub fn run<'py>(
     // SAFETY: uninitialised arrays, never seen by Python unless `deform` succeeds, and a
     // successful `deform` writes every element of both (every vertex of the outputs).
     let (out_p, out_n) = unsafe {
-        (PyArray2::<f32>::new(py, [n, 3], false), normals.map(|_| PyArray2::<f32>::new(py, [n, 3], false)))
+        (
+            PyArray2::<f32>::new(py, [n, 3], false),
+            normals.map(|_| PyArray2::<f32>::new(py, [n, 3], false)),
+        )
     };
     {
         let mut wp = out_p.readwrite();
@@ -163,7 +193,8 @@ pub fn run<'py>(
             None => &mut [],
         };
         let nrm = normals.unwrap_or(&[]);
-        py.detach(|| deform_on(threads, method, palette, influences, positions, nrm, p, nm)).map_err(to_py)?;
+        py.detach(|| deform_on(threads, method, palette, influences, positions, nrm, p, nm))
+            .map_err(to_py)?;
     }
     Ok((out_p, out_n))
 }
@@ -174,7 +205,9 @@ pub fn method(name: &str) -> PyResult<Method> {
         "lbs" => Ok(Method::Linear),
         "dqs" => Ok(Method::DualQuat),
         "rigid" => Ok(Method::Rigid),
-        _ => Err(PyValueError::new_err(format!("method: '{name}' is not one of 'lbs', 'dqs', 'rigid'"))),
+        _ => Err(PyValueError::new_err(format!(
+            "method: '{name}' is not one of 'lbs', 'dqs', 'rigid'"
+        ))),
     }
 }
 
@@ -198,7 +231,15 @@ fn skin<'py>(
     let pal = affines(palette, "palette")?;
     let (pos, nrm) = vertices(positions, normals, None)?;
     let inf = influences(joints, weights, Some(pos.shape[0]), Some(pal.len()))?;
-    run(py, method, &pal, &inf, pos.vec3(), nrm.as_ref().map(|n| n.vec3()), threads)
+    run(
+        py,
+        method,
+        &pal,
+        &inf,
+        pos.vec3(),
+        nrm.as_ref().map(|n| n.vec3()),
+        threads,
+    )
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

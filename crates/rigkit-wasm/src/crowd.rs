@@ -59,11 +59,21 @@ impl Crowd {
 
     /// `x, y` per agent (the viewer maps y to its ground axis).
     pub fn positions(&self) -> Vec<f32> {
-        self.sim.agents.position.iter().flat_map(|p| [p.x, p.y]).collect()
+        self.sim
+            .agents
+            .position
+            .iter()
+            .flat_map(|p| [p.x, p.y])
+            .collect()
     }
 
     pub fn velocities(&self) -> Vec<f32> {
-        self.sim.agents.velocity.iter().flat_map(|v| [v.x, v.y]).collect()
+        self.sim
+            .agents
+            .velocity
+            .iter()
+            .flat_map(|v| [v.x, v.y])
+            .collect()
     }
 
     pub fn radii(&self) -> Vec<f32> {

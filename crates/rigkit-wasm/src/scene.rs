@@ -50,10 +50,18 @@ impl Scene {
             blended: rest.clone(),
             base: rest,
             model: vec![Affine3A::IDENTITY; n],
-            palettes: asset.skins.iter().map(|s| vec![Affine3A::IDENTITY; s.len()]).collect(),
+            palettes: asset
+                .skins
+                .iter()
+                .map(|s| vec![Affine3A::IDENTITY; s.len()])
+                .collect(),
             out_positions: asset.meshes.iter().map(|m| m.positions.clone()).collect(),
             out_normals: asset.meshes.iter().map(|m| m.normals.clone()).collect(),
-            clip: if asset.clips.is_empty() { None } else { Some(0) },
+            clip: if asset.clips.is_empty() {
+                None
+            } else {
+                Some(0)
+            },
             clock: asset.clips.first().map_or(0.0, |c| c.start() as f64),
             looping: true,
             fade: None,
@@ -94,10 +102,16 @@ impl Scene {
     /// Loads glTF/GLB or BVH bytes, chosen by the file name's extension; the buffers a `.gltf`
     /// names by URI are looked up by name in `others` (the files opened with it). `bvh_scale`
     /// multiplies BVH offsets (e.g. 0.01 for centimetres, 0.0254/0.45 for CMU's units).
-    pub fn load(bytes: &[u8], name: &str, bvh_scale: f32, others: &Files) -> Result<Scene, JsError> {
+    pub fn load(
+        bytes: &[u8],
+        name: &str,
+        bvh_scale: f32,
+        others: &Files,
+    ) -> Result<Scene, JsError> {
         let lower = name.to_ascii_lowercase();
         let asset = if lower.ends_with(".bvh") {
-            let text = std::str::from_utf8(bytes).map_err(|e| js(Error::format(name, "file", format!("not UTF-8 text: {e}"))))?;
+            let text = std::str::from_utf8(bytes)
+                .map_err(|e| js(Error::format(name, "file", format!("not UTF-8 text: {e}"))))?;
             bvh::parse(text, name, bvh_scale)
         } else if lower.ends_with(".glb") || lower.ends_with(".gltf") {
             gltf::load_slice_with_files(bytes, name, others.as_slice())
@@ -179,7 +193,12 @@ impl Scene {
 
     /// Whether joint `j` is used by a skin (glTF skeletons hold every node; BVH's are all joints).
     pub fn joint_is_bone(&self, j: usize) -> bool {
-        self.asset.skins.is_empty() || self.asset.skins.iter().any(|s| s.joints.contains(&(j as u32)))
+        self.asset.skins.is_empty()
+            || self
+                .asset
+                .skins
+                .iter()
+                .any(|s| s.joints.contains(&(j as u32)))
     }
 
     pub fn clip_names(&self) -> Vec<String> {
@@ -199,7 +218,10 @@ impl Scene {
     }
 
     pub fn mesh_name(&self, mesh: usize) -> String {
-        self.asset.meshes.get(mesh).map_or(String::new(), |m| m.name.clone())
+        self.asset
+            .meshes
+            .get(mesh)
+            .map_or(String::new(), |m| m.name.clone())
     }
 
     pub fn mesh_indices(&self, mesh: usize) -> Result<Vec<u32>, JsError> {
@@ -208,7 +230,10 @@ impl Scene {
     }
 
     pub fn mesh_is_skinned(&self, mesh: usize) -> bool {
-        self.asset.meshes.get(mesh).is_some_and(|m| m.skin.is_some())
+        self.asset
+            .meshes
+            .get(mesh)
+            .is_some_and(|m| m.skin.is_some())
     }
 
     /// Vertices over all meshes.
@@ -320,15 +345,26 @@ impl Scene {
         let Some(c) = self.clip else { return Ok(()) };
         let time = self.time();
         let clips = &self.asset.clips;
-        clips[c].sample(time, &mut self.caches[c], &mut self.local).map_err(js)?;
+        clips[c]
+            .sample(time, &mut self.caches[c], &mut self.local)
+            .map_err(js)?;
         if let Some((to, fade)) = &self.fade {
             self.incoming.copy_from_slice(&self.base);
             clips[*to]
                 .sample(fade.times().1, &mut self.caches[*to], &mut self.incoming)
                 .map_err(js)?;
             let w = fade.weight();
-            let layers = [Layer::new(&self.local, 1.0 - w), Layer::new(&self.incoming, w)];
-            blend(self.asset.skeleton.rest_pose(), &layers, 0.0, &mut self.blended).map_err(js)?;
+            let layers = [
+                Layer::new(&self.local, 1.0 - w),
+                Layer::new(&self.incoming, w),
+            ];
+            blend(
+                self.asset.skeleton.rest_pose(),
+                &layers,
+                0.0,
+                &mut self.blended,
+            )
+            .map_err(js)?;
             std::mem::swap(&mut self.local, &mut self.blended);
         }
         Ok(())
@@ -337,7 +373,13 @@ impl Scene {
     /// Solves the chain from joint `root` down to joint `end` toward the model-space `target`
     /// (`[x, y, z]`) on the current local pose with `solver` (`two-bone`, `ccd`, `fabrik`, `jt`,
     /// `pinv`, `dls`, `sdls`). Returns `[iterations, error, reached (0/1)]`.
-    pub fn solve_ik(&mut self, root: usize, end: usize, solver: &str, target: &[f32]) -> Result<Vec<f32>, JsError> {
+    pub fn solve_ik(
+        &mut self,
+        root: usize,
+        end: usize,
+        solver: &str,
+        target: &[f32],
+    ) -> Result<Vec<f32>, JsError> {
         let solver: Solver = solver.parse().map_err(js)?;
         let &[x, y, z] = target else {
             return Err(js(Error::invalid(
@@ -384,7 +426,12 @@ impl Scene {
         let method: Method = method.parse().map_err(js)?;
         self.pose()?;
         let asset = &self.asset;
-        for ((mesh, pos), nrm) in asset.meshes.iter().zip(&mut self.out_positions).zip(&mut self.out_normals) {
+        for ((mesh, pos), nrm) in asset
+            .meshes
+            .iter()
+            .zip(&mut self.out_positions)
+            .zip(&mut self.out_normals)
+        {
             match mesh.skin {
                 Some(s) => deform(
                     method,
@@ -424,7 +471,11 @@ impl Scene {
 
     /// The skin a mesh is bound to, -1 for a mesh that follows its node.
     pub fn mesh_skin(&self, mesh: usize) -> i32 {
-        self.asset.meshes.get(mesh).and_then(|m| m.skin).map_or(-1, |s| s as i32)
+        self.asset
+            .meshes
+            .get(mesh)
+            .and_then(|m| m.skin)
+            .map_or(-1, |s| s as i32)
     }
 
     /// Model matrix (column-major 4x4) of the node a mesh without skin follows, from the last
@@ -480,11 +531,16 @@ impl Scene {
                 format!("the asset has {} skins", self.palettes.len()),
             )));
         };
-        Ok(p.iter().flat_map(|m| Mat4::from(*m).to_cols_array()).collect())
+        Ok(p.iter()
+            .flat_map(|m| Mat4::from(*m).to_cols_array())
+            .collect())
     }
 
     /// Model-space joint positions from the last `skin`, `x, y, z` per joint.
     pub fn joint_positions(&self) -> Vec<f32> {
-        self.model.iter().flat_map(|m| m.translation.to_array()).collect()
+        self.model
+            .iter()
+            .flat_map(|m| m.translation.to_array())
+            .collect()
     }
 }

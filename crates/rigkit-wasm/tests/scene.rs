@@ -17,12 +17,18 @@ fn vec3s(flat: &[f32]) -> Vec<Vec3> {
 
 fn max_gap(a: &[Vec3], b: &[Vec3]) -> f32 {
     assert_eq!(a.len(), b.len());
-    a.iter().zip(b).map(|(p, q)| p.distance(*q)).fold(0.0, f32::max)
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| p.distance(*q))
+        .fold(0.0, f32::max)
 }
 
 fn fox() -> Option<(Vec<u8>, rigkit::io::Asset)> {
     let path = common::data_file("gltf/Fox.glb")?;
-    Some((std::fs::read(&path).unwrap(), rigkit::io::gltf::load(&path).unwrap()))
+    Some((
+        std::fs::read(&path).unwrap(),
+        rigkit::io::gltf::load(&path).unwrap(),
+    ))
 }
 
 fn model_positions(asset: &rigkit::io::Asset, pose: &[Transform]) -> Vec<Vec3> {
@@ -34,20 +40,32 @@ fn model_positions(asset: &rigkit::io::Asset, pose: &[Transform]) -> Vec<Vec3> {
 #[test]
 fn skinned_vertices_are_the_librarys() {
     let Some((bytes, asset)) = fox() else { return };
-    let mut scene = Scene::load(&bytes, "Fox.glb", 1.0, &Files::new()).ok().unwrap();
+    let mut scene = Scene::load(&bytes, "Fox.glb", 1.0, &Files::new())
+        .ok()
+        .unwrap();
     for (c, clip) in asset.clips.iter().enumerate() {
         let t = clip.start() + 0.37 * clip.duration();
         scene.play(c as i32).ok().unwrap();
         scene.set_time(t);
         scene.evaluate().ok().unwrap();
         let pose = clip.sample_pose(asset.skeleton.rest_pose(), t).unwrap();
-        for (name, method) in [("lbs", Method::Linear), ("dqs", Method::DualQuat), ("rigid", Method::Rigid)] {
+        for (name, method) in [
+            ("lbs", Method::Linear),
+            ("dqs", Method::DualQuat),
+            ("rigid", Method::Rigid),
+        ] {
             scene.skin(name).ok().unwrap();
             for out in asset.skin_meshes(&pose, method).unwrap() {
                 let got = vec3s(&scene.positions(out.mesh).ok().unwrap());
-                assert!(max_gap(&got, &out.positions) < 1e-5, "clip {c} {name}: positions differ");
+                assert!(
+                    max_gap(&got, &out.positions) < 1e-5,
+                    "clip {c} {name}: positions differ"
+                );
                 let got = vec3s(&scene.normals(out.mesh).ok().unwrap());
-                assert!(max_gap(&got, &out.normals) < 1e-5, "clip {c} {name}: normals differ");
+                assert!(
+                    max_gap(&got, &out.normals) < 1e-5,
+                    "clip {c} {name}: normals differ"
+                );
             }
         }
         let joints = vec3s(&scene.joint_positions());
@@ -63,7 +81,8 @@ fn mix(a: &Transform, b: &Transform, w: f32) -> Transform {
     } else {
         b.rotation
     };
-    let q = Quat::from_vec4(glam::Vec4::from(a.rotation) * (1.0 - w) + glam::Vec4::from(qb) * w).normalize();
+    let q = Quat::from_vec4(glam::Vec4::from(a.rotation) * (1.0 - w) + glam::Vec4::from(qb) * w)
+        .normalize();
     Transform {
         translation: a.translation.lerp(b.translation, w),
         rotation: q,
@@ -76,7 +95,9 @@ fn crossfade_is_the_weighted_blend_of_both_clips_then_the_new_clip() {
     let Some((bytes, asset)) = fox() else { return };
     let (a, b) = (&asset.clips[0], &asset.clips[1]);
     let rest = asset.skeleton.rest_pose();
-    let mut scene = Scene::load(&bytes, "Fox.glb", 1.0, &Files::new()).ok().unwrap();
+    let mut scene = Scene::load(&bytes, "Fox.glb", 1.0, &Files::new())
+        .ok()
+        .unwrap();
     scene.play(0).ok().unwrap();
     scene.set_time(a.start() + 0.2);
     scene.crossfade_to(1, 1.0).ok().unwrap();
@@ -108,7 +129,10 @@ fn ik_puts_the_hand_on_a_reachable_target() {
     let target = start + Vec3::new(-0.1, -0.15, 0.1);
     for solver in ["fabrik", "ccd", "dls", "two-bone"] {
         scene.evaluate().ok().unwrap();
-        let report = scene.solve_ik(upper, hand, solver, &target.to_array()).ok().unwrap();
+        let report = scene
+            .solve_ik(upper, hand, solver, &target.to_array())
+            .ok()
+            .unwrap();
         scene.skin("dqs").ok().unwrap();
         let reached = vec3s(&scene.joint_positions())[hand];
         assert!(report[2] == 1.0, "{solver}: not reached ({report:?})");

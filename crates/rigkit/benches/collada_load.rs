@@ -12,7 +12,6 @@ use common::median;
 
 use criterion::{black_box, Criterion};
 
-
 /// The anchor: parse the XML and every number in it.
 fn parse_numbers(text: &str) -> usize {
     let doc = roxmltree::Document::parse(text).expect("anchor parse");
@@ -39,7 +38,6 @@ fn parse_numbers(text: &str) -> usize {
     }
     n
 }
-
 
 fn main() {
     let Some(path) = common::data_file("collada/gz_walk_human.dae") else {

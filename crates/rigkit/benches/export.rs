@@ -14,8 +14,6 @@ use criterion::black_box;
 use glam::Affine3A;
 use rigkit::synth::retarget::{retarget, JointMap, Options};
 
-
-
 fn main() {
     let (Some(knight), Some(walk)) = (
         common::data_file("gltf/KayKit_Knight.glb"),

@@ -6,10 +6,12 @@
 use std::time::Duration;
 
 use criterion::{Criterion, Throughput};
-use rigkit::perf::{time_calls, targets, FkWorkload};
+use rigkit::perf::{targets, time_calls, FkWorkload};
 
 fn main() {
-    let mut c = Criterion::default().configure_from_args().measurement_time(Duration::from_secs(3));
+    let mut c = Criterion::default()
+        .configure_from_args()
+        .measurement_time(Duration::from_secs(3));
     let joints = 67;
     let mut w = FkWorkload::new(joints).expect("workload");
     let mut scalar_out = vec![[[0.0f32; 4]; 3]; joints];
@@ -21,7 +23,13 @@ fn main() {
 
     // The timed functions take turns, so they share the workload through a RefCell.
     let w = std::cell::RefCell::new(w);
-    let t = time_calls(31, Duration::from_millis(4), &mut [&mut || w.borrow_mut().run().expect("fk"), &mut || w.borrow_mut().run_scalar(&mut scalar_out)]);
+    let t = time_calls(
+        31,
+        Duration::from_millis(4),
+        &mut [&mut || w.borrow_mut().run().expect("fk"), &mut || {
+            w.borrow_mut().run_scalar(&mut scalar_out)
+        }],
+    );
     let (fast, scalar) = (t[0].median.as_secs_f64(), t[1].median.as_secs_f64());
     let ns = fast * 1e9 / joints as f64;
     println!(

@@ -11,7 +11,6 @@ use common::median;
 
 use criterion::{black_box, Criterion};
 
-
 /// The anchor: the same data decoded into vectors through the `gltf` crate's readers (which
 /// check no ranges and build no skeleton, skins or tracks).
 fn gltf_crate_read(bytes: &[u8]) -> usize {
@@ -50,7 +49,6 @@ fn gltf_crate_read(bytes: &[u8]) -> usize {
     }
     n
 }
-
 
 fn main() {
     let Some(path) = common::data_file("gltf/KayKit_Knight.glb") else {

@@ -19,7 +19,11 @@ use criterion::Criterion;
 use rigkit::perf::{targets, time_calls, LayersWorkload};
 
 fn knight() -> Option<LayersWorkload> {
-    let asset = rigkit::io::load(common::data_file("gltf/KayKit_Knight.glb")?, &Default::default()).ok()?;
+    let asset = rigkit::io::load(
+        common::data_file("gltf/KayKit_Knight.glb")?,
+        &Default::default(),
+    )
+    .ok()?;
     let clips = ["Walking_A", "Running_A", "Idle"]
         .iter()
         .map(|n| asset.clip(n).cloned())
@@ -45,14 +49,18 @@ fn main() {
     c.bench_function("character frame, 67 joints", |b| {
         b.iter(|| w.borrow_mut().run_frame().expect("frame"))
     });
-    c.bench_function("baseline: character frame, plain sampling and blending", |b| {
-        b.iter(|| w.borrow_mut().run_frame_scalar().expect("frame"))
-    });
+    c.bench_function(
+        "baseline: character frame, plain sampling and blending",
+        |b| b.iter(|| w.borrow_mut().run_frame_scalar().expect("frame")),
+    );
 
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!(
         "layers: load average {}",
-        load.split_whitespace().take(3).collect::<Vec<_>>().join(" ")
+        load.split_whitespace()
+            .take(3)
+            .collect::<Vec<_>>()
+            .join(" ")
     );
     let t = time_calls(
         101,

@@ -7,10 +7,12 @@
 use std::time::Duration;
 
 use criterion::{Criterion, Throughput};
-use rigkit::perf::{time_calls, targets, SamplingWorkload};
+use rigkit::perf::{targets, time_calls, SamplingWorkload};
 
 fn main() {
-    let mut c = Criterion::default().configure_from_args().measurement_time(Duration::from_secs(3));
+    let mut c = Criterion::default()
+        .configure_from_args()
+        .measurement_time(Duration::from_secs(3));
     let joints = 67;
     let mut w = SamplingWorkload::new(joints, 120.0, 10.0, 1.0 / 60.0).expect("workload");
     let mut g = c.benchmark_group("sampling");
@@ -21,7 +23,13 @@ fn main() {
 
     // The timed functions take turns, so they share the workload through a RefCell.
     let w = std::cell::RefCell::new(w);
-    let t = time_calls(31, Duration::from_millis(4), &mut [&mut || w.borrow_mut().run().expect("sample"), &mut || w.borrow_mut().run_scalar()]);
+    let t = time_calls(
+        31,
+        Duration::from_millis(4),
+        &mut [&mut || w.borrow_mut().run().expect("sample"), &mut || {
+            w.borrow_mut().run_scalar()
+        }],
+    );
     let (fast, scalar) = (t[0].median.as_secs_f64(), t[1].median.as_secs_f64());
     let ns = fast * 1e9 / joints as f64;
     println!(

@@ -15,20 +15,32 @@ use rigkit::skin::Method;
 /// docs/bench/skinning.md, session 3).
 fn pool(threads: usize) -> rayon::ThreadPool {
     let b = rayon::ThreadPoolBuilder::new().num_threads(threads);
-    let b = if threads > 1 { b.use_current_thread() } else { b };
+    let b = if threads > 1 {
+        b.use_current_thread()
+    } else {
+        b
+    };
     b.build().expect("thread pool")
 }
 
 fn main() {
-    let mut c = Criterion::default().configure_from_args().measurement_time(Duration::from_secs(3));
+    let mut c = Criterion::default()
+        .configure_from_args()
+        .measurement_time(Duration::from_secs(3));
     let mut w = SkinningWorkload::new(65_536, 4, 64).expect("workload");
     let n = w.vertex_count() as f64;
     let (one, two) = (pool(1), pool(2));
     let mut g = c.benchmark_group("skinning");
     g.throughput(Throughput::Elements(n as u64));
-    g.bench_function("lbs_1thread", |b| b.iter(|| one.install(|| w.run(Method::Linear)).expect("deform")));
-    g.bench_function("dqs_1thread", |b| b.iter(|| one.install(|| w.run(Method::DualQuat)).expect("deform")));
-    g.bench_function("lbs_2threads", |b| b.iter(|| two.install(|| w.run(Method::Linear)).expect("deform")));
+    g.bench_function("lbs_1thread", |b| {
+        b.iter(|| one.install(|| w.run(Method::Linear)).expect("deform"))
+    });
+    g.bench_function("dqs_1thread", |b| {
+        b.iter(|| one.install(|| w.run(Method::DualQuat)).expect("deform"))
+    });
+    g.bench_function("lbs_2threads", |b| {
+        b.iter(|| two.install(|| w.run(Method::Linear)).expect("deform"))
+    });
     g.bench_function("scalar_lbs", |b| b.iter(|| w.run_scalar_lbs()));
     g.bench_function("scalar_dqs", |b| b.iter(|| w.run_scalar_dqs()));
     g.finish();

@@ -24,7 +24,13 @@ fn vec3(rng: &mut Rng) -> Vec3 {
 
 /// A rotation, not uniform but spread (the workloads need variety, not a distribution).
 fn quat(rng: &mut Rng) -> Quat {
-    Quat::from_xyzw(rng.symmetric(), rng.symmetric(), rng.symmetric(), rng.symmetric() + 1.5).normalize()
+    Quat::from_xyzw(
+        rng.symmetric(),
+        rng.symmetric(),
+        rng.symmetric(),
+        rng.symmetric() + 1.5,
+    )
+    .normalize()
 }
 
 /// A skinning job: random rigid palette, `width` random weights per vertex, unit normals.
@@ -41,14 +47,29 @@ impl SkinningWorkload {
     /// Issue 2's case is `new(65_536, 4, 64)`.
     pub fn new(vertices: usize, width: usize, joints: usize) -> Result<Self> {
         let mut rng = Rng(0x5eed_0001);
-        let palette = (0..joints).map(|_| Affine3A::from_rotation_translation(quat(&mut rng), vec3(&mut rng))).collect();
-        let js = (0..vertices * width).map(|_| (rng.next_f32() * joints as f32) as u16 % joints as u16).collect();
-        let ws = (0..vertices * width).map(|_| rng.next_f32() + 0.01).collect();
+        let palette = (0..joints)
+            .map(|_| Affine3A::from_rotation_translation(quat(&mut rng), vec3(&mut rng)))
+            .collect();
+        let js = (0..vertices * width)
+            .map(|_| (rng.next_f32() * joints as f32) as u16 % joints as u16)
+            .collect();
+        let ws = (0..vertices * width)
+            .map(|_| rng.next_f32() + 0.01)
+            .collect();
         let influences = Influences::new(width, js, ws, joints)?;
         let positions = (0..vertices).map(|_| vec3(&mut rng)).collect();
-        let normals = (0..vertices).map(|_| vec3(&mut rng).normalize_or(Vec3::Y)).collect();
+        let normals = (0..vertices)
+            .map(|_| vec3(&mut rng).normalize_or(Vec3::Y))
+            .collect();
         let zero = vec![Vec3::ZERO; vertices];
-        Ok(SkinningWorkload { palette, influences, positions, normals, out_positions: zero.clone(), out_normals: zero })
+        Ok(SkinningWorkload {
+            palette,
+            influences,
+            positions,
+            normals,
+            out_positions: zero.clone(),
+            out_normals: zero,
+        })
     }
 
     pub fn vertex_count(&self) -> usize {
@@ -58,7 +79,15 @@ impl SkinningWorkload {
     /// [`deform`] on the current rayon pool.
     pub fn run(&mut self, method: Method) -> Result<()> {
         let s = self;
-        deform(method, &s.palette, &s.influences, &s.positions, &s.normals, &mut s.out_positions, &mut s.out_normals)
+        deform(
+            method,
+            &s.palette,
+            &s.influences,
+            &s.positions,
+            &s.normals,
+            &mut s.out_positions,
+            &mut s.out_normals,
+        )
     }
 
     /// The scalar baseline of [`Method::Linear`]: per vertex, sum the weighted 3×4 matrices, then
@@ -110,18 +139,25 @@ impl SkinningWorkload {
             for k in 0..w {
                 let (q, d) = &dqs[js[v * w + k] as usize];
                 let dot = real[0] * q[0] + real[1] * q[1] + real[2] * q[2] + real[3] * q[3];
-                let wk = if dot < 0.0 { -ws[v * w + k] } else { ws[v * w + k] };
+                let wk = if dot < 0.0 {
+                    -ws[v * w + k]
+                } else {
+                    ws[v * w + k]
+                };
                 for i in 0..4 {
                     real[i] += wk * q[i];
                     dual[i] += wk * d[i];
                 }
             }
-            let len = (real[0] * real[0] + real[1] * real[1] + real[2] * real[2] + real[3] * real[3]).sqrt();
+            let len =
+                (real[0] * real[0] + real[1] * real[1] + real[2] * real[2] + real[3] * real[3])
+                    .sqrt();
             let rn = real.map(|x| x / len);
             let dn = dual.map(|x| x / len);
             let t = qmul(dn, [-rn[0], -rn[1], -rn[2], rn[3]]);
             let p = qrotate(rn, self.positions[v].to_array());
-            self.out_positions[v] = Vec3::new(p[0] + 2.0 * t[0], p[1] + 2.0 * t[1], p[2] + 2.0 * t[2]);
+            self.out_positions[v] =
+                Vec3::new(p[0] + 2.0 * t[0], p[1] + 2.0 * t[1], p[2] + 2.0 * t[2]);
             self.out_normals[v] = Vec3::from_array(qrotate(rn, self.normals[v].to_array()));
         }
     }
@@ -130,7 +166,11 @@ impl SkinningWorkload {
 fn rows_of(m: &Affine3A) -> [[f32; 4]; 3] {
     let c = m.matrix3.to_cols_array_2d();
     let t = m.translation;
-    [[c[0][0], c[1][0], c[2][0], t.x], [c[0][1], c[1][1], c[2][1], t.y], [c[0][2], c[1][2], c[2][2], t.z]]
+    [
+        [c[0][0], c[1][0], c[2][0], t.x],
+        [c[0][1], c[1][1], c[2][1], t.y],
+        [c[0][2], c[1][2], c[2][2], t.z],
+    ]
 }
 
 /// Quaternion product `a b`, components `[x, y, z, w]`.
@@ -146,7 +186,10 @@ fn qmul(a: [f32; 4], b: [f32; 4]) -> [f32; 4] {
 }
 
 fn qrotate(q: [f32; 4], v: [f32; 3]) -> [f32; 3] {
-    let r = qmul(qmul(q, [v[0], v[1], v[2], 0.0]), [-q[0], -q[1], -q[2], q[3]]);
+    let r = qmul(
+        qmul(q, [v[0], v[1], v[2], 0.0]),
+        [-q[0], -q[1], -q[2], q[3]],
+    );
     [r[0], r[1], r[2]]
 }
 
@@ -176,7 +219,11 @@ impl FkWorkload {
                 scale: Vec3::splat(0.9 + 0.2 * rng.next_f32()),
             })
             .collect();
-        Ok(FkWorkload { skeleton, local, model: vec![Affine3A::IDENTITY; joints] })
+        Ok(FkWorkload {
+            skeleton,
+            local,
+            model: vec![Affine3A::IDENTITY; joints],
+        })
     }
 
     pub fn run(&mut self) -> Result<()> {
@@ -189,9 +236,21 @@ impl FkWorkload {
             let [x, y, z, w] = l.rotation.to_array();
             let s = l.scale.to_array();
             let r = [
-                [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)],
-                [2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x)],
-                [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)],
+                [
+                    1.0 - 2.0 * (y * y + z * z),
+                    2.0 * (x * y - w * z),
+                    2.0 * (x * z + w * y),
+                ],
+                [
+                    2.0 * (x * y + w * z),
+                    1.0 - 2.0 * (x * x + z * z),
+                    2.0 * (y * z - w * x),
+                ],
+                [
+                    2.0 * (x * z - w * y),
+                    2.0 * (y * z + w * x),
+                    1.0 - 2.0 * (x * x + y * y),
+                ],
             ];
             let t = l.translation.to_array();
             let mut m = [[0.0f32; 4]; 3];
@@ -241,8 +300,11 @@ impl SamplingWorkload {
         for j in 0..joints as u32 {
             // Smooth random walks, as captured motion is.
             let (mut t, mut q, mut s) = (vec3(&mut rng), quat(&mut rng), Vec3::ONE);
-            let (mut tv, mut qv, mut sv) =
-                (Vec::with_capacity(keys), Vec::with_capacity(keys), Vec::with_capacity(keys));
+            let (mut tv, mut qv, mut sv) = (
+                Vec::with_capacity(keys),
+                Vec::with_capacity(keys),
+                Vec::with_capacity(keys),
+            );
             for _ in 0..keys {
                 t += vec3(&mut rng) * 0.01;
                 q = (Quat::from_scaled_axis(vec3(&mut rng) * 0.05) * q).normalize();
@@ -257,7 +319,13 @@ impl SamplingWorkload {
         }
         let clip = Clip::new("bench", joints, translations, rotations, scales)?;
         let cache = SamplingCache::new(&clip);
-        Ok(SamplingWorkload { clip, cache, pose: vec![Transform::IDENTITY; joints], time: 0.0, step })
+        Ok(SamplingWorkload {
+            clip,
+            cache,
+            pose: vec![Transform::IDENTITY; joints],
+            time: 0.0,
+            step,
+        })
     }
 
     fn advance(&mut self) -> f32 {
@@ -282,9 +350,18 @@ impl SamplingWorkload {
 fn sample_scalar(clip: &Clip, t: f32, pose: &mut [Transform]) {
     let find = |times: &[f32]| {
         let k = times.partition_point(|&x| x <= t).clamp(1, times.len() - 1) - 1;
-        (k, ((t - times[k]) / (times[k + 1] - times[k])).clamp(0.0, 1.0))
+        (
+            k,
+            ((t - times[k]) / (times[k + 1] - times[k])).clamp(0.0, 1.0),
+        )
     };
-    let lerp = |a: Vec3, b: Vec3, u: f32| Vec3::new(a.x + (b.x - a.x) * u, a.y + (b.y - a.y) * u, a.z + (b.z - a.z) * u);
+    let lerp = |a: Vec3, b: Vec3, u: f32| {
+        Vec3::new(
+            a.x + (b.x - a.x) * u,
+            a.y + (b.y - a.y) * u,
+            a.z + (b.z - a.z) * u,
+        )
+    };
     for tr in clip.translations() {
         let (k, u) = find(&tr.times);
         pose[tr.joint as usize].translation = lerp(tr.values[k], tr.values[k + 1], u);
@@ -343,22 +420,39 @@ impl LayersWorkload {
         let joints = (0..n).map(|i| JointDef {
             name: format!("j{i}"),
             parent: (i > 0).then(|| (i - 1) / 2),
-            rest: Transform::from_translation_rotation(Vec3::new(0.0, 0.1, 0.0), Quat::from_rotation_z(0.05 * i as f32)),
+            rest: Transform::from_translation_rotation(
+                Vec3::new(0.0, 0.1, 0.0),
+                Quat::from_rotation_z(0.05 * i as f32),
+            ),
         });
         let skeleton = Skeleton::new(joints.collect())?;
-        let clips = [0.0, 1.0, 2.0].iter().map(|&seed| layer_clip(seed, n)).collect::<Result<Vec<_>>>()?;
+        let clips = [0.0, 1.0, 2.0]
+            .iter()
+            .map(|&seed| layer_clip(seed, n))
+            .collect::<Result<Vec<_>>>()?;
         let model = crate::pose::rest_model_pose(&skeleton);
-        let skin = Skin::new("all", (0..n as u32).collect(), model.iter().map(|m| m.inverse()).collect(), n)?;
+        let skin = Skin::new(
+            "all",
+            (0..n as u32).collect(),
+            model.iter().map(|m| m.inverse()).collect(),
+            n,
+        )?;
         Self::with(skeleton, clips, skin)
     }
 
     /// The same frame on another character: three clips of `skeleton`, and its skin.
     pub fn with(skeleton: Skeleton, clips: Vec<Clip>, skin: Skin) -> Result<Self> {
         if clips.len() != 3 {
-            return Err(crate::Error::invalid("layers workload", format!("{} clips, expected 3", clips.len())));
+            return Err(crate::Error::invalid(
+                "layers workload",
+                format!("{} clips, expected 3", clips.len()),
+            ));
         }
         let rest = skeleton.rest_pose().to_vec();
-        let poses = clips.iter().map(|c| c.sample_pose(&rest, c.start() + 0.37 * c.duration())).collect::<Result<Vec<_>>>()?;
+        let poses = clips
+            .iter()
+            .map(|c| c.sample_pose(&rest, c.start() + 0.37 * c.duration()))
+            .collect::<Result<Vec<_>>>()?;
         Ok(LayersWorkload {
             caches: clips.iter().map(SamplingCache::new).collect(),
             clips,
@@ -376,8 +470,17 @@ impl LayersWorkload {
     /// The blend alone, of the three clips' poses as last sampled.
     pub fn run_blend(&mut self) -> Result<()> {
         let w = self.weights;
-        let layers = [Layer::new(&self.poses[0], w[0]), Layer::new(&self.poses[1], w[1]), Layer::new(&self.poses[2], w[2])];
-        blend(self.skeleton.rest_pose(), &layers, DEFAULT_THRESHOLD, &mut self.blended)
+        let layers = [
+            Layer::new(&self.poses[0], w[0]),
+            Layer::new(&self.poses[1], w[1]),
+            Layer::new(&self.poses[2], w[2]),
+        ];
+        blend(
+            self.skeleton.rest_pose(),
+            &layers,
+            DEFAULT_THRESHOLD,
+            &mut self.blended,
+        )
     }
 
     /// Scalar baseline of the blend: successive slerps and lerps, one layer after another
@@ -432,15 +535,37 @@ impl LayersWorkload {
 fn layer_clip(seed: f32, joints: usize) -> Result<Clip> {
     let times: Vec<f32> = (0..=30).map(|k| k as f32 / 30.0).collect();
     let track = |j: usize, f: &dyn Fn(f32) -> Vec3| {
-        Track::new(j as u32, Interpolation::Linear, times.clone(), times.iter().map(|&t| f(t)).collect())
+        Track::new(
+            j as u32,
+            Interpolation::Linear,
+            times.clone(),
+            times.iter().map(|&t| f(t)).collect(),
+        )
     };
-    let tr = (0..joints).map(|j| track(j, &|t| Vec3::new(0.0, 0.1 + 0.01 * (t * 5.0 + seed * j as f32).sin(), 0.0)));
+    let tr = (0..joints).map(|j| {
+        track(j, &|t| {
+            Vec3::new(0.0, 0.1 + 0.01 * (t * 5.0 + seed * j as f32).sin(), 0.0)
+        })
+    });
     let sc = (0..joints).map(|j| track(j, &|t| Vec3::splat(1.0 + 0.01 * (t + seed).cos())));
     let rot = (0..joints).map(|j| {
-        let v = times.iter().map(|&t| Quat::from_euler(glam::EulerRot::XYZ, (t * 6.0 + seed + j as f32).sin(), 0.3 * t, seed));
+        let v = times.iter().map(|&t| {
+            Quat::from_euler(
+                glam::EulerRot::XYZ,
+                (t * 6.0 + seed + j as f32).sin(),
+                0.3 * t,
+                seed,
+            )
+        });
         Track::new(j as u32, Interpolation::Linear, times.clone(), v.collect())
     });
-    Clip::new(format!("clip{seed}"), joints, tr.collect::<Result<_>>()?, rot.collect::<Result<_>>()?, sc.collect::<Result<_>>()?)
+    Clip::new(
+        format!("clip{seed}"),
+        joints,
+        tr.collect::<Result<_>>()?,
+        rot.collect::<Result<_>>()?,
+        sc.collect::<Result<_>>()?,
+    )
 }
 
 /// Time of one call: the median over samples, and the fastest sample (on a shared machine the
@@ -455,7 +580,11 @@ pub struct Timing {
 ///
 /// The functions take turns sample by sample, so that on a shared machine they see the same
 /// load and their ratios stay meaningful when the absolute figures drift.
-pub fn time_calls(samples: usize, sample_time: Duration, fs: &mut [&mut dyn FnMut()]) -> Vec<Timing> {
+pub fn time_calls(
+    samples: usize,
+    sample_time: Duration,
+    fs: &mut [&mut dyn FnMut()],
+) -> Vec<Timing> {
     // Calibrate the number of calls per sample for each function.
     let per_sample: Vec<u32> = fs
         .iter_mut()
@@ -483,7 +612,10 @@ pub fn time_calls(samples: usize, sample_time: Duration, fs: &mut [&mut dyn FnMu
         .into_iter()
         .map(|mut t| {
             t.sort();
-            Timing { median: t[t.len() / 2], min: t[0] }
+            Timing {
+                median: t[t.len() / 2],
+                min: t[0],
+            }
         })
         .collect()
 }

@@ -10,12 +10,20 @@ use crate::skeleton::Skeleton;
 ///
 /// Matrices rather than TRS, because a non-uniformly scaled parent shears its children, which
 /// glTF allows and TRS cannot hold. Roots are relative to the model origin.
-pub fn local_to_model(skeleton: &Skeleton, local: &[Transform], model: &mut [Affine3A]) -> Result<()> {
+pub fn local_to_model(
+    skeleton: &Skeleton,
+    local: &[Transform],
+    model: &mut [Affine3A],
+) -> Result<()> {
     check_len("local pose", local.len(), skeleton.len())?;
     check_len("model pose", model.len(), skeleton.len())?;
     for (i, (&parent, l)) in skeleton.parents().iter().zip(local).enumerate() {
         let m = l.to_affine();
-        model[i] = if parent == Skeleton::NO_PARENT { m } else { model[parent as usize] * m };
+        model[i] = if parent == Skeleton::NO_PARENT {
+            m
+        } else {
+            model[parent as usize] * m
+        };
     }
     Ok(())
 }
@@ -44,16 +52,28 @@ mod tests {
             rest: Transform::from_translation_rotation(t, bend),
         };
         let s = Skeleton::new(vec![
-            JointDef { name: "root".into(), parent: None, rest: Transform::from_rotation(Quat::IDENTITY) },
+            JointDef {
+                name: "root".into(),
+                parent: None,
+                rest: Transform::from_rotation(Quat::IDENTITY),
+            },
             joint("a", Some(0), Vec3::X),
             joint("b", Some(1), Vec3::X),
             joint("c", Some(2), Vec3::X),
         ])
         .unwrap();
         let model = rest_model_pose(&s);
-        let expect = [Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::new(0.0, 1.0, 0.0)];
+        let expect = [
+            Vec3::ZERO,
+            Vec3::X,
+            Vec3::new(1.0, 1.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+        ];
         for (m, e) in model.iter().zip(expect) {
-            assert!(Vec3::from(m.translation).abs_diff_eq(e, 1e-6), "{m:?} vs {e}");
+            assert!(
+                Vec3::from(m.translation).abs_diff_eq(e, 1e-6),
+                "{m:?} vs {e}"
+            );
         }
         assert!(local_to_model(&s, &[Transform::IDENTITY], &mut [Affine3A::IDENTITY; 4]).is_err());
     }

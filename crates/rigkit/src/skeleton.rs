@@ -34,7 +34,10 @@ impl Skeleton {
     pub fn new(joints: Vec<JointDef>) -> Result<Skeleton> {
         let n = joints.len();
         if n >= Self::NO_PARENT as usize {
-            return Err(Error::invalid("skeleton", format!("{n} joints is more than supported")));
+            return Err(Error::invalid(
+                "skeleton",
+                format!("{n} joints is more than supported"),
+            ));
         }
         let mut by_name = std::collections::HashMap::with_capacity(n);
         let mut children: Vec<Vec<usize>> = vec![Vec::new(); n];
@@ -47,7 +50,10 @@ impl Skeleton {
                 ));
             }
             if !j.rest.is_finite() {
-                return Err(Error::invalid(format!("joint {i} '{}'", j.name), "rest transform is not finite"));
+                return Err(Error::invalid(
+                    format!("joint {i} '{}'", j.name),
+                    "rest transform is not finite",
+                ));
             }
             match j.parent {
                 None => roots.push(i),
@@ -58,13 +64,19 @@ impl Skeleton {
                     ))
                 }
                 Some(p) if p == i => {
-                    return Err(Error::invalid(format!("joint {i} '{}'", j.name), "is its own parent"))
+                    return Err(Error::invalid(
+                        format!("joint {i} '{}'", j.name),
+                        "is its own parent",
+                    ))
                 }
                 Some(p) => children[p].push(i),
             }
         }
         // Keep the caller's order when it is already parents-first; otherwise depth-first pre-order.
-        let already_sorted = joints.iter().enumerate().all(|(i, j)| j.parent.is_none_or(|p| p < i));
+        let already_sorted = joints
+            .iter()
+            .enumerate()
+            .all(|(i, j)| j.parent.is_none_or(|p| p < i));
         let order: Vec<usize> = if already_sorted {
             (0..n).collect()
         } else {
@@ -98,7 +110,13 @@ impl Skeleton {
             parents.push(j.parent.map_or(Self::NO_PARENT, |p| joint_of_source[p]));
             rest.push(j.rest);
         }
-        Ok(Skeleton { names, parents, rest, source_index: order.iter().map(|&i| i as u32).collect(), joint_of_source })
+        Ok(Skeleton {
+            names,
+            parents,
+            rest,
+            source_index: order.iter().map(|&i| i as u32).collect(),
+            joint_of_source,
+        })
     }
 
     pub fn len(&self) -> usize {
@@ -143,7 +161,10 @@ impl Skeleton {
         }
         match name_or_index.parse::<usize>() {
             Ok(i) if i < self.len() => Ok(i),
-            _ => Err(Error::invalid(format!("joint '{name_or_index}'"), "no joint has this name or index")),
+            _ => Err(Error::invalid(
+                format!("joint '{name_or_index}'"),
+                "no joint has this name or index",
+            )),
         }
     }
 
@@ -188,12 +209,21 @@ mod tests {
     use super::*;
 
     fn def(name: &str, parent: Option<usize>) -> JointDef {
-        JointDef { name: name.into(), parent, rest: Transform::IDENTITY }
+        JointDef {
+            name: name.into(),
+            parent,
+            rest: Transform::IDENTITY,
+        }
     }
 
     #[test]
     fn reorders_children_before_parents_and_keeps_the_map() {
-        let s = Skeleton::new(vec![def("hand", Some(2)), def("root", None), def("arm", Some(1))]).unwrap();
+        let s = Skeleton::new(vec![
+            def("hand", Some(2)),
+            def("root", None),
+            def("arm", Some(1)),
+        ])
+        .unwrap();
         assert_eq!(s.names(), ["root", "arm", "hand"]);
         assert_eq!(s.parents(), [Skeleton::NO_PARENT, 0, 1]);
         assert_eq!(s.source_index(0), 1);
@@ -204,7 +234,8 @@ mod tests {
 
     #[test]
     fn rejects_cycles_dangling_parents_and_duplicates() {
-        let cycle = Skeleton::new(vec![def("r", None), def("a", Some(2)), def("b", Some(1))]).unwrap_err();
+        let cycle =
+            Skeleton::new(vec![def("r", None), def("a", Some(2)), def("b", Some(1))]).unwrap_err();
         assert!(cycle.to_string().contains("cycle"), "{cycle}");
         let dangling = Skeleton::new(vec![def("r", None), def("a", Some(7))]).unwrap_err();
         assert!(dangling.to_string().contains("out of range"), "{dangling}");

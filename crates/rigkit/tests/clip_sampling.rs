@@ -80,7 +80,13 @@ fn ref_quat(tr: &Track<Quat>, t: f32) -> DQuat {
 fn reference(clip: &Clip, rest: &[Transform], t: f32) -> Vec<(DVec3, DQuat, DVec3)> {
     let mut pose: Vec<_> = rest
         .iter()
-        .map(|r| (r.translation.as_dvec3(), r.rotation.as_dquat(), r.scale.as_dvec3()))
+        .map(|r| {
+            (
+                r.translation.as_dvec3(),
+                r.rotation.as_dquat(),
+                r.scale.as_dvec3(),
+            )
+        })
         .collect();
     for tr in clip.translations() {
         pose[tr.joint as usize].0 = ref_vec3(tr, t);
@@ -103,7 +109,10 @@ fn error(got: &[Transform], want: &[(DVec3, DQuat, DVec3)]) -> f64 {
         .map(|(g, (t, q, s))| {
             let gq = DVec4::from(g.rotation.as_dquat());
             let wq = DVec4::from(*q);
-            let dq = (gq - wq).abs().max_element().min((gq + wq).abs().max_element());
+            let dq = (gq - wq)
+                .abs()
+                .max_element()
+                .min((gq + wq).abs().max_element());
             rel(g.translation.as_dvec3(), *t)
                 .max(rel(g.scale.as_dvec3(), *s))
                 .max(dq)
@@ -129,7 +138,9 @@ fn worst(clip: &Clip, rest: &[Transform], times: &[f32]) -> f64 {
 fn test_times(clip: &Clip) -> Vec<f32> {
     let (s, e) = (clip.start(), clip.end());
     let d = (e - s).max(1e-3);
-    let mut times: Vec<f32> = (0..=(d * 60.0) as usize + 2).map(|i| s + i as f32 / 60.0).collect();
+    let mut times: Vec<f32> = (0..=(d * 60.0) as usize + 2)
+        .map(|i| s + i as f32 / 60.0)
+        .collect();
     times.extend(times.clone().iter().rev());
     times.extend(times.clone().iter().map(|&t| clip.wrap_time(t + 0.37 * d)));
     let mut x = 0x9e37_79b9u32;
@@ -156,7 +167,9 @@ const FLOAT_PRECISION: f64 = 2e-6;
 
 #[test]
 fn every_real_clip_samples_as_the_reference() {
-    let Some(dir) = common::data_dir() else { return };
+    let Some(dir) = common::data_dir() else {
+        return;
+    };
     let mut checked = 0;
     for sub in ["gltf", "bvh"] {
         let mut files: Vec<_> = std::fs::read_dir(dir.join(sub))
@@ -208,7 +221,13 @@ fn every_interpolation_with_far_keys_irregular_and_shared_times() {
     };
     let vecs = |n: usize, j: usize| -> Vec<Vec3> {
         (0..n)
-            .map(|k| Vec3::new((k * k) as f32 * 0.3, j as f32 - k as f32, 100.0 * (k as f32).sin()))
+            .map(|k| {
+                Vec3::new(
+                    (k * k) as f32 * 0.3,
+                    j as f32 - k as f32,
+                    100.0 * (k as f32).sin(),
+                )
+            })
             .collect()
     };
     let cubic = |v: Vec<Vec3>| v.iter().flat_map(|&x| [x * 0.5, x, -x]).collect::<Vec<_>>();
@@ -233,7 +252,11 @@ fn every_interpolation_with_far_keys_irregular_and_shared_times() {
             (regular.clone(), 9)
         };
         let step = [40.0, 110.0, 170.0, 300.0][j as usize % 4];
-        let interp = [Interpolation::Linear, Interpolation::Step, Interpolation::CubicSpline][j as usize % 3];
+        let interp = [
+            Interpolation::Linear,
+            Interpolation::Step,
+            Interpolation::CubicSpline,
+        ][j as usize % 3];
         let (tv, rv, sv) = match interp {
             Interpolation::CubicSpline => (
                 cubic(vecs(n, j as usize)),
@@ -243,7 +266,15 @@ fn every_interpolation_with_far_keys_irregular_and_shared_times() {
             _ => (vecs(n, j as usize), quats(n, step, j as usize), vecs(n, 1)),
         };
         translations.push(Track::new(j, interp, times.clone(), tv).unwrap());
-        rotations.push(Track::new(j, Interpolation::Linear, times.clone(), quats(n, step, j as usize)).unwrap());
+        rotations.push(
+            Track::new(
+                j,
+                Interpolation::Linear,
+                times.clone(),
+                quats(n, step, j as usize),
+            )
+            .unwrap(),
+        );
         if j % 2 == 0 {
             rotations.push(Track::new(j + 1, interp, times.clone(), rv).unwrap());
         }
@@ -263,8 +294,16 @@ fn every_interpolation_with_far_keys_irregular_and_shared_times() {
 /// Key reduction leaves every track its own key times and mixes cubic and linear tracks.
 #[test]
 fn reduced_clips_sample_as_the_reference() {
-    let Some(path) = common::data_file("bvh/cmu_01_01_jumps_turn_around.bvh") else { return };
-    let asset = load(&path, &LoadOptions { bvh_scale: 0.0254 / 0.45 }).unwrap();
+    let Some(path) = common::data_file("bvh/cmu_01_01_jumps_turn_around.bvh") else {
+        return;
+    };
+    let asset = load(
+        &path,
+        &LoadOptions {
+            bvh_scale: 0.0254 / 0.45,
+        },
+    )
+    .unwrap();
     for fit in [rigkit::anim::Fit::Linear, rigkit::anim::Fit::Hermite] {
         let r = rigkit::anim::reduce(&asset.skeleton, &asset.clips[0], 1e-3, 0.0, fit).unwrap();
         let e = worst(&r.clip, asset.skeleton.rest_pose(), &test_times(&r.clip));

@@ -240,10 +240,16 @@ fn corridor_streams_form_lanes_and_stay_inside() {
     let r = m.report(&sc.sim);
     assert_eq!(r.arrived, 400, "{r:?}");
     assert_eq!(r.overlap_pair_steps[2], 0, "{r:?}");
-    assert!(crossing_steps > 20, "the streams never met: {crossing_steps} steps");
+    assert!(
+        crossing_steps > 20,
+        "the streams never met: {crossing_steps} steps"
+    );
     let lanes = lane_share / crossing_steps as f64;
     assert!(lanes > 0.85, "{lanes:.3} of the crossing on its right");
-    println!("corridor 400: home at step {}, {lanes:.3} on their right over {crossing_steps} steps", r.steps);
+    println!(
+        "corridor 400: home at step {}, {lanes:.3} on their right over {crossing_steps} steps",
+        r.steps
+    );
 }
 
 /// Same input, same bits, whatever the thread count, for each model.

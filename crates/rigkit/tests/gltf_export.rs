@@ -208,8 +208,15 @@ fn odd_files_export_to_glb_that_loads() {
                          "samplers": [{{"input": 0, "output": 1}}]}}]}}"#,
         bin.len()
     );
-    let a = gltf::load_slice_with_files(json.as_bytes(), "big.gltf", &[("0.bin".into(), bin)]).unwrap();
+    let a =
+        gltf::load_slice_with_files(json.as_bytes(), "big.gltf", &[("0.bin".into(), bin)]).unwrap();
     let back = gltf::load_slice(&gltf::to_glb(&a).unwrap(), "big.glb", None).unwrap();
-    let q = back.clips[0].sample_pose(back.skeleton.rest_pose(), 1.0).unwrap()[0].rotation;
-    assert!((q - glam::Quat::from_xyzw(0.0, 0.0, 1.0, 0.0)).length() < 1e-6, "{q:?}");
+    let q = back.clips[0]
+        .sample_pose(back.skeleton.rest_pose(), 1.0)
+        .unwrap()[0]
+        .rotation;
+    assert!(
+        (q - glam::Quat::from_xyzw(0.0, 0.0, 1.0, 0.0)).length() < 1e-6,
+        "{q:?}"
+    );
 }

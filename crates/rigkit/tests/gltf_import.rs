@@ -383,13 +383,21 @@ fn external_buffers_load_beside_the_file() {
         .map(|(i, b)| (format!("buffer {i}.bin"), b.clone()))
         .collect();
     let from_named = load_slice_with_files(&text, "split.gltf", &named).unwrap();
-    assert_eq!(from_named.meshes[0].positions, from_files.meshes[0].positions);
-    assert_eq!(from_named.meshes[0].influences, from_files.meshes[0].influences);
+    assert_eq!(
+        from_named.meshes[0].positions,
+        from_files.meshes[0].positions
+    );
+    assert_eq!(
+        from_named.meshes[0].influences,
+        from_files.meshes[0].influences
+    );
     let e = load_slice_with_files(&text, "split.gltf", &named[..1])
         .unwrap_err()
         .to_string();
     assert!(
-        e.contains("split.gltf: buffer 1") && e.contains("'buffer%201.bin'") && e.contains("not among"),
+        e.contains("split.gltf: buffer 1")
+            && e.contains("'buffer%201.bin'")
+            && e.contains("not among"),
         "{e}"
     );
     std::fs::remove_dir_all(dir).unwrap();

@@ -5,8 +5,8 @@ mod common;
 
 use glam::{Affine3A, DVec2};
 use rigkit::anim::{
-    blend, touch_downs, Clip, Crossfade, CrossfadeOptions, Easing, JointMask, Layer,
-    PhaseMap, Planar, RootMotion, SamplingCache, StateMachine, DEFAULT_THRESHOLD,
+    blend, touch_downs, Clip, Crossfade, CrossfadeOptions, Easing, JointMask, Layer, PhaseMap,
+    Planar, RootMotion, SamplingCache, StateMachine, DEFAULT_THRESHOLD,
 };
 use rigkit::io::{load, Asset, LoadOptions};
 use rigkit::pose::local_to_model;

@@ -13,7 +13,13 @@ fn vec3(rng: &mut Rng, r: f32) -> Vec3 {
 
 /// A rotation from a random quaternion of the cube [-1, 1)⁴, normalised.
 fn quat(rng: &mut Rng) -> Quat {
-    Quat::from_xyzw(rng.symmetric(), rng.symmetric(), rng.symmetric(), rng.symmetric()).normalize()
+    Quat::from_xyzw(
+        rng.symmetric(),
+        rng.symmetric(),
+        rng.symmetric(),
+        rng.symmetric(),
+    )
+    .normalize()
 }
 
 type M3 = [[f64; 3]; 3]; // rows
@@ -23,7 +29,14 @@ type V3 = [f64; 3];
 fn to_f64(a: &Affine3A) -> (M3, V3) {
     let c = a.matrix3.to_cols_array_2d();
     let m = [0, 1, 2].map(|r| [0, 1, 2].map(|col| c[col][r] as f64));
-    (m, [a.translation.x as f64, a.translation.y as f64, a.translation.z as f64])
+    (
+        m,
+        [
+            a.translation.x as f64,
+            a.translation.y as f64,
+            a.translation.z as f64,
+        ],
+    )
 }
 fn v64(v: Vec3) -> V3 {
     [v.x as f64, v.y as f64, v.z as f64]
@@ -49,7 +62,8 @@ fn add(a: V3, b: V3) -> V3 {
 fn polar_rotation(m: &M3) -> M3 {
     let mut r = *m;
     for _ in 0..100 {
-        let det = r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1]) - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0])
+        let det = r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1])
+            - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0])
             + r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0]);
         // Inverse transpose = cofactor matrix / det.
         let cof = [0, 1, 2].map(|i| {
@@ -68,16 +82,36 @@ fn quat_of(m: &M3) -> [f64; 4] {
     let tr = m[0][0] + m[1][1] + m[2][2];
     if tr > 0.0 {
         let s = (tr + 1.0).sqrt() * 2.0;
-        [(m[2][1] - m[1][2]) / s, (m[0][2] - m[2][0]) / s, (m[1][0] - m[0][1]) / s, 0.25 * s]
+        [
+            (m[2][1] - m[1][2]) / s,
+            (m[0][2] - m[2][0]) / s,
+            (m[1][0] - m[0][1]) / s,
+            0.25 * s,
+        ]
     } else if m[0][0] > m[1][1] && m[0][0] > m[2][2] {
         let s = (1.0 + m[0][0] - m[1][1] - m[2][2]).sqrt() * 2.0;
-        [0.25 * s, (m[0][1] + m[1][0]) / s, (m[0][2] + m[2][0]) / s, (m[2][1] - m[1][2]) / s]
+        [
+            0.25 * s,
+            (m[0][1] + m[1][0]) / s,
+            (m[0][2] + m[2][0]) / s,
+            (m[2][1] - m[1][2]) / s,
+        ]
     } else if m[1][1] > m[2][2] {
         let s = (1.0 + m[1][1] - m[0][0] - m[2][2]).sqrt() * 2.0;
-        [(m[0][1] + m[1][0]) / s, 0.25 * s, (m[1][2] + m[2][1]) / s, (m[0][2] - m[2][0]) / s]
+        [
+            (m[0][1] + m[1][0]) / s,
+            0.25 * s,
+            (m[1][2] + m[2][1]) / s,
+            (m[0][2] - m[2][0]) / s,
+        ]
     } else {
         let s = (1.0 + m[2][2] - m[0][0] - m[1][1]).sqrt() * 2.0;
-        [(m[0][2] + m[2][0]) / s, (m[1][2] + m[2][1]) / s, 0.25 * s, (m[1][0] - m[0][1]) / s]
+        [
+            (m[0][2] + m[2][0]) / s,
+            (m[1][2] + m[2][1]) / s,
+            0.25 * s,
+            (m[1][0] - m[0][1]) / s,
+        ]
     }
 }
 
@@ -100,7 +134,13 @@ fn qrotate(q: [f64; 4], v: V3) -> V3 {
 }
 
 /// The reference deformer: one vertex at a time, in f64, straight from the definitions.
-fn reference(method: Method, palette: &[Affine3A], inf: &Influences, p: &[Vec3], n: &[Vec3]) -> (Vec<V3>, Vec<V3>) {
+fn reference(
+    method: Method,
+    palette: &[Affine3A],
+    inf: &Influences,
+    p: &[Vec3],
+    n: &[Vec3],
+) -> (Vec<V3>, Vec<V3>) {
     let w = inf.width();
     let pal: Vec<(M3, V3)> = palette.iter().map(to_f64).collect();
     let mut out = (Vec::new(), Vec::new());
@@ -145,7 +185,11 @@ fn reference(method: Method, palette: &[Affine3A], inf: &Influences, p: &[Vec3],
                     let q = quat_of(&r);
                     let d = qmul([tj[0], tj[1], tj[2], 0.0], q).map(|x| 0.5 * x);
                     let dot: f64 = (0..4).map(|i| real[i] * q[i]).sum();
-                    let wk = if dot < 0.0 { -(ws[k] as f64) } else { ws[k] as f64 };
+                    let wk = if dot < 0.0 {
+                        -(ws[k] as f64)
+                    } else {
+                        ws[k] as f64
+                    };
                     for i in 0..4 {
                         real[i] += wk * q[i];
                         dual[i] += wk * d[i];
@@ -153,7 +197,8 @@ fn reference(method: Method, palette: &[Affine3A], inf: &Influences, p: &[Vec3],
                     for r in 0..3 {
                         for c in 0..3 {
                             s[r][c] += ws[k] as f64 * sj[r][c];
-                            scaled |= ((sj[r][c] - if r == c { 1.0 } else { 0.0 }) as f64).abs() > 1e-4;
+                            scaled |=
+                                ((sj[r][c] - if r == c { 1.0 } else { 0.0 }) as f64).abs() > 1e-4;
                         }
                     }
                 }
@@ -163,7 +208,10 @@ fn reference(method: Method, palette: &[Affine3A], inf: &Influences, p: &[Vec3],
                 let t = qmul(dn, qconj(rn));
                 let t = [2.0 * t[0], 2.0 * t[1], 2.0 * t[2]];
                 let normal = qrotate(rn, mul_mv(&s, nv));
-                (add(qrotate(rn, mul_mv(&s, pv)), t), if scaled { normalize(normal) } else { normal })
+                (
+                    add(qrotate(rn, mul_mv(&s, pv)), t),
+                    if scaled { normalize(normal) } else { normal },
+                )
             }
         };
         out.0.push(po);
@@ -178,27 +226,52 @@ fn random_palette(rng: &mut Rng, joints: usize, scaled: bool) -> Vec<Affine3A> {
         .map(|_| {
             let r = Mat3A::from_quat(quat(rng));
             let s = if scaled {
-                let d = Vec3::new(rng.range(0.5, 2.0), rng.range(0.5, 2.0), rng.range(0.5, 2.0));
-                let shear = Mat3A::from_cols(Vec3A::X, Vec3A::new(rng.range(-0.3, 0.3), 1.0, 0.0), Vec3A::Z);
+                let d = Vec3::new(
+                    rng.range(0.5, 2.0),
+                    rng.range(0.5, 2.0),
+                    rng.range(0.5, 2.0),
+                );
+                let shear = Mat3A::from_cols(
+                    Vec3A::X,
+                    Vec3A::new(rng.range(-0.3, 0.3), 1.0, 0.0),
+                    Vec3A::Z,
+                );
                 Mat3A::from_diagonal(d) * shear
             } else {
                 Mat3A::IDENTITY
             };
-            Affine3A { matrix3: r * s, translation: vec3(rng, 2.0).into() }
+            Affine3A {
+                matrix3: r * s,
+                translation: vec3(rng, 2.0).into(),
+            }
         })
         .collect()
 }
 
 fn random_influences(rng: &mut Rng, vertices: usize, width: usize, joints: usize) -> Influences {
-    let js = (0..vertices * width).map(|_| (rng.next_f64() * joints as f64) as u16).collect();
+    let js = (0..vertices * width)
+        .map(|_| (rng.next_f64() * joints as f64) as u16)
+        .collect();
     // Some zero weights, as files have.
     let ws = (0..vertices * width)
-        .map(|i| if i % width != 0 && rng.next_f64() < 0.2 { 0.0 } else { rng.next_f32() + 0.01 })
+        .map(|i| {
+            if i % width != 0 && rng.next_f64() < 0.2 {
+                0.0
+            } else {
+                rng.next_f32() + 0.01
+            }
+        })
         .collect();
     Influences::new(width, js, ws, joints).unwrap()
 }
 
-fn run(method: Method, palette: &[Affine3A], inf: &Influences, p: &[Vec3], n: &[Vec3]) -> (Vec<Vec3>, Vec<Vec3>) {
+fn run(
+    method: Method,
+    palette: &[Affine3A],
+    inf: &Influences,
+    p: &[Vec3],
+    n: &[Vec3],
+) -> (Vec<Vec3>, Vec<Vec3>) {
     let mut op = vec![Vec3::ZERO; p.len()];
     let mut on = vec![Vec3::ZERO; n.len()];
     deform(method, palette, inf, p, n, &mut op, &mut on).unwrap();
@@ -206,7 +279,14 @@ fn run(method: Method, palette: &[Affine3A], inf: &Influences, p: &[Vec3], n: &[
 }
 
 fn max_error(a: &[Vec3], b: &[V3]) -> f64 {
-    a.iter().zip(b).map(|(a, b)| (0..3).map(|i| (a[i] as f64 - b[i]).abs()).fold(0.0, f64::max)).fold(0.0, f64::max)
+    a.iter()
+        .zip(b)
+        .map(|(a, b)| {
+            (0..3)
+                .map(|i| (a[i] as f64 - b[i]).abs())
+                .fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max)
 }
 
 #[test]
@@ -221,7 +301,9 @@ fn every_method_and_width_matches_the_f64_reference() {
         for width in [1, 3, 4, 5, 8, 12] {
             let inf = random_influences(&mut rng, vertices, width, joints);
             let p: Vec<Vec3> = (0..vertices).map(|_| vec3(&mut rng, 1.0)).collect();
-            let n: Vec<Vec3> = (0..vertices).map(|_| vec3(&mut rng, 1.0).normalize()).collect();
+            let n: Vec<Vec3> = (0..vertices)
+                .map(|_| vec3(&mut rng, 1.0).normalize())
+                .collect();
             for method in [Method::Rigid, Method::Linear, Method::DualQuat] {
                 let (op, on) = run(method, &palette, &inf, &p, &n);
                 let (rp, rn) = reference(method, &palette, &inf, &p, &n);
@@ -247,16 +329,28 @@ fn dqs_of_a_single_influence_is_the_rigid_transform() {
     let palette = random_palette(&mut rng, 16, false);
     let vertices = 300;
     // Width 4 with one non-zero weight per vertex.
-    let js = (0..vertices * 4).map(|_| (rng.next_f64() * 16.0) as u16).collect();
-    let ws = (0..vertices * 4).map(|i| if i % 4 == 1 { 1.0 } else { 0.0 }).collect();
+    let js = (0..vertices * 4)
+        .map(|_| (rng.next_f64() * 16.0) as u16)
+        .collect();
+    let ws = (0..vertices * 4)
+        .map(|i| if i % 4 == 1 { 1.0 } else { 0.0 })
+        .collect();
     let inf = Influences::new(4, js, ws, 16).unwrap();
     let p: Vec<Vec3> = (0..vertices).map(|_| vec3(&mut rng, 3.0)).collect();
-    let n: Vec<Vec3> = (0..vertices).map(|_| vec3(&mut rng, 1.0).normalize()).collect();
+    let n: Vec<Vec3> = (0..vertices)
+        .map(|_| vec3(&mut rng, 1.0).normalize())
+        .collect();
     let (op, on) = run(Method::DualQuat, &palette, &inf, &p, &n);
     for v in 0..vertices {
         let m = &palette[inf.joints()[v * 4 + 1] as usize];
-        assert!(op[v].abs_diff_eq(m.transform_point3(p[v]), 1e-5), "vertex {v}");
-        assert!(on[v].abs_diff_eq(m.transform_vector3(n[v]), 1e-5), "vertex {v}");
+        assert!(
+            op[v].abs_diff_eq(m.transform_point3(p[v]), 1e-5),
+            "vertex {v}"
+        );
+        assert!(
+            on[v].abs_diff_eq(m.transform_vector3(n[v]), 1e-5),
+            "vertex {v}"
+        );
     }
 }
 
@@ -282,15 +376,28 @@ fn bit_identical_for_one_and_two_threads() {
     let palette = random_palette(&mut rng, 64, false);
     let inf = random_influences(&mut rng, 10_000, 4, 64);
     let p: Vec<Vec3> = (0..10_000).map(|_| vec3(&mut rng, 1.0)).collect();
-    let n: Vec<Vec3> = (0..10_000).map(|_| vec3(&mut rng, 1.0).normalize()).collect();
+    let n: Vec<Vec3> = (0..10_000)
+        .map(|_| vec3(&mut rng, 1.0).normalize())
+        .collect();
     for method in [Method::Rigid, Method::Linear, Method::DualQuat] {
         let on = |threads| {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
             pool.install(|| run(method, &palette, &inf, &p, &n))
         };
         let (a, b) = (on(1), on(2));
-        assert!(a.0.iter().zip(&b.0).all(|(x, y)| x.to_array().map(f32::to_bits) == y.to_array().map(f32::to_bits)));
-        assert!(a.1.iter().zip(&b.1).all(|(x, y)| x.to_array().map(f32::to_bits) == y.to_array().map(f32::to_bits)));
+        assert!(a
+            .0
+            .iter()
+            .zip(&b.0)
+            .all(|(x, y)| x.to_array().map(f32::to_bits) == y.to_array().map(f32::to_bits)));
+        assert!(a
+            .1
+            .iter()
+            .zip(&b.1)
+            .all(|(x, y)| x.to_array().map(f32::to_bits) == y.to_array().map(f32::to_bits)));
     }
 }
 
@@ -308,7 +415,16 @@ fn bad_input_is_an_error() {
         assert!(deform(method, &palette, &inf, &p[..1], &[], &mut out[..1], &mut []).is_err());
         assert!(deform(method, &palette, &inf, &p, &[], &mut out[..1], &mut []).is_err());
         assert!(deform(method, &palette, &inf, &p, &p, &mut out.clone(), &mut []).is_err());
-        assert!(deform(method, &palette, &inf, &p, &p[..1], &mut out.clone(), &mut [Vec3::ZERO]).is_err());
+        assert!(deform(
+            method,
+            &palette,
+            &inf,
+            &p,
+            &p[..1],
+            &mut out.clone(),
+            &mut [Vec3::ZERO]
+        )
+        .is_err());
         // A NaN in the palette.
         let mut nan = palette;
         nan[2].translation.y = f32::NAN;
@@ -325,10 +441,19 @@ fn bad_input_is_an_error() {
 #[test]
 fn zero_scale_palette_entries_collapse_without_nan() {
     // glTF files hide parts by scaling a joint to zero; DQS must not divide by that scale.
-    let zero =
-        Affine3A::from_scale_rotation_translation(Vec3::ZERO, Quat::from_rotation_y(1.0), Vec3::new(1.0, 2.0, 3.0));
+    let zero = Affine3A::from_scale_rotation_translation(
+        Vec3::ZERO,
+        Quat::from_rotation_y(1.0),
+        Vec3::new(1.0, 2.0, 3.0),
+    );
     let inf = Influences::new(2, vec![0, 1], vec![0.5, 0.5], 2).unwrap();
-    let (op, on) = run(Method::DualQuat, &[zero, Affine3A::IDENTITY], &inf, &[Vec3::X], &[Vec3::Y]);
+    let (op, on) = run(
+        Method::DualQuat,
+        &[zero, Affine3A::IDENTITY],
+        &inf,
+        &[Vec3::X],
+        &[Vec3::Y],
+    );
     assert!(op[0].is_finite() && on[0].is_finite(), "{op:?} {on:?}");
 }
 
@@ -340,7 +465,11 @@ mod cylinder {
     /// Mean distance of a ring's vertices from the line through `center` along `axis`.
     fn ring_radius(points: &[Vec3], center: Vec3, axis: Vec3) -> f32 {
         let axis = axis.normalize();
-        points.iter().map(|&p| (p - center).reject_from_normalized(axis).length()).sum::<f32>() / points.len() as f32
+        points
+            .iter()
+            .map(|&p| (p - center).reject_from_normalized(axis).length())
+            .sum::<f32>()
+            / points.len() as f32
     }
 
     #[test]
@@ -360,26 +489,53 @@ mod cylinder {
             ring_radius(&out[0].positions[ring.clone()], center, axis) / c.radius
         };
         let (lbs, dqs) = (radius(Method::Linear), radius(Method::DualQuat));
-        eprintln!("twisted ring keeps {:.4}% of its radius under LBS, {:.4}% under DQS", lbs * 100.0, dqs * 100.0);
+        eprintln!(
+            "twisted ring keeps {:.4}% of its radius under LBS, {:.4}% under DQS",
+            lbs * 100.0,
+            dqs * 100.0
+        );
         // Closed form: ½(p + R₁₈₀ p) has no radial part; DQS twists the ring rigidly by 90°.
-        assert!(lbs < 0.10, "LBS ring keeps {:.1}% of its radius", lbs * 100.0);
-        assert!(dqs >= 0.99, "DQS ring keeps {:.1}% of its radius", dqs * 100.0);
+        assert!(
+            lbs < 0.10,
+            "LBS ring keeps {:.1}% of its radius",
+            lbs * 100.0
+        );
+        assert!(
+            dqs >= 0.99,
+            "DQS ring keeps {:.1}% of its radius",
+            dqs * 100.0
+        );
         // The bent joint: DQS keeps it round too.
         let bend_ring = c.ring(c.ring_at_joint(1).unwrap());
         let out = asset.skin_meshes(&pose, Method::DualQuat).unwrap();
         let pts = &out[0].positions[bend_ring];
         let centroid = pts.iter().copied().sum::<Vec3>() / pts.len() as f32;
         let mean = pts.iter().map(|p| (*p - centroid).length()).sum::<f32>() / pts.len() as f32;
-        assert!((mean / c.radius - 1.0).abs() < 0.01, "bent ring radius {mean}");
+        assert!(
+            (mean / c.radius - 1.0).abs() < 0.01,
+            "bent ring radius {mean}"
+        );
     }
 
     #[test]
     fn weights_follow_the_documented_smoothstep_hats() {
-        let c = Cylinder { rings: 31, segments: 4, radius: 1.0, length: 3.0, bones: 3 };
+        let c = Cylinder {
+            rings: 31,
+            segments: 4,
+            radius: 1.0,
+            length: 3.0,
+            bones: 3,
+        };
         let asset = c.asset().unwrap();
         let inf = &asset.meshes[0].influences;
         assert_eq!(inf.width(), 2);
-        let s = |x: f64| if x > 0.0 { x * x * (3.0 - 2.0 * x) } else { 0.0 };
+        let s = |x: f64| {
+            if x > 0.0 {
+                x * x * (3.0 - 2.0 * x)
+            } else {
+                0.0
+            }
+        };
         for k in 0..c.rings {
             let y = k as f64 * 0.1;
             let v = k * c.segments;
@@ -396,26 +552,46 @@ mod cylinder {
                 expect = [0.0, 0.0, 1.0];
             }
             for i in 0..3 {
-                assert!((w[i] - expect[i]).abs() < 1e-5, "ring {k} bone {i}: {} vs {}", w[i], expect[i]);
+                assert!(
+                    (w[i] - expect[i]).abs() < 1e-5,
+                    "ring {k} bone {i}: {} vs {}",
+                    w[i],
+                    expect[i]
+                );
             }
         }
     }
 
     #[test]
     fn the_rest_pose_reproduces_the_bind_shape() {
-        let c = Cylinder { rings: 10, segments: 8, radius: 0.5, length: 2.0, bones: 4 };
+        let c = Cylinder {
+            rings: 10,
+            segments: 8,
+            radius: 0.5,
+            length: 2.0,
+            bones: 4,
+        };
         let asset = c.asset().unwrap();
         for method in [Method::Rigid, Method::Linear, Method::DualQuat] {
-            let out = asset.skin_meshes(asset.skeleton.rest_pose(), method).unwrap();
+            let out = asset
+                .skin_meshes(asset.skeleton.rest_pose(), method)
+                .unwrap();
             assert_eq!(out.len(), 1);
             for (a, b) in out[0].positions.iter().zip(&asset.meshes[0].positions) {
                 assert!(a.abs_diff_eq(*b, 1e-6));
             }
         }
         assert!(Cylinder { bones: 0, ..c }.asset().is_err());
-        assert!(Cylinder { radius: f32::NAN, ..c }.asset().is_err());
+        assert!(Cylinder {
+            radius: f32::NAN,
+            ..c
+        }
+        .asset()
+        .is_err());
         assert!(Cylinder { bones: 2, ..c }.demo_pose().is_err());
-        assert!(asset.skin_meshes(&asset.skeleton.rest_pose()[..2], Method::Linear).is_err());
+        assert!(asset
+            .skin_meshes(&asset.skeleton.rest_pose()[..2], Method::Linear)
+            .is_err());
     }
 }
 
@@ -423,9 +599,18 @@ mod cylinder {
 /// still normalise to weights that sum to one (found by the glTF fuzzer's export round trip).
 #[test]
 fn extreme_weight_sums_normalise() {
-    for (w, expected) in [([1e-40f32, 1e-40], [0.5f32, 0.5]), ([3e38, 1e38], [0.75, 0.25]), ([1e-45, 0.0], [1.0, 0.0])] {
+    for (w, expected) in [
+        ([1e-40f32, 1e-40], [0.5f32, 0.5]),
+        ([3e38, 1e38], [0.75, 0.25]),
+        ([1e-45, 0.0], [1.0, 0.0]),
+    ] {
         let inf = Influences::new(2, vec![0, 1], w.to_vec(), 2).unwrap();
         let got = inf.weights();
-        assert!(got.iter().zip(&expected).all(|(g, e)| (g - e).abs() <= 1e-6), "{w:?} -> {got:?}");
+        assert!(
+            got.iter()
+                .zip(&expected)
+                .all(|(g, e)| (g - e).abs() <= 1e-6),
+            "{w:?} -> {got:?}"
+        );
     }
 }

@@ -4,7 +4,9 @@
 use std::cell::RefCell;
 use std::time::Duration;
 
-use rigkit::perf::{targets, time_calls, FkWorkload, LayersWorkload, SamplingWorkload, SkinningWorkload, Timing};
+use rigkit::perf::{
+    targets, time_calls, FkWorkload, LayersWorkload, SamplingWorkload, SkinningWorkload, Timing,
+};
 use rigkit::skin::Method;
 
 use super::CmdResult;
@@ -78,7 +80,10 @@ fn core(args: Args) -> CmdResult {
     // worker and puts this thread to sleep, and its sleep and wake-up on the second vCPU make the
     // scheduler queue the helper behind the caller (docs/bench/skinning.md, session 3).
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
-    let two = rayon::ThreadPoolBuilder::new().num_threads(2).use_current_thread().build()?;
+    let two = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .use_current_thread()
+        .build()?;
     // The timed functions of each group take turns, so they share workloads through RefCells.
     let w = RefCell::new(SkinningWorkload::new(65_536, 4, 64)?);
     let n = w.borrow().vertex_count() as f64;
@@ -115,11 +120,23 @@ fn core(args: Args) -> CmdResult {
     let fk = RefCell::new(FkWorkload::new(joints)?);
     fk.borrow_mut().run()?;
     let mut scalar_out = vec![[[0.0f32; 4]; 3]; joints];
-    let t = time_calls(args.samples, sample, &mut [&mut || drop(fk.borrow_mut().run()), &mut || fk.borrow_mut().run_scalar(&mut scalar_out)]);
+    let t = time_calls(
+        args.samples,
+        sample,
+        &mut [&mut || drop(fk.borrow_mut().run()), &mut || {
+            fk.borrow_mut().run_scalar(&mut scalar_out)
+        }],
+    );
     let (fk_time, fk_scalar) = (t[0], t[1]);
     let s = RefCell::new(SamplingWorkload::new(joints, 120.0, 10.0, 1.0 / 60.0)?);
     s.borrow_mut().run()?;
-    let t = time_calls(args.samples, sample, &mut [&mut || drop(s.borrow_mut().run()), &mut || s.borrow_mut().run_scalar()]);
+    let t = time_calls(
+        args.samples,
+        sample,
+        &mut [&mut || drop(s.borrow_mut().run()), &mut || {
+            s.borrow_mut().run_scalar()
+        }],
+    );
     let (sampling, sampling_scalar) = (t[0], t[1]);
     let l = RefCell::new(LayersWorkload::new()?);
     l.borrow_mut().run_frame()?;
@@ -158,8 +175,15 @@ fn core(args: Args) -> CmdResult {
             figure: Box::new(mvps),
             ozz: None,
             larger_is_better: true,
-            target: format!("<= {}x LBS time ({:.2}x; best {:.2}x)", targets::DQS_OVER_LBS, ratio(dqs.median, lbs.median), ratio(dqs.min, lbs.min)),
-            pass: Box::new(move |d| ratio(d, if d == dqs.min { lbs.min } else { lbs.median }) <= targets::DQS_OVER_LBS),
+            target: format!(
+                "<= {}x LBS time ({:.2}x; best {:.2}x)",
+                targets::DQS_OVER_LBS,
+                ratio(dqs.median, lbs.median),
+                ratio(dqs.min, lbs.min)
+            ),
+            pass: Box::new(move |d| {
+                ratio(d, if d == dqs.min { lbs.min } else { lbs.median }) <= targets::DQS_OVER_LBS
+            }),
         },
         Row {
             name: "skin LBS, 2 threads",
@@ -169,8 +193,16 @@ fn core(args: Args) -> CmdResult {
             figure: Box::new(mvps),
             ozz: Some(targets::OZZ_SKINNING_MVPS),
             larger_is_better: true,
-            target: format!(">= {}x 1 thread ({:.2}x; best {:.2}x)", targets::TWO_THREAD_SPEEDUP, ratio(lbs.median, lbs2.median), ratio(lbs.min, lbs2.min)),
-            pass: Box::new(move |d| ratio(if d == lbs2.min { lbs.min } else { lbs.median }, d) >= targets::TWO_THREAD_SPEEDUP),
+            target: format!(
+                ">= {}x 1 thread ({:.2}x; best {:.2}x)",
+                targets::TWO_THREAD_SPEEDUP,
+                ratio(lbs.median, lbs2.median),
+                ratio(lbs.min, lbs2.min)
+            ),
+            pass: Box::new(move |d| {
+                ratio(if d == lbs2.min { lbs.min } else { lbs.median }, d)
+                    >= targets::TWO_THREAD_SPEEDUP
+            }),
         },
         Row {
             name: "FK, 67 joints",
@@ -220,13 +252,29 @@ fn core(args: Args) -> CmdResult {
 
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     let load: Vec<&str> = load.split_whitespace().take(3).collect();
-    println!("rigkit bench: {} samples of ~{} ms per figure; load average {}", args.samples, args.sample_ms, load.join(" "));
+    println!(
+        "rigkit bench: {} samples of ~{} ms per figure; load average {}",
+        args.samples,
+        args.sample_ms,
+        load.join(" ")
+    );
     println!("figures at the median sample (best sample in brackets); ratios are speed-ups, >1 = rigkit faster");
-    println!("{:<26} {:>10} {:>24} {:>10} {:>8}  {:<38} result (median/best)", "name", "median", "figure", "vs scalar", "vs ozz", "target");
+    println!(
+        "{:<26} {:>10} {:>24} {:>10} {:>8}  {:<38} result (median/best)",
+        "name", "median", "figure", "vs scalar", "vs ozz", "target"
+    );
     for r in &rows {
         let (f, best) = ((r.figure)(r.time.median), (r.figure)(r.time.min));
-        let speedup = |theirs: f64| if r.larger_is_better { f / theirs } else { theirs / f };
-        let vs_scalar = r.scalar.map_or("-".into(), |s| format!("{:.2}x", ratio(s.median, r.time.median)));
+        let speedup = |theirs: f64| {
+            if r.larger_is_better {
+                f / theirs
+            } else {
+                theirs / f
+            }
+        };
+        let vs_scalar = r.scalar.map_or("-".into(), |s| {
+            format!("{:.2}x", ratio(s.median, r.time.median))
+        });
         let vs_ozz = r.ozz.map_or("-".into(), |o| format!("{:.2}x", speedup(o)));
         let verdict = |d| if (r.pass)(d) { "pass" } else { "FAIL" };
         println!(

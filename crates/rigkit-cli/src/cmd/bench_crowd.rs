@@ -45,14 +45,31 @@ struct Case {
     sweeps: f64,
 }
 
-fn measure(scenario: &str, agents: usize, threads: usize, warm: u64, steps: u64, repeats: usize) -> rigkit::Result<Case> {
+fn measure(
+    scenario: &str,
+    agents: usize,
+    threads: usize,
+    warm: u64,
+    steps: u64,
+    repeats: usize,
+) -> rigkit::Result<Case> {
     let build = |threads| -> rigkit::Result<Scenario> {
-        let mut sc = scenarios::build(scenario, &Options { agents, model: None, seed: 0, threads })?;
+        let mut sc = scenarios::build(
+            scenario,
+            &Options {
+                agents,
+                model: None,
+                seed: 0,
+                threads,
+            },
+        )?;
         sc.sim.run(warm, |_| ControlFlow::Continue(()))?;
         Ok(sc)
     };
     let (mut one, mut many) = (build(1)?, build(threads)?);
-    let mut apart = (0..threads).map(|_| build(1)).collect::<rigkit::Result<Vec<_>>>()?;
+    let mut apart = (0..threads)
+        .map(|_| build(1))
+        .collect::<rigkit::Result<Vec<_>>>()?;
     let work = agents as f64 * steps as f64;
     let mut sweeps = 0;
     let (mut rates, mut cpu, mut rates_many, mut ratios) = (vec![], vec![], vec![], vec![]);
@@ -117,7 +134,11 @@ fn rvo2_rate(harness: &Path, case: &str, agents: usize) -> Result<f64, String> {
     let text = String::from_utf8_lossy(&out.stdout);
     if !out.status.success() {
         let err = String::from_utf8_lossy(&out.stderr);
-        return Err(format!("RVO2 harness {shown} {case} {agents}: {} {}", out.status, err.trim()));
+        return Err(format!(
+            "RVO2 harness {shown} {case} {agents}: {} {}",
+            out.status,
+            err.trim()
+        ));
     }
     let words: Vec<&str> = text.split_whitespace().collect();
     words
@@ -125,7 +146,12 @@ fn rvo2_rate(harness: &Path, case: &str, agents: usize) -> Result<f64, String> {
         .position(|w| *w == "agent-steps/s")
         .and_then(|k| words.get(k.checked_sub(1)?)?.parse::<f64>().ok())
         .filter(|r| r.is_finite() && *r > 0.0)
-        .ok_or_else(|| format!("RVO2 harness {shown} {case} {agents}: no rate in its output {:?}", text.trim()))
+        .ok_or_else(|| {
+            format!(
+                "RVO2 harness {shown} {case} {agents}: no rate in its output {:?}",
+                text.trim()
+            )
+        })
 }
 
 /// Prints the table for the given agent counts (default 10,000 and 100,000).
@@ -137,14 +163,22 @@ pub fn run(agents: &[usize], threads: usize, rvo2: Option<&Path>) -> CmdResult {
     };
     let threads = threads.max(2);
     if let Some(h) = rvo2.filter(|h| !h.is_file()) {
-        return Err(format!("RVO2 harness {}: no such file (sh reference/rvo2/build.sh builds it)", h.display()).into());
+        return Err(format!(
+            "RVO2 harness {}: no such file (sh reference/rvo2/build.sh builds it)",
+            h.display()
+        )
+        .into());
     }
-    println!("ORCA, RVO2 circle parameters; agent-steps/s (median of 7), grid + neighbours included");
+    println!(
+        "ORCA, RVO2 circle parameters; agent-steps/s (median of 7), grid + neighbours included"
+    );
     println!("1 and {threads} threads timed in turns; speed-up = median of the turns' ratios");
     println!(
         "ceiling: {threads} independent 1-thread runs at once ÷ 1 alone, in the same turns (what the machine gives; a shared host gives less than {threads})"
     );
-    println!("1 thread: wall clock and the thread's CPU time (robust when other jobs share the cores)");
+    println!(
+        "1 thread: wall clock and the thread's CPU time (robust when other jobs share the cores)"
+    );
     match rvo2 {
         Some(h) => println!("RVO2: its harness {} run after each case (thread CPU time)", h.display()),
         None => println!(
@@ -170,12 +204,19 @@ pub fn run(agents: &[usize], threads: usize, rvo2: Option<&Path>) -> CmdResult {
         // Sparse phase: the agents are still on the ring.
         let steps = (2_000_000 / n as u64).clamp(2, 200);
         let case = measure("circle", n, threads, 2, steps, 7)?;
-        row(&format!("circle sparse {n}"), &case, anchor("circle", n, RVO2_SPARSE)?);
+        row(
+            &format!("circle sparse {n}"),
+            &case,
+            anchor("circle", n, RVO2_SPARSE)?,
+        );
     }
     let n = 10_000;
     let jam = measure("jam", n, threads, 40, 20, 7)?;
     row(&format!("dense jam {n}"), &jam, anchor("jam", n, RVO2_JAM)?);
-    println!("dense jam: {:.1} contact sweeps per step on average", jam.sweeps);
+    println!(
+        "dense jam: {:.1} contact sweeps per step on average",
+        jam.sweeps
+    );
     Ok(())
 }
 

@@ -112,7 +112,11 @@ pub fn run(args: Args) -> CmdResult {
         if s % 64 == 0 {
             bar.set_position(s);
         }
-        if done || written.is_err() { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
+        if done || written.is_err() {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
     })?;
     written.map_err(io)?;
     bar.finish_and_clear();

@@ -22,20 +22,33 @@ pub struct Args {
 }
 
 /// Skinned positions and normals of the character in a local pose.
-fn skin(c: &Character, pose: &[Transform], method: Method) -> rigkit::Result<(Vec<Vec3>, Vec<Vec3>, Vec<Affine3A>)> {
+fn skin(
+    c: &Character,
+    pose: &[Transform],
+    method: Method,
+) -> rigkit::Result<(Vec<Vec3>, Vec<Vec3>, Vec<Affine3A>)> {
     let mut model = vec![Affine3A::IDENTITY; c.skeleton.len()];
     local_to_model(&c.skeleton, pose, &mut model)?;
     let mut pal = vec![Affine3A::IDENTITY; c.skin.len()];
     palette(&c.skin, &model, &mut pal)?;
     let n = c.mesh.vertex_count();
     let (mut p, mut nrm) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]);
-    deform(method, &pal, &c.mesh.influences, &c.mesh.positions, &c.mesh.normals, &mut p, &mut nrm)?;
+    deform(
+        method,
+        &pal,
+        &c.mesh.influences,
+        &c.mesh.positions,
+        &c.mesh.normals,
+        &mut p,
+        &mut nrm,
+    )?;
     Ok((p, nrm, model))
 }
 
 /// Mean distance of the elbow ring's vertices from the forearm axis, relative to the rest pose.
 fn elbow_ring_ratio(c: &Character, posed: &[Vec3], model: &[Affine3A]) -> f32 {
-    let (Some(fore), Some(upper)) = (c.skeleton.find("forearm.l"), c.skeleton.find("upper_arm.l")) else {
+    let (Some(fore), Some(upper)) = (c.skeleton.find("forearm.l"), c.skeleton.find("upper_arm.l"))
+    else {
         return f32::NAN;
     };
     let rest = rigkit::pose::rest_model_pose(&c.skeleton);
@@ -67,8 +80,16 @@ pub fn run(args: Args) -> CmdResult {
         c.mesh.indices.len() / 3,
         c.mesh.influences.width()
     );
-    println!("walk: {:.2} s loop, {} channels", walk.duration(), walk.track_count());
-    let colors = weight_colors(c.mesh.influences.joints(), c.mesh.influences.weights(), c.mesh.influences.width());
+    println!(
+        "walk: {:.2} s loop, {} channels",
+        walk.duration(),
+        walk.track_count()
+    );
+    let colors = weight_colors(
+        c.mesh.influences.joints(),
+        c.mesh.influences.weights(),
+        c.mesh.influences.width(),
+    );
     let mut written = Vec::new();
 
     // The walk: six frames across one cycle, LBS, side by side.
@@ -102,13 +123,24 @@ pub fn run(args: Args) -> CmdResult {
     let (w, h) = (1000, 520);
     let mut canvas = Canvas::new(w, h, [245, 245, 240]);
     canvas.fill_rect(w / 2 - 1, 0, 2, h, [60, 60, 60]);
-    for (i, (method, label)) in [(Method::Linear, "lbs"), (Method::DualQuat, "dqs")].into_iter().enumerate() {
+    for (i, (method, label)) in [(Method::Linear, "lbs"), (Method::DualQuat, "dqs")]
+        .into_iter()
+        .enumerate()
+    {
         let (p, n, model) = skin(&c, &twisted, method)?;
         let ratio = elbow_ring_ratio(&c, &p, &model);
-        println!("twisted forearm (180°), {label}: elbow ring keeps {:.1}% of its radius", 100.0 * ratio);
+        println!(
+            "twisted forearm (180°), {label}: elbow ring keeps {:.1}% of its radius",
+            100.0 * ratio
+        );
         let lo = Vec3::new(0.28, 1.30, -0.15);
         let hi = Vec3::new(0.95, 1.60, 0.15);
-        let view = View::fit(Quat::from_rotation_x(0.35), lo, hi, ((i * w / 2) as f32, 0.0, (w / 2) as f32, h as f32));
+        let view = View::fit(
+            Quat::from_rotation_x(0.35),
+            lo,
+            hi,
+            ((i * w / 2) as f32, 0.0, (w / 2) as f32, h as f32),
+        );
         canvas.draw_mesh(&view, &p, &n, &colors, &c.mesh.indices);
         let path = args.out.join(format!("twisted_arm_{label}.obj"));
         rigkit::io::obj::write(&path, &[("humanoid_twisted_arm", &p, &n, &c.mesh.indices)])?;

@@ -34,17 +34,30 @@ pub fn run(args: Args) -> CmdResult {
     let file = args.file.display();
     let clip = match (&args.clip, args.time.is_some() || args.frame.is_some()) {
         (Some(c), _) => Some(asset.clip(c)?),
-        (None, true) => Some(asset.clips.first().ok_or_else(|| format!("{file}: has no clip to sample"))?),
+        (None, true) => Some(
+            asset
+                .clips
+                .first()
+                .ok_or_else(|| format!("{file}: has no clip to sample"))?,
+        ),
         (None, false) => None,
     };
     let mut pose = skeleton.rest_pose().to_vec();
     if let Some(clip) = clip {
         let time = match (args.frame, &asset.bvh) {
-            (Some(f), Some(layout)) if f < layout.frame_count => clip.start() + layout.time_of_frame(f),
-            (Some(f), Some(layout)) => {
-                return Err(format!("{file}: frame {f}: the file has {} frames", layout.frame_count).into())
+            (Some(f), Some(layout)) if f < layout.frame_count => {
+                clip.start() + layout.time_of_frame(f)
             }
-            (Some(_), None) => return Err(format!("{file}: --frame needs a BVH file (use --time)").into()),
+            (Some(f), Some(layout)) => {
+                return Err(format!(
+                    "{file}: frame {f}: the file has {} frames",
+                    layout.frame_count
+                )
+                .into())
+            }
+            (Some(_), None) => {
+                return Err(format!("{file}: --frame needs a BVH file (use --time)").into())
+            }
             (None, _) => args.time.unwrap_or(clip.start()),
         };
         if !time.is_finite() {
@@ -60,7 +73,13 @@ pub fn run(args: Args) -> CmdResult {
     for (i, (name, m)) in skeleton.names().iter().zip(&model).enumerate() {
         let p = m.translation;
         let sep = if i == 0 { "\n" } else { ",\n" };
-        json += &format!("{sep}  {}: [{}, {}, {}]", serde_json::to_string(name)?, p.x, p.y, p.z);
+        json += &format!(
+            "{sep}  {}: [{}, {}, {}]",
+            serde_json::to_string(name)?,
+            p.x,
+            p.y,
+            p.z
+        );
     }
     json += "\n}}\n";
     if args.out.as_os_str() == "-" {

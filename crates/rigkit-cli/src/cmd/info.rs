@@ -16,12 +16,21 @@ pub fn run(args: Args) -> CmdResult {
     println!("file: {}", args.file.display());
     println!("nodes/joints: {}", s.len());
     if let Some(bvh) = &asset.bvh {
-        println!("bvh: {} frames, frame time {} s ({:.3} fps)", bvh.frame_count, bvh.frame_time, 1.0 / bvh.frame_time);
+        println!(
+            "bvh: {} frames, frame time {} s ({:.3} fps)",
+            bvh.frame_count,
+            bvh.frame_time,
+            1.0 / bvh.frame_time
+        );
     }
     println!("skins: {}", asset.skins.len());
     for (i, skin) in asset.skins.iter().enumerate() {
         let root = skin.joints.first().map_or("-", |&j| s.name(j as usize));
-        println!("  [{i}] '{}': {} joints, first '{root}'", skin.name, skin.len());
+        println!(
+            "  [{i}] '{}': {} joints, first '{root}'",
+            skin.name,
+            skin.len()
+        );
     }
     println!("meshes: {}", asset.meshes.len());
     for m in &asset.meshes {

@@ -1,10 +1,10 @@
 //! One module per subcommand.
 
-pub mod convert;
 pub mod bench;
 pub mod bench_crowd;
 pub mod bench_ik;
 pub mod blend;
+pub mod convert;
 pub mod crowd;
 pub mod curves;
 pub mod demo;
@@ -20,7 +20,12 @@ pub mod view;
 pub type CmdResult = Result<(), Box<dyn std::error::Error>>;
 
 /// Loads a model file with the options shared by the subcommands.
-pub fn load(path: &std::path::Path, bvh_scale: Option<f32>) -> Result<rigkit::io::Asset, rigkit::Error> {
-    let options = rigkit::io::LoadOptions { bvh_scale: bvh_scale.unwrap_or(1.0) };
+pub fn load(
+    path: &std::path::Path,
+    bvh_scale: Option<f32>,
+) -> Result<rigkit::io::Asset, rigkit::Error> {
+    let options = rigkit::io::LoadOptions {
+        bvh_scale: bvh_scale.unwrap_or(1.0),
+    };
     rigkit::io::load(path, &options)
 }

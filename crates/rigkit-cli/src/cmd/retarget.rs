@@ -76,7 +76,11 @@ pub fn run(args: Args) -> CmdResult {
         Root::RotationOnly => RootMotion::RotationOnly,
     };
     let started = std::time::Instant::now();
-    let options = Options { root, scale: args.scale, foot_ik: !args.no_foot_ik };
+    let options = Options {
+        root,
+        scale: args.scale,
+        foot_ik: !args.no_foot_ik,
+    };
     let (out, result) = retarget_onto(&motion, clip, &character, &map, &options)?;
     let elapsed = started.elapsed();
     let frames = result.clip.rotations().first().map_or(0, |t| t.times.len());

@@ -4,8 +4,8 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use rigkit::io::obj::ObjMesh;
 use rigkit::anim::SamplingCache;
+use rigkit::io::obj::ObjMesh;
 use rigkit::io::{Asset, SkinnedOutput};
 use rigkit::skin::Method;
 use rigkit::Error;
@@ -42,11 +42,21 @@ pub fn run(args: Args) -> CmdResult {
         }
         None => (None, None),
     };
-    let ext = args.out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let ext = args
+        .out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
     let json = match ext.as_deref() {
         Some("json") => true,
         Some("obj") => false,
-        _ => return Err(Error::invalid(format!("--out {}", args.out.display()), "expected a .json or .obj file name").into()),
+        _ => {
+            return Err(Error::invalid(
+                format!("--out {}", args.out.display()),
+                "expected a .json or .obj file name",
+            )
+            .into())
+        }
     };
     let skinned = asset.skin_meshes(&pose, args.method)?;
     let file = std::fs::File::create(&args.out).map_err(|e| Error::io(&args.out, e))?;
@@ -91,10 +101,24 @@ fn write_json(
         .iter()
         .map(|s| {
             let m = &asset.meshes[s.mesh];
-            JsonMesh { node: &m.name, mesh: m.mesh, primitive: m.primitive, positions: xyz(&s.positions), normals: xyz(&s.normals) }
+            JsonMesh {
+                node: &m.name,
+                mesh: m.mesh,
+                primitive: m.primitive,
+                positions: xyz(&s.positions),
+                normals: xyz(&s.normals),
+            }
         })
         .collect();
-    serde_json::to_writer(&mut *w, &JsonDoc { clip, time, method: method.name(), meshes })?;
+    serde_json::to_writer(
+        &mut *w,
+        &JsonDoc {
+            clip,
+            time,
+            method: method.name(),
+            meshes,
+        },
+    )?;
     writeln!(w)?;
     Ok(())
 }
@@ -106,13 +130,25 @@ fn write_obj(w: &mut impl Write, asset: &Asset, skinned: &[SkinnedOutput]) -> Cm
         .iter()
         .map(|s| {
             let m = &asset.meshes[s.mesh];
-            format!("{}_mesh{}_primitive{}", m.name.replace(char::is_whitespace, "_"), m.mesh, m.primitive)
+            format!(
+                "{}_mesh{}_primitive{}",
+                m.name.replace(char::is_whitespace, "_"),
+                m.mesh,
+                m.primitive
+            )
         })
         .collect();
     let meshes: Vec<ObjMesh> = skinned
         .iter()
         .zip(&names)
-        .map(|(s, name)| (name.as_str(), s.positions.as_slice(), s.normals.as_slice(), asset.meshes[s.mesh].indices.as_slice()))
+        .map(|(s, name)| {
+            (
+                name.as_str(),
+                s.positions.as_slice(),
+                s.normals.as_slice(),
+                asset.meshes[s.mesh].indices.as_slice(),
+            )
+        })
         .collect();
     rigkit::io::obj::write_to(w, &meshes)?;
     Ok(())

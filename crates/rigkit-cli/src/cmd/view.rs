@@ -31,7 +31,8 @@ pub struct Args {
     host: String,
 }
 
-const FALLBACK: &str = "<!doctype html><title>rigkit viewer</title><h1>The viewer is not built</h1>\
+const FALLBACK: &str =
+    "<!doctype html><title>rigkit viewer</title><h1>The viewer is not built</h1>\
 <p>This rigkit binary was built without <code>viewer/dist</code>. Run <code>make viewer</code> \
 (needs npm and wasm-bindgen-cli), then rebuild rigkit.</p>";
 
@@ -50,9 +51,16 @@ pub fn run(args: Args) -> CmdResult {
         Some(path) => {
             let meta = std::fs::metadata(path).map_err(|e| rigkit::Error::io(path, e))?;
             if !meta.is_file() {
-                return Err(rigkit::Error::invalid(path.display().to_string(), "is not a regular file").into());
+                return Err(rigkit::Error::invalid(
+                    path.display().to_string(),
+                    "is not a regular file",
+                )
+                .into());
             }
-            let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+            let name = path
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
             let dir = match path.parent() {
                 Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
                 _ => PathBuf::from("."),
@@ -66,15 +74,25 @@ pub fn run(args: Args) -> CmdResult {
         }
         None => None,
     };
-    let server = Server::http((args.host.as_str(), args.port))
-        .map_err(|e| rigkit::Error::invalid(format!("address {}:{}", args.host, args.port), e.to_string()))?;
-    let addr = server.server_addr().to_ip().ok_or("the server has no IP address")?;
+    let server = Server::http((args.host.as_str(), args.port)).map_err(|e| {
+        rigkit::Error::invalid(
+            format!("address {}:{}", args.host, args.port),
+            e.to_string(),
+        )
+    })?;
+    let addr = server
+        .server_addr()
+        .to_ip()
+        .ok_or("the server has no IP address")?;
     let query = model
         .as_ref()
         .map(|m| format!("?file={}", &m.url[1..]))
         .unwrap_or_default();
     let mut out = std::io::stdout();
-    writeln!(out, "rigkit view: serving http://{addr}/{query} (Ctrl-C stops)")?;
+    writeln!(
+        out,
+        "rigkit view: serving http://{addr}/{query} (Ctrl-C stops)"
+    )?;
     out.flush()?;
     for request in server.incoming_requests() {
         let _ = answer(request, model.as_ref());
@@ -86,7 +104,12 @@ fn answer(request: Request, model: Option<&Model>) -> std::io::Result<()> {
     if !matches!(request.method(), Method::Get | Method::Head) {
         return request.respond(Response::from_string("method not allowed").with_status_code(405));
     }
-    let path = request.url().split(['?', '#']).next().unwrap_or("").to_string();
+    let path = request
+        .url()
+        .split(['?', '#'])
+        .next()
+        .unwrap_or("")
+        .to_string();
     match lookup(&path, model) {
         Some((bytes, kind)) => {
             let mut response = Response::from_data(bytes);
@@ -110,16 +133,25 @@ fn answer(request: Request, model: Option<&Model>) -> std::io::Result<()> {
 fn lookup(path: &str, model: Option<&Model>) -> Option<(Vec<u8>, &'static str)> {
     if let Some(m) = model {
         if path == m.url {
-            return std::fs::read(&m.file).ok().map(|b| (b, media_type(&m.file)));
+            return std::fs::read(&m.file)
+                .ok()
+                .map(|b| (b, media_type(&m.file)));
         }
-        if let Some(uri) = path.strip_prefix("/model/").and_then(rigkit::io::gltf::percent_decode) {
+        if let Some(uri) = path
+            .strip_prefix("/model/")
+            .and_then(rigkit::io::gltf::percent_decode)
+        {
             if m.references.contains(&uri) {
                 let file = inside(&m.dir, &uri)?;
                 return std::fs::read(&file).ok().map(|b| (b, media_type(&file)));
             }
         }
     }
-    let key = if path == "/" { "index.html" } else { path.strip_prefix('/')? };
+    let key = if path == "/" {
+        "index.html"
+    } else {
+        path.strip_prefix('/')?
+    };
     if embedded::FILES.is_empty() && key == "index.html" {
         return Some((FALLBACK.as_bytes().to_vec(), "text/html; charset=utf-8"));
     }
@@ -132,7 +164,9 @@ fn lookup(path: &str, model: Option<&Model>) -> Option<(Vec<u8>, &'static str)> 
 /// with a scheme, absolute ones and ones that climb out of the directory are left out. Anything
 /// but a readable `.gltf` names none: the viewer then shows rigkit's error.
 fn references(gltf: &Path) -> Vec<String> {
-    let is_gltf = gltf.extension().is_some_and(|e| e.eq_ignore_ascii_case("gltf"));
+    let is_gltf = gltf
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("gltf"));
     let doc = is_gltf
         .then(|| std::fs::read(gltf).ok())
         .flatten()
@@ -143,7 +177,10 @@ fn references(gltf: &Path) -> Vec<String> {
         .filter_map(|list| doc.get(list)?.as_array())
         .flatten()
         .filter_map(|item| item.get("uri")?.as_str())
-        .filter(|uri| !uri.get(..5).is_some_and(|s| s.eq_ignore_ascii_case("data:")))
+        .filter(|uri| {
+            !uri.get(..5)
+                .is_some_and(|s| s.eq_ignore_ascii_case("data:"))
+        })
         .filter_map(|uri| relative(&rigkit::io::gltf::percent_decode(uri)?))
         .collect();
     out.sort();
@@ -179,7 +216,10 @@ fn inside(dir: &Path, uri: &str) -> Option<PathBuf> {
 }
 
 fn media_type(path: &Path) -> &'static str {
-    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
     match ext.as_deref() {
         Some("html") => "text/html; charset=utf-8",
         Some("js" | "mjs") => "text/javascript; charset=utf-8",

@@ -37,7 +37,10 @@ pub struct SamplingCache {
 impl SamplingCache {
     pub fn new(clip: &Clip) -> Self {
         let n = clip.packed.timeline_count();
-        SamplingCache { cursors: vec![0; n], spans: vec![Span::default(); n] }
+        SamplingCache {
+            cursors: vec![0; n],
+            spans: vec![Span::default(); n],
+        }
     }
 }
 
@@ -52,22 +55,57 @@ impl Clip {
         scales: Vec<Track<Vec3>>,
     ) -> Result<Clip> {
         let name = name.into();
-        let joints = translations.iter().map(|t| t.joint).chain(rotations.iter().map(|t| t.joint));
-        if let Some(j) = joints.chain(scales.iter().map(|t| t.joint)).find(|&j| j as usize >= joint_count) {
+        let joints = translations
+            .iter()
+            .map(|t| t.joint)
+            .chain(rotations.iter().map(|t| t.joint));
+        if let Some(j) = joints
+            .chain(scales.iter().map(|t| t.joint))
+            .find(|&j| j as usize >= joint_count)
+        {
             return Err(Error::invalid(
                 format!("clip '{name}'"),
                 format!("a track targets joint {j}, but the skeleton has {joint_count} joints"),
             ));
         }
-        let starts = translations.iter().map(Track::start).chain(rotations.iter().map(Track::start));
-        let ends = translations.iter().map(Track::end).chain(rotations.iter().map(Track::end));
-        let start = starts.chain(scales.iter().map(Track::start)).fold(f32::INFINITY, f32::min);
-        let end = ends.chain(scales.iter().map(Track::end)).fold(f32::NEG_INFINITY, f32::max);
-        let (start, end) = if start.is_finite() { (start, end) } else { (0.0, 0.0) };
-        let span = translations.iter().map(|t| t.joint).chain(rotations.iter().map(|t| t.joint));
-        let joint_span = span.chain(scales.iter().map(|t| t.joint)).max().map_or(0, |j| j as usize + 1);
+        let starts = translations
+            .iter()
+            .map(Track::start)
+            .chain(rotations.iter().map(Track::start));
+        let ends = translations
+            .iter()
+            .map(Track::end)
+            .chain(rotations.iter().map(Track::end));
+        let start = starts
+            .chain(scales.iter().map(Track::start))
+            .fold(f32::INFINITY, f32::min);
+        let end = ends
+            .chain(scales.iter().map(Track::end))
+            .fold(f32::NEG_INFINITY, f32::max);
+        let (start, end) = if start.is_finite() {
+            (start, end)
+        } else {
+            (0.0, 0.0)
+        };
+        let span = translations
+            .iter()
+            .map(|t| t.joint)
+            .chain(rotations.iter().map(|t| t.joint));
+        let joint_span = span
+            .chain(scales.iter().map(|t| t.joint))
+            .max()
+            .map_or(0, |j| j as usize + 1);
         let packed = Packed::new(&translations, &rotations, &scales);
-        Ok(Clip { name, translations, rotations, scales, start, end, joint_span, packed })
+        Ok(Clip {
+            name,
+            translations,
+            rotations,
+            scales,
+            start,
+            end,
+            joint_span,
+            packed,
+        })
     }
 
     /// Time of the first key (glTF clips need not start at 0).
@@ -113,12 +151,18 @@ impl Clip {
     /// the animated components of `out`; others keep their value. Each track's value is what
     /// [`Track::sample`] gives, to float precision (rotations are slerped; see [`crate::anim::slerp`]).
     /// Any time order works; forward playback with one cache per clip is the fast case.
-    pub fn sample(&self, time: f32, cache: &mut SamplingCache, out: &mut [Transform]) -> Result<()> {
+    pub fn sample(
+        &self,
+        time: f32,
+        cache: &mut SamplingCache,
+        out: &mut [Transform],
+    ) -> Result<()> {
         if cache.cursors.len() != self.packed.timeline_count() {
             *cache = SamplingCache::new(self);
         }
         self.check_joint_count(out.len())?;
-        self.packed.sample(time, &mut cache.cursors, &mut cache.spans, out);
+        self.packed
+            .sample(time, &mut cache.cursors, &mut cache.spans, out);
         Ok(())
     }
 
@@ -134,7 +178,11 @@ impl Clip {
         if self.joint_span > joint_count {
             return Err(Error::invalid(
                 "pose",
-                format!("has {joint_count} joints, clip '{}' animates joint {}", self.name, self.joint_span - 1),
+                format!(
+                    "has {joint_count} joints, clip '{}' animates joint {}",
+                    self.name,
+                    self.joint_span - 1
+                ),
             ));
         }
         Ok(())

@@ -28,6 +28,9 @@ pub use easing::Easing;
 pub use mask::JointMask;
 pub use reduce::{key_count, reduce, Fit, Reduction};
 pub use root_motion::{Planar, RootMotion};
-pub use state_machine::{Condition, Contribution, Motion, StateDef, StateMachine, StateMachineDef, SyncMode, TransitionDef};
+pub use state_machine::{
+    Condition, Contribution, Motion, StateDef, StateMachine, StateMachineDef, SyncMode,
+    TransitionDef,
+};
 pub use sync::{touch_downs, PhaseMap};
 pub use track::{slerp, Interpolation, Keyable, Track};

@@ -150,12 +150,21 @@ impl Lanes for Quat {
 impl Packed {
     /// Groups the tracks; when several tracks animate the same component of one joint, the
     /// last one wins, as when they are applied in order.
-    pub(crate) fn new(translations: &[Track<Vec3>], rotations: &[Track<Quat>], scales: &[Track<Vec3>]) -> Packed {
+    pub(crate) fn new(
+        translations: &[Track<Vec3>],
+        rotations: &[Track<Quat>],
+        scales: &[Track<Vec3>],
+    ) -> Packed {
         let mut packed = Packed::default();
         let mut timelines: HashMap<Vec<u32>, usize> = HashMap::new();
         let mut groups: HashMap<(Kind, usize, u8), usize> = HashMap::new();
         let mut members: Vec<Vec<usize>> = Vec::new();
-        let mut add = |kind: Kind, i: usize, joint: u32, interpolation: Interpolation, times: &[f32], all: &[u32]| {
+        let mut add = |kind: Kind,
+                       i: usize,
+                       joint: u32,
+                       interpolation: Interpolation,
+                       times: &[f32],
+                       all: &[u32]| {
             if all[i + 1..].contains(&joint) {
                 return;
             }
@@ -164,18 +173,20 @@ impl Packed {
                 packed.timelines.push(Timeline::new(times.to_vec()));
                 packed.timelines.len() - 1
             });
-            let g = *groups.entry((kind, timeline, interpolation as u8)).or_insert_with(|| {
-                packed.groups.push(Group {
-                    kind,
-                    interpolation,
-                    timeline,
-                    joints: Vec::new(),
-                    row: 0,
-                    data: Vec::new(),
+            let g = *groups
+                .entry((kind, timeline, interpolation as u8))
+                .or_insert_with(|| {
+                    packed.groups.push(Group {
+                        kind,
+                        interpolation,
+                        timeline,
+                        joints: Vec::new(),
+                        row: 0,
+                        data: Vec::new(),
+                    });
+                    members.push(Vec::new());
+                    packed.groups.len() - 1
                 });
-                members.push(Vec::new());
-                packed.groups.len() - 1
-            });
             packed.groups[g].joints.push(joint);
             members[g].push(i);
         };
@@ -183,7 +194,14 @@ impl Packed {
         let (jt, js) = (joints(translations), joints(scales));
         let jr: Vec<u32> = rotations.iter().map(|t| t.joint).collect();
         for (i, t) in translations.iter().enumerate() {
-            add(Kind::Translation, i, t.joint, t.interpolation, &t.times, &jt);
+            add(
+                Kind::Translation,
+                i,
+                t.joint,
+                t.interpolation,
+                &t.times,
+                &jt,
+            );
         }
         for (i, t) in rotations.iter().enumerate() {
             add(Kind::Rotation, i, t.joint, t.interpolation, &t.times, &jr);
@@ -194,8 +212,16 @@ impl Packed {
         for (g, m) in packed.groups.iter_mut().zip(&members) {
             let keys = packed.timelines[g.timeline].times.len();
             match g.kind {
-                Kind::Translation => fill(g, keys, &m.iter().map(|&i| &translations[i]).collect::<Vec<_>>()),
-                Kind::Rotation => fill(g, keys, &m.iter().map(|&i| &rotations[i]).collect::<Vec<_>>()),
+                Kind::Translation => fill(
+                    g,
+                    keys,
+                    &m.iter().map(|&i| &translations[i]).collect::<Vec<_>>(),
+                ),
+                Kind::Rotation => fill(
+                    g,
+                    keys,
+                    &m.iter().map(|&i| &rotations[i]).collect::<Vec<_>>(),
+                ),
                 Kind::Scale => fill(g, keys, &m.iter().map(|&i| &scales[i]).collect::<Vec<_>>()),
             }
         }
@@ -208,8 +234,19 @@ impl Packed {
 
     /// Writes every group's value at `time` into `out` (long enough for every joint: the caller
     /// checks). `cursors` and `spans` hold one entry per timeline.
-    pub(crate) fn sample(&self, time: f32, cursors: &mut [u32], spans: &mut [Span], out: &mut [Transform]) {
-        for ((tl, c), s) in self.timelines.iter().zip(cursors.iter_mut()).zip(spans.iter_mut()) {
+    pub(crate) fn sample(
+        &self,
+        time: f32,
+        cursors: &mut [u32],
+        spans: &mut [Span],
+        out: &mut [Transform],
+    ) {
+        for ((tl, c), s) in self
+            .timelines
+            .iter()
+            .zip(cursors.iter_mut())
+            .zip(spans.iter_mut())
+        {
             *s = tl.locate(time, c);
         }
         for g in &self.groups {
@@ -251,12 +288,18 @@ fn fill<T: Lanes>(g: &mut Group, keys: usize, tracks: &[&Track<T>]) {
 /// Per block of four tracks, the lanes of each component: values at keys `k0` and `k1`, and
 /// for cubic splines the out-tangent of `k0` and the in-tangent of `k1` (zero otherwise).
 #[inline(always)]
-fn blocks<'a, const C: usize>(g: &'a Group, span: Span) -> impl Iterator<Item = ([[Vec4; 4]; C], &'a [u32])> + 'a {
+fn blocks<'a, const C: usize>(
+    g: &'a Group,
+    span: Span,
+) -> impl Iterator<Item = ([[Vec4; 4]; C], &'a [u32])> + 'a {
     let row = |k: u32| &g.data[k as usize * g.row..(k as usize + 1) * g.row];
     let (r0, r1) = (row(span.k0), row(span.k1));
     let cubic = g.interpolation == Interpolation::CubicSpline;
     let slot = if cubic { g.blocks() * C } else { 0 };
-    let (v0, v1) = (&r0[slot..slot + g.blocks() * C], &r1[slot..slot + g.blocks() * C]);
+    let (v0, v1) = (
+        &r0[slot..slot + g.blocks() * C],
+        &r1[slot..slot + g.blocks() * C],
+    );
     let out0 = if cubic { &r0[2 * slot..] } else { v0 };
     let in1 = if cubic { &r1[..slot] } else { v1 };
     v0.chunks_exact(C)
@@ -285,7 +328,12 @@ fn interpolate(g: &Group, span: Span, h: [f32; 4], [p0, m0, p1, m1]: [Vec4; 4]) 
     }
 }
 
-fn sample_vectors(g: &Group, span: Span, out: &mut [Transform], set: impl Fn(&mut Transform, Vec3)) {
+fn sample_vectors(
+    g: &Group,
+    span: Span,
+    out: &mut [Transform],
+    set: impl Fn(&mut Transform, Vec3),
+) {
     let h = hermite(span.u, span.dt);
     for (k, joints) in blocks::<3>(g, span) {
         let [x, y, z] = k.map(|k| interpolate(g, span, h, k));
@@ -305,7 +353,8 @@ fn sample_rotations(g: &Group, span: Span, out: &mut [Transform]) {
             Interpolation::Step => k.map(|k| k[0]),
             Interpolation::Linear => {
                 // Slerp on the shortest arc: flip the second key where the dot is negative.
-                let d = k[0][0] * k[0][2] + k[1][0] * k[1][2] + k[2][0] * k[2][2] + k[3][0] * k[3][2];
+                let d =
+                    k[0][0] * k[0][2] + k[1][0] * k[1][2] + k[2][0] * k[2][2] + k[3][0] * k[3][2];
                 let ad = d.abs();
                 let beyond = ad.cmplt(Vec4::splat(SERIES_MIN_DOT));
                 if beyond.any() {
@@ -321,7 +370,9 @@ fn sample_rotations(g: &Group, span: Span, out: &mut [Transform]) {
         for (lane, &j) in joints.iter().enumerate() {
             out[j as usize].rotation = if wide[lane] != 0.0 {
                 // Keys more than 120° apart: beyond the series, take the exact formula.
-                let key = |s: usize| Quat::from_xyzw(k[0][s][lane], k[1][s][lane], k[2][s][lane], k[3][s][lane]);
+                let key = |s: usize| {
+                    Quat::from_xyzw(k[0][s][lane], k[1][s][lane], k[2][s][lane], k[3][s][lane])
+                };
                 slerp(key(0), key(2), span.u)
             } else {
                 Quat::from_vec4(m.col(lane))

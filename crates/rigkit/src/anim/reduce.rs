@@ -367,9 +367,13 @@ impl<'a, T: Value> Curve<'a, T> {
         let u = (time - ta) / dt;
         match self.fit {
             Fit::Linear => T::lerp_key(self.values[a], self.values[b], u),
-            Fit::Hermite => {
-                T::hermite(self.values[a], tangents.0, self.values[b], tangents.1, hermite(u, dt))
-            }
+            Fit::Hermite => T::hermite(
+                self.values[a],
+                tangents.0,
+                self.values[b],
+                tangents.1,
+                hermite(u, dt),
+            ),
         }
     }
 

@@ -63,7 +63,9 @@ impl Keyable for Quat {
     }
     #[inline]
     fn hermite(p0: Self, m0: Self, p1: Self, m1: Self, h: [f32; 4]) -> Self {
-        let v = glam::Vec4::from(p0) * h[0] + glam::Vec4::from(m0) * h[1] + glam::Vec4::from(p1) * h[2]
+        let v = glam::Vec4::from(p0) * h[0]
+            + glam::Vec4::from(m0) * h[1]
+            + glam::Vec4::from(p1) * h[2]
             + glam::Vec4::from(m1) * h[3];
         Quat::from_vec4(v).normalize()
     }
@@ -106,31 +108,61 @@ pub struct Track<T> {
 
 impl<T: Keyable> Track<T> {
     /// Validates key times (finite, strictly increasing), value count and finiteness.
-    pub fn new(joint: u32, interpolation: Interpolation, times: Vec<f32>, values: Vec<T>) -> Result<Self> {
+    pub fn new(
+        joint: u32,
+        interpolation: Interpolation,
+        times: Vec<f32>,
+        values: Vec<T>,
+    ) -> Result<Self> {
         let element = || format!("{} track of joint {joint}", T::NAME);
         if times.is_empty() {
             return Err(Error::invalid(element(), "has no keys"));
         }
-        let per_key = if interpolation == Interpolation::CubicSpline { 3 } else { 1 };
+        let per_key = if interpolation == Interpolation::CubicSpline {
+            3
+        } else {
+            1
+        };
         if values.len() != times.len() * per_key {
             return Err(Error::invalid(
                 element(),
-                format!("{} values for {} keys (expected {})", values.len(), times.len(), times.len() * per_key),
+                format!(
+                    "{} values for {} keys (expected {})",
+                    values.len(),
+                    times.len(),
+                    times.len() * per_key
+                ),
             ));
         }
         if let Some(k) = times.iter().position(|t| !t.is_finite()) {
-            return Err(Error::invalid(element(), format!("key {k} has a non-finite time")));
+            return Err(Error::invalid(
+                element(),
+                format!("key {k} has a non-finite time"),
+            ));
         }
         if let Some(k) = times.windows(2).position(|w| w[1] <= w[0]) {
             return Err(Error::invalid(
                 element(),
-                format!("key times are not increasing at key {} ({} then {})", k + 1, times[k], times[k + 1]),
+                format!(
+                    "key times are not increasing at key {} ({} then {})",
+                    k + 1,
+                    times[k],
+                    times[k + 1]
+                ),
             ));
         }
         if let Some(k) = values.iter().position(|v| !v.is_finite_key()) {
-            return Err(Error::invalid(element(), format!("value {k} is not finite")));
+            return Err(Error::invalid(
+                element(),
+                format!("value {k} is not finite"),
+            ));
         }
-        Ok(Track { joint, interpolation, times, values })
+        Ok(Track {
+            joint,
+            interpolation,
+            times,
+            values,
+        })
     }
 
     pub fn start(&self) -> f32 {

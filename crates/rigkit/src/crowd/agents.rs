@@ -69,7 +69,10 @@ impl Agents {
     pub fn add(&mut self, def: &AgentDef) -> Result<u32> {
         let finite = def.position.is_finite() && def.velocity.is_finite() && def.goal.is_finite();
         if !finite {
-            return Err(Error::invalid("agent", "position, velocity and goal must be finite"));
+            return Err(Error::invalid(
+                "agent",
+                "position, velocity and goal must be finite",
+            ));
         }
         if !(def.radius > 0.0 && def.radius.is_finite()) {
             return Err(Error::invalid(
@@ -77,7 +80,11 @@ impl Agents {
                 format!("must be positive, got {}", def.radius),
             ));
         }
-        if !(def.max_speed >= 0.0 && def.max_speed.is_finite() && def.pref_speed >= 0.0 && def.pref_speed.is_finite()) {
+        if !(def.max_speed >= 0.0
+            && def.max_speed.is_finite()
+            && def.pref_speed >= 0.0
+            && def.pref_speed.is_finite())
+        {
             return Err(Error::invalid(
                 "agent.max_speed",
                 "speeds must be finite and non-negative",

@@ -67,7 +67,12 @@ fn steer(desired_dir: Vec2, speed: f32, v: Vec2, max_force: f32) -> Vec2 {
 }
 
 /// The acceleration of agent `i`.
-pub fn acceleration(n: &Neighbourhood, i: usize, params: &BoidsParams, neighbours: &mut Vec<Neighbour>) -> Vec2 {
+pub fn acceleration(
+    n: &Neighbourhood,
+    i: usize,
+    params: &BoidsParams,
+    neighbours: &mut Vec<Neighbour>,
+) -> Vec2 {
     let a = n.agents;
     let (p, v) = (a.position[i], a.velocity[i]);
     let speed = a.max_speed[i];
@@ -96,7 +101,9 @@ pub fn acceleration(n: &Neighbourhood, i: usize, params: &BoidsParams, neighbour
     let mut acc = params.preferred * (a.pref_velocity[i] - v).clamp_length_max(mf);
     if away != Vec2::ZERO {
         // Separation grows without bound as boids close in: it must win over the other rules.
-        acc += params.separation.weight * (away.normalize() * speed - v).clamp_length_max(mf) * away.length().max(1.0);
+        acc += params.separation.weight
+            * (away.normalize() * speed - v).clamp_length_max(mf)
+            * away.length().max(1.0);
     }
     if n_align > 0 {
         acc += params.alignment.weight * steer(heading, speed, v, mf);

@@ -22,8 +22,12 @@ impl Profile {
     #[inline]
     pub fn magnitude(&self, d: f32, combined_radius: f32) -> f32 {
         match *self {
-            Profile::InverseDistance { strength, power } => strength / (d - combined_radius).max(0.01).powf(power),
-            Profile::Gaussian { amplitude, sigma } => amplitude * (-(d * d) / (2.0 * sigma * sigma)).exp(),
+            Profile::InverseDistance { strength, power } => {
+                strength / (d - combined_radius).max(0.01).powf(power)
+            }
+            Profile::Gaussian { amplitude, sigma } => {
+                amplitude * (-(d * d) / (2.0 * sigma * sigma)).exp()
+            }
             Profile::LennardJones { epsilon } => {
                 let sigma = combined_radius / 2f32.powf(1.0 / 6.0);
                 let s6 = (sigma / d.max(0.3 * sigma)).powi(6);
@@ -65,7 +69,12 @@ impl Default for ForceParams {
 }
 
 /// The acceleration of agent `i`.
-pub fn acceleration(n: &Neighbourhood, i: usize, params: &ForceParams, neighbours: &mut Vec<Neighbour>) -> Vec2 {
+pub fn acceleration(
+    n: &Neighbourhood,
+    i: usize,
+    params: &ForceParams,
+    neighbours: &mut Vec<Neighbour>,
+) -> Vec2 {
     let a = n.agents;
     let p = a.position[i];
     n.neighbours(i, params.range, params.max_neighbours, neighbours);
@@ -73,7 +82,11 @@ pub fn acceleration(n: &Neighbourhood, i: usize, params: &ForceParams, neighbour
     for &(d2, j) in neighbours.iter() {
         let j = j as usize;
         let d = d2.sqrt();
-        let dir = if d > 0.0 { (p - a.position[j]) / d } else { Vec2::X };
+        let dir = if d > 0.0 {
+            (p - a.position[j]) / d
+        } else {
+            Vec2::X
+        };
         let combined = a.radius[i] + a.radius[j];
         let m: f32 = params
             .profiles

@@ -15,10 +15,16 @@ impl Fov {
     /// A cone of total opening `angle` (radians, up to 2π) and radius `range` (m).
     pub fn new(angle: f32, range: f32) -> Result<Fov> {
         if !(angle > 0.0 && angle <= std::f32::consts::TAU) {
-            return Err(Error::invalid("fov.angle", format!("must be in (0, 2π], got {angle}")));
+            return Err(Error::invalid(
+                "fov.angle",
+                format!("must be in (0, 2π], got {angle}"),
+            ));
         }
         if !(range > 0.0) {
-            return Err(Error::invalid("fov.range", format!("must be positive, got {range}")));
+            return Err(Error::invalid(
+                "fov.range",
+                format!("must be positive, got {range}"),
+            ));
         }
         Ok(Fov {
             cos_half_angle: (angle * 0.5).cos(),
@@ -66,7 +72,11 @@ mod tests {
                 let a = (k as f32 + 0.5).to_radians();
                 let q = Vec2::new(a.cos(), a.sin()) * 5.0;
                 let expected = a.sin().atan2(a.cos()).abs() <= (deg * 0.5).to_radians();
-                assert_eq!(fov.sees(Vec2::ZERO, Vec2::X, q, 25.0), expected, "{deg}° at {k}°");
+                assert_eq!(
+                    fov.sees(Vec2::ZERO, Vec2::X, q, 25.0),
+                    expected,
+                    "{deg}° at {k}°"
+                );
             }
             assert!(!fov.sees(Vec2::ZERO, Vec2::X, Vec2::new(11.0, 0.0), 121.0));
         }

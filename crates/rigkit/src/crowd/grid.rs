@@ -477,7 +477,10 @@ impl Grid {
             )
         };
         let (dx, dy) = (_mm256_sub_ps(x, px), _mm256_sub_ps(y, py));
-        (_mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)), valid)
+        (
+            _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
+            valid,
+        )
     }
 
     /// [`Grid::scan_slots`] eight points at a time, with [`Grid::group_avx2`]'s distances: the
@@ -802,9 +805,17 @@ mod tests {
         // The filter as a closure, and as `AllBut` (the AVX2 scan's packed path where it runs).
         let mut out = Vec::new();
         grid.k_nearest(pts[qi], range, k, 0.0, |i, _, _| i as usize != qi, &mut out);
-        assert_eq!(out, brute[..brute.len().min(k)], "query {qi}, range {range}");
+        assert_eq!(
+            out,
+            brute[..brute.len().min(k)],
+            "query {qi}, range {range}"
+        );
         grid.k_nearest(pts[qi], range, k, 0.0, AllBut(qi as u32), &mut out);
-        assert_eq!(out, brute[..brute.len().min(k)], "query {qi}, range {range}, AllBut");
+        assert_eq!(
+            out,
+            brute[..brute.len().min(k)],
+            "query {qi}, range {range}, AllBut"
+        );
         brute
     }
 

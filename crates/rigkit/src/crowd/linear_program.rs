@@ -29,7 +29,14 @@ pub fn violation(line: &Line, v: Vec2) -> f32 {
 /// Optimises on line `i` subject to lines `0..i` and the disc; `false` when infeasible.
 /// (Inlined into [`super::orca::velocity`], so that its AVX2 build covers the programs.)
 #[inline(always)]
-fn on_line(lines: &[Line], i: usize, radius: f32, target: Vec2, direction_opt: bool, result: &mut Vec2) -> bool {
+fn on_line(
+    lines: &[Line],
+    i: usize,
+    radius: f32,
+    target: Vec2,
+    direction_opt: bool,
+    result: &mut Vec2,
+) -> bool {
     let line = lines[i];
     let dot = line.point.dot(line.direction);
     let disc = dot * dot + radius * radius - line.point.length_squared();
@@ -64,7 +71,9 @@ fn on_line(lines: &[Line], i: usize, radius: f32, target: Vec2, direction_opt: b
             t_left
         }
     } else {
-        line.direction.dot(target - line.point).clamp(t_left, t_right)
+        line.direction
+            .dot(target - line.point)
+            .clamp(t_left, t_right)
     };
     *result = line.point + t * line.direction;
     true
@@ -75,7 +84,13 @@ fn on_line(lines: &[Line], i: usize, radius: f32, target: Vec2, direction_opt: b
 /// With `direction_opt`, `target` is a unit direction to go furthest along.
 /// (Inlined into [`super::orca::velocity`], so that its AVX2 build covers the programs.)
 #[inline(always)]
-pub fn solve_2d(lines: &[Line], radius: f32, target: Vec2, direction_opt: bool, result: &mut Vec2) -> usize {
+pub fn solve_2d(
+    lines: &[Line],
+    radius: f32,
+    target: Vec2,
+    direction_opt: bool,
+    result: &mut Vec2,
+) -> usize {
     *result = if direction_opt {
         target * radius
     } else if target.length_squared() > radius * radius {
@@ -126,7 +141,8 @@ pub fn solve_3d(
                 0.5 * (lines[i].point + lines[j].point)
             } else {
                 lines[i].point
-                    + (det(lines[j].direction, lines[i].point - lines[j].point) / determinant) * lines[i].direction
+                    + (det(lines[j].direction, lines[i].point - lines[j].point) / determinant)
+                        * lines[i].direction
             };
             let direction = (lines[j].direction - lines[i].direction).normalize_or_zero();
             scratch.push(Line { point, direction });
@@ -174,7 +190,9 @@ mod tests {
     fn matches_lattice_search() {
         let mut s = 12345u64;
         let mut rnd = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (s >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
         };
         for _ in 0..200 {
@@ -194,7 +212,10 @@ mod tests {
             let n = 400;
             for a in 0..=n {
                 for b in 0..=n {
-                    let c = Vec2::new(a as f32 / n as f32 * 2.0 - 1.0, b as f32 / n as f32 * 2.0 - 1.0);
+                    let c = Vec2::new(
+                        a as f32 / n as f32 * 2.0 - 1.0,
+                        b as f32 / n as f32 * 2.0 - 1.0,
+                    );
                     if c.length() <= 1.0 && lines.iter().all(|l| violation(l, c) <= 0.0) {
                         let d = (c - target).length();
                         if best.is_none_or(|(e, _)| d < e) {
@@ -207,7 +228,9 @@ mod tests {
                 Some((d, _)) => {
                     assert!(ok, "lattice found a feasible point the program missed");
                     assert!((v - target).length() <= d + 1e-4, "not optimal");
-                    assert!(lines.iter().all(|l| violation(l, v) <= 1e-4) && v.length() <= 1.0 + 1e-4);
+                    assert!(
+                        lines.iter().all(|l| violation(l, v) <= 1e-4) && v.length() <= 1.0 + 1e-4
+                    );
                 }
                 None => {}
             }
@@ -223,11 +246,19 @@ mod tests {
                     &mut w,
                     &mut scratch,
                 );
-                let worst = |c: Vec2| lines.iter().map(|l| violation(l, c)).fold(f32::MIN, f32::max);
+                let worst = |c: Vec2| {
+                    lines
+                        .iter()
+                        .map(|l| violation(l, c))
+                        .fold(f32::MIN, f32::max)
+                };
                 let mut lattice_best = f32::MAX;
                 for a in 0..=n {
                     for b in 0..=n {
-                        let c = Vec2::new(a as f32 / n as f32 * 2.0 - 1.0, b as f32 / n as f32 * 2.0 - 1.0);
+                        let c = Vec2::new(
+                            a as f32 / n as f32 * 2.0 - 1.0,
+                            b as f32 / n as f32 * 2.0 - 1.0,
+                        );
                         if c.length() <= 1.0 {
                             lattice_best = lattice_best.min(worst(c));
                         }

@@ -24,7 +24,10 @@ pub struct Obstacles {
 }
 
 fn signed_area(v: &[Vec2]) -> f32 {
-    (0..v.len()).map(|i| v[i].perp_dot(v[(i + 1) % v.len()])).sum::<f32>() * 0.5
+    (0..v.len())
+        .map(|i| v[i].perp_dot(v[(i + 1) % v.len()]))
+        .sum::<f32>()
+        * 0.5
 }
 
 impl Obstacles {
@@ -71,16 +74,21 @@ impl Obstacles {
 
     /// Whether `p` lies inside one of the closed polygons (even-odd rule).
     pub fn contains(&self, p: Vec2) -> bool {
-        self.shapes.iter().filter(|(_, closed)| *closed).any(|(v, _)| {
-            let mut inside = false;
-            for i in 0..v.len() {
-                let (a, b) = (v[i], v[(i + 1) % v.len()]);
-                if (a.y > p.y) != (b.y > p.y) && p.x < a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x) {
-                    inside = !inside;
+        self.shapes
+            .iter()
+            .filter(|(_, closed)| *closed)
+            .any(|(v, _)| {
+                let mut inside = false;
+                for i in 0..v.len() {
+                    let (a, b) = (v[i], v[(i + 1) % v.len()]);
+                    if (a.y > p.y) != (b.y > p.y)
+                        && p.x < a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x)
+                    {
+                        inside = !inside;
+                    }
                 }
-            }
-            inside
-        })
+                inside
+            })
     }
 
     /// Distance from `p` to the nearest obstacle edge (infinite with no obstacles).
@@ -100,7 +108,10 @@ fn check(vertices: &[Vec2], min: usize, what: &str) -> Result<()> {
         ));
     }
     if let Some(i) = vertices.iter().position(|v| !v.is_finite()) {
-        return Err(Error::invalid(format!("{what} vertex {i}"), "is not finite"));
+        return Err(Error::invalid(
+            format!("{what} vertex {i}"),
+            "is not finite",
+        ));
     }
     for i in 0..vertices.len() - 1 {
         if vertices[i] == vertices[i + 1] {
@@ -145,13 +156,19 @@ mod tests {
         assert!(signed_area(&o.point) > 0.0);
         assert!(o.contains(Vec2::new(0.5, 0.5)) && !o.contains(Vec2::new(1.5, 0.5)));
         // An L-shaped wall: the bend is convex on one side, concave on the other.
-        o.add_polyline(&[Vec2::new(5.0, 0.0), Vec2::new(6.0, 0.0), Vec2::new(6.0, 1.0)])
-            .unwrap();
+        o.add_polyline(&[
+            Vec2::new(5.0, 0.0),
+            Vec2::new(6.0, 0.0),
+            Vec2::new(6.0, 1.0),
+        ])
+        .unwrap();
         assert_eq!(o.point.len(), 8);
         assert_eq!(o.convex[4..].iter().filter(|&&c| !c).count(), 1);
         assert!((o.distance(Vec2::new(6.5, 0.5)) - 0.5).abs() < 1e-6);
         assert!(o.add_polygon(&[Vec2::ZERO, Vec2::X]).is_err());
         assert!(o.add_polyline(&[Vec2::ZERO, Vec2::ZERO]).is_err());
-        assert!(o.add_polyline(&[Vec2::ZERO, Vec2::new(f32::NAN, 0.0)]).is_err());
+        assert!(o
+            .add_polyline(&[Vec2::ZERO, Vec2::new(f32::NAN, 0.0)])
+            .is_err());
     }
 }

@@ -85,7 +85,8 @@ pub struct Context<'a> {
 /// everything within the neighbour distance.
 pub fn velocity(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("popcnt") {
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("popcnt")
+    {
         // SAFETY: the CPU has AVX2.
         return unsafe { velocity_avx2(ctx, i, scratch) };
     }

@@ -26,7 +26,12 @@ const _: () = assert!(
 /// # Safety
 /// The CPU must have AVX2 and POPCNT, and every neighbour index must be an agent of `a`.
 #[target_feature(enable = "avx2,popcnt")]
-pub(crate) unsafe fn agent_lines(a: &Agents, me: &Agent, neighbours: &[Neighbour], lines: &mut Vec<Line>) {
+pub(crate) unsafe fn agent_lines(
+    a: &Agents,
+    me: &Agent,
+    neighbours: &[Neighbour],
+    lines: &mut Vec<Line>,
+) {
     let i = me.index;
     let (p, v) = (a.position[i], a.velocity[i]);
     let (px, py) = (_mm256_set1_ps(p.x), _mm256_set1_ps(p.y));

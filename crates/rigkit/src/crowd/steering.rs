@@ -93,7 +93,11 @@ impl Steering {
     /// no faster than its preferred speed.
     pub fn preferred_velocity(&self, world: &World, i: usize) -> Vec2 {
         let v = world.agents.velocity[i];
-        let force: Vec2 = self.terms.iter().map(|(b, w)| *w * force(b, world, i)).sum();
+        let force: Vec2 = self
+            .terms
+            .iter()
+            .map(|(b, w)| *w * force(b, world, i))
+            .sum();
         (v + force).clamp_length_max(world.agents.pref_speed[i])
     }
 }
@@ -129,7 +133,13 @@ pub fn force(b: &Behaviour, world: &World, i: usize) -> Vec2 {
         Behaviour::Goal { slowing } => arrive(p, v, a.goal[i], speed, *slowing),
         Behaviour::GoalAround { slowing } => {
             let target = detour(world.obstacles, p, a.goal[i], a.radius[i]);
-            arrive(p, v, target, speed, if target == a.goal[i] { *slowing } else { 1e-3 })
+            arrive(
+                p,
+                v,
+                target,
+                speed,
+                if target == a.goal[i] { *slowing } else { 1e-3 },
+            )
         }
         Behaviour::Seek(t) => seek(p, v, *t, speed),
         Behaviour::Arrive { target, slowing } => arrive(p, v, *target, speed, *slowing),
@@ -140,7 +150,10 @@ pub fn force(b: &Behaviour, world: &World, i: usize) -> Vec2 {
                 Vec2::ZERO
             }
         }
-        Behaviour::Pursue { target, max_prediction } => match predict(a, i, *target, *max_prediction) {
+        Behaviour::Pursue {
+            target,
+            max_prediction,
+        } => match predict(a, i, *target, *max_prediction) {
             Some(q) => seek(p, v, q, speed),
             None => Vec2::ZERO,
         },
@@ -149,13 +162,16 @@ pub fn force(b: &Behaviour, world: &World, i: usize) -> Vec2 {
             max_prediction,
             panic,
         } => match predict(a, i, *target, *max_prediction) {
-            Some(q) if (q - p).length_squared() < panic * panic => (p - q).normalize_or_zero() * speed - v,
+            Some(q) if (q - p).length_squared() < panic * panic => {
+                (p - q).normalize_or_zero() * speed - v
+            }
             _ => Vec2::ZERO,
         },
         Behaviour::Wander { strength, rate } => {
             let phase = a.id[i] as f32 * 2.399_963; // golden angle: agents out of step
             let t = world.time * rate;
-            let rate_now = strength * ((t + phase).sin() * 0.6 + (2.3 * t + 1.7 * phase).sin() * 0.4);
+            let rate_now =
+                strength * ((t + phase).sin() * 0.6 + (2.3 * t + 1.7 * phase).sin() * 0.4);
             let turn = rate_now * world.dt;
             let h = super::fov::heading(v, a.pref_velocity[i]);
             Vec2::from_angle(turn).rotate(h) * speed - v
@@ -275,7 +291,11 @@ fn avoid_obstacles(obs: &Obstacles, p: Vec2, v: Vec2, r: f32, speed: f32, lookah
             let c = a + (b - a) * (k as f32 / 8.0);
             let ahead = (c - p).dot(h);
             let side = (c - p).perp_dot(h);
-            if ahead > -r && ahead < reach && side.abs() < margin && threat.is_none_or(|(t, _)| ahead < t) {
+            if ahead > -r
+                && ahead < reach
+                && side.abs() < margin
+                && threat.is_none_or(|(t, _)| ahead < t)
+            {
                 threat = Some((ahead, c));
             }
         }

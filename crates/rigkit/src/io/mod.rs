@@ -64,23 +64,47 @@ impl Default for LoadOptions {
 /// Loads `.gltf`, `.glb`, `.bvh` or `.dae` (Collada) by extension.
 pub fn load(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Asset> {
     let path = path.as_ref();
-    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
     match ext.as_deref() {
         Some("gltf" | "glb") => gltf::load(path),
         Some("bvh") => bvh::load(path, options.bvh_scale),
         Some("dae") => collada::load(path),
-        _ => Err(Error::format(path.display().to_string(), "file name", "unknown extension (expected .gltf, .glb, .bvh or .dae)")),
+        _ => Err(Error::format(
+            path.display().to_string(),
+            "file name",
+            "unknown extension (expected .gltf, .glb, .bvh or .dae)",
+        )),
     }
 }
 
 /// Writes an asset by extension: `.glb`/`.gltf` (everything), or `.bvh` (the skeleton and clip
 /// `clip`, default the first, sampled every `frame_time` seconds when the asset has no BVH layout).
-pub fn save(path: impl AsRef<Path>, asset: &Asset, clip: Option<usize>, frame_time: f32) -> Result<()> {
+pub fn save(
+    path: impl AsRef<Path>,
+    asset: &Asset,
+    clip: Option<usize>,
+    frame_time: f32,
+) -> Result<()> {
     let path = path.as_ref();
-    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
     match ext.as_deref() {
         Some("glb" | "gltf") => gltf::save(path, asset),
-        Some("bvh") => bvh::save_asset(path, asset, clip.or((!asset.clips.is_empty()).then_some(0)), frame_time),
-        _ => Err(Error::format(path.display().to_string(), "file name", "unknown extension (expected .glb, .gltf or .bvh)")),
+        Some("bvh") => bvh::save_asset(
+            path,
+            asset,
+            clip.or((!asset.clips.is_empty()).then_some(0)),
+            frame_time,
+        ),
+        _ => Err(Error::format(
+            path.display().to_string(),
+            "file name",
+            "unknown extension (expected .glb, .gltf or .bvh)",
+        )),
     }
 }

@@ -24,7 +24,10 @@ pub fn write_to(out: &mut impl Write, meshes: &[ObjMesh]) -> std::io::Result<()>
     let mut base = 1usize;
     for (name, positions, normals, indices) in meshes {
         if let Some(&i) = indices.iter().find(|&&i| i as usize >= positions.len()) {
-            return Err(std::io::Error::other(format!("mesh '{name}': index {i} beyond {} vertices", positions.len())));
+            return Err(std::io::Error::other(format!(
+                "mesh '{name}': index {i} beyond {} vertices",
+                positions.len()
+            )));
         }
         writeln!(out, "o {name}")?;
         for p in positions.iter() {
@@ -37,7 +40,11 @@ pub fn write_to(out: &mut impl Write, meshes: &[ObjMesh]) -> std::io::Result<()>
             }
         }
         for t in indices.chunks_exact(3) {
-            let [a, b, c] = [t[0] as usize + base, t[1] as usize + base, t[2] as usize + base];
+            let [a, b, c] = [
+                t[0] as usize + base,
+                t[1] as usize + base,
+                t[2] as usize + base,
+            ];
             if with_normals {
                 writeln!(out, "f {a}//{a} {b}//{b} {c}//{c}")?;
             } else {

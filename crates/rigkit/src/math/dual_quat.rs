@@ -20,14 +20,23 @@ impl Default for DualQuat {
 }
 
 impl DualQuat {
-    pub const IDENTITY: Self = Self { real: Quat::IDENTITY, dual: Quat::from_xyzw(0.0, 0.0, 0.0, 0.0) };
-    pub const ZERO: Self = Self { real: Quat::from_xyzw(0.0, 0.0, 0.0, 0.0), dual: Quat::from_xyzw(0.0, 0.0, 0.0, 0.0) };
+    pub const IDENTITY: Self = Self {
+        real: Quat::IDENTITY,
+        dual: Quat::from_xyzw(0.0, 0.0, 0.0, 0.0),
+    };
+    pub const ZERO: Self = Self {
+        real: Quat::from_xyzw(0.0, 0.0, 0.0, 0.0),
+        dual: Quat::from_xyzw(0.0, 0.0, 0.0, 0.0),
+    };
 
     /// The rigid transform `p ↦ rotation * p + translation`.
     pub fn from_rotation_translation(rotation: Quat, translation: Vec3) -> Self {
         let t = Quat::from_xyzw(translation.x, translation.y, translation.z, 0.0);
         let dual = t * rotation;
-        Self { real: rotation, dual: Quat::from_vec4(Vec4::from(dual) * 0.5) }
+        Self {
+            real: rotation,
+            dual: Quat::from_vec4(Vec4::from(dual) * 0.5),
+        }
     }
 
     /// Rotation and translation of a unit dual quaternion.
@@ -45,7 +54,11 @@ impl DualQuat {
     #[inline]
     pub fn add_weighted(&mut self, other: &DualQuat, weight: f32) {
         let r = Vec4::from(other.real);
-        let w = if Vec4::from(self.real).dot(r) < 0.0 { -weight } else { weight };
+        let w = if Vec4::from(self.real).dot(r) < 0.0 {
+            -weight
+        } else {
+            weight
+        };
         self.real = Quat::from_vec4(Vec4::from(self.real) + r * w);
         self.dual = Quat::from_vec4(Vec4::from(self.dual) + Vec4::from(other.dual) * w);
     }
@@ -58,7 +71,10 @@ impl DualQuat {
         let inv = r.length_recip();
         let rn = r * inv;
         let dn = d * inv;
-        DualQuat { real: Quat::from_vec4(rn), dual: Quat::from_vec4(dn - rn * rn.dot(dn)) }
+        DualQuat {
+            real: Quat::from_vec4(rn),
+            dual: Quat::from_vec4(dn - rn * rn.dot(dn)),
+        }
     }
 
     /// Applies the transform of a *normalized* dual quaternion to a point.
@@ -110,7 +126,10 @@ mod tests {
         let (r2, t2) = dq.to_rotation_translation();
         assert!(r2.abs_diff_eq(r, 1e-6) && t2.abs_diff_eq(t, 1e-5));
         let p = Vec3A::new(0.3, 0.7, -0.2);
-        assert!(close(dq.transform_point(p), Vec3A::from(r * Vec3::from(p) + t)));
+        assert!(close(
+            dq.transform_point(p),
+            Vec3A::from(r * Vec3::from(p) + t)
+        ));
         let (r3, t3) = dq.blended_rotation_translation();
         assert!(r3.abs_diff_eq(r, 1e-6) && close(t3, t.into()));
     }
@@ -120,7 +139,10 @@ mod tests {
         let r = Quat::from_axis_angle(Vec3::Y, 1.0);
         let t = Vec3::new(1.0, 2.0, 3.0);
         let a = DualQuat::from_rotation_translation(r, t);
-        let b = DualQuat { real: -a.real, dual: -a.dual };
+        let b = DualQuat {
+            real: -a.real,
+            dual: -a.dual,
+        };
         let mut sum = DualQuat::ZERO;
         sum.add_weighted(&a, 0.5);
         sum.add_weighted(&b, 0.5);

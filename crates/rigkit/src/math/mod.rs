@@ -24,9 +24,15 @@ mod tests {
     #[test]
     fn unit_quat_survives_f32_overflow() {
         let big = unit_quat(Quat::from_xyzw(0.08, 0.0, 6.7e25, 3e-22)).unwrap();
-        assert!((big - Quat::from_xyzw(0.0, 0.0, 1.0, 0.0)).length() < 1e-6, "{big:?}");
+        assert!(
+            (big - Quat::from_xyzw(0.0, 0.0, 1.0, 0.0)).length() < 1e-6,
+            "{big:?}"
+        );
         let three_four = unit_quat(Quat::from_xyzw(3e30, 0.0, 0.0, 4e30)).unwrap();
-        assert!((three_four - Quat::from_xyzw(0.6, 0.0, 0.0, 0.8)).length() < 1e-6, "{three_four:?}");
+        assert!(
+            (three_four - Quat::from_xyzw(0.6, 0.0, 0.0, 0.8)).length() < 1e-6,
+            "{three_four:?}"
+        );
         assert_eq!(unit_quat(Quat::from_xyzw(0.0, 0.0, 0.0, 1e-7)), None);
         assert_eq!(unit_quat(Quat::from_xyzw(f32::NAN, 0.0, 0.0, 1.0)), None);
     }

@@ -22,25 +22,43 @@ impl Default for Transform {
 }
 
 impl Transform {
-    pub const IDENTITY: Self = Self { translation: Vec3::ZERO, rotation: Quat::IDENTITY, scale: Vec3::ONE };
+    pub const IDENTITY: Self = Self {
+        translation: Vec3::ZERO,
+        rotation: Quat::IDENTITY,
+        scale: Vec3::ONE,
+    };
 
     pub fn from_translation(translation: Vec3) -> Self {
-        Self { translation, ..Self::IDENTITY }
+        Self {
+            translation,
+            ..Self::IDENTITY
+        }
     }
 
     pub fn from_rotation(rotation: Quat) -> Self {
-        Self { rotation, ..Self::IDENTITY }
+        Self {
+            rotation,
+            ..Self::IDENTITY
+        }
     }
 
     pub fn from_translation_rotation(translation: Vec3, rotation: Quat) -> Self {
-        Self { translation, rotation, scale: Vec3::ONE }
+        Self {
+            translation,
+            rotation,
+            scale: Vec3::ONE,
+        }
     }
 
     /// Decomposes a matrix without shear into TRS. A negative determinant goes into `scale.x`'s sign
     /// (glam's convention); shear, which TRS cannot hold, is dropped.
     pub fn from_matrix(m: Mat4) -> Self {
         let (scale, rotation, translation) = m.to_scale_rotation_translation();
-        Self { translation, rotation: rotation.normalize(), scale }
+        Self {
+            translation,
+            rotation: rotation.normalize(),
+            scale,
+        }
     }
 
     pub fn to_affine(&self) -> Affine3A {
@@ -71,7 +89,11 @@ impl Transform {
         let rotation = self.rotation.conjugate();
         let scale = self.scale.recip();
         let translation = -(rotation * (self.translation * scale));
-        Transform { translation, rotation, scale }
+        Transform {
+            translation,
+            rotation,
+            scale,
+        }
     }
 
     pub fn transform_point(&self, p: Vec3) -> Vec3 {
@@ -117,6 +139,9 @@ mod tests {
         let ab = (a * b).to_matrix();
         assert!(ab.abs_diff_eq(a.to_matrix() * b.to_matrix(), 1e-4));
         let p = Vec3::new(0.1, 0.2, 0.3);
-        assert!(a.inverse().transform_point(a.transform_point(p)).abs_diff_eq(p, 1e-5));
+        assert!(a
+            .inverse()
+            .transform_point(a.transform_point(p))
+            .abs_diff_eq(p, 1e-5));
     }
 }

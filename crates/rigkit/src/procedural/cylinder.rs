@@ -37,14 +37,23 @@ pub struct Cylinder {
 impl Cylinder {
     /// The shape of the demo and of the Blender reference: 9,664 vertices, 3 bones of 1 m; ring
     /// 50 lies on joint 1 and ring 100 on joint 2.
-    pub const DEMO: Cylinder = Cylinder { rings: 151, segments: 64, radius: 0.25, length: 3.0, bones: 3 };
+    pub const DEMO: Cylinder = Cylinder {
+        rings: 151,
+        segments: 64,
+        radius: 0.25,
+        length: 3.0,
+        bones: 3,
+    };
 
     fn check(&self) -> Result<()> {
         let ok = self.rings >= 2
             && self.segments >= 3
             && self.bones >= 1
             && self.bones < u16::MAX as usize
-            && self.rings.checked_mul(self.segments).is_some_and(|n| n < u32::MAX as usize)
+            && self
+                .rings
+                .checked_mul(self.segments)
+                .is_some_and(|n| n < u32::MAX as usize)
             && self.radius.is_finite()
             && self.radius > 0.0
             && self.length.is_finite()
@@ -69,7 +78,11 @@ impl Cylinder {
 
     /// Local rest transform of joint `i`: one bone length up from its parent.
     fn rest(&self, i: usize) -> Transform {
-        Transform::from_translation(if i == 0 { Vec3::ZERO } else { Vec3::Y * self.bone_length() })
+        Transform::from_translation(if i == 0 {
+            Vec3::ZERO
+        } else {
+            Vec3::Y * self.bone_length()
+        })
     }
 
     /// Vertex indices of ring `k`.
@@ -89,14 +102,27 @@ impl Cylinder {
         self.check()?;
         let h = self.bone_length();
         let joints = (0..self.bones)
-            .map(|i| JointDef { name: format!("bone{i}"), parent: i.checked_sub(1), rest: self.rest(i) })
+            .map(|i| JointDef {
+                name: format!("bone{i}"),
+                parent: i.checked_sub(1),
+                rest: self.rest(i),
+            })
             .collect();
         let skeleton = Skeleton::new(joints)?;
-        let inverse_binds = (0..self.bones).map(|i| Affine3A::from_translation(-Vec3::Y * (i as f32 * h))).collect();
-        let skin = Skin::new("cylinder", (0..self.bones as u32).collect(), inverse_binds, self.bones)?;
+        let inverse_binds = (0..self.bones)
+            .map(|i| Affine3A::from_translation(-Vec3::Y * (i as f32 * h)))
+            .collect();
+        let skin = Skin::new(
+            "cylinder",
+            (0..self.bones as u32).collect(),
+            inverse_binds,
+            self.bones,
+        )?;
 
-        let (mut positions, mut normals) =
-            (Vec::with_capacity(self.vertex_count()), Vec::with_capacity(self.vertex_count()));
+        let (mut positions, mut normals) = (
+            Vec::with_capacity(self.vertex_count()),
+            Vec::with_capacity(self.vertex_count()),
+        );
         let width = self.bones.min(2);
         let (mut joint_ids, mut weights) = (Vec::new(), Vec::new());
         for k in 0..self.rings {
@@ -168,7 +194,10 @@ impl Cylinder {
         if self.bones < 3 {
             return Err(Error::invalid(
                 "cylinder pose",
-                format!("bending and twisting needs 3 bones, the cylinder has {}", self.bones),
+                format!(
+                    "bending and twisting needs 3 bones, the cylinder has {}",
+                    self.bones
+                ),
             ));
         }
         let mut pose: Vec<Transform> = (0..self.bones).map(|i| self.rest(i)).collect();

@@ -45,7 +45,13 @@ struct BoneSpec {
     radius: f32,
 }
 
-const fn bone(name: &'static str, parent: Option<usize>, offset: [f32; 3], tip: [f32; 3], radius: f32) -> BoneSpec {
+const fn bone(
+    name: &'static str,
+    parent: Option<usize>,
+    offset: [f32; 3],
+    tip: [f32; 3],
+    radius: f32,
+) -> BoneSpec {
     BoneSpec {
         name,
         parent,
@@ -62,20 +68,104 @@ const BONES: [BoneSpec; 19] = [
     bone("chest", Some(1), [0.0, 0.2, 0.0], [0.0, 0.2, 0.0], 0.15),
     bone("neck", Some(2), [0.0, 0.2, 0.0], [0.0, 0.1, 0.0], 0.05),
     bone("head", Some(3), [0.0, 0.1, 0.0], [0.0, 0.18, 0.0], 0.1),
-    bone("upper_arm.l", Some(2), [0.2, 0.14, 0.0], [0.0, -0.28, 0.0], 0.05),
-    bone("forearm.l", Some(5), [0.0, -0.28, 0.0], [0.0, -0.25, 0.0], 0.045),
-    bone("hand.l", Some(6), [0.0, -0.25, 0.0], [0.0, -0.1, 0.0], 0.035),
-    bone("upper_arm.r", Some(2), [-0.2, 0.14, 0.0], [0.0, -0.28, 0.0], 0.05),
-    bone("forearm.r", Some(8), [0.0, -0.28, 0.0], [0.0, -0.25, 0.0], 0.045),
-    bone("hand.r", Some(9), [0.0, -0.25, 0.0], [0.0, -0.1, 0.0], 0.035),
-    bone("thigh.l", Some(0), [0.1, -0.04, 0.0], [0.0, -0.42, 0.0], 0.07),
-    bone("shin.l", Some(11), [0.0, -0.42, 0.0], [0.0, -0.42, 0.0], 0.055),
-    bone("foot.l", Some(12), [0.0, -0.42, 0.0], [0.0, -0.06, 0.12], 0.045),
-    bone("toe.l", Some(13), [0.0, -0.06, 0.12], [0.0, 0.0, 0.06], 0.035),
-    bone("thigh.r", Some(0), [-0.1, -0.04, 0.0], [0.0, -0.42, 0.0], 0.07),
-    bone("shin.r", Some(15), [0.0, -0.42, 0.0], [0.0, -0.42, 0.0], 0.055),
-    bone("foot.r", Some(16), [0.0, -0.42, 0.0], [0.0, -0.06, 0.12], 0.045),
-    bone("toe.r", Some(17), [0.0, -0.06, 0.12], [0.0, 0.0, 0.06], 0.035),
+    bone(
+        "upper_arm.l",
+        Some(2),
+        [0.2, 0.14, 0.0],
+        [0.0, -0.28, 0.0],
+        0.05,
+    ),
+    bone(
+        "forearm.l",
+        Some(5),
+        [0.0, -0.28, 0.0],
+        [0.0, -0.25, 0.0],
+        0.045,
+    ),
+    bone(
+        "hand.l",
+        Some(6),
+        [0.0, -0.25, 0.0],
+        [0.0, -0.1, 0.0],
+        0.035,
+    ),
+    bone(
+        "upper_arm.r",
+        Some(2),
+        [-0.2, 0.14, 0.0],
+        [0.0, -0.28, 0.0],
+        0.05,
+    ),
+    bone(
+        "forearm.r",
+        Some(8),
+        [0.0, -0.28, 0.0],
+        [0.0, -0.25, 0.0],
+        0.045,
+    ),
+    bone(
+        "hand.r",
+        Some(9),
+        [0.0, -0.25, 0.0],
+        [0.0, -0.1, 0.0],
+        0.035,
+    ),
+    bone(
+        "thigh.l",
+        Some(0),
+        [0.1, -0.04, 0.0],
+        [0.0, -0.42, 0.0],
+        0.07,
+    ),
+    bone(
+        "shin.l",
+        Some(11),
+        [0.0, -0.42, 0.0],
+        [0.0, -0.42, 0.0],
+        0.055,
+    ),
+    bone(
+        "foot.l",
+        Some(12),
+        [0.0, -0.42, 0.0],
+        [0.0, -0.06, 0.12],
+        0.045,
+    ),
+    bone(
+        "toe.l",
+        Some(13),
+        [0.0, -0.06, 0.12],
+        [0.0, 0.0, 0.06],
+        0.035,
+    ),
+    bone(
+        "thigh.r",
+        Some(0),
+        [-0.1, -0.04, 0.0],
+        [0.0, -0.42, 0.0],
+        0.07,
+    ),
+    bone(
+        "shin.r",
+        Some(15),
+        [0.0, -0.42, 0.0],
+        [0.0, -0.42, 0.0],
+        0.055,
+    ),
+    bone(
+        "foot.r",
+        Some(16),
+        [0.0, -0.42, 0.0],
+        [0.0, -0.06, 0.12],
+        0.045,
+    ),
+    bone(
+        "toe.r",
+        Some(17),
+        [0.0, -0.06, 0.12],
+        [0.0, 0.0, 0.06],
+        0.035,
+    ),
 ];
 
 /// How finely the capsules are tessellated.
@@ -92,7 +182,11 @@ pub struct HumanoidDetail {
 impl Default for HumanoidDetail {
     /// About 17,000 vertices.
     fn default() -> Self {
-        HumanoidDetail { segments: 32, ring_spacing: 0.015, cap_rings: 6 }
+        HumanoidDetail {
+            segments: 32,
+            ring_spacing: 0.015,
+            cap_rings: 6,
+        }
     }
 }
 
@@ -103,7 +197,11 @@ impl Default for HumanoidDetail {
 pub fn humanoid(detail: HumanoidDetail) -> Result<Character> {
     let joints = BONES
         .iter()
-        .map(|b| JointDef { name: b.name.to_string(), parent: b.parent, rest: Transform::from_translation(b.offset) })
+        .map(|b| JointDef {
+            name: b.name.to_string(),
+            parent: b.parent,
+            rest: Transform::from_translation(b.offset),
+        })
         .collect();
     let skeleton = Skeleton::new(joints)?;
     let model = rest_model_pose(&skeleton);
@@ -122,13 +220,31 @@ pub fn humanoid(detail: HumanoidDetail) -> Result<Character> {
             let s: &BoneSegment = &segments[p];
             segment_distance(head, s.head, s.tail) <= BONES[p].radius
         });
-        segments.push(BoneSegment { palette_index: j as u16, head, tail, parent });
-        capsule(head, tail, b.radius, detail, &mut positions, &mut normals, &mut indices);
+        segments.push(BoneSegment {
+            palette_index: j as u16,
+            head,
+            tail,
+            parent,
+        });
+        capsule(
+            head,
+            tail,
+            b.radius,
+            detail,
+            &mut positions,
+            &mut normals,
+            &mut indices,
+        );
         home.resize(positions.len(), j);
     }
     let influences = distance_weights(&positions, Some(&home), &segments, 4, 8.0)?;
     let inverse_binds: Vec<Affine3A> = model.iter().map(Affine3A::inverse).collect();
-    let skin = Skin::new("humanoid", (0..BONES.len() as u32).collect(), inverse_binds, skeleton.len())?;
+    let skin = Skin::new(
+        "humanoid",
+        (0..BONES.len() as u32).collect(),
+        inverse_binds,
+        skeleton.len(),
+    )?;
     let mesh = SkinnedMesh {
         name: "humanoid".into(),
         node: 0,
@@ -140,7 +256,11 @@ pub fn humanoid(detail: HumanoidDetail) -> Result<Character> {
         indices,
         influences,
     };
-    Ok(Character { skeleton, skin, mesh })
+    Ok(Character {
+        skeleton,
+        skin,
+        mesh,
+    })
 }
 
 /// Appends a capsule around the segment `a → b`: a tube of rings every `ring_spacing`, closed by
@@ -184,7 +304,12 @@ fn capsule(
     let ring = |r: usize, s: usize| base + (r * n + s % n) as u32;
     for r in 0..profile.len() - 1 {
         for s in 0..n {
-            let (p0, p1, p2, p3) = (ring(r, s), ring(r, s + 1), ring(r + 1, s), ring(r + 1, s + 1));
+            let (p0, p1, p2, p3) = (
+                ring(r, s),
+                ring(r, s + 1),
+                ring(r + 1, s),
+                ring(r + 1, s + 1),
+            );
             indices.extend_from_slice(&[p0, p1, p3, p0, p3, p2]);
         }
     }
@@ -231,6 +356,10 @@ mod tests {
             }
         }
         assert!(edges.values().all(|&n| n == 2));
-        assert!(c.mesh.normals.iter().all(|n| (n.length() - 1.0).abs() < 1e-5));
+        assert!(c
+            .mesh
+            .normals
+            .iter()
+            .all(|n| (n.length() - 1.0).abs() < 1e-5));
     }
 }

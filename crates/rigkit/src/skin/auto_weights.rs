@@ -19,7 +19,11 @@ pub struct BoneSegment {
 pub(crate) fn segment_distance(p: Vec3, a: Vec3, b: Vec3) -> f32 {
     let ab = b - a;
     let len2 = ab.length_squared();
-    let t = if len2 > 0.0 { ((p - a).dot(ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    let t = if len2 > 0.0 {
+        ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     p.distance(a + ab * t)
 }
 
@@ -45,30 +49,59 @@ pub fn distance_weights(
         return Err(Error::invalid("bones", "no bone segments given"));
     }
     if !(falloff.is_finite() && falloff > 0.0) {
-        return Err(Error::invalid("falloff", format!("{falloff} is not a positive number")));
+        return Err(Error::invalid(
+            "falloff",
+            format!("{falloff} is not a positive number"),
+        ));
     }
-    if let Some(i) = bones.iter().position(|b| !(b.head.is_finite() && b.tail.is_finite())) {
+    if let Some(i) = bones
+        .iter()
+        .position(|b| !(b.head.is_finite() && b.tail.is_finite()))
+    {
         return Err(Error::invalid(format!("bone {i}"), "segment is not finite"));
     }
-    if let Some(i) = bones.iter().position(|b| b.parent.is_some_and(|p| p >= bones.len())) {
-        return Err(Error::invalid(format!("bone {i}"), "parent index is out of range"));
+    if let Some(i) = bones
+        .iter()
+        .position(|b| b.parent.is_some_and(|p| p >= bones.len()))
+    {
+        return Err(Error::invalid(
+            format!("bone {i}"),
+            "parent index is out of range",
+        ));
     }
     if let Some(home) = home {
         if home.len() != positions.len() {
-            return Err(Error::invalid("home", format!("has {} entries for {} vertices", home.len(), positions.len())));
+            return Err(Error::invalid(
+                "home",
+                format!(
+                    "has {} entries for {} vertices",
+                    home.len(),
+                    positions.len()
+                ),
+            ));
         }
         if let Some(v) = home.iter().position(|&b| b >= bones.len()) {
-            return Err(Error::invalid(format!("vertex {v}"), format!("home bone {} is out of range", home[v])));
+            return Err(Error::invalid(
+                format!("vertex {v}"),
+                format!("home bone {} is out of range", home[v]),
+            ));
         }
     }
     let width = width.clamp(1, bones.len());
-    let palette_len = bones.iter().map(|b| b.palette_index as usize + 1).max().unwrap_or(0);
+    let palette_len = bones
+        .iter()
+        .map(|b| b.palette_index as usize + 1)
+        .max()
+        .unwrap_or(0);
     let mut joints = Vec::with_capacity(positions.len() * width);
     let mut weights = Vec::with_capacity(positions.len() * width);
     let mut nearest: Vec<(f32, u16)> = Vec::with_capacity(bones.len());
     for (v, &p) in positions.iter().enumerate() {
         if !p.is_finite() {
-            return Err(Error::invalid(format!("vertex {v}"), "position is not finite"));
+            return Err(Error::invalid(
+                format!("vertex {v}"),
+                "position is not finite",
+            ));
         }
         nearest.clear();
         let candidates = bones.iter().enumerate().filter(|&(i, b)| match home {
@@ -78,13 +111,18 @@ pub fn distance_weights(
                 i == h || bones[h].parent == Some(i) || b.parent == Some(h)
             }
         });
-        nearest.extend(candidates.map(|(_, b)| (segment_distance(p, b.head, b.tail), b.palette_index)));
+        nearest.extend(
+            candidates.map(|(_, b)| (segment_distance(p, b.head, b.tail), b.palette_index)),
+        );
         // Ties broken by palette index so that the result does not depend on sort stability.
         nearest.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         let d_min = nearest[0].0.max(1e-6);
         for k in 0..width {
             // Fewer candidates than `width`: pad with zero weights.
-            let (d, j) = nearest.get(k).copied().unwrap_or((f32::INFINITY, nearest[0].1));
+            let (d, j) = nearest
+                .get(k)
+                .copied()
+                .unwrap_or((f32::INFINITY, nearest[0].1));
             joints.push(j);
             weights.push((d_min / d.max(1e-6)).powf(falloff));
         }
@@ -99,9 +137,24 @@ mod tests {
     #[test]
     fn joint_vertices_split_evenly_and_mid_bone_vertices_stay_rigid() {
         let bones = [
-            BoneSegment { palette_index: 0, head: Vec3::ZERO, tail: Vec3::X, parent: None },
-            BoneSegment { palette_index: 1, head: Vec3::X, tail: Vec3::X * 2.0, parent: Some(0) },
-            BoneSegment { palette_index: 2, head: Vec3::X * 2.0, tail: Vec3::X * 3.0, parent: Some(1) },
+            BoneSegment {
+                palette_index: 0,
+                head: Vec3::ZERO,
+                tail: Vec3::X,
+                parent: None,
+            },
+            BoneSegment {
+                palette_index: 1,
+                head: Vec3::X,
+                tail: Vec3::X * 2.0,
+                parent: Some(0),
+            },
+            BoneSegment {
+                palette_index: 2,
+                head: Vec3::X * 2.0,
+                tail: Vec3::X * 3.0,
+                parent: Some(1),
+            },
         ];
         // At the joint (x = 1, off-axis by 0.1): both segments are at distance 0.1.
         let at_joint = Vec3::new(1.0, 0.1, 0.0);

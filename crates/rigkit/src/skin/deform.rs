@@ -42,7 +42,10 @@ impl std::str::FromStr for Method {
             "rigid" => Ok(Method::Rigid),
             "lbs" => Ok(Method::Linear),
             "dqs" => Ok(Method::DualQuat),
-            _ => Err(Error::invalid("skinning method", format!("'{s}' is not one of lbs, dqs, rigid"))),
+            _ => Err(Error::invalid(
+                "skinning method",
+                format!("'{s}' is not one of lbs, dqs, rigid"),
+            )),
         }
     }
 }
@@ -73,7 +76,16 @@ pub fn deform(
     out_positions: &mut [Vec3],
     out_normals: &mut [Vec3],
 ) -> Result<()> {
-    deform_on(rayon::current_num_threads(), method, palette, influences, positions, normals, out_positions, out_normals)
+    deform_on(
+        rayon::current_num_threads(),
+        method,
+        palette,
+        influences,
+        positions,
+        normals,
+        out_positions,
+        out_normals,
+    )
 }
 
 /// [`deform`] on at most `threads` threads of the current pool (0 counts as 1). With 1 the
@@ -103,14 +115,28 @@ pub fn deform_on(
     if influences.max_joint() >= palette.len() {
         return Err(Error::invalid(
             "palette",
-            format!("has {} matrices, the influences use joint {}", palette.len(), influences.max_joint()),
+            format!(
+                "has {} matrices, the influences use joint {}",
+                palette.len(),
+                influences.max_joint()
+            ),
         ));
     }
     if let Some(i) = palette.iter().position(|m| !m.is_finite()) {
-        return Err(Error::invalid(format!("palette matrix {i}"), "is not finite"));
+        return Err(Error::invalid(
+            format!("palette matrix {i}"),
+            "is not finite",
+        ));
     }
     let threads = threads.clamp(1, rayon::current_num_threads());
-    let buffers = Buffers { threads, influences, positions, normals, out_positions, out_normals };
+    let buffers = Buffers {
+        threads,
+        influences,
+        positions,
+        normals,
+        out_positions,
+        out_normals,
+    };
     match method {
         Method::Rigid => buffers.run(&super::rigid::Rigid { palette }),
         Method::Linear => buffers.run(&super::linear::Linear { palette }),
@@ -139,7 +165,12 @@ pub(super) trait Kernel: Sync {
     /// a time unless a kernel does better with the vertices in SIMD lanes.
     #[inline(always)]
     fn blend4(&self, joints: &[u16], weights: &[f32], width: usize) -> [Self::Blend; 4] {
-        std::array::from_fn(|i| self.blend(&joints[i * width..(i + 1) * width], &weights[i * width..(i + 1) * width]))
+        std::array::from_fn(|i| {
+            self.blend(
+                &joints[i * width..(i + 1) * width],
+                &weights[i * width..(i + 1) * width],
+            )
+        })
     }
 
     /// Skins a block with AVX2: [`block`] compiled for AVX2 + FMA unless a kernel has a wider
@@ -198,24 +229,38 @@ impl Buffers<'_> {
     /// is done, and a busy core only delays the blocks it has already taken.
     fn run_width<K: Kernel, const W: usize>(self, kernel: &K) {
         let width = self.influences.width();
-        let normals = self.normals.chunks(BLOCK).map(Some).chain(std::iter::repeat_with(|| None));
-        let out_normals = self.out_normals.chunks_mut(BLOCK).map(Some).chain(std::iter::repeat_with(|| None));
+        let normals = self
+            .normals
+            .chunks(BLOCK)
+            .map(Some)
+            .chain(std::iter::repeat_with(|| None));
+        let out_normals = self
+            .out_normals
+            .chunks_mut(BLOCK)
+            .map(Some)
+            .chain(std::iter::repeat_with(|| None));
         let blocks = self
             .influences
             .joints()
             .chunks(BLOCK * width)
             .zip(self.influences.weights().chunks(BLOCK * width))
-            .zip(self.positions.chunks(BLOCK).zip(self.out_positions.chunks_mut(BLOCK)))
+            .zip(
+                self.positions
+                    .chunks(BLOCK)
+                    .zip(self.out_positions.chunks_mut(BLOCK)),
+            )
             .zip(normals.zip(out_normals))
-            .map(|(((joints, weights), (positions, out_positions)), (normals, out_normals))| Block {
-                width,
-                joints,
-                weights,
-                positions,
-                out_positions,
-                normals: normals.unwrap_or(&[]),
-                out_normals: out_normals.unwrap_or(&mut []),
-            });
+            .map(
+                |(((joints, weights), (positions, out_positions)), (normals, out_normals))| Block {
+                    width,
+                    joints,
+                    weights,
+                    positions,
+                    out_positions,
+                    normals: normals.unwrap_or(&[]),
+                    out_normals: out_normals.unwrap_or(&mut []),
+                },
+            );
         let count = self.positions.len().div_ceil(BLOCK);
         let next = Mutex::new(blocks);
         let work = || loop {
@@ -275,11 +320,21 @@ pub(super) fn group_starts(n: usize, lanes: usize) -> impl Iterator<Item = usize
 #[inline(always)]
 pub(super) fn block<K: Kernel, const W: usize>(kernel: &K, b: Block<'_>) {
     let width = if W == 0 { b.width } else { W };
-    let (js, ws, ps, out, ns, out_n) = (b.joints, b.weights, b.positions, b.out_positions, b.normals, b.out_normals);
+    let (js, ws, ps, out, ns, out_n) = (
+        b.joints,
+        b.weights,
+        b.positions,
+        b.out_positions,
+        b.normals,
+        b.out_normals,
+    );
     let n = ps.len();
     if n < 4 {
         for v in 0..n {
-            let blend = kernel.blend(&js[v * width..(v + 1) * width], &ws[v * width..(v + 1) * width]);
+            let blend = kernel.blend(
+                &js[v * width..(v + 1) * width],
+                &ws[v * width..(v + 1) * width],
+            );
             out[v] = K::point(&blend, Vec3A::from(ps[v])).into();
             if !ns.is_empty() {
                 out_n[v] = K::normal(&blend, Vec3A::from(ns[v])).into();
@@ -316,7 +371,12 @@ mod tests {
             return;
         }
         /// Output bits of one block of the first `len` vertices, with width `W` (0: run time).
-        fn bits<K: Kernel, const W: usize>(k: &K, w: &SkinningWorkload, len: usize, avx2: bool) -> [Vec<u32>; 2] {
+        fn bits<K: Kernel, const W: usize>(
+            k: &K,
+            w: &SkinningWorkload,
+            len: usize,
+            avx2: bool,
+        ) -> [Vec<u32>; 2] {
             let width = w.influences.width();
             let (mut p, mut q) = (vec![Vec3::ZERO; len], vec![Vec3::ZERO; len]);
             let b = Block {
@@ -334,7 +394,11 @@ mod tests {
             } else {
                 block::<K, W>(k, b)
             }
-            [p, q].map(|v| v.iter().flat_map(|x| x.to_array().map(f32::to_bits)).collect())
+            [p, q].map(|v| {
+                v.iter()
+                    .flat_map(|x| x.to_array().map(f32::to_bits))
+                    .collect()
+            })
         }
         fn compare<K: Kernel>(k: &K, w: &SkinningWorkload) {
             let width = w.influences.width();
@@ -342,22 +406,58 @@ mod tests {
             for len in [w.vertex_count(), 1, 3, 4, 5, 7, 8, 9, 12, 15, 16, 17] {
                 let base = bits::<K, 0>(k, w, len, false);
                 let fixed = match width {
-                    3 => [bits::<K, 3>(k, w, len, false), bits::<K, 3>(k, w, len, true)],
-                    4 => [bits::<K, 4>(k, w, len, false), bits::<K, 4>(k, w, len, true)],
-                    8 => [bits::<K, 8>(k, w, len, false), bits::<K, 8>(k, w, len, true)],
+                    3 => [
+                        bits::<K, 3>(k, w, len, false),
+                        bits::<K, 3>(k, w, len, true),
+                    ],
+                    4 => [
+                        bits::<K, 4>(k, w, len, false),
+                        bits::<K, 4>(k, w, len, true),
+                    ],
+                    8 => [
+                        bits::<K, 8>(k, w, len, false),
+                        bits::<K, 8>(k, w, len, true),
+                    ],
                     _ => [bits::<K, 0>(k, w, len, true), bits::<K, 0>(k, w, len, true)],
                 };
-                assert!(bits::<K, 0>(k, w, len, true) == base, "{len} vertices of width {width}, run-time width");
-                assert!(fixed[0] == base && fixed[1] == base, "{len} vertices of width {width}");
+                assert!(
+                    bits::<K, 0>(k, w, len, true) == base,
+                    "{len} vertices of width {width}, run-time width"
+                );
+                assert!(
+                    fixed[0] == base && fixed[1] == base,
+                    "{len} vertices of width {width}"
+                );
             }
         }
         // 64 joints, and palettes small enough for the 8-lane DQS's register table.
-        for (width, joints) in [(3, 64), (4, 64), (5, 64), (8, 64), (3, 3), (4, 8), (5, 8), (8, 5)] {
+        for (width, joints) in [
+            (3, 64),
+            (4, 64),
+            (5, 64),
+            (8, 64),
+            (3, 3),
+            (4, 8),
+            (5, 8),
+            (8, 5),
+        ] {
             let mut w = SkinningWorkload::new(1003, width, joints).unwrap();
-            compare(&Linear { palette: &w.palette }, &w);
-            compare(&Rigid { palette: &w.palette }, &w);
+            compare(
+                &Linear {
+                    palette: &w.palette,
+                },
+                &w,
+            );
+            compare(
+                &Rigid {
+                    palette: &w.palette,
+                },
+                &w,
+            );
             compare(&DqPalette::new(&w.palette).rigid(), &w);
-            w.palette.iter_mut().for_each(|m| m.matrix3 *= glam::Mat3A::from_diagonal(glam::Vec3::new(1.5, 0.7, 1.0)));
+            w.palette.iter_mut().for_each(|m| {
+                m.matrix3 *= glam::Mat3A::from_diagonal(glam::Vec3::new(1.5, 0.7, 1.0))
+            });
             compare(&DqPalette::new(&w.palette).scaled(), &w);
         }
     }

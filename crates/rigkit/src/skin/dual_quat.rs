@@ -12,9 +12,9 @@
 
 use glam::{Affine3A, Mat3A, Mat4, Quat, Vec3A, Vec4};
 
-use super::deform::Kernel;
 #[cfg(target_arch = "x86_64")]
 use super::deform::Block;
+use super::deform::Kernel;
 use crate::math::DualQuat;
 
 /// Largest deviation of `Mᵀ M` from the identity for which `M` counts as a rotation.
@@ -54,13 +54,21 @@ impl DqPalette {
     }
 
     pub fn scaled(&self) -> ScaledDq<'_> {
-        ScaledDq { dq: &self.dq, scale: &self.scale }
+        ScaledDq {
+            dq: &self.dq,
+            scale: &self.scale,
+        }
     }
 }
 
 fn is_rotation(m: &Mat3A) -> bool {
     let d = m.transpose() * *m - Mat3A::IDENTITY;
-    let dev = d.x_axis.abs().max(d.y_axis.abs()).max(d.z_axis.abs()).max_element();
+    let dev = d
+        .x_axis
+        .abs()
+        .max(d.y_axis.abs())
+        .max(d.z_axis.abs())
+        .max_element();
     dev <= RIGID_TOLERANCE && m.determinant() > 0.0
 }
 
@@ -70,10 +78,17 @@ fn is_rotation(m: &Mat3A) -> bool {
 /// still give a rotation; for them `S` carries the collapse.
 fn rotation_of(m: &Mat3A) -> Quat {
     // Start from the columns' directions: exact for scale without shear.
-    let cols =
-        Mat3A::from_cols(m.x_axis.normalize_or_zero(), m.y_axis.normalize_or_zero(), m.z_axis.normalize_or_zero());
+    let cols = Mat3A::from_cols(
+        m.x_axis.normalize_or_zero(),
+        m.y_axis.normalize_or_zero(),
+        m.z_axis.normalize_or_zero(),
+    );
     let mut q = Quat::from_mat3a(&cols);
-    q = if q.is_finite() && q.length_squared() > 0.0 { q.normalize() } else { Quat::IDENTITY };
+    q = if q.is_finite() && q.length_squared() > 0.0 {
+        q.normalize()
+    } else {
+        Quat::IDENTITY
+    };
     for _ in 0..64 {
         let r = Mat3A::from_quat(q);
         let torque = r.x_axis.cross(m.x_axis) + r.y_axis.cross(m.y_axis) + r.z_axis.cross(m.z_axis);
@@ -111,7 +126,10 @@ fn blend_sum(dq: &[DualQuat], joints: &[u16], weights: &[f32]) -> DualQuat {
         dual += Vec4::from(q.dual) * w;
         (last_r, last_w) = (r, w);
     }
-    DualQuat { real: Quat::from_vec4(before + last_r * last_w), dual: Quat::from_vec4(dual) }
+    DualQuat {
+        real: Quat::from_vec4(before + last_r * last_w),
+        dual: Quat::from_vec4(dual),
+    }
 }
 
 /// The rotation matrix and translation of an unnormalised blend `r + ε d`, without a square root:
@@ -135,7 +153,10 @@ fn rigid_motion(sum: &DualQuat) -> Affine3A {
     let rv = Vec3A::new(x, y, z);
     let dv = Vec3A::new(d.x, d.y, d.z);
     let translation = (dv * w - rv * d.w + rv.cross(dv)) * s;
-    Affine3A { matrix3, translation }
+    Affine3A {
+        matrix3,
+        translation,
+    }
 }
 
 /// A blended rigid motion as the unnormalised dual quaternion `r + ε d` (`r = (u, w)`,
@@ -158,7 +179,13 @@ impl Blended {
     fn new(sum: &DualQuat) -> Blended {
         let (r, d) = (Vec4::from(sum.real), Vec4::from(sum.dual));
         let s = 2.0 / ((r.x * r.x + r.y * r.y) + (r.z * r.z + r.w * r.w));
-        Blended { u: Vec3A::new(r.x, r.y, r.z), w: r.w, d: Vec3A::new(d.x, d.y, d.z), dw: d.w, s }
+        Blended {
+            u: Vec3A::new(r.x, r.y, r.z),
+            w: r.w,
+            d: Vec3A::new(d.x, d.y, d.z),
+            dw: d.w,
+            s,
+        }
     }
 
     #[inline(always)]
@@ -183,9 +210,26 @@ fn blend4(dq: &[DualQuat], joints: &[u16], weights: &[f32], width: usize) -> [Bl
     // Influence `k` of the four vertices: quaternion components in lanes, and the weights.
     let gather = |k: usize| {
         let q = |i: usize| &dq[joints[i * width + k] as usize];
-        let real = Mat4::from_cols(q(0).real.into(), q(1).real.into(), q(2).real.into(), q(3).real.into()).transpose();
-        let dual = Mat4::from_cols(q(0).dual.into(), q(1).dual.into(), q(2).dual.into(), q(3).dual.into()).transpose();
-        let w = Vec4::new(weights[k], weights[width + k], weights[2 * width + k], weights[3 * width + k]);
+        let real = Mat4::from_cols(
+            q(0).real.into(),
+            q(1).real.into(),
+            q(2).real.into(),
+            q(3).real.into(),
+        )
+        .transpose();
+        let dual = Mat4::from_cols(
+            q(0).dual.into(),
+            q(1).dual.into(),
+            q(2).dual.into(),
+            q(3).dual.into(),
+        )
+        .transpose();
+        let w = Vec4::new(
+            weights[k],
+            weights[width + k],
+            weights[2 * width + k],
+            weights[3 * width + k],
+        );
         (real, dual, w)
     };
     let (r, d, w) = gather(0);
@@ -195,8 +239,18 @@ fn blend4(dq: &[DualQuat], joints: &[u16], weights: &[f32], width: usize) -> [Bl
         let (r, d, w) = gather(k);
         let dot = (rx * r.x_axis + ry * r.y_axis) + (rz * r.z_axis + rw * r.w_axis);
         let w = w.copysign(dot);
-        (rx, ry, rz, rw) = (rx + r.x_axis * w, ry + r.y_axis * w, rz + r.z_axis * w, rw + r.w_axis * w);
-        (dx, dy, dz, dw) = (dx + d.x_axis * w, dy + d.y_axis * w, dz + d.z_axis * w, dw + d.w_axis * w);
+        (rx, ry, rz, rw) = (
+            rx + r.x_axis * w,
+            ry + r.y_axis * w,
+            rz + r.z_axis * w,
+            rw + r.w_axis * w,
+        );
+        (dx, dy, dz, dw) = (
+            dx + d.x_axis * w,
+            dy + d.y_axis * w,
+            dz + d.z_axis * w,
+            dw + d.w_axis * w,
+        );
     }
     let s = Vec4::splat(2.0) / ((rx * rx + ry * ry) + (rz * rz + rw * rw));
     // Back to one dual quaternion per vertex: transposing puts each lane's components in a vector.
@@ -204,7 +258,13 @@ fn blend4(dq: &[DualQuat], joints: &[u16], weights: &[f32], width: usize) -> [Bl
     let dual = Mat4::from_cols(dx, dy, dz, dw).transpose();
     std::array::from_fn(|i| {
         let (r, d) = (real.col(i), dual.col(i));
-        Blended { u: Vec3A::from_vec4(r), w: r.w, d: Vec3A::from_vec4(d), dw: d.w, s: s[i] }
+        Blended {
+            u: Vec3A::from_vec4(r),
+            w: r.w,
+            d: Vec3A::from_vec4(d),
+            dw: d.w,
+            s: s[i],
+        }
     })
 }
 
@@ -265,7 +325,10 @@ impl Kernel for ScaledDq<'_> {
         for (&j, &w) in joints.iter().zip(weights) {
             s += self.scale[j as usize] * w;
         }
-        Affine3A { matrix3: rigid.matrix3 * s, translation: rigid.translation }
+        Affine3A {
+            matrix3: rigid.matrix3 * s,
+            translation: rigid.translation,
+        }
     }
 
     #[inline(always)]
@@ -289,21 +352,38 @@ mod tests {
         let rigid: Vec<Affine3A> = (0..64)
             .map(|i| {
                 Affine3A::from_rotation_translation(
-                    Quat::from_euler(glam::EulerRot::XYZ, i as f32, 0.3 * i as f32, -0.7 * i as f32),
+                    Quat::from_euler(
+                        glam::EulerRot::XYZ,
+                        i as f32,
+                        0.3 * i as f32,
+                        -0.7 * i as f32,
+                    ),
                     Vec3::X * i as f32,
                 )
             })
             .collect();
         assert!(DqPalette::new(&rigid).is_rigid());
-        let shear = Mat3A::from_cols(Vec3A::new(2.0, 0.0, 0.0), Vec3A::new(0.4, 0.5, 0.0), Vec3A::new(0.0, 0.1, 1.5));
-        let scaled: Vec<Affine3A> =
-            rigid.iter().map(|m| Affine3A { matrix3: m.matrix3 * shear, translation: m.translation }).collect();
+        let shear = Mat3A::from_cols(
+            Vec3A::new(2.0, 0.0, 0.0),
+            Vec3A::new(0.4, 0.5, 0.0),
+            Vec3A::new(0.0, 0.1, 1.5),
+        );
+        let scaled: Vec<Affine3A> = rigid
+            .iter()
+            .map(|m| Affine3A {
+                matrix3: m.matrix3 * shear,
+                translation: m.translation,
+            })
+            .collect();
         let p = DqPalette::new(&scaled);
         assert!(!p.is_rigid());
         for (i, m) in scaled.iter().enumerate() {
             let (r, t) = p.dq[i].blended_rotation_translation();
             let back = Mat3A::from_quat(r) * p.scale[i];
-            assert!(back.abs_diff_eq(m.matrix3, 1e-5) && t.abs_diff_eq(m.translation, 1e-5), "entry {i}");
+            assert!(
+                back.abs_diff_eq(m.matrix3, 1e-5) && t.abs_diff_eq(m.translation, 1e-5),
+                "entry {i}"
+            );
         }
     }
 }

@@ -22,7 +22,11 @@ use crate::math::DualQuat;
 /// The CPU must have AVX2. Joint indices must be below `dq.len()` (they are bounds-checked
 /// anyway).
 #[target_feature(enable = "avx2")]
-pub(super) unsafe fn rigid_block<const W: usize>(kernel: &RigidDq<'_>, dq: &[DualQuat], b: Block<'_>) {
+pub(super) unsafe fn rigid_block<const W: usize>(
+    kernel: &RigidDq<'_>,
+    dq: &[DualQuat],
+    b: Block<'_>,
+) {
     if b.positions.len() < 8 {
         return block::<RigidDq<'_>, W>(kernel, b);
     }
@@ -44,7 +48,13 @@ unsafe fn small_palette(dq: &[DualQuat]) -> Option<[__m256; 8]> {
     }
     let mut table = [[0.0f32; 8]; 8];
     for (j, q) in dq.iter().enumerate() {
-        for (c, v) in q.real.to_array().into_iter().chain(q.dual.to_array()).enumerate() {
+        for (c, v) in q
+            .real
+            .to_array()
+            .into_iter()
+            .chain(q.dual.to_array())
+            .enumerate()
+        {
             table[c][j] = v;
         }
     }
@@ -55,16 +65,33 @@ unsafe fn small_palette(dq: &[DualQuat]) -> Option<[__m256; 8]> {
 /// [`small_palette`]'s registers.
 #[inline]
 #[target_feature(enable = "avx2")]
-unsafe fn rigid_lanes<const W: usize, const TABLE: bool>(dq: &[DualQuat], table: &[__m256; 8], b: Block<'_>) {
+unsafe fn rigid_lanes<const W: usize, const TABLE: bool>(
+    dq: &[DualQuat],
+    table: &[__m256; 8],
+    b: Block<'_>,
+) {
     let width = if W == 0 { b.width } else { W };
     let n = b.positions.len();
     let (js, ws) = (b.joints, b.weights);
-    let (ps, out) = (b.positions.as_ptr() as *const f32, b.out_positions.as_mut_ptr() as *mut f32);
-    let (ns, out_n) = (b.normals.as_ptr() as *const f32, b.out_normals.as_mut_ptr() as *mut f32);
+    let (ps, out) = (
+        b.positions.as_ptr() as *const f32,
+        b.out_positions.as_mut_ptr() as *mut f32,
+    );
+    let (ns, out_n) = (
+        b.normals.as_ptr() as *const f32,
+        b.out_normals.as_mut_ptr() as *mut f32,
+    );
     let normals = !b.normals.is_empty();
     for v in group_starts(n, 8) {
-        let (js, ws) = (&js[v * width..(v + 8) * width], &ws[v * width..(v + 8) * width]);
-        let m = if TABLE { blend8::<W, true>(dq, table, js, ws, width) } else { blend8::<W, false>(dq, table, js, ws, width) };
+        let (js, ws) = (
+            &js[v * width..(v + 8) * width],
+            &ws[v * width..(v + 8) * width],
+        );
+        let m = if TABLE {
+            blend8::<W, true>(dq, table, js, ws, width)
+        } else {
+            blend8::<W, false>(dq, table, js, ws, width)
+        };
         // SAFETY: `v + 8 <= n`, and every buffer holds `n` vertices of three floats.
         let [px, py, pz] = load_xyz(ps.add(3 * v));
         store_xyz(out.add(3 * v), m.point(px, py, pz));
@@ -89,7 +116,11 @@ struct Motion8 {
 #[inline(always)]
 unsafe fn cross(a: &[__m256; 3], b: &[__m256; 3]) -> [__m256; 3] {
     let (mul, sub) = (|a, b| _mm256_mul_ps(a, b), |a, b| _mm256_sub_ps(a, b));
-    [sub(mul(a[1], b[2]), mul(a[2], b[1])), sub(mul(a[2], b[0]), mul(a[0], b[2])), sub(mul(a[0], b[1]), mul(a[1], b[0]))]
+    [
+        sub(mul(a[1], b[2]), mul(a[2], b[1])),
+        sub(mul(a[2], b[0]), mul(a[0], b[2])),
+        sub(mul(a[0], b[1]), mul(a[1], b[0])),
+    ]
 }
 
 impl Motion8 {
@@ -97,12 +128,24 @@ impl Motion8 {
     #[inline]
     #[target_feature(enable = "avx2")]
     unsafe fn point(&self, x: __m256, y: __m256, z: __m256) -> [__m256; 3] {
-        let (mul, add, sub) = (|a, b| _mm256_mul_ps(a, b), |a, b| _mm256_add_ps(a, b), |a, b| _mm256_sub_ps(a, b));
+        let (mul, add, sub) = (
+            |a, b| _mm256_mul_ps(a, b),
+            |a, b| _mm256_add_ps(a, b),
+            |a, b| _mm256_sub_ps(a, b),
+        );
         let p = [x, y, z];
         let up = cross(&self.u, &p);
         let c = [0, 1, 2].map(|i| add(up[i], self.d[i]));
         let uc = cross(&self.u, &c);
-        [0, 1, 2].map(|i| add(p[i], mul(sub(add(mul(c[i], self.w), uc[i]), mul(self.u[i], self.dw)), self.s)))
+        [0, 1, 2].map(|i| {
+            add(
+                p[i],
+                mul(
+                    sub(add(mul(c[i], self.w), uc[i]), mul(self.u[i], self.dw)),
+                    self.s,
+                ),
+            )
+        })
     }
 
     /// `v + s (w c + u × c)` with `c = u × v`.
@@ -131,7 +174,11 @@ unsafe fn blend8<const W: usize, const TABLE: bool>(
     // With a table, the joint indices of influence `k` in lanes: for width 3 read as packed
     // points are (the weights below likewise), else one by one.
     let packed = if TABLE && W == 3 {
-        let wide = |i: usize| _mm256_castsi256_ps(_mm256_cvtepu16_epi32(_mm_loadu_si128(joints[8 * i..][..8].as_ptr() as *const __m128i)));
+        let wide = |i: usize| {
+            _mm256_castsi256_ps(_mm256_cvtepu16_epi32(_mm_loadu_si128(
+                joints[8 * i..][..8].as_ptr() as *const __m128i,
+            )))
+        };
         let [a, b, c] = deinterleave_xyz(wide(0), wide(1), wide(2));
         [a, b, c].map(|v| _mm256_castps_si256(v))
     } else {
@@ -163,7 +210,10 @@ unsafe fn blend8<const W: usize, const TABLE: bool>(
                 _mm_loadu_ps(&hi.dual as *const _ as *const f32),
             )
         };
-        (transpose4(real(0), real(1), real(2), real(3)), transpose4(dual(0), dual(1), dual(2), dual(3)))
+        (
+            transpose4(real(0), real(1), real(2), real(3)),
+            transpose4(dual(0), dual(1), dual(2), dual(3)),
+        )
     };
     // Weights of influence `k` in lanes: for widths 4 and 8 by transposes (eight rows of four
     // consecutive weights), for width 3 as packed points are read, else one by one.
@@ -174,8 +224,14 @@ unsafe fn blend8<const W: usize, const TABLE: bool>(
     if W == 4 || W == 8 {
         for c in 0..W / 4 {
             let row = |i: usize| {
-                let (lo, hi) = (&weights[i * W + 4 * c..][..4], &weights[(i + 4) * W + 4 * c..][..4]);
-                _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(_mm_loadu_ps(lo.as_ptr())), _mm_loadu_ps(hi.as_ptr()))
+                let (lo, hi) = (
+                    &weights[i * W + 4 * c..][..4],
+                    &weights[(i + 4) * W + 4 * c..][..4],
+                );
+                _mm256_insertf128_ps::<1>(
+                    _mm256_castps128_ps256(_mm_loadu_ps(lo.as_ptr())),
+                    _mm_loadu_ps(hi.as_ptr()),
+                )
             };
             let t = transpose4(row(0), row(1), row(2), row(3));
             by_transpose[4 * c..4 * c + 4].copy_from_slice(&t);
@@ -201,9 +257,28 @@ unsafe fn blend8<const W: usize, const TABLE: bool>(
         let dot = add(add(mul(rx, qx), mul(ry, qy)), add(mul(rz, qz), mul(rw, qw)));
         // copysign(weight, dot), as glam's Vec4::copysign.
         let w = _mm256_or_ps(_mm256_and_ps(dot, sign), _mm256_andnot_ps(sign, weight(k)));
-        (rx, ry, rz, rw) = (add(rx, mul(qx, w)), add(ry, mul(qy, w)), add(rz, mul(qz, w)), add(rw, mul(qw, w)));
-        (dx, dy, dz, dw) = (add(dx, mul(ex, w)), add(dy, mul(ey, w)), add(dz, mul(ez, w)), add(dw, mul(ew, w)));
+        (rx, ry, rz, rw) = (
+            add(rx, mul(qx, w)),
+            add(ry, mul(qy, w)),
+            add(rz, mul(qz, w)),
+            add(rw, mul(qw, w)),
+        );
+        (dx, dy, dz, dw) = (
+            add(dx, mul(ex, w)),
+            add(dy, mul(ey, w)),
+            add(dz, mul(ez, w)),
+            add(dw, mul(ew, w)),
+        );
     }
-    let s = _mm256_div_ps(_mm256_set1_ps(2.0), add(add(mul(rx, rx), mul(ry, ry)), add(mul(rz, rz), mul(rw, rw))));
-    Motion8 { u: [rx, ry, rz], w: rw, d: [dx, dy, dz], dw, s }
+    let s = _mm256_div_ps(
+        _mm256_set1_ps(2.0),
+        add(add(mul(rx, rx), mul(ry, ry)), add(mul(rz, rz), mul(rw, rw))),
+    );
+    Motion8 {
+        u: [rx, ry, rz],
+        w: rw,
+        d: [dx, dy, dz],
+        dw,
+        s,
+    }
 }

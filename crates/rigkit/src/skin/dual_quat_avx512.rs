@@ -10,7 +10,8 @@ use std::arch::x86_64::*;
 
 use super::deform::{group_starts, Block};
 use super::lanes_avx512::{
-    fits as lanes_fit, load_xyz, lookup, quarters, store_xyz, table, Influences16, Table, MAX_JOINTS,
+    fits as lanes_fit, load_xyz, lookup, quarters, store_xyz, table, Influences16, Table,
+    MAX_JOINTS,
 };
 use crate::math::DualQuat;
 
@@ -48,11 +49,21 @@ pub(super) unsafe fn rigid_block(dq: &[DualQuat], b: Block<'_>) {
 #[target_feature(enable = "avx512f")]
 unsafe fn rigid_lanes<const W: usize, const Q: usize>(table: &Table<8>, b: Block<'_>) {
     let n = b.positions.len();
-    let (ps, out) = (b.positions.as_ptr() as *const f32, b.out_positions.as_mut_ptr() as *mut f32);
-    let (ns, out_n) = (b.normals.as_ptr() as *const f32, b.out_normals.as_mut_ptr() as *mut f32);
+    let (ps, out) = (
+        b.positions.as_ptr() as *const f32,
+        b.out_positions.as_mut_ptr() as *mut f32,
+    );
+    let (ns, out_n) = (
+        b.normals.as_ptr() as *const f32,
+        b.out_normals.as_mut_ptr() as *mut f32,
+    );
     let normals = !b.normals.is_empty();
     for v in group_starts(n, 16) {
-        let m = blend16::<W, Q>(table, &b.joints[v * W..(v + 16) * W], &b.weights[v * W..(v + 16) * W]);
+        let m = blend16::<W, Q>(
+            table,
+            &b.joints[v * W..(v + 16) * W],
+            &b.weights[v * W..(v + 16) * W],
+        );
         // SAFETY: `v + 16 <= n`, and every buffer holds `n` vertices of three floats.
         let [px, py, pz] = load_xyz(ps.add(3 * v));
         store_xyz(out.add(3 * v), m.point(px, py, pz));
@@ -89,12 +100,24 @@ impl Motion16 {
     #[inline]
     #[target_feature(enable = "avx512f")]
     unsafe fn point(&self, x: __m512, y: __m512, z: __m512) -> [__m512; 3] {
-        let (mul, add, sub) = (|a, b| _mm512_mul_ps(a, b), |a, b| _mm512_add_ps(a, b), |a, b| _mm512_sub_ps(a, b));
+        let (mul, add, sub) = (
+            |a, b| _mm512_mul_ps(a, b),
+            |a, b| _mm512_add_ps(a, b),
+            |a, b| _mm512_sub_ps(a, b),
+        );
         let p = [x, y, z];
         let up = cross(&self.u, &p);
         let c = [0, 1, 2].map(|i| add(up[i], self.d[i]));
         let uc = cross(&self.u, &c);
-        [0, 1, 2].map(|i| add(p[i], mul(sub(add(mul(c[i], self.w), uc[i]), mul(self.u[i], self.dw)), self.s)))
+        [0, 1, 2].map(|i| {
+            add(
+                p[i],
+                mul(
+                    sub(add(mul(c[i], self.w), uc[i]), mul(self.u[i], self.dw)),
+                    self.s,
+                ),
+            )
+        })
     }
 
     /// `v + s (w c + u × c)` with `c = u × v`.
@@ -113,7 +136,11 @@ impl Motion16 {
 /// and `weights` hold `16 * W` entries.
 #[inline]
 #[target_feature(enable = "avx512f")]
-unsafe fn blend16<const W: usize, const Q: usize>(table: &Table<8>, joints: &[u16], weights: &[f32]) -> Motion16 {
+unsafe fn blend16<const W: usize, const Q: usize>(
+    table: &Table<8>,
+    joints: &[u16],
+    weights: &[f32],
+) -> Motion16 {
     let inf = Influences16::<W>::load(joints, weights);
     let quats = |k: usize| {
         let (idx, high, w) = inf.get::<Q>(k);
@@ -133,9 +160,28 @@ unsafe fn blend16<const W: usize, const Q: usize>(table: &Table<8>, joints: &[u1
         // weight (0xCA: bitwise `sign ? dot : weight`).
         let (dot, wk) = (_mm512_castps_si512(dot), _mm512_castps_si512(wk));
         let w = _mm512_castsi512_ps(_mm512_ternarylogic_epi32::<0xCA>(sign, dot, wk));
-        (rx, ry, rz, rw) = (add(rx, mul(qx, w)), add(ry, mul(qy, w)), add(rz, mul(qz, w)), add(rw, mul(qw, w)));
-        (dx, dy, dz, dw) = (add(dx, mul(ex, w)), add(dy, mul(ey, w)), add(dz, mul(ez, w)), add(dw, mul(ew, w)));
+        (rx, ry, rz, rw) = (
+            add(rx, mul(qx, w)),
+            add(ry, mul(qy, w)),
+            add(rz, mul(qz, w)),
+            add(rw, mul(qw, w)),
+        );
+        (dx, dy, dz, dw) = (
+            add(dx, mul(ex, w)),
+            add(dy, mul(ey, w)),
+            add(dz, mul(ez, w)),
+            add(dw, mul(ew, w)),
+        );
     }
-    let s = _mm512_div_ps(_mm512_set1_ps(2.0), add(add(mul(rx, rx), mul(ry, ry)), add(mul(rz, rz), mul(rw, rw))));
-    Motion16 { u: [rx, ry, rz], w: rw, d: [dx, dy, dz], dw, s }
+    let s = _mm512_div_ps(
+        _mm512_set1_ps(2.0),
+        add(add(mul(rx, rx), mul(ry, ry)), add(mul(rz, rz), mul(rw, rw))),
+    );
+    Motion16 {
+        u: [rx, ry, rz],
+        w: rw,
+        d: [dx, dy, dz],
+        dw,
+        s,
+    }
 }

@@ -19,14 +19,23 @@ impl Influences {
     /// Checks what would make a deformer read out of bounds or divide by zero: every joint index
     /// below `palette_len`, finite non-negative weights, and a positive weight sum per vertex.
     /// Weights are normalised to sum to 1 (as three.js and Blender do for malformed assets).
-    pub fn new(width: usize, mut joints: Vec<u16>, mut weights: Vec<f32>, palette_len: usize) -> Result<Self> {
+    pub fn new(
+        width: usize,
+        mut joints: Vec<u16>,
+        mut weights: Vec<f32>,
+        palette_len: usize,
+    ) -> Result<Self> {
         if width == 0 {
             return Err(Error::invalid("influences", "width is 0"));
         }
         if joints.len() != weights.len() || joints.len() % width != 0 {
             return Err(Error::invalid(
                 "influences",
-                format!("{} joint indices and {} weights do not make whole vertices of width {width}", joints.len(), weights.len()),
+                format!(
+                    "{} joint indices and {} weights do not make whole vertices of width {width}",
+                    joints.len(),
+                    weights.len()
+                ),
             ));
         }
         // Zero-weight slots may carry any index in files; point them at joint 0 so that reading
@@ -36,7 +45,12 @@ impl Influences {
             return Err(first_error(width, &joints, &weights, palette_len));
         }
         normalise(width, &mut weights)?;
-        Ok(Influences { width, joints, weights, max_joint })
+        Ok(Influences {
+            width,
+            joints,
+            weights,
+            max_joint,
+        })
     }
 
     pub fn width(&self) -> usize {
@@ -44,7 +58,11 @@ impl Influences {
     }
 
     pub fn vertex_count(&self) -> usize {
-        if self.width == 0 { 0 } else { self.joints.len() / self.width }
+        if self.width == 0 {
+            0
+        } else {
+            self.joints.len() / self.width
+        }
     }
 
     pub fn is_empty(&self) -> bool {
@@ -87,18 +105,30 @@ fn point_unused_at_zero(joints: &mut [u16], weights: &[f32]) -> u16 {
 /// Whether every weight is finite and non-negative: a fold of flags (not `all`) so that it
 /// vectorises; NaN fails both comparisons.
 fn weights_valid(weights: &[f32]) -> bool {
-    !weights.iter().fold(false, |bad, &w| bad | !((w >= 0.0) & (w < f32::INFINITY)))
+    !weights
+        .iter()
+        .fold(false, |bad, &w| bad | !((w >= 0.0) & (w < f32::INFINITY)))
 }
 
 /// The first vertex with a problem, checked one by one (only when there is one).
 fn first_error(width: usize, joints: &[u16], weights: &[f32], palette_len: usize) -> Error {
-    for (v, (js, ws)) in joints.chunks_exact(width).zip(weights.chunks_exact(width)).enumerate() {
+    for (v, (js, ws)) in joints
+        .chunks_exact(width)
+        .zip(weights.chunks_exact(width))
+        .enumerate()
+    {
         for (&j, &w) in js.iter().zip(ws) {
             if !(w.is_finite() && w >= 0.0) {
-                return Error::invalid(format!("vertex {v}"), format!("weight {w} is not a finite non-negative number"));
+                return Error::invalid(
+                    format!("vertex {v}"),
+                    format!("weight {w} is not a finite non-negative number"),
+                );
             }
             if w > 0.0 && j as usize >= palette_len {
-                return Error::invalid(format!("vertex {v}"), format!("joint index {j} is beyond the skin's {palette_len} joints"));
+                return Error::invalid(
+                    format!("vertex {v}"),
+                    format!("joint index {j} is beyond the skin's {palette_len} joints"),
+                );
             }
         }
         if ws.iter().sum::<f32>() <= 0.0 {

@@ -30,7 +30,11 @@ const AT_036: i32 = 0b0100_1001;
 #[inline]
 #[target_feature(enable = "avx2")]
 pub(super) unsafe fn load_xyz(p: *const f32) -> [__m256; 3] {
-    deinterleave_xyz(_mm256_loadu_ps(p), _mm256_loadu_ps(p.add(8)), _mm256_loadu_ps(p.add(16)))
+    deinterleave_xyz(
+        _mm256_loadu_ps(p),
+        _mm256_loadu_ps(p.add(8)),
+        _mm256_loadu_ps(p.add(16)),
+    )
 }
 
 /// Eight packed `[x, y, z]` in three registers as x, y, z in lanes.
@@ -54,7 +58,16 @@ pub(super) unsafe fn store_xyz(p: *mut f32, [x, y, z]: [__m256; 3]) {
     let x = _mm256_permutevar8x32_ps(x, _mm256_setr_epi32(0, 3, 6, 1, 4, 7, 2, 5));
     let y = _mm256_permutevar8x32_ps(y, _mm256_setr_epi32(5, 0, 3, 6, 1, 4, 7, 2));
     let z = _mm256_permutevar8x32_ps(z, _mm256_setr_epi32(2, 5, 0, 3, 6, 1, 4, 7));
-    _mm256_storeu_ps(p, _mm256_blend_ps::<AT_25>(_mm256_blend_ps::<AT_147>(x, y), z));
-    _mm256_storeu_ps(p.add(8), _mm256_blend_ps::<AT_25>(_mm256_blend_ps::<AT_147>(z, x), y));
-    _mm256_storeu_ps(p.add(16), _mm256_blend_ps::<AT_25>(_mm256_blend_ps::<AT_147>(y, z), x));
+    _mm256_storeu_ps(
+        p,
+        _mm256_blend_ps::<AT_25>(_mm256_blend_ps::<AT_147>(x, y), z),
+    );
+    _mm256_storeu_ps(
+        p.add(8),
+        _mm256_blend_ps::<AT_25>(_mm256_blend_ps::<AT_147>(z, x), y),
+    );
+    _mm256_storeu_ps(
+        p.add(16),
+        _mm256_blend_ps::<AT_25>(_mm256_blend_ps::<AT_147>(y, z), x),
+    );
 }

@@ -32,7 +32,10 @@ pub(super) fn fits(palette_len: usize, max_joints: usize, b: &Block<'_>) -> bool
 /// The table of `len` joints whose `C` components `entry(j)` gives (joints beyond are zeros).
 #[inline]
 #[target_feature(enable = "avx512f")]
-pub(super) unsafe fn table<const C: usize>(len: usize, entry: impl Fn(usize) -> [f32; C]) -> Table<C> {
+pub(super) unsafe fn table<const C: usize>(
+    len: usize,
+    entry: impl Fn(usize) -> [f32; C],
+) -> Table<C> {
     let mut table = [[0.0f32; MAX_JOINTS]; C];
     for j in 0..len.min(MAX_JOINTS) {
         for (c, v) in entry(j).into_iter().enumerate() {
@@ -75,7 +78,11 @@ impl<const W: usize> Influences16<W> {
     #[target_feature(enable = "avx512f")]
     pub(super) unsafe fn get<const Q: usize>(&self, k: usize) -> (__m512i, __mmask16, __m512) {
         let idx = _mm512_castps_si512(column::<W>(&self.joints, k));
-        let high = if Q == 4 { _mm512_test_epi32_mask(idx, _mm512_set1_epi32(32)) } else { 0 };
+        let high = if Q == 4 {
+            _mm512_test_epi32_mask(idx, _mm512_set1_epi32(32))
+        } else {
+            0
+        };
         (idx, high, column::<W>(&self.weights, k))
     }
 }
@@ -83,13 +90,19 @@ impl<const W: usize> Influences16<W> {
 /// One component of the joints `idx` (in lanes) from its table registers; `high`: the lanes
 /// whose joint is 32 or more (used when `Q` is 4).
 #[inline(always)]
-pub(super) unsafe fn lookup<const Q: usize>(t: &[__m512; 4], idx: __m512i, high: __mmask16) -> __m512 {
+pub(super) unsafe fn lookup<const Q: usize>(
+    t: &[__m512; 4],
+    idx: __m512i,
+    high: __mmask16,
+) -> __m512 {
     match Q {
         1 => _mm512_permutexvar_ps(idx, t[0]),
         2 => _mm512_permutex2var_ps(t[0], idx, t[1]),
-        _ => {
-            _mm512_mask_blend_ps(high, _mm512_permutex2var_ps(t[0], idx, t[1]), _mm512_permutex2var_ps(t[2], idx, t[3]))
-        }
+        _ => _mm512_mask_blend_ps(
+            high,
+            _mm512_permutex2var_ps(t[0], idx, t[1]),
+            _mm512_permutex2var_ps(t[2], idx, t[3]),
+        ),
     }
 }
 
@@ -105,15 +118,27 @@ const fn split_indices(w: usize, k: usize) -> [[i32; 16]; 2] {
     while l < 16 {
         let slot = w * l + k;
         idx[0][l] = (slot % 32) as i32;
-        idx[1][l] = if slot < 32 { l as i32 } else { (slot - 16) as i32 };
+        idx[1][l] = if slot < 32 {
+            l as i32
+        } else {
+            (slot - 16) as i32
+        };
         l += 1;
     }
     idx
 }
 
-const SPLIT3: [[[i32; 16]; 2]; 3] = [split_indices(3, 0), split_indices(3, 1), split_indices(3, 2)];
-const SPLIT4: [[[i32; 16]; 2]; 4] =
-    [split_indices(4, 0), split_indices(4, 1), split_indices(4, 2), split_indices(4, 3)];
+const SPLIT3: [[[i32; 16]; 2]; 3] = [
+    split_indices(3, 0),
+    split_indices(3, 1),
+    split_indices(3, 2),
+];
+const SPLIT4: [[[i32; 16]; 2]; 4] = [
+    split_indices(4, 0),
+    split_indices(4, 1),
+    split_indices(4, 2),
+    split_indices(4, 3),
+];
 
 /// Entry `k` of sixteen packed rows of `W` entries held in `W` registers, in lanes.
 #[inline(always)]
@@ -153,7 +178,11 @@ const PACK3: [[[i32; 16]; 2]; 3] = [pack_indices(0), pack_indices(1), pack_indic
 #[inline]
 #[target_feature(enable = "avx512f")]
 pub(super) unsafe fn load_xyz(p: *const f32) -> [__m512; 3] {
-    let rows = [_mm512_loadu_ps(p), _mm512_loadu_ps(p.add(16)), _mm512_loadu_ps(p.add(32))];
+    let rows = [
+        _mm512_loadu_ps(p),
+        _mm512_loadu_ps(p.add(16)),
+        _mm512_loadu_ps(p.add(32)),
+    ];
     [0, 1, 2].map(|k| column::<3>(&rows, k))
 }
 
@@ -163,7 +192,10 @@ pub(super) unsafe fn load_xyz(p: *const f32) -> [__m512; 3] {
 pub(super) unsafe fn store_xyz(p: *mut f32, [x, y, z]: [__m512; 3]) {
     for (m, [first, second]) in PACK3.iter().enumerate() {
         let t = _mm512_permutex2var_ps(x, _mm512_loadu_epi32(first.as_ptr()), y);
-        _mm512_storeu_ps(p.add(16 * m), _mm512_permutex2var_ps(t, _mm512_loadu_epi32(second.as_ptr()), z));
+        _mm512_storeu_ps(
+            p.add(16 * m),
+            _mm512_permutex2var_ps(t, _mm512_loadu_epi32(second.as_ptr()), z),
+        );
     }
 }
 
@@ -175,11 +207,18 @@ mod tests {
     use super::super::deform::{block, Block, Kernel};
     use super::super::dual_quat::{DqPalette, RigidDq};
     use super::super::dual_quat_avx2::rigid_block;
-    use super::super::linear_avx2::block as linear_block;
     use super::super::linear::Linear;
+    use super::super::linear_avx2::block as linear_block;
 
     /// Output bits of a block skinned by `skin`.
-    fn bits(width: usize, js: &[u16], ws: &[f32], ps: &[Vec3], ns: &[Vec3], skin: &dyn Fn(Block<'_>)) -> Vec<u32> {
+    fn bits(
+        width: usize,
+        js: &[u16],
+        ws: &[f32],
+        ps: &[Vec3],
+        ns: &[Vec3],
+        skin: &dyn Fn(Block<'_>),
+    ) -> Vec<u32> {
         let (mut p, mut q) = (vec![Vec3::ZERO; ps.len()], vec![Vec3::ZERO; ns.len()]);
         skin(Block {
             width,
@@ -190,7 +229,10 @@ mod tests {
             normals: ns,
             out_normals: &mut q,
         });
-        p.iter().chain(&q).flat_map(|v| v.to_array().map(f32::to_bits)).collect()
+        p.iter()
+            .chain(&q)
+            .flat_map(|v| v.to_array().map(f32::to_bits))
+            .collect()
     }
 
     /// The dispatched path (AVX-512 where the block fits, else AVX2), as `deform` calls it.

@@ -2,9 +2,9 @@
 
 use glam::{Affine3A, Mat3A, Vec3A};
 
-use super::deform::Kernel;
 #[cfg(target_arch = "x86_64")]
 use super::deform::Block;
+use super::deform::Kernel;
 
 pub(super) struct Linear<'a> {
     pub palette: &'a [Affine3A],
@@ -18,8 +18,12 @@ impl Kernel for Linear<'_> {
     fn blend(&self, joints: &[u16], weights: &[f32]) -> Affine3A {
         let m = &self.palette[joints[0] as usize];
         let w = Vec3A::splat(weights[0]);
-        let (mut x, mut y, mut z, mut t) =
-            (m.matrix3.x_axis * w, m.matrix3.y_axis * w, m.matrix3.z_axis * w, m.translation * w);
+        let (mut x, mut y, mut z, mut t) = (
+            m.matrix3.x_axis * w,
+            m.matrix3.y_axis * w,
+            m.matrix3.z_axis * w,
+            m.translation * w,
+        );
         for (&j, &w) in joints[1..].iter().zip(&weights[1..]) {
             let m = &self.palette[j as usize];
             let w = Vec3A::splat(w);
@@ -28,7 +32,10 @@ impl Kernel for Linear<'_> {
             z += m.matrix3.z_axis * w;
             t += m.translation * w;
         }
-        Affine3A { matrix3: Mat3A::from_cols(x, y, z), translation: t }
+        Affine3A {
+            matrix3: Mat3A::from_cols(x, y, z),
+            translation: t,
+        }
     }
 
     /// Sixteen vertices per register (`linear_avx512`) when the CPU has AVX-512F and the block

@@ -28,8 +28,14 @@ pub(super) unsafe fn block<const W: usize>(palette: &[Affine3A], b: Block<'_>) {
     if n < 8 {
         return super::deform::block::<Linear<'_>, W>(&Linear { palette }, b);
     }
-    let (ps, out) = (b.positions.as_ptr() as *const f32, b.out_positions.as_mut_ptr() as *mut f32);
-    let (ns, out_n) = (b.normals.as_ptr() as *const f32, b.out_normals.as_mut_ptr() as *mut f32);
+    let (ps, out) = (
+        b.positions.as_ptr() as *const f32,
+        b.out_positions.as_mut_ptr() as *mut f32,
+    );
+    let (ns, out_n) = (
+        b.normals.as_ptr() as *const f32,
+        b.out_normals.as_mut_ptr() as *mut f32,
+    );
     let normals = !b.normals.is_empty();
     let (mul, add) = (|a, b| _mm256_mul_ps(a, b), |a, b| _mm256_add_ps(a, b));
     for v in group_starts(n, 8) {
@@ -41,7 +47,11 @@ pub(super) unsafe fn block<const W: usize>(palette: &[Affine3A], b: Block<'_>) {
         // row of the transpose, as in `dual_quat_avx2`.
         let column = |c: usize| {
             let row = |i: usize| {
-                let (a, b) = if c < 2 { (halves[i].0, halves[i + 4].0) } else { (halves[i].1, halves[i + 4].1) };
+                let (a, b) = if c < 2 {
+                    (halves[i].0, halves[i + 4].0)
+                } else {
+                    (halves[i].1, halves[i + 4].1)
+                };
                 if c % 2 == 0 {
                     _mm256_permute2f128_ps::<0x20>(a, b)
                 } else {
@@ -52,12 +62,17 @@ pub(super) unsafe fn block<const W: usize>(palette: &[Affine3A], b: Block<'_>) {
         };
         let (x, y, z, t) = (column(0), column(1), column(2), column(3));
         // `Mat3A * Vec3A` per row: `(x_axis x + y_axis y) + z_axis z`.
-        let rotate = |[px, py, pz]: [__m256; 3]| [0, 1, 2].map(|i| add(add(mul(x[i], px), mul(y[i], py)), mul(z[i], pz)));
+        let rotate = |[px, py, pz]: [__m256; 3]| {
+            [0, 1, 2].map(|i| add(add(mul(x[i], px), mul(y[i], py)), mul(z[i], pz)))
+        };
         // SAFETY: `v + 8 <= n`, and every buffer holds `n` vertices of three floats.
         let r = rotate(load_xyz(ps.add(3 * v)));
         store_xyz(out.add(3 * v), [0, 1, 2].map(|i| add(r[i], t[i])));
         if normals {
-            store_xyz(out_n.add(3 * v), normalize_or_zero(rotate(load_xyz(ns.add(3 * v)))));
+            store_xyz(
+                out_n.add(3 * v),
+                normalize_or_zero(rotate(load_xyz(ns.add(3 * v)))),
+            );
         }
     }
 }
@@ -68,7 +83,10 @@ pub(super) unsafe fn block<const W: usize>(palette: &[Affine3A], b: Block<'_>) {
 #[target_feature(enable = "avx2")]
 unsafe fn normalize_or_zero([x, y, z]: [__m256; 3]) -> [__m256; 3] {
     let (mul, add) = (|a, b| _mm256_mul_ps(a, b), |a, b| _mm256_add_ps(a, b));
-    let rcp = _mm256_div_ps(_mm256_set1_ps(1.0), _mm256_sqrt_ps(add(add(mul(x, x), mul(y, y)), mul(z, z))));
+    let rcp = _mm256_div_ps(
+        _mm256_set1_ps(1.0),
+        _mm256_sqrt_ps(add(add(mul(x, x), mul(y, y)), mul(z, z))),
+    );
     let ok = _mm256_and_ps(
         _mm256_cmp_ps::<_CMP_LT_OQ>(rcp, _mm256_set1_ps(f32::INFINITY)),
         _mm256_cmp_ps::<_CMP_GT_OQ>(rcp, _mm256_setzero_ps()),
@@ -78,9 +96,17 @@ unsafe fn normalize_or_zero([x, y, z]: [__m256; 3]) -> [__m256; 3] {
 
 #[inline]
 #[target_feature(enable = "avx2")]
-unsafe fn blend<const W: usize>(palette: &[Affine3A], joints: &[u16], weights: &[f32]) -> (__m256, __m256) {
+unsafe fn blend<const W: usize>(
+    palette: &[Affine3A],
+    joints: &[u16],
+    weights: &[f32],
+) -> (__m256, __m256) {
     // A constant width lets the influence loop unroll.
-    let (joints, weights) = if W == 0 { (joints, weights) } else { (&joints[..W], &weights[..W]) };
+    let (joints, weights) = if W == 0 {
+        (joints, weights)
+    } else {
+        (&joints[..W], &weights[..W])
+    };
     // SAFETY (of the loads): `Affine3A` is `repr(C)`, four 16-byte columns x, y, z, translation.
     let halves = |j: u16| {
         let m = &palette[j as usize] as *const Affine3A as *const f32;

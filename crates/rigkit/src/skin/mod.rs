@@ -21,8 +21,8 @@ mod linear_avx512;
 mod palette;
 mod rigid;
 
-pub use auto_weights::{distance_weights, BoneSegment};
 pub(crate) use auto_weights::segment_distance;
+pub use auto_weights::{distance_weights, BoneSegment};
 pub use deform::{deform, deform_on, Method};
 pub use influences::Influences;
 pub use palette::{palette, Skin};

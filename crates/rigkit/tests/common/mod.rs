@@ -19,16 +19,26 @@ pub fn data_dir() -> Option<PathBuf> {
         return Some(dir);
     }
     if std::env::var("CI").is_ok_and(|v| v == "true") {
-        panic!("RIGKIT_DATA folder {} is missing, and CI=true requires it", dir.display());
+        panic!(
+            "RIGKIT_DATA folder {} is missing, and CI=true requires it",
+            dir.display()
+        );
     }
-    eprintln!("skipped: real data folder {} not found (set RIGKIT_DATA)", dir.display());
+    eprintln!(
+        "skipped: real data folder {} not found (set RIGKIT_DATA)",
+        dir.display()
+    );
     None
 }
 
 /// A file under the data folder, or `None` as [`data_dir`] says.
 pub fn data_file(relative: &str) -> Option<PathBuf> {
     let path = data_dir()?.join(relative);
-    assert!(path.is_file(), "{} is missing from the data folder", path.display());
+    assert!(
+        path.is_file(),
+        "{} is missing from the data folder",
+        path.display()
+    );
     Some(path)
 }
 

@@ -46,7 +46,11 @@ pub fn decompose(rotation: DQuat, [i, j, k]: [usize; 3], previous: Option<[f64; 
     let b = (s * at(&m, i, k)).atan2(cos_b);
     // Below f32 noise the matrix holds no information on `c` alone; any `c` is then exact to
     // ~1e-7 rad because `a` absorbs the rest.
-    let c = if cos_b > 1e-7 { (-s * at(&m, i, j)).atan2(at(&m, i, i)) } else { prev.map_or(0.0, |p| p[2]) };
+    let c = if cos_b > 1e-7 {
+        (-s * at(&m, i, j)).atan2(at(&m, i, i))
+    } else {
+        prev.map_or(0.0, |p| p[2])
+    };
     // Residual rotation about i once c and b are undone.
     let a_of = |b: f64, c: f64| {
         let rest = m * DMat3::from_axis_angle(unit(k), -c) * DMat3::from_axis_angle(unit(j), -b);
@@ -60,7 +64,11 @@ pub fn decompose(rotation: DQuat, [i, j, k]: [usize; 3], previous: Option<[f64; 
     let (b2, c2) = (PI - b, c + PI);
     let second = [a_of(b2, c2), b2, c2];
     let near = |sol: [f64; 3]| {
-        let u = [unwrap(sol[0], p[0]), unwrap(sol[1], p[1]), unwrap(sol[2], p[2])];
+        let u = [
+            unwrap(sol[0], p[0]),
+            unwrap(sol[1], p[1]),
+            unwrap(sol[2], p[2]),
+        ];
         let distance = (u[0] - p[0]).abs() + (u[1] - p[1]).abs() + (u[2] - p[2]).abs();
         (u, distance)
     };
@@ -81,17 +89,31 @@ pub fn twist(rotation: DQuat, axis: usize, previous: Option<f64>) -> f64 {
 mod tests {
     use super::*;
 
-    const ORDERS: [[usize; 3]; 6] = [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]];
+    const ORDERS: [[usize; 3]; 6] = [
+        [0, 1, 2],
+        [0, 2, 1],
+        [1, 0, 2],
+        [1, 2, 0],
+        [2, 0, 1],
+        [2, 1, 0],
+    ];
 
     fn compose(axes: [usize; 3], deg: [f64; 3]) -> DQuat {
-        axis_rotation(axes[0], deg[0]) * axis_rotation(axes[1], deg[1]) * axis_rotation(axes[2], deg[2])
+        axis_rotation(axes[0], deg[0])
+            * axis_rotation(axes[1], deg[1])
+            * axis_rotation(axes[2], deg[2])
     }
 
     #[test]
     fn matches_glam_intrinsic_euler_order() {
         // glam's EulerRot::ZXY is intrinsic Rz * Rx * Ry: an independent statement of the product.
         let q = compose([2, 0, 1], [30.0, -50.0, 120.0]);
-        let g = DQuat::from_euler(glam::EulerRot::ZXY, 30f64.to_radians(), (-50f64).to_radians(), 120f64.to_radians());
+        let g = DQuat::from_euler(
+            glam::EulerRot::ZXY,
+            30f64.to_radians(),
+            (-50f64).to_radians(),
+            120f64.to_radians(),
+        );
         assert!(q.dot(g).abs() > 1.0 - 1e-12);
     }
 

@@ -73,7 +73,10 @@ impl Channel {
     }
 
     pub fn is_rotation(self) -> bool {
-        matches!(self, Channel::Xrotation | Channel::Yrotation | Channel::Zrotation)
+        matches!(
+            self,
+            Channel::Xrotation | Channel::Yrotation | Channel::Zrotation
+        )
     }
 }
 
@@ -116,14 +119,23 @@ impl BvhLayout {
     /// translation `clip` animates get `Xposition Yposition Zposition`, every joint gets
     /// `Zrotation Xrotation Yrotation`, no End Sites; frames every `frame_time` seconds over the
     /// clip's range (one frame without a clip).
-    pub fn for_skeleton(skeleton: &Skeleton, clip: Option<&Clip>, frame_time: f32) -> Result<BvhLayout> {
+    pub fn for_skeleton(
+        skeleton: &Skeleton,
+        clip: Option<&Clip>,
+        frame_time: f32,
+    ) -> Result<BvhLayout> {
         if !(frame_time.is_finite() && frame_time > 0.0) {
-            return Err(Error::invalid("frame time", format!("{frame_time} is not a positive number of seconds")));
+            return Err(Error::invalid(
+                "frame time",
+                format!("{frame_time} is not a positive number of seconds"),
+            ));
         }
         let mut moves = vec![false; skeleton.len()];
         if let Some(clip) = clip {
             clip.check_joint_count(skeleton.len())?;
-            clip.translations().iter().for_each(|t| moves[t.joint as usize] = true);
+            clip.translations()
+                .iter()
+                .for_each(|t| moves[t.joint as usize] = true);
         }
         let channels = (0..skeleton.len())
             .map(|j| {
@@ -131,11 +143,21 @@ impl BvhLayout {
                 DEFAULT_ROOT_CHANNELS[if with_position { 0 } else { 3 }..].to_vec()
             })
             .collect();
-        let frames = clip.map_or(0.0, |c| (c.duration() as f64 / frame_time as f64 + 1e-6).floor()) + 1.0;
+        let frames = clip.map_or(0.0, |c| {
+            (c.duration() as f64 / frame_time as f64 + 1e-6).floor()
+        }) + 1.0;
         if frames > u32::MAX as f64 {
-            return Err(Error::invalid("frame time", format!("{frame_time} s gives {frames} frames")));
+            return Err(Error::invalid(
+                "frame time",
+                format!("{frame_time} s gives {frames} frames"),
+            ));
         }
-        Ok(BvhLayout { frame_time, frame_count: frames as usize, channels, end_sites: vec![false; skeleton.len()] })
+        Ok(BvhLayout {
+            frame_time,
+            frame_count: frames as usize,
+            channels,
+            end_sites: vec![false; skeleton.len()],
+        })
     }
 
     /// Checks that the layout fits `skeleton`: one entry per joint, End Sites are leaves
@@ -153,7 +175,10 @@ impl BvhLayout {
             ));
         }
         if !(self.frame_time.is_finite() && self.frame_time > 0.0) {
-            return Err(Error::invalid("BVH layout", format!("frame time {} is not positive", self.frame_time)));
+            return Err(Error::invalid(
+                "BVH layout",
+                format!("frame time {} is not positive", self.frame_time),
+            ));
         }
         for j in 0..n {
             if !self.end_sites[j] {
@@ -165,7 +190,10 @@ impl BvhLayout {
                 return Err(Error::invalid(element(), "is an End Site but has channels"));
             }
             if has_child || skeleton.parent(j).is_none() {
-                return Err(Error::invalid(element(), "is an End Site but is not a leaf below a joint"));
+                return Err(Error::invalid(
+                    element(),
+                    "is an End Site but is not a leaf below a joint",
+                ));
             }
         }
         Ok(())

@@ -22,7 +22,10 @@ pub fn load(path: &Path, scale: f32) -> Result<Asset> {
 /// Parses BVH text. `name` is the file name used in errors; its stem names the clip.
 pub fn parse(text: &str, name: &str, scale: f32) -> Result<Asset> {
     if !(scale.is_finite() && scale > 0.0) {
-        return Err(Error::invalid("BVH scale", format!("{scale} is not a positive number")));
+        return Err(Error::invalid(
+            "BVH scale",
+            format!("{scale} is not a positive number"),
+        ));
     }
     let mut lexer = Lexer::new(text, name);
     let mut joints = read_hierarchy(&mut lexer)?;
@@ -60,7 +63,12 @@ struct Lexer<'a> {
 
 impl<'a> Lexer<'a> {
     fn new(text: &'a str, file: &'a str) -> Self {
-        Lexer { file, lines: text.lines().enumerate(), line: 0, pending: Default::default() }
+        Lexer {
+            file,
+            lines: text.lines().enumerate(),
+            line: 0,
+            pending: Default::default(),
+        }
     }
 
     fn error(&self, line: usize, problem: impl Into<String>) -> Error {
@@ -101,12 +109,17 @@ impl<'a> Lexer<'a> {
     /// The next token, or an error saying what was expected instead of the end of the file.
     fn expect(&mut self, what: &str) -> Result<(usize, &'a str)> {
         let last = self.line;
-        self.next().ok_or_else(|| self.error(last, format!("file ends where {what} was expected")))
+        self.next()
+            .ok_or_else(|| self.error(last, format!("file ends where {what} was expected")))
     }
 
     /// The tokens left on the current line before a `{` (a joint name may contain spaces).
     fn rest_of_line(&mut self) -> Vec<&'a str> {
-        let n = self.pending.iter().position(|&t| t == "{").unwrap_or(self.pending.len());
+        let n = self
+            .pending
+            .iter()
+            .position(|&t| t == "{")
+            .unwrap_or(self.pending.len());
         self.pending.drain(..n).collect()
     }
 
@@ -140,7 +153,10 @@ fn read_hierarchy(lx: &mut Lexer) -> Result<Vec<RawJoint>> {
     loop {
         let Some((line, token)) = lx.next() else {
             return Err(match open.last() {
-                Some(&j) => lx.error(joints[j].line, format!("joint '{}' is never closed with '}}'", joints[j].name)),
+                Some(&j) => lx.error(
+                    joints[j].line,
+                    format!("joint '{}' is never closed with '}}'", joints[j].name),
+                ),
                 None if joints.is_empty() => lx.error(lx.line, "file ends before any ROOT"),
                 None => lx.error(lx.line, "file ends without a MOTION section"),
             });
@@ -150,7 +166,10 @@ fn read_hierarchy(lx: &mut Lexer) -> Result<Vec<RawJoint>> {
                 let (parent, end_site) = match (token, open.last()) {
                     ("ROOT", None) => (None, false),
                     ("ROOT", Some(&p)) => {
-                        return Err(lx.error(line, format!("ROOT inside joint '{}' (missing '}}'?)", joints[p].name)))
+                        return Err(lx.error(
+                            line,
+                            format!("ROOT inside joint '{}' (missing '}}'?)", joints[p].name),
+                        ))
                     }
                     (_, None) => return Err(lx.error(line, format!("{token} outside any ROOT"))),
                     ("End", Some(&p)) => (Some(p), true),
@@ -168,16 +187,28 @@ fn read_hierarchy(lx: &mut Lexer) -> Result<Vec<RawJoint>> {
                         return Err(lx.error(line, format!("{token} without a name")));
                     }
                     if let Some(first) = names.insert(name.clone(), line) {
-                        return Err(lx.error(line, format!("duplicate joint name '{name}' (also on line {first})")));
+                        return Err(lx.error(
+                            line,
+                            format!("duplicate joint name '{name}' (also on line {first})"),
+                        ));
                     }
                     name
                 };
                 match lx.expect("'{'")? {
                     (_, "{") => {}
-                    (l, t) => return Err(lx.error(l, format!("expected '{{' after {token}, found '{t}'"))),
+                    (l, t) => {
+                        return Err(lx.error(l, format!("expected '{{' after {token}, found '{t}'")))
+                    }
                 }
                 open.push(joints.len());
-                joints.push(RawJoint { name, parent, offset: None, channels: Vec::new(), end_site, line });
+                joints.push(RawJoint {
+                    name,
+                    parent,
+                    offset: None,
+                    channels: Vec::new(),
+                    end_site,
+                    line,
+                });
             }
             "OFFSET" | "CHANNELS" => {
                 let Some(&j) = open.last() else {
@@ -185,7 +216,10 @@ fn read_hierarchy(lx: &mut Lexer) -> Result<Vec<RawJoint>> {
                 };
                 if token == "OFFSET" {
                     if joints[j].offset.is_some() {
-                        return Err(lx.error(line, format!("second OFFSET for joint '{}'", joints[j].name)));
+                        return Err(lx.error(
+                            line,
+                            format!("second OFFSET for joint '{}'", joints[j].name),
+                        ));
                     }
                     let mut v = [0.0; 3];
                     for x in &mut v {
@@ -197,15 +231,24 @@ fn read_hierarchy(lx: &mut Lexer) -> Result<Vec<RawJoint>> {
                         return Err(lx.error(line, "an End Site has no CHANNELS"));
                     }
                     if !joints[j].channels.is_empty() {
-                        return Err(lx.error(line, format!("second CHANNELS for joint '{}'", joints[j].name)));
+                        return Err(lx.error(
+                            line,
+                            format!("second CHANNELS for joint '{}'", joints[j].name),
+                        ));
                     }
                     let (l, t) = lx.expect("channel count")?;
-                    let count: usize =
-                        t.parse().map_err(|_| lx.error(l, format!("channel count '{t}' is not a whole number")))?;
+                    let count: usize = t.parse().map_err(|_| {
+                        lx.error(l, format!("channel count '{t}' is not a whole number"))
+                    })?;
                     for _ in 0..count {
                         let (l, t) = lx.expect("a channel name")?;
                         let c = Channel::from_name(t).ok_or_else(|| {
-                            lx.error(l, format!("unknown channel '{t}' (CHANNELS {count} lists too few names?)"))
+                            lx.error(
+                                l,
+                                format!(
+                                    "unknown channel '{t}' (CHANNELS {count} lists too few names?)"
+                                ),
+                            )
                         })?;
                         joints[j].channels.push(c);
                     }
@@ -227,7 +270,13 @@ fn read_hierarchy(lx: &mut Lexer) -> Result<Vec<RawJoint>> {
             }
             "MOTION" => {
                 if let Some(&j) = open.last() {
-                    return Err(lx.error(line, format!("MOTION before joint '{}' is closed with '}}'", joints[j].name)));
+                    return Err(lx.error(
+                        line,
+                        format!(
+                            "MOTION before joint '{}' is closed with '}}'",
+                            joints[j].name
+                        ),
+                    ));
                 }
                 if joints.is_empty() {
                     return Err(lx.error(line, "MOTION before any ROOT"));
@@ -242,8 +291,11 @@ fn read_hierarchy(lx: &mut Lexer) -> Result<Vec<RawJoint>> {
 
 /// Names End Sites `<parent>_End`, adding a number where that is taken.
 fn name_end_sites(joints: &mut [RawJoint]) {
-    let mut taken: std::collections::HashSet<String> =
-        joints.iter().filter(|j| !j.end_site).map(|j| j.name.clone()).collect();
+    let mut taken: std::collections::HashSet<String> = joints
+        .iter()
+        .filter(|j| !j.end_site)
+        .map(|j| j.name.clone())
+        .collect();
     for i in 0..joints.len() {
         if !joints[i].end_site {
             continue;
@@ -263,13 +315,25 @@ fn name_end_sites(joints: &mut [RawJoint]) {
 
 fn read_motion(mut lx: Lexer, joints: &[RawJoint]) -> Result<Frames> {
     let (line, t) = lx.expect("'Frames:'")?;
-    let t = if t == "Frames" { lx.expect("':'").map(|(_, c)| if c == ":" { "Frames:" } else { c })? } else { t };
+    let t = if t == "Frames" {
+        lx.expect("':'")
+            .map(|(_, c)| if c == ":" { "Frames:" } else { c })?
+    } else {
+        t
+    };
     if t != "Frames:" {
-        return Err(lx.error(line, format!("expected 'Frames:' after MOTION, found '{t}'")));
+        return Err(lx.error(
+            line,
+            format!("expected 'Frames:' after MOTION, found '{t}'"),
+        ));
     }
     let (frames_line, t) = lx.expect("frame count")?;
-    let declared: usize =
-        t.parse().map_err(|_| lx.error(frames_line, format!("frame count '{t}' is not a whole number")))?;
+    let declared: usize = t.parse().map_err(|_| {
+        lx.error(
+            frames_line,
+            format!("frame count '{t}' is not a whole number"),
+        )
+    })?;
     let (line, t) = lx.expect("'Frame Time:'")?;
     let (_, t2) = lx.expect("'Frame Time:'")?;
     if t != "Frame" || t2 != "Time:" {
@@ -277,10 +341,16 @@ fn read_motion(mut lx: Lexer, joints: &[RawJoint]) -> Result<Frames> {
     }
     let (time_line, frame_time) = lx.number("frame time")?;
     if frame_time <= 0.0 {
-        return Err(lx.error(time_line, format!("frame time {frame_time} is not positive")));
+        return Err(lx.error(
+            time_line,
+            format!("frame time {frame_time} is not positive"),
+        ));
     }
     if let Some(&extra) = lx.pending.front() {
-        return Err(lx.error(time_line, format!("unexpected '{extra}' after the frame time")));
+        return Err(lx.error(
+            time_line,
+            format!("unexpected '{extra}' after the frame time"),
+        ));
     }
     let file = lx.file;
     let width: usize = joints.iter().map(|j| j.channels.len()).sum();
@@ -290,8 +360,8 @@ fn read_motion(mut lx: Lexer, joints: &[RawJoint]) -> Result<Frames> {
     for (line, text) in lx.remaining_lines() {
         let start = values.len();
         for (k, token) in text.split_ascii_whitespace().enumerate() {
-            let v =
-                parse_number(token).ok_or_else(|| err(line, format!("value {} '{token}' is not a number", k + 1)))?;
+            let v = parse_number(token)
+                .ok_or_else(|| err(line, format!("value {} '{token}' is not a number", k + 1)))?;
             values.push(v);
         }
         let got = values.len() - start;
@@ -300,7 +370,10 @@ fn read_motion(mut lx: Lexer, joints: &[RawJoint]) -> Result<Frames> {
             continue;
         }
         if frame_count == declared {
-            return Err(err(line, format!("more frame lines than 'Frames: {declared}' (line {frames_line})")));
+            return Err(err(
+                line,
+                format!("more frame lines than 'Frames: {declared}' (line {frames_line})"),
+            ));
         }
         if got != width {
             return Err(err(
@@ -311,9 +384,16 @@ fn read_motion(mut lx: Lexer, joints: &[RawJoint]) -> Result<Frames> {
         frame_count += 1;
     }
     if frame_count != declared {
-        return Err(err(frames_line, format!("'Frames: {declared}' but the file has {frame_count} frame lines")));
+        return Err(err(
+            frames_line,
+            format!("'Frames: {declared}' but the file has {frame_count} frame lines"),
+        ));
     }
-    Ok(Frames { frame_time, frame_count, values })
+    Ok(Frames {
+        frame_time,
+        frame_count,
+        values,
+    })
 }
 
 fn build(name: &str, joints: Vec<RawJoint>, frames: Frames, scale: f32) -> Result<Asset> {
@@ -323,14 +403,23 @@ fn build(name: &str, joints: Vec<RawJoint>, frames: Frames, scale: f32) -> Resul
         channels: joints.iter().map(|j| j.channels.clone()).collect(),
         end_sites: joints.iter().map(|j| j.end_site).collect(),
     };
-    let offsets: Vec<Vec3> = joints.iter().map(|j| j.offset.unwrap_or(Vec3::ZERO) * scale).collect();
+    let offsets: Vec<Vec3> = joints
+        .iter()
+        .map(|j| j.offset.unwrap_or(Vec3::ZERO) * scale)
+        .collect();
     let defs = joints
         .into_iter()
         .zip(&offsets)
-        .map(|(j, &o)| JointDef { name: j.name, parent: j.parent, rest: Transform::from_translation(o) })
+        .map(|(j, &o)| JointDef {
+            name: j.name,
+            parent: j.parent,
+            rest: Transform::from_translation(o),
+        })
         .collect();
     let skeleton = Skeleton::new(defs)?;
-    let times: Vec<f32> = (0..frames.frame_count).map(|f| layout.time_of_frame(f)).collect();
+    let times: Vec<f32> = (0..frames.frame_count)
+        .map(|f| layout.time_of_frame(f))
+        .collect();
     let width = layout.channel_count();
     let rows = || frames.values.chunks_exact(width.max(1));
     let (mut translations, mut rotations) = (Vec::new(), Vec::new());
@@ -349,7 +438,12 @@ fn build(name: &str, joints: Vec<RawJoint>, frames: Frames, scale: f32) -> Resul
                     t
                 })
                 .collect();
-            translations.push(Track::new(j as u32, Interpolation::Linear, times.clone(), values)?);
+            translations.push(Track::new(
+                j as u32,
+                Interpolation::Linear,
+                times.clone(),
+                values,
+            )?);
         }
         if channels.iter().any(|c| c.is_rotation()) && frames.frame_count > 0 {
             let values = rows()
@@ -363,11 +457,19 @@ fn build(name: &str, joints: Vec<RawJoint>, frames: Frames, scale: f32) -> Resul
                     q.normalize().as_quat()
                 })
                 .collect();
-            rotations.push(Track::new(j as u32, Interpolation::Linear, times.clone(), values)?);
+            rotations.push(Track::new(
+                j as u32,
+                Interpolation::Linear,
+                times.clone(),
+                values,
+            )?);
         }
         column += channels.len();
     }
-    let stem = Path::new(name).file_stem().and_then(|s| s.to_str()).unwrap_or(name);
+    let stem = Path::new(name)
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or(name);
     let clip = Clip::new(stem, skeleton.len(), translations, rotations, Vec::new())?;
     Ok(Asset {
         source: name.to_string(),

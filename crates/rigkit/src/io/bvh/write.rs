@@ -23,7 +23,10 @@ use crate::skeleton::Skeleton;
 pub fn save_asset(path: &Path, asset: &Asset, clip: Option<usize>, frame_time: f32) -> Result<()> {
     let clip = match clip {
         Some(i) => Some(asset.clips.get(i).ok_or_else(|| {
-            Error::invalid(format!("clip {i}"), format!("no such clip ({} in {})", asset.clips.len(), asset.source))
+            Error::invalid(
+                format!("clip {i}"),
+                format!("no such clip ({} in {})", asset.clips.len(), asset.source),
+            )
         })?),
         None => None,
     };
@@ -35,7 +38,12 @@ pub fn save_asset(path: &Path, asset: &Asset, clip: Option<usize>, frame_time: f
 }
 
 /// [`write`] to a file.
-pub fn save(path: &Path, skeleton: &Skeleton, clip: Option<&Clip>, layout: &BvhLayout) -> Result<()> {
+pub fn save(
+    path: &Path,
+    skeleton: &Skeleton,
+    clip: Option<&Clip>,
+    layout: &BvhLayout,
+) -> Result<()> {
     let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
     let mut out = std::io::BufWriter::new(file);
     let relabel = |e: Error| match e {
@@ -50,13 +58,21 @@ pub fn save(path: &Path, skeleton: &Skeleton, clip: Option<&Clip>, layout: &BvhL
 /// (the rest pose without a clip). Joints are written depth-first, so the file's order may differ
 /// from the skeleton's when that is not depth-first. Rotation channels may name one, two or three
 /// different axes; other combinations are refused.
-pub fn write(skeleton: &Skeleton, clip: Option<&Clip>, layout: &BvhLayout, out: &mut impl Write) -> Result<()> {
+pub fn write(
+    skeleton: &Skeleton,
+    clip: Option<&Clip>,
+    layout: &BvhLayout,
+    out: &mut impl Write,
+) -> Result<()> {
     layout.check(skeleton)?;
     if let Some(c) = clip {
         c.check_joint_count(skeleton.len())?;
     }
     let order = depth_first(skeleton);
-    let plans = order.iter().map(|&j| JointPlan::new(skeleton, layout, j)).collect::<Result<Vec<_>>>()?;
+    let plans = order
+        .iter()
+        .map(|&j| JointPlan::new(skeleton, layout, j))
+        .collect::<Result<Vec<_>>>()?;
     let io = |e| Error::io("BVH output", e);
 
     let mut text = String::from("HIERARCHY\n");
@@ -66,9 +82,20 @@ pub fn write(skeleton: &Skeleton, clip: Option<&Clip>, layout: &BvhLayout, out: 
         let indent = |n: usize| "\t".repeat(n.min(32));
         let o = skeleton.rest_pose()[j].translation;
         if layout.end_sites[j] {
-            let _ = writeln!(text, "{0}End Site\n{0}{{\n{0}\tOFFSET {1} {2} {3}", indent(depth), o.x, o.y, o.z);
+            let _ = writeln!(
+                text,
+                "{0}End Site\n{0}{{\n{0}\tOFFSET {1} {2} {3}",
+                indent(depth),
+                o.x,
+                o.y,
+                o.z
+            );
         } else {
-            let keyword = if skeleton.parent(j).is_none() { "ROOT" } else { "JOINT" };
+            let keyword = if skeleton.parent(j).is_none() {
+                "ROOT"
+            } else {
+                "JOINT"
+            };
             let channels: Vec<&str> = layout.channels[j].iter().map(|c| c.name()).collect();
             let _ = writeln!(
                 text,
@@ -79,7 +106,13 @@ pub fn write(skeleton: &Skeleton, clip: Option<&Clip>, layout: &BvhLayout, out: 
                 o.y,
                 o.z
             );
-            let _ = writeln!(text, "{}\tCHANNELS {} {}", indent(depth), channels.len(), channels.join(" "));
+            let _ = writeln!(
+                text,
+                "{}\tCHANNELS {} {}",
+                indent(depth),
+                channels.len(),
+                channels.join(" ")
+            );
         }
         // Close this joint and every ancestor that the next joint in the order is not below.
         depth += 1;
@@ -91,7 +124,11 @@ pub fn write(skeleton: &Skeleton, clip: Option<&Clip>, layout: &BvhLayout, out: 
             at = at.and_then(|a| skeleton.parent(a));
         }
     }
-    let _ = writeln!(text, "MOTION\nFrames: {}\nFrame Time: {}", layout.frame_count, layout.frame_time);
+    let _ = writeln!(
+        text,
+        "MOTION\nFrames: {}\nFrame Time: {}",
+        layout.frame_count, layout.frame_time
+    );
     out.write_all(text.as_bytes()).map_err(io)?;
 
     let mut pose = skeleton.rest_pose().to_vec();
@@ -103,7 +140,12 @@ pub fn write(skeleton: &Skeleton, clip: Option<&Clip>, layout: &BvhLayout, out: 
         }
         text.clear();
         for ((plan, &j), prev) in plans.iter().zip(&order).zip(&mut previous) {
-            plan.write_values(pose[j].translation, pose[j].rotation.as_dquat(), prev, &mut text);
+            plan.write_values(
+                pose[j].translation,
+                pose[j].rotation.as_dquat(),
+                prev,
+                &mut text,
+            );
         }
         text.pop(); // the last separator
         text.push('\n');
@@ -143,13 +185,24 @@ struct JointPlan<'a> {
 impl<'a> JointPlan<'a> {
     fn new(skeleton: &Skeleton, layout: &'a BvhLayout, joint: usize) -> Result<Self> {
         let channels = &layout.channels[joint];
-        let rot: Vec<usize> = channels.iter().filter(|c| c.is_rotation()).map(|c| c.axis()).collect();
+        let rot: Vec<usize> = channels
+            .iter()
+            .filter(|c| c.is_rotation())
+            .map(|c| c.axis())
+            .collect();
         let distinct = rot.iter().enumerate().all(|(i, a)| !rot[..i].contains(a));
         if !distinct {
-            let names: Vec<&str> = channels.iter().filter(|c| c.is_rotation()).map(|c| c.name()).collect();
+            let names: Vec<&str> = channels
+                .iter()
+                .filter(|c| c.is_rotation())
+                .map(|c| c.name())
+                .collect();
             return Err(Error::invalid(
                 format!("BVH layout: joint '{}'", skeleton.name(joint)),
-                format!("cannot write rotation channels {} (export needs up to three different axes)", names.join(" ")),
+                format!(
+                    "cannot write rotation channels {} (export needs up to three different axes)",
+                    names.join(" ")
+                ),
             ));
         }
         let mut axes = [0; 3];
@@ -157,16 +210,34 @@ impl<'a> JointPlan<'a> {
         for k in rot.len()..3 {
             axes[k] = (0..3).find(|a| !axes[..k].contains(a)).unwrap_or(0);
         }
-        Ok(JointPlan { channels, axes, rotation_count: rot.len() })
+        Ok(JointPlan {
+            channels,
+            axes,
+            rotation_count: rot.len(),
+        })
     }
 
     /// Appends this joint's channel values, each followed by a space.
-    fn write_values(&self, translation: Vec3, rotation: DQuat, previous: &mut Option<[f64; 3]>, text: &mut String) {
+    fn write_values(
+        &self,
+        translation: Vec3,
+        rotation: DQuat,
+        previous: &mut Option<[f64; 3]>,
+        text: &mut String,
+    ) {
         let angles = match self.rotation_count {
             0 => [0.0; 3],
-            1 => [twist(rotation, self.axes[0], previous.map(|p| p[0])), 0.0, 0.0],
+            1 => [
+                twist(rotation, self.axes[0], previous.map(|p| p[0])),
+                0.0,
+                0.0,
+            ],
             // With two axes the third angle is dropped: prefer solutions where it is zero.
-            2 => decompose(rotation, self.axes, previous.map(|p| [p[0], p[1], 0.0]).or(Some([0.0; 3]))),
+            2 => decompose(
+                rotation,
+                self.axes,
+                previous.map(|p| [p[0], p[1], 0.0]).or(Some([0.0; 3])),
+            ),
             _ => decompose(rotation, self.axes, *previous),
         };
         *previous = Some(angles);
@@ -186,7 +257,10 @@ impl<'a> JointPlan<'a> {
 fn push_angle(text: &mut String, degrees: f64) {
     let start = text.len();
     let _ = write!(text, "{degrees:.6}");
-    let trimmed = text[start..].trim_end_matches('0').trim_end_matches('.').len();
+    let trimmed = text[start..]
+        .trim_end_matches('0')
+        .trim_end_matches('.')
+        .len();
     text.truncate(start + trimmed);
     if &text[start..] == "-0" {
         text.truncate(start);

@@ -45,7 +45,10 @@ pub(super) fn parse(
         return Err(Error::format(
             file,
             "header",
-            format!("wrong magic: {expected}; first bytes are [{}]", head.join(" ")),
+            format!(
+                "wrong magic: {expected}; first bytes are [{}]",
+                head.join(" ")
+            ),
         ));
     } else {
         (bytes, None)
@@ -53,7 +56,8 @@ pub(super) fn parse(
     let root: json::Root = json::deserialize::from_slice(json_bytes)
         .map_err(|e| Error::format(file, "JSON", e.to_string()))?;
     check_required_extensions(&root, file)?;
-    let raw = serde_json::from_slice(json_bytes).map_err(|e| Error::format(file, "JSON", e.to_string()))?;
+    let raw = serde_json::from_slice(json_bytes)
+        .map_err(|e| Error::format(file, "JSON", e.to_string()))?;
     let buffers = load_buffers(&root, file, external, blob)?;
     Ok(Container { root, buffers, raw })
 }

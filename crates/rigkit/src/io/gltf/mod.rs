@@ -84,7 +84,12 @@ pub fn load(path: &Path) -> Result<Asset> {
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    parse(&bytes, &path.display().to_string(), &External::Dir(base), expect_glb)
+    parse(
+        &bytes,
+        &path.display().to_string(),
+        &External::Dir(base),
+        expect_glb,
+    )
 }
 
 /// Loads glTF JSON or GLB from memory (fuzzing, WebAssembly). `name` is used in errors; external
@@ -98,7 +103,11 @@ pub fn load_slice(bytes: &[u8], name: &str, base_dir: Option<&Path>) -> Result<A
 /// hands over when several files are picked or dropped together): a buffer or image URI is
 /// matched to the file named like its last path segment. A buffer not among `files` is an error
 /// naming `name`, the buffer and the URI.
-pub fn load_slice_with_files(bytes: &[u8], name: &str, files: &[(String, Vec<u8>)]) -> Result<Asset> {
+pub fn load_slice_with_files(
+    bytes: &[u8],
+    name: &str,
+    files: &[(String, Vec<u8>)],
+) -> Result<Asset> {
     parse(bytes, name, &External::Named(files), false)
 }
 
