@@ -67,12 +67,12 @@ reference-collada:
 bench-ik:
 	python3 -m pip install -q -r reference/ikpy/requirements.txt
 	python3 reference/ikpy/bench_ikpy.py
-	$(CARGO) bench -p rigkit --bench ik
+	$(CARGO) bench -p rigkit-bench --bench ik
 
 # Animation layers: blend / full-character-frame timings (docs/bench/layers.md).
 .PHONY: bench-layers
 bench-layers:
-	$(CARGO) bench -p rigkit --bench layers
+	$(CARGO) bench -p rigkit-bench --bench layers
 
 # Fuzz a parser for FUZZ_TIME seconds (stable toolchain via RUSTC_BOOTSTRAP), seeded from the
 # shared files of its format: `make fuzz-gltf`, `make fuzz-bvh`, `make fuzz-collada`. Installs

@@ -48,7 +48,7 @@ def ikpy_chain(spec):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--rigkit-json", help="output of `cargo run --release -p rigkit --example ik_bench -- FILE`")
+    ap.add_argument("--rigkit-json", help="output of `cargo run --release -p rigkit-bench --example ik_bench -- FILE`")
     args = ap.parse_args()
     if args.rigkit_json:
         with open(args.rigkit_json) as f:

@@ -11,7 +11,6 @@ pub mod error;
 pub mod ik;
 pub mod io;
 pub mod math;
-pub mod perf;
 pub mod pose;
 pub mod procedural;
 pub mod rng;

@@ -1,13 +1,13 @@
 //! `rigkit bench`: issue 2's performance targets on this machine, one table. The workloads and
-//! scalar baselines are `rigkit::perf`'s, the same as the criterion benches'.
+//! scalar baselines are `rigkit_bench`'s, the same as the criterion benches'.
 
 use std::cell::RefCell;
 use std::time::Duration;
 
-use rigkit::perf::{
+use rigkit::skin::Method;
+use rigkit_bench::{
     targets, time_calls, FkWorkload, LayersWorkload, SamplingWorkload, SkinningWorkload, Timing,
 };
-use rigkit::skin::Method;
 
 use super::CmdResult;
 

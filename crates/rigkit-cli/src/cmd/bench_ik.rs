@@ -1,18 +1,16 @@
 //! IK rows for `rigkit bench` (hooked up by `cmd/bench.rs`): median per-target solve time of each
 //! solver on the 8-hinge reference chain, and two-bone against ozz-animation's IKTwoBoneJob.
 
-use rigkit::ik::reference;
-
 /// One printed row per solver: name, median ns per solve, targets reached, anchor ratio if any.
 pub fn rows(repeats: u32) -> Result<Vec<String>, rigkit::Error> {
-    Ok(reference::bench_rows(repeats)?
+    Ok(rigkit_bench::ik::bench_rows(repeats)?
         .into_iter()
         .map(|r| {
             let anchor = if r.name.contains("two-bone") {
                 format!(
                     ", {:.2}x ozz IKTwoBoneJob ({} ns)",
-                    r.median_ns / reference::OZZ_TWO_BONE_NS,
-                    reference::OZZ_TWO_BONE_NS
+                    r.median_ns / rigkit_bench::targets::OZZ_TWO_BONE_NS,
+                    rigkit_bench::targets::OZZ_TWO_BONE_NS
                 )
             } else {
                 String::new()

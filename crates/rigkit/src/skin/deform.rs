@@ -359,8 +359,49 @@ pub(super) fn block<K: Kernel, const W: usize>(kernel: &K, b: Block<'_>) {
 #[cfg(all(test, target_arch = "x86_64"))]
 mod tests {
     use super::*;
-    use crate::perf::SkinningWorkload;
+    use crate::rng::Rng;
     use crate::skin::{dual_quat::DqPalette, linear::Linear, rigid::Rigid};
+    use glam::{Affine3A, Quat};
+
+    /// A random rigid palette, `width` random weights per vertex, unit normals.
+    struct SkinningWorkload {
+        palette: Vec<Affine3A>,
+        influences: Influences,
+        positions: Vec<Vec3>,
+        normals: Vec<Vec3>,
+    }
+
+    impl SkinningWorkload {
+        fn new(vertices: usize, width: usize, joints: usize) -> Result<Self> {
+            let mut rng = Rng(0x5eed_0001);
+            let mut v = || Vec3::new(rng.symmetric(), rng.symmetric(), rng.symmetric());
+            let palette = (0..joints)
+                .map(|_| {
+                    let (a, b) = (v(), v());
+                    let q = Quat::from_xyzw(a.x, a.y, a.z, b.x + 1.5).normalize();
+                    Affine3A::from_rotation_translation(q, b)
+                })
+                .collect();
+            let positions = (0..vertices).map(|_| v()).collect();
+            let normals = (0..vertices).map(|_| v().normalize_or(Vec3::Y)).collect();
+            let js = (0..vertices * width)
+                .map(|_| (rng.next_f32() * joints as f32) as u16 % joints as u16)
+                .collect();
+            let ws = (0..vertices * width)
+                .map(|_| rng.next_f32() + 0.01)
+                .collect();
+            Ok(SkinningWorkload {
+                palette,
+                influences: Influences::new(width, js, ws, joints)?,
+                positions,
+                normals,
+            })
+        }
+
+        fn vertex_count(&self) -> usize {
+            self.positions.len()
+        }
+    }
 
     /// Rust does not fuse multiplies and adds on its own, and the 8-lane DQS does the 4-lane
     /// blend's operations in its order, so the AVX2 build must give the bits of the baseline build

@@ -41,16 +41,3 @@ pub fn data_file(relative: &str) -> Option<PathBuf> {
     );
     Some(path)
 }
-
-/// Median wall time of `runs` calls of `f` (for the benches' one-line summaries).
-pub fn median(f: &mut dyn FnMut(), runs: usize) -> std::time::Duration {
-    let mut t: Vec<std::time::Duration> = (0..runs)
-        .map(|_| {
-            let start = std::time::Instant::now();
-            f();
-            start.elapsed()
-        })
-        .collect();
-    t.sort();
-    t[runs / 2]
-}

@@ -2,13 +2,13 @@
 //! normals; LBS and DQS on one thread, LBS on two, and the plain scalar loops of
 //! `rigkit::perf` in the same run.
 //!
-//! `cargo bench -p rigkit --bench skinning`
+//! `cargo bench -p rigkit-bench --bench skinning`
 
 use std::time::Duration;
 
 use criterion::{Criterion, Throughput};
-use rigkit::perf::{targets, time_calls, SkinningWorkload};
 use rigkit::skin::Method;
+use rigkit_bench::{targets, time_calls, SkinningWorkload};
 
 /// A pool of `threads` threads; the 2-thread one counts the calling thread as one of them, as
 /// `rigkit bench` does (a third, sleeping thread per call makes the helper share the caller's vCPU:

@@ -2,12 +2,12 @@
 //! played forward by 1/60 s per call; ns per joint, against the plain scalar loop of
 //! `rigkit::perf` (binary search and slerp per track) and ozz-animation's SamplingJob figure.
 //!
-//! `cargo bench -p rigkit --bench sampling`
+//! `cargo bench -p rigkit-bench --bench sampling`
 
 use std::time::Duration;
 
 use criterion::{Criterion, Throughput};
-use rigkit::perf::{targets, time_calls, SamplingWorkload};
+use rigkit_bench::{targets, time_calls, SamplingWorkload};
 
 fn main() {
     let mut c = Criterion::default()

@@ -3,12 +3,11 @@
 //! importer pays, roxmltree parsing the same text and converting every number of every array,
 //! `<p>`, `<vcount>` and `<v>` (no scene, skin, de-indexing or animation work).
 //!
-//! `cargo bench -p rigkit --bench collada_load` (set RIGKIT_DATA if the data is not in ../shared/data).
+//! `cargo bench -p rigkit-bench --bench collada_load` (set RIGKIT_DATA if the data is not in ../shared/data).
 
-#[path = "../tests/common/mod.rs"]
-mod common;
+use rigkit_bench::data as common;
 
-use common::median;
+use rigkit_bench::timer::median;
 
 use criterion::{black_box, Criterion};
 

@@ -2,12 +2,11 @@
 //! the same run, and retarget time per frame (CMU 131_01 onto KayKit_Knight, 994 frames) against
 //! sampling the source clip and running FK on it for every frame (the least any retargeter does).
 //!
-//! `cargo bench -p rigkit --bench export` (set RIGKIT_DATA if the data is not in ../shared/data).
+//! `cargo bench -p rigkit-bench --bench export` (set RIGKIT_DATA if the data is not in ../shared/data).
 
-#[path = "../tests/common/mod.rs"]
-mod common;
+use rigkit_bench::data as common;
 
-use common::median;
+use rigkit_bench::timer::median;
 use std::time::Duration;
 
 use criterion::black_box;

@@ -6,10 +6,9 @@
 //! the whole reduced clip this way after every repair round), so the ratio reads as "reducing
 //! costs this many passes over the clip". Printed per file: keys before and after, ms per
 //! reduction, ms per pass and the ratio, medians of calls taking turns (fastest in brackets).
-//! `cargo bench -p rigkit --bench reduce`
+//! `cargo bench -p rigkit-bench --bench reduce`
 
-#[path = "../tests/common/mod.rs"]
-mod common;
+use rigkit_bench::data as common;
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -18,9 +17,9 @@ use criterion::{Criterion, SamplingMode};
 use glam::{Affine3A, Vec3A};
 use rigkit::anim::{key_count, reduce, Clip, Fit, SamplingCache};
 use rigkit::io::{load, LoadOptions};
-use rigkit::perf::time_calls;
 use rigkit::pose::local_to_model;
 use rigkit::{Skeleton, Transform};
+use rigkit_bench::time_calls;
 
 /// CMU's length unit, 1/0.45 inch, so that the tolerance is 1 mm (docs/bench/reduce.md).
 const CMU_METRES: f32 = 0.0254 / 0.45;

@@ -1,5 +1,5 @@
 //! Layer costs, issue 5: a 3-layer blend per joint, and a whole character per frame (sample 3
-//! clips, blend, FK, skinning palette) on `rigkit::perf::LayersWorkload`'s 67-joint skeleton
+//! clips, blend, FK, skinning palette) on `rigkit_bench::LayersWorkload`'s 67-joint skeleton
 //! (ozz-animation's sample character size; ozz measured on this machine: 7.0–7.6 µs per frame,
 //! three.js r187: 94 µs), plus the KayKit Knight from the shared data when present.
 //!
@@ -7,16 +7,15 @@
 //! run: blending by successive textbook slerps (`out = slerp(out, layer, w / Σw)`), and for the
 //! frame also a per-track binary search and slerp to sample.
 //!
-//! `cargo bench -p rigkit --bench layers`
+//! `cargo bench -p rigkit-bench --bench layers`
 
-#[path = "../tests/common/mod.rs"]
-mod common;
+use rigkit_bench::data as common;
 
 use std::cell::RefCell;
 use std::time::Duration;
 
 use criterion::Criterion;
-use rigkit::perf::{targets, time_calls, LayersWorkload};
+use rigkit_bench::{targets, time_calls, LayersWorkload};
 
 fn knight() -> Option<LayersWorkload> {
     let asset = rigkit::io::load(

@@ -2,12 +2,11 @@
 //! rigkit's loader, against an anchor measured in the same run: the `gltf` crate parsing the same
 //! bytes and reading the same accessors with its own (unchecked) readers.
 //!
-//! `cargo bench -p rigkit --bench gltf_load` (set RIGKIT_DATA if the data is not in ../shared/data).
+//! `cargo bench -p rigkit-bench --bench gltf_load` (set RIGKIT_DATA if the data is not in ../shared/data).
 
-#[path = "../tests/common/mod.rs"]
-mod common;
+use rigkit_bench::data as common;
 
-use common::median;
+use rigkit_bench::timer::median;
 
 use criterion::{black_box, Criterion};
 

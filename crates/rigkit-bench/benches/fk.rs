@@ -1,12 +1,12 @@
 //! Forward kinematics, issue 2: `local_to_model` over a 67-joint tree, ns per joint, against the
 //! plain scalar loop of `rigkit::perf` and ozz-animation's LocalToModelJob figure.
 //!
-//! `cargo bench -p rigkit --bench fk`
+//! `cargo bench -p rigkit-bench --bench fk`
 
 use std::time::Duration;
 
 use criterion::{Criterion, Throughput};
-use rigkit::perf::{targets, time_calls, FkWorkload};
+use rigkit_bench::{targets, time_calls, FkWorkload};
 
 fn main() {
     let mut c = Criterion::default()

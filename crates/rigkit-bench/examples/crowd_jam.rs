@@ -3,7 +3,7 @@
 //! from two commits, run in turns or side by side (`docs/bench/side_by_side.sh`), give an A/B
 //! free of the bench's two-thread turns.
 //!
-//! `cargo run --release -p rigkit --example crowd_jam -- [SAMPLES] [STEPS] [SCENARIO AGENTS]`
+//! `cargo run --release -p rigkit-bench --example crowd_jam -- [SAMPLES] [STEPS] [SCENARIO AGENTS]`
 //! (default 7 × 20 of `jam 10000`; another scenario, such as `circle 10000`, warms up 2 steps
 //! as the bench's sparse case does); prints the overall rate, the median and best samples,
 //! every sample (M agent-steps/s) and the mean contact sweeps per step.

@@ -2,10 +2,9 @@
 //!
 //! Anchor: splitting the same text on whitespace and parsing every number as f32 with the
 //! standard library, the least any text BVH reader must do. Printed: MB/s and the ratio.
-//! `cargo bench -p rigkit --bench bvh`
+//! `cargo bench -p rigkit-bench --bench bvh`
 
-#[path = "../tests/common/mod.rs"]
-mod common;
+use rigkit_bench::data as common;
 
 use std::hint::black_box;
 
@@ -21,7 +20,7 @@ fn baseline(text: &str) -> f32 {
 
 /// Median seconds of `runs` calls of `f`.
 fn seconds(runs: usize, mut f: impl FnMut()) -> f64 {
-    common::median(&mut f, runs).as_secs_f64()
+    rigkit_bench::timer::median(&mut f, runs).as_secs_f64()
 }
 
 fn main() {

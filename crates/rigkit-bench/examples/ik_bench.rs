@@ -1,13 +1,13 @@
 //! Prints rigkit's IK benchmark rows and writes the reference chain and targets as JSON, for
 //! `reference/ikpy/bench_ikpy.py`, which times ikpy on the same problem in the same run.
 //!
-//! `cargo run --release -p rigkit --example ik_bench -- OUT.json`
+//! `cargo run --release -p rigkit-bench --example ik_bench -- OUT.json`
 
 use rigkit::ik::reference;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let out = std::env::args().nth(1);
-    let rows = reference::bench_rows(20)?;
+    let rows = rigkit_bench::ik::bench_rows(20)?;
     let (angles, targets) = reference::hinge_targets(100, 1)?;
     for r in &rows {
         println!(

@@ -1,21 +1,19 @@
-//! The workloads of the performance targets (issues 2 and 5), their plain scalar baselines, and a
-//! median timer: shared by the criterion benches and `rigkit bench`, so both measure the same.
+//! The workloads of the performance targets (issues 2 and 5) and their plain scalar baselines:
+//! shared by the criterion benches and `rigkit bench`, so both measure the same.
 //!
 //! The scalar baselines are the textbook loops (plain `f32` arithmetic, no SIMD types, no
 //! unrolling, a fresh binary search per key lookup): the ratio to them shows what the fast paths
 //! buy on this machine, measured in the same run.
 
-use std::time::{Duration, Instant};
-
 use glam::{Affine3A, Quat, Vec3};
 
-use crate::anim::{blend, Clip, Interpolation, Layer, SamplingCache, Track, DEFAULT_THRESHOLD};
-use crate::error::Result;
-use crate::math::Transform;
-use crate::pose::local_to_model;
-use crate::rng::Rng;
-use crate::skeleton::{JointDef, Skeleton};
-use crate::skin::{deform, palette, Influences, Method, Skin};
+use rigkit::anim::{blend, Clip, Interpolation, Layer, SamplingCache, Track, DEFAULT_THRESHOLD};
+use rigkit::error::Result;
+use rigkit::math::Transform;
+use rigkit::pose::local_to_model;
+use rigkit::rng::Rng;
+use rigkit::skeleton::{JointDef, Skeleton};
+use rigkit::skin::{deform, palette, Influences, Method, Skin};
 
 /// A point of the cube [-1, 1)³.
 fn vec3(rng: &mut Rng) -> Vec3 {
@@ -35,11 +33,17 @@ fn quat(rng: &mut Rng) -> Quat {
 
 /// A skinning job: random rigid palette, `width` random weights per vertex, unit normals.
 pub struct SkinningWorkload {
+    /// Skinning matrices, one per joint.
     pub palette: Vec<Affine3A>,
+    /// Joint indices and weights, `width` per vertex.
     pub influences: Influences,
+    /// Rest positions, one per vertex.
     pub positions: Vec<Vec3>,
+    /// Rest normals, one per vertex.
     pub normals: Vec<Vec3>,
+    /// Deformed positions, one per vertex.
     pub out_positions: Vec<Vec3>,
+    /// Deformed normals, one per vertex.
     pub out_normals: Vec<Vec3>,
 }
 
@@ -72,6 +76,7 @@ impl SkinningWorkload {
         })
     }
 
+    /// Number of vertices.
     pub fn vertex_count(&self) -> usize {
         self.positions.len()
     }
@@ -196,12 +201,16 @@ fn qrotate(q: [f32; 4], v: [f32; 3]) -> [f32; 3] {
 /// A random tree of `joints` joints (each parented to one of the previous eight) and a random
 /// local pose with scale, for forward kinematics.
 pub struct FkWorkload {
+    /// The joint tree.
     pub skeleton: Skeleton,
+    /// Local pose, one per joint.
     pub local: Vec<Transform>,
+    /// Model-space matrices, one per joint (the output).
     pub model: Vec<Affine3A>,
 }
 
 impl FkWorkload {
+    /// Issue 2's case is `new(67)`.
     pub fn new(joints: usize) -> Result<Self> {
         let mut rng = Rng(0x5eed_0002);
         let defs = (0..joints)
@@ -226,6 +235,7 @@ impl FkWorkload {
         })
     }
 
+    /// [`local_to_model`] into `model`.
     pub fn run(&mut self) -> Result<()> {
         local_to_model(&self.skeleton, &self.local, &mut self.model)
     }
@@ -281,10 +291,15 @@ impl FkWorkload {
 /// A clip of `joints` joints with linear translation, rotation and scale tracks keyed at
 /// `rate` Hz for `seconds`, played forward in steps of `step` seconds.
 pub struct SamplingWorkload {
+    /// The clip sampled.
     pub clip: Clip,
+    /// The forward-sampling cache of `clip`.
     pub cache: SamplingCache,
+    /// Sampled local pose, one per joint.
     pub pose: Vec<Transform>,
+    /// Time of the next sample, seconds.
     pub time: f32,
+    /// Seconds between samples.
     pub step: f32,
 }
 
@@ -333,6 +348,7 @@ impl SamplingWorkload {
         self.time
     }
 
+    /// Advances the time by `step` (wrapping) and samples there with the cache.
     pub fn run(&mut self) -> Result<()> {
         let t = self.advance();
         self.clip.sample(t, &mut self.cache, &mut self.pose)
@@ -400,9 +416,13 @@ fn slerp_scalar(a: Quat, b: Quat, u: f32) -> Quat {
 /// three 1 s clips keyed at 30 Hz on every joint (T, R, S), blended 0.5 / 0.3 / 0.2, then FK and
 /// a skinning palette over every joint. Played forward at 60 Hz.
 pub struct LayersWorkload {
+    /// The joint tree.
     pub skeleton: Skeleton,
+    /// The three clips blended.
     pub clips: Vec<Clip>,
+    /// The skin whose palette the frame builds.
     pub skin: Skin,
+    /// Blend weight of each clip.
     pub weights: [f32; 3],
     caches: Vec<SamplingCache>,
     poses: Vec<Vec<Transform>>,
@@ -413,8 +433,10 @@ pub struct LayersWorkload {
 }
 
 impl LayersWorkload {
+    /// Joints of the synthetic character.
     pub const JOINTS: usize = 67;
 
+    /// The synthetic 67-joint character.
     pub fn new() -> Result<Self> {
         let n = Self::JOINTS;
         let joints = (0..n).map(|i| JointDef {
@@ -430,7 +452,7 @@ impl LayersWorkload {
             .iter()
             .map(|&seed| layer_clip(seed, n))
             .collect::<Result<Vec<_>>>()?;
-        let model = crate::pose::rest_model_pose(&skeleton);
+        let model = rigkit::pose::rest_model_pose(&skeleton);
         let skin = Skin::new(
             "all",
             (0..n as u32).collect(),
@@ -443,7 +465,7 @@ impl LayersWorkload {
     /// The same frame on another character: three clips of `skeleton`, and its skin.
     pub fn with(skeleton: Skeleton, clips: Vec<Clip>, skin: Skin) -> Result<Self> {
         if clips.len() != 3 {
-            return Err(crate::Error::invalid(
+            return Err(rigkit::Error::invalid(
                 "layers workload",
                 format!("{} clips, expected 3", clips.len()),
             ));
@@ -566,82 +588,4 @@ fn layer_clip(seed: f32, joints: usize) -> Result<Clip> {
         rot.collect::<Result<_>>()?,
         sc.collect::<Result<_>>()?,
     )
-}
-
-/// Time of one call: the median over samples, and the fastest sample (on a shared machine the
-/// least disturbed one, closest to the uncontended speed).
-#[derive(Clone, Copy, Debug)]
-pub struct Timing {
-    pub median: Duration,
-    pub min: Duration,
-}
-
-/// Times one call of each function in `fs` over `samples` samples of about `sample_time` each.
-///
-/// The functions take turns sample by sample, so that on a shared machine they see the same
-/// load and their ratios stay meaningful when the absolute figures drift.
-pub fn time_calls(
-    samples: usize,
-    sample_time: Duration,
-    fs: &mut [&mut dyn FnMut()],
-) -> Vec<Timing> {
-    // Calibrate the number of calls per sample for each function.
-    let per_sample: Vec<u32> = fs
-        .iter_mut()
-        .map(|f| {
-            let start = Instant::now();
-            let mut calls = 0u32;
-            while start.elapsed() < sample_time / 4 || calls == 0 {
-                f();
-                calls += 1;
-            }
-            calls * 4
-        })
-        .collect();
-    let mut times = vec![Vec::with_capacity(samples.max(1)); fs.len()];
-    for _ in 0..samples.max(1) {
-        for ((f, &calls), t) in fs.iter_mut().zip(&per_sample).zip(&mut times) {
-            let start = Instant::now();
-            for _ in 0..calls {
-                f();
-            }
-            t.push(start.elapsed() / calls);
-        }
-    }
-    times
-        .into_iter()
-        .map(|mut t| {
-            t.sort();
-            Timing {
-                median: t[t.len() / 2],
-                min: t[0],
-            }
-        })
-        .collect()
-}
-
-/// Issue 2's figures: the anchors (ozz-animation 0.16 measured on this machine) and the targets.
-pub mod targets {
-    /// ozz SkinningJob, SSE2 build, million vertices per second (AVX2 build: 69).
-    pub const OZZ_SKINNING_MVPS: f64 = 67.0;
-    /// Linear blend skinning, one thread, million vertices per second, at least.
-    pub const LBS_MVPS: f64 = 100.0;
-    /// DQS time over LBS time, at most.
-    pub const DQS_OVER_LBS: f64 = 1.3;
-    /// Two threads over one, speed-up at least.
-    pub const TWO_THREAD_SPEEDUP: f64 = 1.7;
-    /// ozz LocalToModelJob, ns per joint.
-    pub const OZZ_FK_NS: f64 = 22.0;
-    /// Forward kinematics, ns per joint, at most.
-    pub const FK_NS: f64 = 20.0;
-    /// ozz SamplingJob, ns per joint (range 9–21; the middle).
-    pub const OZZ_SAMPLING_NS: f64 = 15.0;
-    /// Forward sampling of T+R+S, ns per joint, at most.
-    pub const SAMPLING_NS: f64 = 15.0;
-    /// Issue 5: 3-layer blend, ns per joint, at most.
-    pub const BLEND_NS: f64 = 10.0;
-    /// Issue 5: the whole 67-joint character frame, µs, at most.
-    pub const FRAME_US: f64 = 7.0;
-    /// ozz-animation's frame of that character on this machine, µs (measured 7.0–7.6).
-    pub const OZZ_FRAME_US: f64 = 7.3;
 }

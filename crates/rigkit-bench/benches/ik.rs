@@ -2,7 +2,7 @@
 //! on a 2 m leg (pose-level solve and the model-matrix job); prints the median per-target solve
 //! time and the ratio of two-bone to ozz-animation's IKTwoBoneJob (341 ns on this machine).
 //!
-//! `cargo bench -p rigkit --bench ik`
+//! `cargo bench -p rigkit-bench --bench ik`
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use glam::Vec3;
@@ -88,12 +88,12 @@ fn solvers(c: &mut Criterion) {
     group.finish();
 
     println!("\nmedian over the targets of one solve (same run):");
-    for r in reference::bench_rows(20).unwrap() {
+    for r in rigkit_bench::ik::bench_rows(20).unwrap() {
         let anchor = if r.name.contains("two-bone") {
             format!(
                 "  ozz IKTwoBoneJob {} ns: ratio {:.2}",
-                reference::OZZ_TWO_BONE_NS,
-                r.median_ns / reference::OZZ_TWO_BONE_NS
+                rigkit_bench::targets::OZZ_TWO_BONE_NS,
+                r.median_ns / rigkit_bench::targets::OZZ_TWO_BONE_NS
             )
         } else {
             String::new()
