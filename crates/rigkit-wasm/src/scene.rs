@@ -7,11 +7,11 @@
 
 use glam::{Affine3A, Mat4, Vec3};
 use rigkit::anim::{blend, Crossfade, CrossfadeOptions, Easing, Layer, PhaseMap, SamplingCache};
+use rigkit::asset::{Asset, Frame};
 use rigkit::ik::{self, Chain, Settings, Solver, Target};
-use rigkit::io::{bvh, gltf, Asset};
-use rigkit::pose::local_to_model;
+use rigkit::io::{bvh, gltf};
 use rigkit::procedural::{humanoid, twisted_arm_pose, Cylinder, HumanoidDetail};
-use rigkit::skin::{deform, palette, Influences, Method};
+use rigkit::skin::{Influences, Method};
 use rigkit::{Error, Transform};
 use wasm_bindgen::prelude::*;
 
@@ -27,10 +27,8 @@ pub struct Scene {
     /// The incoming clip's pose during a crossfade, and the blend of the two.
     incoming: Vec<Transform>,
     blended: Vec<Transform>,
-    model: Vec<Affine3A>,
-    palettes: Vec<Vec<Affine3A>>,
-    out_positions: Vec<Vec<Vec3>>,
-    out_normals: Vec<Vec<Vec3>>,
+    /// FK matrices, palettes and deformed meshes, written by `rigkit::Asset`'s frame path.
+    frame: Frame,
     clip: Option<usize>,
     clock: f64,
     looping: bool,
@@ -42,21 +40,13 @@ pub struct Scene {
 impl Scene {
     fn new(asset: Asset) -> Scene {
         let rest = asset.skeleton.rest_pose().to_vec();
-        let n = rest.len();
         Scene {
             caches: asset.clips.iter().map(SamplingCache::new).collect(),
             local: rest.clone(),
             incoming: rest.clone(),
             blended: rest.clone(),
             base: rest,
-            model: vec![Affine3A::IDENTITY; n],
-            palettes: asset
-                .skins
-                .iter()
-                .map(|s| vec![Affine3A::IDENTITY; s.len()])
-                .collect(),
-            out_positions: asset.meshes.iter().map(|m| m.positions.clone()).collect(),
-            out_normals: asset.meshes.iter().map(|m| m.normals.clone()).collect(),
+            frame: asset.frame(),
             clip: if asset.clips.is_empty() {
                 None
             } else {
@@ -412,12 +402,9 @@ impl Scene {
     /// FK and the skinning palettes of the current local pose, without deforming: what drawing
     /// with skinning on the GPU needs (see [`Scene::palette`]).
     pub fn pose(&mut self) -> Result<(), JsError> {
-        let asset = &self.asset;
-        local_to_model(&asset.skeleton, &self.local, &mut self.model).map_err(js)?;
-        for (skin, out) in asset.skins.iter().zip(&mut self.palettes) {
-            palette(skin, &self.model, out).map_err(js)?;
-        }
-        Ok(())
+        self.asset
+            .pose_frame(&self.local, &mut self.frame)
+            .map_err(js)
     }
 
     /// [`Scene::pose`], then every mesh deformed by `method` (`lbs`, `dqs`, `rigid`); meshes
@@ -425,48 +412,19 @@ impl Scene {
     pub fn skin(&mut self, method: &str) -> Result<(), JsError> {
         let method: Method = method.parse().map_err(js)?;
         self.pose()?;
-        let asset = &self.asset;
-        for ((mesh, pos), nrm) in asset
-            .meshes
-            .iter()
-            .zip(&mut self.out_positions)
-            .zip(&mut self.out_normals)
-        {
-            match mesh.skin {
-                Some(s) => deform(
-                    method,
-                    &self.palettes[s],
-                    &mesh.influences,
-                    &mesh.positions,
-                    &mesh.normals,
-                    pos,
-                    nrm,
-                )
-                .map_err(js)?,
-                None => {
-                    let m = self.model[mesh.node];
-                    for (o, &p) in pos.iter_mut().zip(&mesh.positions) {
-                        *o = m.transform_point3(p);
-                    }
-                    for (o, &n) in nrm.iter_mut().zip(&mesh.normals) {
-                        *o = m.transform_vector3(n).normalize_or_zero();
-                    }
-                }
-            }
-        }
-        Ok(())
+        self.asset.deform_frame(method, &mut self.frame).map_err(js)
     }
 
     /// Deformed positions of `mesh` from the last `skin`, `x, y, z` per vertex.
     pub fn positions(&self, mesh: usize) -> Result<Vec<f32>, JsError> {
         self.check_mesh(mesh)?;
-        Ok(flatten(&self.out_positions[mesh]))
+        Ok(flatten(&self.frame.positions[mesh]))
     }
 
     /// Deformed normals of `mesh` (empty when the file has none).
     pub fn normals(&self, mesh: usize) -> Result<Vec<f32>, JsError> {
         self.check_mesh(mesh)?;
-        Ok(flatten(&self.out_normals[mesh]))
+        Ok(flatten(&self.frame.normals[mesh]))
     }
 
     /// The skin a mesh is bound to, -1 for a mesh that follows its node.
@@ -483,7 +441,12 @@ impl Scene {
     pub fn mesh_node_matrix(&self, mesh: usize) -> Result<Vec<f32>, JsError> {
         self.check_mesh(mesh)?;
         let node = self.asset.meshes[mesh].node;
-        let m = self.model.get(node).copied().unwrap_or(Affine3A::IDENTITY);
+        let m = self
+            .frame
+            .model
+            .get(node)
+            .copied()
+            .unwrap_or(Affine3A::IDENTITY);
         Ok(Mat4::from(m).to_cols_array().to_vec())
     }
 
@@ -525,10 +488,10 @@ impl Scene {
     /// inverse bind matrix), a column-major 4x4 matrix per skin joint: what a skinning shader
     /// (three.js `SkinnedMesh`) multiplies the bind-pose vertices by.
     pub fn palette(&self, skin: usize) -> Result<Vec<f32>, JsError> {
-        let Some(p) = self.palettes.get(skin) else {
+        let Some(p) = self.frame.palettes.get(skin) else {
             return Err(js(Error::invalid(
                 format!("skin {skin}"),
-                format!("the asset has {} skins", self.palettes.len()),
+                format!("the asset has {} skins", self.frame.palettes.len()),
             )));
         };
         Ok(p.iter()
@@ -538,7 +501,8 @@ impl Scene {
 
     /// Model-space joint positions from the last `skin`, `x, y, z` per joint.
     pub fn joint_positions(&self) -> Vec<f32> {
-        self.model
+        self.frame
+            .model
             .iter()
             .flat_map(|m| m.translation.to_array())
             .collect()

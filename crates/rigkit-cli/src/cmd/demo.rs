@@ -45,30 +45,6 @@ fn skin(
     Ok((p, nrm, model))
 }
 
-/// Mean distance of the elbow ring's vertices from the forearm axis, relative to the rest pose.
-fn elbow_ring_ratio(c: &Character, posed: &[Vec3], model: &[Affine3A]) -> f32 {
-    let (Some(fore), Some(upper)) = (c.skeleton.find("forearm.l"), c.skeleton.find("upper_arm.l"))
-    else {
-        return f32::NAN;
-    };
-    let rest = rigkit::pose::rest_model_pose(&c.skeleton);
-    let elbow_rest = Vec3::from(rest[fore].translation);
-    let axis_rest = (elbow_rest - Vec3::from(rest[upper].translation)).normalize();
-    let elbow = Vec3::from(model[fore].translation);
-    let axis = Vec3::from(model[fore].matrix3 * glam::Vec3A::from(axis_rest)).normalize();
-    let radial = |p: Vec3, o: Vec3, a: Vec3| (p - o - a * (p - o).dot(a)).length();
-    let (mut before, mut after) = (0.0, 0.0);
-    for (&p0, &p1) in c.mesh.positions.iter().zip(posed) {
-        let along = (p0 - elbow_rest).dot(axis_rest);
-        let r0 = radial(p0, elbow_rest, axis_rest);
-        if along.abs() < 0.008 && r0 > 0.03 && r0 < 0.06 {
-            before += r0;
-            after += radial(p1, elbow, axis);
-        }
-    }
-    after / before
-}
-
 pub fn run(args: Args) -> CmdResult {
     std::fs::create_dir_all(&args.out)?;
     let c = humanoid(HumanoidDetail::default())?;
@@ -128,7 +104,7 @@ pub fn run(args: Args) -> CmdResult {
         .enumerate()
     {
         let (p, n, model) = skin(&c, &twisted, method)?;
-        let ratio = elbow_ring_ratio(&c, &p, &model);
+        let ratio = c.elbow_ring_ratio(&p, &model);
         println!(
             "twisted forearm (180°), {label}: elbow ring keeps {:.1}% of its radius",
             100.0 * ratio

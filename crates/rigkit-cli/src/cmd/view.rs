@@ -159,52 +159,16 @@ fn lookup(path: &str, model: Option<&Model>) -> Option<(Vec<u8>, &'static str)> 
     Some((bytes.to_vec(), media_type(Path::new(name))))
 }
 
-/// The relative URIs a `.gltf`'s buffers and images name (not `data:` URIs), percent-decoded
-/// and with dot segments removed, as a browser resolves them against the `.gltf`'s URL. URIs
-/// with a scheme, absolute ones and ones that climb out of the directory are left out. Anything
-/// but a readable `.gltf` names none: the viewer then shows rigkit's error.
+/// The relative URIs a `.gltf`'s buffers and images name ([`rigkit::io::gltf::external_uris`]).
+/// Anything but a readable `.gltf` names none: the viewer then shows rigkit's error.
 fn references(gltf: &Path) -> Vec<String> {
     let is_gltf = gltf
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("gltf"));
-    let doc = is_gltf
-        .then(|| std::fs::read(gltf).ok())
-        .flatten()
-        .and_then(|bytes| serde_json::from_slice::<serde_json::Value>(&bytes).ok());
-    let Some(doc) = doc else { return Vec::new() };
-    let mut out: Vec<String> = ["buffers", "images"]
-        .iter()
-        .filter_map(|list| doc.get(list)?.as_array())
-        .flatten()
-        .filter_map(|item| item.get("uri")?.as_str())
-        .filter(|uri| {
-            !uri.get(..5)
-                .is_some_and(|s| s.eq_ignore_ascii_case("data:"))
-        })
-        .filter_map(|uri| relative(&rigkit::io::gltf::percent_decode(uri)?))
-        .collect();
-    out.sort();
-    out.dedup();
-    out
-}
-
-/// `uri` with `.` and `..` segments removed as in URL resolution, or `None` if it has a scheme
-/// or a backslash, is absolute, or climbs above its directory.
-fn relative(uri: &str) -> Option<String> {
-    if uri.starts_with('/') || uri.contains(['\\', ':', '\0']) {
-        return None;
+    match is_gltf.then(|| std::fs::read(gltf).ok()).flatten() {
+        Some(bytes) => rigkit::io::gltf::external_uris(&bytes),
+        None => Vec::new(),
     }
-    let mut parts: Vec<&str> = Vec::new();
-    for segment in uri.split('/') {
-        match segment {
-            "." => {}
-            ".." => {
-                parts.pop()?;
-            }
-            s => parts.push(s),
-        }
-    }
-    Some(parts.join("/"))
 }
 
 /// The regular file `dir/uri` with symbolic links resolved, if it is inside `dir` (resolved

@@ -1,52 +1,16 @@
-//! File formats: what a loader returns, and loading by file extension.
+//! File formats: files into an [`Asset`] and back, chosen by file extension. What happens to an
+//! asset every frame is [`crate::asset`]'s.
 
 pub mod bvh;
 pub mod collada;
 pub mod gltf;
 pub mod obj;
-mod skinning;
 
-pub use skinning::SkinnedOutput;
+pub use crate::asset::{Asset, SkinnedOutput};
 
 use std::path::Path;
 
-use crate::anim::Clip;
 use crate::error::{Error, Result};
-use crate::skeleton::Skeleton;
-use crate::skin::{Skin, SkinnedMesh};
-
-/// Everything read from one file: one skeleton (for glTF, the whole node hierarchy, so that
-/// non-joint nodes between joints take part in FK), its skins, meshes and clips.
-#[derive(Clone, Debug)]
-pub struct Asset {
-    /// File name the asset was read from (used in later error messages).
-    pub source: String,
-    pub skeleton: Skeleton,
-    pub skins: Vec<Skin>,
-    pub meshes: Vec<SkinnedMesh>,
-    pub clips: Vec<Clip>,
-    /// Present for BVH files: channel layout and frame time, needed to write the file back.
-    pub bvh: Option<bvh::BvhLayout>,
-    /// Present for glTF files: materials, textures, UVs and scenes, kept for export.
-    pub extras: Option<Box<gltf::Extras>>,
-}
-
-impl Asset {
-    /// Finds a clip by name, or by index when the text is a number.
-    pub fn clip(&self, name_or_index: &str) -> Result<&Clip> {
-        if let Some(c) = self.clips.iter().find(|c| c.name == name_or_index) {
-            return Ok(c);
-        }
-        match name_or_index.parse::<usize>() {
-            Ok(i) if i < self.clips.len() => Ok(&self.clips[i]),
-            _ => Err(Error::format(
-                &self.source,
-                format!("clip '{name_or_index}'"),
-                format!("no such clip (the file has {})", self.clips.len()),
-            )),
-        }
-    }
-}
 
 /// Options that loaders cannot guess.
 #[derive(Clone, Copy, Debug)]

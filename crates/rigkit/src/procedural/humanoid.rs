@@ -21,6 +21,38 @@ pub struct Character {
 }
 
 impl Character {
+    /// How much the left elbow's ring of vertices keeps its girth: the mean distance of the
+    /// ring's `posed` vertices from the forearm axis (of the model pose `model`) over the same at
+    /// rest. 1 keeps the volume; LBS's candy-wrapper collapse is well below. NaN when the
+    /// skeleton has no `forearm.l` / `upper_arm.l` or `model` is too short.
+    pub fn elbow_ring_ratio(&self, posed: &[Vec3], model: &[Affine3A]) -> f32 {
+        let (Some(fore), Some(upper)) = (
+            self.skeleton.find("forearm.l"),
+            self.skeleton.find("upper_arm.l"),
+        ) else {
+            return f32::NAN;
+        };
+        let Some(m) = model.get(fore) else {
+            return f32::NAN;
+        };
+        let rest = rest_model_pose(&self.skeleton);
+        let elbow_rest = Vec3::from(rest[fore].translation);
+        let axis_rest = (elbow_rest - Vec3::from(rest[upper].translation)).normalize();
+        let elbow = Vec3::from(m.translation);
+        let axis = Vec3::from(m.matrix3 * glam::Vec3A::from(axis_rest)).normalize();
+        let radial = |p: Vec3, o: Vec3, a: Vec3| (p - o - a * (p - o).dot(a)).length();
+        let (mut before, mut after) = (0.0, 0.0);
+        for (&p0, &p1) in self.mesh.positions.iter().zip(posed) {
+            let along = (p0 - elbow_rest).dot(axis_rest);
+            let r0 = radial(p0, elbow_rest, axis_rest);
+            if along.abs() < 0.008 && r0 > 0.03 && r0 < 0.06 {
+                before += r0;
+                after += radial(p1, elbow, axis);
+            }
+        }
+        after / before
+    }
+
     /// The character as an [`crate::io::Asset`] without clips, for code that takes loaded files.
     pub fn into_asset(self, source: &str) -> crate::io::Asset {
         crate::io::Asset {

@@ -280,3 +280,46 @@ pub fn percent_decode(s: &str) -> Option<String> {
     }
     String::from_utf8(out).ok()
 }
+
+/// The relative URIs a `.gltf` document's buffers and images name (not `data:` URIs),
+/// percent-decoded and with dot segments removed, as a browser resolves them against the
+/// document's URL; sorted, without repeats. URIs with a scheme, absolute ones and ones that climb
+/// out of the directory are left out; bytes that are not a JSON document name none.
+pub fn external_uris(json: &[u8]) -> Vec<String> {
+    let Ok(doc) = serde_json::from_slice::<serde_json::Value>(json) else {
+        return Vec::new();
+    };
+    let mut out: Vec<String> = ["buffers", "images"]
+        .iter()
+        .filter_map(|list| doc.get(list)?.as_array())
+        .flatten()
+        .filter_map(|item| item.get("uri")?.as_str())
+        .filter(|uri| {
+            !uri.get(..5)
+                .is_some_and(|s| s.eq_ignore_ascii_case("data:"))
+        })
+        .filter_map(|uri| relative(&percent_decode(uri)?))
+        .collect();
+    out.sort();
+    out.dedup();
+    out
+}
+
+/// `uri` with `.` and `..` segments removed as in URL resolution, or `None` if it has a scheme
+/// or a backslash, is absolute, or climbs above its directory.
+fn relative(uri: &str) -> Option<String> {
+    if uri.starts_with('/') || uri.contains(['\\', ':', '\0']) {
+        return None;
+    }
+    let mut parts: Vec<&str> = Vec::new();
+    for segment in uri.split('/') {
+        match segment {
+            "." => {}
+            ".." => {
+                parts.pop()?;
+            }
+            s => parts.push(s),
+        }
+    }
+    Some(parts.join("/"))
+}

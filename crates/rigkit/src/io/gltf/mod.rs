@@ -40,7 +40,7 @@ use std::path::Path;
 
 use gltf::json;
 
-pub use container::percent_decode;
+pub use container::{external_uris, percent_decode};
 pub use export::{save, to_glb, to_gltf_json};
 pub use extras::{Attribute, Extras, Image, PrimitiveExtras};
 
