@@ -1,7 +1,7 @@
 # The two commands a new user needs: `make demo` and `make test`.
 CARGO ?= cargo
 
-.PHONY: demo test build test-threejs test-python reference-collada fuzz-gltf test-gltf-validator
+.PHONY: demo lint test build test-threejs test-python reference-collada fuzz-gltf test-gltf-validator
 
 build:
 	$(CARGO) build --release --bin rigkit
@@ -9,12 +9,32 @@ build:
 demo: build
 	./target/release/rigkit demo --out out/demo
 
-test:
-	$(CARGO) test --workspace --release
+# Style CI keeps: formatting, clippy on every target with warnings as errors, the doc lint
+# (missing_docs is a warning, so -D warnings makes it an error too).
+lint:
+	$(CARGO) fmt --all --check
+	$(CARGO) clippy --workspace --all-targets --release -- -D warnings
+
+test: lint
+	scripts/test_and_count_skips.sh out/test.log --workspace --release
 	$(MAKE) test-threejs
 	$(MAKE) test-python
 	$(MAKE) test-gltf-validator
 	$(MAKE) test-viewer
+	$(MAKE) lint-python
+	$(MAKE) lint-viewer
+
+# ruff over the Python package and its tests (pinned in requirements-lint.txt).
+.PHONY: lint-python lint-viewer
+lint-python:
+	test -x $(VENV)/bin/python || python3 -m venv $(VENV)
+	$(VENV)/bin/pip install -q -r crates/rigkit-python/requirements-lint.txt
+	$(VENV)/bin/ruff check crates/rigkit-python
+
+# ESLint over viewer/ (src and tests), then tsc --noEmit (which needs the wasm bindings).
+lint-viewer: viewer-wasm
+	npm ci --prefix viewer --no-audit --no-fund
+	npm run --prefix viewer lint
 
 # The Python package, built by maturin into a project-local virtual environment, tested with
 # pytest against numpy references, libigl and the CLI.

@@ -40,7 +40,7 @@ fn parse_numbers(text: &str) -> usize {
 
 fn main() {
     let Some(path) = common::data_file("collada/gz_walk_human.dae") else {
-        eprintln!("skipped: gz_walk_human.dae not found (set RIGKIT_DATA)");
+        eprintln!("SKIP: gz_walk_human.dae not found (set RIGKIT_DATA)");
         return;
     };
     let text = std::fs::read_to_string(&path).expect("read");

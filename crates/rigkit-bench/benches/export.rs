@@ -18,7 +18,7 @@ fn main() {
         common::data_file("gltf/KayKit_Knight.glb"),
         common::data_file("bvh/cmu_131_01_start_walk_stop.bvh"),
     ) else {
-        eprintln!("skipped: data not found (set RIGKIT_DATA)");
+        eprintln!("SKIP: data not found (set RIGKIT_DATA)");
         return;
     };
     let bytes = std::fs::read(&knight).expect("read");

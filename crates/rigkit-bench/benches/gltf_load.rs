@@ -51,7 +51,7 @@ fn gltf_crate_read(bytes: &[u8]) -> usize {
 
 fn main() {
     let Some(path) = common::data_file("gltf/KayKit_Knight.glb") else {
-        eprintln!("skipped: KayKit_Knight.glb not found (set RIGKIT_DATA)");
+        eprintln!("SKIP: KayKit_Knight.glb not found (set RIGKIT_DATA)");
         return;
     };
     let bytes = std::fs::read(&path).expect("read");

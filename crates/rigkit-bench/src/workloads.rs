@@ -13,7 +13,7 @@ use rigkit::math::Transform;
 use rigkit::pose::local_to_model;
 use rigkit::rng::Rng;
 use rigkit::skeleton::{JointDef, Skeleton};
-use rigkit::skin::{deform, palette, Influences, Method, Skin};
+use rigkit::skin::{palette, Influences, Method, Skin, SkinningJob};
 
 /// A point of the cube [-1, 1)³.
 fn vec3(rng: &mut Rng) -> Vec3 {
@@ -81,18 +81,19 @@ impl SkinningWorkload {
         self.positions.len()
     }
 
-    /// [`deform`] on the current rayon pool.
+    /// A [`SkinningJob`] on the current rayon pool.
     pub fn run(&mut self, method: Method) -> Result<()> {
-        let s = self;
-        deform(
+        SkinningJob {
             method,
-            &s.palette,
-            &s.influences,
-            &s.positions,
-            &s.normals,
-            &mut s.out_positions,
-            &mut s.out_normals,
-        )
+            palette: &self.palette,
+            influences: &self.influences,
+            positions: &self.positions,
+            normals: &self.normals,
+            out_positions: &mut self.out_positions,
+            out_normals: &mut self.out_normals,
+            threads: rayon::current_num_threads(),
+        }
+        .run()
     }
 
     /// The scalar baseline of [`Method::Linear`]: per vertex, sum the weighted 3×4 matrices, then

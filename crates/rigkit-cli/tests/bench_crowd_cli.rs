@@ -43,11 +43,16 @@ fn ratio_is_measured_rate_over_the_harness_rate() {
         // case (2 or 3 words), 1 thr wall, 1 thr cpu, n thr wall, speed-up, ceiling, RVO2 cpu,
         // cpu/RVO2
         let n = cols.len();
+        assert!(n == 9 || n == 10, "{line}");
+        // The table's shape, not the machine's speed: every figure a positive finite number,
+        // the ratios marked `x`.
+        for (k, col) in cols[n - 7..].iter().enumerate() {
+            let ratio_column = matches!(k, 3 | 4 | 6);
+            assert_eq!(col.ends_with('x'), ratio_column, "column {k} of {line}");
+            let v: f64 = col.trim_end_matches('x').parse().unwrap();
+            assert!(v.is_finite() && v > 0.0, "column {k} of {line}");
+        }
         let cpu: f64 = cols[n - 6].parse().unwrap();
-        // Two rates of the same turns: in a sane range (a busy host lowers it, nothing makes
-        // two runs more than ~2x one).
-        let ceiling: f64 = cols[n - 3].trim_end_matches('x').parse().unwrap();
-        assert!((0.5..2.5).contains(&ceiling), "{line}");
         let anchor: f64 = cols[n - 2].parse().unwrap();
         let ratio: f64 = cols[n - 1].trim_end_matches('x').parse().unwrap();
         assert_eq!(anchor, 1e5, "{line}");

@@ -82,7 +82,7 @@ fn ik_plot_writes_a_png() {
     ]);
     let stderr = String::from_utf8_lossy(&run.stderr);
     if stderr.contains("no TrueType font") {
-        eprintln!("skipped: {stderr}");
+        eprintln!("SKIP: {stderr}");
         return;
     }
     assert!(run.status.success(), "{stderr}");

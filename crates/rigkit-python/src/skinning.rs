@@ -4,7 +4,7 @@ use glam::{Affine3A, Vec3};
 use numpy::{PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use rigkit::skin::{deform_on, Influences, Method};
+use rigkit::skin::{Influences, Method, SkinningJob};
 
 use crate::arrays::{affines, check_finite, floats, Floats};
 use crate::to_py;
@@ -173,7 +173,7 @@ pub fn run<'py>(
         Some(0) => return Err(PyValueError::new_err("threads: must be at least 1")),
         Some(t) => t,
         None if positions.len() < SERIAL_BELOW => 1,
-        None => usize::MAX, // the whole pool: `deform_on` caps the count at its size
+        None => usize::MAX, // the whole pool: `SkinningJob` caps the count at its size
     };
     let n = positions.len();
     // SAFETY: uninitialised arrays, never seen by Python unless `deform` succeeds, and a
@@ -193,8 +193,20 @@ pub fn run<'py>(
             None => &mut [],
         };
         let nrm = normals.unwrap_or(&[]);
-        py.detach(|| deform_on(threads, method, palette, influences, positions, nrm, p, nm))
-            .map_err(to_py)?;
+        py.detach(|| {
+            SkinningJob {
+                method,
+                palette,
+                influences,
+                positions,
+                normals: nrm,
+                out_positions: p,
+                out_normals: nm,
+                threads,
+            }
+            .run()
+        })
+        .map_err(to_py)?;
     }
     Ok((out_p, out_n))
 }

@@ -13,7 +13,7 @@ use crate::error::{Error, Result};
 use crate::math::Transform;
 use crate::pose::local_to_model;
 use crate::skeleton::Skeleton;
-use crate::skin::{deform, palette, Method, Skin, SkinnedMesh};
+use crate::skin::{palette, Method, Skin, SkinnedMesh, SkinningJob};
 
 /// Everything read from one file: one skeleton (for glTF, the whole node hierarchy, so that
 /// non-joint nodes between joints take part in FK), its skins, meshes and clips.
@@ -181,15 +181,17 @@ impl Asset {
                 format!("uses skin {s} of {}", self.skins.len()),
             )
         })?;
-        deform(
+        SkinningJob {
             method,
-            pal,
-            &mesh.influences,
-            &mesh.positions,
-            &mesh.normals,
+            palette: pal,
+            influences: &mesh.influences,
+            positions: &mesh.positions,
+            normals: &mesh.normals,
             out_positions,
             out_normals,
-        )
+            threads: rayon::current_num_threads(),
+        }
+        .run()
         .map_err(|e| Error::format(&self.source, element(), e.to_string()))
     }
 

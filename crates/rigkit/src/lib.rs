@@ -7,6 +7,7 @@
 
 pub mod anim;
 pub mod asset;
+mod cpu;
 pub mod crowd;
 pub mod error;
 pub mod ik;

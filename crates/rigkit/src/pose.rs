@@ -17,6 +17,13 @@ pub fn local_to_model(
 ) -> Result<()> {
     check_len("local pose", local.len(), skeleton.len())?;
     check_len("model pose", model.len(), skeleton.len())?;
+    fk(skeleton, local, model);
+    Ok(())
+}
+
+/// [`local_to_model`]'s pass, for `local` and `model` of the skeleton's length.
+#[inline(always)]
+fn fk(skeleton: &Skeleton, local: &[Transform], model: &mut [Affine3A]) {
     for (i, (&parent, l)) in skeleton.parents().iter().zip(local).enumerate() {
         let m = l.to_affine();
         model[i] = if parent == Skeleton::NO_PARENT {
@@ -25,14 +32,12 @@ pub fn local_to_model(
             model[parent as usize] * m
         };
     }
-    Ok(())
 }
 
 /// Model-space matrices of the rest pose.
 pub fn rest_model_pose(skeleton: &Skeleton) -> Vec<Affine3A> {
     let mut model = vec![Affine3A::IDENTITY; skeleton.len()];
-    // Lengths match by construction.
-    let _ = local_to_model(skeleton, skeleton.rest_pose(), &mut model);
+    fk(skeleton, skeleton.rest_pose(), &mut model);
     model
 }
 

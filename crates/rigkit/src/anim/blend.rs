@@ -96,7 +96,7 @@ pub fn blend(
         check_layer(i, l.pose.len(), l.weight, l.mask, n)?;
     }
     #[cfg(target_arch = "x86_64")]
-    if n >= 4 && std::is_x86_feature_detected!("avx2") {
+    if n >= 4 && crate::cpu::avx2() {
         // SAFETY: AVX2 was just detected, and every length checked.
         unsafe { super::blend_avx2::blend(rest, layers, threshold, out) };
         return Ok(());
@@ -345,6 +345,11 @@ pub(crate) mod tests {
         ]
     }
 
+    #[test]
+    fn the_avx2_blend_runs_on_this_cpu() {
+        crate::cpu::or_skip(crate::cpu::avx2(), "anim::blend AVX2 bits", "AVX2");
+    }
+
     proptest! {
         /// Rust does not fuse multiplies and adds, and the AVX2 blend does the 4-lane blend's
         /// operations in its order per lane, so it must give the 4-lane blend's bits (which CPUs
@@ -357,6 +362,11 @@ pub(crate) mod tests {
             rest in arb_pose(24),
             threshold in prop_oneof![Just(0.0f32), 0.0f32..1.0],
         ) {
+            // Without AVX2 `blend` is `blend4`: nothing to compare (the skip is reported by
+            // `the_avx2_blend_runs_on_this_cpu`).
+            if !crate::cpu::avx2() {
+                return Ok(());
+            }
             let layers: Vec<Layer> = layers
                 .iter()
                 .map(|(p, w, m)| Layer { pose: &p[..n], weight: *w, mask: m.as_ref().map(|m| &m[..n]) })

@@ -71,6 +71,14 @@ impl BlendSpace1D {
                 "has no samples",
             ));
         }
+        self.fill_weights(value, out);
+        Ok(())
+    }
+
+    /// [`BlendSpace1D::weights`] without its checks: `out` has one entry per sample and there is
+    /// at least one (what [`BlendSpace1D::validate`] and a buffer of the sample count ensure).
+    pub(crate) fn fill_weights(&self, value: f32, out: &mut [f32]) {
+        debug_assert!(!self.samples.is_empty() && out.len() == self.samples.len());
         out.fill(0.0);
         let s = &self.samples;
         let k = s.partition_point(|x| x.value <= value);
@@ -83,7 +91,6 @@ impl BlendSpace1D {
                 out[k] = u;
             }
         }
-        Ok(())
     }
 }
 
@@ -128,6 +135,14 @@ impl BlendSpace2D {
                 "has no samples",
             ));
         }
+        self.fill_weights(p, out);
+        Ok(())
+    }
+
+    /// [`BlendSpace2D::weights`] without its checks: `out` has one entry per sample and there is
+    /// at least one (what [`BlendSpace2D::validate`] and a buffer of the sample count ensure).
+    pub(crate) fn fill_weights(&self, p: [f32; 2], out: &mut [f32]) {
+        debug_assert!(!self.samples.is_empty() && out.len() == self.samples.len());
         let at = |i: usize| glam::Vec2::from(self.samples[i].position);
         let p = glam::Vec2::from(p);
         let mut total = 0.0;
@@ -146,7 +161,6 @@ impl BlendSpace2D {
         } else {
             out.fill(1.0 / out.len() as f32);
         }
-        Ok(())
     }
 }
 

@@ -40,14 +40,6 @@ impl Planar {
         }
     }
 
-    /// This motion as a 3D transform (y untouched).
-    pub fn to_transform(&self) -> Transform {
-        Transform::from_translation_rotation(
-            Vec3::new(self.position.x as f32, 0.0, self.position.y as f32),
-            Quat::from_rotation_y(self.yaw as f32),
-        )
-    }
-
     /// `self` applied to a transform of the same space (e.g. an in-place root), in f64 until the end.
     pub fn apply(&self, t: &Transform) -> Transform {
         let p = rotate(

@@ -303,14 +303,15 @@ impl StateMachine {
                 }
             }
             Resolved::Space1(b, p, clips) => {
+                // `new` validated `b` (it has samples) and made `clips` one per sample; the
+                // scratch holds the longest such list.
                 let w = &mut self.scratch[..clips.len()];
-                // Lengths match by construction.
-                let _ = b.weights(self.values[*p], w);
+                b.fill_weights(self.values[*p], w);
                 clips.iter().zip(w.iter()).for_each(|(&c, &w)| f(c, w));
             }
             Resolved::Space2(b, p, clips) => {
                 let w = &mut self.scratch[..clips.len()];
-                let _ = b.weights([self.values[p[0]], self.values[p[1]]], w);
+                b.fill_weights([self.values[p[0]], self.values[p[1]]], w);
                 clips.iter().zip(w.iter()).for_each(|(&c, &w)| f(c, w));
             }
         }

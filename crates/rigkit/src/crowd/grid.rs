@@ -196,14 +196,7 @@ unsafe fn place_by_rank_avx2(out: &mut [Neighbour], keys: &[u64; SHORT]) {
 
 /// Whether the AVX2 scans can run (always false off x86-64).
 fn avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("popcnt")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
+    crate::cpu::avx2()
 }
 
 #[inline]
@@ -286,10 +279,6 @@ impl Grid {
 
     pub fn is_empty(&self) -> bool {
         self.index.is_empty()
-    }
-
-    pub fn cell_size(&self) -> f32 {
-        self.cell
     }
 
     /// Squared distance from `p` to the box of cell (cx, cy).

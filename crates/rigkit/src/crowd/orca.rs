@@ -85,8 +85,7 @@ pub struct Context<'a> {
 /// everything within the neighbour distance.
 pub fn velocity(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("popcnt")
-    {
+    if crate::cpu::avx2() {
         // SAFETY: the CPU has AVX2.
         return unsafe { velocity_avx2(ctx, i, scratch) };
     }
@@ -120,16 +119,14 @@ fn velocity_in<const AVX2: bool>(ctx: &Context, i: usize, scratch: &mut Scratch)
         covered_sq,
     } = scratch;
     lines.clear();
-    obstacle_lines(
-        ctx.obstacles,
-        p,
-        v,
-        r,
+    let obstacle_query = ObstacleQuery {
+        position: p,
+        velocity: v,
+        radius: r,
         max_speed,
-        ctx.params.time_horizon_obst,
-        edges,
-        lines,
-    );
+        horizon: ctx.params.time_horizon_obst,
+    };
+    obstacle_lines(ctx.obstacles, &obstacle_query, edges, lines);
     let obstacle_count = lines.len();
 
     let (range, k) = (ctx.params.neighbour_dist, ctx.params.max_neighbours);
@@ -298,19 +295,37 @@ pub fn agent_line(
     }
 }
 
-/// Half-planes for the obstacle edges near `p`, nearest first; an edge whose velocity
-/// obstacle is already excluded by earlier half-planes adds none (section 5.1 of the paper).
-#[allow(clippy::too_many_arguments)]
+/// The agent an [`obstacle_lines`] query is for.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ObstacleQuery {
+    /// Position, metres.
+    pub position: Vec2,
+    /// Current velocity, metres per second.
+    pub velocity: Vec2,
+    /// Radius, metres.
+    pub radius: f32,
+    /// Largest speed, metres per second (with `horizon`, how far edges matter).
+    pub max_speed: f32,
+    /// Time horizon against obstacles, seconds (positive).
+    pub horizon: f32,
+}
+
+/// Half-planes for the obstacle edges near the agent of `query`, appended to `lines` nearest
+/// first; an edge whose velocity obstacle is already excluded by earlier half-planes adds none
+/// (section 5.1 of the paper). `edges` is scratch space.
 pub fn obstacle_lines(
     obs: &Obstacles,
-    p: Vec2,
-    v: Vec2,
-    r: f32,
-    max_speed: f32,
-    horizon: f32,
+    query: &ObstacleQuery,
     edges: &mut Vec<(f32, u32)>,
     lines: &mut Vec<Line>,
 ) {
+    let ObstacleQuery {
+        position: p,
+        velocity: v,
+        radius: r,
+        max_speed,
+        horizon,
+    } = *query;
     if obs.is_empty() {
         return;
     }

@@ -355,8 +355,7 @@ mod tests {
     /// neighbours: the eight-lane lines are the scalar ones, bit for bit.
     #[test]
     fn lines_match_the_scalar_function() {
-        if !(is_x86_feature_detected!("avx2") && is_x86_feature_detected!("popcnt")) {
-            eprintln!("skipped: no AVX2");
+        if !crate::cpu::or_skip(crate::cpu::avx2(), "crowd::orca_avx2 bits", "AVX2") {
             return;
         }
         let mut rng = Rng(7);

@@ -126,14 +126,6 @@ impl Limit {
         Ok(Limit::Euler { order, min, max })
     }
 
-    /// Degrees of freedom a solver drives: 1 for a hinge, 3 otherwise.
-    pub fn dofs(&self) -> usize {
-        match self {
-            Limit::Hinge { .. } => 1,
-            _ => 3,
-        }
-    }
-
     /// The allowed rotation nearest to `delta` (exactly so for hinge angle and twist; the swing
     /// is shortened along its own great circle; Euler angles are clamped one by one).
     pub fn clamp(&self, delta: Quat) -> Quat {

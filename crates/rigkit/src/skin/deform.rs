@@ -54,19 +54,106 @@ impl std::str::FromStr for Method {
 /// (each vertex is computed alone anyway, so results are bit-identical for any split).
 pub(super) const BLOCK: usize = 2048;
 
-/// Deforms bind-pose `positions` (and `normals`, which may be empty) by the skinning `palette`
-/// (joint model matrix × inverse bind matrix, see [`super::palette`]).
+/// A skinning job over caller-owned buffers, as ozz-animation's `SkinningJob`: deforms bind-pose
+/// `positions` (and `normals`, which may be empty) by the skinning `palette`.
 ///
-/// `out_positions` must have the length of `positions`; `out_normals` that of `normals` (empty
-/// when there are none). Normals are transformed by the blended 3×3 and renormalised (exact for
-/// rotations and uniform scale). Runs on the current rayon pool; the per-vertex work allocates
-/// nothing (DQS converts the palette into one small `Vec` per call, one entry per joint).
+/// Normals are transformed by the blended 3×3 and renormalised (exact for rotations and uniform
+/// scale). [`SkinningJob::run`] runs on the current rayon pool; the per-vertex work allocates
+/// nothing (DQS converts the palette into one small `Vec` per run, one entry per joint).
 ///
-/// Call it from outside any pool, or from a thread that is one of the pool's workers
-/// (`ThreadPoolBuilder::use_current_thread`). `pool.install(|| deform(..))` from another thread
-/// hands every call to a worker and puts the caller to sleep; on a 2-core VM the helper was then
-/// queued behind the caller on one core (1.16× instead of 2.31× on 2 threads,
-/// `docs/bench/skinning.md`).
+/// Run it from outside any pool, or from a thread that is one of the pool's workers
+/// (`ThreadPoolBuilder::use_current_thread`): `pool.install(|| job.run())` from another thread
+/// hands every call to a worker and puts the caller to sleep (`docs/bench/skinning.md`).
+#[derive(Debug)]
+pub struct SkinningJob<'a> {
+    /// How joint transforms are combined at a vertex.
+    pub method: Method,
+    /// Skinning matrices, joint model matrix × inverse bind matrix (see [`super::palette`]):
+    /// more than `influences.max_joint()` of them, all finite.
+    pub palette: &'a [Affine3A],
+    /// Joint indices into `palette` and weights, a fixed width per vertex; its vertex count is
+    /// the job's.
+    pub influences: &'a Influences,
+    /// Bind-pose positions, one per vertex of `influences`.
+    pub positions: &'a [Vec3],
+    /// Bind-pose normals, one per vertex, or empty when there are none.
+    pub normals: &'a [Vec3],
+    /// Deformed positions, the length of `positions`.
+    pub out_positions: &'a mut [Vec3],
+    /// Deformed normals, the length of `normals` (empty when there are none).
+    pub out_normals: &'a mut [Vec3],
+    /// At most this many threads of the current pool (0 counts as 1, more than the pool has
+    /// counts as the pool). With 1 the calling thread does all the work: for a job of a few tens
+    /// of microseconds that is faster than waking a second thread. Same output whatever the
+    /// count.
+    pub threads: usize,
+}
+
+impl SkinningJob<'_> {
+    /// Checks the size contracts of the fields and that the palette covers every influence and
+    /// is finite.
+    pub fn validate(&self) -> Result<()> {
+        let n = self.influences.vertex_count();
+        check_len("positions", self.positions.len(), n)?;
+        check_len("output positions", self.out_positions.len(), n)?;
+        if !self.normals.is_empty() {
+            check_len("normals", self.normals.len(), n)?;
+        }
+        check_len("output normals", self.out_normals.len(), self.normals.len())?;
+        if n == 0 {
+            return Ok(());
+        }
+        if self.influences.max_joint() >= self.palette.len() {
+            return Err(Error::invalid(
+                "palette",
+                format!(
+                    "has {} matrices, the influences use joint {}",
+                    self.palette.len(),
+                    self.influences.max_joint()
+                ),
+            ));
+        }
+        if let Some(i) = self.palette.iter().position(|m| !m.is_finite()) {
+            return Err(Error::invalid(
+                format!("palette matrix {i}"),
+                "is not finite",
+            ));
+        }
+        Ok(())
+    }
+
+    /// [`SkinningJob::validate`], then writes `out_positions` and `out_normals`.
+    pub fn run(&mut self) -> Result<()> {
+        self.validate()?;
+        if self.influences.vertex_count() == 0 {
+            return Ok(());
+        }
+        let palette = self.palette;
+        let buffers = Buffers {
+            threads: self.threads.clamp(1, rayon::current_num_threads()),
+            influences: self.influences,
+            positions: self.positions,
+            normals: self.normals,
+            out_positions: &mut *self.out_positions,
+            out_normals: &mut *self.out_normals,
+        };
+        match self.method {
+            Method::Rigid => buffers.run(&super::rigid::Rigid { palette }),
+            Method::Linear => buffers.run(&super::linear::Linear { palette }),
+            Method::DualQuat => {
+                let dq = super::dual_quat::DqPalette::new(palette);
+                if dq.is_rigid() {
+                    buffers.run(&dq.rigid())
+                } else {
+                    buffers.run(&dq.scaled())
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A [`SkinningJob`] on every thread of the current pool, in one call.
 pub fn deform(
     method: Method,
     palette: &[Affine3A],
@@ -76,8 +163,7 @@ pub fn deform(
     out_positions: &mut [Vec3],
     out_normals: &mut [Vec3],
 ) -> Result<()> {
-    deform_on(
-        rayon::current_num_threads(),
+    SkinningJob {
         method,
         palette,
         influences,
@@ -85,71 +171,9 @@ pub fn deform(
         normals,
         out_positions,
         out_normals,
-    )
-}
-
-/// [`deform`] on at most `threads` threads of the current pool (0 counts as 1). With 1 the
-/// calling thread does all the work: for a job of a few tens of microseconds that is faster
-/// than waking a second thread. Same output whatever the count.
-#[allow(clippy::too_many_arguments)]
-pub fn deform_on(
-    threads: usize,
-    method: Method,
-    palette: &[Affine3A],
-    influences: &Influences,
-    positions: &[Vec3],
-    normals: &[Vec3],
-    out_positions: &mut [Vec3],
-    out_normals: &mut [Vec3],
-) -> Result<()> {
-    let n = influences.vertex_count();
-    check_len("positions", positions.len(), n)?;
-    check_len("output positions", out_positions.len(), n)?;
-    if !normals.is_empty() {
-        check_len("normals", normals.len(), n)?;
+        threads: rayon::current_num_threads(),
     }
-    check_len("output normals", out_normals.len(), normals.len())?;
-    if n == 0 {
-        return Ok(());
-    }
-    if influences.max_joint() >= palette.len() {
-        return Err(Error::invalid(
-            "palette",
-            format!(
-                "has {} matrices, the influences use joint {}",
-                palette.len(),
-                influences.max_joint()
-            ),
-        ));
-    }
-    if let Some(i) = palette.iter().position(|m| !m.is_finite()) {
-        return Err(Error::invalid(
-            format!("palette matrix {i}"),
-            "is not finite",
-        ));
-    }
-    let threads = threads.clamp(1, rayon::current_num_threads());
-    let buffers = Buffers {
-        threads,
-        influences,
-        positions,
-        normals,
-        out_positions,
-        out_normals,
-    };
-    match method {
-        Method::Rigid => buffers.run(&super::rigid::Rigid { palette }),
-        Method::Linear => buffers.run(&super::linear::Linear { palette }),
-        Method::DualQuat => {
-            let dq = super::dual_quat::DqPalette::new(palette);
-            if dq.is_rigid() {
-                buffers.run(&dq.rigid())
-            } else {
-                buffers.run(&dq.scaled())
-            }
-        }
-    }
-    Ok(())
+    .run()
 }
 
 /// What a deformer computes per vertex: a blended transform from the vertex's influences, then
@@ -286,7 +310,7 @@ impl Buffers<'_> {
 #[inline(always)]
 fn dispatch<K: Kernel, const W: usize>(kernel: &K, b: Block<'_>) {
     #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+    if crate::cpu::avx2() {
         // SAFETY: the features were just detected.
         unsafe { kernel.block_avx2::<W>(b) };
         return;
@@ -403,12 +427,62 @@ mod tests {
         }
     }
 
+    #[test]
+    fn a_job_checks_its_size_contracts_and_gives_the_same_bits_on_any_thread_count() {
+        let w = SkinningWorkload::new(5000, 4, 16).unwrap();
+        let n = w.vertex_count();
+        let run = |threads: usize| {
+            let (mut p, mut q) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]);
+            SkinningJob {
+                method: Method::DualQuat,
+                palette: &w.palette,
+                influences: &w.influences,
+                positions: &w.positions,
+                normals: &w.normals,
+                out_positions: &mut p,
+                out_normals: &mut q,
+                threads,
+            }
+            .run()
+            .unwrap();
+            (p, q)
+        };
+        let one = run(1);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        assert!(pool.install(|| run(usize::MAX)) == one);
+        assert!(run(0) == one);
+
+        let mut out = vec![Vec3::ZERO; n];
+        let mut job = SkinningJob {
+            method: Method::Linear,
+            palette: &w.palette[..3],
+            influences: &w.influences,
+            positions: &w.positions,
+            normals: &[],
+            out_positions: &mut out,
+            out_normals: &mut [],
+            threads: 1,
+        };
+        assert!(job
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("3 matrices"));
+        job.palette = &w.palette;
+        assert!(job.validate().is_ok());
+        job.normals = &w.normals[..n - 1];
+        assert!(job.run().is_err());
+    }
+
     /// Rust does not fuse multiplies and adds on its own, and the 8-lane DQS does the 4-lane
     /// blend's operations in its order, so the AVX2 build must give the bits of the baseline build
     /// (which CPUs without AVX2 run, and this test otherwise never would), for every block length.
     #[test]
     fn avx2_build_gives_the_bits_of_the_baseline_build() {
-        if !(std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")) {
+        if !crate::cpu::or_skip(crate::cpu::avx2(), "skin::deform avx2 bits", "AVX2") {
             return;
         }
         /// Output bits of one block of the first `len` vertices, with width `W` (0: run time).

@@ -26,7 +26,7 @@ pub(super) fn fits(palette_len: usize, max_joints: usize, b: &Block<'_>) -> bool
     (b.width == 3 || b.width == 4)
         && palette_len <= max_joints.min(MAX_JOINTS)
         && b.positions.len() >= 16
-        && std::is_x86_feature_detected!("avx512f")
+        && crate::cpu::avx512()
 }
 
 /// The table of `len` joints whose `C` components `entry(j)` gives (joints beyond are zeros).
@@ -274,6 +274,18 @@ mod tests {
         }
     }
 
+    /// The proptest below needs AVX2 to run at all and AVX-512F for its 16-lane half: a CPU
+    /// without them reports the skip here instead of passing in silence.
+    #[test]
+    fn the_bit_for_bit_blocks_run_on_this_cpu() {
+        crate::cpu::or_skip(crate::cpu::avx2(), "skin blocks bit-for-bit", "AVX2");
+        crate::cpu::or_skip(
+            crate::cpu::avx512(),
+            "skin blocks bit-for-bit, 16 lanes",
+            "AVX-512F",
+        );
+    }
+
     proptest! {
         /// Whatever the palette size (the AVX2 8-joint table, the 16-, 32- and 64-joint tables
         /// here, and beyond), width, block length (sixteen-vertex groups and the overlapping last
@@ -282,10 +294,10 @@ mod tests {
         /// flips signs), DQS and LBS by the dispatched AVX-512/AVX2 paths and by AVX2 alone give
         /// the baseline build's bits.
         #[test]
-        fn avx512_blocks_give_the_bits_of_the_baseline_build(
+        fn dispatched_and_avx2_blocks_give_the_bits_of_the_baseline_build(
             joints in prop_oneof![1usize..=20, 21usize..=70], width in 1usize..=8, n in 1usize..=70, seed in any::<u64>(),
         ) {
-            if !(std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")) {
+            if !crate::cpu::avx2() {
                 return Ok(());
             }
             let mut state = seed | 1;

@@ -23,7 +23,7 @@ mod rigid;
 
 pub(crate) use auto_weights::segment_distance;
 pub use auto_weights::{distance_weights, BoneSegment};
-pub use deform::{deform, deform_on, Method};
+pub use deform::{deform, Method, SkinningJob};
 pub use influences::Influences;
 pub use palette::{palette, Skin};
 

@@ -25,7 +25,7 @@ pub fn data_dir() -> Option<PathBuf> {
         );
     }
     eprintln!(
-        "skipped: real data folder {} not found (set RIGKIT_DATA)",
+        "SKIP: real data folder {} not found (set RIGKIT_DATA)",
         dir.display()
     );
     None
