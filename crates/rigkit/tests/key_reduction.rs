@@ -96,7 +96,10 @@ fn five_times_fewer_keys_at_one_millimetre_on_every_shared_bvh() {
         .filter(|p| p.extension().is_some_and(|e| e == "bvh"))
         .collect();
     files.sort();
-    assert!(files.len() >= 8, "the shared data has at least eight BVH files");
+    assert!(
+        files.len() >= 8,
+        "the shared data has at least eight BVH files"
+    );
     println!("file: keys before -> after (ratio), values after (ratio), max error at frames, between frames; linear fit; time");
     for path in &files {
         let name = path.file_stem().unwrap().to_string_lossy();
