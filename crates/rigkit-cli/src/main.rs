@@ -49,7 +49,10 @@ enum Command {
 
 fn main() -> ExitCode {
     restore_sigpipe();
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return usage_error(e),
+    };
     let result = match cli.command {
         Command::Info(args) => cmd::info::run(args),
         Command::Demo(args) => cmd::demo::run(args),
@@ -68,10 +71,45 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("rigkit: error: {e}");
+            eprintln!("rigkit: {e}");
             ExitCode::FAILURE
         }
     }
+}
+
+/// Help and version go to standard output (exit 0); any other parse failure is a usage error,
+/// printed as every error is (`rigkit: command line: ELEMENT: problem`) with exit 1.
+fn usage_error(e: clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    if matches!(
+        e.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        let _ = e.print();
+        return if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+            ExitCode::FAILURE
+        } else {
+            ExitCode::SUCCESS
+        };
+    }
+    let text = e.render().to_string();
+    let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+    let first = lines
+        .next()
+        .unwrap_or("invalid arguments")
+        .trim_start_matches("error: ")
+        .to_string();
+    let element = match e.get(clap::error::ContextKind::InvalidArg) {
+        Some(clap::error::ContextValue::String(a)) => a.clone(),
+        _ => "arguments".to_string(),
+    };
+    eprintln!("rigkit: command line: {element}: {first}");
+    for l in lines.filter(|l| !l.starts_with("For more information")) {
+        eprintln!("  {}", l.trim());
+    }
+    ExitCode::FAILURE
 }
 
 /// Rust ignores SIGPIPE, so printing into a closed pipe (`rigkit info x.glb | head`) would panic;

@@ -195,3 +195,24 @@ pub fn weight_colors(joints: &[u16], weights: &[f32], width: usize) -> Vec<Vec3>
         })
         .collect()
 }
+
+impl Canvas {
+    /// Writes `text` with its top-left corner at pixel `(x, y)`, `size` pixels high, in dark
+    /// grey, when a font is available (see `plot::register_font`); returns whether it could.
+    pub fn text(&mut self, x: i32, y: i32, size: u32, text: &str) -> bool {
+        use plotters::prelude::*;
+        if crate::plot::register_font().is_err() {
+            return false;
+        }
+        let (w, h) = (self.width as u32, self.height as u32);
+        let buffer = self.rgb.as_flattened_mut();
+        let backend = BitMapBackend::with_buffer(buffer, (w, h));
+        let area = backend.into_drawing_area();
+        let style = ("sans-serif", size)
+            .into_font()
+            .color(&RGBColor(40, 40, 40));
+        area.draw(&Text::new(text.to_string(), (x, y), style))
+            .is_ok()
+            && area.present().is_ok()
+    }
+}

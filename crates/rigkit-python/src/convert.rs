@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use pyo3::prelude::*;
 use rigkit::io::LoadOptions;
-use rigkit::synth::retarget::{retarget_onto, JointMap, Options, RootMotion};
+use rigkit::retarget::{retarget_onto, JointMap, Options, RootTranslation as RootMotion};
 
 use crate::to_py;
 

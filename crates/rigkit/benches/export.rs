@@ -12,7 +12,7 @@ use std::time::Duration;
 
 use criterion::black_box;
 use glam::Affine3A;
-use rigkit::synth::retarget::{retarget, JointMap, Options};
+use rigkit::retarget::{retarget, JointMap, Options, Rig};
 
 fn main() {
     let (Some(knight), Some(walk)) = (
@@ -42,12 +42,16 @@ fn main() {
     let source = rigkit::io::load(&walk, &Default::default()).expect("bvh");
     let clip = &source.clips[0];
     let frames = clip.rotations()[0].times.len();
+    let (rs, rt_rig) = (
+        Rig::of_asset(&source).expect("rig"),
+        Rig::of_asset(&asset).expect("rig"),
+    );
     let mut rt = || {
         drop(black_box(
             retarget(
-                &source.skeleton,
+                &rs,
                 clip,
-                &asset.skeleton,
+                &rt_rig,
                 &JointMap::default(),
                 &Options::default(),
             )
@@ -60,14 +64,7 @@ fn main() {
             ..Options::default()
         };
         drop(black_box(
-            retarget(
-                &source.skeleton,
-                clip,
-                &asset.skeleton,
-                &JointMap::default(),
-                &o,
-            )
-            .expect("retarget"),
+            retarget(&rs, clip, &rt_rig, &JointMap::default(), &o).expect("retarget"),
         ))
     };
     let mut fk = || {

@@ -14,10 +14,10 @@ pub mod math;
 pub mod perf;
 pub mod pose;
 pub mod procedural;
+pub mod retarget;
 pub mod rng;
 pub mod skeleton;
 pub mod skin;
-pub mod synth;
 
 pub use error::{Error, Result};
 pub use math::{DualQuat, Transform};

@@ -9,7 +9,9 @@ mod common;
 use glam::{Affine3A, Quat, Vec3};
 use rigkit::io::{self, gltf, LoadOptions};
 use rigkit::pose::{local_to_model, rest_model_pose};
-use rigkit::synth::retarget::{retarget, roles, JointMap, Options, Role, RootMotion, Side};
+use rigkit::retarget::{
+    retarget, roles, JointMap, Options, Rig, Role, RootTranslation as RootMotion, Side,
+};
 
 const MOTIONS: [&str; 2] = [
     "cmu_131_01_start_walk_stop.bvh",
@@ -52,9 +54,9 @@ fn cmu_clips_onto_knight_and_cesium_man() {
 fn check(source: &io::Asset, target: &io::Asset, name: &str) {
     let (ss, ts) = (&source.skeleton, &target.skeleton);
     let r = retarget(
-        ss,
+        &Rig::of_asset(source).unwrap(),
         &source.clips[0],
-        ts,
+        &Rig::of_asset(target).unwrap(),
         &JointMap::default(),
         &Options::default(),
     )
@@ -64,7 +66,10 @@ fn check(source: &io::Asset, target: &io::Asset, name: &str) {
     out.clips = vec![r.clip.clone()];
     let back = gltf::load_slice(&gltf::to_glb(&out).unwrap(), name, None).unwrap();
     let clip = &back.clips[0];
-    let (rs, rt) = (roles(ss), roles(ts));
+    let (rs, rt) = (
+        roles(ss, &rigkit::retarget::deforming_joints(source)),
+        roles(ts, &rigkit::retarget::deforming_joints(target)),
+    );
     for role in [
         Role::Hips,
         Role::UpperLeg(Side::Left),
@@ -242,9 +247,9 @@ fn rotation_only_keeps_the_hips_in_place_and_a_map_overrides() {
     )
     .unwrap();
     let r = retarget(
-        &source.skeleton,
+        &Rig::of_asset(&source).unwrap(),
         &source.clips[0],
-        &target.skeleton,
+        &Rig::of_asset(&target).unwrap(),
         &map,
         &options,
     )
@@ -262,9 +267,9 @@ fn rotation_only_keeps_the_hips_in_place_and_a_map_overrides() {
     assert!(r.clip.translations()[0].values.iter().all(|v| *v == rest));
     let bad = JointMap::from_json(r#"{"nope": "Hips"}"#, "map.json").unwrap();
     let e = retarget(
-        &source.skeleton,
+        &Rig::of_asset(&source).unwrap(),
         &source.clips[0],
-        &target.skeleton,
+        &Rig::of_asset(&target).unwrap(),
         &bad,
         &options,
     )

@@ -29,3 +29,110 @@ pub fn load(
     };
     rigkit::io::load(path, &options)
 }
+
+/// Refuses an output path whose extension is not one of `allowed` (lower case, no dot),
+/// before any work is done.
+pub fn check_extension(path: &std::path::Path, allowed: &[&str]) -> Result<(), rigkit::Error> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    if ext.as_deref().is_some_and(|e| allowed.contains(&e)) {
+        return Ok(());
+    }
+    let list: Vec<String> = allowed.iter().map(|e| format!(".{e}")).collect();
+    Err(rigkit::Error::format(
+        path.display().to_string(),
+        "file name",
+        format!("output must end in {}", list.join(" or ")),
+    ))
+}
+
+/// Writes `path` through `write` into a temporary file beside it (same extension), renamed
+/// over `path` only when `write` succeeded: a failure leaves no partial file.
+pub fn write_atomic(
+    path: &std::path::Path,
+    write: impl FnOnce(&std::path::Path) -> CmdResult,
+) -> CmdResult {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let ext = path
+        .extension()
+        .map(|e| format!(".{}", e.to_string_lossy()))
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.{}.tmp{ext}", std::process::id()));
+    match write(&tmp) {
+        Ok(()) => std::fs::rename(&tmp, path).map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            rigkit::Error::io(path, e).into()
+        }),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            // Name the file asked for, not the temporary one.
+            let e = match e.downcast::<std::io::Error>() {
+                Ok(io) => return Err(rigkit::Error::io(path, *io).into()),
+                Err(e) => e,
+            };
+            match e.downcast::<rigkit::Error>() {
+                Ok(r) => match *r {
+                    rigkit::Error::Io { source, .. } => Err(rigkit::Error::io(path, source).into()),
+                    other => Err(other.into()),
+                },
+                Err(e) => Err(e),
+            }
+        }
+    }
+}
+
+/// A clip by name (any case) or index; the error lists the clip names and the nearest one.
+pub fn find_clip<'a>(
+    asset: &'a rigkit::io::Asset,
+    name_or_index: &str,
+) -> Result<&'a rigkit::anim::Clip, rigkit::Error> {
+    if let Ok(c) = asset.clip(name_or_index) {
+        return Ok(c);
+    }
+    let lower = name_or_index.to_lowercase();
+    let same: Vec<_> = asset
+        .clips
+        .iter()
+        .filter(|c| c.name.to_lowercase() == lower)
+        .collect();
+    if same.len() == 1 {
+        return Ok(same[0]);
+    }
+    let names: Vec<&str> = asset.clips.iter().map(|c| c.name.as_str()).collect();
+    let nearest = names
+        .iter()
+        .min_by_key(|n| edit_distance(&n.to_lowercase(), &lower))
+        .filter(|n| edit_distance(&n.to_lowercase(), &lower) <= lower.len().max(3) / 2);
+    let hint = nearest.map_or(String::new(), |n| format!("did you mean '{n}'? "));
+    Err(rigkit::Error::format(
+        &asset.source,
+        format!("clip '{name_or_index}'"),
+        format!(
+            "no such clip; {hint}the file has {} (index 0..{}): {}",
+            names.len(),
+            names.len().saturating_sub(1),
+            names.join(", ")
+        ),
+    ))
+}
+
+/// Levenshtein distance (for "did you mean").
+pub fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = (prev + usize::from(ca != *cb)).min(row[j] + 1).min(cur + 1);
+            prev = cur;
+        }
+    }
+    row[b.len()]
+}

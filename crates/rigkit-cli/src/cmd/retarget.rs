@@ -1,19 +1,22 @@
 //! `rigkit retarget --motion M --onto CHARACTER --out OUT.glb`: a clip moved onto another
-//! skeleton (rigkit::synth::retarget), written as the character with that one animation; the
+//! skeleton (rigkit::retarget), written as the character with that one animation; the
 //! joint mapping report goes to standard output, and `--strip` draws frames side by side.
+//! The result must stand upright on its first frame (unless `--allow-any-pose`); otherwise
+//! nothing is written and the command exits 1 with what is wrong and the map it used.
 
 use std::path::PathBuf;
 
 use glam::{Affine3A, Quat, Vec3};
 use rigkit::io::Asset;
 use rigkit::pose::local_to_model;
+use rigkit::retarget::{check, map_json, retarget_onto, JointMap, Options, Rig, RootTranslation};
 use rigkit::skin::Method;
-use rigkit::synth::retarget::{retarget_onto, JointMap, Options, RootMotion};
 
 use super::CmdResult;
 use crate::render::{Canvas, View};
 
 #[derive(Clone, Copy, clap::ValueEnum)]
+#[value(rename_all = "kebab-case")]
 enum Root {
     /// Source root path times the leg-length ratio (or --scale).
     Scaled,
@@ -25,19 +28,27 @@ enum Root {
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// The motion: .bvh, .glb or .gltf.
+    /// The motion: .bvh, .glb, .gltf or .dae.
     #[arg(long)]
     motion: PathBuf,
-    /// The character to animate: .glb or .gltf.
+    /// The character to animate: .glb, .gltf or .dae.
     #[arg(long)]
     onto: PathBuf,
-    /// JSON object {"TARGET_JOINT": "SOURCE_JOINT" | null} that overrides the automatic mapping.
+    /// JSON object {"TARGET_JOINT": "SOURCE_JOINT" | null} that overrides the automatic mapping
+    /// (as --print-map writes it).
     #[arg(long)]
     map: Option<PathBuf>,
+    /// Print the joint map that would be used, as JSON for --map, and stop.
+    #[arg(long)]
+    print_map: bool,
+    /// Write the result even when its first frame does not stand upright on the ground.
+    #[arg(long)]
+    allow_any_pose: bool,
     /// Source-to-target units factor for the root path (default: leg-length ratio).
     #[arg(long)]
     scale: Option<f32>,
-    #[arg(long, value_enum, default_value_t = Root::Scaled)]
+    /// What the root translation does.
+    #[arg(long, value_enum, ignore_case = true, default_value_t = Root::Scaled)]
     root: Root,
     /// Clip of the motion file (name or index; default the first).
     #[arg(long)]
@@ -45,57 +56,105 @@ pub struct Args {
     /// Skip the two-bone IK foot clean-up.
     #[arg(long)]
     no_foot_ik: bool,
-    /// Output .glb or .gltf.
-    #[arg(long)]
-    out: PathBuf,
+    /// Output .glb or .gltf (not needed with --print-map).
+    #[arg(long, required_unless_present = "print_map")]
+    out: Option<PathBuf>,
     /// PNG with a few frames: source skeleton (top) and retargeted character (bottom).
     #[arg(long)]
     strip: Option<PathBuf>,
 }
 
 pub fn run(args: Args) -> CmdResult {
+    // Output names first: nothing is computed for a file that could not be written.
+    if let Some(out) = &args.out {
+        super::check_extension(out, &["glb", "gltf"])?;
+    }
+    if let Some(strip) = &args.strip {
+        super::check_extension(strip, &["png"])?;
+    }
     let motion = super::load(&args.motion, None)?;
     let character = super::load(&args.onto, None)?;
     let clip = match &args.clip {
-        Some(c) => motion.clip(c)?,
-        None => motion
-            .clips
-            .first()
-            .ok_or_else(|| format!("{}: has no clip", args.motion.display()))?,
+        Some(c) => super::find_clip(&motion, c)?,
+        None => motion.clips.first().ok_or_else(|| {
+            rigkit::Error::format(
+                args.motion.display().to_string(),
+                "clips",
+                "the file has no clip to retarget",
+            )
+        })?,
     };
     let map = match &args.map {
         Some(p) => JointMap::from_json(
-            &std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?,
+            &std::fs::read_to_string(p).map_err(|e| rigkit::Error::io(p, e))?,
             &p.display().to_string(),
         )?,
         None => JointMap::default(),
     };
     let root = match args.root {
-        Root::Scaled => RootMotion::Scaled,
-        Root::Full => RootMotion::Full,
-        Root::RotationOnly => RootMotion::RotationOnly,
+        Root::Scaled => RootTranslation::Scaled,
+        Root::Full => RootTranslation::Full,
+        Root::RotationOnly => RootTranslation::RotationOnly,
     };
-    let started = std::time::Instant::now();
     let options = Options {
         root,
         scale: args.scale,
         foot_ik: !args.no_foot_ik,
     };
-    let (out, result) = retarget_onto(&motion, clip, &character, &map, &options)?;
+    let onto = args.onto.display().to_string();
+    let map_of = |pairs: &[rigkit::retarget::Pair]| {
+        let rig = Rig::of_asset(&character).map_err(|e| e.in_file(&onto))?;
+        Ok::<_, rigkit::Error>(map_json(
+            pairs,
+            &motion.skeleton,
+            &character.skeleton,
+            &rig.candidates,
+        ))
+    };
+    let started = std::time::Instant::now();
+    let (out, result) =
+        retarget_onto(&motion, clip, &character, &map, &options).map_err(|e| e.in_file(&onto))?;
     let elapsed = started.elapsed();
+    if args.print_map {
+        println!("{}", serde_json::to_string_pretty(&map_of(&result.pairs)?)?);
+        return Ok(());
+    }
+    let Some(out_path) = &args.out else {
+        return Err("--out is required".into());
+    };
     let frames = result.clip.rotations().first().map_or(0, |t| t.times.len());
+    let ground = Rig::of_asset(&character)?.ground;
+    let wrong = check::upright(&out, &out.clips[0], ground)?;
+    if !wrong.is_empty() && !args.allow_any_pose {
+        return Err(rigkit::Error::format(
+            &onto,
+            format!("retargeted clip '{}'", clip.name),
+            format!(
+                "does not stand upright: {}; nothing written (--allow-any-pose writes it anyway). The map used, for --map:\n{}",
+                wrong.join("; "),
+                serde_json::to_string_pretty(&map_of(&result.pairs)?)?
+            ),
+        )
+        .into());
+    }
     let mut report = result.report(&motion.skeleton, &character.skeleton);
     report["frames"] = frames.into();
     report["seconds"] = elapsed.as_secs_f64().into();
+    report["upright"] = wrong.is_empty().into();
+    if !wrong.is_empty() {
+        report["not_upright"] = wrong.into();
+    }
     println!("{}", serde_json::to_string_pretty(&report)?);
-    rigkit::io::gltf::save(&args.out, &out)?;
+    super::write_atomic(out_path, |tmp| {
+        rigkit::io::gltf::save(tmp, &out).map_err(Into::into)
+    })?;
     eprintln!(
         "wrote {} ({frames} frames, {:.1} µs per frame)",
-        args.out.display(),
+        out_path.display(),
         elapsed.as_secs_f64() * 1e6 / frames.max(1) as f64
     );
     if let Some(path) = &args.strip {
-        strip(&motion, clip, &out, result.scale, path)?;
+        super::write_atomic(path, |tmp| strip(&motion, clip, &out, result.scale, tmp))?;
         eprintln!("wrote {}", path.display());
     }
     Ok(())
@@ -104,6 +163,7 @@ pub fn run(args: Args) -> CmdResult {
 /// A thin box along each bone of `skeleton` posed at `world`, scaled by `scale`, for drawing.
 fn bones(
     skeleton: &rigkit::Skeleton,
+    drawn: &[bool],
     world: &[Affine3A],
     scale: f32,
     width: f32,
@@ -113,6 +173,9 @@ fn bones(
         let Some(parent) = skeleton.parent(j) else {
             continue;
         };
+        if !drawn[j] || !drawn[parent] {
+            continue;
+        }
         let (a, b) = (
             Vec3::from(world[parent].translation) * scale,
             Vec3::from(world[j].translation) * scale,
@@ -134,6 +197,37 @@ fn bones(
     (p, n, idx)
 }
 
+/// Model-space points of every mesh of `asset` posed by `local` (skinned and rigid), per mesh.
+fn posed_meshes(
+    asset: &Asset,
+    local: &[rigkit::Transform],
+    world: &[Affine3A],
+) -> Result<Vec<(usize, Vec<Vec3>, Vec<Vec3>)>, rigkit::Error> {
+    let mut out: Vec<(usize, Vec<Vec3>, Vec<Vec3>)> = asset
+        .skin_meshes(local, Method::Linear)?
+        .into_iter()
+        .map(|s| (s.mesh, s.positions, s.normals))
+        .collect();
+    for (i, m) in asset.meshes.iter().enumerate() {
+        if m.skin.is_none() {
+            let w = world[m.node];
+            out.push((
+                i,
+                m.positions.iter().map(|p| w.transform_point3(*p)).collect(),
+                m.normals
+                    .iter()
+                    .map(|n| w.transform_vector3(*n).normalize_or_zero())
+                    .collect(),
+            ));
+        }
+    }
+    Ok(out)
+}
+
+/// Six frames over the clip: the source skeleton (top, scaled into target units) and the
+/// retargeted character (bottom). Each figure is framed on itself (its rest height, centred
+/// on its own posed points) with the ground drawn at its own ground height, so a figure
+/// that floats, sinks or tips shows it; labels name the files and the frame times.
 fn strip(
     motion: &Asset,
     clip: &rigkit::anim::Clip,
@@ -142,79 +236,96 @@ fn strip(
     path: &std::path::Path,
 ) -> CmdResult {
     let frames = 6;
-    let (cw, ch) = (220usize, 300usize);
-    let mut canvas = Canvas::new(cw * frames, 2 * ch, [245, 245, 240]);
-    canvas.fill_rect(0, ch - 1, cw * frames, 2, [60, 60, 60]);
+    let (cw, ch, top_margin, label) = (220usize, 300usize, 26usize, 22usize);
+    let row = ch + label;
+    let mut canvas = Canvas::new(cw * frames, top_margin + 2 * row, [245, 245, 240]);
+    canvas.fill_rect(0, top_margin + row - 1, cw * frames, 2, [60, 60, 60]);
     let tclip = &target.clips[0];
+    let source_rig = Rig::of_asset(motion)?;
+    let target_rig = Rig::of_asset(target)?;
     let mut world = vec![Affine3A::IDENTITY; motion.skeleton.len()];
     let mut tworld = vec![Affine3A::IDENTITY; target.skeleton.len()];
-    // Each row is framed on its own figure (heights from the rest poses), centred on the hips.
-    let height = |lo: f32, hi: f32| (hi - lo).max(1e-3);
-    let rest_s = rigkit::pose::rest_model_pose(&motion.skeleton);
-    let (slo, shi) = rest_s
+    let source_height = source_rig.height() * scale;
+    let rest_t = rigkit::pose::rest_model_pose(&target.skeleton);
+    let rest_points = posed_meshes(target, target.skeleton.rest_pose(), &rest_t)?;
+    let (tlo, thi) = rest_points
         .iter()
-        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), m| {
-            (a.min(m.translation.y), b.max(m.translation.y))
-        });
-    let source_height = height(slo, shi) * scale;
-    let rest_mesh = target.skin_meshes(target.skeleton.rest_pose(), Method::Linear)?;
-    let (tlo, thi) = rest_mesh
-        .iter()
-        .flat_map(|s| &s.positions)
+        .flat_map(|s| &s.1)
         .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), p| {
             (a.min(p.y), b.max(p.y))
         });
-    let target_height = height(tlo, thi);
-    let hips_s = motion
-        .skeleton
-        .names()
-        .iter()
-        .position(|n| n.eq_ignore_ascii_case("hips"))
-        .unwrap_or(0);
+    let target_height = if tlo.is_finite() {
+        (thi - tlo).max(1e-3)
+    } else {
+        target_rig.height()
+    };
     let view_rot = Quat::from_rotation_x(0.25) * Quat::from_rotation_y(-0.8);
     for k in 0..frames {
         let t = clip.start() + clip.duration() * k as f32 / (frames - 1) as f32;
         let pose = clip.sample_pose(motion.skeleton.rest_pose(), t)?;
         local_to_model(&motion.skeleton, &pose, &mut world)?;
-        let (bp, bn, bi) = bones(&motion.skeleton, &world, scale, 0.012 * source_height);
-        let tpose = tclip.sample_pose(target.skeleton.rest_pose(), t)?;
+        let (bp, bn, bi) = bones(
+            &motion.skeleton,
+            &source_rig.candidates,
+            &world,
+            scale,
+            0.012 * source_height,
+        );
+        let tt = tclip.start() + tclip.duration() * k as f32 / (frames - 1) as f32;
+        let tpose = tclip.sample_pose(target.skeleton.rest_pose(), tt)?;
         local_to_model(&target.skeleton, &tpose, &mut tworld)?;
-        let skinned = target.skin_meshes(&tpose, Method::Linear)?;
-        let panel = |row: usize| ((k * cw) as f32, (row * ch) as f32, cw as f32, ch as f32);
-        let frame = |c: Vec3, h: f32, row: usize| {
-            let half = Vec3::new(0.35 * h, 0.0, 0.35 * h);
-            View::fit(
-                view_rot,
-                Vec3::new(c.x, 0.0, c.z) - half,
-                Vec3::new(c.x, h, c.z) + half,
-                panel(row),
+        let meshes = posed_meshes(target, &tpose, &tworld)?;
+        let panel = |r: usize| {
+            (
+                (k * cw) as f32,
+                (top_margin + r * row) as f32,
+                cw as f32,
+                ch as f32,
             )
         };
-        let centre_s = Vec3::from(world[hips_s].translation) * scale;
-        let centre_t = skinned
-            .iter()
-            .flat_map(|s| &s.positions)
-            .fold(Vec3::ZERO, |a, p| a + *p)
-            / skinned
-                .iter()
-                .map(|s| s.positions.len())
-                .sum::<usize>()
-                .max(1) as f32;
-        let (top, bottom) = (
-            frame(centre_s, source_height, 0),
-            frame(centre_t, target_height, 1),
-        );
-        // A ground square at y = 0 under each figure.
-        for (view, c, h) in [
-            (&top, centre_s, source_height),
-            (&bottom, centre_t, target_height),
-        ] {
+        let centre = |pts: &mut dyn Iterator<Item = Vec3>| {
+            let (lo, hi) = pts.fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(a, b), p| {
+                (a.min(p), b.max(p))
+            });
+            if lo.is_finite() {
+                (lo + hi) * 0.5
+            } else {
+                Vec3::ZERO
+            }
+        };
+        let centre_s = centre(&mut bp.iter().copied());
+        let centre_t = centre(&mut meshes.iter().flat_map(|m| m.1.iter().copied()));
+        let (ground_s, ground_t) = (source_rig.ground * scale, target_rig.ground);
+        let frame = |c: Vec3, h: f32, ground: f32, r: usize| {
+            let half = Vec3::new(0.4 * h, 0.0, 0.4 * h);
+            View::fit(
+                view_rot,
+                Vec3::new(c.x, ground - 0.1 * h, c.z) - half,
+                Vec3::new(c.x, ground + 1.15 * h, c.z) + half,
+                panel(r),
+            )
+        };
+        let views = [
+            (
+                frame(centre_s, source_height, ground_s, 0),
+                centre_s,
+                source_height,
+                ground_s,
+            ),
+            (
+                frame(centre_t, target_height, ground_t, 1),
+                centre_t,
+                target_height,
+                ground_t,
+            ),
+        ];
+        for (view, c, h, ground) in &views {
             let r = 0.4 * h;
             let g = [
-                Vec3::new(c.x - r, 0.0, c.z - r),
-                Vec3::new(c.x + r, 0.0, c.z - r),
-                Vec3::new(c.x + r, 0.0, c.z + r),
-                Vec3::new(c.x - r, 0.0, c.z + r),
+                Vec3::new(c.x - r, *ground, c.z - r),
+                Vec3::new(c.x + r, *ground, c.z - r),
+                Vec3::new(c.x + r, *ground, c.z + r),
+                Vec3::new(c.x - r, *ground, c.z + r),
             ];
             canvas.draw_mesh(
                 view,
@@ -225,23 +336,54 @@ fn strip(
             );
         }
         canvas.draw_mesh(
-            &top,
+            &views[0].0,
             &bp,
             &bn,
             &vec![Vec3::new(0.3, 0.45, 0.8); bp.len()],
             &bi,
         );
-        for s in &skinned {
-            let m = &target.meshes[s.mesh];
+        for (mesh, positions, normals) in &meshes {
+            let m = &target.meshes[*mesh];
+            let normals = if normals.len() == positions.len() {
+                normals.clone()
+            } else {
+                vec![Vec3::Y; positions.len()]
+            };
             canvas.draw_mesh(
-                &bottom,
-                &s.positions,
-                &s.normals,
-                &vec![Vec3::new(0.85, 0.6, 0.4); s.positions.len()],
+                &views[1].0,
+                positions,
+                &normals,
+                &vec![Vec3::new(0.85, 0.6, 0.4); positions.len()],
                 &m.indices,
             );
         }
+        for r in 0..2 {
+            let y = (top_margin + r * row + ch) as i32;
+            let time = if r == 0 { t } else { tt };
+            canvas.text((k * cw) as i32 + 8, y, 16, &format!("t = {time:.2} s"));
+        }
     }
+    let name = |a: &Asset| {
+        std::path::Path::new(&a.source)
+            .file_name()
+            .map_or(a.source.clone(), |n| n.to_string_lossy().into_owned())
+    };
+    canvas.text(
+        8,
+        4,
+        17,
+        &format!(
+            "source: {} clip '{}' (skeleton, scaled {scale:.3})",
+            name(motion),
+            clip.name
+        ),
+    );
+    canvas.text(
+        8,
+        (top_margin + row - 2) as i32 + 4,
+        17,
+        &format!("target: {}", name(target)),
+    );
     canvas.save_png(path)?;
     Ok(())
 }

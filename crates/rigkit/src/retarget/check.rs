@@ -1,0 +1,92 @@
+//! Checks that a retargeting result is what was asked for: both skeletons are bipeds, and the
+//! first frame stands upright on the ground.
+
+use glam::Vec3;
+
+use super::{roles, Rig, Role};
+use crate::anim::Clip;
+use crate::error::Result;
+use crate::io::Asset;
+use crate::pose::{local_to_model, rest_model_pose};
+
+/// What a skeleton lacks to be retargeted as a biped: roles not found among its deforming
+/// joints, and a spine that does not go up from the hips at rest (a quadruped's).
+pub fn missing_biped_parts(rig: &Rig) -> Vec<String> {
+    let r = roles(rig.skeleton, &rig.candidates);
+    let mut missing: Vec<String> = Role::BIPED
+        .iter()
+        .filter(|role| !r.contains_key(role))
+        .map(|role| role.name())
+        .collect();
+    let rest = rest_model_pose(rig.skeleton);
+    let p = |role: Role| r.get(&role).map(|&j| Vec3::from(rest[j].translation));
+    if let (Some(h), Some(top)) = (p(Role::Hips), p(Role::Head).or(p(Role::Chest))) {
+        let up = (top - h).normalize_or_zero();
+        let angle = up.angle_between(Vec3::Y).to_degrees();
+        if angle > 45.0 {
+            missing.push(format!(
+                "an upright spine (hips to head is {angle:.0}° from up at rest)"
+            ));
+        }
+    }
+    missing
+}
+
+/// The first frame of `clip` on `character` stands upright: head above hips, hips above both
+/// feet, and the lowest point (skinned vertices, or joints without meshes) within 2% of the
+/// height of the ground `ground`. Returns what is wrong, empty when it stands.
+pub fn upright(character: &Asset, clip: &Clip, ground: f32) -> Result<Vec<String>> {
+    let sk = &character.skeleton;
+    let rig = Rig::of_asset(character)?;
+    let r = roles(sk, &rig.candidates);
+    let height = rig.height();
+    let pose = clip.sample_pose(sk.rest_pose(), clip.start())?;
+    let mut world = vec![glam::Affine3A::IDENTITY; sk.len()];
+    local_to_model(sk, &pose, &mut world)?;
+    let y = |role: Role| r.get(&role).map(|&j| world[j].translation.y);
+    let mut wrong = Vec::new();
+    let at = clip.start();
+    if let (Some(head), Some(hips)) = (y(Role::Head), y(Role::Hips)) {
+        if head <= hips {
+            wrong.push(format!(
+                "at {at:.3} s the head ({head:.3}) is not above the hips ({hips:.3})"
+            ));
+        }
+        for s in [super::Side::Left, super::Side::Right] {
+            if let Some(foot) = y(Role::Foot(s)) {
+                if hips <= foot {
+                    wrong.push(format!(
+                        "at {at:.3} s the hips ({hips:.3}) are not above the {} ({foot:.3})",
+                        Role::Foot(s).name()
+                    ));
+                }
+            }
+        }
+    }
+    let mut low = f32::INFINITY;
+    if character.meshes.is_empty() {
+        for (m, c) in world.iter().zip(&rig.candidates) {
+            if *c {
+                low = low.min(m.translation.y);
+            }
+        }
+    } else {
+        for s in character.skin_meshes(&pose, crate::skin::Method::Linear)? {
+            for p in &s.positions {
+                low = low.min(p.y);
+            }
+        }
+        for m in character.meshes.iter().filter(|m| m.skin.is_none()) {
+            for p in &m.positions {
+                low = low.min(world[m.node].transform_point3(*p).y);
+            }
+        }
+    }
+    if low.is_finite() && (low - ground).abs() > 0.02 * height {
+        wrong.push(format!(
+            "at {at:.3} s the lowest point is {:.3} from the ground (more than 2% of the height {height:.3})",
+            low - ground
+        ));
+    }
+    Ok(wrong)
+}

@@ -1,3 +1,0 @@
-//! Making new motion from existing motion: retargeting between skeletons.
-
-pub mod retarget;
