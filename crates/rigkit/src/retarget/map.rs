@@ -93,7 +93,7 @@ impl Role {
 
 impl Role {
     /// The roles a skeleton needs to be retargeted as a biped.
-    pub const BIPED: [Role; 13] = {
+    pub const BIPED: [Role; 11] = {
         use Role::*;
         use Side::*;
         [
@@ -101,10 +101,8 @@ impl Role {
             Head,
             UpperArm(Left),
             LowerArm(Left),
-            Hand(Left),
             UpperArm(Right),
             LowerArm(Right),
-            Hand(Right),
             UpperLeg(Left),
             LowerLeg(Left),
             Foot(Left),
@@ -509,8 +507,9 @@ pub struct Pair {
     pub target: usize,
 }
 
-/// The joints paired source → target: by role, then deforming joints of equal names that no
-/// role took, then the overrides. `source_ok`/`target_ok` are the candidates
+/// The joints paired source → target: by role, then joints of equal names that no role took
+/// among the deforming joints and the joints above them (never mesh nodes or control bones),
+/// then the overrides. `source_ok`/`target_ok` are the candidates
 /// ([`deforming_joints`]).
 pub fn auto_map(
     source: &Skeleton,
@@ -539,12 +538,13 @@ pub fn auto_map(
             used_s[p.source] = true;
             used_t[p.target] = true;
         }
+        let (above_s, above_t) = (above(source, source_ok), above(target, target_ok));
         for t in 0..target.len() {
-            if used_t[t] || !target_ok.get(t).copied().unwrap_or(false) {
+            if used_t[t] || !above_t[t] {
                 continue;
             }
             if let Some(s) = source.find(target.name(t)) {
-                if !used_s[s] && source_ok.get(s).copied().unwrap_or(false) {
+                if !used_s[s] && above_s[s] {
                     used_s[s] = true;
                     pairs.push(Pair {
                         role: None,
@@ -576,6 +576,20 @@ pub fn auto_map(
     }
     pairs.sort_by_key(|p| p.target);
     Ok(pairs)
+}
+
+/// Candidates and the joints above them (armature and root nodes over the deforming root):
+/// those may pair by equal names, so that their own motion carries over exactly.
+fn above(skeleton: &Skeleton, ok: &[bool]) -> Vec<bool> {
+    let mut out: Vec<bool> = (0..skeleton.len())
+        .map(|j| ok.get(j).copied().unwrap_or(false))
+        .collect();
+    for j in (0..skeleton.len()).rev() {
+        if let (true, Some(p)) = (out[j], skeleton.parent(j)) {
+            out[p] = true;
+        }
+    }
+    out
 }
 
 /// The map as `--map` reads it: `{"TARGET": "SOURCE" | null}` for every candidate target joint.
