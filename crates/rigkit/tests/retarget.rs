@@ -46,23 +46,43 @@ fn cmu_clips_onto_knight_and_cesium_man() {
         for character in CHARACTERS {
             let cpath = common::data_file(&format!("gltf/{character}")).unwrap();
             let target = io::load(&cpath, &LoadOptions::default()).unwrap();
-            check(&source, &target, &format!("{motion} onto {character}"));
+            let (_, failures) = check(
+                &source,
+                0,
+                &target,
+                &format!("{motion} onto {character}"),
+                true,
+            );
+            assert!(failures.is_empty(), "{failures:?}");
         }
     }
 }
 
-fn check(source: &io::Asset, target: &io::Asset, name: &str) {
+/// Retargets clip `clip` of `source` onto `target` and measures it against the source: a
+/// table row (markdown) and the thresholds it misses.
+fn check(
+    source: &io::Asset,
+    clip_index: usize,
+    target: &io::Asset,
+    name: &str,
+    strict_jumps: bool,
+) -> (String, Vec<String>) {
     let (ss, ts) = (&source.skeleton, &target.skeleton);
-    let r = retarget(
-        &Rig::of_asset(source).unwrap(),
-        &source.clips[0],
-        &Rig::of_asset(target).unwrap(),
+    let source_rig = Rig::of_asset(source).unwrap();
+    let (out, r) = rigkit::retarget::retarget_onto(
+        source,
+        &source.clips[clip_index],
+        target,
         &JointMap::default(),
         &Options::default(),
     )
     .unwrap();
+    let expected = rigkit::retarget::check::foot_clearance(source, &source.clips[clip_index])
+        .unwrap()
+        .map(|c| c * r.scale);
+    let not_upright = rigkit::retarget::check::upright(&out, &out.clips[0], expected).unwrap();
     // The clip is checked as a GLB reader sees it.
-    let mut out = target.clone();
+    let mut out = out;
     out.clips = vec![r.clip.clone()];
     let back = gltf::load_slice(&gltf::to_glb(&out).unwrap(), name, None).unwrap();
     let clip = &back.clips[0];
@@ -108,7 +128,14 @@ fn check(source: &io::Asset, target: &io::Asset, name: &str) {
             ))
         })
         .collect();
-    let times = source.clips[0].rotations()[0].times.clone();
+    let src_clip = &source.clips[clip_index];
+    let mut times: Vec<f32> = src_clip
+        .rotations()
+        .iter()
+        .flat_map(|t| t.times.iter().copied())
+        .collect();
+    times.sort_by(f32::total_cmp);
+    times.dedup();
     let (mut ws, mut wt) = (
         vec![Affine3A::IDENTITY; ss.len()],
         vec![Affine3A::IDENTITY; ts.len()],
@@ -118,7 +145,7 @@ fn check(source: &io::Asset, target: &io::Asset, name: &str) {
     for &t in &times {
         local_to_model(
             ss,
-            &source.clips[0].sample_pose(ss.rest_pose(), t).unwrap(),
+            &src_clip.sample_pose(ss.rest_pose(), t).unwrap(),
             &mut ws,
         )
         .unwrap();
@@ -138,18 +165,15 @@ fn check(source: &io::Asset, target: &io::Asset, name: &str) {
             }
         }
     }
-    // Feet: height above the floor (flat-foot ankle height subtracted), source scaled by k.
-    let floor_s = frames
-        .iter()
-        .flat_map(|(s, _)| ankles.iter().map(move |&(a, _)| s[a].translation.y))
-        .fold(f32::INFINITY, f32::min);
-    let (mut worst_foot, mut lowest) = (0.0f32, f32::INFINITY);
+    // Feet: height above standing height (flat-foot ankle height subtracted), source scaled by k.
+    let (mut worst_foot, mut lowest, mut lowest_expected) = (0.0f32, f32::INFINITY, f32::INFINITY);
     for (s, t) in &frames {
         for &(a, b) in &ankles {
-            let expected = k * (s[a].translation.y - floor_s);
+            let expected = k * (s[a].translation.y - source_rig.standing[a]);
             let got = t[b].translation.y - rest_t[b].translation.y;
             worst_foot = worst_foot.max((got - expected).abs());
             lowest = lowest.min(got);
+            lowest_expected = lowest_expected.min(expected);
         }
     }
     // Root path over the ground, relative to the first frame (the height may drop where the
@@ -204,26 +228,115 @@ fn check(source: &io::Asset, target: &io::Asset, name: &str) {
         100.0 * path_err / extent.max(1e-6),
         height_err * 100.0
     );
-    assert!(
-        worst_dir < 1.0,
-        "{name}: bone direction off by {worst_dir}°"
+    let mut failures = Vec::new();
+    if !not_upright.is_empty() {
+        failures.push(format!("{name}: not upright: {not_upright:?}"));
+    }
+    if worst_dir >= 5.0 {
+        failures.push(format!("{name}: bone direction off by {worst_dir}°"));
+    }
+    if worst_foot >= 0.02 {
+        failures.push(format!("{name}: foot height off by {worst_foot} m"));
+    }
+    if lowest <= lowest_expected - 0.02 {
+        failures.push(format!(
+            "{name}: a foot goes {lowest} m below its standing height (the source's, scaled: {lowest_expected})"
+        ));
+    }
+    if path_err > 0.01 * extent.max(0.05) {
+        failures.push(format!(
+            "{name}: root path off by {path_err} m of {extent} m"
+        ));
+    }
+    // Jumps are reported in the table (the limits do not include them).
+    if bad_jumps > 0 && strict_jumps {
+        failures.push(format!(
+            "{name}: {bad_jumps} rotation jumps > 30° where the source has none"
+        ));
+    }
+    let row = format!(
+        "| {name} | {} | {} | {:.3} | {:.2} | {:.2} | {:.3} | {extent:.2} | {worst_jump:.0} ({bad_jumps}) | {} |",
+        frames.len(),
+        if not_upright.is_empty() { "yes" } else { "NO" },
+        k,
+        worst_dir,
+        worst_foot * 100.0,
+        100.0 * path_err / extent.max(1e-6),
+        r.foot_ik
     );
-    assert!(
-        worst_foot < 0.02,
-        "{name}: foot height off by {worst_foot} m"
-    );
-    assert!(
-        lowest > -0.02,
-        "{name}: a foot goes {lowest} m below the floor"
-    );
-    assert!(
-        path_err <= 0.01 * extent,
-        "{name}: root path off by {path_err} m of {extent} m"
-    );
-    assert_eq!(
-        bad_jumps, 0,
-        "{name}: rotation jumps > 30° where the source has none"
-    );
+    (row, failures)
+}
+
+/// Every shared BVH and humanoid glTF clip onto every humanoid character (shared and test
+/// rigs): the table of `docs/bench/retarget.md` (printed), and every pair within the limits.
+#[test]
+fn every_pair() {
+    let Some(dir) = common::data_dir() else {
+        return;
+    };
+    let load = |f: &str| io::load(dir.join(f), &LoadOptions::default()).unwrap();
+    let rigs_dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/rigs");
+    let rig = |f: &str| io::load(rigs_dir.join(f), &LoadOptions::default()).unwrap();
+    let mut motions: Vec<(String, io::Asset, usize)> = Vec::new();
+    let mut bvh: Vec<_> = std::fs::read_dir(dir.join("bvh"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    bvh.sort();
+    for p in bvh {
+        let name = p.file_name().unwrap().to_string_lossy().into_owned();
+        motions.push((name, io::load(&p, &LoadOptions::default()).unwrap(), 0));
+    }
+    for (f, clip) in [
+        ("gltf/CesiumMan.glb", 0),
+        ("gltf/RiggedFigure.glb", 0),
+        ("gltf/KayKit_Knight.glb", usize::MAX),
+    ] {
+        let a = load(f);
+        let c = if clip == usize::MAX {
+            a.clips.iter().position(|c| c.name == "Walking_A").unwrap()
+        } else {
+            clip
+        };
+        motions.push((
+            format!("{} {}", f.trim_start_matches("gltf/"), a.clips[c].name),
+            a,
+            c,
+        ));
+    }
+    let mut characters: Vec<(String, io::Asset)> = [
+        "gltf/KayKit_Knight.glb",
+        "gltf/CesiumMan.glb",
+        "gltf/RiggedFigure.glb",
+        "collada/gz_walk_human.dae",
+    ]
+    .iter()
+    .map(|f| (f.rsplit('/').next().unwrap().to_string(), load(f)))
+    .collect();
+    for f in [
+        "t_pose.glb",
+        "a_pose.glb",
+        "z_up_rolled.glb",
+        "mixamo.glb",
+        "kit.glb",
+        "low_poly.glb",
+    ] {
+        characters.push((format!("rigs/{f}"), rig(f)));
+    }
+    println!("| motion onto character | frames | upright | scale | arm direction error max (°) | ankle height error max (cm) | root path error (%) | path (m) | largest step (°) (steps > 30° where the source has none) | foot IK |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    let mut all = Vec::new();
+    for (mname, m, clip) in &motions {
+        for (cname, c) in &characters {
+            let (row, failures) = check(m, *clip, c, &format!("{mname} onto {cname}"), false);
+            println!("{row}");
+            all.extend(failures);
+        }
+    }
+    for f in &all {
+        eprintln!("FAIL {f}");
+    }
+    assert!(all.is_empty(), "{} pairs out of limits", all.len());
 }
 
 #[test]

@@ -291,8 +291,10 @@ fn cmu_onto_every_test_rig_stands_and_a_biped_onto_the_fox_is_refused() {
             &Options::default(),
         )
         .unwrap();
-        let ground = Rig::of_asset(&character).unwrap().ground;
-        let wrong = check::upright(&out, &out.clips[0], ground).unwrap();
+        let expected = check::foot_clearance(&walk, &walk.clips[0])
+            .unwrap()
+            .map(|c| c * r.scale);
+        let wrong = check::upright(&out, &out.clips[0], expected).unwrap();
         assert!(wrong.is_empty(), "{}: {wrong:?}", character.source);
         assert_eq!(r.foot_ik, "both legs", "{}", character.source);
         assert!(

@@ -123,8 +123,8 @@ pub fn run(args: Args) -> CmdResult {
         return Err("--out is required".into());
     };
     let frames = result.clip.rotations().first().map_or(0, |t| t.times.len());
-    let ground = Rig::of_asset(&character)?.ground;
-    let wrong = check::upright(&out, &out.clips[0], ground)?;
+    let expected = check::foot_clearance(&motion, clip)?.map(|c| c * result.scale);
+    let wrong = check::upright(&out, &out.clips[0], expected)?;
     if !wrong.is_empty() && !args.allow_any_pose {
         return Err(rigkit::Error::format(
             &onto,

@@ -32,10 +32,39 @@ pub fn missing_biped_parts(rig: &Rig) -> Vec<String> {
     missing
 }
 
+/// How high the feet are off the ground on the first frame of `clip`: the lower ankle (foot
+/// joint) there, minus the lower one when standing ([`Rig::standing`]). `None` when the
+/// skeleton has no feet.
+pub fn foot_clearance(asset: &Asset, clip: &Clip) -> Result<Option<f32>> {
+    let sk = &asset.skeleton;
+    let rig = Rig::of_asset(asset)?;
+    let r = roles(sk, &rig.candidates);
+    let feet: Vec<usize> = [super::Side::Left, super::Side::Right]
+        .iter()
+        .filter_map(|&s| r.get(&Role::Foot(s)).copied())
+        .collect();
+    if feet.is_empty() {
+        return Ok(None);
+    }
+    let pose = clip.sample_pose(sk.rest_pose(), clip.start())?;
+    let mut world = vec![glam::Affine3A::IDENTITY; sk.len()];
+    local_to_model(sk, &pose, &mut world)?;
+    let now = feet
+        .iter()
+        .map(|&j| world[j].translation.y)
+        .fold(f32::INFINITY, f32::min);
+    let standing = feet
+        .iter()
+        .map(|&j| rig.standing[j])
+        .fold(f32::INFINITY, f32::min);
+    Ok(Some(now - standing))
+}
+
 /// The first frame of `clip` on `character` stands upright: head above hips, hips above both
-/// feet, and the lowest point (skinned vertices, or joints without meshes) within 2% of the
-/// height of the ground `ground`. Returns what is wrong, empty when it stands.
-pub fn upright(character: &Asset, clip: &Clip, ground: f32) -> Result<Vec<String>> {
+/// feet, and the feet as far off the ground as `expected` says (the source's
+/// [`foot_clearance`], scaled) within 2% of the height. Returns what is wrong, empty when it
+/// stands.
+pub fn upright(character: &Asset, clip: &Clip, expected: Option<f32>) -> Result<Vec<String>> {
     let sk = &character.skeleton;
     let rig = Rig::of_asset(character)?;
     let r = roles(sk, &rig.candidates);
@@ -63,30 +92,12 @@ pub fn upright(character: &Asset, clip: &Clip, ground: f32) -> Result<Vec<String
             }
         }
     }
-    let mut low = f32::INFINITY;
-    if character.meshes.is_empty() {
-        for (m, c) in world.iter().zip(&rig.candidates) {
-            if *c {
-                low = low.min(m.translation.y);
-            }
+    if let (Some(want), Some(got)) = (expected, foot_clearance(character, clip)?) {
+        if (got - want).abs() > 0.02 * height {
+            wrong.push(format!(
+                "at {at:.3} s the feet are {got:.3} off the ground where the source's are {want:.3} (scaled): more than 2% of the height {height:.3} apart"
+            ));
         }
-    } else {
-        for s in character.skin_meshes(&pose, crate::skin::Method::Linear)? {
-            for p in &s.positions {
-                low = low.min(p.y);
-            }
-        }
-        for m in character.meshes.iter().filter(|m| m.skin.is_none()) {
-            for p in &m.positions {
-                low = low.min(world[m.node].transform_point3(*p).y);
-            }
-        }
-    }
-    if low.is_finite() && (low - ground).abs() > 0.02 * height {
-        wrong.push(format!(
-            "at {at:.3} s the lowest point is {:.3} from the ground (more than 2% of the height {height:.3})",
-            low - ground
-        ));
     }
     Ok(wrong)
 }

@@ -54,6 +54,8 @@ pub struct Rig<'a> {
     /// lowest height over the first clip for skeleton-only files such as BVH, whose rest pose
     /// need not stand on anything).
     pub standing: Vec<f32>,
+    /// The ground was measured under meshes (else under joints).
+    pub ground_from_meshes: bool,
 }
 
 impl<'a> Rig<'a> {
@@ -70,6 +72,7 @@ impl<'a> Rig<'a> {
                 .fold(f32::INFINITY, f32::min)
                 .min(0.0),
             standing,
+            ground_from_meshes: false,
         }
     }
 
@@ -94,6 +97,7 @@ impl<'a> Rig<'a> {
             }
             if low.is_finite() {
                 rig.ground = low;
+                rig.ground_from_meshes = true;
             }
         } else if let Some(clip) = asset.clips.first() {
             let times = key_times(clip);
@@ -508,7 +512,22 @@ fn align(
         .and_then(|&h| pairs.iter().find(|p| p.target == h))
         .or_else(|| pairs.iter().min_by_key(|p| (depth(p.target), p.target)))
         .map(|p| (p.source, p.target));
-    let lift = target.ground - scale * source.ground;
+    // Grounds of the same kind on both sides: under the meshes when both have meshes, else the
+    // lower standing ankle (a BVH's ankle onto a character's ankle, not onto its soles).
+    let feet_ground = |rig: &Rig, r: &HashMap<Role, usize>| {
+        [Side::Left, Side::Right]
+            .iter()
+            .filter_map(|&s| r.get(&Role::Foot(s)).map(|&j| rig.standing[j]))
+            .reduce(f32::min)
+    };
+    let lift = match (
+        source.ground_from_meshes && target.ground_from_meshes,
+        feet_ground(source, &rs),
+        feet_ground(target, &rt),
+    ) {
+        (false, Some(gs), Some(gt)) => gt - scale * gs,
+        _ => target.ground - scale * source.ground,
+    };
     let (legs, foot_ik) = legs(source, target, &rs, &rt, &rest_t, &index, options);
     Ok(Plan {
         pairs,
