@@ -22,7 +22,7 @@ fn info_on_a_truncated_glb_exits_1_with_the_message() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "stderr: {stderr}");
     assert!(
-        stderr.contains("rigkit: error:")
+        stderr.starts_with("rigkit: ")
             && stderr.contains(
                 "truncated.glb: GLB header: truncated GLB: header says 1000 bytes, the file has 32"
             ),

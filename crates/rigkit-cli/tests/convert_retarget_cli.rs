@@ -46,7 +46,7 @@ fn convert_gltf_to_glb_and_bvh() {
         temp("x.obj").to_str().unwrap(),
     ]);
     assert!(!bad.status.success());
-    assert!(String::from_utf8_lossy(&bad.stderr).contains("rigkit: error:"));
+    assert!(String::from_utf8_lossy(&bad.stderr).starts_with("rigkit: "));
 }
 
 #[test]

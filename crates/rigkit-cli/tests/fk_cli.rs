@@ -89,10 +89,7 @@ fn malformed_bvh_exits_1_with_the_message() {
     ]);
     assert_eq!(run.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&run.stderr);
-    let expected = format!(
-        "rigkit: error: {}: line 11: frame 1 has 2 values",
-        bad.display()
-    );
+    let expected = format!("rigkit: {}: line 11: frame 1 has 2 values", bad.display());
     assert!(stderr.starts_with(&expected), "{stderr}");
     assert!(!out.exists());
 }

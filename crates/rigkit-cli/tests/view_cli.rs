@@ -258,5 +258,5 @@ fn a_missing_file_is_an_error_not_a_server() {
         .output()
         .unwrap();
     assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("rigkit: error:"));
+    assert!(String::from_utf8_lossy(&out.stderr).starts_with("rigkit: "));
 }

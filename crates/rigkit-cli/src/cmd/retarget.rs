@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use glam::{Affine3A, Quat, Vec3};
 use rigkit::io::Asset;
 use rigkit::pose::local_to_model;
-use rigkit::retarget::{check, map_json, retarget_onto, JointMap, Options, Rig, RootTranslation};
+use rigkit::retarget::{check, map_json, retarget_rigs, JointMap, Options, Rig, RootTranslation};
 use rigkit::skin::Method;
 
 use super::CmdResult;
@@ -102,23 +102,36 @@ pub fn run(args: Args) -> CmdResult {
         foot_ik: !args.no_foot_ik,
     };
     let onto = args.onto.display().to_string();
-    let map_of = |pairs: &[rigkit::retarget::Pair]| {
-        let rig = Rig::of_asset(&character).map_err(|e| e.in_file(&onto))?;
-        Ok::<_, rigkit::Error>(map_json(
-            pairs,
-            &motion.skeleton,
-            &character.skeleton,
-            &rig.candidates,
-        ))
+    let map_of = |pairs: &[rigkit::retarget::Pair], candidates: &[bool]| {
+        map_json(pairs, &motion.skeleton, &character.skeleton, candidates)
     };
-    let started = std::time::Instant::now();
-    let (out, result) =
-        retarget_onto(&motion, clip, &character, &map, &options).map_err(|e| e.in_file(&onto))?;
-    let elapsed = started.elapsed();
+    let source_rig = Rig::of_asset(&motion)?;
+    let target_rig = Rig::of_asset(&character)?;
     if args.print_map {
-        println!("{}", serde_json::to_string_pretty(&map_of(&result.pairs)?)?);
+        let pairs = rigkit::retarget::auto_map(
+            &motion.skeleton,
+            &source_rig.candidates,
+            &character.skeleton,
+            &target_rig.candidates,
+            &map,
+        )
+        .map_err(|e| e.in_file(&onto))?;
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&map_of(&pairs, &target_rig.candidates))?
+        );
         return Ok(());
     }
+    let started = std::time::Instant::now();
+    let (out, result) = retarget_rigs(
+        (&motion, &source_rig),
+        clip,
+        (&character, &target_rig),
+        &map,
+        &options,
+    )
+    .map_err(|e| e.in_file(&onto))?;
+    let elapsed = started.elapsed();
     let Some(out_path) = &args.out else {
         return Err("--out is required".into());
     };
@@ -132,7 +145,7 @@ pub fn run(args: Args) -> CmdResult {
             format!(
                 "does not stand upright: {}; nothing written (--allow-any-pose writes it anyway). The map used, for --map:\n{}",
                 wrong.join("; "),
-                serde_json::to_string_pretty(&map_of(&result.pairs)?)?
+                serde_json::to_string_pretty(&map_of(&result.pairs, &target_rig.candidates))?
             ),
         )
         .into());

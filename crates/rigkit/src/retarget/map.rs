@@ -544,7 +544,14 @@ pub fn auto_map(
                 continue;
             }
             if let Some(s) = source.find(target.name(t)) {
-                if !used_s[s] && above_s[s] {
+                // Above the deforming joints, only the same node of the same rig (equal rest).
+                let candidate = target_ok.get(t).copied().unwrap_or(false)
+                    && source_ok.get(s).copied().unwrap_or(false);
+                let (a, b) = (&source.rest_pose()[s], &target.rest_pose()[t]);
+                let same = a.translation.abs_diff_eq(b.translation, 1e-6)
+                    && a.rotation.abs_diff_eq(b.rotation, 1e-6)
+                    && a.scale.abs_diff_eq(b.scale, 1e-6);
+                if !used_s[s] && above_s[s] && (candidate || same) {
                     used_s[s] = true;
                     pairs.push(Pair {
                         role: None,

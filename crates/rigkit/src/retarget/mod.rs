@@ -14,8 +14,8 @@
 //!    key times: world rotations of the mapped joints, the root's world position, ankle heights,
 //!    and the local translations and scales that are carried over.
 //! 4. **Transfer** ([`transfer_frame`]): per key time, target rotations from step 2; the root's
-//!    world position is the source's with heights measured from each character's ground and
-//!    everything scaled by the leg-length ratio; joints of equal rest proportions also take the
+//!    world position is the source's with heights measured from each character's standing
+//!    ankles and everything scaled by the leg-length ratio; joints of equal rest proportions also take the
 //!    source's local translation and scale, so a character onto itself is the identity.
 //! 5. **Feet** ([`plant_feet`]): two-bone IK on each leg puts the ankle at the source's height
 //!    above its standing height (scaled), lowering the hips where a leg cannot reach; when it
@@ -177,7 +177,8 @@ pub struct Retargeted {
     pub pairs: Vec<Pair>,
     /// Source → target units factor applied to the root path.
     pub scale: f32,
-    /// Added to the scaled root height: target ground − scale × source ground.
+    /// Added to the scaled root height: target standing ankle height − scale × the source's
+    /// (grounds where there are no feet).
     pub lift: f32,
     /// Target candidate joint names that kept their rest pose.
     pub unmapped: Vec<String>,
@@ -512,20 +513,16 @@ fn align(
         .and_then(|&h| pairs.iter().find(|p| p.target == h))
         .or_else(|| pairs.iter().min_by_key(|p| (depth(p.target), p.target)))
         .map(|p| (p.source, p.target));
-    // Grounds of the same kind on both sides: under the meshes when both have meshes, else the
-    // lower standing ankle (a BVH's ankle onto a character's ankle, not onto its soles).
+    // The standing ankles map onto each other (a BVH's ankle onto a character's ankle, not
+    // onto its soles, whatever each mesh has under its feet); without feet, the grounds.
     let feet_ground = |rig: &Rig, r: &HashMap<Role, usize>| {
         [Side::Left, Side::Right]
             .iter()
             .filter_map(|&s| r.get(&Role::Foot(s)).map(|&j| rig.standing[j]))
             .reduce(f32::min)
     };
-    let lift = match (
-        source.ground_from_meshes && target.ground_from_meshes,
-        feet_ground(source, &rs),
-        feet_ground(target, &rt),
-    ) {
-        (false, Some(gs), Some(gt)) => gt - scale * gs,
+    let lift = match (feet_ground(source, &rs), feet_ground(target, &rt)) {
+        (Some(gs), Some(gt)) => gt - scale * gs,
         _ => target.ground - scale * source.ground,
     };
     let (legs, foot_ik) = legs(source, target, &rs, &rt, &rest_t, &index, options);
@@ -814,9 +811,21 @@ pub fn retarget_onto(
     options: &Options,
 ) -> Result<(Asset, Retargeted)> {
     let (source, target) = (Rig::of_asset(motion)?, Rig::of_asset(character)?);
-    let result = retarget(&source, clip, &target, map, options)?;
+    retarget_rigs((motion, &source), clip, (character, &target), map, options)
+}
+
+/// [`retarget_onto`] with the two rigs already built (so that callers can time the
+/// retargeting alone).
+pub fn retarget_rigs(
+    (motion, source): (&Asset, &Rig),
+    clip: &Clip,
+    (character, target): (&Asset, &Rig),
+    map: &JointMap,
+    options: &Options,
+) -> Result<(Asset, Retargeted)> {
+    let result = retarget(source, clip, target, map, options)?;
     if !map.is_given() && !result.unmapped.is_empty() {
-        for (asset, rig) in [(character, &target), (motion, &source)] {
+        for (asset, rig) in [(character, target), (motion, source)] {
             let missing = check::missing_biped_parts(rig);
             if !missing.is_empty() {
                 return Err(Error::format(
