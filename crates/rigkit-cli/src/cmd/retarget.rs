@@ -210,13 +210,16 @@ fn bones(
     (p, n, idx)
 }
 
+/// One posed mesh: its index in the asset, positions and normals (model space).
+type Posed = (usize, Vec<Vec3>, Vec<Vec3>);
+
 /// Model-space points of every mesh of `asset` posed by `local` (skinned and rigid), per mesh.
 fn posed_meshes(
     asset: &Asset,
     local: &[rigkit::Transform],
     world: &[Affine3A],
-) -> Result<Vec<(usize, Vec<Vec3>, Vec<Vec3>)>, rigkit::Error> {
-    let mut out: Vec<(usize, Vec<Vec3>, Vec<Vec3>)> = asset
+) -> Result<Vec<Posed>, rigkit::Error> {
+    let mut out: Vec<Posed> = asset
         .skin_meshes(local, Method::Linear)?
         .into_iter()
         .map(|s| (s.mesh, s.positions, s.normals))
