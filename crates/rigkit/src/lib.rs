@@ -15,10 +15,10 @@ pub mod io;
 pub mod math;
 pub mod pose;
 pub mod procedural;
+pub mod retarget;
 pub mod rng;
 pub mod skeleton;
 pub mod skin;
-pub mod synth;
 
 pub use asset::Asset;
 pub use error::{Error, Result};
