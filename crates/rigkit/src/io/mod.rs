@@ -2,6 +2,8 @@
 
 pub mod bvh;
 pub mod collada;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod fbx;
 pub mod gltf;
 pub mod obj;
 mod skinning;
@@ -61,7 +63,7 @@ impl Default for LoadOptions {
     }
 }
 
-/// Loads `.gltf`, `.glb`, `.bvh` or `.dae` (Collada) by extension.
+/// Loads `.gltf`, `.glb`, `.bvh`, `.dae` (Collada) or `.fbx` by extension.
 pub fn load(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Asset> {
     let path = path.as_ref();
     let ext = path
@@ -72,10 +74,12 @@ pub fn load(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Asset> {
         Some("gltf" | "glb") => gltf::load(path),
         Some("bvh") => bvh::load(path, options.bvh_scale),
         Some("dae") => collada::load(path),
+        #[cfg(not(target_arch = "wasm32"))]
+        Some("fbx") => fbx::load(path),
         _ => Err(Error::format(
             path.display().to_string(),
             "file name",
-            "unknown extension (expected .gltf, .glb, .bvh or .dae)",
+            "unknown extension (expected .gltf, .glb, .bvh, .dae or .fbx)",
         )),
     }
 }
