@@ -75,12 +75,12 @@ bench-layers:
 	$(CARGO) bench -p rigkit --bench layers
 
 # Fuzz a parser for FUZZ_TIME seconds (stable toolchain via RUSTC_BOOTSTRAP), seeded from the
-# shared files of its format: `make fuzz-gltf`, `make fuzz-bvh`, `make fuzz-collada`. Installs
+# shared files of its format: `make fuzz-gltf`, `make fuzz-bvh`, `make fuzz-collada`, `make fuzz-fbx`. Installs
 # cargo-fuzz from crates.io when missing.
 RIGKIT_DATA ?= ../shared/data
 FUZZ_TIME ?= 600
-.PHONY: fuzz-gltf fuzz-bvh fuzz-collada
-fuzz-gltf fuzz-bvh fuzz-collada: fuzz-%:
+.PHONY: fuzz-gltf fuzz-bvh fuzz-collada fuzz-fbx
+fuzz-gltf fuzz-bvh fuzz-collada fuzz-fbx: fuzz-%:
 	command -v cargo-fuzz >/dev/null || $(CARGO) install cargo-fuzz
 	mkdir -p fuzz/corpus/$*
 	cp -f $(RIGKIT_DATA)/$*/*.* fuzz/corpus/$*/

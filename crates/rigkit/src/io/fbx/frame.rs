@@ -152,7 +152,8 @@ impl Frame {
 
     /// A matrix between two file spaces (e.g. an inverse bind matrix), conjugated.
     pub fn matrix(&self, m: Affine3A) -> Affine3A {
-        let to = Affine3A::from_mat3(self.rotation * Mat3::from_diagonal(Vec3::splat(self.unit_meters)));
+        let to =
+            Affine3A::from_mat3(self.rotation * Mat3::from_diagonal(Vec3::splat(self.unit_meters)));
         to * m * to.inverse()
     }
 }

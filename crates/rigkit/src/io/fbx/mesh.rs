@@ -33,6 +33,8 @@ pub(super) struct Built {
     pub blend_shapes: Vec<BlendShape>,
     /// glTF-convention UVs (v flipped), empty when the mesh has none.
     pub uvs: Vec<[f32; 2]>,
+    /// FBX control point (position index) of each vertex.
+    pub source_positions: Vec<u32>,
 }
 
 pub(super) fn build(
@@ -147,6 +149,10 @@ pub(super) fn build(
         skin,
         blend_shapes,
         uvs,
+        source_positions: corners
+            .iter()
+            .map(|&c| m.vertex_indices[c as usize])
+            .collect(),
     })
 }
 
@@ -159,10 +165,11 @@ fn attr_index(indices: &ufbx::List<u32>, corner: usize) -> u32 {
 fn asset_clusters_of(m: &ufbx::Mesh) -> Option<String> {
     let scene = &m.element.scene;
     scene.skin_clusters.iter().find_map(|c| {
-        let orphan = !scene
-            .skin_deformers
-            .iter()
-            .any(|d| d.clusters.iter().any(|k| k.element.element_id == c.element.element_id));
+        let orphan = !scene.skin_deformers.iter().any(|d| {
+            d.clusters
+                .iter()
+                .any(|k| k.element.element_id == c.element.element_id)
+        });
         orphan.then(|| c.element.name.to_string())
     })
 }
@@ -200,7 +207,10 @@ fn skin(
             Error::format(
                 file,
                 format!("skin cluster '{}'", c.element.name),
-                format!("names node '{}', which is not in the scene", bone.element.name),
+                format!(
+                    "names node '{}', which is not in the scene",
+                    bone.element.name
+                ),
             )
         })?;
         joints.push(j as u32);
@@ -239,8 +249,8 @@ fn skin(
         js.extend(std::iter::repeat_n(0, pad));
         ws.extend(std::iter::repeat_n(0.0, pad));
     }
-    let influences =
-        Influences::new(width, js, ws, skin.len()).map_err(|e| Error::format(file, element(), e.to_string()))?;
+    let influences = Influences::new(width, js, ws, skin.len())
+        .map_err(|e| Error::format(file, element(), e.to_string()))?;
     Ok((skin, influences))
 }
 
@@ -260,7 +270,11 @@ fn blend_shapes(frame: &Frame, m: &ufbx::Mesh, corners: &[u32]) -> Vec<BlendShap
                 let shape = &key.shape;
                 let mut vertices = Vec::new();
                 let mut offsets = Vec::new();
-                for (&p, &o) in shape.offset_vertices.iter().zip(shape.position_offsets.iter()) {
+                for (&p, &o) in shape
+                    .offset_vertices
+                    .iter()
+                    .zip(shape.position_offsets.iter())
+                {
                     let offset = frame.point(vec3(o));
                     for &v in of_position.get(&p).map(Vec::as_slice).unwrap_or(&[]) {
                         vertices.push(v);

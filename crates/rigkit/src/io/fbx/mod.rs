@@ -76,6 +76,9 @@ pub struct FbxImport {
     pub frame: Frame,
     /// Morph targets of `asset.meshes`.
     pub blend_shapes: Vec<BlendShape>,
+    /// For each of `asset.meshes`, the FBX control point (what skin clusters and blend shapes
+    /// index, and Blender calls a vertex) of each vertex.
+    pub source_positions: Vec<Vec<u32>>,
     /// FBX version (e.g. 7400) and whether the file is ASCII.
     pub version: u32,
     pub ascii: bool,
@@ -102,6 +105,7 @@ pub fn parse(file: &str, bytes: &[u8], options: &FbxOptions) -> Result<FbxImport
         inherit_mode_handling: ufbx::InheritModeHandling::Compensate,
         generate_missing_normals: true,
         // Without an explicit budget a hostile file may ask for any amount of memory.
+        scale_helper_name: "_scale_helper".into(),
         result_allocator: ufbx::AllocatorOpts {
             memory_limit: 64 * bytes.len().max(1 << 20),
             ..Default::default()
@@ -175,6 +179,7 @@ pub fn parse(file: &str, bytes: &[u8], options: &FbxOptions) -> Result<FbxImport
     };
     let mut blend_shapes = Vec::new();
     let mut uvs = Vec::new();
+    let mut source_positions = Vec::new();
     for node in scene.nodes.iter() {
         let Some(m) = node.mesh.as_ref() else {
             continue;
@@ -192,6 +197,7 @@ pub fn parse(file: &str, bytes: &[u8], options: &FbxOptions) -> Result<FbxImport
             b
         }));
         uvs.push(built.uvs);
+        source_positions.push(built.source_positions);
         asset.meshes.push(built.mesh);
     }
     asset.extras = mesh::extras(&asset, uvs);
@@ -205,6 +211,7 @@ pub fn parse(file: &str, bytes: &[u8], options: &FbxOptions) -> Result<FbxImport
         asset,
         frame,
         blend_shapes,
+        source_positions,
         version,
         ascii: scene.metadata.ascii,
         creator: scene.metadata.creator.to_string(),
@@ -350,17 +357,14 @@ fn bake_stack(
             |q| frame.transform(Transform::from_rotation(q)).rotation,
         );
         rotations.push(Track::new(jo, Interpolation::Linear, times, values).map_err(err)?);
-        let (times, values) = keys(
-            bn.scale_keys.iter().map(|k| (k.time, vec3(k.value))),
-            |s| {
-                frame
-                    .transform(Transform {
-                        scale: s,
-                        ..Transform::IDENTITY
-                    })
-                    .scale
-            },
-        );
+        let (times, values) = keys(bn.scale_keys.iter().map(|k| (k.time, vec3(k.value))), |s| {
+            frame
+                .transform(Transform {
+                    scale: s,
+                    ..Transform::IDENTITY
+                })
+                .scale
+        });
         scales.push(Track::new(jo, Interpolation::Linear, times, values).map_err(err)?);
     }
     Clip::new(

@@ -1,0 +1,203 @@
+//! rigkit's FBX import against Blender 5.0.1's FBX importer (default options): bone head world
+//! positions and skinned vertices at the file's default pose and at the first, middle and last
+//! key of every animation stack. The reference JSON is written by
+//! `reference/blender/fbx_reference.py` (Blender works in Z-up metres; rigkit in Y-up metres:
+//! Blender's (x, y, z) is rigkit's (x, z, -y)). Blender reads no ASCII FBX, so the Maya sausage
+//! is not covered here (the three.js test covers it).
+//!
+//! Tolerances: 1e-5 of the bounding-box diagonal of the rest joints (joints) and of the rest
+//! vertices (vertices).
+
+mod common;
+
+use std::path::Path;
+
+use glam::{Affine3A, Vec3};
+use rigkit::io::fbx::{self, FbxOptions};
+use rigkit::skin::Method;
+use serde_json::Value;
+
+const TOLERANCE: f32 = 1e-5;
+
+fn blender_point(v: &Value) -> Vec3 {
+    let c: Vec<f32> = v
+        .as_array()
+        .expect("point")
+        .iter()
+        .map(|x| x.as_f64().expect("number") as f32)
+        .collect();
+    Vec3::new(c[0], c[2], -c[1])
+}
+
+fn diagonal(points: impl Iterator<Item = Vec3>) -> f32 {
+    let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+    for p in points {
+        lo = lo.min(p);
+        hi = hi.max(p);
+    }
+    (hi - lo).length()
+}
+
+struct Worst {
+    joints: f32,
+    vertices: f32,
+    joint_where: String,
+    vertex_where: String,
+}
+
+/// Compares one sample; returns the worst joint and vertex errors relative to the diagonals.
+fn compare(
+    import: &fbx::FbxImport,
+    pose: &[rigkit::math::Transform],
+    sample: &Value,
+    diag_joints: f32,
+    diag_vertices: f32,
+    label: &str,
+    worst: &mut Worst,
+) {
+    let asset = &import.asset;
+    let mut world = vec![Affine3A::IDENTITY; asset.skeleton.len()];
+    rigkit::pose::local_to_model(&asset.skeleton, pose, &mut world).expect("FK");
+    let bones = sample["bones"].as_object().expect("bones");
+    let mut compared = 0;
+    for (name, p) in bones {
+        let Some(j) = asset.skeleton.find(name) else {
+            continue;
+        };
+        compared += 1;
+        let e = (Vec3::from(world[j].translation) - blender_point(p)).length() / diag_joints;
+        if e > worst.joints {
+            worst.joints = e;
+            worst.joint_where = format!("{label} joint {name}");
+        }
+    }
+    assert!(
+        compared * 2 >= bones.len(),
+        "{label}: only {compared} of Blender's {} bones are rigkit joints",
+        bones.len()
+    );
+    let skinned = asset.skin_meshes(pose, Method::Linear).expect("skin");
+    let verts = sample["vertices"].as_object().expect("vertices");
+    for out in &skinned {
+        let mesh = &asset.meshes[out.mesh];
+        let Some(reference) = verts.get(&mesh.name).and_then(Value::as_array) else {
+            panic!("{label}: Blender has no skinned mesh '{}'", mesh.name);
+        };
+        for (v, &cp) in import.source_positions[out.mesh].iter().enumerate() {
+            let r = blender_point(&reference[cp as usize]);
+            let e = (out.positions[v] - r).length() / diag_vertices;
+            if e > worst.vertices {
+                worst.vertices = e;
+                worst.vertex_where = format!("{label} mesh {} control point {cp}", mesh.name);
+            }
+        }
+    }
+}
+
+fn check_file(stem: &str) -> Option<Worst> {
+    let path = common::data_file(&format!("fbx/{stem}.fbx"))?;
+    let reference = common::project_root().join(format!("reference/blender/fbx_{stem}.json"));
+    let text = std::fs::read_to_string(&reference).expect("reference JSON (run fbx_reference.py)");
+    let reference: Value = serde_json::from_str(&text).expect("JSON");
+    let import = fbx::import(Path::new(&path), &FbxOptions::default()).expect("load");
+    let asset = &import.asset;
+    let rest = asset.skeleton.rest_pose().to_vec();
+    let rest_ref = &reference["rest"];
+    let diag_joints = diagonal(
+        rest_ref["bones"]
+            .as_object()
+            .expect("bones")
+            .values()
+            .map(blender_point),
+    );
+    let diag_vertices = diagonal(
+        rest_ref["vertices"]
+            .as_object()
+            .expect("vertices")
+            .values()
+            .flat_map(|m| m.as_array().expect("mesh").iter().map(blender_point)),
+    )
+    .max(f32::MIN_POSITIVE);
+    let mut worst = Worst {
+        joints: 0.0,
+        vertices: 0.0,
+        joint_where: String::new(),
+        vertex_where: String::new(),
+    };
+    compare(
+        &import,
+        &rest,
+        rest_ref,
+        diag_joints,
+        diag_vertices,
+        "rest",
+        &mut worst,
+    );
+    let fps = reference["fps"].as_f64().expect("fps") as f32;
+    let stacks = reference["stacks"].as_array().expect("stacks");
+    assert_eq!(
+        stacks.len(),
+        asset.clips.len(),
+        "{stem}: Blender made {} actions, rigkit {} clips",
+        stacks.len(),
+        asset.clips.len()
+    );
+    for stack in stacks {
+        let action = stack["action"].as_str().expect("action");
+        let clip = asset
+            .clips
+            .iter()
+            .find(|c| action == c.name || action.ends_with(&format!("|{}", c.name)))
+            .unwrap_or_else(|| panic!("{stem}: no clip for Blender's action '{action}'"));
+        let first = stack["first_key_frame"].as_f64().expect("frame") as f32;
+        for sample in stack["samples"].as_array().expect("samples") {
+            let frame = sample["frame"].as_f64().expect("frame") as f32;
+            let t = clip.start() + (frame - first) / fps;
+            let pose = clip.sample_pose(&rest, t).expect("sample");
+            let label = format!("'{}' frame {frame} (t {t:.4} s)", clip.name);
+            compare(
+                &import,
+                &pose,
+                sample,
+                diag_joints,
+                diag_vertices,
+                &label,
+                &mut worst,
+            );
+        }
+    }
+    println!(
+        "{stem}: joints {:.2e} of the joint diagonal ({}), vertices {:.2e} of the vertex diagonal ({})",
+        worst.joints, worst.joint_where, worst.vertices, worst.vertex_where
+    );
+    Some(worst)
+}
+
+#[test]
+fn fbx_matches_blender_importer() {
+    let stems = [
+        "assimp_animation_with_skeleton_fbx7400_binary",
+        "quaternius_male_casual_11stacks_fbx7400_binary",
+        "cmu_07_01_walk_isaacgymenvs_fbx7400_binary",
+        "cmu_08_02_walk_isaacgymenvs_fbx7400_binary",
+        "cmu_09_11_run_isaacgymenvs_fbx7400_binary",
+    ];
+    let mut failures = Vec::new();
+    for stem in stems {
+        let Some(w) = check_file(stem) else {
+            println!("SKIP: {stem}: shared data missing");
+            continue;
+        };
+        if w.joints > TOLERANCE || w.vertices > TOLERANCE {
+            failures.push(format!(
+                "{stem}: joints {:.2e} at {}, vertices {:.2e} at {}",
+                w.joints, w.joint_where, w.vertices, w.vertex_where
+            ));
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "beyond {TOLERANCE}:\n{}",
+        failures.join("\n")
+    );
+}
