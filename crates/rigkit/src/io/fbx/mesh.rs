@@ -59,15 +59,6 @@ pub(super) fn build(
             ))
         }
     };
-    if m.skin_deformers.is_empty() {
-        if let Some(c) = asset_clusters_of(m) {
-            return Err(Error::format(
-                file,
-                element(),
-                format!("skin cluster '{c}' deforms it, but it has no skin deformer"),
-            ));
-        }
-    }
     // Rigid meshes live in the node's space (geometric transform folded in); skinned ones in
     // geometry space, which the clusters' matrices start from.
     let to_space = if skin_deformer.is_some() {
@@ -158,20 +149,6 @@ pub(super) fn build(
 
 fn attr_index(indices: &ufbx::List<u32>, corner: usize) -> u32 {
     indices.get(corner).copied().unwrap_or(u32::MAX)
-}
-
-/// A cluster that names this mesh's geometry although the mesh has no skin deformer: a file
-/// whose `Deformer::Skin` was lost.
-fn asset_clusters_of(m: &ufbx::Mesh) -> Option<String> {
-    let scene = &m.element.scene;
-    scene.skin_clusters.iter().find_map(|c| {
-        let orphan = !scene.skin_deformers.iter().any(|d| {
-            d.clusters
-                .iter()
-                .any(|k| k.element.element_id == c.element.element_id)
-        });
-        orphan.then(|| c.element.name.to_string())
-    })
 }
 
 /// The palette (one entry per cluster, plus the mesh's node for vertices no cluster weights)

@@ -127,6 +127,7 @@ pub fn parse(file: &str, bytes: &[u8], options: &FbxOptions) -> Result<FbxImport
     }
     let frame = Frame::read(file, &scene, options)?;
     check_curves(file, &scene)?;
+    check_skins(file, &scene)?;
 
     // Joints: every node but ufbx's synthetic root, indexed by typed_id.
     let mut joint_of_node: Vec<Option<usize>> = vec![None; scene.nodes.len()];
@@ -229,6 +230,12 @@ fn load_error(file: &str, bytes: &[u8], e: &ufbx::Error) -> Error {
         E::OutOfMemory | E::MemoryLimit | E::AllocationLimit => {
             "needs more memory than a file of its size may ask for".to_string()
         }
+        _ if bytes.starts_with(b"Kaydara FBX Binary") && bytes.len() < 64 => {
+            format!(
+                "is truncated ({} bytes: no room for a node record)",
+                bytes.len()
+            )
+        }
         _ => {
             let info = e.info();
             if info.is_empty() {
@@ -264,6 +271,40 @@ fn check_curves(file: &str, scene: &ufbx::Scene) -> Result<()> {
                 file,
                 format!("animation curve '{}' of '{owner}'", curve.element.name),
                 format!("key {k} is not a finite number"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Refuses skin data that lost its links: a skin deformer that deforms no mesh, or a cluster
+/// that belongs to no skin deformer (either would silently leave a mesh rigid).
+fn check_skins(file: &str, scene: &ufbx::Scene) -> Result<()> {
+    for d in scene.skin_deformers.iter() {
+        let id = d.element.element_id;
+        let used = scene
+            .meshes
+            .iter()
+            .any(|m| m.skin_deformers.iter().any(|k| k.element.element_id == id));
+        if !used {
+            return Err(Error::format(
+                file,
+                format!("skin deformer '{}'", d.element.name),
+                "deforms no mesh (its link to a geometry is missing)",
+            ));
+        }
+    }
+    for c in scene.skin_clusters.iter() {
+        let id = c.element.element_id;
+        let owned = scene
+            .skin_deformers
+            .iter()
+            .any(|d| d.clusters.iter().any(|k| k.element.element_id == id));
+        if !owned {
+            return Err(Error::format(
+                file,
+                format!("skin cluster '{}'", c.element.name),
+                "belongs to no skin deformer (the mesh's skin deformer is missing)",
             ));
         }
     }

@@ -1,0 +1,220 @@
+//! FBX import on the shared files (counts a person can check in any FBX viewer) and named errors
+//! for broken files, made by editing copies of the shared ones.
+
+mod common;
+
+use std::path::Path;
+
+use rigkit::io::fbx::{self, FbxOptions, UpAxis};
+
+const SAUSAGE: &str = "fbx/ufbx_maya_game_sausage_3stacks_fbx7500_ascii.fbx";
+const HUMAN: &str = "fbx/quaternius_male_casual_11stacks_fbx7400_binary.fbx";
+
+fn parse(bytes: &[u8]) -> rigkit::Result<fbx::FbxImport> {
+    fbx::parse("test.fbx", bytes, &FbxOptions::default())
+}
+
+fn error_of(bytes: &[u8]) -> String {
+    match parse(bytes) {
+        Ok(_) => panic!("a broken file loaded"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn shared_files_load_with_every_stack() {
+    // (file, clips, skins, meshes, unit stated by the file in metres, up axis)
+    let cases = [
+        (HUMAN, 11, 1, 1),
+        (SAUSAGE, 3, 1, 1),
+        (
+            "fbx/assimp_animation_with_skeleton_fbx7400_binary.fbx",
+            1,
+            1,
+            1,
+        ),
+        (
+            "fbx/cmu_07_01_walk_isaacgymenvs_fbx7400_binary.fbx",
+            1,
+            0,
+            0,
+        ),
+        (
+            "fbx/cmu_08_02_walk_isaacgymenvs_fbx7400_binary.fbx",
+            1,
+            0,
+            0,
+        ),
+        ("fbx/cmu_09_11_run_isaacgymenvs_fbx7400_binary.fbx", 1, 0, 0),
+    ];
+    for (file, clips, skins, meshes) in cases {
+        let Some(path) = common::data_file(file) else {
+            println!("SKIP: shared data missing");
+            return;
+        };
+        let i = fbx::import(&path, &FbxOptions::default()).expect(file);
+        assert_eq!(i.asset.clips.len(), clips, "{file} clips");
+        assert_eq!(i.asset.skins.len(), skins, "{file} skins");
+        assert_eq!(i.asset.meshes.len(), meshes, "{file} meshes");
+        assert!(
+            i.frame.unit_from_file && i.frame.up_from_file,
+            "{file} states its frame"
+        );
+        println!(
+            "{file}: FBX {} {}, {} m/unit, {:?} up, {} joints",
+            i.version,
+            if i.ascii { "ASCII" } else { "binary" },
+            i.frame.unit_meters,
+            i.frame.up,
+            i.asset.skeleton.len()
+        );
+    }
+    // The CMU files carry the BVH files' 31 joints (plus 7 end sites).
+    let path = common::data_file("fbx/cmu_07_01_walk_isaacgymenvs_fbx7400_binary.fbx").unwrap();
+    let cmu = fbx::load(&path).unwrap();
+    for name in [
+        "Hips",
+        "LHipJoint",
+        "LeftUpLeg",
+        "LeftLeg",
+        "Head",
+        "RightHandIndex1",
+    ] {
+        assert!(cmu.skeleton.find(name).is_some(), "CMU joint {name}");
+    }
+    // Every cluster of the humanoid is a palette entry (31 clusters + the mesh node).
+    let human = fbx::load(&common::data_file(HUMAN).unwrap()).unwrap();
+    assert_eq!(human.skins[0].len(), 32);
+}
+
+#[test]
+fn unit_and_up_overrides_scale_and_turn() {
+    let Some(path) = common::data_file(HUMAN) else {
+        println!("SKIP: shared data missing");
+        return;
+    };
+    let own = fbx::import(&path, &FbxOptions::default()).unwrap();
+    let other = fbx::import(
+        &path,
+        &FbxOptions {
+            unit_meters: Some(own.frame.unit_meters * 2.0),
+            up: Some(UpAxis::Z),
+        },
+    )
+    .unwrap();
+    // The file is Y up: read as Z up with twice the unit, its (x, y, z) lands at 2 (x, z, -y).
+    let a = own.asset.meshes[0].positions[10];
+    let b = other.asset.meshes[0].positions[10];
+    let expected = 2.0 * glam::Vec3::new(a.x, a.z, -a.y);
+    assert!(
+        (b - expected).length() < 1e-5 * a.length().max(1.0),
+        "{a} {b}"
+    );
+}
+
+fn sausage_text() -> Option<String> {
+    let path = common::data_file(SAUSAGE)?;
+    Some(std::fs::read_to_string(path).unwrap())
+}
+
+#[test]
+fn truncated_file_is_named() {
+    let Some(path) = common::data_file(HUMAN) else {
+        println!("SKIP: shared data missing");
+        return;
+    };
+    let bytes = std::fs::read(path).unwrap();
+    for cut in [bytes.len() / 2, 1000, 30] {
+        let e = error_of(&bytes[..cut]);
+        assert!(
+            e.contains("test.fbx") && e.contains("truncated"),
+            "{cut}: {e}"
+        );
+    }
+}
+
+#[test]
+fn wrong_version_is_named() {
+    let Some(path) = common::data_file(HUMAN) else {
+        println!("SKIP: shared data missing");
+        return;
+    };
+    let mut bytes = std::fs::read(path).unwrap();
+    // Binary header: "Kaydara FBX Binary  \0\x1a\0" then the version as little-endian u32.
+    bytes[23..27].copy_from_slice(&5800u32.to_le_bytes());
+    let e = error_of(&bytes);
+    assert!(e.contains("version") && e.contains("5800"), "{e}");
+    bytes[23..27].copy_from_slice(&9900u32.to_le_bytes());
+    let e = error_of(&bytes);
+    assert!(e.contains("version"), "{e}");
+    let e = error_of(b"this is not an FBX file at all, only some text");
+    assert!(e.contains("FBX"), "{e}");
+}
+
+#[test]
+fn skin_without_links_is_named() {
+    let Some(text) = sausage_text() else {
+        println!("SKIP: shared data missing");
+        return;
+    };
+    // The skin deformer loses its link to the geometry.
+    let broken = text.replace("\tC: \"OO\",2516901321520,2518830167680\n", "");
+    assert_ne!(broken, text);
+    let e = error_of(broken.as_bytes());
+    assert!(
+        e.contains("skin deformer") && e.contains("deforms no mesh"),
+        "{e}"
+    );
+    // The clusters lose their skin deformer.
+    let broken = text
+        .replace("\tC: \"OO\",2519910039680,2516901321520\n", "")
+        .replace("\tC: \"OO\",2519910047952,2516901321520\n", "")
+        .replace("\tC: \"OO\",2519910054720,2516901321520\n", "");
+    let e = error_of(broken.as_bytes());
+    assert!(
+        e.contains("skin cluster") && e.contains("belongs to no skin deformer")
+            || e.contains("has no clusters"),
+        "{e}"
+    );
+}
+
+#[test]
+fn cluster_without_its_node_is_named() {
+    let Some(text) = sausage_text() else {
+        println!("SKIP: shared data missing");
+        return;
+    };
+    // joint2 → first cluster: gone.
+    let broken = text.replace("\tC: \"OO\",2519950487616,2519910039680\n", "");
+    assert_ne!(broken, text);
+    let e = error_of(broken.as_bytes());
+    assert!(
+        e.contains("skin cluster") && e.contains("names no node"),
+        "{e}"
+    );
+}
+
+#[test]
+fn nan_curve_is_named() {
+    let Some(text) = sausage_text() else {
+        println!("SKIP: shared data missing");
+        return;
+    };
+    let broken = text.replacen(
+        "KeyValueFloat: *20 {\n\t\t\ta: 1,1,",
+        "KeyValueFloat: *20 {\n\t\t\ta: 1,nan,",
+        1,
+    );
+    assert_ne!(broken, text);
+    let e = error_of(broken.as_bytes());
+    assert!(
+        e.contains("animation curve") && e.contains("not a finite number"),
+        "{e}"
+    );
+}
+
+#[test]
+fn missing_file_is_an_io_error() {
+    let e = fbx::load(Path::new("/nonexistent/x.fbx")).unwrap_err();
+    assert!(e.to_string().contains("/nonexistent/x.fbx"), "{e}");
+}
