@@ -15,11 +15,17 @@ use clap::{Parser, Subcommand};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// FBX only: metres per file unit, instead of the file's UnitScaleFactor (0.01 = centimetres).
+    #[arg(long, global = true, value_name = "METRES")]
+    units: Option<f32>,
+    /// FBX only: the file's up axis (y or z), instead of the file's UpAxis.
+    #[arg(long, global = true, value_name = "AXIS")]
+    up: Option<rigkit::io::fbx::UpAxis>,
 }
 
 #[derive(Subcommand)]
 enum Command {
-    /// Skins, joints, meshes and clips of a glTF/GLB or BVH file.
+    /// Skins, joints, meshes and clips of a glTF/GLB, BVH, Collada or FBX file.
     Info(cmd::info::Args),
     /// Build a procedural character, walk it, skin it with LBS and DQS, write meshes and pictures.
     Demo(cmd::demo::Args),
@@ -50,6 +56,10 @@ enum Command {
 fn main() -> ExitCode {
     restore_sigpipe();
     let cli = Cli::parse();
+    let _ = cmd::FBX_OPTIONS.set(rigkit::io::fbx::FbxOptions {
+        unit_meters: cli.units,
+        up: cli.up,
+    });
     let result = match cli.command {
         Command::Info(args) => cmd::info::run(args),
         Command::Demo(args) => cmd::demo::run(args),

@@ -7,9 +7,9 @@ use super::CmdResult;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// A .gltf, .glb or .bvh file.
+    /// A .gltf, .glb, .bvh, .dae or .fbx file.
     input: PathBuf,
-    /// The output: .glb, .gltf (one file, buffer embedded) or .bvh.
+    /// The output: .glb, .gltf (one file, buffer embedded), .usda (UsdSkel) or .bvh.
     output: PathBuf,
     /// Factor for BVH offsets and positions when reading BVH (default 1: the file's units).
     #[arg(long)]
@@ -23,6 +23,20 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> CmdResult {
+    let known = ["glb", "gltf", "usda", "bvh"];
+    let ext = args
+        .output
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    if !ext.as_deref().is_some_and(|e| known.contains(&e)) {
+        return Err(rigkit::Error::format(
+            args.output.display().to_string(),
+            "file name",
+            "unknown output extension (expected .glb, .gltf, .usda or .bvh; .usdc is not written)",
+        )
+        .into());
+    }
     let asset = super::load(&args.input, args.scale)?;
     let clip = match &args.clip {
         Some(name) => {

@@ -6,14 +6,37 @@ use super::CmdResult;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// A .gltf, .glb, .bvh or .dae file.
+    /// A .gltf, .glb, .bvh, .dae or .fbx file.
     file: PathBuf,
 }
 
 pub fn run(args: Args) -> CmdResult {
-    let asset = super::load(&args.file, None)?;
+    let is_fbx = args
+        .file
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("fbx"));
+    let (asset, fbx) = if is_fbx {
+        let options = super::FBX_OPTIONS.get().copied().unwrap_or_default();
+        let i = rigkit::io::fbx::import(&args.file, &options)?;
+        (i.asset.clone(), Some(i))
+    } else {
+        (super::load(&args.file, None)?, None)
+    };
     let s = &asset.skeleton;
     println!("file: {}", args.file.display());
+    if let Some(i) = &fbx {
+        let by = |file: bool| if file { "stated by the file" } else { "given" };
+        println!(
+            "fbx: version {} {}, written by '{}'; {} m per unit ({}), {:?} up ({}), converted to Y-up metres",
+            i.version,
+            if i.ascii { "ASCII" } else { "binary" },
+            i.creator,
+            i.frame.unit_meters,
+            by(i.frame.unit_from_file),
+            i.frame.up,
+            by(i.frame.up_from_file)
+        );
+    }
     println!("nodes/joints: {}", s.len());
     if let Some(bvh) = &asset.bvh {
         println!(
@@ -44,6 +67,19 @@ pub fn run(args: Args) -> CmdResult {
             m.indices.len() / 3,
             m.influences.width()
         );
+    }
+    if let Some(i) = &fbx {
+        println!("blend shapes: {}", i.blend_shapes.len());
+        for b in &i.blend_shapes {
+            println!(
+                "  mesh {} '{}' (shape '{}'): {} vertices, weight {}",
+                b.mesh,
+                b.name,
+                b.shape,
+                b.vertices.len(),
+                b.weight
+            );
+        }
     }
     println!("clips: {}", asset.clips.len());
     for (i, c) in asset.clips.iter().enumerate() {

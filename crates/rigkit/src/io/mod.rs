@@ -7,6 +7,7 @@ pub mod fbx;
 pub mod gltf;
 pub mod obj;
 mod skinning;
+pub mod usd;
 
 pub use skinning::SkinnedOutput;
 
@@ -84,8 +85,9 @@ pub fn load(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Asset> {
     }
 }
 
-/// Writes an asset by extension: `.glb`/`.gltf` (everything), or `.bvh` (the skeleton and clip
-/// `clip`, default the first, sampled every `frame_time` seconds when the asset has no BVH layout).
+/// Writes an asset by extension: `.glb`/`.gltf` (everything), `.usda` (UsdSkel: everything but
+/// materials), or `.bvh` (the skeleton and clip `clip`, default the first, sampled every
+/// `frame_time` seconds when the asset has no BVH layout).
 pub fn save(
     path: impl AsRef<Path>,
     asset: &Asset,
@@ -99,6 +101,7 @@ pub fn save(
         .map(str::to_ascii_lowercase);
     match ext.as_deref() {
         Some("glb" | "gltf") => gltf::save(path, asset),
+        Some("usda") => usd::save(path, asset),
         Some("bvh") => bvh::save_asset(
             path,
             asset,
@@ -108,7 +111,7 @@ pub fn save(
         _ => Err(Error::format(
             path.display().to_string(),
             "file name",
-            "unknown extension (expected .glb, .gltf or .bvh)",
+            "unknown extension (expected .glb, .gltf, .usda or .bvh)",
         )),
     }
 }
