@@ -44,6 +44,11 @@ test-gltf-validator: build
 	done
 	./target/release/rigkit convert $(DATA)/bvh/cmu_09_01_run.bvh $(VALIDATE_OUT)/cmu_09_01_run.glb --scale 0.056
 	for f in $(DATA)/collada/*.dae; do ./target/release/rigkit convert $$f $(VALIDATE_OUT)/$$(basename $$f .dae).glb || exit 1; done
+	for f in $(DATA)/fbx/*.fbx; do ./target/release/rigkit convert $$f $(VALIDATE_OUT)/$$(basename $$f .fbx).glb || exit 1; done
+	for m in cmu_07_01_walk_isaacgymenvs_fbx7400_binary cmu_09_11_run_isaacgymenvs_fbx7400_binary; do for c in KayKit_Knight CesiumMan; do \
+		./target/release/rigkit retarget --motion $(DATA)/fbx/$$m.fbx --onto $(DATA)/gltf/$$c.glb \
+			--out $(VALIDATE_OUT)/retarget_$${m}_$$c.glb --strip $(VALIDATE_OUT)/retarget_$${m}_$$c.png > /dev/null || exit 1; \
+	done; done
 	for m in cmu_131_01_start_walk_stop cmu_01_01_jumps_turn_around; do for c in KayKit_Knight CesiumMan; do \
 		./target/release/rigkit retarget --motion $(DATA)/bvh/$$m.bvh --onto $(DATA)/gltf/$$c.glb \
 			--out $(VALIDATE_OUT)/retarget_$${m}_$$c.glb --strip $(VALIDATE_OUT)/retarget_$${m}_$$c.png > /dev/null || exit 1; \

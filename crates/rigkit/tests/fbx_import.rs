@@ -82,9 +82,10 @@ fn shared_files_load_with_every_stack() {
     ] {
         assert!(cmu.skeleton.find(name).is_some(), "CMU joint {name}");
     }
-    // Every cluster of the humanoid is a palette entry (31 clusters + the mesh node).
+    // Every cluster of the humanoid is a palette entry (31 clusters; every vertex is weighted,
+    // so the mesh node is not one).
     let human = fbx::load(&common::data_file(HUMAN).unwrap()).unwrap();
-    assert_eq!(human.skins[0].len(), 32);
+    assert_eq!(human.skins[0].len(), 31);
 }
 
 #[test]
@@ -217,4 +218,62 @@ fn nan_curve_is_named() {
 fn missing_file_is_an_io_error() {
     let e = fbx::load(Path::new("/nonexistent/x.fbx")).unwrap_err();
     assert!(e.to_string().contains("/nonexistent/x.fbx"), "{e}");
+}
+
+#[test]
+fn fbx_to_gltf_skins_the_same() {
+    let Some(dir) = common::data_dir() else {
+        println!("SKIP: shared data missing");
+        return;
+    };
+    let tmp = std::env::temp_dir().join(format!("rigkit_fbx_roundtrip_{}", std::process::id()));
+    std::fs::create_dir_all(&tmp).unwrap();
+    for entry in std::fs::read_dir(dir.join("fbx")).unwrap() {
+        let path = entry.unwrap().path();
+        let fbx = fbx::load(&path).unwrap();
+        let out = tmp.join(path.file_stem().unwrap()).with_extension("glb");
+        rigkit::io::gltf::save(&out, &fbx).unwrap();
+        let back = rigkit::io::gltf::load(&out).unwrap();
+        assert_eq!(back.clips.len(), fbx.clips.len());
+        let mut worst = 0.0f32;
+        let mut poses = vec![fbx.skeleton.rest_pose().to_vec()];
+        for c in &fbx.clips {
+            for t in [c.start(), 0.5 * (c.start() + c.end()), c.end()] {
+                poses.push(c.sample_pose(fbx.skeleton.rest_pose(), t).unwrap());
+            }
+        }
+        for (k, pose) in poses.iter().enumerate() {
+            let a = fbx.skin_meshes(pose, rigkit::skin::Method::Linear).unwrap();
+            // The glTF's clips are the same clips on the same joints (rigkit writes every node).
+            let pose_b = if k == 0 {
+                back.skeleton.rest_pose().to_vec()
+            } else {
+                let c = &back.clips[(k - 1) / 3];
+                let f = &fbx.clips[(k - 1) / 3];
+                let t = [f.start(), 0.5 * (f.start() + f.end()), f.end()][(k - 1) % 3];
+                c.sample_pose(back.skeleton.rest_pose(), t).unwrap()
+            };
+            let b = back
+                .skin_meshes(&pose_b, rigkit::skin::Method::Linear)
+                .unwrap();
+            assert_eq!(a.len(), b.len());
+            let all: Vec<_> = a.iter().flat_map(|m| m.positions.iter().copied()).collect();
+            let (lo, hi) = all.iter().fold(
+                (glam::Vec3::splat(f32::MAX), glam::Vec3::splat(f32::MIN)),
+                |(l, h), p| (l.min(*p), h.max(*p)),
+            );
+            let diag = (hi - lo).length().max(f32::MIN_POSITIVE);
+            for (ma, mb) in a.iter().zip(&b) {
+                for (p, q) in ma.positions.iter().zip(&mb.positions) {
+                    worst = worst.max((*p - *q).length() / diag);
+                }
+            }
+        }
+        println!(
+            "{}: glTF round trip skins to {worst:.2e} of the diagonal",
+            path.display()
+        );
+        assert!(worst <= 1e-5, "{}: {worst:e}", path.display());
+    }
+    let _ = std::fs::remove_dir_all(&tmp);
 }

@@ -20,11 +20,13 @@ pub enum Topic {
     Ik,
     /// ORCA steps on the circle at 10,000 and 100,000 agents.
     Crowd,
+    /// Loading the 11-stack FBX humanoid, and Blender's importer on it (`--blender`).
+    Fbx,
 }
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// The table: core (default), ik or crowd.
+    /// The table: core (default), ik, crowd or fbx.
     #[arg(value_enum, default_value = "core")]
     topic: Topic,
     /// Crowd sizes for `bench crowd` (default 10,000 and 100,000).
@@ -43,6 +45,9 @@ pub struct Args {
     /// after each case so that the ratio to RVO2 is measured in the same run.
     #[arg(long)]
     rvo2: Option<std::path::PathBuf>,
+    /// For `bench fbx`: the Python that has `bpy` (Blender as a module), to time its importer.
+    #[arg(long)]
+    blender: Option<std::path::PathBuf>,
 }
 
 /// One line of the table. `figure` turns a call time into the figure the target is about;
@@ -70,6 +75,12 @@ pub fn run(args: Args) -> CmdResult {
             Ok(())
         }
         Topic::Crowd => super::bench_crowd::run(&args.agents, args.threads, args.rvo2.as_deref()),
+        Topic::Fbx => {
+            let data = std::env::var_os("RIGKIT_DATA")
+                .map(std::path::PathBuf::from)
+                .unwrap_or_else(|| std::path::PathBuf::from("../shared/data"));
+            super::bench_fbx::run(&data, args.blender.as_deref(), args.samples)
+        }
     }
 }
 

@@ -151,7 +151,7 @@ fn attr_index(indices: &ufbx::List<u32>, corner: usize) -> u32 {
     indices.get(corner).copied().unwrap_or(u32::MAX)
 }
 
-/// The palette (one entry per cluster, plus the mesh's node for vertices no cluster weights)
+/// The palette (one entry per cluster, plus the mesh's node if some vertex no cluster weights)
 /// and each vertex's influences.
 #[allow(clippy::too_many_arguments)]
 fn skin(
@@ -193,9 +193,25 @@ fn skin(
         joints.push(j as u32);
         inverse_binds.push(frame.matrix(affine(&c.geometry_to_bone)));
     }
+    // Vertices no cluster weights follow the mesh's node; its palette entry exists only when
+    // needed (a skin's joints should share a root, and the mesh node is rarely under it).
+    let weights_of = |corner: u32| -> &[ufbx::SkinWeight] {
+        let v = m.vertex_indices[corner as usize] as usize;
+        let sv = d.vertices.get(v).copied().unwrap_or_default();
+        let begin = sv.weight_begin as usize;
+        d.weights
+            .get(begin..begin + sv.num_weights as usize)
+            .unwrap_or(&[])
+    };
+    let is_unweighted = |list: &[ufbx::SkinWeight]| {
+        let sum: f64 = list.iter().map(|w| w.weight).sum();
+        list.is_empty() || !(sum > 0.0)
+    };
     let unweighted = joints.len();
-    joints.push(node_joint as u32);
-    inverse_binds.push(frame.matrix(affine(&node.geometry_to_node)));
+    if corners.iter().any(|&c| is_unweighted(weights_of(c))) {
+        joints.push(node_joint as u32);
+        inverse_binds.push(frame.matrix(affine(&node.geometry_to_node)));
+    }
     let skin = Skin::new(name.clone(), joints, inverse_binds, asset.skeleton.len())
         .map_err(|e| e.in_file(file))?;
 
@@ -203,15 +219,8 @@ fn skin(
     let mut js = Vec::with_capacity(corners.len() * width);
     let mut ws = Vec::with_capacity(corners.len() * width);
     for &corner in corners {
-        let v = m.vertex_indices[corner as usize] as usize;
-        let sv = d.vertices.get(v).copied().unwrap_or_default();
-        let begin = sv.weight_begin as usize;
-        let list = d
-            .weights
-            .get(begin..begin + sv.num_weights as usize)
-            .unwrap_or(&[]);
-        let sum: f64 = list.iter().map(|w| w.weight).sum();
-        if list.is_empty() || !(sum > 0.0) {
+        let list = weights_of(corner);
+        if is_unweighted(list) {
             js.push(unweighted as u16);
             ws.push(1.0);
             js.extend(std::iter::repeat_n(0, width - 1));

@@ -102,6 +102,9 @@ pub fn parse(file: &str, bytes: &[u8], options: &FbxOptions) -> Result<FbxImport
     let opts = ufbx::LoadOpts {
         // Clusters whose bone is missing stay in the deformer, so that they can be named.
         connect_broken_elements: true,
+        // Not used: material parts and embedded textures.
+        skip_mesh_parts: true,
+        ignore_embedded: true,
         inherit_mode_handling: ufbx::InheritModeHandling::Compensate,
         generate_missing_normals: true,
         // Without an explicit budget a hostile file may ask for any amount of memory.
