@@ -30,6 +30,14 @@ test-threejs: build
 	npm ci --prefix reference/threejs --no-audit --no-fund
 	node reference/threejs/compare.mjs
 
+# FBX joint world positions against three.js's FBXLoader (reference/threejs/fbx_compare.mjs).
+# Not in `make test`: FBXLoader differs from rigkit (and from Blender) by 1.9e-4..0.2 of the
+# diagonal on 4 of 6 files (docs/bench/fbx.md); rigkit matches Blender's importer to 8.5e-6.
+.PHONY: test-threejs-fbx
+test-threejs-fbx: build
+	npm ci --prefix reference/threejs --no-audit --no-fund
+	node reference/threejs/fbx_compare.mjs
+
 # Every glTF rigkit writes (each shared model exported as .glb and .gltf, and the retargeted
 # characters) through the Khronos glTF-Validator (reference/gltf-validator); fails on any error.
 VALIDATE_OUT ?= out/gltf-validator
