@@ -205,7 +205,8 @@ fn skin(
     };
     let is_unweighted = |list: &[ufbx::SkinWeight]| {
         let sum: f64 = list.iter().map(|w| w.weight).sum();
-        list.is_empty() || !(sum > 0.0)
+        // A NaN sum counts as no weight, as a zero one does.
+        list.is_empty() || sum.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
     };
     let unweighted = joints.len();
     if corners.iter().any(|&c| is_unweighted(weights_of(c))) {

@@ -192,7 +192,7 @@ pub fn to_usda(asset: &Asset) -> Result<String> {
         o.push_str("\n        uniform matrix4d[] bindTransforms = ");
         list(&mut o, &bind, |o, m| matrix(o, *m));
         o.push_str("\n        uniform matrix4d[] restTransforms = ");
-        list(&mut o, rest, |o, t| matrix(o, Mat4::from(t.to_matrix())));
+        list(&mut o, rest, |o, t| matrix(o, t.to_matrix()));
         o.push('\n');
         if !anim_names.is_empty() {
             let _ = writeln!(
