@@ -253,6 +253,26 @@ fn fbx_to_gltf_skins_the_same() {
                 let t = [f.start(), 0.5 * (f.start() + f.end()), f.end()][(k - 1) % 3];
                 c.sample_pose(back.skeleton.rest_pose(), t).unwrap()
             };
+            // Joints too (the CMU files have no mesh): world positions by name.
+            let mut wa = vec![glam::Affine3A::IDENTITY; fbx.skeleton.len()];
+            let mut wb = vec![glam::Affine3A::IDENTITY; back.skeleton.len()];
+            rigkit::pose::local_to_model(&fbx.skeleton, pose, &mut wa).unwrap();
+            rigkit::pose::local_to_model(&back.skeleton, &pose_b, &mut wb).unwrap();
+            let (lo, hi) = wa.iter().fold(
+                (glam::Vec3::splat(f32::MAX), glam::Vec3::splat(f32::MIN)),
+                |(l, h), m| (l.min(m.translation.into()), h.max(m.translation.into())),
+            );
+            let jdiag = (hi - lo).length().max(f32::MIN_POSITIVE);
+            let mut matched = 0;
+            for (j, name) in fbx.skeleton.names().iter().enumerate() {
+                let Some(k) = back.skeleton.find(name) else {
+                    continue;
+                };
+                matched += 1;
+                let d = glam::Vec3::from(wa[j].translation - wb[k].translation).length();
+                worst = worst.max(d / jdiag);
+            }
+            assert_eq!(matched, fbx.skeleton.len(), "every joint keeps its name");
             let b = back
                 .skin_meshes(&pose_b, rigkit::skin::Method::Linear)
                 .unwrap();
