@@ -240,7 +240,10 @@ fn load_error(file: &str, bytes: &[u8], e: &ufbx::Error) -> Error {
             )
         }
         _ => {
-            let info = e.info();
+            // ufbx-rust's `Error::info` unwraps a UTF-8 conversion of text that may quote the file.
+            let info =
+                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| e.info().to_string()))
+                    .unwrap_or_default();
             if info.is_empty() {
                 e.description.to_string()
             } else {
