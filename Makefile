@@ -50,6 +50,14 @@ test-threejs: build
 	npm ci --prefix reference/threejs --no-audit --no-fund
 	node reference/threejs/compare.mjs
 
+# FBX joint world positions against three.js's FBXLoader (reference/threejs/fbx_compare.mjs).
+# Not in `make test`: FBXLoader differs from rigkit (and from Blender) by 1.9e-4..0.2 of the
+# diagonal on 4 of 6 files (docs/bench/fbx.md); rigkit matches Blender's importer to 8.5e-6.
+.PHONY: test-threejs-fbx
+test-threejs-fbx: build
+	npm ci --prefix reference/threejs --no-audit --no-fund
+	node reference/threejs/fbx_compare.mjs
+
 # Every glTF rigkit writes (each shared model exported as .glb and .gltf, and the retargeted
 # characters) through the Khronos glTF-Validator (reference/gltf-validator); fails on any error.
 VALIDATE_OUT ?= out/gltf-validator
@@ -64,6 +72,11 @@ test-gltf-validator: build
 	done
 	./target/release/rigkit convert $(DATA)/bvh/cmu_09_01_run.bvh $(VALIDATE_OUT)/cmu_09_01_run.glb --scale 0.056
 	for f in $(DATA)/collada/*.dae; do ./target/release/rigkit convert $$f $(VALIDATE_OUT)/$$(basename $$f .dae).glb || exit 1; done
+	for f in $(DATA)/fbx/*.fbx; do ./target/release/rigkit convert $$f $(VALIDATE_OUT)/$$(basename $$f .fbx).glb || exit 1; done
+	for m in cmu_07_01_walk_isaacgymenvs_fbx7400_binary cmu_09_11_run_isaacgymenvs_fbx7400_binary; do for c in KayKit_Knight CesiumMan; do \
+		./target/release/rigkit retarget --motion $(DATA)/fbx/$$m.fbx --onto $(DATA)/gltf/$$c.glb \
+			--out $(VALIDATE_OUT)/retarget_$${m}_$$c.glb --strip $(VALIDATE_OUT)/retarget_$${m}_$$c.png > /dev/null || exit 1; \
+	done; done
 	for m in cmu_131_01_start_walk_stop cmu_01_01_jumps_turn_around; do for c in KayKit_Knight CesiumMan; do \
 		./target/release/rigkit retarget --motion $(DATA)/bvh/$$m.bvh --onto $(DATA)/gltf/$$c.glb \
 			--out $(VALIDATE_OUT)/retarget_$${m}_$$c.glb --strip $(VALIDATE_OUT)/retarget_$${m}_$$c.png > /dev/null || exit 1; \
@@ -95,12 +108,12 @@ bench-layers:
 	$(CARGO) bench -p rigkit-bench --bench layers
 
 # Fuzz a parser for FUZZ_TIME seconds (stable toolchain via RUSTC_BOOTSTRAP), seeded from the
-# shared files of its format: `make fuzz-gltf`, `make fuzz-bvh`, `make fuzz-collada`. Installs
+# shared files of its format: `make fuzz-gltf`, `make fuzz-bvh`, `make fuzz-collada`, `make fuzz-fbx`. Installs
 # cargo-fuzz from crates.io when missing.
 RIGKIT_DATA ?= ../shared/data
 FUZZ_TIME ?= 600
-.PHONY: fuzz-gltf fuzz-bvh fuzz-collada
-fuzz-gltf fuzz-bvh fuzz-collada: fuzz-%:
+.PHONY: fuzz-gltf fuzz-bvh fuzz-collada fuzz-fbx
+fuzz-gltf fuzz-bvh fuzz-collada fuzz-fbx: fuzz-%:
 	command -v cargo-fuzz >/dev/null || $(CARGO) install cargo-fuzz
 	mkdir -p fuzz/corpus/$*
 	cp -f $(RIGKIT_DATA)/$*/*.* fuzz/corpus/$*/

@@ -3,8 +3,11 @@
 
 pub mod bvh;
 pub mod collada;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod fbx;
 pub mod gltf;
 pub mod obj;
+pub mod usd;
 
 pub use crate::asset::{Asset, SkinnedOutput};
 
@@ -25,7 +28,7 @@ impl Default for LoadOptions {
     }
 }
 
-/// Loads `.gltf`, `.glb`, `.bvh` or `.dae` (Collada) by extension.
+/// Loads `.gltf`, `.glb`, `.bvh`, `.dae` (Collada) or `.fbx` by extension.
 pub fn load(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Asset> {
     let path = path.as_ref();
     let ext = path
@@ -36,16 +39,19 @@ pub fn load(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Asset> {
         Some("gltf" | "glb") => gltf::load(path),
         Some("bvh") => bvh::load(path, options.bvh_scale),
         Some("dae") => collada::load(path),
+        #[cfg(not(target_arch = "wasm32"))]
+        Some("fbx") => fbx::load(path),
         _ => Err(Error::format(
             path.display().to_string(),
             "file name",
-            "unknown extension (expected .gltf, .glb, .bvh or .dae)",
+            "unknown extension (expected .gltf, .glb, .bvh, .dae or .fbx)",
         )),
     }
 }
 
-/// Writes an asset by extension: `.glb`/`.gltf` (everything), or `.bvh` (the skeleton and clip
-/// `clip`, default the first, sampled every `frame_time` seconds when the asset has no BVH layout).
+/// Writes an asset by extension: `.glb`/`.gltf` (everything), `.usda` (UsdSkel: everything but
+/// materials), or `.bvh` (the skeleton and clip `clip`, default the first, sampled every
+/// `frame_time` seconds when the asset has no BVH layout).
 pub fn save(
     path: impl AsRef<Path>,
     asset: &Asset,
@@ -59,6 +65,7 @@ pub fn save(
         .map(str::to_ascii_lowercase);
     match ext.as_deref() {
         Some("glb" | "gltf") => gltf::save(path, asset),
+        Some("usda") => usd::save(path, asset),
         Some("bvh") => bvh::save_asset(
             path,
             asset,
@@ -68,7 +75,7 @@ pub fn save(
         _ => Err(Error::format(
             path.display().to_string(),
             "file name",
-            "unknown extension (expected .glb, .gltf or .bvh)",
+            "unknown extension (expected .glb, .gltf, .usda or .bvh)",
         )),
     }
 }
