@@ -8,6 +8,7 @@
 pub mod anim;
 pub mod crowd;
 pub mod error;
+pub mod expressive;
 pub mod ik;
 pub mod io;
 pub mod math;
