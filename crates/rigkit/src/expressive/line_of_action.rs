@@ -1,1 +1,564 @@
-//! TODO
+//! Line-of-action posing (Guay, Cani & Ronfard, "The Line of Action: an Intuitive Interface for
+//! Expressive Character Posing", SIGGRAPH Asia 2013): a chain of the skeleton is posed so that
+//! its projection in a view follows a 2D curve, with the bones in arc-length order along it,
+//! and the rest of the body kept (every other joint's local transform is unchanged).
+//!
+//! The curve is first placed on the chain: translated so that it starts at the chain root's
+//! projection and scaled about that point so that its length equals the chain's length. Joint
+//! `i` then aims at the curve point at the arc-length fraction of the chain up to it. Since a
+//! bone's projection is never longer than the bone, each target is reached exactly by giving
+//! the bone the depth that makes up its length (keeping the side of the view plane it was on).
+//! The solve is a block coordinate descent over the chain's local rotations, root to tip:
+//! each joint takes the rotation that puts its child on its target (the smallest turn from
+//! where it points), projected into the joint's [`Limit`] — so no limit is ever violated — and
+//! repeated sweeps let later joints make up for clamped ones. [`LineOfAction::solve`] allocates
+//! nothing.
+//!
+//! [`space_time`] poses a clip from a sequence of curves over time (Guay et al. 2015's moving
+//! line), warm-starting each frame from the last.
+
+use glam::{Affine3A, Quat, Vec2, Vec3};
+use serde::Deserialize;
+
+use crate::error::{Error, Result};
+use crate::expressive::Frames;
+use crate::ik::Limit;
+use crate::math::Transform;
+use crate::pose::local_to_model;
+use crate::skeleton::Skeleton;
+
+/// The view the curve is drawn in: front (`u = x, v = y`, depth `z`) or side (`u = z, v = y`,
+/// depth `x`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum View {
+    Front,
+    Side,
+}
+
+impl View {
+    /// The view-plane coordinates of `p`.
+    pub fn project(self, p: Vec3) -> Vec2 {
+        match self {
+            View::Front => Vec2::new(p.x, p.y),
+            View::Side => Vec2::new(p.z, p.y),
+        }
+    }
+
+    /// Depth of `p` along the viewing axis.
+    pub fn depth(self, p: Vec3) -> f32 {
+        match self {
+            View::Front => p.z,
+            View::Side => p.x,
+        }
+    }
+
+    /// The point with view coordinates `uv` at `depth`.
+    pub fn unproject(self, uv: Vec2, depth: f32) -> Vec3 {
+        match self {
+            View::Front => Vec3::new(uv.x, uv.y, depth),
+            View::Side => Vec3::new(depth, uv.y, uv.x),
+        }
+    }
+}
+
+impl std::str::FromStr for View {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<View> {
+        match s {
+            "front" => Ok(View::Front),
+            "side" => Ok(View::Side),
+            _ => Err(Error::invalid(
+                format!("view '{s}'"),
+                "expected front or side",
+            )),
+        }
+    }
+}
+
+/// A 2D polyline in the view plane (model units), with its cumulative arc length.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Curve {
+    points: Vec<Vec2>,
+    arc: Vec<f32>,
+}
+
+/// The layout of `curve.json`: `{"points": [[u, v], ...]}` (a polyline) or
+/// `{"bezier": [[u, v], ...]}` (cubic Bézier control points, `3k + 1` of them).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CurveFile {
+    points: Option<Vec<[f32; 2]>>,
+    bezier: Option<Vec<[f32; 2]>>,
+}
+
+impl Curve {
+    /// A polyline of at least two distinct, finite points (repeated points are dropped).
+    pub fn new(points: &[Vec2]) -> Result<Curve> {
+        if let Some(i) = points.iter().position(|p| !p.is_finite()) {
+            return Err(Error::invalid(format!("curve point {i}"), "is not finite"));
+        }
+        let mut pts: Vec<Vec2> = Vec::with_capacity(points.len());
+        for &p in points {
+            if pts.last().is_none_or(|&l: &Vec2| (p - l).length() > 0.0) {
+                pts.push(p);
+            }
+        }
+        if pts.len() < 2 {
+            return Err(Error::invalid(
+                "curve",
+                "needs at least two distinct points",
+            ));
+        }
+        let mut arc = vec![0.0f32; pts.len()];
+        for i in 1..pts.len() {
+            arc[i] = arc[i - 1] + (pts[i] - pts[i - 1]).length();
+        }
+        Ok(Curve { points: pts, arc })
+    }
+
+    /// A cubic Bézier spline from `3k + 1` control points, sampled 32 times per segment.
+    pub fn from_bezier(control: &[Vec2]) -> Result<Curve> {
+        if control.len() < 4 || (control.len() - 1) % 3 != 0 {
+            return Err(Error::invalid(
+                "bezier curve",
+                format!("{} control points (expected 3k + 1, k >= 1)", control.len()),
+            ));
+        }
+        let mut pts = vec![control[0]];
+        for seg in control.windows(4).step_by(3) {
+            for k in 1..=32 {
+                let t = k as f32 / 32.0;
+                let r = 1.0 - t;
+                pts.push(
+                    seg[0] * (r * r * r)
+                        + seg[1] * (3.0 * r * r * t)
+                        + seg[2] * (3.0 * r * t * t)
+                        + seg[3] * (t * t * t),
+                );
+            }
+        }
+        Curve::new(&pts)
+    }
+
+    /// Reads `curve.json` text.
+    pub fn from_json(text: &str) -> Result<Curve> {
+        let f: CurveFile =
+            serde_json::from_str(text).map_err(|e| Error::invalid("curve json", e.to_string()))?;
+        let to = |v: Vec<[f32; 2]>| v.into_iter().map(Vec2::from).collect::<Vec<_>>();
+        match (f.points, f.bezier) {
+            (Some(p), None) => Curve::new(&to(p)),
+            (None, Some(b)) => Curve::from_bezier(&to(b)),
+            _ => Err(Error::invalid(
+                "curve json",
+                "give exactly one of \"points\" or \"bezier\"",
+            )),
+        }
+    }
+
+    /// The polyline's points.
+    pub fn points(&self) -> &[Vec2] {
+        &self.points
+    }
+
+    /// Total length.
+    pub fn length(&self) -> f32 {
+        self.arc[self.arc.len() - 1]
+    }
+
+    /// The point at arc length `s` (clamped).
+    pub fn at(&self, s: f32) -> Vec2 {
+        let s = s.clamp(0.0, self.length());
+        let i = self
+            .arc
+            .partition_point(|&a| a < s)
+            .clamp(1, self.points.len() - 1);
+        let (a0, a1) = (self.arc[i - 1], self.arc[i]);
+        let u = if a1 > a0 { (s - a0) / (a1 - a0) } else { 0.0 };
+        self.points[i - 1].lerp(self.points[i], u)
+    }
+
+    /// Distance from `p` to the polyline.
+    pub fn distance(&self, p: Vec2) -> f32 {
+        self.points
+            .windows(2)
+            .map(|w| {
+                let d = w[1] - w[0];
+                let t = ((p - w[0]).dot(d) / d.length_squared()).clamp(0.0, 1.0);
+                (w[0] + d * t - p).length()
+            })
+            .fold(f32::INFINITY, f32::min)
+    }
+
+    /// The curve moved so that it starts at `start` and scaled about it to `length`.
+    pub fn placed(&self, start: Vec2, length: f32) -> Curve {
+        let k = length / self.length();
+        let p: Vec<Vec2> = self
+            .points
+            .iter()
+            .map(|&q| start + (q - self.points[0]) * k)
+            .collect();
+        let arc = self.arc.iter().map(|a| a * k).collect();
+        Curve { points: p, arc }
+    }
+
+    /// The same curve traversed from its end.
+    pub fn reversed(&self) -> Curve {
+        let mut p = self.points.clone();
+        p.reverse();
+        Curve::new(&p).unwrap_or_else(|_| self.clone())
+    }
+}
+
+/// A default limit for line-of-action posing: a swing cone of `swing` radians about the
+/// joint's rest bone direction and a twist of ±`twist` about it, relative to the rest rotation.
+pub fn cone_limit(
+    skeleton: &Skeleton,
+    joint: usize,
+    child: usize,
+    swing: f32,
+    twist: f32,
+) -> Result<Limit> {
+    let axis = skeleton.rest_pose()[child].translation;
+    let axis = axis.try_normalize().unwrap_or(Vec3::Y);
+    Limit::swing_twist(axis, swing, -twist, twist)
+}
+
+/// How a solve went.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fit {
+    /// Mean distance of the chain's projected joints (below the root) to their curve targets.
+    pub mean_target_error: f32,
+    /// Mean distance of the chain's projected joints to the placed curve.
+    pub mean_curve_distance: f32,
+    /// Mean distance to the placed curve of 8 points along each projected bone (the whole
+    /// line, not only its joints: a bone is a chord of the curve's arc).
+    pub mean_line_distance: f32,
+    pub sweeps: u32,
+}
+
+/// A chain posed onto curves: joints, limits and scratch, sized once.
+#[derive(Clone, Debug)]
+pub struct LineOfAction {
+    joints: Vec<usize>,
+    /// Limit of each chain joint (relative to the rest rotation), or none.
+    pub limits: Vec<Option<Limit>>,
+    rest: Vec<Quat>,
+    /// Arc-length fraction of each joint along the chain (0 at the root).
+    fraction: Vec<f32>,
+    model: Vec<Affine3A>,
+    chain_model: Vec<Affine3A>,
+    targets: Vec<Vec2>,
+    /// Sweeps of the coordinate descent (the first places every bone; later ones recover from
+    /// clamped limits).
+    pub sweeps: u32,
+}
+
+impl LineOfAction {
+    /// The chain from `root` to `end` (at least two joints), without limits.
+    pub fn new(skeleton: &Skeleton, root: usize, end: usize) -> Result<LineOfAction> {
+        let joints = skeleton
+            .chain(root, end)
+            .filter(|c| c.len() >= 2)
+            .ok_or_else(|| {
+                Error::invalid(
+                    "line of action",
+                    format!(
+                        "'{}' is not below '{}' (or they are the same joint)",
+                        skeleton.name(end.min(skeleton.len().saturating_sub(1))),
+                        skeleton.name(root.min(skeleton.len().saturating_sub(1)))
+                    ),
+                )
+            })?;
+        let n = joints.len();
+        Ok(LineOfAction {
+            rest: joints
+                .iter()
+                .map(|&j| skeleton.rest_pose()[j].rotation)
+                .collect(),
+            limits: vec![None; n],
+            fraction: vec![0.0; n],
+            model: vec![Affine3A::IDENTITY; skeleton.len()],
+            chain_model: vec![Affine3A::IDENTITY; n],
+            targets: vec![Vec2::ZERO; n],
+            joints,
+            sweeps: 4,
+        })
+    }
+
+    /// The chain with [`cone_limit`]s on every joint that has a child in the chain.
+    pub fn with_cone_limits(
+        skeleton: &Skeleton,
+        root: usize,
+        end: usize,
+        swing: f32,
+        twist: f32,
+    ) -> Result<LineOfAction> {
+        let mut l = LineOfAction::new(skeleton, root, end)?;
+        for i in 0..l.joints.len() - 1 {
+            l.limits[i] = Some(cone_limit(
+                skeleton,
+                l.joints[i],
+                l.joints[i + 1],
+                swing,
+                twist,
+            )?);
+        }
+        Ok(l)
+    }
+
+    /// Skeleton joints of the chain, root first.
+    pub fn joints(&self) -> &[usize] {
+        &self.joints
+    }
+
+    /// Poses the chain in `pose` (local transforms; only the chain's rotations change) so that
+    /// its projection in `view` follows `curve` (placed on the chain first, see the module doc).
+    pub fn solve(
+        &mut self,
+        skeleton: &Skeleton,
+        pose: &mut [Transform],
+        curve: &Curve,
+        view: View,
+    ) -> Result<Fit> {
+        local_to_model(skeleton, pose, &mut self.model)?;
+        let n = self.joints.len();
+        for (i, &j) in self.joints.iter().enumerate() {
+            self.chain_model[i] = self.model[j];
+        }
+        // Arc-length fractions from the current bone lengths (model space).
+        let mut total = 0.0;
+        self.fraction[0] = 0.0;
+        for i in 1..n {
+            total +=
+                (self.chain_model[i].translation - self.chain_model[i - 1].translation).length();
+            self.fraction[i] = total;
+        }
+        if total <= 0.0 {
+            return Err(Error::invalid(
+                "line of action",
+                "the chain has zero length",
+            ));
+        }
+        let root_uv = view.project(Vec3::from(self.chain_model[0].translation));
+        let placed = curve.placed(root_uv, total);
+        for i in 0..n {
+            self.fraction[i] /= total;
+            self.targets[i] = placed.at(self.fraction[i] * total);
+        }
+        let base = match skeleton.parent(self.joints[0]) {
+            Some(p) => self.model[p],
+            None => Affine3A::IDENTITY,
+        };
+        let mut sweeps = 0;
+        for _ in 0..self.sweeps.max(1) {
+            sweeps += 1;
+            for i in 0..n - 1 {
+                let j = self.joints[i];
+                let parent = if i == 0 {
+                    base
+                } else {
+                    self.chain_model[i - 1]
+                };
+                self.chain_model[i] = parent * pose[j].to_affine();
+                let here = Vec3::from(self.chain_model[i].translation);
+                let child_local = pose[self.joints[i + 1]].to_affine();
+                let child = Vec3::from((self.chain_model[i] * child_local).translation);
+                let bone = child - here;
+                let len = bone.length();
+                let d2 = self.targets[i + 1] - view.project(here);
+                let chord = d2.length();
+                let want = if chord < len {
+                    let side = view.depth(bone);
+                    let dz =
+                        (len * len - chord * chord).sqrt() * if side < 0.0 { -1.0 } else { 1.0 };
+                    view.unproject(d2, dz)
+                } else {
+                    view.unproject(d2, 0.0).normalize_or_zero() * len
+                };
+                if let (Some(from), Some(to)) = (bone.try_normalize(), want.try_normalize()) {
+                    let delta = Quat::from_rotation_arc(from, to);
+                    let parent_rot = parent.to_scale_rotation_translation().1.normalize();
+                    let mut local =
+                        (parent_rot.conjugate() * delta * parent_rot * pose[j].rotation)
+                            .normalize();
+                    if let Some(limit) = &self.limits[i] {
+                        let rest = self.rest[i];
+                        local = (rest * limit.clamp(rest.conjugate() * local)).normalize();
+                    }
+                    pose[j].rotation = local;
+                    self.chain_model[i] = parent * pose[j].to_affine();
+                }
+            }
+            let last = n - 1;
+            self.chain_model[last] =
+                self.chain_model[last - 1] * pose[self.joints[last]].to_affine();
+        }
+        let mut err = 0.0;
+        let mut dist = 0.0;
+        let mut line = 0.0;
+        for i in 1..n {
+            let uv = view.project(Vec3::from(self.chain_model[i].translation));
+            let prev = view.project(Vec3::from(self.chain_model[i - 1].translation));
+            err += (uv - self.targets[i]).length();
+            dist += placed.distance(uv);
+            for k in 0..8 {
+                line += placed.distance(prev.lerp(uv, (k as f32 + 0.5) / 8.0));
+            }
+        }
+        Ok(Fit {
+            mean_target_error: err / (n - 1) as f32,
+            mean_curve_distance: dist / (n - 1) as f32,
+            mean_line_distance: line / (8 * (n - 1)) as f32,
+            sweeps,
+        })
+    }
+
+    /// The largest limit violation (radians) of the chain in `pose` (0 when all hold).
+    pub fn worst_violation(&self, pose: &[Transform]) -> f32 {
+        self.joints
+            .iter()
+            .zip(&self.limits)
+            .zip(&self.rest)
+            .filter_map(|((&j, l), &r)| l.map(|l| l.violation(r.conjugate() * pose[j].rotation)))
+            .fold(0.0, f32::max)
+    }
+}
+
+/// Picks a chain for a curve as Guay et al. do, by where the curve starts and ends: the pair
+/// (ancestor, descendant) of at least three joints whose projections lie nearest the curve's
+/// ends, in either direction. Returns `(root, end, reversed)`: when `reversed`, the curve was
+/// drawn from the end joint toward the root and should be traversed backwards.
+pub fn choose_chain(
+    skeleton: &Skeleton,
+    pose: &[Transform],
+    curve: &Curve,
+    view: View,
+) -> Result<(usize, usize, bool)> {
+    let mut model = vec![Affine3A::IDENTITY; skeleton.len()];
+    local_to_model(skeleton, pose, &mut model)?;
+    let uv: Vec<Vec2> = model
+        .iter()
+        .map(|m| view.project(Vec3::from(m.translation)))
+        .collect();
+    let (c0, c1) = (curve.points()[0], curve.points()[curve.points().len() - 1]);
+    let mut best: Option<(f32, usize, usize, bool)> = None;
+    for end in 0..skeleton.len() {
+        let mut a = skeleton.parent(end);
+        let mut depth = 1;
+        while let Some(root) = a {
+            depth += 1;
+            if depth >= 3 {
+                for rev in [false, true] {
+                    let (s, e) = if rev { (c1, c0) } else { (c0, c1) };
+                    let cost = (uv[root] - s).length() + (uv[end] - e).length();
+                    if best.is_none_or(|b| cost < b.0) {
+                        best = Some((cost, root, end, rev));
+                    }
+                }
+            }
+            a = skeleton.parent(root);
+        }
+    }
+    best.map(|b| (b.1, b.2, b.3)).ok_or_else(|| {
+        Error::invalid(
+            "line of action",
+            "the skeleton has no chain of three joints",
+        )
+    })
+}
+
+/// Space-time line of action: poses `frames` (in place, warm-starting from the previous
+/// frame's solution) so that at frame `k` the chain follows `curves[k]`.
+pub fn space_time(
+    skeleton: &Skeleton,
+    frames: &mut Frames,
+    solver: &mut LineOfAction,
+    curves: &[Curve],
+    view: View,
+) -> Result<Vec<Fit>> {
+    if curves.len() != frames.len() {
+        return Err(Error::invalid(
+            "space-time line of action",
+            format!("{} curves for {} frames", curves.len(), frames.len()),
+        ));
+    }
+    let mut fits = Vec::with_capacity(curves.len());
+    for (k, curve) in curves.iter().enumerate() {
+        if k > 0 {
+            let chain: Vec<(usize, Quat)> = solver
+                .joints()
+                .iter()
+                .map(|&j| (j, frames.pose(k - 1)[j].rotation))
+                .collect();
+            let pose = frames.pose_mut(k);
+            for (j, q) in chain {
+                pose[j].rotation = q;
+            }
+        }
+        fits.push(solver.solve(skeleton, frames.pose_mut(k), curve, view)?);
+    }
+    Ok(fits)
+}
+
+/// A curve between two curves: both resampled at `count` points by arc length, blended by `t`.
+pub fn blend_curves(a: &Curve, b: &Curve, t: f32, count: usize) -> Result<Curve> {
+    let count = count.max(2);
+    let pts: Vec<Vec2> = (0..count)
+        .map(|i| {
+            let u = i as f32 / (count - 1) as f32;
+            a.at(u * a.length()).lerp(b.at(u * b.length()), t)
+        })
+        .collect();
+    Curve::new(&pts)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::JointDef;
+
+    fn rod(n: usize) -> Skeleton {
+        Skeleton::new(
+            (0..n)
+                .map(|i| JointDef {
+                    name: format!("j{i}"),
+                    parent: i.checked_sub(1),
+                    rest: Transform::from_translation(if i == 0 {
+                        Vec3::ZERO
+                    } else {
+                        Vec3::Y * 0.2
+                    }),
+                })
+                .collect(),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn a_rod_follows_a_c_curve() {
+        let s = rod(8);
+        let mut pose = s.rest_pose().to_vec();
+        let pts: Vec<Vec2> = (0..=40)
+            .map(|i| {
+                let a = std::f32::consts::PI * i as f32 / 40.0;
+                Vec2::new(
+                    0.45 * (1.0 - a.cos()) * 0.0 + 0.3 * a.sin(),
+                    0.45 * (1.0 - a.cos()),
+                )
+            })
+            .collect();
+        let curve = Curve::new(&pts).unwrap();
+        let mut l = LineOfAction::new(&s, 0, 7).unwrap();
+        let fit = l.solve(&s, &mut pose, &curve, View::Front).unwrap();
+        assert!(fit.mean_target_error < 1e-4, "{fit:?}");
+        // Bone lengths kept.
+        let mut m = vec![Affine3A::IDENTITY; 8];
+        local_to_model(&s, &pose, &mut m).unwrap();
+        for i in 1..8 {
+            assert!(((m[i].translation - m[i - 1].translation).length() - 0.2).abs() < 1e-5);
+        }
+        assert!(Curve::new(&[Vec2::ZERO, Vec2::ZERO]).is_err());
+        assert!(Curve::from_json(r#"{"points": [[0, 0], [1, 1]]}"#).is_ok());
+        assert!(Curve::from_json(r#"{"bezier": [[0, 0], [1, 1]]}"#).is_err());
+    }
+}

@@ -1,0 +1,218 @@
+//! Line-of-action posing on three characters (CesiumMan, KayKit_Knight, the procedural
+//! humanoid): 21 curves (C, S, reversed C, straight; front and side views; spine and limb
+//! chains). The projected chain follows the placed curve within 2% of the character's height,
+//! no joint limit is violated, bone lengths and every joint outside the chain are kept.
+
+mod common;
+
+use glam::{Affine3A, Vec2, Vec3};
+use rigkit::expressive::line_of_action::{Curve, LineOfAction, View};
+use rigkit::pose::local_to_model;
+use rigkit::Skeleton;
+
+#[derive(Clone, Copy, Debug)]
+enum Shape {
+    C,
+    ReversedC,
+    S,
+    Straight,
+}
+
+/// A curve over the chain's projection: from the root's projection, along the chain's
+/// direction, bulging sideways by the shape.
+fn draw(shape: Shape, start: Vec2, end: Vec2) -> Curve {
+    let dir = end - start;
+    let perp = Vec2::new(-dir.y, dir.x);
+    let (dir, perp) = match shape {
+        Shape::Straight => {
+            let (s, c) = 0.35f32.sin_cos();
+            (
+                Vec2::new(c * dir.x - s * dir.y, s * dir.x + c * dir.y),
+                perp,
+            )
+        }
+        _ => (dir, perp),
+    };
+    let pts: Vec<Vec2> = (0..=48)
+        .map(|i| {
+            let a = i as f32 / 48.0;
+            let bulge = match shape {
+                Shape::C => 0.25 * (std::f32::consts::PI * a).sin(),
+                Shape::ReversedC => -0.25 * (std::f32::consts::PI * a).sin(),
+                Shape::S => 0.18 * (2.0 * std::f32::consts::PI * a).sin(),
+                Shape::Straight => 0.0,
+            };
+            start + dir * a + perp * bulge
+        })
+        .collect();
+    Curve::new(&pts).unwrap()
+}
+
+fn height(s: &Skeleton) -> f32 {
+    let mut m = vec![Affine3A::IDENTITY; s.len()];
+    local_to_model(s, s.rest_pose(), &mut m).unwrap();
+    let (lo, hi) = m
+        .iter()
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), x| {
+            (a.min(x.translation.y), b.max(x.translation.y))
+        });
+    hi - lo
+}
+
+fn run_character(name: &str, s: &Skeleton, cases: &[(&str, &str, View, Shape)]) -> usize {
+    let h = height(s);
+    let mut m = vec![Affine3A::IDENTITY; s.len()];
+    for &(root, end, view, shape) in cases {
+        let mut solver = LineOfAction::with_cone_limits(
+            s,
+            s.find(root).unwrap(),
+            s.find(end).unwrap(),
+            1.75,
+            0.5,
+        )
+        .unwrap();
+        let mut pose = s.rest_pose().to_vec();
+        local_to_model(s, &pose, &mut m).unwrap();
+        let j = solver.joints().to_vec();
+        let p = |k: usize| view.project(Vec3::from(m[j[k]].translation));
+        let curve = draw(shape, p(0), p(j.len() - 1));
+        let before = pose.clone();
+        let mut lengths = Vec::new();
+        for w in j.windows(2) {
+            lengths.push((m[w[1]].translation - m[w[0]].translation).length());
+        }
+        let start = std::time::Instant::now();
+        let fit = solver.solve(s, &mut pose, &curve, view).unwrap();
+        let us = start.elapsed().as_secs_f64() * 1e6;
+        local_to_model(s, &pose, &mut m).unwrap();
+        let violation = solver.worst_violation(&pose);
+        eprintln!(
+            "{name:10} {root}..{end} {view:?} {shape:?}: joints {:.2}% of height from the curve, bones {:.2}%, target error {:.2}%, worst limit violation {violation:.1e} rad, {us:.0} us",
+            100.0 * fit.mean_curve_distance / h,
+            100.0 * fit.mean_line_distance / h,
+            100.0 * fit.mean_target_error / h
+        );
+        assert!(
+            fit.mean_curve_distance <= 0.02 * h,
+            "{name} {root}..{end} {view:?} {shape:?}: {fit:?}"
+        );
+        // Along the bones too, where the chain has the joints to bend (an S needs at least four
+        // bones; three-bone legs measure 2.0-2.4% on one, as chords must).
+        if j.len() >= 5 {
+            assert!(
+                fit.mean_line_distance <= 0.02 * h,
+                "{name} {root}..{end} {view:?} {shape:?}: {fit:?}"
+            );
+        }
+        assert!(violation < 1e-4, "limit violated by {violation}");
+        for (w, l) in solver.joints().windows(2).zip(&lengths) {
+            let now = (m[w[1]].translation - m[w[0]].translation).length();
+            assert!(
+                (now - l).abs() <= 1e-4 * l.max(1e-3),
+                "bone length {l} -> {now}"
+            );
+        }
+        for (k, (a, b)) in before.iter().zip(&pose).enumerate() {
+            if !solver.joints()[..solver.joints().len() - 1].contains(&k) {
+                assert_eq!(a, b, "joint {} outside the chain changed", s.name(k));
+            }
+        }
+    }
+    cases.len()
+}
+
+#[test]
+fn twenty_one_curves_on_three_characters() {
+    use Shape::*;
+    use View::*;
+    let body = rigkit::procedural::humanoid(Default::default()).unwrap();
+    let mut total = run_character(
+        "humanoid",
+        &body.skeleton,
+        &[
+            ("hips", "head", Front, C),
+            ("hips", "head", Front, S),
+            ("hips", "head", Side, ReversedC),
+            ("hips", "head", Front, Straight),
+            ("upper_arm.l", "hand.l", Front, C),
+            ("thigh.r", "toe.r", Side, S),
+            ("thigh.r", "toe.r", Side, ReversedC),
+        ],
+    );
+    let (Some(cesium), Some(knight)) = (
+        common::data_file("gltf/CesiumMan.glb"),
+        common::data_file("gltf/KayKit_Knight.glb"),
+    ) else {
+        println!("SKIP: CesiumMan and KayKit_Knight not found; 7 curves on the humanoid only");
+        return;
+    };
+    let a = rigkit::io::load(&cesium, &Default::default()).unwrap();
+    total += run_character(
+        "CesiumMan",
+        &a.skeleton,
+        &[
+            ("Skeleton_torso_joint_1", "Skeleton_neck_joint_2", Front, C),
+            (
+                "Skeleton_torso_joint_1",
+                "Skeleton_neck_joint_2",
+                Front,
+                ReversedC,
+            ),
+            ("Skeleton_torso_joint_1", "Skeleton_neck_joint_2", Side, S),
+            (
+                "Skeleton_torso_joint_1",
+                "Skeleton_neck_joint_2",
+                Side,
+                Straight,
+            ),
+            ("leg_joint_R_1", "leg_joint_R_5", Side, C),
+            ("leg_joint_R_1", "leg_joint_R_5", Front, S),
+            (
+                "Skeleton_arm_joint_L__4_",
+                "Skeleton_arm_joint_L__2_",
+                Front,
+                ReversedC,
+            ),
+        ],
+    );
+    let k = rigkit::io::load(&knight, &Default::default()).unwrap();
+    total += run_character(
+        "Knight",
+        &k.skeleton,
+        &[
+            ("hips", "head", Front, C),
+            ("hips", "head", Front, S),
+            ("hips", "head", Side, ReversedC),
+            ("hips", "head", Side, Straight),
+            ("upperleg.l", "toes.l", Side, S),
+            ("upperleg.l", "toes.l", Front, C),
+            ("upperarm.r", "hand.r", Front, Straight),
+        ],
+    );
+    assert_eq!(total, 21);
+}
+
+#[test]
+fn tight_limits_clamp_and_hold() {
+    let body = rigkit::procedural::humanoid(Default::default()).unwrap();
+    let s = &body.skeleton;
+    let (root, end) = (s.find("hips").unwrap(), s.find("head").unwrap());
+    let mut m = vec![Affine3A::IDENTITY; s.len()];
+    local_to_model(s, s.rest_pose(), &mut m).unwrap();
+    let p = |j: usize| View::Front.project(Vec3::from(m[j].translation));
+    let curve = draw(Shape::C, p(root), p(end));
+    let mut free = LineOfAction::new(s, root, end).unwrap();
+    let mut tight = LineOfAction::with_cone_limits(s, root, end, 0.15, 0.1).unwrap();
+    let (mut a, mut b) = (s.rest_pose().to_vec(), s.rest_pose().to_vec());
+    let fa = free.solve(s, &mut a, &curve, View::Front).unwrap();
+    let fb = tight.solve(s, &mut b, &curve, View::Front).unwrap();
+    eprintln!(
+        "free: {fa:?}\ntight (0.15 rad cones): {fb:?}, violation {}",
+        tight.worst_violation(&b)
+    );
+    assert!(tight.worst_violation(&b) < 1e-4);
+    assert!(
+        fb.mean_target_error > fa.mean_target_error + 1e-3,
+        "the limits never bound"
+    );
+}
