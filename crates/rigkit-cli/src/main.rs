@@ -43,6 +43,10 @@ enum Command {
     Curves(cmd::curves::Args),
     /// Runs a crowd scenario: trajectories (CSV), metrics (JSON), a picture (PNG).
     Crowd(cmd::crowd::Args),
+    /// The animator's principles on a clip: cartoon filter, squash, jiggle, exaggerate, retime.
+    Expressive(cmd::expressive::Args),
+    /// Poses a chain so that its projection follows a drawn curve (line of action).
+    Pose(cmd::pose::Args),
     /// Serves the web viewer (and FILE, if given) on 127.0.0.1 and prints its URL.
     View(cmd::view::Args),
 }
@@ -64,6 +68,8 @@ fn main() -> ExitCode {
         Command::Curves(args) => cmd::curves::run(args),
         Command::Crowd(args) => cmd::crowd::run(args),
         Command::View(args) => cmd::view::run(args),
+        Command::Expressive(args) => cmd::expressive::run(args),
+        Command::Pose(args) => cmd::pose::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

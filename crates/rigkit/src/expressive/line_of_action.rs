@@ -210,14 +210,9 @@ impl Curve {
 }
 
 /// A default limit for line-of-action posing: a swing cone of `swing` radians about the
-/// joint's rest bone direction and a twist of ±`twist` about it, relative to the rest rotation.
-pub fn cone_limit(
-    skeleton: &Skeleton,
-    joint: usize,
-    child: usize,
-    swing: f32,
-    twist: f32,
-) -> Result<Limit> {
+/// joint's rest bone direction (the rest offset of `child`, the joint's child in the chain) and
+/// a twist of ±`twist` about it, relative to the rest rotation.
+pub fn cone_limit(skeleton: &Skeleton, child: usize, swing: f32, twist: f32) -> Result<Limit> {
     let axis = skeleton.rest_pose()[child].translation;
     let axis = axis.try_normalize().unwrap_or(Vec3::Y);
     Limit::swing_twist(axis, swing, -twist, twist)
@@ -295,13 +290,7 @@ impl LineOfAction {
     ) -> Result<LineOfAction> {
         let mut l = LineOfAction::new(skeleton, root, end)?;
         for i in 0..l.joints.len() - 1 {
-            l.limits[i] = Some(cone_limit(
-                skeleton,
-                l.joints[i],
-                l.joints[i + 1],
-                swing,
-                twist,
-            )?);
+            l.limits[i] = Some(cone_limit(skeleton, l.joints[i + 1], swing, twist)?);
         }
         Ok(l)
     }
