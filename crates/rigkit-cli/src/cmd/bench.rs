@@ -20,6 +20,8 @@ pub enum Topic {
     Ik,
     /// ORCA steps on the circle at 10,000 and 100,000 agents.
     Crowd,
+    /// One line-of-action solve, beside scipy's least_squares on the same problem (--scipy).
+    Expressive,
 }
 
 #[derive(clap::Args)]
@@ -43,6 +45,9 @@ pub struct Args {
     /// after each case so that the ratio to RVO2 is measured in the same run.
     #[arg(long)]
     rvo2: Option<std::path::PathBuf>,
+    /// For `bench expressive`: a Python with scipy, timed on the same problem in the same run.
+    #[arg(long)]
+    scipy: Option<std::path::PathBuf>,
 }
 
 /// One line of the table. `figure` turns a call time into the figure the target is about;
@@ -70,6 +75,7 @@ pub fn run(args: Args) -> CmdResult {
             Ok(())
         }
         Topic::Crowd => super::bench_crowd::run(&args.agents, args.threads, args.rvo2.as_deref()),
+        Topic::Expressive => super::bench_expressive::run(args.samples, args.scipy.as_deref()),
     }
 }
 

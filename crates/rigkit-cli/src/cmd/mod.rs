@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod bench_crowd;
+pub mod bench_expressive;
 pub mod bench_ik;
 pub mod blend;
 pub mod convert;

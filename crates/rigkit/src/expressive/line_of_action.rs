@@ -300,6 +300,12 @@ impl LineOfAction {
         &self.joints
     }
 
+    /// The view-plane target of each chain joint from the last solve (the root's is its own
+    /// projection).
+    pub fn targets(&self) -> &[Vec2] {
+        &self.targets
+    }
+
     /// Poses the chain in `pose` (local transforms; only the chain's rotations change) so that
     /// its projection in `view` follows `curve` (placed on the chain first, see the module doc).
     pub fn solve(
