@@ -1,7 +1,7 @@
 # The two commands a new user needs: `make demo` and `make test`.
 CARGO ?= cargo
 
-.PHONY: demo test build test-threejs test-python reference-collada fuzz-gltf test-gltf-validator
+.PHONY: demo test build test-threejs test-python reference-collada fuzz-gltf test-gltf-validator test-expressive
 
 build:
 	$(CARGO) build --release --bin rigkit
@@ -15,6 +15,7 @@ test:
 	$(MAKE) test-python
 	$(MAKE) test-gltf-validator
 	$(MAKE) test-viewer
+	$(MAKE) test-expressive
 
 # The Python package, built by maturin into a project-local virtual environment, tested with
 # pytest against numpy references, libigl and the CLI.
@@ -48,6 +49,10 @@ test-gltf-validator: build
 		./target/release/rigkit retarget --motion $(DATA)/bvh/$$m.bvh --onto $(DATA)/gltf/$$c.glb \
 			--out $(VALIDATE_OUT)/retarget_$${m}_$$c.glb --strip $(VALIDATE_OUT)/retarget_$${m}_$$c.png > /dev/null || exit 1; \
 	done; done
+	./target/release/rigkit expressive $(DATA)/gltf/Fox.glb --clip Walk --op jiggle --chain b_Tail01_012..b_Tail03_014 --out $(VALIDATE_OUT)/expressive_fox_jiggle.glb > /dev/null
+	./target/release/rigkit expressive $(DATA)/gltf/KayKit_Knight.glb --clip Jump_Full_Short --op squash --joint hips --out $(VALIDATE_OUT)/expressive_knight_squash.glb > /dev/null
+	./target/release/rigkit expressive $(DATA)/gltf/CesiumMan.glb --clip 0 --op retime --duration 3 --out $(VALIDATE_OUT)/expressive_cesium_retime.glb > /dev/null
+	./target/release/rigkit expressive $(DATA)/bvh/cmu_01_01_jumps_turn_around.bvh --clip 0 --op cartoon --scale 0.056444 --out $(VALIDATE_OUT)/expressive_jump_cartoon.glb > /dev/null
 	node reference/gltf-validator/validate.mjs $(VALIDATE_OUT)
 
 # Regenerates reference/bvhio/positions.json (bvhio from PyPI, pinned in requirements.txt).
@@ -111,3 +116,25 @@ chromium:
 test-viewer: viewer chromium
 	$(CARGO) build --release --bin rigkit
 	node viewer/tests/viewer.test.mjs
+
+# Expressive animation (issue 21): the operators' unit tests and their tests on real clips
+# (cartoon filter on CMU 01_01, squash and stretch, spring chains, line of action), then the
+# two commands on real files, twice, to check that the output is deterministic.
+EXPRESSIVE_OUT ?= out/expressive
+test-expressive: build
+	$(CARGO) test --release -p rigkit --lib expressive
+	$(CARGO) test --release -p rigkit --test expressive_cartoon --test expressive_squash --test expressive_spring --test expressive_line_of_action
+	rm -rf $(EXPRESSIVE_OUT) && mkdir -p $(EXPRESSIVE_OUT)
+	for i in 1 2; do \
+		./target/release/rigkit expressive $(DATA)/bvh/cmu_01_01_jumps_turn_around.bvh --clip 0 --op cartoon --scale 0.056444 \
+			--out $(EXPRESSIVE_OUT)/jump_cartoon_$$i.bvh --plot $(EXPRESSIVE_OUT)/jump_cartoon.png --filmstrip $(EXPRESSIVE_OUT)/jump_strip.png > /dev/null || exit 1; \
+		./target/release/rigkit expressive $(DATA)/gltf/Fox.glb --clip Walk --op jiggle --chain b_Tail01_012..b_Tail03_014 \
+			--out $(EXPRESSIVE_OUT)/fox_jiggle_$$i.glb --joint b_Tail03_014 --plot $(EXPRESSIVE_OUT)/fox_tail.png --filmstrip $(EXPRESSIVE_OUT)/fox_strip.png > /dev/null || exit 1; \
+	done
+	cmp $(EXPRESSIVE_OUT)/jump_cartoon_1.bvh $(EXPRESSIVE_OUT)/jump_cartoon_2.bvh
+	cmp $(EXPRESSIVE_OUT)/fox_jiggle_1.glb $(EXPRESSIVE_OUT)/fox_jiggle_2.glb
+	RAYON_NUM_THREADS=1 ./target/release/rigkit expressive $(DATA)/gltf/Fox.glb --clip Walk --op jiggle --chain b_Tail01_012..b_Tail03_014 --out $(EXPRESSIVE_OUT)/fox_jiggle_t1.glb > /dev/null
+	cmp $(EXPRESSIVE_OUT)/fox_jiggle_1.glb $(EXPRESSIVE_OUT)/fox_jiggle_t1.glb
+	echo '{"points": [[0.0, 1.0], [0.15, 1.3], [0.18, 1.6], [0.05, 1.9]]}' > $(EXPRESSIVE_OUT)/c_curve.json
+	./target/release/rigkit pose $(DATA)/gltf/KayKit_Knight.glb --line-of-action $(EXPRESSIVE_OUT)/c_curve.json --view front --chain hips..head \
+		--out $(EXPRESSIVE_OUT)/knight_pose.json --picture $(EXPRESSIVE_OUT)/knight_pose.png
