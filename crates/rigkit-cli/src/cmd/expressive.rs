@@ -138,14 +138,12 @@ fn motion_root(clip: &Clip) -> usize {
 }
 
 fn easing(name: &str) -> Result<Easing, Box<dyn std::error::Error>> {
-    Ok(
-        serde_json::from_value(serde_json::Value::String(name.into())).map_err(|_| {
-            invalid(
-                format!("--easing {name}"),
-                "unknown (expected linear, ease-in, ease-out, ease-in-out, slow-in-slow-out)",
-            )
-        })?,
-    )
+    serde_json::from_value(serde_json::Value::String(name.into())).map_err(|_| {
+        invalid(
+            format!("--easing {name}"),
+            "unknown (expected linear, ease-in, ease-out, ease-in-out, slow-in-slow-out)",
+        )
+    })
 }
 
 pub fn run(args: Args) -> CmdResult {

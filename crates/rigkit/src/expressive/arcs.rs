@@ -110,7 +110,7 @@ fn onto_fitted_circle(window: &[Vec3], p: Vec3) -> Option<DVec3> {
     let sol = mat.inverse() * DVec3::from_array(atb);
     let (cx, cy) = (-sol.x / 2.0, -sol.y / 2.0);
     let r2 = cx * cx + cy * cy - sol.z;
-    if !(r2 > 0.0) || r2.sqrt() > 1e3 * chord {
+    if r2.is_nan() || r2 <= 0.0 || r2.sqrt() > 1e3 * chord {
         return None;
     }
     let center = centroid + e1 * cx + e2 * cy;

@@ -118,7 +118,7 @@ impl Curve {
 
     /// A cubic Bézier spline from `3k + 1` control points, sampled 32 times per segment.
     pub fn from_bezier(control: &[Vec2]) -> Result<Curve> {
-        if control.len() < 4 || (control.len() - 1) % 3 != 0 {
+        if control.len() < 4 || !(control.len() - 1).is_multiple_of(3) {
             return Err(Error::invalid(
                 "bezier curve",
                 format!("{} control points (expected 3k + 1, k >= 1)", control.len()),
@@ -555,5 +555,33 @@ mod tests {
         assert!(Curve::new(&[Vec2::ZERO, Vec2::ZERO]).is_err());
         assert!(Curve::from_json(r#"{"points": [[0, 0], [1, 1]]}"#).is_ok());
         assert!(Curve::from_json(r#"{"bezier": [[0, 0], [1, 1]]}"#).is_err());
+    }
+
+    #[test]
+    fn space_time_follows_a_moving_line() {
+        let s = rod(6);
+        let rest = s.rest_pose().to_vec();
+        let n = 10;
+        let mut frames = Frames {
+            joint_count: 6,
+            frame_time: 0.1,
+            start: 0.0,
+            poses: (0..n).flat_map(|_| rest.clone()).collect(),
+        };
+        let straight = Curve::new(&[Vec2::ZERO, Vec2::new(0.0, 1.0)]).unwrap();
+        let bent = Curve::new(&[Vec2::ZERO, Vec2::new(0.3, 0.5), Vec2::new(0.0, 1.0)]).unwrap();
+        let curves: Vec<Curve> = (0..n)
+            .map(|k| blend_curves(&straight, &bent, k as f32 / (n - 1) as f32, 32).unwrap())
+            .collect();
+        let mut l = LineOfAction::new(&s, 0, 5).unwrap();
+        let fits = space_time(&s, &mut frames, &mut l, &curves, View::Front).unwrap();
+        assert!(fits.iter().all(|f| f.mean_target_error < 1e-4), "{fits:?}");
+        // The first frame stays straight, the last bends toward +x.
+        let mut m = vec![Affine3A::IDENTITY; 6];
+        local_to_model(&s, frames.pose(0), &mut m).unwrap();
+        assert!(m[3].translation.x.abs() < 1e-4);
+        local_to_model(&s, frames.pose(n - 1), &mut m).unwrap();
+        assert!(m[3].translation.x > 0.1);
+        assert!(space_time(&s, &mut frames, &mut l, &curves[..3], View::Front).is_err());
     }
 }

@@ -78,11 +78,7 @@ impl Frames {
 
     /// Number of frames.
     pub fn len(&self) -> usize {
-        if self.joint_count == 0 {
-            0
-        } else {
-            self.poses.len() / self.joint_count
-        }
+        self.poses.len().checked_div(self.joint_count).unwrap_or(0)
     }
 
     /// True without frames.

@@ -206,8 +206,8 @@ impl SpringChain {
         let zeta = self.spring.damping_ratio as f64;
         let h = dt as f64;
         let sag = self.gravity.as_dvec3() / (omega * omega);
-        for i in 1..target.len() {
-            let vt = (target[i] - self.targets[i]).as_dvec3() / h;
+        for (i, &goal) in target.iter().enumerate().skip(1) {
+            let vt = (goal - self.targets[i]).as_dvec3() / h;
             let y = self.points[i].as_dvec3() - self.targets[i].as_dvec3() - sag;
             let v = self.velocities[i].as_dvec3() - vt;
             let mut ny = glam::DVec3::ZERO;
@@ -217,7 +217,7 @@ impl SpringChain {
                 ny[c] = a;
                 nv[c] = b;
             }
-            self.points[i] = (target[i].as_dvec3() + ny + sag).as_vec3();
+            self.points[i] = (goal.as_dvec3() + ny + sag).as_vec3();
             self.velocities[i] = (nv + vt).as_vec3();
         }
         // Bone lengths and colliders, root to tip.
