@@ -5,6 +5,7 @@ mod arrays;
 mod asset;
 mod convert;
 mod crowd;
+mod expressive;
 mod ik;
 mod layers;
 mod skinning;
@@ -51,5 +52,6 @@ fn _rigkit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     layers::register(m)?;
     crowd::register(m)?;
     convert::register(m)?;
+    expressive::register(m)?;
     Ok(())
 }

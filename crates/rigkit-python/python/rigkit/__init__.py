@@ -24,6 +24,7 @@ from ._rigkit import (
     solve_ik,
 )
 from . import skin
+from . import expressive
 
 __all__ = [
     "Asset",

@@ -1,7 +1,7 @@
 """Type stubs of rigkit's native module."""
 
 from os import PathLike
-from typing import Dict, List, Optional, Tuple, Union
+from typing import Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -144,3 +144,16 @@ def retarget(
     clip: Optional[str] = None, joint_map: Optional[str] = None, root: str = "scaled",
     scale: Optional[float] = None, foot_ik: bool = True
 ) -> str: ...
+def cartoon_filter(
+    signal: _Floats, dt: float, sigma: float = 0.1, amplitude: float = 1.0
+) -> npt.NDArray[np.float64]: ...
+def line_of_action(
+    skeleton: Skeleton,
+    root: str,
+    end: str,
+    points: _Floats,
+    view: str = "front",
+    pose: Optional[Pose] = None,
+    swing: float = 1.75,
+    twist: float = 0.5,
+) -> Tuple[Pose, Dict[str, Any]]: ...
