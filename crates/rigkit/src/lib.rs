@@ -10,6 +10,7 @@ pub mod asset;
 mod cpu;
 pub mod crowd;
 pub mod error;
+pub mod expressive;
 pub mod ik;
 pub mod io;
 pub mod math;

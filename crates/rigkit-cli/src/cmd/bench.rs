@@ -22,6 +22,8 @@ pub enum Topic {
     Crowd,
     /// Loading the 11-stack FBX humanoid, and Blender's importer on it (`--blender`).
     Fbx,
+    /// One line-of-action solve, beside scipy's least_squares on the same problem (--scipy).
+    Expressive,
 }
 
 #[derive(clap::Args)]
@@ -48,6 +50,9 @@ pub struct Args {
     /// For `bench fbx`: the Python that has `bpy` (Blender as a module), to time its importer.
     #[arg(long)]
     blender: Option<std::path::PathBuf>,
+    /// For `bench expressive`: a Python with scipy, timed on the same problem in the same run.
+    #[arg(long)]
+    scipy: Option<std::path::PathBuf>,
 }
 
 /// One line of the table. `figure` turns a call time into the figure the target is about;
@@ -81,6 +86,7 @@ pub fn run(args: Args) -> CmdResult {
                 .unwrap_or_else(|| std::path::PathBuf::from("../shared/data"));
             super::bench_fbx::run(&data, args.blender.as_deref(), args.samples)
         }
+        Topic::Expressive => super::bench_expressive::run(args.samples, args.scipy.as_deref()),
     }
 }
 
