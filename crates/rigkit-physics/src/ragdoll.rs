@@ -1,0 +1,599 @@
+//! The simulated ragdoll: a rapier world holding one rigid body per [`BodyDesc`], a spherical
+//! impulse joint with limits per [`JointDesc`], and a ground plane. Poses go in as rigkit local
+//! poses and come back out as local poses every step, so skinning and export work unchanged.
+
+use glam::{Affine3A, Mat4, Quat, Vec3};
+use rapier3d::prelude::*;
+use rigkit::{Error, Result, Skeleton, Transform};
+
+use crate::convert::{pose_to, quat_from, vec_from, vec_to};
+use crate::description::{JointKind, RagdollDesc, Shape};
+use crate::fit::rest_frames;
+use crate::joint_angles;
+
+/// How the world is simulated.
+#[derive(Clone, Debug)]
+pub struct SimSettings {
+    /// Time step, seconds (1/500 by default: PD servos need a short step).
+    pub dt: f32,
+    /// Gravity's magnitude along -Y, m/s².
+    pub gravity: f32,
+    /// Height of the ground plane (None: no ground).
+    pub ground: Option<f32>,
+    /// Friction coefficient of bodies and ground.
+    pub friction: f32,
+    /// Solver iterations per step.
+    pub solver_iterations: usize,
+    /// Passive joint damping, as a rate (1/s): each joint resists its relative angular velocity with
+    /// a torque of this rate × the smaller of its two bodies' largest principal inertia (so the
+    /// explicit damping stays stable at any step the rate allows: rate × dt < 1).
+    pub joint_damping: f32,
+    /// Projected Gauss-Seidel sweeps inside each solver iteration.
+    pub pgs_iterations: usize,
+    /// Collisions between bodies of the same ragdoll that are not neighbours.
+    pub self_collision: bool,
+    /// Pins the root body in place (a fixed-base chain, as for the PD arm check).
+    pub fixed_root: bool,
+}
+
+impl Default for SimSettings {
+    fn default() -> Self {
+        SimSettings {
+            dt: 1.0 / 500.0,
+            gravity: 9.81,
+            ground: Some(0.0),
+            friction: 0.9,
+            solver_iterations: 8,
+            pgs_iterations: 1,
+            joint_damping: 10.0,
+            self_collision: true,
+            fixed_root: false,
+        }
+    }
+}
+
+/// Which pairs of bodies of one ragdoll may touch: not those within two joints of each other,
+/// nor those whose shapes overlap at rest (they would push apart at the first step).
+struct NeighbourFilter {
+    n: usize,
+    allowed: Vec<bool>,
+    enabled: bool,
+}
+
+impl PhysicsHooks for NeighbourFilter {
+    fn filter_contact_pair(&self, context: &PairFilterContext) -> Option<SolverFlags> {
+        let c1 = &context.colliders[context.collider1];
+        let c2 = &context.colliders[context.collider2];
+        let (a, b) = (c1.user_data, c2.user_data);
+        // Ground is u128::MAX; every body touches it.
+        if a == u128::MAX || b == u128::MAX {
+            return Some(SolverFlags::COMPUTE_RIGID_IMPULSES);
+        }
+        if !self.enabled {
+            return None;
+        }
+        let (a, b) = (a as usize, b as usize);
+        if a < self.n && b < self.n && self.allowed[a * self.n + b] {
+            Some(SolverFlags::COMPUTE_RIGID_IMPULSES)
+        } else {
+            None
+        }
+    }
+}
+
+/// A ragdoll in its own physics world.
+pub struct Ragdoll {
+    desc: RagdollDesc,
+    settings: SimSettings,
+    world: PhysicsWorld,
+    bodies: Vec<RigidBodyHandle>,
+    /// Rest model scale of every skeleton joint (a body's frame has none; the bone keeps it).
+    scales: Vec<Vec3>,
+    /// Skeleton joint → body driving it.
+    body_of_bone: Vec<Option<usize>>,
+    filter: NeighbourFilter,
+    /// Passive damping coefficient of each joint, N m s / rad.
+    damping: Vec<f32>,
+    time: f64,
+}
+
+impl Ragdoll {
+    /// Builds the world for `desc` on `skeleton`, every body at its rest frame.
+    pub fn new(desc: &RagdollDesc, skeleton: &Skeleton, settings: &SimSettings) -> Result<Ragdoll> {
+        desc.validate("ragdoll description")?;
+        if desc.skeleton_joints != skeleton.len() {
+            return Err(Error::invalid(
+                "ragdoll description",
+                format!(
+                    "was fitted to a skeleton of {} joints, this one has {}",
+                    desc.skeleton_joints,
+                    skeleton.len()
+                ),
+            ));
+        }
+        if !(settings.dt > 0.0 && settings.dt.is_finite()) {
+            return Err(Error::invalid(
+                "simulation",
+                format!("time step {} is not positive", settings.dt),
+            ));
+        }
+        let frames = rest_frames(skeleton)?;
+        let mut body_of_bone = vec![None; skeleton.len()];
+        for (i, b) in desc.bodies.iter().enumerate() {
+            if b.bone_index >= skeleton.len() || skeleton.name(b.bone_index) != b.bone {
+                return Err(Error::invalid(
+                    format!("bodies[{i}]"),
+                    format!(
+                        "bone '{}' (index {}) is not in the skeleton",
+                        b.bone, b.bone_index
+                    ),
+                ));
+            }
+            body_of_bone[b.bone_index] = Some(i);
+        }
+        let mut world = PhysicsWorld::new();
+        let units = desc.units_per_metre;
+        world.gravity = Vector::new(0.0, -settings.gravity * units, 0.0);
+        world.integration_parameters.length_unit = units;
+        world.integration_parameters.dt = settings.dt;
+        world.integration_parameters.num_solver_iterations = settings.solver_iterations.max(1);
+        world.integration_parameters.num_internal_pgs_iterations = settings.pgs_iterations.max(1);
+
+        let mut bodies = Vec::with_capacity(desc.bodies.len());
+        for (i, b) in desc.bodies.iter().enumerate() {
+            let (r, t, _) = frames[b.bone_index];
+            let kind = if settings.fixed_root && i == 0 {
+                RigidBodyType::Fixed
+            } else {
+                RigidBodyType::Dynamic
+            };
+            let mass = MassProperties::with_principal_inertia_frame(
+                vec_to(b.center()),
+                b.mass,
+                Vector::from_array(b.inertia),
+                crate::convert::quat_to(b.orientation()),
+            );
+            let body = RigidBodyBuilder::new(kind)
+                .pose(pose_to(r, t))
+                .additional_mass_properties(mass)
+                .can_sleep(false)
+                .build();
+            let h = world.bodies.insert(body);
+            let shape = match b.shape {
+                Shape::Capsule {
+                    radius,
+                    half_length,
+                } => ColliderBuilder::capsule_y(half_length, radius),
+                Shape::Box { half_extents: e } => ColliderBuilder::cuboid(e[0], e[1], e[2]),
+            };
+            let collider = shape
+                .position(pose_to(b.orientation(), b.center()))
+                .density(0.0)
+                .friction(settings.friction)
+                .user_data(i as u128)
+                .active_hooks(ActiveHooks::FILTER_CONTACT_PAIRS)
+                .build();
+            world
+                .colliders
+                .insert_with_parent(collider, h, &mut world.bodies);
+            bodies.push(h);
+        }
+        for j in &desc.joints {
+            let (frame_rot, anchor) = j.frame();
+            let f1 = pose_to(frame_rot, anchor);
+            let data: GenericJoint = match j.kind {
+                JointKind::Spherical => {
+                    let l = |a: usize| {
+                        [
+                            j.limits_deg[a][0].to_radians(),
+                            j.limits_deg[a][1].to_radians(),
+                        ]
+                    };
+                    SphericalJointBuilder::new()
+                        .local_frame1(f1)
+                        .local_frame2(Pose::IDENTITY)
+                        .contacts_enabled(false)
+                        .limits(JointAxis::AngX, l(0))
+                        .limits(JointAxis::AngY, l(1))
+                        .limits(JointAxis::AngZ, l(2))
+                        .build()
+                        .into()
+                }
+                JointKind::Revolute => {
+                    let l = [
+                        j.limits_deg[0][0].to_radians(),
+                        j.limits_deg[0][1].to_radians(),
+                    ];
+                    let mut g: GenericJoint = RevoluteJointBuilder::new(Vector::X)
+                        .contacts_enabled(false)
+                        .limits(l)
+                        .build()
+                        .into();
+                    g.set_local_frame1(f1);
+                    g.set_local_frame2(Pose::IDENTITY);
+                    g
+                }
+            };
+            world
+                .impulse_joints
+                .insert(bodies[j.parent], bodies[j.body], data, true);
+        }
+        if let Some(h) = settings.ground {
+            let ground = world
+                .bodies
+                .insert(RigidBodyBuilder::fixed().translation(Vector::new(0.0, h, 0.0)));
+            let c = ColliderBuilder::halfspace(rapier3d::na::Unit::new_unchecked(Vector::Y))
+                .friction(settings.friction)
+                .user_data(u128::MAX)
+                .build();
+            world
+                .colliders
+                .insert_with_parent(c, ground, &mut world.bodies);
+        }
+        let filter = neighbour_filter(desc, &frames, settings.self_collision);
+        let big = |b: usize| {
+            desc.bodies[b]
+                .inertia
+                .iter()
+                .cloned()
+                .fold(0.0f32, f32::max)
+        };
+        let damping = desc
+            .joints
+            .iter()
+            .map(|j| big(j.body).min(big(j.parent)) * settings.joint_damping.max(0.0))
+            .collect();
+        Ok(Ragdoll {
+            desc: desc.clone(),
+            settings: settings.clone(),
+            world,
+            bodies,
+            scales: frames.iter().map(|f| f.2).collect(),
+            body_of_bone,
+            filter,
+            damping,
+            time: 0.0,
+        })
+    }
+
+    /// The description the ragdoll was built from.
+    pub fn desc(&self) -> &RagdollDesc {
+        &self.desc
+    }
+
+    /// The settings the ragdoll was built with.
+    pub fn settings(&self) -> &SimSettings {
+        &self.settings
+    }
+
+    /// Pairs of bodies (a < b) that never collide with each other (neighbours within two joints,
+    /// or shapes overlapping at rest), for another engine to exclude the same.
+    pub fn excluded_pairs(&self) -> Vec<(usize, usize)> {
+        let n = self.filter.n;
+        let mut out = Vec::new();
+        for a in 0..n {
+            for b in (a + 1)..n {
+                if !self.filter.allowed[a * n + b] {
+                    out.push((a, b));
+                }
+            }
+        }
+        out
+    }
+
+    /// Passive damping coefficient of each joint, N m s / rad (see [`SimSettings::joint_damping`]).
+    pub fn joint_damping(&self) -> &[f32] {
+        &self.damping
+    }
+
+    /// Number of bodies.
+    pub fn body_count(&self) -> usize {
+        self.bodies.len()
+    }
+
+    /// Simulated time since construction, seconds.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Places every body at the frame FK gives its bone for `local` (offset by `offset` in the
+    /// world), and sets every velocity to zero.
+    pub fn set_pose(
+        &mut self,
+        skeleton: &Skeleton,
+        local: &[Transform],
+        offset: Vec3,
+    ) -> Result<()> {
+        let mut model = vec![Affine3A::IDENTITY; skeleton.len()];
+        rigkit::pose::local_to_model(skeleton, local, &mut model)?;
+        for (i, b) in self.desc.bodies.iter().enumerate() {
+            let (_, r, t) = model[b.bone_index].to_scale_rotation_translation();
+            let body = &mut self.world.bodies[self.bodies[i]];
+            body.set_position(pose_to(r.normalize(), t + offset), true);
+            body.set_linvel(Vector::ZERO, true);
+            body.set_angvel(Vector::ZERO, true);
+        }
+        Ok(())
+    }
+
+    /// Sets body `b`'s linear and angular velocity (world frame).
+    pub fn set_velocity(&mut self, b: usize, linear: Vec3, angular: Vec3) {
+        let body = &mut self.world.bodies[self.bodies[b]];
+        body.set_linvel(vec_to(linear), true);
+        body.set_angvel(vec_to(angular), true);
+    }
+
+    /// Advances the world by one step. Forces and torques added since the last step act during
+    /// this one and are then cleared.
+    pub fn step(&mut self) {
+        if self.settings.joint_damping > 0.0 {
+            for (k, j) in self.desc.joints.iter().enumerate() {
+                let wp = self.world.bodies[self.bodies[j.parent]].angvel();
+                let wc = self.world.bodies[self.bodies[j.body]].angvel();
+                let tau = (wc - wp) * -self.damping[k];
+                self.world.bodies[self.bodies[j.body]].add_torque(tau, true);
+                self.world.bodies[self.bodies[j.parent]].add_torque(-tau, true);
+            }
+        }
+        self.world.step_with_events(&self.filter, &());
+        for &h in &self.bodies {
+            let b = &mut self.world.bodies[h];
+            b.reset_forces(false);
+            b.reset_torques(false);
+        }
+        self.time += self.settings.dt as f64;
+    }
+
+    /// World frame of body `b` (its bone's frame without scale): rotation and origin.
+    pub fn body_frame(&self, b: usize) -> (Quat, Vec3) {
+        let p = self.world.bodies[self.bodies[b]].position();
+        (quat_from(p.rotation), vec_from(p.translation))
+    }
+
+    /// World centre of mass of body `b`.
+    pub fn body_com(&self, b: usize) -> Vec3 {
+        vec_from(self.world.bodies[self.bodies[b]].center_of_mass())
+    }
+
+    /// Linear velocity of body `b`'s centre of mass and its angular velocity (world frame).
+    pub fn body_velocity(&self, b: usize) -> (Vec3, Vec3) {
+        let body = &self.world.bodies[self.bodies[b]];
+        (vec_from(body.linvel()), vec_from(body.angvel()))
+    }
+
+    /// Adds a world-frame torque on body `b` for the next step.
+    pub fn add_torque(&mut self, b: usize, torque: Vec3) {
+        self.world.bodies[self.bodies[b]].add_torque(vec_to(torque), true);
+    }
+
+    /// Adds a world-frame force at a world point of body `b` for the next step.
+    pub fn add_force_at(&mut self, b: usize, force: Vec3, point: Vec3) {
+        self.world.bodies[self.bodies[b]].add_force_at_point(vec_to(force), vec_to(point), true);
+    }
+
+    /// Adds a world-frame force at body `b`'s centre of mass for the next step.
+    pub fn add_force(&mut self, b: usize, force: Vec3) {
+        self.world.bodies[self.bodies[b]].add_force(vec_to(force), true);
+    }
+
+    /// Applies a world-frame impulse (N s) at a world point of body `b`, now.
+    pub fn apply_impulse_at(&mut self, b: usize, impulse: Vec3, point: Vec3) {
+        self.world.bodies[self.bodies[b]].apply_impulse_at_point(
+            vec_to(impulse),
+            vec_to(point),
+            true,
+        );
+    }
+
+    /// Angles of joint `k` (radians about its frame's X, Y, Z; see [`crate::joint_angles`]).
+    pub fn joint_angles(&self, k: usize) -> [f32; 3] {
+        let j = &self.desc.joints[k];
+        let (pr, _) = self.body_frame(j.parent);
+        let (cr, _) = self.body_frame(j.body);
+        joint_angles(j.frame().0, pr, cr)
+    }
+
+    /// Largest amount by which any joint angle is outside its limits, degrees (0 when none is).
+    pub fn worst_limit_excess_deg(&self) -> (f32, usize) {
+        let mut worst = (0.0f32, 0usize);
+        for k in 0..self.desc.joints.len() {
+            let a = self.joint_angles(k);
+            let j = &self.desc.joints[k];
+            let axes = if j.kind == JointKind::Revolute { 1 } else { 3 };
+            for (i, l) in j.limits_deg.iter().enumerate().take(axes) {
+                let d = a[i].to_degrees();
+                let excess = (l[0] - d).max(d - l[1]).max(0.0);
+                if excess > worst.0 {
+                    worst = (excess, k);
+                }
+            }
+        }
+        worst
+    }
+
+    /// Whole-ragdoll centre of mass.
+    pub fn com(&self) -> Vec3 {
+        let mut sum = Vec3::ZERO;
+        for (i, b) in self.desc.bodies.iter().enumerate() {
+            sum += self.body_com(i) * b.mass;
+        }
+        sum / self.desc.total_mass()
+    }
+
+    /// Velocity of the whole ragdoll's centre of mass.
+    pub fn com_velocity(&self) -> Vec3 {
+        let mut sum = Vec3::ZERO;
+        for (i, b) in self.desc.bodies.iter().enumerate() {
+            sum += self.body_velocity(i).0 * b.mass;
+        }
+        sum / self.desc.total_mass()
+    }
+
+    /// Fastest speed of any point of any body, m/s: for a capsule, the faster end of its axis plus
+    /// |ω| × radius (a bound within the radius' share); for a box, |v| + |ω| × half diagonal.
+    pub fn max_speed(&self) -> f32 {
+        let mut m = 0.0f32;
+        for (i, b) in self.desc.bodies.iter().enumerate() {
+            let (v, w) = self.body_velocity(i);
+            let speed = match b.shape {
+                Shape::Capsule {
+                    radius,
+                    half_length,
+                } => {
+                    let (r, _) = self.body_frame(i);
+                    let axis = r * b.orientation() * Vec3::Y * half_length;
+                    (v + w.cross(axis))
+                        .length()
+                        .max((v - w.cross(axis)).length())
+                        + w.length() * radius
+                }
+                Shape::Box { half_extents } => {
+                    v.length() + w.length() * Vec3::from_array(half_extents).length()
+                }
+            };
+            m = m.max(speed);
+        }
+        m / self.desc.units_per_metre
+    }
+
+    /// Fastest linear speed of any body's centre of mass, m/s.
+    pub fn max_com_speed(&self) -> f32 {
+        (0..self.bodies.len())
+            .map(|i| self.body_velocity(i).0.length())
+            .fold(0.0, f32::max)
+            / self.desc.units_per_metre
+    }
+
+    /// Lowest point of any body's shape (world Y).
+    pub fn lowest_point(&self) -> f32 {
+        let mut lo = f32::MAX;
+        for (i, b) in self.desc.bodies.iter().enumerate() {
+            let (r, t) = self.body_frame(i);
+            let c = t + r * b.center();
+            lo = lo.min(c.y - b.shape.support_down(r * b.orientation()));
+        }
+        lo
+    }
+
+    /// Writes the simulated pose as a local pose: bones with a body take its frame (with their
+    /// rest scale), bones without one keep `base` (the clip's or the rest pose).
+    pub fn write_pose(
+        &self,
+        skeleton: &Skeleton,
+        base: &[Transform],
+        out: &mut [Transform],
+    ) -> Result<()> {
+        if base.len() != skeleton.len() || out.len() != skeleton.len() {
+            return Err(Error::invalid(
+                "pose",
+                format!(
+                    "{} / {} transforms for {} joints",
+                    base.len(),
+                    out.len(),
+                    skeleton.len()
+                ),
+            ));
+        }
+        let mut model = vec![Affine3A::IDENTITY; skeleton.len()];
+        for j in 0..skeleton.len() {
+            let parent = skeleton.parent(j).map(|p| model[p]);
+            match self.body_of_bone[j] {
+                Some(b) => {
+                    let (r, t) = self.body_frame(b);
+                    let m = Affine3A::from_scale_rotation_translation(self.scales[j], r, t);
+                    model[j] = m;
+                    let local = match parent {
+                        Some(p) => p.inverse() * m,
+                        None => m,
+                    };
+                    out[j] = Transform::from_matrix(Mat4::from(local));
+                }
+                None => {
+                    out[j] = base[j];
+                    let m = base[j].to_affine();
+                    model[j] = match parent {
+                        Some(p) => p * m,
+                        None => m,
+                    };
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+fn neighbour_filter(
+    desc: &RagdollDesc,
+    frames: &[(Quat, Vec3, Vec3)],
+    enabled: bool,
+) -> NeighbourFilter {
+    let n = desc.bodies.len();
+    let mut allowed = vec![true; n * n];
+    // Graph distance ≤ 2 through the body tree.
+    let parent = |i: usize| desc.bodies[i].parent;
+    for a in 0..n {
+        allowed[a * n + a] = false;
+        let mut near = vec![a];
+        if let Some(p) = parent(a) {
+            near.push(p);
+            if let Some(g) = parent(p) {
+                near.push(g);
+            }
+            for (s, body) in desc.bodies.iter().enumerate() {
+                if body.parent == Some(p) {
+                    near.push(s);
+                }
+            }
+        }
+        for b in near {
+            allowed[a * n + b] = false;
+            allowed[b * n + a] = false;
+        }
+    }
+    // Shapes that overlap at rest (as capsule segments).
+    let seg = |i: usize| {
+        let b = &desc.bodies[i];
+        let (r, t, _) = frames[b.bone_index];
+        let c = t + r * b.center();
+        let axis = r * b.orientation() * Vec3::Y;
+        match b.shape {
+            Shape::Capsule {
+                radius,
+                half_length,
+            } => (c - axis * half_length, c + axis * half_length, radius),
+            Shape::Box { half_extents } => (c, c, Vec3::from_array(half_extents).max_element()),
+        }
+    };
+    for a in 0..n {
+        for b in (a + 1)..n {
+            let (a0, a1, ra) = seg(a);
+            let (b0, b1, rb) = seg(b);
+            if segment_distance(a0, a1, b0, b1) < ra + rb {
+                allowed[a * n + b] = false;
+                allowed[b * n + a] = false;
+            }
+        }
+    }
+    NeighbourFilter {
+        n,
+        allowed,
+        enabled,
+    }
+}
+
+/// Distance between segments [p0, p1] and [q0, q1] (sampled finely enough for a filter).
+fn segment_distance(p0: Vec3, p1: Vec3, q0: Vec3, q1: Vec3) -> f32 {
+    let mut best = f32::MAX;
+    const K: usize = 16;
+    for i in 0..=K {
+        let p = p0.lerp(p1, i as f32 / K as f32);
+        let d = q1 - q0;
+        let t = if d.length_squared() > 0.0 {
+            ((p - q0).dot(d) / d.length_squared()).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        best = best.min((q0 + d * t - p).length());
+    }
+    best
+}

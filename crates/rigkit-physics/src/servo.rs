@@ -1,0 +1,176 @@
+//! Joint servos: proportional-derivative (PD) and stable PD (Tan, Liu & Turk, "Stable
+//! Proportional-Derivative Controllers", IEEE CG&A 2011) torques that turn each body towards a
+//! target rotation relative to its parent, with a torque limit.
+//!
+//! Torques are computed into a caller-owned buffer (one world-frame torque per joint) and applied
+//! separately, so a controller can replace some of them first (SIMBICON's stance hip takes minus
+//! the torso's and swing hip's torques).
+
+use glam::{Quat, Vec3};
+
+use crate::description::RagdollDesc;
+use crate::ragdoll::Ragdoll;
+
+/// Which servo law.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ServoLaw {
+    /// τ = kp · e − kd · ω (explicit: stiff gains need a short step).
+    Pd,
+    /// Tan et al.'s stable PD: the error is taken at the next step, τ = (kp (e − Δt ω) − kd ω) /
+    /// (1 + Δt kd / I), with I the joint's effective inertia (the per-joint, diagonal form of the
+    /// paper's implicit solve). Stable for any gains at the same step.
+    StablePd,
+}
+
+/// Gains and torque limit of one joint.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Gains {
+    /// Stiffness, N m / rad.
+    pub kp: f32,
+    /// Damping, N m s / rad.
+    pub kd: f32,
+    /// Largest torque magnitude, N m.
+    pub max_torque: f32,
+    /// Effective inertia about the joint, kg m² (what stable PD divides by).
+    pub inertia: f32,
+}
+
+/// Servo gains for every joint of a ragdoll.
+#[derive(Clone, Debug)]
+pub struct Servos {
+    pub law: ServoLaw,
+    /// One per joint of the description.
+    pub gains: Vec<Gains>,
+}
+
+impl Servos {
+    /// Gains from each joint's effective inertia `I` (the bodies below it about its anchor, at
+    /// rest): kp = I ω², kd = 2 ζ I ω for a natural frequency `hz` and damping ratio `zeta`; the
+    /// torque limit is `max_torque_per_kg` times the mass below the joint.
+    pub fn from_frequency(
+        desc: &RagdollDesc,
+        law: ServoLaw,
+        hz: f32,
+        zeta: f32,
+        max_torque_per_kg: f32,
+    ) -> Servos {
+        let w = 2.0 * std::f32::consts::PI * hz;
+        let inertia = effective_inertia(desc);
+        let below = subtree_mass(desc);
+        let gains = desc
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(k, j)| Gains {
+                kp: inertia[k] * w * w,
+                kd: 2.0 * zeta * inertia[k] * w,
+                max_torque: max_torque_per_kg * below[j.body],
+                inertia: inertia[k],
+            })
+            .collect();
+        Servos { law, gains }
+    }
+
+    /// World torque of every joint towards `targets` (the child's rotation relative to its joint
+    /// frame, identity = rest), into `out`. The torque acts on the child; minus it on the parent.
+    pub fn torques(&self, ragdoll: &Ragdoll, targets: &[Quat], out: &mut [Vec3]) {
+        let desc = ragdoll.desc();
+        let dt = ragdoll.settings().dt;
+        for (k, j) in desc.joints.iter().enumerate() {
+            let (pr, _) = ragdoll.body_frame(j.parent);
+            let (cr, _) = ragdoll.body_frame(j.body);
+            let (_, wp) = ragdoll.body_velocity(j.parent);
+            let (_, wc) = ragdoll.body_velocity(j.body);
+            let frame = pr * j.frame().0;
+            let g = self.gains[k];
+            let error = rotation_error(frame, cr, targets[k]);
+            let omega = wc - wp;
+            let tau = match self.law {
+                ServoLaw::Pd => g.kp * error - g.kd * omega,
+                ServoLaw::StablePd => {
+                    (g.kp * (error - dt * omega) - g.kd * omega)
+                        / (1.0 + dt * g.kd / g.inertia.max(1e-9))
+                }
+            };
+            out[k] = tau.clamp_length_max(g.max_torque);
+        }
+    }
+}
+
+/// World-frame rotation vector turning the child from its rotation `child` to its target: the
+/// target orientation is `frame × target`, the error `frame × target × child⁻¹` as axis × angle.
+pub fn rotation_error(frame: Quat, child: Quat, target: Quat) -> Vec3 {
+    let mut d = (frame * target * child.inverse()).normalize();
+    if d.w < 0.0 {
+        d = -d;
+    }
+    let (axis, angle) = d.to_axis_angle();
+    if angle.is_finite() && axis.is_finite() {
+        axis * angle
+    } else {
+        Vec3::ZERO
+    }
+}
+
+/// Applies joint torques: `torques[k]` on joint k's child and its opposite on the parent.
+pub fn apply_torques(ragdoll: &mut Ragdoll, torques: &[Vec3]) {
+    let pairs: Vec<(usize, usize)> = ragdoll
+        .desc()
+        .joints
+        .iter()
+        .map(|j| (j.parent, j.body))
+        .collect();
+    for (k, (p, c)) in pairs.into_iter().enumerate() {
+        ragdoll.add_torque(c, torques[k]);
+        ragdoll.add_torque(p, -torques[k]);
+    }
+}
+
+/// Mass of each body and everything below it.
+pub fn subtree_mass(desc: &RagdollDesc) -> Vec<f32> {
+    let mut m: Vec<f32> = desc.bodies.iter().map(|b| b.mass).collect();
+    for i in (1..desc.bodies.len()).rev() {
+        if let Some(p) = desc.bodies[i].parent {
+            m[p] += m[i];
+        }
+    }
+    m
+}
+
+/// Per joint: inertia of the bodies below it about its anchor, at rest (largest principal
+/// moment of each shape plus m d², the parallel-axis term), in the rest frames of the description.
+pub fn effective_inertia(desc: &RagdollDesc) -> Vec<f32> {
+    // Rest positions of body origins and centres in the root body's frame.
+    let n = desc.bodies.len();
+    let mut frame = vec![(Quat::IDENTITY, Vec3::ZERO); n];
+    for i in 1..n {
+        let Some(k) = desc.joint_of(i) else { continue };
+        let j = &desc.joints[k];
+        let (pr, pt) = frame[j.parent];
+        let (fr, ft) = j.frame();
+        frame[i] = ((pr * fr).normalize(), pt + pr * ft);
+    }
+    let centre: Vec<Vec3> = (0..n)
+        .map(|i| frame[i].1 + frame[i].0 * desc.bodies[i].center())
+        .collect();
+    desc.joints
+        .iter()
+        .map(|j| {
+            let anchor = frame[j.body].1;
+            let mut sum = 0.0;
+            let mut stack = vec![j.body];
+            while let Some(b) = stack.pop() {
+                let body = &desc.bodies[b];
+                let big = body.inertia.iter().cloned().fold(0.0f32, f32::max);
+                sum += big + body.mass * (centre[b] - anchor).length_squared();
+                for (c, cb) in desc.bodies.iter().enumerate() {
+                    if cb.parent == Some(b) {
+                        stack.push(c);
+                    }
+                }
+            }
+            sum
+        })
+        .collect()
+}
