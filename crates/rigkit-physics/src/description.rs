@@ -127,6 +127,9 @@ pub enum JointKind {
     Spherical,
     /// One rotational degree of freedom about the joint frame's X axis (`limits_deg[0]`).
     Revolute,
+    /// No degree of freedom: the body is welded to its parent in the rest relation (a bone the
+    /// clip never turns, like CMU's hip and collar offsets).
+    Fixed,
 }
 
 /// The joint between a body and its parent body, at the body's bone origin.

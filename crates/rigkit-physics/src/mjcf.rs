@@ -91,7 +91,11 @@ pub fn to_mjcf(desc: &RagdollDesc, frames: &[(Quat, Vec3)], options: &MjcfOption
             // joint frame expressed in the child body: child⁻¹ × parent × frame.
             let (pr, _) = frames[j.parent];
             let axes_rot = r.inverse() * pr * j.frame().0;
-            let count = if j.kind == JointKind::Revolute { 1 } else { 3 };
+            let count = match j.kind {
+                JointKind::Revolute => 1,
+                JointKind::Spherical => 3,
+                JointKind::Fixed => 0,
+            };
             for (i, axis) in [Vec3::X, Vec3::Y, Vec3::Z]
                 .into_iter()
                 .enumerate()

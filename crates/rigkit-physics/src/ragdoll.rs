@@ -87,6 +87,9 @@ pub struct Ragdoll {
     settings: SimSettings,
     world: PhysicsWorld,
     bodies: Vec<RigidBodyHandle>,
+    joints: Vec<ImpulseJointHandle>,
+    /// Balance help: a kinematic body and a six-axis motor joint from it to the root body.
+    help: Option<(RigidBodyHandle, ImpulseJointHandle)>,
     /// Rest model scale of every skeleton joint (a body's frame has none; the bone keeps it).
     scales: Vec<Vec3>,
     /// Skeleton joint → body driving it.
@@ -178,6 +181,7 @@ impl Ragdoll {
                 .insert_with_parent(collider, h, &mut world.bodies);
             bodies.push(h);
         }
+        let mut joints = Vec::with_capacity(desc.joints.len());
         for j in &desc.joints {
             let (frame_rot, anchor) = j.frame();
             let f1 = pose_to(frame_rot, anchor);
@@ -199,6 +203,12 @@ impl Ragdoll {
                         .build()
                         .into()
                 }
+                JointKind::Fixed => FixedJointBuilder::new()
+                    .local_frame1(f1)
+                    .local_frame2(Pose::IDENTITY)
+                    .contacts_enabled(false)
+                    .build()
+                    .into(),
                 JointKind::Revolute => {
                     let l = [
                         j.limits_deg[0][0].to_radians(),
@@ -214,9 +224,10 @@ impl Ragdoll {
                     g
                 }
             };
-            world
+            let h = world
                 .impulse_joints
                 .insert(bodies[j.parent], bodies[j.body], data, true);
+            joints.push(h);
         }
         if let Some(h) = settings.ground {
             let ground = world
@@ -248,6 +259,8 @@ impl Ragdoll {
             settings: settings.clone(),
             world,
             bodies,
+            joints,
+            help: None,
             scales: frames.iter().map(|f| f.2).collect(),
             body_of_bone,
             filter,
@@ -385,6 +398,117 @@ impl Ragdoll {
         );
     }
 
+    /// Drives joint `k` towards `target` (the child's rotation relative to its joint frame) with
+    /// rapier's implicit joint motor: a spring of stiffness `kp` (N m / rad) and damping `kd`
+    /// (N m s / rad) per axis, solved with the constraints so it is stable at any gain (the
+    /// stable-PD idea), each axis' torque bounded by `max_torque`. The motor stays until changed
+    /// or [`Ragdoll::release_motor`].
+    pub fn set_motor(&mut self, k: usize, target: Quat, kp: f32, kd: f32, max_torque: f32) {
+        let mut q = target.normalize();
+        if q.w < 0.0 {
+            q = -q;
+        }
+        let axes = match self.desc.joints[k].kind {
+            JointKind::Spherical => 3,
+            JointKind::Revolute => 1,
+            JointKind::Fixed => return,
+        };
+        let units2 = self.desc.units_per_metre * self.desc.units_per_metre;
+        let Some(joint) = self.world.impulse_joints.get_mut(self.joints[k], true) else {
+            return;
+        };
+        for (i, axis) in [JointAxis::AngX, JointAxis::AngY, JointAxis::AngZ]
+            .into_iter()
+            .enumerate()
+            .take(axes)
+        {
+            // rapier's motor measures 2 asin(q_i).
+            let angle = 2.0 * [q.x, q.y, q.z][i].clamp(-1.0, 1.0).asin();
+            joint.data.set_motor_model(axis, MotorModel::ForceBased);
+            joint.data.set_motor(axis, angle, 0.0, kp, kd);
+            joint.data.set_motor_max_force(axis, max_torque * units2);
+        }
+    }
+
+    /// Balance help (the "hand of God" of Raibert & Hodgins' and many trackers): an implicit
+    /// spring-damper on all six axes from a kinematic frame to the root body, with linear
+    /// stiffness `kp` (N/m), damping `kd` (N s/m), angular stiffness `kp_ang` (N m/rad) and
+    /// damping `kd_ang`, bounded by `max_force` (N) and `max_torque` (N m) per axis. Zero gains
+    /// turn it off. Move its frame with [`Ragdoll::set_help_target`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn set_help(
+        &mut self,
+        kp: f32,
+        kd: f32,
+        kp_ang: f32,
+        kd_ang: f32,
+        max_force: f32,
+        max_torque: f32,
+    ) {
+        let u = self.desc.units_per_metre;
+        if self.help.is_none() {
+            let p = *self.world.bodies[self.bodies[0]].position();
+            let anchor = self
+                .world
+                .bodies
+                .insert(RigidBodyBuilder::kinematic_position_based().pose(p));
+            let data = GenericJointBuilder::new(JointAxesMask::empty())
+                .contacts_enabled(false)
+                .build();
+            let j = self
+                .world
+                .impulse_joints
+                .insert(anchor, self.bodies[0], data, true);
+            self.help = Some((anchor, j));
+        }
+        let Some((_, j)) = self.help else { return };
+        if let Some(joint) = self.world.impulse_joints.get_mut(j, true) {
+            for axis in [JointAxis::LinX, JointAxis::LinY, JointAxis::LinZ] {
+                joint.data.set_motor_model(axis, MotorModel::ForceBased);
+                joint.data.set_motor(axis, 0.0, 0.0, kp, kd);
+                joint.data.set_motor_max_force(axis, max_force * u);
+            }
+            for axis in [JointAxis::AngX, JointAxis::AngY, JointAxis::AngZ] {
+                joint.data.set_motor_model(axis, MotorModel::ForceBased);
+                joint.data.set_motor(axis, 0.0, 0.0, kp_ang, kd_ang);
+                joint.data.set_motor_max_force(axis, max_torque * u * u);
+            }
+        }
+    }
+
+    /// Where the balance help pulls the root body's frame to at the end of the next step.
+    pub fn set_help_target(&mut self, rotation: Quat, origin: Vec3) {
+        if let Some((anchor, _)) = self.help {
+            self.world.bodies[anchor].set_next_kinematic_position(pose_to(rotation, origin));
+        }
+    }
+
+    /// Turns the balance help off (its joint is removed).
+    pub fn clear_help(&mut self) {
+        if let Some((anchor, j)) = self.help.take() {
+            self.world.impulse_joints.remove(j, true);
+            self.world.bodies.remove(
+                anchor,
+                &mut self.world.islands,
+                &mut self.world.colliders,
+                &mut self.world.impulse_joints,
+                &mut self.world.multibody_joints,
+                &mut self.world.soft_bodies,
+                true,
+            );
+        }
+    }
+
+    /// Turns joint `k`'s motor off.
+    pub fn release_motor(&mut self, k: usize) {
+        if let Some(joint) = self.world.impulse_joints.get_mut(self.joints[k], true) {
+            for axis in [JointAxis::AngX, JointAxis::AngY, JointAxis::AngZ] {
+                joint.data.set_motor(axis, 0.0, 0.0, 0.0, 0.0);
+                joint.data.set_motor_max_force(axis, 0.0);
+            }
+        }
+    }
+
     /// Angles of joint `k` (radians about its frame's X, Y, Z; see [`crate::joint_angles`]).
     pub fn joint_angles(&self, k: usize) -> [f32; 3] {
         let j = &self.desc.joints[k];
@@ -399,7 +523,11 @@ impl Ragdoll {
         for k in 0..self.desc.joints.len() {
             let a = self.joint_angles(k);
             let j = &self.desc.joints[k];
-            let axes = if j.kind == JointKind::Revolute { 1 } else { 3 };
+            let axes = match j.kind {
+                JointKind::Revolute => 1,
+                JointKind::Spherical => 3,
+                JointKind::Fixed => 0,
+            };
             for (i, l) in j.limits_deg.iter().enumerate().take(axes) {
                 let d = a[i].to_degrees();
                 let excess = (l[0] - d).max(d - l[1]).max(0.0);

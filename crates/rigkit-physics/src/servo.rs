@@ -17,9 +17,10 @@ use crate::ragdoll::Ragdoll;
 pub enum ServoLaw {
     /// τ = kp · e − kd · ω (explicit: stiff gains need a short step).
     Pd,
-    /// Tan et al.'s stable PD: the error is taken at the next step, τ = (kp (e − Δt ω) − kd ω) /
-    /// (1 + Δt kd / I), with I the joint's effective inertia (the per-joint, diagonal form of the
-    /// paper's implicit solve). Stable for any gains at the same step.
+    /// Stable PD (Tan et al.): the spring acts on the state at the end of the step. With
+    /// [`Servos::drive`] it is rapier's implicit joint motor, solved with the constraints; the
+    /// explicit estimate of [`Servos::torques`] is the per-joint form τ = (kp (e − Δt ω) − kd ω) /
+    /// (1 + Δt kd / I), I the joint's effective inertia.
     StablePd,
 }
 
@@ -93,7 +94,38 @@ impl Servos {
                         / (1.0 + dt * g.kd / g.inertia.max(1e-9))
                 }
             };
-            out[k] = tau.clamp_length_max(g.max_torque);
+            out[k] = if j.kind == crate::description::JointKind::Fixed {
+                Vec3::ZERO
+            } else {
+                tau.clamp_length_max(g.max_torque)
+            };
+        }
+    }
+}
+
+impl Servos {
+    /// Sets the servos for this step: for [`ServoLaw::StablePd`], rapier's implicit joint motors
+    /// (the torque is solved with the step, so it is stable at any gain, the aim of Tan et al.'s
+    /// stable PD); for [`ServoLaw::Pd`], explicit torques computed by [`Servos::torques`] into
+    /// `scratch` and applied.
+    pub fn drive(&self, ragdoll: &mut Ragdoll, targets: &[Quat], scratch: &mut [Vec3]) {
+        match self.law {
+            ServoLaw::StablePd => {
+                for (k, g) in self.gains.iter().enumerate() {
+                    ragdoll.set_motor(k, targets[k], g.kp, g.kd, g.max_torque);
+                }
+            }
+            ServoLaw::Pd => {
+                self.torques(ragdoll, targets, scratch);
+                apply_torques(ragdoll, scratch);
+            }
+        }
+    }
+
+    /// Turns every motor off (a limp ragdoll).
+    pub fn release(ragdoll: &mut Ragdoll) {
+        for k in 0..ragdoll.desc().joints.len() {
+            ragdoll.release_motor(k);
         }
     }
 }

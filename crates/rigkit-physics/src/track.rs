@@ -105,6 +105,9 @@ pub struct TrackReport {
 /// The clip sampled as a looping motion: the root keeps the ground it covered in earlier cycles.
 pub struct ClipMotion<'a> {
     clip: &'a Clip,
+    /// Clip time the motion starts at: the clip's start, or its second key when the first is a
+    /// different pose (CMU's BVH files open with a T-pose frame).
+    start: f32,
     skeleton: &'a Skeleton,
     roots: Vec<usize>,
     cycle_offset: Vec3,
@@ -117,7 +120,8 @@ impl<'a> ClipMotion<'a> {
         let roots: Vec<usize> = (0..skeleton.len())
             .filter(|&j| skeleton.parent(j).is_none())
             .collect();
-        let a = clip.sample_pose(skeleton.rest_pose(), clip.start())?;
+        let start = leading_jump(clip, skeleton)?.unwrap_or(clip.start());
+        let a = clip.sample_pose(skeleton.rest_pose(), start)?;
         let b = clip.sample_pose(skeleton.rest_pose(), clip.end())?;
         // Horizontal ground covered in one cycle, by the first root's child chain's model origin:
         // the deepest joint with a translation track is the hips of most rigs.
@@ -134,6 +138,7 @@ impl<'a> ClipMotion<'a> {
         let d = Vec3::from(mb[hips].translation - ma[hips].translation);
         Ok(ClipMotion {
             clip,
+            start,
             skeleton,
             roots,
             cycle_offset: Vec3::new(d.x, 0.0, d.z),
@@ -143,7 +148,7 @@ impl<'a> ClipMotion<'a> {
     /// Local pose at time `t` (seconds from the clip's start, any length), with `offset` added to
     /// the roots' translation.
     pub fn pose(&self, t: f32, offset: Vec3) -> Result<Vec<Transform>> {
-        let d = self.clip.duration();
+        let d = self.duration();
         let (cycles, local) = if d > 0.0 {
             let c = (t / d).floor();
             (c, t - c * d)
@@ -152,12 +157,47 @@ impl<'a> ClipMotion<'a> {
         };
         let mut pose = self
             .clip
-            .sample_pose(self.skeleton.rest_pose(), self.clip.start() + local)?;
+            .sample_pose(self.skeleton.rest_pose(), self.start + local)?;
         for &r in &self.roots {
             pose[r].translation += self.cycle_offset * cycles + offset;
         }
         Ok(pose)
     }
+}
+
+impl ClipMotion<'_> {
+    /// Length of one cycle, seconds.
+    pub fn duration(&self) -> f32 {
+        self.clip.end() - self.start
+    }
+
+    /// Whether the clip's first key was skipped as a different pose.
+    pub fn skipped_first_key(&self) -> bool {
+        self.start > self.clip.start()
+    }
+}
+
+/// The second key's time when the clip's first key is a pose of its own: at least two joints turn
+/// between the first two keys by more than 20° and more than five times their largest turn over
+/// the next four keys (CMU's BVH files open with a T-pose frame).
+fn leading_jump(clip: &Clip, skeleton: &Skeleton) -> Result<Option<f32>> {
+    let Some(track) = clip.rotations().iter().find(|t| t.times.len() > 5) else {
+        return Ok(None);
+    };
+    let t = &track.times;
+    let p: Vec<Vec<Transform>> = (0..6)
+        .map(|i| clip.sample_pose(skeleton.rest_pose(), t[i]))
+        .collect::<Result<_>>()?;
+    let turn =
+        |i: usize, j: usize| angle_between(p[i][j].rotation, p[i + 1][j].rotation).to_degrees();
+    let jumps = (0..skeleton.len())
+        .filter(|&j| {
+            let first = turn(0, j);
+            let next = (1..5).map(|i| turn(i, j)).fold(0.0f32, f32::max);
+            first > 20.0 && first > 5.0 * next
+        })
+        .count();
+    Ok((jumps >= 2).then_some(t[1]))
 }
 
 /// Joint targets (child rotation relative to its joint frame) for a local pose.
@@ -276,9 +316,9 @@ pub fn track(
         },
     )?;
     let mut ground = f32::MAX;
-    let samples = ((clip.duration() * 20.0).ceil() as usize).max(1);
-    for i in 0..=samples {
-        let p = motion.pose(clip.duration() * i as f32 / samples as f32, Vec3::ZERO)?;
+    let samples = ((motion.duration() * 20.0).ceil() as usize).max(1);
+    for i in 0..samples {
+        let p = motion.pose(motion.duration() * i as f32 / samples as f32, Vec3::ZERO)?;
         probe.set_pose(skeleton, &p, Vec3::ZERO)?;
         ground = ground.min(probe.lowest_point());
     }
@@ -323,6 +363,22 @@ pub fn track(
         Vec3::ZERO,
         &mut model,
     )?;
+    let help_on = |r: &mut Ragdoll| {
+        let w = 2.0 * std::f32::consts::PI * settings.help_hz;
+        let m = desc.total_mass();
+        let i = m * 0.05 * desc.units_per_metre.powi(2);
+        r.set_help(
+            m * w * w,
+            2.0 * m * w,
+            i * w * w,
+            2.0 * i * w,
+            20.0 * m * 9.81,
+            20.0 * m * 9.81,
+        );
+    };
+    if settings.root_help {
+        help_on(&mut ragdoll);
+    }
 
     let nj = desc.joints.len();
     let mut targets = vec![Quat::IDENTITY; nj];
@@ -331,14 +387,6 @@ pub fn track(
     let dt = sim.dt;
     let steps = (seconds / dt).round() as usize;
     let frame_every = ((1.0 / settings.fps) / dt).round().max(1.0) as usize;
-    let total_mass = desc.total_mass();
-    let w_help = 2.0 * std::f32::consts::PI * settings.help_hz;
-    let root_inertia: f32 = crate::servo::effective_inertia(desc)
-        .iter()
-        .cloned()
-        .fold(0.0, f32::max)
-        .max(desc.bodies[0].inertia[0])
-        * 2.0;
     let feet = foot_bodies(desc);
     let pushed: Vec<Option<usize>> = pushes
         .iter()
@@ -401,7 +449,7 @@ pub fn track(
     let mut blend: Option<(f32, Vec<Transform>, f32)> = None; // (start, rest pose, duration)
                                                               // The clip's own largest per-frame step at the recording rate.
     {
-        let n = (clip.duration() * settings.fps).floor() as usize;
+        let n = (motion.duration() * settings.fps).floor() as usize;
         let mut prev = motion.pose(0.0, Vec3::ZERO)?;
         for f in 1..=n {
             let cur = motion.pose(f as f32 / settings.fps, Vec3::ZERO)?;
@@ -437,6 +485,8 @@ pub fn track(
                             p.magnitude
                         };
                         if strength >= th {
+                            Servos::release(&mut ragdoll);
+                            ragdoll.clear_help();
                             phase = Phase::Limp;
                             report.limp_at = Some(t);
                             calm_since = None;
@@ -449,27 +499,15 @@ pub fn track(
             Phase::Tracking => {
                 let target_pose = motion.pose(clip_time, offset)?;
                 pose_targets(desc, skeleton, &target_pose, &mut model, &mut targets)?;
-                servos.torques(&ragdoll, &targets, &mut torques);
-                apply_torques(&mut ragdoll, &torques);
+                servos.drive(&mut ragdoll, &targets, &mut torques);
                 if settings.root_help {
-                    let now = body_frames(desc, skeleton, &target_pose, &mut model)?;
                     let next = body_frames(
                         desc,
                         skeleton,
                         &motion.pose(clip_time + dt, offset)?,
                         &mut model,
                     )?;
-                    let c_now = now[0].1 + now[0].0 * desc.bodies[0].center();
-                    let c_next = next[0].1 + next[0].0 * desc.bodies[0].center();
-                    let v_target = (c_next - c_now) / dt;
-                    let (v, w) = ragdoll.body_velocity(0);
-                    let force = total_mass
-                        * (w_help * w_help * (c_now - ragdoll.body_com(0))
-                            + 2.0 * w_help * (v_target - v));
-                    ragdoll.add_force(0, force);
-                    let (r, _) = ragdoll.body_frame(0);
-                    let e = crate::servo::rotation_error(Quat::IDENTITY, r, now[0].0);
-                    ragdoll.add_torque(0, root_inertia * (w_help * w_help * e - 2.0 * w_help * w));
+                    ragdoll.set_help_target(next[0].0, next[0].1);
                 }
                 clip_time += dt;
             }
@@ -548,6 +586,9 @@ pub fn track(
                     offset,
                     &mut model,
                 )?;
+                if settings.root_help {
+                    help_on(&mut ragdoll);
+                }
                 phase = Phase::Tracking;
                 report.recovered_at = Some(now);
             }
