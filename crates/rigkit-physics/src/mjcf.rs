@@ -23,6 +23,8 @@ pub struct MjcfOptions {
     pub friction: f32,
     /// The root body is welded to the world (no free joint).
     pub fixed_root: bool,
+    /// Passive damping of each joint (N m s / rad), on each of its hinges; empty: none.
+    pub damping: Vec<f32>,
     /// Pairs of bodies that must not collide (by body index), beyond MuJoCo's parent-child rule.
     pub exclude: Vec<(usize, usize)>,
 }
@@ -102,9 +104,10 @@ pub fn to_mjcf(desc: &RagdollDesc, frames: &[(Quat, Vec3)], options: &MjcfOption
                 .take(count)
             {
                 let l = j.limits_deg[i];
+                let damping = options.damping.get(k).copied().unwrap_or(0.0);
                 let _ = writeln!(
                     s,
-                    "{ind}  <joint name=\"{}_{}\" type=\"hinge\" pos=\"0 0 0\" axis=\"{}\" range=\"{} {}\"/>",
+                    "{ind}  <joint name=\"{}_{}\" type=\"hinge\" pos=\"0 0 0\" axis=\"{}\" range=\"{} {}\" damping=\"{damping}\"/>",
                     name(b),
                     ["x", "y", "z"][i],
                     v3(axes_rot * axis),
@@ -190,4 +193,44 @@ fn v3(v: Vec3) -> String {
 fn q4(q: Quat) -> String {
     let q = q.normalize();
     format!("{:.7} {:.7} {:.7} {:.7}", q.w, q.x, q.y, q.z)
+}
+
+/// On its back: the rest pose turned -90° about X (a +Z-facing character then faces +Y).
+pub fn lying_turn() -> Quat {
+    Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2)
+}
+
+/// Height of the lowest point above the ground in the comparison drop, metres.
+pub const LYING_DROP_HEIGHT: f32 = 0.3;
+
+/// MJCF of the comparison drop: the rest pose on its back ([`lying_turn`]), lowest point
+/// [`LYING_DROP_HEIGHT`] above the ground, with `sim`'s step, gravity, friction, joint damping and
+/// self-collision exclusions.
+pub fn lying_drop_mjcf(
+    desc: &crate::RagdollDesc,
+    skeleton: &rigkit::Skeleton,
+    sim: &crate::SimSettings,
+) -> rigkit::Result<String> {
+    let mut r = crate::Ragdoll::new(desc, skeleton, sim)?;
+    crate::drop_test::release_pose(
+        &mut r,
+        skeleton,
+        skeleton.rest_pose(),
+        lying_turn(),
+        LYING_DROP_HEIGHT,
+    )?;
+    let frames: Vec<_> = (0..r.body_count()).map(|b| r.body_frame(b)).collect();
+    Ok(to_mjcf(
+        desc,
+        &frames,
+        &MjcfOptions {
+            dt: sim.dt,
+            gravity: sim.gravity,
+            ground: sim.ground,
+            friction: sim.friction,
+            fixed_root: sim.fixed_root,
+            damping: r.joint_damping().to_vec(),
+            exclude: r.excluded_pairs(),
+        },
+    ))
 }

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use plotters::prelude::*;
 use rigkit::io::Asset;
 use rigkit_physics::drop_test::{passive, DropSetup};
-use rigkit_physics::mjcf::{to_mjcf, MjcfOptions};
+use rigkit_physics::mjcf::lying_drop_mjcf;
 use rigkit_physics::push::Push;
 use rigkit_physics::servo::ServoLaw;
 use rigkit_physics::track::{frames_to_clip, track, Frame, Phase, TrackSettings};
@@ -154,7 +154,7 @@ fn describe(a: DescribeArgs) -> CmdResult {
     let desc = fit(&asset, clip, &fit_options(&a.common)?)?;
     desc.save(&a.out)?;
     if let Some(path) = &a.mjcf {
-        let xml = mjcf_lying(&desc, &asset)?;
+        let xml = lying_drop_mjcf(&desc, &asset.skeleton, &SimSettings::default())?;
         rigkit_physics::description::write_atomic(path, xml.as_bytes())
             .map_err(|e| rigkit::Error::io(path, e))?;
     }
@@ -167,38 +167,6 @@ fn describe(a: DescribeArgs) -> CmdResult {
         a.out.display()
     );
     Ok(())
-}
-
-/// MJCF of the description in the drop-comparison pose: rest pose on its back, lowest point 0.3 m
-/// above the ground.
-pub fn mjcf_lying(desc: &RagdollDesc, asset: &Asset) -> Result<String, rigkit::Error> {
-    let sim = SimSettings::default();
-    let mut r = Ragdoll::new(desc, &asset.skeleton, &sim)?;
-    rigkit_physics::drop_test::release_pose(
-        &mut r,
-        &asset.skeleton,
-        asset.skeleton.rest_pose(),
-        lying_turn(),
-        0.3,
-    )?;
-    let frames: Vec<_> = (0..r.body_count()).map(|b| r.body_frame(b)).collect();
-    Ok(to_mjcf(
-        desc,
-        &frames,
-        &MjcfOptions {
-            dt: sim.dt,
-            gravity: sim.gravity,
-            ground: sim.ground,
-            friction: sim.friction,
-            fixed_root: false,
-            exclude: r.excluded_pairs(),
-        },
-    ))
-}
-
-/// On its back: the rest pose turned -90° about X (a +Z-facing character then faces +Y).
-pub fn lying_turn() -> glam::Quat {
-    glam::Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2)
 }
 
 fn simulate(a: RunArgs, tracking: bool) -> CmdResult {
