@@ -188,6 +188,40 @@ impl RagdollDesc {
         self.bodies.iter().map(|b| b.mass).sum()
     }
 
+    /// The description without the leaf bodies `drop` picks (a body with children is kept):
+    /// indices and joints renumbered.
+    pub fn without_bodies(&self, drop: impl Fn(&BodyDesc) -> bool) -> RagdollDesc {
+        let has_child = |i: usize| self.bodies.iter().any(|b| b.parent == Some(i));
+        let keep: Vec<bool> = (0..self.bodies.len())
+            .map(|i| i == 0 || has_child(i) || !drop(&self.bodies[i]))
+            .collect();
+        let mut index = vec![usize::MAX; self.bodies.len()];
+        let mut bodies = Vec::new();
+        for (i, b) in self.bodies.iter().enumerate() {
+            if keep[i] {
+                index[i] = bodies.len();
+                let mut b = b.clone();
+                b.parent = b.parent.map(|p| index[p]);
+                bodies.push(b);
+            }
+        }
+        let joints = self
+            .joints
+            .iter()
+            .filter(|j| keep[j.body])
+            .map(|j| JointDesc {
+                body: index[j.body],
+                parent: index[j.parent],
+                ..j.clone()
+            })
+            .collect();
+        RagdollDesc {
+            bodies,
+            joints,
+            ..self.clone()
+        }
+    }
+
     /// The joint whose child is `body`, if any.
     pub fn joint_of(&self, body: usize) -> Option<usize> {
         self.joints.iter().position(|j| j.body == body)

@@ -20,6 +20,8 @@ pub enum Topic {
     Ik,
     /// ORCA steps on the circle at 10,000 and 100,000 agents.
     Crowd,
+    /// Ragdoll steps: a 15-body PD humanoid, 100 ragdolls, and MuJoCo on the same model.
+    Physics,
 }
 
 #[derive(clap::Args)]
@@ -70,6 +72,7 @@ pub fn run(args: Args) -> CmdResult {
             Ok(())
         }
         Topic::Crowd => super::bench_crowd::run(&args.agents, args.threads, args.rvo2.as_deref()),
+        Topic::Physics => super::bench_physics::run(5),
     }
 }
 

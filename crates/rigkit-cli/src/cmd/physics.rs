@@ -11,7 +11,7 @@ use rigkit_physics::mjcf::lying_drop_mjcf;
 use rigkit_physics::push::Push;
 use rigkit_physics::servo::ServoLaw;
 use rigkit_physics::track::{frames_to_clip, track, Frame, Phase, TrackSettings};
-use rigkit_physics::{fit, FitOptions, Ragdoll, RagdollDesc, SimSettings};
+use rigkit_physics::{fit, FitOptions, RagdollDesc, SimSettings};
 
 use super::CmdResult;
 
