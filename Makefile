@@ -48,7 +48,23 @@ test-gltf-validator: build
 		./target/release/rigkit retarget --motion $(DATA)/bvh/$$m.bvh --onto $(DATA)/gltf/$$c.glb \
 			--out $(VALIDATE_OUT)/retarget_$${m}_$$c.glb --strip $(VALIDATE_OUT)/retarget_$${m}_$$c.png > /dev/null || exit 1; \
 	done; done
+	./target/release/rigkit physics ragdoll procedural --seconds 2 --push 300N@0.5s:front,0.2s --out $(VALIDATE_OUT)/physics_ragdoll.glb > /dev/null
+	./target/release/rigkit physics ragdoll $(DATA)/gltf/CesiumMan.glb --seconds 2 --out $(VALIDATE_OUT)/physics_cesiumman.glb > /dev/null
 	node reference/gltf-validator/validate.mjs $(VALIDATE_OUT)
+
+# rigkit-physics: drop tests on every shared humanoid and the Fox, the MuJoCo comparison (reads
+# reference/mujoco/results.json), pushes and descriptions.
+.PHONY: test-physics reference-mujoco
+test-physics:
+	$(CARGO) test --release -p rigkit-physics
+
+# Rewrites reference/mujoco/models (from this build's descriptions) and results.json (MuJoCo from
+# PyPI in a /tmp venv).
+reference-mujoco:
+	test -x /tmp/rigkit-mujoco/bin/python || python3 -m venv /tmp/rigkit-mujoco
+	/tmp/rigkit-mujoco/bin/pip install -q -r reference/mujoco/requirements.txt
+	RIGKIT_WRITE_MUJOCO=1 $(CARGO) test --release -p rigkit-physics --test mujoco write_reference_models
+	/tmp/rigkit-mujoco/bin/python reference/mujoco/physics_reference.py
 
 # Regenerates reference/bvhio/positions.json (bvhio from PyPI, pinned in requirements.txt).
 .PHONY: reference-bvh

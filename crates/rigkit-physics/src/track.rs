@@ -10,7 +10,7 @@ use rigkit::{Result, Skeleton, Transform};
 use crate::description::RagdollDesc;
 use crate::push::{facing, Push};
 use crate::ragdoll::{Ragdoll, SimSettings};
-use crate::servo::{apply_torques, ServoLaw, Servos};
+use crate::servo::{ServoLaw, Servos};
 
 /// How the tracker behaves.
 #[derive(Clone, Debug)]
@@ -91,8 +91,8 @@ pub struct TrackReport {
     /// When the blend back to the clip finished.
     pub recovered_at: Option<f32>,
     pub blend_seconds: f32,
-    /// Largest per-frame rotation step of any joint in the clip itself, and in the recorded
-    /// motion from rest to the end of the blend (degrees).
+    /// Largest per-frame rotation step of any simulated bone (one with a body) in the clip itself,
+    /// and in the recorded motion from rest to the end of the blend (degrees).
     pub clip_step_deg: f32,
     pub blend_step_deg: f32,
     pub max_speed: f32,
@@ -334,26 +334,6 @@ pub fn track(
         settings.zeta,
         settings.max_torque_per_kg,
     );
-    let limp = Servos::from_frequency(
-        desc,
-        ServoLaw::StablePd,
-        settings.hz,
-        settings.zeta,
-        settings.max_torque_per_kg,
-    );
-    let limp_gains: Vec<_> = limp
-        .gains
-        .iter()
-        .map(|g| crate::servo::Gains {
-            kp: 0.0,
-            kd: g.kd * 0.02,
-            ..*g
-        })
-        .collect();
-    let limp = Servos {
-        law: ServoLaw::Pd,
-        gains: limp_gains,
-    };
     set_from_clip(
         &mut ragdoll,
         desc,
@@ -453,7 +433,7 @@ pub fn track(
         let mut prev = motion.pose(0.0, Vec3::ZERO)?;
         for f in 1..=n {
             let cur = motion.pose(f as f32 / settings.fps, Vec3::ZERO)?;
-            for j in 0..skeleton.len() {
+            for j in desc.bodies.iter().map(|b| b.bone_index) {
                 report.clip_step_deg = report
                     .clip_step_deg
                     .max(angle_between(prev[j].rotation, cur[j].rotation).to_degrees());
@@ -511,11 +491,8 @@ pub fn track(
                 }
                 clip_time += dt;
             }
-            Phase::Limp => {
-                targets.fill(Quat::IDENTITY);
-                limp.torques(&ragdoll, &targets, &mut torques);
-                apply_torques(&mut ragdoll, &torques);
-            }
+            // Limp: no servo, only the ragdoll's passive joint damping.
+            Phase::Limp => {}
             Phase::Blending => {}
         }
         if phase != Phase::Blending {
@@ -645,7 +622,7 @@ pub fn track(
         let fr = &report.frames;
         for w in fr.windows(2) {
             if w[0].time >= rest - 1e-6 && w[1].time <= done + 1.0 / settings.fps + 1e-6 {
-                for j in 0..skeleton.len() {
+                for j in desc.bodies.iter().map(|b| b.bone_index) {
                     report.blend_step_deg = report.blend_step_deg.max(
                         angle_between(w[0].pose[j].rotation, w[1].pose[j].rotation).to_degrees(),
                     );
