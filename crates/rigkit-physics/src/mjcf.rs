@@ -56,6 +56,7 @@ pub fn to_mjcf(desc: &RagdollDesc, frames: &[(Quat, Vec3)], options: &MjcfOption
             kids[p].push(i);
         }
     }
+    #[allow(clippy::too_many_arguments)]
     fn body(
         s: &mut String,
         desc: &RagdollDesc,

@@ -591,8 +591,7 @@ pub fn track(
                     .is_none_or(|l| report.recovered_at.is_some_and(|r| r > l))
             {
                 pose_targets(desc, skeleton, &base, &mut model, &mut targets)?;
-                for k in 0..nj {
-                    let j = &desc.joints[k];
+                for (k, j) in desc.joints.iter().enumerate() {
                     let (pr, _) = ragdoll.body_frame(j.parent);
                     let (cr, _) = ragdoll.body_frame(j.body);
                     let actual = ((pr * j.frame().0).inverse() * cr).normalize();

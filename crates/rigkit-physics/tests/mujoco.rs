@@ -7,6 +7,9 @@
 //! - the lying drop: first ground contact within 2%, rest pose joint angles,
 //! - a fixed-base arm under PD: torques over 2 s within 1% of their range.
 
+// The comparisons index several parallel arrays (angles, rates, torques) by joint.
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use glam::{Quat, Vec3};
