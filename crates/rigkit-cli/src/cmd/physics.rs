@@ -279,6 +279,9 @@ fn simulate(a: RunArgs, tracking: bool) -> CmdResult {
     Ok(())
 }
 
+/// One chart: its title and its named, coloured (time, value) lines.
+type Panel<'a> = (&'a str, Vec<(&'a str, RGBColor, Vec<(f32, f32)>)>);
+
 /// Heights and horizontal travel of the centre of mass and the feet, pushes as shaded spans.
 fn plot(path: &Path, frames: &[Frame], pushes: &[Push]) -> CmdResult {
     crate::plot::register_font()?;
@@ -295,7 +298,7 @@ fn plot(path: &Path, frames: &[Frame], pushes: &[Push]) -> CmdResult {
                 .collect()
         };
         let start = frames[0].com;
-        let panels: [(&str, Vec<(&str, RGBColor, Vec<(f32, f32)>)>); 2] = [
+        let panels: [Panel; 2] = [
             (
                 "height (m)",
                 vec![
