@@ -53,6 +53,8 @@ enum Command {
     Expressive(cmd::expressive::Args),
     /// Poses a chain so that its projection follows a drawn curve (line of action).
     Pose(cmd::pose::Args),
+    /// Ragdolls: fit one to a model (describe), drop and push it (ragdoll), track a clip (track).
+    Physics(cmd::physics::Args),
     /// Serves the web viewer (and FILE, if given) on 127.0.0.1 and prints its URL.
     View(cmd::view::Args),
 }
@@ -83,6 +85,7 @@ fn main() -> ExitCode {
         Command::View(args) => cmd::view::run(args),
         Command::Expressive(args) => cmd::expressive::run(args),
         Command::Pose(args) => cmd::pose::run(args),
+        Command::Physics(args) => cmd::physics::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -24,6 +24,8 @@ pub enum Topic {
     Fbx,
     /// One line-of-action solve, beside scipy's least_squares on the same problem (--scipy).
     Expressive,
+    /// Ragdoll steps: a 15-body PD humanoid, 100 ragdolls, and MuJoCo on the same model.
+    Physics,
 }
 
 #[derive(clap::Args)]
@@ -87,6 +89,7 @@ pub fn run(args: Args) -> CmdResult {
             super::bench_fbx::run(&data, args.blender.as_deref(), args.samples)
         }
         Topic::Expressive => super::bench_expressive::run(args.samples, args.scipy.as_deref()),
+        Topic::Physics => super::bench_physics::run(5),
     }
 }
 
