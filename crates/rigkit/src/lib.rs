@@ -11,6 +11,7 @@ pub mod error;
 pub mod ik;
 pub mod io;
 pub mod math;
+pub mod motion;
 pub mod perf;
 pub mod pose;
 pub mod procedural;
