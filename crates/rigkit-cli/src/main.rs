@@ -43,6 +43,9 @@ enum Command {
     Curves(cmd::curves::Args),
     /// Runs a crowd scenario: trajectories (CSV), metrics (JSON), a picture (PNG).
     Crowd(cmd::crowd::Args),
+    /// Motion matching and motion graphs: build a database, drive a character by a stick or a path.
+    #[command(subcommand_value_name = "db|match")]
+    Motion(cmd::motion::Args),
     /// Serves the web viewer (and FILE, if given) on 127.0.0.1 and prints its URL.
     View(cmd::view::Args),
 }
@@ -63,6 +66,7 @@ fn main() -> ExitCode {
         Command::Blend(args) => cmd::blend::run(args),
         Command::Curves(args) => cmd::curves::run(args),
         Command::Crowd(args) => cmd::crowd::run(args),
+        Command::Motion(args) => cmd::motion::run(args),
         Command::View(args) => cmd::view::run(args),
     };
     match result {

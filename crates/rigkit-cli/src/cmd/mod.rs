@@ -12,6 +12,7 @@ pub mod fk;
 pub mod ik;
 pub mod ik_plot;
 pub mod info;
+pub mod motion;
 pub mod retarget;
 pub mod skin;
 pub mod view;

@@ -3,9 +3,11 @@
 //! to zero by the exact critically damped spring of [`decay_spring_exact`], so that position and
 //! velocity stay continuous and the output converges to the new animation.
 //!
-//! Joint 0 (the simulation bone) is inertialized in world space: the new animation's root
-//! trajectory is moved and turned to start where the character's root is, and only its velocity
-//! differs at the transition. Other joints are inertialized in local space.
+//! Joint 0 (the simulation bone) is inertialized in world space: the character's root (the
+//! `base`) moves by the animation root's own frame-to-frame motion, so the new animation starts
+//! where the character is and only its velocity differs at the transition; callers may move the
+//! base (to pull the character toward a goal) without a jump. Other joints are inertialized in
+//! local space.
 
 use glam::{Quat, Vec3};
 
@@ -24,10 +26,10 @@ pub struct Inertializer {
     offset_vel: Vec<Vec3>,
     offset_rot: Vec<Vec3>,
     offset_ang: Vec<Vec3>,
-    /// Where the character's root was (world) and where the new animation's root was (its own
-    /// frame) at the last transition.
-    dst_root: Transform,
-    src_root: Transform,
+    /// The character's root in the world without its offset, and the animation root it
+    /// corresponds to (the last input's joint 0, in the animation's own frame).
+    base: Transform,
+    last_input: Transform,
 }
 
 /// One pose and its velocities: local transforms, translation velocities and angular velocities.
@@ -48,20 +50,30 @@ impl Inertializer {
             offset_vel: vec![Vec3::ZERO; joints],
             offset_rot: vec![Vec3::ZERO; joints],
             offset_ang: vec![Vec3::ZERO; joints],
-            dst_root: root,
-            src_root: animation_root,
+            base: root,
+            last_input: animation_root,
         }
     }
 
-    /// Maps an animation-frame root transform into the world (the last transition's alignment).
+    /// Maps an animation-frame root transform into the world by the base's alignment.
     pub fn root_to_world(&self, root: &Transform) -> Transform {
-        let turn = self.dst_root.rotation * self.src_root.rotation.inverse();
+        let turn = self.base.rotation * self.last_input.rotation.inverse();
         Transform {
-            translation: turn * (root.translation - self.src_root.translation)
-                + self.dst_root.translation,
+            translation: turn * (root.translation - self.last_input.translation)
+                + self.base.translation,
             rotation: (turn * root.rotation).normalize(),
             scale: root.scale,
         }
+    }
+
+    /// The character's root without its offset (world).
+    pub fn base(&self) -> Transform {
+        self.base
+    }
+
+    /// Moves the character's root (without its offset) to `base`: a shift that later frames keep.
+    pub fn set_base(&mut self, base: Transform) {
+        self.base = base;
     }
 
     /// Starts a transition from `src` (the animation playing, before offsets) to `dst`.
@@ -88,9 +100,9 @@ impl Inertializer {
             check_len(what, len, n)?;
         }
         // Root: the destination trajectory starts at the character's root.
-        self.dst_root = out[0];
-        self.src_root = dst.local[0];
-        let turn = self.dst_root.rotation * self.src_root.rotation.inverse();
+        self.base = out[0];
+        self.last_input = dst.local[0];
+        let turn = self.base.rotation * self.last_input.rotation.inverse();
         let world_vel = turn * dst.velocity[0];
         let world_ang = turn * dst.angular[0];
         self.offset_pos[0] = Vec3::ZERO;
@@ -129,6 +141,8 @@ impl Inertializer {
             );
         }
         let root = self.root_to_world(&input[0]);
+        self.base = root;
+        self.last_input = input[0];
         out[0] = Transform {
             translation: root.translation + self.offset_pos[0],
             rotation: (from_scaled_angle_axis(self.offset_rot[0]) * root.rotation).normalize(),

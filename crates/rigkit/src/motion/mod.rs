@@ -9,16 +9,17 @@
 //! offset of a transition with Holden's exact damped spring; controller.rs drives a character
 //! from a stick or a path; graph.rs builds a Kovar motion graph.
 
-// pub mod controller;
+pub mod controller;
 pub mod database;
 pub mod features;
 pub mod inertialize;
 pub mod mirror;
+pub mod quality;
 pub mod rkm;
 pub mod search;
 pub mod spring;
 
-// pub use controller::{Controller, ControllerSettings, Input, RunReport};
+pub use controller::{ControllerSettings, Input, Matcher, RunReport};
 pub use database::{BuildOptions, Database, Range, Roles};
 pub use features::{FeatureSet, FeatureTerm, Features};
 pub use inertialize::Inertializer;

@@ -1,0 +1,405 @@
+//! `rigkit motion`: build a motion database (`db`), drive a character through it by motion
+//! matching (`match`), or by a motion graph (`graph`).
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use glam::{Quat, Vec2, Vec3};
+use plotters::prelude::*;
+use rigkit::anim::{Clip, Interpolation, Track};
+use rigkit::io::Asset;
+use rigkit::motion::controller::{ControllerSettings, Input, Matcher, RunReport};
+use rigkit::motion::database::{tags_from_name, BuildOptions, ClipSource, Database};
+use rigkit::motion::{quality, rkm, BoxIndex, FeatureSet, Features};
+use rigkit::Error;
+
+use super::CmdResult;
+
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(subcommand)]
+    command: Sub,
+}
+
+#[derive(clap::Subcommand)]
+enum Sub {
+    /// Build a motion database (.rkm) from clips of one skeleton.
+    Db(DbArgs),
+    /// Drive a character by motion matching from a stick script or a path; write the motion
+    /// (.glb or .bvh), a PNG of the desired and achieved root paths, and quality figures (JSON).
+    Match(MatchArgs),
+}
+
+#[derive(clap::Args)]
+struct DbArgs {
+    /// Clip files (.bvh, .glb, .gltf, .dae); every clip of each file is used.
+    #[arg(long, num_args = 1.., required = true)]
+    clips: Vec<PathBuf>,
+    /// Also store each clip mirrored left to right.
+    #[arg(long)]
+    mirror: bool,
+    /// BVH only: metres per file unit (CMU: 0.056444).
+    #[arg(long)]
+    scale: Option<f32>,
+    /// Extra tags, FILE_STEM=tag (repeatable); tags are also read from file names.
+    #[arg(long)]
+    tag: Vec<String>,
+    /// Frames per second of the database.
+    #[arg(long, default_value_t = 60.0)]
+    rate: f32,
+    /// Output .rkm file.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+#[derive(clap::Args)]
+struct MatchArgs {
+    /// A database written by `rigkit motion db`.
+    #[arg(long)]
+    db: PathBuf,
+    /// Stick script: {"dt": 0.1, "velocity": [[vx, vz], ...]} (m/s, world).
+    #[arg(long, conflicts_with = "path", required_unless_present = "path")]
+    input: Option<PathBuf>,
+    /// Path: {"points": [[x, z], ...], "speed": 1.3} (m, followed from the first point).
+    #[arg(long)]
+    path: Option<PathBuf>,
+    #[arg(long, default_value_t = 60.0)]
+    seconds: f32,
+    /// Output motion, .glb/.gltf or .bvh.
+    #[arg(long)]
+    out: PathBuf,
+    /// PNG of the paths (default: the output's name with .png).
+    #[arg(long)]
+    png: Option<PathBuf>,
+    /// Quality figures as JSON (default: printed only).
+    #[arg(long)]
+    report: Option<PathBuf>,
+    /// Turn foot locking off.
+    #[arg(long)]
+    no_foot_lock: bool,
+}
+
+pub fn run(args: Args) -> CmdResult {
+    match args.command {
+        Sub::Db(a) => db(a),
+        Sub::Match(a) => match_(a),
+    }
+}
+
+fn check_ext(path: &Path, allowed: &[&str]) -> Result<(), Error> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    if ext.as_deref().is_some_and(|e| allowed.contains(&e)) {
+        Ok(())
+    } else {
+        Err(Error::format(
+            path.display().to_string(),
+            "file name",
+            format!("unknown extension (expected .{})", allowed.join(", .")),
+        ))
+    }
+}
+
+/// Loads clip files and builds a database.
+pub fn build_database(
+    clips: &[PathBuf],
+    scale: Option<f32>,
+    tags: &[String],
+    mirror: bool,
+    rate: f32,
+) -> Result<Database, Box<dyn std::error::Error>> {
+    let assets: Vec<Asset> = clips
+        .iter()
+        .map(|p| super::load(p, scale))
+        .collect::<Result<_, _>>()?;
+    let stems: Vec<String> = clips
+        .iter()
+        .map(|p| {
+            p.file_stem().map_or_else(
+                || p.display().to_string(),
+                |s| s.to_string_lossy().to_string(),
+            )
+        })
+        .collect();
+    let mut clip_tags: Vec<Vec<String>> = stems.iter().map(|s| tags_from_name(s)).collect();
+    for t in tags {
+        let (stem, tag) = t
+            .split_once('=')
+            .ok_or_else(|| Error::invalid(format!("--tag {t}"), "expected FILE_STEM=tag"))?;
+        let i = stems.iter().position(|s| s == stem).ok_or_else(|| {
+            Error::invalid(format!("--tag {t}"), format!("no clip file named {stem}"))
+        })?;
+        clip_tags[i].push(tag.to_string());
+    }
+    let mut sources = Vec::new();
+    for (i, a) in assets.iter().enumerate() {
+        if a.clips.is_empty() {
+            return Err(Error::format(
+                clips[i].display().to_string(),
+                "clips",
+                "the file has no clip",
+            )
+            .into());
+        }
+        for c in &a.clips {
+            sources.push(ClipSource {
+                name: &stems[i],
+                skeleton: &a.skeleton,
+                clip: c,
+                tags: &clip_tags[i],
+            });
+        }
+    }
+    let options = BuildOptions {
+        mirror,
+        frame_rate: rate,
+        ..Default::default()
+    };
+    Ok(Database::build(&sources, &options)?)
+}
+
+fn db(a: DbArgs) -> CmdResult {
+    check_ext(&a.out, &["rkm"])?;
+    let t = Instant::now();
+    let db = build_database(&a.clips, a.scale, &a.tag, a.mirror, a.rate)?;
+    let took = t.elapsed().as_secs_f64();
+    rkm::save(&a.out, &db)?;
+    println!(
+        "{}: {} frames at {} Hz, {} joints, {} ranges; loaded and built in {:.3} s",
+        a.out.display(),
+        db.frames(),
+        db.frame_rate,
+        db.joints(),
+        db.ranges.len(),
+        took
+    );
+    Ok(())
+}
+
+fn match_(a: MatchArgs) -> CmdResult {
+    check_ext(&a.out, &["glb", "gltf", "bvh"])?;
+    let png = a.png.clone().unwrap_or_else(|| a.out.with_extension("png"));
+    check_ext(&png, &["png"])?;
+    if let Some(r) = &a.report {
+        check_ext(r, &["json"])?;
+    }
+    let input_path = a
+        .input
+        .as_ref()
+        .or(a.path.as_ref())
+        .ok_or("give --input or --path")?;
+    let text = std::fs::read_to_string(input_path).map_err(|e| Error::io(input_path, e))?;
+    let input = Input::from_json(&text, &input_path.display().to_string())?;
+    let db = rkm::load(&a.db)?;
+    let features = Features::new(&db, FeatureSet::holden(&db), 20)?;
+    let index = BoxIndex::new(&features);
+    let matcher = Matcher {
+        db: &db,
+        features: &features,
+        index: &index,
+    };
+    let settings = ControllerSettings {
+        foot_lock: !a.no_foot_lock,
+        ..Default::default()
+    };
+    let run = matcher.run(&input, a.seconds, &settings)?;
+    let q = quality::measure(&db, &input, &run)?;
+    write_motion(&a.out, &db, &run)?;
+    plot_paths(&png, &input, &run, &q)?;
+    let json = serde_json::to_string_pretty(&q)?;
+    if let Some(r) = &a.report {
+        write_atomic(r, json.as_bytes())?;
+    }
+    println!("{json}");
+    Ok(())
+}
+
+/// Writes bytes through a temporary file renamed into place.
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
+    let tmp = path.with_extension("partial");
+    std::fs::write(&tmp, bytes)
+        .and_then(|_| std::fs::rename(&tmp, path))
+        .map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            Error::io(path, e)
+        })
+}
+
+/// The run as a clip on the database skeleton, saved by extension.
+fn write_motion(path: &Path, db: &Database, run: &RunReport) -> Result<(), Error> {
+    let n = db.joints();
+    let frames = run.played.len();
+    let dt = 1.0 / db.frame_rate;
+    let times: Vec<f32> = (0..frames).map(|f| f as f32 * dt).collect();
+    let mut translations = Vec::with_capacity(n);
+    let mut rotations = Vec::with_capacity(n);
+    for j in 0..n {
+        let t: Vec<Vec3> = (0..frames)
+            .map(|f| run.poses[f * n + j].translation)
+            .collect();
+        let mut r: Vec<Quat> = (0..frames).map(|f| run.poses[f * n + j].rotation).collect();
+        for f in 1..r.len() {
+            if r[f].dot(r[f - 1]) < 0.0 {
+                r[f] = -r[f];
+            }
+        }
+        translations.push(Track::new(
+            j as u32,
+            Interpolation::Linear,
+            times.clone(),
+            t,
+        )?);
+        rotations.push(Track::new(
+            j as u32,
+            Interpolation::Linear,
+            times.clone(),
+            r,
+        )?);
+    }
+    let clip = Clip::new("motion matching", n, translations, rotations, Vec::new())?;
+    let asset = Asset {
+        source: path.display().to_string(),
+        skeleton: db.skeleton.clone(),
+        skins: Vec::new(),
+        meshes: Vec::new(),
+        clips: vec![clip],
+        bvh: None,
+        extras: None,
+    };
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("glb");
+    let stem = path
+        .file_stem()
+        .map_or("out".into(), |s| s.to_string_lossy().to_string());
+    let tmp = path.with_file_name(format!(".{stem}.partial.{ext}"));
+    rigkit::io::save(&tmp, &asset, Some(0), dt)
+        .and_then(|_| std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e)))
+        .inspect_err(|_| {
+            let _ = std::fs::remove_file(&tmp);
+        })
+}
+
+/// PNG: the desired path (the path, or the stick's integral), the spring-simulated root, the
+/// character's root, transitions as dots.
+pub fn plot_paths(
+    path: &Path,
+    input: &Input,
+    run: &RunReport,
+    q: &quality::Quality,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let dt = if run.root.len() > 1 { 1.0 / 60.0 } else { 0.0 };
+    let desired: Vec<Vec2> = match input {
+        Input::Path { points, .. } => points.clone(),
+        Input::Stick { .. } => {
+            let mut p = input.start().0;
+            run.desired_velocity
+                .iter()
+                .map(|v| {
+                    let here = p;
+                    p += *v * dt;
+                    here
+                })
+                .collect()
+        }
+    };
+    let mut lo = Vec2::splat(f32::INFINITY);
+    let mut hi = Vec2::splat(f32::NEG_INFINITY);
+    for p in desired.iter().chain(&run.root) {
+        lo = lo.min(*p);
+        hi = hi.max(*p);
+    }
+    let c = (lo + hi) * 0.5;
+    let half = (hi - lo).max_element() * 0.5 + 0.5;
+    let (lo, hi) = (c - half, c + half);
+    let has_font = crate::plot::register_font().is_ok();
+    let tmp = path.with_file_name(format!(
+        ".{}.partial.png",
+        path.file_stem()
+            .map_or("plot".into(), |s| s.to_string_lossy())
+    ));
+    {
+        let root = BitMapBackend::new(&tmp, (900, 960)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let (top, plot) = root.split_vertically(60);
+        if has_font {
+            top.draw(&Text::new(
+                format!(
+                    "motion matching: root path (x, z in m), {} transitions (dots)",
+                    q.transitions
+                ),
+                (12, 6),
+                ("sans-serif", 20),
+            ))?;
+            top.draw(&Text::new(
+                format!(
+                    "mean distance to desired {:.2} m, to simulated {:.2} m, facing error median {:.1} deg, sliding {:.2} cm/frame",
+                    q.desired_distance_mean, q.simulated_distance_mean, q.facing_error_median_deg, q.foot_sliding_mean * 100.0
+                ),
+                (12, 34),
+                ("sans-serif", 14),
+            ))?;
+        }
+        let mut builder = ChartBuilder::on(&plot);
+        builder.margin(12);
+        if has_font {
+            builder.x_label_area_size(30).y_label_area_size(40);
+        }
+        let mut chart = builder.build_cartesian_2d(lo.x..hi.x, lo.y..hi.y)?;
+        if has_font {
+            chart
+                .configure_mesh()
+                .disable_mesh()
+                .x_desc("x (m)")
+                .y_desc("z (m)")
+                .draw()?;
+        }
+        let line = |pts: &[Vec2]| pts.iter().map(|p| (p.x, p.y)).collect::<Vec<_>>();
+        let blue = RGBColor(40, 90, 200);
+        let grey = RGBColor(150, 150, 150);
+        let red = RGBColor(210, 50, 40);
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                line(&desired),
+                blue.stroke_width(4),
+            )))?
+            .label("desired")
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], blue.stroke_width(4))
+            });
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                line(&run.simulated),
+                grey.stroke_width(1),
+            )))?
+            .label("simulated (spring)")
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(1))
+            });
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                line(&run.root),
+                red.stroke_width(2),
+            )))?
+            .label("achieved root")
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], red.stroke_width(2)));
+        chart
+            .draw_series(
+                run.transitions
+                    .iter()
+                    .map(|&f| Circle::new((run.root[f].x, run.root[f].y), 3, BLACK.filled())),
+            )?
+            .label("transition")
+            .legend(|(x, y)| Circle::new((x + 10, y), 3, BLACK.filled()));
+        if has_font {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()?;
+        }
+        root.present()?;
+    }
+    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))?;
+    Ok(())
+}

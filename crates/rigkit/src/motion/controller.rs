@@ -1,0 +1,564 @@
+//! A motion-matching controller (Holden's `controller.cpp`, as a library job): a desired
+//! velocity from an input script, the future trajectory predicted by critically damped springs,
+//! a search every 0.1 s or on a sharp input change, inertialized transitions with the root in
+//! world space, the character pulled toward the spring-simulated root, and foot locking by
+//! two-bone IK.
+
+use glam::{Affine3A, Quat, Vec2, Vec3, Vec3A};
+use serde_json::Value;
+
+use crate::error::{Error, Result};
+use crate::ik::two_bone::{two_bone, TwoBoneJob, TwoBoneSettings};
+use crate::math::Transform;
+use crate::motion::database::Database;
+use crate::motion::features::{FeatureTerm, Features};
+use crate::motion::inertialize::{Inertializer, PoseState};
+use crate::motion::search::{brute_force, BoxIndex, Match};
+use crate::motion::spring::{
+    angular_velocity, character_update, decay_spring_exact, rotation_update,
+};
+use crate::pose::local_to_model;
+
+/// What the character is asked to do.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Input {
+    /// A gamepad-like stick: the desired world velocity (x, z) in m/s for each `dt` seconds.
+    Stick { dt: f32, velocity: Vec<Vec2> },
+    /// A path on the ground (x, z), followed from its first point at `speed` m/s.
+    Path { points: Vec<Vec2>, speed: f32 },
+}
+
+impl Input {
+    /// Reads `{"dt": 0.1, "velocity": [[vx, vz], ...]}` or `{"points": [[x, z], ...], "speed": 1.3}`.
+    pub fn from_json(text: &str, file: &str) -> Result<Input> {
+        let v: Value =
+            serde_json::from_str(text).map_err(|e| Error::format(file, "JSON", e.to_string()))?;
+        let pairs = |key: &str| -> Result<Vec<Vec2>> {
+            let arr = v[key].as_array().ok_or_else(|| {
+                Error::format(file, key, "missing or not an array of [x, z] pairs")
+            })?;
+            arr.iter()
+                .enumerate()
+                .map(|(i, p)| {
+                    let xy: Vec<f64> = p
+                        .as_array()
+                        .map(|a| a.iter().filter_map(Value::as_f64).collect())
+                        .unwrap_or_default();
+                    let n = p.as_array().map_or(0, Vec::len);
+                    if n != 2 || xy.len() != 2 {
+                        return Err(Error::format(
+                            file,
+                            format!("{key}[{i}]"),
+                            "is not a pair of numbers (NaN is not a number)",
+                        ));
+                    }
+                    let q = Vec2::new(xy[0] as f32, xy[1] as f32);
+                    if !q.is_finite() {
+                        return Err(Error::format(file, format!("{key}[{i}]"), "is not finite"));
+                    }
+                    Ok(q)
+                })
+                .collect()
+        };
+        let positive = |key: &str| -> Result<f32> {
+            let x = v[key].as_f64().ok_or_else(|| {
+                Error::format(file, key, "missing or not a number (NaN is not a number)")
+            })? as f32;
+            if x.is_finite() && x > 0.0 {
+                Ok(x)
+            } else {
+                Err(Error::format(
+                    file,
+                    key,
+                    format!("{x} is not a positive number"),
+                ))
+            }
+        };
+        if v.get("velocity").is_some() {
+            let velocity = pairs("velocity")?;
+            if velocity.is_empty() {
+                return Err(Error::format(file, "velocity", "is empty"));
+            }
+            Ok(Input::Stick {
+                dt: positive("dt")?,
+                velocity,
+            })
+        } else if v.get("points").is_some() {
+            let points = pairs("points")?;
+            if points.len() < 2 {
+                return Err(Error::format(
+                    file,
+                    "points",
+                    "a path needs at least two points",
+                ));
+            }
+            Ok(Input::Path {
+                points,
+                speed: positive("speed")?,
+            })
+        } else {
+            Err(Error::format(
+                file,
+                "JSON",
+                "neither a stick script (\"velocity\") nor a path (\"points\")",
+            ))
+        }
+    }
+
+    /// The desired world velocity at time `t` for a character whose simulated root is at `at`.
+    pub fn desired_velocity(&self, t: f32, at: Vec2) -> Vec2 {
+        match self {
+            Input::Stick { dt, velocity } => {
+                let i = ((t / dt) as usize).min(velocity.len() - 1);
+                velocity[i]
+            }
+            Input::Path { points, speed } => {
+                let (s, _) = closest_on_path(points, at);
+                let total = path_length(points);
+                if s >= total - 0.05 {
+                    return Vec2::ZERO;
+                }
+                let ahead = point_at(points, (s + 1.0).min(total));
+                let d = ahead - at;
+                let slow = ((total - s) / 0.5).min(1.0);
+                d.normalize_or_zero() * *speed * slow
+            }
+        }
+    }
+
+    /// Where the character starts and which way it faces.
+    pub fn start(&self) -> (Vec2, Vec2) {
+        match self {
+            Input::Stick { velocity, .. } => (
+                Vec2::ZERO,
+                velocity
+                    .iter()
+                    .find(|v| v.length() > 1e-3)
+                    .map_or(Vec2::Y, |v| v.normalize()),
+            ),
+            Input::Path { points, .. } => {
+                (points[0], (points[1] - points[0]).normalize_or(Vec2::Y))
+            }
+        }
+    }
+}
+
+/// Length of a polyline.
+pub fn path_length(p: &[Vec2]) -> f32 {
+    p.windows(2).map(|w| w[0].distance(w[1])).sum()
+}
+
+/// The point at arc length `s` along a polyline.
+pub fn point_at(p: &[Vec2], s: f32) -> Vec2 {
+    let mut left = s.max(0.0);
+    for w in p.windows(2) {
+        let l = w[0].distance(w[1]);
+        if left <= l && l > 0.0 {
+            return w[0] + (w[1] - w[0]) * (left / l);
+        }
+        left -= l;
+    }
+    p[p.len() - 1]
+}
+
+/// Arc length and distance of the point of a polyline closest to `q`.
+pub fn closest_on_path(p: &[Vec2], q: Vec2) -> (f32, f32) {
+    let mut best = (0.0, f32::INFINITY);
+    let mut s0 = 0.0;
+    for w in p.windows(2) {
+        let d = w[1] - w[0];
+        let l2 = d.length_squared();
+        let t = if l2 > 0.0 {
+            ((q - w[0]).dot(d) / l2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let dist = (w[0] + d * t).distance(q);
+        if dist < best.1 {
+            best = (s0 + t * l2.sqrt(), dist);
+        }
+        s0 += l2.sqrt();
+    }
+    best
+}
+
+/// Controller settings (Holden's demo values where he has one).
+#[derive(Clone, Debug)]
+pub struct ControllerSettings {
+    /// Seconds between searches.
+    pub search_interval: f32,
+    /// Also search when the desired velocity changes by more than this (m/s) since the last one.
+    pub sharp_change: f32,
+    /// Halflife of the inertialization offsets, s.
+    pub inertialize_halflife: f32,
+    /// Halflives of the simulated root's velocity and rotation springs, s.
+    pub velocity_halflife: f32,
+    pub rotation_halflife: f32,
+    /// Halflife of pulling the character toward the simulated root, s, and the largest pull as
+    /// a fraction of the character's speed (Holden's adjustment by velocity).
+    pub adjust_halflife: f32,
+    pub adjust_ratio: f32,
+    /// The character is kept within this distance of the simulated root, m.
+    pub clamp_distance: f32,
+    /// Lock feet in contact with two-bone IK.
+    pub foot_lock: bool,
+    /// Halflife over which a released foot lock fades, s.
+    pub unlock_halflife: f32,
+    /// Also run the brute-force search on every query and count disagreements.
+    pub verify: bool,
+}
+
+impl Default for ControllerSettings {
+    fn default() -> Self {
+        ControllerSettings {
+            search_interval: 0.1,
+            sharp_change: 0.8,
+            inertialize_halflife: 0.1,
+            velocity_halflife: 0.2,
+            rotation_halflife: 0.2,
+            adjust_halflife: 0.1,
+            adjust_ratio: 0.5,
+            clamp_distance: 0.15,
+            foot_lock: true,
+            unlock_halflife: 0.1,
+            verify: true,
+        }
+    }
+}
+
+/// What a run produced.
+#[derive(Clone, Debug, Default)]
+pub struct RunReport {
+    /// Output local poses at the database rate (`frames * joints`, joint 0 in world space).
+    pub poses: Vec<Transform>,
+    /// Per frame: the database frame played, the character's root and the simulated root (x, z),
+    /// the desired velocity, the character's facing (unit x, z), contact flags.
+    pub played: Vec<usize>,
+    pub root: Vec<Vec2>,
+    pub simulated: Vec<Vec2>,
+    pub desired_velocity: Vec<Vec2>,
+    pub facing: Vec<Vec2>,
+    pub contacts: Vec<[bool; 2]>,
+    /// Frames at which a transition started.
+    pub transitions: Vec<usize>,
+    pub searches: usize,
+    /// Queries where the box search and brute force disagreed (with `verify`).
+    pub mismatches: usize,
+}
+
+/// A database prepared for matching: features and their boxes.
+pub struct Matcher<'a> {
+    pub db: &'a Database,
+    pub features: &'a Features,
+    pub index: &'a BoxIndex,
+}
+
+/// Pose and velocities of database frame `f` (finite differences toward the next frame).
+fn pose_state(
+    db: &Database,
+    f: usize,
+    local: &mut [Transform],
+    vel: &mut [Vec3],
+    ang: &mut [Vec3],
+) {
+    let n = db.joints();
+    let r = db
+        .range_of(f)
+        .map_or((0, db.frames()), |i| (db.ranges[i].start, db.ranges[i].end));
+    let (a, b) = if f + 1 < r.1 {
+        (f, f + 1)
+    } else {
+        (f.saturating_sub(1).max(r.0), f)
+    };
+    let dt = 1.0 / db.frame_rate;
+    local.copy_from_slice(db.pose(f));
+    for j in 0..n {
+        let (la, lb) = (db.local[a * n + j], db.local[b * n + j]);
+        if a == b {
+            vel[j] = Vec3::ZERO;
+            ang[j] = Vec3::ZERO;
+        } else if j == 0 {
+            vel[j] = (lb.translation - la.translation) / dt;
+            ang[j] = angular_velocity(la.rotation, lb.rotation, dt);
+        } else {
+            vel[j] = (lb.translation - la.translation) / dt;
+            ang[j] = angular_velocity(la.rotation, lb.rotation, dt);
+        }
+    }
+}
+
+fn yaw(v: Vec2) -> Quat {
+    Quat::from_rotation_y(v.x.atan2(v.y))
+}
+
+fn ground(v: Vec3) -> Vec2 {
+    Vec2::new(v.x, v.z)
+}
+
+impl Matcher<'_> {
+    /// Drives the character for `seconds` by `input` at the database's frame rate.
+    pub fn run(&self, input: &Input, seconds: f32, s: &ControllerSettings) -> Result<RunReport> {
+        let db = self.db;
+        let fs = self.features;
+        if db.frames() == 0 {
+            return Err(Error::invalid("motion database", "is empty"));
+        }
+        if !(seconds.is_finite() && seconds > 0.0) {
+            return Err(Error::invalid(
+                "seconds",
+                format!("{seconds} is not a positive duration"),
+            ));
+        }
+        let n = db.joints();
+        let dt = 1.0 / db.frame_rate;
+        let steps = (seconds * db.frame_rate).round() as usize;
+        // Trajectory times of the feature set.
+        let times: Vec<usize> = fs
+            .set
+            .terms
+            .iter()
+            .find_map(|t| match t {
+                FeatureTerm::TrajectoryPosition { frames, .. }
+                | FeatureTerm::TrajectoryDirection { frames, .. } => Some(frames.clone()),
+                _ => None,
+            })
+            .unwrap_or_default();
+
+        // Start: the first candidate frame of the first range, at the input's start.
+        let (p0, dir0) = input.start();
+        let mut frame = fs.spans[0].0;
+        let start_root =
+            Transform::from_translation_rotation(Vec3::new(p0.x, 0.0, p0.y), yaw(dir0));
+        let mut inert = Inertializer::new(n, s.inertialize_halflife, start_root, db.pose(frame)[0]);
+        let mut out = db.pose(frame).to_vec();
+        out[0] = start_root;
+        let (mut sim_x, mut sim_v, mut sim_a) = (start_root.translation, Vec3::ZERO, Vec3::ZERO);
+        let (mut sim_q, mut sim_w) = (start_root.rotation, Vec3::ZERO);
+        let mut desired_q = sim_q;
+        let mut last_search_velocity = Vec2::ZERO;
+        let mut since_search = f32::INFINITY;
+        let mut since_transition = f32::INFINITY;
+        let mut prev_root = out[0];
+        let mut prev_prev_root = out[0];
+        let (mut src_l, mut src_v, mut src_w) = (
+            vec![Transform::IDENTITY; n],
+            vec![Vec3::ZERO; n],
+            vec![Vec3::ZERO; n],
+        );
+        let (mut dst_l, mut dst_v, mut dst_w) = (src_l.clone(), src_v.clone(), src_w.clone());
+        let mut query = vec![0.0f32; fs.dims];
+        let mut model = vec![Affine3A::IDENTITY; n];
+        let mut lock = [FootLock::default(); 2];
+        let mut report = RunReport::default();
+        for step in 0..steps {
+            let t = step as f32 * dt;
+            let desired = input.desired_velocity(t, ground(sim_x));
+            let desired3 = Vec3::new(desired.x, 0.0, desired.y);
+            if desired.length() > 0.05 {
+                desired_q = yaw(desired);
+            }
+            // Search.
+            let range_end = db.range_of(frame).map_or(db.frames(), |r| db.ranges[r].end);
+            let at_end = frame + 1 >= range_end;
+            let sharp = (desired - last_search_velocity).length() > s.sharp_change;
+            if at_end
+                || (since_transition >= s.search_interval - 1e-4
+                    && (since_search >= s.search_interval - 1e-4 || sharp))
+            {
+                since_search = 0.0;
+                last_search_velocity = desired;
+                report.searches += 1;
+                // Predicted trajectory from the spring, from the character's current root.
+                let (mut px, mut pv, mut pa) = (sim_x, sim_v, sim_a);
+                let (mut pq, mut pw) = (sim_q, sim_w);
+                let mut positions = Vec::with_capacity(times.len());
+                let mut dirs = Vec::with_capacity(times.len());
+                let mut done = 0;
+                for &k in &times {
+                    for _ in done..k {
+                        character_update(
+                            &mut px,
+                            &mut pv,
+                            &mut pa,
+                            desired3,
+                            s.velocity_halflife,
+                            dt,
+                        );
+                        rotation_update(&mut pq, &mut pw, desired_q, s.rotation_halflife, dt);
+                    }
+                    done = k;
+                    // Relative to the simulated root, applied at the character's root.
+                    positions.push(px - sim_x + out[0].translation);
+                    dirs.push(pq * Vec3::Z);
+                }
+                query.copy_from_slice(fs.row(frame.min(fs.frames() - 1)));
+                let facing = ground(out[0].rotation * Vec3::Z).normalize_or(Vec2::Y);
+                fs.set_trajectory(
+                    out[0].translation,
+                    yaw(facing),
+                    &positions,
+                    &dirs,
+                    &mut query,
+                );
+                let current = if at_end {
+                    None
+                } else {
+                    let row = fs.row(frame);
+                    let cost = row
+                        .iter()
+                        .zip(&query)
+                        .map(|(a, b)| (a - b) * (a - b))
+                        .sum::<f32>();
+                    Some(Match { frame, cost })
+                };
+                let best = self.index.search(fs, &query, current)?;
+                if s.verify {
+                    let oracle = brute_force(fs, &query, current)?;
+                    if oracle != best {
+                        report.mismatches += 1;
+                    }
+                }
+                if let Some(m) = best {
+                    let same_clip =
+                        db.range_of(m.frame) == db.range_of(frame) && m.frame.abs_diff(frame) < 20;
+                    if m.frame != frame && (!same_clip || at_end) {
+                        pose_state(db, frame, &mut src_l, &mut src_v, &mut src_w);
+                        pose_state(db, m.frame, &mut dst_l, &mut dst_v, &mut dst_w);
+                        let root_v = (out[0].translation - prev_root.translation) / dt;
+                        let root_w = angular_velocity(prev_root.rotation, out[0].rotation, dt);
+                        let _ = prev_prev_root;
+                        inert.transition(
+                            &PoseState {
+                                local: &src_l,
+                                velocity: &src_v,
+                                angular: &src_w,
+                            },
+                            &PoseState {
+                                local: &dst_l,
+                                velocity: &dst_v,
+                                angular: &dst_w,
+                            },
+                            &out,
+                            root_v,
+                            root_w,
+                        )?;
+                        frame = m.frame;
+                        since_transition = 0.0;
+                        report.transitions.push(step);
+                    }
+                }
+            }
+            // Advance the animation and the simulated root.
+            let range_end = db.range_of(frame).map_or(db.frames(), |r| db.ranges[r].end);
+            if frame + 1 < range_end {
+                frame += 1;
+            }
+            prev_prev_root = prev_root;
+            prev_root = out[0];
+            inert.update(db.pose(frame), dt, &mut out)?;
+            character_update(
+                &mut sim_x,
+                &mut sim_v,
+                &mut sim_a,
+                desired3,
+                s.velocity_halflife,
+                dt,
+            );
+            rotation_update(&mut sim_q, &mut sim_w, desired_q, s.rotation_halflife, dt);
+            // Pull the character toward the simulated root, limited by its own speed.
+            let base = inert.base();
+            let speed = (out[0].translation - prev_root.translation).length() / dt;
+            let diff = Vec3::new(
+                sim_x.x - out[0].translation.x,
+                0.0,
+                sim_x.z - out[0].translation.z,
+            );
+            let pull = diff * (1.0 - (-std::f32::consts::LN_2 * dt / s.adjust_halflife).exp());
+            let pull = pull.clamp_length_max(s.adjust_ratio * speed.max(0.1) * dt);
+            let turn = (sim_q * out[0].rotation.inverse()).normalize();
+            let turn_angle = 2.0 * turn.w.clamp(-1.0, 1.0).acos();
+            let fraction = 1.0 - (-std::f32::consts::LN_2 * dt / s.adjust_halflife).exp();
+            let turn_step = Quat::IDENTITY.slerp(if turn.w < 0.0 { -turn } else { turn }, fraction);
+            let _ = turn_angle;
+            let mut moved = Transform {
+                translation: base.translation + pull,
+                rotation: (turn_step * base.rotation).normalize(),
+                scale: base.scale,
+            };
+            // Clamp to the simulated root.
+            let root_after = moved.translation + (out[0].translation - base.translation);
+            let gap = Vec3::new(root_after.x - sim_x.x, 0.0, root_after.z - sim_x.z);
+            if gap.length() > s.clamp_distance {
+                moved.translation -= gap - gap.normalize() * s.clamp_distance;
+            }
+            let delta_t = moved.translation - base.translation;
+            let delta_q = moved.rotation * base.rotation.inverse();
+            inert.set_base(moved);
+            out[0].translation += delta_t;
+            out[0].rotation = (delta_q * out[0].rotation).normalize();
+            // Foot locking.
+            let contacts = db.contacts[frame];
+            if s.foot_lock {
+                local_to_model(&db.skeleton, &out, &mut model)?;
+                for side in 0..2 {
+                    let [up, knee, ankle, toe] = db.roles.legs[side];
+                    let toe_at = Vec3::from(model[toe].translation);
+                    let l = &mut lock[side];
+                    if contacts[side] {
+                        if !l.locked {
+                            l.locked = true;
+                            l.position = toe_at + l.offset;
+                        }
+                        let new_offset = l.position - toe_at;
+                        l.velocity = (new_offset - l.offset) / dt;
+                        l.offset = new_offset;
+                        if l.offset.length() > 0.25 {
+                            l.locked = false;
+                        }
+                    } else {
+                        l.locked = false;
+                        decay_spring_exact(&mut l.offset, &mut l.velocity, s.unlock_halflife, dt);
+                    }
+                    if l.offset.length() > 1e-5 {
+                        let job = TwoBoneJob {
+                            start: model[up],
+                            mid: model[knee],
+                            end: model[ankle],
+                            target: Vec3A::from(Vec3::from(model[ankle].translation) + l.offset),
+                            settings: TwoBoneSettings {
+                                soft_start: 0.98,
+                                ..Default::default()
+                            },
+                            mid_axis: None,
+                        };
+                        if let Ok(c) = two_bone(&job) {
+                            out[up].rotation = (out[up].rotation * c.start).normalize();
+                            out[knee].rotation = (out[knee].rotation * c.mid).normalize();
+                            local_to_model(&db.skeleton, &out, &mut model)?;
+                        }
+                    }
+                }
+            }
+            since_search += dt;
+            since_transition += dt;
+            report.poses.extend_from_slice(&out);
+            report.played.push(frame);
+            report.root.push(ground(out[0].translation));
+            report.simulated.push(ground(sim_x));
+            report.desired_velocity.push(desired);
+            report
+                .facing
+                .push(ground(out[0].rotation * Vec3::Z).normalize_or(Vec2::Y));
+            report.contacts.push(contacts);
+        }
+        Ok(report)
+    }
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+struct FootLock {
+    locked: bool,
+    position: Vec3,
+    offset: Vec3,
+    velocity: Vec3,
+}
