@@ -7,6 +7,7 @@ mod convert;
 mod crowd;
 mod ik;
 mod layers;
+mod motion;
 mod skinning;
 
 use pyo3::create_exception;
@@ -51,5 +52,6 @@ fn _rigkit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     layers::register(m)?;
     crowd::register(m)?;
     convert::register(m)?;
+    motion::register(m)?;
     Ok(())
 }

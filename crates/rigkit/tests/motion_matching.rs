@@ -146,3 +146,206 @@ fn box_search_equals_brute_force_on_10000_queries() {
         assert_eq!(a, b, "query {i}");
     }
 }
+
+/// The offset after a transition: `x(t) = e^{-yt} (x0 + (v0 + y x0) t)`, `y = 2 ln 2 / halflife`.
+fn closed_form(x0: f64, v0: f64, halflife: f64, t: f64) -> (f64, f64) {
+    let y = 4.0 * std::f64::consts::LN_2 / (halflife + 1e-5) / 2.0;
+    let j1 = v0 + y * x0;
+    let e = (-y * t).exp();
+    (e * (x0 + j1 * t), e * (v0 - j1 * y * t))
+}
+
+#[test]
+fn inertialization_against_the_closed_form() {
+    use glam::{Quat, Vec3};
+    use rigkit::math::Transform;
+    use rigkit::motion::inertialize::{Inertializer, PoseState};
+    let h = 0.1f32;
+    let n = 2;
+    let src = [
+        Transform::IDENTITY,
+        Transform::from_translation_rotation(
+            Vec3::new(1.0, -0.5, 0.25),
+            Quat::from_rotation_z(0.8),
+        ),
+    ];
+    let dst = [Transform::IDENTITY, Transform::IDENTITY];
+    let src_v = [Vec3::ZERO, Vec3::new(0.5, 0.0, -1.0)];
+    let src_w = [Vec3::ZERO, Vec3::new(0.0, 0.0, 2.0)];
+    let zero = [Vec3::ZERO; 2];
+    let mut inert = Inertializer::new(n, h, Transform::IDENTITY, Transform::IDENTITY);
+    inert
+        .transition(
+            &PoseState {
+                local: &src,
+                velocity: &src_v,
+                angular: &src_w,
+            },
+            &PoseState {
+                local: &dst,
+                velocity: &zero,
+                angular: &zero,
+            },
+            &src,
+            Vec3::ZERO,
+            Vec3::ZERO,
+        )
+        .unwrap();
+    // Continuity at the transition: output = source, output velocity = source velocity.
+    let (p, r) = inert.offset(1);
+    let (v, w) = inert.offset_velocity(1);
+    assert!((p - src[1].translation).length() < 1e-5);
+    assert!((v - src_v[1]).length() < 1e-5);
+    assert!((r - Vec3::new(0.0, 0.0, 0.8)).length() < 1e-5, "{r}");
+    assert!((w - src_w[1]).length() < 1e-5);
+    // Every step against the closed form, per axis.
+    let dt = 1.0 / 60.0;
+    let mut out = dst;
+    let mut worst = 0.0f64;
+    for step in 1..=120 {
+        inert.update(&dst, dt, &mut out).unwrap();
+        let t = step as f64 * dt as f64;
+        for axis in 0..3 {
+            let (x, _) = closed_form(
+                src[1].translation[axis] as f64,
+                src_v[1][axis] as f64,
+                h as f64,
+                t,
+            );
+            worst = worst.max((out[1].translation[axis] as f64 - x).abs());
+        }
+        let (angle, _) = closed_form(0.8, 2.0, h as f64, t);
+        let got = 2.0 * (out[1].rotation.z as f64).atan2(out[1].rotation.w as f64);
+        worst = worst.max((got - angle).abs());
+    }
+    println!("largest difference from the closed form over 2 s: {worst:.2e}");
+    assert!(worst < 1e-5);
+    // Converged to the destination pose.
+    assert!(
+        out[1].translation.length() < 1e-5 && out[1].rotation.angle_between(Quat::IDENTITY) < 1e-4
+    );
+    // Holden's halflife: with no initial velocity the offset after one halflife is
+    // (1 + 2 ln 2) / 4 = 0.5966 of itself (the damping term e^{-yt} quarters it); after each
+    // further halflife the ratio falls. Checked to 1% against that closed form.
+    let mut inert = Inertializer::new(n, h, Transform::IDENTITY, Transform::IDENTITY);
+    let still = [Vec3::ZERO; 2];
+    inert
+        .transition(
+            &PoseState {
+                local: &src,
+                velocity: &still,
+                angular: &still,
+            },
+            &PoseState {
+                local: &dst,
+                velocity: &still,
+                angular: &still,
+            },
+            &src,
+            Vec3::ZERO,
+            Vec3::ZERO,
+        )
+        .unwrap();
+    let steps = 6; // halflife = 6 steps of 1/60 s
+    for _ in 0..steps {
+        inert.update(&dst, h / steps as f32, &mut out).unwrap();
+    }
+    let ratio = out[1].translation.x / src[1].translation.x;
+    let expected = (1.0 + 2.0 * std::f32::consts::LN_2) / 4.0;
+    println!("offset after one halflife: {ratio:.4} of itself (closed form {expected:.4})");
+    assert!((ratio / expected - 1.0).abs() < 0.01);
+}
+
+#[test]
+fn bad_input_gives_named_errors() {
+    use rigkit::motion::Input;
+    // Empty database.
+    let e = Database::build(&[], &BuildOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("empty database"), "{e}");
+    // NaN in a stick script.
+    let e = Input::from_json(
+        r#"{"dt": 0.1, "velocity": [[0, 1.3], [NaN, 1.3]]}"#,
+        "stick.json",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("stick.json") && e.contains("NaN"), "{e}");
+    let e = Input::from_json(
+        r#"{"dt": 0.1, "velocity": [[0, 1.3], [null, 1.3]]}"#,
+        "stick.json",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("velocity[1]"), "{e}");
+    let e = Input::from_json(r#"{"points": [[0, 0]], "speed": 1.3}"#, "path.json")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("two points"), "{e}");
+    // Different skeletons without a map.
+    let Some(assets) = cmu_assets() else {
+        println!("SKIP: no CMU clips");
+        return;
+    };
+    let Some(fox) = common::data_file("gltf/Fox.glb") else {
+        return;
+    };
+    let fox = io::load(&fox, &LoadOptions::default()).unwrap();
+    let (name, cmu) = &assets[1];
+    let sources = [
+        ClipSource {
+            name,
+            skeleton: &cmu.skeleton,
+            clip: &cmu.clips[0],
+            tags: &[],
+        },
+        ClipSource {
+            name: "Fox",
+            skeleton: &fox.skeleton,
+            clip: &fox.clips[0],
+            tags: &[],
+        },
+    ];
+    let e = Database::build(&sources, &BuildOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("Fox: skeleton:") && e.contains("joint map"),
+        "{e}"
+    );
+}
+
+#[test]
+fn controlled_runs_match_exactly_and_stay_continuous() {
+    use rigkit::motion::controller::{ControllerSettings, Input, Matcher};
+    use rigkit::motion::quality;
+    let Some(assets) = cmu_assets() else {
+        println!("SKIP: no CMU clips");
+        return;
+    };
+    let db = build(&assets, true);
+    let f = Features::new(&db, FeatureSet::holden(&db), 20).unwrap();
+    let ix = BoxIndex::new(&f);
+    let m = Matcher {
+        db: &db,
+        features: &f,
+        index: &ix,
+    };
+    let inputs = common::project_root().join("reference/motion/inputs");
+    for name in ["turns_90", "stop_and_go"] {
+        let text = std::fs::read_to_string(inputs.join(format!("{name}.json"))).unwrap();
+        let input = Input::from_json(&text, name).unwrap();
+        let run = m.run(&input, 60.0, &ControllerSettings::default()).unwrap();
+        let q = quality::measure(&db, &input, &run).unwrap();
+        println!("{name}: {q:?}");
+        // Every query of the run: box search = brute force.
+        assert_eq!(run.searches, 600);
+        assert_eq!(run.mismatches, 0);
+        assert!(q.min_transition_interval >= 0.1 - 1e-4);
+        assert!(q.max_acceleration <= 2.0 * q.source_max_acceleration);
+        assert!(q.simulated_distance_mean < 0.3);
+        assert!(q.facing_error_median_deg < 15.0);
+        assert!(q.foot_sliding_mean < 0.01);
+    }
+}

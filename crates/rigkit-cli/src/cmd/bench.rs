@@ -20,6 +20,8 @@ pub enum Topic {
     Ik,
     /// ORCA steps on the circle at 10,000 and 100,000 agents.
     Crowd,
+    /// Motion-matching search: box search, brute force and numpy on the mirrored CMU clips.
+    Motion,
 }
 
 #[derive(clap::Args)]
@@ -43,6 +45,12 @@ pub struct Args {
     /// after each case so that the ratio to RVO2 is measured in the same run.
     #[arg(long)]
     rvo2: Option<std::path::PathBuf>,
+    /// For `bench motion`: the Python with numpy that runs the anchor.
+    #[arg(long, default_value = "python3")]
+    python: String,
+    /// For `bench motion`: folder of BVH clips (default `$RIGKIT_DATA/bvh`).
+    #[arg(long)]
+    clips: Option<std::path::PathBuf>,
 }
 
 /// One line of the table. `figure` turns a call time into the figure the target is about;
@@ -70,6 +78,7 @@ pub fn run(args: Args) -> CmdResult {
             Ok(())
         }
         Topic::Crowd => super::bench_crowd::run(&args.agents, args.threads, args.rvo2.as_deref()),
+        Topic::Motion => super::bench_motion::run(args.clips.as_deref(), &args.python),
     }
 }
 

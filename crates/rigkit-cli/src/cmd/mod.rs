@@ -3,6 +3,7 @@
 pub mod bench;
 pub mod bench_crowd;
 pub mod bench_ik;
+pub mod bench_motion;
 pub mod blend;
 pub mod convert;
 pub mod crowd;

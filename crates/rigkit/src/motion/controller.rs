@@ -31,8 +31,15 @@ pub enum Input {
 impl Input {
     /// Reads `{"dt": 0.1, "velocity": [[vx, vz], ...]}` or `{"points": [[x, z], ...], "speed": 1.3}`.
     pub fn from_json(text: &str, file: &str) -> Result<Input> {
-        let v: Value =
-            serde_json::from_str(text).map_err(|e| Error::format(file, "JSON", e.to_string()))?;
+        let v: Value = serde_json::from_str(text).map_err(|e| {
+            let lower = text.to_ascii_lowercase();
+            let problem = if lower.contains("nan") || lower.contains("infinity") {
+                format!("NaN or Infinity in the script, which is not a number ({e})")
+            } else {
+                e.to_string()
+            };
+            Error::format(file, "JSON", problem)
+        })?;
         let pairs = |key: &str| -> Result<Vec<Vec2>> {
             let arr = v[key].as_array().ok_or_else(|| {
                 Error::format(file, key, "missing or not an array of [x, z] pairs")
@@ -244,6 +251,10 @@ pub struct RunReport {
     pub searches: usize,
     /// Queries where the box search and brute force disagreed (with `verify`).
     pub mismatches: usize,
+    /// Every query the run made (normalised, `searches * dims`), with the frame playing then
+    /// (`None` when its range had ended).
+    pub queries: Vec<f32>,
+    pub query_frames: Vec<Option<usize>>,
 }
 
 /// A database prepared for matching: features and their boxes.
@@ -404,14 +415,12 @@ impl Matcher<'_> {
                     None
                 } else {
                     let row = fs.row(frame);
-                    let cost = row
-                        .iter()
-                        .zip(&query)
-                        .map(|(a, b)| (a - b) * (a - b))
-                        .sum::<f32>();
+                    let cost = crate::motion::search::cost(row, &query);
                     Some(Match { frame, cost })
                 };
                 let best = self.index.search(fs, &query, current)?;
+                report.queries.extend_from_slice(&query);
+                report.query_frames.push(current.map(|m| m.frame));
                 if s.verify {
                     let oracle = brute_force(fs, &query, current)?;
                     if oracle != best {
@@ -475,11 +484,20 @@ impl Matcher<'_> {
             );
             let pull = diff * (1.0 - (-std::f32::consts::LN_2 * dt / s.adjust_halflife).exp());
             let pull = pull.clamp_length_max(s.adjust_ratio * speed.max(0.1) * dt);
-            let turn = (sim_q * out[0].rotation.inverse()).normalize();
+            let turn =
+                crate::motion::spring::quat_abs((sim_q * out[0].rotation.inverse()).normalize());
             let turn_angle = 2.0 * turn.w.clamp(-1.0, 1.0).acos();
             let fraction = 1.0 - (-std::f32::consts::LN_2 * dt / s.adjust_halflife).exp();
-            let turn_step = Quat::IDENTITY.slerp(if turn.w < 0.0 { -turn } else { turn }, fraction);
-            let _ = turn_angle;
+            // Turned at most by the ratio of the character's own turning speed (plus 0.1 rad/s).
+            let spin = angular_velocity(prev_root.rotation, out[0].rotation, dt).length();
+            let max_turn = s.adjust_ratio * (spin + 0.1) * dt;
+            let wanted = turn_angle * fraction;
+            let f = if wanted > max_turn && wanted > 0.0 {
+                fraction * max_turn / wanted
+            } else {
+                fraction
+            };
+            let turn_step = Quat::IDENTITY.slerp(turn, f);
             let mut moved = Transform {
                 translation: base.translation + pull,
                 rotation: (turn_step * base.rotation).normalize(),

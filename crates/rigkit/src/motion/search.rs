@@ -35,18 +35,62 @@ fn check_query(f: &Features, query: &[f32]) -> Result<()> {
     Ok(())
 }
 
-/// Cost of `row` against `query`, stopping once it reaches `best`.
+/// Cost of `row` against `query` in four lanes (dimension `k` in lane `k % 4`, the lanes added
+/// in a fixed order), checked against `best` after every four dimensions and returned once it
+/// reaches it. Lanes only grow, so a partial sum that reaches `best` means the full one does;
+/// with `best` infinite this is the full sum, so brute force and the box search add alike.
 #[inline(always)]
 fn cost_until(row: &[f32], query: &[f32], best: f32) -> f32 {
-    let mut sum = 0.0f32;
-    for (a, b) in row.iter().zip(query) {
-        let d = a - b;
-        sum += d * d;
+    let mut lanes = [0.0f32; 4];
+    let mut rows = row.chunks_exact(4);
+    let mut qs = query.chunks_exact(4);
+    for (r, q) in (&mut rows).zip(&mut qs) {
+        for k in 0..4 {
+            let d = r[k] - q[k];
+            lanes[k] += d * d;
+        }
+        let sum = (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
         if sum >= best {
             return sum;
         }
     }
-    sum
+    for (k, (r, q)) in rows.remainder().iter().zip(qs.remainder()).enumerate() {
+        let d = r - q;
+        lanes[k] += d * d;
+    }
+    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3])
+}
+
+/// The matching cost of a normalised feature row against a query, added as the searches add it.
+pub fn cost(row: &[f32], query: &[f32]) -> f32 {
+    cost_until(row, query, f32::INFINITY)
+}
+
+/// The squared distance from `query` to the box `lo..hi`, in the same lanes as [`cost_until`],
+/// returned once it reaches `best`. It is at most the cost of any frame inside the box.
+#[inline(always)]
+fn box_cost(lo: &[f32], hi: &[f32], query: &[f32], best: f32) -> f32 {
+    let mut lanes = [0.0f32; 4];
+    let n = query.len();
+    let mut k = 0;
+    while k + 4 <= n {
+        for l in 0..4 {
+            let q = query[k + l];
+            let e = q - q.clamp(lo[k + l], hi[k + l]);
+            lanes[l] += e * e;
+        }
+        let sum = (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
+        if sum >= best {
+            return sum;
+        }
+        k += 4;
+    }
+    for l in 0..n - k {
+        let q = query[k + l];
+        let e = q - q.clamp(lo[k + l], hi[k + l]);
+        lanes[l] += e * e;
+    }
+    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3])
 }
 
 /// The best candidate frame by visiting every one (the oracle for [`BoxIndex::search`]).
@@ -57,12 +101,7 @@ pub fn brute_force(f: &Features, query: &[f32], initial: Option<Match>) -> Resul
     let mut best_cost = initial.map_or(f32::INFINITY, |m| m.cost);
     for &(s, e) in &f.spans {
         for i in s..e {
-            let row = &f.data[i * f.dims..(i + 1) * f.dims];
-            let mut c = 0.0f32;
-            for (a, b) in row.iter().zip(query) {
-                let d = a - b;
-                c += d * d;
-            }
+            let c = cost_until(&f.data[i * f.dims..(i + 1) * f.dims], query, f32::INFINITY);
             if c < best_cost {
                 best_cost = c;
                 best = Some(Match { frame: i, cost: c });
@@ -145,23 +184,11 @@ impl BoxIndex {
         let d = self.dims;
         let mut best = initial;
         let mut best_cost = initial.map_or(f32::INFINITY, |m| m.cost);
-        let box_cost = |lo: &[f32], hi: &[f32], best: f32| -> f32 {
-            let mut sum = 0.0f32;
-            for k in 0..d {
-                let q = query[k];
-                let c = q.clamp(lo[k], hi[k]);
-                let e = q - c;
-                sum += e * e;
-                if sum >= best {
-                    return sum;
-                }
-            }
-            sum
-        };
         for (b, &(_, le, s0)) in self.large.iter().enumerate() {
             if box_cost(
                 &self.large_min[b * d..(b + 1) * d],
                 &self.large_max[b * d..(b + 1) * d],
+                query,
                 best_cost,
             ) >= best_cost
             {
@@ -173,6 +200,7 @@ impl BoxIndex {
                 if box_cost(
                     &self.small_min[sb * d..(sb + 1) * d],
                     &self.small_max[sb * d..(sb + 1) * d],
+                    query,
                     best_cost,
                 ) < best_cost
                 {

@@ -1,0 +1,293 @@
+//! Motion matching from Python: a database read from `.rkm` (or built from clip files) as numpy
+//! arrays, and a matcher that searches it and drives a character by a stick or a path.
+
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use rigkit::motion::controller::{ControllerSettings, Input, Matcher as RsMatcher};
+use rigkit::motion::database::{tags_from_name, BuildOptions, ClipSource};
+use rigkit::motion::{quality, rkm, BoxIndex, FeatureSet, Features};
+
+use crate::to_py;
+
+/// A motion database: clips at one rate, joint 0 the simulation bone. Arrays are float32,
+/// frame-major: `positions` (F, J, 3), `velocities` (F, J, 3), `translations` (F, J, 3),
+/// `rotations` (F, J, 4, x y z w), `contacts` (F, 2) bool.
+#[pyclass(module = "rigkit.motion", name = "MotionDatabase")]
+pub struct Database {
+    pub(crate) db: rigkit::motion::Database,
+}
+
+fn array3<'py>(
+    py: Python<'py>,
+    flat: Vec<f32>,
+    a: usize,
+    b: usize,
+    c: usize,
+) -> PyResult<Bound<'py, PyAny>> {
+    Ok(PyArray1::from_vec(py, flat).reshape([a, b, c])?.into_any())
+}
+
+#[pymethods]
+impl Database {
+    /// Reads a `.rkm` file.
+    #[staticmethod]
+    fn load(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Database> {
+        let db = py.detach(|| rkm::load(&path)).map_err(to_py)?;
+        Ok(Database { db })
+    }
+
+    /// Builds a database from clip files (every clip of each), optionally mirrored; BVH files
+    /// take `scale` metres per unit.
+    #[staticmethod]
+    #[pyo3(signature = (paths, scale=1.0, mirror=false, frame_rate=60.0))]
+    fn build(
+        py: Python<'_>,
+        paths: Vec<std::path::PathBuf>,
+        scale: f32,
+        mirror: bool,
+        frame_rate: f32,
+    ) -> PyResult<Database> {
+        py.detach(|| {
+            let assets = paths
+                .iter()
+                .map(|p| rigkit::io::load(p, &rigkit::io::LoadOptions { bvh_scale: scale }))
+                .collect::<rigkit::Result<Vec<_>>>()?;
+            let stems: Vec<String> = paths
+                .iter()
+                .map(|p| {
+                    p.file_stem()
+                        .map_or(String::new(), |s| s.to_string_lossy().to_string())
+                })
+                .collect();
+            let tags: Vec<Vec<String>> = stems.iter().map(|s| tags_from_name(s)).collect();
+            let mut sources = Vec::new();
+            for (i, a) in assets.iter().enumerate() {
+                for c in &a.clips {
+                    sources.push(ClipSource {
+                        name: &stems[i],
+                        skeleton: &a.skeleton,
+                        clip: c,
+                        tags: &tags[i],
+                    });
+                }
+            }
+            rigkit::motion::Database::build(
+                &sources,
+                &BuildOptions {
+                    mirror,
+                    frame_rate,
+                    ..Default::default()
+                },
+            )
+        })
+        .map(|db| Database { db })
+        .map_err(to_py)
+    }
+
+    /// Writes the database as `.rkm`.
+    fn save(&self, path: std::path::PathBuf) -> PyResult<()> {
+        rkm::save(&path, &self.db).map_err(to_py)
+    }
+
+    #[getter]
+    fn frames(&self) -> usize {
+        self.db.frames()
+    }
+
+    #[getter]
+    fn frame_rate(&self) -> f32 {
+        self.db.frame_rate
+    }
+
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.db.skeleton.names().to_vec()
+    }
+
+    /// Parent of each joint (-1 for the root).
+    #[getter]
+    fn parents(&self) -> Vec<i64> {
+        (0..self.db.joints())
+            .map(|j| self.db.skeleton.parent(j).map_or(-1, |p| p as i64))
+            .collect()
+    }
+
+    /// Ranges as dicts: name, start, end (exclusive), mirrored, tags.
+    #[getter]
+    fn ranges<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.db
+            .ranges
+            .iter()
+            .map(|r| {
+                let d = PyDict::new(py);
+                d.set_item("name", &r.name)?;
+                d.set_item("start", r.start)?;
+                d.set_item("end", r.end)?;
+                d.set_item("mirrored", r.mirrored)?;
+                d.set_item("tags", r.tags.clone())?;
+                Ok(d)
+            })
+            .collect()
+    }
+
+    #[getter]
+    fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let flat = self
+            .db
+            .positions
+            .iter()
+            .flat_map(|p| p.to_array())
+            .collect();
+        array3(py, flat, self.db.frames(), self.db.joints(), 3)
+    }
+
+    #[getter]
+    fn velocities<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let flat = self
+            .db
+            .velocities
+            .iter()
+            .flat_map(|p| p.to_array())
+            .collect();
+        array3(py, flat, self.db.frames(), self.db.joints(), 3)
+    }
+
+    #[getter]
+    fn translations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let flat = self
+            .db
+            .local
+            .iter()
+            .flat_map(|t| t.translation.to_array())
+            .collect();
+        array3(py, flat, self.db.frames(), self.db.joints(), 3)
+    }
+
+    #[getter]
+    fn rotations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let flat = self
+            .db
+            .local
+            .iter()
+            .flat_map(|t| t.rotation.to_array())
+            .collect();
+        array3(py, flat, self.db.frames(), self.db.joints(), 4)
+    }
+
+    #[getter]
+    fn contacts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<bool>>> {
+        let flat: Vec<bool> = self.db.contacts.iter().flat_map(|c| *c).collect();
+        PyArray1::from_vec(py, flat).reshape([self.db.frames(), 2])
+    }
+}
+
+/// Holden's 27-D features of a database, normalised, with the box index over them.
+#[pyclass(module = "rigkit.motion")]
+pub struct Matcher {
+    db: rigkit::motion::Database,
+    features: Features,
+    index: BoxIndex,
+}
+
+#[pymethods]
+impl Matcher {
+    /// Features and boxes of `db`; searches skip the last `ignore_end` frames of each range.
+    #[new]
+    #[pyo3(signature = (db, ignore_end=20))]
+    fn new(db: &Database, ignore_end: usize) -> PyResult<Matcher> {
+        let features =
+            Features::new(&db.db, FeatureSet::holden(&db.db), ignore_end).map_err(to_py)?;
+        let index = BoxIndex::new(&features);
+        Ok(Matcher {
+            db: db.db.clone(),
+            features,
+            index,
+        })
+    }
+
+    /// (F, D) float32 normalised features.
+    #[getter]
+    fn features<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        PyArray1::from_vec(py, self.features.data.clone())
+            .reshape([self.features.frames(), self.features.dims])
+    }
+
+    /// Candidate spans (start, end) a search may return.
+    #[getter]
+    fn spans(&self) -> Vec<(usize, usize)> {
+        self.features.spans.clone()
+    }
+
+    /// The best frame and its cost for a normalised query: the box search, or brute force.
+    #[pyo3(signature = (query, brute_force=false))]
+    fn search(
+        &self,
+        query: PyReadonlyArray1<'_, f32>,
+        brute_force: bool,
+    ) -> PyResult<(usize, f32)> {
+        let q = query.as_slice()?;
+        let m = if brute_force {
+            rigkit::motion::search::brute_force(&self.features, q, None)
+        } else {
+            self.index.search(&self.features, q, None)
+        }
+        .map_err(to_py)?
+        .ok_or_else(|| PyValueError::new_err("motion database: no candidate frames"))?;
+        Ok((m.frame, m.cost))
+    }
+
+    /// Drives a character for `seconds` by a stick script or path (JSON text, as the CLI reads);
+    /// returns root (N, 2), simulated (N, 2), played frames (N,), transitions, and the quality
+    /// figures.
+    #[pyo3(signature = (script, seconds=60.0))]
+    fn run<'py>(
+        &self,
+        py: Python<'py>,
+        script: &str,
+        seconds: f32,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let input = Input::from_json(script, "script").map_err(to_py)?;
+        let m = RsMatcher {
+            db: &self.db,
+            features: &self.features,
+            index: &self.index,
+        };
+        let (run, q) = py
+            .detach(|| {
+                let run = m.run(&input, seconds, &ControllerSettings::default())?;
+                let q = quality::measure(&self.db, &input, &run)?;
+                Ok::<_, rigkit::Error>((run, q))
+            })
+            .map_err(to_py)?;
+        let d = PyDict::new(py);
+        let v2 = |v: &[glam::Vec2]| -> PyResult<Bound<'py, PyArray2<f32>>> {
+            PyArray1::from_vec(py, v.iter().flat_map(|p| p.to_array()).collect())
+                .reshape([v.len(), 2])
+        };
+        d.set_item("root", v2(&run.root)?)?;
+        d.set_item("simulated", v2(&run.simulated)?)?;
+        d.set_item(
+            "played",
+            PyArray1::from_vec(py, run.played.iter().map(|&f| f as u64).collect()),
+        )?;
+        d.set_item("transitions", run.transitions.clone())?;
+        d.set_item("searches", run.searches)?;
+        d.set_item("mismatches", run.mismatches)?;
+        d.set_item("desired_distance_mean", q.desired_distance_mean)?;
+        d.set_item("simulated_distance_mean", q.simulated_distance_mean)?;
+        d.set_item("facing_error_median_deg", q.facing_error_median_deg)?;
+        d.set_item("foot_sliding_mean", q.foot_sliding_mean)?;
+        d.set_item("max_acceleration", q.max_acceleration)?;
+        d.set_item("source_max_acceleration", q.source_max_acceleration)?;
+        d.set_item("min_transition_interval", q.min_transition_interval)?;
+        Ok(d)
+    }
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Database>()?;
+    m.add_class::<Matcher>()?;
+    Ok(())
+}
