@@ -1,6 +1,9 @@
 # The two commands a new user needs: `make demo` and `make test`.
 CARGO ?= cargo
 
+# Motion matching (issue 18): database, search = brute force, inertialization, controller (~10 s).
+.PHONY: test-motion
+
 .PHONY: demo test build test-threejs test-python reference-collada fuzz-gltf test-gltf-validator
 
 build:
@@ -111,3 +114,6 @@ chromium:
 test-viewer: viewer chromium
 	$(CARGO) build --release --bin rigkit
 	node viewer/tests/viewer.test.mjs
+
+test-motion:
+	$(CARGO) test --release -p rigkit --test motion_matching

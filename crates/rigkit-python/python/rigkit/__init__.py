@@ -23,7 +23,7 @@ from ._rigkit import (
     retarget,
     solve_ik,
 )
-from . import skin
+from . import motion, skin
 
 __all__ = [
     "Asset",
