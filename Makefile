@@ -116,4 +116,4 @@ test-viewer: viewer chromium
 	node viewer/tests/viewer.test.mjs
 
 test-motion:
-	$(CARGO) test --release -p rigkit --test motion_matching
+	$(CARGO) test --release -p rigkit --test motion_matching --test motion_graph

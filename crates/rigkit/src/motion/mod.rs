@@ -12,6 +12,7 @@
 pub mod controller;
 pub mod database;
 pub mod features;
+pub mod graph;
 pub mod inertialize;
 pub mod mirror;
 pub mod quality;

@@ -1,0 +1,457 @@
+//! Motion graphs (Kovar, Gleicher & Pighin, SIGGRAPH 2002) over a motion [`Database`]: the
+//! point-cloud distance between windows of frames under the best rotation about Y and ground
+//! translation, transitions at its local minima below a threshold, pruning to the largest
+//! strongly connected component (Tarjan), inertialized transitions with the root carried on in
+//! world space, random walks and a path follower that looks ahead over the graph's choices.
+
+use glam::{Vec2, Vec3};
+use rayon::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::math::Transform;
+use crate::motion::controller::{closest_on_path, path_length};
+use crate::motion::database::Database;
+use crate::motion::inertialize::{Inertializer, PoseState};
+use crate::motion::spring::angular_velocity;
+use crate::rng::Rng;
+
+/// How [`Graph::build`] finds transitions.
+#[derive(Clone, Debug)]
+pub struct GraphOptions {
+    /// Frames in a compared window.
+    pub window: usize,
+    /// Frames between compared window starts (the distance grid's step).
+    pub stride: usize,
+    /// Largest root-mean-square point distance of a transition, m.
+    pub threshold: f32,
+    /// Halflife of the inertialized transitions, s.
+    pub halflife: f32,
+}
+
+impl Default for GraphOptions {
+    fn default() -> Self {
+        GraphOptions {
+            window: 20,
+            stride: 4,
+            threshold: 0.06,
+            halflife: 0.1,
+        }
+    }
+}
+
+/// A motion graph: frame `f` plays on to `f + 1` inside its range, and may jump by a transition.
+#[derive(Clone, Debug)]
+pub struct Graph {
+    /// Transitions out of each frame (destination frames), after pruning.
+    pub transitions: Vec<Vec<usize>>,
+    /// Whether each frame is in the kept (largest strongly connected) component.
+    pub kept: Vec<bool>,
+    /// Candidate transitions found before pruning.
+    pub candidates: usize,
+    halflife: f32,
+}
+
+/// Kovar's distance between the windows starting at `a` and `b`: RMS over the window's joint
+/// positions after the best rotation about Y and translation on the ground aligning `b` to `a`.
+pub fn window_distance(db: &Database, a: usize, b: usize, window: usize) -> f32 {
+    // One pass of sums; the optimum over angle and translation is closed-form (Kovar's): with
+    // centred sums A = Σ p·q and B = Σ p×q on the ground, the best rotation leaves
+    // Σ|p|² + Σ|q|² - 2 sqrt(A² + B²), plus the heights' squared differences.
+    let n = db.joints();
+    let (mut sx, mut sz, mut qx, mut qz) = (0.0f64, 0.0, 0.0, 0.0);
+    let (mut cross, mut dot, mut pp, mut qq, mut dy) = (0.0f64, 0.0, 0.0, 0.0, 0.0);
+    for k in 0..window {
+        let pa = &db.positions[(a + k) * n + 1..(a + k + 1) * n];
+        let pb = &db.positions[(b + k) * n + 1..(b + k + 1) * n];
+        for (p, q) in pa.iter().zip(pb) {
+            sx += p.x as f64;
+            sz += p.z as f64;
+            qx += q.x as f64;
+            qz += q.z as f64;
+            cross += (p.x * q.z - p.z * q.x) as f64;
+            dot += (p.x * q.x + p.z * q.z) as f64;
+            pp += (p.x * p.x + p.z * p.z) as f64;
+            qq += (q.x * q.x + q.z * q.z) as f64;
+            dy += ((p.y - q.y) * (p.y - q.y)) as f64;
+        }
+    }
+    let count = (window * (n - 1)) as f64;
+    let a_ = dot - (sx * qx + sz * qz) / count;
+    let b_ = cross - (sx * qz - sz * qx) / count;
+    let sp = pp - (sx * sx + sz * sz) / count;
+    let sq = qq - (qx * qx + qz * qz) / count;
+    let d = (sp + sq - 2.0 * (a_ * a_ + b_ * b_).sqrt() + dy).max(0.0);
+    (d / count).sqrt() as f32
+}
+
+/// Strongly connected components by Tarjan's algorithm (iterative); returns each node's component.
+pub fn tarjan(succ: &[Vec<usize>]) -> Vec<usize> {
+    let n = succ.len();
+    let (mut index, mut low, mut on) = (vec![usize::MAX; n], vec![0; n], vec![false; n]);
+    let mut comp = vec![usize::MAX; n];
+    let (mut stack, mut next, mut comps) = (Vec::new(), 0, 0);
+    for root in 0..n {
+        if index[root] != usize::MAX {
+            continue;
+        }
+        let mut call = vec![(root, 0usize)];
+        index[root] = next;
+        low[root] = next;
+        next += 1;
+        stack.push(root);
+        on[root] = true;
+        while let Some(&mut (v, ref mut i)) = call.last_mut() {
+            if *i < succ[v].len() {
+                let w = succ[v][*i];
+                *i += 1;
+                if index[w] == usize::MAX {
+                    index[w] = next;
+                    low[w] = next;
+                    next += 1;
+                    stack.push(w);
+                    on[w] = true;
+                    call.push((w, 0));
+                } else if on[w] {
+                    low[v] = low[v].min(index[w]);
+                }
+            } else {
+                call.pop();
+                if let Some(&(u, _)) = call.last() {
+                    low[u] = low[u].min(low[v]);
+                }
+                if low[v] == index[v] {
+                    while let Some(w) = stack.pop() {
+                        on[w] = false;
+                        comp[w] = comps;
+                        if w == v {
+                            break;
+                        }
+                    }
+                    comps += 1;
+                }
+            }
+        }
+    }
+    comp
+}
+
+impl Graph {
+    /// Builds the graph: distances on a grid of window starts (in parallel), local minima
+    /// below the threshold as transitions `a + window - 1 -> b + window - 1` (the end of `a`'s
+    /// window continues as the end of `b`'s), pruned to the largest strongly connected component.
+    pub fn build(db: &Database, o: &GraphOptions) -> Result<Graph> {
+        if db.frames() == 0 {
+            return Err(Error::invalid("motion database", "is empty"));
+        }
+        if o.window < 2 || o.stride == 0 || !(o.threshold > 0.0) {
+            return Err(Error::invalid(
+                "motion graph options",
+                "window >= 2, stride >= 1 and a positive threshold",
+            ));
+        }
+        // Grid of window starts inside ranges.
+        let starts: Vec<usize> = db
+            .ranges
+            .iter()
+            .flat_map(|r| (r.start..r.end.saturating_sub(o.window)).step_by(o.stride))
+            .collect();
+        let m = starts.len();
+        // The distance is symmetric: compute the upper triangle, rows in parallel.
+        let upper: Vec<Vec<f32>> = (0..m)
+            .into_par_iter()
+            .map(|i| {
+                (i + 1..m)
+                    .map(|j| window_distance(db, starts[i], starts[j], o.window))
+                    .collect()
+            })
+            .collect();
+        let mut dist = vec![f32::INFINITY; m * m];
+        for (i, row) in upper.iter().enumerate() {
+            for (k, &d) in row.iter().enumerate() {
+                let j = i + 1 + k;
+                dist[i * m + j] = d;
+                dist[j * m + i] = d;
+            }
+        }
+        let mut transitions = vec![Vec::new(); db.frames()];
+        let mut candidates = 0;
+        for i in 0..m {
+            for j in 0..m {
+                let d = dist[i * m + j];
+                if !(d < o.threshold) || starts[i].abs_diff(starts[j]) < o.window {
+                    continue;
+                }
+                let minimum = (i.saturating_sub(1)..=(i + 1).min(m - 1)).all(|a| {
+                    (j.saturating_sub(1)..=(j + 1).min(m - 1))
+                        .all(|b| (a, b) == (i, j) || dist[a * m + b] >= d)
+                });
+                if minimum {
+                    transitions[starts[i] + o.window - 1].push(starts[j] + o.window - 1);
+                    candidates += 1;
+                }
+            }
+        }
+        // Frame graph: successor inside the range, plus transitions; keep the largest SCC.
+        let succ: Vec<Vec<usize>> = (0..db.frames())
+            .map(|f| {
+                let mut s = transitions[f].clone();
+                if db.range_of(f).is_some_and(|r| f + 1 < db.ranges[r].end) {
+                    s.push(f + 1);
+                }
+                s
+            })
+            .collect();
+        let comp = tarjan(&succ);
+        let mut sizes = std::collections::HashMap::new();
+        for &c in &comp {
+            *sizes.entry(c).or_insert(0usize) += 1;
+        }
+        let (&largest, _) = sizes
+            .iter()
+            .max_by_key(|(c, s)| (**s, usize::MAX - **c))
+            .ok_or_else(|| Error::invalid("motion graph", "no frames"))?;
+        let kept: Vec<bool> = comp.iter().map(|&c| c == largest).collect();
+        for (f, t) in transitions.iter_mut().enumerate() {
+            if kept[f] {
+                t.retain(|&g| kept[g]);
+            } else {
+                t.clear();
+            }
+        }
+        Ok(Graph {
+            transitions,
+            kept,
+            candidates,
+            halflife: o.halflife,
+        })
+    }
+
+    /// The successors of `f` in the pruned graph (its next frame when kept, then its transitions).
+    pub fn successors(&self, db: &Database, f: usize) -> Vec<usize> {
+        let mut s = Vec::new();
+        if db.range_of(f).is_some_and(|r| f + 1 < db.ranges[r].end) && self.kept[f + 1] {
+            s.push(f + 1);
+        }
+        s.extend_from_slice(&self.transitions[f]);
+        s
+    }
+
+    /// Plays a sequence of database frames as poses: each jump inertialized, the root carried
+    /// on in world space from `start` (world root of the first frame).
+    pub fn play(
+        &self,
+        db: &Database,
+        frames: &[usize],
+        start: Transform,
+    ) -> Result<Vec<Transform>> {
+        let n = db.joints();
+        let dt = 1.0 / db.frame_rate;
+        let first = *frames
+            .first()
+            .ok_or_else(|| Error::invalid("frames", "empty"))?;
+        let mut inert = Inertializer::new(n, self.halflife, start, db.pose(first)[0]);
+        let mut out = db.pose(first).to_vec();
+        out[0] = start;
+        let mut poses = Vec::with_capacity(frames.len() * n);
+        poses.extend_from_slice(&out);
+        let mut prev_root = out[0];
+        let state = |f: usize, l: &mut Vec<Transform>, v: &mut Vec<Vec3>, w: &mut Vec<Vec3>| {
+            let g = if db.range_of(f).is_some_and(|r| f + 1 < db.ranges[r].end) {
+                f + 1
+            } else {
+                f
+            };
+            let h = if g == f { f.saturating_sub(1) } else { f };
+            l.clear();
+            l.extend_from_slice(db.pose(f));
+            v.clear();
+            w.clear();
+            for j in 0..n {
+                let (a, b) = (db.local[h * n + j], db.local[g * n + j]);
+                let s = if g == h {
+                    1.0
+                } else {
+                    1.0 / (((g - h) as f32) * dt)
+                };
+                v.push((b.translation - a.translation) * s);
+                w.push(if g == h {
+                    Vec3::ZERO
+                } else {
+                    angular_velocity(a.rotation, b.rotation, (g - h) as f32 * dt)
+                });
+            }
+        };
+        let (mut sl, mut sv, mut sw) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut dl, mut dv, mut dw) = (Vec::new(), Vec::new(), Vec::new());
+        for k in 1..frames.len() {
+            let (a, b) = (frames[k - 1], frames[k]);
+            if b != a + 1 {
+                // Jump: from the frame that would have come next to the destination.
+                state(a, &mut sl, &mut sv, &mut sw);
+                state(
+                    b.saturating_sub(1)
+                        .max(db.range_of(b).map_or(b, |r| db.ranges[r].start)),
+                    &mut dl,
+                    &mut dv,
+                    &mut dw,
+                );
+                let rv = (out[0].translation - prev_root.translation) / dt;
+                let rw = angular_velocity(prev_root.rotation, out[0].rotation, dt);
+                inert.transition(
+                    &PoseState {
+                        local: &sl,
+                        velocity: &sv,
+                        angular: &sw,
+                    },
+                    &PoseState {
+                        local: &dl,
+                        velocity: &dv,
+                        angular: &dw,
+                    },
+                    &out,
+                    rv,
+                    rw,
+                )?;
+            }
+            prev_root = out[0];
+            inert.update(db.pose(b), dt, &mut out)?;
+            poses.extend_from_slice(&out);
+        }
+        Ok(poses)
+    }
+
+    /// A random walk of `frames` frames from the first kept frame: at each frame with
+    /// transitions, one is taken with probability `p` (always at a dead end).
+    pub fn random_walk(
+        &self,
+        db: &Database,
+        frames: usize,
+        p: f32,
+        seed: u64,
+    ) -> Result<Vec<usize>> {
+        let mut rng = Rng(seed);
+        let mut f = self
+            .kept
+            .iter()
+            .position(|&k| k)
+            .ok_or_else(|| Error::invalid("motion graph", "is empty"))?;
+        let mut walk = vec![f];
+        let mut since = 0;
+        while walk.len() < frames {
+            let s = self.successors(db, f);
+            let natural = s.first().copied().filter(|&g| g == f + 1);
+            let jumps: Vec<usize> = s.iter().copied().filter(|&g| Some(g) != natural).collect();
+            f = match natural {
+                Some(g) if jumps.is_empty() || since < 30 || rng.next_f32() >= p => g,
+                _ if !jumps.is_empty() => {
+                    since = 0;
+                    jumps[(rng.next_u64() % jumps.len() as u64) as usize]
+                }
+                Some(g) => g,
+                None => {
+                    return Err(Error::invalid(
+                        "motion graph",
+                        format!("frame {f} has no successor"),
+                    ))
+                }
+            };
+            since += 1;
+            walk.push(f);
+        }
+        Ok(walk)
+    }
+
+    /// Follows a ground path from its first point: at every frame with transitions, each choice
+    /// (play on, or one of the transitions) is played ahead `horizon` frames (taking no further
+    /// transitions) and scored by the mean distance of the root to the path minus the progress
+    /// along it; the best is taken (a depth-one branch and bound). Returns frames and root path.
+    pub fn follow_path(
+        &self,
+        db: &Database,
+        points: &[Vec2],
+        frames: usize,
+        horizon: usize,
+    ) -> Result<(Vec<usize>, Vec<Vec2>)> {
+        if points.len() < 2 {
+            return Err(Error::invalid("path", "needs at least two points"));
+        }
+        let n = db.joints();
+        let total = path_length(points);
+        let dir = (points[1] - points[0]).normalize_or(Vec2::Y);
+        let mut root = Transform::from_translation_rotation(
+            Vec3::new(points[0].x, 0.0, points[0].y),
+            glam::Quat::from_rotation_y(dir.x.atan2(dir.y)),
+        );
+        let mut f = self
+            .kept
+            .iter()
+            .position(|&k| k)
+            .ok_or_else(|| Error::invalid("motion graph", "is empty"))?;
+        // Start from the kept frame whose root faces forward with the most speed (a walk).
+        let mut walk = vec![f];
+        let mut path = vec![Vec2::new(root.translation.x, root.translation.z)];
+        let step = |root: &Transform, a: usize, b: usize| -> Transform {
+            if b == a + 1 {
+                let (la, lb) = (db.local[a * n], db.local[b * n]);
+                root.mul_transform(&la.inverse().mul_transform(&lb))
+            } else if db.range_of(b).is_some_and(|r| b > db.ranges[r].start) {
+                // A jump moves the root by the destination's own last step (as `play` does).
+                let (la, lb) = (db.local[(b - 1) * n], db.local[b * n]);
+                root.mul_transform(&la.inverse().mul_transform(&lb))
+            } else {
+                *root
+            }
+        };
+        let mut since = usize::MAX / 2;
+        while walk.len() < frames {
+            let s = self.successors(db, f);
+            if s.is_empty() {
+                return Err(Error::invalid(
+                    "motion graph",
+                    format!("frame {f} has no successor"),
+                ));
+            }
+            let here = closest_on_path(points, Vec2::new(root.translation.x, root.translation.z)).0;
+            let choice = if s.len() == 1 || since < 20 {
+                s[0]
+            } else {
+                let mut best = (f32::INFINITY, s[0]);
+                for &g in &s {
+                    let (mut r, mut a, mut b) = (root, f, g);
+                    let mut err = 0.0;
+                    let mut k = 0;
+                    while k < horizon {
+                        r = step(&r, a, b);
+                        let p = Vec2::new(r.translation.x, r.translation.z);
+                        err += closest_on_path(points, p).1;
+                        k += 1;
+                        a = b;
+                        match self.successors(db, b).first() {
+                            Some(&c) if c == b + 1 => b = c,
+                            _ => break,
+                        }
+                    }
+                    let end =
+                        closest_on_path(points, Vec2::new(r.translation.x, r.translation.z)).0;
+                    let progress = (end - here).min(total - here);
+                    // Dead ends before the horizon score as no progress for the rest.
+                    let cost = err / horizon as f32 + 0.5 * (horizon - k) as f32 / horizon as f32
+                        - 0.3 * progress;
+                    if cost < best.0 {
+                        best = (cost, g);
+                    }
+                }
+                best.1
+            };
+            since = if choice == f + 1 { since + 1 } else { 0 };
+            root = step(&root, f, choice);
+            f = choice;
+            walk.push(f);
+            path.push(Vec2::new(root.translation.x, root.translation.z));
+            if here >= total - 0.1 {
+                break;
+            }
+        }
+        Ok((walk, path))
+    }
+}

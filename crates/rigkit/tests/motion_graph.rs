@@ -1,0 +1,223 @@
+//! Motion graph on the shared CMU clips: build time, strongly connected after pruning, a
+//! 10-minute random walk without joint jumps, and a 30 m path followed.
+
+mod common;
+
+use std::time::Instant;
+
+use glam::{Affine3A, Vec2, Vec3};
+use rigkit::io::{self, LoadOptions};
+use rigkit::motion::controller::{closest_on_path, Input};
+use rigkit::motion::database::{BuildOptions, ClipSource, Database};
+use rigkit::motion::graph::{Graph, GraphOptions};
+use rigkit::pose::local_to_model;
+
+fn cmu_db() -> Option<Database> {
+    let dir = common::data_dir()?.join("bvh");
+    let mut paths: Vec<_> = std::fs::read_dir(&dir)
+        .ok()?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
+    paths.sort();
+    let assets: Vec<_> = paths
+        .iter()
+        .map(|p| {
+            io::load(
+                p,
+                &LoadOptions {
+                    bvh_scale: 0.056444,
+                },
+            )
+            .unwrap()
+        })
+        .collect();
+    let names: Vec<String> = paths
+        .iter()
+        .map(|p| p.file_stem().unwrap().to_string_lossy().to_string())
+        .collect();
+    let sources: Vec<ClipSource> = assets
+        .iter()
+        .zip(&names)
+        .map(|(a, n)| ClipSource {
+            name: n,
+            skeleton: &a.skeleton,
+            clip: &a.clips[0],
+            tags: &[],
+        })
+        .collect();
+    Some(
+        Database::build(
+            &sources,
+            &BuildOptions {
+                mirror: true,
+                ..Default::default()
+            },
+        )
+        .unwrap(),
+    )
+}
+
+fn world(db: &Database, poses: &[rigkit::Transform]) -> Vec<Vec3> {
+    let n = db.joints();
+    let mut model = vec![Affine3A::IDENTITY; n];
+    let mut out = Vec::with_capacity(poses.len());
+    for p in poses.chunks_exact(n) {
+        local_to_model(&db.skeleton, p, &mut model).unwrap();
+        out.extend(model.iter().map(|m| Vec3::from(m.translation)));
+    }
+    out
+}
+
+#[test]
+fn motion_graph_of_the_cmu_clips() {
+    let Some(db) = cmu_db() else {
+        println!("SKIP: no CMU clips");
+        return;
+    };
+    let n = db.joints();
+    let t = Instant::now();
+    let g = Graph::build(&db, &GraphOptions::default()).unwrap();
+    let took = t.elapsed();
+    let kept = g.kept.iter().filter(|&&k| k).count();
+    let edges: usize = g.transitions.iter().map(Vec::len).sum();
+    println!("graph: {} candidate transitions, {edges} kept, {kept} of {} frames in the largest SCC, built in {took:?}", g.candidates, db.frames());
+    assert!(kept > db.frames() / 4 && edges > 20);
+    // Strongly connected: every kept frame reaches, and is reached from, the first kept one.
+    let succ: Vec<Vec<usize>> = (0..db.frames())
+        .map(|f| {
+            if g.kept[f] {
+                g.successors(&db, f)
+            } else {
+                vec![]
+            }
+        })
+        .collect();
+    let mut pred = vec![Vec::new(); db.frames()];
+    for (f, s) in succ.iter().enumerate() {
+        for &h in s {
+            assert!(g.kept[h]);
+            pred[h].push(f);
+        }
+    }
+    let first = g.kept.iter().position(|&k| k).unwrap();
+    for adj in [&succ, &pred] {
+        let mut seen = vec![false; db.frames()];
+        let mut stack = vec![first];
+        seen[first] = true;
+        while let Some(v) = stack.pop() {
+            for &w in &adj[v] {
+                if !seen[w] {
+                    seen[w] = true;
+                    stack.push(w);
+                }
+            }
+        }
+        assert_eq!(
+            seen.iter().zip(&g.kept).filter(|(s, k)| **s && **k).count(),
+            kept
+        );
+    }
+    // The source's largest per-frame joint step.
+    let mut source_step = 0.0f32;
+    for r in &db.ranges {
+        for f in r.start + 1..r.end {
+            for j in 1..n {
+                source_step = source_step
+                    .max((db.positions[f * n + j] - db.positions[(f - 1) * n + j]).length());
+            }
+        }
+    }
+    // A 10-minute random walk.
+    let walk = g.random_walk(&db, 36_000, 0.2, 5).unwrap();
+    let jumps = walk.windows(2).filter(|w| w[1] != w[0] + 1).count();
+    let poses = g.play(&db, &walk, rigkit::Transform::IDENTITY).unwrap();
+    let w = world(&db, &poses);
+    let mut worst = 0.0f32;
+    for f in 1..walk.len() {
+        for j in 1..n {
+            worst = worst.max((w[f * n + j] - w[(f - 1) * n + j]).length());
+        }
+    }
+    println!("random walk: 600 s, {jumps} transitions, largest joint step {worst:.3} m (source {source_step:.3} m)");
+    assert!(jumps > 50);
+    assert!(worst <= 1.5 * source_step);
+    // Follow the 30 m path.
+    let text = std::fs::read_to_string(
+        common::project_root().join("reference/motion/inputs/path_30m.json"),
+    )
+    .unwrap();
+    let Input::Path { points, .. } = Input::from_json(&text, "path_30m.json").unwrap() else {
+        panic!()
+    };
+    let (frames, _) = g.follow_path(&db, &points, 60 * 120, 90).unwrap();
+    let start = {
+        let d = (points[1] - points[0]).normalize();
+        rigkit::Transform::from_translation_rotation(
+            Vec3::new(points[0].x, 0.0, points[0].y),
+            glam::Quat::from_rotation_y(d.x.atan2(d.y)),
+        )
+    };
+    let poses = g.play(&db, &frames, start).unwrap();
+    let roots: Vec<Vec2> = poses
+        .chunks_exact(n)
+        .map(|p| Vec2::new(p[0].translation.x, p[0].translation.z))
+        .collect();
+    let mean = roots
+        .iter()
+        .map(|&p| closest_on_path(&points, p).1)
+        .sum::<f32>()
+        / roots.len() as f32;
+    let reached = closest_on_path(&points, *roots.last().unwrap()).0;
+    println!(
+        "path: {} frames, mean distance {mean:.3} m, reached {reached:.1} m of {:.1}",
+        frames.len(),
+        rigkit::motion::controller::path_length(&points)
+    );
+    assert!(mean <= 0.5);
+    assert!(reached > 25.0);
+}
+
+#[test]
+fn window_distance_is_the_aligned_minimum() {
+    // Brute force over angles (0.01 rad steps) with the best translation for each angle.
+    let Some(db) = cmu_db() else {
+        println!("SKIP: no CMU clips");
+        return;
+    };
+    let n = db.joints();
+    for (a, b) in [(100, 1500), (40, 3000), (2000, 6000)] {
+        let got = rigkit::motion::graph::window_distance(&db, a, b, 10);
+        let mut best = f64::INFINITY;
+        for step in 0..629 {
+            let th = step as f64 * 0.01;
+            let (s, c) = th.sin_cos();
+            let mut pts = Vec::new();
+            for k in 0..10 {
+                for j in 1..n {
+                    let p = db.positions[(a + k) * n + j].as_dvec3();
+                    let q = db.positions[(b + k) * n + j].as_dvec3();
+                    pts.push((
+                        p,
+                        glam::DVec3::new(c * q.x + s * q.z, q.y, -s * q.x + c * q.z),
+                    ));
+                }
+            }
+            let cnt = pts.len() as f64;
+            let t = pts
+                .iter()
+                .fold(glam::DVec3::ZERO, |acc, (p, r)| acc + (*p - *r))
+                / cnt;
+            let t = glam::DVec3::new(t.x, 0.0, t.z);
+            let d = pts
+                .iter()
+                .map(|(p, r)| (*p - *r - t).length_squared())
+                .sum::<f64>()
+                / cnt;
+            best = best.min(d.sqrt());
+        }
+        assert!(
+            got as f64 <= best + 1e-4 && got as f64 >= best - 2e-3,
+            "{got} vs {best}"
+        );
+    }
+}
