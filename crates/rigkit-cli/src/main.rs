@@ -44,7 +44,7 @@ enum Command {
     /// Runs a crowd scenario: trajectories (CSV), metrics (JSON), a picture (PNG).
     Crowd(cmd::crowd::Args),
     /// Motion matching and motion graphs: build a database, drive a character by a stick or a path.
-    #[command(subcommand_value_name = "db|match")]
+    #[command(subcommand_value_name = "db|match|graph")]
     Motion(cmd::motion::Args),
     /// Serves the web viewer (and FILE, if given) on 127.0.0.1 and prints its URL.
     View(cmd::view::Args),

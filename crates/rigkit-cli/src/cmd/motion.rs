@@ -28,6 +28,34 @@ enum Sub {
     /// Drive a character by motion matching from a stick script or a path; write the motion
     /// (.glb or .bvh), a PNG of the desired and achieved root paths, and quality figures (JSON).
     Match(MatchArgs),
+    /// Build a motion graph from clips and follow a path through it; write the motion, a PNG
+    /// and figures (JSON).
+    Graph(GraphArgs),
+}
+
+#[derive(clap::Args)]
+struct GraphArgs {
+    /// Clip files (.bvh, .glb, .gltf, .dae) of one skeleton.
+    #[arg(long, num_args = 1.., required = true)]
+    clips: Vec<PathBuf>,
+    /// BVH only: metres per file unit (CMU: 0.056444).
+    #[arg(long)]
+    scale: Option<f32>,
+    /// Also use each clip mirrored.
+    #[arg(long)]
+    mirror: bool,
+    /// Path: {"points": [[x, z], ...], "speed": 1.3}.
+    #[arg(long)]
+    path: PathBuf,
+    /// Largest RMS point distance of a transition, m.
+    #[arg(long, default_value_t = 0.06)]
+    threshold: f32,
+    /// Output motion, .glb/.gltf or .bvh.
+    #[arg(long)]
+    out: PathBuf,
+    /// PNG of the path (default: the output's name with .png).
+    #[arg(long)]
+    png: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -83,6 +111,7 @@ pub fn run(args: Args) -> CmdResult {
     match args.command {
         Sub::Db(a) => db(a),
         Sub::Match(a) => match_(a),
+        Sub::Graph(a) => graph(a),
     }
 }
 
@@ -207,7 +236,7 @@ fn match_(a: MatchArgs) -> CmdResult {
     let run = matcher.run(&input, a.seconds, &settings)?;
     let q = quality::measure(&db, &input, &run)?;
     write_motion(&a.out, &db, &run)?;
-    plot_paths(&png, &input, &run, &q)?;
+    plot_paths(&png, &input, &run, &q, false)?;
     let json = serde_json::to_string_pretty(&q)?;
     if let Some(r) = &a.report {
         write_atomic(r, json.as_bytes())?;
@@ -287,6 +316,7 @@ pub fn plot_paths(
     input: &Input,
     run: &RunReport,
     q: &quality::Quality,
+    graph: bool,
 ) -> Result<(), Box<dyn std::error::Error>> {
     let dt = if run.root.len() > 1 { 1.0 / 60.0 } else { 0.0 };
     let desired: Vec<Vec2> = match input {
@@ -325,17 +355,26 @@ pub fn plot_paths(
         if has_font {
             top.draw(&Text::new(
                 format!(
-                    "motion matching: root path (x, z in m), {} transitions (dots)",
+                    "{}: root path (x, z in m), {} transitions (dots)",
+                    if graph {
+                        "motion graph"
+                    } else {
+                        "motion matching"
+                    },
                     q.transitions
                 ),
                 (12, 6),
                 ("sans-serif", 20),
             ))?;
             top.draw(&Text::new(
-                format!(
+                if graph {
+                    format!("mean distance to the path {:.2} m", q.desired_distance_mean)
+                } else {
+                    format!(
                     "mean distance to desired {:.2} m, to simulated {:.2} m, facing error median {:.1} deg, sliding {:.2} cm/frame",
                     q.desired_distance_mean, q.simulated_distance_mean, q.facing_error_median_deg, q.foot_sliding_mean * 100.0
-                ),
+                )
+                },
                 (12, 34),
                 ("sans-serif", 14),
             ))?;
@@ -401,5 +440,93 @@ pub fn plot_paths(
         root.present()?;
     }
     std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))?;
+    Ok(())
+}
+
+fn graph(a: GraphArgs) -> CmdResult {
+    use rigkit::motion::controller::{closest_on_path, path_length};
+    use rigkit::motion::graph::{Graph, GraphOptions};
+    check_ext(&a.out, &["glb", "gltf", "bvh"])?;
+    let png = a.png.clone().unwrap_or_else(|| a.out.with_extension("png"));
+    check_ext(&png, &["png"])?;
+    let text = std::fs::read_to_string(&a.path).map_err(|e| Error::io(&a.path, e))?;
+    let input = Input::from_json(&text, &a.path.display().to_string())?;
+    let Input::Path { points, .. } = &input else {
+        return Err(Error::format(
+            a.path.display().to_string(),
+            "JSON",
+            "expected a path (\"points\")",
+        )
+        .into());
+    };
+    let db = build_database(&a.clips, a.scale, &[], a.mirror, 60.0)?;
+    let t = Instant::now();
+    let g = Graph::build(
+        &db,
+        &GraphOptions {
+            threshold: a.threshold,
+            ..Default::default()
+        },
+    )?;
+    let build = t.elapsed().as_secs_f64();
+    let (frames, _) = g.follow_path(&db, points, 60 * 600, 90)?;
+    let d = (points[1] - points[0]).normalize_or(Vec2::Y);
+    let start = rigkit::Transform::from_translation_rotation(
+        Vec3::new(points[0].x, 0.0, points[0].y),
+        Quat::from_rotation_y(d.x.atan2(d.y)),
+    );
+    let poses = g.play(&db, &frames, start)?;
+    let n = db.joints();
+    let root: Vec<Vec2> = poses
+        .chunks_exact(n)
+        .map(|p| Vec2::new(p[0].translation.x, p[0].translation.z))
+        .collect();
+    let transitions: Vec<usize> = frames
+        .windows(2)
+        .enumerate()
+        .filter(|(_, w)| w[1] != w[0] + 1)
+        .map(|(i, _)| i + 1)
+        .collect();
+    let mean = root
+        .iter()
+        .map(|&p| closest_on_path(points, p).1)
+        .sum::<f32>()
+        / root.len() as f32;
+    let reached = closest_on_path(points, *root.last().unwrap_or(&points[0])).0;
+    let run = RunReport {
+        poses,
+        played: frames.clone(),
+        simulated: root.clone(),
+        desired_velocity: vec![Vec2::ZERO; root.len()],
+        facing: vec![Vec2::Y; root.len()],
+        contacts: vec![[false; 2]; root.len()],
+        transitions: transitions.clone(),
+        root,
+        ..Default::default()
+    };
+    write_motion(&a.out, &db, &run)?;
+    let q = quality::Quality {
+        desired_distance_mean: mean,
+        simulated_distance_mean: 0.0,
+        transitions: transitions.len(),
+        ..Default::default()
+    };
+    plot_paths(&png, &input, &run, &q, true)?;
+    let kept = g.kept.iter().filter(|&&k| k).count();
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&serde_json::json!({
+            "graph_build_seconds": build,
+            "candidate_transitions": g.candidates,
+            "kept_transitions": g.transitions.iter().map(Vec::len).sum::<usize>(),
+            "frames_in_largest_scc": kept,
+            "frames": db.frames(),
+            "path_length": path_length(points),
+            "reached": reached,
+            "mean_distance_to_path": mean,
+            "seconds": frames.len() as f32 / 60.0,
+            "transitions": transitions.len(),
+        }))?
+    );
     Ok(())
 }
