@@ -205,13 +205,9 @@ fn inertialization_against_the_closed_form() {
     for step in 1..=120 {
         inert.update(&dst, dt, &mut out).unwrap();
         let t = step as f64 * dt as f64;
+        let (x0, v0) = (src[1].translation.to_array(), src_v[1].to_array());
         for axis in 0..3 {
-            let (x, _) = closed_form(
-                src[1].translation[axis] as f64,
-                src_v[1][axis] as f64,
-                h as f64,
-                t,
-            );
+            let (x, _) = closed_form(x0[axis] as f64, v0[axis] as f64, h as f64, t);
             worst = worst.max((out[1].translation[axis] as f64 - x).abs());
         }
         let (angle, _) = closed_form(0.8, 2.0, h as f64, t);

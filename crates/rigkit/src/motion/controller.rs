@@ -288,9 +288,6 @@ fn pose_state(
         if a == b {
             vel[j] = Vec3::ZERO;
             ang[j] = Vec3::ZERO;
-        } else if j == 0 {
-            vel[j] = (lb.translation - la.translation) / dt;
-            ang[j] = angular_velocity(la.rotation, lb.rotation, dt);
         } else {
             vel[j] = (lb.translation - la.translation) / dt;
             ang[j] = angular_velocity(la.rotation, lb.rotation, dt);

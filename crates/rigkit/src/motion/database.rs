@@ -282,9 +282,9 @@ impl Database {
         // Contacts: contact joint slower than the threshold, then a majority filter.
         let mut raw = vec![[false; 2]; frames];
         for (f, r) in raw.iter_mut().enumerate() {
-            for side in 0..2 {
-                let v = self.velocities[(start + f) * n + roles.legs[side][3]];
-                r[side] = v.length() < options.contact_speed;
+            for (flag, leg) in r.iter_mut().zip(&roles.legs) {
+                let v = self.velocities[(start + f) * n + leg[3]];
+                *flag = v.length() < options.contact_speed;
             }
         }
         let half = options.contact_filter / 2;
@@ -445,10 +445,10 @@ pub fn find_roles(s: &Skeleton) -> Result<Roles> {
         &|l: &str| l.contains("toe") || l.contains("ball"),
     ];
     let mut legs = [[usize::MAX; 4]; 2];
-    for j in 1..s.len() {
+    for (j, l) in lower.iter().enumerate().skip(1) {
         if let Some(side) = side_of(j) {
             for (k, is) in kinds.iter().enumerate() {
-                if legs[side][k] == usize::MAX && is(&lower[j]) && !lower[j].ends_with("_end") {
+                if legs[side][k] == usize::MAX && is(l) && !l.ends_with("_end") {
                     legs[side][k] = j;
                 }
             }

@@ -143,7 +143,7 @@ impl Graph {
         if db.frames() == 0 {
             return Err(Error::invalid("motion database", "is empty"));
         }
-        if o.window < 2 || o.stride == 0 || !(o.threshold > 0.0) {
+        if o.window < 2 || o.stride == 0 || !o.threshold.is_finite() || o.threshold <= 0.0 {
             return Err(Error::invalid(
                 "motion graph options",
                 "window >= 2, stride >= 1 and a positive threshold",
@@ -178,7 +178,7 @@ impl Graph {
         for i in 0..m {
             for j in 0..m {
                 let d = dist[i * m + j];
-                if !(d < o.threshold) || starts[i].abs_diff(starts[j]) < o.window {
+                if d.is_nan() || d >= o.threshold || starts[i].abs_diff(starts[j]) < o.window {
                     continue;
                 }
                 let minimum = (i.saturating_sub(1)..=(i + 1).min(m - 1)).all(|a| {
