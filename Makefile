@@ -3,6 +3,9 @@ CARGO ?= cargo
 
 .PHONY: demo lint test build test-threejs test-python reference-collada fuzz-gltf test-gltf-validator
 .PHONY: demo test build test-threejs test-python reference-collada fuzz-gltf test-gltf-validator test-expressive
+# Motion matching (issue 18): database, search = brute force, inertialization, controller (~10 s).
+.PHONY: test-motion
+
 
 build:
 	$(CARGO) build --release --bin rigkit
@@ -188,3 +191,6 @@ test-expressive: build
 	echo '{"points": [[0.0, 1.0], [0.15, 1.3], [0.18, 1.6], [0.05, 1.9]]}' > $(EXPRESSIVE_OUT)/c_curve.json
 	./target/release/rigkit pose $(DATA)/gltf/KayKit_Knight.glb --line-of-action $(EXPRESSIVE_OUT)/c_curve.json --view front --chain hips..head \
 		--out $(EXPRESSIVE_OUT)/knight_pose.json --picture $(EXPRESSIVE_OUT)/knight_pose.png
+
+test-motion:
+	$(CARGO) test --release -p rigkit --test motion_matching --test motion_graph

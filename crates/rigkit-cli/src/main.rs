@@ -55,6 +55,9 @@ enum Command {
     Pose(cmd::pose::Args),
     /// Ragdolls: fit one to a model (describe), drop and push it (ragdoll), track a clip (track).
     Physics(cmd::physics::Args),
+    /// Motion matching and motion graphs: build a database, drive a character by a stick or a path.
+    #[command(subcommand_value_name = "db|match|graph")]
+    Motion(cmd::motion::Args),
     /// Serves the web viewer (and FILE, if given) on 127.0.0.1 and prints its URL.
     View(cmd::view::Args),
 }
@@ -82,6 +85,7 @@ fn main() -> ExitCode {
         Command::Blend(args) => cmd::blend::run(args),
         Command::Curves(args) => cmd::curves::run(args),
         Command::Crowd(args) => cmd::crowd::run(args),
+        Command::Motion(args) => cmd::motion::run(args),
         Command::View(args) => cmd::view::run(args),
         Command::Expressive(args) => cmd::expressive::run(args),
         Command::Pose(args) => cmd::pose::run(args),

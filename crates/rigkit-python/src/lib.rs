@@ -8,6 +8,7 @@ mod crowd;
 mod expressive;
 mod ik;
 mod layers;
+mod motion;
 mod skinning;
 
 use pyo3::create_exception;
@@ -53,5 +54,6 @@ fn _rigkit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     crowd::register(m)?;
     convert::register(m)?;
     expressive::register(m)?;
+    motion::register(m)?;
     Ok(())
 }

@@ -14,6 +14,7 @@ pub mod expressive;
 pub mod ik;
 pub mod io;
 pub mod math;
+pub mod motion;
 pub mod pose;
 pub mod procedural;
 pub mod retarget;

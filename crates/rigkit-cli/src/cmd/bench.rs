@@ -26,6 +26,8 @@ pub enum Topic {
     Expressive,
     /// Ragdoll steps: a 15-body PD humanoid, 100 ragdolls, and MuJoCo on the same model.
     Physics,
+    /// Motion-matching search: box search, brute force and numpy on the mirrored CMU clips.
+    Motion,
 }
 
 #[derive(clap::Args)]
@@ -55,6 +57,12 @@ pub struct Args {
     /// For `bench expressive`: a Python with scipy, timed on the same problem in the same run.
     #[arg(long)]
     scipy: Option<std::path::PathBuf>,
+    /// For `bench motion`: the Python with numpy that runs the anchor.
+    #[arg(long, default_value = "python3")]
+    python: String,
+    /// For `bench motion`: folder of BVH clips (default `$RIGKIT_DATA/bvh`).
+    #[arg(long)]
+    clips: Option<std::path::PathBuf>,
 }
 
 /// One line of the table. `figure` turns a call time into the figure the target is about;
@@ -90,6 +98,7 @@ pub fn run(args: Args) -> CmdResult {
         }
         Topic::Expressive => super::bench_expressive::run(args.samples, args.scipy.as_deref()),
         Topic::Physics => super::bench_physics::run(5),
+        Topic::Motion => super::bench_motion::run(args.clips.as_deref(), &args.python),
     }
 }
 

@@ -23,8 +23,8 @@ from ._rigkit import (
     retarget,
     solve_ik,
 )
-from . import skin
 from . import expressive
+from . import motion, skin
 
 __all__ = [
     "Asset",
