@@ -213,6 +213,7 @@ fn reference(
                     if scaled { normalize(normal) } else { normal },
                 )
             }
+            Method::Cor => unreachable!("CoR is tested in tests/cor_skinning.rs"),
         };
         out.0.push(po);
         out.1.push(no);

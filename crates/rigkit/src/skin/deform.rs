@@ -16,15 +16,19 @@ pub enum Method {
     Linear,
     /// Dual quaternion skinning (Kavan et al. 2008), Blender's "Preserve Volume".
     DualQuat,
+    /// Centre-of-rotation skinning (Le & Hodgins 2016): needs per-vertex centres, so it runs
+    /// through [`super::cor::deform_cor`]; [`deform`] refuses it.
+    Cor,
 }
 
 impl Method {
-    /// The name used on the command line and in files: `rigid`, `lbs`, `dqs`.
+    /// The name used on the command line and in files: `rigid`, `lbs`, `dqs`, `cor`.
     pub fn name(self) -> &'static str {
         match self {
             Method::Rigid => "rigid",
             Method::Linear => "lbs",
             Method::DualQuat => "dqs",
+            Method::Cor => "cor",
         }
     }
 }
@@ -42,9 +46,10 @@ impl std::str::FromStr for Method {
             "rigid" => Ok(Method::Rigid),
             "lbs" => Ok(Method::Linear),
             "dqs" => Ok(Method::DualQuat),
+            "cor" => Ok(Method::Cor),
             _ => Err(Error::invalid(
                 "skinning method",
-                format!("'{s}' is not one of lbs, dqs, rigid"),
+                format!("'{s}' is not one of lbs, dqs, cor, rigid"),
             )),
         }
     }
@@ -148,6 +153,7 @@ pub fn deform_on(
                 buffers.run(&dq.scaled())
             }
         }
+        Method::Cor => return Err(Error::invalid("skinning method cor", "needs centres: skin::cor")),
     }
     Ok(())
 }

@@ -2,13 +2,17 @@
 //! influences, the skinning palette, and the deformers: rigid, linear blend, dual quaternion.
 
 mod auto_weights;
+mod bone_segments;
+pub mod cor;
 mod deform;
 mod dual_quat;
+mod heat_weights;
 #[cfg(target_arch = "x86_64")]
 mod dual_quat_avx2;
 #[cfg(target_arch = "x86_64")]
 mod dual_quat_avx512;
 mod influences;
+pub mod laplacian;
 #[cfg(target_arch = "x86_64")]
 mod lanes_avx2;
 #[cfg(target_arch = "x86_64")]
@@ -20,9 +24,12 @@ mod linear_avx2;
 mod linear_avx512;
 mod palette;
 mod rigid;
+mod visibility;
 
 pub(crate) use auto_weights::segment_distance;
 pub use auto_weights::{distance_weights, BoneSegment};
+pub use bone_segments::bind_segments;
+pub use heat_weights::{heat_weights, HeatOptions, HeatReport, HeatWeights};
 pub use deform::{deform, deform_on, Method};
 pub use influences::Influences;
 pub use palette::{palette, Skin};
