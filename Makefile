@@ -48,6 +48,7 @@ test-gltf-validator: build
 		./target/release/rigkit retarget --motion $(DATA)/bvh/$$m.bvh --onto $(DATA)/gltf/$$c.glb \
 			--out $(VALIDATE_OUT)/retarget_$${m}_$$c.glb --strip $(VALIDATE_OUT)/retarget_$${m}_$$c.png > /dev/null || exit 1; \
 	done; done
+	for c in CesiumMan KayKit_Knight Fox RiggedFigure; do ./target/release/rigkit weights $(DATA)/gltf/$$c.glb --out $(VALIDATE_OUT)/weights_heat_$$c.glb > /dev/null || exit 1; done
 	node reference/gltf-validator/validate.mjs $(VALIDATE_OUT)
 
 # Regenerates reference/bvhio/positions.json (bvhio from PyPI, pinned in requirements.txt).

@@ -43,6 +43,8 @@ enum Command {
     Curves(cmd::curves::Args),
     /// Runs a crowd scenario: trajectories (CSV), metrics (JSON), a picture (PNG).
     Crowd(cmd::crowd::Args),
+    /// Recompute skin weights (bone heat or distance) of every skinned mesh; write glTF and PNGs.
+    Weights(cmd::weights::Args),
     /// Serves the web viewer (and FILE, if given) on 127.0.0.1 and prints its URL.
     View(cmd::view::Args),
 }
@@ -64,6 +66,7 @@ fn main() -> ExitCode {
         Command::Curves(args) => cmd::curves::run(args),
         Command::Crowd(args) => cmd::crowd::run(args),
         Command::View(args) => cmd::view::run(args),
+        Command::Weights(args) => cmd::weights::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

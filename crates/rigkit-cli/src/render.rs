@@ -165,6 +165,16 @@ impl Canvas {
         }
     }
 
+    /// Width and height in pixels.
+    pub fn size(&self) -> (usize, usize) {
+        (self.width, self.height)
+    }
+
+    /// The pixels as RGB bytes, row by row (for drawing text on them with plotters).
+    pub fn rgb_bytes_mut(&mut self) -> &mut [u8] {
+        self.rgb.as_flattened_mut()
+    }
+
     pub fn save_png(&self, path: &Path) -> std::io::Result<()> {
         let file = std::io::BufWriter::new(std::fs::File::create(path)?);
         let mut encoder = png::Encoder::new(file, self.width as u32, self.height as u32);

@@ -129,9 +129,29 @@ fn bench_skin(b: &Bench, pal: &[Affine3A], method: Method) -> Vec<Vec3> {
     let mut out = vec![Vec3::ZERO; b.positions.len()];
     if method == Method::Cor {
         let cs = centres(&b.positions, &b.indices, &b.influences).unwrap();
-        deform_cor(1, pal, &b.influences, &cs, &b.positions, &[], &mut out, &mut []).unwrap();
+        deform_cor(
+            1,
+            pal,
+            &b.influences,
+            &cs,
+            &b.positions,
+            &[],
+            &mut out,
+            &mut [],
+        )
+        .unwrap();
     } else {
-        deform_on(1, method, pal, &b.influences, &b.positions, &[], &mut out, &mut []).unwrap();
+        deform_on(
+            1,
+            method,
+            pal,
+            &b.influences,
+            &b.positions,
+            &[],
+            &mut out,
+            &mut [],
+        )
+        .unwrap();
     }
     out
 }
@@ -216,10 +236,17 @@ fn fast_centres_match_the_exact_sum() {
         .zip(&exact)
         .map(|(a, b)| a.distance(*b))
         .fold(0.0, f32::max);
-    assert!(worst < 1e-2 * c.radius, "fast and exact centres differ by {worst}");
+    assert!(
+        worst < 1e-2 * c.radius,
+        "fast and exact centres differ by {worst}"
+    );
     // Blended vertices get a centre on the axis, near their own height (the ring is symmetric).
     let k = 10 * c.segments; // ring 10, y = 1.0, on joint 1
-    assert!(exact[k].x.abs() < 1e-4 && exact[k].z.abs() < 1e-4, "{:?}", exact[k]);
+    assert!(
+        exact[k].x.abs() < 1e-4 && exact[k].z.abs() < 1e-4,
+        "{:?}",
+        exact[k]
+    );
     assert!((exact[k].y - 1.0).abs() < 0.1, "{:?}", exact[k]);
 }
 
@@ -227,14 +254,28 @@ fn fast_centres_match_the_exact_sum() {
 fn one_and_two_threads_give_the_same_bits() {
     let p = posed(1.0, 2.0);
     let one = skin(&p, Method::Cor, 1);
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
     let two = pool.install(|| skin(&p, Method::Cor, 2));
-    assert!(one.iter().zip(&two).all(|(a, b)| a.to_array().map(f32::to_bits)
-        == b.to_array().map(f32::to_bits)));
+    assert!(one
+        .iter()
+        .zip(&two)
+        .all(|(a, b)| a.to_array().map(f32::to_bits) == b.to_array().map(f32::to_bits)));
     // The plain deformer refuses CoR (it has no centres).
     let m = &p.asset.meshes[0];
     let mut out = vec![Vec3::ZERO; m.positions.len()];
-    let err = deform_on(1, Method::Cor, &p.palette, &m.influences, &m.positions, &[], &mut out, &mut [])
-        .unwrap_err();
+    let err = deform_on(
+        1,
+        Method::Cor,
+        &p.palette,
+        &m.influences,
+        &m.positions,
+        &[],
+        &mut out,
+        &mut [],
+    )
+    .unwrap_err();
     assert!(err.to_string().contains("centres"));
 }

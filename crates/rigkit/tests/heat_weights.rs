@@ -20,7 +20,10 @@ fn assert_valid(h: &HeatWeights, what: &str) {
     );
     for (v, c) in w.chunks_exact(k).enumerate() {
         let sum: f64 = c.iter().map(|&x| f64::from(x)).sum();
-        assert!((sum - 1.0).abs() <= 1e-6, "{what}: vertex {v} sums to {sum}");
+        assert!(
+            (sum - 1.0).abs() <= 1e-6,
+            "{what}: vertex {v} sums to {sum}"
+        );
         assert!(
             c.iter().all(|&x| (0.0..=1.0).contains(&x)),
             "{what}: vertex {v} {c:?}"

@@ -20,6 +20,8 @@ pub enum Topic {
     Ik,
     /// ORCA steps on the circle at 10,000 and 100,000 agents.
     Crowd,
+    /// Bone-heat weights, CoR precompute and CoR skinning, with scipy (and Blender) anchors.
+    Weights,
 }
 
 #[derive(clap::Args)]
@@ -43,6 +45,15 @@ pub struct Args {
     /// after each case so that the ratio to RVO2 is measured in the same run.
     #[arg(long)]
     rvo2: Option<std::path::PathBuf>,
+    /// For `bench weights`: a Python with numpy and scipy for the scipy anchor.
+    #[arg(long)]
+    python: Option<std::path::PathBuf>,
+    /// For `bench weights`: a Python with bpy 5.0.1 for the Blender anchor.
+    #[arg(long)]
+    blender: Option<std::path::PathBuf>,
+    /// For `bench weights`: runs per measurement.
+    #[arg(long, default_value_t = 5)]
+    runs: usize,
 }
 
 /// One line of the table. `figure` turns a call time into the figure the target is about;
@@ -70,6 +81,9 @@ pub fn run(args: Args) -> CmdResult {
             Ok(())
         }
         Topic::Crowd => super::bench_crowd::run(&args.agents, args.threads, args.rvo2.as_deref()),
+        Topic::Weights => {
+            super::bench_weights::run(args.runs, args.python.as_deref(), args.blender.as_deref())
+        }
     }
 }
 

@@ -150,6 +150,13 @@ pub fn run(args: Args) -> CmdResult {
     canvas.save_png(&path)?;
     written.push(path);
     println!("lbs_vs_dqs.png: linear blend skinning (left) collapses the twisted elbow; dual quaternions (right) keep its volume");
+    // The character as glTF, for the Blender reference of the heat weights.
+    let path = args.out.join("humanoid.glb");
+    rigkit::io::save(&path, &c.clone().into_asset("humanoid"), None, 1.0 / 30.0)?;
+    written.push(path);
+    let path = args.out.join("lbs_dqs_cor.png");
+    super::demo_cor::cylinder_picture(&path)?;
+    written.push(path);
     for p in &written {
         println!("wrote {}", p.display());
     }

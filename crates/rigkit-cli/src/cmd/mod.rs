@@ -3,11 +3,13 @@
 pub mod bench;
 pub mod bench_crowd;
 pub mod bench_ik;
+pub mod bench_weights;
 pub mod blend;
 pub mod convert;
 pub mod crowd;
 pub mod curves;
 pub mod demo;
+pub mod demo_cor;
 pub mod fk;
 pub mod ik;
 pub mod ik_plot;
@@ -15,6 +17,7 @@ pub mod info;
 pub mod retarget;
 pub mod skin;
 pub mod view;
+pub mod weights;
 
 /// What every subcommand returns: the library's errors and I/O errors, printed by `main`.
 pub type CmdResult = Result<(), Box<dyn std::error::Error>>;

@@ -22,7 +22,7 @@ pub struct Args {
     /// Time in seconds on the clip's own key axis (default: the clip's first key).
     #[arg(long)]
     time: Option<f32>,
-    /// lbs, dqs or rigid.
+    /// lbs, dqs, cor (centre of rotation) or rigid.
     #[arg(long, default_value = "lbs")]
     method: Method,
     /// Output file: .json or .obj.
@@ -58,7 +58,11 @@ pub fn run(args: Args) -> CmdResult {
             .into())
         }
     };
-    let skinned = asset.skin_meshes(&pose, args.method)?;
+    let skinned = if args.method == Method::Cor {
+        rigkit::skin::cor::skin_asset(&asset, &pose)?
+    } else {
+        asset.skin_meshes(&pose, args.method)?
+    };
     let file = std::fs::File::create(&args.out).map_err(|e| Error::io(&args.out, e))?;
     let mut w = std::io::BufWriter::new(file);
     if json {

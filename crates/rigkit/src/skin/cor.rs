@@ -147,7 +147,10 @@ pub fn centres_exact(
     let dense = |v: usize| -> Vec<(u16, f64)> {
         let mut out: Vec<(u16, f64)> = Vec::new();
         for s in 0..k {
-            let (j, w) = (influences.joints()[v * k + s], influences.weights()[v * k + s]);
+            let (j, w) = (
+                influences.joints()[v * k + s],
+                influences.weights()[v * k + s],
+            );
             if w > 0.0 {
                 match out.iter_mut().find(|x| x.0 == j) {
                     Some(x) => x.1 += f64::from(w),
@@ -240,11 +243,17 @@ fn check(positions: &[Vec3], indices: &[u32], influences: &Influences) -> Result
     if let Some(&i) = indices.iter().find(|&&i| i as usize >= positions.len()) {
         return Err(Error::invalid(
             "mesh",
-            format!("vertex index {i} is out of range ({} vertices)", positions.len()),
+            format!(
+                "vertex index {i} is out of range ({} vertices)",
+                positions.len()
+            ),
         ));
     }
     if let Some(v) = positions.iter().position(|p| !p.is_finite()) {
-        return Err(Error::invalid(format!("vertex {v}"), "position is not finite"));
+        return Err(Error::invalid(
+            format!("vertex {v}"),
+            "position is not finite",
+        ));
     }
     Ok(())
 }
@@ -308,7 +317,10 @@ pub fn deform_cor(
         ));
     }
     if let Some(i) = palette.iter().position(|m| !m.is_finite()) {
-        return Err(Error::invalid(format!("palette matrix {i}"), "is not finite"));
+        return Err(Error::invalid(
+            format!("palette matrix {i}"),
+            "is not finite",
+        ));
     }
     let q = rotations(palette);
     let k = influences.width();

@@ -153,7 +153,12 @@ pub fn deform_on(
                 buffers.run(&dq.scaled())
             }
         }
-        Method::Cor => return Err(Error::invalid("skinning method cor", "needs centres: skin::cor")),
+        Method::Cor => {
+            return Err(Error::invalid(
+                "skinning method cor",
+                "needs centres: skin::cor",
+            ))
+        }
     }
     Ok(())
 }

@@ -348,7 +348,12 @@ fn heat_welded(
 
 /// Keeps the `out_joints.len()` largest weights of `pairs` that are at least `prune` (the
 /// largest one at any rate), normalised to sum 1; unused slots get weight 0.
-fn keep_largest(pairs: &mut [(f32, u16)], prune: f32, out_joints: &mut [u16], out_weights: &mut [f32]) {
+fn keep_largest(
+    pairs: &mut [(f32, u16)],
+    prune: f32,
+    out_joints: &mut [u16],
+    out_weights: &mut [f32],
+) {
     // Largest first; ties by palette index so that the order is fixed.
     pairs.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
     let k = out_joints.len();
@@ -403,7 +408,12 @@ fn solve(
         let (r, c) = if ri > rj { (ri, rj) } else { (rj, ri) };
         triplets.push(Triplet::new(r as usize, c as usize, -w));
     }
-    triplets.extend(diagonal.iter().enumerate().map(|(r, &d)| Triplet::new(r, r, d)));
+    triplets.extend(
+        diagonal
+            .iter()
+            .enumerate()
+            .map(|(r, &d)| Triplet::new(r, r, d)),
+    );
     let matrix = SparseColMat::<usize, f64>::try_new_from_triplets(m, m, &triplets)
         .map_err(|e| Error::invalid("heat system", format!("could not be assembled: {e:?}")))?;
     let llt = matrix.sp_cholesky(Side::Lower).map_err(|e| {
@@ -522,7 +532,10 @@ fn check_input(
         ));
     }
     if let Some(v) = positions.iter().position(|p| !p.is_finite()) {
-        return Err(Error::invalid(format!("vertex {v}"), "position is not finite"));
+        return Err(Error::invalid(
+            format!("vertex {v}"),
+            "position is not finite",
+        ));
     }
     let mut triangles = Vec::with_capacity(indices.len() / 3);
     for (t, c) in indices.chunks_exact(3).enumerate() {
@@ -530,13 +543,19 @@ fn check_input(
         if let Some(&i) = tri.iter().find(|&&i| i as usize >= positions.len()) {
             return Err(Error::invalid(
                 format!("triangle {t}"),
-                format!("vertex index {i} is out of range ({} vertices)", positions.len()),
+                format!(
+                    "vertex index {i} is out of range ({} vertices)",
+                    positions.len()
+                ),
             ));
         }
         if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
             return Err(Error::invalid(
                 format!("triangle {t}"),
-                format!("is degenerate: it repeats a vertex ({} {} {})", tri[0], tri[1], tri[2]),
+                format!(
+                    "is degenerate: it repeats a vertex ({} {} {})",
+                    tri[0], tri[1], tri[2]
+                ),
             ));
         }
         triangles.push(tri);

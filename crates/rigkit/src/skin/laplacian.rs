@@ -109,7 +109,8 @@ fn mixed_areas(p: &[DVec3; 3], t: &[u32; 3], cot: &[f64; 3], area: f64, areas: &
                 // Voronoi: ⅛ Σ over the two sides at k of |side|² cot(opposite angle).
                 let b = (k + 1) % 3;
                 let c = (k + 2) % 3;
-                0.125 * (p[k].distance_squared(p[b]) * cot[c] + p[k].distance_squared(p[c]) * cot[b])
+                0.125
+                    * (p[k].distance_squared(p[b]) * cot[c] + p[k].distance_squared(p[c]) * cot[b])
             }
         };
         areas[t[k] as usize] += share;
@@ -135,7 +136,14 @@ mod tests {
 
     #[test]
     fn non_manifold_fin_and_zero_area_triangles_are_counted() {
-        let p = [Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z, -Vec3::Y, Vec3::X * 2.0];
+        let p = [
+            Vec3::ZERO,
+            Vec3::X,
+            Vec3::Y,
+            Vec3::Z,
+            -Vec3::Y,
+            Vec3::X * 2.0,
+        ];
         // Three triangles on edge 0-1, and one collinear triangle 0-1-5.
         let l = cotan_laplacian(&p, &[[0, 1, 2], [0, 1, 3], [0, 1, 4], [0, 1, 5]]);
         assert_eq!(l.nonmanifold_edges, 1);

@@ -6,17 +6,17 @@ mod bone_segments;
 pub mod cor;
 mod deform;
 mod dual_quat;
-mod heat_weights;
 #[cfg(target_arch = "x86_64")]
 mod dual_quat_avx2;
 #[cfg(target_arch = "x86_64")]
 mod dual_quat_avx512;
+mod heat_weights;
 mod influences;
-pub mod laplacian;
 #[cfg(target_arch = "x86_64")]
 mod lanes_avx2;
 #[cfg(target_arch = "x86_64")]
 mod lanes_avx512;
+pub mod laplacian;
 mod linear;
 #[cfg(target_arch = "x86_64")]
 mod linear_avx2;
@@ -29,8 +29,8 @@ mod visibility;
 pub(crate) use auto_weights::segment_distance;
 pub use auto_weights::{distance_weights, BoneSegment};
 pub use bone_segments::bind_segments;
-pub use heat_weights::{heat_weights, HeatOptions, HeatReport, HeatWeights};
 pub use deform::{deform, deform_on, Method};
+pub use heat_weights::{heat_weights, HeatOptions, HeatReport, HeatWeights};
 pub use influences::Influences;
 pub use palette::{palette, Skin};
 
