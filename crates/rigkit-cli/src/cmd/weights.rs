@@ -8,7 +8,10 @@ use std::path::{Path, PathBuf};
 use glam::{Quat, Vec3};
 use plotters::prelude::*;
 use rigkit::io::Asset;
-use rigkit::skin::{bind_segments, distance_weights, heat_weights, HeatOptions, Method};
+use rigkit::skin::{
+    bind_segments, deforming_segments, distance_weights, heat_weights, used_entries, HeatOptions,
+    Method,
+};
 use rigkit::Error;
 
 use super::CmdResult;
@@ -60,6 +63,20 @@ pub fn run(args: Args) -> CmdResult {
     let mut asset = super::load(&args.model, None)?;
     let source = asset.source.clone();
     let mut rebound = 0;
+    // Bones the file's weights never use (IK targets, slots) are not deform bones: decided from
+    // the weights as loaded, before any mesh is rebound.
+    let used_by_skin: Vec<Vec<bool>> = (0..asset.skins.len())
+        .map(|s| {
+            used_entries(
+                asset
+                    .meshes
+                    .iter()
+                    .filter(|m| m.skin == Some(s))
+                    .map(|m| &m.influences),
+                asset.skins[s].len(),
+            )
+        })
+        .collect();
     for index in 0..asset.meshes.len() {
         let mesh = &asset.meshes[index];
         let Some(s) = mesh.skin else { continue };
@@ -74,7 +91,13 @@ pub fn run(args: Args) -> CmdResult {
                 format!("uses skin {s} of {}", asset.skins.len()),
             )
         })?;
+        let used = &used_by_skin[s];
         let bones = bind_segments(&asset.skeleton, skin);
+        let bones = if used.iter().any(|&u| u) {
+            deforming_segments(&bones, used)
+        } else {
+            bones
+        };
         let influences = match args.method {
             WeightMethod::Heat => {
                 let options = HeatOptions {

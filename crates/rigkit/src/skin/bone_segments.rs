@@ -60,3 +60,45 @@ pub fn bind_segments(skeleton: &Skeleton, skin: &Skin) -> Vec<BoneSegment> {
         })
         .collect()
 }
+
+/// The segments whose palette entry `used` marks, with each parent moved to its nearest kept
+/// ancestor: for rebinding a file whose skin lists control bones (IK targets, slots) that its
+/// weights never use and that should not pull the surface.
+pub fn deforming_segments(segments: &[BoneSegment], used: &[bool]) -> Vec<BoneSegment> {
+    let keep = |s: &BoneSegment| used.get(s.palette_index as usize).copied().unwrap_or(false);
+    let mut new_index = vec![usize::MAX; segments.len()];
+    let mut out = Vec::new();
+    for (i, s) in segments.iter().enumerate() {
+        if keep(s) {
+            new_index[i] = out.len();
+            out.push(*s);
+        }
+    }
+    for s in out.iter_mut() {
+        let mut p = s.parent;
+        while let Some(q) = p {
+            if new_index[q] != usize::MAX {
+                break;
+            }
+            p = segments[q].parent;
+        }
+        s.parent = p.map(|q| new_index[q]);
+    }
+    out
+}
+
+/// Which of `palette_len` entries some vertex of `influences` weighs above zero.
+pub fn used_entries<'a>(
+    influences: impl IntoIterator<Item = &'a super::Influences>,
+    palette_len: usize,
+) -> Vec<bool> {
+    let mut used = vec![false; palette_len];
+    for inf in influences {
+        for (&j, &w) in inf.joints().iter().zip(inf.weights()) {
+            if w > 0.0 && (j as usize) < palette_len {
+                used[j as usize] = true;
+            }
+        }
+    }
+    used
+}

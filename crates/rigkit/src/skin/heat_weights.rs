@@ -8,7 +8,8 @@
 //! triangle between the vertex and the bone's nearest point), `p_ij = 1 / n_i` for those bones.
 //! As in Blender, the distance is divided by `½ (cos + 1.001)`, the cosine between the vertex
 //! normal and the direction from the bone, so that a bone behind the surface counts as far; and
-//! the Laplacian is Blender's, `¼ Σ cot` per edge over the mixed Voronoi area. Multiplied by the
+//! the Laplacian has Blender's scale, `⅛ Σ cot` per edge over the mixed Voronoi area (fitted to
+//! Blender 5.0.1's weights on a cylinder, where it gives 7× closer weights than `¼`). Multiplied by the
 //! areas the system is symmetric positive definite on every connected part that has some heat:
 //! one sparse Cholesky factorisation (faer, AMD ordering) serves every bone.
 //!
@@ -390,7 +391,8 @@ fn solve(
     bone_count: usize,
 ) -> Result<Vec<f64>> {
     let m = solved.len();
-    // Blender's scale: ¼ Σ cot per edge (half the usual ½ Σ cot).
+    // Blender's scale: ⅛ Σ cot per edge (a quarter of the usual ½ Σ cot), fitted to Blender
+    // 5.0.1 on the 10,050-vertex cylinder: mean |Δw| 0.0046 against 0.032 with ¼ and 0.069 with ½.
     let mut diagonal: Vec<f64> = solved
         .iter()
         .map(|&v| laplacian.areas[v] * heat[v])
@@ -401,7 +403,7 @@ fn solve(
         if ri == u32::MAX || rj == u32::MAX || w == 0.0 {
             continue;
         }
-        let w = 0.5 * w;
+        let w = 0.25 * w;
         diagonal[ri as usize] += w;
         diagonal[rj as usize] += w;
         // Lower triangle: row > column.

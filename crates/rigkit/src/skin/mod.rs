@@ -28,7 +28,7 @@ mod visibility;
 
 pub(crate) use auto_weights::segment_distance;
 pub use auto_weights::{distance_weights, BoneSegment};
-pub use bone_segments::bind_segments;
+pub use bone_segments::{bind_segments, deforming_segments, used_entries};
 pub use deform::{deform, deform_on, Method};
 pub use heat_weights::{heat_weights, HeatOptions, HeatReport, HeatWeights};
 pub use influences::Influences;
