@@ -287,7 +287,8 @@ impl SkinnedMesh {
     }
 
     /// Skins the mesh given the skeleton's model-space matrices (J,4,4) from `Skeleton.fk`.
-    /// `method`: "lbs", "dqs" or "rigid". Returns `(positions (V,3), normals (V,3))` in world space.
+    /// `method`: "lbs", "dqs", "cor" (centre of rotation: centres computed from the weights on
+    /// each call) or "rigid". Returns `(positions (V,3), normals (V,3))` in world space.
     #[pyo3(signature = (model_matrices, method="lbs"))]
     fn skin<'py>(
         &self,
@@ -295,7 +296,12 @@ impl SkinnedMesh {
         model_matrices: &Bound<'py, PyAny>,
         method: &str,
     ) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<f32>>)> {
-        let method = skinning::method(method)?;
+        let cor = method == "cor";
+        let method = if cor {
+            rigkit::skin::Method::Linear
+        } else {
+            skinning::method(method)?
+        };
         let skin = self.skin.as_ref().ok_or_else(|| {
             PyValueError::new_err(format!("mesh '{}' has no skin", self.inner.name))
         })?;
@@ -303,15 +309,27 @@ impl SkinnedMesh {
         let mut pal = vec![Affine3A::IDENTITY; skin.len()];
         palette(skin, &model, &mut pal).map_err(to_py)?;
         let normals = (!self.inner.normals.is_empty()).then_some(self.inner.normals.as_slice());
-        let (p, n) = skinning::run(
-            py,
-            method,
-            &pal,
-            &self.inner.influences,
-            &self.inner.positions,
-            normals,
-            None,
-        )?;
+        let (p, n) = if cor {
+            crate::weights::run_cor(
+                py,
+                &pal,
+                &self.inner.influences,
+                &self.inner.positions,
+                &self.inner.indices,
+                normals,
+                None,
+            )?
+        } else {
+            skinning::run(
+                py,
+                method,
+                &pal,
+                &self.inner.influences,
+                &self.inner.positions,
+                normals,
+                None,
+            )?
+        };
         let n = match n {
             Some(n) => n,
             None => vec3_array(py, &[])?,

@@ -8,6 +8,7 @@ mod crowd;
 mod ik;
 mod layers;
 mod skinning;
+mod weights;
 
 use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyValueError};
@@ -51,5 +52,6 @@ fn _rigkit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     layers::register(m)?;
     crowd::register(m)?;
     convert::register(m)?;
+    weights::register(m)?;
     Ok(())
 }

@@ -134,7 +134,7 @@ pub fn influences(
 }
 
 /// Reads (V,3) positions and optional normals, finite, with `vertices` rows when given.
-fn vertices<'py>(
+pub(crate) fn vertices<'py>(
     positions: &Bound<'py, PyAny>,
     normals: Option<&Bound<'py, PyAny>>,
     vertices: Option<usize>,

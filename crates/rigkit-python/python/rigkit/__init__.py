@@ -24,6 +24,7 @@ from ._rigkit import (
     solve_ik,
 )
 from . import skin
+from . import weights
 
 __all__ = [
     "Asset",
@@ -41,4 +42,5 @@ __all__ = [
     "retarget",
     "skin",
     "solve_ik",
+    "weights",
 ]

@@ -144,3 +144,20 @@ def retarget(
     clip: Optional[str] = None, joint_map: Optional[str] = None, root: str = "scaled",
     scale: Optional[float] = None, foot_ik: bool = True
 ) -> str: ...
+def heat(
+    vertices: _Floats,
+    faces: npt.ArrayLike,
+    bones: _Floats,
+    parents: Optional[List[int]] = None,
+    max_influences: int = 4,
+    prune: float = 0.05,
+) -> Tuple[npt.NDArray[np.uint16], npt.NDArray[np.float32], Dict[str, int]]: ...
+def skin_cor(
+    palette: _Floats,
+    joints: npt.ArrayLike,
+    weights: _Floats,
+    positions: _Floats,
+    faces: npt.ArrayLike,
+    normals: Optional[_Floats] = None,
+    threads: Optional[int] = None,
+) -> Tuple[npt.NDArray[np.float32], Optional[npt.NDArray[np.float32]]]: ...

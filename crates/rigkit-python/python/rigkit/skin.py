@@ -22,7 +22,7 @@ from . import _rigkit
 
 Influences = _rigkit.Influences
 
-__all__ = ["Influences", "lbs", "dqs", "rigid"]
+__all__ = ["Influences", "lbs", "dqs", "cor", "rigid"]
 
 _Result = Tuple[np.ndarray, Optional[np.ndarray]]
 
@@ -50,3 +50,13 @@ def rigid(palette, joints, weights, positions, normals=None, threads=None) -> _R
     Returns ``(positions (V, 3), normals (V, 3) or None)``.
     """
     return _rigkit.skin("rigid", palette, joints, weights, positions, normals, threads)
+
+
+def cor(palette, joints, weights, positions, faces, normals=None, threads=None) -> _Result:
+    """Centre-of-rotation skinning (Le & Hodgins 2016): no collapse under twist and no bulge at bent
+    joints. Each vertex's centre is computed from the weights over ``faces`` (F, 3), then the vertex
+    turns by its bones' blended rotation about the linearly blended centre.
+
+    Returns ``(positions (V, 3), normals (V, 3) or None)``.
+    """
+    return _rigkit.skin_cor(palette, joints, weights, positions, faces, normals, threads)

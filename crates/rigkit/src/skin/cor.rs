@@ -324,17 +324,17 @@ pub fn deform_cor(
     }
     let q = rotations(palette);
     let k = influences.width();
-    let kernel = |start: usize, out_p: &mut [Vec3], out_n: &mut [Vec3]| {
-        for i in 0..out_p.len() {
-            let v = start + i;
-            let js = &influences.joints()[v * k..(v + 1) * k];
-            let ws = &influences.weights()[v * k..(v + 1) * k];
-            let (r, t) = blend(palette, &q, js, ws, Vec3A::from(centres[v]));
-            out_p[i] = Vec3::from(r * Vec3A::from(positions[v]) + t);
-            if !out_n.is_empty() {
-                out_n[i] = Vec3::from((r * Vec3A::from(normals[v])).normalize_or_zero());
-            }
-        }
+    let job = CorJob {
+        palette,
+        q: &q,
+        influences,
+        centres,
+        positions,
+        normals,
+    };
+    let kernel = |start: usize, out_p: &mut [Vec3], out_n: &mut [Vec3]| match k {
+        4 => job.range::<4>(start, out_p, out_n),
+        _ => job.range::<0>(start, out_p, out_n),
     };
     let threads = threads.clamp(1, rayon::current_num_threads());
     if threads == 1 || n <= BLOCK {
@@ -356,6 +356,36 @@ pub fn deform_cor(
     Ok(())
 }
 
+/// What one CoR call reads, shared by its blocks.
+struct CorJob<'a> {
+    palette: &'a [Affine3A],
+    q: &'a [Vec4],
+    influences: &'a Influences,
+    centres: &'a [Vec3],
+    positions: &'a [Vec3],
+    normals: &'a [Vec3],
+}
+
+impl CorJob<'_> {
+    /// Skins the vertices from `start` into `out_p` (and `out_n` unless empty). `K` is the
+    /// influence width when known at compile time (so the blend unrolls), 0 when not.
+    #[inline(always)]
+    fn range<const K: usize>(&self, start: usize, out_p: &mut [Vec3], out_n: &mut [Vec3]) {
+        let k = if K == 0 { self.influences.width() } else { K };
+        let (joints, weights) = (self.influences.joints(), self.influences.weights());
+        for i in 0..out_p.len() {
+            let v = start + i;
+            let js = &joints[v * k..(v + 1) * k];
+            let ws = &weights[v * k..(v + 1) * k];
+            let (r, t) = blend(self.palette, self.q, js, ws, Vec3A::from(self.centres[v]));
+            out_p[i] = Vec3::from(r * Vec3A::from(self.positions[v]) + t);
+            if !out_n.is_empty() {
+                out_n[i] = Vec3::from((r * Vec3A::from(self.normals[v])).normalize_or_zero());
+            }
+        }
+    }
+}
+
 /// The blended rotation `R` and the translation `Σ w_j M_j c − R c` of one vertex.
 #[inline(always)]
 fn blend(palette: &[Affine3A], q: &[Vec4], js: &[u16], ws: &[f32], c: Vec3A) -> (Mat3A, Vec3A) {
@@ -363,7 +393,8 @@ fn blend(palette: &[Affine3A], q: &[Vec4], js: &[u16], ws: &[f32], c: Vec3A) -> 
     let mut lbs = Vec3A::ZERO;
     for (&j, &w) in js.iter().zip(ws) {
         let qj = q[j as usize];
-        let signed = if sum.dot(qj) < 0.0 { -w } else { w };
+        // The hemisphere rule without a branch (random signs would mispredict).
+        let signed = w.copysign(sum.dot(qj));
         sum += qj * signed;
         lbs += palette[j as usize].transform_point3a(c) * w;
     }
