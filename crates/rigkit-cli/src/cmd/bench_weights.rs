@@ -146,8 +146,37 @@ pub fn run(
         }
         let s = median(t).as_secs_f64();
         println!(
-            "CoR centres  {:>7} v  {s:>8.3} s  target <= {target} s {}",
+            "CoR centres  {:>7} v  {s:>8.3} s  target <= {target} s {} (cylinder)",
             p.len(),
+            if s <= target { "PASS" } else { "MISS" }
+        );
+    }
+    // The same on the procedural humanoid (distance weights, 4 influences: many more distinct
+    // weight vectors than the cylinder's rings), at two resolutions.
+    for (detail, target) in [
+        (rigkit::procedural::HumanoidDetail::default(), 1.0f64),
+        (
+            rigkit::procedural::HumanoidDetail {
+                segments: 64,
+                ring_spacing: 0.0055,
+                cap_rings: 8,
+            },
+            15.0,
+        ),
+    ] {
+        let c = rigkit::procedural::humanoid(detail)?;
+        let m = &c.mesh;
+        let mut t = Vec::new();
+        for _ in 0..runs {
+            let start = Instant::now();
+            let cs = one.install(|| centres(&m.positions, &m.indices, &m.influences))?;
+            t.push(start.elapsed());
+            std::hint::black_box(cs);
+        }
+        let s = median(t).as_secs_f64();
+        println!(
+            "CoR centres  {:>7} v  {s:>8.3} s  target <= {target} s {} (procedural humanoid)",
+            m.positions.len(),
             if s <= target { "PASS" } else { "MISS" }
         );
     }

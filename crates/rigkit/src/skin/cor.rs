@@ -44,7 +44,7 @@ pub fn centres(positions: &[Vec3], indices: &[u32], influences: &Influences) -> 
     let mut group_of_key: HashMap<Vec<(u16, u16)>, usize> = HashMap::new();
     let mut group = vec![0usize; positions.len()];
     let mut keys: Vec<Vec<(u16, u16)>> = Vec::new();
-    for v in 0..positions.len() {
+    for (v, slot) in group.iter_mut().enumerate() {
         let key = quantised(
             &influences.joints()[v * k..(v + 1) * k],
             &influences.weights()[v * k..(v + 1) * k],
@@ -54,7 +54,7 @@ pub fn centres(positions: &[Vec3], indices: &[u32], influences: &Influences) -> 
         if g == next {
             keys.push(key);
         }
-        group[v] = g;
+        *slot = g;
     }
     // Each group's mean weights (by area, plain mean for zero area), area and moment.
     let groups = keys.len();
@@ -234,7 +234,7 @@ fn quantised(joints: &[u16], weights: &[f32]) -> Vec<(u16, u16)> {
 
 fn check(positions: &[Vec3], indices: &[u32], influences: &Influences) -> Result<()> {
     check_len("positions", positions.len(), influences.vertex_count())?;
-    if indices.len() % 3 != 0 {
+    if !indices.chunks_exact(3).remainder().is_empty() {
         return Err(Error::invalid(
             "mesh",
             format!("{} indices do not make whole triangles", indices.len()),

@@ -462,13 +462,13 @@ fn parts(n: usize, laplacian: &CotanLaplacian) -> Vec<u32> {
     let mut id = vec![u32::MAX; n];
     let mut next = 0;
     let mut out = vec![0u32; n];
-    for v in 0..n {
+    for (v, o) in out.iter_mut().enumerate() {
         let r = find(&mut parent, v as u32) as usize;
         if id[r] == u32::MAX {
             id[r] = next;
             next += 1;
         }
-        out[v] = id[r];
+        *o = id[r];
     }
     out
 }
@@ -527,7 +527,7 @@ fn check_input(
     if indices.is_empty() {
         return Err(Error::invalid("mesh", "has no triangles"));
     }
-    if indices.len() % 3 != 0 {
+    if !indices.chunks_exact(3).remainder().is_empty() {
         return Err(Error::invalid(
             "mesh",
             format!("{} indices do not make whole triangles", indices.len()),

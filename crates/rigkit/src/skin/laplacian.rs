@@ -46,7 +46,9 @@ pub fn cotan_laplacian(positions: &[Vec3], triangles: &[[u32; 3]]) -> CotanLapla
         let longest = (0..3)
             .map(|k| p[k].distance_squared(p[(k + 1) % 3]))
             .fold(0.0, f64::max);
-        if !(twice_area > 1e-10 * longest) {
+        // NaN counts as degenerate too.
+        let has_area = twice_area > 1e-10 * longest;
+        if !has_area {
             degenerate += 1;
             continue;
         }
@@ -62,7 +64,7 @@ pub fn cotan_laplacian(positions: &[Vec3], triangles: &[[u32; 3]]) -> CotanLapla
         }
         mixed_areas(&p, t, &cot, 0.5 * twice_area, &mut areas);
     }
-    sides.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)));
+    sides.sort_by_key(|s| (s.0, s.1));
     let mut edges: Vec<(u32, u32, f64)> = Vec::with_capacity(sides.len() / 2 + 1);
     let (mut nonmanifold, mut boundary, mut clamped) = (0, 0, 0);
     let mut s = 0;

@@ -151,7 +151,7 @@ fn slab(min: Vec3, max: Vec3, from: Vec3, inv: Vec3, t0: f32, t1: f32) -> bool {
     let near = a.min(b).max_element().max(t0);
     let far = a.max(b).min_element().min(t1);
     // NaN (a zero direction component on the box's plane) compares false: counted as a hit.
-    !(near > far)
+    near.partial_cmp(&far) != Some(std::cmp::Ordering::Greater)
 }
 
 /// Möller–Trumbore: the parameter `t` at which `from + t d` meets the triangle, if it does.
