@@ -9,8 +9,6 @@ use rigkit::skin::cor::{centres, centres_exact, deform_cor};
 use rigkit::skin::{deform_on, palette, Method};
 
 struct Posed {
-    c: Cylinder,
-    world: Vec<Affine3A>,
     palette: Vec<Affine3A>,
     asset: rigkit::io::Asset,
 }
@@ -24,8 +22,6 @@ fn posed(bend: f32, twist: f32) -> Posed {
     let mut pal = vec![Affine3A::IDENTITY; c.bones];
     palette(&asset.skins[0], &world, &mut pal).unwrap();
     Posed {
-        c,
-        world,
         palette: pal,
         asset,
     }

@@ -200,7 +200,7 @@ fn eight_rigid_pieces_and_parts_no_bone_sees() {
 fn bad_input_gives_named_errors() {
     let (p, idx, bones) = cylinder();
     let o = HeatOptions::default();
-    let msg = |r: rigkit::Result<HeatWeights>| r.err().expect("should fail").to_string();
+    let msg = |r: rigkit::Result<HeatWeights>| r.expect_err("should fail").to_string();
     assert!(msg(heat_weights(&p, &[], &bones, &o)).contains("no triangles"));
     let mut bad = idx.clone();
     bad[4] = bad[3];
