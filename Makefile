@@ -51,6 +51,13 @@ test-gltf-validator: build
 	for c in CesiumMan KayKit_Knight Fox RiggedFigure; do ./target/release/rigkit weights $(DATA)/gltf/$$c.glb --out $(VALIDATE_OUT)/weights_heat_$$c.glb > /dev/null || exit 1; done
 	node reference/gltf-validator/validate.mjs $(VALIDATE_OUT)
 
+# Regenerates reference/blender/heat_weights.json: Blender 5.0.1's Automatic Weights on the
+# cylinder, three shared models and the demo's humanoid (bpy in a /tmp venv, ~374 MB download).
+.PHONY: reference-heat-weights
+reference-heat-weights: demo
+	test -x /tmp/bpyenv/bin/python || (python3.11 -m venv /tmp/bpyenv && /tmp/bpyenv/bin/pip install -q -r reference/blender/requirements.txt scipy)
+	cd reference/blender && /tmp/bpyenv/bin/python heat_weights.py heat_weights.json ../../$(DATA)/gltf/CesiumMan.glb \
+		../../$(DATA)/gltf/RiggedFigure.glb ../../$(DATA)/gltf/Fox.glb ../../out/demo/humanoid.glb
 # Regenerates reference/bvhio/positions.json (bvhio from PyPI, pinned in requirements.txt).
 .PHONY: reference-bvh
 reference-bvh:
