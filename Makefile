@@ -92,6 +92,7 @@ test-gltf-validator: build
 	./target/release/rigkit expressive $(DATA)/bvh/cmu_01_01_jumps_turn_around.bvh --clip 0 --op cartoon --scale 0.056444 --out $(VALIDATE_OUT)/expressive_jump_cartoon.glb > /dev/null
 	./target/release/rigkit physics ragdoll procedural --seconds 2 --push 300N@0.5s:front,0.2s --out $(VALIDATE_OUT)/physics_ragdoll.glb > /dev/null
 	./target/release/rigkit physics ragdoll $(DATA)/gltf/CesiumMan.glb --seconds 2 --out $(VALIDATE_OUT)/physics_cesiumman.glb > /dev/null
+	for c in CesiumMan KayKit_Knight Fox RiggedFigure; do ./target/release/rigkit weights $(DATA)/gltf/$$c.glb --out $(VALIDATE_OUT)/weights_heat_$$c.glb > /dev/null || exit 1; done
 	node reference/gltf-validator/validate.mjs $(VALIDATE_OUT)
 
 # rigkit-physics: drop tests on every shared humanoid and the Fox, the MuJoCo comparison (reads
@@ -108,6 +109,13 @@ reference-mujoco:
 	RIGKIT_WRITE_MUJOCO=1 $(CARGO) test --release -p rigkit-physics --test mujoco write_reference_models
 	/tmp/rigkit-mujoco/bin/python reference/mujoco/physics_reference.py
 
+# Regenerates reference/blender/heat_weights.json: Blender 5.0.1's Automatic Weights on the
+# cylinder, three shared models and the demo's humanoid (bpy in a /tmp venv, ~374 MB download).
+.PHONY: reference-heat-weights
+reference-heat-weights: demo
+	test -x /tmp/bpyenv/bin/python || (python3.11 -m venv /tmp/bpyenv && /tmp/bpyenv/bin/pip install -q -r reference/blender/requirements.txt scipy)
+	cd reference/blender && /tmp/bpyenv/bin/python heat_weights.py heat_weights.json ../../$(DATA)/gltf/CesiumMan.glb \
+		../../$(DATA)/gltf/RiggedFigure.glb ../../$(DATA)/gltf/Fox.glb ../../out/demo/humanoid.glb
 # Regenerates reference/bvhio/positions.json (bvhio from PyPI, pinned in requirements.txt).
 .PHONY: reference-bvh
 reference-bvh:

@@ -58,6 +58,8 @@ enum Command {
     /// Motion matching and motion graphs: build a database, drive a character by a stick or a path.
     #[command(subcommand_value_name = "db|match|graph")]
     Motion(cmd::motion::Args),
+    /// Recompute skin weights (bone heat or distance) of every skinned mesh; write glTF and PNGs.
+    Weights(cmd::weights::Args),
     /// Serves the web viewer (and FILE, if given) on 127.0.0.1 and prints its URL.
     View(cmd::view::Args),
 }
@@ -90,6 +92,7 @@ fn main() -> ExitCode {
         Command::Expressive(args) => cmd::expressive::run(args),
         Command::Pose(args) => cmd::pose::run(args),
         Command::Physics(args) => cmd::physics::run(args),
+        Command::Weights(args) => cmd::weights::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -10,6 +10,7 @@ mod ik;
 mod layers;
 mod motion;
 mod skinning;
+mod weights;
 
 use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyValueError};
@@ -55,5 +56,6 @@ fn _rigkit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     convert::register(m)?;
     expressive::register(m)?;
     motion::register(m)?;
+    weights::register(m)?;
     Ok(())
 }

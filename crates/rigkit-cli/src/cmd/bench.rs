@@ -28,6 +28,8 @@ pub enum Topic {
     Physics,
     /// Motion-matching search: box search, brute force and numpy on the mirrored CMU clips.
     Motion,
+    /// Bone-heat weights, CoR precompute and CoR skinning, with scipy (and Blender) anchors.
+    Weights,
 }
 
 #[derive(clap::Args)]
@@ -63,6 +65,15 @@ pub struct Args {
     /// For `bench motion`: folder of BVH clips (default `$RIGKIT_DATA/bvh`).
     #[arg(long)]
     clips: Option<std::path::PathBuf>,
+    /// For `bench weights`: a Python with numpy and scipy for the scipy anchor.
+    #[arg(long)]
+    python: Option<std::path::PathBuf>,
+    /// For `bench weights`: a Python with bpy 5.0.1 for the Blender anchor.
+    #[arg(long)]
+    blender: Option<std::path::PathBuf>,
+    /// For `bench weights`: runs per measurement.
+    #[arg(long, default_value_t = 5)]
+    runs: usize,
 }
 
 /// One line of the table. `figure` turns a call time into the figure the target is about;
@@ -99,6 +110,9 @@ pub fn run(args: Args) -> CmdResult {
         Topic::Expressive => super::bench_expressive::run(args.samples, args.scipy.as_deref()),
         Topic::Physics => super::bench_physics::run(5),
         Topic::Motion => super::bench_motion::run(args.clips.as_deref(), &args.python),
+        Topic::Weights => {
+            super::bench_weights::run(args.runs, args.python.as_deref(), args.blender.as_deref())
+        }
     }
 }
 

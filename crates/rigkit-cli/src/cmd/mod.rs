@@ -7,12 +7,14 @@ pub mod bench_expressive;
 pub mod bench_ik;
 pub mod bench_physics;
 pub mod bench_motion;
+pub mod bench_weights;
 pub mod blend;
 pub mod convert;
 pub mod crowd;
 pub mod curves;
 pub mod demo;
 pub mod expressive;
+pub mod demo_cor;
 pub mod fk;
 pub mod ik;
 pub mod ik_plot;
@@ -23,6 +25,7 @@ pub mod motion;
 pub mod retarget;
 pub mod skin;
 pub mod view;
+pub mod weights;
 
 /// What every subcommand returns: the library's errors and I/O errors, printed by `main`.
 pub type CmdResult = Result<(), Box<dyn std::error::Error>>;

@@ -25,6 +25,7 @@ from ._rigkit import (
 )
 from . import expressive
 from . import motion, skin
+from . import weights
 
 __all__ = [
     "Asset",
@@ -42,4 +43,5 @@ __all__ = [
     "retarget",
     "skin",
     "solve_ik",
+    "weights",
 ]

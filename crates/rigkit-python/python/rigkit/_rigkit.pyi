@@ -157,3 +157,20 @@ def line_of_action(
     swing: float = 1.75,
     twist: float = 0.5,
 ) -> Tuple[Pose, Dict[str, Any]]: ...
+def heat(
+    vertices: _Floats,
+    faces: npt.ArrayLike,
+    bones: _Floats,
+    parents: Optional[List[int]] = None,
+    max_influences: int = 4,
+    prune: float = 0.05,
+) -> Tuple[npt.NDArray[np.uint16], npt.NDArray[np.float32], Dict[str, int]]: ...
+def skin_cor(
+    palette: _Floats,
+    joints: npt.ArrayLike,
+    weights: _Floats,
+    positions: _Floats,
+    faces: npt.ArrayLike,
+    normals: Optional[_Floats] = None,
+    threads: Optional[int] = None,
+) -> Tuple[npt.NDArray[np.float32], Optional[npt.NDArray[np.float32]]]: ...

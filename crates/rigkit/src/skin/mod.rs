@@ -2,17 +2,21 @@
 //! influences, the skinning palette, and the deformers: rigid, linear blend, dual quaternion.
 
 mod auto_weights;
+mod bone_segments;
+pub mod cor;
 mod deform;
 mod dual_quat;
 #[cfg(target_arch = "x86_64")]
 mod dual_quat_avx2;
 #[cfg(target_arch = "x86_64")]
 mod dual_quat_avx512;
+mod heat_weights;
 mod influences;
 #[cfg(target_arch = "x86_64")]
 mod lanes_avx2;
 #[cfg(target_arch = "x86_64")]
 mod lanes_avx512;
+pub mod laplacian;
 mod linear;
 #[cfg(target_arch = "x86_64")]
 mod linear_avx2;
@@ -20,10 +24,13 @@ mod linear_avx2;
 mod linear_avx512;
 mod palette;
 mod rigid;
+mod visibility;
 
 pub(crate) use auto_weights::segment_distance;
 pub use auto_weights::{distance_weights, BoneSegment};
 pub use deform::{deform, Method, SkinningJob};
+pub use bone_segments::{bind_segments, deforming_segments, used_entries};
+pub use heat_weights::{heat_weights, HeatOptions, HeatReport, HeatWeights};
 pub use influences::Influences;
 pub use palette::{palette, Skin};
 
