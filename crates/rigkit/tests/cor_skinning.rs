@@ -6,7 +6,7 @@ use glam::{Affine3A, Vec3};
 use rigkit::pose::local_to_model;
 use rigkit::procedural::Cylinder;
 use rigkit::skin::cor::{centres, centres_exact, deform_cor};
-use rigkit::skin::{deform_on, palette, Method};
+use rigkit::skin::{palette, Method, SkinningJob};
 
 struct Posed {
     palette: Vec<Affine3A>,
@@ -45,16 +45,17 @@ fn skin(p: &Posed, method: Method, threads: usize) -> Vec<Vec3> {
         )
         .unwrap();
     } else {
-        deform_on(
+        SkinningJob {
             threads,
             method,
-            &p.palette,
-            &m.influences,
-            &m.positions,
-            &m.normals,
-            &mut out,
-            &mut normals,
-        )
+            palette: &p.palette,
+            influences: &m.influences,
+            positions: &m.positions,
+            normals: &m.normals,
+            out_positions: &mut out,
+            out_normals: &mut normals,
+        }
+        .run()
         .unwrap();
     }
     out
@@ -137,16 +138,17 @@ fn bench_skin(b: &Bench, pal: &[Affine3A], method: Method) -> Vec<Vec3> {
         )
         .unwrap();
     } else {
-        deform_on(
-            1,
+        SkinningJob {
+            threads: 1,
             method,
-            pal,
-            &b.influences,
-            &b.positions,
-            &[],
-            &mut out,
-            &mut [],
-        )
+            palette: pal,
+            influences: &b.influences,
+            positions: &b.positions,
+            normals: &[],
+            out_positions: &mut out,
+            out_normals: &mut [],
+        }
+        .run()
         .unwrap();
     }
     out
@@ -262,16 +264,17 @@ fn one_and_two_threads_give_the_same_bits() {
     // The plain deformer refuses CoR (it has no centres).
     let m = &p.asset.meshes[0];
     let mut out = vec![Vec3::ZERO; m.positions.len()];
-    let err = deform_on(
-        1,
-        Method::Cor,
-        &p.palette,
-        &m.influences,
-        &m.positions,
-        &[],
-        &mut out,
-        &mut [],
-    )
+    let err = SkinningJob {
+        threads: 1,
+        method: Method::Cor,
+        palette: &p.palette,
+        influences: &m.influences,
+        positions: &m.positions,
+        normals: &[],
+        out_positions: &mut out,
+        out_normals: &mut [],
+    }
+    .run()
     .unwrap_err();
     assert!(err.to_string().contains("centres"));
 }

@@ -22,7 +22,7 @@ pub enum Topic {
     Crowd,
     /// Loading the 11-stack FBX humanoid, and Blender's importer on it (`--blender`).
     Fbx,
-    /// One line-of-action solve, beside scipy's least_squares on the same problem (--scipy).
+    /// One line-of-action solve, beside scipy's least_squares on the same problem (`--python`).
     Expressive,
     /// Ragdoll steps: a 15-body PD humanoid, 100 ragdolls, and MuJoCo on the same model.
     Physics,
@@ -53,24 +53,17 @@ pub struct Args {
     /// after each case so that the ratio to RVO2 is measured in the same run.
     #[arg(long)]
     rvo2: Option<std::path::PathBuf>,
-    /// For `bench fbx`: the Python that has `bpy` (Blender as a module), to time its importer.
+    /// For `bench weights`, `motion` and `expressive`: a Python with numpy and scipy, which runs
+    /// the anchor (numpy brute force, scipy's sparse solve or least_squares) in the same run.
+    #[arg(long)]
+    python: Option<std::path::PathBuf>,
+    /// For `bench weights` and `fbx`: a Python with bpy 5.0.1 (Blender as a module), timed on
+    /// the same work in the same run.
     #[arg(long)]
     blender: Option<std::path::PathBuf>,
-    /// For `bench expressive`: a Python with scipy, timed on the same problem in the same run.
-    #[arg(long)]
-    scipy: Option<std::path::PathBuf>,
-    /// For `bench motion`: the Python with numpy that runs the anchor.
-    #[arg(long, default_value = "python3")]
-    python: String,
     /// For `bench motion`: folder of BVH clips (default `$RIGKIT_DATA/bvh`).
     #[arg(long)]
     clips: Option<std::path::PathBuf>,
-    /// For `bench weights`: a Python with numpy and scipy for the scipy anchor.
-    #[arg(long)]
-    python: Option<std::path::PathBuf>,
-    /// For `bench weights`: a Python with bpy 5.0.1 for the Blender anchor.
-    #[arg(long)]
-    blender: Option<std::path::PathBuf>,
     /// For `bench weights`: runs per measurement.
     #[arg(long, default_value_t = 5)]
     runs: usize,
@@ -107,9 +100,15 @@ pub fn run(args: Args) -> CmdResult {
                 .unwrap_or_else(|| std::path::PathBuf::from("../shared/data"));
             super::bench_fbx::run(&data, args.blender.as_deref(), args.samples)
         }
-        Topic::Expressive => super::bench_expressive::run(args.samples, args.scipy.as_deref()),
+        Topic::Expressive => super::bench_expressive::run(args.samples, args.python.as_deref()),
         Topic::Physics => super::bench_physics::run(5),
-        Topic::Motion => super::bench_motion::run(args.clips.as_deref(), &args.python),
+        Topic::Motion => super::bench_motion::run(
+            args.clips.as_deref(),
+            args.python
+                .as_deref()
+                .and_then(|p| p.to_str())
+                .unwrap_or("python3"),
+        ),
         Topic::Weights => {
             super::bench_weights::run(args.runs, args.python.as_deref(), args.blender.as_deref())
         }

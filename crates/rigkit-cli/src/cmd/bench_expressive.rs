@@ -1,6 +1,6 @@
 //! `rigkit bench expressive`: one line-of-action solve (the procedural humanoid's spine onto a C
 //! curve, front view, cone limits) timed single-threaded, in turns with the same problem solved
-//! by scipy's least_squares (`--scipy PYTHON`, running `reference/line_of_action/scipy_anchor.py`;
+//! by scipy's least_squares (`--python PYTHON`, running `reference/line_of_action/scipy_anchor.py`;
 //! the script times itself, so process start-up is not counted). Prints medians and the ratio.
 
 use std::io::Write;
@@ -100,7 +100,9 @@ pub fn run(samples: usize, scipy: Option<&std::path::Path>) -> CmdResult {
             a / m
         );
     } else {
-        println!("SKIP: scipy anchor not run (pass --scipy PYTHON, a Python with scipy and numpy)");
+        println!(
+            "SKIP: scipy anchor not run (pass --python PYTHON, a Python with scipy and numpy)"
+        );
     }
     Ok(())
 }

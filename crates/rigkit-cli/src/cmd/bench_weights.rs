@@ -10,9 +10,9 @@ use std::process::Command;
 use std::time::{Duration, Instant};
 
 use glam::Vec3;
-use rigkit::perf::SkinningWorkload;
 use rigkit::skin::cor::{centres, deform_cor};
-use rigkit::skin::{deform_on, heat_weights, BoneSegment, HeatOptions, Method};
+use rigkit::skin::{heat_weights, BoneSegment, HeatOptions, Method, SkinningJob};
+use rigkit_bench::SkinningWorkload;
 
 /// The bench's cylinder: `rings × segments` vertices, radius 0.1, length 1 along +X, open ends,
 /// three bones of 1/3 on the axis (as `reference/scipy/heat_solve.py` and the Blender script).
@@ -187,16 +187,17 @@ pub fn run(
     let (mut dqs, mut cor) = (Vec::new(), Vec::new());
     for _ in 0..runs.max(5) * 4 {
         let t = Instant::now();
-        deform_on(
-            1,
-            Method::DualQuat,
-            &w.palette,
-            &w.influences,
-            &w.positions,
-            &w.normals,
-            &mut w.out_positions,
-            &mut w.out_normals,
-        )?;
+        SkinningJob {
+            threads: 1,
+            method: Method::DualQuat,
+            palette: &w.palette,
+            influences: &w.influences,
+            positions: &w.positions,
+            normals: &w.normals,
+            out_positions: &mut w.out_positions,
+            out_normals: &mut w.out_normals,
+        }
+        .run()?;
         dqs.push(t.elapsed());
         let t = Instant::now();
         deform_cor(

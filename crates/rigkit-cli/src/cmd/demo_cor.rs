@@ -9,7 +9,7 @@ use plotters::prelude::*;
 use rigkit::pose::local_to_model;
 use rigkit::procedural::Cylinder;
 use rigkit::skin::cor::{centres, deform_cor};
-use rigkit::skin::{deform_on, palette, Method};
+use rigkit::skin::{palette, Method, SkinningJob};
 
 use super::CmdResult;
 use crate::render::{weight_colors, Canvas, View};
@@ -50,16 +50,17 @@ pub fn cylinder_picture(path: &Path) -> CmdResult {
                 &mut nm,
             )?;
         } else {
-            deform_on(
-                1,
+            SkinningJob {
+                threads: 1,
                 method,
-                &pal,
-                &mesh.influences,
-                &mesh.positions,
-                &mesh.normals,
-                &mut p,
-                &mut nm,
-            )?;
+                palette: &pal,
+                influences: &mesh.influences,
+                positions: &mesh.positions,
+                normals: &mesh.normals,
+                out_positions: &mut p,
+                out_normals: &mut nm,
+            }
+            .run()?;
         }
         // Twisted ring: mean distance from the last bone's axis, over the radius.
         let j = c.bones - 1;

@@ -153,6 +153,12 @@ impl SkinningJob<'_> {
                     buffers.run(&dq.scaled())
                 }
             }
+            Method::Cor => {
+                return Err(Error::invalid(
+                    "skinning method cor",
+                    "needs centres: skin::cor",
+                ))
+            }
         }
         Ok(())
     }
@@ -179,12 +185,6 @@ pub fn deform(
         threads: rayon::current_num_threads(),
     }
     .run()
-        Method::Cor => {
-            return Err(Error::invalid(
-                "skinning method cor",
-                "needs centres: skin::cor",
-            ))
-        }
 }
 
 /// What a deformer computes per vertex: a blended transform from the vertex's influences, then

@@ -28,8 +28,8 @@ mod visibility;
 
 pub(crate) use auto_weights::segment_distance;
 pub use auto_weights::{distance_weights, BoneSegment};
-pub use deform::{deform, Method, SkinningJob};
 pub use bone_segments::{bind_segments, deforming_segments, used_entries};
+pub use deform::{deform, Method, SkinningJob};
 pub use heat_weights::{heat_weights, HeatOptions, HeatReport, HeatWeights};
 pub use influences::Influences;
 pub use palette::{palette, Skin};
