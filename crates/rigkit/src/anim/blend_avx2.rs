@@ -34,7 +34,7 @@ pub(super) unsafe fn blend(
     let threshold = _mm256_set1_ps(threshold);
     // Groups of four joints; when the count is not a multiple of four, the last group is the last
     // four joints (recomputing up to three, with the same result).
-    let last = (n % 4 != 0).then_some(n - 4);
+    let last = (!n.is_multiple_of(4)).then_some(n - 4);
     for j in (0..n / 4).map(|g| 4 * g).chain(last) {
         // SAFETY: j + 3 < n, and every slice has n elements.
         unsafe { group(rest, layers, threshold, out.as_mut_ptr(), j) };

@@ -61,6 +61,8 @@ impl Timeline {
     fn locate(&self, time: f32, cursor: &mut u32) -> Span {
         let times = &self.times;
         let last = times.len() - 1;
+        // `!(a > b)` on purpose: a NaN time takes this branch too.
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
         if !(time > times[0]) || last == 0 {
             *cursor = 0;
             return Span::default();

@@ -4,7 +4,7 @@
 use glam::Vec2;
 
 use super::grid::Neighbour;
-use super::sim::Neighbourhood;
+use super::grid::Neighbourhood;
 
 /// One rule: how strongly it steers and how far it looks (m).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -4,7 +4,7 @@
 use glam::Vec2;
 
 use super::grid::Neighbour;
-use super::sim::Neighbourhood;
+use super::grid::Neighbourhood;
 
 /// Magnitude of the force as a function of centre distance `d`; positive repels.
 #[derive(Clone, Copy, Debug, PartialEq)]

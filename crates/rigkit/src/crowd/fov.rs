@@ -20,6 +20,8 @@ impl Fov {
                 format!("must be in (0, 2π], got {angle}"),
             ));
         }
+        // `!(range > 0.0)` on purpose: NaN is refused too.
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
         if !(range > 0.0) {
             return Err(Error::invalid(
                 "fov.range",

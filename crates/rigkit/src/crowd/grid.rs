@@ -707,6 +707,32 @@ impl Grid {
     }
 }
 
+/// What the boids and force models read: the agents, the grid over them, the field of view.
+pub struct Neighbourhood<'a> {
+    /// The agents, as the grid was built over them.
+    pub agents: &'a super::agents::Agents,
+    /// The grid over `agents`' positions.
+    pub grid: &'a Grid,
+    /// What an agent sees, if not everything around it.
+    pub fov: Option<&'a super::fov::Fov>,
+}
+
+impl Neighbourhood<'_> {
+    /// The nearest `k` visible neighbours of agent `i` within `range`.
+    pub fn neighbours(&self, i: usize, range: f32, k: usize, out: &mut Vec<Neighbour>) {
+        let a = self.agents;
+        let p = a.position[i];
+        match self.fov {
+            None => self.grid.k_nearest(p, range, k, 0.0, AllBut(i as u32), out),
+            Some(f) => {
+                let h = super::fov::heading(a.velocity[i], a.pref_velocity[i]);
+                let sees = |j: u32, q: Vec2, d2: f32| j as usize != i && f.sees(p, h, q, d2);
+                self.grid.k_nearest(p, range, k, 0.0, sees, out)
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

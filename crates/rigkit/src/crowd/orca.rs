@@ -467,6 +467,8 @@ pub fn obstacle_lines(
             });
             continue;
         }
+        // Not `!(0.0..=1.0).contains(&t)`: a NaN `t` must not take this branch.
+        #[allow(clippy::manual_range_contains)]
         let d_cut = if t < 0.0 || t > 1.0 || same {
             f32::INFINITY
         } else {

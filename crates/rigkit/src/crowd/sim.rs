@@ -11,8 +11,8 @@ use super::agents::Agents;
 use super::boids::{self, BoidsParams};
 use super::contacts::{self, Contacts, MAX_CONTACTS};
 use super::forces::{self, ForceParams};
-use super::fov::{self, Fov};
-use super::grid::{AllBut, Grid, Neighbour};
+use super::fov::Fov;
+use super::grid::Grid;
 use super::obstacles::Obstacles;
 use super::orca::{self, OrcaParams};
 use super::steering::{Steering, World};
@@ -71,28 +71,7 @@ impl Default for SimParams {
     }
 }
 
-/// What the boids and force models read: the agents, the grid over them, the field of view.
-pub struct Neighbourhood<'a> {
-    pub agents: &'a Agents,
-    pub grid: &'a Grid,
-    pub fov: Option<&'a Fov>,
-}
-
-impl Neighbourhood<'_> {
-    /// The nearest `k` visible neighbours of agent `i` within `range`.
-    pub fn neighbours(&self, i: usize, range: f32, k: usize, out: &mut Vec<Neighbour>) {
-        let a = self.agents;
-        let p = a.position[i];
-        match self.fov {
-            None => self.grid.k_nearest(p, range, k, 0.0, AllBut(i as u32), out),
-            Some(f) => {
-                let h = fov::heading(a.velocity[i], a.pref_velocity[i]);
-                let sees = |j: u32, q: Vec2, d2: f32| j as usize != i && f.sees(p, h, q, d2);
-                self.grid.k_nearest(p, range, k, 0.0, sees, out)
-            }
-        }
-    }
-}
+pub use super::grid::Neighbourhood;
 
 pub struct Sim {
     pub agents: Agents,

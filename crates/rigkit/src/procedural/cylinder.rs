@@ -93,7 +93,7 @@ impl Cylinder {
     /// The ring lying exactly on joint `j`, if the ring spacing puts one there.
     pub fn ring_at_joint(&self, j: usize) -> Option<usize> {
         let steps = (self.rings - 1) * j;
-        (j < self.bones && steps % self.bones == 0).then(|| steps / self.bones)
+        (j < self.bones && steps.is_multiple_of(self.bones)).then(|| steps / self.bones)
     }
 
     /// Skeleton, skin and mesh as an [`Asset`] (one skinned primitive, no clips), so that

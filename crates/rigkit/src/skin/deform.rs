@@ -333,7 +333,7 @@ pub(super) unsafe fn block_avx2<K: Kernel, const W: usize>(kernel: &K, b: Block<
 /// (those vertices are computed again, to the same bits).
 #[inline(always)]
 pub(super) fn group_starts(n: usize, lanes: usize) -> impl Iterator<Item = usize> {
-    let last = (n % lanes != 0).then_some(n - lanes);
+    let last = (!n.is_multiple_of(lanes)).then_some(n - lanes);
     (0..n / lanes).map(move |g| lanes * g).chain(last)
 }
 

@@ -28,7 +28,7 @@ impl Influences {
         if width == 0 {
             return Err(Error::invalid("influences", "width is 0"));
         }
-        if joints.len() != weights.len() || joints.len() % width != 0 {
+        if joints.len() != weights.len() || !joints.len().is_multiple_of(width) {
             return Err(Error::invalid(
                 "influences",
                 format!(
@@ -58,11 +58,7 @@ impl Influences {
     }
 
     pub fn vertex_count(&self) -> usize {
-        if self.width == 0 {
-            0
-        } else {
-            self.joints.len() / self.width
-        }
+        self.joints.len().checked_div(self.width).unwrap_or(0)
     }
 
     pub fn is_empty(&self) -> bool {
@@ -107,7 +103,7 @@ fn point_unused_at_zero(joints: &mut [u16], weights: &[f32]) -> u16 {
 fn weights_valid(weights: &[f32]) -> bool {
     !weights
         .iter()
-        .fold(false, |bad, &w| bad | !((w >= 0.0) & (w < f32::INFINITY)))
+        .fold(false, |bad, &w| bad | !(0.0..f32::INFINITY).contains(&w))
 }
 
 /// The first vertex with a problem, checked one by one (only when there is one).

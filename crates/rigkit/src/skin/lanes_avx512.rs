@@ -37,6 +37,7 @@ pub(super) unsafe fn table<const C: usize>(
     entry: impl Fn(usize) -> [f32; C],
 ) -> Table<C> {
     let mut table = [[0.0f32; MAX_JOINTS]; C];
+    #[allow(clippy::needless_range_loop)] // j indexes the entries and the table's columns
     for j in 0..len.min(MAX_JOINTS) {
         for (c, v) in entry(j).into_iter().enumerate() {
             table[c][j] = v;

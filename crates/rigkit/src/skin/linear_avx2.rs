@@ -52,7 +52,7 @@ pub(super) unsafe fn block<const W: usize>(palette: &[Affine3A], b: Block<'_>) {
                 } else {
                     (halves[i].1, halves[i + 4].1)
                 };
-                if c % 2 == 0 {
+                if c.is_multiple_of(2) {
                     _mm256_permute2f128_ps::<0x20>(a, b)
                 } else {
                     _mm256_permute2f128_ps::<0x31>(a, b)

@@ -8,7 +8,7 @@ use crate::math::Transform;
 /// A clip from `frames` (frame-major, `joint_count` transforms each) at `frame_time` seconds apart,
 /// starting at 0. Every joint gets translation, rotation and scale tracks.
 pub fn bake(name: &str, frame_time: f32, joint_count: usize, frames: &[Transform]) -> Result<Clip> {
-    if joint_count == 0 || frames.is_empty() || frames.len() % joint_count != 0 {
+    if joint_count == 0 || frames.is_empty() || !frames.len().is_multiple_of(joint_count) {
         return Err(Error::invalid(
             format!("baked clip '{name}'"),
             format!(

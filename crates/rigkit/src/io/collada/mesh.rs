@@ -99,7 +99,7 @@ fn read_primitive(doc: &Doc, prim: Node, layout: &Layout) -> Result<Primitive> {
     // Triangles as corners of `stride` indices each.
     let mut triangle_corners: Vec<u32> = Vec::new();
     let whole = |p: &Vec<u32>, n: Node| {
-        if p.len() % stride == 0 {
+        if p.len().is_multiple_of(stride) {
             Ok(())
         } else {
             Err(doc.err(
