@@ -80,15 +80,8 @@ fn json_and_obj_outputs_have_the_documented_layout() {
     ] {
         let out = skin(args, &dir.join(file));
         let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(
-            out.status.code(),
-            Some(if args.first() == Some(&"--method") {
-                2
-            } else {
-                1
-            }),
-            "{stderr}"
-        );
+        // Usage errors exit 1 like every other error (issue 27).
+        assert_eq!(out.status.code(), Some(1), "{stderr}");
         assert!(stderr.contains(message), "{stderr}");
     }
     std::fs::remove_dir_all(&dir).unwrap();
