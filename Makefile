@@ -1,8 +1,7 @@
 # The two commands a new user needs: `make demo` and `make test`.
 CARGO ?= cargo
 
-.PHONY: demo lint test build test-threejs test-python reference-collada fuzz-gltf test-gltf-validator
-.PHONY: demo test build test-threejs test-python reference-collada fuzz-gltf test-gltf-validator test-expressive
+.PHONY: demo lint test build test-threejs test-python reference-collada fuzz-gltf test-gltf-validator test-expressive
 # Motion matching (issue 18): database, search = brute force, inertialization, controller (~10 s).
 .PHONY: test-motion
 
@@ -26,6 +25,7 @@ test:
 	$(MAKE) test-python
 	$(MAKE) test-gltf-validator
 	$(MAKE) test-viewer
+	$(MAKE) test-expressive
 	$(MAKE) lint-python
 	$(MAKE) lint-viewer
 
