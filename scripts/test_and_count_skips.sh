@@ -8,7 +8,7 @@ log=$1; shift
 mkdir -p "$(dirname "$log")"
 "${CARGO:-cargo}" test --no-fail-fast "$@" -- --show-output > "$log" 2>&1
 status=$?
-grep -E '^test result:' "$log" | awk '{p += $4; f += $6; i += $8} END {printf "tests: %d passed, %d failed, %d ignored\n", p, f, i}'
+grep -E '^test result:' "$log" | awk '{p += $4; f += $6; i += $8} END {printf "tests: %d passed, %d failed, %d skipped\n", p, f, i}'
 skips=$(grep -oE 'SKIP: .*' "$log" | sort | uniq -c)
 if [ -n "$skips" ]; then
 	echo "$skips"
