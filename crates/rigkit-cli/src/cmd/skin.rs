@@ -14,12 +14,13 @@ use super::CmdResult;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// A .gltf, .glb or .bvh file.
+    /// A .gltf, .glb, .bvh, .dae or .fbx file with at least one skinned mesh.
     model: PathBuf,
     /// Clip name or index; without it, the rest pose (and `"time": null`).
     #[arg(long)]
     clip: Option<String>,
-    /// Time in seconds on the clip's own key axis (default: the clip's first key).
+    /// Time in seconds on the clip's own key axis (default: the clip's first key); needs --clip,
+    /// and must lie within the clip's keys (refused otherwise, not clamped).
     #[arg(long)]
     time: Option<f32>,
     /// lbs, dqs, cor (centre of rotation) or rigid.
@@ -31,47 +32,66 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> CmdResult {
+    super::check_extension(&args.out, &["json", "obj"])?;
+    let json = args
+        .out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("json"));
     let asset = super::load(&args.model, None)?;
+    let source = args.model.display().to_string();
+    if !asset.meshes.iter().any(|m| m.skin.is_some()) {
+        return Err(Error::format(
+            source,
+            "meshes",
+            "the file has no skinned mesh (nothing to skin; `rigkit fk` gives joint positions)",
+        )
+        .into());
+    }
     let mut pose = asset.skeleton.rest_pose().to_vec();
-    let (clip_name, time) = match &args.clip {
-        Some(name) => {
-            let clip = asset.clip(name)?;
-            let time = args.time.unwrap_or(clip.start());
+    let (clip_name, time) = match (&args.clip, args.time) {
+        (Some(name), time) => {
+            let clip = super::find_clip(&asset, name)?;
+            let time = time.unwrap_or(clip.start());
+            if !time.is_finite() || time < clip.start() || time > clip.end() {
+                return Err(Error::invalid(
+                    format!("--time {time}"),
+                    format!(
+                        "clip '{}' runs from {} s to {} s",
+                        clip.name,
+                        clip.start(),
+                        clip.end()
+                    ),
+                )
+                .into());
+            }
             clip.sample(time, &mut SamplingCache::new(clip), &mut pose)?;
             (Some(clip.name.clone()), Some(time))
         }
-        None => (None, None),
-    };
-    let ext = args
-        .out
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
-    let json = match ext.as_deref() {
-        Some("json") => true,
-        Some("obj") => false,
-        _ => {
+        (None, Some(time)) => {
             return Err(Error::invalid(
-                format!("--out {}", args.out.display()),
-                "expected a .json or .obj file name",
+                format!("--time {time}"),
+                "needs --clip NAME (without --clip the rest pose is written)",
             )
             .into())
         }
+        (None, None) => (None, None),
     };
     let skinned = if args.method == Method::Cor {
         rigkit::skin::cor::skin_asset(&asset, &pose)?
     } else {
         asset.skin_meshes(&pose, args.method)?
     };
-    let file = std::fs::File::create(&args.out).map_err(|e| Error::io(&args.out, e))?;
-    let mut w = std::io::BufWriter::new(file);
-    if json {
-        write_json(&mut w, &asset, &skinned, clip_name, time, args.method)?;
-    } else {
-        write_obj(&mut w, &asset, &skinned)?;
-    }
-    w.flush().map_err(|e| Error::io(&args.out, e))?;
-    Ok(())
+    super::write_atomic(&args.out, |path| {
+        let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
+        let mut w = std::io::BufWriter::new(file);
+        if json {
+            write_json(&mut w, &asset, &skinned, clip_name, time, args.method)?;
+        } else {
+            write_obj(&mut w, &asset, &skinned)?;
+        }
+        w.flush().map_err(|e| Error::io(path, e))?;
+        Ok(())
+    })
 }
 
 /// The JSON document, fields in the order they are written.
