@@ -15,7 +15,7 @@ use super::CmdResult;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// A .gltf, .glb or .bvh file.
+    /// A .gltf, .glb, .bvh, .dae or .fbx file.
     file: PathBuf,
     /// Clip names or indices (two or more; exactly two with --crossfade).
     #[arg(long = "clip", required = true)]
@@ -44,11 +44,12 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> CmdResult {
+    super::check_extension(&args.out, &["bvh", "json"])?;
     let asset = super::load(&args.file, args.scale)?;
     let clips: Vec<&Clip> = args
         .clips
         .iter()
-        .map(|c| asset.clip(c))
+        .map(|c| super::find_clip(&asset, c))
         .collect::<Result<_, _>>()?;
     if clips.len() < 2 {
         return Err("give at least two --clip".into());
@@ -159,7 +160,12 @@ pub fn run(args: Args) -> CmdResult {
         }
     }
     let clip = bake(&name, dt, n, &frames)?;
-    match args.out.extension().and_then(|e| e.to_str()) {
+    let ext = args
+        .out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    match ext.as_deref() {
         Some("bvh") => {
             let layout = match &asset.bvh {
                 Some(l) => BvhLayout {
@@ -169,7 +175,10 @@ pub fn run(args: Args) -> CmdResult {
                 },
                 None => BvhLayout::for_skeleton(&asset.skeleton, Some(&clip), dt)?,
             };
-            bvh::save(&args.out, &asset.skeleton, Some(&clip), &layout)?;
+            super::write_atomic(&args.out, |path| {
+                bvh::save(path, &asset.skeleton, Some(&clip), &layout)?;
+                Ok(())
+            })?;
         }
         Some("json") => {
             let frames_json: Vec<Vec<[f32; 10]>> = frames
@@ -190,9 +199,13 @@ pub fn run(args: Args) -> CmdResult {
                 "layout": "per frame, per joint: translation xyz, rotation quaternion xyzw, scale xyz (local)",
                 "frames": frames_json,
             });
-            let file =
-                std::fs::File::create(&args.out).map_err(|e| rigkit::Error::io(&args.out, e))?;
-            serde_json::to_writer(std::io::BufWriter::new(file), &doc)?;
+            super::write_atomic(&args.out, |path| {
+                let file = std::fs::File::create(path).map_err(|e| rigkit::Error::io(path, e))?;
+                let mut w = std::io::BufWriter::new(file);
+                serde_json::to_writer(&mut w, &doc)?;
+                std::io::Write::flush(&mut w).map_err(|e| rigkit::Error::io(path, e))?;
+                Ok(())
+            })?;
         }
         _ => {
             return Err(format!(

@@ -61,8 +61,9 @@ pub fn run(args: Args) -> CmdResult {
         )
         .into());
     }
+    super::check_extension(&args.out, &["png"])?;
     let asset = super::load(&args.file, args.scale)?;
-    let clip = asset.clip(&args.clip)?;
+    let clip = super::find_clip(&asset, &args.clip)?;
     let joint = asset.skeleton.resolve(&args.joint)?;
     let rest = asset.skeleton.rest_pose();
     let (after, title) = match args.op {
@@ -100,72 +101,75 @@ pub fn run(args: Args) -> CmdResult {
     let before = samples(clip, rest, joint)?;
     let after = samples(&after, rest, joint)?;
     crate::plot::register_font()?;
-    let root = BitMapBackend::new(&args.out, (1200, 800)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let root = root.titled(&title, ("sans-serif", 20))?;
-    let panels = root.split_evenly((2, 1));
-    let (t0, t1) = (clip.start(), clip.end().max(clip.start() + 1e-3));
-    let colours = [RED, GREEN, BLUE, BLACK];
-    let translation = |s: &(f32, Transform), c: usize| s.1.translation[c];
-    let rotation = |s: &(f32, Transform), c: usize| {
-        let q = s.1.rotation;
-        let q = if q.w < 0.0 { -q } else { q };
-        [q.x, q.y, q.z, q.w][c]
-    };
-    type Get<'a> = &'a dyn Fn(&(f32, Transform), usize) -> f32;
-    let series: [(&str, usize, Get, [&str; 4]); 2] = [
-        ("local translation", 3, &translation, ["x", "y", "z", ""]),
-        (
-            "local rotation (quaternion, w >= 0)",
-            4,
-            &rotation,
-            ["x", "y", "z", "w"],
-        ),
-    ];
-    for (area, (label, components, get, names)) in panels.iter().zip(series) {
-        let all = before
-            .iter()
-            .chain(&after)
-            .flat_map(|s| (0..components).map(|c| get(s, c)));
-        let (lo, hi) = all.fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), v| {
-            (a.min(v), b.max(v))
-        });
-        let pad = ((hi - lo) * 0.05).max(1e-3);
-        let mut chart = ChartBuilder::on(area)
-            .caption(label, ("sans-serif", 16))
-            .margin(10)
-            .x_label_area_size(30)
-            .y_label_area_size(60)
-            .build_cartesian_2d(t0..t1, (lo - pad)..(hi + pad))?;
-        chart.configure_mesh().x_desc("time (s)").draw()?;
-        for c in 0..components {
-            let colour = colours[c];
+    super::write_atomic(&args.out, |path| {
+        let root = BitMapBackend::new(path, (1200, 800)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let root = root.titled(&title, ("sans-serif", 20))?;
+        let panels = root.split_evenly((2, 1));
+        let (t0, t1) = (clip.start(), clip.end().max(clip.start() + 1e-3));
+        let colours = [RED, GREEN, BLUE, BLACK];
+        let translation = |s: &(f32, Transform), c: usize| s.1.translation[c];
+        let rotation = |s: &(f32, Transform), c: usize| {
+            let q = s.1.rotation;
+            let q = if q.w < 0.0 { -q } else { q };
+            [q.x, q.y, q.z, q.w][c]
+        };
+        type Get<'a> = &'a dyn Fn(&(f32, Transform), usize) -> f32;
+        let series: [(&str, usize, Get, [&str; 4]); 2] = [
+            ("local translation", 3, &translation, ["x", "y", "z", ""]),
+            (
+                "local rotation (quaternion, w >= 0)",
+                4,
+                &rotation,
+                ["x", "y", "z", "w"],
+            ),
+        ];
+        for (area, (label, components, get, names)) in panels.iter().zip(series) {
+            let all = before
+                .iter()
+                .chain(&after)
+                .flat_map(|s| (0..components).map(|c| get(s, c)));
+            let (lo, hi) = all.fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            });
+            let pad = ((hi - lo) * 0.05).max(1e-3);
+            let mut chart = ChartBuilder::on(area)
+                .caption(label, ("sans-serif", 16))
+                .margin(10)
+                .x_label_area_size(30)
+                .y_label_area_size(60)
+                .build_cartesian_2d(t0..t1, (lo - pad)..(hi + pad))?;
+            chart.configure_mesh().x_desc("time (s)").draw()?;
+            for c in 0..components {
+                let colour = colours[c];
+                chart
+                    .draw_series(LineSeries::new(
+                        before.iter().map(|s| (s.0, get(s, c))),
+                        colour.mix(0.3).stroke_width(6),
+                    ))?
+                    .label(format!("{} before", names[c]))
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], colour.mix(0.3).stroke_width(6))
+                    });
+                chart
+                    .draw_series(LineSeries::new(
+                        after.iter().map(|s| (s.0, get(s, c))),
+                        colour.stroke_width(1),
+                    ))?
+                    .label(format!("{} after", names[c]))
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(1))
+                    });
+            }
             chart
-                .draw_series(LineSeries::new(
-                    before.iter().map(|s| (s.0, get(s, c))),
-                    colour.mix(0.3).stroke_width(6),
-                ))?
-                .label(format!("{} before", names[c]))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], colour.mix(0.3).stroke_width(6))
-                });
-            chart
-                .draw_series(LineSeries::new(
-                    after.iter().map(|s| (s.0, get(s, c))),
-                    colour.stroke_width(1),
-                ))?
-                .label(format!("{} after", names[c]))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(1))
-                });
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()?;
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()?;
-    }
-    root.present()?;
+        root.present()?;
+        Ok(())
+    })?;
     println!("wrote {}: {title}", args.out.display());
     Ok(())
 }

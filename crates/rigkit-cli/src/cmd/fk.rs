@@ -9,7 +9,7 @@ use super::CmdResult;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// A .gltf, .glb or .bvh file.
+    /// A .gltf, .glb, .bvh, .dae or .fbx file.
     file: PathBuf,
     /// Clip name or index (default: the first clip when a time or frame is given).
     #[arg(long)]
@@ -29,11 +29,14 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> CmdResult {
+    if args.out.as_os_str() != "-" {
+        super::check_extension(&args.out, &["json"])?;
+    }
     let asset = super::load(&args.file, args.scale)?;
     let skeleton = &asset.skeleton;
     let file = args.file.display();
     let clip = match (&args.clip, args.time.is_some() || args.frame.is_some()) {
-        (Some(c), _) => Some(asset.clip(c)?),
+        (Some(c), _) => Some(super::find_clip(&asset, c)?),
         (None, true) => Some(
             asset
                 .clips
@@ -85,7 +88,10 @@ pub fn run(args: Args) -> CmdResult {
     if args.out.as_os_str() == "-" {
         print!("{json}");
     } else {
-        std::fs::write(&args.out, json).map_err(|e| format!("{}: {e}", args.out.display()))?;
+        super::write_atomic(&args.out, |path| {
+            std::fs::write(path, json).map_err(|e| rigkit::Error::io(path, e))?;
+            Ok(())
+        })?;
     }
     Ok(())
 }

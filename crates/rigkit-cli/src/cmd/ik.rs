@@ -10,7 +10,7 @@ use super::CmdResult;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// A .gltf, .glb or .bvh file.
+    /// A .gltf, .glb, .bvh, .dae or .fbx file.
     file: PathBuf,
     /// First joint of the chain (name or index).
     #[arg(long)]
@@ -58,11 +58,14 @@ fn parse_vec3(s: &str) -> Result<Vec3, String> {
 }
 
 pub fn run(args: Args) -> CmdResult {
+    if args.out.as_os_str() != "-" {
+        super::check_extension(&args.out, &["json"])?;
+    }
     let asset = super::load(&args.file, args.scale)?;
     let skeleton = &asset.skeleton;
     let mut pose = skeleton.rest_pose().to_vec();
     if let Some(c) = &args.clip {
-        let clip = asset.clip(c)?;
+        let clip = super::find_clip(&asset, c)?;
         pose = clip.sample_pose(skeleton.rest_pose(), args.time.unwrap_or(clip.start()))?;
     }
     let mut chain = Chain::between(skeleton, &args.root, &args.end)?;
@@ -114,7 +117,10 @@ pub fn run(args: Args) -> CmdResult {
     if args.out.as_os_str() == "-" {
         print!("{text}");
     } else {
-        std::fs::write(&args.out, text).map_err(|e| format!("{}: {e}", args.out.display()))?;
+        super::write_atomic(&args.out, |path| {
+            std::fs::write(path, text).map_err(|e| rigkit::Error::io(path, e))?;
+            Ok(())
+        })?;
     }
     eprintln!(
         "{}: error {:.3e} after {} iterations{}",
