@@ -8,6 +8,10 @@ use super::CmdResult;
 pub struct Args {
     /// A .gltf, .glb, .bvh, .dae or .fbx file.
     file: PathBuf,
+    /// Also print the joint tree: index, name, parent, whether a skin uses the joint and whether
+    /// any vertex has weight on it.
+    #[arg(long)]
+    joints: bool,
 }
 
 pub fn run(args: Args) -> CmdResult {
@@ -81,6 +85,9 @@ pub fn run(args: Args) -> CmdResult {
             );
         }
     }
+    if args.joints {
+        print_joints(&asset);
+    }
     println!("clips: {}", asset.clips.len());
     for (i, c) in asset.clips.iter().enumerate() {
         println!(
@@ -93,4 +100,58 @@ pub fn run(args: Args) -> CmdResult {
         );
     }
     Ok(())
+}
+
+/// One line per joint, indented by depth: `[index] name (parent 'p'), skin joint|not in a skin,
+/// weighted|no weights`.
+fn print_joints(asset: &rigkit::io::Asset) {
+    let s = &asset.skeleton;
+    let mut in_skin = vec![false; s.len()];
+    let mut weighted = vec![false; s.len()];
+    for skin in &asset.skins {
+        for &j in &skin.joints {
+            if let Some(f) = in_skin.get_mut(j as usize) {
+                *f = true;
+            }
+        }
+    }
+    for m in &asset.meshes {
+        let Some(skin) = m.skin.and_then(|k| asset.skins.get(k)) else {
+            continue;
+        };
+        let inf = &m.influences;
+        for (&slot, &w) in inf.joints().iter().zip(inf.weights()) {
+            if w > 0.0 {
+                if let Some(&j) = skin.joints.get(slot as usize) {
+                    if let Some(f) = weighted.get_mut(j as usize) {
+                        *f = true;
+                    }
+                }
+            }
+        }
+    }
+    println!("joint tree:");
+    let mut depth = vec![0usize; s.len()];
+    for j in 0..s.len() {
+        let parent = s.parent(j);
+        if let Some(p) = parent {
+            depth[j] = depth.get(p).map_or(0, |d| d + 1);
+        }
+        let parent = parent.map_or("root".to_string(), |p| format!("parent '{}'", s.name(p)));
+        println!(
+            "  {}[{j}] '{}' ({parent}), {}, {}",
+            "  ".repeat(depth[j]),
+            s.name(j),
+            if in_skin[j] {
+                "skin joint"
+            } else {
+                "not in a skin"
+            },
+            if weighted[j] {
+                "weighted"
+            } else {
+                "no weights"
+            }
+        );
+    }
 }
