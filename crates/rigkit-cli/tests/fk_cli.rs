@@ -8,7 +8,7 @@ use support::{rigkit, temp};
 
 /// Runs `rigkit fk` with `extra` arguments and returns the "joints" object.
 fn fk(file: &str, extra: &[&str]) -> serde_json::Map<String, serde_json::Value> {
-    let out = temp(&format!("{}.json", extra.join("_")));
+    let out = temp(&format!("fk_{}.json", extra.join("_")));
     let mut args = vec!["fk", file, "--out", out.to_str().unwrap()];
     args.extend(extra);
     let run = rigkit(&args);

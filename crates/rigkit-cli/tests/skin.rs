@@ -76,19 +76,12 @@ fn json_and_obj_outputs_have_the_documented_layout() {
     for (args, file, message) in [
         (&["--method", "xyz"][..], "out.json", "xyz"),
         (&["--clip", "nope"][..], "out.json", "clip 'nope'"),
-        (&[][..], "out.txt", "expected a .json or .obj"),
+        (&[][..], "out.txt", "output must end in .json or .obj"),
     ] {
         let out = skin(args, &dir.join(file));
         let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(
-            out.status.code(),
-            Some(if args.first() == Some(&"--method") {
-                2
-            } else {
-                1
-            }),
-            "{stderr}"
-        );
+        // Usage errors too exit 1 (issue 27: one error format, one status).
+        assert_eq!(out.status.code(), Some(1), "{stderr}");
         assert!(stderr.contains(message), "{stderr}");
     }
     std::fs::remove_dir_all(&dir).unwrap();
