@@ -199,3 +199,40 @@ fn info_joints_prints_the_tree() {
     assert!(text.contains("not in a skin, no weights"), "{text}");
     assert!(!text.contains("skin joint"), "{text}");
 }
+
+#[test]
+fn view_answers_only_its_own_host_name() {
+    use std::io::{BufRead, Read, Write};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_rigkit"))
+        .args(["view", "--port", "0"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    let mut stdout = std::io::BufReader::new(child.stdout.take().unwrap());
+    stdout.read_line(&mut line).unwrap();
+    let addr = line
+        .split("http://")
+        .nth(1)
+        .unwrap()
+        .split('/')
+        .next()
+        .unwrap()
+        .to_string();
+    let port = addr.rsplit(':').next().unwrap().to_string();
+    let status = |host: &str| -> u16 {
+        let mut s = std::net::TcpStream::connect(&addr).unwrap();
+        let req = format!("GET / HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n\r\n");
+        s.write_all(req.as_bytes()).unwrap();
+        let mut raw = String::new();
+        let _ = s.read_to_string(&mut raw);
+        raw.split_whitespace().nth(1).unwrap().parse().unwrap()
+    };
+    let evil = status(&format!("evil.example:{port}"));
+    let local = status(&format!("localhost:{port}"));
+    let ip = status(&format!("127.0.0.1:{port}"));
+    let _ = child.kill();
+    let _ = child.wait();
+    assert_eq!((evil, local, ip), (403, 200, 200));
+}

@@ -94,7 +94,36 @@ pub fn run(args: Args) -> CmdResult {
         "rigkit view: serving http://{addr}/{query} (Ctrl-C stops)"
     )?;
     out.flush()?;
+    if embedded::FILES.is_empty() {
+        eprintln!(
+            "rigkit view: the viewer is not built into this binary (run `make viewer`, then \
+             rebuild rigkit); the page only says so"
+        );
+    }
+    // DNS rebinding: a page from another site whose name resolves to 127.0.0.1 sends its own
+    // host name; only requests naming this server are answered.
+    let port = addr.port();
+    let allowed = [
+        format!("127.0.0.1:{port}"),
+        format!("localhost:{port}"),
+        format!("{}:{port}", args.host),
+    ];
     for request in server.incoming_requests() {
+        let host_ok = request
+            .headers()
+            .iter()
+            .find(|h| h.field.equiv("Host"))
+            .is_some_and(|h| {
+                allowed
+                    .iter()
+                    .any(|a| a.eq_ignore_ascii_case(h.value.as_str()))
+            });
+        if !host_ok {
+            let _ = request.respond(
+                Response::from_string("forbidden: unexpected Host header").with_status_code(403),
+            );
+            continue;
+        }
         let _ = answer(request, model.as_ref());
     }
     Ok(())
