@@ -76,11 +76,11 @@ fn json_and_obj_outputs_have_the_documented_layout() {
     for (args, file, message) in [
         (&["--method", "xyz"][..], "out.json", "xyz"),
         (&["--clip", "nope"][..], "out.json", "clip 'nope'"),
-        (&[][..], "out.txt", "expected a .json or .obj"),
+        (&[][..], "out.txt", "output must end in .json or .obj"),
     ] {
         let out = skin(args, &dir.join(file));
         let stderr = String::from_utf8_lossy(&out.stderr);
-        // Usage errors exit 1 like every other error (issue 27).
+        // Usage errors too exit 1 (issue 27: one error format, one status).
         assert_eq!(out.status.code(), Some(1), "{stderr}");
         assert!(stderr.contains(message), "{stderr}");
     }
