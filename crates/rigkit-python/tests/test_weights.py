@@ -56,7 +56,10 @@ def test_cor_keeps_a_twisted_tube_round():
     ring = np.abs(v[:, 0] - 0.5) < 1e-6
     lbs, _ = rigkit.skin.lbs(palette, joints, weights, v)
     cor, _ = rigkit.skin.cor(palette, joints, weights, v, f)
-    radius = lambda p: np.linalg.norm(p[ring][:, 1:], axis=1).mean() / 0.1
+
+    def radius(p):
+        return np.linalg.norm(p[ring][:, 1:], axis=1).mean() / 0.1
+
     assert radius(lbs) < 0.2
     assert radius(cor) > 0.97
     one, _ = rigkit.skin.cor(palette, joints, weights, v, f, threads=1)

@@ -23,9 +23,7 @@ from ._rigkit import (
     retarget,
     solve_ik,
 )
-from . import expressive
-from . import motion, skin
-from . import weights
+from . import expressive, motion, skin, weights
 
 __all__ = [
     "Asset",
@@ -38,6 +36,8 @@ __all__ = [
     "add_layer",
     "blend",
     "convert",
+    "expressive",
+    "motion",
     "SkinnedMesh",
     "load",
     "retarget",
