@@ -40,7 +40,6 @@ lint-python:
 lint-viewer: viewer-wasm
 	npm ci --prefix viewer --no-audit --no-fund
 	npm run --prefix viewer lint
-	$(MAKE) test-expressive
 
 # The Python package, built by maturin into a project-local virtual environment, tested with
 # pytest against numpy references, libigl and the CLI.
