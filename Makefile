@@ -19,7 +19,14 @@ lint:
 	$(CARGO) fmt --all --check
 	$(CARGO) clippy --workspace --all-targets --release -- -D warnings
 
-test:
+# What `make test` already keeps of the style: formatting everywhere, clippy -D warnings on the
+# library crates (`make lint` is the whole workspace and every target, not yet clean).
+.PHONY: lint-core
+lint-core:
+	$(CARGO) fmt --all --check
+	$(CARGO) clippy -p rigkit -p rigkit-physics -p rigkit-bench --lib --release -- -D warnings
+
+test: lint-core
 	scripts/test_and_count_skips.sh out/test.log --workspace --release
 	$(MAKE) test-threejs
 	$(MAKE) test-python
