@@ -5,6 +5,8 @@
 //! run [`pose::local_to_model`], build a [`skin::palette`] and deform with [`skin`]'s deformers.
 //! Conventions: f32, right-handed, Y up, metres, seconds (glTF's).
 
+#![deny(unsafe_op_in_unsafe_fn)]
+
 pub mod anim;
 pub mod asset;
 mod cpu;

@@ -57,6 +57,7 @@ pub(crate) unsafe fn agent_lines(
     for (g, group) in neighbours.chunks(LANES).enumerate() {
         // The group's (distance, index) pairs; lanes past the list read index 0 (an agent)
         // and are never stored.
+        // SAFETY: the CPU has AVX2 (the caller's contract); `group` holds at most LANES pairs.
         let (d2, j) = unsafe { load_pairs(group) };
         // SAFETY: every index is an agent of `a` (the caller's contract).
         let ((qx, qy), (wx, wy), rj, sj, resp_j) = unsafe {
