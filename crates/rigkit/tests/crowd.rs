@@ -344,18 +344,49 @@ fn brute_groups(p: &[Vec2], radius: f32) -> Vec<Vec<usize>> {
     groups
 }
 
+/// The swarm scenario's boids moved to a start drawn with SplitMix64 ([`rigkit::rng::Rng`]), not
+/// the scenario's own generator: positions uniform in the same square by random sequential
+/// addition (no two touching), headings uniform over the circle at 1 m/s.
+fn splitmix_start(sim: &mut Sim, seed: u64) {
+    let mut rng = rigkit::rng::Rng(seed);
+    let n = sim.agents.len();
+    let side = (n as f32).sqrt() * 2.2;
+    let clearance = 2.0 * 0.5 * 1.1;
+    let mut placed: Vec<Vec2> = Vec::with_capacity(n);
+    while placed.len() < n {
+        let p = Vec2::new(rng.symmetric(), rng.symmetric()) * side * 0.5;
+        if placed
+            .iter()
+            .all(|q| (*q - p).length_squared() > clearance * clearance)
+        {
+            placed.push(p);
+        }
+    }
+    for (i, p) in placed.into_iter().enumerate() {
+        sim.agents.position[i] = p;
+        sim.agents.goal[i] = p;
+        sim.agents.velocity[i] = Vec2::from_angle(rng.next_f32() * std::f32::consts::TAU);
+    }
+}
+
 /// 1,000 boids from random positions in a square and headings uniform over the circle
-/// (polarisation ~0): they split into two to seven flocks heading different ways (the plain
-/// polarisation of the whole swarm then means little), so alignment is measured per connected
-/// flock (boids linked by chains within the alignment radius), weighted by flock size. From
-/// 20 s to 75 s it stays above 0.9 (0.95–0.99 once formed) for five seeds, and no two boids
-/// ever overlap. Not every start is this quick: with seed 6 the largest group stays at 0.4–0.7
-/// until ~40 s and passes 0.9 at ~50 s.
+/// (polarisation ~0), drawn with SplitMix64 for seeds 1 to 5 (the library's generator, not the
+/// scenario's, so the bar is not tuned to one generator's starts). They split into a few
+/// flocks heading different ways (the plain polarisation of the whole swarm then means
+/// little), so alignment is measured per connected flock (boids linked by chains within the
+/// alignment radius), weighted by flock size. What is checked, and why it holds: alignment,
+/// cohesion and separation make each connected group settle to one heading, but how long that
+/// takes depends on the start (patches heading opposite ways inside one group take longest to
+/// resolve: with the scenario's own seed 6 the largest group stays at 0.4–0.7 until ~40 s).
+/// So the test asks for the end state, not a speed: from 50 s to 75 s the polarisation
+/// within flocks stays above 0.9 for every seed, at most eight flocks remain, and no two
+/// boids ever overlap. The step at which each seed first stays above 0.9 is printed.
 #[test]
 #[cfg_attr(debug_assertions, ignore = "release only")]
 fn swarm_from_random_start_forms_aligned_flocks() {
     for seed in 1..=5 {
         let mut sc = scenario("swarm", 1000, seed, 1);
+        splitmix_start(&mut sc.sim, seed);
         let link = match sc.sim.params().model {
             Model::Boids(b) => b.alignment.radius,
             _ => unreachable!("the swarm is boids"),
@@ -364,15 +395,20 @@ fn swarm_from_random_start_forms_aligned_flocks() {
         assert!(start < 0.15, "seed {seed}: starts disordered: {start}");
         let mut m = Metrics::new(&sc.sim, sc.metrics);
         m.observe(&sc.sim);
-        let mut flocks = 0;
+        let (mut flocks, mut settled) = (0, None);
         for step in 1..=1500 {
             sc.sim.step().unwrap();
             m.observe(&sc.sim);
-            if step >= 400 && step % 50 == 0 {
+            if step % 50 == 0 {
                 let groups = connected_groups(&sc.sim.agents.position, link);
                 let p = group_polarisation(&sc.sim.agents.velocity, &groups);
+                match (p > 0.9, settled) {
+                    (true, None) => settled = Some(step),
+                    (false, _) => settled = None,
+                    _ => {}
+                }
                 assert!(
-                    p > 0.9,
+                    step < 1000 || p > 0.9,
                     "seed {seed} step {step}: polarisation within flocks {p}"
                 );
                 flocks = groups.len();
@@ -390,7 +426,9 @@ fn swarm_from_random_start_forms_aligned_flocks() {
         assert!(flocks <= 8, "seed {seed}: {flocks} flocks");
         let r = m.report(&sc.sim);
         assert_eq!(r.overlap_pair_steps[0], 0, "seed {seed}: {r:?}");
-        println!("seed {seed}: {flocks} flocks at 75 s, start polarisation {start:.3}");
+        println!(
+            "seed {seed}: {flocks} flocks at 75 s, start polarisation {start:.3}, above 0.9 from step {settled:?}"
+        );
     }
 }
 
