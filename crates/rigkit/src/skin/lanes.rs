@@ -87,6 +87,79 @@ pub(super) trait Lanes: Copy {
     unsafe fn store_xyz(p: *mut f32, v: [Self; 3]);
 }
 
+/// The [`Lanes`] methods that are one intrinsic each (`splat`, `add`, `sub`, `mul`, `div`,
+/// `sqrt`), given the instruction set's intrinsics in that order, and the packed-point
+/// `load_xyz`/`store_xyz` by the expanding module's functions of those names: the one template
+/// both implementations expand, as glam generates its SIMD variants.
+macro_rules! lane_arithmetic {
+    ($splat:ident, $add:ident, $sub:ident, $mul:ident, $div:ident, $sqrt:ident) => {
+        /// # Safety
+        /// The CPU has the register's instruction set (the trait's contract).
+        #[inline(always)]
+        unsafe fn splat(x: f32) -> Self {
+            // SAFETY: the CPU has the instruction set (# Safety); likewise below.
+            unsafe { $splat(x) }
+        }
+
+        /// # Safety
+        /// As `splat`.
+        #[inline(always)]
+        unsafe fn add(self, b: Self) -> Self {
+            // SAFETY: as `splat`.
+            unsafe { $add(self, b) }
+        }
+
+        /// # Safety
+        /// As `splat`.
+        #[inline(always)]
+        unsafe fn sub(self, b: Self) -> Self {
+            // SAFETY: as `splat`.
+            unsafe { $sub(self, b) }
+        }
+
+        /// # Safety
+        /// As `splat`.
+        #[inline(always)]
+        unsafe fn mul(self, b: Self) -> Self {
+            // SAFETY: as `splat`.
+            unsafe { $mul(self, b) }
+        }
+
+        /// # Safety
+        /// As `splat`.
+        #[inline(always)]
+        unsafe fn div(self, b: Self) -> Self {
+            // SAFETY: as `splat`.
+            unsafe { $div(self, b) }
+        }
+
+        /// # Safety
+        /// As `splat`.
+        #[inline(always)]
+        unsafe fn sqrt(self) -> Self {
+            // SAFETY: as `splat`.
+            unsafe { $sqrt(self) }
+        }
+
+        /// # Safety
+        /// As `splat`; `p` is valid for reading `3 * LANES` floats.
+        #[inline(always)]
+        unsafe fn load_xyz(p: *const f32) -> [Self; 3] {
+            // SAFETY: as `splat`, and `p`'s bounds (# Safety).
+            unsafe { load_xyz(p) }
+        }
+
+        /// # Safety
+        /// As `splat`; `p` is valid for writing `3 * LANES` floats.
+        #[inline(always)]
+        unsafe fn store_xyz(p: *mut f32, v: [Self; 3]) {
+            // SAFETY: as `splat`, and `p`'s bounds (# Safety).
+            unsafe { store_xyz(p, v) }
+        }
+    };
+}
+pub(super) use lane_arithmetic;
+
 /// A blended transform of one vertex per lane, as a kernel's `Blend` is for one vertex.
 pub(super) trait LaneTransform<L: Lanes> {
     /// The transformed points.
