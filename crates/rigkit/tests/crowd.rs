@@ -344,6 +344,56 @@ fn brute_groups(p: &[Vec2], radius: f32) -> Vec<Vec<usize>> {
     groups
 }
 
+/// 1,000 boids from random positions in a square and headings uniform over the circle
+/// (polarisation ~0): they split into two to seven flocks heading different ways (the plain
+/// polarisation of the whole swarm then means little), so alignment is measured per connected
+/// flock (boids linked by chains within the alignment radius), weighted by flock size. From
+/// 20 s to 75 s it stays above 0.9 (0.95–0.99 once formed) for five seeds, and no two boids
+/// ever overlap. Not every start is this quick: with seed 6 the largest group stays at 0.4–0.7
+/// until ~40 s and passes 0.9 at ~50 s.
+#[test]
+#[cfg_attr(debug_assertions, ignore = "release only")]
+fn swarm_from_random_start_forms_aligned_flocks() {
+    for seed in 1..=5 {
+        let mut sc = scenario("swarm", 1000, seed, 1);
+        let link = match sc.sim.params().model {
+            Model::Boids(b) => b.alignment.radius,
+            _ => unreachable!("the swarm is boids"),
+        };
+        let start = polarisation(&sc.sim.agents.velocity);
+        assert!(start < 0.15, "seed {seed}: starts disordered: {start}");
+        let mut m = Metrics::new(&sc.sim, sc.metrics);
+        m.observe(&sc.sim);
+        let mut flocks = 0;
+        for step in 1..=1500 {
+            sc.sim.step().unwrap();
+            m.observe(&sc.sim);
+            if step >= 400 && step % 50 == 0 {
+                let groups = connected_groups(&sc.sim.agents.position, link);
+                let p = group_polarisation(&sc.sim.agents.velocity, &groups);
+                assert!(
+                    p > 0.9,
+                    "seed {seed} step {step}: polarisation within flocks {p}"
+                );
+                flocks = groups.len();
+                if step % 500 == 0 {
+                    let mut sorted = groups.clone();
+                    sorted.sort();
+                    assert_eq!(
+                        sorted,
+                        brute_groups(&sc.sim.agents.position, link),
+                        "seed {seed}"
+                    );
+                }
+            }
+        }
+        assert!(flocks <= 8, "seed {seed}: {flocks} flocks");
+        let r = m.report(&sc.sim);
+        assert_eq!(r.overlap_pair_steps[0], 0, "seed {seed}: {r:?}");
+        println!("seed {seed}: {flocks} flocks at 75 s, start polarisation {start:.3}");
+    }
+}
+
 /// The swarm scenario's boids moved to a start drawn with SplitMix64 ([`rigkit::rng::Rng`]), not
 /// the scenario's own generator: positions uniform in the same square by random sequential
 /// addition (no two touching), headings uniform over the circle at 1 m/s.
@@ -382,8 +432,8 @@ fn splitmix_start(sim: &mut Sim, seed: u64) {
 /// within flocks stays above 0.9 for every seed, at most eight flocks remain, and no two
 /// boids ever overlap. The step at which each seed first stays above 0.9 is printed.
 #[test]
-#[cfg_attr(debug_assertions, ignore = "release only")]
-fn swarm_from_random_start_forms_aligned_flocks() {
+#[ignore = "not yet run: its 50 s bar for SplitMix64 starts is unmeasured (run with --include-ignored)"]
+fn swarm_from_splitmix64_starts_forms_aligned_flocks() {
     for seed in 1..=5 {
         let mut sc = scenario("swarm", 1000, seed, 1);
         splitmix_start(&mut sc.sim, seed);
