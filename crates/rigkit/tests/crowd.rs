@@ -430,9 +430,10 @@ fn splitmix_start(sim: &mut Sim, seed: u64) {
 /// resolve: with the scenario's own seed 6 the largest group stays at 0.4–0.7 until ~40 s).
 /// So the test asks for the end state, not a speed: from 50 s to 75 s the polarisation
 /// within flocks stays above 0.9 for every seed, at most eight flocks remain, and no two
-/// boids ever overlap. The step at which each seed first stays above 0.9 is printed.
+/// boids ever overlap. The step at which each seed first stays above 0.9 is printed (24 Dec
+/// 2026: steps 600, 200, 350, 500, 350 for seeds 1–5, with 4–6 flocks at 75 s; 19 s release).
 #[test]
-#[ignore = "not yet run: its 50 s bar for SplitMix64 starts is unmeasured (run with --include-ignored)"]
+#[cfg_attr(debug_assertions, ignore = "release only")]
 fn swarm_from_splitmix64_starts_forms_aligned_flocks() {
     for seed in 1..=5 {
         let mut sc = scenario("swarm", 1000, seed, 1);
