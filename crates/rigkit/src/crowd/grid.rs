@@ -755,9 +755,11 @@ mod tests {
     fn stride_keeps_block_rows_apart() {
         for bits in 7..=32 {
             let buckets = 1u64 << bits;
-            let mut grid = Grid::default();
-            grid.mask = buckets - 1;
-            grid.stride = stride(buckets);
+            let grid = Grid {
+                mask: buckets - 1,
+                stride: stride(buckets),
+                ..Grid::default()
+            };
             let row = 2 * ROWS as u64 + 1;
             for d in 1..row as i32 {
                 let b = grid.bucket(cell_key(0, d)) as u64;
