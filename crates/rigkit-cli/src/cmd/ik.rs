@@ -6,11 +6,12 @@ use glam::{Affine3A, Vec3};
 use rigkit::ik::{self, Chain, Settings, Solver, Target, TwoBoneSettings};
 use rigkit::pose::local_to_model;
 
+use super::clip_time;
 use super::CmdResult;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// A .gltf, .glb, .bvh, .dae or .fbx file.
+    /// A model file: .gltf, .glb, .bvh, .dae or .fbx.
     file: PathBuf,
     /// First joint of the chain (name or index).
     #[arg(long)]
@@ -18,7 +19,8 @@ pub struct Args {
     /// Last joint of the chain, the one put on the target (name or index).
     #[arg(long)]
     end: String,
-    /// Model-space target position "x,y,z".
+    /// Model-space target position "x,y,z", in the file's units (a BVH's offsets are often
+    /// centimetres or inches: see `rigkit info`; --scale converts them).
     #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
     target: Vec3,
     /// two-bone, ccd, fabrik, jt, pinv, dls or sdls.
@@ -35,8 +37,10 @@ pub struct Args {
     /// Start from this clip (name or index) at --time instead of the rest pose.
     #[arg(long)]
     clip: Option<String>,
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, help = clip_time::TIME_HELP)]
     time: Option<f32>,
+    #[arg(long = "loop", help = clip_time::LOOP_HELP)]
+    looped: bool,
     /// Factor for BVH offsets and positions.
     #[arg(long)]
     scale: Option<f32>,
@@ -63,11 +67,8 @@ pub fn run(args: Args) -> CmdResult {
     }
     let asset = super::load(&args.file, args.scale)?;
     let skeleton = &asset.skeleton;
-    let mut pose = skeleton.rest_pose().to_vec();
-    if let Some(c) = &args.clip {
-        let clip = super::find_clip(&asset, c)?;
-        pose = clip.sample_pose(skeleton.rest_pose(), args.time.unwrap_or(clip.start()))?;
-    }
+    let (mut pose, sampled) =
+        clip_time::start_pose(&asset, args.clip.as_deref(), args.time, args.looped)?;
     let mut chain = Chain::between(skeleton, &args.root, &args.end)?;
     let settings = Settings {
         tolerance: args.tolerance,
@@ -104,6 +105,8 @@ pub fn run(args: Args) -> CmdResult {
         .collect();
     let json = serde_json::json!({
         "solver": args.solver.name(),
+        "clip": sampled.as_ref().map(|(name, _)| name),
+        "time": sampled.as_ref().map(|(_, t)| t.relative),
         "chain": chain.joints().iter().map(|&j| skeleton.name(j)).collect::<Vec<_>>(),
         "target": args.target.to_array(),
         "end_position": end.to_array(),

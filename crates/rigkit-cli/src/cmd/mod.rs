@@ -9,6 +9,7 @@ pub mod bench_motion;
 pub mod bench_physics;
 pub mod bench_weights;
 pub mod blend;
+pub mod clip_time;
 pub mod convert;
 pub mod crowd;
 pub mod curves;
@@ -24,6 +25,7 @@ pub mod physics;
 pub mod pose;
 pub mod retarget;
 pub mod skin;
+pub mod staged;
 pub mod view;
 pub mod weights;
 
@@ -77,6 +79,21 @@ pub fn write_atomic(
     path: &std::path::Path,
     write: impl FnOnce(&std::path::Path) -> CmdResult,
 ) -> CmdResult {
+    let tmp = temp_beside(path);
+    match write(&tmp) {
+        Ok(()) => std::fs::rename(&tmp, path).map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            rigkit::Error::io(path, e).into()
+        }),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(name_final_file(path, e))
+        }
+    }
+}
+
+/// The temporary file `write_atomic` writes before renaming it over `path`.
+pub fn temp_beside(path: &std::path::Path) -> std::path::PathBuf {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -85,27 +102,24 @@ pub fn write_atomic(
         .extension()
         .map(|e| format!(".{}", e.to_string_lossy()))
         .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.{}.tmp{ext}", std::process::id()));
-    match write(&tmp) {
-        Ok(()) => std::fs::rename(&tmp, path).map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            rigkit::Error::io(path, e).into()
-        }),
-        Err(e) => {
-            let _ = std::fs::remove_file(&tmp);
-            // Name the file asked for, not the temporary one.
-            let e = match e.downcast::<std::io::Error>() {
-                Ok(io) => return Err(rigkit::Error::io(path, *io).into()),
-                Err(e) => e,
-            };
-            match e.downcast::<rigkit::Error>() {
-                Ok(r) => match *r {
-                    rigkit::Error::Io { source, .. } => Err(rigkit::Error::io(path, source).into()),
-                    other => Err(other.into()),
-                },
-                Err(e) => Err(e),
-            }
-        }
+    path.with_file_name(format!(".{name}.{}.tmp{ext}", std::process::id()))
+}
+
+/// An I/O error on a temporary file, renamed to name the file asked for.
+pub fn name_final_file(
+    path: &std::path::Path,
+    e: Box<dyn std::error::Error>,
+) -> Box<dyn std::error::Error> {
+    let e = match e.downcast::<std::io::Error>() {
+        Ok(io) => return rigkit::Error::io(path, *io).into(),
+        Err(e) => e,
+    };
+    match e.downcast::<rigkit::Error>() {
+        Ok(r) => match *r {
+            rigkit::Error::Io { source, .. } => rigkit::Error::io(path, source).into(),
+            other => other.into(),
+        },
+        Err(e) => e,
     }
 }
 

@@ -31,8 +31,10 @@ pub struct Args {
     /// Start from this clip at --time instead of the rest pose.
     #[arg(long)]
     clip: Option<String>,
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, help = super::clip_time::TIME_HELP)]
     time: Option<f32>,
+    #[arg(long = "loop", help = super::clip_time::LOOP_HELP)]
+    looped: bool,
     /// Swing limit of every chain joint, radians from its rest direction.
     #[arg(long, default_value_t = 1.75)]
     swing: f32,
@@ -82,11 +84,8 @@ pub fn run(args: Args) -> CmdResult {
     })?;
     let asset = super::load(&args.file, args.scale)?;
     let s = &asset.skeleton;
-    let mut pose = s.rest_pose().to_vec();
-    if let Some(c) = &args.clip {
-        let clip = asset.clip(c)?;
-        pose = clip.sample_pose(s.rest_pose(), args.time.unwrap_or(clip.start()))?;
-    }
+    let (mut pose, sampled) =
+        super::clip_time::start_pose(&asset, args.clip.as_deref(), args.time, args.looped)?;
     let (root, end, curve) = match &args.chain {
         Some(spec) => {
             let (a, b) = spec
@@ -116,6 +115,8 @@ pub fn run(args: Args) -> CmdResult {
         .collect();
     let json = serde_json::json!({
         "solver": "line-of-action",
+        "clip": sampled.as_ref().map(|(name, _)| name),
+        "time": sampled.as_ref().map(|(_, t)| t.relative),
         "view": args.view,
         "chain": solver.joints().iter().map(|&j| s.name(j)).collect::<Vec<_>>(),
         "mean_joint_distance": fit.mean_curve_distance,

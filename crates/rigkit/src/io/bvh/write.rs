@@ -34,7 +34,52 @@ pub fn save_asset(path: &Path, asset: &Asset, clip: Option<usize>, frame_time: f
         Some(layout) => layout.clone(),
         None => BvhLayout::for_skeleton(&asset.skeleton, clip, frame_time)?,
     };
-    save(path, &asset.skeleton, clip, &layout)
+    let (keep, names) = skeleton_joints(asset);
+    let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
+    let mut out = std::io::BufWriter::new(file);
+    let relabel = |e: Error| match e {
+        Error::Io { source, .. } => Error::io(path, source),
+        other => other,
+    };
+    write_joints(&asset.skeleton, clip, &layout, &keep, &names, &mut out).map_err(relabel)?;
+    out.flush().map_err(|e| Error::io(path, e))
+}
+
+/// The joints of an asset that a BVH holds, and their names. With skins: every skin joint and
+/// its ancestors (so world positions are unchanged), not the nodes that only carry meshes or
+/// nothing (a glTF makes every node a joint). Names are the file's own where the import kept
+/// them (glTF allows duplicates: a bone `Head` and the mesh node `Head` under it), the
+/// skeleton's unique ones only where two kept joints would share a name.
+fn skeleton_joints(asset: &Asset) -> (Vec<bool>, Vec<String>) {
+    let sk = &asset.skeleton;
+    let n = sk.len();
+    let mut keep = vec![asset.skins.is_empty(); n];
+    for skin in &asset.skins {
+        for &j in &skin.joints {
+            let mut at = Some(j as usize);
+            while let Some(a) = at.filter(|&a| a < n && !keep[a]) {
+                keep[a] = true;
+                at = sk.parent(a);
+            }
+        }
+    }
+    let file = asset
+        .extras
+        .as_ref()
+        .map_or_else(|| vec![None; n], |e| e.file_joint_names(sk));
+    let mut count = std::collections::HashMap::<&str, usize>::new();
+    for j in (0..n).filter(|&j| keep[j]) {
+        *count
+            .entry(file[j].as_deref().unwrap_or(sk.name(j)))
+            .or_default() += 1;
+    }
+    let names = (0..n)
+        .map(|j| match file[j].as_deref() {
+            Some(f) if count.get(f) == Some(&1) => f.to_string(),
+            _ => sk.name(j).to_string(),
+        })
+        .collect();
+    (keep, names)
 }
 
 /// [`write`] to a file.
@@ -64,11 +109,29 @@ pub fn write(
     layout: &BvhLayout,
     out: &mut impl Write,
 ) -> Result<()> {
+    let keep = vec![true; skeleton.len()];
+    let names: Vec<String> = skeleton.names().to_vec();
+    write_joints(skeleton, clip, layout, &keep, &names, out)
+}
+
+/// [`write`] of the joints `keep` marks (every kept joint's parent must be kept too), each
+/// named `names[joint]`.
+fn write_joints(
+    skeleton: &Skeleton,
+    clip: Option<&Clip>,
+    layout: &BvhLayout,
+    keep: &[bool],
+    names: &[String],
+    out: &mut impl Write,
+) -> Result<()> {
     layout.check(skeleton)?;
     if let Some(c) = clip {
         c.check_joint_count(skeleton.len())?;
     }
-    let order = depth_first(skeleton);
+    let order: Vec<usize> = depth_first(skeleton)
+        .into_iter()
+        .filter(|&j| keep[j])
+        .collect();
     let plans = order
         .iter()
         .map(|&j| JointPlan::new(skeleton, layout, j))
@@ -101,7 +164,7 @@ pub fn write(
                 text,
                 "{0}{keyword} {1}\n{0}{{\n{0}\tOFFSET {2} {3} {4}",
                 indent(depth),
-                skeleton.name(j),
+                names[j],
                 o.x,
                 o.y,
                 o.z

@@ -220,11 +220,17 @@ impl Builder {
 fn nodes(b: &mut Builder, asset: &Asset, extras: Option<&Extras>) -> Result<()> {
     let sk = &asset.skeleton;
     let n = sk.len();
+    // The file's own names (duplicates allowed in glTF) where the import kept them.
+    let file_names = extras.map_or_else(|| vec![None; n], |e| e.file_joint_names(sk));
     for k in 0..n {
         let j = sk.joint_of_source(k);
         let rest = sk.rest_pose()[j];
         b.root.nodes.push(json::Node {
-            name: Some(sk.name(j).to_string()),
+            name: Some(
+                file_names[j]
+                    .clone()
+                    .unwrap_or_else(|| sk.name(j).to_string()),
+            ),
             translation: (rest.translation != Vec3::ZERO).then(|| rest.translation.into()),
             rotation: (rest.rotation != Quat::IDENTITY)
                 .then(|| scene::UnitQuaternion(rest.rotation.to_array())),
@@ -390,7 +396,13 @@ fn meshes(b: &mut Builder, asset: &Asset, extras: Option<&Extras>) -> Result<()>
                 targets: None,
             });
         }
-        let name = asset.meshes[list[0]].name.clone();
+        // The file's mesh name where the import kept one, else the node's.
+        let first = &asset.meshes[list[0]];
+        let name = extras
+            .and_then(|e| e.mesh_names.get(first.mesh))
+            .cloned()
+            .flatten()
+            .unwrap_or_else(|| first.name.clone());
         let mesh = b.root.push(json::Mesh {
             extensions: None,
             extras: Default::default(),

@@ -25,6 +25,33 @@ pub struct Extras {
     pub scene: Option<usize>,
     /// Children of each file node in the file's order (the skeleton keeps only parents).
     pub children: Vec<Vec<usize>>,
+    /// Each file node's name as the file gives it (glTF allows duplicates; the skeleton's
+    /// names are made unique), by file node index.
+    pub node_names: Vec<Option<String>>,
+    /// Each file mesh's name, by file mesh index (`SkinnedMesh::mesh`).
+    pub mesh_names: Vec<Option<String>>,
+}
+
+impl Extras {
+    /// Per joint of `skeleton`, the file's name of its node when the skeleton still has the name
+    /// the import derived from it (`Head.24` for the second `Head`), else `None` (a joint that
+    /// was renamed or added keeps the skeleton's name).
+    pub fn file_joint_names(&self, skeleton: &crate::Skeleton) -> Vec<Option<String>> {
+        let n = skeleton.len();
+        if self.node_names.len() != n {
+            return vec![None; n];
+        }
+        let derived = super::nodes::unique_names(self.node_names.iter().map(|n| n.as_deref()));
+        (0..n)
+            .map(|j| {
+                let k = skeleton.source_index(j);
+                match &self.node_names[k] {
+                    Some(file) if derived[k] == skeleton.name(j) => Some(file.clone()),
+                    _ => None,
+                }
+            })
+            .collect()
+    }
 }
 
 /// An image: its JSON without `uri` / `bufferView`, and its bytes when they could be read
@@ -105,6 +132,8 @@ pub(super) fn extras(
             .iter()
             .map(|n| n.children.iter().flatten().map(|c| c.value()).collect())
             .collect(),
+        node_names: doc.root.nodes.iter().map(|n| n.name.clone()).collect(),
+        mesh_names: doc.root.meshes.iter().map(|m| m.name.clone()).collect(),
     }
 }
 

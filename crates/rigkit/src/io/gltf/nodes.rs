@@ -44,7 +44,7 @@ pub(super) fn skeleton(doc: &Doc) -> Result<Skeleton> {
 }
 
 /// Names in order, `node{index}` when absent, `.{index}` appended to a name already taken.
-fn unique_names<'a>(names: impl Iterator<Item = Option<&'a str>>) -> Vec<String> {
+pub(super) fn unique_names<'a>(names: impl Iterator<Item = Option<&'a str>>) -> Vec<String> {
     let mut taken = HashSet::new();
     names
         .enumerate()
