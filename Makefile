@@ -207,5 +207,10 @@ test-expressive: build
 	./target/release/rigkit pose $(DATA)/gltf/KayKit_Knight.glb --line-of-action $(EXPRESSIVE_OUT)/c_curve.json --view front --chain hips..head \
 		--out $(EXPRESSIVE_OUT)/knight_pose.json --picture $(EXPRESSIVE_OUT)/knight_pose.png
 
+# Every shell line of README.md against the built binary and the real data (also part of the
+# workspace tests that `make test` runs).
+test-readme:
+	$(CARGO) test --release -p rigkit-cli --test readme_commands -- --nocapture
+
 test-motion:
 	$(CARGO) test --release -p rigkit --test motion_matching --test motion_graph

@@ -112,9 +112,9 @@ fn skin_ik_and_pose_share_the_time_semantics() {
             &"ik",
             &lp,
             &"--root",
-            &"thigh.L",
+            &"thigh_l",
             &"--end",
-            &"foot.L",
+            &"foot_l",
             &"--target",
             &"0.1,0.2,0.1",
             &"--clip",
@@ -146,9 +146,9 @@ fn skin_ik_and_pose_share_the_time_semantics() {
         &"ik",
         &lp,
         &"--root",
-        &"thigh.L",
+        &"thigh_l",
         &"--end",
-        &"foot.L",
+        &"foot_l",
         &"--target",
         &"0,0,0",
         &"--time",
@@ -347,4 +347,78 @@ fn convert_keeps_the_files_names_and_writes_only_joints_to_bvh() {
                 .all(|i| (v[i].as_f64().unwrap() - head[i].as_f64().unwrap()).abs() < 1e-4)),
         "BVH Head {head} vs glTF {bone_head:?}"
     );
+}
+
+#[test]
+fn ik_plot_prints_the_real_error_not_its_axis_floor() {
+    let png = tmp("ik.png");
+    let o = rigkit(&[
+        &"ik-plot",
+        &"--targets",
+        &"9",
+        &"--iterations",
+        &"40",
+        &"--out",
+        &png,
+    ]);
+    ok(&o);
+    let text = String::from_utf8_lossy(&o.stdout);
+    let lines: Vec<&str> = text
+        .lines()
+        .filter(|l| l.contains("median error"))
+        .collect();
+    assert_eq!(lines.len(), 6, "{text}");
+    // Before: every converged solver printed the plot's floor, 1.00e-7 m.
+    assert!(!text.contains("1.00e-7"), "{text}");
+    // The Jacobian pseudo-inverse converges within 40 iterations far below 1e-7 (or exactly).
+    let pinv = lines
+        .iter()
+        .find(|l| l.trim_start().starts_with("pinv"))
+        .unwrap();
+    let figure = pinv.rsplit("iterations ").next().unwrap();
+    let value: f64 = figure.split_whitespace().next().unwrap().parse().unwrap();
+    assert!(value < 1e-7, "{pinv}");
+}
+
+#[test]
+fn swarm_writes_no_empty_centre_picture() {
+    let dir = tmp("swarm");
+    let _ = std::fs::remove_dir_all(&dir);
+    let o = rigkit(&[&"crowd", &"--scenario", &"swarm", &"--out", &dir]);
+    ok(&o);
+    assert!(dir.join("trajectories.png").is_file());
+    assert!(!dir.join("trajectories_centre.png").exists());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("trajectories_centre.png not written"), "{e}");
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(!out.contains("trajectories_centre.png"), "{out}");
+}
+
+#[test]
+fn bench_ik_prints_a_speed_ratio_like_bench_core() {
+    // Only the printed arithmetic is checked (no timing): ratio = ozz's ns / rigkit's ns.
+    let o = rigkit(&[&"bench", &"ik"]);
+    ok(&o);
+    let text = String::from_utf8_lossy(&o.stdout);
+    let row = text
+        .lines()
+        .find(|l| l.starts_with("ik two-bone ") && !l.contains("job"))
+        .unwrap_or_else(|| panic!("{text}"));
+    assert!(row.contains(">1 = rigkit faster"), "{row}");
+    let ns: f64 = row.split_whitespace().nth(2).unwrap().parse().unwrap();
+    let ratio: f64 = row
+        .split("IKTwoBoneJob ")
+        .nth(1)
+        .and_then(|r| r.split('x').next())
+        .unwrap()
+        .parse()
+        .unwrap();
+    let ozz: f64 = row
+        .split("ozz ")
+        .last()
+        .and_then(|r| r.split(" ns").next())
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((ratio - ozz / ns).abs() <= 0.01 * ozz / ns + 0.006, "{row}");
 }

@@ -7,9 +7,11 @@ pub fn rows(repeats: u32) -> Result<Vec<String>, rigkit::Error> {
         .into_iter()
         .map(|r| {
             let anchor = if r.name.contains("two-bone") {
+                // A speed ratio as in `rigkit bench core`: > 1 means rigkit is faster.
                 format!(
-                    ", {:.2}x ozz IKTwoBoneJob ({} ns)",
-                    r.median_ns / rigkit_bench::targets::OZZ_TWO_BONE_NS,
+                    ", speed vs ozz IKTwoBoneJob {:.2}x (>1 = rigkit faster; ozz {} ns recorded \
+                     in rigkit-bench/src/targets.rs, not timed in this run)",
+                    rigkit_bench::targets::OZZ_TWO_BONE_NS / r.median_ns,
                     rigkit_bench::targets::OZZ_TWO_BONE_NS
                 )
             } else {

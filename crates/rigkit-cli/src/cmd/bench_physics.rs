@@ -174,7 +174,11 @@ pub fn run(runs: usize) -> CmdResult {
                 "{:<58} {:>12.0} {:>10} {:>8}",
                 "same model in MuJoCo (Euler), this run", mj, "", ""
             );
-            println!("{:<58} {:>12.2}", "ratio rapier / MuJoCo", ours / mj);
+            println!(
+                "{:<58} {:>12.2}",
+                "speed rapier / MuJoCo (steps/s; >1 = rigkit faster)",
+                ours / mj
+            );
         }
         _ => {
             println!(

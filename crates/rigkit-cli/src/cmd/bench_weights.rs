@@ -113,8 +113,8 @@ pub fn run(
         } else {
             let s = median(scipy).as_secs_f64();
             format!(
-                ", scipy splu of the same system {s:.3} s: {:.2}x scipy's time",
-                ours / s
+                ", scipy splu of the same system {s:.3} s: speed {:.2}x scipy (>1 = rigkit faster)",
+                s / ours
             )
         };
         println!(
@@ -126,8 +126,8 @@ pub fn run(
             if let Some(b) = blender {
                 match anchor(b, "reference/blender/heat_weights.py", &["--bench".into(), runs.to_string()]) {
                     Ok(s) => println!(
-                        "  Blender 5 Automatic Weights on the same cylinder {s:.3} s: rigkit {:.2}x Blender's time",
-                        ours / s
+                        "  Blender 5 Automatic Weights on the same cylinder {s:.3} s: speed {:.2}x Blender (>1 = rigkit faster)",
+                        s / ours
                     ),
                     Err(e) => println!("  Blender: {e}"),
                 }

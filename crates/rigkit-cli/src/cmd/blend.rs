@@ -15,7 +15,7 @@ use super::CmdResult;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// A .gltf, .glb, .bvh, .dae or .fbx file.
+    #[arg(help = super::MODEL_FILE_HELP)]
     file: PathBuf,
     /// Clip names or indices (two or more; exactly two with --crossfade).
     #[arg(long = "clip", required = true)]

@@ -7,7 +7,7 @@ use super::CmdResult;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// A .gltf, .glb, .bvh, .dae or .fbx file.
+    #[arg(help = super::MODEL_FILE_HELP)]
     input: PathBuf,
     /// The output: .glb, .gltf (one file, buffer embedded), .usda (UsdSkel) or .bvh.
     output: PathBuf,

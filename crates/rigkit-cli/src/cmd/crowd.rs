@@ -140,27 +140,58 @@ pub fn run(args: Args) -> CmdResult {
     );
     let outcome = outcome(&report, &scenario.metrics, polarisation, flock);
     let (lo, hi) = draw(&png_path, &paths, sim, &title, &outcome, None)?;
-    // A wide scene hides its crowded middle: draw the central eighth as well.
+    // A wide scene hides its crowded middle: draw the central eighth as well, when agents pass
+    // through it (a swarm drifts away from its bounding box's centre: then it is not drawn).
     let extent = (hi - lo).max_element();
-    if extent > 150.0 {
+    let zoom_path = args.out.join("trajectories_centre.png");
+    let mut zoom_written = false;
+    // A zoom left by an earlier run in this directory would now describe another run.
+    let _ = std::fs::remove_file(&zoom_path);
+    if extent > 150.0 && flock {
+        eprintln!(
+            "{} not written: a flock drifts as one group, so the middle of its bounding box is \
+             not where it crowds",
+            zoom_path.display()
+        );
+    } else if extent > 150.0 {
         let centre = (lo + hi) * 0.5;
         let half = Vec2::splat(extent / 16.0);
-        let zoom_path = args.out.join("trajectories_centre.png");
-        draw(
-            &zoom_path,
-            &paths,
-            sim,
-            &format!("{title} (centre)"),
-            &outcome,
-            Some((centre - half, centre + half)),
-        )?;
+        let (zlo, zhi) = (centre - half, centre + half);
+        let total = paths.iter().map(Vec::len).sum::<usize>().max(1);
+        let inside = paths
+            .iter()
+            .flatten()
+            .filter(|p| p.cmpge(zlo).all() && p.cmple(zhi).all())
+            .count();
+        if inside * 100 >= total {
+            draw(
+                &zoom_path,
+                &paths,
+                sim,
+                &format!("{title} (centre)"),
+                &outcome,
+                Some((zlo, zhi)),
+            )?;
+            zoom_written = true;
+        } else {
+            eprintln!(
+                "{} not written: only {:.1}% of the trajectory samples pass through the central eighth of the scene",
+                zoom_path.display(),
+                100.0 * inside as f64 / total as f64
+            );
+        }
     }
     println!("{}", serde_json::to_string_pretty(&json)?);
     println!(
-        "wrote {}, {}, {}",
+        "wrote {}, {}, {}{}",
         csv_path.display(),
         json_path.display(),
-        png_path.display()
+        png_path.display(),
+        if zoom_written {
+            format!(", {}", zoom_path.display())
+        } else {
+            String::new()
+        }
     );
     Ok(())
 }
@@ -266,14 +297,37 @@ fn draw(
         (1600, (1600.0 * aspect).max(300.0) as u32)
     };
     let has_font = font();
-    let legend = if has_font { 24 } else { 0 };
+    // Title, key and outcome on their own lines, each shrunk until its measured width fits.
+    let legend = if has_font { 44 } else { 0 };
     let root = BitMapBackend::new(path, (w.max(300), h + legend)).into_drawing_area();
     root.fill(&WHITE)?;
     let (top, plot) = root.split_vertically(legend + if has_font { 34 } else { 0 });
     if has_font {
-        top.draw(&Text::new(title, (12, 6), ("sans-serif", 22)))?;
-        let key = format!("colour: where an agent started (angle about the centre), ring: start, dot: end.   {outcome}");
-        top.draw(&Text::new(key, (12, 36), ("sans-serif", 15)))?;
+        let width = w.max(300) - 24;
+        let fitted = |text: &str, size: u32| -> Result<u32, Box<dyn std::error::Error>> {
+            let mut size = size;
+            while size > 8
+                && top
+                    .estimate_text_size(text, &TextStyle::from(("sans-serif", size).into_font()))?
+                    .0
+                    > width
+            {
+                size -= 1;
+            }
+            Ok(size)
+        };
+        let key = "colour: where an agent started (angle about the centre), ring: start, dot: end";
+        top.draw(&Text::new(
+            title,
+            (12, 6),
+            ("sans-serif", fitted(title, 22)?),
+        ))?;
+        top.draw(&Text::new(key, (12, 36), ("sans-serif", fitted(key, 15)?)))?;
+        top.draw(&Text::new(
+            outcome,
+            (12, 56),
+            ("sans-serif", fitted(outcome, 15)?),
+        ))?;
     }
     let mut builder = ChartBuilder::on(&plot);
     builder.margin(10);

@@ -520,11 +520,14 @@ fn filmstrip(path: &Path, asset: &Asset, before: &Frames, after: &Frames, unit: 
     let view_rot = Quat::from_rotation_x(0.2) * Quat::from_rotation_y(-0.7);
     let mut world = vec![Affine3A::IDENTITY; s.len()];
     for (row, frames) in [before, after].into_iter().enumerate() {
+        // The row's frames first: the row is framed on where its bodies are (a clip whose root
+        // moves up, or whose rest pose is elsewhere, stays in the picture), one scale for all.
+        let mut panels = Vec::with_capacity(count);
         for k in 0..count {
             let f = ((frames.len() - 1) * k) / (count - 1).max(1);
             let pose = frames.pose(f);
             local_to_model(s, pose, &mut world)?;
-            let (pts, nrm, idx, colour) = if meshes {
+            panels.push(if meshes {
                 let skinned = asset.skin_meshes(pose, Method::Linear)?;
                 let (mut p, mut n, mut i) = (Vec::new(), Vec::new(), Vec::new());
                 for m in &skinned {
@@ -537,14 +540,27 @@ fn filmstrip(path: &Path, asset: &Asset, before: &Frames, after: &Frames, unit: 
             } else {
                 let (p, n, i) = bone_sticks(s, &world, unit, 0.012 * h);
                 (p, n, i, Vec3::new(0.3, 0.45, 0.8))
-            };
+            });
+        }
+        let (row_lo, row_hi) = panels
+            .iter()
+            .flat_map(|(p, ..)| p.iter())
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), p| {
+                (a.min(p.y), b.max(p.y))
+            });
+        let (row_lo, row_h) = if row_lo.is_finite() {
+            (row_lo, h.max((row_hi - row_lo) / 1.2))
+        } else {
+            (lo, h)
+        };
+        for (k, (pts, nrm, idx, colour)) in panels.into_iter().enumerate() {
             let c = pts.iter().fold(Vec3::ZERO, |a, p| a + *p) / pts.len().max(1) as f32;
-            let half = Vec3::new(0.4 * h, 0.0, 0.4 * h);
+            let half = Vec3::new(0.4 * row_h, 0.0, 0.4 * row_h);
             let panel = ((k * cw) as f32, (row * ch) as f32, cw as f32, ch as f32);
             let view = View::fit(
                 view_rot,
-                Vec3::new(c.x, lo - 0.05 * h, c.z) - half,
-                Vec3::new(c.x, lo + 1.25 * h, c.z) + half,
+                Vec3::new(c.x, row_lo - 0.05 * row_h, c.z) - half,
+                Vec3::new(c.x, row_lo + 1.25 * row_h, c.z) + half,
                 panel,
             );
             let colours = vec![colour; pts.len()];

@@ -11,7 +11,7 @@ use super::CmdResult;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// A model file: .gltf, .glb, .bvh, .dae or .fbx.
+    #[arg(help = super::MODEL_FILE_HELP)]
     file: PathBuf,
     /// Clip name or index (default: the first clip when a time or frame is given).
     #[arg(long)]

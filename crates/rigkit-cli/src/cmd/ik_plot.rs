@@ -21,6 +21,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> CmdResult {
+    super::check_extension(&args.out, &["png"])?;
     if args.targets == 0 || args.iterations == 0 {
         return Err("--targets and --iterations must be at least 1".into());
     }
@@ -65,30 +66,54 @@ pub fn run(args: Args) -> CmdResult {
             .enumerate()
             .map(|(k, e)| {
                 e.sort_by(f32::total_cmp);
-                (k as u32, e[e.len() / 2].max(1e-7))
+                (k as u32, e[e.len() / 2])
             })
             .collect();
+        // The real figure: the plot's log axis stops at 1e-7, the summary does not.
+        let last = median[n - 1].1;
+        let figure = if last == 0.0 {
+            "0 (exact)".to_string()
+        } else {
+            format!("{last:.2e} m")
+        };
         println!(
-            "{:>5}: median error after {} iterations {:.2e} m",
+            "{:>5}: median error after {} iterations {figure}",
             solver.name(),
             args.iterations,
-            median[n - 1].1
         );
-        curves.push((solver, median));
+        // Drawn on the log axis at its floor when smaller.
+        let drawn = median
+            .iter()
+            .map(|&(k, e)| (k, e.max(FLOOR)))
+            .collect::<Vec<_>>();
+        curves.push((solver, drawn));
     }
     crate::plot::register_font()?;
-    let root = BitMapBackend::new(&args.out, (1000, 650)).into_drawing_area();
+    super::write_atomic(&args.out, |path| draw(path, &args, targets.len(), &curves))?;
+    println!("wrote {}", args.out.display());
+    Ok(())
+}
+
+/// Bottom of the log axis: smaller errors are drawn there (the caption says so).
+const FLOOR: f32 = 1e-7;
+
+fn draw(
+    path: &std::path::Path,
+    args: &Args,
+    targets: usize,
+    curves: &[(Solver, Vec<(u32, f32)>)],
+) -> CmdResult {
+    let root = BitMapBackend::new(path, (1000, 650)).into_drawing_area();
     root.fill(&WHITE)?;
     let caption = format!(
-        "IK error per iteration, 8-hinge chain (2 m), median of {} targets",
-        targets.len()
+        "IK error per iteration, 8-hinge chain (2 m), median of {targets} targets (below 1e-7 m drawn at 1e-7)"
     );
     let mut chart = ChartBuilder::on(&root)
         .caption(caption, ("sans-serif", 22))
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(70)
-        .build_cartesian_2d(0u32..args.iterations, (1e-7f32..3.0f32).log_scale())?;
+        .build_cartesian_2d(0u32..args.iterations, (FLOOR..3.0f32).log_scale())?;
     chart
         .configure_mesh()
         .x_desc("iteration")
@@ -116,6 +141,5 @@ pub fn run(args: Args) -> CmdResult {
         .border_style(BLACK)
         .draw()?;
     root.present()?;
-    println!("wrote {}", args.out.display());
     Ok(())
 }

@@ -6,7 +6,7 @@ use super::CmdResult;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// A .gltf, .glb, .bvh, .dae or .fbx file.
+    #[arg(help = super::MODEL_FILE_HELP)]
     file: PathBuf,
     /// Also print the joint tree: index, name, parent, whether a skin uses the joint and whether
     /// any vertex has weight on it.

@@ -37,6 +37,9 @@ pub type CmdResult = Result<(), Box<dyn std::error::Error>>;
 pub static FBX_OPTIONS: std::sync::OnceLock<rigkit::io::fbx::FbxOptions> =
     std::sync::OnceLock::new();
 
+/// The help of every subcommand's input file: the formats `load` reads.
+pub const MODEL_FILE_HELP: &str = "A model file: .gltf, .glb, .bvh, .dae (Collada) or .fbx";
+
 /// Loads a model file with the options shared by the subcommands.
 pub fn load(
     path: &std::path::Path,

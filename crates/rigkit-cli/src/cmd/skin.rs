@@ -15,7 +15,7 @@ use super::CmdResult;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// A model file with at least one skinned mesh: .gltf, .glb, .bvh, .dae or .fbx.
+    #[arg(help = super::MODEL_FILE_HELP)]
     model: PathBuf,
     /// Clip name or index; without it, the rest pose (and `"time": null`).
     #[arg(long)]
