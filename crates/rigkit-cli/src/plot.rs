@@ -2,6 +2,20 @@
 
 use plotters::style::FontStyle;
 
+/// The largest font size up to `size` (not below 8) at which `text` in the registered
+/// sans-serif font is at most `width` pixels wide: captions are measured to fit, not guessed.
+pub fn fit_size(text: &str, size: u32, width: u32) -> u32 {
+    use plotters::style::IntoFont;
+    let mut s = size;
+    while s > 8 {
+        match ("sans-serif", s as f64).into_font().box_size(text) {
+            Ok((w, _)) if w > width => s -= 1,
+            _ => break,
+        }
+    }
+    s
+}
+
 /// Registers a TrueType font for chart labels once per process: `RIGKIT_FONT`, or DejaVu Sans
 /// where distributions put it (Debian: fonts-dejavu-core).
 pub fn register_font() -> Result<(), String> {

@@ -215,6 +215,8 @@ impl Canvas {
             return false;
         }
         let (w, h) = (self.width as u32, self.height as u32);
+        // Shrunk until it fits between x and the canvas's right edge.
+        let size = crate::plot::fit_size(text, size, w.saturating_sub(x.max(0) as u32 + 4));
         let buffer = self.rgb.as_flattened_mut();
         let backend = BitMapBackend::with_buffer(buffer, (w, h));
         let area = backend.into_drawing_area();

@@ -422,3 +422,76 @@ fn bench_ik_prints_a_speed_ratio_like_bench_core() {
         .unwrap();
     assert!((ratio - ozz / ns).abs() <= 0.01 * ozz / ns + 0.006, "{row}");
 }
+
+/// RGB rows of a PNG.
+fn png_rgb(path: &Path) -> (usize, usize, Vec<u8>) {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    let channels = info.color_type.samples();
+    let (w, h) = (info.width as usize, info.height as usize);
+    let rgb = buf[..info.buffer_size()]
+        .chunks_exact(channels)
+        .flat_map(|p| [p[0], p[1], p[2]])
+        .collect();
+    (w, h, rgb)
+}
+
+/// Whether every pixel of columns `x0..w` in rows `y0..y1` is `background`.
+fn right_margin_is_clear(
+    path: &Path,
+    y0: usize,
+    y1: usize,
+    margin: usize,
+    background: [u8; 3],
+) -> bool {
+    let (w, h, rgb) = png_rgb(path);
+    (y0..y1.min(h))
+        .all(|y| (w - margin..w).all(|x| rgb[3 * (y * w + x)..3 * (y * w + x) + 3] == background))
+}
+
+#[test]
+fn captions_fit_their_pictures() {
+    // The crowd picture's caption ran past the right edge (key and outcome on one line).
+    let dir = tmp("circle100");
+    let _ = std::fs::remove_dir_all(&dir);
+    ok(&rigkit(&[
+        &"crowd",
+        &"--scenario",
+        &"circle",
+        &"--agents",
+        &"100",
+        &"--out",
+        &dir,
+    ]));
+    assert!(right_margin_is_clear(
+        &dir.join("trajectories.png"),
+        0,
+        78,
+        6,
+        [255, 255, 255]
+    ));
+    // The retarget strip's labels name the files: a long path is shrunk to fit.
+    let long = tmp(&format!(
+        "{}_low_poly.glb",
+        "a_motion_file_with_a_long_name_to_show_that_labels_are_measured".repeat(2)
+    ));
+    std::fs::copy(rig("low_poly.glb"), &long).unwrap();
+    let strip = tmp("strip.png");
+    let out = tmp("retargeted.glb");
+    ok(&rigkit(&[
+        &"retarget",
+        &"--motion",
+        &long,
+        &"--onto",
+        &rig("t_pose.glb"),
+        &"--out",
+        &out,
+        &"--strip",
+        &strip,
+    ]));
+    let (_, _, rgb) = png_rgb(&strip);
+    let background = [rgb[0], rgb[1], rgb[2]];
+    assert!(right_margin_is_clear(&strip, 0, 24, 3, background));
+}

@@ -305,16 +305,7 @@ fn draw(
     if has_font {
         let width = w.max(300) - 24;
         let fitted = |text: &str, size: u32| -> Result<u32, Box<dyn std::error::Error>> {
-            let mut size = size;
-            while size > 8
-                && top
-                    .estimate_text_size(text, &TextStyle::from(("sans-serif", size).into_font()))?
-                    .0
-                    > width
-            {
-                size -= 1;
-            }
-            Ok(size)
+            Ok(crate::plot::fit_size(text, size, width))
         };
         let key = "colour: where an agent started (angle about the centre), ring: start, dot: end";
         top.draw(&Text::new(

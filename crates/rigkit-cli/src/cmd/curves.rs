@@ -104,7 +104,8 @@ pub fn run(args: Args) -> CmdResult {
     super::write_atomic(&args.out, |path| {
         let root = BitMapBackend::new(path, (1200, 800)).into_drawing_area();
         root.fill(&WHITE)?;
-        let root = root.titled(&title, ("sans-serif", 20))?;
+        let size = crate::plot::fit_size(&title, 20, 1180);
+        let root = root.titled(&title, ("sans-serif", size))?;
         let panels = root.split_evenly((2, 1));
         let (t0, t1) = (clip.start(), clip.end().max(clip.start() + 1e-3));
         let colours = [RED, GREEN, BLUE, BLACK];

@@ -98,9 +98,10 @@ pub fn cylinder_picture(path: &Path) -> CmdResult {
         let root = BitMapBackend::with_buffer(canvas.rgb_bytes_mut(), (w as u32, h as u32))
             .into_drawing_area();
         for (i, t) in titles.iter().enumerate() {
+            let size = crate::plot::fit_size(t, 18, (w / 3) as u32 - 24);
             root.draw_text(
                 t,
-                &("sans-serif", 18).into_font().color(&BLACK),
+                &("sans-serif", size).into_font().color(&BLACK),
                 ((i * w / 3 + 12) as i32, 12),
             )?;
         }

@@ -395,7 +395,8 @@ fn plot_paths(
     crate::plot::register_font()?;
     let root = BitMapBackend::new(path, (1200, 900)).into_drawing_area();
     root.fill(&WHITE)?;
-    let root = root.titled(title, ("sans-serif", 18))?;
+    let size = crate::plot::fit_size(title, 18, 1180);
+    let root = root.titled(title, ("sans-serif", size))?;
     let panels = root.split_evenly((3, 1));
     let t1 = b
         .iter()

@@ -109,7 +109,10 @@ fn draw(
         "IK error per iteration, 8-hinge chain (2 m), median of {targets} targets (below 1e-7 m drawn at 1e-7)"
     );
     let mut chart = ChartBuilder::on(&root)
-        .caption(caption, ("sans-serif", 22))
+        .caption(
+            &caption,
+            ("sans-serif", crate::plot::fit_size(&caption, 22, 980)),
+        )
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(70)

@@ -353,31 +353,27 @@ pub fn plot_paths(
         root.fill(&WHITE)?;
         let (top, plot) = root.split_vertically(60);
         if has_font {
-            top.draw(&Text::new(
-                format!(
-                    "{}: root path (x, z in m), {} transitions (dots)",
-                    if graph {
-                        "motion graph"
-                    } else {
-                        "motion matching"
-                    },
-                    q.transitions
-                ),
-                (12, 6),
-                ("sans-serif", 20),
-            ))?;
-            top.draw(&Text::new(
+            let title = format!(
+                "{}: root path (x, z in m), {} transitions (dots)",
                 if graph {
-                    format!("mean distance to the path {:.2} m", q.desired_distance_mean)
+                    "motion graph"
                 } else {
-                    format!(
+                    "motion matching"
+                },
+                q.transitions
+            );
+            let size = crate::plot::fit_size(&title, 20, 876);
+            top.draw(&Text::new(title, (12, 6), ("sans-serif", size)))?;
+            let line = if graph {
+                format!("mean distance to the path {:.2} m", q.desired_distance_mean)
+            } else {
+                format!(
                     "mean distance to desired {:.2} m, to simulated {:.2} m, facing error median {:.1} deg, sliding {:.2} cm/frame",
                     q.desired_distance_mean, q.simulated_distance_mean, q.facing_error_median_deg, q.foot_sliding_mean * 100.0
                 )
-                },
-                (12, 34),
-                ("sans-serif", 14),
-            ))?;
+            };
+            let size = crate::plot::fit_size(&line, 14, 876);
+            top.draw(&Text::new(line, (12, 34), ("sans-serif", size)))?;
         }
         let mut builder = ChartBuilder::on(&plot);
         builder.margin(12);

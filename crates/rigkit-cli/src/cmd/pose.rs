@@ -187,16 +187,15 @@ fn picture(
         View::Front => ("x", "y"),
         View::Side => ("z", "y"),
     };
+    let caption = format!(
+        "line of action ({:?} view): {}..{}",
+        view,
+        s.name(solver.joints()[0]),
+        s.name(*solver.joints().last().unwrap_or(&0))
+    );
+    let size = crate::plot::fit_size(&caption, 18, root.dim_in_pixel().0 - 20);
     let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!(
-                "line of action ({:?} view): {}..{}",
-                view,
-                s.name(solver.joints()[0]),
-                s.name(*solver.joints().last().unwrap_or(&0))
-            ),
-            ("sans-serif", 18),
-        )
+        .caption(caption, ("sans-serif", size))
         .margin(10)
         .x_label_area_size(30)
         .y_label_area_size(50)

@@ -240,9 +240,10 @@ fn save_with_title(canvas: &mut Canvas, title: &str, path: &Path) -> CmdResult {
         let root =
             BitMapBackend::with_buffer(canvas.rgb_bytes_mut(), (width as u32, height as u32))
                 .into_drawing_area();
+        let size = crate::plot::fit_size(title, 18, width as u32 - 20);
         root.draw_text(
             title,
-            &("sans-serif", 18).into_font().color(&BLACK),
+            &("sans-serif", size).into_font().color(&BLACK),
             (10, 12),
         )?;
         root.present()?;
