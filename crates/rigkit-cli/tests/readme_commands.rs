@@ -173,7 +173,7 @@ fn every_readme_command_runs_and_writes_what_it_promises() {
         }
     };
     for line in lines.iter().filter(|l| !is_crowd(l)) {
-        let (command, comment) = command_part(&line);
+        let (command, comment) = command_part(line);
         let first = command.split_whitespace().next().unwrap_or("");
         let second = command.split_whitespace().nth(1).unwrap_or("");
         let skip = match (first, second) {

@@ -38,7 +38,8 @@ def test_fk_equals_numpy_and_skin_equals_cli(name, data, rigkit_cli, tmp_path):
     out = tmp_path / "skin.json"
     args = [str(rigkit_cli), "skin", str(data / "gltf" / name), "--method", "dqs", "--out", str(out)]
     if clip:
-        args += ["--clip", "0", "--time", repr(t)]
+        # The CLI's --time counts from the clip's start.
+        args += ["--clip", "0", "--time", repr(t - clip.start)]
     subprocess.run(args, check=True, capture_output=True)
     cli = json.loads(out.read_text())["meshes"]
     skinned = [m for m in asset.meshes if m.skin_joints is not None]

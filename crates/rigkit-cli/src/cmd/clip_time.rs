@@ -149,6 +149,9 @@ pub fn numbered_path(out: &Path, frame: usize) -> PathBuf {
     out.with_file_name(name)
 }
 
+/// A clip's name and the time sampled of it.
+pub type Sampled = (String, ClipTime);
+
 /// The pose to start from (ik, pose): `--clip` at `--time` (default 0, the clip's start), or the
 /// rest pose; `--time` without `--clip` is refused. Also returns the clip's name and the time
 /// sampled, for the output to record.
@@ -157,7 +160,7 @@ pub fn start_pose(
     clip: Option<&str>,
     time: Option<f32>,
     looped: bool,
-) -> Result<(Vec<rigkit::Transform>, Option<(String, ClipTime)>), Error> {
+) -> Result<(Vec<rigkit::Transform>, Option<Sampled>), Error> {
     let rest = asset.skeleton.rest_pose();
     match (clip, time) {
         (Some(name), time) => {
