@@ -118,6 +118,20 @@ pub fn run(args: Args) -> CmdResult {
             ((i * w / 2) as f32, 0.0, (w / 2) as f32, h as f32),
         );
         canvas.draw_mesh(&view, &p, &n, &colors, &c.mesh.indices);
+        let name = if method == Method::Linear {
+            "linear blend (LBS)"
+        } else {
+            "dual quaternion (DQS)"
+        };
+        canvas.text(
+            (i * w / 2) as i32 + 12,
+            10,
+            18,
+            &format!(
+                "{name}: forearm twisted 180°, elbow ring keeps {:.0}% of its radius",
+                100.0 * ratio
+            ),
+        );
         let path = args.out.join(format!("twisted_arm_{label}.obj"));
         rigkit::io::obj::write(&path, &[("humanoid_twisted_arm", &p, &n, &c.mesh.indices)])?;
         written.push(path);
