@@ -568,6 +568,8 @@ fn filmstrip(path: &Path, asset: &Asset, before: &Frames, after: &Frames, unit: 
             canvas.draw_mesh(&view, &pts, &nrm, &colours, &idx);
         }
     }
+    canvas.text(8, 4, 16, "before: the clip as read");
+    canvas.text(8, ch as i32 + 4, 16, "after: the clip with the effect");
     canvas.save_png(path)?;
     Ok(())
 }
