@@ -1,9 +1,9 @@
 //! numpy arrays in and out: shape and dtype checks that name the argument, float64 or float32,
 //! any memory order (converted once; zero-copy when already float32 and C-contiguous).
 
+use crate::RigkitError;
 use numpy::ndarray::ArrayViewD;
 use numpy::{PyArray2, PyArray3, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 /// A float array read from Python: the float32 C-contiguous array itself (borrowed, zero-copy) or
@@ -78,7 +78,7 @@ pub fn floats<'py>(
             a.shape().to_vec(),
         )
     } else {
-        return Err(PyValueError::new_err(format!(
+        return Err(RigkitError::new_err(format!(
             "{name}: expected a float array (or array-like) of shape {}",
             describe(shape)
         )));
@@ -104,7 +104,7 @@ fn check_shape(name: &str, dims: &[usize], shape: &[Option<usize>]) -> PyResult<
     if ok {
         Ok(())
     } else {
-        Err(PyValueError::new_err(format!(
+        Err(RigkitError::new_err(format!(
             "{name}: has shape {dims:?}, expected {}",
             describe(shape)
         )))
@@ -117,7 +117,7 @@ pub fn check_finite(name: &str, data: &[f32]) -> PyResult<()> {
         return Ok(());
     }
     match data.iter().position(|v| !v.is_finite()) {
-        Some(i) => Err(PyValueError::new_err(format!(
+        Some(i) => Err(RigkitError::new_err(format!(
             "{name}: element {i} is not finite ({})",
             data[i]
         ))),
@@ -178,7 +178,7 @@ pub fn affines(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<glam::Affine3
                 || r[14].abs() > 1e-6
                 || (r[15] - 1.0).abs() > 1e-6
             {
-                return Err(PyValueError::new_err(format!(
+                return Err(RigkitError::new_err(format!(
                     "{name}[{i}]: last row is not (0, 0, 0, 1): not an affine transform"
                 )));
             }
@@ -189,4 +189,14 @@ pub fn affines(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<glam::Affine3
             Ok(glam::Affine3A::from_mat4(m))
         })
         .collect()
+}
+
+/// Marks a new array read-only (`flags.writeable = False`) and returns it: getters hand out
+/// copies, and an edit to a copy would vanish without a word, so numpy refuses it instead.
+pub fn frozen<'py, T>(array: Bound<'py, T>) -> PyResult<Bound<'py, T>> {
+    array
+        .as_any()
+        .getattr("flags")?
+        .setattr("writeable", false)?;
+    Ok(array)
 }

@@ -2,9 +2,9 @@
 
 use std::sync::Arc;
 
+use crate::RigkitError;
 use glam::{Affine3A, Quat, Vec3};
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use rigkit::anim::{Clip as CoreClip, SamplingCache};
 use rigkit::io::{Asset as CoreAsset, LoadOptions};
@@ -42,7 +42,7 @@ impl Pose {
             let Some(rotation) =
                 rigkit::math::unit_quat(Quat::from_slice(&r.data()[4 * i..4 * i + 4]))
             else {
-                return Err(PyValueError::new_err(format!(
+                return Err(RigkitError::new_err(format!(
                     "rotations[{i}]: zero quaternion"
                 )));
             };
@@ -58,31 +58,37 @@ impl Pose {
     /// (J,3) float32 translations.
     #[getter]
     fn translations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        vec3_array(
-            py,
-            &self
-                .joints
-                .iter()
-                .map(|j| j.translation)
-                .collect::<Vec<_>>(),
-        )
+        crate::arrays::frozen({
+            vec3_array(
+                py,
+                &self
+                    .joints
+                    .iter()
+                    .map(|j| j.translation)
+                    .collect::<Vec<_>>(),
+            )
+        }?)
     }
 
     /// (J,4) float32 rotations as quaternions x, y, z, w.
     #[getter]
     fn rotations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let flat: Vec<f32> = self
-            .joints
-            .iter()
-            .flat_map(|j| j.rotation.to_array())
-            .collect();
-        PyArray1::from_vec(py, flat).reshape([self.joints.len(), 4])
+        crate::arrays::frozen({
+            let flat: Vec<f32> = self
+                .joints
+                .iter()
+                .flat_map(|j| j.rotation.to_array())
+                .collect();
+            PyArray1::from_vec(py, flat).reshape([self.joints.len(), 4])
+        }?)
     }
 
     /// (J,3) float32 scales.
     #[getter]
     fn scales<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        vec3_array(py, &self.joints.iter().map(|j| j.scale).collect::<Vec<_>>())
+        crate::arrays::frozen({
+            vec3_array(py, &self.joints.iter().map(|j| j.scale).collect::<Vec<_>>())
+        }?)
     }
 
     fn __len__(&self) -> usize {
@@ -110,11 +116,13 @@ impl Skeleton {
 
     /// (J,) int32 parent indices, -1 for roots; always `parents[i] < i` otherwise.
     #[getter]
-    fn parents<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i32>> {
-        let p: Vec<i32> = (0..self.inner.len())
-            .map(|i| self.inner.parent(i).map_or(-1, |p| p as i32))
-            .collect();
-        PyArray1::from_vec(py, p)
+    fn parents<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<i32>>> {
+        crate::arrays::frozen({
+            let p: Vec<i32> = (0..self.inner.len())
+                .map(|i| self.inner.parent(i).map_or(-1, |p| p as i32))
+                .collect();
+            PyArray1::from_vec(py, p)
+        })
     }
 
     /// The rest pose as a `Pose`.
@@ -127,9 +135,9 @@ impl Skeleton {
 
     /// Index of the joint with this name (KeyError if there is none).
     fn index(&self, name: &str) -> PyResult<usize> {
-        self.inner.find(name).ok_or_else(|| {
-            pyo3::exceptions::PyKeyError::new_err(format!("no joint named '{name}'"))
-        })
+        self.inner
+            .find(name)
+            .ok_or_else(|| crate::key_error(format!("no joint named '{name}'")))
     }
 
     /// Forward kinematics: model-space (J,4,4) float32 matrices of a local pose (default: rest).
@@ -202,7 +210,7 @@ impl Clip {
     #[pyo3(signature = (t, r#loop=false))]
     fn sample(&self, t: f32, r#loop: bool) -> PyResult<Pose> {
         if !t.is_finite() {
-            return Err(PyValueError::new_err(format!("t: {t} is not finite")));
+            return Err(RigkitError::new_err(format!("t: {t} is not finite")));
         }
         let t = if r#loop { self.inner.wrap_time(t) } else { t };
         let mut joints = self.skeleton.rest_pose().to_vec();
@@ -251,39 +259,75 @@ impl SkinnedMesh {
     /// (V,3) float32 bind-pose positions.
     #[getter]
     fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        vec3_array(py, &self.inner.positions)
+        crate::arrays::frozen(vec3_array(py, &self.inner.positions)?)
     }
 
     /// (V,3) float32 bind-pose normals, or (0,3) when the file has none.
     #[getter]
     fn normals<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        vec3_array(py, &self.inner.normals)
+        crate::arrays::frozen(vec3_array(py, &self.inner.normals)?)
     }
 
     /// (T,3) uint32 triangle indices.
     #[getter]
     fn triangles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<u32>>> {
-        PyArray1::from_slice(py, &self.inner.indices).reshape([self.inner.indices.len() / 3, 3])
+        crate::arrays::frozen({
+            PyArray1::from_slice(py, &self.inner.indices).reshape([self.inner.indices.len() / 3, 3])
+        }?)
     }
 
     /// (V,K) uint16 palette indices (into the skin's joints).
     #[getter]
     fn joints<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<u16>>> {
-        let inf = &self.inner.influences;
-        PyArray1::from_slice(py, inf.joints()).reshape([inf.vertex_count(), inf.width()])
+        crate::arrays::frozen({
+            let inf = &self.inner.influences;
+            PyArray1::from_slice(py, inf.joints()).reshape([inf.vertex_count(), inf.width()])
+        }?)
     }
 
     /// (V,K) float32 weights, normalised per vertex.
     #[getter]
     fn weights<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let inf = &self.inner.influences;
-        PyArray1::from_slice(py, inf.weights()).reshape([inf.vertex_count(), inf.width()])
+        crate::arrays::frozen({
+            let inf = &self.inner.influences;
+            PyArray1::from_slice(py, inf.weights()).reshape([inf.vertex_count(), inf.width()])
+        }?)
     }
 
     /// Skeleton joint of each palette entry, or None for a rigid mesh.
     #[getter]
     fn skin_joints(&self) -> Option<Vec<u32>> {
         self.skin.as_ref().map(|s| s.joints.clone())
+    }
+
+    /// (K,4,4) float32 inverse bind matrices of the skin's palette entries (read-only), or None
+    /// for a rigid mesh. Palette entry k is `model[skin_joints[k]] @ inverse_bind_matrices[k]`.
+    #[getter]
+    fn inverse_bind_matrices<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<Option<Bound<'py, PyArray3<f32>>>> {
+        self.skin
+            .as_ref()
+            .map(|s| crate::arrays::frozen(mat4_array(py, &s.inverse_binds)?))
+            .transpose()
+    }
+
+    /// The (K,4,4) float32 skinning palette for the skeleton's model-space matrices (J,4,4)
+    /// from `Skeleton.fk`: what `rigkit.skin.lbs` and the other skinning functions take,
+    /// with this mesh's `joints` and `weights`.
+    fn palette<'py>(
+        &self,
+        py: Python<'py>,
+        model_matrices: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray3<f32>>> {
+        let skin = self.skin.as_ref().ok_or_else(|| {
+            RigkitError::new_err(format!("mesh '{}' has no skin", self.inner.name))
+        })?;
+        let model = affines(model_matrices, "model_matrices")?;
+        let mut pal = vec![Affine3A::IDENTITY; skin.len()];
+        palette(skin, &model, &mut pal).map_err(to_py)?;
+        mat4_array(py, &pal)
     }
 
     /// Skins the mesh given the skeleton's model-space matrices (J,4,4) from `Skeleton.fk`.
@@ -303,7 +347,7 @@ impl SkinnedMesh {
             skinning::method(method)?
         };
         let skin = self.skin.as_ref().ok_or_else(|| {
-            PyValueError::new_err(format!("mesh '{}' has no skin", self.inner.name))
+            RigkitError::new_err(format!("mesh '{}' has no skin", self.inner.name))
         })?;
         let model = affines(model_matrices, "model_matrices")?;
         let mut pal = vec![Affine3A::IDENTITY; skin.len()];
@@ -422,8 +466,9 @@ impl Asset {
     }
 }
 
-/// Loads a .gltf, .glb or .bvh file. `bvh_scale` multiplies BVH offsets and positions (BVH has
-/// no unit; glTF is metres).
+/// Loads a .gltf, .glb, .bvh, .dae (Collada) or .fbx (binary or ASCII) file, by extension.
+/// `bvh_scale` multiplies BVH offsets and positions (BVH has no unit; the others are read in
+/// metres, Y up).
 #[pyfunction]
 #[pyo3(signature = (path, bvh_scale=1.0))]
 fn load(py: Python<'_>, path: std::path::PathBuf, bvh_scale: f32) -> PyResult<Asset> {

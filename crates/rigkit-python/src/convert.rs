@@ -3,104 +3,218 @@
 use std::path::PathBuf;
 
 use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyString};
 use rigkit::io::LoadOptions;
-use rigkit::retarget::{retarget_onto, JointMap, Options, RootTranslation as RootMotion};
+use rigkit::retarget::{
+    check, map_json, retarget_rigs, JointMap, Options, Rig, RootTranslation as RootMotion,
+};
 
-use crate::to_py;
+use crate::{to_py, RigkitError};
 
-/// Index of a clip given by name or index (default: the first).
-fn clip_index(asset: &rigkit::io::Asset, clip: Option<&str>) -> rigkit::Result<Option<usize>> {
-    match clip {
-        None => Ok(None),
-        Some(c) => {
-            let found = asset.clip(c)?;
-            Ok(asset.clips.iter().position(|k| std::ptr::eq(k, found)))
-        }
-    }
+/// A clip given from Python: its index, or its name (any case, as the CLI takes it).
+#[derive(FromPyObject)]
+pub enum ClipArg {
+    Index(usize),
+    Name(String),
 }
 
-/// Reads any supported file (.gltf, .glb, .bvh, .dae) and writes `output` as glTF/GLB or BVH.
-/// `clip` picks the clip written to BVH; `frame_time` is the BVH frame time when the source has none.
+/// Index of a clip given by index or name, the name matched exactly first and then ignoring
+/// case; an unknown one names the file and lists the clips.
+pub fn clip_index(asset: &rigkit::io::Asset, clip: &ClipArg) -> rigkit::Result<usize> {
+    let names: Vec<&str> = asset.clips.iter().map(|c| c.name.as_str()).collect();
+    let found = match clip {
+        ClipArg::Index(i) => (*i < names.len()).then_some(*i),
+        ClipArg::Name(n) => names.iter().position(|c| c == n).or_else(|| {
+            let lower = n.to_lowercase();
+            let same: Vec<usize> = (0..names.len())
+                .filter(|&i| names[i].to_lowercase() == lower)
+                .collect();
+            (same.len() == 1).then(|| same[0])
+        }),
+    };
+    found.ok_or_else(|| {
+        let what = match clip {
+            ClipArg::Index(i) => format!("clip {i}"),
+            ClipArg::Name(n) => format!("clip '{n}'"),
+        };
+        rigkit::Error::format(
+            &asset.source,
+            what,
+            format!(
+                "no such clip; the file has {} (index 0..{}): {}",
+                names.len(),
+                names.len().saturating_sub(1),
+                names.join(", ")
+            ),
+        )
+    })
+}
+
+/// Reads any supported file (.gltf, .glb, .bvh, .dae, .fbx) and writes `output` as glTF/GLB,
+/// USD (.usda) or BVH. `clip` (index or name, any case) picks the clip written to BVH;
+/// `frame_time` is the BVH frame time when the source has none.
 #[pyfunction]
 #[pyo3(signature = (input, output, clip=None, bvh_scale=1.0, frame_time=1.0/30.0))]
 fn convert(
     py: Python<'_>,
     input: PathBuf,
     output: PathBuf,
-    clip: Option<&str>,
+    clip: Option<ClipArg>,
     bvh_scale: f32,
     frame_time: f32,
 ) -> PyResult<()> {
     py.detach(|| {
         let asset = rigkit::io::load(&input, &LoadOptions { bvh_scale })?;
-        let clip = clip_index(&asset, clip)?;
+        let clip = clip.map(|c| clip_index(&asset, &c)).transpose()?;
         rigkit::io::save(&output, &asset, clip, frame_time)
     })
     .map_err(to_py)
 }
 
+/// The joint map argument as the core's JSON text: a dict `{"TARGET": "SOURCE" | None}`
+/// (documented), or that JSON as a string (older code).
+fn map_text(py: Python<'_>, joint_map: Option<&Bound<'_, PyAny>>) -> PyResult<Option<String>> {
+    let Some(m) = joint_map else {
+        return Ok(None);
+    };
+    if let Ok(s) = m.cast::<PyString>() {
+        return Ok(Some(s.extract::<String>()?));
+    }
+    if let Ok(d) = m.cast::<PyDict>() {
+        for (k, v) in d.iter() {
+            if !k.is_instance_of::<PyString>() || !(v.is_none() || v.is_instance_of::<PyString>()) {
+                return Err(RigkitError::new_err(format!(
+                    "joint_map: entry {}: {} must map a target joint name to a source joint name or None",
+                    k.repr()?,
+                    v.repr()?
+                )));
+            }
+        }
+        let json = py.import("json")?.call_method1("dumps", (d,))?;
+        return Ok(Some(json.extract()?));
+    }
+    Err(RigkitError::new_err(format!(
+        "joint_map: expected a dict {{target joint: source joint or None}}, got {}",
+        m.get_type().name()?
+    )))
+}
+
 /// Retargets a clip of `motion` (any readable file) onto the character in `onto` and writes the
-/// character with that animation to `output` (.glb/.gltf). `joint_map` is the JSON map text
-/// (`{"TARGET": "SOURCE" | null}`); `root` is "scaled", "full" or "rotation-only"; `scale`
-/// overrides the leg-length ratio. Returns the mapping report as JSON text.
+/// character with that animation to `output` (.glb/.gltf), as `rigkit retarget` does.
+///
+/// `clip`: index or name (any case) of the motion's clip, default the first. `joint_map`: a dict
+/// `{"TARGET_JOINT": "SOURCE_JOINT" or None}` overriding the automatic mapping (the report's
+/// `"map"` has that form; a JSON string of it is accepted too). `root`: "scaled", "full" or
+/// "rotation-only". `scale` overrides the leg-length ratio. The first frame must stand upright
+/// on the ground unless `allow_any_pose`; otherwise nothing is written and `RigkitError` says
+/// what is wrong. Returns the report as a dict: `map` (the joint map used, to edit and pass
+/// back as `joint_map`), `mapped` (pairs with their roles), `scale`, `lift`, `foot_ik`,
+/// `unmapped_target_joints`, `frames`, `upright`. Every failure raises `RigkitError`.
 #[pyfunction]
-#[pyo3(signature = (motion, onto, output, clip=None, joint_map=None, root="scaled", scale=None, foot_ik=true))]
+#[pyo3(signature = (motion, onto, output, clip=None, joint_map=None, root="scaled", scale=None, foot_ik=true, allow_any_pose=false))]
 #[allow(clippy::too_many_arguments)]
-fn retarget(
-    py: Python<'_>,
+fn retarget<'py>(
+    py: Python<'py>,
     motion: PathBuf,
     onto: PathBuf,
     output: PathBuf,
-    clip: Option<&str>,
-    joint_map: Option<&str>,
+    clip: Option<ClipArg>,
+    joint_map: Option<&Bound<'py, PyAny>>,
     root: &str,
     scale: Option<f32>,
     foot_ik: bool,
-) -> PyResult<String> {
-    let root = match root {
+    allow_any_pose: bool,
+) -> PyResult<Bound<'py, PyAny>> {
+    let root = match root.to_lowercase().as_str() {
         "scaled" => RootMotion::Scaled,
         "full" => RootMotion::Full,
         "rotation-only" => RootMotion::RotationOnly,
-        other => {
-            return Err(pyo3::exceptions::PyValueError::new_err(format!(
-                "root: '{other}' is not scaled, full or rotation-only"
+        _ => {
+            return Err(RigkitError::new_err(format!(
+                "root: '{root}' is not scaled, full or rotation-only"
             )))
         }
     };
-    py.detach(|| -> rigkit::Result<String> {
-        let options = LoadOptions::default();
-        let (source, character) = (
-            rigkit::io::load(&motion, &options)?,
-            rigkit::io::load(&onto, &options)?,
-        );
-        let map = joint_map.map_or(Ok(JointMap::default()), |text| {
-            JointMap::from_json(text, "joint_map")
-        })?;
-        let index = clip_index(&source, clip)?.unwrap_or(0);
-        let clip = source.clips.get(index).ok_or_else(|| {
-            rigkit::Error::format(
-                motion.display().to_string(),
-                "clips",
-                "the file has no clip to retarget",
+    if !matches!(
+        output
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_lowercase)
+            .as_deref(),
+        Some("glb" | "gltf")
+    ) {
+        return Err(crate::FileFormatError::new_err(format!(
+            "{}: output: the retargeted character is written as .glb or .gltf",
+            output.display()
+        )));
+    }
+    let map_text = map_text(py, joint_map)?;
+    let report = py
+        .detach(|| -> rigkit::Result<String> {
+            let options = LoadOptions::default();
+            let (source, character) = (
+                rigkit::io::load(&motion, &options)?,
+                rigkit::io::load(&onto, &options)?,
+            );
+            let map = map_text.as_deref().map_or(Ok(JointMap::default()), |text| {
+                JointMap::from_json(text, "joint_map")
+            })?;
+            let index = match &clip {
+                Some(c) => clip_index(&source, c)?,
+                None => 0,
+            };
+            let clip = source.clips.get(index).ok_or_else(|| {
+                rigkit::Error::format(
+                    motion.display().to_string(),
+                    "clips",
+                    "the file has no clip to retarget",
+                )
+            })?;
+            let onto_name = onto.display().to_string();
+            let (source_rig, target_rig) = (Rig::of_asset(&source)?, Rig::of_asset(&character)?);
+            let (out, result) = retarget_rigs(
+                (&source, &source_rig),
+                clip,
+                (&character, &target_rig),
+                &map,
+                &Options {
+                    root,
+                    scale,
+                    foot_ik,
+                },
             )
-        })?;
-        let (out, result) = retarget_onto(
-            &source,
-            clip,
-            &character,
-            &map,
-            &Options {
-                root,
-                scale,
-                foot_ik,
-            },
-        )?;
-        rigkit::io::save(&output, &out, None, 1.0 / 30.0)?;
-        Ok(result
-            .report(&source.skeleton, &character.skeleton)
-            .to_string())
-    })
-    .map_err(to_py)
+            .map_err(|e| e.in_file(&onto_name))?;
+            let expected = check::foot_clearance(&source, clip)?.map(|c| c * result.scale);
+            let wrong = check::upright(&out, &out.clips[0], expected)?;
+            let mut report = result.report(&source.skeleton, &character.skeleton);
+            report["map"] = map_json(
+                &result.pairs,
+                &source.skeleton,
+                &character.skeleton,
+                &target_rig.candidates,
+            );
+            if !wrong.is_empty() && !allow_any_pose {
+                return Err(rigkit::Error::format(
+                    &onto_name,
+                    format!("retargeted clip '{}'", clip.name),
+                    format!(
+                        "does not stand upright: {}; nothing written (allow_any_pose=True writes it anyway). The map used: {}",
+                        wrong.join("; "),
+                        report["map"]
+                    ),
+                ));
+            }
+            let frames = result.clip.rotations().first().map_or(0, |t| t.times.len());
+            report["frames"] = frames.into();
+            report["upright"] = wrong.is_empty().into();
+            if !wrong.is_empty() {
+                report["not_upright"] = wrong.into();
+            }
+            rigkit::io::save(&output, &out, None, 1.0 / 30.0)?;
+            Ok(report.to_string())
+        })
+        .map_err(to_py)?;
+    py.import("json")?.call_method1("loads", (report,))
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -1,7 +1,7 @@
 //! Crowds from Python: a built-in scenario stepped from Python, positions read as numpy arrays.
 
+use crate::RigkitError;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use rigkit::crowd::scenarios::{build, ModelKind, Options};
 use rigkit::crowd::Sim;
@@ -37,7 +37,7 @@ impl Crowd {
             .transpose()
             .map_err(to_py)?;
         if threads == 0 {
-            return Err(PyValueError::new_err("threads: must be at least 1"));
+            return Err(RigkitError::new_err("threads: must be at least 1"));
         }
         let s = build(
             scenario,
@@ -63,25 +63,25 @@ impl Crowd {
     /// (N,2) float32 positions on the ground plane.
     #[getter]
     fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        vec2_array(py, &self.sim.agents.position)
+        crate::arrays::frozen(vec2_array(py, &self.sim.agents.position)?)
     }
 
     /// (N,2) float32 velocities.
     #[getter]
     fn velocities<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        vec2_array(py, &self.sim.agents.velocity)
+        crate::arrays::frozen(vec2_array(py, &self.sim.agents.velocity)?)
     }
 
     /// (N,2) float32 goals.
     #[getter]
     fn goals<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        vec2_array(py, &self.sim.agents.goal)
+        crate::arrays::frozen(vec2_array(py, &self.sim.agents.goal)?)
     }
 
     /// (N,) float32 radii.
     #[getter]
-    fn radii<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
-        PyArray1::from_slice(py, &self.sim.agents.radius)
+    fn radii<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        crate::arrays::frozen(PyArray1::from_slice(py, &self.sim.agents.radius))
     }
 
     /// Simulated seconds so far.

@@ -1,9 +1,9 @@
 //! Expressive animation from Python (`rigkit.expressive`): the cartoon animation filter on any
 //! signal, and line-of-action posing of a chain.
 
+use crate::RigkitError;
 use glam::Vec2;
 use numpy::{PyArray1, PyArrayMethods};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rigkit::expressive::cartoon_filter::{filter_signal, CartoonFilter};
@@ -28,7 +28,7 @@ fn cartoon_filter<'py>(
     let f = CartoonFilter { sigma, amplitude };
     f.validate().map_err(to_py)?;
     if !(dt.is_finite() && dt > 0.0) {
-        return Err(PyValueError::new_err(format!("dt: {dt} is not positive")));
+        return Err(RigkitError::new_err(format!("dt: {dt} is not positive")));
     }
     let (data, rows, cols, one_d) = match floats(signal, "signal", &[None]) {
         Ok(a) => {

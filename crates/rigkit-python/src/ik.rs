@@ -1,7 +1,7 @@
 //! Inverse kinematics from Python: one function over a skeleton and a local pose.
 
+use crate::RigkitError;
 use glam::{Quat, Vec3};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rigkit::ik::{solve, Chain, Settings, Solver, Target};
@@ -34,7 +34,7 @@ fn solve_ik<'py>(
         let text = match o.extract::<usize>() {
             Ok(i) => i.to_string(),
             Err(_) => o.extract::<String>().map_err(|_| {
-                PyValueError::new_err(format!("{name}: expected a joint name or index"))
+                RigkitError::new_err(format!("{name}: expected a joint name or index"))
             })?,
         };
         sk.resolve(&text).map_err(to_py)
@@ -50,13 +50,13 @@ fn solve_ik<'py>(
             let q = floats(o, "orientation", &[Some(4)])?;
             check_finite("orientation", q.data())?;
             let Some(q) = rigkit::math::unit_quat(Quat::from_slice(q.data())) else {
-                return Err(PyValueError::new_err("orientation: zero quaternion"));
+                return Err(RigkitError::new_err("orientation: zero quaternion"));
             };
             Target::pose(position, q)
         }
     };
     if !(tolerance.is_finite() && tolerance > 0.0) {
-        return Err(PyValueError::new_err(format!(
+        return Err(RigkitError::new_err(format!(
             "tolerance: {tolerance} is not a positive number"
         )));
     }

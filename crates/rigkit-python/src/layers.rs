@@ -1,6 +1,6 @@
 //! Pose blending and additive layers from Python.
 
-use pyo3::exceptions::PyValueError;
+use crate::RigkitError;
 use pyo3::prelude::*;
 use rigkit::anim::{apply_additive, blend as core_blend, Layer, DEFAULT_THRESHOLD};
 
@@ -10,7 +10,9 @@ use crate::to_py;
 
 /// Blends `poses` with `weights` (and optional per-joint `masks`, each (J,) floats): translations
 /// and scales lerped, rotations nlerped on one hemisphere; joints whose total weight is below
-/// `threshold` are filled in with `rest`. Returns the blended Pose.
+/// `threshold` are filled in with `rest`. Returns the blended Pose. Refuses (RigkitError) an
+/// empty list, a weight per pose missing or extra, and weights that are negative, not finite or
+/// all zero.
 #[pyfunction]
 #[pyo3(signature = (rest, poses, weights, masks=None, threshold=DEFAULT_THRESHOLD))]
 fn blend(
@@ -21,17 +23,36 @@ fn blend(
     threshold: f32,
 ) -> PyResult<Pose> {
     if poses.len() != weights.len() {
-        return Err(PyValueError::new_err(format!(
+        return Err(RigkitError::new_err(format!(
             "weights: {} weights for {} poses",
             weights.len(),
             poses.len()
         )));
     }
+    if poses.is_empty() {
+        return Err(RigkitError::new_err(
+            "poses: nothing to blend (no poses, no weights)",
+        ));
+    }
+    if let Some((i, w)) = weights
+        .iter()
+        .enumerate()
+        .find(|(_, w)| !w.is_finite() || **w < 0.0)
+    {
+        return Err(RigkitError::new_err(format!(
+            "weights[{i}]: {w} is not a finite weight >= 0"
+        )));
+    }
+    if weights.iter().all(|&w| w == 0.0) {
+        return Err(RigkitError::new_err(
+            "weights: all zero, the blend would be the rest pose whatever the poses",
+        ));
+    }
     let n = rest.joints.len();
     let masks: Vec<Vec<f32>> = match &masks {
         None => Vec::new(),
         Some(ms) if ms.len() != poses.len() => {
-            return Err(PyValueError::new_err(format!(
+            return Err(RigkitError::new_err(format!(
                 "masks: {} masks for {} poses",
                 ms.len(),
                 poses.len()

@@ -1,8 +1,8 @@
 //! Motion matching from Python: a database read from `.rkm` (or built from clip files) as numpy
 //! arrays, and a matcher that searches it and drives a character by a stick or a path.
 
+use crate::RigkitError;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rigkit::motion::controller::{ControllerSettings, Input, Matcher as RsMatcher};
@@ -26,7 +26,7 @@ fn array3<'py>(
     b: usize,
     c: usize,
 ) -> PyResult<Bound<'py, PyAny>> {
-    Ok(PyArray1::from_vec(py, flat).reshape([a, b, c])?.into_any())
+    crate::arrays::frozen(PyArray1::from_vec(py, flat).reshape([a, b, c])?.into_any())
 }
 
 #[pymethods]
@@ -178,8 +178,10 @@ impl Database {
 
     #[getter]
     fn contacts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<bool>>> {
-        let flat: Vec<bool> = self.db.contacts.iter().flat_map(|c| *c).collect();
-        PyArray1::from_vec(py, flat).reshape([self.db.frames(), 2])
+        crate::arrays::frozen({
+            let flat: Vec<bool> = self.db.contacts.iter().flat_map(|c| *c).collect();
+            PyArray1::from_vec(py, flat).reshape([self.db.frames(), 2])
+        }?)
     }
 }
 
@@ -210,8 +212,10 @@ impl Matcher {
     /// (F, D) float32 normalised features.
     #[getter]
     fn features<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        PyArray1::from_vec(py, self.features.data.clone())
-            .reshape([self.features.frames(), self.features.dims])
+        crate::arrays::frozen({
+            PyArray1::from_vec(py, self.features.data.clone())
+                .reshape([self.features.frames(), self.features.dims])
+        }?)
     }
 
     /// Candidate spans (start, end) a search may return.
@@ -234,7 +238,7 @@ impl Matcher {
             self.index.search(&self.features, q, None)
         }
         .map_err(to_py)?
-        .ok_or_else(|| PyValueError::new_err("motion database: no candidate frames"))?;
+        .ok_or_else(|| RigkitError::new_err("motion database: no candidate frames"))?;
         Ok((m.frame, m.cost))
     }
 

@@ -1,8 +1,8 @@
 //! Low-level skinning on any data: palette, per-vertex joints and weights of any width.
 
+use crate::RigkitError;
 use glam::{Affine3A, Vec3};
 use numpy::{PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use rigkit::skin::{Influences, Method, SkinningJob};
 
@@ -88,7 +88,7 @@ fn joint_indices(
             if let Ok(a) = obj.extract::<PyReadonlyArray2<'_, $t>>() {
                 let (v, k) = (a.shape()[0], a.shape()[1]);
                 if vertices.is_some_and(|n| n != v) {
-                    return Err(PyValueError::new_err(format!("joints: has {v} rows, expected {}", vertices.unwrap_or(0))));
+                    return Err(RigkitError::new_err(format!("joints: has {v} rows, expected {}", vertices.unwrap_or(0))));
                 }
                 // A negative index wraps to a huge one, so one unsigned comparison checks both ends.
                 let out_of_range = |x: $t| (x as i64 as u64) >= limit as u64;
@@ -104,7 +104,7 @@ fn joint_indices(
                 };
                 if bad {
                     if let Some(((row, col), x)) = a.as_array().indexed_iter().find(|(_, &x)| out_of_range(x)) {
-                        return Err(PyValueError::new_err(format!("joints[{row}, {col}] = {x} is out of range for a palette of {limit} matrices")));
+                        return Err(RigkitError::new_err(format!("joints[{row}, {col}] = {x} is out of range for a palette of {limit} matrices")));
                     }
                 }
                 return Ok((idx, v, k));
@@ -112,7 +112,7 @@ fn joint_indices(
         )*};
     }
     try_dtype!(u16, i32, i64, u8, u32, i16, u64);
-    Err(PyValueError::new_err(
+    Err(RigkitError::new_err(
         "joints: expected a 2-D integer numpy array of shape (V, K)",
     ))
 }
@@ -170,7 +170,7 @@ pub fn run<'py>(
     threads: Option<usize>,
 ) -> PyResult<Skinned<'py>> {
     let threads = match threads {
-        Some(0) => return Err(PyValueError::new_err("threads: must be at least 1")),
+        Some(0) => return Err(RigkitError::new_err("threads: must be at least 1")),
         Some(t) => t,
         None if positions.len() < SERIAL_BELOW => 1,
         None => usize::MAX, // the whole pool: `SkinningJob` caps the count at its size
@@ -217,7 +217,7 @@ pub fn method(name: &str) -> PyResult<Method> {
         "lbs" => Ok(Method::Linear),
         "dqs" => Ok(Method::DualQuat),
         "rigid" => Ok(Method::Rigid),
-        _ => Err(PyValueError::new_err(format!(
+        _ => Err(RigkitError::new_err(format!(
             "method: '{name}' is not one of 'lbs', 'dqs', 'rigid'"
         ))),
     }

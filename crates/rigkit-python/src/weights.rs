@@ -1,8 +1,8 @@
 //! Automatic skin weights (bone heat) and centre-of-rotation skinning on numpy arrays.
 
+use crate::RigkitError;
 use glam::{Affine3A, Vec3};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rigkit::skin::cor::{centres, deform_cor};
@@ -18,11 +18,11 @@ fn faces(obj: &Bound<'_, PyAny>) -> PyResult<Vec<u32>> {
         ($($t:ty),*) => {$(
             if let Ok(a) = obj.extract::<PyReadonlyArray2<'_, $t>>() {
                 if a.shape()[1] != 3 {
-                    return Err(PyValueError::new_err(format!("faces: expected shape (F, 3), got {:?}", a.shape())));
+                    return Err(RigkitError::new_err(format!("faces: expected shape (F, 3), got {:?}", a.shape())));
                 }
                 let mut out = Vec::with_capacity(a.len());
                 for &x in a.as_array().iter() {
-                    let i = u32::try_from(x).map_err(|_| PyValueError::new_err(format!("faces: index {x} is not a vertex index")))?;
+                    let i = u32::try_from(x).map_err(|_| RigkitError::new_err(format!("faces: index {x} is not a vertex index")))?;
                     out.push(i);
                 }
                 return Ok(out);
@@ -30,7 +30,7 @@ fn faces(obj: &Bound<'_, PyAny>) -> PyResult<Vec<u32>> {
         )*};
     }
     try_dtype!(i64, i32, u32, u16, u64, u8, i16);
-    Err(PyValueError::new_err(
+    Err(RigkitError::new_err(
         "faces: expected a 2-D integer numpy array of shape (F, 3)",
     ))
 }
@@ -59,7 +59,7 @@ fn heat<'py>(
     let count = b.shape[0];
     if let Some(p) = &parents {
         if p.len() != count {
-            return Err(PyValueError::new_err(format!(
+            return Err(RigkitError::new_err(format!(
                 "parents: has {} entries for {count} bones",
                 p.len()
             )));
@@ -148,7 +148,7 @@ pub fn run_cor<'py>(
     threads: Option<usize>,
 ) -> PyResult<(Bound<'py, PyArray2<f32>>, Option<Bound<'py, PyArray2<f32>>>)> {
     if threads == Some(0) {
-        return Err(PyValueError::new_err("threads: must be at least 1"));
+        return Err(RigkitError::new_err("threads: must be at least 1"));
     }
     let threads = threads.unwrap_or(usize::MAX);
     let nrm = normals.unwrap_or(&[]);

@@ -1,7 +1,5 @@
 """Conversion and retargeting from Python: outputs reload with the same skinned result / motion."""
 
-import json
-
 import numpy as np
 import pytest
 
@@ -22,8 +20,8 @@ def test_glb_round_trip_keeps_the_skinned_positions(data, tmp_path):
 
 def test_retarget_a_walk_onto_cesium_man(data, tmp_path):
     out = tmp_path / "walk.glb"
-    report = json.loads(rigkit.retarget(data / "bvh" / "cmu_16_15_walk.bvh", data / "gltf" / "CesiumMan.glb", out))
-    assert report
+    report = rigkit.retarget(data / "bvh" / "cmu_16_15_walk.bvh", data / "gltf" / "CesiumMan.glb", out)
+    assert report["mapped"] and report["upright"]
     asset = rigkit.load(out)
     assert len(asset.clips) == 1 and asset.clips[0].duration > 3.0
     with pytest.raises(ValueError, match="root"):

@@ -26,11 +26,12 @@ def test_two_way_blend_equals_numpy_nlerp_and_lerp():
     assert np.all(np.abs(np.sum(out.rotations * q, axis=1)) > 1 - 1e-5)
 
 
-def test_zero_weights_give_the_rest_pose_and_a_zero_mask_changes_nothing():
+def test_zero_weights_are_refused_and_a_zero_mask_changes_nothing():
     rng = np.random.default_rng(4)
     a, rest = random_pose(rng, 10), random_pose(rng, 10)
-    out = rigkit.blend(rest, [a], [0.0])
-    np.testing.assert_allclose(out.translations, rest.translations, atol=1e-6)
+    # All-zero weights used to give the rest pose silently; now they are refused (issue 27).
+    with pytest.raises(rigkit.RigkitError, match="all zero"):
+        rigkit.blend(rest, [a], [0.0])
     masked = rigkit.blend(rest, [a], [1.0], masks=[np.zeros(10)])
     np.testing.assert_allclose(masked.translations, rest.translations, atol=1e-6)
     identity = rigkit.Pose(np.zeros((10, 3)), np.tile([0, 0, 0, 1.0], (10, 1)), np.ones((10, 3)))

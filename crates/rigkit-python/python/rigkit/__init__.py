@@ -5,6 +5,9 @@
 >>> pose = asset.clips[0].sample(0.5)
 >>> model = asset.skeleton.fk(pose)            # (J, 4, 4) float32
 >>> positions, normals = asset.meshes[0].skin(model, method="dqs")
+
+Every error rigkit raises is a ``rigkit.RigkitError`` (a ``ValueError``); arrays read from objects
+are read-only copies.
 """
 
 from ._rigkit import (
@@ -14,6 +17,9 @@ from ._rigkit import (
     FileFormatError,
     Pose,
     RigkitError,
+    RigkitFileNotFoundError,
+    RigkitKeyError,
+    RigkitOSError,
     Skeleton,
     SkinnedMesh,
     add_layer,
@@ -32,6 +38,9 @@ __all__ = [
     "FileFormatError",
     "Pose",
     "RigkitError",
+    "RigkitFileNotFoundError",
+    "RigkitKeyError",
+    "RigkitOSError",
     "Skeleton",
     "add_layer",
     "blend",

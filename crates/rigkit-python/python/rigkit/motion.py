@@ -14,7 +14,7 @@ import json
 
 import numpy as np
 
-from ._rigkit import MotionDatabase as Database, Matcher
+from ._rigkit import MotionDatabase as Database, Matcher, RigkitError
 
 __all__ = ["Database", "Matcher", "read_rkm"]
 
@@ -23,12 +23,12 @@ def read_rkm(path):
     """A `.rkm` file as a dict of numpy arrays (and its JSON header), without the native module."""
     raw = open(path, "rb").read()
     if raw[:8] != b"RIGKITMD":
-        raise ValueError(f"{path}: header: not a rigkit motion database")
+        raise RigkitError(f"{path}: header: not a rigkit motion database")
     version, frames, joints = np.frombuffer(raw, "<u4", 3, 8)
     rate = float(np.frombuffer(raw, "<f4", 1, 20)[0])
     json_len = int(np.frombuffer(raw, "<u4", 1, 24)[0])
     if version != 1:
-        raise ValueError(f"{path}: header: version {version}, this reader knows 1")
+        raise RigkitError(f"{path}: header: version {version}, this reader knows 1")
     header = json.loads(raw[32 : 32 + json_len].decode("utf-8"))
     o = 32 + (json_len + 15) // 16 * 16
     out = {"frame_rate": rate, "header": header}

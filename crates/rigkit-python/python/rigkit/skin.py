@@ -2,7 +2,7 @@
 
 Arrays may be float32 or float64, in any memory order; results are float32. Weights are
 normalised per vertex; a vertex whose weights sum to zero, a joint index outside the palette or a
-non-finite value raise ``ValueError``.
+non-finite value raise ``rigkit.RigkitError`` (a ``ValueError``).
 
 ``threads`` caps the threads a call uses. By default a mesh of fewer than 16,384 vertices is
 skinned on the calling thread alone, since waking a second thread for a few tens of microseconds

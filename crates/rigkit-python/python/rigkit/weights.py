@@ -7,7 +7,7 @@ float32 or float64; ``faces`` (F, 3) integers. Returns ``joints`` (V, K) uint16 
 ``bones``), ``weights`` (V, K) float32 summing to 1 per vertex, and a dict saying how many vertices
 the heat solve weighted and how many the distance fallback took (parts of the mesh that see no
 bone), with the mesh's degenerate, non-manifold, boundary and clamped edge counts.
-Bad input (no faces, a face repeating a vertex, NaN, bones far outside the mesh) raises ValueError.
+Bad input (no faces, a face repeating a vertex, NaN, bones far outside the mesh) raises rigkit.RigkitError (a ValueError).
 """
 
 from . import _rigkit
