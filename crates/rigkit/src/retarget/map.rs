@@ -378,14 +378,35 @@ pub fn structural_roles(skeleton: &Skeleton, candidates: &[bool]) -> HashMap<Rol
         }
         c
     };
+    let (la, lb) = (&branches[branches.len() - 2], &branches[branches.len() - 1]);
+    // The character's left is up × forward, forward the feet's way to the toes over the
+    // ground (by default +z: glTF characters face +z, their left at +x). A side is the one
+    // its branch lies on, on average (a collar or hip joint may start on the midline).
+    let forward = {
+        let mut f = Vec3::ZERO;
+        for chain in [la, lb] {
+            let c = limb(chain, false);
+            if c.len() >= 4 {
+                f += p(c[3]) - p(c[2]);
+            }
+        }
+        let f = Vec3::new(f.x, 0.0, f.z);
+        if f.length() > 1e-6 {
+            f.normalize()
+        } else {
+            Vec3::Z
+        }
+    };
+    let left = Vec3::Y.cross(forward);
+    let lateral =
+        |c: &[usize]| c.iter().map(|&j| p(j).dot(left)).sum::<f32>() / c.len().max(1) as f32;
     let sided = |a: &[usize], b: &[usize]| {
-        if p(a[0]).x >= p(b[0]).x {
+        if lateral(a) >= lateral(b) {
             (Side::Left, Side::Right)
         } else {
             (Side::Right, Side::Left)
         }
     };
-    let (la, lb) = (&branches[branches.len() - 2], &branches[branches.len() - 1]);
     let (sa, sb) = sided(la, lb);
     for (chain, s) in [(la, sa), (lb, sb)] {
         let c = limb(chain, false);
@@ -412,13 +433,13 @@ pub fn structural_roles(skeleton: &Skeleton, candidates: &[bool]) -> HashMap<Rol
     }
     let mut up: Vec<Vec<usize>> = children[chest].iter().map(|&c| follow(c)).collect();
     up.sort_by(|a, b| height(b).total_cmp(&height(a)));
+    // Neck and head going up: at most two neck joints (CMU's Neck, Neck1, then Head and its
+    // end site).
     let neck = &up[0];
     if neck.len() >= 2 {
         out.insert(Role::Neck, neck[0]);
-        out.insert(Role::Head, neck[1]);
-    } else {
-        out.insert(Role::Head, neck[0]);
     }
+    out.insert(Role::Head, neck[(neck.len() - 1).min(2)]);
     let mut arms: Vec<&Vec<usize>> = up[1..].iter().collect();
     arms.sort_by(|a, b| {
         let da = (p(a[0]).x - p(chest).x)
@@ -432,7 +453,17 @@ pub fn structural_roles(skeleton: &Skeleton, candidates: &[bool]) -> HashMap<Rol
     if arms.len() >= 2 {
         let (sa, sb) = sided(arms[0], arms[1]);
         for (chain, s) in [(arms[0], sa), (arms[1], sb)] {
-            let roles: &[Role] = if chain.len() >= 4 {
+            // A collar (shoulder) starts near the midline: less than 40% as far to the side
+            // of the chest as the next joint. Otherwise the chain starts at the upper arm
+            // (KayKit's upperarm, lowerarm, wrist, hand: the wrist is the hand, as the names
+            // map it).
+            let d = |k: usize| {
+                chain
+                    .get(k)
+                    .map_or(0.0, |&j| (p(j) - p(chest)).dot(left).abs())
+            };
+            let collar = chain.len() >= 4 && d(0) < 0.4 * d(1);
+            let roles: &[Role] = if collar {
                 &[
                     Role::Shoulder(s),
                     Role::UpperArm(s),
