@@ -19,6 +19,10 @@ const MOTIONS: [&str; 2] = [
 ];
 const CHARACTERS: [&str; 2] = ["KayKit_Knight.glb", "CesiumMan.glb"];
 
+/// The limit on a leg bone's deviation from the source's after the foot clean-up
+/// (reported per pair; not met today, so not enforced).
+const LEG_AFTER_IK_LIMIT: f32 = 5.0;
+
 fn pos(m: &Affine3A) -> Vec3 {
     m.translation.into()
 }
@@ -77,6 +81,19 @@ fn check(
         &Options::default(),
     )
     .unwrap();
+    // The same retargeting without the foot clean-up: every limb (arms and legs) must point
+    // where the source's does; the clean-up then bends the legs, measured separately below.
+    let (_, r_no_ik) = rigkit::retarget::retarget_onto(
+        source,
+        &source.clips[clip_index],
+        target,
+        &JointMap::default(),
+        &Options {
+            foot_ik: false,
+            ..Options::default()
+        },
+    )
+    .unwrap();
     let expected = rigkit::retarget::check::foot_clearance(source, &source.clips[clip_index])
         .unwrap()
         .map(|c| c * r.scale);
@@ -110,24 +127,29 @@ fn check(
         .iter()
         .map(|&s| (rs[&Role::Foot(s)], rt[&Role::Foot(s)]))
         .collect();
-    // Legs are left out: the foot clean-up bends them by IK.
-    let bones: Vec<((usize, usize), (usize, usize))> = [Role::UpperArm, Role::LowerArm]
-        .iter()
-        .flat_map(|f| [f(Side::Left), f(Side::Right)])
-        .filter_map(|role| {
-            let child = match role {
-                Role::UpperLeg(s) => Role::LowerLeg(s),
-                Role::LowerLeg(s) => Role::Foot(s),
-                Role::UpperArm(s) => Role::LowerArm(s),
-                Role::LowerArm(s) => Role::Hand(s),
-                _ => unreachable!(),
-            };
-            Some((
-                (*rs.get(&role)?, *rs.get(&child)?),
-                (*rt.get(&role)?, *rt.get(&child)?),
-            ))
-        })
-        .collect();
+    // Upper and lower arms and legs, source bone and target bone (joint, child joint).
+    let bones: Vec<((usize, usize), (usize, usize))> = [
+        Role::UpperArm,
+        Role::LowerArm,
+        Role::UpperLeg,
+        Role::LowerLeg,
+    ]
+    .iter()
+    .flat_map(|f| [f(Side::Left), f(Side::Right)])
+    .filter_map(|role| {
+        let child = match role {
+            Role::UpperLeg(s) => Role::LowerLeg(s),
+            Role::LowerLeg(s) => Role::Foot(s),
+            Role::UpperArm(s) => Role::LowerArm(s),
+            Role::LowerArm(s) => Role::Hand(s),
+            _ => unreachable!(),
+        };
+        Some((
+            (*rs.get(&role)?, *rs.get(&child)?),
+            (*rt.get(&role)?, *rt.get(&child)?),
+        ))
+    })
+    .collect();
     let src_clip = &source.clips[clip_index];
     let mut times: Vec<f32> = src_clip
         .rotations()
@@ -142,7 +164,16 @@ fn check(
     );
     let (hs, ht) = (rs[&Role::Hips], rt[&Role::Hips]);
     let mut frames = Vec::with_capacity(times.len());
+    let mut wt0 = vec![Affine3A::IDENTITY; ts.len()];
+    let mut frames_no_ik = Vec::with_capacity(times.len());
     for &t in &times {
+        local_to_model(
+            ts,
+            &r_no_ik.clip.sample_pose(ts.rest_pose(), t).unwrap(),
+            &mut wt0,
+        )
+        .unwrap();
+        frames_no_ik.push(wt0.clone());
         local_to_model(
             ss,
             &src_clip.sample_pose(ss.rest_pose(), t).unwrap(),
@@ -152,16 +183,44 @@ fn check(
         local_to_model(ts, &clip.sample_pose(ts.rest_pose(), t).unwrap(), &mut wt).unwrap();
         frames.push((ws.clone(), wt.clone()));
     }
-    // Bone directions.
-    let (mut worst_dir, mut worst_bone) = (0.0f32, String::new());
-    for (s, t) in &frames {
-        for &((a, b), (c, d)) in &bones {
+    // Bone directions in world space: every limb before the foot clean-up (arms, legs), then
+    // after it the arms (untouched by it) and the legs (bent by it) apart.
+    let is_leg = |c: usize| {
+        [Side::Left, Side::Right].iter().any(|&s| {
+            rt.get(&Role::UpperLeg(s)) == Some(&c) || rt.get(&Role::LowerLeg(s)) == Some(&c)
+        })
+    };
+    let dir_error =
+        |s: &[Affine3A], t: &[Affine3A], (a, b): (usize, usize), (c, d): (usize, usize)| {
             let ds = (pos(&s[b]) - pos(&s[a])).normalize();
             let dt = (pos(&t[d]) - pos(&t[c])).normalize();
-            let e = ds.angle_between(dt).to_degrees();
+            ds.angle_between(dt).to_degrees()
+        };
+    let (mut worst_dir, mut worst_bone) = (0.0f32, String::new());
+    let (mut worst_arm_before, mut worst_leg_before) = (0.0f32, 0.0f32);
+    for ((s, _), t) in frames.iter().zip(&frames_no_ik) {
+        for &(sb, tb) in &bones {
+            let e = dir_error(s, t, sb, tb);
+            if is_leg(tb.0) {
+                worst_leg_before = worst_leg_before.max(e);
+            } else {
+                worst_arm_before = worst_arm_before.max(e);
+            }
             if e > worst_dir {
                 worst_dir = e;
-                worst_bone = ts.name(c).to_string();
+                worst_bone = ts.name(tb.0).to_string();
+            }
+        }
+    }
+    let (mut worst_arm, mut worst_leg, mut worst_leg_bone) = (0.0f32, 0.0f32, String::new());
+    for (s, t) in &frames {
+        for &(sb, tb) in &bones {
+            let e = dir_error(s, t, sb, tb);
+            if !is_leg(tb.0) {
+                worst_arm = worst_arm.max(e);
+            } else if e > worst_leg {
+                worst_leg = e;
+                worst_leg_bone = ts.name(tb.0).to_string();
             }
         }
     }
@@ -221,7 +280,7 @@ fn check(
         }
     }
     eprintln!(
-        "{name}: scale {k:.5}, {} frames; bone direction error max {worst_dir:.3}° ({worst_bone}); foot height error max {:.2} cm (lowest {:.2} cm); root path error {:.3}% of {extent:.2} m (height {:.2} cm); largest frame-to-frame rotation {worst_jump:.1}° ({skipped} frame pairs where the source jumps skipped)",
+        "{name}: scale {k:.5}, {} frames; limb direction error before foot IK max {worst_dir:.3}° ({worst_bone}; arms {worst_arm_before:.3}°, legs {worst_leg_before:.3}°), after foot IK arms {worst_arm:.3}°, legs {worst_leg:.2}° ({worst_leg_bone}); foot height error max {:.2} cm (lowest {:.2} cm); root path error {:.3}% of {extent:.2} m (height {:.2} cm); largest frame-to-frame rotation {worst_jump:.1}° ({skipped} frame pairs where the source jumps skipped)",
         frames.len(),
         worst_foot * 100.0,
         lowest * 100.0,
@@ -233,7 +292,21 @@ fn check(
         failures.push(format!("{name}: not upright: {not_upright:?}"));
     }
     if worst_dir >= 5.0 {
-        failures.push(format!("{name}: bone direction off by {worst_dir}°"));
+        failures.push(format!(
+            "{name}: limb direction before foot IK off by {worst_dir}° ({worst_bone})"
+        ));
+    }
+    if worst_arm >= 5.0 {
+        failures.push(format!(
+            "{name}: arm direction after foot IK off by {worst_arm}°"
+        ));
+    }
+    // Reported, not enforced: the foot clean-up bends the knees well past the 5°
+    // (docs/bench/retarget.md); a leg past it is counted and printed.
+    if worst_leg >= LEG_AFTER_IK_LIMIT {
+        eprintln!(
+            "  over {LEG_AFTER_IK_LIMIT}°: {name}: leg direction after foot IK off by {worst_leg:.1}° ({worst_leg_bone})"
+        );
     }
     if worst_foot >= 0.02 {
         failures.push(format!("{name}: foot height off by {worst_foot} m"));
@@ -255,11 +328,10 @@ fn check(
         ));
     }
     let row = format!(
-        "| {name} | {} | {} | {:.3} | {:.2} | {:.2} | {:.3} | {extent:.2} | {worst_jump:.0} ({bad_jumps}) | {} |",
+        "| {name} | {} | {} | {:.3} | {worst_arm_before:.2} | {worst_leg_before:.2} | {worst_leg:.2} | {:.2} | {:.3} | {extent:.2} | {worst_jump:.0} ({bad_jumps}) | {} |",
         frames.len(),
         if not_upright.is_empty() { "yes" } else { "NO" },
         k,
-        worst_dir,
         worst_foot * 100.0,
         100.0 * path_err / extent.max(1e-6),
         r.foot_ik
@@ -323,8 +395,8 @@ fn every_pair() {
     ] {
         characters.push((format!("rigs/{f}"), rig(f)));
     }
-    println!("| motion onto character | frames | upright | scale | arm direction error max (°) | ankle height error max (cm) | root path error (%) | path (m) | largest step (°) (steps > 30° where the source has none) | foot IK |");
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("| motion onto character | frames | upright | scale | arm direction error max (°) | leg direction error before foot IK max (°) | leg direction error after foot IK max (°) | ankle height error max (cm) | root path error (%) | path (m) | largest step (°) (steps > 30° where the source has none) | foot IK |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut all = Vec::new();
     for (mname, m, clip) in &motions {
         for (cname, c) in &characters {
