@@ -12,7 +12,9 @@ mod rigs;
 use glam::{Affine3A, Mat3, Quat};
 use rigkit::io::{self, gltf, Asset, LoadOptions};
 use rigkit::pose::local_to_model;
-use rigkit::retarget::{deforming_joints, retarget_onto, roles, JointMap, Options, Role, Side};
+use rigkit::retarget::{
+    auto_map, deforming_joints, map_json, retarget_onto, roles, JointMap, Options, Rig, Role, Side,
+};
 
 fn rot(m: &Affine3A) -> Quat {
     let c = Mat3::from(m.matrix3);
@@ -187,6 +189,59 @@ fn retargeting_onto_a_renamed_character_moves_the_same_joints() {
             "{}: {} limb joints paired alike, world rotations within {worst_all:.3}° renamed",
             asset.source,
             key(&a).len()
+        );
+    }
+}
+
+/// The map `rigkit retarget --print-map` prints (`auto_map` then `map_json`, as the command
+/// calls them) for a CMU walk onto a renamed CesiumMan: the renamed joints that carry the
+/// limbs on the original are paired with the CMU limbs, as the names pair them.
+#[test]
+fn print_map_of_a_renamed_character_pairs_the_limbs() {
+    let (Some(walk), Some(man)) = (
+        common::data_file("bvh/cmu_16_15_walk.bvh"),
+        common::data_file("gltf/CesiumMan.glb"),
+    ) else {
+        return;
+    };
+    let source = io::load(walk, &LoadOptions::default()).unwrap();
+    let (plain, renamed) = pair(&io::load(man, &LoadOptions::default()).unwrap());
+    assert_eq!(plain.skeleton.parents(), renamed.skeleton.parents());
+    let (sr, tr) = (
+        Rig::of_asset(&source).unwrap(),
+        Rig::of_asset(&renamed).unwrap(),
+    );
+    let pairs = auto_map(
+        &source.skeleton,
+        &sr.candidates,
+        &renamed.skeleton,
+        &tr.candidates,
+        &JointMap::default(),
+    )
+    .unwrap();
+    let map = map_json(&pairs, &source.skeleton, &renamed.skeleton, &tr.candidates);
+    let node = |name: &str| renamed.skeleton.name(plain.skeleton.find(name).unwrap());
+    for (target, source) in [
+        ("Skeleton_torso_joint_1", "Hips"),
+        ("Skeleton_neck_joint_2", "Head"),
+        ("leg_joint_L_1", "LeftUpLeg"),
+        ("leg_joint_L_2", "LeftLeg"),
+        ("leg_joint_L_3", "LeftFoot"),
+        ("leg_joint_R_1", "RightUpLeg"),
+        ("leg_joint_R_2", "RightLeg"),
+        ("leg_joint_R_3", "RightFoot"),
+        ("Skeleton_arm_joint_L__4_", "LeftArm"),
+        ("Skeleton_arm_joint_L__3_", "LeftForeArm"),
+        ("Skeleton_arm_joint_L__2_", "LeftHand"),
+        ("Skeleton_arm_joint_R", "RightArm"),
+        ("Skeleton_arm_joint_R__2_", "RightForeArm"),
+        ("Skeleton_arm_joint_R__3_", "RightHand"),
+    ] {
+        assert_eq!(
+            map[node(target)].as_str(),
+            Some(source),
+            "{target} (renamed {}) in the map {map}",
+            node(target)
         );
     }
 }

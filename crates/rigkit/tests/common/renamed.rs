@@ -1,6 +1,6 @@
 //! A character whose node names mean nothing: every glTF node renamed `j0`, `j1`, ... in file
 //! order (joints, mesh nodes and the armature alike), so that only the structural mapper can
-//! find its limbs. Shared by `retarget_structural` and the CLI's `retarget_structural_cli`.
+//! find its limbs (`tests/retarget_structural.rs`).
 #![allow(dead_code)]
 
 /// The asset written as GLB by rigkit's exporter, with every node renamed `j{index}`.
