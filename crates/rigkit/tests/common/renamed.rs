@@ -16,7 +16,7 @@ pub fn renamed_glb(asset: &rigkit::io::Asset) -> Vec<u8> {
         node["name"] = format!("j{i}").into();
     }
     let mut json = serde_json::to_vec(&doc).unwrap();
-    while json.len() % 4 != 0 {
+    while !json.len().is_multiple_of(4) {
         json.push(b' ');
     }
     let rest = &glb[20 + json_len..];
