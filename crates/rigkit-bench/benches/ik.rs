@@ -87,19 +87,10 @@ fn solvers(c: &mut Criterion) {
     });
     group.finish();
 
-    println!("\nmedian over the targets of one solve (same run):");
+    println!("\nmedian over the targets of one solve (ozz: rigkit bench ik --ozz):");
     for r in rigkit_bench::ik::bench_rows(20).unwrap() {
-        let anchor = if r.name.contains("two-bone") {
-            format!(
-                "  ozz IKTwoBoneJob {} ns: ratio {:.2}",
-                rigkit_bench::targets::OZZ_TWO_BONE_NS,
-                r.median_ns / rigkit_bench::targets::OZZ_TWO_BONE_NS
-            )
-        } else {
-            String::new()
-        };
         println!(
-            "  {:<26} {:>9.0} ns  reached {}/{}{anchor}",
+            "  {:<26} {:>9.0} ns  reached {}/{}",
             r.name, r.median_ns, r.reached, r.targets
         );
     }

@@ -82,15 +82,12 @@ fn main() {
         ns(t[1].median) / n
     );
     println!(
-        "layers: 67-joint character frame (sample 3 clips, blend, FK, palette) {:.2} us (best {:.2}), target <= {}; {:.2}x the plain frame ({:.2} us); ozz-animation {} us: {:.2}x; three.js r187 94 us: {:.1}x",
+        "layers: 67-joint character frame (sample 3 clips, blend, FK, palette) {:.2} us (best {:.2}), target <= {}; {:.2}x the plain frame ({:.2} us) (ozz: rigkit bench core --ozz)",
         ns(t[2].median) / 1e3,
         ns(t[2].min) / 1e3,
         targets::FRAME_US,
         ns(t[3].median) / ns(t[2].median),
         ns(t[3].median) / 1e3,
-        targets::OZZ_FRAME_US,
-        targets::OZZ_FRAME_US * 1e3 / ns(t[2].median),
-        94e3 / ns(t[2].median)
     );
     if let Some(k) = knight() {
         let (nodes, joints) = (k.skeleton.len(), k.skin.len());

@@ -33,10 +33,8 @@ fn main() {
     let (fast, scalar) = (t[0].median.as_secs_f64(), t[1].median.as_secs_f64());
     let ns = fast * 1e9 / joints as f64;
     println!(
-        "Sampling: {ns:.2} ns/joint, {:.2}x scalar, {:.2}x ozz time ({} ns, range 9-21), target <= {} ns",
+        "Sampling: {ns:.2} ns/joint, {:.2}x scalar, target <= {} ns (ozz: rigkit bench core --ozz)",
         scalar / fast,
-        ns / targets::OZZ_SAMPLING_NS,
-        targets::OZZ_SAMPLING_NS,
         targets::SAMPLING_NS
     );
 }

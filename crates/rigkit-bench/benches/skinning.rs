@@ -74,11 +74,9 @@ fn main() {
     let [lbs, dqs, lbs2, slbs, sdqs] = [0, 1, 2, 3, 4].map(|i| t[i].median.as_secs_f64());
     let mvps = |s: f64| n / s / 1e6;
     println!(
-        "LBS 1 thread : {:7.1} M vertices/s, {:.2}x scalar, {:.2}x ozz ({} M/s), target >= {}",
+        "LBS 1 thread : {:7.1} M vertices/s, {:.2}x scalar, target >= {} (ozz: rigkit bench core --ozz)",
         mvps(lbs),
         slbs / lbs,
-        mvps(lbs) / targets::OZZ_SKINNING_MVPS,
-        targets::OZZ_SKINNING_MVPS,
         targets::LBS_MVPS
     );
     println!(

@@ -1,11 +1,13 @@
 //! rigkit's benchmarks, kept out of the library (not published): the performance workloads and
-//! their scalar baselines ([`workloads`]), the anchor figures and targets ([`targets`]), the IK
+//! their scalar baselines ([`workloads`]), the targets ([`targets`]), ozz-animation as a same-run
+//! anchor ([`ozz`]), the IK
 //! table ([`ik`]) and the one timer ([`timer`]). The criterion benches under `benches/` and
 //! `rigkit bench` both use them, so both measure the same.
 #![warn(missing_docs)]
 
 pub mod data;
 pub mod ik;
+pub mod ozz;
 pub mod targets;
 pub mod timer;
 pub mod workloads;

@@ -1,12 +1,14 @@
 //! One module per subcommand.
 
 pub mod bench;
+pub mod bench_core;
 pub mod bench_crowd;
 pub mod bench_expressive;
 pub mod bench_fbx;
 pub mod bench_ik;
 pub mod bench_motion;
 pub mod bench_physics;
+pub mod bench_rows;
 pub mod bench_weights;
 pub mod blend;
 pub mod convert;
