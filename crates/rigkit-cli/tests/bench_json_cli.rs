@@ -1,0 +1,125 @@
+//! `rigkit bench core|ik --json`: every row is `{"name", "median", "best", "unit", "anchor",
+//! "anchor_median", "ratio"}`; without `--ozz` no row carries an ozz ratio, and a ratio is
+//! never printed without the anchor it was measured against. With a stand-in harness, the
+//! ratio is the harness's median time over rigkit's.
+
+mod support;
+
+use std::os::unix::fs::PermissionsExt;
+use support::{rigkit, temp};
+
+const KEYS: [&str; 7] = [
+    "name",
+    "median",
+    "best",
+    "unit",
+    "anchor",
+    "anchor_median",
+    "ratio",
+];
+
+fn json_rows(args: &[&str]) -> Vec<serde_json::Value> {
+    let out = rigkit(args);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rows: Vec<serde_json::Value> = serde_json::from_str(&text).expect("one JSON array");
+    assert!(!rows.is_empty());
+    for row in &rows {
+        let obj = row.as_object().expect("a row is an object");
+        let mut keys: Vec<&str> = obj.keys().map(String::as_str).collect();
+        keys.sort_unstable();
+        let mut want = KEYS.to_vec();
+        want.sort_unstable();
+        assert_eq!(keys, want, "{row}");
+        assert!(row["median"].as_f64().is_some_and(|x| x > 0.0), "{row}");
+        assert!(row["best"].as_f64().is_some_and(|x| x > 0.0), "{row}");
+        assert!(row["unit"].is_string() && row["name"].is_string(), "{row}");
+        // A ratio only beside the anchor it was measured against, and the other way round.
+        assert_eq!(row["anchor"].is_null(), row["ratio"].is_null(), "{row}");
+        assert_eq!(row["anchor"].is_null(), row["anchor_median"].is_null(), "{row}");
+    }
+    rows
+}
+
+#[test]
+fn core_rows_have_the_json_shape_and_no_ozz_ratio_without_ozz() {
+    let rows = json_rows(&["bench", "core", "--json", "--samples", "3", "--sample-ms", "1"]);
+    assert!(rows
+        .iter()
+        .all(|r| !r["anchor"].as_str().is_some_and(|a| a.contains("ozz"))));
+    // The scalar baselines are timed in the same run, so they may carry a ratio.
+    assert!(rows
+        .iter()
+        .any(|r| r["anchor"].as_str() == Some("scalar baseline")));
+}
+
+#[test]
+fn ik_rows_have_the_json_shape_and_no_ratio_without_ozz() {
+    let rows = json_rows(&["bench", "ik", "--json", "--samples", "1"]);
+    assert!(rows.iter().all(|r| r["ratio"].is_null()));
+    let text = String::from_utf8_lossy(&rigkit(&["bench", "ik", "--samples", "1"]).stdout)
+        .to_string();
+    assert!(!text.contains("x ozz"), "{text}");
+    assert!(text.contains("not measured in this run"), "{text}");
+}
+
+/// A stand-in for the ozz harness: every case takes 1000 ns (ozz itself is not built in the
+/// tests).
+fn fake_harness() -> std::path::PathBuf {
+    let path = temp("ozz-fake-harness");
+    let body = r#"#!/bin/sh
+test -s "$1" || { echo "no workload file" >&2; exit 1; }
+echo "ozz 0.16.0 fake"
+for c in skin_lbs fk sampling blend frame ik_two_bone; do echo "$c 1000 900"; done
+"#;
+    std::fs::write(&path, body).unwrap();
+    std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755)).unwrap();
+    path
+}
+
+#[test]
+fn ratio_is_the_harness_time_over_rigkits() {
+    let h = fake_harness();
+    let rows = json_rows(&[
+        "bench",
+        "core",
+        "--json",
+        "--samples",
+        "3",
+        "--sample-ms",
+        "1",
+        "--rounds",
+        "2",
+        "--ozz",
+        h.to_str().unwrap(),
+    ]);
+    let fk = rows
+        .iter()
+        .find(|r| r["name"] == "FK, 67 joints" && r["anchor"] == "ozz 0.16.0 fake")
+        .expect("an FK row beside the harness");
+    // 1000 ns per call over 67 joints.
+    let anchor = fk["anchor_median"].as_f64().unwrap();
+    assert!((anchor - 1000.0 / 67.0).abs() < 1e-6, "{fk}");
+    let ratio = fk["ratio"].as_f64().unwrap();
+    let expect = anchor / fk["median"].as_f64().unwrap();
+    assert!((ratio / expect - 1.0).abs() < 1e-9, "{fk}");
+    // A row ozz has no counterpart for (DQS) carries no ozz anchor.
+    assert!(!rows
+        .iter()
+        .any(|r| r["name"] == "skin DQS, 1 thread" && r["anchor"] == "ozz 0.16.0 fake"));
+}
+
+#[test]
+fn a_missing_harness_is_refused_with_its_name() {
+    let out = rigkit(&["bench", "core", "--ozz", "/nonexistent/ozz-harness"]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.starts_with("rigkit: /nonexistent/ozz-harness: no ozz harness"),
+        "{err}"
+    );
+}
