@@ -40,14 +40,26 @@ fn json_rows(args: &[&str]) -> Vec<serde_json::Value> {
         assert!(row["unit"].is_string() && row["name"].is_string(), "{row}");
         // A ratio only beside the anchor it was measured against, and the other way round.
         assert_eq!(row["anchor"].is_null(), row["ratio"].is_null(), "{row}");
-        assert_eq!(row["anchor"].is_null(), row["anchor_median"].is_null(), "{row}");
+        assert_eq!(
+            row["anchor"].is_null(),
+            row["anchor_median"].is_null(),
+            "{row}"
+        );
     }
     rows
 }
 
 #[test]
 fn core_rows_have_the_json_shape_and_no_ozz_ratio_without_ozz() {
-    let rows = json_rows(&["bench", "core", "--json", "--samples", "3", "--sample-ms", "1"]);
+    let rows = json_rows(&[
+        "bench",
+        "core",
+        "--json",
+        "--samples",
+        "3",
+        "--sample-ms",
+        "1",
+    ]);
     assert!(rows
         .iter()
         .all(|r| !r["anchor"].as_str().is_some_and(|a| a.contains("ozz"))));
@@ -61,8 +73,8 @@ fn core_rows_have_the_json_shape_and_no_ozz_ratio_without_ozz() {
 fn ik_rows_have_the_json_shape_and_no_ratio_without_ozz() {
     let rows = json_rows(&["bench", "ik", "--json", "--samples", "1"]);
     assert!(rows.iter().all(|r| r["ratio"].is_null()));
-    let text = String::from_utf8_lossy(&rigkit(&["bench", "ik", "--samples", "1"]).stdout)
-        .to_string();
+    let text =
+        String::from_utf8_lossy(&rigkit(&["bench", "ik", "--samples", "1"]).stdout).to_string();
     assert!(!text.contains("x ozz"), "{text}");
     assert!(text.contains("not measured in this run"), "{text}");
 }

@@ -78,6 +78,13 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> CmdResult {
+    let core_or_ik = matches!(args.topic, Topic::Core | Topic::Ik);
+    if !core_or_ik && (args.json || args.ozz.is_some() || args.rounds.is_some()) {
+        return Err(
+            "command line: --json, --ozz and --rounds: only `bench core` and `bench ik` take them"
+                .into(),
+        );
+    }
     match args.topic {
         Topic::Core => core(args),
         Topic::Ik => super::bench_ik::run(
