@@ -60,6 +60,8 @@ enum Command {
     Motion(cmd::motion::Args),
     /// Recompute skin weights (bone heat or distance) of every skinned mesh; write glTF and PNGs.
     Weights(cmd::weights::Args),
+    /// Batch processing of many files, locally or on Dask/Ray (runs `python3 -m rigkit.batch`).
+    Batch(cmd::batch::Args),
     /// Serves the web viewer (and FILE, if given) on 127.0.0.1 and prints its URL.
     View(cmd::view::Args),
 }
@@ -93,6 +95,7 @@ fn main() -> ExitCode {
         Command::Pose(args) => cmd::pose::run(args),
         Command::Physics(args) => cmd::physics::run(args),
         Command::Weights(args) => cmd::weights::run(args),
+        Command::Batch(args) => return cmd::batch::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -3,6 +3,7 @@
 
 mod arrays;
 mod asset;
+mod batch;
 mod convert;
 mod crowd;
 mod expressive;
@@ -49,6 +50,7 @@ fn _rigkit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("RigkitError", py.get_type::<RigkitError>())?;
     m.add("FileFormatError", py.get_type::<FileFormatError>())?;
     asset::register(m)?;
+    batch::register(m)?;
     skinning::register(m)?;
     ik::register(m)?;
     layers::register(m)?;

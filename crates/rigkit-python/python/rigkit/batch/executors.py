@@ -1,0 +1,234 @@
+"""Where the tasks run: a local pool of worker processes (the default), a Dask cluster or a Ray
+cluster. Each executor takes task dicts and yields result rows as they finish; every one calls
+:func:`rigkit.batch.task.execute`, so the outputs are the same bytes wherever they were made."""
+
+from __future__ import annotations
+
+import collections
+import multiprocessing
+import multiprocessing.connection
+import os
+from typing import Iterable, Iterator
+
+from .task import execute
+
+
+def default_workers() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
+def _lost(task: dict, attempts: int, why: str) -> dict:
+    row = {k: task[k] for k in ("index", "input", "operation", "character", "output", "key")}
+    row.update(status="failed", attempts=attempts, seconds=0.0, call_seconds=0.0, worker="",
+               error=f"{task['input']}: {task['operation']}: {why}")
+    return row
+
+
+def _worker(conn) -> None:
+    """A local worker: runs the tasks it receives, one at a time, until it receives None."""
+    while True:
+        try:
+            task = conn.recv()
+        except (EOFError, OSError):
+            return
+        if task is None:
+            return
+        conn.send(execute(task))
+
+
+class LocalExecutor:
+    """``workers`` processes on this machine (spawned, so nothing of the driver is shared), one
+    task at a time each. A worker that dies mid-task (killed, crashed) is replaced and its task
+    given to another, up to ``retries`` times; the driver knows which task each worker holds, so
+    every task is counted exactly once."""
+
+    name = "local"
+
+    def __init__(self, workers: int | None = None, retries: int = 2):
+        self.workers = workers or default_workers()
+        if self.workers < 1:
+            raise ValueError(f"workers: {self.workers} must be at least 1")
+        self.retries = retries
+        self.pids: list[int] = []
+
+    def _spawn(self, ctx):
+        mine, theirs = ctx.Pipe()
+        p = ctx.Process(target=_worker, args=(theirs,), daemon=True)
+        p.start()
+        theirs.close()
+        return p, mine
+
+    def run(self, tasks: Iterable[dict]) -> Iterator[dict]:
+        pending = collections.deque(tasks)
+        if not pending:
+            return
+        ctx = multiprocessing.get_context("spawn")
+        attempts: dict[int, int] = collections.defaultdict(int)
+        slots = [self._spawn(ctx) for _ in range(min(self.workers, len(pending)))]
+        self.pids = [p.pid for p, _ in slots]
+        holding: dict[int, dict | None] = {}
+
+        def give(i):
+            if pending:
+                task = pending.popleft()
+                holding[i] = task
+                slots[i][1].send(task)
+            else:
+                holding[i] = None
+
+        try:
+            for i in range(len(slots)):
+                give(i)
+            while any(t is not None for t in holding.values()):
+                busy = [i for i, t in holding.items() if t is not None]
+                waitables = {}
+                for i in busy:
+                    waitables[slots[i][1]] = i
+                    waitables[slots[i][0].sentinel] = i
+                ready = multiprocessing.connection.wait(list(waitables))
+                done = set()
+                for obj in ready:
+                    i = waitables[obj]
+                    if i in done:
+                        continue
+                    done.add(i)
+                    proc, conn = slots[i]
+                    row = None
+                    try:
+                        if conn.poll():
+                            row = conn.recv()
+                    except (EOFError, OSError):
+                        row = None
+                    task = holding[i]
+                    if row is not None:
+                        row["attempts"] = attempts[task["index"]] + 1
+                        yield row
+                        give(i)
+                        continue
+                    if proc.is_alive() and obj is not proc.sentinel:
+                        continue  # spurious wake-up
+                    proc.join(timeout=1)
+                    attempts[task["index"]] += 1
+                    code = proc.exitcode
+                    slots[i] = self._spawn(ctx)
+                    self.pids.append(slots[i][0].pid)
+                    if attempts[task["index"]] > self.retries:
+                        yield _lost(task, attempts[task["index"]],
+                                    f"worker lost {attempts[task['index']]} times (last exit code {code})")
+                        give(i)
+                    else:
+                        holding[i] = task
+                        slots[i][1].send(task)
+        finally:
+            for proc, conn in slots:
+                try:
+                    conn.send(None)
+                except (OSError, ValueError):
+                    pass
+            for proc, conn in slots:
+                proc.join(timeout=5)
+                if proc.is_alive():
+                    proc.kill()
+                conn.close()
+
+
+class DaskExecutor:
+    """A ``dask.distributed`` cluster (``tcp://HOST:PORT``, or a ``distributed.Client``). Tasks
+    that raise are retried ``retries`` times; a task whose worker dies is rescheduled by the
+    scheduler (its ``allowed-failures`` setting bounds how often)."""
+
+    name = "dask"
+
+    def __init__(self, cluster, retries: int = 2):
+        self.cluster = cluster
+        self.retries = retries
+
+    def run(self, tasks: Iterable[dict]) -> Iterator[dict]:
+        try:
+            from distributed import Client, as_completed
+        except ImportError as e:
+            raise RuntimeError("cluster: Dask needs dask.distributed: pip install './crates/rigkit-python[dask]'") from e
+        tasks = list(tasks)
+        if not tasks:
+            return
+        own = not hasattr(self.cluster, "submit")
+        client = Client(self.cluster) if own else self.cluster
+        try:
+            keys = [f"rigkit-batch-{t['index']}-{t['key'][:16]}" for t in tasks]
+            futures = client.map(execute, tasks, key=keys, pure=False, retries=self.retries)
+            by_key = dict(zip(keys, tasks))
+            for fut in as_completed(futures):
+                try:
+                    row = fut.result()
+                    row["attempts"] = 1
+                except Exception as e:  # KilledWorker and the like: the task itself never raises
+                    row = _lost(by_key[fut.key], self.retries + 1, f"{type(e).__name__}: {e}")
+                fut.release()
+                yield row
+        finally:
+            if own:
+                client.close()
+
+
+class RayExecutor:
+    """A Ray cluster: ``auto`` (the one ``ray start`` runs here, or RAY_ADDRESS), ``ray://HOST:PORT``
+    (Ray Client) or ``ray:HOST:PORT`` (a head's GCS address). Each task is a remote function
+    with ``max_retries``: a worker that dies mid-task has its task run again elsewhere."""
+
+    name = "ray"
+
+    def __init__(self, address: str, retries: int = 2):
+        self.address = address
+        self.retries = retries
+
+    def run(self, tasks: Iterable[dict]) -> Iterator[dict]:
+        try:
+            import ray
+        except ImportError as e:
+            raise RuntimeError("cluster: Ray needs ray: pip install './crates/rigkit-python[ray]'") from e
+        tasks = list(tasks)
+        if not tasks:
+            return
+        own = not ray.is_initialized()
+        if own:
+            ray.init(address=self.address, log_to_driver=False, logging_level="ERROR")
+        try:
+            remote = ray.remote(num_cpus=1, max_retries=self.retries)(execute)
+            refs = {remote.remote(t): t for t in tasks}
+            while refs:
+                done, _ = ray.wait(list(refs), num_returns=min(len(refs), 32), timeout=0.2)
+                for ref in done:
+                    task = refs.pop(ref)
+                    try:
+                        row = ray.get(ref)
+                        row["attempts"] = 1
+                    except Exception as e:  # the worker died more often than max_retries
+                        row = _lost(task, self.retries + 1, f"{type(e).__name__}: {e}")
+                    yield row
+        finally:
+            if own:
+                ray.shutdown()
+
+
+def make_executor(cluster=None, workers: int | None = None, retries: int = 2):
+    """The executor for ``cluster``: None/"local" (process pool of ``workers``), ``tcp://...``
+    or a ``distributed.Client`` (Dask), ``auto``/``ray://...``/``ray:HOST:PORT`` (Ray)."""
+    if cluster is None or cluster == "local":
+        return LocalExecutor(workers, retries)
+    if hasattr(cluster, "submit") and hasattr(cluster, "scheduler_info"):
+        return DaskExecutor(cluster, retries)
+    if isinstance(cluster, str):
+        if cluster.startswith(("tcp://", "tls://", "inproc://")):
+            return DaskExecutor(cluster, retries)
+        if cluster.startswith("dask://"):
+            return DaskExecutor("tcp://" + cluster[len("dask://"):], retries)
+        if cluster == "auto" or cluster.startswith("ray://"):
+            return RayExecutor(cluster, retries)
+        if cluster.startswith("ray:"):
+            return RayExecutor(cluster[len("ray:"):], retries)
+    raise ValueError(
+        f"cluster: '{cluster}' is not local, tcp://HOST:PORT (Dask), ray://HOST:PORT, ray:HOST:PORT or auto (Ray)"
+    )
