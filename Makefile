@@ -33,6 +33,7 @@ test: lint-core
 	$(MAKE) test-gltf-validator
 	$(MAKE) test-viewer
 	$(MAKE) test-expressive
+	$(MAKE) test-batch
 	$(MAKE) lint-python
 	$(MAKE) lint-viewer
 
@@ -209,3 +210,17 @@ test-expressive: build
 
 test-motion:
 	$(CARGO) test --release -p rigkit --test motion_matching --test motion_graph
+
+# Batch processing (issue 26, docs/batch.md): rigkit.batch with the [dask,ray] extras installed
+# into the project venv; local executor on a generated corpus (corrupt takes, resume after a
+# kill, a killed worker), a Dask LocalCluster and a local Ray head (ray start on 127.0.0.1).
+.PHONY: test-batch bench-batch
+test-batch: build
+	test -x $(VENV)/bin/python || python3 -m venv $(VENV)
+	$(VENV)/bin/pip install -q -r crates/rigkit-python/requirements-test.txt
+	$(VENV)/bin/pip install -q './crates/rigkit-python[batch,dask,ray]' 'pyarrow<18'
+	cd crates/rigkit-python/tests && RIGKIT_TEST_BATCH=1 ../../../$(VENV)/bin/python -m pytest -q test_batch.py
+
+# The 1,000-take measurements of BENCHMARKS.md ("Batch"), under the shared timing lock.
+bench-batch: build
+	flock /tmp/rigkit-timing.lock $(VENV)/bin/python crates/rigkit-python/tests/bench_batch.py --takes 1000

@@ -5,9 +5,11 @@ cluster. Each executor takes task dicts and yields result rows as they finish; e
 from __future__ import annotations
 
 import collections
-import multiprocessing
-import multiprocessing.connection
+import json
 import os
+import select
+import subprocess
+import sys
 from typing import Iterable, Iterator
 
 from .task import execute
@@ -27,22 +29,11 @@ def _lost(task: dict, attempts: int, why: str) -> dict:
     return row
 
 
-def _worker(conn) -> None:
-    """A local worker: runs the tasks it receives, one at a time, until it receives None."""
-    while True:
-        try:
-            task = conn.recv()
-        except (EOFError, OSError):
-            return
-        if task is None:
-            return
-        conn.send(execute(task))
-
-
 class LocalExecutor:
-    """``workers`` processes on this machine (spawned, so nothing of the driver is shared), one
-    task at a time each. A worker that dies mid-task (killed, crashed) is replaced and its task
-    given to another, up to ``retries`` times; the driver knows which task each worker holds, so
+    """``workers`` processes on this machine (``python -m rigkit.batch.worker``, one task at a
+    time each, JSON lines over pipes; ``RAYON_NUM_THREADS=1`` in each, the pool being the
+    parallelism). A worker that dies mid-task (killed, crashed) is replaced and its task given
+    to another, up to ``retries`` times; the driver knows which task each worker holds, so
     every task is counted exactly once."""
 
     name = "local"
@@ -54,85 +45,79 @@ class LocalExecutor:
         self.retries = retries
         self.pids: list[int] = []
 
-    def _spawn(self, ctx):
-        mine, theirs = ctx.Pipe()
-        p = ctx.Process(target=_worker, args=(theirs,), daemon=True)
-        p.start()
-        theirs.close()
-        return p, mine
+    def _spawn(self):
+        import rigkit
+
+        env = dict(os.environ)
+        env.setdefault("RAYON_NUM_THREADS", "1")
+        here = os.path.dirname(os.path.dirname(os.path.abspath(rigkit.__file__)))
+        env["PYTHONPATH"] = os.pathsep.join([here] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+        p = subprocess.Popen([sys.executable, "-m", "rigkit.batch.worker"], stdin=subprocess.PIPE,
+                             stdout=subprocess.PIPE, env=env, text=True, bufsize=1)
+        self.pids.append(p.pid)
+        return p
 
     def run(self, tasks: Iterable[dict]) -> Iterator[dict]:
         pending = collections.deque(tasks)
         if not pending:
             return
-        ctx = multiprocessing.get_context("spawn")
         attempts: dict[int, int] = collections.defaultdict(int)
-        slots = [self._spawn(ctx) for _ in range(min(self.workers, len(pending)))]
-        self.pids = [p.pid for p, _ in slots]
-        holding: dict[int, dict | None] = {}
+        procs = [self._spawn() for _ in range(min(self.workers, len(pending)))]
+        holding: list[dict | None] = [None] * len(procs)
 
-        def give(i):
-            if pending:
-                task = pending.popleft()
-                holding[i] = task
-                slots[i][1].send(task)
-            else:
-                holding[i] = None
+        def send(i, task):
+            holding[i] = task
+            try:
+                procs[i].stdin.write(json.dumps(task) + "\n")
+                procs[i].stdin.flush()
+            except (BrokenPipeError, OSError):
+                pass  # it died: its stdout reaches EOF, handled below
 
         try:
-            for i in range(len(slots)):
-                give(i)
-            while any(t is not None for t in holding.values()):
-                busy = [i for i, t in holding.items() if t is not None]
-                waitables = {}
-                for i in busy:
-                    waitables[slots[i][1]] = i
-                    waitables[slots[i][0].sentinel] = i
-                ready = multiprocessing.connection.wait(list(waitables))
-                done = set()
-                for obj in ready:
-                    i = waitables[obj]
-                    if i in done:
-                        continue
-                    done.add(i)
-                    proc, conn = slots[i]
-                    row = None
-                    try:
-                        if conn.poll():
-                            row = conn.recv()
-                    except (EOFError, OSError):
-                        row = None
+            for i in range(len(procs)):
+                if pending:
+                    send(i, pending.popleft())
+            while any(t is not None for t in holding):
+                by_fd = {procs[i].stdout.fileno(): i for i, t in enumerate(holding) if t is not None}
+                ready, _, _ = select.select(list(by_fd), [], [])
+                for fd in ready:
+                    i = by_fd[fd]
                     task = holding[i]
-                    if row is not None:
+                    line = procs[i].stdout.readline()
+                    if line:
+                        row = json.loads(line)
                         row["attempts"] = attempts[task["index"]] + 1
+                        holding[i] = None
                         yield row
-                        give(i)
+                        if pending:
+                            send(i, pending.popleft())
                         continue
-                    if proc.is_alive() and obj is not proc.sentinel:
-                        continue  # spurious wake-up
-                    proc.join(timeout=1)
+                    # EOF: the worker died holding `task`.
+                    code = procs[i].wait()
+                    procs[i].stdout.close()
                     attempts[task["index"]] += 1
-                    code = proc.exitcode
-                    slots[i] = self._spawn(ctx)
-                    self.pids.append(slots[i][0].pid)
+                    procs[i] = self._spawn()
+                    holding[i] = None
                     if attempts[task["index"]] > self.retries:
                         yield _lost(task, attempts[task["index"]],
                                     f"worker lost {attempts[task['index']]} times (last exit code {code})")
-                        give(i)
+                        if pending:
+                            send(i, pending.popleft())
                     else:
-                        holding[i] = task
-                        slots[i][1].send(task)
+                        send(i, task)
         finally:
-            for proc, conn in slots:
+            for p in procs:
                 try:
-                    conn.send(None)
-                except (OSError, ValueError):
+                    p.stdin.close()
+                except OSError:
                     pass
-            for proc, conn in slots:
-                proc.join(timeout=5)
-                if proc.is_alive():
-                    proc.kill()
-                conn.close()
+            for p in procs:
+                try:
+                    p.wait(timeout=5)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+                    p.wait()
+                p.stdout.close()
 
 
 class DaskExecutor:

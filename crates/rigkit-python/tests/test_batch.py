@@ -1,0 +1,319 @@
+"""rigkit.batch (issue 26, docs/batch.md): the local executor on a generated corpus with corrupt
+takes, resume after a killed run, a killed worker, Dask and Ray giving the same bytes, the CLI
+front. Outputs are checked against the single-file commands (`rigkit convert`, `rigkit retarget`)."""
+
+import csv
+import json
+import os
+import pathlib
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+import rigkit
+import rigkit.batch
+from rigkit.batch import corpus
+
+from conftest import data_dir
+
+if os.environ.get("RIGKIT_TEST_BATCH") != "1":
+    pytest.skip("SKIP: rigkit.batch tests run by `make test-batch` (it installs the [dask,ray] extras)",
+                allow_module_level=True)
+
+TAKES = 40
+CORRUPT = 3
+CHARACTERS = ("CesiumMan.glb", "RiggedFigure.glb")
+
+
+def manifest(tmp, takes, out, **extra):
+    d = data_dir()
+    m = {
+        "inputs": [str(takes / "*.bvh")],
+        "out": str(out),
+        "operations": [
+            {"op": "convert", "to": "glb", "bvh_scale": 0.056444},
+            {"op": "reduce", "tolerance": 0.002, "to": "glb", "bvh_scale": 0.056444},
+            {"op": "retarget", "onto": [str(d / "gltf" / c) for c in CHARACTERS]},
+            {"op": "info"},
+        ],
+    }
+    m.update(extra)
+    path = tmp / f"{out.name}.json"
+    path.write_text(json.dumps(m))
+    return path
+
+
+def outputs(out):
+    """Every output file under `out` (relative path -> bytes), tables and temporaries excluded."""
+    files = {}
+    for p in sorted(pathlib.Path(out).rglob("*")):
+        if p.is_file() and p.suffix in (".glb", ".bvh", ".gltf"):
+            assert not p.name.startswith("."), f"temporary file left: {p}"
+            files[str(p.relative_to(out))] = p.read_bytes()
+    return files
+
+
+def rows(csv_path):
+    with open(csv_path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def cli(rigkit_cli, *args, **kw):
+    env = dict(os.environ, RIGKIT_PYTHON=sys.executable)
+    return subprocess.run([str(rigkit_cli), "batch", *map(str, args)], env=env, capture_output=True,
+                          text=True, timeout=kw.pop("timeout", 300), **kw)
+
+
+@pytest.fixture(scope="module")
+def takes(tmp_path_factory):
+    d = tmp_path_factory.mktemp("corpus")
+    corpus.generate(data_dir() / "bvh", d, TAKES, CORRUPT, seed=26)
+    return d
+
+
+@pytest.fixture(scope="module")
+def reference(takes, tmp_path_factory, rigkit_cli):
+    """The local executor's run (2 workers) through the CLI: exit status, stderr, rows, outputs."""
+    tmp = tmp_path_factory.mktemp("reference")
+    out = tmp / "local"
+    m = manifest(tmp, takes, out)
+    r = cli(rigkit_cli, m, "--workers", 2)
+    return {"run": r, "manifest": m, "out": out, "rows": rows(out / "results.csv"), "files": outputs(out)}
+
+
+def corrupt_names(takes):
+    listed = json.loads((takes / "corpus.json").read_text())["takes"]
+    return sorted(t["file"] for t in listed if t["corrupt"])
+
+
+def test_corpus_is_reproducible_and_its_variants_are_what_they_say(tmp_path):
+    src = data_dir() / "bvh"
+    a, b, c = tmp_path / "a", tmp_path / "b", tmp_path / "c"
+    corpus.generate(src, a, 12, 4, seed=5)
+    corpus.generate(src, b, 12, 4, seed=5)
+    corpus.generate(src, c, 12, 4, seed=6)
+    names = sorted(p.name for p in a.glob("*.bvh"))
+    assert names == sorted(p.name for p in b.glob("*.bvh"))
+    assert all((a / n).read_bytes() == (b / n).read_bytes() for n in names)
+    assert any((a / n).read_bytes() != (c / n).read_bytes() for n in names)
+    for n in names:  # the corrupt ones, and only those, are refused by the loader
+        if "_corrupt" in n:
+            with pytest.raises((rigkit.RigkitError, ValueError, OSError)):
+                rigkit.load(str(a / n))
+        else:
+            rigkit.load(str(a / n))
+    # Re-ordered channels hold the same rotations: FK of both files agrees (independent of the
+    # generator's own round-trip check: rigkit's BVH reader composes the listed order).
+    original = corpus.Bvh((src / "cmu_09_01_run.bvh").read_text(), "run")
+    original.data = original.data[:60]
+    reordered = corpus.Bvh(original.text(), "copy")
+    corpus._reorder(reordered, np.random.default_rng(1))
+    mirrored = corpus.Bvh(original.text(), "copy")
+    corpus._mirror(mirrored)
+    (tmp_path / "o.bvh").write_text(original.text())
+    (tmp_path / "r.bvh").write_text(reordered.text())
+    (tmp_path / "m.bvh").write_text(mirrored.text())
+    assert reordered.lines != original.lines
+    o, r, m = (rigkit.load(str(tmp_path / f)) for f in ("o.bvh", "r.bvh", "m.bvh"))
+    for t in (0.0, 0.2, 0.4):
+        fo = o.skeleton.fk(o.clips[0].sample(t))[:, :3, 3]
+        fr = r.skeleton.fk(r.clips[0].sample(t))[:, :3, 3]
+        np.testing.assert_allclose(fr, fo, atol=2e-3)  # 4 decimals in the file, inches
+        fm = m.skeleton.fk(m.clips[0].sample(t))[:, :3, 3]
+        np.testing.assert_allclose(np.sort(fm[:, 0]), np.sort(-fo[:, 0]), atol=2e-3)  # reflected in x
+
+
+def test_local_batch_reports_exactly_the_corrupt_takes_and_exits_1(reference, takes):
+    r = reference["run"]
+    assert r.returncode == 1, r.stderr
+    bad = corrupt_names(takes)
+    failed = [row for row in reference["rows"] if row["status"] == "failed"]
+    ops = 1 + 1 + len(CHARACTERS) + 1  # convert, reduce, retarget x2, info
+    assert len(reference["rows"]) == TAKES * ops
+    assert sorted({pathlib.Path(row["input"]).name for row in failed}) == bad
+    assert len(failed) == CORRUPT * ops
+    for row in failed:  # FILE: ELEMENT: problem, printed as it arrived
+        assert row["error"].startswith(row["input"] + ": "), row["error"]
+        assert f"rigkit: {row['error']}" in r.stderr
+    assert "rigkit batch: " in r.stderr and f"{len(failed)} failed" in r.stderr
+    ok = [row for row in reference["rows"] if row["status"] == "ok"]
+    assert len(ok) == (TAKES - CORRUPT) * ops
+    reduce_rows = [row for row in ok if row["operation"] == "reduce"]
+    assert all(int(row["keys_after"]) < int(row["keys_before"]) for row in reduce_rows)
+    assert all(float(row["max_error"]) <= 0.002 * 1.0001 for row in reduce_rows)
+    assert all(int(row["frames"]) > 0 for row in ok)
+    assert len(reference["files"]) == (TAKES - CORRUPT) * (ops - 1)  # info writes nothing
+
+
+def test_batch_outputs_are_the_single_file_commands_bytes(reference, takes, rigkit_cli, tmp_path):
+    d = data_dir()
+    name = sorted(p.name for p in takes.glob("*.bvh") if "_corrupt" not in p.name)[5]
+    stem = name[:-4]
+    subprocess.run([rigkit_cli, "convert", takes / name, tmp_path / "c.glb", "--scale", "0.056444"],
+                   check=True, capture_output=True)
+    assert (tmp_path / "c.glb").read_bytes() == reference["files"][f"convert/{stem}.glb"]
+    subprocess.run([rigkit_cli, "retarget", "--motion", takes / name, "--onto", d / "gltf" / CHARACTERS[0],
+                    "--out", tmp_path / "r.glb"], check=True, capture_output=True)
+    assert (tmp_path / "r.glb").read_bytes() == reference["files"][f"retarget/CesiumMan/{stem}.glb"]
+
+
+def test_resume_after_a_killed_run_redoes_only_what_is_unfinished_or_failed(reference, takes, rigkit_cli, tmp_path):
+    out = tmp_path / "killed"
+    m = manifest(tmp_path, takes, out)
+    env = dict(os.environ, RIGKIT_PYTHON=sys.executable)
+    p = subprocess.Popen([str(rigkit_cli), "batch", str(m), "--workers", "2", "--quiet"], env=env,
+                         start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    total = len(reference["rows"])
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        path = out / "results.csv"
+        if path.exists() and len(path.read_text().splitlines()) > total // 3:
+            break
+        time.sleep(0.05)
+    os.killpg(p.pid, signal.SIGKILL)  # the driver and its workers, mid-run
+    p.wait()
+    before = rows(out / "results.csv")
+    done_ok = sum(1 for row in before if row["status"] == "ok")
+    assert 0 < len(before) < total, "the kill did not land mid-run"
+    r = cli(rigkit_cli, m, "--workers", 2, "--resume")
+    assert r.returncode == 1  # the corrupt takes fail again
+    after = rows(out / "results.csv")
+    assert len(after) == total
+    cached = [row for row in after if row["status"] == "cached"]
+    assert len(cached) == done_ok  # every finished ok task skipped, nothing else
+    redone = total - len(cached)
+    assert f"{len(cached)} unchanged (skipped)" in r.stderr
+    assert redone == total - done_ok
+    assert outputs(out) == reference["files"]
+    # A second resume does nothing but the failed ones.
+    r = cli(rigkit_cli, m, "--workers", 2, "--resume")
+    again = rows(out / "results.csv")
+    assert sum(1 for row in again if row["status"] == "cached") == total - CORRUPT * 5
+    assert sum(1 for row in again if row["status"] == "failed") == CORRUPT * 5
+    # Changing an option changes the keys: reduce runs again, the rest stays.
+    data = json.loads(m.read_text())
+    data["operations"][1]["tolerance"] = 0.003
+    m.write_text(json.dumps(data))
+    cli(rigkit_cli, m, "--workers", 2, "--resume")
+    third = rows(out / "results.csv")
+    assert {row["operation"] for row in third if row["status"] == "ok"} == {"reduce"}
+
+
+def test_a_killed_worker_is_replaced_and_every_task_runs_once(reference, takes, rigkit_cli, tmp_path):
+    out = tmp_path / "lost"
+    m = manifest(tmp_path, takes, out)
+    env = dict(os.environ, RIGKIT_PYTHON=sys.executable)
+    p = subprocess.Popen([str(rigkit_cli), "batch", str(m), "--workers", "2", "--quiet"], env=env,
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    killed = None
+    deadline = time.time() + 120
+    while killed is None and time.time() < deadline and p.poll() is None:
+        path = out / "results.csv"
+        if path.exists():
+            for row in rows(path)[5:]:
+                if row.get("worker"):
+                    killed = int(row["worker"].rsplit(":", 1)[1])
+                    os.kill(killed, signal.SIGKILL)
+                    break
+        time.sleep(0.02)
+    assert killed is not None, "no worker to kill"
+    assert p.wait(timeout=300) == 1
+    after = rows(out / "results.csv")
+    keys = [(row["input"], row["operation"], row["character"]) for row in after]
+    assert len(keys) == len(set(keys)) == len(reference["rows"])  # each task exactly once
+    assert all(row["status"] == "ok" or "_corrupt" in row["input"] for row in after)
+    assert str(killed) not in {row["worker"].rsplit(":", 1)[1] for row in after[-5:]}
+    assert outputs(out) == reference["files"]
+
+
+def _subset(takes, tmp, n=12):
+    d = tmp / "subset"
+    d.mkdir()
+    for p in sorted(takes.glob("*.bvh"))[:n]:
+        shutil.copy(p, d / p.name)
+    return d
+
+
+def test_dask_local_cluster_gives_the_local_executors_bytes(reference, takes, tmp_path):
+    distributed = pytest.importorskip("distributed", reason="SKIP: dask.distributed not installed (pip install './crates/rigkit-python[dask]')")
+    sub = _subset(takes, tmp_path)
+    out = tmp_path / "dask"
+    m = manifest(tmp_path, sub, out)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None, host="127.0.0.1") as cluster:
+        s = rigkit.batch.run(m, cluster=cluster.scheduler_address, progress=False)
+    assert s.executor == "dask"
+    assert s.failed == CORRUPT * 5 and s.ok == (len(list(sub.glob("*.bvh"))) - CORRUPT) * 5
+    got = outputs(out)
+    assert got and got == {k: v for k, v in reference["files"].items() if k.rsplit("/", 1)[-1][:-4] + ".bvh" in {p.name for p in sub.glob("*.bvh")}}
+    assert len({row["worker"] for row in s.rows if row["worker"]}) == 2
+
+
+def _free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_ray_local_head_gives_the_local_executors_bytes(reference, takes, tmp_path):
+    pytest.importorskip("ray", reason="SKIP: ray not installed (pip install './crates/rigkit-python[ray]')")
+    ray_bin = pathlib.Path(sys.executable).parent / "ray"
+    sub = _subset(takes, tmp_path)
+    out = tmp_path / "ray"
+    m = manifest(tmp_path, sub, out)
+    port = _free_port()
+    env = dict(os.environ, RAY_USAGE_STATS_ENABLED="0")
+    start = subprocess.run([str(ray_bin), "start", "--head", "--node-ip-address", "127.0.0.1",
+                            "--port", str(port), "--num-cpus", "2", "--include-dashboard", "false",
+                            "--disable-usage-stats"], env=env, capture_output=True, text=True, timeout=180)
+    if start.returncode != 0:
+        msg = f"SKIP: ray start failed here: {start.stderr.strip().splitlines()[-1:]}"
+        print(msg)
+        if os.environ.get("CI") == "true":
+            pytest.fail(msg)
+        pytest.skip(msg)
+    try:
+        s = rigkit.batch.run(m, cluster=f"ray:127.0.0.1:{port}", progress=False)
+    finally:
+        subprocess.run([str(ray_bin), "stop", "--force"], env=env, capture_output=True, timeout=120)
+    assert s.executor == "ray"
+    assert s.failed == CORRUPT * 5
+    names = {p.name for p in sub.glob("*.bvh")}
+    assert outputs(out) == {k: v for k, v in reference["files"].items() if k.rsplit("/", 1)[-1][:-4] + ".bvh" in names}
+
+
+def test_batch_convert_form_and_refusals(takes, rigkit_cli, tmp_path):
+    inputs = sorted(takes.glob("*.bvh"))[:6]
+    r = cli(rigkit_cli, "convert", "--to", "bvh", "--out", tmp_path / "bvh", "--results", tmp_path / "r.csv",
+            "--workers", 2, *inputs)
+    assert r.returncode == 1  # the first three takes are corrupt
+    got = rows(tmp_path / "r.csv")
+    assert sorted(row["status"] for row in got) == ["failed"] * 3 + ["ok"] * 3
+    assert sorted(p.name for p in (tmp_path / "bvh").iterdir()) == sorted(
+        p.stem + ".bvh" for p in inputs if "_corrupt" not in p.name)
+    r = cli(rigkit_cli, "convert", "--to", "bvh", "--out", tmp_path / "ok", *inputs[3:])
+    assert r.returncode == 0, r.stderr
+    # A wrong option refuses the manifest before any work, naming the option.
+    m = manifest(tmp_path, takes, tmp_path / "wrong")
+    data = json.loads(m.read_text())
+    data["operations"][1]["tolerence"] = 0.1
+    m.write_text(json.dumps(data))
+    r = cli(rigkit_cli, m)
+    assert r.returncode == 1 and "reduce option 'tolerence': unknown" in r.stderr
+    assert not (tmp_path / "wrong").exists()
+    data["operations"][1].pop("tolerence")
+    data["inputs"] = [str(takes / "*.fbx")]
+    m.write_text(json.dumps(data))
+    r = cli(rigkit_cli, m)
+    assert r.returncode == 1 and "matches no file" in r.stderr
+    # Without the Python package the command says how to install it.
+    env = dict(os.environ, RIGKIT_PYTHON=str(tmp_path / "no-python"))
+    r = subprocess.run([str(rigkit_cli), "batch", str(m)], env=env, capture_output=True, text=True)
+    assert r.returncode == 1 and "pip install ./crates/rigkit-python" in r.stderr
+    assert r.stderr.startswith("rigkit: batch: ")
