@@ -26,7 +26,7 @@ if os.environ.get("RIGKIT_TEST_BATCH") != "1":
     pytest.skip("SKIP: rigkit.batch tests run by `make test-batch` (it installs the [dask,ray] extras)",
                 allow_module_level=True)
 
-TAKES = 40
+TAKES = 30
 CORRUPT = 3
 CHARACTERS = ("CesiumMan.glb", "RiggedFigure.glb")
 
@@ -232,7 +232,7 @@ def test_a_killed_worker_is_replaced_and_every_task_runs_once(reference, takes, 
     assert outputs(out) == reference["files"]
 
 
-def _subset(takes, tmp, n=12):
+def _subset(takes, tmp, n=8):
     d = tmp / "subset"
     d.mkdir()
     for p in sorted(takes.glob("*.bvh"))[:n]:

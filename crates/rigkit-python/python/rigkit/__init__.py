@@ -24,6 +24,7 @@ from ._rigkit import (
     solve_ik,
 )
 from . import expressive, motion, skin, weights
+from . import batch
 
 __all__ = [
     "Asset",
@@ -34,6 +35,7 @@ __all__ = [
     "RigkitError",
     "Skeleton",
     "add_layer",
+    "batch",
     "blend",
     "convert",
     "expressive",
