@@ -132,6 +132,22 @@ def main():
                 ray.shutdown()
             rec["ray_2_workers_s"] = s.seconds
             rec["ray_overhead_per_task_ms_vs_local2"] = 1e3 * (s.seconds - rec["batch_2_worker_s"]) / n
+        # Whole real takes (the 10 CMU files): per-take and per-frame cost of the retarget call.
+        full = []
+        for f in sorted((DATA / "bvh").glob("*.bvh")):
+            for c in ("CesiumMan.glb", "RiggedFigure.glb"):
+                opts = json.dumps({"onto": str(DATA / "gltf" / c)})
+                t = time.perf_counter()
+                fig = json.loads(_rigkit.batch_task("retarget", str(f), str(tmp / "full.glb"), opts))
+                full.append((time.perf_counter() - t, fig["frames"], f.stat().st_size, (tmp / "full.glb").stat().st_size))
+        rec["full_takes_retarget"] = {
+            "tasks": len(full),
+            "mean_s": sum(x[0] for x in full) / len(full),
+            "mean_frames": sum(x[1] for x in full) / len(full),
+            "us_per_frame": 1e6 * sum(x[0] for x in full) / sum(x[1] for x in full),
+            "mean_input_bytes": sum(x[2] for x in full) / len(full),
+            "mean_output_bytes": sum(x[3] for x in full) / len(full),
+        }
         text = json.dumps(rec, indent=1)
         print(text)
         if a.json:
