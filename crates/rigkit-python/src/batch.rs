@@ -225,10 +225,7 @@ fn check_output(output: Option<&Path>, operation: &str) -> rigkit::Result<()> {
         _ => &["glb", "gltf", "usda", "bvh"],
     };
     let Some(path) = output else {
-        return Err(Error::invalid(
-            format!("{operation} output"),
-            "is required",
-        ));
+        return Err(Error::invalid(format!("{operation} output"), "is required"));
     };
     let ext = path
         .extension()
@@ -246,7 +243,12 @@ fn check_output(output: Option<&Path>, operation: &str) -> rigkit::Result<()> {
 }
 
 /// The work of one task; see [`batch_task`].
-fn run(operation: &str, input: &Path, output: Option<&Path>, options: &str) -> rigkit::Result<Value> {
+fn run(
+    operation: &str,
+    input: &Path,
+    output: Option<&Path>,
+    options: &str,
+) -> rigkit::Result<Value> {
     let opts = Opts::parse(operation, options)?;
     opts.check()?;
     check_output(output, operation)?;
@@ -298,9 +300,10 @@ fn run(operation: &str, input: &Path, output: Option<&Path>, options: &str) -> r
             let onto_name = onto.display().to_string();
             let character = rigkit::io::load(&onto, &LoadOptions::default())?;
             let index = clip_index(&asset, opts.str("clip")?)?.unwrap_or(0);
-            let clip = asset.clips.get(index).ok_or_else(|| {
-                Error::format(&file, "clips", "the file has no clip to retarget")
-            })?;
+            let clip = asset
+                .clips
+                .get(index)
+                .ok_or_else(|| Error::format(&file, "clips", "the file has no clip to retarget"))?;
             let map = match opts.str("map")? {
                 Some(text) => JointMap::from_json(text, "map option")?,
                 None => JointMap::default(),

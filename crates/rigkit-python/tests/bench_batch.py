@@ -51,7 +51,9 @@ def direct(tasks):
             pass
 
 
-def _direct_child(tasks):
+def _direct_child(tasks, barrier):
+    direct(tasks[:2])  # imports and first calls before the clock starts
+    barrier.wait()
     direct(tasks)
 
 
@@ -85,14 +87,15 @@ def main():
         rec["anchor_1_process_s"] = timed(direct, tasks)
         ctx = multiprocessing.get_context("spawn")
 
-        def split():
-            procs = [ctx.Process(target=_direct_child, args=(tasks[i::2],)) for i in range(2)]
-            for q in procs:
-                q.start()
-            for q in procs:
-                q.join()
-
-        rec["anchor_2_processes_s"] = timed(split)
+        barrier = ctx.Barrier(3)
+        procs = [ctx.Process(target=_direct_child, args=(tasks[i::2], barrier)) for i in range(2)]
+        for q in procs:
+            q.start()
+        barrier.wait()
+        t0 = time.perf_counter()
+        for q in procs:
+            q.join()
+        rec["anchor_2_processes_s"] = time.perf_counter() - t0
         rec["host_ceiling_2_vs_1"] = rec["anchor_1_process_s"] / rec["anchor_2_processes_s"]
         runs = {}
         for w in (1, 2):
@@ -102,7 +105,15 @@ def main():
             rec[f"batch_{w}_worker_s"] = s.seconds
             assert s.failed == 4 * a.corrupt, (s.failed, s.errors[:3])
         rec["ok"], rec["failed"] = runs[1].ok, runs[1].failed
-        rec["overhead_per_task_ms"] = 1e3 * (rec["batch_1_worker_s"] - rec["anchor_1_process_s"]) / n
+        # Fixed cost of a run: the plan (hashing inputs and the native module) and starting a worker.
+        rec["plan_s"] = timed(rigkit.batch.plan, manifest(takes, tmp / "w1"))
+        one = [t for t in tasks if t["operation"] == "convert"][5:6]
+        t0 = time.perf_counter()
+        row = next(iter(rigkit.batch.LocalExecutor(1).run(one)))
+        rec["worker_start_s"] = time.perf_counter() - t0 - row["call_seconds"]
+        rec["fixed_s"] = rec["plan_s"] + rec["worker_start_s"]
+        rec["overhead_per_task_ms_incl_fixed"] = 1e3 * (rec["batch_1_worker_s"] - rec["anchor_1_process_s"]) / n
+        rec["overhead_per_task_ms"] = 1e3 * (rec["batch_1_worker_s"] - rec["fixed_s"] - rec["anchor_1_process_s"]) / n
         worker_side = [float(r["seconds"]) - float(r["call_seconds"]) for r in runs[1].rows]
         rec["worker_side_overhead_ms_mean"] = 1e3 * sum(worker_side) / n
         call = sorted(float(r["call_seconds"]) for r in runs[1].rows)
