@@ -25,6 +25,13 @@ def _common(p: argparse.ArgumentParser) -> None:
 
 
 def main(argv=None) -> int:
+    try:
+        return _main(argv)
+    except SystemExit as e:  # argparse: --help is 0, a usage error 1 (as every rigkit error)
+        return 0 if e.code in (0, None) else 1
+
+
+def _main(argv=None) -> int:
     from . import ManifestError, convert_plan, run
 
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -38,7 +45,7 @@ def main(argv=None) -> int:
         _common(p)
         a = p.parse_args(argv[1:])
     else:
-        p = argparse.ArgumentParser(prog="rigkit batch", description=__doc__.split("\n\n")[0],
+        p = argparse.ArgumentParser(prog="rigkit batch", description="Run a batch manifest (inputs x operations) locally or on Dask/Ray.",
                                     epilog="The one-operation form: rigkit batch convert --help. "
                                     "The manifest format: docs/batch.md.")
         p.add_argument("manifest", help="a .json or .toml manifest")
