@@ -136,6 +136,7 @@ def main():
         if a.ray:
             import ray
 
+            os.environ.setdefault("RAY_AUTH_MODE", "disabled")
             ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, logging_level="ERROR")
             try:
                 s = rigkit.batch.run(manifest(takes, tmp / "ray"), cluster="auto", progress=False)

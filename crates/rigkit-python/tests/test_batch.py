@@ -261,14 +261,17 @@ def _free_port():
         return s.getsockname()[1]
 
 
-def test_ray_local_head_gives_the_local_executors_bytes(reference, takes, tmp_path):
+def test_ray_local_head_gives_the_local_executors_bytes(reference, takes, tmp_path, monkeypatch):
     pytest.importorskip("ray", reason="SKIP: ray not installed (pip install './crates/rigkit-python[ray]')")
     ray_bin = pathlib.Path(sys.executable).parent / "ray"
     sub = _subset(takes, tmp_path)
     out = tmp_path / "ray"
     m = manifest(tmp_path, sub, out)
     port = _free_port()
-    env = dict(os.environ, RAY_USAGE_STATS_ENABLED="0")
+    # A 127.0.0.1-only cluster without token authentication, whatever ~/.ray/auth_token holds
+    # (its presence turns token auth on for `ray start` when RAY_AUTH_MODE is unset).
+    monkeypatch.setenv("RAY_AUTH_MODE", "disabled")
+    env = dict(os.environ, RAY_USAGE_STATS_ENABLED="0", RAY_AUTH_MODE="disabled")
     start = subprocess.run([str(ray_bin), "start", "--head", "--node-ip-address", "127.0.0.1",
                             "--port", str(port), "--num-cpus", "2", "--include-dashboard", "false",
                             "--disable-usage-stats"], env=env, capture_output=True, text=True, timeout=180)
