@@ -221,6 +221,6 @@ test-batch: build
 	$(VENV)/bin/pip install -q './crates/rigkit-python[batch,dask,ray]' 'pyarrow<18'
 	cd crates/rigkit-python/tests && RIGKIT_TEST_BATCH=1 ../../../$(VENV)/bin/python -m pytest -q test_batch.py
 
-# The 1,000-take measurements of BENCHMARKS.md ("Batch"), under the shared timing lock.
+# The measurements of BENCHMARKS.md ("Batch processing"), under the shared timing lock (< 1 min).
 bench-batch: build
-	flock /tmp/rigkit-timing.lock $(VENV)/bin/python crates/rigkit-python/tests/bench_batch.py --takes 1000
+	flock /tmp/rigkit-timing.lock $(VENV)/bin/python crates/rigkit-python/tests/bench_batch.py --takes 60
