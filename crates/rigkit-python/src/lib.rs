@@ -3,6 +3,7 @@
 
 mod arrays;
 mod asset;
+mod batch;
 mod convert;
 mod crowd;
 mod expressive;
@@ -111,6 +112,7 @@ fn _rigkit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("RigkitOSError", mixed.os.bind(py))?;
     m.add("RigkitKeyError", mixed.key.bind(py))?;
     asset::register(m)?;
+    batch::register(m)?;
     skinning::register(m)?;
     ik::register(m)?;
     layers::register(m)?;

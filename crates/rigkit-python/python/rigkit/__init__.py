@@ -30,6 +30,7 @@ from ._rigkit import (
     solve_ik,
 )
 from . import expressive, motion, skin, weights
+from . import batch
 
 __all__ = [
     "Asset",
@@ -43,6 +44,7 @@ __all__ = [
     "RigkitOSError",
     "Skeleton",
     "add_layer",
+    "batch",
     "blend",
     "convert",
     "expressive",
