@@ -3,7 +3,6 @@
 //! targets when `--ozz` names its harness, run in turns with rigkit's rows (`rounds` rounds;
 //! figures are medians over the rounds). Without `--ozz` no ratio is printed.
 
-                // A speed ratio as in `rigkit bench core`: > 1 means rigkit is faster.
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -77,9 +76,6 @@ pub fn run(repeats: u32, rounds: usize, ozz_path: Option<&Path>, json: bool) -> 
             .iter()
             .map(|(build, d)| {
                 format!(
-                    ", speed vs ozz IKTwoBoneJob {:.2}x (>1 = rigkit faster; ozz {} ns recorded \
-                     in rigkit-bench/src/targets.rs, not timed in this run)",
-                    rigkit_bench::targets::OZZ_TWO_BONE_NS / r.median_ns,
                     ", {:.2}x {build} IKTwoBoneJob ({:.0} ns)",
                     d.as_secs_f64() / med.as_secs_f64(),
                     d.as_secs_f64() * 1e9
