@@ -2,37 +2,12 @@
 
 #![allow(dead_code)]
 
-use std::path::PathBuf;
-
 use rigkit::io::{Asset, LoadOptions};
 
-/// The workspace root.
-pub fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-/// The shared data folder (RIGKIT_DATA, else ../shared/data beside the workspace); None with a
-/// `SKIP:` line when it is missing, a panic under CI=true.
-pub fn data_dir() -> Option<PathBuf> {
-    let dir = match std::env::var_os("RIGKIT_DATA") {
-        Some(d) => PathBuf::from(d),
-        None => root().join("../shared/data"),
-    };
-    if dir.is_dir() {
-        return Some(dir);
-    }
-    if std::env::var("CI").is_ok_and(|v| v == "true") {
-        panic!(
-            "RIGKIT_DATA folder {} is missing, and CI=true requires it",
-            dir.display()
-        );
-    }
-    println!(
-        "SKIP: real data folder {} not found (set RIGKIT_DATA)",
-        dir.display()
-    );
-    None
-}
+// The one `RIGKIT_DATA` lookup of the workspace, shared with rigkit's tests and the benches.
+#[path = "../../rigkit-bench/src/data.rs"]
+mod data;
+pub use data::{data_dir, project_root as root};
 
 /// The procedural humanoid as an asset.
 pub fn procedural() -> Asset {

@@ -5,6 +5,7 @@
 //! run [`pose::local_to_model`], build a [`skin::palette`] and deform with [`skin`]'s deformers.
 //! Conventions: f32, right-handed, Y up, metres, seconds (glTF's).
 
+
 pub mod anim;
 pub mod asset;
 mod cpu;
@@ -21,6 +22,7 @@ pub mod retarget;
 pub mod rng;
 pub mod skeleton;
 pub mod skin;
+pub(crate) mod threads;
 
 pub use asset::Asset;
 pub use error::{Error, Result};

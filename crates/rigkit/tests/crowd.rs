@@ -3,14 +3,12 @@
 //! quality bar measured against RVO2 2.0.3's figures on this machine.
 
 use glam::Vec2;
-use rigkit::crowd::metrics::{
-    connected_groups, group_polarisation, polarisation, MetricParams, Metrics,
-};
-use rigkit::crowd::obstacles::Obstacles;
-use rigkit::crowd::orca::OrcaParams;
 use rigkit::crowd::scenarios::{self, Options};
-use rigkit::crowd::steering::{Behaviour, Steering};
+use rigkit::crowd::Obstacles;
+use rigkit::crowd::OrcaParams;
+use rigkit::crowd::{connected_groups, group_polarisation, polarisation, MetricParams, Metrics};
 use rigkit::crowd::{AgentDef, Model, Report, Sim, SimParams};
+use rigkit::crowd::{Behaviour, Steering};
 
 fn orca_sim(params: OrcaParams, dt: f32) -> Sim {
     Sim::new(SimParams {
@@ -595,7 +593,7 @@ fn path_following_stays_on_path_and_reaches_its_end() {
         sim.step().unwrap();
         let p = sim.agents.position[0];
         let off = (0..3)
-            .map(|k| rigkit::crowd::obstacles::segment_distance_sq(p, path[k], path[k + 1]))
+            .map(|k| rigkit::crowd::segment_distance_sq(p, path[k], path[k + 1]))
             .fold(f32::MAX, f32::min);
         assert!(off.sqrt() < 0.8, "left the path at {p}");
     }

@@ -596,14 +596,14 @@ fn aim_points_the_axis_with_up_and_twist() {
             rng.range(-3.0, 3.0),
         );
         let twist = rng.range(-1.0, 1.0);
-        let set = ik::aim::AimSettings {
+        let set = ik::AimSettings {
             forward: Vec3::new(0.0, -1.0, 0.0),
             local_up: Vec3::Z,
             twist,
             ..Default::default()
         };
         let mut pose = s.rest_pose().to_vec();
-        let err = ik::aim::aim(&s, &mut pose, knee, t, &set, None).unwrap();
+        let err = ik::aim(&s, &mut pose, knee, t, &set, None).unwrap();
         let mut m = vec![Affine3A::IDENTITY; s.len()];
         local_to_model(&s, &pose, &mut m).unwrap();
         let d = (t - Vec3::from(m[knee].translation)).normalize();
@@ -705,7 +705,7 @@ fn fabrik_sub_bases_reach_two_end_effectors() {
     }
     let s = Skeleton::new(defs).unwrap();
     let ends = [s.find("l4").unwrap(), s.find("r4").unwrap()];
-    let mut tree = ik::fabrik::Tree::new(&s, 0, &ends).unwrap();
+    let mut tree = ik::Tree::new(&s, 0, &ends).unwrap();
     assert_eq!(tree.joints().len(), s.len());
     let mut rng = Rng(7);
     let mut ok = 0;

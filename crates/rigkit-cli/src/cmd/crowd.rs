@@ -8,9 +8,9 @@ use std::path::PathBuf;
 use glam::Vec2;
 use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::*;
-use rigkit::crowd::metrics::{MetricParams, Metrics};
 use rigkit::crowd::scenarios::{self, ModelKind, Options};
 use rigkit::crowd::Report;
+use rigkit::crowd::{MetricParams, Metrics};
 
 use super::CmdResult;
 
@@ -126,7 +126,7 @@ pub fn run(args: Args) -> CmdResult {
         path.push(p);
     }
     let report = metrics.report(sim);
-    let polarisation = rigkit::crowd::metrics::polarisation(&sim.agents.velocity);
+    let polarisation = rigkit::crowd::polarisation(&sim.agents.velocity);
     let json = report_json(&args, &report, polarisation, seconds);
     let json_path = args.out.join("metrics.json");
     std::fs::write(&json_path, serde_json::to_string_pretty(&json)? + "\n")

@@ -14,7 +14,7 @@ use glam::Vec2;
 use super::agents::Agents;
 use super::grid::Grid;
 use super::obstacles::{segment_distance_sq, Obstacles};
-use super::team::{Rows, Team, CHUNK};
+use crate::threads::{Rows, Team, CHUNK};
 
 /// Candidates per agent: more bodies than this cannot touch a disc without overlapping each
 /// other heavily.
@@ -24,6 +24,23 @@ const _: () = assert!(MAX_CONTACTS <= 32, "push's overlap mask is a u32");
 /// Overlapping pairs are pushed to this multiple of the sum of radii: overshooting a little
 /// leaves room for the neighbours' pushes of the same sweep.
 const SEPARATION: f32 = 1.02;
+
+/// What one [`Contacts::resolve`] works on besides the agents.
+#[derive(Clone, Copy)]
+pub struct Sweep<'a> {
+    /// The grid built over the agents' start positions.
+    pub grid: &'a Grid,
+    /// Each agent's position at the start of the step.
+    pub start: &'a [Vec2],
+    /// Contact candidates are the agents within this distance of each start.
+    pub reach: f32,
+    /// Whether the candidates are already in [`Contacts::slots`].
+    pub gathered: bool,
+    /// Walls the agents are pushed out of.
+    pub obstacles: &'a Obstacles,
+    /// Jacobi sweeps at most.
+    pub sweeps: usize,
+}
 
 #[derive(Default)]
 pub struct Contacts {
@@ -67,18 +84,15 @@ impl Contacts {
     /// pushed it neither time), so the result is the full Jacobi iteration's, bit for bit. In
     /// the jam of 10,000 agents a sweep after the first visits ~2,500 (~3,200 when every
     /// candidate of a mover was visited), a few dozen early in the jam.
-    #[allow(clippy::too_many_arguments)]
-    pub fn resolve(
-        &mut self,
-        agents: &mut Agents,
-        grid: &Grid,
-        start: &[Vec2],
-        reach: f32,
-        gathered: bool,
-        obstacles: &Obstacles,
-        sweeps: usize,
-        team: &Team,
-    ) {
+    pub fn resolve(&mut self, agents: &mut Agents, sweep: &Sweep<'_>, team: &Team) {
+        let Sweep {
+            grid,
+            start,
+            reach,
+            gathered,
+            obstacles,
+            sweeps,
+        } = *sweep;
         let n = agents.len();
         self.sweeps_done = 0;
         if sweeps == 0 || n == 0 {

@@ -6,24 +6,33 @@
 //! neighbours, integrate with a fixed time step. Moving obstacles are agents with zero
 //! avoidance responsibility: they follow their preferred velocity and everyone else yields.
 
-pub mod agents;
-pub mod boids;
-pub mod contacts;
-pub mod forces;
-pub mod fov;
-pub mod grid;
-pub mod linear_program;
-pub mod metrics;
-pub mod obstacles;
-pub mod orca;
+mod agents;
+mod boids;
+mod contacts;
+mod forces;
+mod fov;
+// Its tests build a grid field by field (owned by the SIMD work, issue 17 item 5).
+#[cfg_attr(test, allow(clippy::field_reassign_with_default))]
+mod grid;
+mod linear_program;
+mod metrics;
+mod obstacles;
+mod orca;
 #[cfg(target_arch = "x86_64")]
 mod orca_avx2;
 pub mod scenarios;
-pub mod sim;
-pub mod steering;
-pub mod team;
+mod sim;
+mod steering;
 
 pub use agents::{AgentDef, Agents};
-pub use metrics::{Metrics, Report};
+pub use boids::{BoidsParams, Rule};
+pub use forces::{ForceParams, Profile};
+pub use fov::Fov;
+pub use metrics::{
+    connected_groups, group_polarisation, polarisation, MetricParams, Metrics, Report,
+};
+pub use obstacles::{segment_distance_sq, Obstacles};
+pub use orca::OrcaParams;
 pub use scenarios::Scenario;
 pub use sim::{Model, Sim, SimParams};
+pub use steering::{Behaviour, Steering};

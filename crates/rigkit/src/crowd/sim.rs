@@ -16,7 +16,7 @@ use super::grid::Grid;
 use super::obstacles::Obstacles;
 use super::orca::{self, OrcaParams};
 use super::steering::{Steering, World};
-use super::team::{Padded, Rows, Team, CHUNK};
+use crate::threads::{Padded, Rows, Team, CHUNK};
 use crate::{Error, Result};
 
 #[derive(Clone, Debug, PartialEq)]
@@ -319,16 +319,15 @@ impl Sim {
         });
         if let Some(reach) = contact_reach {
             let sweeps = self.params.contact_sweeps;
-            self.contacts.resolve(
-                &mut self.agents,
-                &self.grid,
-                &self.start,
+            let sweep = contacts::Sweep {
+                grid: &self.grid,
+                start: &self.start,
                 reach,
                 gathered,
-                &self.obstacles,
+                obstacles: &self.obstacles,
                 sweeps,
-                team,
-            );
+            };
+            self.contacts.resolve(&mut self.agents, &sweep, team);
             // The velocity is what the agent actually did: ORCA's next half-planes must see it.
             let (position, start) = (&self.agents.position, &self.start);
             team.map(&mut self.agents.velocity, |_, i| {

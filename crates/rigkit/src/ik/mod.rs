@@ -7,22 +7,23 @@
 //! limits) and stop: one deterministic pass, no oscillation. Two-bone and aim are closed forms;
 //! the others iterate until the end joint is within `tolerance` or `max_iterations` is spent.
 
-pub mod aim;
-pub mod ccd;
-pub mod chain;
-pub mod fabrik;
+mod aim;
+mod ccd;
+mod chain;
+mod fabrik;
 pub mod foot_planting;
-
-pub mod jacobian;
-pub mod limits;
+mod jacobian;
+mod limits;
 pub mod reference;
-pub mod two_bone;
+mod two_bone;
 
 use glam::{Quat, Vec3};
 
+pub use aim::{aim, AimSettings};
 pub use chain::Chain;
-pub use limits::Limit;
-pub use two_bone::{two_bone, TwoBoneCorrection, TwoBoneJob, TwoBoneSettings};
+pub use fabrik::{Tree, TreeReport};
+pub use limits::{rotation_angle, swing_twist, twist_angle, Limit};
+pub use two_bone::{reached_distance, two_bone, TwoBoneCorrection, TwoBoneJob, TwoBoneSettings};
 
 use crate::error::{Error, Result};
 use crate::math::Transform;

@@ -8,7 +8,7 @@ use glam::{Affine3A, Quat, Vec2, Vec3, Vec3A};
 use serde_json::Value;
 
 use crate::error::{Error, Result};
-use crate::ik::two_bone::{two_bone, TwoBoneJob, TwoBoneSettings};
+use crate::ik::{two_bone, TwoBoneJob, TwoBoneSettings};
 use crate::math::Transform;
 use crate::motion::database::Database;
 use crate::motion::features::{FeatureTerm, Features};

@@ -2,7 +2,6 @@
 //! influence width, and runs it over fixed-size vertex blocks in parallel.
 
 use glam::{Affine3A, Vec3, Vec3A};
-use std::sync::Mutex;
 
 use super::Influences;
 use crate::error::{check_len, Error, Result};
@@ -258,10 +257,8 @@ impl Buffers<'_> {
 
     /// `W == 0` means the width is only known at run time.
     ///
-    /// The calling thread skins blocks itself and `threads - 1` tasks spawned on the current rayon
-    /// pool join it, each taking the next block until none is left. So a caller outside the pool
-    /// (Python, a game loop) starts at once instead of handing the job over and sleeping until it
-    /// is done, and a busy core only delays the blocks it has already taken.
+    /// The blocks are shared by [`crate::threads::claim_each`]: the calling thread skins blocks
+    /// itself and `threads - 1` tasks on the current rayon pool join it.
     fn run_width<K: Kernel, const W: usize>(self, kernel: &K) {
         let width = self.influences.width();
         let normals = self
@@ -297,22 +294,7 @@ impl Buffers<'_> {
                 },
             );
         let count = self.positions.len().div_ceil(BLOCK);
-        let next = Mutex::new(blocks);
-        let work = || loop {
-            // A kernel cannot panic on checked buffers; if one did, the others still finish.
-            let block = next.lock().unwrap_or_else(|e| e.into_inner()).next();
-            match block {
-                Some(b) => dispatch::<K, W>(kernel, b),
-                None => break,
-            }
-        };
-        let helpers = (self.threads - 1).min(count - 1);
-        rayon::in_place_scope(|s| {
-            for _ in 0..helpers {
-                s.spawn(|_| work());
-            }
-            work();
-        });
+        crate::threads::claim_each(self.threads, count, blocks, |b| dispatch::<K, W>(kernel, b));
     }
 }
 

@@ -1,43 +1,7 @@
 //! Shared by the integration tests: where the real data lives (`RIGKIT_DATA`).
 #![allow(dead_code)]
 
-use std::path::PathBuf;
-
-/// The project root (two levels above this crate).
-pub fn project_root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-/// `RIGKIT_DATA`, default `../shared/data` beside the project. `None` (and a note on stderr) when it
-/// is absent, so the calling test skips; under `CI=true` its absence fails the test instead.
-pub fn data_dir() -> Option<PathBuf> {
-    let dir = match std::env::var_os("RIGKIT_DATA") {
-        Some(d) => PathBuf::from(d),
-        None => project_root().join("../shared/data"),
-    };
-    if dir.is_dir() {
-        return Some(dir);
-    }
-    if std::env::var("CI").is_ok_and(|v| v == "true") {
-        panic!(
-            "RIGKIT_DATA folder {} is missing, and CI=true requires it",
-            dir.display()
-        );
-    }
-    eprintln!(
-        "SKIP: real data folder {} not found (set RIGKIT_DATA)",
-        dir.display()
-    );
-    None
-}
-
-/// A file under the data folder, or `None` as [`data_dir`] says.
-pub fn data_file(relative: &str) -> Option<PathBuf> {
-    let path = data_dir()?.join(relative);
-    assert!(
-        path.is_file(),
-        "{} is missing from the data folder",
-        path.display()
-    );
-    Some(path)
-}
+// The one `RIGKIT_DATA` lookup of the workspace, shared with the benches and rigkit-physics.
+#[path = "../../../rigkit-bench/src/data.rs"]
+mod data;
+pub use data::{data_dir, data_file, project_root};

@@ -363,16 +363,23 @@ fn prev_float(t: f32) -> f32 {
     }
 }
 
+/// What the clips are built from: the document, its scene, the skeleton made of it and the
+/// frame conversion.
+pub(super) struct Context<'d, 'a> {
+    pub(super) doc: &'d Doc<'a, 'a>,
+    pub(super) scene: &'d Scene<'a, 'a>,
+    pub(super) skeleton: &'d Skeleton,
+    pub(super) frame: &'d Frame,
+}
+
 /// The clips of the document: one per `<animation_clip>`, or one of every channel named `fallback`.
 pub(super) fn build_clips<'a>(
-    doc: &Doc<'a, 'a>,
+    cx: &Context<'_, 'a>,
     root: Node<'a, 'a>,
-    scene: &Scene<'a, 'a>,
-    skeleton: &Skeleton,
-    frame: &Frame,
     channels: &[Channel<'a>],
     fallback: &str,
 ) -> Result<Vec<Clip>> {
+    let doc = cx.doc;
     let clip_nodes: Vec<Node> = child(root, "library_animation_clips")
         .map(|l| children(l, "animation_clip").collect())
         .unwrap_or_default();
@@ -381,9 +388,7 @@ pub(super) fn build_clips<'a>(
             return Ok(Vec::new());
         }
         let all: Vec<&Channel> = channels.iter().collect();
-        return Ok(vec![build_clip(
-            doc, scene, skeleton, frame, fallback, &all, None,
-        )?]);
+        return Ok(vec![build_clip(cx, fallback, &all, None)?]);
     }
     let mut clips = Vec::new();
     for (i, clip) in clip_nodes.into_iter().enumerate() {
@@ -416,23 +421,23 @@ pub(super) fn build_clips<'a>(
             .iter()
             .filter(|c| c.xml.ancestors().any(|a| animations.contains(&a)))
             .collect();
-        clips.push(build_clip(
-            doc, scene, skeleton, frame, &name, &chosen, range,
-        )?);
+        clips.push(build_clip(cx, &name, &chosen, range)?);
     }
     Ok(clips)
 }
 
-#[allow(clippy::too_many_arguments)]
 fn build_clip(
-    doc: &Doc,
-    scene: &Scene,
-    skeleton: &Skeleton,
-    frame: &Frame,
+    cx: &Context,
     name: &str,
     channels: &[&Channel],
     range: Option<(f32, f32)>,
 ) -> Result<Clip> {
+    let Context {
+        doc,
+        scene,
+        skeleton,
+        frame,
+    } = *cx;
     let mut by_node: BTreeMap<usize, Vec<&Channel>> = BTreeMap::new();
     for c in channels {
         by_node.entry(c.node).or_default().push(c);

@@ -177,15 +177,13 @@ pub fn parse(file: &str, text: &str, clip_name: &str) -> Result<ColladaImport> {
         }
     }
     let channels = anim::read_channels(&doc, root, &scene)?;
-    out.asset.clips = anim::build_clips(
-        &doc,
-        root,
-        &scene,
-        &out.asset.skeleton,
-        &frame,
-        &channels,
-        clip_name,
-    )?;
+    let cx = anim::Context {
+        doc: &doc,
+        scene: &scene,
+        skeleton: &out.asset.skeleton,
+        frame: &frame,
+    };
+    out.asset.clips = anim::build_clips(&cx, root, &channels, clip_name)?;
     Ok(out)
 }
 

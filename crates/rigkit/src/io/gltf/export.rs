@@ -125,6 +125,15 @@ fn document(asset: &Asset) -> Result<(Value, Vec<u8>)> {
     Ok((doc, b.bin))
 }
 
+/// The elements of an accessor: how many, of which component type and shape.
+#[derive(Clone, Copy)]
+struct Layout {
+    count: usize,
+    component: accessor::ComponentType,
+    ty: accessor::Type,
+    normalized: bool,
+}
+
 #[derive(Default)]
 struct Builder {
     root: json::Root,
@@ -150,19 +159,21 @@ impl Builder {
         })
     }
 
-    /// A tightly packed accessor over new bytes; `bounds` adds min/max (required for positions
-    /// and key times).
-    #[allow(clippy::too_many_arguments)]
+    /// A tightly packed accessor of `layout` over new bytes; `bounds` adds min/max (required for
+    /// positions and key times).
     fn accessor(
         &mut self,
         bytes: &[u8],
-        count: usize,
-        component: accessor::ComponentType,
-        ty: accessor::Type,
-        normalized: bool,
+        layout: Layout,
         target: Option<buffer::Target>,
         bounds: Option<(Vec<f32>, Vec<f32>)>,
     ) -> Index<json::Accessor> {
+        let Layout {
+            count,
+            component,
+            ty,
+            normalized,
+        } = layout;
         let view = self.view(bytes, target);
         let (min, max) = match bounds {
             Some((lo, hi)) => (Some(Value::from(lo)), Some(Value::from(hi))),
@@ -206,10 +217,12 @@ impl Builder {
         let bytes: Vec<u8> = values.iter().flat_map(|x| x.to_le_bytes()).collect();
         self.accessor(
             &bytes,
-            values.len() / n,
-            accessor::ComponentType::F32,
-            ty,
-            false,
+            Layout {
+                count: values.len() / n,
+                component: accessor::ComponentType::F32,
+                ty,
+                normalized: false,
+            },
             target,
             bounds,
         )
@@ -373,10 +386,12 @@ fn meshes(b: &mut Builder, asset: &Asset, extras: Option<&Extras>) -> Result<()>
             };
             let indices = b.accessor(
                 &bytes,
-                m.indices.len(),
-                component,
-                accessor::Type::Scalar,
-                false,
+                Layout {
+                    count: m.indices.len(),
+                    component,
+                    ty: accessor::Type::Scalar,
+                    normalized: false,
+                },
                 Some(buffer::Target::ElementArrayBuffer),
                 None,
             );
@@ -499,19 +514,23 @@ fn influences(
         let target = Some(buffer::Target::ArrayBuffer);
         let ja = b.accessor(
             &joints,
-            n,
-            component,
-            accessor::Type::Vec4,
-            false,
+            Layout {
+                count: n,
+                component,
+                ty: accessor::Type::Vec4,
+                normalized: false,
+            },
             target,
             None,
         );
         let wa = b.accessor(
             &weights,
-            n,
-            accessor::ComponentType::F32,
-            accessor::Type::Vec4,
-            false,
+            Layout {
+                count: n,
+                component: accessor::ComponentType::F32,
+                ty: accessor::Type::Vec4,
+                normalized: false,
+            },
             target,
             None,
         );

@@ -1,14 +1,18 @@
-//! A team: the calling thread and the pool's threads held together for a whole
-//! [`Sim::run`](super::sim::Sim::run), sharing every pass of every step.
+//! Threading shared by the crate: the calling thread always works, helpers join it.
 //!
-//! A step is a handful of short passes over the agents (a jam step ~50: preferred velocities,
-//! ORCA, integration, two per contact sweep). Handed to rayon one by one, each pass found the
-//! second worker asleep: rayon's idle worker spins a few µs and then sleeps, and on a VM whose
-//! idle vCPUs halt without polling the wake-up goes through the host (1 µs to > 500 µs,
-//! docs/bench/crowd.md). Here a helper waits for the next pass spinning for a bounded
-//! [`SPIN`] (yielding, so that an oversubscribed machine gets the core back) and then parks.
-//! The leader (the caller) starts each pass at once and waits only for chunks already taken,
-//! never for a helper that has not arrived.
+//! Two shapes of work share this module:
+//! - [`claim_each`]: one job cut into blocks (skinning), claimed in turn by the calling thread
+//!   and up to `threads - 1` tasks spawned on the current rayon pool. A caller outside the pool
+//!   (Python, a game loop) starts at once instead of handing the job over and sleeping.
+//! - [`Team`]: the calling thread and a pool's threads held together for a whole
+//!   [`Sim::run`](crate::crowd::Sim::run), sharing every pass of every step.
+//!
+//! A crowd step is a handful of short passes over the agents (a jam step ~50: preferred
+//! velocities, ORCA, integration, two per contact sweep). Handed to rayon one by one, each pass
+//! found the second worker asleep (the wake-up cost is in docs/bench/crowd.md). Here a helper
+//! waits for the next pass spinning for a bounded [`SPIN`] (yielding, so that an oversubscribed
+//! machine gets the core back) and then parks. The leader (the caller) starts each pass at once
+//! and waits only for chunks already taken, never for a helper that has not arrived.
 //!
 //! Each member owns a contiguous share of a pass's chunks of [`CHUNK`] agents and claims them
 //! in order, so that the same agents stay in the same core's cache from pass to pass; when its
@@ -24,9 +28,36 @@ use std::sync::{Mutex, OnceLock};
 use std::thread::{self, Thread};
 use std::time::{Duration, Instant};
 
+/// Calls `work` on every item of `items`, each item once, across the calling thread and up to
+/// `threads - 1` tasks spawned on the current rayon pool (never more tasks than `count - 1`,
+/// `count` being the number of items). Each member takes the next item until none is left, so a
+/// busy core only delays the items it has already taken. Returns when every item is done.
+pub(crate) fn claim_each<I>(threads: usize, count: usize, items: I, work: impl Fn(I::Item) + Sync)
+where
+    I: Iterator + Send,
+    I::Item: Send,
+{
+    let next = Mutex::new(items);
+    let member = || loop {
+        // `work` cannot panic on checked input; if it did, the others still finish.
+        let item = next.lock().unwrap_or_else(|e| e.into_inner()).next();
+        match item {
+            Some(item) => work(item),
+            None => break,
+        }
+    };
+    let helpers = threads.saturating_sub(1).min(count.saturating_sub(1));
+    rayon::in_place_scope(|s| {
+        for _ in 0..helpers {
+            s.spawn(|_| member());
+        }
+        member();
+    });
+}
+
 /// Agents per chunk: big enough that claiming one is negligible, small enough that the last
 /// chunk of a pass is short.
-pub const CHUNK: usize = 256;
+pub(crate) const CHUNK: usize = 256;
 
 /// How long a waiting member spins (yielding after the first µs) before it parks: longer than
 /// the gaps between the passes of a run, far shorter than a time slice.
@@ -47,7 +78,7 @@ struct Helper {
     parked: AtomicBool,
 }
 
-pub struct Team {
+pub(crate) struct Team {
     members: usize,
     pass: Mutex<Option<Pass>>,
     /// Per share, `(pass id << 32) | next chunk`: a claim names its pass, so a helper that
@@ -66,7 +97,7 @@ pub struct Team {
 impl Team {
     /// Runs `body` with a team of the calling thread and `pool`'s threads (the calling thread
     /// alone without a pool). `body` runs on the calling thread.
-    pub fn with<R>(pool: Option<&rayon::ThreadPool>, body: impl FnOnce(&Team) -> R) -> R {
+    pub(crate) fn with<R>(pool: Option<&rayon::ThreadPool>, body: impl FnOnce(&Team) -> R) -> R {
         let helpers = pool.map_or(0, |p| p.current_num_threads());
         let team = Team {
             members: 1 + helpers,
@@ -105,12 +136,12 @@ impl Team {
     }
 
     /// Threads in the team.
-    pub fn members(&self) -> usize {
+    pub(crate) fn members(&self) -> usize {
         self.members
     }
 
     /// `out[i] = f(member, i)` for every `i`, across the team (`member` as in [`Team::run`]).
-    pub fn map<T: Send>(&self, out: &mut [T], f: impl Fn(usize, usize) -> T + Sync) {
+    pub(crate) fn map<T: Send>(&self, out: &mut [T], f: impl Fn(usize, usize) -> T + Sync) {
         let n = out.len();
         let rows = Rows::new(out, 1);
         self.run(n, |m, r| {
@@ -124,7 +155,7 @@ impl Team {
     /// Calls `task(member, agents)` for the chunks of `0..n` across the team and returns when
     /// all are done. `member` (below [`Team::members`]) runs one chunk at a time, so per-member
     /// buffers indexed by it are never shared.
-    pub fn run(&self, n: usize, task: impl Fn(usize, Range<usize>) + Sync) {
+    pub(crate) fn run(&self, n: usize, task: impl Fn(usize, Range<usize>) + Sync) {
         let chunks = n.div_ceil(CHUNK);
         if self.members == 1 || chunks <= 1 {
             for c in 0..chunks {
@@ -268,10 +299,10 @@ impl Team {
 /// bounce a line between the cores at every write (the circle ran no faster on 2 threads).
 #[derive(Default)]
 #[repr(align(128))]
-pub struct Padded<T>(pub T);
+pub(crate) struct Padded<T>(pub(crate) T);
 
 /// A slice whose rows the team's members write, each the rows of the chunk it claimed.
-pub struct Rows<'a, T> {
+pub(crate) struct Rows<'a, T> {
     ptr: *mut T,
     len: usize,
     width: usize,
@@ -283,7 +314,7 @@ unsafe impl<T: Send> Sync for Rows<'_, T> {}
 
 impl<'a, T> Rows<'a, T> {
     /// Rows of `width` items each.
-    pub fn new(slice: &'a mut [T], width: usize) -> Self {
+    pub(crate) fn new(slice: &'a mut [T], width: usize) -> Self {
         Rows {
             ptr: slice.as_mut_ptr(),
             len: slice.len(),
@@ -298,7 +329,7 @@ impl<'a, T> Rows<'a, T> {
     /// Nothing else may access these rows while the result lives: true of the rows of the
     /// chunk a [`Team::run`] task was given, each chunk being given once.
     #[allow(clippy::mut_from_ref)]
-    pub unsafe fn get(&self, r: Range<usize>) -> &mut [T] {
+    pub(crate) unsafe fn get(&self, r: Range<usize>) -> &mut [T] {
         let (a, b) = (r.start * self.width, r.end * self.width);
         assert!(a <= b && b <= self.len, "rows out of range");
         // SAFETY: in bounds (checked), unaliased (the caller's promise).
