@@ -14,6 +14,9 @@ use rigkit::{Skeleton as CoreSkeleton, Transform};
 use crate::arrays::{affines, check_finite, floats, mat4_array, vec3_array};
 use crate::{skinning, to_py};
 
+/// Skinned positions and normals, (V,3) float32 each.
+type Positions<'py> = (Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<f32>>);
+
 /// A local pose: per joint translation (J,3), rotation quaternion xyzw (J,4) and scale (J,3).
 #[pyclass(module = "rigkit")]
 #[derive(Clone)]
@@ -295,7 +298,7 @@ impl SkinnedMesh {
         py: Python<'py>,
         model_matrices: &Bound<'py, PyAny>,
         method: &str,
-    ) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<f32>>)> {
+    ) -> PyResult<Positions<'py>> {
         let cor = method == "cor";
         let method = if cor {
             rigkit::skin::Method::Linear

@@ -9,7 +9,7 @@ use rigkit::skin::{Influences, Method, SkinningJob};
 use crate::arrays::{affines, check_finite, floats, Floats};
 use crate::to_py;
 
-type Skinned<'py> = (Bound<'py, PyArray2<f32>>, Option<Bound<'py, PyArray2<f32>>>);
+pub(crate) type Skinned<'py> = (Bound<'py, PyArray2<f32>>, Option<Bound<'py, PyArray2<f32>>>);
 
 /// Per-vertex joint indices and weights, validated and normalised once: build it when the same
 /// mesh is skinned many times (every frame), so that only the palette changes between calls.
@@ -229,6 +229,7 @@ pub fn method(name: &str) -> PyResult<Method> {
 /// below 16,384 vertices, else rayon's pool). Returns `(positions, normals or None)`, float32.
 #[pyfunction]
 #[pyo3(signature = (method, palette, joints, weights, positions, normals=None, threads=None))]
+#[allow(clippy::too_many_arguments)] // the Python keyword arguments, one by one
 fn skin<'py>(
     py: Python<'py>,
     method: &str,

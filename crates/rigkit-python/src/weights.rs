@@ -10,6 +10,13 @@ use rigkit::skin::{heat_weights, BoneSegment, HeatOptions, Influences};
 
 use crate::arrays::{affines, floats, vec3_array};
 use crate::skinning::{influences, vertices};
+
+/// Joints (V,K) uint16, weights (V,K) float32 and the report dict of a weight computation.
+type Weights<'py> = (
+    Bound<'py, PyArray2<u16>>,
+    Bound<'py, PyArray2<f32>>,
+    Bound<'py, PyDict>,
+);
 use crate::to_py;
 
 /// Reads (F,3) triangle indices of any integer dtype.
@@ -48,11 +55,7 @@ fn heat<'py>(
     parents: Option<Vec<i64>>,
     max_influences: usize,
     prune: f32,
-) -> PyResult<(
-    Bound<'py, PyArray2<u16>>,
-    Bound<'py, PyArray2<f32>>,
-    Bound<'py, PyDict>,
-)> {
+) -> PyResult<Weights<'py>> {
     let (pos, _) = self::vertices(vertices, None, None)?;
     let idx = self::faces(faces)?;
     let b = floats(bones, "bones", &[None, Some(2), Some(3)])?;
@@ -120,7 +123,7 @@ fn skin_cor<'py>(
     faces: &Bound<'py, PyAny>,
     normals: Option<&Bound<'py, PyAny>>,
     threads: Option<usize>,
-) -> PyResult<(Bound<'py, PyArray2<f32>>, Option<Bound<'py, PyArray2<f32>>>)> {
+) -> PyResult<crate::skinning::Skinned<'py>> {
     let pal = affines(palette, "palette")?;
     let (pos, nrm) = vertices(positions, normals, None)?;
     let inf = influences(joints, weights, Some(pos.shape[0]), Some(pal.len()))?;
@@ -146,7 +149,7 @@ pub fn run_cor<'py>(
     indices: &[u32],
     normals: Option<&[Vec3]>,
     threads: Option<usize>,
-) -> PyResult<(Bound<'py, PyArray2<f32>>, Option<Bound<'py, PyArray2<f32>>>)> {
+) -> PyResult<crate::skinning::Skinned<'py>> {
     if threads == Some(0) {
         return Err(PyValueError::new_err("threads: must be at least 1"));
     }

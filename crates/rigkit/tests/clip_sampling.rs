@@ -211,7 +211,7 @@ fn every_interpolation_with_far_keys_irregular_and_shared_times() {
             .map(|k| {
                 let axis = Vec3::new(1.0, j as f32, 0.5 * k as f32).normalize();
                 let q = Quat::from_axis_angle(axis, k as f32 * step.to_radians());
-                if (k + j) % 3 == 0 {
+                if (k + j).is_multiple_of(3) {
                     -q
                 } else {
                     q

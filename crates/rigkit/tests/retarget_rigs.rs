@@ -314,8 +314,7 @@ fn cmu_onto_every_test_rig_stands_and_a_biped_onto_the_fox_is_refused() {
         &JointMap::default(),
         &Options::default(),
     )
-    .err()
-    .expect("a biped onto the Fox must be refused");
+    .expect_err("a biped onto the Fox must be refused");
     let text = e.to_string();
     eprintln!("{text}");
     assert!(

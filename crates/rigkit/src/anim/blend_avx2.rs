@@ -51,6 +51,10 @@ struct Pair {
 }
 
 /// Joints `j..j + 4` of every layer into `out`.
+///
+/// # Safety
+/// The CPU must have AVX2; `j + 3 < rest.len()`, every layer's pose and mask and `out` have
+/// `rest.len()` elements.
 #[inline]
 #[target_feature(enable = "avx2")]
 unsafe fn group(
@@ -71,35 +75,49 @@ unsafe fn group(
             };
             (z, z)
         }
-        Some(l) => {
+        // SAFETY: joints j..j + 4 of the layer's pose and mask exist (the caller's promise).
+        Some(l) => unsafe {
             let p = l.pose.as_ptr().add(j);
             (
                 Pair::first(p, weights(l, j)),
                 Pair::first(p.add(2), weights(l, j + 2)),
             )
-        }
+        },
     };
     for l in layers.iter().skip(1) {
-        let p = l.pose.as_ptr().add(j);
-        a.add(p, weights(l, j));
-        b.add(p.add(2), weights(l, j + 2));
+        // SAFETY: as above, for every layer.
+        unsafe {
+            let p = l.pose.as_ptr().add(j);
+            a.add(p, weights(l, j));
+            b.add(p.add(2), weights(l, j + 2));
+        }
     }
-    let r = rest.as_ptr().add(j);
-    a.fill_rest(r, threshold);
-    b.fill_rest(r.add(2), threshold);
-    normalise(&a, &b, r, out.add(j));
+    // SAFETY: joints j..j + 4 of `rest` and `out` exist (the caller's promise).
+    unsafe {
+        let r = rest.as_ptr().add(j);
+        a.fill_rest(r, threshold);
+        b.fill_rest(r.add(2), threshold);
+        normalise(&a, &b, r, out.add(j));
+    }
 }
 
 /// Layer `l`'s weights of joints `j` and `j + 1`, each in four lanes: `max(weight · mask, 0)`.
+///
+/// # Safety
+/// The CPU must have AVX2; the mask, if any, has elements `j` and `j + 1`.
 #[inline]
 #[target_feature(enable = "avx2")]
 unsafe fn weights(l: &Layer, j: usize) -> __m256 {
     let w = match l.mask {
         None => _mm256_set1_ps(l.weight),
         Some(m) => {
-            let m = m.as_ptr().add(j);
-            let lo = _mm_set1_ps(l.weight * *m);
-            let hi = _mm_set1_ps(l.weight * *m.add(1));
+            // SAFETY: elements j and j + 1 exist (the caller's promise).
+            let (mj, mk) = unsafe {
+                let m = m.as_ptr().add(j);
+                (*m, *m.add(1))
+            };
+            let lo = _mm_set1_ps(l.weight * mj);
+            let hi = _mm_set1_ps(l.weight * mk);
             _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(lo), hi)
         }
     };
@@ -107,30 +125,40 @@ unsafe fn weights(l: &Layer, j: usize) -> __m256 {
 }
 
 /// Four consecutive `f32`s at `a` in the low half, at `a + STRIDE` in the high half.
+///
+/// # Safety
+/// The CPU must have AVX2; `a..a + 4` and `a + STRIDE..a + STRIDE + 4` are readable.
 #[inline]
 #[target_feature(enable = "avx2")]
 unsafe fn load2(a: *const f32) -> __m256 {
-    _mm256_insertf128_ps::<1>(
-        _mm256_castps128_ps256(_mm_loadu_ps(a)),
-        _mm_loadu_ps(a.add(STRIDE)),
-    )
+    // SAFETY: both four-float runs are readable (the caller's promise); loadu needs no alignment.
+    unsafe {
+        _mm256_insertf128_ps::<1>(
+            _mm256_castps128_ps256(_mm_loadu_ps(a)),
+            _mm_loadu_ps(a.add(STRIDE)),
+        )
+    }
 }
 
 /// Rotation, `[tx ty tz sx]` and `[tz sx sy sz]` of joints `p` and `p + 1` (see `load_ts` of the
 /// 4-lane blend).
+///
+/// # Safety
+/// The CPU must have AVX2; `p` and `p + 1` are readable transforms.
 #[inline]
 #[target_feature(enable = "avx2")]
 unsafe fn load(p: *const Transform) -> [__m256; 3] {
     // f32s 0..4, 4..8 and 6..10 of two `repr(C)` transforms: rotation, translation and scale,
     // never the padding (f32s 10 and 11), as `load_ts` of the 4-lane blend reads them.
     let f = p.cast::<f32>();
-    [load2(f), load2(f.add(TS4)), load2(f.add(ZS4))]
+    // SAFETY: every run read lies within the two transforms (the caller's promise).
+    unsafe { [load2(f), load2(f.add(TS4)), load2(f.add(ZS4))] }
 }
 
 /// `a · b` in every lane of each half, with the shuffles and adds of the 4-lane `dot`.
 #[inline]
 #[target_feature(enable = "avx2")]
-unsafe fn dot(a: __m256, b: __m256) -> __m256 {
+fn dot(a: __m256, b: __m256) -> __m256 {
     let m = _mm256_mul_ps(a, b);
     let m = _mm256_add_ps(m, _mm256_permute_ps::<0b01_00_11_10>(m)); // + zwxy
     _mm256_add_ps(m, _mm256_permute_ps::<0b10_11_00_01>(m)) // + yxwz
@@ -139,16 +167,20 @@ unsafe fn dot(a: __m256, b: __m256) -> __m256 {
 /// Lane-wise `if mask { t } else { f }`, as glam's `select`.
 #[inline]
 #[target_feature(enable = "avx2")]
-unsafe fn select(mask: __m256, t: __m256, f: __m256) -> __m256 {
+fn select(mask: __m256, t: __m256, f: __m256) -> __m256 {
     _mm256_or_ps(_mm256_andnot_ps(mask, f), _mm256_and_ps(t, mask))
 }
 
 impl Pair {
     /// The sums of `p`'s two joints alone, with weights `w`.
+    ///
+    /// # Safety
+    /// As [`load`].
     #[inline]
     #[target_feature(enable = "avx2")]
     unsafe fn first(p: *const Transform, w: __m256) -> Pair {
-        let [q, ts, zs] = load(p);
+        // SAFETY: the caller's promise.
+        let [q, ts, zs] = unsafe { load(p) };
         Pair {
             q: _mm256_mul_ps(q, w),
             ts: _mm256_mul_ps(ts, w),
@@ -159,10 +191,14 @@ impl Pair {
 
     /// Adds `p`'s two joints with weights `w`, each rotation flipped onto its sum's hemisphere
     /// (`-w` is `w` with its sign bit flipped, as glam negates).
+    ///
+    /// # Safety
+    /// As [`load`].
     #[inline]
     #[target_feature(enable = "avx2")]
     unsafe fn add(&mut self, p: *const Transform, w: __m256) {
-        let [q, ts, zs] = load(p);
+        // SAFETY: the caller's promise.
+        let [q, ts, zs] = unsafe { load(p) };
         let flip = _mm256_cmp_ps::<_CMP_LT_OQ>(dot(self.q, q), _mm256_setzero_ps());
         let wq = _mm256_xor_ps(w, _mm256_and_ps(flip, _mm256_set1_ps(-0.0)));
         self.q = _mm256_add_ps(self.q, _mm256_mul_ps(q, wq));
@@ -173,6 +209,9 @@ impl Pair {
 
     /// Adds the rest pose `r` with weight `threshold - total` where that is positive; one
     /// well-predicted branch for the common case of both totals at or above the threshold.
+    ///
+    /// # Safety
+    /// As [`load`], for `r`.
     #[inline]
     #[target_feature(enable = "avx2")]
     unsafe fn fill_rest(&mut self, r: *const Transform, threshold: __m256) {
@@ -182,7 +221,8 @@ impl Pair {
             return;
         }
         let old = *self;
-        self.add(r, w);
+        // SAFETY: the caller's promise.
+        unsafe { self.add(r, w) };
         self.q = select(some, self.q, old.q);
         self.ts = select(some, self.ts, old.ts);
         self.zs = select(some, self.zs, old.zs);
@@ -191,7 +231,7 @@ impl Pair {
     /// The rotations times `qinv`, translations and scales times `tinv`.
     #[inline]
     #[target_feature(enable = "avx2")]
-    unsafe fn scaled(&self, qinv: __m256, tinv: __m256) -> [__m256; 3] {
+    fn scaled(&self, qinv: __m256, tinv: __m256) -> [__m256; 3] {
         [
             _mm256_mul_ps(self.q, qinv),
             _mm256_mul_ps(self.ts, tinv),
@@ -203,6 +243,9 @@ impl Pair {
 /// Divides the sums of joints `j..j + 4` (pairs `a`, `b`) by their totals, normalises their
 /// rotations and stores them at `out`; zero totals and cancelled rotations keep `rest`'s (see
 /// `Sum::normalise` of the 4-lane blend).
+///
+/// # Safety
+/// The CPU must have AVX2; `rest..rest + 4` are readable and `out..out + 4` writable transforms.
 #[inline]
 #[target_feature(enable = "avx2")]
 unsafe fn normalise(a: &Pair, b: &Pair, rest: *const Transform, out: *mut Transform) {
@@ -233,9 +276,11 @@ unsafe fn normalise(a: &Pair, b: &Pair, rest: *const Transform, out: *mut Transf
     if _mm256_movemask_ps(_mm256_and_ps(turned_a, turned_b)) != 0xff {
         for (s, turned, some, r) in [
             (&mut sa, turned_a, some_a, rest),
-            (&mut sb, turned_b, some_b, rest.add(2)),
+            // SAFETY: within the caller's four transforms.
+            (&mut sb, turned_b, some_b, unsafe { rest.add(2) }),
         ] {
-            let [q, ts, zs] = load(r);
+            // SAFETY: `r` is `rest` or `rest + 2`, within the caller's four transforms.
+            let [q, ts, zs] = unsafe { load(r) };
             *s = [
                 select(turned, s[0], q),
                 select(some, s[1], ts),
@@ -243,18 +288,28 @@ unsafe fn normalise(a: &Pair, b: &Pair, rest: *const Transform, out: *mut Transf
             ];
         }
     }
-    for (s, o) in [(sa, out), (sb, out.add(2))] {
-        store2(o.cast::<f32>(), s[0]);
-        store2(o.cast::<f32>().add(TS4), s[1]);
-        store2(o.cast::<f32>().add(ZS4), s[2]);
+    // SAFETY: `out..out + 4` are writable (the caller's promise); each store2 writes within
+    // two of them.
+    unsafe {
+        for (s, o) in [(sa, out), (sb, out.add(2))] {
+            store2(o.cast::<f32>(), s[0]);
+            store2(o.cast::<f32>().add(TS4), s[1]);
+            store2(o.cast::<f32>().add(ZS4), s[2]);
+        }
     }
 }
 
 /// Writes the halves of `v` as in [`load2`]. The `ts` and `zs` writes overlap in two lanes, where
 /// they hold the same sums (as in the 4-lane `store_ts`).
+///
+/// # Safety
+/// The CPU must have AVX2; `a..a + 4` and `a + STRIDE..a + STRIDE + 4` are writable.
 #[inline]
 #[target_feature(enable = "avx2")]
 unsafe fn store2(a: *mut f32, v: __m256) {
-    _mm_storeu_ps(a, _mm256_castps256_ps128(v));
-    _mm_storeu_ps(a.add(STRIDE), _mm256_extractf128_ps::<1>(v));
+    // SAFETY: both runs are writable (the caller's promise); storeu needs no alignment.
+    unsafe {
+        _mm_storeu_ps(a, _mm256_castps256_ps128(v));
+        _mm_storeu_ps(a.add(STRIDE), _mm256_extractf128_ps::<1>(v));
+    }
 }

@@ -172,7 +172,7 @@ mod tests {
             let (a, b) = x.times();
             let d = (to.phase(b) - from.phase(a)).abs();
             assert!(
-                d < 1e-4 || d > 1.0 - 1e-4,
+                !(1e-4..=1.0 - 1e-4).contains(&d),
                 "phases {} vs {}",
                 from.phase(a),
                 to.phase(b)

@@ -224,15 +224,10 @@ mod tests {
                     }
                 }
             }
-            match best {
-                Some((d, _)) => {
-                    assert!(ok, "lattice found a feasible point the program missed");
-                    assert!((v - target).length() <= d + 1e-4, "not optimal");
-                    assert!(
-                        lines.iter().all(|l| violation(l, v) <= 1e-4) && v.length() <= 1.0 + 1e-4
-                    );
-                }
-                None => {}
+            if let Some((d, _)) = best {
+                assert!(ok, "lattice found a feasible point the program missed");
+                assert!((v - target).length() <= d + 1e-4, "not optimal");
+                assert!(lines.iter().all(|l| violation(l, v) <= 1e-4) && v.length() <= 1.0 + 1e-4);
             }
             if !ok {
                 // The 3D program returns the least-violating velocity: no lattice point is better.

@@ -207,6 +207,8 @@ fn body_position(i: usize, a_pose: bool) -> Vec3 {
         return p;
     }
     let pivot = Vec3::from(BODY[if i < 9 { 6 } else { 10 }].2);
+    // The rig's authored angle (six digits), not π/4 itself: the fixtures are of this value.
+    #[allow(clippy::approx_constant)]
     let angle = if i < 9 { -0.785398 } else { 0.785398 };
     pivot + Quat::from_rotation_z(angle) * (p - pivot)
 }
@@ -435,6 +437,7 @@ fn humanoid(
         });
     }
     // Rigid pieces: mesh nodes named `NAME~mesh` (renamed to `NAME` in the file).
+    #[allow(clippy::needless_range_loop)] // `j` names the joint in the skeleton and `rest`
     for j in 0..skeleton.len() {
         if let Some(bone) = skeleton.name(j).strip_suffix("~mesh") {
             let parent = skeleton.find(bone).unwrap();
@@ -551,7 +554,7 @@ fn humanoid(
 }
 
 fn kit_rigid(file: &str, i: usize) -> bool {
-    file.starts_with("kit") && !(i <= 2)
+    file.starts_with("kit") && i > 2
 }
 
 fn quat_of(m: &Affine3A) -> Quat {
