@@ -7,6 +7,7 @@ use rigkit::io::{Asset, LoadOptions};
 // The one `RIGKIT_DATA` lookup of the workspace, shared with rigkit's tests and the benches.
 #[path = "../../rigkit-bench/src/data.rs"]
 mod data;
+#[allow(unused_imports)] // each test uses some of them
 pub use data::{data_dir, project_root as root};
 
 /// The procedural humanoid as an asset.

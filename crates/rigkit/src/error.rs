@@ -8,24 +8,39 @@ use std::path::PathBuf;
 /// `Invalid` is for arguments of public functions (the argument or element, the problem).
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
+    /// A file could not be read or written.
     #[error("{path}: {source}")]
     Io {
+        /// The file.
         path: PathBuf,
+        /// What the system said.
         source: std::io::Error,
     },
+    /// A file's content is malformed or unsupported.
     #[error("{file}: {element}: {problem}")]
     Format {
+        /// The file.
         file: String,
+        /// The element of the file at fault.
         element: String,
+        /// What is wrong with it.
         problem: String,
     },
+    /// An argument or element that is not from a file is invalid.
     #[error("{element}: {problem}")]
-    Invalid { element: String, problem: String },
+    Invalid {
+        /// The argument or element at fault.
+        element: String,
+        /// What is wrong with it.
+        problem: String,
+    },
 }
 
+/// `std::result::Result` with rigkit's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 impl Error {
+    /// A problem with `element` of `file`.
     pub fn format(
         file: impl Into<String>,
         element: impl Into<String>,
@@ -38,6 +53,7 @@ impl Error {
         }
     }
 
+    /// A problem with an argument or element that is not from a file.
     pub fn invalid(element: impl Into<String>, problem: impl Into<String>) -> Self {
         Error::Invalid {
             element: element.into(),
@@ -45,6 +61,7 @@ impl Error {
         }
     }
 
+    /// An I/O failure on `path`.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io {
             path: path.into(),

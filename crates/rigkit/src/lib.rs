@@ -5,6 +5,7 @@
 //! run [`pose::local_to_model`], build a [`skin::palette`] and deform with [`skin`]'s deformers.
 //! Conventions: f32, right-handed, Y up, metres, seconds (glTF's).
 
+#![warn(missing_docs)]
 
 pub mod anim;
 pub mod asset;

@@ -2,10 +2,12 @@
 //! platform, for the built-in scenarios, the benchmark workloads and the tests. Not for
 //! anything that must be unpredictable.
 
+/// SplitMix64: small, fast, the same numbers on every platform; the state is the field.
 #[derive(Clone, Debug)]
 pub struct Rng(pub u64);
 
 impl Rng {
+    /// The next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;

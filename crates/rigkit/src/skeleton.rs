@@ -6,9 +6,11 @@ use crate::math::Transform;
 /// A joint as a loader reads it, in the file's own order.
 #[derive(Clone, Debug)]
 pub struct JointDef {
+    /// Name of the joint.
     pub name: String,
     /// Index of the parent in the same (file-order) list.
     pub parent: Option<usize>,
+    /// Rest (bind) local transform.
     pub rest: Transform,
 }
 
@@ -119,18 +121,22 @@ impl Skeleton {
         })
     }
 
+    /// Number of joints.
     pub fn len(&self) -> usize {
         self.names.len()
     }
 
+    /// Whether the skeleton has no joints.
     pub fn is_empty(&self) -> bool {
         self.names.is_empty()
     }
 
+    /// Joint names, by index.
     pub fn names(&self) -> &[String] {
         &self.names
     }
 
+    /// Name of `joint`.
     pub fn name(&self, joint: usize) -> &str {
         &self.names[joint]
     }
@@ -140,11 +146,13 @@ impl Skeleton {
         &self.parents
     }
 
+    /// Parent of `joint`, `None` for a root.
     pub fn parent(&self, joint: usize) -> Option<usize> {
         let p = self.parents[joint];
         (p != Self::NO_PARENT).then_some(p as usize)
     }
 
+    /// Rest local transforms, by joint.
     pub fn rest_pose(&self) -> &[Transform] {
         &self.rest
     }

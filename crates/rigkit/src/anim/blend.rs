@@ -18,12 +18,16 @@ pub const DEFAULT_THRESHOLD: f32 = 0.1;
 /// see [`crate::anim::JointMask`]) that multiply the layer's weight joint by joint.
 #[derive(Clone, Copy, Debug)]
 pub struct Layer<'a> {
+    /// The layer's local pose, one transform per joint.
     pub pose: &'a [Transform],
+    /// The layer's weight (negative counts as zero).
     pub weight: f32,
+    /// Per-joint factors on `weight`, one per joint; `None` weighs every joint alike.
     pub mask: Option<&'a [f32]>,
 }
 
 impl<'a> Layer<'a> {
+    /// A layer of `pose` with `weight` on every joint.
     pub fn new(pose: &'a [Transform], weight: f32) -> Self {
         Layer {
             pose,
@@ -32,6 +36,7 @@ impl<'a> Layer<'a> {
         }
     }
 
+    /// A layer of `pose` with `weight` times `mask[j]` on joint `j`.
     pub fn masked(pose: &'a [Transform], weight: f32, mask: &'a [f32]) -> Self {
         Layer {
             pose,

@@ -14,26 +14,36 @@ use crate::error::{check_len, Error, Result};
 /// Clips along one parameter.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BlendSpace1D {
+    /// Name of the state-machine parameter that places the blend.
     pub parameter: String,
+    /// The clips and their parameter values.
     pub samples: Vec<Sample1D>,
 }
 
+/// A clip of a 1D blend space, placed at a parameter value.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Sample1D {
+    /// Name of the clip.
     pub clip: String,
+    /// Parameter value where the clip plays alone.
     pub value: f32,
 }
 
 /// Clips on a plane of two parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BlendSpace2D {
+    /// Names of the two state-machine parameters that place the blend.
     pub parameters: [String; 2],
+    /// The clips and their positions.
     pub samples: Vec<Sample2D>,
 }
 
+/// A clip of a 2D blend space, placed at a point of the parameter plane.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Sample2D {
+    /// Name of the clip.
     pub clip: String,
+    /// Point of the parameter plane where the clip plays alone.
     pub position: [f32; 2],
 }
 

@@ -14,6 +14,7 @@ use crate::math::Transform;
 /// keys in playback layout, built once by [`Clip::new`] (see `anim/packed.rs`).
 #[derive(Clone, Debug)]
 pub struct Clip {
+    /// Name of the clip (from the file, or generated).
     pub name: String,
     translations: Vec<Track<Vec3>>,
     rotations: Vec<Track<Quat>>,
@@ -35,6 +36,7 @@ pub struct SamplingCache {
 }
 
 impl SamplingCache {
+    /// An empty cache for `clip`.
     pub fn new(clip: &Clip) -> Self {
         let n = clip.packed.timeline_count();
         SamplingCache {
@@ -113,22 +115,27 @@ impl Clip {
         self.start
     }
 
+    /// Time of the last key, seconds.
     pub fn end(&self) -> f32 {
         self.end
     }
 
+    /// `end() - start()`, seconds.
     pub fn duration(&self) -> f32 {
         self.end - self.start
     }
 
+    /// Translation tracks, by joint.
     pub fn translations(&self) -> &[Track<Vec3>] {
         &self.translations
     }
 
+    /// Rotation tracks, by joint.
     pub fn rotations(&self) -> &[Track<Quat>] {
         &self.rotations
     }
 
+    /// Scale tracks, by joint.
     pub fn scales(&self) -> &[Track<Vec3>] {
         &self.scales
     }

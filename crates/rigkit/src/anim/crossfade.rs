@@ -119,6 +119,7 @@ impl Crossfade {
             .apply((self.elapsed / self.options.duration as f64) as f32)
     }
 
+    /// Whether the fade is over (the target clip plays alone).
     pub fn finished(&self) -> bool {
         self.elapsed >= self.options.duration as f64 - 1e-9
     }

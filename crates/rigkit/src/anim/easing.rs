@@ -13,6 +13,7 @@ use crate::error::{Error, Result};
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Easing {
+    /// No easing: the identity.
     Linear,
     /// CSS `ease-in`: `cubic-bezier(0.42, 0, 1, 1)`.
     EaseIn,
@@ -28,6 +29,8 @@ pub enum Easing {
 }
 
 impl Easing {
+    /// A CSS-style cubic Bézier from (0, 0) to (1, 1) with control points (x1, y1), (x2, y2); x1
+    /// and x2 must lie in [0, 1].
     pub fn cubic_bezier(x1: f32, y1: f32, x2: f32, y2: f32) -> Result<Easing> {
         let e = Easing::CubicBezier([x1, y1, x2, y2]);
         e.validate()?;

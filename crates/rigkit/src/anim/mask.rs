@@ -46,6 +46,7 @@ impl JointMask {
         }
     }
 
+    /// Per-joint weights, one per joint of the skeleton.
     pub fn weights(&self) -> &[f32] {
         &self.weights
     }

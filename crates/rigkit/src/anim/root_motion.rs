@@ -15,11 +15,14 @@ use crate::math::Transform;
 /// A rigid motion of the ground plane: translation in XZ, then rotation `yaw` (radians) about +Y.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Planar {
+    /// Position on the ground plane (x, z).
     pub position: DVec2,
+    /// Heading about +Y, radians.
     pub yaw: f64,
 }
 
 impl Planar {
+    /// No move, no turn.
     pub const IDENTITY: Planar = Planar {
         position: DVec2::ZERO,
         yaw: 0.0,
@@ -33,6 +36,7 @@ impl Planar {
         }
     }
 
+    /// The motion that undoes this one.
     pub fn inverse(&self) -> Planar {
         Planar {
             position: -rotate(self.position, -self.yaw),
@@ -227,6 +231,7 @@ impl RootMotion {
         self.origin
     }
 
+    /// Length of the extracted motion, seconds.
     pub fn duration(&self) -> f64 {
         self.frame_time as f64 * (self.relative.len() - 1) as f64
     }

@@ -21,15 +21,21 @@ pub struct StateMachineDef {
     /// Parameters and their starting values.
     #[serde(default)]
     pub parameters: BTreeMap<String, f32>,
+    /// Name of the state the machine starts in.
     pub initial: String,
+    /// The states, with unique names.
     pub states: Vec<StateDef>,
+    /// The transitions between the states.
     #[serde(default)]
     pub transitions: Vec<TransitionDef>,
 }
 
+/// A state: a name and what it plays.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StateDef {
+    /// Name of the state, unique in the machine.
     pub name: String,
+    /// What the state plays.
     pub motion: Motion,
 }
 
@@ -37,24 +43,32 @@ pub struct StateDef {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Motion {
+    /// One clip, by name.
     Clip(String),
     /// Fixed weights.
     Blend(Vec<(String, f32)>),
+    /// A 1D blend space.
     BlendSpace1d(BlendSpace1D),
+    /// A 2D blend space.
     BlendSpace2d(BlendSpace2D),
 }
 
+/// A transition from one state to another, taken when its conditions hold.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TransitionDef {
     /// Source state, or `"*"` for any state.
     pub from: String,
+    /// Name of the destination state.
     pub to: String,
     /// All must hold.
     #[serde(default)]
     pub conditions: Vec<Condition>,
+    /// Crossfade length, seconds.
     pub duration: f32,
+    /// How the destination's time is chosen.
     #[serde(default)]
     pub sync: SyncMode,
+    /// Easing of the crossfade weight.
     #[serde(default = "linear")]
     pub easing: Easing,
 }
@@ -63,6 +77,7 @@ fn linear() -> Easing {
     Easing::Linear
 }
 
+/// How a transition starts the destination state's clips.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum SyncMode {
@@ -73,19 +88,25 @@ pub enum SyncMode {
     NormalizedTime,
 }
 
+/// A comparison of a parameter with a value.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Condition {
+    /// Name of the parameter compared.
     pub parameter: String,
     /// One of `<`, `<=`, `>`, `>=`, `==`, `!=`.
     pub op: String,
+    /// The value it is compared with.
     pub value: f32,
 }
 
 /// One clip to sample: its index in the clip list, time on its own axis, blend weight.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Contribution {
+    /// Index of the clip in the machine's clip list.
     pub clip: usize,
+    /// Sampling time in the clip, seconds.
     pub time: f32,
+    /// Blend weight of the clip, the weights of a frame summing to 1.
     pub weight: f32,
 }
 
@@ -151,6 +172,7 @@ impl StateMachine {
         })
     }
 
+    /// A machine from its JSON definition, over `clips` (referred to by name).
     pub fn from_json(text: &str, clips: &[Clip]) -> Result<StateMachine> {
         let def: StateMachineDef = serde_json::from_str(text).map_err(|e| {
             Error::invalid(
@@ -161,6 +183,7 @@ impl StateMachine {
         Self::new(&def, clips)
     }
 
+    /// A machine from its definition, over `clips` (referred to by name); checks every name.
     pub fn new(def: &StateMachineDef, clips: &[Clip]) -> Result<StateMachine> {
         let clip = |name: &str| {
             clips
@@ -280,6 +303,7 @@ impl StateMachine {
         })
     }
 
+    /// Sets a parameter; errors on an unknown name or a non-finite value.
     pub fn set(&mut self, parameter: &str, value: f32) -> Result<()> {
         let i = self.parameter_names.iter().position(|p| p == parameter);
         let i =

@@ -64,10 +64,12 @@ impl PhaseMap {
         })
     }
 
+    /// Length of one cycle, seconds.
     pub fn duration(&self) -> f32 {
         self.duration
     }
 
+    /// Time of the first marker, seconds.
     pub fn start(&self) -> f32 {
         self.start
     }
@@ -93,6 +95,7 @@ impl PhaseMap {
         step
     }
 
+    /// Markers per cycle.
     pub fn marker_count(&self) -> usize {
         self.offsets.len()
     }

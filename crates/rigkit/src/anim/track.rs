@@ -17,10 +17,13 @@ pub enum Interpolation {
 
 /// What a track animates.
 pub trait Keyable: Copy + Sized {
+    /// The key kind's name, for messages.
     const NAME: &'static str;
+    /// Interpolates between two keys, `t` in [0, 1].
     fn lerp_key(a: Self, b: Self, t: f32) -> Self;
     /// `a*ha + b*hb + c*hc + d*hd`, the Hermite basis combination.
     fn hermite(p0: Self, m0: Self, p1: Self, m1: Self, h: [f32; 4]) -> Self;
+    /// Whether every component is finite.
     fn is_finite_key(&self) -> bool;
 }
 
@@ -98,7 +101,9 @@ pub fn slerp(a: Quat, mut b: Quat, t: f32) -> Quat {
 /// Keys of one animated property of one joint.
 #[derive(Clone, Debug)]
 pub struct Track<T> {
+    /// The joint the track animates.
     pub joint: u32,
+    /// How values between the keys are found.
     pub interpolation: Interpolation,
     /// Strictly increasing key times, seconds.
     pub times: Vec<f32>,
@@ -165,10 +170,12 @@ impl<T: Keyable> Track<T> {
         })
     }
 
+    /// Time of the first key, seconds.
     pub fn start(&self) -> f32 {
         self.times[0]
     }
 
+    /// Time of the last key, seconds.
     pub fn end(&self) -> f32 {
         self.times[self.times.len() - 1]
     }

@@ -8,9 +8,13 @@ use crate::{Error, Result};
 /// What one agent is when it is added. Positions are on the ground plane (x, z as `Vec2`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AgentDef {
+    /// Start position on the ground plane, metres.
     pub position: Vec2,
+    /// Start velocity, m/s.
     pub velocity: Vec2,
+    /// Where the agent is going, metres.
     pub goal: Vec2,
+    /// Radius of the agent's disc, metres.
     pub radius: f32,
     /// Speed the agent would like to walk at (m/s).
     pub pref_speed: f32,
@@ -42,25 +46,37 @@ impl Default for AgentDef {
 /// `id` is the stable name of each agent.
 #[derive(Clone, Debug, Default)]
 pub struct Agents {
+    /// Stable id of each agent (indices change when an agent is removed).
     pub id: Vec<u32>,
+    /// Positions, metres.
     pub position: Vec<Vec2>,
+    /// Velocities, m/s.
     pub velocity: Vec<Vec2>,
+    /// Preferred velocities of the current step, m/s.
     pub pref_velocity: Vec<Vec2>,
+    /// Goals, metres.
     pub goal: Vec<Vec2>,
+    /// Disc radii, metres.
     pub radius: Vec<f32>,
+    /// Preferred speeds, m/s.
     pub pref_speed: Vec<f32>,
+    /// Largest speeds, m/s.
     pub max_speed: Vec<f32>,
+    /// Share of avoidance each agent takes on (0: it never yields).
     pub responsibility: Vec<f32>,
+    /// Index of each agent's steering program in the simulation's table.
     pub steering: Vec<u32>,
     /// Index of each id ever issued (`u32::MAX` once removed).
     slot: Vec<u32>,
 }
 
 impl Agents {
+    /// Number of agents.
     pub fn len(&self) -> usize {
         self.position.len()
     }
 
+    /// Whether there are no agents.
     pub fn is_empty(&self) -> bool {
         self.position.is_empty()
     }
@@ -158,6 +174,7 @@ impl Agents {
         }
     }
 
+    /// The largest radius, 0 without agents.
     pub fn max_radius(&self) -> f32 {
         self.radius.iter().fold(0.0, |m, &r| m.max(r))
     }

@@ -9,14 +9,20 @@ use super::grid::Neighbourhood;
 /// One rule: how strongly it steers and how far it looks (m).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Rule {
+    /// How strongly the rule steers.
     pub weight: f32,
+    /// How far the rule looks, metres.
     pub radius: f32,
 }
 
+/// Reynolds' boids: separation, alignment and cohesion, plus the pull of the preferred velocity.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BoidsParams {
+    /// Steering away from close neighbours.
     pub separation: Rule,
+    /// Steering toward the neighbours' mean velocity.
     pub alignment: Rule,
+    /// Steering toward the neighbours' centre.
     pub cohesion: Rule,
     /// Steering towards the preferred velocity (goal, cruise, steering behaviours).
     pub preferred: f32,
@@ -49,6 +55,7 @@ impl Default for BoidsParams {
 }
 
 impl BoidsParams {
+    /// The farthest any rule looks, metres.
     pub fn range(&self) -> f32 {
         self.separation
             .radius

@@ -10,15 +10,30 @@ use super::grid::Neighbourhood;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Profile {
     /// `strength / s^power` with `s` the gap between the two surfaces (floored at 1 cm).
-    InverseDistance { strength: f32, power: f32 },
+    InverseDistance {
+        /// Force at a 1 m gap, m/s².
+        strength: f32,
+        /// Exponent of the fall-off.
+        power: f32,
+    },
     /// `amplitude · exp(−d² / 2σ²)`; a negative amplitude attracts.
-    Gaussian { amplitude: f32, sigma: f32 },
+    Gaussian {
+        /// Force at zero distance, m/s².
+        amplitude: f32,
+        /// Width σ of the bell, metres.
+        sigma: f32,
+    },
     /// Lennard-Jones-like `24ε/d · (2(σ/d)¹² − (σ/d)⁶)` with σ set so that the force vanishes
     /// at contact (`d = r_i + r_j`): repulsive inside, weakly attractive outside.
-    LennardJones { epsilon: f32 },
+    LennardJones {
+        /// Strength ε of the force.
+        epsilon: f32,
+    },
 }
 
 impl Profile {
+    /// Repulsion magnitude at centre distance `d` for two agents whose radii sum to
+    /// `combined_radius`.
     #[inline]
     pub fn magnitude(&self, d: f32, combined_radius: f32) -> f32 {
         match *self {
@@ -37,12 +52,14 @@ impl Profile {
     }
 }
 
+/// Pairwise social forces: each neighbour pushes by the summed profiles.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ForceParams {
     /// Profiles summed, each with its weight.
     pub profiles: Vec<(Profile, f32)>,
     /// Neighbours farther than this are ignored (m).
     pub range: f32,
+    /// At most this many nearest neighbours push.
     pub max_neighbours: usize,
     /// Time to relax towards the preferred velocity (s).
     pub relaxation: f32,

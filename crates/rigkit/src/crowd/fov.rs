@@ -5,6 +5,7 @@ use glam::Vec2;
 
 use crate::{Error, Result};
 
+/// A field of view: neighbours outside it are not seen.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Fov {
     cos_half_angle: f32,

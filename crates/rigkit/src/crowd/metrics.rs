@@ -15,6 +15,7 @@ pub struct MetricParams {
     /// An agent stalls when it gets closer to its goal by less than `stall_speed · stall_time`
     /// over `stall_time` seconds.
     pub stall_speed: f32,
+    /// How long below `stall_speed` counts as a stall, seconds.
     pub stall_time: f32,
 }
 
@@ -31,19 +32,27 @@ impl Default for MetricParams {
 /// The figures of a run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Report {
+    /// Number of agents at the start.
     pub agents: usize,
+    /// Steps run.
     pub steps: u64,
     /// First step after which all / 50% / 90% / 99% of the agents had arrived.
     pub all_arrived: Option<u64>,
+    /// First step after which half of the agents had arrived.
     pub arrived_50: Option<u64>,
+    /// First step after which 90% of the agents had arrived.
     pub arrived_90: Option<u64>,
+    /// First step after which 99% of the agents had arrived.
     pub arrived_99: Option<u64>,
+    /// Agents that arrived.
     pub arrived: usize,
     /// Straight-line distance ÷ distance travelled until arrival, over the arrived agents.
     pub mean_path_efficiency: f32,
+    /// Lowest path efficiency of an arrived agent.
     pub min_path_efficiency: f32,
     /// Arrival time ÷ (straight distance ÷ preferred speed), over the arrived agents.
     pub mean_time_ratio: f32,
+    /// Largest time ratio of an arrived agent.
     pub max_time_ratio: f32,
     /// Pair-steps whose overlap exceeds 0%, 5% and 10% of the sum of the radii.
     pub overlap_pair_steps: [u64; 3],
@@ -53,6 +62,7 @@ pub struct Report {
     pub stalled: usize,
 }
 
+/// Measures a run step by step; [`Metrics::report`] sums it up.
 pub struct Metrics {
     params: MetricParams,
     dt: f32,
@@ -174,6 +184,7 @@ impl Metrics {
         }
     }
 
+    /// The figures so far.
     pub fn report(&self, sim: &Sim) -> Report {
         let n = self.arrival.len();
         let first = self.steps + 1 - self.arrivals_by_step.len() as u64;

@@ -1,8 +1,8 @@
 //! Crowds: agents on the ground plane steered by boids, pairwise forces or ORCA, around static
 //! and moving obstacles, with a limited field of view; scenarios and quality metrics.
 //!
-//! A step: rebuild the [`grid::Grid`] over the agents, compute preferred velocities from each
-//! agent's [`steering::Steering`] program, let the [`sim::Model`] reconcile them with the
+//! A step: rebuild the grid over the agents, compute preferred velocities from each
+//! agent's [`Steering`] program, let the [`Model`] reconcile them with the
 //! neighbours, integrate with a fixed time step. Moving obstacles are agents with zero
 //! avoidance responsibility: they follow their preferred velocity and everyone else yields.
 

@@ -9,11 +9,14 @@ use glam::Vec2;
 
 use crate::{Error, Result};
 
+/// Static obstacles as loops and polylines of vertices, in RVO2's layout.
 #[derive(Clone, Debug, Default)]
 pub struct Obstacles {
+    /// Vertex positions, metres.
     pub point: Vec<Vec2>,
     /// Index of the next vertex of the loop (the edge `i -> next[i]`).
     pub next: Vec<u32>,
+    /// Index of the previous vertex of the loop (the edge `prev[i] -> i`).
     pub prev: Vec<u32>,
     /// Unit direction of the edge leaving vertex `i`.
     pub direction: Vec<Vec2>,
@@ -31,6 +34,7 @@ fn signed_area(v: &[Vec2]) -> f32 {
 }
 
 impl Obstacles {
+    /// Whether there are no obstacles.
     pub fn is_empty(&self) -> bool {
         self.point.is_empty()
     }

@@ -14,6 +14,7 @@ use super::sim::{Model, Sim, SimParams};
 use super::steering::{Behaviour, Steering};
 use crate::{Error, Result};
 
+/// Names of the built-in scenarios, as [`build`] accepts them.
 pub const NAMES: [&str; 7] = [
     "circle",
     "blocks",
@@ -27,8 +28,11 @@ pub const NAMES: [&str; 7] = [
 /// Which model the caller wants instead of the scenario's own.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ModelKind {
+    /// ORCA (reciprocal velocity obstacles).
     Orca,
+    /// Reynolds' boids.
     Boids,
+    /// Pairwise social forces.
     Forces,
 }
 
@@ -47,8 +51,11 @@ impl std::str::FromStr for ModelKind {
     }
 }
 
+/// A built scenario: the simulation and how to measure it.
 pub struct Scenario {
+    /// The simulation, agents and obstacles in place.
     pub sim: Sim,
+    /// How the scenario's run is measured.
     pub metrics: MetricParams,
     /// Steps after which a run gives up.
     pub max_steps: u64,
@@ -57,9 +64,13 @@ pub struct Scenario {
 /// Options shared by the scenarios.
 #[derive(Clone, Copy, Debug)]
 pub struct Options {
+    /// Number of agents (some scenarios round it).
     pub agents: usize,
+    /// The model, `None` for the scenario's own.
     pub model: Option<ModelKind>,
+    /// Seed of the start positions.
     pub seed: u64,
+    /// Worker threads of the simulation.
     pub threads: usize,
 }
 
@@ -82,6 +93,7 @@ impl Rng {
     }
 }
 
+/// Builds scenario `name` (one of [`NAMES`]); errors on an unknown name or zero agents.
 pub fn build(name: &str, o: &Options) -> Result<Scenario> {
     if o.agents == 0 {
         return Err(Error::invalid("agents", "must be at least 1"));

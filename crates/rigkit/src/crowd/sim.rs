@@ -19,10 +19,14 @@ use super::steering::{Steering, World};
 use crate::threads::{Padded, Rows, Team, CHUNK};
 use crate::{Error, Result};
 
+/// How agents reconcile their preferred velocities with their neighbours.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Model {
+    /// Optimal reciprocal collision avoidance (RVO2).
     Orca(OrcaParams),
+    /// Reynolds' boids.
     Boids(BoidsParams),
+    /// Pairwise social forces.
     Forces(ForceParams),
 }
 
@@ -36,11 +40,14 @@ impl Model {
     }
 }
 
+/// Parameters of a simulation.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimParams {
     /// Fixed time step (s).
     pub dt: f32,
+    /// The avoidance model.
     pub model: Model,
+    /// The agents' field of view; `None` sees all around.
     pub fov: Option<Fov>,
     /// Worker threads; 1 runs on the calling thread.
     pub threads: usize,
@@ -52,6 +59,7 @@ pub struct SimParams {
     /// `keep_right` (0.02) only breaks ties; a larger one (0.3 at 1.3 m/s) makes two
     /// opposite streams keep to their right and form lanes.
     pub keep_right: f32,
+    /// Largest deterministic jitter of the preferred velocities, m/s (see `keep_right`).
     pub jitter: f32,
     /// Jacobi sweeps projecting overlapping agents apart after each step (0: the model alone).
     pub contact_sweeps: usize,
@@ -73,8 +81,11 @@ impl Default for SimParams {
 
 pub use super::grid::Neighbourhood;
 
+/// A crowd simulation: agents, obstacles and steering, stepped at a fixed time step.
 pub struct Sim {
+    /// The agents, in structure-of-arrays layout.
     pub agents: Agents,
+    /// The static obstacles.
     pub obstacles: Obstacles,
     /// Steering programs; `agents.steering[i]` indexes this table.
     pub steering: Vec<Steering>,
@@ -95,6 +106,7 @@ pub struct Sim {
 }
 
 impl Sim {
+    /// A simulation without agents; errors on a non-positive `dt`, zero threads or model range.
     pub fn new(params: SimParams) -> Result<Sim> {
         if !(params.dt > 0.0 && params.dt.is_finite()) {
             return Err(Error::invalid(
@@ -139,14 +151,17 @@ impl Sim {
         })
     }
 
+    /// The parameters it was made with.
     pub fn params(&self) -> &SimParams {
         &self.params
     }
 
+    /// Steps run so far.
     pub fn step_count(&self) -> u64 {
         self.step
     }
 
+    /// Simulated time, seconds (steps × dt).
     pub fn time(&self) -> f32 {
         self.step as f32 * self.params.dt
     }
@@ -169,7 +184,7 @@ impl Sim {
     /// Advances up to `steps` time steps, calling `each` after every one (to record or report);
     /// `each` returning `Break` ends the run after that step.
     ///
-    /// With more than one thread, the calling thread and the pool's form a [`Team`] for the
+    /// With more than one thread, the calling thread and the pool's form a team for the
     /// whole run: every pass of every step is shared without a hand-over to rayon.
     pub fn run(
         &mut self,

@@ -7,57 +7,80 @@ use glam::Vec2;
 use super::agents::Agents;
 use super::obstacles::Obstacles;
 
+/// A steering behaviour: one term of an agent's preferred velocity.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Behaviour {
     /// Arrive at the agent's own goal, slowing down within `slowing` metres.
     Goal {
+        /// Distance from the goal where the agent starts to slow down, metres.
         slowing: f32,
     },
     /// The same, heading for the corner of the obstacle in the way while the goal is out of
-    /// sight (see [`detour`]).
+    /// sight (see `detour`).
     GoalAround {
+        /// Distance from the goal where the agent starts to slow down, metres.
         slowing: f32,
     },
+    /// Head for a point at full preferred speed.
     Seek(Vec2),
+    /// Arrive at a point, slowing down within `slowing` metres.
     Arrive {
+        /// The point, metres.
         target: Vec2,
+        /// Distance where the agent starts to slow down, metres.
         slowing: f32,
     },
     /// Run from `from` while nearer than `panic` metres.
     Flee {
+        /// The point fled from, metres.
         from: Vec2,
+        /// Distance below which the agent flees, metres.
         panic: f32,
     },
     /// Seek where the agent with id `target` will be, predicting at most `max_prediction` s ahead.
     Pursue {
+        /// Id of the agent pursued.
         target: u32,
+        /// Longest prediction, seconds.
         max_prediction: f32,
     },
+    /// Flee where the agent with id `target` will be, while nearer than `panic` metres.
     Evade {
+        /// Id of the agent evaded.
         target: u32,
+        /// Longest prediction, seconds.
         max_prediction: f32,
+        /// Distance below which the agent evades, metres.
         panic: f32,
     },
     /// Meander: the heading turns at a smooth deterministic noisy rate of at most `strength`
     /// rad/s, varying with frequency `rate`.
     Wander {
+        /// Largest turn rate, rad/s.
         strength: f32,
+        /// Frequency of the turn-rate noise, Hz.
         rate: f32,
     },
     /// Arrive at the point `behind` metres behind the leader (by id).
     FollowLeader {
+        /// Id of the leader.
         leader: u32,
+        /// Distance behind the leader, metres.
         behind: f32,
+        /// Distance where the agent starts to slow down, metres.
         slowing: f32,
     },
     /// Seek the point `carrot` metres further along the polyline than the agent's projection.
     FollowPath {
+        /// The path's vertices, metres.
         path: Vec<Vec2>,
+        /// How far ahead along the path the agent aims, metres.
         carrot: f32,
     },
     /// Turn away from obstacle edges ahead within `lookahead` seconds of travel, braking as
     /// they get close.
     AvoidObstacles {
+        /// How far ahead obstacles matter, seconds of travel.
         lookahead: f32,
     },
     /// Keep the current heading at the preferred speed (flocks).
@@ -68,6 +91,7 @@ pub enum Behaviour {
 /// program by index, so a crowd shares a few programs).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Steering {
+    /// The behaviours summed, each with its weight.
     pub terms: Vec<(Behaviour, f32)>,
 }
 

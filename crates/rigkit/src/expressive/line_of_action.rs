@@ -31,7 +31,9 @@ use crate::skeleton::Skeleton;
 /// depth `x`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum View {
+    /// Seen from the front (the X–Y plane).
     Front,
+    /// Seen from the side (the Z–Y plane).
     Side,
 }
 
@@ -228,6 +230,7 @@ pub struct Fit {
     /// Mean distance to the placed curve of 8 points along each projected bone (the whole
     /// line, not only its joints: a bone is a chord of the curve's arc).
     pub mean_line_distance: f32,
+    /// Solver sweeps used.
     pub sweeps: u32,
 }
 

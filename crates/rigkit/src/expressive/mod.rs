@@ -33,9 +33,13 @@ use crate::skeleton::Skeleton;
 /// `frame_time` seconds apart, the first at `start`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Frames {
+    /// Joints per pose.
     pub joint_count: usize,
+    /// Seconds between two poses.
     pub frame_time: f32,
+    /// Time of the first pose, seconds.
     pub start: f32,
+    /// Local poses, `joint_count` per frame, frame after frame.
     pub poses: Vec<Transform>,
 }
 

@@ -15,8 +15,11 @@ use crate::error::{Error, Result};
 /// old progress `easing(new progress)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Segment {
+    /// The segment's span in the new timing, seconds.
     pub new: (f32, f32),
+    /// The span of the original it plays, seconds.
     pub old: (f32, f32),
+    /// How the original's time moves across the span.
     pub easing: Easing,
 }
 

@@ -21,7 +21,9 @@ use crate::skeleton::Skeleton;
 /// A damped spring: natural frequency in hertz and damping ratio (1 = critical).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Spring {
+    /// Natural frequency, Hz.
     pub frequency: f32,
+    /// Damping ratio (1: critical).
     pub damping_ratio: f32,
 }
 
@@ -78,8 +80,11 @@ pub fn damped_step(y: f64, v: f64, omega: f64, zeta: f64, h: f64) -> (f64, f64) 
 /// A capsule the chain's points stay out of: the segment `a`–`b` (model space) and a radius.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Capsule {
+    /// One end of the axis, model space.
     pub a: Vec3,
+    /// The other end of the axis, model space.
     pub b: Vec3,
+    /// Radius, model units.
     pub radius: f32,
 }
 
@@ -111,9 +116,11 @@ pub struct SpringChain {
     joints: Vec<usize>,
     /// Offset of the virtual tip past the end joint, in the end joint's frame.
     tip: Vec3,
+    /// The spring of every joint of the chain.
     pub spring: Spring,
     /// Acceleration of gravity, model units per second² (e.g. `(0, -9.81, 0)` in metres).
     pub gravity: Vec3,
+    /// Capsules the chain is kept out of.
     pub capsules: Vec<Capsule>,
     /// Simulated points (joints 1..n and the tip) and velocities; empty before the first step.
     points: Vec<Vec3>,

@@ -41,9 +41,11 @@ pub struct SquashStretch {
     /// Height of the ground (model units, Y up); the joint counts as in contact within
     /// `contact_height` of it.
     pub ground: f32,
+    /// The joint counts as in contact within this height of the ground, model units.
     pub contact_height: f32,
     /// `s` stays within `[min, max]`.
     pub min: f32,
+    /// Largest `s`.
     pub max: f32,
 }
 
@@ -158,8 +160,11 @@ pub fn signed_volume(positions: &[Vec3], indices: &[u32]) -> f64 {
 /// A mesh squash after skinning: stretch `s` along the unit `axis` about `center`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MeshSquash {
+    /// Centre of the deformation, model space.
     pub center: Vec3,
+    /// Unit axis of the stretch, model space.
     pub axis: Vec3,
+    /// Stretch factor along `axis` (1: none).
     pub s: f32,
     /// A ground plane `y = ground` the mesh may not pass: vertices below move up onto it, and
     /// the mesh is widened across `axis` until the enclosed volume is back.

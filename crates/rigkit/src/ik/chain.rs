@@ -110,10 +110,12 @@ impl Chain {
         &self.joints
     }
 
+    /// Joints in the chain.
     pub fn len(&self) -> usize {
         self.joints.len()
     }
 
+    /// Whether the chain has no joints.
     pub fn is_empty(&self) -> bool {
         self.joints.is_empty()
     }
@@ -132,6 +134,7 @@ impl Chain {
         Ok(())
     }
 
+    /// The limit of each joint of the chain, root first.
     pub fn limits(&self) -> &[Option<Limit>] {
         &self.limits
     }
@@ -270,7 +273,7 @@ impl Chain {
         self.base_rot.conjugate() * (p - self.base_pos) / self.base_scale
     }
 
-    /// Model-space position of chain joint `i` (after [`Chain::fk`]).
+    /// Model-space position of chain joint `i` (after forward kinematics).
     pub fn model_position(&self, i: usize) -> Vec3 {
         self.base_rot * (self.pos[i] * self.base_scale) + self.base_pos
     }

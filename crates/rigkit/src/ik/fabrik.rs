@@ -92,8 +92,11 @@ pub struct Tree {
 /// What a tree solve did: iterations and the largest end-to-target distance.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TreeReport {
+    /// Iterations used.
     pub iterations: u32,
+    /// Largest distance from an end joint to its target, model units.
     pub max_error: f32,
+    /// Whether every end joint reached its target within the tolerance.
     pub reached: bool,
 }
 

@@ -201,8 +201,11 @@ pub fn estimate_knee_axis(
 /// A leg for two-bone IK: hip (thigh root), knee, ankle.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Leg {
+    /// The hip joint.
     pub hip: usize,
+    /// The knee joint.
     pub knee: usize,
+    /// The ankle joint.
     pub ankle: usize,
 }
 
@@ -216,6 +219,7 @@ pub struct FootPlanter {
 }
 
 impl FootPlanter {
+    /// A planter for `legs` of `skeleton`; errors when a leg's joints are not a chain.
     pub fn new(skeleton: &Skeleton, legs: &[Leg]) -> Result<FootPlanter> {
         let mut out = Vec::with_capacity(legs.len());
         for &leg in legs {

@@ -13,20 +13,34 @@ use crate::error::{Error, Result};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Limit {
     /// One degree of freedom: rotation about `axis` (unit, joint frame) by an angle in `[min, max]`.
-    Hinge { axis: Vec3, min: f32, max: f32 },
+    Hinge {
+        /// Unit hinge axis, joint frame.
+        axis: Vec3,
+        /// Smallest angle, radians.
+        min: f32,
+        /// Largest angle, radians.
+        max: f32,
+    },
     /// Ball joint: the swing (rotation moving `twist_axis`) stays within a cone of half-angle `swing`,
     /// the twist about `twist_axis` within `[twist_min, twist_max]`; `delta = swing · twist`.
     SwingTwist {
+        /// Unit twist axis, joint frame.
         twist_axis: Vec3,
+        /// Largest swing angle, radians.
         swing: f32,
+        /// Smallest twist angle, radians.
         twist_min: f32,
+        /// Largest twist angle, radians.
         twist_max: f32,
     },
     /// Per-axis ranges of Tait–Bryan angles in `order` (glam's convention); the middle angle's
     /// range lies within `[-π/2, π/2]`, where the decomposition is unique.
     Euler {
+        /// The order of the Tait–Bryan angles.
         order: EulerRot,
+        /// Smallest angle per axis, radians.
         min: Vec3,
+        /// Largest angle per axis, radians.
         max: Vec3,
     },
 }

@@ -32,12 +32,14 @@ use crate::skeleton::Skeleton;
 /// Where the end joint should go, in model space.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Target {
+    /// Wanted position of the end joint, model space.
     pub position: Vec3,
     /// Model-space rotation wanted for the end joint, if any.
     pub orientation: Option<Quat>,
 }
 
 impl Target {
+    /// A position target.
     pub fn position(position: Vec3) -> Target {
         Target {
             position,
@@ -45,6 +47,7 @@ impl Target {
         }
     }
 
+    /// A position and orientation target.
     pub fn pose(position: Vec3, orientation: Quat) -> Target {
         Target {
             position,
@@ -73,6 +76,7 @@ pub enum Solver {
 }
 
 impl Solver {
+    /// Every solver, in the order of the command line's list.
     pub const ALL: [Solver; 7] = [
         Solver::TwoBone,
         Solver::Ccd,
@@ -119,6 +123,7 @@ pub struct Settings {
     pub tolerance: f32,
     /// And, for orientation targets, within this angle (radians).
     pub angular_tolerance: f32,
+    /// Iterations at most (iterative solvers).
     pub max_iterations: u32,
     /// DLS damping λ, as a fraction of the chain's reach.
     pub damping: f32,
@@ -128,6 +133,7 @@ pub struct Settings {
     pub max_angle_step: f32,
     /// Weight of orientation error against position error, in reach lengths per radian.
     pub orientation_weight: f32,
+    /// Settings of the two-bone solver.
     pub two_bone: TwoBoneSettings,
 }
 

@@ -44,7 +44,9 @@ impl Default for TwoBoneSettings {
 pub struct TwoBoneJob {
     /// Model-space transforms of the start (hip), mid (knee) and end (ankle) joints.
     pub start: Affine3A,
+    /// Model matrix of the middle joint (the knee or elbow).
     pub mid: Affine3A,
+    /// Model matrix of the end joint.
     pub end: Affine3A,
     /// Where the end joint should go, model space.
     pub target: Vec3A,
@@ -59,7 +61,9 @@ pub struct TwoBoneJob {
 /// rotations (`local = local * correction`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TwoBoneCorrection {
+    /// Model-space rotation to apply to the start joint.
     pub start: Quat,
+    /// Model-space rotation to apply to the middle joint.
     pub mid: Quat,
     /// Whether the (soft-reach adjusted) target distance was within the chain's reach.
     pub reached: bool,

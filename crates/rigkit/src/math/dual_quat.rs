@@ -9,7 +9,9 @@ use glam::{Quat, Vec3, Vec3A, Vec4};
 /// hemisphere ([`DualQuat::add_weighted`] does it).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DualQuat {
+    /// Rotation part.
     pub real: Quat,
+    /// Translation part: `0.5 * t * real`, `t` a pure quaternion.
     pub dual: Quat,
 }
 
@@ -20,10 +22,12 @@ impl Default for DualQuat {
 }
 
 impl DualQuat {
+    /// No rotation, no translation.
     pub const IDENTITY: Self = Self {
         real: Quat::IDENTITY,
         dual: Quat::from_xyzw(0.0, 0.0, 0.0, 0.0),
     };
+    /// All zeros: the start of a weighted sum.
     pub const ZERO: Self = Self {
         real: Quat::from_xyzw(0.0, 0.0, 0.0, 0.0),
         dual: Quat::from_xyzw(0.0, 0.0, 0.0, 0.0),
@@ -44,6 +48,7 @@ impl DualQuat {
         (self.real, self.translation())
     }
 
+    /// The translation of a unit dual quaternion.
     pub fn translation(&self) -> Vec3 {
         let t = self.dual * self.real.conjugate();
         Vec3::new(t.x, t.y, t.z) * 2.0
@@ -105,6 +110,7 @@ impl DualQuat {
         (Quat::from_vec4(r * inv), t)
     }
 
+    /// Whether every component is finite.
     pub fn is_finite(&self) -> bool {
         self.real.is_finite() && self.dual.is_finite()
     }

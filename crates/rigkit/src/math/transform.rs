@@ -10,8 +10,11 @@ use glam::{Affine3A, Mat3A, Mat4, Quat, Vec3, Vec3A};
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C)]
 pub struct Transform {
+    /// Rotation, a unit quaternion.
     pub rotation: Quat,
+    /// Translation, in the parent's units (metres for glTF).
     pub translation: Vec3,
+    /// Scale per axis, applied first.
     pub scale: Vec3,
 }
 
@@ -22,12 +25,14 @@ impl Default for Transform {
 }
 
 impl Transform {
+    /// No translation, no rotation, unit scale.
     pub const IDENTITY: Self = Self {
         translation: Vec3::ZERO,
         rotation: Quat::IDENTITY,
         scale: Vec3::ONE,
     };
 
+    /// A pure translation.
     pub fn from_translation(translation: Vec3) -> Self {
         Self {
             translation,
@@ -35,6 +40,7 @@ impl Transform {
         }
     }
 
+    /// A pure rotation.
     pub fn from_rotation(rotation: Quat) -> Self {
         Self {
             rotation,
@@ -42,6 +48,7 @@ impl Transform {
         }
     }
 
+    /// A translation and rotation with unit scale.
     pub fn from_translation_rotation(translation: Vec3, rotation: Quat) -> Self {
         Self {
             translation,
@@ -61,6 +68,7 @@ impl Transform {
         }
     }
 
+    /// The matrix `T * R * S` as an affine transform.
     pub fn to_affine(&self) -> Affine3A {
         let m = Mat3A::from_quat(self.rotation);
         let s = Vec3A::from(self.scale);
@@ -70,6 +78,7 @@ impl Transform {
         }
     }
 
+    /// The matrix `T * R * S`.
     pub fn to_matrix(&self) -> Mat4 {
         Mat4::from(self.to_affine())
     }
@@ -96,14 +105,17 @@ impl Transform {
         }
     }
 
+    /// Transforms a point: scale, rotate, translate.
     pub fn transform_point(&self, p: Vec3) -> Vec3 {
         self.rotation * (p * self.scale) + self.translation
     }
 
+    /// Transforms a direction: scale and rotate, no translation.
     pub fn transform_vector(&self, v: Vec3) -> Vec3 {
         self.rotation * (v * self.scale)
     }
 
+    /// Whether every component is finite (neither NaN nor infinite).
     pub fn is_finite(&self) -> bool {
         self.translation.is_finite() && self.rotation.is_finite() && self.scale.is_finite()
     }

@@ -23,9 +23,19 @@ use crate::pose::local_to_model;
 #[derive(Clone, Debug, PartialEq)]
 pub enum Input {
     /// A gamepad-like stick: the desired world velocity (x, z) in m/s for each `dt` seconds.
-    Stick { dt: f32, velocity: Vec<Vec2> },
+    Stick {
+        /// Seconds each velocity is held.
+        dt: f32,
+        /// Desired world velocities (x, z), m/s.
+        velocity: Vec<Vec2>,
+    },
     /// A path on the ground (x, z), followed from its first point at `speed` m/s.
-    Path { points: Vec<Vec2>, speed: f32 },
+    Path {
+        /// The path's points (x, z), metres.
+        points: Vec<Vec2>,
+        /// Walking speed along it, m/s.
+        speed: f32,
+    },
 }
 
 impl Input {
@@ -200,10 +210,12 @@ pub struct ControllerSettings {
     pub inertialize_halflife: f32,
     /// Halflives of the simulated root's velocity and rotation springs, s.
     pub velocity_halflife: f32,
+    /// Halflife of the simulated root's rotation spring, s.
     pub rotation_halflife: f32,
     /// Halflife of pulling the character toward the simulated root, s, and the largest pull as
     /// a fraction of the character's speed (Holden's adjustment by velocity).
     pub adjust_halflife: f32,
+    /// Largest pull toward the simulated root, as a fraction of the character's speed.
     pub adjust_ratio: f32,
     /// The character is kept within this distance of the simulated root, m.
     pub clamp_distance: f32,
@@ -241,26 +253,36 @@ pub struct RunReport {
     /// Per frame: the database frame played, the character's root and the simulated root (x, z),
     /// the desired velocity, the character's facing (unit x, z), contact flags.
     pub played: Vec<usize>,
+    /// The character's root (x, z) per frame.
     pub root: Vec<Vec2>,
+    /// The simulated root (x, z) per frame.
     pub simulated: Vec<Vec2>,
+    /// The desired velocity (x, z) per frame, m/s.
     pub desired_velocity: Vec<Vec2>,
+    /// The character's facing (unit x, z) per frame.
     pub facing: Vec<Vec2>,
+    /// Contact flags of the two feet per frame.
     pub contacts: Vec<[bool; 2]>,
     /// Frames at which a transition started.
     pub transitions: Vec<usize>,
+    /// Searches made.
     pub searches: usize,
     /// Queries where the box search and brute force disagreed (with `verify`).
     pub mismatches: usize,
     /// Every query the run made (normalised, `searches * dims`), with the frame playing then
     /// (`None` when its range had ended).
     pub queries: Vec<f32>,
+    /// Frame playing at each query (`None` when its range had ended).
     pub query_frames: Vec<Option<usize>>,
 }
 
 /// A database prepared for matching: features and their boxes.
 pub struct Matcher<'a> {
+    /// The database.
     pub db: &'a Database,
+    /// Its features.
     pub features: &'a Features,
+    /// The boxes over the features.
     pub index: &'a BoxIndex,
 }
 

@@ -20,8 +20,11 @@ use crate::skeleton::{JointDef, Skeleton};
 /// One clip for [`Database::build`]: its skeleton, the clip, a name and tags.
 #[derive(Clone, Copy, Debug)]
 pub struct ClipSource<'a> {
+    /// Name of the clip.
     pub name: &'a str,
+    /// The skeleton the clip animates.
     pub skeleton: &'a Skeleton,
+    /// The clip.
     pub clip: &'a Clip,
     /// Labels copied onto the clip's range (and its mirror's): walk, run, idle, turn, ...
     pub tags: &'a [String],
@@ -60,10 +63,15 @@ impl Default for BuildOptions {
 /// A run of consecutive frames from one clip: `start..end` (end exclusive).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Range {
+    /// Name of the range (its clip's).
     pub name: String,
+    /// First frame of the range.
     pub start: usize,
+    /// One past the last frame of the range.
     pub end: usize,
+    /// Whether the range is a mirrored copy.
     pub mirrored: bool,
+    /// Tags of the range.
     pub tags: Vec<String>,
 }
 
@@ -82,6 +90,7 @@ impl Range {
 /// Joints the features, contacts and foot locking use, as indices into the database skeleton.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Roles {
+    /// The hips joint.
     pub hips: usize,
     /// Upper leg, knee, ankle and toe (contact joint) of the left then the right leg.
     pub legs: [[usize; 4]; 2],
@@ -92,6 +101,7 @@ pub struct Roles {
 pub struct Database {
     /// The source skeleton with the simulation bone added as joint 0.
     pub skeleton: Skeleton,
+    /// Frames per second.
     pub frame_rate: f32,
     /// Local transforms, `frames * joints`.
     pub local: Vec<Transform>,
@@ -101,7 +111,9 @@ pub struct Database {
     pub velocities: Vec<Vec3>,
     /// Per frame, whether the left and right foot are in contact.
     pub contacts: Vec<[bool; 2]>,
+    /// The clips' frame ranges.
     pub ranges: Vec<Range>,
+    /// The joints the features read.
     pub roles: Roles,
 }
 

@@ -16,13 +16,33 @@ use crate::motion::database::Database;
 #[derive(Clone, Debug, PartialEq)]
 pub enum FeatureTerm {
     /// A joint's world position relative to the simulation bone (3 dimensions).
-    Position { joint: usize, weight: f32 },
+    Position {
+        /// The joint.
+        joint: usize,
+        /// Weight of the term.
+        weight: f32,
+    },
     /// A joint's world velocity in the simulation bone's frame (3 dimensions).
-    Velocity { joint: usize, weight: f32 },
+    Velocity {
+        /// The joint.
+        joint: usize,
+        /// Weight of the term.
+        weight: f32,
+    },
     /// The simulation bone's ground position `frames` ahead, in its current frame (2 per entry).
-    TrajectoryPosition { frames: Vec<usize>, weight: f32 },
+    TrajectoryPosition {
+        /// Frames ahead, one entry each.
+        frames: Vec<usize>,
+        /// Weight of the term.
+        weight: f32,
+    },
     /// Its facing direction on the ground `frames` ahead, in its current frame (2 per entry).
-    TrajectoryDirection { frames: Vec<usize>, weight: f32 },
+    TrajectoryDirection {
+        /// Frames ahead, one entry each.
+        frames: Vec<usize>,
+        /// Weight of the term.
+        weight: f32,
+    },
 }
 
 impl FeatureTerm {
@@ -49,6 +69,7 @@ impl FeatureTerm {
 /// A user-defined feature: any joints, any trajectory times, any weights.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FeatureSet {
+    /// The terms, in order of their dimensions.
     pub terms: Vec<FeatureTerm>,
 }
 
@@ -152,6 +173,7 @@ impl FeatureSet {
 /// Normalised features of every frame of a database, and the frames a search may return.
 #[derive(Clone, Debug)]
 pub struct Features {
+    /// The feature set.
     pub set: FeatureSet,
     /// Dimensions per frame.
     pub dims: usize,
@@ -159,6 +181,7 @@ pub struct Features {
     pub data: Vec<f32>,
     /// Per dimension: the mean subtracted and the scale divided by (std / weight).
     pub mean: Vec<f32>,
+    /// Per dimension, the scale divided by (standard deviation / weight).
     pub scale: Vec<f32>,
     /// Candidate spans `start..end`: each range without its last `ignore_end` frames, so that
     /// playback from a match has that many frames before the range ends.

@@ -36,8 +36,11 @@ pub struct Inertializer {
 /// Joint 0 is the root in its own (animation) frame.
 #[derive(Clone, Copy, Debug)]
 pub struct PoseState<'a> {
+    /// Local pose of the frame.
     pub local: &'a [Transform],
+    /// Translation velocity of each joint, units per second.
     pub velocity: &'a [Vec3],
+    /// Angular velocity of each joint, axis × radians per second.
     pub angular: &'a [Vec3],
 }
 

@@ -24,11 +24,15 @@ pub struct Quality {
     pub foot_sliding_mean: f32,
     /// Largest joint acceleration in the output and in the source ranges, m/s².
     pub max_acceleration: f32,
+    /// Largest joint acceleration in the source ranges, m/s².
     pub source_max_acceleration: f32,
     /// Shortest time between two transitions, s (infinite with fewer than two).
     pub min_transition_interval: f32,
+    /// Transitions made.
     pub transitions: usize,
+    /// Searches made.
     pub searches: usize,
+    /// Queries where the box search and brute force disagreed.
     pub search_mismatches: usize,
 }
 

@@ -13,7 +13,9 @@ use crate::motion::features::Features;
 /// A search result: the frame and its cost (squared distance of normalised features).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Match {
+    /// The frame found.
     pub frame: usize,
+    /// Its cost (squared distance of the normalised features).
     pub cost: f32,
 }
 

@@ -27,10 +27,15 @@ use crate::skin::{Influences, Skin, SkinnedMesh};
 /// end bone has weight 1.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Cylinder {
+    /// Rings of vertices along the length.
     pub rings: usize,
+    /// Vertices per ring.
     pub segments: usize,
+    /// Radius, metres.
     pub radius: f32,
+    /// Length, metres.
     pub length: f32,
+    /// Bones along the length.
     pub bones: usize,
 }
 
@@ -68,6 +73,7 @@ impl Cylinder {
         }
     }
 
+    /// Vertices of the mesh (`rings * segments`).
     pub fn vertex_count(&self) -> usize {
         self.rings * self.segments
     }

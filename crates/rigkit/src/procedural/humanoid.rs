@@ -15,8 +15,11 @@ use crate::skin::{distance_weights, segment_distance, BoneSegment, Skin, Skinned
 /// A character built by code: skeleton, one skin over every joint, one mesh.
 #[derive(Clone, Debug)]
 pub struct Character {
+    /// The skeleton.
     pub skeleton: Skeleton,
+    /// The skin binding the mesh to the skeleton.
     pub skin: Skin,
+    /// The skinned mesh.
     pub mesh: SkinnedMesh,
 }
 

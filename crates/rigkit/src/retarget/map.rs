@@ -14,24 +14,40 @@ use crate::skeleton::Skeleton;
 /// Humanoid roles a joint can be mapped by.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Role {
+    /// The hips (the root of the body).
     Hips,
+    /// The lower spine.
     Spine,
+    /// The chest.
     Chest,
+    /// The neck.
     Neck,
+    /// The head.
     Head,
+    /// The shoulder (clavicle).
     Shoulder(Side),
+    /// The upper arm.
     UpperArm(Side),
+    /// The forearm.
     LowerArm(Side),
+    /// The hand.
     Hand(Side),
+    /// The thigh.
     UpperLeg(Side),
+    /// The shin.
     LowerLeg(Side),
+    /// The foot.
     Foot(Side),
+    /// The toes.
     Toes(Side),
 }
 
+/// The character's left or right.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Side {
+    /// The character's left.
     Left,
+    /// The character's right.
     Right,
 }
 
@@ -71,6 +87,7 @@ impl Role {
         })
     }
 
+    /// The role's name, as in a joint map file.
     pub fn name(self) -> String {
         let side = |s: Side| if s == Side::Left { "left" } else { "right" };
         match self {
@@ -503,7 +520,9 @@ impl JointMap {
 pub struct Pair {
     /// The humanoid role both joints play (`None`: paired by an override or by equal names).
     pub role: Option<Role>,
+    /// Joint of the source skeleton.
     pub source: usize,
+    /// Joint of the target skeleton.
     pub target: usize,
 }
 

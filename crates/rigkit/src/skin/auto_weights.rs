@@ -9,9 +9,13 @@ use crate::skin::Influences;
 /// of its parent bone in the same list.
 #[derive(Clone, Copy, Debug)]
 pub struct BoneSegment {
+    /// Palette entry the segment's vertices are bound to.
     pub palette_index: u16,
+    /// Start of the bone, model space.
     pub head: Vec3,
+    /// End of the bone, model space.
     pub tail: Vec3,
+    /// Index of the parent bone in the same list, if any.
     pub parent: Option<usize>,
 }
 

@@ -67,12 +67,15 @@ pub struct HeatReport {
     pub unseen_vertices: usize,
     /// Connected parts (through edges of positive weight), and how many took the fallback.
     pub parts: usize,
+    /// Connected parts that took the distance fallback.
     pub fallback_parts: usize,
     /// Zero-area triangles left out of the Laplacian.
     pub degenerate_triangles: usize,
     /// Edges with three or more triangles, with one, and clamped (see [`super::laplacian`]).
     pub nonmanifold_edges: usize,
+    /// Edges with one triangle.
     pub boundary_edges: usize,
+    /// Edges whose weight was clamped (see [`super::laplacian`]).
     pub clamped_edges: usize,
 }
 
@@ -99,7 +102,9 @@ impl std::fmt::Display for HeatReport {
 /// Influences computed by [`heat_weights`], with the report of how.
 #[derive(Clone, Debug)]
 pub struct HeatWeights {
+    /// The weights, as influences.
     pub influences: Influences,
+    /// What the solve found about the mesh.
     pub report: HeatReport,
 }
 

@@ -53,22 +53,27 @@ impl Influences {
         })
     }
 
+    /// Influences per vertex.
     pub fn width(&self) -> usize {
         self.width
     }
 
+    /// Number of vertices.
     pub fn vertex_count(&self) -> usize {
         self.joints.len().checked_div(self.width).unwrap_or(0)
     }
 
+    /// Whether there are no vertices.
     pub fn is_empty(&self) -> bool {
         self.joints.is_empty()
     }
 
+    /// Palette indices, `width` per vertex.
     pub fn joints(&self) -> &[u16] {
         &self.joints
     }
 
+    /// Weights, `width` per vertex, each vertex's summing to 1.
     pub fn weights(&self) -> &[f32] {
         &self.weights
     }

@@ -45,11 +45,13 @@ pub struct SkinnedMesh {
     pub node: usize,
     /// Index of the mesh and of the primitive inside it, in the file.
     pub mesh: usize,
+    /// Index of the primitive inside the mesh, in the file.
     pub primitive: usize,
     /// Index into the asset's skins; `None` for a rigid mesh that follows `node`.
     pub skin: Option<usize>,
     /// Bind-pose positions and normals (normals may be empty when the file has none).
     pub positions: Vec<Vec3>,
+    /// Bind-pose normals, one per position or none.
     pub normals: Vec<Vec3>,
     /// Triangle list indices (three per triangle).
     pub indices: Vec<u32>,
@@ -58,6 +60,7 @@ pub struct SkinnedMesh {
 }
 
 impl SkinnedMesh {
+    /// Number of vertices.
     pub fn vertex_count(&self) -> usize {
         self.positions.len()
     }

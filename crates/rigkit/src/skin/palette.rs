@@ -7,6 +7,7 @@ use crate::error::{check_len, Error, Result};
 /// The joints that deform a mesh and their inverse bind matrices (glTF's `skin`).
 #[derive(Clone, Debug)]
 pub struct Skin {
+    /// Name of the skin.
     pub name: String,
     /// Skeleton joint of each palette entry.
     pub joints: Vec<u32>,
@@ -53,10 +54,12 @@ impl Skin {
         })
     }
 
+    /// Number of joints of the skin.
     pub fn len(&self) -> usize {
         self.joints.len()
     }
 
+    /// Whether the skin has no joints.
     pub fn is_empty(&self) -> bool {
         self.joints.is_empty()
     }

@@ -10,7 +10,7 @@ use crate::math::Transform;
 
 /// An additive clip: every key of `clip` replaced by its delta from `reference` (a pose of the
 /// clip's skeleton, e.g. the rest pose or [`Clip::sample_pose`] at a chosen frame). Sample it into
-/// a pose of [`Transform::IDENTITY`]s, then [`apply_additive`].
+/// a pose of [`Transform::IDENTITY`]s, then [`apply_additive`](crate::anim::apply_additive).
 ///
 /// Exact for every interpolation: deltas are affine in the key values (translation, scale) or a
 /// right multiplication by a fixed unit quaternion (rotation), which commutes with slerp, nlerp and

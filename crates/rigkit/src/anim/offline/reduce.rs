@@ -37,6 +37,7 @@ use crate::skeleton::Skeleton;
 /// How kept keys are joined.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Fit {
+    /// Straight lines between the kept keys.
     Linear,
     /// Cubic Hermite segments with least-squares tangents (CUBICSPLINE output).
     Hermite,
@@ -45,8 +46,11 @@ pub enum Fit {
 /// What [`reduce`] did.
 #[derive(Clone, Debug)]
 pub struct Reduction {
+    /// The reduced clip.
     pub clip: Clip,
+    /// Keys of every track before the reduction.
     pub keys_before: usize,
+    /// Keys of every track after the reduction.
     pub keys_after: usize,
     /// Stored values after reduction (three per cubic-spline key).
     pub values_after: usize,

@@ -11,7 +11,7 @@
 //!   local translation, not added to the OFFSET). bvhio does this for every joint; Blender's
 //!   importer sets the pose location to the channel values minus the OFFSET, the same thing.
 //! - End Sites become joints without channels named `<parent>_End` (made unique if needed); the
-//!   layout remembers them so that [`write`] writes them back as `End Site`.
+//!   layout remembers them so that [`write()`] writes them back as `End Site`.
 //! - Frame `f` is keyed at [`BvhLayout::time_of_frame`]`(f)` = `f * frame_time`, linear interpolation.
 
 mod euler;
@@ -28,11 +28,17 @@ use crate::skeleton::Skeleton;
 /// One BVH channel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Channel {
+    /// Translation along X.
     Xposition,
+    /// Translation along Y.
     Yposition,
+    /// Translation along Z.
     Zposition,
+    /// Rotation about X, degrees.
     Xrotation,
+    /// Rotation about Y, degrees.
     Yrotation,
+    /// Rotation about Z, degrees.
     Zrotation,
 }
 
@@ -72,6 +78,7 @@ impl Channel {
         }
     }
 
+    /// Whether the channel is a rotation.
     pub fn is_rotation(self) -> bool {
         matches!(
             self,
@@ -87,6 +94,7 @@ impl Channel {
 pub struct BvhLayout {
     /// Seconds between frames.
     pub frame_time: f32,
+    /// Frames in the file's MOTION section.
     pub frame_count: usize,
     /// Per joint, its channels in file order (empty for End Sites).
     pub channels: Vec<Vec<Channel>>,

@@ -37,7 +37,7 @@ pub fn save_asset(path: &Path, asset: &Asset, clip: Option<usize>, frame_time: f
     save(path, &asset.skeleton, clip, &layout)
 }
 
-/// [`write`] to a file.
+/// [`write()`] to a file.
 pub fn save(
     path: &Path,
     skeleton: &Skeleton,

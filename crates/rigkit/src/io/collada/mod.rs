@@ -46,6 +46,7 @@ use crate::skin::{Influences, Skin, SkinnedMesh};
 /// An imported Collada file and what Collada has that [`Asset`] does not.
 #[derive(Clone, Debug)]
 pub struct ColladaImport {
+    /// The imported asset.
     pub asset: Asset,
     /// For each of `asset.meshes`, the Collada position index (into the geometry's POSITION
     /// source, which `<vertex_weights>` also indexes) of each vertex.

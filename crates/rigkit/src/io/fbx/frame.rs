@@ -17,6 +17,7 @@ pub struct Frame {
     pub up: UpAxis,
     /// Where each source of the two above came from: `true` when the file stated it.
     pub unit_from_file: bool,
+    /// Whether the file stated the up axis.
     pub up_from_file: bool,
     rotation: Mat3,
     /// `rotation` with its entries' signs dropped: how scale components move between axes.

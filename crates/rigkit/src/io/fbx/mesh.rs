@@ -18,11 +18,13 @@ pub struct BlendShape {
     pub mesh: usize,
     /// The blend channel's name (what animators key), and the shape's own.
     pub name: String,
+    /// Name of the shape.
     pub shape: String,
     /// The channel's weight in the file (FBX's DeformPercent / 100).
     pub weight: f32,
     /// Vertices of the mesh the shape moves, and by how much (Y-up metres).
     pub vertices: Vec<u32>,
+    /// Offset of each vertex at full weight, model units.
     pub offsets: Vec<Vec3>,
 }
 

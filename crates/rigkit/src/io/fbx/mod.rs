@@ -16,7 +16,7 @@
 //!   so skinning gives world positions. Vertices no cluster weights follow the mesh's node.
 //! - A rigid mesh keeps its vertices in the node's space (the geometric transform folded in).
 //! - Vertices are split where a face corner's normal or UV differs (glTF-style); faces are
-//!   triangulated by ufbx. One [`SkinnedMesh`] per mesh instance.
+//!   triangulated by ufbx. One [`SkinnedMesh`](crate::skin::SkinnedMesh) per mesh instance.
 //! - Every animation stack is a clip, baked by ufbx into local TRS keys at each key time of the
 //!   file's curves (plus resampling at the scene's frame rate inside non-linear segments).
 //! - Blend shapes (morph targets) are kept in [`FbxImport::blend_shapes`] at full weight.
@@ -71,6 +71,7 @@ pub struct FbxOptions {
 /// An imported FBX file and what FBX has that [`Asset`] does not.
 #[derive(Clone, Debug)]
 pub struct FbxImport {
+    /// The imported asset.
     pub asset: Asset,
     /// The conversion applied to reach Y-up metres, and where its parts came from.
     pub frame: Frame,
@@ -81,6 +82,7 @@ pub struct FbxImport {
     pub source_positions: Vec<Vec<u32>>,
     /// FBX version (e.g. 7400) and whether the file is ASCII.
     pub version: u32,
+    /// Whether the file was ASCII FBX (else binary).
     pub ascii: bool,
     /// The application that wrote the file, as it names itself.
     pub creator: String,

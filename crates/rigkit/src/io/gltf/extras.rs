@@ -12,16 +12,21 @@ use crate::skin::SkinnedMesh;
 pub struct Extras {
     /// The file's `materials`, `textures` and `samplers` arrays, unchanged.
     pub materials: Vec<Value>,
+    /// The document's textures, as JSON.
     pub textures: Vec<Value>,
+    /// The document's samplers, as JSON.
     pub samplers: Vec<Value>,
+    /// The document's images.
     pub images: Vec<Image>,
     /// `extensionsUsed` / `extensionsRequired` names that the arrays above refer to.
     pub extensions_used: Vec<String>,
+    /// `extensionsRequired` names.
     pub extensions_required: Vec<String>,
     /// Parallel to `Asset::meshes`.
     pub primitives: Vec<PrimitiveExtras>,
     /// Root nodes of each scene as file node indices (= `Skeleton::source_index`), and the default.
     pub scenes: Vec<Vec<usize>>,
+    /// The default scene.
     pub scene: Option<usize>,
     /// Children of each file node in the file's order (the skeleton keeps only parents).
     pub children: Vec<Vec<usize>>,
@@ -31,25 +36,31 @@ pub struct Extras {
 /// (GLB buffer view, data URI or a file beside the document). `uri` is kept when they could not.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Image {
+    /// The image's JSON without `uri` and `bufferView`.
     pub json: Value,
+    /// The image's bytes, when they could be read.
     pub bytes: Option<Vec<u8>>,
+    /// The image's MIME type, when known.
     pub mime_type: Option<String>,
 }
 
 /// What a primitive has beyond positions, normals, indices and influences.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct PrimitiveExtras {
+    /// Index of the primitive's material in `materials`.
     pub material: Option<usize>,
     /// `TEXCOORD_n`, `COLOR_n` and `TANGENT`, as floats (normalised integers converted).
     pub attributes: Vec<Attribute>,
 }
 
+/// A vertex attribute rigkit does not interpret, kept for export.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Attribute {
     /// The glTF semantic, e.g. `TEXCOORD_0`.
     pub semantic: String,
     /// Components per vertex (2 for UVs, 3 or 4 for colours, 4 for tangents).
     pub components: usize,
+    /// The values, `components` per vertex.
     pub values: Vec<f32>,
 }
 
