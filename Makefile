@@ -12,21 +12,21 @@ build:
 demo: build
 	./target/release/rigkit demo --out out/demo
 
-# Style CI keeps: formatting, clippy on every target with warnings as errors, the doc lint
-# (missing_docs is a warning, so -D warnings makes it an error too). Not yet a prerequisite of
-# `test`: the library is clippy-clean, the other crates and all targets are not verified yet.
+# Style CI keeps, the first step of `make test`: formatting, clippy on every crate and target
+# with warnings as errors, the doc lint (missing_docs is a warning on rigkit and rigkit-physics,
+# so -D warnings makes it an error too). Shares the release build's dependency metadata: warm,
+# a few tens of seconds of checking the workspace crates (docs/bench/structure.md).
 lint:
 	$(CARGO) fmt --all --check
 	$(CARGO) clippy --workspace --all-targets --release -- -D warnings
 
-# What `make test` already keeps of the style: formatting everywhere, clippy -D warnings on the
-# library crates (`make lint` is the whole workspace and every target, not yet clean).
+# The quicker half of `lint`: formatting, and clippy -D warnings on the library crates only.
 .PHONY: lint-core
 lint-core:
 	$(CARGO) fmt --all --check
 	$(CARGO) clippy -p rigkit -p rigkit-physics -p rigkit-bench --lib --release -- -D warnings
 
-test: lint-core
+test: lint
 	scripts/test_and_count_skips.sh out/test.log --workspace --release
 	$(MAKE) test-threejs
 	$(MAKE) test-python
