@@ -22,9 +22,17 @@ pub const FORMAT_VERSION: u32 = 1;
 pub enum Shape {
     /// A capsule along the shape frame's Y axis: a cylinder of `2 * half_length` capped by two
     /// hemispheres of `radius`.
-    Capsule { radius: f32, half_length: f32 },
+    Capsule {
+        /// Radius of the cylinder and caps, model units.
+        radius: f32,
+        /// Half the cylinder's length, model units.
+        half_length: f32,
+    },
     /// A box of the given half extents along the shape frame's axes.
-    Box { half_extents: [f32; 3] },
+    Box {
+        /// Half extents along X, Y, Z, model units.
+        half_extents: [f32; 3],
+    },
 }
 
 impl Shape {
@@ -96,6 +104,7 @@ pub struct BodyDesc {
     pub bone_index: usize,
     /// The body this one hangs from, by index into `bodies` (None for the root body).
     pub parent: Option<usize>,
+    /// Collision and mass shape, in the body frame.
     pub shape: Shape,
     /// Shape centre in the body frame.
     pub center: [f32; 3],
@@ -143,6 +152,7 @@ pub struct JointDesc {
     pub body: usize,
     /// The parent body.
     pub parent: usize,
+    /// The joint's degrees of freedom and limits.
     pub kind: JointKind,
     /// Child frame in the parent body's frame at rest: translation.
     pub anchor: [f32; 3],
@@ -167,6 +177,7 @@ impl JointDesc {
 /// A whole ragdoll: bodies in parent-first order and their joints.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RagdollDesc {
+    /// Version of the description format.
     pub version: u32,
     /// The model file the description was fitted to.
     pub source: String,
@@ -178,7 +189,9 @@ pub struct RagdollDesc {
     /// by it, so a model drawn in centimetres falls like one drawn in metres.
     #[serde(default = "one")]
     pub units_per_metre: f32,
+    /// The bodies, parents first.
     pub bodies: Vec<BodyDesc>,
+    /// The joints, one per non-root body.
     pub joints: Vec<JointDesc>,
 }
 

@@ -40,7 +40,9 @@ impl Default for DropSetup {
 /// What a drop test measured.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct DropReport {
+    /// Bodies in the ragdoll.
     pub bodies: usize,
+    /// Total mass, kg.
     pub mass: f32,
     /// First time any body touched the ground (lowest point within 1 mm of it), seconds.
     pub contact_time: Option<f64>,
@@ -50,6 +52,7 @@ pub struct DropReport {
     pub max_speed: f32,
     /// Largest joint-limit excess over the run, degrees, and the joint's child bone.
     pub worst_limit_excess_deg: f32,
+    /// Child bone of the joint with the largest limit excess.
     pub worst_limit_bone: String,
     /// Largest joint-limit excess at the end of the run (at rest), degrees.
     pub final_limit_excess_deg: f32,
@@ -59,6 +62,7 @@ pub struct DropReport {
     pub final_com: [f32; 3],
     /// FNV-1a hash of every body's frame at every step (bit-exact determinism check).
     pub trajectory_hash: u64,
+    /// Steps run.
     pub steps: usize,
 }
 

@@ -6,6 +6,8 @@
 //! back with [`ragdoll::Ragdoll::write_pose`] so skinning and export work unchanged. Conventions
 //! are rigkit's: f32, right-handed, Y up, metres, seconds, kilograms.
 
+#![warn(missing_docs)]
+
 pub mod convert;
 pub mod description;
 pub mod drop_test;

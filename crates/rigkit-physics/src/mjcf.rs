@@ -17,9 +17,11 @@ use crate::description::{JointKind, RagdollDesc, Shape};
 pub struct MjcfOptions {
     /// Time step, seconds.
     pub dt: f32,
+    /// Gravity along -Y, m/s².
     pub gravity: f32,
     /// Ground plane height (None: no ground).
     pub ground: Option<f32>,
+    /// Friction coefficient of the ground.
     pub friction: f32,
     /// The root body is welded to the world (no free joint).
     pub fixed_root: bool,

@@ -38,6 +38,7 @@ pub struct Push {
     pub magnitude: f32,
     /// Start time, seconds.
     pub at: f32,
+    /// Direction of the push.
     pub direction: Direction,
     /// How long the force acts, seconds; 0 for an impulse.
     pub duration: f32,

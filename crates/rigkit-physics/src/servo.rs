@@ -40,6 +40,7 @@ pub struct Gains {
 /// Servo gains for every joint of a ragdoll.
 #[derive(Clone, Debug)]
 pub struct Servos {
+    /// The servo law of every joint.
     pub law: ServoLaw,
     /// One per joint of the description.
     pub gains: Vec<Gains>,

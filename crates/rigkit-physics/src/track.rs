@@ -15,9 +15,11 @@ use crate::servo::{ServoLaw, Servos};
 /// How the tracker behaves.
 #[derive(Clone, Debug)]
 pub struct TrackSettings {
+    /// The servo law of every joint.
     pub law: ServoLaw,
     /// Servo natural frequency (Hz) and damping ratio (see [`Servos::from_frequency`]).
     pub hz: f32,
+    /// Servo damping ratio.
     pub zeta: f32,
     /// Torque limit per kilogram below the joint, N m / kg.
     pub max_torque_per_kg: f32,
@@ -31,6 +33,7 @@ pub struct TrackSettings {
     pub limp_threshold: Option<f32>,
     /// At rest when no point moves faster than this (m/s) for `rest_hold` seconds.
     pub rest_speed: f32,
+    /// How long the ragdoll must stay below `rest_speed`, seconds.
     pub rest_hold: f32,
     /// Facing of the character at rest in model space (+Z for glTF characters).
     pub rest_facing: Vec3,
@@ -61,18 +64,24 @@ impl Default for TrackSettings {
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Phase {
+    /// Servos track the clip.
     Tracking,
+    /// Servos off after a strong push: the ragdoll falls.
     Limp,
+    /// At rest again, blending back to the clip.
     Blending,
 }
 
 /// One recorded frame.
 #[derive(Clone, Debug)]
 pub struct Frame {
+    /// Time of the frame, seconds.
     pub time: f32,
+    /// What the character was doing.
     pub phase: Phase,
     /// The character's local pose.
     pub pose: Vec<Transform>,
+    /// Centre of mass, model space.
     pub com: Vec3,
     /// Lowest point of the two foot bodies (or of the two lowest leaves) when found.
     pub feet: [Option<Vec3>; 2],
@@ -83,21 +92,30 @@ pub struct Frame {
 pub struct TrackReport {
     /// Mean joint-angle error while tracking (degrees, over joints and recorded frames).
     pub mean_error_deg: f32,
+    /// Largest joint-angle error while tracking, degrees.
     pub max_error_deg: f32,
     /// When the character fell while tracking (root below the fall fraction), seconds.
     pub fell_at: Option<f32>,
+    /// When the ragdoll went limp, seconds.
     pub limp_at: Option<f32>,
+    /// When the limp ragdoll came to rest, seconds.
     pub rest_at: Option<f32>,
     /// When the blend back to the clip finished.
     pub recovered_at: Option<f32>,
+    /// Length of the blend back to the clip, seconds.
     pub blend_seconds: f32,
     /// Largest per-frame rotation step of any simulated bone (one with a body) in the clip itself,
     /// and in the recorded motion from rest to the end of the blend (degrees).
     pub clip_step_deg: f32,
+    /// Largest per-frame rotation step of a simulated bone in the recorded motion, degrees.
     pub blend_step_deg: f32,
+    /// Fastest point speed over the run, m/s.
     pub max_speed: f32,
+    /// Simulated time, seconds.
     pub seconds: f32,
+    /// Steps run.
     pub steps: usize,
+    /// The recorded frames (not serialised).
     #[serde(skip)]
     pub frames: Vec<Frame>,
 }
