@@ -130,6 +130,8 @@ pub fn check_finite(name: &str, data: &[f32]) -> PyResult<()> {
 fn all_finite(data: &[f32]) -> bool {
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx2") {
+        /// # Safety
+        /// The CPU must have AVX2.
         #[target_feature(enable = "avx2")]
         unsafe fn avx2(data: &[f32]) -> bool {
             all_finite_in(data)

@@ -296,7 +296,7 @@ impl Team {
 }
 
 /// A member's own `T` on cache lines of its own: two members' buffers side by side would
-/// bounce a line between the cores at every write (the circle ran no faster on 2 threads).
+/// bounce a line between the cores at every write (measured in docs/bench/crowd.md).
 #[derive(Default)]
 #[repr(align(128))]
 pub(crate) struct Padded<T>(pub(crate) T);

@@ -96,6 +96,9 @@ pub fn velocity(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {
 /// the linear programs compiled for AVX2 (three-operand instructions, blends for the selects).
 /// The same operations: no fused multiply-add (Rust never contracts), so the same bits as the
 /// baseline build.
+///
+/// # Safety
+/// The CPU must have AVX2 and POPCNT.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,popcnt")]
 unsafe fn velocity_avx2(ctx: &Context, i: usize, scratch: &mut Scratch) -> (Vec2, f32) {

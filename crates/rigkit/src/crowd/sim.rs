@@ -260,6 +260,7 @@ impl Sim {
                     let (slots, count) = (Rows::new(slots, MAX_CONTACTS), Rows::new(count, 1));
                     team.run(n, |m, r| {
                         let s = scratch(m);
+                        // SAFETY: the rows of the task's own chunk.
                         let (out, slots, count) = unsafe {
                             (
                                 out.get(r.clone()),
@@ -312,6 +313,7 @@ impl Sim {
         let position = Rows::new(&mut self.agents.position, 1);
         let velocity = Rows::new(&mut self.agents.velocity, 1);
         team.run(n, |_, r| {
+            // SAFETY: the rows of the task's own chunk.
             let (s, h, p, v) = unsafe {
                 (
                     start.get(r.clone()),
@@ -380,6 +382,7 @@ impl Sim {
                 return;
             }
             let r = r.start - CHUNK..r.end - CHUNK;
+            // SAFETY: the rows of the task's own chunk (shifted past the grid's chunk 0).
             for (i, o) in r.clone().zip(unsafe { out.get(r) }) {
                 let mut v =
                     steering[world.agents.steering[i] as usize].preferred_velocity(&world, i);
