@@ -7,6 +7,8 @@
 
 #![deny(unsafe_op_in_unsafe_fn)]
 
+#![warn(missing_docs)]
+
 pub mod anim;
 pub mod asset;
 mod cpu;
@@ -23,6 +25,7 @@ pub mod retarget;
 pub mod rng;
 pub mod skeleton;
 pub mod skin;
+pub(crate) mod threads;
 
 pub use asset::Asset;
 pub use error::{Error, Result};

@@ -119,6 +119,7 @@ impl Crossfade {
             .apply((self.elapsed / self.options.duration as f64) as f32)
     }
 
+    /// Whether the fade is over (the target clip plays alone).
     pub fn finished(&self) -> bool {
         self.elapsed >= self.options.duration as f64 - 1e-9
     }
@@ -172,7 +173,7 @@ mod tests {
             let (a, b) = x.times();
             let d = (to.phase(b) - from.phase(a)).abs();
             assert!(
-                d < 1e-4 || d > 1.0 - 1e-4,
+                !(1e-4..=1.0 - 1e-4).contains(&d),
                 "phases {} vs {}",
                 from.phase(a),
                 to.phase(b)

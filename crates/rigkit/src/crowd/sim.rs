@@ -16,13 +16,17 @@ use super::grid::Grid;
 use super::obstacles::Obstacles;
 use super::orca::{self, OrcaParams};
 use super::steering::{Steering, World};
-use super::team::{Padded, Rows, Team, CHUNK};
+use crate::threads::{Padded, Rows, Team, CHUNK};
 use crate::{Error, Result};
 
+/// How agents reconcile their preferred velocities with their neighbours.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Model {
+    /// Optimal reciprocal collision avoidance (RVO2).
     Orca(OrcaParams),
+    /// Reynolds' boids.
     Boids(BoidsParams),
+    /// Pairwise social forces.
     Forces(ForceParams),
 }
 
@@ -36,11 +40,14 @@ impl Model {
     }
 }
 
+/// Parameters of a simulation.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimParams {
     /// Fixed time step (s).
     pub dt: f32,
+    /// The avoidance model.
     pub model: Model,
+    /// The agents' field of view; `None` sees all around.
     pub fov: Option<Fov>,
     /// Worker threads; 1 runs on the calling thread.
     pub threads: usize,
@@ -52,6 +59,7 @@ pub struct SimParams {
     /// `keep_right` (0.02) only breaks ties; a larger one (0.3 at 1.3 m/s) makes two
     /// opposite streams keep to their right and form lanes.
     pub keep_right: f32,
+    /// Largest deterministic jitter of the preferred velocities, m/s (see `keep_right`).
     pub jitter: f32,
     /// Jacobi sweeps projecting overlapping agents apart after each step (0: the model alone).
     pub contact_sweeps: usize,
@@ -73,8 +81,11 @@ impl Default for SimParams {
 
 pub use super::grid::Neighbourhood;
 
+/// A crowd simulation: agents, obstacles and steering, stepped at a fixed time step.
 pub struct Sim {
+    /// The agents, in structure-of-arrays layout.
     pub agents: Agents,
+    /// The static obstacles.
     pub obstacles: Obstacles,
     /// Steering programs; `agents.steering[i]` indexes this table.
     pub steering: Vec<Steering>,
@@ -95,6 +106,7 @@ pub struct Sim {
 }
 
 impl Sim {
+    /// A simulation without agents; errors on a non-positive `dt`, zero threads or model range.
     pub fn new(params: SimParams) -> Result<Sim> {
         if !(params.dt > 0.0 && params.dt.is_finite()) {
             return Err(Error::invalid(
@@ -139,14 +151,17 @@ impl Sim {
         })
     }
 
+    /// The parameters it was made with.
     pub fn params(&self) -> &SimParams {
         &self.params
     }
 
+    /// Steps run so far.
     pub fn step_count(&self) -> u64 {
         self.step
     }
 
+    /// Simulated time, seconds (steps × dt).
     pub fn time(&self) -> f32 {
         self.step as f32 * self.params.dt
     }
@@ -169,7 +184,7 @@ impl Sim {
     /// Advances up to `steps` time steps, calling `each` after every one (to record or report);
     /// `each` returning `Break` ends the run after that step.
     ///
-    /// With more than one thread, the calling thread and the pool's form a [`Team`] for the
+    /// With more than one thread, the calling thread and the pool's form a team for the
     /// whole run: every pass of every step is shared without a hand-over to rayon.
     pub fn run(
         &mut self,
@@ -245,6 +260,7 @@ impl Sim {
                     let (slots, count) = (Rows::new(slots, MAX_CONTACTS), Rows::new(count, 1));
                     team.run(n, |m, r| {
                         let s = scratch(m);
+                        // SAFETY: the rows of the task's own chunk.
                         let (out, slots, count) = unsafe {
                             (
                                 out.get(r.clone()),
@@ -297,6 +313,7 @@ impl Sim {
         let position = Rows::new(&mut self.agents.position, 1);
         let velocity = Rows::new(&mut self.agents.velocity, 1);
         team.run(n, |_, r| {
+            // SAFETY: the rows of the task's own chunk.
             let (s, h, p, v) = unsafe {
                 (
                     start.get(r.clone()),
@@ -319,16 +336,15 @@ impl Sim {
         });
         if let Some(reach) = contact_reach {
             let sweeps = self.params.contact_sweeps;
-            self.contacts.resolve(
-                &mut self.agents,
-                &self.grid,
-                &self.start,
+            let sweep = contacts::Sweep {
+                grid: &self.grid,
+                start: &self.start,
                 reach,
                 gathered,
-                &self.obstacles,
+                obstacles: &self.obstacles,
                 sweeps,
-                team,
-            );
+            };
+            self.contacts.resolve(&mut self.agents, &sweep, team);
             // The velocity is what the agent actually did: ORCA's next half-planes must see it.
             let (position, start) = (&self.agents.position, &self.start);
             team.map(&mut self.agents.velocity, |_, i| {
@@ -366,6 +382,7 @@ impl Sim {
                 return;
             }
             let r = r.start - CHUNK..r.end - CHUNK;
+            // SAFETY: the rows of the task's own chunk (shifted past the grid's chunk 0).
             for (i, o) in r.clone().zip(unsafe { out.get(r) }) {
                 let mut v =
                     steering[world.agents.steering[i] as usize].preferred_velocity(&world, i);

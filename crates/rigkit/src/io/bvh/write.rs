@@ -82,7 +82,7 @@ fn skeleton_joints(asset: &Asset) -> (Vec<bool>, Vec<String>) {
     (keep, names)
 }
 
-/// [`write`] to a file.
+/// [`write()`] to a file.
 pub fn save(
     path: &Path,
     skeleton: &Skeleton,

@@ -46,6 +46,7 @@ use crate::skin::{Influences, Skin, SkinnedMesh};
 /// An imported Collada file and what Collada has that [`Asset`] does not.
 #[derive(Clone, Debug)]
 pub struct ColladaImport {
+    /// The imported asset.
     pub asset: Asset,
     /// For each of `asset.meshes`, the Collada position index (into the geometry's POSITION
     /// source, which `<vertex_weights>` also indexes) of each vertex.
@@ -177,15 +178,13 @@ pub fn parse(file: &str, text: &str, clip_name: &str) -> Result<ColladaImport> {
         }
     }
     let channels = anim::read_channels(&doc, root, &scene)?;
-    out.asset.clips = anim::build_clips(
-        &doc,
-        root,
-        &scene,
-        &out.asset.skeleton,
-        &frame,
-        &channels,
-        clip_name,
-    )?;
+    let cx = anim::Context {
+        doc: &doc,
+        scene: &scene,
+        skeleton: &out.asset.skeleton,
+        frame: &frame,
+    };
+    out.asset.clips = anim::build_clips(&cx, root, &channels, clip_name)?;
     Ok(out)
 }
 
