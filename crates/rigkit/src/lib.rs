@@ -6,7 +6,6 @@
 //! Conventions: f32, right-handed, Y up, metres, seconds (glTF's).
 
 #![deny(unsafe_op_in_unsafe_fn)]
-
 #![warn(missing_docs)]
 
 pub mod anim;

@@ -64,44 +64,33 @@ unsafe fn group(
     out: *mut Transform,
     j: usize,
 ) {
-    // SAFETY: the caller upholds this function's `# Safety` contract, which is all the body relies on.
-    unsafe {
-        let zero = _mm256_setzero_ps();
-        let (mut a, mut b) = match layers.first() {
-            None => {
-                let z = Pair {
-                    q: zero,
-                    ts: zero,
-                    zs: zero,
-                    total: zero,
-                };
-                (z, z)
-            }
-            Some(l) => {
-                let p = l.pose.as_ptr().add(j);
-                (
-                    Pair::first(p, weights(l, j)),
-                    Pair::first(p.add(2), weights(l, j + 2)),
-                )
-            }
-        };
-        for l in layers.iter().skip(1) {
+    let zero = _mm256_setzero_ps();
+    let (mut a, mut b) = match layers.first() {
+        None => {
+            let z = Pair {
+                q: zero,
+                ts: zero,
+                zs: zero,
+                total: zero,
+            };
+            (z, z)
+        }
         // SAFETY: joints j..j + 4 of the layer's pose and mask exist (the caller's promise).
         Some(l) => unsafe {
             let p = l.pose.as_ptr().add(j);
-            a.add(p, weights(l, j));
-            b.add(p.add(2), weights(l, j + 2));
-        }
-        let r = rest.as_ptr().add(j);
-        a.fill_rest(r, threshold);
-        b.fill_rest(r.add(2), threshold);
-        normalise(&a, &b, r, out.add(j));
+            (
+                Pair::first(p, weights(l, j)),
+                Pair::first(p.add(2), weights(l, j + 2)),
+            )
         },
+    };
+    for l in layers.iter().skip(1) {
         // SAFETY: as above, for every layer.
         unsafe {
             let p = l.pose.as_ptr().add(j);
             a.add(p, weights(l, j));
             b.add(p.add(2), weights(l, j + 2));
+        }
     }
     // SAFETY: joints j..j + 4 of `rest` and `out` exist (the caller's promise).
     unsafe {
@@ -119,19 +108,9 @@ unsafe fn group(
 #[inline]
 #[target_feature(enable = "avx2")]
 unsafe fn weights(l: &Layer, j: usize) -> __m256 {
-    // SAFETY: the caller upholds this function's `# Safety` contract, which is all the body relies on.
-    unsafe {
-        let w = match l.mask {
-            None => _mm256_set1_ps(l.weight),
-            Some(m) => {
-                let m = m.as_ptr().add(j);
-                let lo = _mm_set1_ps(l.weight * *m);
-                let hi = _mm_set1_ps(l.weight * *m.add(1));
-                _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(lo), hi)
-            }
-        };
-        _mm256_max_ps(w, _mm256_setzero_ps())
-    }
+    let w = match l.mask {
+        None => _mm256_set1_ps(l.weight),
+        Some(m) => {
             // SAFETY: elements j and j + 1 exist (the caller's promise).
             let (mj, mk) = unsafe {
                 let m = m.as_ptr().add(j);
@@ -139,6 +118,10 @@ unsafe fn weights(l: &Layer, j: usize) -> __m256 {
             };
             let lo = _mm_set1_ps(l.weight * mj);
             let hi = _mm_set1_ps(l.weight * mk);
+            _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(lo), hi)
+        }
+    };
+    _mm256_max_ps(w, _mm256_setzero_ps())
 }
 
 /// Four consecutive `f32`s at `a` in the low half, at `a + STRIDE` in the high half.
@@ -148,13 +131,6 @@ unsafe fn weights(l: &Layer, j: usize) -> __m256 {
 #[inline]
 #[target_feature(enable = "avx2")]
 unsafe fn load2(a: *const f32) -> __m256 {
-    // SAFETY: the caller upholds this function's `# Safety` contract, which is all the body relies on.
-    unsafe {
-        _mm256_insertf128_ps::<1>(
-            _mm256_castps128_ps256(_mm_loadu_ps(a)),
-            _mm_loadu_ps(a.add(STRIDE)),
-        )
-    }
     // SAFETY: both four-float runs are readable (the caller's promise); loadu needs no alignment.
     unsafe {
         _mm256_insertf128_ps::<1>(
@@ -172,13 +148,9 @@ unsafe fn load2(a: *const f32) -> __m256 {
 #[inline]
 #[target_feature(enable = "avx2")]
 unsafe fn load(p: *const Transform) -> [__m256; 3] {
-    // SAFETY: the caller upholds this function's `# Safety` contract, which is all the body relies on.
-    unsafe {
-        // f32s 0..4, 4..8 and 6..10 of two `repr(C)` transforms: rotation, translation and scale,
-        // never the padding (f32s 10 and 11), as `load_ts` of the 4-lane blend reads them.
-        let f = p.cast::<f32>();
-        [load2(f), load2(f.add(TS4)), load2(f.add(ZS4))]
-    }
+    // f32s 0..4, 4..8 and 6..10 of two `repr(C)` transforms: rotation, translation and scale,
+    // never the padding (f32s 10 and 11), as `load_ts` of the 4-lane blend reads them.
+    let f = p.cast::<f32>();
     // SAFETY: every run read lies within the two transforms (the caller's promise).
     unsafe { [load2(f), load2(f.add(TS4)), load2(f.add(ZS4))] }
 }
@@ -207,17 +179,13 @@ impl Pair {
     #[inline]
     #[target_feature(enable = "avx2")]
     unsafe fn first(p: *const Transform, w: __m256) -> Pair {
-        // SAFETY: the caller upholds this function's `# Safety` contract, which is all the body relies on.
-        unsafe {
-            let [q, ts, zs] = load(p);
-            Pair {
-                q: _mm256_mul_ps(q, w),
-                ts: _mm256_mul_ps(ts, w),
-                zs: _mm256_mul_ps(zs, w),
-                total: w,
-            }
         // SAFETY: the caller's promise.
         let [q, ts, zs] = unsafe { load(p) };
+        Pair {
+            q: _mm256_mul_ps(q, w),
+            ts: _mm256_mul_ps(ts, w),
+            zs: _mm256_mul_ps(zs, w),
+            total: w,
         }
     }
 
@@ -229,18 +197,14 @@ impl Pair {
     #[inline]
     #[target_feature(enable = "avx2")]
     unsafe fn add(&mut self, p: *const Transform, w: __m256) {
-        // SAFETY: the caller upholds this function's `# Safety` contract, which is all the body relies on.
-        unsafe {
-            let [q, ts, zs] = load(p);
-            let flip = _mm256_cmp_ps::<_CMP_LT_OQ>(dot(self.q, q), _mm256_setzero_ps());
-            let wq = _mm256_xor_ps(w, _mm256_and_ps(flip, _mm256_set1_ps(-0.0)));
-            self.q = _mm256_add_ps(self.q, _mm256_mul_ps(q, wq));
-            self.ts = _mm256_add_ps(self.ts, _mm256_mul_ps(ts, w));
-            self.zs = _mm256_add_ps(self.zs, _mm256_mul_ps(zs, w));
-            self.total = _mm256_add_ps(self.total, w);
-        }
         // SAFETY: the caller's promise.
         let [q, ts, zs] = unsafe { load(p) };
+        let flip = _mm256_cmp_ps::<_CMP_LT_OQ>(dot(self.q, q), _mm256_setzero_ps());
+        let wq = _mm256_xor_ps(w, _mm256_and_ps(flip, _mm256_set1_ps(-0.0)));
+        self.q = _mm256_add_ps(self.q, _mm256_mul_ps(q, wq));
+        self.ts = _mm256_add_ps(self.ts, _mm256_mul_ps(ts, w));
+        self.zs = _mm256_add_ps(self.zs, _mm256_mul_ps(zs, w));
+        self.total = _mm256_add_ps(self.total, w);
     }
 
     /// Adds the rest pose `r` with weight `threshold - total` where that is positive; one
@@ -251,21 +215,17 @@ impl Pair {
     #[inline]
     #[target_feature(enable = "avx2")]
     unsafe fn fill_rest(&mut self, r: *const Transform, threshold: __m256) {
-        // SAFETY: the caller upholds this function's `# Safety` contract, which is all the body relies on.
-        unsafe {
-            let w = _mm256_max_ps(_mm256_sub_ps(threshold, self.total), _mm256_setzero_ps());
-            let some = _mm256_cmp_ps::<_CMP_GT_OQ>(w, _mm256_setzero_ps());
-            if _mm256_movemask_ps(some) == 0 {
-                return;
-            }
-            let old = *self;
-            self.add(r, w);
-            self.q = select(some, self.q, old.q);
-            self.ts = select(some, self.ts, old.ts);
-            self.zs = select(some, self.zs, old.zs);
+        let w = _mm256_max_ps(_mm256_sub_ps(threshold, self.total), _mm256_setzero_ps());
+        let some = _mm256_cmp_ps::<_CMP_GT_OQ>(w, _mm256_setzero_ps());
+        if _mm256_movemask_ps(some) == 0 {
+            return;
         }
+        let old = *self;
         // SAFETY: the caller's promise.
         unsafe { self.add(r, w) };
+        self.q = select(some, self.q, old.q);
+        self.ts = select(some, self.ts, old.ts);
+        self.zs = select(some, self.zs, old.zs);
     }
 
     /// The rotations times `qinv`, translations and scales times `tinv`.
@@ -289,54 +249,45 @@ impl Pair {
 #[inline]
 #[target_feature(enable = "avx2")]
 unsafe fn normalise(a: &Pair, b: &Pair, rest: *const Transform, out: *mut Transform) {
-    // SAFETY: the caller upholds this function's `# Safety` contract, which is all the body relies on.
-    unsafe {
-        let (len_a, len_b) = (dot(a.q, a.q), dot(b.q, b.q));
-        // [√l0 t0 √l2 t2 | √l1 t1 √l3 t3], one divide, then each reciprocal back across four lanes.
-        let roots = _mm256_sqrt_ps(_mm256_shuffle_ps::<0>(len_a, len_b));
-        let totals = _mm256_shuffle_ps::<0>(a.total, b.total);
-        let inv = _mm256_div_ps(
-            _mm256_set1_ps(1.0),
-            _mm256_blend_ps::<0b1010_1010>(roots, totals),
-        );
-        let mut sa = a.scaled(
-            _mm256_permute_ps::<0x00>(inv),
-            _mm256_permute_ps::<0x55>(inv),
-        );
-        let mut sb = b.scaled(
-            _mm256_permute_ps::<0xAA>(inv),
-            _mm256_permute_ps::<0xFF>(inv),
-        );
-        let (zero, tiny) = (_mm256_setzero_ps(), _mm256_set1_ps(1e-12));
-        let (some_a, some_b) = (
-            _mm256_cmp_ps::<_CMP_GT_OQ>(a.total, zero),
-            _mm256_cmp_ps::<_CMP_GT_OQ>(b.total, zero),
-        );
-        let turned_a = _mm256_and_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(len_a, tiny), some_a);
-        let turned_b = _mm256_and_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(len_b, tiny), some_b);
-        // `turned` implies `some`: when all eight lanes are turned, nothing falls back.
-        if _mm256_movemask_ps(_mm256_and_ps(turned_a, turned_b)) != 0xff {
-            for (s, turned, some, r) in [
-                (&mut sa, turned_a, some_a, rest),
-                (&mut sb, turned_b, some_b, rest.add(2)),
-            ] {
-                let [q, ts, zs] = load(r);
-                *s = [
-                    select(turned, s[0], q),
-                    select(some, s[1], ts),
-                    select(some, s[2], zs),
-                ];
-            }
-        }
-        for (s, o) in [(sa, out), (sb, out.add(2))] {
-            store2(o.cast::<f32>(), s[0]);
-            store2(o.cast::<f32>().add(TS4), s[1]);
-            store2(o.cast::<f32>().add(ZS4), s[2]);
+    let (len_a, len_b) = (dot(a.q, a.q), dot(b.q, b.q));
+    // [√l0 t0 √l2 t2 | √l1 t1 √l3 t3], one divide, then each reciprocal back across four lanes.
+    let roots = _mm256_sqrt_ps(_mm256_shuffle_ps::<0>(len_a, len_b));
+    let totals = _mm256_shuffle_ps::<0>(a.total, b.total);
+    let inv = _mm256_div_ps(
+        _mm256_set1_ps(1.0),
+        _mm256_blend_ps::<0b1010_1010>(roots, totals),
+    );
+    let mut sa = a.scaled(
+        _mm256_permute_ps::<0x00>(inv),
+        _mm256_permute_ps::<0x55>(inv),
+    );
+    let mut sb = b.scaled(
+        _mm256_permute_ps::<0xAA>(inv),
+        _mm256_permute_ps::<0xFF>(inv),
+    );
+    let (zero, tiny) = (_mm256_setzero_ps(), _mm256_set1_ps(1e-12));
+    let (some_a, some_b) = (
+        _mm256_cmp_ps::<_CMP_GT_OQ>(a.total, zero),
+        _mm256_cmp_ps::<_CMP_GT_OQ>(b.total, zero),
+    );
+    let turned_a = _mm256_and_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(len_a, tiny), some_a);
+    let turned_b = _mm256_and_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(len_b, tiny), some_b);
+    // `turned` implies `some`: when all eight lanes are turned, nothing falls back.
+    if _mm256_movemask_ps(_mm256_and_ps(turned_a, turned_b)) != 0xff {
+        for (s, turned, some, r) in [
+            (&mut sa, turned_a, some_a, rest),
             // SAFETY: within the caller's four transforms.
             (&mut sb, turned_b, some_b, unsafe { rest.add(2) }),
+        ] {
             // SAFETY: `r` is `rest` or `rest + 2`, within the caller's four transforms.
             let [q, ts, zs] = unsafe { load(r) };
+            *s = [
+                select(turned, s[0], q),
+                select(some, s[1], ts),
+                select(some, s[2], zs),
+            ];
         }
+    }
     // SAFETY: `out..out + 4` are writable (the caller's promise); each store2 writes within
     // two of them.
     unsafe {
@@ -356,11 +307,6 @@ unsafe fn normalise(a: &Pair, b: &Pair, rest: *const Transform, out: *mut Transf
 #[inline]
 #[target_feature(enable = "avx2")]
 unsafe fn store2(a: *mut f32, v: __m256) {
-    // SAFETY: the caller upholds this function's `# Safety` contract, which is all the body relies on.
-    unsafe {
-        _mm_storeu_ps(a, _mm256_castps256_ps128(v));
-        _mm_storeu_ps(a.add(STRIDE), _mm256_extractf128_ps::<1>(v));
-    }
     // SAFETY: both runs are writable (the caller's promise); storeu needs no alignment.
     unsafe {
         _mm_storeu_ps(a, _mm256_castps256_ps128(v));

@@ -11,8 +11,6 @@ mod boids;
 mod contacts;
 mod forces;
 mod fov;
-// Its tests build a grid field by field (owned by the SIMD work, issue 17 item 5).
-#[cfg_attr(test, allow(clippy::field_reassign_with_default))]
 mod grid;
 mod linear_program;
 mod metrics;
