@@ -2,10 +2,11 @@
 // step. UI wiring, the frame loop and the hooks the browser tests read (`window.viewer`).
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
-import init, { Crowd, Files, Scene } from './wasm/rigkit_wasm.js';
+import init, { Crowd, Files, Scene, gltf_external_uris } from './wasm/rigkit_wasm.js';
 import { CharacterView } from './character';
 import { CrowdView } from './crowd';
 import { runBench } from './bench';
+import { ExpressiveTools } from './expressive';
 
 const $ = <T extends HTMLElement>(id: string) => document.getElementById(id) as T;
 
@@ -27,6 +28,7 @@ const handle = new THREE.Mesh(new THREE.SphereGeometry(1, 16, 12), new THREE.Mes
 handle.renderOrder = 2;
 handle.visible = false;
 world.add(handle);
+const expressive = new ExpressiveTools(world, camera, canvas, orbit, () => state.character?.scene ?? null);
 
 type Mode = 'none' | 'character' | 'crowd';
 const state = {
@@ -97,6 +99,7 @@ function clear(): void {
   state.ik = null;
   followed = null;
   handle.visible = false;
+  expressive.reset();
   $<HTMLInputElement>('ik-on').checked = false;
   for (const id of ['time', 'ik-report', 'source']) $(id).textContent = '';
 }
@@ -106,6 +109,8 @@ function sections(character: boolean, clips: boolean): void {
   $('anim').style.display = clips ? '' : 'none';
   $('skinning').style.display = character ? '' : 'none';
   $('ik').style.display = character ? '' : 'none';
+  $('loa').style.display = character ? '' : 'none';
+  $('principles').style.display = clips ? '' : 'none';
 }
 
 function fillSelect(select: HTMLSelectElement, items: string[], values?: (string | number)[]): void {
@@ -132,6 +137,10 @@ function showScene(scene: Scene, twisted: boolean): void {
   fillSelect($('ik-end'), bones.map((j) => names[j]), bones);
   const preferred = bones.find((j) => /hand.?l|lefthand|l_?hand|hand/i.test(names[j])) ?? bones[bones.length - 1];
   if (preferred !== undefined) $<HTMLSelectElement>('ik-end').value = String(preferred);
+  // The follow-through spring: down to the last tail joint if there is one, else the head.
+  fillSelect($('pr-spring-end'), bones.map((j) => names[j]), bones);
+  const springEnd = bones.filter((j) => /tail/i.test(names[j])).pop() ?? bones.find((j) => /head/i.test(names[j])) ?? preferred;
+  if (springEnd !== undefined) $<HTMLSelectElement>('pr-spring-end').value = String(springEnd);
   $('twist-label').style.display = twisted ? '' : 'none';
   sections(true, clips.length > 0);
   const view = new CharacterView(scene);
@@ -184,32 +193,19 @@ async function openUrl(url: string): Promise<void> {
   const name = decodeURIComponent(url.split('/').pop() ?? url);
   const bytes = new Uint8Array(await response.arrayBuffer());
   const base = new URL(url, location.href);
-  const others = /\.gltf$/i.test(name) ? await Promise.all(externalUris(bytes).map((uri) => fetchBeside(uri, base))) : [];
+  // rigkit's list (`io::gltf::external_uris`, also what `rigkit view` serves): decoded, relative,
+  // inside the directory; a URI it leaves out is not fetched, and rigkit's error names it.
+  const others = /\.gltf$/i.test(name) ? await Promise.all(gltf_external_uris(bytes).map((uri) => fetchBeside(uri, base))) : [];
   load({ name, bytes, others: others.filter((f) => f !== null) });
 }
 
-/// The non-`data:` URIs of a glTF JSON document's buffers and images (none if it is not JSON:
-/// rigkit then reports the problem).
-function externalUris(bytes: Uint8Array): string[] {
-  let doc: { buffers?: { uri?: unknown }[]; images?: { uri?: unknown }[] };
-  try {
-    doc = JSON.parse(new TextDecoder().decode(bytes));
-  } catch {
-    return [];
-  }
-  const uris = [...(Array.isArray(doc?.buffers) ? doc.buffers : []), ...(Array.isArray(doc?.images) ? doc.images : [])]
-    .map((item) => item?.uri)
-    .filter((uri): uri is string => typeof uri === 'string' && !/^data:/i.test(uri));
-  return [...new Set(uris)];
-}
-
-/// The file `uri` names relative to `base`, under the name rigkit matches it by (the decoded
-/// URI's last path segment), or null if it cannot be fetched.
+/// The file `uri` (decoded, relative, from `gltf_external_uris`) names relative to `base`,
+/// under the name rigkit matches it by (its last path segment), or null if it cannot be fetched.
 async function fetchBeside(uri: string, base: URL): Promise<{ name: string; bytes: Uint8Array } | null> {
   try {
-    const response = await fetch(new URL(uri, base));
+    const response = await fetch(new URL(uri.split('/').map(encodeURIComponent).join('/'), base));
     if (!response.ok) return null;
-    const name = decodeURIComponent(uri).split(/[/\\]/).pop() ?? uri;
+    const name = uri.split('/').pop() ?? uri;
     return { name, bytes: new Uint8Array(await response.arrayBuffer()) };
   } catch {
     return null;
@@ -269,6 +265,7 @@ function step(dt: number): void {
     const scene = state.character.scene;
     if (state.playing) scene.advance(dt * Number($<HTMLInputElement>('speed').value));
     scene.evaluate();
+    expressive.solve(scene);
     if ($<HTMLInputElement>('ik-on').checked) {
       const end = Number($<HTMLSelectElement>('ik-end').value);
       const root = chainRoot(scene, end, Number($<HTMLInputElement>('ik-length').value));
@@ -357,7 +354,7 @@ canvas.addEventListener('pointermove', (e) => {
 });
 canvas.addEventListener('pointerup', () => {
   dragging = false;
-  orbit.enabled = true;
+  orbit.enabled = !expressive.on;
 });
 
 // Files: picker, drag-and-drop, or ?file=URL (what `rigkit view FILE` prints).
@@ -421,7 +418,31 @@ $('fade').addEventListener('click', () => {
 $('skeleton').addEventListener('change', () => {
   if (state.character) state.character.skeletonVisible = $<HTMLInputElement>('skeleton').checked;
 });
-$('ik-on').addEventListener('change', () => (handle.visible = false));
+$('ik-on').addEventListener('change', () => {
+  handle.visible = false;
+  if ($<HTMLInputElement>('ik-on').checked) expressive.setOn(false);
+});
+// Line of action: drawing turns the IK handle off, and the camera to the view.
+$('loa-on').addEventListener('change', () => {
+  const on = $<HTMLInputElement>('loa-on').checked;
+  if (on) $<HTMLInputElement>('ik-on').checked = false;
+  expressive.setOn(on);
+});
+$('loa-view').addEventListener('change', () => {
+  if (expressive.on) expressive.snapCamera();
+  expressive.apply();
+});
+$('loa-chain').addEventListener('change', () => expressive.apply());
+$('loa-clear').addEventListener('click', () => expressive.clear());
+/// The principle sliders' values and the spring chain, handed to rigkit.
+function principles(): void {
+  const scene = state.character?.scene;
+  if (!scene) return;
+  const end = Number($<HTMLSelectElement>('pr-spring-end').value);
+  expressive.applyPrinciples(scene, expressive.amounts(chainRoot(scene, end, Number($<HTMLInputElement>('pr-spring-length').value)), end));
+}
+for (const id of ['pr-exaggeration', 'pr-anticipation', 'pr-squash', 'pr-spring']) $(id).addEventListener('input', principles);
+for (const id of ['pr-spring-end', 'pr-spring-length']) $(id).addEventListener('change', principles);
 $('ik-end').addEventListener('change', () => (handle.visible = false));
 $('ik-length').addEventListener('change', () => (handle.visible = false));
 
@@ -517,6 +538,17 @@ const hooks = {
     return { x0: Math.min(...pts.map((p) => p.x)), x1: Math.max(...pts.map((p) => p.x)), y0: Math.min(...pts.map((p) => p.y)), y1: Math.max(...pts.map((p) => p.y)) };
   },
   bench: runBench,
+  /// The stroke as rigkit follows it (view-plane u, v pairs), its view, the chain and the fit.
+  lineOfAction: () => {
+    const s = state.character?.scene;
+    if (!s) return null;
+    const names = s.joint_names();
+    return { points: Array.from(s.line_of_action_points()), drawn: expressive.points, view: expressive.view, chain: expressive.chain.map((j) => names[j]), fit: expressive.fit };
+  },
+  /// rigkit's local pose: translation, rotation (x, y, z, w), scale per joint.
+  localPose: () => Array.from(state.character?.scene.local_pose() ?? []),
+  jointNames: () => state.character?.scene.joint_names() ?? [],
+  principles: () => (state.character ? expressive.amounts(0, 0) : null),
 };
 (window as unknown as { viewer: typeof hooks }).viewer = hooks;
 

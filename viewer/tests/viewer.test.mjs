@@ -7,7 +7,9 @@
 // its directory, from the command line) gives rigkit's error; a BVH is opened at two scales
 // (joints scale exactly, the camera frames the skeleton both times). The twisted arm is
 // shown with LBS and DQS (the screenshots must differ where the arm is); the IK handle is dragged
-// (the effector must follow); 1,000 agents are run with ORCA and boids (they must move); the
+// (the effector must follow); a line-of-action stroke is drawn on KayKit_Knight (the pose must be
+// `rigkit pose`'s on the same stroke) and each principle slider is moved on Fox's Walk (the pose must
+// change and equal `rigkit expressive --op ...`'s); 1,000 agents are run with ORCA and boids (they must move); the
 // WebAssembly timings are measured and printed. Screenshots go to viewer/test-artifacts/.
 // Data: $RIGKIT_DATA, default ../shared/data beside the project (skipped when absent unless CI=true).
 import { chromium } from 'playwright-core';
@@ -360,6 +362,135 @@ try {
     await shot(page, 'ik-drag');
     check(moved > 0.05, `IK: the drag moved the target ${moved.toFixed(3)} m`);
     check(dist(effector, ik.target) < 2e-3, `IK (fabrik): effector ${dist(effector, ik.target).toExponential(2)} m from the target after ${ik.info.ik.iterations} iterations`);
+
+    // Line of action (issue 21): a C stroke drawn with the mouse over KayKit_Knight, paused; rigkit
+    // (WebAssembly) poses the chain it chooses, and `rigkit pose` natively on the same stroke, clip
+    // and time must give the same chain and local pose.
+    await page.uncheck('#ik-on');
+    const knight = path.join(gltfDir, 'KayKit_Knight.glb');
+    const work = fs.mkdtempSync(path.join(os.tmpdir(), 'rigkit-expressive-'));
+    const run = (args) => new Promise((resolve) => {
+      const p = spawn(rigkit, args);
+      let text = '';
+      p.stdout.on('data', (c) => (text += c));
+      p.stderr.on('data', (c) => (text += c));
+      p.on('close', (code) => resolve({ code, text }));
+    });
+    const pause = async () => {
+      if (await page.$eval('#play', (b) => b.textContent === 'Pause')) await page.click('#play');
+    };
+    const byName = async () => page.evaluate(() => {
+      const names = window.viewer.jointNames(), p = window.viewer.jointPositions();
+      return Object.fromEntries(names.map((n, j) => [n, [p[3 * j], p[3 * j + 1], p[3 * j + 2]]]));
+    });
+    const gap = (a, b) => Math.max(...Object.keys(a).map((n) => (b[n] ? dist(a[n], b[n]) : Infinity)));
+    if (fs.existsSync(knight)) {
+      await page.setInputFiles('#file', knight);
+      await page.waitForFunction(() => window.viewer.info().source === 'KayKit_Knight.glb');
+      await pause();
+      await page.check('#loa-on');
+      await frames(page, 3);
+      const names = await page.evaluate(() => window.viewer.jointNames());
+      const hips = names.indexOf('hips'), head = names.indexOf('head');
+      const unposed = await page.evaluate(() => window.viewer.jointPositions());
+      const ys = unposed.filter((_, i) => i % 3 === 1);
+      const height = Math.max(...ys) - Math.min(...ys);
+      const a = await page.evaluate((j) => window.viewer.toScreen(window.viewer.joint(j)), hips);
+      const b = await page.evaluate((j) => window.viewer.toScreen(window.viewer.joint(j)), head);
+      // From the hips up past the head, bulging to the right by a third of its length.
+      const [dx, dy] = [(b.x - a.x) * 1.3, (b.y - a.y) * 1.3];
+      const len = Math.hypot(dx, dy);
+      await page.mouse.move(a.x, a.y);
+      await page.mouse.down();
+      for (let k = 1; k <= 16; k++) {
+        const t = k / 16, bulge = 0.33 * len * Math.sin(Math.PI * t);
+        await page.mouse.move(a.x + dx * t - (dy / len) * bulge, a.y + dy * t + (dx / len) * bulge);
+      }
+      await page.mouse.up();
+      await frames(page, 3);
+      const loa = await page.evaluate(() => ({ ...window.viewer.lineOfAction(), info: window.viewer.info(), pose: window.viewer.localPose(), joints: window.viewer.jointPositions() }));
+      await shot(page, 'line-of-action-knight');
+      const curve = path.join(work, 'stroke.json');
+      const pairs = [];
+      for (let i = 0; i + 1 < loa.drawn.length; i += 2) pairs.push([loa.drawn[i], loa.drawn[i + 1]]);
+      fs.writeFileSync(curve, JSON.stringify({ points: pairs }));
+      const out = path.join(work, 'pose.json');
+      const native = await run(['pose', knight, '--line-of-action', curve, '--view', 'front', '--clip', String(loa.info.clip), '--time', String(loa.info.time), '--out', out]);
+      const want = native.code === 0 ? JSON.parse(fs.readFileSync(out, 'utf8')) : null;
+      let worst = Infinity;
+      if (want) {
+        worst = 0;
+        want.local_pose.forEach((j, i) => {
+          const got = loa.pose.slice(10 * i, 10 * i + 10);
+          const q = got.slice(3, 7), sign = q.reduce((s, x, k) => s + x * j.rotation[k], 0) < 0 ? -1 : 1;
+          for (let k = 0; k < 4; k++) worst = Math.max(worst, Math.abs(sign * q[k] - j.rotation[k]));
+          for (let k = 0; k < 3; k++) worst = Math.max(worst, Math.abs(got[k] - j.translation[k]) / height, Math.abs(got[7 + k] - j.scale[k]));
+        });
+      }
+      const chainEnd = names.indexOf(loa.chain[loa.chain.length - 1] ?? '');
+      const moved = chainEnd >= 0 ? dist(loa.joints.slice(3 * chainEnd, 3 * chainEnd + 3), unposed.slice(3 * chainEnd, 3 * chainEnd + 3)) : 0;
+      check(want !== null && want.chain.join() === loa.chain.join(),
+        `line of action: the page chose chain ${loa.chain.join('..')} for the drawn stroke (${pairs.length} points), \`rigkit pose\` ${want?.chain.join('..') ?? native.text.slice(0, 200)}`);
+      check(worst < 1e-4, `line of action: the page's local pose is \`rigkit pose\`'s on the same stroke, clip ${loa.info.clip} at ${loa.info.time.toFixed(3)} s (worst component ${worst.toExponential(2)}, ≤ 1e-4)`);
+      check(moved > 0.05 * height && loa.fit && loa.fit.bone <= 0.02 * height && loa.fit.violation === 0,
+        `line of action: the stroke moved ${loa.chain[loa.chain.length - 1]} by ${(moved / height * 100).toFixed(1)}% of the height; bones ${loa.fit?.bone.toExponential(2)} from the stroke (≤ 2% of ${height.toFixed(2)}), limit violation ${loa.fit?.violation}`);
+      await page.click('#loa-clear');
+      await page.uncheck('#loa-on');
+    }
+
+    // Principles (issue 21): each slider alone changes the paused pose of Fox's Walk, and equals
+    // `rigkit expressive --op ...` with the same settings (its GLB opened in the page, same time).
+    if (fs.existsSync(fox)) {
+      const openFox = async (file) => {
+        await page.setInputFiles('#file', file);
+        await page.waitForFunction((n) => window.viewer.info().source === n, path.basename(file));
+        const walk = (await page.evaluate(() => window.viewer.info())).clips.indexOf('Walk');
+        await page.selectOption('#clip', String(walk));
+        await pause();
+        await page.$eval('#scrub', (e) => { e.value = '0.37'; e.dispatchEvent(new Event('input')); });
+        await frames(page, 2);
+      };
+      const slide = async (id, value) => {
+        await page.$eval(`#${id}`, (e, v) => { e.value = v; e.dispatchEvent(new Event('input')); }, String(value));
+        await frames(page, 2);
+      };
+      await openFox(fox);
+      const neutral = await byName();
+      const size = Math.max(...[0, 1, 2].map((k) => Math.max(...Object.values(neutral).map((p) => p[k])) - Math.min(...Object.values(neutral).map((p) => p[k]))));
+      const sliders = [
+        ['pr-exaggeration', 1.5, 1, ['--op', 'exaggerate', '--factor', '1.5', '--sigma', '0.1']],
+        ['pr-anticipation', 1, 0, ['--op', 'cartoon', '--amplitude', '1', '--sigma', '0.1']],
+        ['pr-squash', 1, 0, ['--op', 'squash']],
+        ['pr-spring', 2, 0, ['--op', 'jiggle', '--chain', 'b_Tail01_012..b_Tail03_014', '--frequency', '2', '--damping', '0.3']],
+      ];
+      const results = [];
+      for (const [id, value, off, args] of sliders) {
+        await slide(id, value);
+        const got = await byName();
+        const report = await page.$eval('#pr-report', (e) => e.textContent);
+        await slide(id, off);
+        const out = path.join(work, `${id}.glb`);
+        const native = await run(['expressive', fox, '--clip', 'Walk', ...args, '--out', out]);
+        results.push({ id, value, got, report, native, out });
+      }
+      const back = await byName();
+      check(gap(back, neutral) < 1e-6 * size, `principles: all sliders back at neutral give the clip again (${gap(back, neutral).toExponential(2)})`);
+      for (const r of results) {
+        const changed = gap(r.got, neutral);
+        let same = Infinity;
+        if (r.native.code === 0) {
+          await openFox(r.out);
+          same = gap(r.got, await byName());
+        }
+        check(changed > 1e-3 * size, `principles: ${r.id} at ${r.value} moves Fox's Walk at 37% by up to ${(changed / size * 100).toFixed(2)}% of its size ("${r.report}")`);
+        check(same < 1e-4 * size, `principles: ${r.id} at ${r.value} is \`rigkit expressive ${r.native.code === 0 ? '' : r.native.text.slice(0, 200)}\` on the same clip (worst joint ${(same / size).toExponential(2)} of the size, ≤ 1e-4)`);
+      }
+      // A picture with every principle turned up, the tail's spring included.
+      await openFox(fox);
+      for (const [id, value] of [['pr-exaggeration', 1.5], ['pr-anticipation', 1], ['pr-squash', 2], ['pr-spring', 2]]) await slide(id, value);
+      await shot(page, 'principles-fox');
+    }
+    fs.rmSync(work, { recursive: true, force: true });
 
     // Crowds: 1,000 agents, ORCA then boids; they move and are drawn.
     for (const model of ['orca', 'boids']) {

@@ -35,3 +35,11 @@ impl Files {
         &self.files
     }
 }
+
+/// The relative URIs a `.gltf` document's buffers and images name, as the page should fetch
+/// them beside it (`rigkit::io::gltf::external_uris`: percent-decoded, dot segments removed,
+/// sorted, without `data:`, absolute or climbing URIs); none for bytes that are not JSON.
+#[wasm_bindgen]
+pub fn gltf_external_uris(json: &[u8]) -> Vec<String> {
+    rigkit::io::gltf::external_uris(json)
+}

@@ -5,11 +5,12 @@
 //! on targets without threads, so the core needs no wasm-specific code.
 
 mod crowd;
+mod expressive;
 mod files;
 mod scene;
 
 pub use crowd::Crowd;
-pub use files::Files;
+pub use files::{gltf_external_uris, Files};
 pub use scene::Scene;
 
 use wasm_bindgen::JsError;

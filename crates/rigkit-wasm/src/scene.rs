@@ -1,12 +1,14 @@
-//! One character for the viewer: the asset, its playback state (clip, clock, crossfade), the
-//! IK chain being dragged and the buffers FK and skinning write every frame.
+//! One character for the viewer: the asset, its playback (`rigkit::anim::Playback`: clip,
+//! clock, crossfade and hand-over), the IK chain being dragged, the line of action and the
+//! principles applied to the clips (`crate::expressive`), and the buffers FK and skinning write
+//! every frame.
 //!
 //! A frame from JavaScript: `advance(dt)`, `evaluate()` (sample and blend into the local pose),
-//! optionally `solve_ik(...)`, then `skin(method)` (FK, palettes, deformation), then read
-//! `positions(m)`, `normals(m)` and `joint_positions()`.
+//! optionally `solve_line_of_action()` and `solve_ik(...)`, then `skin(method)` (FK, palettes,
+//! deformation), then read `positions(m)`, `normals(m)` and `joint_positions()`.
 
 use glam::{Affine3A, Mat4, Vec3};
-use rigkit::anim::{blend, Crossfade, CrossfadeOptions, Easing, Layer, PhaseMap, SamplingCache};
+use rigkit::anim::{blend, Contribution, CrossfadeOptions, Easing, Layer, Playback, SamplingCache};
 use rigkit::asset::{Asset, Frame};
 use rigkit::ik::{self, Chain, Settings, Solver, Target};
 use rigkit::io::{bvh, gltf};
@@ -19,22 +21,23 @@ use crate::{js, Files};
 
 #[wasm_bindgen]
 pub struct Scene {
-    asset: Asset,
-    caches: Vec<SamplingCache>,
+    pub(crate) asset: Asset,
+    pub(crate) caches: Vec<SamplingCache>,
     /// The pose used where no clip animates: the rest pose, or the twisted-arm pose.
     base: Vec<Transform>,
-    local: Vec<Transform>,
+    pub(crate) local: Vec<Transform>,
     /// The incoming clip's pose during a crossfade, and the blend of the two.
     incoming: Vec<Transform>,
     blended: Vec<Transform>,
     /// FK matrices, palettes and deformed meshes, written by `rigkit::Asset`'s frame path.
     frame: Frame,
-    clip: Option<usize>,
-    clock: f64,
-    looping: bool,
-    fade: Option<(usize, Crossfade)>,
+    playback: Playback,
+    /// What `playback` says to sample this frame.
+    contributions: Vec<Contribution>,
     /// The last IK chain, kept while the same root and end are dragged.
     chain: Option<(usize, usize, Chain)>,
+    /// The stroke the chain is posed to, and the principles applied to the clips.
+    pub(crate) expressive: crate::expressive::State,
 }
 
 impl Scene {
@@ -47,27 +50,11 @@ impl Scene {
             blended: rest.clone(),
             base: rest,
             frame: asset.frame(),
-            clip: if asset.clips.is_empty() {
-                None
-            } else {
-                Some(0)
-            },
-            clock: asset.clips.first().map_or(0.0, |c| c.start() as f64),
-            looping: true,
-            fade: None,
+            playback: Playback::new(&asset.clips),
+            contributions: Vec::with_capacity(2),
             chain: None,
+            expressive: crate::expressive::State::new(asset.clips.len()),
             asset,
-        }
-    }
-
-    fn check_clip(&self, clip: usize) -> Result<(), JsError> {
-        if clip < self.asset.clips.len() {
-            Ok(())
-        } else {
-            Err(js(Error::invalid(
-                format!("clip {clip}"),
-                format!("the asset has {} clips", self.asset.clips.len()),
-            )))
         }
     }
 
@@ -233,120 +220,84 @@ impl Scene {
 
     /// Plays `clip` from its start, or the base pose for a negative index.
     pub fn play(&mut self, clip: i32) -> Result<(), JsError> {
-        self.fade = None;
-        if clip < 0 {
-            self.clip = None;
-            return Ok(());
-        }
-        self.check_clip(clip as usize)?;
-        self.clip = Some(clip as usize);
-        self.clock = self.asset.clips[clip as usize].start() as f64;
-        Ok(())
+        let clip = usize::try_from(clip).ok();
+        self.playback.play(&self.asset.clips, clip).map_err(js)
     }
 
     /// The playing clip, -1 for none.
     pub fn clip(&self) -> i32 {
-        self.clip.map_or(-1, |c| c as i32)
+        self.playback.clip().map_or(-1, |c| c as i32)
     }
 
     pub fn set_loop(&mut self, looping: bool) {
-        self.looping = looping;
+        self.playback.set_looping(looping);
     }
 
     /// Scrubs the playing clip to `time` (seconds on the clip's axis); ends any crossfade.
     pub fn set_time(&mut self, time: f32) {
-        self.finish_fade();
-        self.clock = time as f64;
+        self.playback.seek(time as f64);
     }
 
     /// Sample time of the playing clip (wrapped when looping, clamped otherwise).
     pub fn time(&self) -> f32 {
-        let Some(c) = self.clip else { return 0.0 };
-        let clip = &self.asset.clips[c];
-        match &self.fade {
-            Some((_, f)) => f.times().0,
-            None if self.looping => clip.wrap_time(self.clock as f32),
-            None => (self.clock as f32).clamp(clip.start(), clip.end()),
-        }
+        self.playback.time()
     }
 
     /// Starts blending from the playing clip to `clip` over `duration` seconds (linear weight;
     /// the incoming clip starts at its beginning). Without a playing clip, just plays it.
     pub fn crossfade_to(&mut self, clip: usize, duration: f32) -> Result<(), JsError> {
-        self.check_clip(clip)?;
-        self.finish_fade();
-        let Some(from) = self.clip else {
-            return self.play(clip as i32);
-        };
         let options = CrossfadeOptions {
             duration,
             sync: false,
             warp: false,
             easing: Easing::Linear,
         };
-        let clips = &self.asset.clips;
-        let fade = Crossfade::new(
-            PhaseMap::normalized(&clips[from]),
-            self.clock,
-            PhaseMap::normalized(&clips[clip]),
-            options,
-        )
-        .map_err(js)?;
-        self.fade = Some((clip, fade));
-        Ok(())
+        self.playback
+            .crossfade_to(&self.asset.clips, clip, options)
+            .map_err(js)
     }
 
     /// The incoming clip's weight, 0 when no crossfade runs.
     pub fn fade_weight(&self) -> f32 {
-        self.fade.as_ref().map_or(0.0, |(_, f)| f.weight())
+        self.playback.fade().map_or(0.0, |(_, w)| w)
     }
 
     /// The clip being faded in, -1 for none.
     pub fn fade_target(&self) -> i32 {
-        self.fade.as_ref().map_or(-1, |(c, _)| *c as i32)
+        self.playback.fade().map_or(-1, |(c, _)| c as i32)
     }
 
     /// Advances playback by `dt` seconds (the caller multiplies by the speed).
     pub fn advance(&mut self, dt: f32) {
-        if let Some((_, fade)) = &mut self.fade {
-            fade.advance(dt);
-            if fade.finished() {
-                self.finish_fade();
-            }
-            return;
-        }
-        self.clock += dt as f64;
-        if let (Some(c), false) = (self.clip, self.looping) {
-            let clip = &self.asset.clips[c];
-            self.clock = self.clock.clamp(clip.start() as f64, clip.end() as f64);
-        }
-    }
-
-    fn finish_fade(&mut self) {
-        if let Some((to, fade)) = self.fade.take() {
-            self.clip = Some(to);
-            self.clock = fade.clocks().1;
-        }
+        self.playback.advance(dt);
     }
 
     /// Samples the playing clip (and the incoming one, blended) into the local pose.
     pub fn evaluate(&mut self) -> Result<(), JsError> {
         self.local.copy_from_slice(&self.base);
-        let Some(c) = self.clip else { return Ok(()) };
-        let time = self.time();
+        self.playback.contributions(&mut self.contributions);
+        for k in 0..self.contributions.len() {
+            self.principled_clip(self.contributions[k].clip)?;
+        }
         let clips = &self.asset.clips;
-        clips[c]
-            .sample(time, &mut self.caches[c], &mut self.local)
+        let Some(&first) = self.contributions.first() else {
+            return Ok(());
+        };
+        clips[first.clip]
+            .sample(first.time, &mut self.caches[first.clip], &mut self.local)
             .map_err(js)?;
-        if let Some((to, fade)) = &self.fade {
+        if let Some(&second) = self.contributions.get(1) {
             self.incoming.copy_from_slice(&self.base);
-            clips[*to]
-                .sample(fade.times().1, &mut self.caches[*to], &mut self.incoming)
+            clips[second.clip]
+                .sample(
+                    second.time,
+                    &mut self.caches[second.clip],
+                    &mut self.incoming,
+                )
                 .map_err(js)?;
-            let w = fade.weight();
             let layers = [
-                Layer::new(&self.local, 1.0 - w),
-                Layer::new(&self.incoming, w),
+                Layer::new(&self.local, first.weight),
+                Layer::new(&self.incoming, second.weight),
             ];
             blend(
                 self.asset.skeleton.rest_pose(),

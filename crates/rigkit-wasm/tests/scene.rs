@@ -147,3 +147,100 @@ fn ik_puts_the_hand_on_a_reachable_target() {
         );
     }
 }
+
+#[test]
+fn line_of_action_and_principles_are_the_librarys() {
+    use rigkit::expressive::line_of_action::{Curve, LineOfAction, View};
+    use rigkit::expressive::principles::Principles;
+    let Some((bytes, asset)) = fox() else {
+        println!(
+            "SKIP: line_of_action_and_principles_are_the_librarys: no gltf/Fox.glb in RIGKIT_DATA"
+        );
+        return;
+    };
+    let s = &asset.skeleton;
+    let (root, end) = (
+        s.find("b_Tail01_012").unwrap(),
+        s.find("b_Tail03_014").unwrap(),
+    );
+    let mut scene = Scene::load(&bytes, "Fox.glb", 1.0, &Files::new())
+        .ok()
+        .unwrap();
+    let walk = asset.clips.iter().position(|c| c.name == "Walk").unwrap();
+    let clip = &asset.clips[walk];
+    let t = clip.start() + 0.37 * clip.duration();
+    scene.play(walk as i32).ok().unwrap();
+    scene
+        .set_principles(1.5, 1.0, 1.0, 2.0, root, end)
+        .ok()
+        .unwrap();
+    scene.set_time(t);
+    scene.evaluate().ok().unwrap();
+    let p = Principles {
+        exaggeration: 1.5,
+        anticipation: 1.0,
+        squash: 1.0,
+        follow_through: Some((root, end, 2.0)),
+        ..Principles::default()
+    };
+    let want = p
+        .apply(s, clip)
+        .unwrap()
+        .sample_pose(s.rest_pose(), t)
+        .unwrap();
+    let got: Vec<f32> = scene.local_pose();
+    for (j, w) in want.iter().enumerate() {
+        let g = &got[10 * j..10 * j + 10];
+        assert_eq!(g[3..7], w.rotation.to_array(), "joint {j}");
+    }
+    assert!(scene.set_principles(1.0, 0.0, 0.0, 2.0, end, root).is_err());
+
+    // A stroke up and over, on the tail: the library's solver on the same pose.
+    let points = [0.0f32, 0.0, 10.0, 20.0, 30.0, 25.0];
+    scene.set_principles(1.0, 0.0, 0.0, 0.0, 0, 0).ok().unwrap();
+    let chain = scene
+        .set_line_of_action(&points, "side", "b_Tail01_012..b_Tail03_014")
+        .ok()
+        .unwrap();
+    scene.evaluate().ok().unwrap();
+    let fit = scene.solve_line_of_action().ok().unwrap();
+    let mut pose = clip.sample_pose(s.rest_pose(), t).unwrap();
+    let mut solver = LineOfAction::with_cone_limits(s, root, end, 1.75, 0.5).unwrap();
+    let curve = Curve::new(
+        &points
+            .chunks(2)
+            .map(glam::Vec2::from_slice)
+            .collect::<Vec<_>>(),
+    )
+    .unwrap();
+    let f = solver.solve(s, &mut pose, &curve, View::Side).unwrap();
+    assert_eq!(
+        chain,
+        solver
+            .joints()
+            .iter()
+            .map(|&j| j as u32)
+            .collect::<Vec<_>>()
+    );
+    assert_eq!(fit[1], f.mean_line_distance);
+    let got = scene.local_pose();
+    for (j, w) in pose.iter().enumerate() {
+        assert_eq!(
+            got[10 * j + 3..10 * j + 7],
+            w.rotation.to_array(),
+            "joint {j}"
+        );
+    }
+    assert_eq!(scene.line_of_action_targets().len(), 2 * chain.len());
+}
+
+#[test]
+fn external_uris_are_io_gltfs() {
+    let doc = br#"{"buffers": [{"uri": "a%20b.bin"}, {"uri": "data:,x"}, {"uri": "../up.bin"}],
+        "images": [{"uri": "tex/./c.png"}, {"uri": "a%20b.bin"}]}"#;
+    assert_eq!(
+        rigkit_wasm::gltf_external_uris(doc),
+        ["a b.bin".to_string(), "tex/c.png".to_string()]
+    );
+    assert!(rigkit_wasm::gltf_external_uris(b"glTF").is_empty());
+}

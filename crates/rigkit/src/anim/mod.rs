@@ -13,6 +13,7 @@ mod easing;
 mod mask;
 pub mod offline;
 mod packed;
+mod playback;
 mod root_motion;
 mod state_machine;
 mod sync;
@@ -26,6 +27,7 @@ pub use clip::{Clip, SamplingCache};
 pub use crossfade::{Crossfade, CrossfadeOptions};
 pub use easing::Easing;
 pub use mask::JointMask;
+pub use playback::Playback;
 pub use offline::{bake, key_count, make_additive, reduce, Fit, Reduction};
 pub use root_motion::{Planar, RootMotion};
 pub use state_machine::{

@@ -7,6 +7,8 @@
 //! - [`spring_chain`]: damped springs per joint (jiggle bones), exact integration, capsules.
 //! - [`exaggerate`]: scale each joint's deviation from a smoothed clip.
 //! - [`arcs`]: joint trajectories, their curvature, and a smoothing that pulls them onto arcs.
+//! - [`principles`]: the operators above as one pipeline with an amount each (the viewer's
+//!   sliders).
 //! - [`line_of_action`]: pose a chain so that its projection follows a 2D curve (Guay, Cani &
 //!   Ronfard 2013).
 //!
@@ -17,6 +19,7 @@ pub mod arcs;
 pub mod cartoon_filter;
 pub mod exaggerate;
 pub mod line_of_action;
+pub mod principles;
 pub mod retime;
 pub mod spring_chain;
 pub mod squash_stretch;
