@@ -150,6 +150,7 @@ function showScene(scene: Scene, twisted: boolean): void {
   scene.skin('lbs'); // the box is taken around skinned vertices, which the GPU path leaves out
   frame(view.bounds());
   if (twisted) lookAtArm(scene);
+  if (expressive.on) expressive.snapCamera();
   $('source').textContent = `${scene.source()}: ${names.length} joints, ${scene.mesh_count()} meshes, ${clips.length} clips`;
 }
 
@@ -428,9 +429,10 @@ $('loa-on').addEventListener('change', () => {
   if (on) $<HTMLInputElement>('ik-on').checked = false;
   expressive.setOn(on);
 });
+// A stroke belongs to its view: changing the view clears it.
 $('loa-view').addEventListener('change', () => {
+  expressive.clear();
   if (expressive.on) expressive.snapCamera();
-  expressive.apply();
 });
 $('loa-chain').addEventListener('change', () => expressive.apply());
 $('loa-clear').addEventListener('click', () => expressive.clear());

@@ -14,6 +14,7 @@
 // Data: $RIGKIT_DATA, default ../shared/data beside the project (skipped when absent unless CI=true).
 import { chromium } from 'playwright-core';
 import { spawn } from 'node:child_process';
+import { performance } from 'node:perf_hooks';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
@@ -367,6 +368,7 @@ try {
     // (WebAssembly) poses the chain it chooses, and `rigkit pose` natively on the same stroke, clip
     // and time must give the same chain and local pose.
     await page.uncheck('#ik-on');
+    const expressiveStart = performance.now();
     const knight = path.join(gltfDir, 'KayKit_Knight.glb');
     const work = fs.mkdtempSync(path.join(os.tmpdir(), 'rigkit-expressive-'));
     const run = (args) => new Promise((resolve) => {
@@ -491,6 +493,7 @@ try {
       await shot(page, 'principles-fox');
     }
     fs.rmSync(work, { recursive: true, force: true });
+    console.log(`expressive (line of action + principles): ${((performance.now() - expressiveStart) / 1000).toFixed(1)} s of the test`);
 
     // Crowds: 1,000 agents, ORCA then boids; they move and are drawn.
     for (const model of ['orca', 'boids']) {
