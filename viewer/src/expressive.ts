@@ -138,7 +138,8 @@ export class ExpressiveTools {
     const show = (line: THREE.Line, uv: ArrayLike<number>) => {
       const pts: THREE.Vector3[] = [];
       for (let i = 0; i + 1 < uv.length; i += 2) pts.push(at(uv[i], uv[i + 1]));
-      line.geometry.setFromPoints(pts);
+      // A new attribute each time: setFromPoints keeps the first size it was given.
+      line.geometry.setAttribute('position', new THREE.Float32BufferAttribute(pts.flatMap((p) => p.toArray()), 3));
       line.visible = pts.length > 1;
     };
     show(this.stroke, this.fit ? this.points : []);

@@ -386,6 +386,16 @@ try {
       return Object.fromEntries(names.map((n, j) => [n, [p[3 * j], p[3 * j + 1], p[3 * j + 2]]]));
     });
     const gap = (a, b) => Math.max(...Object.keys(a).map((n) => (b[n] ? dist(a[n], b[n]) : Infinity)));
+    // The native side of the principle sliders, started now and run beside the page's work.
+    const sliders = [
+      ['pr-exaggeration', 1.5, 1, ['--op', 'exaggerate', '--factor', '1.5', '--sigma', '0.1']],
+      ['pr-anticipation', 1, 0, ['--op', 'cartoon', '--amplitude', '1', '--sigma', '0.1']],
+      ['pr-squash', 1, 0, ['--op', 'squash']],
+      ['pr-spring', 2, 0, ['--op', 'jiggle', '--chain', 'b_Tail01_012..b_Tail03_014', '--frequency', '2', '--damping', '0.3']],
+    ];
+    const natives = fs.existsSync(fox)
+      ? sliders.map(([id, , , args]) => run(['expressive', fox, '--clip', 'Walk', ...args, '--out', path.join(work, `${id}.glb`)]))
+      : [];
     if (fs.existsSync(knight)) {
       await page.setInputFiles('#file', knight);
       await page.waitForFunction(() => window.viewer.info().source === 'KayKit_Knight.glb');
@@ -452,29 +462,22 @@ try {
         await page.$eval('#scrub', (e) => { e.value = '0.37'; e.dispatchEvent(new Event('input')); });
         await frames(page, 2);
       };
-      const slide = async (id, value) => {
+      const slide = async (id, value, wait = 2) => {
         await page.$eval(`#${id}`, (e, v) => { e.value = v; e.dispatchEvent(new Event('input')); }, String(value));
-        await frames(page, 2);
+        await frames(page, wait);
       };
       await openFox(fox);
       const neutral = await byName();
       const size = Math.max(...[0, 1, 2].map((k) => Math.max(...Object.values(neutral).map((p) => p[k])) - Math.min(...Object.values(neutral).map((p) => p[k]))));
-      const sliders = [
-        ['pr-exaggeration', 1.5, 1, ['--op', 'exaggerate', '--factor', '1.5', '--sigma', '0.1']],
-        ['pr-anticipation', 1, 0, ['--op', 'cartoon', '--amplitude', '1', '--sigma', '0.1']],
-        ['pr-squash', 1, 0, ['--op', 'squash']],
-        ['pr-spring', 2, 0, ['--op', 'jiggle', '--chain', 'b_Tail01_012..b_Tail03_014', '--frequency', '2', '--damping', '0.3']],
-      ];
       const results = [];
-      for (const [id, value, off, args] of sliders) {
+      for (const [k, [id, value, off]] of sliders.entries()) {
         await slide(id, value);
         const got = await byName();
         const report = await page.$eval('#pr-report', (e) => e.textContent);
-        await slide(id, off);
-        const out = path.join(work, `${id}.glb`);
-        const native = await run(['expressive', fox, '--clip', 'Walk', ...args, '--out', out]);
-        results.push({ id, value, got, report, native, out });
+        await slide(id, off, 0);
+        results.push({ id, value, got, report, native: await natives[k], out: path.join(work, `${id}.glb`) });
       }
+      await frames(page, 2);
       const back = await byName();
       check(gap(back, neutral) < 1e-6 * size, `principles: all sliders back at neutral give the clip again (${gap(back, neutral).toExponential(2)})`);
       for (const r of results) {
@@ -489,7 +492,8 @@ try {
       }
       // A picture with every principle turned up, the tail's spring included.
       await openFox(fox);
-      for (const [id, value] of [['pr-exaggeration', 1.5], ['pr-anticipation', 1], ['pr-squash', 2], ['pr-spring', 2]]) await slide(id, value);
+      for (const [id, value] of [['pr-exaggeration', 1.5], ['pr-anticipation', 1], ['pr-squash', 1], ['pr-spring', 2]]) await slide(id, value, 0);
+      await frames(page, 3);
       await shot(page, 'principles-fox');
     }
     fs.rmSync(work, { recursive: true, force: true });
