@@ -27,8 +27,8 @@ pub use clip::{Clip, SamplingCache};
 pub use crossfade::{Crossfade, CrossfadeOptions};
 pub use easing::Easing;
 pub use mask::JointMask;
-pub use playback::Playback;
 pub use offline::{bake, key_count, make_additive, reduce, Fit, Reduction};
+pub use playback::Playback;
 pub use root_motion::{Planar, RootMotion};
 pub use state_machine::{
     Condition, Contribution, Motion, StateDef, StateMachine, StateMachineDef, SyncMode,

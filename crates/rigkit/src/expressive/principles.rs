@@ -197,10 +197,7 @@ mod tests {
         let pose = c.sample_pose(s.rest_pose(), t).unwrap();
         let mut model = vec![glam::Affine3A::IDENTITY; s.len()];
         crate::pose::local_to_model(s, &pose, &mut model).unwrap();
-        model
-            .iter()
-            .map(|m| Vec3::from(m.translation))
-            .collect()
+        model.iter().map(|m| Vec3::from(m.translation)).collect()
     }
 
     #[test]
@@ -210,7 +207,10 @@ mod tests {
         let neutral = Principles::default();
         assert!(neutral.is_neutral());
         let same = neutral.apply(&s, &clip).unwrap();
-        assert_eq!((same.start(), same.duration()), (clip.start(), clip.duration()));
+        assert_eq!(
+            (same.start(), same.duration()),
+            (clip.start(), clip.duration())
+        );
         let sel = Selection::all(&s, 0);
         let base = Frames::from_clip(&s, &clip, 60.0).unwrap();
         let cases = [
