@@ -180,9 +180,9 @@ fn every_readme_command_runs_and_writes_what_it_promises() {
             ("make" | "cargo" | "pip", _) => Some("a build or install line"),
             ("rigkit", "bench") => Some("timings run under the timing lock, not in a test"),
             ("rigkit", "view") => Some("a server (view_cli.rs tests it)"),
-            ("rigkit", "batch") => {
-                Some("runs the Python package on a manifest (crates/rigkit-python/tests/test_batch.py)")
-            }
+            ("rigkit", "batch") => Some(
+                "runs the Python package on a manifest (crates/rigkit-python/tests/test_batch.py)",
+            ),
             ("rigkit" | "echo", _) => None,
             _ => Some("not a rigkit command"),
         };
