@@ -125,7 +125,7 @@ impl Scene {
         chain: &str,
     ) -> Result<Vec<u32>, JsError> {
         let view: View = view.parse().map_err(js)?;
-        if points.len() % 2 != 0 {
+        if !points.len().is_multiple_of(2) {
             return Err(js(Error::invalid(
                 "line of action",
                 format!("{} numbers are not u, v pairs", points.len()),

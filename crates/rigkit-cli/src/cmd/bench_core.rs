@@ -151,8 +151,14 @@ struct Row {
     scalar: Option<&'static str>,
     ozz_case: Option<&'static str>,
     target: String,
-    pass: Box<dyn Fn(&Timings, Duration) -> bool>,
+    pass: PassRule,
 }
+
+/// Whether a row meets its target, from the round medians and the row's median.
+type PassRule = Box<dyn Fn(&Timings, Duration) -> bool>;
+
+/// An anchor build's median per ozz case name (`None`: the build did not time it).
+type AnchorCase = Box<dyn Fn(&str) -> Option<Duration>>;
 
 /// Per timed function: median over the rounds of the round medians, and the best sample.
 struct Timings(Vec<Timing>);
@@ -200,7 +206,7 @@ pub fn run(o: Options) -> CmdResult {
     let _ = std::fs::remove_dir_all(&dir);
     let t = Timings(ours.iter().map(|r| over_rounds(r)).collect());
     // Each harness: its build's name and, per case, the median over rounds.
-    let anchors: Vec<(String, Box<dyn Fn(&str) -> Option<Duration>>)> = theirs
+    let anchors: Vec<(String, AnchorCase)> = theirs
         .into_iter()
         .map(|runs| {
             let build = runs.first().map(|r| r.build.clone()).unwrap_or_default();
@@ -233,7 +239,7 @@ pub fn run(o: Options) -> CmdResult {
                 any = true;
             }
             for (build, case) in &anchors {
-                if let Some(d) = r.ozz_case.and_then(|c| case(c)) {
+                if let Some(d) = r.ozz_case.and_then(case) {
                     out.push(r.figure.row(mine.median, mine.min, Some((build, d))));
                     any = true;
                 }
@@ -302,7 +308,7 @@ pub fn run(o: Options) -> CmdResult {
             vs_scalar
         );
         for (_, case) in &anchors {
-            let cell = r.ozz_case.and_then(|c| case(c)).map_or("-".into(), |d| {
+            let cell = r.ozz_case.and_then(case).map_or("-".into(), |d| {
                 format!(
                     "{:.2}x ({:.1})",
                     ratio(d, mine.median),
