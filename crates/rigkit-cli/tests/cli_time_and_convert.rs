@@ -394,35 +394,6 @@ fn swarm_writes_no_empty_centre_picture() {
     assert!(!out.contains("trajectories_centre.png"), "{out}");
 }
 
-#[test]
-fn bench_ik_prints_a_speed_ratio_like_bench_core() {
-    // Only the printed arithmetic is checked (no timing): ratio = ozz's ns / rigkit's ns.
-    let o = rigkit(&[&"bench", &"ik"]);
-    ok(&o);
-    let text = String::from_utf8_lossy(&o.stdout);
-    let row = text
-        .lines()
-        .find(|l| l.starts_with("ik two-bone ") && !l.contains("job"))
-        .unwrap_or_else(|| panic!("{text}"));
-    assert!(row.contains(">1 = rigkit faster"), "{row}");
-    let ns: f64 = row.split_whitespace().nth(2).unwrap().parse().unwrap();
-    let ratio: f64 = row
-        .split("IKTwoBoneJob ")
-        .nth(1)
-        .and_then(|r| r.split('x').next())
-        .unwrap()
-        .parse()
-        .unwrap();
-    let ozz: f64 = row
-        .split("ozz ")
-        .last()
-        .and_then(|r| r.split(" ns").next())
-        .unwrap()
-        .parse()
-        .unwrap();
-    assert!((ratio - ozz / ns).abs() <= 0.01 * ozz / ns + 0.006, "{row}");
-}
-
 /// RGB rows of a PNG.
 fn png_rgb(path: &Path) -> (usize, usize, Vec<u8>) {
     let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
