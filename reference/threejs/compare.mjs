@@ -74,7 +74,7 @@ async function compareModel(model, tmp) {
     cases++;
     const label = clipIndex === null ? 'rest pose' : `clip ${clipIndex} '${result.clip ?? "(unnamed)"}' t=${result.time}`;
     const args = ['skin', model, '--method', 'lbs', '--out', out];
-    if (clipIndex !== null) args.push('--clip', String(clipIndex), '--time', String(result.time));
+    if (clipIndex !== null) args.push('--clip', String(clipIndex), '--time', String(result.time - result.start));
     try {
       await run(rigkit, args);
     } catch (e) {

@@ -99,14 +99,16 @@ for (const file of files()) {
     }
     const times = clip.tracks.reduce((a, t) => (t.times.length > a.length ? t.times : a), []);
     const picks = [times[0], times[Math.floor(times.length / 2)], times[times.length - 1]];
-    for (const t of picks) cases.push({ clip: i, time: t, three: clip });
+    // rigkit's `--time` counts from the clip's first key; three.js keeps the file's key times.
+    const start = Math.min(...clip.tracks.map((tr) => tr.times[0]));
+    for (const t of picks) cases.push({ clip: i, time: t, start, three: clip });
   });
   let diag = null;
   let worst = 0;
   let where = '';
   let compared = 0;
   for (const c of cases) {
-    const ours = await rigkitJoints(file, tmp, c.clip, c.time);
+    const ours = await rigkitJoints(file, tmp, c.clip, c.clip === null ? 0 : c.time - c.start);
     const theirs = threeJoints(group, c.three, c.time);
     const pts = [];
     for (const [name, p] of Object.entries(ours)) {

@@ -235,9 +235,11 @@ export async function forEachCase(file, onCase) {
   for (const [i, clip] of gltf.animations.entries()) {
     checkTimeMapping(gltf, rest, clip);
     const name = original.animations[i].name ?? null;
+    // rigkit's `--time` counts from the clip's first key; three.js keeps the file's key times.
+    const start = Math.min(...clip.tracks.map((t) => t.times[0]));
     for (const time of clipTimes(clip)) {
       pose(gltf, rest, clip, time);
-      await onCase({ clipIndex: i, result: { clip: name, time, method: 'lbs', meshes: skinnedPositions(prims) } }, diagonal);
+      await onCase({ clipIndex: i, result: { clip: name, time, start, method: 'lbs', meshes: skinnedPositions(prims) } }, diagonal);
     }
   }
   return diagonal;
