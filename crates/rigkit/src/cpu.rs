@@ -46,6 +46,7 @@ pub(crate) fn avx2() -> bool {
 
 /// The CPU has [`avx2`]'s features and AVX-512F (always false off x86-64).
 #[inline]
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))] // its callers are x86-64 kernels
 pub(crate) fn avx512() -> bool {
     level() >= 2
 }
