@@ -3,19 +3,58 @@
 
 use std::arch::x86_64::*;
 
-use super::lanes::{lane_arithmetic, Lanes};
+use super::lanes::Lanes;
 
 impl Lanes for __m256 {
     const LANES: usize = 8;
 
-    lane_arithmetic!(
-        _mm256_set1_ps,
-        _mm256_add_ps,
-        _mm256_sub_ps,
-        _mm256_mul_ps,
-        _mm256_div_ps,
-        _mm256_sqrt_ps
-    );
+    /// # Safety
+    /// The CPU has AVX2 (the trait's contract).
+    #[inline(always)]
+    unsafe fn splat(x: f32) -> Self {
+        // SAFETY: the CPU has AVX2 (the trait's # Safety); likewise in every method below.
+        unsafe { _mm256_set1_ps(x) }
+    }
+
+    /// # Safety
+    /// The CPU has AVX2 (the trait's contract).
+    #[inline(always)]
+    unsafe fn add(self, b: Self) -> Self {
+        // SAFETY: see `splat`.
+        unsafe { _mm256_add_ps(self, b) }
+    }
+
+    /// # Safety
+    /// The CPU has AVX2 (the trait's contract).
+    #[inline(always)]
+    unsafe fn sub(self, b: Self) -> Self {
+        // SAFETY: see `splat`.
+        unsafe { _mm256_sub_ps(self, b) }
+    }
+
+    /// # Safety
+    /// The CPU has AVX2 (the trait's contract).
+    #[inline(always)]
+    unsafe fn mul(self, b: Self) -> Self {
+        // SAFETY: see `splat`.
+        unsafe { _mm256_mul_ps(self, b) }
+    }
+
+    /// # Safety
+    /// The CPU has AVX2 (the trait's contract).
+    #[inline(always)]
+    unsafe fn div(self, b: Self) -> Self {
+        // SAFETY: see `splat`.
+        unsafe { _mm256_div_ps(self, b) }
+    }
+
+    /// # Safety
+    /// The CPU has AVX2 (the trait's contract).
+    #[inline(always)]
+    unsafe fn sqrt(self) -> Self {
+        // SAFETY: see `splat`.
+        unsafe { _mm256_sqrt_ps(self) }
+    }
 
     /// The sign bit of `sign`, the other bits of `self`.
     ///
@@ -42,6 +81,22 @@ impl Lanes for __m256 {
             );
             v.map(|c| _mm256_and_ps(_mm256_mul_ps(c, rcp), ok))
         }
+    }
+
+    /// # Safety
+    /// The CPU has AVX2; `p` is valid for reading 24 floats.
+    #[inline(always)]
+    unsafe fn load_xyz(p: *const f32) -> [Self; 3] {
+        // SAFETY: see `splat`; `p` holds 24 floats (the trait's # Safety).
+        unsafe { load_xyz(p) }
+    }
+
+    /// # Safety
+    /// The CPU has AVX2; `p` is valid for writing 24 floats.
+    #[inline(always)]
+    unsafe fn store_xyz(p: *mut f32, v: [Self; 3]) {
+        // SAFETY: see `splat`; `p` holds 24 floats (the trait's # Safety).
+        unsafe { store_xyz(p, v) }
     }
 }
 

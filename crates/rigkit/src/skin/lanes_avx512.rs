@@ -11,19 +11,58 @@
 use std::arch::x86_64::*;
 
 use super::deform::Block;
-use super::lanes::{lane_arithmetic, Lanes};
+use super::lanes::Lanes;
 
 impl Lanes for __m512 {
     const LANES: usize = 16;
 
-    lane_arithmetic!(
-        _mm512_set1_ps,
-        _mm512_add_ps,
-        _mm512_sub_ps,
-        _mm512_mul_ps,
-        _mm512_div_ps,
-        _mm512_sqrt_ps
-    );
+    /// # Safety
+    /// The CPU has AVX-512F (the trait's contract).
+    #[inline(always)]
+    unsafe fn splat(x: f32) -> Self {
+        // SAFETY: the CPU has AVX-512F (the trait's # Safety); likewise in every method below.
+        unsafe { _mm512_set1_ps(x) }
+    }
+
+    /// # Safety
+    /// The CPU has AVX-512F (the trait's contract).
+    #[inline(always)]
+    unsafe fn add(self, b: Self) -> Self {
+        // SAFETY: see `splat`.
+        unsafe { _mm512_add_ps(self, b) }
+    }
+
+    /// # Safety
+    /// The CPU has AVX-512F (the trait's contract).
+    #[inline(always)]
+    unsafe fn sub(self, b: Self) -> Self {
+        // SAFETY: see `splat`.
+        unsafe { _mm512_sub_ps(self, b) }
+    }
+
+    /// # Safety
+    /// The CPU has AVX-512F (the trait's contract).
+    #[inline(always)]
+    unsafe fn mul(self, b: Self) -> Self {
+        // SAFETY: see `splat`.
+        unsafe { _mm512_mul_ps(self, b) }
+    }
+
+    /// # Safety
+    /// The CPU has AVX-512F (the trait's contract).
+    #[inline(always)]
+    unsafe fn div(self, b: Self) -> Self {
+        // SAFETY: see `splat`.
+        unsafe { _mm512_div_ps(self, b) }
+    }
+
+    /// # Safety
+    /// The CPU has AVX-512F (the trait's contract).
+    #[inline(always)]
+    unsafe fn sqrt(self) -> Self {
+        // SAFETY: see `splat`.
+        unsafe { _mm512_sqrt_ps(self) }
+    }
 
     /// The sign bit of `sign`, the other bits of `self` (0xCA: bitwise `bit ? sign : self`).
     ///
@@ -52,6 +91,22 @@ impl Lanes for __m512 {
                 & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(rcp, _mm512_setzero_ps());
             v.map(|c| _mm512_maskz_mul_ps(ok, c, rcp))
         }
+    }
+
+    /// # Safety
+    /// The CPU has AVX-512F; `p` is valid for reading 48 floats.
+    #[inline(always)]
+    unsafe fn load_xyz(p: *const f32) -> [Self; 3] {
+        // SAFETY: see `splat`; `p` holds 48 floats (the trait's # Safety).
+        unsafe { load_xyz(p) }
+    }
+
+    /// # Safety
+    /// The CPU has AVX-512F; `p` is valid for writing 48 floats.
+    #[inline(always)]
+    unsafe fn store_xyz(p: *mut f32, v: [Self; 3]) {
+        // SAFETY: see `splat`; `p` holds 48 floats (the trait's # Safety).
+        unsafe { store_xyz(p, v) }
     }
 }
 
