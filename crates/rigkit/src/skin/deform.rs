@@ -207,20 +207,18 @@ pub(super) trait Kernel: Sync {
         })
     }
 
-    /// Skins a block with the widest SIMD kernel the CPU and the block allow: by default
-    /// [`block`] compiled for the AVX2 level ([`block_avx2_build`]); kernels with lane versions
-    /// pick AVX-512 or AVX2 ones. `W` is the influence width, 0 when only known at run time.
+    /// Skins a block with AVX2: [`block`] compiled for AVX2 + FMA unless a kernel has a wider
+    /// version. `W` is the influence width, 0 when only known at run time.
     ///
     /// # Safety
-    /// The CPU has the AVX2 level (`crate::cpu::avx2`).
+    /// The CPU must have AVX2 and FMA.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    unsafe fn block_simd<const W: usize>(&self, b: Block<'_>)
+    unsafe fn block_avx2<const W: usize>(&self, b: Block<'_>)
     where
         Self: Sized,
     {
-        // SAFETY: the caller's (# Safety).
-        unsafe { block_avx2_build::<Self, W>(self, b) }
+        block_avx2::<Self, W>(self, b)
     }
 }
 
@@ -300,27 +298,26 @@ impl Buffers<'_> {
     }
 }
 
-/// Runs the kernel's SIMD block ([`Kernel::block_simd`]) when the CPU has the AVX2 level (the
-/// default build targets plain x86-64, SSE2), else [`block`] as built.
+/// Runs the kernel's AVX2 block when the CPU has AVX2 and FMA (the default build targets plain
+/// x86-64, SSE2), else [`block`] as built.
 #[inline(always)]
 fn dispatch<K: Kernel, const W: usize>(kernel: &K, b: Block<'_>) {
     #[cfg(target_arch = "x86_64")]
     if crate::cpu::avx2() {
         // SAFETY: the features were just detected.
-        unsafe { kernel.block_simd::<W>(b) };
+        unsafe { kernel.block_avx2::<W>(b) };
         return;
     }
     block::<K, W>(kernel, b)
 }
 
-/// [`block`] compiled for the AVX2 level (AVX2, FMA, POPCNT; `crate::cpu`): the same arithmetic
-/// (Rust never fuses a multiply and an add by itself), eight-wide where LLVM vectorises it.
+/// [`block`] compiled for AVX2 + FMA.
 ///
 /// # Safety
-/// The CPU has the AVX2 level (`crate::cpu::avx2`).
+/// The CPU must have AVX2 and FMA.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma,popcnt")]
-pub(super) unsafe fn block_avx2_build<K: Kernel, const W: usize>(kernel: &K, b: Block<'_>) {
+#[target_feature(enable = "avx2,fma")]
+pub(super) unsafe fn block_avx2<K: Kernel, const W: usize>(kernel: &K, b: Block<'_>) {
     block::<K, W>(kernel, b)
 }
 
@@ -501,7 +498,7 @@ mod tests {
             };
             if avx2 {
                 // SAFETY: detected by the caller.
-                unsafe { k.block_simd::<W>(b) }
+                unsafe { k.block_avx2::<W>(b) }
             } else {
                 block::<K, W>(k, b)
             }

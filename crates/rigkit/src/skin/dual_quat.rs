@@ -288,18 +288,14 @@ impl Kernel for RigidDq<'_> {
 
     /// Sixteen vertices per register (`dual_quat_avx512`) when the CPU has AVX-512F and the
     /// block fits it, else eight (`dual_quat_avx2`); both with the bits of the 4-lane blend.
-    ///
-    /// # Safety
-    /// The CPU has the AVX2 level ([`Kernel::block_simd`]).
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    unsafe fn block_simd<const W: usize>(&self, b: Block<'_>) {
+    unsafe fn block_avx2<const W: usize>(&self, b: Block<'_>) {
         if super::dual_quat_avx512::fits(self.dq, &b) {
             // SAFETY: `fits` checked the CPU and the block.
-            return unsafe { super::dual_quat_avx512::rigid_block(self.dq, b) };
+            return super::dual_quat_avx512::rigid_block(self.dq, b);
         }
-        // SAFETY: the CPU has AVX2 (the trait's # Safety).
-        unsafe { super::dual_quat_avx2::rigid_block::<W>(self, self.dq, b) }
+        super::dual_quat_avx2::rigid_block::<W>(self, self.dq, b)
     }
 
     #[inline(always)]

@@ -11,104 +11,6 @@
 use std::arch::x86_64::*;
 
 use super::deform::Block;
-use super::lanes::Lanes;
-
-impl Lanes for __m512 {
-    const LANES: usize = 16;
-
-    /// # Safety
-    /// The CPU has AVX-512F (the trait's contract).
-    #[inline(always)]
-    unsafe fn splat(x: f32) -> Self {
-        // SAFETY: the CPU has AVX-512F (the trait's # Safety); likewise in every method below.
-        unsafe { _mm512_set1_ps(x) }
-    }
-
-    /// # Safety
-    /// The CPU has AVX-512F (the trait's contract).
-    #[inline(always)]
-    unsafe fn add(self, b: Self) -> Self {
-        // SAFETY: see `splat`.
-        unsafe { _mm512_add_ps(self, b) }
-    }
-
-    /// # Safety
-    /// The CPU has AVX-512F (the trait's contract).
-    #[inline(always)]
-    unsafe fn sub(self, b: Self) -> Self {
-        // SAFETY: see `splat`.
-        unsafe { _mm512_sub_ps(self, b) }
-    }
-
-    /// # Safety
-    /// The CPU has AVX-512F (the trait's contract).
-    #[inline(always)]
-    unsafe fn mul(self, b: Self) -> Self {
-        // SAFETY: see `splat`.
-        unsafe { _mm512_mul_ps(self, b) }
-    }
-
-    /// # Safety
-    /// The CPU has AVX-512F (the trait's contract).
-    #[inline(always)]
-    unsafe fn div(self, b: Self) -> Self {
-        // SAFETY: see `splat`.
-        unsafe { _mm512_div_ps(self, b) }
-    }
-
-    /// # Safety
-    /// The CPU has AVX-512F (the trait's contract).
-    #[inline(always)]
-    unsafe fn sqrt(self) -> Self {
-        // SAFETY: see `splat`.
-        unsafe { _mm512_sqrt_ps(self) }
-    }
-
-    /// The sign bit of `sign`, the other bits of `self` (0xCA: bitwise `bit ? sign : self`).
-    ///
-    /// # Safety
-    /// The CPU has AVX-512F (the trait's contract).
-    #[inline(always)]
-    unsafe fn copysign(self, sign: Self) -> Self {
-        // SAFETY: see `splat`.
-        unsafe {
-            let (bit, sign, magnitude) = (
-                _mm512_set1_epi32(i32::MIN),
-                _mm512_castps_si512(sign),
-                _mm512_castps_si512(self),
-            );
-            _mm512_castsi512_ps(_mm512_ternarylogic_epi32::<0xCA>(bit, sign, magnitude))
-        }
-    }
-
-    /// # Safety
-    /// The CPU has AVX-512F (the trait's contract).
-    #[inline(always)]
-    unsafe fn scale_or_zero(v: [Self; 3], rcp: Self) -> [Self; 3] {
-        // SAFETY: see `splat`.
-        unsafe {
-            let ok = _mm512_cmp_ps_mask::<_CMP_LT_OQ>(rcp, _mm512_set1_ps(f32::INFINITY))
-                & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(rcp, _mm512_setzero_ps());
-            v.map(|c| _mm512_maskz_mul_ps(ok, c, rcp))
-        }
-    }
-
-    /// # Safety
-    /// The CPU has AVX-512F; `p` is valid for reading 48 floats.
-    #[inline(always)]
-    unsafe fn load_xyz(p: *const f32) -> [Self; 3] {
-        // SAFETY: see `splat`; `p` holds 48 floats (the trait's # Safety).
-        unsafe { load_xyz(p) }
-    }
-
-    /// # Safety
-    /// The CPU has AVX-512F; `p` is valid for writing 48 floats.
-    #[inline(always)]
-    unsafe fn store_xyz(p: *mut f32, v: [Self; 3]) {
-        // SAFETY: see `splat`; `p` holds 48 floats (the trait's # Safety).
-        unsafe { store_xyz(p, v) }
-    }
-}
 
 /// Palettes up to this many joints fit a table.
 pub(super) const MAX_JOINTS: usize = 64;
@@ -128,26 +30,20 @@ pub(super) fn fits(palette_len: usize, max_joints: usize, b: &Block<'_>) -> bool
 }
 
 /// The table of `len` joints whose `C` components `entry(j)` gives (joints beyond are zeros).
-///
-/// # Safety
-/// The CPU has AVX-512F.
 #[inline]
 #[target_feature(enable = "avx512f")]
 pub(super) unsafe fn table<const C: usize>(
     len: usize,
     entry: impl Fn(usize) -> [f32; C],
 ) -> Table<C> {
-    // SAFETY: the caller upholds this function's `# Safety` contract, which is all the body relies on.
-    unsafe {
-        let mut table = [[0.0f32; MAX_JOINTS]; C];
-        #[allow(clippy::needless_range_loop)] // j indexes the entries and the table's columns
-        for j in 0..len.min(MAX_JOINTS) {
-            for (c, v) in entry(j).into_iter().enumerate() {
-                table[c][j] = v;
-            }
+    let mut table = [[0.0f32; MAX_JOINTS]; C];
+    #[allow(clippy::needless_range_loop)] // j indexes the entries and the table's columns
+    for j in 0..len.min(MAX_JOINTS) {
+        for (c, v) in entry(j).into_iter().enumerate() {
+            table[c][j] = v;
         }
-        table.map(|c| std::array::from_fn(|q| _mm512_loadu_ps(c[16 * q..].as_ptr())))
     }
+    table.map(|c| std::array::from_fn(|q| _mm512_loadu_ps(c[16 * q..].as_ptr())))
 }
 
 /// How many table registers per component a palette of `len` joints needs: 1, 2 or 4.
@@ -167,66 +63,47 @@ pub(super) struct Influences16<const W: usize> {
 
 impl<const W: usize> Influences16<W> {
     /// `joints` and `weights` hold `16 * W` entries.
-    ///
-    /// # Safety
-    /// The CPU has AVX-512F. (The slices are bounds-checked.)
     #[inline]
     #[target_feature(enable = "avx512f")]
     pub(super) unsafe fn load(joints: &[u16], weights: &[f32]) -> Self {
-        // SAFETY: the caller upholds this function's `# Safety` contract, which is all the body relies on.
-        unsafe {
-            let joints = std::array::from_fn(|i| {
-                let j = _mm256_loadu_si256(joints[16 * i..][..16].as_ptr() as *const __m256i);
-                _mm512_castsi512_ps(_mm512_cvtepu16_epi32(j))
-            });
-            let weights =
-                std::array::from_fn(|i| _mm512_loadu_ps(weights[16 * i..][..16].as_ptr()));
-            Influences16 { joints, weights }
-        }
+        let joints = std::array::from_fn(|i| {
+            let j = _mm256_loadu_si256(joints[16 * i..][..16].as_ptr() as *const __m256i);
+            _mm512_castsi512_ps(_mm512_cvtepu16_epi32(j))
+        });
+        let weights = std::array::from_fn(|i| _mm512_loadu_ps(weights[16 * i..][..16].as_ptr()));
+        Influences16 { joints, weights }
     }
 
     /// Influence `k`: the joint indices in lanes, the lanes whose joint is 32 or more, the weights.
-    ///
-    /// # Safety
-    /// The CPU has AVX-512F; `k < W`.
     #[inline]
     #[target_feature(enable = "avx512f")]
     pub(super) unsafe fn get<const Q: usize>(&self, k: usize) -> (__m512i, __mmask16, __m512) {
-        // SAFETY: the caller upholds this function's `# Safety` contract, which is all the body relies on.
-        unsafe {
-            let idx = _mm512_castps_si512(column::<W>(&self.joints, k));
-            let high = if Q == 4 {
-                _mm512_test_epi32_mask(idx, _mm512_set1_epi32(32))
-            } else {
-                0
-            };
-            (idx, high, column::<W>(&self.weights, k))
-        }
+        let idx = _mm512_castps_si512(column::<W>(&self.joints, k));
+        let high = if Q == 4 {
+            _mm512_test_epi32_mask(idx, _mm512_set1_epi32(32))
+        } else {
+            0
+        };
+        (idx, high, column::<W>(&self.weights, k))
     }
 }
 
 /// One component of the joints `idx` (in lanes) from its table registers; `high`: the lanes
 /// whose joint is 32 or more (used when `Q` is 4).
-///
-/// # Safety
-/// The CPU has AVX-512F.
 #[inline(always)]
 pub(super) unsafe fn lookup<const Q: usize>(
     t: &[__m512; 4],
     idx: __m512i,
     high: __mmask16,
 ) -> __m512 {
-    // SAFETY: the caller upholds this function's `# Safety` contract, which is all the body relies on.
-    unsafe {
-        match Q {
-            1 => _mm512_permutexvar_ps(idx, t[0]),
-            2 => _mm512_permutex2var_ps(t[0], idx, t[1]),
-            _ => _mm512_mask_blend_ps(
-                high,
-                _mm512_permutex2var_ps(t[0], idx, t[1]),
-                _mm512_permutex2var_ps(t[2], idx, t[3]),
-            ),
-        }
+    match Q {
+        1 => _mm512_permutexvar_ps(idx, t[0]),
+        2 => _mm512_permutex2var_ps(t[0], idx, t[1]),
+        _ => _mm512_mask_blend_ps(
+            high,
+            _mm512_permutex2var_ps(t[0], idx, t[1]),
+            _mm512_permutex2var_ps(t[2], idx, t[3]),
+        ),
     }
 }
 
@@ -265,24 +142,18 @@ const SPLIT4: [[[i32; 16]; 2]; 4] = [
 ];
 
 /// Entry `k` of sixteen packed rows of `W` entries held in `W` registers, in lanes.
-///
-/// # Safety
-/// The CPU has AVX-512F; `k < W`, `W` 3 or 4.
 #[inline(always)]
 unsafe fn column<const W: usize>(rows: &[__m512; W], k: usize) -> __m512 {
-    // SAFETY: the caller upholds this function's `# Safety` contract, which is all the body relies on.
-    unsafe {
-        let load = |i: &[i32; 16]| _mm512_loadu_epi32(i.as_ptr());
-        if W == 3 {
-            let [first, second] = &SPLIT3[k];
-            let t = _mm512_permutex2var_ps(rows[0], load(first), rows[1]);
-            _mm512_permutex2var_ps(t, load(second), rows[2])
-        } else {
-            let idx = load(&SPLIT4[k][0]);
-            let lo = _mm512_permutex2var_ps(rows[0], idx, rows[1]);
-            let hi = _mm512_permutex2var_ps(rows[2], idx, rows[3]);
-            _mm512_mask_blend_ps(0xFF00, lo, hi)
-        }
+    let load = |i: &[i32; 16]| _mm512_loadu_epi32(i.as_ptr());
+    if W == 3 {
+        let [first, second] = &SPLIT3[k];
+        let t = _mm512_permutex2var_ps(rows[0], load(first), rows[1]);
+        _mm512_permutex2var_ps(t, load(second), rows[2])
+    } else {
+        let idx = load(&SPLIT4[k][0]);
+        let lo = _mm512_permutex2var_ps(rows[0], idx, rows[1]);
+        let hi = _mm512_permutex2var_ps(rows[2], idx, rows[3]);
+        _mm512_mask_blend_ps(0xFF00, lo, hi)
     }
 }
 
@@ -305,39 +176,27 @@ const fn pack_indices(m: usize) -> [[i32; 16]; 2] {
 const PACK3: [[[i32; 16]; 2]; 3] = [pack_indices(0), pack_indices(1), pack_indices(2)];
 
 /// Loads sixteen packed points as x, y, z in lanes.
-///
-/// # Safety
-/// The CPU has AVX-512F; `p` is valid for reading 48 floats.
 #[inline]
 #[target_feature(enable = "avx512f")]
 pub(super) unsafe fn load_xyz(p: *const f32) -> [__m512; 3] {
-    // SAFETY: the caller upholds this function's `# Safety` contract, which is all the body relies on.
-    unsafe {
-        let rows = [
-            _mm512_loadu_ps(p),
-            _mm512_loadu_ps(p.add(16)),
-            _mm512_loadu_ps(p.add(32)),
-        ];
-        [0, 1, 2].map(|k| column::<3>(&rows, k))
-    }
+    let rows = [
+        _mm512_loadu_ps(p),
+        _mm512_loadu_ps(p.add(16)),
+        _mm512_loadu_ps(p.add(32)),
+    ];
+    [0, 1, 2].map(|k| column::<3>(&rows, k))
 }
 
 /// Stores x, y, z in lanes as sixteen packed points (the inverse of [`load_xyz`]).
-///
-/// # Safety
-/// The CPU has AVX-512F; `p` is valid for writing 48 floats.
 #[inline]
 #[target_feature(enable = "avx512f")]
 pub(super) unsafe fn store_xyz(p: *mut f32, [x, y, z]: [__m512; 3]) {
-    // SAFETY: the caller upholds this function's `# Safety` contract, which is all the body relies on.
-    unsafe {
-        for (m, [first, second]) in PACK3.iter().enumerate() {
-            let t = _mm512_permutex2var_ps(x, _mm512_loadu_epi32(first.as_ptr()), y);
-            _mm512_storeu_ps(
-                p.add(16 * m),
-                _mm512_permutex2var_ps(t, _mm512_loadu_epi32(second.as_ptr()), z),
-            );
-        }
+    for (m, [first, second]) in PACK3.iter().enumerate() {
+        let t = _mm512_permutex2var_ps(x, _mm512_loadu_epi32(first.as_ptr()), y);
+        _mm512_storeu_ps(
+            p.add(16 * m),
+            _mm512_permutex2var_ps(t, _mm512_loadu_epi32(second.as_ptr()), z),
+        );
     }
 }
 
@@ -382,14 +241,11 @@ mod tests {
     /// # Safety
     /// The CPU has AVX2 and FMA.
     unsafe fn dispatched<K: Kernel>(k: &K, b: Block<'_>) {
-        // SAFETY: the caller upholds this function's `# Safety` contract, which is all the body relies on.
-        unsafe {
-            match b.width {
-                3 => k.block_simd::<3>(b),
-                4 => k.block_simd::<4>(b),
-                8 => k.block_simd::<8>(b),
-                _ => k.block_simd::<0>(b),
-            }
+        match b.width {
+            3 => k.block_avx2::<3>(b),
+            4 => k.block_avx2::<4>(b),
+            8 => k.block_avx2::<8>(b),
+            _ => k.block_avx2::<0>(b),
         }
     }
 
@@ -398,14 +254,11 @@ mod tests {
     /// # Safety
     /// The CPU has AVX2 and FMA.
     unsafe fn avx2_dqs(k: &RigidDq<'_>, b: Block<'_>) {
-        // SAFETY: the caller upholds this function's `# Safety` contract, which is all the body relies on.
-        unsafe {
-            match b.width {
-                3 => rigid_block::<3>(k, k.dq, b),
-                4 => rigid_block::<4>(k, k.dq, b),
-                8 => rigid_block::<8>(k, k.dq, b),
-                _ => rigid_block::<0>(k, k.dq, b),
-            }
+        match b.width {
+            3 => rigid_block::<3>(k, k.dq, b),
+            4 => rigid_block::<4>(k, k.dq, b),
+            8 => rigid_block::<8>(k, k.dq, b),
+            _ => rigid_block::<0>(k, k.dq, b),
         }
     }
 
@@ -414,14 +267,11 @@ mod tests {
     /// # Safety
     /// The CPU has AVX2 and FMA.
     unsafe fn avx2_lbs(palette: &[Affine3A], b: Block<'_>) {
-        // SAFETY: the caller upholds this function's `# Safety` contract, which is all the body relies on.
-        unsafe {
-            match b.width {
-                3 => linear_block::<3>(palette, b),
-                4 => linear_block::<4>(palette, b),
-                8 => linear_block::<8>(palette, b),
-                _ => linear_block::<0>(palette, b),
-            }
+        match b.width {
+            3 => linear_block::<3>(palette, b),
+            4 => linear_block::<4>(palette, b),
+            8 => linear_block::<8>(palette, b),
+            _ => linear_block::<0>(palette, b),
         }
     }
 

@@ -41,18 +41,14 @@ impl Kernel for Linear<'_> {
     /// Sixteen vertices per register (`linear_avx512`) when the CPU has AVX-512F and the block
     /// fits it, else two 256-bit multiply-adds per influence and eight vertices' transforms in
     /// lanes (`linear_avx2`); both with the bits of this blend.
-    ///
-    /// # Safety
-    /// The CPU has the AVX2 level ([`Kernel::block_simd`]).
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    unsafe fn block_simd<const W: usize>(&self, b: Block<'_>) {
+    unsafe fn block_avx2<const W: usize>(&self, b: Block<'_>) {
         if super::linear_avx512::fits(self.palette, &b) {
             // SAFETY: `fits` checked the CPU and the block.
-            return unsafe { super::linear_avx512::block(self.palette, b) };
+            return super::linear_avx512::block(self.palette, b);
         }
-        // SAFETY: the CPU has AVX2 (the trait's # Safety).
-        unsafe { super::linear_avx2::block::<W>(self.palette, b) }
+        super::linear_avx2::block::<W>(self.palette, b)
     }
 
     #[inline(always)]

@@ -10,12 +10,8 @@ mod dual_quat;
 mod dual_quat_avx2;
 #[cfg(target_arch = "x86_64")]
 mod dual_quat_avx512;
-#[cfg(target_arch = "x86_64")]
-mod dual_quat_lanes;
 mod heat_weights;
 mod influences;
-#[cfg(target_arch = "x86_64")]
-mod lanes;
 #[cfg(target_arch = "x86_64")]
 mod lanes_avx2;
 #[cfg(target_arch = "x86_64")]
@@ -26,8 +22,6 @@ mod linear;
 mod linear_avx2;
 #[cfg(target_arch = "x86_64")]
 mod linear_avx512;
-#[cfg(target_arch = "x86_64")]
-mod linear_lanes;
 mod palette;
 mod rigid;
 mod visibility;
