@@ -218,7 +218,8 @@ pub(super) trait Kernel: Sync {
     where
         Self: Sized,
     {
-        block_avx2::<Self, W>(self, b)
+        // SAFETY: the caller promises AVX2 and FMA.
+        unsafe { block_avx2::<Self, W>(self, b) }
     }
 }
 

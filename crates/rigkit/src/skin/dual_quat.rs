@@ -293,9 +293,10 @@ impl Kernel for RigidDq<'_> {
     unsafe fn block_avx2<const W: usize>(&self, b: Block<'_>) {
         if super::dual_quat_avx512::fits(self.dq, &b) {
             // SAFETY: `fits` checked the CPU and the block.
-            return super::dual_quat_avx512::rigid_block(self.dq, b);
+            return unsafe { super::dual_quat_avx512::rigid_block(self.dq, b) };
         }
-        super::dual_quat_avx2::rigid_block::<W>(self, self.dq, b)
+        // SAFETY: the caller promises AVX2 and FMA.
+        unsafe { super::dual_quat_avx2::rigid_block::<W>(self, self.dq, b) }
     }
 
     #[inline(always)]

@@ -6,6 +6,9 @@
 //! quaternions of eight vertices go into lanes with one 4×4 transpose per register half, and
 //! positions and normals are read and written in lanes (three blends and a permute per
 //! coordinate), so no per-vertex matrix is ever assembled.
+// Issue 17: the generic lane kernels were reverted (4x slower: the lane methods did not inline
+// into the target_feature kernels); until these kernels wrap their unsafe ops in SAFETY blocks:
+#![allow(unsafe_op_in_unsafe_fn)]
 
 use std::arch::x86_64::*;
 

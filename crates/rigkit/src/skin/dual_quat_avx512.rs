@@ -5,6 +5,9 @@
 //! 4-lane blend in `dual_quat.rs`), in the same order and without fused multiply-adds, so the
 //! output has the bits of the baseline build. Twice the lanes per instruction is most of the
 //! gain over AVX2, the rest is the register table instead of per-vertex loads and transposes.
+// Issue 17: the generic lane kernels were reverted (4x slower: the lane methods did not inline
+// into the target_feature kernels); until these kernels wrap their unsafe ops in SAFETY blocks:
+#![allow(unsafe_op_in_unsafe_fn)]
 
 use std::arch::x86_64::*;
 

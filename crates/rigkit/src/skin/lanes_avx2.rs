@@ -1,6 +1,9 @@
 //! Eight vertices in AVX2 lanes: the loads, stores and transposes shared by the 8-lane skinning
 //! kernels (`dual_quat_avx2`, `linear_avx2`). Data movement only: no arithmetic, so no bits to
 //! keep.
+// Issue 17: the generic lane kernels were reverted (4x slower: the lane methods did not inline
+// into the target_feature kernels); until these kernels wrap their unsafe ops in SAFETY blocks:
+#![allow(unsafe_op_in_unsafe_fn)]
 
 use std::arch::x86_64::*;
 

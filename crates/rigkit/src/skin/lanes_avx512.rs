@@ -7,6 +7,9 @@
 //! component of sixteen vertices' influences in lanes, with no per-vertex loads or transposes.
 //! Packed triples (positions, joints, weights of width 3) and quadruples (joints and weights of
 //! width 4) are split by two or three two-source permutes per lane vector.
+// Issue 17: the generic lane kernels were reverted (4x slower: the lane methods did not inline
+// into the target_feature kernels); until these kernels wrap their unsafe ops in SAFETY blocks:
+#![allow(unsafe_op_in_unsafe_fn)]
 
 use std::arch::x86_64::*;
 

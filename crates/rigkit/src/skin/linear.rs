@@ -1,4 +1,7 @@
 //! Linear blend skinning: the weighted sum of the palette matrices, applied to the vertex.
+// Issue 17: the generic lane kernels were reverted (4x slower: the lane methods did not inline
+// into the target_feature kernels); until these kernels wrap their unsafe ops in SAFETY blocks:
+#![allow(unsafe_op_in_unsafe_fn)]
 
 use glam::{Affine3A, Mat3A, Vec3A};
 

@@ -5,6 +5,9 @@
 //! 65,536-vertex / 64-joint bench over one vertex at a time: 97 → 123 M vertices/s). The
 //! per-lane operations and their order are those of `Linear::blend`, `Linear::point` and
 //! `Linear::normal` (no fused multiply-adds), so the output has the bits of the baseline build.
+// Issue 17: the generic lane kernels were reverted (4x slower: the lane methods did not inline
+// into the target_feature kernels); until these kernels wrap their unsafe ops in SAFETY blocks:
+#![allow(unsafe_op_in_unsafe_fn)]
 
 use std::arch::x86_64::*;
 

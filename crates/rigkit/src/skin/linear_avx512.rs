@@ -5,6 +5,9 @@
 //! `Mat3A * Vec3A`, `normalize_or_zero`) in their order and without fused multiply-adds, so the
 //! output has the bits of the baseline build. A palette matrix is twelve table components (three
 //! columns and the translation), looked up for sixteen vertices at once.
+// Issue 17: the generic lane kernels were reverted (4x slower: the lane methods did not inline
+// into the target_feature kernels); until these kernels wrap their unsafe ops in SAFETY blocks:
+#![allow(unsafe_op_in_unsafe_fn)]
 
 use std::arch::x86_64::*;
 
