@@ -193,15 +193,7 @@ fn save_atomic(path: &Path, save: impl FnOnce(&Path) -> rigkit::Result<()>) -> r
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     }
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let ext = path
-        .extension()
-        .map(|e| format!(".{}", e.to_string_lossy()))
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.{}.tmp{ext}", std::process::id()));
+    let tmp = rigkit::io::output::temp_beside(path);
     match save(&tmp) {
         Ok(()) => std::fs::rename(&tmp, path).map_err(|e| {
             let _ = std::fs::remove_file(&tmp);
@@ -227,19 +219,7 @@ fn check_output(output: Option<&Path>, operation: &str) -> rigkit::Result<()> {
     let Some(path) = output else {
         return Err(Error::invalid(format!("{operation} output"), "is required"));
     };
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
-    if ext.as_deref().is_some_and(|e| allowed.contains(&e)) {
-        return Ok(());
-    }
-    let list: Vec<String> = allowed.iter().map(|e| format!(".{e}")).collect();
-    Err(Error::format(
-        path.display().to_string(),
-        "file name",
-        format!("{operation} output must end in {}", list.join(" or ")),
-    ))
+    rigkit::io::output::check_extension(path, allowed, &format!("{operation} output"))
 }
 
 /// The work of one task; see [`batch_task`].

@@ -64,19 +64,7 @@ pub fn load(
 /// Refuses an output path whose extension is not one of `allowed` (lower case, no dot),
 /// before any work is done.
 pub fn check_extension(path: &std::path::Path, allowed: &[&str]) -> Result<(), rigkit::Error> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
-    if ext.as_deref().is_some_and(|e| allowed.contains(&e)) {
-        return Ok(());
-    }
-    let list: Vec<String> = allowed.iter().map(|e| format!(".{e}")).collect();
-    Err(rigkit::Error::format(
-        path.display().to_string(),
-        "file name",
-        format!("output must end in {}", list.join(" or ")),
-    ))
+    rigkit::io::output::check_extension(path, allowed, "output")
 }
 
 /// Writes `path` through `write` into a temporary file beside it (same extension), renamed
@@ -100,15 +88,7 @@ pub fn write_atomic(
 
 /// The temporary file `write_atomic` writes before renaming it over `path`.
 pub fn temp_beside(path: &std::path::Path) -> std::path::PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let ext = path
-        .extension()
-        .map(|e| format!(".{}", e.to_string_lossy()))
-        .unwrap_or_default();
-    path.with_file_name(format!(".{name}.{}.tmp{ext}", std::process::id()))
+    rigkit::io::output::temp_beside(path)
 }
 
 /// An I/O error on a temporary file, renamed to name the file asked for.

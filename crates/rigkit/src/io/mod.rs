@@ -7,6 +7,7 @@ pub mod collada;
 pub mod fbx;
 pub mod gltf;
 pub mod obj;
+pub mod output;
 pub mod usd;
 
 pub use crate::asset::{Asset, SkinnedOutput};
