@@ -63,10 +63,10 @@ def key_times(stage):
     anim = stage.GetPrimAtPath("/Root").GetChildren()[0].GetChildren()
     anim = [p for p in anim if p.GetTypeName() == "SkelAnimation"]
     if not anim:
-        return []
+        return [], 0.0
     codes = anim[0].GetAttribute("rotations").GetTimeSamples()
     picks = sorted({codes[0], codes[len(codes) // 2], codes[-1]})
-    return picks
+    return picks, codes[0]
 
 
 def main():
@@ -92,11 +92,13 @@ def main():
         tcps = stage.GetTimeCodesPerSecond()
         worst = 0.0
         samples = []
-        times = key_times(stage)
+        times, first = key_times(stage)
         for code in times or [None]:
-            t = None if code is None else code / tcps
-            ours = rigkit_skin(model, t)
+            # `rigkit skin --time` counts from the clip's start, the first time sample.
+            t = None if code is None else (code - first) / tcps
             theirs = usd_skin(stage, Usd.TimeCode.Default() if code is None else code)
+            # `rigkit skin` refuses a file with no skinned mesh; USD then has none to compare either.
+            ours = rigkit_skin(model, t) if theirs else []
             if len(ours) != len(theirs):
                 raise RuntimeError(f"{name}: rigkit skins {len(ours)} meshes, USD {len(theirs)}")
             allp = np.concatenate(ours) if ours else np.zeros((1, 3))
