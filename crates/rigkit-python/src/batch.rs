@@ -7,8 +7,9 @@ use std::path::{Path, PathBuf};
 
 use pyo3::prelude::*;
 use rigkit::anim::{key_count, reduce, Clip, Fit};
-use rigkit::io::{Asset, LoadOptions};
-use rigkit::retarget::{check, retarget_rigs, JointMap, Options, Rig, RootTranslation};
+use rigkit::convert::WeightMethod;
+use rigkit::io::LoadOptions;
+use rigkit::retarget::{JointMap, Options, Rig, RootTranslation};
 use rigkit::Error;
 use serde_json::{json, Map, Value};
 
@@ -31,11 +32,13 @@ fn known_options(operation: &str) -> rigkit::Result<&'static [&'static str]> {
             "map",
             "allow_any_pose",
         ],
+        "bake" => &["rate", "clip"],
+        "weights" => &["method", "max_influences"],
         "info" => &[],
         other => {
             return Err(Error::invalid(
                 "operation",
-                format!("'{other}' is not convert, reduce, retarget or info"),
+                format!("'{other}' is not convert, reduce, retarget, bake, weights or info"),
             ))
         }
     })
@@ -111,6 +114,28 @@ impl Opts {
         }
     }
 
+    fn count(&self, key: &str) -> rigkit::Result<Option<usize>> {
+        match self.map.get(key) {
+            None | Some(Value::Null) => Ok(None),
+            Some(v) => match v.as_u64() {
+                Some(n) if n >= 1 => Ok(Some(n as usize)),
+                _ => Err(self.wrong(key, "must be a whole number of at least 1")),
+            },
+        }
+    }
+
+    fn rate(&self) -> rigkit::Result<f32> {
+        Ok(self.positive("rate")?.unwrap_or(30.0))
+    }
+
+    fn method(&self) -> rigkit::Result<WeightMethod> {
+        match self.str("method")? {
+            None | Some("heat") => Ok(WeightMethod::Heat),
+            Some("distance") => Ok(WeightMethod::Distance),
+            Some(_) => Err(self.wrong("method", "must be heat or distance")),
+        }
+    }
+
     fn load_options(&self) -> rigkit::Result<LoadOptions> {
         Ok(LoadOptions {
             bvh_scale: self.positive("bvh_scale")?.unwrap_or(1.0),
@@ -162,6 +187,13 @@ impl Opts {
                 self.bool("allow_any_pose", false)?;
                 self.str("map")?;
             }
+            "bake" => {
+                self.rate()?;
+            }
+            "weights" => {
+                self.method()?;
+                self.count("max_influences")?;
+            }
             _ => {}
         }
         self.str("clip")?;
@@ -176,44 +208,23 @@ fn frames(clip: &Clip) -> usize {
     r.chain(t).max().unwrap_or(0)
 }
 
-/// Index of clip `name` (name or index), default none.
-fn clip_index(asset: &Asset, name: Option<&str>) -> rigkit::Result<Option<usize>> {
-    match name {
-        None => Ok(None),
-        Some(c) => {
-            let found = asset.clip(c)?;
-            Ok(asset.clips.iter().position(|k| std::ptr::eq(k, found)))
-        }
-    }
-}
-
-/// Writes `path` through `save` into `.NAME.PID.tmp.EXT` beside it, renamed over `path` only
-/// when `save` succeeded: no partial file, whatever happens.
-fn save_atomic(path: &Path, save: impl FnOnce(&Path) -> rigkit::Result<()>) -> rigkit::Result<()> {
+/// Writes `path` through `save` ([`rigkit::convert::save`] or [`rigkit::convert::Retarget::save`]),
+/// creating its folder first.
+fn save_in_folder(
+    path: &Path,
+    save: impl FnOnce(&Path) -> rigkit::Result<()>,
+) -> rigkit::Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     }
-    let tmp = rigkit::io::output::temp_beside(path);
-    match save(&tmp) {
-        Ok(()) => std::fs::rename(&tmp, path).map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            Error::io(path, e)
-        }),
-        Err(e) => {
-            let _ = std::fs::remove_file(&tmp);
-            Err(match e {
-                Error::Io { source, .. } => Error::io(path, source),
-                other => other,
-            })
-        }
-    }
+    save(path)
 }
 
 /// Refuses an output whose extension `save` does not write, before any work.
 fn check_output(output: Option<&Path>, operation: &str) -> rigkit::Result<()> {
     let allowed: &[&str] = match operation {
         "info" => return Ok(()),
-        "retarget" => &["glb", "gltf"],
+        "retarget" | "weights" => &["glb", "gltf"],
         _ => &["glb", "gltf", "usda", "bvh"],
     };
     let Some(path) = output else {
@@ -247,10 +258,10 @@ fn run(
             figures["meshes"] = asset.meshes.len().into();
         }
         "convert" => {
-            let clip = clip_index(&asset, opts.str("clip")?)?;
-            let out = output.expect("checked");
-            save_atomic(out, |tmp| {
-                rigkit::io::save(tmp, &asset, clip, opts.frame_time()?)
+            let clip = rigkit::convert::clip_index(&asset, opts.str("clip")?)?;
+            let frame_time = opts.frame_time()?;
+            save_in_folder(output.expect("checked"), |out| {
+                rigkit::convert::save(out, &asset, clip, frame_time)
             })?;
         }
         "reduce" => {
@@ -270,20 +281,19 @@ fn run(
             figures["keys_before"] = before.into();
             figures["keys_after"] = after.into();
             figures["max_error"] = worst.into();
-            let out = output.expect("checked");
-            save_atomic(out, |tmp| {
-                rigkit::io::save(tmp, &reduced, None, opts.frame_time()?)
+            let frame_time = opts.frame_time()?;
+            save_in_folder(output.expect("checked"), |out| {
+                rigkit::convert::save(out, &reduced, None, frame_time)
             })?;
         }
         "retarget" => {
             let onto = PathBuf::from(opts.str("onto")?.expect("checked"));
             let onto_name = onto.display().to_string();
             let character = rigkit::io::load(&onto, &LoadOptions::default())?;
-            let index = clip_index(&asset, opts.str("clip")?)?.unwrap_or(0);
-            let clip = asset
-                .clips
-                .get(index)
-                .ok_or_else(|| Error::format(&file, "clips", "the file has no clip to retarget"))?;
+            let clip = match rigkit::convert::clip_index(&asset, opts.str("clip")?)? {
+                Some(index) => &asset.clips[index],
+                None => rigkit::convert::first_clip(&asset)?,
+            };
             let map = match opts.str("map")? {
                 Some(text) => JointMap::from_json(text, "map option")?,
                 None => JointMap::default(),
@@ -295,41 +305,58 @@ fn run(
             };
             let source_rig = Rig::of_asset(&asset).map_err(|e| e.in_file(&file))?;
             let target_rig = Rig::of_asset(&character).map_err(|e| e.in_file(&onto_name))?;
-            let (out, result) = retarget_rigs(
+            let retargeted = rigkit::convert::retarget(
                 (&asset, &source_rig),
                 clip,
                 (&character, &target_rig),
                 &map,
                 &options,
-            )
-            .map_err(|e| e.in_file(&onto_name))?;
+            )?;
             // As `rigkit retarget` does: refuse a result that does not stand upright.
-            let expected = check::foot_clearance(&asset, clip)?.map(|c| c * result.scale);
-            let wrong = check::upright(&out, &out.clips[0], expected)?;
-            if !wrong.is_empty() && !opts.bool("allow_any_pose", false)? {
-                return Err(Error::format(
-                    &onto_name,
-                    format!("clip of {file} retargeted"),
-                    format!(
-                        "does not stand upright: {}; nothing written (allow_any_pose writes it anyway)",
-                        wrong.join("; ")
-                    ),
-                ));
+            let wrong = retargeted.not_upright(&asset, clip)?;
+            if !opts.bool("allow_any_pose", false)? {
+                retargeted.refuse_unless_upright(
+                    &wrong,
+                    &format!("clip of {file} retargeted"),
+                    "allow_any_pose",
+                    String::new,
+                )?;
             }
+            let result = &retargeted.result;
             figures["frames"] = frames(&result.clip).into();
             figures["scale"] = result.scale.into();
             figures["mapped"] = result.pairs.len().into();
             figures["unmapped"] = result.unmapped.len().into();
             figures["upright"] = wrong.is_empty().into();
-            let path = output.expect("checked");
-            save_atomic(path, |tmp| rigkit::io::gltf::save(tmp, &out))?;
+            save_in_folder(output.expect("checked"), |out| retargeted.save(out))?;
+        }
+        "bake" => {
+            let clip = rigkit::convert::clip_index(&asset, opts.str("clip")?)?;
+            let rate = opts.rate()?;
+            let baked = rigkit::convert::bake(&asset, clip, rate).map_err(|e| e.in_file(&file))?;
+            figures["frames"] = baked.clips.first().map_or(0, frames).into();
+            figures["duration"] = baked.clips.first().map_or(0.0, Clip::duration).into();
+            save_in_folder(output.expect("checked"), |out| {
+                rigkit::convert::save(out, &baked, None, 1.0 / rate)
+            })?;
+        }
+        "weights" => {
+            let mut rebound = asset.clone();
+            let max_influences = opts.count("max_influences")?.unwrap_or(4);
+            let report = rigkit::convert::reweight(&mut rebound, opts.method()?, max_influences)
+                .map_err(|e| e.in_file(&file))?;
+            figures["meshes"] = report.len().into();
+            save_in_folder(output.expect("checked"), |out| {
+                rigkit::convert::save(out, &rebound, None, 1.0 / 30.0)
+            })?;
         }
         _ => unreachable!("known_options refused it"),
     }
     Ok(figures)
 }
 
-/// Runs one batch task: `operation` ("convert", "reduce", "retarget" or "info") on `input`,
+/// Runs one batch task: `operation` ("convert", "reduce", "retarget", "bake", "weights" or
+/// "info") on `input`,
 /// writing `output` atomically (no output for "info"), with `options` a JSON object (see
 /// docs/batch.md). Returns the task's figures (frames, joints, keys before/after, ...) as JSON
 /// text; raises the rigkit error (`FILE: ELEMENT: problem`) when the input cannot be processed.

@@ -5,9 +5,7 @@ use std::path::PathBuf;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 use rigkit::io::LoadOptions;
-use rigkit::retarget::{
-    check, map_json, retarget_rigs, JointMap, Options, Rig, RootTranslation as RootMotion,
-};
+use rigkit::retarget::{JointMap, Options, Rig, RootTranslation as RootMotion};
 
 use crate::{to_py, RigkitError};
 
@@ -66,7 +64,7 @@ fn convert(
     py.detach(|| {
         let asset = rigkit::io::load(&input, &LoadOptions { bvh_scale })?;
         let clip = clip.map(|c| clip_index(&asset, &c)).transpose()?;
-        rigkit::io::save(&output, &asset, clip, frame_time)
+        rigkit::convert::save(&output, &asset, clip, frame_time)
     })
     .map_err(to_py)
 }
@@ -156,23 +154,17 @@ fn retarget<'py>(
                 rigkit::io::load(&motion, &options)?,
                 rigkit::io::load(&onto, &options)?,
             );
-            let map = map_text.as_deref().map_or(Ok(JointMap::default()), |text| {
-                JointMap::from_json(text, "joint_map")
-            })?;
-            let index = match &clip {
-                Some(c) => clip_index(&source, c)?,
-                None => 0,
+            let map = map_text
+                .as_deref()
+                .map_or(Ok(JointMap::default()), |text| {
+                    JointMap::from_json(text, "joint_map")
+                })?;
+            let clip = match &clip {
+                Some(c) => &source.clips[clip_index(&source, c)?],
+                None => rigkit::convert::first_clip(&source)?,
             };
-            let clip = source.clips.get(index).ok_or_else(|| {
-                rigkit::Error::format(
-                    motion.display().to_string(),
-                    "clips",
-                    "the file has no clip to retarget",
-                )
-            })?;
-            let onto_name = onto.display().to_string();
             let (source_rig, target_rig) = (Rig::of_asset(&source)?, Rig::of_asset(&character)?);
-            let (out, result) = retarget_rigs(
+            let retargeted = rigkit::convert::retarget(
                 (&source, &source_rig),
                 clip,
                 (&character, &target_rig),
@@ -182,27 +174,18 @@ fn retarget<'py>(
                     scale,
                     foot_ik,
                 },
-            )
-            .map_err(|e| e.in_file(&onto_name))?;
-            let expected = check::foot_clearance(&source, clip)?.map(|c| c * result.scale);
-            let wrong = check::upright(&out, &out.clips[0], expected)?;
+            )?;
+            let result = &retargeted.result;
+            let wrong = retargeted.not_upright(&source, clip)?;
             let mut report = result.report(&source.skeleton, &character.skeleton);
-            report["map"] = map_json(
-                &result.pairs,
-                &source.skeleton,
-                &character.skeleton,
-                &target_rig.candidates,
-            );
-            if !wrong.is_empty() && !allow_any_pose {
-                return Err(rigkit::Error::format(
-                    &onto_name,
-                    format!("retargeted clip '{}'", clip.name),
-                    format!(
-                        "does not stand upright: {}; nothing written (allow_any_pose=True writes it anyway). The map used: {}",
-                        wrong.join("; "),
-                        report["map"]
-                    ),
-                ));
+            report["map"] = retargeted.map_json(&source.skeleton, &target_rig);
+            if !allow_any_pose {
+                retargeted.refuse_unless_upright(
+                    &wrong,
+                    &format!("retargeted clip '{}'", clip.name),
+                    "allow_any_pose=True",
+                    || format!(". The map used: {}", report["map"]),
+                )?;
             }
             let frames = result.clip.rotations().first().map_or(0, |t| t.times.len());
             report["frames"] = frames.into();
@@ -210,7 +193,7 @@ fn retarget<'py>(
             if !wrong.is_empty() {
                 report["not_upright"] = wrong.into();
             }
-            rigkit::io::save(&output, &out, None, 1.0 / 30.0)?;
+            retargeted.save(&output)?;
             Ok(report.to_string())
         })
         .map_err(to_py)?;

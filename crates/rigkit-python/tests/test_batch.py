@@ -320,3 +320,49 @@ def test_batch_convert_form_and_refusals(takes, rigkit_cli, tmp_path):
     r = subprocess.run([str(rigkit_cli), "batch", str(m)], env=env, capture_output=True, text=True)
     assert r.returncode == 1 and "pip install ./crates/rigkit-python" in r.stderr
     assert r.stderr.startswith("rigkit: batch: ")
+
+
+def test_bake_and_weights_are_the_single_file_commands_bytes(takes, rigkit_cli, tmp_path):
+    d = data_dir()
+    names = sorted(p.name for p in takes.glob("*.bvh") if "_corrupt" not in p.name)[:3]
+    characters = [str(d / "gltf" / c) for c in CHARACTERS]
+    m = {
+        "inputs": [str(takes / n) for n in names],
+        "out": str(tmp_path / "out"),
+        "operations": [
+            {"op": "bake", "rate": 24, "bvh_scale": 0.056444},
+            {"op": "bake", "rate": 24, "to": "bvh", "name": "bake_bvh/{stem}.{ext}"},
+        ],
+    }
+    s = rigkit.batch.run(m, workers=2, progress=False)
+    assert s.failed == 0 and s.ok == 2 * len(names), s.errors
+    files = outputs(tmp_path / "out")
+    for n in names:
+        stem = n[:-4]
+        subprocess.run([rigkit_cli, "convert", takes / n, tmp_path / "b.glb", "--scale", "0.056444",
+                        "--bake", "24"], check=True, capture_output=True)
+        assert (tmp_path / "b.glb").read_bytes() == files[f"bake/{stem}.glb"]
+        subprocess.run([rigkit_cli, "convert", takes / n, tmp_path / "b.bvh", "--bake", "24"], check=True,
+                       capture_output=True)
+        assert (tmp_path / "b.bvh").read_bytes() == files[f"bake_bvh/{stem}.bvh"]
+    # The baked clip is the source sampled every 1/24 s (FK of both files, an independent check).
+    src = rigkit.load(str(takes / names[0]), bvh_scale=0.056444)
+    baked = rigkit.load(str(tmp_path / "out" / "bake" / (names[0][:-4] + ".glb")))
+    sk, bk = src.skeleton, baked.skeleton
+    order = [bk.names.index(n) for n in sk.names]
+    for k in (0, 7, 20):
+        fo = sk.fk(src.clips[0].sample(src.clips[0].start + k / 24))[:, :3, 3]
+        fb = bk.fk(baked.clips[0].sample(k / 24))[order, :3, 3]
+        np.testing.assert_allclose(fb, fo, atol=1e-4)
+    # Weights: the characters rebound by bone distance, as `rigkit weights` writes them.
+    w = {"inputs": characters, "out": str(tmp_path / "w"),
+         "operations": [{"op": "weights", "method": "distance", "max_influences": 4}]}
+    s = rigkit.batch.run(w, workers=2, progress=False)
+    assert s.failed == 0 and s.ok == len(characters), s.errors
+    files = outputs(tmp_path / "w")
+    for c in characters:
+        subprocess.run([rigkit_cli, "weights", c, "--method", "distance", "--out", tmp_path / "w.glb"],
+                       check=True, capture_output=True)
+        assert (tmp_path / "w.glb").read_bytes() == files[f"weights/{pathlib.Path(c).stem}.glb"]
+    with open(tmp_path / "w" / "results.csv") as f:
+        assert all(int(r["meshes"]) >= 1 for r in csv.DictReader(f))

@@ -10,6 +10,7 @@
 
 pub mod anim;
 pub mod asset;
+pub mod convert;
 mod cpu;
 pub mod crowd;
 pub mod error;

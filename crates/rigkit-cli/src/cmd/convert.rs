@@ -1,5 +1,5 @@
 //! `rigkit convert IN OUT`: any readable file to glTF (`.glb`, `.gltf`) or BVH, chosen by OUT's
-//! extension.
+//! extension; `--bake FPS` writes the clip sampled at that rate (a key per frame on every joint).
 
 use std::path::PathBuf;
 
@@ -20,6 +20,10 @@ pub struct Args {
     /// Seconds between BVH frames when the input is not BVH.
     #[arg(long, default_value_t = 1.0 / 30.0)]
     frame_time: f32,
+    /// Bake: write only the clip (--clip, default the first) sampled FPS times a second from its
+    /// start, a key per frame on every joint (BVH frames 1/FPS apart).
+    #[arg(long, value_name = "FPS")]
+    bake: Option<f32>,
 }
 
 pub fn run(args: Args) -> CmdResult {
@@ -38,14 +42,14 @@ pub fn run(args: Args) -> CmdResult {
         .into());
     }
     let asset = super::load(&args.input, args.scale)?;
-    let clip = match &args.clip {
-        Some(name) => {
-            let c = asset.clip(name)?;
-            asset.clips.iter().position(|k| std::ptr::eq(k, c))
+    let clip = rigkit::convert::clip_index(&asset, args.clip.as_deref())?;
+    match args.bake {
+        Some(rate) => {
+            let baked = rigkit::convert::bake(&asset, clip, rate)?;
+            rigkit::convert::save(&args.output, &baked, None, 1.0 / rate)?;
         }
-        None => None,
-    };
-    rigkit::io::save(&args.output, &asset, clip, args.frame_time)?;
+        None => rigkit::convert::save(&args.output, &asset, clip, args.frame_time)?,
+    }
     println!("wrote {}", args.output.display());
     Ok(())
 }

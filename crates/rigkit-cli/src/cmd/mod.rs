@@ -73,17 +73,7 @@ pub fn write_atomic(
     path: &std::path::Path,
     write: impl FnOnce(&std::path::Path) -> CmdResult,
 ) -> CmdResult {
-    let tmp = temp_beside(path);
-    match write(&tmp) {
-        Ok(()) => std::fs::rename(&tmp, path).map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            rigkit::Error::io(path, e).into()
-        }),
-        Err(e) => {
-            let _ = std::fs::remove_file(&tmp);
-            Err(name_final_file(path, e))
-        }
-    }
+    rigkit::io::output::write_atomic(path, write)
 }
 
 /// The temporary file `write_atomic` writes before renaming it over `path`.
@@ -96,17 +86,7 @@ pub fn name_final_file(
     path: &std::path::Path,
     e: Box<dyn std::error::Error>,
 ) -> Box<dyn std::error::Error> {
-    let e = match e.downcast::<std::io::Error>() {
-        Ok(io) => return rigkit::Error::io(path, *io).into(),
-        Err(e) => e,
-    };
-    match e.downcast::<rigkit::Error>() {
-        Ok(r) => match *r {
-            rigkit::Error::Io { source, .. } => rigkit::Error::io(path, source).into(),
-            other => other.into(),
-        },
-        Err(e) => e,
-    }
+    rigkit::io::output::NamesFile::naming(e, path)
 }
 
 /// A clip by name (any case) or index; the error lists the clip names and the nearest one.

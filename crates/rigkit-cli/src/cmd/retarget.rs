@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use glam::{Affine3A, Quat, Vec3};
 use rigkit::io::Asset;
 use rigkit::pose::local_to_model;
-use rigkit::retarget::{check, map_json, retarget_rigs, JointMap, Options, Rig, RootTranslation};
+use rigkit::retarget::{map_json, JointMap, Options, Rig, RootTranslation};
 use rigkit::skin::Method;
 
 use super::CmdResult;
@@ -76,13 +76,7 @@ pub fn run(args: Args) -> CmdResult {
     let character = super::load(&args.onto, None)?;
     let clip = match &args.clip {
         Some(c) => super::find_clip(&motion, c)?,
-        None => motion.clips.first().ok_or_else(|| {
-            rigkit::Error::format(
-                args.motion.display().to_string(),
-                "clips",
-                "the file has no clip to retarget",
-            )
-        })?,
+        None => rigkit::convert::first_clip(&motion)?,
     };
     let map = match &args.map {
         Some(p) => JointMap::from_json(
@@ -123,32 +117,31 @@ pub fn run(args: Args) -> CmdResult {
         return Ok(());
     }
     let started = std::time::Instant::now();
-    let (out, result) = retarget_rigs(
+    let retargeted = rigkit::convert::retarget(
         (&motion, &source_rig),
         clip,
         (&character, &target_rig),
         &map,
         &options,
-    )
-    .map_err(|e| e.in_file(&onto))?;
+    )?;
     let elapsed = started.elapsed();
     let Some(out_path) = &args.out else {
         return Err("--out is required".into());
     };
+    let (out, result) = (&retargeted.asset, &retargeted.result);
     let frames = result.clip.rotations().first().map_or(0, |t| t.times.len());
-    let expected = check::foot_clearance(&motion, clip)?.map(|c| c * result.scale);
-    let wrong = check::upright(&out, &out.clips[0], expected)?;
-    if !wrong.is_empty() && !args.allow_any_pose {
-        return Err(rigkit::Error::format(
-            &onto,
-            format!("retargeted clip '{}'", clip.name),
-            format!(
-                "does not stand upright: {}; nothing written (--allow-any-pose writes it anyway). The map used, for --map:\n{}",
-                wrong.join("; "),
-                serde_json::to_string_pretty(&map_of(&result.pairs, &target_rig.candidates))?
-            ),
-        )
-        .into());
+    let wrong = retargeted.not_upright(&motion, clip)?;
+    if !args.allow_any_pose {
+        retargeted.refuse_unless_upright(
+            &wrong,
+            &format!("retargeted clip '{}'", clip.name),
+            "--allow-any-pose",
+            || {
+                let map = retargeted.map_json(&motion.skeleton, &target_rig);
+                let text = serde_json::to_string_pretty(&map).unwrap_or_default();
+                format!(". The map used, for --map:\n{text}")
+            },
+        )?;
     }
     let mut report = result.report(&motion.skeleton, &character.skeleton);
     report["frames"] = frames.into();
@@ -158,16 +151,14 @@ pub fn run(args: Args) -> CmdResult {
         report["not_upright"] = wrong.into();
     }
     println!("{}", serde_json::to_string_pretty(&report)?);
-    super::write_atomic(out_path, |tmp| {
-        rigkit::io::gltf::save(tmp, &out).map_err(Into::into)
-    })?;
+    retargeted.save(out_path)?;
     eprintln!(
         "wrote {} ({frames} frames, {:.1} µs per frame)",
         out_path.display(),
         elapsed.as_secs_f64() * 1e6 / frames.max(1) as f64
     );
     if let Some(path) = &args.strip {
-        super::write_atomic(path, |tmp| strip(&motion, clip, &out, result.scale, tmp))?;
+        super::write_atomic(path, |tmp| strip(&motion, clip, out, result.scale, tmp))?;
         eprintln!("wrote {}", path.display());
     }
     Ok(())

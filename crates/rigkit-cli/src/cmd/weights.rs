@@ -8,10 +8,7 @@ use std::path::{Path, PathBuf};
 use glam::{Quat, Vec3};
 use plotters::prelude::*;
 use rigkit::io::Asset;
-use rigkit::skin::{
-    bind_segments, deforming_segments, distance_weights, heat_weights, used_entries, HeatOptions,
-    Method,
-};
+use rigkit::skin::Method;
 use rigkit::Error;
 
 use super::CmdResult;
@@ -61,82 +58,19 @@ pub fn run(args: Args) -> CmdResult {
         return Err(Error::invalid("--max-influences", "must be at least 1").into());
     }
     let mut asset = super::load(&args.model, None)?;
-    let source = asset.source.clone();
-    let mut rebound = 0;
-    // Bones the file's weights never use (IK targets, slots) are not deform bones: decided from
-    // the weights as loaded, before any mesh is rebound.
-    let used_by_skin: Vec<Vec<bool>> = (0..asset.skins.len())
-        .map(|s| {
-            used_entries(
-                asset
-                    .meshes
-                    .iter()
-                    .filter(|m| m.skin == Some(s))
-                    .map(|m| &m.influences),
-                asset.skins[s].len(),
-            )
-        })
-        .collect();
-    for index in 0..asset.meshes.len() {
-        let mesh = &asset.meshes[index];
-        let Some(s) = mesh.skin else { continue };
-        let element = format!(
-            "mesh {} primitive {} ('{}')",
-            mesh.mesh, mesh.primitive, mesh.name
-        );
-        let skin = asset.skins.get(s).ok_or_else(|| {
-            Error::format(
-                &source,
-                &element,
-                format!("uses skin {s} of {}", asset.skins.len()),
-            )
-        })?;
-        let used = &used_by_skin[s];
-        let bones = bind_segments(&asset.skeleton, skin);
-        let bones = if used.iter().any(|&u| u) {
-            deforming_segments(&bones, used)
-        } else {
-            bones
-        };
-        let influences = match args.method {
-            WeightMethod::Heat => {
-                let options = HeatOptions {
-                    max_influences: args.max_influences,
-                    ..HeatOptions::default()
-                };
-                let h = heat_weights(&mesh.positions, &mesh.indices, &bones, &options)
-                    .map_err(|e| Error::format(&source, &element, e.to_string()))?;
-                println!("{element}: {}", h.report);
-                h.influences
-            }
-            WeightMethod::Distance => {
-                let inf = distance_weights(&mesh.positions, None, &bones, args.max_influences, 8.0)
-                    .map_err(|e| Error::format(&source, &element, e.to_string()))?;
-                println!(
-                    "{element}: {} vertices by distance to {} bones",
-                    mesh.positions.len(),
-                    bones.len()
-                );
-                inf
-            }
-        };
-        asset.meshes[index].influences = influences;
-        rebound += 1;
+    let method = match args.method {
+        WeightMethod::Heat => rigkit::convert::WeightMethod::Heat,
+        WeightMethod::Distance => rigkit::convert::WeightMethod::Distance,
+    };
+    let report = rigkit::convert::reweight(&mut asset, method, args.max_influences)?;
+    for line in &report {
+        println!("{line}");
     }
-    if rebound == 0 {
-        return Err(Error::format(&source, "meshes", "no skinned mesh to weight").into());
-    }
-    // Written beside the target, then renamed: no partial file on failure.
-    let tmp = args
-        .out
-        .with_extension(format!("partial.{}", ext.as_deref().unwrap_or("glb")));
-    rigkit::io::save(&tmp, &asset, None, 1.0 / 30.0).inspect_err(|_| {
-        let _ = std::fs::remove_file(&tmp);
-    })?;
-    std::fs::rename(&tmp, &args.out).map_err(|e| Error::io(&args.out, e))?;
+    rigkit::convert::save(&args.out, &asset, None, 1.0 / 30.0)?;
     println!(
-        "wrote {} ({rebound} skinned meshes rebound)",
-        args.out.display()
+        "wrote {} ({} skinned meshes rebound)",
+        args.out.display(),
+        report.len()
     );
     if let Some(dir) = &args.pictures {
         let written = bone_pictures(&asset, dir)?;

@@ -10,14 +10,16 @@ import os
 import pathlib
 from dataclasses import dataclass, field
 
-OPERATIONS = ("convert", "reduce", "retarget", "info")
+OPERATIONS = ("convert", "reduce", "retarget", "bake", "weights", "info")
 # Default output naming per operation; fields: {op} {stem} {name} {ext} {character} {index}.
 NAMES = {
     "convert": "{op}/{stem}.{ext}",
     "reduce": "{op}/{stem}.{ext}",
     "retarget": "{op}/{character}/{stem}.{ext}",
+    "bake": "{op}/{stem}.{ext}",
+    "weights": "{op}/{stem}.{ext}",
 }
-DEFAULT_EXT = {"convert": "glb", "reduce": "glb", "retarget": "glb"}
+DEFAULT_EXT = {"convert": "glb", "reduce": "glb", "retarget": "glb", "bake": "glb", "weights": "glb"}
 # Keys of an operation entry that the batch layer reads; the rest are rigkit's options.
 BATCH_KEYS = {"op", "to", "name", "onto"}
 TOP_KEYS = {"inputs", "out", "results", "options", "operations", "retries", "workers", "cluster"}

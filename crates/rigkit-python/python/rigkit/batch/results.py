@@ -11,9 +11,9 @@ import time
 
 COLUMNS = ["input", "operation", "character", "output", "status", "error", "seconds",
            "call_seconds", "attempts", "frames", "joints", "clips", "duration", "keys",
-           "keys_before", "keys_after", "max_error", "scale", "mapped", "unmapped", "worker", "key"]
+           "keys_before", "keys_after", "max_error", "scale", "mapped", "unmapped", "meshes", "worker", "key"]
 NUMERIC = {"seconds", "call_seconds", "duration", "max_error", "scale"}
-INTEGER = {"attempts", "frames", "joints", "clips", "keys", "keys_before", "keys_after", "mapped", "unmapped"}
+INTEGER = {"attempts", "frames", "joints", "clips", "keys", "keys_before", "keys_after", "mapped", "unmapped", "meshes"}
 
 
 def identity(row) -> tuple:
