@@ -9,7 +9,9 @@ On one generated corpus (convert + reduce + retarget onto two characters, per ta
   processes against the whole loop in one (no batch layer at all);
 - with ``--dask``/``--ray``: the same batch on a Dask LocalCluster / local Ray with 2 workers,
   per-task overhead against the 2-worker local run.
-Prints a JSON record (and writes it to --json).
+With ``--op bake|weights``: only that operation (bake: every take at 30 fps to GLB; weights: copies
+of CesiumMan and RiggedFigure rebound by bone distance), anchor and 1-worker batch in the same run,
+overhead per task without the fixed cost. Prints a JSON record (and writes it to --json).
 """
 
 import argparse
@@ -42,6 +44,42 @@ def manifest(takes, out):
     }
 
 
+def op_manifest(op, takes, out, tmp):
+    """The one-operation manifests of ``--op``."""
+    if op == "bake":
+        return {"inputs": [str(takes / "*.bvh")], "out": str(out),
+                "operations": [{"op": "bake", "rate": 30, "bvh_scale": 0.056444}]}
+    chars = tmp / "characters"
+    if not chars.exists():
+        chars.mkdir()
+        for k in range(12):
+            for c in ("CesiumMan.glb", "RiggedFigure.glb"):
+                shutil.copy(DATA / "gltf" / c, chars / f"c{k:02d}_{c}")
+    return {"inputs": [str(chars / "*.glb")], "out": str(out),
+            "operations": [{"op": "weights", "method": "distance"}]}
+
+
+def op_bench(op, takes, tmp, corrupt):
+    """Anchor (plain calls) and the 1-worker batch of one operation, in the same run."""
+    tasks = [t.as_dict() for t in rigkit.batch.plan(op_manifest(op, takes, tmp / "anchor", tmp)).tasks]
+    n = len(tasks)
+    direct(tasks[: min(10, n)])
+    rec = {"operation": op, "tasks": n, "anchor_1_process_s": timed(direct, tasks)}
+    s = rigkit.batch.run(op_manifest(op, takes, tmp / "w1", tmp), workers=1, progress=False)
+    rec["batch_1_worker_s"] = s.seconds
+    rec["ok"], rec["failed"] = s.ok, s.failed
+    rec["plan_s"] = timed(rigkit.batch.plan, op_manifest(op, takes, tmp / "w1", tmp))
+    t0 = time.perf_counter()
+    row = next(iter(rigkit.batch.LocalExecutor(1).run(tasks[corrupt:corrupt + 1])))
+    rec["worker_start_s"] = time.perf_counter() - t0 - row["call_seconds"]
+    fixed = rec["plan_s"] + rec["worker_start_s"]
+    rec["overhead_per_task_ms_incl_fixed"] = 1e3 * (s.seconds - rec["anchor_1_process_s"]) / n
+    rec["overhead_per_task_ms"] = 1e3 * (s.seconds - fixed - rec["anchor_1_process_s"]) / n
+    rec["worker_side_overhead_ms_mean"] = 1e3 * sum(float(r["seconds"]) - float(r["call_seconds"]) for r in s.rows) / n
+    rec["call_ms_mean"] = 1e3 * sum(float(r["call_seconds"]) for r in s.rows) / n
+    return rec
+
+
 def direct(tasks):
     """The anchor: each task's rigkit call, nothing else (failures caught)."""
     for t in tasks:
@@ -69,6 +107,7 @@ def main():
     p.add_argument("--corrupt", type=int, default=3)
     p.add_argument("--dask", action="store_true")
     p.add_argument("--ray", action="store_true")
+    p.add_argument("--op", choices=("bake", "weights"))
     p.add_argument("--json")
     a = p.parse_args()
     tmp = pathlib.Path(tempfile.mkdtemp(prefix="rigkit-bench-batch-"))
@@ -76,6 +115,13 @@ def main():
         takes = tmp / "takes"
         corpus.generate(DATA / "bvh", takes, a.takes, a.corrupt, seed=26)
         size = sum(f.stat().st_size for f in takes.glob("*.bvh"))
+        if a.op:
+            rec = op_bench(a.op, takes, tmp, a.corrupt if a.op == "bake" else 0)
+            text = json.dumps(rec, indent=1)
+            print(text)
+            if a.json:
+                pathlib.Path(a.json).write_text(text + "\n")
+            return 0
         m = manifest(takes, tmp / "anchor")
         plan = rigkit.batch.plan(m)
         tasks = [t.as_dict() for t in plan.tasks]

@@ -11,6 +11,7 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 
 import numpy as np
@@ -240,6 +241,48 @@ def _subset(takes, tmp, n=8):
     return d
 
 
+def _run_killing_a_worker(m, out, cluster):
+    """Runs `m` on `cluster` while a thread SIGKILLs the worker process (host:pid of a row) as soon
+    as the first result arrives; returns (summary, killed pid, rows that arrived after the kill)."""
+    state = {"killed": None, "seen": 0}
+    done = threading.Event()
+
+    def killer():
+        path = out / "results.csv"
+        while not done.is_set() and state["killed"] is None:
+            got = rows(path) if path.exists() else []
+            for row in got:
+                # A whole row (its last column, the 64-digit key, is there) of a worker process.
+                if row.get("worker") and len(row.get("key") or "") == 64:
+                    pid = int(row["worker"].rsplit(":", 1)[1])
+                    try:
+                        cmd = pathlib.Path(f"/proc/{pid}/cmdline").read_bytes()
+                    except OSError:
+                        continue
+                    if b"python" not in cmd and b"ray::" not in cmd:
+                        continue
+                    state["seen"] = len(got)
+                    state["killed"] = pid
+                    os.kill(pid, signal.SIGKILL)
+                    break
+            time.sleep(0.01)
+
+    thread = threading.Thread(target=killer)
+    thread.start()
+    try:
+        s = rigkit.batch.run(m, cluster=cluster, progress=False)
+    finally:
+        done.set()
+        thread.join()
+    assert state["killed"] is not None, "no worker to kill"
+    return s, state["killed"], len(s.rows) - state["seen"]
+
+
+def _each_task_once(s, sub):
+    keys = [(row["input"], row["operation"], row["character"]) for row in s.rows]
+    assert len(keys) == len(set(keys)) == len(list(sub.glob("*.bvh"))) * 5
+
+
 def test_dask_local_cluster_gives_the_local_executors_bytes(reference, takes, tmp_path):
     distributed = pytest.importorskip("distributed", reason="SKIP: dask.distributed not installed (pip install './crates/rigkit-python[dask]')")
     sub = _subset(takes, tmp_path)
@@ -247,12 +290,15 @@ def test_dask_local_cluster_gives_the_local_executors_bytes(reference, takes, tm
     m = manifest(tmp_path, sub, out)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None, host="127.0.0.1") as cluster:
-        s = rigkit.batch.run(m, cluster=cluster.scheduler_address, progress=False)
+        # One worker process killed mid-run: its nanny starts another, the scheduler reruns its task.
+        s, killed, after = _run_killing_a_worker(m, out, cluster.scheduler_address)
+    assert after > 0, "the kill did not land mid-run"
+    _each_task_once(s, sub)
     assert s.executor == "dask"
     assert s.failed == CORRUPT * 5 and s.ok == (len(list(sub.glob("*.bvh"))) - CORRUPT) * 5
     got = outputs(out)
     assert got and got == {k: v for k, v in reference["files"].items() if k.rsplit("/", 1)[-1][:-4] + ".bvh" in {p.name for p in sub.glob("*.bvh")}}
-    assert len({row["worker"] for row in s.rows if row["worker"]}) == 2
+    assert len({row["worker"] for row in s.rows if row["worker"]}) >= 2
 
 
 def _free_port():
@@ -281,10 +327,12 @@ def test_ray_local_head_gives_the_local_executors_bytes(reference, takes, tmp_pa
         if os.environ.get("CI") == "true":
             pytest.fail(msg)
         pytest.skip(msg)
-    try:
-        s = rigkit.batch.run(m, cluster=f"ray:127.0.0.1:{port}", progress=False)
+    try:  # one worker process killed mid-run: Ray reruns its task (max_retries) on another
+        s, killed, after = _run_killing_a_worker(m, out, f"ray:127.0.0.1:{port}")
     finally:
         subprocess.run([str(ray_bin), "stop", "--force"], env=env, capture_output=True, timeout=120)
+    assert after > 0, "the kill did not land mid-run"
+    _each_task_once(s, sub)
     assert s.executor == "ray"
     assert s.failed == CORRUPT * 5
     names = {p.name for p in sub.glob("*.bvh")}
