@@ -224,6 +224,7 @@ test-batch: build
 	test -x $(VENV)/bin/python || python3 -m venv $(VENV)
 	$(VENV)/bin/pip install -q -r crates/rigkit-python/requirements-test.txt
 	$(VENV)/bin/pip install -q './crates/rigkit-python[batch,dask,ray]' 'pyarrow<18'
+	$(VENV)/bin/pip install -q -r crates/rigkit-python/requirements-batch-test.txt
 	# Token auth off for the whole process: Ray reads RAY_AUTH_MODE once, when it is imported.
 	cd crates/rigkit-python/tests && RIGKIT_TEST_BATCH=1 RAY_AUTH_MODE=disabled ../../../$(VENV)/bin/python -m pytest -q test_batch.py
 

@@ -414,3 +414,60 @@ def test_bake_and_weights_are_the_single_file_commands_bytes(takes, rigkit_cli, 
         assert (tmp_path / "w.glb").read_bytes() == files[f"weights/{pathlib.Path(c).stem}.glb"]
     with open(tmp_path / "w" / "results.csv") as f:
         assert all(int(r["meshes"]) >= 1 for r in csv.DictReader(f))
+
+
+def test_inputs_and_outputs_on_a_local_s3_server_give_the_local_bytes(reference, takes, tmp_path, monkeypatch):
+    """fsspec against a real object store: moto's S3 server on 127.0.0.1 (started here), the
+    manifest's inputs, a character and the outputs as s3:// URLs; the bytes are the local run's."""
+    s3fs = pytest.importorskip("s3fs", reason="SKIP: s3fs not installed (pip install -r requirements-batch-test.txt)")
+    server = pathlib.Path(sys.executable).parent / "moto_server"
+    if not server.exists():
+        msg = "SKIP: moto_server not installed (pip install -r requirements-batch-test.txt)"
+        print(msg)
+        if os.environ.get("CI") == "true":
+            pytest.fail(msg)
+        pytest.skip(msg)
+    import fsspec
+
+    port = _free_port()
+    endpoint = f"http://127.0.0.1:{port}"
+    proc = subprocess.Popen([str(server), "-H", "127.0.0.1", "-p", str(port)], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    for k, v in {"AWS_ACCESS_KEY_ID": "testing", "AWS_SECRET_ACCESS_KEY": "testing",
+                 "AWS_DEFAULT_REGION": "us-east-1", "FSSPEC_S3_ENDPOINT_URL": endpoint}.items():
+        monkeypatch.setenv(k, v)  # the spawned workers read fsspec's configuration from these
+    monkeypatch.setitem(fsspec.config.conf, "s3", {"endpoint_url": endpoint})
+    try:
+        deadline = time.time() + 30
+        while True:
+            try:
+                socket.create_connection(("127.0.0.1", port), timeout=0.5).close()
+                break
+            except OSError:
+                assert time.time() < deadline, "moto_server did not start"
+                time.sleep(0.1)
+        fs = s3fs.S3FileSystem(endpoint_url=endpoint, key="testing", secret="testing")
+        fs.mkdir("rigkit")
+        sub = sorted(takes.glob("*.bvh"))[2:6]  # one corrupt take and three good ones
+        for p in sub:
+            fs.put_file(str(p), f"rigkit/takes/{p.name}")
+        character = data_dir() / "gltf" / CHARACTERS[0]
+        fs.put_file(str(character), f"rigkit/characters/{character.name}")
+        m = json.loads(manifest(tmp_path, takes, tmp_path / "unused").read_text())
+        m["inputs"] = ["s3://rigkit/takes/*.bvh"]
+        m["out"] = "s3://rigkit/out"
+        m["results"] = str(tmp_path / "s3.csv")
+        m["operations"][2]["onto"] = [f"s3://rigkit/characters/{character.name}", str(data_dir() / "gltf" / CHARACTERS[1])]
+        s = rigkit.batch.run(m, workers=2, progress=False)
+        assert s.failed == 5 and s.ok == 3 * 5, s.errors
+        assert all(e.startswith("s3://rigkit/takes/") for e in s.errors), s.errors
+        fs.invalidate_cache()
+        got = {f[len("rigkit/out/"):]: fs.cat_file(f) for f in fs.find("rigkit/out")}
+        names = {p.name for p in sub}
+        want = {k: v for k, v in reference["files"].items() if k.rsplit("/", 1)[-1][:-4] + ".bvh" in names}
+        assert got == want
+        r = rigkit.batch.run(m, workers=2, progress=False, resume=True)  # resume sees the objects
+        assert r.cached == 3 * 5 and r.failed == 5
+    finally:
+        proc.terminate()
+        proc.wait(timeout=30)

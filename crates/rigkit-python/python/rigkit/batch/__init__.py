@@ -20,7 +20,7 @@ import time
 from dataclasses import dataclass, field
 
 from .executors import DaskExecutor, LocalExecutor, RayExecutor, default_workers, make_executor
-from .manifest import ManifestError, Plan, Task, convert_plan, load_manifest, plan
+from .manifest import ManifestError, Plan, Task, convert_plan, exists, is_url, load_manifest, plan
 from .results import COLUMNS, Progress, ResultsWriter, identity, read_previous
 from .task import execute
 
@@ -108,13 +108,13 @@ def run(manifest, cluster=None, workers: int | None = None, resume: bool = False
     for t in p.tasks:
         prev = previous.get(identity(t.as_dict()))
         if (prev and prev["status"] in ("ok", "cached") and prev["key"] == t.key
-                and (t.output is None or os.path.exists(t.output))):
+                and (t.output is None or exists(t.output))):
             row = dict(prev)
             row["status"] = "cached"
             kept.append(row)
         else:
             todo.append(t)
-    if resume:
+    if resume and not is_url(str(p.out)):
         for tmp in _stale_temporaries(p.out):
             os.unlink(tmp)
     writer = ResultsWriter(p.results)

@@ -78,6 +78,24 @@ def _fsspec():
     return fsspec
 
 
+class UrlFolder(str):
+    """An output folder given as an fsspec URL: ``/`` joins like a path, ``resolve`` is itself."""
+
+    def __truediv__(self, rel):
+        return UrlFolder(self.rstrip("/") + "/" + str(rel).lstrip("/"))
+
+    def resolve(self):
+        return self
+
+
+def exists(path: str) -> bool:
+    """A local path or fsspec URL exists."""
+    if is_url(path):
+        fs, p = _fsspec().core.url_to_fs(path)
+        return fs.exists(p)
+    return os.path.exists(path)
+
+
 def read_bytes(path: str) -> bytes:
     if path.startswith("file://"):
         path = path[len("file://"):]
@@ -167,7 +185,12 @@ def plan(manifest: dict, *, out=None, results=None, check=None) -> Plan:
     out_dir = out or manifest.get("out")
     if not out_dir:
         raise ManifestError(f"{where}: out: the output folder is required")
-    out_dir = pathlib.Path(out_dir if os.path.isabs(str(out_dir)) else os.path.join(base, str(out_dir))).resolve()
+    if is_url(str(out_dir)):  # an fsspec URL: outputs are uploaded whole once written (task.py)
+        out_dir = UrlFolder(str(out_dir))
+        if not (results or manifest.get("results")):
+            raise ManifestError(f"{where}: results: a local path for the results table is required when out is a URL")
+    else:
+        out_dir = pathlib.Path(out_dir if os.path.isabs(str(out_dir)) else os.path.join(base, str(out_dir))).resolve()
     res = results or manifest.get("results") or (out_dir / "results.csv")
     res = pathlib.Path(res if os.path.isabs(str(res)) else os.path.join(base, str(res))).resolve()
     if res.suffix.lower() != ".csv":

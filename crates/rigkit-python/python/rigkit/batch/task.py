@@ -5,23 +5,39 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import socket
 import tempfile
 import time
 
 FIGURES = ("frames", "joints", "clips", "duration", "keys", "keys_before", "keys_after",
-           "max_error", "scale", "mapped", "unmapped")
+           "max_error", "scale", "mapped", "unmapped", "meshes")
 
 
 def _local_copy(url: str):
-    """A URL input fetched to a temporary file with the same suffix (fsspec)."""
+    """A URL input fetched (fsspec) to a temporary folder under its own file name: the name is
+    data (a BVH clip is named after its file), so the output is the same as from a local copy."""
     from .manifest import read_bytes
 
-    suffix = os.path.splitext(url)[1]
-    fd, tmp = tempfile.mkstemp(suffix=suffix, prefix="rigkit-batch-")
-    with os.fdopen(fd, "wb") as f:
+    folder = tempfile.mkdtemp(prefix="rigkit-batch-in-")
+    path = os.path.join(folder, url.rsplit("/", 1)[-1])
+    with open(path, "wb") as f:
         f.write(read_bytes(url))
-    return tmp
+    return path
+
+
+def _upload(local: str, url: str) -> None:
+    """A finished output put at its URL in one piece (an object store shows it only once whole)."""
+    import fsspec
+
+    fs, path = fsspec.core.url_to_fs(url)
+    parent = path.rsplit("/", 1)[0]
+    if parent and not fs.exists(parent):
+        try:
+            fs.makedirs(parent, exist_ok=True)
+        except OSError:
+            pass  # object stores have no folders to make
+    fs.put_file(local, path)
 
 
 def execute(task: dict) -> dict:
@@ -37,28 +53,41 @@ def execute(task: dict) -> dict:
     local, tmp = task["input"], None
     if local.startswith("file://"):
         local = local[len("file://"):]
+    output, options, names = task["output"], task["options"], {}
     call = 0.0
     try:
         if is_url(local):
             tmp = local = _local_copy(local)
+            names[tmp] = task["input"]
+        onto = json.loads(options).get("onto") if task["character"] else None
+        if onto and is_url(onto):  # a character from a URL, fetched for this task
+            copy = _local_copy(onto)
+            names[copy] = onto
+            options = json.dumps(dict(json.loads(options), onto=copy), sort_keys=True)
+        if output and is_url(output):  # written here, uploaded whole
+            folder = tempfile.mkdtemp(prefix="rigkit-batch-out-")
+            output = os.path.join(folder, output.rsplit("/", 1)[-1])
+            names[output] = task["output"]
         t0 = time.perf_counter()
         try:
-            figures = json.loads(batch_task(task["operation"], local, task["output"], task["options"]))
+            figures = json.loads(batch_task(task["operation"], local, output, options))
         finally:
             call = time.perf_counter() - t0
+        if output != task["output"]:
+            _upload(output, task["output"])
         row.update({k: figures[k] for k in FIGURES if k in figures})
     except BaseException as e:  # noqa: BLE001 - pyo3's PanicException is a BaseException
         if isinstance(e, (KeyboardInterrupt, SystemExit)):
             raise
         message = str(e)
-        if tmp:
-            message = message.replace(tmp, task["input"])
+        for local_name, name in names.items():
+            message = message.replace(local_name, name)
         if not isinstance(e, (RigkitError, OSError)):
             message = f"{task['input']}: {task['operation']}: {type(e).__name__}: {message}"
         row.update(status="failed", error=message)
     finally:
-        if tmp:
-            os.unlink(tmp)
+        for local_name in names:  # each in a temporary folder of its own
+            shutil.rmtree(os.path.dirname(local_name), ignore_errors=True)
     row["call_seconds"] = call
     row["seconds"] = time.perf_counter() - started
     return row
