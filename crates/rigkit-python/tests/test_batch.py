@@ -241,7 +241,7 @@ def _subset(takes, tmp, n=8):
     return d
 
 
-def _run_killing_a_worker(m, out, cluster):
+def _run_killing_a_worker(m, out, cluster, executor=None):
     """Runs `m` on `cluster` while a thread SIGKILLs the worker process (host:pid of a row) as soon
     as the first result arrives; returns (summary, killed pid, rows that arrived after the kill)."""
     state = {"killed": None, "seen": 0}
@@ -270,7 +270,7 @@ def _run_killing_a_worker(m, out, cluster):
     thread = threading.Thread(target=killer)
     thread.start()
     try:
-        s = rigkit.batch.run(m, cluster=cluster, progress=False)
+        s = rigkit.batch.run(m, cluster=cluster, progress=False, executor=executor)
     finally:
         done.set()
         thread.join()
@@ -328,11 +328,13 @@ def test_ray_local_head_gives_the_local_executors_bytes(reference, takes, tmp_pa
             pytest.fail(msg)
         pytest.skip(msg)
     try:  # one worker process killed mid-run: Ray reruns its task (max_retries) on another
-        s, killed, after = _run_killing_a_worker(m, out, f"ray:127.0.0.1:{port}")
+        ex = rigkit.batch.RayExecutor(f"127.0.0.1:{port}")
+        s, killed, after = _run_killing_a_worker(m, out, None, executor=ex)
     finally:
         subprocess.run([str(ray_bin), "stop", "--force"], env=env, capture_output=True, timeout=120)
     assert after > 0, "the kill did not land mid-run"
     _each_task_once(s, sub)
+    assert ex.characters_put == len(CHARACTERS)  # each character put in the object store once
     assert s.executor == "ray"
     assert s.failed == CORRUPT * 5
     names = {p.name for p in sub.glob("*.bvh")}

@@ -12,6 +12,7 @@ import subprocess
 import sys
 from typing import Iterable, Iterator
 
+from .manifest import read_bytes
 from .task import execute
 
 
@@ -182,7 +183,18 @@ class RayExecutor:
             ray.init(address=self.address, log_to_driver=False, logging_level="ERROR")
         try:
             remote = ray.remote(num_cpus=1, max_retries=self.retries)(execute)
-            refs = {remote.remote(t): t for t in tasks}
+            # Each character put in the object store once; its tasks get the reference (Ray hands
+            # the worker the bytes), so workers need no shared file system for the characters.
+            characters = {}
+            for t in tasks:
+                onto = json.loads(t["options"]).get("onto") if t["character"] else None
+                if onto and onto not in characters:
+                    characters[onto] = ray.put(read_bytes(onto))
+            self.characters_put = len(characters)
+            refs = {}
+            for t in tasks:
+                onto = json.loads(t["options"]).get("onto") if t["character"] else None
+                refs[remote.remote(t, characters[onto]) if onto else remote.remote(t)] = t
             while refs:
                 done, _ = ray.wait(list(refs), num_returns=min(len(refs), 32), timeout=0.2)
                 for ref in done:

@@ -14,15 +14,16 @@ FIGURES = ("frames", "joints", "clips", "duration", "keys", "keys_before", "keys
            "max_error", "scale", "mapped", "unmapped", "meshes")
 
 
-def _local_copy(url: str):
-    """A URL input fetched (fsspec) to a temporary folder under its own file name: the name is
-    data (a BVH clip is named after its file), so the output is the same as from a local copy."""
+def _local_copy(url: str, data: bytes | None = None):
+    """A URL input fetched (fsspec), or ``data`` given for it, written to a temporary folder under
+    its own file name: the name is data (a BVH clip is named after its file), so the output is the
+    same as from the file itself."""
     from .manifest import read_bytes
 
     folder = tempfile.mkdtemp(prefix="rigkit-batch-in-")
-    path = os.path.join(folder, url.rsplit("/", 1)[-1])
+    path = os.path.join(folder, url.replace("\\", "/").rsplit("/", 1)[-1])
     with open(path, "wb") as f:
-        f.write(read_bytes(url))
+        f.write(read_bytes(url) if data is None else data)
     return path
 
 
@@ -40,9 +41,11 @@ def _upload(local: str, url: str) -> None:
     fs.put_file(local, path)
 
 
-def execute(task: dict) -> dict:
+def execute(task: dict, character: bytes | None = None) -> dict:
     """Runs ``task`` (a :class:`Task` as a dict) and returns its result row; never raises for a
-    bad input: the row's status is ``failed`` and ``error`` says ``FILE: ELEMENT: problem``."""
+    bad input: the row's status is ``failed`` and ``error`` says ``FILE: ELEMENT: problem``.
+    ``character``: the retarget character's file content when the executor shipped it (Ray's
+    object store), used instead of reading the file named in the options."""
     from .._rigkit import RigkitError, batch_task
 
     from .manifest import is_url
@@ -60,8 +63,8 @@ def execute(task: dict) -> dict:
             tmp = local = _local_copy(local)
             names[tmp] = task["input"]
         onto = json.loads(options).get("onto") if task["character"] else None
-        if onto and is_url(onto):  # a character from a URL, fetched for this task
-            copy = _local_copy(onto)
+        if onto and (character is not None or is_url(onto)):  # shipped, or fetched from its URL
+            copy = _local_copy(onto, character)
             names[copy] = onto
             options = json.dumps(dict(json.loads(options), onto=copy), sort_keys=True)
         if output and is_url(output):  # written here, uploaded whole
