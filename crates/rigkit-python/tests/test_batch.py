@@ -400,6 +400,9 @@ def test_bake_and_weights_are_the_single_file_commands_bytes(takes, rigkit_cli, 
     baked = rigkit.load(str(tmp_path / "out" / "bake" / (names[0][:-4] + ".glb")))
     sk, bk = src.skeleton, baked.skeleton
     order = [bk.names.index(n) for n in sk.names]
+    # Frames 0, 1/24, ... up to the source's end: the baked clip ends at the last of them.
+    last = int(src.clips[0].duration * 24 + 1e-3)
+    assert abs(baked.clips[0].duration - last / 24) < 1e-5 and baked.clips[0].start == 0.0
     for k in (0, 7, 20):
         fo = sk.fk(src.clips[0].sample(src.clips[0].start + k / 24))[:, :3, 3]
         fb = bk.fk(baked.clips[0].sample(k / 24))[order, :3, 3]
