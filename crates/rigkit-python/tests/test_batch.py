@@ -11,6 +11,7 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 
 import numpy as np
@@ -240,6 +241,48 @@ def _subset(takes, tmp, n=8):
     return d
 
 
+def _run_killing_a_worker(m, out, cluster, executor=None):
+    """Runs `m` on `cluster` while a thread SIGKILLs the worker process (host:pid of a row) as soon
+    as the first result arrives; returns (summary, killed pid, rows that arrived after the kill)."""
+    state = {"killed": None, "seen": 0}
+    done = threading.Event()
+
+    def killer():
+        path = out / "results.csv"
+        while not done.is_set() and state["killed"] is None:
+            got = rows(path) if path.exists() else []
+            for row in got:
+                # A whole row (its last column, the 64-digit key, is there) of a worker process.
+                if row.get("worker") and len(row.get("key") or "") == 64:
+                    pid = int(row["worker"].rsplit(":", 1)[1])
+                    try:
+                        cmd = pathlib.Path(f"/proc/{pid}/cmdline").read_bytes()
+                    except OSError:
+                        continue
+                    if b"python" not in cmd and b"ray::" not in cmd:
+                        continue
+                    state["seen"] = len(got)
+                    state["killed"] = pid
+                    os.kill(pid, signal.SIGKILL)
+                    break
+            time.sleep(0.01)
+
+    thread = threading.Thread(target=killer)
+    thread.start()
+    try:
+        s = rigkit.batch.run(m, cluster=cluster, progress=False, executor=executor)
+    finally:
+        done.set()
+        thread.join()
+    assert state["killed"] is not None, "no worker to kill"
+    return s, state["killed"], len(s.rows) - state["seen"]
+
+
+def _each_task_once(s, sub):
+    keys = [(row["input"], row["operation"], row["character"]) for row in s.rows]
+    assert len(keys) == len(set(keys)) == len(list(sub.glob("*.bvh"))) * 5
+
+
 def test_dask_local_cluster_gives_the_local_executors_bytes(reference, takes, tmp_path):
     distributed = pytest.importorskip("distributed", reason="SKIP: dask.distributed not installed (pip install './crates/rigkit-python[dask]')")
     sub = _subset(takes, tmp_path)
@@ -247,12 +290,15 @@ def test_dask_local_cluster_gives_the_local_executors_bytes(reference, takes, tm
     m = manifest(tmp_path, sub, out)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None, host="127.0.0.1") as cluster:
-        s = rigkit.batch.run(m, cluster=cluster.scheduler_address, progress=False)
+        # One worker process killed mid-run: its nanny starts another, the scheduler reruns its task.
+        s, killed, after = _run_killing_a_worker(m, out, cluster.scheduler_address)
+    assert after > 0, "the kill did not land mid-run"
+    _each_task_once(s, sub)
     assert s.executor == "dask"
     assert s.failed == CORRUPT * 5 and s.ok == (len(list(sub.glob("*.bvh"))) - CORRUPT) * 5
     got = outputs(out)
     assert got and got == {k: v for k, v in reference["files"].items() if k.rsplit("/", 1)[-1][:-4] + ".bvh" in {p.name for p in sub.glob("*.bvh")}}
-    assert len({row["worker"] for row in s.rows if row["worker"]}) == 2
+    assert len({row["worker"] for row in s.rows if row["worker"]}) >= 2
 
 
 def _free_port():
@@ -281,10 +327,14 @@ def test_ray_local_head_gives_the_local_executors_bytes(reference, takes, tmp_pa
         if os.environ.get("CI") == "true":
             pytest.fail(msg)
         pytest.skip(msg)
-    try:
-        s = rigkit.batch.run(m, cluster=f"ray:127.0.0.1:{port}", progress=False)
+    try:  # one worker process killed mid-run: Ray reruns its task (max_retries) on another
+        ex = rigkit.batch.RayExecutor(f"127.0.0.1:{port}")
+        s, killed, after = _run_killing_a_worker(m, out, None, executor=ex)
     finally:
         subprocess.run([str(ray_bin), "stop", "--force"], env=env, capture_output=True, timeout=120)
+    assert after > 0, "the kill did not land mid-run"
+    _each_task_once(s, sub)
+    assert ex.characters_put == len(CHARACTERS)  # each character put in the object store once
     assert s.executor == "ray"
     assert s.failed == CORRUPT * 5
     names = {p.name for p in sub.glob("*.bvh")}
@@ -320,3 +370,109 @@ def test_batch_convert_form_and_refusals(takes, rigkit_cli, tmp_path):
     r = subprocess.run([str(rigkit_cli), "batch", str(m)], env=env, capture_output=True, text=True)
     assert r.returncode == 1 and "pip install ./crates/rigkit-python" in r.stderr
     assert r.stderr.startswith("rigkit: batch: ")
+
+
+def test_bake_and_weights_are_the_single_file_commands_bytes(takes, rigkit_cli, tmp_path):
+    d = data_dir()
+    names = sorted(p.name for p in takes.glob("*.bvh") if "_corrupt" not in p.name)[:3]
+    characters = [str(d / "gltf" / c) for c in CHARACTERS]
+    m = {
+        "inputs": [str(takes / n) for n in names],
+        "out": str(tmp_path / "out"),
+        "operations": [
+            {"op": "bake", "rate": 24, "bvh_scale": 0.056444},
+            {"op": "bake", "rate": 24, "to": "bvh", "name": "bake_bvh/{stem}.{ext}"},
+        ],
+    }
+    s = rigkit.batch.run(m, workers=2, progress=False)
+    assert s.failed == 0 and s.ok == 2 * len(names), s.errors
+    files = outputs(tmp_path / "out")
+    for n in names:
+        stem = n[:-4]
+        subprocess.run([rigkit_cli, "convert", takes / n, tmp_path / "b.glb", "--scale", "0.056444",
+                        "--bake", "24"], check=True, capture_output=True)
+        assert (tmp_path / "b.glb").read_bytes() == files[f"bake/{stem}.glb"]
+        subprocess.run([rigkit_cli, "convert", takes / n, tmp_path / "b.bvh", "--bake", "24"], check=True,
+                       capture_output=True)
+        assert (tmp_path / "b.bvh").read_bytes() == files[f"bake_bvh/{stem}.bvh"]
+    # The baked clip is the source sampled every 1/24 s (FK of both files, an independent check).
+    src = rigkit.load(str(takes / names[0]), bvh_scale=0.056444)
+    baked = rigkit.load(str(tmp_path / "out" / "bake" / (names[0][:-4] + ".glb")))
+    sk, bk = src.skeleton, baked.skeleton
+    order = [bk.names.index(n) for n in sk.names]
+    # Frames 0, 1/24, ... up to the source's end: the baked clip ends at the last of them.
+    last = int(src.clips[0].duration * 24 + 1e-3)
+    assert abs(baked.clips[0].duration - last / 24) < 1e-5 and baked.clips[0].start == 0.0
+    for k in (0, 7, 20):
+        fo = sk.fk(src.clips[0].sample(src.clips[0].start + k / 24))[:, :3, 3]
+        fb = bk.fk(baked.clips[0].sample(k / 24))[order, :3, 3]
+        np.testing.assert_allclose(fb, fo, atol=1e-4)
+    # Weights: the characters rebound by bone distance, as `rigkit weights` writes them.
+    w = {"inputs": characters, "out": str(tmp_path / "w"),
+         "operations": [{"op": "weights", "method": "distance", "max_influences": 4}]}
+    s = rigkit.batch.run(w, workers=2, progress=False)
+    assert s.failed == 0 and s.ok == len(characters), s.errors
+    files = outputs(tmp_path / "w")
+    for c in characters:
+        subprocess.run([rigkit_cli, "weights", c, "--method", "distance", "--out", tmp_path / "w.glb"],
+                       check=True, capture_output=True)
+        assert (tmp_path / "w.glb").read_bytes() == files[f"weights/{pathlib.Path(c).stem}.glb"]
+    with open(tmp_path / "w" / "results.csv") as f:
+        assert all(int(r["meshes"]) >= 1 for r in csv.DictReader(f))
+
+
+def test_inputs_and_outputs_on_a_local_s3_server_give_the_local_bytes(reference, takes, tmp_path, monkeypatch):
+    """fsspec against a real object store: moto's S3 server on 127.0.0.1 (started here), the
+    manifest's inputs, a character and the outputs as s3:// URLs; the bytes are the local run's."""
+    s3fs = pytest.importorskip("s3fs", reason="SKIP: s3fs not installed (pip install -r requirements-batch-test.txt)")
+    server = pathlib.Path(sys.executable).parent / "moto_server"
+    if not server.exists():
+        msg = "SKIP: moto_server not installed (pip install -r requirements-batch-test.txt)"
+        print(msg)
+        if os.environ.get("CI") == "true":
+            pytest.fail(msg)
+        pytest.skip(msg)
+    import fsspec
+
+    port = _free_port()
+    endpoint = f"http://127.0.0.1:{port}"
+    proc = subprocess.Popen([str(server), "-H", "127.0.0.1", "-p", str(port)], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    for k, v in {"AWS_ACCESS_KEY_ID": "testing", "AWS_SECRET_ACCESS_KEY": "testing",
+                 "AWS_DEFAULT_REGION": "us-east-1", "FSSPEC_S3_ENDPOINT_URL": endpoint}.items():
+        monkeypatch.setenv(k, v)  # the spawned workers read fsspec's configuration from these
+    monkeypatch.setitem(fsspec.config.conf, "s3", {"endpoint_url": endpoint})
+    try:
+        deadline = time.time() + 30
+        while True:
+            try:
+                socket.create_connection(("127.0.0.1", port), timeout=0.5).close()
+                break
+            except OSError:
+                assert time.time() < deadline, "moto_server did not start"
+                time.sleep(0.1)
+        fs = s3fs.S3FileSystem(endpoint_url=endpoint, key="testing", secret="testing")
+        fs.mkdir("rigkit")
+        sub = sorted(takes.glob("*.bvh"))[2:6]  # one corrupt take and three good ones
+        for p in sub:
+            fs.put_file(str(p), f"rigkit/takes/{p.name}")
+        character = data_dir() / "gltf" / CHARACTERS[0]
+        fs.put_file(str(character), f"rigkit/characters/{character.name}")
+        m = json.loads(manifest(tmp_path, takes, tmp_path / "unused").read_text())
+        m["inputs"] = ["s3://rigkit/takes/*.bvh"]
+        m["out"] = "s3://rigkit/out"
+        m["results"] = str(tmp_path / "s3.csv")
+        m["operations"][2]["onto"] = [f"s3://rigkit/characters/{character.name}", str(data_dir() / "gltf" / CHARACTERS[1])]
+        s = rigkit.batch.run(m, workers=2, progress=False)
+        assert s.failed == 5 and s.ok == 3 * 5, s.errors
+        assert all(e.startswith("s3://rigkit/takes/") for e in s.errors), s.errors
+        fs.invalidate_cache()
+        got = {f[len("rigkit/out/"):]: fs.cat_file(f) for f in fs.find("rigkit/out")}
+        names = {p.name for p in sub}
+        want = {k: v for k, v in reference["files"].items() if k.rsplit("/", 1)[-1][:-4] + ".bvh" in names}
+        assert got == want
+        r = rigkit.batch.run(m, workers=2, progress=False, resume=True)  # resume sees the objects
+        assert r.cached == 3 * 5 and r.failed == 5
+    finally:
+        proc.terminate()
+        proc.wait(timeout=30)
