@@ -19,8 +19,11 @@ mod orca;
 #[cfg(target_arch = "x86_64")]
 mod orca_avx2;
 pub mod scenarios;
+mod scenarios_vision;
 mod sim;
 mod steering;
+pub mod vision;
+pub mod vision_steer;
 
 pub use agents::{AgentDef, Agents};
 pub use boids::{BoidsParams, Rule};
@@ -34,3 +37,4 @@ pub use orca::OrcaParams;
 pub use scenarios::Scenario;
 pub use sim::{Model, Sim, SimParams};
 pub use steering::{Behaviour, Steering};
+pub use vision_steer::{VisionParams, VisionRule};

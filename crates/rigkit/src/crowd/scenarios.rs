@@ -12,10 +12,11 @@ use super::metrics::MetricParams;
 use super::orca::OrcaParams;
 use super::sim::{Model, Sim, SimParams};
 use super::steering::{Behaviour, Steering};
+use super::vision_steer::{VisionParams, VisionRule};
 use crate::{Error, Result};
 
 /// Names of the built-in scenarios, as [`build`] accepts them.
-pub const NAMES: [&str; 7] = [
+pub const NAMES: [&str; 9] = [
     "circle",
     "blocks",
     "corridor",
@@ -23,6 +24,8 @@ pub const NAMES: [&str; 7] = [
     "flock",
     "swarm",
     "jam",
+    "crossing",
+    "field",
 ];
 
 /// Which model the caller wants instead of the scenario's own.
@@ -34,6 +37,10 @@ pub enum ModelKind {
     Boids,
     /// Pairwise social forces.
     Forces,
+    /// Synthetic vision steered as Ondřej et al. 2010.
+    Vision,
+    /// Synthetic vision steered by the gradient of Dutra et al. 2017's cost.
+    VisionGradient,
 }
 
 impl std::str::FromStr for ModelKind {
@@ -43,9 +50,11 @@ impl std::str::FromStr for ModelKind {
             "orca" => Ok(ModelKind::Orca),
             "boids" => Ok(ModelKind::Boids),
             "forces" => Ok(ModelKind::Forces),
+            "vision" => Ok(ModelKind::Vision),
+            "vision-gradient" => Ok(ModelKind::VisionGradient),
             _ => Err(Error::invalid(
                 "model",
-                format!("unknown model {s:?} (orca, boids, forces)"),
+                format!("unknown model {s:?} (orca, boids, forces, vision, vision-gradient)"),
             )),
         }
     }
@@ -78,17 +87,17 @@ pub struct Options {
 /// [`crate::rng::Rng`]: the scenarios' published figures and tests are of these starts (with
 /// SplitMix64 starts, seed 5 of the swarm test reaches only 0.76 polarisation within flocks by
 /// step 400, below its bar).
-struct Rng(u64);
+pub(super) struct Rng(pub(super) u64);
 
 impl Rng {
-    fn next(&mut self) -> f32 {
+    pub(super) fn next(&mut self) -> f32 {
         self.0 = self
             .0
             .wrapping_mul(6364136223846793005)
             .wrapping_add(1442695040888963407);
         (self.0 >> 40) as f32 / (1u64 << 24) as f32
     }
-    fn symmetric(&mut self) -> f32 {
+    pub(super) fn symmetric(&mut self) -> f32 {
         self.next() * 2.0 - 1.0
     }
 }
@@ -106,6 +115,8 @@ pub fn build(name: &str, o: &Options) -> Result<Scenario> {
         "flock" => flock(o, false),
         "swarm" => flock(o, true),
         "jam" => jam(o),
+        "crossing" => super::scenarios_vision::crossing(o),
+        "field" => super::scenarios_vision::field(o),
         _ => Err(Error::invalid(
             "scenario",
             format!("unknown scenario {name:?} (one of {})", NAMES.join(", ")),
@@ -113,10 +124,23 @@ pub fn build(name: &str, o: &Options) -> Result<Scenario> {
     }
 }
 
-/// ORCA with the scenario's parameters, or another model scaled to the agents' size.
-fn model(o: &Options, orca: OrcaParams, radius: f32, default: ModelKind) -> Model {
-    match o.model.unwrap_or(default) {
+/// ORCA with the scenario's parameters, or another model scaled to the agents' size
+/// (`radius`, m) and, for vision, walking speed (`speed`, m/s).
+pub(super) fn model(
+    o: &Options,
+    orca: OrcaParams,
+    (radius, speed): (f32, f32),
+    default: ModelKind,
+) -> Result<Model> {
+    let vision = |rule| -> Result<Model> {
+        Ok(Model::Vision(VisionParams::for_agents(
+            rule, 64, radius, speed,
+        )?))
+    };
+    Ok(match o.model.unwrap_or(default) {
         ModelKind::Orca => Model::Orca(orca),
+        ModelKind::Vision => vision(VisionRule::Ondrej)?,
+        ModelKind::VisionGradient => vision(VisionRule::Gradient)?,
         ModelKind::Boids => {
             let mut b = BoidsParams::default();
             let s = radius / 0.5;
@@ -133,11 +157,11 @@ fn model(o: &Options, orca: OrcaParams, radius: f32, default: ModelKind) -> Mode
             f.range *= radius / 0.5;
             Model::Forces(f)
         }
-    }
+    })
 }
 
 /// The symmetric deadlock breaker used by the ORCA scenarios (see [`SimParams::keep_right`]).
-fn sim_params(o: &Options, dt: f32, model: Model) -> SimParams {
+pub(super) fn sim_params(o: &Options, dt: f32, model: Model) -> SimParams {
     SimParams {
         dt,
         model,
@@ -151,7 +175,7 @@ fn sim_params(o: &Options, dt: f32, model: Model) -> SimParams {
 
 /// The points of a square lattice `spacing` apart, `side` cells each way from the origin,
 /// nearest the origin first (ties by x, then y): the first N fill a disc.
-fn lattice(side: i32, spacing: f32) -> Vec<Vec2> {
+pub(super) fn lattice(side: i32, spacing: f32) -> Vec<Vec2> {
     let mut cells: Vec<Vec2> = (-side..=side)
         .flat_map(|i| (-side..=side).map(move |j| Vec2::new(i as f32, j as f32) * spacing))
         .collect();
@@ -181,7 +205,11 @@ fn to_antipode(p: Vec2) -> AgentDef {
 fn circle(o: &Options) -> Result<Scenario> {
     // RVO2's circle example's parameters.
     let orca = OrcaParams::default();
-    let mut sim = Sim::new(sim_params(o, 0.25, model(o, orca, 1.5, ModelKind::Orca)))?;
+    let mut sim = Sim::new(sim_params(
+        o,
+        0.25,
+        model(o, orca, (1.5, 1.0), ModelKind::Orca)?,
+    ))?;
     let ring = (200.0 * o.agents as f32 / 250.0).max(5.0);
     let mut rng = Rng(o.seed.wrapping_mul(0x9E37_79B9).wrapping_add(17));
     for i in 0..o.agents {
@@ -207,7 +235,11 @@ fn circle(o: &Options) -> Result<Scenario> {
 fn jam(o: &Options) -> Result<Scenario> {
     // RVO2's circle example's parameters.
     let orca = OrcaParams::default();
-    let mut sim = Sim::new(sim_params(o, 0.25, model(o, orca, 1.5, ModelKind::Orca)))?;
+    let mut sim = Sim::new(sim_params(
+        o,
+        0.25,
+        model(o, orca, (1.5, 1.0), ModelKind::Orca)?,
+    ))?;
     let spacing = 3.2;
     let disc = (o.agents as f32 / std::f32::consts::PI).sqrt() * spacing;
     let side = (2.0 * disc / spacing).ceil() as i32 + 2;
@@ -228,7 +260,11 @@ fn blocks(o: &Options) -> Result<Scenario> {
         time_horizon_obst: 5.0,
         ..Default::default()
     };
-    let mut sim = Sim::new(sim_params(o, 0.25, model(o, orca, 2.0, ModelKind::Orca)))?;
+    let mut sim = Sim::new(sim_params(
+        o,
+        0.25,
+        model(o, orca, (2.0, 1.0), ModelKind::Orca)?,
+    ))?;
     let per = o.agents.div_ceil(4);
     let side = (per as f32).sqrt().ceil() as usize;
     let mut added = 0;
@@ -279,7 +315,7 @@ fn blocks(o: &Options) -> Result<Scenario> {
 const KEEP_RIGHT_LANES: f32 = 0.3;
 
 /// Human-scale ORCA settings for the corridor and the door.
-fn pedestrians() -> OrcaParams {
+pub(super) fn pedestrians() -> OrcaParams {
     OrcaParams {
         neighbour_dist: 5.0,
         max_neighbours: 10,
@@ -293,7 +329,11 @@ fn pedestrians() -> OrcaParams {
 fn corridor(o: &Options) -> Result<Scenario> {
     let mut sim = Sim::new(SimParams {
         keep_right: KEEP_RIGHT_LANES,
-        ..sim_params(o, 0.1, model(o, pedestrians(), 0.3, ModelKind::Orca))
+        ..sim_params(
+            o,
+            0.1,
+            model(o, pedestrians(), (0.3, 1.3), ModelKind::Orca)?,
+        )
     })?;
     // At least 60 m, and 20 m between the two groups however deep they are.
     let depth = (o.agents.div_ceil(2).div_ceil(6)) as f32 * 0.9;
@@ -329,7 +369,7 @@ fn corridor(o: &Options) -> Result<Scenario> {
 }
 
 /// A walking person of the corridor and bottleneck scenes: 0.3 m radius, 1.3 m/s preferred, 1.8 m/s at most.
-fn pedestrian(position: Vec2, goal: Vec2, steering: u32) -> AgentDef {
+pub(super) fn pedestrian(position: Vec2, goal: Vec2, steering: u32) -> AgentDef {
     AgentDef {
         position,
         goal,
@@ -342,7 +382,7 @@ fn pedestrian(position: Vec2, goal: Vec2, steering: u32) -> AgentDef {
 }
 
 /// A pedestrian scene counts an agent home within 0.5 m of its goal.
-fn pedestrian_scenario(sim: Sim, max_steps: u64) -> Scenario {
+pub(super) fn pedestrian_scenario(sim: Sim, max_steps: u64) -> Scenario {
     let metrics = MetricParams {
         goal_tolerance: Some(0.5),
         ..Default::default()
@@ -359,7 +399,7 @@ fn bottleneck(o: &Options) -> Result<Scenario> {
     let mut sim = Sim::new(sim_params(
         o,
         0.1,
-        model(o, pedestrians(), 0.3, ModelKind::Orca),
+        model(o, pedestrians(), (0.3, 1.3), ModelKind::Orca)?,
     ))?;
     let half_door = 0.6;
     let height = (o.agents as f32 * 0.8 / 20.0).max(10.0);
@@ -417,7 +457,7 @@ fn flock(o: &Options, random: bool) -> Result<Scenario> {
             ..BoidsParams::default()
         }),
         None | Some(ModelKind::Boids) => Model::Boids(BoidsParams::default()),
-        Some(other) => model(o, OrcaParams::default(), radius, other),
+        Some(other) => model(o, OrcaParams::default(), (radius, 2.0), other)?,
     };
     let mut sim = Sim::new(SimParams {
         dt: 0.05,

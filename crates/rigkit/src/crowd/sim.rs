@@ -16,6 +16,8 @@ use super::grid::Grid;
 use super::obstacles::Obstacles;
 use super::orca::{self, OrcaParams};
 use super::steering::{Steering, World};
+use super::vision::Ring;
+use super::vision_steer::{self, VisionParams};
 use crate::threads::{Padded, Rows, Team, CHUNK};
 use crate::{Error, Result};
 
@@ -28,6 +30,8 @@ pub enum Model {
     Boids(BoidsParams),
     /// Pairwise social forces.
     Forces(ForceParams),
+    /// Synthetic vision ([`super::vision`]), steered by Ondřej et al. or Dutra et al.
+    Vision(VisionParams),
 }
 
 impl Model {
@@ -36,6 +40,7 @@ impl Model {
             Model::Orca(p) => p.neighbour_dist,
             Model::Boids(p) => p.range(),
             Model::Forces(p) => p.range,
+            Model::Vision(p) => p.range(),
         }
     }
 }
@@ -98,6 +103,8 @@ pub struct Sim {
     hint: Vec<f32>,
     /// One per member of the team.
     scratch: Vec<Padded<orca::Scratch>>,
+    /// One vision ring per member of the team.
+    rings: Vec<Padded<Ring>>,
     contacts: Contacts,
     start: Vec<Vec2>,
     /// The team's helpers (`threads - 1`); none for one thread.
@@ -144,6 +151,7 @@ impl Sim {
             orca_out: Vec::new(),
             hint: Vec::new(),
             scratch: Vec::new(),
+            rings: Vec::new(),
             contacts: Contacts::default(),
             start: Vec::new(),
             pool,
@@ -300,6 +308,24 @@ impl Sim {
                 team.map(&mut self.new_velocity, |m, i| {
                     let acc = forces::acceleration(&nb, i, p, scratch(m).neighbours());
                     (agents.velocity[i] + acc * dt).clamp_length_max(agents.max_speed[i])
+                });
+            }
+            Model::Vision(p) => {
+                self.rings.resize_with(team.members(), Padded::default);
+                let rings = Rows::new(&mut self.rings, 1);
+                let ctx = vision_steer::Context {
+                    scene: super::vision::Scene {
+                        agents,
+                        grid,
+                        obstacles,
+                    },
+                    params: p,
+                    dt,
+                };
+                team.map(&mut self.new_velocity, |m, i| {
+                    // SAFETY: the member's own ring.
+                    let ring = unsafe { &mut rings.get(m..m + 1)[0].0 };
+                    vision_steer::velocity(&ctx, i, ring)
                 });
             }
         }
