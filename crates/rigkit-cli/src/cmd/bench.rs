@@ -94,7 +94,8 @@ pub fn run(args: Args) -> CmdResult {
             args.ozz.as_deref(),
             args.json,
         ),
-        Topic::Crowd => super::bench_crowd::run(&args.agents, args.threads, args.rvo2.as_deref()),
+        Topic::Crowd => super::bench_crowd::run(&args.agents, args.threads, args.rvo2.as_deref())
+            .and_then(|()| super::bench_vision::run(&args.agents, args.threads)),
         Topic::Fbx => {
             let data = std::env::var_os("RIGKIT_DATA")
                 .map(std::path::PathBuf::from)

@@ -14,14 +14,17 @@ use rigkit::crowd::{MetricParams, Metrics};
 
 use super::CmdResult;
 
+/// An agent has started avoiding once it is this fraction of its radius off its straight path.
+const ONSET_FRACTION: f32 = 0.1;
+
 #[derive(clap::Args)]
 pub struct Args {
-    /// circle, blocks, corridor, bottleneck, flock, swarm or jam.
+    /// circle, blocks, corridor, bottleneck, flock, swarm, jam, crossing or field.
     #[arg(long)]
     scenario: String,
     #[arg(long, default_value_t = 250)]
     agents: usize,
-    /// orca, boids or forces (default: the scenario's own).
+    /// orca, boids, forces, vision or vision-gradient (default: the scenario's own).
     #[arg(long)]
     model: Option<String>,
     /// Stop after this many steps (default: when all arrive, or the scenario's limit).
@@ -86,6 +89,7 @@ pub fn run(args: Args) -> CmdResult {
     write_rows(&mut csv, sim).map_err(io)?;
 
     let mut metrics = Metrics::new(sim, scenario.metrics);
+    let mut onset = rigkit::crowd::Onset::new(sim, ONSET_FRACTION);
     let bar = ProgressBar::new(limit);
     bar.set_style(
         ProgressStyle::with_template(
@@ -98,6 +102,7 @@ pub fn run(args: Args) -> CmdResult {
     let mut written = Ok(());
     sim.run(limit.saturating_sub(sim.step_count()), |sim| {
         metrics.observe(sim);
+        onset.observe(sim);
         let s = sim.step_count();
         let done = !flock && args.steps.is_none() && metrics.all_arrived();
         // Every `every` steps, and the last step whatever it is: the CSV ends where the run did.
@@ -127,7 +132,14 @@ pub fn run(args: Args) -> CmdResult {
     }
     let report = metrics.report(sim);
     let polarisation = rigkit::crowd::polarisation(&sim.agents.velocity);
-    let json = report_json(&args, &report, polarisation, seconds);
+    let mut json = report_json(&args, &report, polarisation, seconds);
+    let o = onset.summary();
+    json["avoidance"] = serde_json::json!({
+        "offset_threshold_of_radius": ONSET_FRACTION,
+        "deviated_agents": o.deviated,
+        "median_nearest_at_onset_m": if o.median_nearest.is_finite() { Some(o.median_nearest) } else { None },
+        "mean_max_offset_m": o.mean_max_offset,
+    });
     let json_path = args.out.join("metrics.json");
     std::fs::write(&json_path, serde_json::to_string_pretty(&json)? + "\n")
         .map_err(|e| rigkit::Error::io(&json_path, e))?;

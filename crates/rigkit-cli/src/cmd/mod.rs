@@ -10,6 +10,7 @@ pub mod bench_ik;
 pub mod bench_motion;
 pub mod bench_physics;
 pub mod bench_rows;
+pub mod bench_vision;
 pub mod bench_weights;
 pub mod blend;
 pub mod clip_time;

@@ -7,6 +7,7 @@
 //! avoidance responsibility: they follow their preferred velocity and everyone else yields.
 
 mod agents;
+mod avoidance;
 mod boids;
 mod contacts;
 mod forces;
@@ -26,6 +27,7 @@ pub mod vision;
 pub mod vision_steer;
 
 pub use agents::{AgentDef, Agents};
+pub use avoidance::{Onset, OnsetAt, OnsetSummary};
 pub use boids::{BoidsParams, Rule};
 pub use forces::{ForceParams, Profile};
 pub use fov::Fov;

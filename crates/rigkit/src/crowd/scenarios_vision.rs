@@ -11,7 +11,7 @@ use super::sim::{Sim, SimParams};
 use crate::Result;
 
 /// Two groups of pedestrians cross at right angles: one walks along +x, the other along +y,
-/// both through the origin, each agent 20 m past its start. With 2 agents: one pair, the +y
+/// both through the origin, each agent 20 m past its start, in rows 1.5 m apart. With 2 agents: one pair, the +y
 /// walker 0.5 m farther from the crossing point (so that the pair is not exactly symmetric
 /// and one of them crosses first). Without keep-right bias, so that the path deviates only to
 /// avoid.
@@ -26,7 +26,7 @@ pub fn crossing(o: &Options) -> Result<Scenario> {
     })?;
     let per = o.agents.div_ceil(2);
     let rows = (per as f32).sqrt().ceil().clamp(1.0, 6.0) as usize;
-    let spacing = 1.0;
+    let spacing = 1.5;
     let mut rng = Rng(o.seed + 11);
     for k in 0..o.agents {
         let group = k % 2;

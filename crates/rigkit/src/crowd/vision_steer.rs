@@ -190,7 +190,8 @@ fn ondrej(ring: &Ring, me: &Me, p: &VisionParams, dt: f32) -> Vec2 {
         }
     }
     let max_turn = p.max_turn * inv_t;
-    let goal_turn = (angle_between(me.heading, me.pref) / dt).clamp(-max_turn, max_turn);
+    let wanted = angle_between(me.heading, me.pref) / dt;
+    let goal_turn = wanted.clamp(-max_turn, max_turn);
     let turn = if goal_turn <= lo || goal_turn >= hi {
         goal_turn
     } else if goal_turn - lo < hi - goal_turn {
@@ -206,7 +207,19 @@ fn ondrej(ring: &Ring, me: &Me, p: &VisionParams, dt: f32) -> Vec2 {
         s_goal
     };
     let dir = Vec2::from_angle(turn * dt).rotate(me.heading);
+    let speed = slow_to_turn(dir, me.pref, speed, wanted.abs() > max_turn);
     (dir * speed).clamp_length_max(me.max_speed)
+}
+
+/// An agent that cannot turn to its goal within the step (the turn was clamped) walks no
+/// faster than the cosine of what is left of the turn: it turns on the spot instead of
+/// circling at full speed (a U-turn at the goal would otherwise be a loop).
+fn slow_to_turn(dir: Vec2, pref: Vec2, speed: f32, clamped: bool) -> f32 {
+    if clamped {
+        speed * dir.dot(pref.normalize_or_zero()).max(0.0)
+    } else {
+        speed
+    }
 }
 
 /// Dutra et al. 2017: the cost of a velocity (heading angle θ, speed s) is the goal's,
@@ -271,7 +284,9 @@ fn gradient(ring: &Ring, me: &Me, p: &VisionParams, dt: f32) -> Vec2 {
     let turn = (-k * sig_angle * sig_angle * g_theta).clamp(-max_turn, max_turn);
     let ds = (-k * sig_speed * sig_speed * g_speed).clamp(-max_dv, max_dv);
     let speed = (s + ds).clamp(0.0, me.max_speed);
-    Vec2::from_angle(turn).rotate(h) * speed
+    let dir = Vec2::from_angle(turn).rotate(h);
+    let wanted = angle_between(h, me.pref).abs();
+    dir * slow_to_turn(dir, me.pref, speed, s_goal > 0.0 && wanted > max_turn)
 }
 
 #[cfg(test)]
