@@ -152,10 +152,14 @@ fn angle_between(a: Vec2, b: Vec2) -> f32 {
 /// Ondřej et al. 2010. A visible point is a collision risk when it comes closest in the future
 /// (`0 < ttca < horizon`) and its bearing barely changes: `|α̇| < τ`, with `τ` the paper's
 /// `a + b ttca^-c`, or the bearing rate of a point passing at radius + margin when that is
-/// larger (the body-size term). Turning at `θ̇` makes the agent see `α̇ - θ̇`, so each risky
-/// pixel forbids the turning rates in `(α̇ - τ, α̇ + τ)`; they all contain 0, their union is
-/// one interval, and the agent takes the rate nearest its goal's outside it. It slows down
-/// as `1 - exp(-ttca² / 2)` (ttca in pedestrian seconds) for the nearest risky point ahead.
+/// larger (the body-size term). The agent turns so that its risky points leave that band.
+/// In the paper the agent's own rotation shifts every perceived bearing rate one for one;
+/// here the rates are of the world frame, and turning the velocity by `δ` changes the rate of
+/// a point at `r` by `-δ s (r · h) / |r|²` (`s` the speed, `h` the heading), so each risky
+/// point ahead forbids the turns that keep it in its band, an interval containing 0. Their
+/// union is one interval; the agent takes the turn nearest its goal's outside it, at most
+/// the largest turning rate. It slows down as `1 - exp(-ttca² / 2)` (ttca in pedestrian
+/// seconds) for the nearest risky point ahead that would touch it.
 fn ondrej(ring: &Ring, me: &Me, p: &VisionParams, dt: f32) -> Vec2 {
     let s_goal = me.pref.length();
     if s_goal <= 0.0 {
@@ -166,11 +170,13 @@ fn ondrej(ring: &Ring, me: &Me, p: &VisionParams, dt: f32) -> Vec2 {
     let horizon = p.horizon * t;
     let near = me.radius + p.margin * p.length;
     let (ttca, rate, reach, dca) = (ring.ttca(), ring.bearing_rate(), ring.reach(), ring.dca());
+    let depth = ring.depth();
     let (mut lo, mut hi) = (0.0f32, 0.0f32);
     let mut ttca_ahead = f32::INFINITY;
     let n = ttca.len();
     let step = p.view.step();
     let half = 0.5 * p.view.fov();
+    let limit = std::f32::consts::FRAC_PI_2;
     for k in 0..n {
         let tk = ttca[k];
         if !(tk > 0.0 && tk < horizon) {
@@ -182,19 +188,23 @@ fn ondrej(ring: &Ring, me: &Me, p: &VisionParams, dt: f32) -> Vec2 {
         if rk.abs() >= tau {
             continue;
         }
-        lo = lo.min(rk - tau);
-        hi = hi.max(rk + tau);
         let bearing = -half + (k as f32 + 0.5) * step;
         if bearing.abs() < p.ahead && dca[k] < near {
             ttca_ahead = ttca_ahead.min(tk);
         }
+        // How much a turn changes this point's bearing rate (per radian).
+        let gain = me.speed * bearing.cos() / depth[k].max(1e-3);
+        if gain > 1e-4 {
+            lo = lo.min(((rk - tau) / gain).max(-limit));
+            hi = hi.max(((rk + tau) / gain).min(limit));
+        }
     }
-    let max_turn = p.max_turn * inv_t;
-    let wanted = angle_between(me.heading, me.pref) / dt;
-    let goal_turn = wanted.clamp(-max_turn, max_turn);
-    let turn = if goal_turn <= lo || goal_turn >= hi {
-        goal_turn
-    } else if goal_turn - lo < hi - goal_turn {
+    let max_turn = p.max_turn * inv_t * dt;
+    let wanted = angle_between(me.heading, me.pref);
+    let goal_free = wanted <= lo || wanted >= hi;
+    let turn = if goal_free {
+        wanted
+    } else if wanted - lo < hi - wanted {
         lo
     } else {
         hi
@@ -206,8 +216,8 @@ fn ondrej(ring: &Ring, me: &Me, p: &VisionParams, dt: f32) -> Vec2 {
     } else {
         s_goal
     };
-    let dir = Vec2::from_angle(turn * dt).rotate(me.heading);
-    let speed = slow_to_turn(dir, me.pref, speed, wanted.abs() > max_turn);
+    let dir = Vec2::from_angle(turn).rotate(me.heading);
+    let speed = slow_to_turn(dir, me.pref, speed, goal_free && wanted.abs() > max_turn);
     (dir * speed).clamp_length_max(me.max_speed)
 }
 
