@@ -318,6 +318,7 @@ impl Sim {
                         agents,
                         grid,
                         obstacles,
+                        max_radius: max_r,
                     },
                     params: p,
                     dt,

@@ -106,6 +106,9 @@ pub struct Scene<'a> {
     pub grid: &'a Grid,
     /// The static obstacles.
     pub obstacles: &'a Obstacles,
+    /// The largest agent radius ([`Agents::max_radius`], once per step: it is a pass over
+    /// all agents).
+    pub max_radius: f32,
 }
 
 /// Pixel value of a ray that hit nothing.
@@ -218,7 +221,7 @@ impl Ring {
         let half = 0.5 * view.fov;
         let wraps = view.fov >= std::f32::consts::TAU;
         // Neighbours whose disc reaches into the range.
-        let reach = range + a.max_radius();
+        let reach = range + scene.max_radius;
         scene.grid.for_each_within(p, reach, |j, q, d2| {
             let j = j as usize;
             if j == i {
@@ -368,6 +371,7 @@ mod tests {
             agents: &a,
             grid: &g,
             obstacles: &obstacles,
+            max_radius: a.max_radius(),
         };
         let view = View::new(64, std::f32::consts::PI, 20.0).unwrap();
         let mut ring = Ring::default();
@@ -415,6 +419,7 @@ mod tests {
             agents: &a,
             grid: &g,
             obstacles: &obstacles,
+            max_radius: a.max_radius(),
         };
         let view = View::new(32, 2.0, 20.0).unwrap();
         let mut ring = Ring::default();

@@ -360,6 +360,7 @@ mod tests {
                     agents: &a,
                     grid: &g,
                     obstacles: &obstacles,
+                    max_radius: a.max_radius(),
                 },
                 params: &params,
                 dt: 0.1,
