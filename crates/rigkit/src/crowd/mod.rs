@@ -7,6 +7,7 @@
 //! avoidance responsibility: they follow their preferred velocity and everyone else yields.
 
 mod agents;
+mod avoidance;
 mod boids;
 mod contacts;
 mod forces;
@@ -19,10 +20,14 @@ mod orca;
 #[cfg(target_arch = "x86_64")]
 mod orca_avx2;
 pub mod scenarios;
+mod scenarios_vision;
 mod sim;
 mod steering;
+pub mod vision;
+pub mod vision_steer;
 
 pub use agents::{AgentDef, Agents};
+pub use avoidance::{Onset, OnsetAt, OnsetSummary};
 pub use boids::{BoidsParams, Rule};
 pub use forces::{ForceParams, Profile};
 pub use fov::Fov;
@@ -34,3 +39,4 @@ pub use orca::OrcaParams;
 pub use scenarios::Scenario;
 pub use sim::{Model, Sim, SimParams};
 pub use steering::{Behaviour, Steering};
+pub use vision_steer::{VisionParams, VisionRule};
