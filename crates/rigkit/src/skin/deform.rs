@@ -207,18 +207,20 @@ pub(super) trait Kernel: Sync {
         })
     }
 
-    /// Skins a block with AVX2: [`block`] compiled for AVX2 + FMA unless a kernel has a wider
-    /// version. `W` is the influence width, 0 when only known at run time.
+    /// Skins a block with the widest SIMD the CPU and the kernel have: [`block`] compiled for
+    /// AVX2 + FMA ([`block_avx2`]) unless a kernel has its own lane kernels (LBS and rigid DQS:
+    /// AVX-512 where the CPU has it and the block fits, else AVX2). `W` is the influence width,
+    /// 0 when only known at run time.
     ///
     /// # Safety
-    /// The CPU must have AVX2 and FMA.
+    /// The CPU must have AVX2 and FMA (`crate::cpu::avx2`).
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    unsafe fn block_avx2<const W: usize>(&self, b: Block<'_>)
+    unsafe fn block_simd<const W: usize>(&self, b: Block<'_>)
     where
         Self: Sized,
     {
-        // SAFETY: the caller promises AVX2 and FMA.
+        // SAFETY: the caller promises AVX2 and FMA, `block_avx2`'s features.
         unsafe { block_avx2::<Self, W>(self, b) }
     }
 }
@@ -299,26 +301,23 @@ impl Buffers<'_> {
     }
 }
 
-/// Runs the kernel's AVX2 block when the CPU has AVX2 and FMA (the default build targets plain
-/// x86-64, SSE2), else [`block`] as built.
+/// Runs the kernel's SIMD block ([`Kernel::block_simd`]) when the CPU has AVX2 and FMA (the
+/// default build targets plain x86-64, SSE2), else [`block`] as built.
 #[inline(always)]
 fn dispatch<K: Kernel, const W: usize>(kernel: &K, b: Block<'_>) {
     #[cfg(target_arch = "x86_64")]
     if crate::cpu::avx2() {
         // SAFETY: the features were just detected.
-        unsafe { kernel.block_avx2::<W>(b) };
+        unsafe { kernel.block_simd::<W>(b) };
         return;
     }
     block::<K, W>(kernel, b)
 }
 
-/// [`block`] compiled for AVX2 + FMA.
-///
-/// # Safety
-/// The CPU must have AVX2 and FMA.
+/// [`block`] compiled for AVX2 + FMA (callable where the CPU has them, `crate::cpu::avx2`).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-pub(super) unsafe fn block_avx2<K: Kernel, const W: usize>(kernel: &K, b: Block<'_>) {
+pub(super) fn block_avx2<K: Kernel, const W: usize>(kernel: &K, b: Block<'_>) {
     block::<K, W>(kernel, b)
 }
 
@@ -499,7 +498,7 @@ mod tests {
             };
             if avx2 {
                 // SAFETY: detected by the caller.
-                unsafe { k.block_avx2::<W>(b) }
+                unsafe { k.block_simd::<W>(b) }
             } else {
                 block::<K, W>(k, b)
             }

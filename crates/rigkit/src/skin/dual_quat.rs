@@ -290,13 +290,14 @@ impl Kernel for RigidDq<'_> {
     /// block fits it, else eight (`dual_quat_avx2`); both with the bits of the 4-lane blend.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    unsafe fn block_avx2<const W: usize>(&self, b: Block<'_>) {
+    unsafe fn block_simd<const W: usize>(&self, b: Block<'_>) {
         if super::dual_quat_avx512::fits(self.dq, &b) {
-            // SAFETY: `fits` checked the CPU and the block.
+            // SAFETY: `fits` checked that the CPU has AVX-512F, the kernel's feature.
             return unsafe { super::dual_quat_avx512::rigid_block(self.dq, b) };
         }
-        // SAFETY: the caller promises AVX2 and FMA.
-        unsafe { super::dual_quat_avx2::rigid_block::<W>(self, self.dq, b) }
+        // SAFETY: the caller promises AVX2 and FMA (# Safety of `Kernel::block_simd`), the
+        // kernel's features.
+        unsafe { super::dual_quat_avx2::rigid_block::<W>(self, b) }
     }
 
     #[inline(always)]

@@ -1,19 +1,55 @@
 //! What the AVX-512 skinning kernels (`dual_quat_avx512`, `linear_avx512`) share: sixteen
-//! vertices per register, a palette held as a register table per component, packed rows split
-//! into lanes and packed back.
+//! vertices per register, the AVX-512 copy of the shared lane arithmetic (`lanes.rs`), a palette
+//! held as a register table per component, packed rows split into lanes and packed back.
 //!
 //! The table has sixteen joints per register (lane `j` of register `q` = joint `16 q + j`), so one
 //! `vpermps` (≤ 16 joints), one two-source `vpermt2ps` (≤ 32) or two and a blend (≤ 64) put a
 //! component of sixteen vertices' influences in lanes, with no per-vertex loads or transposes.
 //! Packed triples (positions, joints, weights of width 3) and quadruples (joints and weights of
 //! width 4) are split by two or three two-source permutes per lane vector.
-// Issue 17: the generic lane kernels were reverted (4x slower: the lane methods did not inline
-// into the target_feature kernels); until these kernels wrap their unsafe ops in SAFETY blocks:
-#![allow(unsafe_op_in_unsafe_fn)]
 
 use std::arch::x86_64::*;
 
 use super::deform::Block;
+
+super::lanes::lane_kernels! {
+    features: "avx512f",
+    register: __m512,
+    lanes: 16,
+    add: _mm512_add_ps,
+    sub: _mm512_sub_ps,
+    mul: _mm512_mul_ps,
+    div: _mm512_div_ps,
+    sqrt: _mm512_sqrt_ps,
+    splat: _mm512_set1_ps,
+    copysign: copysign,
+    scale_or_zero: scale_or_zero,
+    load_xyz: load_xyz,
+    store_xyz: store_xyz,
+}
+
+/// `magnitude`'s magnitude with `sign`'s sign bit, per lane (glam's `Vec4::copysign`): one
+/// ternary logic op, bitwise `bit ? sign : magnitude` (0xCA).
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn copysign(magnitude: __m512, sign: __m512) -> __m512 {
+    let (sign, magnitude) = (_mm512_castps_si512(sign), _mm512_castps_si512(magnitude));
+    _mm512_castsi512_ps(_mm512_ternarylogic_epi32::<0xCA>(
+        _mm512_set1_epi32(i32::MIN),
+        sign,
+        magnitude,
+    ))
+}
+
+/// Each of `v` times `rcp` in the lanes where `0 < rcp < ∞`, `+0` in the others (the last step of
+/// glam's `normalize_or_zero`).
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn scale_or_zero(v: [__m512; 3], rcp: __m512) -> [__m512; 3] {
+    let ok = _mm512_cmp_ps_mask::<_CMP_LT_OQ>(rcp, _mm512_set1_ps(f32::INFINITY))
+        & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(rcp, _mm512_setzero_ps());
+    v.map(|c| _mm512_maskz_mul_ps(ok, c, rcp))
+}
 
 /// Palettes up to this many joints fit a table.
 pub(super) const MAX_JOINTS: usize = 64;
@@ -35,7 +71,7 @@ pub(super) fn fits(palette_len: usize, max_joints: usize, b: &Block<'_>) -> bool
 /// The table of `len` joints whose `C` components `entry(j)` gives (joints beyond are zeros).
 #[inline]
 #[target_feature(enable = "avx512f")]
-pub(super) unsafe fn table<const C: usize>(
+pub(super) fn table<const C: usize>(
     len: usize,
     entry: impl Fn(usize) -> [f32; C],
 ) -> Table<C> {
@@ -46,7 +82,13 @@ pub(super) unsafe fn table<const C: usize>(
             table[c][j] = v;
         }
     }
-    table.map(|c| std::array::from_fn(|q| _mm512_loadu_ps(c[16 * q..].as_ptr())))
+    table.map(|c| {
+        std::array::from_fn(|q| {
+            let sixteen = &c[16 * q..][..16];
+            // SAFETY: `sixteen` is the sixteen floats loaded.
+            unsafe { _mm512_loadu_ps(sixteen.as_ptr()) }
+        })
+    })
 }
 
 /// How many table registers per component a palette of `len` joints needs: 1, 2 or 4.
@@ -68,19 +110,25 @@ impl<const W: usize> Influences16<W> {
     /// `joints` and `weights` hold `16 * W` entries.
     #[inline]
     #[target_feature(enable = "avx512f")]
-    pub(super) unsafe fn load(joints: &[u16], weights: &[f32]) -> Self {
+    pub(super) fn load(joints: &[u16], weights: &[f32]) -> Self {
         let joints = std::array::from_fn(|i| {
-            let j = _mm256_loadu_si256(joints[16 * i..][..16].as_ptr() as *const __m256i);
+            let sixteen = &joints[16 * i..][..16];
+            // SAFETY: `sixteen` is sixteen `u16`s, the 32 bytes loaded.
+            let j = unsafe { _mm256_loadu_si256(sixteen.as_ptr() as *const __m256i) };
             _mm512_castsi512_ps(_mm512_cvtepu16_epi32(j))
         });
-        let weights = std::array::from_fn(|i| _mm512_loadu_ps(weights[16 * i..][..16].as_ptr()));
+        let weights = std::array::from_fn(|i| {
+            let sixteen = &weights[16 * i..][..16];
+            // SAFETY: `sixteen` is the sixteen floats loaded.
+            unsafe { _mm512_loadu_ps(sixteen.as_ptr()) }
+        });
         Influences16 { joints, weights }
     }
 
     /// Influence `k`: the joint indices in lanes, the lanes whose joint is 32 or more, the weights.
     #[inline]
     #[target_feature(enable = "avx512f")]
-    pub(super) unsafe fn get<const Q: usize>(&self, k: usize) -> (__m512i, __mmask16, __m512) {
+    pub(super) fn get<const Q: usize>(&self, k: usize) -> (__m512i, __mmask16, __m512) {
         let idx = _mm512_castps_si512(column::<W>(&self.joints, k));
         let high = if Q == 4 {
             _mm512_test_epi32_mask(idx, _mm512_set1_epi32(32))
@@ -93,8 +141,9 @@ impl<const W: usize> Influences16<W> {
 
 /// One component of the joints `idx` (in lanes) from its table registers; `high`: the lanes
 /// whose joint is 32 or more (used when `Q` is 4).
-#[inline(always)]
-pub(super) unsafe fn lookup<const Q: usize>(
+#[inline]
+#[target_feature(enable = "avx512f")]
+pub(super) fn lookup<const Q: usize>(
     t: &[__m512; 4],
     idx: __m512i,
     high: __mmask16,
@@ -144,16 +193,24 @@ const SPLIT4: [[[i32; 16]; 2]; 4] = [
     split_indices(4, 3),
 ];
 
+/// The sixteen lane indices `i` in a register.
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn indices(i: &[i32; 16]) -> __m512i {
+    // SAFETY: `i` is the sixteen `i32`s loaded.
+    unsafe { _mm512_loadu_epi32(i.as_ptr()) }
+}
+
 /// Entry `k` of sixteen packed rows of `W` entries held in `W` registers, in lanes.
-#[inline(always)]
-unsafe fn column<const W: usize>(rows: &[__m512; W], k: usize) -> __m512 {
-    let load = |i: &[i32; 16]| _mm512_loadu_epi32(i.as_ptr());
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn column<const W: usize>(rows: &[__m512; W], k: usize) -> __m512 {
     if W == 3 {
         let [first, second] = &SPLIT3[k];
-        let t = _mm512_permutex2var_ps(rows[0], load(first), rows[1]);
-        _mm512_permutex2var_ps(t, load(second), rows[2])
+        let t = _mm512_permutex2var_ps(rows[0], indices(first), rows[1]);
+        _mm512_permutex2var_ps(t, indices(second), rows[2])
     } else {
-        let idx = load(&SPLIT4[k][0]);
+        let idx = indices(&SPLIT4[k][0]);
         let lo = _mm512_permutex2var_ps(rows[0], idx, rows[1]);
         let hi = _mm512_permutex2var_ps(rows[2], idx, rows[3]);
         _mm512_mask_blend_ps(0xFF00, lo, hi)
@@ -179,27 +236,35 @@ const fn pack_indices(m: usize) -> [[i32; 16]; 2] {
 const PACK3: [[[i32; 16]; 2]; 3] = [pack_indices(0), pack_indices(1), pack_indices(2)];
 
 /// Loads sixteen packed points as x, y, z in lanes.
+///
+/// # Safety
+/// `p` is valid for reading 48 floats.
 #[inline]
 #[target_feature(enable = "avx512f")]
 pub(super) unsafe fn load_xyz(p: *const f32) -> [__m512; 3] {
-    let rows = [
-        _mm512_loadu_ps(p),
-        _mm512_loadu_ps(p.add(16)),
-        _mm512_loadu_ps(p.add(32)),
-    ];
+    // SAFETY: the 48 floats from `p` are readable (# Safety).
+    let rows = unsafe {
+        [
+            _mm512_loadu_ps(p),
+            _mm512_loadu_ps(p.add(16)),
+            _mm512_loadu_ps(p.add(32)),
+        ]
+    };
     [0, 1, 2].map(|k| column::<3>(&rows, k))
 }
 
 /// Stores x, y, z in lanes as sixteen packed points (the inverse of [`load_xyz`]).
+///
+/// # Safety
+/// `p` is valid for writing 48 floats.
 #[inline]
 #[target_feature(enable = "avx512f")]
 pub(super) unsafe fn store_xyz(p: *mut f32, [x, y, z]: [__m512; 3]) {
     for (m, [first, second]) in PACK3.iter().enumerate() {
-        let t = _mm512_permutex2var_ps(x, _mm512_loadu_epi32(first.as_ptr()), y);
-        _mm512_storeu_ps(
-            p.add(16 * m),
-            _mm512_permutex2var_ps(t, _mm512_loadu_epi32(second.as_ptr()), z),
-        );
+        let t = _mm512_permutex2var_ps(x, indices(first), y);
+        let packed = _mm512_permutex2var_ps(t, indices(second), z);
+        // SAFETY: `16 * m + 16 <= 48` floats from `p` are writable (# Safety).
+        unsafe { _mm512_storeu_ps(p.add(16 * m), packed) };
     }
 }
 
@@ -244,11 +309,14 @@ mod tests {
     /// # Safety
     /// The CPU has AVX2 and FMA.
     unsafe fn dispatched<K: Kernel>(k: &K, b: Block<'_>) {
-        match b.width {
-            3 => k.block_avx2::<3>(b),
-            4 => k.block_avx2::<4>(b),
-            8 => k.block_avx2::<8>(b),
-            _ => k.block_avx2::<0>(b),
+        // SAFETY: the caller promises AVX2 and FMA, all `block_simd` needs.
+        unsafe {
+            match b.width {
+                3 => k.block_simd::<3>(b),
+                4 => k.block_simd::<4>(b),
+                8 => k.block_simd::<8>(b),
+                _ => k.block_simd::<0>(b),
+            }
         }
     }
 
@@ -257,11 +325,14 @@ mod tests {
     /// # Safety
     /// The CPU has AVX2 and FMA.
     unsafe fn avx2_dqs(k: &RigidDq<'_>, b: Block<'_>) {
-        match b.width {
-            3 => rigid_block::<3>(k, k.dq, b),
-            4 => rigid_block::<4>(k, k.dq, b),
-            8 => rigid_block::<8>(k, k.dq, b),
-            _ => rigid_block::<0>(k, k.dq, b),
+        // SAFETY: the caller promises AVX2 and FMA, the kernel's features.
+        unsafe {
+            match b.width {
+                3 => rigid_block::<3>(k, b),
+                4 => rigid_block::<4>(k, b),
+                8 => rigid_block::<8>(k, b),
+                _ => rigid_block::<0>(k, b),
+            }
         }
     }
 
@@ -270,11 +341,14 @@ mod tests {
     /// # Safety
     /// The CPU has AVX2 and FMA.
     unsafe fn avx2_lbs(palette: &[Affine3A], b: Block<'_>) {
-        match b.width {
-            3 => linear_block::<3>(palette, b),
-            4 => linear_block::<4>(palette, b),
-            8 => linear_block::<8>(palette, b),
-            _ => linear_block::<0>(palette, b),
+        // SAFETY: the caller promises AVX2 and FMA, the kernel's features.
+        unsafe {
+            match b.width {
+                3 => linear_block::<3>(palette, b),
+                4 => linear_block::<4>(palette, b),
+                8 => linear_block::<8>(palette, b),
+                _ => linear_block::<0>(palette, b),
+            }
         }
     }
 

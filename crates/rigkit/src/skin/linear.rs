@@ -1,7 +1,4 @@
 //! Linear blend skinning: the weighted sum of the palette matrices, applied to the vertex.
-// Issue 17: the generic lane kernels were reverted (4x slower: the lane methods did not inline
-// into the target_feature kernels); until these kernels wrap their unsafe ops in SAFETY blocks:
-#![allow(unsafe_op_in_unsafe_fn)]
 
 use glam::{Affine3A, Mat3A, Vec3A};
 
@@ -46,12 +43,14 @@ impl Kernel for Linear<'_> {
     /// lanes (`linear_avx2`); both with the bits of this blend.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    unsafe fn block_avx2<const W: usize>(&self, b: Block<'_>) {
+    unsafe fn block_simd<const W: usize>(&self, b: Block<'_>) {
         if super::linear_avx512::fits(self.palette, &b) {
-            // SAFETY: `fits` checked the CPU and the block.
-            return super::linear_avx512::block(self.palette, b);
+            // SAFETY: `fits` checked that the CPU has AVX-512F, the kernel's feature.
+            return unsafe { super::linear_avx512::block(self.palette, b) };
         }
-        super::linear_avx2::block::<W>(self.palette, b)
+        // SAFETY: the caller promises AVX2 and FMA (# Safety of `Kernel::block_simd`), the
+        // kernel's features.
+        unsafe { super::linear_avx2::block::<W>(self.palette, b) }
     }
 
     #[inline(always)]

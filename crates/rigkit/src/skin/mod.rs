@@ -13,6 +13,8 @@ mod dual_quat_avx512;
 mod heat_weights;
 mod influences;
 #[cfg(target_arch = "x86_64")]
+mod lanes;
+#[cfg(target_arch = "x86_64")]
 mod lanes_avx2;
 #[cfg(target_arch = "x86_64")]
 mod lanes_avx512;
