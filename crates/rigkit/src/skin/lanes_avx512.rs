@@ -71,10 +71,7 @@ pub(super) fn fits(palette_len: usize, max_joints: usize, b: &Block<'_>) -> bool
 /// The table of `len` joints whose `C` components `entry(j)` gives (joints beyond are zeros).
 #[inline]
 #[target_feature(enable = "avx512f")]
-pub(super) fn table<const C: usize>(
-    len: usize,
-    entry: impl Fn(usize) -> [f32; C],
-) -> Table<C> {
+pub(super) fn table<const C: usize>(len: usize, entry: impl Fn(usize) -> [f32; C]) -> Table<C> {
     let mut table = [[0.0f32; MAX_JOINTS]; C];
     #[allow(clippy::needless_range_loop)] // j indexes the entries and the table's columns
     for j in 0..len.min(MAX_JOINTS) {
@@ -143,11 +140,7 @@ impl<const W: usize> Influences16<W> {
 /// whose joint is 32 or more (used when `Q` is 4).
 #[inline]
 #[target_feature(enable = "avx512f")]
-pub(super) fn lookup<const Q: usize>(
-    t: &[__m512; 4],
-    idx: __m512i,
-    high: __mmask16,
-) -> __m512 {
+pub(super) fn lookup<const Q: usize>(t: &[__m512; 4], idx: __m512i, high: __mmask16) -> __m512 {
     match Q {
         1 => _mm512_permutexvar_ps(idx, t[0]),
         2 => _mm512_permutex2var_ps(t[0], idx, t[1]),
