@@ -129,14 +129,13 @@ pub fn check_finite(name: &str, data: &[f32]) -> PyResult<()> {
 /// (8 lanes instead of the baseline's 4: this pass runs on every skinning call).
 fn all_finite(data: &[f32]) -> bool {
     #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        /// # Safety
-        /// The CPU must have AVX2.
+    if rigkit::cpu::simd_level() >= rigkit::cpu::SimdLevel::Avx2 {
+        /// [`all_finite_in`] compiled for AVX2 (callable where the CPU has it).
         #[target_feature(enable = "avx2")]
-        unsafe fn avx2(data: &[f32]) -> bool {
+        fn avx2(data: &[f32]) -> bool {
             all_finite_in(data)
         }
-        // SAFETY: the feature was just detected.
+        // SAFETY: rigkit detected AVX2, the function's feature.
         return unsafe { avx2(data) };
     }
     all_finite_in(data)

@@ -1,8 +1,10 @@
 //! The CPU features the SIMD paths need, detected once per process.
 //!
-//! Two levels: [`avx2`] (AVX2 with FMA and POPCNT, which every AVX2 CPU has; the 8-lane skinning,
-//! blending and crowd kernels) and [`avx512`] (AVX-512F on top; the 16-lane skinning kernels).
-//! Every SIMD path gives the bits of the portable one, so the level changes speed, never output.
+//! Two levels above the portable build: AVX2 (with FMA and POPCNT, which every AVX2 CPU has; the
+//! 8-lane skinning, blending and crowd kernels) and AVX-512 (AVX-512F on top; the 16-lane
+//! skinning kernels). Every SIMD path gives the bits of the portable one, so the level changes
+//! speed, never output. [`simd_level`] says which level this process runs; code built on rigkit
+//! (the Python bindings) asks it rather than detecting features itself.
 
 use std::sync::atomic::{AtomicU8, Ordering};
 
@@ -35,6 +37,29 @@ fn level() -> u8 {
             l
         }
         l => l - 1,
+    }
+}
+
+/// A level of SIMD kernels, from the portable build up; ordered, so `level >= SimdLevel::Avx2`
+/// asks for AVX2 or more.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum SimdLevel {
+    /// The build's own target (SSE2 on x86-64), no run-time detected features.
+    Portable,
+    /// AVX2 with FMA and POPCNT.
+    Avx2,
+    /// AVX2's features and AVX-512F.
+    Avx512,
+}
+
+/// The SIMD level this CPU runs rigkit's kernels at, detected once per process (always
+/// [`SimdLevel::Portable`] off x86-64).
+#[inline]
+pub fn simd_level() -> SimdLevel {
+    match level() {
+        0 => SimdLevel::Portable,
+        1 => SimdLevel::Avx2,
+        _ => SimdLevel::Avx512,
     }
 }
 

@@ -10,7 +10,7 @@
 
 pub mod anim;
 pub mod asset;
-mod cpu;
+pub mod cpu;
 pub mod crowd;
 pub mod error;
 pub mod expressive;
