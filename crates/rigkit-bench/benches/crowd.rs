@@ -1,23 +1,19 @@
 //! ORCA agent-steps per second on RVO2's circle (sparse phase) and in a dense jam, grid
-//! rebuild and neighbour search included, on 1 and 2 threads; printed as ratios to RVO2 2.0.3
-//! measured on the project's machine (docs/bench/crowd.md).
+//! rebuild and neighbour search included, on 1 and 2 threads. The ratio to RVO2 2.0.3 is
+//! `rigkit bench crowd --rvo2 HARNESS`'s, which times both in the same run.
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use rigkit::crowd::scenarios::{self, Options};
-
-/// RVO2 2.0.3 by thread CPU time on the project's machine (agent-steps/s).
-const RVO2_SPARSE: f64 = 3.1e6;
-const RVO2_JAM: f64 = 0.85e6;
 
 fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("crowd_orca");
     group.sample_size(10);
     let cases = [
-        ("circle", 10_000, 2, RVO2_SPARSE),
-        ("circle", 100_000, 2, RVO2_SPARSE),
-        ("jam", 10_000, 40, RVO2_JAM),
+        ("circle", 10_000, 2),
+        ("circle", 100_000, 2),
+        ("jam", 10_000, 40),
     ];
-    for (name, agents, warm, rvo2) in cases {
+    for (name, agents, warm) in cases {
         for threads in [1, 2] {
             let build = || {
                 let mut sc = scenarios::build(
@@ -44,10 +40,7 @@ fn bench(c: &mut Criterion) {
                 sim.step().unwrap();
             }
             let rate = (agents * steps) as f64 / t.elapsed().as_secs_f64();
-            println!(
-                "{id}: {rate:.3e} agent-steps/s, {:.2}x RVO2 2.0.3 single-thread",
-                rate / rvo2
-            );
+            println!("{id}: {rate:.3e} agent-steps/s");
             group.bench_function(&id, |b| {
                 b.iter_batched_ref(build, |s| s.step().unwrap(), BatchSize::PerIteration)
             });

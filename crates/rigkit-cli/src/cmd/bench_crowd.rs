@@ -1,7 +1,7 @@
 //! `rigkit bench crowd`: ORCA agent-steps per second on RVO2's circle
 //! (sparse phase, grid rebuild and neighbour search included) and in a dense jam, on 1 and
-//! `threads` threads, with the ratio to RVO2 2.0.3: measured in the same run by its harness
-//! (`reference/rvo2`) when given, else the figures stored below.
+//! `threads` threads, with the ratio to RVO2 2.0.3 measured in the same run by its harness
+//! (`reference/rvo2`) when `--rvo2` names it; without it no ratio is printed.
 
 use std::ops::ControlFlow;
 use std::path::Path;
@@ -11,13 +11,6 @@ use std::time::Instant;
 use rigkit::crowd::scenarios::{self, Options, Scenario};
 
 use super::CmdResult;
-
-/// RVO2 2.0.3 on the same two cases, single thread, by thread CPU time (agent-steps/s), as
-/// `reference/rvo2/harness.cc` measured them on the project's Intel Xeon (2.6 GHz) host in
-/// session 3 (docs/bench/crowd.md); other hosts differ, hence `--rvo2`. The wall-clock
-/// anchors were 1.0–1.2 M (sparse) and 0.27 M (jam).
-const RVO2_SPARSE: f64 = 3.1e6;
-const RVO2_JAM: f64 = 0.85e6;
 
 /// CPU time of the calling thread (Linux `schedstat`, ns), immune to other processes
 /// sharing the cores; `None` elsewhere.
@@ -182,12 +175,12 @@ pub fn run(agents: &[usize], threads: usize, rvo2: Option<&Path>) -> CmdResult {
     match rvo2 {
         Some(h) => println!("RVO2: its harness {} run after each case (thread CPU time)", h.display()),
         None => println!(
-            "RVO2: stored figures from another host (sparse {RVO2_SPARSE:.2e}, jam {RVO2_JAM:.2e}); --rvo2 PATH measures it in this run"
+            "RVO2: not measured in this run, no ratio printed (--rvo2 PATH; sh reference/rvo2/build.sh builds it)"
         ),
     }
-    // The anchor of a case: measured now, or stored.
-    let anchor = |case: &str, n: usize, stored: f64| -> Result<f64, String> {
-        rvo2.map_or(Ok(stored), |h| rvo2_rate(h, case, n))
+    // The anchor of a case, measured now (none without a harness).
+    let anchor = |case: &str, n: usize| -> Result<Option<f64>, String> {
+        rvo2.map(|h| rvo2_rate(h, case, n)).transpose()
     };
     println!(
         "{:<22} {:>12} {:>12} {:>12} {:>9} {:>8} {:>12} {:>11}",
@@ -204,15 +197,11 @@ pub fn run(agents: &[usize], threads: usize, rvo2: Option<&Path>) -> CmdResult {
         // Sparse phase: the agents are still on the ring.
         let steps = (2_000_000 / n as u64).clamp(2, 200);
         let case = measure("circle", n, threads, 2, steps, 7)?;
-        row(
-            &format!("circle sparse {n}"),
-            &case,
-            anchor("circle", n, RVO2_SPARSE)?,
-        );
+        row(&format!("circle sparse {n}"), &case, anchor("circle", n)?);
     }
     let n = 10_000;
     let jam = measure("jam", n, threads, 40, 20, 7)?;
-    row(&format!("dense jam {n}"), &jam, anchor("jam", n, RVO2_JAM)?);
+    row(&format!("dense jam {n}"), &jam, anchor("jam", n)?);
     println!(
         "dense jam: {:.1} contact sweeps per step on average",
         jam.sweeps
@@ -220,11 +209,15 @@ pub fn run(agents: &[usize], threads: usize, rvo2: Option<&Path>) -> CmdResult {
     Ok(())
 }
 
-fn row(case: &str, c: &Case, anchor: f64) {
+/// One case's row; `anchor`: RVO2's rate measured in this run, else `-` in its two columns.
+fn row(case: &str, c: &Case, anchor: Option<f64>) {
     let cpu_text = c.one_cpu.map_or("-".to_string(), |v| format!("{v:.3e}"));
-    let ratio = c.one_cpu.unwrap_or(c.one) / anchor;
+    let (anchor_text, ratio_text) = anchor.map_or(("-".to_string(), "-".to_string()), |a| {
+        let ratio = c.one_cpu.unwrap_or(c.one) / a;
+        (format!("{a:.3e}"), format!("{ratio:.2}x"))
+    });
     println!(
-        "{case:<22} {:>12.3e} {cpu_text:>12} {:>12.3e} {:>8.2}x {:>7.2}x {anchor:>12.3e} {ratio:>10.2}x",
+        "{case:<22} {:>12.3e} {cpu_text:>12} {:>12.3e} {:>8.2}x {:>7.2}x {anchor_text:>12} {ratio_text:>11}",
         c.one, c.many, c.speed_up, c.ceiling
     );
 }
