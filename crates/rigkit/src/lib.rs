@@ -11,7 +11,7 @@
 pub mod anim;
 pub mod asset;
 pub mod convert;
-mod cpu;
+pub mod cpu;
 pub mod crowd;
 pub mod error;
 pub mod expressive;
