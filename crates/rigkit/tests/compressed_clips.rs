@@ -1,0 +1,335 @@
+//! Compressed clips (issue 24) on every shared clip: the object-space error bound holds, measured
+//! here independently of the compressor: both clips sampled over the rest pose, FK by
+//! `rigkit::pose::local_to_model`, and the largest distance between where the two put the three
+//! points at the shell distance on each joint's axes (ACL's metric), in metres.
+
+mod common;
+
+use glam::{Affine3A, Quat, Vec3};
+use rigkit::anim::{Clip, CompressOptions, CompressedClip, Interpolation, Track};
+use rigkit::io::{load, LoadOptions};
+use rigkit::math::Transform;
+use rigkit::pose::local_to_model;
+use rigkit::skeleton::JointDef;
+use rigkit::Skeleton;
+
+/// CMU's length unit, 1/0.45 inch (0.056444 m), as docs/bench/layers.md states.
+const CMU_METRES: f32 = 0.0254 / 0.45;
+
+/// Largest shell-point distance between the clips at `times`.
+fn shell_error(
+    skeleton: &Skeleton,
+    clip: &Clip,
+    compressed: &CompressedClip,
+    times: &[f32],
+    shell: f32,
+) -> f32 {
+    let rest = skeleton.rest_pose();
+    let mut ma = vec![Affine3A::IDENTITY; skeleton.len()];
+    let mut mb = ma.clone();
+    let points = [Vec3::X * shell, Vec3::Y * shell, Vec3::Z * shell];
+    let mut worst = 0.0f32;
+    for &t in times {
+        local_to_model(skeleton, &clip.sample_pose(rest, t).unwrap(), &mut ma).unwrap();
+        local_to_model(skeleton, &compressed.sample_pose(rest, t).unwrap(), &mut mb).unwrap();
+        for (a, b) in ma.iter().zip(&mb) {
+            for p in points {
+                worst = worst.max(a.transform_point3(p).distance(b.transform_point3(p)));
+            }
+        }
+    }
+    worst
+}
+
+/// The compressed clip's sample times.
+fn sample_times(c: &CompressedClip) -> Vec<f32> {
+    (0..c.sample_count())
+        .map(|s| {
+            if s == 0 {
+                c.start()
+            } else {
+                c.start() + s as f32 / c.sample_rate()
+            }
+        })
+        .collect()
+}
+
+/// Bytes of the clip as 10 `f32` per joint per sample (ACL's raw baseline).
+fn raw_bytes(c: &CompressedClip, joints: usize) -> usize {
+    c.sample_count() * joints * 40
+}
+
+struct Outcome {
+    raw: usize,
+    compressed: usize,
+    worst: f32,
+}
+
+fn check_file(relative: &str, scale: f32) -> Option<Outcome> {
+    let path = common::data_file(relative)?;
+    let asset = load(&path, &LoadOptions { bvh_scale: scale }).unwrap();
+    let options = CompressOptions::METRES;
+    let mut total = Outcome {
+        raw: 0,
+        compressed: 0,
+        worst: 0.0,
+    };
+    for clip in &asset.clips {
+        let c = CompressedClip::new(clip, &asset.skeleton, options).unwrap();
+        let times = sample_times(&c);
+        let worst = shell_error(&asset.skeleton, clip, &c, &times, options.shell_distance);
+        assert!(
+            worst <= options.precision,
+            "{relative} clip '{}': error {worst} m over the bound {} m",
+            clip.name,
+            options.precision
+        );
+        total.raw += raw_bytes(&c, asset.skeleton.len());
+        total.compressed += c.byte_size();
+        total.worst = total.worst.max(worst);
+    }
+    eprintln!(
+        "{relative}: {} clips, {} -> {} bytes ({:.2}:1), max error {:.5} cm",
+        asset.clips.len(),
+        total.raw,
+        total.compressed,
+        total.raw as f64 / total.compressed as f64,
+        total.worst * 100.0
+    );
+    Some(total)
+}
+
+#[test]
+fn every_bvh_clip_stays_within_the_bound() {
+    let Some(dir) = common::data_dir() else {
+        return;
+    };
+    let mut names: Vec<String> = std::fs::read_dir(dir.join("bvh"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".bvh"))
+        .collect();
+    names.sort();
+    assert!(!names.is_empty());
+    let (mut raw, mut compressed) = (0, 0);
+    for n in names {
+        let o = check_file(&format!("bvh/{n}"), CMU_METRES).unwrap();
+        raw += o.raw;
+        compressed += o.compressed;
+    }
+    eprintln!(
+        "CMU BVH: {raw} -> {compressed} bytes ({:.2}:1)",
+        raw as f64 / compressed as f64
+    );
+}
+
+#[test]
+fn every_gltf_clip_stays_within_the_bound() {
+    for name in [
+        "CesiumMan.glb",
+        "Fox.glb",
+        "KayKit_Knight.glb",
+        "RecursiveSkeletons.glb",
+        "RiggedFigure.glb",
+        "RiggedSimple.glb",
+        "SimpleSkin.gltf",
+    ] {
+        if check_file(&format!("gltf/{name}"), 1.0).is_none() {
+            return;
+        }
+    }
+}
+
+/// A four-joint chain (0.3 m bones along y) and a clip that starts late (2 s), keys its tracks
+/// at different times, holds one translation constant, scales joint 2 non-uniformly, steps one
+/// rotation and leaves joint 3 unanimated.
+fn awkward() -> (Skeleton, Clip) {
+    let joint = |name: &str, parent: Option<usize>| JointDef {
+        name: name.into(),
+        parent,
+        rest: Transform::from_translation(Vec3::new(0.0, 0.3, 0.0)),
+    };
+    let skeleton = Skeleton::new(vec![
+        joint("root", None),
+        joint("a", Some(0)),
+        joint("b", Some(1)),
+        joint("c", Some(2)),
+    ])
+    .unwrap();
+    let times = |n: usize, step: f32| (0..n).map(|k| 2.0 + k as f32 * step).collect::<Vec<_>>();
+    let t30 = times(31, 1.0 / 30.0);
+    let wave = |k: usize, f: f32| (k as f32 * f).sin();
+    let translations = vec![
+        Track::new(
+            0,
+            Interpolation::Linear,
+            t30.clone(),
+            (0..31)
+                .map(|k| Vec3::new(wave(k, 0.2), 1.0 + 0.1 * wave(k, 0.5), k as f32 * 0.01))
+                .collect(),
+        )
+        .unwrap(),
+        Track::new(
+            1,
+            Interpolation::Linear,
+            t30.clone(),
+            vec![Vec3::new(0.0, 0.3, 0.0); 31],
+        )
+        .unwrap(),
+    ];
+    let rotations = vec![
+        Track::new(
+            0,
+            Interpolation::Linear,
+            t30.clone(),
+            (0..31)
+                .map(|k| Quat::from_rotation_y(3.0 * wave(k, 0.1)))
+                .collect(),
+        )
+        .unwrap(),
+        Track::new(
+            1,
+            Interpolation::Step,
+            times(11, 0.1),
+            (0..11)
+                .map(|k| Quat::from_euler(glam::EulerRot::XYZ, wave(k, 0.7), 0.2, -0.4))
+                .collect(),
+        )
+        .unwrap(),
+        Track::new(
+            2,
+            Interpolation::Linear,
+            t30.clone(),
+            (0..31)
+                .map(|k| Quat::from_rotation_z(1.5 * wave(k, 0.3)))
+                .collect(),
+        )
+        .unwrap(),
+    ];
+    let scales = vec![Track::new(
+        2,
+        Interpolation::Linear,
+        t30,
+        (0..31)
+            .map(|k| Vec3::new(1.0 + 0.5 * wave(k, 0.25), 1.0, 0.7))
+            .collect(),
+    )
+    .unwrap()];
+    let clip = Clip::new("awkward", 4, translations, rotations, scales).unwrap();
+    (skeleton, clip)
+}
+
+#[test]
+fn awkward_clip_late_start_constant_and_scale_tracks() {
+    let (skeleton, clip) = awkward();
+    let options = CompressOptions::METRES;
+    let c = CompressedClip::new(&clip, &skeleton, options).unwrap();
+    assert_eq!((c.start(), c.end()), (clip.start(), clip.end()));
+    assert_eq!(c.sample_count(), 31);
+    assert!((c.sample_rate() - 30.0).abs() < 1e-3);
+    // One constant translation; the root's T and R, joint 1's R, joint 2's R and S vary.
+    assert_eq!(c.track_counts(), (1, 5));
+    let times = sample_times(&c);
+    let worst = shell_error(&skeleton, &clip, &c, &times, options.shell_distance);
+    assert!(worst <= options.precision, "error {worst}");
+    // Before the start it holds the first sample, after the end the last; NaN is the start.
+    let rest = skeleton.rest_pose();
+    for (outside, inside) in [(0.0, 2.0), (-5.0, 2.0), (f32::NAN, 2.0), (9.0, 3.0)] {
+        assert_eq!(
+            c.sample_pose(rest, outside).unwrap(),
+            c.sample_pose(rest, inside).unwrap()
+        );
+    }
+    // Components without a track keep what the caller passed.
+    let marker = Transform::from_translation(Vec3::splat(7.0));
+    let mut pose = vec![marker; 4];
+    c.sample(2.5, &mut pose).unwrap();
+    assert_eq!(pose[3], marker);
+    assert_eq!(pose[0].scale, marker.scale);
+    assert_ne!(pose[2].scale, marker.scale);
+    // A pose too short for the clip is refused.
+    assert!(c.sample(2.5, &mut pose[..2]).is_err());
+}
+
+#[test]
+fn round_trip_and_determinism() {
+    let (skeleton, clip) = awkward();
+    // A bound too tight for any quantisation keeps every value exact: at the samples, the
+    // compressed clip gives the original's values bit for bit.
+    let exact = CompressOptions {
+        precision: 1e-12,
+        ..CompressOptions::METRES
+    };
+    let c = CompressedClip::new(&clip, &skeleton, exact).unwrap();
+    let rest = skeleton.rest_pose();
+    for &t in &sample_times(&c) {
+        let (a, b) = (
+            clip.sample_pose(rest, t).unwrap(),
+            c.sample_pose(rest, t).unwrap(),
+        );
+        for (x, y) in a.iter().zip(&b) {
+            assert_eq!(x.translation, y.translation, "t = {t}");
+            assert_eq!(x.scale, y.scale, "t = {t}");
+            assert!(
+                x.rotation == y.rotation || x.rotation == -y.rotation,
+                "t = {t}"
+            );
+        }
+    }
+    // The compressed clip resampled into a clip and compressed again stays within twice the
+    // bound of the original, and takes no more room.
+    let options = CompressOptions::METRES;
+    let once = CompressedClip::new(&clip, &skeleton, options).unwrap();
+    let times = sample_times(&once);
+    let poses: Vec<Vec<Transform>> = times
+        .iter()
+        .map(|&t| once.sample_pose(rest, t).unwrap())
+        .collect();
+    let track = |j: usize, f: &dyn Fn(&Transform) -> Vec3| {
+        Track::new(
+            j as u32,
+            Interpolation::Linear,
+            times.clone(),
+            poses.iter().map(|p| f(&p[j])).collect(),
+        )
+        .unwrap()
+    };
+    let again = Clip::new(
+        "again",
+        4,
+        (0..3).map(|j| track(j, &|t| t.translation)).collect(),
+        (0..3)
+            .map(|j| {
+                Track::new(
+                    j as u32,
+                    Interpolation::Linear,
+                    times.clone(),
+                    poses.iter().map(|p| p[j].rotation).collect(),
+                )
+                .unwrap()
+            })
+            .collect(),
+        vec![track(2, &|t| t.scale)],
+    )
+    .unwrap();
+    let twice = CompressedClip::new(&again, &skeleton, options).unwrap();
+    let worst = shell_error(&skeleton, &clip, &twice, &times, options.shell_distance);
+    assert!(worst <= 2.0 * options.precision, "error {worst}");
+    // Deterministic: the same input gives the same bits.
+    let other = CompressedClip::new(&clip, &skeleton, options).unwrap();
+    assert_eq!(once.byte_size(), other.byte_size());
+    for t in [2.0, 2.013, 2.5, 2.9999, 3.0] {
+        assert_eq!(
+            once.sample_pose(rest, t).unwrap(),
+            other.sample_pose(rest, t).unwrap()
+        );
+    }
+    // Refused options.
+    for bad in [0.0, -1.0, f32::NAN, f32::INFINITY] {
+        let o = CompressOptions {
+            precision: bad,
+            ..options
+        };
+        assert!(CompressedClip::new(&clip, &skeleton, o).is_err());
+    }
+}
