@@ -25,6 +25,9 @@ pub enum Topic {
     Motion,
     /// Bone-heat weights, CoR precompute and CoR skinning, with scipy (and Blender) anchors.
     Weights,
+    /// Compressed clips on the CMU captures and KayKit_Knight: size, error, compression and
+    /// sampling time, beside ACL 2.1.0 (`--acl`).
+    Clip,
 }
 
 #[derive(clap::Args)]
@@ -75,15 +78,26 @@ pub struct Args {
     /// "anchor", "anchor_median", "ratio"}` (ratio > 1 = rigkit faster, null without anchor).
     #[arg(long)]
     json: bool,
+    /// For `bench clip`: ACL 2.1.0's harness or its folder (`sh reference/acl/build.sh` prints
+    /// it), run in turns with rigkit's rows on the same samples; without it no ratio is printed.
+    #[arg(long)]
+    acl: Option<std::path::PathBuf>,
 }
 
 pub fn run(args: Args) -> CmdResult {
     let core_or_ik = matches!(args.topic, Topic::Core | Topic::Ik);
-    if !core_or_ik && (args.json || args.ozz.is_some() || args.rounds.is_some()) {
+    let clip = matches!(args.topic, Topic::Clip);
+    if !core_or_ik && !clip && (args.json || args.ozz.is_some() || args.rounds.is_some()) {
         return Err(
-            "command line: --json, --ozz and --rounds: only `bench core` and `bench ik` take them"
+            "command line: --json, --ozz and --rounds: only `bench core`, `ik` and `clip` take them"
                 .into(),
         );
+    }
+    if clip && args.ozz.is_some() {
+        return Err("command line: --ozz: `bench clip` compares with ACL (--acl)".into());
+    }
+    if !clip && args.acl.is_some() {
+        return Err("command line: --acl: only `bench clip` takes it".into());
     }
     match args.topic {
         Topic::Core => core(args),
@@ -110,6 +124,21 @@ pub fn run(args: Args) -> CmdResult {
                 .and_then(|p| p.to_str())
                 .unwrap_or("python3"),
         ),
+        Topic::Clip => {
+            let data = std::env::var_os("RIGKIT_DATA")
+                .map(std::path::PathBuf::from)
+                .unwrap_or_else(|| std::path::PathBuf::from("../shared/data"));
+            super::bench_clip::run(super::bench_clip::Options {
+                data: &data,
+                samples: args.samples,
+                sample: Duration::from_millis(args.sample_ms),
+                rounds: args
+                    .rounds
+                    .unwrap_or(if args.acl.is_some() { 3 } else { 1 }),
+                acl: args.acl.as_deref(),
+                json: args.json,
+            })
+        }
         Topic::Weights => {
             super::bench_weights::run(args.runs, args.python.as_deref(), args.blender.as_deref())
         }
