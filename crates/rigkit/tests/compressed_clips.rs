@@ -63,6 +63,8 @@ struct Outcome {
     raw: usize,
     compressed: usize,
     worst: f32,
+    bits: f32,
+    tracks: (usize, usize),
 }
 
 fn check_file(relative: &str, scale: f32) -> Option<Outcome> {
@@ -73,6 +75,8 @@ fn check_file(relative: &str, scale: f32) -> Option<Outcome> {
         raw: 0,
         compressed: 0,
         worst: 0.0,
+        bits: 0.0,
+        tracks: (0, 0),
     };
     for clip in &asset.clips {
         let c = CompressedClip::new(clip, &asset.skeleton, options).unwrap();
@@ -87,14 +91,21 @@ fn check_file(relative: &str, scale: f32) -> Option<Outcome> {
         total.raw += raw_bytes(&c, asset.skeleton.len());
         total.compressed += c.byte_size();
         total.worst = total.worst.max(worst);
+        total.bits += c.mean_bits();
+        let (constant, varying) = c.track_counts();
+        total.tracks.0 += constant;
+        total.tracks.1 += varying;
     }
     eprintln!(
-        "{relative}: {} clips, {} -> {} bytes ({:.2}:1), max error {:.5} cm",
+        "{relative}: {} clips, {} -> {} bytes ({:.2}:1), max error {:.5} cm, {:.1} bits per value, {} constant and {} varying tracks",
         asset.clips.len(),
         total.raw,
         total.compressed,
         total.raw as f64 / total.compressed as f64,
-        total.worst * 100.0
+        total.worst * 100.0,
+        total.bits / asset.clips.len().max(1) as f32,
+        total.tracks.0,
+        total.tracks.1
     );
     Some(total)
 }

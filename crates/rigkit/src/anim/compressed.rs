@@ -394,6 +394,7 @@ impl CompressedClip {
                 Vec3A::new(0.0, 0.0, options.shell_distance),
             ],
             target: options.precision * MARGIN,
+            leaves: leaves_below(skeleton),
         };
         let mut writer = BitWriter::default();
         let segment_count = samples.div_ceil(SEGMENT_SAMPLES);
@@ -707,6 +708,34 @@ struct Search<'a> {
     shell: [Vec3A; 3],
     /// The bound the search keeps to: [`MARGIN`] under the precision asked for.
     target: f32,
+    /// Per joint, the leaf joints below it (none for a leaf).
+    leaves: Vec<Vec<u32>>,
+}
+
+/// A joint's error, carried rigidly to the shells of the leaves below it (their own values
+/// exact), must stay within this fraction of the bound: the rest is theirs. Without it a parent
+/// spends the whole bound and every joint below has to be exact.
+const HEADROOM: f32 = 0.85;
+
+/// Per joint, the leaves (joints without children) below it.
+fn leaves_below(skeleton: &Skeleton) -> Vec<Vec<u32>> {
+    let parents = skeleton.parents();
+    let n = parents.len();
+    let mut has_child = vec![false; n];
+    for &p in parents {
+        if p != Skeleton::NO_PARENT {
+            has_child[p as usize] = true;
+        }
+    }
+    let mut below = vec![Vec::new(); n];
+    for leaf in (0..n).filter(|&j| !has_child[j]) {
+        let mut a = parents[leaf];
+        while a != Skeleton::NO_PARENT {
+            below[a as usize].push(leaf as u32);
+            a = parents[a as usize];
+        }
+    }
+    below
 }
 
 /// The search keeps this fraction of the precision, leaving room for the rounding of times
@@ -823,6 +852,20 @@ impl Search<'_> {
                     if (m.transform_point3a(v) - r.transform_point3a(v)).length() > self.target {
                         within = false;
                         if !always {
+                            return false;
+                        }
+                    }
+                }
+            }
+            if !always && !self.leaves[j].is_empty() {
+                // The error carried to the leaves' shells: `m r⁻¹` moves each of their points.
+                let carried = m * r.inverse();
+                let limit = self.target * HEADROOM;
+                for &l in &self.leaves[j] {
+                    let leaf = &seg.model[f * joints + l as usize];
+                    for v in self.shell {
+                        let x = leaf.transform_point3a(v);
+                        if (carried.transform_point3a(x) - x).length() > limit {
                             return false;
                         }
                     }
