@@ -65,6 +65,7 @@ struct Outcome {
     worst: f32,
     bits: f32,
     tracks: (usize, usize),
+    between: f32,
 }
 
 fn check_file(relative: &str, scale: f32) -> Option<Outcome> {
@@ -77,6 +78,7 @@ fn check_file(relative: &str, scale: f32) -> Option<Outcome> {
         worst: 0.0,
         bits: 0.0,
         tracks: (0, 0),
+        between: 0.0,
     };
     for clip in &asset.clips {
         let c = CompressedClip::new(clip, &asset.skeleton, options).unwrap();
@@ -88,6 +90,17 @@ fn check_file(relative: &str, scale: f32) -> Option<Outcome> {
             clip.name,
             options.precision
         );
+        // Between samples the two clips interpolate differently (slerp on the original keys,
+        // normalised lerp on the samples; a clip keyed off the grid is resampled): measured
+        // and printed, not bounded.
+        let mid: Vec<f32> = times.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
+        total.between = total.between.max(shell_error(
+            &asset.skeleton,
+            clip,
+            &c,
+            &mid,
+            options.shell_distance,
+        ));
         total.raw += raw_bytes(&c, asset.skeleton.len());
         total.compressed += c.byte_size();
         total.worst = total.worst.max(worst);
@@ -97,12 +110,13 @@ fn check_file(relative: &str, scale: f32) -> Option<Outcome> {
         total.tracks.1 += varying;
     }
     eprintln!(
-        "{relative}: {} clips, {} -> {} bytes ({:.2}:1), max error {:.5} cm, {:.1} bits per value, {} constant and {} varying tracks",
+        "{relative}: {} clips, {} -> {} bytes ({:.2}:1), max error {:.5} cm (between samples {:.5}), {:.1} bits per value, {} constant and {} varying tracks",
         asset.clips.len(),
         total.raw,
         total.compressed,
         total.raw as f64 / total.compressed as f64,
         total.worst * 100.0,
+        total.between * 100.0,
         total.bits / asset.clips.len().max(1) as f32,
         total.tracks.0,
         total.tracks.1
