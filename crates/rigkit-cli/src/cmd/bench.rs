@@ -111,9 +111,7 @@ pub fn run(args: Args) -> CmdResult {
         Topic::Crowd => super::bench_crowd::run(&args.agents, args.threads, args.rvo2.as_deref())
             .and_then(|()| super::bench_vision::run(&args.agents, args.threads)),
         Topic::Fbx => {
-            let data = std::env::var_os("RIGKIT_DATA")
-                .map(std::path::PathBuf::from)
-                .unwrap_or_else(|| std::path::PathBuf::from("../shared/data"));
+            let data = data_dir();
             super::bench_fbx::run(&data, args.blender.as_deref(), args.samples)
         }
         Topic::Expressive => super::bench_expressive::run(args.samples, args.python.as_deref()),
@@ -126,9 +124,7 @@ pub fn run(args: Args) -> CmdResult {
                 .unwrap_or("python3"),
         ),
         Topic::Clip => {
-            let data = std::env::var_os("RIGKIT_DATA")
-                .map(std::path::PathBuf::from)
-                .unwrap_or_else(|| std::path::PathBuf::from("../shared/data"));
+            let data = data_dir();
             super::bench_clip::run(super::bench_clip::Options {
                 data: &data,
                 samples: args.samples,
@@ -156,4 +152,12 @@ fn core(args: Args) -> CmdResult {
         ozz: args.ozz.as_deref(),
         json: args.json,
     })
+}
+
+/// The real-data folder the bench topics read: `RIGKIT_DATA`, default `../shared/data` (from the
+/// working directory, as the README's commands run from the project root).
+pub fn data_dir() -> std::path::PathBuf {
+    std::env::var_os("RIGKIT_DATA")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| std::path::PathBuf::from("../shared/data"))
 }

@@ -49,10 +49,7 @@ fn time_each(f: &Features, q: &[f32], search: &dyn Fn(&[f32]) -> usize) -> (Vec<
 pub fn run(clips: Option<&Path>, python: &str) -> CmdResult {
     let dir = match clips {
         Some(d) => d.to_path_buf(),
-        None => {
-            PathBuf::from(std::env::var("RIGKIT_DATA").unwrap_or_else(|_| "../shared/data".into()))
-                .join("bvh")
-        }
+        None => super::bench::data_dir().join("bvh"),
     };
     let mut paths: Vec<PathBuf> = std::fs::read_dir(&dir)
         .map_err(|e| Error::io(&dir, e))?
