@@ -5,20 +5,24 @@
 //!    that carry rigid mesh nodes, and the joints between them); each skeleton's joints get
 //!    humanoid roles by name ([`names`]), then by structure; roles pair up, then deforming
 //!    joints of equal names, then a user's [`JointMap`].
-//! 2. **Rest alignment** ([`align`]): rotations move as world-space deltas from each
+//! 2. **Rest alignment** (`align`): rotations move as world-space deltas from each
 //!    skeleton's rest, `R_t = (R_s R_s0⁻¹) A R_t0`, where `A` turns the target's rest bone onto
 //!    the source's rest bone (a facing rotation from the hip frames, then the shortest arc per
 //!    bone; joints without a role take their nearest mapped ancestor's). T-pose against A-pose
 //!    and different bone axes therefore do not matter.
-//! 3. **Sampling** ([`sample_source`]): the source clip is sampled once, at the union of its
+//! 3. **Sampling** (`sample_source`): the source clip is sampled once, at the union of its
 //!    key times: world rotations of the mapped joints, the root's world position, ankle heights,
 //!    and the local translations and scales that are carried over.
-//! 4. **Transfer** ([`transfer_frame`]): per key time, target rotations from step 2; the root's
+//! 4. **Transfer** (`transfer_frame`): per key time, target rotations from step 2; the root's
 //!    world position is the source's with heights measured from each character's standing
 //!    ankles and everything scaled by the leg-length ratio; joints of equal rest proportions also take the
 //!    source's local translation and scale, so a character onto itself is the identity.
-//! 5. **Feet** ([`plant_feet`]): two-bone IK on each leg puts the ankle at the source's height
-//!    above its standing height (scaled), lowering the hips where a leg cannot reach; when it
+//! 5. **Feet** (`plant_feet`): each ankle's goal is the source's height above its standing
+//!    height (scaled). The hips first move vertically by the contact-weighted mean of the
+//!    ankles' errors, so the support foot lands on its goal with its leg as transferred; then
+//!    two-bone IK takes up only what remains on feet near the floor (beyond 1% of the leg's
+//!    length, never leaving an ankle below the floor), each leg bone turning at most 4° from
+//!    the transferred direction. Swinging feet keep the source's leg directions. When it
 //!    cannot run, [`Retargeted::foot_ik`] says why.
 //!
 //! [`check`] then refuses results that are not a standing biped (see `rigkit retarget`).
@@ -287,7 +291,8 @@ struct Leg {
     /// Target ankle standing height, source ankle standing height.
     standing_t: f32,
     standing_s: f32,
-    /// Straight-leg reach, slightly short of full so the knee keeps a bend.
+    /// Straight-leg reach, slightly short of full so the knee keeps a bend (unless the
+    /// transfer left the leg straighter).
     reach: f32,
 }
 
@@ -345,9 +350,9 @@ pub fn retarget(
         .iter()
         .map(rotation_of)
         .collect();
-    let mut settings = crate::ik::Settings::default();
-    // Soft reach: near full extension the knee angle changes fast with the distance.
-    settings.two_bone.soft_start = 0.97;
+    // No soft reach: it would bend a leg the transfer left straight even at its own length;
+    // `plant_feet` keeps goals within reach and limits how far the bones turn instead.
+    let settings = crate::ik::Settings::default();
     for f in 0..n {
         transfer_frame(
             target,
@@ -700,6 +705,14 @@ fn transfer_frame(
     Ok(())
 }
 
+/// Largest turn of a leg bone by the foot clean-up (4°, radians): the issue asks for 5° from
+/// the source's direction, and the transfer itself is within 0.03°.
+const TURN_BUDGET: f32 = 4.0 * std::f32::consts::PI / 180.0;
+
+/// Height errors below this fraction of the leg's reach are left to the hips, not to the knee
+/// (a near-straight knee turns by degrees for millimetres).
+const DEAD_ZONE: f32 = 0.01;
+
 /// Step 5 for frame `f`: ankles to the source's height above standing, scaled.
 fn plant_feet(
     target: &Rig,
@@ -716,35 +729,51 @@ fn plant_feet(
     let ts = target.skeleton;
     local_to_model(ts, local, world)?;
     let nl = plan.legs.len();
-    let goals: Vec<Vec3> = plan
+    // Per leg: goal height, ankle height, contact weight.
+    let mut goal = [0.0f32; 2];
+    let mut ankle = [0.0f32; 2];
+    let mut contact = [0.0f32; 2];
+    for (l, leg) in plan.legs.iter().enumerate() {
+        let above = plan.scale * (frames.ankles[f * nl + l] - leg.standing_s);
+        goal[l] = leg.standing_t + above;
+        ankle[l] = pos(&world[leg.foot]).y;
+        contact[l] = contact_weight(above, leg.reach);
+    }
+    let (goal, ankle, contact) = (&goal[..nl], &ankle[..nl], &contact[..nl]);
+    // Already there (a character onto itself): nothing to do.
+    if plan
         .legs
         .iter()
         .enumerate()
-        .map(|(l, leg)| {
-            let p = pos(&world[leg.foot]);
-            let y = leg.standing_t + plan.scale * (frames.ankles[f * nl + l] - leg.standing_s);
-            Vec3::new(p.x, y, p.z)
-        })
-        .collect();
-    // Already there (a character onto itself): nothing to do.
-    let there = plan
-        .legs
-        .iter()
-        .zip(&goals)
-        .all(|(leg, g)| (pos(&world[leg.foot]).y - g.y).abs() <= 1e-5 * leg.reach);
-    if there {
+        .all(|(l, leg)| (ankle[l] - goal[l]).abs() <= 1e-5 * leg.reach)
+    {
         return Ok(());
     }
-    // A goal beyond the straight leg's reach lowers the hips until it is within reach.
-    let mut drop = 0.0f32;
-    for (leg, goal) in plan.legs.iter().zip(&goals) {
-        let u = pos(&world[leg.chain.joints()[0]]);
-        let h = Vec3::new(goal.x - u.x, 0.0, goal.z - u.z).length();
-        if u.distance(*goal) > leg.reach && h < leg.reach {
-            drop = drop.min(goal.y + (leg.reach * leg.reach - h * h).sqrt() - u.y);
+    let mut drop = support_offset(goal, ankle, contact);
+    // Per leg: the IK's goal height after the hips move.
+    let mut aim = [0.0f32; 2];
+    for (l, leg) in plan.legs.iter().enumerate() {
+        let moved = ankle[l] + drop;
+        let r = goal[l] - moved;
+        let shrunk = r.signum() * (r.abs() - DEAD_ZONE * leg.reach).max(0.0);
+        // Never below the floor where the goal is not.
+        aim[l] = (moved + contact[l] * shrunk).max(goal[l].min(leg.standing_t));
+    }
+    // A goal still beyond the leg's reach (0.995 of the straight leg, or as straight as the
+    // transfer left it) lowers the hips until it is within reach.
+    let mut extra = 0.0f32;
+    for (l, leg) in plan.legs.iter().enumerate() {
+        let (u, a) = (pos(&world[leg.chain.joints()[0]]), pos(&world[leg.foot]));
+        let reach = leg.reach.max(u.distance(a));
+        let u = u + Vec3::Y * drop;
+        let g = Vec3::new(a.x, aim[l], a.z);
+        let h = Vec3::new(g.x - u.x, 0.0, g.z - u.z).length();
+        if u.distance(g) > reach && h < reach {
+            extra = extra.min(g.y + (reach * reach - h * h).sqrt() - u.y);
         }
     }
-    if let (Some((_, h)), true) = (plan.root, drop < 0.0) {
+    drop += extra;
+    if let (Some((_, h)), true) = (plan.root, drop != 0.0) {
         let lowered = pos(&world[h]) + Vec3::Y * drop;
         local[h].translation = match ts.parent(h) {
             Some(p) => world[p].inverse().transform_point3(lowered),
@@ -752,18 +781,69 @@ fn plant_feet(
         };
         local_to_model(ts, local, world)?;
     }
-    for (leg, goal) in plan.legs.iter_mut().zip(goals) {
-        let aim = crate::ik::Target::pose(goal, rotation_of(&world[leg.foot]));
-        crate::ik::solve(
-            &mut leg.chain,
-            ts,
-            local,
-            &aim,
-            crate::ik::Solver::TwoBone,
-            settings,
-        )?;
+    for (l, leg) in plan.legs.iter_mut().enumerate() {
+        let a = pos(&world[leg.foot]);
+        // A leg already at its goal keeps the transferred rotations.
+        if (a.y - aim[l]).abs() <= 1e-5 * leg.reach {
+            continue;
+        }
+        let target =
+            crate::ik::Target::pose(Vec3::new(a.x, aim[l], a.z), rotation_of(&world[leg.foot]));
+        let j = [leg.chain.joints()[0], leg.chain.joints()[1], leg.foot];
+        let saved = j.map(|j| local[j].rotation);
+        let two_bone = crate::ik::Solver::TwoBone;
+        crate::ik::solve(&mut leg.chain, ts, local, &target, two_bone, settings)?;
+        // The bones may turn by at most `TURN_BUDGET` from the transfer (which points them
+        // where the source's point): past it the correction is scaled down, the foot then
+        // missing its goal by what the rest would have taken.
+        let turned = (0..2)
+            .map(|b| {
+                let before = pos(&world[j[b + 1]]) - pos(&world[j[b]]);
+                let after = leg.chain.model_position(b + 1) - leg.chain.model_position(b);
+                before.angle_between(after)
+            })
+            .fold(0.0f32, f32::max);
+        if turned > TURN_BUDGET {
+            for (&j, r) in j.iter().zip(saved) {
+                local[j].rotation = r;
+            }
+            let mut scaled = *settings;
+            scaled.two_bone.weight = TURN_BUDGET / turned;
+            crate::ik::solve(&mut leg.chain, ts, local, &target, two_bone, &scaled)?;
+        }
     }
     Ok(())
+}
+
+/// How much of its goal a foot `above` its standing height gets, for a leg of `reach`: all of
+/// it up to 5% of the leg's length off the floor, none from 10%, smooth between (a swinging
+/// leg keeps the source's directions).
+fn contact_weight(above: f32, reach: f32) -> f32 {
+    let t = ((above / reach - 0.05) / 0.05).clamp(0.0, 1.0);
+    1.0 - t * t * (3.0 - 2.0 * t)
+}
+
+/// The vertical hip offset: the contact-weighted mean of the legs' errors (`goal − ankle`), so
+/// that the hips carry the support foot to its goal with its leg unchanged (both feet share the
+/// difference in double support); with no foot in contact, the lowest ankle goes to the lowest
+/// goal. Continuous in the heights, so the offset does not jump when the support passes from
+/// one foot to the other.
+fn support_offset(goal: &[f32], ankle: &[f32], contact: &[f32]) -> f32 {
+    let low = goal.iter().copied().fold(f32::INFINITY, f32::min);
+    let lowest = ankle.iter().copied().fold(f32::INFINITY, f32::min);
+    // The lowest-ankle term, weighted 0.01, takes over smoothly as the contact weights vanish.
+    let mut sum = 0.01 * (low - lowest);
+    let mut weight = 0.01;
+    for ((g, a), c) in goal.iter().zip(ankle).zip(contact) {
+        sum += c * (g - a);
+        weight += c;
+    }
+    let d = sum / weight;
+    if d.is_finite() {
+        d
+    } else {
+        0.0
+    }
 }
 
 /// `A` for a target joint of role `r`: facing, then the shortest arc from the target's rest bone
