@@ -36,8 +36,13 @@ pub fn missing_biped_parts(rig: &Rig) -> Vec<String> {
 /// joint) there, minus the lower one when standing ([`Rig::standing`]). `None` when the
 /// skeleton has no feet.
 pub fn foot_clearance(asset: &Asset, clip: &Clip) -> Result<Option<f32>> {
-    let sk = &asset.skeleton;
-    let rig = Rig::of_asset(asset)?;
+    foot_clearance_of(&Rig::of_asset(asset)?, clip)
+}
+
+/// [`foot_clearance`] on a rig already built (building one samples a skeleton-only file's
+/// whole first clip, or skins the rest pose).
+pub fn foot_clearance_of(rig: &Rig, clip: &Clip) -> Result<Option<f32>> {
+    let sk = rig.skeleton;
     let r = roles(sk, &rig.candidates);
     let feet: Vec<usize> = [super::Side::Left, super::Side::Right]
         .iter()
@@ -65,8 +70,12 @@ pub fn foot_clearance(asset: &Asset, clip: &Clip) -> Result<Option<f32>> {
 /// [`foot_clearance`], scaled) within 2% of the height. Returns what is wrong, empty when it
 /// stands.
 pub fn upright(character: &Asset, clip: &Clip, expected: Option<f32>) -> Result<Vec<String>> {
-    let sk = &character.skeleton;
-    let rig = Rig::of_asset(character)?;
+    upright_of(&Rig::of_asset(character)?, clip, expected)
+}
+
+/// [`upright`] on the character's rig already built.
+pub fn upright_of(rig: &Rig, clip: &Clip, expected: Option<f32>) -> Result<Vec<String>> {
+    let sk = rig.skeleton;
     let r = roles(sk, &rig.candidates);
     let height = rig.height();
     let pose = clip.sample_pose(sk.rest_pose(), clip.start())?;
@@ -92,7 +101,7 @@ pub fn upright(character: &Asset, clip: &Clip, expected: Option<f32>) -> Result<
             }
         }
     }
-    if let (Some(want), Some(got)) = (expected, foot_clearance(character, clip)?) {
+    if let (Some(want), Some(got)) = (expected, foot_clearance_of(rig, clip)?) {
         if (got - want).abs() > 0.02 * height {
             wrong.push(format!(
                 "at {at:.3} s the feet are {got:.3} off the ground where the source's are {want:.3} (scaled): more than 2% of the height {height:.3} apart"

@@ -249,21 +249,26 @@ fn hip_frame(roles: &HashMap<Role, usize>, rest: &[Affine3A]) -> Option<Mat3> {
     (x != Vec3::ZERO && z != Vec3::ZERO).then(|| Mat3::from_cols(x, y, z))
 }
 
-/// Key times of all tracks, sorted and without repeats.
+/// Key times of all tracks, sorted and without repeats. Tracks usually share one time
+/// vector (a BVH's every channel, a glTF sampler's): those are merged once, not per track.
 fn key_times(clip: &Clip) -> Vec<f32> {
-    let mut t: Vec<f32> = clip
+    let mut distinct: Vec<&[f32]> = Vec::new();
+    let all = clip
         .translations()
         .iter()
-        .flat_map(|k| k.times.iter().copied())
-        .chain(
-            clip.rotations()
-                .iter()
-                .flat_map(|k| k.times.iter().copied()),
-        )
-        .chain(clip.scales().iter().flat_map(|k| k.times.iter().copied()))
-        .collect();
-    t.sort_by(f32::total_cmp);
-    t.dedup();
+        .map(|k| &k.times[..])
+        .chain(clip.rotations().iter().map(|k| &k.times[..]))
+        .chain(clip.scales().iter().map(|k| &k.times[..]));
+    for times in all {
+        if !distinct.contains(&times) {
+            distinct.push(times);
+        }
+    }
+    let mut t: Vec<f32> = distinct.concat();
+    if distinct.len() > 1 || !t.windows(2).all(|w| w[0] < w[1]) {
+        t.sort_by(f32::total_cmp);
+        t.dedup();
+    }
     t
 }
 
