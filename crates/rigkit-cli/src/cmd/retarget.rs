@@ -136,8 +136,14 @@ pub fn run(args: Args) -> CmdResult {
         return Err("--out is required".into());
     };
     let frames = result.clip.rotations().first().map_or(0, |t| t.times.len());
-    let expected = check::foot_clearance(&motion, clip)?.map(|c| c * result.scale);
-    let wrong = check::upright(&out, &out.clips[0], expected)?;
+    // The rigs built above: the output's skeleton and meshes are the character's (a
+    // skeleton-only character's rig stands on its first clip, so the output gets its own).
+    let expected = check::foot_clearance_of(&source_rig, clip)?.map(|c| c * result.scale);
+    let wrong = if character.meshes.is_empty() {
+        check::upright(&out, &out.clips[0], expected)?
+    } else {
+        check::upright_of(&target_rig, &out.clips[0], expected)?
+    };
     if !wrong.is_empty() && !args.allow_any_pose {
         return Err(rigkit::Error::format(
             &onto,
@@ -243,7 +249,7 @@ fn posed_meshes(
 /// Six frames over the clip: the source skeleton (top, scaled into target units) and the
 /// retargeted character (bottom). Each figure is framed on itself (its rest height, centred
 /// on its own posed points) with the ground drawn at its own ground height, so a figure
-/// that floats, sinks or tips shows it; labels name the files and the frame times.
+/// that floats, sinks or tips shows it; labels name the files and the frame times (from the clip's start, as `--time` counts).
 fn strip(
     motion: &Asset,
     clip: &rigkit::anim::Clip,
@@ -375,7 +381,12 @@ fn strip(
         }
         for r in 0..2 {
             let y = (top_margin + r * row + ch) as i32;
-            let time = if r == 0 { t } else { tt };
+            // Time from the clip's start, as `--time` counts it (not the file's key time).
+            let time = if r == 0 {
+                t - clip.start()
+            } else {
+                tt - tclip.start()
+            };
             canvas.text((k * cw) as i32 + 8, y, 16, &format!("t = {time:.2} s"));
         }
     }
@@ -389,7 +400,7 @@ fn strip(
         4,
         17,
         &format!(
-            "source: {} clip '{}' (skeleton, scaled {scale:.3})",
+            "source: {} clip '{}' (skeleton, scaled {scale:.3}; t from clip start)",
             name(motion),
             clip.name
         ),
