@@ -313,7 +313,7 @@ fn run(
                 &options,
             )?;
             // As `rigkit retarget` does: refuse a result that does not stand upright.
-            let wrong = retargeted.not_upright(&asset, clip)?;
+            let wrong = retargeted.not_upright(&source_rig, &target_rig, clip)?;
             if !opts.bool("allow_any_pose", false)? {
                 retargeted.refuse_unless_upright(
                     &wrong,

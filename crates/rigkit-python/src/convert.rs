@@ -176,7 +176,7 @@ fn retarget<'py>(
                 },
             )?;
             let result = &retargeted.result;
-            let wrong = retargeted.not_upright(&source, clip)?;
+            let wrong = retargeted.not_upright(&source_rig, &target_rig, clip)?;
             let mut report = result.report(&source.skeleton, &character.skeleton);
             report["map"] = retargeted.map_json(&source.skeleton, &target_rig);
             if !allow_any_pose {

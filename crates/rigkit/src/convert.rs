@@ -73,11 +73,18 @@ pub fn retarget(
 }
 
 impl Retarget {
-    /// What is wrong with the first frame as a standing biped ([`check::upright`], the feet
-    /// as far off the ground as `clip`'s of `motion` are, times the scale); empty when it stands.
-    pub fn not_upright(&self, motion: &Asset, clip: &Clip) -> Result<Vec<String>> {
-        let expected = check::foot_clearance(motion, clip)?.map(|c| c * self.result.scale);
-        check::upright(&self.asset, &self.asset.clips[0], expected)
+    /// What is wrong with the first frame as a standing biped ([`check::upright_of`], the feet
+    /// as far off the ground as `clip`'s are on the `source` rig, times the scale); empty when it
+    /// stands. Takes the rigs [`retarget`] was given, so none is built again (building one
+    /// samples a skeleton-only file's whole first clip, or skins the rest pose); a skeleton-only
+    /// character's rig stands on its own first clip, so the output gets its own rig then.
+    pub fn not_upright(&self, source: &Rig, target: &Rig, clip: &Clip) -> Result<Vec<String>> {
+        let expected = check::foot_clearance_of(source, clip)?.map(|c| c * self.result.scale);
+        if self.asset.meshes.is_empty() {
+            check::upright(&self.asset, &self.asset.clips[0], expected)
+        } else {
+            check::upright_of(target, &self.asset.clips[0], expected)
+        }
     }
 
     /// Refuses a result that does not stand (`wrong` from [`Retarget::not_upright`] not empty):

@@ -130,7 +130,7 @@ pub fn run(args: Args) -> CmdResult {
     };
     let (out, result) = (&retargeted.asset, &retargeted.result);
     let frames = result.clip.rotations().first().map_or(0, |t| t.times.len());
-    let wrong = retargeted.not_upright(&motion, clip)?;
+    let wrong = retargeted.not_upright(&source_rig, &target_rig, clip)?;
     if !args.allow_any_pose {
         retargeted.refuse_unless_upright(
             &wrong,
@@ -142,14 +142,6 @@ pub fn run(args: Args) -> CmdResult {
                 format!(". The map used, for --map:\n{text}")
             },
         )?;
-    // The rigs built above: the output's skeleton and meshes are the character's (a
-    // skeleton-only character's rig stands on its first clip, so the output gets its own).
-    let expected = check::foot_clearance_of(&source_rig, clip)?.map(|c| c * result.scale);
-    let wrong = if character.meshes.is_empty() {
-        check::upright(&out, &out.clips[0], expected)?
-    } else {
-        check::upright_of(&target_rig, &out.clips[0], expected)?
-    };
     }
     let mut report = result.report(&motion.skeleton, &character.skeleton);
     report["frames"] = frames.into();
@@ -242,7 +234,8 @@ fn posed_meshes(
 /// Six frames over the clip: the source skeleton (top, scaled into target units) and the
 /// retargeted character (bottom). Each figure is framed on itself (its rest height, centred
 /// on its own posed points) with the ground drawn at its own ground height, so a figure
-/// that floats, sinks or tips shows it; labels name the files and the frame times (from the clip's start, as `--time` counts).
+/// that floats, sinks or tips shows it; labels name the files and the frame times (from the
+/// clip's start, as `--time` counts).
 fn strip(
     motion: &Asset,
     clip: &rigkit::anim::Clip,
