@@ -1,17 +1,20 @@
-//! `rigkit expressive FILE --clip C --op cartoon|squash|jiggle|exaggerate|retime --out out.glb`:
-//! one of the animator's principles applied to a clip (see `rigkit::expressive`), written as
-//! glTF or BVH, with a picture of a joint's path before and after (`--plot`) and a filmstrip of
-//! the two clips (`--filmstrip`).
+//! `rigkit expressive FILE --clip C --op cartoon|squash|jiggle|exaggerate|arcs|retime --out
+//! out.glb`: one of the animator's principles applied to a clip (see `rigkit::expressive`; the
+//! set-up steps are `rigkit::expressive::principles`'s, shared with the viewer's sliders),
+//! written as glTF or BVH, with a picture of a joint's path before and after (`--plot`) and a
+//! filmstrip of the two clips (`--filmstrip`).
+//!
+//! A BVH file is read in metres (`--scale`), so every length and gain here is in metres.
 
 use std::path::{Path, PathBuf};
 
 use glam::{Affine3A, Quat, Vec3};
 use plotters::prelude::*;
-use rigkit::anim::{Clip, Easing};
+use rigkit::anim::Easing;
 use rigkit::expressive::cartoon_filter::{self, CartoonFilter, Selection};
-use rigkit::expressive::spring_chain::{self, Spring, SpringChain};
-use rigkit::expressive::squash_stretch::{self, SquashStretch};
-use rigkit::expressive::{exaggerate, retime, Frames};
+use rigkit::expressive::principles::{follow_through, motion_root, squash_on_ground};
+use rigkit::expressive::spring_chain::Spring;
+use rigkit::expressive::{arcs, exaggerate, retime, Frames};
 use rigkit::io::Asset;
 use rigkit::pose::local_to_model;
 use rigkit::skin::Method;
@@ -30,6 +33,8 @@ enum Op {
     Jiggle,
     /// Scale the deviation from a smoothed clip (--factor, --sigma).
     Exaggerate,
+    /// Pull --joint's path onto circular arcs (--window, --strength); --plot draws the paths.
+    Arcs,
     /// Play --from..--to in --duration seconds with --easing.
     Retime,
 }
@@ -58,7 +63,8 @@ pub struct Args {
     /// Cartoon: strength A (no unit).
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     amplitude: f32,
-    /// Cartoon: take A from a jump of this height (metres) instead (A = amplitude·(1 + h/leg)).
+    /// Cartoon: take A from a jump of this height (model units, metres for BVH) instead
+    /// (A = amplitude·(1 + h/leg)).
     #[arg(long)]
     jump_height: Option<f32>,
     /// Cartoon: take A and sigma from a load (load mass / body mass).
@@ -67,8 +73,8 @@ pub struct Args {
     /// Cartoon / exaggerate: only these joints' rotations (comma-separated names); default all.
     #[arg(long)]
     joints: Option<String>,
-    /// Squash: the joint (default: the root of the animation, e.g. Hips). Cartoon / exaggerate:
-    /// the joint whose translation is filtered too. Plots: the joint drawn.
+    /// Squash, arcs: the joint (default: the root of the animation, e.g. Hips). Cartoon /
+    /// exaggerate: the joint whose translation is filtered too. Plots: the joint drawn.
     #[arg(long)]
     joint: Option<String>,
     /// Squash: local axis of the stretch.
@@ -89,12 +95,18 @@ pub struct Args {
     /// Jiggle: damping ratio (1 = critical).
     #[arg(long, default_value_t = 0.3)]
     damping: f32,
-    /// Jiggle: gravity in m/s² (scaled to model units by --scale for BVH).
+    /// Jiggle: gravity in model units per s² (m/s² for BVH and metre-sized glTF).
     #[arg(long, default_value_t = 0.0)]
     gravity: f32,
     /// Exaggerate: factor k (1 = unchanged).
     #[arg(long, default_value_t = 1.5)]
     factor: f32,
+    /// Arcs: half-width of the window each point's circle is fitted to, frames.
+    #[arg(long, default_value_t = 8)]
+    window: usize,
+    /// Arcs: how far each point moves toward its circle, 0..1.
+    #[arg(long, default_value_t = 1.0)]
+    strength: f32,
     /// Retime: range start and end (clip time, seconds; default the whole clip).
     #[arg(long)]
     from: Option<f32>,
@@ -122,19 +134,6 @@ fn ext_is(p: &Path, exts: &[&str]) -> bool {
     p.extension()
         .and_then(|e| e.to_str())
         .is_some_and(|e| exts.iter().any(|x| e.eq_ignore_ascii_case(x)))
-}
-
-/// The joint the animation moves the body by: the first joint with a translation track whose
-/// values change, else the first animated joint.
-fn motion_root(clip: &Clip) -> usize {
-    let moving = clip.translations().iter().find(|t| {
-        let v = |k: usize| t.key_value(k);
-        (0..t.times.len()).any(|k| (v(k) - v(0)).length() > 1e-6)
-    });
-    moving
-        .map(|t| t.joint as usize)
-        .or_else(|| clip.rotations().first().map(|t| t.joint as usize))
-        .unwrap_or(0)
 }
 
 fn easing(name: &str) -> Result<Easing, Box<dyn std::error::Error>> {
@@ -178,7 +177,6 @@ pub fn run(args: Args) -> CmdResult {
         Some(j) => s.resolve(j)?,
         None => root,
     };
-    let unit = args.scale.unwrap_or(1.0);
     let mut frames = Frames::from_clip(&s, &clip, args.fps)?;
     let before = frames.clone();
     let selection = |translate: usize| -> Result<Selection, Box<dyn std::error::Error>> {
@@ -194,6 +192,7 @@ pub fn run(args: Args) -> CmdResult {
             translations: vec![translate],
         })
     };
+    let mut arc_paths = None;
     let (new_clip, summary) = match args.op {
         Op::Cartoon => {
             let mut filter = CartoonFilter {
@@ -201,7 +200,7 @@ pub fn run(args: Args) -> CmdResult {
                 amplitude: args.amplitude,
             };
             if let Some(h) = args.jump_height {
-                filter = CartoonFilter::for_jump(filter, h / unit, leg_length(&s))?;
+                filter = CartoonFilter::for_jump(filter, h, leg_length(&s))?;
             }
             if let Some(l) = args.load {
                 filter = CartoonFilter::for_load(filter, l)?;
@@ -230,15 +229,7 @@ pub fn run(args: Args) -> CmdResult {
                 "z" => 2,
                 a => return Err(invalid(format!("--axis {a}"), "expected x, y or z")),
             };
-            let floor = lowest_point(&s, &before);
-            let settings = SquashStretch {
-                stretch_per_speed: args.stretch * unit,
-                squash_per_acceleration: args.squash * unit,
-                ground: floor,
-                contact_height: 0.1 / unit + height_above_floor(&s, &before, joint, floor),
-                ..SquashStretch::default()
-            };
-            let f = squash_stretch::apply_to_joint(&mut frames, &s, joint, axis, &settings)?;
+            let f = squash_on_ground(&mut frames, &s, joint, axis, args.stretch, args.squash)?;
             let (lo, hi) = f
                 .iter()
                 .fold((f32::INFINITY, 0.0f32), |(a, b), &x| (a.min(x), b.max(x)));
@@ -260,13 +251,41 @@ pub fn run(args: Args) -> CmdResult {
                 frequency: args.frequency,
                 damping_ratio: args.damping,
             };
-            let mut chain = SpringChain::new(&s, s.resolve(a)?, s.resolve(b)?, spring)?;
-            chain.gravity = Vec3::new(0.0, -args.gravity / unit, 0.0);
-            spring_chain::apply(&mut frames, &s, &mut chain)?;
+            let gravity = Vec3::new(0.0, -args.gravity, 0.0);
+            follow_through(
+                &mut frames,
+                &s,
+                s.resolve(a)?,
+                s.resolve(b)?,
+                spring,
+                gravity,
+            )?;
             let summary = format!(
                 "spring chain {a}..{b}: {} Hz, damping ratio {}",
                 args.frequency, args.damping
             );
+            (frames.to_clip(&clip.name)?, summary)
+        }
+        Op::Arcs => {
+            let moved = arcs::apply_to_joint(&mut frames, &s, joint, args.window, args.strength)?;
+            let dt = frames.frame_time;
+            let (b, a) = (
+                arcs::arc_stats(&moved.before, dt),
+                arcs::arc_stats(&moved.after, dt),
+            );
+            let summary = format!(
+                "arcs on '{}' ({}, window ±{} frames): curvature variation {:.3} -> {:.3} /m²",
+                s.name(joint),
+                if moved.by_translation {
+                    "by its translation"
+                } else {
+                    "by two-bone IK"
+                },
+                args.window,
+                b.curvature_variation,
+                a.curvature_variation
+            );
+            arc_paths = Some(moved);
             (frames.to_clip(&clip.name)?, summary)
         }
         Op::Retime => {
@@ -291,18 +310,14 @@ pub fn run(args: Args) -> CmdResult {
     write_atomic(&args.out, &asset, clip_index, 1.0 / args.fps)?;
     let after = Frames::from_clip(&s, &new_clip, args.fps)?;
     if let Some(p) = &args.plot {
-        plot_paths(
-            p,
-            &s,
-            &before,
-            &after,
-            joint,
-            unit,
-            &format!("{}: {summary}", clip.name),
-        )?;
+        let title = format!("{}: {summary}", clip.name);
+        match &arc_paths {
+            Some(moved) => plot_arcs(p, moved, after.frame_time, &title)?,
+            None => plot_paths(p, &s, &before, &after, joint, &title)?,
+        }
     }
     if let Some(p) = &args.filmstrip {
-        filmstrip(p, &asset, &before, &after, unit)?;
+        filmstrip(p, &asset, &before, &after)?;
     }
     println!("wrote {}: {summary}", args.out.display());
     Ok(())
@@ -349,34 +364,12 @@ fn leg_length(s: &rigkit::Skeleton) -> f32 {
     (0.5 * (hi - lo)).max(1e-3)
 }
 
-fn lowest_point(s: &rigkit::Skeleton, f: &Frames) -> f32 {
-    f.model(s)
-        .map(|m| {
-            m.iter()
-                .map(|m| m.translation.y)
-                .fold(f32::INFINITY, f32::min)
-        })
-        .unwrap_or(0.0)
-}
-
-/// How high `joint` stands above the floor at its lowest (so that "near the ground" means the
-/// body is down, for a joint like the hips that never touches it).
-fn height_above_floor(s: &rigkit::Skeleton, f: &Frames, joint: usize, floor: f32) -> f32 {
-    let Ok(m) = f.model(s) else { return 0.0 };
-    let j = s.len();
-    (0..f.len())
-        .map(|k| m[k * j + joint].translation.y)
-        .fold(f32::INFINITY, f32::min)
-        - floor
-}
-
 fn plot_paths(
     path: &Path,
     s: &rigkit::Skeleton,
     before: &Frames,
     after: &Frames,
     joint: usize,
-    unit: f32,
     title: &str,
 ) -> CmdResult {
     let series = |f: &Frames| -> Result<Vec<(f32, Vec3)>, rigkit::Error> {
@@ -386,7 +379,7 @@ fn plot_paths(
             .map(|k| {
                 (
                     f.start + k as f32 * f.frame_time,
-                    Vec3::from(m[k * j + joint].translation) * unit,
+                    Vec3::from(m[k * j + joint].translation),
                 )
             })
             .collect())
@@ -455,6 +448,109 @@ fn plot_paths(
     Ok(())
 }
 
+/// The arcs operator's picture: the joint's path seen from the front (x–y) and the side (z–y),
+/// before and after, and its curvature over time below.
+fn plot_arcs(path: &Path, moved: &arcs::JointArcs, dt: f32, title: &str) -> CmdResult {
+    crate::plot::register_font()?;
+    let root = BitMapBackend::new(path, (1200, 900)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let size = crate::plot::fit_size(title, 18, 1180);
+    let root = root.titled(title, ("sans-serif", size))?;
+    let (top, bottom) = root.split_vertically(560);
+    let views = top.split_evenly((1, 2));
+    // "before" as dots: a wide polyline's mitred joins spike across the picture where the path
+    // turns sharply (a joint stopping and going back).
+    let before_style = BLUE.mix(0.35).filled();
+    let after_style = RED.stroke_width(1);
+    let dots = move |pts: Vec<(f32, f32)>| {
+        pts.into_iter()
+            .map(move |p| Circle::new(p, 2, before_style))
+    };
+    for (v, area) in views.iter().enumerate() {
+        let (cu, name) = if v == 0 {
+            (0, "front: x")
+        } else {
+            (2, "side: z")
+        };
+        let pts = |p: &[Vec3]| p.iter().map(|q| (q[cu], q.y)).collect::<Vec<_>>();
+        let (b, a) = (pts(&moved.before), pts(&moved.after));
+        let (lo, hi) = b.iter().chain(&a).fold(
+            (
+                (f32::INFINITY, f32::INFINITY),
+                (f32::NEG_INFINITY, f32::NEG_INFINITY),
+            ),
+            |(l, h), p| ((l.0.min(p.0), l.1.min(p.1)), (h.0.max(p.0), h.1.max(p.1))),
+        );
+        // Equal scales on both axes, so that an arc looks like one.
+        let span = (hi.0 - lo.0).max(hi.1 - lo.1).max(1e-3) * 0.55;
+        let c = ((lo.0 + hi.0) / 2.0, (lo.1 + hi.1) / 2.0);
+        let mut chart = ChartBuilder::on(area)
+            .caption(format!("path, {name} (m) vs y (m)"), ("sans-serif", 15))
+            .margin(10)
+            .x_label_area_size(28)
+            .y_label_area_size(55)
+            .build_cartesian_2d((c.0 - span)..(c.0 + span), (c.1 - span)..(c.1 + span))?;
+        chart.configure_mesh().draw()?;
+        chart
+            .draw_series(dots(b))?
+            .label("before")
+            .legend(move |(x, y)| Circle::new((x + 10, y), 3, before_style));
+        chart
+            .draw_series(LineSeries::new(a, after_style))?
+            .label("after (on arcs)")
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], after_style));
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+    }
+    let (kb, ka) = (
+        arcs::curvature(&moved.before, dt),
+        arcs::curvature(&moved.after, dt),
+    );
+    // Curvature spikes where the joint nearly stops; the axis shows up to the 95th percentile.
+    let mut sorted: Vec<f32> = kb.iter().chain(&ka).copied().collect();
+    sorted.sort_by(f32::total_cmp);
+    let top_k = sorted
+        .get(sorted.len() * 95 / 100)
+        .copied()
+        .unwrap_or(1.0)
+        .max(1e-3);
+    let t1 = (kb.len().max(2) - 1) as f32 * dt;
+    let mut chart = ChartBuilder::on(&bottom)
+        .caption(
+            "curvature (1/m), clipped at its 95th percentile",
+            ("sans-serif", 15),
+        )
+        .margin(10)
+        .x_label_area_size(28)
+        .y_label_area_size(55)
+        .build_cartesian_2d(0.0..t1, 0.0..top_k * 1.05)?;
+    chart.configure_mesh().x_desc("time (s)").draw()?;
+    let series = |k: &[f32]| {
+        k.iter()
+            .enumerate()
+            .map(|(i, &v)| (i as f32 * dt, v.min(top_k * 1.05)))
+            .collect::<Vec<_>>()
+    };
+    chart
+        .draw_series(dots(series(&kb)))?
+        .label("before")
+        .legend(move |(x, y)| Circle::new((x + 10, y), 3, before_style));
+    chart
+        .draw_series(LineSeries::new(series(&ka), after_style))?
+        .label("after")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], after_style));
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
 /// Boxes along every bone (for skeletons without meshes).
 pub(crate) fn bone_sticks(
     s: &rigkit::Skeleton,
@@ -487,7 +583,7 @@ pub(crate) fn bone_sticks(
 }
 
 /// Eight frames of each clip, before on top and after below, each panel framed on the body.
-fn filmstrip(path: &Path, asset: &Asset, before: &Frames, after: &Frames, unit: f32) -> CmdResult {
+fn filmstrip(path: &Path, asset: &Asset, before: &Frames, after: &Frames) -> CmdResult {
     let s = &asset.skeleton;
     let count = 8;
     let (cw, ch) = (200usize, 280usize);
@@ -502,9 +598,7 @@ fn filmstrip(path: &Path, asset: &Asset, before: &Frames, after: &Frames, unit: 
             .flat_map(|m| m.positions)
             .collect()
     } else {
-        rest.iter()
-            .map(|m| Vec3::from(m.translation) * unit)
-            .collect()
+        rest.iter().map(|m| Vec3::from(m.translation)).collect()
     };
     let (lo, hi) = rest_pts
         .iter()
@@ -539,7 +633,7 @@ fn filmstrip(path: &Path, asset: &Asset, before: &Frames, after: &Frames, unit: 
                 }
                 (p, n, i, Vec3::new(0.85, 0.6, 0.4))
             } else {
-                let (p, n, i) = bone_sticks(s, &world, unit, 0.012 * h);
+                let (p, n, i) = bone_sticks(s, &world, 1.0, 0.012 * h);
                 (p, n, i, Vec3::new(0.3, 0.45, 0.8))
             });
         }

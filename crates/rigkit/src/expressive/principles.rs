@@ -114,38 +114,80 @@ impl Principles {
             cartoon_filter::apply(&mut frames, &selection, &filter)?;
         }
         if self.squash != 0.0 {
-            let model = frames.model(skeleton)?;
-            let j = frames.joint_count;
-            let floor = model
-                .iter()
-                .map(|m| m.translation.y)
-                .fold(f32::INFINITY, f32::min);
-            // How high the root stands above the floor at its lowest, so that "near the
-            // ground" means the body is down for a joint like the hips that never touches it.
-            let lowest_root = (0..frames.len())
-                .map(|k| model[k * j + root].translation.y)
-                .fold(f32::INFINITY, f32::min);
             let d = SquashStretch::default();
-            let settings = SquashStretch {
-                stretch_per_speed: d.stretch_per_speed * self.squash,
-                squash_per_acceleration: d.squash_per_acceleration * self.squash,
-                ground: floor,
-                contact_height: d.contact_height + (lowest_root - floor),
-                ..d
-            };
-            squash_stretch::apply_to_joint(&mut frames, skeleton, root, 1, &settings)?;
+            squash_on_ground(
+                &mut frames,
+                skeleton,
+                root,
+                1,
+                d.stretch_per_speed * self.squash,
+                d.squash_per_acceleration * self.squash,
+            )?;
         }
         if let Some((from, to, frequency)) = self.follow_through {
             let spring = Spring {
                 frequency,
                 damping_ratio: SPRING_DAMPING,
             };
-            let mut chain = SpringChain::new(skeleton, from, to, spring)?;
-            chain.gravity = Vec3::ZERO;
-            spring_chain::apply(&mut frames, skeleton, &mut chain)?;
+            follow_through(&mut frames, skeleton, from, to, spring, Vec3::ZERO)?;
         }
         frames.to_clip(&clip.name)
     }
+}
+
+/// Squash and stretch on `joint` along its local `axis` (0, 1, 2 for x, y, z) with the given
+/// gains ([`SquashStretch::stretch_per_speed`], [`SquashStretch::squash_per_acceleration`]), the
+/// ground at the lowest joint of any frame, and contact while `joint` is within
+/// [`SquashStretch::default`]'s contact height of its own lowest height (so that "near the
+/// ground" means the body is down for a joint like the hips that never touches it). Returns
+/// the stretch factor of each frame ([`squash_stretch::apply_to_joint`]).
+pub fn squash_on_ground(
+    frames: &mut Frames,
+    skeleton: &Skeleton,
+    joint: usize,
+    axis: usize,
+    stretch_per_speed: f32,
+    squash_per_acceleration: f32,
+) -> Result<Vec<f32>> {
+    if joint >= frames.joint_count {
+        return Err(Error::invalid(
+            "squash and stretch",
+            format!("joint {joint} is out of range"),
+        ));
+    }
+    let model = frames.model(skeleton)?;
+    let j = frames.joint_count;
+    let floor = model
+        .iter()
+        .map(|m| m.translation.y)
+        .fold(f32::INFINITY, f32::min);
+    let lowest = (0..frames.len())
+        .map(|k| model[k * j + joint].translation.y)
+        .fold(f32::INFINITY, f32::min);
+    let d = SquashStretch::default();
+    let settings = SquashStretch {
+        stretch_per_speed,
+        squash_per_acceleration,
+        ground: floor,
+        contact_height: d.contact_height + (lowest - floor),
+        ..d
+    };
+    squash_stretch::apply_to_joint(frames, skeleton, joint, axis, &settings)
+}
+
+/// Follow-through: a [`SpringChain`] from joint `from` down to `to` with `spring` and `gravity`
+/// (model units per s²) run over `frames` ([`spring_chain::apply`]).
+pub fn follow_through(
+    frames: &mut Frames,
+    skeleton: &Skeleton,
+    from: usize,
+    to: usize,
+    spring: Spring,
+    gravity: Vec3,
+) -> Result<()> {
+    let mut chain = SpringChain::new(skeleton, from, to, spring)?;
+    chain.gravity = gravity;
+    spring_chain::apply(frames, skeleton, &mut chain)
 }
 
 #[cfg(test)]
