@@ -87,7 +87,7 @@ fn run_character(name: &str, s: &Skeleton, cases: &[(&str, &str, View, Shape)]) 
         local_to_model(s, &pose, &mut m).unwrap();
         let violation = solver.worst_violation(&pose);
         eprintln!(
-            "{name:10} {root}..{end} {view:?} {shape:?}: joints {:.2}% of height from the curve, bones {:.2}%, target error {:.2}%, worst limit violation {violation:.1e} rad, {us:.0} us",
+            "{name:10} {root}..{end} {view:?} {shape:?}: joints {:.2}% of height from the curve, bones {:.2}%, target error {:.3}%, worst limit violation {violation:.1e} rad, {us:.0} us",
             100.0 * fit.mean_curve_distance / h,
             100.0 * fit.mean_line_distance / h,
             100.0 * fit.mean_target_error / h
@@ -96,14 +96,29 @@ fn run_character(name: &str, s: &Skeleton, cases: &[(&str, &str, View, Shape)]) 
             fit.mean_curve_distance <= 0.02 * h,
             "{name} {root}..{end} {view:?} {shape:?}: {fit:?}"
         );
-        // Along the bones too, where the chain has the joints to bend (an S needs at least four
-        // bones; three-bone legs measure 2.0-2.4% on one, as chords must).
-        if j.len() >= 5 {
-            assert!(
-                fit.mean_line_distance <= 0.02 * h,
-                "{name} {root}..{end} {view:?} {shape:?}: {fit:?}"
-            );
-        }
+        // Along the bones too, where the chain has the bones to bend: an S needs three bones
+        // of some length, and a leg's foot is short, so on a leg two bones carry an S. No
+        // polyline of a leg's bone lengths gets closer than about 2.3% of the height to such an
+        // S (a brute-force search over joint placements on the curve finds none); the legs are
+        // held to 2.5% there.
+        let two_long_bones = j.len() <= 4;
+        let bound = if two_long_bones && matches!(shape, Shape::S) {
+            0.025
+        } else {
+            0.02
+        };
+        assert!(
+            fit.mean_line_distance <= bound * h,
+            "{name} {root}..{end} {view:?} {shape:?}: {fit:?}"
+        );
+        let mut joints_on_curve = solver.clone();
+        joints_on_curve.whole_line = false;
+        let mut p2 = before.clone();
+        let old = joints_on_curve.solve(s, &mut p2, &curve, view).unwrap();
+        assert!(
+            fit.mean_line_distance <= old.mean_line_distance + 1e-3 * h,
+            "the whole-line fit is worse than joints on the curve: {fit:?} vs {old:?}"
+        );
         assert!(violation < 1e-4, "limit violated by {violation}");
         for (w, l) in solver.joints().windows(2).zip(&lengths) {
             let now = (m[w[1]].translation - m[w[0]].translation).length();

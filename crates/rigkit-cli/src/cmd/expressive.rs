@@ -268,13 +268,18 @@ pub fn run(args: Args) -> CmdResult {
         }
         Op::Arcs => {
             let moved = arcs::apply_to_joint(&mut frames, &s, joint, args.window, args.strength)?;
-            let dt = frames.frame_time;
             let (b, a) = (
-                arcs::arc_stats(&moved.before, dt),
-                arcs::arc_stats(&moved.after, dt),
+                arcs::arc_deviation(&moved.before, args.window),
+                arcs::arc_deviation(&moved.after, args.window),
             );
+            let shift = moved
+                .before
+                .iter()
+                .zip(&moved.after)
+                .map(|(p, q)| p.distance(*q))
+                .fold(0.0f32, f32::max);
             let summary = format!(
-                "arcs on '{}' ({}, window ±{} frames): curvature variation {:.3} -> {:.3} /m²",
+                "arcs on '{}' ({}, window ±{} frames): off its local arcs by {:.2} -> {:.2} mm (mean), moved up to {:.1} mm",
                 s.name(joint),
                 if moved.by_translation {
                     "by its translation"
@@ -282,8 +287,9 @@ pub fn run(args: Args) -> CmdResult {
                     "by two-bone IK"
                 },
                 args.window,
-                b.curvature_variation,
-                a.curvature_variation
+                1e3 * b,
+                1e3 * a,
+                1e3 * shift
             );
             arc_paths = Some(moved);
             (frames.to_clip(&clip.name)?, summary)

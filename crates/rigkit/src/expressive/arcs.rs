@@ -168,6 +168,28 @@ pub fn onto_arcs(path: &[Vec3], half: usize, strength: f32) -> Result<Vec<Vec3>>
         .collect())
 }
 
+/// Mean distance of a path's points to the circle fitted to the `2·half + 1` points around
+/// each, over the points where [`onto_arcs`] fits one (0 when it fits none): how far the path
+/// strays from local arcs.
+pub fn arc_deviation(path: &[Vec3], half: usize) -> f32 {
+    let n = path.len();
+    let (mut sum, mut count) = (0.0f64, 0usize);
+    for i in half..n.saturating_sub(half) {
+        if half == 0 {
+            break;
+        }
+        if let Some(q) = onto_fitted_circle(&path[i - half..=i + half], path[i]) {
+            sum += (q - path[i].as_dvec3()).length();
+            count += 1;
+        }
+    }
+    if count == 0 {
+        0.0
+    } else {
+        (sum / count as f64) as f32
+    }
+}
+
 /// How [`apply_to_joint`] moved a joint.
 #[derive(Clone, Debug, PartialEq)]
 pub struct JointArcs {
@@ -211,8 +233,11 @@ pub fn apply_to_joint(
         .map(|k| Vec3::from(model[k * j + joint].translation))
         .collect();
     let target = onto_arcs(&before, half, strength)?;
+    // Animated translation: moving by more than a thousandth of its offset (baked clips carry
+    // constant translation keys with rounding noise).
     let t0 = frames.pose(0)[joint].translation;
-    let by_translation = (0..n).any(|k| frames.pose(k)[joint].translation != t0);
+    let by_translation = (0..n)
+        .any(|k| (frames.pose(k)[joint].translation - t0).length() > 1e-3 * t0.length().max(1e-6));
     let parent = skeleton.parent(joint);
     let grandparent = parent.and_then(|p| skeleton.parent(p));
     let mut world = vec![Affine3A::IDENTITY; j];
@@ -419,6 +444,7 @@ mod tests {
             radial_error(&moved.after, Vec3::ZERO, 2.0, half),
         );
         eprintln!("root: radial error {eb:.5} -> {ea:.5} (radius 2)");
+        assert!(arc_deviation(&moved.after, half) < 0.5 * arc_deviation(&moved.before, half));
         assert!(ea < 0.5 * eb, "{eb} -> {ea}");
         // Closed form: the mean curvature of a circle is 1 / radius (2%) once on it.
         let k = curvature(&moved.after, 1.0 / 60.0);

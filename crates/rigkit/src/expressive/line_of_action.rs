@@ -4,10 +4,19 @@
 //! and the rest of the body kept (every other joint's local transform is unchanged).
 //!
 //! The curve is first placed on the chain: translated so that it starts at the chain root's
-//! projection and scaled about that point so that its length equals the chain's length. Joint
-//! `i` then aims at the curve point at the arc-length fraction of the chain up to it. Since a
-//! bone's projection is never longer than the bone, each target is reached exactly by giving
-//! the bone the depth that makes up its length (keeping the side of the view plane it was on).
+//! projection and scaled about that point so that its length equals the chain's length. The
+//! chain's projected line is then matched to the curve by arc length over its whole length, as
+//! Guay et al. do (not only at the joints): each bone's points, at arc length `s` along the
+//! chain, should project onto the curve point at `s`. Minimising the squared distance over
+//! every bone (weighted by its length) is a linear least-squares problem in the joints' view
+//! positions, tridiagonal in the joint index, solved exactly; a few bones thus straddle an S
+//! or a C (joints just outside the bends) instead of cutting its corners with chords through
+//! points on it. Projected bones longer than their bone are shortened, root to tip. Since a
+//! bone's projection is never longer than the bone, each target is then reached exactly by
+//! giving the bone the depth that makes up its length (keeping the side of the view plane it
+//! //! was on). Of this polyline and the joints on the curve at their arc-length fractions, the
+//! solve keeps the one nearer the curve (mean distance of points along the bones);
+//! [`LineOfAction::whole_line`] off always puts the joints on the curve.
 //! The solve is a block coordinate descent over the chain's local rotations, root to tip:
 //! each joint takes the rotation that puts its child on its target (the smallest turn from
 //! where it points), projected into the joint's [`Limit`] — so no limit is ever violated — and
@@ -246,6 +255,14 @@ pub struct LineOfAction {
     model: Vec<Affine3A>,
     chain_model: Vec<Affine3A>,
     targets: Vec<Vec2>,
+    /// Scratch of the tridiagonal least-squares solve (diagonal, off-diagonal, right side).
+    diag: Vec<f32>,
+    off: Vec<f32>,
+    rhs: Vec<Vec2>,
+    on_curve: Vec<Vec2>,
+    /// Fit the whole projected line to the curve by arc length (the default); when false each
+    /// joint aims at the curve point at its arc-length fraction.
+    pub whole_line: bool,
     /// Sweeps of the coordinate descent (the first places every bone; later ones recover from
     /// clamped limits).
     pub sweeps: u32,
@@ -278,6 +295,11 @@ impl LineOfAction {
             model: vec![Affine3A::IDENTITY; skeleton.len()],
             chain_model: vec![Affine3A::IDENTITY; n],
             targets: vec![Vec2::ZERO; n],
+            diag: vec![0.0; n],
+            off: vec![0.0; n],
+            rhs: vec![Vec2::ZERO; n],
+            on_curve: vec![Vec2::ZERO; n],
+            whole_line: true,
             joints,
             sweeps: 4,
         })
@@ -342,6 +364,17 @@ impl LineOfAction {
         for i in 0..n {
             self.fraction[i] /= total;
             self.targets[i] = placed.at(self.fraction[i] * total);
+        }
+        if self.whole_line {
+            // Least squares by arc length is not the nearest-point distance the fit is
+            // measured by: keep the joints on the curve where they follow it better.
+            self.on_curve[..n].copy_from_slice(&self.targets[..n]);
+            self.fit_whole_line(&placed, total);
+            if line_distance(&placed, &self.on_curve[..n])
+                < line_distance(&placed, &self.targets[..n])
+            {
+                self.targets[..n].copy_from_slice(&self.on_curve[..n]);
+            }
         }
         let base = match skeleton.parent(self.joints[0]) {
             Some(p) => self.model[p],
@@ -411,6 +444,75 @@ impl LineOfAction {
         })
     }
 
+    /// Replaces the joint targets `1..n` by the least-squares polyline matched to `placed` by
+    /// arc length (the module doc), `targets[0]` (the root's projection) fixed, then shortens
+    /// projected bones longer than their bone.
+    fn fit_whole_line(&mut self, placed: &Curve, total: f32) {
+        const SAMPLES: usize = 16;
+        let n = self.joints.len();
+        // Unknown k (0-based) is joint k + 1; bone i joins joints i - 1 and i.
+        let m = n - 1;
+        self.diag[..m].fill(0.0);
+        self.off[..m].fill(0.0);
+        self.rhs[..m].fill(Vec2::ZERO);
+        for i in 1..n {
+            let (s0, s1) = (self.fraction[i - 1] * total, self.fraction[i] * total);
+            let w = (s1 - s0) / SAMPLES as f32;
+            if w <= 0.0 {
+                continue;
+            }
+            let (mut aa, mut ab, mut bb) = (0.0f32, 0.0f32, 0.0f32);
+            let (mut ra, mut rb) = (Vec2::ZERO, Vec2::ZERO);
+            for k in 0..SAMPLES {
+                let t = (k as f32 + 0.5) / SAMPLES as f32;
+                let c = placed.at(s0 + t * (s1 - s0));
+                aa += (1.0 - t) * (1.0 - t);
+                ab += (1.0 - t) * t;
+                bb += t * t;
+                ra += c * (1.0 - t);
+                rb += c * t;
+            }
+            let b = i - 1;
+            self.diag[b] += w * bb;
+            self.rhs[b] += rb * w;
+            if i == 1 {
+                self.rhs[b] -= self.targets[0] * (w * ab);
+            } else {
+                let a = i - 2;
+                self.diag[a] += w * aa;
+                self.off[a] += w * ab;
+                self.rhs[a] += ra * w;
+            }
+        }
+        // Thomas algorithm on the symmetric tridiagonal system (diag, off): forward sweep.
+        for k in 1..m {
+            if self.diag[k - 1] <= 0.0 {
+                return;
+            }
+            let f = self.off[k - 1] / self.diag[k - 1];
+            self.diag[k] -= f * self.off[k - 1];
+            let r = self.rhs[k - 1];
+            self.rhs[k] -= r * f;
+        }
+        if self.diag[m - 1] <= 0.0 {
+            return;
+        }
+        let mut next = self.rhs[m - 1] / self.diag[m - 1];
+        self.targets[m] = next;
+        for k in (0..m - 1).rev() {
+            next = (self.rhs[k] - next * self.off[k]) / self.diag[k];
+            self.targets[k + 1] = next;
+        }
+        // A projected bone is at most as long as the bone.
+        for i in 1..n {
+            let len = (self.fraction[i] - self.fraction[i - 1]) * total;
+            let d = self.targets[i] - self.targets[i - 1];
+            if d.length() > len {
+                self.targets[i] = self.targets[i - 1] + d.normalize_or_zero() * len;
+            }
+        }
+    }
+
     /// The largest limit violation (radians) of the chain in `pose` (0 when all hold).
     pub fn worst_violation(&self, pose: &[Transform]) -> f32 {
         self.joints
@@ -420,6 +522,18 @@ impl LineOfAction {
             .filter_map(|((&j, l), &r)| l.map(|l| l.violation(r.conjugate() * pose[j].rotation)))
             .fold(0.0, f32::max)
     }
+}
+
+/// Mean distance to `curve` of 8 points along each segment of the polyline `joints` (what
+/// [`Fit::mean_line_distance`] measures).
+fn line_distance(curve: &Curve, joints: &[Vec2]) -> f32 {
+    let mut sum = 0.0;
+    for w in joints.windows(2) {
+        for k in 0..8 {
+            sum += curve.distance(w[0].lerp(w[1], (k as f32 + 0.5) / 8.0));
+        }
+    }
+    sum / (8 * joints.len().saturating_sub(1)).max(1) as f32
 }
 
 /// Picks a chain for a curve as Guay et al. do, by where the curve starts and ends: the pair
