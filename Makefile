@@ -58,10 +58,12 @@ test-python: build
 	$(VENV)/bin/pip install -q ./crates/rigkit-python
 	cd crates/rigkit-python/tests && ../../../$(VENV)/bin/python -m pytest -q
 
-# rigkit's LBS against three.js on every glTF model of the data folder (reference/README.md).
+# rigkit's LBS against three.js on every glTF model of the data folder (reference/README.md);
+# then three.js plays five `rigkit expressive` outputs, joints against `rigkit fk` (~10 s).
 test-threejs: build
 	npm ci --prefix reference/threejs --no-audit --no-fund
 	node reference/threejs/compare.mjs
+	node reference/threejs/expressive_compare.mjs
 
 # FBX joint world positions against three.js's FBXLoader (reference/threejs/fbx_compare.mjs).
 # Not in `make test`: FBXLoader differs from rigkit (and from Blender) by 1.9e-4..0.2 of the
