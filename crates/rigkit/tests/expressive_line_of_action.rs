@@ -231,3 +231,78 @@ fn tight_limits_clamp_and_hold() {
         "the limits never bound"
     );
 }
+
+/// The body line for a stroke, as Guay et al. and the issue pose it: from the body root (the
+/// hips) along the spine or a limb to an extremity, whichever has its ends nearest the stroke's
+/// ends, drawn either way.
+#[test]
+fn the_chain_is_chosen_from_the_hips_to_the_extremity_under_the_stroke() {
+    use rigkit::expressive::line_of_action::{body_root, choose_chain};
+    let body = rigkit::procedural::humanoid(Default::default()).unwrap();
+    let mut rigs = vec![(
+        "humanoid",
+        body.skeleton,
+        "hips",
+        vec!["head", "hand.l", "foot.r"],
+    )];
+    if let (Some(c), Some(k)) = (
+        common::data_file("gltf/CesiumMan.glb"),
+        common::data_file("gltf/KayKit_Knight.glb"),
+    ) {
+        let c = rigkit::io::load(&c, &Default::default()).unwrap();
+        let k = rigkit::io::load(&k, &Default::default()).unwrap();
+        rigs.push((
+            "CesiumMan",
+            c.skeleton,
+            "Skeleton_torso_joint_1",
+            vec![
+                "Skeleton_neck_joint_2",
+                "leg_joint_R_5",
+                "Skeleton_arm_joint_L__2_",
+            ],
+        ));
+        rigs.push((
+            "Knight",
+            k.skeleton,
+            "hips",
+            vec!["head", "hand.r", "toes.l"],
+        ));
+    } else {
+        println!("SKIP: CesiumMan and KayKit_Knight not found; the humanoid only");
+    }
+    for (name, s, root, ends) in &rigs {
+        let r = body_root(s);
+        assert_eq!(s.name(r), *root, "{name}: body root");
+        let mut m = vec![Affine3A::IDENTITY; s.len()];
+        local_to_model(s, s.rest_pose(), &mut m).unwrap();
+        for view in [View::Front, View::Side] {
+            for end in ends {
+                let e = s.find(end).unwrap();
+                let p = |j: usize| view.project(Vec3::from(m[j].translation));
+                let forward = draw(Shape::C, p(r), p(e));
+                for (curve, reversed) in [(forward.clone(), false), (forward.reversed(), true)] {
+                    let (cr, ce, rev) = choose_chain(s, s.rest_pose(), &curve, view).unwrap();
+                    // Seen from the side, a left limb hides its right twin: either will do.
+                    let twin = (0..s.len())
+                        .filter(|&j| s.chain(e, j).is_some())
+                        .map(|j| p(j).distance(p(ce)))
+                        .fold(f32::INFINITY, f32::min)
+                        < 0.01 * height(s);
+                    // A prop on the body's end (the Knight's cape at its neck) may end the line
+                    // where it projects within 5% of the height of the stroke's end.
+                    let near = p(ce).distance(p(e)) < 0.05 * height(s);
+                    let below = s.chain(e, ce).is_some() || (view == View::Side && twin) || near;
+                    eprintln!(
+                        "{name:10} {view:?} stroke to {end}{}: {}..{} reversed {rev}",
+                        if reversed { " (drawn back)" } else { "" },
+                        s.name(cr),
+                        s.name(ce)
+                    );
+                    assert_eq!(cr, r, "{name} {end}");
+                    assert!(below, "{name} {view:?} {end}: chose {}", s.name(ce));
+                    assert_eq!(rev, reversed, "{name} {view:?} {end}");
+                }
+            }
+        }
+    }
+}

@@ -536,10 +536,59 @@ fn line_distance(curve: &Curve, joints: &[Vec2]) -> f32 {
     sum / (8 * joints.len().saturating_sub(1)).max(1) as f32
 }
 
-/// Picks a chain for a curve as Guay et al. do, by where the curve starts and ends: the pair
-/// (ancestor, descendant) of at least three joints whose projections lie nearest the curve's
-/// ends, in either direction. Returns `(root, end, reversed)`: when `reversed`, the curve was
-/// drawn from the end joint toward the root and should be traversed backwards.
+/// The joint a body's lines start from, the hips or pelvis where the legs and the spine part:
+/// the first joint, going down from the skeleton's root (the root with the most joints below
+/// it) into the child with the most joints, with two children of at least three joints whose
+/// subtrees reach a fifth of the body's height below it in the rest pose (the legs). Mesh
+/// nodes, IK targets and props beside the body are passed by. Without such a joint, the root.
+pub fn body_root(skeleton: &Skeleton) -> usize {
+    let n = skeleton.len();
+    let rest = crate::pose::rest_model_pose(skeleton);
+    let y: Vec<f32> = rest.iter().map(|m| m.translation.y).collect();
+    let mut below = vec![1usize; n];
+    let mut lowest = y.clone();
+    // Parents come before their children, so one reverse sweep sums every subtree.
+    for j in (0..n).rev() {
+        if let Some(p) = skeleton.parent(j) {
+            below[p] += below[j];
+            lowest[p] = lowest[p].min(lowest[j]);
+        }
+    }
+    let height = y.iter().copied().fold(f32::NEG_INFINITY, f32::max)
+        - y.iter().copied().fold(f32::INFINITY, f32::min);
+    let top = (0..n)
+        .filter(|&j| skeleton.parent(j).is_none())
+        .max_by_key(|&j| (below[j], std::cmp::Reverse(j)))
+        .unwrap_or(0);
+    let mut j = top;
+    loop {
+        let children: Vec<usize> = (j + 1..n)
+            .filter(|&c| skeleton.parent(c) == Some(j))
+            .collect();
+        let legs = children
+            .iter()
+            .filter(|&&c| below[c] >= 3 && lowest[c] < y[j] - 0.2 * height)
+            .count();
+        if legs >= 2 {
+            return j;
+        }
+        match children
+            .iter()
+            .max_by_key(|&&c| (below[c], std::cmp::Reverse(c)))
+        {
+            Some(&c) => j = c,
+            None => return top,
+        }
+    }
+}
+
+/// Picks the body line for a curve, among the lines the issue and Guay et al. pose: from the
+/// [`body_root`] along the spine or a limb to an extremity (head, hand, foot: a joint without
+/// children, at least three joints from the root), the one whose ends project nearest the
+/// curve's ends, in either direction (so a stroke may be drawn head first). Returns `(root,
+/// end, reversed)`: when `reversed`, the curve was drawn from the end toward the root and
+/// should be traversed backwards. A partial chain (chest to neck, an arm alone) is not chosen;
+/// name it with `--chain` instead.
 pub fn choose_chain(
     skeleton: &Skeleton,
     pose: &[Transform],
@@ -553,28 +602,33 @@ pub fn choose_chain(
         .map(|m| view.project(Vec3::from(m.translation)))
         .collect();
     let (c0, c1) = (curve.points()[0], curve.points()[curve.points().len() - 1]);
-    let mut best: Option<(f32, usize, usize, bool)> = None;
-    for end in 0..skeleton.len() {
-        let mut a = skeleton.parent(end);
-        let mut depth = 1;
-        while let Some(root) = a {
-            depth += 1;
-            if depth >= 3 {
-                for rev in [false, true] {
-                    let (s, e) = if rev { (c1, c0) } else { (c0, c1) };
-                    let cost = (uv[root] - s).length() + (uv[end] - e).length();
-                    if best.is_none_or(|b| cost < b.0) {
-                        best = Some((cost, root, end, rev));
-                    }
-                }
-            }
-            a = skeleton.parent(root);
+    let root = body_root(skeleton);
+    let mut has_child = vec![false; skeleton.len()];
+    for j in 0..skeleton.len() {
+        if let Some(p) = skeleton.parent(j) {
+            has_child[p] = true;
         }
     }
-    best.map(|b| (b.1, b.2, b.3)).ok_or_else(|| {
+    let mut best: Option<(f32, usize, bool)> = None;
+    for end in 0..skeleton.len() {
+        if has_child[end] || skeleton.chain(root, end).is_none_or(|c| c.len() < 3) {
+            continue;
+        }
+        for rev in [false, true] {
+            let (s, e) = if rev { (c1, c0) } else { (c0, c1) };
+            let cost = (uv[root] - s).length() + (uv[end] - e).length();
+            if best.is_none_or(|b| cost < b.0) {
+                best = Some((cost, end, rev));
+            }
+        }
+    }
+    best.map(|b| (root, b.1, b.2)).ok_or_else(|| {
         Error::invalid(
             "line of action",
-            "the skeleton has no chain of three joints",
+            format!(
+                "no extremity three joints below the body root '{}'",
+                skeleton.name(root)
+            ),
         )
     })
 }
