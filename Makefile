@@ -206,6 +206,8 @@ test-expressive: build
 	cmp $(EXPRESSIVE_OUT)/fox_jiggle_1.glb $(EXPRESSIVE_OUT)/fox_jiggle_2.glb
 	RAYON_NUM_THREADS=1 ./target/release/rigkit expressive $(DATA)/gltf/Fox.glb --clip Walk --op jiggle --chain b_Tail01_012..b_Tail03_014 --out $(EXPRESSIVE_OUT)/fox_jiggle_t1.glb > /dev/null
 	cmp $(EXPRESSIVE_OUT)/fox_jiggle_1.glb $(EXPRESSIVE_OUT)/fox_jiggle_t1.glb
+	./target/release/rigkit expressive $(DATA)/bvh/cmu_01_01_jumps_turn_around.bvh --clip 0 --op arcs --joint RightHand --scale 0.056444 \
+		--out $(EXPRESSIVE_OUT)/jump_arcs.glb --plot $(EXPRESSIVE_OUT)/jump_arcs.png > /dev/null
 	echo '{"points": [[0.0, 1.0], [0.15, 1.3], [0.18, 1.6], [0.05, 1.9]]}' > $(EXPRESSIVE_OUT)/c_curve.json
 	./target/release/rigkit pose $(DATA)/gltf/KayKit_Knight.glb --line-of-action $(EXPRESSIVE_OUT)/c_curve.json --view front --chain hips..head \
 		--out $(EXPRESSIVE_OUT)/knight_pose.json --picture $(EXPRESSIVE_OUT)/knight_pose.png
