@@ -4,10 +4,19 @@
 //! and the rest of the body kept (every other joint's local transform is unchanged).
 //!
 //! The curve is first placed on the chain: translated so that it starts at the chain root's
-//! projection and scaled about that point so that its length equals the chain's length. Joint
-//! `i` then aims at the curve point at the arc-length fraction of the chain up to it. Since a
-//! bone's projection is never longer than the bone, each target is reached exactly by giving
-//! the bone the depth that makes up its length (keeping the side of the view plane it was on).
+//! projection and scaled about that point so that its length equals the chain's length. The
+//! chain's projected line is then matched to the curve by arc length over its whole length, as
+//! Guay et al. do (not only at the joints): each bone's points, at arc length `s` along the
+//! chain, should project onto the curve point at `s`. Minimising the squared distance over
+//! every bone (weighted by its length) is a linear least-squares problem in the joints' view
+//! positions, tridiagonal in the joint index, solved exactly; a few bones thus straddle an S
+//! or a C (joints just outside the bends) instead of cutting its corners with chords through
+//! points on it. Projected bones longer than their bone are shortened, root to tip. Since a
+//! bone's projection is never longer than the bone, each target is then reached exactly by
+//! giving the bone the depth that makes up its length (keeping the side of the view plane it
+//! //! was on). Of this polyline and the joints on the curve at their arc-length fractions, the
+//! solve keeps the one nearer the curve (mean distance of points along the bones);
+//! [`LineOfAction::whole_line`] off always puts the joints on the curve.
 //! The solve is a block coordinate descent over the chain's local rotations, root to tip:
 //! each joint takes the rotation that puts its child on its target (the smallest turn from
 //! where it points), projected into the joint's [`Limit`] — so no limit is ever violated — and
@@ -246,6 +255,14 @@ pub struct LineOfAction {
     model: Vec<Affine3A>,
     chain_model: Vec<Affine3A>,
     targets: Vec<Vec2>,
+    /// Scratch of the tridiagonal least-squares solve (diagonal, off-diagonal, right side).
+    diag: Vec<f32>,
+    off: Vec<f32>,
+    rhs: Vec<Vec2>,
+    on_curve: Vec<Vec2>,
+    /// Fit the whole projected line to the curve by arc length (the default); when false each
+    /// joint aims at the curve point at its arc-length fraction.
+    pub whole_line: bool,
     /// Sweeps of the coordinate descent (the first places every bone; later ones recover from
     /// clamped limits).
     pub sweeps: u32,
@@ -278,6 +295,11 @@ impl LineOfAction {
             model: vec![Affine3A::IDENTITY; skeleton.len()],
             chain_model: vec![Affine3A::IDENTITY; n],
             targets: vec![Vec2::ZERO; n],
+            diag: vec![0.0; n],
+            off: vec![0.0; n],
+            rhs: vec![Vec2::ZERO; n],
+            on_curve: vec![Vec2::ZERO; n],
+            whole_line: true,
             joints,
             sweeps: 4,
         })
@@ -342,6 +364,17 @@ impl LineOfAction {
         for i in 0..n {
             self.fraction[i] /= total;
             self.targets[i] = placed.at(self.fraction[i] * total);
+        }
+        if self.whole_line {
+            // Least squares by arc length is not the nearest-point distance the fit is
+            // measured by: keep the joints on the curve where they follow it better.
+            self.on_curve[..n].copy_from_slice(&self.targets[..n]);
+            self.fit_whole_line(&placed, total);
+            if line_distance(&placed, &self.on_curve[..n])
+                < line_distance(&placed, &self.targets[..n])
+            {
+                self.targets[..n].copy_from_slice(&self.on_curve[..n]);
+            }
         }
         let base = match skeleton.parent(self.joints[0]) {
             Some(p) => self.model[p],
@@ -411,6 +444,75 @@ impl LineOfAction {
         })
     }
 
+    /// Replaces the joint targets `1..n` by the least-squares polyline matched to `placed` by
+    /// arc length (the module doc), `targets[0]` (the root's projection) fixed, then shortens
+    /// projected bones longer than their bone.
+    fn fit_whole_line(&mut self, placed: &Curve, total: f32) {
+        const SAMPLES: usize = 16;
+        let n = self.joints.len();
+        // Unknown k (0-based) is joint k + 1; bone i joins joints i - 1 and i.
+        let m = n - 1;
+        self.diag[..m].fill(0.0);
+        self.off[..m].fill(0.0);
+        self.rhs[..m].fill(Vec2::ZERO);
+        for i in 1..n {
+            let (s0, s1) = (self.fraction[i - 1] * total, self.fraction[i] * total);
+            let w = (s1 - s0) / SAMPLES as f32;
+            if w <= 0.0 {
+                continue;
+            }
+            let (mut aa, mut ab, mut bb) = (0.0f32, 0.0f32, 0.0f32);
+            let (mut ra, mut rb) = (Vec2::ZERO, Vec2::ZERO);
+            for k in 0..SAMPLES {
+                let t = (k as f32 + 0.5) / SAMPLES as f32;
+                let c = placed.at(s0 + t * (s1 - s0));
+                aa += (1.0 - t) * (1.0 - t);
+                ab += (1.0 - t) * t;
+                bb += t * t;
+                ra += c * (1.0 - t);
+                rb += c * t;
+            }
+            let b = i - 1;
+            self.diag[b] += w * bb;
+            self.rhs[b] += rb * w;
+            if i == 1 {
+                self.rhs[b] -= self.targets[0] * (w * ab);
+            } else {
+                let a = i - 2;
+                self.diag[a] += w * aa;
+                self.off[a] += w * ab;
+                self.rhs[a] += ra * w;
+            }
+        }
+        // Thomas algorithm on the symmetric tridiagonal system (diag, off): forward sweep.
+        for k in 1..m {
+            if self.diag[k - 1] <= 0.0 {
+                return;
+            }
+            let f = self.off[k - 1] / self.diag[k - 1];
+            self.diag[k] -= f * self.off[k - 1];
+            let r = self.rhs[k - 1];
+            self.rhs[k] -= r * f;
+        }
+        if self.diag[m - 1] <= 0.0 {
+            return;
+        }
+        let mut next = self.rhs[m - 1] / self.diag[m - 1];
+        self.targets[m] = next;
+        for k in (0..m - 1).rev() {
+            next = (self.rhs[k] - next * self.off[k]) / self.diag[k];
+            self.targets[k + 1] = next;
+        }
+        // A projected bone is at most as long as the bone.
+        for i in 1..n {
+            let len = (self.fraction[i] - self.fraction[i - 1]) * total;
+            let d = self.targets[i] - self.targets[i - 1];
+            if d.length() > len {
+                self.targets[i] = self.targets[i - 1] + d.normalize_or_zero() * len;
+            }
+        }
+    }
+
     /// The largest limit violation (radians) of the chain in `pose` (0 when all hold).
     pub fn worst_violation(&self, pose: &[Transform]) -> f32 {
         self.joints
@@ -422,10 +524,71 @@ impl LineOfAction {
     }
 }
 
-/// Picks a chain for a curve as Guay et al. do, by where the curve starts and ends: the pair
-/// (ancestor, descendant) of at least three joints whose projections lie nearest the curve's
-/// ends, in either direction. Returns `(root, end, reversed)`: when `reversed`, the curve was
-/// drawn from the end joint toward the root and should be traversed backwards.
+/// Mean distance to `curve` of 8 points along each segment of the polyline `joints` (what
+/// [`Fit::mean_line_distance`] measures).
+fn line_distance(curve: &Curve, joints: &[Vec2]) -> f32 {
+    let mut sum = 0.0;
+    for w in joints.windows(2) {
+        for k in 0..8 {
+            sum += curve.distance(w[0].lerp(w[1], (k as f32 + 0.5) / 8.0));
+        }
+    }
+    sum / (8 * joints.len().saturating_sub(1)).max(1) as f32
+}
+
+/// The joint a body's lines start from, the hips or pelvis where the legs and the spine part:
+/// the first joint, going down from the skeleton's root (the root with the most joints below
+/// it) into the child with the most joints, with two children of at least three joints whose
+/// subtrees reach a fifth of the body's height below it in the rest pose (the legs). Mesh
+/// nodes, IK targets and props beside the body are passed by. Without such a joint, the root.
+pub fn body_root(skeleton: &Skeleton) -> usize {
+    let n = skeleton.len();
+    let rest = crate::pose::rest_model_pose(skeleton);
+    let y: Vec<f32> = rest.iter().map(|m| m.translation.y).collect();
+    let mut below = vec![1usize; n];
+    let mut lowest = y.clone();
+    // Parents come before their children, so one reverse sweep sums every subtree.
+    for j in (0..n).rev() {
+        if let Some(p) = skeleton.parent(j) {
+            below[p] += below[j];
+            lowest[p] = lowest[p].min(lowest[j]);
+        }
+    }
+    let height = y.iter().copied().fold(f32::NEG_INFINITY, f32::max)
+        - y.iter().copied().fold(f32::INFINITY, f32::min);
+    let top = (0..n)
+        .filter(|&j| skeleton.parent(j).is_none())
+        .max_by_key(|&j| (below[j], std::cmp::Reverse(j)))
+        .unwrap_or(0);
+    let mut j = top;
+    loop {
+        let children: Vec<usize> = (j + 1..n)
+            .filter(|&c| skeleton.parent(c) == Some(j))
+            .collect();
+        let legs = children
+            .iter()
+            .filter(|&&c| below[c] >= 3 && lowest[c] < y[j] - 0.2 * height)
+            .count();
+        if legs >= 2 {
+            return j;
+        }
+        match children
+            .iter()
+            .max_by_key(|&&c| (below[c], std::cmp::Reverse(c)))
+        {
+            Some(&c) => j = c,
+            None => return top,
+        }
+    }
+}
+
+/// Picks the body line for a curve, among the lines the issue and Guay et al. pose: from the
+/// [`body_root`] along the spine or a limb to an extremity (head, hand, foot: a joint without
+/// children, at least three joints from the root), the one whose ends project nearest the
+/// curve's ends, in either direction (so a stroke may be drawn head first). Returns `(root,
+/// end, reversed)`: when `reversed`, the curve was drawn from the end toward the root and
+/// should be traversed backwards. A partial chain (chest to neck, an arm alone) is not chosen;
+/// name it with `--chain` instead.
 pub fn choose_chain(
     skeleton: &Skeleton,
     pose: &[Transform],
@@ -439,28 +602,33 @@ pub fn choose_chain(
         .map(|m| view.project(Vec3::from(m.translation)))
         .collect();
     let (c0, c1) = (curve.points()[0], curve.points()[curve.points().len() - 1]);
-    let mut best: Option<(f32, usize, usize, bool)> = None;
-    for end in 0..skeleton.len() {
-        let mut a = skeleton.parent(end);
-        let mut depth = 1;
-        while let Some(root) = a {
-            depth += 1;
-            if depth >= 3 {
-                for rev in [false, true] {
-                    let (s, e) = if rev { (c1, c0) } else { (c0, c1) };
-                    let cost = (uv[root] - s).length() + (uv[end] - e).length();
-                    if best.is_none_or(|b| cost < b.0) {
-                        best = Some((cost, root, end, rev));
-                    }
-                }
-            }
-            a = skeleton.parent(root);
+    let root = body_root(skeleton);
+    let mut has_child = vec![false; skeleton.len()];
+    for j in 0..skeleton.len() {
+        if let Some(p) = skeleton.parent(j) {
+            has_child[p] = true;
         }
     }
-    best.map(|b| (b.1, b.2, b.3)).ok_or_else(|| {
+    let mut best: Option<(f32, usize, bool)> = None;
+    for end in 0..skeleton.len() {
+        if has_child[end] || skeleton.chain(root, end).is_none_or(|c| c.len() < 3) {
+            continue;
+        }
+        for rev in [false, true] {
+            let (s, e) = if rev { (c1, c0) } else { (c0, c1) };
+            let cost = (uv[root] - s).length() + (uv[end] - e).length();
+            if best.is_none_or(|b| cost < b.0) {
+                best = Some((cost, end, rev));
+            }
+        }
+    }
+    best.map(|b| (root, b.1, b.2)).ok_or_else(|| {
         Error::invalid(
             "line of action",
-            "the skeleton has no chain of three joints",
+            format!(
+                "no extremity three joints below the body root '{}'",
+                skeleton.name(root)
+            ),
         )
     })
 }
