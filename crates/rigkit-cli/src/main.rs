@@ -49,7 +49,7 @@ enum Command {
     Curves(cmd::curves::Args),
     /// Runs a crowd scenario: trajectories (CSV), metrics (JSON), a picture (PNG).
     Crowd(cmd::crowd::Args),
-    /// The animator's principles on a clip: cartoon filter, squash, jiggle, exaggerate, retime.
+    /// The animator's principles on a clip: cartoon filter, squash, jiggle, exaggerate, retime, arcs.
     Expressive(cmd::expressive::Args),
     /// Poses a chain so that its projection follows a drawn curve (line of action).
     Pose(cmd::pose::Args),
