@@ -421,6 +421,44 @@ def test_bake_and_weights_are_the_single_file_commands_bytes(takes, rigkit_cli, 
         assert all(int(r["meshes"]) >= 1 for r in csv.DictReader(f))
 
 
+def test_bake_to_pc2_is_the_cli_point_cache_and_the_skinned_positions(rigkit_cli, tmp_path):
+    """`bake` with `"to": "pc2"`: CesiumMan's skinned vertices every 1/24 s as a PC2 point cache,
+    the bytes of `rigkit convert --bake 24 X.pc2`; its header fields, and frame k's positions are
+    `rigkit skin --time k/24`'s (the CLI's skin path, JSON text) within 1e-6."""
+    import struct
+    man = data_dir() / "gltf" / "CesiumMan.glb"
+    m = {"inputs": [str(man)], "out": str(tmp_path / "out"),
+         "operations": [{"op": "bake", "rate": 24, "to": "pc2"}]}
+    s = rigkit.batch.run(m, workers=1, progress=False)
+    assert s.failed == 0 and s.ok == 1, s.errors
+    got = (tmp_path / "out" / "bake" / "CesiumMan.pc2").read_bytes()
+    subprocess.run([rigkit_cli, "convert", man, tmp_path / "c.pc2", "--bake", "24"], check=True,
+                   capture_output=True)
+    assert (tmp_path / "c.pc2").read_bytes() == got
+    assert got[:12] == b"POINTCACHE2\0"
+    version, points, start, rate, samples = struct.unpack("<iiffi", got[12:32])
+    asset = rigkit.load(str(man))
+    last = int(asset.clips[0].duration * 24 + 1e-3)
+    assert (version, start, rate, samples) == (1, 0.0, 1.0, last + 1)
+    assert len(got) == 32 + samples * points * 12
+    cache = np.frombuffer(got, dtype="<f4", offset=32).reshape(samples, points, 3)
+    for k in (0, 7, samples - 1):
+        out = tmp_path / f"s{k}.json"
+        subprocess.run([rigkit_cli, "skin", man, "--clip", "0", "--time", repr(k / 24), "--out", out],
+                       check=True, capture_output=True)
+        doc = json.loads(out.read_text())
+        want = np.concatenate([np.array(mesh["positions"], dtype=np.float64) for mesh in doc["meshes"]])
+        assert want.shape == (points, 3)
+        np.testing.assert_allclose(cache[k], want, atol=1e-6, rtol=0)
+    # The frames move (a cache of the rest pose would pass the byte checks).
+    assert np.abs(cache[samples // 2] - cache[0]).max() > 1e-3
+    # A point cache is bake's alone, and a wrong extension is refused before any work.
+    for op, to in (("convert", "pc2"), ("bake", "pc3")):
+        with pytest.raises(Exception, match=r"\.?pc[23]|extension"):
+            rigkit.batch.run({"inputs": [str(man)], "out": str(tmp_path / "bad"),
+                              "operations": [{"op": op, "to": to}]}, workers=1, progress=False)
+
+
 def test_inputs_and_outputs_on_a_local_s3_server_give_the_local_bytes(reference, takes, tmp_path, monkeypatch):
     """fsspec against a real object store: moto's S3 server on 127.0.0.1 (started here), the
     manifest's inputs, a character and the outputs as s3:// URLs; the bytes are the local run's."""

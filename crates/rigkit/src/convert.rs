@@ -2,12 +2,16 @@
 //! retarget`, the Python package's `convert`/`retarget`, and `rigkit.batch`'s tasks): an asset
 //! written in another format, a clip retargeted onto a character and checked to stand upright,
 //! each output written atomically ([`crate::io::output::write_atomic`]); a clip baked at a fixed
-//! rate ([`bake`]); a file's skin weights recomputed ([`reweight`]).
+//! rate ([`bake`]), or its skinned vertices as a point cache ([`bake_vertex_cache`]); a file's skin weights recomputed ([`reweight`]).
 
 mod bake;
+mod motion_db;
+mod pc2;
 mod weights;
 
 pub use bake::bake;
+pub use motion_db::motion_db;
+pub use pc2::{bake_vertex_cache, VertexCache};
 pub use weights::{reweight, WeightMethod};
 
 use std::path::Path;

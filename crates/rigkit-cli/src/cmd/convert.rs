@@ -21,13 +21,14 @@ pub struct Args {
     #[arg(long, default_value_t = 1.0 / 30.0)]
     frame_time: f32,
     /// Bake: write only the clip (--clip, default the first) sampled FPS times a second from its
-    /// start, a key per frame on every joint (BVH frames 1/FPS apart).
+    /// start, a key per frame on every joint (BVH frames 1/FPS apart). With a .pc2 output: the
+    /// skinned positions (LBS) of every skinned mesh at those frames, as a PC2 point cache.
     #[arg(long, value_name = "FPS")]
     bake: Option<f32>,
 }
 
 pub fn run(args: Args) -> CmdResult {
-    let known = ["glb", "gltf", "usda", "bvh"];
+    let known = ["glb", "gltf", "usda", "bvh", "pc2"];
     let ext = args
         .output
         .extension()
@@ -37,13 +38,31 @@ pub fn run(args: Args) -> CmdResult {
         return Err(rigkit::Error::format(
             args.output.display().to_string(),
             "file name",
-            "unknown output extension (expected .glb, .gltf, .usda or .bvh; .usdc is not written)",
+            "unknown output extension (expected .glb, .gltf, .usda, .bvh or .pc2 with --bake; .usdc is not written)",
+        )
+        .into());
+    }
+    let pc2 = ext.as_deref() == Some("pc2");
+    if pc2 && args.bake.is_none() {
+        return Err(rigkit::Error::format(
+            args.output.display().to_string(),
+            "file name",
+            "a .pc2 point cache needs --bake FPS (the rate its frames are sampled at)",
         )
         .into());
     }
     let asset = super::load(&args.input, args.scale)?;
     let clip = rigkit::convert::clip_index(&asset, args.clip.as_deref())?;
     match args.bake {
+        Some(rate) if pc2 => {
+            let cache = rigkit::convert::bake_vertex_cache(
+                &asset,
+                clip,
+                rate,
+                rigkit::skin::Method::Linear,
+            )?;
+            cache.save_pc2(&args.output)?;
+        }
         Some(rate) => {
             let baked = rigkit::convert::bake(&asset, clip, rate)?;
             rigkit::convert::save(&args.output, &baked, None, 1.0 / rate)?;

@@ -25,18 +25,12 @@ pub fn bake(asset: &Asset, clip: Option<usize>, rate: f32) -> Result<Asset> {
         .ok_or_else(|| Error::format(&asset.source, "clips", "the file has no clip to bake"))?;
     let sk = &asset.skeleton;
     let frame_time = 1.0 / rate;
-    // Frames k = 0..=n-1 at k / rate; a frame within a thousandth of one past the end still counts.
-    let count = (source.duration() as f64 * rate as f64 + 1e-3).floor() as usize + 1;
+    let count = frame_count(source.duration(), rate);
     let mut frames = Vec::with_capacity(count * sk.len());
     let mut pose = sk.rest_pose().to_vec();
     let mut cache = SamplingCache::new(source);
     for k in 0..count {
-        let t = (source.start() as f64 + k as f64 / rate as f64) as f32;
-        source.sample(
-            t.min(source.start() + source.duration()),
-            &mut cache,
-            &mut pose,
-        )?;
+        source.sample(frame_time_of(source, k, rate), &mut cache, &mut pose)?;
         frames.extend_from_slice(&pose);
     }
     let mut out = asset.clone();
@@ -46,4 +40,16 @@ pub fn bake(asset: &Asset, clip: Option<usize>, rate: f32) -> Result<Asset> {
         layout.frame_count = count;
     }
     Ok(out)
+}
+
+/// Frames k = 0..=n-1 at k / rate baked from a clip `duration` seconds long: a frame within a
+/// thousandth of one past the end still counts.
+pub(super) fn frame_count(duration: f32, rate: f32) -> usize {
+    (duration as f64 * rate as f64 + 1e-3).floor() as usize + 1
+}
+
+/// The clip time of baked frame `k`: `k / rate` seconds from the clip's start, at most its end.
+pub(super) fn frame_time_of(source: &crate::anim::Clip, k: usize, rate: f32) -> f32 {
+    let t = (source.start() as f64 + k as f64 / rate as f64) as f32;
+    t.min(source.start() + source.duration())
 }
