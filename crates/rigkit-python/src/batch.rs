@@ -35,10 +35,13 @@ fn known_options(operation: &str) -> rigkit::Result<&'static [&'static str]> {
         "bake" => &["rate", "clip"],
         "weights" => &["method", "max_influences"],
         "info" => &[],
+        "motion_db" => &["inputs", "mirror", "rate", "tags"],
         other => {
             return Err(Error::invalid(
                 "operation",
-                format!("'{other}' is not convert, reduce, retarget, bake, weights or info"),
+                format!(
+                    "'{other}' is not convert, reduce, retarget, bake, weights, info or motion_db"
+                ),
             ))
         }
     })
@@ -124,6 +127,19 @@ impl Opts {
         }
     }
 
+    /// A list of strings (empty when absent).
+    fn strings(&self, key: &str) -> rigkit::Result<Vec<String>> {
+        match self.map.get(key) {
+            None | Some(Value::Null) => Ok(Vec::new()),
+            Some(Value::Array(a)) => a
+                .iter()
+                .map(|v| v.as_str().map(str::to_string))
+                .collect::<Option<Vec<_>>>()
+                .ok_or_else(|| self.wrong(key, "must be a list of strings")),
+            Some(_) => Err(self.wrong(key, "must be a list of strings")),
+        }
+    }
+
     fn rate(&self) -> rigkit::Result<f32> {
         Ok(self.positive("rate")?.unwrap_or(30.0))
     }
@@ -194,6 +210,12 @@ impl Opts {
                 self.method()?;
                 self.count("max_influences")?;
             }
+            "motion_db" => {
+                self.strings("inputs")?;
+                self.strings("tags")?;
+                self.bool("mirror", false)?;
+                self.positive("rate")?;
+            }
             _ => {}
         }
         self.str("clip")?;
@@ -225,6 +247,8 @@ fn check_output(output: Option<&Path>, operation: &str) -> rigkit::Result<()> {
     let allowed: &[&str] = match operation {
         "info" => return Ok(()),
         "retarget" | "weights" => &["glb", "gltf"],
+        "motion_db" => &["rkm"],
+        "bake" => &["glb", "gltf", "usda", "bvh", "pc2"],
         _ => &["glb", "gltf", "usda", "bvh"],
     };
     let Some(path) = output else {
@@ -244,6 +268,9 @@ fn run(
     opts.check()?;
     check_output(output, operation)?;
     let file = input.display().to_string();
+    if operation == "motion_db" {
+        return motion_db(&opts, input, output.expect("checked"));
+    }
     let asset = rigkit::io::load(input, &opts.load_options()?)?;
     let mut figures = json!({
         "joints": asset.skeleton.len(),
@@ -333,6 +360,23 @@ fn run(
         "bake" => {
             let clip = rigkit::convert::clip_index(&asset, opts.str("clip")?)?;
             let rate = opts.rate()?;
+            let out = output.expect("checked");
+            if out
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("pc2"))
+            {
+                let cache = rigkit::convert::bake_vertex_cache(
+                    &asset,
+                    clip,
+                    rate,
+                    rigkit::skin::Method::Linear,
+                )
+                .map_err(|e| e.in_file(&file))?;
+                figures["frames"] = cache.samples().into();
+                figures["points"] = cache.points.into();
+                save_in_folder(out, |out| cache.save_pc2(out))?;
+                return Ok(figures);
+            }
             let baked = rigkit::convert::bake(&asset, clip, rate).map_err(|e| e.in_file(&file))?;
             figures["frames"] = baked.clips.first().map_or(0, frames).into();
             figures["duration"] = baked.clips.first().map_or(0.0, Clip::duration).into();
@@ -355,6 +399,40 @@ fn run(
     Ok(figures)
 }
 
+/// `motion_db`: one database from every file of option `inputs` (default `input` alone), as
+/// `rigkit motion db --clips FILES... [--mirror] [--rate R] [--tag STEM=TAG]... --out OUTPUT`.
+fn motion_db(opts: &Opts, input: &Path, output: &Path) -> rigkit::Result<Value> {
+    let mut files: Vec<PathBuf> = opts
+        .strings("inputs")?
+        .into_iter()
+        .map(PathBuf::from)
+        .collect();
+    if files.is_empty() {
+        files.push(input.to_path_buf());
+    }
+    let load = opts.load_options()?;
+    let assets = files
+        .iter()
+        .map(|f| rigkit::io::load(f, &load))
+        .collect::<rigkit::Result<Vec<_>>>()?;
+    let rate = opts.positive("rate")?.unwrap_or(60.0);
+    let db = rigkit::convert::motion_db(
+        &assets,
+        &files,
+        &opts.strings("tags")?,
+        opts.bool("mirror", false)?,
+        rate,
+    )?;
+    save_in_folder(output, |out| rigkit::motion::rkm::save(out, &db))?;
+    Ok(json!({
+        "inputs": files.len(),
+        "frames": db.frames(),
+        "joints": db.joints(),
+        "clips": db.ranges.len(),
+        "duration": db.frames() as f64 / f64::from(db.frame_rate),
+    }))
+}
+
 /// Runs one batch task: `operation` ("convert", "reduce", "retarget", "bake", "weights" or
 /// "info") on `input`,
 /// writing `output` atomically (no output for "info"), with `options` a JSON object (see
@@ -375,13 +453,17 @@ fn batch_task(
         .map_err(to_py)
 }
 
-/// Checks an operation's options (JSON object text) without running anything: raises
-/// ValueError naming the option and the problem.
+/// Checks an operation's options (JSON object text), and the extension of `output` when given,
+/// without running anything: raises ValueError naming the option and the problem.
 #[pyfunction]
-#[pyo3(signature = (operation, options="{}"))]
-fn batch_check(operation: &str, options: &str) -> PyResult<()> {
+#[pyo3(signature = (operation, options="{}", output=None))]
+fn batch_check(operation: &str, options: &str, output: Option<PathBuf>) -> PyResult<()> {
     Opts::parse(operation, options)
         .and_then(|o| o.check())
+        .and_then(|()| match &output {
+            Some(path) => check_output(Some(path), operation),
+            None => Ok(()),
+        })
         .map_err(to_py)
 }
 

@@ -9,7 +9,7 @@ use plotters::prelude::*;
 use rigkit::anim::{Clip, Interpolation, Track};
 use rigkit::io::Asset;
 use rigkit::motion::controller::{ControllerSettings, Input, Matcher, RunReport};
-use rigkit::motion::database::{tags_from_name, BuildOptions, ClipSource, Database};
+use rigkit::motion::database::Database;
 use rigkit::motion::{quality, rkm, BoxIndex, FeatureSet, Features};
 use rigkit::Error;
 
@@ -131,7 +131,7 @@ fn check_ext(path: &Path, allowed: &[&str]) -> Result<(), Error> {
     }
 }
 
-/// Loads clip files and builds a database.
+/// Loads clip files and builds a database ([`rigkit::convert::motion_db`]).
 pub fn build_database(
     clips: &[PathBuf],
     scale: Option<f32>,
@@ -143,50 +143,9 @@ pub fn build_database(
         .iter()
         .map(|p| super::load(p, scale))
         .collect::<Result<_, _>>()?;
-    let stems: Vec<String> = clips
-        .iter()
-        .map(|p| {
-            p.file_stem().map_or_else(
-                || p.display().to_string(),
-                |s| s.to_string_lossy().to_string(),
-            )
-        })
-        .collect();
-    let mut clip_tags: Vec<Vec<String>> = stems.iter().map(|s| tags_from_name(s)).collect();
-    for t in tags {
-        let (stem, tag) = t
-            .split_once('=')
-            .ok_or_else(|| Error::invalid(format!("--tag {t}"), "expected FILE_STEM=tag"))?;
-        let i = stems.iter().position(|s| s == stem).ok_or_else(|| {
-            Error::invalid(format!("--tag {t}"), format!("no clip file named {stem}"))
-        })?;
-        clip_tags[i].push(tag.to_string());
-    }
-    let mut sources = Vec::new();
-    for (i, a) in assets.iter().enumerate() {
-        if a.clips.is_empty() {
-            return Err(Error::format(
-                clips[i].display().to_string(),
-                "clips",
-                "the file has no clip",
-            )
-            .into());
-        }
-        for c in &a.clips {
-            sources.push(ClipSource {
-                name: &stems[i],
-                skeleton: &a.skeleton,
-                clip: c,
-                tags: &clip_tags[i],
-            });
-        }
-    }
-    let options = BuildOptions {
-        mirror,
-        frame_rate: rate,
-        ..Default::default()
-    };
-    Ok(Database::build(&sources, &options)?)
+    Ok(rigkit::convert::motion_db(
+        &assets, clips, tags, mirror, rate,
+    )?)
 }
 
 fn db(a: DbArgs) -> CmdResult {

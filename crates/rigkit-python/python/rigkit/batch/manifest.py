@@ -10,7 +10,7 @@ import os
 import pathlib
 from dataclasses import dataclass, field
 
-OPERATIONS = ("convert", "reduce", "retarget", "bake", "weights", "info")
+OPERATIONS = ("convert", "reduce", "retarget", "bake", "weights", "info", "motion_db")
 # Default output naming per operation; fields: {op} {stem} {name} {ext} {character} {index}.
 NAMES = {
     "convert": "{op}/{stem}.{ext}",
@@ -18,8 +18,10 @@ NAMES = {
     "retarget": "{op}/{character}/{stem}.{ext}",
     "bake": "{op}/{stem}.{ext}",
     "weights": "{op}/{stem}.{ext}",
+    "motion_db": "{op}.{ext}",
 }
-DEFAULT_EXT = {"convert": "glb", "reduce": "glb", "retarget": "glb", "bake": "glb", "weights": "glb"}
+DEFAULT_EXT = {"convert": "glb", "reduce": "glb", "retarget": "glb", "bake": "glb", "weights": "glb",
+               "motion_db": "rkm"}
 # Keys of an operation entry that the batch layer reads; the rest are rigkit's options.
 BATCH_KEYS = {"op", "to", "name", "onto"}
 TOP_KEYS = {"inputs", "out", "results", "options", "operations", "retries", "workers", "cluster"}
@@ -243,6 +245,29 @@ def plan(manifest: dict, *, out=None, results=None, check=None) -> Plan:
                     characters.append((pathlib.PurePosixPath(path).stem, path))
         elif "onto" in entry:
             raise ManifestError(f"{at}: onto: only retarget takes characters")
+        if op == "motion_db":
+            # One task over every input: one database from the whole set.
+            urls = [f for f in files if is_url(f)]
+            if urls:
+                raise ManifestError(f"{at}: inputs: motion_db reads local files only ('{urls[0]}')")
+            opts = dict(options, inputs=list(files))
+            text = json.dumps(opts, sort_keys=True)
+            try:
+                check(op, text, f"{op}.{ext}")
+            except ValueError as e:
+                raise ManifestError(f"{at}: {e}") from e
+            try:
+                rel = template.format(op=op, stem=op, name=op, ext=ext, character="", index=len(tasks))
+            except (KeyError, IndexError, ValueError) as e:
+                raise ManifestError(f"{at}: name: '{template}': {e}") from e
+            output = str((out_dir / rel).resolve())
+            if output in outputs:
+                raise ManifestError(f"{at}: name: '{output}' would be written by two tasks")
+            outputs[output] = files[0]
+            keyed = dict(options)
+            key = _digest(json.dumps([version, op, keyed, [input_digest[f] for f in files], "", ext]).encode())
+            tasks.append(Task(len(tasks), files[0], op, output, text, "", key))
+            continue
         for cname, cpath in characters:
             opts = dict(options)
             cdigest = ""
@@ -251,7 +276,10 @@ def plan(manifest: dict, *, out=None, results=None, check=None) -> Plan:
                 cdigest = _digest(read_bytes(cpath))
             text = json.dumps(opts, sort_keys=True)
             try:
-                check(op, text)
+                if ext is None:
+                    check(op, text)
+                else:  # the output's extension too, before any work
+                    check(op, text, f"{op}.{ext}")
             except ValueError as e:
                 raise ManifestError(f"{at}: {e}") from e
             # The key: what the output depends on (option values but not the character's path).
