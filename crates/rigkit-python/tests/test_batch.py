@@ -459,6 +459,24 @@ def test_bake_to_pc2_is_the_cli_point_cache_and_the_skinned_positions(rigkit_cli
                               "operations": [{"op": op, "to": to}]}, workers=1, progress=False)
 
 
+def test_motion_db_is_one_task_over_the_set_with_the_clis_bytes(takes, rigkit_cli, tmp_path):
+    """`motion_db`: ONE database from every input (one task), the bytes of `rigkit motion db
+    --clips` of the same files in the same order; a resume with the set unchanged skips it."""
+    names = sorted(p.name for p in takes.glob("*.bvh") if "_corrupt" not in p.name)[:3]
+    m = {"inputs": [str(takes / n) for n in names], "out": str(tmp_path / "out"),
+         "operations": [{"op": "motion_db", "mirror": True, "rate": 30, "bvh_scale": 0.056444}]}
+    s = rigkit.batch.run(m, workers=1, progress=False)
+    assert s.failed == 0 and s.ok == 1, s.errors
+    got = (tmp_path / "out" / "motion_db.rkm").read_bytes()
+    assert got[:8] == b"RIGKITMD"
+    subprocess.run([rigkit_cli, "motion", "db", "--clips", *[takes / n for n in names], "--mirror",
+                    "--rate", "30", "--scale", "0.056444", "--out", tmp_path / "c.rkm"],
+                   check=True, capture_output=True)
+    assert (tmp_path / "c.rkm").read_bytes() == got
+    s = rigkit.batch.run(m, workers=1, progress=False, resume=True)
+    assert s.ok == 0 and s.cached == 1 and s.failed == 0
+
+
 def test_inputs_and_outputs_on_a_local_s3_server_give_the_local_bytes(reference, takes, tmp_path, monkeypatch):
     """fsspec against a real object store: moto's S3 server on 127.0.0.1 (started here), the
     manifest's inputs, a character and the outputs as s3:// URLs; the bytes are the local run's."""
