@@ -96,19 +96,10 @@ fn run_character(name: &str, s: &Skeleton, cases: &[(&str, &str, View, Shape)]) 
             fit.mean_curve_distance <= 0.02 * h,
             "{name} {root}..{end} {view:?} {shape:?}: {fit:?}"
         );
-        // Along the bones too, where the chain has the bones to bend: an S needs three bones
-        // of some length, and a leg's foot is short, so on a leg two bones carry an S. No
-        // polyline of a leg's bone lengths gets closer than about 2.3% of the height to such an
-        // S (a brute-force search over joint placements on the curve finds none); the legs are
-        // held to 2.5% there.
-        let two_long_bones = j.len() <= 4;
-        let bound = if two_long_bones && matches!(shape, Shape::S) {
-            0.025
-        } else {
-            0.02
-        };
+        // Along the bones too: every line, the S-curves over the whole body included (they
+        // take the head-to-foot line through the hips, whose long spine and leg carry an S).
         assert!(
-            fit.mean_line_distance <= bound * h,
+            fit.mean_line_distance <= 0.02 * h,
             "{name} {root}..{end} {view:?} {shape:?}: {fit:?}"
         );
         let mut joints_on_curve = solver.clone();
@@ -127,8 +118,9 @@ fn run_character(name: &str, s: &Skeleton, cases: &[(&str, &str, View, Shape)]) 
                 "bone length {l} -> {now}"
             );
         }
+        let posed: Vec<usize> = solver.posed_joints().collect();
         for (k, (a, b)) in before.iter().zip(&pose).enumerate() {
-            if !solver.joints()[..solver.joints().len() - 1].contains(&k) {
+            if !posed.contains(&k) {
                 assert_eq!(a, b, "joint {} outside the chain changed", s.name(k));
             }
         }
@@ -150,7 +142,8 @@ fn twenty_one_curves_on_three_characters() {
             ("hips", "head", Side, ReversedC),
             ("hips", "head", Front, Straight),
             ("upper_arm.l", "hand.l", Front, C),
-            ("thigh.r", "toe.r", Side, S),
+            ("head", "toe.r", Side, S),
+            ("head", "foot.l", Front, S),
             ("thigh.r", "toe.r", Side, ReversedC),
         ],
     );
@@ -181,7 +174,7 @@ fn twenty_one_curves_on_three_characters() {
                 Straight,
             ),
             ("leg_joint_R_1", "leg_joint_R_5", Side, C),
-            ("leg_joint_R_1", "leg_joint_R_5", Front, S),
+            ("Skeleton_neck_joint_2", "leg_joint_R_5", Front, S),
             (
                 "Skeleton_arm_joint_L__4_",
                 "Skeleton_arm_joint_L__2_",
@@ -199,12 +192,12 @@ fn twenty_one_curves_on_three_characters() {
             ("hips", "head", Front, S),
             ("hips", "head", Side, ReversedC),
             ("hips", "head", Side, Straight),
-            ("upperleg.l", "toes.l", Side, S),
+            ("head", "toes.l", Side, S),
             ("upperleg.l", "toes.l", Front, C),
             ("upperarm.r", "hand.r", Front, Straight),
         ],
     );
-    assert_eq!(total, 21);
+    assert_eq!(total, 22);
 }
 
 #[test]

@@ -212,6 +212,17 @@ impl Curve {
         Curve { points: p, arc }
     }
 
+    /// The curve cut at arc length `s` (strictly inside it) into the part before and after.
+    pub fn split_at(&self, s: f32) -> Result<(Curve, Curve)> {
+        let i = self.arc.partition_point(|&a| a < s);
+        let mid = self.at(s);
+        let mut a = self.points[..i.min(self.points.len())].to_vec();
+        a.push(mid);
+        let mut b = vec![mid];
+        b.extend(self.points[i.min(self.points.len())..].iter().copied());
+        Ok((Curve::new(&a)?, Curve::new(&b)?))
+    }
+
     /// The same curve traversed from its end.
     pub fn reversed(&self) -> Curve {
         let mut p = self.points.clone();
@@ -266,11 +277,55 @@ pub struct LineOfAction {
     /// Sweeps of the coordinate descent (the first places every bone; later ones recover from
     /// clamped limits).
     pub sweeps: u32,
+    /// For a line through the hips (two branches from a common joint): the second branch, from
+    /// the common joint's child toward the line's end; `self` is then the branch from the
+    /// common joint to the line's start, posed on the first part of the curve reversed.
+    branch: Option<Box<LineOfAction>>,
+    /// The line's joints in arc-length order (for one chain, `joints`).
+    line: Vec<usize>,
+    /// The line's targets in the order of `line`.
+    line_targets: Vec<Vec2>,
 }
 
 impl LineOfAction {
-    /// The chain from `root` to `end` (at least two joints), without limits.
+    /// The line from `root` to `end`, without limits: the chain from `root` down to `end` (at
+    /// least two joints), or, when neither is below the other, a line through their common
+    /// ancestor (head to foot through the hips): the chain from that joint up to `root`, then
+    /// the chain from its child toward `end` down to `end` (see [`LineOfAction::solve`]).
     pub fn new(skeleton: &Skeleton, root: usize, end: usize) -> Result<LineOfAction> {
+        let n = skeleton.len();
+        if root < n && end < n && root != end {
+            let up = ancestors(skeleton, root);
+            let down = ancestors(skeleton, end);
+            if let (Some(up), Some(down)) = (up, down) {
+                if !up.contains(&end) && !down.contains(&root) {
+                    if let Some(k) = (0..up.len().min(down.len()))
+                        .take_while(|&k| up[k] == down[k])
+                        .last()
+                    {
+                        let common = up[k];
+                        let upper = LineOfAction::chain(skeleton, common, root)?;
+                        let lower = LineOfAction::chain(skeleton, down[k + 1], end)?;
+                        let mut l = upper;
+                        l.line = l
+                            .joints
+                            .iter()
+                            .rev()
+                            .chain(&lower.joints)
+                            .copied()
+                            .collect();
+                        l.line_targets = vec![Vec2::ZERO; l.line.len()];
+                        l.branch = Some(Box::new(lower));
+                        return Ok(l);
+                    }
+                }
+            }
+        }
+        LineOfAction::chain(skeleton, root, end)
+    }
+
+    /// The chain from `root` down to `end` (at least two joints), without limits.
+    fn chain(skeleton: &Skeleton, root: usize, end: usize) -> Result<LineOfAction> {
         let joints = skeleton
             .chain(root, end)
             .filter(|c| c.len() >= 2)
@@ -300,8 +355,11 @@ impl LineOfAction {
             rhs: vec![Vec2::ZERO; n],
             on_curve: vec![Vec2::ZERO; n],
             whole_line: true,
+            line: joints.clone(),
+            line_targets: vec![Vec2::ZERO; n],
             joints,
             sweeps: 4,
+            branch: None,
         })
     }
 
@@ -317,23 +375,117 @@ impl LineOfAction {
         for i in 0..l.joints.len() - 1 {
             l.limits[i] = Some(cone_limit(skeleton, l.joints[i + 1], swing, twist)?);
         }
+        if let Some(b) = l.branch.as_mut() {
+            for i in 0..b.joints.len() - 1 {
+                b.limits[i] = Some(cone_limit(skeleton, b.joints[i + 1], swing, twist)?);
+            }
+        }
         Ok(l)
     }
 
-    /// Skeleton joints of the chain, root first.
+    /// Skeleton joints of the line in arc-length order, root first (for a line through the
+    /// hips: the start's chain from its end up to the hips, then the other branch down).
     pub fn joints(&self) -> &[usize] {
-        &self.joints
+        &self.line
     }
 
-    /// The view-plane target of each chain joint from the last solve (the root's is its own
-    /// projection).
+    /// The joints whose local rotations a solve changes.
+    pub fn posed_joints(&self) -> impl Iterator<Item = usize> + '_ {
+        let own = &self.joints[..self.joints.len() - 1];
+        let other = self
+            .branch
+            .as_ref()
+            .map(|b| &b.joints[..b.joints.len() - 1])
+            .unwrap_or(&[]);
+        own.iter().chain(other).copied()
+    }
+
+    /// `true` for a line through the hips (two branches from a common joint).
+    pub fn is_two_branch(&self) -> bool {
+        self.branch.is_some()
+    }
+
+    /// The view-plane target of each line joint from the last solve, in the order of
+    /// [`LineOfAction::joints`] (the root's is its own projection).
     pub fn targets(&self) -> &[Vec2] {
-        &self.targets
+        &self.line_targets
     }
 
-    /// Poses the chain in `pose` (local transforms; only the chain's rotations change) so that
+    /// Poses the line in `pose` (local transforms; only the chain's rotations change) so that
     /// its projection in `view` follows `curve` (placed on the chain first, see the module doc).
+    ///
+    /// A line through the hips (head to foot) splits the curve at the arc-length fraction of
+    /// the hips along the line. The first branch (hips up to the head; the hips' rotation is
+    /// its root's and so belongs to it) is posed on the first part traversed from the split
+    /// point, placed at the hips' projection, which stays (the hips' translation is kept).
+    /// The second branch (thigh down to the foot) is then posed on the rest of the curve,
+    /// placed at the thigh's projection: the pelvis's width, a fixed bone between the hips and
+    /// the thigh, is a step of the line, not a part of the curve. Both parts share one scale
+    /// (the line's length over the curve's). The fit is the bone-weighted mean of both.
     pub fn solve(
+        &mut self,
+        skeleton: &Skeleton,
+        pose: &mut [Transform],
+        curve: &Curve,
+        view: View,
+    ) -> Result<Fit> {
+        let Some(mut branch) = self.branch.take() else {
+            let fit = self.solve_chain(skeleton, pose, curve, view)?;
+            let n = self.joints.len();
+            self.line_targets[..n].copy_from_slice(&self.targets[..n]);
+            return Ok(fit);
+        };
+        let r = self.solve_two(&mut branch, skeleton, pose, curve, view);
+        self.branch = Some(branch);
+        r
+    }
+
+    fn solve_two(
+        &mut self,
+        branch: &mut LineOfAction,
+        skeleton: &Skeleton,
+        pose: &mut [Transform],
+        curve: &Curve,
+        view: View,
+    ) -> Result<Fit> {
+        local_to_model(skeleton, pose, &mut self.model)?;
+        let length = |j: &[usize], m: &[Affine3A]| -> f32 {
+            j.windows(2)
+                .map(|w| (m[w[1]].translation - m[w[0]].translation).length())
+                .sum()
+        };
+        let (lu, ll) = (
+            length(&self.joints, &self.model),
+            length(&branch.joints, &self.model),
+        );
+        if lu <= 0.0 || ll <= 0.0 {
+            return Err(Error::invalid(
+                "line of action",
+                "a branch of the line has zero length",
+            ));
+        }
+        let (first, rest) = curve.split_at(curve.length() * lu / (lu + ll))?;
+        branch.whole_line = self.whole_line;
+        branch.sweeps = self.sweeps;
+        let a = self.solve_chain(skeleton, pose, &first.reversed(), view)?;
+        let b = branch.solve_chain(skeleton, pose, &rest, view)?;
+        let (nu, nl) = (self.joints.len(), branch.joints.len());
+        for i in 0..nu {
+            self.line_targets[i] = self.targets[nu - 1 - i];
+        }
+        self.line_targets[nu..nu + nl].copy_from_slice(&branch.targets[..nl]);
+        let (wa, wb) = ((nu - 1) as f32, (nl - 1) as f32);
+        let mix = |x: f32, y: f32| (x * wa + y * wb) / (wa + wb);
+        Ok(Fit {
+            mean_target_error: mix(a.mean_target_error, b.mean_target_error),
+            mean_curve_distance: mix(a.mean_curve_distance, b.mean_curve_distance),
+            mean_line_distance: mix(a.mean_line_distance, b.mean_line_distance),
+            sweeps: a.sweeps.max(b.sweeps),
+        })
+    }
+
+    /// Poses the one chain `joints` (the module doc).
+    fn solve_chain(
         &mut self,
         skeleton: &Skeleton,
         pose: &mut [Transform],
@@ -515,13 +667,32 @@ impl LineOfAction {
 
     /// The largest limit violation (radians) of the chain in `pose` (0 when all hold).
     pub fn worst_violation(&self, pose: &[Transform]) -> f32 {
+        let other = self
+            .branch
+            .as_ref()
+            .map_or(0.0, |b| b.worst_violation(pose));
         self.joints
             .iter()
             .zip(&self.limits)
             .zip(&self.rest)
             .filter_map(|((&j, l), &r)| l.map(|l| l.violation(r.conjugate() * pose[j].rotation)))
-            .fold(0.0, f32::max)
+            .fold(other, f32::max)
     }
+}
+
+/// `joint` and its ancestors, the skeleton's root first.
+fn ancestors(skeleton: &Skeleton, joint: usize) -> Option<Vec<usize>> {
+    let mut up = vec![joint];
+    let mut j = joint;
+    while let Some(p) = skeleton.parent(j) {
+        if up.len() > skeleton.len() {
+            return None;
+        }
+        up.push(p);
+        j = p;
+    }
+    up.reverse();
+    Some(up)
 }
 
 /// Mean distance to `curve` of 8 points along each segment of the polyline `joints` (what
@@ -587,8 +758,12 @@ pub fn body_root(skeleton: &Skeleton) -> usize {
 /// children, at least three joints from the root), the one whose ends project nearest the
 /// curve's ends, in either direction (so a stroke may be drawn head first). Returns `(root,
 /// end, reversed)`: when `reversed`, the curve was drawn from the end toward the root and
-/// should be traversed backwards. A partial chain (chest to neck, an arm alone) is not chosen;
-/// name it with `--chain` instead.
+/// should be traversed backwards. A stroke spanning most of the body's projected height (60%
+/// or more) may also take the body line, from one extremity to another through the body root
+/// (head to foot; then `root` is the stroke's first extremity, not an ancestor of `end`, and
+/// [`LineOfAction::new`] makes the two-branch line), whichever of all these has the nearest
+/// ends. A partial chain (chest to neck, an arm alone) is not chosen; name it with `--chain`
+/// instead.
 pub fn choose_chain(
     skeleton: &Skeleton,
     pose: &[Transform],
@@ -609,20 +784,48 @@ pub fn choose_chain(
             has_child[p] = true;
         }
     }
-    let mut best: Option<(f32, usize, bool)> = None;
-    for end in 0..skeleton.len() {
-        if has_child[end] || skeleton.chain(root, end).is_none_or(|c| c.len() < 3) {
-            continue;
-        }
+    let mut best: Option<(f32, usize, usize, bool)> = None;
+    let ends: Vec<usize> = (0..skeleton.len())
+        .filter(|&e| !has_child[e] && skeleton.chain(root, e).is_some_and(|c| c.len() >= 3))
+        .collect();
+    for &end in &ends {
         for rev in [false, true] {
             let (s, e) = if rev { (c1, c0) } else { (c0, c1) };
             let cost = (uv[root] - s).length() + (uv[end] - e).length();
             if best.is_none_or(|b| cost < b.0) {
-                best = Some((cost, end, rev));
+                best = Some((cost, root, end, rev));
             }
         }
     }
-    best.map(|b| (root, b.1, b.2)).ok_or_else(|| {
+    // The body line (Guay et al.): a stroke over most of the body's height runs from one
+    // extremity to another through the hips, e.g. head to foot.
+    let (lo, hi) = uv
+        .iter()
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.y), b.max(p.y))
+        });
+    let (slo, shi) = curve
+        .points()
+        .iter()
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.y), b.max(p.y))
+        });
+    if shi - slo >= 0.6 * (hi - lo) {
+        // The root's child each extremity's chain goes through.
+        let branch = |e: usize| skeleton.chain(root, e).map(|c| c[1]);
+        for &a in &ends {
+            for &b in &ends {
+                if branch(a) == branch(b) {
+                    continue;
+                }
+                let cost = (uv[a] - c0).length() + (uv[b] - c1).length();
+                if best.is_none_or(|x| cost < x.0) {
+                    best = Some((cost, a, b, false));
+                }
+            }
+        }
+    }
+    best.map(|b| (b.1, b.2, b.3)).ok_or_else(|| {
         Error::invalid(
             "line of action",
             format!(
