@@ -299,3 +299,32 @@ fn the_chain_is_chosen_from_the_hips_to_the_extremity_under_the_stroke() {
         }
     }
 }
+
+/// A stroke over the whole body, head to foot, takes the body line through the hips (Guay et
+/// al.'s head-to-foot line), drawn either way.
+#[test]
+fn a_stroke_over_the_whole_body_takes_the_head_to_foot_line() {
+    use rigkit::expressive::line_of_action::{body_root, choose_chain};
+    let body = rigkit::procedural::humanoid(Default::default()).unwrap();
+    let s = &body.skeleton;
+    let mut m = vec![Affine3A::IDENTITY; s.len()];
+    local_to_model(s, s.rest_pose(), &mut m).unwrap();
+    for view in [View::Front, View::Side] {
+        let p = |j: usize| view.project(Vec3::from(m[j].translation));
+        let (head, foot) = (s.find("head").unwrap(), s.find("toe.l").unwrap());
+        let stroke = draw(Shape::S, p(head), p(foot));
+        for (curve, first) in [(stroke.clone(), "head"), (stroke.reversed(), "toe")] {
+            let (a, b, rev) = choose_chain(s, s.rest_pose(), &curve, view).unwrap();
+            eprintln!(
+                "humanoid {view:?} whole-body stroke from the {first}: {}..{} reversed {rev}",
+                s.name(a),
+                s.name(b)
+            );
+            assert!(s.name(a).starts_with(first), "{view:?}: {}", s.name(a));
+            assert!(!rev);
+            let line = LineOfAction::new(s, a, b).unwrap();
+            assert!(line.is_two_branch());
+            assert!(line.joints().contains(&body_root(s)));
+        }
+    }
+}
