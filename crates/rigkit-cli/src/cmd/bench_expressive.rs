@@ -87,6 +87,23 @@ pub fn run(samples: usize, scipy: Option<&std::path::Path>) -> CmdResult {
         v[v.len() / 2]
     };
     let m = median(&mut ours);
+    // The head-to-foot line through the hips (two branches), an S over the whole body.
+    let (head, toe) = (s.resolve("head")?, s.resolve("toe.l")?);
+    let mut body_line = LineOfAction::with_cone_limits(s, head, toe, 1.75, 0.5)?;
+    let long = c_curve(uv(head), uv(toe))?;
+    let mut whole = Vec::new();
+    for _ in 0..rounds * samples.max(1) {
+        pose.copy_from_slice(&rest);
+        let t0 = Instant::now();
+        std::hint::black_box(body_line.solve(s, &mut pose, &long, View::Front)?);
+        whole.push(t0.elapsed().as_secs_f64() * 1e6);
+    }
+    println!(
+        "line of action, humanoid head..toe.l through the hips ({} joints), C curve, front: {:.1} us/solve median of {} (single thread; target 2000 us)",
+        body_line.joints().len(),
+        median(&mut whole),
+        whole.len()
+    );
     println!(
         "line of action, humanoid hips..head (5 joints), C curve, front: {m:.1} us/solve median of {} (single thread; target 2000 us), mean joint error {:.2e} m",
         ours.len(),

@@ -257,7 +257,7 @@ pub struct Fit {
 /// A chain posed onto curves: joints, limits and scratch, sized once.
 #[derive(Clone, Debug)]
 pub struct LineOfAction {
-    joints: Vec<usize>,
+    chain_joints: Vec<usize>,
     /// Limit of each chain joint (relative to the rest rotation), or none.
     pub limits: Vec<Option<Limit>>,
     rest: Vec<Quat>,
@@ -265,7 +265,7 @@ pub struct LineOfAction {
     fraction: Vec<f32>,
     model: Vec<Affine3A>,
     chain_model: Vec<Affine3A>,
-    targets: Vec<Vec2>,
+    chain_targets: Vec<Vec2>,
     /// Scratch of the tridiagonal least-squares solve (diagonal, off-diagonal, right side).
     diag: Vec<f32>,
     off: Vec<f32>,
@@ -308,10 +308,10 @@ impl LineOfAction {
                         let lower = LineOfAction::chain(skeleton, down[k + 1], end)?;
                         let mut l = upper;
                         l.line = l
-                            .joints
+                            .chain_joints
                             .iter()
                             .rev()
-                            .chain(&lower.joints)
+                            .chain(&lower.chain_joints)
                             .copied()
                             .collect();
                         l.line_targets = vec![Vec2::ZERO; l.line.len()];
@@ -349,7 +349,7 @@ impl LineOfAction {
             fraction: vec![0.0; n],
             model: vec![Affine3A::IDENTITY; skeleton.len()],
             chain_model: vec![Affine3A::IDENTITY; n],
-            targets: vec![Vec2::ZERO; n],
+            chain_targets: vec![Vec2::ZERO; n],
             diag: vec![0.0; n],
             off: vec![0.0; n],
             rhs: vec![Vec2::ZERO; n],
@@ -357,7 +357,7 @@ impl LineOfAction {
             whole_line: true,
             line: joints.clone(),
             line_targets: vec![Vec2::ZERO; n],
-            joints,
+            chain_joints: joints,
             sweeps: 4,
             branch: None,
         })
@@ -372,12 +372,12 @@ impl LineOfAction {
         twist: f32,
     ) -> Result<LineOfAction> {
         let mut l = LineOfAction::new(skeleton, root, end)?;
-        for i in 0..l.joints.len() - 1 {
-            l.limits[i] = Some(cone_limit(skeleton, l.joints[i + 1], swing, twist)?);
+        for i in 0..l.chain_joints.len() - 1 {
+            l.limits[i] = Some(cone_limit(skeleton, l.chain_joints[i + 1], swing, twist)?);
         }
         if let Some(b) = l.branch.as_mut() {
-            for i in 0..b.joints.len() - 1 {
-                b.limits[i] = Some(cone_limit(skeleton, b.joints[i + 1], swing, twist)?);
+            for i in 0..b.chain_joints.len() - 1 {
+                b.limits[i] = Some(cone_limit(skeleton, b.chain_joints[i + 1], swing, twist)?);
             }
         }
         Ok(l)
@@ -391,11 +391,11 @@ impl LineOfAction {
 
     /// The joints whose local rotations a solve changes.
     pub fn posed_joints(&self) -> impl Iterator<Item = usize> + '_ {
-        let own = &self.joints[..self.joints.len() - 1];
+        let own = &self.chain_joints[..self.chain_joints.len() - 1];
         let other = self
             .branch
             .as_ref()
-            .map(|b| &b.joints[..b.joints.len() - 1])
+            .map(|b| &b.chain_joints[..b.chain_joints.len() - 1])
             .unwrap_or(&[]);
         own.iter().chain(other).copied()
     }
@@ -431,8 +431,8 @@ impl LineOfAction {
     ) -> Result<Fit> {
         let Some(mut branch) = self.branch.take() else {
             let fit = self.solve_chain(skeleton, pose, curve, view)?;
-            let n = self.joints.len();
-            self.line_targets[..n].copy_from_slice(&self.targets[..n]);
+            let n = self.chain_joints.len();
+            self.line_targets[..n].copy_from_slice(&self.chain_targets[..n]);
             return Ok(fit);
         };
         let r = self.solve_two(&mut branch, skeleton, pose, curve, view);
@@ -455,8 +455,8 @@ impl LineOfAction {
                 .sum()
         };
         let (lu, ll) = (
-            length(&self.joints, &self.model),
-            length(&branch.joints, &self.model),
+            length(&self.chain_joints, &self.model),
+            length(&branch.chain_joints, &self.model),
         );
         if lu <= 0.0 || ll <= 0.0 {
             return Err(Error::invalid(
@@ -469,11 +469,11 @@ impl LineOfAction {
         branch.sweeps = self.sweeps;
         let a = self.solve_chain(skeleton, pose, &first.reversed(), view)?;
         let b = branch.solve_chain(skeleton, pose, &rest, view)?;
-        let (nu, nl) = (self.joints.len(), branch.joints.len());
+        let (nu, nl) = (self.chain_joints.len(), branch.chain_joints.len());
         for i in 0..nu {
-            self.line_targets[i] = self.targets[nu - 1 - i];
+            self.line_targets[i] = self.chain_targets[nu - 1 - i];
         }
-        self.line_targets[nu..nu + nl].copy_from_slice(&branch.targets[..nl]);
+        self.line_targets[nu..nu + nl].copy_from_slice(&branch.chain_targets[..nl]);
         let (wa, wb) = ((nu - 1) as f32, (nl - 1) as f32);
         let mix = |x: f32, y: f32| (x * wa + y * wb) / (wa + wb);
         Ok(Fit {
@@ -493,8 +493,8 @@ impl LineOfAction {
         view: View,
     ) -> Result<Fit> {
         local_to_model(skeleton, pose, &mut self.model)?;
-        let n = self.joints.len();
-        for (i, &j) in self.joints.iter().enumerate() {
+        let n = self.chain_joints.len();
+        for (i, &j) in self.chain_joints.iter().enumerate() {
             self.chain_model[i] = self.model[j];
         }
         // Arc-length fractions from the current bone lengths (model space).
@@ -515,20 +515,20 @@ impl LineOfAction {
         let placed = curve.placed(root_uv, total);
         for i in 0..n {
             self.fraction[i] /= total;
-            self.targets[i] = placed.at(self.fraction[i] * total);
+            self.chain_targets[i] = placed.at(self.fraction[i] * total);
         }
         if self.whole_line {
             // Least squares by arc length is not the nearest-point distance the fit is
             // measured by: keep the joints on the curve where they follow it better.
-            self.on_curve[..n].copy_from_slice(&self.targets[..n]);
+            self.on_curve[..n].copy_from_slice(&self.chain_targets[..n]);
             self.fit_whole_line(&placed, total);
             if line_distance(&placed, &self.on_curve[..n])
-                < line_distance(&placed, &self.targets[..n])
+                < line_distance(&placed, &self.chain_targets[..n])
             {
-                self.targets[..n].copy_from_slice(&self.on_curve[..n]);
+                self.chain_targets[..n].copy_from_slice(&self.on_curve[..n]);
             }
         }
-        let base = match skeleton.parent(self.joints[0]) {
+        let base = match skeleton.parent(self.chain_joints[0]) {
             Some(p) => self.model[p],
             None => Affine3A::IDENTITY,
         };
@@ -536,7 +536,7 @@ impl LineOfAction {
         for _ in 0..self.sweeps.max(1) {
             sweeps += 1;
             for i in 0..n - 1 {
-                let j = self.joints[i];
+                let j = self.chain_joints[i];
                 let parent = if i == 0 {
                     base
                 } else {
@@ -544,11 +544,11 @@ impl LineOfAction {
                 };
                 self.chain_model[i] = parent * pose[j].to_affine();
                 let here = Vec3::from(self.chain_model[i].translation);
-                let child_local = pose[self.joints[i + 1]].to_affine();
+                let child_local = pose[self.chain_joints[i + 1]].to_affine();
                 let child = Vec3::from((self.chain_model[i] * child_local).translation);
                 let bone = child - here;
                 let len = bone.length();
-                let d2 = self.targets[i + 1] - view.project(here);
+                let d2 = self.chain_targets[i + 1] - view.project(here);
                 let chord = d2.length();
                 let want = if chord < len {
                     let side = view.depth(bone);
@@ -574,7 +574,7 @@ impl LineOfAction {
             }
             let last = n - 1;
             self.chain_model[last] =
-                self.chain_model[last - 1] * pose[self.joints[last]].to_affine();
+                self.chain_model[last - 1] * pose[self.chain_joints[last]].to_affine();
         }
         let mut err = 0.0;
         let mut dist = 0.0;
@@ -582,7 +582,7 @@ impl LineOfAction {
         for i in 1..n {
             let uv = view.project(Vec3::from(self.chain_model[i].translation));
             let prev = view.project(Vec3::from(self.chain_model[i - 1].translation));
-            err += (uv - self.targets[i]).length();
+            err += (uv - self.chain_targets[i]).length();
             dist += placed.distance(uv);
             for k in 0..8 {
                 line += placed.distance(prev.lerp(uv, (k as f32 + 0.5) / 8.0));
@@ -601,7 +601,7 @@ impl LineOfAction {
     /// projected bones longer than their bone.
     fn fit_whole_line(&mut self, placed: &Curve, total: f32) {
         const SAMPLES: usize = 16;
-        let n = self.joints.len();
+        let n = self.chain_joints.len();
         // Unknown k (0-based) is joint k + 1; bone i joins joints i - 1 and i.
         let m = n - 1;
         self.diag[..m].fill(0.0);
@@ -628,7 +628,7 @@ impl LineOfAction {
             self.diag[b] += w * bb;
             self.rhs[b] += rb * w;
             if i == 1 {
-                self.rhs[b] -= self.targets[0] * (w * ab);
+                self.rhs[b] -= self.chain_targets[0] * (w * ab);
             } else {
                 let a = i - 2;
                 self.diag[a] += w * aa;
@@ -650,17 +650,17 @@ impl LineOfAction {
             return;
         }
         let mut next = self.rhs[m - 1] / self.diag[m - 1];
-        self.targets[m] = next;
+        self.chain_targets[m] = next;
         for k in (0..m - 1).rev() {
             next = (self.rhs[k] - next * self.off[k]) / self.diag[k];
-            self.targets[k + 1] = next;
+            self.chain_targets[k + 1] = next;
         }
         // A projected bone is at most as long as the bone.
         for i in 1..n {
             let len = (self.fraction[i] - self.fraction[i - 1]) * total;
-            let d = self.targets[i] - self.targets[i - 1];
+            let d = self.chain_targets[i] - self.chain_targets[i - 1];
             if d.length() > len {
-                self.targets[i] = self.targets[i - 1] + d.normalize_or_zero() * len;
+                self.chain_targets[i] = self.chain_targets[i - 1] + d.normalize_or_zero() * len;
             }
         }
     }
@@ -671,7 +671,7 @@ impl LineOfAction {
             .branch
             .as_ref()
             .map_or(0.0, |b| b.worst_violation(pose));
-        self.joints
+        self.chain_joints
             .iter()
             .zip(&self.limits)
             .zip(&self.rest)
