@@ -1,7 +1,8 @@
 //! Line-of-action posing on three characters (CesiumMan, KayKit_Knight, the procedural
-//! humanoid): 21 curves (C, S, reversed C, straight; front and side views; spine and limb
-//! chains). The projected chain follows the placed curve within 2% of the character's height,
-//! no joint limit is violated, bone lengths and every joint outside the chain are kept.
+//! humanoid): 22 curves (C, S, reversed C, straight; front and side views; spine, limb and
+//! head-to-foot lines through the hips). The projected line follows the placed curve within 2%
+//! of the character's height in every case, no joint limit is violated, bone lengths and every
+//! joint outside the line are kept.
 
 mod common;
 

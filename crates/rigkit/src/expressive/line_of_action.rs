@@ -23,6 +23,10 @@
 //! repeated sweeps let later joints make up for clamped ones. [`LineOfAction::solve`] allocates
 //! nothing.
 //!
+//! A line may also run from one extremity to another through the hips (Guay et al.'s body
+//! line, head to foot): [`LineOfAction::new`] makes it from two branches of their common
+//! ancestor, and [`LineOfAction::solve`] splits the curve at the hips (see there).
+//!
 //! [`space_time`] poses a clip from a sequence of curves over time (Guay et al. 2015's moving
 //! line), warm-starting each frame from the last.
 
