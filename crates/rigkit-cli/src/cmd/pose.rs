@@ -24,8 +24,9 @@ pub struct Args {
     /// front or side.
     #[arg(long, default_value = "front")]
     view: String,
-    /// ROOT..END joints (names or indices); default: the chain whose ends lie nearest the
-    /// curve's ends.
+    /// ROOT..END joints (names or indices): END below ROOT, or two extremities (head..toe.l)
+    /// for the line through their common ancestor (the hips); default: the line whose ends lie
+    /// nearest the curve's ends.
     #[arg(long)]
     chain: Option<String>,
     /// Start from this clip at --time instead of the rest pose.
