@@ -1,7 +1,8 @@
 //! Line-of-action posing on three characters (CesiumMan, KayKit_Knight, the procedural
-//! humanoid): 21 curves (C, S, reversed C, straight; front and side views; spine and limb
-//! chains). The projected chain follows the placed curve within 2% of the character's height,
-//! no joint limit is violated, bone lengths and every joint outside the chain are kept.
+//! humanoid): 22 curves (C, S, reversed C, straight; front and side views; spine, limb and
+//! head-to-foot lines through the hips). The projected line follows the placed curve within 2%
+//! of the character's height in every case, no joint limit is violated, bone lengths and every
+//! joint outside the line are kept.
 
 mod common;
 
@@ -96,19 +97,10 @@ fn run_character(name: &str, s: &Skeleton, cases: &[(&str, &str, View, Shape)]) 
             fit.mean_curve_distance <= 0.02 * h,
             "{name} {root}..{end} {view:?} {shape:?}: {fit:?}"
         );
-        // Along the bones too, where the chain has the bones to bend: an S needs three bones
-        // of some length, and a leg's foot is short, so on a leg two bones carry an S. No
-        // polyline of a leg's bone lengths gets closer than about 2.3% of the height to such an
-        // S (a brute-force search over joint placements on the curve finds none); the legs are
-        // held to 2.5% there.
-        let two_long_bones = j.len() <= 4;
-        let bound = if two_long_bones && matches!(shape, Shape::S) {
-            0.025
-        } else {
-            0.02
-        };
+        // Along the bones too: every line, the S-curves over the whole body included (they
+        // take the head-to-foot line through the hips, whose long spine and leg carry an S).
         assert!(
-            fit.mean_line_distance <= bound * h,
+            fit.mean_line_distance <= 0.02 * h,
             "{name} {root}..{end} {view:?} {shape:?}: {fit:?}"
         );
         let mut joints_on_curve = solver.clone();
@@ -127,8 +119,9 @@ fn run_character(name: &str, s: &Skeleton, cases: &[(&str, &str, View, Shape)]) 
                 "bone length {l} -> {now}"
             );
         }
+        let posed: Vec<usize> = solver.posed_joints().collect();
         for (k, (a, b)) in before.iter().zip(&pose).enumerate() {
-            if !solver.joints()[..solver.joints().len() - 1].contains(&k) {
+            if !posed.contains(&k) {
                 assert_eq!(a, b, "joint {} outside the chain changed", s.name(k));
             }
         }
@@ -150,7 +143,8 @@ fn twenty_one_curves_on_three_characters() {
             ("hips", "head", Side, ReversedC),
             ("hips", "head", Front, Straight),
             ("upper_arm.l", "hand.l", Front, C),
-            ("thigh.r", "toe.r", Side, S),
+            ("head", "toe.r", Side, S),
+            ("head", "foot.l", Front, S),
             ("thigh.r", "toe.r", Side, ReversedC),
         ],
     );
@@ -181,7 +175,7 @@ fn twenty_one_curves_on_three_characters() {
                 Straight,
             ),
             ("leg_joint_R_1", "leg_joint_R_5", Side, C),
-            ("leg_joint_R_1", "leg_joint_R_5", Front, S),
+            ("Skeleton_neck_joint_2", "leg_joint_R_5", Front, S),
             (
                 "Skeleton_arm_joint_L__4_",
                 "Skeleton_arm_joint_L__2_",
@@ -199,12 +193,12 @@ fn twenty_one_curves_on_three_characters() {
             ("hips", "head", Front, S),
             ("hips", "head", Side, ReversedC),
             ("hips", "head", Side, Straight),
-            ("upperleg.l", "toes.l", Side, S),
+            ("head", "toes.l", Side, S),
             ("upperleg.l", "toes.l", Front, C),
             ("upperarm.r", "hand.r", Front, Straight),
         ],
     );
-    assert_eq!(total, 21);
+    assert_eq!(total, 22);
 }
 
 #[test]
@@ -303,6 +297,35 @@ fn the_chain_is_chosen_from_the_hips_to_the_extremity_under_the_stroke() {
                     assert_eq!(rev, reversed, "{name} {view:?} {end}");
                 }
             }
+        }
+    }
+}
+
+/// A stroke over the whole body, head to foot, takes the body line through the hips (Guay et
+/// al.'s head-to-foot line), drawn either way.
+#[test]
+fn a_stroke_over_the_whole_body_takes_the_head_to_foot_line() {
+    use rigkit::expressive::line_of_action::{body_root, choose_chain};
+    let body = rigkit::procedural::humanoid(Default::default()).unwrap();
+    let s = &body.skeleton;
+    let mut m = vec![Affine3A::IDENTITY; s.len()];
+    local_to_model(s, s.rest_pose(), &mut m).unwrap();
+    for view in [View::Front, View::Side] {
+        let p = |j: usize| view.project(Vec3::from(m[j].translation));
+        let (head, foot) = (s.find("head").unwrap(), s.find("toe.l").unwrap());
+        let stroke = draw(Shape::S, p(head), p(foot));
+        for (curve, first) in [(stroke.clone(), "head"), (stroke.reversed(), "toe")] {
+            let (a, b, rev) = choose_chain(s, s.rest_pose(), &curve, view).unwrap();
+            eprintln!(
+                "humanoid {view:?} whole-body stroke from the {first}: {}..{} reversed {rev}",
+                s.name(a),
+                s.name(b)
+            );
+            assert!(s.name(a).starts_with(first), "{view:?}: {}", s.name(a));
+            assert!(!rev);
+            let line = LineOfAction::new(s, a, b).unwrap();
+            assert!(line.is_two_branch());
+            assert!(line.joints().contains(&body_root(s)));
         }
     }
 }
