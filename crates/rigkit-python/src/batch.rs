@@ -242,10 +242,11 @@ fn save_in_folder(
     save(path)
 }
 
-/// Refuses an output whose extension `save` does not write, before any work.
-fn check_output(output: Option<&Path>, operation: &str) -> rigkit::Result<()> {
+/// Refuses an output whose extension `save` does not write, before any work; the output to
+/// write, `None` for "info" (which writes none).
+fn check_output<'a>(output: Option<&'a Path>, operation: &str) -> rigkit::Result<Option<&'a Path>> {
     let allowed: &[&str] = match operation {
-        "info" => return Ok(()),
+        "info" => return Ok(None),
         "retarget" | "weights" => &["glb", "gltf"],
         "motion_db" => &["rkm"],
         "bake" => &["glb", "gltf", "usda", "bvh", "pc2"],
@@ -254,7 +255,8 @@ fn check_output(output: Option<&Path>, operation: &str) -> rigkit::Result<()> {
     let Some(path) = output else {
         return Err(Error::invalid(format!("{operation} output"), "is required"));
     };
-    rigkit::io::output::check_extension(path, allowed, &format!("{operation} output"))
+    rigkit::io::output::check_extension(path, allowed, &format!("{operation} output"))?;
+    Ok(Some(path))
 }
 
 /// The work of one task; see [`batch_task`].
@@ -266,10 +268,10 @@ fn run(
 ) -> rigkit::Result<Value> {
     let opts = Opts::parse(operation, options)?;
     opts.check()?;
-    check_output(output, operation)?;
+    let output = check_output(output, operation)?;
     let file = input.display().to_string();
-    if operation == "motion_db" {
-        return motion_db(&opts, input, output.expect("checked"));
+    if let (Some(out), "motion_db") = (output, operation) {
+        return motion_db(&opts, input, out);
     }
     let asset = rigkit::io::load(input, &opts.load_options()?)?;
     let mut figures = json!({
@@ -278,16 +280,18 @@ fn run(
         "frames": asset.clips.first().map_or(0, frames),
         "duration": asset.clips.first().map_or(0.0, Clip::duration),
     });
+    let Some(output) = output else {
+        // "info": the figures, no output.
+        let keys: usize = asset.clips.iter().map(key_count).sum();
+        figures["keys"] = keys.into();
+        figures["meshes"] = asset.meshes.len().into();
+        return Ok(figures);
+    };
     match operation {
-        "info" => {
-            let keys: usize = asset.clips.iter().map(key_count).sum();
-            figures["keys"] = keys.into();
-            figures["meshes"] = asset.meshes.len().into();
-        }
         "convert" => {
             let clip = rigkit::convert::clip_index(&asset, opts.str("clip")?)?;
             let frame_time = opts.frame_time()?;
-            save_in_folder(output.expect("checked"), |out| {
+            save_in_folder(output, |out| {
                 rigkit::convert::save(out, &asset, clip, frame_time)
             })?;
         }
@@ -309,7 +313,7 @@ fn run(
             figures["keys_after"] = after.into();
             figures["max_error"] = worst.into();
             let frame_time = opts.frame_time()?;
-            save_in_folder(output.expect("checked"), |out| {
+            save_in_folder(output, |out| {
                 rigkit::convert::save(out, &reduced, None, frame_time)
             })?;
         }
@@ -355,13 +359,12 @@ fn run(
             figures["mapped"] = result.pairs.len().into();
             figures["unmapped"] = result.unmapped.len().into();
             figures["upright"] = wrong.is_empty().into();
-            save_in_folder(output.expect("checked"), |out| retargeted.save(out))?;
+            save_in_folder(output, |out| retargeted.save(out))?;
         }
         "bake" => {
             let clip = rigkit::convert::clip_index(&asset, opts.str("clip")?)?;
             let rate = opts.rate()?;
-            let out = output.expect("checked");
-            if out
+            if output
                 .extension()
                 .is_some_and(|e| e.eq_ignore_ascii_case("pc2"))
             {
@@ -374,13 +377,13 @@ fn run(
                 .map_err(|e| e.in_file(&file))?;
                 figures["frames"] = cache.samples().into();
                 figures["points"] = cache.points.into();
-                save_in_folder(out, |out| cache.save_pc2(out))?;
+                save_in_folder(output, |out| cache.save_pc2(out))?;
                 return Ok(figures);
             }
             let baked = rigkit::convert::bake(&asset, clip, rate).map_err(|e| e.in_file(&file))?;
             figures["frames"] = baked.clips.first().map_or(0, frames).into();
             figures["duration"] = baked.clips.first().map_or(0.0, Clip::duration).into();
-            save_in_folder(output.expect("checked"), |out| {
+            save_in_folder(output, |out| {
                 rigkit::convert::save(out, &baked, None, 1.0 / rate)
             })?;
         }
@@ -390,7 +393,7 @@ fn run(
             let report = rigkit::convert::reweight(&mut rebound, opts.method()?, max_influences)
                 .map_err(|e| e.in_file(&file))?;
             figures["meshes"] = report.len().into();
-            save_in_folder(output.expect("checked"), |out| {
+            save_in_folder(output, |out| {
                 rigkit::convert::save(out, &rebound, None, 1.0 / 30.0)
             })?;
         }
@@ -461,7 +464,7 @@ fn batch_check(operation: &str, options: &str, output: Option<PathBuf>) -> PyRes
     Opts::parse(operation, options)
         .and_then(|o| o.check())
         .and_then(|()| match &output {
-            Some(path) => check_output(Some(path), operation),
+            Some(path) => check_output(Some(path), operation).map(|_| ()),
             None => Ok(()),
         })
         .map_err(to_py)
