@@ -32,7 +32,7 @@ fn known_options(operation: &str) -> rigkit::Result<&'static [&'static str]> {
             "map",
             "allow_any_pose",
         ],
-        "bake" => &["rate", "clip"],
+        "bake" => &["rate", "clip", "method"],
         "weights" => &["method", "max_influences"],
         "info" => &[],
         "motion_db" => &["inputs", "mirror", "rate", "tags"],
@@ -170,6 +170,18 @@ impl Opts {
         }
     }
 
+    /// `bake`'s skinning method of a point cache: `lbs` (default), `dqs`, `cor` or `rigid`, as
+    /// `rigkit skin --method`.
+    fn skin_method(&self) -> rigkit::Result<Option<rigkit::skin::Method>> {
+        match self.str("method")? {
+            None => Ok(None),
+            Some(name) => name
+                .parse()
+                .map(Some)
+                .map_err(|_| self.wrong("method", "must be lbs, dqs, cor or rigid")),
+        }
+    }
+
     fn root(&self) -> rigkit::Result<RootTranslation> {
         match self.str("root")? {
             None | Some("scaled") => Ok(RootTranslation::Scaled),
@@ -205,6 +217,7 @@ impl Opts {
             }
             "bake" => {
                 self.rate()?;
+                self.skin_method()?;
             }
             "weights" => {
                 self.method()?;
@@ -259,6 +272,24 @@ fn check_output<'a>(output: Option<&'a Path>, operation: &str) -> rigkit::Result
     Ok(Some(path))
 }
 
+/// A `.pc2` output: `bake` writes a skinned vertex cache there.
+fn is_pc2(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("pc2"))
+}
+
+/// Refuses a skinning `method` on a `bake` whose output is not a point cache (joint keys have
+/// no skinning), rather than ignoring it.
+fn check_bake_method(opts: &Opts, output: &Path) -> rigkit::Result<()> {
+    if opts.operation == "bake" && opts.skin_method()?.is_some() && !is_pc2(output) {
+        return Err(opts.wrong(
+            "method",
+            "is the skinning of a point cache: it needs \"to\": \"pc2\"",
+        ));
+    }
+    Ok(())
+}
+
 /// The work of one task; see [`batch_task`].
 fn run(
     operation: &str,
@@ -269,6 +300,9 @@ fn run(
     let opts = Opts::parse(operation, options)?;
     opts.check()?;
     let output = check_output(output, operation)?;
+    if let Some(out) = output {
+        check_bake_method(&opts, out)?;
+    }
     let file = input.display().to_string();
     if let (Some(out), "motion_db") = (output, operation) {
         return motion_db(&opts, input, out);
@@ -359,24 +393,21 @@ fn run(
             figures["mapped"] = result.pairs.len().into();
             figures["unmapped"] = result.unmapped.len().into();
             figures["upright"] = wrong.is_empty().into();
+            if let Some(error) = foot_error(&retargeted, &source_rig, &target_rig, clip)? {
+                figures["foot_error"] = error.into();
+            }
             save_in_folder(output, |out| retargeted.save(out))?;
         }
         "bake" => {
             let clip = rigkit::convert::clip_index(&asset, opts.str("clip")?)?;
             let rate = opts.rate()?;
-            if output
-                .extension()
-                .is_some_and(|e| e.eq_ignore_ascii_case("pc2"))
-            {
-                let cache = rigkit::convert::bake_vertex_cache(
-                    &asset,
-                    clip,
-                    rate,
-                    rigkit::skin::Method::Linear,
-                )
-                .map_err(|e| e.in_file(&file))?;
+            if is_pc2(output) {
+                let method = opts.skin_method()?.unwrap_or(rigkit::skin::Method::Linear);
+                let cache = rigkit::convert::bake_vertex_cache(&asset, clip, rate, method)
+                    .map_err(|e| e.in_file(&file))?;
                 figures["frames"] = cache.samples().into();
                 figures["points"] = cache.points.into();
+                figures["method"] = method.name().into();
                 save_in_folder(output, |out| cache.save_pc2(out))?;
                 return Ok(figures);
             }
@@ -393,6 +424,13 @@ fn run(
             let report = rigkit::convert::reweight(&mut rebound, opts.method()?, max_influences)
                 .map_err(|e| e.in_file(&file))?;
             figures["meshes"] = report.len().into();
+            let vertices: usize = rebound
+                .meshes
+                .iter()
+                .filter(|m| m.skin.is_some())
+                .map(|m| m.positions.len())
+                .sum();
+            figures["vertices"] = vertices.into();
             save_in_folder(output, |out| {
                 rigkit::convert::save(out, &rebound, None, 1.0 / 30.0)
             })?;
@@ -400,6 +438,29 @@ fn run(
         _ => unreachable!("known_options refused it"),
     }
     Ok(figures)
+}
+
+/// The retarget's foot height error on its first frame (m): how far the output's lowest foot
+/// is off the ground minus how far the source's is, times the scale (what the upright check
+/// bounds by 2% of the height); `None` when either skeleton has no feet.
+fn foot_error(
+    retargeted: &rigkit::convert::Retarget,
+    source: &Rig,
+    target: &Rig,
+    clip: &Clip,
+) -> rigkit::Result<Option<f32>> {
+    use rigkit::retarget::check::foot_clearance_of;
+    let Some(want) = foot_clearance_of(source, clip)? else {
+        return Ok(None);
+    };
+    let out = &retargeted.asset.clips[0];
+    // A skeleton-only character stands on its own first clip (as `not_upright` does).
+    let got = if retargeted.asset.meshes.is_empty() {
+        foot_clearance_of(&Rig::of_asset(&retargeted.asset)?, out)?
+    } else {
+        foot_clearance_of(target, out)?
+    };
+    Ok(got.map(|got| (got - want * retargeted.result.scale).abs()))
 }
 
 /// `motion_db`: one database from every file of option `inputs` (default `input` alone), as
@@ -462,10 +523,17 @@ fn batch_task(
 #[pyo3(signature = (operation, options="{}", output=None))]
 fn batch_check(operation: &str, options: &str, output: Option<PathBuf>) -> PyResult<()> {
     Opts::parse(operation, options)
-        .and_then(|o| o.check())
-        .and_then(|()| match &output {
-            Some(path) => check_output(Some(path), operation).map(|_| ()),
-            None => Ok(()),
+        .and_then(|o| {
+            o.check()?;
+            match output.as_deref() {
+                Some(path) => {
+                    if check_output(Some(path), operation)?.is_some() {
+                        check_bake_method(&o, path)?;
+                    }
+                    Ok(())
+                }
+                None => Ok(()),
+            }
         })
         .map_err(to_py)
 }

@@ -88,6 +88,47 @@ def reference(takes, tmp_path_factory, rigkit_cli):
     return {"run": r, "manifest": m, "out": out, "rows": rows(out / "results.csv"), "files": outputs(out)}
 
 
+# The figures each operation's row must carry (docs/batch.md's table).
+FIGURES_OF = {
+    "convert": ("frames", "joints", "clips", "duration"),
+    "reduce": ("frames", "joints", "keys_before", "keys_after", "max_error"),
+    "retarget": ("frames", "scale", "mapped", "unmapped", "upright", "foot_error"),
+    "bake": ("frames", "duration", "joints"),
+    "bake_pc2": ("frames", "points", "method"),
+    "weights": ("meshes", "vertices"),
+    "motion_db": ("inputs", "frames", "joints", "clips", "duration"),
+    "info": ("joints", "clips", "frames", "duration", "keys", "meshes"),
+}
+
+
+def assert_figures(csv_path):
+    """Every ok row of the table carries its operation's figures, and the Parquet table beside
+    it holds the same rows with the same values (typed). Returns the rows."""
+    import pyarrow.parquet as pq
+
+    got = rows(csv_path)
+    assert got
+    for r in got:
+        assert r["workers"] and r["attempts"], r
+        if r["status"] != "ok":
+            continue
+        op = "bake_pc2" if r["operation"] == "bake" and r["output"].endswith(".pc2") else r["operation"]
+        missing = [k for k in FIGURES_OF[op] if r[k] == ""]
+        assert not missing, (op, missing, r)
+    table = pq.read_table(pathlib.Path(csv_path).with_suffix(".parquet")).to_pylist()
+    assert len(table) == len(got)
+    for r, t in zip(got, table):
+        assert set(t) == set(r)
+        for k, v in t.items():
+            if v is None:
+                assert r[k] == "", (k, r[k])
+            elif isinstance(v, float):
+                assert abs(v - float(r[k])) <= 1e-5 * max(1.0, abs(v)), (k, v, r[k])
+            else:
+                assert str(v) == r[k], (k, v, r[k])
+    return got
+
+
 def corrupt_names(takes):
     listed = json.loads((takes / "corpus.json").read_text())["takes"]
     return sorted(t["file"] for t in listed if t["corrupt"])
@@ -150,6 +191,12 @@ def test_local_batch_reports_exactly_the_corrupt_takes_and_exits_1(reference, ta
     assert all(float(row["max_error"]) <= 0.002 * 1.0001 for row in reduce_rows)
     assert all(int(row["frames"]) > 0 for row in ok)
     assert len(reference["files"]) == (TAKES - CORRUPT) * (ops - 1)  # info writes nothing
+    # Every row's figures, in the CSV and the Parquet beside it.
+    assert_figures(reference["out"] / "results.csv")
+    for row in ok:
+        if row["operation"] == "retarget":  # upright, the feet on the ground to 1 cm
+            assert row["upright"] == "1" and float(row["foot_error"]) < 0.01, row
+            assert int(row["mapped"]) >= 10 and float(row["scale"]) > 0
 
 
 def test_batch_outputs_are_the_single_file_commands_bytes(reference, takes, rigkit_cli, tmp_path):
@@ -206,31 +253,101 @@ def test_resume_after_a_killed_run_redoes_only_what_is_unfinished_or_failed(refe
     assert {row["operation"] for row in third if row["status"] == "ok"} == {"reduce"}
 
 
-def test_a_killed_worker_is_replaced_and_every_task_runs_once(reference, takes, rigkit_cli, tmp_path):
+class Killer:
+    """Kills every worker that announces it holds a task (RIGKIT_BATCH_HOLD, rigkit.batch.task.
+    hold_if_asked): SIGKILL of the host:pid written in DIR/held-INDEX-ATTEMPT, from this test,
+    while the worker is inside the task. `killed`: (index, attempt, "host:pid") in order."""
+
+    def __init__(self, folder):
+        self.folder = pathlib.Path(folder)
+        self.folder.mkdir(parents=True, exist_ok=True)
+        self.killed, self.done = [], threading.Event()
+        self.thread = threading.Thread(target=self._run)
+
+    def env(self, pattern):
+        return f"{self.folder}:{pattern}"
+
+    def _run(self):
+        seen = set()
+        while not self.done.is_set():
+            for p in sorted(self.folder.glob("held-*")):
+                text = p.read_text() if p.name not in seen else ""
+                if not text.endswith("\n"):
+                    continue  # not yet whole
+                seen.add(p.name)
+                worker = text.strip()
+                os.kill(int(worker.rsplit(":", 1)[1]), signal.SIGKILL)
+                _, index, attempt = p.name.split("-")
+                self.killed.append((int(index), int(attempt), worker))
+            time.sleep(0.01)
+
+    def __enter__(self):
+        self.thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self.done.set()
+        self.thread.join()
+
+
+def _retried_elsewhere(rows_, killer, pattern):
+    """The held task's row: ok on its second attempt, in another worker process than the one
+    killed holding it; every other row one attempt. Returns the row."""
+    assert len(killer.killed) == 1, killer.killed
+    held = [r for r in rows_ if pattern in f"{r['input']} {r['operation']} {r['character']}"]
+    assert len(held) == 1, held
+    row = held[0]
+    killed = killer.killed[0][2]
+    assert row["status"] == "ok", row
+    assert int(row["attempts"]) == 2
+    assert row["workers"].split(";") == [killed, row["worker"]] and row["worker"] != killed, row
+    for r in rows_:
+        if r is not row and r["worker"]:  # one attempt, or a result lost with the killed worker
+            tried = r["workers"].split(";")
+            assert tried[-1] == r["worker"] and (len(tried) == 1 or tried[:-1] == [killed]), r
+    return row
+
+
+def _held_pattern(sub, operation, character=""):
+    """A good take's task in the middle of the run: 'NAME OPERATION CHARACTER' to hold."""
+    good = sorted(p.name for p in sub.glob("*.bvh") if "_corrupt" not in p.name)
+    return f"{good[len(good) // 2]} {operation} {character}".rstrip()
+
+
+def test_a_killed_worker_is_replaced_and_its_task_runs_again_elsewhere(reference, takes, rigkit_cli, tmp_path):
+    """The local executor through `rigkit batch`: the worker holding one retarget task is
+    SIGKILLed by the test mid-task; the driver starts another, the task runs again there (the
+    row: attempts 2, workers KILLED;OTHER) and every task appears once with the same bytes."""
     out = tmp_path / "lost"
     m = manifest(tmp_path, takes, out)
-    env = dict(os.environ, RIGKIT_PYTHON=sys.executable)
-    p = subprocess.Popen([str(rigkit_cli), "batch", str(m), "--workers", "2", "--quiet"], env=env,
-                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    killed = None
-    deadline = time.time() + 120
-    while killed is None and time.time() < deadline and p.poll() is None:
-        path = out / "results.csv"
-        if path.exists():
-            for row in rows(path)[5:]:
-                if row.get("worker"):
-                    killed = int(row["worker"].rsplit(":", 1)[1])
-                    os.kill(killed, signal.SIGKILL)
-                    break
-        time.sleep(0.02)
-    assert killed is not None, "no worker to kill"
-    assert p.wait(timeout=300) == 1
+    pattern = _held_pattern(takes, "retarget", "CesiumMan")
+    with Killer(tmp_path / "held") as killer:
+        env = dict(os.environ, RIGKIT_PYTHON=sys.executable, RIGKIT_BATCH_HOLD=killer.env(pattern))
+        r = subprocess.run([str(rigkit_cli), "batch", str(m), "--workers", "2", "--quiet"], env=env,
+                           capture_output=True, text=True, timeout=300)
+    assert r.returncode == 1, r.stderr  # the corrupt takes
     after = rows(out / "results.csv")
     keys = [(row["input"], row["operation"], row["character"]) for row in after]
     assert len(keys) == len(set(keys)) == len(reference["rows"])  # each task exactly once
     assert all(row["status"] == "ok" or "_corrupt" in row["input"] for row in after)
-    assert str(killed) not in {row["worker"].rsplit(":", 1)[1] for row in after[-5:]}
+    _retried_elsewhere(after, killer, pattern)
     assert outputs(out) == reference["files"]
+
+
+def test_a_task_whose_worker_always_dies_is_reported_after_the_retry_limit(takes, tmp_path, monkeypatch):
+    """Every attempt of one task killed: with retries 1 it runs twice (two workers named) and is
+    reported failed, 'worker lost 2 times'; the batch goes on."""
+    name = sorted(p.name for p in takes.glob("*.bvh") if "_corrupt" not in p.name)[0]
+    m = {"inputs": [str(takes / name)], "out": str(tmp_path / "out"), "retries": 1,
+         "operations": [{"op": "convert", "to": "bvh"}, {"op": "info"}]}
+    with Killer(tmp_path / "held") as killer:
+        monkeypatch.setenv("RIGKIT_BATCH_HOLD", killer.env(f"*{name} info"))
+        s = rigkit.batch.run(m, workers=1, progress=False)
+    assert (s.ok, s.failed) == (1, 1)
+    row = next(r for r in s.rows if r["operation"] == "info")
+    assert row["status"] == "failed" and "worker lost 2 times" in row["error"], row
+    assert int(row["attempts"]) == 2 and row["workers"].split(";") == [k[2] for k in killer.killed]
+    assert len(set(row["workers"].split(";"))) == 2
 
 
 def _subset(takes, tmp, n=8):
@@ -241,63 +358,36 @@ def _subset(takes, tmp, n=8):
     return d
 
 
-def _run_killing_a_worker(m, out, cluster, executor=None):
-    """Runs `m` on `cluster` while a thread SIGKILLs the worker process (host:pid of a row) as soon
-    as the first result arrives; returns (summary, killed pid, rows that arrived after the kill)."""
-    state = {"killed": None, "seen": 0}
-    done = threading.Event()
-
-    def killer():
-        path = out / "results.csv"
-        while not done.is_set() and state["killed"] is None:
-            got = rows(path) if path.exists() else []
-            for row in got:
-                # A whole row (its last column, the 64-digit key, is there) of a worker process.
-                if row.get("worker") and len(row.get("key") or "") == 64:
-                    pid = int(row["worker"].rsplit(":", 1)[1])
-                    try:
-                        cmd = pathlib.Path(f"/proc/{pid}/cmdline").read_bytes()
-                    except OSError:
-                        continue
-                    if b"python" not in cmd and b"ray::" not in cmd:
-                        continue
-                    state["seen"] = len(got)
-                    state["killed"] = pid
-                    os.kill(pid, signal.SIGKILL)
-                    break
-            time.sleep(0.01)
-
-    thread = threading.Thread(target=killer)
-    thread.start()
-    try:
-        s = rigkit.batch.run(m, cluster=cluster, progress=False, executor=executor)
-    finally:
-        done.set()
-        thread.join()
-    assert state["killed"] is not None, "no worker to kill"
-    return s, state["killed"], len(s.rows) - state["seen"]
-
-
 def _each_task_once(s, sub):
     keys = [(row["input"], row["operation"], row["character"]) for row in s.rows]
     assert len(keys) == len(set(keys)) == len(list(sub.glob("*.bvh"))) * 5
 
 
-def test_dask_local_cluster_gives_the_local_executors_bytes(reference, takes, tmp_path):
+def _reference_of(reference, sub):
+    names = {p.name for p in sub.glob("*.bvh")}
+    return {k: v for k, v in reference["files"].items() if k.rsplit("/", 1)[-1][:-4] + ".bvh" in names}
+
+
+def test_dask_local_cluster_retries_a_lost_task_elsewhere_with_the_local_bytes(reference, takes, tmp_path, monkeypatch):
+    """A Dask LocalCluster (2 worker processes): the worker holding one reduce task is SIGKILLed
+    mid-task; the scheduler runs the task again on another worker process (its row: attempts 2,
+    workers KILLED;OTHER, from the attempts' events), every task once, the local executor's bytes."""
     distributed = pytest.importorskip("distributed", reason="SKIP: dask.distributed not installed (pip install './crates/rigkit-python[dask]')")
     sub = _subset(takes, tmp_path)
     out = tmp_path / "dask"
     m = manifest(tmp_path, sub, out)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None, host="127.0.0.1") as cluster:
-        # One worker process killed mid-run: its nanny starts another, the scheduler reruns its task.
-        s, killed, after = _run_killing_a_worker(m, out, cluster.scheduler_address)
-    assert after > 0, "the kill did not land mid-run"
+    pattern = _held_pattern(sub, "reduce")
+    with Killer(tmp_path / "held") as killer:
+        monkeypatch.setenv("RIGKIT_BATCH_HOLD", killer.env(pattern))  # the workers' environment
+        with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                      dashboard_address=None, host="127.0.0.1") as cluster:
+            s = rigkit.batch.run(m, cluster=cluster.scheduler_address, progress=False)
     _each_task_once(s, sub)
     assert s.executor == "dask"
     assert s.failed == CORRUPT * 5 and s.ok == (len(list(sub.glob("*.bvh"))) - CORRUPT) * 5
+    _retried_elsewhere(rows(out / "results.csv"), killer, pattern)
     got = outputs(out)
-    assert got and got == {k: v for k, v in reference["files"].items() if k.rsplit("/", 1)[-1][:-4] + ".bvh" in {p.name for p in sub.glob("*.bvh")}}
+    assert got and got == _reference_of(reference, sub)
     assert len({row["worker"] for row in s.rows if row["worker"]}) >= 2
 
 
@@ -307,17 +397,24 @@ def _free_port():
         return s.getsockname()[1]
 
 
-def test_ray_local_head_gives_the_local_executors_bytes(reference, takes, tmp_path, monkeypatch):
+def test_ray_local_head_retries_a_lost_task_elsewhere_with_the_local_bytes(reference, takes, tmp_path, monkeypatch):
+    """A Ray head started here (`ray start --head` on 127.0.0.1, 2 CPUs, `ray stop` after): the
+    worker process holding one retarget task is SIGKILLed mid-task; Ray runs it again (max_retries)
+    in another worker process (its row: attempts 2, workers KILLED;OTHER, from the run's journal
+    actor), every task once, the characters put in the object store once each, the local bytes."""
     pytest.importorskip("ray", reason="SKIP: ray not installed (pip install './crates/rigkit-python[ray]')")
     ray_bin = pathlib.Path(sys.executable).parent / "ray"
     sub = _subset(takes, tmp_path)
     out = tmp_path / "ray"
     m = manifest(tmp_path, sub, out)
+    pattern = _held_pattern(sub, "retarget", "RiggedFigure")
     port = _free_port()
+    killer = Killer(tmp_path / "held")
     # A 127.0.0.1-only cluster without token authentication, whatever ~/.ray/auth_token holds
     # (its presence turns token auth on for `ray start` when RAY_AUTH_MODE is unset).
     monkeypatch.setenv("RAY_AUTH_MODE", "disabled")
-    env = dict(os.environ, RAY_USAGE_STATS_ENABLED="0", RAY_AUTH_MODE="disabled")
+    env = dict(os.environ, RAY_USAGE_STATS_ENABLED="0", RAY_AUTH_MODE="disabled",
+               RIGKIT_BATCH_HOLD=killer.env(pattern))  # the workers' environment
     start = subprocess.run([str(ray_bin), "start", "--head", "--node-ip-address", "127.0.0.1",
                             "--port", str(port), "--num-cpus", "2", "--include-dashboard", "false",
                             "--disable-usage-stats"], env=env, capture_output=True, text=True, timeout=180)
@@ -327,18 +424,18 @@ def test_ray_local_head_gives_the_local_executors_bytes(reference, takes, tmp_pa
         if os.environ.get("CI") == "true":
             pytest.fail(msg)
         pytest.skip(msg)
-    try:  # one worker process killed mid-run: Ray reruns its task (max_retries) on another
+    try:
         ex = rigkit.batch.RayExecutor(f"127.0.0.1:{port}")
-        s, killed, after = _run_killing_a_worker(m, out, None, executor=ex)
+        with killer:
+            s = rigkit.batch.run(m, progress=False, executor=ex)
     finally:
         subprocess.run([str(ray_bin), "stop", "--force"], env=env, capture_output=True, timeout=120)
-    assert after > 0, "the kill did not land mid-run"
     _each_task_once(s, sub)
     assert ex.characters_put == len(CHARACTERS)  # each character put in the object store once
     assert s.executor == "ray"
     assert s.failed == CORRUPT * 5
-    names = {p.name for p in sub.glob("*.bvh")}
-    assert outputs(out) == {k: v for k, v in reference["files"].items() if k.rsplit("/", 1)[-1][:-4] + ".bvh" in names}
+    _retried_elsewhere(rows(out / "results.csv"), killer, pattern)
+    assert outputs(out) == _reference_of(reference, sub)
 
 
 def test_batch_convert_form_and_refusals(takes, rigkit_cli, tmp_path):
@@ -417,8 +514,12 @@ def test_bake_and_weights_are_the_single_file_commands_bytes(takes, rigkit_cli, 
         subprocess.run([rigkit_cli, "weights", c, "--method", "distance", "--out", tmp_path / "w.glb"],
                        check=True, capture_output=True)
         assert (tmp_path / "w.glb").read_bytes() == files[f"weights/{pathlib.Path(c).stem}.glb"]
-    with open(tmp_path / "w" / "results.csv") as f:
-        assert all(int(r["meshes"]) >= 1 for r in csv.DictReader(f))
+    assert_figures(tmp_path / "out" / "results.csv")
+    for r in assert_figures(tmp_path / "w" / "results.csv"):
+        # vertices: every skinned primitive's vertex count (the rebound ones), from the file.
+        a = rigkit.load(r["input"])
+        assert int(r["meshes"]) >= 1
+        assert int(r["vertices"]) == sum(len(m.positions) for m in a.meshes if m.skin is not None), r
 
 
 def test_bake_to_pc2_is_the_cli_point_cache_and_the_skinned_positions(rigkit_cli, tmp_path):
@@ -452,6 +553,32 @@ def test_bake_to_pc2_is_the_cli_point_cache_and_the_skinned_positions(rigkit_cli
         np.testing.assert_allclose(cache[k], want, atol=1e-6, rtol=0)
     # The frames move (a cache of the rest pose would pass the byte checks).
     assert np.abs(cache[samples // 2] - cache[0]).max() > 1e-3
+    # The skinning method is an option: dual quaternions and centres of rotation, each frame
+    # `rigkit skin --method M`'s positions, and not LBS's (the methods differ on this rig).
+    m["operations"] = [{"op": "bake", "rate": 24, "to": "pc2", "method": k, "name": "{op}/{stem}_" + k + ".{ext}"}
+                       for k in ("dqs", "cor")]
+    s = rigkit.batch.run(m, workers=1, progress=False)
+    assert s.failed == 0 and s.ok == 2, s.errors
+    table = assert_figures(tmp_path / "out" / "results.csv")
+    assert sorted((r["method"], int(r["points"]), int(r["frames"])) for r in table) == [
+        ("cor", points, samples), ("dqs", points, samples)]
+    for method in ("dqs", "cor"):
+        data = (tmp_path / "out" / "bake" / f"CesiumMan_{method}.pc2").read_bytes()
+        assert data[:32] == got[:32]
+        other = np.frombuffer(data, dtype="<f4", offset=32).reshape(samples, points, 3)
+        for k in (7, samples - 1):
+            out = tmp_path / f"{method}{k}.json"
+            subprocess.run([rigkit_cli, "skin", man, "--clip", "0", "--time", repr(k / 24), "--method", method,
+                            "--out", out], check=True, capture_output=True)
+            doc = json.loads(out.read_text())
+            want = np.concatenate([np.array(mesh["positions"], dtype=np.float64) for mesh in doc["meshes"]])
+            np.testing.assert_allclose(other[k], want, atol=1e-6, rtol=0)
+        assert np.abs(other[7] - cache[7]).max() > 1e-4, method  # not the LBS cache
+    # A method on joint keys (no skinning) or an unknown one is refused before any work.
+    for op in ({"op": "bake", "method": "dqs"}, {"op": "bake", "to": "pc2", "method": "slerp"}):
+        with pytest.raises(Exception, match="method"):
+            rigkit.batch.run({"inputs": [str(man)], "out": str(tmp_path / "bad"), "operations": [op]},
+                             workers=1, progress=False)
     # A point cache is bake's alone, and a wrong extension is refused before any work.
     for op, to in (("convert", "pc2"), ("bake", "pc3")):
         with pytest.raises(Exception, match=r"\.?pc[23]|extension"):
@@ -467,6 +594,8 @@ def test_motion_db_is_one_task_over_the_set_with_the_clis_bytes(takes, rigkit_cl
          "operations": [{"op": "motion_db", "mirror": True, "rate": 30, "bvh_scale": 0.056444}]}
     s = rigkit.batch.run(m, workers=1, progress=False)
     assert s.failed == 0 and s.ok == 1, s.errors
+    row = assert_figures(tmp_path / "out" / "results.csv")[0]
+    assert int(row["inputs"]) == 3 and int(row["clips"]) >= 3, row
     got = (tmp_path / "out" / "motion_db.rkm").read_bytes()
     assert got[:8] == b"RIGKITMD"
     subprocess.run([rigkit_cli, "motion", "db", "--clips", *[takes / n for n in names], "--mirror",

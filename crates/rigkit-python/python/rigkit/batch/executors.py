@@ -8,12 +8,14 @@ import collections
 import json
 import os
 import select
+import socket
 import subprocess
 import sys
+import uuid
 from typing import Iterable, Iterator
 
 from .manifest import read_bytes
-from .task import execute
+from .task import execute, worker_id
 
 
 def default_workers() -> int:
@@ -23,10 +25,19 @@ def default_workers() -> int:
         return os.cpu_count() or 1
 
 
-def _lost(task: dict, attempts: int, why: str) -> dict:
+def _lost(task: dict, attempts: int, why: str, workers: list | None = None) -> dict:
     row = {k: task[k] for k in ("index", "input", "operation", "character", "output", "key")}
     row.update(status="failed", attempts=attempts, seconds=0.0, call_seconds=0.0, worker="",
-               error=f"{task['input']}: {task['operation']}: {why}")
+               workers=";".join(workers or []), error=f"{task['input']}: {task['operation']}: {why}")
+    return row
+
+
+def _tried(row: dict, workers: list) -> dict:
+    """``row`` with ``attempts`` and ``workers`` (every attempt's ``host:pid``, in order) from
+    the executor's record of who started the task; the row's own worker when none was seen."""
+    workers = list(workers) or [row.get("worker", "")]
+    row["attempts"] = len(workers)
+    row["workers"] = ";".join(workers)
     return row
 
 
@@ -63,11 +74,14 @@ class LocalExecutor:
         if not pending:
             return
         attempts: dict[int, int] = collections.defaultdict(int)
+        tried: dict[int, list] = collections.defaultdict(list)  # index -> host:pid of each attempt
+        host = socket.gethostname()
         procs = [self._spawn() for _ in range(min(self.workers, len(pending)))]
         holding: list[dict | None] = [None] * len(procs)
 
         def send(i, task):
             holding[i] = task
+            tried[task["index"]].append(f"{host}:{procs[i].pid}")
             try:
                 procs[i].stdin.write(json.dumps(task) + "\n")
                 procs[i].stdin.flush()
@@ -86,8 +100,7 @@ class LocalExecutor:
                     task = holding[i]
                     line = procs[i].stdout.readline()
                     if line:
-                        row = json.loads(line)
-                        row["attempts"] = attempts[task["index"]] + 1
+                        row = _tried(json.loads(line), tried.pop(task["index"]))
                         holding[i] = None
                         yield row
                         if pending:
@@ -101,7 +114,8 @@ class LocalExecutor:
                     holding[i] = None
                     if attempts[task["index"]] > self.retries:
                         yield _lost(task, attempts[task["index"]],
-                                    f"worker lost {attempts[task['index']]} times (last exit code {code})")
+                                    f"worker lost {attempts[task['index']]} times (last exit code {code})",
+                                    tried.pop(task["index"]))
                         if pending:
                             send(i, pending.popleft())
                     else:
@@ -121,16 +135,33 @@ class LocalExecutor:
                 p.stdout.close()
 
 
+def _dask_execute(task: dict, topic: str) -> dict:
+    """A Dask task: tells the scheduler which worker starts this attempt (an event on ``topic``,
+    a round trip, so it is recorded before the work even if the worker dies right after), then
+    runs it. The scheduler passes the event to the driver before this attempt's result."""
+    from distributed import get_worker
+    from distributed.utils import sync
+
+    worker = get_worker()
+    sync(worker.loop, worker.scheduler.log_event, topic=topic,
+         msg={"index": task["index"], "worker": worker_id()})
+    return execute(task)
+
+
 class DaskExecutor:
-    """A ``dask.distributed`` cluster (``tcp://HOST:PORT``, or a ``distributed.Client``). Tasks
-    that raise are retried ``retries`` times; a task whose worker dies is rescheduled by the
-    scheduler (its ``allowed-failures`` setting bounds how often)."""
+    """A ``dask.distributed`` cluster (``tcp://HOST:PORT``, or a ``distributed.Client``). A task
+    whose worker dies is rescheduled by the scheduler on another worker (how often is the
+    scheduler's ``distributed.scheduler.allowed-failures``, default 3, read into
+    ``allowed_failures``); ``retries`` re-runs tasks that raise (``execute`` never does for a bad
+    input). Each attempt announces its worker as an event, so a row's ``attempts`` and
+    ``workers`` say where every attempt ran."""
 
     name = "dask"
 
     def __init__(self, cluster, retries: int = 2):
         self.cluster = cluster
         self.retries = retries
+        self.allowed_failures = None
 
     def run(self, tasks: Iterable[dict]) -> Iterator[dict]:
         try:
@@ -142,27 +173,63 @@ class DaskExecutor:
             return
         own = not hasattr(self.cluster, "submit")
         client = Client(self.cluster) if own else self.cluster
+        topic = f"rigkit-batch-{uuid.uuid4().hex}"
+        tried: dict[int, list] = collections.defaultdict(list)
+        # Called on the client's event loop; every attempt's event reaches it before the result.
+        client.subscribe_topic(topic, lambda event: tried[event[1]["index"]].append(event[1]["worker"]))
         try:
+            self.allowed_failures = client.run_on_scheduler(_allowed_failures)
             keys = [f"rigkit-batch-{t['index']}-{t['key'][:16]}" for t in tasks]
-            futures = client.map(execute, tasks, key=keys, pure=False, retries=self.retries)
+            futures = client.map(_dask_execute, tasks, [topic] * len(tasks), key=keys, pure=False,
+                                 retries=self.retries)
             by_key = dict(zip(keys, tasks))
             for fut in as_completed(futures):
+                task = by_key[fut.key]
                 try:
-                    row = fut.result()
-                    row["attempts"] = 1
+                    row = _tried(fut.result(), tried.pop(task["index"], []))
                 except Exception as e:  # KilledWorker and the like: the task itself never raises
-                    row = _lost(by_key[fut.key], self.retries + 1, f"{type(e).__name__}: {e}")
+                    workers = tried.pop(task["index"], [])
+                    row = _lost(task, len(workers), f"{type(e).__name__}: {e}", workers)
                 fut.release()
                 yield row
         finally:
+            client.unsubscribe_topic(topic)
             if own:
                 client.close()
+
+
+def _allowed_failures(dask_scheduler=None):
+    return dask_scheduler.allowed_failures
+
+
+class _Journal:
+    """Ray actor: which worker started each attempt of each task (``start`` returns the list)."""
+
+    def __init__(self):
+        self.tried: dict[int, list] = {}
+
+    def start(self, index: int, worker: str) -> list:
+        self.tried.setdefault(index, []).append(worker)
+        return list(self.tried[index])
+
+    def workers(self, index: int) -> list:
+        return list(self.tried.get(index, []))
+
+
+def _ray_execute(task: dict, journal, character: bytes | None = None) -> dict:
+    """A Ray task: records this attempt's worker in the run's journal actor (a round trip, so it
+    is recorded before the work), then runs it; the row says where every attempt ran."""
+    import ray
+
+    workers = ray.get(journal.start.remote(task["index"], worker_id()))
+    return _tried(execute(task, character), workers)
 
 
 class RayExecutor:
     """A Ray cluster: ``auto`` (the one ``ray start`` runs here, or RAY_ADDRESS), ``ray://HOST:PORT``
     (Ray Client) or ``ray:HOST:PORT`` (a head's GCS address). Each task is a remote function
-    with ``max_retries``: a worker that dies mid-task has its task run again elsewhere."""
+    with ``max_retries=retries``: a worker that dies mid-task has its task run again by another
+    worker process; a journal actor (no CPU) records each attempt's worker for the row."""
 
     name = "ray"
 
@@ -182,7 +249,8 @@ class RayExecutor:
         if own:
             ray.init(address=self.address, log_to_driver=False, logging_level="ERROR")
         try:
-            remote = ray.remote(num_cpus=1, max_retries=self.retries)(execute)
+            remote = ray.remote(num_cpus=1, max_retries=self.retries)(_ray_execute)
+            journal = ray.remote(num_cpus=0)(_Journal).remote()
             # Each character put in the object store once; its tasks get the reference (Ray hands
             # the worker the bytes), so workers need no shared file system for the characters.
             characters = {}
@@ -194,17 +262,19 @@ class RayExecutor:
             refs = {}
             for t in tasks:
                 onto = json.loads(t["options"]).get("onto") if t["character"] else None
-                refs[remote.remote(t, characters[onto]) if onto else remote.remote(t)] = t
+                ref = remote.remote(t, journal, characters[onto]) if onto else remote.remote(t, journal)
+                refs[ref] = t
             while refs:
                 done, _ = ray.wait(list(refs), num_returns=min(len(refs), 32), timeout=0.2)
                 for ref in done:
                     task = refs.pop(ref)
                     try:
                         row = ray.get(ref)
-                        row["attempts"] = 1
                     except Exception as e:  # the worker died more often than max_retries
-                        row = _lost(task, self.retries + 1, f"{type(e).__name__}: {e}")
+                        workers = ray.get(journal.workers.remote(task["index"]))
+                        row = _lost(task, len(workers), f"{type(e).__name__}: {e}", workers)
                     yield row
+            ray.kill(journal)
         finally:
             if own:
                 ray.shutdown()

@@ -72,6 +72,11 @@ def is_url(s: str) -> bool:
     return "://" in s and not s.startswith("file://")
 
 
+def _local(path: str) -> str:
+    """A ``file://`` URL as the local path it names; anything else as it is."""
+    return path[len("file://"):] if path.startswith("file://") else path
+
+
 def _fsspec():
     try:
         import fsspec
@@ -187,13 +192,14 @@ def plan(manifest: dict, *, out=None, results=None, check=None) -> Plan:
     out_dir = out or manifest.get("out")
     if not out_dir:
         raise ManifestError(f"{where}: out: the output folder is required")
+    out_dir = _local(str(out_dir))
     if is_url(str(out_dir)):  # an fsspec URL: outputs are uploaded whole once written (task.py)
         out_dir = UrlFolder(str(out_dir))
         if not (results or manifest.get("results")):
             raise ManifestError(f"{where}: results: a local path for the results table is required when out is a URL")
     else:
         out_dir = pathlib.Path(out_dir if os.path.isabs(str(out_dir)) else os.path.join(base, str(out_dir))).resolve()
-    res = results or manifest.get("results") or (out_dir / "results.csv")
+    res = _local(str(results or manifest.get("results") or (out_dir / "results.csv")))
     res = pathlib.Path(res if os.path.isabs(str(res)) else os.path.join(base, str(res))).resolve()
     if res.suffix.lower() != ".csv":
         raise ManifestError(f"{res}: file name: the results table ends in .csv (a .parquet is written beside it)")

@@ -11,9 +11,11 @@ import time
 
 COLUMNS = ["input", "operation", "character", "output", "status", "error", "seconds",
            "call_seconds", "attempts", "frames", "joints", "clips", "duration", "keys",
-           "keys_before", "keys_after", "max_error", "scale", "mapped", "unmapped", "meshes", "worker", "key"]
-NUMERIC = {"seconds", "call_seconds", "duration", "max_error", "scale"}
-INTEGER = {"attempts", "frames", "joints", "clips", "keys", "keys_before", "keys_after", "mapped", "unmapped", "meshes"}
+           "keys_before", "keys_after", "max_error", "scale", "mapped", "unmapped", "upright",
+           "foot_error", "meshes", "vertices", "points", "method", "inputs", "worker", "workers", "key"]
+NUMERIC = {"seconds", "call_seconds", "duration", "max_error", "scale", "foot_error"}
+INTEGER = {"attempts", "frames", "joints", "clips", "keys", "keys_before", "keys_after", "mapped", "unmapped",
+           "upright", "meshes", "vertices", "points", "inputs"}
 
 
 def identity(row) -> tuple:
@@ -54,6 +56,8 @@ class ResultsWriter:
             v = row.get(k, "")
             if v is None:
                 v = ""
+            elif isinstance(v, bool):
+                v = int(v)  # upright: 1 or 0
             elif k in NUMERIC and v != "":
                 v = f"{float(v):.6g}"
             out[k] = v

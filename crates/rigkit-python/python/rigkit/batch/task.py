@@ -11,7 +11,8 @@ import tempfile
 import time
 
 FIGURES = ("frames", "joints", "clips", "duration", "keys", "keys_before", "keys_after",
-           "max_error", "scale", "mapped", "unmapped", "meshes")
+           "max_error", "scale", "mapped", "unmapped", "upright", "foot_error", "meshes", "vertices",
+           "points", "inputs", "method")
 
 
 def _local_copy(url: str, data: bytes | None = None):
@@ -41,6 +42,38 @@ def _upload(local: str, url: str) -> None:
     fs.put_file(local, path)
 
 
+def worker_id() -> str:
+    """This process as the results table names it: ``host:pid``."""
+    return f"{socket.gethostname()}:{os.getpid()}"
+
+
+def hold_if_asked(task: dict) -> None:
+    """Fault injection for the worker-loss tests. With ``RIGKIT_BATCH_HOLD=DIR:PATTERN`` in the
+    worker's environment, the first attempt of a task whose ``"INPUT OPERATION CHARACTER"``
+    contains ``PATTERN`` writes this worker's ``host:pid`` and a newline to ``DIR/held-INDEX-0``
+    (created exclusively, so only one attempt does) and waits there, up to 300 s, to be killed;
+    later attempts run normally. ``PATTERN`` starting with ``*`` holds every attempt (files
+    ``held-INDEX-1``, ``-2``, ...), to reach the retry limit."""
+    hold = os.environ.get("RIGKIT_BATCH_HOLD")
+    if not hold:
+        return
+    folder, _, pattern = hold.rpartition(":")
+    every = pattern.startswith("*")
+    pattern = pattern.lstrip("*")
+    if not folder or pattern not in f"{task['input']} {task['operation']} {task['character']}":
+        return
+    for attempt in range(100 if every else 1):
+        try:
+            fd = os.open(os.path.join(folder, f"held-{task['index']}-{attempt}"),
+                         os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        except FileExistsError:
+            continue  # an earlier attempt's
+        os.write(fd, (worker_id() + "\n").encode())  # the reader waits for the newline
+        os.close(fd)
+        time.sleep(300)
+        return
+
+
 def execute(task: dict, character: bytes | None = None) -> dict:
     """Runs ``task`` (a :class:`Task` as a dict) and returns its result row; never raises for a
     bad input: the row's status is ``failed`` and ``error`` says ``FILE: ELEMENT: problem``.
@@ -52,7 +85,8 @@ def execute(task: dict, character: bytes | None = None) -> dict:
 
     started = time.perf_counter()
     row = {k: task[k] for k in ("index", "input", "operation", "character", "output", "key")}
-    row.update(status="ok", error="", worker=f"{socket.gethostname()}:{os.getpid()}")
+    row.update(status="ok", error="", worker=worker_id())
+    hold_if_asked(task)
     local, tmp = task["input"], None
     if local.startswith("file://"):
         local = local[len("file://"):]
