@@ -661,3 +661,82 @@ def test_inputs_and_outputs_on_a_local_s3_server_give_the_local_bytes(reference,
     finally:
         proc.terminate()
         proc.wait(timeout=30)
+
+
+def _serve(argv, port, what):
+    """Starts a local server (argv) and waits until it accepts connections on 127.0.0.1:port."""
+    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 30
+    while True:
+        try:
+            socket.create_connection(("127.0.0.1", port), timeout=0.5).close()
+            return proc
+        except OSError:
+            if time.time() > deadline or proc.poll() is not None:
+                proc.kill()
+                pytest.fail(f"{what} did not start")
+            time.sleep(0.1)
+
+
+def test_inputs_and_outputs_on_gcs_and_file_urls_give_the_local_bytes(reference, takes, tmp_path, monkeypatch):
+    """fsspec's other schemes the issue names. gs://: gcsfs against a local Google Cloud Storage
+    emulator (gcp-storage-emulator on 127.0.0.1, started here, in memory) holding the inputs and
+    a character, the outputs written there; file://: inputs, a character, the output folder and
+    the results as file:// URLs. Both give the local run's bytes; a resume on gs:// finds them."""
+    gcsfs = pytest.importorskip("gcsfs", reason="SKIP: gcsfs not installed (pip install -r requirements-batch-test.txt)")
+    server = pathlib.Path(sys.executable).parent / "gcp-storage-emulator"
+    if not server.exists():
+        msg = "SKIP: gcp-storage-emulator not installed (pip install -r requirements-batch-test.txt)"
+        print(msg)
+        if os.environ.get("CI") == "true":
+            pytest.fail(msg)
+        pytest.skip(msg)
+    import fsspec
+
+    sub = sorted(takes.glob("*.bvh"))[2:5]  # one corrupt take and two good ones
+    names = {p.name for p in sub}
+    want = {k: v for k, v in reference["files"].items() if k.rsplit("/", 1)[-1][:-4] + ".bvh" in names}
+    characters = [data_dir() / "gltf" / c for c in CHARACTERS]
+    base = json.loads(reference["manifest"].read_text())
+
+    # file:// everywhere a path goes.
+    local = tmp_path / "takes"
+    local.mkdir()
+    for p in sub:
+        shutil.copy(p, local / p.name)
+    m = dict(base, inputs=[f"file://{local}/*.bvh"], out=f"file://{tmp_path / 'file_out'}",
+             results=f"file://{tmp_path / 'file.csv'}")
+    m["operations"][2]["onto"] = [f"file://{c}" for c in characters]
+    s = rigkit.batch.run(m, workers=2, progress=False)
+    assert (s.failed, s.ok) == (5, 2 * 5), s.errors
+    assert outputs(tmp_path / "file_out") == want
+    assert_figures(tmp_path / "file.csv")
+
+    # gs:// on the emulator: the spawned workers find it through the environment.
+    port = _free_port()
+    for k, v in {"STORAGE_EMULATOR_HOST": f"http://127.0.0.1:{port}", "FSSPEC_GS_TOKEN": "anon",
+                 "FSSPEC_GS_PROJECT": "rigkit"}.items():
+        monkeypatch.setenv(k, v)
+    monkeypatch.setitem(fsspec.config.conf, "gs", {"token": "anon", "project": "rigkit"})
+    proc = _serve([str(server), "start", "--host", "127.0.0.1", "--port", str(port), "--in-memory"], port,
+                  "gcp-storage-emulator")
+    try:
+        fs = gcsfs.GCSFileSystem(token="anon", project="rigkit")
+        fs.mkdir("rigkit")
+        for p in sub:
+            fs.put_file(str(p), f"rigkit/takes/{p.name}")
+        fs.put_file(str(characters[0]), f"rigkit/characters/{characters[0].name}")
+        m = dict(base, inputs=["gs://rigkit/takes/*.bvh"], out="gs://rigkit/out", results=str(tmp_path / "gs.csv"))
+        m["operations"][2]["onto"] = [f"gs://rigkit/characters/{characters[0].name}", str(characters[1])]
+        s = rigkit.batch.run(m, workers=2, progress=False)
+        assert (s.failed, s.ok) == (5, 2 * 5), s.errors
+        assert all(e.startswith("gs://rigkit/takes/") for e in s.errors), s.errors
+        fs.invalidate_cache()
+        got = {f[len("rigkit/out/"):]: fs.cat_file(f) for f in fs.find("rigkit/out")}
+        assert got == want
+        assert_figures(tmp_path / "gs.csv")
+        r = rigkit.batch.run(m, workers=2, progress=False, resume=True)  # resume sees the objects
+        assert (r.cached, r.failed) == (2 * 5, 5)
+    finally:
+        proc.terminate()
+        proc.wait(timeout=30)
