@@ -11,6 +11,8 @@ import select
 import socket
 import subprocess
 import sys
+import threading
+import time
 import uuid
 from typing import Iterable, Iterator
 
@@ -137,14 +139,12 @@ class LocalExecutor:
 
 def _dask_execute(task: dict, topic: str) -> dict:
     """A Dask task: tells the scheduler which worker starts this attempt (an event on ``topic``,
-    a round trip, so it is recorded before the work even if the worker dies right after), then
-    runs it. The scheduler passes the event to the driver before this attempt's result."""
+    queued on the worker's stream to the scheduler before the work, so the driver gets it before
+    this attempt's result; not awaited: a worker that dies within milliseconds of starting may
+    go unrecorded), then runs it."""
     from distributed import get_worker
-    from distributed.utils import sync
 
-    worker = get_worker()
-    sync(worker.loop, worker.scheduler.log_event, topic=topic,
-         msg={"index": task["index"], "worker": worker_id()})
+    get_worker().log_event(topic, {"index": task["index"], "process": worker_id()})
     return execute(task)
 
 
@@ -176,7 +176,7 @@ class DaskExecutor:
         topic = f"rigkit-batch-{uuid.uuid4().hex}"
         tried: dict[int, list] = collections.defaultdict(list)
         # Called on the client's event loop; every attempt's event reaches it before the result.
-        client.subscribe_topic(topic, lambda event: tried[event[1]["index"]].append(event[1]["worker"]))
+        client.subscribe_topic(topic, lambda event: tried[event[1]["index"]].append(event[1]["process"]))
         try:
             self.allowed_failures = client.run_on_scheduler(_allowed_failures)
             keys = [f"rigkit-batch-{t['index']}-{t['key'][:16]}" for t in tasks]
@@ -202,34 +202,55 @@ def _allowed_failures(dask_scheduler=None):
     return dask_scheduler.allowed_failures
 
 
-class _Journal:
-    """Ray actor: which worker started each attempt of each task (``start`` returns the list)."""
-
-    def __init__(self):
-        self.tried: dict[int, list] = {}
-
-    def start(self, index: int, worker: str) -> list:
-        self.tried.setdefault(index, []).append(worker)
-        return list(self.tried[index])
-
-    def workers(self, index: int) -> list:
-        return list(self.tried.get(index, []))
+_RAY_NAMESPACE = "rigkit-batch"
 
 
-def _ray_execute(task: dict, journal, character: bytes | None = None) -> dict:
-    """A Ray task: records this attempt's worker in the run's journal actor (a round trip, so it
-    is recorded before the work), then runs it; the row says where every attempt ran."""
-    import ray
+def _ray_record(run: str, index: int, worker: str) -> None:
+    """Puts ``worker`` as an attempt of task ``index`` in Ray's key-value store (the GCS, up
+    whenever the cluster is): key ``RUN/INDEX/NANOSECONDS``."""
+    try:
+        from ray.experimental.internal_kv import _internal_kv_put
 
-    workers = ray.get(journal.start.remote(task["index"], worker_id()))
-    return _tried(execute(task, character), workers)
+        _internal_kv_put(f"{run}/{index}/{time.time_ns():020d}", worker, namespace=_RAY_NAMESPACE)
+    except Exception:  # noqa: BLE001 - a record lost costs a name in `workers`, never the task
+        pass
+
+
+def _ray_workers(run: str, index: int) -> list:
+    """Every recorded attempt's worker of task ``index``, in time order (empty when unknown)."""
+    try:
+        from ray.experimental.internal_kv import _internal_kv_get, _internal_kv_list
+
+        keys = sorted(_internal_kv_list(f"{run}/{index}/", namespace=_RAY_NAMESPACE))
+        return [_internal_kv_get(k, namespace=_RAY_NAMESPACE).decode() for k in keys]
+    except Exception:  # noqa: BLE001 - Ray Client has no key-value store access
+        return []
+
+
+def _ray_execute(task: dict, run: str, character: bytes | None = None) -> dict:
+    """A Ray task: records this attempt's worker (in a thread, beside the work, so it costs the
+    task no round trip), runs it, and returns the row with Ray's attempt number."""
+    me = worker_id()
+    record = threading.Thread(target=_ray_record, args=(run, task["index"], me), daemon=True)
+    record.start()
+    row = execute(task, character)
+    record.join()
+    try:  # Ray's own count of this task's attempts so far (0 the first time)
+        import ray._private.worker
+
+        attempt = ray._private.worker.global_worker.core_worker.get_current_task_attempt_number()
+    except Exception:  # noqa: BLE001 - an older or newer Ray without it
+        attempt = 0
+    row["attempts"], row["workers"] = attempt + 1, me
+    return row
 
 
 class RayExecutor:
     """A Ray cluster: ``auto`` (the one ``ray start`` runs here, or RAY_ADDRESS), ``ray://HOST:PORT``
     (Ray Client) or ``ray:HOST:PORT`` (a head's GCS address). Each task is a remote function
     with ``max_retries=retries``: a worker that dies mid-task has its task run again by another
-    worker process; a journal actor (no CPU) records each attempt's worker for the row."""
+    worker process. Each attempt records its worker in Ray's key-value store beside the work;
+    a row whose task ran more than once (Ray's attempt number) gets the earlier workers from it."""
 
     name = "ray"
 
@@ -250,7 +271,7 @@ class RayExecutor:
             ray.init(address=self.address, log_to_driver=False, logging_level="ERROR")
         try:
             remote = ray.remote(num_cpus=1, max_retries=self.retries)(_ray_execute)
-            journal = ray.remote(num_cpus=0)(_Journal).remote()
+            run = uuid.uuid4().hex
             # Each character put in the object store once; its tasks get the reference (Ray hands
             # the worker the bytes), so workers need no shared file system for the characters.
             characters = {}
@@ -262,7 +283,7 @@ class RayExecutor:
             refs = {}
             for t in tasks:
                 onto = json.loads(t["options"]).get("onto") if t["character"] else None
-                ref = remote.remote(t, journal, characters[onto]) if onto else remote.remote(t, journal)
+                ref = remote.remote(t, run, characters[onto]) if onto else remote.remote(t, run)
                 refs[ref] = t
             while refs:
                 done, _ = ray.wait(list(refs), num_returns=min(len(refs), 32), timeout=0.2)
@@ -270,11 +291,19 @@ class RayExecutor:
                     task = refs.pop(ref)
                     try:
                         row = ray.get(ref)
+                        if row["attempts"] > 1:  # retried: where did the earlier attempts run
+                            earlier = [w for w in _ray_workers(run, task["index"]) if w != row["worker"]]
+                            row["workers"] = ";".join(earlier + [row["worker"]])
                     except Exception as e:  # the worker died more often than max_retries
-                        workers = ray.get(journal.workers.remote(task["index"]))
-                        row = _lost(task, len(workers), f"{type(e).__name__}: {e}", workers)
+                        workers = _ray_workers(run, task["index"])
+                        row = _lost(task, max(len(workers), self.retries + 1), f"{type(e).__name__}: {e}", workers)
                     yield row
-            ray.kill(journal)
+            try:
+                from ray.experimental.internal_kv import _internal_kv_del
+
+                _internal_kv_del(f"{run}/", del_by_prefix=True, namespace=_RAY_NAMESPACE)
+            except Exception:  # noqa: BLE001
+                pass
         finally:
             if own:
                 ray.shutdown()

@@ -50,8 +50,8 @@ def worker_id() -> str:
 def hold_if_asked(task: dict) -> None:
     """Fault injection for the worker-loss tests. With ``RIGKIT_BATCH_HOLD=DIR:PATTERN`` in the
     worker's environment, the first attempt of a task whose ``"INPUT OPERATION CHARACTER"``
-    contains ``PATTERN`` writes this worker's ``host:pid`` and a newline to ``DIR/held-INDEX-0``
-    (created exclusively, so only one attempt does) and waits there, up to 300 s, to be killed;
+    contains ``PATTERN`` creates ``DIR/held-INDEX-0`` (exclusively, so only one attempt does),
+    writes this worker's ``host:pid`` and a newline there half a second later, and waits, up to 300 s, to be killed;
     later attempts run normally. ``PATTERN`` starting with ``*`` holds every attempt (files
     ``held-INDEX-1``, ``-2``, ...), to reach the retry limit."""
     hold = os.environ.get("RIGKIT_BATCH_HOLD")
@@ -68,6 +68,7 @@ def hold_if_asked(task: dict) -> None:
                          os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
         except FileExistsError:
             continue  # an earlier attempt's
+        time.sleep(0.5)  # the executor's record of this attempt (sent beside the work) goes out first
         os.write(fd, (worker_id() + "\n").encode())  # the reader waits for the newline
         os.close(fd)
         time.sleep(300)
