@@ -184,6 +184,16 @@ def test_local_batch_reports_exactly_the_corrupt_takes_and_exits_1(reference, ta
         assert row["error"].startswith(row["input"] + ": "), row["error"]
         assert f"rigkit: {row['error']}" in r.stderr
     assert "rigkit batch: " in r.stderr and f"{len(failed)} failed" in r.stderr
+    # The progress line (stderr is not a terminal: plain lines, at most one a second, and the
+    # last at the end): count, share, rate, ETA, failures; then the summary.
+    import re
+    total = TAKES * ops
+    progress = re.findall(r"^rigkit batch: (\d+)/(\d+) \((\d+)%\), ([\d.]+)/s, ETA (\d+) s, (\d+) failed$",
+                          r.stderr, re.M)
+    assert progress and progress[-1][:3] == (str(total), str(total), "100") and progress[-1][5] == str(len(failed))
+    assert all(int(n) == total for _, n, *_ in progress) and float(progress[-1][3]) > 0
+    assert re.search(rf"^rigkit batch: {total} tasks in [\d.]+ s \([\d.]+/s, local\): {total - len(failed)} ok, "
+                     rf"{len(failed)} failed, 0 unchanged \(skipped\); results .*results\.csv$", r.stderr, re.M), r.stderr[-500:]
     ok = [row for row in reference["rows"] if row["status"] == "ok"]
     assert len(ok) == (TAKES - CORRUPT) * ops
     reduce_rows = [row for row in ok if row["operation"] == "reduce"]
@@ -197,6 +207,59 @@ def test_local_batch_reports_exactly_the_corrupt_takes_and_exits_1(reference, ta
         if row["operation"] == "retarget":  # upright, the feet on the ground to 1 cm
             assert row["upright"] == "1" and float(row["foot_error"]) < 0.01, row
             assert int(row["mapped"]) >= 10 and float(row["scale"]) > 0
+
+
+def test_progress_is_a_tqdm_bar_in_jupyter_and_on_a_terminal(monkeypatch):
+    """In a Jupyter kernel (ipykernel imported) or on a terminal the progress is a tqdm.auto bar
+    counting tasks with the failures beside it; failures are written above it."""
+    import io
+    import types
+
+    from rigkit.batch.results import Progress
+
+    pytest.importorskip("tqdm", reason="SKIP: tqdm not installed (the [batch] extra)")
+    monkeypatch.setitem(sys.modules, "ipykernel", types.ModuleType("ipykernel"))
+    stream = io.StringIO()
+    bar = Progress(3, stream=stream)
+    assert bar.bar is not None and type(bar.bar).__module__.startswith("tqdm")
+    bar.update(False)
+    bar.failure("a.bvh: line 3: bad")
+    bar.update(True)
+    bar.update(False)
+    bar.close()
+    text = stream.getvalue()
+    assert "rigkit: a.bvh: line 3: bad" in text and "3/3" in text and "failed=1" in text, text
+
+
+def test_a_toml_manifest_is_the_json_one(takes, tmp_path):
+    """The same manifest written in TOML gives the same rows as in JSON."""
+    names = sorted(p.name for p in takes.glob("*.bvh"))[2:5]  # one corrupt take and two good ones
+    inputs = ", ".join(f'"{takes / n}"' for n in names)
+    (tmp_path / "m.toml").write_text(f"""inputs = [{inputs}]
+out = "toml_out"
+retries = 1
+
+[options]
+bvh_scale = 0.056444
+
+[[operations]]
+op = "info"
+
+[[operations]]
+op = "convert"
+to = "bvh"
+name = "{{stem}}_converted.{{ext}}"
+""")
+    data = {"inputs": [str(takes / n) for n in names], "out": "json_out", "retries": 1,
+            "options": {"bvh_scale": 0.056444},
+            "operations": [{"op": "info"}, {"op": "convert", "to": "bvh", "name": "{stem}_converted.{ext}"}]}
+    (tmp_path / "m.json").write_text(json.dumps(data))
+    a = rigkit.batch.run(tmp_path / "m.toml", workers=1, progress=False)
+    b = rigkit.batch.run(tmp_path / "m.json", workers=1, progress=False)
+    assert (a.ok, a.failed) == (b.ok, b.failed) == (4, 2)
+    keep = ("operation", "status", "frames", "joints", "keys", "error")
+    assert sorted(tuple(r[k] for k in keep) for r in a.rows) == sorted(tuple(r[k] for k in keep) for r in b.rows)
+    assert outputs(tmp_path / "toml_out") == outputs(tmp_path / "json_out") != {}
 
 
 def test_batch_outputs_are_the_single_file_commands_bytes(reference, takes, rigkit_cli, tmp_path):
@@ -358,8 +421,8 @@ def _subset(takes, tmp, n=8):
     return d
 
 
-def _each_task_once(s, sub):
-    keys = [(row["input"], row["operation"], row["character"]) for row in s.rows]
+def _each_task_once(rows_, sub):
+    keys = [(row["input"], row["operation"], row["character"]) for row in rows_]
     assert len(keys) == len(set(keys)) == len(list(sub.glob("*.bvh"))) * 5
 
 
@@ -368,8 +431,8 @@ def _reference_of(reference, sub):
     return {k: v for k, v in reference["files"].items() if k.rsplit("/", 1)[-1][:-4] + ".bvh" in names}
 
 
-def test_dask_local_cluster_retries_a_lost_task_elsewhere_with_the_local_bytes(reference, takes, tmp_path, monkeypatch):
-    """A Dask LocalCluster (2 worker processes): the worker holding one reduce task is SIGKILLed
+def test_dask_local_cluster_retries_a_lost_task_elsewhere_with_the_local_bytes(reference, takes, rigkit_cli, tmp_path, monkeypatch):
+    """`rigkit batch M --cluster tcp://...` on a Dask LocalCluster (2 worker processes): the worker holding one reduce task is SIGKILLed
     mid-task; the scheduler runs the task again on another worker process (its row: attempts 2,
     workers KILLED;OTHER, from the attempts' events), every task once, the local executor's bytes."""
     distributed = pytest.importorskip("distributed", reason="SKIP: dask.distributed not installed (pip install './crates/rigkit-python[dask]')")
@@ -381,14 +444,17 @@ def test_dask_local_cluster_retries_a_lost_task_elsewhere_with_the_local_bytes(r
         monkeypatch.setenv("RIGKIT_BATCH_HOLD", killer.env(pattern))  # the workers' environment
         with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                       dashboard_address=None, host="127.0.0.1") as cluster:
-            s = rigkit.batch.run(m, cluster=cluster.scheduler_address, progress=False)
-    _each_task_once(s, sub)
-    assert s.executor == "dask"
-    assert s.failed == CORRUPT * 5 and s.ok == (len(list(sub.glob("*.bvh"))) - CORRUPT) * 5
-    _retried_elsewhere(rows(out / "results.csv"), killer, pattern)
+            # The command line front: rigkit batch MANIFEST --cluster tcp://HOST:PORT.
+            r = cli(rigkit_cli, m, "--cluster", cluster.scheduler_address)
+    assert r.returncode == 1, r.stderr  # the corrupt takes
+    good = (len(list(sub.glob("*.bvh"))) - CORRUPT) * 5
+    assert f"dask): {good} ok, {CORRUPT * 5} failed" in r.stderr, r.stderr[-400:]
+    table = rows(out / "results.csv")
+    _each_task_once(table, sub)
+    _retried_elsewhere(table, killer, pattern)
     got = outputs(out)
     assert got and got == _reference_of(reference, sub)
-    assert len({row["worker"] for row in s.rows if row["worker"]}) >= 2
+    assert len({row["worker"] for row in table if row["worker"]}) >= 2
 
 
 def _free_port():
@@ -430,7 +496,7 @@ def test_ray_local_head_retries_a_lost_task_elsewhere_with_the_local_bytes(refer
             s = rigkit.batch.run(m, progress=False, executor=ex)
     finally:
         subprocess.run([str(ray_bin), "stop", "--force"], env=env, capture_output=True, timeout=120)
-    _each_task_once(s, sub)
+    _each_task_once(s.rows, sub)
     assert ex.characters_put == len(CHARACTERS)  # each character put in the object store once
     assert s.executor == "ray"
     assert s.failed == CORRUPT * 5
