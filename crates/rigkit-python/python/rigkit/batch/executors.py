@@ -189,7 +189,7 @@ class DaskExecutor:
                     row = _tried(fut.result(), tried.pop(task["index"], []))
                 except Exception as e:  # KilledWorker and the like: the task itself never raises
                     workers = tried.pop(task["index"], [])
-                    row = _lost(task, len(workers), f"{type(e).__name__}: {e}", workers)
+                    row = _lost(task, max(len(workers), 1), f"{type(e).__name__}: {e}", workers)
                 fut.release()
                 yield row
         finally:
