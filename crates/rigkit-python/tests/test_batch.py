@@ -66,7 +66,7 @@ def rows(csv_path):
 
 
 def cli(rigkit_cli, *args, **kw):
-    env = dict(os.environ, RIGKIT_PYTHON=sys.executable)
+    env = dict(kw.pop("env", os.environ), RIGKIT_PYTHON=sys.executable)
     return subprocess.run([str(rigkit_cli), "batch", *map(str, args)], env=env, capture_output=True,
                           text=True, timeout=kw.pop("timeout", 300), **kw)
 
@@ -463,7 +463,7 @@ def _free_port():
         return s.getsockname()[1]
 
 
-def test_ray_local_head_retries_a_lost_task_elsewhere_with_the_local_bytes(reference, takes, tmp_path, monkeypatch):
+def test_ray_local_head_retries_a_lost_task_elsewhere_with_the_local_bytes(reference, takes, rigkit_cli, tmp_path, monkeypatch):
     """A Ray head started here (`ray start --head` on 127.0.0.1, 2 CPUs, `ray stop` after): the
     worker process holding one retarget task is SIGKILLed mid-task; Ray runs it again (max_retries)
     in another worker process (its row: attempts 2, workers KILLED;OTHER, from the run's journal
@@ -481,8 +481,10 @@ def test_ray_local_head_retries_a_lost_task_elsewhere_with_the_local_bytes(refer
     monkeypatch.setenv("RAY_AUTH_MODE", "disabled")
     env = dict(os.environ, RAY_USAGE_STATS_ENABLED="0", RAY_AUTH_MODE="disabled",
                RIGKIT_BATCH_HOLD=killer.env(pattern))  # the workers' environment
+    client_port = _free_port()
     start = subprocess.run([str(ray_bin), "start", "--head", "--node-ip-address", "127.0.0.1",
                             "--port", str(port), "--num-cpus", "2", "--include-dashboard", "false",
+                            "--ray-client-server-port", str(client_port),
                             "--disable-usage-stats"], env=env, capture_output=True, text=True, timeout=180)
     if start.returncode != 0:
         msg = f"SKIP: ray start failed here: {start.stderr.strip().splitlines()[-1:]}"
@@ -494,6 +496,18 @@ def test_ray_local_head_retries_a_lost_task_elsewhere_with_the_local_bytes(refer
         ex = rigkit.batch.RayExecutor(f"127.0.0.1:{port}")
         with killer:
             s = rigkit.batch.run(m, progress=False, executor=ex)
+        # The command line's two ways to name a Ray cluster, on one good take's info task:
+        # --cluster auto (the cluster RAY_ADDRESS names) and --cluster ray://HOST:PORT (Ray Client).
+        one = tmp_path / "one"
+        one.mkdir()
+        shutil.copy(sorted(sub.glob("*_original.bvh"))[-1], one)
+        fronts = {}
+        for name, cluster in (("auto", "auto"), ("client", f"ray://127.0.0.1:{client_port}")):
+            mm = tmp_path / f"{name}.json"
+            mm.write_text(json.dumps({"inputs": [str(one / "*.bvh")], "out": str(tmp_path / name),
+                                      "operations": [{"op": "info"}]}))
+            fronts[name] = cli(rigkit_cli, mm, "--cluster", cluster,
+                               env=dict(env, RAY_ADDRESS=f"127.0.0.1:{port}"))
     finally:
         subprocess.run([str(ray_bin), "stop", "--force"], env=env, capture_output=True, timeout=120)
     _each_task_once(s.rows, sub)
@@ -502,6 +516,10 @@ def test_ray_local_head_retries_a_lost_task_elsewhere_with_the_local_bytes(refer
     assert s.failed == CORRUPT * 5
     _retried_elsewhere(rows(out / "results.csv"), killer, pattern)
     assert outputs(out) == _reference_of(reference, sub)
+    for name, r in fronts.items():
+        assert r.returncode == 0 and "ray): 1 ok, 0 failed" in r.stderr, (name, r.stderr[-600:])
+        row = rows(tmp_path / name / "results.csv")[0]
+        assert row["status"] == "ok" and int(row["joints"]) > 10, row
 
 
 def test_batch_convert_form_and_refusals(takes, rigkit_cli, tmp_path):
