@@ -464,10 +464,11 @@ def _free_port():
 
 
 def test_ray_local_head_retries_a_lost_task_elsewhere_with_the_local_bytes(reference, takes, rigkit_cli, tmp_path, monkeypatch):
-    """A Ray head started here (`ray start --head` on 127.0.0.1, 2 CPUs, `ray stop` after): the
+    """A Ray head started here (`ray start --head` on 127.0.0.1, 2 CPUs; with RIGKIT_TEST_RAY_NODES=2
+    a head of 0 CPUs and two `ray start --address` worker nodes of 1 CPU; `ray stop` after): the
     worker process holding one retarget task is SIGKILLed mid-task; Ray runs it again (max_retries)
-    in another worker process (its row: attempts 2, workers KILLED;OTHER, from the run's journal
-    actor), every task once, the characters put in the object store once each, the local bytes."""
+    in another worker process (its row: attempts 2, workers KILLED;OTHER, from Ray's attempt
+    number and key-value store), every task once, the characters put in the object store once each, the local bytes."""
     pytest.importorskip("ray", reason="SKIP: ray not installed (pip install './crates/rigkit-python[ray]')")
     ray_bin = pathlib.Path(sys.executable).parent / "ray"
     sub = _subset(takes, tmp_path)
@@ -482,11 +483,26 @@ def test_ray_local_head_retries_a_lost_task_elsewhere_with_the_local_bytes(refer
     env = dict(os.environ, RAY_USAGE_STATS_ENABLED="0", RAY_AUTH_MODE="disabled",
                RIGKIT_BATCH_HOLD=killer.env(pattern))  # the workers' environment
     client_port = _free_port()
+    # By default one head node with 2 CPUs (two worker processes). RIGKIT_TEST_RAY_NODES=2: a head
+    # that runs no tasks and two worker nodes of 1 CPU each (105 s instead of 45 s at load 14).
+    nodes = int(os.environ.get("RIGKIT_TEST_RAY_NODES", "0"))
     start = subprocess.run([str(ray_bin), "start", "--head", "--node-ip-address", "127.0.0.1",
-                            "--port", str(port), "--num-cpus", "2", "--include-dashboard", "false",
+                            "--port", str(port), "--num-cpus", "0" if nodes else "2", "--include-dashboard", "false",
                             "--ray-client-server-port", str(client_port),
                             "--disable-usage-stats"], env=env, capture_output=True, text=True, timeout=180)
+    # Worker nodes one after the other (a raylet must register within Ray's fixed 30 s, which two
+    # starting at once on a loaded 2-core host can miss), each tried twice.
+    for _ in range(nodes if start.returncode == 0 else 0):
+        for attempt in range(2):
+            start = subprocess.run([str(ray_bin), "start", "--address", f"127.0.0.1:{port}", "--node-ip-address",
+                                    "127.0.0.1", "--num-cpus", "1", "--disable-usage-stats"], env=env,
+                                   capture_output=True, text=True, timeout=180)
+            if start.returncode == 0:
+                break
+        if start.returncode != 0:
+            break
     if start.returncode != 0:
+        subprocess.run([str(ray_bin), "stop", "--force"], env=env, capture_output=True, timeout=120)
         msg = f"SKIP: ray start failed here: {start.stderr.strip().splitlines()[-1:]}"
         print(msg)
         if os.environ.get("CI") == "true":
@@ -506,8 +522,13 @@ def test_ray_local_head_retries_a_lost_task_elsewhere_with_the_local_bytes(refer
             mm = tmp_path / f"{name}.json"
             mm.write_text(json.dumps({"inputs": [str(one / "*.bvh")], "out": str(tmp_path / name),
                                       "operations": [{"op": "info"}]}))
-            fronts[name] = cli(rigkit_cli, mm, "--cluster", cluster,
-                               env=dict(env, RAY_ADDRESS=f"127.0.0.1:{port}"))
+            fronts[name] = subprocess.Popen(  # both at once: most of each is waiting on start-ups
+                [str(rigkit_cli), "batch", str(mm), "--cluster", cluster], stdout=subprocess.DEVNULL,
+                stderr=subprocess.PIPE, text=True,
+                env=dict(env, RIGKIT_PYTHON=sys.executable, RAY_ADDRESS=f"127.0.0.1:{port}"))
+        for name, p in fronts.items():
+            err = p.communicate(timeout=300)[1]
+            fronts[name] = subprocess.CompletedProcess(p.args, p.returncode, "", err)
     finally:
         subprocess.run([str(ray_bin), "stop", "--force"], env=env, capture_output=True, timeout=120)
     _each_task_once(s.rows, sub)
