@@ -29,6 +29,7 @@ lint-core:
 test: lint
 	scripts/test_and_count_skips.sh out/test.log --workspace --release
 	$(MAKE) test-threejs
+	$(MAKE) test-threejs-fbx
 	$(MAKE) test-python
 	$(MAKE) test-gltf-validator
 	$(MAKE) test-viewer
@@ -65,9 +66,8 @@ test-threejs: build
 	node reference/threejs/compare.mjs
 	node reference/threejs/expressive_compare.mjs
 
-# FBX joint world positions against three.js's FBXLoader (reference/threejs/fbx_compare.mjs).
-# Not in `make test`: FBXLoader differs from rigkit (and from Blender) by 1.9e-4..0.2 of the
-# diagonal on 4 of 6 files (docs/bench/fbx.md); rigkit matches Blender's importer to 8.5e-6.
+# FBX joint world positions against three.js's FBXLoader (reference/threejs/fbx_compare.mjs), at
+# the key times where FBXLoader's resampled tracks are exact (docs/bench/fbx.md says why) (~8 s).
 .PHONY: test-threejs-fbx
 test-threejs-fbx: build
 	npm ci --prefix reference/threejs --no-audit --no-fund
