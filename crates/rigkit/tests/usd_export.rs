@@ -1,7 +1,9 @@
 //! UsdSkel export: the committed usd-core results (reference/usd/usd_validation.json, written by
 //! reference/usd/validate_usd.py: all registered `pxr.UsdValidation` validators, and UsdSkel's
 //! `ComputeSkinnedPoints` against `rigkit skin`) must show no validation error and skinning within
-//! 1e-5 of the diagonal; and a written stage must state what the script relied on.
+//! 1e-5 of the diagonal, for the `.usda` rigkit writes and for the `.usdc` the Python package
+//! makes of it (`rigkit.usd`, usd-core's writer); and a written stage must state what the script
+//! relied on.
 
 mod common;
 
@@ -26,14 +28,15 @@ fn committed_usd_core_results_pass() {
         if errors > 0 {
             failures.push(format!("{name}: {errors} validation errors"));
         }
-        // RecursiveSkeletons (84 nested skins, 924 nodes) reaches 4.7e-5: see docs/bench/fbx.md.
-        let limit = if name == "RecursiveSkeletons.glb" {
-            1e-4
-        } else {
-            1e-5
-        };
-        if worst > limit {
+        if worst > 1e-5 {
             failures.push(format!("{name}: skinning {worst:.2e} of the diagonal"));
+        }
+        let usdc = &m["usdc"];
+        let c_errors = usdc["validation_errors"].as_u64().unwrap();
+        let c_worst = usdc["worst_error_over_diagonal"].as_f64().unwrap();
+        println!("{name} as .usdc: {c_errors} validation errors, skinning {c_worst:.2e}");
+        if usdc["crate_format"] != Value::Bool(true) || c_errors > 0 || c_worst > 1e-5 {
+            failures.push(format!("{name}: .usdc {usdc}"));
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
@@ -65,8 +68,9 @@ fn stage_states_units_axis_and_skel_schema() {
     ] {
         assert!(text.contains(needle), "missing {needle}");
     }
-    // Refuses what it does not write, before writing anything.
+    // Refuses what it does not write, before writing anything, naming the Python route.
     let out = std::env::temp_dir().join("rigkit_usd_test.usdc");
-    assert!(rigkit::io::usd::save(&out, &asset).is_err());
+    let e = rigkit::io::usd::save(&out, &asset).unwrap_err().to_string();
+    assert!(e.contains("python -m rigkit.usd"), "{e}");
     assert!(!out.exists());
 }

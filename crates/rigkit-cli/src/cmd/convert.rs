@@ -34,6 +34,14 @@ pub fn run(args: Args) -> CmdResult {
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
+    if ext.as_deref() == Some("usdc") {
+        return Err(rigkit::Error::format(
+            args.output.display().to_string(),
+            "file name",
+            rigkit::io::usd::USDC_REFUSED,
+        )
+        .into());
+    }
     if !ext.as_deref().is_some_and(|e| known.contains(&e)) {
         return Err(rigkit::Error::format(
             args.output.display().to_string(),

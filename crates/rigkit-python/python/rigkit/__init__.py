@@ -30,6 +30,7 @@ from ._rigkit import (
     solve_ik,
 )
 from . import expressive, motion, skin, weights
+from . import usd
 from . import batch
 
 __all__ = [
@@ -54,5 +55,6 @@ __all__ = [
     "retarget",
     "skin",
     "solve_ik",
+    "usd",
     "weights",
 ]

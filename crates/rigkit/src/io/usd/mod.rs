@@ -16,6 +16,18 @@
 //!
 //! What UsdSkel cannot hold is refused by name: a skin listing one joint twice with different
 //! bind matrices.
+//!
+//! UsdSkel stores animated scales as `half3` (11 significant bits): a joint scale of 0.3 would be
+//! read back as 0.2998, which moves the skinned points of a nested rig by up to 5e-5 of its size
+//! (RecursiveSkeletons). So a joint whose scale is uniform, the same in the rest pose and in every
+//! clip, and not exact in half precision, has that scale folded out of its local transforms: the
+//! joint's written scale is 1, its children's translations are multiplied by the product `A` of
+//! the folded scales above them, and the joint's bind transform is multiplied by `1/A`. Skinned
+//! points and joint positions are unchanged (the joint's world matrix loses only the uniform
+//! factor `A`, which its bind transform loses too); other rigs are written as before.
+//!
+//! `.usdc` (the binary crate format) is not written here; the Python package converts the
+//! `.usda` with usd-core (`python -m rigkit.usd IN OUT.usdc`).
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -30,6 +42,11 @@ use crate::pose::local_to_model;
 /// Time codes per second of the written stage.
 pub const TIME_CODES_PER_SECOND: f64 = 120.0;
 
+/// Why `.usdc` is refused, and the route that writes it.
+pub const USDC_REFUSED: &str = "expected a .usda extension: rigkit writes USD as .usda text; \
+for .usdc (binary) use the Python package with usd-core: \
+pip install usd-core, then python -m rigkit.usd IN OUT.usdc";
+
 /// Writes `asset` as a `.usda` file (through a temporary file beside it, renamed at the end).
 pub fn save(path: &Path, asset: &Asset) -> Result<()> {
     let ext = path
@@ -40,13 +57,71 @@ pub fn save(path: &Path, asset: &Asset) -> Result<()> {
         return Err(Error::format(
             path.display().to_string(),
             "file name",
-            "expected a .usda extension (.usdc is not written)",
+            USDC_REFUSED,
         ));
     }
     let text = to_usda(asset)?;
     let tmp = path.with_extension("usda.tmp");
     std::fs::write(&tmp, text).map_err(|e| Error::io(&tmp, e))?;
     std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+}
+
+/// True when `x` survives a round trip through IEEE half precision (zero, or a normal half).
+fn half_exact(x: f32) -> bool {
+    if x == 0.0 {
+        return true;
+    }
+    let b = x.to_bits();
+    let exp = ((b >> 23) & 0xff) as i32 - 127;
+    (-14..=15).contains(&exp) && b & 0x1fff == 0
+}
+
+/// The uniform scale folded out of each joint (1 for most) and the product `A` of the folded
+/// scales from the root down to each joint (see the module documentation).
+fn folded_scales(asset: &Asset) -> (Vec<f32>, Vec<f32>) {
+    let s = &asset.skeleton;
+    let rest = s.rest_pose();
+    let mut fold: Vec<f32> = rest
+        .iter()
+        .map(|t| {
+            let k = t.scale;
+            if k.x == k.y && k.y == k.z && k.x.is_finite() && k.x > 0.0 && !half_exact(k.x) {
+                k.x
+            } else {
+                1.0
+            }
+        })
+        .collect();
+    for clip in &asset.clips {
+        for track in clip.scales() {
+            let j = track.joint as usize;
+            let Some(f) = fold.get_mut(j) else { continue };
+            let constant = track.interpolation != crate::anim::Interpolation::CubicSpline
+                && track.values.iter().all(|v| *v == rest[j].scale);
+            if !constant {
+                *f = 1.0;
+            }
+        }
+    }
+    let mut acc = vec![1.0f32; s.len()];
+    for j in 0..s.len() {
+        let above = s.parent(j).map_or(1.0, |p| acc[p]);
+        acc[j] = above * fold[j];
+    }
+    (fold, acc)
+}
+
+/// `t`, the local transform of joint `j`, with the folded scales taken out.
+fn fold_local(asset: &Asset, fold: &[f32], acc: &[f32], j: usize, t: &Transform) -> Transform {
+    let above = asset.skeleton.parent(j).map_or(1.0, |p| acc[p]);
+    let mut out = *t;
+    if above != 1.0 {
+        out.translation *= above;
+    }
+    if fold[j] != 1.0 {
+        out.scale /= fold[j];
+    }
+    out
 }
 
 /// Valid USD identifiers, unique among siblings, for every joint; and their paths.
@@ -128,6 +203,12 @@ pub fn to_usda(asset: &Asset) -> Result<String> {
     let rest = s.rest_pose();
     let mut world = vec![Affine3A::IDENTITY; s.len()];
     local_to_model(s, rest, &mut world)?;
+    let (fold, acc) = folded_scales(asset);
+    let rest_written: Vec<Transform> = rest
+        .iter()
+        .enumerate()
+        .map(|(j, t)| fold_local(asset, &fold, &acc, j, t))
+        .collect();
 
     let (start, end) = asset.clips.iter().fold((f64::MAX, f64::MIN), |(a, b), c| {
         (a.min(c.start() as f64), b.max(c.end() as f64))
@@ -182,6 +263,11 @@ pub fn to_usda(asset: &Asset) -> Result<String> {
                 bind[j as usize] = Mat4::from(b);
             }
         }
+        for (m, &a) in bind.iter_mut().zip(&acc) {
+            if a != 1.0 {
+                *m *= Mat4::from_scale(glam::Vec3::splat(a.recip()));
+            }
+        }
         let _ = writeln!(
             o,
             "    def Skeleton \"{}\" (\n        prepend apiSchemas = [\"SkelBindingAPI\"]\n    )\n    {{",
@@ -192,7 +278,7 @@ pub fn to_usda(asset: &Asset) -> Result<String> {
         o.push_str("\n        uniform matrix4d[] bindTransforms = ");
         list(&mut o, &bind, |o, m| matrix(o, *m));
         o.push_str("\n        uniform matrix4d[] restTransforms = ");
-        list(&mut o, rest, |o, t| matrix(o, t.to_matrix()));
+        list(&mut o, &rest_written, |o, t| matrix(o, t.to_matrix()));
         o.push('\n');
         if !anim_names.is_empty() {
             let _ = writeln!(
@@ -203,7 +289,7 @@ pub fn to_usda(asset: &Asset) -> Result<String> {
             );
         }
         for (clip, name) in asset.clips.iter().zip(&anim_names) {
-            animation(&mut o, asset, clip, name, &paths)?;
+            animation(&mut o, asset, clip, name, &paths, (&fold, &acc))?;
         }
         o.push_str("    }\n\n");
     }
@@ -316,6 +402,7 @@ fn animation(
     clip: &crate::anim::Clip,
     name: &str,
     paths: &[String],
+    (fold, acc): (&[f32], &[f32]),
 ) -> Result<()> {
     let times = clip_times(clip);
     let rest = asset.skeleton.rest_pose();
@@ -324,6 +411,9 @@ fn animation(
     for &t in &times {
         let mut pose = rest.to_vec();
         clip.sample(t, &mut cache, &mut pose)?;
+        for (j, x) in pose.iter_mut().enumerate() {
+            *x = fold_local(asset, fold, acc, j, x);
+        }
         poses.push((t, pose));
     }
     let _ = writeln!(o, "        def SkelAnimation \"{name}\"\n        {{");
@@ -381,4 +471,88 @@ pub fn clip_times(clip: &crate::anim::Clip) -> Vec<f32> {
         times.push(clip.start());
     }
     times
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3A;
+
+    /// The shared data folder as the integration tests find it (`RIGKIT_DATA`), or a `SKIP:`
+    /// line (a failure under `CI=true`).
+    fn data_file(relative: &str) -> Option<std::path::PathBuf> {
+        let dir = std::env::var_os("RIGKIT_DATA")
+            .map(std::path::PathBuf::from)
+            .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"));
+        let path = dir.join(relative);
+        if path.is_file() {
+            return Some(path);
+        }
+        assert!(
+            std::env::var("CI").map_or(true, |v| v != "true"),
+            "{} missing under CI=true",
+            path.display()
+        );
+        eprintln!("SKIP: {} not found (set RIGKIT_DATA)", path.display());
+        None
+    }
+
+    #[test]
+    fn half_exact_matches_ieee_half() {
+        for x in [1.0f32, 0.5, 0.25, 2.0, 1.5, 0.2998046875, 65504.0, 0.0] {
+            assert!(half_exact(x), "{x}");
+        }
+        for x in [0.3f32, 0.1, 1.0001, 1e-6, 1e6, 0.01] {
+            assert!(!half_exact(x), "{x}");
+        }
+    }
+
+    /// Folding RecursiveSkeletons' 0.3 joint scales out keeps every skinning matrix (world ×
+    /// inverse bind) and joint position, at the rest pose and at a clip key, and writes only scales
+    /// that half precision holds exactly.
+    #[test]
+    fn folded_scales_keep_skinning_matrices() {
+        let Some(path) = data_file("gltf/RecursiveSkeletons.glb") else {
+            return;
+        };
+        let asset = crate::io::gltf::load(&path).expect("load");
+        let (fold, acc) = folded_scales(&asset);
+        assert!(
+            fold.iter().any(|&f| f != 1.0),
+            "RecursiveSkeletons has 0.3 scales"
+        );
+        let s = &asset.skeleton;
+        let rest = s.rest_pose().to_vec();
+        let clip = &asset.clips[0];
+        let mut posed = rest.clone();
+        let mut cache = crate::anim::SamplingCache::new(clip);
+        clip.sample(clip_times(clip)[1], &mut cache, &mut posed)
+            .expect("sample");
+        for pose in [rest, posed] {
+            let folded: Vec<Transform> = pose
+                .iter()
+                .enumerate()
+                .map(|(j, t)| fold_local(&asset, &fold, &acc, j, t))
+                .collect();
+            for t in &folded {
+                assert!(half_exact(t.scale.x) && half_exact(t.scale.y) && half_exact(t.scale.z));
+            }
+            let mut world = vec![Affine3A::IDENTITY; s.len()];
+            let mut world_f = world.clone();
+            local_to_model(s, &pose, &mut world).unwrap();
+            local_to_model(s, &folded, &mut world_f).unwrap();
+            for skin in &asset.skins {
+                for (&j, ib) in skin.joints.iter().zip(&skin.inverse_binds) {
+                    let j = j as usize;
+                    let bind_f = Mat4::from(ib.inverse())
+                        * Mat4::from_scale(glam::Vec3::splat(acc[j].recip()));
+                    let a = Mat4::from(world[j]) * Mat4::from(*ib);
+                    let b = Mat4::from(world_f[j]) * bind_f.inverse();
+                    assert!(a.abs_diff_eq(b, 1e-5), "joint {j}: {a} vs {b}");
+                    let d = Vec3A::from(world[j].translation) - world_f[j].translation;
+                    assert!(d.length() < 1e-5, "joint {j} moved by {d}");
+                }
+            }
+        }
+    }
 }
