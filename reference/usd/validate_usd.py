@@ -101,7 +101,6 @@ def check_stage(model, usda, validators):
             raise RuntimeError(f"{name}: rigkit skins {len(ours)} meshes, USD {len(theirs)}")
         allp = np.concatenate(ours) if ours else np.zeros((1, 3))
         diag = float(np.linalg.norm(allp.max(0) - allp.min(0))) or 1.0
-        err = max((float(np.abs(a - b).max()) if len(a) else 0.0) for a, b in zip(ours, theirs)) if ours else 0.0
         err_d = max((float(np.linalg.norm(a - b, axis=1).max()) if len(a) else 0.0) for a, b in zip(ours, theirs)) if ours else 0.0
         samples.append({"time": t, "max_error_over_diagonal": err_d / diag})
         worst = max(worst, err_d / diag)

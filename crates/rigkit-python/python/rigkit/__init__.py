@@ -30,7 +30,6 @@ from ._rigkit import (
     solve_ik,
 )
 from . import expressive, motion, skin, weights
-from . import usd
 from . import batch
 
 __all__ = [
@@ -55,6 +54,5 @@ __all__ = [
     "retarget",
     "skin",
     "solve_ik",
-    "usd",
     "weights",
 ]

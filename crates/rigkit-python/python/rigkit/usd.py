@@ -58,6 +58,10 @@ def usda_to_usdc(usda, usdc):
             raise ValueError(f"{usdc}: usd-core could not write the layer")
         if not is_usdc(tmp):
             raise ValueError(f"{usdc}: usd-core did not write the crate format")
+        # mkstemp makes the file private; give it the mode any new file gets.
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, usdc)
     finally:
         if os.path.exists(tmp):
@@ -89,7 +93,9 @@ def main(argv=None):
     try:
         save_usdc(args[0], args[1])
     except (ValueError, ImportError, OSError) as e:
-        print(f"rigkit: {e}", file=sys.stderr)
+        # rigkit's OSError carries (errno, message); print the message.
+        text = e.args[-1] if isinstance(e, OSError) and len(e.args) == 2 else e
+        print(f"rigkit: {text}", file=sys.stderr)
         return 1
     print(f"wrote {args[1]}")
     return 0
