@@ -476,7 +476,6 @@ pub fn clip_times(clip: &crate::anim::Clip) -> Vec<f32> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use glam::Vec3A;
 
     /// The shared data folder as the integration tests find it (`RIGKIT_DATA`), or a `SKIP:`
     /// line (a failure under `CI=true`).
@@ -499,7 +498,7 @@ mod tests {
 
     #[test]
     fn half_exact_matches_ieee_half() {
-        for x in [1.0f32, 0.5, 0.25, 2.0, 1.5, 0.2998046875, 65504.0, 0.0] {
+        for x in [1.0f32, 0.5, 0.25, 2.0, 1.5, 0.299_804_7, 65504.0, 0.0] {
             assert!(half_exact(x), "{x}");
         }
         for x in [0.3f32, 0.1, 1.0001, 1e-6, 1e6, 0.01] {
@@ -549,7 +548,7 @@ mod tests {
                     let a = Mat4::from(world[j]) * Mat4::from(*ib);
                     let b = Mat4::from(world_f[j]) * bind_f.inverse();
                     assert!(a.abs_diff_eq(b, 1e-5), "joint {j}: {a} vs {b}");
-                    let d = Vec3A::from(world[j].translation) - world_f[j].translation;
+                    let d = world[j].translation - world_f[j].translation;
                     assert!(d.length() < 1e-5, "joint {j} moved by {d}");
                 }
             }
