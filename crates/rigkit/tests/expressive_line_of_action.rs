@@ -60,7 +60,12 @@ fn height(s: &Skeleton) -> f32 {
     hi - lo
 }
 
-fn run_character(name: &str, s: &Skeleton, cases: &[(&str, &str, View, Shape)]) -> usize {
+fn run_character(
+    name: &str,
+    s: &Skeleton,
+    cases: &[(&str, &str, View, Shape)],
+    improved: &mut Vec<f32>,
+) -> usize {
     let h = height(s);
     let mut m = vec![Affine3A::IDENTITY; s.len()];
     for &(root, end, view, shape) in cases {
@@ -111,6 +116,49 @@ fn run_character(name: &str, s: &Skeleton, cases: &[(&str, &str, View, Shape)]) 
             fit.mean_line_distance <= old.mean_line_distance + 1e-3 * h,
             "the whole-line fit is worse than joints on the curve: {fit:?} vs {old:?}"
         );
+        // The measure, taken again here from the posed joints: 8 points along every bone of the
+        // line (for a line through the hips the pelvis too) against the curve the solver placed,
+        // which must be the drawn curve moved and scaled as one piece (no part shifted).
+        let placed = solver.placed_curve(s, &pose, &curve, view).unwrap();
+        let k = placed.length() / curve.length();
+        for (a, b) in placed.points().iter().zip(curve.points()) {
+            let want = placed.points()[0] + (*b - curve.points()[0]) * k;
+            assert!(
+                (*a - want).length() <= 1e-5 * h,
+                "placed curve is not the drawn one"
+            );
+        }
+        let uv: Vec<Vec2> = j
+            .iter()
+            .map(|&q| view.project(Vec3::from(m[q].translation)))
+            .collect();
+        let mut along = 0.0;
+        for w in uv.windows(2) {
+            for t in 0..8 {
+                along += placed.distance(w[0].lerp(w[1], (t as f32 + 0.5) / 8.0));
+            }
+        }
+        along /= (8 * (uv.len() - 1)) as f32;
+        assert!(
+            (along - fit.mean_line_distance).abs() <= 1e-5 * h,
+            "{name} {root}..{end}: measured {along} here, {} by the solver",
+            fit.mean_line_distance
+        );
+        if solver.is_two_branch() {
+            // The hips' rotation chosen with both branches is no worse than the one that aims
+            // the spine alone (the leg then starting wherever that puts the thigh).
+            let mut sequential = solver.clone();
+            sequential.search_hips = false;
+            let mut p3 = before.clone();
+            let seq = sequential.solve(s, &mut p3, &curve, view).unwrap();
+            eprintln!(
+                "{name:10} {root}..{end} {view:?} {shape:?}: hips searched {:.2}% of height along the bones, aimed at the spine only {:.2}%",
+                100.0 * fit.mean_line_distance / h,
+                100.0 * seq.mean_line_distance / h
+            );
+            assert!(fit.mean_line_distance <= seq.mean_line_distance);
+            improved.push(seq.mean_line_distance - fit.mean_line_distance);
+        }
         assert!(violation < 1e-4, "limit violated by {violation}");
         for (w, l) in solver.joints().windows(2).zip(&lengths) {
             let now = (m[w[1]].translation - m[w[0]].translation).length();
@@ -134,6 +182,7 @@ fn twenty_one_curves_on_three_characters() {
     use Shape::*;
     use View::*;
     let body = rigkit::procedural::humanoid(Default::default()).unwrap();
+    let mut improved = Vec::new();
     let mut total = run_character(
         "humanoid",
         &body.skeleton,
@@ -147,12 +196,13 @@ fn twenty_one_curves_on_three_characters() {
             ("head", "foot.l", Front, S),
             ("thigh.r", "toe.r", Side, ReversedC),
         ],
+        &mut improved,
     );
     let (Some(cesium), Some(knight)) = (
         common::data_file("gltf/CesiumMan.glb"),
         common::data_file("gltf/KayKit_Knight.glb"),
     ) else {
-        println!("SKIP: CesiumMan and KayKit_Knight not found; 7 curves on the humanoid only");
+        println!("SKIP: CesiumMan and KayKit_Knight not found; 8 curves on the humanoid only");
         return;
     };
     let a = rigkit::io::load(&cesium, &Default::default()).unwrap();
@@ -183,6 +233,7 @@ fn twenty_one_curves_on_three_characters() {
                 ReversedC,
             ),
         ],
+        &mut improved,
     );
     let k = rigkit::io::load(&knight, &Default::default()).unwrap();
     total += run_character(
@@ -197,8 +248,15 @@ fn twenty_one_curves_on_three_characters() {
             ("upperleg.l", "toes.l", Front, C),
             ("upperarm.r", "hand.r", Front, Straight),
         ],
+        &mut improved,
     );
     assert_eq!(total, 22);
+    // On the lines through the hips, searching the hips' rotation gains on 3 of the 4 at least.
+    eprintln!("hips search gains (model units): {improved:?}");
+    assert!(
+        improved.iter().filter(|&&g| g > 0.0).count() >= 3,
+        "{improved:?}"
+    );
 }
 
 #[test]

@@ -21,11 +21,13 @@
 //! each joint takes the rotation that puts its child on its target (the smallest turn from
 //! where it points), projected into the joint's [`Limit`] — so no limit is ever violated — and
 //! repeated sweeps let later joints make up for clamped ones. [`LineOfAction::solve`] allocates
-//! nothing.
+//! only the placed curve (and its two parts for a line through the hips).
 //!
 //! A line may also run from one extremity to another through the hips (Guay et al.'s body
 //! line, head to foot): [`LineOfAction::new`] makes it from two branches of their common
-//! ancestor, and [`LineOfAction::solve`] splits the curve at the hips (see there).
+//! ancestor, and [`LineOfAction::solve`] poses both on the one placed curve, the leg starting
+//! beside it by the pelvis, and searches the hips' rotation with both (see there). The fit is
+//! always measured against the curve as placed ([`LineOfAction::placed_curve`]), in one piece.
 //!
 //! [`space_time`] poses a clip from a sequence of curves over time (Guay et al. 2015's moving
 //! line), warm-starting each frame from the last.
@@ -95,6 +97,27 @@ impl std::str::FromStr for View {
 pub struct Curve {
     points: Vec<Vec2>,
     arc: Vec<f32>,
+    /// Bounding box (min, max) of each run of [`BOX_SEGMENTS`] segments, so that
+    /// [`Curve::distance`] passes over the runs that cannot hold the nearest point.
+    boxes: Vec<[Vec2; 2]>,
+}
+
+/// Segments per bounding box of a [`Curve`].
+const BOX_SEGMENTS: usize = 8;
+
+/// Bounding boxes of the runs of [`BOX_SEGMENTS`] segments of `points`.
+fn segment_boxes(points: &[Vec2]) -> Vec<[Vec2; 2]> {
+    points
+        .windows(2)
+        .collect::<Vec<_>>()
+        .chunks(BOX_SEGMENTS)
+        .map(|run| {
+            run.iter()
+                .fold([Vec2::INFINITY, Vec2::NEG_INFINITY], |b, w| {
+                    [b[0].min(w[0]).min(w[1]), b[1].max(w[0]).max(w[1])]
+                })
+        })
+        .collect()
 }
 
 /// The layout of `curve.json`: `{"points": [[u, v], ...]}` (a polyline) or
@@ -128,7 +151,12 @@ impl Curve {
         for i in 1..pts.len() {
             arc[i] = arc[i - 1] + (pts[i] - pts[i - 1]).length();
         }
-        Ok(Curve { points: pts, arc })
+        let boxes = segment_boxes(&pts);
+        Ok(Curve {
+            points: pts,
+            arc,
+            boxes,
+        })
     }
 
     /// A cubic Bézier spline from `3k + 1` control points, sampled 32 times per segment.
@@ -192,28 +220,48 @@ impl Curve {
         self.points[i - 1].lerp(self.points[i], u)
     }
 
-    /// Distance from `p` to the polyline.
+    /// Distance from `p` to the polyline (the nearest of its segments; runs of segments whose
+    /// bounding box is farther than the nearest found so far are passed over, starting from
+    /// the run whose box is nearest).
     pub fn distance(&self, p: Vec2) -> f32 {
-        self.points
-            .windows(2)
-            .map(|w| {
-                let d = w[1] - w[0];
-                let t = ((p - w[0]).dot(d) / d.length_squared()).clamp(0.0, 1.0);
-                (w[0] + d * t - p).length()
+        let box_d2 = |b: &[Vec2; 2]| (b[0] - p).max(p - b[1]).max(Vec2::ZERO).length_squared();
+        let run_d2 = |r: usize, best: f32| {
+            let end = ((r + 1) * BOX_SEGMENTS).min(self.points.len() - 1);
+            (r * BOX_SEGMENTS..end).fold(best, |best, i| {
+                let (a, d) = (self.points[i], self.points[i + 1] - self.points[i]);
+                let t = ((p - a).dot(d) / d.length_squared()).clamp(0.0, 1.0);
+                best.min((a + d * t - p).length_squared())
             })
-            .fold(f32::INFINITY, f32::min)
+        };
+        let first = (0..self.boxes.len())
+            .min_by(|&a, &b| box_d2(&self.boxes[a]).total_cmp(&box_d2(&self.boxes[b])))
+            .unwrap_or(0);
+        let mut best = run_d2(first, f32::INFINITY);
+        for (r, b) in self.boxes.iter().enumerate() {
+            if r != first && box_d2(b) <= best {
+                best = run_d2(r, best);
+            }
+        }
+        best.sqrt()
     }
 
     /// The curve moved so that it starts at `start` and scaled about it to `length`.
     pub fn placed(&self, start: Vec2, length: f32) -> Curve {
-        let k = length / self.length();
-        let p: Vec<Vec2> = self
-            .points
-            .iter()
-            .map(|&q| start + (q - self.points[0]) * k)
-            .collect();
-        let arc = self.arc.iter().map(|a| a * k).collect();
-        Curve { points: p, arc }
+        self.mapped(self.points[0], start, length / self.length())
+    }
+
+    /// The curve scaled by `k` (> 0) about `from`, then moved so that `from` lands on `to`.
+    pub fn mapped(&self, from: Vec2, to: Vec2, k: f32) -> Curve {
+        let map = |q: Vec2| to + (q - from) * k;
+        Curve {
+            points: self.points.iter().map(|&q| map(q)).collect(),
+            arc: self.arc.iter().map(|a| a * k).collect(),
+            boxes: self
+                .boxes
+                .iter()
+                .map(|b| [map(b[0]).min(map(b[1])), map(b[0]).max(map(b[1]))])
+                .collect(),
+        }
     }
 
     /// The curve cut at arc length `s` (strictly inside it) into the part before and after.
@@ -289,6 +337,15 @@ pub struct LineOfAction {
     line: Vec<usize>,
     /// The line's targets in the order of `line`.
     line_targets: Vec<Vec2>,
+    /// For a line through the hips: choose the hips' rotation by a search over both branches
+    /// (the default, see [`LineOfAction::solve`]); when false it is the one that aims the
+    /// spine, and the leg makes do from wherever that puts the thigh.
+    pub search_hips: bool,
+    /// Scratch of a line through the hips: the projected line, the best rotations and
+    /// targets so far (line order).
+    line_uv: Vec<Vec2>,
+    best_rotations: Vec<Quat>,
+    best_targets: Vec<Vec2>,
 }
 
 impl LineOfAction {
@@ -318,7 +375,11 @@ impl LineOfAction {
                             .chain(&lower.chain_joints)
                             .copied()
                             .collect();
-                        l.line_targets = vec![Vec2::ZERO; l.line.len()];
+                        let m = l.line.len();
+                        l.line_targets = vec![Vec2::ZERO; m];
+                        l.line_uv = vec![Vec2::ZERO; m];
+                        l.best_rotations = vec![Quat::IDENTITY; m];
+                        l.best_targets = vec![Vec2::ZERO; m];
                         l.branch = Some(Box::new(lower));
                         return Ok(l);
                     }
@@ -364,6 +425,10 @@ impl LineOfAction {
             chain_joints: joints,
             sweeps: 4,
             branch: None,
+            search_hips: true,
+            line_uv: Vec::new(),
+            best_rotations: Vec::new(),
+            best_targets: Vec::new(),
         })
     }
 
@@ -415,17 +480,45 @@ impl LineOfAction {
         &self.line_targets
     }
 
+    /// The curve as [`LineOfAction::solve`] places it on the line in `pose`: what the line is
+    /// fitted to and measured against (draw this one). It depends only on the line root's
+    /// position and the bone lengths, which a solve keeps, so the pose before or after the solve
+    /// gives the same curve.
+    pub fn placed_curve(
+        &self,
+        skeleton: &Skeleton,
+        pose: &[Transform],
+        curve: &Curve,
+        view: View,
+    ) -> Result<Curve> {
+        let mut model = vec![Affine3A::IDENTITY; skeleton.len()];
+        local_to_model(skeleton, pose, &mut model)?;
+        place(
+            &self.chain_joints,
+            self.branch.as_ref().map(|b| &b.chain_joints[..]),
+            &model,
+            curve,
+            view,
+        )
+    }
+
     /// Poses the line in `pose` (local transforms; only the chain's rotations change) so that
-    /// its projection in `view` follows `curve` (placed on the chain first, see the module doc).
+    /// its projection in `view` follows `curve` (placed on the chain first, see the module doc
+    /// and [`LineOfAction::placed_curve`]).
     ///
-    /// A line through the hips (head to foot) splits the curve at the arc-length fraction of
-    /// the hips along the line. The first branch (hips up to the head; the hips' rotation is
-    /// its root's and so belongs to it) is posed on the first part traversed from the split
-    /// point, placed at the hips' projection, which stays (the hips' translation is kept).
-    /// The second branch (thigh down to the foot) is then posed on the rest of the curve,
-    /// placed at the thigh's projection: the pelvis's width, a fixed bone between the hips and
-    /// the thigh, is a step of the line, not a part of the curve. Both parts share one scale
-    /// (the line's length over the curve's). The fit is the bone-weighted mean of both.
+    /// A line through the hips (head to foot): the curve is scaled to the length of the two
+    /// branches and moved so that the point at the hips' arc-length fraction lands on the hips'
+    /// projection (the hips' translation is kept). The bone from the hips to the thigh (the
+    /// pelvis) takes no arc length: from the front it runs across the curve, from the side it
+    /// nearly vanishes. The first branch (hips up to the head) is posed on the part of the curve
+    /// before the hips, traversed from them; the second (thigh down to the foot) on the rest,
+    /// from the hips' point on: the leg starts off the curve by the pelvis and comes back to it.
+    /// The hips' rotation is shared by both (it sets the spine's first bone and where the thigh
+    /// is), so with [`LineOfAction::search_hips`] it is chosen by a pattern search over small
+    /// turns about the three axes (steps 0.25 rad halving to 1/32, at most 48 candidates,
+    /// within its limit), each candidate re-posing both branches, keeping the one whose whole
+    /// projected line (pelvis included) is nearest the curve. The fit is measured on that whole
+    /// line against the one placed curve.
     pub fn solve(
         &mut self,
         skeleton: &Skeleton,
@@ -433,8 +526,11 @@ impl LineOfAction {
         curve: &Curve,
         view: View,
     ) -> Result<Fit> {
+        local_to_model(skeleton, pose, &mut self.model)?;
         let Some(mut branch) = self.branch.take() else {
-            let fit = self.solve_chain(skeleton, pose, curve, view)?;
+            let placed = place(&self.chain_joints, None, &self.model, curve, view)?;
+            self.solve_chain(skeleton, pose, &placed, view, 0)?;
+            let fit = self.chain_fit(&placed, view);
             let n = self.chain_joints.len();
             self.line_targets[..n].copy_from_slice(&self.chain_targets[..n]);
             return Ok(fit);
@@ -452,55 +548,154 @@ impl LineOfAction {
         curve: &Curve,
         view: View,
     ) -> Result<Fit> {
-        local_to_model(skeleton, pose, &mut self.model)?;
-        let length = |j: &[usize], m: &[Affine3A]| -> f32 {
-            j.windows(2)
-                .map(|w| (m[w[1]].translation - m[w[0]].translation).length())
-                .sum()
-        };
-        let (lu, ll) = (
-            length(&self.chain_joints, &self.model),
-            length(&branch.chain_joints, &self.model),
-        );
-        if lu <= 0.0 || ll <= 0.0 {
-            return Err(Error::invalid(
-                "line of action",
-                "a branch of the line has zero length",
-            ));
-        }
-        let (first, rest) = curve.split_at(curve.length() * lu / (lu + ll))?;
+        let placed = place(
+            &self.chain_joints,
+            Some(&branch.chain_joints),
+            &self.model,
+            curve,
+            view,
+        )?;
+        let upper: f32 = self
+            .chain_joints
+            .windows(2)
+            .map(|w| (self.model[w[1]].translation - self.model[w[0]].translation).length())
+            .sum();
+        let (first, rest) = placed.split_at(upper)?;
+        let first = first.reversed();
         branch.whole_line = self.whole_line;
         branch.sweeps = self.sweeps;
-        let a = self.solve_chain(skeleton, pose, &first.reversed(), view)?;
-        let b = branch.solve_chain(skeleton, pose, &rest, view)?;
+        self.solve_chain(skeleton, pose, &first, view, 0)?;
+        branch.solve_chain(skeleton, pose, &rest, view, 0)?;
         let (nu, nl) = (self.chain_joints.len(), branch.chain_joints.len());
-        for i in 0..nu {
-            self.line_targets[i] = self.chain_targets[nu - 1 - i];
+        let mut best = self.line_cost(branch, &placed, view);
+        self.keep_best(branch, pose);
+        let mut evaluations = 0;
+        if self.search_hips {
+            let hips = self.chain_joints[0];
+            let mut step = 0.25f32;
+            while step >= 1.0 / 32.0 && evaluations < 48 {
+                let mut improved = false;
+                for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
+                    for sign in [1.0f32, -1.0] {
+                        self.restore_best(branch, pose);
+                        let mut q = (pose[hips].rotation
+                            * Quat::from_axis_angle(axis, sign * step))
+                        .normalize();
+                        if let Some(limit) = &self.limits[0] {
+                            let r = self.rest[0];
+                            q = (r * limit.clamp(r.conjugate() * q)).normalize();
+                        }
+                        pose[hips].rotation = q;
+                        self.solve_chain(skeleton, pose, &first, view, 1)?;
+                        branch.solve_chain(skeleton, pose, &rest, view, 0)?;
+                        evaluations += 1;
+                        let cost = self.line_cost(branch, &placed, view);
+                        if cost < best {
+                            best = cost;
+                            self.keep_best(branch, pose);
+                            improved = true;
+                        }
+                    }
+                }
+                if !improved {
+                    step *= 0.5;
+                }
+            }
+            self.restore_best(branch, pose);
         }
-        self.line_targets[nu..nu + nl].copy_from_slice(&branch.chain_targets[..nl]);
-        let (wa, wb) = ((nu - 1) as f32, (nl - 1) as f32);
-        let mix = |x: f32, y: f32| (x * wa + y * wb) / (wa + wb);
+        for i in 0..nu + nl {
+            self.line_targets[i] = self.best_targets[i];
+        }
+        // The measure: the whole projected line of the pose kept, against the placed curve.
+        local_to_model(skeleton, pose, &mut self.model)?;
+        for (k, &j) in self.line.iter().enumerate() {
+            self.line_uv[k] = view.project(Vec3::from(self.model[j].translation));
+        }
+        let hips = nu - 1;
+        let (mut err, mut dist) = (0.0, 0.0);
+        for k in (0..nu + nl).filter(|&k| k != hips) {
+            err += (self.line_uv[k] - self.line_targets[k]).length();
+            dist += placed.distance(self.line_uv[k]);
+        }
+        let m = (nu + nl - 1) as f32;
         Ok(Fit {
-            mean_target_error: mix(a.mean_target_error, b.mean_target_error),
-            mean_curve_distance: mix(a.mean_curve_distance, b.mean_curve_distance),
-            mean_line_distance: mix(a.mean_line_distance, b.mean_line_distance),
-            sweeps: a.sweeps.max(b.sweeps),
+            mean_target_error: err / m,
+            mean_curve_distance: dist / m,
+            mean_line_distance: line_distance(&placed, &self.line_uv[..nu + nl]),
+            sweeps: self.sweeps.max(1) * (1 + evaluations),
         })
     }
 
-    /// Poses the one chain `joints` (the module doc).
+    /// Mean distance to `placed` of the whole projected line (both branches and the pelvis
+    /// between them) as the two chains' last solves left it.
+    fn line_cost(&mut self, branch: &LineOfAction, placed: &Curve, view: View) -> f32 {
+        let nu = self.chain_joints.len();
+        for i in 0..nu {
+            self.line_uv[i] = view.project(Vec3::from(self.chain_model[nu - 1 - i].translation));
+        }
+        for (i, m) in branch.chain_model.iter().enumerate() {
+            self.line_uv[nu + i] = view.project(Vec3::from(m.translation));
+        }
+        line_distance(placed, &self.line_uv)
+    }
+
+    /// Saves both branches' rotations and targets (line order) as the best so far.
+    fn keep_best(&mut self, branch: &LineOfAction, pose: &[Transform]) {
+        let nu = self.chain_joints.len();
+        for (i, &j) in self
+            .chain_joints
+            .iter()
+            .chain(&branch.chain_joints)
+            .enumerate()
+        {
+            self.best_rotations[i] = pose[j].rotation;
+        }
+        for i in 0..nu {
+            self.best_targets[i] = self.chain_targets[nu - 1 - i];
+        }
+        self.best_targets[nu..nu + branch.chain_joints.len()]
+            .copy_from_slice(&branch.chain_targets);
+    }
+
+    /// Puts the best rotations back into `pose`.
+    fn restore_best(&self, branch: &LineOfAction, pose: &mut [Transform]) {
+        for (i, &j) in self
+            .chain_joints
+            .iter()
+            .chain(&branch.chain_joints)
+            .enumerate()
+        {
+            pose[j].rotation = self.best_rotations[i];
+        }
+    }
+
+    /// Poses the one chain `joints` onto `placed` (the module doc). The root's target is its
+    /// own projection, which need not be the curve's start (the leg of a line through the hips
+    /// starts beside it). With `first` 1 the root's rotation is kept and so are the targets of
+    /// the last solve (they depend only on the root's position, which then stays).
     fn solve_chain(
         &mut self,
         skeleton: &Skeleton,
         pose: &mut [Transform],
-        curve: &Curve,
+        placed: &Curve,
         view: View,
-    ) -> Result<Fit> {
+        first: usize,
+    ) -> Result<()> {
         local_to_model(skeleton, pose, &mut self.model)?;
-        let n = self.chain_joints.len();
         for (i, &j) in self.chain_joints.iter().enumerate() {
             self.chain_model[i] = self.model[j];
         }
+        if first == 0 {
+            self.aim_targets(placed, view)?;
+        }
+        self.sweep(skeleton, pose, view, first);
+        Ok(())
+    }
+
+    /// The chain's targets on `placed` (the module doc) from its model transforms, the root's
+    /// being its own projection.
+    fn aim_targets(&mut self, placed: &Curve, view: View) -> Result<()> {
+        let n = self.chain_joints.len();
         // Arc-length fractions from the current bone lengths (model space).
         let mut total = 0.0;
         self.fraction[0] = 0.0;
@@ -515,9 +710,9 @@ impl LineOfAction {
                 "the chain has zero length",
             ));
         }
-        let root_uv = view.project(Vec3::from(self.chain_model[0].translation));
-        let placed = curve.placed(root_uv, total);
-        for i in 0..n {
+        self.chain_targets[0] = view.project(Vec3::from(self.chain_model[0].translation));
+        self.fraction[0] = 0.0;
+        for i in 1..n {
             self.fraction[i] /= total;
             self.chain_targets[i] = placed.at(self.fraction[i] * total);
         }
@@ -525,21 +720,25 @@ impl LineOfAction {
             // Least squares by arc length is not the nearest-point distance the fit is
             // measured by: keep the joints on the curve where they follow it better.
             self.on_curve[..n].copy_from_slice(&self.chain_targets[..n]);
-            self.fit_whole_line(&placed, total);
-            if line_distance(&placed, &self.on_curve[..n])
-                < line_distance(&placed, &self.chain_targets[..n])
+            self.fit_whole_line(placed, total);
+            if line_distance(placed, &self.on_curve[..n])
+                < line_distance(placed, &self.chain_targets[..n])
             {
                 self.chain_targets[..n].copy_from_slice(&self.on_curve[..n]);
             }
         }
+        Ok(())
+    }
+
+    /// The coordinate descent toward the targets, joints `first..` (the module doc).
+    fn sweep(&mut self, skeleton: &Skeleton, pose: &mut [Transform], view: View, first: usize) {
+        let n = self.chain_joints.len();
         let base = match skeleton.parent(self.chain_joints[0]) {
             Some(p) => self.model[p],
             None => Affine3A::IDENTITY,
         };
-        let mut sweeps = 0;
         for _ in 0..self.sweeps.max(1) {
-            sweeps += 1;
-            for i in 0..n - 1 {
+            for i in first..n - 1 {
                 let j = self.chain_joints[i];
                 let parent = if i == 0 {
                     base
@@ -580,6 +779,11 @@ impl LineOfAction {
             self.chain_model[last] =
                 self.chain_model[last - 1] * pose[self.chain_joints[last]].to_affine();
         }
+    }
+
+    /// The fit of the one chain as its last solve left it, against `placed`.
+    fn chain_fit(&self, placed: &Curve, view: View) -> Fit {
+        let n = self.chain_joints.len();
         let mut err = 0.0;
         let mut dist = 0.0;
         let mut line = 0.0;
@@ -592,12 +796,12 @@ impl LineOfAction {
                 line += placed.distance(prev.lerp(uv, (k as f32 + 0.5) / 8.0));
             }
         }
-        Ok(Fit {
+        Fit {
             mean_target_error: err / (n - 1) as f32,
             mean_curve_distance: dist / (n - 1) as f32,
             mean_line_distance: line / (8 * (n - 1)) as f32,
-            sweeps,
-        })
+            sweeps: self.sweeps.max(1),
+        }
     }
 
     /// Replaces the joint targets `1..n` by the least-squares polyline matched to `placed` by
@@ -681,6 +885,41 @@ impl LineOfAction {
             .zip(&self.rest)
             .filter_map(|((&j, l), &r)| l.map(|l| l.violation(r.conjugate() * pose[j].rotation)))
             .fold(other, f32::max)
+    }
+}
+
+/// The curve placed on a line (the module doc): for one chain, started at the root's
+/// projection and scaled to the chain's length; for two branches (`chain` from the hips up,
+/// `branch` from the thigh down), scaled to their summed length and moved so that the point at
+/// the hips' arc-length fraction lands on the hips' projection.
+fn place(
+    chain: &[usize],
+    branch: Option<&[usize]>,
+    model: &[Affine3A],
+    curve: &Curve,
+    view: View,
+) -> Result<Curve> {
+    let length = |j: &[usize]| -> f32 {
+        j.windows(2)
+            .map(|w| (model[w[1]].translation - model[w[0]].translation).length())
+            .sum()
+    };
+    let upper = length(chain);
+    let root = view.project(Vec3::from(model[chain[0]].translation));
+    let lower = branch.map_or(0.0, length);
+    if upper <= 0.0 || (branch.is_some() && lower <= 0.0) {
+        return Err(Error::invalid(
+            "line of action",
+            "a chain of the line has zero length",
+        ));
+    }
+    match branch {
+        None => Ok(curve.placed(root, upper)),
+        Some(_) => {
+            let total = upper + lower;
+            let split = curve.at(curve.length() * upper / total);
+            Ok(curve.mapped(split, root, total / curve.length()))
+        }
     }
 }
 
