@@ -244,3 +244,89 @@ fn external_uris_are_io_gltfs() {
     );
     assert!(rigkit_wasm::gltf_external_uris(b"glTF").is_empty());
 }
+
+/// A stroke over CesiumMan's whole body, neck to right foot, with the chain left to the scene:
+/// it takes the two-branch line through the hips, and poses it as the library does, within 2%
+/// of the height of the curve.
+#[test]
+fn a_whole_body_stroke_poses_the_line_through_the_hips() {
+    use rigkit::expressive::line_of_action::{choose_chain, Curve, LineOfAction, View};
+    let Some(path) = common::data_file("gltf/CesiumMan.glb") else {
+        println!("SKIP: a_whole_body_stroke_poses_the_line_through_the_hips: no gltf/CesiumMan.glb in RIGKIT_DATA");
+        return;
+    };
+    let bytes = std::fs::read(&path).unwrap();
+    let asset = rigkit::io::gltf::load(&path).unwrap();
+    let s = &asset.skeleton;
+    let mut scene = Scene::load(&bytes, "CesiumMan.glb", 1.0, &Files::new())
+        .ok()
+        .unwrap();
+    scene.play(0).ok().unwrap();
+    let clip = &asset.clips[0];
+    let t = clip.start() + 0.25 * clip.duration();
+    scene.set_time(t);
+    scene.evaluate().ok().unwrap();
+    let start = clip.sample_pose(s.rest_pose(), t).unwrap();
+    let p = model_positions(&asset, &start);
+    let (neck, foot) = (
+        s.find("Skeleton_neck_joint_2").unwrap(),
+        s.find("leg_joint_R_5").unwrap(),
+    );
+    let (a, b) = (View::Front.project(p[neck]), View::Front.project(p[foot]));
+    let d = b - a;
+    let perp = glam::Vec2::new(-d.y, d.x);
+    let points: Vec<f32> = (0..=32)
+        .flat_map(|i| {
+            let u = i as f32 / 32.0;
+            (a + d * u + perp * (0.18 * (2.0 * std::f32::consts::PI * u).sin())).to_array()
+        })
+        .collect();
+    let chain = scene.set_line_of_action(&points, "front", "").ok().unwrap();
+    let curve = Curve::new(
+        &points
+            .chunks(2)
+            .map(glam::Vec2::from_slice)
+            .collect::<Vec<_>>(),
+    )
+    .unwrap();
+    let (r, e, reversed) = choose_chain(s, &start, &curve, View::Front).unwrap();
+    let mut solver = LineOfAction::with_cone_limits(s, r, e, 1.75, 0.5).unwrap();
+    assert!(
+        !reversed && solver.is_two_branch(),
+        "chose {}..{}",
+        s.name(r),
+        s.name(e)
+    );
+    assert_eq!(
+        chain,
+        solver
+            .joints()
+            .iter()
+            .map(|&j| j as u32)
+            .collect::<Vec<_>>()
+    );
+    let fit = scene.solve_line_of_action().ok().unwrap();
+    let mut pose = start.clone();
+    let f = solver.solve(s, &mut pose, &curve, View::Front).unwrap();
+    assert_eq!(fit[1], f.mean_line_distance);
+    let got = scene.local_pose();
+    for (j, w) in pose.iter().enumerate() {
+        assert_eq!(
+            got[10 * j + 3..10 * j + 7],
+            w.rotation.to_array(),
+            "joint {j}"
+        );
+    }
+    let (lo, hi) = p
+        .iter()
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(l, h), q| {
+            (l.min(q.y), h.max(q.y))
+        });
+    eprintln!(
+        "CesiumMan whole-body S in the viewer's scene: {}..{}, bones {:.2}% of height from the curve",
+        s.name(r),
+        s.name(e),
+        100.0 * fit[1] / (hi - lo)
+    );
+    assert!(fit[1] <= 0.02 * (hi - lo) && fit[2] < 1e-4, "{fit:?}");
+}
