@@ -211,6 +211,9 @@ test-expressive: build
 	echo '{"points": [[0.0, 1.0], [0.15, 1.3], [0.18, 1.6], [0.05, 1.9]]}' > $(EXPRESSIVE_OUT)/c_curve.json
 	./target/release/rigkit pose $(DATA)/gltf/KayKit_Knight.glb --line-of-action $(EXPRESSIVE_OUT)/c_curve.json --view front --chain hips..head \
 		--out $(EXPRESSIVE_OUT)/knight_pose.json --picture $(EXPRESSIVE_OUT)/knight_pose.png
+	echo '{"points": [[0.005, 1.19], [0.144, 1.034], [0.195, 0.883], [0.124, 0.742], [-0.035, 0.606], [-0.193, 0.47], [-0.265, 0.328], [-0.213, 0.177], [-0.075, 0.021]]}' > $(EXPRESSIVE_OUT)/s_body.json
+	./target/release/rigkit pose $(DATA)/gltf/CesiumMan.glb --line-of-action $(EXPRESSIVE_OUT)/s_body.json --view front \
+		--out $(EXPRESSIVE_OUT)/cesium_body_pose.json --picture $(EXPRESSIVE_OUT)/cesium_body_pose.png
 
 # Every shell line of README.md against the built binary and the real data (also part of the
 # workspace tests that `make test` runs).

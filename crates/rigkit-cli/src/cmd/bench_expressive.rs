@@ -87,6 +87,22 @@ pub fn run(samples: usize, scipy: Option<&std::path::Path>) -> CmdResult {
         v[v.len() / 2]
     };
     let m = median(&mut ours);
+    // The same solve with each joint aimed at the curve point at its arc-length fraction (the
+    // fit before the whole-line least squares, e522441's 10.9 us), and the head-to-foot line
+    // with the hips aimed at the spine alone (no search): what each stage costs.
+    let time = |solver: &mut LineOfAction, curve: &Curve, pose: &mut Vec<rigkit::Transform>| {
+        let mut t = Vec::new();
+        for _ in 0..rounds * samples.max(1) {
+            pose.copy_from_slice(&rest);
+            let t0 = Instant::now();
+            std::hint::black_box(solver.solve(s, pose, curve, View::Front)?);
+            t.push(t0.elapsed().as_secs_f64() * 1e6);
+        }
+        Ok::<_, rigkit::Error>(median(&mut t))
+    };
+    let mut joints_only = solver.clone();
+    joints_only.whole_line = false;
+    let joints_us = time(&mut joints_only, &curve, &mut pose)?;
     // The head-to-foot line through the hips (two branches), an S over the whole body.
     let (head, toe) = (s.resolve("head")?, s.resolve("toe.l")?);
     let mut body_line = LineOfAction::with_cone_limits(s, head, toe, 1.75, 0.5)?;
@@ -98,14 +114,17 @@ pub fn run(samples: usize, scipy: Option<&std::path::Path>) -> CmdResult {
         std::hint::black_box(body_line.solve(s, &mut pose, &long, View::Front)?);
         whole.push(t0.elapsed().as_secs_f64() * 1e6);
     }
+    let mut no_search = body_line.clone();
+    no_search.search_hips = false;
+    let no_search_us = time(&mut no_search, &long, &mut pose)?;
     println!(
-        "line of action, humanoid head..toe.l through the hips ({} joints), C curve, front: {:.1} us/solve median of {} (single thread; target 2000 us)",
+        "line of action, humanoid head..toe.l through the hips ({} joints), C curve, front: {:.1} us/solve median of {} (single thread; target 2000 us); hips aimed at the spine only (no search): {no_search_us:.1} us",
         body_line.joints().len(),
         median(&mut whole),
         whole.len()
     );
     println!(
-        "line of action, humanoid hips..head (5 joints), C curve, front: {m:.1} us/solve median of {} (single thread; target 2000 us), mean joint error {:.2e} m",
+        "line of action, humanoid hips..head (5 joints), C curve, front: {m:.1} us/solve median of {} (single thread; target 2000 us), mean joint error {:.2e} m; joints on the curve only (no whole-line fit): {joints_us:.1} us",
         ours.len(),
         fit.mean_target_error
     );

@@ -9,6 +9,7 @@
 use std::path::{Path, PathBuf};
 
 use glam::{Affine3A, Quat, Vec3};
+use plotters::coord::types::RangedCoordf32;
 use plotters::prelude::*;
 use rigkit::anim::Easing;
 use rigkit::expressive::cartoon_filter::{self, CartoonFilter, Selection};
@@ -444,11 +445,7 @@ fn plot_paths(
             ))?
             .label("after")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(1)));
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()?;
+        legend(&mut chart)?;
     }
     root.present()?;
     Ok(())
@@ -464,14 +461,6 @@ fn plot_arcs(path: &Path, moved: &arcs::JointArcs, dt: f32, title: &str) -> CmdR
     let root = root.titled(title, ("sans-serif", size))?;
     let (top, bottom) = root.split_vertically(560);
     let views = top.split_evenly((1, 2));
-    // "before" as dots: a wide polyline's mitred joins spike across the picture where the path
-    // turns sharply (a joint stopping and going back).
-    let before_style = BLUE.mix(0.35).filled();
-    let after_style = RED.stroke_width(1);
-    let dots = move |pts: Vec<(f32, f32)>| {
-        pts.into_iter()
-            .map(move |p| Circle::new(p, 2, before_style))
-    };
     for (v, area) in views.iter().enumerate() {
         let (cu, name) = if v == 0 {
             (0, "front: x")
@@ -497,19 +486,7 @@ fn plot_arcs(path: &Path, moved: &arcs::JointArcs, dt: f32, title: &str) -> CmdR
             .y_label_area_size(55)
             .build_cartesian_2d((c.0 - span)..(c.0 + span), (c.1 - span)..(c.1 + span))?;
         chart.configure_mesh().draw()?;
-        chart
-            .draw_series(dots(b))?
-            .label("before")
-            .legend(move |(x, y)| Circle::new((x + 10, y), 3, before_style));
-        chart
-            .draw_series(LineSeries::new(a, after_style))?
-            .label("after (on arcs)")
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], after_style));
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()?;
+        before_after(&mut chart, b, a, "after (on arcs)")?;
     }
     let (kb, ka) = (
         arcs::curvature(&moved.before, dt),
@@ -540,20 +517,44 @@ fn plot_arcs(path: &Path, moved: &arcs::JointArcs, dt: f32, title: &str) -> CmdR
             .map(|(i, &v)| (i as f32 * dt, v.min(top_k * 1.05)))
             .collect::<Vec<_>>()
     };
+    before_after(&mut chart, series(&kb), series(&ka), "after")?;
+    root.present()?;
+    Ok(())
+}
+
+/// A chart of the arcs picture: f32 axes on a bitmap.
+type Chart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf32, RangedCoordf32>>;
+
+/// Draws `before` as dots and `after` as a thin line on `chart`, and their legend. "Before"
+/// is dots: a wide polyline's mitred joins spike across the picture where a path turns
+/// sharply (a joint stopping and going back).
+fn before_after<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    before: Vec<(f32, f32)>,
+    after: Vec<(f32, f32)>,
+    after_label: &str,
+) -> CmdResult {
+    let before_style = BLUE.mix(0.35).filled();
+    let after_style = RED.stroke_width(1);
     chart
-        .draw_series(dots(series(&kb)))?
+        .draw_series(before.into_iter().map(|p| Circle::new(p, 2, before_style)))?
         .label("before")
         .legend(move |(x, y)| Circle::new((x + 10, y), 3, before_style));
     chart
-        .draw_series(LineSeries::new(series(&ka), after_style))?
-        .label("after")
+        .draw_series(LineSeries::new(after, after_style))?
+        .label(after_label)
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], after_style));
+    legend(chart)
+}
+
+/// The legend box of a chart's labelled series.
+fn legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>) -> CmdResult {
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
         .draw()?;
-    root.present()?;
     Ok(())
 }
 

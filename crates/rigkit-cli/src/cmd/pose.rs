@@ -160,13 +160,9 @@ fn picture(
         .iter()
         .map(|m| view.project(Vec3::from(m.translation)))
         .collect();
-    let root_uv = uv[solver.joints()[0]];
-    let length: f32 = solver
-        .joints()
-        .windows(2)
-        .map(|w| (model[w[1]].translation - model[w[0]].translation).length())
-        .sum();
-    let placed = curve.placed(root_uv, length);
+    // The curve the line was fitted to and measured against (for a line through the hips, the
+    // whole curve moved to the hips' projection and scaled to both branches).
+    let placed = solver.placed_curve(s, pose, curve, view)?;
     let all: Vec<Vec2> = uv
         .iter()
         .chain(curve.points())
@@ -219,7 +215,7 @@ fn picture(
             placed.points().iter().map(|p| (p.x, p.y)),
             RED.mix(0.5).stroke_width(5),
         ))?
-        .label("curve placed on the chain")
+        .label("curve as fitted (placed on the line)")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.mix(0.5).stroke_width(5)));
     for j in 0..s.len() {
         if let Some(p) = s.parent(j) {
