@@ -60,7 +60,8 @@ fn cartoon_filter<'py>(
     }
 }
 
-/// Poses the chain `root`..`end` (names or indices) so that its projection in `view` ("front":
+/// Poses the chain `root`..`end` (names or indices; `end` below `root`, or two extremities such
+/// as head and foot for the line through the hips) so that its projection in `view` ("front":
 /// u = x, v = y; "side": u = z, v = y) follows the polyline `points` (M, 2), starting from
 /// `pose` (default rest), with swing-cone limits. Returns `(Pose, report)`, the report a dict
 /// with `chain`, `mean_joint_distance`, `mean_bone_distance`, `worst_limit_violation`.
