@@ -302,7 +302,8 @@ pub struct Fit {
     /// Mean distance to the placed curve of 8 points along each projected bone (the whole
     /// line, not only its joints: a bone is a chord of the curve's arc).
     pub mean_line_distance: f32,
-    /// Solver sweeps used.
+    /// Solver sweeps used (for a line through the hips, the sweeps of one solve times the
+    /// number of poses tried: the first and each candidate of the hips' search).
     pub sweeps: u32,
 }
 
