@@ -23,24 +23,6 @@ const CHARACTERS: [&str; 2] = ["KayKit_Knight.glb", "CesiumMan.glb"];
 /// foot clean-up.
 const LIMB_LIMIT: f32 = 5.0;
 
-/// Pairs where the leg-direction limit and the 2 cm contact height cannot both hold: CMU walks
-/// onto KayKit_Knight, whose short legs of other proportions put the two transferred ankles
-/// up to 5 cm apart in height where the source's are level; with each leg bone turning at most
-/// 4°, the feet keep part of that (docs/bench/retarget.md). Pair, contact height limit (m),
-/// below-the-floor limit (m): measured 4.4 cm and 3.1 cm, 2.2 cm and 1.3 cm.
-const KNOWN_SHORT_LEGS: [(&str, f32, f32); 2] = [
-    (
-        "cmu_131_01_start_walk_stop.bvh onto KayKit_Knight.glb",
-        0.05,
-        0.035,
-    ),
-    (
-        "cmu_16_19_walk_90deg_right_turn.bvh onto KayKit_Knight.glb",
-        0.025,
-        0.02,
-    ),
-];
-
 /// What [`check`] measured on one pair, for the summary over all pairs.
 struct Stats {
     /// Largest leg bone direction error after the foot clean-up (degrees).
@@ -362,10 +344,7 @@ fn check(
             "{name}: leg direction after foot IK off by {worst_leg:.1}° ({worst_leg_bone})"
         ));
     }
-    let (height_limit, sink_limit) = KNOWN_SHORT_LEGS
-        .iter()
-        .find(|k| k.0 == name)
-        .map_or((0.02, 0.02), |k| (k.1, k.2));
+    let (height_limit, sink_limit) = (0.02, 0.02);
     if worst_contact >= height_limit {
         failures.push(format!(
             "{name}: foot height off by {worst_contact} m in a contact frame"

@@ -22,8 +22,12 @@
 //!    ankles' errors, so the support foot lands on its goal with its leg as transferred; then
 //!    two-bone IK takes up only what remains on feet near the floor (beyond 1% of the leg's
 //!    length, never leaving an ankle below the floor), each leg bone turning at most 4° from
-//!    the transferred direction. Swinging feet keep the source's leg directions. When it
-//!    cannot run, [`Retargeted::foot_ik`] says why.
+//!    the transferred direction. Where that is not enough (legs of other proportions than the
+//!    source's, whose two ankles end up at different heights in double support), the hips
+//!    move instead to the height where the feet miss their goals least, and each leg's two
+//!    bones tilt in their vertical planes by up to 4.9° (the least turn for a height change).
+//!    Swinging feet keep the source's leg directions. When it cannot run,
+//!    [`Retargeted::foot_ik`] says why.
 //!
 //! [`check`] then refuses results that are not a standing biped (see `rigkit retarget`).
 //! Unmapped target joints keep their rest pose.
@@ -714,6 +718,106 @@ fn transfer_frame(
 /// the source's direction, and the transfer itself is within 0.03°.
 const TURN_BUDGET: f32 = 4.0 * std::f32::consts::PI / 180.0;
 
+/// The most a leg bone may turn where the hips cannot bring the feet within [`TURN_BUDGET`]
+/// (4.9°, radians; the limit is 5° from the source's direction, and the transfer
+/// itself is within 0.03°).
+const TURN_LIMIT: f32 = 4.9 * std::f32::consts::PI / 180.0;
+
+/// How far (in leg lengths) either way the hips may move from the support offset where the
+/// feet cannot reach within [`TURN_BUDGET`].
+const SEARCH_SPAN: f32 = 0.1;
+
+/// Golden-section steps of that search (the interval shrinks to 0.618²⁰ ≈ 7e-5 of its span).
+const SEARCH_STEPS: usize = 20;
+
+/// The largest turn (radians) of a leg's two bones, `[upper leg, knee, ankle]` at `p`, when
+/// two-bone IK puts the ankle at height `aim` after the hips move up by `drop`, as
+/// `ik::two_bone` solves it without a pole (the knee bends about its current axis, then the leg
+/// turns onto the goal), without building the pose.
+fn leg_turn(p: [Vec3; 3], drop: f32, aim: f32) -> f32 {
+    let [u, k, a] = p;
+    let (v1, v2) = (u - k, a - k);
+    let (la, lb) = (v1.length(), v2.length());
+    if la < 1e-9 || lb < 1e-9 {
+        return 0.0;
+    }
+    let goal = Vec3::new(a.x - u.x, aim - u.y - drop, a.z - u.z);
+    let d = goal.length().clamp((la - lb).abs(), la + lb);
+    let now = (v1.dot(v2) / (la * lb)).clamp(-1.0, 1.0).acos();
+    let wanted = ((la * la + lb * lb - d * d) / (2.0 * la * lb))
+        .clamp(-1.0, 1.0)
+        .acos();
+    let axis = v1
+        .cross(v2)
+        .try_normalize()
+        .unwrap_or_else(|| v1.any_orthonormal_vector());
+    let bent = Quat::from_axis_angle(axis, wanted - now) * v2;
+    let (Some(end), Some(dir)) = ((k + bent - u).try_normalize(), goal.try_normalize()) else {
+        return 0.0;
+    };
+    let arc = Quat::from_rotation_arc(end, dir);
+    (-v1)
+        .angle_between(arc * -v1)
+        .max(v2.angle_between(arc * bent))
+}
+
+/// A leg, `[upper leg, knee, ankle]` at `p`, with the hips moved up by `drop` and its two
+/// bones each tilted by the same angle (at most `limit`) in its own vertical plane, away from
+/// straight down (the ankle rises) or toward it (it drops), so that the ankle comes to height
+/// `aim`: the angle, and the height reached. Each bone turns by exactly the angle, the least
+/// any pair of bone turns can be for that height change (closed form: the leg's height is
+/// `A cos α − B sin α`).
+fn leg_tilt(p: [Vec3; 3], drop: f32, aim: f32, limit: f32) -> (f32, f32) {
+    let [u, k, a] = p;
+    let (d1, d2) = (k - u, a - k);
+    let top = u.y + drop;
+    // Height below the hips as `A cos α − B sin α`: A the current, B its rate.
+    let flat = |d: Vec3| Vec3::new(d.x, 0.0, d.z).length();
+    let (ca, cb) = (-(d1.y + d2.y), flat(d1) + flat(d2));
+    let r = ca.hypot(cb);
+    if r < 1e-9 {
+        return (0.0, top - ca);
+    }
+    let phi = cb.atan2(ca);
+    let alpha = (((top - aim) / r).clamp(-1.0, 1.0).acos() - phi).clamp(-limit, limit);
+    (alpha, top - (ca * alpha.cos() - cb * alpha.sin()))
+}
+
+/// The axis that tilts `bone` away from straight down (`other`, the leg's other bone, picks
+/// the plane of a bone that points straight down).
+fn tilt_axis(bone: Vec3, other: Vec3) -> Vec3 {
+    Vec3::NEG_Y
+        .cross(bone)
+        .try_normalize()
+        .or_else(|| Vec3::NEG_Y.cross(bone + other).try_normalize())
+        .unwrap_or(Vec3::X)
+}
+
+/// The minimum of `f` on `[lo, hi]` by golden-section search (`f` taken as unimodal there).
+fn golden_min(f: &impl Fn(f32) -> f32, mut lo: f32, mut hi: f32) -> f32 {
+    const R: f32 = 0.618_034;
+    let (mut x1, mut x2) = (hi - R * (hi - lo), lo + R * (hi - lo));
+    let (mut f1, mut f2) = (f(x1), f(x2));
+    for _ in 0..SEARCH_STEPS {
+        if f1 <= f2 {
+            hi = x2;
+            (x2, f2) = (x1, f1);
+            x1 = hi - R * (hi - lo);
+            f1 = f(x1);
+        } else {
+            lo = x1;
+            (x1, f1) = (x2, f2);
+            x2 = lo + R * (hi - lo);
+            f2 = f(x2);
+        }
+    }
+    if f1 <= f2 {
+        x1
+    } else {
+        x2
+    }
+}
+
 /// Height errors below this fraction of the leg's reach are left to the hips, not to the knee
 /// (a near-straight knee turns by degrees for millimetres).
 const DEAD_ZONE: f32 = 0.01;
@@ -755,15 +859,19 @@ fn plant_feet(
         return Ok(());
     }
     let mut drop = support_offset(goal, ankle, contact);
-    // Per leg: the IK's goal height after the hips move.
-    let mut aim = [0.0f32; 2];
-    for (l, leg) in plan.legs.iter().enumerate() {
-        let moved = ankle[l] + drop;
-        let r = goal[l] - moved;
-        let shrunk = r.signum() * (r.abs() - DEAD_ZONE * leg.reach).max(0.0);
-        // Never below the floor where the goal is not.
-        aim[l] = (moved + contact[l] * shrunk).max(goal[l].min(leg.standing_t));
-    }
+    // Per leg: the IK's goal height with the hips moved by `drop`.
+    let aim_at = |drop: f32| {
+        let mut aim = [0.0f32; 2];
+        for (l, leg) in plan.legs.iter().enumerate() {
+            let moved = ankle[l] + drop;
+            let r = goal[l] - moved;
+            let shrunk = r.signum() * (r.abs() - DEAD_ZONE * leg.reach).max(0.0);
+            // Never below the floor where the goal is not.
+            aim[l] = (moved + contact[l] * shrunk).max(goal[l].min(leg.standing_t));
+        }
+        aim
+    };
+    let mut aim = aim_at(drop);
     // A goal still beyond the leg's reach (0.995 of the straight leg, or as straight as the
     // transfer left it) lowers the hips until it is within reach.
     let mut extra = 0.0f32;
@@ -778,6 +886,43 @@ fn plant_feet(
         }
     }
     drop += extra;
+    // Where the legs cannot take up what the hips leave within `TURN_BUDGET` (legs of other
+    // proportions than the source's, whose two ankles end up at different heights in double
+    // support), the hips move instead to where the feet miss their goals least with each leg's
+    // bones tilted by up to `TURN_LIMIT` (`leg_tilt`).
+    let bones = |l: usize| {
+        let j = plan.legs[l].chain.joints();
+        [j[0], j[1], plan.legs[l].foot].map(|j| pos(&world[j]))
+    };
+    let leg_bones = [bones(0), bones(nl - 1)];
+    let turn_at = |drop: f32, aim: &[f32; 2]| {
+        (0..nl)
+            .map(|l| leg_turn(leg_bones[l], drop, aim[l]))
+            .fold(0.0f32, f32::max)
+    };
+    let mut tilt = false;
+    if turn_at(drop, &aim) > TURN_BUDGET {
+        // The largest miss of a goal with the bones turning at most `TURN_LIMIT` (weighted by
+        // the fourth power of the contact weight, so that a foot on the floor comes before one
+        // lifting off), or depth below the floor (unweighted), and a little for moving away
+        // from the support offset.
+        let from = drop;
+        let cost = |d: f32| {
+            let aim = aim_at(d);
+            let miss = (0..nl)
+                .map(|l| {
+                    let reached = leg_tilt(leg_bones[l], d, aim[l], TURN_LIMIT).1;
+                    let below = (goal[l].min(plan.legs[l].standing_t) - reached).max(0.0);
+                    (contact[l].powi(4) * (reached - goal[l]).abs()).max(below)
+                })
+                .fold(0.0f32, f32::max);
+            miss + 1e-3 * (d - from).abs()
+        };
+        let span = SEARCH_SPAN * plan.legs.iter().map(|l| l.reach).fold(0.0f32, f32::max);
+        drop = golden_min(&cost, drop - span, drop + span);
+        tilt = true;
+        aim = aim_at(drop);
+    }
     if let (Some((_, h)), true) = (plan.root, drop != 0.0) {
         let lowered = pos(&world[h]) + Vec3::Y * drop;
         local[h].translation = match ts.parent(h) {
@@ -786,35 +931,59 @@ fn plant_feet(
         };
         local_to_model(ts, local, world)?;
     }
-    for (l, leg) in plan.legs.iter_mut().enumerate() {
-        let a = pos(&world[leg.foot]);
-        // A leg already at its goal keeps the transferred rotations.
-        if (a.y - aim[l]).abs() <= 1e-5 * leg.reach {
-            continue;
-        }
-        let target =
-            crate::ik::Target::pose(Vec3::new(a.x, aim[l], a.z), rotation_of(&world[leg.foot]));
-        let j = [leg.chain.joints()[0], leg.chain.joints()[1], leg.foot];
-        let saved = j.map(|j| local[j].rotation);
-        let two_bone = crate::ik::Solver::TwoBone;
-        crate::ik::solve(&mut leg.chain, ts, local, &target, two_bone, settings)?;
-        // The bones may turn by at most `TURN_BUDGET` from the transfer (which points them
-        // where the source's point): past it the correction is scaled down, the foot then
-        // missing its goal by what the rest would have taken.
-        let turned = (0..2)
-            .map(|b| {
-                let before = pos(&world[j[b + 1]]) - pos(&world[j[b]]);
-                let after = leg.chain.model_position(b + 1) - leg.chain.model_position(b);
-                before.angle_between(after)
-            })
-            .fold(0.0f32, f32::max);
-        if turned > TURN_BUDGET {
-            for (&j, r) in j.iter().zip(saved) {
-                local[j].rotation = r;
+    if tilt {
+        for (l, leg) in plan.legs.iter().enumerate() {
+            let j = leg.chain.joints();
+            let j = [j[0], j[1], leg.foot];
+            let p = j.map(|j| pos(&world[j]));
+            let (alpha, _) = leg_tilt(p, 0.0, aim[l], TURN_LIMIT);
+            if alpha == 0.0 {
+                continue;
             }
-            let mut scaled = *settings;
-            scaled.two_bone.weight = TURN_BUDGET / turned;
-            crate::ik::solve(&mut leg.chain, ts, local, &target, two_bone, &scaled)?;
+            let q = [
+                tilt_axis(p[1] - p[0], p[2] - p[1]),
+                tilt_axis(p[2] - p[1], p[1] - p[0]),
+            ]
+            .map(|axis| Quat::from_axis_angle(axis, alpha));
+            let w = j.map(|j| rotation_of(&world[j]));
+            // Corrections in each joint's frame: the upper leg turns by q0, the knee by q1
+            // (undoing q0), the foot keeps its world rotation (undoing q1).
+            let fix = [q[0], q[0].conjugate() * q[1], q[1].conjugate()];
+            for ((&j, w), fix) in j.iter().zip(w).zip(fix) {
+                local[j].rotation = (local[j].rotation * (w.conjugate() * fix * w)).normalize();
+            }
+        }
+    } else {
+        for (l, leg) in plan.legs.iter_mut().enumerate() {
+            let a = pos(&world[leg.foot]);
+            // A leg already at its goal keeps the transferred rotations.
+            if (a.y - aim[l]).abs() <= 1e-5 * leg.reach {
+                continue;
+            }
+            let target =
+                crate::ik::Target::pose(Vec3::new(a.x, aim[l], a.z), rotation_of(&world[leg.foot]));
+            let j = [leg.chain.joints()[0], leg.chain.joints()[1], leg.foot];
+            let saved = j.map(|j| local[j].rotation);
+            let two_bone = crate::ik::Solver::TwoBone;
+            crate::ik::solve(&mut leg.chain, ts, local, &target, two_bone, settings)?;
+            // The bones may turn by at most `TURN_BUDGET` from the transfer (which points them
+            // where the source's point): past it the correction is scaled down, the foot then
+            // missing its goal by what the rest would have taken.
+            let turned = (0..2)
+                .map(|b| {
+                    let before = pos(&world[j[b + 1]]) - pos(&world[j[b]]);
+                    let after = leg.chain.model_position(b + 1) - leg.chain.model_position(b);
+                    before.angle_between(after)
+                })
+                .fold(0.0f32, f32::max);
+            if turned > TURN_BUDGET {
+                for (&j, r) in j.iter().zip(saved) {
+                    local[j].rotation = r;
+                }
+                let mut scaled = *settings;
+                scaled.two_bone.weight = TURN_BUDGET / turned;
+                crate::ik::solve(&mut leg.chain, ts, local, &target, two_bone, &scaled)?;
+            }
         }
     }
     Ok(())
