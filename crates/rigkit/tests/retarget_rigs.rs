@@ -155,7 +155,8 @@ fn mapper_uses_only_deforming_joints_and_finds_every_limb() {
 }
 
 /// Largest distance between the skinned (and rigid) vertices of `a` posed by two clips, at 5
-/// times over `clip`'s range, over the rest bounding box diagonal.
+/// times over `clip`'s range, over the rest bounding box diagonal; for a skeleton without meshes
+/// (BVH), between the joints, over the rest height (the measure for BVH).
 fn vertex_error(asset: &Asset, a: &rigkit::anim::Clip, b: &rigkit::anim::Clip) -> f32 {
     let sk = &asset.skeleton;
     let points = |clip: &rigkit::anim::Clip, t: f32| -> Vec<Vec3> {
@@ -189,7 +190,11 @@ fn vertex_error(asset: &Asset, a: &rigkit::anim::Clip, b: &rigkit::anim::Clip) -
         .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(l, h), p| {
             (l.min(*p), h.max(*p))
         });
-    let diag = (hi - lo).length().max(1e-6);
+    let norm = if asset.meshes.is_empty() {
+        (hi.y - lo.y).max(1e-6)
+    } else {
+        (hi - lo).length().max(1e-6)
+    };
     let mut worst = 0.0f32;
     for k in 0..5 {
         let t = a.start() + a.duration() * k as f32 / 4.0;
@@ -198,7 +203,7 @@ fn vertex_error(asset: &Asset, a: &rigkit::anim::Clip, b: &rigkit::anim::Clip) -
             worst = worst.max(x.distance(*y));
         }
     }
-    worst / diag
+    worst / norm
 }
 
 #[test]
@@ -214,11 +219,21 @@ fn every_clip_onto_its_own_character_is_the_identity() {
         "gltf/RecursiveSkeletons.glb",
         "collada/gz_walk_human.dae",
         "collada/gz_box_with_double_skeleton.dae",
-        "bvh/cmu_16_15_walk.bvh",
-        "bvh/cmu_01_01_jumps_turn_around.bvh",
-        "bvh/cmu_02_01_walk_straight.bvh",
     ] {
         assets.extend(shared(f));
+    }
+    // Every shared BVH take, measured against its height.
+    if let Some(dir) = common::data_dir() {
+        let mut bvh: Vec<String> = std::fs::read_dir(dir.join("bvh"))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.ends_with(".bvh"))
+            .collect();
+        bvh.sort();
+        assert!(bvh.len() >= 10, "shared BVH takes: {bvh:?}");
+        for f in bvh {
+            assets.extend(shared(&format!("bvh/{f}")));
+        }
     }
     let mut clips = 0;
     for asset in &assets {
@@ -234,10 +249,15 @@ fn every_clip_onto_its_own_character_is_the_identity() {
             clips += 1;
         }
         eprintln!(
-            "{}: {} clips onto itself, worst vertex error {:.2e} of the bbox diagonal ({})",
+            "{}: {} clips onto itself, worst vertex error {:.2e} of the {} ({})",
             asset.source,
             asset.clips.len(),
             worst.0,
+            if asset.meshes.is_empty() {
+                "height"
+            } else {
+                "bbox diagonal"
+            },
             worst.1
         );
         if std::env::var("RIGKIT_DEBUG_SELF").is_ok() {
@@ -268,7 +288,7 @@ fn every_clip_onto_its_own_character_is_the_identity() {
         }
         assert!(
             worst.0 <= 1e-5,
-            "{}: clip {} onto itself moved vertices by {:.2e} of the diagonal",
+            "{}: clip {} onto itself moved vertices (joints for BVH) by {:.2e} of the diagonal (height for BVH)",
             asset.source,
             worst.1,
             worst.0
