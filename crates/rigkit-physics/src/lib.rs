@@ -8,6 +8,7 @@
 
 #![warn(missing_docs)]
 
+pub mod cma_es;
 pub mod convert;
 pub mod description;
 pub mod drop_test;
@@ -16,6 +17,7 @@ pub mod mjcf;
 pub mod push;
 pub mod ragdoll;
 pub mod servo;
+pub mod simbicon;
 pub mod track;
 
 pub use description::{BodyDesc, JointDesc, JointKind, RagdollDesc, Shape};

@@ -15,6 +15,9 @@ use rigkit_physics::{fit, FitOptions, RagdollDesc, SimSettings};
 
 use super::CmdResult;
 
+#[path = "physics_walk.rs"]
+mod walk;
+
 #[derive(clap::Args)]
 pub struct Args {
     #[command(subcommand)]
@@ -29,6 +32,8 @@ enum Action {
     Ragdoll(RunArgs),
     /// Track a clip with PD servos (pushes, active ragdoll) and write the motion.
     Track(RunArgs),
+    /// Walk the built-in humanoid with SIMBICON (pushes; a fall is reported) and write the motion.
+    Walk(walk::WalkArgs),
 }
 
 #[derive(clap::Args)]
@@ -99,6 +104,7 @@ pub fn run(args: Args) -> CmdResult {
         Action::Describe(a) => describe(a),
         Action::Ragdoll(a) => simulate(a, false),
         Action::Track(a) => simulate(a, true),
+        Action::Walk(a) => walk::walk_cmd(a),
     }
 }
 
