@@ -93,8 +93,9 @@ pub struct Gait {
 }
 
 impl Default for Gait {
-    /// The paper's walk (its Table 1, 2D "walk" gait, with its 3D coronal feedback), in this
-    /// module's sign conventions.
+    /// The paper's walk (its Table 1 "walk" state targets and balance gains, in this module's
+    /// sign conventions) with gains and a 0.2 rad forward torso lean tuned by hand for the
+    /// procedural humanoid: about 1 m/s.
     fn default() -> Self {
         Gait {
             name: "simbicon walk".into(),
@@ -119,7 +120,7 @@ impl Default for Gait {
                     cv: 0.0,
                 },
             ],
-            torso_lean: 0.0,
+            torso_lean: 0.2,
             coronal_hip: 0.0,
             coronal_cd: 0.5,
             coronal_cv: 0.2,

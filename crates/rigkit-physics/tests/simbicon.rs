@@ -1,4 +1,6 @@
-//! SIMBICON on the procedural humanoid: it walks, and a fall is detected.
+//! SIMBICON on the procedural humanoid: it walks at about 1 m/s, survives the paper's 350 N ×
+//! 0.2 s push from behind and the sides, a fall is detected, and a walk is the same at 1 and 2
+//! threads. `probe` (ignored) runs a walk from GAIT (a gait JSON), SECS and PUSH (`;`-separated).
 
 mod common;
 
@@ -10,6 +12,85 @@ fn setup() -> (rigkit_physics::RagdollDesc, rigkit::io::Asset) {
     let asset = common::procedural();
     let desc = fit(&asset, None, &FitOptions::default()).expect("fit");
     (walker_desc(&desc).expect("walker"), asset)
+}
+
+fn run(pushes: &[&str], seconds: f32) -> rigkit_physics::simbicon::WalkReport {
+    let (desc, asset) = setup();
+    let pushes: Vec<Push> = pushes
+        .iter()
+        .map(|p| Push::parse(p).expect("push"))
+        .collect();
+    walk(
+        &desc,
+        &asset.skeleton,
+        &Gait::default(),
+        &SimSettings::default(),
+        &pushes,
+        seconds,
+        None,
+    )
+    .expect("walk")
+}
+
+#[test]
+fn walks_forwards_at_about_a_metre_per_second() {
+    let r = run(&[], 12.0);
+    eprintln!("12 s walk: {}", serde_json::to_string(&r).unwrap());
+    assert_eq!(r.fell_at, None, "{r:?}");
+    assert!(
+        (0.8..=1.5).contains(&r.mean_speed),
+        "mean speed {}",
+        r.mean_speed
+    );
+    assert!(r.steps >= 20, "{} steps", r.steps);
+}
+
+#[test]
+fn survives_a_350_newton_push_from_behind_and_the_sides() {
+    for dir in ["back", "left", "right"] {
+        let push = format!("350N@4s:{dir},0.2s");
+        let r = run(&[&push], 7.0);
+        eprintln!("{push}: fell {:?}, {:.2} m", r.fell_at, r.distance);
+        assert_eq!(r.fell_at, None, "{push}: {r:?}");
+    }
+}
+
+#[test]
+fn a_fall_is_detected_and_reported() {
+    let r = run(&["1500N@3s:front,0.2s"], 8.0);
+    let t = r.fell_at.expect("a 1500 N shove must topple the walker");
+    assert!(t > 3.0 && t < 8.0, "fell at {t}");
+    assert!(r.fall_reason.is_some());
+    assert!((r.seconds - t).abs() < 1e-3, "the walk stops at the fall");
+}
+
+#[test]
+fn same_walk_at_one_and_two_threads() {
+    let go = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let (desc, asset) = setup();
+            let r = walk(
+                &desc,
+                &asset.skeleton,
+                &Gait::default(),
+                &SimSettings::default(),
+                &[],
+                2.0,
+                Some(30.0),
+            )
+            .unwrap();
+            r.frames
+                .iter()
+                .flat_map(|f| f.pose.iter().flat_map(|t| t.rotation.to_array()))
+                .map(f32::to_bits)
+                .collect::<Vec<u32>>()
+        })
+    };
+    assert_eq!(go(1), go(2));
 }
 
 #[test]
@@ -49,58 +130,5 @@ fn probe() {
             "t {:.1} com {:.2} {:.2} {:.2} feet {:.2?} {:.2?}",
             f.time, f.com.x, f.com.y, f.com.z, f.feet[0], f.feet[1]
         );
-    }
-}
-
-#[test]
-#[ignore]
-fn trace() {
-    use rigkit_physics::simbicon::{FallBounds, Walker};
-    let (desc, asset) = setup();
-    let gait: Gait = match std::env::var("GAIT") {
-        Ok(p) => serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap(),
-        Err(_) => Gait::default(),
-    };
-    std::fs::write(
-        "/tmp/gait_default.json",
-        serde_json::to_string_pretty(&Gait::default()).unwrap(),
-    )
-    .unwrap();
-    let v0: f32 = std::env::var("V0")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(0.0);
-    let mut w = Walker::new(&desc, &asset.skeleton, &gait, &SimSettings::default(), v0).unwrap();
-    for i in 0..2000 {
-        if i % 50 == 0 {
-            let rd = w.ragdoll();
-            let (r, t) = rd.body_frame(0);
-            let (ex, ey, ez) = r.to_euler(glam::EulerRot::YXZ);
-            let v = rd.com_velocity();
-            println!(
-                "t {:.2} st {} pelvis y {:.2} yaw {:5.1} pitch {:5.1} roll {:5.1} com {:.2?} v {:.2?} feet h {:.3} {:.3} ankles {:.2?} {:.2?}",
-                i as f32 * 0.002, w.state(), t.y, ex.to_degrees(), ey.to_degrees(), ez.to_degrees(), rd.com(), v,
-                w.foot_height(0), w.foot_height(1), w.foot_point(0), w.foot_point(1)
-            );
-            let a: Vec<String> = (0..rd.desc().joints.len())
-                .map(|k| {
-                    let a = rd.joint_angles(k);
-                    format!(
-                        "{}:{:.0},{:.0},{:.0}",
-                        rd.desc().bodies[rd.desc().joints[k].body].bone,
-                        a[0].to_degrees(),
-                        a[1].to_degrees(),
-                        a[2].to_degrees()
-                    )
-                })
-                .filter(|s| s.contains("shin") || s.contains("thigh") || s.contains("foot"))
-                .collect();
-            println!("   {}", a.join(" "));
-        }
-        w.step(0, glam::Vec3::ZERO);
-        if let Some(r) = w.fallen(&FallBounds::default()) {
-            println!("fell {r} at {}", i as f32 * 0.002);
-            break;
-        }
     }
 }
