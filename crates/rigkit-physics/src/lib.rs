@@ -14,6 +14,7 @@ pub mod description;
 pub mod drop_test;
 pub mod fit;
 pub mod mjcf;
+pub mod optimise;
 pub mod push;
 pub mod ragdoll;
 pub mod servo;

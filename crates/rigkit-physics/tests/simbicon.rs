@@ -132,3 +132,37 @@ fn probe() {
         );
     }
 }
+
+#[test]
+fn optimisation_is_the_same_at_one_and_two_threads() {
+    use rigkit_physics::optimise::{optimise, Objective};
+    let (desc, asset) = setup();
+    let objective = Objective {
+        speed: 1.2,
+        seconds: 1.5,
+        pushed: Vec::new(),
+    };
+    let go = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            optimise(
+                &desc,
+                &asset.skeleton,
+                &Gait::default(),
+                &SimSettings::default(),
+                &objective,
+                1,
+                Some(6),
+                5,
+                |_, _| {},
+            )
+            .unwrap()
+        })
+    };
+    let (a, b) = (go(1), go(2));
+    assert_eq!(a.score.cost.to_bits(), b.score.cost.to_bits());
+    assert_eq!(a.gait, b.gait);
+}

@@ -34,6 +34,8 @@ enum Action {
     Track(RunArgs),
     /// Walk the built-in humanoid with SIMBICON (pushes; a fall is reported) and write the motion.
     Walk(walk::WalkArgs),
+    /// Find a SIMBICON gait for a target speed by CMA-ES over simulated walks; writes it as JSON.
+    Optimise(walk::OptimiseArgs),
 }
 
 #[derive(clap::Args)]
@@ -105,6 +107,7 @@ pub fn run(args: Args) -> CmdResult {
         Action::Ragdoll(a) => simulate(a, false),
         Action::Track(a) => simulate(a, true),
         Action::Walk(a) => walk::walk_cmd(a),
+        Action::Optimise(a) => walk::optimise_cmd(a),
     }
 }
 

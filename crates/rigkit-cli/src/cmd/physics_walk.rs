@@ -127,3 +127,123 @@ fn load_gait(path: &std::path::Path) -> Result<Gait, rigkit::Error> {
     gait.validate(&path.display().to_string())?;
     Ok(gait)
 }
+
+#[derive(clap::Args)]
+pub struct OptimiseArgs {
+    /// Target mean speed, m/s.
+    #[arg(long, default_value_t = 1.2)]
+    speed: f32,
+    /// A gait to start from (.json); default: the shipped walk.
+    #[arg(long)]
+    controller: Option<PathBuf>,
+    /// Seconds of each rollout.
+    #[arg(long, default_value_t = 10.0)]
+    seconds: f32,
+    /// CMA-ES generations.
+    #[arg(long, default_value_t = 20)]
+    generations: usize,
+    /// CMA-ES population (default 4 + 3 ln 13 = 11).
+    #[arg(long)]
+    population: Option<usize>,
+    /// Seed of the search.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Also judge each gait by two pushed rollouts (350 N × 0.2 s at 4 s, front and back).
+    #[arg(long)]
+    pushes: bool,
+    /// The optimised gait (.json), for `physics walk --controller`.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+pub fn optimise_cmd(a: OptimiseArgs) -> CmdResult {
+    use rigkit_physics::optimise::{optimise, Objective};
+    check_ext(&a.out, &["json"], "the preset")?;
+    if let Some(p) = &a.controller {
+        check_ext(p, &["json"], "the controller")?;
+    }
+    if !(a.speed.is_finite() && (0.2..=3.0).contains(&a.speed)) {
+        return Err(rigkit::Error::invalid(
+            "--speed",
+            format!("{} is not in [0.2, 3] m/s", a.speed),
+        )
+        .into());
+    }
+    if !(a.seconds.is_finite() && (3.0..=120.0).contains(&a.seconds)) {
+        return Err(rigkit::Error::invalid(
+            "--seconds",
+            format!("{} is not in [3, 120]", a.seconds),
+        )
+        .into());
+    }
+    if a.generations == 0 || a.generations > 1000 {
+        return Err(rigkit::Error::invalid(
+            "--generations",
+            format!("{} is not in [1, 1000]", a.generations),
+        )
+        .into());
+    }
+    if a.population.is_some_and(|p| !(4..=200).contains(&p)) {
+        return Err(rigkit::Error::invalid("--population", "must be in [4, 200]").into());
+    }
+    let base = match &a.controller {
+        Some(p) => load_gait(p)?,
+        None => Gait::default(),
+    };
+    let asset = rigkit::procedural::humanoid(Default::default())?.into_asset("procedural");
+    let desc = walker_desc(&fit(&asset, None, &FitOptions::default())?)?;
+    let pushed = if a.pushes {
+        ["350N@4s:front,0.2s", "350N@4s:back,0.2s"]
+            .iter()
+            .map(|p| Push::parse(p).map(|p| vec![p]))
+            .collect::<Result<_, _>>()?
+    } else {
+        Vec::new()
+    };
+    let objective = Objective {
+        speed: a.speed,
+        seconds: a.seconds,
+        pushed,
+    };
+    let start = std::time::Instant::now();
+    let generations = a.generations;
+    let out = optimise(
+        &desc,
+        &asset.skeleton,
+        &base,
+        &SimSettings::default(),
+        &objective,
+        generations,
+        a.population,
+        a.seed,
+        |g, rollouts| {
+            let s = start.elapsed().as_secs_f64();
+            eprintln!(
+                "generation {:>3}/{generations}  best cost {:.4} (this generation {:.4})  σ {:.3}  {} rollouts of {} s, {:.1} rollouts/s",
+                g.generation,
+                g.best_ever,
+                g.best,
+                g.sigma,
+                rollouts,
+                a.seconds,
+                rollouts as f64 / s.max(1e-9)
+            );
+        },
+    )?;
+    let text = serde_json::to_string_pretty(&out.gait)?;
+    rigkit_physics::description::write_atomic(&a.out, text.as_bytes())
+        .map_err(|e| rigkit::Error::io(&a.out, e))?;
+    println!(
+        "'{}': cost {:.4}, flat-ground speed {:.2} m/s (target {:.2}), {} of {} rollouts fell; {} rollouts in {:.0} s -> {}",
+        out.gait.name,
+        out.score.cost,
+        out.score.speed,
+        a.speed,
+        out.score.falls,
+        1 + objective.pushed.len(),
+        out.rollouts,
+        start.elapsed().as_secs_f64(),
+        a.out.display()
+    );
+    Ok(())
+}
