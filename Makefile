@@ -101,6 +101,7 @@ test-gltf-validator: build
 	./target/release/rigkit expressive $(DATA)/gltf/CesiumMan.glb --clip 0 --op retime --duration 3 --out $(VALIDATE_OUT)/expressive_cesium_retime.glb > /dev/null
 	./target/release/rigkit expressive $(DATA)/bvh/cmu_01_01_jumps_turn_around.bvh --clip 0 --op cartoon --scale 0.056444 --out $(VALIDATE_OUT)/expressive_jump_cartoon.glb > /dev/null
 	./target/release/rigkit physics ragdoll procedural --seconds 2 --push 300N@0.5s:front,0.2s --out $(VALIDATE_OUT)/physics_ragdoll.glb > /dev/null
+	./target/release/rigkit physics walk --seconds 3 --push 350N@1s:back,0.2s --out $(VALIDATE_OUT)/physics_walk.glb > /dev/null
 	./target/release/rigkit physics ragdoll $(DATA)/gltf/CesiumMan.glb --seconds 2 --out $(VALIDATE_OUT)/physics_cesiumman.glb > /dev/null
 	for c in CesiumMan KayKit_Knight Fox RiggedFigure; do ./target/release/rigkit weights $(DATA)/gltf/$$c.glb --out $(VALIDATE_OUT)/weights_heat_$$c.glb > /dev/null || exit 1; done
 	node reference/gltf-validator/validate.mjs $(VALIDATE_OUT)
