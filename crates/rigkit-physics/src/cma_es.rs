@@ -295,8 +295,8 @@ impl CmaEs {
             .map(|i| (0..n).map(|j| self.b[i * n + j] * bt_y[j]).sum())
             .collect();
         let a = (self.cs * (2.0 - self.cs) * self.mueff).sqrt();
-        for i in 0..n {
-            self.ps[i] = (1.0 - self.cs) * self.ps[i] + a * inv_sqrt_c_y[i];
+        for (p, y) in self.ps.iter_mut().zip(&inv_sqrt_c_y) {
+            *p = (1.0 - self.cs) * *p + a * y;
         }
         let ps_norm = self.ps.iter().map(|v| v * v).sum::<f64>().sqrt();
         let g = self.generation as f64;
@@ -304,8 +304,8 @@ impl CmaEs {
             < (1.4 + 2.0 / (nf + 1.0)) * self.chi_n;
         let hs = if h_sigma { 1.0 } else { 0.0 };
         let a = hs * (self.cc * (2.0 - self.cc) * self.mueff).sqrt();
-        for i in 0..n {
-            self.pc[i] = (1.0 - self.cc) * self.pc[i] + a * yw[i];
+        for (p, y) in self.pc.iter_mut().zip(&yw) {
+            *p = (1.0 - self.cc) * *p + a * y;
         }
         // C ← (1 − c1 − cμ) C + c1 (p_c p_cᵀ + δ(h_σ) C) + cμ Σ w_i y_i y_iᵀ,
         // δ(h_σ) = (1 − h_σ) c_c (2 − c_c).

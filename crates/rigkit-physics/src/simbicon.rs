@@ -288,8 +288,8 @@ impl Biped {
             knee_joint[s] = joint(shin[s])?;
             ankle_joint[s] = joint(foot[s])?;
         }
-        for s in 0..2 {
-            if desc.joints[hip_joint[s]].parent != 0 {
+        for &h in &hip_joint {
+            if desc.joints[h].parent != 0 {
                 return Err(Error::invalid(
                     "walker",
                     "the thighs must hang from the root (pelvis) body",

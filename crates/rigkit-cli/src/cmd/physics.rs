@@ -278,7 +278,7 @@ fn simulate(a: RunArgs, tracking: bool) -> CmdResult {
     asset.clips = vec![clip];
     rigkit::io::save(&a.out, &asset, Some(0), 1.0 / 30.0)?;
     if let Some(p) = &a.plot {
-        plot(p, &frames, &pushes)?;
+        plot(p, &frames, &pushes, None)?;
     }
     if let Some(p) = &a.report {
         let text = serde_json::to_string_pretty(&summary)?;
@@ -291,8 +291,9 @@ fn simulate(a: RunArgs, tracking: bool) -> CmdResult {
 /// One chart: its title and its named, coloured (time, value) lines.
 type Panel<'a> = (&'a str, Vec<(&'a str, RGBColor, Vec<(f32, f32)>)>);
 
-/// Heights and horizontal travel of the centre of mass and the feet, pushes as shaded spans.
-fn plot(path: &Path, frames: &[Frame], pushes: &[Push]) -> CmdResult {
+/// Heights and horizontal travel of the centre of mass and the feet, pushes as shaded spans, and
+/// a fall (when given, seconds) as a black line.
+fn plot(path: &Path, frames: &[Frame], pushes: &[Push], fall: Option<f32>) -> CmdResult {
     crate::plot::register_font()?;
     let tmp = path.with_extension("png.tmp.png");
     {
@@ -389,6 +390,17 @@ fn plot(path: &Path, frames: &[Frame], pushes: &[Push]) -> CmdResult {
                     .to_lowercase(),
                     (end, hi + pad * 0.5),
                     ("sans-serif", 13).into_font().color(&RED),
+                )))?;
+            }
+            if let Some(t) = fall {
+                chart.draw_series(std::iter::once(PathElement::new(
+                    vec![(t, lo - pad), (t, hi + pad)],
+                    BLACK.stroke_width(2),
+                )))?;
+                chart.draw_series(std::iter::once(Text::new(
+                    format!("FELL {t:.2} s"),
+                    (t * 0.9, lo - pad * 0.5),
+                    ("sans-serif", 14).into_font().color(&BLACK),
                 )))?;
             }
             // Shade the limp and blending spans lightly.

@@ -87,7 +87,7 @@ pub fn walk_cmd(a: WalkArgs) -> CmdResult {
     asset.clips = vec![clip];
     rigkit::io::save(&a.out, &asset, Some(0), 1.0 / 30.0)?;
     if let Some(p) = &a.plot {
-        plot(p, &report.frames, &pushes)?;
+        plot(p, &report.frames, &pushes, report.fell_at)?;
     }
     if let Some(p) = &a.report {
         let text = serde_json::to_string_pretty(&report)?;
