@@ -166,3 +166,31 @@ fn optimisation_is_the_same_at_one_and_two_threads() {
     assert_eq!(a.score.cost.to_bits(), b.score.cost.to_bits());
     assert_eq!(a.gait, b.gait);
 }
+
+/// The paper's push test: 350 N × 0.2 s on the pelvis from each side at 10 seeded random phases
+/// of the gait cycle (start 4 s + U(0, 0.8 s)), 8 s walks. Prints survivors; GAIT picks the gait.
+#[test]
+#[ignore]
+fn push_phases() {
+    let (desc, asset) = setup();
+    let gait: Gait = match std::env::var("GAIT") {
+        Ok(p) => serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap(),
+        Err(_) => Gait::default(),
+    };
+    let mut rng = rigkit_physics::cma_es::Rng::new(2007);
+    for dir in ["front", "back", "left", "right"] {
+        let mut ok = 0;
+        let mut fell = Vec::new();
+        for _ in 0..10 {
+            let at = 4.0 + 0.8 * rng.uniform();
+            let p = Push::parse(&format!("350N@{at:.3}s:{dir},0.2s")).unwrap();
+            let sim = SimSettings::default();
+            let r = walk(&desc, &asset.skeleton, &gait, &sim, &[p], 8.0, None).unwrap();
+            match r.fell_at {
+                None => ok += 1,
+                Some(t) => fell.push(format!("{at:.2}s->fell {t:.2}s")),
+            }
+        }
+        println!("{dir}: {ok}/10 survived {fell:?}");
+    }
+}
