@@ -374,14 +374,14 @@ pub fn walker_desc(desc: &RagdollDesc) -> Result<RagdollDesc> {
         b.mass = mass;
         b.inertia = shape.principal_inertia(mass);
     }
-    let keep_index: Vec<bool> = drop.clone();
-    let names: Vec<String> = desc.bodies.iter().map(|b| b.bone.clone()).collect();
-    Ok(out.without_bodies(|b| {
-        names
-            .iter()
-            .position(|n| *n == b.bone)
-            .is_some_and(|i| keep_index[i])
-    }))
+    let dropped: Vec<&str> = desc
+        .bodies
+        .iter()
+        .zip(&drop)
+        .filter(|(_, d)| **d)
+        .map(|(b, _)| b.bone.as_str())
+        .collect();
+    Ok(out.without_bodies(|b| dropped.contains(&b.bone.as_str())))
 }
 
 /// When a walker counts as fallen.
@@ -428,7 +428,7 @@ pub struct WalkReport {
     /// Recorded frames (not serialised).
     #[serde(skip)]
     pub frames: Vec<Frame>,
-    /// Centre of mass at every recorded frame, with the stance foot (0 left, 1 right).
+    /// Stance foot (0 left, 1 right) at every recorded frame.
     #[serde(skip)]
     pub stance: Vec<usize>,
 }
