@@ -147,3 +147,53 @@ fn bad_arguments_name_themselves() {
     assert!(!out.exists(), "a failed run left {}", out.display());
     std::fs::remove_dir_all(&d).ok();
 }
+
+#[test]
+fn walk_writes_its_files_and_a_fall_fails_the_command() {
+    let d = dir("walk");
+    let glb = d.join("walk.glb");
+    let png = d.join("walk.png");
+    let report = d.join("walk.json");
+    let (ok, out, err) = rigkit(&[
+        "physics",
+        "walk",
+        "--seconds",
+        "2",
+        "--out",
+        glb.to_str().unwrap(),
+        "--plot",
+        png.to_str().unwrap(),
+        "--report",
+        report.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(out.contains("walked 2.00 s"), "{out}");
+    assert!(glb.is_file() && png.is_file() && report.is_file());
+    let fell = d.join("fell.glb");
+    let (ok, _, err) = rigkit(&[
+        "physics",
+        "walk",
+        "--seconds",
+        "3",
+        "--push",
+        "1500N@1s:front,0.2s",
+        "--out",
+        fell.to_str().unwrap(),
+    ]);
+    assert!(!ok, "a toppled walker must fail the command");
+    assert!(
+        err.starts_with("rigkit: procedural: the walker FELL at"),
+        "{err}"
+    );
+    let bad = d.join("bad.glb");
+    let (ok, _, err) = rigkit(&[
+        "physics",
+        "walk",
+        "--push",
+        "350N@1s:up,0.2s",
+        "--out",
+        bad.to_str().unwrap(),
+    ]);
+    assert!(!ok && err.contains("direction 'up'"), "{err}");
+    assert!(!bad.exists());
+}
