@@ -8,14 +8,17 @@
 
 #![warn(missing_docs)]
 
+pub mod cma_es;
 pub mod convert;
 pub mod description;
 pub mod drop_test;
 pub mod fit;
 pub mod mjcf;
+pub mod optimise;
 pub mod push;
 pub mod ragdoll;
 pub mod servo;
+pub mod simbicon;
 pub mod track;
 
 pub use description::{BodyDesc, JointDesc, JointKind, RagdollDesc, Shape};
