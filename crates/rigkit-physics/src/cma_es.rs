@@ -374,57 +374,17 @@ impl CmaEs {
     }
 }
 
-/// Eigenvalues and eigenvectors (columns of the row-major result) of a symmetric n × n matrix, by
-/// cyclic Jacobi rotations (Golub & Van Loan §8.5): exact to rounding, deterministic, and fast
-/// enough for the few tens of dimensions CMA-ES is used with here.
+/// Eigenvalues and eigenvectors (columns of the row-major result) of a symmetric n × n matrix,
+/// by nalgebra's symmetric eigensolver (Householder tridiagonalisation and implicit QR).
 pub fn symmetric_eigen(m: &[f64], n: usize) -> (Vec<f64>, Vec<f64>) {
-    let mut a = m.to_vec();
+    let eigen = nalgebra::DMatrix::from_row_slice(n, n, m).symmetric_eigen();
     let mut v = vec![0.0; n * n];
     for i in 0..n {
-        v[i * n + i] = 1.0;
-    }
-    for _sweep in 0..64 {
-        let off: f64 = (0..n)
-            .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
-            .map(|(i, j)| a[i * n + j] * a[i * n + j])
-            .sum();
-        let scale: f64 = (0..n).map(|i| a[i * n + i] * a[i * n + i]).sum();
-        if off <= 1e-30 * scale.max(1e-300) {
-            break;
-        }
-        for p in 0..n {
-            for q in (p + 1)..n {
-                let apq = a[p * n + q];
-                if apq == 0.0 {
-                    continue;
-                }
-                let theta = (a[q * n + q] - a[p * n + p]) / (2.0 * apq);
-                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
-                let t = if theta == 0.0 { 1.0 } else { t };
-                let c = 1.0 / (t * t + 1.0).sqrt();
-                let s = t * c;
-                for k in 0..n {
-                    let akp = a[k * n + p];
-                    let akq = a[k * n + q];
-                    a[k * n + p] = c * akp - s * akq;
-                    a[k * n + q] = s * akp + c * akq;
-                }
-                for k in 0..n {
-                    let apk = a[p * n + k];
-                    let aqk = a[q * n + k];
-                    a[p * n + k] = c * apk - s * aqk;
-                    a[q * n + k] = s * apk + c * aqk;
-                }
-                for k in 0..n {
-                    let vkp = v[k * n + p];
-                    let vkq = v[k * n + q];
-                    v[k * n + p] = c * vkp - s * vkq;
-                    v[k * n + q] = s * vkp + c * vkq;
-                }
-            }
+        for k in 0..n {
+            v[i * n + k] = eigen.eigenvectors[(i, k)];
         }
     }
-    ((0..n).map(|i| a[i * n + i]).collect(), v)
+    (eigen.eigenvalues.iter().copied().collect(), v)
 }
 
 #[cfg(test)]
@@ -473,7 +433,7 @@ mod tests {
     }
 
     #[test]
-    fn jacobi_eigen_reconstructs() {
+    fn symmetric_eigen_reconstructs() {
         let m = [4.0, 1.0, 0.5, 1.0, 3.0, 0.2, 0.5, 0.2, 1.0];
         let (d, v) = symmetric_eigen(&m, 3);
         for i in 0..3 {
