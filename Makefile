@@ -26,16 +26,25 @@ lint-core:
 	$(CARGO) fmt --all --check
 	$(CARGO) clippy -p rigkit -p rigkit-physics -p rigkit-bench --lib --release -- -D warnings
 
-test: lint
-	scripts/test_and_count_skips.sh out/test.log --workspace --release
-	$(MAKE) test-threejs
-	$(MAKE) test-python
-	$(MAKE) test-gltf-validator
-	$(MAKE) test-viewer
-	$(MAKE) test-expressive
-	$(MAKE) test-batch
-	$(MAKE) lint-python
-	$(MAKE) lint-viewer
+# Everything CI checks (.ci/run: a clean clone, CI=true; keep it under 30 minutes, docs/ci.md).
+# Each phase runs through `$(PHASE) NAME`, and the run ends with `TIME NAME SECONDS` lines (also
+# in out/test-times.txt). test-viewer comes before the workspace tests: it builds viewer/dist,
+# which rigkit-cli embeds, so the CLI is compiled once, with the viewer in it.
+PHASE = scripts/phase_times.sh run
+test: export RIGKIT_TIMES = $(CURDIR)/out/test-times.txt
+test:
+	@scripts/phase_times.sh start
+	$(PHASE) lint $(MAKE) lint
+	$(PHASE) test-viewer $(MAKE) test-viewer
+	$(PHASE) workspace scripts/test_and_count_skips.sh out/test.log --workspace --release
+	$(PHASE) test-threejs $(MAKE) test-threejs
+	$(PHASE) test-python $(MAKE) test-python
+	$(PHASE) test-gltf-validator $(MAKE) test-gltf-validator
+	$(PHASE) test-expressive $(MAKE) test-expressive
+	$(PHASE) test-batch $(MAKE) test-batch
+	$(PHASE) lint-python $(MAKE) lint-python
+	$(PHASE) lint-viewer $(MAKE) lint-viewer
+	@scripts/phase_times.sh summary
 
 # ruff over the Python package and its tests (pinned in requirements-lint.txt).
 .PHONY: lint-python lint-viewer
@@ -45,8 +54,7 @@ lint-python:
 	$(VENV)/bin/ruff check crates/rigkit-python
 
 # ESLint over viewer/ (src and tests), then tsc --noEmit (which needs the wasm bindings).
-lint-viewer: viewer-wasm
-	npm ci --prefix viewer --no-audit --no-fund
+lint-viewer: viewer-wasm viewer/node_modules/.package-lock.json
 	npm run --prefix viewer lint
 
 # The Python package, built by maturin into a project-local virtual environment, tested with
@@ -175,9 +183,13 @@ viewer-wasm: wasm-tools
 	wasm-bindgen --target web --out-dir viewer/src/wasm target/wasm32-unknown-unknown/wasm-release/rigkit_wasm.wasm
 
 # Builds viewer/dist, which the next `cargo build` of rigkit-cli embeds for `rigkit view`.
-viewer: viewer-wasm
-	npm ci --prefix viewer --no-audit --no-fund
+viewer: viewer-wasm viewer/node_modules/.package-lock.json
 	npm run --prefix viewer build
+
+# `npm ci` once per lock file (`make viewer` and `make lint-viewer` share it): npm writes
+# node_modules/.package-lock.json last.
+viewer/node_modules/.package-lock.json: viewer/package-lock.json viewer/package.json
+	npm ci --prefix viewer --no-audit --no-fund
 
 chromium:
 	test -x /usr/bin/chromium || (apt-get update && apt-get install -y chromium)
@@ -194,7 +206,7 @@ test-viewer: viewer chromium
 EXPRESSIVE_OUT ?= out/expressive
 test-expressive: build
 	$(CARGO) test --release -p rigkit --lib expressive
-	$(CARGO) test --release -p rigkit --test expressive_cartoon --test expressive_squash --test expressive_spring --test expressive_line_of_action
+	$(CARGO) test --release -p rigkit --test integration -- expressive_cartoon:: expressive_squash:: expressive_spring:: expressive_line_of_action::
 	rm -rf $(EXPRESSIVE_OUT) && mkdir -p $(EXPRESSIVE_OUT)
 	for i in 1 2; do \
 		./target/release/rigkit expressive $(DATA)/bvh/cmu_01_01_jumps_turn_around.bvh --clip 0 --op cartoon --scale 0.056444 \

@@ -14,11 +14,9 @@ pub fn rigkit(args: &[&str]) -> Output {
 
 /// A path in a scratch folder of this test binary and process.
 pub fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!(
-        "rigkit-{}-{}",
-        env!("CARGO_CRATE_NAME"),
-        std::process::id()
-    ));
+    // `integration::FILE::support`: one folder per test file, as when each file was a binary.
+    let file = module_path!().rsplit("::").nth(1).unwrap_or("tests");
+    let dir = std::env::temp_dir().join(format!("rigkit-{file}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("the temp folder can be created");
     dir.join(name)
 }
