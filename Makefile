@@ -15,10 +15,12 @@ demo: build
 # Style CI keeps, the first step of `make test`: formatting, clippy on every crate and target
 # with warnings as errors, the doc lint (missing_docs is a warning on rigkit and rigkit-physics,
 # so -D warnings makes it an error too). Shares the release build's dependency metadata: warm,
-# a few tens of seconds of checking the workspace crates (docs/bench/structure.md).
+# a few tens of seconds of checking the workspace crates (docs/bench/structure.md). Then that every
+# cargo selection `make test` builds shares one feature set (else it rebuilds the tree, docs/ci.md).
 lint:
 	$(CARGO) fmt --all --check
 	$(CARGO) clippy --workspace --all-targets --release -- -D warnings
+	scripts/check_feature_pins.sh
 
 # The quicker half of `lint`: formatting, and clippy -D warnings on the library crates only.
 .PHONY: lint-core
