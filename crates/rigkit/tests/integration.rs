@@ -8,6 +8,10 @@
 //! `test = [...]`; `every_test_file_is_registered` fails until both are there. The `#[path]`
 //! keeps a file's own `mod common;` (or `mod support;`) resolving beside it, as before.
 
+// Each file declares its own `mod common;` (or `support`, `rigs`) so that it still builds alone
+// (`cargo test --test NAME`); here those helpers are compiled once per file that uses them.
+#![allow(clippy::duplicate_mod)]
+
 #[path = "blender_reference.rs"]
 mod blender_reference;
 #[path = "bvh_import.rs"]
