@@ -16,6 +16,8 @@
 mod drop;
 #[path = "mujoco.rs"]
 mod mujoco;
+#[path = "simbicon.rs"]
+mod simbicon;
 
 /// Every `tests/*.rs` with a test is one of the modules above, and `test = false` in Cargo.toml
 /// (else it would not run here, or would run twice: here and as a binary of its own).

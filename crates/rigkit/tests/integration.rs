@@ -42,6 +42,8 @@ mod fbx_blender;
 mod fbx_import;
 #[path = "fbx_mutations.rs"]
 mod fbx_mutations;
+#[path = "fbx_retarget.rs"]
+mod fbx_retarget;
 #[path = "fbx_ufbx_eval.rs"]
 mod fbx_ufbx_eval;
 #[path = "gltf_export.rs"]
