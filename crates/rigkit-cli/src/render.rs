@@ -188,6 +188,36 @@ impl Canvas {
     }
 }
 
+/// One posed mesh: its index in the asset, positions and normals (model space).
+pub type Posed = (usize, Vec<Vec3>, Vec<Vec3>);
+
+/// Model-space points of every mesh of `asset` posed by `local` (skinned and rigid), per mesh.
+pub fn posed_meshes(
+    asset: &rigkit::io::Asset,
+    local: &[rigkit::Transform],
+    world: &[glam::Affine3A],
+) -> Result<Vec<Posed>, rigkit::Error> {
+    let mut out: Vec<Posed> = asset
+        .skin_meshes(local, rigkit::skin::Method::Linear)?
+        .into_iter()
+        .map(|s| (s.mesh, s.positions, s.normals))
+        .collect();
+    for (i, m) in asset.meshes.iter().enumerate() {
+        if m.skin.is_none() {
+            let w = world[m.node];
+            out.push((
+                i,
+                m.positions.iter().map(|p| w.transform_point3(*p)).collect(),
+                m.normals
+                    .iter()
+                    .map(|n| w.transform_vector3(*n).normalize_or_zero())
+                    .collect(),
+            ));
+        }
+    }
+    Ok(out)
+}
+
 /// A distinct colour per joint, blended by skin weight: shows where the weights change.
 pub fn weight_colors(joints: &[u16], weights: &[f32], width: usize) -> Vec<Vec3> {
     let palette = |j: u16| {

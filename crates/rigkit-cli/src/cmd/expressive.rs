@@ -18,7 +18,6 @@ use rigkit::expressive::spring_chain::Spring;
 use rigkit::expressive::{arcs, exaggerate, retime, Frames};
 use rigkit::io::Asset;
 use rigkit::pose::local_to_model;
-use rigkit::skin::Method;
 use rigkit::Error;
 
 use super::CmdResult;
@@ -599,10 +598,9 @@ fn filmstrip(path: &Path, asset: &Asset, before: &Frames, after: &Frames) -> Cmd
     let rest = rigkit::pose::rest_model_pose(s);
     let meshes = !asset.meshes.is_empty();
     let rest_pts: Vec<Vec3> = if meshes {
-        asset
-            .skin_meshes(s.rest_pose(), Method::Linear)?
+        crate::render::posed_meshes(asset, s.rest_pose(), &rest)?
             .into_iter()
-            .flat_map(|m| m.positions)
+            .flat_map(|(_, positions, _)| positions)
             .collect()
     } else {
         rest.iter().map(|m| Vec3::from(m.translation)).collect()
@@ -630,13 +628,14 @@ fn filmstrip(path: &Path, asset: &Asset, before: &Frames, after: &Frames) -> Cmd
             let pose = frames.pose(f);
             local_to_model(s, pose, &mut world)?;
             panels.push(if meshes {
-                let skinned = asset.skin_meshes(pose, Method::Linear)?;
+                // Skinned meshes and rigid ones under bones (a kit character's helmet, sword).
+                let posed = crate::render::posed_meshes(asset, pose, &world)?;
                 let (mut p, mut n, mut i) = (Vec::new(), Vec::new(), Vec::new());
-                for m in &skinned {
+                for (mesh, positions, normals) in &posed {
                     let base = p.len() as u32;
-                    p.extend_from_slice(&m.positions);
-                    n.extend_from_slice(&m.normals);
-                    i.extend(asset.meshes[m.mesh].indices.iter().map(|x| x + base));
+                    p.extend_from_slice(positions);
+                    n.extend_from_slice(normals);
+                    i.extend(asset.meshes[*mesh].indices.iter().map(|x| x + base));
                 }
                 (p, n, i, Vec3::new(0.85, 0.6, 0.4))
             } else {

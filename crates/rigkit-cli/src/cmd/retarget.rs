@@ -10,7 +10,6 @@ use glam::{Affine3A, Quat, Vec3};
 use rigkit::io::Asset;
 use rigkit::pose::local_to_model;
 use rigkit::retarget::{map_json, JointMap, Options, Rig, RootTranslation};
-use rigkit::skin::Method;
 
 use super::CmdResult;
 use crate::render::{Canvas, View};
@@ -201,36 +200,6 @@ fn bones(
     (p, n, idx)
 }
 
-/// One posed mesh: its index in the asset, positions and normals (model space).
-type Posed = (usize, Vec<Vec3>, Vec<Vec3>);
-
-/// Model-space points of every mesh of `asset` posed by `local` (skinned and rigid), per mesh.
-fn posed_meshes(
-    asset: &Asset,
-    local: &[rigkit::Transform],
-    world: &[Affine3A],
-) -> Result<Vec<Posed>, rigkit::Error> {
-    let mut out: Vec<Posed> = asset
-        .skin_meshes(local, Method::Linear)?
-        .into_iter()
-        .map(|s| (s.mesh, s.positions, s.normals))
-        .collect();
-    for (i, m) in asset.meshes.iter().enumerate() {
-        if m.skin.is_none() {
-            let w = world[m.node];
-            out.push((
-                i,
-                m.positions.iter().map(|p| w.transform_point3(*p)).collect(),
-                m.normals
-                    .iter()
-                    .map(|n| w.transform_vector3(*n).normalize_or_zero())
-                    .collect(),
-            ));
-        }
-    }
-    Ok(out)
-}
-
 /// Six frames over the clip: the source skeleton (top, scaled into target units) and the
 /// retargeted character (bottom). Each figure is framed on itself (its rest height, centred
 /// on its own posed points) with the ground drawn at its own ground height, so a figure
@@ -255,7 +224,7 @@ fn strip(
     let mut tworld = vec![Affine3A::IDENTITY; target.skeleton.len()];
     let source_height = source_rig.height() * scale;
     let rest_t = rigkit::pose::rest_model_pose(&target.skeleton);
-    let rest_points = posed_meshes(target, target.skeleton.rest_pose(), &rest_t)?;
+    let rest_points = crate::render::posed_meshes(target, target.skeleton.rest_pose(), &rest_t)?;
     let (tlo, thi) = rest_points
         .iter()
         .flat_map(|s| &s.1)
@@ -282,7 +251,7 @@ fn strip(
         let tt = tclip.start() + tclip.duration() * k as f32 / (frames - 1) as f32;
         let tpose = tclip.sample_pose(target.skeleton.rest_pose(), tt)?;
         local_to_model(&target.skeleton, &tpose, &mut tworld)?;
-        let meshes = posed_meshes(target, &tpose, &tworld)?;
+        let meshes = crate::render::posed_meshes(target, &tpose, &tworld)?;
         let panel = |r: usize| {
             (
                 (k * cw) as f32,
