@@ -79,35 +79,41 @@ mod skinning;
 #[path = "usd_export.rs"]
 mod usd_export;
 
-/// Every `tests/*.rs` with a test is one of the modules above, and `test = false` in Cargo.toml
-/// (else it would not run here, or would run twice: here and as a binary of its own).
+/// In each crate whose integration tests run as one binary (rigkit, rigkit-cli, rigkit-physics),
+/// every `tests/*.rs` with a test is a module of its `tests/integration.rs` and `test = false` in
+/// its Cargo.toml (else it would not run there, or would run twice: there and as a binary of its
+/// own).
 #[test]
 fn every_test_file_is_registered() {
-    let crate_dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let manifest = std::fs::read_to_string(crate_dir.join("Cargo.toml")).expect("Cargo.toml");
-    let root = std::fs::read_to_string(crate_dir.join("tests/integration.rs")).expect("this file");
+    let crates = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let mut missing = Vec::new();
-    for entry in std::fs::read_dir(crate_dir.join("tests")).expect("the tests folder") {
-        let path = entry.expect("a tests folder entry").path();
-        let Some(name) = path.file_name().and_then(|n| n.to_str()) else {
-            continue;
-        };
-        let Some(stem) = name.strip_suffix(".rs") else {
-            continue;
-        };
-        let text = std::fs::read_to_string(&path).unwrap_or_default();
-        if stem == "integration" || !(text.contains("#[test]") || text.contains("proptest!")) {
-            continue;
-        }
-        if !root.contains(&format!("#[path = \"{name}\"]\nmod {stem};")) {
-            missing.push(format!(
-                "tests/integration.rs: #[path = \"{name}\"] mod {stem};"
-            ));
-        }
-        if !manifest.contains(&format!("{{ name = \"{stem}\", test = false }}")) {
-            missing.push(format!(
-                "Cargo.toml: {{ name = \"{stem}\", test = false }},"
-            ));
+    for krate in ["rigkit", "rigkit-cli", "rigkit-physics"] {
+        let crate_dir = crates.join(krate);
+        let manifest = std::fs::read_to_string(crate_dir.join("Cargo.toml")).expect("Cargo.toml");
+        let root =
+            std::fs::read_to_string(crate_dir.join("tests/integration.rs")).expect("the root");
+        for entry in std::fs::read_dir(crate_dir.join("tests")).expect("the tests folder") {
+            let path = entry.expect("a tests folder entry").path();
+            let Some(name) = path.file_name().and_then(|n| n.to_str()) else {
+                continue;
+            };
+            let Some(stem) = name.strip_suffix(".rs") else {
+                continue;
+            };
+            let text = std::fs::read_to_string(&path).unwrap_or_default();
+            if stem == "integration" || !(text.contains("#[test]") || text.contains("proptest!")) {
+                continue;
+            }
+            if !root.contains(&format!("#[path = \"{name}\"]\nmod {stem};")) {
+                missing.push(format!(
+                    "crates/{krate}/tests/integration.rs: #[path = \"{name}\"] mod {stem};"
+                ));
+            }
+            if !manifest.contains(&format!("{{ name = \"{stem}\", test = false }}")) {
+                missing.push(format!(
+                    "crates/{krate}/Cargo.toml: {{ name = \"{stem}\", test = false }},"
+                ));
+            }
         }
     }
     missing.sort();
