@@ -178,14 +178,26 @@ fn describe(a: DescribeArgs) -> CmdResult {
     Ok(())
 }
 
-fn simulate(a: RunArgs, tracking: bool) -> CmdResult {
-    check_ext(&a.out, &["glb", "gltf"], "the output")?;
-    if let Some(p) = &a.plot {
+/// The outputs of a simulation command checked before any work: the clip (`.glb`/`.gltf`), the
+/// picture (`.png`) and the report (`.json`).
+fn check_outputs(out: &Path, plot: Option<&Path>, report: Option<&Path>) -> CmdResult {
+    check_ext(out, &["glb", "gltf"], "the output")?;
+    if let Some(p) = plot {
         check_ext(p, &["png"], "the plot")?;
     }
-    if let Some(p) = &a.report {
+    if let Some(p) = report {
         check_ext(p, &["json"], "the report")?;
     }
+    Ok(())
+}
+
+/// Every `--push` parsed, in order.
+fn parse_pushes(pushes: &[String]) -> Result<Vec<Push>, rigkit::Error> {
+    pushes.iter().map(|p| Push::parse(p)).collect()
+}
+
+fn simulate(a: RunArgs, tracking: bool) -> CmdResult {
+    check_outputs(&a.out, a.plot.as_deref(), a.report.as_deref())?;
     if !(a.seconds.is_finite() && a.seconds > 0.0 && a.seconds <= 600.0) {
         return Err(rigkit::Error::invalid(
             "--seconds",
@@ -193,11 +205,7 @@ fn simulate(a: RunArgs, tracking: bool) -> CmdResult {
         )
         .into());
     }
-    let pushes: Vec<Push> = a
-        .push
-        .iter()
-        .map(|p| Push::parse(p))
-        .collect::<Result<_, _>>()?;
+    let pushes = parse_pushes(&a.push)?;
     let mut asset = load_model(&a.common)?;
     let clip = a
         .common

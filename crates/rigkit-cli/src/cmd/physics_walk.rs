@@ -9,7 +9,7 @@ use rigkit_physics::simbicon::{walk, walker_desc, Gait};
 use rigkit_physics::track::frames_to_clip;
 use rigkit_physics::{fit, FitOptions, SimSettings};
 
-use super::{check_ext, plot};
+use super::{check_ext, check_outputs, parse_pushes, plot};
 use crate::cmd::CmdResult;
 
 #[derive(clap::Args)]
@@ -40,13 +40,7 @@ pub struct WalkArgs {
 }
 
 pub fn walk_cmd(a: WalkArgs) -> CmdResult {
-    check_ext(&a.out, &["glb", "gltf"], "the output")?;
-    if let Some(p) = &a.plot {
-        check_ext(p, &["png"], "the plot")?;
-    }
-    if let Some(p) = &a.report {
-        check_ext(p, &["json"], "the report")?;
-    }
+    check_outputs(&a.out, a.plot.as_deref(), a.report.as_deref())?;
     if let Some(p) = &a.controller {
         check_ext(p, &["json"], "the controller")?;
     }
@@ -57,11 +51,7 @@ pub fn walk_cmd(a: WalkArgs) -> CmdResult {
         )
         .into());
     }
-    let pushes: Vec<Push> = a
-        .push
-        .iter()
-        .map(|p| Push::parse(p))
-        .collect::<Result<_, _>>()?;
+    let pushes = parse_pushes(&a.push)?;
     let gait = match &a.controller {
         Some(p) => load_gait(p)?,
         None => Gait::default(),
