@@ -84,28 +84,7 @@ fn cmu_fbx_clips_onto_knight_and_cesium_man() {
                     "{name}: {role:?} not mapped"
                 );
             }
-            let bones: Vec<((usize, usize), (usize, usize))> = [
-                Role::UpperArm,
-                Role::LowerArm,
-                Role::UpperLeg,
-                Role::LowerLeg,
-            ]
-            .iter()
-            .flat_map(|f| [f(Side::Left), f(Side::Right)])
-            .filter_map(|role| {
-                let child = match role {
-                    Role::UpperLeg(s) => Role::LowerLeg(s),
-                    Role::LowerLeg(s) => Role::Foot(s),
-                    Role::UpperArm(s) => Role::LowerArm(s),
-                    Role::LowerArm(s) => Role::Hand(s),
-                    _ => unreachable!(),
-                };
-                Some((
-                    (*rs.get(&role)?, *rs.get(&child)?),
-                    (*rt.get(&role)?, *rt.get(&child)?),
-                ))
-            })
-            .collect();
+            let bones = common::limb_bones(&rs, &rt);
             assert_eq!(
                 bones.len(),
                 8,

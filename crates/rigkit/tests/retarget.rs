@@ -138,28 +138,7 @@ fn check(
         .map(|&s| (rs[&Role::Foot(s)], rt[&Role::Foot(s)]))
         .collect();
     // Upper and lower arms and legs, source bone and target bone (joint, child joint).
-    let bones: Vec<((usize, usize), (usize, usize))> = [
-        Role::UpperArm,
-        Role::LowerArm,
-        Role::UpperLeg,
-        Role::LowerLeg,
-    ]
-    .iter()
-    .flat_map(|f| [f(Side::Left), f(Side::Right)])
-    .filter_map(|role| {
-        let child = match role {
-            Role::UpperLeg(s) => Role::LowerLeg(s),
-            Role::LowerLeg(s) => Role::Foot(s),
-            Role::UpperArm(s) => Role::LowerArm(s),
-            Role::LowerArm(s) => Role::Hand(s),
-            _ => unreachable!(),
-        };
-        Some((
-            (*rs.get(&role)?, *rs.get(&child)?),
-            (*rt.get(&role)?, *rt.get(&child)?),
-        ))
-    })
-    .collect();
+    let bones = common::limb_bones(&rs, &rt);
     let src_clip = &source.clips[clip_index];
     let mut times: Vec<f32> = src_clip
         .rotations()

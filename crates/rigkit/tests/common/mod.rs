@@ -6,3 +6,37 @@
 mod data;
 #[allow(unused_imports)] // each test uses some of them
 pub use data::{data_dir, data_file, project_root};
+
+use std::collections::HashMap;
+
+use rigkit::retarget::{Role, Side};
+
+/// Upper and lower arms and legs, both sides, whose joint and child joint have a role in both
+/// maps: ((source joint, source child), (target joint, target child)).
+pub fn limb_bones(
+    source: &HashMap<Role, usize>,
+    target: &HashMap<Role, usize>,
+) -> Vec<((usize, usize), (usize, usize))> {
+    [
+        Role::UpperArm,
+        Role::LowerArm,
+        Role::UpperLeg,
+        Role::LowerLeg,
+    ]
+    .iter()
+    .flat_map(|f| [f(Side::Left), f(Side::Right)])
+    .filter_map(|role| {
+        let child = match role {
+            Role::UpperLeg(s) => Role::LowerLeg(s),
+            Role::LowerLeg(s) => Role::Foot(s),
+            Role::UpperArm(s) => Role::LowerArm(s),
+            Role::LowerArm(s) => Role::Hand(s),
+            _ => unreachable!(),
+        };
+        Some((
+            (*source.get(&role)?, *source.get(&child)?),
+            (*target.get(&role)?, *target.get(&child)?),
+        ))
+    })
+    .collect()
+}
