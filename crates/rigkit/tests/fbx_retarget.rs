@@ -9,7 +9,7 @@ mod common;
 use glam::{Affine3A, Vec3};
 use rigkit::io::{self, gltf, LoadOptions};
 use rigkit::pose::local_to_model;
-use rigkit::retarget::{roles, JointMap, Options, Role, Side};
+use rigkit::retarget::{roles, JointMap, Options};
 
 const MOTIONS: [&str; 2] = [
     "cmu_07_01_walk_isaacgymenvs_fbx7400_binary.fbx",
@@ -69,21 +69,7 @@ fn cmu_fbx_clips_onto_knight_and_cesium_man() {
             assert_eq!(read.clips.len(), 1, "{name}: GLB reads back with its clip");
             let rs = roles(ss, &rigkit::retarget::deforming_joints(&source));
             let rt = roles(ts, &rigkit::retarget::deforming_joints(&target));
-            for role in [
-                Role::Hips,
-                Role::UpperLeg(Side::Left),
-                Role::Foot(Side::Right),
-                Role::LowerArm(Side::Left),
-                Role::Head,
-            ] {
-                assert!(
-                    r.pairs
-                        .iter()
-                        .any(|p| Some(&p.target) == rt.get(&role)
-                            && Some(&p.source) == rs.get(&role)),
-                    "{name}: {role:?} not mapped"
-                );
-            }
+            common::assert_core_roles_mapped(&name, &r.pairs, &rs, &rt);
             let bones = common::limb_bones(&rs, &rt);
             assert_eq!(
                 bones.len(),

@@ -117,20 +117,7 @@ fn check(
         roles(ss, &rigkit::retarget::deforming_joints(source)),
         roles(ts, &rigkit::retarget::deforming_joints(target)),
     );
-    for role in [
-        Role::Hips,
-        Role::UpperLeg(Side::Left),
-        Role::Foot(Side::Right),
-        Role::LowerArm(Side::Left),
-        Role::Head,
-    ] {
-        assert!(
-            r.pairs
-                .iter()
-                .any(|p| Some(&p.target) == rt.get(&role) && Some(&p.source) == rs.get(&role)),
-            "{name}: {role:?} not mapped"
-        );
-    }
+    common::assert_core_roles_mapped(name, &r.pairs, &rs, &rt);
     let k = r.scale;
     let rest_t = rest_model_pose(ts);
     let ankles: Vec<(usize, usize)> = [Side::Left, Side::Right]

@@ -9,7 +9,7 @@ pub use data::{data_dir, data_file, project_root};
 
 use std::collections::HashMap;
 
-use rigkit::retarget::{Role, Side};
+use rigkit::retarget::{Pair, Role, Side};
 
 /// Upper and lower arms and legs, both sides, whose joint and child joint have a role in both
 /// maps: ((source joint, source child), (target joint, target child)).
@@ -39,4 +39,29 @@ pub fn limb_bones(
         ))
     })
     .collect()
+}
+
+/// Asserts that the hips, a thigh, a foot, a forearm and the head are mapped source to target
+/// by `pairs`, as the role maps `source` and `target` name them.
+pub fn assert_core_roles_mapped(
+    name: &str,
+    pairs: &[Pair],
+    source: &HashMap<Role, usize>,
+    target: &HashMap<Role, usize>,
+) {
+    for role in [
+        Role::Hips,
+        Role::UpperLeg(Side::Left),
+        Role::Foot(Side::Right),
+        Role::LowerArm(Side::Left),
+        Role::Head,
+    ] {
+        assert!(
+            pairs
+                .iter()
+                .any(|p| Some(&p.target) == target.get(&role)
+                    && Some(&p.source) == source.get(&role)),
+            "{name}: {role:?} not mapped"
+        );
+    }
 }
