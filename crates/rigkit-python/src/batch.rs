@@ -140,6 +140,18 @@ impl Opts {
         }
     }
 
+    /// `reduce`'s required tolerance (metres of joint position).
+    fn tolerance(&self) -> rigkit::Result<f32> {
+        self.positive("tolerance")?
+            .ok_or_else(|| self.wrong("tolerance", "is required (metres of joint position)"))
+    }
+
+    /// `retarget`'s required character file.
+    fn onto(&self) -> rigkit::Result<&str> {
+        self.str("onto")?
+            .ok_or_else(|| self.wrong("onto", "is required (the character file)"))
+    }
+
     fn rate(&self) -> rigkit::Result<f32> {
         Ok(self.positive("rate")?.unwrap_or(30.0))
     }
@@ -197,18 +209,14 @@ impl Opts {
         self.frame_time()?;
         match self.operation.as_str() {
             "reduce" => {
-                if self.positive("tolerance")?.is_none() {
-                    return Err(self.wrong("tolerance", "is required (metres of joint position)"));
-                }
+                self.tolerance()?;
                 if self.f32("distance")?.is_some_and(|d| d < 0.0) {
                     return Err(self.wrong("distance", "must not be negative"));
                 }
                 self.fit()?;
             }
             "retarget" => {
-                if self.str("onto")?.is_none() {
-                    return Err(self.wrong("onto", "is required (the character file)"));
-                }
+                self.onto()?;
                 self.root()?;
                 self.positive("scale")?;
                 self.bool("foot_ik", true)?;
@@ -330,7 +338,7 @@ fn run(
             })?;
         }
         "reduce" => {
-            let tolerance = opts.positive("tolerance")?.expect("checked");
+            let tolerance = opts.tolerance()?;
             let distance = opts.f32("distance")?.unwrap_or(0.0);
             let fit = opts.fit()?;
             let (mut before, mut after, mut worst) = (0, 0, 0.0f32);
@@ -352,7 +360,7 @@ fn run(
             })?;
         }
         "retarget" => {
-            let onto = PathBuf::from(opts.str("onto")?.expect("checked"));
+            let onto = PathBuf::from(opts.onto()?);
             let onto_name = onto.display().to_string();
             let character = rigkit::io::load(&onto, &LoadOptions::default())?;
             let clip = match rigkit::convert::clip_index(&asset, opts.str("clip")?)? {
