@@ -32,6 +32,23 @@ fn run(pushes: &[&str], seconds: f32) -> rigkit_physics::simbicon::WalkReport {
     .expect("walk")
 }
 
+/// `f` run on a rayon pool of `threads` threads.
+fn at_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
+
+/// The gait of the JSON file named by GAIT, or the default gait (for the ignored probes).
+fn gait_from_env() -> Gait {
+    match std::env::var("GAIT") {
+        Ok(p) => serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap(),
+        Err(_) => Gait::default(),
+    }
+}
+
 #[test]
 fn walks_forwards_at_about_a_metre_per_second() {
     let r = run(&[], 12.0);
@@ -67,11 +84,7 @@ fn a_fall_is_detected_and_reported() {
 #[test]
 fn same_walk_at_one_and_two_threads() {
     let go = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
+        at_threads(threads, || {
             let (desc, asset) = setup();
             let r = walk(
                 &desc,
@@ -97,10 +110,7 @@ fn same_walk_at_one_and_two_threads() {
 #[ignore]
 fn probe() {
     let (desc, asset) = setup();
-    let gait: Gait = match std::env::var("GAIT") {
-        Ok(p) => serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap(),
-        Err(_) => Gait::default(),
-    };
+    let gait = gait_from_env();
     let secs: f32 = std::env::var("SECS")
         .ok()
         .and_then(|s| s.parse().ok())
@@ -143,11 +153,7 @@ fn optimisation_is_the_same_at_one_and_two_threads() {
         pushed: Vec::new(),
     };
     let go = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
+        at_threads(threads, || {
             optimise(
                 &desc,
                 &asset.skeleton,
@@ -173,10 +179,7 @@ fn optimisation_is_the_same_at_one_and_two_threads() {
 #[ignore]
 fn push_phases() {
     let (desc, asset) = setup();
-    let gait: Gait = match std::env::var("GAIT") {
-        Ok(p) => serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap(),
-        Err(_) => Gait::default(),
-    };
+    let gait = gait_from_env();
     let mut rng = rigkit_physics::cma_es::Rng::new(2007);
     for dir in ["front", "back", "left", "right"] {
         let mut ok = 0;
