@@ -297,3 +297,106 @@ fn fbx_to_gltf_skins_the_same() {
     }
     let _ = std::fs::remove_dir_all(&tmp);
 }
+
+/// Blend shapes against Blender's importer: `reference/blender/fbx_blend_shapes.py` makes a small
+/// skinned box with two shape keys in Blender, exports it with Blender's FBX exporter and reads it
+/// back with Blender's FBX importer; each shape key's positions there (world, Z up, metres) must
+/// be rigkit's rest positions plus the blend shape's offsets at full weight, to 1e-5 of the
+/// diagonal, with the same names and weights.
+#[test]
+fn blend_shapes_match_blenders_shape_keys() {
+    use glam::Vec3;
+    let dir = common::project_root().join("reference/blender");
+    let import = fbx::import(&dir.join("fbx_blend_shapes.fbx"), &FbxOptions::default()).unwrap();
+    let text = std::fs::read_to_string(dir.join("fbx_blend_shapes.json")).unwrap();
+    let reference: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let keys = reference["shape_keys"].as_object().unwrap();
+    let blender = |key: &str| -> Vec<Vec3> {
+        let positions = keys[key]["positions"].as_array().unwrap();
+        let c = |p: &serde_json::Value, i: usize| p[i].as_f64().unwrap() as f32;
+        positions
+            .iter()
+            .map(|p| Vec3::new(c(p, 0), c(p, 2), -c(p, 1)))
+            .collect()
+    };
+    assert_eq!(import.asset.meshes.len(), 1);
+    let mesh = &import.asset.meshes[0];
+    let control = &import.source_positions[0];
+    // Shape first, then skin (at the rest pose), as FBX and Blender apply them: the mesh's
+    // positions (and the offsets) are in its bind space, not the world.
+    let rest_pose = import.asset.skeleton.rest_pose().to_vec();
+    let skinned = |positions: Vec<Vec3>| {
+        let mut asset = import.asset.clone();
+        asset.meshes[0].positions = positions;
+        let out = asset
+            .skin_meshes(&rest_pose, rigkit::skin::Method::Linear)
+            .unwrap();
+        out[0].positions.clone()
+    };
+    let basis = blender("Basis");
+    let (lo, hi) = basis
+        .iter()
+        .fold((Vec3::MAX, Vec3::MIN), |(l, h), p| (l.min(*p), h.max(*p)));
+    let diagonal = (hi - lo).length();
+    let worst = |expected: &[Vec3], ours: &[Vec3]| {
+        control
+            .iter()
+            .zip(ours)
+            .map(|(&c, p)| (*p - expected[c as usize]).length() / diagonal)
+            .fold(0.0f32, f32::max)
+    };
+    let rest = worst(&basis, &skinned(mesh.positions.clone()));
+    println!("rest: {rest:.2e} of the diagonal");
+    assert!(
+        rest <= 1e-5,
+        "rest positions {rest:e} of the diagonal from Blender's Basis"
+    );
+
+    let mut names: Vec<&str> = import
+        .blend_shapes
+        .iter()
+        .map(|b| b.name.as_str())
+        .collect();
+    names.sort_unstable();
+    let mut expected: Vec<&str> = keys
+        .keys()
+        .map(String::as_str)
+        .filter(|k| *k != "Basis")
+        .collect();
+    expected.sort_unstable();
+    assert_eq!(names, expected, "one blend shape per Blender shape key");
+    for b in &import.blend_shapes {
+        assert_eq!(b.mesh, 0);
+        let value = keys[&b.name]["value"].as_f64().unwrap() as f32;
+        assert!(
+            (b.weight - value).abs() <= 1e-6,
+            "{}: weight {} vs Blender's {value}",
+            b.name,
+            b.weight
+        );
+        let mut shaped = mesh.positions.clone();
+        for (&v, &o) in b.vertices.iter().zip(&b.offsets) {
+            shaped[v as usize] += o;
+        }
+        let moved = shaped
+            .iter()
+            .zip(&mesh.positions)
+            .filter(|(s, p)| s != p)
+            .count();
+        let error = worst(&blender(&b.name), &skinned(shaped.clone()));
+        println!(
+            "'{}' (shape '{}', weight {}): {} of {} vertices moved, {error:.2e} of the diagonal",
+            b.name,
+            b.shape,
+            b.weight,
+            moved,
+            shaped.len()
+        );
+        assert!(moved > 0, "{}: moves nothing", b.name);
+        assert!(
+            error <= 1e-5,
+            "{}: {error:e} of the diagonal from Blender",
+            b.name
+        );
+    }
+}
