@@ -57,10 +57,30 @@ fn get(addr: &str, target: &str) -> (u16, Vec<u8>) {
     s.write_all(request.as_bytes()).unwrap();
     let mut raw = Vec::new();
     s.read_to_end(&mut raw).unwrap();
+    response(&raw)
+}
+
+/// Status code and body of a raw HTTP/1.1 response; a chunked body (tiny_http sends large ones
+/// so) is joined.
+fn response(raw: &[u8]) -> (u16, Vec<u8>) {
     let split = raw.windows(4).position(|w| w == b"\r\n\r\n").unwrap();
-    let head = String::from_utf8_lossy(&raw[..split]).to_string();
+    let head = String::from_utf8_lossy(&raw[..split]).to_ascii_lowercase();
     let status = head.split_whitespace().nth(1).unwrap().parse().unwrap();
-    (status, raw[split + 4..].to_vec())
+    let mut body = &raw[split + 4..];
+    if !head.contains("transfer-encoding: chunked") {
+        return (status, body.to_vec());
+    }
+    let mut joined = Vec::new();
+    loop {
+        let end = body.windows(2).position(|w| w == b"\r\n").unwrap();
+        let size = std::str::from_utf8(&body[..end]).unwrap();
+        let size = usize::from_str_radix(size.split(';').next().unwrap().trim(), 16).unwrap();
+        if size == 0 {
+            return (status, joined);
+        }
+        joined.extend_from_slice(&body[end + 2..end + 2 + size]);
+        body = &body[end + 4 + size..];
+    }
 }
 
 fn fixture() -> std::path::PathBuf {
@@ -259,4 +279,117 @@ fn a_missing_file_is_an_error_not_a_server() {
         .unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).starts_with("rigkit: "));
+}
+
+/// Status code and body of `POST target` with `headers` (each `Name: value`) and `body`.
+fn post(addr: &str, target: &str, headers: &[&str], body: &[u8]) -> (u16, Vec<u8>) {
+    let mut s = TcpStream::connect(addr.replace("0.0.0.0", "127.0.0.1")).unwrap();
+    let mut request = format!(
+        "POST {target} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\nContent-Length: {}\r\n",
+        body.len()
+    );
+    for h in headers {
+        request.push_str(h);
+        request.push_str("\r\n");
+    }
+    request.push_str("\r\n");
+    let mut bytes = request.into_bytes();
+    bytes.extend_from_slice(body);
+    s.write_all(&bytes).unwrap();
+    let mut raw = Vec::new();
+    s.read_to_end(&mut raw).unwrap();
+    response(&raw)
+}
+
+/// The shared data file `relative`, or None (SKIP) where the data is absent outside CI.
+fn shared(relative: &str) -> Option<std::path::PathBuf> {
+    let dir = match std::env::var_os("RIGKIT_DATA") {
+        Some(d) => std::path::PathBuf::from(d),
+        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"),
+    };
+    if dir.is_dir() {
+        return Some(dir.join(relative));
+    }
+    assert!(
+        std::env::var("CI").map_or(true, |v| v != "true"),
+        "RIGKIT_DATA {} is missing and CI=true requires it",
+        dir.display()
+    );
+    println!("SKIP: no data folder at {}", dir.display());
+    None
+}
+
+/// `rigkit view x.fbx` serves the GLB `rigkit convert x.fbx x.glb` writes (byte for byte), and
+/// `POST /convert/fbx` (what the page does with a dropped `.fbx`) answers the same bytes, or
+/// rigkit's error naming the file; without its header the request is refused.
+#[test]
+fn converts_fbx_to_the_glb_convert_writes() {
+    let Some(fbx) = shared("fbx/assimp_animation_with_skeleton_fbx7400_binary.fbx") else {
+        return;
+    };
+    let dir = std::env::temp_dir().join(format!("rigkit-view-fbx-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let glb = dir.join("converted.glb");
+    let out = Command::new(env!("CARGO_BIN_EXE_rigkit"))
+        .args(["convert", fbx.to_str().unwrap(), glb.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let expected = std::fs::read(&glb).unwrap();
+    assert_eq!(&expected[..4], b"glTF");
+
+    let server = serve(&[fbx.to_str().unwrap()]);
+    let a = &server.addr;
+    let name = fbx.file_name().unwrap().to_str().unwrap();
+    assert_eq!(
+        get(a, &format!("/model/{name}.glb")),
+        (200, expected.clone())
+    );
+    assert_eq!(
+        get(a, &format!("/model/{name}")).0,
+        404,
+        "the FBX itself is not served"
+    );
+
+    let bytes = std::fs::read(&fbx).unwrap();
+    let mark = "X-Rigkit-Convert: fbx";
+    let target = format!("/convert/fbx?name={name}");
+    assert_eq!(post(a, &target, &[mark], &bytes), (200, expected));
+    assert_eq!(
+        post(a, &target, &[], &bytes).0,
+        403,
+        "no header, no conversion"
+    );
+    let (status, body) = post(
+        a,
+        "/convert/fbx?name=bad%20one.fbx",
+        &[mark],
+        b"Kaydara FBX",
+    );
+    let body = String::from_utf8_lossy(&body).to_string();
+    assert_eq!(status, 422, "{body}");
+    assert!(body.starts_with("bad one.fbx: "), "{body}");
+    let (status, body) = post(a, "/convert/fbx?name=x.glb", &[mark], &bytes);
+    assert_eq!(status, 422);
+    assert!(String::from_utf8_lossy(&body).starts_with("x.glb: file name: "));
+    assert_eq!(get(a, "/convert/fbx").0, 404, "conversion is POST only");
+
+    // A broken .fbx on the command line is an error, not a server.
+    let broken = dir.join("broken.fbx");
+    std::fs::write(&broken, b"Kaydara FBX Binary  \0\x1a\0").unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_rigkit"))
+        .args(["view", broken.to_str().unwrap(), "--port", "0"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.starts_with("rigkit: ") && stderr.contains("broken.fbx"),
+        "{stderr}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }

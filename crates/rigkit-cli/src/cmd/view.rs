@@ -7,8 +7,15 @@
 //! ever mapped onto the file system. A URI is served only if, with dot segments removed, it
 //! stays inside the `.gltf`'s directory, and its file, with symbolic links resolved, does too;
 //! whatever is not in the table is a 404.
+//!
+//! FBX: the WebAssembly viewer has no FBX reader (ufbx is C, and the wasm32 build has no C
+//! toolchain), so this server reads it. A `.fbx` named on the command line is converted to GLB
+//! at start-up (its errors end the command) and served from memory as `/model/<name>.glb`; a
+//! `.fbx` dropped on the page is sent with `POST /convert/fbx?name=<name>` and answered with the
+//! GLB, or with rigkit's error (422). That request must carry `X-Rigkit-Convert: fbx`, which a
+//! page from another site cannot send without a CORS preflight, which this server never grants.
 
-use std::io::Write as _;
+use std::io::{Read as _, Write as _};
 use std::path::{Path, PathBuf};
 
 use tiny_http::{Header, Method, Request, Response, Server};
@@ -21,7 +28,7 @@ mod embedded {
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// glTF/GLB or BVH file to open in the viewer.
+    /// glTF/GLB, BVH or FBX file to open in the viewer (an FBX is converted to GLB first).
     file: Option<PathBuf>,
     /// TCP port (0 picks a free one).
     #[arg(long, default_value_t = 8765)]
@@ -44,6 +51,30 @@ struct Model {
     dir: PathBuf,
     /// Relative URIs of the `.gltf`'s buffers and images, percent-decoded, dot segments removed.
     references: Vec<String>,
+    /// For a `.fbx`: the GLB it was converted to at start-up, served instead of the file.
+    converted: Option<Vec<u8>>,
+}
+
+/// Where the page sends a dropped `.fbx` to have it converted to GLB.
+const CONVERT_FBX: &str = "/convert/fbx";
+
+/// The header a conversion request must carry (see the module documentation).
+const CONVERT_HEADER: &str = "X-Rigkit-Convert";
+
+/// The largest `.fbx` the server converts: 512 MiB.
+const MAX_FBX_BYTES: u64 = 512 << 20;
+
+fn is_fbx(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("fbx"))
+}
+
+/// An FBX file's bytes as a GLB, through the same conversion as `rigkit convert x.fbx x.glb`,
+/// with the command line's `--units` / `--up`.
+fn fbx_to_glb(name: &str, bytes: &[u8]) -> Result<Vec<u8>, rigkit::Error> {
+    let options = super::FBX_OPTIONS.get().copied().unwrap_or_default();
+    let import = rigkit::io::fbx::parse(name, bytes, &options)?;
+    rigkit::io::gltf::to_glb(&import.asset)
 }
 
 pub fn run(args: Args) -> CmdResult {
@@ -65,12 +96,25 @@ pub fn run(args: Args) -> CmdResult {
                 Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
                 _ => PathBuf::from("."),
             };
-            Some(Model {
-                url: format!("/model/{}", encode(&name)),
-                file: path.clone(),
-                dir,
-                references: references(path),
-            })
+            if is_fbx(path) {
+                let bytes = std::fs::read(path).map_err(|e| rigkit::Error::io(path, e))?;
+                let glb = fbx_to_glb(&path.display().to_string(), &bytes)?;
+                Some(Model {
+                    url: format!("/model/{}.glb", encode(&name)),
+                    file: path.clone(),
+                    dir,
+                    references: Vec::new(),
+                    converted: Some(glb),
+                })
+            } else {
+                Some(Model {
+                    url: format!("/model/{}", encode(&name)),
+                    file: path.clone(),
+                    dir,
+                    references: references(path),
+                    converted: None,
+                })
+            }
         }
         None => None,
     };
@@ -130,15 +174,18 @@ pub fn run(args: Args) -> CmdResult {
 }
 
 fn answer(request: Request, model: Option<&Model>) -> std::io::Result<()> {
-    if !matches!(request.method(), Method::Get | Method::Head) {
-        return request.respond(Response::from_string("method not allowed").with_status_code(405));
-    }
     let path = request
         .url()
         .split(['?', '#'])
         .next()
         .unwrap_or("")
         .to_string();
+    if request.method() == &Method::Post && path == CONVERT_FBX {
+        return convert(request);
+    }
+    if !matches!(request.method(), Method::Get | Method::Head) {
+        return request.respond(Response::from_string("method not allowed").with_status_code(405));
+    }
     match lookup(&path, model) {
         Some((bytes, kind)) => {
             let mut response = Response::from_data(bytes);
@@ -162,6 +209,9 @@ fn answer(request: Request, model: Option<&Model>) -> std::io::Result<()> {
 fn lookup(path: &str, model: Option<&Model>) -> Option<(Vec<u8>, &'static str)> {
     if let Some(m) = model {
         if path == m.url {
+            if let Some(glb) = &m.converted {
+                return Some((glb.clone(), "model/gltf-binary"));
+            }
             return std::fs::read(&m.file)
                 .ok()
                 .map(|b| (b, media_type(&m.file)));
@@ -186,6 +236,66 @@ fn lookup(path: &str, model: Option<&Model>) -> Option<(Vec<u8>, &'static str)> 
     }
     let (name, bytes) = embedded::FILES.iter().find(|(name, _)| *name == key)?;
     Some((bytes.to_vec(), media_type(Path::new(name))))
+}
+
+/// Answers `POST /convert/fbx?name=NAME`: the body, an FBX file called NAME, as a GLB (200), or
+/// rigkit's error naming NAME (422); 403 without the [`CONVERT_HEADER`], 413 beyond
+/// [`MAX_FBX_BYTES`].
+fn convert(mut request: Request) -> std::io::Result<()> {
+    let text = |status: u16, body: String| {
+        let mut r = Response::from_string(body).with_status_code(status);
+        if let Ok(h) = Header::from_bytes("Content-Type", "text/plain; charset=utf-8") {
+            r.add_header(h);
+        }
+        r
+    };
+    let marked = request
+        .headers()
+        .iter()
+        .any(|h| h.field.equiv(CONVERT_HEADER) && h.value.as_str().eq_ignore_ascii_case("fbx"));
+    if !marked {
+        let body = format!("forbidden: a conversion request carries {CONVERT_HEADER}: fbx");
+        return request.respond(text(403, body));
+    }
+    let name = request
+        .url()
+        .split_once('?')
+        .and_then(|(_, q)| q.split('&').find_map(|kv| kv.strip_prefix("name=")))
+        .and_then(rigkit::io::gltf::percent_decode)
+        .filter(|n| !n.is_empty())
+        .unwrap_or_else(|| "dropped.fbx".to_string());
+    if !is_fbx(Path::new(&name)) {
+        let e = rigkit::Error::format(&name, "file name", "expected a .fbx extension");
+        return request.respond(text(422, e.to_string()));
+    }
+    let mut bytes = Vec::new();
+    if let Err(e) = request
+        .as_reader()
+        .take(MAX_FBX_BYTES + 1)
+        .read_to_end(&mut bytes)
+    {
+        return request.respond(text(400, format!("{name}: request body: {e}")));
+    }
+    if bytes.len() as u64 > MAX_FBX_BYTES {
+        let body = format!("{name}: larger than the {MAX_FBX_BYTES} bytes this server converts");
+        return request.respond(text(413, body));
+    }
+    match fbx_to_glb(&name, &bytes) {
+        Ok(glb) => {
+            let mut r = Response::from_data(glb);
+            for (field, value) in [
+                ("Content-Type", "model/gltf-binary"),
+                ("Cache-Control", "no-store"),
+                ("X-Content-Type-Options", "nosniff"),
+            ] {
+                if let Ok(h) = Header::from_bytes(field, value) {
+                    r.add_header(h);
+                }
+            }
+            request.respond(r)
+        }
+        Err(e) => request.respond(text(422, e.to_string())),
+    }
 }
 
 /// The relative URIs a `.gltf`'s buffers and images name ([`rigkit::io::gltf::external_uris`]).
