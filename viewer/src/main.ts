@@ -3,6 +3,7 @@
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import init, { Crowd, Files, Scene, gltf_external_uris } from './wasm/rigkit_wasm.js';
+import { fbxToGlb } from './fbx';
 import { CharacterView } from './character';
 import { CrowdView } from './crowd';
 import { runBench } from './bench';
@@ -359,17 +360,20 @@ canvas.addEventListener('pointerup', () => {
 });
 
 // Files: picker, drag-and-drop, or ?file=URL (what `rigkit view FILE` prints).
-/// Opens picked or dropped files: the first .gltf, .glb or .bvh among them, with the others as
+/// Opens picked or dropped files: the first .gltf, .glb, .bvh or .fbx (converted by the server,
+/// fbx.ts) among them, with the others as
 /// the files it may name (a .gltf's external buffers). A file rigkit rejects leaves its message
 /// in the panel.
 async function openFiles(list: FileList | File[]): Promise<void> {
   const files = await Promise.all(Array.from(list, async (f) => ({ name: f.name, bytes: new Uint8Array(await f.arrayBuffer()) })));
-  const main = files.find((f) => /\.(gltf|glb|bvh)$/i.test(f.name)) ?? files[0];
+  const main = files.find((f) => /\.(gltf|glb|bvh|fbx)$/i.test(f.name)) ?? files[0];
   if (!main) return;
   try {
+    if (/\.fbx$/i.test(main.name)) return load({ ...(await fbxToGlb(main.name, main.bytes)), others: [] });
     load({ ...main, others: files.filter((f) => f !== main) });
-  } catch {
-    // load has shown the error.
+  } catch (e) {
+    // load has shown its error; fbxToGlb's is shown here.
+    if (/\.fbx$/i.test(main.name)) $('source').textContent = e instanceof Error ? e.message : `${main.name}: ${e}`;
   }
 }
 $<HTMLInputElement>('file').addEventListener('change', (e) => {

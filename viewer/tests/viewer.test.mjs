@@ -2,7 +2,7 @@
 // headless Chromium. Every glTF model of the data folder is opened and played, then drawn both from
 // rigkit's CPU skinning and by three.js's skinning shader fed with rigkit's palette: three.js's
 // SkinnedMesh.getVertexPosition must match rigkit's LBS within 1e-5 of the box diagonal and the two
-// screenshots must agree. A .gltf with an external .bin (made here from Fox.glb) is opened from
+// screenshots must agree. A dropped .fbx is converted by the server and opened. A .gltf with an external .bin (made here from Fox.glb) is opened from
 // several files at once and from the command line, and without its .bin (or naming one outside
 // its directory, from the command line) gives rigkit's error; a BVH is opened at two scales
 // (joints scale exactly, the camera frames the skeleton both times). The twisted arm is
@@ -267,6 +267,20 @@ try {
       await drop('RiggedSimple.glb', fs.readFileSync(simple));
       await page.waitForFunction(() => window.viewer.info().source === 'RiggedSimple.glb');
       check(true, 'drag-and-drop: RiggedSimple.glb opened');
+    }
+    // A dropped .fbx: the page has the rigkit view server convert it (POST /convert/fbx) and
+    // opens the GLB, the clips of `rigkit info`; a broken one shows rigkit's error naming it.
+    const fbx = path.join(data, 'fbx', 'ufbx_maya_game_sausage_3stacks_fbx7500_ascii.fbx');
+    if (fs.existsSync(fbx)) {
+      await drop('sausage.fbx', fs.readFileSync(fbx));
+      await page.waitForFunction(() => window.viewer.info().source === 'sausage.fbx.glb');
+      const dropped = await page.evaluate(() => window.viewer.info());
+      check(dropped.vertexCount > 0 && dropped.clips.join() === 'wiggle,spin,deform',
+        `drag-and-drop of an .fbx (converted by rigkit view): ${dropped.vertexCount} vertices, clips ${dropped.clips.join()}`);
+      await drop('broken.fbx', Buffer.from('Kaydara FBX Binary  not really'));
+      await page.waitForFunction(() => document.getElementById('source').textContent.startsWith('broken.fbx'));
+      const refused = await page.$eval('#source', (e) => e.textContent);
+      check(/^broken\.fbx: /.test(refused), `a broken .fbx drop shows rigkit's error: "${refused.slice(0, 90)}"`);
     }
     // A .gltf with its buffer in an external .bin: picked together, dropped together, and dropped
     // alone (rigkit's error names the file, the buffer and the missing URI).
