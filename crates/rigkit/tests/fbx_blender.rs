@@ -215,3 +215,169 @@ fn fbx_matches_blender_importer() {
         failures.join("\n")
     );
 }
+
+/// Worst joint distances from an f64 evaluation of a file, relative to the height.
+#[derive(Default)]
+struct FromF64 {
+    /// rigkit's f32 joints.
+    rigkit: f64,
+    /// Blender's evaluated bone heads (`fbx_<stem>.json`).
+    blender: f64,
+    /// Where Blender's worst is.
+    blender_where: String,
+    /// With `fbx_gap_trace_<stem>.json` (`reference/blender/fbx_gap_trace.py`), on its samples:
+    /// Blender's evaluated heads from the same pose recomposed in f64 from Blender's stored data
+    /// (f32 evaluation), and that recomposition from the f64 evaluation (f32 stored data).
+    trace: Option<(f64, f64)>,
+}
+
+/// rigkit (f32) and Blender against an f64 evaluation of the same file at the same times:
+/// ufbx's `evaluate_scene` (curves, pre/post rotations, pivots and inheritance in double
+/// precision), taken to rigkit's Y-up metres in f64.
+fn against_f64(stem: &str) -> Option<FromF64> {
+    use glam::DVec3;
+    let path = common::data_file(&format!("fbx/{stem}.fbx"))?;
+    let read = |name: String| -> Option<Value> {
+        let text = std::fs::read_to_string(common::project_root().join(name)).ok()?;
+        Some(serde_json::from_str(&text).expect("JSON"))
+    };
+    let reference = read(format!("reference/blender/fbx_{stem}.json")).expect("reference JSON");
+    let trace = read(format!("reference/blender/fbx_gap_trace_{stem}.json"));
+    let import = fbx::import(Path::new(&path), &FbxOptions::default()).expect("load");
+    let asset = &import.asset;
+    let opts = ufbx::LoadOpts {
+        connect_broken_elements: true,
+        inherit_mode_handling: ufbx::InheritModeHandling::Compensate,
+        scale_helper_name: "_scale_helper".into(),
+        ..Default::default()
+    };
+    let scene = ufbx::load_file(path.to_str().expect("path"), opts).expect("ufbx");
+    // File → rigkit: a signed permutation times the unit, both exact in f64 here.
+    let unit = scene.settings.unit_meters;
+    let axis = |v: Vec3| (import.frame.point(v) / import.frame.unit_meters).as_dvec3();
+    let (ax, ay, az) = (axis(Vec3::X), axis(Vec3::Y), axis(Vec3::Z));
+    let to_rigkit = |p: DVec3| (ax * p.x + ay * p.y + az * p.z) * unit;
+    let blender = |v: &Value| {
+        let c: Vec<f64> = v
+            .as_array()
+            .expect("point")
+            .iter()
+            .map(|x| x.as_f64().expect("number"))
+            .collect();
+        DVec3::new(c[0], c[2], -c[1])
+    };
+    let rest_bones = reference["rest"]["bones"].as_object().expect("bones");
+    let ys = || rest_bones.values().map(|p| blender(p).y);
+    let height = ys().fold(f64::MIN, f64::max) - ys().fold(f64::MAX, f64::min);
+    let fps = reference["fps"].as_f64().expect("fps");
+    let rest = asset.skeleton.rest_pose().to_vec();
+    let mut world = vec![Affine3A::IDENTITY; asset.skeleton.len()];
+    let mut out = FromF64::default();
+    let (mut eval_rounding, mut data_rounding, mut traced) = (0.0f64, 0.0f64, false);
+    for stack in reference["stacks"].as_array().expect("stacks") {
+        let action = stack["action"].as_str().expect("action");
+        let (ci, clip) = asset
+            .clips
+            .iter()
+            .enumerate()
+            .find(|(_, c)| action == c.name || action.ends_with(&format!("|{}", c.name)))
+            .expect("clip");
+        let anim = &scene.anim_stacks[ci].anim;
+        let first = stack["first_key_frame"].as_f64().expect("frame");
+        for sample in stack["samples"].as_array().expect("samples") {
+            let frame = sample["frame"].as_f64().expect("frame");
+            let t = clip.start() as f64 + (frame - first) / fps;
+            let pose = clip.sample_pose(&rest, t as f32).expect("sample");
+            rigkit::pose::local_to_model(&asset.skeleton, &pose, &mut world).expect("FK");
+            let eval = ufbx::evaluate_scene(&scene, anim, t, ufbx::EvaluateOpts::default())
+                .expect("evaluate");
+            let traced_sample = trace.as_ref().and_then(|tr| {
+                tr["samples"].as_array().expect("samples").iter().find(|s| {
+                    s["action"].as_str() == Some(action) && s["frame"].as_f64() == Some(frame)
+                })
+            });
+            traced |= traced_sample.is_some();
+            for (name, p) in sample["bones"].as_object().expect("bones") {
+                let Some(j) = asset.skeleton.find(name) else {
+                    continue;
+                };
+                let Some(node) = eval
+                    .nodes
+                    .iter()
+                    .find(|n| n.element.name.to_string() == *name)
+                else {
+                    continue;
+                };
+                let m = &node.node_to_world;
+                let exact = to_rigkit(DVec3::new(m.m03, m.m13, m.m23));
+                let ours = (Vec3::from(world[j].translation).as_dvec3() - exact).length();
+                out.rigkit = out.rigkit.max(ours / height);
+                let theirs = (blender(p) - exact).length() / height;
+                if theirs > out.blender {
+                    out.blender = theirs;
+                    out.blender_where = format!("'{}' frame {frame} joint {name}", clip.name);
+                }
+                if let Some(s) = traced_sample {
+                    let recomposed = blender(&s["recomposed"][name]);
+                    let evaluated = blender(&s["evaluated"][name]);
+                    eval_rounding = eval_rounding.max((evaluated - recomposed).length() / height);
+                    data_rounding = data_rounding.max((recomposed - exact).length() / height);
+                }
+            }
+        }
+    }
+    out.trace = traced.then_some((eval_rounding, data_rounding));
+    Some(out)
+}
+
+/// Where the Blender gap comes from. Against an f64 evaluation of each file at Blender's sample
+/// times, rigkit's f32 joints are within 2e-6 of the height on every file (4.5e-7 but on the
+/// small assimp rig, 1.7e-6), so the distance rigkit–Blender is Blender's distance from the f64
+/// evaluation (CMU 08_02: 1.2e-5, the gap held above). `fbx_gap_trace.py` splits Blender's part
+/// on CMU 08_02 into the rounding of its f32 pose evaluation and that of the f32 data its
+/// importer stored (rest matrices, f-curve keys): the test requires the stored data to carry the
+/// gap (at least 90 % of Blender's distance) and the evaluation to add at most 1e-6.
+const RIGKIT_FROM_F64: f64 = 2e-6;
+
+#[test]
+fn blender_gap_is_blenders_against_an_f64_evaluation() {
+    let stems = [
+        "assimp_animation_with_skeleton_fbx7400_binary",
+        "quaternius_male_casual_11stacks_fbx7400_binary",
+        "cmu_07_01_walk_isaacgymenvs_fbx7400_binary",
+        "cmu_08_02_walk_isaacgymenvs_fbx7400_binary",
+        "cmu_09_11_run_isaacgymenvs_fbx7400_binary",
+    ];
+    let mut failures = Vec::new();
+    for stem in stems {
+        let Some(r) = against_f64(stem) else {
+            println!("SKIP: {stem}: shared data missing");
+            continue;
+        };
+        println!(
+            "{stem}: from f64, rigkit {:.2e}, Blender {:.2e} of the height ({})",
+            r.rigkit, r.blender, r.blender_where
+        );
+        if let Some((eval, data)) = r.trace {
+            println!("  Blender's part: f32 evaluation {eval:.2e}, f32 stored data {data:.2e}");
+            if eval > 1e-6 || data < 0.9 * r.blender {
+                failures.push(format!(
+                    "{stem}: the trace does not put the gap in Blender's stored data \
+                     (evaluation {eval:e}, data {data:e}, Blender {:e})",
+                    r.blender
+                ));
+            }
+        } else if stem.starts_with("cmu_08_02") {
+            failures.push(format!(
+                "{stem}: no fbx_gap_trace_{stem}.json (fbx_gap_trace.py)"
+            ));
+        }
+        if r.rigkit > RIGKIT_FROM_F64 {
+            failures.push(format!(
+                "{stem}: rigkit {:e} from the f64 evaluation",
+                r.rigkit
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
