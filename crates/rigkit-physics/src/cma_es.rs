@@ -12,46 +12,31 @@
 //! may run in parallel ([`CmaEs::minimise`] uses rayon) but are collected in sample order, and ties
 //! are broken by sample index, so a seed gives the same run bit for bit at any thread count.
 
+use rand_xoshiro::rand_core::{Rng as _, SeedableRng};
+use rand_xoshiro::Xoshiro256StarStar;
 use rayon::prelude::*;
 
-/// A small seeded generator: xoshiro256** (Blackman & Vigna) seeded through splitmix64, with
-/// normal deviates by the Box–Muller transform. Plain and portable so a seed means the same
-/// numbers everywhere.
+/// A seeded generator: xoshiro256** (Blackman & Vigna) from `rand_xoshiro`, seeded through
+/// splitmix64 (`SeedableRng::seed_from_u64`), with normal deviates by the Box–Muller transform.
+/// Portable so a seed means the same numbers everywhere.
 #[derive(Clone, Debug)]
 pub struct Rng {
-    s: [u64; 4],
+    bits: Xoshiro256StarStar,
     spare: Option<f64>,
 }
 
 impl Rng {
     /// A generator from a seed (any value, 0 included).
     pub fn new(seed: u64) -> Rng {
-        let mut x = seed;
-        let mut next = || {
-            x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = x;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^ (z >> 31)
-        };
         Rng {
-            s: [next(), next(), next(), next()],
+            bits: Xoshiro256StarStar::seed_from_u64(seed),
             spare: None,
         }
     }
 
     /// The next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
-        let s = &mut self.s;
-        let result = s[1].wrapping_mul(5).rotate_left(7).wrapping_mul(9);
-        let t = s[1] << 17;
-        s[2] ^= s[0];
-        s[3] ^= s[1];
-        s[1] ^= s[2];
-        s[0] ^= s[3];
-        s[2] ^= t;
-        s[3] = s[3].rotate_left(45);
-        result
+        self.bits.next_u64()
     }
 
     /// Uniform in [0, 1).
@@ -390,6 +375,33 @@ pub fn symmetric_eigen(m: &[f64], n: usize) -> (Vec<f64>, Vec<f64>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The crate generator gives the numbers of the hand-written xoshiro256** it replaced (first
+    /// outputs computed from the reference algorithm), so old seeds and presets still reproduce.
+    #[test]
+    fn generator_matches_reference_xoshiro256starstar() {
+        for (seed, want) in [
+            (
+                0u64,
+                [
+                    0x99ec5f36cb75f2b4u64,
+                    0xbf6e1f784956452a,
+                    0x1a5f849d4933e6e0,
+                ],
+            ),
+            (
+                2007,
+                [0xcf986d412efeaaae, 0x1053cbde1253c995, 0x28e6275d36d7dbc2],
+            ),
+        ] {
+            let mut r = Rng::new(seed);
+            assert_eq!(
+                [r.next_u64(), r.next_u64(), r.next_u64()],
+                want,
+                "seed {seed}"
+            );
+        }
+    }
 
     fn sphere(x: &[f64]) -> f64 {
         x.iter().map(|v| v * v).sum()
