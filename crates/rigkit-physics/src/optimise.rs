@@ -2,17 +2,18 @@
 //! parameters, each candidate judged by simulated walks (rollouts) of the procedural humanoid.
 //!
 //! The search runs in scaled offsets from a base gait (each parameter's offset times its scale in
-//! [`PARAMETERS`]), so one step size σ fits all. The cost of a gait is, over its rollouts, the
-//! squared error of the mean speed to the target (per (m/s)²), the sideways drift, and for a fall
-//! a penalty that shrinks the later the fall comes. Rollouts run in parallel (rayon) and a seed
-//! gives the same gait at any thread count.
+//! [`PARAMETERS`]), so one step size σ fits all. The cost of a gait is the squared error of its
+//! flat-ground mean speed to the target (per (m/s)²) and its sideways drift, plus for every
+//! rollout that falls (the flat one or a pushed one, see [`random_pushes`]) a penalty that
+//! shrinks the later the fall comes. Rollouts run in parallel (rayon) and a seed gives the same
+//! gait at any thread count.
 
 use rigkit::{Result, Skeleton};
 use serde::Serialize;
 
-use crate::cma_es::{CmaEs, Generation, Stop};
+use crate::cma_es::{CmaEs, Generation, Rng, Stop};
 use crate::description::RagdollDesc;
-use crate::push::Push;
+use crate::push::{Direction, Push};
 use crate::ragdoll::SimSettings;
 use crate::simbicon::{walk, Gait};
 
@@ -54,15 +55,50 @@ pub fn gait_at(base: &Gait, x: &[f64]) -> Gait {
     g
 }
 
+/// The paper's push protocol at random phases: for each of front, back, left and right,
+/// `per_direction` pushes of `newtons` for `duration` s on the torso (pelvis), each starting at
+/// `start` + U(0, `window`) s, drawn in that order from a generator seeded by `seed`. One entry
+/// (one rollout) per push.
+pub fn random_pushes(
+    newtons: f32,
+    duration: f32,
+    start: f32,
+    window: f32,
+    per_direction: usize,
+    seed: u64,
+) -> Vec<Vec<Push>> {
+    let mut rng = Rng::new(seed);
+    let mut out = Vec::new();
+    for direction in [
+        Direction::Front,
+        Direction::Back,
+        Direction::Left,
+        Direction::Right,
+    ] {
+        for _ in 0..per_direction {
+            out.push(vec![Push {
+                magnitude: newtons,
+                at: start + window * rng.uniform() as f32,
+                direction,
+                duration,
+                bone: None,
+            }]);
+        }
+    }
+    out
+}
+
 /// What the optimiser aims for.
 #[derive(Clone, Debug)]
 pub struct Objective {
     /// Target mean speed along the heading, m/s.
     pub speed: f32,
-    /// Seconds of each rollout.
+    /// Seconds of the flat-ground rollout.
     pub seconds: f32,
     /// Extra rollouts, one per entry, each with these pushes (the flat walk always runs).
     pub pushed: Vec<Vec<Push>>,
+    /// Seconds of each pushed rollout.
+    pub push_seconds: f32,
 }
 
 /// What one rollout set gave a gait.
@@ -72,12 +108,14 @@ pub struct Score {
     pub cost: f64,
     /// Mean speed of the flat walk, m/s.
     pub speed: f32,
-    /// Rollouts that fell.
+    /// Rollouts that fell (flat and pushed).
     pub falls: usize,
+    /// Pushed rollouts that fell.
+    pub push_falls: usize,
 }
 
-/// Cost of a gait: per rollout, 10 × (speed − target)² + 0.1 × drift, and for a fall 10 + 10 ×
-/// the share of the rollout left after it.
+/// Cost of a gait: 10 × (speed − target)² + 0.1 × drift of the flat walk, and for every rollout
+/// that falls 10 + 10 × the share of the rollout left after the fall.
 pub fn score(
     desc: &RagdollDesc,
     skeleton: &Skeleton,
@@ -85,31 +123,46 @@ pub fn score(
     sim: &SimSettings,
     objective: &Objective,
 ) -> Score {
+    let none: Vec<Push> = Vec::new();
     let mut cost = 0.0f64;
     let mut falls = 0;
+    let mut push_falls = 0;
     let mut speed = 0.0;
-    let none: Vec<Push> = Vec::new();
     for (i, pushes) in std::iter::once(&none)
         .chain(objective.pushed.iter())
         .enumerate()
     {
-        let Ok(r) = walk(desc, skeleton, gait, sim, pushes, objective.seconds, None) else {
+        let seconds = if i == 0 {
+            objective.seconds
+        } else {
+            objective.push_seconds
+        };
+        let Ok(r) = walk(desc, skeleton, gait, sim, pushes, seconds, None) else {
             return Score {
                 cost: f64::INFINITY,
                 speed: 0.0,
                 falls: 1,
+                push_falls: 0,
             };
         };
         if i == 0 {
             speed = r.mean_speed;
+            cost += 10.0 * ((r.mean_speed - objective.speed) as f64).powi(2) + 0.1 * r.drift as f64;
         }
-        cost += 10.0 * ((r.mean_speed - objective.speed) as f64).powi(2) + 0.1 * r.drift as f64;
         if let Some(t) = r.fell_at {
             falls += 1;
-            cost += 10.0 + 10.0 * (1.0 - (t / objective.seconds) as f64);
+            if i > 0 {
+                push_falls += 1;
+            }
+            cost += 10.0 + 10.0 * (1.0 - (t / seconds) as f64);
         }
     }
-    Score { cost, speed, falls }
+    Score {
+        cost,
+        speed,
+        falls,
+        push_falls,
+    }
 }
 
 /// The result of [`optimise`].

@@ -15,8 +15,9 @@
 //!
 //! Angles: sagittal hip angles are flexion (the foot forwards) positive, knee angles flexion
 //! positive, ankle angles dorsiflexion (toes up) positive, torso lean forwards positive, coronal hip
-//! angles abduction (the foot away from the body's midline) positive. The heading is fixed to the
-//! character's rest facing (+Z) and its left is +X.
+//! angles abduction (the foot away from the body's midline) positive. The heading starts at the
+//! character's rest facing (+Z) and its left is +X; a gait's `turn_rate` turns it about the
+//! vertical at a constant rate (the paper's turning: the world-frame targets follow the heading).
 
 use glam::{Quat, Vec3};
 use rigkit::{Error, Result, Skeleton, Transform};
@@ -90,6 +91,11 @@ pub struct Gait {
     pub spine: Pd,
     /// Arm servos (shoulders, elbows, wrists).
     pub arm: Pd,
+    /// Turning: the heading the torso and swing hip are tracked against turns at this rate about
+    /// the vertical, rad/s (positive: towards the character's left). 0 (the default when a
+    /// gait file omits it) walks straight.
+    #[serde(default)]
+    pub turn_rate: f32,
 }
 
 impl Default for Gait {
@@ -155,11 +161,61 @@ impl Default for Gait {
                 kd: 10.0,
                 max: 100.0,
             },
+            turn_rate: 0.0,
         }
     }
 }
 
 impl Gait {
+    /// The paper's walk with its Table 1 values as they are: state duration 0.3 s; state 0 swing
+    /// hip 0.4, swing knee 1.1, swing ankle 0.2, stance knee 0.05, stance ankle 0.2, c_d 0, c_v
+    /// 0.2; state 1 swing hip −0.7, swing knee 0.05, swing ankle 0.2, stance knee 0.1, stance ankle
+    /// 0.2, c_d 2.2, c_v 0; torso upright (0). Read from a third-party transcription of Table 1
+    /// (the paper's planar walk, knee flexion there negative), not from the paper itself, and
+    /// mapped to this module's signs. Gains, the coronal terms and the servos are [`Gait::default`]'s.
+    pub fn paper_walk() -> Gait {
+        let d = Gait::default();
+        Gait {
+            name: "simbicon walk, the paper's Table 1 values".into(),
+            state_seconds: 0.3,
+            states: [
+                StateTargets {
+                    swing_hip: 0.4,
+                    swing_knee: 1.1,
+                    swing_ankle: 0.2,
+                    stance_knee: 0.05,
+                    stance_ankle: 0.2,
+                    cd: 0.0,
+                    cv: 0.2,
+                },
+                StateTargets {
+                    swing_hip: -0.7,
+                    swing_knee: 0.05,
+                    swing_ankle: 0.2,
+                    stance_knee: 0.1,
+                    stance_ankle: 0.2,
+                    cd: 2.2,
+                    cv: 0.0,
+                },
+            ],
+            torso_lean: 0.0,
+            ..d
+        }
+    }
+
+    /// A backwards walk: [`Gait::paper_walk`] with the stance ankle at −0.2 (plantarflexion)
+    /// instead of +0.2 in both states, nothing else changed. Found by trying the other sign of the
+    /// ankle (the transcription's ankle sign convention is unsure): on the procedural humanoid it
+    /// walks backwards at about 0.7 m/s.
+    pub fn backwards() -> Gait {
+        let mut g = Gait::paper_walk();
+        g.name = "simbicon backwards walk".into();
+        for s in &mut g.states {
+            s.stance_ankle = -0.2;
+        }
+        g
+    }
+
     /// Checks the values the controller relies on.
     pub fn validate(&self, source: &str) -> Result<()> {
         let mut values = vec![
@@ -169,6 +225,7 @@ impl Gait {
             self.coronal_cd,
             self.coronal_cv,
             self.coronal_ankle,
+            self.turn_rate,
         ];
         for s in &self.states {
             values.extend([
@@ -186,6 +243,12 @@ impl Gait {
             return Err(Error::invalid(
                 source,
                 "a gait value is not a finite number",
+            ));
+        }
+        if self.turn_rate.abs() > 2.0 {
+            return Err(Error::invalid(
+                format!("{source}: turn_rate"),
+                format!("{} is not in [-2, 2] rad/s", self.turn_rate),
             ));
         }
         if !(self.state_seconds > 0.01 && self.state_seconds < 5.0) {
@@ -411,12 +474,16 @@ pub struct WalkReport {
     pub fell_at: Option<f32>,
     /// Why it fell ("height" or "tilt").
     pub fall_reason: Option<String>,
-    /// Distance travelled along the heading by the centre of mass, metres.
+    /// Distance travelled along the heading by the centre of mass (summed step by step, so along
+    /// the path of a turning walk), metres.
     pub distance: f32,
     /// Mean speed along the heading after the first 2 s (distance / time), m/s.
     pub mean_speed: f32,
-    /// Largest sideways drift of the centre of mass from its start, metres.
+    /// Largest sideways drift of the centre of mass from its start, across the heading, metres
+    /// (meaningful for straight walks).
     pub drift: f32,
+    /// How far the pelvis' facing turned about the vertical, degrees (positive: to the left).
+    pub turned_deg: f32,
     /// Steps taken (stance changes).
     pub steps: usize,
     /// Mean step duration, seconds.
@@ -444,6 +511,8 @@ pub struct Walker {
     /// Foot sole corners in each foot's frame (box feet).
     soles: [Vec<Vec3>; 2],
     heading: Quat,
+    /// Heading angle about +Y from the rest facing, radians.
+    yaw: f32,
     start_pelvis_height: f32,
     rest_local: Vec<Quat>,
 }
@@ -491,6 +560,7 @@ impl Walker {
             state_time: 0.0,
             soles,
             heading: Quat::IDENTITY,
+            yaw: 0.0,
             start_pelvis_height,
             rest_local,
         })
@@ -513,6 +583,11 @@ impl Walker {
         } else {
             1
         }
+    }
+
+    /// The heading the controller tracks (rotation about +Y from the rest facing +Z).
+    pub fn heading(&self) -> Quat {
+        self.heading
     }
 
     /// Height above the ground of foot `s`'s lowest sole corner.
@@ -565,6 +640,10 @@ impl Walker {
         if let Some(s) = next {
             self.state = s;
             self.state_time = 0.0;
+        }
+        if self.gait.turn_rate != 0.0 {
+            self.yaw += self.gait.turn_rate * dt;
+            self.heading = Quat::from_rotation_y(self.yaw);
         }
         self.control();
         if external != Vec3::ZERO {
@@ -678,6 +757,16 @@ pub fn walk(
     let mut fell = None;
     let mut drift = 0.0f32;
     let mut at_2s = None;
+    // Travel along the (possibly turning) heading, summed step by step, and the pelvis' facing
+    // change, unwrapped.
+    let mut along = 0.0f32;
+    let mut prev_com = start;
+    let facing = |w: &Walker| {
+        let f = w.ragdoll.body_frame(w.biped.pelvis).0 * Vec3::Z;
+        f.x.atan2(f.z)
+    };
+    let mut last_facing = facing(&w);
+    let mut turned = 0.0f32;
     let mut i = 0;
     while i < n {
         let t = i as f32 * dt;
@@ -712,9 +801,20 @@ pub fn walk(
             last_stance = w.stance();
         }
         let com = w.ragdoll.com();
+        along += (com - prev_com).dot(w.heading * Vec3::Z);
+        prev_com = com;
+        let f = facing(&w);
+        let mut df = f - last_facing;
+        if df > std::f32::consts::PI {
+            df -= std::f32::consts::TAU;
+        } else if df < -std::f32::consts::PI {
+            df += std::f32::consts::TAU;
+        }
+        turned += df;
+        last_facing = f;
         drift = drift.max(((com - start).dot(w.heading * Vec3::X)).abs());
         if at_2s.is_none() && t >= 2.0 {
-            at_2s = Some((t, com));
+            at_2s = Some((t, along));
         }
         i += 1;
         if let Some(reason) = w.fallen(&bounds) {
@@ -723,19 +823,18 @@ pub fn walk(
         }
     }
     let end_t = i as f32 * dt;
-    let com = w.ragdoll.com();
-    let fwd = w.heading * Vec3::Z;
     let mean_speed = match at_2s {
-        Some((t0, c0)) if end_t > t0 + 0.5 => (com - c0).dot(fwd) / (end_t - t0),
+        Some((t0, a0)) if end_t > t0 + 0.5 => (along - a0) / (end_t - t0),
         _ => 0.0,
     };
     Ok(WalkReport {
         seconds: end_t,
         fell_at: fell.map(|f| f.0),
         fall_reason: fell.map(|f| f.1.to_string()),
-        distance: (com - start).dot(fwd),
+        distance: along,
         mean_speed,
         drift,
+        turned_deg: turned.to_degrees(),
         steps,
         mean_step_seconds: if steps > 0 { end_t / steps as f32 } else { 0.0 },
         pushes: pushes.iter().filter(|p| p.at < end_t).count(),

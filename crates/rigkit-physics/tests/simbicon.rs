@@ -1,6 +1,6 @@
-//! SIMBICON on the procedural humanoid: it walks at about 1 m/s, survives the paper's 350 N ×
-//! 0.2 s push from behind and the sides, a fall is detected, and a walk is the same at 1 and 2
-//! threads. `probe` (ignored) runs a walk from GAIT (a gait JSON), SECS and PUSH (`;`-separated).
+//! SIMBICON on the procedural humanoid: it walks at about 1 m/s, turns, walks backwards, survives
+//! the paper's 350 N × 0.2 s push from behind and the sides, a fall is detected, and a walk is the
+//! same at 1 and 2 threads. `probe` (ignored) runs a walk from GAIT (a gait JSON), SECS and PUSH (`;`-separated).
 
 mod common;
 
@@ -41,12 +41,20 @@ fn at_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
         .install(f)
 }
 
-/// The gait of the JSON file named by GAIT, or the default gait (for the ignored probes).
+/// The gait of the JSON file named by GAIT (`paper`: [`Gait::paper_walk`], `backwards`:
+/// [`Gait::backwards`]), or the default gait,
+/// with TURN (rad/s) as its turn rate when given (for the ignored probes).
 fn gait_from_env() -> Gait {
-    match std::env::var("GAIT") {
+    let mut g = match std::env::var("GAIT").as_deref() {
+        Ok("paper") => Gait::paper_walk(),
+        Ok("backwards") => Gait::backwards(),
         Ok(p) => serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap(),
         Err(_) => Gait::default(),
+    };
+    if let Ok(t) = std::env::var("TURN") {
+        g.turn_rate = t.parse().unwrap();
     }
+    g
 }
 
 #[test]
@@ -70,6 +78,52 @@ fn survives_a_350_newton_push_from_behind_and_the_sides() {
         eprintln!("{push}: fell {:?}, {:.2} m", r.fell_at, r.distance);
         assert_eq!(r.fell_at, None, "{push}: {r:?}");
     }
+}
+
+/// The paper's turning: the heading the world-frame targets follow turns at 0.3 rad/s; over 12 s
+/// the pelvis turns the commanded 206° (within 20°) without a fall, still walking.
+#[test]
+fn turns_at_the_commanded_rate() {
+    let (desc, asset) = setup();
+    let gait = Gait {
+        turn_rate: 0.3,
+        ..Gait::default()
+    };
+    let sim = SimSettings::default();
+    let r = walk(&desc, &asset.skeleton, &gait, &sim, &[], 12.0, None).unwrap();
+    eprintln!(
+        "turning 0.3 rad/s, 12 s: {}",
+        serde_json::to_string(&r).unwrap()
+    );
+    assert_eq!(r.fell_at, None, "{r:?}");
+    let want = (0.3f32 * 12.0).to_degrees();
+    assert!(
+        (r.turned_deg - want).abs() < 20.0,
+        "turned {} deg, want {want}",
+        r.turned_deg
+    );
+    assert!(r.mean_speed > 0.5, "mean speed {}", r.mean_speed);
+}
+
+/// The backwards gait walks backwards (negative speed along the heading) for 12 s, no fall.
+#[test]
+fn walks_backwards() {
+    let (desc, asset) = setup();
+    let sim = SimSettings::default();
+    let r = walk(
+        &desc,
+        &asset.skeleton,
+        &Gait::backwards(),
+        &sim,
+        &[],
+        12.0,
+        None,
+    )
+    .unwrap();
+    eprintln!("backwards, 12 s: {}", serde_json::to_string(&r).unwrap());
+    assert_eq!(r.fell_at, None, "{r:?}");
+    assert!(r.mean_speed < -0.4, "mean speed {}", r.mean_speed);
+    assert!(r.steps >= 20, "{} steps", r.steps);
 }
 
 #[test]
@@ -151,6 +205,7 @@ fn optimisation_is_the_same_at_one_and_two_threads() {
         speed: 1.2,
         seconds: 1.5,
         pushed: Vec::new(),
+        push_seconds: 1.5,
     };
     let go = |threads: usize| {
         at_threads(threads, || {
@@ -173,27 +228,51 @@ fn optimisation_is_the_same_at_one_and_two_threads() {
     assert_eq!(a.gait, b.gait);
 }
 
-/// The paper's push test: 350 N × 0.2 s on the pelvis from each side at 10 seeded random phases
-/// of the gait cycle (start 4 s + U(0, 0.8 s)), 8 s walks. Prints survivors; GAIT picks the gait.
+/// Survivors per direction (front, back, left, right) of the paper's push, 350 N × 0.2 s on the
+/// torso (pelvis), at `per_direction` seeded random phases from `start` + U(0, 0.8 s) (the gait
+/// cycle is about 0.8 s), each walk `seconds` long; the walks run in parallel. Also the fall
+/// times, for messages.
+fn push_survival(
+    gait: &Gait,
+    start: f32,
+    per_direction: usize,
+    seconds: f32,
+    seed: u64,
+) -> ([usize; 4], Vec<String>) {
+    use rayon::prelude::*;
+    use rigkit_physics::optimise::random_pushes;
+    let (desc, asset) = setup();
+    let sim = SimSettings::default();
+    let pushes = random_pushes(350.0, 0.2, start, 0.8, per_direction, seed);
+    let fell: Vec<Option<f32>> = pushes
+        .par_iter()
+        .map(|p| {
+            walk(&desc, &asset.skeleton, gait, &sim, p, seconds, None)
+                .unwrap()
+                .fell_at
+        })
+        .collect();
+    let mut ok = [0; 4];
+    let mut notes = Vec::new();
+    for (i, (p, f)) in pushes.iter().zip(&fell).enumerate() {
+        match f {
+            None => ok[i / per_direction] += 1,
+            Some(t) => notes.push(format!(
+                "{:?} at {:.2}s fell {t:.2}s",
+                p[0].direction, p[0].at
+            )),
+        }
+    }
+    (ok, notes)
+}
+
+/// The paper's push test at 10 seeded random phases per side (4 s + U(0, 0.8 s), seed 2007), 8 s
+/// walks. Prints survivors; GAIT picks the gait.
 #[test]
 #[ignore]
 fn push_phases() {
-    let (desc, asset) = setup();
     let gait = gait_from_env();
-    let mut rng = rigkit_physics::cma_es::Rng::new(2007);
-    for dir in ["front", "back", "left", "right"] {
-        let mut ok = 0;
-        let mut fell = Vec::new();
-        for _ in 0..10 {
-            let at = 4.0 + 0.8 * rng.uniform();
-            let p = Push::parse(&format!("350N@{at:.3}s:{dir},0.2s")).unwrap();
-            let sim = SimSettings::default();
-            let r = walk(&desc, &asset.skeleton, &gait, &sim, &[p], 8.0, None).unwrap();
-            match r.fell_at {
-                None => ok += 1,
-                Some(t) => fell.push(format!("{at:.2}s->fell {t:.2}s")),
-            }
-        }
-        println!("{dir}: {ok}/10 survived {fell:?}");
-    }
+    let per: usize = std::env::var("PER").map_or(10, |s| s.parse().unwrap());
+    let (ok, fell) = push_survival(&gait, 4.0, per, 8.0, 2007);
+    println!("front/back/left/right survived of {per}: {ok:?}; {fell:?}");
 }

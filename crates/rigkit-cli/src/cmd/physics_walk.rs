@@ -4,7 +4,6 @@
 
 use std::path::PathBuf;
 
-use rigkit_physics::push::Push;
 use rigkit_physics::simbicon::{walk, walker_desc, Gait};
 use rigkit_physics::track::frames_to_clip;
 use rigkit_physics::{fit, FitOptions, SimSettings};
@@ -138,16 +137,20 @@ pub struct OptimiseArgs {
     /// Seed of the search.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Also judge each gait by two pushed rollouts (350 N × 0.2 s at 4 s, front and back).
-    #[arg(long)]
-    pushes: bool,
+    /// Also judge each gait by pushed rollouts: this many 350 N × 0.2 s pushes on the torso per
+    /// direction (front, back, left, right), each at 3 s + U(0, 0.8 s) drawn from --seed.
+    #[arg(long, default_value_t = 0)]
+    pushes: usize,
+    /// Seconds of each pushed rollout.
+    #[arg(long, default_value_t = 6.0)]
+    push_seconds: f32,
     /// The optimised gait (.json), for `physics walk --controller`.
     #[arg(long)]
     out: PathBuf,
 }
 
 pub fn optimise_cmd(a: OptimiseArgs) -> CmdResult {
-    use rigkit_physics::optimise::{optimise, Objective};
+    use rigkit_physics::optimise::{optimise, random_pushes, Objective};
     check_ext(&a.out, &["json"], "the preset")?;
     if let Some(p) = &a.controller {
         check_ext(p, &["json"], "the controller")?;
@@ -182,18 +185,26 @@ pub fn optimise_cmd(a: OptimiseArgs) -> CmdResult {
     };
     let asset = rigkit::procedural::humanoid(Default::default())?.into_asset("procedural");
     let desc = walker_desc(&fit(&asset, None, &FitOptions::default())?)?;
-    let pushed = if a.pushes {
-        ["350N@4s:front,0.2s", "350N@4s:back,0.2s"]
-            .iter()
-            .map(|p| Push::parse(p).map(|p| vec![p]))
-            .collect::<Result<_, _>>()?
-    } else {
-        Vec::new()
-    };
+    if a.pushes > 20 {
+        return Err(
+            rigkit::Error::invalid("--pushes", format!("{} is not in [0, 20]", a.pushes)).into(),
+        );
+    }
+    if !(a.push_seconds.is_finite() && (4.5..=60.0).contains(&a.push_seconds)) {
+        return Err(rigkit::Error::invalid(
+            "--push-seconds",
+            format!(
+                "{} is not in [4.5, 60] (the pushes start by 3.8 s)",
+                a.push_seconds
+            ),
+        )
+        .into());
+    }
     let objective = Objective {
         speed: a.speed,
         seconds: a.seconds,
-        pushed,
+        pushed: random_pushes(350.0, 0.2, 3.0, 0.8, a.pushes, a.seed),
+        push_seconds: a.push_seconds,
     };
     let start = std::time::Instant::now();
     let generations = a.generations;
@@ -224,13 +235,15 @@ pub fn optimise_cmd(a: OptimiseArgs) -> CmdResult {
     rigkit_physics::description::write_atomic(&a.out, text.as_bytes())
         .map_err(|e| rigkit::Error::io(&a.out, e))?;
     println!(
-        "'{}': cost {:.4}, flat-ground speed {:.2} m/s (target {:.2}), {} of {} rollouts fell; {} rollouts in {:.0} s -> {}",
+        "'{}': cost {:.4}, flat-ground speed {:.2} m/s (target {:.2}), {} of {} rollouts fell ({} of {} pushed); {} rollouts in {:.0} s -> {}",
         out.gait.name,
         out.score.cost,
         out.score.speed,
         a.speed,
         out.score.falls,
         1 + objective.pushed.len(),
+        out.score.push_falls,
+        objective.pushed.len(),
         out.rollouts,
         start.elapsed().as_secs_f64(),
         a.out.display()
