@@ -144,6 +144,11 @@ pub fn run(runs: usize) -> CmdResult {
         );
     }
 
+    // 2b. Issue 20: the SIMBICON walker (box feet, 17 bodies), controller and step together, on
+    // one thread, against the same ragdoll stepped without the controller in this run (no
+    // external anchor: MuJoCo has no SIMBICON, so the passive step is the only fair one here).
+    walker_rows(runs, &asset, &sim)?;
+
     // 3. The same passive drop as MuJoCo's model, timed here and by MuJoCo now.
     let ours = rate(runs, || {
         let mut r = Ragdoll::new(&desc, sk, &sim).expect("ragdoll");
@@ -192,5 +197,67 @@ pub fn run(runs: usize) -> CmdResult {
             println!("MuJoCo: no anchor (no venv with mujoco: set RIGKIT_MUJOCO_PYTHON, or run from the workspace root)");
         }
     }
+    Ok(())
+}
+
+/// The SIMBICON rows: walking steps/s (controller + physics), the passive step of the same
+/// ragdoll, their ratio, and what that makes of 10 s rollouts per minute on 1 thread.
+fn walker_rows(runs: usize, asset: &rigkit::io::Asset, sim: &SimSettings) -> CmdResult {
+    use rigkit_physics::simbicon::{walker_desc, Gait, Walker};
+    let sk = &asset.skeleton;
+    let desc = walker_desc(&fit(asset, None, &FitOptions::default())?)?;
+    let gait = Gait::default();
+    let steps = 2000;
+    let walking = rate(runs, || {
+        let mut w = Walker::new(&desc, sk, &gait, sim, 0.0).expect("walker");
+        let t = Instant::now();
+        for _ in 0..steps {
+            w.step(0, Vec3::ZERO);
+        }
+        (steps, t.elapsed().as_secs_f64())
+    });
+    let passive = rate(runs, || {
+        let mut r = Ragdoll::new(&desc, sk, sim).expect("ragdoll");
+        release_pose(&mut r, sk, sk.rest_pose(), Quat::IDENTITY, 0.0).expect("pose");
+        let t = Instant::now();
+        for _ in 0..steps {
+            r.step();
+        }
+        (steps, t.elapsed().as_secs_f64())
+    });
+    let per_rollout = 10.0 / sim.dt as f64;
+    println!(
+        "{:<58} {:>12.0} {:>10} {:>8}",
+        format!(
+            "SIMBICON walk, {}-body walker, controller + step, 1 thread",
+            desc.bodies.len()
+        ),
+        walking,
+        "",
+        ""
+    );
+    println!(
+        "{:<58} {:>12.0}",
+        "same ragdoll, passive step (no controller), this run", passive
+    );
+    println!(
+        "{:<58} {:>12.2}",
+        "walking / passive (steps/s; the controller's share)",
+        walking / passive
+    );
+    println!(
+        "{:<58} {:>12.1} {:>10} {:>8}",
+        "10 s walk rollouts per minute, 1 thread (from the above)",
+        walking * 60.0 / per_rollout,
+        "25",
+        if walking * 60.0 / per_rollout >= 25.0 {
+            "ok"
+        } else {
+            "BELOW"
+        }
+    );
+    println!(
+        "SIMBICON walk: no external anchor (MuJoCo and the others ship no SIMBICON controller)"
+    );
     Ok(())
 }
