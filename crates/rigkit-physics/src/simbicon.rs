@@ -99,9 +99,10 @@ pub struct Gait {
 }
 
 impl Default for Gait {
-    /// The paper's walk (its Table 1 "walk" state targets and balance gains, in this module's
-    /// sign conventions) with gains and a 0.2 rad forward torso lean tuned by hand for the
-    /// procedural humanoid: about 1 m/s.
+    /// A walk after the paper's (state targets and balance gains as recalled from it, in this
+    /// module's sign conventions; swing hip, swing ankle and stance ankle differ from the Table 1
+    /// transcription in [`Gait::paper_walk`]) with gains and a 0.2 rad forward torso lean tuned by
+    /// hand for the procedural humanoid: about 1 m/s.
     fn default() -> Self {
         Gait {
             name: "simbicon walk".into(),

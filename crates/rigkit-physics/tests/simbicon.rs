@@ -266,6 +266,18 @@ fn push_survival(
     (ok, notes)
 }
 
+/// The shipped push-robust preset (found by `rigkit physics optimise --pushes 1`) survives the
+/// paper's 350 N × 0.2 s push on the torso from the front, back, left and right, each at 3 seeded
+/// random phases of the gait (4 s + U(0, 0.8 s), seed 2007), walking 8 s. (`push_phases` runs 10
+/// per side.)
+#[test]
+fn push_preset_survives_the_papers_push_from_every_side() {
+    let gait: Gait =
+        serde_json::from_str(include_str!("../presets/simbicon_walk_push.json")).unwrap();
+    let (ok, fell) = push_survival(&gait, 4.0, 3, 8.0, 2007);
+    assert_eq!(ok, [3; 4], "front/back/left/right survivors of 3; {fell:?}");
+}
+
 /// The paper's push test at 10 seeded random phases per side (4 s + U(0, 0.8 s), seed 2007), 8 s
 /// walks. Prints survivors; GAIT picks the gait.
 #[test]
