@@ -219,15 +219,20 @@ pub fn optimise_cmd(a: OptimiseArgs) -> CmdResult {
         a.seed,
         |g, rollouts| {
             let s = start.elapsed().as_secs_f64();
+            let flat = rollouts / (1 + objective.pushed.len());
+            let pushed = rollouts - flat;
+            let simulated = flat as f64 * a.seconds as f64 + pushed as f64 * a.push_seconds as f64;
             eprintln!(
-                "generation {:>3}/{generations}  best cost {:.4} (this generation {:.4})  σ {:.3}  {} rollouts of {} s, {:.1} rollouts/s",
+                "generation {:>3}/{generations}  best cost {:.4} (this generation {:.4})  σ {:.3}  {} rollouts ({flat} of {} s flat, {pushed} of {} s pushed), {:.1} rollouts/s, {:.0} simulated s/s",
                 g.generation,
                 g.best_ever,
                 g.best,
                 g.sigma,
                 rollouts,
                 a.seconds,
-                rollouts as f64 / s.max(1e-9)
+                a.push_seconds,
+                rollouts as f64 / s.max(1e-9),
+                simulated / s.max(1e-9)
             );
         },
     )?;
