@@ -358,3 +358,153 @@ fn round_trip_and_determinism() {
         assert!(CompressedClip::new(&clip, &skeleton, o).is_err());
     }
 }
+
+/// Bits of every joint's transform, for exact comparison (`-0.0` differs from `0.0`).
+fn pose_bits(pose: &[Transform]) -> Vec<u32> {
+    pose.iter()
+        .flat_map(|t| {
+            t.rotation
+                .to_array()
+                .into_iter()
+                .chain(t.translation.to_array())
+                .chain(t.scale.to_array())
+        })
+        .map(f32::to_bits)
+        .collect()
+}
+
+/// The lane decoder (`sample`, with AVX2 when the CPU has it, and `sample_portable`, the build's
+/// own target) gives the scalar reference decoder's values to the bit: at every
+/// sample, between samples, across segment ends and outside the clip, on real clips (a CMU
+/// capture, KayKit_Knight's, Fox's) and on the awkward one.
+#[test]
+fn lane_decoder_matches_the_reference_decoder_bit_for_bit() {
+    let mut cases: Vec<(Skeleton, Clip, CompressOptions)> = Vec::new();
+    let (skeleton, clip) = awkward();
+    cases.push((skeleton.clone(), clip.clone(), CompressOptions::METRES));
+    // Exact values (every track stored as f32) and a loose bound (0-bit tracks) too.
+    for precision in [1e-12, 1e-2] {
+        let o = CompressOptions {
+            precision,
+            ..CompressOptions::METRES
+        };
+        cases.push((skeleton.clone(), clip.clone(), o));
+    }
+    for (relative, scale) in [
+        ("bvh/cmu_16_15_walk.bvh", CMU_METRES),
+        ("gltf/KayKit_Knight.glb", 1.0),
+        ("gltf/Fox.glb", 1.0),
+    ] {
+        let Some(path) = common::data_file(relative) else {
+            return;
+        };
+        let asset = load(&path, &LoadOptions { bvh_scale: scale }).unwrap();
+        let o = if relative.starts_with("bvh") {
+            CompressOptions::METRES
+        } else {
+            CompressOptions::for_units(1.0)
+        };
+        for clip in asset.clips.iter().take(6) {
+            cases.push((asset.skeleton.clone(), clip.clone(), o));
+        }
+    }
+    let mut checked = 0usize;
+    for (skeleton, clip, options) in &cases {
+        let c = CompressedClip::new(clip, skeleton, *options).unwrap();
+        let times = sample_times(&c);
+        let mut probe: Vec<f32> = times.clone();
+        for w in times.windows(2) {
+            for u in [0.001, 0.25, 0.5, 0.999] {
+                probe.push(w[0] + (w[1] - w[0]) * u);
+            }
+        }
+        probe.extend([c.start() - 1.0, c.end() + 1.0, f32::NAN]);
+        let rest = skeleton.rest_pose();
+        let (mut fast, mut portable, mut reference) = (rest.to_vec(), rest.to_vec(), rest.to_vec());
+        for &t in &probe {
+            c.sample(t, &mut fast).unwrap();
+            c.sample_portable(t, &mut portable).unwrap();
+            c.sample_reference(t, &mut reference).unwrap();
+            let expected = pose_bits(&reference);
+            assert_eq!(
+                pose_bits(&fast),
+                expected,
+                "clip '{}' at t = {t}",
+                clip.name
+            );
+            assert_eq!(
+                pose_bits(&portable),
+                expected,
+                "clip '{}' at t = {t} (portable)",
+                clip.name
+            );
+            checked += 1;
+        }
+    }
+    eprintln!(
+        "lane decoder = reference decoder on {checked} poses of {} clips",
+        cases.len()
+    );
+}
+
+/// Probe, not a check: whole-pose sampling time of the lane decoder and of the scalar reference
+/// decoder (60 Hz forward playback, wrapping) on a CMU capture and KayKit_Knight's clips.
+/// `cargo test --release -p rigkit --test integration compressed_clips::decoder_speed -- --ignored --nocapture`
+#[test]
+#[ignore = "timing probe"]
+fn decoder_speed() {
+    for (relative, scale) in [
+        ("bvh/cmu_16_15_walk.bvh", CMU_METRES),
+        ("gltf/KayKit_Knight.glb", 1.0),
+    ] {
+        let Some(path) = common::data_file(relative) else {
+            return;
+        };
+        let asset = load(&path, &LoadOptions { bvh_scale: scale }).unwrap();
+        let o = if relative.starts_with("bvh") {
+            CompressOptions::METRES
+        } else {
+            CompressOptions::for_units(1.0)
+        };
+        let clips: Vec<CompressedClip> = asset
+            .clips
+            .iter()
+            .map(|c| CompressedClip::new(c, &asset.skeleton, o).unwrap())
+            .collect();
+        let mut pose = asset.skeleton.rest_pose().to_vec();
+        let mut time = |reference: bool| {
+            let calls = 20_000usize;
+            let mut best = f64::INFINITY;
+            for _ in 0..5 {
+                let start = std::time::Instant::now();
+                for c in &clips {
+                    let mut t = c.start();
+                    for _ in 0..calls / clips.len() {
+                        if reference {
+                            c.sample_reference(t, &mut pose).unwrap();
+                        } else {
+                            c.sample(t, &mut pose).unwrap();
+                        }
+                        std::hint::black_box(&pose);
+                        t += 1.0 / 60.0;
+                        if t > c.end() {
+                            t = c.start();
+                        }
+                    }
+                }
+                let per = start.elapsed().as_secs_f64() * 1e9
+                    / (calls / clips.len() * clips.len()) as f64;
+                best = best.min(per);
+            }
+            best
+        };
+        let (lanes, reference) = (time(false), time(true));
+        let lanes = lanes.min(time(false));
+        eprintln!(
+            "{relative}: {} clips, {} joints: lanes {lanes:.0} ns/pose, reference {reference:.0} ns/pose ({:.2}x)",
+            clips.len(),
+            asset.skeleton.len(),
+            reference / lanes
+        );
+    }
+}

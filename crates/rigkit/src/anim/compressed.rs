@@ -25,24 +25,25 @@
 //! the bits and interpolates (linear for translation and scale, normalised linear on the short
 //! arc for rotations); nothing is decompressed ahead.
 
-use glam::{Affine3A, Quat, Vec3, Vec3A, Vec4};
+use glam::{Affine3A, Quat, Vec3A, Vec4};
 
 use crate::anim::clip::{Clip, SamplingCache};
+use crate::anim::compressed_decode::{normalise, rotation_w};
 use crate::error::{Error, Result};
 use crate::math::Transform;
 use crate::skeleton::Skeleton;
 
 /// Times this close to a sample (in samples) take the sample's value.
-const SNAP: f32 = 1e-4;
+pub(super) const SNAP: f32 = 1e-4;
 
 /// Samples per segment (the last segment may hold fewer).
 pub const SEGMENT_SAMPLES: usize = 16;
 
 /// Bits per component, by level; the last level stores the `f32` itself.
-const LEVEL_BITS: [u32; 19] = [
+pub(super) const LEVEL_BITS: [u32; 19] = [
     0, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 32,
 ];
-const RAW: u8 = (LEVEL_BITS.len() - 1) as u8;
+pub(super) const RAW: u8 = (LEVEL_BITS.len() - 1) as u8;
 /// How many levels above each track's own least level the joint search tries together.
 const SPREAD: u8 = 3;
 
@@ -84,7 +85,7 @@ impl Default for CompressOptions {
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(u8)]
-enum Kind {
+pub(super) enum Kind {
     Translation,
     Rotation,
     Scale,
@@ -92,26 +93,26 @@ enum Kind {
 
 /// An animated (not constant) track: its joint and kind, and its range over the clip.
 #[derive(Clone, Copy, Debug)]
-struct Varying {
-    joint: u32,
-    kind: Kind,
-    min: [f32; 3],
-    extent: [f32; 3],
+pub(super) struct Varying {
+    pub(super) joint: u32,
+    pub(super) kind: Kind,
+    pub(super) min: [f32; 3],
+    pub(super) extent: [f32; 3],
 }
 
 /// A track with one value (rotations `x y z w`).
 #[derive(Clone, Copy, Debug)]
-struct Constant {
-    joint: u32,
-    kind: Kind,
-    value: [f32; 4],
+pub(super) struct Constant {
+    pub(super) joint: u32,
+    pub(super) kind: Kind,
+    pub(super) value: [f32; 4],
 }
 
 /// A segment's first bit in the data and its bits per sample.
 #[derive(Clone, Copy, Debug)]
-struct SegmentInfo {
-    bit_offset: u32,
-    frame_bits: u32,
+pub(super) struct SegmentInfo {
+    pub(super) bit_offset: u32,
+    pub(super) frame_bits: u32,
 }
 
 /// A clip in compressed form, sampled directly (see the module documentation).
@@ -119,30 +120,25 @@ struct SegmentInfo {
 pub struct CompressedClip {
     /// Name of the clip it was made from.
     pub name: String,
-    start: f32,
+    pub(super) start: f32,
     end: f32,
-    samples: u32,
+    pub(super) samples: u32,
     /// Samples per second of clip time (0 for a single sample).
-    rate: f32,
+    pub(super) rate: f32,
     joint_span: usize,
     options: CompressOptions,
-    constants: Vec<Constant>,
-    varying: Vec<Varying>,
-    segments: Vec<SegmentInfo>,
+    pub(super) constants: Vec<Constant>,
+    /// Translations, then rotations, then scales (see [`CompressedClip::kind_span`]).
+    pub(super) varying: Vec<Varying>,
+    /// Where the rotations and the scales start in `varying`.
+    kind_starts: [u32; 2],
+    pub(super) segments: Vec<SegmentInfo>,
     /// Level per segment and varying track (`segment * varying + track`).
-    levels: Vec<u8>,
+    pub(super) levels: Vec<u8>,
     /// Segment range per segment and varying track: `min x, y, z, extent x, y, z` in 1/255ths.
-    ranges: Vec<[u8; 6]>,
+    pub(super) ranges: Vec<[u8; 6]>,
     /// The samples' bits, 8 bytes of padding after the last.
-    data: Vec<u8>,
-}
-
-/// Reads `n ≤ 32` bits at bit `bit` (the data is padded for the 8-byte load).
-#[inline(always)]
-fn read_bits(data: &[u8], bit: usize, n: u32) -> u32 {
-    let at = bit >> 3;
-    let word = u64::from_le_bytes(data[at..at + 8].try_into().unwrap_or([0; 8]));
-    ((word >> (bit & 7)) & ((1u64 << n) - 1)) as u32
+    pub(super) data: Vec<u8>,
 }
 
 #[derive(Default)]
@@ -176,30 +172,47 @@ fn components(kind: Kind, level: u8) -> u32 {
     }
 }
 
-/// The value a quantised component stands for: `min + extent * (seg_min + seg_extent * q / max)`,
-/// with `q / max` taken as ½ at 0 bits. The compressor measures its error on this very function.
+/// `1 / (2^bits - 1)` by bits, and 1 at 0 bits (where the stored value stands for ½).
+pub(super) const STEP: [f32; 33] = {
+    let mut t = [1.0f32; 33];
+    let mut b = 1;
+    while b < 33 {
+        t[b] = 1.0 / ((1u64 << b) - 1) as f32;
+        b += 1;
+    }
+    t
+};
+
+/// A component's decoding coefficients in a segment: its value is `a + b * q` for the stored
+/// `q` (taken as ½ at 0 bits), with `a = min + extent * seg_min / 255` and
+/// `b = extent * seg_extent / 255 / (2^bits - 1)`. The compressor and both decoders compute them
+/// with this one function, so they agree to the bit.
 #[inline(always)]
-fn dequantise(q: u32, bits: u32, min: f32, extent: f32, seg: (u8, u8)) -> f32 {
-    let unit = if bits == 0 {
-        0.5
-    } else {
-        q as f32 / ((1u32 << bits) - 1) as f32
-    };
-    let in_clip = seg.0 as f32 * (1.0 / 255.0) + seg.1 as f32 * (1.0 / 255.0) * unit;
-    min + extent * in_clip
+pub(super) fn coefficients(min: f32, extent: f32, seg: (u8, u8), bits: u32) -> (f32, f32) {
+    let lo = seg.0 as f32 * (1.0 / 255.0);
+    let span = seg.1 as f32 * (1.0 / 255.0);
+    (min + extent * lo, extent * span * STEP[bits as usize])
 }
 
-/// The unit quaternion with `w ≥ 0` and the vector part `xyz`.
+/// The stored `q` as the multiplier of `b` (see [`coefficients`]): `q`, or ½ at 0 bits.
 #[inline(always)]
-fn rotation_from_xyz(v: Vec3) -> Quat {
-    let w = (1.0 - v.length_squared()).max(0.0).sqrt();
-    Quat::from_vec4(v.extend(w)).normalize()
+pub(super) fn multiplier(q: u32, bits: u32) -> f32 {
+    q as f32 + if bits == 0 { 0.5 } else { 0.0 }
 }
 
-/// A quantised track value (not [`RAW`]): xyz, or a rotation in xyzw.
+/// The value a quantised component stands for (see [`coefficients`]). The compressor measures
+/// its error on this very function.
+#[inline(always)]
+pub(super) fn dequantise(q: u32, bits: u32, min: f32, extent: f32, seg: (u8, u8)) -> f32 {
+    let (a, b) = coefficients(min, extent, seg, bits);
+    a + b * multiplier(q, bits)
+}
+
+/// A quantised track value (not [`RAW`]) as the decoders return it at a sample: xyz, or a
+/// rotation in xyzw (`w` rebuilt, then normalised).
 #[inline(always)]
 fn dequantised(track: &Varying, bits: u32, q: [u32; 3], range: &[u8; 6]) -> Vec4 {
-    let v = Vec3::from_array(std::array::from_fn(|c| {
+    let v: [f32; 3] = std::array::from_fn(|c| {
         dequantise(
             q[c],
             bits,
@@ -207,32 +220,12 @@ fn dequantised(track: &Varying, bits: u32, q: [u32; 3], range: &[u8; 6]) -> Vec4
             track.extent[c],
             (range[c], range[3 + c]),
         )
-    }));
+    });
     if track.kind == Kind::Rotation {
-        Vec4::from(rotation_from_xyz(v))
+        Vec4::from_array(normalise([v[0], v[1], v[2], rotation_w(v[0], v[1], v[2])]))
     } else {
-        v.extend(0.0)
+        Vec4::new(v[0], v[1], v[2], 0.0)
     }
-}
-
-/// A track value read from bit `bit` of the data, and the bit after it.
-#[inline(always)]
-fn decode(data: &[u8], bit: usize, track: &Varying, level: u8, range: &[u8; 6]) -> (Vec4, usize) {
-    let bits = LEVEL_BITS[level as usize];
-    if level == RAW {
-        let n = components(track.kind, level) as usize;
-        let mut v = [0.0f32; 4];
-        for (c, x) in v.iter_mut().enumerate().take(n) {
-            *x = f32::from_bits(read_bits(data, bit + 32 * c, 32));
-        }
-        return (Vec4::from_array(v), bit + 32 * n);
-    }
-    let q = if bits == 0 {
-        [0; 3]
-    } else {
-        std::array::from_fn(|c| read_bits(data, bit + bits as usize * c, bits))
-    };
-    (dequantised(track, bits, q, range), bit + 3 * bits as usize)
 }
 
 #[inline(always)]
@@ -363,6 +356,25 @@ impl CompressedClip {
             }
         }
 
+        // Varying tracks kind by kind (translations, rotations, scales), for the lane decoder.
+        let mut order: Vec<usize> = (0..varying.len()).collect();
+        order.sort_by_key(|&i| varying[i].kind as u8);
+        let mut moved = vec![0u32; varying.len()];
+        for (to, &from) in order.iter().enumerate() {
+            moved[from] = to as u32;
+        }
+        let varying: Vec<Varying> = order.iter().map(|&i| varying[i]).collect();
+        for s in slots.iter_mut().flatten() {
+            if *s != u32::MAX {
+                *s = moved[*s as usize];
+            }
+        }
+        let count_of = |kind: Kind| varying.iter().filter(|v| v.kind == kind).count() as u32;
+        let kind_starts = [
+            count_of(Kind::Translation),
+            count_of(Kind::Translation) + count_of(Kind::Rotation),
+        ];
+
         // The base local pose at every sample: the original with constants put in.
         let mut base = raw.clone();
         for s in 0..samples {
@@ -458,6 +470,7 @@ impl CompressedClip {
             options,
             constants,
             varying,
+            kind_starts,
             segments,
             levels,
             ranges,
@@ -548,80 +561,18 @@ impl CompressedClip {
     /// taken as that sample, so that `start + s / sample_rate()` gives sample `s` exactly.
     pub fn sample(&self, time: f32, out: &mut [Transform]) -> Result<()> {
         self.check_joint_count(out.len())?;
-        let last = self.samples as usize - 1;
-        #[allow(clippy::neg_cmp_op_on_partial_ord)]
-        let position = if !(time > self.start) {
-            0.0
-        } else {
-            ((time - self.start) * self.rate).min(last as f32)
-        };
-        // A sample's own time (`start + s / rate`) can land a few ulps off `s`: take it as `s`.
-        let nearest = position.round();
-        let position = if (position - nearest).abs() <= SNAP.max(position * 4.0 * f32::EPSILON) {
-            nearest
-        } else {
-            position
-        };
-        let k0 = (position as usize).min(last);
-        let u = position - k0 as f32;
-        for c in &self.constants {
-            apply(
-                &mut out[c.joint as usize],
-                c.kind,
-                Vec4::from_array(c.value),
-            );
-        }
-        let n = self.varying.len();
-        let cursor = |k: usize| {
-            let seg = k / SEGMENT_SAMPLES;
-            let info = self.segments[seg];
-            (
-                seg * n,
-                info.bit_offset as usize + (k % SEGMENT_SAMPLES) * info.frame_bits as usize,
-            )
-        };
-        let (row0, mut bit0) = cursor(k0);
-        if u == 0.0 || k0 == last {
-            for (i, v) in self.varying.iter().enumerate() {
-                let (a, next) = decode(
-                    &self.data,
-                    bit0,
-                    v,
-                    self.levels[row0 + i],
-                    &self.ranges[row0 + i],
-                );
-                bit0 = next;
-                apply(&mut out[v.joint as usize], v.kind, a);
-            }
-            return Ok(());
-        }
-        let (row1, mut bit1) = cursor(k0 + 1);
-        for (i, v) in self.varying.iter().enumerate() {
-            let (a, next) = decode(
-                &self.data,
-                bit0,
-                v,
-                self.levels[row0 + i],
-                &self.ranges[row0 + i],
-            );
-            bit0 = next;
-            let (b, next) = decode(
-                &self.data,
-                bit1,
-                v,
-                self.levels[row1 + i],
-                &self.ranges[row1 + i],
-            );
-            bit1 = next;
-            let value = if v.kind == Kind::Rotation {
-                let b = if a.dot(b) < 0.0 { -b } else { b };
-                (a * (1.0 - u) + b * u).normalize()
-            } else {
-                a * (1.0 - u) + b * u
-            };
-            apply(&mut out[v.joint as usize], v.kind, value);
-        }
+        self.sample_lanes(time, out);
         Ok(())
+    }
+
+    /// The indices in `varying` of the tracks of `kind`.
+    pub(super) fn kind_span(&self, kind: Kind) -> std::ops::Range<usize> {
+        let [r, s] = self.kind_starts.map(|x| x as usize);
+        match kind {
+            Kind::Translation => 0..r,
+            Kind::Rotation => r..s,
+            Kind::Scale => s..self.varying.len(),
+        }
     }
 
     /// Samples into a pose that starts as `rest` (convenience over [`CompressedClip::sample`]).
@@ -808,7 +759,7 @@ impl Search<'_> {
         }
     }
 
-    /// Track `i`'s value at sample `f` stored at `level`, as [`decode`] will read it.
+    /// Track `i`'s value at sample `f` stored at `level`, as the decoders return it at a sample.
     #[inline]
     fn decoded(&self, seg: &SegmentData, i: usize, f: usize, level: u8) -> Vec4 {
         let v = &self.varying[i];

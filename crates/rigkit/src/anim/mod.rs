@@ -9,6 +9,7 @@ mod blend_avx2;
 mod blend_space;
 mod clip;
 pub mod compressed;
+mod compressed_decode;
 mod crossfade;
 mod easing;
 mod mask;
