@@ -281,6 +281,8 @@ try {
       await page.waitForFunction(() => document.getElementById('source').textContent.startsWith('broken.fbx'));
       const refused = await page.$eval('#source', (e) => e.textContent);
       check(/^broken\.fbx: /.test(refused), `a broken .fbx drop shows rigkit's error: "${refused.slice(0, 90)}"`);
+    } else {
+      console.log(`SKIP: drag-and-drop of an .fbx: ${fbx} is not in the data folder`);
     }
     // A .gltf with its buffer in an external .bin: picked together, dropped together, and dropped
     // alone (rigkit's error names the file, the buffer and the missing URI).
