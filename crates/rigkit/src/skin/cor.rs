@@ -322,8 +322,41 @@ pub fn deform_cor(
             "is not finite",
         ));
     }
-    let q = rotations(palette);
     let k = influences.width();
+    let threads = threads.clamp(1, rayon::current_num_threads());
+    if let Some(rigid) = rigid_joints(palette) {
+        let job = RigidCor {
+            joints: &rigid,
+            influences,
+            centres,
+            positions,
+            normals,
+        };
+        if threads == 1 || n <= BLOCK {
+            for start in (0..n).step_by(BLOCK) {
+                let end = (start + BLOCK).min(n);
+                let on = if out_normals.is_empty() {
+                    &mut [][..]
+                } else {
+                    &mut out_normals[start..end]
+                };
+                job.block(start, &mut out_positions[start..end], on);
+            }
+        } else if out_normals.is_empty() {
+            out_positions
+                .par_chunks_mut(BLOCK)
+                .enumerate()
+                .for_each(|(b, p)| job.block(b * BLOCK, p, &mut []));
+        } else {
+            out_positions
+                .par_chunks_mut(BLOCK)
+                .zip(out_normals.par_chunks_mut(BLOCK))
+                .enumerate()
+                .for_each(|(b, (p, nn))| job.block(b * BLOCK, p, nn));
+        }
+        return Ok(());
+    }
+    let q = rotations(palette);
     let job = CorJob {
         palette,
         q: &q,
@@ -336,7 +369,6 @@ pub fn deform_cor(
         4 => job.range::<4>(start, out_p, out_n),
         _ => job.range::<0>(start, out_p, out_n),
     };
-    let threads = threads.clamp(1, rayon::current_num_threads());
     if threads == 1 || n <= BLOCK {
         kernel(0, out_positions, out_normals);
         return Ok(());
@@ -354,6 +386,181 @@ pub fn deform_cor(
             .for_each(|(b, (p, nn))| kernel(b * BLOCK, p, nn));
     }
     Ok(())
+}
+
+/// How far from orthonormal (largest entry of `MᵀM − I`) a palette matrix may be and still be
+/// skinned as a rotation and translation (DQS's tolerance).
+const RIGID_TOLERANCE: f32 = 1e-5;
+
+/// One joint of a rigid palette: its rotation as a unit quaternion (x, y, z, w) and its
+/// translation.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct RigidJoint {
+    pub(super) q: [f32; 4],
+    pub(super) t: [f32; 3],
+}
+
+/// The palette as rotations and translations, when every matrix is a rotation (within
+/// [`RIGID_TOLERANCE`], positive determinant); `None` when one scales or shears.
+pub(super) fn rigid_joints(palette: &[Affine3A]) -> Option<Vec<RigidJoint>> {
+    palette
+        .iter()
+        .map(|m| {
+            let d = m.matrix3.transpose() * m.matrix3 - Mat3A::IDENTITY;
+            let dev = d
+                .x_axis
+                .abs()
+                .max(d.y_axis.abs())
+                .max(d.z_axis.abs())
+                .max_element();
+            (dev <= RIGID_TOLERANCE && m.matrix3.determinant() > 0.0).then(|| {
+                let q = Quat::from_mat3a(&m.matrix3).normalize();
+                RigidJoint {
+                    q: q.to_array(),
+                    t: m.translation.to_array(),
+                }
+            })
+        })
+        .collect()
+}
+
+/// `a × b`, each component as glam's `Vec3A::cross` computes it.
+#[inline(always)]
+fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+/// One vertex by a rigid palette, in the operations and order the AVX-512 lanes repeat
+/// (`cor_avx512`), so both give the same bits: each joint turns the centre `c` by its quaternion
+/// (`c + 2 w (u × c) + u × (2 u × c)`) and moves it; the moved centres are blended linearly
+/// (`l`) and the quaternions by the running-sum hemisphere rule (the first as it is). With
+/// `s = 2 / |q|²` (0 when the sum is zero), `R v = v + s (w e + u × e)`, `e = u × v`; the vertex
+/// goes to `l + R (p − c)`, its normal to `R n`.
+#[inline(always)]
+pub(super) fn rigid_vertex(
+    joints: &[RigidJoint],
+    js: &[u16],
+    ws: &[f32],
+    c: [f32; 3],
+    p: [f32; 3],
+    n: Option<[f32; 3]>,
+) -> ([f32; 3], Option<[f32; 3]>) {
+    let mut q = [0.0f32; 4];
+    let mut l = [0.0f32; 3];
+    for (k, (&j, &w)) in js.iter().zip(ws).enumerate() {
+        let jt = &joints[j as usize];
+        let u = [jt.q[0], jt.q[1], jt.q[2]];
+        let a = cross(u, c);
+        let a2 = a.map(|x| x + x);
+        let b = cross(u, a2);
+        let pj: [f32; 3] = std::array::from_fn(|i| ((c[i] + a2[i] * jt.q[3]) + b[i]) + jt.t[i]);
+        if k == 0 {
+            q = jt.q.map(|x| x * w);
+            l = pj.map(|x| x * w);
+            continue;
+        }
+        let dot = (q[0] * jt.q[0] + q[1] * jt.q[1]) + (q[2] * jt.q[2] + q[3] * jt.q[3]);
+        let signed = w.copysign(dot);
+        q = std::array::from_fn(|i| q[i] + jt.q[i] * signed);
+        l = std::array::from_fn(|i| l[i] + pj[i] * w);
+    }
+    let n2 = (q[0] * q[0] + q[1] * q[1]) + (q[2] * q[2] + q[3] * q[3]);
+    let s = if n2 > 0.0 { 2.0 / n2 } else { 0.0 };
+    let u = [q[0], q[1], q[2]];
+    let rotate = |v: [f32; 3]| -> [f32; 3] {
+        let e = cross(u, v);
+        let ue = cross(u, e);
+        std::array::from_fn(|i| v[i] + (e[i] * q[3] + ue[i]) * s)
+    };
+    let d: [f32; 3] = std::array::from_fn(|i| p[i] - c[i]);
+    let r = rotate(d);
+    (std::array::from_fn(|i| l[i] + r[i]), n.map(rotate))
+}
+
+/// What one CoR call with a rigid palette reads, shared by its blocks.
+struct RigidCor<'a> {
+    joints: &'a [RigidJoint],
+    influences: &'a Influences,
+    centres: &'a [Vec3],
+    positions: &'a [Vec3],
+    normals: &'a [Vec3],
+}
+
+impl RigidCor<'_> {
+    /// Skins the vertices from `start` into `out_p` (and `out_n` unless empty): sixteen at a
+    /// time in AVX-512 lanes where the CPU and the block allow, else one by one, to the same bits.
+    fn block(&self, start: usize, out_p: &mut [Vec3], out_n: &mut [Vec3]) {
+        let len = out_p.len();
+        let k = self.influences.width();
+        let js = &self.influences.joints()[start * k..(start + len) * k];
+        let ws = &self.influences.weights()[start * k..(start + len) * k];
+        let ps = &self.positions[start..start + len];
+        let cs = &self.centres[start..start + len];
+        let ns = if out_n.is_empty() {
+            &[][..]
+        } else {
+            &self.normals[start..start + len]
+        };
+        #[cfg(target_arch = "x86_64")]
+        {
+            let b = super::deform::Block {
+                width: k,
+                joints: js,
+                weights: ws,
+                positions: ps,
+                out_positions: out_p,
+                normals: ns,
+                out_normals: out_n,
+            };
+            if super::cor_avx512::fits(self.joints, &b) {
+                // SAFETY: `fits` checked that the CPU has AVX-512F.
+                unsafe { super::cor_avx512::rigid_block(self.joints, cs, b) };
+                return;
+            }
+            let super::deform::Block {
+                out_positions: out_p,
+                out_normals: out_n,
+                ..
+            } = b;
+            self.scalar(js, ws, ps, cs, ns, out_p, out_n);
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        self.scalar(js, ws, ps, cs, ns, out_p, out_n);
+    }
+
+    /// [`rigid_vertex`] for each vertex of a block (the slices are the block's).
+    #[allow(clippy::too_many_arguments)]
+    fn scalar(
+        &self,
+        js: &[u16],
+        ws: &[f32],
+        ps: &[Vec3],
+        cs: &[Vec3],
+        ns: &[Vec3],
+        out_p: &mut [Vec3],
+        out_n: &mut [Vec3],
+    ) {
+        let k = self.influences.width();
+        for i in 0..out_p.len() {
+            let n = (!out_n.is_empty()).then(|| ns[i].to_array());
+            let (p, n) = rigid_vertex(
+                self.joints,
+                &js[i * k..(i + 1) * k],
+                &ws[i * k..(i + 1) * k],
+                cs[i].to_array(),
+                ps[i].to_array(),
+                n,
+            );
+            out_p[i] = Vec3::from_array(p);
+            if let Some(n) = n {
+                out_n[i] = Vec3::from_array(n);
+            }
+        }
+    }
 }
 
 /// What one CoR call reads, shared by its blocks.
