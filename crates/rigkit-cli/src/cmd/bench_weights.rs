@@ -180,25 +180,28 @@ pub fn run(
             if s <= target { "PASS" } else { "MISS" }
         );
     }
-    // Skinning: the core bench's random 65,536-vertex, 4-influence, 64-joint row. The run time
-    // does not depend on the centres' values; the positions serve.
+    // Skinning: the core bench's random 65,536-vertex, 4-influence, 64-joint row (a rigid
+    // palette, so CoR takes its AVX-512 lanes where the CPU has them). The run time does not
+    // depend on the centres' values; the positions serve. LBS, DQS and CoR in turns.
     let mut w = SkinningWorkload::new(65_536, 4, 64)?;
     let cs = w.positions.clone();
-    let (mut dqs, mut cor) = (Vec::new(), Vec::new());
+    let (mut lbs, mut dqs, mut cor) = (Vec::new(), Vec::new(), Vec::new());
     for _ in 0..runs.max(5) * 4 {
-        let t = Instant::now();
-        SkinningJob {
-            threads: 1,
-            method: Method::DualQuat,
-            palette: &w.palette,
-            influences: &w.influences,
-            positions: &w.positions,
-            normals: &w.normals,
-            out_positions: &mut w.out_positions,
-            out_normals: &mut w.out_normals,
+        for (method, times) in [(Method::Linear, &mut lbs), (Method::DualQuat, &mut dqs)] {
+            let t = Instant::now();
+            SkinningJob {
+                threads: 1,
+                method,
+                palette: &w.palette,
+                influences: &w.influences,
+                positions: &w.positions,
+                normals: &w.normals,
+                out_positions: &mut w.out_positions,
+                out_normals: &mut w.out_normals,
+            }
+            .run()?;
+            times.push(t.elapsed());
         }
-        .run()?;
-        dqs.push(t.elapsed());
         let t = Instant::now();
         deform_cor(
             1,
@@ -212,11 +215,23 @@ pub fn run(
         )?;
         cor.push(t.elapsed());
     }
-    let (d, c) = (median(dqs).as_secs_f64(), median(cor).as_secs_f64());
+    let (l, d, c) = (
+        median(lbs).as_secs_f64(),
+        median(dqs).as_secs_f64(),
+        median(cor).as_secs_f64(),
+    );
     println!(
-        "CoR skinning  65,536 v  {:>8.3} ms, DQS {:.3} ms in the same turns: {:.2}x DQS, target <= 1.3x {}",
+        "CoR skinning  65,536 v  {:>8.3} ms, LBS {:.3} ms, DQS {:.3} ms in the same turns ({}): \
+         {:.2}x LBS, {:.2}x DQS, target <= 1.3x DQS {}",
         c * 1e3,
+        l * 1e3,
         d * 1e3,
+        if rigkit::cpu::simd_level() >= rigkit::cpu::SimdLevel::Avx512 {
+            "AVX-512 lanes"
+        } else {
+            "no AVX-512: scalar"
+        },
+        c / l,
         c / d,
         if c / d <= 1.3 { "PASS" } else { "MISS" }
     );
