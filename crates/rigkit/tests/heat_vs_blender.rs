@@ -31,8 +31,12 @@ struct Bone {
     parent: Option<usize>,
 }
 
-/// (mean, max) absolute difference over every vertex-bone pair, and the vertex of the max.
-fn compare(case: &Case, options: &HeatOptions) -> (f64, f64, usize) {
+/// The issue's per-pair bound on the largest difference.
+const MAX_BOUND: f64 = 0.15;
+
+/// (mean, max) absolute difference over every vertex-bone pair, the vertex of the max, and the
+/// vertices with a pair over [`MAX_BOUND`].
+fn compare(case: &Case, options: &HeatOptions) -> (f64, f64, usize, usize) {
     let n = case.positions.len();
     let b = case.bones.len();
     let positions: Vec<Vec3> = case.positions.iter().map(|&p| Vec3::from(p)).collect();
@@ -70,15 +74,18 @@ fn compare(case: &Case, options: &HeatOptions) -> (f64, f64, usize) {
         }
     }
     let (mut sum, mut max, mut at) = (0.0, 0.0f64, 0);
+    let mut over = vec![false; n];
     for i in 0..n * b {
         let d = (mine[i] - theirs[i]).abs();
         sum += d;
+        over[i / b] |= d > MAX_BOUND;
         if d > max {
             max = d;
             at = i / b;
         }
     }
-    (sum / (n * b) as f64, max, at)
+    let over = over.iter().filter(|&&o| o).count();
+    (sum / (n * b) as f64, max, at, over)
 }
 
 #[test]
@@ -93,30 +100,35 @@ fn heat_weights_match_blender_automatic_weights() {
             prune: 0.0,
             ..HeatOptions::default()
         };
-        let (mean, max, at) = compare(case, &all);
-        let (dmean, dmax, _) = compare(case, &HeatOptions::default());
+        let (mean, max, at, over) = compare(case, &all);
+        let (dmean, dmax, _, _) = compare(case, &HeatOptions::default());
         println!(
             "{} vs Blender {}: {} vertices, {} bones: mean |dw| {mean:.4}, max {max:.3} (vertex \
-             {at}); with 4 influences, pruned at 0.05: mean {dmean:.4}, max {dmax:.3}",
+             {at}), {over} vertices over {MAX_BOUND}; with 4 influences, pruned at 0.05: mean {dmean:.4}, max {dmax:.3}",
             case.name,
             reference.blender,
             case.positions.len(),
             case.bones.len()
         );
-        // Asserted: the issue's bound (mean 0.02, max 0.15) on the cylinder; the mean on
-        // CesiumMan and the humanoid, whose largest differences (0.43, 0.27 when measured) are a
-        // few vertices where the two see a different nearest bone (Blender's visibility ray and
-        // rigkit's BVH disagree at grazing hits, and rigkit clamps non-Delaunay edges).
+        // Asserted: the issue's bound (mean 0.02, max 0.15) on the cylinder; on CesiumMan and
+        // the humanoid the mean and how many vertices have a pair over 0.15 (174 of 3,273 and
+        // 14 of 16,998 when measured; largest 0.43 and 0.27): a few regions where the two see a
+        // different nearest bone (Blender's visibility ray and rigkit's BVH disagree at grazing
+        // hits, and rigkit clamps non-Delaunay edges), so the issue's max is not met there.
         // Reported only: RiggedFigure and Fox, which Blender's importer leaves split at every UV
         // seam (Fox: 576 loose triangles), so Blender solves each piece alone where rigkit welds
         // them into one surface first.
-        let (mean_bound, max_bound) = match case.name.as_str() {
-            "cylinder_10050" => (0.02, 0.15),
-            "CesiumMan" | "humanoid" => (0.02, 1.0),
-            _ => (1.0, 1.0),
+        let (mean_bound, max_bound, over_bound) = match case.name.as_str() {
+            "cylinder_10050" => (0.02, MAX_BOUND, 0),
+            "CesiumMan" => (0.02, 1.0, 180),
+            "humanoid" => (0.02, 1.0, 20),
+            _ => (1.0, 1.0, usize::MAX),
         };
-        if mean > mean_bound || max > max_bound {
-            failures.push(format!("{}: mean {mean:.4}, max {max:.3}", case.name));
+        if mean > mean_bound || max > max_bound || over > over_bound {
+            failures.push(format!(
+                "{}: mean {mean:.4}, max {max:.3}, {over} vertices over {MAX_BOUND}",
+                case.name
+            ));
         }
     }
     assert!(failures.is_empty(), "{failures:?}");
