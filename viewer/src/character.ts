@@ -1,6 +1,6 @@
 // Draws a rigkit Scene in one of two ways, both fed by rigkit:
 // - CPU: one three.js mesh per rigkit mesh whose vertex buffers are overwritten every frame with
-//   rigkit's skinned positions and normals (any method: LBS, DQS, rigid);
+//   rigkit's skinned positions and normals (any method: LBS, DQS, CoR, rigid);
 // - GPU (LBS): one three.js SkinnedMesh per skinned rigkit mesh, holding the bind-pose vertices
 //   and rigkit's influences, whose bone matrices are rigkit's skinning palette (bones with
 //   identity inverses, bind matrix identity), so three.js's skinning shader does only the
@@ -173,6 +173,34 @@ export class CharacterView {
     });
     this.gpuMeshes.forEach((g, m) => {
       if (g?.kind === 'node') g.mesh.matrix.fromArray(this.scene.mesh_node_matrix(m));
+    });
+  }
+
+  /// Colours every mesh by the weight skeleton joint `joint` has on its vertices (blue 0, green
+  /// 0.5, red 1; `scene.bone_weights`), or back to its plain colour when `joint` is negative.
+  showWeights(joint: number): void {
+    this.cpu.forEach(({ mesh }, m) => {
+      const material = mesh.material as THREE.MeshStandardMaterial;
+      const gpu = this.gpuMeshes[m]?.mesh.geometry;
+      if (joint < 0) {
+        mesh.geometry.deleteAttribute('color');
+        gpu?.deleteAttribute('color');
+        material.vertexColors = false;
+        material.color.set(colours[m % colours.length]);
+      } else {
+        const w = this.scene.bone_weights(m, joint);
+        const c = new Float32Array(3 * w.length);
+        for (let i = 0; i < w.length; i++) {
+          const x = Math.min(Math.max(w[i], 0), 1);
+          c.set([Math.min(1, 2 * x), 1 - Math.abs(2 * x - 1), Math.min(1, 2 - 2 * x)], 3 * i);
+        }
+        const colour = new THREE.BufferAttribute(c, 3);
+        mesh.geometry.setAttribute('color', colour);
+        gpu?.setAttribute('color', colour);
+        material.vertexColors = true;
+        material.color.set(0xffffff);
+      }
+      material.needsUpdate = true;
     });
   }
 

@@ -141,6 +141,7 @@ function showScene(scene: Scene, twisted: boolean): void {
   fillSelect($('pr-spring-end'), bones.map((j) => names[j]), bones);
   const springEnd = bones.filter((j) => /tail/i.test(names[j])).pop() ?? bones.find((j) => /head/i.test(names[j])) ?? preferred;
   if (springEnd !== undefined) $<HTMLSelectElement>('pr-spring-end').value = String(springEnd);
+  fillSelect($('weights-bone'), ['none', ...bones.map((j) => names[j])], [-1, ...bones]);
   $('twist-label').style.display = twisted ? '' : 'none';
   sections(true, clips.length > 0);
   const view = new CharacterView(scene);
@@ -446,6 +447,7 @@ function principles(): void {
 for (const id of ['pr-exaggeration', 'pr-anticipation', 'pr-squash', 'pr-spring']) $(id).addEventListener('input', principles);
 for (const id of ['pr-spring-end', 'pr-spring-length']) $(id).addEventListener('change', principles);
 $('ik-end').addEventListener('change', () => (handle.visible = false));
+$('weights-bone').addEventListener('change', () => state.character?.showWeights(Number($<HTMLSelectElement>('weights-bone').value)));
 $('ik-length').addEventListener('change', () => (handle.visible = false));
 
 /// The GPU path against the CPU path on the current pose: for every mesh three.js skins, the

@@ -8,6 +8,7 @@ mod crowd;
 mod expressive;
 mod files;
 mod scene;
+mod weights;
 
 pub use crowd::Crowd;
 pub use files::{gltf_external_uris, Files};

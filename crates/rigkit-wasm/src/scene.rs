@@ -30,7 +30,7 @@ pub struct Scene {
     incoming: Vec<Transform>,
     blended: Vec<Transform>,
     /// FK matrices, palettes and deformed meshes, written by `rigkit::Asset`'s frame path.
-    frame: Frame,
+    pub(crate) frame: Frame,
     playback: Playback,
     /// What `playback` says to sample this frame.
     contributions: Vec<Contribution>,
@@ -38,6 +38,8 @@ pub struct Scene {
     chain: Option<(usize, usize, Chain)>,
     /// The stroke the chain is posed to, and the principles applied to the clips.
     pub(crate) expressive: crate::expressive::State,
+    /// Centres of rotation of each mesh, computed the first time CoR skins it (`crate::weights`).
+    pub(crate) cor_centres: Vec<Option<Vec<Vec3>>>,
 }
 
 impl Scene {
@@ -54,11 +56,12 @@ impl Scene {
             contributions: Vec::with_capacity(2),
             chain: None,
             expressive: crate::expressive::State::new(asset.clips.len()),
+            cor_centres: vec![None; asset.meshes.len()],
             asset,
         }
     }
 
-    fn check_mesh(&self, mesh: usize) -> Result<(), JsError> {
+    pub(crate) fn check_mesh(&self, mesh: usize) -> Result<(), JsError> {
         if mesh < self.asset.meshes.len() {
             Ok(())
         } else {
@@ -358,10 +361,13 @@ impl Scene {
             .map_err(js)
     }
 
-    /// [`Scene::pose`], then every mesh deformed by `method` (`lbs`, `dqs`, `rigid`); meshes
+    /// [`Scene::pose`], then every mesh deformed by `method` (`lbs`, `dqs`, `rigid`, `cor`); meshes
     /// without a skin follow their node.
     pub fn skin(&mut self, method: &str) -> Result<(), JsError> {
         let method: Method = method.parse().map_err(js)?;
+        if method == Method::Cor {
+            return self.skin_cor();
+        }
         self.pose()?;
         self.asset.deform_frame(method, &mut self.frame).map_err(js)
     }
