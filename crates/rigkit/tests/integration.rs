@@ -26,6 +26,8 @@ mod compressed_clips;
 mod cor_skinning;
 #[path = "crowd.rs"]
 mod crowd;
+#[path = "crowd_characters.rs"]
+mod crowd_characters;
 #[path = "crowd_vision.rs"]
 mod crowd_vision;
 #[path = "expressive_cartoon.rs"]

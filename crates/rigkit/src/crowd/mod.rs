@@ -9,6 +9,7 @@
 mod agents;
 mod avoidance;
 mod boids;
+pub mod characters;
 mod contacts;
 mod forces;
 mod fov;

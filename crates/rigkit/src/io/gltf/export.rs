@@ -42,7 +42,12 @@ pub fn save(path: &Path, asset: &Asset) -> Result<()> {
 
 /// The asset as a binary glTF (JSON chunk + BIN chunk).
 pub fn to_glb(asset: &Asset) -> Result<Vec<u8>> {
-    let (mut doc, bin) = document(asset)?;
+    let (doc, bin) = document(asset)?;
+    glb(doc, bin)
+}
+
+/// A document and its binary buffer as GLB bytes (buffer 0's byte length set here).
+pub(super) fn glb(mut doc: Value, bin: Vec<u8>) -> Result<Vec<u8>> {
     if !bin.is_empty() {
         doc["buffers"][0] = serde_json::json!({ "byteLength": bin.len() });
     }
@@ -81,7 +86,7 @@ pub fn to_gltf_json(asset: &Asset) -> Result<Vec<u8>> {
 }
 
 /// The JSON document (buffer 0 still without its uri) and the binary buffer, padded to 4 bytes.
-fn document(asset: &Asset) -> Result<(Value, Vec<u8>)> {
+pub(super) fn document(asset: &Asset) -> Result<(Value, Vec<u8>)> {
     let mut b = Builder::default();
     b.root.asset = json::Asset {
         generator: Some("rigkit".into()),

@@ -30,6 +30,7 @@
 mod accessor;
 mod anims;
 mod container;
+mod crowd;
 mod export;
 mod extras;
 mod meshes;
@@ -41,6 +42,7 @@ use std::path::Path;
 use gltf::json;
 
 pub use container::{external_uris, percent_decode};
+pub use crowd::{animated_joints, crowd_to_glb, CrowdBake};
 pub use export::{save, to_glb, to_gltf_json};
 pub use extras::{Attribute, Extras, Image, PrimitiveExtras};
 
