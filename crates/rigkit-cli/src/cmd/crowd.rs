@@ -38,6 +38,111 @@ pub struct Args {
     /// Output directory (created).
     #[arg(long)]
     out: PathBuf,
+    /// A skinned character (glTF) to put on every agent, playing its walk at the agent's speed
+    /// with planted feet: also writes DIR/crowd.glb (the first --glb-frames frames),
+    /// DIR/characters.csv (pelvis and ankles of those frames, world frame) and foot sliding and
+    /// the animation cost under "characters" in metrics.json.
+    #[arg(long)]
+    character: Option<PathBuf>,
+    /// The character's walk clip (default: the first whose name contains "walk").
+    #[arg(long, requires = "character")]
+    clip: Option<String>,
+    /// Animation frames per crowd step.
+    #[arg(long, default_value_t = 2, requires = "character")]
+    frames_per_step: usize,
+    /// crowd.glb holds the first this many animation frames of the run.
+    #[arg(long, default_value_t = 120, requires = "character")]
+    glb_frames: usize,
+}
+
+/// The character on every agent, and what its animation keeps and measures.
+struct Characters<'a> {
+    animator: rigkit::crowd::characters::CrowdAnimator<'a>,
+    recording: rigkit::crowd::characters::Recording,
+    stats: rigkit::crowd::characters::SlideStats,
+    before: Vec<Vec2>,
+    /// Rows of characters.csv: the recorded frames' pelvis and ankles, per character.
+    rows: String,
+    seconds: f64,
+    frames: usize,
+}
+
+/// One recorded frame's rows of characters.csv (world frame, Y up).
+fn character_rows(
+    rows: &mut String,
+    frame: usize,
+    time: f32,
+    f: &rigkit::crowd::characters::CrowdFrame,
+) {
+    for i in 0..f.roots.len() {
+        let (b, [l, r]) = (f.pelvis[i], f.feet[i]);
+        rows.push_str(&format!(
+            "{frame},{time},{i},{},{},{},{},{},{},{},{},{}\n",
+            b.x, b.y, b.z, l.x, l.y, l.z, r.x, r.y, r.z
+        ));
+    }
+}
+
+fn load_character(
+    path: &std::path::Path,
+    clip: Option<&str>,
+) -> Result<(rigkit::Asset, usize), rigkit::Error> {
+    let asset = rigkit::io::gltf::load(path)?;
+    let found = match clip {
+        Some(name) => asset.clips.iter().position(|c| c.name == name),
+        None => asset
+            .clips
+            .iter()
+            .position(|c| c.name.to_ascii_lowercase().contains("walk")),
+    };
+    let walk = found.ok_or_else(|| {
+        rigkit::Error::format(
+            path.display().to_string(),
+            "clips",
+            match clip {
+                Some(name) => format!("no clip named '{name}'"),
+                None => "no clip whose name contains 'walk' (choose one with --clip)".into(),
+            },
+        )
+    })?;
+    Ok((asset, walk))
+}
+
+fn characters<'a>(
+    asset: &'a rigkit::Asset,
+    walk: usize,
+    sim: &rigkit::crowd::Sim,
+) -> Result<Characters<'a>, rigkit::Error> {
+    use rigkit::crowd::characters::{AnimatorSettings, CrowdAnimator, Gait, Recording, Variation};
+    let gait = Gait::measure(asset, walk)?;
+    let a = &sim.agents;
+    let n = a.len();
+    // Each character starts at its own point of the cycle (a fixed sequence, not random).
+    let variations: Vec<Variation> = (0..n)
+        .map(|i| Variation {
+            scale: gait.scale_for(a.radius[i]),
+            offset: gait.duration() * ((i * 37 % 101) as f32 / 101.0),
+        })
+        .collect();
+    let facing: Vec<Vec2> = (0..n)
+        .map(|i| (a.goal[i] - a.position[i]).normalize_or_zero())
+        .collect();
+    let animator = CrowdAnimator::new(
+        asset,
+        gait,
+        AnimatorSettings::default(),
+        variations,
+        &facing,
+    )?;
+    Ok(Characters {
+        animator,
+        recording: Recording::new(asset, walk),
+        stats: Default::default(),
+        before: a.position.clone(),
+        rows: String::from("frame,time,agent,pelvis_x,pelvis_y,pelvis_z,foot0_x,foot0_y,foot0_z,foot1_x,foot1_y,foot1_z\n"),
+        seconds: 0.0,
+        frames: 0,
+    })
 }
 
 pub fn run(args: Args) -> CmdResult {
@@ -53,7 +158,24 @@ pub fn run(args: Args) -> CmdResult {
         threads: args.threads,
     };
     let mut scenario = scenarios::build(&args.scenario, &options)?;
+    let character = match &args.character {
+        Some(path) => Some(load_character(path, args.clip.as_deref())?),
+        None => None,
+    };
+    if args.character.is_some() && (args.frames_per_step == 0 || args.glb_frames == 0) {
+        return Err(rigkit::Error::invalid(
+            "--frames-per-step and --glb-frames",
+            "must be at least 1",
+        )
+        .into());
+    }
     let sim = &mut scenario.sim;
+    let mut chars = match &character {
+        Some((asset, walk)) => Some(characters(asset, *walk, sim)?),
+        None => None,
+    };
+    let dt = sim.params().dt;
+    let mut animated = Ok(());
     let limit = args.steps.unwrap_or(scenario.max_steps);
     std::fs::create_dir_all(&args.out).map_err(|e| rigkit::Error::io(&args.out, e))?;
 
@@ -103,6 +225,27 @@ pub fn run(args: Args) -> CmdResult {
     sim.run(limit.saturating_sub(sim.step_count()), |sim| {
         metrics.observe(sim);
         onset.observe(sim);
+        if let Some(c) = chars.as_mut() {
+            let t0 = std::time::Instant::now();
+            let after = &sim.agents.position;
+            let (rec, stats, rows) = (&mut c.recording, &mut c.stats, &mut c.rows);
+            let frame_time = dt / args.frames_per_step as f32;
+            animated =
+                c.animator
+                    .follow_step(&c.before, after, dt, args.frames_per_step, |f, p| {
+                        stats.observe(f, p);
+                        if rec.frames < args.glb_frames {
+                            character_rows(rows, rec.frames, rec.frames as f32 * frame_time, f);
+                            rec.push(f);
+                        }
+                    });
+            c.seconds += t0.elapsed().as_secs_f64();
+            c.frames += args.frames_per_step;
+            c.before.clone_from(after);
+            if animated.is_err() {
+                return ControlFlow::Break(());
+            }
+        }
         let s = sim.step_count();
         let done = !flock && args.steps.is_none() && metrics.all_arrived();
         // Every `every` steps, and the last step whatever it is: the CSV ends where the run did.
@@ -124,6 +267,7 @@ pub fn run(args: Args) -> CmdResult {
         }
     })?;
     written.map_err(io)?;
+    animated?;
     bar.finish_and_clear();
     let seconds = started.elapsed().as_secs_f64();
     csv.flush().map_err(io)?;
@@ -140,6 +284,31 @@ pub fn run(args: Args) -> CmdResult {
         "median_nearest_at_onset_m": if o.median_nearest.is_finite() { Some(o.median_nearest) } else { None },
         "mean_max_offset_m": o.mean_max_offset,
     });
+    let mut extra = Vec::new();
+    if let (Some(c), Some((asset, _))) = (&chars, &character) {
+        let s = &c.stats;
+        let glb_path = args.out.join("crowd.glb");
+        let frame_time = dt / args.frames_per_step as f32;
+        let bytes = rigkit::io::gltf::crowd_to_glb(asset, &c.recording.bake(frame_time))?;
+        std::fs::write(&glb_path, bytes).map_err(|e| rigkit::Error::io(&glb_path, e))?;
+        let rows_path = args.out.join("characters.csv");
+        std::fs::write(&rows_path, &c.rows).map_err(|e| rigkit::Error::io(&rows_path, e))?;
+        extra.push(rows_path);
+        json["characters"] = serde_json::json!({
+            "file": args.character.as_ref().map(|p| p.display().to_string()),
+            "clip": asset.clips[c.animator.gait().clip].name,
+            "frames": c.frames,
+            "frame_time": frame_time,
+            "glb_frames": c.recording.frames,
+            "foot_slide_mean_per_frame": s.slide_mean(),
+            "foot_slide_max_per_frame": s.slide_max,
+            "contact_foot_frames": s.contact_frames,
+            "pelvis_offset_mean": s.body_offset_mean(),
+            "pelvis_offset_max": s.body_offset_max,
+            "animation_ms_per_frame": 1e3 * c.seconds / c.frames.max(1) as f64,
+        });
+        extra.push(glb_path);
+    }
     let json_path = args.out.join("metrics.json");
     std::fs::write(&json_path, serde_json::to_string_pretty(&json)? + "\n")
         .map_err(|e| rigkit::Error::io(&json_path, e))?;
@@ -195,7 +364,7 @@ pub fn run(args: Args) -> CmdResult {
     }
     println!("{}", serde_json::to_string_pretty(&json)?);
     println!(
-        "wrote {}, {}, {}{}",
+        "wrote {}, {}, {}{}{}",
         csv_path.display(),
         json_path.display(),
         png_path.display(),
@@ -203,7 +372,11 @@ pub fn run(args: Args) -> CmdResult {
             format!(", {}", zoom_path.display())
         } else {
             String::new()
-        }
+        },
+        extra
+            .iter()
+            .map(|p| format!(", {}", p.display()))
+            .collect::<String>()
     );
     Ok(())
 }
