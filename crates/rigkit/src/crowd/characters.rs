@@ -299,7 +299,9 @@ pub struct CrowdAnimator<'a> {
     walkers: Vec<Walker>,
     pose: Vec<Transform>,
     model: Vec<Affine3A>,
-    cache: SamplingCache,
+    /// One key cursor set per character: each plays at its own time, so a shared one would
+    /// search from another character's keys every time.
+    caches: Vec<SamplingCache>,
     planter: FootPlanter,
     /// The frame written by the last [`CrowdAnimator::update`].
     pub frame: CrowdFrame,
@@ -349,7 +351,7 @@ impl<'a> CrowdAnimator<'a> {
         let sk = &asset.skeleton;
         Ok(CrowdAnimator {
             planter: FootPlanter::new(sk, &gait.legs)?,
-            cache: SamplingCache::new(clip),
+            caches: vec![SamplingCache::new(clip); variations.len()],
             asset,
             gait,
             settings,
@@ -460,7 +462,7 @@ impl<'a> CrowdAnimator<'a> {
                 Vec3::new(p.x, 0.0, -p.y),
             );
             self.pose.copy_from_slice(sk.rest_pose());
-            clip.sample(w.time, &mut self.cache, &mut self.pose)?;
+            clip.sample(w.time, &mut self.caches[i], &mut self.pose)?;
             local_to_model(sk, &self.pose, &mut self.model)?;
             let contact = [self.gait.contact(0, w.time), self.gait.contact(1, w.time)];
             if s.foot_lock {
