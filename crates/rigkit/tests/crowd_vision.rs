@@ -22,6 +22,16 @@ fn build(name: &str, agents: usize, model: ModelKind, threads: usize) -> Scenari
 
 /// Runs until all arrive or the scenario's step limit: the report and the avoidance onsets.
 fn run(name: &str, agents: usize, model: ModelKind) -> (Report, Onset) {
+    run_with(name, agents, model, |_| {})
+}
+
+/// [`run`], calling `each` after every step.
+fn run_with(
+    name: &str,
+    agents: usize,
+    model: ModelKind,
+    mut each: impl FnMut(&rigkit::crowd::Sim),
+) -> (Report, Onset) {
     let mut sc = build(name, agents, model, 1);
     let mut m = Metrics::new(&sc.sim, sc.metrics);
     let mut onset = Onset::new(&sc.sim, 0.1);
@@ -29,8 +39,38 @@ fn run(name: &str, agents: usize, model: ModelKind) -> (Report, Onset) {
         sc.sim.step().unwrap();
         m.observe(&sc.sim);
         onset.observe(&sc.sim);
+        each(&sc.sim);
     }
     (m.report(&sc.sim), onset)
+}
+
+/// Lane formation in the corridor: over the steps with at least `least` agents in its middle
+/// 10 m, the mean share of them walking on their own right-hand half (as in tests/crowd.rs's
+/// corridor test: walking towards +x, an agent's right is -y), and the number of such steps.
+fn corridor_lanes(agents: usize, model: ModelKind, least: usize) -> (Report, f64, usize) {
+    let start = build("corridor", agents, model, 1);
+    let rightward: Vec<bool> = start
+        .sim
+        .agents
+        .position
+        .iter()
+        .map(|p| p.x < 0.0)
+        .collect();
+    let (mut share, mut steps) = (0.0, 0);
+    let (r, _) = run_with("corridor", agents, model, |sim| {
+        let (mut centre, mut on_right) = (0, 0);
+        for (i, p) in sim.agents.position.iter().enumerate() {
+            if p.x.abs() < 5.0 {
+                centre += 1;
+                on_right += usize::from((p.y < 0.0) == rightward[i]);
+            }
+        }
+        if centre >= least {
+            share += on_right as f64 / centre as f64;
+            steps += 1;
+        }
+    });
+    (r, share / steps.max(1) as f64, steps)
 }
 
 fn assert_home_and_apart(what: &str, r: &Report) {
@@ -120,5 +160,106 @@ fn vision_same_bits_at_1_and_2_threads() {
             // Moving, not frozen: the comparison is of a live run.
             assert!(one.sim.agents.velocity.iter().any(|v| v.length() > 0.5));
         }
+    }
+}
+
+/// The dense scenes that jam a model without reciprocity: corridor counter-flow, the door of
+/// the bottleneck and the pillar field, 100 agents each. The gradient model gets everyone home
+/// within the scenario's step limit (no jam, no deadlock) with no pair-step above 10%
+/// penetration; the pair-steps above 5%, and Ondřej's figures (it still jams: 95 of 100 home in
+/// the corridor, docs/bench/crowd.md), are printed beside ORCA's, not asserted.
+#[test]
+#[cfg_attr(debug_assertions, ignore = "release only")]
+fn vision_dense_scenes_do_not_jam() {
+    for name in ["corridor", "bottleneck", "field"] {
+        std::thread::scope(|s| {
+            let orca = s.spawn(move || run(name, 100, ModelKind::Orca).0);
+            let runs: Vec<_> = VISION
+                .into_iter()
+                .map(|model| s.spawn(move || (model, run(name, 100, model).0)))
+                .collect();
+            let orca = orca.join().unwrap();
+            eprintln!("{name} 100 Orca: {orca:?}");
+            for h in runs {
+                let (model, r) = h.join().unwrap();
+                eprintln!(
+                    "{name} 100 {model:?}: {} of 100 home, at step {:?} (ORCA {:?}), path efficiency {:.3} (ORCA {:.3}), time ratio {:.3} (ORCA {:.3}), pair-steps above 5% {} (ORCA {}), deepest {:.3} (ORCA {:.3}); {r:?}",
+                    r.arrived,
+                    r.all_arrived,
+                    orca.all_arrived,
+                    r.mean_path_efficiency,
+                    orca.mean_path_efficiency,
+                    r.mean_time_ratio,
+                    orca.mean_time_ratio,
+                    r.overlap_pair_steps[1],
+                    orca.overlap_pair_steps[1],
+                    r.max_penetration,
+                    orca.max_penetration
+                );
+                assert_eq!(r.overlap_pair_steps[2], 0, "{name} {model:?}: above 10%");
+                if model == ModelKind::VisionGradient {
+                    assert!(
+                        r.all_arrived.is_some(),
+                        "{name} {model:?}: {} of 100 home",
+                        r.arrived
+                    );
+                }
+            }
+        });
+    }
+}
+
+/// The circle of 1,000 (RVO2's circle parameters, everyone through the middle): both vision
+/// models get everyone home; Ondřej's with no pair-step above 5% penetration. The gradient
+/// model's are printed, not asserted: in the 2026-12-25 run it had 1,058 pair-steps above 5%
+/// (deepest 11.8%) in the middle's crush, where ORCA and Ondřej had none (docs/bench/crowd.md).
+#[test]
+#[cfg_attr(debug_assertions, ignore = "release only")]
+fn vision_circle_1000_all_home() {
+    std::thread::scope(|s| {
+        let orca = s.spawn(|| run("circle", 1000, ModelKind::Orca).0);
+        let vision: Vec<_> = VISION
+            .into_iter()
+            .map(|model| s.spawn(move || (model, run("circle", 1000, model).0)))
+            .collect();
+        let orca = orca.join().unwrap();
+        eprintln!("circle 1000 Orca: {orca:?}");
+        for h in vision {
+            let (model, r) = h.join().unwrap();
+            eprintln!(
+                "circle 1000 {model:?}: home at step {:?} (ORCA {:?}), path efficiency {:.3} (ORCA {:.3}), time ratio {:.3} (ORCA {:.3}), pair-steps above 5% {} (ORCA {}); {r:?}",
+                r.all_arrived, orca.all_arrived, r.mean_path_efficiency, orca.mean_path_efficiency, r.mean_time_ratio, orca.mean_time_ratio, r.overlap_pair_steps[1], orca.overlap_pair_steps[1]
+            );
+            if model == ModelKind::Vision {
+                assert_home_and_apart(&format!("circle 1000 {model:?}"), &r);
+            } else {
+                assert!(r.all_arrived.is_some(), "circle 1000 {model:?}: {r:?}");
+            }
+        }
+    });
+}
+
+/// Lanes in the corridor's counter-flow (100 agents): where the streams cross, most agents of
+/// each vision model walk on their own right-hand half, as ORCA's do (printed beside). Whether
+/// they all get home is `vision_dense_scenes_do_not_jam`'s question.
+#[test]
+#[cfg_attr(debug_assertions, ignore = "release only")]
+fn vision_corridor_forms_lanes() {
+    let (_, orca, orca_steps) = corridor_lanes(100, ModelKind::Orca, 20);
+    eprintln!("corridor 100 Orca: {orca:.3} on their right over {orca_steps} steps");
+    for model in VISION {
+        let (r, lanes, steps) = corridor_lanes(100, model, 20);
+        eprintln!(
+            "corridor 100 {model:?}: {lanes:.3} on their right over {steps} steps (ORCA {orca:.3}), {} of 100 home",
+            r.arrived
+        );
+        assert!(
+            steps > 20,
+            "{model:?}: the streams never met ({steps} steps)"
+        );
+        assert!(
+            lanes > 0.8,
+            "{model:?}: {lanes:.3} of the crossing on its right"
+        );
     }
 }

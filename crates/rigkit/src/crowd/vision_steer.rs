@@ -47,6 +47,10 @@ pub struct VisionParams {
     pub ahead: f32,
     /// Largest turning rate (rad/s, pedestrian units).
     pub max_turn: f32,
+    /// Ondřej: the escape turn to the right is taken unless the one to the left is nearer the
+    /// goal by more than this (rad). People facing each other or a pillar head-on would
+    /// otherwise alternate between two nearly equal escapes from one step to the next.
+    pub prefer_right: f32,
     /// Dutra's cost widths: goal angle (rad), goal speed (m/s), ttca (s), dca (m).
     pub sigma: [f32; 4],
     /// Relaxation time of the gradient step (s, pedestrian units): the step that would bring
@@ -74,6 +78,7 @@ impl VisionParams {
             margin: 0.1,
             ahead: 30f32.to_radians(),
             max_turn: 2.0,
+            prefer_right: 0.3,
             // σ_ttca 2 s: the authors' vision shader's; σ_dca 0.3 m, σ_angle 2, σ_speed 3.
             sigma: [2.0, 3.0, 2.0, 0.3],
             relaxation: 0.5,
@@ -204,7 +209,7 @@ fn ondrej(ring: &Ring, me: &Me, p: &VisionParams, dt: f32) -> Vec2 {
     let goal_free = wanted <= lo || wanted >= hi;
     let turn = if goal_free {
         wanted
-    } else if wanted - lo < hi - wanted {
+    } else if wanted - lo < hi - wanted + p.prefer_right {
         lo
     } else {
         hi
