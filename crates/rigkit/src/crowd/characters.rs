@@ -68,7 +68,7 @@ impl Gait {
         })?;
         let (start, duration) = (c.start(), c.duration());
         let element = || format!("clip '{}'", c.name);
-        if !(duration > 0.0) {
+        if duration.is_nan() || duration <= 0.0 {
             return Err(Error::format(&asset.source, element(), "has no duration"));
         }
         let sk = &asset.skeleton;
@@ -135,7 +135,7 @@ impl Gait {
             .y
             .min(rest[legs[1].ankle].translation.y);
         let hip_height = rest[legs[0].hip].translation.y - foot_y;
-        if !(hip_height > 0.0) {
+        if hip_height.is_nan() || hip_height <= 0.0 {
             return Err(Error::format(
                 &asset.source,
                 element(),
@@ -390,7 +390,7 @@ impl<'a> CrowdAnimator<'a> {
         mut each: impl FnMut(&CrowdFrame, &[Vec2]),
     ) -> Result<()> {
         crate::error::check_len("positions after the step", after.len(), before.len())?;
-        if frames == 0 || !(dt > 0.0) {
+        if frames == 0 || dt.is_nan() || dt <= 0.0 {
             return Err(Error::invalid(
                 "crowd animation",
                 format!("{frames} frames over a step of {dt} s: need at least one frame and a positive step"),
@@ -526,6 +526,8 @@ pub struct SlideStats {
 
 impl SlideStats {
     /// Reads one frame, with the agents' positions it was animated to.
+    // The frame's four arrays, the last frame's and the positions are indexed together.
+    #[allow(clippy::needless_range_loop)]
     pub fn observe(&mut self, frame: &CrowdFrame, position: &[Vec2]) {
         let first = self.last.is_empty();
         self.last

@@ -53,7 +53,7 @@ pub fn animated_joints(asset: &Asset, clips: &[usize]) -> (Vec<usize>, Vec<usize
 pub fn crowd_to_glb(asset: &Asset, bake: &CrowdBake) -> Result<Vec<u8>> {
     let joints = asset.skeleton.len();
     let n = bake.instances;
-    if n == 0 || bake.roots.is_empty() || bake.roots.len() % n != 0 {
+    if n == 0 || bake.roots.is_empty() || !bake.roots.len().is_multiple_of(n) {
         return Err(Error::invalid(
             "crowd export",
             format!(
