@@ -214,7 +214,7 @@ fn vision_dense_scenes_do_not_jam() {
 /// model's are printed, not asserted: in the 2026-12-25 run it had 1,058 pair-steps above 5%
 /// (deepest 11.8%) in the middle's crush, where ORCA and Ondřej had none (docs/bench/crowd.md).
 #[test]
-#[cfg_attr(debug_assertions, ignore = "release only")]
+#[ignore = "about 25 min on 2 cores: run with --ignored (docs/bench/crowd.md)"]
 fn vision_circle_1000_all_home() {
     std::thread::scope(|s| {
         let orca = s.spawn(|| run("circle", 1000, ModelKind::Orca).0);
