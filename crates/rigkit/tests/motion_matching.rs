@@ -147,6 +147,62 @@ fn box_search_equals_brute_force_on_10000_queries() {
     }
 }
 
+/// Features of `frames` rows drawn from a few distinct rows, so that many frames cost the same.
+fn repeated(frames: usize, dims: usize, distinct: usize, spans: Vec<(usize, usize)>) -> Features {
+    let mut rng = Rng(3);
+    let rows: Vec<Vec<f32>> = (0..distinct)
+        .map(|_| (0..dims).map(|_| rng.symmetric()).collect())
+        .collect();
+    let data = (0..frames)
+        .flat_map(|i| rows[(i * 7 + i / 5) % distinct].clone())
+        .collect();
+    Features {
+        set: FeatureSet { terms: Vec::new() },
+        dims,
+        data,
+        mean: vec![0.0; dims],
+        scale: vec![1.0; dims],
+        spans,
+    }
+}
+
+#[test]
+fn box_search_breaks_ties_and_keeps_the_frame_to_beat_as_brute_force() {
+    use rigkit::motion::search::{cost, Match};
+    // Uneven spans (partial boxes), dimensions not a multiple of 4 or 8, exact ties everywhere,
+    // and a frame to beat a third of the time (kept unless a frame costs strictly less).
+    let mut checked = 0;
+    for dims in [3, 9, 27] {
+        let f = repeated(
+            900,
+            dims,
+            6,
+            vec![(0, 37), (40, 300), (301, 302), (310, 900)],
+        );
+        let ix = BoxIndex::new(&f);
+        let mut rng = Rng(5);
+        for i in 0..400 {
+            let q: Vec<f32> = if i % 2 == 0 {
+                f.row(1 + (i * 13) % 899).to_vec()
+            } else {
+                (0..dims).map(|_| 1.5 * rng.symmetric()).collect()
+            };
+            let playing = (i % 3 == 0).then(|| {
+                let fr = 50 + i % 200;
+                Match {
+                    frame: fr,
+                    cost: cost(f.row(fr), &q),
+                }
+            });
+            let a = brute_force(&f, &q, playing).unwrap();
+            let b = ix.search(&f, &q, playing).unwrap();
+            assert_eq!(a, b, "dims {dims} query {i}");
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 1200);
+}
+
 /// The offset after a transition: `x(t) = e^{-yt} (x0 + (v0 + y x0) t)`, `y = 2 ln 2 / halflife`.
 fn closed_form(x0: f64, v0: f64, halflife: f64, t: f64) -> (f64, f64) {
     let y = 4.0 * std::f64::consts::LN_2 / (halflife + 1e-5) / 2.0;
