@@ -385,19 +385,51 @@ fn controlled_runs_match_exactly_and_stay_continuous() {
         index: &ix,
     };
     let inputs = common::project_root().join("reference/motion/inputs");
-    for name in ["turns_90", "stop_and_go"] {
+    // The six scripted inputs of the issue (60 s each): every query exact, transitions spaced
+    // and continuous, and the root within 0.3 m of the stick's integral on average.
+    let mut far = Vec::new();
+    for name in [
+        "straight",
+        "turns_90",
+        "figure_eight",
+        "zigzag",
+        "stop_and_go",
+        "speed_ramp",
+    ] {
         let text = std::fs::read_to_string(inputs.join(format!("{name}.json"))).unwrap();
         let input = Input::from_json(&text, name).unwrap();
         let run = m.run(&input, 60.0, &ControllerSettings::default()).unwrap();
         let q = quality::measure(&db, &input, &run).unwrap();
-        println!("{name}: {q:?}");
-        // Every query of the run: box search = brute force.
-        assert_eq!(run.searches, 600);
-        assert_eq!(run.mismatches, 0);
-        assert!(q.min_transition_interval >= 0.1 - 1e-4);
-        assert!(q.max_acceleration <= 2.0 * q.source_max_acceleration);
-        assert!(q.simulated_distance_mean < 0.3);
-        assert!(q.facing_error_median_deg < 15.0);
-        assert!(q.foot_sliding_mean < 0.01);
+        println!(
+            "{name}: to desired {:.3} m, to simulated {:.3} m, facing {:.1} deg, sliding {:.4} m/frame, accel {:.0} / {:.0}, gap {:.2} s, {} transitions, {} searches",
+            q.desired_distance_mean,
+            q.simulated_distance_mean,
+            q.facing_error_median_deg,
+            q.foot_sliding_mean,
+            q.max_acceleration,
+            q.source_max_acceleration,
+            q.min_transition_interval,
+            q.transitions,
+            q.searches
+        );
+        // Every query of the run (one every 0.1 s, more on sharp input changes): box search =
+        // brute force.
+        assert!(run.searches >= 600, "{name}: {} searches", run.searches);
+        assert_eq!(run.mismatches, 0, "{name}");
+        assert!(q.min_transition_interval >= 0.1 - 1e-4, "{name}");
+        assert!(
+            q.max_acceleration <= 2.0 * q.source_max_acceleration,
+            "{name}"
+        );
+        assert!(q.simulated_distance_mean < 0.3, "{name}");
+        assert!(q.facing_error_median_deg < 15.0, "{name}");
+        assert!(q.foot_sliding_mean < 0.01, "{name}");
+        if q.desired_distance_mean > 0.3 {
+            far.push((name, q.desired_distance_mean));
+        }
     }
+    assert!(
+        far.is_empty(),
+        "mean distance to the desired trajectory above 0.3 m: {far:?}"
+    );
 }

@@ -225,6 +225,10 @@ pub struct ControllerSettings {
     pub unlock_halflife: f32,
     /// Also run the brute-force search on every query and count disagreements.
     pub verify: bool,
+    /// For a stick: gain (1/s) pulling the simulated root toward the stick's integral (the
+    /// desired trajectory), added to the stick's velocity; 0 follows the velocity alone (a
+    /// spring then trails a steady stick by `velocity * 2 / y`, 0.37 m at 1.3 m/s).
+    pub position_gain: f32,
 }
 
 impl Default for ControllerSettings {
@@ -241,6 +245,7 @@ impl Default for ControllerSettings {
             foot_lock: true,
             unlock_halflife: 0.1,
             verify: true,
+            position_gain: 2.0,
         }
     }
 }
@@ -380,10 +385,21 @@ impl Matcher<'_> {
         let mut model = vec![Affine3A::IDENTITY; n];
         let mut lock = [FootLock::default(); 2];
         let mut report = RunReport::default();
+        let gain = match input {
+            Input::Stick { .. } => s.position_gain,
+            Input::Path { .. } => 0.0,
+        };
+        // The stick's integral (where the character is asked to be), as `quality` measures it.
+        let mut goal = p0;
         for step in 0..steps {
             let t = step as f32 * dt;
             let desired = input.desired_velocity(t, ground(sim_x));
-            let desired3 = Vec3::new(desired.x, 0.0, desired.y);
+            // The velocity the simulated root is driven toward: the stick's, plus a pull toward
+            // the goal position (which moves on at the stick's velocity in the prediction).
+            let command = |goal: Vec2, at: Vec3| -> Vec3 {
+                let c = desired + gain * (goal - ground(at));
+                Vec3::new(c.x, 0.0, c.y)
+            };
             if desired.length() > 0.05 {
                 desired_q = yaw(desired);
             }
@@ -404,16 +420,12 @@ impl Matcher<'_> {
                 let mut positions = Vec::with_capacity(times.len());
                 let mut dirs = Vec::with_capacity(times.len());
                 let mut done = 0;
+                let mut pgoal = goal;
                 for &k in &times {
                     for _ in done..k {
-                        character_update(
-                            &mut px,
-                            &mut pv,
-                            &mut pa,
-                            desired3,
-                            s.velocity_halflife,
-                            dt,
-                        );
+                        let c = command(pgoal, px);
+                        character_update(&mut px, &mut pv, &mut pa, c, s.velocity_halflife, dt);
+                        pgoal += desired * dt;
                         rotation_update(&mut pq, &mut pw, desired_q, s.rotation_halflife, dt);
                     }
                     done = k;
@@ -484,14 +496,16 @@ impl Matcher<'_> {
             prev_prev_root = prev_root;
             prev_root = out[0];
             inert.update(db.pose(frame), dt, &mut out)?;
+            let c = command(goal, sim_x);
             character_update(
                 &mut sim_x,
                 &mut sim_v,
                 &mut sim_a,
-                desired3,
+                c,
                 s.velocity_halflife,
                 dt,
             );
+            goal += desired * dt;
             rotation_update(&mut sim_q, &mut sim_w, desired_q, s.rotation_halflife, dt);
             // Pull the character toward the simulated root, limited by its own speed.
             let base = inert.base();
