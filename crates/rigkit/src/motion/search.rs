@@ -341,8 +341,8 @@ impl BoxIndex {
         if nl > 0 {
             self.scan_large(first, query, &mut best);
         }
-        for b in 0..nl {
-            if b != first && best.box_may_win(bound[b], self.large_start[b]) {
+        for (b, (&lb, &start)) in bound.iter().zip(&self.large_start).enumerate() {
+            if b != first && best.box_may_win(lb, start) {
                 self.scan_large(b, query, &mut best);
             }
         }
