@@ -175,6 +175,37 @@ fn motion_graph_of_the_cmu_clips() {
     );
     assert!(mean <= 0.5);
     assert!(reached > 25.0);
+    // The same path by A* over the graph (receding horizon).
+    let t = Instant::now();
+    let opts = rigkit::motion::graph::PlanOptions::default();
+    let (frames, _) = g.plan_path(&db, &points, 60 * 120, &opts).unwrap();
+    let plan_time = t.elapsed().as_secs_f64();
+    let poses = g.play(&db, &frames, start).unwrap();
+    let roots: Vec<Vec2> = poses
+        .chunks_exact(n)
+        .map(|p| Vec2::new(p[0].translation.x, p[0].translation.z))
+        .collect();
+    let a_mean = roots
+        .iter()
+        .map(|&p| closest_on_path(&points, p).1)
+        .sum::<f32>()
+        / roots.len() as f32;
+    let a_reached = closest_on_path(&points, *roots.last().unwrap()).0;
+    // Every step of the walk is an edge of the pruned graph.
+    for w in frames.windows(2) {
+        assert!(
+            g.successors(&db, w[0]).contains(&w[1]),
+            "{} -> {}",
+            w[0],
+            w[1]
+        );
+    }
+    println!(
+        "path by A*: {} frames, mean distance {a_mean:.3} m, reached {a_reached:.1} m, planned in {plan_time:.2} s",
+        frames.len()
+    );
+    assert!(a_mean <= 0.5);
+    assert!(a_reached > 25.0);
 }
 
 #[test]

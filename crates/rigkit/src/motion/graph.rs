@@ -455,3 +455,266 @@ impl Graph {
         Ok((walk, path))
     }
 }
+
+/// How [`Graph::plan_path`] searches.
+#[derive(Clone, Debug)]
+pub struct PlanOptions {
+    /// Arc length (m) of path each A* search must cover beyond where the character is.
+    pub lookahead: f32,
+    /// Frames of each plan that are played before planning again.
+    pub commit: usize,
+    /// Cost per frame played (m): with the root's distance to the path per frame, what A*
+    /// minimises; it makes slow progress cost.
+    pub time_cost: f32,
+    /// Fewest frames played between two transitions.
+    pub min_gap: usize,
+    /// Node expansions per search; past it the plan is the expanded node furthest along.
+    pub max_expansions: usize,
+    /// Weight on the heuristic (weighted A*: a plan costs at most this times the best).
+    pub heuristic_weight: f32,
+}
+
+impl Default for PlanOptions {
+    fn default() -> Self {
+        PlanOptions {
+            lookahead: 4.0,
+            commit: 60,
+            time_cost: 0.2,
+            min_gap: 20,
+            max_expansions: 1500,
+            heuristic_weight: 3.0,
+        }
+    }
+}
+
+/// One node of the A* search: the character at frame `frame` (just played) with root `root`.
+struct PlanNode {
+    frame: usize,
+    root: Transform,
+    /// Cost so far: per frame, distance to the path plus the time cost.
+    g: f32,
+    /// Arc length of the root's closest path point.
+    s: f32,
+    parent: usize,
+    /// Frames played from the parent to here (the first is the parent's choice).
+    segment: Vec<usize>,
+}
+
+impl Graph {
+    /// The root after playing frame `b` following frame `a`: a natural step moves it by the
+    /// local root's step; a jump by the destination's own last step (as [`Graph::play`] does).
+    fn root_step(db: &Database, root: &Transform, a: usize, b: usize) -> Transform {
+        let n = db.joints();
+        if b == a + 1 {
+            let (la, lb) = (db.local[a * n], db.local[b * n]);
+            root.mul_transform(&la.inverse().mul_transform(&lb))
+        } else if db.range_of(b).is_some_and(|r| b > db.ranges[r].start) {
+            let (la, lb) = (db.local[(b - 1) * n], db.local[b * n]);
+            root.mul_transform(&la.inverse().mul_transform(&lb))
+        } else {
+            *root
+        }
+    }
+
+    /// Path synthesis by A* over the graph (receding horizon): from the character's state, a
+    /// best-first search over walks whose edges are "take this successor, then play on to the
+    /// next frame with transitions at least `min_gap` frames later", minimising the summed
+    /// per-frame distance to the path plus `time_cost` per frame, until the walk's root is
+    /// `lookahead` metres further along the path. The heuristic is `time_cost` times the frames
+    /// the remaining arc takes at the database's top root speed (which alone would never
+    /// overestimate, up to corner effects), times `heuristic_weight` (weighted A*, so that the
+    /// search reaches the goal within its budget; past the budget the plan is the expanded node
+    /// furthest along). The first `commit` frames of the plan are kept and the search repeats
+    /// from there. Deterministic.
+    pub fn plan_path(
+        &self,
+        db: &Database,
+        points: &[Vec2],
+        frames: usize,
+        o: &PlanOptions,
+    ) -> Result<(Vec<usize>, Vec<Vec2>)> {
+        use std::cmp::Ordering;
+        use std::collections::{BinaryHeap, HashSet};
+        if points.len() < 2 {
+            return Err(Error::invalid("path", "needs at least two points"));
+        }
+        if !(o.lookahead > 0.0 && o.time_cost > 0.0 && o.commit > 0) {
+            return Err(Error::invalid(
+                "plan options",
+                "lookahead, time cost and commit must be positive",
+            ));
+        }
+        let n = db.joints();
+        let total = path_length(points);
+        let ground = |t: &Transform| Vec2::new(t.translation.x, t.translation.z);
+        // The top root speed, m per frame, over the kept frames.
+        let mut vmax = 1e-3f32;
+        for f in 0..db.frames() {
+            if self.kept[f] && db.range_of(f).is_some_and(|r| f + 1 < db.ranges[r].end) {
+                let (a, b) = (
+                    db.local[f * n].translation,
+                    db.local[(f + 1) * n].translation,
+                );
+                vmax = vmax.max(Vec2::new(b.x - a.x, b.z - a.z).length());
+            }
+        }
+        let dir = (points[1] - points[0]).normalize_or(Vec2::Y);
+        let mut root = Transform::from_translation_rotation(
+            Vec3::new(points[0].x, 0.0, points[0].y),
+            glam::Quat::from_rotation_y(dir.x.atan2(dir.y)),
+        );
+        let mut f = self
+            .kept
+            .iter()
+            .position(|&k| k)
+            .ok_or_else(|| Error::invalid("motion graph", "is empty"))?;
+        let mut walk = vec![f];
+        let mut path = vec![ground(&root)];
+        let mut since = 0usize;
+
+        #[derive(PartialEq)]
+        struct Open(f32, usize);
+        impl Eq for Open {}
+        impl PartialOrd for Open {
+            fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+                Some(self.cmp(o))
+            }
+        }
+        impl Ord for Open {
+            // Least estimate first; among equal estimates, the older node.
+            fn cmp(&self, o: &Self) -> Ordering {
+                o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
+            }
+        }
+
+        while walk.len() < frames {
+            let here = closest_on_path(points, ground(&root)).0;
+            if here >= total - 0.1 {
+                break;
+            }
+            let target = (here + o.lookahead).min(total - 0.05);
+            let h = |s: f32| o.heuristic_weight * o.time_cost * ((target - s).max(0.0) / vmax);
+            let mut nodes = vec![PlanNode {
+                frame: f,
+                root,
+                g: 0.0,
+                s: here,
+                parent: usize::MAX,
+                segment: Vec::new(),
+            }];
+            let mut open = BinaryHeap::new();
+            open.push(Open(h(here), 0));
+            let mut closed = HashSet::new();
+            let mut expansions = 0;
+            let mut best_partial = (f32::INFINITY, 0usize);
+            let mut goal = None;
+            while let Some(Open(_, i)) = open.pop() {
+                if nodes[i].s >= target {
+                    goal = Some(i);
+                    break;
+                }
+                let key = {
+                    let p = ground(&nodes[i].root);
+                    let fwd = nodes[i].root.rotation * Vec3::Z;
+                    (
+                        nodes[i].frame,
+                        (p.x / 0.1).round() as i64,
+                        (p.y / 0.1).round() as i64,
+                        (fwd.x.atan2(fwd.z) / (std::f32::consts::PI / 16.0)).round() as i64,
+                    )
+                };
+                if !closed.insert(key) {
+                    continue;
+                }
+                if i != 0 && (best_partial.1 == 0 || -nodes[i].s < best_partial.0) {
+                    best_partial = (-nodes[i].s, i);
+                }
+                expansions += 1;
+                if expansions > o.max_expansions {
+                    break;
+                }
+                // The first choice of the search must respect the gap already played.
+                let gap_left = if i == 0 {
+                    o.min_gap.saturating_sub(since)
+                } else {
+                    0
+                };
+                let succ = self.successors(db, nodes[i].frame);
+                for &c in &succ {
+                    let natural = c == nodes[i].frame + 1;
+                    if !natural && gap_left > 0 {
+                        continue;
+                    }
+                    // Play c, then on until a frame with transitions at least `min_gap` frames
+                    // later (or `min_gap` frames when the choice was to play on).
+                    let (mut r, mut a, mut b) = (nodes[i].root, nodes[i].frame, c);
+                    let mut g = nodes[i].g;
+                    let mut seg = Vec::new();
+                    let need = if natural { gap_left.max(1) } else { o.min_gap };
+                    let mut s;
+                    loop {
+                        r = Self::root_step(db, &r, a, b);
+                        let (arc, d) = closest_on_path(points, ground(&r));
+                        s = arc;
+                        g += d + o.time_cost;
+                        seg.push(b);
+                        a = b;
+                        let next = self.successors(db, b);
+                        if (seg.len() >= need && next.len() > 1) || s >= target {
+                            break;
+                        }
+                        match next.first() {
+                            Some(&x) if x == b + 1 => b = x,
+                            // A range ends: only transitions leave; stop here to branch.
+                            Some(_) if seg.len() >= need => break,
+                            Some(&x) => b = x,
+                            None => break,
+                        }
+                        if seg.len() > 600 {
+                            break;
+                        }
+                    }
+                    nodes.push(PlanNode {
+                        frame: a,
+                        root: r,
+                        g,
+                        s,
+                        parent: i,
+                        segment: seg,
+                    });
+                    open.push(Open(g + h(s), nodes.len() - 1));
+                }
+            }
+            let end = goal.unwrap_or(best_partial.1);
+            if end == 0 {
+                return Err(Error::invalid(
+                    "motion graph",
+                    format!("frame {f} has no way forward along the path"),
+                ));
+            }
+            // The plan's frames, root node to `end`.
+            let mut chain = Vec::new();
+            let mut i = end;
+            while i != 0 {
+                chain.push(i);
+                i = nodes[i].parent;
+            }
+            let mut kept = 0;
+            'commit: for &i in chain.iter().rev() {
+                for &b in &nodes[i].segment {
+                    let a = f;
+                    root = Self::root_step(db, &root, a, b);
+                    since = if b == a + 1 { since + 1 } else { 1 };
+                    f = b;
+                    walk.push(f);
+                    path.push(ground(&root));
+                    kept += 1;
+                    if kept >= o.commit || walk.len() >= frames {
+                        break 'commit;
+                    }
+                }
+            }
+        }
+        Ok((walk, path))
+    }
+}
