@@ -281,6 +281,11 @@ try {
       await page.waitForFunction(() => document.getElementById('source').textContent.startsWith('broken.fbx'));
       const refused = await page.$eval('#source', (e) => e.textContent);
       check(/^broken\.fbx: /.test(refused), `a broken .fbx drop shows rigkit's error: "${refused.slice(0, 90)}"`);
+      // The browser logs the server's refusal (HTTP 422) as a console error: expected here once,
+      // and taken out so that the session's no-console-error check still sees everything else.
+      const refusals = errors.filter((e) => /status of 422/.test(e));
+      check(refusals.length === 1, `the broken .fbx drop was refused by the server once (HTTP 422): ${refusals.length}`);
+      errors.splice(0, errors.length, ...errors.filter((e) => !/status of 422/.test(e)));
     } else {
       console.log(`SKIP: drag-and-drop of an .fbx: ${fbx} is not in the data folder`);
     }
