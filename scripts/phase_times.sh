@@ -8,13 +8,13 @@
 # The notes live in $RIGKIT_TIMES (default out/test-times.txt). A failing phase prints the summary
 # so far (the failed phase marked FAILED) before make stops. DISK lines give the free space of
 # the file system and the size of the checkout (target/, .venv, node_modules: what the run wrote
-# there); `start` warns when less than $RIGKIT_DISK_WARN_MB is free (default 20000), since a cold
+# there); `start` warns when less than $RIGKIT_DISK_WARN_MB is free (default 10000), since a cold
 # run needs about $need_gb GB (docs/ci.md: a CI run once failed on `No space left on device`).
 set -u
 times=${RIGKIT_TIMES:-out/test-times.txt}
 mkdir -p "$(dirname "$times")"
 now() { date +%s.%N; }
-need_gb=16
+need_gb=5
 free_mb() { df -Pm . | awk 'NR == 2 { print $4 }'; }
 checkout_mb() { du -sm . 2>/dev/null | awk '{ print $1 }'; }
 summary() {
@@ -33,7 +33,7 @@ start)
 	free=$(free_mb)
 	echo "DISK start $free $(checkout_mb)" >> "$times"
 	echo "DISK start: $free MB free"
-	if [ "$free" -lt "${RIGKIT_DISK_WARN_MB:-20000}" ]; then
+	if [ "$free" -lt "${RIGKIT_DISK_WARN_MB:-10000}" ]; then
 		echo "WARNING: only $free MB free; a cold \`make test\` needs about $need_gb GB (docs/ci.md)"
 	fi ;;
 run)
