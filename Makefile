@@ -70,11 +70,14 @@ test-python: build
 	cd crates/rigkit-python/tests && ../../../$(VENV)/bin/python -m pytest -q
 
 # rigkit's LBS against three.js on every glTF model of the data folder (reference/README.md);
-# then three.js plays five `rigkit expressive` outputs, joints against `rigkit fk` (~10 s).
+# then three.js plays five `rigkit expressive` outputs, joints against `rigkit fk` (~10 s), and
+# the crowd.glb of 100 animated knights (`rigkit crowd --character`), pelvis and ankles against
+# rigkit's characters.csv (~4 s).
 test-threejs: build
 	npm ci --prefix reference/threejs --no-audit --no-fund
 	node reference/threejs/compare.mjs
 	node reference/threejs/expressive_compare.mjs
+	node reference/threejs/crowd_compare.mjs 100
 
 # FBX joint world positions against three.js's FBXLoader (reference/threejs/fbx_compare.mjs), at
 # the key times where FBXLoader's resampled tracks are exact (docs/bench/fbx.md says why) (~8 s).
