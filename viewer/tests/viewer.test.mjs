@@ -365,6 +365,26 @@ try {
     const whole = await pixels(page, dqs);
     check(whole.covered > 0.01, `twisted arm drawn (${(100 * whole.covered).toFixed(1)}% of the canvas)`);
     check(inArm.diff > 1 && inArm.diff > 4 * (rest.diff ?? 0), `LBS and DQS differ at the arm (mean |diff| ${inArm.diff.toFixed(2)} there, ${rest.diff?.toFixed(3)} above it)`);
+    // CoR (centres of rotation) keeps the twisted arm's volume as DQS does: it differs from LBS
+    // at the arm, not above it.
+    await page.selectOption('#method', 'cor');
+    await frames(page, 3);
+    const cor = await shot(page, 'twisted-arm-cor');
+    const corArm = await pixels(page, lbs, cor, armBox);
+    const corRest = await pixels(page, lbs, cor, { x0: 0, y0: 0, x1: 1000, y1: Math.max(0, armBox.y0 - 1) });
+    check(corArm.diff > 1 && corArm.diff > 4 * (corRest.diff ?? 0), `LBS and CoR differ at the arm (mean |diff| ${corArm.diff.toFixed(2)} there, ${corRest.diff?.toFixed(3)} above it)`);
+    // The weights of one bone as colours: the picture changes where the arm is, and 'none' brings
+    // the plain colours back.
+    await page.selectOption('#method', 'lbs');
+    await page.selectOption('#weights-bone', { label: 'forearm.l' });
+    await frames(page, 3);
+    const weights = await shot(page, 'twisted-arm-weights-forearm');
+    const weightsArm = await pixels(page, lbs, weights, armBox);
+    await page.selectOption('#weights-bone', { label: 'none' });
+    await frames(page, 3);
+    const plain = await pixels(page, lbs, await shot(page, 'twisted-arm-weights-none'), armBox);
+    check(weightsArm.diff > 1 && plain.diff < 0.25 * weightsArm.diff,
+      `weights of forearm.l colour the arm (mean |diff| ${weightsArm.diff.toFixed(2)}), none restores it (${plain.diff.toFixed(3)})`);
 
     // IK: drag the handle with the mouse; the hand follows.
     await page.selectOption('#method', 'lbs');
