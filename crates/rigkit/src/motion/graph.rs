@@ -375,33 +375,11 @@ impl Graph {
         if points.len() < 2 {
             return Err(Error::invalid("path", "needs at least two points"));
         }
-        let n = db.joints();
         let total = path_length(points);
-        let dir = (points[1] - points[0]).normalize_or(Vec2::Y);
-        let mut root = Transform::from_translation_rotation(
-            Vec3::new(points[0].x, 0.0, points[0].y),
-            glam::Quat::from_rotation_y(dir.x.atan2(dir.y)),
-        );
-        let mut f = self
-            .kept
-            .iter()
-            .position(|&k| k)
-            .ok_or_else(|| Error::invalid("motion graph", "is empty"))?;
-        // Start from the kept frame whose root faces forward with the most speed (a walk).
+        let (mut root, mut f) = self.start_on_path(points)?;
         let mut walk = vec![f];
         let mut path = vec![Vec2::new(root.translation.x, root.translation.z)];
-        let step = |root: &Transform, a: usize, b: usize| -> Transform {
-            if b == a + 1 {
-                let (la, lb) = (db.local[a * n], db.local[b * n]);
-                root.mul_transform(&la.inverse().mul_transform(&lb))
-            } else if db.range_of(b).is_some_and(|r| b > db.ranges[r].start) {
-                // A jump moves the root by the destination's own last step (as `play` does).
-                let (la, lb) = (db.local[(b - 1) * n], db.local[b * n]);
-                root.mul_transform(&la.inverse().mul_transform(&lb))
-            } else {
-                *root
-            }
-        };
+        let step = |root: &Transform, a: usize, b: usize| Self::root_step(db, root, a, b);
         let mut since = usize::MAX / 2;
         while walk.len() < frames {
             let s = self.successors(db, f);
@@ -509,11 +487,28 @@ impl Graph {
             let (la, lb) = (db.local[a * n], db.local[b * n]);
             root.mul_transform(&la.inverse().mul_transform(&lb))
         } else if db.range_of(b).is_some_and(|r| b > db.ranges[r].start) {
+            // A jump moves the root by the destination's own last step (as `play` does).
             let (la, lb) = (db.local[(b - 1) * n], db.local[b * n]);
             root.mul_transform(&la.inverse().mul_transform(&lb))
         } else {
             *root
         }
+    }
+
+    /// Where a walk along `points` starts: the root on the first point, facing the first
+    /// segment, and the first kept frame of the graph.
+    fn start_on_path(&self, points: &[Vec2]) -> Result<(Transform, usize)> {
+        let dir = (points[1] - points[0]).normalize_or(Vec2::Y);
+        let root = Transform::from_translation_rotation(
+            Vec3::new(points[0].x, 0.0, points[0].y),
+            glam::Quat::from_rotation_y(dir.x.atan2(dir.y)),
+        );
+        let f = self
+            .kept
+            .iter()
+            .position(|&k| k)
+            .ok_or_else(|| Error::invalid("motion graph", "is empty"))?;
+        Ok((root, f))
     }
 
     /// Path synthesis by A* over the graph (receding horizon): from the character's state, a
@@ -558,16 +553,7 @@ impl Graph {
                 vmax = vmax.max(Vec2::new(b.x - a.x, b.z - a.z).length());
             }
         }
-        let dir = (points[1] - points[0]).normalize_or(Vec2::Y);
-        let mut root = Transform::from_translation_rotation(
-            Vec3::new(points[0].x, 0.0, points[0].y),
-            glam::Quat::from_rotation_y(dir.x.atan2(dir.y)),
-        );
-        let mut f = self
-            .kept
-            .iter()
-            .position(|&k| k)
-            .ok_or_else(|| Error::invalid("motion graph", "is empty"))?;
+        let (mut root, mut f) = self.start_on_path(points)?;
         let mut walk = vec![f];
         let mut path = vec![ground(&root)];
         let mut since = 0usize;
