@@ -183,17 +183,19 @@ fn check_file(stem: &str) -> Option<Worst> {
     Some(worst)
 }
 
+/// The shared binary FBX files both Blender checks read (reference/blender/fbx_reference.py).
+const STEMS: [&str; 5] = [
+    "assimp_animation_with_skeleton_fbx7400_binary",
+    "quaternius_male_casual_11stacks_fbx7400_binary",
+    "cmu_07_01_walk_isaacgymenvs_fbx7400_binary",
+    "cmu_08_02_walk_isaacgymenvs_fbx7400_binary",
+    "cmu_09_11_run_isaacgymenvs_fbx7400_binary",
+];
+
 #[test]
 fn fbx_matches_blender_importer() {
-    let stems = [
-        "assimp_animation_with_skeleton_fbx7400_binary",
-        "quaternius_male_casual_11stacks_fbx7400_binary",
-        "cmu_07_01_walk_isaacgymenvs_fbx7400_binary",
-        "cmu_08_02_walk_isaacgymenvs_fbx7400_binary",
-        "cmu_09_11_run_isaacgymenvs_fbx7400_binary",
-    ];
     let mut failures = Vec::new();
-    for stem in stems {
+    for stem in STEMS {
         let Some(w) = check_file(stem) else {
             println!("SKIP: {stem}: shared data missing");
             continue;
@@ -341,15 +343,8 @@ const RIGKIT_FROM_F64: f64 = 2e-6;
 
 #[test]
 fn blender_gap_is_blenders_against_an_f64_evaluation() {
-    let stems = [
-        "assimp_animation_with_skeleton_fbx7400_binary",
-        "quaternius_male_casual_11stacks_fbx7400_binary",
-        "cmu_07_01_walk_isaacgymenvs_fbx7400_binary",
-        "cmu_08_02_walk_isaacgymenvs_fbx7400_binary",
-        "cmu_09_11_run_isaacgymenvs_fbx7400_binary",
-    ];
     let mut failures = Vec::new();
-    for stem in stems {
+    for stem in STEMS {
         let Some(r) = against_f64(stem) else {
             println!("SKIP: {stem}: shared data missing");
             continue;
