@@ -441,6 +441,9 @@ try {
       await page.setInputFiles('#file', knight);
       await page.waitForFunction(() => window.viewer.info().source === 'KayKit_Knight.glb');
       await pause();
+      // A fixed time, so that the pose under the stroke (and every figure below) is the same on
+      // every host: paused as it was, the time depended on how fast the page loaded.
+      await page.$eval('#scrub', (e) => { e.value = '0.25'; e.dispatchEvent(new Event('input')); });
       await page.check('#loa-on');
       await frames(page, 3);
       const names = await page.evaluate(() => window.viewer.jointNames());
@@ -485,8 +488,8 @@ try {
       check(want !== null && want.chain.join() === loa.chain.join(),
         `line of action: the page chose chain ${loa.chain.join('..')} for the drawn stroke (${pairs.length} points), \`rigkit pose\` ${want?.chain.join('..') ?? native.text.slice(0, 200)}`);
       check(worst < 1e-4, `line of action: the page's local pose is \`rigkit pose\`'s on the same stroke, clip ${loa.info.clip} at ${loa.info.time.toFixed(3)} s (worst component ${worst.toExponential(2)}, ≤ 1e-4)`);
-      check(moved > 0.05 * height && loa.fit && loa.fit.bone <= 0.02 * height && loa.fit.violation === 0,
-        `line of action: the stroke moved ${loa.chain[loa.chain.length - 1]} by ${(moved / height * 100).toFixed(1)}% of the height; bones ${loa.fit?.bone.toExponential(2)} from the stroke (≤ 2% of ${height.toFixed(2)}), limit violation ${loa.fit?.violation}`);
+      check(moved > 0.05 * height && loa.fit && loa.fit.bone <= 0.02 * height && loa.fit.violation <= 1e-6,
+        `line of action: the stroke moved ${loa.chain[loa.chain.length - 1]} by ${(moved / height * 100).toFixed(1)}% of the height; bones ${loa.fit?.bone.toExponential(2)} from the stroke (≤ 2% of ${height.toFixed(2)}), limit violation ${loa.fit?.violation?.toExponential(2)} rad (≤ 1e-6: float rounding of a limit held exactly)`);
       await page.click('#loa-clear');
       await page.uncheck('#loa-on');
     }
