@@ -13,7 +13,10 @@ t0=$(date +%s.%N)
 "${CARGO:-cargo}" test --no-run "$@" > "$log" 2>&1
 build_status=$?
 t1=$(date +%s.%N)
-"${CARGO:-cargo}" test --no-fail-fast "$@" -- --show-output >> "$log" 2>&1
+# The tests' scratch folders (std::env::temp_dir) go to one folder of this run, removed when the
+# run passes and kept, with a line saying where, when it fails (they were ~75 MB a run in /tmp).
+scratch=$(mktemp -d "${TMPDIR:-/tmp}/rigkit-tests.XXXXXX")
+TMPDIR=$scratch "${CARGO:-cargo}" test --no-fail-fast "$@" -- --show-output >> "$log" 2>&1
 status=$?
 t2=$(date +%s.%N)
 [ $status -ne 0 ] || status=$build_status
@@ -30,6 +33,11 @@ if [ -n "$skips" ]; then
 	echo "skipped: $(grep -cE 'SKIP: ' "$log") SKIP lines ($(echo "$skips" | wc -l) distinct), see $log"
 else
 	echo "skipped: none"
+fi
+if [ $status -eq 0 ]; then
+	rm -rf "$scratch"
+else
+	echo "the tests' scratch folders are kept in $scratch"
 fi
 if [ $status -ne 0 ]; then
 	grep -E '^(---- |test .* FAILED|failures:|error)' "$log" | head -40
