@@ -29,6 +29,11 @@ pub struct FitOptions {
     pub total_mass: Option<f32>,
     /// Margin added on each side of a clip's range of motion when limits come from a clip, degrees.
     pub clip_margin_deg: f32,
+    /// Largest mass ratio across a joint for a skeleton without a skinned mesh (a BVH file):
+    /// its masses come from capsules guessed from bone lengths alone, which leave the short
+    /// pelvis and spine bones of mocap skeletons at a few hundred grams between 6 kg thighs, a
+    /// chain the solver cannot hold under servos (the smaller of this and `max_mass_ratio`).
+    pub max_mass_ratio_without_mesh: f32,
 }
 
 impl Default for FitOptions {
@@ -40,6 +45,7 @@ impl Default for FitOptions {
             units_per_metre: None,
             max_mass_ratio: 10.0,
             clip_margin_deg: 10.0,
+            max_mass_ratio_without_mesh: 1.5,
         }
     }
 }
@@ -275,12 +281,19 @@ pub fn fit_skeleton(
     }
     // Joint solvers struggle past a mass ratio of about 10 across a joint (a 0.2 kg helper bone
     // between the pelvis and the legs): raise the lighter body to a tenth of the heavier.
+    let ratio = if has_mesh {
+        options.max_mass_ratio
+    } else {
+        options
+            .max_mass_ratio
+            .min(options.max_mass_ratio_without_mesh)
+    };
     for _ in 0..3 {
         for b in 1..bodies.len() {
             let Some(p) = bodies[b].parent else { continue };
             let (mb, mp) = (bodies[b].mass, bodies[p].mass);
             let (light, heavy) = if mb < mp { (b, mp) } else { (p, mb) };
-            let floor = heavy / options.max_mass_ratio;
+            let floor = heavy / ratio;
             if bodies[light].mass < floor {
                 let k = floor / bodies[light].mass;
                 bodies[light].mass = floor;
@@ -425,6 +438,11 @@ pub fn limits_from_clip(
     }
     let _ = local;
     for (k, j) in desc.joints.iter_mut().enumerate() {
+        // A joint the clip never turns is welded: its servo would only hold a light helper body
+        // (CMU's LHipJoint between the pelvis and the thigh) against the solver.
+        if j.kind == JointKind::Spherical && (0..3).all(|i| hi[k][i] - lo[k][i] < 0.01) {
+            j.kind = JointKind::Fixed;
+        }
         for i in 0..3 {
             j.limits_deg[i] = [
                 (lo[k][i] - margin_deg).max(-179.0),

@@ -2,7 +2,7 @@
 //! impulse joint with limits per [`JointDesc`], and a ground plane. Poses go in as rigkit local
 //! poses and come back out as local poses every step, so skinning and export work unchanged.
 
-use glam::{Affine3A, Mat4, Quat, Vec3};
+use glam::{Affine3A, Mat3, Mat4, Quat, Vec3};
 use rapier3d::prelude::*;
 use rigkit::{Error, Result, Skeleton, Transform};
 
@@ -34,6 +34,9 @@ pub struct SimSettings {
     pub self_collision: bool,
     /// Pins the root body in place (a fixed-base chain, as for the PD arm check).
     pub fixed_root: bool,
+    /// Sweeps of the joint-limit impulses applied before each step (0: rapier's per-axis limit
+    /// rows alone). See [`Ragdoll::limit_impulses`].
+    pub limit_sweeps: usize,
 }
 
 impl Default for SimSettings {
@@ -48,6 +51,7 @@ impl Default for SimSettings {
             joint_damping: 10.0,
             self_collision: true,
             fixed_root: false,
+            limit_sweeps: 2,
         }
     }
 }
@@ -90,6 +94,9 @@ pub struct Ragdoll {
     joints: Vec<ImpulseJointHandle>,
     /// Balance help: a kinematic body and a six-axis motor joint from it to the root body.
     help: Option<(RigidBodyHandle, ImpulseJointHandle)>,
+    /// Per joint, the servo joint of [`Ragdoll::set_servo`] (made at its first use): no locked
+    /// axis, three angular motors in a frame that follows the target.
+    servos: Vec<Option<ImpulseJointHandle>>,
     /// Rest model scale of every skeleton joint (a body's frame has none; the bone keeps it).
     scales: Vec<Vec3>,
     /// Skeleton joint → body driving it.
@@ -259,6 +266,7 @@ impl Ragdoll {
             settings: settings.clone(),
             world,
             bodies,
+            servos: vec![None; joints.len()],
             joints,
             help: None,
             scales: frames.iter().map(|f| f.2).collect(),
@@ -339,6 +347,9 @@ impl Ragdoll {
     /// Advances the world by one step. Forces and torques added since the last step act during
     /// this one and are then cleared.
     pub fn step(&mut self) {
+        for _ in 0..self.settings.limit_sweeps {
+            self.limit_impulses();
+        }
         if self.settings.joint_damping > 0.0 {
             for (k, j) in self.desc.joints.iter().enumerate() {
                 let wp = self.world.bodies[self.bodies[j.parent]].angvel();
@@ -355,6 +366,103 @@ impl Ragdoll {
             b.reset_torques(false);
         }
         self.time += self.settings.dt as f64;
+    }
+
+    /// Inverse world inertia of body `b` (from its description: principal moments turned by its
+    /// principal frame and the body's rotation); zero for a pinned root.
+    fn inverse_inertia(&self, b: usize) -> Mat3 {
+        if self.settings.fixed_root && b == 0 {
+            return Mat3::ZERO;
+        }
+        let d = &self.desc.bodies[b];
+        let (r, _) = self.body_frame(b);
+        let m = Mat3::from_quat(r * d.orientation());
+        let inv = Vec3::from_array(d.inertia).map(|i| if i > 0.0 { 1.0 / i } else { 0.0 });
+        m * Mat3::from_diagonal(inv) * m.transpose()
+    }
+
+    /// One Gauss-Seidel sweep of joint-limit impulses, applied to the bodies' angular velocities
+    /// before a step. rapier's angular limit rows push along the plain axes of the joint frame,
+    /// which stop moving the measured angle (2 atan2(q_i, w), [`crate::joint_angles`]) when the
+    /// other axes have turned far, so a falling ragdoll overran its limits by tens of degrees.
+    /// Here each angle's own gradient g (d angle / dt = g · (ω_child − ω_parent), from the
+    /// quaternion's rate ½ ω ⊗ q) is the direction: when the angle would pass its limit within the
+    /// step (or is past it), an equal and opposite angular impulse λ g on child and parent, with
+    /// λ from the pair's inverse inertia along g, brings its rate to what reaches the limit at
+    /// the end of the step (past it: a fifth of the excess back per step). Only impulses that push
+    /// inwards are applied, so a joint within its limits and not heading out is untouched.
+    pub fn limit_impulses(&mut self) {
+        let dt = self.settings.dt;
+        for k in 0..self.desc.joints.len() {
+            let j = &self.desc.joints[k];
+            if j.kind != JointKind::Spherical {
+                continue;
+            }
+            let (parent, child) = (j.parent, j.body);
+            let limits = j.limits_deg;
+            let (pr, _) = self.body_frame(parent);
+            let (cr, _) = self.body_frame(child);
+            let f = (pr * j.frame().0).normalize();
+            let mut q = (f.inverse() * cr).normalize();
+            if q.w < 0.0 {
+                q = -q;
+            }
+            let u = Vec3::new(q.x, q.y, q.z);
+            let inv = self.inverse_inertia(child) + self.inverse_inertia(parent);
+            for i in 0..3 {
+                let a = 2.0 * u[i].atan2(q.w);
+                let (lo, hi) = (limits[i][0].to_radians(), limits[i][1].to_radians());
+                // Gradient of a_i over the relative angular velocity in the joint frame:
+                // dq = ½ (0, e) ⊗ q = ½ (−e·u, w e + e × u).
+                let den = q.w * q.w + u[i] * u[i];
+                if den < 1e-12 {
+                    continue;
+                }
+                let mut g = Vec3::ZERO;
+                for (c, e) in [Vec3::X, Vec3::Y, Vec3::Z].into_iter().enumerate() {
+                    let dw = -0.5 * e.dot(u);
+                    let dv = 0.5 * (q.w * e + e.cross(u));
+                    g[c] = 2.0 * (q.w * dv[i] - u[i] * dw) / den;
+                }
+                let g = f * g; // world
+                let kinv = g.dot(inv * g);
+                if kinv <= 1e-12 {
+                    continue;
+                }
+                let (_, wp) = self.body_velocity(parent);
+                let (_, wc) = self.body_velocity(child);
+                let rate = g.dot(wc - wp);
+                let want = if a + rate * dt > hi {
+                    let room = hi - a;
+                    if room < 0.0 {
+                        0.2 * room / dt
+                    } else {
+                        room / dt
+                    }
+                } else if a + rate * dt < lo {
+                    let room = lo - a;
+                    if room > 0.0 {
+                        0.2 * room / dt
+                    } else {
+                        room / dt
+                    }
+                } else {
+                    continue;
+                };
+                // Only inward: past hi the rate may only drop, past lo only rise.
+                let dv = want - rate;
+                if (a + rate * dt > hi && dv >= 0.0) || (a + rate * dt < lo && dv <= 0.0) {
+                    continue;
+                }
+                let lambda = dv / kinv;
+                let l = g * lambda;
+                let (ic, ip) = (self.inverse_inertia(child), self.inverse_inertia(parent));
+                let bc = &mut self.world.bodies[self.bodies[child]];
+                bc.set_angvel(vec_to(wc + ic * l), true);
+                let bp = &mut self.world.bodies[self.bodies[parent]];
+                bp.set_angvel(vec_to(wp - ip * l), true);
+            }
+        }
     }
 
     /// World frame of body `b` (its bone's frame without scale): rotation and origin.
@@ -430,6 +538,64 @@ impl Ragdoll {
         }
     }
 
+    /// Drives joint `k` towards `target` (the child's rotation relative to its joint frame) with an
+    /// implicit spring-damper solved with the step (stable at any gain, the aim of stable PD),
+    /// measured from the target itself: a second joint between the same two bodies, with no
+    /// locked axis, whose parent-side frame is the joint frame turned by `target`, and three
+    /// angular motors towards its identity. The motors' error is then the small rotation from
+    /// the target to the child (about the target frame's axes: to first order the log map of
+    /// target⁻¹ × current, the shortest arc), not the joint's large angles about its rest axes,
+    /// which rapier's per-axis measure (2 asin q_i) mixes up when several axes turn far.
+    /// `target_velocity` is the target's angular velocity relative to the parent, in the target
+    /// frame (rad/s); the damping pulls the relative velocity towards it. The joint's own limits
+    /// stay on its rest frame. Revolute joints use their own motor ([`Ragdoll::set_motor`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn set_servo(
+        &mut self,
+        k: usize,
+        target: Quat,
+        target_velocity: Vec3,
+        kp: f32,
+        kd: f32,
+        max_torque: f32,
+    ) {
+        let j = &self.desc.joints[k];
+        match j.kind {
+            JointKind::Fixed => return,
+            JointKind::Revolute => return self.set_motor(k, target, kp, kd, max_torque),
+            JointKind::Spherical => {}
+        }
+        let (fr, anchor) = j.frame();
+        let frame1 = pose_to((fr * target).normalize(), anchor);
+        let (parent, child) = (self.bodies[j.parent], self.bodies[j.body]);
+        let units2 = self.desc.units_per_metre * self.desc.units_per_metre;
+        let h = match self.servos[k] {
+            Some(h) => h,
+            None => {
+                let data = GenericJointBuilder::new(JointAxesMask::empty())
+                    .local_frame1(frame1)
+                    .local_frame2(Pose::IDENTITY)
+                    .contacts_enabled(false)
+                    .build();
+                let h = self.world.impulse_joints.insert(parent, child, data, true);
+                self.servos[k] = Some(h);
+                h
+            }
+        };
+        if let Some(joint) = self.world.impulse_joints.get_mut(h, true) {
+            joint.data.set_local_frame1(frame1);
+            let v = target_velocity.to_array();
+            for (i, axis) in [JointAxis::AngX, JointAxis::AngY, JointAxis::AngZ]
+                .into_iter()
+                .enumerate()
+            {
+                joint.data.set_motor_model(axis, MotorModel::ForceBased);
+                joint.data.set_motor(axis, 0.0, v[i], kp, kd);
+                joint.data.set_motor_max_force(axis, max_torque * units2);
+            }
+        }
+    }
+
     /// Balance help (the "hand of God" of Raibert & Hodgins' and many trackers): an implicit
     /// spring-damper on all six axes from a kinematic frame to the root body, with linear
     /// stiffness `kp` (N/m), damping `kd` (N s/m), angular stiffness `kp_ang` (N m/rad) and
@@ -499,12 +665,15 @@ impl Ragdoll {
         }
     }
 
-    /// Turns joint `k`'s motor off.
+    /// Turns joint `k`'s motor (and its servo of [`Ragdoll::set_servo`]) off.
     pub fn release_motor(&mut self, k: usize) {
-        if let Some(joint) = self.world.impulse_joints.get_mut(self.joints[k], true) {
-            for axis in [JointAxis::AngX, JointAxis::AngY, JointAxis::AngZ] {
-                joint.data.set_motor(axis, 0.0, 0.0, 0.0, 0.0);
-                joint.data.set_motor_max_force(axis, 0.0);
+        let servo = self.servos[k];
+        for h in std::iter::once(self.joints[k]).chain(servo) {
+            if let Some(joint) = self.world.impulse_joints.get_mut(h, true) {
+                for axis in [JointAxis::AngX, JointAxis::AngY, JointAxis::AngZ] {
+                    joint.data.set_motor(axis, 0.0, 0.0, 0.0, 0.0);
+                    joint.data.set_motor_max_force(axis, 0.0);
+                }
             }
         }
     }

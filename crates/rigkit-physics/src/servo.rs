@@ -77,6 +77,18 @@ impl Servos {
     /// World torque of every joint towards `targets` (the child's rotation relative to its joint
     /// frame, identity = rest), into `out`. The torque acts on the child; minus it on the parent.
     pub fn torques(&self, ragdoll: &Ragdoll, targets: &[Quat], out: &mut [Vec3]) {
+        self.torques_tracking(ragdoll, targets, None, out)
+    }
+
+    /// As [`Servos::torques`], the damping acting on the relative angular velocity minus the
+    /// target's (`velocities`: relative to the parent, in the target's frame, rad/s).
+    pub fn torques_tracking(
+        &self,
+        ragdoll: &Ragdoll,
+        targets: &[Quat],
+        velocities: Option<&[Vec3]>,
+        out: &mut [Vec3],
+    ) {
         let desc = ragdoll.desc();
         let dt = ragdoll.settings().dt;
         for (k, j) in desc.joints.iter().enumerate() {
@@ -87,7 +99,8 @@ impl Servos {
             let frame = pr * j.frame().0;
             let g = self.gains[k];
             let error = rotation_error(frame, cr, targets[k]);
-            let omega = wc - wp;
+            let want = velocities.map_or(Vec3::ZERO, |v| frame * targets[k] * v[k]);
+            let omega = wc - wp - want;
             let tau = match self.law {
                 ServoLaw::Pd => g.kp * error - g.kd * omega,
                 ServoLaw::StablePd => {
@@ -105,19 +118,34 @@ impl Servos {
 }
 
 impl Servos {
-    /// Sets the servos for this step: for [`ServoLaw::StablePd`], rapier's implicit joint motors
-    /// (the torque is solved with the step, so it is stable at any gain, the aim of Tan et al.'s
-    /// stable PD); for [`ServoLaw::Pd`], explicit torques computed by [`Servos::torques`] into
-    /// `scratch` and applied.
+    /// Sets the servos for this step with targets at rest (no target velocity); see
+    /// [`Servos::drive_tracking`].
     pub fn drive(&self, ragdoll: &mut Ragdoll, targets: &[Quat], scratch: &mut [Vec3]) {
+        self.drive_tracking(ragdoll, targets, None, scratch);
+    }
+
+    /// Sets the servos for this step: for [`ServoLaw::StablePd`], implicit spring-dampers
+    /// measured from each target ([`Ragdoll::set_servo`]: the torque is solved with the step, so
+    /// it is stable at any gain, the aim of Tan et al.'s stable PD); for [`ServoLaw::Pd`],
+    /// explicit torques computed by [`Servos::torques_tracking`] into `scratch` and applied.
+    /// `velocities` (one per joint: the target's angular velocity relative to the parent, in
+    /// the target's frame, rad/s) turn the damping into tracking of the target's velocity.
+    pub fn drive_tracking(
+        &self,
+        ragdoll: &mut Ragdoll,
+        targets: &[Quat],
+        velocities: Option<&[Vec3]>,
+        scratch: &mut [Vec3],
+    ) {
         match self.law {
             ServoLaw::StablePd => {
                 for (k, g) in self.gains.iter().enumerate() {
-                    ragdoll.set_motor(k, targets[k], g.kp, g.kd, g.max_torque);
+                    let v = velocities.map_or(Vec3::ZERO, |v| v[k]);
+                    ragdoll.set_servo(k, targets[k], v, g.kp, g.kd, g.max_torque);
                 }
             }
             ServoLaw::Pd => {
-                self.torques(ragdoll, targets, scratch);
+                self.torques_tracking(ragdoll, targets, velocities, scratch);
                 apply_torques(ragdoll, scratch);
             }
         }
@@ -132,18 +160,28 @@ impl Servos {
 }
 
 /// World-frame rotation vector turning the child from its rotation `child` to its target: the
-/// target orientation is `frame × target`, the error `frame × target × child⁻¹` as axis × angle.
+/// target orientation is `frame × target`, the error the log map of `frame × target × child⁻¹`
+/// (axis × angle, the shortest arc).
 pub fn rotation_error(frame: Quat, child: Quat, target: Quat) -> Vec3 {
-    let mut d = (frame * target * child.inverse()).normalize();
-    if d.w < 0.0 {
-        d = -d;
+    log_map(frame * target * child.inverse())
+}
+
+/// Rotation vector (axis × angle, angle in [0, π]) of a rotation: the shortest arc, accurate for
+/// small angles (2 atan2(|v|, w), not an arc cosine of w).
+pub fn log_map(q: Quat) -> Vec3 {
+    let mut q = q.normalize();
+    if q.w < 0.0 {
+        q = -q;
     }
-    let (axis, angle) = d.to_axis_angle();
-    if angle.is_finite() && axis.is_finite() {
-        axis * angle
-    } else {
-        Vec3::ZERO
+    let v = Vec3::new(q.x, q.y, q.z);
+    let s = v.length();
+    if !(s.is_finite() && q.w.is_finite()) {
+        return Vec3::ZERO;
     }
+    if s < 1e-12 {
+        return 2.0 * v;
+    }
+    v * (2.0 * s.atan2(q.w) / s)
 }
 
 /// Applies joint torques: `torques[k]` on joint k's child and its opposite on the parent.

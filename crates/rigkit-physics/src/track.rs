@@ -10,7 +10,7 @@ use rigkit::{Result, Skeleton, Transform};
 use crate::description::RagdollDesc;
 use crate::push::{facing, Push};
 use crate::ragdoll::{Ragdoll, SimSettings};
-use crate::servo::{ServoLaw, Servos};
+use crate::servo::{log_map, ServoLaw, Servos};
 
 /// How the tracker behaves.
 #[derive(Clone, Debug)]
@@ -45,7 +45,7 @@ impl Default for TrackSettings {
     fn default() -> Self {
         TrackSettings {
             law: ServoLaw::StablePd,
-            hz: 8.0,
+            hz: 12.0,
             zeta: 1.0,
             max_torque_per_kg: 400.0,
             root_help: true,
@@ -94,6 +94,8 @@ pub struct TrackReport {
     pub mean_error_deg: f32,
     /// Largest joint-angle error while tracking, degrees.
     pub max_error_deg: f32,
+    /// Mean error of each joint while tracking (its child bone, degrees), in joint order.
+    pub joint_error_deg: Vec<(String, f32)>,
     /// When the character fell while tracking (root below the fall fraction), seconds.
     pub fell_at: Option<f32>,
     /// When the ragdoll went limp, seconds.
@@ -380,6 +382,9 @@ pub fn track(
 
     let nj = desc.joints.len();
     let mut targets = vec![Quat::IDENTITY; nj];
+    let mut prev_targets = vec![Quat::IDENTITY; nj];
+    let mut prev_valid = false;
+    let mut velocities = vec![Vec3::ZERO; nj];
     let mut torques = vec![Vec3::ZERO; nj];
     let mut pose = skeleton.rest_pose().to_vec();
     let dt = sim.dt;
@@ -427,6 +432,7 @@ pub fn track(
     let mut report = TrackReport {
         mean_error_deg: 0.0,
         max_error_deg: 0.0,
+        joint_error_deg: Vec::new(),
         fell_at: None,
         limp_at: None,
         rest_at: None,
@@ -440,6 +446,7 @@ pub fn track(
         frames: Vec::new(),
     };
     let (mut err_sum, mut err_n) = (0.0f64, 0usize);
+    let mut joint_sum = vec![0.0f64; nj];
     let mut phase = Phase::Tracking;
     let mut offset = Vec3::ZERO; // clip root offset after a recovery
     let mut clip_time = 0.0f32; // the clip's clock (it pauses while limp)
@@ -484,6 +491,7 @@ pub fn track(
                         };
                         if strength >= th {
                             Servos::release(&mut ragdoll);
+                            prev_valid = false;
                             ragdoll.clear_help();
                             phase = Phase::Limp;
                             report.limp_at = Some(t);
@@ -495,16 +503,22 @@ pub fn track(
         }
         match phase {
             Phase::Tracking => {
-                let target_pose = motion.pose(clip_time, offset)?;
-                pose_targets(desc, skeleton, &target_pose, &mut model, &mut targets)?;
-                servos.drive(&mut ragdoll, &targets, &mut torques);
+                // The targets at the end of the step (where the implicit servo's spring acts),
+                // and their velocity over the step.
+                if !prev_valid {
+                    let now_pose = motion.pose(clip_time, offset)?;
+                    pose_targets(desc, skeleton, &now_pose, &mut model, &mut prev_targets)?;
+                }
+                let next_pose = motion.pose(clip_time + dt, offset)?;
+                pose_targets(desc, skeleton, &next_pose, &mut model, &mut targets)?;
+                for ((v, p), q) in velocities.iter_mut().zip(&prev_targets).zip(&targets) {
+                    *v = log_map(p.inverse() * *q) / dt;
+                }
+                prev_targets.copy_from_slice(&targets);
+                prev_valid = true;
+                servos.drive_tracking(&mut ragdoll, &targets, Some(&velocities), &mut torques);
                 if settings.root_help {
-                    let next = body_frames(
-                        desc,
-                        skeleton,
-                        &motion.pose(clip_time + dt, offset)?,
-                        &mut model,
-                    )?;
+                    let next = body_frames(desc, skeleton, &next_pose, &mut model)?;
                     ragdoll.set_help_target(next[0].0, next[0].1);
                 }
                 clip_time += dt;
@@ -616,6 +630,7 @@ pub fn track(
                     let e = angle_between(actual, targets[k]).to_degrees();
                     err_sum += e as f64;
                     err_n += 1;
+                    joint_sum[k] += e as f64;
                     report.max_error_deg = report.max_error_deg.max(e);
                 }
             }
@@ -629,6 +644,16 @@ pub fn track(
             });
         }
     }
+    let per_joint = err_n / nj.max(1);
+    report.joint_error_deg = desc
+        .joints
+        .iter()
+        .zip(&joint_sum)
+        .map(|(j, s)| {
+            let mean = if per_joint > 0 { *s / per_joint as f64 } else { 0.0 };
+            (desc.bodies[j.body].bone.clone(), mean as f32)
+        })
+        .collect();
     report.mean_error_deg = if err_n > 0 {
         (err_sum / err_n as f64) as f32
     } else {

@@ -19,3 +19,5 @@ mod drop;
 mod mujoco;
 #[path = "simbicon.rs"]
 mod simbicon;
+#[path = "track.rs"]
+mod track;
