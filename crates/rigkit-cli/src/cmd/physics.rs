@@ -215,7 +215,13 @@ fn simulate(a: RunArgs, tracking: bool) -> CmdResult {
         .transpose()?;
     let desc = match &a.ragdoll {
         Some(p) => RagdollDesc::load(p)?,
-        None => fit(&asset, None, &fit_options(&a.common)?)?,
+        // Tracking: limits from the tracked clip's range of motion (a table's limits would fight
+        // the clip where a rig's axes differ from the table's guess).
+        None => fit(
+            &asset,
+            clip.as_ref().filter(|_| tracking),
+            &fit_options(&a.common)?,
+        )?,
     };
     let sim = SimSettings::default();
     let (frames, summary) = if tracking {
