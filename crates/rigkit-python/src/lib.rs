@@ -10,6 +10,7 @@ mod expressive;
 mod ik;
 mod layers;
 mod motion;
+mod physics;
 mod skinning;
 mod weights;
 
@@ -120,6 +121,7 @@ fn _rigkit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     convert::register(m)?;
     expressive::register(m)?;
     motion::register(m)?;
+    physics::register(m)?;
     weights::register(m)?;
     Ok(())
 }

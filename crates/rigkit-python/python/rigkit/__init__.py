@@ -29,7 +29,7 @@ from ._rigkit import (
     retarget,
     solve_ik,
 )
-from . import expressive, motion, skin, weights
+from . import expressive, motion, physics, skin, weights
 from . import batch
 
 __all__ = [
@@ -49,6 +49,7 @@ __all__ = [
     "convert",
     "expressive",
     "motion",
+    "physics",
     "SkinnedMesh",
     "load",
     "retarget",

@@ -163,6 +163,17 @@ def line_of_action(
     swing: float = 1.75,
     twist: float = 0.5,
 ) -> Tuple[Pose, Dict[str, Any]]: ...
+def physics_track(
+    path: str,
+    clip: str,
+    bvh_scale: float = 1.0,
+    pushes: List[str] = ...,
+    seconds: float = 10.0,
+    help: bool = True,
+    pd: bool = False,
+    limp_threshold: Optional[float] = None,
+    density: float = 1000.0,
+) -> Dict[str, Any]: ...
 def heat(
     vertices: _Floats,
     faces: npt.ArrayLike,
