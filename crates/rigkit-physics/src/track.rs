@@ -650,7 +650,11 @@ pub fn track(
         .iter()
         .zip(&joint_sum)
         .map(|(j, s)| {
-            let mean = if per_joint > 0 { *s / per_joint as f64 } else { 0.0 };
+            let mean = if per_joint > 0 {
+                *s / per_joint as f64
+            } else {
+                0.0
+            };
             (desc.bodies[j.body].bone.clone(), mean as f32)
         })
         .collect();

@@ -40,10 +40,16 @@ fn run(name: &str, help: bool, seconds: f32) -> Option<rigkit_physics::track::Tr
     let desc = fit(&asset, Some(c), &options).expect("fit");
     if std::env::var("TRACK_DESC").is_ok() {
         for (i, b) in desc.bodies.iter().enumerate() {
-            println!("body {i} {} parent {:?} mass {:.2} inertia {:?} shape {:?}", b.bone, b.parent, b.mass, b.inertia, b.shape);
+            println!(
+                "body {i} {} parent {:?} mass {:.2} inertia {:?} shape {:?}",
+                b.bone, b.parent, b.mass, b.inertia, b.shape
+            );
         }
         for j in &desc.joints {
-            println!("joint {} limits {:?}", desc.bodies[j.body].bone, j.limits_deg);
+            println!(
+                "joint {} limits {:?}",
+                desc.bodies[j.body].bone, j.limits_deg
+            );
         }
     }
     let settings = TrackSettings {
@@ -83,7 +89,9 @@ fn run(name: &str, help: bool, seconds: f32) -> Option<rigkit_physics::track::Tr
 #[test]
 fn walks_are_tracked_within_five_degrees_with_help() {
     for name in ["cmu_16_15_walk.bvh", "cmu_35_01_walk.bvh"] {
-        let Some(r) = run(name, true, 8.0) else { return };
+        let Some(r) = run(name, true, 8.0) else {
+            return;
+        };
         assert!(r.fell_at.is_none(), "{name}: fell at {:?}", r.fell_at);
         assert!(
             r.mean_error_deg <= 5.0,
@@ -96,7 +104,9 @@ fn walks_are_tracked_within_five_degrees_with_help() {
 #[test]
 fn without_help_the_fall_is_detected() {
     for name in ["cmu_16_15_walk.bvh", "cmu_35_01_walk.bvh"] {
-        let Some(r) = run(name, false, 8.0) else { return };
+        let Some(r) = run(name, false, 8.0) else {
+            return;
+        };
         assert!(r.fell_at.is_some(), "{name}: no fall without help");
     }
 }

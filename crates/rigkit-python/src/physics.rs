@@ -13,7 +13,11 @@ use rigkit_physics::{fit, FitOptions, SimSettings};
 use crate::to_py;
 
 fn array<'py>(py: Python<'py>, flat: Vec<f32>, shape: &[usize]) -> PyResult<Bound<'py, PyAny>> {
-    crate::arrays::frozen(PyArray1::from_vec(py, flat).reshape(shape.to_vec())?.into_any())
+    crate::arrays::frozen(
+        PyArray1::from_vec(py, flat)
+            .reshape(shape.to_vec())?
+            .into_any(),
+    )
 }
 
 /// Tracks `clip` (name or index) of the model at `path` (`"procedural"`: the built-in humanoid)
