@@ -37,6 +37,9 @@ pub struct SimSettings {
     /// Sweeps of the joint-limit impulses applied before each step (0: rapier's per-axis limit
     /// rows alone). See [`Ragdoll::limit_impulses`].
     pub limit_sweeps: usize,
+    /// Linearised limit joints along each angle's gradient for the angles near their limits,
+    /// solved with the contacts ([`Ragdoll::limit_joints`]).
+    pub limit_joints: bool,
 }
 
 impl Default for SimSettings {
@@ -52,6 +55,7 @@ impl Default for SimSettings {
             self_collision: true,
             fixed_root: false,
             limit_sweeps: 2,
+            limit_joints: true,
         }
     }
 }
@@ -97,6 +101,8 @@ pub struct Ragdoll {
     /// Per joint, the servo joint of [`Ragdoll::set_servo`] (made at its first use): no locked
     /// axis, three angular motors in a frame that follows the target.
     servos: Vec<Option<ImpulseJointHandle>>,
+    /// Per spherical joint and angle, the limit joint of [`Ragdoll::limit_joints`].
+    limit_joints: Vec<[Option<ImpulseJointHandle>; 3]>,
     /// Rest model scale of every skeleton joint (a body's frame has none; the bone keeps it).
     scales: Vec<Vec3>,
     /// Skeleton joint → body driving it.
@@ -267,6 +273,7 @@ impl Ragdoll {
             world,
             bodies,
             servos: vec![None; joints.len()],
+            limit_joints: vec![[None; 3]; joints.len()],
             joints,
             help: None,
             scales: frames.iter().map(|f| f.2).collect(),
@@ -349,6 +356,9 @@ impl Ragdoll {
     pub fn step(&mut self) {
         for _ in 0..self.settings.limit_sweeps {
             self.limit_impulses();
+        }
+        if self.settings.limit_joints {
+            self.limit_joints();
         }
         if self.settings.joint_damping > 0.0 {
             for (k, j) in self.desc.joints.iter().enumerate() {
@@ -461,6 +471,94 @@ impl Ragdoll {
                 bc.set_angvel(vec_to(wc + ic * l), true);
                 let bp = &mut self.world.bodies[self.bodies[parent]];
                 bp.set_angvel(vec_to(wp - ip * l), true);
+            }
+        }
+    }
+
+    /// Joint limits linearised for the coming step, solved by rapier with the contacts: for every
+    /// angle of a spherical joint that may reach its limit within two steps, a joint between the
+    /// same bodies whose X axis is the angle's own gradient g (both frames at the bodies' current
+    /// rotation, so its measured angle is the rotation about g since the step began) and whose
+    /// X limit is the room left, (limit − angle) / |g|. Other angles' limit joints are switched off.
+    pub fn limit_joints(&mut self) {
+        let dt = self.settings.dt;
+        for k in 0..self.desc.joints.len() {
+            let j = &self.desc.joints[k];
+            if j.kind != JointKind::Spherical {
+                continue;
+            }
+            let (parent, child) = (j.parent, j.body);
+            let limits = j.limits_deg;
+            let anchor = j.frame().1;
+            let (pr, _) = self.body_frame(parent);
+            let (cr, _) = self.body_frame(child);
+            let f = (pr * j.frame().0).normalize();
+            let mut q = (f.inverse() * cr).normalize();
+            if q.w < 0.0 {
+                q = -q;
+            }
+            let u = Vec3::new(q.x, q.y, q.z);
+            let (_, wp) = self.body_velocity(parent);
+            let (_, wc) = self.body_velocity(child);
+            for i in 0..3 {
+                let a = 2.0 * u[i].atan2(q.w);
+                let (lo, hi) = (limits[i][0].to_radians(), limits[i][1].to_radians());
+                let den = q.w * q.w + u[i] * u[i];
+                let mut g = Vec3::ZERO;
+                if den > 1e-12 {
+                    for (c, e) in [Vec3::X, Vec3::Y, Vec3::Z].into_iter().enumerate() {
+                        let dw = -0.5 * e.dot(u);
+                        let dv = 0.5 * (q.w * e + e.cross(u));
+                        g[c] = 2.0 * (q.w * dv[i] - u[i] * dw) / den;
+                    }
+                }
+                let g = f * g;
+                let n = g.length();
+                let ahead = a + g.dot(wc - wp) * 2.0 * dt;
+                let range = if n < 1e-6 {
+                    None
+                } else if ahead > hi || a > hi {
+                    Some([-3.0, ((hi - a) / n).max(-3.0)])
+                } else if ahead < lo || a < lo {
+                    Some([((lo - a) / n).min(3.0), 3.0])
+                } else {
+                    None
+                };
+                let h = self.limit_joints[k][i];
+                match (range, h) {
+                    (None, None) => {}
+                    (None, Some(h)) => {
+                        if let Some(joint) = self.world.impulse_joints.get_mut(h, false) {
+                            joint.data.limit_axes = JointAxesMask::empty();
+                        }
+                    }
+                    (Some(r), _) => {
+                        let rot = Quat::from_rotation_arc(Vec3::X, g / n);
+                        let f1 = pose_to((pr.inverse() * rot).normalize(), anchor);
+                        let f2 = pose_to((cr.inverse() * rot).normalize(), Vec3::ZERO);
+                        let h = match h {
+                            Some(h) => h,
+                            None => {
+                                let data = GenericJointBuilder::new(JointAxesMask::empty())
+                                    .contacts_enabled(false)
+                                    .build();
+                                let h = self.world.impulse_joints.insert(
+                                    self.bodies[parent],
+                                    self.bodies[child],
+                                    data,
+                                    true,
+                                );
+                                self.limit_joints[k][i] = Some(h);
+                                h
+                            }
+                        };
+                        if let Some(joint) = self.world.impulse_joints.get_mut(h, true) {
+                            joint.data.set_local_frame1(f1);
+                            joint.data.set_local_frame2(f2);
+                            joint.data.set_limits(JointAxis::AngX, r);
+                        }
+                    }
+                }
             }
         }
     }
