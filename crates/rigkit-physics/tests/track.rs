@@ -2,6 +2,10 @@
 //! a ragdoll fitted to the BVH skeleton, limits from the clip's range of motion: the mean
 //! joint-angle error (geodesic angle between each simulated joint rotation and the clip's) with
 //! the root help on, and the fall detected with it off.
+//!
+//! Probes for trying settings (unset in `make test`, so the verdict is fixed): `HZ` (servo
+//! frequency, 12), `FIT_RATIO` (mass ratio without a mesh, 1.5), `SWEEPS` (limit impulse sweeps,
+//! 2), `ITERS` (solver iterations, 8); `TRACK_DESC=1` prints the fitted bodies and limits.
 
 mod common;
 
