@@ -2,7 +2,8 @@
 CARGO ?= cargo
 
 .PHONY: demo lint test build test-threejs test-python reference-collada fuzz-gltf test-gltf-validator test-expressive
-# Motion matching (issue 18): database, search = brute force, inertialization, controller (~10 s).
+# Motion matching and graphs (issue 18): database, search = brute force, inertialization,
+# controller, graph and path by A*; then `rigkit motion` (graph, --onto, refusals).
 .PHONY: test-motion
 
 
@@ -239,7 +240,8 @@ test-readme:
 	$(CARGO) test --release -p rigkit-cli --test readme_commands -- --nocapture
 
 test-motion:
-	$(CARGO) test --release -p rigkit --test motion_matching --test motion_graph
+	$(CARGO) test --release -p rigkit --test integration motion_
+	$(CARGO) test --release -p rigkit-cli --test integration motion_cli::
 
 # Batch processing (issue 26, docs/batch.md): rigkit.batch with the [dask,ray] extras installed
 # into the project venv; local executor on a generated corpus (corrupt takes, resume after a

@@ -37,6 +37,8 @@ mod fk_cli;
 mod ik_cli;
 #[path = "layers_cli.rs"]
 mod layers_cli;
+#[path = "motion_cli.rs"]
+mod motion_cli;
 #[path = "physics_cli.rs"]
 mod physics_cli;
 #[path = "readme_commands.rs"]

@@ -1,5 +1,5 @@
 //! Motion graph on the shared CMU clips: build time, strongly connected after pruning, a
-//! 10-minute random walk without joint jumps, and a 30 m path followed.
+//! 10-minute random walk without joint jumps, and a 30 m path followed by A* over the graph.
 
 mod common;
 
@@ -149,7 +149,14 @@ fn motion_graph_of_the_cmu_clips() {
     let Input::Path { points, .. } = Input::from_json(&text, "path_30m.json").unwrap() else {
         panic!()
     };
-    let (frames, _) = g.follow_path(&db, &points, 60 * 120, 90).unwrap();
+    // Path synthesis by A* over the graph (receding horizon), played and measured.
+    let t = Instant::now();
+    let opts = rigkit::motion::graph::PlanOptions::default();
+    let run = g.synthesize_path(&db, &points, 60 * 120, &opts).unwrap();
+    let plan_time = t.elapsed().as_secs_f64();
+    // The figures again from the plan and the played poses, here.
+    let (frames, _) = g.plan_path(&db, &points, 60 * 120, &opts).unwrap();
+    assert_eq!(frames, run.frames);
     let start = {
         let d = (points[1] - points[0]).normalize();
         rigkit::Transform::from_translation_rotation(
@@ -158,29 +165,7 @@ fn motion_graph_of_the_cmu_clips() {
         )
     };
     let poses = g.play(&db, &frames, start).unwrap();
-    let roots: Vec<Vec2> = poses
-        .chunks_exact(n)
-        .map(|p| Vec2::new(p[0].translation.x, p[0].translation.z))
-        .collect();
-    let mean = roots
-        .iter()
-        .map(|&p| closest_on_path(&points, p).1)
-        .sum::<f32>()
-        / roots.len() as f32;
-    let reached = closest_on_path(&points, *roots.last().unwrap()).0;
-    println!(
-        "path: {} frames, mean distance {mean:.3} m, reached {reached:.1} m of {:.1}",
-        frames.len(),
-        rigkit::motion::controller::path_length(&points)
-    );
-    assert!(mean <= 0.5);
-    assert!(reached > 25.0);
-    // The same path by A* over the graph (receding horizon).
-    let t = Instant::now();
-    let opts = rigkit::motion::graph::PlanOptions::default();
-    let (frames, _) = g.plan_path(&db, &points, 60 * 120, &opts).unwrap();
-    let plan_time = t.elapsed().as_secs_f64();
-    let poses = g.play(&db, &frames, start).unwrap();
+    assert_eq!(poses, run.poses);
     let roots: Vec<Vec2> = poses
         .chunks_exact(n)
         .map(|p| Vec2::new(p[0].translation.x, p[0].translation.z))
@@ -191,6 +176,11 @@ fn motion_graph_of_the_cmu_clips() {
         .sum::<f32>()
         / roots.len() as f32;
     let a_reached = closest_on_path(&points, *roots.last().unwrap()).0;
+    assert_eq!((a_mean, a_reached), (run.mean_distance, run.reached));
+    assert_eq!(
+        run.transitions.len(),
+        frames.windows(2).filter(|w| w[1] != w[0] + 1).count()
+    );
     // Every step of the walk is an edge of the pruned graph.
     for w in frames.windows(2) {
         assert!(
@@ -201,11 +191,27 @@ fn motion_graph_of_the_cmu_clips() {
         );
     }
     println!(
-        "path by A*: {} frames, mean distance {a_mean:.3} m, reached {a_reached:.1} m, planned in {plan_time:.2} s",
-        frames.len()
+        "path by A*: {} frames, {} transitions, mean distance {a_mean:.3} m, reached {a_reached:.1} m of {:.1}, planned and played in {plan_time:.2} s",
+        frames.len(),
+        run.transitions.len(),
+        run.path_length
     );
     assert!(a_mean <= 0.5);
     assert!(a_reached > 25.0);
+    // The played motion on the clips' own skeleton (what `--onto` retargets): the same world
+    // joint positions without the simulation bone.
+    let (source, local) = db.source_motion(&run.poses).unwrap();
+    assert_eq!(source.len(), n - 1);
+    let w = world(&db, &run.poses);
+    let mut model = vec![Affine3A::IDENTITY; n - 1];
+    let mut worst = 0.0f32;
+    for (f, p) in local.chunks_exact(n - 1).enumerate() {
+        local_to_model(&source, p, &mut model).unwrap();
+        for j in 0..n - 1 {
+            worst = worst.max((Vec3::from(model[j].translation) - w[f * n + j + 1]).length());
+        }
+    }
+    assert!(worst < 1e-4, "source_motion moved a joint by {worst} m");
 }
 
 #[test]

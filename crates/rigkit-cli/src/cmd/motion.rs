@@ -50,12 +50,20 @@ struct GraphArgs {
     /// Largest RMS point distance of a transition, m.
     #[arg(long, default_value_t = 0.06)]
     threshold: f32,
-    /// Output motion, .glb/.gltf or .bvh.
+    /// Output motion, .glb/.gltf or .bvh (on the clips' skeleton, the simulation bone as its
+    /// root), or with --onto the character.
     #[arg(long)]
     out: PathBuf,
     /// PNG of the path (default: the output's name with .png).
     #[arg(long)]
     png: Option<PathBuf>,
+    /// Retarget the motion onto this character (.glb, .gltf, .dae): --out is then the
+    /// character with the motion as its one animation (.glb or .gltf).
+    #[arg(long)]
+    onto: Option<PathBuf>,
+    /// With --onto: write the result even when its first frame does not stand upright.
+    #[arg(long, requires = "onto")]
+    allow_any_pose: bool,
 }
 
 #[derive(clap::Args)]
@@ -93,7 +101,8 @@ struct MatchArgs {
     path: Option<PathBuf>,
     #[arg(long, default_value_t = 60.0)]
     seconds: f32,
-    /// Output motion, .glb/.gltf or .bvh.
+    /// Output motion, .glb/.gltf or .bvh (on the database skeleton, the simulation bone as its
+    /// root), or with --onto the character.
     #[arg(long)]
     out: PathBuf,
     /// PNG of the paths (default: the output's name with .png).
@@ -105,6 +114,13 @@ struct MatchArgs {
     /// Turn foot locking off.
     #[arg(long)]
     no_foot_lock: bool,
+    /// Retarget the motion onto this character (.glb, .gltf, .dae): --out is then the
+    /// character with the motion as its one animation (.glb or .gltf).
+    #[arg(long)]
+    onto: Option<PathBuf>,
+    /// With --onto: write the result even when its first frame does not stand upright.
+    #[arg(long, requires = "onto")]
+    allow_any_pose: bool,
 }
 
 pub fn run(args: Args) -> CmdResult {
@@ -167,7 +183,7 @@ fn db(a: DbArgs) -> CmdResult {
 }
 
 fn match_(a: MatchArgs) -> CmdResult {
-    check_ext(&a.out, &["glb", "gltf", "bvh"])?;
+    check_out(&a.out, a.onto.as_deref())?;
     let png = a.png.clone().unwrap_or_else(|| a.out.with_extension("png"));
     check_ext(&png, &["png"])?;
     if let Some(r) = &a.report {
@@ -194,9 +210,20 @@ fn match_(a: MatchArgs) -> CmdResult {
     };
     let run = matcher.run(&input, a.seconds, &settings)?;
     let q = quality::measure(&db, &input, &run)?;
-    write_motion(&a.out, &db, &run)?;
+    let source = a.db.display().to_string();
+    let output = Output::new(
+        &db,
+        &run.poses,
+        &source,
+        a.onto.as_deref(),
+        a.allow_any_pose,
+    )?;
     plot_paths(&png, &input, &run, &q, false)?;
-    let json = serde_json::to_string_pretty(&q)?;
+    let mut report = serde_json::to_value(&q)?;
+    if let Some(r) = output.save(&a.out, &db)? {
+        report["retarget"] = r;
+    }
+    let json = serde_json::to_string_pretty(&report)?;
     if let Some(r) = &a.report {
         write_atomic(r, json.as_bytes())?;
     }
@@ -215,19 +242,25 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
         })
 }
 
-/// The run as a clip on the database skeleton, saved by extension.
-fn write_motion(path: &Path, db: &Database, run: &RunReport) -> Result<(), Error> {
-    let n = db.joints();
-    let frames = run.played.len();
-    let dt = 1.0 / db.frame_rate;
+/// Checks the output's name before anything is computed: a motion (.glb, .gltf, .bvh), or with
+/// `--onto` a character (.glb, .gltf).
+fn check_out(out: &Path, onto: Option<&Path>) -> Result<(), Error> {
+    if onto.is_some() {
+        check_ext(out, &["glb", "gltf"])
+    } else {
+        check_ext(out, &["glb", "gltf", "bvh"])
+    }
+}
+
+/// `frames * joints` local poses as one linearly interpolated clip at `dt` per frame.
+fn clip_of(name: &str, poses: &[rigkit::Transform], n: usize, dt: f32) -> Result<Clip, Error> {
+    let frames = poses.len() / n;
     let times: Vec<f32> = (0..frames).map(|f| f as f32 * dt).collect();
     let mut translations = Vec::with_capacity(n);
     let mut rotations = Vec::with_capacity(n);
     for j in 0..n {
-        let t: Vec<Vec3> = (0..frames)
-            .map(|f| run.poses[f * n + j].translation)
-            .collect();
-        let mut r: Vec<Quat> = (0..frames).map(|f| run.poses[f * n + j].rotation).collect();
+        let t: Vec<Vec3> = (0..frames).map(|f| poses[f * n + j].translation).collect();
+        let mut r: Vec<Quat> = (0..frames).map(|f| poses[f * n + j].rotation).collect();
         for f in 1..r.len() {
             if r[f].dot(r[f - 1]) < 0.0 {
                 r[f] = -r[f];
@@ -246,26 +279,90 @@ fn write_motion(path: &Path, db: &Database, run: &RunReport) -> Result<(), Error
             r,
         )?);
     }
-    let clip = Clip::new("motion matching", n, translations, rotations, Vec::new())?;
-    let asset = Asset {
-        source: path.display().to_string(),
-        skeleton: db.skeleton.clone(),
-        skins: Vec::new(),
-        meshes: Vec::new(),
-        clips: vec![clip],
-        bvh: None,
-        extras: None,
-    };
-    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("glb");
-    let stem = path
-        .file_stem()
-        .map_or("out".into(), |s| s.to_string_lossy().to_string());
-    let tmp = path.with_file_name(format!(".{stem}.partial.{ext}"));
-    rigkit::io::save(&tmp, &asset, Some(0), dt)
-        .and_then(|_| std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e)))
-        .inspect_err(|_| {
-            let _ = std::fs::remove_file(&tmp);
-        })
+    Clip::new(name, n, translations, rotations, Vec::new())
+}
+
+/// What a run writes: its poses on the database skeleton, or retargeted onto a character.
+/// Made before anything is written, so that a refused retarget writes nothing.
+enum Output {
+    Motion(Box<Asset>),
+    Onto(Box<rigkit::convert::Retarget>, serde_json::Value),
+}
+
+impl Output {
+    /// `poses` (`frames * joints`, the database skeleton) as an asset; with `onto`, the clips'
+    /// own skeleton (the simulation bone folded into the roots) retargeted onto that character
+    /// (automatic joint map, root path scaled by the leg lengths, foot IK), refused unless its
+    /// first frame stands upright (or `allow_any_pose`). `source` names the motion in errors.
+    fn new(
+        db: &Database,
+        poses: &[rigkit::Transform],
+        source: &str,
+        onto: Option<&Path>,
+        allow_any_pose: bool,
+    ) -> Result<Output, Box<dyn std::error::Error>> {
+        let dt = 1.0 / db.frame_rate;
+        let Some(onto) = onto else {
+            let clip = clip_of("motion", poses, db.joints(), dt)?;
+            return Ok(Output::Motion(Box::new(Asset {
+                source: source.to_string(),
+                skeleton: db.skeleton.clone(),
+                skins: Vec::new(),
+                meshes: Vec::new(),
+                clips: vec![clip],
+                bvh: None,
+                extras: None,
+            })));
+        };
+        let (skeleton, local) = db.source_motion(poses)?;
+        let clip = clip_of("motion", &local, skeleton.len(), dt)?;
+        let motion = Asset {
+            source: source.to_string(),
+            skeleton,
+            skins: Vec::new(),
+            meshes: Vec::new(),
+            clips: vec![clip],
+            bvh: None,
+            extras: None,
+        };
+        let character = super::load(onto, None)?;
+        let source_rig = rigkit::retarget::Rig::of_asset(&motion)?;
+        let target_rig = rigkit::retarget::Rig::of_asset(&character)?;
+        let clip = &motion.clips[0];
+        let r = rigkit::convert::retarget(
+            (&motion, &source_rig),
+            clip,
+            (&character, &target_rig),
+            &rigkit::retarget::JointMap::default(),
+            &rigkit::retarget::Options::default(),
+        )?;
+        let wrong = r.not_upright(&source_rig, &target_rig, clip)?;
+        if !allow_any_pose {
+            r.refuse_unless_upright(&wrong, "retargeted motion", "--allow-any-pose", String::new)?;
+        }
+        let mut report = r.result.report(&motion.skeleton, &character.skeleton);
+        report["character"] = onto.display().to_string().into();
+        report["upright"] = wrong.is_empty().into();
+        if !wrong.is_empty() {
+            report["not_upright"] = wrong.into();
+        }
+        Ok(Output::Onto(Box::new(r), report))
+    }
+
+    /// Writes the output (through a temporary file renamed into place); the retarget report
+    /// when it was retargeted.
+    fn save(self, path: &Path, db: &Database) -> Result<Option<serde_json::Value>, Error> {
+        match self {
+            Output::Motion(asset) => {
+                rigkit::convert::save(path, &asset, Some(0), 1.0 / db.frame_rate)?;
+                Ok(None)
+            }
+            Output::Onto(r, report) => {
+                r.save(path)?;
+                Ok(Some(report))
+            }
+        }
+    }
 }
 
 /// PNG: the desired path (the path, or the stick's integral), the spring-simulated root, the
@@ -361,15 +458,18 @@ pub fn plot_paths(
             .legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 20, y)], blue.stroke_width(4))
             });
-        chart
-            .draw_series(std::iter::once(PathElement::new(
-                line(&run.simulated),
-                grey.stroke_width(1),
-            )))?
-            .label("simulated (spring)")
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(1))
-            });
+        // A graph has no spring-simulated root.
+        if !graph {
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    line(&run.simulated),
+                    grey.stroke_width(1),
+                )))?
+                .label("simulated (spring)")
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(1))
+                });
+        }
         chart
             .draw_series(std::iter::once(PathElement::new(
                 line(&run.root),
@@ -388,6 +488,11 @@ pub fn plot_paths(
         if has_font {
             chart
                 .configure_series_labels()
+                .position(if graph {
+                    SeriesLabelPosition::UpperLeft
+                } else {
+                    SeriesLabelPosition::MiddleRight
+                })
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
                 .draw()?;
@@ -399,9 +504,8 @@ pub fn plot_paths(
 }
 
 fn graph(a: GraphArgs) -> CmdResult {
-    use rigkit::motion::controller::{closest_on_path, path_length};
-    use rigkit::motion::graph::{Graph, GraphOptions};
-    check_ext(&a.out, &["glb", "gltf", "bvh"])?;
+    use rigkit::motion::graph::{Graph, GraphOptions, PlanOptions};
+    check_out(&a.out, a.onto.as_deref())?;
     let png = a.png.clone().unwrap_or_else(|| a.out.with_extension("png"));
     check_ext(&png, &["png"])?;
     let text = std::fs::read_to_string(&a.path).map_err(|e| Error::io(&a.path, e))?;
@@ -424,64 +528,48 @@ fn graph(a: GraphArgs) -> CmdResult {
         },
     )?;
     let build = t.elapsed().as_secs_f64();
-    let (frames, _) = g.follow_path(&db, points, 60 * 600, 90)?;
-    let d = (points[1] - points[0]).normalize_or(Vec2::Y);
-    let start = rigkit::Transform::from_translation_rotation(
-        Vec3::new(points[0].x, 0.0, points[0].y),
-        Quat::from_rotation_y(d.x.atan2(d.y)),
-    );
-    let poses = g.play(&db, &frames, start)?;
-    let n = db.joints();
-    let root: Vec<Vec2> = poses
-        .chunks_exact(n)
-        .map(|p| Vec2::new(p[0].translation.x, p[0].translation.z))
-        .collect();
-    let transitions: Vec<usize> = frames
-        .windows(2)
-        .enumerate()
-        .filter(|(_, w)| w[1] != w[0] + 1)
-        .map(|(i, _)| i + 1)
-        .collect();
-    let mean = root
-        .iter()
-        .map(|&p| closest_on_path(points, p).1)
-        .sum::<f32>()
-        / root.len() as f32;
-    let reached = closest_on_path(points, *root.last().unwrap_or(&points[0])).0;
+    let t = Instant::now();
+    let p = g.synthesize_path(&db, points, 60 * 600, &PlanOptions::default())?;
+    let plan = t.elapsed().as_secs_f64();
+    let source = a
+        .clips
+        .first()
+        .map_or(String::new(), |c| c.display().to_string());
+    let output = Output::new(&db, &p.poses, &source, a.onto.as_deref(), a.allow_any_pose)?;
     let run = RunReport {
-        poses,
-        played: frames.clone(),
-        simulated: root.clone(),
-        desired_velocity: vec![Vec2::ZERO; root.len()],
-        facing: vec![Vec2::Y; root.len()],
-        contacts: vec![[false; 2]; root.len()],
-        transitions: transitions.clone(),
-        root,
+        played: p.frames.clone(),
+        simulated: p.root.clone(),
+        desired_velocity: vec![Vec2::ZERO; p.root.len()],
+        facing: vec![Vec2::Y; p.root.len()],
+        contacts: vec![[false; 2]; p.root.len()],
+        transitions: p.transitions.clone(),
+        root: p.root.clone(),
         ..Default::default()
     };
-    write_motion(&a.out, &db, &run)?;
     let q = quality::Quality {
-        desired_distance_mean: mean,
+        desired_distance_mean: p.mean_distance,
         simulated_distance_mean: 0.0,
-        transitions: transitions.len(),
+        transitions: p.transitions.len(),
         ..Default::default()
     };
     plot_paths(&png, &input, &run, &q, true)?;
     let kept = g.kept.iter().filter(|&&k| k).count();
-    println!(
-        "{}",
-        serde_json::to_string_pretty(&serde_json::json!({
-            "graph_build_seconds": build,
-            "candidate_transitions": g.candidates,
-            "kept_transitions": g.transitions.iter().map(Vec::len).sum::<usize>(),
-            "frames_in_largest_scc": kept,
-            "frames": db.frames(),
-            "path_length": path_length(points),
-            "reached": reached,
-            "mean_distance_to_path": mean,
-            "seconds": frames.len() as f32 / 60.0,
-            "transitions": transitions.len(),
-        }))?
-    );
+    let mut report = serde_json::json!({
+        "graph_build_seconds": build,
+        "plan_seconds": plan,
+        "candidate_transitions": g.candidates,
+        "kept_transitions": g.transitions.iter().map(Vec::len).sum::<usize>(),
+        "frames_in_largest_scc": kept,
+        "frames": db.frames(),
+        "path_length": p.path_length,
+        "reached": p.reached,
+        "mean_distance_to_path": p.mean_distance,
+        "seconds": p.frames.len() as f32 / db.frame_rate,
+        "transitions": p.transitions.len(),
+    });
+    if let Some(r) = output.save(&a.out, &db)? {
+        report["retarget"] = r;
+    }
+    println!("{}", serde_json::to_string_pretty(&report)?);
     Ok(())
 }

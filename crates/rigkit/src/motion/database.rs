@@ -137,6 +137,49 @@ impl Database {
         &self.local[f * j..(f + 1) * j]
     }
 
+    /// The source skeleton, without the simulation bone (joint `j + 1` of the database is its
+    /// joint `j`), and `poses` (`frames * joints` local transforms of the database skeleton, as
+    /// a run or [`Database::pose`] gives them) moved onto it: each source root's local transform
+    /// becomes the simulation bone's times its own, so the world pose is unchanged. This is the
+    /// motion as the clips' own skeleton plays it, for retargeting or export.
+    pub fn source_motion(&self, poses: &[Transform]) -> Result<(Skeleton, Vec<Transform>)> {
+        let n = self.joints();
+        if n < 2 || !poses.len().is_multiple_of(n) {
+            return Err(Error::invalid(
+                "poses",
+                format!(
+                    "{} transforms is not a whole number of {n}-joint poses",
+                    poses.len()
+                ),
+            ));
+        }
+        let joints = (1..n)
+            .map(|j| JointDef {
+                name: self.skeleton.name(j).to_string(),
+                parent: self.skeleton.parent(j).filter(|&p| p > 0).map(|p| p - 1),
+                rest: self.skeleton.rest_pose()[j],
+            })
+            .collect();
+        let skeleton = Skeleton::new(joints)?;
+        if (1..n).any(|j| skeleton.name(j - 1) != self.skeleton.name(j)) {
+            return Err(Error::invalid(
+                "skeleton",
+                "joint order changed without the simulation bone",
+            ));
+        }
+        let mut out = Vec::with_capacity(poses.len() / n * (n - 1));
+        for p in poses.chunks_exact(n) {
+            for j in 1..n {
+                out.push(if self.skeleton.parent(j) == Some(0) {
+                    p[0].mul_transform(&p[j])
+                } else {
+                    p[j]
+                });
+            }
+        }
+        Ok((skeleton, out))
+    }
+
     /// The range holding frame `f`.
     pub fn range_of(&self, f: usize) -> Option<usize> {
         self.ranges.iter().position(|r| r.start <= f && f < r.end)

@@ -2,7 +2,8 @@
 //! point-cloud distance between windows of frames under the best rotation about Y and ground
 //! translation, transitions at its local minima below a threshold, pruning to the largest
 //! strongly connected component (Tarjan), inertialized transitions with the root carried on in
-//! world space, random walks and a path follower that looks ahead over the graph's choices.
+//! world space, random walks and path synthesis by A* over the graph ([`Graph::plan_path`],
+//! played and measured by [`Graph::synthesize_path`]).
 
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
@@ -360,78 +361,6 @@ impl Graph {
         }
         Ok(walk)
     }
-
-    /// Follows a ground path from its first point: at every frame with transitions, each choice
-    /// (play on, or one of the transitions) is played ahead `horizon` frames (taking no further
-    /// transitions) and scored by the mean distance of the root to the path minus the progress
-    /// along it; the best is taken (a depth-one branch and bound). Returns frames and root path.
-    pub fn follow_path(
-        &self,
-        db: &Database,
-        points: &[Vec2],
-        frames: usize,
-        horizon: usize,
-    ) -> Result<(Vec<usize>, Vec<Vec2>)> {
-        if points.len() < 2 {
-            return Err(Error::invalid("path", "needs at least two points"));
-        }
-        let total = path_length(points);
-        let (mut root, mut f) = self.start_on_path(points)?;
-        let mut walk = vec![f];
-        let mut path = vec![Vec2::new(root.translation.x, root.translation.z)];
-        let step = |root: &Transform, a: usize, b: usize| Self::root_step(db, root, a, b);
-        let mut since = usize::MAX / 2;
-        while walk.len() < frames {
-            let s = self.successors(db, f);
-            if s.is_empty() {
-                return Err(Error::invalid(
-                    "motion graph",
-                    format!("frame {f} has no successor"),
-                ));
-            }
-            let here = closest_on_path(points, Vec2::new(root.translation.x, root.translation.z)).0;
-            let choice = if s.len() == 1 || since < 20 {
-                s[0]
-            } else {
-                let mut best = (f32::INFINITY, s[0]);
-                for &g in &s {
-                    let (mut r, mut a, mut b) = (root, f, g);
-                    let mut err = 0.0;
-                    let mut k = 0;
-                    while k < horizon {
-                        r = step(&r, a, b);
-                        let p = Vec2::new(r.translation.x, r.translation.z);
-                        err += closest_on_path(points, p).1;
-                        k += 1;
-                        a = b;
-                        match self.successors(db, b).first() {
-                            Some(&c) if c == b + 1 => b = c,
-                            _ => break,
-                        }
-                    }
-                    let end =
-                        closest_on_path(points, Vec2::new(r.translation.x, r.translation.z)).0;
-                    let progress = (end - here).min(total - here);
-                    // Dead ends before the horizon score as no progress for the rest.
-                    let cost = err / horizon as f32 + 0.5 * (horizon - k) as f32 / horizon as f32
-                        - 0.3 * progress;
-                    if cost < best.0 {
-                        best = (cost, g);
-                    }
-                }
-                best.1
-            };
-            since = if choice == f + 1 { since + 1 } else { 0 };
-            root = step(&root, f, choice);
-            f = choice;
-            walk.push(f);
-            path.push(Vec2::new(root.translation.x, root.translation.z));
-            if here >= total - 0.1 {
-                break;
-            }
-        }
-        Ok((walk, path))
-    }
 }
 
 /// How [`Graph::plan_path`] searches.
@@ -702,5 +631,67 @@ impl Graph {
             }
         }
         Ok((walk, path))
+    }
+}
+
+/// A path followed through the graph ([`Graph::synthesize_path`]).
+#[derive(Clone, Debug)]
+pub struct PathRun {
+    /// The database frames played, one per output frame.
+    pub frames: Vec<usize>,
+    /// The played local poses (`frames * joints`, joint 0 in world space), inertialized.
+    pub poses: Vec<Transform>,
+    /// The played root (x, z) per frame.
+    pub root: Vec<Vec2>,
+    /// Output frames a transition lands on (where `frames` jumps).
+    pub transitions: Vec<usize>,
+    /// Mean distance of the played root to the path, m.
+    pub mean_distance: f32,
+    /// Arc length of the path point closest to the last root, m.
+    pub reached: f32,
+    /// Length of the path, m.
+    pub path_length: f32,
+}
+
+impl Graph {
+    /// Path synthesis: [`Graph::plan_path`] for at most `frames` frames, the plan played by
+    /// [`Graph::play`] from the path's first point (facing its first segment), and measured on
+    /// the played root.
+    pub fn synthesize_path(
+        &self,
+        db: &Database,
+        points: &[Vec2],
+        frames: usize,
+        o: &PlanOptions,
+    ) -> Result<PathRun> {
+        let (walk, _) = self.plan_path(db, points, frames, o)?;
+        let (start, _) = self.start_on_path(points)?;
+        let poses = self.play(db, &walk, start)?;
+        let n = db.joints();
+        let root: Vec<Vec2> = poses
+            .chunks_exact(n)
+            .map(|p| Vec2::new(p[0].translation.x, p[0].translation.z))
+            .collect();
+        let transitions: Vec<usize> = walk
+            .windows(2)
+            .enumerate()
+            .filter(|(_, w)| w[1] != w[0] + 1)
+            .map(|(i, _)| i + 1)
+            .collect();
+        let mean_distance = root
+            .iter()
+            .map(|&p| closest_on_path(points, p).1)
+            .sum::<f32>()
+            / root.len() as f32;
+        let reached = closest_on_path(points, *root.last().unwrap_or(&points[0])).0;
+        Ok(PathRun {
+            frames: walk,
+            poses,
+            root,
+            transitions,
+            mean_distance,
+            reached,
+            path_length: path_length(points),
+        })
     }
 }
