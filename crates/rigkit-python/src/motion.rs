@@ -1,12 +1,13 @@
 //! Motion matching from Python: a database read from `.rkm` (or built from clip files) as numpy
-//! arrays, and a matcher that searches it and drives a character by a stick or a path.
+//! arrays, a matcher that searches it and drives a character by a stick or a path, and a motion
+//! graph over it (random walks, path synthesis by A*).
 
 use crate::RigkitError;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rigkit::motion::controller::{ControllerSettings, Input, Matcher as RsMatcher};
-use rigkit::motion::database::{tags_from_name, BuildOptions, ClipSource};
+use rigkit::motion::graph::{Graph as RsGraph, GraphOptions, PlanOptions};
 use rigkit::motion::{quality, rkm, BoxIndex, FeatureSet, Features};
 
 use crate::to_py;
@@ -39,7 +40,7 @@ impl Database {
     }
 
     /// Builds a database from clip files (every clip of each), optionally mirrored; BVH files
-    /// take `scale` metres per unit.
+    /// take `scale` metres per unit (as `rigkit motion db` builds it, tags from file names).
     #[staticmethod]
     #[pyo3(signature = (paths, scale=1.0, mirror=false, frame_rate=60.0))]
     fn build(
@@ -54,33 +55,7 @@ impl Database {
                 .iter()
                 .map(|p| rigkit::io::load(p, &rigkit::io::LoadOptions { bvh_scale: scale }))
                 .collect::<rigkit::Result<Vec<_>>>()?;
-            let stems: Vec<String> = paths
-                .iter()
-                .map(|p| {
-                    p.file_stem()
-                        .map_or(String::new(), |s| s.to_string_lossy().to_string())
-                })
-                .collect();
-            let tags: Vec<Vec<String>> = stems.iter().map(|s| tags_from_name(s)).collect();
-            let mut sources = Vec::new();
-            for (i, a) in assets.iter().enumerate() {
-                for c in &a.clips {
-                    sources.push(ClipSource {
-                        name: &stems[i],
-                        skeleton: &a.skeleton,
-                        clip: c,
-                        tags: &tags[i],
-                    });
-                }
-            }
-            rigkit::motion::Database::build(
-                &sources,
-                &BuildOptions {
-                    mirror,
-                    frame_rate,
-                    ..Default::default()
-                },
-            )
+            rigkit::convert::motion_db(&assets, &paths, &[], mirror, frame_rate)
         })
         .map(|db| Database { db })
         .map_err(to_py)
@@ -290,8 +265,176 @@ impl Matcher {
     }
 }
 
+/// Local poses (`frames * joints`) as a dict of float32 arrays: translations (N, J, 3) and
+/// rotations (N, J, 4, x y z w).
+fn poses_dict<'py>(
+    py: Python<'py>,
+    poses: &[rigkit::Transform],
+    n: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let frames = poses.len() / n.max(1);
+    let d = PyDict::new(py);
+    let t = poses
+        .iter()
+        .flat_map(|p| p.translation.to_array())
+        .collect();
+    let r = poses.iter().flat_map(|p| p.rotation.to_array()).collect();
+    d.set_item("translations", array3(py, t, frames, n, 3)?)?;
+    d.set_item("rotations", array3(py, r, frames, n, 4)?)?;
+    Ok(d)
+}
+
+/// A Kovar motion graph over a database: transitions at local minima of the point-cloud
+/// distance below `threshold` (m), pruned to the largest strongly connected component.
+#[pyclass(module = "rigkit.motion")]
+pub struct Graph {
+    db: rigkit::motion::Database,
+    graph: RsGraph,
+}
+
+#[pymethods]
+impl Graph {
+    /// Builds the graph of `db`: windows of `window` frames every `stride` frames, transitions
+    /// below `threshold` m, inertialized over `halflife` s when played.
+    #[new]
+    #[pyo3(signature = (db, threshold=0.06, window=20, stride=4, halflife=0.1))]
+    fn new(
+        py: Python<'_>,
+        db: &Database,
+        threshold: f32,
+        window: usize,
+        stride: usize,
+        halflife: f32,
+    ) -> PyResult<Graph> {
+        let o = GraphOptions {
+            window,
+            stride,
+            threshold,
+            halflife,
+        };
+        let graph = py.detach(|| RsGraph::build(&db.db, &o)).map_err(to_py)?;
+        Ok(Graph {
+            db: db.db.clone(),
+            graph,
+        })
+    }
+
+    /// Candidate transitions found before pruning.
+    #[getter]
+    fn candidates(&self) -> usize {
+        self.graph.candidates
+    }
+
+    /// (F,) bool: whether each frame is in the kept (largest strongly connected) component.
+    #[getter]
+    fn kept<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<bool>>> {
+        crate::arrays::frozen(PyArray1::from_vec(py, self.graph.kept.clone()))
+    }
+
+    /// Transitions after pruning as (from, to) frame pairs, in order of `from`.
+    #[getter]
+    fn transitions(&self) -> Vec<(usize, usize)> {
+        self.graph
+            .transitions
+            .iter()
+            .enumerate()
+            .flat_map(|(f, t)| t.iter().map(move |&g| (f, g)))
+            .collect()
+    }
+
+    /// The frames `frame` may go to: its next frame (when kept), then its transitions.
+    fn successors(&self, frame: usize) -> PyResult<Vec<usize>> {
+        if frame >= self.db.frames() {
+            return Err(RigkitError::new_err(format!(
+                "frame {frame}: the database has {} frames",
+                self.db.frames()
+            )));
+        }
+        Ok(self.graph.successors(&self.db, frame))
+    }
+
+    /// A random walk of `frames` frames from the first kept frame (a transition taken with
+    /// probability `p` where there is one), as (frames,) database frame indices.
+    #[pyo3(signature = (frames, p=0.2, seed=0))]
+    fn random_walk<'py>(
+        &self,
+        py: Python<'py>,
+        frames: usize,
+        p: f32,
+        seed: u64,
+    ) -> PyResult<Bound<'py, PyArray1<u64>>> {
+        let w = self
+            .graph
+            .random_walk(&self.db, frames, p, seed)
+            .map_err(to_py)?;
+        Ok(PyArray1::from_vec(
+            py,
+            w.into_iter().map(|f| f as u64).collect(),
+        ))
+    }
+
+    /// Plays database frames as local poses (each jump inertialized, the root carried on in world
+    /// space from the origin): a dict of translations (N, J, 3) and rotations (N, J, 4).
+    fn play<'py>(&self, py: Python<'py>, frames: Vec<usize>) -> PyResult<Bound<'py, PyDict>> {
+        if let Some(&f) = frames.iter().find(|&&f| f >= self.db.frames()) {
+            return Err(RigkitError::new_err(format!(
+                "frame {f}: the database has {} frames",
+                self.db.frames()
+            )));
+        }
+        let poses = self
+            .graph
+            .play(&self.db, &frames, rigkit::Transform::IDENTITY)
+            .map_err(to_py)?;
+        poses_dict(py, &poses, self.db.joints())
+    }
+
+    /// Path synthesis by A* over the graph, as `rigkit motion graph` does it: `path` is the
+    /// path JSON text (`{"points": [[x, z], ...]}`); at most `max_frames` frames. Returns the
+    /// database frames played (N,), the root (N, 2), the output frames transitions land on,
+    /// translations and rotations (N, J, ...), and the figures the CLI prints.
+    #[pyo3(signature = (path, max_frames=36_000))]
+    fn synthesize_path<'py>(
+        &self,
+        py: Python<'py>,
+        path: &str,
+        max_frames: usize,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let input = Input::from_json(path, "path").map_err(to_py)?;
+        let Input::Path { points, .. } = &input else {
+            return Err(RigkitError::new_err(
+                "path: JSON: expected a path (\"points\")",
+            ));
+        };
+        let run = py
+            .detach(|| {
+                self.graph
+                    .synthesize_path(&self.db, points, max_frames, &PlanOptions::default())
+            })
+            .map_err(to_py)?;
+        let d = poses_dict(py, &run.poses, self.db.joints())?;
+        d.set_item(
+            "frames",
+            PyArray1::from_vec(py, run.frames.iter().map(|&f| f as u64).collect()),
+        )?;
+        d.set_item(
+            "root",
+            PyArray1::from_vec(py, run.root.iter().flat_map(|p| p.to_array()).collect())
+                .reshape([run.root.len(), 2])?,
+        )?;
+        d.set_item("transition_frames", run.transitions.clone())?;
+        d.set_item("transitions", run.transitions.len())?;
+        d.set_item("mean_distance_to_path", run.mean_distance)?;
+        d.set_item("reached", run.reached)?;
+        d.set_item("path_length", run.path_length)?;
+        d.set_item("seconds", run.frames.len() as f32 / self.db.frame_rate)?;
+        Ok(d)
+    }
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Database>()?;
     m.add_class::<Matcher>()?;
+    m.add_class::<Graph>()?;
     Ok(())
 }

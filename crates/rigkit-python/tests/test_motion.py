@@ -1,5 +1,7 @@
 """rigkit.motion: the database as numpy arrays (the native reader against a numpy-only reader of
-the documented .rkm layout), features and search against a numpy brute force, a controlled run."""
+the documented .rkm layout), features and search against a numpy brute force, a controlled run;
+the motion graph: path synthesis equal to `rigkit motion graph` on the same clips and path (its
+figures and the root of the .glb it wrote), the distance to the path by numpy, strongly connected."""
 
 import numpy as np
 import pytest
@@ -60,3 +62,98 @@ def test_controlled_run_and_named_errors(db):
         m.run('{"dt": 0.1, "velocity": [[NaN, 1.3]]}')
     with pytest.raises(Exception, match="empty database"):
         motion.Database.build([])
+
+
+GRAPH_CLIPS = ["cmu_16_15_walk.bvh", "cmu_16_19_walk_90deg_right_turn.bvh", "cmu_35_01_walk.bvh"]
+
+
+def curve():
+    """12 m: 6 m straight ahead (+z), then a quarter circle of radius 4 m to the right (+x)."""
+    a = np.arange(1, 9) / 8 * np.pi / 2
+    pts = [[0.0, float(z)] for z in range(7)] + [[4 - 4 * np.cos(t), 6 + 4 * np.sin(t)] for t in a]
+    return np.array(pts)
+
+
+def distance_to_polyline(points, q):
+    """Distance of each row of q (N, 2) to the polyline, by numpy alone."""
+    a, b = points[:-1], points[1:]
+    d = b - a
+    t = np.clip(((q[:, None, :] - a) * d).sum(2) / (d * d).sum(1), 0, 1)
+    return np.linalg.norm(q[:, None, :] - (a + t[..., None] * d), axis=2).min(1)
+
+
+@pytest.fixture(scope="module")
+def small():
+    """Three CMU walks mirrored (1,244 frames at 60 Hz) and their graph: well under a second."""
+    from conftest import data_dir
+
+    clips = [str(data_dir() / "bvh" / c) for c in GRAPH_CLIPS]
+    db = motion.Database.build(clips, scale=CMU, mirror=True)
+    return clips, db, motion.Graph(db)
+
+
+def test_graph_synthesize_path_equals_the_cli(small, tmp_path, rigkit_cli):
+    import json
+    import subprocess
+
+    import rigkit
+
+    clips, db, g = small
+    pts = curve()
+    path = tmp_path / "path.json"
+    path.write_text(json.dumps({"points": pts.tolist(), "speed": 1.3}))
+    out = tmp_path / "graph.glb"
+    cli = subprocess.run([str(rigkit_cli), "motion", "graph", "--clips", *clips, "--scale", str(CMU), "--mirror",
+                          "--path", str(path), "--out", str(out)], capture_output=True, text=True)
+    assert cli.returncode == 0, cli.stderr
+    cli = json.loads(cli.stdout)
+
+    assert db.frames == cli["frames"] and g.candidates == cli["candidate_transitions"]
+    assert len(g.transitions) == cli["kept_transitions"] and int(g.kept.sum()) == cli["frames_in_largest_scc"]
+    run = g.synthesize_path(path.read_text())
+    for k in ["transitions", "mean_distance_to_path", "reached", "path_length", "seconds"]:
+        assert run[k] == pytest.approx(cli[k], rel=1e-6, abs=1e-9), k
+    # The CLI's motion file: its simulation bone is the root Python played, frame by frame.
+    asset = rigkit.load(out)
+    clip, sim = asset.clips[0], asset.skeleton.index("Simulation")
+    n = len(run["frames"])
+    cli_root = np.array([clip.sample(clip.start + k / 60.0).translations[sim][[0, 2]] for k in range(n)])
+    np.testing.assert_allclose(cli_root, run["root"], atol=2e-4)
+    np.testing.assert_array_equal(run["translations"][:, 0, [0, 2]], run["root"])
+    # Independent of both: the distance to the path by numpy, and every step an edge of the graph.
+    mean = distance_to_polyline(pts.astype(np.float32), run["root"].astype(np.float64)).mean()
+    assert mean == pytest.approx(run["mean_distance_to_path"], rel=1e-4)
+    assert mean <= 0.3
+    frames = run["frames"]
+    for a, b in zip(frames[:-1], frames[1:]):
+        assert b in g.successors(int(a))
+    assert run["transition_frames"] == [i + 1 for i in range(n - 1) if frames[i + 1] != frames[i] + 1]
+
+
+def test_graph_is_strongly_connected_and_plays_a_random_walk(small):
+    import rigkit
+
+    _, db, g = small
+    kept = np.flatnonzero(g.kept)
+    succ = {int(f): g.successors(int(f)) for f in kept}
+    pred = {int(f): [] for f in kept}
+    for f, s in succ.items():
+        for h in s:
+            assert g.kept[h]
+            pred[h].append(f)
+    for adj in [succ, pred]:
+        seen, stack = {int(kept[0])}, [int(kept[0])]
+        while stack:
+            for w in adj[stack.pop()]:
+                if w not in seen:
+                    seen.add(w)
+                    stack.append(w)
+        assert len(seen) == len(kept)
+    walk = g.random_walk(600, seed=5)
+    assert len(walk) == 600 and np.all(g.kept[walk])
+    poses = g.play(walk)
+    assert poses["translations"].shape == (600, len(db.joint_names), 3)
+    with pytest.raises(rigkit.RigkitError, match="frame"):
+        g.successors(db.frames)
+    with pytest.raises(rigkit.RigkitError, match="expected a path"):
+        g.synthesize_path('{"dt": 0.1, "velocity": [[0, 1.3]]}')

@@ -1,22 +1,26 @@
-"""Motion matching: a database of clips (`Database`), Holden's features and search (`Matcher`).
+"""Motion matching and motion graphs: a database of clips (`Database`), Holden's features and
+search (`Matcher`), a Kovar motion graph with path synthesis by A* (`Graph`).
 
 >>> from rigkit import motion
 >>> db = motion.Database.build(["walk.bvh", "run.bvh"], scale=0.056444, mirror=True)
 >>> db.save("db.rkm"); db.positions.shape          # (F, J, 3), joint 0 the simulation bone
 >>> m = motion.Matcher(db); frame, cost = m.search(m.features[100])
 >>> out = m.run(open("stick.json").read(), seconds=60)   # root path, transitions, quality
+>>> g = motion.Graph(db, threshold=0.06)                  # pruned to the largest SCC
+>>> walk = g.synthesize_path(open("path.json").read())    # as `rigkit motion graph` follows it
+>>> walk["root"].shape, walk["mean_distance_to_path"]
 
 `read_rkm` reads the same file with numpy alone, by the layout documented in
-crates/rigkit/src/motion/rkm.rs. (The motion graph of issue 18 has no Python front yet.)
+crates/rigkit/src/motion/rkm.rs.
 """
 
 import json
 
 import numpy as np
 
-from ._rigkit import MotionDatabase as Database, Matcher, RigkitError
+from ._rigkit import Graph, Matcher, MotionDatabase as Database, RigkitError
 
-__all__ = ["Database", "Matcher", "read_rkm"]
+__all__ = ["Database", "Graph", "Matcher", "read_rkm"]
 
 
 def read_rkm(path):
