@@ -296,5 +296,33 @@ fn match_retargets_and_bad_input_is_refused() {
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("expected a path"), "{}", stderr(&o));
     assert!(!walk.exists());
+    // A straight walk and a straight run cannot turn 45 degrees: refused, not walked away from.
+    std::fs::write(
+        &stick,
+        r#"{"points": [[0, 0], [0, 6], [3, 9], [6, 9]], "speed": 1.3}"#,
+    )
+    .unwrap();
+    let straight: Vec<String> = ["cmu_16_15_walk.bvh", "cmu_09_01_run.bvh"]
+        .iter()
+        .map(|c| data.join("bvh").join(c).display().to_string())
+        .collect();
+    let mut a = vec!["motion", "graph", "--clips"];
+    a.extend(straight.iter().map(String::as_str));
+    a.extend([
+        "--scale",
+        "0.056444",
+        "--mirror",
+        "--path",
+        stick.to_str().unwrap(),
+    ]);
+    a.extend(["--out", walk.to_str().unwrap()]);
+    let o = rigkit(&a);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).starts_with("rigkit: motion graph: cannot follow the path: no progress past"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!walk.exists() && !dir.join("walk.png").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }

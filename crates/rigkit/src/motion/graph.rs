@@ -379,6 +379,9 @@ pub struct PlanOptions {
     pub max_expansions: usize,
     /// Weight on the heuristic (weighted A*: a plan costs at most this times the best).
     pub heuristic_weight: f32,
+    /// Frames played without getting 0.1 m further along the path after which the path is
+    /// refused as one the graph cannot follow (rather than walking on away from it).
+    pub stall_frames: usize,
 }
 
 impl Default for PlanOptions {
@@ -390,6 +393,7 @@ impl Default for PlanOptions {
             min_gap: 20,
             max_expansions: 1500,
             heuristic_weight: 3.0,
+            stall_frames: 600,
         }
     }
 }
@@ -449,7 +453,8 @@ impl Graph {
     /// overestimate, up to corner effects), times `heuristic_weight` (weighted A*, so that the
     /// search reaches the goal within its budget; past the budget the plan is the expanded node
     /// furthest along). The first `commit` frames of the plan are kept and the search repeats
-    /// from there. Deterministic.
+    /// from there. Deterministic. A path it makes no progress along for `stall_frames` frames is
+    /// refused with an error.
     pub fn plan_path(
         &self,
         db: &Database,
@@ -502,10 +507,22 @@ impl Graph {
             }
         }
 
+        let (mut furthest, mut furthest_at) = (f32::NEG_INFINITY, 0usize);
         while walk.len() < frames {
             let here = closest_on_path(points, ground(&root)).0;
             if here >= total - 0.1 {
                 break;
+            }
+            if here >= furthest + 0.1 {
+                (furthest, furthest_at) = (here, walk.len());
+            } else if walk.len() - furthest_at > o.stall_frames {
+                return Err(Error::invalid(
+                    "motion graph",
+                    format!(
+                        "cannot follow the path: no progress past {furthest:.1} m of {total:.1} m in {} frames (the clips need motion that turns that way: more clips, mirrored ones or a larger threshold may help)",
+                        o.stall_frames
+                    ),
+                ));
             }
             let target = (here + o.lookahead).min(total - 0.05);
             let h = |s: f32| o.heuristic_weight * o.time_cost * ((target - s).max(0.0) / vmax);
