@@ -13,10 +13,16 @@ use rigkit::motion::graph::{Graph, GraphOptions};
 use rigkit::pose::local_to_model;
 
 fn cmu_db() -> Option<Database> {
+    cmu_db_of(|_| true)
+}
+
+/// The shared CMU clips whose file names pass `keep`, mirrored, at 60 Hz.
+fn cmu_db_of(keep: impl Fn(&str) -> bool) -> Option<Database> {
     let dir = common::data_dir()?.join("bvh");
     let mut paths: Vec<_> = std::fs::read_dir(&dir)
         .ok()?
         .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| keep(&p.file_name().unwrap_or_default().to_string_lossy()))
         .collect();
     paths.sort();
     let assets: Vec<_> = paths
@@ -212,6 +218,51 @@ fn motion_graph_of_the_cmu_clips() {
         }
     }
     assert!(worst < 1e-4, "source_motion moved a joint by {worst} m");
+}
+
+#[test]
+fn the_30m_path_by_walking_clips_only() {
+    // On all ten clips the graph's largest component at 0.06 m is the jumps clip and its mirror
+    // (the walks fall out), so the path above is followed by that clip's motion. From the six
+    // walking clips, mirrored, it is followed by walking.
+    let Some(db) = cmu_db_of(|name| name.contains("walk")) else {
+        println!("SKIP: no CMU clips");
+        return;
+    };
+    let g = Graph::build(&db, &GraphOptions::default()).unwrap();
+    let text = std::fs::read_to_string(
+        common::project_root().join("reference/motion/inputs/path_30m.json"),
+    )
+    .unwrap();
+    let Input::Path { points, .. } = Input::from_json(&text, "path_30m.json").unwrap() else {
+        panic!()
+    };
+    let run = g
+        .synthesize_path(
+            &db,
+            &points,
+            60 * 120,
+            &rigkit::motion::graph::PlanOptions::default(),
+        )
+        .unwrap();
+    for &f in &run.frames {
+        let r = &db.ranges[db.range_of(f).unwrap()];
+        assert!(r.name.contains("walk"), "{}", r.name);
+    }
+    let speed = run.reached / (run.frames.len() as f32 / 60.0);
+    println!(
+        "walks only: {} of {} frames kept, mean distance {:.3} m, reached {:.2} of {:.2} m in {:.1} s ({speed:.2} m/s), {} transitions",
+        g.kept.iter().filter(|&&k| k).count(),
+        db.frames(),
+        run.mean_distance,
+        run.reached,
+        run.path_length,
+        run.frames.len() as f32 / 60.0,
+        run.transitions.len()
+    );
+    assert!(run.mean_distance <= 0.5);
+    assert!(run.reached > 30.0);
+    assert!((0.8..2.0).contains(&speed), "{speed} m/s is not a walk");
 }
 
 #[test]
