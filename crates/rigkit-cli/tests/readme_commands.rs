@@ -14,10 +14,11 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// README name → file under RIGKIT_DATA.
-const FILES: [(&str, &str); 7] = [
+const FILES: [(&str, &str); 8] = [
     ("CesiumMan.glb", "gltf/CesiumMan.glb"),
     ("walk.bvh", "bvh/cmu_16_15_walk.bvh"),
     ("run.bvh", "bvh/cmu_09_01_run.bvh"),
+    ("turn.bvh", "bvh/cmu_16_19_walk_90deg_right_turn.bvh"),
     ("jump.bvh", "bvh/cmu_01_01_jumps_turn_around.bvh"),
     ("walk.dae", "collada/gz_walk_human.dae"),
     (
