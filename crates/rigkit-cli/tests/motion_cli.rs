@@ -38,8 +38,9 @@ fn rigkit(args: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
-fn temp_dir() -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rigkit-motion-cli-{}", std::process::id()));
+/// A folder of one test's own (removed at its end).
+fn temp_dir(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("rigkit-motion-cli-{}-{test}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
@@ -100,7 +101,7 @@ fn graph_follows_a_path_and_retargets_onto_cesium_man() {
         println!("SKIP: no shared data (RIGKIT_DATA)");
         return;
     };
-    let dir = temp_dir();
+    let dir = temp_dir("graph");
     let clips: Vec<String> = CLIPS
         .iter()
         .map(|c| data.join("bvh").join(c).display().to_string())
@@ -195,8 +196,7 @@ fn match_retargets_and_bad_input_is_refused() {
         println!("SKIP: no shared data (RIGKIT_DATA)");
         return;
     };
-    let dir = temp_dir().join("match");
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir("match");
     let db = dir.join("db.rkm");
     let mut args = vec!["motion", "db", "--clips"];
     let clips: Vec<String> = CLIPS
