@@ -65,6 +65,7 @@ struct Outcome {
     worst: f32,
     bits: f32,
     tracks: (usize, usize),
+    defaults: usize,
     between: f32,
 }
 
@@ -78,6 +79,7 @@ fn check_file(relative: &str, scale: f32) -> Option<Outcome> {
         worst: 0.0,
         bits: 0.0,
         tracks: (0, 0),
+        defaults: 0,
         between: 0.0,
     };
     for clip in &asset.clips {
@@ -108,9 +110,10 @@ fn check_file(relative: &str, scale: f32) -> Option<Outcome> {
         let (constant, varying) = c.track_counts();
         total.tracks.0 += constant;
         total.tracks.1 += varying;
+        total.defaults += c.default_track_count();
     }
     eprintln!(
-        "{relative}: {} clips, {} -> {} bytes ({:.2}:1), max error {:.5} cm (between samples {:.5}), {:.1} bits per value, {} constant and {} varying tracks",
+        "{relative}: {} clips, {} -> {} bytes ({:.2}:1), max error {:.5} cm (between samples {:.5}), {:.1} bits per value, {} constant, {} varying and {} default (dropped) tracks",
         asset.clips.len(),
         total.raw,
         total.compressed,
@@ -119,7 +122,8 @@ fn check_file(relative: &str, scale: f32) -> Option<Outcome> {
         total.between * 100.0,
         total.bits / asset.clips.len().max(1) as f32,
         total.tracks.0,
-        total.tracks.1
+        total.tracks.1,
+        total.defaults
     );
     Some(total)
 }
@@ -274,6 +278,89 @@ fn awkward_clip_late_start_constant_and_scale_tracks() {
     assert_ne!(pose[2].scale, marker.scale);
     // A pose too short for the clip is refused.
     assert!(c.sample(2.5, &mut pose[..2]).is_err());
+}
+
+/// Constant tracks at the identity are dropped (a bit each) and sampling writes the identity
+/// there, whatever the output held; a constant track at another value, or at the rest pose,
+/// is kept; the other tracks sample as before.
+#[test]
+fn default_tracks_are_dropped_and_written_as_the_identity() {
+    let (skeleton, clip) = awkward();
+    let n = 31;
+    let t30: Vec<f32> = (0..n).map(|k| 2.0 + k as f32 / 30.0).collect();
+    let constant_track = |joint: u32, v: Vec3| {
+        Track::new(joint, Interpolation::Linear, t30.clone(), vec![v; n]).unwrap()
+    };
+    // The awkward clip plus: joint 3's rotation at -identity (the same rotation as its rest),
+    // and scales of 1 on joints 0, 1 and 3; joint 3's stays 1 to within the constant-track hair
+    // (one sample at 1 - 6e-8) in a second clip.
+    let mut rotations = clip.rotations().to_vec();
+    rotations.push(
+        Track::new(
+            3,
+            Interpolation::Linear,
+            t30.clone(),
+            vec![-Quat::IDENTITY; n],
+        )
+        .unwrap(),
+    );
+    let mut scales = clip.scales().to_vec();
+    for j in [0, 1, 3] {
+        scales.push(constant_track(j, Vec3::ONE));
+    }
+    let translations = clip.translations().to_vec();
+    let mut near = scales.clone();
+    let mut ones = vec![Vec3::ONE; n];
+    ones[3].x = 1.0 - 6e-8;
+    *near.last_mut().unwrap() = Track::new(3, Interpolation::Linear, t30.clone(), ones).unwrap();
+    let near = Clip::new("near", 4, translations.clone(), rotations.clone(), near).unwrap();
+    let with = Clip::new("with defaults", 4, translations, rotations, scales).unwrap();
+    let options = CompressOptions::METRES;
+    let plain = CompressedClip::new(&clip, &skeleton, options).unwrap();
+    let c = CompressedClip::new(&with, &skeleton, options).unwrap();
+    assert_eq!(c.default_track_count(), 4);
+    assert_eq!(plain.default_track_count(), 0);
+    let near = CompressedClip::new(&near, &skeleton, options).unwrap();
+    assert_eq!(near.default_track_count(), 4);
+    // Joint 1's translation, at its rest value (0, 0.3, 0), is a kept constant.
+    assert_eq!(c.track_counts(), plain.track_counts());
+    // Four tracks cost one 8-byte word of bits (and the vector itself) more than none.
+    assert_eq!(c.byte_size(), plain.byte_size() + 8);
+    let times = sample_times(&c);
+    assert!(shell_error(&skeleton, &with, &c, &times, options.shell_distance) <= options.precision);
+    let marker = Transform {
+        translation: Vec3::splat(7.0),
+        rotation: Quat::from_rotation_x(1.0),
+        scale: Vec3::splat(2.0),
+    };
+    for t in [2.0, 2.013, 2.5, 3.0, 9.0] {
+        let mut a = vec![marker; 4];
+        let mut b = vec![marker; 4];
+        plain.sample(t, &mut a).unwrap();
+        c.sample(t, &mut b).unwrap();
+        let mut r = vec![marker; 4];
+        c.sample_reference(t, &mut r).unwrap();
+        assert_eq!(pose_bits(&b), pose_bits(&r), "t = {t}");
+        let mut m = vec![marker; 4];
+        near.sample(t, &mut m).unwrap();
+        assert_eq!(m[3].scale, Vec3::ONE, "t = {t}");
+        // The tracks both clips have: the same bits (joints 0 and 1 have no scale track in
+        // the plain clip: the marker's there, the identity in the other).
+        let mut kept = b[..3].to_vec();
+        kept[0].scale = marker.scale;
+        kept[1].scale = marker.scale;
+        assert_eq!(pose_bits(&a[..3]), pose_bits(&kept), "t = {t}");
+        assert_eq!(b[0].scale, Vec3::ONE);
+        assert_eq!(b[1].scale, Vec3::ONE);
+        // Joint 3: rotation and scale written as the identity (bit for bit: +0.0, w = +1),
+        // its translation (no track) left as the caller's.
+        let expect = Transform {
+            translation: marker.translation,
+            ..Transform::IDENTITY
+        };
+        assert_eq!(pose_bits(&b[3..]), pose_bits(&[expect]), "t = {t}");
+        assert_eq!(a[3], marker);
+    }
 }
 
 #[test]

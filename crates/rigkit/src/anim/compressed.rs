@@ -6,7 +6,16 @@
 //!
 //! - **Uniform samples.** The clip is sampled every `1 / sample_rate` seconds from its start to
 //!   its end (the clip's own key rate when its keys lie on one grid).
-//! - **Constant tracks** (every sample the same to within a hair) keep one full-precision value.
+//! - **Constant tracks** (every sample the same to within a hair) keep one full-precision value
+//!   (three `f32` for a translation or a scale, four for a rotation, and the track's joint and
+//!   kind in one `u32`).
+//! - **Default tracks**, constant tracks whose value is the identity (translation 0, rotation
+//!   `(0, 0, 0, ±1)`, scale 1, to within the same hair), are dropped: one bit per joint and kind
+//!   says which, and sampling writes the identity there. The track still counts as animated
+//!   (sampling writes it, as [`Clip::sample`] would), so what [`CompressedClip::sample`] writes
+//!   does not depend on what the output held. (Tracks equal to the skeleton's *rest* transform
+//!   are not dropped: the clip does not hold the rest pose, and leaving them unwritten would make
+//!   the result depend on the output's previous contents.)
 //! - **Range reduction, twice.** Each animated track's components are mapped onto `[0, 1]` by
 //!   the track's range over the clip, then, per *segment* of [`SEGMENT_SAMPLES`] samples, by the
 //!   segment's range within that (stored in 8 bits per end).
@@ -100,12 +109,42 @@ pub(super) struct Varying {
     pub(super) extent: [f32; 3],
 }
 
-/// A track with one value (rotations `x y z w`).
+/// A track with one value (rotations `x y z w`), while compressing.
 #[derive(Clone, Copy, Debug)]
-pub(super) struct Constant {
-    pub(super) joint: u32,
-    pub(super) kind: Kind,
-    pub(super) value: [f32; 4],
+struct Constant {
+    joint: u32,
+    kind: Kind,
+    value: [f32; 4],
+}
+
+/// The identity value of a track of `kind` (translation 0, rotation `(0, 0, 0, 1)`, scale 1).
+#[inline]
+pub(super) fn identity(kind: Kind) -> Vec4 {
+    match kind {
+        Kind::Translation => Vec4::ZERO,
+        Kind::Rotation => Vec4::W,
+        Kind::Scale => Vec4::new(1.0, 1.0, 1.0, 0.0),
+    }
+}
+
+/// Components a constant track stores: 3, or 4 for a rotation.
+#[inline]
+pub(super) fn constant_width(kind: Kind) -> usize {
+    if kind == Kind::Rotation {
+        4
+    } else {
+        3
+    }
+}
+
+/// The kind packed in a constant track's `u32` (`joint << 2 | kind`).
+#[inline]
+pub(super) fn kind_of(packed: u32) -> Kind {
+    match packed & 3 {
+        0 => Kind::Translation,
+        1 => Kind::Rotation,
+        _ => Kind::Scale,
+    }
 }
 
 /// A segment's first bit in the data and its bits per sample.
@@ -127,7 +166,12 @@ pub struct CompressedClip {
     pub(super) rate: f32,
     joint_span: usize,
     options: CompressOptions,
-    pub(super) constants: Vec<Constant>,
+    /// Constant tracks, `joint << 2 | kind`, kinds in any order.
+    pub(super) constant_tracks: Vec<u32>,
+    /// Their values, 3 per translation or scale and 4 per rotation, in the same order.
+    pub(super) constant_values: Vec<f32>,
+    /// Default (identity) tracks: bit `3 * joint + kind`, 64 to a word.
+    pub(super) defaults: Vec<u64>,
     /// Translations, then rotations, then scales (see [`CompressedClip::kind_span`]).
     pub(super) varying: Vec<Varying>,
     /// Where the rotations and the scales start in `varying`.
@@ -306,6 +350,8 @@ impl CompressedClip {
         let value = |s: usize, j: usize, kind: Kind| value_of(&raw[s * joints + j], kind);
         // Tracks: constant, or varying with their clip ranges (rotations on w ≥ 0).
         let mut constants = Vec::new();
+        // Constant tracks at the identity: dropped, sampling writes the identity.
+        let mut default_tracks: Vec<Constant> = Vec::new();
         let mut varying = Vec::new();
         // Per joint, the indices into `varying` of its T, R, S (u32::MAX when not varying).
         let mut slots = vec![[u32::MAX; 3]; joints];
@@ -330,10 +376,19 @@ impl CompressedClip {
                         || (kind == Kind::Rotation && (v + first).abs().max_element() <= tolerance)
                 });
                 if constant {
-                    constants.push(Constant {
+                    let id = identity(kind);
+                    // Exactly the identity (`-0.0` counts as 0, and `w = -1` as the same
+                    // rotation): the search then sees the very pose the sampler gives.
+                    let default = first == id || (kind == Kind::Rotation && first == -id);
+                    let list = if default {
+                        &mut default_tracks
+                    } else {
+                        &mut constants
+                    };
+                    list.push(Constant {
                         joint: j as u32,
                         kind,
-                        value: first.to_array(),
+                        value: if default { id } else { first }.to_array(),
                     });
                     continue;
                 }
@@ -378,7 +433,7 @@ impl CompressedClip {
         // The base local pose at every sample: the original with constants put in.
         let mut base = raw.clone();
         for s in 0..samples {
-            for c in &constants {
+            for c in constants.iter().chain(&default_tracks) {
                 apply(
                     &mut base[s * joints + c.joint as usize],
                     c.kind,
@@ -456,6 +511,7 @@ impl CompressedClip {
         data.extend_from_slice(&[0; 8]);
         let joint_span = constants
             .iter()
+            .chain(&default_tracks)
             .map(|c| c.joint)
             .chain(varying.iter().map(|v| v.joint))
             .max()
@@ -468,7 +524,28 @@ impl CompressedClip {
             rate,
             joint_span,
             options,
-            constants,
+            constant_tracks: constants
+                .iter()
+                .map(|c| c.joint << 2 | c.kind as u32)
+                .collect(),
+            constant_values: constants
+                .iter()
+                .flat_map(|c| c.value[..constant_width(c.kind)].to_vec())
+                .collect(),
+            defaults: {
+                // No words at all when there is no default track.
+                let words = if default_tracks.is_empty() {
+                    0
+                } else {
+                    (3 * joint_span).div_ceil(64)
+                };
+                let mut bits = vec![0u64; words];
+                for c in &default_tracks {
+                    let b = 3 * c.joint as usize + c.kind as usize;
+                    bits[b / 64] |= 1 << (b % 64);
+                }
+                bits
+            },
             varying,
             kind_starts,
             segments,
@@ -508,9 +585,15 @@ impl CompressedClip {
         self.options
     }
 
-    /// Tracks kept as one value, and tracks stored per sample.
+    /// Tracks kept as one value, and tracks stored per sample (default tracks, dropped, are
+    /// in neither: [`CompressedClip::default_track_count`]).
     pub fn track_counts(&self) -> (usize, usize) {
-        (self.constants.len(), self.varying.len())
+        (self.constant_tracks.len(), self.varying.len())
+    }
+
+    /// Constant tracks at the identity, dropped from the clip (sampling writes the identity).
+    pub fn default_track_count(&self) -> usize {
+        self.defaults.iter().map(|w| w.count_ones() as usize).sum()
     }
 
     /// Mean bits per stored component over every segment and varying track (0 without any).
@@ -530,7 +613,9 @@ impl CompressedClip {
     pub fn byte_size(&self) -> usize {
         use std::mem::size_of;
         size_of::<Self>() - size_of::<String>()
-            + self.constants.len() * size_of::<Constant>()
+            + self.constant_tracks.len() * size_of::<u32>()
+            + self.constant_values.len() * size_of::<f32>()
+            + self.defaults.len() * size_of::<u64>()
             + self.varying.len() * size_of::<Varying>()
             + self.segments.len() * size_of::<SegmentInfo>()
             + self.levels.len()

@@ -15,7 +15,8 @@
 use glam::{Quat, Vec3, Vec4};
 
 use super::compressed::{
-    coefficients, multiplier, CompressedClip, Kind, Varying, LEVEL_BITS, RAW, SEGMENT_SAMPLES,
+    coefficients, constant_width, identity, kind_of, multiplier, CompressedClip, Kind, Varying,
+    LEVEL_BITS, RAW, SEGMENT_SAMPLES,
 };
 use crate::math::Transform;
 
@@ -145,10 +146,28 @@ impl CompressedClip {
         }
     }
 
-    /// Writes the constant tracks.
+    /// Writes the constant tracks, then the identity into the default tracks.
     fn put_constants(&self, out: &mut [Transform]) {
-        for c in &self.constants {
-            put(&mut out[c.joint as usize], c.kind, c.value);
+        let mut at = 0;
+        for &packed in &self.constant_tracks {
+            let kind = kind_of(packed);
+            let v = &self.constant_values[at..];
+            let value = if kind == Kind::Rotation {
+                [v[0], v[1], v[2], v[3]]
+            } else {
+                [v[0], v[1], v[2], 0.0]
+            };
+            at += constant_width(kind);
+            put(&mut out[(packed >> 2) as usize], kind, value);
+        }
+        for (w, &word) in self.defaults.iter().enumerate() {
+            let mut bits = word;
+            while bits != 0 {
+                let b = w * 64 + bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                let kind = kind_of((b % 3) as u32);
+                put(&mut out[b / 3], kind, identity(kind).to_array());
+            }
         }
     }
 
