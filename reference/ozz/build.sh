@@ -1,9 +1,10 @@
 #!/bin/sh
-# Builds reference/ozz/harness.cc against ozz-animation 0.16.0 (guillaumeblanc/ozz-animation,
+# Builds reference/ozz/harness.cc and clips.cc against ozz-animation 0.16.0 (guillaumeblanc/ozz-animation,
 # MIT, tag 0.16.0 = the commit below), twice: plain (SSE2, the x86-64 baseline) and with
 # -march=native. ozz's sources are exported into a temporary folder: nothing of ozz enters the
-# project. Prints the folder holding `harness-sse2` and `harness-native`, for
-# `rigkit bench core --ozz DIR`.
+# project. Prints the folder holding `harness-sse2` and `harness-native` (for
+# `rigkit bench core --ozz DIR` and `bench ik`) and `clips-sse2` and `clips-native` (for
+# `rigkit bench clip --ozz DIR`).
 #   sh reference/ozz/build.sh [OUT_DIR]      (default: ${TMPDIR:-/tmp}/rigkit-ozz)
 # OZZ_SRC: an ozz checkout already on disk: a source tree (with CMakeLists.txt) at 0.16.0, or a
 # git directory holding the tag (a bare mirror); else the tag is cloned from GitHub.
@@ -51,8 +52,11 @@ for flavour in sse2 native; do
   for lib in ozz_animation_offline ozz_geometry ozz_animation ozz_base; do
     libs="$libs $(find "$build/src" -name "lib$lib.a" | head -n 1)"
   done
-  # shellcheck disable=SC2086
-  nice -n 15 c++ -O3 -DNDEBUG -std=c++17 $flags -I"$src/include" "$here/harness.cc" $libs \
-    -o "$out/harness-$flavour"
+  for prog in harness clips; do
+    # shellcheck disable=SC2086
+    nice -n 15 c++ -O3 -DNDEBUG -std=c++17 $flags -I"$src/include" "$here/$prog.cc" $libs \
+      -o "$out/$prog-$flavour.part"
+    mv "$out/$prog-$flavour.part" "$out/$prog-$flavour"
+  done
 done
 echo "$out"

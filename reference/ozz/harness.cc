@@ -5,7 +5,7 @@
 //
 //   harness WORKLOADS SAMPLES SAMPLE_MS IK_CALLS [GROUP...]
 //
-// GROUPs (default all): skin, fk, sampling, layers (blend and frame), ik.
+// GROUPs (default all): skin, fk, sampling, layers (blend and frame), ik, meshes.
 //
 // Cases, timed as rigkit's `time_calls` times its rows (calibrated calls per sample of about
 // SAMPLE_MS, SAMPLES samples, the functions of a group in turns sample by sample):
@@ -16,6 +16,10 @@
 //   frame      3 SamplingJobs, BlendingJob, LocalToModelJob, palette (model x inverse bind)
 //   ik_two_bone IKTwoBoneJob on model matrices, per target the mean of IK_CALLS calls, median
 //              over the targets (as rigkit's IK table)
+//   skin_real_lbs SkinningJob over every real mesh of the file (KayKit_Knight's, the procedural
+//              humanoid), positions + normals, 1 thread, each mesh partitioned by influence
+//              count as ozz's own samples do (a vertex counts its non-zero weights; one job per
+//              count, `influences_count` = that count); the partitioning is not timed
 // Prints "ozz BUILD" then one line per case: "CASE MEDIAN_NS BEST_NS" (time of one call).
 #include <algorithm>
 #include <chrono>
@@ -260,7 +264,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   r.need(8);
-  if (std::memcmp(r.bytes.data(), "RKOZZ001", 8) != 0) {
+  if (std::memcmp(r.bytes.data(), "RKOZZ002", 8) != 0) {
     std::fprintf(stderr, "harness: %s: not a rigkit ozz workload file\n", argv[1]);
     return 1;
   }
@@ -417,7 +421,83 @@ int main(int argc, char** argv) {
     targets.push_back(om::simd_float4::Load(x, y, z, 0.f));
   }
 
+  // Real meshes, partitioned by influence count.
+  struct Part {
+    int count = 0;
+    std::vector<uint16_t> indices;
+    std::vector<float> weights, positions, normals, out_p, out_n;
+    const std::vector<om::Float4x4>* palette = nullptr;
+  };
+  const uint32_t n_meshes = r.u32();
+  std::vector<std::vector<om::Float4x4>> real_palettes(n_meshes);
+  std::vector<Part> parts;
+  for (uint32_t m = 0; m < n_meshes; ++m) {
+    const uint32_t mv = r.u32(), mw = r.u32(), mj = r.u32();
+    for (uint32_t j = 0; j < mj; ++j) real_palettes[m].push_back(affine(r));
+    std::vector<uint16_t> mi = r.u16s(size_t(mv) * mw);
+    std::vector<float> mwts = r.floats(size_t(mv) * mw);
+    std::vector<float> mp = r.floats(size_t(mv) * 3), mn = r.floats(size_t(mv) * 3);
+    std::vector<Part> by_count(mw + 1);
+    for (uint32_t v = 0; v < mv; ++v) {
+      int k = 0;
+      for (uint32_t i = 0; i < mw; ++i) k += mwts[v * mw + i] > 0.f;
+      Part& p = by_count[std::max(k, 1)];
+      p.count = std::max(k, 1);
+      int kept = 0;
+      for (uint32_t i = 0; i < mw && kept < p.count; ++i) {
+        if (k > 0 && !(mwts[v * mw + i] > 0.f)) continue;
+        p.indices.push_back(mi[v * mw + i]);
+        p.weights.push_back(mwts[v * mw + i]);
+        ++kept;
+      }
+      for (int c = 0; c < 3; ++c) {
+        p.positions.push_back(mp[v * 3 + c]);
+        p.normals.push_back(mn[v * 3 + c]);
+      }
+    }
+    for (Part& p : by_count)
+      if (p.count > 0) {
+        p.palette = &real_palettes[m];
+        p.out_p.resize(p.positions.size());
+        p.out_n.resize(p.normals.size());
+        parts.push_back(std::move(p));
+      }
+  }
+  std::vector<ozz::geometry::SkinningJob> real_jobs;
+  for (Part& p : parts) {
+    ozz::geometry::SkinningJob job;
+    job.vertex_count = int(p.positions.size() / 3);
+    job.influences_count = p.count;
+    job.joint_matrices = ozz::make_span(*p.palette);
+    job.joint_indices = ozz::make_span(p.indices);
+    job.joint_indices_stride = sizeof(uint16_t) * p.count;
+    if (p.count > 1) {
+      // ozz reads count - 1 weights (the last is 1 - their sum).
+      job.joint_weights = ozz::make_span(p.weights);
+      job.joint_weights_stride = sizeof(float) * p.count;
+    }
+    job.in_positions = ozz::make_span(p.positions);
+    job.in_positions_stride = 3 * sizeof(float);
+    job.in_normals = ozz::make_span(p.normals);
+    job.in_normals_stride = 3 * sizeof(float);
+    job.out_positions = ozz::make_span(p.out_p);
+    job.out_positions_stride = 3 * sizeof(float);
+    job.out_normals = ozz::make_span(p.out_n);
+    job.out_normals_stride = 3 * sizeof(float);
+    if (!job.Validate()) {
+      std::fprintf(stderr, "harness: SkinningJob of a real mesh part is not valid\n");
+      return 1;
+    }
+    real_jobs.push_back(job);
+  }
+
   std::vector<Timing> t;
+  if (want("meshes") && !real_jobs.empty()) {
+    t = time_calls(samples, sample_ms, {[&] {
+                     for (auto& job : real_jobs) job.Run();
+                   }});
+    std::printf("skin_real_lbs %.3f %.3f\n", t[0].median, t[0].best);
+  }
   if (want("skin")) {
     t = time_calls(samples, sample_ms, {[&] { skin.Run(); }});
     std::printf("skin_lbs %.3f %.3f\n", t[0].median, t[0].best);

@@ -233,11 +233,21 @@ pub fn run_harness(
 /// Parses the harness's output: `acl VERSION`, then per clip `clip INDEX BYTES ERROR_CM
 /// COMPRESS_NS DECOMPRESS_MEDIAN_NS DECOMPRESS_BEST_NS`, indices `0..clips` in order.
 pub fn parse_output(text: &str, clips: usize) -> std::result::Result<HarnessRun, String> {
+    parse_output_of("acl", text, clips)
+}
+
+/// [`parse_output`] for the harness whose first line starts with `anchor` (`acl`, `ozz`): the
+/// same lines, `clip INDEX BYTES ERROR_CM COMPRESS_NS MEDIAN_NS BEST_NS`.
+pub fn parse_output_of(
+    anchor: &str,
+    text: &str,
+    clips: usize,
+) -> std::result::Result<HarnessRun, String> {
     let mut lines = text.lines();
     let build = lines
         .next()
-        .filter(|l| l.starts_with("acl "))
-        .ok_or("no first line naming the ACL build")?
+        .filter(|l| l.starts_with(&format!("{anchor} ")))
+        .ok_or_else(|| format!("no first line naming the {anchor} build"))?
         .to_string();
     let mut out = Vec::new();
     for line in lines {
@@ -274,6 +284,69 @@ pub fn parse_output(text: &str, clips: usize) -> std::result::Result<HarnessRun,
     Ok(HarnessRun { build, clips: out })
 }
 
+/// ozz-animation's default optimisation tolerance (`AnimationOptimizer::Setting`: 1 mm at
+/// 10 cm), as rigkit's options for a skeleton in metres: the bound of `bench clip --ozz`.
+pub const OZZ_OPTIONS: CompressOptions = CompressOptions {
+    precision: 1e-3,
+    shell_distance: 0.1,
+    sample_rate: None,
+};
+
+/// The ozz clip harnesses named by `--ozz PATH`: the file, or `clips-sse2` and `clips-native`
+/// in the folder (`reference/ozz/build.sh` builds them).
+pub fn ozz_clip_harnesses(path: &Path) -> std::result::Result<Vec<PathBuf>, String> {
+    if path.is_file() {
+        return Ok(vec![path.to_path_buf()]);
+    }
+    let found: Vec<PathBuf> = ["clips-sse2", "clips-native"]
+        .iter()
+        .map(|n| path.join(n))
+        .filter(|p| p.is_file())
+        .collect();
+    if found.is_empty() {
+        return Err(format!(
+            "{}: no ozz clip harness (clips-sse2 / clips-native); sh reference/ozz/build.sh builds them",
+            path.display()
+        ));
+    }
+    Ok(found)
+}
+
+/// Runs ozz's clip harness (`reference/ozz/clips.cc`) on the workload file: each clip optimised
+/// by ozz's `AnimationOptimizer` at `options` (precision as its tolerance, shell distance as its
+/// distance, metres), its error measured at `options.shell_distance`, and `samples` samples of
+/// about `sample_ms` of whole-pose sampling; `clips` entries are expected.
+pub fn run_ozz_clips(
+    harness: &Path,
+    workloads: &Path,
+    samples: usize,
+    sample_ms: u64,
+    options: CompressOptions,
+    clips: usize,
+) -> std::result::Result<HarnessRun, String> {
+    let shown = harness.display();
+    let out = Command::new(harness)
+        .arg(workloads)
+        .args([
+            samples.to_string(),
+            sample_ms.to_string(),
+            options.precision.to_string(),
+            options.shell_distance.to_string(),
+            options.shell_distance.to_string(),
+        ])
+        .output()
+        .map_err(|e| format!("{shown}: cannot run the ozz clip harness: {e}"))?;
+    if !out.status.success() {
+        return Err(format!(
+            "{shown}: ozz clip harness: {} {}",
+            out.status,
+            String::from_utf8_lossy(&out.stderr).trim()
+        ));
+    }
+    parse_output_of("ozz", &String::from_utf8_lossy(&out.stdout), clips)
+        .map_err(|problem| format!("{shown}: ozz clip harness output: {problem}"))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -290,5 +363,11 @@ mod tests {
         assert!(parse_output("clip 0 1 1 1 1 1\n", 1).is_err());
         assert!(parse_output("acl x\nclip 1 1 1 1 1 1\n", 1).is_err());
         assert!(parse_output("acl x\nclip 0 1 nan 1 1 1\n", 1).is_err());
+        let ozz = parse_output_of("ozz", "ozz 0.16.0 sse2\nclip 0 7 0.05 1 2 1\n", 1).unwrap();
+        assert_eq!(
+            (ozz.build.as_str(), ozz.clips[0].bytes),
+            ("ozz 0.16.0 sse2", 7)
+        );
+        assert!(parse_output_of("ozz", text, 2).is_err());
     }
 }

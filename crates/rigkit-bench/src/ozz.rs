@@ -3,16 +3,18 @@
 //! run and its output parsed. ozz itself never enters the project (`reference/ozz/build.sh`
 //! builds the harness in a temporary folder).
 //!
-//! The file is little-endian: the magic `RKOZZ001`, then
-//! - skinning: vertices, width, joints (`u32`); the palette as 3×4 row-major matrices (`f32`,
-//!   translation last); joint indices (`u16`, `width` per vertex); normalised weights (`f32`);
-//!   positions and normals (3 `f32` each);
+//! The file is little-endian: the magic `RKOZZ002`, then
+//! - skinning: a mesh, as vertices, width, joints (`u32`); the palette as 3×4 row-major
+//!   matrices (`f32`, translation last); joint indices (`u16`, `width` per vertex); normalised
+//!   weights (`f32`); positions and normals (3 `f32` each);
 //! - FK: joints (`u32`); parents (`i32`, −1 for a root); the local pose (T 3, R 4 xyzw, S 3);
 //! - sampling: joints (`u32`), step (`f32`); a clip;
 //! - the layered character: joints (`u32`); parents; rest pose (T R S); three clips; three
 //!   weights (`f32`); the inverse bind matrices (3×4), one per joint;
 //! - two-bone IK: start, mid and end model matrices (3×4); pole and mid axis (3 `f32`);
-//!   targets (`u32` count, 3 `f32` each).
+//!   targets (`u32` count, 3 `f32` each);
+//! - real meshes: their count (`u32`, 0 when not timed), then each as the skinning mesh above
+//!   ([`crate::workloads::RealMeshes`]).
 //!
 //! A clip is its key count (`u32`) and key times (`f32`), then per joint in order its
 //! translation, rotation and scale keys (every joint has one linear track of each).
@@ -31,16 +33,19 @@ use rigkit::math::Transform;
 use rigkit::skeleton::Skeleton;
 
 use crate::timer::Timing;
-use crate::workloads::{FkWorkload, LayersWorkload, SamplingWorkload, SkinningWorkload};
+use crate::workloads::{
+    FkWorkload, LayersWorkload, RealMeshes, SamplingWorkload, SkinningWorkload,
+};
 
 /// The cases the harness times, as it names them.
-pub const CASES: [&str; 6] = [
+pub const CASES: [&str; 7] = [
     "skin_lbs",
     "fk",
     "sampling",
     "blend",
     "frame",
     "ik_two_bone",
+    "skin_real_lbs",
 ];
 
 #[derive(Default)]
@@ -67,6 +72,19 @@ impl Writer {
         self.f32s(&t.translation.to_array());
         self.f32s(&t.rotation.to_array());
         self.f32s(&t.scale.to_array());
+    }
+    fn mesh(&mut self, skin: &SkinningWorkload) {
+        let inf = &skin.influences;
+        self.u32(skin.vertex_count() as u32);
+        self.u32(inf.width() as u32);
+        self.u32(skin.palette.len() as u32);
+        skin.palette.iter().for_each(|m| self.affine(m));
+        inf.joints()
+            .iter()
+            .for_each(|j| self.0.extend_from_slice(&j.to_le_bytes()));
+        self.f32s(inf.weights());
+        skin.positions.iter().for_each(|p| self.f32s(&p.to_array()));
+        skin.normals.iter().for_each(|n| self.f32s(&n.to_array()));
     }
     fn parents(&mut self, skeleton: &Skeleton) {
         for &p in skeleton.parents() {
@@ -120,23 +138,14 @@ pub fn two_bone_case() -> Result<(Vec<Affine3A>, Vec3, Vec3, Vec<Vec3>)> {
 }
 
 /// Writes the workloads of `rigkit bench core` and the two-bone IK case to `path` (through a
-/// temporary file, renamed when complete), built by the same constructors as the bench's.
-pub fn write_workloads(path: &Path) -> Result<()> {
+/// temporary file, renamed when complete), built by the same constructors as the bench's, and
+/// the real meshes when given.
+pub fn write_workloads(path: &Path, real: Option<&RealMeshes>) -> Result<()> {
     let mut w = Writer::default();
-    w.0.extend_from_slice(b"RKOZZ001");
+    w.0.extend_from_slice(b"RKOZZ002");
 
     let skin = SkinningWorkload::new(65_536, 4, 64)?;
-    let inf = &skin.influences;
-    w.u32(skin.vertex_count() as u32);
-    w.u32(inf.width() as u32);
-    w.u32(skin.palette.len() as u32);
-    skin.palette.iter().for_each(|m| w.affine(m));
-    inf.joints()
-        .iter()
-        .for_each(|j| w.0.extend_from_slice(&j.to_le_bytes()));
-    w.f32s(inf.weights());
-    skin.positions.iter().for_each(|p| w.f32s(&p.to_array()));
-    skin.normals.iter().for_each(|n| w.f32s(&n.to_array()));
+    w.mesh(&skin);
 
     let fk = FkWorkload::new(67)?;
     w.u32(fk.skeleton.len() as u32);
@@ -177,6 +186,10 @@ pub fn write_workloads(path: &Path) -> Result<()> {
     w.u32(targets.len() as u32);
     targets.iter().for_each(|t| w.f32s(&t.to_array()));
 
+    let meshes = real.map_or(&[][..], |r| &r.meshes[..]);
+    w.u32(meshes.len() as u32);
+    meshes.iter().for_each(|m| w.mesh(m));
+
     let part = path.with_extension("part");
     std::fs::write(&part, &w.0).map_err(|e| Error::io(&part, e))?;
     std::fs::rename(&part, path).map_err(|e| Error::io(path, e))
@@ -214,10 +227,11 @@ pub struct HarnessRun {
 }
 
 /// The harness's groups of cases: `skin` (`skin_lbs`), `fk`, `sampling`, `layers` (`blend`
-/// and `frame`), `ik` (`ik_two_bone`).
+/// and `frame`), `ik` (`ik_two_bone`), `meshes` (`skin_real_lbs`).
 pub fn group_cases(group: &str) -> &'static [&'static str] {
     match group {
         "skin" => &["skin_lbs"],
+        "meshes" => &["skin_real_lbs"],
         "fk" => &["fk"],
         "sampling" => &["sampling"],
         "layers" => &["blend", "frame"],
@@ -305,11 +319,12 @@ mod tests {
     #[test]
     fn parses_the_harness_output() {
         let text = "ozz 0.16.0 sse2\nskin_lbs 250000.5 240000\nfk 300 290\nsampling 2000 1900\n\
-                    blend 200 190\nframe 3400 3300\nik_two_bone 110 100\nik_two_bone_reached 98 of 100\n";
+                    blend 200 190\nframe 3400 3300\nik_two_bone 110 100\nik_two_bone_reached 98 of 100\n\
+                    skin_real_lbs 50000 49000\n";
         let run = parse_output(text, &CASES).unwrap();
         assert_eq!(run.build, "ozz 0.16.0 sse2");
         assert_eq!(run.cases["fk"].median, Duration::from_nanos(300));
-        assert_eq!(run.cases.len(), 6);
+        assert_eq!(run.cases.len(), 7);
         assert!(parse_output("ozz x\nfk 1 1\n", &CASES).is_err());
         assert!(parse_output("ozz x\nfk 1 1\n", &["fk"]).is_ok());
         assert!(parse_output("ozz x\nfk 0 1\n", &["fk"]).is_err());

@@ -590,3 +590,94 @@ fn layer_clip(seed: f32, joints: usize) -> Result<Clip> {
         sc.collect::<Result<_>>()?,
     )
 }
+
+/// Skinning on real meshes (issue 24): every skinned mesh of `gltf/KayKit_Knight.glb` and the
+/// procedural humanoid ([`rigkit::procedural::humanoid`], default detail), each with its own
+/// influences and a palette of a real pose (KayKit: its first clip at 0.5 s; the humanoid: its
+/// rest pose with the left elbow bent 90° about x). One call skins them all.
+pub struct RealMeshes {
+    /// One job per mesh (its palette, influences, rest positions and normals, outputs).
+    pub meshes: Vec<SkinningWorkload>,
+    /// Where each mesh comes from, e.g. `KayKit_Knight.glb: Knight_Body`.
+    pub names: Vec<String>,
+}
+
+impl RealMeshes {
+    /// The meshes, from the data folder `data`.
+    pub fn new(data: &std::path::Path) -> Result<Self> {
+        use rigkit::io::{load, LoadOptions};
+        let asset = load(data.join("gltf/KayKit_Knight.glb"), &LoadOptions::default())?;
+        let mut pose = asset.skeleton.rest_pose().to_vec();
+        if let Some(clip) = asset.clips.first() {
+            let mut cache = SamplingCache::new(clip);
+            clip.sample(clip.start() + 0.5, &mut cache, &mut pose)?;
+        }
+        let mut model = vec![Affine3A::IDENTITY; pose.len()];
+        local_to_model(&asset.skeleton, &pose, &mut model)?;
+        let mut meshes = Vec::new();
+        let mut names = Vec::new();
+        for mesh in &asset.meshes {
+            let Some(s) = mesh.skin else { continue };
+            let skin = &asset.skins[s];
+            let mut pal = vec![Affine3A::IDENTITY; skin.len()];
+            palette(skin, &model, &mut pal)?;
+            names.push(format!("KayKit_Knight.glb: {}", mesh.name));
+            meshes.push(Self::job(
+                pal,
+                mesh.influences.clone(),
+                &mesh.positions,
+                &mesh.normals,
+            ));
+        }
+        let human = rigkit::procedural::humanoid(rigkit::procedural::HumanoidDetail::default())?;
+        let mut pose = human.skeleton.rest_pose().to_vec();
+        if let Some(elbow) = human.skeleton.find("forearm.l") {
+            pose[elbow].rotation = Quat::from_rotation_x(std::f32::consts::FRAC_PI_2);
+        }
+        let mut model = vec![Affine3A::IDENTITY; pose.len()];
+        local_to_model(&human.skeleton, &pose, &mut model)?;
+        let mut pal = vec![Affine3A::IDENTITY; human.skin.len()];
+        palette(&human.skin, &model, &mut pal)?;
+        names.push("procedural humanoid".into());
+        meshes.push(Self::job(
+            pal,
+            human.mesh.influences.clone(),
+            &human.mesh.positions,
+            &human.mesh.normals,
+        ));
+        Ok(RealMeshes { meshes, names })
+    }
+
+    fn job(
+        palette: Vec<Affine3A>,
+        influences: Influences,
+        positions: &[Vec3],
+        normals: &[Vec3],
+    ) -> SkinningWorkload {
+        // A mesh without normals skins the position as its normal (the same work).
+        let normals = if normals.len() == positions.len() {
+            normals.to_vec()
+        } else {
+            positions.iter().map(|p| p.normalize_or(Vec3::Y)).collect()
+        };
+        let zero = vec![Vec3::ZERO; positions.len()];
+        SkinningWorkload {
+            palette,
+            influences,
+            positions: positions.to_vec(),
+            normals,
+            out_positions: zero.clone(),
+            out_normals: zero,
+        }
+    }
+
+    /// Vertices over every mesh.
+    pub fn vertex_count(&self) -> usize {
+        self.meshes.iter().map(SkinningWorkload::vertex_count).sum()
+    }
+
+    /// Every mesh, [`SkinningWorkload::run`] on the current rayon pool.
+    pub fn run(&mut self, method: Method) -> Result<()> {
+        self.meshes.iter_mut().try_for_each(|m| m.run(method))
+    }
+}

@@ -3,6 +3,8 @@
 //! never printed without the anchor it was measured against. With a stand-in harness, the
 //! ratio is the harness's median time over rigkit's.
 
+#[path = "../../rigkit/tests/common/mod.rs"]
+mod common;
 mod support;
 
 use std::os::unix::fs::PermissionsExt;
@@ -86,7 +88,7 @@ fn fake_harness() -> std::path::PathBuf {
     let body = r#"#!/bin/sh
 test -s "$1" || { echo "no workload file" >&2; exit 1; }
 echo "ozz 0.16.0 fake"
-for c in skin_lbs fk sampling blend frame ik_two_bone; do echo "$c 1000 900"; done
+for c in skin_lbs fk sampling blend frame ik_two_bone skin_real_lbs; do echo "$c 1000 900"; done
 "#;
     std::fs::write(&path, body).unwrap();
     std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755)).unwrap();
@@ -119,10 +121,97 @@ fn ratio_is_the_harness_time_over_rigkits() {
     let ratio = fk["ratio"].as_f64().unwrap();
     let expect = anchor / fk["median"].as_f64().unwrap();
     assert!((ratio / expect - 1.0).abs() < 1e-9, "{fk}");
-    // A row ozz has no counterpart for (DQS) carries no ozz anchor.
+    // ozz has no DQS: the DQS row is beside ozz's LBS of the same vertices.
+    let beside = |name: &str| {
+        rows.iter()
+            .find(|r| r["name"] == name && r["anchor"] == "ozz 0.16.0 fake")
+            .unwrap_or_else(|| panic!("no {name} row beside the harness"))["anchor_median"]
+            .as_f64()
+            .unwrap()
+    };
+    assert_eq!(beside("skin DQS, 1 thread"), beside("skin LBS, 1 thread"));
+    // Rows ozz has no counterpart for (2 threads) carry no ozz anchor.
     assert!(!rows
         .iter()
-        .any(|r| r["name"] == "skin DQS, 1 thread" && r["anchor"] == "ozz 0.16.0 fake"));
+        .any(|r| r["name"] == "skin LBS, 2 threads" && r["anchor"] == "ozz 0.16.0 fake"));
+    // With the data folder, the real meshes' rows are beside the harness's skin_real_lbs.
+    let real = rows.iter().find(|r| {
+        r["name"]
+            .as_str()
+            .is_some_and(|n| n.starts_with("skin LBS, real, 1 thread"))
+            && r["anchor"] == "ozz 0.16.0 fake"
+    });
+    assert_eq!(real.is_some(), common::data_dir().is_some());
+    if let Some(lbs) = real {
+        let (v, m) = (
+            lbs["anchor_median"].as_f64().unwrap(),
+            lbs["median"].as_f64().unwrap(),
+        );
+        assert!(
+            (lbs["ratio"].as_f64().unwrap() - m / v).abs() < 1e-9 * m / v,
+            "{lbs}"
+        );
+    }
+}
+
+/// A stand-in for ozz's clip harness: every clip of the file 1000 bytes, 0.05 cm, 1000 ns.
+fn fake_clip_harness() -> std::path::PathBuf {
+    let path = temp("ozz-fake-clips");
+    let body = r#"#!/bin/sh
+test -s "$1" || { echo "no workload file" >&2; exit 1; }
+n=$(od -An -tu4 -j8 -N4 "$1" | tr -d ' ')
+echo "ozz 0.16.0 fake"
+i=0
+while [ "$i" -lt "$n" ]; do echo "clip $i 1000 0.05 1000 1000 900"; i=$((i + 1)); done
+"#;
+    std::fs::write(&path, body).unwrap();
+    std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755)).unwrap();
+    path
+}
+
+#[test]
+fn clip_rows_beside_ozz_at_its_tolerance() {
+    if common::data_dir().is_none() {
+        return;
+    }
+    let h = fake_clip_harness();
+    let rows = json_rows(&[
+        "bench",
+        "clip",
+        "--json",
+        "--samples",
+        "1",
+        "--sample-ms",
+        "1",
+        "--rounds",
+        "1",
+        "--ozz",
+        h.to_str().unwrap(),
+    ]);
+    let size = rows
+        .iter()
+        .find(|r| r["name"] == "ozz tolerance: size, all clips")
+        .expect("a size row beside ozz");
+    assert_eq!(size["anchor"], "ozz 0.16.0 fake");
+    // 86 clips of 1000 bytes; ratio > 1 = rigkit smaller.
+    let clips = size["anchor_median"].as_f64().unwrap() / 1000.0;
+    assert!(clips >= 1.0 && clips.fract() == 0.0, "{size}");
+    let expect = size["anchor_median"].as_f64().unwrap() / size["median"].as_f64().unwrap();
+    assert!(
+        (size["ratio"].as_f64().unwrap() / expect - 1.0).abs() < 1e-9,
+        "{size}"
+    );
+    // ACL is not run: its rows carry no anchor.
+    assert!(rows
+        .iter()
+        .filter(|r| !r["name"].as_str().unwrap().starts_with("ozz tolerance"))
+        .all(|r| r["anchor"].is_null()));
+    let out = rigkit(&["bench", "clip", "--samples", "1", "--sample-ms", "1"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("SKIP: ozz not run") && text.contains("SKIP: ACL not run"),
+        "{text}"
+    );
 }
 
 #[test]

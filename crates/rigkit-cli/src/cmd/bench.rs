@@ -65,9 +65,10 @@ pub struct Args {
     /// For `bench weights`: runs per measurement.
     #[arg(long, default_value_t = 5)]
     runs: usize,
-    /// For `bench core` and `ik`: ozz-animation 0.16.0's harness, or the folder holding
-    /// `harness-sse2` and `harness-native` (`sh reference/ozz/build.sh` prints it), run in turns
-    /// with rigkit's rows on the same workloads; without it no ozz ratio is printed.
+    /// For `bench core`, `ik` and `clip`: ozz-animation 0.16.0's harness, or the folder holding
+    /// `harness-sse2` and `harness-native` (`clips-sse2` and `clips-native` for `bench clip`;
+    /// `sh reference/ozz/build.sh` prints it), run in turns with rigkit's rows on the same
+    /// workloads; without it no ozz ratio is printed.
     #[arg(long)]
     ozz: Option<std::path::PathBuf>,
     /// For `bench core` and `ik`: rounds in turns with the anchors (default 5 with `--ozz`,
@@ -92,9 +93,6 @@ pub fn run(args: Args) -> CmdResult {
             "command line: --json, --ozz and --rounds: only `bench core`, `ik` and `clip` take them"
                 .into(),
         );
-    }
-    if clip && args.ozz.is_some() {
-        return Err("command line: --ozz: `bench clip` compares with ACL (--acl)".into());
     }
     if !clip && args.acl.is_some() {
         return Err("command line: --acl: only `bench clip` takes it".into());
@@ -131,8 +129,13 @@ pub fn run(args: Args) -> CmdResult {
                 sample: Duration::from_millis(args.sample_ms),
                 rounds: args
                     .rounds
-                    .unwrap_or(if args.acl.is_some() { 3 } else { 1 }),
+                    .unwrap_or(if args.acl.is_some() || args.ozz.is_some() {
+                        3
+                    } else {
+                        1
+                    }),
                 acl: args.acl.as_deref(),
+                ozz: args.ozz.as_deref(),
                 json: args.json,
             })
         }

@@ -4,13 +4,18 @@
 //! sampling time; with `--acl`, ACL 2.1.0's harness compresses and decompresses the same
 //! samples in every round and each row prints the ratio (> 1 = rigkit better: smaller, more
 //! accurate or faster). Without `--acl` no ratio is printed.
+//!
+//! With `--ozz`, ozz-animation 0.16.0's clip harness (`reference/ozz/clips.cc`) optimises the
+//! same samples with its `AnimationOptimizer` at its default tolerance (1 mm at 10 cm) and
+//! samples them; rigkit compresses them at that bound ([`acl::OZZ_OPTIONS`]) and both are
+//! measured by the same shell metric at 10 cm, in every round.
 
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
 use rigkit::anim::CompressedClip;
-use rigkit_bench::acl::{self, ClipCase, HarnessRun, OPTIONS};
+use rigkit_bench::acl::{self, ClipCase, HarnessRun, OPTIONS, OZZ_OPTIONS};
 use rigkit_bench::time_calls;
 
 use super::bench_rows::{median, print_json, JsonRow};
@@ -28,6 +33,8 @@ pub struct Options<'a> {
     pub rounds: usize,
     /// ACL's harness (file or folder).
     pub acl: Option<&'a Path>,
+    /// ozz's clip harness (file, or the folder holding `clips-sse2` / `clips-native`).
+    pub ozz: Option<&'a Path>,
     /// Rows as JSON.
     pub json: bool,
 }
@@ -36,6 +43,9 @@ pub struct Options<'a> {
 struct Round {
     compress: Vec<Duration>,
     sample: Vec<Duration>,
+    /// The same at ozz's tolerance (empty without `--ozz`).
+    ozz_compress: Vec<Duration>,
+    ozz_sample: Vec<Duration>,
 }
 
 /// Forward playback at 60 Hz through the clip, wrapping: one whole pose per call.
@@ -64,6 +74,11 @@ fn raw_bytes(case: &ClipCase, c: &CompressedClip) -> usize {
 /// Runs the table.
 pub fn run(o: Options) -> CmdResult {
     let harness = o.acl.map(acl::harness).transpose()?;
+    let ozz_harnesses = o
+        .ozz
+        .map(acl::ozz_clip_harnesses)
+        .transpose()?
+        .unwrap_or_default();
     let cases = acl::clip_cases(o.data)?;
     let mut compressed: Vec<CompressedClip> = Vec::with_capacity(cases.len());
     for case in &cases {
@@ -73,21 +88,35 @@ pub fn run(o: Options) -> CmdResult {
     for (case, c) in cases.iter().zip(&compressed) {
         errors.push(acl::shell_error(case, c, OPTIONS.shell_distance)?);
     }
+    // At ozz's tolerance, when ozz is compared.
+    let mut ozz_compressed: Vec<CompressedClip> = Vec::new();
+    let mut ozz_errors = Vec::new();
+    if !ozz_harnesses.is_empty() {
+        for case in &cases {
+            let c = CompressedClip::new(&case.clip, &case.skeleton, OZZ_OPTIONS)?;
+            ozz_errors.push(acl::shell_error(case, &c, OZZ_OPTIONS.shell_distance)?);
+            ozz_compressed.push(c);
+        }
+    }
     let dir = super::bench_core::tempdir()?;
     let file = dir.join("clips.bin");
     let pairs: Vec<(ClipCase, CompressedClip)> =
         cases.into_iter().zip(compressed.iter().cloned()).collect();
-    if harness.is_some() {
+    if harness.is_some() || !ozz_harnesses.is_empty() {
         // The clips resampled on rigkit's sample grid: both sides compress the same samples.
         acl::write_workloads(&file, &pairs)?;
     }
     let rounds = o.rounds.max(1);
     let mut ours: Vec<Round> = Vec::with_capacity(rounds);
     let mut theirs: Vec<HarnessRun> = Vec::new();
+    // Per ozz harness, its runs.
+    let mut ozz_runs: Vec<Vec<HarnessRun>> = vec![Vec::new(); ozz_harnesses.len()];
     for _ in 0..rounds {
         let mut round = Round {
             compress: vec![],
             sample: vec![],
+            ozz_compress: vec![],
+            ozz_sample: vec![],
         };
         for (case, c) in &pairs {
             let start = Instant::now();
@@ -98,7 +127,26 @@ pub fn run(o: Options) -> CmdResult {
                 .sample
                 .push(sampling_time(case, c, o.samples, o.sample));
         }
+        for ((case, _), c) in pairs.iter().zip(&ozz_compressed) {
+            let start = Instant::now();
+            let again = CompressedClip::new(&case.clip, &case.skeleton, OZZ_OPTIONS)?;
+            round.ozz_compress.push(start.elapsed());
+            std::hint::black_box(&again);
+            round
+                .ozz_sample
+                .push(sampling_time(case, c, o.samples, o.sample));
+        }
         ours.push(round);
+        for (h, runs) in ozz_harnesses.iter().zip(&mut ozz_runs) {
+            runs.push(acl::run_ozz_clips(
+                h,
+                &file,
+                o.samples,
+                o.sample.as_millis() as u64,
+                OZZ_OPTIONS,
+                pairs.len(),
+            )?);
+        }
         if let Some(h) = &harness {
             theirs.push(acl::run_harness(
                 h,
@@ -219,8 +267,90 @@ pub fn run(o: Options) -> CmdResult {
         (!acl_sample.is_empty()).then(|| per_joint(&acl_sample)),
         true,
     ));
+
+    // At ozz's tolerance, beside each ozz build.
+    let mut ozz_rows: Vec<JsonRow> = vec![];
+    let ozz_bytes_ours: usize = ozz_compressed.iter().map(CompressedClip::byte_size).sum();
+    let ozz_worst = ozz_errors.iter().copied().fold(0.0f32, f32::max);
+    let our_ozz_compress: Vec<Duration> = (0..ozz_compressed.len())
+        .map(|k| over(&|r, k| ours[r].ozz_compress[k], rounds, k))
+        .collect();
+    let our_ozz_sample: Vec<Duration> = (0..ozz_compressed.len())
+        .map(|k| over(&|r, k| ours[r].ozz_sample[k], rounds, k))
+        .collect();
+    for (b, runs) in ozz_runs.iter().enumerate() {
+        let build = runs[0].build.clone();
+        let row =
+            |name: &str, ours: f64, unit: &str, theirs: f64, better_when_less: bool| JsonRow {
+                name: format!("ozz tolerance: {name}"),
+                median: ours,
+                best: ours,
+                unit: unit.into(),
+                anchor: Some(build.clone()),
+                anchor_median: Some(theirs),
+                ratio: Some(if better_when_less {
+                    theirs / ours
+                } else {
+                    ours / theirs
+                }),
+            };
+        let their_sample: Vec<Duration> = (0..n)
+            .map(|k| over(&|r, k| runs[r].clips[k].decompress.median, runs.len(), k))
+            .collect();
+        let their_build: Vec<Duration> = (0..n)
+            .map(|k| over(&|r, k| runs[r].clips[k].compress, runs.len(), k))
+            .collect();
+        if b == 0 {
+            let bytes: usize = runs[0].clips.iter().map(|x| x.bytes).sum();
+            ozz_rows.push(row(
+                "size, all clips",
+                ozz_bytes_ours as f64,
+                "bytes",
+                bytes as f64,
+                true,
+            ));
+            ozz_rows.push(row(
+                "bytes per joint per sample",
+                ozz_bytes_ours as f64 / keys as f64,
+                "bytes",
+                bytes as f64 / keys as f64,
+                true,
+            ));
+            let worst_theirs = runs[0].clips.iter().map(|x| x.error).fold(0.0f32, f32::max);
+            ozz_rows.push(row(
+                "max error (10 cm shell, object space)",
+                ozz_worst as f64 * 100.0,
+                "cm",
+                worst_theirs as f64 * 100.0,
+                true,
+            ));
+            ozz_rows.push(row(
+                "compression (ozz: optimise + build), all clips",
+                mb / sum(&our_ozz_compress).as_secs_f64(),
+                "MB/s (raw)",
+                mb / sum(&their_build).as_secs_f64(),
+                false,
+            ));
+        }
+        ozz_rows.push(row(
+            "sample a whole pose (mean over clips)",
+            per_pose(&our_ozz_sample),
+            "µs/pose",
+            per_pose(&their_sample),
+            true,
+        ));
+        ozz_rows.push(row(
+            "sample a whole pose, per joint",
+            per_joint(&our_ozz_sample),
+            "ns/joint",
+            per_joint(&their_sample),
+            true,
+        ));
+    }
     if o.json {
-        print_json(&rows)?;
+        let mut all = rows.clone();
+        all.extend(ozz_rows.iter().cloned());
+        print_json(&all)?;
         return Ok(());
     }
 
@@ -242,7 +372,12 @@ pub fn run(o: Options) -> CmdResult {
         Some(a) => println!(
             "{a}: default settings, run after rigkit's rows in every round on the same samples; ratio > 1 = rigkit better"
         ),
-        None => println!("no --acl: no ratio"),
+        None => println!(
+            "SKIP: ACL not run, no ACL ratio (--acl DIR; sh reference/acl/build.sh builds it)"
+        ),
+    }
+    if ozz_runs.is_empty() {
+        println!("SKIP: ozz not run, no ozz rows (--ozz DIR; sh reference/ozz/build.sh builds it)");
     }
     println!();
     println!(
@@ -292,6 +427,57 @@ pub fn run(o: Options) -> CmdResult {
             theirs,
             err * 100.0,
             aerr * 100.0
+        );
+    }
+    if ozz_runs.is_empty() {
+        return Ok(());
+    }
+    println!();
+    println!(
+        "at ozz's default tolerance ({} cm at {} cm; ozz: AnimationOptimizer defaults, run after rigkit's rows in every round on the same samples)",
+        OZZ_OPTIONS.precision * 100.0,
+        OZZ_OPTIONS.shell_distance * 100.0
+    );
+    println!(
+        "{:<60} {:>14} {:>14} {:>8}",
+        "row", "rigkit", "ozz", "ratio"
+    );
+    for r in &ozz_rows {
+        println!(
+            "{:<60} {:>14} {:>14} {:>8}  {} ({})",
+            r.name,
+            format!("{:.4}", r.median),
+            r.anchor_median.map_or(String::new(), |x| format!("{x:.4}")),
+            r.ratio.map_or(String::new(), |x| format!("{x:.2}")),
+            r.unit,
+            r.anchor.as_deref().unwrap_or("")
+        );
+    }
+    println!();
+    println!(
+        "{:<40} {:>5} {:>12} {:>12} {:>10} {:>10} {:>10}",
+        "file", "clips", "rigkit", "ozz", "rigkit/ozz", "err cm", "ozz err"
+    );
+    let first = &ozz_runs[0][0];
+    let mut files: BTreeMap<&str, (usize, usize, usize, f32, f32)> = BTreeMap::new();
+    for (k, (case, _)) in pairs.iter().enumerate() {
+        let e = files.entry(case.file.as_str()).or_default();
+        e.0 += 1;
+        e.1 += ozz_compressed[k].byte_size();
+        e.2 += first.clips[k].bytes;
+        e.3 = e.3.max(ozz_errors[k]);
+        e.4 = e.4.max(first.clips[k].error);
+    }
+    for (f, (clips, ours, theirs, err, oerr)) in files {
+        println!(
+            "{:<40} {:>5} {:>12} {:>12} {:>10.2} {:>10.5} {:>10.5}",
+            f,
+            clips,
+            ours,
+            theirs,
+            ours as f64 / theirs as f64,
+            err * 100.0,
+            oerr * 100.0
         );
     }
     Ok(())

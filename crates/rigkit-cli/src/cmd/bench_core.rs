@@ -14,6 +14,7 @@ use std::time::Duration;
 
 use rigkit::skin::Method;
 use rigkit_bench::ozz::{self, HarnessRun};
+use rigkit_bench::workloads::RealMeshes;
 use rigkit_bench::{
     targets, time_calls, FkWorkload, LayersWorkload, SamplingWorkload, SkinningWorkload, Timing,
 };
@@ -36,7 +37,7 @@ pub struct Options<'a> {
 }
 
 /// The rigkit functions timed, in this order.
-const TIMED: [&str; 13] = [
+const TIMED: [&str; 15] = [
     "lbs",
     "dqs",
     "lbs2",
@@ -50,6 +51,8 @@ const TIMED: [&str; 13] = [
     "blend_scalar",
     "frame",
     "frame_scalar",
+    "lbs_real",
+    "dqs_real",
 ];
 
 struct Workloads {
@@ -60,6 +63,8 @@ struct Workloads {
     fk_scalar_out: RefCell<Vec<[[f32; 4]; 3]>>,
     sampling: RefCell<SamplingWorkload>,
     layers: RefCell<LayersWorkload>,
+    /// KayKit_Knight's meshes and the procedural humanoid (`None` without the data folder).
+    real: RefCell<Option<RealMeshes>>,
 }
 
 const JOINTS: usize = 67;
@@ -82,6 +87,10 @@ impl Workloads {
             fk_scalar_out: RefCell::new(vec![[[0.0f32; 4]; 3]; JOINTS]),
             sampling: RefCell::new(SamplingWorkload::new(JOINTS, 120.0, 10.0, 1.0 / 60.0)?),
             layers: RefCell::new(LayersWorkload::new()?),
+            real: RefCell::new(match rigkit_bench::data::data_dir() {
+                Some(d) => Some(RealMeshes::new(&d)?),
+                None => None,
+            }),
         };
         // Errors are reported by a first, untimed call; the timed calls then cannot fail.
         for method in [Method::Linear, Method::DualQuat] {
@@ -90,6 +99,11 @@ impl Workloads {
         w.fk.borrow_mut().run()?;
         w.sampling.borrow_mut().run()?;
         w.layers.borrow_mut().run_frame()?;
+        if let Some(r) = w.real.borrow_mut().as_mut() {
+            for method in [Method::Linear, Method::DualQuat] {
+                r.run(method)?;
+            }
+        }
         Ok(w)
     }
 
@@ -139,6 +153,16 @@ impl Workloads {
                 &mut || drop(l.borrow_mut().run_frame_scalar()),
             ],
         ));
+        let real = |method| {
+            if let Some(r) = self.real.borrow_mut().as_mut() {
+                let _ = self.one.install(|| r.run(method));
+            }
+        };
+        t.extend(time_calls(
+            samples,
+            sample,
+            &mut [&mut || real(Method::Linear), &mut || real(Method::DualQuat)],
+        ));
         t
     }
 }
@@ -151,7 +175,8 @@ struct Row {
     scalar: Option<&'static str>,
     ozz_case: Option<&'static str>,
     target: String,
-    pass: PassRule,
+    /// `None`: a row without a target of its own (its figure is read beside the anchor).
+    pass: Option<PassRule>,
 }
 
 /// Whether a row meets its target, from the round medians and the row's median.
@@ -188,12 +213,15 @@ pub fn run(o: Options) -> CmdResult {
     let dir = tempdir()?;
     let file = dir.join("workloads.bin");
     if !harnesses.is_empty() {
-        ozz::write_workloads(&file)?;
+        ozz::write_workloads(&file, w.real.borrow().as_ref())?;
     }
     let rounds = o.rounds.max(1);
     let mut ours: Vec<Vec<Timing>> = vec![vec![]; TIMED.len()];
     let mut theirs: Vec<Vec<HarnessRun>> = vec![vec![]; harnesses.len()];
-    let groups = ["skin", "fk", "sampling", "layers"];
+    let groups: Vec<&str> = ["skin", "fk", "sampling", "layers"]
+        .into_iter()
+        .chain(w.real.borrow().is_some().then_some("meshes"))
+        .collect();
     let ms = o.sample.as_millis().max(1) as u64;
     for _ in 0..rounds {
         for (k, t) in w.round(o.samples, o.sample).into_iter().enumerate() {
@@ -317,7 +345,11 @@ pub fn run(o: Options) -> CmdResult {
             });
             line += &format!(" {cell:>14}");
         }
-        let verdict = |d| if (r.pass)(&t, d) { "pass" } else { "FAIL" };
+        let verdict = |d| match &r.pass {
+            Some(p) if p(&t, d) => "pass",
+            Some(_) => "FAIL",
+            None => "-",
+        };
         println!(
             "{line}  {:<38} {}/{}",
             r.target,
@@ -331,6 +363,9 @@ pub fn run(o: Options) -> CmdResult {
 fn rows(w: &Workloads) -> Vec<Row> {
     let n = w.skin.borrow().vertex_count() as f64;
     let mvps = move |d: Duration| n / d.as_secs_f64() / 1e6;
+    let real = w.real.borrow();
+    let real_n = real.as_ref().map_or(0, |r| r.vertex_count()) as f64;
+    let real_mvps = move |d: Duration| real_n / d.as_secs_f64() / 1e6;
     let per_joint = |d: Duration| d.as_secs_f64() * 1e9 / JOINTS as f64;
     let micros = |d: Duration| d.as_secs_f64() * 1e6;
     let fig = |name: &str, unit: &str, f: Box<dyn Fn(Duration) -> f64>| Figure {
@@ -347,25 +382,26 @@ fn rows(w: &Workloads) -> Vec<Row> {
             (d, lbs.median)
         }
     };
-    vec![
+    let mut rows = vec![
         Row {
             figure: fig("skin LBS, 1 thread", "M vert/s", Box::new(mvps)),
             timed: "lbs",
             scalar: Some("scalar_lbs"),
             ozz_case: Some("skin_lbs"),
             target: format!(">= {} M vert/s", targets::LBS_MVPS),
-            pass: Box::new(move |_, d| mvps(d) >= targets::LBS_MVPS),
+            pass: Some(Box::new(move |_, d| mvps(d) >= targets::LBS_MVPS)),
         },
         Row {
             figure: fig("skin DQS, 1 thread", "M vert/s", Box::new(mvps)),
             timed: "dqs",
             scalar: Some("scalar_dqs"),
-            ozz_case: None,
+            // ozz has no DQS: the anchor is its LBS (the issue's target: DQS >= 1.3x it).
+            ozz_case: Some("skin_lbs"),
             target: format!("<= {}x LBS time", targets::DQS_OVER_LBS),
-            pass: Box::new(move |t, d| {
+            pass: Some(Box::new(move |t, d| {
                 let (d, lbs) = vs_lbs(t, d, "dqs");
                 ratio(d, lbs) <= targets::DQS_OVER_LBS
-            }),
+            })),
         },
         Row {
             figure: fig("skin LBS, 2 threads", "M vert/s", Box::new(mvps)),
@@ -373,10 +409,10 @@ fn rows(w: &Workloads) -> Vec<Row> {
             scalar: Some("scalar_lbs"),
             ozz_case: None,
             target: format!(">= {}x 1 thread", targets::TWO_THREAD_SPEEDUP),
-            pass: Box::new(move |t, d| {
+            pass: Some(Box::new(move |t, d| {
                 let (d, lbs) = vs_lbs(t, d, "lbs2");
                 ratio(lbs, d) >= targets::TWO_THREAD_SPEEDUP
-            }),
+            })),
         },
         Row {
             figure: fig("FK, 67 joints", "ns/joint", Box::new(per_joint)),
@@ -384,7 +420,7 @@ fn rows(w: &Workloads) -> Vec<Row> {
             scalar: Some("fk_scalar"),
             ozz_case: Some("fk"),
             target: format!("<= {} ns/joint", targets::FK_NS),
-            pass: Box::new(move |_, d| per_joint(d) <= targets::FK_NS),
+            pass: Some(Box::new(move |_, d| per_joint(d) <= targets::FK_NS)),
         },
         Row {
             figure: fig("sampling T+R+S, 67 joints", "ns/joint", Box::new(per_joint)),
@@ -392,7 +428,7 @@ fn rows(w: &Workloads) -> Vec<Row> {
             scalar: Some("sampling_scalar"),
             ozz_case: Some("sampling"),
             target: format!("<= {} ns/joint", targets::SAMPLING_NS),
-            pass: Box::new(move |_, d| per_joint(d) <= targets::SAMPLING_NS),
+            pass: Some(Box::new(move |_, d| per_joint(d) <= targets::SAMPLING_NS)),
         },
         Row {
             figure: fig("blend 3 layers, 67 joints", "ns/joint", Box::new(per_joint)),
@@ -400,7 +436,7 @@ fn rows(w: &Workloads) -> Vec<Row> {
             scalar: Some("blend_scalar"),
             ozz_case: Some("blend"),
             target: format!("<= {} ns/joint", targets::BLEND_NS),
-            pass: Box::new(move |_, d| per_joint(d) <= targets::BLEND_NS),
+            pass: Some(Box::new(move |_, d| per_joint(d) <= targets::BLEND_NS)),
         },
         Row {
             figure: fig("frame: 3 clips, 67 joints", "µs", Box::new(micros)),
@@ -408,9 +444,28 @@ fn rows(w: &Workloads) -> Vec<Row> {
             scalar: Some("frame_scalar"),
             ozz_case: Some("frame"),
             target: format!("<= {} µs (sample, blend, FK, palette)", targets::FRAME_US),
-            pass: Box::new(move |_, d| micros(d) <= targets::FRAME_US),
+            pass: Some(Box::new(move |_, d| micros(d) <= targets::FRAME_US)),
         },
-    ]
+    ];
+    if let Some(r) = real.as_ref() {
+        let v = r.vertex_count();
+        for (name, timed) in [("LBS", "lbs_real"), ("DQS", "dqs_real")] {
+            rows.push(Row {
+                figure: fig(
+                    &format!("skin {name}, real, 1 thread"),
+                    "M vert/s",
+                    Box::new(real_mvps),
+                ),
+                timed,
+                scalar: None,
+                // ozz has no DQS: both rows beside its LBS, partitioned by influence count.
+                ozz_case: Some("skin_real_lbs"),
+                target: format!("{v} v; issue 24: >= 1.3x ozz native"),
+                pass: None,
+            });
+        }
+    }
+    rows
 }
 
 /// A fresh folder under the system's temporary folder for this run's workload file.

@@ -24,7 +24,7 @@ pub fn run(repeats: u32, rounds: usize, ozz_path: Option<&Path>, json: bool) -> 
     let dir = super::bench_core::tempdir()?;
     let file = dir.join("workloads.bin");
     if !harnesses.is_empty() {
-        ozz::write_workloads(&file)?;
+        ozz::write_workloads(&file, None)?;
     }
     let mut ours: Vec<Vec<BenchRow>> = vec![];
     let mut theirs: Vec<Vec<HarnessRun>> = vec![vec![]; harnesses.len()];

@@ -639,7 +639,9 @@ impl CompressedClip {
     }
 
     /// Writes the clip's value at `time` (clamped to its range; NaN is its start) into the
-    /// animated components of `out`; others keep their value, as with [`Clip::sample`]. At a
+    /// animated components of `out`; others keep their value, as with [`Clip::sample`]. The
+    /// clip's default tracks (constant at the identity, dropped from storage) are animated
+    /// components too: they are written as the identity, whatever `out` held. At a
     /// sample's time the value is that sample's; between two, translation and scale are
     /// interpolated linearly, rotations by normalised linear interpolation on the short arc.
     /// Times within 1e-4 of a sample step of a sample (or a few ulps, far into long clips) are
