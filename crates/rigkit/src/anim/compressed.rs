@@ -7,8 +7,8 @@
 //! - **Uniform samples.** The clip is sampled every `1 / sample_rate` seconds from its start to
 //!   its end (the clip's own key rate when its keys lie on one grid).
 //! - **Constant tracks** (every sample the same to within a hair) keep one full-precision value
-//!   (three `f32` for a translation or a scale, four for a rotation, and the track's joint and
-//!   kind in one `u32`).
+//!   (three `f32` for a translation or a scale, four for a rotation; one bit per joint and kind
+//!   says which tracks are constant).
 //! - **Default tracks**, constant tracks whose value is the identity (translation 0, rotation
 //!   `(0, 0, 0, ±1)`, scale 1, to within the same hair), are dropped: one bit per joint and kind
 //!   says which, and sampling writes the identity there. The track still counts as animated
@@ -117,6 +117,20 @@ struct Constant {
     value: [f32; 4],
 }
 
+/// Bit `3 * joint + kind` set for each of `tracks`, in `u64` words over `joint_span` joints; no
+/// words at all without tracks.
+fn bitset(tracks: &[Constant], joint_span: usize) -> Vec<u64> {
+    if tracks.is_empty() {
+        return Vec::new();
+    }
+    let mut bits = vec![0u64; (3 * joint_span).div_ceil(64)];
+    for c in tracks {
+        let b = 3 * c.joint as usize + c.kind as usize;
+        bits[b / 64] |= 1 << (b % 64);
+    }
+    bits
+}
+
 /// The identity value of a track of `kind` (translation 0, rotation `(0, 0, 0, 1)`, scale 1).
 #[inline]
 pub(super) fn identity(kind: Kind) -> Vec4 {
@@ -137,10 +151,10 @@ pub(super) fn constant_width(kind: Kind) -> usize {
     }
 }
 
-/// The kind packed in a constant track's `u32` (`joint << 2 | kind`).
+/// The kind numbered `k` (0 translation, 1 rotation, 2 scale: a track's bit index `% 3`).
 #[inline]
-pub(super) fn kind_of(packed: u32) -> Kind {
-    match packed & 3 {
+pub(super) fn kind_of(k: u32) -> Kind {
+    match k {
         0 => Kind::Translation,
         1 => Kind::Rotation,
         _ => Kind::Scale,
@@ -166,9 +180,9 @@ pub struct CompressedClip {
     pub(super) rate: f32,
     joint_span: usize,
     options: CompressOptions,
-    /// Constant tracks, `joint << 2 | kind`, kinds in any order.
-    pub(super) constant_tracks: Vec<u32>,
-    /// Their values, 3 per translation or scale and 4 per rotation, in the same order.
+    /// Constant tracks: bit `3 * joint + kind`, 64 to a word (none when there is none).
+    pub(super) constant_bits: Vec<u64>,
+    /// Their values, 3 per translation or scale and 4 per rotation, in the order of the bits.
     pub(super) constant_values: Vec<f32>,
     /// Default (identity) tracks: bit `3 * joint + kind`, 64 to a word.
     pub(super) defaults: Vec<u64>,
@@ -524,28 +538,16 @@ impl CompressedClip {
             rate,
             joint_span,
             options,
-            constant_tracks: constants
-                .iter()
-                .map(|c| c.joint << 2 | c.kind as u32)
-                .collect(),
-            constant_values: constants
-                .iter()
-                .flat_map(|c| c.value[..constant_width(c.kind)].to_vec())
-                .collect(),
-            defaults: {
-                // No words at all when there is no default track.
-                let words = if default_tracks.is_empty() {
-                    0
-                } else {
-                    (3 * joint_span).div_ceil(64)
-                };
-                let mut bits = vec![0u64; words];
-                for c in &default_tracks {
-                    let b = 3 * c.joint as usize + c.kind as usize;
-                    bits[b / 64] |= 1 << (b % 64);
-                }
-                bits
+            constant_bits: bitset(&constants, joint_span),
+            constant_values: {
+                // In the order of the bits: joint by joint, T R S.
+                constants.sort_by_key(|c| (c.joint, c.kind as u8));
+                constants
+                    .iter()
+                    .flat_map(|c| c.value[..constant_width(c.kind)].to_vec())
+                    .collect()
             },
+            defaults: bitset(&default_tracks, joint_span),
             varying,
             kind_starts,
             segments,
@@ -588,7 +590,8 @@ impl CompressedClip {
     /// Tracks kept as one value, and tracks stored per sample (default tracks, dropped, are
     /// in neither: [`CompressedClip::default_track_count`]).
     pub fn track_counts(&self) -> (usize, usize) {
-        (self.constant_tracks.len(), self.varying.len())
+        let constants = self.constant_bits.iter().map(|w| w.count_ones() as usize);
+        (constants.sum(), self.varying.len())
     }
 
     /// Constant tracks at the identity, dropped from the clip (sampling writes the identity).
@@ -613,7 +616,7 @@ impl CompressedClip {
     pub fn byte_size(&self) -> usize {
         use std::mem::size_of;
         size_of::<Self>() - size_of::<String>()
-            + self.constant_tracks.len() * size_of::<u32>()
+            + self.constant_bits.len() * size_of::<u64>()
             + self.constant_values.len() * size_of::<f32>()
             + self.defaults.len() * size_of::<u64>()
             + self.varying.len() * size_of::<Varying>()

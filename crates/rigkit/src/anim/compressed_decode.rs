@@ -95,6 +95,18 @@ fn decode_one(
     ([v[0], v[1], v[2], w], bit + 3 * bits as usize)
 }
 
+/// Calls `f` with the index of every set bit of `words`, in increasing order.
+#[inline(always)]
+fn for_bits(words: &[u64], mut f: impl FnMut(usize)) {
+    for (w, &word) in words.iter().enumerate() {
+        let mut bits = word;
+        while bits != 0 {
+            f(w * 64 + bits.trailing_zeros() as usize);
+            bits &= bits - 1;
+        }
+    }
+}
+
 /// Writes a decoded value of `kind` into a transform.
 #[inline(always)]
 fn put(out: &mut Transform, kind: Kind, v: [f32; 4]) {
@@ -149,8 +161,8 @@ impl CompressedClip {
     /// Writes the constant tracks, then the identity into the default tracks.
     fn put_constants(&self, out: &mut [Transform]) {
         let mut at = 0;
-        for &packed in &self.constant_tracks {
-            let kind = kind_of(packed);
+        for_bits(&self.constant_bits, |b| {
+            let kind = kind_of((b % 3) as u32);
             let v = &self.constant_values[at..];
             let value = if kind == Kind::Rotation {
                 [v[0], v[1], v[2], v[3]]
@@ -158,17 +170,12 @@ impl CompressedClip {
                 [v[0], v[1], v[2], 0.0]
             };
             at += constant_width(kind);
-            put(&mut out[(packed >> 2) as usize], kind, value);
-        }
-        for (w, &word) in self.defaults.iter().enumerate() {
-            let mut bits = word;
-            while bits != 0 {
-                let b = w * 64 + bits.trailing_zeros() as usize;
-                bits &= bits - 1;
-                let kind = kind_of((b % 3) as u32);
-                put(&mut out[b / 3], kind, identity(kind).to_array());
-            }
-        }
+            put(&mut out[b / 3], kind, value);
+        });
+        for_bits(&self.defaults, |b| {
+            let kind = kind_of((b % 3) as u32);
+            put(&mut out[b / 3], kind, identity(kind).to_array());
+        });
     }
 
     /// The scalar decoder, one track at a time: the same values as [`CompressedClip::sample`]
