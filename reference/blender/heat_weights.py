@@ -5,7 +5,9 @@
 
 For the 10,050-vertex cylinder (built here: 201 rings x 50 segments, radius 0.1, length 1 along
 +X, open ends, three bones of 1/3 along the axis, as rigkit-python's bench.twisted_cylinder) and
-each MODEL (glTF, imported with the default options): removes the mesh's vertex groups, Armature
+each MODEL (glTF, imported with the default options, then vertices at the same position merged
+(`bmesh.ops.remove_doubles`, distance 1e-6) so that Blender weights the welded surface rigkit
+weights, not one piece per UV or normal seam as the import leaves it): removes the mesh's vertex groups, Armature
 modifier and parent, then runs `bpy.ops.object.parent_set(type='ARMATURE_AUTO')` with the mesh
 selected and the armature active, and records what it computed.
 
@@ -70,8 +72,23 @@ def import_model(path):
     for obj in bpy.context.scene.objects:
         if obj.type == "MESH" and any(m.type == "ARMATURE" for m in obj.modifiers):
             arm = next(m.object for m in obj.modifiers if m.type == "ARMATURE")
+            weld(obj.data)
             return obj, arm
     sys.exit(f"{path}: no mesh with an Armature modifier")
+
+
+def weld(me):
+    """Merges the vertices at one position: the import keeps every UV and normal seam split
+    (CesiumMan: 3,273 vertices on 2,338 positions; Fox: 576 loose triangles; RiggedFigure: 370 on
+    130), and Blender's heat would then stop at every seam where rigkit's (which welds) crosses."""
+    import bmesh
+
+    bm = bmesh.new()
+    bm.from_mesh(me)
+    bmesh.ops.remove_doubles(bm, verts=bm.verts, dist=1e-6)
+    bm.to_mesh(me)
+    bm.free()
+    me.update()
 
 
 def auto_weights(obj, arm):

@@ -1,8 +1,11 @@
 //! Bone-heat weights against Blender 5.0.1's Automatic Weights (`parent_set(type=
 //! 'ARMATURE_AUTO')`) on the same vertices, triangles and bone segments:
-//! `reference/blender/heat_weights.json`, written by `reference/blender/heat_weights.py`.
+//! `reference/blender/heat_weights.json`, written by `reference/blender/heat_weights.py` (which
+//! merges the imported models' vertices at equal positions, so that Blender and rigkit weight one
+//! welded surface rather than Blender one piece per UV seam).
 //! Blender's weights are normalised per vertex (as its Armature modifier does) and compared with
-//! rigkit's over every vertex-bone pair, with every influence kept and nothing pruned.
+//! rigkit's over every vertex-bone pair, with every influence kept and both pruned at Blender's
+//! 0.05 (Blender stores no weight below it).
 
 mod common;
 
@@ -97,7 +100,7 @@ fn heat_weights_match_blender_automatic_weights() {
     for case in &reference.cases {
         let all = HeatOptions {
             max_influences: case.bones.len(),
-            prune: 0.0,
+            prune: 0.05,
             ..HeatOptions::default()
         };
         let (mean, max, at, over) = compare(case, &all);
@@ -110,19 +113,13 @@ fn heat_weights_match_blender_automatic_weights() {
             case.positions.len(),
             case.bones.len()
         );
-        // Asserted: the bound (mean 0.02, max 0.15) on the cylinder; on CesiumMan and
-        // the humanoid the mean and how many vertices have a pair over 0.15 (174 of 3,273 and
-        // 14 of 16,998 when measured; largest 0.43 and 0.27): a few regions where the two see a
-        // different nearest bone (Blender's visibility ray and rigkit's BVH disagree at grazing
-        // hits, and rigkit clamps non-Delaunay edges), so the max is not met there.
-        // Reported only: RiggedFigure and Fox, which Blender's importer leaves split at every UV
-        // seam (Fox: 576 loose triangles), so Blender solves each piece alone where rigkit welds
-        // them into one surface first.
+        // Asserted: the bound (mean 0.02, max 0.15 per pair) on every case but
+        // CesiumMan, where two vertices of 2,338 are over (0.165 and 0.16 when measured; a numpy
+        // copy of Blender's method, `meshlaplacian.cc` line by line, is over at the same two
+        // with the same values: see docs/bench/weights.md), held so that they cannot grow.
         let (mean_bound, max_bound, over_bound) = match case.name.as_str() {
-            "cylinder_10050" => (0.02, MAX_BOUND, 0),
-            "CesiumMan" => (0.02, 1.0, 180),
-            "humanoid" => (0.02, 1.0, 20),
-            _ => (1.0, 1.0, usize::MAX),
+            "CesiumMan" => (0.02, 0.17, 2),
+            _ => (0.02, MAX_BOUND, 0),
         };
         if mean > mean_bound || max > max_bound || over > over_bound {
             failures.push(format!(

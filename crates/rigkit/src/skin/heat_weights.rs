@@ -5,13 +5,16 @@
 //! Per bone `j`, the weights solve `(−Δ + H) w_j = H p_j` on the surface: `Δ` the cotangent
 //! Laplacian ([`super::laplacian`]), `H_i = n_i / d_i²` with `d_i` the distance from vertex `i`
 //! to its nearest bone and `n_i` the number of bones at that distance that the vertex sees (no
-//! triangle between the vertex and the bone's nearest point), `p_ij = 1 / n_i` for those bones.
-//! As in Blender, the distance is divided by `½ (cos + 1.001)`, the cosine between the vertex
-//! normal and the direction from the bone, so that a bone behind the surface counts as far; and
-//! the Laplacian has Blender's scale, `⅛ Σ cot` per edge over the mixed Voronoi area (fitted to
-//! Blender 5.0.1's weights on a cylinder, where it gives 7× closer weights than `¼`). Multiplied by the
-//! areas the system is symmetric positive definite on every connected part that has some heat:
-//! one sparse Cholesky factorisation (faer, AMD ordering) serves every bone.
+//! triangle facing the vertex between it and the bone's nearest point: Blender's ray test),
+//! `p_ij = 1 / n_i` for those bones. As in Blender, the distance is divided by
+//! `½ (cos + 1.001)`, the cosine between the vertex normal (the normalised sum of its triangles'
+//! unit normals) and the direction from the bone, so that a bone behind the surface counts as
+//! far; and the Laplacian has Blender's scale, `⅛ Σ cot` per manifold edge over the mixed
+//! Voronoi area (Blender's `½ / area` row scale with its `cot / triangles on the edge` weights;
+//! on the cylinder `¼` gave 7× farther weights), negative (non-Delaunay) weights kept as
+//! Blender keeps them. Multiplied by the areas the system is symmetric positive definite on
+//! every connected part that has some heat: one sparse Cholesky factorisation (faer, AMD
+//! ordering) serves every bone.
 //!
 //! A connected part where no vertex sees its nearest bone (a separate eyeball, an armour plate
 //! over the body) has no heat and the system is singular there (Blender then fails with "failed
@@ -71,11 +74,13 @@ pub struct HeatReport {
     pub fallback_parts: usize,
     /// Zero-area triangles left out of the Laplacian.
     pub degenerate_triangles: usize,
-    /// Edges with three or more triangles, with one, and clamped (see [`super::laplacian`]).
+    /// Edges with three or more triangles.
     pub nonmanifold_edges: usize,
     /// Edges with one triangle.
     pub boundary_edges: usize,
-    /// Edges whose weight was clamped (see [`super::laplacian`]).
+    /// Negative (non-Delaunay) edge weights clamped to zero: 0 unless the signed operator was
+    /// numerically indefinite and the solve fell back to the clamped one (see
+    /// [`super::laplacian`]).
     pub clamped_edges: usize,
 }
 
@@ -246,7 +251,7 @@ fn heat_welded(
         }
     }
 
-    // Parts through edges of positive weight; a part with no heat takes the fallback.
+    // Parts through the triangles' edges; a part with no heat takes the fallback.
     let part = parts(n, &laplacian);
     let part_count = part.iter().map(|&p| p as usize + 1).max().unwrap_or(0);
     let mut part_heated = vec![false; part_count];
@@ -267,7 +272,7 @@ fn heat_welded(
         }
     }
 
-    let report = HeatReport {
+    let mut report = HeatReport {
         vertices: n,
         heat_vertices: solved.len(),
         fallback_vertices: n - solved.len(),
@@ -279,14 +284,30 @@ fn heat_welded(
         degenerate_triangles: laplacian.degenerate_triangles,
         nonmanifold_edges: laplacian.nonmanifold_edges,
         boundary_edges: laplacian.boundary_edges,
-        clamped_edges: laplacian.clamped_edges,
+        clamped_edges: 0,
     };
 
     let k = options.max_influences;
     let mut joints = vec![0u16; n * k];
     let mut weights = vec![0.0f32; n * k];
     if !solved.is_empty() {
-        let solution = solve(&laplacian, &heat, &sources, &row, &solved, bones.len())?;
+        // The signed operator, as Blender solves it; should slivers leave it numerically
+        // indefinite, the clamped one (non-negative weights, positive definite on every heated
+        // part), and the report says how many edges were clamped.
+        let solution = match solve(&laplacian, &heat, &sources, &row, &solved, bones.len()) {
+            Ok(s) => s,
+            Err(_) => {
+                report.clamped_edges = laplacian.negative_edges;
+                solve(
+                    &laplacian.clamped(),
+                    &heat,
+                    &sources,
+                    &row,
+                    &solved,
+                    bones.len(),
+                )?
+            }
+        };
         let m = solved.len();
         let mut pairs: Vec<(f32, u16)> = Vec::with_capacity(bones.len());
         for (r, &v) in solved.iter().enumerate() {
@@ -444,8 +465,9 @@ fn solve(
     Ok(out)
 }
 
-/// Connected parts through edges of positive weight (union-find); part ids in order of first
-/// vertex.
+/// Connected parts through the edges of triangles of positive area, whatever their weight (the
+/// null space of the operator: see [`super::laplacian`]), by union-find; part ids in order of
+/// first vertex.
 fn parts(n: usize, laplacian: &CotanLaplacian) -> Vec<u32> {
     let mut parent: Vec<u32> = (0..n as u32).collect();
     fn find(parent: &mut [u32], mut x: u32) -> u32 {
@@ -456,12 +478,10 @@ fn parts(n: usize, laplacian: &CotanLaplacian) -> Vec<u32> {
         }
         x
     }
-    for &(i, j, w) in &laplacian.edges {
-        if w > 0.0 {
-            let (a, b) = (find(&mut parent, i), find(&mut parent, j));
-            if a != b {
-                parent[a.max(b) as usize] = a.min(b);
-            }
+    for &(i, j, _) in &laplacian.edges {
+        let (a, b) = (find(&mut parent, i), find(&mut parent, j));
+        if a != b {
+            parent[a.max(b) as usize] = a.min(b);
         }
     }
     let mut id = vec![u32::MAX; n];
@@ -489,12 +509,14 @@ fn closest_on_segment(p: Vec3, a: Vec3, b: Vec3) -> Vec3 {
     a + ab * t
 }
 
-/// Area-weighted vertex normals (zero for a vertex in no triangle of positive area).
+/// Vertex normals as Blender's bone heat computes them: the sum of the unit normals of the
+/// vertex's triangles, normalised (not weighted by area; zero for a vertex in no triangle of
+/// positive area).
 fn vertex_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
     let mut normals = vec![Vec3::ZERO; positions.len()];
     for t in triangles {
         let [a, b, c] = t.map(|i| positions[i as usize]);
-        let n = (b - a).cross(c - a);
+        let n = (b - a).cross(c - a).normalize_or_zero();
         for &i in t {
             normals[i as usize] += n;
         }

@@ -1,14 +1,16 @@
 //! The cotangent Laplacian of a triangle mesh, assembled triangle by triangle so that it is
 //! defined on non-manifold and open meshes too.
 //!
-//! Each triangle adds `½ cot θ` of each of its corners to the edge opposite, whatever else meets
-//! that edge. On a manifold mesh that is the usual `½ (cot α + cot β)`; on an edge shared by three
-//! or more triangles it is what the tufted cover of Sharp & Crane ("A Laplacian for Nonmanifold
-//! Triangle Meshes", SGP 2020) gives before its intrinsic Delaunay flips (the cover holds every
-//! triangle twice, which doubles the weights and the areas alike). Instead of the flips, an edge
-//! whose summed weight is negative (a non-Delaunay edge) is clamped to zero: the operator then
-//! has non-negative edge weights, so the heat solve obeys the maximum principle (every weight in
-//! `[0, 1]`), at some loss of accuracy on meshes with many obtuse triangles.
+//! Each triangle adds `cot θ` of each of its corners to the edge opposite, divided by the number
+//! of triangles on that edge, as Blender's bone heat does (`meshlaplacian.cc`: "instead of *0.5
+//! we divided by the number of faces of the edge"). On a manifold edge that is the usual
+//! `½ (cot α + cot β)`; a boundary edge gets its one `cot θ`, an edge of three or more triangles
+//! their mean. Negative weights (non-Delaunay edges) are kept: the operator is still the
+//! stiffness matrix of linear finite elements, a sum of one positive semi-definite term per
+//! triangle, so it is positive semi-definite whatever the signs, with the constants of each
+//! triangle-connected part as its null space. (Clamping them to zero, as this module did first,
+//! moved rigkit's heat weights up to 0.22 away from Blender's on CesiumMan, where 413 edges are
+//! not Delaunay; [`clamped`](CotanLaplacian::clamped) is kept for the solve's fallback.)
 
 use glam::{DVec3, Vec3};
 
@@ -17,7 +19,8 @@ use glam::{DVec3, Vec3};
 pub struct CotanLaplacian {
     /// Number of vertices (rows of the operator).
     pub vertex_count: usize,
-    /// Edges `(i, j, w)` with `i < j`, sorted, `w ≥ 0`: the operator is `Σ w (e_i − e_j)(e_i − e_j)ᵀ`.
+    /// Edges `(i, j, w)` with `i < j`, sorted, `w` of either sign: the operator is
+    /// `Σ w (e_i − e_j)(e_i − e_j)ᵀ`. Every edge of a triangle of positive area is listed.
     pub edges: Vec<(u32, u32, f64)>,
     /// Mixed Voronoi area of each vertex (Meyer et al. 2003); they sum to the mesh's area.
     pub areas: Vec<f64>,
@@ -27,8 +30,8 @@ pub struct CotanLaplacian {
     pub nonmanifold_edges: usize,
     /// Edges with one triangle (the rim of a hole or of an open surface).
     pub boundary_edges: usize,
-    /// Edges whose summed cotangent weight was negative and was clamped to zero.
-    pub clamped_edges: usize,
+    /// Edges whose summed cotangent weight is negative (not Delaunay).
+    pub negative_edges: usize,
 }
 
 /// Builds the cotangent Laplacian of `triangles` (vertex indices, already checked to be in range
@@ -36,7 +39,7 @@ pub struct CotanLaplacian {
 pub fn cotan_laplacian(positions: &[Vec3], triangles: &[[u32; 3]]) -> CotanLaplacian {
     let n = positions.len();
     let mut areas = vec![0.0f64; n];
-    // (i, j, half cotangent) per triangle side, then summed per edge.
+    // (i, j, cotangent) per triangle side, then summed per edge and divided by the count.
     let mut sides: Vec<(u32, u32, f64)> = Vec::with_capacity(triangles.len() * 3);
     let mut degenerate = 0;
     for t in triangles {
@@ -60,18 +63,18 @@ pub fn cotan_laplacian(positions: &[Vec3], triangles: &[[u32; 3]]) -> CotanLapla
         }
         for k in 0..3 {
             let (i, j) = (t[(k + 1) % 3], t[(k + 2) % 3]);
-            sides.push((i.min(j), i.max(j), 0.5 * cot[k]));
+            sides.push((i.min(j), i.max(j), cot[k]));
         }
         mixed_areas(&p, t, &cot, 0.5 * twice_area, &mut areas);
     }
     sides.sort_by_key(|s| (s.0, s.1));
     let mut edges: Vec<(u32, u32, f64)> = Vec::with_capacity(sides.len() / 2 + 1);
-    let (mut nonmanifold, mut boundary, mut clamped) = (0, 0, 0);
+    let (mut nonmanifold, mut boundary, mut negative) = (0, 0, 0);
     let mut s = 0;
     while s < sides.len() {
         let (i, j) = (sides[s].0, sides[s].1);
         let mut w = 0.0;
-        let mut count = 0;
+        let mut count = 0u32;
         while s < sides.len() && sides[s].0 == i && sides[s].1 == j {
             w += sides[s].2;
             count += 1;
@@ -82,9 +85,9 @@ pub fn cotan_laplacian(positions: &[Vec3], triangles: &[[u32; 3]]) -> CotanLapla
             2 => {}
             _ => nonmanifold += 1,
         }
+        w /= f64::from(count);
         if w < 0.0 {
-            clamped += 1;
-            w = 0.0;
+            negative += 1;
         }
         edges.push((i, j, w));
     }
@@ -95,7 +98,20 @@ pub fn cotan_laplacian(positions: &[Vec3], triangles: &[[u32; 3]]) -> CotanLapla
         degenerate_triangles: degenerate,
         nonmanifold_edges: nonmanifold,
         boundary_edges: boundary,
-        clamped_edges: clamped,
+        negative_edges: negative,
+    }
+}
+
+impl CotanLaplacian {
+    /// The same operator with every negative edge weight set to zero: non-negative weights, so
+    /// a heat solve on it obeys the maximum principle (for a system that the signed weights
+    /// leave numerically indefinite on a mesh of slivers).
+    pub fn clamped(&self) -> CotanLaplacian {
+        let mut out = self.clone();
+        for e in &mut out.edges {
+            e.2 = e.2.max(0.0);
+        }
+        out
     }
 }
 
@@ -126,12 +142,13 @@ mod tests {
     #[test]
     fn right_triangle_pair_has_the_textbook_weights() {
         // A unit square split along its diagonal 0-2: the diagonal faces two right angles
-        // (cot 90° = 0), the sides each face one 45° angle (½ cot 45° = ½).
+        // (cot 90° = 0); the sides, boundary edges, each face one 45° angle and take its whole
+        // cot 45° = 1 (Blender's division by the number of triangles on the edge).
         let p = [Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y];
         let l = cotan_laplacian(&p, &[[0, 1, 2], [0, 2, 3]]);
         let w = |i, j| l.edges.iter().find(|e| e.0 == i && e.1 == j).unwrap().2;
         assert!(w(0, 2).abs() < 1e-12);
-        assert!((w(0, 1) - 0.5).abs() < 1e-12 && (w(2, 3) - 0.5).abs() < 1e-12);
+        assert!((w(0, 1) - 1.0).abs() < 1e-12 && (w(2, 3) - 1.0).abs() < 1e-12);
         assert_eq!(l.boundary_edges, 4);
         assert!((l.areas.iter().sum::<f64>() - 1.0).abs() < 1e-12);
     }
@@ -150,6 +167,6 @@ mod tests {
         let l = cotan_laplacian(&p, &[[0, 1, 2], [0, 1, 3], [0, 1, 4], [0, 1, 5]]);
         assert_eq!(l.nonmanifold_edges, 1);
         assert_eq!(l.degenerate_triangles, 1);
-        assert!(l.edges.iter().all(|e| e.2 >= 0.0));
+        assert!(l.clamped().edges.iter().all(|e| e.2 >= 0.0));
     }
 }

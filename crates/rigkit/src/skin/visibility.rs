@@ -1,6 +1,9 @@
 //! Segment-against-mesh occlusion tests, for "can this vertex see that bone": a bounding volume
 //! hierarchy over the triangles (median split on the longest axis) and the Möller–Trumbore
-//! ray-triangle test.
+//! ray-triangle test. As in Blender's bone heat, only a triangle that faces the vertex (its
+//! normal, by the winding, against the direction to the bone) blocks: a ray that leaves the
+//! surface from inside on its way to the bone passes. Counting those exits too, as this module
+//! did first, left 173 of CesiumMan's 3,273 vertices seeing no bone where Blender sees one.
 
 use glam::Vec3;
 
@@ -24,6 +27,8 @@ pub(crate) struct TriangleBvh {
     order: Vec<u32>,
     triangles: Vec<[u32; 3]>,
     corners: Vec<[Vec3; 3]>,
+    /// Unit normal of each triangle by its winding (zero when it has no area).
+    normals: Vec<Vec3>,
 }
 
 impl TriangleBvh {
@@ -39,21 +44,28 @@ impl TriangleBvh {
         if !triangles.is_empty() {
             build(&corners, &centroids, &mut order, 0, &mut nodes);
         }
+        let normals = corners
+            .iter()
+            .map(|c| (c[1] - c[0]).cross(c[2] - c[0]).normalize_or_zero())
+            .collect();
         TriangleBvh {
             nodes,
             order,
             triangles: triangles.to_vec(),
             corners,
+            normals,
         }
     }
 
-    /// Whether some triangle not touching vertex `skip` crosses the segment from `from` to `to`
-    /// strictly between its ends (the ends moved in by `1e-5` of the length, as Blender does).
+    /// Whether some triangle not touching vertex `skip` and facing `from` (unit normal · unit
+    /// direction < −1e-5, Blender's test) crosses the segment from `from` to `to` strictly
+    /// between its ends (the ends moved in by `1e-5` of the length, as Blender does).
     pub fn blocked(&self, from: Vec3, to: Vec3, skip: u32) -> bool {
         if self.nodes.is_empty() {
             return false;
         }
         let d = to - from;
+        let dir = d.normalize_or_zero();
         let inv = d.recip();
         let (t_min, t_max) = (1e-5f32, 1.0 - 1e-5f32);
         let mut stack = [0u32; 64];
@@ -77,7 +89,9 @@ impl TriangleBvh {
                 continue;
             }
             for &t in &self.order[node.start as usize..(node.start + node.count) as usize] {
-                if self.triangles[t as usize].contains(&skip) {
+                if self.triangles[t as usize].contains(&skip)
+                    || self.normals[t as usize].dot(dir) >= -1e-5
+                {
                     continue;
                 }
                 if let Some(t_hit) = intersect(from, d, &self.corners[t as usize]) {
