@@ -4,7 +4,9 @@
 //! 8-lane skinning, blending and crowd kernels) and AVX-512 (AVX-512F on top; the 16-lane
 //! skinning kernels). Every SIMD path gives the bits of the portable one, so the level changes
 //! speed, never output. [`simd_level`] says which level this process runs; code built on rigkit
-//! (the Python bindings) asks it rather than detecting features itself.
+//! (the Python bindings) asks it rather than detecting features itself. `RIGKIT_SIMD=avx2` or
+//! `RIGKIT_SIMD=portable` in the environment caps the level (to time the lower paths on a CPU
+//! that has more; it never raises it).
 
 use std::sync::atomic::{AtomicU8, Ordering};
 
@@ -32,7 +34,12 @@ fn detect() -> u8 {
 fn level() -> u8 {
     match LEVEL.load(Ordering::Relaxed) {
         0 => {
-            let l = detect();
+            let cap = match std::env::var("RIGKIT_SIMD").as_deref() {
+                Ok("portable") => 0,
+                Ok("avx2") => 1,
+                _ => 2,
+            };
+            let l = detect().min(cap);
             LEVEL.store(l + 1, Ordering::Relaxed);
             l
         }

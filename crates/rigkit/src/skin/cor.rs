@@ -325,8 +325,12 @@ pub fn deform_cor(
     let k = influences.width();
     let threads = threads.clamp(1, rayon::current_num_threads());
     if let Some(rigid) = rigid_joints(palette) {
+        #[cfg(target_arch = "x86_64")]
+        let rows = super::cor_avx2::rows(&rigid);
         let job = RigidCor {
             joints: &rigid,
+            #[cfg(target_arch = "x86_64")]
+            rows: &rows,
             influences,
             centres,
             positions,
@@ -393,11 +397,12 @@ pub fn deform_cor(
 const RIGID_TOLERANCE: f32 = 1e-5;
 
 /// One joint of a rigid palette: its rotation as a unit quaternion (x, y, z, w) and its
-/// translation.
+/// translation, halved (a scale by a power of two: exact but for subnormals) because the blend
+/// of [`rigid_vertex`] doubles its sum once at the end.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct RigidJoint {
     pub(super) q: [f32; 4],
-    pub(super) t: [f32; 3],
+    pub(super) h: [f32; 3],
 }
 
 /// The palette as rotations and translations, when every matrix is a rotation (within
@@ -417,7 +422,7 @@ pub(super) fn rigid_joints(palette: &[Affine3A]) -> Option<Vec<RigidJoint>> {
                 let q = Quat::from_mat3a(&m.matrix3).normalize();
                 RigidJoint {
                     q: q.to_array(),
-                    t: m.translation.to_array(),
+                    h: (m.translation * 0.5).to_array(),
                 }
             })
         })
@@ -435,9 +440,11 @@ fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
 }
 
 /// One vertex by a rigid palette, in the operations and order the AVX-512 lanes repeat
-/// (`cor_avx512`), so both give the same bits: each joint turns the centre `c` by its quaternion
-/// (`c + 2 w (u × c) + u × (2 u × c)`) and moves it; the moved centres are blended linearly
-/// (`l`) and the quaternions by the running-sum hemisphere rule (the first as it is). With
+/// (`cor_avx512`), so both give the same bits. Joint `j` (unit quaternion `(u, w)`, half
+/// translation `h`) moves the centre `c` to `R_j c + t_j = c + 2 s_j` with
+/// `s_j = w (u × c) + u × (u × c) + h`; the moved centres are blended linearly as
+/// `l = c + 2 Σ w_j s_j` (the weights sum to 1, [`Influences`] normalises them; the 2 and the `c`
+/// once per vertex instead of once per influence), the quaternions by the running-sum hemisphere rule (the first as it is). With
 /// `s = 2 / |q|²` (0 when the sum is zero), `R v = v + s (w e + u × e)`, `e = u × v`; the vertex
 /// goes to `l + R (p − c)`, its normal to `R n`.
 #[inline(always)]
@@ -450,24 +457,24 @@ pub(super) fn rigid_vertex(
     n: Option<[f32; 3]>,
 ) -> ([f32; 3], Option<[f32; 3]>) {
     let mut q = [0.0f32; 4];
-    let mut l = [0.0f32; 3];
+    let mut e = [0.0f32; 3];
     for (k, (&j, &w)) in js.iter().zip(ws).enumerate() {
         let jt = &joints[j as usize];
         let u = [jt.q[0], jt.q[1], jt.q[2]];
         let a = cross(u, c);
-        let a2 = a.map(|x| x + x);
-        let b = cross(u, a2);
-        let pj: [f32; 3] = std::array::from_fn(|i| ((c[i] + a2[i] * jt.q[3]) + b[i]) + jt.t[i]);
+        let b = cross(u, a);
+        let sj: [f32; 3] = std::array::from_fn(|i| (a[i] * jt.q[3] + b[i]) + jt.h[i]);
         if k == 0 {
             q = jt.q.map(|x| x * w);
-            l = pj.map(|x| x * w);
+            e = sj.map(|x| x * w);
             continue;
         }
         let dot = (q[0] * jt.q[0] + q[1] * jt.q[1]) + (q[2] * jt.q[2] + q[3] * jt.q[3]);
         let signed = w.copysign(dot);
         q = std::array::from_fn(|i| q[i] + jt.q[i] * signed);
-        l = std::array::from_fn(|i| l[i] + pj[i] * w);
+        e = std::array::from_fn(|i| e[i] + sj[i] * w);
     }
+    let l: [f32; 3] = std::array::from_fn(|i| c[i] + (e[i] + e[i]));
     let n2 = (q[0] * q[0] + q[1] * q[1]) + (q[2] * q[2] + q[3] * q[3]);
     let s = if n2 > 0.0 { 2.0 / n2 } else { 0.0 };
     let u = [q[0], q[1], q[2]];
@@ -484,6 +491,9 @@ pub(super) fn rigid_vertex(
 /// What one CoR call with a rigid palette reads, shared by its blocks.
 struct RigidCor<'a> {
     joints: &'a [RigidJoint],
+    /// The joints as the AVX2 lanes read them (`cor_avx2::rows`).
+    #[cfg(target_arch = "x86_64")]
+    rows: &'a [[f32; 8]],
     influences: &'a Influences,
     centres: &'a [Vec3],
     positions: &'a [Vec3],
@@ -492,7 +502,8 @@ struct RigidCor<'a> {
 
 impl RigidCor<'_> {
     /// Skins the vertices from `start` into `out_p` (and `out_n` unless empty): sixteen at a
-    /// time in AVX-512 lanes where the CPU and the block allow, else one by one, to the same bits.
+    /// time in AVX-512 lanes where the CPU and the block allow, else eight at a time in AVX2
+    /// lanes, else one by one, to the same bits.
     fn block(&self, start: usize, out_p: &mut [Vec3], out_n: &mut [Vec3]) {
         let len = out_p.len();
         let k = self.influences.width();
@@ -519,6 +530,11 @@ impl RigidCor<'_> {
             if super::cor_avx512::fits(self.joints, &b) {
                 // SAFETY: `fits` checked that the CPU has AVX-512F.
                 unsafe { super::cor_avx512::rigid_block(self.joints, cs, b) };
+                return;
+            }
+            if super::cor_avx2::fits(&b) {
+                // SAFETY: `fits` checked that the CPU has AVX2.
+                unsafe { super::cor_avx2::rigid_block(self.rows, cs, b) };
                 return;
             }
             let super::deform::Block {

@@ -34,8 +34,8 @@ pub(super) fn fits(joints: &[RigidJoint], b: &Block<'_>) -> bool {
 pub(super) fn rigid_block(joints: &[RigidJoint], centres: &[Vec3], b: Block<'_>) {
     assert_eq!(centres.len(), b.positions.len(), "one centre per vertex");
     let t = table::<7>(joints.len(), |j| {
-        let (q, t) = (joints[j].q, joints[j].t);
-        [q[0], q[1], q[2], q[3], t[0], t[1], t[2]]
+        let (q, h) = (joints[j].q, joints[j].h);
+        [q[0], q[1], q[2], q[3], h[0], h[1], h[2]]
     });
     match (b.width == 3, quarters(joints.len())) {
         (true, 1) => rigid_lanes::<3, 1>(&t, centres, b),
@@ -115,22 +115,18 @@ impl Turn {
     ) -> Turn {
         let zero = _mm512_setzero_ps();
         let mut q = [zero; 4];
-        let mut l = [zero; 3];
+        let mut e = [zero; 3];
         for k in 0..W {
-            let (qj, tj, w) = influence(k);
+            let (qj, hj, w) = influence(k);
             let u = [qj[0], qj[1], qj[2]];
             let a = cross(&u, &c);
-            let a2 = a.map(|x| _mm512_add_ps(x, x));
-            let b = cross(&u, &a2);
-            let pj: [__m512; 3] = std::array::from_fn(|i| {
-                _mm512_add_ps(
-                    _mm512_add_ps(_mm512_add_ps(c[i], _mm512_mul_ps(a2[i], qj[3])), b[i]),
-                    tj[i],
-                )
+            let b = cross(&u, &a);
+            let sj: [__m512; 3] = std::array::from_fn(|i| {
+                _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(a[i], qj[3]), b[i]), hj[i])
             });
             if k == 0 {
                 q = qj.map(|x| _mm512_mul_ps(x, w));
-                l = pj.map(|x| _mm512_mul_ps(x, w));
+                e = sj.map(|x| _mm512_mul_ps(x, w));
                 continue;
             }
             let dot = _mm512_add_ps(
@@ -139,8 +135,9 @@ impl Turn {
             );
             let signed = copysign(w, dot);
             q = std::array::from_fn(|i| _mm512_add_ps(q[i], _mm512_mul_ps(qj[i], signed)));
-            l = std::array::from_fn(|i| _mm512_add_ps(l[i], _mm512_mul_ps(pj[i], w)));
+            e = std::array::from_fn(|i| _mm512_add_ps(e[i], _mm512_mul_ps(sj[i], w)));
         }
+        let l = std::array::from_fn(|i| _mm512_add_ps(c[i], _mm512_add_ps(e[i], e[i])));
         let n2 = _mm512_add_ps(
             _mm512_add_ps(_mm512_mul_ps(q[0], q[0]), _mm512_mul_ps(q[1], q[1])),
             _mm512_add_ps(_mm512_mul_ps(q[2], q[2]), _mm512_mul_ps(q[3], q[3])),

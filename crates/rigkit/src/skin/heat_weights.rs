@@ -417,8 +417,9 @@ fn solve(
     bone_count: usize,
 ) -> Result<Vec<f64>> {
     let m = solved.len();
-    // Blender's scale: ⅛ Σ cot per edge (a quarter of the usual ½ Σ cot), fitted to Blender
-    // 5.0.1 on the 10,050-vertex cylinder: mean |Δw| 0.0046 against 0.032 with ¼ and 0.069 with ½.
+    // Blender's scale: its row `i` is `½ / a_i` times the edge weights, with `a_i` twice the
+    // mixed area (its `varea`), i.e. a quarter of the edge weight over the mixed area: ⅛ Σ cot on
+    // a manifold edge (on the 10,050-vertex cylinder ¼ Σ cot gave mean |Δw| 0.032, ½ Σ cot 0.069).
     let mut diagonal: Vec<f64> = solved
         .iter()
         .map(|&v| laplacian.areas[v] * heat[v])

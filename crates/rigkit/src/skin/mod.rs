@@ -5,6 +5,8 @@ mod auto_weights;
 mod bone_segments;
 pub mod cor;
 #[cfg(target_arch = "x86_64")]
+mod cor_avx2;
+#[cfg(target_arch = "x86_64")]
 mod cor_avx512;
 mod deform;
 mod dual_quat;
