@@ -181,7 +181,8 @@ pub fn run(
         );
     }
     // Skinning: the core bench's random 65,536-vertex, 4-influence, 64-joint row (a rigid
-    // palette, so CoR takes its AVX-512 lanes where the CPU has them). The run time does not
+    // palette, so CoR takes its AVX-512 or AVX2 lanes where the CPU has them; RIGKIT_SIMD=avx2
+    // times the AVX2 paths of all three on a CPU with AVX-512). The run time does not
     // depend on the centres' values; the positions serve. LBS, DQS and CoR in turns.
     let mut w = SkinningWorkload::new(65_536, 4, 64)?;
     let cs = w.positions.clone();
@@ -226,10 +227,10 @@ pub fn run(
         c * 1e3,
         l * 1e3,
         d * 1e3,
-        if rigkit::cpu::simd_level() >= rigkit::cpu::SimdLevel::Avx512 {
-            "AVX-512 lanes"
-        } else {
-            "no AVX-512: scalar"
+        match rigkit::cpu::simd_level() {
+            rigkit::cpu::SimdLevel::Avx512 => "AVX-512 lanes",
+            rigkit::cpu::SimdLevel::Avx2 => "AVX2 lanes",
+            rigkit::cpu::SimdLevel::Portable => "scalar",
         },
         c / l,
         c / d,
