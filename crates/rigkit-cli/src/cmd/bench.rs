@@ -15,6 +15,8 @@ pub enum Topic {
     Ik,
     /// ORCA steps on the circle at 10,000 and 100,000 agents.
     Crowd,
+    /// Animating 1,000 KayKit knights on the circle, a frame (sample + FK + foot IK + palette).
+    Characters,
     /// Loading the 11-stack FBX humanoid, and Blender's importer on it (`--blender`).
     Fbx,
     /// One line-of-action solve, beside scipy's least_squares on the same problem (`--python`).
@@ -35,7 +37,8 @@ pub struct Args {
     /// The table: core (default), ik, crowd or fbx.
     #[arg(value_enum, default_value = "core")]
     topic: Topic,
-    /// Crowd sizes for `bench crowd` (default 10,000 and 100,000).
+    /// Crowd sizes for `bench crowd` (default 10,000 and 100,000); for `bench characters` the
+    /// number of knights (default 1,000).
     #[arg(long, value_delimiter = ',')]
     agents: Vec<usize>,
     /// Threads for the multi-threaded crowd row.
@@ -71,7 +74,8 @@ pub struct Args {
     #[arg(long)]
     ozz: Option<std::path::PathBuf>,
     /// For `bench core` and `ik`: rounds in turns with the anchors (default 5 with `--ozz`,
-    /// else 1); figures are medians over the rounds.
+    /// else 1); figures are medians over the rounds. For `bench characters`: replays of the
+    /// frames, with and without foot locks in turns (default 5).
     #[arg(long)]
     rounds: Option<usize>,
     /// For `bench core` and `ik`: print every row as JSON, `{"name", "median", "best", "unit",
@@ -86,10 +90,15 @@ pub struct Args {
 
 pub fn run(args: Args) -> CmdResult {
     let core_or_ik = matches!(args.topic, Topic::Core | Topic::Ik);
+    let characters = matches!(args.topic, Topic::Characters);
     let clip = matches!(args.topic, Topic::Clip);
-    if !core_or_ik && !clip && (args.json || args.ozz.is_some() || args.rounds.is_some()) {
+    if !core_or_ik
+        && !clip
+        && (args.json || args.ozz.is_some() || (args.rounds.is_some() && !characters))
+    {
         return Err(
-            "command line: --json, --ozz and --rounds: only `bench core`, `ik` and `clip` take them"
+            "command line: --json, --ozz and --rounds: only `bench core`, `ik` and `clip` take them \
+             (and `characters` --rounds)"
                 .into(),
         );
     }
@@ -110,6 +119,10 @@ pub fn run(args: Args) -> CmdResult {
         ),
         Topic::Crowd => super::bench_crowd::run(&args.agents, args.threads, args.rvo2.as_deref())
             .and_then(|()| super::bench_vision::run(&args.agents, args.threads)),
+        Topic::Characters => {
+            let data = data_dir();
+            super::bench_characters::run(&data, &args.agents, args.rounds.unwrap_or(5))
+        }
         Topic::Fbx => {
             let data = data_dir();
             super::bench_fbx::run(&data, args.blender.as_deref(), args.samples)

@@ -2,6 +2,7 @@
 
 pub mod batch;
 pub mod bench;
+pub mod bench_characters;
 pub mod bench_clip;
 pub mod bench_core;
 pub mod bench_crowd;
