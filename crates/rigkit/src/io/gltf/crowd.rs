@@ -4,6 +4,15 @@
 //! and one animation in which every instance plays its own baked frames: the agent node's
 //! placement and the local rotations (and translations, where the character's clips move them)
 //! of its joints.
+//!
+//! Size: a channel whose value does not change over the frames (within 1e-6 of its size for
+//! translations and scales, half a 16-bit step for rotations) is not written as a channel; its
+//! first value goes on the node instead (a walk keys every bone's translation, but only the
+//! hips move; the others differ by float rounding of the sampling, 1e-16 to 1e-7). The nodes'
+//! numbers are written with the fewest digits that read back as the same f32. Joint rotations are stored as normalised 16-bit integers (glTF 2.0 allows them for
+//! rotation outputs): half the bytes of floats, within 1/32767 per component of the float key
+//! (about 3e-5 rad). The placements of the agents stay floats. All the animation's accessors
+//! share two buffer views, one per component type.
 
 use glam::{Affine3A, Quat, Vec3};
 use serde_json::{json, Value};
@@ -152,23 +161,22 @@ pub fn crowd_to_glb(asset: &Asset, bake: &CrowdBake) -> Result<Vec<u8>> {
     doc["scenes"] = json!([{ "name": "crowd", "nodes": agents }]);
     doc["scene"] = json!(0);
 
-    // The animation: one key-time accessor, one output accessor per channel.
-    let mut w = Writer {
-        bin: &mut bin,
-        views: take_array(&mut doc, "bufferViews"),
-        accessors: take_array(&mut doc, "accessors"),
-    };
+    // The animation: one key-time accessor, one output accessor per channel that changes.
+    let mut w = Writer::new(
+        take_array(&mut doc, "bufferViews"),
+        take_array(&mut doc, "accessors"),
+    );
     let times: Vec<f32> = (0..frames).map(|f| f as f32 * bake.frame_time).collect();
     let input = w.floats(&times, "SCALAR", true);
     let mut samplers = Vec::new();
     let mut channels = Vec::new();
-    let mut channel = |w: &mut Writer, node: u64, path: &str, values: &[f32], ty: &str| {
-        let output = w.floats(values, ty, false);
+    let mut channel = |node: u64, path: &str, output: usize| {
         channels
             .push(json!({ "sampler": samplers.len(), "target": { "node": node, "path": path } }));
         samplers.push(json!({ "input": input, "output": output, "interpolation": "LINEAR" }));
     };
     let node_of = |j: usize| asset.skeleton.source_index(j) as u64;
+    let nodes = doc["nodes"].as_array_mut().expect("nodes written above");
     for i in 0..n {
         let placements = (0..frames).map(|f| decompose(bake.roots[f * n + i]));
         let (mut t, mut r, mut s) = (Vec::new(), Vec::new(), Vec::new());
@@ -177,30 +185,43 @@ pub fn crowd_to_glb(asset: &Asset, bake: &CrowdBake) -> Result<Vec<u8>> {
             r.extend(rotation.to_array());
             t.extend(translation.to_array());
         }
+        // The agent node holds frame 0's placement: only what changes is a channel.
         let agent = agent_base + i as u64;
-        channel(&mut w, agent, "translation", &t, "VEC3");
-        channel(&mut w, agent, "rotation", &continuous(r), "VEC4");
-        channel(&mut w, agent, "scale", &s, "VEC3");
+        for (path, values, ty) in [
+            ("translation", t, "VEC3"),
+            ("rotation", continuous(r), "VEC4"),
+            ("scale", s, "VEC3"),
+        ] {
+            if !constant(&values, ty, NEAR) {
+                channel(agent, path, w.floats(&values, ty, false));
+            }
+        }
         let base = i as u64 * count;
         for (k, &j) in bake.translated.iter().enumerate() {
             let v: Vec<f32> = (0..frames)
                 .flat_map(|f| bake.translations[(f * n + i) * nt + k].to_array())
                 .collect();
-            channel(&mut w, base + node_of(j), "translation", &v, "VEC3");
+            let node = base + node_of(j);
+            if constant(&v, "VEC3", NEAR) {
+                nodes[node as usize]["translation"] = json!(&v[..3]);
+            } else {
+                channel(node, "translation", w.floats(&v, "VEC3", false));
+            }
         }
         for (k, &j) in bake.rotated.iter().enumerate() {
             let v: Vec<f32> = (0..frames)
                 .flat_map(|f| bake.rotations[(f * n + i) * nr + k].normalize().to_array())
                 .collect();
-            channel(
-                &mut w,
-                base + node_of(j),
-                "rotation",
-                &continuous(v),
-                "VEC4",
-            );
+            let node = base + node_of(j);
+            if constant(&v, "VEC4", HALF_STEP) {
+                nodes[node as usize]["rotation"] = json!(&v[..4]);
+            } else {
+                channel(node, "rotation", w.shorts(&continuous(v), "VEC4"));
+            }
         }
     }
+    w.finish(&mut bin);
+    shorten_nodes(nodes);
     doc["bufferViews"] = Value::Array(std::mem::take(&mut w.views));
     doc["accessors"] = Value::Array(std::mem::take(&mut w.accessors));
     doc["animations"] = json!([{ "name": "crowd", "channels": channels, "samplers": samplers }]);
@@ -237,32 +258,87 @@ fn take_array(doc: &mut Value, key: &str) -> Vec<Value> {
     }
 }
 
-/// Appends float accessors, each over a buffer view of its own, to buffer 0.
-struct Writer<'a> {
-    bin: &'a mut Vec<u8>,
-    views: Vec<Value>,
-    accessors: Vec<Value>,
+/// Relative tolerance of a constant translation or scale channel.
+const NEAR: f32 = 1e-6;
+/// Tolerance of a constant rotation channel: half the step of its 16-bit keys.
+const HALF_STEP: f32 = 0.5 / 32767.0;
+
+/// Whether every key of `values` (keys of `ty`'s width) is within `tol` × max(1, |component|)
+/// of the first key.
+fn constant(values: &[f32], ty: &str, tol: f32) -> bool {
+    let width = if ty == "VEC3" { 3 } else { 4 };
+    let first = &values[..width];
+    values.chunks_exact(width).all(|k| {
+        k.iter()
+            .zip(first)
+            .all(|(a, b)| (a - b).abs() <= tol * b.abs().max(1.0))
+    })
 }
 
-impl Writer<'_> {
+/// `x` as the JSON number with the fewest digits that reads back as the same f32.
+fn short(x: f64) -> Value {
+    let f = x as f32;
+    match format!("{f}").parse::<f64>() {
+        Ok(v) if v.is_finite() => json!(v),
+        _ => json!(x),
+    }
+}
+
+/// The nodes' translations, rotations, scales and matrices written with [`short`] numbers.
+fn shorten_nodes(nodes: &mut [Value]) {
+    for node in nodes {
+        for key in ["translation", "rotation", "scale", "matrix"] {
+            if let Some(a) = node.get_mut(key).and_then(Value::as_array_mut) {
+                for x in a.iter_mut() {
+                    if let Some(v) = x.as_f64() {
+                        *x = short(v);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Collects the animation's accessors: floats in one buffer view, normalised 16-bit integers
+/// in another, both appended to buffer 0 by [`Writer::finish`].
+struct Writer {
+    views: Vec<Value>,
+    accessors: Vec<Value>,
+    /// Index of the float view; the shorts' is the next.
+    first_view: usize,
+    floats: Vec<u8>,
+    shorts: Vec<u8>,
+}
+
+fn width(ty: &str) -> usize {
+    match ty {
+        "SCALAR" => 1,
+        "VEC3" => 3,
+        _ => 4,
+    }
+}
+
+impl Writer {
+    fn new(views: Vec<Value>, accessors: Vec<Value>) -> Writer {
+        Writer {
+            first_view: views.len(),
+            views,
+            accessors,
+            floats: Vec::new(),
+            shorts: Vec::new(),
+        }
+    }
+
+    /// A float accessor of `values`; with `bounds` its min and max (animation inputs need them).
     fn floats(&mut self, values: &[f32], ty: &str, bounds: bool) -> usize {
-        let width = match ty {
-            "SCALAR" => 1,
-            "VEC3" => 3,
-            _ => 4,
-        };
-        self.bin.resize(self.bin.len().next_multiple_of(4), 0);
-        let offset = self.bin.len();
-        self.bin.extend(values.iter().flat_map(|x| x.to_le_bytes()));
-        self.views.push(json!({
-            "buffer": 0,
-            "byteOffset": offset,
-            "byteLength": values.len() * 4,
-        }));
+        let offset = self.floats.len();
+        self.floats
+            .extend(values.iter().flat_map(|x| x.to_le_bytes()));
         let mut accessor = json!({
-            "bufferView": self.views.len() - 1,
+            "bufferView": self.first_view,
+            "byteOffset": offset,
             "componentType": 5126,
-            "count": values.len() / width,
+            "count": values.len() / width(ty),
             "type": ty,
         });
         if bounds {
@@ -273,5 +349,45 @@ impl Writer<'_> {
         }
         self.accessors.push(accessor);
         self.accessors.len() - 1
+    }
+
+    /// A normalised signed 16-bit accessor of `values` (each in [-1, 1]), rounded to nearest.
+    fn shorts(&mut self, values: &[f32], ty: &str) -> usize {
+        let offset = self.shorts.len();
+        self.shorts.extend(
+            values
+                .iter()
+                .flat_map(|x| ((x.clamp(-1.0, 1.0) * 32767.0).round() as i16).to_le_bytes()),
+        );
+        self.accessors.push(json!({
+            "bufferView": self.first_view + 1,
+            "byteOffset": offset,
+            "componentType": 5122,
+            "normalized": true,
+            "count": values.len() / width(ty),
+            "type": ty,
+        }));
+        self.accessors.len() - 1
+    }
+
+    /// Appends the views' bytes to `bin` (each 4-aligned) and the views: the float view (never
+    /// empty: the key times are in it), then the shorts' if any accessor is in it.
+    fn finish(&mut self, bin: &mut Vec<u8>) {
+        for data in [
+            std::mem::take(&mut self.floats),
+            std::mem::take(&mut self.shorts),
+        ] {
+            if data.is_empty() {
+                continue;
+            }
+            bin.resize(bin.len().next_multiple_of(4), 0);
+            let offset = bin.len();
+            bin.extend_from_slice(&data);
+            self.views.push(json!({
+                "buffer": 0,
+                "byteOffset": offset,
+                "byteLength": data.len(),
+            }));
+        }
     }
 }
