@@ -59,9 +59,6 @@ fn knight_walk_gait_measured() {
     assert!(both_up < 15, "both feet up {both_up}% of the cycle");
 }
 
-/// The circle's agents (radius 1.5) are this many pedestrians (0.3 m) across.
-const PEDESTRIANS_PER_AGENT: f32 = 5.0;
-
 fn circle(agents: usize, model: ModelKind, threads: usize) -> Scenario {
     scenarios::build(
         "circle",
@@ -175,35 +172,77 @@ fn circle_1000_knights_feet_planted_body_on_agent() {
     );
 }
 
-/// Through the middle of the circle (avoidance, the contact pass's pushes, arrivals): the foot
-/// locks reduce sliding, and the mean slide is under 2 cm a frame at a pedestrian's size. The
-/// circle is in RVO2's units (radius 1.5 for a pedestrian's 0.3), so the knight stands 5× a
-/// pedestrian and its slides are 5× a pedestrian's: the bar is on the slide ÷ 5 (raw printed).
+/// RVO2's circle at a pedestrian's size: `agents` people (radius 0.3 m, 1.3 m/s preferred,
+/// 1.8 at most) on a ring a fifth of RVO2's (16 m for 100), each to its antipode, steered by
+/// vision-gradient scaled to them, at the pedestrian scenes' step of 0.1 s. The knight on each
+/// stands 0.9 m at the hips, a person's height: its slides are a person's, not a 5x giant's.
+fn pedestrian_circle(agents: usize) -> Scenario {
+    use rigkit::crowd::{AgentDef, MetricParams, Model, Sim, SimParams, VisionParams, VisionRule};
+    let model = VisionParams::for_agents(VisionRule::Gradient, 64, 0.3, 1.3).unwrap();
+    let mut sim = Sim::new(SimParams {
+        dt: 0.1,
+        model: Model::Vision(model),
+        threads: 1,
+        keep_right: 0.02,
+        jitter: 1e-4,
+        contact_sweeps: 24,
+        ..Default::default()
+    })
+    .unwrap();
+    let ring = 200.0 * agents as f32 / 250.0 / 5.0;
+    for i in 0..agents {
+        let p = Vec2::from_angle(i as f32 * std::f32::consts::TAU / agents as f32) * ring;
+        sim.agents
+            .add(&AgentDef {
+                position: p,
+                goal: -p,
+                radius: 0.3,
+                pref_speed: 1.3,
+                max_speed: 1.8,
+                ..Default::default()
+            })
+            .unwrap();
+    }
+    Scenario {
+        sim,
+        metrics: MetricParams {
+            goal_tolerance: Some(0.5),
+            ..Default::default()
+        },
+        max_steps: 1000,
+    }
+}
+
+/// Through the middle of the circle at a pedestrian's size (avoidance, the contact pass's
+/// pushes, arrivals), 30 frames a second: the foot locks reduce sliding, and planted feet slide
+/// under 2 cm a frame on average, measured in metres on a knight 0.9 m at the hips.
 #[test]
 #[cfg_attr(debug_assertions, ignore = "release only")]
-fn circle_100_through_the_middle_locks_reduce_sliding() {
+fn pedestrian_circle_100_through_the_middle_feet_planted() {
     let Some((asset, walk)) = knight() else {
         return;
     };
     let run = |lock| {
-        let mut sc = circle(100, ModelKind::VisionGradient, 1);
+        let mut sc = pedestrian_circle(100);
         let settings = AnimatorSettings {
             foot_lock: lock,
             ..Default::default()
         };
-        // The ring is 80 m: the agents meet in the middle after ~320 steps.
-        let (s, _, _) = animate(&mut sc, &asset, walk, 480, 4, settings, None);
+        // The ring is 16 m: the agents meet in the middle after ~120 steps; 450 steps (45 s)
+        // take them through the middle and most of them home.
+        let (s, _, _) = animate(&mut sc, &asset, walk, 450, 3, settings, None);
         eprintln!(
-            "circle 100, locks {lock}: slide mean {:.4} m/frame (max {:.4}) = {:.4} at a pedestrian's size, pelvis max {:.4} m",
+            "pedestrian circle 100, locks {lock}: slide mean {:.4} m/frame (max {:.4}) over {} foot-frames, pelvis max {:.4} m",
             s.slide_mean(),
             s.slide_max,
-            s.slide_mean() / PEDESTRIANS_PER_AGENT,
+            s.contact_frames,
             s.body_offset_max
         );
         s
     };
     let (locked, free) = (run(true), run(false));
-    assert!(locked.slide_mean() / PEDESTRIANS_PER_AGENT <= 0.02);
+    assert!(locked.contact_frames > 50_000, "{}", locked.contact_frames);
+    assert!(locked.slide_mean() <= 0.02, "slide {}", locked.slide_mean());
     assert!(locked.slide_mean() < free.slide_mean());
     assert!(locked.body_offset_max <= 0.05);
 }
@@ -320,6 +359,20 @@ fn crowd_glb_plays_back_the_animated_crowd() {
         bytes.len(),
         steps as usize * frames
     );
-    // 0.1 mm on a character 5x a pedestrian: float rounding of the chained transforms.
-    assert!(worst < 1e-4 * 5.0, "{worst}");
+    // The joints' rotations are 16-bit normalised integers: within 0.5/32767 per component, a
+    // quaternion within 3.1e-5, a rotation within 6.2e-5 rad. Each joint above an ankle moves
+    // it by at most that times its distance to it, at most twice the hip height (4.5 m here,
+    // the knight 5x a pedestrian): the bound sums that over the ankle's ancestors.
+    let depth = {
+        let (mut d, mut j) = (0usize, Some(feet[0]));
+        while let Some(k) = j {
+            d += 1;
+            j = asset.skeleton.parent(k);
+        }
+        d
+    };
+    let hip = gait.hip_height * gait.scale_for(sc.sim.agents.radius[0]);
+    let bound = 6.2e-5 * depth as f32 * 2.0 * hip;
+    eprintln!("quantisation bound {bound:.2e} ({depth} joints, hips {hip:.2} m)");
+    assert!(worst < bound, "{worst} (bound {bound})");
 }

@@ -252,7 +252,10 @@ pub struct AnimatorSettings {
     /// Hold planted feet with two-bone IK (otherwise they follow the clip).
     pub foot_lock: bool,
     /// A lock farther than this fraction of the hip height from the animated foot is let go
-    /// (the leg could not reach it) and taken again where the foot is.
+    /// (the leg could not reach it) and taken again where the foot is. 0.5: on the pedestrian
+    /// circle of 100 (tests/crowd_characters.rs) planted feet slide 16.2 mm a frame on
+    /// average; 0.35 gave 21.4 mm, 0.8 gives 9.6 mm with legs stretched well past the clip's
+    /// stride, 1.2 gives 4.2 mm.
     pub release: f32,
     /// Largest playback rate.
     pub max_rate: f32,
@@ -265,7 +268,7 @@ impl Default for AnimatorSettings {
             max_turn: 6.0,
             min_speed: 0.05,
             foot_lock: true,
-            release: 0.35,
+            release: 0.5,
             max_rate: 3.0,
         }
     }
