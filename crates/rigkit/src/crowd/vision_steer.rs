@@ -104,12 +104,20 @@ pub struct Context<'a> {
     pub dt: f32,
 }
 
-/// The velocity the agent evaluates the ring against: its own, or (standing) its preferred
-/// one, whose gradient is not zero (a standing agent would otherwise never start).
-fn base_velocity(a: &Agents, i: usize) -> Vec2 {
+/// The velocity the agent evaluates the ring against: its own; standing (below 5% of its
+/// preferred speed), its preferred one for the gradient (whose gradient is then not zero: a
+/// standing agent would otherwise never start), and for Ondřej its comfortable speed along the
+/// way it faces. Ondřej's walker has an orientation of its own that only its turning rate
+/// changes; taking the preferred velocity's direction instead, a slowed walker faced its goal
+/// again every step: with the corridor's keep-right bias that is into the wall, where the
+/// wall's pixels ahead slowed it to 0.05 m/s for good (two of the five the corridor left out).
+fn base_velocity(a: &Agents, i: usize, rule: VisionRule) -> Vec2 {
     let (v, pref) = (a.velocity[i], a.pref_velocity[i]);
-    if v.length_squared() > (0.05 * a.pref_speed[i]).powi(2) {
+    let slow = 0.05 * a.pref_speed[i];
+    if v.length_squared() > slow * slow {
         v
+    } else if rule == VisionRule::Ondrej && v.length_squared() > 1e-12 {
+        v.normalize() * pref.length().max(slow)
     } else {
         pref
     }
@@ -123,7 +131,7 @@ pub fn velocity(ctx: &Context, i: usize, ring: &mut Ring) -> Vec2 {
     if a.responsibility[i] <= 0.0 {
         return pref.clamp_length_max(max_speed);
     }
-    let base = base_velocity(a, i);
+    let base = base_velocity(a, i, ctx.params.rule);
     let heading = base.try_normalize().unwrap_or(Vec2::X);
     ring.render(&ctx.params.view, &ctx.scene, i, heading);
     ring.measure(base, ctx.params.view.range());
