@@ -20,8 +20,18 @@ const KEYS: [&str; 7] = [
     "ratio",
 ];
 
+/// `rigkit ARGS` with `RIGKIT_DATA` set to the folder the tests found: the CLI's own default,
+/// `../shared/data`, is relative to the working directory, which here is the crate's folder.
+fn rigkit_on_data(args: &[&str]) -> std::process::Output {
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_rigkit"));
+    if let Some(dir) = common::data_dir() {
+        cmd.env("RIGKIT_DATA", dir);
+    }
+    cmd.args(args).output().expect("the rigkit binary runs")
+}
+
 fn json_rows(args: &[&str]) -> Vec<serde_json::Value> {
-    let out = rigkit(args);
+    let out = rigkit_on_data(args);
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
         out.status.success(),
@@ -206,7 +216,7 @@ fn clip_rows_beside_ozz_at_its_tolerance() {
         .iter()
         .filter(|r| !r["name"].as_str().unwrap().starts_with("ozz tolerance"))
         .all(|r| r["anchor"].is_null()));
-    let out = rigkit(&["bench", "clip", "--samples", "1", "--sample-ms", "1"]);
+    let out = rigkit_on_data(&["bench", "clip", "--samples", "1", "--sample-ms", "1"]);
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
         text.contains("SKIP: ozz not run") && text.contains("SKIP: ACL not run"),
