@@ -1,6 +1,7 @@
 //! SIMBICON on the procedural humanoid: it walks at about 1 m/s, turns, walks backwards, survives
 //! the paper's 350 N × 0.2 s push from behind and the sides, a fall is detected, and a walk is the
-//! same at 1 and 2 threads. `probe` (ignored) runs a walk from GAIT (a gait JSON), SECS and PUSH (`;`-separated).
+//! same at 1 and 2 threads. `probe` (ignored) runs a walk from GAIT (a gait JSON), SECS, PUSH
+//! (`;`-separated), LIMIT_JOINTS and LIMIT_SWEEPS.
 
 mod common;
 
@@ -160,9 +161,27 @@ fn same_walk_at_one_and_two_threads() {
     assert_eq!(go(1), go(2));
 }
 
+/// The default settings, with LIMIT_JOINTS (0/1) and LIMIT_SWEEPS overriding
+/// [`SimSettings::limit_joints`] and [`SimSettings::limit_sweeps`] (for the ignored probes).
+fn sim_from_env() -> SimSettings {
+    let mut sim = SimSettings::default();
+    if let Ok(v) = std::env::var("LIMIT_JOINTS") {
+        sim.limit_joints = v != "0";
+    }
+    if let Ok(v) = std::env::var("LIMIT_SWEEPS") {
+        sim.limit_sweeps = v.parse().unwrap();
+    }
+    println!(
+        "limit_joints {} limit_sweeps {}",
+        sim.limit_joints, sim.limit_sweeps
+    );
+    sim
+}
+
 #[test]
 #[ignore]
 fn probe() {
+    let sim = sim_from_env();
     let (desc, asset) = setup();
     let gait = gait_from_env();
     let secs: f32 = std::env::var("SECS")
@@ -178,7 +197,7 @@ fn probe() {
         &desc,
         &asset.skeleton,
         &gait,
-        &SimSettings::default(),
+        &sim,
         &pushes,
         secs,
         Some(10.0),
@@ -238,16 +257,16 @@ fn push_survival(
     per_direction: usize,
     seconds: f32,
     seed: u64,
+    sim: &SimSettings,
 ) -> ([usize; 4], Vec<String>) {
     use rayon::prelude::*;
     use rigkit_physics::optimise::random_pushes;
     let (desc, asset) = setup();
-    let sim = SimSettings::default();
     let pushes = random_pushes(350.0, 0.2, start, 0.8, per_direction, seed);
     let fell: Vec<Option<f32>> = pushes
         .par_iter()
         .map(|p| {
-            walk(&desc, &asset.skeleton, gait, &sim, p, seconds, None)
+            walk(&desc, &asset.skeleton, gait, sim, p, seconds, None)
                 .unwrap()
                 .fell_at
         })
@@ -274,17 +293,19 @@ fn push_survival(
 fn push_preset_survives_the_papers_push_from_every_side() {
     let gait: Gait =
         serde_json::from_str(include_str!("../presets/simbicon_walk_push.json")).unwrap();
-    let (ok, fell) = push_survival(&gait, 4.0, 3, 8.0, 2007);
+    let (ok, fell) = push_survival(&gait, 4.0, 3, 8.0, 2007, &SimSettings::default());
     assert_eq!(ok, [3; 4], "front/back/left/right survivors of 3; {fell:?}");
 }
 
 /// The paper's push test at 10 seeded random phases per side (4 s + U(0, 0.8 s), seed 2007), 8 s
-/// walks. Prints survivors; GAIT picks the gait.
+/// walks. Prints survivors; GAIT picks the gait, LIMIT_JOINTS and LIMIT_SWEEPS the limit
+/// settings ([`sim_from_env`]).
 #[test]
 #[ignore]
 fn push_phases() {
     let gait = gait_from_env();
     let per: usize = std::env::var("PER").map_or(10, |s| s.parse().unwrap());
-    let (ok, fell) = push_survival(&gait, 4.0, per, 8.0, 2007);
+    let sim = sim_from_env();
+    let (ok, fell) = push_survival(&gait, 4.0, per, 8.0, 2007, &sim);
     println!("front/back/left/right survived of {per}: {ok:?}; {fell:?}");
 }
