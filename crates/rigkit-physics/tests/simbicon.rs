@@ -1,7 +1,7 @@
-//! SIMBICON on the procedural humanoid: it walks at about 1 m/s, turns, walks backwards, survives
-//! the paper's 350 N × 0.2 s push from behind and the sides, a fall is detected, and a walk is the
-//! same at 1 and 2 threads. `probe` (ignored) runs a walk from GAIT (a gait JSON), SECS, PUSH
-//! (`;`-separated), LIMIT_JOINTS and LIMIT_SWEEPS.
+//! SIMBICON on the procedural humanoid: it walks at about 1 m/s (and 0.5 m/s with its preset),
+//! turns, walks backwards, survives the paper's 350 N × 0.2 s push from behind and the sides, a
+//! fall is detected, and a walk is the same at 1 and 2 threads. `probe` (ignored) runs a walk from
+//! GAIT (a gait JSON), SECS, PUSH (`;`-separated), LIMIT_JOINTS and LIMIT_SWEEPS.
 
 mod common;
 
@@ -69,6 +69,33 @@ fn walks_forwards_at_about_a_metre_per_second() {
         r.mean_speed
     );
     assert!(r.steps >= 20, "{} steps", r.steps);
+}
+
+/// The shipped 0.5 m/s preset (`rigkit physics optimise --speed 0.5`, seed 1, 20 generations)
+/// walks 30 s on flat ground without a fall at a mean speed within 0.1 m/s of 0.5 (the issue's
+/// target-speed criterion; it walked 0.514 m/s when found).
+#[test]
+fn the_half_metre_per_second_preset_walks_at_its_speed() {
+    let (desc, asset) = setup();
+    let gait: Gait =
+        serde_json::from_str(include_str!("../presets/simbicon_walk_0.5.json")).unwrap();
+    let r = walk(
+        &desc,
+        &asset.skeleton,
+        &gait,
+        &SimSettings::default(),
+        &[],
+        30.0,
+        None,
+    )
+    .unwrap();
+    eprintln!("30 s walk at 0.5: {}", serde_json::to_string(&r).unwrap());
+    assert_eq!(r.fell_at, None, "{r:?}");
+    assert!(
+        (r.mean_speed - 0.5).abs() <= 0.1,
+        "mean speed {}",
+        r.mean_speed
+    );
 }
 
 #[test]
