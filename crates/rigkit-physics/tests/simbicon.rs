@@ -1,5 +1,5 @@
-//! SIMBICON on the procedural humanoid: it walks at about 1 m/s (and 0.5 m/s with its preset),
-//! turns, walks backwards, survives the paper's 350 N × 0.2 s push from behind and the sides, a
+//! SIMBICON on the procedural humanoid: it walks at about 1 m/s (and 0.5 m/s, pushed, with its
+//! preset), turns, walks backwards, survives the paper's 350 N × 0.2 s push from behind and the sides, a
 //! fall is detected, and a walk is the same at 1 and 2 threads. `probe` (ignored) runs a walk from
 //! GAIT (a gait JSON), SECS, PUSH (`;`-separated), LIMIT_JOINTS and LIMIT_SWEEPS.
 
@@ -71,9 +71,11 @@ fn walks_forwards_at_about_a_metre_per_second() {
     assert!(r.steps >= 20, "{} steps", r.steps);
 }
 
-/// The shipped 0.5 m/s preset (`rigkit physics optimise --speed 0.5`, seed 1, 20 generations)
-/// walks 30 s on flat ground without a fall at a mean speed within 0.1 m/s of 0.5 (the issue's
-/// target-speed criterion; it walked 0.514 m/s when found).
+/// The shipped 0.5 m/s preset (`rigkit physics optimise --speed 0.5 --controller
+/// presets/simbicon_walk_push.json --pushes 1 --generations 6`, seed 1) walks 30 s on flat ground
+/// without a fall at a mean speed within 0.1 m/s of 0.5 (the target-speed criterion; it
+/// walked 0.477 m/s when found), and survives the paper's push from each side at one seeded
+/// phase (`push_phases` with GAIT=this preset: 40 of 40).
 #[test]
 fn the_half_metre_per_second_preset_walks_at_its_speed() {
     let (desc, asset) = setup();
@@ -96,6 +98,8 @@ fn the_half_metre_per_second_preset_walks_at_its_speed() {
         "mean speed {}",
         r.mean_speed
     );
+    let (ok, fell) = push_survival(&gait, 4.0, 1, 8.0, 2007, &SimSettings::default());
+    assert_eq!(ok, [1; 4], "front/back/left/right survivors of 1; {fell:?}");
 }
 
 #[test]
