@@ -1,7 +1,7 @@
 //! SIMBICON on the procedural humanoid: it walks at about 1 m/s (and 0.5 m/s, pushed, with its
-//! preset), turns, walks backwards, survives the paper's 350 N × 0.2 s push from behind and the sides, a
-//! fall is detected, and a walk is the same at 1 and 2 threads. `probe` (ignored) runs a walk from
-//! GAIT (a gait JSON), SECS, PUSH (`;`-separated), LIMIT_JOINTS and LIMIT_SWEEPS.
+//! preset), turns, walks backwards, survives the paper's 350 N × 0.2 s push from behind and the
+//! sides, a fall is detected, and a walk is the same at 1 and 2 threads. `probe` (ignored) runs a
+//! walk from GAIT (a gait JSON), SECS, PUSH (`;`-separated), LIMIT_JOINTS and LIMIT_SWEEPS.
 
 mod common;
 
