@@ -10,7 +10,6 @@
 //! R (4, `x y z w`) and S (3): every joint, animated or not, as ACL takes whole transforms.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::time::Duration;
 
 use glam::{Affine3A, Vec3};
@@ -22,6 +21,7 @@ use rigkit::math::Transform;
 use rigkit::pose::local_to_model;
 use rigkit::skeleton::Skeleton;
 
+use crate::harness;
 use crate::timer::Timing;
 
 /// CMU's length unit, 1/0.45 inch (0.056444 m).
@@ -209,25 +209,14 @@ pub fn run_harness(
     sample_ms: u64,
     clips: usize,
 ) -> std::result::Result<HarnessRun, String> {
-    let shown = harness.display();
-    let out = Command::new(harness)
-        .arg(workloads)
-        .args([
-            compressions.to_string(),
-            samples.to_string(),
-            sample_ms.to_string(),
-        ])
-        .output()
-        .map_err(|e| format!("{shown}: cannot run the ACL harness: {e}"))?;
-    if !out.status.success() {
-        return Err(format!(
-            "{shown}: ACL harness: {} {}",
-            out.status,
-            String::from_utf8_lossy(&out.stderr).trim()
-        ));
-    }
-    parse_output(&String::from_utf8_lossy(&out.stdout), clips)
-        .map_err(|problem| format!("{shown}: ACL harness output: {problem}"))
+    let args = [
+        compressions.to_string(),
+        samples.to_string(),
+        sample_ms.to_string(),
+    ];
+    let text = harness::output(harness, workloads, &args, "ACL harness")?;
+    parse_output(&text, clips)
+        .map_err(|problem| format!("{}: ACL harness output: {problem}", harness.display()))
 }
 
 /// Parses the harness's output: `acl VERSION`, then per clip `clip INDEX BYTES ERROR_CM
@@ -324,27 +313,16 @@ pub fn run_ozz_clips(
     options: CompressOptions,
     clips: usize,
 ) -> std::result::Result<HarnessRun, String> {
-    let shown = harness.display();
-    let out = Command::new(harness)
-        .arg(workloads)
-        .args([
-            samples.to_string(),
-            sample_ms.to_string(),
-            options.precision.to_string(),
-            options.shell_distance.to_string(),
-            options.shell_distance.to_string(),
-        ])
-        .output()
-        .map_err(|e| format!("{shown}: cannot run the ozz clip harness: {e}"))?;
-    if !out.status.success() {
-        return Err(format!(
-            "{shown}: ozz clip harness: {} {}",
-            out.status,
-            String::from_utf8_lossy(&out.stderr).trim()
-        ));
-    }
-    parse_output_of("ozz", &String::from_utf8_lossy(&out.stdout), clips)
-        .map_err(|problem| format!("{shown}: ozz clip harness output: {problem}"))
+    let args = [
+        samples.to_string(),
+        sample_ms.to_string(),
+        options.precision.to_string(),
+        options.shell_distance.to_string(),
+        options.shell_distance.to_string(),
+    ];
+    let text = harness::output(harness, workloads, &args, "ozz clip harness")?;
+    parse_output_of("ozz", &text, clips)
+        .map_err(|problem| format!("{}: ozz clip harness output: {problem}", harness.display()))
 }
 
 #[cfg(test)]

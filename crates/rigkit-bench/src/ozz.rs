@@ -21,7 +21,6 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::time::Duration;
 
 use glam::{Affine3A, Vec3};
@@ -32,6 +31,7 @@ use rigkit::ik::reference::{straight_chain, two_bone_targets};
 use rigkit::math::Transform;
 use rigkit::skeleton::Skeleton;
 
+use crate::harness;
 use crate::timer::Timing;
 use crate::workloads::{
     FkWorkload, LayersWorkload, RealMeshes, SamplingWorkload, SkinningWorkload,
@@ -250,31 +250,22 @@ pub fn run_harness(
     sample_ms: u64,
     ik_calls: u32,
 ) -> std::result::Result<HarnessRun, String> {
-    let shown = harness.display();
-    let out = Command::new(harness)
-        .arg(workloads)
-        .args([
-            samples.to_string(),
-            sample_ms.to_string(),
-            ik_calls.to_string(),
-        ])
-        .args(groups)
-        .output()
-        .map_err(|e| format!("{shown}: cannot run the ozz harness: {e}"))?;
-    if !out.status.success() {
-        return Err(format!(
-            "{shown}: ozz harness: {} {}",
-            out.status,
-            String::from_utf8_lossy(&out.stderr).trim()
-        ));
-    }
+    let args: Vec<String> = [
+        samples.to_string(),
+        sample_ms.to_string(),
+        ik_calls.to_string(),
+    ]
+    .into_iter()
+    .chain(groups.iter().map(|g| g.to_string()))
+    .collect();
+    let text = harness::output(harness, workloads, &args, "ozz harness")?;
     let expected: Vec<&str> = groups
         .iter()
         .flat_map(|g| group_cases(g))
         .copied()
         .collect();
-    parse_output(&String::from_utf8_lossy(&out.stdout), &expected)
-        .map_err(|problem| format!("{shown}: ozz harness output: {problem}"))
+    parse_output(&text, &expected)
+        .map_err(|problem| format!("{}: ozz harness output: {problem}", harness.display()))
 }
 
 /// Parses the harness's output: a first line naming the build, then `CASE MEDIAN_NS BEST_NS`;
