@@ -412,29 +412,13 @@ impl Ragdoll {
             let limits = j.limits_deg;
             let (pr, _) = self.body_frame(parent);
             let (cr, _) = self.body_frame(child);
-            let f = (pr * j.frame().0).normalize();
-            let mut q = (f.inverse() * cr).normalize();
-            if q.w < 0.0 {
-                q = -q;
-            }
-            let u = Vec3::new(q.x, q.y, q.z);
+            let angles = angles_and_gradients(j.frame().0, pr, cr);
             let inv = self.inverse_inertia(child) + self.inverse_inertia(parent);
-            for i in 0..3 {
-                let a = 2.0 * u[i].atan2(q.w);
+            for (i, &(a, den, g)) in angles.iter().enumerate() {
                 let (lo, hi) = (limits[i][0].to_radians(), limits[i][1].to_radians());
-                // Gradient of a_i over the relative angular velocity in the joint frame:
-                // dq = ½ (0, e) ⊗ q = ½ (−e·u, w e + e × u).
-                let den = q.w * q.w + u[i] * u[i];
                 if den < 1e-12 {
                     continue;
                 }
-                let mut g = Vec3::ZERO;
-                for (c, e) in [Vec3::X, Vec3::Y, Vec3::Z].into_iter().enumerate() {
-                    let dw = -0.5 * e.dot(u);
-                    let dv = 0.5 * (q.w * e + e.cross(u));
-                    g[c] = 2.0 * (q.w * dv[i] - u[i] * dw) / den;
-                }
-                let g = f * g; // world
                 let kinv = g.dot(inv * g);
                 if kinv <= 1e-12 {
                     continue;
@@ -492,27 +476,12 @@ impl Ragdoll {
             let anchor = j.frame().1;
             let (pr, _) = self.body_frame(parent);
             let (cr, _) = self.body_frame(child);
-            let f = (pr * j.frame().0).normalize();
-            let mut q = (f.inverse() * cr).normalize();
-            if q.w < 0.0 {
-                q = -q;
-            }
-            let u = Vec3::new(q.x, q.y, q.z);
+            let angles = angles_and_gradients(j.frame().0, pr, cr);
             let (_, wp) = self.body_velocity(parent);
             let (_, wc) = self.body_velocity(child);
-            for i in 0..3 {
-                let a = 2.0 * u[i].atan2(q.w);
+            for (i, &(a, den, g)) in angles.iter().enumerate() {
                 let (lo, hi) = (limits[i][0].to_radians(), limits[i][1].to_radians());
-                let den = q.w * q.w + u[i] * u[i];
-                let mut g = Vec3::ZERO;
-                if den > 1e-12 {
-                    for (c, e) in [Vec3::X, Vec3::Y, Vec3::Z].into_iter().enumerate() {
-                        let dw = -0.5 * e.dot(u);
-                        let dv = 0.5 * (q.w * e + e.cross(u));
-                        g[c] = 2.0 * (q.w * dv[i] - u[i] * dw) / den;
-                    }
-                }
-                let g = f * g;
+                let g = if den > 1e-12 { g } else { Vec3::ZERO };
                 let n = g.length();
                 let ahead = a + g.dot(wc - wp) * 2.0 * dt;
                 let range = if n < 1e-6 {
@@ -915,6 +884,35 @@ impl Ragdoll {
         }
         Ok(())
     }
+}
+
+/// The three angles of a spherical joint ([`crate::joint_angles`]'s measure) with what
+/// [`Ragdoll::limit_impulses`] and [`Ragdoll::limit_joints`] need of them. `frame` is the joint
+/// frame on the parent, `pr` and `cr` the parent's and the child's rotations. For axis i:
+/// a_i = 2 atan2(q_i, w) of the child's rotation q in the joint frame f = pr × frame (w ≥ 0);
+/// den_i = w² + q_i², where a_i's gradient is undefined near 0; and g_i, in the world, with
+/// d a_i / dt = g_i · (ω_child − ω_parent), from the quaternion's rate
+/// dq = ½ (0, e) ⊗ q = ½ (−e·u, w e + e × u). Callers skip g_i when den_i is too small.
+fn angles_and_gradients(frame: Quat, pr: Quat, cr: Quat) -> [(f32, f32, Vec3); 3] {
+    let f = (pr * frame).normalize();
+    let mut q = (f.inverse() * cr).normalize();
+    if q.w < 0.0 {
+        q = -q;
+    }
+    let u = Vec3::new(q.x, q.y, q.z);
+    std::array::from_fn(|i| {
+        let a = 2.0 * u[i].atan2(q.w);
+        let den = q.w * q.w + u[i] * u[i];
+        let mut g = Vec3::ZERO;
+        if den > 0.0 {
+            for (c, e) in [Vec3::X, Vec3::Y, Vec3::Z].into_iter().enumerate() {
+                let dw = -0.5 * e.dot(u);
+                let dv = 0.5 * (q.w * e + e.cross(u));
+                g[c] = 2.0 * (q.w * dv[i] - u[i] * dw) / den;
+            }
+        }
+        (a, den, f * g)
+    })
 }
 
 fn neighbour_filter(
