@@ -1,4 +1,7 @@
-//! Where the real data lives for the benches (`RIGKIT_DATA`), as the integration tests find it.
+//! Where the real data lives for the criterion benches (`RIGKIT_DATA`), as the integration tests
+//! find it: the default is beside the project root fixed at compile time, which holds under
+//! `cargo bench`. The `rigkit bench` topics read the folder the CLI's own `data_dir` names
+//! (`RIGKIT_DATA`, default `../shared/data` from the working directory), as every command does.
 
 use std::path::PathBuf;
 

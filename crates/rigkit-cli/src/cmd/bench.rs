@@ -34,7 +34,7 @@ pub enum Topic {
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// The table: core (default), ik, crowd or fbx.
+    /// The table (default core); each topic is listed below.
     #[arg(value_enum, default_value = "core")]
     topic: Topic,
     /// Crowd sizes for `bench crowd` (default 10,000 and 100,000); for `bench characters` the

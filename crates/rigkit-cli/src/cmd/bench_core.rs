@@ -87,10 +87,7 @@ impl Workloads {
             fk_scalar_out: RefCell::new(vec![[[0.0f32; 4]; 3]; JOINTS]),
             sampling: RefCell::new(SamplingWorkload::new(JOINTS, 120.0, 10.0, 1.0 / 60.0)?),
             layers: RefCell::new(LayersWorkload::new()?),
-            real: RefCell::new(match rigkit_bench::data::data_dir() {
-                Some(d) => Some(RealMeshes::new(&d)?),
-                None => None,
-            }),
+            real: RefCell::new(real_meshes()?),
         };
         // Errors are reported by a first, untimed call; the timed calls then cannot fail.
         for method in [Method::Linear, Method::DualQuat] {
@@ -477,4 +474,18 @@ pub fn tempdir() -> Result<PathBuf, rigkit::Error> {
 
 fn ratio(slow: Duration, fast: Duration) -> f64 {
     slow.as_secs_f64() / fast.as_secs_f64()
+}
+
+/// The real meshes' workload from the data folder every bench topic reads
+/// ([`super::bench::data_dir`]), or `None` with a `SKIP:` line when the folder is absent.
+fn real_meshes() -> Result<Option<RealMeshes>, rigkit::Error> {
+    let dir = super::bench::data_dir();
+    if !dir.is_dir() {
+        eprintln!(
+            "SKIP: real-mesh rows: data folder {} not found (set RIGKIT_DATA)",
+            dir.display()
+        );
+        return Ok(None);
+    }
+    Ok(Some(RealMeshes::new(&dir)?))
 }
