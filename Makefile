@@ -167,15 +167,22 @@ bench-layers:
 
 # Fuzz a parser for FUZZ_TIME seconds (stable toolchain via RUSTC_BOOTSTRAP), seeded from the
 # shared files of its format: `make fuzz-gltf`, `make fuzz-bvh`, `make fuzz-collada`, `make fuzz-fbx`. Installs
-# cargo-fuzz from crates.io when missing.
+# cargo-fuzz from crates.io when missing. Where clang is installed, ufbx's C (the FBX parser) is
+# built by it with ASan and libFuzzer's coverage too; without clang only the Rust is instrumented.
+# Release build (cargo-fuzz's default) with 16 codegen units instead of its 1, for a shorter build.
 RIGKIT_DATA ?= ../shared/data
 FUZZ_TIME ?= 600
+FUZZ_BUILD ?= --codegen-units 16
+# libFuzzer caps inputs at 1 MiB unless told: 2 MiB lets the 1.98 MB 11-stack FBX seed in whole.
+FUZZ_ARGS ?= -rss_limit_mb=2048 -max_len=2097152
+FUZZ_CC := $(if $(shell command -v clang),CC=clang CFLAGS="-fsanitize=address -fsanitize=fuzzer-no-link")
 .PHONY: fuzz-gltf fuzz-bvh fuzz-collada fuzz-fbx
 fuzz-gltf fuzz-bvh fuzz-collada fuzz-fbx: fuzz-%:
-	command -v cargo-fuzz >/dev/null || $(CARGO) install cargo-fuzz
+	command -v cargo-fuzz >/dev/null || $(CARGO) install cargo-fuzz --locked
 	mkdir -p fuzz/corpus/$*
 	cp -f $(RIGKIT_DATA)/$*/*.* fuzz/corpus/$*/
-	cd fuzz && RUSTC_BOOTSTRAP=1 $(CARGO) fuzz run $* corpus/$* -- -max_total_time=$(FUZZ_TIME)
+	cd fuzz && $(FUZZ_CC) RUSTC_BOOTSTRAP=1 $(CARGO) fuzz run $(FUZZ_BUILD) $* corpus/$* -- \
+		-max_total_time=$(FUZZ_TIME) $(FUZZ_ARGS)
 # Web viewer (viewer/README.md). The wasm-bindgen CLI must match the crate's `=0.2.130` pin; it is
 # installed without --locked because its lock file pins a webpki-roots release the registry lacks.
 WASM_BINDGEN_VERSION := 0.2.130
