@@ -175,7 +175,7 @@ FUZZ_TIME ?= 600
 FUZZ_BUILD ?= --codegen-units 16
 # libFuzzer caps inputs at 1 MiB unless told: 2 MiB lets the 1.98 MB 11-stack FBX seed in whole.
 FUZZ_ARGS ?= -rss_limit_mb=2048 -max_len=2097152
-FUZZ_CC := $(if $(shell command -v clang),CC=clang CFLAGS="-fsanitize=address -fsanitize=fuzzer-no-link")
+FUZZ_CC = $(if $(shell command -v clang),CC=clang CFLAGS="-fsanitize=address -fsanitize=fuzzer-no-link")
 .PHONY: fuzz-gltf fuzz-bvh fuzz-collada fuzz-fbx
 fuzz-gltf fuzz-bvh fuzz-collada fuzz-fbx: fuzz-%:
 	command -v cargo-fuzz >/dev/null || $(CARGO) install cargo-fuzz --locked
