@@ -213,38 +213,88 @@ fn pedestrian_circle(agents: usize) -> Scenario {
     }
 }
 
+/// The largest move of an ankle in one frame when one knight of `radius` walks a straight line
+/// at `speed` for three cycles, `frame_dt` s a frame, no locks: the clip's own largest step.
+fn straight_walk_step_max(
+    asset: &Asset,
+    walk: usize,
+    radius: f32,
+    speed: f32,
+    frame_dt: f32,
+) -> f32 {
+    let gait = Gait::measure(asset, walk).unwrap();
+    let frames =
+        (3.0 * gait.duration() * gait.speed * gait.scale_for(radius) / speed / frame_dt) as usize;
+    let variation = Variation {
+        scale: gait.scale_for(radius),
+        offset: 0.0,
+    };
+    let settings = AnimatorSettings {
+        foot_lock: false,
+        ..Default::default()
+    };
+    let mut anim = CrowdAnimator::new(asset, gait, settings, vec![variation], &[Vec2::X]).unwrap();
+    let mut stats = SlideStats::default();
+    for f in 1..=frames {
+        let p = [Vec2::new(speed * f as f32 * frame_dt, 0.0)];
+        anim.update(frame_dt, &p, &[Vec2::new(speed, 0.0)]).unwrap();
+        stats.observe(&anim.frame, &p);
+    }
+    stats.step_max
+}
+
 /// Through the middle of the circle at a pedestrian's size (avoidance, the contact pass's
-/// pushes, arrivals), 30 frames a second: the foot locks reduce sliding, and planted feet slide
-/// under 2 cm a frame on average, measured in metres on a knight 0.9 m at the hips.
+/// pushes, arrivals), 30 frames a second: the foot locks reduce sliding, planted feet slide
+/// under 2 cm a frame on average, measured in metres on a knight 0.9 m at the hips, and a foot
+/// let go by its lock (lifted by the clip, or re-planted because the leg could not reach)
+/// moves back to the animated foot without a jump: no ankle moves in one frame more than
+/// twice the most the clip itself moves one, walking straight at the preferred speed.
 #[test]
 #[cfg_attr(debug_assertions, ignore = "release only")]
 fn pedestrian_circle_100_through_the_middle_feet_planted() {
     let Some((asset, walk)) = knight() else {
         return;
     };
-    let run = |lock| {
+    let frame_dt = 0.1 / 3.0;
+    let clip_step = straight_walk_step_max(&asset, walk, 0.3, 1.3, frame_dt);
+    let clip_step_fast = straight_walk_step_max(&asset, walk, 0.3, 1.8, frame_dt);
+    eprintln!(
+        "the clip's own largest ankle step, straight at 1.3 m/s: {clip_step:.4} m/frame (at 1.8 m/s: {clip_step_fast:.4})"
+    );
+    let run = |lock, release_halflife| {
         let mut sc = pedestrian_circle(100);
         let settings = AnimatorSettings {
             foot_lock: lock,
+            release_halflife,
             ..Default::default()
         };
         // The ring is 16 m: the agents meet in the middle after ~120 steps; 450 steps (45 s)
         // take them through the middle and most of them home.
         let (s, _, _) = animate(&mut sc, &asset, walk, 450, 3, settings, None);
         eprintln!(
-            "pedestrian circle 100, locks {lock}: slide mean {:.4} m/frame (max {:.4}) over {} foot-frames, pelvis max {:.4} m",
+            "pedestrian circle 100, locks {lock}, release halflife {release_halflife} s: slide mean {:.4} m/frame (max {:.4}) over {} foot-frames, largest ankle step {:.4} m/frame, pelvis max {:.4} m",
             s.slide_mean(),
             s.slide_max,
             s.contact_frames,
+            s.step_max,
             s.body_offset_max
         );
         s
     };
-    let (locked, free) = (run(true), run(false));
+    let halflife = AnimatorSettings::default().release_halflife;
+    let (locked, free) = (run(true, halflife), run(false, halflife));
+    // A let-go foot snapped to the animation in one frame (as before the re-plant).
+    let snapped = run(true, 1e-6);
     assert!(locked.contact_frames > 50_000, "{}", locked.contact_frames);
     assert!(locked.slide_mean() <= 0.02, "slide {}", locked.slide_mean());
     assert!(locked.slide_mean() < free.slide_mean());
     assert!(locked.body_offset_max <= 0.05);
+    assert!(
+        locked.step_max <= 2.0 * clip_step,
+        "an ankle moved {} m in one frame, the clip's largest step is {clip_step} m",
+        locked.step_max
+    );
+    assert!(snapped.step_max > 2.0 * clip_step, "{}", snapped.step_max);
 }
 
 /// The palettes and the crowd.glb of a crowd run at 1 and 2 threads are the same bits.

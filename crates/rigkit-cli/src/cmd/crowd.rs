@@ -302,6 +302,7 @@ pub fn run(args: Args) -> CmdResult {
             "glb_frames": c.recording.frames,
             "foot_slide_mean_per_frame": s.slide_mean(),
             "foot_slide_max_per_frame": s.slide_max,
+            "foot_step_max_per_frame": s.step_max,
             "contact_foot_frames": s.contact_frames,
             "pelvis_offset_mean": s.body_offset_mean(),
             "pelvis_offset_max": s.body_offset_max,

@@ -21,6 +21,7 @@ use crate::asset::Asset;
 use crate::error::{Error, Result};
 use crate::ik::foot_planting::{FootPlanter, Leg};
 use crate::math::Transform;
+use crate::motion::spring::decay_spring_exact;
 use crate::pose::{local_to_model, rest_model_pose};
 use crate::skin::palette;
 
@@ -220,6 +221,23 @@ pub fn find_legs(asset: &Asset) -> Result<[Leg; 2]> {
     Ok([legs[0].1, legs[1].1])
 }
 
+/// One foot's lock between frames (world frame): the foot is shown at the animated ankle plus
+/// `offset`. While it is held, the offset is the lock minus the animated ankle; once let go,
+/// the offset decays to zero on a critically damped spring that starts with the velocity the
+/// offset had (inertialization), so the foot leaves its lock without a jump.
+#[derive(Clone, Copy, Debug, Default)]
+struct FootLock {
+    /// Where the foot is held, while it is down and held.
+    at: Option<Vec3>,
+    /// Shown ankle minus animated ankle.
+    offset: Vec3,
+    /// Rate of change of `offset`, per second.
+    velocity: Vec3,
+    /// Let go while still down (the leg could not reach): the offset decays until it is small,
+    /// then the foot is held again where it is shown.
+    replant: bool,
+}
+
 /// One character's state between frames.
 #[derive(Clone, Copy, Debug)]
 struct Walker {
@@ -227,8 +245,8 @@ struct Walker {
     time: f32,
     /// Unit direction faced on the crowd plane.
     facing: Vec2,
-    /// World position each foot is held at, while it is down.
-    locks: [Option<Vec3>; 2],
+    /// Each foot's lock.
+    locks: [FootLock; 2],
 }
 
 /// Per-character choices made once: scale and where in the cycle it starts.
@@ -252,11 +270,20 @@ pub struct AnimatorSettings {
     /// Hold planted feet with two-bone IK (otherwise they follow the clip).
     pub foot_lock: bool,
     /// A lock farther than this fraction of the hip height from the animated foot is let go
-    /// (the leg could not reach it) and taken again where the foot is. 0.5: on the pedestrian
-    /// circle of 100 (tests/crowd_characters.rs) planted feet slide 16.2 mm a frame on
-    /// average; 0.35 gave 21.4 mm, 0.8 gives 9.6 mm with legs stretched well past the clip's
-    /// stride, 1.2 gives 4.2 mm.
+    /// (the leg could not reach it) and taken again once the foot has moved back near the
+    /// animated one (the re-plant). 0.5: on the pedestrian circle of 100
+    /// (tests/crowd_characters.rs) planted feet slide 16.0 mm a frame on average (16.2 mm
+    /// when a let-go foot snapped to the animation); 0.35 gave 21.4 mm, 0.8 gave 9.6 mm with
+    /// legs stretched well past the clip's stride, 1.2 gave 4.2 mm (all before the re-plant).
     pub release: f32,
+    /// Halflife of the spring that takes a let-go foot from its lock to the animated foot, s
+    /// (when the clip lifts it, or in a re-plant). 0.1: on the pedestrian circle of 100 no
+    /// ankle moves more than 0.243 m in a frame (the clip's own largest step walking straight
+    /// at 1.3 m/s is 0.150 m); snapping in one frame (halflife 1e-6) moved one 0.694 m.
+    pub release_halflife: f32,
+    /// A re-planting foot is held again once it is within this fraction of the hip height of
+    /// the animated foot.
+    pub replant: f32,
     /// Largest playback rate.
     pub max_rate: f32,
 }
@@ -269,6 +296,8 @@ impl Default for AnimatorSettings {
             min_speed: 0.05,
             foot_lock: true,
             release: 0.5,
+            release_halflife: 0.1,
+            replant: 0.05,
             max_rate: 3.0,
         }
     }
@@ -348,7 +377,7 @@ impl<'a> CrowdAnimator<'a> {
             .map(|(v, &f)| Walker {
                 time: clip.wrap_time(gait.start + v.offset),
                 facing: f.try_normalize().unwrap_or(Vec2::X),
-                locks: [None; 2],
+                locks: [FootLock::default(); 2],
             })
             .collect();
         let sk = &asset.skeleton;
@@ -470,23 +499,39 @@ impl<'a> CrowdAnimator<'a> {
             let contact = [self.gait.contact(0, w.time), self.gait.contact(1, w.time)];
             if s.foot_lock {
                 let to_model = root.inverse();
-                let reach = s.release * self.gait.hip_height * var.scale;
+                let hips = self.gait.hip_height * var.scale;
+                let (reach, settle) = (s.release * hips, s.replant * hips);
                 let mut targets = [None; 2];
                 let mut any = false;
-                for (leg, lock) in w.locks.iter_mut().enumerate() {
-                    if !contact[leg] {
-                        *lock = None;
-                        continue;
-                    }
+                for (leg, l) in w.locks.iter_mut().enumerate() {
                     let ankle = Vec3::from(self.model[self.gait.legs[leg].ankle].translation);
                     let here = root.transform_point3(ankle);
-                    let held = match *lock {
-                        Some(l) if l.distance(here) <= reach => l,
-                        _ => here,
-                    };
-                    *lock = Some(held);
-                    targets[leg] = Some(to_model.transform_point3(held));
-                    any = true;
+                    if contact[leg] && !l.replant {
+                        // Down: held where it is shown when it lands (the offset left by an
+                        // earlier release, if it is still fading).
+                        let at = *l.at.get_or_insert(here + l.offset);
+                        let offset = at - here;
+                        l.velocity = (offset - l.offset) / dt;
+                        l.offset = offset;
+                        if offset.length() > reach {
+                            l.at = None;
+                            l.replant = true;
+                        }
+                    } else {
+                        l.at = None;
+                        l.replant &= contact[leg];
+                        decay_spring_exact(&mut l.offset, &mut l.velocity, s.release_halflife, dt);
+                        if l.replant && l.offset.length() <= settle {
+                            l.replant = false;
+                        }
+                    }
+                    if l.at.is_some() || l.offset.length_squared() > 1e-6 * hips * hips {
+                        targets[leg] = Some(to_model.transform_point3(here + l.offset));
+                        any = true;
+                    } else {
+                        l.offset = Vec3::ZERO;
+                        l.velocity = Vec3::ZERO;
+                    }
                 }
                 if any {
                     self.planter.apply(sk, &mut self.pose, &targets)?;
@@ -519,6 +564,8 @@ pub struct SlideStats {
     pub contact_frames: u64,
     /// Largest horizontal move of a planted foot in one frame.
     pub slide_max: f32,
+    /// Largest move of an ankle in one frame, planted or not (3D).
+    pub step_max: f32,
     /// Largest horizontal distance from a character's pelvis to its agent.
     pub body_offset_max: f32,
     /// Sum of those distances, and their count, for the mean.
@@ -539,6 +586,9 @@ impl SlideStats {
             let (feet, contact) = (frame.feet[i], frame.contacts[i]);
             let (last_feet, last_contact) = self.last[i];
             for leg in 0..2 {
+                if !first {
+                    self.step_max = self.step_max.max(feet[leg].distance(last_feet[leg]));
+                }
                 if !first && contact[leg] && last_contact[leg] {
                     let d = feet[leg] - last_feet[leg];
                     let h = Vec2::new(d.x, d.z).length();
