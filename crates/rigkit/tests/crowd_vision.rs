@@ -164,10 +164,11 @@ fn vision_same_bits_at_1_and_2_threads() {
 }
 
 /// The dense scenes that jam a model without reciprocity: corridor counter-flow, the door of
-/// the bottleneck and the pillar field, 100 agents each. The gradient model gets everyone home
+/// the bottleneck and the pillar field, 100 agents each. Both vision models get everyone home
 /// within the scenario's step limit (no jam, no deadlock) with no pair-step above 10%
-/// penetration; the pair-steps above 5%, and Ondřej's figures (it still jams: 95 of 100 home in
-/// the corridor, docs/bench/crowd.md), are printed beside ORCA's, not asserted.
+/// penetration, Ondřej's none above 5% (its walkers at rest on their spots give way,
+/// `VisionParams::give_way`); the gradient model's pair-steps above 5% (one at the door) are
+/// printed beside ORCA's, not asserted.
 #[test]
 #[cfg_attr(debug_assertions, ignore = "release only")]
 fn vision_dense_scenes_do_not_jam() {
@@ -197,12 +198,13 @@ fn vision_dense_scenes_do_not_jam() {
                     orca.max_penetration
                 );
                 assert_eq!(r.overlap_pair_steps[2], 0, "{name} {model:?}: above 10%");
-                if model == ModelKind::VisionGradient {
-                    assert!(
-                        r.all_arrived.is_some(),
-                        "{name} {model:?}: {} of 100 home",
-                        r.arrived
-                    );
+                assert!(
+                    r.all_arrived.is_some(),
+                    "{name} {model:?}: {} of 100 home",
+                    r.arrived
+                );
+                if model == ModelKind::Vision {
+                    assert_eq!(r.overlap_pair_steps[1], 0, "{name} {model:?}: above 5%");
                 }
             }
         });

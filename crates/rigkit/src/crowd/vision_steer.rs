@@ -51,6 +51,10 @@ pub struct VisionParams {
     /// goal by more than this (rad). People facing each other or a pillar head-on would
     /// otherwise alternate between two nearly equal escapes from one step to the next.
     pub prefer_right: f32,
+    /// Ondřej: how far ahead (s, pedestrian units) a walker at rest on its spot looks for
+    /// walkers that would touch it, to step out of their way (0: it does not). The paper's
+    /// walker has no rule for standing still; see [`give_way`].
+    pub give_way: f32,
     /// Dutra's cost widths: goal angle (rad), goal speed (m/s), ttca (s), dca (m).
     pub sigma: [f32; 4],
     /// Relaxation time of the gradient step (s, pedestrian units): the step that would bring
@@ -79,6 +83,7 @@ impl VisionParams {
             ahead: 30f32.to_radians(),
             max_turn: 2.0,
             prefer_right: 0.3,
+            give_way: 2.0,
             // σ_ttca 2 s: the authors' vision shader's; σ_dca 0.3 m, σ_angle 2, σ_speed 3.
             sigma: [2.0, 3.0, 2.0, 0.3],
             relaxation: 0.5,
@@ -143,9 +148,82 @@ pub fn velocity(ctx: &Context, i: usize, ring: &mut Ring) -> Vec2 {
         max_speed,
     };
     match ctx.params.rule {
-        VisionRule::Ondrej => ondrej(ring, &me, ctx.params, ctx.dt),
+        VisionRule::Ondrej => {
+            let v = ondrej(ring, &me, ctx.params, ctx.dt);
+            let p = ctx.params;
+            // At rest on its spot (or near it): look both ways for a walker that would touch it.
+            if p.give_way > 0.0 && pref.length() < 0.5 * a.pref_speed[i] {
+                let own = a.velocity[i];
+                let near = a.radius[i] + p.margin * p.length;
+                let horizon = p.give_way * p.time;
+                let slow = 0.05 * a.pref_speed[i];
+                let ahead = give_way(ring, p.view.range(), own, near, horizon, slow, ctx.dt);
+                ring.render(&p.view, &ctx.scene, i, -heading);
+                let behind = give_way(ring, p.view.range(), own, near, horizon, slow, ctx.dt);
+                let step = match (ahead, behind) {
+                    (Some(x), Some(y)) => {
+                        if y.0 > x.0 {
+                            y.1
+                        } else {
+                            x.1
+                        }
+                    }
+                    (x, y) => x.or(y).map_or(Vec2::ZERO, |(_, s)| s),
+                };
+                (v + step.clamp_length_max(0.5 * a.pref_speed[i])).clamp_length_max(max_speed)
+            } else {
+                v
+            }
+        }
         VisionRule::Gradient => gradient(ring, &me, ctx.params, ctx.dt),
     }
+}
+
+/// A walker at rest steps out of the way of the one that would touch it soonest. Over the
+/// rendered ring's moving points (other walkers; not obstacles or agents at rest), with the
+/// agent's own velocity `own`: a point that comes closest in `0 < t < horizon` at a distance
+/// `d < near` from the agent's centre asks for a step of `near - d` directly away from where
+/// it passes (across its path when it comes straight on), made in time `t` (at least a step).
+/// The most urgent one wins: its velocity, and its urgency (the speed it asks for).
+fn give_way(
+    ring: &Ring,
+    range: f32,
+    own: Vec2,
+    near: f32,
+    horizon: f32,
+    slow: f32,
+    dt: f32,
+) -> Option<(f32, Vec2)> {
+    let depth = ring.depth();
+    let mut best: Option<(f32, Vec2)> = None;
+    for k in 0..depth.len() {
+        let u = ring.point_velocity(k);
+        if depth[k] >= range || u.length_squared() <= slow * slow {
+            continue;
+        }
+        let r = ring.ray(k) * depth[k];
+        let w = u - own;
+        let t = -r.dot(w) / w.length_squared();
+        if !(t > 0.0 && t < horizon) {
+            continue;
+        }
+        let c = r + t * w;
+        let d = c.length();
+        if d >= near {
+            continue;
+        }
+        let away = if d > 1e-3 * near {
+            -c / d
+        } else {
+            -w.perp().normalize()
+        };
+        let step = away * ((near - d) / t.max(dt));
+        let urgency = step.length();
+        if best.is_none_or(|(b, _)| urgency > b) {
+            best = Some((urgency, step));
+        }
+    }
+    best
 }
 
 /// The agent a steering rule decides for.
