@@ -196,12 +196,12 @@ fn give_way(
 ) -> Option<(f32, Vec2)> {
     let depth = ring.depth();
     let mut best: Option<(f32, Vec2)> = None;
-    for k in 0..depth.len() {
+    for (k, &dk) in depth.iter().enumerate() {
         let u = ring.point_velocity(k);
-        if depth[k] >= range || u.length_squared() <= slow * slow {
+        if dk >= range || u.length_squared() <= slow * slow {
             continue;
         }
-        let r = ring.ray(k) * depth[k];
+        let r = ring.ray(k) * dk;
         let w = u - own;
         let t = -r.dot(w) / w.length_squared();
         if !(t > 0.0 && t < horizon) {
