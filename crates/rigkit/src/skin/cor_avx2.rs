@@ -13,7 +13,7 @@ use glam::Vec3;
 
 use super::cor::RigidJoint;
 use super::deform::Block;
-use super::lanes_avx2::{load_xyz, skin_groups};
+use super::lanes_avx2::{load_xyz, skin_groups, transpose4};
 
 /// Whether [`rigid_block`] takes this block: the CPU has AVX2 (`crate::cpu`'s AVX2 level), the
 /// block eight vertices or more.
@@ -38,38 +38,97 @@ pub(super) fn rows(joints: &[RigidJoint]) -> Vec<[f32; 8]> {
 ///
 /// # Panics
 /// If `centres` does not hold one centre per position of the block, or a joint index is beyond
-/// the palette (every gather is bounds-checked first).
+/// the palette.
 #[target_feature(enable = "avx2,fma")]
 pub(super) fn rigid_block(rows: &[[f32; 8]], centres: &[Vec3], b: Block<'_>) {
     assert_eq!(centres.len(), b.positions.len(), "one centre per vertex");
-    assert!(
-        b.joints.iter().all(|&j| (j as usize) < rows.len()),
-        "joint index beyond the palette"
-    );
-    let width = b.width;
+    match b.width {
+        3 => rigid_lanes::<3>(rows, centres, b),
+        4 => rigid_lanes::<4>(rows, centres, b),
+        _ => rigid_lanes::<0>(rows, centres, b),
+    }
+}
+
+/// [`rigid_block`] for influence width `W` (0: only known at run time). Each influence of eight
+/// vertices is eight row loads (two halves of 16 bytes each) and two 4×4 transposes, as
+/// DQS-AVX2 reads its dual quaternions: that puts the quaternion and the half translation in
+/// lanes with 16 shuffles where seven gathers cost several times more.
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+fn rigid_lanes<const W: usize>(rows: &[[f32; 8]], centres: &[Vec3], b: Block<'_>) {
+    let width = if W == 0 { b.width } else { W };
     let (js, ws) = (b.joints, b.weights);
     let cs = centres.as_ptr() as *const f32;
-    let base = rows.as_ptr() as *const f32;
     skin_groups(
         b,
         |v| {
             // SAFETY: `skin_groups` passes group starts with `v + 8 <= n`, and `centres` holds
             // `n` points of three floats (asserted above); the CPU has AVX2.
             let c = unsafe { load_xyz(cs.add(3 * v)) };
+            let r = v * width..(v + 8) * width;
+            let (js, ws) = (&js[r.clone()], &ws[r]);
+            let weights = Weights8::<W>::load(ws);
             Turn::blend(width, c, |k| {
-                let j = |i: usize| i32::from(js[(v + i) * width + k]) * 8;
-                let idx = _mm256_setr_epi32(j(0), j(1), j(2), j(3), j(4), j(5), j(6), j(7));
-                // SAFETY: every joint index is below `rows.len()` (asserted above), so
-                // `base + 8 j + c`, `c < 7`, is inside the rows.
-                let g = |c: usize| unsafe { _mm256_i32gather_ps::<4>(base.add(c), idx) };
-                let w = |i: usize| ws[(v + i) * width + k];
-                let w = _mm256_setr_ps(w(0), w(1), w(2), w(3), w(4), w(5), w(6), w(7));
-                ([g(0), g(1), g(2), g(3)], [g(4), g(5), g(6)], w)
+                let row = |i: usize| &rows[js[i * width + k] as usize];
+                // Vertices `i` and `i + 4` in the two halves of a register: floats
+                // `4 half .. 4 half + 4` of their rows.
+                let pair = |i: usize, half: usize| {
+                    let (lo, hi) = (&row(i)[4 * half..][..4], &row(i + 4)[4 * half..][..4]);
+                    // SAFETY: `lo` and `hi` are four floats each, the floats loaded.
+                    let (lo, hi) =
+                        unsafe { (_mm_loadu_ps(lo.as_ptr()), _mm_loadu_ps(hi.as_ptr())) };
+                    _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(lo), hi)
+                };
+                let q = transpose4(pair(0, 0), pair(1, 0), pair(2, 0), pair(3, 0));
+                let [hx, hy, hz, _] = transpose4(pair(0, 1), pair(1, 1), pair(2, 1), pair(3, 1));
+                (q, [hx, hy, hz], weights.get(ws, width, k))
             })
         },
         |m, p| m.point(p),
         |m, n| m.vector(n),
     );
+}
+
+/// The weights of eight vertices, `W` per vertex: for widths 3 and 4 read into lanes all at once
+/// (as packed points, or by two 4×4 transposes), else one by one when asked for.
+struct Weights8<const W: usize> {
+    lanes: [__m256; 4],
+}
+
+impl<const W: usize> Weights8<W> {
+    /// `weights` holds `8 * W` entries (for `W` 3 or 4; others read nothing here).
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    fn load(weights: &[f32]) -> Self {
+        let mut lanes = [_mm256_setzero_ps(); 4];
+        if W == 3 {
+            let packed = &weights[..24];
+            // SAFETY: `packed` is the 24 floats `load_xyz` reads.
+            lanes[..3].copy_from_slice(&unsafe { load_xyz(packed.as_ptr()) });
+        }
+        if W == 4 {
+            let row = |i: usize| {
+                let (lo, hi) = (&weights[i * 4..][..4], &weights[(i + 4) * 4..][..4]);
+                // SAFETY: `lo` and `hi` are four floats each, the floats loaded.
+                let (lo, hi) = unsafe { (_mm_loadu_ps(lo.as_ptr()), _mm_loadu_ps(hi.as_ptr())) };
+                _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(lo), hi)
+            };
+            lanes = transpose4(row(0), row(1), row(2), row(3));
+        }
+        Weights8 { lanes }
+    }
+
+    /// Influence `k`'s weights in lanes (`weights`: the `8 * width` of the group).
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    fn get(&self, weights: &[f32], width: usize, k: usize) -> __m256 {
+        if W == 3 || W == 4 {
+            self.lanes[k]
+        } else {
+            let w = |i: usize| weights[i * width + k];
+            _mm256_setr_ps(w(0), w(1), w(2), w(3), w(4), w(5), w(6), w(7))
+        }
+    }
 }
 
 /// `a × b` per component, as `cor::cross`.
