@@ -68,6 +68,9 @@ pub struct Args {
     /// For `bench weights`: runs per measurement.
     #[arg(long, default_value_t = 5)]
     runs: usize,
+    /// For `bench weights`: only the skinning row (CoR, LBS and DQS of 65,536 vertices in turns).
+    #[arg(long)]
+    skinning: bool,
     /// For `bench core`, `ik` and `clip`: ozz-animation 0.16.0's harness, or the folder holding
     /// `harness-sse2` and `harness-native` (`clips-sse2` and `clips-native` for `bench clip`;
     /// `sh reference/ozz/build.sh` prints it), run in turns with rigkit's rows on the same
@@ -152,9 +155,12 @@ pub fn run(args: Args) -> CmdResult {
                 json: args.json,
             })
         }
-        Topic::Weights => {
-            super::bench_weights::run(args.runs, args.python.as_deref(), args.blender.as_deref())
-        }
+        Topic::Weights => super::bench_weights::run(
+            args.runs,
+            args.skinning,
+            args.python.as_deref(),
+            args.blender.as_deref(),
+        ),
     }
 }
 

@@ -75,12 +75,16 @@ fn anchor(python: &Path, script: &str, args: &[String]) -> Result<f64, String> {
 
 pub fn run(
     runs: usize,
+    skinning_only: bool,
     python: Option<&Path>,
     blender: Option<&Path>,
 ) -> Result<(), Box<dyn std::error::Error>> {
     let runs = runs.max(1);
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
     println!("rigkit bench weights: one thread, median of {runs} runs in turns with the anchors");
+    if skinning_only {
+        return skinning(runs);
+    }
     for (rings, segments, target) in [(201usize, 50usize, 0.1f64), (401, 100, 0.6)] {
         let (p, idx, bones) = cylinder(rings, segments);
         let o = HeatOptions::default();
@@ -180,6 +184,11 @@ pub fn run(
             if s <= target { "PASS" } else { "MISS" }
         );
     }
+    skinning(runs)
+}
+
+/// The skinning row: CoR beside LBS and DQS, `4 × max(runs, 5)` calls of each in turns.
+fn skinning(runs: usize) -> Result<(), Box<dyn std::error::Error>> {
     // Skinning: the core bench's random 65,536-vertex, 4-influence, 64-joint row (a rigid
     // palette, so CoR takes its AVX-512 or AVX2 lanes where the CPU has them; RIGKIT_SIMD=avx2
     // times the AVX2 paths of all three on a CPU with AVX-512). The run time does not

@@ -429,24 +429,27 @@ pub(super) fn rigid_joints(palette: &[Affine3A]) -> Option<Vec<RigidJoint>> {
         .collect()
 }
 
-/// `a × b`, each component as glam's `Vec3A::cross` computes it.
+/// `a × b` with one fused multiply-subtract per component: `a.y b.z − (a.z b.y)` with the
+/// second product rounded and the rest rounded once, ...
 #[inline(always)]
-fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+fn cross_fused(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
     [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
+        a[1].mul_add(b[2], -(a[2] * b[1])),
+        a[2].mul_add(b[0], -(a[0] * b[2])),
+        a[0].mul_add(b[1], -(a[1] * b[0])),
     ]
 }
 
-/// One vertex by a rigid palette, in the operations and order the AVX-512 lanes repeat
-/// (`cor_avx512`), so both give the same bits. Joint `j` (unit quaternion `(u, w)`, half
-/// translation `h`) moves the centre `c` to `R_j c + t_j = c + 2 s_j` with
-/// `s_j = w (u × c) + u × (u × c) + h`; the moved centres are blended linearly as
+/// One vertex by a rigid palette, in the operations and order the AVX2 and AVX-512 lanes repeat
+/// (`Turn` of the lane template, `lanes.rs`), so all give the same bits: fused multiply-adds
+/// (`mul_add`, exactly rounded on every target) wherever a product is summed. Joint `j` (unit
+/// quaternion `(u, w)`, half translation `h`) moves the centre `c` to `R_j c + t_j = c + 2 s_j`
+/// with `s_j = w (u × c) + u × (u × c) + h`; the moved centres are blended linearly as
 /// `l = c + 2 Σ w_j s_j` (the weights sum to 1, [`Influences`] normalises them; the 2 and the `c`
-/// once per vertex instead of once per influence), the quaternions by the running-sum hemisphere rule (the first as it is). With
-/// `s = 2 / |q|²` (0 when the sum is zero), `R v = v + s (w e + u × e)`, `e = u × v`; the vertex
-/// goes to `l + R (p − c)`, its normal to `R n`.
+/// once per vertex instead of once per influence), the quaternions by the running-sum hemisphere
+/// rule (the first as it is). With `s = 2 / |q|²` (0 when the sum is zero),
+/// `R v = v + s (w e + u × e)`, `e = u × v`; the vertex goes to `l + R (p − c)`, its normal to
+/// `R n`.
 #[inline(always)]
 pub(super) fn rigid_vertex(
     joints: &[RigidJoint],
@@ -461,27 +464,30 @@ pub(super) fn rigid_vertex(
     for (k, (&j, &w)) in js.iter().zip(ws).enumerate() {
         let jt = &joints[j as usize];
         let u = [jt.q[0], jt.q[1], jt.q[2]];
-        let a = cross(u, c);
-        let b = cross(u, a);
-        let sj: [f32; 3] = std::array::from_fn(|i| (a[i] * jt.q[3] + b[i]) + jt.h[i]);
+        let a = cross_fused(u, c);
+        let b = cross_fused(u, a);
+        let sj: [f32; 3] = std::array::from_fn(|i| a[i].mul_add(jt.q[3], b[i]) + jt.h[i]);
         if k == 0 {
             q = jt.q.map(|x| x * w);
             e = sj.map(|x| x * w);
             continue;
         }
-        let dot = (q[0] * jt.q[0] + q[1] * jt.q[1]) + (q[2] * jt.q[2] + q[3] * jt.q[3]);
+        let dot = q[3].mul_add(
+            jt.q[3],
+            q[2].mul_add(jt.q[2], q[1].mul_add(jt.q[1], q[0] * jt.q[0])),
+        );
         let signed = w.copysign(dot);
-        q = std::array::from_fn(|i| q[i] + jt.q[i] * signed);
-        e = std::array::from_fn(|i| e[i] + sj[i] * w);
+        q = std::array::from_fn(|i| jt.q[i].mul_add(signed, q[i]));
+        e = std::array::from_fn(|i| sj[i].mul_add(w, e[i]));
     }
-    let l: [f32; 3] = std::array::from_fn(|i| c[i] + (e[i] + e[i]));
-    let n2 = (q[0] * q[0] + q[1] * q[1]) + (q[2] * q[2] + q[3] * q[3]);
+    let l: [f32; 3] = std::array::from_fn(|i| e[i].mul_add(2.0, c[i]));
+    let n2 = q[3].mul_add(q[3], q[2].mul_add(q[2], q[1].mul_add(q[1], q[0] * q[0])));
     let s = if n2 > 0.0 { 2.0 / n2 } else { 0.0 };
     let u = [q[0], q[1], q[2]];
     let rotate = |v: [f32; 3]| -> [f32; 3] {
-        let e = cross(u, v);
-        let ue = cross(u, e);
-        std::array::from_fn(|i| v[i] + (e[i] * q[3] + ue[i]) * s)
+        let e = cross_fused(u, v);
+        let ue = cross_fused(u, e);
+        std::array::from_fn(|i| e[i].mul_add(q[3], ue[i]).mul_add(s, v[i]))
     };
     let d: [f32; 3] = std::array::from_fn(|i| p[i] - c[i]);
     let r = rotate(d);
@@ -679,4 +685,105 @@ pub fn skin_asset(
         });
     }
     Ok(out)
+}
+
+#[cfg(test)]
+pub(super) mod tests {
+    use glam::{Affine3A, Quat, Vec3};
+
+    /// Random cases of the lanes' bit-for-bit tests (`cor_avx2`, `cor_avx512`): 300, or
+    /// `PROPTEST_CASES` when set (as the proptests of the other kernels take it).
+    pub(in crate::skin) fn cases() -> usize {
+        std::env::var("PROPTEST_CASES")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(300)
+    }
+
+    use super::{rigid_joints, rigid_vertex, RigidJoint};
+
+    /// `rigid_vertex` as it was before the fused multiply-adds (one rounding per product and
+    /// per sum), the reference the fused version is held to.
+    fn unfused(
+        joints: &[RigidJoint],
+        js: &[u16],
+        ws: &[f32],
+        c: [f32; 3],
+        p: [f32; 3],
+    ) -> [f32; 3] {
+        let cross = |a: [f32; 3], b: [f32; 3]| {
+            [
+                a[1] * b[2] - a[2] * b[1],
+                a[2] * b[0] - a[0] * b[2],
+                a[0] * b[1] - a[1] * b[0],
+            ]
+        };
+        let (mut q, mut e) = ([0.0f32; 4], [0.0f32; 3]);
+        for (k, (&j, &w)) in js.iter().zip(ws).enumerate() {
+            let jt = &joints[j as usize];
+            let u = [jt.q[0], jt.q[1], jt.q[2]];
+            let a = cross(u, c);
+            let b = cross(u, a);
+            let sj: [f32; 3] = std::array::from_fn(|i| (a[i] * jt.q[3] + b[i]) + jt.h[i]);
+            if k == 0 {
+                q = jt.q.map(|x| x * w);
+                e = sj.map(|x| x * w);
+                continue;
+            }
+            let dot = (q[0] * jt.q[0] + q[1] * jt.q[1]) + (q[2] * jt.q[2] + q[3] * jt.q[3]);
+            let signed = w.copysign(dot);
+            q = std::array::from_fn(|i| q[i] + jt.q[i] * signed);
+            e = std::array::from_fn(|i| e[i] + sj[i] * w);
+        }
+        let l: [f32; 3] = std::array::from_fn(|i| c[i] + (e[i] + e[i]));
+        let n2 = (q[0] * q[0] + q[1] * q[1]) + (q[2] * q[2] + q[3] * q[3]);
+        let s = if n2 > 0.0 { 2.0 / n2 } else { 0.0 };
+        let u = [q[0], q[1], q[2]];
+        let d: [f32; 3] = std::array::from_fn(|i| p[i] - c[i]);
+        let ed = cross(u, d);
+        let ue = cross(u, ed);
+        std::array::from_fn(|i| l[i] + (d[i] + (ed[i] * q[3] + ue[i]) * s))
+    }
+
+    /// The fused arithmetic moves no vertex by more than a few units in the last place of the
+    /// mesh's size from the unfused one (random rigid palettes of 64 joints, 4 influences,
+    /// points and centres within 3 of the origin, translations within 1, rotations up to 180°):
+    /// the two differ only in rounding. Prints the largest difference.
+    #[test]
+    fn fused_arithmetic_stays_within_rounding_of_the_unfused() {
+        let state = std::cell::Cell::new(0x9E37_79B9_7F4A_7C15u64);
+        let unit = || {
+            let mut s = state.get();
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            state.set(s);
+            (s >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let v3 = || Vec3::new(unit() * 2.0 - 1.0, unit() * 2.0 - 1.0, unit() * 2.0 - 1.0);
+        let palette: Vec<Affine3A> = (0..64)
+            .map(|_| {
+                let axis = v3().normalize_or(Vec3::Z);
+                Affine3A::from_rotation_translation(Quat::from_axis_angle(axis, 3.2 * unit()), v3())
+            })
+            .collect();
+        let joints = rigid_joints(&palette).expect("a rigid palette");
+        let mut worst = 0.0f32;
+        for _ in 0..100_000 {
+            let js: Vec<u16> = (0..4).map(|_| (unit() * 63.99) as u16).collect();
+            let raw: Vec<f32> = (0..4).map(|_| unit() + 1e-3).collect();
+            let sum: f32 = raw.iter().sum();
+            let ws: Vec<f32> = raw.iter().map(|w| w / sum).collect();
+            let (c, p) = ((v3() * 3.0).to_array(), (v3() * 3.0).to_array());
+            let (fused, _) = rigid_vertex(&joints, &js, &ws, c, p, None);
+            let old = unfused(&joints, &js, &ws, c, p);
+            let d = (Vec3::from_array(fused) - Vec3::from_array(old))
+                .abs()
+                .max_element();
+            worst = worst.max(d);
+        }
+        println!("fused against unfused CoR: largest coordinate difference {worst:.3e}");
+        // Coordinates up to ~7 in size: an ulp there is 4.8e-7.
+        assert!(worst < 1e-5, "largest difference {worst:e}");
+    }
 }

@@ -1,11 +1,14 @@
 //! Centre-of-rotation skinning of a rigid palette, eight vertices per AVX2 register, for CPUs
 //! without AVX-512 (which took the scalar path before: 16.7× DQS's time).
 //!
-//! Each lane does the operations of `cor::rigid_vertex` in its order, one IEEE operation at a
-//! time and no fused multiply-adds, so the output has the bits of the scalar path (and of the
-//! AVX-512 lanes, `cor_avx512`). A joint is one row of eight floats (its unit quaternion, half
-//! translation and a pad); each component of influence `k` of eight vertices is one gather from
-//! those rows, so any palette size and any influence width take this path.
+//! The arithmetic on the lanes is the template's `Turn` (`lanes.rs`, shared with `cor_avx512`):
+//! the operations of `cor::rigid_vertex` in its order, fused multiply-adds where it has
+//! `mul_add`, so the output has the bits of the scalar path (and of the AVX-512 lanes). What is
+//! here is the data movement: a joint is one row of eight floats (its unit quaternion, half
+//! translation and a pad), and influence `k` of eight vertices is their eight rows read in two
+//! 16-byte halves and put in lanes by two 4×4 transposes, as DQS-AVX2 reads its dual
+//! quaternions (seven gathers per influence, the first version, cost several times more). Any
+//! palette size and any influence width take this path.
 
 use std::arch::x86_64::*;
 
@@ -13,7 +16,7 @@ use glam::Vec3;
 
 use super::cor::RigidJoint;
 use super::deform::Block;
-use super::lanes_avx2::{load_xyz, skin_groups, transpose4};
+use super::lanes_avx2::{load_xyz, skin_groups, transpose4, Turn};
 
 /// Whether [`rigid_block`] takes this block: the CPU has AVX2 (`crate::cpu`'s AVX2 level), the
 /// block eight vertices or more.
@@ -68,7 +71,7 @@ fn rigid_lanes<const W: usize>(rows: &[[f32; 8]], centres: &[Vec3], b: Block<'_>
             let r = v * width..(v + 8) * width;
             let (js, ws) = (&js[r.clone()], &ws[r]);
             let weights = Weights8::<W>::load(ws);
-            Turn::blend(width, c, |k| {
+            Turn::blend::<W>(width, c, |k| {
                 let row = |i: usize| &rows[js[i * width + k] as usize];
                 // Vertices `i` and `i + 4` in the two halves of a register: floats
                 // `4 half .. 4 half + 4` of their rows.
@@ -131,108 +134,6 @@ impl<const W: usize> Weights8<W> {
     }
 }
 
-/// `a × b` per component, as `cor::cross`.
-#[inline]
-#[target_feature(enable = "avx2,fma")]
-fn cross(a: &[__m256; 3], b: &[__m256; 3]) -> [__m256; 3] {
-    [
-        _mm256_sub_ps(_mm256_mul_ps(a[1], b[2]), _mm256_mul_ps(a[2], b[1])),
-        _mm256_sub_ps(_mm256_mul_ps(a[2], b[0]), _mm256_mul_ps(a[0], b[2])),
-        _mm256_sub_ps(_mm256_mul_ps(a[0], b[1]), _mm256_mul_ps(a[1], b[0])),
-    ]
-}
-
-/// `magnitude`'s magnitude with `sign`'s sign bit (`f32::copysign`), per lane.
-#[inline]
-#[target_feature(enable = "avx2,fma")]
-fn copysign(magnitude: __m256, sign: __m256) -> __m256 {
-    let bit = _mm256_set1_ps(-0.0);
-    _mm256_or_ps(_mm256_and_ps(sign, bit), _mm256_andnot_ps(bit, magnitude))
-}
-
-/// The blended rotation (quaternion `(u, w)`, `s = 2 / |q|²`, 0 for a zero sum), the blended
-/// centre `l` and the centre `c` of eight vertices: `cor::rigid_vertex` in lanes.
-struct Turn {
-    u: [__m256; 3],
-    w: __m256,
-    s: __m256,
-    l: [__m256; 3],
-    c: [__m256; 3],
-}
-
-impl Turn {
-    /// `influence(k)`: quaternion, half translation and weight of influence `k` in lanes.
-    #[inline]
-    #[target_feature(enable = "avx2,fma")]
-    fn blend(
-        width: usize,
-        c: [__m256; 3],
-        influence: impl Fn(usize) -> ([__m256; 4], [__m256; 3], __m256),
-    ) -> Turn {
-        let zero = _mm256_setzero_ps();
-        let mut q = [zero; 4];
-        let mut e = [zero; 3];
-        for k in 0..width {
-            let (qj, hj, w) = influence(k);
-            let u = [qj[0], qj[1], qj[2]];
-            let a = cross(&u, &c);
-            let b = cross(&u, &a);
-            let sj: [__m256; 3] = std::array::from_fn(|i| {
-                _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(a[i], qj[3]), b[i]), hj[i])
-            });
-            if k == 0 {
-                q = qj.map(|x| _mm256_mul_ps(x, w));
-                e = sj.map(|x| _mm256_mul_ps(x, w));
-                continue;
-            }
-            let dot = _mm256_add_ps(
-                _mm256_add_ps(_mm256_mul_ps(q[0], qj[0]), _mm256_mul_ps(q[1], qj[1])),
-                _mm256_add_ps(_mm256_mul_ps(q[2], qj[2]), _mm256_mul_ps(q[3], qj[3])),
-            );
-            let signed = copysign(w, dot);
-            q = std::array::from_fn(|i| _mm256_add_ps(q[i], _mm256_mul_ps(qj[i], signed)));
-            e = std::array::from_fn(|i| _mm256_add_ps(e[i], _mm256_mul_ps(sj[i], w)));
-        }
-        let l = std::array::from_fn(|i| _mm256_add_ps(c[i], _mm256_add_ps(e[i], e[i])));
-        let n2 = _mm256_add_ps(
-            _mm256_add_ps(_mm256_mul_ps(q[0], q[0]), _mm256_mul_ps(q[1], q[1])),
-            _mm256_add_ps(_mm256_mul_ps(q[2], q[2]), _mm256_mul_ps(q[3], q[3])),
-        );
-        let positive = _mm256_cmp_ps::<_CMP_GT_OQ>(n2, zero);
-        let s = _mm256_and_ps(_mm256_div_ps(_mm256_set1_ps(2.0), n2), positive);
-        Turn {
-            u: [q[0], q[1], q[2]],
-            w: q[3],
-            s,
-            l,
-            c,
-        }
-    }
-
-    /// The rotation alone: `v + (w e + u × e) s` with `e = u × v`.
-    #[inline]
-    #[target_feature(enable = "avx2,fma")]
-    fn vector(&self, v: [__m256; 3]) -> [__m256; 3] {
-        let e = cross(&self.u, &v);
-        let ue = cross(&self.u, &e);
-        std::array::from_fn(|i| {
-            _mm256_add_ps(
-                v[i],
-                _mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(e[i], self.w), ue[i]), self.s),
-            )
-        })
-    }
-
-    /// `l + R (p − c)`.
-    #[inline]
-    #[target_feature(enable = "avx2,fma")]
-    fn point(&self, p: [__m256; 3]) -> [__m256; 3] {
-        let d = std::array::from_fn(|i| _mm256_sub_ps(p[i], self.c[i]));
-        let r = self.vector(d);
-        std::array::from_fn(|i| _mm256_add_ps(self.l[i], r[i]))
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use glam::{Affine3A, Quat, Vec3};
@@ -258,7 +159,7 @@ mod tests {
             state.set(s);
             (s >> 40) as f32 / (1u64 << 24) as f32
         };
-        for case in 0..300 {
+        for case in 0..super::super::cor::tests::cases() {
             let joints = [1usize, 7, 8, 9, 33, 64, 70, 200][case % 8];
             let width = 1 + case / 8 % 5;
             let n = 8 + (unit() * 2100.0) as usize % [40, 70, 2100][case % 3];

@@ -1,20 +1,19 @@
 //! Centre-of-rotation skinning of a rigid palette of at most 64 joints, sixteen vertices per
 //! AVX-512 register, for influence widths 3 and 4 (the lane machinery: `lanes_avx512`).
 //!
-//! Each lane does the operations of `cor::rigid_vertex` in its order, one IEEE operation at a
-//! time and no fused multiply-adds, so the output has the bits of the scalar path. A joint is
-//! seven numbers in the register table (its unit quaternion and translation), so an influence
-//! costs seven lookups, one fewer than DQS's eight: the centre is turned by each joint's
-//! quaternion instead of by its matrix.
-
-use std::arch::x86_64::*;
+//! The arithmetic on the lanes is the template's `Turn` (`lanes.rs`, shared with `cor_avx2`):
+//! the operations of `cor::rigid_vertex` in its order, fused multiply-adds where it has
+//! `mul_add`, so the output has the bits of the scalar path. A joint is seven numbers in the
+//! register table (its unit quaternion and half translation), so an influence costs seven
+//! lookups, one fewer than DQS's eight: the centre is turned by each joint's quaternion instead
+//! of by its matrix.
 
 use glam::Vec3;
 
 use super::cor::RigidJoint;
 use super::deform::Block;
 use super::lanes_avx512::{
-    fits as lanes_fit, load_xyz, lookup, quarters, skin_groups, table, Influences16, Table,
+    fits as lanes_fit, load_xyz, lookup, quarters, skin_groups, table, Influences16, Table, Turn,
     MAX_JOINTS,
 };
 
@@ -61,7 +60,7 @@ fn rigid_lanes<const W: usize, const Q: usize>(table: &Table<7>, centres: &[Vec3
             // SAFETY: `skin_groups` passes group starts with `v + 16 <= n`, and `centres` holds
             // `n` points of three floats (asserted in `rigid_block`); the CPU has AVX-512F.
             let c = unsafe { load_xyz(cs.add(3 * v)) };
-            Turn::blend::<W>(c, |k| {
+            Turn::blend::<W>(W, c, |k| {
                 let (idx, high, w) = inf.get::<Q>(k);
                 let c = |c: usize| lookup::<Q>(&table[c], idx, high);
                 ([c(0), c(1), c(2), c(3)], [c(4), c(5), c(6)], w)
@@ -70,111 +69,6 @@ fn rigid_lanes<const W: usize, const Q: usize>(table: &Table<7>, centres: &[Vec3
         |m, p| m.point(p),
         |m, n| m.vector(n),
     );
-}
-
-/// `a × b` per component, as `cor::cross`.
-#[inline]
-#[target_feature(enable = "avx512f")]
-fn cross(a: &[__m512; 3], b: &[__m512; 3]) -> [__m512; 3] {
-    [
-        _mm512_sub_ps(_mm512_mul_ps(a[1], b[2]), _mm512_mul_ps(a[2], b[1])),
-        _mm512_sub_ps(_mm512_mul_ps(a[2], b[0]), _mm512_mul_ps(a[0], b[2])),
-        _mm512_sub_ps(_mm512_mul_ps(a[0], b[1]), _mm512_mul_ps(a[1], b[0])),
-    ]
-}
-
-/// `magnitude`'s magnitude with `sign`'s sign bit (`f32::copysign`), per lane.
-#[inline]
-#[target_feature(enable = "avx512f")]
-fn copysign(magnitude: __m512, sign: __m512) -> __m512 {
-    let (sign, magnitude) = (_mm512_castps_si512(sign), _mm512_castps_si512(magnitude));
-    _mm512_castsi512_ps(_mm512_ternarylogic_epi32::<0xCA>(
-        _mm512_set1_epi32(i32::MIN),
-        sign,
-        magnitude,
-    ))
-}
-
-/// The blended rotation (quaternion `(u, w)`, `s = 2 / |q|²`, 0 for a zero sum), the linearly
-/// blended centre `l` and the centre `c` of sixteen vertices: `cor::rigid_vertex` in lanes.
-struct Turn {
-    u: [__m512; 3],
-    w: __m512,
-    s: __m512,
-    l: [__m512; 3],
-    c: [__m512; 3],
-}
-
-impl Turn {
-    /// `influence(k)`: quaternion, translation and weight of influence `k` in lanes.
-    #[inline]
-    #[target_feature(enable = "avx512f")]
-    fn blend<const W: usize>(
-        c: [__m512; 3],
-        influence: impl Fn(usize) -> ([__m512; 4], [__m512; 3], __m512),
-    ) -> Turn {
-        let zero = _mm512_setzero_ps();
-        let mut q = [zero; 4];
-        let mut e = [zero; 3];
-        for k in 0..W {
-            let (qj, hj, w) = influence(k);
-            let u = [qj[0], qj[1], qj[2]];
-            let a = cross(&u, &c);
-            let b = cross(&u, &a);
-            let sj: [__m512; 3] = std::array::from_fn(|i| {
-                _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(a[i], qj[3]), b[i]), hj[i])
-            });
-            if k == 0 {
-                q = qj.map(|x| _mm512_mul_ps(x, w));
-                e = sj.map(|x| _mm512_mul_ps(x, w));
-                continue;
-            }
-            let dot = _mm512_add_ps(
-                _mm512_add_ps(_mm512_mul_ps(q[0], qj[0]), _mm512_mul_ps(q[1], qj[1])),
-                _mm512_add_ps(_mm512_mul_ps(q[2], qj[2]), _mm512_mul_ps(q[3], qj[3])),
-            );
-            let signed = copysign(w, dot);
-            q = std::array::from_fn(|i| _mm512_add_ps(q[i], _mm512_mul_ps(qj[i], signed)));
-            e = std::array::from_fn(|i| _mm512_add_ps(e[i], _mm512_mul_ps(sj[i], w)));
-        }
-        let l = std::array::from_fn(|i| _mm512_add_ps(c[i], _mm512_add_ps(e[i], e[i])));
-        let n2 = _mm512_add_ps(
-            _mm512_add_ps(_mm512_mul_ps(q[0], q[0]), _mm512_mul_ps(q[1], q[1])),
-            _mm512_add_ps(_mm512_mul_ps(q[2], q[2]), _mm512_mul_ps(q[3], q[3])),
-        );
-        let positive = _mm512_cmp_ps_mask::<_CMP_GT_OQ>(n2, zero);
-        let s = _mm512_maskz_div_ps(positive, _mm512_set1_ps(2.0), n2);
-        Turn {
-            u: [q[0], q[1], q[2]],
-            w: q[3],
-            s,
-            l,
-            c,
-        }
-    }
-
-    /// The rotation alone: `v + (w e + u × e) s` with `e = u × v`.
-    #[inline]
-    #[target_feature(enable = "avx512f")]
-    fn vector(&self, v: [__m512; 3]) -> [__m512; 3] {
-        let e = cross(&self.u, &v);
-        let ue = cross(&self.u, &e);
-        std::array::from_fn(|i| {
-            _mm512_add_ps(
-                v[i],
-                _mm512_mul_ps(_mm512_add_ps(_mm512_mul_ps(e[i], self.w), ue[i]), self.s),
-            )
-        })
-    }
-
-    /// `l + R (p − c)`.
-    #[inline]
-    #[target_feature(enable = "avx512f")]
-    fn point(&self, p: [__m512; 3]) -> [__m512; 3] {
-        let d = std::array::from_fn(|i| _mm512_sub_ps(p[i], self.c[i]));
-        let r = self.vector(d);
-        std::array::from_fn(|i| _mm512_add_ps(self.l[i], r[i]))
-    }
 }
 
 #[cfg(test)]
@@ -238,7 +132,7 @@ mod tests {
             state.set(s);
             (s >> 40) as f32 / (1u64 << 24) as f32
         };
-        for case in 0..300 {
+        for case in 0..super::super::cor::tests::cases() {
             let joints = [1usize, 7, 16, 17, 32, 33, 64, 70][case % 8];
             let width = 1 + case / 8 % 5;
             let n = 1 + (unit() * 2100.0) as usize % [40, 70, 2100][case % 3];

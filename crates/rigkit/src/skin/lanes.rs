@@ -7,28 +7,33 @@
 //!
 //! - `Motion`: the dual quaternion blend with the hemisphere rule (`Motion::blend`) and its
 //!   action on points and normals, as `dual_quat::blend4` and `dual_quat::Blended` do it;
+//! - `Turn`: centre-of-rotation skinning of a rigid palette (`cor::rigid_vertex` in lanes), for
+//!   `cor_avx2` and `cor_avx512`;
 //! - `Affine`: a matrix and translation per lane, applied to points and to normals (glam's
 //!   `Mat3A * Vec3A` and `normalize_or_zero`), as `Linear` does it;
 //! - `skin_groups`: the loop over a block's groups of vertices, with the packed-point loads and
 //!   stores.
 //!
 //! How palette entries and weights get into lanes stays in the per-instruction-set kernels
-//! (`dual_quat_avx2`, `dual_quat_avx512`, `linear_avx2`, `linear_avx512`): that is where the two
-//! instruction sets differ.
+//! (`dual_quat_avx2`, `dual_quat_avx512`, `linear_avx2`, `linear_avx512`, `cor_avx2`,
+//! `cor_avx512`): that is where the two instruction sets differ.
 //!
 //! Every generated function carries the instruction set's `#[target_feature]`, and the lane
 //! operations are the `std::arch` intrinsics themselves, passed in by name, so nothing between a
 //! kernel and its instructions is compiled without the features. (A `Lanes` trait whose
 //! `#[inline(always)]` methods had no `target_feature` of their own was tried: its intrinsics were
 //! not inlined into the kernels, see `docs/bench/structure.md`.) Each operation is one IEEE
-//! operation per lane, never a fused multiply-add, in the order of the 4-lane baseline, so every
-//! build gives the same bits.
+//! operation per lane, in the order of the scalar or 4-lane baseline, so every build gives the
+//! same bits: `Motion` and `Affine` never fuse a multiply-add (their baseline is the SSE2 build's
+//! arithmetic); `Turn` fuses exactly where `cor::rigid_vertex` calls `mul_add`, which rounds
+//! once on every target.
 
 /// Writes one instruction set's copy of the shared lane arithmetic into the invoking module.
 ///
 /// `features` is the `target_feature` list of every generated function, `register` the register
 /// type, `lanes` its `f32` lanes. `add`, `sub`, `mul`, `div`, `sqrt` and `splat` name the
 /// intrinsics for one IEEE operation per lane; `copysign(magnitude, sign)` and
+/// `div_if_positive(num, den)` (`num / den` where `den > 0`, else `+0`) and
 /// `scale_or_zero(v, rcp)` (each of `v` times `rcp` where `0 < rcp < ∞`, else `+0`) name functions
 /// of the invoking module with the same features; `load_xyz(p)` and `store_xyz(p, [x, y, z])`
 /// name its `unsafe` packed-point load and store of `lanes` points.
@@ -40,10 +45,13 @@ macro_rules! lane_kernels {
         add: $add:ident,
         sub: $sub:ident,
         mul: $mul:ident,
+        fma: $fma:ident,
+        fms: $fms:ident,
         div: $div:ident,
         sqrt: $sqrt:ident,
         splat: $splat:ident,
         copysign: $copysign:ident,
+        div_if_positive: $div_if_positive:ident,
         scale_or_zero: $scale_or_zero:ident,
         load_xyz: $load_xyz:ident,
         store_xyz: $store_xyz:ident $(,)?
@@ -157,6 +165,101 @@ macro_rules! lane_kernels {
                 let c = cross(&self.u, &v);
                 let uc = cross(&self.u, &c);
                 [0, 1, 2].map(|i| $add(v[i], $mul($add($mul(c[i], self.w), uc[i]), self.s)))
+            }
+        }
+
+        /// `a × b` with one fused multiply-subtract per component, as `cor::cross_fused`:
+        /// `a.y b.z − (a.z b.y)` rounded once after the first product, ...
+        #[inline]
+        #[target_feature(enable = $features)]
+        fn cross_fused(a: &[$V; 3], b: &[$V; 3]) -> [$V; 3] {
+            [
+                $fms(a[1], b[2], $mul(a[2], b[1])),
+                $fms(a[2], b[0], $mul(a[0], b[2])),
+                $fms(a[0], b[1], $mul(a[1], b[0])),
+            ]
+        }
+
+        /// Centre-of-rotation skinning per lane, `cor::rigid_vertex` with its operations in its
+        /// order (fused multiply-adds where it has `mul_add`): the blended rotation (quaternion
+        /// `(u, w)` and `s = 2 / |q|²`, 0 for a zero sum), the linearly blended centre `l` and
+        /// the centre `c`.
+        pub(super) struct Turn {
+            u: [$V; 3],
+            w: $V,
+            s: $V,
+            l: [$V; 3],
+            c: [$V; 3],
+        }
+
+        impl Turn {
+            /// `influence(k)`: the unit quaternion, half translation and weight of influence
+            /// `k` of the lanes' vertices, whose centres are `c`. Joint `j` moves the centre by
+            /// `2 s_j`, `s_j = w (u × c) + u × (u × c) + h`; `l = c + 2 Σ w_j s_j`; the
+            /// quaternions are blended by the running-sum hemisphere rule, the first as it is.
+            /// `W` is the influence width, 0 when only `width` knows it.
+            #[inline]
+            #[target_feature(enable = $features)]
+            pub(super) fn blend<const W: usize>(
+                width: usize,
+                c: [$V; 3],
+                influence: impl Fn(usize) -> ([$V; 4], [$V; 3], $V),
+            ) -> Turn {
+                let width = if W == 0 { width } else { W };
+                let zero = $splat(0.0);
+                let mut q = [zero; 4];
+                let mut e = [zero; 3];
+                for k in 0..width {
+                    let (qj, hj, w) = influence(k);
+                    let u = [qj[0], qj[1], qj[2]];
+                    let a = cross_fused(&u, &c);
+                    let b = cross_fused(&u, &a);
+                    let sj = [0, 1, 2].map(|i| $add($fma(a[i], qj[3], b[i]), hj[i]));
+                    if k == 0 {
+                        q = qj.map(|x| $mul(x, w));
+                        e = sj.map(|x| $mul(x, w));
+                        continue;
+                    }
+                    let dot = $fma(
+                        q[3],
+                        qj[3],
+                        $fma(q[2], qj[2], $fma(q[1], qj[1], $mul(q[0], qj[0]))),
+                    );
+                    let signed = $copysign(w, dot);
+                    q = [0, 1, 2, 3].map(|i| $fma(qj[i], signed, q[i]));
+                    e = [0, 1, 2].map(|i| $fma(sj[i], w, e[i]));
+                }
+                let l = [0, 1, 2].map(|i| $fma(e[i], $splat(2.0), c[i]));
+                let n2 = $fma(
+                    q[3],
+                    q[3],
+                    $fma(q[2], q[2], $fma(q[1], q[1], $mul(q[0], q[0]))),
+                );
+                Turn {
+                    u: [q[0], q[1], q[2]],
+                    w: q[3],
+                    s: $div_if_positive($splat(2.0), n2),
+                    l,
+                    c,
+                }
+            }
+
+            /// The rotation alone: `v + (w e + u × e) s` with `e = u × v`.
+            #[inline]
+            #[target_feature(enable = $features)]
+            pub(super) fn vector(&self, v: [$V; 3]) -> [$V; 3] {
+                let e = cross_fused(&self.u, &v);
+                let ue = cross_fused(&self.u, &e);
+                [0, 1, 2].map(|i| $fma($fma(e[i], self.w, ue[i]), self.s, v[i]))
+            }
+
+            /// `l + R (p − c)`.
+            #[inline]
+            #[target_feature(enable = $features)]
+            pub(super) fn point(&self, p: [$V; 3]) -> [$V; 3] {
+                let d = [0, 1, 2].map(|i| $sub(p[i], self.c[i]));
+                let r = self.vector(d);
+                [0, 1, 2].map(|i| $add(self.l[i], r[i]))
             }
         }
 

@@ -12,10 +12,13 @@ super::lanes::lane_kernels! {
     add: _mm256_add_ps,
     sub: _mm256_sub_ps,
     mul: _mm256_mul_ps,
+    fma: _mm256_fmadd_ps,
+    fms: _mm256_fmsub_ps,
     div: _mm256_div_ps,
     sqrt: _mm256_sqrt_ps,
     splat: _mm256_set1_ps,
     copysign: copysign,
+    div_if_positive: div_if_positive,
     scale_or_zero: scale_or_zero,
     load_xyz: load_xyz,
     store_xyz: store_xyz,
@@ -27,6 +30,14 @@ super::lanes::lane_kernels! {
 fn copysign(magnitude: __m256, sign: __m256) -> __m256 {
     let bit = _mm256_set1_ps(-0.0);
     _mm256_or_ps(_mm256_and_ps(sign, bit), _mm256_andnot_ps(bit, magnitude))
+}
+
+/// `num / den` in the lanes where `den > 0`, `+0` in the others (and where `den` is NaN).
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+fn div_if_positive(num: __m256, den: __m256) -> __m256 {
+    let positive = _mm256_cmp_ps::<_CMP_GT_OQ>(den, _mm256_setzero_ps());
+    _mm256_and_ps(_mm256_div_ps(num, den), positive)
 }
 
 /// Each of `v` times `rcp` in the lanes where `0 < rcp < ∞`, `+0` in the others (the last step of

@@ -19,10 +19,13 @@ super::lanes::lane_kernels! {
     add: _mm512_add_ps,
     sub: _mm512_sub_ps,
     mul: _mm512_mul_ps,
+    fma: _mm512_fmadd_ps,
+    fms: _mm512_fmsub_ps,
     div: _mm512_div_ps,
     sqrt: _mm512_sqrt_ps,
     splat: _mm512_set1_ps,
     copysign: copysign,
+    div_if_positive: div_if_positive,
     scale_or_zero: scale_or_zero,
     load_xyz: load_xyz,
     store_xyz: store_xyz,
@@ -39,6 +42,14 @@ fn copysign(magnitude: __m512, sign: __m512) -> __m512 {
         sign,
         magnitude,
     ))
+}
+
+/// `num / den` in the lanes where `den > 0`, `+0` in the others (and where `den` is NaN).
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn div_if_positive(num: __m512, den: __m512) -> __m512 {
+    let positive = _mm512_cmp_ps_mask::<_CMP_GT_OQ>(den, _mm512_setzero_ps());
+    _mm512_maskz_div_ps(positive, num, den)
 }
 
 /// Each of `v` times `rcp` in the lanes where `0 < rcp < ∞`, `+0` in the others (the last step of
