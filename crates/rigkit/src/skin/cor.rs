@@ -472,16 +472,13 @@ pub(super) fn rigid_vertex(
             e = sj.map(|x| x * w);
             continue;
         }
-        let dot = q[3].mul_add(
-            jt.q[3],
-            q[2].mul_add(jt.q[2], q[1].mul_add(jt.q[1], q[0] * jt.q[0])),
-        );
+        let dot = q[1].mul_add(jt.q[1], q[0] * jt.q[0]) + q[3].mul_add(jt.q[3], q[2] * jt.q[2]);
         let signed = w.copysign(dot);
         q = std::array::from_fn(|i| jt.q[i].mul_add(signed, q[i]));
         e = std::array::from_fn(|i| sj[i].mul_add(w, e[i]));
     }
     let l: [f32; 3] = std::array::from_fn(|i| e[i].mul_add(2.0, c[i]));
-    let n2 = q[3].mul_add(q[3], q[2].mul_add(q[2], q[1].mul_add(q[1], q[0] * q[0])));
+    let n2 = q[1].mul_add(q[1], q[0] * q[0]) + q[3].mul_add(q[3], q[2] * q[2]);
     let s = if n2 > 0.0 { 2.0 / n2 } else { 0.0 };
     let u = [q[0], q[1], q[2]];
     let rotate = |v: [f32; 3]| -> [f32; 3] {

@@ -220,20 +220,18 @@ macro_rules! lane_kernels {
                         e = sj.map(|x| $mul(x, w));
                         continue;
                     }
-                    let dot = $fma(
-                        q[3],
-                        qj[3],
-                        $fma(q[2], qj[2], $fma(q[1], qj[1], $mul(q[0], qj[0]))),
+                    let dot = $add(
+                        $fma(q[1], qj[1], $mul(q[0], qj[0])),
+                        $fma(q[3], qj[3], $mul(q[2], qj[2])),
                     );
                     let signed = $copysign(w, dot);
                     q = [0, 1, 2, 3].map(|i| $fma(qj[i], signed, q[i]));
                     e = [0, 1, 2].map(|i| $fma(sj[i], w, e[i]));
                 }
                 let l = [0, 1, 2].map(|i| $fma(e[i], $splat(2.0), c[i]));
-                let n2 = $fma(
-                    q[3],
-                    q[3],
-                    $fma(q[2], q[2], $fma(q[1], q[1], $mul(q[0], q[0]))),
+                let n2 = $add(
+                    $fma(q[1], q[1], $mul(q[0], q[0])),
+                    $fma(q[3], q[3], $mul(q[2], q[2])),
                 );
                 Turn {
                     u: [q[0], q[1], q[2]],
