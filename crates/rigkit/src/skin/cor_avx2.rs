@@ -1,11 +1,14 @@
 //! Centre-of-rotation skinning of a rigid palette, eight vertices per AVX2 register, for CPUs
 //! without AVX-512 (which took the scalar path before: 16.7× DQS's time).
 //!
-//! Each lane does the operations of `cor::rigid_vertex` in its order, one IEEE operation at a
-//! time and no fused multiply-adds, so the output has the bits of the scalar path (and of the
-//! AVX-512 lanes, `cor_avx512`). A joint is one row of eight floats (its unit quaternion, half
-//! translation and a pad); each component of influence `k` of eight vertices is one gather from
-//! those rows, so any palette size and any influence width take this path.
+//! The arithmetic on the lanes is the template's `Turn` (`lanes.rs`, shared with `cor_avx512`):
+//! the operations of `cor::rigid_vertex` in its order, fused multiply-adds where it has
+//! `mul_add`, so the output has the bits of the scalar path (and of the AVX-512 lanes). What is
+//! here is the data movement: a joint is one row of eight floats (its unit quaternion, half
+//! translation and a pad), and influence `k` of eight vertices is their eight rows read in two
+//! 16-byte halves and put in lanes by two 4×4 transposes, as DQS-AVX2 reads its dual
+//! quaternions (seven gathers per influence, the first version, cost several times more). Any
+//! palette size and any influence width take this path.
 
 use std::arch::x86_64::*;
 
@@ -13,7 +16,7 @@ use glam::Vec3;
 
 use super::cor::RigidJoint;
 use super::deform::Block;
-use super::lanes_avx2::{load_xyz, skin_groups};
+use super::lanes_avx2::{load_xyz, skin_groups, transpose4, Turn};
 
 /// Whether [`rigid_block`] takes this block: the CPU has AVX2 (`crate::cpu`'s AVX2 level), the
 /// block eight vertices or more.
@@ -38,33 +41,50 @@ pub(super) fn rows(joints: &[RigidJoint]) -> Vec<[f32; 8]> {
 ///
 /// # Panics
 /// If `centres` does not hold one centre per position of the block, or a joint index is beyond
-/// the palette (every gather is bounds-checked first).
+/// the palette.
 #[target_feature(enable = "avx2,fma")]
 pub(super) fn rigid_block(rows: &[[f32; 8]], centres: &[Vec3], b: Block<'_>) {
     assert_eq!(centres.len(), b.positions.len(), "one centre per vertex");
-    assert!(
-        b.joints.iter().all(|&j| (j as usize) < rows.len()),
-        "joint index beyond the palette"
-    );
-    let width = b.width;
+    match b.width {
+        3 => rigid_lanes::<3>(rows, centres, b),
+        4 => rigid_lanes::<4>(rows, centres, b),
+        _ => rigid_lanes::<0>(rows, centres, b),
+    }
+}
+
+/// [`rigid_block`] for influence width `W` (0: only known at run time). Each influence of eight
+/// vertices is eight row loads (two halves of 16 bytes each) and two 4×4 transposes, as
+/// DQS-AVX2 reads its dual quaternions: that puts the quaternion and the half translation in
+/// lanes with 16 shuffles where seven gathers cost several times more.
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+fn rigid_lanes<const W: usize>(rows: &[[f32; 8]], centres: &[Vec3], b: Block<'_>) {
+    let width = if W == 0 { b.width } else { W };
     let (js, ws) = (b.joints, b.weights);
     let cs = centres.as_ptr() as *const f32;
-    let base = rows.as_ptr() as *const f32;
     skin_groups(
         b,
         |v| {
             // SAFETY: `skin_groups` passes group starts with `v + 8 <= n`, and `centres` holds
             // `n` points of three floats (asserted above); the CPU has AVX2.
             let c = unsafe { load_xyz(cs.add(3 * v)) };
-            Turn::blend(width, c, |k| {
-                let j = |i: usize| i32::from(js[(v + i) * width + k]) * 8;
-                let idx = _mm256_setr_epi32(j(0), j(1), j(2), j(3), j(4), j(5), j(6), j(7));
-                // SAFETY: every joint index is below `rows.len()` (asserted above), so
-                // `base + 8 j + c`, `c < 7`, is inside the rows.
-                let g = |c: usize| unsafe { _mm256_i32gather_ps::<4>(base.add(c), idx) };
-                let w = |i: usize| ws[(v + i) * width + k];
-                let w = _mm256_setr_ps(w(0), w(1), w(2), w(3), w(4), w(5), w(6), w(7));
-                ([g(0), g(1), g(2), g(3)], [g(4), g(5), g(6)], w)
+            let r = v * width..(v + 8) * width;
+            let (js, ws) = (&js[r.clone()], &ws[r]);
+            let weights = Weights8::<W>::load(ws);
+            Turn::blend::<W>(width, c, |k| {
+                let row = |i: usize| &rows[js[i * width + k] as usize];
+                // Vertices `i` and `i + 4` in the two halves of a register: floats
+                // `4 half .. 4 half + 4` of their rows.
+                let pair = |i: usize, half: usize| {
+                    let (lo, hi) = (&row(i)[4 * half..][..4], &row(i + 4)[4 * half..][..4]);
+                    // SAFETY: `lo` and `hi` are four floats each, the floats loaded.
+                    let (lo, hi) =
+                        unsafe { (_mm_loadu_ps(lo.as_ptr()), _mm_loadu_ps(hi.as_ptr())) };
+                    _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(lo), hi)
+                };
+                let q = transpose4(pair(0, 0), pair(1, 0), pair(2, 0), pair(3, 0));
+                let [hx, hy, hz, _] = transpose4(pair(0, 1), pair(1, 1), pair(2, 1), pair(3, 1));
+                (q, [hx, hy, hz], weights.get(ws, width, k))
             })
         },
         |m, p| m.point(p),
@@ -72,105 +92,45 @@ pub(super) fn rigid_block(rows: &[[f32; 8]], centres: &[Vec3], b: Block<'_>) {
     );
 }
 
-/// `a × b` per component, as `cor::cross`.
-#[inline]
-#[target_feature(enable = "avx2,fma")]
-fn cross(a: &[__m256; 3], b: &[__m256; 3]) -> [__m256; 3] {
-    [
-        _mm256_sub_ps(_mm256_mul_ps(a[1], b[2]), _mm256_mul_ps(a[2], b[1])),
-        _mm256_sub_ps(_mm256_mul_ps(a[2], b[0]), _mm256_mul_ps(a[0], b[2])),
-        _mm256_sub_ps(_mm256_mul_ps(a[0], b[1]), _mm256_mul_ps(a[1], b[0])),
-    ]
+/// The weights of eight vertices, `W` per vertex: for widths 3 and 4 read into lanes all at once
+/// (as packed points, or by two 4×4 transposes), else one by one when asked for.
+struct Weights8<const W: usize> {
+    lanes: [__m256; 4],
 }
 
-/// `magnitude`'s magnitude with `sign`'s sign bit (`f32::copysign`), per lane.
-#[inline]
-#[target_feature(enable = "avx2,fma")]
-fn copysign(magnitude: __m256, sign: __m256) -> __m256 {
-    let bit = _mm256_set1_ps(-0.0);
-    _mm256_or_ps(_mm256_and_ps(sign, bit), _mm256_andnot_ps(bit, magnitude))
-}
-
-/// The blended rotation (quaternion `(u, w)`, `s = 2 / |q|²`, 0 for a zero sum), the blended
-/// centre `l` and the centre `c` of eight vertices: `cor::rigid_vertex` in lanes.
-struct Turn {
-    u: [__m256; 3],
-    w: __m256,
-    s: __m256,
-    l: [__m256; 3],
-    c: [__m256; 3],
-}
-
-impl Turn {
-    /// `influence(k)`: quaternion, half translation and weight of influence `k` in lanes.
+impl<const W: usize> Weights8<W> {
+    /// `weights` holds `8 * W` entries (for `W` 3 or 4; others read nothing here).
     #[inline]
     #[target_feature(enable = "avx2,fma")]
-    fn blend(
-        width: usize,
-        c: [__m256; 3],
-        influence: impl Fn(usize) -> ([__m256; 4], [__m256; 3], __m256),
-    ) -> Turn {
-        let zero = _mm256_setzero_ps();
-        let mut q = [zero; 4];
-        let mut e = [zero; 3];
-        for k in 0..width {
-            let (qj, hj, w) = influence(k);
-            let u = [qj[0], qj[1], qj[2]];
-            let a = cross(&u, &c);
-            let b = cross(&u, &a);
-            let sj: [__m256; 3] = std::array::from_fn(|i| {
-                _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(a[i], qj[3]), b[i]), hj[i])
-            });
-            if k == 0 {
-                q = qj.map(|x| _mm256_mul_ps(x, w));
-                e = sj.map(|x| _mm256_mul_ps(x, w));
-                continue;
-            }
-            let dot = _mm256_add_ps(
-                _mm256_add_ps(_mm256_mul_ps(q[0], qj[0]), _mm256_mul_ps(q[1], qj[1])),
-                _mm256_add_ps(_mm256_mul_ps(q[2], qj[2]), _mm256_mul_ps(q[3], qj[3])),
-            );
-            let signed = copysign(w, dot);
-            q = std::array::from_fn(|i| _mm256_add_ps(q[i], _mm256_mul_ps(qj[i], signed)));
-            e = std::array::from_fn(|i| _mm256_add_ps(e[i], _mm256_mul_ps(sj[i], w)));
+    fn load(weights: &[f32]) -> Self {
+        let mut lanes = [_mm256_setzero_ps(); 4];
+        if W == 3 {
+            let packed = &weights[..24];
+            // SAFETY: `packed` is the 24 floats `load_xyz` reads.
+            lanes[..3].copy_from_slice(&unsafe { load_xyz(packed.as_ptr()) });
         }
-        let l = std::array::from_fn(|i| _mm256_add_ps(c[i], _mm256_add_ps(e[i], e[i])));
-        let n2 = _mm256_add_ps(
-            _mm256_add_ps(_mm256_mul_ps(q[0], q[0]), _mm256_mul_ps(q[1], q[1])),
-            _mm256_add_ps(_mm256_mul_ps(q[2], q[2]), _mm256_mul_ps(q[3], q[3])),
-        );
-        let positive = _mm256_cmp_ps::<_CMP_GT_OQ>(n2, zero);
-        let s = _mm256_and_ps(_mm256_div_ps(_mm256_set1_ps(2.0), n2), positive);
-        Turn {
-            u: [q[0], q[1], q[2]],
-            w: q[3],
-            s,
-            l,
-            c,
+        if W == 4 {
+            let row = |i: usize| {
+                let (lo, hi) = (&weights[i * 4..][..4], &weights[(i + 4) * 4..][..4]);
+                // SAFETY: `lo` and `hi` are four floats each, the floats loaded.
+                let (lo, hi) = unsafe { (_mm_loadu_ps(lo.as_ptr()), _mm_loadu_ps(hi.as_ptr())) };
+                _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(lo), hi)
+            };
+            lanes = transpose4(row(0), row(1), row(2), row(3));
         }
+        Weights8 { lanes }
     }
 
-    /// The rotation alone: `v + (w e + u × e) s` with `e = u × v`.
+    /// Influence `k`'s weights in lanes (`weights`: the `8 * width` of the group).
     #[inline]
     #[target_feature(enable = "avx2,fma")]
-    fn vector(&self, v: [__m256; 3]) -> [__m256; 3] {
-        let e = cross(&self.u, &v);
-        let ue = cross(&self.u, &e);
-        std::array::from_fn(|i| {
-            _mm256_add_ps(
-                v[i],
-                _mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(e[i], self.w), ue[i]), self.s),
-            )
-        })
-    }
-
-    /// `l + R (p − c)`.
-    #[inline]
-    #[target_feature(enable = "avx2,fma")]
-    fn point(&self, p: [__m256; 3]) -> [__m256; 3] {
-        let d = std::array::from_fn(|i| _mm256_sub_ps(p[i], self.c[i]));
-        let r = self.vector(d);
-        std::array::from_fn(|i| _mm256_add_ps(self.l[i], r[i]))
+    fn get(&self, weights: &[f32], width: usize, k: usize) -> __m256 {
+        if W == 3 || W == 4 {
+            self.lanes[k]
+        } else {
+            let w = |i: usize| weights[i * width + k];
+            _mm256_setr_ps(w(0), w(1), w(2), w(3), w(4), w(5), w(6), w(7))
+        }
     }
 }
 
@@ -199,7 +159,7 @@ mod tests {
             state.set(s);
             (s >> 40) as f32 / (1u64 << 24) as f32
         };
-        for case in 0..300 {
+        for case in 0..super::super::cor::tests::cases() {
             let joints = [1usize, 7, 8, 9, 33, 64, 70, 200][case % 8];
             let width = 1 + case / 8 % 5;
             let n = 8 + (unit() * 2100.0) as usize % [40, 70, 2100][case % 3];
