@@ -4,7 +4,9 @@
 //   node compare.mjs [MODEL ...]        (default: every .glb/.gltf in $RIGKIT_DATA/gltf)
 //
 // Passes when, for every case, max over vertices of |rigkit - three| (Euclidean, world space) is at
-// most 1e-5 x the diagonal of the model's rest-pose skinned bounding box. The data folder is
+// most 1e-5 x the diagonal of the model's rest-pose skinned bounding box. With RIGKIT_CLIP_ERROR=E
+// rigkit loads the clips compressed (`rigkit --clip-error E`, 3 cm shell) and the tolerance grows
+// by the bound carried to the model's size, E (1 + diagonal / 0.03 m). The data folder is
 // $RIGKIT_DATA, default ../shared/data beside the project root; when it is absent the test is
 // skipped, unless CI=true. The binary is $RIGKIT_BIN, default target/release/rigkit.
 
@@ -18,6 +20,8 @@ import { promisify } from 'node:util';
 import { forEachCase } from './skin_reference.mjs';
 
 const TOLERANCE = 1e-5;
+const CLIP_ERROR = process.env.RIGKIT_CLIP_ERROR ? Number(process.env.RIGKIT_CLIP_ERROR) : null;
+const tolerance = (diag) => TOLERANCE + (CLIP_ERROR === null ? 0 : (CLIP_ERROR * (1 + diag / 0.03)) / diag);
 const projectRoot = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 const rigkit = process.env.RIGKIT_BIN ?? path.join(projectRoot, 'target/release/rigkit');
 const run = promisify(execFile);
@@ -74,6 +78,7 @@ async function compareModel(model, tmp) {
     cases++;
     const label = clipIndex === null ? 'rest pose' : `clip ${clipIndex} '${result.clip ?? "(unnamed)"}' t=${result.time}`;
     const args = ['skin', model, '--method', 'lbs', '--out', out];
+    if (CLIP_ERROR !== null) args.unshift('--clip-error', String(CLIP_ERROR));
     if (clipIndex !== null) args.push('--clip', String(clipIndex), '--time', String(result.time - result.start));
     try {
       await run(rigkit, args);
@@ -90,7 +95,7 @@ async function compareModel(model, tmp) {
       worst = d / diag;
       worstCase = label;
     }
-    if (!(d <= TOLERANCE * diag)) failures.push(`${label}: max error ${d.toExponential(3)} = ${(d / diag).toExponential(3)} x diagonal`);
+    if (!(d <= tolerance(diag) * diag)) failures.push(`${label}: max error ${d.toExponential(3)} = ${(d / diag).toExponential(3)} x diagonal`);
   });
   const verdict = failures.length === 0 ? 'pass' : 'FAIL';
   console.log(
@@ -108,7 +113,8 @@ async function main() {
     console.error(`three.js comparison: ${rigkit} not found (run cargo build --release --bin rigkit)`);
     process.exit(1);
   }
-  console.log(`rigkit skin --method lbs vs three.js (tolerance ${TOLERANCE} x rest-pose bbox diagonal)`);
+  const clips = CLIP_ERROR === null ? '' : `; clips compressed within ${CLIP_ERROR} m at 0.03 m, + ${CLIP_ERROR} (1 + diag / 0.03) / diag`;
+  console.log(`rigkit skin --method lbs vs three.js (tolerance ${TOLERANCE} x rest-pose bbox diagonal${clips})`);
   const tmp = mkdtempSync(path.join(os.tmpdir(), 'rigkit-threejs-'));
   let ok = true;
   try {

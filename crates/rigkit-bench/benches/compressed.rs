@@ -20,6 +20,7 @@ fn bench(c: &mut Criterion) {
         &path,
         &LoadOptions {
             bvh_scale: rigkit_bench::acl::CMU_METRES,
+            ..Default::default()
         },
     )
     .expect("load");

@@ -72,6 +72,7 @@ fn main() {
     };
     let options = LoadOptions {
         bvh_scale: CMU_METRES,
+        ..Default::default()
     };
     let assets: Vec<_> = paths.iter().map(|p| load(p, &options).unwrap()).collect();
 

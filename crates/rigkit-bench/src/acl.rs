@@ -59,7 +59,13 @@ pub fn clip_cases(data: &Path) -> Result<Vec<ClipCase>> {
     files.push(("gltf/KayKit_Knight.glb".into(), 1.0));
     let mut cases = Vec::new();
     for (file, scale) in files {
-        let asset = load(data.join(&file), &LoadOptions { bvh_scale: scale })?;
+        let asset = load(
+            data.join(&file),
+            &LoadOptions {
+                bvh_scale: scale,
+                ..Default::default()
+            },
+        )?;
         for clip in asset.clips {
             cases.push(ClipCase {
                 file: file.clone(),

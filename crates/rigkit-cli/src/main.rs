@@ -21,6 +21,15 @@ struct Cli {
     /// FBX only: the file's up axis (y or z), instead of the file's UpAxis.
     #[arg(long, global = true, value_name = "AXIS")]
     up: Option<rigkit::io::fbx::UpAxis>,
+    /// Load clips compressed, playback only, within this error in metres, measured on points
+    /// --clip-shell from each joint (ACL's metric; 0.0001 = ACL's default 0.01 cm). Without it
+    /// clips keep the file's keys exactly. BVH files need --scale (file units to metres).
+    #[arg(long, global = true, value_name = "METRES")]
+    clip_error: Option<f32>,
+    /// Distance from each joint of the points where --clip-error is measured, metres (a skinned
+    /// vertex's distance from its bone; ACL's default 3 cm).
+    #[arg(long, global = true, value_name = "METRES", default_value_t = 0.03)]
+    clip_shell: f32,
 }
 
 #[derive(Subcommand)]
@@ -76,6 +85,16 @@ fn main() -> ExitCode {
         unit_meters: cli.units,
         up: cli.up,
     });
+    if let Some(error) = cli.clip_error {
+        let positive = |x: f32| x.is_finite() && x > 0.0;
+        for (name, x) in [("--clip-error", error), ("--clip-shell", cli.clip_shell)] {
+            if !positive(x) {
+                eprintln!("rigkit: command line: {name} {x}: must be a positive number of metres");
+                return ExitCode::FAILURE;
+            }
+        }
+        let _ = cmd::CLIP_ERROR.set((error, cli.clip_shell));
+    }
     let result = match cli.command {
         Command::Info(args) => cmd::info::run(args),
         Command::Demo(args) => cmd::demo::run(args),

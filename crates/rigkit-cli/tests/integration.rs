@@ -37,6 +37,8 @@ mod fk_cli;
 mod ik_cli;
 #[path = "layers_cli.rs"]
 mod layers_cli;
+#[path = "memory_cli.rs"]
+mod memory_cli;
 #[path = "motion_cli.rs"]
 mod motion_cli;
 #[path = "physics_cli.rs"]

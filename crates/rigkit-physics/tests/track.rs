@@ -27,6 +27,7 @@ fn clip(name: &str) -> Option<rigkit::io::Asset> {
             &path,
             &LoadOptions {
                 bvh_scale: CMU_SCALE,
+                ..Default::default()
             },
         )
         .unwrap_or_else(|e| panic!("{}: {e}", path.display())),

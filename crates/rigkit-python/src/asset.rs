@@ -475,7 +475,10 @@ impl Asset {
 #[pyfunction]
 #[pyo3(signature = (path, bvh_scale=1.0))]
 fn load(py: Python<'_>, path: std::path::PathBuf, bvh_scale: f32) -> PyResult<Asset> {
-    let options = LoadOptions { bvh_scale };
+    let options = LoadOptions {
+        bvh_scale,
+        ..Default::default()
+    };
     let asset = py
         .detach(|| rigkit::io::load(&path, &options))
         .map_err(to_py)?;

@@ -167,6 +167,7 @@ impl Opts {
     fn load_options(&self) -> rigkit::Result<LoadOptions> {
         Ok(LoadOptions {
             bvh_scale: self.positive("bvh_scale")?.unwrap_or(1.0),
+            ..Default::default()
         })
     }
 

@@ -62,7 +62,13 @@ fn convert(
     frame_time: f32,
 ) -> PyResult<()> {
     py.detach(|| {
-        let asset = rigkit::io::load(&input, &LoadOptions { bvh_scale })?;
+        let asset = rigkit::io::load(
+            &input,
+            &LoadOptions {
+                bvh_scale,
+                ..Default::default()
+            },
+        )?;
         let clip = clip.map(|c| clip_index(&asset, &c)).transpose()?;
         rigkit::convert::save(&output, &asset, clip, frame_time)
     })

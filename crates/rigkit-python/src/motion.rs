@@ -53,7 +53,15 @@ impl Database {
         py.detach(|| {
             let assets = paths
                 .iter()
-                .map(|p| rigkit::io::load(p, &rigkit::io::LoadOptions { bvh_scale: scale }))
+                .map(|p| {
+                    rigkit::io::load(
+                        p,
+                        &rigkit::io::LoadOptions {
+                            bvh_scale: scale,
+                            ..Default::default()
+                        },
+                    )
+                })
                 .collect::<rigkit::Result<Vec<_>>>()?;
             rigkit::convert::motion_db(&assets, &paths, &[], mirror, frame_rate)
         })

@@ -60,7 +60,13 @@ fn track<'py>(
             let asset = if path == "procedural" {
                 rigkit::procedural::humanoid(Default::default())?.into_asset("procedural")
             } else {
-                rigkit::io::load(&path, &rigkit::io::LoadOptions { bvh_scale })?
+                rigkit::io::load(
+                    &path,
+                    &rigkit::io::LoadOptions {
+                        bvh_scale,
+                        ..Default::default()
+                    },
+                )?
             };
             let c = asset.clip(&clip)?;
             let options = FitOptions {

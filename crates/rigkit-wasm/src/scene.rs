@@ -105,6 +105,27 @@ impl Scene {
         Ok(Scene::new(asset.map_err(js)?))
     }
 
+    /// Replaces every clip by its compressed form within `precision` at `shell_distance` (the
+    /// skeleton's units: metres for glTF), played from then on without its keys (what
+    /// `rigkit --clip-error` loads). Returns the clips' bytes after.
+    pub fn compress_clips(
+        &mut self,
+        precision: f32,
+        shell_distance: f32,
+    ) -> Result<usize, JsError> {
+        let options = rigkit::anim::CompressOptions {
+            precision,
+            shell_distance,
+            sample_rate: None,
+        };
+        rigkit::io::ClipStorage::Compressed(options)
+            .store_all(&mut self.asset)
+            .map_err(js)?;
+        self.caches = self.asset.clips.iter().map(SamplingCache::new).collect();
+        self.playback = Playback::new(&self.asset.clips);
+        Ok(self.asset.clips.iter().map(|c| c.byte_size()).sum())
+    }
+
     /// The procedural humanoid with its left arm raised and the forearm twisted by `twist`
     /// radians: where LBS collapses and DQS keeps the volume.
     pub fn twisted_arm(twist: f32) -> Result<Scene, JsError> {

@@ -90,9 +90,23 @@ fn bbox_diagonal(points: &[[f64; 3]]) -> f64 {
 /// exceeds the tolerance. Returns the largest error relative to the bounding-box diagonal and the
 /// number of vertices skipped as DQS hemisphere ties.
 fn check(model: &Path, reference: &str, method: Method) -> (f64, usize) {
+    check_with(model, reference, method, &LoadOptions::default(), |_| {
+        TOLERANCE
+    })
+}
+
+/// [`check`] with the clips loaded by `options`, and the tolerance (relative to the bounding-box
+/// diagonal) a function of that diagonal.
+fn check_with(
+    model: &Path,
+    reference: &str,
+    method: Method,
+    options: &LoadOptions,
+    tolerance: impl Fn(f64) -> f64,
+) -> (f64, usize) {
     let text = std::fs::read_to_string(blender_dir().join(reference)).expect("reference output");
     let doc: Value = serde_json::from_str(&text).expect("reference JSON");
-    let asset = io::load(model, &LoadOptions::default()).expect("load model");
+    let asset = io::load(model, options).expect("load model");
     let clip = &asset.clips[0];
     let mut worst = 0.0f64;
     let mut skipped = 0;
@@ -159,7 +173,7 @@ fn check(model: &Path, reference: &str, method: Method) -> (f64, usize) {
                 }
             }
             assert!(
-                max <= TOLERANCE * diagonal,
+                max <= tolerance(diagonal) * diagonal,
                 "{reference} t={time} '{}': vertex {at} is {:?} in rigkit, {:?} in Blender ({max:.3e} = {:.3e} x diagonal)",
                 mesh.name,
                 ours.positions[at],
@@ -209,4 +223,34 @@ fn cesium_man_dqs_matches_blender() {
             "no hemisphere ties expected"
         );
     }
+}
+
+/// CesiumMan with its clip loaded compressed within 0.1 mm at 3 cm (`rigkit --clip-error
+/// 0.0001`): Blender's vertices within the bound carried to the vertices' distance, taken as the
+/// model's size: a joint within `e` at points `s` from it moves a vertex `d` from it by about
+/// `e (1 + d / s)`, so the tolerance is `e (1 + diagonal / s)`, plus the uncompressed tolerance.
+#[test]
+fn cesium_man_lbs_matches_blender_with_compressed_clips() {
+    let Some(model) = common::data_file("gltf/CesiumMan.glb") else {
+        return;
+    };
+    let c = rigkit::anim::CompressOptions::METRES;
+    let options = LoadOptions {
+        clips: rigkit::io::ClipStorage::Compressed(c),
+        ..Default::default()
+    };
+    let bound = |diagonal: f64| {
+        TOLERANCE + c.precision as f64 * (1.0 + diagonal / c.shell_distance as f64) / diagonal
+    };
+    let (worst, _) = check_with(
+        &model,
+        "CesiumMan_lbs.json",
+        Method::Linear,
+        &options,
+        bound,
+    );
+    eprintln!(
+        "CesiumMan compressed within {} m at {} m: worst {worst:.2e} x diagonal",
+        c.precision, c.shell_distance
+    );
 }

@@ -301,6 +301,7 @@ fn reduced_clips_sample_as_the_reference() {
         &path,
         &LoadOptions {
             bvh_scale: 0.0254 / 0.45,
+            ..Default::default()
         },
     )
     .unwrap();

@@ -71,7 +71,14 @@ struct Outcome {
 
 fn check_file(relative: &str, scale: f32) -> Option<Outcome> {
     let path = common::data_file(relative)?;
-    let asset = load(&path, &LoadOptions { bvh_scale: scale }).unwrap();
+    let asset = load(
+        &path,
+        &LoadOptions {
+            bvh_scale: scale,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let options = CompressOptions::METRES;
     let mut total = Outcome {
         raw: 0,
@@ -485,7 +492,14 @@ fn lane_decoder_matches_the_reference_decoder_bit_for_bit() {
         let Some(path) = common::data_file(relative) else {
             return;
         };
-        let asset = load(&path, &LoadOptions { bvh_scale: scale }).unwrap();
+        let asset = load(
+            &path,
+            &LoadOptions {
+                bvh_scale: scale,
+                ..Default::default()
+            },
+        )
+        .unwrap();
         let o = if relative.starts_with("bvh") {
             CompressOptions::METRES
         } else {
@@ -547,7 +561,14 @@ fn decoder_speed() {
         let Some(path) = common::data_file(relative) else {
             return;
         };
-        let asset = load(&path, &LoadOptions { bvh_scale: scale }).unwrap();
+        let asset = load(
+            &path,
+            &LoadOptions {
+                bvh_scale: scale,
+                ..Default::default()
+            },
+        )
+        .unwrap();
         let o = if relative.starts_with("bvh") {
             CompressOptions::METRES
         } else {

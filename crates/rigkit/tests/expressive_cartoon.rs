@@ -35,6 +35,7 @@ fn jumps_gain_anticipation_and_overshoot_and_feet_stay_planted() {
         &path,
         &LoadOptions {
             bvh_scale: CMU_TO_METRES,
+            ..Default::default()
         },
     )
     .unwrap();

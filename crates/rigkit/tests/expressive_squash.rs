@@ -62,6 +62,7 @@ fn jumping_humanoid_keeps_its_volume() {
         &path,
         &LoadOptions {
             bvh_scale: 0.056444,
+            ..Default::default()
         },
     )
     .unwrap();

@@ -138,7 +138,14 @@ fn bvh_to_glb_keeps_the_motion() {
     let Some(path) = common::data_file("bvh/cmu_09_01_run.bvh") else {
         return;
     };
-    let original = io::load(&path, &LoadOptions { bvh_scale: 0.056 }).unwrap();
+    let original = io::load(
+        &path,
+        &LoadOptions {
+            bvh_scale: 0.056,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let back = gltf::load_slice(&gltf::to_glb(&original).unwrap(), "run.glb", None).unwrap();
     assert_eq!(back.skeleton.names(), original.skeleton.names());
     let mut world_a = vec![glam::Affine3A::IDENTITY; original.skeleton.len()];

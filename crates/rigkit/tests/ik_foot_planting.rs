@@ -24,6 +24,7 @@ fn planted_feet_stop_sliding_and_knees_never_hyperextend() {
         &path,
         &LoadOptions {
             bvh_scale: CMU_TO_METRES,
+            ..Default::default()
         },
     )
     .unwrap();

@@ -18,6 +18,8 @@ mod blender_reference;
 mod bvh_import;
 #[path = "clip_sampling.rs"]
 mod clip_sampling;
+#[path = "clip_storage.rs"]
+mod clip_storage;
 #[path = "collada_import.rs"]
 mod collada_import;
 #[path = "compressed_clips.rs"]

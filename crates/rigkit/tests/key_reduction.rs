@@ -107,6 +107,7 @@ fn five_times_fewer_keys_at_one_millimetre_on_every_shared_bvh() {
             path,
             &LoadOptions {
                 bvh_scale: CMU_METRES,
+                ..Default::default()
             },
         )
         .unwrap();
@@ -161,6 +162,7 @@ fn reduced_clip_round_trips_through_gltf() {
         &path,
         &LoadOptions {
             bvh_scale: CMU_METRES,
+            ..Default::default()
         },
     )
     .unwrap();

@@ -17,7 +17,16 @@ const CMU_METRES: f32 = 0.0254 / 0.45;
 
 fn asset(relative: &str, bvh_scale: f32) -> Option<Asset> {
     let path = common::data_file(relative)?;
-    Some(load(&path, &LoadOptions { bvh_scale }).unwrap())
+    Some(
+        load(
+            &path,
+            &LoadOptions {
+                bvh_scale,
+                ..Default::default()
+            },
+        )
+        .unwrap(),
+    )
 }
 
 /// Model-space heights of `feet` for a local pose.

@@ -32,6 +32,7 @@ fn cmu_db_of(keep: impl Fn(&str) -> bool) -> Option<Database> {
                 p,
                 &LoadOptions {
                     bvh_scale: 0.056444,
+                    ..Default::default()
                 },
             )
             .unwrap()

@@ -23,6 +23,7 @@ fn cmu_assets() -> Option<Vec<(String, Asset)>> {
     paths.sort();
     let opts = LoadOptions {
         bvh_scale: CMU_SCALE,
+        ..Default::default()
     };
     Some(
         paths

@@ -11,7 +11,8 @@ use super::CmdResult;
 
 #[derive(Clone, Copy, clap::ValueEnum)]
 enum Op {
-    /// Key reduction at --tolerance metres (cubic Hermite fit).
+    /// Key reduction at --tolerance metres (cubic Hermite fit); with --clip-error, the clip
+    /// compressed within that bound instead (see `rigkit --help`).
     Reduce,
     /// Root-motion extraction: the joint becomes the in-place root.
     RootMotion,
@@ -38,6 +39,29 @@ pub struct Args {
     out: PathBuf,
 }
 
+/// The largest distance, over `b`'s samples and every joint, between where `a` and `b` put the
+/// points `shell` along each joint's axes in object space (the metric compression bounds).
+fn shell_error(skeleton: &rigkit::Skeleton, a: &Clip, b: &Clip, shell: f32) -> rigkit::Result<f32> {
+    let rest = skeleton.rest_pose();
+    let n = b.compressed().map_or(2, |c| c.sample_count()).max(2);
+    let mut worst = 0.0f32;
+    let (mut ma, mut mb) = (Vec::new(), Vec::new());
+    for k in 0..n {
+        let t = a.start() + a.duration() * k as f32 / (n - 1) as f32;
+        ma.resize(rest.len(), glam::Affine3A::IDENTITY);
+        mb.resize(rest.len(), glam::Affine3A::IDENTITY);
+        rigkit::pose::local_to_model(skeleton, &a.sample_pose(rest, t)?, &mut ma)?;
+        rigkit::pose::local_to_model(skeleton, &b.sample_pose(rest, t)?, &mut mb)?;
+        for (x, y) in ma.iter().zip(&mb) {
+            for axis in [glam::Vec3::X, glam::Vec3::Y, glam::Vec3::Z] {
+                let p = axis * shell;
+                worst = worst.max(x.transform_point3(p).distance(y.transform_point3(p)));
+            }
+        }
+    }
+    Ok(worst)
+}
+
 fn samples(clip: &Clip, rest: &[Transform], joint: usize) -> rigkit::Result<Vec<(f32, Transform)>> {
     let n = ((clip.duration() * 240.0).round() as usize).max(1);
     (0..=n)
@@ -62,12 +86,30 @@ pub fn run(args: Args) -> CmdResult {
         .into());
     }
     super::check_extension(&args.out, &["png"])?;
-    let asset = super::load(&args.file, args.scale)?;
+    // The clip as the file has it; --clip-error is applied below, as the operation.
+    let compress = super::clip_storage(&args.file, args.scale)?;
+    let asset = super::load_keys(&args.file, args.scale)?;
     let clip = super::find_clip(&asset, &args.clip)?;
     let joint = asset.skeleton.resolve(&args.joint)?;
     let rest = asset.skeleton.rest_pose();
-    let (after, title) = match args.op {
-        Op::Reduce => {
+    let (after, title) = match (args.op, compress) {
+        (Op::Reduce, rigkit::io::ClipStorage::Compressed(options)) => {
+            let c = clip.compress(&asset.skeleton, options)?;
+            let error = shell_error(&asset.skeleton, clip, &c, options.shell_distance)?;
+            let title = format!(
+                "{} '{}': compressed within {:.3} mm at {:.1} mm: {} -> {} bytes ({:.1}x), max shell error {:.4} mm",
+                clip.name,
+                args.joint,
+                options.precision * 1000.0,
+                options.shell_distance * 1000.0,
+                clip.byte_size(),
+                c.byte_size(),
+                clip.byte_size() as f32 / c.byte_size() as f32,
+                error * 1000.0
+            );
+            (c, title)
+        }
+        (Op::Reduce, _) => {
             let r = reduce(&asset.skeleton, clip, args.tolerance, 0.0, Fit::Hermite)?;
             let unit = args
                 .scale
@@ -85,7 +127,7 @@ pub fn run(args: Args) -> CmdResult {
             );
             (r.clip, title)
         }
-        Op::RootMotion => {
+        (Op::RootMotion, _) => {
             let (in_place, motion) = RootMotion::extract(clip, rest, joint, 120.0)?;
             let d = motion.loop_delta();
             let title = format!(

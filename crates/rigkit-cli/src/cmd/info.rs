@@ -19,12 +19,18 @@ pub fn run(args: Args) -> CmdResult {
         .file
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("fbx"));
+    let loaded;
+    let import;
     let (asset, fbx) = if is_fbx {
         let options = super::FBX_OPTIONS.get().copied().unwrap_or_default();
-        let i = rigkit::io::fbx::import(&args.file, &options)?;
-        (i.asset.clone(), Some(i))
+        let storage = super::clip_storage(&args.file, None)?;
+        let mut i = rigkit::io::fbx::import(&args.file, &options)?;
+        storage.store_all(&mut i.asset)?;
+        import = i;
+        (&import.asset, Some(&import))
     } else {
-        (super::load(&args.file, None)?, None)
+        loaded = super::load(&args.file, None)?;
+        (&loaded, None)
     };
     let s = &asset.skeleton;
     println!("file: {}", args.file.display());
@@ -86,9 +92,21 @@ pub fn run(args: Args) -> CmdResult {
         }
     }
     if args.joints {
-        print_joints(&asset);
+        print_joints(asset);
     }
-    println!("clips: {}", asset.clips.len());
+    let bytes: usize = asset.clips.iter().map(|c| c.byte_size()).sum();
+    let form = match asset.clips.first().and_then(|c| c.compressed()) {
+        Some(c) => format!(
+            "compressed within {} at {}",
+            c.options().precision,
+            c.options().shell_distance
+        ),
+        None => "the file's keys".to_string(),
+    };
+    println!(
+        "clips: {} ({bytes} bytes of keys, {form})",
+        asset.clips.len()
+    );
     for (i, c) in asset.clips.iter().enumerate() {
         println!(
             "  [{i}] '{}': {:.4} s ({:.4}..{:.4}), {} channels",

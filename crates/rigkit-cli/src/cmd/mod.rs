@@ -43,6 +43,38 @@ pub type CmdResult = Result<(), Box<dyn std::error::Error>>;
 pub static FBX_OPTIONS: std::sync::OnceLock<rigkit::io::fbx::FbxOptions> =
     std::sync::OnceLock::new();
 
+/// `--clip-error` and `--clip-shell` of the command line (metres), when clips are to be loaded
+/// compressed; set once by `main`.
+pub static CLIP_ERROR: std::sync::OnceLock<(f32, f32)> = std::sync::OnceLock::new();
+
+/// How `load` stores the clips of `path`: compressed within `--clip-error` (in the file's units:
+/// metres, or a BVH file's units times `bvh_scale`, which must then be given), else playback only.
+pub fn clip_storage(
+    path: &std::path::Path,
+    bvh_scale: Option<f32>,
+) -> Result<rigkit::io::ClipStorage, rigkit::Error> {
+    let Some(&(error, shell)) = CLIP_ERROR.get() else {
+        return Ok(rigkit::io::ClipStorage::Playback);
+    };
+    let bvh = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("bvh"));
+    if bvh && bvh_scale.is_none() {
+        return Err(rigkit::Error::format(
+            path.display().to_string(),
+            format!("--clip-error {error}"),
+            "is in metres and a BVH file has no unit: pass --scale (metres per file unit)",
+        ));
+    }
+    Ok(rigkit::io::ClipStorage::Compressed(
+        rigkit::anim::CompressOptions {
+            precision: error,
+            shell_distance: shell,
+            sample_rate: None,
+        },
+    ))
+}
+
 /// The help of every subcommand's input file: the formats `load` reads.
 pub const MODEL_FILE_HELP: &str = "A model file: .gltf, .glb, .bvh, .dae (Collada) or .fbx";
 
@@ -56,10 +88,36 @@ pub fn load(
         .is_some_and(|e| e.eq_ignore_ascii_case("fbx"))
     {
         let options = FBX_OPTIONS.get().copied().unwrap_or_default();
-        return rigkit::io::fbx::import(path, &options).map(|i| i.asset);
+        let storage = clip_storage(path, bvh_scale)?;
+        let mut asset = rigkit::io::fbx::import(path, &options)?.asset;
+        storage.store_all(&mut asset)?;
+        return Ok(asset);
     }
     let options = rigkit::io::LoadOptions {
         bvh_scale: bvh_scale.unwrap_or(1.0),
+        clips: clip_storage(path, bvh_scale)?,
+    };
+    rigkit::io::load(path, &options)
+}
+
+/// Loads a model file with its clips' keys as the file has them, whatever --clip-error says
+/// (for commands that apply the bound themselves).
+pub fn load_keys(
+    path: &std::path::Path,
+    bvh_scale: Option<f32>,
+) -> Result<rigkit::io::Asset, rigkit::Error> {
+    if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("fbx"))
+    {
+        let options = FBX_OPTIONS.get().copied().unwrap_or_default();
+        let mut asset = rigkit::io::fbx::import(path, &options)?.asset;
+        rigkit::io::ClipStorage::Playback.store_all(&mut asset)?;
+        return Ok(asset);
+    }
+    let options = rigkit::io::LoadOptions {
+        bvh_scale: bvh_scale.unwrap_or(1.0),
+        clips: rigkit::io::ClipStorage::Playback,
     };
     rigkit::io::load(path, &options)
 }

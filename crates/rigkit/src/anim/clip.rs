@@ -1,7 +1,10 @@
 //! Animation clips: per-joint translation, rotation and scale tracks, sampled into a local pose.
 
+use std::sync::OnceLock;
+
 use glam::{Quat, Vec3};
 
+use crate::anim::compressed::{CompressOptions, CompressedClip};
 use crate::anim::packed::{Packed, Span};
 use crate::anim::track::Track;
 use crate::error::{Error, Result};
@@ -10,20 +13,48 @@ use crate::math::Transform;
 /// A named set of tracks over one skeleton. Joints or components without a track are not
 /// animated: sampling leaves them as they are in the output buffer (pass the rest pose there).
 ///
-/// The tracks stay as given (for editing, export, key reduction); sampling reads a copy of their
-/// keys in playback layout, built once by [`Clip::new`] (see `anim/packed.rs`).
+/// A clip has a *playback form*, what [`Clip::sample`] reads: its keys in playback layout,
+/// built once by [`Clip::new`] (see `anim/packed.rs`), or a [`CompressedClip`]
+/// ([`Clip::compress`]). Its *editable tracks* (for editing, export, key reduction) are the
+/// tracks given to [`Clip::new`]; [`Clip::drop_tracks`] lets them go (the loaders do, unless
+/// [`crate::io::LoadOptions::clips`] asks for them), and the track accessors then rebuild them
+/// from the playback form on first use and keep them: exactly the tracks given (same keys, same
+/// bits, same order) from the playback layout; from a compressed clip, linear tracks through its
+/// samples (within its error bound at the samples).
 #[derive(Clone, Debug)]
 pub struct Clip {
     /// Name of the clip (from the file, or generated).
     pub name: String,
-    translations: Vec<Track<Vec3>>,
-    rotations: Vec<Track<Quat>>,
-    scales: Vec<Track<Vec3>>,
+    tracks: OnceLock<Tracks>,
     start: f32,
     end: f32,
     /// One more than the highest animated joint (0 without tracks).
     joint_span: usize,
-    packed: Packed,
+    form: Form,
+}
+
+/// The editable tracks of a clip.
+#[derive(Clone, Debug, Default)]
+struct Tracks {
+    translations: Vec<Track<Vec3>>,
+    rotations: Vec<Track<Quat>>,
+    scales: Vec<Track<Vec3>>,
+}
+
+/// What [`Clip::sample`] reads.
+#[derive(Clone, Debug)]
+enum Form {
+    Packed(Packed),
+    Compressed(Box<CompressedClip>),
+}
+
+impl Form {
+    fn timeline_count(&self) -> usize {
+        match self {
+            Form::Packed(p) => p.timeline_count(),
+            Form::Compressed(_) => 0,
+        }
+    }
 }
 
 /// Key cursors for [`Clip::sample`] (one per set of shared key times), and room for what a
@@ -38,7 +69,7 @@ pub struct SamplingCache {
 impl SamplingCache {
     /// An empty cache for `clip`.
     pub fn new(clip: &Clip) -> Self {
-        let n = clip.packed.timeline_count();
+        let n = clip.form.timeline_count();
         SamplingCache {
             cursors: vec![0; n],
             spans: vec![Span::default(); n],
@@ -100,13 +131,108 @@ impl Clip {
         let packed = Packed::new(&translations, &rotations, &scales);
         Ok(Clip {
             name,
-            translations,
-            rotations,
-            scales,
+            tracks: OnceLock::from(Tracks {
+                translations,
+                rotations,
+                scales,
+            }),
             start,
             end,
             joint_span,
-            packed,
+            form: Form::Packed(packed),
+        })
+    }
+
+    /// Lets the editable tracks go, keeping only the playback form; the track accessors rebuild
+    /// them when asked (see [`Clip`]). Kept when the playback layout cannot give them back
+    /// exactly (several tracks on one component of a joint: only the last is played). Returns
+    /// whether they went.
+    pub fn drop_tracks(&mut self) -> bool {
+        let rebuildable = match &self.form {
+            Form::Packed(p) => p.rebuilds_tracks(),
+            Form::Compressed(_) => true,
+        };
+        if rebuildable {
+            self.tracks = OnceLock::new();
+        }
+        rebuildable
+    }
+
+    /// Whether the editable tracks are held now (given, or rebuilt since).
+    pub fn holds_tracks(&self) -> bool {
+        self.tracks.get().is_some()
+    }
+
+    /// The clip as a compressed clip within `options`' error bound over `skeleton` (see
+    /// [`CompressedClip::new`]): its playback form is the [`CompressedClip`], sampled directly;
+    /// it holds no editable tracks (the accessors rebuild linear tracks through its samples).
+    pub fn compress(&self, skeleton: &crate::Skeleton, options: CompressOptions) -> Result<Clip> {
+        Ok(Clip::from_compressed(CompressedClip::new(
+            self, skeleton, options,
+        )?))
+    }
+
+    /// A clip whose playback form is `compressed`.
+    pub fn from_compressed(compressed: CompressedClip) -> Clip {
+        Clip {
+            name: compressed.name.clone(),
+            tracks: OnceLock::new(),
+            start: compressed.start(),
+            end: compressed.end(),
+            joint_span: compressed.joint_span(),
+            form: Form::Compressed(Box::new(compressed)),
+        }
+    }
+
+    /// The compressed clip sampled, when the clip is one ([`Clip::compress`]).
+    pub fn compressed(&self) -> Option<&CompressedClip> {
+        match &self.form {
+            Form::Compressed(c) => Some(c),
+            Form::Packed(_) => None,
+        }
+    }
+
+    /// Bytes of memory the clip's samples and keys hold: the playback form, and the editable
+    /// tracks when held (key times and values; not names or fixed fields).
+    pub fn byte_size(&self) -> usize {
+        let form = match &self.form {
+            Form::Packed(p) => p.byte_size(),
+            Form::Compressed(c) => c.byte_size(),
+        };
+        let tracks = self.tracks.get().map_or(0, |t| {
+            let keys = |times: &[f32], values: usize, size: usize| 4 * times.len() + values * size;
+            t.translations
+                .iter()
+                .chain(&t.scales)
+                .map(|t| keys(&t.times, t.values.len(), std::mem::size_of::<Vec3>()))
+                .chain(
+                    t.rotations
+                        .iter()
+                        .map(|t| keys(&t.times, t.values.len(), std::mem::size_of::<Quat>())),
+                )
+                .sum()
+        });
+        form + tracks
+    }
+
+    fn tracks(&self) -> &Tracks {
+        self.tracks.get_or_init(|| match &self.form {
+            Form::Packed(p) => {
+                let (translations, rotations, scales) = p.tracks();
+                Tracks {
+                    translations,
+                    rotations,
+                    scales,
+                }
+            }
+            Form::Compressed(c) => {
+                let (translations, rotations, scales) = c.tracks();
+                Tracks {
+                    translations,
+                    rotations,
+                    scales,
+                }
+            }
         })
     }
 
@@ -127,22 +253,26 @@ impl Clip {
 
     /// Translation tracks, by joint.
     pub fn translations(&self) -> &[Track<Vec3>] {
-        &self.translations
+        &self.tracks().translations
     }
 
     /// Rotation tracks, by joint.
     pub fn rotations(&self) -> &[Track<Quat>] {
-        &self.rotations
+        &self.tracks().rotations
     }
 
     /// Scale tracks, by joint.
     pub fn scales(&self) -> &[Track<Vec3>] {
-        &self.scales
+        &self.tracks().scales
     }
 
     /// Number of tracks (channels) of all three kinds.
     pub fn track_count(&self) -> usize {
-        self.translations.len() + self.rotations.len() + self.scales.len()
+        match (self.tracks.get(), &self.form) {
+            (Some(t), _) => t.translations.len() + t.rotations.len() + t.scales.len(),
+            (None, Form::Packed(p)) => p.track_count(),
+            (None, Form::Compressed(c)) => c.animated_tracks().len(),
+        }
     }
 
     /// Maps any time onto the clip's range for looping playback: `start + (t - start) mod duration`.
@@ -164,13 +294,17 @@ impl Clip {
         cache: &mut SamplingCache,
         out: &mut [Transform],
     ) -> Result<()> {
-        if cache.cursors.len() != self.packed.timeline_count() {
-            *cache = SamplingCache::new(self);
+        match &self.form {
+            Form::Packed(packed) => {
+                if cache.cursors.len() != packed.timeline_count() {
+                    *cache = SamplingCache::new(self);
+                }
+                self.check_joint_count(out.len())?;
+                packed.sample(time, &mut cache.cursors, &mut cache.spans, out);
+                Ok(())
+            }
+            Form::Compressed(c) => c.sample(time, out),
         }
-        self.check_joint_count(out.len())?;
-        self.packed
-            .sample(time, &mut cache.cursors, &mut cache.spans, out);
-        Ok(())
     }
 
     /// Samples into a pose that starts as `rest` (convenience over [`Clip::sample`]).

@@ -174,11 +174,11 @@ pub struct CompressedClip {
     /// Name of the clip it was made from.
     pub name: String,
     pub(super) start: f32,
-    end: f32,
+    pub(super) end: f32,
     pub(super) samples: u32,
     /// Samples per second of clip time (0 for a single sample).
     pub(super) rate: f32,
-    joint_span: usize,
+    pub(super) joint_span: usize,
     options: CompressOptions,
     /// Constant tracks: bit `3 * joint + kind`, 64 to a word (none when there is none).
     pub(super) constant_bits: Vec<u64>,

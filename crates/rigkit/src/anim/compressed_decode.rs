@@ -406,3 +406,103 @@ fn rebuild_w(v: &mut Block, raw: &[bool; LANES]) {
         v[3][l] = if raw[l] { v[3][l] } else { w };
     }
 }
+
+impl CompressedClip {
+    /// One more than the highest joint it animates.
+    pub(crate) fn joint_span(&self) -> usize {
+        self.joint_span
+    }
+
+    /// Every track it writes (constant, default or varying), as `3 * joint + kind`, ascending.
+    pub(crate) fn animated_tracks(&self) -> Vec<usize> {
+        let mut all = Vec::with_capacity(self.varying.len());
+        for_bits(&self.constant_bits, |b| all.push(b));
+        for_bits(&self.defaults, |b| all.push(b));
+        all.extend(
+            self.varying
+                .iter()
+                .map(|v| 3 * v.joint as usize + v.kind as usize),
+        );
+        all.sort_unstable();
+        all
+    }
+
+    /// Linear tracks through the samples (two keys, at the start and the end, for constant and
+    /// default tracks), by joint: what [`crate::anim::Clip`]'s track accessors give for a
+    /// compressed clip.
+    pub(crate) fn tracks(
+        &self,
+    ) -> (
+        Vec<crate::anim::Track<glam::Vec3>>,
+        Vec<crate::anim::Track<Quat>>,
+        Vec<crate::anim::Track<glam::Vec3>>,
+    ) {
+        use crate::anim::{Interpolation, Track};
+        let tracks = self.animated_tracks();
+        let n = self.samples as usize;
+        let times: Vec<f32> = (0..n)
+            .map(|s| {
+                if s == 0 {
+                    self.start
+                } else if s == n - 1 {
+                    self.end
+                } else {
+                    self.start + s as f32 / self.rate
+                }
+            })
+            .collect();
+        let mut poses = vec![Transform::IDENTITY; n * self.joint_span];
+        for (s, pose) in poses.chunks_exact_mut(self.joint_span.max(1)).enumerate() {
+            if self.joint_span > 0 {
+                self.sample_lanes(times[s], pose);
+            }
+        }
+        let varies = |b: usize| {
+            self.varying
+                .iter()
+                .any(|v| 3 * v.joint as usize + v.kind as usize == b)
+        };
+        let ends = if n > 1 {
+            vec![times[0], times[n - 1]]
+        } else {
+            vec![times[0]]
+        };
+        let (mut t, mut r, mut sc) = (Vec::new(), Vec::new(), Vec::new());
+        for b in tracks {
+            let (joint, kind) = (b / 3, kind_of((b % 3) as u32));
+            let keys: Vec<usize> = if varies(b) {
+                (0..n).collect()
+            } else {
+                (0..ends.len()).map(|i| i * (n - 1)).collect()
+            };
+            let key_times = if varies(b) {
+                times.clone()
+            } else {
+                ends.clone()
+            };
+            let at = |s: usize| &poses[s * self.joint_span + joint];
+            let joint = joint as u32;
+            match kind {
+                Kind::Translation => t.push(Track {
+                    joint,
+                    interpolation: Interpolation::Linear,
+                    times: key_times,
+                    values: keys.iter().map(|&s| at(s).translation).collect(),
+                }),
+                Kind::Rotation => r.push(Track {
+                    joint,
+                    interpolation: Interpolation::Linear,
+                    times: key_times,
+                    values: keys.iter().map(|&s| at(s).rotation).collect(),
+                }),
+                Kind::Scale => sc.push(Track {
+                    joint,
+                    interpolation: Interpolation::Linear,
+                    times: key_times,
+                    values: keys.iter().map(|&s| at(s).scale).collect(),
+                }),
+            }
+        }
+        (t, r, sc)
+    }
+}

@@ -127,6 +127,11 @@ impl Group {
 pub(crate) struct Packed {
     timelines: Vec<Timeline>,
     groups: Vec<Group>,
+    /// Per kind (translation, rotation, scale), each given track's group and place in it, in
+    /// the order given: what [`Packed::tracks`] rebuilds them from.
+    order: [Vec<(u32, u32)>; 3],
+    /// Tracks given but not played (an earlier track on a component a later one animates too).
+    overridden: usize,
 }
 
 /// A key value as SIMD lane components.
@@ -168,6 +173,7 @@ impl Packed {
                        times: &[f32],
                        all: &[u32]| {
             if all[i + 1..].contains(&joint) {
+                packed.overridden += 1;
                 return;
             }
             let bits: Vec<u32> = times.iter().map(|t| t.to_bits()).collect();
@@ -189,6 +195,7 @@ impl Packed {
                     members.push(Vec::new());
                     packed.groups.len() - 1
                 });
+            packed.order[kind as usize].push((g as u32, packed.groups[g].joints.len() as u32));
             packed.groups[g].joints.push(joint);
             members[g].push(i);
         };
@@ -232,6 +239,72 @@ impl Packed {
 
     pub(crate) fn timeline_count(&self) -> usize {
         self.timelines.len()
+    }
+
+    /// Whether [`Packed::tracks`] gives back every track given to [`Packed::new`].
+    pub(crate) fn rebuilds_tracks(&self) -> bool {
+        self.overridden == 0
+    }
+
+    /// Tracks played, of all kinds.
+    pub(crate) fn track_count(&self) -> usize {
+        self.order.iter().map(Vec::len).sum()
+    }
+
+    /// Bytes of key times and key rows held.
+    pub(crate) fn byte_size(&self) -> usize {
+        let times: usize = self.timelines.iter().map(|t| 4 * t.times.len()).sum();
+        let rows: usize = self
+            .groups
+            .iter()
+            .map(|g| 16 * g.data.len() + 4 * g.joints.len())
+            .sum();
+        times + rows + 8 * self.track_count()
+    }
+
+    /// The tracks played, rebuilt from the key rows: the same joints, interpolations, key times
+    /// and values (the same bits), in the order given to [`Packed::new`].
+    pub(crate) fn tracks(&self) -> (Vec<Track<Vec3>>, Vec<Track<Quat>>, Vec<Track<Vec3>>) {
+        let vectors = |kind: usize| {
+            self.order[kind]
+                .iter()
+                .map(|&(g, i)| self.track(g, i, |c| Vec3::new(c[0], c[1], c[2])))
+                .collect()
+        };
+        let rotations = self.order[1]
+            .iter()
+            .map(|&(g, i)| self.track(g, i, |c| Quat::from_xyzw(c[0], c[1], c[2], c[3])))
+            .collect();
+        (vectors(0), rotations, vectors(2))
+    }
+
+    fn track<T: Lanes>(&self, g: u32, i: u32, make: impl Fn([f32; 4]) -> T) -> Track<T> {
+        let g = &self.groups[g as usize];
+        let times = self.timelines[g.timeline].times.clone();
+        let slots = if g.interpolation == Interpolation::CubicSpline {
+            3
+        } else {
+            1
+        };
+        let (comps, blocks) = (T::COMPONENTS, g.blocks());
+        let (b, lane) = (i as usize / 4, i as usize % 4);
+        let mut values = Vec::with_capacity(times.len() * slots);
+        for k in 0..times.len() {
+            for slot in 0..slots {
+                let at = k * g.row + (slot * blocks + b) * comps;
+                let mut c = [0.0; 4];
+                for (x, v) in c.iter_mut().zip(&g.data[at..at + comps]) {
+                    *x = v[lane];
+                }
+                values.push(make(c));
+            }
+        }
+        Track {
+            joint: g.joints[i as usize],
+            interpolation: g.interpolation,
+            times,
+            values,
+        }
     }
 
     /// Writes every group's value at `time` into `out` (long enough for every joint: the caller

@@ -21,11 +21,60 @@ use crate::error::{Error, Result};
 pub struct LoadOptions {
     /// Factor applied to BVH offsets and positions (BVH has no unit). glTF is always metres.
     pub bvh_scale: f32,
+    /// What each loaded clip keeps (default [`ClipStorage::Playback`]).
+    pub clips: ClipStorage,
 }
 
 impl Default for LoadOptions {
     fn default() -> Self {
-        LoadOptions { bvh_scale: 1.0 }
+        LoadOptions {
+            bvh_scale: 1.0,
+            clips: ClipStorage::Playback,
+        }
+    }
+}
+
+/// What a loaded clip keeps in memory.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum ClipStorage {
+    /// Its playback layout only, the file's keys exactly (the tracks are rebuilt, the same bits,
+    /// when asked for: [`crate::anim::Clip::drop_tracks`]).
+    #[default]
+    Playback,
+    /// Its playback layout and its editable tracks, as [`crate::anim::Clip::new`] makes it.
+    Editable,
+    /// A compressed clip within this bound, in the skeleton's units ([`crate::anim::Clip::compress`]).
+    Compressed(crate::anim::CompressOptions),
+}
+
+impl ClipStorage {
+    /// `clip` (just built over `skeleton`) stored this way.
+    pub fn store(
+        self,
+        mut clip: crate::anim::Clip,
+        skeleton: &crate::Skeleton,
+    ) -> Result<crate::anim::Clip> {
+        match self {
+            ClipStorage::Editable => {}
+            ClipStorage::Playback => {
+                clip.drop_tracks();
+            }
+            ClipStorage::Compressed(options) => clip = clip.compress(skeleton, options)?,
+        }
+        Ok(clip)
+    }
+
+    /// Every clip of `asset` stored this way.
+    pub fn store_all(self, asset: &mut Asset) -> Result<()> {
+        if self == ClipStorage::Editable {
+            return Ok(());
+        }
+        let clips = std::mem::take(&mut asset.clips);
+        asset.clips = clips
+            .into_iter()
+            .map(|c| self.store(c, &asset.skeleton))
+            .collect::<Result<_>>()?;
+        Ok(())
     }
 }
 
@@ -36,8 +85,9 @@ pub fn load(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Asset> {
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
-    match ext.as_deref() {
-        Some("gltf" | "glb") => gltf::load(path),
+    let mut asset = match ext.as_deref() {
+        // Clips stored one by one as they are read: the file's clips never all exist twice.
+        Some("gltf" | "glb") => return gltf::load_storing(path, options.clips),
         Some("bvh") => bvh::load(path, options.bvh_scale),
         Some("dae") => collada::load(path),
         #[cfg(not(target_arch = "wasm32"))]
@@ -47,7 +97,9 @@ pub fn load(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Asset> {
             "file name",
             "unknown extension (expected .gltf, .glb, .bvh, .dae or .fbx)",
         )),
-    }
+    }?;
+    options.clips.store_all(&mut asset)?;
+    Ok(asset)
 }
 
 /// Writes an asset by extension: `.glb`/`.gltf` (everything), `.usda` (UsdSkel: everything but

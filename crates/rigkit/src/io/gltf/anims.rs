@@ -128,7 +128,11 @@ pub(super) fn clips(doc: &Doc, skeleton: &Skeleton) -> Result<Vec<Clip>> {
         let name = anim.name.clone().unwrap_or_else(|| format!("animation{a}"));
         let clip = Clip::new(name, skeleton.len(), translations, rotations, scales)
             .map_err(|e| doc.within(format!("animation {a}"), e))?;
-        clips.push(clip);
+        clips.push(
+            doc.clips
+                .store(clip, skeleton)
+                .map_err(|e| doc.within(format!("animation {a}"), e))?,
+        );
     }
     Ok(clips)
 }

@@ -6,6 +6,7 @@
 //! panics on a POSITION accessor index out of range), so every index is checked by the readers
 //! in this module's siblings instead, with errors in rigkit's terms.
 
+use std::borrow::Cow;
 use std::path::Path;
 
 use gltf::json;
@@ -17,21 +18,37 @@ const CHUNK_JSON: u32 = 0x4E4F_534A;
 const CHUNK_BIN: u32 = 0x004E_4942;
 
 /// The parsed document and the bytes of each of its buffers, in file order.
-pub(super) struct Container {
+pub(super) struct Container<'a> {
     pub root: json::Root,
-    pub buffers: Vec<Vec<u8>>,
-    /// The same JSON untyped, for the arrays kept raw in [`super::Extras`].
-    pub raw: serde_json::Value,
+    /// The GLB BIN chunk is borrowed from the file's bytes, not copied.
+    pub buffers: Vec<Cow<'a, [u8]>>,
+    /// The arrays kept raw in [`super::Extras`], untyped.
+    pub raw: RawArrays,
+}
+
+/// The document's arrays that an export passes through unchanged. Only these are read untyped:
+/// a whole-document `serde_json::Value` took ~10 bytes of memory per byte of JSON (KayKit_Knight:
+/// 1.97 MB of JSON, most of it accessors and animation channels).
+#[derive(Default, serde::Deserialize)]
+pub(super) struct RawArrays {
+    #[serde(default)]
+    pub materials: Vec<serde_json::Value>,
+    #[serde(default)]
+    pub textures: Vec<serde_json::Value>,
+    #[serde(default)]
+    pub samplers: Vec<serde_json::Value>,
+    #[serde(default)]
+    pub images: Vec<serde_json::Value>,
 }
 
 /// Parses a `.gltf` (JSON) or `.glb` (binary) file. `expect_glb` is set when the file name says
 /// `.glb`, so that a wrong magic is reported as such rather than as bad JSON.
-pub(super) fn parse(
-    bytes: &[u8],
+pub(super) fn parse<'a>(
+    bytes: &'a [u8],
     file: &str,
     external: &External,
     expect_glb: bool,
-) -> Result<Container> {
+) -> Result<Container<'a>> {
     let (json_bytes, blob) = if bytes.starts_with(GLB_MAGIC) {
         let (json, blob) = split_glb(bytes, file)?;
         (json, blob)
@@ -56,7 +73,7 @@ pub(super) fn parse(
     let root: json::Root = json::deserialize::from_slice(json_bytes)
         .map_err(|e| Error::format(file, "JSON", e.to_string()))?;
     check_required_extensions(&root, file)?;
-    let raw = serde_json::from_slice(json_bytes)
+    let raw: RawArrays = serde_json::from_slice(json_bytes)
         .map_err(|e| Error::format(file, "JSON", e.to_string()))?;
     let buffers = load_buffers(&root, file, external, blob)?;
     Ok(Container { root, buffers, raw })
@@ -179,24 +196,25 @@ fn split_glb<'a>(bytes: &'a [u8], file: &str) -> Result<(&'a [u8], Option<&'a [u
 }
 
 /// The bytes of every buffer: the GLB BIN chunk, a data URI, or a file beside the document.
-fn load_buffers(
+fn load_buffers<'a>(
     root: &json::Root,
     file: &str,
     external: &External,
-    blob: Option<&[u8]>,
-) -> Result<Vec<Vec<u8>>> {
+    blob: Option<&'a [u8]>,
+) -> Result<Vec<Cow<'a, [u8]>>> {
     let mut out = Vec::with_capacity(root.buffers.len());
     for (i, buffer) in root.buffers.iter().enumerate() {
         let element = format!("buffer {i}");
         let data = match buffer.uri.as_deref() {
             None => match blob {
-                Some(b) if i == 0 => b.to_vec(),
+                Some(b) if i == 0 => Cow::Borrowed(b),
                 _ => return Err(Error::format(file, element, "has no uri and is not the GLB BIN chunk (only buffer 0 of a GLB with a BIN chunk may omit it)")),
             },
             Some(uri) if uri.starts_with("data:") => gltf::buffer::Data::from_source(gltf::buffer::Source::Uri(uri), None)
                 .map_err(|e| Error::format(file, &element, format!("data URI: {e}")))?
-                .0,
-            Some(uri) => external.read(uri).map_err(|problem| Error::format(file, &element, problem))?,
+                .0
+                .into(),
+            Some(uri) => external.read(uri).map_err(|problem| Error::format(file, &element, problem))?.into(),
         };
         let expected = buffer.byte_length.0;
         if (data.len() as u64) < expected {

@@ -95,19 +95,13 @@ pub struct Attribute {
 /// import: they are not needed for animation.
 pub(super) fn extras(
     doc: &Doc,
-    raw: &Value,
+    raw: super::container::RawArrays,
     meshes: &[SkinnedMesh],
     external: &super::container::External,
 ) -> Extras {
-    let array = |key: &str| {
-        raw.get(key)
-            .and_then(Value::as_array)
-            .cloned()
-            .unwrap_or_default()
-    };
-    let (materials, textures, samplers) =
-        (array("materials"), array("textures"), array("samplers"));
-    let images = array("images")
+    let (materials, textures, samplers) = (raw.materials, raw.textures, raw.samplers);
+    let images = raw
+        .images
         .into_iter()
         .map(|j| image(doc, j, external))
         .collect();

@@ -54,9 +54,11 @@ use container::External;
 struct Doc<'a> {
     file: &'a str,
     root: &'a json::Root,
-    buffers: &'a [Vec<u8>],
+    buffers: &'a [std::borrow::Cow<'a, [u8]>],
     /// Components the readers may still decode (see `accessor::MIN_DECODE_BUDGET`).
     budget: std::cell::Cell<u64>,
+    /// What each clip keeps, applied as it is read.
+    clips: crate::io::ClipStorage,
 }
 
 impl Doc<'_> {
@@ -76,8 +78,14 @@ impl Doc<'_> {
     }
 }
 
-/// Loads a `.gltf` or `.glb` file; external buffers are resolved beside it.
+/// Loads a `.gltf` or `.glb` file; external buffers are resolved beside it. Clips keep their
+/// playback layout only ([`crate::io::ClipStorage::Playback`]).
 pub fn load(path: &Path) -> Result<Asset> {
+    load_storing(path, crate::io::ClipStorage::Playback)
+}
+
+/// [`load`] with each clip stored as `clips` says, as it is read.
+pub fn load_storing(path: &Path, clips: crate::io::ClipStorage) -> Result<Asset> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     let expect_glb = path
         .extension()
@@ -91,6 +99,7 @@ pub fn load(path: &Path) -> Result<Asset> {
         &path.display().to_string(),
         &External::Dir(base),
         expect_glb,
+        clips,
     )
 }
 
@@ -98,7 +107,7 @@ pub fn load(path: &Path) -> Result<Asset> {
 /// buffer files are read from `base_dir`, and are an error without it.
 pub fn load_slice(bytes: &[u8], name: &str, base_dir: Option<&Path>) -> Result<Asset> {
     let external = base_dir.map_or(External::None, External::Dir);
-    parse(bytes, name, &external, false)
+    parse(bytes, name, &external, false, Default::default())
 }
 
 /// Loads glTF JSON or GLB from memory with the files it refers to given by name (what a browser
@@ -110,29 +119,42 @@ pub fn load_slice_with_files(
     name: &str,
     files: &[(String, Vec<u8>)],
 ) -> Result<Asset> {
-    parse(bytes, name, &External::Named(files), false)
+    parse(
+        bytes,
+        name,
+        &External::Named(files),
+        false,
+        Default::default(),
+    )
 }
 
-fn decode_budget(buffers: &[Vec<u8>]) -> u64 {
+fn decode_budget(buffers: &[std::borrow::Cow<[u8]>]) -> u64 {
     let bytes: u64 = buffers.iter().map(|b| b.len() as u64).sum();
     bytes
         .saturating_mul(accessor::BUDGET_PER_BUFFER_BYTE)
         .max(accessor::MIN_DECODE_BUDGET)
 }
 
-fn parse(bytes: &[u8], file: &str, external: &External, expect_glb: bool) -> Result<Asset> {
+fn parse(
+    bytes: &[u8],
+    file: &str,
+    external: &External,
+    expect_glb: bool,
+    clips: crate::io::ClipStorage,
+) -> Result<Asset> {
     let container = container::parse(bytes, file, external, expect_glb)?;
     let doc = Doc {
         file,
         root: &container.root,
         buffers: &container.buffers,
         budget: std::cell::Cell::new(decode_budget(&container.buffers)),
+        clips,
     };
     let skeleton = nodes::skeleton(&doc)?;
     let skins = skins::skins(&doc, &skeleton)?;
     let meshes = meshes::meshes(&doc, &skeleton, &skins)?;
     let clips = anims::clips(&doc, &skeleton)?;
-    let extras = extras::extras(&doc, &container.raw, &meshes, external);
+    let extras = extras::extras(&doc, container.raw, &meshes, external);
     Ok(Asset {
         source: file.to_string(),
         skeleton,
