@@ -1,4 +1,4 @@
-//! Peak memory of the `rigkit` process, as a user measures it (`/usr/bin/time -v`: the child's
+//! Peak memory of the `rigkit` process, as a user measures it (`/usr/bin/time`: the child's
 //! maximum resident set from `wait4`), against issue 24's bars: `rigkit skin KayKit_Knight.glb`
 //! at most 20 MB, and loading any shared file (`rigkit info FILE`) at most 3 × its size + 10 MB.
 //! The figures are in docs/bench/memory.md.
@@ -26,30 +26,39 @@ fn data_dir() -> Option<PathBuf> {
 }
 
 /// Runs `rigkit args` and returns its peak resident set in bytes, or `None` where the platform
-/// does not report it. Panics (with its stderr) if the command fails.
+/// cannot measure it. Panics (with its stderr) if the command fails.
+///
+/// The peak is `wait4`'s `ru_maxrss` for the rigkit process, as GNU time (`/usr/bin/time -f
+/// %M`) reports it. Not `wait4` from this process: spawned from this multi-threaded test
+/// process (tens of MB while other tests run), the child starts from this process's high-water
+/// mark (it is vforked out of this process's memory, and Linux keeps the larger mark across
+/// exec); GNU time is a ~1 MB process that forks rigkit, so only rigkit's own memory counts.
 #[cfg(target_os = "linux")]
 fn peak_rss(args: &[&std::ffi::OsStr]) -> Option<u64> {
-    let err = support::temp(&format!("stderr-{}", std::process::id()));
-    let child = Command::new(env!("CARGO_BIN_EXE_rigkit"))
+    let time = Path::new("/usr/bin/time");
+    if !time.exists() {
+        return None;
+    }
+    let id = format!("{:?}", std::thread::current().id()).replace(['(', ')'], "");
+    let report = support::temp(&format!("maxrss-{id}"));
+    let out = Command::new(time)
+        .args(["-f", "%M", "-o"])
+        .arg(&report)
+        .arg(env!("CARGO_BIN_EXE_rigkit"))
         .args(args)
         .stdout(Stdio::null())
-        .stderr(std::fs::File::create(&err).unwrap())
-        .spawn()
-        .expect("the rigkit binary runs");
-    let mut status = 0;
-    // SAFETY: an all-zero rusage is a valid value; wait4 writes it for the child we spawned
-    // (reaped here, so the Child is never waited on again).
-    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
-    let pid = child.id() as libc::pid_t;
-    let r = unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
-    assert_eq!(r, pid, "wait4: {}", std::io::Error::last_os_error());
+        .output()
+        .expect("GNU time runs");
     assert!(
-        libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0,
-        "rigkit {args:?} failed (status {status}): {}",
-        std::fs::read_to_string(&err).unwrap_or_default()
+        out.status.success(),
+        "rigkit {args:?} failed ({}): {}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
     );
-    // Linux reports ru_maxrss in kilobytes.
-    Some(usage.ru_maxrss as u64 * 1024)
+    let text = std::fs::read_to_string(&report).expect("GNU time's report");
+    // GNU time's %M is ru_maxrss, in kilobytes on Linux.
+    let kb: u64 = text.trim().lines().last()?.trim().parse().ok()?;
+    Some(kb * 1024)
 }
 
 #[cfg(not(target_os = "linux"))]
@@ -75,7 +84,7 @@ fn skinning_the_knight_peaks_under_20_mb() {
         out.as_os_str(),
     ];
     let Some(peak) = peak_rss(&args) else {
-        println!("SKIP: this platform does not report a child's peak resident set");
+        println!("SKIP: no /usr/bin/time (GNU time) to report the peak resident set");
         return;
     };
     println!(
@@ -116,7 +125,7 @@ fn loading_any_shared_file_peaks_under_three_times_its_size_plus_10_mb() {
     for f in &files {
         let size = std::fs::metadata(f).unwrap().len();
         let Some(peak) = peak_rss(&["info".as_ref(), f.as_os_str()]) else {
-            println!("SKIP: this platform does not report a child's peak resident set");
+            println!("SKIP: no /usr/bin/time (GNU time) to report the peak resident set");
             return;
         };
         let bar = 3 * size + 10 * MB;
