@@ -430,13 +430,7 @@ impl CompressedClip {
     /// Linear tracks through the samples (two keys, at the start and the end, for constant and
     /// default tracks), by joint: what [`crate::anim::Clip`]'s track accessors give for a
     /// compressed clip.
-    pub(crate) fn tracks(
-        &self,
-    ) -> (
-        Vec<crate::anim::Track<glam::Vec3>>,
-        Vec<crate::anim::Track<Quat>>,
-        Vec<crate::anim::Track<glam::Vec3>>,
-    ) {
+    pub(crate) fn tracks(&self) -> super::packed::Tracks {
         use crate::anim::{Interpolation, Track};
         let tracks = self.animated_tracks();
         let n = self.samples as usize;

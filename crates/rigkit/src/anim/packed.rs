@@ -122,6 +122,9 @@ impl Group {
     }
 }
 
+/// Translation, rotation and scale tracks.
+pub(crate) type Tracks = (Vec<Track<Vec3>>, Vec<Track<Quat>>, Vec<Track<Vec3>>);
+
 /// A clip's tracks in playback layout.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Packed {
@@ -264,7 +267,7 @@ impl Packed {
 
     /// The tracks played, rebuilt from the key rows: the same joints, interpolations, key times
     /// and values (the same bits), in the order given to [`Packed::new`].
-    pub(crate) fn tracks(&self) -> (Vec<Track<Vec3>>, Vec<Track<Quat>>, Vec<Track<Vec3>>) {
+    pub(crate) fn tracks(&self) -> Tracks {
         let vectors = |kind: usize| {
             self.order[kind]
                 .iter()
