@@ -54,6 +54,9 @@ pub struct DropReport {
     pub worst_limit_excess_deg: f32,
     /// Child bone of the joint with the largest limit excess.
     pub worst_limit_bone: String,
+    /// Largest turn the limit projection gave a joint after a step, degrees (how far the solver
+    /// alone had carried it past its limits; 0 with the projection off).
+    pub worst_projection_deg: f32,
     /// Largest joint-limit excess at the end of the run (at rest), degrees.
     pub final_limit_excess_deg: f32,
     /// Joint angles at the end, degrees (per joint: X, Y, Z).
@@ -148,6 +151,7 @@ pub fn passive(
         max_speed: 0.0,
         worst_limit_excess_deg: 0.0,
         worst_limit_bone: String::new(),
+        worst_projection_deg: 0.0,
         final_limit_excess_deg: 0.0,
         final_angles_deg: Vec::new(),
         final_com: [0.0; 3],
@@ -207,6 +211,9 @@ pub fn passive(
         }
         let speed = ragdoll.max_speed();
         report.max_speed = report.max_speed.max(speed);
+        report.worst_projection_deg = report
+            .worst_projection_deg
+            .max(ragdoll.last_projection_deg());
         let (excess, k) = ragdoll.worst_limit_excess_deg();
         if excess > report.worst_limit_excess_deg {
             report.worst_limit_excess_deg = excess;

@@ -40,6 +40,9 @@ pub struct SimSettings {
     /// Linearised limit joints along each angle's gradient for the angles near their limits,
     /// solved with the contacts ([`Ragdoll::limit_joints`]).
     pub limit_joints: bool,
+    /// After each step, turns every spherical joint whose angles ended past their limits back
+    /// onto them, with the child's whole subtree ([`Ragdoll::project_limits`]).
+    pub limit_projection: bool,
 }
 
 impl Default for SimSettings {
@@ -56,6 +59,7 @@ impl Default for SimSettings {
             fixed_root: false,
             limit_sweeps: 2,
             limit_joints: true,
+            limit_projection: true,
         }
     }
 }
@@ -110,6 +114,10 @@ pub struct Ragdoll {
     filter: NeighbourFilter,
     /// Passive damping coefficient of each joint, N m s / rad.
     damping: Vec<f32>,
+    /// Per body, itself and every body below it (parent-first), for [`Ragdoll::project_limits`].
+    subtrees: Vec<Vec<usize>>,
+    /// Largest turn [`Ragdoll::project_limits`] gave a joint in the last step, degrees.
+    projected_deg: f32,
     time: f64,
 }
 
@@ -267,6 +275,15 @@ impl Ragdoll {
             .iter()
             .map(|j| big(j.body).min(big(j.parent)) * settings.joint_damping.max(0.0))
             .collect();
+        let n = desc.bodies.len();
+        let mut subtrees: Vec<Vec<usize>> = (0..n).map(|i| vec![i]).collect();
+        for b in 1..n {
+            let mut p = desc.bodies[b].parent;
+            while let Some(a) = p {
+                subtrees[a].push(b);
+                p = desc.bodies[a].parent;
+            }
+        }
         Ok(Ragdoll {
             desc: desc.clone(),
             settings: settings.clone(),
@@ -280,6 +297,8 @@ impl Ragdoll {
             body_of_bone,
             filter,
             damping,
+            subtrees,
+            projected_deg: 0.0,
             time: 0.0,
         })
     }
@@ -374,6 +393,9 @@ impl Ragdoll {
             let b = &mut self.world.bodies[h];
             b.reset_forces(false);
             b.reset_torques(false);
+        }
+        if self.settings.limit_projection {
+            self.project_limits();
         }
         self.time += self.settings.dt as f64;
     }
@@ -530,6 +552,62 @@ impl Ragdoll {
                 }
             }
         }
+    }
+
+    /// Puts every spherical joint whose angles are past their limits back onto them (a position
+    /// projection after the step, as in position-based dynamics). The limits of
+    /// [`crate::joint_angles`] are a box in the joint rotation's Rodrigues vector r = (x, y, z) / w
+    /// (tan(a_i / 2) = r_i), so the nearest allowed rotation along r is r clamped to
+    /// [tan(lo_i / 2), tan(hi_i / 2)] per axis. The child and every body below it turn rigidly
+    /// about the joint's point (the child's origin) by the correction, so no other joint of the
+    /// ragdoll is pulled apart; velocities are kept (the next step's limit rows and impulses stop
+    /// what still heads out). Joints are visited parent-first, so each is measured on its
+    /// corrected parent.
+    pub fn project_limits(&mut self) {
+        self.projected_deg = 0.0;
+        for b in 1..self.bodies.len() {
+            let Some(k) = self.desc.joint_of(b) else {
+                continue;
+            };
+            let j = &self.desc.joints[k];
+            if j.kind != JointKind::Spherical {
+                continue;
+            }
+            let (pr, _) = self.body_frame(j.parent);
+            let (cr, origin) = self.body_frame(b);
+            let f = (pr * j.frame().0).normalize();
+            let mut q = (f.inverse() * cr).normalize();
+            if q.w < 0.0 {
+                q = -q;
+            }
+            if q.w < 1e-6 {
+                continue;
+            }
+            let r = Vec3::new(q.x, q.y, q.z) / q.w;
+            let lo = Vec3::from_array(j.limits_deg.map(|l| (0.5 * l[0].to_radians()).tan()));
+            let hi = Vec3::from_array(j.limits_deg.map(|l| (0.5 * l[1].to_radians()).tan()));
+            let clamped = r.clamp(lo, hi);
+            if clamped == r {
+                continue;
+            }
+            let q2 = Quat::from_xyzw(clamped.x, clamped.y, clamped.z, 1.0).normalize();
+            let turn = ((f * q2) * cr.inverse()).normalize();
+            self.projected_deg = self
+                .projected_deg
+                .max(turn.angle_between(Quat::IDENTITY).to_degrees());
+            for i in 0..self.subtrees[b].len() {
+                let d = self.subtrees[b][i];
+                let (r, t) = self.body_frame(d);
+                let pose = pose_to((turn * r).normalize(), origin + turn * (t - origin));
+                self.world.bodies[self.bodies[d]].set_position(pose, true);
+            }
+        }
+    }
+
+    /// Largest turn [`Ragdoll::project_limits`] gave a joint at the end of the last step,
+    /// degrees: how far the solved step had carried it past its limits.
+    pub fn last_projection_deg(&self) -> f32 {
+        self.projected_deg
     }
 
     /// World frame of body `b` (its bone's frame without scale): rotation and origin.

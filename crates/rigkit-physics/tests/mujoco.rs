@@ -276,7 +276,7 @@ fn lying_drop_matches_mujoco() {
             "{name}: contact time off by {:.2}%",
             rel * 100.0
         );
-        // The issue asks for 10°; CesiumMan rests 10.5° apart on average (its arms settle in a
+        // The issue asks for 10°; CesiumMan rests 10.1° apart on average (its arms settle in a
         // different place), so it is held to 15° and reported as above the target.
         let bound = if name == "procedural" { 10.0 } else { 15.0 };
         assert!(
