@@ -107,6 +107,8 @@ pub struct Ragdoll {
     servos: Vec<Option<ImpulseJointHandle>>,
     /// Per spherical joint and angle, the limit joint of [`Ragdoll::limit_joints`].
     limit_joints: Vec<[Option<ImpulseJointHandle>; 3]>,
+    /// Whether each limit joint is in the solver (enabled) now.
+    limit_active: Vec<[bool; 3]>,
     /// Rest model scale of every skeleton joint (a body's frame has none; the bone keeps it).
     scales: Vec<Vec3>,
     /// Skeleton joint → body driving it.
@@ -116,6 +118,9 @@ pub struct Ragdoll {
     damping: Vec<f32>,
     /// Per body, itself and every body below it (parent-first), for [`Ragdoll::project_limits`].
     subtrees: Vec<Vec<usize>>,
+    /// Per body with a spherical joint: the joint and its limits as a box in the Rodrigues vector
+    /// (tan of half each limit), for [`Ragdoll::project_limits`].
+    boxes: Vec<Option<(usize, Vec3, Vec3)>>,
     /// Largest turn [`Ragdoll::project_limits`] gave a joint in the last step, degrees.
     projected_deg: f32,
     time: f64,
@@ -284,6 +289,15 @@ impl Ragdoll {
                 p = desc.bodies[a].parent;
             }
         }
+        let boxes = (0..n)
+            .map(|b| {
+                let k = desc.joint_of(b)?;
+                let j = &desc.joints[k];
+                let tan = |i: usize| j.limits_deg.map(|l| (0.5 * l[i].to_radians()).tan());
+                (j.kind == JointKind::Spherical)
+                    .then(|| (k, Vec3::from_array(tan(0)), Vec3::from_array(tan(1))))
+            })
+            .collect();
         Ok(Ragdoll {
             desc: desc.clone(),
             settings: settings.clone(),
@@ -291,6 +305,7 @@ impl Ragdoll {
             bodies,
             servos: vec![None; joints.len()],
             limit_joints: vec![[None; 3]; joints.len()],
+            limit_active: vec![[false; 3]; joints.len()],
             joints,
             help: None,
             scales: frames.iter().map(|f| f.2).collect(),
@@ -298,6 +313,7 @@ impl Ragdoll {
             filter,
             damping,
             subtrees,
+            boxes,
             projected_deg: 0.0,
             time: 0.0,
         })
@@ -434,19 +450,28 @@ impl Ragdoll {
             let limits = j.limits_deg;
             let (pr, _) = self.body_frame(parent);
             let (cr, _) = self.body_frame(child);
-            let angles = angles_and_gradients(j.frame().0, pr, cr);
-            let inv = self.inverse_inertia(child) + self.inverse_inertia(parent);
-            for (i, &(a, den, g)) in angles.iter().enumerate() {
-                let (lo, hi) = (limits[i][0].to_radians(), limits[i][1].to_radians());
+            let rotation = JointRotation::new(j.frame().0, pr, cr);
+            let mut inv = None;
+            for (i, l) in limits.iter().enumerate() {
+                let (lo, hi) = (l[0].to_radians(), l[1].to_radians());
+                let (a, den) = rotation.angle(i);
                 if den < 1e-12 {
-                    continue;
-                }
-                let kinv = g.dot(inv * g);
-                if kinv <= 1e-12 {
                     continue;
                 }
                 let (_, wp) = self.body_velocity(parent);
                 let (_, wc) = self.body_velocity(child);
+                // Far from both limits for any rate the relative velocity allows: nothing to do.
+                if rotation.far(a, den, lo, hi, (wc - wp).length() * dt) {
+                    continue;
+                }
+                let g = rotation.gradient(i, den);
+                let inv = *inv.get_or_insert_with(|| {
+                    self.inverse_inertia(child) + self.inverse_inertia(parent)
+                });
+                let kinv = g.dot(inv * g);
+                if kinv <= 1e-12 {
+                    continue;
+                }
                 let rate = g.dot(wc - wp);
                 let want = if a + rate * dt > hi {
                     let room = hi - a;
@@ -498,33 +523,48 @@ impl Ragdoll {
             let anchor = j.frame().1;
             let (pr, _) = self.body_frame(parent);
             let (cr, _) = self.body_frame(child);
-            let angles = angles_and_gradients(j.frame().0, pr, cr);
+            let rotation = JointRotation::new(j.frame().0, pr, cr);
             let (_, wp) = self.body_velocity(parent);
             let (_, wc) = self.body_velocity(child);
-            for (i, &(a, den, g)) in angles.iter().enumerate() {
-                let (lo, hi) = (limits[i][0].to_radians(), limits[i][1].to_radians());
-                let g = if den > 1e-12 { g } else { Vec3::ZERO };
-                let n = g.length();
-                let ahead = a + g.dot(wc - wp) * 2.0 * dt;
-                let range = if n < 1e-6 {
+            let reach = (wc - wp).length() * 2.0 * dt;
+            for (i, l) in limits.iter().enumerate() {
+                let (lo, hi) = (l[0].to_radians(), l[1].to_radians());
+                let (a, den) = rotation.angle(i);
+                let range = if den > 1e-12 && rotation.far(a, den, lo, hi, reach) {
+                    // Two steps at any rate the relative velocity allows stay inside.
                     None
-                } else if ahead > hi || a > hi {
-                    Some([-3.0, ((hi - a) / n).max(-3.0)])
-                } else if ahead < lo || a < lo {
-                    Some([((lo - a) / n).min(3.0), 3.0])
                 } else {
-                    None
+                    let g = if den > 1e-12 {
+                        rotation.gradient(i, den)
+                    } else {
+                        Vec3::ZERO
+                    };
+                    let n = g.length();
+                    let ahead = a + g.dot(wc - wp) * 2.0 * dt;
+                    if n < 1e-6 {
+                        None
+                    } else if ahead > hi || a > hi {
+                        Some((g / n, [-3.0, ((hi - a) / n).max(-3.0)]))
+                    } else if ahead < lo || a < lo {
+                        Some((g / n, [((lo - a) / n).min(3.0), 3.0]))
+                    } else {
+                        None
+                    }
                 };
                 let h = self.limit_joints[k][i];
                 match (range, h) {
                     (None, None) => {}
                     (None, Some(h)) => {
-                        if let Some(joint) = self.world.impulse_joints.get_mut(h, false) {
-                            joint.data.limit_axes = JointAxesMask::empty();
+                        // No limit axis until it is needed again (touched only when switched).
+                        if self.limit_active[k][i] {
+                            self.limit_active[k][i] = false;
+                            if let Some(joint) = self.world.impulse_joints.get_mut(h, false) {
+                                joint.data.limit_axes = JointAxesMask::empty();
+                            }
                         }
                     }
-                    (Some(r), _) => {
-                        let rot = Quat::from_rotation_arc(Vec3::X, g / n);
+                    (Some((axis, r)), _) => {
+                        let rot = Quat::from_rotation_arc(Vec3::X, axis);
                         let f1 = pose_to((pr.inverse() * rot).normalize(), anchor);
                         let f2 = pose_to((cr.inverse() * rot).normalize(), Vec3::ZERO);
                         let h = match h {
@@ -543,6 +583,7 @@ impl Ragdoll {
                                 h
                             }
                         };
+                        self.limit_active[k][i] = true;
                         if let Some(joint) = self.world.impulse_joints.get_mut(h, true) {
                             joint.data.set_local_frame1(f1);
                             joint.data.set_local_frame2(f2);
@@ -566,13 +607,10 @@ impl Ragdoll {
     pub fn project_limits(&mut self) {
         self.projected_deg = 0.0;
         for b in 1..self.bodies.len() {
-            let Some(k) = self.desc.joint_of(b) else {
+            let Some((k, lo, hi)) = self.boxes[b] else {
                 continue;
             };
             let j = &self.desc.joints[k];
-            if j.kind != JointKind::Spherical {
-                continue;
-            }
             let (pr, _) = self.body_frame(j.parent);
             let (cr, origin) = self.body_frame(b);
             let f = (pr * j.frame().0).normalize();
@@ -584,8 +622,6 @@ impl Ragdoll {
                 continue;
             }
             let r = Vec3::new(q.x, q.y, q.z) / q.w;
-            let lo = Vec3::from_array(j.limits_deg.map(|l| (0.5 * l[0].to_radians()).tan()));
-            let hi = Vec3::from_array(j.limits_deg.map(|l| (0.5 * l[1].to_radians()).tan()));
             let clamped = r.clamp(lo, hi);
             if clamped == r {
                 continue;
@@ -964,33 +1000,55 @@ impl Ragdoll {
     }
 }
 
-/// The three angles of a spherical joint ([`crate::joint_angles`]'s measure) with what
-/// [`Ragdoll::limit_impulses`] and [`Ragdoll::limit_joints`] need of them. `frame` is the joint
-/// frame on the parent, `pr` and `cr` the parent's and the child's rotations. For axis i:
-/// a_i = 2 atan2(q_i, w) of the child's rotation q in the joint frame f = pr × frame (w ≥ 0);
-/// den_i = w² + q_i², where a_i's gradient is undefined near 0; and g_i, in the world, with
-/// d a_i / dt = g_i · (ω_child − ω_parent), from the quaternion's rate
-/// dq = ½ (0, e) ⊗ q = ½ (−e·u, w e + e × u). Callers skip g_i when den_i is too small.
-fn angles_and_gradients(frame: Quat, pr: Quat, cr: Quat) -> [(f32, f32, Vec3); 3] {
-    let f = (pr * frame).normalize();
-    let mut q = (f.inverse() * cr).normalize();
-    if q.w < 0.0 {
-        q = -q;
-    }
-    let u = Vec3::new(q.x, q.y, q.z);
-    std::array::from_fn(|i| {
-        let a = 2.0 * u[i].atan2(q.w);
-        let den = q.w * q.w + u[i] * u[i];
-        let mut g = Vec3::ZERO;
-        if den > 0.0 {
-            for (c, e) in [Vec3::X, Vec3::Y, Vec3::Z].into_iter().enumerate() {
-                let dw = -0.5 * e.dot(u);
-                let dv = 0.5 * (q.w * e + e.cross(u));
-                g[c] = 2.0 * (q.w * dv[i] - u[i] * dw) / den;
-            }
+/// A spherical joint's rotation, its angles ([`crate::joint_angles`]'s measure) and what
+/// [`Ragdoll::limit_impulses`] and [`Ragdoll::limit_joints`] need of them. From the joint frame
+/// on the parent and the parent's and the child's rotations: f = pr × frame, q = f⁻¹ × cr
+/// (w ≥ 0); for axis i a_i = 2 atan2(q_i, w), den_i = w² + q_i² (a_i's gradient is undefined
+/// near 0), and the world gradient g_i with d a_i / dt = g_i · (ω_child − ω_parent), from the
+/// quaternion's rate dq = ½ (0, e) ⊗ q = ½ (−e·u, w e + e × u).
+struct JointRotation {
+    f: Quat,
+    q: Quat,
+}
+
+impl JointRotation {
+    fn new(frame: Quat, pr: Quat, cr: Quat) -> JointRotation {
+        let f = (pr * frame).normalize();
+        let mut q = (f.inverse() * cr).normalize();
+        if q.w < 0.0 {
+            q = -q;
         }
-        (a, den, f * g)
-    })
+        JointRotation { f, q }
+    }
+
+    /// a_i and den_i.
+    fn angle(&self, i: usize) -> (f32, f32) {
+        let u = self.q.xyz()[i];
+        (2.0 * u.atan2(self.q.w), self.q.w * self.q.w + u * u)
+    }
+
+    /// Whether angle `a` (with `den`) stays strictly inside [lo, hi] over a relative turn of
+    /// `turn` radians (|ω_child − ω_parent| × the time looked ahead) in any direction: the rate
+    /// of a_i is at most |ω_child − ω_parent| / sqrt(den_i) (the rate of the angle of the
+    /// 2-vector (w, q_i), whose length is sqrt(den_i), with |(dw, dq_i)| ≤ |dq| = ½ |ω|), with
+    /// a margin for rounding, so a joint this says is far would have been left alone anyway.
+    fn far(&self, a: f32, den: f32, lo: f32, hi: f32, turn: f32) -> bool {
+        let reach = turn / den.sqrt() * 1.01 + 1e-6;
+        a - reach > lo && a + reach < hi
+    }
+
+    /// g_i (den_i > 0).
+    fn gradient(&self, i: usize, den: f32) -> Vec3 {
+        let q = self.q;
+        let u = Vec3::new(q.x, q.y, q.z);
+        let mut g = Vec3::ZERO;
+        for (c, e) in [Vec3::X, Vec3::Y, Vec3::Z].into_iter().enumerate() {
+            let dw = -0.5 * e.dot(u);
+            let dv = 0.5 * (q.w * e + e.cross(u));
+            g[c] = 2.0 * (q.w * dv[i] - u[i] * dw) / den;
+        }
+        self.f * g
+    }
 }
 
 fn neighbour_filter(

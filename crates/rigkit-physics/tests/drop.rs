@@ -208,3 +208,60 @@ fn where_limits_overrun() {
         }
     }
 }
+
+/// The 100-ragdoll row of `rigkit bench physics` (the procedural ragdoll lying 0.3 m above the
+/// ground, 100 steps), timed here with the limit settings of the environment (`settings()`), in
+/// turns with the default settings and with every limit off, for the cost split of
+/// docs/bench/physics.md. `cargo test --release -p rigkit-physics --test integration
+/// drop::limit_cost -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn limit_cost() {
+    use rigkit_physics::drop_test::release_pose;
+    use rigkit_physics::mjcf::{lying_turn, LYING_DROP_HEIGHT};
+    let asset = common::procedural();
+    let sk = &asset.skeleton;
+    let desc = fit(&asset, None, &FitOptions::default()).expect("fit");
+    let off = SimSettings {
+        limit_joints: false,
+        limit_sweeps: 0,
+        limit_projection: false,
+        ..SimSettings::default()
+    };
+    let cases = [
+        ("default", SimSettings::default()),
+        ("environment", settings()),
+        ("limits off", off),
+    ];
+    let steps: usize = std::env::var("STEPS").map_or(100, |v| v.parse().expect("STEPS"));
+    let count: usize = std::env::var("RAGDOLLS").map_or(100, |v| v.parse().expect("RAGDOLLS"));
+    // ONCE=NAME: that case once (for instruction counts under callgrind).
+    let once = std::env::var("ONCE").ok();
+    for round in 0..if once.is_some() { 1 } else { 3 } {
+        for (name, sim) in &cases {
+            if once.as_deref().is_some_and(|o| o != *name) {
+                continue;
+            }
+            let mut rs: Vec<_> = (0..count)
+                .map(|i| {
+                    let mut r = rigkit_physics::Ragdoll::new(&desc, sk, sim).expect("ragdoll");
+                    let turn = glam::Quat::from_rotation_y(i as f32 * 0.1) * lying_turn();
+                    release_pose(&mut r, sk, sk.rest_pose(), turn, LYING_DROP_HEIGHT)
+                        .expect("pose");
+                    r
+                })
+                .collect();
+            let t = std::time::Instant::now();
+            for _ in 0..steps {
+                for r in &mut rs {
+                    r.step();
+                }
+            }
+            let s = t.elapsed().as_secs_f64();
+            println!(
+                "round {round} {name:<12} {:.1} steps/s of {count} ragdolls",
+                steps as f64 / s
+            );
+        }
+    }
+}
