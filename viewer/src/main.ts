@@ -8,6 +8,7 @@ import { CharacterView } from './character';
 import { CrowdView } from './crowd';
 import { runBench } from './bench';
 import { ExpressiveTools } from './expressive';
+import { PhysicsPushes } from './physics';
 
 const $ = <T extends HTMLElement>(id: string) => document.getElementById(id) as T;
 
@@ -488,8 +489,19 @@ function gpuCheck(): { meshes: number; vertices: number; maxDiff: number; maxRel
   return out;
 }
 
+// `rigkit view --physics`: a click pushes the simulated character (physics.ts); the server's new
+// motion opens at the same playhead, seen from the same place.
+const physics = new PhysicsPushes(canvas, camera, () => state.character?.scene ?? null, (name, bytes, time) => {
+  const [eye, target] = [camera.position.clone(), orbit.target.clone()];
+  load({ name, bytes, others: [] });
+  camera.position.copy(eye);
+  orbit.target.copy(target);
+  state.character?.scene.set_time(time);
+});
+
 /// What the browser tests read and drive.
 const hooks = {
+  physics: physics.hooks(),
   ready: false,
   openUrl,
   openTwisted,

@@ -32,9 +32,9 @@ function check(ok, what) {
   if (!ok) failures.push(what);
 }
 
-/// Starts `rigkit view [file] --port 0` and resolves with its URL and the process.
-function serve(file) {
-  const child = spawn(rigkit, ['view', ...(file ? [file] : []), '--port', '0'], { stdio: ['ignore', 'pipe', 'inherit'] });
+/// Starts `rigkit view [file] [extra...] --port 0` and resolves with its URL and the process.
+function serve(file, extra = []) {
+  const child = spawn(rigkit, ['view', ...(file ? [file] : []), ...extra, '--port', '0'], { stdio: ['ignore', 'pipe', 'inherit'] });
   return new Promise((resolve, reject) => {
     let text = '';
     child.stdout.on('data', (chunk) => {
@@ -174,6 +174,69 @@ async function compareGpu(page, model, cpuPng) {
     `${model}: GPU and CPU screenshots agree (mean |diff| ${cmp.diff.toFixed(3)} levels, ${(100 * cmp.differing).toFixed(3)}% pixels differ by > 48, bound ${100 * bound}%${g.withoutNormals > 0 ? ': no normals in the file' : ''})`);
 }
 try {
+  // Physics (issue 19): `rigkit view CesiumMan.glb --physics ragdoll` plays the ragdoll's simulated
+  // drop; a scripted click on its root body at the playhead (1.0 s, paused) pushes it: the server
+  // simulates again and the page plays the new motion, which must equal the unpushed one before
+  // the push time and differ after it. A push on a bone without a body shows the server's error.
+  {
+    const cesium = path.join(gltfDir, 'CesiumMan.glb');
+    if (!fs.existsSync(cesium)) {
+      if (process.env.CI === 'true') throw new Error(`viewer test: ${cesium} missing and CI=true requires it`);
+      console.log(`SKIP: physics pushes: ${cesium} is not in the data folder`);
+    } else {
+      const { url, child } = await serve(cesium, ['--physics', 'ragdoll', '--seconds', '4']);
+      try {
+        const { page, errors } = await open(url);
+        await page.waitForFunction(() => window.viewer.physics.bones().length > 0, null, { timeout: 60000 });
+        const info = await page.evaluate(() => window.viewer.info());
+        check(info.source === 'CesiumMan.glb.physics.glb' && info.clips.length === 1 && info.vertexCount > 0,
+          `physics: rigkit view --physics ragdoll plays the simulated motion (${info.source}, clip '${info.clips[0]}', ${info.vertexCount} vertices)`);
+        await page.click('#play'); // paused
+        const at = 1.0;
+        const poses = (times) => page.evaluate((times) => times.map((t) => {
+          window.viewer.physics.seek(t);
+          return window.viewer.localPose();
+        }), times);
+        const before = [0.2, 0.5, 0.9], after = [1.2, 1.6, 2.4, 3.2, 3.9];
+        const still = await poses([...before, ...after]);
+        await page.evaluate((t) => window.viewer.physics.seek(t), at);
+        await frames(page, 3);
+        const root = await page.evaluate(() => {
+          const v = window.viewer, bone = v.physics.bones()[0];
+          return { bone, ...v.toScreen(v.joint(v.jointNames().indexOf(bone))) };
+        });
+        await page.mouse.click(root.x, root.y);
+        await page.waitForFunction(() => window.viewer.physics.received() === 1 || window.viewer.physics.error(), null, { timeout: 60000 });
+        const pushes = await page.evaluate(() => window.viewer.physics.pushes());
+        const pushInfo = await page.evaluate(() => window.viewer.info());
+        check(pushes.length === 1 && pushes[0].at === at && Math.abs(pushes[0].direction[1]) < 1e-9,
+          `physics: a click at (${root.x.toFixed(0)}, ${root.y.toFixed(0)}) near ${root.bone} pushed ${pushes[0]?.bone} at ${pushes[0]?.at} s along ${JSON.stringify(pushes[0]?.direction.map((x) => +x.toFixed(3)))} (the view's horizontal direction); playhead kept at ${pushInfo.time.toFixed(2)} s`);
+        const moved = await poses([...before, ...after]);
+        const diff = (a, b) => a.reduce((m, x, i) => Math.max(m, Math.abs(x - b[i])), 0);
+        const diffs = still.map((p, i) => diff(p, moved[i]));
+        const same = diffs.slice(0, before.length), changed = diffs.slice(before.length);
+        check(same.every((d) => d === 0), `physics: before the push (t = ${before.join(', ')} s) the pushed motion equals the unpushed one (max |Δ| ${same.map((d) => d.toExponential(1)).join(', ')})`);
+        check(Math.max(...changed) > 0.05, `physics: after the push (t = ${after.join(', ')} s) it differs (max |Δ| of local translations and quaternions ${changed.map((d) => d.toFixed(3)).join(', ')})`);
+        await page.evaluate(() => window.viewer.physics.seek(2.0));
+        await frames(page, 3);
+        const png = await shot(page, 'physics-pushed');
+        const stats = await pixels(page, png);
+        check(stats.covered > 0.01, `physics: the pushed character is drawn (${(100 * stats.covered).toFixed(1)}% of the canvas, physics-pushed.png)`);
+        await page.evaluate(() => window.viewer.physics.push('NoSuchBone', 1.0));
+        const refused = await page.evaluate(() => window.viewer.physics.error());
+        check(/pushes\[1\] bone 'NoSuchBone'/.test(refused ?? '') && (await page.evaluate(() => window.viewer.physics.pushes().length)) === 1,
+          `physics: a push on a bone without a body shows the server's error and is not kept: "${refused}"`);
+        const refusals = errors.filter((e) => /status of 422/.test(e));
+        check(refusals.length === 1, `physics: the bad push was refused by the server once (HTTP 422): ${refusals.length}`);
+        const others = errors.filter((e) => !/status of 422/.test(e));
+        check(others.length === 0, `physics: no console error ${others.join(' | ')}`);
+        await page.close();
+      } finally {
+        child.kill();
+      }
+    }
+  }
+
   // Each shared glTF model, opened from the command line: loads, plays, draws.
   for (const model of models) {
     const { url, child } = await serve(path.join(gltfDir, model));

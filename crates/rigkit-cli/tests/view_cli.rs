@@ -393,3 +393,91 @@ fn converts_fbx_to_the_glb_convert_writes() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `rigkit view procedural --physics ragdoll` serves the motion `rigkit physics ragdoll` writes
+/// (byte for byte), lists the bones that have a body, and `POST /physics/push` (what a click in
+/// the page sends) answers the motion `rigkit physics ragdoll --push` writes for the same push;
+/// a bone without a body is refused with the push and the bone named, as is a request without
+/// its header.
+#[test]
+fn physics_pushes_simulate_again_as_the_cli_does() {
+    let dir = std::env::temp_dir().join(format!("rigkit-view-physics-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cli = |name: &str, push: Option<&str>| {
+        let out_file = dir.join(name);
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_rigkit"));
+        cmd.args(["physics", "ragdoll", "procedural", "--seconds", "1.5"])
+            .args(["--out", out_file.to_str().unwrap()]);
+        if let Some(p) = push {
+            cmd.args(["--push", p]);
+        }
+        let out = cmd.output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        std::fs::read(&out_file).unwrap()
+    };
+    let server = serve(&["procedural", "--physics", "ragdoll", "--seconds", "1.5"]);
+    let a = &server.addr;
+    let unpushed = cli("still.glb", None);
+    assert_eq!(
+        get(a, "/model/procedural.physics.glb"),
+        (200, unpushed.clone())
+    );
+
+    let (status, body) = get(a, "/physics/bones");
+    assert_eq!(status, 200);
+    let bones: serde_json::Value = serde_json::from_slice(&body).unwrap();
+    let bones: Vec<&str> = bones["bones"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|b| b.as_str().unwrap())
+        .collect();
+    assert!(bones.len() >= 10, "{bones:?}");
+    let bone = bones[1];
+
+    let mark = "X-Rigkit-Physics: push";
+    let request = |bone: &str, newtons: f32| {
+        format!(
+            r#"{{"pushes": [{{"bone": "{bone}", "direction": [0, 0, 1], "at": 0.3, "newtons": {newtons}, "seconds": 0.2}}]}}"#
+        )
+    };
+    let pushed = cli("pushed.glb", Some(&format!("600N@0.3s:front,0.2s,{bone}")));
+    assert_ne!(pushed, unpushed);
+    assert_eq!(
+        post(a, "/physics/push", &[mark], request(bone, 600.0).as_bytes()),
+        (200, pushed)
+    );
+
+    let (status, body) = post(
+        a,
+        "/physics/push",
+        &[mark],
+        request("NoSuchBone", 600.0).as_bytes(),
+    );
+    let body = String::from_utf8_lossy(&body).to_string();
+    assert_eq!(status, 422, "{body}");
+    assert!(
+        body.contains("pushes[0] bone 'NoSuchBone'") && body.contains("no body of the ragdoll"),
+        "{body}"
+    );
+    let (status, body) = post(a, "/physics/push", &[mark], request(bone, -5.0).as_bytes());
+    let body = String::from_utf8_lossy(&body).to_string();
+    assert_eq!(status, 422, "{body}");
+    assert!(body.contains("pushes[0] newtons"), "{body}");
+    let (status, body) = post(a, "/physics/push", &[mark], b"{\"pushes\": 3}");
+    assert_eq!(status, 422, "{}", String::from_utf8_lossy(&body));
+    assert!(String::from_utf8_lossy(&body).starts_with("push request: "));
+    assert_eq!(
+        post(a, "/physics/push", &[], request(bone, 600.0).as_bytes()).0,
+        403,
+        "no header, no simulation"
+    );
+    // Without --physics there is no push endpoint.
+    let plain = serve(&[]);
+    assert_eq!(post(&plain.addr, "/physics/push", &[mark], b"{}").0, 405);
+    let _ = std::fs::remove_dir_all(&dir);
+}

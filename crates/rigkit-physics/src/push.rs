@@ -16,6 +16,9 @@ pub enum Direction {
     Left,
     /// Towards its right.
     Right,
+    /// Along a world direction (normalised when used), whatever the character faces: a push
+    /// from the viewer, away from the camera.
+    Along([f32; 3]),
 }
 
 impl Direction {
@@ -27,6 +30,7 @@ impl Direction {
             Direction::Back => -facing,
             Direction::Left => left,
             Direction::Right => -left,
+            Direction::Along(v) => Vec3::from_array(*v).normalize_or_zero(),
         }
     }
 }

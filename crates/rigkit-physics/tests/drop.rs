@@ -170,9 +170,8 @@ fn where_limits_overrun() {
                     rigkit_physics::JointKind::Fixed => 0,
                 };
                 let a = r.joint_angles(k);
-                for i in 0..axes {
-                    let d = a[i].to_degrees();
-                    let l = j.limits_deg[i];
+                for (i, (angle, l)) in a.iter().zip(j.limits_deg).enumerate().take(axes) {
+                    let d = angle.to_degrees();
                     let ex = (l[0] - d).max(d - l[1]);
                     if ex > 1.0 {
                         let (_, wc) = r.body_velocity(j.body);

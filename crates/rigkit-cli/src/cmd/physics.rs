@@ -198,99 +198,33 @@ fn parse_pushes(pushes: &[String]) -> Result<Vec<Push>, rigkit::Error> {
 
 fn simulate(a: RunArgs, tracking: bool) -> CmdResult {
     check_outputs(&a.out, a.plot.as_deref(), a.report.as_deref())?;
-    if !(a.seconds.is_finite() && a.seconds > 0.0 && a.seconds <= 600.0) {
-        return Err(rigkit::Error::invalid(
-            "--seconds",
-            format!("{} is not in (0, 600]", a.seconds),
-        )
-        .into());
-    }
     let pushes = parse_pushes(&a.push)?;
-    let mut asset = load_model(&a.common)?;
-    let clip = a
-        .common
-        .clip
-        .as_deref()
-        .map(|c| asset.clip(c).cloned())
-        .transpose()?;
-    let desc = match &a.ragdoll {
-        Some(p) => RagdollDesc::load(p)?,
-        // Tracking: limits from the tracked clip's range of motion (a table's limits would fight
-        // the clip where a rig's axes differ from the table's guess).
-        None => fit(
-            &asset,
-            clip.as_ref().filter(|_| tracking),
-            &fit_options(&a.common)?,
-        )?,
+    let settings = TrackSettings {
+        law: if a.pd {
+            ServoLaw::Pd
+        } else {
+            ServoLaw::StablePd
+        },
+        root_help: !a.no_help,
+        limp_threshold: a.limp_threshold,
+        ..TrackSettings::default()
     };
-    let sim = SimSettings::default();
-    let (frames, summary) = if tracking {
-        let clip =
-            clip.ok_or_else(|| rigkit::Error::invalid("--clip", "track needs a clip to follow"))?;
-        let settings = TrackSettings {
-            law: if a.pd {
-                ServoLaw::Pd
-            } else {
-                ServoLaw::StablePd
-            },
-            root_help: !a.no_help,
-            limp_threshold: a.limp_threshold,
-            ..TrackSettings::default()
-        };
-        let report = track(
-            &desc,
-            &asset.skeleton,
-            &clip,
-            &sim,
-            &settings,
-            &pushes,
-            a.seconds,
-        )?;
-        let summary = serde_json::to_value(&report)?;
-        println!(
-            "tracked '{}' for {:.1} s: mean joint error {:.2}° (max {:.1}°), {}{}",
-            clip.name,
-            a.seconds,
-            report.mean_error_deg,
-            report.max_error_deg,
-            match report.fell_at {
-                Some(t) => format!("FELL at {t:.2} s"),
-                None => "no fall".into(),
-            },
-            match (report.limp_at, report.rest_at, report.recovered_at) {
-                (Some(l), Some(r), Some(b)) => format!(
-                    "; limp at {l:.2} s, rest at {r:.2} s, back on the clip at {b:.2} s (blend step {:.1}° vs clip step {:.1}°)",
-                    report.blend_step_deg, report.clip_step_deg
-                ),
-                (Some(l), _, _) => format!("; limp at {l:.2} s, did not come back"),
-                _ => String::new(),
-            }
-        );
-        (report.frames, summary)
-    } else {
-        let setup = DropSetup {
-            height: a.height,
-            seconds: a.seconds,
-            ..DropSetup::default()
-        };
-        let (report, frames) = passive(&desc, &asset.skeleton, &sim, &setup, &pushes, Some(30.0))?;
-        println!(
-            "dropped {} bodies ({:.1} kg): ground at {}, rest at {}, fastest point {:.2} m/s, worst limit excess {:.1}°",
-            report.bodies,
-            report.mass,
-            report.contact_time.map_or("never".into(), |t| format!("{t:.3} s")),
-            report.rest_time.map_or("never".into(), |t| format!("{t:.2} s")),
-            report.max_speed,
-            report.worst_limit_excess_deg
-        );
-        (frames, serde_json::to_value(&report)?)
-    };
-    if frames.len() < 2 {
-        return Err(rigkit::Error::invalid("--seconds", "too short to record two frames").into());
-    }
-    let clip = frames_to_clip("physics", &asset.skeleton, &frames)?;
-    asset.clips = vec![clip];
-    rigkit::io::save(&a.out, &asset, Some(0), 1.0 / 30.0)?;
+    let simulation = Simulation::new(
+        &a.common,
+        a.ragdoll.as_deref(),
+        tracking,
+        a.seconds,
+        a.height,
+        settings,
+    )?;
+    let (frames, summary, line) = simulation.run(&pushes)?;
+    println!("{line}");
+    rigkit::io::save(
+        &a.out,
+        &simulation.with_motion(&frames)?,
+        Some(0),
+        1.0 / 30.0,
+    )?;
     if let Some(p) = &a.plot {
         plot(p, &frames, &pushes, None)?;
     }
@@ -300,6 +234,183 @@ fn simulate(a: RunArgs, tracking: bool) -> CmdResult {
             .map_err(|e| rigkit::Error::io(p, e))?;
     }
     Ok(())
+}
+
+/// A model and its ragdoll, ready to be simulated with any pushes: what `physics ragdoll|track`
+/// runs once, and `rigkit view --physics` again at every push from the page.
+pub(super) struct Simulation {
+    asset: Asset,
+    desc: RagdollDesc,
+    clip: Option<rigkit::anim::Clip>,
+    tracking: bool,
+    seconds: f32,
+    height: f32,
+    settings: TrackSettings,
+}
+
+impl Simulation {
+    /// Loads the model (and the clip, which `track` needs) and fits its ragdoll, or loads the
+    /// description `ragdoll`.
+    fn new(
+        common: &Common,
+        ragdoll: Option<&Path>,
+        tracking: bool,
+        seconds: f32,
+        height: f32,
+        settings: TrackSettings,
+    ) -> Result<Simulation, rigkit::Error> {
+        if !(seconds.is_finite() && seconds > 0.0 && seconds <= 600.0) {
+            return Err(rigkit::Error::invalid(
+                "--seconds",
+                format!("{seconds} is not in (0, 600]"),
+            ));
+        }
+        let asset = load_model(common)?;
+        let clip = common
+            .clip
+            .as_deref()
+            .map(|c| asset.clip(c).cloned())
+            .transpose()?;
+        if tracking && clip.is_none() {
+            return Err(rigkit::Error::invalid(
+                "--clip",
+                "track needs a clip to follow",
+            ));
+        }
+        let desc = match ragdoll {
+            Some(p) => RagdollDesc::load(p)?,
+            // Tracking: limits from the tracked clip's range of motion (a table's limits would
+            // fight the clip where a rig's axes differ from the table's guess).
+            None => fit(
+                &asset,
+                clip.as_ref().filter(|_| tracking),
+                &fit_options(common)?,
+            )?,
+        };
+        Ok(Simulation {
+            asset,
+            desc,
+            clip,
+            tracking,
+            seconds,
+            height,
+            settings,
+        })
+    }
+
+    /// The model and its settings from `rigkit view`'s arguments.
+    pub(super) fn for_view(
+        model: &str,
+        clip: Option<String>,
+        bvh_scale: Option<f32>,
+        tracking: bool,
+        seconds: f32,
+    ) -> Result<Simulation, rigkit::Error> {
+        let common = Common {
+            model: model.to_string(),
+            clip,
+            bvh_scale,
+            density: 1000.0,
+        };
+        let settings = TrackSettings {
+            limp_threshold: Some(500.0),
+            ..TrackSettings::default()
+        };
+        Simulation::new(&common, None, tracking, seconds, 0.5, settings)
+    }
+
+    /// The bones that have a body (those a push may name).
+    pub(super) fn bones(&self) -> Vec<&str> {
+        self.desc.bodies.iter().map(|b| b.bone.as_str()).collect()
+    }
+
+    /// Simulates with `pushes`: the recorded frames (30 per second), the report as JSON and the
+    /// line the command prints.
+    fn run(
+        &self,
+        pushes: &[Push],
+    ) -> Result<(Vec<Frame>, serde_json::Value, String), rigkit::Error> {
+        let sim = SimSettings::default();
+        let skeleton = &self.asset.skeleton;
+        let (frames, summary, line) = if self.tracking {
+            let clip = self.clip.as_ref().expect("checked in new");
+            let report = track(
+                &self.desc,
+                skeleton,
+                clip,
+                &sim,
+                &self.settings,
+                pushes,
+                self.seconds,
+            )?;
+            let summary = serde_json::to_value(&report).map_err(json_error)?;
+            let line = format!(
+                "tracked '{}' for {:.1} s: mean joint error {:.2}° (max {:.1}°), {}{}",
+                clip.name,
+                self.seconds,
+                report.mean_error_deg,
+                report.max_error_deg,
+                match report.fell_at {
+                    Some(t) => format!("FELL at {t:.2} s"),
+                    None => "no fall".into(),
+                },
+                match (report.limp_at, report.rest_at, report.recovered_at) {
+                    (Some(l), Some(r), Some(b)) => format!(
+                        "; limp at {l:.2} s, rest at {r:.2} s, back on the clip at {b:.2} s (blend step {:.1}° vs clip step {:.1}°)",
+                        report.blend_step_deg, report.clip_step_deg
+                    ),
+                    (Some(l), _, _) => format!("; limp at {l:.2} s, did not come back"),
+                    _ => String::new(),
+                }
+            );
+            (report.frames, summary, line)
+        } else {
+            let setup = DropSetup {
+                height: self.height,
+                seconds: self.seconds,
+                ..DropSetup::default()
+            };
+            let (report, frames) = passive(&self.desc, skeleton, &sim, &setup, pushes, Some(30.0))?;
+            let line = format!(
+                "dropped {} bodies ({:.1} kg): ground at {}, rest at {}, fastest point {:.2} m/s, worst limit excess {:.1}°",
+                report.bodies,
+                report.mass,
+                report.contact_time.map_or("never".into(), |t| format!("{t:.3} s")),
+                report.rest_time.map_or("never".into(), |t| format!("{t:.2} s")),
+                report.max_speed,
+                report.worst_limit_excess_deg
+            );
+            (
+                frames,
+                serde_json::to_value(&report).map_err(json_error)?,
+                line,
+            )
+        };
+        if frames.len() < 2 {
+            return Err(rigkit::Error::invalid(
+                "--seconds",
+                "too short to record two frames",
+            ));
+        }
+        Ok((frames, summary, line))
+    }
+
+    /// The character with the simulated motion as its one clip.
+    fn with_motion(&self, frames: &[Frame]) -> Result<Asset, rigkit::Error> {
+        let mut asset = self.asset.clone();
+        asset.clips = vec![frames_to_clip("physics", &asset.skeleton, frames)?];
+        Ok(asset)
+    }
+
+    /// The simulated motion with `pushes` as a GLB (what `--out sim.glb` writes).
+    pub(super) fn glb(&self, pushes: &[Push]) -> Result<Vec<u8>, rigkit::Error> {
+        let (frames, _, _) = self.run(pushes)?;
+        rigkit::io::gltf::to_glb(&self.with_motion(&frames)?)
+    }
+}
+
+fn json_error(e: serde_json::Error) -> rigkit::Error {
+    rigkit::Error::invalid("report", e.to_string())
 }
 
 /// One chart: its title and its named, coloured (time, value) lines.

@@ -14,6 +14,13 @@
 //! `.fbx` dropped on the page is sent with `POST /convert/fbx?name=<name>` and answered with the
 //! GLB, or with rigkit's error (422). That request must carry `X-Rigkit-Convert: fbx`, which a
 //! page from another site cannot send without a CORS preflight, which this server never grants.
+//!
+//! Physics: with `--physics ragdoll|track` the server simulates FILE's ragdoll as `rigkit physics
+//! ragdoll|track` does and serves the motion as `/model/<name>.physics.glb`; `GET /physics/bones`
+//! lists the bones that have a body, and `POST /physics/push` (header `X-Rigkit-Physics: push`, a
+//! JSON body `{"pushes": [{"bone", "direction": [x, y, z], "at", "newtons", "seconds"}]}`)
+//! simulates again with those pushes and answers the new GLB, or rigkit's error (422) naming the
+//! push that is wrong. The page sends every push made so far, so the server keeps no state.
 
 use std::io::{Read as _, Write as _};
 use std::path::{Path, PathBuf};
@@ -36,6 +43,20 @@ pub struct Args {
     /// Address to listen on. The default keeps the server on this machine.
     #[arg(long, default_value = "127.0.0.1")]
     host: String,
+    /// Simulate FILE's ragdoll (or `procedural`'s) and serve its motion: `ragdoll` drops it from
+    /// its rest pose, `track` follows --clip (a push of 500 N or more makes it limp). A click on
+    /// the character pushes it: the server simulates again with the push.
+    #[arg(long, value_parser = ["ragdoll", "track"])]
+    physics: Option<String>,
+    /// The clip to track (--physics track), by name or index.
+    #[arg(long)]
+    clip: Option<String>,
+    /// Scale of BVH units to metres (--physics; CMU: 0.056444).
+    #[arg(long)]
+    bvh_scale: Option<f32>,
+    /// Simulated seconds (--physics).
+    #[arg(long, default_value_t = 6.0)]
+    seconds: f32,
 }
 
 const FALLBACK: &str =
@@ -61,6 +82,13 @@ const CONVERT_FBX: &str = "/convert/fbx";
 /// The header a conversion request must carry (see the module documentation).
 const CONVERT_HEADER: &str = "X-Rigkit-Convert";
 
+/// Where the page sends its pushes to have the motion simulated again, and the header it carries.
+const PHYSICS_PUSH: &str = "/physics/push";
+const PHYSICS_HEADER: &str = "X-Rigkit-Physics";
+
+/// The largest push request read: 1 MiB.
+const MAX_PUSH_BYTES: u64 = 1 << 20;
+
 /// The largest `.fbx` the server converts: 512 MiB.
 const MAX_FBX_BYTES: u64 = 512 << 20;
 
@@ -78,7 +106,34 @@ fn fbx_to_glb(name: &str, bytes: &[u8]) -> Result<Vec<u8>, rigkit::Error> {
 }
 
 pub fn run(args: Args) -> CmdResult {
+    let physics = match (&args.physics, &args.file) {
+        (None, _) => None,
+        (Some(_), None) => {
+            return Err(rigkit::Error::invalid("--physics", "needs a FILE (or procedural)").into())
+        }
+        (Some(mode), Some(file)) => Some(super::physics::Simulation::for_view(
+            &file.display().to_string(),
+            args.clip.clone(),
+            args.bvh_scale,
+            mode == "track",
+            args.seconds,
+        )?),
+    };
     let model = match &args.file {
+        Some(path) if physics.is_some() => {
+            let name = path
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let glb = physics.as_ref().expect("physics").glb(&[])?;
+            Some(Model {
+                url: format!("/model/{}.physics.glb", encode(&name)),
+                file: path.clone(),
+                dir: PathBuf::from("."),
+                references: Vec::new(),
+                converted: Some(glb),
+            })
+        }
         Some(path) => {
             let meta = std::fs::metadata(path).map_err(|e| rigkit::Error::io(path, e))?;
             if !meta.is_file() {
@@ -131,7 +186,8 @@ pub fn run(args: Args) -> CmdResult {
     let query = model
         .as_ref()
         .map(|m| format!("?file={}", &m.url[1..]))
-        .unwrap_or_default();
+        .unwrap_or_default()
+        + if physics.is_some() { "&physics=1" } else { "" };
     let mut out = std::io::stdout();
     writeln!(
         out,
@@ -168,12 +224,16 @@ pub fn run(args: Args) -> CmdResult {
             );
             continue;
         }
-        let _ = answer(request, model.as_ref());
+        let _ = answer(request, model.as_ref(), physics.as_ref());
     }
     Ok(())
 }
 
-fn answer(request: Request, model: Option<&Model>) -> std::io::Result<()> {
+fn answer(
+    request: Request,
+    model: Option<&Model>,
+    physics: Option<&super::physics::Simulation>,
+) -> std::io::Result<()> {
     let path = request
         .url()
         .split(['?', '#'])
@@ -182,6 +242,19 @@ fn answer(request: Request, model: Option<&Model>) -> std::io::Result<()> {
         .to_string();
     if request.method() == &Method::Post && path == CONVERT_FBX {
         return convert(request);
+    }
+    if let Some(sim) = physics {
+        if request.method() == &Method::Post && path == PHYSICS_PUSH {
+            return push(request, sim);
+        }
+        if request.method() == &Method::Get && path == "/physics/bones" {
+            let body = serde_json::json!({ "bones": sim.bones() }).to_string();
+            let mut r = Response::from_string(body);
+            if let Ok(h) = Header::from_bytes("Content-Type", "application/json") {
+                r.add_header(h);
+            }
+            return request.respond(r);
+        }
     }
     if !matches!(request.method(), Method::Get | Method::Head) {
         return request.respond(Response::from_string("method not allowed").with_status_code(405));
@@ -287,6 +360,119 @@ fn convert(mut request: Request) -> std::io::Result<()> {
                 ("Content-Type", "model/gltf-binary"),
                 ("Cache-Control", "no-store"),
                 ("X-Content-Type-Options", "nosniff"),
+            ] {
+                if let Ok(h) = Header::from_bytes(field, value) {
+                    r.add_header(h);
+                }
+            }
+            request.respond(r)
+        }
+        Err(e) => request.respond(text(422, e.to_string())),
+    }
+}
+
+/// One push as the page sends it: a force of `newtons` for `seconds` from time `at` on the body
+/// of `bone`, along the world `direction`.
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PagePush {
+    bone: String,
+    direction: [f32; 3],
+    at: f32,
+    newtons: f32,
+    seconds: f32,
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PushRequest {
+    pushes: Vec<PagePush>,
+}
+
+/// The page's pushes checked and made [`Push`]es; errors name the push and its field.
+fn page_pushes(
+    body: &[u8],
+    sim: &super::physics::Simulation,
+) -> Result<Vec<rigkit_physics::push::Push>, rigkit::Error> {
+    let request: PushRequest = serde_json::from_slice(body)
+        .map_err(|e| rigkit::Error::invalid("push request", e.to_string()))?;
+    let bones = sim.bones();
+    request
+        .pushes
+        .into_iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let bad = |field: &str, problem: String| {
+                Err(rigkit::Error::invalid(
+                    format!("pushes[{i}] {field}"),
+                    problem,
+                ))
+            };
+            if !bones.contains(&p.bone.as_str()) {
+                return bad(
+                    &format!("bone '{}'", p.bone),
+                    "no body of the ragdoll drives that bone".into(),
+                );
+            }
+            let d = glam::Vec3::from_array(p.direction);
+            if !(d.is_finite() && d.length() > 1e-6) {
+                return bad("direction", format!("{:?} is not a direction", p.direction));
+            }
+            if !(p.newtons.is_finite() && p.newtons > 0.0 && p.newtons <= 1e5) {
+                return bad("newtons", format!("{} is not in (0, 100000]", p.newtons));
+            }
+            if !(p.seconds.is_finite() && p.seconds > 0.0 && p.seconds <= 10.0) {
+                return bad("seconds", format!("{} is not in (0, 10]", p.seconds));
+            }
+            if !(p.at.is_finite() && p.at >= 0.0) {
+                return bad("at", format!("{} is not a time (s)", p.at));
+            }
+            Ok(rigkit_physics::push::Push {
+                magnitude: p.newtons,
+                at: p.at,
+                direction: rigkit_physics::push::Direction::Along(p.direction),
+                duration: p.seconds,
+                bone: Some(p.bone),
+            })
+        })
+        .collect()
+}
+
+/// Answers `POST /physics/push`: the motion simulated again with the request's pushes as a GLB
+/// (200), or rigkit's error naming the wrong push (422); 403 without the [`PHYSICS_HEADER`].
+fn push(mut request: Request, sim: &super::physics::Simulation) -> std::io::Result<()> {
+    let text = |status: u16, body: String| {
+        let mut r = Response::from_string(body).with_status_code(status);
+        if let Ok(h) = Header::from_bytes("Content-Type", "text/plain; charset=utf-8") {
+            r.add_header(h);
+        }
+        r
+    };
+    let marked = request
+        .headers()
+        .iter()
+        .any(|h| h.field.equiv(PHYSICS_HEADER) && h.value.as_str().eq_ignore_ascii_case("push"));
+    if !marked {
+        let body = format!("forbidden: a push request carries {PHYSICS_HEADER}: push");
+        return request.respond(text(403, body));
+    }
+    let mut bytes = Vec::new();
+    if let Err(e) = request
+        .as_reader()
+        .take(MAX_PUSH_BYTES + 1)
+        .read_to_end(&mut bytes)
+    {
+        return request.respond(text(400, format!("push request body: {e}")));
+    }
+    if bytes.len() as u64 > MAX_PUSH_BYTES {
+        return request.respond(text(413, "push request: too large".into()));
+    }
+    match page_pushes(&bytes, sim).and_then(|p| sim.glb(&p)) {
+        Ok(glb) => {
+            let mut r = Response::from_data(glb);
+            for (field, value) in [
+                ("Content-Type", "model/gltf-binary"),
+                ("Cache-Control", "no-store"),
             ] {
                 if let Ok(h) = Header::from_bytes(field, value) {
                     r.add_header(h);
