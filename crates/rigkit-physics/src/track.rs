@@ -634,12 +634,26 @@ pub fn track(
                     report.max_error_deg = report.max_error_deg.max(e);
                 }
             }
-            let feet_at = feet.map(|f| f.map(|b| ragdoll.body_com(b)));
+            // While blending the written pose is the blend, not the resting ragdoll: the centre
+            // of mass and the feet are those of the written pose then.
+            let (com, feet_at) = if phase == Phase::Blending {
+                let frames = body_frames(desc, skeleton, &pose, &mut model)?;
+                let at = |b: usize| frames[b].1 + frames[b].0 * desc.bodies[b].center();
+                let weighted: Vec3 = desc
+                    .bodies
+                    .iter()
+                    .enumerate()
+                    .map(|(b, d)| at(b) * d.mass)
+                    .sum();
+                (weighted / desc.total_mass(), feet.map(|f| f.map(at)))
+            } else {
+                (ragdoll.com(), feet.map(|f| f.map(|b| ragdoll.body_com(b))))
+            };
             report.frames.push(Frame {
                 time: now,
                 phase,
                 pose: pose.clone(),
-                com: ragdoll.com(),
+                com,
                 feet: feet_at,
             });
         }
