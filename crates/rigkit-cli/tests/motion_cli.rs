@@ -326,3 +326,97 @@ fn match_retargets_and_bad_input_is_refused() {
     assert!(!walk.exists() && !dir.join("walk.png").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn tags_restrict_match_and_graph_and_unknown_tags_are_refused() {
+    let Some(data) = common::data_dir() else {
+        println!("SKIP: no shared data (RIGKIT_DATA)");
+        return;
+    };
+    let dir = temp_dir("tags");
+    let db = dir.join("db.rkm");
+    let clips: Vec<String> = CLIPS
+        .iter()
+        .chain(&["cmu_09_01_run.bvh"])
+        .map(|c| data.join("bvh").join(c).display().to_string())
+        .collect();
+    let mut args = vec!["motion", "db", "--clips"];
+    args.extend(clips.iter().map(String::as_str));
+    // A user label beside the tags read from the file names.
+    args.extend(["--tag", "cmu_35_01_walk=slow", "--scale", "0.056444"]);
+    args.extend(["--mirror", "--out", db.to_str().unwrap()]);
+    let o = rigkit(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stick = dir.join("stick.json");
+    std::fs::write(&stick, r#"{"dt": 1, "velocity": [[0, 1.3], [1.3, 0]]}"#).unwrap();
+    let out = dir.join("walk.glb");
+    let matching = |tags: &str| {
+        rigkit(&[
+            "motion",
+            "match",
+            "--db",
+            db.to_str().unwrap(),
+            "--input",
+            stick.to_str().unwrap(),
+            "--seconds",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+            "--tags",
+            tags,
+        ])
+    };
+    // The user's label and a name tag select ranges (which frames play is tested in the
+    // library, `motion_matching::a_tag_filter_plays_only_tagged_frames`).
+    let report = json(&matching("slow,run"));
+    assert!(report["searches"].as_u64().unwrap() >= 20);
+    assert!(out.exists() && dir.join("walk.png").exists());
+    std::fs::remove_file(&out).unwrap();
+    std::fs::remove_file(dir.join("walk.png")).unwrap();
+    for (tags, problem) in [
+        ("dance", "tags: no range is tagged 'dance'"),
+        ("walk,Walk", "tags: no range is tagged 'Walk'"),
+    ] {
+        let o = matching(tags);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{e}");
+        assert!(
+            e.starts_with(&format!("rigkit: {}: {problem}", db.display())),
+            "{e}"
+        );
+        assert!(!out.exists() && !dir.join("walk.png").exists());
+    }
+    // The graph: from the walks only (the run's frames are never kept), and refused by name.
+    let path = dir.join("path.json");
+    let pts = path_points();
+    std::fs::write(
+        &path,
+        serde_json::json!({"points": pts, "speed": 1.3}).to_string(),
+    )
+    .unwrap();
+    let graph = |tags: &str| {
+        let mut a = vec!["motion", "graph", "--clips"];
+        a.extend(clips.iter().map(String::as_str));
+        a.extend(["--scale", "0.056444", "--mirror", "--tags", tags]);
+        a.extend([
+            "--path",
+            path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        rigkit(&a)
+    };
+    let o = graph("dance");
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).starts_with("rigkit: motion graph: tags: no range is tagged 'dance'"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!out.exists());
+    let walks = json(&graph("walk"));
+    println!("graph --tags walk: {walks}");
+    assert!(walks["mean_distance_to_path"].as_f64().unwrap() <= 0.3);
+    assert!(out.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

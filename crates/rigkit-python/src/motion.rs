@@ -40,22 +40,24 @@ impl Database {
     }
 
     /// Builds a database from clip files (every clip of each), optionally mirrored; BVH files
-    /// take `scale` metres per unit (as `rigkit motion db` builds it, tags from file names).
+    /// take `scale` metres per unit (as `rigkit motion db` builds it: tags from file names,
+    /// plus `tag`, a list of "FILE_STEM=tag" as `--tag` takes them).
     #[staticmethod]
-    #[pyo3(signature = (paths, scale=1.0, mirror=false, frame_rate=60.0))]
+    #[pyo3(signature = (paths, scale=1.0, mirror=false, frame_rate=60.0, tag=Vec::new()))]
     fn build(
         py: Python<'_>,
         paths: Vec<std::path::PathBuf>,
         scale: f32,
         mirror: bool,
         frame_rate: f32,
+        tag: Vec<String>,
     ) -> PyResult<Database> {
         py.detach(|| {
             let assets = paths
                 .iter()
                 .map(|p| rigkit::io::load(p, &rigkit::io::LoadOptions { bvh_scale: scale }))
                 .collect::<rigkit::Result<Vec<_>>>()?;
-            rigkit::convert::motion_db(&assets, &paths, &[], mirror, frame_rate)
+            rigkit::convert::motion_db(&assets, &paths, &tag, mirror, frame_rate)
         })
         .map(|db| Database { db })
         .map_err(to_py)
@@ -170,12 +172,14 @@ pub struct Matcher {
 
 #[pymethods]
 impl Matcher {
-    /// Features and boxes of `db`; searches skip the last `ignore_end` frames of each range.
+    /// Features and boxes of `db`; searches skip the last `ignore_end` frames of each range and,
+    /// with `tags`, search only the ranges carrying one of them (as `motion match --tags`).
     #[new]
-    #[pyo3(signature = (db, ignore_end=20))]
-    fn new(db: &Database, ignore_end: usize) -> PyResult<Matcher> {
-        let features =
+    #[pyo3(signature = (db, ignore_end=20, tags=Vec::new()))]
+    fn new(db: &Database, ignore_end: usize, tags: Vec<String>) -> PyResult<Matcher> {
+        let mut features =
             Features::new(&db.db, FeatureSet::holden(&db.db), ignore_end).map_err(to_py)?;
+        features.restrict_to_tags(&db.db, &tags).map_err(to_py)?;
         let index = BoxIndex::new(&features);
         Ok(Matcher {
             db: db.db.clone(),
@@ -295,9 +299,10 @@ pub struct Graph {
 #[pymethods]
 impl Graph {
     /// Builds the graph of `db`: windows of `window` frames every `stride` frames, transitions
-    /// below `threshold` m, inertialized over `halflife` s when played.
+    /// below `threshold` m, inertialized over `halflife` s when played; with `tags`, of the
+    /// ranges carrying one of them only (as `motion graph --tags`).
     #[new]
-    #[pyo3(signature = (db, threshold=0.06, window=20, stride=4, halflife=0.1))]
+    #[pyo3(signature = (db, threshold=0.06, window=20, stride=4, halflife=0.1, tags=Vec::new()))]
     fn new(
         py: Python<'_>,
         db: &Database,
@@ -305,12 +310,14 @@ impl Graph {
         window: usize,
         stride: usize,
         halflife: f32,
+        tags: Vec<String>,
     ) -> PyResult<Graph> {
         let o = GraphOptions {
             window,
             stride,
             threshold,
             halflife,
+            tags,
         };
         let graph = py.detach(|| RsGraph::build(&db.db, &o)).map_err(to_py)?;
         Ok(Graph {

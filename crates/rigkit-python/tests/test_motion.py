@@ -157,3 +157,30 @@ def test_graph_is_strongly_connected_and_plays_a_random_walk(small):
         g.successors(db.frames)
     with pytest.raises(rigkit.RigkitError, match="expected a path"):
         g.synthesize_path('{"dt": 0.1, "velocity": [[0, 1.3]]}')
+
+
+def test_tags_restrict_matcher_and_graph(db):
+    walks = [i for i, r in enumerate(db.ranges) if "walk" in r["tags"]]
+    assert len(walks) == 12  # six walking clips by their file names, and their mirrors
+    m = motion.Matcher(db, tags=["walk"])
+    assert m.spans == [motion.Matcher(db).spans[i] for i in walks]
+    out = m.run('{"dt": 0.1, "velocity": [[0, 1.3], [1.3, 0]]}', seconds=10)
+    starts = np.array([r["start"] for r in db.ranges])
+    played = np.searchsorted(starts, out["played"], side="right") - 1
+    assert set(played.tolist()) <= set(walks) and out["mismatches"] == 0
+    with pytest.raises(Exception, match="tags: no range is tagged 'dance'"):
+        motion.Matcher(db, tags=["dance"])
+    g = motion.Graph(db, tags=["walk"])
+    kept = np.flatnonzero(g.kept)
+    assert len(kept) > 0 and set((np.searchsorted(starts, kept, side="right") - 1).tolist()) <= set(walks)
+    with pytest.raises(Exception, match="tags: no range is tagged 'dance'"):
+        motion.Graph(db, tags=["dance"])
+
+
+def test_user_tags_at_build_time():
+    from conftest import data_dir
+
+    clips = [str(data_dir() / "bvh" / c) for c in GRAPH_CLIPS]
+    db = motion.Database.build(clips, scale=CMU, tag=["cmu_35_01_walk=slow"])
+    assert [r["tags"] for r in db.ranges] == [["walk"], ["walk", "turn", "right"], ["walk", "slow"]]
+    assert motion.Matcher(db, tags=["slow"]).spans[0][0] == db.ranges[2]["start"]

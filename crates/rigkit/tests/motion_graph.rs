@@ -8,7 +8,7 @@ use std::time::Instant;
 use glam::{Affine3A, Vec2, Vec3};
 use rigkit::io::{self, LoadOptions};
 use rigkit::motion::controller::{closest_on_path, Input};
-use rigkit::motion::database::{BuildOptions, ClipSource, Database};
+use rigkit::motion::database::{tags_from_name, BuildOptions, ClipSource, Database};
 use rigkit::motion::graph::{Graph, GraphOptions};
 use rigkit::pose::local_to_model;
 
@@ -41,14 +41,16 @@ fn cmu_db_of(keep: impl Fn(&str) -> bool) -> Option<Database> {
         .iter()
         .map(|p| p.file_stem().unwrap().to_string_lossy().to_string())
         .collect();
+    let tags: Vec<Vec<String>> = names.iter().map(|n| tags_from_name(n)).collect();
     let sources: Vec<ClipSource> = assets
         .iter()
         .zip(&names)
-        .map(|(a, n)| ClipSource {
+        .zip(&tags)
+        .map(|((a, n), t)| ClipSource {
             name: n,
             skeleton: &a.skeleton,
             clip: &a.clips[0],
-            tags: &[],
+            tags: t,
         })
         .collect();
     Some(
@@ -308,4 +310,73 @@ fn window_distance_is_the_aligned_minimum() {
             "{got} vs {best}"
         );
     }
+}
+
+#[test]
+fn the_30m_path_by_the_walk_tag_of_all_ten_clips() {
+    // The graph of all ten clips restricted to the ranges tagged walk (from the file names:
+    // the six walking clips) is the graph of those clips alone, frames renumbered: it walks
+    // the 30 m path with walk frames only, as `the_30m_path_by_walking_clips_only` does.
+    let (Some(all), Some(walks)) = (cmu_db(), cmu_db_of(|name| name.contains("walk"))) else {
+        println!("SKIP: no CMU clips");
+        return;
+    };
+    let text = std::fs::read_to_string(
+        common::project_root().join("reference/motion/inputs/path_30m.json"),
+    )
+    .unwrap();
+    let Input::Path { points, .. } = Input::from_json(&text, "path_30m.json").unwrap() else {
+        panic!()
+    };
+    let tagged = Graph::build(
+        &all,
+        &GraphOptions {
+            tags: vec!["walk".to_string()],
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let alone = Graph::build(&walks, &GraphOptions::default()).unwrap();
+    let kept = |g: &Graph| g.kept.iter().filter(|&&k| k).count();
+    assert_eq!(kept(&tagged), kept(&alone));
+    for (f, &k) in tagged.kept.iter().enumerate() {
+        let r = &all.ranges[all.range_of(f).unwrap()];
+        assert!(!k || r.tags.iter().any(|t| t == "walk"), "{} kept", r.name);
+    }
+    let plan = rigkit::motion::graph::PlanOptions::default();
+    let run = tagged
+        .synthesize_path(&all, &points, 60 * 120, &plan)
+        .unwrap();
+    let reference = alone
+        .synthesize_path(&walks, &points, 60 * 120, &plan)
+        .unwrap();
+    for &f in &run.frames {
+        let r = &all.ranges[all.range_of(f).unwrap()];
+        assert!(r.tags.iter().any(|t| t == "walk"), "{} played", r.name);
+    }
+    println!(
+        "--tags walk of all ten: {} of {} frames kept, mean distance {:.4} m (walk clips alone {:.4} m), reached {:.2} m, {} transitions ({})",
+        kept(&tagged),
+        all.frames(),
+        run.mean_distance,
+        reference.mean_distance,
+        run.reached,
+        run.transitions.len(),
+        reference.transitions.len()
+    );
+    assert!(run.mean_distance <= 0.5);
+    assert!(run.reached > 30.0);
+    assert_eq!(run.frames.len(), reference.frames.len());
+    assert!((run.mean_distance - reference.mean_distance).abs() < 1e-5);
+    // An unknown tag is refused by name.
+    let e = Graph::build(
+        &all,
+        &GraphOptions {
+            tags: vec!["dance".to_string()],
+            ..Default::default()
+        },
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.starts_with("tags: no range is tagged 'dance'"), "{e}");
 }

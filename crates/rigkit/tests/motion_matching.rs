@@ -433,3 +433,73 @@ fn controlled_runs_match_exactly_and_stay_continuous() {
         "mean distance to the desired trajectory above 0.3 m: {far:?}"
     );
 }
+
+#[test]
+fn a_tag_filter_plays_only_tagged_frames() {
+    use rigkit::motion::controller::{ControllerSettings, Input, Matcher};
+    use rigkit::motion::quality;
+    let Some(assets) = cmu_assets() else {
+        println!("SKIP: no CMU clips");
+        return;
+    };
+    let db = build(&assets, true);
+    let all = Features::new(&db, FeatureSet::holden(&db), 20).unwrap();
+    let mut f = all.clone();
+    f.restrict_to_tags(&db, &["walk".to_string()]).unwrap();
+    // The walks by name (tags from file names): 6 clips, 12 ranges with the mirrors.
+    let walk: Vec<bool> = db.ranges.iter().map(|r| r.name.contains("walk")).collect();
+    assert_eq!(walk.iter().filter(|&&w| w).count(), 12);
+    let expected: Vec<(usize, usize)> = all
+        .spans
+        .iter()
+        .zip(&walk)
+        .filter(|(_, &w)| w)
+        .map(|(s, _)| *s)
+        .collect();
+    assert_eq!(f.spans, expected);
+    // The normalisation is the whole database's: the rows are unchanged.
+    assert_eq!(f.data, all.data);
+    let ix = BoxIndex::new(&f);
+    let m = Matcher {
+        db: &db,
+        features: &f,
+        index: &ix,
+    };
+    let inputs = common::project_root().join("reference/motion/inputs");
+    for name in ["turns_90", "speed_ramp"] {
+        let text = std::fs::read_to_string(inputs.join(format!("{name}.json"))).unwrap();
+        let input = Input::from_json(&text, name).unwrap();
+        let run = m.run(&input, 60.0, &ControllerSettings::default()).unwrap();
+        let untagged = run
+            .played
+            .iter()
+            .filter(|&&p| !walk[db.range_of(p).unwrap()])
+            .count();
+        let q = quality::measure(&db, &input, &run).unwrap();
+        println!(
+            "{name}, --tags walk: {} frames, {untagged} untagged, to desired {:.3} m, {} transitions, {} mismatches",
+            run.played.len(),
+            q.desired_distance_mean,
+            q.transitions,
+            run.mismatches
+        );
+        assert_eq!(untagged, 0, "{name}");
+        assert_eq!(run.mismatches, 0, "{name}");
+    }
+    // Unknown tags and tags holding no frame are refused by name.
+    let mut g = all.clone();
+    let e = g
+        .restrict_to_tags(&db, &["walk".to_string(), "dance".to_string()])
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("tags:") && e.contains("'dance'"), "{e}");
+    let mut empty = db.clone();
+    for r in &mut empty.ranges {
+        r.tags.clear();
+    }
+    let e = empty
+        .tagged_ranges(&["walk".to_string()])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("tags: no range is tagged 'walk'"), "{e}");
+}

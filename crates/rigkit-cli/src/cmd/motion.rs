@@ -50,6 +50,13 @@ struct GraphArgs {
     /// Largest RMS point distance of a transition, m.
     #[arg(long, default_value_t = 0.06)]
     threshold: f32,
+    /// Extra tags, FILE_STEM=tag (repeatable); tags are also read from file names.
+    #[arg(long)]
+    tag: Vec<String>,
+    /// Build the graph from the clips carrying one of these tags only (comma-separated, e.g.
+    /// walk): the others get no transition and are never played.
+    #[arg(long, value_delimiter = ',')]
+    tags: Vec<String>,
     /// Output motion, .glb/.gltf or .bvh (on the clips' skeleton, the simulation bone as its
     /// root), or with --onto the character.
     #[arg(long)]
@@ -101,6 +108,10 @@ struct MatchArgs {
     path: Option<PathBuf>,
     #[arg(long, default_value_t = 60.0)]
     seconds: f32,
+    /// Search only the ranges carrying one of these tags (comma-separated, e.g. walk,run; see
+    /// `motion db --tag`): frames of other ranges are never played.
+    #[arg(long, value_delimiter = ',')]
+    tags: Vec<String>,
     /// Output motion, .glb/.gltf or .bvh (on the database skeleton, the simulation bone as its
     /// root), or with --onto the character.
     #[arg(long)]
@@ -197,7 +208,10 @@ fn match_(a: MatchArgs) -> CmdResult {
     let text = std::fs::read_to_string(input_path).map_err(|e| Error::io(input_path, e))?;
     let input = Input::from_json(&text, &input_path.display().to_string())?;
     let db = rkm::load(&a.db)?;
-    let features = Features::new(&db, FeatureSet::holden(&db), 20)?;
+    let mut features = Features::new(&db, FeatureSet::holden(&db), 20)?;
+    features
+        .restrict_to_tags(&db, &a.tags)
+        .map_err(|e| e.in_file(&a.db.display().to_string()))?;
     let index = BoxIndex::new(&features);
     let matcher = Matcher {
         db: &db,
@@ -518,15 +532,17 @@ fn graph(a: GraphArgs) -> CmdResult {
         )
         .into());
     };
-    let db = build_database(&a.clips, a.scale, &[], a.mirror, 60.0)?;
+    let db = build_database(&a.clips, a.scale, &a.tag, a.mirror, 60.0)?;
     let t = Instant::now();
     let g = Graph::build(
         &db,
         &GraphOptions {
             threshold: a.threshold,
+            tags: a.tags.clone(),
             ..Default::default()
         },
-    )?;
+    )
+    .map_err(|e| e.in_file("motion graph"))?;
     let build = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let p = g.synthesize_path(&db, points, 60 * 600, &PlanOptions::default())?;

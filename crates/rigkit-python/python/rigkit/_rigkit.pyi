@@ -202,7 +202,11 @@ class MotionDatabase:
     def load(path: Union[str, PathLike]) -> "MotionDatabase": ...
     @staticmethod
     def build(
-        paths: List[Union[str, PathLike]], scale: float = 1.0, mirror: bool = False, frame_rate: float = 60.0
+        paths: List[Union[str, PathLike]],
+        scale: float = 1.0,
+        mirror: bool = False,
+        frame_rate: float = 60.0,
+        tag: List[str] = ...,
     ) -> "MotionDatabase": ...
     def save(self, path: Union[str, PathLike]) -> None: ...
     @property
@@ -227,7 +231,7 @@ class MotionDatabase:
     def contacts(self) -> npt.NDArray[np.bool_]: ...
 
 class Matcher:
-    def __init__(self, db: MotionDatabase, ignore_end: int = 20) -> None: ...
+    def __init__(self, db: MotionDatabase, ignore_end: int = 20, tags: List[str] = ...) -> None: ...
     @property
     def features(self) -> npt.NDArray[np.float32]: ...
     @property
@@ -237,7 +241,13 @@ class Matcher:
 
 class Graph:
     def __init__(
-        self, db: MotionDatabase, threshold: float = 0.06, window: int = 20, stride: int = 4, halflife: float = 0.1
+        self,
+        db: MotionDatabase,
+        threshold: float = 0.06,
+        window: int = 20,
+        stride: int = 4,
+        halflife: float = 0.1,
+        tags: List[str] = ...,
     ) -> None: ...
     @property
     def candidates(self) -> int: ...

@@ -180,6 +180,54 @@ impl Database {
         Ok((skeleton, out))
     }
 
+    /// Per range, whether it carries one of `tags` (every range when `tags` is empty): the
+    /// ranges a search or a graph restricted to those tags uses. An unknown tag, or tags that
+    /// leave no frame, are refused (element `tags`).
+    pub fn tagged_ranges(&self, tags: &[String]) -> Result<Vec<bool>> {
+        if tags.is_empty() {
+            return Ok(vec![true; self.ranges.len()]);
+        }
+        let mut known: Vec<&str> = self
+            .ranges
+            .iter()
+            .flat_map(|r| r.tags.iter().map(String::as_str))
+            .collect();
+        known.sort_unstable();
+        known.dedup();
+        if let Some(t) = tags.iter().find(|t| !known.contains(&t.as_str())) {
+            return Err(Error::invalid(
+                "tags",
+                format!(
+                    "no range is tagged '{t}' (the database's tags: {})",
+                    if known.is_empty() {
+                        "none".to_string()
+                    } else {
+                        known.join(", ")
+                    }
+                ),
+            ));
+        }
+        let mask: Vec<bool> = self
+            .ranges
+            .iter()
+            .map(|r| r.tags.iter().any(|t| tags.contains(t)))
+            .collect();
+        let frames: usize = self
+            .ranges
+            .iter()
+            .zip(&mask)
+            .filter(|(_, &m)| m)
+            .map(|(r, _)| r.len())
+            .sum();
+        if frames == 0 {
+            return Err(Error::invalid(
+                "tags",
+                format!("the ranges tagged {} hold no frame", tags.join(", ")),
+            ));
+        }
+        Ok(mask)
+    }
+
     /// The range holding frame `f`.
     pub fn range_of(&self, f: usize) -> Option<usize> {
         self.ranges.iter().position(|r| r.start <= f && f < r.end)

@@ -253,6 +253,23 @@ impl Features {
         })
     }
 
+    /// Restricts the candidate spans to the ranges carrying one of `tags`
+    /// ([`Database::tagged_ranges`]; nothing changes when `tags` is empty). The normalisation
+    /// stays that of the whole database, so a query costs every frame the same as unrestricted;
+    /// a search (and a [`crate::motion::BoxIndex`] built after this) returns only those frames.
+    pub fn restrict_to_tags(&mut self, db: &Database, tags: &[String]) -> Result<()> {
+        let mask = db.tagged_ranges(tags)?;
+        if mask.len() != self.spans.len() {
+            return Err(Error::invalid(
+                "tags",
+                "the features were not computed from this database's ranges",
+            ));
+        }
+        let mut keep = mask.iter();
+        self.spans.retain(|_| *keep.next().unwrap_or(&false));
+        Ok(())
+    }
+
     /// Number of frames.
     pub fn frames(&self) -> usize {
         self.data.len() / self.dims

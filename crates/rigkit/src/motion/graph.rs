@@ -27,6 +27,9 @@ pub struct GraphOptions {
     pub threshold: f32,
     /// Halflife of the inertialized transitions, s.
     pub halflife: f32,
+    /// Use only the ranges carrying one of these tags ([`Database::tagged_ranges`]; all when
+    /// empty): the other frames get no transition and are not kept.
+    pub tags: Vec<String>,
 }
 
 impl Default for GraphOptions {
@@ -36,6 +39,7 @@ impl Default for GraphOptions {
             stride: 4,
             threshold: 0.06,
             halflife: 0.1,
+            tags: Vec::new(),
         }
     }
 }
@@ -150,10 +154,14 @@ impl Graph {
                 "window >= 2, stride >= 1 and a positive threshold",
             ));
         }
-        // Grid of window starts inside ranges.
+        let tagged = db.tagged_ranges(&o.tags)?;
+        // Grid of window starts inside the (tagged) ranges.
         let starts: Vec<usize> = db
             .ranges
             .iter()
+            .zip(&tagged)
+            .filter(|(_, &t)| t)
+            .map(|(r, _)| r)
             .flat_map(|r| (r.start..r.end.saturating_sub(o.window)).step_by(o.stride))
             .collect();
         let m = starts.len();
@@ -192,9 +200,16 @@ impl Graph {
                 }
             }
         }
-        // Frame graph: successor inside the range, plus transitions; keep the largest SCC.
+        // Frame graph: successor inside the range, plus transitions; keep the largest SCC
+        // (of the tagged frames: the others have no successor).
+        let in_tags: Vec<bool> = (0..db.frames())
+            .map(|f| db.range_of(f).is_some_and(|r| tagged[r]))
+            .collect();
         let succ: Vec<Vec<usize>> = (0..db.frames())
             .map(|f| {
+                if !in_tags[f] {
+                    return Vec::new();
+                }
                 let mut s = transitions[f].clone();
                 if db.range_of(f).is_some_and(|r| f + 1 < db.ranges[r].end) {
                     s.push(f + 1);
@@ -204,7 +219,7 @@ impl Graph {
             .collect();
         let comp = tarjan(&succ);
         let mut sizes = std::collections::HashMap::new();
-        for &c in &comp {
+        for (&c, _) in comp.iter().zip(&in_tags).filter(|(_, &t)| t) {
             *sizes.entry(c).or_insert(0usize) += 1;
         }
         let (&largest, _) = sizes
