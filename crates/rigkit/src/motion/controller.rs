@@ -331,11 +331,10 @@ fn ground(v: Vec3) -> Vec2 {
 }
 
 impl Matcher<'_> {
-    /// Drives the character for `seconds` by `input` at the database's frame rate.
+    /// Drives the character for `seconds` by `input` at the database's frame rate: one
+    /// [`Controller::step`] per frame, the input's desired velocity read at the simulated root.
     pub fn run(&self, input: &Input, seconds: f32, s: &ControllerSettings) -> Result<RunReport> {
-        let db = self.db;
-        let fs = self.features;
-        if db.frames() == 0 {
+        if self.db.frames() == 0 {
             return Err(Error::invalid("motion database", "is empty"));
         }
         if !(seconds.is_finite() && seconds > 0.0) {
@@ -344,10 +343,116 @@ impl Matcher<'_> {
                 format!("{seconds} is not a positive duration"),
             ));
         }
+        let dt = 1.0 / self.db.frame_rate;
+        let steps = (seconds * self.db.frame_rate).round() as usize;
+        let (p0, dir0) = input.start();
+        let gain = match input {
+            Input::Stick { .. } => s.position_gain,
+            Input::Path { .. } => 0.0,
+        };
+        let mut c = Controller::new(self, p0, dir0, s.clone(), gain)?;
+        let mut report = RunReport::default();
+        for step in 0..steps {
+            let t = step as f32 * dt;
+            let desired = input.desired_velocity(t, c.simulated());
+            let info = c.step(self, desired)?;
+            if info.searched {
+                report.searches += 1;
+                report.queries.extend_from_slice(c.query());
+                report.query_frames.push(c.query_frame());
+                if info.mismatch {
+                    report.mismatches += 1;
+                }
+            }
+            if info.transitioned {
+                report.transitions.push(step);
+            }
+            report.poses.extend_from_slice(c.pose());
+            report.played.push(info.frame);
+            report.root.push(c.root());
+            report.simulated.push(c.simulated());
+            report.desired_velocity.push(desired);
+            report.facing.push(c.facing());
+            report.contacts.push(info.contacts);
+        }
+        Ok(report)
+    }
+}
+
+/// What one [`Controller::step`] did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepInfo {
+    /// The database frame played after the step.
+    pub frame: usize,
+    /// Whether the step searched (its query and result are then [`Controller::query`] and
+    /// [`Controller::best`]).
+    pub searched: bool,
+    /// Whether the step started a transition.
+    pub transitioned: bool,
+    /// With `verify`, whether the search's box and brute-force results disagreed.
+    pub mismatch: bool,
+    /// The played frame's foot contacts.
+    pub contacts: [bool; 2],
+}
+
+/// The motion-matching controller stepped one database frame at a time: the desired world
+/// velocity in, the pose (and the last query and its best match) out. [`Matcher::run`] is a loop
+/// over it; a game or the viewer calls [`Controller::step`] once per frame with its stick. It
+/// holds no reference: each step is given the [`Matcher`] it was made with.
+pub struct Controller {
+    s: ControllerSettings,
+    gain: f32,
+    /// Trajectory times of the feature set, frames.
+    times: Vec<usize>,
+    frame: usize,
+    inert: Inertializer,
+    out: Vec<Transform>,
+    sim_x: Vec3,
+    sim_v: Vec3,
+    sim_a: Vec3,
+    sim_q: Quat,
+    sim_w: Vec3,
+    desired_q: Quat,
+    last_search_velocity: Vec2,
+    since_search: f32,
+    since_transition: f32,
+    prev_root: Transform,
+    src: (Vec<Transform>, Vec<Vec3>, Vec<Vec3>),
+    dst: (Vec<Transform>, Vec<Vec3>, Vec<Vec3>),
+    query: Vec<f32>,
+    /// Root translation and heading the last query was made from.
+    query_root: (Vec3, Quat),
+    query_frame: Option<usize>,
+    best: Option<Match>,
+    model: Vec<Affine3A>,
+    lock: [FootLock; 2],
+    /// The stick's integral (where the character is asked to be), as `quality` measures it.
+    goal: Vec2,
+    steps: usize,
+}
+
+impl Controller {
+    /// A controller at `start` (x, z) facing `facing` (x, z) on the first candidate frame of the
+    /// first candidate range; `position_gain` (1/s) pulls the simulated root toward the
+    /// integral of the desired velocity (what [`Matcher::run`] uses for a stick; 0 for a path).
+    pub fn new(
+        m: &Matcher<'_>,
+        start: Vec2,
+        facing: Vec2,
+        s: ControllerSettings,
+        position_gain: f32,
+    ) -> Result<Controller> {
+        let (db, fs) = (m.db, m.features);
+        if db.frames() == 0 || fs.spans.is_empty() {
+            return Err(Error::invalid("motion database", "is empty"));
+        }
+        if !(start.is_finite() && facing.is_finite() && position_gain.is_finite()) {
+            return Err(Error::invalid(
+                "controller",
+                "start, facing and gain must be finite",
+            ));
+        }
         let n = db.joints();
-        let dt = 1.0 / db.frame_rate;
-        let steps = (seconds * db.frame_rate).round() as usize;
-        // Trajectory times of the feature set.
         let times: Vec<usize> = fs
             .set
             .terms
@@ -358,251 +463,346 @@ impl Matcher<'_> {
                 _ => None,
             })
             .unwrap_or_default();
-
-        // Start: the first candidate frame of the first range, at the input's start.
-        let (p0, dir0) = input.start();
-        let mut frame = fs.spans[0].0;
+        let frame = fs.spans[0].0;
         let start_root =
-            Transform::from_translation_rotation(Vec3::new(p0.x, 0.0, p0.y), yaw(dir0));
-        let mut inert = Inertializer::new(n, s.inertialize_halflife, start_root, db.pose(frame)[0]);
+            Transform::from_translation_rotation(Vec3::new(start.x, 0.0, start.y), yaw(facing));
+        let inert = Inertializer::new(n, s.inertialize_halflife, start_root, db.pose(frame)[0]);
         let mut out = db.pose(frame).to_vec();
         out[0] = start_root;
-        let (mut sim_x, mut sim_v, mut sim_a) = (start_root.translation, Vec3::ZERO, Vec3::ZERO);
-        let (mut sim_q, mut sim_w) = (start_root.rotation, Vec3::ZERO);
-        let mut desired_q = sim_q;
-        let mut last_search_velocity = Vec2::ZERO;
-        let mut since_search = f32::INFINITY;
-        let mut since_transition = f32::INFINITY;
-        let mut prev_root = out[0];
-        let mut prev_prev_root = out[0];
-        let (mut src_l, mut src_v, mut src_w) = (
-            vec![Transform::IDENTITY; n],
-            vec![Vec3::ZERO; n],
-            vec![Vec3::ZERO; n],
-        );
-        let (mut dst_l, mut dst_v, mut dst_w) = (src_l.clone(), src_v.clone(), src_w.clone());
-        let mut query = vec![0.0f32; fs.dims];
-        let mut model = vec![Affine3A::IDENTITY; n];
-        let mut lock = [FootLock::default(); 2];
-        let mut report = RunReport::default();
-        let gain = match input {
-            Input::Stick { .. } => s.position_gain,
-            Input::Path { .. } => 0.0,
+        let buffers = || {
+            (
+                vec![Transform::IDENTITY; n],
+                vec![Vec3::ZERO; n],
+                vec![Vec3::ZERO; n],
+            )
         };
-        // The stick's integral (where the character is asked to be), as `quality` measures it.
-        let mut goal = p0;
-        for step in 0..steps {
-            let t = step as f32 * dt;
-            let desired = input.desired_velocity(t, ground(sim_x));
-            // The velocity the simulated root is driven toward: the stick's, plus a pull toward
-            // the goal position (which moves on at the stick's velocity in the prediction).
-            let command = |goal: Vec2, at: Vec3| -> Vec3 {
-                let c = desired + gain * (goal - ground(at));
-                Vec3::new(c.x, 0.0, c.y)
-            };
-            if desired.length() > 0.05 {
-                desired_q = yaw(desired);
-            }
-            // Search.
-            let range_end = db.range_of(frame).map_or(db.frames(), |r| db.ranges[r].end);
-            let at_end = frame + 1 >= range_end;
-            let sharp = (desired - last_search_velocity).length() > s.sharp_change;
-            if at_end
-                || (since_transition >= s.search_interval - 1e-4
-                    && (since_search >= s.search_interval - 1e-4 || sharp))
-            {
-                since_search = 0.0;
-                last_search_velocity = desired;
-                report.searches += 1;
-                // Predicted trajectory from the spring, from the character's current root.
-                let (mut px, mut pv, mut pa) = (sim_x, sim_v, sim_a);
-                let (mut pq, mut pw) = (sim_q, sim_w);
-                let mut positions = Vec::with_capacity(times.len());
-                let mut dirs = Vec::with_capacity(times.len());
-                let mut done = 0;
-                let mut pgoal = goal;
-                for &k in &times {
-                    for _ in done..k {
-                        let c = command(pgoal, px);
-                        character_update(&mut px, &mut pv, &mut pa, c, s.velocity_halflife, dt);
-                        pgoal += desired * dt;
-                        rotation_update(&mut pq, &mut pw, desired_q, s.rotation_halflife, dt);
-                    }
-                    done = k;
-                    // Relative to the simulated root, applied at the character's root.
-                    positions.push(px - sim_x + out[0].translation);
-                    dirs.push(pq * Vec3::Z);
-                }
-                query.copy_from_slice(fs.row(frame.min(fs.frames() - 1)));
-                let facing = ground(out[0].rotation * Vec3::Z).normalize_or(Vec2::Y);
-                fs.set_trajectory(
-                    out[0].translation,
-                    yaw(facing),
-                    &positions,
-                    &dirs,
-                    &mut query,
-                );
-                let current = if at_end {
-                    None
-                } else {
-                    let row = fs.row(frame);
-                    let cost = crate::motion::search::cost(row, &query);
-                    Some(Match { frame, cost })
-                };
-                let best = self.index.search(fs, &query, current)?;
-                report.queries.extend_from_slice(&query);
-                report.query_frames.push(current.map(|m| m.frame));
-                if s.verify {
-                    let oracle = brute_force(fs, &query, current)?;
-                    if oracle != best {
-                        report.mismatches += 1;
-                    }
-                }
-                if let Some(m) = best {
-                    let same_clip =
-                        db.range_of(m.frame) == db.range_of(frame) && m.frame.abs_diff(frame) < 20;
-                    if m.frame != frame && (!same_clip || at_end) {
-                        pose_state(db, frame, &mut src_l, &mut src_v, &mut src_w);
-                        pose_state(db, m.frame, &mut dst_l, &mut dst_v, &mut dst_w);
-                        let root_v = (out[0].translation - prev_root.translation) / dt;
-                        let root_w = angular_velocity(prev_root.rotation, out[0].rotation, dt);
-                        let _ = prev_prev_root;
-                        inert.transition(
-                            &PoseState {
-                                local: &src_l,
-                                velocity: &src_v,
-                                angular: &src_w,
-                            },
-                            &PoseState {
-                                local: &dst_l,
-                                velocity: &dst_v,
-                                angular: &dst_w,
-                            },
-                            &out,
-                            root_v,
-                            root_w,
-                        )?;
-                        frame = m.frame;
-                        since_transition = 0.0;
-                        report.transitions.push(step);
-                    }
-                }
-            }
-            // Advance the animation and the simulated root.
-            let range_end = db.range_of(frame).map_or(db.frames(), |r| db.ranges[r].end);
-            if frame + 1 < range_end {
-                frame += 1;
-            }
-            prev_prev_root = prev_root;
-            prev_root = out[0];
-            inert.update(db.pose(frame), dt, &mut out)?;
-            let c = command(goal, sim_x);
-            character_update(
-                &mut sim_x,
-                &mut sim_v,
-                &mut sim_a,
-                c,
-                s.velocity_halflife,
-                dt,
-            );
-            goal += desired * dt;
-            rotation_update(&mut sim_q, &mut sim_w, desired_q, s.rotation_halflife, dt);
-            // Pull the character toward the simulated root, limited by its own speed.
-            let base = inert.base();
-            let speed = (out[0].translation - prev_root.translation).length() / dt;
-            let diff = Vec3::new(
-                sim_x.x - out[0].translation.x,
-                0.0,
-                sim_x.z - out[0].translation.z,
-            );
-            let pull = diff * (1.0 - (-std::f32::consts::LN_2 * dt / s.adjust_halflife).exp());
-            let pull = pull.clamp_length_max(s.adjust_ratio * speed.max(0.1) * dt);
-            let turn =
-                crate::motion::spring::quat_abs((sim_q * out[0].rotation.inverse()).normalize());
-            let turn_angle = 2.0 * turn.w.clamp(-1.0, 1.0).acos();
-            let fraction = 1.0 - (-std::f32::consts::LN_2 * dt / s.adjust_halflife).exp();
-            // Turned at most by the ratio of the character's own turning speed (plus 0.1 rad/s).
-            let spin = angular_velocity(prev_root.rotation, out[0].rotation, dt).length();
-            let max_turn = s.adjust_ratio * (spin + 0.1) * dt;
-            let wanted = turn_angle * fraction;
-            let f = if wanted > max_turn && wanted > 0.0 {
-                fraction * max_turn / wanted
-            } else {
-                fraction
-            };
-            let turn_step = Quat::IDENTITY.slerp(turn, f);
-            let mut moved = Transform {
-                translation: base.translation + pull,
-                rotation: (turn_step * base.rotation).normalize(),
-                scale: base.scale,
-            };
-            // Clamp to the simulated root.
-            let root_after = moved.translation + (out[0].translation - base.translation);
-            let gap = Vec3::new(root_after.x - sim_x.x, 0.0, root_after.z - sim_x.z);
-            if gap.length() > s.clamp_distance {
-                moved.translation -= gap - gap.normalize() * s.clamp_distance;
-            }
-            let delta_t = moved.translation - base.translation;
-            let delta_q = moved.rotation * base.rotation.inverse();
-            inert.set_base(moved);
-            out[0].translation += delta_t;
-            out[0].rotation = (delta_q * out[0].rotation).normalize();
-            // Foot locking.
-            let contacts = db.contacts[frame];
-            if s.foot_lock {
-                local_to_model(&db.skeleton, &out, &mut model)?;
-                for side in 0..2 {
-                    let [up, knee, ankle, toe] = db.roles.legs[side];
-                    let toe_at = Vec3::from(model[toe].translation);
-                    let l = &mut lock[side];
-                    if contacts[side] {
-                        if !l.locked {
-                            l.locked = true;
-                            l.position = toe_at + l.offset;
-                        }
-                        let new_offset = l.position - toe_at;
-                        l.velocity = (new_offset - l.offset) / dt;
-                        l.offset = new_offset;
-                        if l.offset.length() > 0.25 {
-                            l.locked = false;
-                        }
-                    } else {
-                        l.locked = false;
-                        decay_spring_exact(&mut l.offset, &mut l.velocity, s.unlock_halflife, dt);
-                    }
-                    if l.offset.length() > 1e-5 {
-                        let job = TwoBoneJob {
-                            start: model[up],
-                            mid: model[knee],
-                            end: model[ankle],
-                            target: Vec3A::from(Vec3::from(model[ankle].translation) + l.offset),
-                            settings: TwoBoneSettings {
-                                soft_start: 0.98,
-                                ..Default::default()
-                            },
-                            mid_axis: None,
-                        };
-                        if let Ok(c) = two_bone(&job) {
-                            out[up].rotation = (out[up].rotation * c.start).normalize();
-                            out[knee].rotation = (out[knee].rotation * c.mid).normalize();
-                            local_to_model(&db.skeleton, &out, &mut model)?;
-                        }
-                    }
-                }
-            }
-            since_search += dt;
-            since_transition += dt;
-            report.poses.extend_from_slice(&out);
-            report.played.push(frame);
-            report.root.push(ground(out[0].translation));
-            report.simulated.push(ground(sim_x));
-            report.desired_velocity.push(desired);
-            report
-                .facing
-                .push(ground(out[0].rotation * Vec3::Z).normalize_or(Vec2::Y));
-            report.contacts.push(contacts);
+        Ok(Controller {
+            gain: position_gain,
+            times,
+            frame,
+            inert,
+            sim_x: start_root.translation,
+            sim_v: Vec3::ZERO,
+            sim_a: Vec3::ZERO,
+            sim_q: start_root.rotation,
+            sim_w: Vec3::ZERO,
+            desired_q: start_root.rotation,
+            last_search_velocity: Vec2::ZERO,
+            since_search: f32::INFINITY,
+            since_transition: f32::INFINITY,
+            prev_root: out[0],
+            out,
+            src: buffers(),
+            dst: buffers(),
+            query: vec![0.0; fs.dims],
+            query_root: (start_root.translation, start_root.rotation),
+            query_frame: None,
+            best: None,
+            model: vec![Affine3A::IDENTITY; n],
+            lock: [FootLock::default(); 2],
+            goal: start,
+            steps: 0,
+            s,
+        })
+    }
+
+    /// The output local pose (joint 0, the simulation bone, in world space).
+    pub fn pose(&self) -> &[Transform] {
+        &self.out
+    }
+
+    /// The database frame playing.
+    pub fn frame(&self) -> usize {
+        self.frame
+    }
+
+    /// The character's root on the ground (x, z).
+    pub fn root(&self) -> Vec2 {
+        ground(self.out[0].translation)
+    }
+
+    /// The character's facing on the ground (unit x, z).
+    pub fn facing(&self) -> Vec2 {
+        ground(self.out[0].rotation * Vec3::Z).normalize_or(Vec2::Y)
+    }
+
+    /// The spring-simulated root on the ground (x, z).
+    pub fn simulated(&self) -> Vec2 {
+        ground(self.sim_x)
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+
+    /// The last query (normalised features), all zeros before the first search.
+    pub fn query(&self) -> &[f32] {
+        &self.query
+    }
+
+    /// The root translation and heading the last query was made from (its features are in
+    /// that frame: see [`Features::row_in_world`]).
+    pub fn query_root(&self) -> (Vec3, Quat) {
+        self.query_root
+    }
+
+    /// The frame playing when the last query was made (`None` when its range had ended).
+    pub fn query_frame(&self) -> Option<usize> {
+        self.query_frame
+    }
+
+    /// The last search's best frame and cost (`None` before the first search).
+    pub fn best(&self) -> Option<Match> {
+        self.best
+    }
+
+    /// Advances one database frame (1 / frame rate seconds) of `m` (the matcher the controller
+    /// was made with) with the desired world velocity
+    /// (x, z) in m/s: searches when due, transitions (inertialized) to a better frame, plays on,
+    /// moves the simulated root and pulls the character toward it, locks the feet.
+    pub fn step(&mut self, m: &Matcher<'_>, desired: Vec2) -> Result<StepInfo> {
+        if !desired.is_finite() {
+            return Err(Error::invalid(
+                "desired velocity",
+                format!("{desired} is not finite"),
+            ));
         }
-        Ok(report)
+        let (db, fs) = (m.db, m.features);
+        if fs.dims != self.query.len() || db.joints() != self.out.len() {
+            return Err(Error::invalid(
+                "controller",
+                "stepped with another database than it was made with",
+            ));
+        }
+        let s = &self.s;
+        let dt = 1.0 / db.frame_rate;
+        let gain = self.gain;
+        let mut info = StepInfo {
+            frame: self.frame,
+            searched: false,
+            transitioned: false,
+            mismatch: false,
+            contacts: [false; 2],
+        };
+        // The velocity the simulated root is driven toward: the stick's, plus a pull toward
+        // the goal position (which moves on at the stick's velocity in the prediction).
+        let command = |goal: Vec2, at: Vec3| -> Vec3 {
+            let c = desired + gain * (goal - ground(at));
+            Vec3::new(c.x, 0.0, c.y)
+        };
+        if desired.length() > 0.05 {
+            self.desired_q = yaw(desired);
+        }
+        // Search.
+        let range_end = db
+            .range_of(self.frame)
+            .map_or(db.frames(), |r| db.ranges[r].end);
+        let at_end = self.frame + 1 >= range_end;
+        let sharp = (desired - self.last_search_velocity).length() > s.sharp_change;
+        if at_end
+            || (self.since_transition >= s.search_interval - 1e-4
+                && (self.since_search >= s.search_interval - 1e-4 || sharp))
+        {
+            self.since_search = 0.0;
+            self.last_search_velocity = desired;
+            info.searched = true;
+            // Predicted trajectory from the spring, from the character's current root.
+            let (mut px, mut pv, mut pa) = (self.sim_x, self.sim_v, self.sim_a);
+            let (mut pq, mut pw) = (self.sim_q, self.sim_w);
+            let mut positions = Vec::with_capacity(self.times.len());
+            let mut dirs = Vec::with_capacity(self.times.len());
+            let mut done = 0;
+            let mut pgoal = self.goal;
+            for &k in &self.times {
+                for _ in done..k {
+                    let c = command(pgoal, px);
+                    character_update(&mut px, &mut pv, &mut pa, c, s.velocity_halflife, dt);
+                    pgoal += desired * dt;
+                    rotation_update(&mut pq, &mut pw, self.desired_q, s.rotation_halflife, dt);
+                }
+                done = k;
+                // Relative to the simulated root, applied at the character's root.
+                positions.push(px - self.sim_x + self.out[0].translation);
+                dirs.push(pq * Vec3::Z);
+            }
+            let frame = self.frame;
+            self.query
+                .copy_from_slice(fs.row(frame.min(fs.frames() - 1)));
+            let facing = ground(self.out[0].rotation * Vec3::Z).normalize_or(Vec2::Y);
+            self.query_root = (self.out[0].translation, yaw(facing));
+            fs.set_trajectory(
+                self.out[0].translation,
+                yaw(facing),
+                &positions,
+                &dirs,
+                &mut self.query,
+            );
+            let current = if at_end {
+                None
+            } else {
+                let row = fs.row(frame);
+                let cost = crate::motion::search::cost(row, &self.query);
+                Some(Match { frame, cost })
+            };
+            let best = m.index.search(fs, &self.query, current)?;
+            self.query_frame = current.map(|m| m.frame);
+            self.best = best;
+            if s.verify {
+                let oracle = brute_force(fs, &self.query, current)?;
+                info.mismatch = oracle != best;
+            }
+            if let Some(m) = best {
+                let same_clip =
+                    db.range_of(m.frame) == db.range_of(frame) && m.frame.abs_diff(frame) < 20;
+                if m.frame != frame && (!same_clip || at_end) {
+                    let (src_l, src_v, src_w) = &mut self.src;
+                    let (dst_l, dst_v, dst_w) = &mut self.dst;
+                    pose_state(db, frame, src_l, src_v, src_w);
+                    pose_state(db, m.frame, dst_l, dst_v, dst_w);
+                    let root_v = (self.out[0].translation - self.prev_root.translation) / dt;
+                    let root_w =
+                        angular_velocity(self.prev_root.rotation, self.out[0].rotation, dt);
+                    self.inert.transition(
+                        &PoseState {
+                            local: src_l,
+                            velocity: src_v,
+                            angular: src_w,
+                        },
+                        &PoseState {
+                            local: dst_l,
+                            velocity: dst_v,
+                            angular: dst_w,
+                        },
+                        &self.out,
+                        root_v,
+                        root_w,
+                    )?;
+                    self.frame = m.frame;
+                    self.since_transition = 0.0;
+                    info.transitioned = true;
+                }
+            }
+        }
+        // Advance the animation and the simulated root.
+        let range_end = db
+            .range_of(self.frame)
+            .map_or(db.frames(), |r| db.ranges[r].end);
+        if self.frame + 1 < range_end {
+            self.frame += 1;
+        }
+        let frame = self.frame;
+        self.prev_root = self.out[0];
+        let prev_root = self.prev_root;
+        self.inert.update(db.pose(frame), dt, &mut self.out)?;
+        let c = command(self.goal, self.sim_x);
+        character_update(
+            &mut self.sim_x,
+            &mut self.sim_v,
+            &mut self.sim_a,
+            c,
+            s.velocity_halflife,
+            dt,
+        );
+        self.goal += desired * dt;
+        rotation_update(
+            &mut self.sim_q,
+            &mut self.sim_w,
+            self.desired_q,
+            s.rotation_halflife,
+            dt,
+        );
+        let (sim_x, sim_q) = (self.sim_x, self.sim_q);
+        let out = &mut self.out;
+        // Pull the character toward the simulated root, limited by its own speed.
+        let base = self.inert.base();
+        let speed = (out[0].translation - prev_root.translation).length() / dt;
+        let diff = Vec3::new(
+            sim_x.x - out[0].translation.x,
+            0.0,
+            sim_x.z - out[0].translation.z,
+        );
+        let pull = diff * (1.0 - (-std::f32::consts::LN_2 * dt / s.adjust_halflife).exp());
+        let pull = pull.clamp_length_max(s.adjust_ratio * speed.max(0.1) * dt);
+        let turn = crate::motion::spring::quat_abs((sim_q * out[0].rotation.inverse()).normalize());
+        let turn_angle = 2.0 * turn.w.clamp(-1.0, 1.0).acos();
+        let fraction = 1.0 - (-std::f32::consts::LN_2 * dt / s.adjust_halflife).exp();
+        // Turned at most by the ratio of the character's own turning speed (plus 0.1 rad/s).
+        let spin = angular_velocity(prev_root.rotation, out[0].rotation, dt).length();
+        let max_turn = s.adjust_ratio * (spin + 0.1) * dt;
+        let wanted = turn_angle * fraction;
+        let f = if wanted > max_turn && wanted > 0.0 {
+            fraction * max_turn / wanted
+        } else {
+            fraction
+        };
+        let turn_step = Quat::IDENTITY.slerp(turn, f);
+        let mut moved = Transform {
+            translation: base.translation + pull,
+            rotation: (turn_step * base.rotation).normalize(),
+            scale: base.scale,
+        };
+        // Clamp to the simulated root.
+        let root_after = moved.translation + (out[0].translation - base.translation);
+        let gap = Vec3::new(root_after.x - sim_x.x, 0.0, root_after.z - sim_x.z);
+        if gap.length() > s.clamp_distance {
+            moved.translation -= gap - gap.normalize() * s.clamp_distance;
+        }
+        let delta_t = moved.translation - base.translation;
+        let delta_q = moved.rotation * base.rotation.inverse();
+        self.inert.set_base(moved);
+        out[0].translation += delta_t;
+        out[0].rotation = (delta_q * out[0].rotation).normalize();
+        // Foot locking.
+        let contacts = db.contacts[frame];
+        if s.foot_lock {
+            let model = &mut self.model;
+            local_to_model(&db.skeleton, out, model)?;
+            for ((l, &[up, knee, ankle, toe]), &contact) in
+                self.lock.iter_mut().zip(&db.roles.legs).zip(&contacts)
+            {
+                let toe_at = Vec3::from(model[toe].translation);
+                if contact {
+                    if !l.locked {
+                        l.locked = true;
+                        l.position = toe_at + l.offset;
+                    }
+                    let new_offset = l.position - toe_at;
+                    l.velocity = (new_offset - l.offset) / dt;
+                    l.offset = new_offset;
+                    if l.offset.length() > 0.25 {
+                        l.locked = false;
+                    }
+                } else {
+                    l.locked = false;
+                    decay_spring_exact(&mut l.offset, &mut l.velocity, s.unlock_halflife, dt);
+                }
+                if l.offset.length() > 1e-5 {
+                    let job = TwoBoneJob {
+                        start: model[up],
+                        mid: model[knee],
+                        end: model[ankle],
+                        target: Vec3A::from(Vec3::from(model[ankle].translation) + l.offset),
+                        settings: TwoBoneSettings {
+                            soft_start: 0.98,
+                            ..Default::default()
+                        },
+                        mid_axis: None,
+                    };
+                    if let Ok(c) = two_bone(&job) {
+                        out[up].rotation = (out[up].rotation * c.start).normalize();
+                        out[knee].rotation = (out[knee].rotation * c.mid).normalize();
+                        local_to_model(&db.skeleton, out, model)?;
+                    }
+                }
+            }
+        }
+        self.since_search += dt;
+        self.since_transition += dt;
+        self.steps += 1;
+        info.frame = frame;
+        info.contacts = contacts;
+        Ok(info)
     }
 }
 

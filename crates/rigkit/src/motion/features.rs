@@ -298,6 +298,49 @@ impl Features {
         }
     }
 
+    /// A normalised feature row (a query or a database row) placed in the world as seen from a
+    /// simulation bone at `root` turned by `heading` (the inverse of [`Features::set_trajectory`]
+    /// and of the feature's own frame): the trajectory's ground positions and facing directions
+    /// in order of the set's times, and each `Position` term's joint position. Terms of weight 0
+    /// (which normalise to nothing) come back at their mean. For drawing a query and its match.
+    pub fn row_in_world(
+        &self,
+        row: &[f32],
+        root: Vec3,
+        heading: Quat,
+        positions: &mut Vec<Vec3>,
+        directions: &mut Vec<Vec3>,
+        joints: &mut Vec<Vec3>,
+    ) {
+        positions.clear();
+        directions.clear();
+        joints.clear();
+        let mut raw = row.to_vec();
+        self.denormalise(&mut raw);
+        let mut o = 0;
+        for t in &self.set.terms {
+            match t {
+                FeatureTerm::Position { .. } => {
+                    joints.push(root + heading * Vec3::new(raw[o], raw[o + 1], raw[o + 2]));
+                }
+                FeatureTerm::Velocity { .. } => {}
+                FeatureTerm::TrajectoryPosition { frames, .. } => {
+                    for i in 0..frames.len() {
+                        let p = Vec3::new(raw[o + 2 * i], 0.0, raw[o + 2 * i + 1]);
+                        positions.push(root + heading * p);
+                    }
+                }
+                FeatureTerm::TrajectoryDirection { frames, .. } => {
+                    for i in 0..frames.len() {
+                        let d = Vec3::new(raw[o + 2 * i], 0.0, raw[o + 2 * i + 1]);
+                        directions.push(heading * d);
+                    }
+                }
+            }
+            o += t.dims();
+        }
+    }
+
     /// Writes the normalised trajectory part of a query: future ground positions and facing
     /// directions (world space, for each trajectory time of the set in order) seen from a
     /// simulation bone at `root` turned by `heading`. Other dimensions are left as they are.

@@ -20,7 +20,7 @@ pub mod rkm;
 pub mod search;
 pub mod spring;
 
-pub use controller::{ControllerSettings, Input, Matcher, RunReport};
+pub use controller::{Controller, ControllerSettings, Input, Matcher, RunReport, StepInfo};
 pub use database::{BuildOptions, Database, Range, Roles};
 pub use features::{FeatureSet, FeatureTerm, Features};
 pub use inertialize::Inertializer;
