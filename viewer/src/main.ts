@@ -2,10 +2,11 @@
 // step. UI wiring, the frame loop and the hooks the browser tests read (`window.viewer`).
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
-import init, { Crowd, Files, Scene, gltf_external_uris } from './wasm/rigkit_wasm.js';
+import init, { Crowd, Files, MotionMatcher, Scene, gltf_external_uris } from './wasm/rigkit_wasm.js';
 import { fbxToGlb } from './fbx';
 import { CharacterView } from './character';
 import { CrowdView } from './crowd';
+import { MotionView, type StickScript } from './motion';
 import { runBench } from './bench';
 import { ExpressiveTools } from './expressive';
 
@@ -31,11 +32,12 @@ handle.visible = false;
 world.add(handle);
 const expressive = new ExpressiveTools(world, camera, canvas, orbit, () => state.character?.scene ?? null);
 
-type Mode = 'none' | 'character' | 'crowd';
+type Mode = 'none' | 'character' | 'crowd' | 'motion';
 const state = {
   mode: 'none' as Mode,
   character: null as CharacterView | null,
   crowd: null as CrowdView | null,
+  motion: null as MotionView | null,
   playing: true,
   twisted: false,
   ik: null as null | { root: number; end: number; iterations: number; error: number; reached: boolean },
@@ -89,7 +91,7 @@ function lookAtArm(scene: Scene): void {
 }
 
 function clear(): void {
-  for (const v of [state.character, state.crowd]) {
+  for (const v of [state.character, state.crowd, state.motion]) {
     if (v) {
       world.remove(v.group);
       v.dispose();
@@ -97,12 +99,13 @@ function clear(): void {
   }
   state.character = null;
   state.crowd = null;
+  state.motion = null;
   state.ik = null;
   followed = null;
   handle.visible = false;
   expressive.reset();
   $<HTMLInputElement>('ik-on').checked = false;
-  for (const id of ['time', 'ik-report', 'source']) $(id).textContent = '';
+  for (const id of ['time', 'ik-report', 'source', 'motion-label']) $(id).textContent = '';
 }
 
 /// Shows the panel sections that apply to what is open.
@@ -112,6 +115,7 @@ function sections(character: boolean, clips: boolean): void {
   $('ik').style.display = character ? '' : 'none';
   $('loa').style.display = character ? '' : 'none';
   $('principles').style.display = clips ? '' : 'none';
+  $('motion').style.display = state.mode === 'motion' ? '' : 'none';
 }
 
 function fillSelect(select: HTMLSelectElement, items: string[], values?: (string | number)[]): void {
@@ -182,6 +186,33 @@ function load(o: Opened): void {
   }
 }
 
+/// Opens a motion database (`.rkm`, `rigkit motion db`) for motion matching, searching the
+/// ranges carrying one of the tags typed in the panel (all when empty). rigkit's error, which
+/// names the file, is shown in the panel, then thrown.
+function openMotion(o: { name: string; bytes: Uint8Array }): void {
+  let matcher: MotionMatcher;
+  try {
+    matcher = new MotionMatcher(o.bytes, o.name, $<HTMLInputElement>('motion-tags').value);
+  } catch (e) {
+    $('source').textContent = e instanceof Error ? e.message : `${o.name}: ${e}`;
+    throw e;
+  }
+  clear();
+  opened = null;
+  motionBytes = o;
+  state.mode = 'motion';
+  sections(false, false);
+  state.motion = new MotionView(matcher, o.name);
+  world.add(state.motion.group);
+  state.motion.update(0, camera, false);
+  const box = state.motion.bounds().expandByScalar(1.5);
+  frame(box);
+  const tags = matcher.tags();
+  $('source').textContent = `${o.name}: ${matcher.frames()} frames at ${matcher.frame_rate()} Hz, ${matcher.range_count()} ranges, ${matcher.candidate_frames()} candidate frames${tags.length > 0 ? ` tagged ${tags.join(' or ')}` : ''}`;
+}
+/// The database open, kept so that new tags can reload it.
+let motionBytes: { name: string; bytes: Uint8Array } | null = null;
+
 /// Opens a file by URL; for a `.gltf`, the files its buffers and images name by relative URI
 /// are fetched beside it and handed to rigkit by name, as if picked together. One that cannot
 /// be fetched is left out, so that a missing buffer gives rigkit's error naming it. Errors are
@@ -195,6 +226,7 @@ async function openUrl(url: string): Promise<void> {
   }
   const name = decodeURIComponent(url.split('/').pop() ?? url);
   const bytes = new Uint8Array(await response.arrayBuffer());
+  if (/\.rkm$/i.test(name)) return openMotion({ name, bytes });
   const base = new URL(url, location.href);
   // rigkit's list (`io::gltf::external_uris`, also what `rigkit view` serves): decoded, relative,
   // inside the directory; a URI it leaves out is not fetched, and rigkit's error names it.
@@ -289,6 +321,10 @@ function step(dt: number): void {
     state.character.gpu = gpu;
     state.character.update();
     follow(jointPosition(scene, 0));
+  } else if (state.mode === 'motion' && state.motion) {
+    state.motion.update(dt, camera, state.playing);
+    follow(state.motion.rootPosition());
+    $('motion-label').textContent = state.motion.label();
   } else if (state.mode === 'crowd' && state.crowd && state.playing && dt > 0) {
     state.crowd.crowd.step();
     state.crowd.update();
@@ -367,9 +403,10 @@ canvas.addEventListener('pointerup', () => {
 /// in the panel.
 async function openFiles(list: FileList | File[]): Promise<void> {
   const files = await Promise.all(Array.from(list, async (f) => ({ name: f.name, bytes: new Uint8Array(await f.arrayBuffer()) })));
-  const main = files.find((f) => /\.(gltf|glb|bvh|fbx)$/i.test(f.name)) ?? files[0];
+  const main = files.find((f) => /\.(gltf|glb|bvh|fbx|rkm)$/i.test(f.name)) ?? files[0];
   if (!main) return;
   try {
+    if (/\.rkm$/i.test(main.name)) return openMotion(main);
     if (/\.fbx$/i.test(main.name)) return load({ ...(await fbxToGlb(main.name, main.bytes)), others: [] });
     load({ ...main, others: files.filter((f) => f !== main) });
   } catch (e) {
@@ -402,6 +439,21 @@ $('bvh-scale').addEventListener('change', () => {
   }
 });
 
+// Motion matching: the keyboard is the stick (motion.ts); new tags reload the database.
+for (const [type, down] of [['keydown', true], ['keyup', false]] as const) {
+  window.addEventListener(type, (e) => {
+    if (state.motion && !(e.target instanceof HTMLInputElement) && state.motion.key(e, down)) e.preventDefault();
+  });
+}
+$('motion-tags').addEventListener('change', () => {
+  if (motionBytes && state.mode === 'motion') {
+    try {
+      openMotion(motionBytes);
+    } catch {
+      // openMotion has shown the error.
+    }
+  }
+});
 $('twisted').addEventListener('click', openTwisted);
 $('twist').addEventListener('input', () => state.character?.scene.set_twist(Number($<HTMLInputElement>('twist').value)));
 $('crowd-mode').addEventListener('click', openCrowd);
@@ -557,6 +609,27 @@ const hooks = {
   localPose: () => Array.from(state.character?.scene.local_pose() ?? []),
   jointNames: () => state.character?.scene.joint_names() ?? [],
   principles: () => (state.character ? expressive.amounts(0, 0) : null),
+  /// Motion matching: plays a stick script (`perFrame` controller steps per animation frame).
+  motionPlay: (script: StickScript, perFrame: number) => state.motion?.play(script, perFrame),
+  /// The motion-matching run so far: roots (x, z per step), counts, the drawn features (world
+  /// points: trajectory, directions, feet) of the last query and best match, the label.
+  motion: () => {
+    const m = state.motion;
+    if (!m) return null;
+    return {
+      roots: m.roots.slice(), searches: m.searches, transitions: m.transitions, mismatches: m.mismatches,
+      playing: m.scriptPlaying(), query: Array.from(m.query), best: Array.from(m.best), joints: Array.from(m.joints),
+      trajectoryPoints: m.matcher.trajectory_points(), frame: m.matcher.frame(), bestFrame: Number(m.matcher.best_frame()),
+      label: $('motion-label').textContent, tags: m.matcher.tags(),
+      /// Each range played (by index): its name and tags.
+      ranges: [...new Set(m.played.map((f) => m.matcher.range_of(f)))].map((r) => ({ range: r, name: m.matcher.range_name(r), tags: m.matcher.range_tags(r) })),
+      drawn: (() => {
+        let n = 0;
+        m.group.traverseVisible((o) => { if (o instanceof THREE.Mesh) n++; });
+        return n;
+      })(),
+    };
+  },
 };
 (window as unknown as { viewer: typeof hooks }).viewer = hooks;
 

@@ -173,6 +173,134 @@ async function compareGpu(page, model, cpuPng) {
   check(cmp.covered > 0.01 && cmp.diff < 1 && cmp.differing < bound,
     `${model}: GPU and CPU screenshots agree (mean |diff| ${cmp.diff.toFixed(3)} levels, ${(100 * cmp.differing).toFixed(3)}% pixels differ by > 48, bound ${100 * bound}%${g.withoutNormals > 0 ? ': no normals in the file' : ''})`);
 }
+
+/// The root's ground path (x, z per frame) of the motion `rigkit motion match` wrote: the
+/// translation keys of the simulation bone (node "Simulation", joint 0) in the GLB.
+function simulationPath(glbFile) {
+  const glb = fs.readFileSync(glbFile);
+  const jsonLength = glb.readUInt32LE(12);
+  const json = JSON.parse(glb.subarray(20, 20 + jsonLength).toString('utf8'));
+  const bin = glb.subarray(20 + jsonLength + 8);
+  const node = json.nodes.findIndex((n) => n.name === 'Simulation');
+  const anim = json.animations[0];
+  const channel = anim.channels.find((c) => c.target.node === node && c.target.path === 'translation');
+  const accessor = json.accessors[anim.samplers[channel.sampler].output];
+  const view = json.bufferViews[accessor.bufferView];
+  const offset = (view.byteOffset ?? 0) + (accessor.byteOffset ?? 0);
+  const v = new Float32Array(bin.buffer.slice(bin.byteOffset + offset, bin.byteOffset + offset + 12 * accessor.count));
+  const out = [];
+  for (let i = 0; i < accessor.count; i++) out.push(v[3 * i], v[3 * i + 2]);
+  return out;
+}
+
+/// Motion matching in the page: the CMU database (`rigkit motion db`) served by `rigkit view`,
+/// a stick script played through the page's controller against `rigkit motion match` on the same
+/// database and input (root path within 1e-4 m at every frame), with and without --tags walk; the
+/// query's and the best match's features drawn, moving, finite.
+async function motionTests() {
+  const bvhDir = path.join(data, 'bvh');
+  const clips = fs.existsSync(bvhDir) ? fs.readdirSync(bvhDir).filter((f) => f.endsWith('.bvh')).sort().map((f) => path.join(bvhDir, f)) : [];
+  if (clips.length === 0) {
+    if (process.env.CI === 'true') throw new Error(`viewer test: no BVH clips in ${bvhDir}, and CI=true requires them`);
+    console.log(`SKIP: motion matching: no BVH clips in ${bvhDir}`);
+    return;
+  }
+  const work = fs.mkdtempSync(path.join(os.tmpdir(), 'rigkit-motion-'));
+  const run = (args) => new Promise((resolve) => {
+    const p = spawn(rigkit, args);
+    let text = '';
+    p.stdout.on('data', (c) => (text += c));
+    p.stderr.on('data', (c) => (text += c));
+    p.on('close', (code) => resolve({ code, text }));
+  });
+  const rkm = path.join(work, 'cmu.rkm');
+  const built = await run(['motion', 'db', '--clips', ...clips, '--scale', '0.056444', '--mirror', '--out', rkm]);
+  check(built.code === 0, `motion: rigkit motion db (${built.text.trim().slice(0, 200)})`);
+  const inputFile = path.join(projectRoot, 'reference/motion/inputs/turns_90.json');
+  const script = JSON.parse(fs.readFileSync(inputFile, 'utf8'));
+  const seconds = script.velocity.length * script.dt;
+  const cli = {};
+  for (const tags of ['', 'walk']) {
+    const out = path.join(work, `turns${tags}.glb`);
+    const r = await run(['motion', 'match', '--db', rkm, '--input', inputFile, '--seconds', String(seconds), '--out', out, ...(tags ? ['--tags', tags] : [])]);
+    check(r.code === 0, `motion: rigkit motion match${tags ? ' --tags walk' : ''} (exit ${r.code}${r.code === 0 ? '' : `: ${r.text.slice(0, 200)}`})`);
+    cli[tags] = r.code === 0 ? simulationPath(out) : [];
+  }
+  const { url, child } = await serve(rkm);
+  try {
+    const { page, errors } = await open(url);
+    const opened = await page.evaluate(() => window.viewer.info().mode);
+    check(opened === 'motion', `motion: rigkit view cmu.rkm opens the motion-matching mode (${opened}): "${await page.$eval('#source', (e) => e.textContent)}"`);
+    for (const tags of ['', 'walk']) {
+      if (tags) {
+        await page.fill('#motion-tags', tags);
+        await page.locator('#motion-tags').dispatchEvent('change');
+        await page.waitForFunction(() => window.viewer.motion()?.tags.join() === 'walk');
+      }
+      const what = tags ? 'with tags walk' : 'all ranges';
+      // Played at 60 steps per animation frame; markers sampled twice on the way.
+      await page.evaluate((s) => window.viewer.motionPlay(s, 60), script);
+      await page.waitForFunction(() => window.viewer.motion().roots.length >= 2 * 600);
+      const a = await page.evaluate(() => window.viewer.motion());
+      await page.waitForFunction(() => window.viewer.motion().roots.length >= 2 * 1500);
+      const b = await page.evaluate(() => window.viewer.motion());
+      if (!tags) await shot(page, 'motion-turns_90');
+      await page.waitForFunction(() => !window.viewer.motion().playing, null, { timeout: 120000 });
+      await frames(page, 2);
+      const m = await page.evaluate(() => window.viewer.motion());
+      if (!tags) await shot(page, 'motion-turns_90-end');
+      const ref = cli[tags];
+      let worst = 0;
+      const n = Math.min(ref.length, m.roots.length) / 2;
+      for (let i = 0; i < n; i++) worst = Math.max(worst, Math.hypot(m.roots[2 * i] - ref[2 * i], m.roots[2 * i + 1] - ref[2 * i + 1]));
+      check(ref.length > 0 && m.roots.length === ref.length && worst <= 1e-4,
+        `motion (${what}): the page's root path over ${m.roots.length / 2} steps of turns_90 is \`rigkit motion match\`'s (${ref.length / 2} frames) within ${worst.toExponential(2)} m (≤ 1e-4)`);
+      const finite = [a, b, m].every((s) => [...s.roots, ...s.query, ...s.best, ...s.joints].every(Number.isFinite));
+      check(finite, `motion (${what}): roots, joints and drawn features finite (no NaN)`);
+      const moved = (key) => Math.max(...a[key].map((v, i) => Math.abs(v - b[key][i])));
+      check(a.query.length === 3 * (2 * a.trajectoryPoints + 2) && moved('query') > 0.5 && moved('best') > 0.5,
+        `motion (${what}): the query's and the best match's markers (${a.trajectoryPoints} points, directions, 2 feet) move (${moved('query').toFixed(2)} m, ${moved('best').toFixed(2)} m between steps 600 and 1500)`);
+      check(m.drawn >= 2 * (a.trajectoryPoints + 2) && m.mismatches === 0 && m.searches >= 600,
+        `motion (${what}): ${m.drawn} markers drawn, ${m.searches} searches, box = brute force on all (${m.mismatches} mismatches)`);
+      check(/^frame \d+: /.test(m.label) && /best \d+/.test(m.label), `motion (${what}): label "${m.label.replace(/\n/g, ' | ')}"`);
+      if (tags) {
+        const untagged = m.ranges.filter((r) => !r.tags.includes('walk'));
+        check(untagged.length === 0 && m.ranges.length > 0, `motion (with tags walk): only walk ranges played (${m.ranges.length} ranges: ${m.ranges.map((r) => r.name).join(', ').slice(0, 160)})`);
+      }
+    }
+    const stats = await pixels(page, fs.readFileSync(path.join(artifacts, 'motion-turns_90.png')));
+    check(stats.covered > 0.002, `motion: drawn (${(100 * stats.covered).toFixed(2)}% of the canvas)`);
+    // The keyboard: W held for a second walks the character away from the camera.
+    await page.fill('#motion-tags', '');
+    await page.locator('#motion-tags').dispatchEvent('change');
+    await page.waitForFunction(() => window.viewer.motion()?.tags.length === 0);
+    const before = await page.evaluate(() => window.viewer.motion().roots.length);
+    await page.locator('#view').click({ position: { x: 10, y: 300 } });
+    await page.keyboard.down('w');
+    await page.waitForTimeout(1500);
+    await page.keyboard.up('w');
+    const k = await page.evaluate(() => window.viewer.motion());
+    const steps = (k.roots.length - before) / 2;
+    const dist = Math.hypot(k.roots[k.roots.length - 2], k.roots[k.roots.length - 1]);
+    check(steps > 0 && dist > 0.1, `motion: W held 1.5 s steps the controller ${steps} times in real time, the root moves ${dist.toFixed(2)} m`);
+    await shot(page, 'motion-keyboard');
+    check(errors.length === 0, `motion: no console error ${errors.join(' | ')}`);
+    await page.close();
+  } finally {
+    child.kill();
+    fs.rmSync(work, { recursive: true, force: true });
+  }
+}
+
+await motionTests();
+if (process.env.VIEWER_TESTS === 'motion') {
+  // Only the motion-matching tests (for working on them): `VIEWER_TESTS=motion make test-viewer`.
+  await browser.close();
+  fs.rmSync(profile, { recursive: true, force: true });
+  console.log(failures.length > 0 ? `viewer test (motion only): ${failures.length} failed` : 'viewer test (motion only): all passed');
+  process.exit(failures.length > 0 ? 1 : 0);
+}
+
 try {
   // Each shared glTF model, opened from the command line: loads, plays, draws.
   for (const model of models) {
