@@ -253,6 +253,23 @@ impl Features {
         })
     }
 
+    /// Restricts the candidate spans to the ranges carrying one of `tags`
+    /// ([`Database::tagged_ranges`]; nothing changes when `tags` is empty). The normalisation
+    /// stays that of the whole database, so a query costs every frame the same as unrestricted;
+    /// a search (and a [`crate::motion::BoxIndex`] built after this) returns only those frames.
+    pub fn restrict_to_tags(&mut self, db: &Database, tags: &[String]) -> Result<()> {
+        let mask = db.tagged_ranges(tags)?;
+        if mask.len() != self.spans.len() {
+            return Err(Error::invalid(
+                "tags",
+                "the features were not computed from this database's ranges",
+            ));
+        }
+        let mut keep = mask.iter();
+        self.spans.retain(|_| *keep.next().unwrap_or(&false));
+        Ok(())
+    }
+
     /// Number of frames.
     pub fn frames(&self) -> usize {
         self.data.len() / self.dims
@@ -278,6 +295,49 @@ impl Features {
             } else {
                 self.mean[k]
             };
+        }
+    }
+
+    /// A normalised feature row (a query or a database row) placed in the world as seen from a
+    /// simulation bone at `root` turned by `heading` (the inverse of [`Features::set_trajectory`]
+    /// and of the feature's own frame): the trajectory's ground positions and facing directions
+    /// in order of the set's times, and each `Position` term's joint position. Terms of weight 0
+    /// (which normalise to nothing) come back at their mean. For drawing a query and its match.
+    pub fn row_in_world(
+        &self,
+        row: &[f32],
+        root: Vec3,
+        heading: Quat,
+        positions: &mut Vec<Vec3>,
+        directions: &mut Vec<Vec3>,
+        joints: &mut Vec<Vec3>,
+    ) {
+        positions.clear();
+        directions.clear();
+        joints.clear();
+        let mut raw = row.to_vec();
+        self.denormalise(&mut raw);
+        let mut o = 0;
+        for t in &self.set.terms {
+            match t {
+                FeatureTerm::Position { .. } => {
+                    joints.push(root + heading * Vec3::new(raw[o], raw[o + 1], raw[o + 2]));
+                }
+                FeatureTerm::Velocity { .. } => {}
+                FeatureTerm::TrajectoryPosition { frames, .. } => {
+                    for i in 0..frames.len() {
+                        let p = Vec3::new(raw[o + 2 * i], 0.0, raw[o + 2 * i + 1]);
+                        positions.push(root + heading * p);
+                    }
+                }
+                FeatureTerm::TrajectoryDirection { frames, .. } => {
+                    for i in 0..frames.len() {
+                        let d = Vec3::new(raw[o + 2 * i], 0.0, raw[o + 2 * i + 1]);
+                        directions.push(heading * d);
+                    }
+                }
+            }
+            o += t.dims();
         }
     }
 
