@@ -28,6 +28,7 @@ fn stepping_the_matcher_is_the_batch_run() {
                 p,
                 &rigkit::io::LoadOptions {
                     bvh_scale: 0.056444,
+                    ..Default::default()
                 },
             )
             .unwrap()
