@@ -303,7 +303,8 @@ if (process.env.VIEWER_TESTS === 'motion') {
 
 try {
   // Physics (issue 19): `rigkit view CesiumMan.glb --physics ragdoll` plays the ragdoll's simulated
-  // drop; a scripted click on its root body at the playhead (1.0 s, paused) pushes it: the server
+  // drop; a scripted click on its root body at the playhead (0.3 s, paused, while it falls: by
+  // 1.0 s the body lies below the bottom of the first framing) pushes it: the server
   // simulates again and the page plays the new motion, which must equal the unpushed one before
   // the push time and differ after it. A push on a bone without a body shows the server's error.
   {
@@ -320,12 +321,14 @@ try {
         check(info.source === 'CesiumMan.glb.physics.glb' && info.clips.length === 1 && info.vertexCount > 0,
           `physics: rigkit view --physics ragdoll plays the simulated motion (${info.source}, clip '${info.clips[0]}', ${info.vertexCount} vertices)`);
         await page.click('#play'); // paused
-        const at = 1.0;
+        const at = 0.3;
         const poses = (times) => page.evaluate((times) => times.map((t) => {
           window.viewer.physics.seek(t);
           return window.viewer.localPose();
         }), times);
-        const before = [0.2, 0.5, 0.9], after = [1.2, 1.6, 2.4, 3.2, 3.9];
+        // Before: up to 0.1 s ahead of the push (the written clip's keys near the push time move
+        // with it, by 6.3e-4 at 0.25 s); the simulation is deterministic, so these stay exact.
+        const before = [0.05, 0.1, 0.2], after = [0.6, 1.0, 1.6, 2.4, 3.2, 3.9];
         const still = await poses([...before, ...after]);
         await page.evaluate((t) => window.viewer.physics.seek(t), at);
         await frames(page, 3);
@@ -333,11 +336,14 @@ try {
           const v = window.viewer, bone = v.physics.bones()[0];
           return { bone, ...v.toScreen(v.joint(v.jointNames().indexOf(bone))) };
         });
+        const view = await page.evaluate(() => [innerWidth, innerHeight]);
+        check(root.x >= 0 && root.x < view[0] && root.y >= 0 && root.y < view[1],
+          `physics: the root body is in view at ${at} s (${root.x.toFixed(0)}, ${root.y.toFixed(0)} in ${view.join(' x ')})`);
         await page.mouse.click(root.x, root.y);
         await page.waitForFunction(() => window.viewer.physics.received() === 1 || window.viewer.physics.error(), null, { timeout: 60000 });
         const pushes = await page.evaluate(() => window.viewer.physics.pushes());
         const pushInfo = await page.evaluate(() => window.viewer.info());
-        check(pushes.length === 1 && pushes[0].at === at && Math.abs(pushes[0].direction[1]) < 1e-9,
+        check(pushes.length === 1 && Math.abs(pushes[0].at - at) < 1e-6 && Math.abs(pushes[0].direction[1]) < 1e-9,
           `physics: a click at (${root.x.toFixed(0)}, ${root.y.toFixed(0)}) near ${root.bone} pushed ${pushes[0]?.bone} at ${pushes[0]?.at} s along ${JSON.stringify(pushes[0]?.direction.map((x) => +x.toFixed(3)))} (the view's horizontal direction); playhead kept at ${pushInfo.time.toFixed(2)} s`);
         const moved = await poses([...before, ...after]);
         const diff = (a, b) => a.reduce((m, x, i) => Math.max(m, Math.abs(x - b[i])), 0);
