@@ -119,13 +119,13 @@ pub fn run(args: Args) -> CmdResult {
             args.seconds,
         )?),
     };
-    let model = match &args.file {
-        Some(path) if physics.is_some() => {
+    let model = match (&args.file, &physics) {
+        (Some(path), Some(sim)) => {
             let name = path
                 .file_name()
                 .map(|n| n.to_string_lossy().into_owned())
                 .unwrap_or_default();
-            let glb = physics.as_ref().expect("physics").glb(&[])?;
+            let glb = sim.glb(&[])?;
             Some(Model {
                 url: format!("/model/{}.physics.glb", encode(&name)),
                 file: path.clone(),
@@ -134,7 +134,7 @@ pub fn run(args: Args) -> CmdResult {
                 converted: Some(glb),
             })
         }
-        Some(path) => {
+        (Some(path), None) => {
             let meta = std::fs::metadata(path).map_err(|e| rigkit::Error::io(path, e))?;
             if !meta.is_file() {
                 return Err(rigkit::Error::invalid(
@@ -171,7 +171,7 @@ pub fn run(args: Args) -> CmdResult {
                 })
             }
         }
-        None => None,
+        (None, _) => None,
     };
     let server = Server::http((args.host.as_str(), args.port)).map_err(|e| {
         rigkit::Error::invalid(
@@ -311,22 +311,46 @@ fn lookup(path: &str, model: Option<&Model>) -> Option<(Vec<u8>, &'static str)> 
     Some((bytes.to_vec(), media_type(Path::new(name))))
 }
 
+/// A plain-text answer with `status`: what the POST endpoints say when they refuse.
+fn text(status: u16, body: String) -> Response<std::io::Cursor<Vec<u8>>> {
+    let mut r = Response::from_string(body).with_status_code(status);
+    if let Ok(h) = Header::from_bytes("Content-Type", "text/plain; charset=utf-8") {
+        r.add_header(h);
+    }
+    r
+}
+
+/// Whether `request` carries the header `field` with `value` (any case): what a page of another
+/// site cannot send without asking, so the POST endpoints require it.
+fn carries(request: &Request, field: &'static str, value: &str) -> bool {
+    request
+        .headers()
+        .iter()
+        .any(|h| h.field.equiv(field) && h.value.as_str().eq_ignore_ascii_case(value))
+}
+
+/// A GLB answer, never cached, with the `extra` headers.
+fn glb_response(glb: Vec<u8>, extra: &[(&str, &str)]) -> Response<std::io::Cursor<Vec<u8>>> {
+    let mut r = Response::from_data(glb);
+    for &(field, value) in [
+        ("Content-Type", "model/gltf-binary"),
+        ("Cache-Control", "no-store"),
+    ]
+    .iter()
+    .chain(extra)
+    {
+        if let Ok(h) = Header::from_bytes(field, value) {
+            r.add_header(h);
+        }
+    }
+    r
+}
+
 /// Answers `POST /convert/fbx?name=NAME`: the body, an FBX file called NAME, as a GLB (200), or
 /// rigkit's error naming NAME (422); 403 without the [`CONVERT_HEADER`], 413 beyond
 /// [`MAX_FBX_BYTES`].
 fn convert(mut request: Request) -> std::io::Result<()> {
-    let text = |status: u16, body: String| {
-        let mut r = Response::from_string(body).with_status_code(status);
-        if let Ok(h) = Header::from_bytes("Content-Type", "text/plain; charset=utf-8") {
-            r.add_header(h);
-        }
-        r
-    };
-    let marked = request
-        .headers()
-        .iter()
-        .any(|h| h.field.equiv(CONVERT_HEADER) && h.value.as_str().eq_ignore_ascii_case("fbx"));
-    if !marked {
+    if !carries(&request, CONVERT_HEADER, "fbx") {
         let body = format!("forbidden: a conversion request carries {CONVERT_HEADER}: fbx");
         return request.respond(text(403, body));
     }
@@ -354,19 +378,7 @@ fn convert(mut request: Request) -> std::io::Result<()> {
         return request.respond(text(413, body));
     }
     match fbx_to_glb(&name, &bytes) {
-        Ok(glb) => {
-            let mut r = Response::from_data(glb);
-            for (field, value) in [
-                ("Content-Type", "model/gltf-binary"),
-                ("Cache-Control", "no-store"),
-                ("X-Content-Type-Options", "nosniff"),
-            ] {
-                if let Ok(h) = Header::from_bytes(field, value) {
-                    r.add_header(h);
-                }
-            }
-            request.respond(r)
-        }
+        Ok(glb) => request.respond(glb_response(glb, &[("X-Content-Type-Options", "nosniff")])),
         Err(e) => request.respond(text(422, e.to_string())),
     }
 }
@@ -441,18 +453,7 @@ fn page_pushes(
 /// Answers `POST /physics/push`: the motion simulated again with the request's pushes as a GLB
 /// (200), or rigkit's error naming the wrong push (422); 403 without the [`PHYSICS_HEADER`].
 fn push(mut request: Request, sim: &super::physics::Simulation) -> std::io::Result<()> {
-    let text = |status: u16, body: String| {
-        let mut r = Response::from_string(body).with_status_code(status);
-        if let Ok(h) = Header::from_bytes("Content-Type", "text/plain; charset=utf-8") {
-            r.add_header(h);
-        }
-        r
-    };
-    let marked = request
-        .headers()
-        .iter()
-        .any(|h| h.field.equiv(PHYSICS_HEADER) && h.value.as_str().eq_ignore_ascii_case("push"));
-    if !marked {
+    if !carries(&request, PHYSICS_HEADER, "push") {
         let body = format!("forbidden: a push request carries {PHYSICS_HEADER}: push");
         return request.respond(text(403, body));
     }
@@ -468,18 +469,7 @@ fn push(mut request: Request, sim: &super::physics::Simulation) -> std::io::Resu
         return request.respond(text(413, "push request: too large".into()));
     }
     match page_pushes(&bytes, sim).and_then(|p| sim.glb(&p)) {
-        Ok(glb) => {
-            let mut r = Response::from_data(glb);
-            for (field, value) in [
-                ("Content-Type", "model/gltf-binary"),
-                ("Cache-Control", "no-store"),
-            ] {
-                if let Ok(h) = Header::from_bytes(field, value) {
-                    r.add_header(h);
-                }
-            }
-            request.respond(r)
-        }
+        Ok(glb) => request.respond(glb_response(glb, &[])),
         Err(e) => request.respond(text(422, e.to_string())),
     }
 }
