@@ -83,21 +83,7 @@ pub fn load(
     path: &std::path::Path,
     bvh_scale: Option<f32>,
 ) -> Result<rigkit::io::Asset, rigkit::Error> {
-    if path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("fbx"))
-    {
-        let options = FBX_OPTIONS.get().copied().unwrap_or_default();
-        let storage = clip_storage(path, bvh_scale)?;
-        let mut asset = rigkit::io::fbx::import(path, &options)?.asset;
-        storage.store_all(&mut asset)?;
-        return Ok(asset);
-    }
-    let options = rigkit::io::LoadOptions {
-        bvh_scale: bvh_scale.unwrap_or(1.0),
-        clips: clip_storage(path, bvh_scale)?,
-    };
-    rigkit::io::load(path, &options)
+    load_stored(path, bvh_scale, clip_storage(path, bvh_scale)?)
 }
 
 /// Loads a model file with its clips' keys as the file has them, whatever --clip-error says
@@ -106,18 +92,27 @@ pub fn load_keys(
     path: &std::path::Path,
     bvh_scale: Option<f32>,
 ) -> Result<rigkit::io::Asset, rigkit::Error> {
+    load_stored(path, bvh_scale, rigkit::io::ClipStorage::Playback)
+}
+
+/// Loads a model file with the shared options, its clips stored as `clips` says.
+fn load_stored(
+    path: &std::path::Path,
+    bvh_scale: Option<f32>,
+    clips: rigkit::io::ClipStorage,
+) -> Result<rigkit::io::Asset, rigkit::Error> {
     if path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("fbx"))
     {
         let options = FBX_OPTIONS.get().copied().unwrap_or_default();
         let mut asset = rigkit::io::fbx::import(path, &options)?.asset;
-        rigkit::io::ClipStorage::Playback.store_all(&mut asset)?;
+        clips.store_all(&mut asset)?;
         return Ok(asset);
     }
     let options = rigkit::io::LoadOptions {
         bvh_scale: bvh_scale.unwrap_or(1.0),
-        clips: rigkit::io::ClipStorage::Playback,
+        clips,
     };
     rigkit::io::load(path, &options)
 }
