@@ -241,8 +241,8 @@ fn simulate(a: RunArgs, tracking: bool) -> CmdResult {
 pub(super) struct Simulation {
     asset: Asset,
     desc: RagdollDesc,
-    clip: Option<rigkit::anim::Clip>,
-    tracking: bool,
+    /// The clip `track` follows; `None` for a passive ragdoll.
+    tracked: Option<rigkit::anim::Clip>,
     seconds: f32,
     height: f32,
     settings: TrackSettings,
@@ -290,8 +290,7 @@ impl Simulation {
         Ok(Simulation {
             asset,
             desc,
-            clip,
-            tracking,
+            tracked: clip.filter(|_| tracking),
             seconds,
             height,
             settings,
@@ -332,8 +331,7 @@ impl Simulation {
     ) -> Result<(Vec<Frame>, serde_json::Value, String), rigkit::Error> {
         let sim = SimSettings::default();
         let skeleton = &self.asset.skeleton;
-        let (frames, summary, line) = if self.tracking {
-            let clip = self.clip.as_ref().expect("checked in new");
+        let (frames, summary, line) = if let Some(clip) = &self.tracked {
             let report = track(
                 &self.desc,
                 skeleton,
