@@ -613,11 +613,7 @@ impl Ragdoll {
             let j = &self.desc.joints[k];
             let (pr, _) = self.body_frame(j.parent);
             let (cr, origin) = self.body_frame(b);
-            let f = (pr * j.frame().0).normalize();
-            let mut q = (f.inverse() * cr).normalize();
-            if q.w < 0.0 {
-                q = -q;
-            }
+            let JointRotation { f, q } = JointRotation::new(j.frame().0, pr, cr);
             if q.w < 1e-6 {
                 continue;
             }
