@@ -697,6 +697,20 @@ pub(super) mod tests {
             .unwrap_or(300)
     }
 
+    /// Uniform numbers in `[0, 1)` (24 bits) from a xorshift64 stream seeded with `seed`: the
+    /// random inputs of the CoR tests here and of the lanes' tests.
+    pub(in crate::skin) fn unit_stream(seed: u64) -> impl Fn() -> f32 {
+        let state = std::cell::Cell::new(seed);
+        move || {
+            let mut s = state.get();
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            state.set(s);
+            (s >> 40) as f32 / (1u64 << 24) as f32
+        }
+    }
+
     use super::{rigid_joints, rigid_vertex, RigidJoint};
 
     /// `rigid_vertex` as it was before the fused multiply-adds (one rounding per product and
@@ -748,15 +762,7 @@ pub(super) mod tests {
     /// the two differ only in rounding. Prints the largest difference.
     #[test]
     fn fused_arithmetic_stays_within_rounding_of_the_unfused() {
-        let state = std::cell::Cell::new(0x9E37_79B9_7F4A_7C15u64);
-        let unit = || {
-            let mut s = state.get();
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            state.set(s);
-            (s >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let unit = unit_stream(0x9E37_79B9_7F4A_7C15u64);
         let v3 = || Vec3::new(unit() * 2.0 - 1.0, unit() * 2.0 - 1.0, unit() * 2.0 - 1.0);
         let palette: Vec<Affine3A> = (0..64)
             .map(|_| {

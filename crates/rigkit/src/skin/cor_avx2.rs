@@ -150,15 +150,7 @@ mod tests {
         if !crate::cpu::or_skip(crate::cpu::avx2(), "CoR AVX2 lanes bit-for-bit", "AVX2") {
             return;
         }
-        let state = std::cell::Cell::new(0x2545_F491_4F6C_DD1Du64);
-        let unit = || {
-            let mut s = state.get();
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            state.set(s);
-            (s >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let unit = super::super::cor::tests::unit_stream(0x2545_F491_4F6C_DD1Du64);
         for case in 0..super::super::cor::tests::cases() {
             let joints = [1usize, 7, 8, 9, 33, 64, 70, 200][case % 8];
             let width = 1 + case / 8 % 5;

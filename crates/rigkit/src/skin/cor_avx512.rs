@@ -123,15 +123,7 @@ mod tests {
         if !crate::cpu::or_skip(crate::cpu::avx512(), "CoR lanes bit-for-bit", "AVX-512F") {
             return;
         }
-        let state = std::cell::Cell::new(0x9E37_79B9_7F4A_7C15u64);
-        let unit = || {
-            let mut s = state.get();
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            state.set(s);
-            (s >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let unit = super::super::cor::tests::unit_stream(0x9E37_79B9_7F4A_7C15u64);
         for case in 0..super::super::cor::tests::cases() {
             let joints = [1usize, 7, 16, 17, 32, 33, 64, 70][case % 8];
             let width = 1 + case / 8 % 5;
